@@ -1,0 +1,3 @@
+from qc_mujoco.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,59 @@
+"""The ``qc-mujoco`` command line: one subcommand per module in qc_mujoco.commands."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from qc_mujoco import __version__
+from linear_ref import ParameterError
+from qc_mujoco.errors import QcError
+
+# Subcommands in the order --help lists them; each names a module in qc_mujoco.commands.
+SUBCOMMANDS = ("run", "linear", "replay", "validate", "paper")
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse already exits 2 on bad usage; keep its message to one line plus usage."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="qc-mujoco",
+        description="Validate MuJoCo quarter-car simulations against an exact linear reference.",
+    )
+    parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in SUBCOMMANDS:
+        try:
+            module = importlib.import_module(f"qc_mujoco.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"qc_mujoco.commands.{name}":
+                raise
+            continue  # subcommand not built yet
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args) or 0)
+    except (QcError, ParameterError) as exc:
+        # QcError: bad names, files, time steps; ParameterError: a non-physical parameter.
+        print(f"qc-mujoco {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"qc-mujoco {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

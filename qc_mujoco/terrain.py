@@ -1,0 +1,205 @@
+"""Road profiles, and the road input the linear reference receives from them.
+
+A road is a piecewise-linear profile z(x), extruded across y: vertices (x_i, z_i) with x
+non-decreasing (two vertices at the same x make a vertical wall, as at a sharp pothole
+edge). This one description feeds both sides of the comparison:
+
+- qc_mujoco.model turns it into MuJoCo geometry, boxes (one per sloped or flat segment)
+  or a heightfield (uniform grid, exactly the same polyline), and
+- :func:`road_input` turns it into the reference's road displacement: the path of the
+  lowest point of a wheel of radius R rolling over the profile, i.e. the envelope of the
+  circles of radius R touching the profile, minus R. A wheel cannot follow a sharp edge;
+  it pivots on the corner, and this is what the engine's tread sphere does too.
+
+Units: metres throughout. The road level before any feature is z = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qc_mujoco.errors import QcError
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A piecewise-linear road profile.
+
+    Attributes:
+      x: vertex positions along the road (n,) [m], non-decreasing.
+      z: vertex heights (n,) [m].
+      name: what it is, for reports ("pothole depth 0.1 m, length 0.6 m").
+      uniform: True when x is a uniform grid (a heightfield can carry it exactly).
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    name: str = "road"
+    uniform: bool = field(default=False)
+
+    def __post_init__(self):
+        x = np.asarray(self.x, dtype=float)
+        z = np.asarray(self.z, dtype=float)
+        if x.ndim != 1 or x.shape != z.shape or x.size < 2:
+            raise QcError(f"profile needs matching 1-D x and z with at least 2 vertices, got {x.shape} and {z.shape}")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+            raise QcError("profile vertices must be finite")
+        if np.any(np.diff(x) < 0):
+            raise QcError("profile x must be non-decreasing")
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "z", z)
+
+    def height(self, xq) -> np.ndarray:
+        """Surface height at xq [m] (at a vertical wall, the lower side's value is not defined:
+        np.interp takes the last vertex at that x)."""
+        return np.interp(xq, self.x, self.z)
+
+    @property
+    def x_range(self) -> tuple[float, float]:
+        return float(self.x[0]), float(self.x[-1])
+
+
+def _check_positive(name: str, value: float, unit: str, *, allow_zero: bool = False) -> float:
+    value = float(value)
+    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise QcError(f"{name} must be a finite number {bound} {unit}, got {value}")
+    return value
+
+
+def flat(x_min: float, x_max: float) -> Profile:
+    """A flat road at z = 0 from x_min to x_max."""
+    return Profile(np.array([x_min, x_max]), np.zeros(2), name="flat road")
+
+
+def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp: float = 0.0,
+            x_min: float = -10.0, x_max: float = 10.0) -> Profile:
+    """A pothole: flat road, an edge down, a flat bottom, an edge up, flat road.
+
+    Args:
+      start: x of the leading edge at road level [m].
+      depth: depth below the road [m].
+      length: opening at road level [m].
+      ramp: horizontal run of each edge [m]; 0 gives vertical walls (a sharp pothole).
+      x_min, x_max: extent of the road [m].
+    """
+    depth = _check_positive("depth", depth, "m")
+    length = _check_positive("length", length, "m")
+    ramp = _check_positive("ramp", ramp, "m", allow_zero=True)
+    if 2 * ramp >= length:
+        raise QcError(f"ramp must be below half the pothole length ({length / 2} m), got {ramp}")
+    end = start + length
+    if not x_min < start or not end < x_max:
+        raise QcError(f"pothole [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
+    x = [x_min, start, start + ramp, end - ramp, end, x_max]
+    z = [0.0, 0.0, -depth, -depth, 0.0, 0.0]
+    return Profile(np.array(x), np.array(z), name=f"pothole depth {depth:g} m, length {length:g} m, ramp {ramp:g} m")
+
+
+def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segment: float = 0.01,
+         x_min: float = -10.0, x_max: float = 10.0, uniform: bool = False) -> Profile:
+    """A speed hump of cosine shape, z = h/2 (1 - cos(2 pi (x - start) / length)).
+
+    The cosine is smooth and starts and ends with zero slope, a common idealisation of a
+    road hump. It is represented by straight segments of about ``segment`` metres (the
+    profile is exactly that polyline on both sides of the comparison). With ``uniform``
+    the whole road is on one grid of that spacing (for a heightfield), the hump's ends on
+    grid nodes.
+    """
+    height = _check_positive("height", height, "m")
+    length = _check_positive("length", length, "m")
+    segment = _check_positive("segment", segment, "m")
+    end = start + length
+    if not x_min < start or not end < x_max:
+        raise QcError(f"bump [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
+    name = f"cosine bump height {height:g} m, length {length:g} m"
+    n = max(int(np.ceil(length / segment)), 4)
+    if uniform:
+        step = length / n
+        k = np.arange(np.floor((x_min - start) / step), np.ceil((x_max - start) / step) + 1)
+        x = start + k * step
+        inside = (x >= start) & (x <= end)
+        z = np.where(inside, 0.5 * height * (1.0 - np.cos(2.0 * np.pi * (x - start) / length)), 0.0)
+        return Profile(x, z, name=name, uniform=True)
+    xs = np.linspace(start, end, n + 1)
+    zs = 0.5 * height * (1.0 - np.cos(2.0 * np.pi * (xs - start) / length))
+    x = np.concatenate([[x_min], xs, [x_max]])
+    z = np.concatenate([[0.0], zs, [0.0]])
+    return Profile(x, z, name=name)
+
+
+def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Profile:
+    """A profile on a uniform grid (a heightfield carries it exactly)."""
+    x = np.asarray(x, dtype=float)
+    dx = np.diff(x)
+    if x.size < 2 or np.any(dx <= 0) or np.ptp(dx) > 1e-9 * dx.mean():
+        raise QcError("a sampled road needs a uniform, increasing x grid")
+    return Profile(x, z, name=name, uniform=True)
+
+
+def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
+    """Height of the centre of a wheel of ``radius`` resting on the profile at xq [m].
+
+    The maximum, over everything within reach, of (a) the circle about each vertex and
+    (b) each segment offset by ``radius`` along its upward normal, where the foot of the
+    normal lies on the segment. Exact for the polyline; vertical walls contribute through
+    their end vertices.
+
+    Args:
+      profile: the road.
+      xq: wheel-centre positions along the road (m,) [m]; all within the profile's range
+        shrunk by the radius.
+      radius: wheel radius [m].
+    Returns:
+      (m,) wheel-centre heights [m].
+    """
+    radius = _check_positive("radius", radius, "m")
+    xq = np.atleast_1d(np.asarray(xq, dtype=float))
+    lo, hi = profile.x_range
+    if xq.size and (xq.min() < lo + radius or xq.max() > hi - radius):
+        raise QcError(
+            f"wheel positions [{xq.min():.3f}, {xq.max():.3f}] m leave the road [{lo:.3f}, {hi:.3f}] m "
+            f"(less the wheel radius {radius} m)"
+        )
+    x, z = profile.x, profile.z
+    out = np.empty_like(xq)
+    # Vertices that can touch the wheel lie within one radius; their index window is at
+    # most `width` long, padded by one on each side to catch the segments that cross it.
+    first = np.clip(np.searchsorted(x, xq - radius, side="left") - 1, 0, x.size - 2)
+    last = np.clip(np.searchsorted(x, xq + radius, side="right"), 1, x.size - 1)
+    width = int((last - first).max()) + 1
+    chunk = max(1, 2_000_000 // width)  # bounds the (chunk x width) work arrays to ~16 MB each
+    for a in range(0, xq.size, chunk):
+        out[a:a + chunk] = _envelope(x, z, xq[a:a + chunk], first[a:a + chunk], width, radius)
+    return out
+
+
+def _envelope(x, z, xq, first, width, radius):
+    idx = np.minimum(first[:, None] + np.arange(width)[None, :], x.size - 1)  # (m, width)
+    # (a) circles about the vertices.
+    dxv = xq[:, None] - x[idx]
+    reach = np.abs(dxv) <= radius
+    cand = np.where(reach, z[idx] + np.sqrt(np.clip(radius**2 - dxv**2, 0.0, None)), -np.inf)
+    best = cand.max(axis=1)
+    # (b) offset segments idx -> idx + 1 (non-vertical ones only).
+    j0 = np.minimum(idx, x.size - 2)
+    x0, z0, x1, z1 = x[j0], z[j0], x[j0 + 1], z[j0 + 1]
+    sx, sz = x1 - x0, z1 - z0
+    seg_len = np.hypot(sx, sz)
+    sloped = sx > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nx, nz = -sz / seg_len, sx / seg_len  # upward unit normal
+        s = (xq[:, None] - x0 - radius * nx) / sx  # where on the segment the normal's foot lies
+        zc = z0 + s * sz + radius * nz
+    ok = sloped & (s >= 0.0) & (s <= 1.0)
+    best = np.maximum(best, np.where(ok, zc, -np.inf).max(axis=1))
+    return best
+
+
+def road_input(profile: Profile, xq, radius: float) -> np.ndarray:
+    """The road displacement the linear reference receives: the path of the lowest point
+    of the rolling wheel, wheel_centre_height - radius [m] (0 on the flat road)."""
+    return wheel_centre_height(profile, xq, radius) - radius
