@@ -1,0 +1,238 @@
+"""ISO 2631-1 whole-body vibration: frequency weighting Wk and ride-comfort metrics.
+
+Wk (vertical, seated) is defined in ISO 2631-1:1997 Annex A as the product of four analog
+transfer functions, s = j 2 pi f:
+
+  band limiting, 2nd-order Butterworth high-pass and low-pass (Q1 = 1/sqrt(2)):
+    Hh(s) = s^2 / (s^2 + s w1/Q1 + w1^2),       f1 = 0.4 Hz
+    Hl(s) = w2^2 / (s^2 + s w2/Q1 + w2^2),      f2 = 100 Hz
+  acceleration-velocity transition:
+    Ht(s) = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2),          f3 = f4 = 12.5 Hz, Q4 = 0.63
+  upward step:
+    Hs(s) = (1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2) * (w5/w6)^2,
+                                         f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91
+
+|Wk| computed from these agrees with the standard's Table 3 (0.1 Hz to 250 Hz, given to
+three figures) within 0.3%: 0.418 at 0.5 Hz, 0.482 at 1 Hz, 0.967 at 4 Hz, 1.054 at 6.3 Hz.
+
+Time-domain weighting (`wk_filter`) comes in two realisations:
+  "iir" (default): each factor is mapped to a digital biquad by the bilinear transform,
+    prewarped at that factor's own characteristic frequency (f1, f2, f4, sqrt(f5 f6)), and
+    run causally with `scipy.signal.sosfilt`, as a vibration meter would. Against the
+    analog |Wk| it is within 0.01% below 8 Hz, 0.5% at 50 Hz and 3.3% at 100 Hz for
+    fs = 1 kHz; 2.1% at 50 Hz for fs = 500 Hz, the lowest fs it accepts.
+  "fft": the record, zero-padded by 10 s so the filter's memory does not wrap around, is
+    multiplied by the analog Wk(f) at each DFT bin: exact gain and phase up to Nyquist, for
+    any fs of at least 2 f2 = 200 Hz. It is the reference the IIR version is tested against.
+Both start from rest (the signal is taken as zero before its first sample): a record that
+does not start at rest has a start-up transient lasting about 1/(zeta1 w1) = 0.56 s.
+
+Metrics follow ISO 2631-1 clause 6: a_w is the RMS of the weighted acceleration; the
+crest factor is peak |a_w(t)| / a_w, and above 9 the standard asks for the vibration dose
+value VDV = (integral a_w(t)^4 dt)^(1/4) as well. Comfort reactions are Annex C's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+import scipy.signal
+
+# ISO 2631-1:1997 Table A.2, weighting Wk.
+F1, F2, Q1 = 0.4, 100.0, 1.0 / math.sqrt(2.0)  # band limits [Hz], Butterworth Q
+F3, F4, Q4 = 12.5, 12.5, 0.63  # acceleration-velocity transition [Hz]
+F5, Q5, F6, Q6 = 2.37, 0.91, 3.35, 0.91  # upward step [Hz]
+
+CREST_FACTOR_LIMIT = 9.0  # ISO 2631-1 6.2.1: above this, RMS alone underestimates
+MIN_FS = {"iir": 500.0, "fft": 2.0 * F2}  # lowest sampling frequency per method [Hz]
+_FFT_PAD = 10.0  # [s]: the slowest pole (f1, zeta 0.71) decays e^-17.8 in 10 s
+
+# ISO 2631-1 Annex C: likely reactions to a_w [m/s^2] in public transport. The bands
+# overlap; each is [lower, upper), the first open below and the last open above.
+COMFORT_BANDS = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
+
+
+def _w(f: float) -> float:
+    return 2.0 * math.pi * f
+
+
+def _sections() -> list[tuple[list[float], list[float], float]]:
+    """The four analog factors as (b, a, prewarp frequency [Hz]), polynomials in s."""
+    w1, w2, w3, w4, w5, w6 = map(_w, (F1, F2, F3, F4, F5, F6))
+    return [
+        ([1.0, 0.0, 0.0], [1.0, w1 / Q1, w1**2], F1),  # Hh
+        ([0.0, 0.0, w2**2], [1.0, w2 / Q1, w2**2], F2),  # Hl
+        # Ht multiplied through by w4^2: (w4^2/w3 s + w4^2) / (s^2 + s w4/Q4 + w4^2)
+        ([0.0, w4**2 / w3, w4**2], [1.0, w4 / Q4, w4**2], F4),
+        # Hs with numerator and denominator times w6^2, which absorbs the (w5/w6)^2:
+        # (s^2 + s w5/Q5 + w5^2) / (s^2 + s w6/Q6 + w6^2)
+        ([1.0, w5 / Q5, w5**2], [1.0, w6 / Q6, w6**2], math.sqrt(F5 * F6)),
+    ]
+
+
+def _check_freqs(freqs_hz) -> np.ndarray:
+    f = np.asarray(freqs_hz, dtype=float)
+    if not np.all(np.isfinite(f)) or np.any(f < 0.0):
+        raise ValueError("freqs_hz must be finite and >= 0 [Hz], got negative or non-finite values")
+    return f
+
+
+def _check_signal(acc, fs, method: str | None = None) -> tuple[np.ndarray, float]:
+    acc = np.asarray(acc, dtype=float)
+    if acc.ndim != 1 or acc.size < 2:
+        raise ValueError(f"acc must be 1-D with at least 2 samples, got shape {acc.shape}")
+    if not np.all(np.isfinite(acc)):
+        raise ValueError("acc must be finite, got NaN or inf")
+    try:
+        fs = float(fs)
+    except (TypeError, ValueError):
+        raise ValueError(f"fs must be a positive number [Hz], got {fs!r}") from None
+    if not (math.isfinite(fs) and fs > 0.0):
+        raise ValueError(f"fs must be positive and finite [Hz], got {fs!r}")
+    if method is not None:
+        if method not in MIN_FS:
+            raise ValueError(f"method must be one of {', '.join(MIN_FS)}, got {method!r}")
+        if fs < MIN_FS[method]:
+            raise ValueError(
+                f"fs must be at least {MIN_FS[method]:g} Hz for method {method!r} "
+                f"(Wk extends to {F2:g} Hz), got {fs:g}; resample, "
+                f"or use method 'fft' from {MIN_FS['fft']:g} Hz"
+            )
+    return acc, fs
+
+
+def wk_response(freqs_hz) -> np.ndarray:
+    """Complex analog response Wk(j 2 pi f) at frequencies freqs_hz [Hz] (any shape)."""
+    f = _check_freqs(freqs_hz)
+    s = 2j * np.pi * f
+    h = np.ones_like(s)
+    for b, a, _ in _sections():
+        h = h * np.polyval(b, s) / np.polyval(a, s)
+    return h
+
+
+def wk_magnitude(freqs_hz) -> np.ndarray:
+    """|Wk| at frequencies freqs_hz [Hz] (any shape); 1 is unweighted."""
+    return np.abs(wk_response(freqs_hz))
+
+
+def wk_sos(fs: float) -> np.ndarray:
+    """Second-order sections (4 x 6) of the digital Wk at sampling frequency fs [Hz].
+
+    Each analog factor goes through the bilinear transform prewarped at its own
+    characteristic frequency, so each corner lands where the standard puts it.
+    """
+    _check_signal(np.zeros(2), fs, "iir")
+    sos = []
+    for b, a, f_warp in _sections():
+        # Bilinear s = 2 k (z - 1)/(z + 1) with k chosen so f_warp maps onto itself.
+        k = _w(f_warp) / (2.0 * math.tan(math.pi * f_warp / fs))
+        bz, az = scipy.signal.bilinear(b, a, fs=k)
+        sos.append(np.concatenate([bz, az]))
+    return np.array(sos)
+
+
+def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
+    """Wk-weighted acceleration a_w(t).
+
+    Args:
+      acc: (N,) acceleration [m/s^2] sampled at fs, taken as zero before the first sample.
+      fs: sampling frequency [Hz]; at least 500 Hz for "iir", above 200 Hz for "fft".
+      method: "iir" (causal bilinear biquads) or "fft" (exact frequency-domain weighting);
+        see the module docstring for their accuracy.
+
+    Returns:
+      (N,) weighted acceleration [m/s^2].
+    """
+    acc, fs = _check_signal(acc, fs, method)
+    if method == "iir":
+        return scipy.signal.sosfilt(wk_sos(fs), acc)
+    npad = scipy.fft.next_fast_len(acc.size + int(math.ceil(_FFT_PAD * fs)), real=True)
+    spectrum = scipy.fft.rfft(acc, n=npad)
+    weights = wk_response(scipy.fft.rfftfreq(npad, d=1.0 / fs))
+    return scipy.fft.irfft(spectrum * weights, n=npad)[: acc.size]
+
+
+def _weighted(acc, fs, weighted: bool, method: str) -> tuple[np.ndarray, float]:
+    if weighted:
+        return _check_signal(acc, fs)
+    return wk_filter(acc, fs, method=method), float(fs)
+
+
+def weighted_rms(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
+    """Frequency-weighted RMS acceleration a_w [m/s^2] of a record.
+
+    acc: (N,) acceleration [m/s^2] at fs [Hz]; pass weighted=True if it is already the
+    output of `wk_filter` (the same applies to `crest_factor` and `vdv`).
+    """
+    aw, _ = _weighted(acc, fs, weighted, method)
+    return float(np.sqrt(np.mean(aw**2)))
+
+
+def crest_factor(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
+    """Peak |a_w(t)| over a_w (dimensionless); NaN for a record that is zero throughout."""
+    aw, _ = _weighted(acc, fs, weighted, method)
+    rms = np.sqrt(np.mean(aw**2))
+    return float(np.max(np.abs(aw)) / rms) if rms > 0.0 else math.nan
+
+
+def vdv(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
+    """Vibration dose value (integral a_w(t)^4 dt)^(1/4) [m/s^1.75], rectangle rule."""
+    aw, fs = _weighted(acc, fs, weighted, method)
+    return float((np.sum(aw**4) / fs) ** 0.25)
+
+
+def comfort_reaction(a_w: float) -> tuple[str, ...]:
+    """ISO 2631-1 Annex C reactions whose band contains a_w [m/s^2], mildest first.
+
+    The bands overlap, so one or two phrases come back: 0.55 m/s^2 is both "a little
+    uncomfortable" and "fairly uncomfortable". Each band is [lower, upper).
+    """
+    try:
+        a_w = float(a_w)
+    except (TypeError, ValueError):
+        raise ValueError(f"a_w must be a number [m/s^2], got {a_w!r}") from None
+    if not (math.isfinite(a_w) and a_w >= 0.0):
+        raise ValueError(f"a_w must be finite and >= 0 [m/s^2], got {a_w!r}")
+    return tuple(phrase for lo, hi, phrase in COMFORT_BANDS if lo <= a_w < hi)
+
+
+@dataclass(frozen=True)
+class ComfortMetrics:
+    """ISO 2631-1 ride-comfort summary of one acceleration record.
+
+    a_w [m/s^2], crest_factor [-] (NaN for an all-zero record), vdv [m/s^1.75],
+    vdv_needed (crest factor above 9), reaction (Annex C phrases), duration [s].
+    """
+
+    a_w: float
+    crest_factor: float
+    vdv: float
+    vdv_needed: bool
+    reaction: tuple[str, ...]
+    duration: float
+
+
+def comfort_metrics(acc, fs: float, *, method: str = "iir") -> ComfortMetrics:
+    """Weights a (N,) acceleration record [m/s^2] at fs [Hz] once and summarises it."""
+    aw = wk_filter(acc, fs, method=method)
+    a_w = weighted_rms(aw, fs, weighted=True)
+    cf = crest_factor(aw, fs, weighted=True)
+    return ComfortMetrics(
+        a_w=a_w,
+        crest_factor=cf,
+        vdv=vdv(aw, fs, weighted=True),
+        vdv_needed=bool(cf > CREST_FACTOR_LIMIT),
+        reaction=comfort_reaction(a_w),
+        duration=aw.size / float(fs),
+    )

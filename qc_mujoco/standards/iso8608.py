@@ -1,0 +1,291 @@
+"""ISO 8608 road roughness: class PSDs, a seeded random road generator, classification.
+
+ISO 8608 describes a road's vertical displacement by its one-sided power spectral density
+in spatial frequency n [cycle/m],
+
+    Gd(n) = Gd(n0) * (n / n0) ** -w,      n0 = 0.1 cycle/m,  w = 2,
+
+with Gd in m^3 (m^2 per cycle/m). The classes A..H differ by their geometric-mean Gd(n0),
+a factor 4 apart, each spanning a factor 2 either side of its mean: A is 16e-6 m^3 (band
+8e-6 .. 32e-6), B 64e-6 (32e-6 .. 128e-6), ... The standard leaves A open below and H open
+above; `classify` follows it. Beware public generators that take the class *upper* limit
+as the class value, or quote Gd(n0) in 1e-8 m^3 instead of 1e-6 m^3 (100x too small).
+
+The generator is the usual sum of sinusoids, evaluated with one inverse FFT: component i at
+n_i = i * dn (dn = 1 / (N dx)) has the deterministic amplitude sqrt(2 Gd(n_i) dn) and a
+uniform random phase from `numpy.random.default_rng(seed)`. Only the phases are random, so
+the profile's variance equals sum(Gd(n_i) dn) exactly and its PSD matches the class PSD in
+expectation; the estimate of a single road scatters like any periodogram.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+N0 = 0.1  # reference spatial frequency [cycle/m], ISO 8608
+WAVINESS = 2.0  # exponent w of the class PSD, ISO 8608
+ISO_BAND = (0.011, 2.83)  # spatial-frequency range the standard covers [cycle/m]
+
+# Geometric-mean Gd(n0) of each class [m^3]; each class is a factor 4 above the previous.
+ROAD_CLASSES = types.MappingProxyType(
+    {
+        "A": 16e-6,
+        "B": 64e-6,
+        "C": 256e-6,
+        "D": 1024e-6,
+        "E": 4096e-6,
+        "F": 16384e-6,
+        "G": 65536e-6,
+        "H": 262144e-6,
+    }
+)
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: comparing the arrays with == is ambiguous
+class RoadProfile:
+    """A road's height along its length, on a uniform grid starting at x = 0.
+
+    Attributes:
+      x: (N,) positions [m], x[i] = i * dx.
+      z: (N,) heights [m]; zero on the flat lead-in, zero mean over the whole profile.
+      road_class: ISO 8608 class letter the road was generated for.
+      seed: seed of the random phases.
+      n_band: (lowest, highest) spatial frequency of the sinusoids used [cycle/m].
+      rough_start: position [m] from which the roughness is at full amplitude
+        (lead-in plus taper); the PSD estimate uses only x >= rough_start.
+    The arrays are read-only.
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    road_class: str
+    seed: int
+    n_band: tuple[float, float]
+    rough_start: float = 0.0
+
+    @property
+    def dx(self) -> float:
+        """Grid spacing [m]."""
+        return float(self.x[1] - self.x[0])
+
+    @property
+    def length(self) -> float:
+        """Position of the last sample [m]."""
+        return float(self.x[-1])
+
+    def height_at(self, x) -> np.ndarray:
+        """Height [m] at positions x [m] (any shape), by linear interpolation.
+
+        Raises ValueError for positions outside [0, length]: the road is not extended.
+        """
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)) or np.any(x < 0.0) or np.any(x > self.length):
+            raise ValueError(
+                f"x must lie in [0, {self.length:g}] m (the road's extent), "
+                f"got values in [{np.nanmin(x):g}, {np.nanmax(x):g}]"
+            )
+        return np.interp(x, self.x, self.z)
+
+
+def _check_class(road_class) -> float:
+    if road_class not in ROAD_CLASSES:
+        raise ValueError(
+            f"road_class must be one of {', '.join(ROAD_CLASSES)}, got {road_class!r}"
+        )
+    return ROAD_CLASSES[road_class]
+
+
+def _check_positive(name: str, value, *, allow_zero: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
+    if not ok:
+        expected = "finite and >= 0" if allow_zero else "positive and finite"
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    return value
+
+
+def class_band(road_class: str) -> tuple[float, float]:
+    """(lower, upper) limit of Gd(n0) [m^3] for a class: its mean divided and multiplied by 2."""
+    mean = _check_class(road_class)
+    return mean / 2.0, mean * 2.0
+
+
+def displacement_psd(n, road_class: str) -> np.ndarray:
+    """One-sided displacement PSD Gd(n) [m^3] of a class at spatial frequencies n [cycle/m].
+
+    n: any shape, positive [cycle/m]. Returns an array of the same shape.
+    """
+    gd0 = _check_class(road_class)
+    n = np.asarray(n, dtype=float)
+    if not np.all(np.isfinite(n)) or np.any(n <= 0.0):
+        raise ValueError("n must be positive and finite [cycle/m], got non-positive values")
+    return gd0 * (n / N0) ** -WAVINESS
+
+
+def generate_road(
+    road_class: str,
+    length: float,
+    *,
+    dx: float = 0.01,
+    seed: int = 0,
+    n_min: float = ISO_BAND[0],
+    n_max: float | None = None,
+    lead_in: float = 5.0,
+    taper: float = 5.0,
+) -> RoadProfile:
+    """A seeded random road of an ISO 8608 class.
+
+    Args:
+      road_class: "A" .. "H".
+      length: road length [m]; the grid runs from 0 to dx * floor(length / dx).
+      dx: grid spacing [m].
+      seed: seed for `numpy.random.default_rng`; the same seed gives the same phases for
+        every class and band, so changing the class only scales the road (by 2 per class).
+      n_min, n_max: band of spatial frequencies [cycle/m] the road contains. n_max defaults
+        to the standard's upper limit 2.83 cycle/m (wavelength 0.35 m), or to the grid's
+        Nyquist frequency 1 / (2 dx) if that is lower. Only multiples of 1 / (N dx) below
+        the Nyquist frequency are available: a road shorter than 1 / n_min (91 m for the
+        standard's 0.011 cycle/m) starts at its first harmonic; see `n_band` of the result.
+      lead_in: length [m] of flat road (z = 0) at the start, so that a vehicle at rest at
+        x = 0 starts in equilibrium.
+      taper: length [m] after the lead-in over which the roughness is blended in with a
+        raised-cosine ramp (continuous height and slope).
+
+    Returns:
+      RoadProfile with zero-mean z: the rough part is offset by a constant (much smaller than
+      its RMS) so that the whole profile, lead-in included, averages to zero.
+    """
+    gd0 = _check_class(road_class)
+    length = _check_positive("length", length)
+    dx = _check_positive("dx", dx)
+    lead_in = _check_positive("lead_in", lead_in, allow_zero=True)
+    taper = _check_positive("taper", taper, allow_zero=True)
+    n_min = _check_positive("n_min", n_min)
+    nyquist = 0.5 / dx
+    n_max = min(ISO_BAND[1], nyquist) if n_max is None else _check_positive("n_max", n_max)
+    if n_max > nyquist:
+        raise ValueError(
+            f"n_max must be at most the Nyquist frequency 1/(2 dx) = {nyquist:g}, got {n_max:g}"
+        )
+    if not n_min < n_max:
+        raise ValueError(f"n_min must be less than n_max = {n_max:g} cycle/m, got {n_min:g}")
+    npts = int(math.floor(length / dx * (1.0 + 1e-12))) + 1  # tolerate length/dx = 99.999...
+    if npts < 2:
+        raise ValueError(f"length must be at least dx = {dx:g} m, got {length:g}")
+    if lead_in + taper >= (npts - 1) * dx:
+        raise ValueError(
+            f"lead_in + taper must be shorter than the road ({(npts - 1) * dx:g} m), "
+            f"got {lead_in + taper:g} m"
+        )
+
+    dn = 1.0 / (npts * dx)  # the profile is one period of npts samples
+    n = np.arange(npts // 2 + 1) * dn  # rfft bin frequencies
+    k_lo = max(1, math.ceil(n_min / dn - 1e-9))  # 1e-9: n_min on a bin counts as inside
+    # Only bins strictly below Nyquist: the Nyquist bin of a real signal has no phase.
+    k_hi = min(math.floor(n_max / dn + 1e-9), (npts - 1) // 2)
+    if k_lo > k_hi:
+        raise ValueError(
+            f"no spatial frequency k / {npts * dx:g} m lies in [n_min, n_max] = "
+            f"[{n_min:g}, {n_max:g}] cycle/m; lengthen the road or widen the band"
+        )
+    used = slice(k_lo, k_hi + 1)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, 2.0 * np.pi, size=n.size)  # one per bin, used or not
+    amplitude = np.zeros_like(n)
+    amplitude[used] = np.sqrt(2.0 * gd0 * (n[used] / N0) ** -WAVINESS * dn)
+    # irfft(X)[j] = (1/N) (X0 + 2 Re sum_k X_k e^{2 pi i k j / N}) for bins below Nyquist,
+    # so X_k = N/2 * A_k e^{i phi_k} gives sum_k A_k cos(2 pi n_k x_j + phi_k).
+    rough = np.fft.irfft(0.5 * npts * amplitude * np.exp(1j * phase), n=npts)
+
+    x = np.arange(npts) * dx
+    s = np.clip((x - lead_in) / taper, 0.0, 1.0) if taper > 0 else (x >= lead_in).astype(float)
+    window = 0.5 - 0.5 * np.cos(np.pi * s)
+    offset = np.sum(window * rough) / np.sum(window)  # makes the windowed road zero-mean
+    z = window * (rough - offset)
+    x.flags.writeable = False
+    z.flags.writeable = False
+    return RoadProfile(
+        x=x,
+        z=z,
+        road_class=road_class,
+        seed=seed,
+        n_band=(float(n[k_lo]), float(n[k_hi])),
+        rough_start=lead_in + taper,
+    )
+
+
+def _default_nperseg(nsamples: int) -> int:
+    # The largest power of 2 <= N/4: about 7 half-overlapping Hann segments, which keeps
+    # the resolution near 4 / length while averaging the periodogram's scatter down.
+    return max(16, 2 ** int(math.floor(math.log2(max(nsamples / 4, 1)))))
+
+
+def estimate_psd(
+    profile: RoadProfile, *, nperseg: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Welch estimate of the one-sided displacement PSD of the rough part of a profile.
+
+    Uses `scipy.signal.welch` (Hann window, 50% overlap, constant detrend) with sampling
+    frequency 1 / dx on the samples with x >= profile.rough_start.
+
+    Args:
+      profile: the road.
+      nperseg: samples per segment; default the largest power of 2 <= N / 4.
+
+    Returns:
+      (n, Gd): (M,) spatial frequencies [cycle/m] and (M,) PSD [m^3].
+    """
+    z = profile.z[profile.x >= profile.rough_start]
+    if z.size < 16:
+        raise ValueError(f"profile must have at least 16 rough samples, got {z.size}")
+    if nperseg is None:
+        nperseg = _default_nperseg(z.size)
+    elif not (isinstance(nperseg, (int, np.integer)) and 2 <= nperseg <= z.size):
+        raise ValueError(f"nperseg must be an integer in [2, {z.size}], got {nperseg!r}")
+    n, gd = scipy.signal.welch(z, fs=1.0 / profile.dx, nperseg=int(nperseg))
+    return n, gd
+
+
+def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, float]:
+    """ISO 8608 class of a profile from its estimated PSD.
+
+    Fits Gd(n0) by least squares on log Gd with the slope fixed at -w = -2, over the Welch
+    bins inside the profile's band, leaving out the first three bins (the Hann window's
+    leakage from n = 0). The estimate of log Gd is biased low by about 1/(2 K) for K
+    averaged segments, a few per cent, small against the factor 4 between classes.
+
+    Returns:
+      (letter, gd0): the class whose band contains gd0 (A open below, H open above) and the
+      fitted Gd(n0) [m^3].
+    """
+    n, gd = estimate_psd(profile, nperseg=nperseg)
+    lo, hi = profile.n_band
+    fit = (n >= max(lo, 3.0 * n[1])) & (n <= hi) & (gd > 0.0)
+    if np.count_nonzero(fit) < 3:
+        raise ValueError(
+            f"profile must give at least 3 PSD bins in its band [{lo:g}, {hi:g}] cycle/m, "
+            f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg"
+        )
+    log_gd0 = np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))
+    gd0 = float(np.exp(log_gd0))
+    for letter, mean in ROAD_CLASSES.items():
+        if gd0 < 2.0 * mean:
+            return letter, gd0
+    return "H", gd0
+
+
+def speed_to_time(profile: RoadProfile, speed: float, t, *, x0: float = 0.0) -> np.ndarray:
+    """Road height [m] under a wheel moving at constant speed: z(x0 + speed * t).
+
+    speed [m/s] >= 0, t [s] any shape, x0 [m] the wheel's position at t = 0.
+    """
+    speed = _check_positive("speed", speed, allow_zero=True)
+    return profile.height_at(x0 + speed * np.asarray(t, dtype=float))
