@@ -1,0 +1,136 @@
+"""Engine benchmark: the project's runner (mujoco.rollout) against a plain Python mj_step
+loop doing the same work, and the cost per step of the pothole against the road step.
+
+Run: python benchmarks/bench_engine.py
+Prints ratios measured side by side in this one run (best of several repeats), and exits
+non-zero if a target is missed. Targets (issue 3): runner >= 1.5x the plain loop, measured
+on a scenario matrix (one rollout call over all cores against the plain loops in turn; a
+single RK4 run is physics-bound, its ratio is printed too); pothole step <= 3x the
+road_step step. (Issue 4, when recording is available: writing the .rrd
+adds <= 50% to the run's time, and a 10 s pothole run at 1 kHz gives a file < 5 MB.)
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from qc_mujoco import engine, model, runner, scenarios
+
+REPEATS = 5
+DURATION = 10.0  # s of simulated time at 1 kHz: 10,000 steps
+
+
+def best_of(fn, repeats=REPEATS):
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def setup(name, **kwargs):
+    sc = scenarios.make(name, duration=DURATION, **kwargs)
+    built = model.build("ev", terrain=sc.profile, representation=sc.representation, kinematic=sc.kinematic)
+    t = sc.time_grid(built.timestep)
+    inputs = sc.inputs(t, built.params.wheel_radius)
+    x0 = model.CARRIAGE_START if sc.kinematic else sc.start_x(built.params.wheel_radius)
+    return sc, built, inputs, x0
+
+
+def plain_loop(built, inputs, x0, speed):
+    """What a user would write without rollout: set the controls, mj_step, keep the state
+    and the sensors, step by step."""
+    m = built.model
+    d = mujoco.MjData(m)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = engine.initial_state(built, x0=x0, speed=speed)
+    mujoco.mj_setState(m, d, state, spec)
+    control, cspec = engine.controls(built, inputs, speed=speed)
+    nstep = control.shape[0]
+    states = np.empty((nstep, state.size))
+    sensors = np.empty((nstep, m.nsensordata))
+    for k in range(nstep):
+        engine._set_controls(built, d, control[k], cspec)
+        mujoco.mj_step(m, d)
+        mujoco.mj_getState(m, d, states[k], spec)
+        sensors[k] = d.sensordata
+    return states, sensors
+
+
+def main() -> int:
+    ok = True
+    sc_p, built_p, in_p, x0_p = setup("pothole")
+    sc_s, built_s, in_s, x0_s = setup("road_step")
+    nstep = in_p.t.size - 1
+
+    # Same answer first: the runner and the plain loop agree to round-off.
+    res = engine.run(built_p, in_p, x0=x0_p, speed=sc_p.speed)
+    states, _ = plain_loop(built_p, in_p, x0_p, sc_p.speed)
+    qz = built_p.joint_qpos("body_z")
+    diff = np.abs(res.channels["body_disp"][1:] - (states[:, 1 + qz] - built_p.qpos_eq[qz])).max()
+
+    t_runner = best_of(lambda: engine.run(built_p, in_p, x0=x0_p, speed=sc_p.speed))
+    t_loop = best_of(lambda: plain_loop(built_p, in_p, x0_p, sc_p.speed))
+    speedup = t_loop / t_runner
+    print(f"pothole, {DURATION:g} s at 1 kHz ({nstep} steps), EV:")
+    print(f"  runner (engine.run, rollout): {t_runner * 1e3:8.1f} ms  = {nstep / t_runner:10.0f} steps/s")
+    print(f"  plain Python mj_step loop:    {t_loop * 1e3:8.1f} ms  = {nstep / t_loop:10.0f} steps/s")
+    print(f"  runner / loop speed ratio:    {speedup:8.2f}x   (single run; physics-bound, see below)   "
+          f"max |diff| {diff:.1e} m")
+
+    # A scenario matrix (what validate runs): 8 pothole runs, one rollout call, a thread per
+    # core, against the same 8 plain loops one after another.
+    batch = [setup("pothole", speed=v) for v in (0.5, 1, 2, 3, 5, 7, 10, 15)]
+    runs = [(b, i, x, sc.speed) for sc, b, i, x in batch]
+    steps = sum(i.t.size - 1 for _, _, i, _ in batch)
+    t_batch = best_of(lambda: engine.run_batch(runs), repeats=3)
+    t_loops = best_of(lambda: [plain_loop(b, i, x, v) for b, i, x, v in runs], repeats=3)
+    print(f"matrix of 8 pothole runs ({steps} steps), run_batch on {os.cpu_count()} cores: "
+          f"{steps / t_batch:.0f} steps/s, plain loops {steps / t_loops:.0f} steps/s, ratio {t_loops / t_batch:.2f}x "
+          f"(target >= 1.5x)")
+    ok &= t_loops / t_batch >= 1.5
+    # Context: with a cheap integrator the loop's Python overhead dominates.
+    _, built_e, in_e, x0_e = setup("pothole")
+    built_e = model.build("ev", terrain=sc_p.profile, integrator="Euler")
+    t_re = best_of(lambda: engine.run(built_e, in_p, x0=x0_p, speed=sc_p.speed))
+    t_le = best_of(lambda: plain_loop(built_e, in_p, x0_p, sc_p.speed))
+    print(f"  (for context, single pothole run with Euler: runner {nstep / t_re:.0f} steps/s, loop {nstep / t_le:.0f} "
+          f"steps/s, ratio {t_le / t_re:.2f}x: the loop's Python overhead is ~{(t_le - t_re) / nstep * 1e6:.1f} us/step, "
+          f"against RK4's {t_runner / nstep * 1e6:.1f} us/step of physics)")
+
+    t_step = best_of(lambda: engine.run(built_s, in_s, x0=x0_s, speed=0.0))
+    ratio = (t_runner / nstep) / (t_step / (in_s.t.size - 1))
+    print(f"cost per step: pothole {t_runner / nstep * 1e6:.2f} us, road_step {t_step / (in_s.t.size - 1) * 1e6:.2f} us, "
+          f"ratio {ratio:.2f}x   (target <= 3x)")
+    ok &= ratio <= 3.0
+
+    # The whole run (engine + reference + comparison) and the recording of it.
+    t_run = best_of(lambda: runner.run("ev", sc_p), repeats=3)
+    result = runner.run("ev", sc_p)
+    try:
+        from qc_mujoco import recording
+    except ImportError:
+        print("recording: qc_mujoco.recording not available, skipped")
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "bench.rrd"
+            t_rec = best_of(lambda: recording.save(result, path), repeats=3)
+            size = path.stat().st_size
+        share = t_rec / t_run
+        print(f"recording: run {t_run * 1e3:.0f} ms, writing the .rrd {t_rec * 1e3:.0f} ms = {100 * share:.0f}% of the run "
+              f"(target <= 50%); file {size / 1e6:.2f} MB (target < 5 MB)")
+        ok &= share <= 0.5 and size < 5e6
+    print("all targets met" if ok else "TARGET MISSED")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

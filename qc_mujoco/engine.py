@@ -1,0 +1,233 @@
+"""Runs a scenario's inputs through a compiled quarter car in MuJoCo.
+
+MuJoCo steps the whole run itself (``mujoco.rollout``): no Python loop over steps. The
+inputs enter as per-step controls: the carriage servo's set speed (ctrl), the applied
+forces (qfrc_applied) and the kinematic road's height (mocap_pos), each held over its step.
+
+Sample alignment: rollout returns the state *after* each step (t_1 .. t_N) and the sensor
+values computed *during* each step, i.e. at its start (t_0 .. t_N-1). The result puts both
+on the grid t_0 .. t_N: positions and velocities are prefixed with the initial state, and
+the sensors at t_N come from one extra mj_forward.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from linear_ref import GRAVITY
+from qc_mujoco.errors import DivergenceError
+from qc_mujoco.model import CARRIAGE_START, MASSES, BuiltModel
+from qc_mujoco.scenarios import Inputs
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_CTRL = mujoco.mjtState.mjSTATE_CTRL
+_QFRC = mujoco.mjtState.mjSTATE_QFRC_APPLIED
+_MOCAP = mujoco.mjtState.mjSTATE_MOCAP_POS
+
+CONTACT_EPS_N = 1e-6  # N: a contact force below this counts as no contact (solver round-off)
+
+
+@dataclass(frozen=True)
+class EngineResult:
+    """What MuJoCo computed, on the time grid t (N,) [s].
+
+    Attributes:
+      t: (N,) time [s].
+      channels: engine values by reference output name (seat_disp ... tyre_force), each (N,),
+        displacements from the static equilibrium, SI units.
+      carriage_x: (N,) tread-centre position along the road [m].
+      carriage_speed: (N,) forward speed [m/s].
+      tread_disp: (N,) tread height from its equilibrium [m] (the kinematic road's height
+        for kinematic runs).
+      contact_force: (N,) upward force of the terrain on the tread [N] (zeros when kinematic).
+      in_contact: (N,) bool, a contact force above CONTACT_EPS_N (all True when kinematic).
+      warnings: MuJoCo warning name -> count over the run.
+      wall_time_s: seconds spent in rollout.
+    """
+
+    t: np.ndarray
+    channels: dict
+    carriage_x: np.ndarray
+    carriage_speed: np.ndarray
+    tread_disp: np.ndarray
+    contact_force: np.ndarray
+    in_contact: np.ndarray
+    warnings: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+
+def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
+    """Full physics state (nstate,) at static equilibrium, tread centre at x0, moving at speed."""
+    model = built.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = built.qpos_eq
+    data.qpos[built.joint_qpos("carriage_x")] = x0 - CARRIAGE_START
+    data.qvel[built.joint_dof("carriage_x")] = speed
+    if built.kinematic:
+        data.mocap_pos[0] = [x0, 0.0, 0.0]
+    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+    mujoco.mj_getState(model, data, state, _STATE)
+    return state
+
+
+def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.ndarray, int]:
+    """Per-step controls (nstep, ncontrol) and their mjtState spec, for the N - 1 steps.
+
+    Step k holds the inputs' sample k, as the reference's zero-order hold does.
+    """
+    model = built.model
+    nstep = inputs.t.size - 1
+    parts = [np.full((nstep, model.nu), speed)]
+    spec = _CTRL
+    if inputs.forces:
+        qfrc = np.zeros((nstep, model.nv))
+        for target, values in inputs.forces.items():
+            qfrc[:, built.joint_dof(f"{target}_z")] = np.broadcast_to(values, inputs.t.shape)[:-1]
+        parts.append(qfrc)
+        spec |= _QFRC
+    if built.kinematic:
+        mocap = np.zeros((nstep, 3))
+        mocap[:, 0] = CARRIAGE_START
+        mocap[:, 2] = inputs.road[:-1]
+        parts.append(mocap)
+        spec |= _MOCAP
+    return np.concatenate(parts, axis=1), spec  # columns in mjtState bit order: ctrl, qfrc, mocap
+
+
+def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed: float = 0.0) -> EngineResult:
+    """Simulate ``inputs`` (on their time grid, whose spacing must be the model's timestep)."""
+    return run_batch([(built, inputs, x0, speed)], nthread=1)[0]
+
+
+def run_batch(runs, *, nthread: int | None = None) -> list[EngineResult]:
+    """Simulate several runs in one rollout call, ``nthread`` threads (default: one per CPU,
+    at most one per run). Each run is (built, inputs, x0, speed); models may differ (terrain,
+    parameters), but runs are batched per common number of steps and control layout.
+    Returns the results in the order given.
+    """
+    prepared = [_prepare(*r) for r in runs]
+    groups: dict = {}
+    for i, p in enumerate(prepared):
+        # rollout batches models of one size signature (same terrain geom count and so on).
+        groups.setdefault((p["control"].shape, p["spec"], p["built"].model.signature), []).append(i)
+    results = [None] * len(runs)
+    for (shape, spec, _), members in groups.items():
+        models = [prepared[i]["built"].model for i in members]
+        threads = min(len(members), nthread or os.cpu_count() or 1)
+        datas = [mujoco.MjData(models[0]) for _ in range(threads)]
+        start = time.perf_counter()
+        states, sensors = rollout.rollout(
+            models if len(members) > 1 else models[0], datas if threads > 1 else datas[0],
+            np.stack([prepared[i]["state0"] for i in members]), np.stack([prepared[i]["control"] for i in members]),
+            control_spec=spec, nstep=shape[0])
+        wall = (time.perf_counter() - start) / len(members)
+        warnings = {}
+        for d in datas:
+            for name, n in _warnings(d).items():
+                warnings[name] = warnings.get(name, 0) + n
+        for j, i in enumerate(members):
+            results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
+    return results
+
+
+def _prepare(built: BuiltModel, inputs: Inputs, x0: float, speed: float) -> dict:
+    model = built.model
+    dt = float(inputs.t[1] - inputs.t[0])
+    if abs(dt - model.opt.timestep) > 1e-12 * dt:
+        raise ValueError(f"input grid spacing {dt} s differs from the model's timestep {model.opt.timestep} s")
+    control, spec = controls(built, inputs, speed=speed)
+    return {"built": built, "inputs": inputs, "state0": initial_state(built, x0=x0, speed=speed),
+            "control": control, "spec": spec}
+
+
+def _finish(p: dict, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
+    built, model = p["built"], p["built"].model
+    _check_divergence(built, states, warnings)
+    # Sensors at the last sample: one forward pass at the final state and last controls.
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, states[-1], _STATE)
+    _set_controls(built, data, p["control"][-1], p["spec"])
+    mujoco.mj_forward(model, data)
+    sensors = np.vstack([sensors, data.sensordata[None]])
+    states = np.vstack([p["state0"][None], states])
+    return _channels(built, p["inputs"], states, sensors, warnings, wall)
+
+
+def _set_controls(built: BuiltModel, data: mujoco.MjData, row: np.ndarray, spec: int) -> None:
+    model = built.model
+    data.ctrl[:] = row[:model.nu]
+    at = model.nu
+    if spec & _QFRC:
+        data.qfrc_applied[:] = row[at:at + model.nv]
+        at += model.nv
+    if spec & _MOCAP:
+        data.mocap_pos[0] = row[at:at + 3]
+
+
+def _warnings(data: mujoco.MjData) -> dict:
+    return {w.name: int(data.warning[w].number) for w in mujoco.mjtWarning.__members__.values()
+            if w.name != "mjNWARNING" and data.warning[w].number > 0}
+
+
+def _check_divergence(built: BuiltModel, states: np.ndarray, warnings: dict) -> None:
+    bad = warnings.get("mjWARN_BADQACC", 0) > 0 or not np.all(np.isfinite(states))
+    if not bad:
+        return
+    finite = np.all(np.isfinite(states), axis=1)
+    t_bad = float(states[np.argmin(finite), 0]) if not finite.all() else float("nan")
+    when = f" at t = {t_bad:.4g} s" if np.isfinite(t_bad) else ""
+    raise DivergenceError(
+        f"MuJoCo diverged{when} (integrator {built.integrator}, timestep {built.timestep:g} s): "
+        f"the timestep is too large for this model; try --timestep {built.timestep / 10:g}"
+    )
+
+
+def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
+    model, p = built.model, built.params
+    nq = model.nq
+    qpos = states[:, 1:1 + nq]
+    qvel = states[:, 1 + nq:1 + nq + model.nv]
+
+    def disp(name):
+        adr = built.joint_qpos(f"{name}_z")
+        return qpos[:, adr] - built.qpos_eq[adr]
+
+    def vel(name):
+        return qvel[:, built.joint_dof(f"{name}_z")]
+
+    def sensor(name):
+        sid = model.sensor(name).id
+        adr, dim = model.sensor_adr[sid], model.sensor_dim[sid]
+        return sensors[:, adr:adr + dim]
+
+    ch = {f"{m}_disp": disp(m) for m in MASSES}
+    ch.update({f"{m}_vel": vel(m) for m in MASSES})
+    # framelinacc includes MuJoCo's gravity offset: +g at rest.
+    ch.update({f"{m}_acc": sensor(f"{m}_acc")[:, 2] - GRAVITY for m in MASSES})
+    if built.kinematic:
+        tread, tread_vel = inputs.road.copy(), np.zeros_like(inputs.road)
+        contact = np.zeros_like(inputs.road)
+        in_contact = np.ones(inputs.road.shape, dtype=bool)
+    else:
+        tread, tread_vel = disp("tread"), vel("tread")
+        raw = sensor("tyre_contact")  # found, force (x, y, z) exerted by the tread on the terrain
+        contact = np.where(raw[:, 0] > 0, -raw[:, 3], 0.0)
+        in_contact = contact > CONTACT_EPS_N
+    ch["seat_defl"] = ch["seat_disp"] - ch["body_disp"]
+    ch["susp_defl"] = ch["body_disp"] - ch["wheel_disp"]
+    ch["tyre_defl"] = ch["wheel_disp"] - tread
+    # Dynamic force of the tyre spring on the wheel, upward: what the linear model's
+    # tyre_force is (the static preload taken out).
+    ch["tyre_force"] = -p.k_tyre * ch["tyre_defl"] - p.c_tyre * (ch["wheel_vel"] - tread_vel)
+    cx = built.joint_qpos("carriage_x")
+    return EngineResult(
+        t=inputs.t.copy(), channels=ch, carriage_x=qpos[:, cx] + CARRIAGE_START,
+        carriage_speed=qvel[:, built.joint_dof("carriage_x")].copy(), tread_disp=tread, contact_force=contact,
+        in_contact=in_contact, warnings=warnings, wall_time_s=wall,
+    )

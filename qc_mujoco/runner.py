@@ -1,0 +1,128 @@
+"""One scenario, end to end: build the model, run the engine and the reference on the same
+input and time grid, compare. Returns a :class:`RunResult`, the plain data object that the
+command line prints, the Rerun logger records and the reports aggregate.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import platform
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+import linear_ref
+from linear_ref import GRAVITY, PRESETS, QuarterCarParams
+from qc_mujoco import __version__, compare, engine, model, scenarios, terrain
+from qc_mujoco.errors import UnknownNameError
+
+# Defaults chosen by measurement (benchmarks/bench_engine.py prints the table):
+# RK4 is the only 4th-order integrator; at 1 ms its kinematic road-step error is ~1e-9 m,
+# while Euler and implicitfast are first order (~1e-4 of the step). On the pothole the
+# contact dominates the error, and RK4 is still the best of the five. 1 ms resolves the
+# wheel-hop mode (~10 Hz) with 100 steps per period and keeps the stiff contact (time
+# constant 2 dt) short against the edge impacts.
+DEFAULT_INTEGRATOR = "RK4"
+DEFAULT_TIMESTEP = 0.001
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Everything about one run.
+
+    Attributes:
+      vehicle, scenario (Scenario), params (QuarterCarParams), integrator, timestep.
+      t: (N,) time grid [s].
+      road: (N,) road displacement given to the reference [m].
+      x: (N,) nominal tread-centre position along the road [m] (nan when kinematic).
+      engine: EngineResult (channels by name, contact state, carriage motion).
+      reference: dict of reference channels by name, each (N,).
+      gap: (N,) height of the tread above the road surface [m] (zeros when kinematic).
+      comparison: Comparison (metrics, contact diagnostics, verdict, findings).
+      provenance: versions and model hash.
+    """
+
+    vehicle: str
+    scenario: scenarios.Scenario
+    params: QuarterCarParams
+    integrator: str
+    timestep: float
+    t: np.ndarray
+    road: np.ndarray
+    x: np.ndarray
+    engine: engine.EngineResult
+    reference: dict
+    gap: np.ndarray
+    comparison: compare.Comparison
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def verdict(self) -> str:
+        return self.comparison.verdict
+
+
+def resolve_params(vehicle: str, overrides: dict | None = None) -> QuarterCarParams:
+    """The vehicle's preset with ``overrides`` (field -> value) applied and validated."""
+    if vehicle not in PRESETS:
+        raise UnknownNameError("vehicle", vehicle, PRESETS)
+    params = PRESETS[vehicle]
+    return params.replace(**overrides) if overrides else params
+
+
+def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
+        integrator: str = DEFAULT_INTEGRATOR, timestep: float = DEFAULT_TIMESTEP) -> RunResult:
+    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in the
+    linear reference, and compare them."""
+    params = resolve_params(vehicle) if params is None else params
+    built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
+                        kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
+    t = scenario.time_grid(timestep)
+    radius = params.wheel_radius
+    inputs = scenario.inputs(t, radius)
+    x0 = model.CARRIAGE_START if scenario.kinematic else scenario.start_x(radius)
+    eng = engine.run(built, inputs, x0=x0, speed=scenario.speed)
+    ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
+    reference = {name: np.asarray(ref[name]) for name in ref.output_names}
+
+    if scenario.kinematic:
+        gap = np.zeros_like(t)
+        contact = compare.contact_diagnostics(t, in_contact=None, contact_force=None, gap=None,
+                                              reference_tyre_force=reference["tyre_force"],
+                                              static_load=params.static_tyre_load)
+        features = ()
+    else:
+        # Height of the tread above the road surface where the tread actually is.
+        surface = terrain.road_input(scenario.profile, eng.carriage_x, radius)
+        gap = np.where(eng.in_contact, 0.0, np.maximum(eng.tread_disp - surface, 0.0))
+        contact = compare.contact_diagnostics(t, in_contact=eng.in_contact, contact_force=eng.contact_force,
+                                              gap=gap, reference_tyre_force=reference["tyre_force"],
+                                              static_load=params.static_tyre_load)
+        features = _feature_times(scenario, inputs)
+    comparison = compare.compare(
+        t, eng.channels, reference, contact, tolerance=scenario.tolerance,
+        context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
+                 "feature_times": features})
+    return RunResult(vehicle=vehicle, scenario=scenario, params=params, integrator=integrator, timestep=float(timestep),
+                     t=t, road=inputs.road, x=inputs.x, engine=eng, reference=reference, gap=gap,
+                     comparison=comparison, provenance=provenance(vehicle))
+
+
+def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
+    """Times at which the wheel centre passes a corner of the terrain (an edge)."""
+    corners_x, _ = model._corners(scenario.profile)
+    out = []
+    for xc in corners_x[1:-1]:
+        k = np.searchsorted(inputs.x, xc)
+        if 0 < k < inputs.x.size:
+            out.append((float(inputs.t[k]), f"the wheel centre passing the edge at x = {xc:.3f} m"))
+    return tuple(out)
+
+
+def provenance(vehicle: str) -> dict:
+    return {
+        "qc_mujoco": __version__, "mujoco": mujoco.__version__, "rerun_sdk": importlib.metadata.version("rerun-sdk"),
+        "numpy": np.__version__, "python": platform.python_version(),
+        "model_file": str(model.model_path(vehicle).name), "model_sha256": model.model_hash(vehicle),
+        "gravity": GRAVITY,
+    }

@@ -1,0 +1,218 @@
+"""Scenario definitions: what drives the quarter car, on which time grid, and how close
+engine and reference must agree.
+
+A :class:`Scenario` is plain data; :func:`make` builds one by name from keyword options,
+checking every value; :meth:`Scenario.inputs` samples its inputs on a time grid for a given
+wheel radius. Three kinds:
+
+- kinematic road (``road_step``, ``sine``, ``chirp``): the road is moved under the tyre
+  spring (a mocap body, held constant over each step), with no contact, so any difference
+  from the reference is integration error alone;
+- force steps (``force_step``) on the seat, body or wheel, on a kinematic flat road;
+- terrain (``pothole``, ``bump``): the tread drives over MuJoCo geometry at a held forward
+  speed; the reference receives the rolling-wheel road input of the same geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import chirp as _chirp
+
+from qc_mujoco import terrain
+from qc_mujoco.errors import QcError, UnknownNameError
+
+TARGETS = ("seat", "body", "wheel")
+
+# NRMSE tolerances per kind of scenario (verdict 'pass' when every displacement is within).
+# Kinematic and force runs measure integration error alone: 1% of the response's range is a
+# loose engineering bound that a sound integrator at a sensible step meets by orders of
+# magnitude. Terrain runs add contact and the sampled road: the issue's 2% bound.
+TOLERANCE_KINEMATIC = 0.01
+TOLERANCE_TERRAIN = 0.02
+
+SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~1.3 Hz, zeta ~0.3) has decayed
+LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
+MAX_DURATION_S = 600.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario, fully specified (defaults filled in).
+
+    Attributes:
+      name: scenario name (one of SCENARIOS).
+      kind: 'kinematic', 'force' or 'terrain'.
+      duration: simulated time [s].
+      options: the scenario's own settings, by name, in SI units (for reports).
+      tolerance: NRMSE bound on every displacement for a 'pass'.
+      speed: forward speed [m/s] (0 unless terrain).
+      profile: the terrain (terrain scenarios only).
+      representation: 'boxes' or 'heightfield' (terrain scenarios only).
+      feature_start: x where the terrain feature begins [m] (terrain scenarios only).
+    """
+
+    name: str
+    kind: str
+    duration: float
+    options: dict = field(default_factory=dict)
+    tolerance: float = TOLERANCE_KINEMATIC
+    speed: float = 0.0
+    profile: terrain.Profile | None = None
+    representation: str = "boxes"
+    feature_start: float = 0.0
+
+    @property
+    def kinematic(self) -> bool:
+        """True when the MuJoCo model uses the kinematic road (no tread, no contact)."""
+        return self.kind != "terrain"
+
+    @property
+    def hold(self) -> str:
+        """How the road input is held between samples, on both sides of the comparison:
+        the mocap road is constant over each step ('zoh'); the terrain is continuous
+        geometry, sampled finely enough to be linear between samples ('foh')."""
+        return "foh" if self.kind == "terrain" else "zoh"
+
+    def time_grid(self, timestep: float) -> np.ndarray:
+        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
+        n = int(round(self.duration / timestep))
+        if n < 2:
+            raise QcError(f"duration {self.duration} s is shorter than two timesteps of {timestep} s")
+        return np.arange(n + 1) * timestep
+
+    def start_x(self, radius: float) -> float:
+        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a
+        wheel radius plus 0.1 m before it so that it starts on the flat road."""
+        return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
+
+    def inputs(self, t: np.ndarray, radius: float) -> "Inputs":
+        """The scenario's inputs sampled on ``t`` for a wheel of ``radius`` [m]."""
+        n = t.size
+        road = np.zeros(n)
+        forces = {}
+        x = np.full(n, np.nan)
+        o = self.options
+        if self.name == "road_step":
+            road[:] = o["height"]  # the step is already there at t = 0 (zero-order hold)
+        elif self.name == "sine":
+            road = o["amplitude"] * np.sin(2 * np.pi * o["frequency"] * t)
+        elif self.name == "chirp":
+            road = o["amplitude"] * _chirp(t, f0=o["f_start"], t1=t[-1], f1=o["f_end"], method="logarithmic", phi=-90)
+        elif self.name == "force_step":
+            forces = {o["target"]: np.full(n, o["force"])}
+        elif self.kind == "terrain":
+            x = self.start_x(radius) + self.speed * t
+            road = terrain.road_input(self.profile, x, radius)
+        return Inputs(t=t, road=road, forces=forces, x=x)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Sampled inputs: time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]},
+    nominal tread-centre position along the road (N,) [m] (nan without terrain)."""
+
+    t: np.ndarray
+    road: np.ndarray
+    forces: dict
+    x: np.ndarray
+
+
+def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
+         nonzero: bool = False, lo_open: bool = True) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise QcError(f"{name} must be a number [{unit}], got {value!r}") from None
+    bad = not math.isfinite(value) or (nonzero and value == 0.0)
+    if lo is not None:
+        bad |= value <= lo if lo_open else value < lo
+    if hi is not None:
+        bad |= value > hi
+    if bad:
+        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
+        hi_s = "" if hi is None else f"<= {hi:g}"
+        allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
+        raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
+    return value
+
+
+def _road_extent(start: float, end: float, speed: float, duration: float, radius_max: float = 0.5):
+    """Road from well before the start to well past where the wheel gets to."""
+    return start - 2.0 - radius_max, max(end, start + speed * duration) + 2.0 + radius_max
+
+
+def make(name: str, *, speed: float | None = None, depth: float | None = None, length: float | None = None,
+         height: float | None = None, target: str | None = None, force: float | None = None,
+         frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
+         tolerance: float | None = None, representation: str | None = None) -> Scenario:
+    """Build scenario ``name`` with its defaults; options that do not apply must be None."""
+    if name not in SCENARIOS:
+        raise UnknownNameError("scenario", name, SCENARIOS)
+    given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
+                 frequency=frequency, ramp=ramp, representation=representation)
+    allowed = SCENARIOS[name]
+    unused = [k for k, v in given.items() if v is not None and k not in allowed]
+    if unused:
+        raise QcError(f"option(s) {', '.join('--' + u for u in unused)} do not apply to scenario {name!r} "
+                      f"(it takes: {', '.join('--' + a for a in allowed) or 'none of them'})")
+    if duration is not None:
+        duration = _num("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
+    tol = None if tolerance is None else _num("tolerance", tolerance, "", lo=0, hi=1)
+
+    if name == "road_step":
+        h = _num("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True)
+        return Scenario(name, "kinematic", duration or 3.0, {"height": h}, tol or TOLERANCE_KINEMATIC)
+    if name == "sine":
+        a = _num("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1)
+        f = _num("frequency", 1.5 if frequency is None else frequency, "Hz", lo=0, hi=200)
+        return Scenario(name, "kinematic", duration or 5.0, {"amplitude": a, "frequency": f}, tol or TOLERANCE_KINEMATIC)
+    if name == "chirp":
+        a = _num("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1)
+        return Scenario(name, "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
+                        tol or TOLERANCE_KINEMATIC)
+    if name == "force_step":
+        tgt = "body" if target is None else target
+        if tgt not in TARGETS:
+            raise UnknownNameError("target", tgt, TARGETS)
+        f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True)
+        return Scenario(name, "force", duration or 3.0, {"target": tgt, "force": f}, tol or TOLERANCE_KINEMATIC)
+
+    v = _num("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
+    rep = representation or ("boxes" if name == "pothole" else "heightfield")
+    if rep not in ("boxes", "heightfield"):
+        raise UnknownNameError("terrain representation", rep, ("boxes", "heightfield"))
+    if name == "pothole":
+        d = _num("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5)
+        length_ = _num("length", 0.6 if length is None else length, "m", lo=0, hi=20)
+        r = _num("ramp", 0.0 if ramp is None else ramp, "m", lo=0, hi=length_ / 2, lo_open=False)
+        feature = length_
+        opts = {"speed": v, "depth": d, "length": length_, "ramp": r}
+    else:  # bump
+        h = _num("height", 0.08 if height is None else height, "m", lo=0, hi=0.5)
+        length_ = _num("length", 3.7 if length is None else length, "m", lo=0, hi=50)
+        feature = length_
+        opts = {"speed": v, "height": h, "length": length_}
+    dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
+    if v * dur > 5000:
+        raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
+    x_min, x_max = _road_extent(-max(LEAD_S * v, 0.6), feature, v, dur)
+    if name == "pothole":
+        prof = terrain.pothole(depth=d, length=length_, ramp=r, x_min=x_min, x_max=x_max)
+    else:
+        prof = terrain.bump(height=h, length=length_, x_min=x_min, x_max=x_max, uniform=(rep == "heightfield"))
+    return Scenario(name, "terrain", dur, opts, tol or TOLERANCE_TERRAIN, speed=v, profile=prof,
+                    representation=rep)
+
+
+# Scenario name -> the options it takes.
+SCENARIOS = {
+    "road_step": ("height",),
+    "sine": ("height", "frequency"),
+    "chirp": ("height",),
+    "force_step": ("target", "force"),
+    "pothole": ("speed", "depth", "length", "ramp", "representation"),
+    "bump": ("speed", "height", "length", "representation"),
+}

@@ -1,0 +1,141 @@
+"""MuJoCo against the exact linear reference, scenario by scenario (the issue's numbers)."""
+
+import numpy as np
+import pytest
+
+from linear_ref import EV, ICE
+from qc_mujoco import engine, model, runner, scenarios
+from qc_mujoco.compare import DISPLACEMENTS
+from qc_mujoco.errors import DivergenceError, QcError
+
+
+@pytest.fixture(scope="module")
+def pothole_default():
+    return runner.run("ev", scenarios.make("pothole"))
+
+
+@pytest.mark.parametrize("vehicle", ["ice", "ev"])
+@pytest.mark.parametrize("height", [0.1, -0.1], ids=["up", "down"])
+def test_road_step_rk4_is_exact_to_a_millionth_of_the_step(vehicle, height):
+    r = runner.run(vehicle, scenarios.make("road_step", height=height), integrator="RK4", timestep=1e-3)
+    for name in DISPLACEMENTS:
+        # 1e-7 m = 1e-6 of the step: RK4's local error at omega dt ~ 0.07 (10 Hz wheel hop
+        # at 1 ms) is ~(omega dt)^5 / 120 of the amplitude per step.
+        assert r.comparison.channels[name].max_abs_error <= 1e-7, name
+    assert r.verdict == "pass"
+    assert not r.comparison.contact.applicable
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "implicit", "implicitfast", "discrete"])
+def test_first_order_integrators_are_first_order(integrator):
+    # Halving the step halves a first-order method's error (ratio 2; allow 20% for the
+    # higher-order terms at these steps): an independent check that the kinematic road
+    # carries integration error alone. (Measured at 1 ms on the 0.1 m step: Euler 0.5 mm,
+    # discrete 1 mm, implicit and implicitfast 8 mm on the body.)
+    errs = []
+    for dt in (2e-3, 1e-3):
+        r = runner.run("ice", scenarios.make("road_step"), integrator=integrator, timestep=dt)
+        errs.append(r.comparison.channels["body_disp"].max_abs_error)
+    assert errs[0] / errs[1] == pytest.approx(2.0, rel=0.2)
+
+
+def test_rk4_is_fourth_order():
+    errs = [runner.run("ice", scenarios.make("road_step"), timestep=dt).comparison.channels["body_disp"].max_abs_error
+            for dt in (2e-3, 1e-3)]
+    assert errs[0] / errs[1] == pytest.approx(16.0, rel=0.25)  # 2^4, higher-order terms allowed
+
+
+@pytest.mark.parametrize("target", ["seat", "body", "wheel"])
+def test_force_step_matches_reference(target):
+    r = runner.run("ice", scenarios.make("force_step", target=target, force=-1000.0))
+    for name in DISPLACEMENTS:
+        # Static deflection of the target under 1000 N is 1-3 cm; RK4 at 1 ms is good to
+        # ~1e-9 of it (see the road step); 1e-9 m leaves room for round-off in the rollout.
+        assert r.comparison.channels[name].max_abs_error < 1e-9
+    assert r.verdict == "pass"
+
+
+@pytest.mark.parametrize("name", ["sine", "chirp"])
+def test_sine_and_chirp_pass(name):
+    r = runner.run("ev", scenarios.make(name))
+    assert r.verdict == "pass"
+    # RK4 at 1 ms against the same zero-order-hold road: integration error alone, ~1e-8 of
+    # the range even at the chirp's 20 Hz end (omega dt = 0.13).
+    assert max(r.comparison.channels[d].nrmse for d in DISPLACEMENTS) < 1e-6
+
+
+def test_pothole_default_agrees_within_two_percent(pothole_default):
+    r = pothole_default
+    assert r.vehicle == "ev" and r.scenario.speed == 0.5
+    for name in DISPLACEMENTS:
+        assert r.comparison.channels[name].nrmse <= 0.02, name
+    c = r.comparison.contact
+    assert c.applicable and not c.lift_off and c.airborne_time_s == 0.0
+    assert c.min_tyre_force_n > 0.0
+    assert r.comparison.linear_valid and r.verdict == "pass"
+
+
+def test_carriage_speed_is_held_within_a_thousandth(pothole_default):
+    for r in (pothole_default, runner.run("ev", scenarios.make("pothole", speed=10.0))):
+        v = r.scenario.speed
+        assert np.abs(r.engine.carriage_speed - v).max() <= 1e-3 * v
+
+
+def test_fast_pothole_throws_the_tyre_off_the_road():
+    r = runner.run("ev", scenarios.make("pothole", speed=10.0))
+    c = r.comparison.contact
+    assert c.lift_off and c.airborne_time_s > 0 and c.max_gap_m > 0
+    assert not r.comparison.linear_valid
+    assert r.verdict == "nonlinear"
+    assert any("left the road" in f for f in r.comparison.findings)
+
+
+def test_reference_predicts_lift_off_when_its_tyre_would_pull():
+    r = runner.run("ev", scenarios.make("pothole", speed=10.0))
+    ref_min = r.params.static_tyre_load + r.reference["tyre_force"].min()
+    assert r.comparison.contact.reference_predicts_lift_off == (ref_min < 0)
+    slow = runner.run("ev", scenarios.make("pothole", speed=0.2))
+    assert not slow.comparison.contact.reference_predicts_lift_off
+
+
+def test_contact_force_at_rest_is_the_weight(pothole_default):
+    r = pothole_default
+    w = r.params.static_tyre_load
+    # Before the wheel reaches the pothole it stands on the flat road.
+    assert r.engine.contact_force[0] == pytest.approx(w, rel=1e-6)
+
+
+def test_bump_on_heightfield_equals_bump_on_boxes():
+    a = runner.run("ice", scenarios.make("bump", speed=2.0))  # heightfield by default
+    b = runner.run("ice", scenarios.make("bump", speed=2.0, representation="boxes"))
+    for name in DISPLACEMENTS:
+        # Same polyline, two geometries: they differ only by contact-solver details (multi-
+        # contact on heightfield prisms), well below the 2% tolerance of the comparison.
+        assert np.abs(a.engine.channels[name] - b.engine.channels[name]).max() < 1e-4
+    assert a.verdict == b.verdict == "pass"
+
+
+def test_too_large_timestep_raises_divergence_not_a_silent_reset():
+    with pytest.raises(DivergenceError, match="diverged.*timestep is too large"):
+        runner.run("ice", scenarios.make("road_step"), integrator="Euler", timestep=0.05)
+
+
+def test_engine_rejects_a_grid_other_than_the_timestep():
+    built = model.build("ice", ICE, kinematic=True)
+    sc = scenarios.make("road_step")
+    inputs = sc.inputs(sc.time_grid(2e-3), ICE.wheel_radius)
+    with pytest.raises(ValueError, match="differs from the model's timestep"):
+        engine.run(built, inputs)
+
+
+@pytest.mark.parametrize("name, kwargs, match", [
+    ("pothol", {}, "unknown scenario 'pothol'; available: road_step, sine, chirp, force_step, pothole, bump"),
+    ("pothole", {"speed": -1.0}, "speed must be a finite number > 0 and <= 60 m/s, got -1"),
+    ("pothole", {"depth": float("inf")}, "depth must be a finite number"),
+    ("force_step", {"target": "roof"}, "unknown target 'roof'; available: seat, body, wheel"),
+    ("road_step", {"speed": 2.0}, "--speed do not apply to scenario 'road_step'"),
+    ("road_step", {"height": 0.0}, "height must be a finite number > -1 and <= 1 and non-zero m"),
+])
+def test_bad_scenario_options_raise_one_line(name, kwargs, match):
+    with pytest.raises(QcError, match=match):
+        scenarios.make(name, **kwargs)
