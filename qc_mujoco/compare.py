@@ -85,6 +85,11 @@ class Comparison:
     tolerance: float
     worst_displacement: str
     findings: tuple = field(default_factory=tuple)  # plain sentences: where and why they disagree
+    # Terrain runs: NRMSE of each displacement split by cause, {name: {cause: nrmse}} with
+    # causes 'integration' (estimated by a kinematic twin: the same road samples under the
+    # tyre spring, same integrator, against the reference with the twin's hold) and
+    # 'contact' (the rest of the error: contact compliance, the tread, lift-off).
+    budget: dict = field(default_factory=dict)
 
 
 def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, unit: str = "") -> ChannelMetrics:
@@ -123,8 +128,26 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
     )
 
 
+def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
+    """RMS of a - b over ``span`` (nan when span is 0)."""
+    return float(np.sqrt(np.mean((a - b) ** 2)) / span) if span > 0 else float("nan")
+
+
+def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict) -> dict:
+    """Split each displacement's error by cause (see Comparison.budget). Arguments are dicts
+    of (N,) channels: the terrain run, its kinematic twin, the reference of the terrain run
+    and the reference of the twin (same road samples, the twin's zero-order hold)."""
+    out = {}
+    for name in DISPLACEMENTS:
+        span = float(np.ptp(reference[name]))
+        integration = twin[name] - reference_twin[name]
+        rest = (engine[name] - reference[name]) - integration
+        out[name] = {"integration": nrmse(integration, 0.0, span), "contact": nrmse(rest, 0.0, span)}
+    return out
+
+
 def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagnostics, *, tolerance: float,
-            context: dict | None = None) -> Comparison:
+            context: dict | None = None, budget: dict | None = None) -> Comparison:
     """Compare engine and reference channels (dicts of (N,) arrays on t) and give a verdict.
 
     Verdict: 'nonlinear' when the tyre left the road (the linear model no longer applies),
@@ -137,15 +160,15 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
     worst = max(DISPLACEMENTS, key=lambda n: _nan_to_zero(metrics[n].nrmse))
     within = all(_nan_to_zero(metrics[n].nrmse) <= tolerance for n in DISPLACEMENTS)
     verdict = "nonlinear" if not linear_valid else ("pass" if within else "fail")
-    findings = _findings(metrics, contact, verdict, tolerance, worst, context or {})
-    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(findings))
+    findings = _findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {})
+    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(findings), budget or {})
 
 
 def _nan_to_zero(x: float) -> float:
     return 0.0 if np.isnan(x) else x
 
 
-def _findings(metrics, contact, verdict, tolerance, worst, context) -> list[str]:
+def _findings(metrics, contact, verdict, tolerance, worst, context, budget) -> list[str]:
     out = []
     m = metrics[worst]
     where = f"largest error on {worst}: {m.max_abs_error:.3g} {m.unit} at t = {m.max_error_time:.3f} s " \
@@ -168,6 +191,12 @@ def _findings(metrics, contact, verdict, tolerance, worst, context) -> list[str]
             if abs(m.max_error_time - t0) < 0.05:
                 out.append(f"the largest error falls within 50 ms of {what} (t = {t0:.3f} s): contact at an edge")
                 break
+    if worst in budget:
+        parts = budget[worst]
+        main = max(parts, key=lambda k: _nan_to_zero(parts[k]))
+        labels = {"integration": "integration (a kinematic twin's)", "contact": "contact and the rest"}
+        listed = ", ".join(f"{labels[k]} {100 * _nan_to_zero(v):.2g}%" for k, v in parts.items())
+        out.append(f"error budget of {worst}, NRMSE by cause: {listed}; {main} dominates")
     if contact.reference_predicts_lift_off:
         out.append(f"the reference predicts lift-off: its tyre force would reach {contact.reference_min_tyre_force_n:.0f} N "
                    f"(pulling on the road)")

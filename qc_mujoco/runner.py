@@ -90,7 +90,7 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
         contact = compare.contact_diagnostics(t, in_contact=None, contact_force=None, gap=None,
                                               reference_tyre_force=reference["tyre_force"],
                                               static_load=params.static_tyre_load)
-        features = ()
+        features, budget = (), {}
     else:
         # Height of the tread above the road surface where the tread actually is.
         surface = terrain.road_input(scenario.profile, eng.carriage_x, radius)
@@ -99,13 +99,28 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
                                               gap=gap, reference_tyre_force=reference["tyre_force"],
                                               static_load=params.static_tyre_load)
         features = _feature_times(scenario, inputs)
+        budget = _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference)
     comparison = compare.compare(
         t, eng.channels, reference, contact, tolerance=scenario.tolerance,
         context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
-                 "feature_times": features})
+                 "feature_times": features}, budget=budget)
     return RunResult(vehicle=vehicle, scenario=scenario, params=params, integrator=integrator, timestep=float(timestep),
                      t=t, road=inputs.road, x=inputs.x, engine=eng, reference=reference, gap=gap,
                      comparison=comparison, provenance=provenance(vehicle))
+
+
+def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference) -> dict:
+    """The terrain run's error split by cause, from a kinematic twin: the same road samples
+    moved under the tyre spring (no contact, no tread) by the same integrator."""
+    twin_model = model.build(vehicle, params, kinematic=True, integrator=integrator, timestep=timestep)
+    # The twin holds the road's value at the middle of each step: to second order the same
+    # input as the continuous road, so its error is the integrator's on this road.
+    mid = np.interp(inputs.t + timestep / 2, inputs.t, inputs.road)
+    twin_inputs = scenarios.Inputs(t=inputs.t, road=mid, forces={}, x=inputs.x)
+    twin = engine.run(twin_model, twin_inputs)
+    ref_zoh = linear_ref.simulate(params, inputs.t, road=mid, hold="zoh")
+    return compare.error_budget(eng.channels, twin.channels, reference,
+                                {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS})
 
 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:

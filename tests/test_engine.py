@@ -139,3 +139,15 @@ def test_engine_rejects_a_grid_other_than_the_timestep():
 def test_bad_scenario_options_raise_one_line(name, kwargs, match):
     with pytest.raises(QcError, match=match):
         scenarios.make(name, **kwargs)
+
+
+def test_error_budget_puts_the_rk4_pothole_error_on_the_contact(pothole_default):
+    # RK4's integration error on this road (its kinematic twin) is ~1e-9 of the range, so
+    # the terrain run's error is the contact's; with Euler the integration share is real.
+    for name in DISPLACEMENTS:
+        part = pothole_default.comparison.budget[name]
+        assert part["integration"] < 1e-6
+        assert part["contact"] == pytest.approx(pothole_default.comparison.channels[name].nrmse, rel=1e-2)
+    euler = runner.run("ev", scenarios.make("pothole"), integrator="Euler")
+    assert euler.comparison.budget["body_disp"]["integration"] > 1e-4
+    assert any("error budget" in f for f in euler.comparison.findings)

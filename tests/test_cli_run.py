@@ -1,0 +1,81 @@
+"""``qc-mujoco run`` from the command line: output, JSON fields, and one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from qc_mujoco.cli import main
+
+REQUIRED_CHANNEL_KEYS = {"max_abs_error", "rms_error", "nrmse", "peak_engine", "peak_reference"}
+REQUIRED_CONTACT_KEYS = {"lift_off", "airborne_time_s", "max_gap_m", "min_tyre_force_n", "reference_predicts_lift_off"}
+
+
+def run_json(capsys, *args):
+    assert main(["run", "--json", "--no-recording", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_default_run_prints_table_and_verdict(capsys):
+    assert main(["run", "--no-recording"]) == 0
+    out = capsys.readouterr().out
+    assert "EV pothole" in out and "verdict: PASS" in out
+    for name in ("seat_disp", "body_disp", "wheel_disp", "tyre_force", "susp_defl"):
+        assert name in out
+
+
+def test_json_has_the_promised_fields(capsys):
+    out = run_json(capsys, "--vehicle", "ice", "--scenario", "pothole", "--speed", "10")
+    for key in ("vehicle", "scenario", "integrator", "timestep", "params", "channels", "contact", "linear_valid",
+                "verdict"):
+        assert key in out
+    assert out["vehicle"] == "ice" and out["scenario"] == "pothole" and out["integrator"] == "RK4"
+    assert set(out["params"]) >= {"m_seat", "m_body", "m_wheel", "k_seat", "k_susp", "k_tyre", "c_seat", "c_susp",
+                                  "c_tyre", "wheel_radius"}
+    for name in ("seat_disp", "body_disp", "wheel_disp", "seat_vel", "body_vel", "wheel_vel", "seat_acc",
+                 "body_acc", "wheel_acc", "susp_defl", "tyre_force"):
+        assert REQUIRED_CHANNEL_KEYS <= set(out["channels"][name])
+    assert REQUIRED_CONTACT_KEYS <= set(out["contact"])
+    assert out["contact"]["lift_off"] is True and out["verdict"] == "nonlinear" and out["linear_valid"] is False
+
+
+def test_set_overrides_a_parameter(capsys):
+    out = run_json(capsys, "--scenario", "road_step", "--set", "m_wheel=60", "--set", "k_susp=50000")
+    assert out["params"]["m_wheel"] == 60.0 and out["params"]["k_susp"] == 50000.0
+    assert out["verdict"] == "pass"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--scenario", "pothol"], "unknown scenario 'pothol'; available: road_step"),
+    (["--vehicle", "van"], "invalid choice: 'van'"),
+    (["--integrator", "rk45"], "unknown integrator 'rk45'; available: Euler, implicit, implicitfast, RK4, discrete"),
+    (["--set", "m_wheel=-3"], "m_wheel must be"),
+    (["--set", "mass=3"], "unknown parameter 'mass' in --set; available: m_seat"),
+    (["--set", "k_tyre=nan"], "k_tyre must be"),
+    (["--speed", "-2"], "speed must be a finite number > 0"),
+    (["--scenario", "road_step", "--integrator", "Euler", "--timestep", "0.05"], "diverged"),
+    (["--timestep", "0"], "timestep must be a finite number in (0, 0.1] s"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--no-recording", *args],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    err = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+    # One line of error (argparse adds its usage line before it).
+    assert len([line for line in err if "error" in line]) == 1
+
+
+@pytest.mark.parametrize("command", ["run", "linear", "replay", "validate", "paper"])
+def test_every_subcommand_has_help(command, capsys):
+    from qc_mujoco.cli import build_parser
+
+    names = build_parser()._subparsers._group_actions[0].choices
+    if command not in names:
+        pytest.skip(f"{command} not built yet")
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    assert "usage: qc-mujoco " + command in capsys.readouterr().out
