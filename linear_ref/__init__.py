@@ -1,0 +1,43 @@
+"""linear_ref: the exact linear reference for the 3-DOF quarter car (seat on body on wheel).
+
+Modules, one concept each:
+  params      QuarterCarParams (SI), the paper's ICE and EV presets, derived constants
+  statespace  continuous-time state-space models (ours and the paper's corrected form)
+  discrete    exact discretisation (matrix exponential) and a vectorised linear recurrence
+  simulate    exact time responses to sampled inputs, batched runs, step responses
+  frequency   frequency responses and vibration modes
+  metrics     step-response metrics (peak, overshoot, settling time)
+"""
+
+from linear_ref.errors import ParameterError, UnknownNameError
+from linear_ref.params import (
+    EV, FIELD_UNITS, GRAVITY, ICE, PRESETS, QuarterCarParams, coil_spring_rate,
+    paper_eq4_damping, sprung_damping_from_table,
+)
+from linear_ref.statespace import (
+    INPUT_NAMES, OUTPUT_NAMES, PAPER_INPUT_NAMES, PAPER_OUTPUT_NAMES, PAPER_STATE_NAMES,
+    STATE_NAMES, StateSpace, paper_state_space, state_space,
+)
+from linear_ref.discrete import discretise, forced_recurrence
+from linear_ref.simulate import (
+    FORCE_NAMES, STEP_INPUTS, BatchResponse, Response, simulate, simulate_batch, step_response,
+)
+from linear_ref.frequency import (
+    FREQUENCY_INPUTS, FrequencyResponse, Modes, frequency_response, modes,
+    modes_from_eigenvalues, transfer_matrix,
+)
+from linear_ref.metrics import StepMetrics, step_metrics, step_metrics_table
+
+__all__ = [
+    "ParameterError", "UnknownNameError",
+    "EV", "FIELD_UNITS", "GRAVITY", "ICE", "PRESETS", "QuarterCarParams", "coil_spring_rate",
+    "paper_eq4_damping", "sprung_damping_from_table",
+    "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_INPUT_NAMES", "PAPER_OUTPUT_NAMES", "PAPER_STATE_NAMES",
+    "STATE_NAMES", "StateSpace", "paper_state_space", "state_space",
+    "discretise", "forced_recurrence",
+    "FORCE_NAMES", "STEP_INPUTS", "BatchResponse", "Response", "simulate", "simulate_batch",
+    "step_response",
+    "FREQUENCY_INPUTS", "FrequencyResponse", "Modes", "frequency_response", "modes",
+    "modes_from_eigenvalues", "transfer_matrix",
+    "StepMetrics", "step_metrics", "step_metrics_table",
+]

@@ -1,0 +1,193 @@
+"""Quarter-car parameters: one frozen dataclass in SI units, the paper's presets, derived constants.
+
+Reference: Kulkarni, Ranjha, Kapoor, "A quarter-car suspension model for dynamic evaluations
+of an in-wheel electric vehicle", Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165).
+Table 2 gives every value below except the tyre damping (the paper has none) and the wheel
+radius (the paper gives none: an assumption, see ``ICE`` and ``EV``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass
+
+from linear_ref.errors import ParameterError, UnknownNameError
+
+__all__ = [
+    "GRAVITY", "FIELD_UNITS", "ParameterError", "QuarterCarParams", "ICE", "EV", "PRESETS",
+    "coil_spring_rate", "paper_eq4_damping", "sprung_damping_from_table",
+]
+
+GRAVITY = 9.81  # [m/s^2] MuJoCo's default |gravity|, which the MJCF keeps, so both sides agree.
+
+# field -> SI unit; also the order of the dataclass fields.
+FIELD_UNITS = {
+    "m_seat": "kg", "m_body": "kg", "m_wheel": "kg",
+    "k_seat": "N/m", "k_susp": "N/m", "k_tyre": "N/m",
+    "c_seat": "N s/m", "c_susp": "N s/m", "c_tyre": "N s/m",
+    "wheel_radius": "m",
+}
+# Fields that may be zero (dampers); all others must be strictly positive.
+_NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre"})
+
+
+def _is_real_number(value) -> bool:
+    # bool is an int subclass (and numpy.bool_ is not Real): both are rejected explicitly.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _describe(value) -> str:
+    return repr(float(value)) if _is_real_number(value) else repr(value)
+
+
+def _check_physical(name: str, value, unit: str) -> float:
+    """Return ``value`` as a float, or raise naming the field, the allowed range and the value."""
+    allowed = ">= 0" if name in _NONNEGATIVE else "> 0"
+    ok = _is_real_number(value) and math.isfinite(value)
+    ok = ok and (value >= 0 if name in _NONNEGATIVE else value > 0)
+    if not ok:
+        raise ParameterError(f"{name} must be a finite number {allowed} {unit}, got {_describe(value)}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class QuarterCarParams:
+    """A 3-DOF quarter car: seat (driver + seat) on body (sprung mass) on wheel (unsprung mass).
+
+    Springs and dampers act between seat and body (``k_seat``, ``c_seat``), body and wheel
+    (``k_susp``, ``c_susp``) and wheel and road (``k_tyre``, ``c_tyre``). All values SI:
+
+    m_seat, m_body, m_wheel   [kg]     masses, > 0
+    k_seat, k_susp, k_tyre    [N/m]    stiffnesses, > 0
+    c_seat, c_susp, c_tyre    [N s/m]  viscous dampings, >= 0 (the paper has c_tyre = 0)
+    wheel_radius              [m]      loaded tyre radius, > 0; geometry only (MJCF), the
+                                       linear model does not use it
+    """
+
+    m_seat: float
+    m_body: float
+    m_wheel: float
+    k_seat: float
+    k_susp: float
+    k_tyre: float
+    c_seat: float
+    c_susp: float
+    c_tyre: float = 0.0
+    wheel_radius: float = 0.29
+
+    def __post_init__(self):
+        for name, unit in FIELD_UNITS.items():
+            object.__setattr__(self, name, _check_physical(name, getattr(self, name), unit))
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The field names in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def units(cls) -> dict[str, str]:
+        """Field name -> SI unit string (a copy of ``FIELD_UNITS``)."""
+        return dict(FIELD_UNITS)
+
+    def replace(self, **changes) -> "QuarterCarParams":
+        """A copy with some fields changed (validated again); unknown names raise ParameterError."""
+        for name in changes:
+            if name not in FIELD_UNITS:
+                raise UnknownNameError("parameter", name, self.field_names())
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        """Field name -> value [SI], in declaration order."""
+        return {name: getattr(self, name) for name in self.field_names()}
+
+    @property
+    def total_mass(self) -> float:
+        """m_seat + m_body + m_wheel [kg]."""
+        return self.m_seat + self.m_body + self.m_wheel
+
+    @property
+    def static_tyre_load(self) -> float:
+        """The tyre's static load total_mass * GRAVITY [N]."""
+        return self.total_mass * GRAVITY
+
+    @property
+    def static_deflections(self) -> dict[str, float]:
+        """Static spring compressions under gravity [m]: "seat", "susp", "tyre".
+
+        Each spring carries the weight of everything above it: m_seat g / k_seat,
+        (m_seat + m_body) g / k_susp, total_mass g / k_tyre.
+        """
+        return {
+            "seat": self.m_seat * GRAVITY / self.k_seat,
+            "susp": (self.m_seat + self.m_body) * GRAVITY / self.k_susp,
+            "tyre": self.total_mass * GRAVITY / self.k_tyre,
+        }
+
+
+# Table 2 of the paper. The wheel radius is an ASSUMPTION (the paper gives none): the ICE car
+# (Holden Barina Spark) runs 155/70 R14 tyres, about 0.29 m loaded radius.
+ICE = QuarterCarParams(
+    m_seat=90.0, m_body=110.0, m_wheel=40.0,
+    k_seat=176_280.0, k_susp=44_070.0, k_tyre=125_000.0,
+    c_seat=8372.0, c_susp=2969.0, c_tyre=0.0,
+    wheel_radius=0.29,
+)
+# Table 2, EV column: heavier body (130 kg) and doubled unsprung mass (80 kg = 40 kg in-wheel
+# SRM + 25 kg 17-inch wheel and tyre + 15 kg brake); k_susp 44,071 N/m as printed. The wheel
+# radius is an ASSUMPTION: a 17-inch wheel (size not given), e.g. 205/45 R17, about 0.31 m loaded.
+EV = ICE.replace(m_body=130.0, m_wheel=80.0, k_susp=44_071.0, wheel_radius=0.31)
+
+PRESETS = {"ice": ICE, "ev": EV}
+
+
+def _check_positive(name: str, value) -> float:
+    if not (_is_real_number(value) and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be a finite number > 0, got {_describe(value)}")
+    return float(value)
+
+
+def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> float:
+    """Rate of a helical coil spring, the paper's eqs 1-3 [N/m].
+
+    Eq 1: the load at shear stress tau, F = pi d^3 tau / (16 r); eq 2: its deflection,
+    f = 64 n r^3 F / (d^4 G); eq 3: K = F / f = G d^4 / (64 n r^3) (tau cancels).
+
+    Args:
+      wire_diameter: d [m].
+      coil_radius: mean coil radius r [m].
+      n_coils: number of active coils n [-].
+      shear_modulus: G [Pa].
+
+    The paper's d = 14 mm, r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070).
+    """
+    d = _check_positive("wire_diameter", wire_diameter)
+    r = _check_positive("coil_radius", coil_radius)
+    n = _check_positive("n_coils", n_coils)
+    g = _check_positive("shear_modulus", shear_modulus)
+    tau = 1.0  # [Pa] any shear stress: it cancels in K = F / f
+    force = math.pi * d**3 * tau / (16.0 * r)  # eq 1
+    deflection = 64.0 * n * r**3 * force / (d**4 * g)  # eq 2
+    return force / deflection  # eq 3
+
+
+def paper_eq4_damping(k_susp, m_body) -> float:
+    """The suspension damping as the paper's eq 4 prints it, sqrt(Ks Ms) / sqrt(2) [N s/m].
+
+    MISPRINT: this gives about 1557 N s/m for the ICE (Ks = 44,070 N/m, Ms = 110 kg), but
+    Table 2 (what the paper simulated) has Cs = 2969 N s/m, which equals
+    sqrt(Ks (Ms + Mds)) = sqrt(44,070 x 200) (see ``sprung_damping_from_table``). The presets
+    use Table 2's value; this function exists to document the discrepancy.
+    """
+    return math.sqrt(_check_positive("k_susp", k_susp) * _check_positive("m_body", m_body)) / math.sqrt(2.0)
+
+
+def sprung_damping_from_table(k_susp, m_body, m_seat) -> float:
+    """sqrt(Ks (Ms + Mds)) [N s/m]: the reading of eq 4 that reproduces Table 2's 2969 N s/m.
+
+    For the ICE, sqrt(44,070 x 200) = 2968.8 N s/m. The paper keeps 2969 N s/m for the EV too,
+    although this rule would give sqrt(44,071 x 220) = 3113.8 N s/m there.
+    """
+    return math.sqrt(_check_positive("k_susp", k_susp)
+                     * (_check_positive("m_body", m_body) + _check_positive("m_seat", m_seat)))

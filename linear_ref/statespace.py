@@ -1,0 +1,216 @@
+"""Continuous-time state-space models of the quarter car: x' = A x + B u, y = C x + D u.
+
+Equations of motion (the paper's eqs 5, 7, 9 with the misprints fixed), displacements from
+static equilibrium, upward positive, so gravity drops out; the tyre damper ``c_tyre`` acts
+between wheel and road (zero in the paper):
+
+    m_seat  zs'' = -k_seat (zs - zb) - c_seat (vs - vb)                              + F_seat
+    m_body  zb'' =  k_seat (zs - zb) + c_seat (vs - vb) - k_susp (zb - zw) - c_susp (vb - vw) + F_body
+    m_wheel zw'' =  k_susp (zb - zw) + c_susp (vb - vw) - k_tyre (zw - r) - c_tyre (vw - r') + F_wheel
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from linear_ref.errors import ParameterError, UnknownNameError
+from linear_ref.params import QuarterCarParams
+
+__all__ = [
+    "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_STATE_NAMES", "PAPER_INPUT_NAMES",
+    "PAPER_OUTPUT_NAMES", "StateSpace", "state_space", "paper_state_space",
+]
+
+# Displacements [m] from static equilibrium and velocities [m/s], upward positive.
+STATE_NAMES = ("seat_disp", "body_disp", "wheel_disp", "seat_vel", "body_vel", "wheel_vel")
+# Road displacement [m] and velocity [m/s]; forces [N] on that mass, upward positive.
+INPUT_NAMES = ("road_disp", "road_vel", "seat_force", "body_force", "wheel_force")
+# The states, accelerations [m/s^2], spring deflections [m] (seat - body, body - wheel,
+# wheel - road: positive = extended) and the dynamic tyre force on the wheel [N], upward
+# positive: k_tyre (road - wheel) + c_tyre (road_vel - wheel_vel).
+OUTPUT_NAMES = STATE_NAMES + (
+    "seat_acc", "body_acc", "wheel_acc", "seat_defl", "susp_defl", "tyre_defl", "tyre_force",
+)
+
+# The paper's states (eqs 11-16): x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs,
+# x5 = Xu', x6 = Xr - Xu.
+PAPER_STATE_NAMES = (
+    "seat_vel", "body_minus_seat", "body_vel", "wheel_minus_body", "wheel_vel", "road_minus_wheel",
+)
+PAPER_INPUT_NAMES = ("road_vel", "seat_force", "body_force", "wheel_force")
+# Without the road displacement as an input, absolute displacements are not outputs.
+PAPER_OUTPUT_NAMES = (
+    "seat_vel", "body_vel", "wheel_vel", "seat_acc", "body_acc", "wheel_acc",
+    "seat_defl", "susp_defl", "tyre_defl", "tyre_force",
+)
+
+_KINDS = ("state", "input", "output")
+
+
+def _readonly(array) -> np.ndarray:
+    array = np.array(array, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """x' = A x + B u, y = C x + D u, with named states, inputs and outputs.
+
+    For ``state_space``: A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5), names STATE_NAMES,
+    INPUT_NAMES, OUTPUT_NAMES. Arrays are read-only. Units: see the name tuples.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+    def __post_init__(self):
+        for name in "ABCD":
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        for name in ("state_names", "input_names", "output_names"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        self._check_shapes()
+
+    def _check_shapes(self):
+        n, m, p = len(self.state_names), len(self.input_names), len(self.output_names)
+        expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+        for name, shape in expected.items():
+            got = getattr(self, name).shape
+            if got != shape:
+                raise ParameterError(f"{name} must have shape {shape} to match the names, got {got}")
+
+    def index(self, name: str, kind: str | None = None) -> int:
+        """Index of a state, input or output called ``name``.
+
+        ``kind`` ("state", "input" or "output") says where to look; without it every kind is
+        searched, and a name that means different indices in different kinds (the paper form's
+        "body_vel" is state 2 but output 1) raises and asks for ``kind``.
+        Unknown names raise UnknownNameError (a KeyError) listing the names available.
+        """
+        if kind is not None and kind not in _KINDS:
+            raise UnknownNameError("name kind", kind, _KINDS)
+        kinds = _KINDS if kind is None else (kind,)
+        found = {k: getattr(self, f"{k}_names").index(name)
+                 for k in kinds if name in getattr(self, f"{k}_names")}
+        if not found:
+            available = dict.fromkeys(n for k in kinds for n in getattr(self, f"{k}_names"))
+            raise UnknownNameError(" or ".join(kinds), name, available)
+        if len(set(found.values())) > 1:
+            raise ParameterError(f"{name!r} is a {' and a '.join(found)} at different indices "
+                                 f"{tuple(found.values())}; pass kind=")
+        return next(iter(found.values()))
+
+
+def _check_params(params) -> QuarterCarParams:
+    if not isinstance(params, QuarterCarParams):
+        raise ParameterError(f"params must be a QuarterCarParams, got {type(params).__name__}")
+    return params
+
+
+def _mass_spring_damper(params: QuarterCarParams):
+    """M, K, Cm (3 x 3) of M z'' + Cm z' + K z = forcing, order seat, body, wheel."""
+    p = params
+    mass = np.diag([p.m_seat, p.m_body, p.m_wheel])
+    stiffness = np.array([
+        [p.k_seat, -p.k_seat, 0.0],
+        [-p.k_seat, p.k_seat + p.k_susp, -p.k_susp],
+        [0.0, -p.k_susp, p.k_susp + p.k_tyre],
+    ])
+    damping = np.array([
+        [p.c_seat, -p.c_seat, 0.0],
+        [-p.c_seat, p.c_seat + p.c_susp, -p.c_susp],
+        [0.0, -p.c_susp, p.c_susp + p.c_tyre],
+    ])
+    return mass, stiffness, damping
+
+
+def state_space(params: QuarterCarParams) -> StateSpace:
+    """The displacement/velocity model: states STATE_NAMES, inputs INPUT_NAMES, outputs OUTPUT_NAMES.
+
+    A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5). The road enters through road_disp (tyre
+    spring) and road_vel (tyre damper); for a physical road, road_vel is the derivative of
+    road_disp (``frequency_response`` and ``simulate`` take care of that).
+    """
+    p = _check_params(params)
+    mass, stiffness, damping = _mass_spring_damper(p)
+    minv = np.diag(1.0 / np.diag(mass))
+    # Generalised forces from the inputs (3 x 5): tyre spring/damper from the road, the forces.
+    forcing = np.array([
+        [0.0, 0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+        [p.k_tyre, p.c_tyre, 0.0, 0.0, 1.0],
+    ])
+    a = np.block([[np.zeros((3, 3)), np.eye(3)], [-minv @ stiffness, -minv @ damping]])
+    b = np.vstack([np.zeros((3, 5)), minv @ forcing])
+    c_defl = np.array([
+        [1.0, -1.0, 0.0, 0.0, 0.0, 0.0],  # seat_defl = seat - body
+        [0.0, 1.0, -1.0, 0.0, 0.0, 0.0],  # susp_defl = body - wheel
+        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],   # tyre_defl = wheel - road
+        [0.0, 0.0, -p.k_tyre, 0.0, 0.0, -p.c_tyre],  # tyre_force
+    ])
+    d_defl = np.zeros((4, 5))
+    d_defl[2, 0] = -1.0
+    d_defl[3, :2] = (p.k_tyre, p.c_tyre)
+    c = np.vstack([np.eye(6), a[3:], c_defl])
+    d = np.vstack([np.zeros((6, 5)), b[3:], d_defl])
+    return StateSpace(a, b, c, d, STATE_NAMES, INPUT_NAMES, OUTPUT_NAMES)
+
+
+def paper_state_space(params: QuarterCarParams) -> StateSpace:
+    """The paper's own state choice (eqs 11-18), corrected.
+
+    States PAPER_STATE_NAMES: x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs, x5 = Xu',
+    x6 = Xr - Xu. With these states the natural road input is its velocity Xr'
+    (x6' = Xr' - Xu'), so the inputs are PAPER_INPUT_NAMES (road_vel, then the three forces
+    [N]): B (6 x 4), D (10 x 4). Absolute displacements are not states and cannot be formed
+    from them without the road displacement, so the outputs PAPER_OUTPUT_NAMES (10: C 10 x 6)
+    are the velocities, accelerations, deflections and tyre force, defined as in
+    OUTPUT_NAMES. Its transfer functions equal those of ``state_space`` with
+    road_vel = s road_disp.
+
+    Misprints in the paper that this corrects:
+      * eq 7 writes Ms Xds'' where Ms Xs'' is meant;
+      * several A-matrix entries have wrong signs or masses (e.g. Cs/Mu in the sprung-mass
+        row, where the body's acceleration can only involve 1/Ms);
+      * B = [0 0 0 0 0 Kt/Mu]^T fits neither a road-displacement nor a road-velocity input:
+        with these states the road velocity enters x6' = Xr' - Xu' with gain 1 (and the
+        wheel row only through a tyre damper, c_tyre/Mu, absent in the paper);
+      * the output equation (18) selects x1 (a velocity) as Xds and adds u.
+    """
+    p = _check_params(params)
+    ms, mb, mw = p.m_seat, p.m_body, p.m_wheel
+    a = np.array([
+        [-p.c_seat / ms, p.k_seat / ms, p.c_seat / ms, 0.0, 0.0, 0.0],
+        [-1.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        [p.c_seat / mb, -p.k_seat / mb, -(p.c_seat + p.c_susp) / mb, p.k_susp / mb, p.c_susp / mb, 0.0],
+        [0.0, 0.0, -1.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, p.c_susp / mw, -p.k_susp / mw, -(p.c_susp + p.c_tyre) / mw, p.k_tyre / mw],
+        [0.0, 0.0, 0.0, 0.0, -1.0, 0.0],
+    ])
+    b = np.array([
+        [0.0, 1.0 / ms, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0 / mb, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+        [p.c_tyre / mw, 0.0, 0.0, 1.0 / mw],
+        [1.0, 0.0, 0.0, 0.0],
+    ])
+    c_rest = np.array([
+        [0.0, -1.0, 0.0, 0.0, 0.0, 0.0],  # seat_defl = Xds - Xs = -x2
+        [0.0, 0.0, 0.0, -1.0, 0.0, 0.0],  # susp_defl = Xs - Xu = -x4
+        [0.0, 0.0, 0.0, 0.0, 0.0, -1.0],  # tyre_defl = Xu - Xr = -x6
+        [0.0, 0.0, 0.0, 0.0, -p.c_tyre, p.k_tyre],  # tyre_force = Kt x6 + Ct (Xr' - x5)
+    ])
+    d_rest = np.zeros((4, 4))
+    d_rest[3, 0] = p.c_tyre
+    velocity_rows = [0, 2, 4]
+    c = np.vstack([np.eye(6)[velocity_rows], a[velocity_rows], c_rest])
+    d = np.vstack([np.zeros((3, 4)), b[velocity_rows], d_rest])
+    return StateSpace(a, b, c, d, PAPER_STATE_NAMES, PAPER_INPUT_NAMES, PAPER_OUTPUT_NAMES)
