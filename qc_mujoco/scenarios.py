@@ -147,12 +147,13 @@ def _road_extent(start: float, end: float, speed: float, duration: float, radius
 def make(name: str, *, speed: float | None = None, depth: float | None = None, length: float | None = None,
          height: float | None = None, target: str | None = None, force: float | None = None,
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
-         tolerance: float | None = None, representation: str | None = None) -> Scenario:
+         tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
+         seed: int | None = None) -> Scenario:
     """Build scenario ``name`` with its defaults; options that do not apply must be None."""
     if name not in SCENARIOS:
         raise UnknownNameError("scenario", name, SCENARIOS)
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
-                 frequency=frequency, ramp=ramp, representation=representation)
+                 frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed)
     allowed = SCENARIOS[name]
     unused = [k for k, v in given.items() if v is not None and k not in allowed]
     if unused:
@@ -180,6 +181,8 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
         f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True)
         return Scenario(name, "force", duration or 3.0, {"target": tgt, "force": f}, tol or TOLERANCE_KINEMATIC)
 
+    if name == "iso_road":
+        return _iso_road(speed, road_class, seed, duration, tol)
     v = _num("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
     rep = representation or ("boxes" if name == "pothole" else "heightfield")
     if rep not in ("boxes", "heightfield"):
@@ -207,6 +210,31 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
                     representation=rep)
 
 
+def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
+    """A seeded ISO 8608 random road on a 1 cm heightfield, flat where the car starts."""
+    from qc_mujoco.standards import iso8608
+
+    v = _num("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
+    cls = "C" if road_class is None else str(road_class).upper()
+    if cls not in iso8608.ROAD_CLASSES:
+        raise UnknownNameError("road class", cls, iso8608.ROAD_CLASSES)
+    seed_ = 0 if seed is None else seed
+    if not isinstance(seed_, int) or isinstance(seed_, bool) or seed_ < 0:
+        raise QcError(f"seed must be a non-negative integer, got {seed_!r}")
+    dur = duration or 10.0
+    lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
+    length = lead_in + v * dur + 3.0
+    if length > 5000:
+        raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
+    # 1 cm grid: MuJoCo's sphere-heightfield contact is smooth at this spacing (at 5 cm a
+    # rolling sphere sinks millimetres into the cell edges), and a 0.3 m wheel bridges
+    # everything shorter anyway.
+    road = iso8608.generate_road(cls, length, dx=0.01, seed=seed_, lead_in=lead_in)
+    prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
+    return Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
+                    tol or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield")
+
+
 # Scenario name -> the options it takes.
 SCENARIOS = {
     "road_step": ("height",),
@@ -215,4 +243,5 @@ SCENARIOS = {
     "force_step": ("target", "force"),
     "pothole": ("speed", "depth", "length", "ramp", "representation"),
     "bump": ("speed", "height", "length", "representation"),
+    "iso_road": ("speed", "road_class", "seed"),
 }

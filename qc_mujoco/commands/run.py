@@ -22,7 +22,8 @@ def register(subparsers) -> None:
     p.add_argument("--vehicle", default="ev", choices=model.VEHICLES, help="parameter set (Table 2 of the paper)")
     p.add_argument("--scenario", default="pothole", metavar="NAME",
                    help=f"one of: {', '.join(scenarios.SCENARIOS)}")
-    p.add_argument("--speed", type=float, metavar="M_PER_S", help="forward speed, terrain scenarios [default 0.5]")
+    p.add_argument("--speed", type=float, metavar="M_PER_S",
+                   help="forward speed, terrain scenarios [pothole, bump 0.5; iso_road 20]")
     p.add_argument("--depth", type=float, metavar="M", help="pothole depth [default 0.1]")
     p.add_argument("--length", type=float, metavar="M", help="pothole opening [0.6] or bump length [3.7]")
     p.add_argument("--ramp", type=float, metavar="M", help="horizontal run of each pothole edge [default 0: sharp]")
@@ -31,6 +32,8 @@ def register(subparsers) -> None:
     p.add_argument("--frequency", type=float, metavar="HZ", help="sine frequency [default 1.5]")
     p.add_argument("--target", metavar="MASS", help="force_step target: seat, body or wheel [default body]")
     p.add_argument("--force", type=float, metavar="N", help="force_step force, upward positive [default -1000]")
+    p.add_argument("--road-class", metavar="A-H", help="iso_road: ISO 8608 class [default C]")
+    p.add_argument("--seed", type=int, metavar="N", help="iso_road: seed of the random road [default 0]")
     p.add_argument("--terrain", dest="representation", metavar="KIND",
                    help="terrain geometry: boxes or heightfield [pothole: boxes, bump: heightfield]")
     p.add_argument("--integrator", default=runner.DEFAULT_INTEGRATOR, metavar="NAME",
@@ -71,7 +74,7 @@ def run(args) -> int:
     scenario = scenarios.make(
         args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
         target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
-        tolerance=args.tolerance, representation=args.representation)
+        tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed)
     result = runner.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
 
     recorded = _record(result, args)
