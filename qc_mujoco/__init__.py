@@ -6,7 +6,17 @@ Modules, one concept each, passing plain data objects:
   scenarios  scenario definitions: input, time grid, tolerance
   engine     runs a scenario in MuJoCo (mujoco.rollout)
   compare    engine vs reference metrics, contact diagnostics, verdict
+  runner     one scenario end to end -> RunResult
+  summary    RunResult as a table or JSON
   recording  Rerun recordings
+  report     report folders (Markdown, PNG, JSON) and progress bars
 """
+
+import os as _os
+
+# The linear reference works on tiny matrices (6x6 to 16x16), which OpenBLAS's worker
+# threads slow down ~100x on a busy 2-core machine. Only a default: an exported value wins,
+# and it takes effect only if numpy is not imported yet (the command line's case).
+_os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
