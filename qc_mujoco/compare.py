@@ -20,6 +20,10 @@ CHANNEL_UNITS = {
     "seat_defl": "m", "susp_defl": "m", "tyre_force": "N",
 }
 DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
+# A separation counts as the tyre leaving the road once the tread rises 0.1 mm above it:
+# 0.5% of the 17-24 mm static tyre deflection, and 3x the largest micro-separation seen
+# when the stiff contact chatters over the corners of a rough polyline road (30 um).
+LIFT_OFF_GAP_M = 1e-4
 VERDICTS = ("pass", "fail", "nonlinear")
 
 
@@ -48,10 +52,10 @@ class ContactDiagnostics:
 
     Attributes:
       applicable: False for kinematic runs (no contact in the model).
-      lift_off: the engine's tyre left the road at some sample.
-      first_lift_off_s: time of the first sample without contact (None if it never left).
-      airborne_time_s: total time without contact [s].
-      airborne_phases: number of separate flights.
+      lift_off: the engine's tyre left the road (a flight higher than lift_off_gap_m).
+      first_lift_off_s: start of the first such flight (None if it never left).
+      airborne_time_s: total time of those flights [s].
+      airborne_phases: number of those flights.
       max_gap_m: largest height of the tread above the road surface [m].
       min_tyre_force_n: smallest contact force of the road on the tread [N].
       reference_predicts_lift_off: the reference's dynamic tyre force falls below minus
@@ -59,6 +63,9 @@ class ContactDiagnostics:
       reference_min_tyre_force_n: static load plus the reference's smallest dynamic tyre
         force [N] (negative means the linear model pulls).
       static_load_n: the quarter car's weight [N].
+      chatter_phases: separations that stayed below lift_off_gap_m (not lift-off).
+      chatter_max_gap_m: the largest gap among them [m].
+      lift_off_gap_m: the gap above which a separation counts as lift-off [m].
     """
 
     applicable: bool
@@ -71,6 +78,9 @@ class ContactDiagnostics:
     reference_predicts_lift_off: bool
     reference_min_tyre_force_n: float
     static_load_n: float
+    chatter_phases: int = 0
+    chatter_max_gap_m: float = 0.0
+    lift_off_gap_m: float = 0.0
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -107,10 +117,13 @@ def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, un
 
 
 def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact_force: np.ndarray | None,
-                        gap: np.ndarray | None, reference_tyre_force: np.ndarray, static_load: float
-                        ) -> ContactDiagnostics:
+                        gap: np.ndarray | None, reference_tyre_force: np.ndarray, static_load: float,
+                        lift_off_gap: float = LIFT_OFF_GAP_M) -> ContactDiagnostics:
     """Contact diagnostics from the engine's contact state and the reference's tyre force.
 
+    A flight counts as lift-off when the tread rises more than ``lift_off_gap`` above the
+    road; shorter separations are contact chatter (the stiff contact bouncing off the
+    corners of the polyline road by micrometres) and are counted apart.
     in_contact, contact_force and gap are None for kinematic runs (no contact modelled).
     """
     ref_min = float(static_load + reference_tyre_force.min())
@@ -119,12 +132,19 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
         return ContactDiagnostics(False, False, None, 0.0, 0, 0.0, float("nan"), predicts, ref_min, static_load)
     dt = float(t[1] - t[0])
     air = ~in_contact
-    starts = np.flatnonzero(air & ~np.concatenate([[False], air[:-1]]))
+    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # flight k: samples [starts, ends)
+    peak = np.array([gap[a:b].max() for a, b in zip(starts, ends)]) if starts.size else np.zeros(0)
+    real = peak > lift_off_gap
+    flights = np.flatnonzero(real)
     return ContactDiagnostics(
-        applicable=True, lift_off=bool(air.any()), first_lift_off_s=float(t[starts[0]]) if starts.size else None,
-        airborne_time_s=float(air.sum() * dt), airborne_phases=int(starts.size),
+        applicable=True, lift_off=bool(real.any()),
+        first_lift_off_s=float(t[starts[flights[0]]]) if flights.size else None,
+        airborne_time_s=float(np.sum(ends[real] - starts[real]) * dt), airborne_phases=int(real.sum()),
         max_gap_m=float(max(gap.max(), 0.0)), min_tyre_force_n=float(contact_force.min()),
         reference_predicts_lift_off=bool(predicts), reference_min_tyre_force_n=ref_min, static_load_n=static_load,
+        chatter_phases=int((~real).sum()), chatter_max_gap_m=float(peak[~real].max()) if (~real).any() else 0.0,
+        lift_off_gap_m=lift_off_gap,
     )
 
 
@@ -185,8 +205,8 @@ def _findings(metrics, contact, verdict, tolerance, worst, context, budget) -> l
                 f"{contact.airborne_time_s:.3f} s in all, up to {1000 * contact.max_gap_m:.1f} mm above it: "
                 f"the linear model, whose tyre can pull, does not hold there")
         else:
-            out.append(f"the tyre stayed on the road (smallest contact force {contact.min_tyre_force_n:.0f} N of "
-                       f"{contact.static_load_n:.0f} N static)")
+            out.append(f"the tyre stayed on the road (no flight above {1000 * contact.lift_off_gap_m:g} mm; smallest "
+                       f"contact force {contact.min_tyre_force_n:.0f} N of {contact.static_load_n:.0f} N static)")
         for t0, what in context.get("feature_times", ()):
             if abs(m.max_error_time - t0) < 0.05:
                 out.append(f"the largest error falls within 50 ms of {what} (t = {t0:.3f} s): contact at an edge")

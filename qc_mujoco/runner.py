@@ -17,14 +17,13 @@ from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import __version__, compare, engine, model, scenarios, terrain
 from qc_mujoco.errors import UnknownNameError
 
-# Defaults chosen by measurement (benchmarks/bench_engine.py prints the table):
-# RK4 is the only 4th-order integrator; at 1 ms its kinematic road-step error is ~1e-9 m,
-# while Euler and implicitfast are first order (~1e-4 of the step). On the pothole the
-# contact dominates the error, and RK4 is still the best of the five. 1 ms resolves the
-# wheel-hop mode (~10 Hz) with 100 steps per period and keeps the stiff contact (time
-# constant 2 dt) short against the edge impacts.
+# Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
+# kinematic road-step error is ~5e-9 m on a 0.1 m step, while Euler (5e-4 m), discrete
+# (1e-3 m) and implicit/implicitfast (8e-3 m) are first order. On the default pothole the
+# displacement NRMSE is RK4 0.007%, Euler 0.017%, discrete 0.05%, implicit(fast) 0.5%.
+# 1 ms resolves the wheel-hop mode (7-9 Hz) with >100 steps per period; rough roads at
+# speed need a finer step, which their scenario sets (Scenario.timestep).
 DEFAULT_INTEGRATOR = "RK4"
-DEFAULT_TIMESTEP = 0.001
 
 
 @dataclass(frozen=True)
@@ -71,10 +70,12 @@ def resolve_params(vehicle: str, overrides: dict | None = None) -> QuarterCarPar
 
 
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-        integrator: str = DEFAULT_INTEGRATOR, timestep: float = DEFAULT_TIMESTEP) -> RunResult:
+        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> RunResult:
     """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in the
-    linear reference, and compare them."""
+    linear reference, and compare them. timestep defaults to the scenario's (1 ms for all
+    but iso_road, 0.2 ms there)."""
     params = resolve_params(vehicle) if params is None else params
+    timestep = scenario.timestep if timestep is None else timestep
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
                         kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
     t = scenario.time_grid(timestep)
@@ -123,9 +124,15 @@ def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference)
                                 {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS})
 
 
+MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not a few edges
+
+
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
-    """Times at which the wheel centre passes a corner of the terrain (an edge)."""
+    """Times at which the wheel centre passes a corner of the terrain (an edge); none for
+    rough roads, where every grid node is a corner."""
     corners_x, _ = model._corners(scenario.profile)
+    if corners_x.size > MAX_FEATURES + 2:
+        return ()
     out = []
     for xc in corners_x[1:-1]:
         k = np.searchsorted(inputs.x, xc)

@@ -52,6 +52,7 @@ class Scenario:
       profile: the terrain (terrain scenarios only).
       representation: 'boxes' or 'heightfield' (terrain scenarios only).
       feature_start: x where the terrain feature begins [m] (terrain scenarios only).
+      timestep: the MuJoCo timestep runs use unless told otherwise [s].
     """
 
     name: str
@@ -63,6 +64,7 @@ class Scenario:
     profile: terrain.Profile | None = None
     representation: str = "boxes"
     feature_start: float = 0.0
+    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (see make)
 
     @property
     def kinematic(self) -> bool:
@@ -226,13 +228,16 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
     length = lead_in + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
-    # 1 cm grid: MuJoCo's sphere-heightfield contact is smooth at this spacing (at 5 cm a
-    # rolling sphere sinks millimetres into the cell edges), and a 0.3 m wheel bridges
-    # everything shorter anyway.
-    road = iso8608.generate_road(cls, length, dx=0.01, seed=seed_, lead_in=lead_in)
+    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel
+    # bridges everything shorter; a finer grid costs more per step for no change.
+    road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in)
     prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
+    # 0.2 ms: at highway speed the wheel meets a corner of the polyline road every step, and
+    # each time the stiff contact lets go for a step the light tread falls a0 dt^2 / 2 under
+    # the tyre's preload (a0 ~ 3e4 m/s^2): 15 mm at 1 ms, 0.6 mm at 0.2 ms. Measured on
+    # classes A-D at 20-30 m/s: displacement NRMSE 5-76% at 1 ms, 0.3-1.6% at 0.2 ms.
     return Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
-                    tol or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield")
+                    tol or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
 
 
 # Scenario name -> the options it takes.

@@ -75,6 +75,9 @@ def format_run(result: RunResult) -> str:
             f"  largest gap                 {1000 * k.max_gap_m:.2f} mm",
             f"  smallest tyre force         {k.min_tyre_force_n:.1f} N (static load {k.static_load_n:.1f} N)",
         ]
+        if k.chatter_phases:
+            lines.append(f"  contact chatter             {k.chatter_phases} separation(s) below "
+                         f"{1000 * k.lift_off_gap_m:g} mm, largest {1e6 * k.chatter_max_gap_m:.1f} um (not lift-off)")
     else:
         lines.append("contact: none modelled (kinematic road under the tyre spring)")
     lines.append(f"  reference predicts lift-off {'yes' if k.reference_predicts_lift_off else 'no'} "

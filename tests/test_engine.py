@@ -151,3 +151,13 @@ def test_error_budget_puts_the_rk4_pothole_error_on_the_contact(pothole_default)
     euler = runner.run("ev", scenarios.make("pothole"), integrator="Euler")
     assert euler.comparison.budget["body_disp"]["integration"] > 1e-4
     assert any("error budget" in f for f in euler.comparison.findings)
+
+
+def test_rough_highway_road_agrees_at_the_scenario_timestep():
+    r = runner.run("ev", scenarios.make("iso_road", road_class="C", speed=20.0, duration=2.0))
+    assert r.timestep == 2e-4  # the scenario's own default
+    c = r.comparison
+    assert not c.contact.lift_off and c.verdict == "pass"
+    # Measured 0.3-0.5% on class C at 20 m/s: the 2% terrain tolerance with room.
+    assert max(c.channels[n].nrmse for n in DISPLACEMENTS) < 0.01
+    assert c.contact.chatter_max_gap_m < 1e-4

@@ -38,7 +38,8 @@ def register(subparsers) -> None:
                    help="terrain geometry: boxes or heightfield [pothole: boxes, bump: heightfield]")
     p.add_argument("--integrator", default=runner.DEFAULT_INTEGRATOR, metavar="NAME",
                    help=f"one of: {', '.join(model.INTEGRATORS)}")
-    p.add_argument("--timestep", type=float, default=runner.DEFAULT_TIMESTEP, metavar="S", help="MuJoCo timestep")
+    p.add_argument("--timestep", type=float, metavar="S",
+                   help="MuJoCo timestep [default: 0.001, iso_road 0.0002]")
     p.add_argument("--duration", type=float, metavar="S", help="simulated time [default: per scenario]")
     p.add_argument("--tolerance", type=float, metavar="NRMSE",
                    help="displacement NRMSE bound for a pass [kinematic 0.01, terrain 0.02]")

@@ -1,0 +1,68 @@
+"""Comparison metrics and contact diagnostics on hand-made signals with known answers."""
+
+import numpy as np
+import pytest
+
+from qc_mujoco import compare
+
+T = np.arange(0, 1.0001, 1e-3)  # 1001 samples, 1 ms
+
+
+def test_channel_metrics_of_a_known_offset():
+    ref = np.sin(2 * np.pi * T)
+    m = compare.channel_metrics(T, ref + 0.01, ref, "m")
+    assert m.max_abs_error == pytest.approx(0.01)
+    assert m.rms_error == pytest.approx(0.01)
+    assert m.nrmse == pytest.approx(0.01 / 2.0, rel=1e-6)  # peak-to-peak of a unit sine is 2
+    assert m.peak_time_reference == pytest.approx(0.25, abs=1e-3)
+
+
+def _diag(in_contact, gap):
+    return compare.contact_diagnostics(T, in_contact=in_contact, contact_force=np.where(in_contact, 1000.0, 0.0),
+                                       gap=gap, reference_tyre_force=np.zeros_like(T), static_load=2000.0)
+
+
+def test_flight_above_the_threshold_is_lift_off_and_chatter_is_not():
+    in_contact = np.ones(T.size, bool)
+    gap = np.zeros(T.size)
+    in_contact[100:103] = False  # chatter: 3 samples, 20 um
+    gap[100:103] = 20e-6
+    in_contact[500:550] = False  # a real flight: 50 samples, up to 5 mm
+    gap[500:550] = np.linspace(0, 5e-3, 50)
+    d = _diag(in_contact, gap)
+    assert d.lift_off and d.airborne_phases == 1
+    assert d.first_lift_off_s == pytest.approx(0.5)
+    assert d.airborne_time_s == pytest.approx(0.050)
+    assert d.max_gap_m == pytest.approx(5e-3)
+    assert d.chatter_phases == 1 and d.chatter_max_gap_m == pytest.approx(20e-6)
+
+
+def test_only_chatter_means_the_tyre_stayed_on_the_road():
+    in_contact = np.ones(T.size, bool)
+    in_contact[::7] = False
+    gap = np.where(in_contact, 0.0, 10e-6)
+    d = _diag(in_contact, gap)
+    assert not d.lift_off and d.airborne_time_s == 0.0 and d.first_lift_off_s is None
+    assert d.chatter_phases == in_contact.size - in_contact.sum()
+
+
+def test_reference_predicts_lift_off_when_its_tyre_would_pull():
+    tyre = -2500.0 * np.sin(np.pi * T)  # dips to -2500 N against a 2000 N static load
+    d = compare.contact_diagnostics(T, in_contact=None, contact_force=None, gap=None,
+                                    reference_tyre_force=tyre, static_load=2000.0)
+    assert d.reference_predicts_lift_off and d.reference_min_tyre_force_n == pytest.approx(-500.0, abs=1e-3)
+    assert not d.applicable and not d.lift_off
+
+
+def test_verdicts():
+    ref = {n: np.sin(2 * np.pi * T) for n in compare.CHANNEL_UNITS}
+    on_road = _diag(np.ones(T.size, bool), np.zeros(T.size))
+    close = {n: v + 1e-3 for n, v in ref.items()}
+    far = {n: v + 0.1 for n, v in ref.items()}
+    assert compare.compare(T, close, ref, on_road, tolerance=0.01).verdict == "pass"
+    assert compare.compare(T, far, ref, on_road, tolerance=0.01).verdict == "fail"
+    flying = np.ones(T.size, bool)
+    flying[10:40] = False
+    lifted = _diag(flying, np.where(flying, 0.0, 1e-3))
+    result = compare.compare(T, close, ref, lifted, tolerance=0.01)
+    assert result.verdict == "nonlinear" and not result.linear_valid
