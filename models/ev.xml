@@ -15,7 +15,7 @@
     <!-- Wheel radius 0.31 m: an ASSUMPTION, the paper gives none (17-inch wheel, size not given; about 0.31 m loaded). -->
     <default class="tread"><geom size="0.31" pos="0 0 0.31" mass="0.1"/></default>
     <default class="tyre_visual"><geom size="0.31 0.1" pos="0 0 0.31" contype="0" conaffinity="0" group="1" mass="0"/></default>
-    <default class="wheel_hub"><site size="0.012" group="3" pos="0 0 0.31"/></default>
+    <default class="wheel_hub"><site size="0.012" group="3" pos="0 -0.3 0.31"/></default>
 
     <!-- Springs [N/m] and dampers [N s/m]. springlength = geometric length + static
          preload / stiffness, so that all joints at 0 is the static equilibrium. -->
@@ -24,8 +24,8 @@
     <default class="seat_spring"><tendon stiffness="176280" damping="8372" springlength="0.155008509"/></default>
     <!-- Ks 44071 N/m (Table 2; eqs 1-3 give 44,074), Cs 2969 N s/m (Table 2; eq 4 as
          printed would give sqrt(Ks Ms / 2), a misprint); rest length
-         (0.55 - 0.31) + (220) * 9.81 / 44071 = 0.288970979 m. -->
-    <default class="suspension"><tendon stiffness="44071" damping="2969" springlength="0.288970979"/></default>
+         (0.65 - 0.31) + (220) * 9.81 / 44071 = 0.388970979 m. -->
+    <default class="suspension"><tendon stiffness="44071" damping="2969" springlength="0.388970979"/></default>
     <!-- Kt 125,000 N/m (Table 2), no tyre damping in the paper; rest length
          0.31 + 79.9+90+130 kg * 9.81 / 125000 = 0.333536152 m (the tread's own weight rests on the road). -->
     <default class="tyre"><tendon stiffness="125000" damping="0" springlength="0.333536152"/></default>

@@ -15,7 +15,7 @@
     <!-- Wheel radius 0.29 m: an ASSUMPTION, the paper gives none (155/70 R14, about 0.29 m loaded). -->
     <default class="tread"><geom size="0.29" pos="0 0 0.29" mass="0.1"/></default>
     <default class="tyre_visual"><geom size="0.29 0.1" pos="0 0 0.29" contype="0" conaffinity="0" group="1" mass="0"/></default>
-    <default class="wheel_hub"><site size="0.012" group="3" pos="0 0 0.29"/></default>
+    <default class="wheel_hub"><site size="0.012" group="3" pos="0 -0.3 0.29"/></default>
 
     <!-- Springs [N/m] and dampers [N s/m]. springlength = geometric length + static
          preload / stiffness, so that all joints at 0 is the static equilibrium. -->
@@ -24,8 +24,8 @@
     <default class="seat_spring"><tendon stiffness="176280" damping="8372" springlength="0.155008509"/></default>
     <!-- Ks 44070 N/m (Table 2; eqs 1-3 give 44,074), Cs 2969 N s/m (Table 2; eq 4 as
          printed would give sqrt(Ks Ms / 2), a misprint); rest length
-         (0.55 - 0.29) + (200) * 9.81 / 44070 = 0.304520082 m. -->
-    <default class="suspension"><tendon stiffness="44070" damping="2969" springlength="0.304520082"/></default>
+         (0.65 - 0.29) + (200) * 9.81 / 44070 = 0.404520082 m. -->
+    <default class="suspension"><tendon stiffness="44070" damping="2969" springlength="0.404520082"/></default>
     <!-- Kt 125,000 N/m (Table 2), no tyre damping in the paper; rest length
          0.29 + 39.9+90+110 kg * 9.81 / 125000 = 0.308827352 m (the tread's own weight rests on the road). -->
     <default class="tyre"><tendon stiffness="125000" damping="0" springlength="0.308827352"/></default>

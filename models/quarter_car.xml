@@ -15,9 +15,10 @@
       tread   slide z   a light sphere of the wheel radius that touches the terrain; its
                         contact pushes but cannot pull, so the wheel can leave the road.
                         Its mass is part of m_wheel (the wheel body carries the rest).
-  Tendon geometry (all sites on the line x = y = 0, so every tendon is exactly vertical):
+  Tendon geometry: all spring sites on the line x = 0, y = -0.3 (in front of the bodies, so
+  the springs show in the viewer), so every tendon is exactly vertical:
     tyre         wheel_hub (z = R)      to tread_patch (z = 0)     length R
-    suspension   wheel_hub (z = R)      to body_bottom (z = 0.55)  length 0.55 - R
+    suspension   wheel_hub (z = R)      to body_bottom (z = 0.65)  length 0.65 - R
     seat_spring  body_top  (z = 0.85)   to seat_bottom (z = 1.0)   length 0.15
 -->
 <mujoco>
@@ -30,7 +31,7 @@
   </option>
 
   <visual>
-    <global azimuth="120" elevation="-15"/>
+    <global azimuth="120" elevation="-15" offwidth="1280" offheight="720"/>
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
   </visual>
 
@@ -82,17 +83,17 @@
         <joint name="seat_z" type="slide" axis="0 0 1"/>
         <geom name="seat_mass" class="seat_mass" type="box" size="0.18 0.18 0.05" pos="0 0 1.05"
               contype="0" conaffinity="0" material="seat"/>
-        <site name="seat_bottom" class="spring_site" pos="0 0 1.0"/>
+        <site name="seat_bottom" class="spring_site" pos="0 -0.3 1.0"/>
         <site name="seat_imu" class="spring_site" pos="0 0 1.05"/>
       </body>
 
       <body name="body">
         <joint name="body_z" type="slide" axis="0 0 1"/>
-        <geom name="body_mass" class="body_mass" type="box" size="0.35 0.28 0.15" pos="0 0 0.70"
+        <geom name="body_mass" class="body_mass" type="box" size="0.35 0.28 0.10" pos="0 0 0.75"
               contype="0" conaffinity="0" material="body"/>
-        <site name="body_top" class="spring_site" pos="0 0 0.85"/>
-        <site name="body_bottom" class="spring_site" pos="0 0 0.55"/>
-        <site name="body_imu" class="spring_site" pos="0 0 0.70"/>
+        <site name="body_top" class="spring_site" pos="0 -0.3 0.85"/>
+        <site name="body_bottom" class="spring_site" pos="0 -0.3 0.65"/>
+        <site name="body_imu" class="spring_site" pos="0 0 0.75"/>
       </body>
 
       <body name="wheel">
@@ -116,7 +117,7 @@
               condim="1" priority="1" solref="0.002 1" solimp="0.999 0.999 0.001"
               rgba="0.3 1 0.4 0.3"/>
         <geom name="tyre_visual" class="tyre_visual" type="cylinder" euler="90 0 0" material="wheel"/>
-        <site name="tread_patch" class="spring_site" pos="0 0 0"/>
+        <site name="tread_patch" class="spring_site" pos="0 -0.3 0"/>
       </body>
     </body>
   </worldbody>

@@ -101,7 +101,8 @@ def apply_params(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
     hub = spec.geom("wheel_mass")
     hub.size[0] = 0.6 * radius
     hub.pos = [0.0, 0.0, radius]
-    spec.site("wheel_hub").pos = [0.0, 0.0, radius]
+    hub_site = spec.site("wheel_hub")
+    hub_site.pos = [hub_site.pos[0], hub_site.pos[1], radius]
 
     g = GRAVITY
     preloads = {  # tendon -> (stiffness, damping, geometric length, static compression force)
@@ -229,10 +230,11 @@ def use_kinematic_road(spec: mujoco.MjSpec) -> None:
     tyre = {key: np.array(getattr(old, key)) for key in ("stiffness", "damping", "springlength", "rgba")}
     tyre["width"] = old.width
     tyre["springlength"] += TREAD_MASS * GRAVITY / tyre["stiffness"][0]  # the spring now carries it too
+    patch_pos = np.array(spec.site("tread_patch").pos)
     spec.delete(spec.sensor("tyre_contact"))
     spec.delete(spec.body("tread"))  # takes the tyre tendon, which ends on it, along
     road = spec.worldbody.add_body(name="road", mocap=True, pos=[CARRIAGE_START, 0.0, 0.0])
-    road.add_site(name="tread_patch", size=[0.02, 0, 0], rgba=[0.3, 1, 0.4, 1])
+    road.add_site(name="tread_patch", pos=patch_pos, size=[0.02, 0, 0], rgba=[0.3, 1, 0.4, 1])
     tendon = spec.add_tendon(name="tyre", **tyre)
     tendon.wrap_site("tread_patch")
     tendon.wrap_site("wheel_hub")
