@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.terrain import Profile
+from qc_mujoco.terrain import corners as terrain_corners  # one box per straight run
 
 VEHICLES = ("ice", "ev")
 INTEGRATORS = {
@@ -175,7 +176,7 @@ def _terrain_geom(spec: mujoco.MjSpec, name: str, **kwargs):
 def _add_boxes(spec: mujoco.MjSpec, profile: Profile) -> None:
     t = TERRAIN_THICKNESS / 2
     count = 0
-    x, z = _corners(profile)
+    x, z = terrain_corners(profile)
     for x0, z0, x1, z1 in zip(x[:-1], z[:-1], x[1:], z[1:]):
         if x1 <= x0:
             continue  # vertical wall: the neighbouring boxes' faces make it
@@ -189,17 +190,6 @@ def _add_boxes(spec: mujoco.MjSpec, profile: Profile) -> None:
         _terrain_geom(spec, f"terrain_{count}", type=mujoco.mjtGeom.mjGEOM_BOX,
                       size=[length / 2, TERRAIN_WIDTH / 2, t], pos=centre, quat=quat)
         count += 1
-
-
-def _corners(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
-    """The profile's vertices less those inside a straight run (one box per straight run)."""
-    x, z = profile.x, profile.z
-    dx, dz = np.diff(x), np.diff(z)
-    # Cross product of consecutive segment directions: zero where the slope does not change.
-    turn = dx[:-1] * dz[1:] - dz[:-1] * dx[1:]
-    lengths = np.hypot(dx, dz)
-    keep = np.concatenate([[True], np.abs(turn) > 1e-12 * lengths[:-1] * lengths[1:], [True]])
-    return x[keep], z[keep]
 
 
 def _add_heightfield(spec: mujoco.MjSpec, profile: Profile) -> None:

@@ -130,7 +130,7 @@ MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
     """Times at which the wheel centre passes a corner of the terrain (an edge); none for
     rough roads, where every grid node is a corner."""
-    corners_x, _ = model._corners(scenario.profile)
+    corners_x, _ = terrain.corners(scenario.profile)
     if corners_x.size > MAX_FEATURES + 2:
         return ()
     out = []

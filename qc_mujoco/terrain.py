@@ -140,6 +140,17 @@ def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Prof
     return Profile(x, z, name=name, uniform=True)
 
 
+def corners(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
+    """The profile's vertices less those inside a straight run (one box per straight run)."""
+    x, z = profile.x, profile.z
+    dx, dz = np.diff(x), np.diff(z)
+    # Cross product of consecutive segment directions: zero where the slope does not change.
+    turn = dx[:-1] * dz[1:] - dz[:-1] * dx[1:]
+    lengths = np.hypot(dx, dz)
+    keep = np.concatenate([[True], np.abs(turn) > 1e-12 * lengths[:-1] * lengths[1:], [True]])
+    return x[keep], z[keep]
+
+
 def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
     """Height of the centre of a wheel of ``radius`` resting on the profile at xq [m].
 
