@@ -9,7 +9,7 @@ shipped XML files carry exactly ``linear_ref.ICE`` and ``linear_ref.EV``.
 from __future__ import annotations
 
 import hashlib
-import importlib.resources
+import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +47,11 @@ def models_dir() -> Path:
     checkout = Path(__file__).resolve().parent.parent / "models"
     if (checkout / "quarter_car.xml").is_file():
         return checkout
-    return Path(str(importlib.resources.files("qc_mujoco._models")))
+    # qc_mujoco._models is a data-only (namespace) package: take its folder on disk.
+    spec = importlib.util.find_spec("qc_mujoco._models")
+    if spec is None or not spec.submodule_search_locations:
+        raise QcError("the MJCF models are missing from this installation (qc_mujoco._models)")
+    return Path(list(spec.submodule_search_locations)[0])
 
 
 def model_path(vehicle: str) -> Path:
