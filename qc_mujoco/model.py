@@ -328,3 +328,55 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool) -> np.ndarray:
     sink = brentq(tread_acc, 0.0, 1e-3, xtol=1e-15, rtol=1e-14)
     qpos[stack] -= sink
     return qpos
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the quarter car's parts sit at rest, read from its MJCF (for drawings).
+
+    Heights are above the road [m] in the carriage frame (x = 0 is the tread centre);
+    half sizes are box half extents or (radius, half width) for cylinders.
+    """
+
+    seat_z: float
+    seat_half: tuple
+    body_z: float
+    body_half: tuple
+    seat_bottom: float
+    body_top: float
+    body_bottom: float
+    spring_y: float
+    carriage_centre: tuple
+    carriage_half: tuple
+    hub_radius: float
+    hub_half_width: float
+    tyre_half_width: float
+    wheel_radius: float
+
+
+def layout(vehicle: str, params: QuarterCarParams | None = None) -> Layout:
+    """The rest layout of ``vehicle`` with ``params`` applied (the preset by default)."""
+    spec = load_spec(vehicle)
+    apply_params(spec, PRESETS[vehicle] if params is None else params)
+    m = spec.compile()
+
+    def geom(name):
+        g = m.geom(name)
+        return g.pos.copy(), g.size.copy()
+
+    def site_z(name):
+        return float(m.site(name).pos[2])
+
+    seat_pos, seat_size = geom("seat_mass")
+    body_pos, body_size = geom("body_mass")
+    rail_pos, rail_size = geom("carriage_rail")
+    _, hub_size = geom("wheel_mass")
+    _, tyre_size = geom("tyre_visual")
+    return Layout(
+        seat_z=float(seat_pos[2]), seat_half=tuple(map(float, seat_size)), body_z=float(body_pos[2]),
+        body_half=tuple(map(float, body_size)), seat_bottom=site_z("seat_bottom"), body_top=site_z("body_top"),
+        body_bottom=site_z("body_bottom"), spring_y=float(m.site("body_top").pos[1]),
+        carriage_centre=tuple(map(float, rail_pos)), carriage_half=tuple(map(float, rail_size)),
+        hub_radius=float(hub_size[0]), hub_half_width=float(hub_size[1]), tyre_half_width=float(tyre_size[1]),
+        wheel_radius=float(tyre_size[0]),
+    )

@@ -151,3 +151,12 @@ def test_unknown_integrator_lists_the_known_ones():
 def test_bad_timestep_raises(timestep):
     with pytest.raises(QcError, match=r"timestep must be a finite number in \(0, 0.1\] s"):
         model.build("ev", EV, timestep=timestep)
+
+
+def test_layout_reads_the_rest_positions_from_the_mjcf():
+    lay = model.layout("ev")
+    m = mujoco.MjModel.from_xml_path(str(model.model_path("ev")))
+    assert lay.body_z == pytest.approx(m.geom("body_mass").pos[2])
+    assert lay.seat_bottom == pytest.approx(m.site("seat_bottom").pos[2])
+    assert lay.wheel_radius == pytest.approx(EV.wheel_radius)
+    assert model.layout("ev", EV.replace(wheel_radius=0.35)).wheel_radius == pytest.approx(0.35)

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import model, runner, scenarios, summary
+from qc_mujoco import model, recording, runner, scenarios, summary
 from qc_mujoco.errors import QcError
 
 
@@ -95,17 +94,8 @@ def _record(result, args) -> str | None:
     """Write or stream the Rerun recording as asked; returns the file written, if any."""
     if args.no_recording:
         return None
-    try:
-        from qc_mujoco import recording
-    except ImportError:  # recording module not available
-        if args.rrd or args.spawn:
-            raise QcError("Rerun recording is not available in this installation") from None
-        return None
     if args.spawn:
         recording.spawn(result)
         return None
-    path = args.rrd or recording.default_path(result)
-    recording.save(result, path)
-    if not args.json:
-        sys.stdout.flush()
+    path = recording.save(result, args.rrd or recording.default_path(result))
     return str(path)
