@@ -13,6 +13,7 @@ adds <= 50% to the run's time, and a 10 s pothole run at 1 kHz gives a file < 5 
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -24,6 +25,17 @@ import numpy as np
 from qc_mujoco import engine, model, runner, scenarios
 
 REPEATS = 5
+COLD = """
+import tempfile, time
+from qc_mujoco import recording, runner, scenarios
+r = runner.run("ev", scenarios.make("pothole", duration=10.0))
+t0 = time.perf_counter(); r = runner.run("ev", r.scenario); t1 = time.perf_counter()
+with tempfile.TemporaryDirectory() as tmp:
+    recording.save(r, tmp + "/cold.rrd")
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1)
+"""
+PANDAS = "import time, pyarrow; t = time.perf_counter(); import pandas; print(time.perf_counter() - t)"
 DURATION = 10.0  # s of simulated time at 1 kHz: 10,000 steps
 
 
@@ -128,6 +140,13 @@ def main() -> int:
         print(f"recording: run {t_run * 1e3:.0f} ms, writing the .rrd {t_rec * 1e3:.0f} ms = {100 * share:.0f}% of the run "
               f"(target <= 50%); file {size / 1e6:.2f} MB (target < 5 MB)")
         ok &= share <= 0.5 and size < 5e6
+        cold = subprocess.run([sys.executable, "-c", COLD], capture_output=True, text=True, check=True).stdout.split()
+        run_s, save_s = map(float, cold)
+        pandas_s = float(subprocess.run([sys.executable, "-c", PANDAS], capture_output=True, text=True,
+                                        check=True).stdout)
+        print(f"  in a fresh process (what one CLI call pays): run {run_s * 1e3:.0f} ms, first save {save_s * 1e3:.0f} ms, "
+              f"of which {pandas_s * 1e3:.0f} ms is pyarrow importing pandas on its first conversion "
+              f"(a once-per-process cost of Rerun's serialisation, not of the recording's size)")
     print("all targets met" if ok else "TARGET MISSED")
     return 0 if ok else 1
 
