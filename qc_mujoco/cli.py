@@ -28,13 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"qc_mujoco.commands.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"qc_mujoco.commands.{name}":
-                raise
-            continue  # subcommand not built yet
-        module.register(subparsers)
+        importlib.import_module(f"qc_mujoco.commands.{name}").register(subparsers)
     return parser
 
 

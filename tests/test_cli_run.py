@@ -70,11 +70,6 @@ def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path):
 
 @pytest.mark.parametrize("command", ["run", "linear", "replay", "validate", "paper"])
 def test_every_subcommand_has_help(command, capsys):
-    from qc_mujoco.cli import build_parser
-
-    names = build_parser()._subparsers._group_actions[0].choices
-    if command not in names:
-        pytest.skip(f"{command} not built yet")
     with pytest.raises(SystemExit) as exc:
         main([command, "--help"])
     assert exc.value.code == 0
