@@ -66,7 +66,7 @@ def plain_loop(built, inputs, x0, speed):
     state = engine.initial_state(built, x0=x0, speed=speed)
     mujoco.mj_setState(m, d, state, spec)
     control, cspec = engine.controls(built, inputs, speed=speed)
-    nstep = control.shape[0]
+    nstep = control.shape[0] - 1  # the last row only feeds the sensors at the final sample
     states = np.empty((nstep, state.size))
     sensors = np.empty((nstep, m.nsensordata))
     for k in range(nstep):

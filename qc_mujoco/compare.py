@@ -21,8 +21,10 @@ CHANNEL_UNITS = {
 }
 DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
 # A separation counts as the tyre leaving the road once the tread rises 0.1 mm above it:
-# 0.5% of the 17-24 mm static tyre deflection, and 3x the largest micro-separation seen
-# when the stiff contact chatters over the corners of a rough polyline road (30 um).
+# 0.5% of the 17-24 mm static tyre deflection, and above the micro-separations of the
+# stiff contact chattering over the corners of a polyline road (measured: 4 um over the
+# pothole's edges at 1 ms, 30 um on a class C road at 20 m/s and 60 um on class D at
+# 30 m/s, at 0.2 ms).
 LIFT_OFF_GAP_M = 1e-4
 VERDICTS = ("pass", "fail", "nonlinear")
 

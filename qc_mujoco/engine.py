@@ -45,6 +45,8 @@ class EngineResult:
       carriage_speed: (N,) forward speed [m/s].
       tread_disp: (N,) tread height from its equilibrium [m] (the kinematic road's height
         for kinematic runs).
+      tread_height: (N,) height of the tread's lowest point above the flat road level [m]:
+        tread_disp less the contact's static penetration (what a gap is measured from).
       contact_force: (N,) upward force of the terrain on the tread [N] (zeros when kinematic).
       in_contact: (N,) bool, a contact force above CONTACT_EPS_N (all True when kinematic).
       warnings: MuJoCo warning name -> count over the run.
@@ -56,6 +58,7 @@ class EngineResult:
     carriage_x: np.ndarray
     carriage_speed: np.ndarray
     tread_disp: np.ndarray
+    tread_height: np.ndarray
     contact_force: np.ndarray
     in_contact: np.ndarray
     warnings: dict = field(default_factory=dict)
@@ -77,24 +80,25 @@ def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
 
 
 def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.ndarray, int]:
-    """Per-step controls (nstep, ncontrol) and their mjtState spec, for the N - 1 steps.
+    """Controls, one row per sample (N, ncontrol), and their mjtState spec.
 
-    Step k holds the inputs' sample k, as the reference's zero-order hold does.
+    Step k holds row k, as the reference's zero-order hold does; the last row (sample N)
+    drives no step, only the sensors evaluated at the final sample.
     """
     model = built.model
-    nstep = inputs.t.size - 1
-    parts = [np.full((nstep, model.nu), speed)]
+    n = inputs.t.size
+    parts = [np.full((n, model.nu), speed)]
     spec = _CTRL
     if inputs.forces:
-        qfrc = np.zeros((nstep, model.nv))
+        qfrc = np.zeros((n, model.nv))
         for target, values in inputs.forces.items():
-            qfrc[:, built.joint_dof(f"{target}_z")] = np.broadcast_to(values, inputs.t.shape)[:-1]
+            qfrc[:, built.joint_dof(f"{target}_z")] = np.broadcast_to(values, inputs.t.shape)
         parts.append(qfrc)
         spec |= _QFRC
     if built.kinematic:
-        mocap = np.zeros((nstep, 3))
+        mocap = np.zeros((n, 3))
         mocap[:, 0] = CARRIAGE_START
-        mocap[:, 2] = inputs.road[:-1]
+        mocap[:, 2] = inputs.road
         parts.append(mocap)
         spec |= _MOCAP
     return np.concatenate(parts, axis=1), spec  # columns in mjtState bit order: ctrl, qfrc, mocap
@@ -118,22 +122,35 @@ def run_batch(runs, *, nthread: int | None = None) -> list[EngineResult]:
         groups.setdefault((p["control"].shape, p["spec"], p["built"].model.signature), []).append(i)
     results = [None] * len(runs)
     for (shape, spec, _), members in groups.items():
-        models = [prepared[i]["built"].model for i in members]
-        threads = min(len(members), nthread or os.cpu_count() or 1)
-        datas = [mujoco.MjData(models[0]) for _ in range(threads)]
-        start = time.perf_counter()
-        states, sensors = rollout.rollout(
-            models if len(members) > 1 else models[0], datas if threads > 1 else datas[0],
-            np.stack([prepared[i]["state0"] for i in members]), np.stack([prepared[i]["control"] for i in members]),
-            control_spec=spec, nstep=shape[0])
-        wall = (time.perf_counter() - start) / len(members)
-        warnings = {}
-        for d in datas:
-            for name, n in _warnings(d).items():
-                warnings[name] = warnings.get(name, 0) + n
+        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], spec, shape[0] - 1, nthread)
+        if warnings and len(members) > 1:
+            # MuJoCo counts warnings per thread, not per run: find out whose they are.
+            for i in members:
+                st, se, w, t = _rollout([prepared[i]], spec, shape[0] - 1, 1)
+                results[i] = _finish(prepared[i], st[0], se[0], w, t)
+            continue
         for j, i in enumerate(members):
             results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
     return results
+
+
+def _rollout(group: list[dict], spec: int, nstep: int, nthread: int | None):
+    """One rollout call over runs of one model signature: states and sensors (nbatch x
+    nstep x ...), the warnings of all of them together, and the wall time per run."""
+    models = [p["built"].model for p in group]
+    threads = min(len(group), nthread or os.cpu_count() or 1)
+    datas = [mujoco.MjData(models[0]) for _ in range(threads)]
+    start = time.perf_counter()
+    states, sensors = rollout.rollout(
+        models if len(group) > 1 else models[0], datas if threads > 1 else datas[0],
+        np.stack([p["state0"] for p in group]), np.stack([p["control"][:-1] for p in group]),
+        control_spec=spec, nstep=nstep)
+    wall = (time.perf_counter() - start) / len(group)
+    warnings: dict = {}
+    for d in datas:
+        for name, n in _warnings(d).items():
+            warnings[name] = warnings.get(name, 0) + n
+    return states, sensors, warnings, wall
 
 
 def _prepare(built: BuiltModel, inputs: Inputs, x0: float, speed: float) -> dict:
@@ -149,7 +166,7 @@ def _prepare(built: BuiltModel, inputs: Inputs, x0: float, speed: float) -> dict
 def _finish(p: dict, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
     built, model = p["built"], p["built"].model
     _check_divergence(built, states, warnings)
-    # Sensors at the last sample: one forward pass at the final state and last controls.
+    # Sensors at the last sample: one forward pass at the final state and sample N's inputs.
     data = mujoco.MjData(model)
     mujoco.mj_setState(model, data, states[-1], _STATE)
     _set_controls(built, data, p["control"][-1], p["spec"])
@@ -212,10 +229,12 @@ def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
     ch.update({f"{m}_acc": sensor(f"{m}_acc")[:, 2] - GRAVITY for m in MASSES})
     if built.kinematic:
         tread, tread_vel = inputs.road.copy(), np.zeros_like(inputs.road)
+        height = tread
         contact = np.zeros_like(inputs.road)
         in_contact = np.ones(inputs.road.shape, dtype=bool)
     else:
         tread, tread_vel = disp("tread"), vel("tread")
+        height = qpos[:, built.joint_qpos("tread_z")].copy()  # 0: touching the flat road unloaded
         raw = sensor("tyre_contact")  # found, force (x, y, z) exerted by the tread on the terrain
         contact = np.where(raw[:, 0] > 0, -raw[:, 3], 0.0)
         in_contact = contact > CONTACT_EPS_N
@@ -228,6 +247,7 @@ def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
     cx = built.joint_qpos("carriage_x")
     return EngineResult(
         t=inputs.t.copy(), channels=ch, carriage_x=qpos[:, cx] + CARRIAGE_START,
-        carriage_speed=qvel[:, built.joint_dof("carriage_x")].copy(), tread_disp=tread, contact_force=contact,
+        carriage_speed=qvel[:, built.joint_dof("carriage_x")].copy(), tread_disp=tread, tread_height=height,
+        contact_force=contact,
         in_contact=in_contact, warnings=warnings, wall_time_s=wall,
     )

@@ -76,6 +76,7 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     but iso_road, 0.2 ms there)."""
     params = resolve_params(vehicle) if params is None else params
     timestep = scenario.timestep if timestep is None else timestep
+    scenarios.check_wheel(scenario, params.wheel_radius)
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
                         kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
     t = scenario.time_grid(timestep)
@@ -95,7 +96,7 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     else:
         # Height of the tread above the road surface where the tread actually is.
         surface = terrain.road_input(scenario.profile, eng.carriage_x, radius)
-        gap = np.where(eng.in_contact, 0.0, np.maximum(eng.tread_disp - surface, 0.0))
+        gap = np.where(eng.in_contact, 0.0, np.maximum(eng.tread_height - surface, 0.0))
         contact = compare.contact_diagnostics(t, in_contact=eng.in_contact, contact_force=eng.contact_force,
                                               gap=gap, reference_tyre_force=reference["tyre_force"],
                                               static_load=params.static_tyre_load)
