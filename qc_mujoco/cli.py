@@ -16,25 +16,31 @@ SUBCOMMANDS = ("run", "linear", "replay", "validate", "paper")
 EXIT_BAD_INPUT = 2
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse already exits 2 on bad usage; keep its message to one line plus usage."""
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = argparse.ArgumentParser(
         prog="qc-mujoco",
         description="Validate MuJoCo quarter-car simulations against an exact linear reference.",
     )
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMANDS:
         importlib.import_module(f"qc_mujoco.commands.{name}").register(subparsers)
     return parser
 
 
+def _quiet_mujoco_warnings() -> None:
+    """MuJoCo prints its warnings to stderr and appends them to MUJOCO_LOG.TXT in the working
+    folder. The engine reads the same warnings from mjData.warning and turns a divergence
+    into a one-line error, so the command line silences the printed copies."""
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda message: None)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    _quiet_mujoco_warnings()
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT

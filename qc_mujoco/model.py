@@ -39,6 +39,7 @@ MIN_WHEEL_MASS = 10 * TREAD_MASS  # kg: below this the tread would be a sizeable
 CARRIAGE_START = -1.0  # m: tread centre 1 m before the default pothole's leading edge
 TERRAIN_WIDTH = 2.0  # m across y
 TERRAIN_THICKNESS = 0.5  # m: deeper than any pothole, so vertical walls are box faces
+MAX_SINK = 0.01  # m: a static contact penetration beyond this is no longer a stiff tyre contact
 
 
 def models_dir() -> Path:
@@ -304,6 +305,11 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
                       timestep=float(timestep), qpos_eq=qpos_eq, model_hash=model_hash(vehicle))
 
 
+def _stack_mass(model: mujoco.MjModel) -> float:
+    """Mass on the road [kg]: the bodies on vertical slides (not the carriage)."""
+    return float(sum(model.body_mass[model.body(name).id] for name in (*MASSES, "tread") if _has_body(model, name)))
+
+
 def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool) -> np.ndarray:
     """qpos at static equilibrium with zero velocity.
 
@@ -325,7 +331,16 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool) -> np.ndarray:
         mujoco.mj_forward(model, data)
         return data.qacc[tread_dof]
 
-    sink = brentq(tread_acc, 0.0, 1e-3, xtol=1e-15, rtol=1e-14)
+    # The sink grows with the load and with the timestep squared (the contact's time
+    # constant is two steps): widen the bracket until it holds the root.
+    upper = 1e-4
+    while tread_acc(upper) < 0.0:
+        upper *= 10.0
+        if upper > MAX_SINK:
+            raise QcError(
+                f"the tyre contact cannot carry the {_stack_mass(model) * GRAVITY:.0f} N load within "
+                f"{MAX_SINK * 1000:g} mm at timestep {model.opt.timestep:g} s: use a smaller --timestep")
+    sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
     qpos[stack] -= sink
     return qpos
 

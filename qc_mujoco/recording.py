@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import sys
+import tempfile
 import time
 import uuid
 from pathlib import Path
@@ -135,27 +136,44 @@ def save(result, path: str | os.PathLike) -> Path:
     ``path``, and an existing file there is replaced only on success. Raises QcError when
     the folder cannot be written.
     """
-    path = Path(path)
+    path = check_path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.part")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not os.access(path.parent, os.W_OK):
-            raise PermissionError(13, "Permission denied")
-    except OSError as exc:
-        raise QcError(f"cannot write recording {str(path)!r}: {exc.strerror or exc}") from None
     rec = _stream(result)
     try:
-        rec.save(tmp, default_blueprint=blueprint(result))
+        try:
+            rec.save(tmp, default_blueprint=blueprint(result))  # Rerun reports I/O failures as RuntimeError
+        except (OSError, RuntimeError) as exc:
+            raise QcError(f"cannot write recording {str(path)!r}: {getattr(exc, 'strerror', None) or exc}") from None
         log_run(rec, result)
         rec.flush()
         rec.disconnect()  # closes the file after its footer
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise QcError(f"cannot write recording {str(path)!r}: {exc.strerror or exc}") from None
     except BaseException:
         try:
             rec.disconnect()
         finally:
             tmp.unlink(missing_ok=True)
         raise
+    return path
+
+
+def check_path(path: str | os.PathLike) -> Path:
+    """Make sure a recording can be written at ``path`` (creating its folder), before any
+    work is done; returns it as a Path. Raises QcError naming the problem."""
+    path = Path(path)
+    if path.is_dir():
+        raise QcError(f"cannot write recording {str(path)!r}: it is a folder; give a file name ending in .rrd")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".probe"):
+            pass  # os.access says yes to root even where nothing can be written (/proc)
+    except FileExistsError:
+        raise QcError(f"cannot write recording {str(path)!r}: {str(path.parent)!r} is a file, not a folder") from None
+    except OSError as exc:
+        raise QcError(f"cannot write recording {str(path)!r}: {exc.strerror or exc}") from None
     return path
 
 

@@ -57,8 +57,8 @@ class Report:
     """
 
     def __init__(self, out_dir: str | os.PathLike, title: str):
-        self.out_dir = Path(out_dir)
-        parent = self.out_dir.resolve().parent
+        self.out_dir = check_out_dir(out_dir)
+        parent = self.out_dir.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", dir=parent))
@@ -124,6 +124,32 @@ class Report:
             self._tmp.rename(self.out_dir)
         self._done = True
         return self.out_dir / "report.md"
+
+
+MARKER = "report.md"  # a folder holding this is a report this module wrote, safe to replace
+
+
+def check_out_dir(out_dir: str | os.PathLike) -> Path:
+    """The absolute report folder for ``out_dir``, checked before any work is done: it must
+    be new, empty, or a report folder written before (holding report.md), never the
+    working folder or one above it. Raises QcError naming the problem."""
+    path = Path(out_dir).resolve()
+    cwd = Path.cwd().resolve()
+    if path == cwd or path in cwd.parents:
+        raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
+                      f"give a new folder such as out/report")
+    if path.exists():
+        if not path.is_dir():
+            raise QcError(f"cannot write the report to {path}: it is a file")
+        if any(path.iterdir()) and not (path / MARKER).is_file():
+            raise QcError(f"refusing to replace {path}: it is not empty and holds no {MARKER} from an earlier "
+                          f"report; give a new or empty folder")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise QcError(f"cannot write the report to {path}: {parent} is a file")
+            break
+    return path
 
 
 class Progress:

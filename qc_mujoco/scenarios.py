@@ -36,6 +36,7 @@ TOLERANCE_TERRAIN = 0.02
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~1.3 Hz, zeta ~0.3) has decayed
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
+MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,9 @@ class Scenario:
         n = int(round(self.duration / timestep))
         if n < 2:
             raise QcError(f"duration {self.duration} s is shorter than two timesteps of {timestep} s")
+        if n > MAX_STEPS:
+            raise QcError(f"duration / timestep = {self.duration:g} / {timestep:g} = {n:.3g} steps; at most "
+                          f"{MAX_STEPS:.0e}: use a larger --timestep or a shorter --duration")
         return np.arange(n + 1) * timestep
 
     def start_x(self, radius: float) -> float:
@@ -109,6 +113,22 @@ class Scenario:
             x = self.start_x(radius) + self.speed * t
             road = terrain.road_input(self.profile, x, radius)
         return Inputs(t=t, road=road, forces=forces, x=x)
+
+
+def check_wheel(scenario: Scenario, radius: float) -> None:
+    """Refuse inputs the quarter car's geometry cannot take with a wheel of ``radius`` [m]:
+    a kinematic road moving more than half the radius (the tyre spring, as long as the
+    radius, would approach turning over) and a pothole deeper than half the radius (its
+    far edge is a wall the tread meets with an almost horizontal contact force, and cannot
+    climb)."""
+    o, limit = scenario.options, 0.5 * radius
+    for key in ("height", "amplitude"):
+        if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
+            raise QcError(f"{'height' if key == 'height' else 'height (amplitude)'} must be at most half the wheel "
+                          f"radius, {limit:g} m for wheel_radius {radius:g} m, got {o[key]:g}")
+    if scenario.name == "pothole" and o["depth"] > limit:
+        raise QcError(f"depth must be at most half the wheel radius, {limit:g} m for wheel_radius {radius:g} m, "
+                      f"got {o['depth']:g}: a deeper edge is a wall the tread cannot climb")
 
 
 @dataclass(frozen=True)
@@ -225,12 +245,16 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
         raise QcError(f"seed must be a non-negative integer, got {seed_!r}")
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
-    length = lead_in + v * dur + 3.0
+    taper = 5.0  # m over which the roughness fades in after the lead-in (iso8608's default)
+    length = lead_in + taper + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
     # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel
     # bridges everything shorter; a finer grid costs more per step for no change.
-    road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in)
+    try:
+        road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in, taper=taper)
+    except ValueError as exc:
+        raise QcError(f"cannot make the ISO 8608 road: {exc}") from None
     prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
     # 0.2 ms: at highway speed the wheel meets a corner of the polyline road every step, and
     # each time the stiff contact lets go for a step the light tread falls a0 dt^2 / 2 under

@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from qc_mujoco.errors import QcError  # noqa: E402
 from qc_mujoco.report import Progress, Report, to_jsonable  # noqa: E402
 
 
@@ -29,14 +30,26 @@ def test_report_writes_markdown_figures_and_data(tmp_path):
 
 def test_failed_report_leaves_the_old_folder_alone(tmp_path):
     out = tmp_path / "rep"
-    out.mkdir()
-    (out / "keep.txt").write_text("old")
+    with Report(out, "old") as rep:
+        rep.text("old")
     with pytest.raises(RuntimeError):
         with Report(out, "T") as rep:
             rep.text("partial")
             raise RuntimeError("boom")
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert "old" in (out / "report.md").read_text()
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]
+
+
+def test_a_folder_that_is_not_a_report_is_never_replaced(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    (out / "recordings").mkdir(parents=True)
+    with pytest.raises(QcError, match="refusing to replace .* holds no report.md"):
+        Report(out, "T")
+    assert (out / "recordings").is_dir()
+    monkeypatch.chdir(out)
+    for bad in (".", str(tmp_path)):
+        with pytest.raises(QcError, match="working folder or above it"):
+            Report(bad, "T")
 
 
 def test_rewrite_replaces_the_folder(tmp_path):

@@ -18,7 +18,7 @@ import numpy as np
 from linear_ref import PRESETS
 from qc_mujoco import paper
 from qc_mujoco.errors import QcError
-from qc_mujoco.report import VEHICLE_LABELS, Report
+from qc_mujoco.report import VEHICLE_LABELS, Report, check_out_dir
 
 DEFAULT_OUT = os.path.join("out", "paper")
 DATA_STEP_S = 0.005  # step-response series in data.json every 5 ms (the runs are at 1 ms)
@@ -42,6 +42,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    check_out_dir(args.out)  # a bad --out fails now, not after minutes of work
     if args.jobs < 1:
         raise QcError(f"--jobs must be at least 1, got {args.jobs}")
     config = paper.QUICK if args.quick else dataclasses.replace(paper.FULL, jobs=args.jobs)

@@ -45,9 +45,10 @@ def register(subparsers) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
                    help=f"override a parameter, repeatable; fields: {', '.join(QuarterCarParams.field_names())}")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    p.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here [default: out/recordings/<name>.rrd]")
-    p.add_argument("--spawn", action="store_true", help="stream the recording live to a Rerun viewer instead")
-    p.add_argument("--no-recording", action="store_true", help="write no recording")
+    rec = p.add_mutually_exclusive_group()
+    rec.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here [default: out/recordings/<name>.rrd]")
+    rec.add_argument("--spawn", action="store_true", help="stream the recording live to a Rerun viewer instead")
+    rec.add_argument("--no-recording", action="store_true", help="write no recording")
     p.set_defaults(func=run)
 
 
@@ -75,6 +76,8 @@ def run(args) -> int:
         args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
         target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
         tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed)
+    if args.rrd and not args.no_recording and not args.spawn:
+        recording.check_path(args.rrd)  # before the run, not after it
     result = runner.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
 
     recorded = _record(result, args)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from qc_mujoco import validate
 from qc_mujoco.errors import QcError
-from qc_mujoco.report import Progress, Report
+from qc_mujoco.report import Progress, Report, check_out_dir
 
 DEFAULT_OUT = "out/validate"
 EXIT_PASS, EXIT_FAIL = 0, 1
@@ -34,20 +34,10 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise QcError(f"--out {out} exists and is not a folder")
-    for parent in out.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise QcError(f"--out {out}: {parent} is a file, not a folder")
-            break
-
-
 def run(args: argparse.Namespace) -> int:
     config = validate.QUICK if args.quick else validate.FULL
     out = Path(args.out)
-    _check_out(out)
+    check_out_dir(out)  # a bad --out fails now, not after the matrix
     with Report(out, f"qc-mujoco validation ({config.name})") as report:  # fails here, early, on a bad --out
         bar = Progress(validate.work(config), f"validate ({config.name})")
         result = validate.run_matrix(config, progress=bar.step)
