@@ -362,14 +362,15 @@ class ModeTable:
     reference: dict  # vehicle -> linear_ref.Modes
 
 
-def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str]:
-    """Modes of MuJoCo's linearisation of ``built`` and the method used: mjd_transitionFD,
-    or differences of mj_step where it refuses the integrator."""
+def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str, str]:
+    """Modes of MuJoCo's linearisation of ``built``, the method used (mjd_transitionFD, or
+    differences of mj_step where it refuses the integrator) and, then, its refusal."""
+    refusal = ""
     try:
         a, method = transition_fd(built), "mjd_transitionFD"
-    except mujoco.FatalError:
-        a, method = transition_by_steps(built), "mj_step differences"
-    return modes_of_transition(vertical_block(built, a), built.timestep, built.params), method
+    except mujoco.FatalError as exc:
+        a, method, refusal = transition_by_steps(built), "mj_step differences", str(exc).strip()
+    return modes_of_transition(vertical_block(built, a), built.timestep, built.params), method, refusal
 
 
 def mode_table(config: Config, *, progress=_noop) -> ModeTable:
@@ -381,11 +382,9 @@ def mode_table(config: Config, *, progress=_noop) -> ModeTable:
         for integ in INTEGRATORS:
             for dt in config.mode_timesteps:
                 built = model.build(vehicle, params, kinematic=True, integrator=integ, timestep=dt)
-                try:
-                    transition_fd(built)
-                except mujoco.FatalError as exc:
-                    excluded[integ] = str(exc).strip()
-                found, method = linearised_modes(built)
+                found, method, refusal = linearised_modes(built)
+                if refusal:
+                    excluded[integ] = refusal
                 order = _match(found.labels, ref.labels)
                 rows.append(ModeRow(vehicle, integ, float(dt), method, ref.labels,
                                     found.freqs_hz[order], ref.freqs_hz, found.damping_ratios[order],
@@ -808,8 +807,8 @@ def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCh
                         f"fitted {lo:.3f} to {hi:.3f} over {cases}"))
     checks += _grade_modes(config, modes)
     checks.append(_grade_bode(config, freq))
-    drift = max(sane.static_drift_m.values())
     worst = max(sane.static_drift_m, key=lambda k: np.nan_to_num(sane.static_drift_m[k], nan=np.inf))
+    drift = float(np.nan_to_num(sane.static_drift_m[worst], nan=np.inf))  # a NaN (blown-up run) fails
     checks.append(Check(f"static equilibrium: no mass moves > {config.static_drift_m:g} m in {STATIC_SECONDS:g} s",
                         bool(drift <= config.static_drift_m),
                         f"largest {drift:.2g} m ({' '.join(worst)}), {len(sane.static_drift_m)} runs: "

@@ -56,16 +56,24 @@ def test_set_overrides_a_parameter(capsys):
     (["--speed", "-2"], "speed must be a finite number > 0"),
     (["--scenario", "road_step", "--integrator", "Euler", "--timestep", "0.05"], "diverged"),
     (["--timestep", "0"], "timestep must be a finite number in (0, 0.1] s"),
+    (["--timestep", "1e-9"], "steps; at most 1e+07"),
+    (["--depth", "0.3"], "depth must be at most half the wheel radius, 0.155 m"),
+    (["--scenario", "road_step", "--height", "0.5"], "height must be at most half the wheel radius"),
+    (["--scenario", "iso_road", "--road-class", "Z"], "unknown road class 'Z'; available: A, B, C, D, E, F, G, H"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path):
+    """One line on stderr, exit 2, nothing on stdout, no MuJoCo log file left behind."""
     proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--no-recording", *args],
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     err = [line for line in proc.stderr.splitlines() if line.strip()]
     assert message in proc.stderr
-    assert "Traceback" not in proc.stderr
-    # One line of error (argparse adds its usage line before it).
-    assert len([line for line in err if "error" in line]) == 1
+    if message.startswith("invalid choice"):
+        assert err[0].startswith("usage:") and err[-1].startswith("qc-mujoco run: error:")  # argparse's form
+    else:
+        assert err == [f"qc-mujoco run: error: {err[0].split('error: ', 1)[1]}"], proc.stderr  # one line, nothing else
+    assert proc.stdout == ""
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
 @pytest.mark.parametrize("command", ["run", "linear", "replay", "validate", "paper"])
@@ -74,3 +82,16 @@ def test_every_subcommand_has_help(command, capsys):
         main([command, "--help"])
     assert exc.value.code == 0
     assert "usage: qc-mujoco " + command in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("target, message", [
+    ("folder", "it is a folder"), ("under_a_file", "is a file, not a folder"),
+])
+def test_bad_recording_path_fails_before_the_run(target, message, tmp_path):
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("")
+    path = {"folder": tmp_path / "folder", "under_a_file": tmp_path / "file" / "x.rrd"}[target]
+    proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--rrd", str(path)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and message in proc.stderr and proc.stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder"]  # nothing written

@@ -60,15 +60,19 @@ def test_sine_and_chirp_pass(name):
     r = runner.run("ev", scenarios.make(name))
     assert r.verdict == "pass"
     # RK4 at 1 ms against the same zero-order-hold road: integration error alone, ~1e-8 of
-    # the range even at the chirp's 20 Hz end (omega dt = 0.13).
-    assert max(r.comparison.channels[d].nrmse for d in DISPLACEMENTS) < 1e-6
+    # the range even at the chirp's 20 Hz end (omega dt = 0.13), on every channel: the
+    # accelerations too (their last sample uses that sample's road).
+    for name, m in r.comparison.channels.items():
+        assert m.nrmse < 1e-6, name
 
 
 def test_pothole_default_agrees_within_two_percent(pothole_default):
     r = pothole_default
     assert r.vehicle == "ev" and r.scenario.speed == 0.5
     for name in DISPLACEMENTS:
-        assert r.comparison.channels[name].nrmse <= 0.02, name
+        assert r.comparison.channels[name].nrmse <= 0.02, name  # the bound
+        # Measured 7e-5: 1e-3 still catches a contact model ten times worse.
+        assert r.comparison.channels[name].nrmse <= 1e-3, name
     c = r.comparison.contact
     assert c.applicable and not c.lift_off and c.airborne_time_s == 0.0
     assert c.min_tyre_force_n > 0.0

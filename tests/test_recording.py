@@ -216,27 +216,6 @@ def test_unwritable_folder_is_a_qc_error(result, tmp_path):
         recording.save(result, blocker / "run.rrd")
 
 
-def test_default_path(result):
-    now = time.mktime((2026, 12, 12, 14, 5, 1, 0, 0, -1))
-    assert str(recording.default_path(result, now=now)) == "out/recordings/ev_pothole_20261212-140501.rrd"
-
-
-# --- Size and speed (the budget: a 10 s pothole at 1 kHz) --------------------------
-def test_ten_second_pothole_is_small_and_quick(tmp_path):
-    runs, saves = [], []
-    for _ in range(3):  # best of three: timings on a shared machine are noisy
-        start = time.perf_counter()
-        run = _run(duration=10.0)
-        runs.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        path = recording.save(run, tmp_path / "ten.rrd")
-        saves.append(time.perf_counter() - start)
-    assert run.t.size == 10_001
-    assert path.stat().st_size < 5e6
-    # The first save also pays one-off imports (pyarrow loads pandas): not counted.
-    assert min(saves[1:]) <= 0.5 * min(runs), f"save {saves} s vs run {runs} s"
-
-
 # --- Viewer and replay ------------------------------------------------------------------------
 def test_no_display_reason():
     assert recording.no_display_reason({}, "linux")
@@ -308,3 +287,18 @@ def test_replay_help(capsys):
         cli.main(["replay", "--help"])
     assert exit_.value.code == 0
     assert "PATH" in capsys.readouterr().out
+
+
+def test_default_path(result):
+    now = time.mktime((2026, 12, 12, 14, 5, 1, 0, 0, -1))
+    assert str(recording.default_path(result, now=now)) == "out/recordings/ev_pothole_20261212-140501.rrd"
+
+
+# --- Size (the budget: a 10 s pothole at 1 kHz below 5 MB; the time it takes is
+# measured by benchmarks/bench_engine.py, not here: timings on a shared machine are noise).
+def test_ten_second_pothole_is_below_5_mb(tmp_path):
+    run = _run(duration=10.0)
+    path = recording.save(run, tmp_path / "ten.rrd")
+    assert run.t.size == 10_001
+    assert path.stat().st_size < 5e6
+

@@ -55,7 +55,7 @@ def test_step_differences_reproduce_mjd_transition_fd():
 @pytest.mark.parametrize("vehicle", ["ice", "ev"])
 def test_modes_from_mjd_transition_fd_at_10us_match_the_reference(vehicle, integrator):
     built = model.build(vehicle, kinematic=True, integrator=integrator, timestep=1e-5)
-    found, method = validate.linearised_modes(built)
+    found, method, _ = validate.linearised_modes(built)
     ref = linear_ref.modes(linear_ref.PRESETS[vehicle])
     assert method == "mjd_transitionFD"
     assert sorted(found.labels) == sorted(ref.labels)
