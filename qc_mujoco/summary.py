@@ -4,26 +4,14 @@ from __future__ import annotations
 
 import math
 
+from qc_mujoco.report import to_jsonable
 from qc_mujoco.runner import RunResult
-
-
-def json_safe(value):
-    """Replace nan/inf by None, numpy scalars by Python numbers, recursively."""
-    if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if hasattr(value, "item") and not hasattr(value, "__len__"):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def to_dict(result: RunResult) -> dict:
     """The run as one JSON-safe object (what ``qc-mujoco run --json`` prints)."""
     c = result.comparison
-    return json_safe({
+    return to_jsonable({
         "vehicle": result.vehicle,
         "scenario": result.scenario.name,
         "scenario_options": result.scenario.options,

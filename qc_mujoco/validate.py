@@ -51,7 +51,7 @@ FD_EPS = 1e-6  # state perturbation of the finite-difference linearisation [m, m
 MODE_NOISE = 1e-6
 
 STATIC_SECONDS = 1.0  # s on a flat road for the static-equilibrium check
-SETTLE_STEPS = 8000  # 8 s at 1 ms: the tyre-deflection drop settles (see _tyre_deflection)
+SETTLE_STEPS = 8000  # 8 s at 1 ms: the tyre-deflection drop settles (see static_tyre_deflection)
 SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the statics
 
 
@@ -657,10 +657,11 @@ def _static_drift(config: Config, log: _Runs) -> dict:
     return drift
 
 
-def _tyre_deflection(vehicle: str) -> tuple[float, float]:
+def static_tyre_deflection(vehicle: str) -> tuple[float, float, float]:
     """Unload every spring (rest length = geometric length), drop the car onto a flat road
     and let it settle with extra damping on the masses: the hub sinks by weight / k_tyre
-    if the contact adds no compliance of its own. Returns (sink, weight / k_tyre) [m]."""
+    if the contact adds no compliance of its own. Returns (sink, weight / k_tyre) [m] and
+    the vertical force the road then carries [N]."""
     p = PRESETS[vehicle]
     spec = model.load_spec(vehicle)
     model.apply_params(spec, p)
@@ -677,7 +678,11 @@ def _tyre_deflection(vehicle: str) -> tuple[float, float]:
     for _ in range(SETTLE_STEPS):
         mujoco.mj_step(m, d)
     sink = -float(d.qpos[m.jnt_qposadr[m.joint("wheel_z").id]])
-    return sink, p.total_mass * GRAVITY / p.k_tyre
+    force, road = np.zeros(6), 0.0
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, force)
+        road += abs(force[0] * d.contact[i].frame[2])  # normal force, its vertical share
+    return sink, p.total_mass * GRAVITY / p.k_tyre, road
 
 
 def _same(a: engine.EngineResult, b: engine.EngineResult) -> list[str]:
@@ -715,7 +720,7 @@ def sanity(config: Config, *, progress=_noop, log: _Runs | None = None) -> Sanit
     log = _Runs() if log is None else log
     drift = _static_drift(config, log)
     progress("static equilibrium", _sanity_parts(config)[0])
-    deflection = {v: _tyre_deflection(v) for v in config.vehicles}
+    deflection = {v: static_tyre_deflection(v)[:2] for v in config.vehicles}
     progress("static tyre deflection", _sanity_parts(config)[1])
     ok, detail = _determinism(config, log)
     progress("determinism", _sanity_parts(config)[2])

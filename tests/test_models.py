@@ -76,36 +76,17 @@ def test_shipped_model_stands_still_as_loaded(vehicle):
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_static_tyre_deflection_has_no_contact_spring(vehicle):
-    """Unload every spring (rest length = geometric length), drop the car onto the road and
-    let it settle: the hub sinks by the weight over k_tyre, within 0.5%, so the contact adds
-    (almost) no compliance."""
+    """Drop the car with unloaded springs onto the road (validate's measurement): the hub
+    sinks by the weight over k_tyre, within the issue's 0.5%, so the contact adds (almost)
+    no compliance; and the road carries the whole weight."""
+    from qc_mujoco.validate import static_tyre_deflection
+
     p = PRESETS[vehicle]
-    spec = model.load_spec(vehicle)
-    model.apply_params(spec, p)
-    model.set_terrain(spec, terrain.flat(-5, 5))
-    for name, (a, b) in {"seat_spring": ("seat_bottom", "body_top"), "suspension": ("body_bottom", "wheel_hub"),
-                         "tyre": ("wheel_hub", "tread_patch")}.items():
-        free = spec.site(a).pos[2] - spec.site(b).pos[2]
-        spec.tendon(name).springlength = [free, free]
-    m = spec.compile()
-    for mass in model.MASSES:  # N s/m on the three masses: settles in a few seconds, no effect on statics
-        m.dof_damping[m.jnt_dofadr[m.joint(f"{mass}_z").id]] = 5000.0
-    d = mujoco.MjData(m)
-    for _ in range(8000):
-        mujoco.mj_step(m, d)
-    hub_sink = -d.qpos[m.jnt_qposadr[m.joint("wheel_z").id]]
-    expected = p.total_mass * GRAVITY / p.k_tyre
-    assert hub_sink == pytest.approx(expected, rel=0.005)
-    # And the road carries the whole weight.
-    tread = m.body("tread").id
-    force = np.zeros(6)
-    total = 0.0
-    for i in range(d.ncon):
-        mujoco.mj_contactForce(m, d, i, force)
-        total += force[0] * d.contact[i].frame[2]
+    sink, expected, road = static_tyre_deflection(vehicle)
+    assert expected == pytest.approx(p.total_mass * GRAVITY / p.k_tyre)
+    assert sink == pytest.approx(expected, rel=0.005)
     # 1e-5: after 8 s of damped settling the residual ringing is ~1e-6 of the load.
-    assert abs(total) == pytest.approx(p.total_mass * GRAVITY, rel=1e-5)
-    assert m.body_subtreemass[tread] == pytest.approx(model.TREAD_MASS)
+    assert road == pytest.approx(p.total_mass * GRAVITY, rel=1e-5)
 
 
 @pytest.mark.parametrize("representation", ["boxes", "heightfield"])

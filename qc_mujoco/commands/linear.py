@@ -10,6 +10,7 @@ import numpy as np
 
 import linear_ref
 from linear_ref import PRESETS, frequency_response, modes, step_metrics_table, step_response
+from qc_mujoco.report import to_jsonable
 
 DURATION = 5.0  # [s] long enough for every Table 2 response to settle to 2% (slowest ~1.1 s)
 TIMESTEP = 1e-3  # [s] 1 ms, as the brief's MuJoCo runs; the reference is exact at any step
@@ -72,17 +73,6 @@ def _snap(gain: float) -> float:
     return 0.0 if abs(gain) < 1e-9 else gain
 
 
-def _json_safe(value):
-    """nan and inf -> None, recursively, so the output is strict JSON."""
-    if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(item) for item in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _num(value: float, fmt: str) -> str:
     return "-" if math.isnan(value) else format(value, fmt)
 
@@ -116,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     names = ("ice", "ev") if args.vehicle == "both" else (args.vehicle,)
     results = {name: _analyse(PRESETS[name]) for name in names}
     if args.json:
-        print(json.dumps(_json_safe(results), indent=2, allow_nan=False))
+        print(json.dumps(to_jsonable(results), indent=2, allow_nan=False))
         return 0
     lines = [
         f"Linear reference (exact), Table 2 parameters: response to a {AMPLITUDE:g} m road step "
