@@ -33,7 +33,7 @@ TARGETS = ("seat", "body", "wheel")
 TOLERANCE_KINEMATIC = 0.01
 TOLERANCE_TERRAIN = 0.02
 
-SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~1.3 Hz, zeta ~0.3) has decayed
+SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
