@@ -177,13 +177,18 @@ def check_path(path: str | os.PathLike) -> Path:
     return path
 
 
-def spawn(result, *, port: int = 9876) -> None:
-    """Stream the run to a Rerun viewer on ``port``, starting one (the ``rerun`` of the
-    rerun-sdk wheel) unless one is running. Raises QcError where no viewer can start."""
+def check_viewer() -> None:
+    """Raise QcError, before any work, where no viewer can start (no display)."""
     reason = no_display_reason()
     if reason:
         raise QcError(f"cannot start a viewer: {reason}; save the run with --rrd PATH and open it with "
                       f"`rerun PATH` on a machine with a display")
+
+
+def spawn(result, *, port: int = 9876) -> None:
+    """Stream the run to a Rerun viewer on ``port``, starting one (the ``rerun`` of the
+    rerun-sdk wheel) unless one is running. Raises QcError where no viewer can start."""
+    check_viewer()
     rec = _stream(result)
     # The wheel's own viewer: rr.spawn would search PATH for `rerun`, which misses it
     # when the virtual environment is not activated.

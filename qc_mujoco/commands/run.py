@@ -76,8 +76,10 @@ def run(args) -> int:
         args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
         target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
         tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed)
-    if args.rrd and not args.no_recording and not args.spawn:
+    if args.rrd:
         recording.check_path(args.rrd)  # before the run, not after it
+    if args.spawn:
+        recording.check_viewer()
     result = runner.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
 
     recorded = _record(result, args)
