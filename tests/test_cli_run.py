@@ -1,6 +1,7 @@
 """``qc-mujoco run`` from the command line: output, JSON fields, and one-line errors."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -97,8 +98,8 @@ def test_bad_recording_path_fails_before_the_run(target, message, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder"]  # nothing written
 
 
-def test_spawn_without_a_display_fails_before_the_run(tmp_path, monkeypatch):
-    env = {k: v for k, v in __import__("os").environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+def test_spawn_without_a_display_fails_before_the_run(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--spawn"], capture_output=True, text=True,
                           cwd=tmp_path, env=env)
     assert proc.returncode == 2 and "cannot start a viewer" in proc.stderr and proc.stdout == ""
