@@ -32,4 +32,12 @@
   </default>
 
   <include file="quarter_car.xml"/>
+
+  <!-- Static equilibrium on the flat road at the default 1 ms step: every slide joint sunk by
+       the tyre contact's static penetration, 31.4 um (computed by
+       qc_mujoco.model.static_equilibrium; tests/test_models.py checks it). qpos: carriage_x,
+       seat_z, body_z, wheel_z, tread_z. -->
+  <keyframe>
+    <key name="home" qpos="0 -3.13920058e-05 -3.13920058e-05 -3.13920058e-05 -3.13920058e-05"/>
+  </keyframe>
 </mujoco>

@@ -294,6 +294,8 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
     spec = load_spec(vehicle)
     params = PRESETS[vehicle] if params is None else params
     apply_params(spec, params)
+    for key in list(spec.keys):  # the shipped rest pose; each run finds its own (static_equilibrium)
+        spec.delete(key)
     if kinematic:
         use_kinematic_road(spec)
     elif terrain is not None:

@@ -75,6 +75,20 @@ def test_shipped_model_stands_still_as_loaded(vehicle):
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
+def test_shipped_home_keyframe_is_the_static_equilibrium(vehicle):
+    m = mujoco.MjModel.from_xml_path(str(model.model_path(vehicle)))
+    home = m.key("home").qpos
+    np.testing.assert_allclose(home, model.static_equilibrium(m, kinematic=False), atol=1e-12)  # 9 digits in XML
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    worst = 0.0
+    for _ in range(1000):  # 1 s at 1 ms
+        mujoco.mj_step(m, d)
+        worst = max(worst, float(np.abs(d.qpos - home).max()))
+    assert worst <= 1e-6  # the issue's bound, for the XML as shipped
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
 def test_static_tyre_deflection_has_no_contact_spring(vehicle):
     """Drop the car with unloaded springs onto the road (validate's measurement): the hub
     sinks by the weight over k_tyre, within the issue's 0.5%, so the contact adds (almost)
