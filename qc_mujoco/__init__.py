@@ -10,6 +10,10 @@ Modules, one concept each, passing plain data objects:
   summary    RunResult as a table or JSON
   recording  Rerun recordings
   report     report folders (Markdown, PNG, JSON) and progress bars
+  validate   the validation matrix (qc-mujoco validate); validate_plots draws it
+  paper      the paper's analysis (qc-mujoco paper); paper_plots draws it
+  standards  ISO 8608 road roughness, ISO 2631-1 comfort weighting
+  commands   one module per subcommand of the command line (cli)
 """
 
 import os as _os
