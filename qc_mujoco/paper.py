@@ -31,7 +31,7 @@ from linear_ref import (
     sprung_damping_from_table, step_metrics,
 )
 from qc_mujoco import runner, scenarios
-from qc_mujoco.compare import DISPLACEMENTS
+from qc_mujoco.compare import DISPLACEMENTS, LIFT_OFF_GAP_M
 from qc_mujoco.report import Progress
 from qc_mujoco.standards import iso2631
 
@@ -57,6 +57,10 @@ MAGNITUDE_LIMIT_DB = 10.0  # the paper: "less than 10 dB" in 1-1.5 Hz
 # "slightly" for a_w.
 SLIGHT_DB = 1.0
 SLIGHT_PHASE_DEG = 10.0  # a tenth of the phase swing across one mode (~180 deg) is "slight"
+# "Elsewhere" the magnitudes are compared only where both gains are above this: at -20 dB a
+# response is a tenth of the road's; beyond ~15 Hz both fall to -30 dB and below, where a
+# few dB between two negligible responses say nothing about the ride.
+SIGNIFICANT_GAIN_DB = -20.0
 
 # Coil spring of eqs 1-3 (the paper's numbers).
 COIL = {"wire_diameter": 0.014, "coil_radius": 0.060, "n_coils": 5, "shear_modulus": 79.3e9}
@@ -68,9 +72,11 @@ RELATIVE_TO = ("final", "peak")
 # The paper quotes times to 0.1 s (1.25 s once) read off its plots: agreement within half
 # that step is all its text allows.
 TIME_RESOLUTION_S = 0.05
-# An "about X%" change holds within 5 points: the paper rounds its changes to whole percent
-# and +-0.05 s on ~1 s times moves a change by up to ~5 points.
-CHANGE_TOLERANCE_PCT = 5.0
+# An "about X%" change holds within change_tolerance_pct(claim): how far moving both of the
+# paper's times by up to TIME_RESOLUTION_S moves its (EV - ICE) / EV, plus the 0.5 point of
+# its rounding to whole percent. The same tolerance the times themselves are held to: a pair
+# of times that reproduces the paper's cannot fail its change, whatever the claim's times.
+CHANGE_ROUNDING_PCT = 0.5
 # The paper's states x2, x4, x6 are the relative displacements below each mass: the
 # alternative output searched for a displacement claim.
 DEFLECTION_BELOW = {"seat_disp": "seat_defl", "body_disp": "susp_defl", "wheel_disp": "tyre_defl"}
@@ -146,7 +152,8 @@ class StepRun:
 
     engine, reference: channel name -> (N,) in SI units; finals: name -> the analytic value
     each channel settles to (DC gain x amplitude); amplitude: the step [m or N];
-    verdict and max_nrmse: the runner's comparison (worst displacement NRMSE).
+    verdict and max_nrmse: the runner's comparison (worst displacement NRMSE); timestep:
+    the MuJoCo run's [s].
     """
 
     vehicle: str
@@ -158,6 +165,7 @@ class StepRun:
     finals: dict
     verdict: str
     max_nrmse: float
+    timestep: float = math.nan
 
 
 def _final_values(params: QuarterCarParams, step_input: str, amplitude: float) -> dict:
@@ -188,7 +196,7 @@ def step_runs(config: PaperConfig = FULL, *, progress: bool = True) -> dict:
                 vehicle=vehicle, input=step_input, amplitude=amplitude, t=result.t,
                 engine=dict(result.engine.channels), reference=dict(result.reference),
                 finals=_final_values(result.params, step_input, amplitude), verdict=c.verdict,
-                max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS))
+                max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS), timestep=float(result.timestep))
             bar.step(f"{step_input} {vehicle}")
     return out
 
@@ -287,6 +295,16 @@ def change_of_ice(ice_s: float, ev_s: float) -> float:
     return 100.0 * (ev_s - ice_s) / ice_s
 
 
+def change_tolerance_pct(claim: Claim) -> float:
+    """Points [%] an "about X%" change may miss X by: the largest shift of (EV - ICE) / EV
+    when each of the paper's times moves by up to TIME_RESOLUTION_S (to first order
+    100 d (1/EV + ICE/EV^2), 6-11 points for the paper's times; taken exactly at the four
+    corners, where the extremes of this monotonic function lie), plus CHANGE_ROUNDING_PCT."""
+    d, base = TIME_RESOLUTION_S, change_of_ev(claim.ice_s, claim.ev_s)
+    shift = max(abs(change_of_ev(claim.ice_s + a, claim.ev_s + b) - base) for a in (-d, d) for b in (-d, d))
+    return shift + CHANGE_ROUNDING_PCT
+
+
 @dataclass(frozen=True)
 class CriterionResult:
     criterion: Criterion
@@ -315,6 +333,7 @@ class ClaimResult:
     change_pct: float
     change_holds: bool
     ev_slower: bool
+    change_tolerance_pct: float = math.nan  # "about": change_tolerance_pct(claim); "more than": nan
 
     @property
     def reproduced_by(self) -> tuple:
@@ -363,15 +382,18 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
     primary = scored[0]
     closest = min(scored, key=lambda c: c.error)  # first of equals: the primary wins ties
     change = change_of_ev(primary.ice_s, primary.ev_s)
+    tolerance = math.nan
     if claim.change_kind == "more than":
-        holds = change > claim.change_pct
+        # At least the bound: the paper's own "greater than 20%" is exactly 20% of its times.
+        holds = change >= claim.change_pct
     else:
-        holds = abs(change - claim.change_pct) <= CHANGE_TOLERANCE_PCT
+        tolerance = change_tolerance_pct(claim)
+        holds = abs(change - claim.change_pct) <= tolerance
     return ClaimResult(
         claim=claim, primary=primary, primary_mujoco=evaluate(primary.criterion, runs, source="engine"),
         closest=closest, closest_mujoco=evaluate(closest.criterion, runs, source="engine"),
         candidates=tuple(scored), change_pct=change, change_holds=bool(holds),
-        ev_slower=bool(primary.ev_s > primary.ice_s))
+        ev_slower=bool(primary.ev_s > primary.ice_s), change_tolerance_pct=tolerance)
 
 
 def check_claims(runs: Mapping, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
@@ -432,13 +454,18 @@ def bode_checks(bode_data: Mapping, output: str = BODE_OUTPUT) -> dict:
     dmag = ev[output]["magnitude_db"] - ice[output]["magnitude_db"]
     dph = ev[output]["phase_deg"] - ice[output]["phase_deg"]
     # Elsewhere: over the bands the paper names (1-18 Hz); beyond, both gains are tens of
-    # dB down and a dB difference between two negligible responses says nothing.
+    # dB down and a dB difference between two negligible responses says nothing. Within
+    # them the magnitude is compared only where both gains exceed SIGNIFICANT_GAIN_DB (near
+    # 18 Hz they are ~-31 / -37 dB); the phase over the whole range.
     rest = (f >= PAPER_BANDS_HZ[0][1]) & (f <= PAPER_BANDS_HZ[-1][1])
-    k = np.flatnonzero(rest)[int(np.argmax(np.abs(dmag[rest])))]
+    loud = rest & (np.minimum(ev[output]["magnitude_db"], ice[output]["magnitude_db"]) > SIGNIFICANT_GAIN_DB)
+    k = np.flatnonzero(loud)[int(np.argmax(np.abs(dmag[loud])))]
     j = np.flatnonzero(rest)[int(np.argmax(np.abs(dph[rest])))]
+    above = f[loud]
     out["difference"] = {
         "band_max_abs_db": float(np.abs(dmag[band]).max()), "band_max_abs_deg": float(np.abs(dph[band]).max()),
         "range_hz": (PAPER_BANDS_HZ[0][1], PAPER_BANDS_HZ[-1][1]),
+        "significant_gain_db": SIGNIFICANT_GAIN_DB, "significant_hz": (float(above.min()), float(above.max())),
         "max_abs_db": float(abs(dmag[k])), "max_abs_db_at_hz": float(f[k]),
         "max_abs_deg": float(abs(dph[j])), "max_abs_deg_at_hz": float(f[j]),
     }
@@ -469,7 +496,8 @@ SINE_SETTLE_S = 3.0  # the slowest mode (body, ~2 Hz, zeta ~0.3) decays e^-11 in
 
 def sine_gains(config: PaperConfig = FULL, *, progress: bool = True) -> dict:
     """MuJoCo's (and its run reference's) gain of BODE_OUTPUT per road displacement from
-    kinematic sine runs: vehicle -> {"freqs_hz", "engine", "reference"} (complex (F,)).
+    kinematic sine runs: vehicle -> {"freqs_hz", "engine", "reference"} (complex (F,)),
+    "dev_db", "dev_deg": the largest |MuJoCo - reference| in magnitude [dB] and phase [deg].
 
     Fitted over whole periods after SINE_SETTLE_S; the mocap road holds each sample for a
     step (zero-order hold), a delay of dt/2 both runs share (-0.36 deg at 20 Hz per 0.1 ms).
@@ -489,7 +517,11 @@ def sine_gains(config: PaperConfig = FULL, *, progress: bool = True) -> dict:
             eng.append(fit_sine(r.t[keep], r.engine.channels[BODE_OUTPUT][keep], f) / road)
             ref.append(fit_sine(r.t[keep], r.reference[BODE_OUTPUT][keep], f) / road)
             bar.step(f"{vehicle} {f:g} Hz")
-        out[vehicle] = {"freqs_hz": np.array(freqs), "engine": np.array(eng), "reference": np.array(ref)}
+        eng, ref = np.array(eng), np.array(ref)
+        ratio = eng / ref
+        out[vehicle] = {"freqs_hz": np.array(freqs), "engine": eng, "reference": ref,
+                        "dev_db": float(np.max(np.abs(20.0 * np.log10(np.abs(ratio))))),
+                        "dev_deg": float(np.max(np.abs(np.degrees(np.angle(ratio)))))}
     return out
 
 
@@ -502,8 +534,9 @@ class RoadMetrics:
 
     a_w [m/s^2]: Wk-weighted RMS seat acceleration (ISO 2631-1); crest_factor [-];
     vdv [m/s^1.75] (meaningful where vdv_needed: crest factor above 9); reaction: Annex C;
-    dtl_ratio [-]: RMS dynamic tyre load / static load; lift_off_s [s]: time the tyre is
-    off the road (MuJoCo: its contact; reference: where the linear tyre would pull);
+    dtl_ratio [-]: RMS dynamic tyre load / static load; lift_off_s [s]: time in the window
+    the tyre is off the road (MuJoCo: engine_lift_off_time; reference:
+    reference_lift_off_time);
     susp_peak_m, susp_rms_m [m]: peak |suspension deflection| and its RMS.
     """
 
@@ -524,13 +557,30 @@ def reference_lift_off_time(t, tyre_force, static_load: float) -> float:
     return float(np.count_nonzero(static_load + np.asarray(tyre_force) < 0.0) * dt)
 
 
+def engine_lift_off_time(t, in_contact, gap, start: float = 0.0, lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
+    """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose
+    tread rises more than lift_off_gap [m] above the road (compare.contact_diagnostics'
+    rule: shorter separations are contact chatter), on (N,) t, in_contact, gap."""
+    t = np.asarray(t, dtype=float)
+    air = ~np.asarray(in_contact, dtype=bool)
+    gap = np.asarray(gap, dtype=float)
+    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # flight k: [starts, ends)
+    real = np.zeros(t.size, dtype=bool)
+    for a, b in zip(starts, ends):
+        if gap[a:b].max() > lift_off_gap:
+            real[a:b] = True
+    return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
+
+
 def road_metrics(t, *, seat_acc, tyre_force, susp_defl, static_load: float, start: float = 0.0,
                  lift_off_s: float | None = None) -> RoadMetrics:
     """RoadMetrics of (N,) records on a uniform t (N,) [s], measured from ``start`` [s].
 
     The Wk filter runs over the whole record from rest (the car starts in equilibrium on a
-    flat lead-in); the metrics use t >= start. lift_off_s: the engine's airborne time, or
-    None for the reference rule (reference_lift_off_time).
+    flat lead-in); the metrics use t >= start. lift_off_s: the engine's airborne time over
+    the same window (engine_lift_off_time), or None for the reference rule
+    (reference_lift_off_time).
     """
     t = np.asarray(t, dtype=float)
     fs = 1.0 / float(t[1] - t[0])
@@ -562,8 +612,19 @@ class RoadCase:
     verdict: str
     max_nrmse: float  # worst displacement NRMSE, engine vs reference
     timestep: float
-    start_s: float  # when the wheel reaches the rough road: the metrics' window start
+    start_s: float  # the metrics' window start: the wheel's footprint past the fade-in
     wall_s: float
+
+
+ROAD_TAPER_M = 5.0  # scenarios._iso_road: flat to x = 0, the roughness fades in over 5 m
+
+
+def road_window_start(t, x, radius: float) -> float:
+    """The first time [s] on t (N,) the tread centre x (N,) [m] is a wheel radius past the
+    fade-in: the rolling wheel (it feels the road within a radius of x) meets only the full
+    roughness from then on; 0 if it never is."""
+    past = np.flatnonzero(np.asarray(x) >= ROAD_TAPER_M + radius)
+    return float(t[past[0]]) if past.size else 0.0
 
 
 def run_road_case(vehicle: str, road_class: str, speed: float, duration: float, seed: int,
@@ -573,15 +634,15 @@ def run_road_case(vehicle: str, road_class: str, speed: float, duration: float, 
     params = PRESETS[vehicle] if params is None else params
     scenario = scenarios.make("iso_road", road_class=road_class, speed=speed, seed=seed, duration=duration)
     r = runner.run(vehicle, scenario, params=params)
-    rough = np.flatnonzero(r.road != 0.0)
-    start = float(r.t[rough[0]]) if rough.size else 0.0
+    start = road_window_start(r.t, r.x, params.wheel_radius)
     load = params.static_tyre_load
     eng, ref = r.engine.channels, r.reference
     c = r.comparison
     return RoadCase(
         vehicle=vehicle, road_class=road_class, speed=float(speed), m_wheel=params.m_wheel, m_body=params.m_body,
         engine=road_metrics(r.t, seat_acc=eng["seat_acc"], tyre_force=eng["tyre_force"], susp_defl=eng["susp_defl"],
-                            static_load=load, start=start, lift_off_s=c.contact.airborne_time_s),
+                            static_load=load, start=start,
+                            lift_off_s=engine_lift_off_time(r.t, r.engine.in_contact, r.gap, start)),
         reference=road_metrics(r.t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
                                susp_defl=ref["susp_defl"], static_load=load, start=start),
         verdict=c.verdict, max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
@@ -623,25 +684,46 @@ def road_grid(config: PaperConfig = FULL, *, progress: bool = True) -> list[Road
 @dataclass(frozen=True)
 class SweepResult:
     """The unsprung mass swept on one road: MuJoCo and reference at ``cases``' masses, and
-    the reference alone on a finer grid: vehicle -> {"m_wheel": (M,), metric: (M,)}."""
+    the reference alone on a finer grid: vehicle -> {"m_wheel": (M,), metric: (M,)}.
+    from_grid: per case, True where it is the road grid's own run (the car's own m_wheel on
+    the grid's road and speed), reused rather than run again."""
 
     road_class: str
     speed: float
     cases: list
     reference_line: dict = field(default_factory=dict)
+    from_grid: tuple = ()
+
+    @property
+    def new_cases(self) -> list:
+        """The cases run for the sweep alone (not the grid's)."""
+        return [c for c, g in zip(self.cases, self.from_grid or (False,) * len(self.cases)) if not g]
 
 
 SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 
 
-def mass_sweep(config: PaperConfig = FULL, *, progress: bool = True) -> SweepResult:
-    """m_wheel over config.sweep_masses on each sweep vehicle's body, one road and speed."""
+def mass_sweep(config: PaperConfig = FULL, *, progress: bool = True, roads: Sequence[RoadCase] = ()) -> SweepResult:
+    """m_wheel over config.sweep_masses on each sweep vehicle's body, one road and speed.
+
+    roads: road_grid(config)'s cases; one with the sweep's road, speed and the car's own
+    parameters (same duration and seed: the same config) is the same run, and is reused."""
     cases = [dict(vehicle=v, road_class=config.sweep_class, speed=config.sweep_speed,
                   duration=config.road_duration, seed=config.seed, params=PRESETS[v].replace(m_wheel=float(m)))
              for v in config.sweep_vehicles for m in config.sweep_masses]
-    bar = Progress(len(cases), "unsprung-mass sweep", enabled=progress)
-    done = _map_cases(cases, jobs=config.jobs, bar=bar,
-                      label=lambda k: f"{k['vehicle']} m_wheel {k['params'].m_wheel:g} kg")
+
+    def grid_case(k: dict) -> RoadCase | None:
+        if k["params"] != PRESETS[k["vehicle"]]:
+            return None
+        return next((c for c in roads if (c.vehicle, c.road_class, c.speed) == (k["vehicle"], k["road_class"],
+                                                                               float(k["speed"]))), None)
+
+    reused = [grid_case(k) for k in cases]
+    todo = [k for k, g in zip(cases, reused) if g is None]
+    bar = Progress(len(todo), "unsprung-mass sweep", enabled=progress)
+    ran = iter(_map_cases(todo, jobs=config.jobs, bar=bar,
+                          label=lambda k: f"{k['vehicle']} m_wheel {k['params'].m_wheel:g} kg"))
+    done = [next(ran) if g is None else g for g in reused]
     line = {}
     for vehicle in config.sweep_vehicles:
         first = next(c for c in done if c.vehicle == vehicle)
@@ -657,7 +739,8 @@ def mass_sweep(config: PaperConfig = FULL, *, progress: bool = True) -> SweepRes
                                      susp_defl=ref["susp_defl"], static_load=p.static_tyre_load, start=first.start_s))
         line[vehicle] = {"m_wheel": np.array(config.sweep_reference_masses, dtype=float)}
         line[vehicle].update({k: np.array([getattr(r, k) for r in rows]) for k in SWEEP_METRICS})
-    return SweepResult(config.sweep_class, float(config.sweep_speed), done, line)
+    return SweepResult(config.sweep_class, float(config.sweep_speed), done, line,
+                       from_grid=tuple(g is not None for g in reused))
 
 
 # --- the conclusion ---------------------------------------------------------------------
@@ -673,36 +756,52 @@ def paper_band(freq_hz: float) -> str:
 
 def conclusion_checks(checks: Mapping, constants: Mapping, roads: Sequence[RoadCase]) -> dict:
     """"The EV ride is slightly harsher but within the comfortable range", checked three
-    ways: the Bode peak of the seat, ISO 2631-1 a_w on the ISO roads (reference and
-    MuJoCo), and where the resonances lie among the paper's own comfort bands."""
+    ways: the Bode peak of the seat, ISO 2631-1 a_w on the ISO roads, and where the
+    resonances lie among the paper's own comfort bands.
+
+    The ISO 2631-1 flags use MuJoCo's a_w: it models the tyre leaving the road, which the
+    linear reference does not, so it holds on every road (where the verdict is "pass" the
+    two agree). The reference's ratios are also given on the roads where both cars' runs
+    are linear ("linear_roads"), with their own flag."""
     v = checks["vehicles"]
     peak_diff = v["ev"]["peak_db"] - v["ice"]["peak_db"]
     pairs = {}
     for case in roads:
         pairs.setdefault((case.road_class, case.speed), {})[case.vehicle] = case
     ratios = {"reference": [], "engine": []}
+    linear_roads, ref_linear = [], []
     ev_reactions = []
     for key, both in sorted(pairs.items()):
         if set(both) != set(VEHICLES):
             continue
         for source in ratios:
             ratios[source].append(getattr(both["ev"], source).a_w / getattr(both["ice"], source).a_w)
-        ev_reactions.append((key, both["ev"].reference.a_w, both["ev"].reference.reaction))
+        if all(both[n].verdict != "nonlinear" for n in VEHICLES):
+            linear_roads.append(key)
+            ref_linear.append(ratios["reference"][-1])
+        ev_reactions.append((key, both["ev"].engine.a_w, both["ev"].engine.reaction))
     body_mode = {n: next(m["freq_hz"] for m in constants["modes"][n] if m["label"] == "body") for n in VEHICLES}
     slight_ratio = 10.0 ** (SLIGHT_DB / 20.0)
-    ref_ratios = np.array(ratios["reference"])
+
+    def slightly_harsher(r) -> bool:
+        r = np.asarray(r, dtype=float)
+        return bool(r.size and np.all((r > 1.0) & (r <= slight_ratio)))
+
     comfortable_roads = [k for k, a_w, _ in ev_reactions if a_w < iso2631.COMFORT_BANDS[0][1]]
     return {
         "bode_peak_db": {n: v[n]["peak_db"] for n in VEHICLES}, "bode_peak_hz": {n: v[n]["peak_hz"] for n in VEHICLES},
         "bode_peak_diff_db": peak_diff,
         "harsher_bode": bool(0.0 < peak_diff <= SLIGHT_DB),
         "a_w_ratio_ev_over_ice": {s: np.array(r) for s, r in ratios.items()},
-        "harsher_iso2631_reference": bool(ref_ratios.size and np.all((ref_ratios > 1.0) & (ref_ratios <= slight_ratio))),
+        "harsher_iso2631": slightly_harsher(ratios["engine"]),  # MuJoCo, every road
+        "linear_roads": linear_roads,
+        "a_w_ratio_ev_over_ice_reference_linear": np.array(ref_linear),
+        "harsher_iso2631_reference_linear": slightly_harsher(ref_linear),
         "body_mode_hz": body_mode,
         "paper_band_of_peak": {n: paper_band(v[n]["peak_hz"]) for n in VEHICLES},
         "paper_band_of_body_mode": {n: paper_band(body_mode[n]) for n in VEHICLES},
         "comfortable_paper_bands": all(paper_band(v[n]["peak_hz"]) == "comfortable" for n in VEHICLES),
-        "ev_reactions": ev_reactions,
+        "ev_reactions": ev_reactions,  # (road, EV a_w MuJoCo, its Annex C reaction)
         "ev_roads_not_uncomfortable": comfortable_roads,
         "comfortable_iso2631": bool(ev_reactions) and len(comfortable_roads) == len(ev_reactions),
     }
@@ -744,7 +843,7 @@ def analyse(config: PaperConfig = FULL, *, progress: bool = True) -> PaperAnalys
     roads = road_grid(config, progress=progress)
     wall["roads"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    sweep = mass_sweep(config, progress=progress)
+    sweep = mass_sweep(config, progress=progress, roads=roads)
     wall["sweep"] = time.perf_counter() - t0
     conclusion = conclusion_checks(checks_all[BODE_OUTPUT], constants, roads)
     return PaperAnalysis(config=config, constants=constants, steps=steps, claims=claims, bode=bode_data,

@@ -1,6 +1,7 @@
 """``qc-mujoco paper``: the claims logic, the paper's constants, the Bode checks, the road
 metrics, and the command writing its report (reduced configuration)."""
 
+import dataclasses
 import json
 import math
 
@@ -132,9 +133,14 @@ def test_bode_checks_match_an_independent_frequency_response():
     checks = paper.bode_checks(paper.bode())
     band = np.linspace(1.0, 1.5, 2001)  # 0.25 mHz steps, a grid of the test's own
     gains = {name: frequency_response(p, band, input="road_disp")["seat_disp"] for name, p in (("ice", ICE), ("ev", EV))}
-    for name, h in gains.items():
+    # The phase unwrapped from near DC (0 deg there) up through the band, on the test's own
+    # grid (np.angle alone never reaches -180 deg, so it could not test the crossing).
+    low = np.geomspace(0.01, 1.0, 2001)[:-1]
+    for name, p in (("ice", ICE), ("ev", EV)):
+        h = gains[name]
         mag = 20 * np.log10(np.abs(h))
-        phase = np.degrees(np.angle(h))  # within (-180, 180]: no unwrapping needed in the band
+        h_all = frequency_response(p, np.concatenate([low, band]), input="road_disp")["seat_disp"]
+        phase = np.degrees(np.unwrap(np.angle(h_all)))[low.size:]
         got = checks["vehicles"][name]
         # The module's band grid steps 1 mHz; the magnitude changes < 6 dB/Hz and the phase
         # < 40 deg/Hz there, so sampling differs by < 0.01 dB and < 0.05 deg.
@@ -155,7 +161,9 @@ def test_minus_180_crossing_against_a_fine_grid():
     for name, p in (("ice", ICE), ("ev", EV)):
         phase = np.degrees(np.unwrap(np.angle(frequency_response(p, f)["seat_disp"])))
         k = np.flatnonzero(phase <= -180.0)[0]
-        crossing = np.interp(-180.0, phase[k:k - 2:-1], f[k:k - 2:-1])
+        assert k >= 1  # 0 deg at 0.01 Hz: the crossing lies inside the grid
+        # Between samples k - 1 and k, reversed so that the phase increases for np.interp.
+        crossing = np.interp(-180.0, phase[k - 1:k + 1][::-1], f[k - 1:k + 1][::-1])
         # The module's grid steps 0.8% (60 mHz at 7 Hz); linear interpolation of the smooth
         # phase between its points is good to well under a tenth of a step.
         assert checks["vehicles"][name]["minus_180_at_hz"] == pytest.approx(crossing, abs=0.005)
@@ -260,3 +268,122 @@ def test_worker_processes_give_the_same_numbers():
     parallel = paper._map_cases(cases, jobs=2, bar=Progress(2, "t", enabled=False), label=str)
     for a, b in zip(serial, parallel):
         assert (a.vehicle, a.engine, a.reference, a.verdict) == (b.vehicle, b.engine, b.reference, b.verdict)
+
+
+# --- results of the real model ----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def steps():
+    return paper.step_runs(paper.FULL, progress=False)  # 8 runs of 5 s at 1 ms, ~1 s
+
+
+def test_road_step_settling_times_of_the_real_model(steps):
+    # The 2% settling of the sprung-mass velocity after the road step, from the exact
+    # reference. The crossing is interpolated between 1 ms samples, good to ~1e-6 s (see
+    # above); the values are pinned to the 0.5 ms their three decimals carry.
+    c = paper.Criterion("road", "body_vel", 0.02)
+    assert paper.evaluate(c, steps) == pytest.approx((0.878, 1.119), abs=5e-4)
+    assert paper.evaluate(c, steps, source="engine") == pytest.approx((0.878, 1.119), abs=5e-4)
+
+
+def test_mujoco_step_runs_equal_the_reference(steps):
+    # Kinematic road / applied forces on a linear model under RK4 at 1 ms: the integrator's
+    # error is ~(w dt)^4, 1e-9 in NRMSE; 1e-6 leaves room without hiding a modelling error.
+    for key, run in steps.items():
+        assert run.verdict == "pass" and run.max_nrmse < 1e-6, key
+        assert run.timestep == 1e-3, key
+
+
+def test_sine_gains_against_the_frequency_response():
+    cfg = dataclasses.replace(paper.QUICK, sine_freqs_hz=(1.0, 5.0, 12.0))
+    sines = paper.sine_gains(cfg, progress=False)
+    dt = 1e-3  # the sine scenario's timestep
+    for name, p in (("ice", ICE), ("ev", EV)):
+        s = sines[name]
+        f = s["freqs_hz"]
+        h = frequency_response(p, f, input="road_disp")["seat_disp"]
+        # Both runs see the road held for a step (zero-order hold): a delay of dt/2, then
+        # the continuous response. What remains: the transient after SINE_SETTLE_S (e^-11,
+        # 2e-5) and the hold's amplitude droop ((w dt)^2 / 24 = 2.4e-4 at 12 Hz).
+        expected = h * np.exp(-1j * 2 * np.pi * f * dt / 2)
+        assert np.max(np.abs(s["reference"] / expected - 1)) < 5e-4, name
+        assert np.max(np.abs(s["engine"] / expected - 1)) < 5e-4, name
+        # MuJoCo against its run's reference: the integrator alone.
+        assert s["dev_db"] < 1e-3 and s["dev_deg"] < 1e-2, name
+        assert s["dev_db"] == pytest.approx(np.max(np.abs(20 * np.log10(np.abs(s["engine"] / s["reference"])))))
+
+
+def _case(vehicle, road_class, speed, a_w_engine, a_w_reference, verdict):
+    def metrics(a_w):
+        from qc_mujoco.standards import iso2631
+
+        return paper.RoadMetrics(a_w=a_w, crest_factor=3.0, vdv=0.0, vdv_needed=False,
+                                 reaction=iso2631.comfort_reaction(a_w), dtl_ratio=0.1, lift_off_s=0.0,
+                                 susp_peak_m=0.01, susp_rms_m=0.005)
+    return paper.RoadCase(vehicle=vehicle, road_class=road_class, speed=speed, m_wheel=40.0, m_body=110.0,
+                          engine=metrics(a_w_engine), reference=metrics(a_w_reference), verdict=verdict,
+                          max_nrmse=0.0, timestep=2e-4, start_s=0.0, wall_s=0.0)
+
+
+def test_conclusion_flags():
+    checks, constants = paper.bode_checks(paper.bode()), paper.derived_constants()
+    # A linear road where the EV is 5% harsher in both, and a road where the tyre leaves it:
+    # the reference says 20% harsher (not slightly), MuJoCo 5%.
+    roads = [_case("ice", "A", 20.0, 0.200, 0.200, "pass"), _case("ev", "A", 20.0, 0.210, 0.210, "pass"),
+             _case("ice", "D", 30.0, 1.000, 1.000, "nonlinear"), _case("ev", "D", 30.0, 1.050, 1.200, "nonlinear")]
+    k = paper.conclusion_checks(checks, constants, roads)
+    # The seat's Bode peak: EV +0.78 dB over the ICE at 2.04 / 1.97 Hz (the 0.8% grid step
+    # is ~16 mHz there): slightly harsher, but outside the paper's comfortable band.
+    assert k["bode_peak_diff_db"] == pytest.approx(0.78, abs=0.01) and k["harsher_bode"]
+    assert k["bode_peak_hz"] == pytest.approx({"ice": 2.04, "ev": 1.97}, abs=0.02)
+    assert k["paper_band_of_peak"] == {"ice": "harsh", "ev": "between bands"}
+    assert not k["comfortable_paper_bands"]
+    # ISO 2631-1 from MuJoCo on every road; the reference only where both runs are linear.
+    assert k["harsher_iso2631"] and k["harsher_iso2631_reference_linear"]
+    assert k["linear_roads"] == [("A", 20.0)]
+    assert k["a_w_ratio_ev_over_ice"]["engine"] == pytest.approx([1.05, 1.05])
+    assert [a_w for _, a_w, _ in k["ev_reactions"]] == [0.210, 1.050]  # MuJoCo's, by road (A, D)
+    assert k["ev_roads_not_uncomfortable"] == [("A", 20.0)] and not k["comfortable_iso2631"]
+
+
+def test_change_tolerance_follows_the_time_tolerance():
+    for claim in paper.CLAIMS:
+        tol = paper.change_tolerance_pct(claim) - paper.CHANGE_ROUNDING_PCT
+        d, ice, ev = paper.TIME_RESOLUTION_S, claim.ice_s, claim.ev_s
+        first_order = 100 * d * (1 / ev + ice / ev**2)
+        assert first_order < tol < 1.2 * first_order, claim.response  # the exact corner is a little larger
+        # Times moved by the tolerance in the worst direction land on the boundary.
+        assert abs(paper.change_of_ev(ice + d, ev - d) - paper.change_of_ev(ice, ev)) == pytest.approx(tol)
+
+
+def test_engine_lift_off_time_counts_real_flights_in_the_window():
+    t = np.arange(10) * 0.1
+    in_contact = np.array([1, 0, 0, 1, 0, 1, 1, 0, 0, 0], dtype=bool)
+    gap = np.array([0, 1e-3, 2e-3, 0, 5e-5, 0, 0, 1e-3, 1e-3, 0])  # flight 2 is chatter (< 0.1 mm)
+    assert paper.engine_lift_off_time(t, in_contact, gap) == pytest.approx(0.5)
+    assert paper.engine_lift_off_time(t, in_contact, gap, start=0.2) == pytest.approx(0.4)  # from sample 2
+
+
+def test_road_window_starts_past_the_fade_in():
+    t = np.arange(0.0, 2.0, 0.01)
+    x = -10.0 + 20.0 * t
+    assert paper.road_window_start(t, x, 0.3) == pytest.approx((paper.ROAD_TAPER_M + 0.3 + 10.0) / 20.0, abs=0.01)
+
+
+def test_sweep_reuses_the_grid_at_the_cars_own_masses():
+    cfg = dataclasses.replace(paper.QUICK, road_classes=("C",), speeds=(20.0,), road_duration=1.0,
+                              sweep_masses=(40.0, 50.0), sweep_reference_masses=(40.0,), sweep_vehicles=("ice",))
+    roads = paper.road_grid(cfg, progress=False)
+    sweep = paper.mass_sweep(cfg, progress=False, roads=roads)
+    grid_ice = next(c for c in roads if c.vehicle == "ice")
+    assert sweep.from_grid == (True, False)
+    assert sweep.cases[0] is grid_ice and sweep.new_cases == [sweep.cases[1]]
+    assert sweep.cases[1].m_wheel == 50.0
+    # The reference line at 40 kg: the same simulation on the same grid and road as the
+    # grid's reference, so the same numbers to rounding.
+    line = sweep.reference_line["ice"]
+    for key in paper.SWEEP_METRICS:
+        if key != "lift_off_s":
+            assert line[key][0] == pytest.approx(getattr(grid_ice.reference, key), rel=1e-9), key
+    assert line["lift_off_s"][0] == grid_ice.reference.lift_off_s

@@ -81,16 +81,20 @@ def _ratio(engine: float, reference: float) -> str:
 def _claim_row(c) -> list:
     cl, p, q = c.claim, c.primary, c.closest
     implied = f"{paper.change_of_ev(cl.ice_s, cl.ev_s):.1f}% of EV ({paper.change_of_ice(cl.ice_s, cl.ev_s):.0f}% of ICE)"
-    times = "yes" if p.reproduces else ("only " + q.description if q.reproduces else "**no**")
+    by = c.reproduced_by
+    times = "yes" if p.reproduces else ("only " + by[0].description if by else "**no**")
+    change = f"{c.change_pct:+.1f}%" + (f" (within {c.change_tolerance_pct:.1f} points)"
+                                        if math.isfinite(c.change_tolerance_pct) else " (at least the bound)")
     return [f"{cl.response} ({cl.figures})", _pair(cl.ice_s, cl.ev_s, "g"), _pair(p.ice_s, p.ev_s),
             _pair(*c.primary_mujoco), q.description, _pair(q.ice_s, q.ev_s), f"{100 * q.error:.0f}%",
-            f"{cl.change_text}; its times: {implied}", f"{c.change_pct:+.1f}%", _yes(c.ev_slower), times,
+            f"{cl.change_text}; its times: {implied}", change, _yes(c.ev_slower), times,
             _yes(c.change_holds)]
 
 
 CLAIM_HEADER = ["response", "paper ICE / EV [s]", "testbed 2% ICE / EV [s]", "MuJoCo 2% ICE / EV [s]",
                 "closest searched criterion", "its ICE / EV [s]", "its worst error", "paper's change",
-                "testbed change (2%), of EV", "EV slower", "times reproduced", "change holds"]
+                "testbed change (2%), of EV", "EV slower", "times reproduced (first criterion that does)",
+                "change holds"]
 
 
 BODE_CLAIM_LABELS = {
@@ -103,12 +107,13 @@ BODE_CLAIM_LABELS = {
 
 def format_summary(a: paper.PaperAnalysis) -> str:
     """A short plain-text summary for the terminal: the claims and the headline checks."""
-    lines = ["Settling-time claims (road step, exact reference; MuJoCo agrees to ~1e-9):",
+    worst = max(s.max_nrmse for s in a.steps.values())
+    lines = [f"Settling-time claims (road step, exact reference; MuJoCo's step runs agree to NRMSE {worst:.1e}):",
              f"  {'response':<27} {'paper ICE/EV':>13} {'2% ICE/EV':>13} {'closest ICE/EV':>15}  times  change"]
     for c in a.claims:
         cl, p, q = c.claim, c.primary, c.closest
         lines.append(f"  {cl.response:<27} {cl.ice_s:>6g}/{cl.ev_s:<6g} {p.ice_s:6.3f}/{p.ev_s:<6.3f} "
-                     f"{q.ice_s:7.3f}/{q.ev_s:<7.3f}  {'yes' if p.reproduces or q.reproduces else 'no':<5}  "
+                     f"{q.ice_s:7.3f}/{q.ev_s:<7.3f}  {'yes' if c.reproduced_by else 'no':<5}  "
                      f"{c.change_pct:+.1f}% vs {cl.change_text}: {'holds' if c.change_holds else 'does not hold'}")
     h = a.bode_checks["holds"]
     lines += ["Bode claims (seat displacement per road displacement):"]
@@ -116,26 +121,31 @@ def format_summary(a: paper.PaperAnalysis) -> str:
     k = a.conclusion
     lines += ["Conclusion:",
               f"  EV slightly harsher: Bode peak {k['bode_peak_diff_db']:+.2f} dB "
-              f"({'holds' if k['harsher_bode'] else 'does not hold'}); ISO 2631-1 a_w EV/ICE (reference) "
-              f"{_range(k['a_w_ratio_ev_over_ice']['reference'], '.4f')} "
-              f"({'holds' if k['harsher_iso2631_reference'] else 'does not hold'})",
+              f"({'holds' if k['harsher_bode'] else 'does not hold'}); ISO 2631-1 a_w EV/ICE (MuJoCo) "
+              f"{_range(k['a_w_ratio_ev_over_ice']['engine'], '.4f')} "
+              f"({'holds' if k['harsher_iso2631'] else 'does not hold'})",
               f"  within the comfortable range: seat resonance {_pair(*k['bode_peak_hz'].values(), '.2f')} Hz "
               f"({', '.join(k['paper_band_of_peak'].values())}; "
-              f"{'holds' if k['comfortable_paper_bands'] else 'does not hold'}); EV not uncomfortable (ISO 2631-1) "
-              f"on {len(k['ev_roads_not_uncomfortable'])} of {len(k['ev_reactions'])} roads"]
+              f"{'holds' if k['comfortable_paper_bands'] else 'does not hold'}); EV not uncomfortable (ISO 2631-1, "
+              f"MuJoCo) on {len(k['ev_roads_not_uncomfortable'])} of {len(k['ev_reactions'])} roads"]
     return "\n".join(lines)
 
 
 def summary_points(a: paper.PaperAnalysis) -> list[str]:
     """The headline findings, each a sentence with its numbers."""
     claims = a.claims
-    reproduced = [c for c in claims if c.primary.reproduces or c.closest.reproduces]
+    reproduced = [c for c in claims if c.reproduced_by]
     changes = [c for c in claims if c.change_holds]
     worst = max(claims, key=lambda c: c.closest.error)
     k, h = a.conclusion, a.bode_checks["holds"]
-    ref_ratios = np.asarray(k["a_w_ratio_ev_over_ice"]["reference"], dtype=float)
-    iso_word = ("slightly harsher" if k["harsher_iso2631_reference"] else
-                "harsher" if ref_ratios.size and np.all(ref_ratios > 1.0) else "not harsher")
+    eng_ratios = np.asarray(k["a_w_ratio_ev_over_ice"]["engine"], dtype=float)
+    iso_word = ("slightly harsher" if k["harsher_iso2631"] else
+                "harsher" if eng_ratios.size and np.all(eng_ratios > 1.0) else
+                "not harsher" if eng_ratios.size and np.all(eng_ratios <= 1.0) else "harsher on some roads only")
+    diff = k["bode_peak_diff_db"]
+    bode_word = ("slightly harsher by the Bode plot" if k["harsher_bode"] else
+                 "harsher by the Bode plot, more than slightly" if diff > 0 else "not harsher by the Bode plot")
+    bode_join = "and" if (k["harsher_bode"] == k["harsher_iso2631"]) else "but"
     inside = [n.upper() for n in paper.VEHICLES if k["paper_band_of_peak"][n] == "comfortable"]
     bands = (f"the seat resonance lies inside the paper's comfortable 1-1.5 Hz band for {', '.join(inside)}" if inside
              else "both seat resonances lie outside the paper's comfortable 1-1.5 Hz band")
@@ -148,18 +158,21 @@ def summary_points(a: paper.PaperAnalysis) -> list[str]:
         f"{len(changes)} ({', '.join(c.claim.response for c in changes) or 'none'}).",
         "Bode (seat displacement per road displacement): "
         + "; ".join(f"{BODE_CLAIM_LABELS[key]}: {'holds' if ok else 'does not hold'}" for key, ok in h.items()) + ".",
-        f"Conclusion: the EV's seat resonance is {k['bode_peak_diff_db']:+.2f} dB higher (slightly harsher by the Bode "
-        f"plot), but its ISO 2631-1 a_w is {_range(k['a_w_ratio_ev_over_ice']['reference'], '.4f')} x the ICE's on "
-        f"the ISO roads (reference; MuJoCo {_range(k['a_w_ratio_ev_over_ice']['engine'], '.3f')}): {iso_word}. "
+        f"Conclusion: the EV's seat resonance peak is {abs(diff):.2f} dB {'higher' if diff > 0 else 'lower'} than "
+        f"the ICE's ({bode_word}), {bode_join} its ISO 2631-1 a_w is "
+        f"{_range(k['a_w_ratio_ev_over_ice']['engine'], '.4f')} x the ICE's on the ISO roads (MuJoCo, every road; "
+        f"the reference {_range(k['a_w_ratio_ev_over_ice_reference_linear'], '.4f')} on the "
+        f"{len(k['linear_roads'])} where both runs are linear): {iso_word}. "
         f"Seat resonances ICE {k['bode_peak_hz']['ice']:.2f} Hz, EV {k['bode_peak_hz']['ev']:.2f} Hz: {bands}; "
-        f"the EV is 'not uncomfortable' (ISO 2631-1) on "
+        f"the EV is 'not uncomfortable' (ISO 2631-1, MuJoCo) on "
         f"{len(k['ev_roads_not_uncomfortable'])} of {len(k['ev_reactions'])} roads.",
     ]
-    verdicts = [c.verdict for c in a.roads + a.sweep.cases]
+    runs = a.roads + a.sweep.new_cases  # the sweep's cases at the cars' own masses are the grid's
+    verdicts = [c.verdict for c in runs]
     counts = ", ".join(f"{verdicts.count(v)} {v}" for v in ("pass", "fail", "nonlinear") if verdicts.count(v))
     ratios = [c.engine.a_w / c.reference.a_w for c in a.roads]
-    out.append(f"MuJoCo against the reference on the ISO roads and the sweep: {counts}; a_w MuJoCo / reference "
-               f"{_range(ratios, '.3f')}.")
+    out.append(f"MuJoCo against the reference on the ISO roads and the sweep ({len(runs)} runs, each counted once): "
+               f"{counts}; a_w MuJoCo / reference {_range(ratios, '.3f')}.")
     return out
 
 
@@ -177,18 +190,21 @@ def write_report(a: paper.PaperAnalysis, out_dir: str, *, wall_s: float) -> str:
 
     cfg = a.config
     road_dt = a.roads[0].timestep if a.roads else float("nan")
+    step_dts = sorted({s.timestep for s in a.steps.values()})
     with Report(out_dir, "The paper's ICE-vs-EV analysis, reproduced and checked") as rep:
         rep.text(
             "Kulkarni, Ranjha, Kapoor, *A quarter-car suspension model for dynamic evaluations of an in-wheel "
             "electric vehicle*, Proc IMechE Part D, 2017. Every number below is computed by this run: the exact "
             "linear reference (`linear_ref`) and MuJoCo (`qc_mujoco.runner`, RK4, each scenario's own timestep) "
             "on the same inputs.\n\n"
-            f"Configuration: step responses {cfg.step_duration:g} s at 1 ms; MuJoCo Bode points from kinematic "
+            f"Configuration: step responses {cfg.step_duration:g} s at a timestep of "
+            f"{', '.join(f'{dt:g}' for dt in step_dts)} s; MuJoCo Bode points from kinematic "
             f"sine runs at {', '.join(f'{f:g}' for f in cfg.sine_freqs_hz)} Hz; ISO 8608 roads classes "
             f"{', '.join(cfg.road_classes)} at {', '.join(f'{s:g}' for s in cfg.speeds)} m/s, {cfg.road_duration:g} s "
             f"each (seed {cfg.seed}, the same road for both cars and every speed), timestep {road_dt:g} s; "
             f"unsprung-mass sweep {min(cfg.sweep_masses):g}-{max(cfg.sweep_masses):g} kg "
-            f"({len(cfg.sweep_masses)} MuJoCo runs per body, {len(cfg.sweep_reference_masses)} reference points) on "
+            f"({len(cfg.sweep_masses)} MuJoCo masses per body, the car's own taken from the road grid where it has that "
+            f"road; {len(cfg.sweep_reference_masses)} reference points) on "
             f"class {cfg.sweep_class} at {cfg.sweep_speed:g} m/s. Computation {wall_s:.0f} s wall time "
             f"({', '.join(f'{k} {v:.0f} s' for k, v in a.wall_s.items())}; figures and files not counted).")
         rep.text("## Summary\n\n" + "\n".join(f"- {line}" for line in summary_points(a)))
@@ -287,8 +303,11 @@ def _claims_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
         "deflection of the spring below it (the paper's own states x2, x4, x6 are such relative displacements). "
         "\"Closest\" minimises the larger of the two cars' relative errors; a time is reproduced within "
         f"{paper.TIME_RESOLUTION_S:g} s (the paper quotes 0.1 s). The paper's percentages are (EV - ICE) / EV of its "
-        "own times (0.3 / 1.8 = 16.7%, \"more than 16%\"); the testbed's change is given the same way; an \"about "
-        f"X%\" change holds within {paper.CHANGE_TOLERANCE_PCT:g} points.")
+        "own times (0.3 / 1.8 = 16.7%, \"more than 16%\"); the testbed's change is given the same way; a \"more "
+        "than X%\" change holds at X% or more (the paper's own \"greater than 20%\" is exactly 20% of its times), an "
+        "\"about X%\" change within the shift that moving both of the paper's times by up to "
+        f"{paper.TIME_RESOLUTION_S:g} s makes to it, plus {paper.CHANGE_ROUNDING_PCT:g} point of rounding (per claim "
+        "in the table).")
     rep.table(CLAIM_HEADER, [_claim_row(c) for c in a.claims])
     rep.figure("claims", plots.claims_figure(a.claims),
                data=[_claim_data(c) for c in a.claims],
@@ -310,14 +329,14 @@ def _bode_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
     ch = a.bode_checks
     v, d, h = ch["vehicles"], ch["difference"], ch["holds"]
     sines = a.sines
-    dev_db = max(float(np.max(np.abs(20 * np.log10(np.abs(sines[n]["engine"] / sines[n]["reference"])))))
-                 for n in paper.VEHICLES)
+    dev_db = max(sines[n]["dev_db"] for n in paper.VEHICLES)
+    dev_deg = max(sines[n]["dev_deg"] for n in paper.VEHICLES)
     rep.text(
         "## Bode plot (Figure 11)\n\n"
         "The paper does not say which transfer function it plotted (its B matrix and output equation match none; "
         "see paper-notes). The testbed's reading: seat displacement per road displacement, which is also seat "
         "velocity per road velocity. MuJoCo's points come from kinematic sine runs fitted over whole periods; they "
-        f"agree with their runs' references within {dev_db:.1e} dB.")
+        f"agree with their runs' references within {dev_db:.1e} dB and {dev_deg:.1e} deg.")
     rep.figure("bode", plots.bode_figure(a.bode, a.sines, ch),
                data={"bode": {n: a.bode[n] for n in paper.VEHICLES},
                      "mujoco_sines": {n: {"freqs_hz": s["freqs_hz"], "engine_re": s["engine"].real,
@@ -340,8 +359,10 @@ def _bode_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
          _yes(h["ev_differs_slightly_in_band"])],
         [f"... and only there (\"the small change ... only occurred in the 1-1.5 Hz range\"), "
          f"{d['range_hz'][0]:g}-{d['range_hz'][1]:g} Hz", "EV - ICE elsewhere:",
-         f"up to {d['max_abs_db']:.2f} dB at {d['max_abs_db_at_hz']:.2f} Hz, {d['max_abs_deg']:.1f} deg at "
-         f"{d['max_abs_deg_at_hz']:.2f} Hz", _yes(h["ev_differs_only_in_band"])],
+         f"up to {d['max_abs_db']:.2f} dB at {d['max_abs_db_at_hz']:.2f} Hz (magnitude compared where both gains are "
+         f"above {d['significant_gain_db']:g} dB: {d['significant_hz'][0]:g}-{d['significant_hz'][1]:.2f} Hz), "
+         f"{d['max_abs_deg']:.1f} deg at {d['max_abs_deg_at_hz']:.2f} Hz (phase over the whole range)",
+         _yes(h["ev_differs_only_in_band"])],
     ]
     rep.table(["Bode claim", "ICE", "EV", "holds"], rows)
     rows = []
@@ -365,21 +386,27 @@ def _conclusion_section(rep: Report, a: paper.PaperAnalysis) -> None:
         ["EV ride slightly harsher: Bode", f"seat resonance peak ICE {k['bode_peak_db']['ice']:.2f} dB, EV "
          f"{k['bode_peak_db']['ev']:.2f} dB: {k['bode_peak_diff_db']:+.2f} dB (slightly: 0 to {paper.SLIGHT_DB:g} dB)",
          _yes(k["harsher_bode"])],
-        ["EV ride slightly harsher: ISO 2631-1 a_w on the ISO 8608 roads",
-         f"EV / ICE, reference {_range(ratios['reference'], '.4f')}, MuJoCo {_range(ratios['engine'], '.4f')} "
-         f"(harsher: > 1; slightly: <= {10 ** (paper.SLIGHT_DB / 20):.2f})", _yes(k["harsher_iso2631_reference"])],
+        ["EV ride slightly harsher: ISO 2631-1 a_w on the ISO 8608 roads (MuJoCo, every road)",
+         f"EV / ICE, MuJoCo {_range(ratios['engine'], '.4f')} on {len(ratios['engine'])} roads "
+         f"(harsher: > 1; slightly: <= {10 ** (paper.SLIGHT_DB / 20):.2f})", _yes(k["harsher_iso2631"])],
+        ["... the same from the reference, on the roads where both runs are linear",
+         f"EV / ICE, reference {_range(k['a_w_ratio_ev_over_ice_reference_linear'], '.4f')} on "
+         f"{len(k['linear_roads'])} roads (all roads: {_range(ratios['reference'], '.4f')})",
+         _yes(k["harsher_iso2631_reference_linear"])],
         ["within the comfortable range: the paper's bands",
          f"seat resonance ICE {k['bode_peak_hz']['ice']:.2f} Hz ({k['paper_band_of_peak']['ice']}), EV "
          f"{k['bode_peak_hz']['ev']:.2f} Hz ({k['paper_band_of_peak']['ev']}); body mode ICE "
          f"{k['body_mode_hz']['ice']:.2f} Hz ({k['paper_band_of_body_mode']['ice']}), EV "
          f"{k['body_mode_hz']['ev']:.2f} Hz ({k['paper_band_of_body_mode']['ev']})", _yes(k["comfortable_paper_bands"])],
-        ["within the comfortable range: ISO 2631-1 Annex C (EV, reference)",
+        ["within the comfortable range: ISO 2631-1 Annex C (EV, MuJoCo)",
          f"a_w below 0.315 m/s^2 (not uncomfortable) on {len(not_unc)} of {len(k['ev_reactions'])} roads"
          + (f" ({', '.join(f'{c} {s:g} m/s' for c, s in not_unc)})" if not_unc else "")
          + f"; EV a_w {_range([x[1] for x in k['ev_reactions']])} m/s^2", _yes(k["comfortable_iso2631"])],
     ]
     rep.text("## The paper's conclusion\n\n\"The ride in the EV was slightly harsher than in the ICE; but it was "
-             "still within the recommended comfortable range\", checked three ways.")
+             "still within the recommended comfortable range\", checked three ways. The ISO 2631-1 checks use MuJoCo's "
+             "a_w: on the roads where the tyre leaves the road (verdict nonlinear) the linear reference does not hold, "
+             "and where it does the two agree.")
     rep.table(["claim", "measured", "holds"], rows)
     rep.data("conclusion", k)
 
@@ -400,10 +427,12 @@ def _roads_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
     rep.text(
         "## Beyond the paper: seeded ISO 8608 roads\n\n"
         "Each car drives a seeded ISO 8608 road (MuJoCo: the tread on a heightfield; the reference: the same "
-        "road's rolling-wheel input). Metrics over the record from the moment the wheel reaches the rough road: "
+        "road's rolling-wheel input). Metrics over the record from the moment the wheel's footprint (its centre a "
+        f"radius ahead) is past the road's {paper.ROAD_TAPER_M:g} m fade-in, on the full roughness: "
         "ISO 2631-1 Wk-weighted RMS seat acceleration a_w, its crest factor (VDV where it exceeds 9), road holding "
-        "as the RMS dynamic tyre load over the static load and the time off the road (MuJoCo: its contact; the "
-        "reference: where the linear tyre would have to pull), and the suspension working space. Both numbers "
+        "as the RMS dynamic tyre load over the static load and the time off the road in the same window (MuJoCo: out "
+        f"of contact in flights that rise more than {1e3 * paper.LIFT_OFF_GAP_M:g} mm; the reference: where the linear "
+        "tyre would have to pull, tyre force below minus the static load), and the suspension working space. Both numbers "
         "and their ratio (MuJoCo / reference) are given with the run's verdict, so that any disagreement shows.")
     cases = sorted(a.roads, key=lambda c: (c.road_class, c.speed, c.vehicle != "ice"))
     comfort = []
@@ -419,7 +448,9 @@ def _roads_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
                "verdict"], comfort)
     rep.text("### Road holding")
     rep.table(["class", "speed [m/s]", "car", "RMS DTL / static ref [%]", "MuJoCo [%]", "MuJoCo / ref",
-               "lift-off ref [s]", "lift-off MuJoCo [s]", "MuJoCo / ref", "verdict", "worst disp. NRMSE"],
+               "lift-off ref [s] (in window, tyre force < -static)",
+               f"lift-off MuJoCo [s] (in window, flights > {1e3 * paper.LIFT_OFF_GAP_M:g} mm)", "MuJoCo / ref", "verdict",
+               "worst disp. NRMSE"],
               _road_rows(cases, [("dtl_ratio", 100.0, ".2f"), ("lift_off_s", 1.0, ".3f")]))
     rep.text("### Suspension working space")
     rep.table(["class", "speed [m/s]", "car", "peak deflection ref [mm]", "MuJoCo [mm]", "MuJoCo / ref",
@@ -442,7 +473,9 @@ def _sweep_section(rep: Report, a: paper.PaperAnalysis, plots) -> None:
         "## Beyond the paper: the unsprung mass swept\n\n"
         f"The paper's question, how the unsprung mass changes ride and road holding, answered directly: m_wheel "
         f"from {min(a.config.sweep_masses):g} to {max(a.config.sweep_masses):g} kg on each car's body, ISO 8608 class "
-        f"{s.road_class} at {s.speed:g} m/s (same seed). MuJoCo at the marked masses, the reference on a finer grid.")
+        f"{s.road_class} at {s.speed:g} m/s (same seed). MuJoCo at the marked masses, the reference on a finer grid; "
+        f"{sum(s.from_grid)} of the {len(s.cases)} cases are the road grid's own runs (a car's own m_wheel on a road "
+        "and speed of the grid), not run again. Lift-off in the window, as in the road-holding table.")
     cases = sorted(s.cases, key=lambda c: (c.vehicle != "ice", c.m_wheel))
     rows = []
     for c in cases:
