@@ -616,7 +616,7 @@ class RoadCase:
     wall_s: float
 
 
-ROAD_TAPER_M = 5.0  # scenarios._iso_road: flat to x = 0, the roughness fades in over 5 m
+ROAD_TAPER_M = scenarios.ISO_ROAD_TAPER_M  # an iso_road is flat to x = 0, then fades in over this
 
 
 def road_window_start(t, x, radius: float) -> float:

@@ -37,6 +37,7 @@ SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, 
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
+ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
 
 
 @dataclass(frozen=True)
@@ -245,7 +246,7 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
         raise QcError(f"seed must be a non-negative integer, got {seed_!r}")
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
-    taper = 5.0  # m over which the roughness fades in after the lead-in (iso8608's default)
+    taper = ISO_ROAD_TAPER_M
     length = lead_in + taper + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
