@@ -191,3 +191,10 @@ def sprung_damping_from_table(k_susp, m_body, m_seat) -> float:
     """
     return math.sqrt(_check_positive("k_susp", k_susp)
                      * (_check_positive("m_body", m_body) + _check_positive("m_seat", m_seat)))
+
+
+def check_params(params) -> QuarterCarParams:
+    """``params`` itself if it is a QuarterCarParams, else ParameterError naming the type."""
+    if not isinstance(params, QuarterCarParams):
+        raise ParameterError(f"params must be a QuarterCarParams, got {type(params).__name__}")
+    return params

@@ -16,7 +16,7 @@ import numpy as np
 
 from linear_ref.discrete import HOLDS, discretise, forced_recurrence
 from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import QuarterCarParams
+from linear_ref.params import QuarterCarParams, check_params
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, state_space
 
 __all__ = ["FORCE_NAMES", "STEP_INPUTS", "Response", "BatchResponse", "simulate", "simulate_batch",
@@ -86,12 +86,6 @@ class BatchResponse:
         if name in self.state_names:
             return self.states[..., self.state_names.index(name)]
         raise UnknownNameError("output", name, dict.fromkeys(self.output_names + self.state_names))
-
-
-def _check_params(params) -> QuarterCarParams:
-    if not isinstance(params, QuarterCarParams):
-        raise ParameterError(f"params must be a QuarterCarParams, got {type(params).__name__}")
-    return params
 
 
 def _check_time_grid(t) -> tuple[np.ndarray, float]:
@@ -200,7 +194,7 @@ def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_sta
       Response with t (N,), states (N x 6), outputs (N x 13) = C x + D u at the samples,
       inputs (N x 5).
     """
-    ss = state_space(_check_params(params))
+    ss = state_space(check_params(params))
     t, dt = _check_time_grid(t)
     inputs = _input_samples(t, dt, road, forces, _check_hold(hold))
     states = _propagate(ss.A, ss.B, dt, inputs, _check_state("initial_state", initial_state), hold)
@@ -222,7 +216,7 @@ def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, for
     Returns:
       BatchResponse: states (nbatch x N x 6), outputs (nbatch x N x p).
     """
-    params_list = tuple(_check_params(p) for p in params_list)
+    params_list = tuple(check_params(p) for p in params_list)
     if not params_list:
         raise ParameterError("params_list must hold at least one QuarterCarParams, got none")
     names = OUTPUT_NAMES if outputs is None else tuple(outputs)
@@ -265,7 +259,7 @@ def step_response(params: QuarterCarParams, t, *, input: str = "road_disp",  # n
     """
     if input not in STEP_INPUTS:
         raise UnknownNameError("step input", input, STEP_INPUTS)
-    ss = state_space(_check_params(params))
+    ss = state_space(check_params(params))
     t, dt = _check_time_grid(t)
     amplitude = _check_amplitude(amplitude)
     inputs = np.zeros((t.size, len(INPUT_NAMES)))

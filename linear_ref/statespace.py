@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import QuarterCarParams
+from linear_ref.params import QuarterCarParams, check_params
 
 __all__ = [
     "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_STATE_NAMES", "PAPER_INPUT_NAMES",
@@ -108,12 +108,6 @@ class StateSpace:
         return next(iter(found.values()))
 
 
-def _check_params(params) -> QuarterCarParams:
-    if not isinstance(params, QuarterCarParams):
-        raise ParameterError(f"params must be a QuarterCarParams, got {type(params).__name__}")
-    return params
-
-
 def _mass_spring_damper(params: QuarterCarParams):
     """M, K, Cm (3 x 3) of M z'' + Cm z' + K z = forcing, order seat, body, wheel."""
     p = params
@@ -138,7 +132,7 @@ def state_space(params: QuarterCarParams) -> StateSpace:
     spring) and road_vel (tyre damper); for a physical road, road_vel is the derivative of
     road_disp (``frequency_response`` and ``simulate`` take care of that).
     """
-    p = _check_params(params)
+    p = check_params(params)
     mass, stiffness, damping = _mass_spring_damper(p)
     minv = np.diag(1.0 / np.diag(mass))
     # Generalised forces from the inputs (3 x 5): tyre spring/damper from the road, the forces.
@@ -184,7 +178,7 @@ def paper_state_space(params: QuarterCarParams) -> StateSpace:
         wheel row only through a tyre damper, c_tyre/Mu, absent in the paper);
       * the output equation (18) selects x1 (a velocity) as Xds and adds u.
     """
-    p = _check_params(params)
+    p = check_params(params)
     ms, mb, mw = p.m_seat, p.m_body, p.m_wheel
     a = np.array([
         [-p.c_seat / ms, p.k_seat / ms, p.c_seat / ms, 0.0, 0.0, 0.0],
