@@ -50,11 +50,8 @@ def best_of(fn, repeats=REPEATS):
 
 def setup(name, **kwargs):
     sc = scenarios.make(name, duration=DURATION, **kwargs)
-    built = model.build("ev", terrain=sc.profile, representation=sc.representation, kinematic=sc.kinematic)
-    t = sc.time_grid(built.timestep)
-    inputs = sc.inputs(t, built.params.wheel_radius)
-    x0 = model.CARRIAGE_START if sc.kinematic else sc.start_x(built.params.wheel_radius)
-    return sc, built, inputs, x0
+    r = runner.prepare("ev", sc, timestep=1e-3)
+    return sc, r.built, r.inputs, r.x0
 
 
 def plain_loop(built, inputs, x0, speed):
@@ -101,10 +98,10 @@ def main() -> int:
     # A scenario matrix (what validate runs): 8 pothole runs, one rollout call, a thread per
     # core, against the same 8 plain loops one after another.
     batch = [setup("pothole", speed=v) for v in (0.5, 1, 2, 3, 5, 7, 10, 15)]
-    runs = [(b, i, x, sc.speed) for sc, b, i, x in batch]
+    runs = [engine.EngineRun(b, i, x, sc.speed) for sc, b, i, x in batch]
     steps = sum(i.t.size - 1 for _, _, i, _ in batch)
     t_batch = best_of(lambda: engine.run_batch(runs), repeats=3)
-    t_loops = best_of(lambda: [plain_loop(b, i, x, v) for b, i, x, v in runs], repeats=3)
+    t_loops = best_of(lambda: [plain_loop(r.built, r.inputs, r.x0, r.speed) for r in runs], repeats=3)
     print(f"matrix of 8 pothole runs ({steps} steps), run_batch on {os.cpu_count()} cores: "
           f"{steps / t_batch:.0f} steps/s, plain loops {steps / t_loops:.0f} steps/s, ratio {t_loops / t_batch:.2f}x "
           f"(target >= 1.5x)")

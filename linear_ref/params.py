@@ -28,9 +28,12 @@ FIELD_UNITS = {
     "k_seat": "N/m", "k_susp": "N/m", "k_tyre": "N/m",
     "c_seat": "N s/m", "c_susp": "N s/m", "c_tyre": "N s/m",
     "wheel_radius": "m",
+    "bump_clearance": "m", "rebound_clearance": "m", "k_stop": "N/m",
 }
-# Fields that may be zero (dampers); all others must be strictly positive.
-_NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre"})
+# Fields that may be zero (dampers, the stop rate); all others must be strictly positive.
+_NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre", "k_stop"})
+# Fields that may be +inf (a stop clearance: no stop on that side).
+_MAY_BE_INFINITE = frozenset({"bump_clearance", "rebound_clearance"})
 
 
 def _is_real_number(value) -> bool:
@@ -45,10 +48,13 @@ def _describe(value) -> str:
 def _check_physical(name: str, value, unit: str) -> float:
     """Return ``value`` as a float, or raise naming the field, the allowed range and the value."""
     allowed = ">= 0" if name in _NONNEGATIVE else "> 0"
-    ok = _is_real_number(value) and math.isfinite(value)
+    finite = "" if name in _MAY_BE_INFINITE else "finite "
+    ok = _is_real_number(value) and not math.isnan(value)
+    ok = ok and (name in _MAY_BE_INFINITE or math.isfinite(value))
     ok = ok and (value >= 0 if name in _NONNEGATIVE else value > 0)
     if not ok:
-        raise ParameterError(f"{name} must be a finite number {allowed} {unit}, got {_describe(value)}")
+        suffix = " (inf: no stop)" if name in _MAY_BE_INFINITE else ""
+        raise ParameterError(f"{name} must be a {finite}number {allowed} {unit}{suffix}, got {_describe(value)}")
     return float(value)
 
 
@@ -64,6 +70,15 @@ class QuarterCarParams:
     c_seat, c_susp, c_tyre    [N s/m]  viscous dampings, >= 0 (the paper has c_tyre = 0)
     wheel_radius              [m]      loaded tyre radius, > 0; geometry only (MJCF), the
                                        linear model does not use it
+    bump_clearance            [m]      suspension compression from static before the bump
+                                       stop engages, > 0; inf (default): no bump stop
+    rebound_clearance         [m]      suspension extension from static before the rebound
+                                       stop engages, > 0; inf (default): no rebound stop
+    k_stop                    [N/m]    rate of both stops, >= 0 (0, the default: no stops);
+                                       an engaged stop adds k_stop x (travel past its
+                                       clearance) between body and wheel, undamped
+
+    The paper has no stops, so the presets have none. A finite clearance needs k_stop > 0.
     """
 
     m_seat: float
@@ -76,10 +91,22 @@ class QuarterCarParams:
     c_susp: float
     c_tyre: float = 0.0
     wheel_radius: float = 0.29
+    bump_clearance: float = math.inf
+    rebound_clearance: float = math.inf
+    k_stop: float = 0.0
 
     def __post_init__(self):
         for name, unit in FIELD_UNITS.items():
             object.__setattr__(self, name, _check_physical(name, getattr(self, name), unit))
+        if self.k_stop == 0 and self.has_stops:
+            raise ParameterError(
+                f"a finite bump_clearance or rebound_clearance needs k_stop > 0 N/m, got k_stop = 0 "
+                f"(bump_clearance {self.bump_clearance!r}, rebound_clearance {self.rebound_clearance!r})")
+
+    @property
+    def has_stops(self) -> bool:
+        """True if either stop clearance is finite (the suspension has a bump or rebound stop)."""
+        return math.isfinite(self.bump_clearance) or math.isfinite(self.rebound_clearance)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

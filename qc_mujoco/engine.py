@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import mujoco
 import numpy as np
@@ -65,6 +66,42 @@ class EngineResult:
     wall_time_s: float = 0.0
 
 
+@dataclass(frozen=True)
+class EngineRun:
+    """One engine run, checked when made: a compiled model, its inputs, where the tread
+    centre starts and how fast the carriage moves.
+
+    Attributes:
+      built: the compiled quarter car (model.build).
+      inputs: the scenario's inputs on their time grid, whose spacing is the model's timestep.
+      x0: tread-centre position along the road at t = 0 [m].
+      speed: forward speed of the carriage [m/s] (0 for kinematic and force runs).
+    """
+
+    built: BuiltModel
+    inputs: Inputs
+    x0: float = CARRIAGE_START
+    speed: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.built, BuiltModel):
+            raise TypeError(f"EngineRun.built must be a BuiltModel, got {type(self.built).__name__}")
+        if not isinstance(self.inputs, Inputs):
+            raise TypeError(f"EngineRun.inputs must be an Inputs, got {type(self.inputs).__name__}")
+        t = np.asarray(self.inputs.t)
+        if t.ndim != 1 or t.size < 2:
+            raise ValueError(f"EngineRun inputs need a 1-D time grid of at least 2 samples, got shape {t.shape}")
+        dt = float(t[1] - t[0])
+        timestep = self.built.model.opt.timestep
+        if abs(dt - timestep) > 1e-12 * dt:
+            raise ValueError(f"input grid spacing {dt} s differs from the model's timestep {timestep} s")
+        for name in ("x0", "speed"):
+            value = float(getattr(self, name))
+            if not np.isfinite(value):
+                raise ValueError(f"EngineRun.{name} must be finite, got {value}")
+            object.__setattr__(self, name, value)
+
+
 def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
     """Full physics state (nstate,) at static equilibrium, tread centre at x0, moving at speed."""
     model = built.model
@@ -106,16 +143,18 @@ def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.nda
 
 def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed: float = 0.0) -> EngineResult:
     """Simulate ``inputs`` (on their time grid, whose spacing must be the model's timestep)."""
-    return run_batch([(built, inputs, x0, speed)], nthread=1)[0]
+    return run_batch([EngineRun(built, inputs, x0, speed)], nthread=1)[0]
 
 
-def run_batch(runs, *, nthread: int | None = None) -> list[EngineResult]:
+def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list[EngineResult]:
     """Simulate several runs in one rollout call, ``nthread`` threads (default: one per CPU,
-    at most one per run). Each run is (built, inputs, x0, speed); models may differ (terrain,
-    parameters), but runs are batched per common number of steps and control layout.
-    Returns the results in the order given.
+    at most one per run). Models may differ (terrain, parameters), but runs are batched per
+    common number of steps and control layout. Returns the results in the order given.
     """
-    prepared = [_prepare(*r) for r in runs]
+    for i, r in enumerate(runs):
+        if not isinstance(r, EngineRun):
+            raise TypeError(f"run_batch: runs[{i}] must be an EngineRun, got {type(r).__name__}")
+    prepared = [_prepare(r) for r in runs]
     groups: dict = {}
     for i, p in enumerate(prepared):
         # rollout batches models of one size signature (same terrain geom count and so on).
@@ -153,13 +192,9 @@ def _rollout(group: list[dict], spec: int, nstep: int, nthread: int | None):
     return states, sensors, warnings, wall
 
 
-def _prepare(built: BuiltModel, inputs: Inputs, x0: float, speed: float) -> dict:
-    model = built.model
-    dt = float(inputs.t[1] - inputs.t[0])
-    if abs(dt - model.opt.timestep) > 1e-12 * dt:
-        raise ValueError(f"input grid spacing {dt} s differs from the model's timestep {model.opt.timestep} s")
-    control, spec = controls(built, inputs, speed=speed)
-    return {"built": built, "inputs": inputs, "state0": initial_state(built, x0=x0, speed=speed),
+def _prepare(r: EngineRun) -> dict:
+    control, spec = controls(r.built, r.inputs, speed=r.speed)
+    return {"built": r.built, "inputs": r.inputs, "state0": initial_state(r.built, x0=r.x0, speed=r.speed),
             "control": control, "spec": spec}
 
 

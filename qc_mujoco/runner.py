@@ -69,11 +69,11 @@ def resolve_params(vehicle: str, overrides: dict | None = None) -> QuarterCarPar
     return params.replace(**overrides) if overrides else params
 
 
-def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> RunResult:
-    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in the
-    linear reference, and compare them. timestep defaults to the scenario's (1 ms for all
-    but iso_road, 0.2 ms there)."""
+def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
+            integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> engine.EngineRun:
+    """The one "prepare a run" sequence: check the scenario against the wheel geometry,
+    compile the model, sample the inputs on the time grid and place the carriage.
+    timestep defaults to the scenario's (Scenario.timestep)."""
     params = resolve_params(vehicle) if params is None else params
     timestep = scenario.timestep if timestep is None else timestep
     scenarios.check_wheel(scenario, params.wheel_radius)
@@ -83,7 +83,25 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     radius = params.wheel_radius
     inputs = scenario.inputs(t, radius)
     x0 = model.CARRIAGE_START if scenario.kinematic else scenario.start_x(radius)
-    eng = engine.run(built, inputs, x0=x0, speed=scenario.speed)
+    return engine.EngineRun(built, inputs, x0=x0, speed=scenario.speed)
+
+
+def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
+        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> RunResult:
+    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in the
+    linear reference, and compare them. timestep defaults to the scenario's (1 ms for all
+    but iso_road, 0.2 ms there)."""
+    prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
+    return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
+
+
+def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *,
+                 eng: engine.EngineResult) -> RunResult:
+    """Grade an engine result ``eng`` of ``prepared`` against the reference (the second half
+    of :func:`run`, for callers that ran the engine themselves, e.g. in a batch)."""
+    built, inputs = prepared.built, prepared.inputs
+    params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
+    radius = params.wheel_radius
     ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
     reference = {name: np.asarray(ref[name]) for name in ref.output_names}
 

@@ -158,7 +158,7 @@ def _run_batch(runs: list, labels: list, log: _Runs) -> list:
         results = []
         for r in runs:
             try:
-                results.append(engine.run(r[0], r[1], x0=r[2], speed=r[3]))
+                results.append(engine.run_batch([r], nthread=1)[0])
             except DivergenceError:
                 results.append(None)
     for label, res in zip(labels, results):
@@ -231,8 +231,8 @@ def convergence(config: Config, *, progress=_noop, log: _Runs | None = None) -> 
             for k, dt in enumerate(dts):
                 t = sc.time_grid(dt)
                 inputs = sc.inputs(t, params.wheel_radius)
-                runs = [(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt), inputs,
-                         model.CARRIAGE_START, 0.0) for i in INTEGRATORS]
+                runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt),
+                                         inputs) for i in INTEGRATORS]
                 results = _run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
                 ref = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
                 reference = {n: np.asarray(ref[n]) for n in DISPLACEMENTS}
@@ -492,8 +492,8 @@ def frequency_response(config: Config, *, progress=_noop, log: _Runs | None = No
     t, road, lines = multisine(period_s=config.fr_period_s, periods=config.fr_periods, timestep=dt,
                                band_hz=config.fr_band_hz, rms_m=config.fr_rms_m)
     inputs = scenarios.Inputs(t=t, road=road, forces={}, x=np.full(t.size, np.nan))
-    runs = [(model.build(v, kinematic=True, integrator=config.fr_integrator, timestep=dt), inputs,
-             model.CARRIAGE_START, 0.0) for v in config.vehicles]
+    runs = [engine.EngineRun(model.build(v, kinematic=True, integrator=config.fr_integrator, timestep=dt), inputs)
+            for v in config.vehicles]
     results = _run_batch(runs, [f"frequency response {v}" for v in config.vehicles], log)
     n_period = _steps(config.fr_period_s, dt)
     lo, hi = config.fr_band_hz
@@ -642,8 +642,8 @@ def _static_drift(config: Config, log: _Runs) -> dict:
                 built = model.build(vehicle, terrain=None if road == "kinematic" else flat,
                                     kinematic=road == "kinematic", integrator=integ, timestep=1e-3)
                 keys.append((vehicle, road, integ))
-                runs.append((built, scenarios.Inputs(t=t, road=np.zeros(t.size), forces={}, x=np.full(t.size, np.nan)),
-                             model.CARRIAGE_START, 0.0))
+                runs.append(engine.EngineRun(
+                    built, scenarios.Inputs(t=t, road=np.zeros(t.size), forces={}, x=np.full(t.size, np.nan))))
     results = _run_batch(runs, [f"static {v} {r} {i}" for v, r, i in keys], log)
     drift = {}
     for key, res in zip(keys, results):
@@ -700,14 +700,9 @@ def _determinism(config: Config, log: _Runs) -> tuple[bool, str]:
     diffs = [f"engine {n}" for n in _same(first.engine, second.engine)]
     diffs += [f"reference {n}" for n in first.reference if not np.array_equal(first.reference[n], second.reference[n])]
     # The same run inside a threaded batch, between two other runs.
-    built = model.build(vehicle, terrain=sc.profile, representation=sc.representation)
-    t = sc.time_grid(built.timestep)
-    inputs = sc.inputs(t, built.params.wheel_radius)
-    alone = (built, inputs, sc.start_x(built.params.wheel_radius), sc.speed)
-    other = scenarios.make("pothole", speed=2.0 * sc.speed)
-    other_inputs = other.inputs(other.time_grid(built.timestep), built.params.wheel_radius)
-    batch = engine.run_batch([alone, (built, other_inputs, other.start_x(built.params.wheel_radius), other.speed),
-                              alone], nthread=2)
+    alone = runner.prepare(vehicle, sc)
+    other = runner.prepare(vehicle, scenarios.make("pothole", speed=2.0 * sc.speed))
+    batch = engine.run_batch([alone, other, alone], nthread=2)
     for j, res in enumerate(batch):
         log.add(f"determinism {vehicle} batch run {j}", res)
     diffs += [f"threaded batch {n}" for n in _same(first.engine, batch[0]) + _same(first.engine, batch[2])]

@@ -69,7 +69,8 @@ def test_derived_quantities_closed_form():
 def test_fields_units_dict_and_floats():
     names = QuarterCarParams.field_names()
     assert names == ("m_seat", "m_body", "m_wheel", "k_seat", "k_susp", "k_tyre",
-                     "c_seat", "c_susp", "c_tyre", "wheel_radius")
+                     "c_seat", "c_susp", "c_tyre", "wheel_radius",
+                     "bump_clearance", "rebound_clearance", "k_stop")
     assert tuple(FIELD_UNITS) == names and QuarterCarParams.units() == FIELD_UNITS
     assert FIELD_UNITS["c_susp"] == "N s/m"
     params = QuarterCarParams(90, 110, 40, 176280, 44070, 125000, 8372, 2969)  # ints in
@@ -123,3 +124,18 @@ def test_zero_damping_allowed(field):
 
 def test_parameter_error_is_value_error():
     assert issubclass(ParameterError, ValueError)
+
+
+def test_stops_default_off_and_checked():
+    assert not ICE.has_stops and not EV.has_stops  # the paper has no stops
+    assert ICE.bump_clearance == math.inf and ICE.k_stop == 0.0
+    with_stop = ICE.replace(bump_clearance=0.05, k_stop=2e5)
+    assert with_stop.has_stops and with_stop.rebound_clearance == math.inf
+    with pytest.raises(ParameterError, match=r"needs k_stop > 0"):
+        ICE.replace(rebound_clearance=0.08)
+    with pytest.raises(ParameterError, match=r"bump_clearance must be a number > 0 m \(inf: no stop\), got -0.01"):
+        ICE.replace(bump_clearance=-0.01, k_stop=1e5)
+    with pytest.raises(ParameterError, match=r"rebound_clearance .* got nan"):
+        ICE.replace(rebound_clearance=math.nan, k_stop=1e5)
+    with pytest.raises(ParameterError, match=r"k_stop must be a finite number >= 0 N/m, got inf"):
+        ICE.replace(k_stop=math.inf)
