@@ -89,6 +89,40 @@ class ContactDiagnostics:
 
 
 @dataclass(frozen=True)
+class FlightSegments:
+    """The engine's separations from the road, on a sampled record.
+
+    Attributes:
+      starts, ends: (K,) sample indices; separation k is samples [starts[k], ends[k]).
+      peak_gap_m: (K,) largest tread height above the road in each [m].
+      real: (K,) bool, the separation rose above the lift-off gap (a flight, not chatter).
+    """
+
+    starts: np.ndarray
+    ends: np.ndarray
+    peak_gap_m: np.ndarray
+    real: np.ndarray
+
+    def airborne_mask(self, n: int) -> np.ndarray:
+        """(n,) bool: True on the samples of real flights."""
+        mask = np.zeros(n, dtype=bool)
+        for a, b in zip(self.starts[self.real], self.ends[self.real]):
+            mask[a:b] = True
+        return mask
+
+
+def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *, lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightSegments:
+    """Split (N,) ``in_contact`` into separations and tell flights (peak ``gap`` [m] above
+    ``lift_off_gap``) from chatter: the one flight segmentation of the testbed."""
+    air = ~np.asarray(in_contact, dtype=bool)
+    gap = np.asarray(gap, dtype=float)
+    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    peak = np.array([gap[a:b].max() for a, b in zip(starts, ends)]) if starts.size else np.zeros(0)
+    return FlightSegments(starts, ends, peak, peak > lift_off_gap)
+
+
+@dataclass(frozen=True)
 class Comparison:
     channels: dict  # name -> ChannelMetrics
     contact: ContactDiagnostics
@@ -133,11 +167,8 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
     if in_contact is None:
         return ContactDiagnostics(False, False, None, 0.0, 0, 0.0, float("nan"), predicts, ref_min, static_load)
     dt = float(t[1] - t[0])
-    air = ~in_contact
-    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # flight k: samples [starts, ends)
-    peak = np.array([gap[a:b].max() for a, b in zip(starts, ends)]) if starts.size else np.zeros(0)
-    real = peak > lift_off_gap
+    seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
+    starts, ends, peak, real = seg.starts, seg.ends, seg.peak_gap_m, seg.real
     flights = np.flatnonzero(real)
     return ContactDiagnostics(
         applicable=True, lift_off=bool(real.any()),

@@ -30,7 +30,7 @@ from linear_ref import (
     PRESETS, QuarterCarParams, coil_spring_rate, frequency_response, modes, paper_eq4_damping,
     sprung_damping_from_table, step_metrics,
 )
-from qc_mujoco import runner, scenarios
+from qc_mujoco import compare, runner, scenarios
 from qc_mujoco.compare import DISPLACEMENTS, LIFT_OFF_GAP_M
 from qc_mujoco.report import Progress
 from qc_mujoco.standards import iso2631
@@ -562,14 +562,7 @@ def engine_lift_off_time(t, in_contact, gap, start: float = 0.0, lift_off_gap: f
     tread rises more than lift_off_gap [m] above the road (compare.contact_diagnostics'
     rule: shorter separations are contact chatter), on (N,) t, in_contact, gap."""
     t = np.asarray(t, dtype=float)
-    air = ~np.asarray(in_contact, dtype=bool)
-    gap = np.asarray(gap, dtype=float)
-    edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # flight k: [starts, ends)
-    real = np.zeros(t.size, dtype=bool)
-    for a, b in zip(starts, ends):
-        if gap[a:b].max() > lift_off_gap:
-            real[a:b] = True
+    real = compare.flight_segments(in_contact, gap, lift_off_gap=lift_off_gap).airborne_mask(t.size)
     return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
 
 
