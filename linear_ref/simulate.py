@@ -54,6 +54,14 @@ class Response:
                 return values[:, names.index(name)]
         raise UnknownNameError("output", name, dict.fromkeys(self.output_names + self.input_names))
 
+    def __contains__(self, name: str) -> bool:
+        """True if ``name`` is an output, state or input of this response."""
+        return name in self.output_names or name in self.state_names or name in self.input_names
+
+    def keys(self) -> tuple[str, ...]:
+        """The output names (so that ``dict(response)`` maps each output to its column)."""
+        return self.output_names
+
     def as_dict(self) -> dict[str, np.ndarray]:
         """Output name -> column (N,)."""
         return {name: self.outputs[:, i] for i, name in enumerate(self.output_names)}

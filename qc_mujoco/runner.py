@@ -36,7 +36,7 @@ class RunResult:
       road: (N,) road displacement given to the reference [m].
       x: (N,) nominal tread-centre position along the road [m] (nan when kinematic).
       engine: EngineResult (channels by name, contact state, carriage motion).
-      reference: dict of reference channels by name, each (N,).
+      reference: the reference's response (linear_ref.Response: ``reference["seat_disp"]``).
       gap: (N,) height of the tread above the road surface [m] (zeros when kinematic).
       comparison: Comparison (metrics, contact diagnostics, verdict, findings).
       provenance: versions and model hash.
@@ -51,7 +51,7 @@ class RunResult:
     road: np.ndarray
     x: np.ndarray
     engine: engine.EngineResult
-    reference: dict
+    reference: linear_ref.Response
     gap: np.ndarray
     comparison: compare.Comparison
     provenance: dict = field(default_factory=dict)
@@ -102,8 +102,7 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
     radius = params.wheel_radius
-    ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
-    reference = {name: np.asarray(ref[name]) for name in ref.output_names}
+    reference = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
 
     if scenario.kinematic:
         gap = np.zeros_like(t)

@@ -698,7 +698,7 @@ def _determinism(config: Config, log: _Runs) -> tuple[bool, str]:
     log.add(f"determinism {vehicle} pothole (1)", first.engine)
     log.add(f"determinism {vehicle} pothole (2)", second.engine)
     diffs = [f"engine {n}" for n in _same(first.engine, second.engine)]
-    diffs += [f"reference {n}" for n in first.reference if not np.array_equal(first.reference[n], second.reference[n])]
+    diffs += [f"reference {n}" for n in first.reference.keys() if not np.array_equal(first.reference[n], second.reference[n])]
     # The same run inside a threaded batch, between two other runs.
     alone = runner.prepare(vehicle, sc)
     other = runner.prepare(vehicle, scenarios.make("pothole", speed=2.0 * sc.speed))
