@@ -8,6 +8,7 @@ from __future__ import annotations
 import importlib.metadata
 import platform
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -58,7 +59,26 @@ class RunResult:
 
     @property
     def verdict(self) -> str:
+        """'pass' or 'fail' (see ``comparison.verdict_reason`` for why)."""
         return self.comparison.verdict
+
+    def to_dict(self) -> dict:
+        """The run as one JSON-safe dict: what ``qc-mujoco run --json`` prints."""
+        from qc_mujoco import summary  # summary renders RunResult: imported here, not at module load
+
+        return summary.to_dict(self)
+
+    def summary(self) -> str:
+        """The plain-text table that ``qc-mujoco run`` prints."""
+        from qc_mujoco import summary
+
+        return summary.format_run(self)
+
+    def save_recording(self, path) -> "Path":
+        """Write the run's Rerun recording to ``path`` (.rrd, atomically); returns the path."""
+        from qc_mujoco import recording
+
+        return recording.save(self, path)
 
 
 def resolve_params(vehicle: str, overrides: dict | None = None) -> QuarterCarParams:
