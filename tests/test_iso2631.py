@@ -195,6 +195,36 @@ def test_comfort_metrics_of_sine_and_of_shocks():
     assert iso2631.comfort_metrics(shocks, FS).vdv_needed
 
 
+def test_comfort_metrics_over_a_window():
+    # A 5 Hz sine of amplitude 10 for 10 s, then of amplitude 0.1 for 20 s, measured over
+    # the last 10 s only. The filter runs from rest over the whole record, so by then its
+    # memory of the loud part and of the switch has decayed by e^-17.8 (SETTLE): 10 e^-17.8
+    # is 2e-6 of the quiet amplitude. What remains is the quiet sine, whose IIR gain is
+    # within 0.01% of |Wk| below 8 Hz; the mean of sin^2 over 50 whole periods is exactly
+    # 1/2. rel=1e-3 covers the rest.
+    t, x = _sine(5.0, 3 * SETTLE)
+    x = np.where(t < SETTLE, 10.0, 0.1) * x
+    window = t >= 2 * SETTLE
+    m = iso2631.comfort_metrics(x, FS, window=window)
+    assert m.a_w == pytest.approx(0.1 * float(iso2631.wk_magnitude(5.0)) / math.sqrt(2.0), rel=1e-3)
+    assert m.crest_factor == pytest.approx(math.sqrt(2.0), rel=1e-3) and not m.vdv_needed  # a sine's crest
+    assert m.duration == pytest.approx(SETTLE)
+    # The whole record is dominated by the loud part: 100x the amplitude, a third of the time.
+    whole = iso2631.comfort_metrics(x, FS)
+    assert whole.a_w > 50 * m.a_w
+
+
+@pytest.mark.parametrize(
+    "window, match",
+    [(np.ones(10, dtype=bool), "window must be a bool mask of shape"),
+     (np.ones(100), "window must be a bool mask"),
+     (np.zeros(100, dtype=bool), "window must hold at least 2 samples, got 0")],
+)
+def test_bad_comfort_window(window, match):
+    with pytest.raises(ValueError, match=match):
+        iso2631.comfort_metrics(np.zeros(100), FS, window=window)
+
+
 # --- bad input ----------------------------------------------------------------------------
 
 

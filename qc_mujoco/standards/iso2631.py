@@ -223,9 +223,22 @@ class ComfortMetrics:
     duration: float
 
 
-def comfort_metrics(acc, fs: float, *, method: str = "iir") -> ComfortMetrics:
-    """Weights a (N,) acceleration record [m/s^2] at fs [Hz] once and summarises it."""
+def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> ComfortMetrics:
+    """Weights a (N,) acceleration record [m/s^2] at fs [Hz] once and summarises it.
+
+    window: None (the whole record) or a (N,) bool mask of the samples to measure over.
+    The Wk filter always runs over the whole record from rest, so a window that starts
+    after the filter's start-up transient (about 0.56 s) measures the steady weighting;
+    duration is then the window's [s].
+    """
     aw = wk_filter(acc, fs, method=method)
+    if window is not None:
+        mask = np.asarray(window)
+        if mask.dtype != bool or mask.shape != aw.shape:
+            raise ValueError(f"window must be a bool mask of shape {aw.shape}, got {mask.dtype} of shape {mask.shape}")
+        if np.count_nonzero(mask) < 2:
+            raise ValueError(f"window must hold at least 2 samples, got {np.count_nonzero(mask)}")
+        aw = aw[mask]
     a_w = weighted_rms(aw, fs, weighted=True)
     cf = crest_factor(aw, fs, weighted=True)
     return ComfortMetrics(
