@@ -1,0 +1,1 @@
+"""Shipped sweep studies: `settings` (which MuJoCo settings to trust) and `ev-retune`."""

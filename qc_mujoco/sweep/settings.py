@@ -1,0 +1,140 @@
+"""Engine settings a sweep varies: integrator, timestep, and the tread contact (solref,
+solimp, tread mass), applied to the compiled model of a prepared run.
+
+``model.build`` sets the testbed's contact (solref = two timesteps, critically damped; the
+MJCF's solimp; a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
+here, and the static equilibrium is found again for them: a softer contact sinks further
+under the car's weight (MuJoCo's default contact sinks the EV's tread about 0.2 m), which
+is beyond ``model.static_equilibrium``'s stiff-contact bound, so the search widens here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.optimize import brentq
+
+from linear_ref import GRAVITY
+from qc_mujoco import engine, model, runner
+from qc_mujoco.errors import QcError
+
+__all__ = ["EngineSettings", "check", "canonical", "prepare", "apply_contact"]
+
+TESTBED = "testbed"  # a solref / solimp value: the testbed's own
+MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wheel radius cannot carry the car
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """How MuJoCo runs: None (or 'testbed') keeps the runner's default.
+
+    Attributes:
+      integrator: MuJoCo integrator name (model.INTEGRATORS); None: runner.DEFAULT_INTEGRATOR.
+      timestep: [s]; None: the scenario's.
+      solref: the tread contact's (timeconst [s], dampratio), or negative (-stiffness
+        [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (2 timesteps, 1).
+      solimp: the tread contact's (dmin, dmax, width [m][, midpoint, power]); None: the MJCF's.
+      tread_mass: the tread's mass [kg], taken out of m_wheel; None: model.TREAD_MASS.
+    """
+
+    integrator: str | None = None
+    timestep: float | None = None
+    solref: tuple | str | None = None
+    solimp: tuple | str | None = None
+    tread_mass: float | None = None
+
+    @property
+    def contact_changed(self) -> bool:
+        return any(v not in (None, TESTBED) for v in (self.solref, self.solimp, self.tread_mass))
+
+
+def check(s: EngineSettings, scenario, params) -> None:
+    """QcError if ``s`` cannot apply to ``scenario`` with ``params``."""
+    if s.contact_changed and scenario.kinematic:
+        raise QcError(f"solref, solimp and tread_mass apply to terrain scenarios only, not {scenario.name!r} "
+                      f"(it has no tread contact)")
+    if s.timestep is not None and not 0 < s.timestep <= 0.1:
+        raise QcError(f"timestep must be in (0, 0.1] s, got {s.timestep:g}")
+    if s.tread_mass is not None and not 0 < s.tread_mass <= params.m_wheel / 10:
+        raise QcError(f"tread_mass must be in (0, m_wheel / 10] = (0, {params.m_wheel / 10:g}] kg, "
+                      f"got {s.tread_mass:g}")
+    if isinstance(s.solimp, tuple):
+        dmin, dmax, width = s.solimp[:3]
+        if not (0 < dmin <= dmax < 1 and width > 0):
+            raise QcError(f"solimp needs 0 < dmin <= dmax < 1 and width > 0, got {' '.join(map(str, s.solimp))}")
+    if isinstance(s.solref, tuple):
+        a, b = s.solref
+        if (a > 0) != (b > 0) or a == 0:
+            raise QcError(f"solref needs (timeconst > 0, dampratio > 0) or (-stiffness < 0, -damping < 0), "
+                          f"got {a:g} {b:g}")
+
+
+def canonical(s: EngineSettings, scenario) -> dict:
+    """The settings with the defaults filled in (for the run's hash)."""
+    return {
+        "integrator": s.integrator or runner.DEFAULT_INTEGRATOR,
+        "timestep": scenario.timestep if s.timestep is None else s.timestep,
+        "solref": None if s.solref in (None, TESTBED) else list(s.solref),
+        "solimp": None if s.solimp in (None, TESTBED) else list(s.solimp),
+        "tread_mass": model.TREAD_MASS if s.tread_mass is None else s.tread_mass,
+    }
+
+
+def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
+    """runner.prepare with ``s`` applied."""
+    prepared = runner.prepare(vehicle, scenario, params=params, integrator=s.integrator or runner.DEFAULT_INTEGRATOR,
+                              timestep=s.timestep)
+    if not s.contact_changed:
+        return prepared
+    built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)
+    return dataclasses.replace(prepared, built=built)
+
+
+def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
+    """A copy of ``built`` with the tread contact changed and its static equilibrium found
+    again. tread_mass keeps m_wheel: the wheel body loses what the tread gains, and the tyre
+    spring's rest length follows its new preload (as model.apply_params sets it)."""
+    m = built.model.__copy__()
+    tread = m.geom("tread").id
+    if solref not in (None, TESTBED):
+        m.geom_solref[tread] = solref
+    if solimp not in (None, TESTBED):
+        m.geom_solimp[tread, :len(solimp)] = solimp
+    if tread_mass not in (None, TESTBED):
+        p = built.params
+        m.body_mass[m.body("tread").id] = tread_mass
+        m.body_mass[m.body("wheel").id] = p.m_wheel - tread_mass
+        rest = p.wheel_radius + (p.total_mass - tread_mass) * GRAVITY / p.k_tyre
+        m.tendon_lengthspring[m.tendon("tyre").id] = [rest, rest]
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+    return dataclasses.replace(built, model=m, qpos_eq=_equilibrium(m, built.params.wheel_radius))
+
+
+def _equilibrium(m: mujoco.MjModel, radius: float) -> np.ndarray:
+    """Static equilibrium: model.static_equilibrium, widened for soft contacts that sink
+    further than its stiff-contact bound (model.MAX_SINK)."""
+    try:
+        return model.static_equilibrium(m, kinematic=False)
+    except QcError:
+        pass
+    qpos = m.qpos0.copy()
+    data = mujoco.MjData(m)
+    stack = [int(m.jnt_qposadr[m.joint(f"{name}_z").id]) for name in (*model.MASSES, "tread")]
+    tread_dof = int(m.jnt_dofadr[m.joint("tread_z").id])
+
+    def tread_acc(sink):
+        data.qpos[:] = qpos
+        data.qpos[stack] -= sink
+        data.qvel[:] = 0.0
+        mujoco.mj_forward(m, data)
+        return data.qacc[tread_dof]
+
+    upper = MAX_SOFT_SINK_FRACTION * radius
+    if tread_acc(upper) < 0.0:
+        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft")
+    sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
+    qpos[stack] -= sink
+    return qpos
