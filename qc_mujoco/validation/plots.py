@@ -1,5 +1,9 @@
-"""Figures of ``qc-mujoco validate``: matplotlib (Agg) pictures of the plain data that
-:mod:`qc_mujoco.validate` returns. No numerics beyond unit conversion happen here.
+"""Figures of ``qc-mujoco validate``: matplotlib pictures of the typed results that
+:mod:`qc_mujoco.validation` returns. No numerics beyond unit conversion happen here.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot, no backend
+chosen, nothing global), so importing this module changes nothing; saving a figure to PNG
+needs no display.
 
 Vehicles keep the report's colours (ICE blue, EV red) wherever they are compared on one
 axis; integrators, compared on one axis in the convergence and mode figures, get the
@@ -10,19 +14,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import matplotlib
+import numpy as np
+from matplotlib.colors import ListedColormap, LogNorm
+from matplotlib.figure import Figure as MplFigure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLocator
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator  # noqa: E402
-
-from qc_mujoco import validate  # noqa: E402
-from qc_mujoco.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS  # noqa: E402
+from qc_mujoco.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
+from qc_mujoco.validation import export
+from qc_mujoco.validation.agreement import AgreementMap
+from qc_mujoco.validation.config import INTEGRATORS, Config
+from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
+from qc_mujoco.validation.frequency import BODE_OUTPUTS, FrequencyCheck
+from qc_mujoco.validation.matrix import Validation
+from qc_mujoco.validation.modes import ModeTable
 
 INTEGRATOR_STYLES = {  # colour, marker, line style; implicit and implicitfast coincide here
     "Euler": ("#2ca02c", "o", "-"),
@@ -43,17 +49,26 @@ LIFT_CATEGORIES = (  # (label, colour) for code 0..3 = engine lift-off * 1 + ref
 
 @dataclass(frozen=True)
 class Figure:
-    name: str  # file stem
-    fig: object  # matplotlib Figure
-    data: dict  # what it shows, JSON-ready
+    """One figure of the report: its file stem, the matplotlib Figure, the data it shows
+    (JSON-ready, for data.json) and its caption."""
+
+    name: str
+    fig: MplFigure
+    data: dict
     caption: str
+
+
+def _subplots(rows: int, cols: int, *, figsize, **kw):
+    """A constrained-layout Figure and its (rows x cols) axes array."""
+    fig = MplFigure(figsize=figsize, layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False, **kw)
 
 
 def _log_ticks(ax, values, axis: str = "x") -> None:
     """Label a log axis at ``values`` only, as plain numbers."""
     target = ax.xaxis if axis == "x" else ax.yaxis
     target.set_major_locator(FixedLocator(list(values)))
-    target.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    target.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     target.set_minor_locator(NullLocator())
     target.set_minor_formatter(NullFormatter())
 
@@ -62,24 +77,24 @@ def _title(ax, vehicle: str, text: str) -> None:
     ax.set_title(f"{VEHICLE_LABELS[vehicle]}: {text}", color=VEHICLE_COLORS[vehicle], fontsize=10)
 
 
-def convergence_figure(conv: validate.Convergence, config: validate.Config) -> plt.Figure:
+def convergence_figure(conv: Convergence, config: Config) -> MplFigure:
     """Error against timestep, log-log: a panel per vehicle (rows) and scenario (columns)."""
     rows, cols = len(config.vehicles), len(config.convergence_scenarios)
-    fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 4.2 * rows), squeeze=False, constrained_layout=True)
+    fig, axes = _subplots(rows, cols, figsize=(6.0 * cols, 4.2 * rows))
     dt_ms = conv.timesteps * 1e3
     for r, vehicle in enumerate(config.vehicles):
         for c, scenario in enumerate(config.convergence_scenarios):
             ax = axes[r][c]
-            for integ in validate.INTEGRATORS:
+            for integ in INTEGRATORS:
                 colour, marker, style = INTEGRATOR_STYLES[integ]
-                err = conv.errors[(integ, vehicle, scenario)]
-                fit = conv.fits[(integ, vehicle, scenario)]
+                case = conv.case(integ, vehicle, scenario)
+                err, fit = case.errors, case.fit
                 ax.loglog(dt_ms, err, linestyle=style, color=colour, linewidth=1.3,
                           label=f"{integ}: order {fit.order:.2f}")
                 ax.loglog(dt_ms[fit.used], err[fit.used], marker, color=colour, markersize=6)
                 ax.loglog(dt_ms[~fit.used], err[~fit.used], marker, color=colour, markersize=6, markerfacecolor="none")
-            ax.axhline(validate.ROUNDOFF_FLOOR, color="0.4", linestyle="--", linewidth=0.9)
-            ax.text(dt_ms.min(), validate.ROUNDOFF_FLOOR * 1.6, "fit threshold (round-off)", fontsize=8, color="0.3")
+            ax.axhline(ROUNDOFF_FLOOR, color="0.4", linestyle="--", linewidth=0.9)
+            ax.text(dt_ms.min(), ROUNDOFF_FLOOR * 1.6, "fit threshold (round-off)", fontsize=8, color="0.3")
             _log_ticks(ax, dt_ms)
             ax.set_xlabel("timestep [ms]")
             ax.set_ylabel("max |error| / peak displacement [-]")
@@ -90,17 +105,17 @@ def convergence_figure(conv: validate.Convergence, config: validate.Config) -> p
     return fig
 
 
-def _mode_error_figure(modes: validate.ModeTable, config: validate.Config, what: str) -> plt.Figure:
+def _mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure:
     """|relative error| of frequency or damping ratio against timestep; a row per vehicle,
     a column per mode; up-triangles where MuJoCo's value is higher, down where lower."""
     labels = modes.rows[0].labels
     rows, cols = len(config.vehicles), len(labels)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.8 * cols, 3.9 * rows), squeeze=False, constrained_layout=True)
+    fig, axes = _subplots(rows, cols, figsize=(4.8 * cols, 3.9 * rows))
     for r, vehicle in enumerate(config.vehicles):
         ref = modes.reference[vehicle]
         for m, label in enumerate(labels):
             ax = axes[r][m]
-            for integ in validate.INTEGRATORS:
+            for integ in INTEGRATORS:
                 got = sorted((x for x in modes.rows if x.vehicle == vehicle and x.integrator == integ),
                              key=lambda x: x.timestep)
                 if not got:
@@ -134,48 +149,49 @@ def _mode_error_figure(modes: validate.ModeTable, config: validate.Config, what:
     return fig
 
 
-def modes_frequency_figure(modes, config) -> plt.Figure:
+def modes_frequency_figure(modes, config) -> MplFigure:
     return _mode_error_figure(modes, config, "frequency")
 
 
-def modes_damping_figure(modes, config) -> plt.Figure:
+def modes_damping_figure(modes, config) -> MplFigure:
     return _mode_error_figure(modes, config, "damping")
 
 
-def bode_figure(freq: validate.FrequencyCheck, *, tolerance_db: float) -> plt.Figure:
+def bode_figure(freq: FrequencyCheck, *, tolerance_db: float) -> MplFigure:
     """Columns: the outputs. Rows: magnitude, its error (where coherent), phase, coherence."""
-    names = list(validate.BODE_OUTPUTS)
-    fig, axes = plt.subplots(4, len(names), figsize=(4.4 * len(names), 11.5), sharex=True, constrained_layout=True,
-                             gridspec_kw={"height_ratios": [3, 1.5, 2, 1.2]})
+    names = list(BODE_OUTPUTS)
+    fig, axes = _subplots(4, len(names), figsize=(4.4 * len(names), 11.5), sharex=True,
+                          gridspec_kw={"height_ratios": [3, 1.5, 2, 1.2]})
     f = freq.freqs_hz
     for c, name in enumerate(names):
-        unit = validate.BODE_OUTPUTS[name]
-        for k, vehicle in enumerate(freq.estimate):
+        unit = BODE_OUTPUTS[name]
+        for k, vehicle in enumerate(freq.vehicles):
+            tr = freq.transfer(vehicle, name)
             colour = VEHICLE_COLORS[vehicle]
             under = 2.8 - 1.5 * k  # the cars' error and coherence coincide: the first drawn wider, below
-            est, ref = freq.estimate[vehicle][name], freq.reference[vehicle][name]
+            est, ref = tr.estimate, tr.reference
             axes[0][c].semilogx(f, 20 * np.log10(np.abs(est)), color=colour, **ENGINE_STYLE,
                                 label=f"{VEHICLE_LABELS[vehicle]}: engine (Welch)")
             axes[0][c].semilogx(f, 20 * np.log10(np.abs(ref)), **REFERENCE_STYLE,
-                                label="analytic (linear_ref)" if vehicle == next(iter(freq.estimate)) else None)
-            axes[1][c].semilogx(f, freq.error_db[vehicle][name], color=colour, linewidth=under,
+                                label="analytic (linear_ref)" if k == 0 else None)
+            axes[1][c].semilogx(f, tr.error_db, color=colour, linewidth=under,
                                 label=VEHICLE_LABELS[vehicle])
             axes[2][c].semilogx(f, np.degrees(np.unwrap(np.angle(est))), color=colour, **ENGINE_STYLE)
             axes[2][c].semilogx(f, np.degrees(np.unwrap(np.angle(ref))), **REFERENCE_STYLE)
-            axes[3][c].semilogx(f, freq.coherence[vehicle][name], color=colour, linewidth=under)
+            axes[3][c].semilogx(f, tr.coherence, color=colour, linewidth=under)
         axes[0][c].set_title(BODE_LABELS[name], fontsize=10)
         axes[0][c].set_ylabel(f"|H| [dB re 1 {unit}]")
         axes[1][c].set_ylabel("engine - analytic [dB]")
         axes[1][c].axhline(0.0, color="k", linewidth=0.6)
         axes[1][c].semilogx(f, freq.hold_db, color="k", linestyle=":", linewidth=1.4,
                             label="zero-order hold of the road, sinc(f dt)")
-        worst = max(np.nanmax(np.abs(freq.error_db[v][name])) for v in freq.error_db)
+        worst = max(freq.transfer(v, name).max_error_db for v in freq.vehicles)
         axes[1][c].text(0.02, 0.06, f"max |error| {worst:.3g} dB (tolerance {tolerance_db:g} dB)",
                         transform=axes[1][c].transAxes, fontsize=7.5)
         axes[2][c].set_ylabel("phase [deg]")
         axes[3][c].set_ylabel("coherence [-]")
         axes[3][c].axhline(freq.coherence_min, color="k", linestyle="--", linewidth=0.9)
-        axes[3][c].set_ylim(min(0.9, float(min(np.min(freq.coherence[v][name]) for v in freq.coherence)) - 0.01),
+        axes[3][c].set_ylim(min(0.9, float(min(np.min(freq.transfer(v, name).coherence) for v in freq.vehicles)) - 0.01),
                             1.01)
         axes[3][c].set_xlabel("frequency [Hz]")
         for ax in axes[:, c]:
@@ -201,7 +217,7 @@ def _cell_boundary(ax, mask: np.ndarray, **style) -> None:
                 ax.plot([j - 0.5, j + 0.5], [i + 0.5, i + 0.5], **style)
 
 
-def _map_axes(ax, amap: validate.AgreementMap) -> None:
+def _map_axes(ax, amap: AgreementMap) -> None:
     ax.set_xticks(range(amap.speeds_m_s.size), [f"{s:g}" for s in amap.speeds_m_s])
     ax.set_yticks(range(amap.depths_m.size), [f"{100 * d:g}" for d in amap.depths_m])
     ax.set_xlabel("speed [m/s]")
@@ -212,12 +228,11 @@ ENGINE_BOUNDARY = {"color": "k", "linewidth": 2.6, "solid_capstyle": "butt"}
 REFERENCE_BOUNDARY = {"color": "#ffffff", "linewidth": 1.6, "linestyle": (0, (3, 2))}
 
 
-def agreement_nrmse_figure(amap: validate.AgreementMap) -> plt.Figure:
+def agreement_nrmse_figure(amap: AgreementMap) -> MplFigure:
     """NRMSE heatmaps (vehicle rows x length columns) with both lift-off boundaries."""
     rows, cols = len(amap.vehicles), amap.lengths_m.size
-    fig, axes = plt.subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 2.5,
-                                                  0.5 * amap.depths_m.size * rows + 2.2),
-                             squeeze=False, constrained_layout=True)
+    fig, axes = _subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 2.5,
+                                               0.5 * amap.depths_m.size * rows + 2.2))
     pct = 100 * amap.nrmse
     finite = pct[np.isfinite(pct)]
     norm = LogNorm(vmin=max(float(finite.min()), 1e-3), vmax=max(float(finite.max()), 1e-2))
@@ -238,7 +253,7 @@ def agreement_nrmse_figure(amap: validate.AgreementMap) -> plt.Figure:
             _map_axes(ax, amap)
             _title(ax, vehicle, f"pothole {100 * length:g} cm long")
     bar = fig.colorbar(image, ax=axes, label="largest displacement NRMSE [%]", shrink=0.9)
-    bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     handles = [Line2D([], [], **ENGINE_BOUNDARY), Line2D([], [], **{**REFERENCE_BOUNDARY, "color": "0.45"})]
     fig.legend(handles, ["engine: tyre lifts off beyond this line (faster / deeper side)",
                          "reference: predicts lift-off (tyre force < -static load) beyond this line"],
@@ -248,13 +263,12 @@ def agreement_nrmse_figure(amap: validate.AgreementMap) -> plt.Figure:
     return fig
 
 
-def agreement_lift_off_figure(amap: validate.AgreementMap) -> plt.Figure:
+def agreement_lift_off_figure(amap: AgreementMap) -> MplFigure:
     """Where the engine's tyre leaves the road and where the reference predicts it: a
     category per cell; the numbers are the reference's smallest tyre force [kN]."""
     rows, cols = len(amap.vehicles), amap.lengths_m.size
-    fig, axes = plt.subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 1.5,
-                                                  0.5 * amap.depths_m.size * rows + 2.4),
-                             squeeze=False, constrained_layout=True)
+    fig, axes = _subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 1.5,
+                                               0.5 * amap.depths_m.size * rows + 2.4))
     cmap = ListedColormap([colour for _, colour in LIFT_CATEGORIES])
     code = amap.lift_off.astype(int) + 2 * amap.reference_lift_off.astype(int)
     for r, vehicle in enumerate(amap.vehicles):
@@ -278,37 +292,47 @@ def agreement_lift_off_figure(amap: validate.AgreementMap) -> plt.Figure:
     return fig
 
 
-def _bode_data(freq: validate.FrequencyCheck) -> dict:
+def _bode_data(freq: FrequencyCheck) -> dict:
     out = {"freqs_hz": freq.freqs_hz}
-    for v in freq.estimate:
-        out[v] = {n: {"engine_magnitude_db": 20 * np.log10(np.abs(freq.estimate[v][n])),
-                      "engine_phase_deg": np.degrees(np.unwrap(np.angle(freq.estimate[v][n]))),
-                      "analytic_magnitude_db": 20 * np.log10(np.abs(freq.reference[v][n])),
-                      "analytic_phase_deg": np.degrees(np.unwrap(np.angle(freq.reference[v][n]))),
-                      "coherence": freq.coherence[v][n], "error_db": freq.error_db[v][n]}
-                  for n in freq.estimate[v]}
+    for tr in freq.transfers:
+        out.setdefault(tr.vehicle, {})[tr.output] = {
+            "engine_magnitude_db": 20 * np.log10(np.abs(tr.estimate)),
+            "engine_phase_deg": np.degrees(np.unwrap(np.angle(tr.estimate))),
+            "analytic_magnitude_db": 20 * np.log10(np.abs(tr.reference)),
+            "analytic_phase_deg": np.degrees(np.unwrap(np.angle(tr.reference))),
+            "coherence": tr.coherence, "error_db": tr.error_db}
     return out
 
 
-def figures(result: validate.Validation) -> list[Figure]:
+COINCIDE_DB = 0.01  # dB: the cars' error curves "coincide" when closer than this everywhere
+
+
+def _bode_caption(freq: FrequencyCheck) -> str:
+    caption = ("Engine transfer functions (Welch, H = Pxy/Pxx) over the analytic ones. The magnitude error is the "
+               f"road's zero-order hold, sinc(f dt), and so is the phase lag growing to "
+               f"{freq.half_step_phase_lag_deg:.2g} deg at {freq.band_hz[1]:g} Hz (half a step)")
+    if len(freq.vehicles) > 1 and freq.vehicles_coincide_db < COINCIDE_DB:
+        caption += f"; {' and '.join(v.upper() for v in freq.vehicles)} coincide in the error and coherence rows"
+    return caption + "."
+
+
+def figures(result: Validation) -> list[Figure]:
     """Every figure of the report, with its data and caption."""
     cfg = result.config
-    modes = validate.modes_dict(result.modes)
+    modes = export.modes_dict(result.modes)
     excluded = ", ".join(f"{k} ({v})" for k, v in result.modes.excluded.items()) or "none"
-    amap = validate.agreement_dict(result.agreement)
+    amap = export.agreement_dict(result.agreement)
     return [
-        Figure("convergence", convergence_figure(result.convergence, cfg), validate.convergence_dict(
-            result.convergence, cfg),
-            f"Relative error against timestep; orders fitted over the filled points (error > "
-            f"{validate.ROUNDOFF_FLOOR:g})."),
+        Figure("convergence", convergence_figure(result.convergence, cfg),
+               export.convergence_dict(result.convergence, cfg),
+               f"Relative error against timestep; orders fitted over the filled points (error > "
+               f"{ROUNDOFF_FLOOR:g})."),
         Figure("modes_frequency", modes_frequency_figure(result.modes, cfg), modes,
                "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + "."),
         Figure("modes_damping", modes_damping_figure(result.modes, cfg), modes,
                "Relative error of each mode's damping ratio (same linearisations)."),
-        Figure("frequency_response", bode_figure(result.frequency, tolerance_db=cfg.bode_tolerance_db), _bode_data(result.frequency),
-               "Engine transfer functions (Welch, H = Pxy/Pxx) over the analytic ones. The magnitude error is the "
-               "road's zero-order hold, sinc(f dt), and so is the phase lag growing to ~3.6 deg at 20 Hz (half a "
-               "step); ICE and EV coincide in the error and coherence rows."),
+        Figure("frequency_response", bode_figure(result.frequency, tolerance_db=cfg.bode_tolerance_db),
+               _bode_data(result.frequency), _bode_caption(result.frequency)),
         Figure("agreement_nrmse", agreement_nrmse_figure(result.agreement), amap,
                "Largest displacement NRMSE per pothole cell, with the engine's and the reference's lift-off "
                "boundaries."),

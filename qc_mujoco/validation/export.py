@@ -1,0 +1,163 @@
+"""The validation as JSON-ready data (what ``qc-mujoco validate --json`` prints and the
+report's data.json holds): the typed results mapped to the published keys, then through
+the one serialiser, :func:`qc_mujoco.report.to_jsonable`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qc_mujoco.report import to_jsonable
+from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
+from qc_mujoco.validation.config import INTEGRATORS, Config
+from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
+from qc_mujoco.validation.frequency import FrequencyCheck
+from qc_mujoco.validation.matrix import Validation
+from qc_mujoco.validation.modes import FD_EPS, METHOD_FD, METHOD_STEPS, ModeTable
+from qc_mujoco.validation.sanity import Sanity
+
+
+@dataclass(frozen=True)
+class Methods:
+    """How each part measures, in words, from the constants it uses (the report and the
+    JSON's 'method')."""
+
+    convergence_error: str
+    order_fit: str
+    modes: str
+    frequency_response: str
+
+
+def methods(result: Validation) -> Methods:
+    """The :class:`Methods` of ``result`` (the smallest error it measured included)."""
+    smallest = result.convergence.smallest_error
+    return Methods(
+        convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
+                          "reference peak; kinematic road, zero-order hold on both sides",
+        order_fit=f"least-squares slope of log10(error) on log10(timestep) over the points with error > "
+                  f"{ROUNDOFF_FLOOR:g} (the round-off threshold; the smallest error measured here is "
+                  f"{smallest:.2g}); 'order' is the lowest over the cases, 'order_max' the highest",
+        modes=f"{METHOD_FD} (centred, eps {np.format_float_scientific(FD_EPS, trim='-', exp_digits=1)}) at the static equilibrium of the kinematic model, carriage x "
+              f"rows/columns dropped, eigenvalues log(eig(A)) / timestep, matched to linear_ref.modes by label; "
+              f"integrators it refuses are linearised by centred {METHOD_STEPS} and not graded",
+        frequency_response="H = Pxy / Pxx (scipy.signal.csd / welch), coherence by scipy.signal.coherence, "
+                           "one multisine period per segment, first period discarded")
+
+
+def _key(dt: float) -> str:
+    return f"{dt:g}"
+
+
+def convergence_dict(conv: Convergence, config: Config) -> dict:
+    """Per integrator: lowest and highest order, timesteps, worst error, and each case."""
+    out = {}
+    for integ in INTEGRATORS:
+        cases = {}
+        for v in config.vehicles:
+            for s in config.convergence_scenarios:
+                c = conv.case(integ, v, s)
+                cases[f"{v}/{s}"] = {"order": c.fit.order, "error": c.errors, "fitted": c.fit.used}
+        o = conv.order(integ)
+        out[integ] = {"order": o.lowest, "order_max": o.highest, "timesteps_s": conv.timesteps,
+                      "error": o.worst_error, "cases": cases}
+    return out
+
+
+def modes_dict(modes: ModeTable) -> dict:
+    """Per integrator: method, whether graded, and every linearisation by timestep and car."""
+    out = {}
+    for integ in INTEGRATORS:
+        rows = [r for r in modes.rows if r.integrator == integ]
+        entry = {"method": rows[0].method if rows else "", "graded": integ not in modes.excluded,
+                 "by_timestep": {}}
+        if integ in modes.excluded:
+            entry["excluded_from_mjd_transitionFD"] = modes.excluded[integ]
+        for r in rows:
+            entry["by_timestep"].setdefault(_key(r.timestep), {})[r.vehicle] = {
+                "labels": r.labels, "mujoco_freqs_hz": r.freqs_hz, "reference_freqs_hz": r.reference_freqs_hz,
+                "freq_rel_error": r.freq_rel_error, "mujoco_damping_ratios": r.damping,
+                "reference_damping_ratios": r.reference_damping, "damping_rel_error": r.damping_rel_error}
+        out[integ] = entry
+    return out
+
+
+def frequency_dict(freq: FrequencyCheck) -> dict:
+    """The Bode check's numbers."""
+    per = {}
+    for tr in freq.transfers:
+        m = tr.max_error_db
+        per.setdefault(tr.vehicle, {})[tr.output] = m if np.isfinite(m) else None
+    return {"max_error_db": freq.max_error_db,
+            "at": {"vehicle": freq.max_error_vehicle, "output": freq.max_error_output,
+                   "freq_hz": freq.max_error_freq_hz},
+            "zero_order_hold_db_at_band_edge": float(freq.hold_db[-1]),
+            "band_hz": freq.band_hz, "coherence_threshold": freq.coherence_min,
+            "min_coherence": min(float(np.min(tr.coherence)) for tr in freq.transfers),
+            "max_error_db_by_output": per, "integrator": freq.integrator, "timestep_s": freq.timestep,
+            "excitation": {"kind": "random-phase multisine on the kinematic road", "lines": freq.lines,
+                           "period_s": freq.period_s, "periods_analysed": freq.periods,
+                           "window": "rectangular, one period per segment"}}
+
+
+def summary_dict(s: AgreementSummary) -> dict:
+    """The map's counts (AgreementSummary) under their published keys."""
+    w = s.worst_linear_cell
+    worst = None if w is None else {"vehicle": w.vehicle, "length_m": w.length_m, "depth_m": w.depth_m,
+                                    "speed_m_s": w.speed_m_s, "nrmse": w.nrmse}
+    return {"cells": s.cells, "engine_lift_off": s.engine_lift_off,
+            "reference_predicts_lift_off": s.reference_predicts_lift_off, "lift_off_agree": s.lift_off_agree,
+            "engine_only": s.engine_only, "reference_only": s.reference_only, "linear_regime": s.linear_regime,
+            "linear_regime_above_tolerance": s.linear_regime_above_tolerance, "diverged": s.diverged,
+            "worst_linear_cell": worst, "max_integration_nrmse": s.max_integration_nrmse}
+
+
+def agreement_dict(amap: AgreementMap) -> dict:
+    """The map's axes, settings, counts and every cell."""
+    cells = []
+    for iv, v in enumerate(amap.vehicles):
+        for il, length in enumerate(amap.lengths_m):
+            for idp, depth in enumerate(amap.depths_m):
+                for isp, speed in enumerate(amap.speeds_m_s):
+                    c = (iv, il, idp, isp)
+                    cells.append({"vehicle": v, "length_m": length, "depth_m": depth, "speed_m_s": speed,
+                                  "nrmse": amap.nrmse[c], "integration_nrmse": amap.integration_nrmse[c],
+                                  "worst_channel": amap.worst_channel[c],
+                                  "verdict": amap.verdict[c], "lift_off": amap.lift_off[c],
+                                  "reference_predicts_lift_off": amap.reference_lift_off[c],
+                                  "min_tyre_force_n": amap.min_tyre_force_n[c],
+                                  "reference_min_tyre_force_n": amap.reference_min_tyre_force_n[c]})
+    return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
+            "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
+            "timestep_s": amap.timestep, "summary": summary_dict(agreement_summary(amap)), "cells": cells}
+
+
+def sanity_dict(sane: Sanity) -> dict:
+    """Static drift by 'vehicle road integrator', tyre deflection by vehicle, determinism."""
+    return {"static_drift_m": {f"{d.vehicle} {d.road} {d.integrator}": d.drift_m for d in sane.static_drift},
+            "tyre_deflection_m": {d.vehicle: {"measured": d.measured_m, "expected": d.expected_m,
+                                              "rel_error": d.rel_error} for d in sane.tyre_deflection},
+            "deterministic": sane.deterministic}
+
+
+def to_dict(result: Validation) -> dict:
+    """The whole validation as JSON-ready data (what ``--json`` prints)."""
+    cfg = result.config
+    m = methods(result)
+    return to_jsonable({
+        "config": cfg.name,
+        "passed": result.passed,
+        "failed": result.failed,
+        "checks": [{"name": c.name, "passed": c.passed, "detail": c.detail} for c in result.checks],
+        "convergence": convergence_dict(result.convergence, cfg),
+        "modes": modes_dict(result.modes),
+        "frequency_response": frequency_dict(result.frequency),
+        "agreement_map": agreement_dict(result.agreement),
+        "sanity": sanity_dict(result.sanity),
+        "runs": result.runs,
+        "warned_runs": result.warned_runs,
+        "method": {"convergence_error": m.convergence_error, "order_fit": m.order_fit, "modes": m.modes,
+                   "frequency_response": m.frequency_response},
+        "timing_s": {"total": result.wall_time_s, **result.timings_s},
+        "provenance": result.provenance,
+    })

@@ -1,0 +1,67 @@
+"""What every part of the matrix shares: the log of engine runs (for the no-warnings
+check), a batch that survives a diverging run, progress units and the no-op progress.
+
+Progress is a callback ``progress(what: str, n: int)`` told of n more units done; the
+command line passes a progress bar's ``step``, the numerics default to :func:`no_progress`.
+One unit ~ one step of a cheap integrator on the kinematic road (~1 us of a core).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from qc_mujoco import engine
+from qc_mujoco.errors import DivergenceError
+
+# Measured costs relative to one unit: a terrain step through the runner (RK4, contact,
+# reference, kinematic twin) ~5 units; a linearisation (build + differences) ~3000.
+COST_TERRAIN_STEP = 5
+COST_LINEARISATION = 3000
+
+
+def no_progress(what: str, n: int = 1) -> None:
+    """The default progress callback: does nothing."""
+
+
+def steps(duration: float, timestep: float) -> int:
+    """Number of steps of ``timestep`` [s] in ``duration`` [s]."""
+    return int(round(duration / timestep))
+
+
+@dataclass
+class RunLog:
+    """Every engine run of the matrix, for the no-warnings check.
+
+    Attributes:
+      count: runs made.
+      warned: run label -> {MuJoCo warning name (or 'diverged'): count}, for runs that warned.
+    """
+
+    count: int = 0
+    warned: dict = field(default_factory=dict)
+
+    def add(self, label: str, result: engine.EngineResult | None, error: str | None = None) -> None:
+        """Log one run: its result (None if it failed) and, if it failed, why."""
+        self.count += 1
+        found = dict(result.warnings) if result is not None else {}
+        if error:
+            found["diverged"] = 1
+        if found:
+            self.warned[label] = found
+
+
+def run_batch(runs: list, labels: list, log: RunLog) -> list:
+    """:func:`qc_mujoco.engine.run_batch`, but a run that diverges gives None instead of
+    failing the batch; every run is logged under its label."""
+    try:
+        results = engine.run_batch(runs)
+    except DivergenceError:
+        results = []
+        for r in runs:
+            try:
+                results.append(engine.run_batch([r], nthread=1)[0])
+            except DivergenceError:
+                results.append(None)
+    for label, res in zip(labels, results):
+        log.add(label, res, None if res is not None else "diverged")
+    return results

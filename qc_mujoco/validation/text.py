@@ -1,0 +1,169 @@
+"""The words of ``qc-mujoco validate``: the summary printed on the terminal and the
+report's prose, both written from the computed results and the constants they describe."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from qc_mujoco.report import Report
+from qc_mujoco.validation import export
+from qc_mujoco.validation.agreement import agreement_summary
+from qc_mujoco.validation.config import INTEGRATORS
+from qc_mujoco.validation.frequency import BODE_OUTPUTS
+from qc_mujoco.validation.matrix import Validation
+from qc_mujoco.validation.modes import METHOD_FD, METHOD_STEPS
+from qc_mujoco.validation.sanity import STATIC_SECONDS
+
+# Integration "is the smaller part" of the map's error when its share of every cell above
+# the tolerance is below this fraction of the cell's NRMSE.
+MINOR_SHARE = 0.5
+
+
+def pct(x: float | None, digits: int = 3) -> str:
+    """A signed percentage of the fraction ``x`` ('-' for None or nan)."""
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:+.{digits}g}%"
+
+
+def share(x: float | None) -> str:
+    """A percentage of the fraction ``x`` ('-' for None)."""
+    return "-" if x is None else f"{100 * x:.2g}%"
+
+
+def _worst_linear(result: Validation) -> str:
+    w = agreement_summary(result.agreement).worst_linear_cell
+    return (f"; worst without lift-off {100 * w.nrmse:.2g}% ({w.vehicle.upper()}, {w.speed_m_s:g} m/s, "
+            f"{100 * w.depth_m:g} cm deep, {100 * w.length_m:g} cm long)") if w else ""
+
+
+def format_summary(result: Validation, out: Path) -> str:
+    """The terminal summary: the checks, then the headline numbers of each part."""
+    cfg = result.config
+    width = max(len(c.name) for c in result.checks)
+    lines = [f"qc-mujoco validate ({cfg.name}): {result.runs} MuJoCo runs, {result.wall_time_s:.0f} s; "
+             f"report in {out / 'report.md'}", "",
+             f"{'check':<{width}}  result  detail"]
+    for c in result.checks:
+        lines.append(f"{c.name:<{width}}  {'PASS' if c.passed else 'FAIL':<6}  {c.detail}")
+    lines += ["", "convergence order (lowest-highest over cases):  " + ", ".join(
+        f"{o.integrator} {o.lowest:.2f}-{o.highest:.2f}" for o in result.convergence.orders)]
+    steps = cfg.mode_check_timesteps
+    n_modes = len(result.modes.rows[0].labels) if result.modes.rows else 0
+    lines.append("mode frequencies, MuJoCo's linearisation against the reference: largest |relative error| over "
+                 f"the {n_modes} modes")
+    lines.append(f"  {'car':<4}{'integrator':<13}" + "".join(f"{f'{dt * 1e3:g} ms':>11}" for dt in steps))
+    for vehicle in cfg.vehicles:
+        for integ in INTEGRATORS:
+            by_dt = result.modes.rows_of(vehicle, integ)
+            cells = [f"{100 * abs(by_dt[dt].freq_rel_error).max():>10.3g}%" if dt in by_dt else f"{'-':>11}"
+                     for dt in steps]
+            note = f"  ({METHOD_FD} refuses it: {METHOD_STEPS}, not graded)" if integ in result.modes.excluded else ""
+            lines.append(f"  {vehicle.upper():<4}{integ:<13}" + "".join(cells) + note)
+    f = result.frequency
+    lines.append(f"frequency response: max |engine - analytic| {f.max_error_db:.3g} dB over {f.band_hz[0]:g}-"
+                 f"{f.band_hz[1]:g} Hz where coherence > {f.coherence_min:g}")
+    s = agreement_summary(result.agreement)
+    lines.append(f"agreement map: {s.cells} pothole cells; lift-off engine {s.engine_lift_off}, reference "
+                 f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; "
+                 f"{s.linear_regime_above_tolerance} of {s.linear_regime} cells without lift-off above the "
+                 f"{100 * result.agreement.tolerance:g}% NRMSE tolerance{_worst_linear(result)} (not graded)")
+    lines += ["", "PASSED: every check" if result.passed else "FAILED: " + "; ".join(result.failed)]
+    return "\n".join(lines)
+
+
+def _integration_conclusion(result: Validation) -> str:
+    """What the error budget says about the map, from its numbers."""
+    s = agreement_summary(result.agreement)
+    head = (f"The runner's error budget (a kinematic twin on the same road samples) puts integration's share at "
+            f"{share(s.max_integration_nrmse)} NRMSE at most")
+    if s.max_integration_fraction is None:
+        return head + "; no cell exceeds the tolerance."
+    if s.max_integration_fraction < MINOR_SHARE:
+        return (head + f", at most {100 * s.max_integration_fraction:.2g}% of the NRMSE of any cell above the "
+                f"tolerance: there the error is mostly contact at the sharp edges, the light tread and the "
+                f"rolling-wheel input, not the integrator.")
+    return (head + f"; in a cell above the tolerance integration is {100 * s.max_integration_fraction:.2g}% of its "
+            f"NRMSE: there the integrator's error is not the smaller part.")
+
+
+def write_report(report: Report, result: Validation, data: dict) -> None:
+    """The report folder's Markdown, figures and data.json (``data``: export.to_dict)."""
+    from qc_mujoco.validation import plots
+
+    cfg = result.config
+    m = export.methods(result)
+    figs = {f.name: f for f in plots.figures(result)}
+    report.text(f"{'All checks pass.' if result.passed else 'FAILED: ' + '; '.join(result.failed)} "
+                f"{result.runs} MuJoCo runs in {result.wall_time_s:.0f} s (matrix '{cfg.name}'). "
+                f"MuJoCo {result.provenance.get('mujoco')}, qc_mujoco {result.provenance.get('qc_mujoco')}.")
+    report.table(["check", "result", "detail"], [[c.name, "PASS" if c.passed else "**FAIL**", c.detail]
+                                                 for c in result.checks])
+
+    conv = result.convergence
+    report.text("## 1. Integrator convergence\n\n"
+                f"Kinematic {' and '.join(cfg.convergence_scenarios)} (no contact: the error is integration error "
+                f"alone) with every integrator at {len(conv.timesteps)} timesteps. Error: {m.convergence_error}. "
+                f"Order: {m.order_fit}.")
+    header = ["integrator", "order (lowest)", "order (highest)"] + [f"{dt * 1e3:g} ms" for dt in conv.timesteps]
+    report.table(header, [[o.integrator, o.lowest, o.highest] + [f"{e:.2e}" if math.isfinite(e) else "-"
+                                                                   for e in o.worst_error] for o in conv.orders])
+    _figure(report, figs["convergence"])
+
+    modes = result.modes
+    excluded = "; ".join(f"**{k}**: `{v}` (its documentation says so too); it is linearised here by centred "
+                         f"differences of `mj_step` instead, shown but not graded" for k, v in modes.excluded.items())
+    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m.modes}. "
+                f"Excluded from {METHOD_FD}: {excluded or 'none'}. Signed relative errors of the natural "
+                "frequency (f) and damping ratio (zeta), MuJoCo against linear_ref:")
+    for vehicle in cfg.vehicles:
+        ref = modes.reference[vehicle]
+        labels = modes.rows[0].labels
+        report.text(f"**{vehicle.upper()}**, reference: " + ", ".join(
+            f"{lab} {ref.freqs_hz[i]:.3f} Hz, zeta {ref.damping_ratios[i]:.3f}" for i, lab in enumerate(labels)))
+        header = ["integrator", "timestep"] + [f"{lab} f" for lab in labels] + [f"{lab} zeta" for lab in labels]
+        rows = [[r.integrator, f"{r.timestep * 1e3:g} ms"] + [pct(e) for e in r.freq_rel_error]
+                + [pct(e) for e in r.damping_rel_error]
+                for r in modes.rows if r.vehicle == vehicle and r.timestep in cfg.mode_check_timesteps]
+        report.table(header, rows)
+    _figure(report, figs["modes_frequency"])
+    _figure(report, figs["modes_damping"])
+
+    f = result.frequency
+    report.text("## 3. Frequency response measured from the engine\n\n"
+                f"The kinematic road carries a random-phase multisine ({f.lines} lines, {f.band_hz[0]:g}-"
+                f"{f.band_hz[1]:g} Hz, {cfg.fr_rms_m * 1e3:g} mm RMS, period {f.period_s:g} s); after one period "
+                f"for the transient, {f.periods} periods are analysed: {m.frequency_response}. Largest magnitude "
+                f"error where the coherence exceeds {f.coherence_min:g}: **{f.max_error_db:.3g} dB**.")
+    report.table(["vehicle"] + [f"{n} [dB]" for n in BODE_OUTPUTS],
+                 [[v.upper()] + [f.transfer(v, n).max_error_db for n in BODE_OUTPUTS] for v in f.vehicles])
+    _figure(report, figs["frequency_response"])
+
+    s = agreement_summary(result.agreement)
+    a = result.agreement
+    report.text("## 4. Agreement map over the pothole\n\n"
+                f"Sharp-edged potholes, {len(a.lengths_m)} lengths x {len(a.depths_m)} depths x {len(a.speeds_m_s)} "
+                f"speeds per car ({s.cells} cells), each through the runner (engine, reference, comparison). "
+                f"The engine's tyre leaves the road in {s.engine_lift_off} cells, the reference predicts it in "
+                f"{s.reference_predicts_lift_off}; they agree in {s.lift_off_agree} (engine only: "
+                f"{s.engine_only}, reference only: {s.reference_only}). Of the {s.linear_regime} cells "
+                f"with no lift-off on either side, {s.linear_regime_above_tolerance} exceed the "
+                f"{100 * a.tolerance:g}% NRMSE tolerance. {_integration_conclusion(result)} "
+                f"This map is a finding, not a graded check.")
+    _figure(report, figs["agreement_nrmse"])
+    _figure(report, figs["agreement_lift_off"])
+
+    sane = result.sanity
+    report.text(f"## 5. Sanity checks\n\nStatic drift in {STATIC_SECONDS:g} s on a flat road (largest displacement "
+                "of any mass, and of the tread where there is contact):")
+    report.table(["vehicle", "road", "integrator", "drift [m]"],
+                 [[d.vehicle.upper(), d.road, d.integrator, f"{d.drift_m:.2g}"] for d in sane.static_drift])
+    if result.warned_runs:
+        report.text("Runs with MuJoCo warnings:")
+        report.table(["run", "warnings"], [[k, json.dumps(v)] for k, v in result.warned_runs.items()])
+    report.text("## Provenance\n\n" + ", ".join(f"{k} {v}" for k, v in result.provenance.items()))
+    report.data("summary", data)
+
+
+def _figure(report: Report, figure) -> None:
+    report.figure(figure.name, figure.fig, data=figure.data, caption=figure.caption)
