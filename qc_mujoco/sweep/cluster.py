@@ -1,0 +1,60 @@
+"""Where a sweep runs: an existing Dask cluster (``--scheduler ADDRESS``, or Dask's own
+configuration key ``scheduler-address`` / ``DASK_SCHEDULER_ADDRESS``), else a local cluster
+sized to the machine (one single-threaded worker process per CPU), started and stopped
+here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+from typing import Iterator
+
+from qc_mujoco.errors import QcError
+
+__all__ = ["connect", "scheduler_address"]
+
+CONNECT_TIMEOUT_S = 10  # s to reach an existing scheduler before giving up
+
+
+def scheduler_address(scheduler: str | None = None) -> str | None:
+    """The address to use: ``scheduler``, else Dask's configured one, else None (local)."""
+    if scheduler:
+        return scheduler
+    import dask
+
+    return dask.config.get("scheduler-address", None) or None
+
+
+@contextlib.contextmanager
+def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iterator:
+    """A distributed.Client on the cluster to use; a local cluster is closed on exit."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler_address(scheduler)
+    if address:
+        if workers is not None:
+            raise QcError("--workers sizes a local cluster; it does not apply with --scheduler")
+        try:
+            client = Client(address, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:
+            raise QcError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n < 1:
+        raise QcError(f"--workers must be at least 1, got {n}")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()

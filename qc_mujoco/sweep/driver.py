@@ -1,0 +1,124 @@
+"""Running a sweep: the spec's runs less those already stored, in chunks (one Dask task
+each), each chunk's rows written as one part the moment it finishes.
+
+Loss-free by construction: a run is stored only inside a complete part, a restarted sweep
+runs exactly the runs not stored, and a task whose worker dies is run again elsewhere
+(Dask reschedules it; ``retries`` covers a task that raises).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from qc_mujoco.sweep.execute import run_chunk
+from qc_mujoco.sweep.points import RunConfig, expand
+from qc_mujoco.sweep.rows import STATUS_FAILED
+from qc_mujoco.sweep.spec import SweepSpec
+from qc_mujoco.sweep.store import ResultStore
+
+__all__ = ["SweepOutcome", "check", "run_sweep", "chunks", "default_chunk_size"]
+
+DEFAULT_RETRIES = 3  # a task that raises (not a run: runs catch their own errors) is tried this many more times
+MAX_CHUNK = 16  # runs per task at most: a lost task costs little, and progress stays smooth
+TASKS_PER_WORKER = 4  # aim for this many tasks per worker, for load balance
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a sweep did.
+
+    Attributes:
+      out: the sweep folder.
+      total: runs in the spec.
+      skipped: runs found stored and not run again.
+      ran: runs run now.
+      failed: of those, how many stored as failed.
+      retried: failed runs removed to be run again (--retry-failed).
+      wall_time_s: seconds from the first task submitted to the last part written.
+      chunk_size: runs per task.
+    """
+
+    out: Path
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    retried: int
+    wall_time_s: float
+    chunk_size: int
+
+
+def default_chunk_size(n_runs: int, n_workers: int) -> int:
+    """Runs per task: about TASKS_PER_WORKER tasks per worker, at most MAX_CHUNK runs."""
+    return max(1, min(MAX_CHUNK, math.ceil(n_runs / max(1, n_workers * TASKS_PER_WORKER))))
+
+
+def chunks(configs, size: int) -> list[tuple[RunConfig, ...]]:
+    """``configs`` cut into consecutive tuples of ``size`` (the last one shorter)."""
+    configs = tuple(configs)
+    return [configs[i:i + size] for i in range(0, len(configs), size)]
+
+
+def check(spec: SweepSpec, out) -> tuple[RunConfig, ...]:
+    """Every run of ``spec`` expanded and checked, and ``out`` checked (and bound to the
+    spec): what a sweep does before any cluster starts. QcError on a problem."""
+    configs = expand(spec)
+    ResultStore(out).bind(spec.source)
+    return configs
+
+
+def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, retry_failed: bool = False,
+              retries: int = DEFAULT_RETRIES, progress: bool = True, on_part=None) -> SweepOutcome:
+    """Run every run of ``spec`` not yet stored in ``out`` on the Dask ``client``.
+
+    Args:
+      spec: the parsed spec (checked: every run is expanded and checked before any work).
+      out: the sweep folder (results in out/results/, the spec in out/spec.toml).
+      client: a distributed.Client.
+      chunk_size: runs per task (default: default_chunk_size).
+      retry_failed: run again the runs stored as failed.
+      retries: Dask retries per task.
+      progress: show a progress bar (tqdm) on stderr.
+      on_part: called with (part path, number of runs done so far) after each part (tests).
+    """
+    from distributed import as_completed
+
+    configs = check(spec, out)
+    store = ResultStore(out)
+    retried = store.drop_failed() if retry_failed else 0
+    stored = store.stored()
+    todo = [c for c in configs if c.run_id not in stored]
+    n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
+    size = chunk_size or default_chunk_size(len(todo), n_workers)
+    by_id = {c.run_id: c for c in todo}
+    bar = _bar(len(configs), len(configs) - len(todo), progress)
+    start = time.perf_counter()
+    failed = done = 0
+    futures = [client.submit(run_chunk, chunk, retries=retries, pure=False) for chunk in chunks(todo, size)]
+    try:
+        for future in as_completed(futures):
+            records = future.result()
+            path = store.write_part([r.to_row(by_id[r.run_id]) for r in records])
+            future.release()
+            done += len(records)
+            failed += sum(r.status == STATUS_FAILED for r in records)
+            bar.update(len(records))
+            if failed:
+                bar.set_postfix(failed=failed)
+            if on_part is not None:
+                on_part(path, done)
+    finally:
+        bar.close()
+        client.cancel([f for f in futures if not f.done()])
+    return SweepOutcome(out=Path(out), total=len(configs), skipped=len(configs) - len(todo), ran=done,
+                        failed=failed, retried=retried, wall_time_s=time.perf_counter() - start, chunk_size=size)
+
+
+def _bar(total: int, initial: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", desc="sweep", disable=not enabled, smoothing=0.1,
+                dynamic_ncols=True)

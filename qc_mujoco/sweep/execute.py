@@ -1,0 +1,77 @@
+"""What a worker does with one task: a chunk of runs, prepared one by one, simulated
+together in one batched MuJoCo rollout (``engine.run_batch``), then graded one by one.
+
+A run that raises (a bad combination, a divergence) becomes a failed record; the others
+in its chunk are unaffected. Results do not depend on the chunking: every run is simulated
+on its own model from its own initial state, and a batch is only a loop inside MuJoCo.
+"""
+
+from __future__ import annotations
+
+import time
+
+from qc_mujoco import engine, runner
+from qc_mujoco.sweep import settings
+from qc_mujoco.sweep.points import RunConfig, resolve
+from qc_mujoco.sweep.rows import RunRecord, failed_record, record_from_result
+
+__all__ = ["run_chunk"]
+
+_quiet = False
+
+
+def _silence_mujoco() -> None:
+    """MuJoCo prints its warnings; the engine reads them from mjData (as the CLI does)."""
+    global _quiet
+    if not _quiet:
+        import mujoco
+
+        mujoco.set_mju_user_warning(lambda message: None)
+        _quiet = True
+
+
+def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
+    """Run, grade and record every run of ``configs`` (in the order given)."""
+    _silence_mujoco()
+    records: dict[int, RunRecord] = {}
+    ready = []  # (position, config, scenario, prepared, seconds spent preparing)
+    for pos, config in enumerate(configs):
+        start = time.perf_counter()
+        try:
+            params, scenario = resolve(config)
+            prepared = settings.prepare(config.vehicle, scenario, params, config.engine)
+        except Exception as exc:  # noqa: BLE001: stored as the run's error
+            records[pos] = failed_record(config, exc, wall_time_s=time.perf_counter() - start)
+            continue
+        ready.append((pos, config, scenario, prepared, time.perf_counter() - start))
+
+    results = _simulate([r[3] for r in ready])
+    for (pos, config, scenario, prepared, prep_s), eng in zip(ready, results):
+        start = time.perf_counter()
+        if isinstance(eng, Exception):
+            records[pos] = failed_record(config, eng, wall_time_s=prep_s)
+            continue
+        try:
+            result = runner.run_prepared(config.vehicle, scenario, prepared, eng=eng)
+        except Exception as exc:  # noqa: BLE001
+            records[pos] = failed_record(config, exc, wall_time_s=prep_s + time.perf_counter() - start)
+            continue
+        wall = prep_s + eng.wall_time_s + time.perf_counter() - start
+        records[pos] = record_from_result(config, result, wall_time_s=wall)
+    return tuple(records[i] for i in range(len(configs)))
+
+
+def _simulate(prepared: list) -> list:
+    """Engine results (or the exception of each run that raised), batched when all succeed."""
+    if not prepared:
+        return []
+    try:
+        return engine.run_batch(prepared, nthread=1)
+    except Exception:  # noqa: BLE001: one run diverged; find which, one by one
+        out = []
+        for p in prepared:
+            try:
+                out.append(engine.run_batch([p], nthread=1)[0])
+            except Exception as exc:  # noqa: BLE001
+                out.append(exc)
+        return out
