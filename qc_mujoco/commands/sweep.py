@@ -108,7 +108,7 @@ def _report(args) -> int:
         if len(pareto) != 2:
             raise QcError(f"--pareto expects X,Y (two metric columns), got {args.pareto!r}")
     path = report.write_report(args.dir, metric=args.metric, pareto=pareto)
-    print(f"report: {path}\n  table: {path.parent / report.CSV_NAME}")
+    print(f"report: {path}\n  table: {path.parent.parent / report.CSV_NAME}")
     return 0
 
 
