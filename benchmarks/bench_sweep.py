@@ -1,0 +1,91 @@
+"""Sweep benchmark: 200 short pothole runs as a sweep on a local Dask cluster, against the
+same runs one after another through qc_mujoco.run, in this one process run.
+
+Run: python benchmarks/bench_sweep.py [--workers N]
+Target (issue 11), on 2 cores: speed-up >= 1.8x, and the sweep machinery's overhead at most
+10% of a run. The overhead per run is the cluster's worker time not spent inside runs
+(workers x sweep wall time - the runs' own wall times on their workers), over the runs,
+as a share of a run's time in the sequential loop. The cluster's start-up is timed apart
+(it is paid once per sweep, whatever its size). Exits non-zero if a target is missed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import qc_mujoco as qc
+from qc_mujoco.sweep import cluster, driver, points
+from qc_mujoco.sweep.spec import parse_spec
+from qc_mujoco.sweep.store import ResultStore
+
+SPEC = """
+scenario = "pothole"
+description = "200 short pothole runs (bench_sweep)"
+[grid]
+vehicle = ["ice", "ev"]
+speed = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]
+m_wheel = [35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
+[fixed]
+duration = 1.0
+"""
+TARGET_SPEEDUP = 1.8
+TARGET_OVERHEAD = 0.10
+
+
+def sequential(configs) -> float:
+    start = time.perf_counter()
+    for c in configs:
+        a = dict(c.axes)
+        qc.run(a["vehicle"], "pothole", params={"m_wheel": a["m_wheel"]}, speed=a["speed"], duration=a["duration"])
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda message: None)
+    spec = parse_spec(SPEC, origin="bench_sweep")
+    configs = points.expand(spec)
+    n = len(configs)
+
+    qc.run("ev", "pothole", duration=1.0)  # warm: imports and first compile
+    t_seq = sequential(configs)
+    print(f"sequential: {n} runs through qc_mujoco.run in {t_seq:.2f} s ({1e3 * t_seq / n:.1f} ms per run)")
+
+    start = time.perf_counter()
+    with cluster.connect(workers=args.workers) as client:
+        client.run(lambda: qc.run("ev", "pothole", duration=1.0) and None)  # warm each worker alike
+        t_up = time.perf_counter() - start
+        with tempfile.TemporaryDirectory() as tmp:
+            outcome = driver.run_sweep(spec, tmp, client=client, progress=False)
+            table = ResultStore(tmp).read()
+    t_sweep = outcome.wall_time_s
+    busy = float(np.nansum(np.array(table.column("wall_time_s").to_pylist(), dtype=float)))
+    ok = sum(s == "ok" for s in table.column("status").to_pylist())
+    overhead = (args.workers * t_sweep - busy) / n / (t_seq / n)
+    speedup = t_seq / t_sweep
+    print(f"local cluster: {args.workers} workers started and warmed in {t_up:.2f} s (once per sweep, not counted)")
+    print(f"sweep: {outcome.ran} runs ({ok} ok) in {t_sweep:.2f} s, {outcome.chunk_size} runs per task; "
+          f"worker time in runs {busy:.2f} s of {args.workers * t_sweep:.2f} s")
+    missed = []
+    if speedup < TARGET_SPEEDUP:
+        missed.append(f"speed-up below {TARGET_SPEEDUP}x")
+    if overhead > TARGET_OVERHEAD:
+        missed.append(f"overhead above {TARGET_OVERHEAD:.0%}")
+    if missed:
+        print(f"target missed ({args.workers} workers on {os.cpu_count()} CPUs): {'; '.join(missed)}")
+    print(f"sweep speed-up: {speedup:.2f}x (overhead {100 * overhead:.0f}% of a run)")
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
