@@ -5,6 +5,8 @@ Modules, one concept each:
   statespace  continuous-time state-space models (ours and the paper's corrected form)
   discrete    exact discretisation (matrix exponential) and a vectorised linear recurrence
   simulate    exact time responses to sampled inputs, batched runs, step responses
+  switching   the linear modes of the car on a unilateral tyre with stops, switch location
+  contact     the exact piecewise-linear reference across lift-off and stops (simulate_contact)
   frequency   frequency responses and vibration modes
   metrics     step-response metrics (peak, overshoot, settling time)
 """
@@ -22,6 +24,7 @@ from linear_ref.discrete import discretise, forced_recurrence
 from linear_ref.simulate import (
     FORCE_NAMES, STEP_INPUTS, BatchResponse, Response, simulate, simulate_batch, step_response,
 )
+from linear_ref.contact import ContactResponse, Flight, StopContact, simulate_contact
 from linear_ref.frequency import (
     FREQUENCY_INPUTS, FrequencyResponse, Modes, frequency_response, modes,
     modes_from_eigenvalues, transfer_matrix,
@@ -37,6 +40,7 @@ __all__ = [
     "discretise", "forced_recurrence",
     "FORCE_NAMES", "STEP_INPUTS", "BatchResponse", "Response", "simulate", "simulate_batch",
     "step_response",
+    "ContactResponse", "Flight", "StopContact", "simulate_contact",
     "FREQUENCY_INPUTS", "FrequencyResponse", "Modes", "frequency_response", "modes",
     "modes_from_eigenvalues", "transfer_matrix",
     "StepMetrics", "step_metrics", "step_metrics_table",

@@ -1,0 +1,300 @@
+"""The exact piecewise-linear reference: the quarter car on a massless unilateral tyre.
+
+The tyre pushes with F = max(0, k_tyre comp + c_tyre comp') where comp = static tyre
+deflection + road - wheel_disp is its compression; optional bump and rebound stops
+(QuarterCarParams.bump_clearance, rebound_clearance, k_stop) add an undamped k_stop x
+(travel past the clearance) between body and wheel. Between switches the car is linear
+and time-invariant (see ``linear_ref.switching``), so each phase is propagated exactly: the
+blocked recurrence of ``simulate`` (matrix exponential, first-order hold of the samples)
+from sample to sample, and the exact intra-step solution (the Taylor series of the same
+matrix exponential, truncated at rounding error) where a switch happens inside a step.
+
+When the tyre switches (c_tyre > 0 included): the tyre is on the road exactly while it is
+compressed and would push, comp > 0 and k_tyre comp + c_tyre comp' > 0. Lift-off is when the
+force k_tyre comp + c_tyre comp' reaches 0 going down; landing is when both become positive
+again (comp rising through 0, where the force c_tyre comp' >= 0, or with c_tyre > 0 the
+force rising through 0 while comp > 0). With c_tyre = 0 (the presets): contact iff comp > 0.
+A FOH road's slope changes at the samples, so with c_tyre > 0 the force can jump there and
+a switch can happen exactly at a sample.
+
+Switches are found by root finding (brentq) on the exact switching functions inside each
+step where a function changes sign between the samples or where it has an interior minimum
+(end derivatives of opposite sign) that may cross 0: flights shorter than a step are found.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from linear_ref import switching
+from linear_ref.discrete import forced_recurrence
+from linear_ref.params import QuarterCarParams, check_params
+from linear_ref.statespace import OUTPUT_NAMES
+from linear_ref.simulate import Response, _check_state, _check_time_grid, _input_samples
+from linear_ref.switching import CONST, NX, ROAD_VEL, Mode
+
+__all__ = ["Flight", "StopContact", "ContactResponse", "simulate_contact"]
+
+_FIRST_CHUNK = 64  # steps propagated at once after a switch; doubled while none happens
+_MAX_EVENTS_PER_STEP = 32  # more means chattering on a grazing contact (an internal error)
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flight of the tyre.
+
+    lift_off_s: when the tyre force reached 0 [s] (t[0] if airborne from the start).
+    landing_s: when it touched down again [s]; None if still airborne at the end.
+    max_gap_m: the largest height of the massless tyre above the enveloped road during the
+      flight, max of wheel_disp - road - static tyre deflection [m] (> 0 except with tyre
+      damping, which can lift the tyre off while still compressed).
+    """
+
+    lift_off_s: float
+    landing_s: float | None
+    max_gap_m: float
+
+    @property
+    def duration_s(self) -> float | None:
+        """landing_s - lift_off_s [s]; None if still airborne at the end."""
+        return None if self.landing_s is None else self.landing_s - self.lift_off_s
+
+
+@dataclass(frozen=True)
+class StopContact:
+    """One engagement of a suspension stop.
+
+    stop: "bump" (compression past bump_clearance) or "rebound" (extension past
+      rebound_clearance).
+    start_s: when the travel passed the clearance [s] (t[0] if engaged from the start).
+    end_s: when it came back to the clearance [s]; None if still engaged at the end.
+    max_travel_m: the largest travel past the clearance [m] (the stop's deflection).
+    """
+
+    stop: str
+    start_s: float
+    end_s: float | None
+    max_travel_m: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactResponse(Response):
+    """A Response (t (N,), states (N x 6), outputs (N x 13), inputs (N x 5), named as in
+    ``Response``) of the car on the unilateral tyre, plus:
+
+    in_contact: (N,) bool, the tyre on the road in the phase that starts at each sample.
+    flights: every flight, in time order.
+    stop_contacts: every stop engagement, in time order (empty without stops).
+
+    Outputs are those of the phase that starts at each sample (the last sample: the phase
+    that ends there). ``tyre_force`` is the dynamic unilateral force, total minus static load
+    [N]: >= -static_tyre_load, exactly -static_tyre_load while airborne; ``tyre_defl`` keeps
+    its linear meaning wheel - road [m]; accelerations include the stop forces.
+    """
+
+    in_contact: np.ndarray
+    flights: tuple[Flight, ...] = ()
+    stop_contacts: tuple[StopContact, ...] = ()
+
+
+class _Episodes:
+    """Flights and stop engagements as they open and close, with their running maxima."""
+
+    def __init__(self, params: QuarterCarParams, dt: float):
+        self.params, self.dt = params, dt
+        names = ("gap",) + tuple(stop for stop in ("bump", "rebound")
+                                 if math.isfinite(getattr(params, f"{stop}_clearance")))
+        self.rows = {name: switching.observable(params, name) for name in names}
+        self.open: dict[str, list] = {}  # "gap" / stop name -> [start_s, max]
+        self.flights: list[Flight] = []
+        self.stops: list[StopContact] = []
+
+    def _tracked(self, md: Mode):
+        return [name for name in (("gap",) if not md.contact else ()) + ((md.stop,) if md.stop != "none" else ())]
+
+    def enter(self, md: Mode, time: float, z: np.ndarray):
+        for name in self._tracked(md):
+            if name not in self.open:
+                self.open[name] = [time, float(self.rows[name] @ z)]
+
+    def switch(self, old: Mode, new: Mode, time: float, z: np.ndarray):
+        for name in set(self._tracked(old)) - set(self._tracked(new)):
+            self._close(name, time)
+        self.enter(new, time, z)
+
+    def _close(self, name: str, time: float | None):
+        start, peak = self.open.pop(name)
+        if name == "gap":
+            self.flights.append(Flight(lift_off_s=start, landing_s=time, max_gap_m=peak))
+        else:
+            self.stops.append(StopContact(stop=name, start_s=start, end_s=time, max_travel_m=peak))
+
+    def samples(self, md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray):
+        """Whole steps in md between the states xs ((K+1) x 6), inputs (K x 12) at their
+        starts and ends: maxima at the samples and inside the steps."""
+        for name in self._tracked(md):
+            row = self.rows[name]
+            both = np.stack([row, row @ md.m])
+            a, b = _values(both, xs[:-1], zin_start), _values(both, xs[1:], zin_end)
+            peak = max(a[:, 0].max(), b[:, 0].max())
+            for i in np.flatnonzero((a[:, 1] > 0) & (b[:, 1] < 0)):  # an interior maximum
+                z = np.concatenate([xs[i], zin_start[i]])
+                peak = max(peak, switching.segment_max(md, z, row, 0.0, self.dt))
+            self.open[name][1] = max(self.open[name][1], float(peak))
+
+    def segment(self, md: Mode, z: np.ndarray, length: float):
+        """Part of a step in md: [0, length] [s] from z (18,)."""
+        for name in self._tracked(md):
+            peak = switching.segment_max(md, z, self.rows[name], 0.0, length)
+            self.open[name][1] = max(self.open[name][1], peak)
+
+    def finish(self):
+        for name in list(self.open):
+            self._close(name, None)
+        return (tuple(sorted(self.flights, key=lambda f: f.lift_off_s)),
+                tuple(sorted(self.stops, key=lambda s: s.start_s)))
+
+
+def _initial_mode(params: QuarterCarParams, dt: float, z: np.ndarray) -> Mode:
+    """The mode valid at z (18,): the contact mode if it is valid there, likewise the stop."""
+    stop = "none"
+    ext = z[switching.ZB] - z[switching.ZW]
+    if ext < -params.bump_clearance:
+        stop = "bump"
+    elif ext > params.rebound_clearance:
+        stop = "rebound"
+    md = switching.mode(params, dt, True, stop)
+    if switching.unsafe_start(md, z):
+        md = switching.mode(params, dt, False, stop)
+    return md
+
+
+def _key(md: Mode) -> tuple[bool, str]:
+    return md.contact, md.stop
+
+
+def _values(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray) -> np.ndarray:
+    """rows (r x 18) applied to z = (xs (K x 6), zin (K x 12)): (K x r), without forming z."""
+    return xs @ rows[:, :NX].T + zin @ rows[:, NX:].T
+
+
+def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray, dt: float) -> np.ndarray:
+    """Steps (indices) where some event of md may happen, for the states xs ((K+1) x 6) at
+    the samples and the step-start / step-end inputs (K x 12): every row of the event is < 0
+    at an end of the step or may dip below 0 at an interior minimum. The dip test bounds the
+    minimum of a convex function by its end tangents, extended over twice the step (the
+    margin covers a curvature that varies within the step)."""
+    flags = np.zeros(len(zin_start), dtype=bool)
+    for ev in md.events:
+        rows = ev.slopes[:, :2].reshape(-1, switching.NZ)  # g, g' of each row
+        ga, gb = _values(rows, xs[:-1], zin_start), _values(rows, xs[1:], zin_end)
+        g_a, d_a, g_b, d_b = ga[:, 0::2], ga[:, 1::2], gb[:, 0::2], gb[:, 1::2]
+        dip = (d_a < 0) & (d_b > 0) & ((g_a + 2 * d_a * dt < 0) | (g_b - 2 * d_b * dt < 0))
+        flags |= ((g_a < 0) | (g_b < 0) | dip).all(axis=1)
+    return np.flatnonzero(flags)
+
+
+def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
+                     initial_state=None) -> ContactResponse:
+    """Exact response of the car on the unilateral tyre (and stops) to sampled inputs.
+
+    Args:
+      params: the quarter car (its stops, if any, switch too).
+      t: uniform time grid (N,) [s], N >= 2.
+      road: enveloped road displacement samples (N,) [m], linear between samples (the
+        first-order hold of ``simulate(..., hold="foh")``); None: flat road.
+      forces: {"seat" | "body" | "wheel": scalar or (N,) [N]}, upward, linear between samples.
+      initial_state: (6,) deviations from static equilibrium [m, m/s]; default equilibrium,
+        in contact. The phase at t[0] is the one valid there (airborne if the tyre is not
+        pressed).
+
+    Returns:
+      ContactResponse (see there): states, outputs, in_contact at the samples; flights and
+      stop engagements located to rounding error between the samples.
+    """
+    p = check_params(params)
+    t, dt = _check_time_grid(t)
+    inputs = _input_samples(t, dt, road, forces, "foh")
+    x0 = _check_state("initial_state", initial_state)
+    n = t.size
+    u = np.hstack([inputs, np.ones((n, 1))])
+    udot = np.diff(u, axis=0) / dt
+    udot[:, ROAD_VEL] = udot[:, CONST] = 0.0  # road_vel is constant on each step (the slope)
+    drive = np.hstack([u[:-1], udot * dt])
+    u_end = u[1:].copy()
+    u_end[:, ROAD_VEL] = u[:-1, ROAD_VEL]  # at a step's end the slope is still that step's
+    z_in_start, z_in_end = np.hstack([u[:-1], udot]), np.hstack([u_end, udot])
+
+    states = np.empty((n, NX))
+    labels: list[tuple[int, Mode]] = []  # (first sample, mode), in order
+    md = _initial_mode(p, dt, np.concatenate([x0, z_in_start[0]]))
+    episodes = _Episodes(p, dt)
+    episodes.enter(md, float(t[0]), np.concatenate([x0, z_in_start[0]]))
+    labels.append((0, md))
+    states[0] = x0
+    k, x, chunk = 0, x0, n  # the whole horizon first: most runs have few switches
+    while k < n - 1:
+        end = min(n - 1, k + chunk)
+        xs = forced_recurrence(md.phi, md.gamma, drive[k:end], x)
+        zin_start, zin_end = z_in_start[k:end], z_in_end[k:end]
+        hit = None
+        for i in _candidates(md, xs, zin_start, zin_end, dt):
+            z = np.concatenate([xs[i], zin_start[i]])
+            found = switching.first_event(md, z, 0.0, dt, from_event=False)
+            if found is not None:
+                hit = (int(i), z, found)
+                break
+        whole = end - k if hit is None else hit[0]  # steps entirely in md
+        states[k + 1:k + whole + 1] = xs[1:whole + 1]
+        if whole:
+            episodes.samples(md, xs[:whole + 1], zin_start[:whole], zin_end[:whole])
+        if hit is None:
+            k, x, chunk = end, xs[-1], 2 * chunk
+            continue
+        i, z, (s, event) = hit
+        j = k + i
+        md, z_end = _step_with_events(p, dt, episodes, labels, md, z, s, event, t[j], j)
+        states[j + 1] = x = z_end[:NX]
+        k, chunk = j + 1, _FIRST_CHUNK
+        if _key(labels[-1][1]) != _key(md):
+            labels.append((k, md))
+    flights, stops = episodes.finish()
+
+    in_contact = np.empty(n, dtype=bool)
+    outputs = np.empty((n, len(OUTPUT_NAMES)))
+    bounds = [first for first, _ in labels] + [n]
+    for (first, m), last in zip(labels, bounds[1:]):
+        rows = slice(first, last)
+        in_contact[rows] = m.contact
+        outputs[rows] = states[rows] @ m.c.T + u[rows] @ m.d.T
+    return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
+                           flights=flights, stop_contacts=stops)
+
+
+def _step_with_events(p, dt, episodes, labels, md, z, s, event, t_step, j):
+    """Finish step j (from t_step [s], z (18,) at its start in mode md) whose first event is
+    ``event`` at local time s [s]. Returns (the mode at the step's end, z at the step's end)."""
+    s_prev = 0.0
+    for _ in range(_MAX_EVENTS_PER_STEP):
+        z_event = switching.advance(md, z, s - s_prev)
+        if s > s_prev:
+            episodes.segment(md, z, s - s_prev)
+        new = switching.mode(p, dt, event.contact, event.stop)
+        episodes.switch(md, new, float(t_step + s), z_event)
+        if s == 0.0:  # a switch at the sample itself: the sample belongs to the new phase
+            if labels[-1][0] == j:
+                labels[-1] = (j, new)
+            else:
+                labels.append((j, new))
+        md, z, s_prev = new, z_event, s
+        found = switching.first_event(md, z, 0.0, dt - s_prev, from_event=True)
+        if found is None:
+            if dt > s_prev:
+                episodes.segment(md, z, dt - s_prev)
+            return md, switching.advance(md, z, dt - s_prev)
+        s, event = s_prev + found[0], found[1]
+    raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} switches in the step from t = {t_step} s "
+                       f"(chattering on a grazing contact)")

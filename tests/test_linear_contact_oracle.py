@@ -1,0 +1,171 @@
+"""simulate_contact against an independent oracle: scipy's DOP853 on the equations of motion
+written out by hand (absolute forces in deviation coordinates, not through A and B), with
+terminal events on the switching functions and a restart at each event and wherever the
+first-order-hold road changes slope.
+
+Tolerances: DOP853 at rtol 1e-10, atol 1e-12 keeps its local error near 1e-12 m on
+displacements of ~0.1 m; over a few seconds of well-damped motion the global error stays
+below ~1e-9 m, so 1e-8 m bounds the oracle's error, not ours (ours is exact to rounding).
+Event times: the oracle locates them by brentq on its 7th-order dense output, whose error
+(~1e-11 m) divided by the crossing rate (>= ~1e-2 m/s for the events here) is ~1e-9 s, below
+the 1e-8 s asserted.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+from linear_ref import EV, ICE, simulate_contact
+from qc_mujoco import scenarios
+
+DT = 1e-3  # [s] the MuJoCo runs' default grid
+DISP_TOL = 1e-8  # [m] see the module docstring
+TIME_TOL = 1e-8  # [s] see the module docstring
+DISPLACEMENTS = slice(0, 3)
+
+
+def _rhs(time, y, p, contact, stop, r0, slope, t0):
+    """The equations of motion, absolute forces, deviations from static equilibrium."""
+    zs, zb, zw, vs, vb, vw = y
+    road = r0 + slope * (time - t0)
+    seat = p.k_seat * (zs - zb) + p.c_seat * (vs - vb)  # pulls the seat down when extended
+    susp = p.k_susp * (zb - zw) + p.c_susp * (vb - vw)
+    comp = p.static_deflections["tyre"] + road - zw  # tyre compression
+    tyre = p.k_tyre * comp + p.c_tyre * (slope - vw) if contact else 0.0  # total, upward on the wheel
+    ext = zb - zw
+    if stop == "bump":  # upward on the body, downward on the wheel
+        stop_force = p.k_stop * (-ext - p.bump_clearance)
+    elif stop == "rebound":
+        stop_force = -p.k_stop * (ext - p.rebound_clearance)
+    else:
+        stop_force = 0.0
+    # Static: the springs carry the weights, so the wheel's own weight and the tyre's static
+    # load appear as the constant -static_tyre_load beside the total tyre force.
+    return [vs, vb, vw, -seat / p.m_seat, (seat - susp + stop_force) / p.m_body,
+            (susp - stop_force + tyre - p.static_tyre_load) / p.m_wheel]
+
+
+def _events(p, contact, stop, r0, slope, t0):
+    """(function, direction, new contact, new stop) of each way out of the mode."""
+    delta = p.static_deflections["tyre"]
+
+    def comp(time, y, *args):
+        return delta + r0 + slope * (time - t0) - y[2]
+
+    def force(time, y, *args):
+        return p.k_tyre * comp(time, y) + p.c_tyre * (slope - y[5])
+
+    def bump(time, y, *args):
+        return -(y[1] - y[2]) - p.bump_clearance
+
+    def rebound(time, y, *args):
+        return (y[1] - y[2]) - p.rebound_clearance
+
+    out = [(force, -1, False, stop) if contact else (comp, 1, True, stop)]
+    if stop == "none":
+        if math.isfinite(p.bump_clearance):
+            out.append((bump, 1, contact, "bump"))
+        if math.isfinite(p.rebound_clearance):
+            out.append((rebound, 1, contact, "rebound"))
+    else:
+        out.append((bump if stop == "bump" else rebound, -1, contact, "none"))
+    return out
+
+
+def oracle(p, t, road, y0=None, *, max_step=np.inf):
+    """States (N x 6) at t and the switch log [(time, contact, stop)] (c_tyre = 0)."""
+    assert p.c_tyre == 0.0  # the landing event below is on the compression alone
+    y = np.zeros(6) if y0 is None else np.asarray(y0, float)
+    contact, stop = True, "none"
+    if p.static_deflections["tyre"] + road[0] - y[2] < 0:
+        contact = False
+    states = np.empty((t.size, 6))
+    states[0] = y
+    log = []
+    slopes = np.diff(road) / (t[1] - t[0])
+    breaks = np.flatnonzero(np.diff(slopes) != 0) + 1  # samples where the slope changes
+    edges = np.concatenate([[0], breaks, [t.size - 1]])
+    for a, b in zip(edges[:-1], edges[1:]):
+        t0, r0, slope = t[a], road[a], slopes[a]
+        start = t0
+        while start < t[b]:
+            evs = _events(p, contact, stop, r0, slope, t0)
+            for f, direction, _, _ in evs:
+                f.terminal, f.direction = True, direction
+            inside = t[a + 1:b + 1]
+            inside = inside[inside > start]
+            sol = scipy.integrate.solve_ivp(_rhs, (start, t[b]), y, method="DOP853", rtol=1e-10, atol=1e-12,
+                                            t_eval=inside, events=[f for f, *_ in evs], max_step=max_step,
+                                            args=(p, contact, stop, r0, slope, t0))
+            got = np.asarray(sol.t)
+            if got.size:
+                first = int(np.searchsorted(t, got[0] - 1e-12))
+                states[first:first + got.size] = sol.y.T
+            if sol.status != 1:  # reached t[b]
+                break
+            which = next(i for i, te in enumerate(sol.t_events) if te.size)
+            start, y = float(sol.t_events[which][0]), sol.y_events[which][0]
+            _, _, contact, stop = evs[which]
+            log.append((start, contact, stop))
+        y = states[b]
+    return states, log
+
+
+def _switches(response):
+    """[(time, kind)] of simulate_contact, kind "lift-off", "landing", "bump", "rebound" or
+    "release" (a stop disengaging), in time order."""
+    out = [(f.lift_off_s, "lift-off") for f in response.flights]
+    out += [(f.landing_s, "landing") for f in response.flights if f.landing_s is not None]
+    out += [(s.start_s, s.stop) for s in response.stop_contacts]
+    out += [(s.end_s, "release") for s in response.stop_contacts if s.end_s is not None]
+    return sorted(out)
+
+
+def _oracle_switches(log):
+    out, contact = [], True
+    for time, new_contact, stop in log:
+        if new_contact != contact:
+            out.append((time, "landing" if new_contact else "lift-off"))
+        else:
+            out.append((time, "release" if stop == "none" else stop))
+        contact = new_contact
+    return out
+
+
+def _compare(p, t, road, y0=None, **kwargs):
+    """simulate_contact and the oracle agree: displacements, switch kinds and times."""
+    ours = simulate_contact(p, t, road=road, initial_state=y0)
+    states, log = oracle(p, t, road, y0, **kwargs)
+    err = np.abs(ours.states[:, DISPLACEMENTS] - states[:, DISPLACEMENTS]).max()
+    assert err <= DISP_TOL, f"displacement differs by {err:.2e} m"
+    ours_log, ref_log = _switches(ours), _oracle_switches(log)
+    assert [kind for _, kind in ours_log] == [kind for _, kind in ref_log], f"ours {ours_log}, oracle {ref_log}"
+    assert len(ours.flights) == sum(kind == "lift-off" for _, kind in ref_log)
+    worst = max([abs(a - b) for (a, _), (b, _) in zip(ours_log, ref_log)], default=0.0)
+    assert worst <= TIME_TOL, f"switch times differ by up to {worst:.2e} s: ours {ours_log}, oracle {ref_log}"
+    print(f"max displacement error {err:.1e} m, max switch-time error {worst:.1e} s, {len(ours_log)} switches")
+    return ours
+
+
+def _pothole(p, length, speed, *, depth=0.1):
+    sc = scenarios.make("pothole", depth=depth, length=length, speed=speed)
+    t = sc.time_grid(DT)
+    return t, sc.inputs(t, p.wheel_radius).road
+
+
+VEHICLES = {"ice": ICE, "ev": EV}
+# Stops that the 0.1 m pothole reaches: 30 mm of free travel each way, a stiff rubber stop.
+STOPS = dict(bump_clearance=0.03, rebound_clearance=0.03, k_stop=200_000.0)
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("speed", [2.0, 5.0, 10.0])
+@pytest.mark.parametrize("length", [0.3, 0.6, 1.0])
+def test_pothole_grid_matches_oracle(vehicle, speed, length):
+    p = VEHICLES[vehicle]
+    t, road = _pothole(p, length, speed)
+    ours = _compare(p, t, road)
+    if speed >= 5.0:
+        assert ours.flights  # the fast potholes lift the tyre off
