@@ -12,7 +12,12 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
+import rerun as rr
+
 from qc_mujoco import cli, model, recording, runner, scenarios, terrain
+from qc_mujoco.commands import replay
+import qc_mujoco.recording.blueprint as recording_blueprint  # the module (recording.blueprint is the function)
+from qc_mujoco.recording import scene, stream
 from qc_mujoco.compare import CHANNEL_UNITS
 from qc_mujoco.errors import QcError
 
@@ -51,13 +56,22 @@ def _chunk(path, entity, *, static=False):
     return found[0].to_record_batch()
 
 
-def _series(path) -> dict[str, np.ndarray]:
-    """The SERIES struct column, flattened to {"engine.seat_disp": (N,) array, ...}."""
-    column = _chunk(path, recording.SERIES).column(f"{recording.SERIES_ARCHETYPE}:{recording.SERIES_COMPONENT}")
+SERIES_COLUMN = f"{recording.SERIES_ARCHETYPE}:{recording.SERIES_COMPONENT}"
+
+
+def _entity_series(path, entity) -> dict[str, np.ndarray]:
+    """The series struct of the entity ``entity``, read back by its path: {field: (N,) array}."""
+    column = _chunk(path, entity).column(SERIES_COLUMN)
     assert np.all(np.diff(column.offsets.to_numpy()) == 1), "one struct per row"
     rows = column.flatten()
-    return {f"{kind.name}.{field.name}": rows.field(kind.name).field(field.name).to_numpy(zero_copy_only=False)
-            for kind in rows.type for field in kind.type}
+    return {field.name: rows.field(field.name).to_numpy(zero_copy_only=False) for field in rows.type}
+
+
+def _series(path) -> dict[str, dict[str, np.ndarray]]:
+    """Every series entity under plots/ read back: {entity path: {field: (N,) array}}."""
+    entities = sorted({c.entity_path.lstrip("/") for c in _chunks(path)
+                       if c.entity_path.startswith(f"/{recording.PLOTS}/") and not c.is_static})
+    return {e: _entity_series(path, e) for e in entities}
 
 
 def _blueprint_chunks(path):
@@ -72,22 +86,44 @@ def _component(batches, name) -> list:
 
 
 # --- What the file holds ----------------------------------------------------------------------
+def _stored(values):
+    """What the file holds for a float64 series: its float32 rounding (recording.STORED_DTYPE)."""
+    return np.asarray(values, dtype=np.float64).astype(recording.STORED_DTYPE)
+
+
+def test_one_channel_read_back_by_entity_path(result, saved):
+    # A user's query: one channel by its path, compared with the run's own arrays.
+    got = _entity_series(saved, "plots/body_disp")
+    assert set(got) == {"engine", "reference", "error"}
+    np.testing.assert_array_equal(got["engine"], _stored(result.engine.channels["body_disp"]))
+    np.testing.assert_array_equal(got["reference"], _stored(result.reference["body_disp"]))
+    # The error is rounded after the float64 subtraction, so it keeps float32's relative
+    # precision (2**-24) of its own, however small next to the signals.
+    error = result.engine.channels["body_disp"] - result.reference["body_disp"]
+    np.testing.assert_array_equal(got["error"], _stored(error))
+    np.testing.assert_allclose(got["error"], error, rtol=2.0 ** -24, atol=0)
+
+
 def test_series_equal_the_run(result, saved):
     series = _series(saved)
     for name in CHANNEL_UNITS:
-        np.testing.assert_array_equal(series[f"engine.{name}"], result.engine.channels[name], err_msg=name)
-        np.testing.assert_array_equal(series[f"reference.{name}"], result.reference[name], err_msg=name)
-        np.testing.assert_array_equal(series[f"error.{name}"], result.engine.channels[name] - result.reference[name])
-    np.testing.assert_array_equal(series["input.road"], result.road)
-    np.testing.assert_array_equal(series["input.contact_force"], result.engine.contact_force)
-    assert set(series) == set(recording.series_columns(result))
+        got = series[f"plots/{name}"]
+        np.testing.assert_array_equal(got["engine"], _stored(result.engine.channels[name]), err_msg=name)
+        np.testing.assert_array_equal(got["reference"], _stored(result.reference[name]), err_msg=name)
+        np.testing.assert_array_equal(got["error"], _stored(result.engine.channels[name] - result.reference[name]))
+    np.testing.assert_array_equal(series["plots/road_input"]["road"], _stored(result.road))
+    np.testing.assert_array_equal(series["plots/tyre_load"]["engine"], _stored(result.engine.contact_force))
+    expected = recording.series_columns(result)
+    assert series.keys() == expected.keys()
+    assert all(series[e].keys() == expected[e].keys() for e in expected)
 
 
 def test_series_on_both_timelines(result, saved):
-    rb = _chunk(saved, recording.SERIES)
-    ns = rb.column(recording.TIME).cast(pa.int64()).to_numpy()
-    np.testing.assert_array_equal(ns, np.round(result.t * 1e9).astype(np.int64))  # whole ns, not truncated
-    np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), np.arange(result.t.size))
+    for entity in recording.series_columns(result):
+        rb = _chunk(saved, entity)
+        ns = rb.column(recording.TIME).cast(pa.int64()).to_numpy()
+        np.testing.assert_array_equal(ns, np.round(result.t * 1e9).astype(np.int64))  # whole ns, not truncated
+        np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), np.arange(result.t.size))
 
 
 def test_only_simulation_timelines(saved):
@@ -139,12 +175,17 @@ def test_report_and_blueprint(result, saved):
     assert views.pop("report") == "TextDocument"
     expected = {f"{n} [{u}]" for n, u in CHANNEL_UNITS.items()} | {f"error {n} [{u}]" for n, u in CHANNEL_UNITS.items()}
     expected |= {"road input, tread [m]", "tyre load [N]"}
+    if getattr(result.reference, "flights", None) is not None:
+        expected.add(recording_blueprint.AIRBORNE_TITLE)
     assert views == dict.fromkeys(expected, "TimeSeries")
-    # Every plotted line reads a field that the series column has.
+    # Every plotted line reads a field that the series struct of its entity has.
     mappings = _component(batches, "VisualizerInstruction:component_map")
-    fields = set(_series(saved))
-    assert len(mappings) == 2 * len(CHANNEL_UNITS) + 4 + len(CHANNEL_UNITS)
+    fields = {f for e in _series(saved).values() for f in e}
+    assert len(mappings) == 2 * len(CHANNEL_UNITS) + 4 + len(CHANNEL_UNITS) + 2 * ("airborne" in str(expected))
     assert {m["selector"].lstrip(".") for m in mappings} <= fields
+    # Each plot shows one entity: the channel's.
+    origins = set(_component(batches, "ViewBlueprint:space_origin"))
+    assert {f"/plots/{n}" for n in CHANNEL_UNITS} <= origins
 
 
 def test_rerun_verifies_the_file(saved):
@@ -170,7 +211,7 @@ def test_contact_point_is_the_nearest_on_the_road(profile):
     radius = 0.31
     x = np.linspace(-1.0, 4.5, 67)  # edges, ramps and the bump in between, in ~8 cm steps
     z = terrain.wheel_centre_height(profile, x, radius)  # tread centres resting on the road
-    px, pz = recording._nearest_on_profile(profile, x, z, radius)
+    px, pz = scene.nearest_on_profile(profile, x, z, radius)
     plain = np.array([_nearest_plain(profile, a, b) for a, b in zip(x, z)])
     np.testing.assert_allclose(px, plain[:, 0], atol=1e-12)
     np.testing.assert_allclose(pz, plain[:, 1], atol=1e-12)
@@ -196,7 +237,7 @@ def test_failed_write_leaves_no_file(result, tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(recording, "_log_series", broken)  # fails after the scene is written
+    monkeypatch.setattr(stream, "log_series", broken)  # fails after the scene is written
     path = tmp_path / "run.rrd"
     with pytest.raises(RuntimeError, match="disk on fire"):
         recording.save(result, path)
@@ -227,17 +268,20 @@ def test_no_display_reason():
 def test_spawn_streams_what_save_writes(result, saved, tmp_path, monkeypatch):
     # A stand-in viewer: the stream goes to a file instead of a spawned process.
     streamed = tmp_path / "streamed.rrd"
-    monkeypatch.setattr(recording, "no_display_reason", lambda: None)
-    monkeypatch.setattr(recording.rr, "spawn", lambda **kwargs: kwargs["recording"].save(streamed))
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(rr, "spawn", lambda **kwargs: kwargs["recording"].save(streamed))
     recording.spawn(result)
     assert _series(streamed).keys() == _series(saved).keys()
-    for key, values in _series(saved).items():
-        np.testing.assert_array_equal(_series(streamed)[key], values, err_msg=key)
+    for key, fields in _series(saved).items():
+        for field, values in fields.items():
+            np.testing.assert_array_equal(_series(streamed)[key][field], values, err_msg=f"{key} {field}")
     assert len(RrdReader(streamed).blueprints()) == 1
 
 
 def test_spawn_without_display_is_a_qc_error(result, monkeypatch):
-    monkeypatch.setattr(recording, "no_display_reason", lambda: "no display (test)")
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(QcError, match="--rrd PATH"):
         recording.spawn(result)
 
@@ -267,7 +311,7 @@ def test_replay_without_display_prints_the_command(saved, capsys, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")
-    assert cli.main(["replay", str(saved)]) == 1
+    assert cli.main(["replay", str(saved)]) == replay.EXIT_NO_DISPLAY == 3  # not 1, a viewer's failure
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err.count("\n") == 1 and "no display" in captured.err
@@ -286,7 +330,9 @@ def test_replay_help(capsys):
     with pytest.raises(SystemExit) as exit_:
         cli.main(["replay", "--help"])
     assert exit_.value.code == 0
-    assert "PATH" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "PATH" in out
+    assert f"{replay.EXIT_NO_DISPLAY}   no display" in out  # the exit codes are documented
 
 
 def test_default_path(result):

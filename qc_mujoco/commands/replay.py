@@ -2,10 +2,11 @@
 
 The viewer is the ``rerun`` executable of the rerun-sdk wheel, started as
 ``python -m rerun PATH`` with this interpreter (not ``-m rerun_cli``, whose ``__main__``
-drops the exit status in 0.41). Exit status: the viewer's (0 once it
-is closed normally); 1 where no viewer can start here (Linux without a display): one line
-says so and gives the command to run on a machine with one; 2 for a missing file or one
-that is not a Rerun recording.
+drops the exit status in 0.41). Exit status: the viewer's (0 once it is closed normally,
+1 or another code where it fails); 2 for a missing file or one that is not a Rerun
+recording; EXIT_NO_DISPLAY (3) where no viewer can start here (Linux without a display):
+one line says so and gives the command to run on a machine with one, so that a script
+can tell "nothing to show on" from a failure.
 """
 
 from __future__ import annotations
@@ -19,7 +20,14 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 
-EXIT_NO_DISPLAY = 1
+EXIT_NO_DISPLAY = 3  # distinct from the viewer's own failures (1) and bad input (2)
+EXIT_BAD_INPUT = 2  # as every qc-mujoco command (cli.EXIT_BAD_INPUT)
+
+EPILOG = f"""exit status:
+  0   the viewer was closed normally
+  {EXIT_BAD_INPUT}   PATH is missing or not a Rerun recording
+  {EXIT_NO_DISPLAY}   no display here (Linux with DISPLAY and WAYLAND_DISPLAY unset): nothing was opened
+  other  the viewer's own exit status (it failed)"""
 
 
 def register(subparsers) -> None:
@@ -28,7 +36,8 @@ def register(subparsers) -> None:
         description="Open a recording written by `qc-mujoco run` in the Rerun viewer, laid out by its "
                     "blueprint. Without a display (Linux, DISPLAY and WAYLAND_DISPLAY unset) it prints the "
                     f"command to run elsewhere and exits {EXIT_NO_DISPLAY}; a missing or unreadable file "
-                    "exits 2.",
+                    f"exits {EXIT_BAD_INPUT}.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("path", metavar="PATH", help="the .rrd file")
     p.set_defaults(func=run)

@@ -1,0 +1,213 @@
+"""Files written so that nothing is ever damaged: checked targets, atomic writes, SIGTERM.
+
+- :func:`check_file_target`: a path where a file may be written; an existing device,
+  FIFO, socket, folder or symbolic link there is refused (a link is never replaced, nor
+  written through), as is a parent that is not a folder.
+- :func:`atomic_file`: a file written under a hidden temporary name in its folder
+  (``.NAME.<pid>-<random>.part``, created with O_EXCL, mode 0666 under the umask),
+  flushed to disk and renamed into place only when complete; a failure (a full disk
+  included), Ctrl-C or SIGTERM leaves no temporary behind and the old file untouched.
+  ``exclusive=True`` never replaces an existing file: the name is taken with a hard link,
+  which fails where the name exists.
+- :func:`terminate_as_interrupt`: while it is active, SIGTERM raises KeyboardInterrupt in
+  the main thread, so that the clean-up that Ctrl-C runs (``finally`` blocks, context
+  managers) also runs when a job is terminated.
+
+Every problem a user can fix (a full disk, a read-only folder, a bad target) is a
+:class:`~qc_mujoco.errors.QcError` naming the path and the reason.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import signal
+import stat
+import threading
+import uuid
+from pathlib import Path
+
+from qc_mujoco.errors import QcError
+
+__all__ = ["FILE_MODE", "FOLDER_MODE", "Terminated", "atomic_file", "check_file_target", "folder_mode",
+           "probe_folder", "temp_name", "terminate_as_interrupt"]
+
+FILE_MODE = 0o666  # regular files, before the umask (as open() and shell redirection create them)
+FOLDER_MODE = 0o777  # folders, before the umask (as mkdir creates them)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where it arrives (see :func:`terminate_as_interrupt`): a
+    KeyboardInterrupt, so that code that cleans up after Ctrl-C cleans up after it too."""
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def folder_mode() -> int:
+    """The mode ``mkdir`` gives a new folder here (0o777 less the umask, 0o755 usually)."""
+    return FOLDER_MODE & ~_umask()
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """While active, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main
+    thread; the previous handler is restored on exit. Outside the main thread (where
+    Python cannot install handlers) it does nothing. Nests."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _describe(mode: int) -> str | None:
+    """What kind of non-regular file ``mode`` is, or None for a regular file."""
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISLNK, "a symbolic link"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return None if stat.S_ISREG(mode) else "not a regular file"
+
+
+def check_file_target(path: str | os.PathLike, *, what: str, create_parent: bool = True) -> Path:
+    """``path`` as a Path where a file may be (re)written: nothing there, or a regular
+    file (never a link, device, FIFO, socket or folder), in a folder that is created
+    (``create_parent``) and probed by creating a file in it. Raises QcError naming
+    ``what`` ("recording"), the path and the reason."""
+    path = Path(path)
+    if not str(path) or path.name in ("", ".", ".."):
+        raise QcError(f"cannot write {what} {str(path)!r}: give a file name")
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as exc:
+        raise QcError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
+    if mode is not None:
+        kind = _describe(mode)
+        if kind is not None:
+            hint = "; give a file name" if kind == "a folder" else "; it is never replaced, give another path"
+            raise QcError(f"cannot write {what} {str(path)!r}: it is {kind}{hint}")
+    probe_folder(path.parent, what=f"{what} {str(path)!r}", create=create_parent)
+    return path
+
+
+def probe_folder(folder: str | os.PathLike, *, what: str, create: bool = True) -> Path:
+    """Make sure files can be created in ``folder`` (creating it when ``create``), by
+    creating and removing one: ``os.access`` says yes to root even where nothing can be
+    written (/proc, a read-only mount). Raises QcError "cannot write WHAT: why"."""
+    folder = Path(folder)
+    try:
+        if create:
+            folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / temp_name("probe", ".probe")
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        os.unlink(probe)
+    except FileExistsError:
+        raise QcError(f"cannot write {what}: {str(folder)!r} is not a folder") from None
+    except NotADirectoryError:
+        raise QcError(f"cannot write {what}: a part of {str(folder)!r} is a file, not a folder") from None
+    except OSError as exc:
+        raise QcError(f"cannot write {what}: {exc.strerror or exc}") from None
+    return folder
+
+
+def temp_name(name: str, suffix: str = ".part") -> str:
+    """A hidden name beside ``name`` unique to this process and call: ``.NAME.<pid>-<hex><suffix>``."""
+    return f".{name}.{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}"
+
+
+def _write_all(fd: int, data) -> None:
+    """Write every byte of ``data`` to ``fd`` (os.write may write less than asked)."""
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+MAX_ALTERNATIVES = 10_000
+
+
+def _link_new(tmp: Path, path: Path, alternatives) -> Path:
+    """Give ``tmp`` the first free name of ``path``, ``alternatives(2)``, ...; return it."""
+    for k in range(1, MAX_ALTERNATIVES + 1):
+        name = path if k == 1 else Path(alternatives(k))
+        try:
+            os.link(tmp, name)
+            return name
+        except FileExistsError:
+            if alternatives is None:
+                raise
+    raise FileExistsError(errno.EEXIST, f"{MAX_ALTERNATIVES} names taken", str(path))
+
+
+class _AtomicFile:
+    """The open temporary file of :func:`atomic_file`: ``write(bytes)``, ``path`` (its name)."""
+
+    def __init__(self, fd: int, path: Path):
+        self._fd, self.path, self.size, self.final = fd, path, 0, None
+
+    def write(self, data) -> None:
+        if data:
+            _write_all(self._fd, data)
+            self.size += len(data)
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None):
+    """Write the file ``path`` atomically: yields an object with ``write(bytes)``; on a
+    normal exit the data is flushed to disk (fsync) and the file renamed into place, and
+    the object's ``final`` is the path written.
+
+    A failure to write (full disk, quota, I/O error) raises QcError "cannot write WHAT
+    PATH: why"; any failure, Ctrl-C or SIGTERM (see :func:`terminate_as_interrupt`,
+    active for the duration) removes the temporary and leaves ``path`` as it was.
+    ``exclusive``: never replace an existing file: the name is taken with a hard link,
+    atomic against another writer; where it exists, ``alternatives(k)`` for k = 2, 3, ...
+    (up to MAX_ALTERNATIVES) gives the next name to try, and without ``alternatives``
+    FileExistsError is raised, leaving everything as it was.
+    """
+    path = Path(path)
+    tmp = path.with_name(temp_name(path.name))
+    with terminate_as_interrupt():
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), FILE_MODE)
+        except OSError as exc:
+            raise QcError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
+        closed = False
+        try:
+            try:
+                out = _AtomicFile(fd, tmp)
+                yield out
+                os.fsync(fd)
+                closed = True
+                os.close(fd)
+                out.final = _link_new(tmp, path, alternatives) if exclusive else path
+                if not exclusive:
+                    os.replace(tmp, path)
+            except FileExistsError:
+                raise
+            except OSError as exc:
+                if exc.errno == errno.ENOSPC or exc.errno == errno.EDQUOT:
+                    reason = "no space left on the device"
+                else:
+                    reason = exc.strerror or str(exc)
+                raise QcError(f"cannot write {what} {str(path)!r}: {reason}") from None
+        finally:
+            if not closed:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)

@@ -1,0 +1,91 @@
+"""What a recording holds, by name: application id, timelines, entity paths, and the
+colours, widths and drawing sizes of everything drawn (one place for every constant of
+the recording; the modules beside this one use them, tests and users select by them)."""
+
+from __future__ import annotations
+
+from qc_mujoco.model import TERRAIN_WIDTH
+
+APPLICATION_ID = "qc-mujoco"
+
+# Timelines: simulated time (a duration) and the integration step (a sequence).
+TIME = "sim_time"
+STEP = "step"
+
+# --- Entity paths -------------------------------------------------------------------------
+WORLD = "world"  # the 3D space, z up, metres
+TERRAIN = "world/terrain"  # the profile extruded across y (terrain runs)
+TERRAIN_EDGE = "world/terrain/edge"  # the profile drawn along the terrain's front face
+ROAD = "world/road"  # the road plate moving up and down (kinematic runs)
+CAR = "world/car"  # frame moving along x with the tread centre (the carriage)
+CARRIAGE = "world/car/carriage"  # the carriage's rail
+SEAT = "world/car/seat"
+BODY = "world/car/body"
+HUB = "world/car/hub"  # the wheel body (unsprung mass): hub and axle
+TYRE = "world/car/tyre"  # centred on the tread (on the road plate when kinematic)
+AIRBORNE = "world/car/tyre/airborne"  # label shown while the tyre is off the road
+REFERENCE_AIRBORNE = "world/car/tyre/reference_airborne"  # label during the exact reference's flights
+SPRINGS = {  # each a unit zig-zag, moved to its lower end and stretched to its upper one
+    "seat": "world/car/springs/seat",
+    "suspension": "world/car/springs/suspension",
+    "tyre": "world/car/springs/tyre",
+}
+CONTACT = "world/car/contact"  # the road's force on the tyre, from the contact point
+REPORT = "report"
+
+# Time series: one entity per channel, PLOTS/<channel> (see qc_mujoco.recording.series).
+PLOTS = "plots"
+ROAD_INPUT = "road_input"  # PLOTS/road_input: the road given to the reference, the engine's tread
+TYRE_LOAD = "tyre_load"  # PLOTS/tyre_load: the reference's tyre load, the engine's contact force
+AIRBORNE_PLOT = "airborne"  # PLOTS/airborne/{engine,reference}: 1 while airborne, 0 on the road
+SERIES_ARCHETYPE, SERIES_COMPONENT = "QuarterCar", "series"  # the struct component of each entity
+ENGINE, REFERENCE, ERROR = "engine", "reference", "error"  # its fields for a channel
+ROAD_FIELD, TREAD_FIELD = "road", "tread"  # the fields of PLOTS/road_input
+
+
+def plot_path(channel: str) -> str:
+    """The entity of a channel's series: ``plots/<channel>``."""
+    return f"{PLOTS}/{channel}"
+
+
+# --- Colours (RGBA) and line widths -----------------------------------------------------
+ENGINE_COLOR = (31, 119, 180, 255)  # MuJoCo, on every plot
+REFERENCE_COLOR = (255, 127, 14, 255)  # the linear reference, on every plot
+ERROR_COLOR = (214, 39, 40, 255)
+REFERENCE_WIDTH, ENGINE_WIDTH = 3.0, 1.5  # the reference wide underneath, the engine on top
+ROAD_COLOR = (110, 110, 116, 255)
+ROAD_EDGE_COLOR = (230, 230, 230, 255)
+SEAT_COLOR = (51, 115, 204, 255)  # the MJCF materials
+BODY_COLOR = (204, 77, 64, 255)
+TYRE_COLOR = (38, 38, 38, 255)
+TYRE_AIRBORNE_COLOR = (230, 30, 30, 255)
+HUB_COLOR = (179, 179, 184, 255)
+CARRIAGE_COLOR = (140, 140, 140, 255)
+SPRING_COLORS = {"seat": (77, 179, 255, 255), "suspension": (255, 204, 51, 255), "tyre": (77, 255, 102, 255)}
+FORCE_COLOR = (255, 140, 0, 255)
+AIRBORNE_COLOR = (230, 30, 30, 255)
+REFERENCE_AIRBORNE_COLOR = REFERENCE_COLOR
+
+# --- Geometry of the drawing [m]: read from the MJCF (qc_mujoco.model.layout), except ----
+# what is drawn only, not in the model: an axle sticking out of the tyre on the viewer's
+# side (-y), out to the line where the MJCF's spring sites are, so that the tyre does not
+# hide the springs, and the force arrow between the tyre and the springs.
+AXLE_HALF_LENGTH, AXLE_RADIUS = 0.3, 0.025
+CONTACT_Y = -0.2
+SPRING_COILS, SPRING_WIDTH = 6, 0.04  # zig-zags, their half width
+SPRING_LINE_POINTS = 2.0  # line width in UI points: unaffected by the spring's stretch
+FORCE_SCALE = 1e-4  # m per N: the static load of ~3 kN is a 0.3 m arrow
+FORCE_ARROW_RADIUS = 0.012
+AIRBORNE_LABEL = "AIRBORNE"
+AIRBORNE_AT = (0.5, -0.3, 0.0)  # label position from the tyre centre: beside the tyre
+REFERENCE_AIRBORNE_LABEL = "REFERENCE AIRBORNE"
+REFERENCE_AIRBORNE_AT = (0.5, -0.3, -0.12)  # below the engine's label
+CAMERA_OFFSET, CAMERA_TARGET_Z = (0.9, -2.6, 1.0), 0.5  # eye from the tread centre; look-at height
+TERRAIN_DEPTH = 0.3  # drawn below the profile's lowest point
+ROAD_PLATE_HALF = (1.0, TERRAIN_WIDTH / 2, 0.05)
+
+# The 3D scene is sampled down to this rate, plus every sample where the tyre lands or
+# leaves: above a screen's 60 Hz refresh, and each moving part costs ~30 bytes per row, so
+# at 1 kHz the scene alone would be ~5 MB for 10 s (measured: 1.0 MB at 200 Hz, 0.5 at
+# 100 Hz, uncompressed). The plots keep every sample.
+SCENE_RATE_HZ = 100.0

@@ -1,0 +1,71 @@
+"""The report panel of a recording: the run's report as markdown.
+
+It is the command line's report, not a third rendering of it: the plain-text summary
+that ``qc-mujoco run`` prints (:func:`qc_mujoco.summary.format_run`: per-channel table,
+contact, findings, verdict) in a code block, then the scenario, parameters, error budget,
+MuJoCo warnings and provenance as tables read from :func:`qc_mujoco.summary.to_dict`
+(what ``--json`` prints). Wall-clock figures are left out, so that nothing in the panel
+depends on when the run was made and two identical runs give identical recordings.
+"""
+
+from __future__ import annotations
+
+import math
+
+from qc_mujoco import summary
+from qc_mujoco.recording.entities import SCENE_RATE_HZ
+
+__all__ = ["WALL_CLOCK_KEYS", "report_markdown"]
+
+# Keys of summary.to_dict that hold wall-clock figures (left out of the recording).
+WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s")
+
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else f"{value:.6g}"
+    return "–" if value is None else str(value)
+
+
+def _table(header: list[str], rows) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *["| " + " | ".join(_fmt(v) for v in row) + " |" for row in rows]]
+
+
+def report_markdown(result) -> str:
+    """The report panel (markdown); nothing in it depends on when the run was made."""
+    d = {k: v for k, v in summary.to_dict(result).items() if k not in WALL_CLOCK_KEYS}
+    s = result.scenario
+    units = result.params.units()
+    lines = [
+        f"# {d['vehicle']} · {d['scenario']} · verdict **{d['verdict']}**",
+        "",
+        f"{result.t.size} samples over {_fmt(d['duration_s'])} s. Plots: every sample; 3D scene: "
+        f"{_fmt(SCENE_RATE_HZ)} Hz and every landing and lift-off.",
+        "",
+        "```text",
+        summary.format_run(result),
+        "```",
+        "",
+        "## Scenario",
+        *_table(["option", "value"], [("name", f"{s.name} ({s.kind})"), ("duration", f"{_fmt(d['duration_s'])} s"),
+                                      *d["scenario_options"].items()]
+                + ([("terrain", f"{s.profile.name} ({s.representation})")] if s.profile is not None else [])),
+        "",
+        "## Parameters",
+        *_table(["parameter", "value", "unit"], [(k, v, units.get(k, "")) for k, v in d["params"].items()]),
+    ]
+    budget = getattr(result.comparison, "budget", None) or {}
+    if budget:
+        causes = list(dict.fromkeys(c for parts in budget.values() for c in parts))
+        lines += ["", "## Error budget (NRMSE % by cause)",
+                  *_table(["displacement", *causes],
+                          [(name, *(100 * parts.get(c, float("nan")) for c in causes)) for name, parts in budget.items()])]
+    if d.get("mujoco_warnings"):
+        lines += ["", "## MuJoCo warnings", *[f"- {k}: {v}" for k, v in sorted(d["mujoco_warnings"].items())]]
+    lines += ["", "## Provenance", "| | |", "|---|---|", *[f"| {k} | `{_fmt(v)}` |" for k, v in d["provenance"].items()]]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,133 @@
+"""The time series of a recording: one entity per channel, as Rerun's examples log series.
+
+``plots/<channel>`` (each of compare.CHANNEL_UNITS the run has) holds one struct
+component ``QuarterCar:series`` with the fields ``engine``, ``reference`` and ``error``
+(engine - reference, worked out in float64 before it is stored); ``plots/road_input``
+holds ``road`` (the road given to the reference) and ``tread`` (the engine's tread), and
+for terrain runs ``plots/tyre_load`` holds ``reference`` (static + dynamic tyre force;
+negative where a linear tyre would pull) and ``engine`` (the contact force) [N]. Every
+entity has a row on every sample, on both timelines. The plots pick their lines by the
+field (blueprint.py), so a channel is one entity to select in the viewer and to query.
+
+Values are stored as float32: 7 significant digits is more than a plot shows, and each
+error is rounded after the subtraction, so it keeps 7 digits of its own however small it
+is. Rerun's overhead is ~14-18 bytes per row per entity (row id, two timelines, list
+offsets), whatever the row holds; float64 and a separate ``errors/<channel>`` entity per
+channel would give ~9 MB per 10,000 samples, this ~4 (measured on a 10 s pothole).
+
+Runs whose reference knows its own flights (``result.reference.flights``, each with
+``lift_off_s`` and ``landing_s``) also get ``plots/airborne``: the fields ``engine`` and
+``reference``, 1 while airborne and 0 on the road, as steps at the instants they change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+from qc_mujoco.compare import CHANNEL_UNITS
+from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENCE, ROAD_FIELD, ROAD_INPUT,
+                                          SERIES_ARCHETYPE, SERIES_COMPONENT, STEP, TIME, TREAD_FIELD, TYRE_LOAD,
+                                          plot_path)
+
+__all__ = ["STORED_DTYPE", "airborne_steps", "channels", "indexes", "log_series", "reference_flights",
+           "series_columns"]
+
+STORED_DTYPE = np.float32  # what the file holds (see above)
+
+
+def channels(result) -> list[str]:
+    """The channels both the engine and the reference have, in CHANNEL_UNITS order."""
+    return [n for n in CHANNEL_UNITS if n in result.engine.channels and n in result.reference]
+
+
+def series_columns(result) -> dict[str, dict[str, np.ndarray]]:
+    """Every recorded series, {entity path: {field: (N,) float64}}, in the order logged:
+    ``plots/<channel>`` {engine, reference, error}, ``plots/road_input`` {road, tread},
+    terrain runs ``plots/tyre_load`` {reference, engine} [N]."""
+    eng, ref = result.engine.channels, result.reference
+    out = {}
+    for name in channels(result):
+        e, r = np.asarray(eng[name], dtype=np.float64), np.asarray(ref[name], dtype=np.float64)
+        out[plot_path(name)] = {ENGINE: e, REFERENCE: r, ERROR: e - r}
+    out[plot_path(ROAD_INPUT)] = {ROAD_FIELD: np.asarray(result.road, dtype=np.float64),
+                                  TREAD_FIELD: np.asarray(result.engine.tread_disp, dtype=np.float64)}
+    if not result.scenario.kinematic:
+        # The road's load on the tyre: the reference's static + dynamic tyre force (it goes
+        # negative where a linear tyre would pull) against the engine's contact force.
+        out[plot_path(TYRE_LOAD)] = {
+            REFERENCE: result.params.static_tyre_load + np.asarray(ref["tyre_force"], np.float64),
+            ENGINE: np.asarray(result.engine.contact_force, dtype=np.float64)}
+    return out
+
+
+def indexes(t: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
+    """Both timelines at the times ``t`` [s] (n,) of the samples ``steps`` (n,)."""
+    # Whole nanoseconds, rounded: Rerun's own float conversion truncates (3 ms -> 2999999 ns).
+    ns = np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+    return [rr.TimeColumn(TIME, duration=ns), rr.TimeColumn(STEP, sequence=np.asarray(steps, dtype=np.int64))]
+
+
+def _struct(fields: dict[str, np.ndarray]) -> pa.StructArray:
+    return pa.StructArray.from_arrays([pa.array(np.asarray(v, dtype=STORED_DTYPE)) for v in fields.values()],
+                                      names=list(fields))
+
+
+def _send(rec, path: str, idx, fields: dict[str, np.ndarray]) -> None:
+    rec.send_columns(path, indexes=idx, strict=True, columns=rr.DynamicArchetype.columns(
+        archetype=SERIES_ARCHETYPE, components={SERIES_COMPONENT: _struct(fields)}))
+
+
+def log_series(rec, result) -> None:
+    """Log every series of :func:`series_columns` (and ``plots/airborne``), one entity
+    after the other."""
+    t = np.asarray(result.t, dtype=np.float64)
+    idx = indexes(t, np.arange(t.size))
+    for path, fields in series_columns(result).items():
+        _send(rec, path, idx, fields)
+    steps = airborne_steps(result)
+    if steps is not None:
+        times, rows, fields = steps
+        _send(rec, plot_path(AIRBORNE_PLOT), indexes(times, rows), fields)
+
+
+def reference_flights(result):
+    """The exact reference's flights (objects with ``lift_off_s``, ``landing_s`` [s]), or
+    None where the reference does not give them (kinematic runs, older results)."""
+    flights = getattr(result.reference, "flights", None)
+    return None if flights is None else tuple(flights)
+
+
+def airborne_steps(result):
+    """``plots/airborne`` as steps, or None without reference flights: (times [s] (m,),
+    sample rows (m,), {"engine": (m,), "reference": (m,)}), two rows at each instant where
+    either side lands or leaves (the states before and after), and the first and last
+    sample. The engine is airborne where it is not in contact (as the 3D scene shows it)."""
+    flights = reference_flights(result)
+    if flights is None:
+        return None
+    t = np.asarray(result.t, dtype=np.float64)
+    touching = np.asarray(result.engine.in_contact, dtype=bool)
+    engine_changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]
+    ref_changes = [float(x) for f in flights for x in (f.lift_off_s, f.landing_s) if x is not None]
+    events = np.unique(np.concatenate([engine_changes, np.asarray(ref_changes, dtype=np.float64)]))
+    events = events[(events > t[0]) & (events <= t[-1])]
+
+    def engine_at(times, side):
+        k = np.searchsorted(t, times, side=side) - 1  # the last sample before (left) or at (right)
+        return (~touching[np.clip(k, 0, t.size - 1)]).astype(np.float64)
+
+    def reference_at(times, after):
+        out = np.zeros(times.size)
+        for f in flights:
+            end = np.inf if f.landing_s is None else f.landing_s
+            out[(times >= f.lift_off_s) & (times < end) if after else (times > f.lift_off_s) & (times <= end)] = 1.0
+        return out
+
+    times = np.concatenate([[t[0]], np.repeat(events, 2), [t[-1]]])
+    after = np.concatenate([[True], np.tile([False, True], events.size), [True]])
+    eng = np.where(after, engine_at(times, "right"), engine_at(times, "left"))
+    ref = np.where(after, reference_at(times, True), reference_at(times, False))
+    rows = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 1)
+    return times, rows, {ENGINE: eng, REFERENCE: ref}

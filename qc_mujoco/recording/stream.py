@@ -1,0 +1,68 @@
+"""What a recording holds, logged in one sequence for a file and a viewer alike, under a
+recording id that is a hash of its content.
+
+Nothing in the stream depends on when or where it was written: the id is a hash of the
+run's configuration and results, nothing carries a log_time (``send_columns`` adds none
+and the few ``log`` calls are static), the default properties (which hold the wall-clock
+start time) are not sent, and the report holds no wall-clock numbers, so two identical
+runs give recordings that ``rerun rrd compare`` finds equal.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import uuid
+
+import numpy as np
+import rerun as rr
+
+from qc_mujoco.recording.blueprint import blueprint
+from qc_mujoco.recording.entities import APPLICATION_ID, REPORT
+from qc_mujoco.recording.panel import report_markdown
+from qc_mujoco.recording.scene import log_scene
+from qc_mujoco.recording.series import log_series, series_columns
+
+__all__ = ["log_run", "new_stream", "recording_id"]
+
+
+def recording_id(result) -> str:
+    """A UUID from a hash of the run's configuration, provenance and every recorded series:
+    the same run gives the same id (recordings of it compare equal), a different result
+    a different one (a viewer keeps them apart)."""
+    config = {
+        "vehicle": result.vehicle, "integrator": result.integrator, "timestep": result.timestep,
+        "scenario": [result.scenario.name, result.scenario.kind, result.scenario.duration, result.scenario.options,
+                     result.scenario.representation],
+        "params": result.params.to_dict(), "provenance": result.provenance,
+    }
+    digest = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
+    for path, fields in series_columns(result).items():
+        for field, values in fields.items():
+            digest.update(f"{path}:{field}".encode())
+            digest.update(np.ascontiguousarray(values).tobytes())
+    return str(uuid.UUID(bytes=digest.digest()[:16], version=4))
+
+
+def new_stream(result) -> rr.RecordingStream:
+    """A recording stream for ``result``, id from its content, no default properties."""
+    # send_properties=False: the default properties carry the wall-clock start time.
+    # batcher NEVER: every log call is its own chunk, sent in program order, so that two
+    # writes of one run hold the same chunks (the batcher merges by timing otherwise).
+    return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(result), send_properties=False,
+                              batcher_config=rr.ChunkBatcherConfig.NEVER())
+
+
+def log_run(rec: rr.RecordingStream, result) -> None:
+    """Log the whole run to ``rec``: properties, the report, the 3D scene, the series, and
+    last the blueprint (a view made before the car exists would start its camera, which
+    follows the body, from the wrong place)."""
+    rec.send_recording_name(f"{result.vehicle} {result.scenario.name}")
+    rec.send_property("run", rr.AnyValues(vehicle=result.vehicle, scenario=result.scenario.name,
+                                          integrator=result.integrator, timestep=result.timestep,
+                                          verdict=result.comparison.verdict))
+    rec.log(REPORT, rr.TextDocument(report_markdown(result), media_type=rr.MediaType.MARKDOWN),
+            static=True, strict=True)
+    log_scene(rec, result)
+    log_series(rec, result)
+    rec.send_blueprint(blueprint(result), make_active=True, make_default=True)

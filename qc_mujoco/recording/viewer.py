@@ -1,0 +1,60 @@
+"""A live Rerun viewer: whether one can start here, the wheel's viewer binary, and
+streaming a run to it (the same content a file holds, see stream.py)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import rerun as rr
+
+from qc_mujoco.errors import QcError
+from qc_mujoco.recording.stream import log_run, new_stream
+
+__all__ = ["check_viewer", "no_display_reason", "spawn", "viewer_executable"]
+
+
+def no_display_reason(environ=None, platform: str | None = None) -> str | None:
+    """Why no viewer window can open here, or None: on Linux a viewer needs DISPLAY (X11)
+    or WAYLAND_DISPLAY; other systems are taken to have a desktop."""
+    environ = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    if platform.startswith("linux") and not (environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")):
+        return "no display (DISPLAY and WAYLAND_DISPLAY are unset)"
+    return None
+
+
+def check_viewer(environ=None, platform: str | None = None) -> None:
+    """Raise QcError, before any work, where no viewer can start (no display)."""
+    reason = no_display_reason(environ, platform)
+    if reason:
+        raise QcError(f"cannot start a viewer: {reason}; save the run with --rrd PATH and open it with "
+                      f"`rerun PATH` on a machine with a display")
+
+
+def viewer_executable() -> str | None:
+    """The viewer binary shipped in the rerun-sdk wheel (package rerun_cli), or None (then
+    ``rerun`` is looked up in PATH)."""
+    try:
+        import rerun_cli
+    except ImportError:
+        return None
+    base = Path(rerun_cli.__file__).parent
+    names = ["Rerun.app/Contents/MacOS/Rerun", "rerun"] if sys.platform == "darwin" else ["rerun.exe", "rerun"]
+    return next((str(base / name) for name in names if (base / name).is_file()), None)
+
+
+def spawn(result, *, port: int = 9876) -> None:
+    """Stream the run to a Rerun viewer on ``port``, starting one (the ``rerun`` of the
+    rerun-sdk wheel) unless one is running. Raises QcError where no viewer can start."""
+    check_viewer()
+    rec = new_stream(result)
+    # The wheel's own viewer: rr.spawn would search PATH for `rerun`, which misses it
+    # when the virtual environment is not activated.
+    rr.spawn(port=port, executable_path=viewer_executable(), recording=rec)
+    try:
+        log_run(rec, result)
+        rec.flush()
+    finally:
+        rec.disconnect()
