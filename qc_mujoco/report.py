@@ -1,5 +1,7 @@
 """Writing reports: a folder with a Markdown file, PNG figures and a JSON file of every
-figure's data, put in place only when complete; and a progress bar for long work.
+figure's data, put in place only when complete, and never over anything but a report
+this module wrote (see :class:`Report`). ``Progress`` (the progress bar, now in
+qc_mujoco.progress) is importable from here as before.
 
 Used by ``qc-mujoco validate`` and ``qc-mujoco paper``. Numerics stay out of here: callers
 pass plain data and matplotlib figures.
@@ -11,14 +13,17 @@ import json
 import math
 import os
 import shutil
-import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
+from qc_mujoco import files
 from qc_mujoco.errors import QcError
+from qc_mujoco.progress import Progress
+
+__all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "Progress", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS",
+           "VEHICLE_LABELS", "check_out_dir", "to_jsonable"]
 
 # One look for every figure: ICE and EV always in these colours, engine and reference in
 # these line styles.
@@ -45,7 +50,16 @@ def to_jsonable(value):
 
 class Report:
     """A report folder assembled in a temporary folder beside ``out_dir`` and moved into
-    place by :meth:`finish`; if the work fails first, ``out_dir`` is left as it was.
+    place by :meth:`finish`; if the work fails first (an exception, Ctrl-C, SIGTERM),
+    ``out_dir`` is left as it was and the temporary folder is removed.
+
+    ``out_dir`` may be new, empty, or a report this module wrote: one holding the
+    manifest MANIFEST that lists its files, and nothing else. It is checked when the
+    report starts (:func:`check_out_dir`) and again just before the swap, so that files
+    added meanwhile are never lost (the report is then refused, and the new one kept
+    beside it under a visible name). Folders get the mode mkdir gives (0o777 less the
+    umask), files the mode open gives. No folder is deleted but the old report being
+    replaced and the temporary ones this report made.
 
     Use as a context manager::
 
@@ -53,7 +67,7 @@ class Report:
             rep.text("Some **markdown**.")
             rep.figure("convergence", fig, data={...}, caption="...")
             rep.table(["a", "b"], [[1, 2]])
-        # out/report.md, out/*.png, out/data.json now exist
+        # out/report.md, out/*.png, out/data.json, out/.qc-mujoco-manifest.json now exist
     """
 
     def __init__(self, out_dir: str | os.PathLike, title: str):
@@ -61,9 +75,13 @@ class Report:
         parent = self.out_dir.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
-            self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", dir=parent))
+            self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".part", dir=parent))
+            os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
         except OSError as exc:
             raise QcError(f"cannot write the report to {self.out_dir}: {exc.strerror or exc}") from None
+        # SIGTERM cleans up as Ctrl-C does, while the report is open.
+        self._sigterm = files.terminate_as_interrupt()
+        self._sigterm.__enter__()
         self._lines = [f"# {title}", ""]
         self._data: dict = {}
         self._done = False
@@ -72,10 +90,13 @@ class Report:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None and not self._done:
-            self.finish()
-        elif not self._done:
-            shutil.rmtree(self._tmp, ignore_errors=True)
+        try:
+            if exc_type is None and not self._done:
+                self.finish()
+        finally:
+            if not self._done:
+                shutil.rmtree(self._tmp, ignore_errors=True)
+            self._sigterm.__exit__(None, None, None)
 
     def text(self, markdown: str) -> None:
         self._lines += [markdown.rstrip(), ""]
@@ -110,75 +131,96 @@ class Report:
         return self.out_dir / f"{name}.png"
 
     def finish(self) -> Path:
-        (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n")
-        (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n")
+        """Write report.md, data.json and the manifest, and put the folder in place."""
+        try:
+            (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n")
+            (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n")
+            names = sorted(p.name for p in self._tmp.iterdir())
+            (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n")
+        except OSError as exc:
+            raise QcError(f"cannot write the report to {self.out_dir}: {exc.strerror or exc}") from None
+        try:
+            _check_replaceable(self.out_dir)  # again: files may have appeared while the work ran
+        except QcError as exc:
+            kept = _free_sibling(self.out_dir, "new")
+            self._tmp.rename(kept)
+            self._done = True
+            raise QcError(f"{exc}; the new report is in {kept}") from None
         if self.out_dir.exists():
-            if not self.out_dir.is_dir():
-                raise QcError(f"{self.out_dir} exists and is not a folder")
-            old = self.out_dir.with_name(f".{self.out_dir.name}.old")
-            shutil.rmtree(old, ignore_errors=True)
-            self.out_dir.rename(old)
+            old = _free_sibling(self.out_dir, "old", hidden=True)
+            self.out_dir.rename(old)  # a name nothing had: no sibling is overwritten
             self._tmp.rename(self.out_dir)
-            shutil.rmtree(old, ignore_errors=True)
+            shutil.rmtree(old, ignore_errors=True)  # the old report, moved aside by this call
         else:
             self._tmp.rename(self.out_dir)
         self._done = True
         return self.out_dir / "report.md"
 
 
-MARKER = "report.md"  # a folder holding this is a report this module wrote, safe to replace
+MARKER = "report.md"  # every report holds it
+MANIFEST = ".qc-mujoco-manifest.json"  # the files a report folder holds, as this module wrote them
+
+
+def _free_sibling(path: Path, tag: str, *, hidden: bool = False) -> Path:
+    """A name beside ``path`` that nothing has: ``NAME.TAG-<pid>-<n>`` (``.NAME...`` hidden)."""
+    for k in range(1, 10_000):
+        candidate = path.with_name(f"{'.' if hidden else ''}{path.name}.{tag}-{os.getpid()}-{k}")
+        if not os.path.lexists(candidate):
+            return candidate
+    raise QcError(f"cannot find a free name beside {path}")
+
+
+def _manifest_files(path: Path) -> list[str] | None:
+    """The file names the manifest in ``path`` lists, or None where there is none or it is not ours."""
+    try:
+        manifest = json.loads((path / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    names = manifest.get("files") if isinstance(manifest, dict) else None
+    if manifest.get("written_by") != "qc-mujoco" or not isinstance(names, list):
+        return None
+    return names
+
+
+def _check_replaceable(path: Path) -> None:
+    """Raise QcError unless ``path`` is absent, an empty folder, or a report folder this
+    module wrote holding exactly the files its manifest lists (regular files, no links)."""
+    if os.path.islink(path):
+        raise QcError(f"refusing to replace {path}: it is a symbolic link; give a new folder")
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise QcError(f"cannot write the report to {path}: it is a file")
+    present = sorted(p.name for p in path.iterdir())
+    if not present:
+        return
+    listed = _manifest_files(path)
+    if listed is None or MARKER not in present:
+        raise QcError(f"refusing to replace {path}: it is not empty and holds no {MARKER} with a {MANIFEST} "
+                      f"from an earlier report; give a new or empty folder")
+    extra = sorted(set(present) - set(listed) - {MANIFEST})
+    odd = [n for n in present if n not in extra and ((path / n).is_symlink() or not (path / n).is_file())]
+    if extra or odd:
+        names = ", ".join(extra + odd)
+        raise QcError(f"refusing to replace {path}: it holds files the earlier report did not write ({names}); "
+                      f"move them or give another folder")
 
 
 def check_out_dir(out_dir: str | os.PathLike) -> Path:
     """The absolute report folder for ``out_dir``, checked before any work is done: it must
-    be new, empty, or a report folder written before (holding report.md), never the
-    working folder or one above it. Raises QcError naming the problem."""
-    path = Path(out_dir).resolve()
+    be new, empty, or a report folder written before by this module (its manifest lists
+    every file in it), never the working folder or one above it. Raises QcError naming
+    the problem."""
+    path = Path(os.path.abspath(out_dir))
     cwd = Path.cwd().resolve()
-    if path == cwd or path in cwd.parents:
+    resolved = path.resolve()
+    if resolved == cwd or resolved in cwd.parents:
         raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
                       f"give a new folder such as out/report")
-    if path.exists():
-        if not path.is_dir():
-            raise QcError(f"cannot write the report to {path}: it is a file")
-        if any(path.iterdir()) and not (path / MARKER).is_file():
-            raise QcError(f"refusing to replace {path}: it is not empty and holds no {MARKER} from an earlier "
-                          f"report; give a new or empty folder")
+    _check_replaceable(path)
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():
                 raise QcError(f"cannot write the report to {path}: {parent} is a file")
             break
     return path
-
-
-class Progress:
-    """A one-line progress bar on stderr (only when stderr is a terminal, else a line every
-    10%), with elapsed time and an estimate of the time left."""
-
-    def __init__(self, total: int, label: str, *, stream=None, enabled: bool = True):
-        self.total, self.label, self.done = max(int(total), 1), label, 0
-        self.stream = stream or sys.stderr
-        self.enabled = enabled
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.start = time.perf_counter()
-        self._last_decile = -1
-
-    def step(self, what: str = "", n: int = 1) -> None:
-        self.done = min(self.done + n, self.total)
-        if not self.enabled:
-            return
-        frac = self.done / self.total
-        elapsed = time.perf_counter() - self.start
-        left = elapsed / frac - elapsed if frac > 0 else float("nan")
-        if self.tty:
-            bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {elapsed:5.0f} s, ~{left:4.0f} s left "
-                              f"{what[:30]:<30}")
-            if self.done == self.total:
-                self.stream.write("\n")
-            self.stream.flush()
-        elif int(10 * frac) > self._last_decile:
-            self._last_decile = int(10 * frac)
-            self.stream.write(f"{self.label}: {self.done}/{self.total} ({elapsed:.0f} s) {what}\n")
-            self.stream.flush()
