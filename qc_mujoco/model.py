@@ -1,9 +1,14 @@
-"""MuJoCo quarter-car models: the shipped MJCF files, any QuarterCarParams applied to them
-with MjSpec, the scenario's terrain, and the kinematic-road variant.
+"""MuJoCo quarter-car models: the shipped MJCF files, a run's model compiled from them with
+MjSpec (any QuarterCarParams, the scenario's terrain or the kinematic road, the integrator),
+its static equilibrium, and the rest layout for drawings.
 
-The one place where QuarterCarParams become MuJoCo numbers is :func:`apply_params`;
-:func:`read_params` reads them back from a compiled model, and the tests check that the
-shipped XML files carry exactly ``linear_ref.ICE`` and ``linear_ref.EV``.
+models/ holds, per vehicle, the car alone (``ice.xml``, ``ev.xml``: each compiles on its own)
+and a scene that puts it on the default pothole road with light, sky, camera and the ``home``
+keyframe (``scene_ice.xml``, ``scene_ev.xml``), as MuJoCo Menagerie does; see
+models/README.md. :func:`build` compiles the vehicle file and adds the run's road itself.
+
+The one place where QuarterCarParams become MuJoCo numbers is
+:func:`qc_mujoco.mjcf_params.apply_params` (re-exported here with :func:`read_params`).
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -19,8 +25,10 @@ from scipy.optimize import brentq
 
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.terrain import Profile
 from qc_mujoco.terrain import corners as terrain_corners  # one box per straight run
+from qc_mujoco.terrain import pothole
 
 VEHICLES = ("ice", "ev")
 INTEGRATORS = {
@@ -32,13 +40,13 @@ INTEGRATORS = {
 }
 
 MASSES = ("seat", "body", "wheel")  # the three bodies on vertical slides, top to bottom
-TREAD_MASS = 0.1  # kg, taken out of m_wheel: light enough to be 0.25% of the ICE wheel
-#                   yet its 178 Hz hop on the tyre spring (when airborne) stays well inside
-#                   RK4's stability limit at 1 ms (omega dt = 1.1 < 2.8).
-MIN_WHEEL_MASS = 10 * TREAD_MASS  # kg: below this the tread would be a sizeable part of it
 CARRIAGE_START = -1.0  # m: tread centre 1 m before the default pothole's leading edge
 TERRAIN_WIDTH = 2.0  # m across y
 TERRAIN_THICKNESS = 0.5  # m: deeper than any pothole, so vertical walls are box faces
+# The road of the shipped scenes (models/scene_*.xml), which build uses when given no terrain:
+# the default pothole (depth 0.1 m, opening 0.6 m, sharp edges) at x = 0, road from -6 to 6.6 m.
+DEFAULT_ROAD = pothole(x_min=-6.0, x_max=6.6)
+ROAD_RGBA = (0.28, 0.28, 0.30, 1.0)  # the colour of the road geoms build adds
 MAX_SINK = 0.01  # m: a static contact penetration beyond this is no longer a stiff tyre contact
 
 
@@ -46,7 +54,7 @@ def models_dir() -> Path:
     """The folder holding the MJCF files: models/ beside the package in a source checkout
     (also what an editable install sees), else the copy installed as qc_mujoco._models."""
     checkout = Path(__file__).resolve().parent.parent / "models"
-    if (checkout / "quarter_car.xml").is_file():
+    if (checkout / "ice.xml").is_file():
         return checkout
     # qc_mujoco._models is a data-only (namespace) package: take its folder on disk.
     spec = importlib.util.find_spec("qc_mujoco._models")
@@ -56,97 +64,46 @@ def models_dir() -> Path:
 
 
 def model_path(vehicle: str) -> Path:
-    """models/<vehicle>.xml for vehicle 'ice' or 'ev'."""
+    """models/<vehicle>.xml, the car alone (it compiles on its own), for vehicle 'ice' or 'ev'."""
     if vehicle not in VEHICLES:
         raise UnknownNameError("vehicle", vehicle, VEHICLES)
     return models_dir() / f"{vehicle}.xml"
 
 
+def scene_path(vehicle: str) -> Path:
+    """models/scene_<vehicle>.xml: the car on the default pothole road, with light, sky,
+    camera and the ``home`` keyframe (what ``python -m mujoco.viewer --mjcf=...`` opens)."""
+    return model_path(vehicle).with_name(f"scene_{vehicle}.xml")
+
+
+def shipped_files() -> tuple[Path, ...]:
+    """Every MJCF file in models/, each meant to be opened on its own (vehicles and scenes)."""
+    return tuple(sorted(models_dir().glob("*.xml")))
+
+
 def model_hash(vehicle: str) -> str:
-    """SHA-256 of the vehicle file and the shared structure it includes (provenance)."""
-    digest = hashlib.sha256()
-    for path in (model_path(vehicle), models_dir() / "quarter_car.xml"):
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+    """SHA-256 of the shipped vehicle file (models/<vehicle>.xml, which includes nothing).
+
+    This names the file a run started from, not the model it simulated (a ``--set`` override
+    or the scenario's road changes the latter): for that, see :attr:`BuiltModel.model_hash`.
+    """
+    return hashlib.sha256(model_path(vehicle).read_bytes()).hexdigest()
+
+
+def compiled_hash(model: mujoco.MjModel) -> str:
+    """SHA-256 of a compiled model: of its MJB serialisation (``mj_saveModel``), which holds
+    every number, name and option of the mjModel exactly, so two models hash alike only if
+    MuJoCo would simulate them alike. Not of ``MjSpec.to_xml()``: MuJoCo writes XML numbers
+    to 6 significant digits, so models differing in the 7th (a mass of 90 and 90.00001 kg)
+    would hash alike. The same MuJoCo version gives the same hash for the same model."""
+    buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return hashlib.sha256(buffer.tobytes()).hexdigest()
 
 
 def load_spec(vehicle: str) -> mujoco.MjSpec:
+    """The MjSpec of the shipped vehicle file (the car alone, no road)."""
     return mujoco.MjSpec.from_file(str(model_path(vehicle)))
-
-
-def _site_z(spec: mujoco.MjSpec, name: str) -> float:
-    return float(spec.site(name).pos[2])
-
-
-def apply_params(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
-    """Write ``params`` into the quarter-car spec: masses, springs, dampers, rest lengths,
-    and the wheel radius (tread sphere, tyre and hub visuals, hub site).
-
-    Rest lengths are the tendon's geometric length plus its static preload over its
-    stiffness, so that every slide joint at 0 is the static equilibrium under gravity.
-    """
-    if params.m_wheel < MIN_WHEEL_MASS:
-        raise QcError(
-            f"m_wheel must be at least {MIN_WHEEL_MASS:g} kg for the MuJoCo model "
-            f"(its tread takes {TREAD_MASS:g} kg), got {params.m_wheel:g}"
-        )
-    radius = params.wheel_radius
-    if radius >= _site_z(spec, "body_bottom"):
-        raise QcError(f"wheel_radius must be below {_site_z(spec, 'body_bottom')} m for this layout, got {radius}")
-    spec.geom("seat_mass").mass = params.m_seat
-    spec.geom("body_mass").mass = params.m_body
-    spec.geom("wheel_mass").mass = params.m_wheel - TREAD_MASS
-    spec.geom("tread").mass = TREAD_MASS
-
-    # Everything that scales with the wheel radius.
-    tread, tyre = spec.geom("tread"), spec.geom("tyre_visual")
-    tread.size[0] = radius
-    tread.pos = [0.0, 0.0, radius]
-    tyre.size[0] = radius
-    tyre.pos = [0.0, 0.0, radius]
-    hub = spec.geom("wheel_mass")
-    hub.size[0] = 0.6 * radius
-    hub.pos = [0.0, 0.0, radius]
-    hub_site = spec.site("wheel_hub")
-    hub_site.pos = [hub_site.pos[0], hub_site.pos[1], radius]
-
-    g = GRAVITY
-    preloads = {  # tendon -> (stiffness, damping, geometric length, static compression force)
-        "seat_spring": (params.k_seat, params.c_seat,
-                        _site_z(spec, "seat_bottom") - _site_z(spec, "body_top"), params.m_seat * g),
-        "suspension": (params.k_susp, params.c_susp,
-                       _site_z(spec, "body_bottom") - radius, (params.m_seat + params.m_body) * g),
-        # The tread's own weight rests on the road, not on the tyre spring.
-        "tyre": (params.k_tyre, params.c_tyre, radius, (params.total_mass - TREAD_MASS) * g),
-    }
-    for name, (k, c, length, load) in preloads.items():
-        tendon = spec.tendon(name)
-        tendon.stiffness = [k, 0.0, 0.0]
-        tendon.damping = [c, 0.0, 0.0]
-        rest = length + load / k
-        tendon.springlength = [rest, rest]
-
-
-def read_params(model: mujoco.MjModel) -> QuarterCarParams:
-    """The QuarterCarParams a compiled quarter-car model carries (inverse of apply_params)."""
-
-    def body_mass(name):
-        return float(model.body_mass[model.body(name).id])
-
-    def tendon(name):
-        tid = model.tendon(name).id
-        return float(np.ravel(model.tendon_stiffness[tid])[0]), float(np.ravel(model.tendon_damping[tid])[0])
-
-    k_seat, c_seat = tendon("seat_spring")
-    k_susp, c_susp = tendon("suspension")
-    k_tyre, c_tyre = tendon("tyre")
-    wheel = body_mass("wheel") + (body_mass("tread") if _has_body(model, "tread") else 0.0)
-    return QuarterCarParams(
-        m_seat=body_mass("seat"), m_body=body_mass("body"), m_wheel=wheel,
-        k_seat=k_seat, k_susp=k_susp, k_tyre=k_tyre, c_seat=c_seat, c_susp=c_susp, c_tyre=c_tyre,
-        wheel_radius=float(model.geom_size[model.geom("tread").id][0]) if _has_body(model, "tread")
-        else float(model.site_pos[model.site("wheel_hub").id][2]),
-    )
 
 
 def _has_body(model: mujoco.MjModel, name: str) -> bool:
@@ -154,7 +111,7 @@ def _has_body(model: mujoco.MjModel, name: str) -> bool:
 
 
 def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = "boxes") -> None:
-    """Replace the shipped terrain (geoms named terrain_*) by ``profile``.
+    """Make ``profile`` the road: replaces any road there is (geoms named terrain_*, heightfields).
 
     representation 'boxes': one box per non-vertical segment, its top face exactly the
     segment (cheap, exact for few segments); 'heightfield': one heightfield over a uniform
@@ -175,7 +132,8 @@ def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = 
 
 
 def _terrain_geom(spec: mujoco.MjSpec, name: str, **kwargs):
-    return spec.worldbody.add_geom(name=name, contype=0, conaffinity=1, material="asphalt", **kwargs)
+    kwargs.setdefault("rgba", ROAD_RGBA)
+    return spec.worldbody.add_geom(name=name, contype=0, conaffinity=1, **kwargs)
 
 
 def _add_boxes(spec: mujoco.MjSpec, profile: Profile) -> None:
@@ -260,7 +218,20 @@ def _spec_has_geom(spec: mujoco.MjSpec, name: str) -> bool:
 
 @dataclass(frozen=True)
 class BuiltModel:
-    """A compiled quarter car and what the engine needs to know about it."""
+    """A compiled quarter car and what the engine needs to know about it.
+
+    Attributes:
+      model: the compiled model a run simulates.
+      params: the QuarterCarParams it carries.
+      vehicle: 'ice' or 'ev' (the shipped file it was built from).
+      kinematic: True for the kinematic road (no tread, no contact).
+      integrator: MuJoCo integrator name (see INTEGRATORS).
+      timestep: MuJoCo timestep [s].
+      qpos_eq: (nq,) static equilibrium, carriage at its start.
+      model_hash: (property) SHA-256 of ``model`` itself, see :func:`compiled_hash`: it
+        changes with every parameter, the terrain, the integrator and the timestep, and a
+        copy of a BuiltModel with another ``model`` (``dataclasses.replace``) hashes that one.
+    """
 
     model: mujoco.MjModel
     params: QuarterCarParams
@@ -269,7 +240,11 @@ class BuiltModel:
     integrator: str
     timestep: float
     qpos_eq: np.ndarray  # (nq,) static equilibrium (carriage at its start)
-    model_hash: str
+
+    @cached_property
+    def model_hash(self) -> str:
+        """SHA-256 of the compiled model that runs simulate (:func:`compiled_hash`)."""
+        return compiled_hash(self.model)
 
     def joint_qpos(self, name: str) -> int:
         return int(self.model.jnt_qposadr[self.model.joint(name).id])
@@ -286,7 +261,8 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
     Args:
       vehicle: 'ice' or 'ev' (which MJCF file; params default to its preset).
       params: parameters to apply instead of the preset.
-      terrain: road profile for the tread to drive over (ignored when kinematic).
+      terrain: road profile for the tread to drive over (ignored when kinematic); None: the
+        shipped scenes' road, DEFAULT_ROAD.
       representation: 'boxes' or 'heightfield' for the terrain.
       kinematic: use the kinematic road (no tread, no contact).
       integrator, timestep: MuJoCo's integrator name (see INTEGRATORS) and step [s].
@@ -298,13 +274,13 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
         spec.delete(key)
     if kinematic:
         use_kinematic_road(spec)
-    elif terrain is not None:
-        set_terrain(spec, terrain, representation=representation)
+    else:
+        set_terrain(spec, DEFAULT_ROAD if terrain is None else terrain, representation=representation)
     set_integrator(spec, integrator, timestep)
     model = spec.compile()
     qpos_eq = static_equilibrium(model, kinematic=kinematic)
     return BuiltModel(model=model, params=params, vehicle=vehicle, kinematic=kinematic, integrator=integrator,
-                      timestep=float(timestep), qpos_eq=qpos_eq, model_hash=model_hash(vehicle))
+                      timestep=float(timestep), qpos_eq=qpos_eq)
 
 
 def _stack_mass(model: mujoco.MjModel) -> float:

@@ -1,7 +1,12 @@
-"""The MJCF models: they carry the paper's presets, start at static equilibrium, and their
-tyre contact adds no spring of its own."""
+"""The MJCF models as runs build them: they carry the paper's presets, start at static
+equilibrium, their tyre contact adds no spring of its own, and the built model's hash names
+the model simulated. (tests/test_model_files.py checks the shipped files as files;
+tests/test_model_stops.py the suspension stops.)"""
 
 import dataclasses
+import hashlib
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -65,9 +70,9 @@ def test_no_mass_moves_on_a_flat_road(vehicle, kinematic):
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_shipped_model_stands_still_as_loaded(vehicle):
-    # Opened as it is (qpos0, as in the viewer), the car sinks only by the contact's
-    # static penetration, ~30-40 um, and rings about it: it stands on the road.
-    m = mujoco.MjModel.from_xml_path(str(model.model_path(vehicle)))
+    # Opened as it is (the scene at qpos0, as in the viewer), the car sinks only by the
+    # contact's static penetration, ~30-40 um, and rings about it: it stands on the road.
+    m = mujoco.MjModel.from_xml_path(str(model.scene_path(vehicle)))
     d = mujoco.MjData(m)
     for _ in range(1000):
         mujoco.mj_step(m, d)
@@ -76,7 +81,7 @@ def test_shipped_model_stands_still_as_loaded(vehicle):
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_shipped_home_keyframe_is_the_static_equilibrium(vehicle):
-    m = mujoco.MjModel.from_xml_path(str(model.model_path(vehicle)))
+    m = mujoco.MjModel.from_xml_path(str(model.scene_path(vehicle)))
     home = m.key("home").qpos
     np.testing.assert_allclose(home, model.static_equilibrium(m, kinematic=False), atol=1e-12)  # 9 digits in XML
     d = mujoco.MjData(m)
@@ -93,7 +98,7 @@ def test_static_tyre_deflection_has_no_contact_spring(vehicle):
     """Drop the car with unloaded springs onto the road (validate's measurement): the hub
     sinks by the weight over k_tyre, within the issue's 0.5%, so the contact adds (almost)
     no compliance; and the road carries the whole weight."""
-    from qc_mujoco.validate import static_tyre_deflection
+    from qc_mujoco.validation import static_tyre_deflection
 
     p = PRESETS[vehicle]
     sink, expected, road = static_tyre_deflection(vehicle)
@@ -155,3 +160,48 @@ def test_layout_reads_the_rest_positions_from_the_mjcf():
     assert lay.seat_bottom == pytest.approx(m.site("seat_bottom").pos[2])
     assert lay.wheel_radius == pytest.approx(EV.wheel_radius)
     assert model.layout("ev", EV.replace(wheel_radius=0.35)).wheel_radius == pytest.approx(0.35)
+
+
+# --- Provenance: BuiltModel.model_hash is the hash of the model simulated -----------------
+
+def test_built_model_hash_is_the_compiled_model_s_own():
+    built = model.build("ev", terrain=terrain.flat(-5, 5))
+    buffer = np.zeros(mujoco.mj_sizeModel(built.model), dtype=np.uint8)
+    mujoco.mj_saveModel(built.model, None, buffer)
+    assert built.model_hash == hashlib.sha256(buffer.tobytes()).hexdigest()
+    # ... and not the shipped file's, which names where the run started.
+    assert model.model_hash("ev") == hashlib.sha256(model.model_path("ev").read_bytes()).hexdigest()
+    assert built.model_hash != model.model_hash("ev")
+
+
+def test_built_model_hash_is_the_same_for_the_same_inputs_in_another_process():
+    here = model.build("ice", ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash
+    again = model.build("ice", ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash
+    code = ("from linear_ref import ICE; from qc_mujoco import model, terrain; "
+            "print(model.build('ice', ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash)")
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert here == again == other
+
+
+@pytest.mark.parametrize("change", [
+    {"params": ICE.replace(m_wheel=60.0)},
+    {"params": ICE.replace(m_seat=90.00001)},  # 7th significant digit: MuJoCo's XML would not show it
+    {"params": ICE.replace(k_susp=44070.0001)},
+    {"terrain": terrain.pothole(depth=0.05)},
+    {"representation": "heightfield", "terrain": terrain.bump(uniform=True)},
+    {"kinematic": True},
+    {"integrator": "Euler"},
+    {"timestep": 5e-4},
+], ids=["m_wheel", "m_seat_7th_digit", "k_susp_7th_digit", "terrain", "heightfield", "kinematic", "integrator",
+        "timestep"])
+def test_built_model_hash_changes_with_every_input(change):
+    base = model.build("ice", ICE, terrain=terrain.pothole())
+    options = {"terrain": terrain.pothole(), **change}
+    assert model.build("ice", options.pop("params", ICE), **options).model_hash != base.model_hash
+
+
+def test_a_copy_with_another_compiled_model_hashes_that_model():
+    built = model.build("ev")
+    other = built.model.__copy__()
+    other.geom_solref[other.geom("tread").id] = [0.01, 1.0]
+    assert dataclasses.replace(built, model=other).model_hash != built.model_hash
