@@ -1,5 +1,11 @@
-"""Engine settings a sweep varies: integrator, timestep, and the tread contact (solref,
-solimp, tread mass), applied to the compiled model of a prepared run.
+"""Engine settings a sweep varies: integrator, timestep, the tread contact (solref,
+solimp, tread mass), applied to the compiled model of a prepared run, and the engine's
+terrain geometry (representation, grid spacing) for roads sampled on a grid.
+
+Terrain geometry is the engine's only: the road is resampled every ``terrain_dx`` metres
+(its heights taken from the scenario's profile) and given to MuJoCo as a heightfield or as
+boxes, while the reference and the grading keep the scenario's own road: the run is graded
+against the exact reference on the road the user asked for.
 
 ``model.build`` sets the testbed's contact (solref = two timesteps, critically damped; the
 MJCF's solimp; a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
@@ -11,6 +17,7 @@ is beyond ``model.static_equilibrium``'s stiff-contact bound, so the search wide
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -18,10 +25,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from linear_ref import GRAVITY
-from qc_mujoco import engine, model, runner
+from qc_mujoco import engine, model, runner, terrain
 from qc_mujoco.errors import QcError
 
-__all__ = ["EngineSettings", "check", "canonical", "prepare", "apply_contact"]
+__all__ = ["EngineSettings", "check", "canonical", "prepare", "apply_contact", "resample", "REPRESENTATIONS"]
+
+REPRESENTATIONS = ("boxes", "heightfield")
 
 TESTBED = "testbed"  # a solref / solimp value: the testbed's own
 MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wheel radius cannot carry the car
@@ -38,6 +47,10 @@ class EngineSettings:
         [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (2 timesteps, 1).
       solimp: the tread contact's (dmin, dmax, width [m][, midpoint, power]); None: the MJCF's.
       tread_mass: the tread's mass [kg], taken out of m_wheel; None: model.TREAD_MASS.
+      representation: the engine's terrain geometry, 'boxes' or 'heightfield', for
+        scenarios that do not take it as an option (iso_road); None: the scenario's.
+      terrain_dx: grid spacing of the engine's terrain [m] for sampled roads; None: the
+        scenario's grid.
     """
 
     integrator: str | None = None
@@ -45,10 +58,16 @@ class EngineSettings:
     solref: tuple | str | None = None
     solimp: tuple | str | None = None
     tread_mass: float | None = None
+    representation: str | None = None
+    terrain_dx: float | None = None
 
     @property
     def contact_changed(self) -> bool:
         return any(v not in (None, TESTBED) for v in (self.solref, self.solimp, self.tread_mass))
+
+    @property
+    def terrain_changed(self) -> bool:
+        return self.representation is not None or self.terrain_dx is not None
 
 
 def check(s: EngineSettings, scenario, params) -> None:
@@ -56,6 +75,17 @@ def check(s: EngineSettings, scenario, params) -> None:
     if s.contact_changed and scenario.kinematic:
         raise QcError(f"solref, solimp and tread_mass apply to terrain scenarios only, not {scenario.name!r} "
                       f"(it has no tread contact)")
+    if s.terrain_changed and scenario.kinematic:
+        raise QcError(f"representation and terrain_dx apply to terrain scenarios only, not {scenario.name!r}")
+    if s.representation is not None and s.representation not in REPRESENTATIONS:
+        raise QcError(f"unknown terrain representation {s.representation!r}; available: {', '.join(REPRESENTATIONS)}")
+    if s.terrain_dx is not None:
+        if not scenario.profile.uniform:
+            raise QcError(f"terrain_dx applies to roads sampled on a grid (iso_road, bump on a heightfield), "
+                          f"not {scenario.profile.name!r}")
+        if not 0 < s.terrain_dx <= params.wheel_radius:
+            raise QcError(f"terrain_dx must be in (0, wheel_radius] = (0, {params.wheel_radius:g}] m, "
+                          f"got {s.terrain_dx:g}")
     if s.timestep is not None and not 0 < s.timestep <= 0.1:
         raise QcError(f"timestep must be in (0, 0.1] s, got {s.timestep:g}")
     if s.tread_mass is not None and not 0 < s.tread_mass <= params.m_wheel / 10:
@@ -80,17 +110,37 @@ def canonical(s: EngineSettings, scenario) -> dict:
         "solref": None if s.solref in (None, TESTBED) else list(s.solref),
         "solimp": None if s.solimp in (None, TESTBED) else list(s.solimp),
         "tread_mass": model.TREAD_MASS if s.tread_mass is None else s.tread_mass,
+        "representation": s.representation, "terrain_dx": s.terrain_dx,
     }
 
 
 def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
-    """runner.prepare with ``s`` applied."""
-    prepared = runner.prepare(vehicle, scenario, params=params, integrator=s.integrator or runner.DEFAULT_INTEGRATOR,
-                              timestep=s.timestep)
+    """runner.prepare with ``s`` applied; the inputs are always the scenario's own."""
+    integrator = s.integrator or runner.DEFAULT_INTEGRATOR
+    if s.terrain_changed:
+        geometry = dataclasses.replace(scenario, representation=s.representation or scenario.representation,
+                                       profile=resample(scenario.profile, s.terrain_dx))
+        prepared = runner.prepare(vehicle, geometry, params=params, integrator=integrator, timestep=s.timestep)
+        inputs = scenario.inputs(prepared.inputs.t, params.wheel_radius)
+        prepared = engine.EngineRun(prepared.built, inputs, x0=scenario.start_x(params.wheel_radius),
+                                    speed=scenario.speed)
+    else:
+        prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=s.timestep)
     if not s.contact_changed:
         return prepared
     built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)
     return dataclasses.replace(prepared, built=built)
+
+
+def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
+    """``profile`` on a uniform grid of spacing about ``dx`` [m] over the same range (heights
+    from the profile), or ``profile`` itself when dx is None."""
+    if dx is None:
+        return profile
+    x0, x1 = profile.x_range
+    n = max(2, math.ceil((x1 - x0) / dx) + 1)
+    x = np.linspace(x0, x1, n)
+    return terrain.sampled(x, profile.height(x), name=f"{profile.name}, resampled every {dx:g} m")
 
 
 def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:

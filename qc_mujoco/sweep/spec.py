@@ -3,7 +3,8 @@ work.
 
 Every name is resolved as one of: ``vehicle``, an option of the scenario (``scenarios.make``
 plus ``duration`` and ``tolerance``), a ``QuarterCarParams`` field, or an engine setting
-(``integrator``, ``timestep``, ``solref``, ``solimp``, ``tread_mass``)::
+(``integrator``, ``timestep``, ``solref``, ``solimp``, ``tread_mass``, and for sampled roads
+``representation`` and ``terrain_dx``)::
 
     scenario = "pothole"
     [grid]                 # every combination is one run
@@ -33,8 +34,9 @@ from qc_mujoco.errors import QcError
 
 __all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind", "ENGINE_SETTINGS"]
 
-# Engine settings a sweep can vary, name -> (value type, number of values for vectors).
-ENGINE_SETTINGS = ("integrator", "timestep", "solref", "solimp", "tread_mass")
+# Engine settings a sweep can vary (settings.EngineSettings). 'representation' is a scenario
+# option where the scenario takes it (pothole, bump), else the engine's terrain geometry.
+ENGINE_SETTINGS = ("integrator", "timestep", "solref", "solimp", "tread_mass", "representation", "terrain_dx")
 SCENARIO_COMMON = ("duration", "tolerance")  # options every scenario takes
 TOP_LEVEL = ("scenario", "description", "grid", "fixed", "random")
 RANDOM_KEYS = ("samples", "seed", "ranges")
