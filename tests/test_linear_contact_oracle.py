@@ -156,8 +156,9 @@ def _pothole(p, length, speed, *, depth=0.1):
 
 
 VEHICLES = {"ice": ICE, "ev": EV}
-# Stops that the 0.1 m pothole reaches: 30 mm of free travel each way, a stiff rubber stop.
-STOPS = dict(bump_clearance=0.03, rebound_clearance=0.03, k_stop=200_000.0)
+# Stops that the 0.1 m potholes below reach (their linear travel is -33 .. +30 mm and more):
+# 20 mm of free compression, 15 mm of free extension, a stiff rubber stop.
+STOPS = dict(bump_clearance=0.02, rebound_clearance=0.015, k_stop=200_000.0)
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
@@ -169,3 +170,40 @@ def test_pothole_grid_matches_oracle(vehicle, speed, length):
     ours = _compare(p, t, road)
     if speed >= 5.0:
         assert ours.flights  # the fast potholes lift the tyre off
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize(("speed", "length"), [(2.0, 0.6), (10.0, 1.0)])
+def test_pothole_with_stops_matches_oracle(vehicle, speed, length):
+    p = VEHICLES[vehicle].replace(**STOPS)
+    t, road = _pothole(p, length, speed)
+    ours = _compare(p, t, road)
+    assert {s.stop for s in ours.stop_contacts} == {"bump", "rebound"}  # both stops are reached
+
+
+@pytest.mark.parametrize("stops", [False, True], ids=["no-stops", "stops"])
+def test_iso_class_d_road_matches_oracle(stops):
+    p = EV.replace(**STOPS) if stops else EV
+    sc = scenarios.make("iso_road", road_class="D", speed=20.0, duration=2.0)  # 2 s keep the oracle quick
+    t = sc.time_grid(DT)
+    road = sc.inputs(t, p.wheel_radius).road
+    ours = _compare(p, t, road)
+    assert ours.flights  # a class D road at 20 m/s throws the tyre off
+
+
+def test_flight_shorter_than_one_step_is_found():
+    # The wheel starts 1 um short of leaving the road and moving up at 20 mm/s: its ~80 m/s^2
+    # downward acceleration turns it round after 0.25 ms, 1.5 um above the road, so it flies
+    # ~0.39 ms (0.06 .. 0.45 ms) inside the first 1 ms step, on the road at both samples.
+    p = ICE
+    t = np.arange(51) * DT  # 50 ms
+    y0 = np.zeros(6)
+    y0[2] = p.static_deflections["tyre"] - 1e-6  # [m] compression 1 um
+    y0[5] = 0.02  # [m/s] wheel moving up
+    # The oracle's steps must be shorter than the flight to see it: 10 us.
+    ours = _compare(p, t, np.zeros(t.size), y0, max_step=1e-5)
+    assert ours.in_contact.all()  # on the road at every sample
+    (flight,) = ours.flights
+    assert 0 < flight.lift_off_s < flight.landing_s < t[1]
+    assert flight.duration_s == pytest.approx(3.9e-4, rel=0.05)  # the estimate in the comment
+    assert flight.max_gap_m == pytest.approx(0.02**2 / (2 * 79.6) - 1e-6, rel=0.05)  # v^2 / 2a - 1 um
