@@ -9,8 +9,14 @@ wheel radius. Three kinds:
   spring (a mocap body, held constant over each step), with no contact, so any difference
   from the reference is integration error alone;
 - force steps (``force_step``) on the seat, body or wheel, on a kinematic flat road;
-- terrain (``pothole``, ``bump``): the tread drives over MuJoCo geometry at a held forward
-  speed; the reference receives the rolling-wheel road input of the same geometry.
+- terrain (``pothole``, ``bump``, ``iso_road``, ``road``): the tread drives over MuJoCo
+  geometry at a held forward speed; the reference receives the rolling-wheel road input of
+  the same geometry. ``road`` reads a measured profile from a CSV or OpenCRG file
+  (qc_mujoco.roadfile).
+
+Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`
+(the wheel's geometry), :func:`check_tyre` (the tyre compressed through its radius) and
+the signal floors below.
 """
 
 from __future__ import annotations
@@ -38,6 +44,20 @@ LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
+# The smallest inputs graded. MuJoCo works with site positions of the order of 1 m and
+# forces of the order of the static loads (~3e3 N), whose round-off is ~2e-16 m and
+# ~7e-13 N; NRMSE of a smaller signal measures that round-off (--height 1e-300 gave
+# 3e285%). At 1 um and 1 mN the round-off is below 1e-9 of the signal, seven orders under
+# the tightest tolerance (1%), and no physical road or load of interest is smaller.
+SIGNAL_FLOOR_M = 1e-6
+SIGNAL_FLOOR_N = 1e-3
+# A contact normal further than this from vertical is a wall the tread cannot climb: the
+# angle at which a sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2),
+# the limit check_wheel sets for pothole depths, applied to any road as the slope of the
+# wheel centre's path.
+MAX_CONTACT_ANGLE_DEG = 60.0
+ROAD_DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
+RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (as _road_extent)
 
 
 @dataclass(frozen=True)
@@ -80,15 +100,26 @@ class Scenario:
         geometry, sampled finely enough to be linear between samples ('foh')."""
         return "foh" if self.kind == "terrain" else "zoh"
 
-    def time_grid(self, timestep: float) -> np.ndarray:
-        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
+    def steps(self, timestep: float) -> int:
+        """N = round(duration / timestep), checked: a finite timestep in (0, 0.1] s (as the
+        model's own check) and 2 <= N <= MAX_STEPS."""
+        try:
+            timestep = float(timestep)
+        except (TypeError, ValueError):
+            raise QcError(f"timestep must be a number [s], got {timestep!r}") from None
+        if not (math.isfinite(timestep) and 0 < timestep <= 0.1):
+            raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {timestep}")
         n = int(round(self.duration / timestep))
         if n < 2:
             raise QcError(f"duration {self.duration} s is shorter than two timesteps of {timestep} s")
         if n > MAX_STEPS:
             raise QcError(f"duration / timestep = {self.duration:g} / {timestep:g} = {n:.3g} steps; at most "
                           f"{MAX_STEPS:.0e}: use a larger --timestep or a shorter --duration")
-        return np.arange(n + 1) * timestep
+        return n
+
+    def time_grid(self, timestep: float) -> np.ndarray:
+        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
+        return np.arange(self.steps(timestep) + 1) * timestep
 
     def start_x(self, radius: float) -> float:
         """Where the tread centre starts [m]: LEAD_S before the feature, and at least a
@@ -119,9 +150,10 @@ class Scenario:
 def check_wheel(scenario: Scenario, radius: float) -> None:
     """Refuse inputs the quarter car's geometry cannot take with a wheel of ``radius`` [m]:
     a kinematic road moving more than half the radius (the tyre spring, as long as the
-    radius, would approach turning over) and a pothole deeper than half the radius (its
+    radius, would approach turning over), a pothole deeper than half the radius (its
     far edge is a wall the tread meets with an almost horizontal contact force, and cannot
-    climb)."""
+    climb), and for a road file the same wall anywhere on it and a profile too short for
+    the run."""
     o, limit = scenario.options, 0.5 * radius
     for key in ("height", "amplitude"):
         if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
@@ -130,6 +162,33 @@ def check_wheel(scenario: Scenario, radius: float) -> None:
     if scenario.name == "pothole" and o["depth"] > limit:
         raise QcError(f"depth must be at most half the wheel radius, {limit:g} m for wheel_radius {radius:g} m, "
                       f"got {o['depth']:g}: a deeper edge is a wall the tread cannot climb")
+    if scenario.name == "road":
+        from qc_mujoco import road_scenario
+
+        road_scenario.check_wheel(scenario, radius)
+
+
+def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
+    """Refuse a run whose tyre the reference predicts compressed through the wheel's
+    geometry: its total compression (static + the input's) beyond the wheel radius puts the
+    rim on the road, and the tyre tendon's length, which is what is left of the radius,
+    towards zero, where its force turns round (``--target wheel --force=-4e4`` reported a
+    276% "integration error" there). The linear reference of the same inputs gives the
+    compression exactly; it costs one reference run, ``timestep`` [s] the run's."""
+    import linear_ref
+
+    dt = scenario.timestep if timestep is None else timestep
+    t = scenario.time_grid(dt)
+    inputs = scenario.inputs(t, params.wheel_radius)
+    ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
+    extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]
+    k = int(np.argmax(extra))
+    static = params.static_deflections["tyre"]
+    if static + extra[k] >= params.wheel_radius:
+        raise QcError(
+            f"the tyre would be compressed by {static + extra[k]:.3g} m at t = {t[k]:.3g} s (static {static:.3g} m "
+            f"+ {extra[k]:.3g} m), beyond the wheel radius {params.wheel_radius:g} m: the rim would be on the road "
+            f"and the tyre spring turned inside out; use a smaller force or road height")
 
 
 @dataclass(frozen=True)
@@ -144,7 +203,7 @@ class Inputs:
 
 
 def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
-         nonzero: bool = False, lo_open: bool = True) -> float:
+         nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -159,6 +218,9 @@ def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | No
         hi_s = "" if hi is None else f"<= {hi:g}"
         allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
         raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
+    if floor is not None and abs(value) < floor:
+        raise QcError(f"{name} must be at least {floor:g} {unit} in magnitude, got {value:g}: below that the "
+                      f"error measured is round-off over round-off")
     return value
 
 
@@ -171,53 +233,60 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
          height: float | None = None, target: str | None = None, force: float | None = None,
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
-         seed: int | None = None) -> Scenario:
+         seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
     """Build scenario ``name`` with its defaults; options that do not apply must be None."""
     if name not in SCENARIOS:
         raise UnknownNameError("scenario", name, SCENARIOS)
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
-                 frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed)
+                 frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
+                 road=road, road_offset=road_offset)
     allowed = SCENARIOS[name]
     unused = [k for k, v in given.items() if v is not None and k not in allowed]
     if unused:
-        raise QcError(f"option(s) {', '.join('--' + u for u in unused)} do not apply to scenario {name!r} "
-                      f"(it takes: {', '.join('--' + a for a in allowed) or 'none of them'})")
+        raise QcError(f"option(s) {', '.join(option_flag(u) for u in unused)} do not apply to scenario {name!r} "
+                      f"(it takes: {', '.join(option_flag(a) for a in allowed) or 'none of them'})")
     if duration is not None:
         duration = _num("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
     tol = None if tolerance is None else _num("tolerance", tolerance, "", lo=0, hi=1)
 
     if name == "road_step":
-        h = _num("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True)
+        h = _num("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True, floor=SIGNAL_FLOOR_M)
         return Scenario(name, "kinematic", duration or 3.0, {"height": h}, tol or TOLERANCE_KINEMATIC)
     if name == "sine":
-        a = _num("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1)
+        a = _num("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
         f = _num("frequency", 1.5 if frequency is None else frequency, "Hz", lo=0, hi=200)
         return Scenario(name, "kinematic", duration or 5.0, {"amplitude": a, "frequency": f}, tol or TOLERANCE_KINEMATIC)
     if name == "chirp":
-        a = _num("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1)
+        a = _num("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
         return Scenario(name, "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
                         tol or TOLERANCE_KINEMATIC)
     if name == "force_step":
         tgt = "body" if target is None else target
         if tgt not in TARGETS:
             raise UnknownNameError("target", tgt, TARGETS)
-        f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True)
+        f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True,
+                 floor=SIGNAL_FLOOR_N)
         return Scenario(name, "force", duration or 3.0, {"target": tgt, "force": f}, tol or TOLERANCE_KINEMATIC)
 
     if name == "iso_road":
         return _iso_road(speed, road_class, seed, duration, tol)
+    if representation is not None and representation not in REPRESENTATIONS:
+        raise UnknownNameError("terrain", representation, REPRESENTATIONS)
+    if name == "road":
+        from qc_mujoco import road_scenario
+
+        return road_scenario.make(road, offset=road_offset, speed=speed, duration=duration, tolerance=tol,
+                                  representation=representation)
     v = _num("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
     rep = representation or ("boxes" if name == "pothole" else "heightfield")
-    if rep not in ("boxes", "heightfield"):
-        raise UnknownNameError("terrain representation", rep, ("boxes", "heightfield"))
     if name == "pothole":
-        d = _num("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5)
+        d = _num("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
         length_ = _num("length", 0.6 if length is None else length, "m", lo=0, hi=20)
         r = _num("ramp", 0.0 if ramp is None else ramp, "m", lo=0, hi=length_ / 2, lo_open=False)
         feature = length_
         opts = {"speed": v, "depth": d, "length": length_, "ramp": r}
     else:  # bump
-        h = _num("height", 0.08 if height is None else height, "m", lo=0, hi=0.5)
+        h = _num("height", 0.08 if height is None else height, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
         length_ = _num("length", 3.7 if length is None else length, "m", lo=0, hi=50)
         feature = length_
         opts = {"speed": v, "height": h, "length": length_}
@@ -265,6 +334,16 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
                     tol or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
 
 
+REPRESENTATIONS = ("boxes", "heightfield")
+# make()'s keyword -> the command line's option, where they differ; messages name the option.
+OPTION_FLAGS = {"representation": "--terrain"}
+
+
+def option_flag(keyword: str) -> str:
+    """The command-line option for make()'s ``keyword`` ('road_class' -> '--road-class')."""
+    return OPTION_FLAGS.get(keyword, "--" + keyword.replace("_", "-"))
+
+
 # Scenario name -> the options it takes.
 SCENARIOS = {
     "road_step": ("height",),
@@ -274,4 +353,5 @@ SCENARIOS = {
     "pothole": ("speed", "depth", "length", "ramp", "representation"),
     "bump": ("speed", "height", "length", "representation"),
     "iso_road": ("speed", "road_class", "seed"),
+    "road": ("road", "road_offset", "speed", "representation"),
 }

@@ -13,8 +13,8 @@ REQUIRED_CHANNEL_KEYS = {"max_abs_error", "rms_error", "nrmse", "peak_engine", "
 REQUIRED_CONTACT_KEYS = {"lift_off", "airborne_time_s", "max_gap_m", "min_tyre_force_n", "reference_predicts_lift_off"}
 
 
-def run_json(capsys, *args):
-    assert main(["run", "--json", "--no-recording", *args]) == 0
+def run_json(capsys, *args, status=0):
+    assert main(["run", "--json", "--no-recording", *args]) == status
     return json.loads(capsys.readouterr().out)
 
 
@@ -27,7 +27,7 @@ def test_default_run_prints_table_and_verdict(capsys):
 
 
 def test_json_has_the_promised_fields(capsys):
-    out = run_json(capsys, "--vehicle", "ice", "--scenario", "pothole", "--speed", "10")
+    out = run_json(capsys, "--vehicle", "ice", "--scenario", "pothole", "--speed", "10", status=1)  # not a pass
     for key in ("vehicle", "scenario", "integrator", "timestep", "params", "channels", "contact", "linear_valid",
                 "verdict"):
         assert key in out
@@ -77,7 +77,7 @@ def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path):
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
-@pytest.mark.parametrize("command", ["run", "linear", "replay", "validate", "paper"])
+@pytest.mark.parametrize("command", ["run", "params", "linear", "replay", "validate", "paper", "sweep"])
 def test_every_subcommand_has_help(command, capsys):
     with pytest.raises(SystemExit) as exc:
         main([command, "--help"])

@@ -1,13 +1,32 @@
-"""``qc-mujoco run``: one scenario in MuJoCo and in the linear reference, compared."""
+"""``qc-mujoco run``: one scenario in MuJoCo and in the linear reference, compared.
+
+Thin: parse the options, check everything that can be checked before any simulation
+(files, parameters, geometry, memory), run through the public API (qc_mujoco.api), print.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import model, recording, runner, scenarios, summary
-from qc_mujoco.errors import QcError
+from qc_mujoco import api, model, paramfile, recording, resources, runner, scenarios, summary
+from qc_mujoco.errors import DivergenceError, QcError
+
+EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
+
+EPILOG = f"""\
+exit status:
+  {EXIT_PASS}  the verdict is pass
+  {EXIT_FAIL}  the verdict is anything else (fail, nonlinear)
+  {EXIT_ERROR}  bad input (one line on stderr, before any simulation where it can be
+     known before) or a runtime error (MuJoCo diverged, output or recording not written)
+
+examples:
+  qc-mujoco run --scenario road --road profile.csv --speed 10
+  qc-mujoco params --vehicle ev > my_ev.toml; qc-mujoco run --params my_ev.toml --set m_wheel=60
+"""
 
 
 def register(subparsers) -> None:
@@ -16,13 +35,14 @@ def register(subparsers) -> None:
         description="Run one scenario in MuJoCo and in the exact linear reference on the same input and time "
                     "grid, and print engine vs reference per channel, contact diagnostics and a verdict "
                     "(pass / fail / nonlinear). Writes a Rerun recording (see --rrd).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog=EPILOG,
+        formatter_class=_Formatter,
     )
     p.add_argument("--vehicle", default="ev", choices=model.VEHICLES, help="parameter set (Table 2 of the paper)")
     p.add_argument("--scenario", default="pothole", metavar="NAME",
                    help=f"one of: {', '.join(scenarios.SCENARIOS)}")
     p.add_argument("--speed", type=float, metavar="M_PER_S",
-                   help="forward speed, terrain scenarios [pothole, bump 0.5; iso_road 20]")
+                   help="forward speed, terrain scenarios [pothole, bump 0.5; iso_road, road 20]")
     p.add_argument("--depth", type=float, metavar="M", help="pothole depth [default 0.1]")
     p.add_argument("--length", type=float, metavar="M", help="pothole opening [0.6] or bump length [3.7]")
     p.add_argument("--ramp", type=float, metavar="M", help="horizontal run of each pothole edge [default 0: sharp]")
@@ -33,23 +53,38 @@ def register(subparsers) -> None:
     p.add_argument("--force", type=float, metavar="N", help="force_step force, upward positive [default -1000]")
     p.add_argument("--road-class", metavar="A-H", help="iso_road: ISO 8608 class [default C]")
     p.add_argument("--seed", type=int, metavar="N", help="iso_road: seed of the random road [default 0]")
+    p.add_argument("--road", metavar="FILE",
+                   help="road: the road profile, CSV (distance [m], height [m]) or OpenCRG (.crg)")
+    p.add_argument("--road-offset", type=float, metavar="M",
+                   help="road, OpenCRG only: long section this far left of the reference line [default 0]")
     p.add_argument("--terrain", dest="representation", metavar="KIND",
-                   help="terrain geometry: boxes or heightfield [pothole: boxes, bump: heightfield]")
+                   help="terrain geometry: boxes or heightfield [pothole: boxes; bump, iso_road: heightfield; "
+                        "road: heightfield on a uniform grid, else boxes]")
     p.add_argument("--integrator", default=runner.DEFAULT_INTEGRATOR, metavar="NAME",
                    help=f"one of: {', '.join(model.INTEGRATORS)}")
     p.add_argument("--timestep", type=float, metavar="S",
-                   help="MuJoCo timestep [default: 0.001, iso_road 0.0002]")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time [default: per scenario]")
+                   help="MuJoCo timestep [default: 0.001, iso_road and road 0.0002]")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="simulated time [default: per scenario; road: to the end of the file]")
     p.add_argument("--tolerance", type=float, metavar="NRMSE",
                    help="displacement NRMSE bound for a pass [kinematic 0.01, terrain 0.02]")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="parameters from a TOML file (any subset of the fields; start from `qc-mujoco params`)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
-                   help=f"override a parameter, repeatable; fields: {', '.join(QuarterCarParams.field_names())}")
+                   help=f"override a parameter, repeatable, on top of --params; fields: "
+                        f"{', '.join(QuarterCarParams.field_names())}")
+    p.add_argument("--max-memory", type=float, default=resources.DEFAULT_LIMIT_GB, metavar="GB",
+                   help="refuse runs estimated to need more memory than this")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here [default: out/recordings/<name>.rrd]")
     rec.add_argument("--spawn", action="store_true", help="stream the recording live to a Rerun viewer instead")
     rec.add_argument("--no-recording", action="store_true", help="write no recording")
     p.set_defaults(func=run)
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown after each option; the epilog's layout kept as written."""
 
 
 def parse_overrides(items: list[str]) -> dict:
@@ -70,17 +105,37 @@ def parse_overrides(items: list[str]) -> dict:
     return out
 
 
+def exit_status(verdict: str) -> int:
+    """0 for 'pass', 1 for any other verdict."""
+    return EXIT_PASS if verdict == "pass" else EXIT_FAIL
+
+
 def run(args) -> int:
-    params = runner.resolve_params(args.vehicle, parse_overrides(args.overrides))
-    scenario = scenarios.make(
+    overrides = paramfile.load(args.params) if args.params is not None else {}
+    overrides.update(parse_overrides(args.overrides))
+    params = runner.resolve_params(args.vehicle, overrides)
+    scenario = api.make_scenario(
         args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
         target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
-        tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed)
-    if args.rrd:
-        recording.check_path(args.rrd)  # before the run, not after it
+        tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed,
+        road=args.road, road_offset=args.road_offset)
+    timestep = scenario.timestep if args.timestep is None else args.timestep
+    # Everything that can be known before the run, cheapest first.
+    if args.rrd is not None:
+        if args.rrd == "":
+            raise QcError("--rrd needs a file name ending in .rrd, got an empty string")
+        recording.check_path(args.rrd)
     if args.spawn:
         recording.check_viewer()
-    result = runner.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
+    estimate = resources.estimate(scenario, timestep, recording=not args.no_recording)
+    folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
+    resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
+    scenarios.check_wheel(scenario, params.wheel_radius)
+    scenarios.check_tyre(scenario, params, timestep=timestep)
+    try:
+        result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
+    except DivergenceError as exc:
+        raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
 
     recorded = _record(result, args)
     if args.json:
@@ -92,7 +147,32 @@ def run(args) -> int:
         print(summary.format_run(result))
         if recorded:
             print(f"\nrecording: {recorded}\n  open it with: qc-mujoco replay {recorded}")
-    return 0
+    return exit_status(result.verdict)
+
+
+# A smaller timestep is suggested only once it has been seen to run: halving up to this many
+# times (1/64 of the step), within this many steps of work per try.
+DIVERGENCE_TRIES = 6
+DIVERGENCE_MAX_STEPS = 2_000_000
+
+
+def _checked_divergence_hint(exc, vehicle, scenario, params, integrator, timestep) -> str:
+    """The divergence message with a timestep that was run and did not diverge (or says none was found)."""
+    from qc_mujoco import engine
+
+    message = str(exc).split("; try --timestep")[0]
+    dt = timestep
+    for _ in range(DIVERGENCE_TRIES):
+        dt /= 2
+        if scenario.duration / dt > DIVERGENCE_MAX_STEPS:
+            break
+        try:
+            prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=dt)
+            engine.run_batch([prepared], nthread=1)
+        except DivergenceError:
+            continue
+        return f"{message}; --timestep {dt:g} runs without diverging (tried)"
+    return f"{message}; no timestep down to {dt:g} s was found that runs: try another --integrator"
 
 
 def _record(result, args) -> str | None:
