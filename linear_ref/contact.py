@@ -159,17 +159,54 @@ class _Episodes:
 
 
 def _initial_mode(params: QuarterCarParams, dt: float, z: np.ndarray) -> Mode:
-    """The mode valid at z (18,): the contact mode if it is valid there, likewise the stop."""
+    """The mode valid at z (18,): in contact if the tyre is compressed and pushes (comp > 0
+    and k_tyre comp + c_tyre comp' > 0), else airborne; a stop if its travel is past its
+    clearance."""
     stop = "none"
     ext = z[switching.ZB] - z[switching.ZW]
     if ext < -params.bump_clearance:
         stop = "bump"
     elif ext > params.rebound_clearance:
         stop = "rebound"
-    md = switching.mode(params, dt, True, stop)
-    if switching.unsafe_start(md, z):
-        md = switching.mode(params, dt, False, stop)
-    return md
+    airborne = switching.mode(params, dt, False, stop)  # valid unless the tyre is pressed and pushes
+    return switching.mode(params, dt, True, stop) if switching.unsafe_start(airborne, z) else airborne
+
+
+class _Phase:
+    """The states of one mode from any sample k and state x there, by superposition: the
+    mode's solution P from where it was first entered (blocked recurrences, extended in
+    doubling blocks as far as needed) plus the free response phi^m (x - P[k]) (the powers of
+    phi, grown by doubling). Exact to rounding; P is bounded in contact and grows as free fall
+    (~g t^2 / 2) in flight, so the cancellation costs at most ~1e-16 of that (~1e-13 m after
+    10 s)."""
+
+    def __init__(self, md: Mode, drive: np.ndarray, k: int, x: np.ndarray):
+        self.md, self.drive, self.start = md, drive, k
+        self.particular = np.asarray(x, dtype=float)[None]  # P at samples start, start + 1, ...
+        self.powers = np.eye(NX)[None]  # (L x 6 x 6): phi^0 .. phi^(L-1)
+
+    def _extend(self, last: int):
+        """P up to sample ``last`` at least (doubling its length, within the horizon)."""
+        have = self.start + len(self.particular) - 1
+        if last <= have:
+            return
+        last = min(len(self.drive), max(last, self.start + 2 * len(self.particular)))
+        more = forced_recurrence(self.md.phi, self.md.gamma, self.drive[have:last], self.particular[-1])
+        self.particular = np.concatenate([self.particular, more[1:]])
+
+    def states(self, k: int, x: np.ndarray, steps: int) -> np.ndarray:
+        """States ((steps + 1) x 6) at samples k .. k + steps from x at k."""
+        self._extend(k + steps)
+        off = k - self.start
+        part = self.particular[off:off + steps + 1]
+        d = x - part[0]
+        if not d.any():
+            return part.copy()
+        while len(self.powers) < steps + 1:  # double: phi^(L + i) = phi^i phi^L
+            top = self.powers[-1] @ self.md.phi  # phi^L
+            self.powers = np.concatenate([self.powers, self.powers @ top])
+        free = (self.powers[:steps + 1].reshape(-1, NX) @ d).reshape(steps + 1, NX)
+        return part + free
 
 
 def _key(md: Mode) -> tuple[bool, str]:
@@ -235,10 +272,13 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     episodes.enter(md, float(t[0]), np.concatenate([x0, z_in_start[0]]))
     labels.append((0, md))
     states[0] = x0
+    phases: dict[tuple[bool, str], _Phase] = {}
     k, x, chunk = 0, x0, n  # the whole horizon first: most runs have few switches
     while k < n - 1:
         end = min(n - 1, k + chunk)
-        xs = forced_recurrence(md.phi, md.gamma, drive[k:end], x)
+        if _key(md) not in phases:
+            phases[_key(md)] = _Phase(md, drive, k, x)
+        xs = phases[_key(md)].states(k, x, end - k)
         zin_start, zin_end = z_in_start[k:end], z_in_end[k:end]
         hit = None
         for i in _candidates(md, xs, zin_start, zin_end, dt):

@@ -63,7 +63,10 @@ def _events(p, contact, stop, r0, slope, t0):
     def rebound(time, y, *args):
         return (y[1] - y[2]) - p.rebound_clearance
 
-    out = [(force, -1, False, stop) if contact else (comp, 1, True, stop)]
+    def pressed(time, y, *args):  # > 0 where the tyre is compressed and would push
+        return min(comp(time, y), force(time, y) / p.k_tyre)
+
+    out = [(force, -1, False, stop) if contact else (pressed, 1, True, stop)]
     if stop == "none":
         if math.isfinite(p.bump_clearance):
             out.append((bump, 1, contact, "bump"))
@@ -75,12 +78,16 @@ def _events(p, contact, stop, r0, slope, t0):
 
 
 def oracle(p, t, road, y0=None, *, max_step=np.inf):
-    """States (N x 6) at t and the switch log [(time, contact, stop)] (c_tyre = 0)."""
-    assert p.c_tyre == 0.0  # the landing event below is on the compression alone
+    """States (N x 6) at t and the switch log [(time, contact, stop)].
+
+    The tyre is on the road while compressed and pushing (comp > 0 and k comp + c comp' > 0):
+    it lifts off where the force falls through 0 and lands where min(comp, force / k) rises
+    through 0. With tyre damping the force jumps where the road's slope does, so each piece
+    starts by checking which phase holds there.
+    """
     y = np.zeros(6) if y0 is None else np.asarray(y0, float)
-    contact, stop = True, "none"
-    if p.static_deflections["tyre"] + road[0] - y[2] < 0:
-        contact = False
+    stop = "none"
+    contact = None  # decided at the first piece's start
     states = np.empty((t.size, 6))
     states[0] = y
     log = []
@@ -90,6 +97,13 @@ def oracle(p, t, road, y0=None, *, max_step=np.inf):
     for a, b in zip(edges[:-1], edges[1:]):
         t0, r0, slope = t[a], road[a], slopes[a]
         start = t0
+        comp = p.static_deflections["tyre"] + r0 - y[2]
+        pressed = comp > 0 and p.k_tyre * comp + p.c_tyre * (slope - y[5]) > 0
+        if contact is None:
+            contact = pressed
+        elif pressed != contact:  # the force jumped with the slope: a switch at the sample
+            contact = pressed
+            log.append((t0, contact, stop))
         while start < t[b]:
             evs = _events(p, contact, stop, r0, slope, t0)
             for f, direction, _, _ in evs:
@@ -189,6 +203,16 @@ def test_iso_class_d_road_matches_oracle(stops):
     road = sc.inputs(t, p.wheel_radius).road
     ours = _compare(p, t, road)
     assert ours.flights  # a class D road at 20 m/s throws the tyre off
+
+
+@pytest.mark.parametrize(("speed", "length"), [(5.0, 0.6), (10.0, 1.0)])
+def test_damped_tyre_matches_oracle(speed, length):
+    # A strongly damped tyre (time constant c / k = 8 ms): the force reaches 0 while the tyre
+    # is still compressed, so lift-off comes before the compression does.
+    p = ICE.replace(c_tyre=1000.0)
+    t, road = _pothole(p, length, speed)
+    ours = _compare(p, t, road)
+    assert ours.flights
 
 
 def test_flight_shorter_than_one_step_is_found():
