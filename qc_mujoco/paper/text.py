@@ -1,0 +1,119 @@
+"""The paper's results in words: the terminal summary, the report's headline findings and the
+labels both use. Every number comes from the analysis or from the constant it describes."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from qc_mujoco.compare import VERDICTS
+from qc_mujoco.model import VEHICLES
+from qc_mujoco.paper.analysis import PaperAnalysis
+from qc_mujoco.paper.bands import COMFORT_BAND_HZ, NAMED_RANGE_HZ, band_text
+from qc_mujoco.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
+from qc_mujoco.paper.claims import PRIMARY_BAND
+from qc_mujoco.paper.numbers import pair, percent, span
+
+
+def bode_claim_labels() -> dict:
+    """BodeClaims field -> the claim in words."""
+    band = band_text(*COMFORT_BAND_HZ)
+    return {
+        "no_minus_180_crossover_in_band": f"no {PHASE_CROSSOVER_DEG:g} deg phase crossover in {band}",
+        "magnitude_below_10db_in_band": f"magnitude below {MAGNITUDE_LIMIT_DB:g} dB in {band}",
+        "ev_differs_slightly_in_band": f"EV differs only slightly in {band}",
+        "ev_differs_only_in_band": f"... and only there ({band_text(*NAMED_RANGE_HZ)})",
+    }
+
+
+def holds(flag: bool) -> str:
+    """"holds" or "does not hold"."""
+    return "holds" if flag else "does not hold"
+
+
+def verdict_counts(verdicts) -> str:
+    """"N pass, M fail, ..." in compare.VERDICTS' order, then any other verdicts."""
+    counts = Counter(verdicts)
+    order = [v for v in VERDICTS if v in counts] + sorted(v for v in counts if v not in VERDICTS)
+    return ", ".join(f"{counts[v]} {v}" for v in order)
+
+
+def format_summary(a: PaperAnalysis) -> str:
+    """A short plain-text summary for the terminal: the claims and the headline checks."""
+    worst = max(s.max_nrmse for s in a.steps.values())
+    primary = percent(PRIMARY_BAND)
+    lines = [f"Settling-time claims (road step, exact reference; MuJoCo's step runs agree to NRMSE {worst:.1e}):",
+             f"  {'response':<27} {'paper ICE/EV':>13} {primary + ' ICE/EV':>13} {'closest ICE/EV':>15}  times  change"]
+    for c in a.claims:
+        cl, p, q = c.claim, c.primary, c.closest
+        lines.append(f"  {cl.response:<27} {cl.ice_s:>6g}/{cl.ev_s:<6g} {p.ice_s:6.3f}/{p.ev_s:<6.3f} "
+                     f"{q.ice_s:7.3f}/{q.ev_s:<7.3f}  {'yes' if c.reproduced_by else 'no':<5}  "
+                     f"{c.change_pct:+.1f}% vs {cl.change_text}: {holds(c.change_holds)}")
+    labels = bode_claim_labels()
+    lines += ["Bode claims (seat displacement per road displacement):"]
+    lines += [f"  {labels[k]}: {holds(v)}" for k, v in a.bode_checks.holds.items()]
+    k = a.conclusion
+    lines += ["Conclusion:",
+              f"  EV slightly harsher: Bode peak {k.bode_peak_diff_db:+.2f} dB ({holds(k.harsher_bode)}); "
+              f"ISO 2631-1 a_w EV/ICE (MuJoCo) {span(k.a_w_ratio_ev_over_ice.engine, '.4f')} "
+              f"({holds(k.harsher_iso2631)})",
+              f"  within the comfortable range: seat resonance "
+              f"{pair(k.bode_peak_hz['ice'], k.bode_peak_hz['ev'], '.2f')} Hz "
+              f"({', '.join(k.paper_band_of_peak[n] for n in VEHICLES)}; {holds(k.comfortable_paper_bands)}); "
+              f"EV not uncomfortable (ISO 2631-1, MuJoCo) on {len(k.ev_roads_not_uncomfortable)} of "
+              f"{len(k.ev_reactions)} roads"]
+    return "\n".join(lines)
+
+
+def _iso_word(k) -> str:
+    ratios = np.asarray(k.a_w_ratio_ev_over_ice.engine, dtype=float)
+    if k.harsher_iso2631:
+        return "slightly harsher"
+    if ratios.size and np.all(ratios > 1.0):
+        return "harsher"
+    if ratios.size and np.all(ratios <= 1.0):
+        return "not harsher"
+    return "harsher on some roads only"
+
+
+def summary_points(a: PaperAnalysis) -> list[str]:
+    """The headline findings, each a sentence with its numbers."""
+    claims = a.claims
+    reproduced = [c for c in claims if c.reproduced_by]
+    changes = [c for c in claims if c.change_holds]
+    worst = max(claims, key=lambda c: c.closest.error)
+    k, h = a.conclusion, a.bode_checks.holds
+    diff = k.bode_peak_diff_db
+    bode_word = ("slightly harsher by the Bode plot" if k.harsher_bode else
+                 "harsher by the Bode plot, more than slightly" if diff > 0 else "not harsher by the Bode plot")
+    bode_join = "and" if (k.harsher_bode == k.harsher_iso2631) else "but"
+    comfort = band_text(*COMFORT_BAND_HZ)
+    inside = [n.upper() for n in VEHICLES if k.paper_band_of_peak[n] == "comfortable"]
+    bands = (f"the seat resonance lies inside the paper's comfortable {comfort} band for {', '.join(inside)}"
+             if inside else f"both seat resonances lie outside the paper's comfortable {comfort} band")
+    first = claims[0]
+    labels = bode_claim_labels()
+    out = [
+        f"Settling times: {len(reproduced)} of {len(claims)} of the paper's ICE/EV pairs are reproduced from its own "
+        f"Table 2 under any searched criterion ({percent(PRIMARY_BAND)} band: e.g. {first.claim.response} "
+        f"{first.primary.ice_s:.2f} / {first.primary.ev_s:.2f} s against the paper's {first.claim.ice_s:g} / "
+        f"{first.claim.ev_s:g} s; the worst, {worst.claim.response}, is {100 * worst.closest.error:.0f}% off even "
+        f"under its closest criterion). The EV settles later in {sum(c.ev_slower for c in claims)} of {len(claims)}; "
+        f"the stated change holds for {len(changes)} ({', '.join(c.claim.response for c in changes) or 'none'}).",
+        "Bode (seat displacement per road displacement): "
+        + "; ".join(f"{labels[key]}: {holds(ok)}" for key, ok in h.items()) + ".",
+        f"Conclusion: the EV's seat resonance peak is {abs(diff):.2f} dB {'higher' if diff > 0 else 'lower'} than "
+        f"the ICE's ({bode_word}), {bode_join} its ISO 2631-1 a_w is "
+        f"{span(k.a_w_ratio_ev_over_ice.engine, '.4f')} x the ICE's on the ISO roads (MuJoCo, every road; "
+        f"the reference {span(k.a_w_ratio_ev_over_ice_reference_linear, '.4f')} on the "
+        f"{len(k.linear_roads)} where both runs are linear): {_iso_word(k)}. "
+        f"Seat resonances ICE {k.bode_peak_hz['ice']:.2f} Hz, EV {k.bode_peak_hz['ev']:.2f} Hz: {bands}; "
+        f"the EV is 'not uncomfortable' (ISO 2631-1, MuJoCo) on "
+        f"{len(k.ev_roads_not_uncomfortable)} of {len(k.ev_reactions)} roads.",
+    ]
+    runs = a.roads + a.sweep.new_cases  # the sweep's cases at the cars' own masses are the grid's
+    ratios = [c.engine.a_w / c.reference.a_w for c in a.roads]
+    out.append(f"MuJoCo against the reference on the ISO roads and the sweep ({len(runs)} runs, each counted once): "
+               f"{verdict_counts(c.verdict for c in runs)}; a_w MuJoCo / reference {span(ratios, '.3f')}.")
+    return out

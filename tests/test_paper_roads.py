@@ -1,0 +1,121 @@
+"""qc_mujoco.paper beyond the paper: road metrics against closed forms, the metrics' window,
+lift-off times, worker processes, the mass sweep's reuse of the grid, and the conclusion."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from qc_mujoco import paper
+from qc_mujoco.model import VEHICLES
+from qc_mujoco.standards import iso2631
+
+
+def test_road_metrics_of_sines_have_their_closed_forms():
+    fs, f, periods = 1000.0, 2.0, 20  # 500 samples per period, whole periods
+    n = int(periods * fs / f)
+    t = np.arange(n) / fs
+    static, a_tyre, b_susp = 1000.0, 1500.0, 0.02
+    tyre = a_tyre * np.sin(2 * np.pi * f * t)
+    susp = b_susp * np.sin(2 * np.pi * f * t)  # the crest falls on a sample (sample 125 of 500)
+    m = paper.road_metrics(t, seat_acc=np.zeros(n), tyre_force=tyre, susp_defl=susp, static_load=static)
+    # Over whole periods the sampled mean of sin^2 is exactly 1/2: rounding only.
+    assert m.dtl_ratio == pytest.approx(a_tyre / math.sqrt(2) / static, rel=1e-12)
+    assert m.susp_rms_m == pytest.approx(b_susp / math.sqrt(2), rel=1e-12)
+    assert m.susp_peak_m == pytest.approx(b_susp, rel=1e-12)
+    # Pulls where a sin < -static: a fraction 1/2 - asin(static / a) / pi of the time; the
+    # count misses at most one sample at each of the two crossings per period.
+    expected = (0.5 - math.asin(static / a_tyre) / math.pi) * n / fs
+    assert m.lift_off_s == pytest.approx(expected, abs=2 * periods / fs)
+    given = paper.road_metrics(t, seat_acc=np.zeros(n), tyre_force=tyre, susp_defl=susp, static_load=static,
+                               lift_off_s=0.25)
+    assert given.lift_off_s == 0.25  # the engine's own airborne time is passed through
+
+
+def test_road_metrics_window_and_comfort():
+    fs, f0 = 1000.0, 5.0
+    t = np.arange(int(20 * fs)) / fs
+    acc = np.sin(2 * np.pi * f0 * t)
+    susp = np.where(t < 10.0, 1.0, 0.01)  # large before the window, small inside it
+    m = paper.road_metrics(t, seat_acc=acc, tyre_force=np.zeros_like(t), susp_defl=susp, static_load=1.0,
+                           start=10.0)
+    assert m.susp_peak_m == pytest.approx(0.01, rel=1e-12)
+    # After 10 s the Wk filter's start-up transient (time constant 0.56 s) is gone; the IIR
+    # Wk is within 0.01% of the analog one below 8 Hz: a_w = |Wk(5 Hz)| / sqrt 2 to 1e-3.
+    assert m.a_w == pytest.approx(float(iso2631.wk_magnitude(f0)) / math.sqrt(2), rel=1e-3)
+    assert m.crest_factor == pytest.approx(math.sqrt(2), rel=1e-3) and not m.vdv_needed  # a sine's crest
+
+
+def test_engine_lift_off_time_counts_real_flights_in_the_window():
+    t = np.arange(10) * 0.1
+    in_contact = np.array([1, 0, 0, 1, 0, 1, 1, 0, 0, 0], dtype=bool)
+    gap = np.array([0, 1e-3, 2e-3, 0, 5e-5, 0, 0, 1e-3, 1e-3, 0])  # flight 2 is chatter (< 0.1 mm)
+    assert paper.engine_lift_off_time(t, in_contact, gap) == pytest.approx(0.5)
+    assert paper.engine_lift_off_time(t, in_contact, gap, start=0.2) == pytest.approx(0.4)  # from sample 2
+
+
+def test_road_window_starts_past_the_fade_in():
+    t = np.arange(0.0, 2.0, 0.01)
+    x = -10.0 + 20.0 * t
+    assert paper.road_window_start(t, x, 0.3) == pytest.approx((paper.ROAD_TAPER_M + 0.3 + 10.0) / 20.0, abs=0.01)
+
+
+def test_worker_processes_give_the_same_numbers():
+    # MuJoCo and the reference are deterministic: two worker processes must reproduce the
+    # serial results exactly. 1 s of road keeps the two spawned interpreters the main cost.
+    specs = [paper.RoadCaseSpec(vehicle=v, road_class="A", speed=20.0, duration=1.0, seed=0) for v in VEHICLES]
+    serial = paper.run_road_cases(specs, jobs=1)
+    parallel = paper.run_road_cases(specs, jobs=2)
+    for a, b in zip(serial, parallel):
+        assert (a.vehicle, a.engine, a.reference, a.verdict) == (b.vehicle, b.engine, b.reference, b.verdict)
+
+
+def test_sweep_reuses_the_grid_at_the_cars_own_masses():
+    cfg = dataclasses.replace(paper.QUICK, road_classes=("C",), speeds=(20.0,), road_duration=1.0,
+                              sweep_masses=(40.0, 50.0), sweep_reference_masses=(40.0,), sweep_vehicles=("ice",))
+    roads = paper.road_grid(cfg)
+    sweep = paper.mass_sweep(cfg, roads=roads)
+    grid_ice = next(c for c in roads if c.vehicle == "ice")
+    assert sweep.from_grid == (True, False)
+    assert sweep.cases[0] is grid_ice and sweep.new_cases == [sweep.cases[1]]
+    assert sweep.cases[1].m_wheel == 50.0
+    # The reference line at 40 kg: the same simulation on the same grid and road as the
+    # grid's reference, so the same numbers to rounding.
+    line = sweep.reference_line["ice"]
+    for key in paper.SWEEP_METRICS:
+        if key != "lift_off_s":
+            assert line.metric(key)[0] == pytest.approx(getattr(grid_ice.reference, key), rel=1e-9), key
+    assert line.lift_off_s[0] == grid_ice.reference.lift_off_s
+
+
+def _case(vehicle, road_class, speed, a_w_engine, a_w_reference, verdict):
+    def metrics(a_w):
+        return paper.RoadMetrics(a_w=a_w, crest_factor=3.0, vdv=0.0, vdv_needed=False,
+                                 reaction=iso2631.comfort_reaction(a_w), dtl_ratio=0.1, lift_off_s=0.0,
+                                 susp_peak_m=0.01, susp_rms_m=0.005)
+    return paper.RoadCase(vehicle=vehicle, road_class=road_class, speed=speed, m_wheel=40.0, m_body=110.0,
+                          engine=metrics(a_w_engine), reference=metrics(a_w_reference), verdict=verdict,
+                          max_nrmse=0.0, timestep=2e-4, start_s=0.0, wall_s=0.0,
+                          linear_valid=verdict != "nonlinear")
+
+
+def test_conclusion_flags():
+    checks, constants = paper.bode_checks(paper.bode()), paper.derived_constants()
+    # A linear road where the EV is 5% harsher in both, and a road where the tyre leaves it:
+    # the reference says 20% harsher (not slightly), MuJoCo 5%.
+    roads = [_case("ice", "A", 20.0, 0.200, 0.200, "pass"), _case("ev", "A", 20.0, 0.210, 0.210, "pass"),
+             _case("ice", "D", 30.0, 1.000, 1.000, "nonlinear"), _case("ev", "D", 30.0, 1.050, 1.200, "nonlinear")]
+    k = paper.conclusion_checks(checks, constants, roads)
+    # The seat's Bode peak: EV +0.78 dB over the ICE at 2.04 / 1.97 Hz (the 0.8% grid step
+    # is ~16 mHz there): slightly harsher, but outside the paper's comfortable band.
+    assert k.bode_peak_diff_db == pytest.approx(0.78, abs=0.01) and k.harsher_bode
+    assert k.bode_peak_hz == pytest.approx({"ice": 2.04, "ev": 1.97}, abs=0.02)
+    assert k.paper_band_of_peak == {"ice": "harsh", "ev": "between bands"}
+    assert not k.comfortable_paper_bands
+    # ISO 2631-1 from MuJoCo on every road; the reference only where both runs are linear.
+    assert k.harsher_iso2631 and k.harsher_iso2631_reference_linear
+    assert list(k.linear_roads) == [("A", 20.0)]
+    assert k.a_w_ratio_ev_over_ice.engine == pytest.approx([1.05, 1.05])
+    assert [a_w for _, a_w, _ in k.ev_reactions] == [0.210, 1.050]  # MuJoCo's, by road (A, D)
+    assert list(k.ev_roads_not_uncomfortable) == [("A", 20.0)] and not k.comfortable_iso2631
