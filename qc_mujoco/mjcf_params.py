@@ -16,15 +16,18 @@ L = L0 + s, so lo = L0 - bump_clearance and hi = L0 + rebound_clearance give exa
     bump stop     k_stop (-s - bump_clearance)     pushing body and wheel apart, while -s > bump_clearance
     rebound stop  k_stop (s - rebound_clearance)   pulling them together,         while s > rebound_clearance
 
-undamped (the tendon's damping is 0). A tendon (or joint) limit was measured against this and
+undamped (the tendon's damping is 0). A joint limit cannot hold the relative motion (body and
+wheel slide on the carriage separately); a tendon limit was measured against the spring and
 rejected: a limit is a soft constraint whose force comes out of the constraint solver, so at
-rest it depends on every other load on the bodies, not on the deflection alone (5 mm into the
-stop: 0 N with no load and 1026 N under a 10 kN push, where the formula says 1000 N), and a
-drop into it overshoots the exact compression by a third; the dead-band spring is a passive
-force that equals the formula to rounding and converges to the exact drop with the timestep.
-See models/README.md ("Bump and rebound stops") for the measurement. Without stops
-(``params.has_stops`` false) no tendon is added and the compiled model is exactly the one
-without this feature.
+rest it depends on every other load on the bodies, not on the deflection alone (with its rate
+tuned to k_stop: 0 N at 1-10 mm into the stop with no load; under a 10 kN push 1346 N at 1 mm
+and 626 N at 10 mm, where the formula says 200 N and 2000 N), and a drop into it goes nearly
+as deep as with no stop at all (34-35 mm against the exact 26.6 mm and 35.8 mm unstopped).
+The dead-band spring is a passive force that equals the formula to rounding, and the drop
+converges to the exact one with the timestep (8e-8 m at 1 ms, 1.3e-9 m at 0.1 ms).
+Measured by ``python tests/test_model_stops.py``; see models/README.md ("Bump and rebound
+stops"). Without stops (``params.has_stops`` false) no tendon is added and the compiled model
+is exactly the one without this feature.
 """
 
 from __future__ import annotations
@@ -118,7 +121,7 @@ def _apply_stops(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
     if not params.has_stops:
         return
     length = suspension_length(spec, params.wheel_radius)  # L0: every joint at 0 is static
-    if not params.bump_clearance < length:
+    if math.isfinite(params.bump_clearance) and not params.bump_clearance < length:
         raise QcError(f"bump_clearance must be below the suspension's length {length:g} m for this layout "
                       f"(the body would reach the wheel first), got {params.bump_clearance:g}")
     tendon = spec.add_tendon(name=STOP_TENDON, width=_STOP_WIDTH, rgba=list(_STOP_RGBA))
