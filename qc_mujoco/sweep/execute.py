@@ -12,6 +12,7 @@ import time
 
 from qc_mujoco import engine, runner
 from qc_mujoco.sweep import settings
+from qc_mujoco.sweep.extras import EXTRAS
 from qc_mujoco.sweep.points import RunConfig, resolve
 from qc_mujoco.sweep.rows import RunRecord, failed_record, record_from_result
 
@@ -53,11 +54,14 @@ def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
             continue
         try:
             result = runner.run_prepared(config.vehicle, scenario, prepared, eng=eng)
+            extra = {}
+            for name in config.extras:
+                extra.update(EXTRAS[name](result))
         except Exception as exc:  # noqa: BLE001
             records[pos] = failed_record(config, exc, wall_time_s=prep_s + time.perf_counter() - start)
             continue
         wall = prep_s + eng.wall_time_s + time.perf_counter() - start
-        records[pos] = record_from_result(config, result, wall_time_s=wall)
+        records[pos] = record_from_result(config, result, wall_time_s=wall, extra=extra)
     return tuple(records[i] for i in range(len(configs)))
 
 

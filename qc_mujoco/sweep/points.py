@@ -39,6 +39,7 @@ class RunConfig:
       engine: the engine settings (integrator, timestep, contact).
       axes: ((name, value), ...) every value the spec sets for this run, in spec order
         (vectors as tuples): the row's axis columns.
+      extras: names of extra metric sets to compute (sweep.extras).
     """
 
     index: int
@@ -49,6 +50,7 @@ class RunConfig:
     params: tuple
     engine: settings.EngineSettings
     axes: tuple
+    extras: tuple = ()
 
 
 def resolve(config: RunConfig):
@@ -70,7 +72,7 @@ def expand(spec: SweepSpec) -> tuple[RunConfig, ...]:
         for sample in samples:
             values = list(zip(names, combo)) + list(sample) + list(spec.fixed)
             try:
-                config = _config(spec.scenario, len(configs), values)
+                config = _config(spec.scenario, len(configs), values, spec.extras)
             except QcError as exc:
                 raise QcError(f"{spec.origin}: {exc}") from None
             if config.run_id in ids:
@@ -97,7 +99,7 @@ def _describe(values) -> str:
     return ", ".join(f"{n}={v}" for n, v in values)
 
 
-def _config(scenario_name: str, index: int, values: list) -> RunConfig:
+def _config(scenario_name: str, index: int, values: list, extras: tuple = ()) -> RunConfig:
     vehicle, options, params, eng = DEFAULT_VEHICLE, {}, {}, {}
     for name, value in values:
         kind = name_kind(scenario_name, name)
@@ -123,6 +125,8 @@ def _config(scenario_name: str, index: int, values: list) -> RunConfig:
         "tolerance": scenario.tolerance, "options": scenario.options, "representation": scenario.representation,
         "vehicle": vehicle, "params": p.to_dict(), "engine": settings.canonical(engine_settings, scenario),
     }
+    if extras:  # a run with more columns is another row (kept out of the hash otherwise: old ids stay)
+        canonical["extras"] = list(extras)
     digest = hashlib.sha256(json.dumps(canonical, sort_keys=True, default=str).encode()).hexdigest()[:16]
     return RunConfig(index=index, run_id=digest, scenario=scenario_name, vehicle=vehicle, options=config.options,
-                     params=config.params, engine=engine_settings, axes=config.axes)
+                     params=config.params, engine=engine_settings, axes=config.axes, extras=tuple(extras))

@@ -114,10 +114,15 @@ def _scalar(value) -> float:
         return math.nan
 
 
-def record_from_result(config: RunConfig, result, *, wall_time_s: float) -> RunRecord:
-    """The row of a graded runner.RunResult."""
+def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:
+    """The row of a graded runner.RunResult: the comparison's metrics, the run's simulated
+    duration_s, timestep_s and nstep, and ``extra`` columns."""
+    metrics = metrics_from_comparison(result.comparison)
+    metrics.update(duration_s=float(result.scenario.duration), timestep_s=float(result.timestep),
+                   nstep=float(result.t.size - 1))
+    metrics.update(extra or {})
     return RunRecord(run_id=config.run_id, index=config.index, status=STATUS_OK, verdict=result.verdict,
-                     metrics=metrics_from_comparison(result.comparison), wall_time_s=float(wall_time_s),
+                     metrics=metrics, wall_time_s=float(wall_time_s),
                      engine_wall_time_s=float(result.engine.wall_time_s), worker=socket.gethostname(),
                      provenance=dict(result.provenance))
 

@@ -38,7 +38,7 @@ __all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind",
 # option where the scenario takes it (pothole, bump), else the engine's terrain geometry.
 ENGINE_SETTINGS = ("integrator", "timestep", "solref", "solimp", "tread_mass", "representation", "terrain_dx")
 SCENARIO_COMMON = ("duration", "tolerance")  # options every scenario takes
-TOP_LEVEL = ("scenario", "description", "grid", "fixed", "random")
+TOP_LEVEL = ("scenario", "description", "extras", "grid", "fixed", "random")
 RANDOM_KEYS = ("samples", "seed", "ranges")
 MAX_RUNS = 1_000_000  # a spec expanding beyond this is a typo, not a study
 
@@ -74,6 +74,7 @@ class SweepSpec:
       fixed: ((name, value), ...): the same for every run.
       random: the Latin hypercube section, or None.
       description: free text from the spec.
+      extras: names of extra metric sets computed for every run (sweep.extras.EXTRAS).
       source: the spec's TOML text (stored beside the results).
       origin: where it came from (its path), for messages.
     """
@@ -83,6 +84,7 @@ class SweepSpec:
     fixed: tuple = ()
     random: RandomSection | None = None
     description: str = ""
+    extras: tuple = ()
     source: str = ""
     origin: str = "spec"
 
@@ -156,6 +158,12 @@ def _parse(data: dict, text: str, origin: str) -> SweepSpec:
     if not isinstance(description, str):
         raise QcError("description: must be a string")
 
+    from qc_mujoco.sweep.extras import EXTRAS
+
+    extras = data.get("extras", [])
+    if not isinstance(extras, list) or not all(isinstance(e, str) and e in EXTRAS for e in extras):
+        raise QcError(f"extras: expected a list of names from: {', '.join(EXTRAS)}; got {extras!r}")
+
     seen: dict[str, str] = {}
 
     def claim(section: str, name: str) -> None:
@@ -191,7 +199,7 @@ def _parse(data: dict, text: str, origin: str) -> SweepSpec:
         random = _random(_table(data, "random"), claim)
 
     spec = SweepSpec(scenario=scenario, grid=tuple(grid), fixed=tuple(fixed), random=random,
-                     description=description, source=text, origin=origin)
+                     description=description, extras=tuple(extras), source=text, origin=origin)
     if spec.size > MAX_RUNS:
         raise QcError(f"grid/random: the spec expands to {spec.size} runs; at most {MAX_RUNS}")
     return spec

@@ -1,0 +1,69 @@
+"""``qc-mujoco study NAME --out DIR [--quick]``: a shipped study (its sweeps on Dask, then its
+analysis and report in DIR/report/)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.studies import STUDIES
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "study", help="run a shipped study: settings (which MuJoCo settings to trust) or ev-retune",
+        description="Run a shipped study's sweeps on Dask (resumable: the same command on the same DIR runs "
+                    "only what is missing) and write its report to DIR/report/. Studies: "
+                    + ", ".join(STUDIES) + ".",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", metavar="NAME", help=f"one of: {', '.join(STUDIES)}")
+    p.add_argument("--out", required=True, metavar="DIR", help="study folder (sweeps/ and report/ go here)")
+    p.add_argument("--quick", action="store_true", help="the reduced grid (under 2 minutes on 2 cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler [default: a local cluster]")
+    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def run(args) -> int:
+    if args.name not in STUDIES:
+        raise UnknownNameError("study", args.name, STUDIES)
+    from qc_mujoco.commands.sweep import _terminate_as_interrupt
+    from qc_mujoco.sweep import cluster
+
+    study = importlib.import_module(STUDIES[args.name])
+    out = Path(args.out)
+    study.load(args.quick)  # every spec checked before any cluster starts
+    with _terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
+        path = study.run(out, client=client, quick=args.quick, progress=not args.no_progress)
+    print(f"study {args.name}{' (quick)' if args.quick else ''}: report {path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``qc-mujoco study ...`` with ``argv``: the exit status."""
+    from qc_mujoco import cli
+
+    if "study" in cli.SUBCOMMANDS:
+        return cli.main(["study", *(argv or [])])
+    from linear_ref import ParameterError
+
+    parser = argparse.ArgumentParser(prog="qc-mujoco study")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except (QcError, ParameterError) as exc:
+        print(f"qc-mujoco study: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("qc-mujoco study: interrupted", file=sys.stderr)
+        return 130
