@@ -62,15 +62,17 @@
       </default>
 
       <!-- The wheel. Its loaded radius R = 0.31 m is an ASSUMPTION: the paper gives none
-           (17-inch wheels, size not given; e.g. 205/45 R17, about 0.31 m loaded). Everything that depends on R is in
-           this class: the wheel centre at height R (geoms and hub site) and the tyre's
-           size (radius R, half width 0.1 m). -->
+           (17-inch wheels, size not given; e.g. 205/45 R17, about 0.31 m loaded).
+           Everything that depends on R is in this class: the wheel centre at height R
+           (geoms and hub site) and the tyre's size (radius R, half width 0.1 m; the tread
+           sphere reads only the radius). MJCF has no variables: these three attributes
+           each state R (the hub size and the rest lengths below are worked out from it). -->
       <default class="wheel">
         <geom pos="0 0 0.31" size="0.31 0.1"/>
         <site pos="0 -0.3 0.31"/>
         <!-- Mu = 80 kg (Table 2: 40 kg SRM + 25 kg 17-inch wheel and tyre + 15 kg
              brake) = this 79.9 kg hub + the 0.1 kg tread
-             (qc_mujoco.model.TREAD_MASS). The hub is drawn inside the tyre, radius 0.6 R =
+             (qc_mujoco.mjcf_params.TREAD_MASS). The hub is drawn inside the tyre, radius 0.6 R =
              0.186 m; its size sets only rotational inertia, which the slide joints never use. -->
         <default class="unsprung">
           <geom type="cylinder" size="0.186 0.11" euler="90 0 0" mass="79.9" material="hub"/>

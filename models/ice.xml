@@ -63,12 +63,14 @@
       <!-- The wheel. Its loaded radius R = 0.29 m is an ASSUMPTION: the paper gives none
            (155/70 R14 tyres are about 0.29 m loaded). Everything that depends on R is in
            this class: the wheel centre at height R (geoms and hub site) and the tyre's
-           size (radius R, half width 0.1 m). -->
+           size (radius R, half width 0.1 m; the tread sphere reads only the radius). MJCF
+           has no variables: these three attributes each state R (the hub size and the
+           rest lengths below are worked out from it). -->
       <default class="wheel">
         <geom pos="0 0 0.29" size="0.29 0.1"/>
         <site pos="0 -0.3 0.29"/>
         <!-- Mu = 40 kg (Table 2) = this 39.9 kg hub + the 0.1 kg tread
-             (qc_mujoco.model.TREAD_MASS). The hub is drawn inside the tyre, radius 0.6 R =
+             (qc_mujoco.mjcf_params.TREAD_MASS). The hub is drawn inside the tyre, radius 0.6 R =
              0.174 m; its size sets only rotational inertia, which the slide joints never use. -->
         <default class="unsprung">
           <geom type="cylinder" size="0.174 0.11" euler="90 0 0" mass="39.9" material="hub"/>
