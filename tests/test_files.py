@@ -124,8 +124,8 @@ def test_a_full_disk_on_a_real_tmpfs(result, tmp_path):
 
 # --- Default names ---------------------------------------------------------------------------
 def test_default_names_never_collide(result, tmp_path, monkeypatch):
-    now = time.time()
-    monkeypatch.setattr(time, "time", lambda: now)  # every run in the same second
+    now, localtime = time.time(), time.localtime
+    monkeypatch.setattr(time, "localtime", lambda secs=None: localtime(now))  # every run in the same second
     written = [recording.save(result, out_dir=tmp_path) for _ in range(3)]
     assert len(set(written)) == 3
     first = recording.default_path(result, tmp_path)

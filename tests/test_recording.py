@@ -118,12 +118,14 @@ def test_series_equal_the_run(result, saved):
     assert all(series[e].keys() == expected[e].keys() for e in expected)
 
 
-def test_series_on_both_timelines(result, saved):
+def test_series_on_the_simulated_time(result, saved):
     for entity in recording.series_columns(result):
         rb = _chunk(saved, entity)
         ns = rb.column(recording.TIME).cast(pa.int64()).to_numpy()
         np.testing.assert_array_equal(ns, np.round(result.t * 1e9).astype(np.int64))  # whole ns, not truncated
-        np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), np.arange(result.t.size))
+        assert recording.STEP not in rb.schema.names  # a row per sample: the row is the step (size budget)
+    rb = _chunk(saved, recording.BODY)  # the scene, thinned, keeps both timelines
+    np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), recording.scene_rows(result))
 
 
 def test_only_simulation_timelines(saved):
@@ -340,11 +342,14 @@ def test_default_path(result):
     assert str(recording.default_path(result, now=now)) == "out/recordings/ev_pothole_20261212-140501.rrd"
 
 
-# --- Size (the budget: a 10 s pothole at 1 kHz below 5 MB; the time it takes is
+# --- Size (the budget: at most 5 MB per 10,000 samples; the time it takes is
 # measured by benchmarks/bench_engine.py, not here: timings on a shared machine are noise).
-def test_ten_second_pothole_is_below_5_mb(tmp_path):
-    run = _run(duration=10.0)
+# Measured: 4.3 MB for the pothole, 4.9 for iso_road (its terrain mesh is 0.6 MB more), of
+# which ~0.6 MB is the blueprint whatever the length.
+@pytest.mark.parametrize("name, options", [("pothole", dict(duration=10.0)), ("iso_road", dict(duration=2.0))],
+                         ids=["pothole_1kHz", "iso_road_5kHz"])
+def test_ten_thousand_samples_are_below_5_mb(name, options, tmp_path):
+    run = runner.run("ev", scenarios.make(name, **options))
     path = recording.save(run, tmp_path / "ten.rrd")
     assert run.t.size == 10_001
     assert path.stat().st_size < 5e6
-

@@ -6,14 +6,18 @@ component ``QuarterCar:series`` with the fields ``engine``, ``reference`` and ``
 holds ``road`` (the road given to the reference) and ``tread`` (the engine's tread), and
 for terrain runs ``plots/tyre_load`` holds ``reference`` (static + dynamic tyre force;
 negative where a linear tyre would pull) and ``engine`` (the contact force) [N]. Every
-entity has a row on every sample, on both timelines. The plots pick their lines by the
-field (blueprint.py), so a channel is one entity to select in the viewer and to query.
+entity has a row on every sample, on the ``sim_time`` timeline (row k is sample k; the
+``step`` timeline is the 3D scene's, whose rows are thinned). The plots pick their lines
+by the field (blueprint.py), so a channel is one entity to select in the viewer and to
+query.
 
-Values are stored as float32: 7 significant digits is more than a plot shows, and each
-error is rounded after the subtraction, so it keeps 7 digits of its own however small it
-is. Rerun's overhead is ~14-18 bytes per row per entity (row id, two timelines, list
-offsets), whatever the row holds; float64 and a separate ``errors/<channel>`` entity per
-channel would give ~9 MB per 10,000 samples, this ~4 (measured on a 10 s pothole).
+Sizes (the budget: 5 MB per 10,000 samples). Rerun's overhead is ~14 bytes per row per
+entity (row id, sim_time, list offsets) and ~4 more per timeline, whatever the row holds,
+and float64 noise does not compress: a separate ``errors/<channel>`` entity per channel,
+float64 values and both timelines gave 7.5 MB of series per 10,000 samples (measured on
+a 10 s pothole), this layout ~3.4. Values are stored as float32: 7 significant digits is
+more than a plot shows, and each error is rounded after the float64 subtraction, so it
+keeps 7 digits of its own however small it is.
 
 Runs whose reference knows its own flights (``result.reference.flights``, each with
 ``lift_off_s`` and ``landing_s``) also get ``plots/airborne``: the fields ``engine`` and
@@ -62,11 +66,15 @@ def series_columns(result) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
-def indexes(t: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
-    """Both timelines at the times ``t`` [s] (n,) of the samples ``steps`` (n,)."""
+def indexes(t: np.ndarray, steps: np.ndarray | None = None) -> list[rr.TimeColumn]:
+    """The ``sim_time`` timeline at the times ``t`` [s] (n,), and the ``step`` timeline
+    at the sample indices ``steps`` (n,) where given."""
     # Whole nanoseconds, rounded: Rerun's own float conversion truncates (3 ms -> 2999999 ns).
     ns = np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64).astype("timedelta64[ns]")
-    return [rr.TimeColumn(TIME, duration=ns), rr.TimeColumn(STEP, sequence=np.asarray(steps, dtype=np.int64))]
+    out = [rr.TimeColumn(TIME, duration=ns)]
+    if steps is not None:
+        out.append(rr.TimeColumn(STEP, sequence=np.asarray(steps, dtype=np.int64)))
+    return out
 
 
 def _struct(fields: dict[str, np.ndarray]) -> pa.StructArray:
@@ -83,13 +91,13 @@ def log_series(rec, result) -> None:
     """Log every series of :func:`series_columns` (and ``plots/airborne``), one entity
     after the other."""
     t = np.asarray(result.t, dtype=np.float64)
-    idx = indexes(t, np.arange(t.size))
+    idx = indexes(t)  # sim_time only: a row per sample, so the row is the step
     for path, fields in series_columns(result).items():
         _send(rec, path, idx, fields)
     steps = airborne_steps(result)
     if steps is not None:
-        times, rows, fields = steps
-        _send(rec, plot_path(AIRBORNE_PLOT), indexes(times, rows), fields)
+        times, _, fields = steps
+        _send(rec, plot_path(AIRBORNE_PLOT), indexes(times), fields)
 
 
 def reference_flights(result):
