@@ -1,5 +1,6 @@
 """``qc-mujoco validate`` on a tiny matrix: the report, the JSON's keys and the exit codes."""
 
+import dataclasses
 import json
 
 import pytest
@@ -11,11 +12,14 @@ from qc_mujoco.commands.validate import execute
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 
 # A matrix small enough for a test (~10 s with the figures): one car, three timesteps of
-# the road step, one pothole cell, a 5 s multisine period.
+# the road step, one pothole cell, a 5 s multisine period, the lift-off pothole at three
+# timesteps (the fewest the order fit takes).
 TINY = validation.QUICK.replace(
     name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
     convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
-    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1)
+    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1,
+    contact_cases=(dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4)),),
+    contact_vehicles=("ice",))
 
 
 def test_validate_passes_writes_the_report_and_exits_0(tmp_path, capsys):
@@ -25,7 +29,8 @@ def test_validate_passes_writes_the_report_and_exits_0(tmp_path, capsys):
     assert "PASSED: every check" in text and "RK4 order of convergence" in text
     names = {p.name for p in out.iterdir()}
     assert {"report.md", "data.json", "convergence.png", "modes_frequency.png", "modes_damping.png",
-            "frequency_response.png", "agreement_nrmse.png", "agreement_lift_off.png"} <= names
+            "frequency_response.png", "agreement_nrmse.png", "agreement_lift_off.png",
+            "contact_convergence.png"} <= names
     data = json.loads((out / "data.json").read_text())
     assert data["summary"]["passed"] is True and "convergence" in data
 
@@ -52,6 +57,9 @@ def test_a_failing_check_exits_1_and_json_has_the_promised_keys(tmp_path, capsys
     fr = data["frequency_response"]
     assert fr["band_hz"] == [0.5, 20.0] and fr["coherence_threshold"] == 0.95 and fr["max_error_db"] < 0.5
     assert len(data["agreement_map"]["cells"]) == 1
+    entry = data["contact_convergence"]["ice/lift_off_pothole"]
+    assert entry["timesteps"] == [1e-3, 5e-4, 2.5e-4] and len(entry["nrmse"]) == 3 and entry["order"] >= 1.5
+    assert set(entry["largest_timestep_for"]) == {"0.02", "0.005", "0.001"}
 
 
 @pytest.mark.parametrize("where", ["under_a_file", "is_a_file"])

@@ -86,8 +86,3 @@ def test_engine_transfer_estimate_within_half_a_db_where_coherent():
         # The whole residual is the road's zero-order hold in the engine (sinc(f dt)).
         np.testing.assert_allclose(tr.error_db, freq.hold_db, atol=1e-4)
 
-
-def test_static_tyre_deflection_is_weight_over_k_tyre():
-    # The contact adds no compliance: the hub sinks by weight / k_tyre (the check's bound, 0.5%).
-    sink, expected, _ = validation.static_tyre_deflection("ev")
-    assert sink == pytest.approx(expected, rel=validation.QUICK.tyre_deflection_rtol)

@@ -10,6 +10,8 @@ One part per module, each a function of a :class:`Config` returning a frozen dat
   multisine road (Welch cross-spectra), against the analytic ones.
 - :mod:`.agreement`: the pothole over speed x depth x length: NRMSE, and lift-off in the
   engine and in the reference's tyre force (a finding, not graded).
+- :mod:`.contact_convergence`: terrain runs (the tyre free to leave the road) at a ladder
+  of timesteps against the exact contact reference, ``linear_ref.simulate_contact``.
 - :mod:`.sanity`: static equilibrium, static tyre deflection, determinism.
 
 :mod:`.matrix` runs them all (:func:`run_matrix`) and :mod:`.grading` grades them
@@ -26,7 +28,9 @@ Example::
 """
 
 from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_map, agreement_summary
-from qc_mujoco.validation.config import FULL, INTEGRATORS, QUICK, VEHICLES, Config
+from qc_mujoco.validation.config import FULL, INTEGRATORS, QUICK, VEHICLES, Config, ContactCase
+from qc_mujoco.validation.contact_convergence import (ContactConvergence, ContactSeries, contact_convergence,
+                                                      largest_timestep_meeting)
 from qc_mujoco.validation.convergence import (ROUNDOFF_FLOOR, Convergence, ConvergenceCase, IntegratorOrders,
                                               OrderFit, convergence, fit_order, relative_error)
 from qc_mujoco.validation.export import methods, to_dict
@@ -43,11 +47,12 @@ from qc_mujoco.validation.text import format_summary, write_report
 
 __all__ = [
     "BODE_OUTPUTS", "FD_EPS", "FULL", "INTEGRATORS", "QUICK", "ROUNDOFF_FLOOR", "STATIC_SECONDS", "VEHICLES",
-    "AgreementMap", "AgreementSummary", "Check", "Config", "Convergence", "ConvergenceCase", "FrequencyCheck",
-    "IntegratorOrders", "ModeRow", "ModeTable", "OrderFit", "RunLog", "Sanity", "StaticDrift", "Transfer",
-    "TransferEstimate", "TyreDeflection", "Validation",
-    "agreement_map", "agreement_summary", "convergence", "estimate_transfer", "fit_order", "format_summary",
-    "frequency_response", "grade", "linearised_modes", "methods", "mode_table", "modes_of_transition", "multisine",
-    "no_progress", "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "to_dict",
-    "transition_by_steps", "transition_fd", "vertical_block", "work", "write_report",
+    "AgreementMap", "AgreementSummary", "Check", "Config", "ContactCase", "ContactConvergence", "ContactSeries",
+    "Convergence", "ConvergenceCase", "FrequencyCheck", "IntegratorOrders", "ModeRow", "ModeTable", "OrderFit",
+    "RunLog", "Sanity", "StaticDrift", "Transfer", "TransferEstimate", "TyreDeflection", "Validation",
+    "agreement_map", "agreement_summary", "contact_convergence", "convergence", "estimate_transfer",
+    "fit_order", "format_summary", "frequency_response", "grade", "largest_timestep_meeting",
+    "linearised_modes", "methods", "mode_table", "modes_of_transition", "multisine", "no_progress",
+    "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "to_dict", "transition_by_steps",
+    "transition_fd", "vertical_block", "work", "write_report",
 ]

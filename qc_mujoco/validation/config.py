@@ -16,6 +16,50 @@ VEHICLES = model.VEHICLES
 
 
 @dataclass(frozen=True)
+class ContactCase:
+    """One contact-convergence case: a terrain scenario run at a ladder of timesteps.
+
+    Attributes:
+      name: the case's key in the report and the JSON (e.g. 'lift_off_pothole').
+      scenario: a scenario name of :func:`qc_mujoco.scenarios.make`.
+      options: its options (speed [m/s], depth [m], length [m], road_class ...).
+      timesteps: MuJoCo timesteps, largest first [s].
+    """
+
+    name: str
+    scenario: str
+    options: tuple  # ((option, value), ...): hashable, in the order given
+    timesteps: tuple
+
+    @property
+    def options_dict(self) -> dict:
+        """The options as a dict."""
+        return dict(self.options)
+
+    @property
+    def label(self) -> str:
+        """The scenario and its options in words, with units."""
+        words = [f"{k} {v:g} {OPTION_UNITS.get(k, '')}".rstrip() if isinstance(v, (int, float)) else f"{k} {v}"
+                 for k, v in self.options]
+        return f"{self.scenario}: {', '.join(words)}"
+
+
+OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "ramp": "m"}
+
+
+# The cases of issue 9: a pothole deep and long enough for the tyre to leave the road, a
+# shallow sharp one at speed that stays on it, and a rough road at highway speed.
+CONTACT_TIMESTEPS = (1e-3, 5e-4, 2.5e-4, 1e-4)  # s
+LIFT_OFF_POTHOLE = ContactCase("lift_off_pothole", "pothole", (("speed", 5.0), ("depth", 0.1), ("length", 0.6)),
+                               CONTACT_TIMESTEPS)
+SHALLOW_POTHOLE = ContactCase("shallow_pothole", "pothole", (("speed", 10.0), ("depth", 0.01), ("length", 0.3)),
+                              CONTACT_TIMESTEPS)
+ISO_ROAD_C = ContactCase("iso_road_c", "iso_road", (("speed", 20.0), ("road_class", "C")),
+                         (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4))
+CONTACT_LEVELS = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is reported
+
+
+@dataclass(frozen=True)
 class Config:
     """What the matrix runs and the bounds it is graded against (SI units).
 
@@ -32,6 +76,17 @@ class Config:
       fr_band_hz, fr_coherence_min, fr_rms_m: band [Hz], coherence threshold [-], road RMS [m].
       fr_integrator, fr_timestep: engine settings of the frequency-response run [-, s].
       map_speeds, map_depths, map_lengths: pothole grid [m/s, m, m].
+      contact_cases: contact-convergence cases (ContactCase), run for contact_vehicles.
+      contact_vehicles: which cars the contact convergence runs (default: all of vehicles).
+      contact_levels: NRMSE levels [-] for 'the largest timestep that meets it'.
+      contact_min_order: the lowest fitted order the contact convergence may show on
+        contact_graded_case [-]. RK4's fourth order does not survive contact: the tyre
+        force jumps where the wheel meets a sharp edge and where it lifts off or lands,
+        inside a step, and a jump in the right-hand side inside a step leaves an O(dt^2)
+        local error; a fixed number of such events gives a global error of order ~2
+        (measured ~2 on the 0.1 m potholes, issue 9). 1.5 leaves 0.5 for a fit over four
+        timesteps that are not all in the asymptotic range.
+      contact_graded_case: the case whose order is graded (the others are findings).
       rk4_min_order, euler_order_range, mode_tolerance [-], bode_tolerance_db [dB],
       static_drift_m [m], tyre_deflection_rtol [-]: the bounds of the checks.
     """
@@ -52,6 +107,11 @@ class Config:
     fr_rms_m: float = 0.005
     fr_integrator: str = runner.DEFAULT_INTEGRATOR
     fr_timestep: float = 1e-3
+    contact_cases: tuple = (LIFT_OFF_POTHOLE, SHALLOW_POTHOLE, ISO_ROAD_C)
+    contact_vehicles: tuple | None = None
+    contact_levels: tuple = CONTACT_LEVELS
+    contact_min_order: float = 1.5
+    contact_graded_case: str = LIFT_OFF_POTHOLE.name
     rk4_min_order: float = 3.5
     euler_order_range: tuple = (0.8, 1.2)
     mode_tolerance: float = 0.002
@@ -63,6 +123,11 @@ class Config:
         """A copy with ``changes`` (field -> value)."""
         return replace(self, **changes)
 
+    @property
+    def contact_cars(self) -> tuple:
+        """The cars the contact convergence runs."""
+        return self.vehicles if self.contact_vehicles is None else self.contact_vehicles
+
 
 # --quick: a smaller matrix for a first look; the full one is the default.
 QUICK = Config(
@@ -70,6 +135,8 @@ QUICK = Config(
     convergence_timesteps=tuple(2e-3 / 2**k for k in range(5)),  # 2 ms .. 0.125 ms
     map_speeds=(0.5, 1.0, 2.0, 5.0, 10.0), map_depths=(0.01, 0.03, 0.1), map_lengths=(0.3, 1.0),
     fr_period_s=10.0, fr_periods=2,  # 0.1 Hz lines
+    # The two potholes (the ISO road at 0.1 ms is the costliest run of the matrix).
+    contact_cases=(LIFT_OFF_POTHOLE, SHALLOW_POTHOLE),
 )
 FULL = Config(
     name="full",

@@ -11,6 +11,7 @@ import numpy as np
 from qc_mujoco.report import to_jsonable
 from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS, Config
+from qc_mujoco.validation.contact_convergence import MIN_FLIGHT_S, ContactConvergence
 from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
 from qc_mujoco.validation.frequency import FrequencyCheck
 from qc_mujoco.validation.matrix import Validation
@@ -38,9 +39,10 @@ def methods(result: Validation) -> Methods:
         order_fit=f"least-squares slope of log10(error) on log10(timestep) over the points with error > "
                   f"{ROUNDOFF_FLOOR:g} (the round-off threshold; the smallest error measured here is "
                   f"{smallest:.2g}); 'order' is the lowest over the cases, 'order_max' the highest",
-        modes=f"{METHOD_FD} (centred, eps {np.format_float_scientific(FD_EPS, trim='-', exp_digits=1)}) at the static equilibrium of the kinematic model, carriage x "
-              f"rows/columns dropped, eigenvalues log(eig(A)) / timestep, matched to linear_ref.modes by label; "
-              f"integrators it refuses are linearised by centred {METHOD_STEPS} and not graded",
+        modes=f"{METHOD_FD} (centred, eps {np.format_float_scientific(FD_EPS, trim='-', exp_digits=1)}) at the static "
+              f"equilibrium of the kinematic model, carriage x rows/columns dropped, eigenvalues log(eig(A)) / "
+              f"timestep, matched to linear_ref.modes by label; integrators it refuses are linearised by centred "
+              f"{METHOD_STEPS} and not graded",
         frequency_response="H = Pxy / Pxx (scipy.signal.csd / welch), coherence by scipy.signal.coherence, "
                            "one multisine period per segment, first period discarded")
 
@@ -132,6 +134,18 @@ def agreement_dict(amap: AgreementMap) -> dict:
             "timestep_s": amap.timestep, "summary": summary_dict(agreement_summary(amap)), "cells": cells}
 
 
+def contact_dict(contact: ContactConvergence) -> dict:
+    """Per '<vehicle>/<case>': timesteps, NRMSE, fitted order, largest timestep per level."""
+    return {s.key: {"vehicle": s.vehicle, "case": s.case.name, "scenario": s.case.scenario,
+                    "options": s.case.options_dict, "integrator": s.integrator,
+                    "timesteps": s.timesteps, "nrmse": s.nrmse, "worst_channel": s.worst_channel,
+                    "order": s.fit.order, "fitted": s.fit.used,
+                    "largest_timestep_for": {f"{level:g}": dt for level, dt in s.largest_timestep_for},
+                    "reference_flights": s.reference_flights, "missed_flights": s.missed_flights,
+                    "min_flight_s": MIN_FLIGHT_S}
+            for s in contact.series}
+
+
 def sanity_dict(sane: Sanity) -> dict:
     """Static drift by 'vehicle road integrator', tyre deflection by vehicle, determinism."""
     return {"static_drift_m": {f"{d.vehicle} {d.road} {d.integrator}": d.drift_m for d in sane.static_drift},
@@ -153,6 +167,7 @@ def to_dict(result: Validation) -> dict:
         "modes": modes_dict(result.modes),
         "frequency_response": frequency_dict(result.frequency),
         "agreement_map": agreement_dict(result.agreement),
+        "contact_convergence": contact_dict(result.contact),
         "sanity": sanity_dict(result.sanity),
         "runs": result.runs,
         "warned_runs": result.warned_runs,

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco.validation.config import INTEGRATORS, Config
+from qc_mujoco.validation.contact_convergence import ContactConvergence
 from qc_mujoco.validation.convergence import Convergence
 from qc_mujoco.validation.frequency import FrequencyCheck
 from qc_mujoco.validation.modes import MODE_NOISE, ModeTable
@@ -83,6 +84,21 @@ def grade_bode(config: Config, freq: FrequencyCheck) -> Check:
                  f"largest {freq.max_error_db:.3g} dB ({freq.max_error_vehicle.upper()} {freq.max_error_output} at "
                  f"{freq.max_error_freq_hz:.2f} Hz), {freq.lines} lines, {freq.integrator} at "
                  f"{freq.timestep * 1e3:g} ms")
+
+
+def grade_contact(config: Config, contact: ContactConvergence) -> list[Check]:
+    """MuJoCo converges to the exact contact reference on config.contact_graded_case at an
+    order of at least config.contact_min_order, for every car (none if the case is not run)."""
+    graded = [s for s in contact.series if s.case.name == config.contact_graded_case]
+    if not graded:
+        return []
+    order = np.array([s.fit.order for s in graded])
+    ok = bool(np.all(np.nan_to_num(order, nan=-np.inf) >= config.contact_min_order))
+    detail = "; ".join(f"{s.vehicle.upper()} fitted {s.fit.order:.2f}, NRMSE {100 * s.nrmse[0]:.3g}% at "
+                       f"{s.timesteps[0] * 1e3:g} ms to {100 * s.nrmse[-1]:.3g}% at {s.timesteps[-1] * 1e3:g} ms"
+                       for s in graded)
+    return [Check(f"contact convergence order >= {config.contact_min_order:g} against the exact contact reference "
+                  f"({config.contact_graded_case})", ok, detail)]
 
 
 def grade_sanity(config: Config, sane: Sanity) -> list[Check]:

@@ -9,6 +9,7 @@ from qc_mujoco import runner
 from qc_mujoco.validation import grading
 from qc_mujoco.validation.agreement import AgreementMap, agreement_map, map_work
 from qc_mujoco.validation.config import QUICK, Config
+from qc_mujoco.validation.contact_convergence import ContactConvergence, contact_convergence, contact_work
 from qc_mujoco.validation.convergence import Convergence, convergence, convergence_work
 from qc_mujoco.validation.frequency import FrequencyCheck, frequency_response, frequency_work
 from qc_mujoco.validation.grading import Check
@@ -23,7 +24,7 @@ class Validation:
 
     Attributes:
       config: what was run.
-      convergence, modes, frequency, agreement, sanity: the parts' results.
+      convergence, modes, frequency, agreement, contact, sanity: the parts' results.
       runs: engine runs made; warned_runs: label -> {warning: count} of those that warned.
       checks: the graded checks (Check), in report order.
       wall_time_s: the whole matrix [s]; timings_s: part name -> seconds.
@@ -35,6 +36,7 @@ class Validation:
     modes: ModeTable
     frequency: FrequencyCheck
     agreement: AgreementMap
+    contact: ContactConvergence
     sanity: Sanity
     runs: int
     warned_runs: dict
@@ -57,14 +59,15 @@ class Validation:
 def work(config: Config) -> int:
     """Total progress units of run_matrix (roughly proportional to time; see runs.COST_*)."""
     return (convergence_work(config) + modes_work(config) + frequency_work(config) + map_work(config)
-            + sanity_work(config))
+            + contact_work(config) + sanity_work(config))
 
 
-def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, sane: Sanity,
-          log: RunLog) -> list[Check]:
+def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, contact: ContactConvergence,
+          sane: Sanity, log: RunLog) -> list[Check]:
     """The checks whose failure makes ``qc-mujoco validate`` exit 1."""
     return (grading.grade_convergence(config, conv) + grading.grade_modes(config, modes)
-            + [grading.grade_bode(config, freq)] + grading.grade_sanity(config, sane) + [grading.grade_warnings(log)])
+            + [grading.grade_bode(config, freq)] + grading.grade_contact(config, contact)
+            + grading.grade_sanity(config, sane) + [grading.grade_warnings(log)])
 
 
 def run_matrix(config: Config = QUICK, *, progress=no_progress) -> Validation:
@@ -84,7 +87,8 @@ def run_matrix(config: Config = QUICK, *, progress=no_progress) -> Validation:
     modes = timed("modes", mode_table)
     freq = timed("frequency_response", frequency_response, log=log)
     amap = timed("agreement_map", agreement_map, log=log)
+    contact = timed("contact_convergence", contact_convergence, log=log)
     sane = timed("sanity", sanity, log=log)
-    checks = grade(config, conv, modes, freq, sane, log)
-    return Validation(config, conv, modes, freq, amap, sane, log.count, dict(log.warned), tuple(checks),
+    checks = grade(config, conv, modes, freq, contact, sane, log)
+    return Validation(config, conv, modes, freq, amap, contact, sane, log.count, dict(log.warned), tuple(checks),
                       time.perf_counter() - start, timings, runner.provenance(config.vehicles[0]))

@@ -25,6 +25,7 @@ from qc_mujoco.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHI
 from qc_mujoco.validation import export
 from qc_mujoco.validation.agreement import AgreementMap
 from qc_mujoco.validation.config import INTEGRATORS, Config
+from qc_mujoco.validation.contact_convergence import ContactConvergence
 from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
 from qc_mujoco.validation.frequency import BODE_OUTPUTS, FrequencyCheck
 from qc_mujoco.validation.matrix import Validation
@@ -191,7 +192,8 @@ def bode_figure(freq: FrequencyCheck, *, tolerance_db: float) -> MplFigure:
         axes[2][c].set_ylabel("phase [deg]")
         axes[3][c].set_ylabel("coherence [-]")
         axes[3][c].axhline(freq.coherence_min, color="k", linestyle="--", linewidth=0.9)
-        axes[3][c].set_ylim(min(0.9, float(min(np.min(freq.transfer(v, name).coherence) for v in freq.vehicles)) - 0.01),
+        lowest = min(float(np.min(freq.transfer(v, name).coherence)) for v in freq.vehicles)
+        axes[3][c].set_ylim(min(0.9, lowest - 0.01),
                             1.01)
         axes[3][c].set_xlabel("frequency [Hz]")
         for ax in axes[:, c]:
@@ -292,6 +294,36 @@ def agreement_lift_off_figure(amap: AgreementMap) -> MplFigure:
     return fig
 
 
+LEVEL_STYLE = {"color": "0.35", "linestyle": ":", "linewidth": 1.0}
+
+
+def contact_convergence_figure(contact: ContactConvergence) -> MplFigure:
+    """NRMSE against the exact contact reference over timestep, log-log: a panel per case,
+    a line per car, the levels as dotted lines."""
+    names = list(dict.fromkeys(s.case.name for s in contact.series))
+    fig, axes = _subplots(1, len(names), figsize=(5.2 * len(names), 4.4))
+    for c, name in enumerate(names):
+        ax = axes[0][c]
+        mine = [s for s in contact.series if s.case.name == name]
+        for s in mine:
+            dt_ms = s.timesteps * 1e3
+            ax.loglog(dt_ms, 100 * s.nrmse, "o-", color=VEHICLE_COLORS[s.vehicle], linewidth=1.4,
+                      label=f"{VEHICLE_LABELS[s.vehicle]}: order {s.fit.order:.2f}")
+        for level in contact.levels:
+            ax.axhline(100 * level, **LEVEL_STYLE)
+            ax.text(min(s.timesteps.min() for s in mine) * 1e3, 100 * level * 1.08, f"{100 * level:g}%",
+                    fontsize=7, color="0.3")
+        _log_ticks(ax, sorted({dt * 1e3 for s in mine for dt in s.timesteps}))
+        ax.set_title(mine[0].case.label, fontsize=9)
+        ax.set_xlabel("timestep [ms]")
+        ax.set_ylabel("largest displacement NRMSE [%]")
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle(f"MuJoCo ({contact.series[0].integrator}) over terrain against the exact contact reference "
+                 "(unilateral tyre, same enveloped road)", fontsize=11)
+    return fig
+
+
 def _bode_data(freq: FrequencyCheck) -> dict:
     out = {"freqs_hz": freq.freqs_hz}
     for tr in freq.transfers:
@@ -338,4 +370,7 @@ def figures(result: Validation) -> list[Figure]:
                "boundaries."),
         Figure("agreement_lift_off", agreement_lift_off_figure(result.agreement), amap,
                "Lift-off in the engine against the reference's tyre-force prediction."),
-    ]
+    ] + ([Figure("contact_convergence", contact_convergence_figure(result.contact),
+                 export.contact_dict(result.contact),
+                 "Displacement NRMSE against the exact contact reference over timestep; dotted: the levels whose "
+                 "largest timestep the report gives.")] if result.contact.series else [])

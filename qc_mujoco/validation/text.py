@@ -11,6 +11,7 @@ from qc_mujoco.report import Report
 from qc_mujoco.validation import export
 from qc_mujoco.validation.agreement import agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS
+from qc_mujoco.validation.contact_convergence import MIN_FLIGHT_S
 from qc_mujoco.validation.frequency import BODE_OUTPUTS
 from qc_mujoco.validation.matrix import Validation
 from qc_mujoco.validation.modes import METHOD_FD, METHOD_STEPS
@@ -68,8 +69,42 @@ def format_summary(result: Validation, out: Path) -> str:
                  f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; "
                  f"{s.linear_regime_above_tolerance} of {s.linear_regime} cells without lift-off above the "
                  f"{100 * result.agreement.tolerance:g}% NRMSE tolerance{_worst_linear(result)} (not graded)")
+    for s in result.contact.series:
+        reach = ", ".join(f"{100 * level:g}% at {_ms(dt)}" for level, dt in s.largest_timestep_for)
+        lines.append(f"contact convergence {s.vehicle.upper()} {s.case.name}: order {s.fit.order:.2f}, NRMSE "
+                     + ", ".join(f"{100 * e:.3g}%" for e in s.nrmse) + f" at "
+                     + ", ".join(f"{dt * 1e3:g}" for dt in s.timesteps) + f" ms; largest timestep for {reach}")
     lines += ["", "PASSED: every check" if result.passed else "FAILED: " + "; ".join(result.failed)]
     return "\n".join(lines)
+
+
+def _ms(dt: float | None) -> str:
+    return "none tested" if dt is None else f"{dt * 1e3:g} ms"
+
+
+def _contact_section(report: Report, result: Validation, figs: dict) -> None:
+    contact = result.contact
+    if not contact.series:
+        return
+    cfg = result.config
+    report.text("## 5. Contact convergence\n\n"
+                f"Terrain runs, the tyre free to leave the road, for {'/'.join(v.upper() for v in cfg.contact_cars)} "
+                f"at a ladder of timesteps, against the exact contact reference (linear_ref.simulate_contact: the "
+                f"same three masses on a massless unilateral tyre, each phase propagated exactly, every lift-off "
+                f"and landing located inside its sample interval) on the same enveloped road samples. Error: the "
+                f"largest displacement NRMSE of seat, body and wheel. Order: fitted as in section 1. 'Largest "
+                f"timestep for' a level: the largest timestep at which it and every smaller one tested meet the "
+                f"level. Missed flights: reference flights of {MIN_FLIGHT_S * 1e3:g} ms or more that no engine "
+                f"flight overlaps, at each timestep.")
+    for s in contact.series:
+        reach = ", ".join(f"{100 * level:g}%: {_ms(dt)}" for level, dt in s.largest_timestep_for)
+        report.text(f"**{s.vehicle.upper()}, {s.case.name}** ({s.case.label}; {s.integrator}): fitted "
+                    f"order {s.fit.order:.2f}; largest timestep for {reach}.")
+        report.table(["timestep", "NRMSE", "worst channel", "reference flights", "missed flights"],
+                     [[f"{dt * 1e3:g} ms", f"{100 * e:.3g}%", w, int(nf), int(nm)]
+                      for dt, e, w, nf, nm in zip(s.timesteps, s.nrmse, s.worst_channel, s.reference_flights,
+                                                  s.missed_flights)])
+    _figure(report, figs["contact_convergence"])
 
 
 def _integration_conclusion(result: Validation) -> str:
@@ -153,8 +188,10 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     _figure(report, figs["agreement_nrmse"])
     _figure(report, figs["agreement_lift_off"])
 
+    _contact_section(report, result, figs)
+
     sane = result.sanity
-    report.text(f"## 5. Sanity checks\n\nStatic drift in {STATIC_SECONDS:g} s on a flat road (largest displacement "
+    report.text(f"## 6. Sanity checks\n\nStatic drift in {STATIC_SECONDS:g} s on a flat road (largest displacement "
                 "of any mass, and of the tread where there is contact):")
     report.table(["vehicle", "road", "integrator", "drift [m]"],
                  [[d.vehicle.upper(), d.road, d.integrator, f"{d.drift_m:.2g}"] for d in sane.static_drift])
