@@ -7,6 +7,9 @@
 <mujoco model="quarter_car_ev scene">
   <include file="ev.xml"/>
 
+  <!-- The free camera looks at the car and the pothole, not at the whole 12.6 m road. -->
+  <statistic center="-0.3 0 0.4" extent="2.2"/>
+
   <visual>
     <global azimuth="120" elevation="-15" offwidth="1280" offheight="720"/>
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
