@@ -119,3 +119,16 @@ def test_conclusion_flags():
     assert k.a_w_ratio_ev_over_ice.engine == pytest.approx([1.05, 1.05])
     assert [a_w for _, a_w, _ in k.ev_reactions] == [0.210, 1.050]  # MuJoCo's, by road (A, D)
     assert list(k.ev_roads_not_uncomfortable) == [("A", 20.0)] and not k.comfortable_iso2631
+
+
+def test_the_agreement_sentence_follows_the_numbers():
+    from types import SimpleNamespace
+
+    from qc_mujoco.paper.sections import linear_agreement
+
+    # MuJoCo 2% above the reference on the linear road; the nonlinear road does not count.
+    roads = [_case("ice", "A", 20.0, 0.204, 0.200, "pass"), _case("ev", "A", 20.0, 0.210, 0.210, "pass"),
+             _case("ice", "D", 30.0, 2.000, 1.000, "nonlinear"), _case("ev", "D", 30.0, 1.050, 1.200, "nonlinear")]
+    assert linear_agreement(SimpleNamespace(roads=roads)) == (
+        "on the 1 road where it holds, MuJoCo's a_w is within 2.00% of the reference's")
+    assert linear_agreement(SimpleNamespace(roads=roads[2:])) == "the linear model holds on none of these roads"

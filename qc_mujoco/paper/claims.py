@@ -84,7 +84,12 @@ def evaluate(criterion: Criterion, runs: Mapping, *, source: str = "reference") 
 
 @dataclass(frozen=True)
 class Claim:
-    """One settling claim of the paper: the response, its times [s] and the change it states."""
+    """One settling claim of the paper.
+
+    response: what settles, in the paper's words; output: the channel; figures: where the
+    paper shows it; ice_s, ev_s: its settling times [s]; change_pct [%], change_kind ("more
+    than" or "about") and change_text: the change it states, as a number and in its words.
+    """
 
     response: str
     output: str
@@ -92,7 +97,7 @@ class Claim:
     ice_s: float
     ev_s: float
     change_pct: float
-    change_kind: str  # "more than" or "about"
+    change_kind: str
     change_text: str
 
     @property
