@@ -112,8 +112,9 @@ class _Episodes:
         self.flights: list[Flight] = []
         self.stops: list[StopContact] = []
 
-    def _tracked(self, md: Mode):
-        return [name for name in (("gap",) if not md.contact else ()) + ((md.stop,) if md.stop != "none" else ())]
+    def _tracked(self, md: Mode) -> list[str]:
+        """What is open while in md: "gap" when airborne, the engaged stop's name."""
+        return (["gap"] if not md.contact else []) + ([md.stop] if md.stop != "none" else [])
 
     def enter(self, md: Mode, time: float, z: np.ndarray):
         for name in self._tracked(md):
@@ -218,7 +219,8 @@ def _values(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray) -> np.ndarray:
     return xs @ rows[:, :NX].T + zin @ rows[:, NX:].T
 
 
-def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray, dt: float) -> np.ndarray:
+def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray,
+                dt: float) -> np.ndarray:
     """Steps (indices) where some event of md may happen, for the states xs ((K+1) x 6) at
     the samples and the step-start / step-end inputs (K x 12): every row of the event is < 0
     at an end of the step or may dip below 0 at an interior minimum. The dip test bounds the
@@ -226,7 +228,7 @@ def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.nda
     margin covers a curvature that varies within the step)."""
     flags = np.zeros(len(zin_start), dtype=bool)
     for ev in md.events:
-        rows = ev.slopes[:, :2].reshape(-1, switching.NZ)  # g, g' of each row
+        rows = ev.slopes.reshape(-1, switching.NZ)  # g, g' of each row
         ga, gb = _values(rows, xs[:-1], zin_start), _values(rows, xs[1:], zin_end)
         g_a, d_a, g_b, d_b = ga[:, 0::2], ga[:, 1::2], gb[:, 0::2], gb[:, 1::2]
         dip = (d_a < 0) & (d_b > 0) & ((g_a + 2 * d_a * dt < 0) | (g_b - 2 * d_b * dt < 0))

@@ -33,7 +33,8 @@ from linear_ref.discrete import discretise
 from linear_ref.params import QuarterCarParams
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, state_space
 
-__all__ = ["STOPS", "Mode", "Event", "mode", "unsafe_start", "first_event", "segment_max", "advance"]
+__all__ = ["STOPS", "Mode", "Event", "mode", "observable", "unsafe_start", "first_event", "segment_max",
+           "advance"]
 
 NX, NU = 6, len(INPUT_NAMES) + 1  # states; inputs plus the constant 1
 NZ = NX + 2 * NU
@@ -51,7 +52,8 @@ _XTOL = 1e-16  # [s] root-finding tolerance inside a step (plus brentq's relativ
 class Event:
     """A mode change: happens when every row of ``rows`` (k x 18) is < 0 (k = 1 unless the
     condition is a "max" of several functions), leading to mode (``contact``, ``stop``).
-    ``taylor`` (k x TAYLOR_TERMS x 18): rows w M^j / j!; ``slopes`` (k x 3 x 18): w, w M, w M^2."""
+    ``taylor`` (k x TAYLOR_TERMS x 18): rows w M^j / j!; ``slopes`` (k x 2 x 18): w and w M
+    (the function and its time derivative)."""
 
     rows: np.ndarray
     contact: bool
@@ -178,7 +180,7 @@ def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     for rows, to_contact, to_stop in _event_specs(params, contact, stop):
         rows = np.array(rows)
         taylor = np.einsum("kz,jzy->kjy", rows, powers)
-        slopes = np.stack([rows, rows @ m, rows @ m @ m], axis=1)
+        slopes = np.stack([rows, rows @ m], axis=1)
         events.append(Event(rows, to_contact, to_stop, taylor, slopes))
     return Mode(contact, stop, a, b, c, d, phi, np.hstack([gamma0, gamma1]), m, substep, nsub,
                 scipy.linalg.expm(m * substep), powers, tuple(events))
@@ -253,8 +255,8 @@ def _unsafe(c, lo: float, hi: float, clamp: bool) -> list[tuple[float, float]]:
 
 
 def _intersect(a: list, b: list) -> list:
-    return [(max(u0, u1), min(v0, v1)) for u0, v0 in a for u1, v1 in b if max(u0, u1) < min(v0, v1)
-            or (max(u0, u1) == min(v0, v1) and u0 == u1)]
+    """The intersection of two lists of closed intervals."""
+    return [(max(u0, u1), min(v0, v1)) for u0, v0 in a for u1, v1 in b if max(u0, u1) <= min(v0, v1)]
 
 
 def first_event(md: Mode, z0: np.ndarray, lo: float, hi: float, *, from_event: bool):

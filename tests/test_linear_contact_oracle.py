@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from linear_ref import EV, ICE, simulate_contact
+from linear_ref import EV, ICE, simulate_contact, switching
 from qc_mujoco import scenarios
 
 DT = 1e-3  # [s] the MuJoCo runs' default grid
@@ -213,6 +213,17 @@ def test_damped_tyre_matches_oracle(speed, length):
     t, road = _pothole(p, length, speed)
     ours = _compare(p, t, road)
     assert ours.flights
+
+
+@pytest.mark.parametrize("params", [ICE.replace(**STOPS), ICE.replace(c_tyre=1000.0)],
+                         ids=["stops", "damped-tyre"])
+def test_coarse_steps_match_oracle(params):
+    # At 4 ms a step is longer than the intra-step series' reach (balanced norm x step ~1.1 >
+    # 0.5): the switch search walks 3 sub-steps per step. Same tolerances.
+    sc = scenarios.make("pothole", depth=0.1, length=1.0, speed=10.0)
+    t = sc.time_grid(4e-3)
+    assert switching.mode(params, 4e-3, True, "none").nsub > 1
+    _compare(params, t, sc.inputs(t, params.wheel_radius).road)
 
 
 def test_flight_shorter_than_one_step_is_found():
