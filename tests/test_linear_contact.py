@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from linear_ref import (
-    EV, ICE, ContactResponse, Flight, OUTPUT_NAMES, ParameterError, Response, StopContact, simulate,
-    simulate_contact,
+    EV, ICE, ContactResponse, Flight, OUTPUT_NAMES, ParameterError, Response, StopContact, discretise,
+    simulate, simulate_contact, switching,
 )
 from qc_mujoco import scenarios
 
@@ -104,7 +104,8 @@ def test_unilateral_tyre_force():
     np.testing.assert_array_equal(r["tyre_defl"], r["wheel_disp"] - road)  # the linear definition
 
 
-@pytest.mark.parametrize("params", [ICE, DAMPED_TYRE, EV.replace(**STOPS)], ids=["ice", "damped-tyre", "stops"])
+@pytest.mark.parametrize("params", [ICE, DAMPED_TYRE, EV.replace(**STOPS)],
+                         ids=["ice", "damped-tyre", "stops"])
 def test_finer_grid_changes_nothing(params):
     # A grid 5x finer carrying the same first-order-hold road (linear interpolation of the
     # samples reproduces the same piecewise-linear road) describes the same motion: the states
@@ -209,3 +210,39 @@ def test_bad_inputs_raise_like_simulate(bad):
     kwargs = dict(params=ICE, t=np.arange(11) * DT) | bad
     with pytest.raises(type(linear.value), match=re.escape(str(linear.value))):
         simulate_contact(kwargs.pop("params"), kwargs.pop("t"), **kwargs)
+
+
+@pytest.mark.parametrize(("contact", "stop"),
+                         [(True, "none"), (False, "none"), (False, "bump"), (True, "rebound")])
+def test_intra_step_series_equals_the_matrix_exponential(contact, stop):
+    # The switch search propagates inside a step with the truncated Taylor series of the
+    # augmented matrix exponential; against discretise (scipy expm) of the partial step, with
+    # the same first-order hold: agreement to rounding, 1e-13 of the state's scale.
+    p = EV.replace(**STOPS, c_tyre=200.0)
+    md = switching.mode(p, DT, contact, stop)
+    rng = np.random.default_rng(5)
+    x = rng.normal(0.0, [0.05, 0.05, 0.05, 0.5, 0.5, 0.5])
+    u = np.append(rng.normal(0.0, [0.05, 0.5, 100, 100, 100]), 1.0)
+    udot = rng.normal(0.0, [0.5, 0.0, 1e4, 1e4, 1e4, 0.0])
+    udot[0] = u[1]  # the road's rate is its slope
+    z = np.concatenate([x, u, udot])
+    for s in (DT * 0.37, DT):
+        phi, gamma0, gamma1 = discretise(md.a, md.b, s)
+        expected = phi @ x + gamma0 @ u + gamma1 @ (udot * s)
+        got = switching.advance(md, z, s)[:6]
+        assert np.abs(got - expected).max() <= 1e-13 * np.abs(expected).max()
+
+
+def test_two_samples_and_forces_only():
+    # The shortest grid, no road: a 5 kN upward pull on the wheel (twice its 2.4 kN static
+    # load) lifts the tyre after ~24 ms, inside the one 50 ms step; a 10 us grid finds the
+    # same lift-off (1e-12 s: both are exact to rounding) and the same largest gap.
+    t = np.array([0.0, 0.05])
+    r = simulate_contact(ICE, t, forces={"wheel": 5000.0})
+    assert r.states.shape == (2, 6) and r.in_contact[0] and not r.in_contact[1]
+    (flight,) = r.flights
+    fine = simulate_contact(ICE, np.linspace(0.0, 0.05, 5001), forces={"wheel": 5000.0})
+    assert flight.landing_s is None and fine.flights[0].landing_s is None
+    assert flight.lift_off_s == pytest.approx(fine.flights[0].lift_off_s, abs=1e-12)
+    assert flight.max_gap_m == pytest.approx(fine.flights[0].max_gap_m, abs=1e-12)
+    np.testing.assert_allclose(r.states[-1], fine.states[-1], rtol=0, atol=1e-12)
