@@ -24,7 +24,9 @@ from qc_mujoco.errors import QcError
 #   class C at 20 m/s (5051 vertices): heightfield engine 1.13 s, body NRMSE 0.36%;
 #                                      boxes 4.34 s, 0.29%
 #   class D at 10 m/s (2801 vertices): heightfield 0.83 s, 0.18%; boxes 2.53 s, 0.17%
-# The heightfield costs a third to a quarter of the boxes for agreement within 0.07
+# and as a road file: class C, seed 1, written to CSV (2 cm, 6 digits), 20 m/s for 4 s
+# (6626 vertices, the machine busier): heightfield 3.06 s, 0.27%; boxes 15.9 s, 0.22%.
+# The heightfield costs a fifth to a third of the boxes for agreement within 0.07
 # percentage points (both far inside the 2% tolerance), so it is the default on a uniform
 # grid (every OpenCRG file, most CSV files). A non-uniform CSV profile (a vertical step is a
 # repeated distance) gets boxes, which carry any polyline exactly; resampling it onto a

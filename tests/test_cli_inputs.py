@@ -101,3 +101,15 @@ def test_default_runs_are_well_inside_the_memory_limit():
             continue  # needs a file
         sc = scenarios.make(name)
         resources.check(resources.estimate(sc, sc.timestep), limit_gb=resources.DEFAULT_LIMIT_GB / 2)
+
+
+def test_road_height_through_a_soft_tyre_is_refused(capsys, no_simulation):
+    # A soft tyre sinks 0.245 m under the EV's 2943 N (k_tyre 12 kN/m). The road step is
+    # there at t = 0 (zero-order hold) before the wheel has moved: the compression is then
+    # exactly static + 0.1 m = 0.345 m, past the 0.31 m radius.
+    soft = EV.replace(k_tyre=12_000.0)
+    assert soft.static_deflections["tyre"] + 0.1 > soft.wheel_radius
+    with pytest.raises(QcError, match=r"compressed by 0\.345 m at t = 0 s"):
+        scenarios.check_tyre(scenarios.make("road_step", height=0.1), soft)
+    assert main(["run", "--scenario", "road_step", "--set", "k_tyre=12000", "--no-recording"]) == 2
+    assert "beyond the wheel radius" in capsys.readouterr().err
