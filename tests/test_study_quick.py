@@ -1,0 +1,45 @@
+"""Both shipped studies, --quick, end to end through their command (a local cluster of 2)."""
+
+import re
+
+import pytest
+
+from qc_mujoco.commands import study as study_cmd
+from qc_mujoco.studies import common, settings_study
+
+pytest.importorskip("distributed")
+
+
+def test_settings_quick(tmp_path, capsys):
+    assert study_cmd.main(["settings", "--quick", "--out", str(tmp_path), "--workers", "2", "--no-progress"]) == 0
+    md = (tmp_path / "report" / "report.md").read_text()
+    data, specs = settings_study.load(quick=True)
+    n = sum(s.size for s in specs.values())
+    assert f"{n} MuJoCo runs in {len(specs)} sweeps" in md
+    for name in specs:
+        assert f"## {name}" in md and (tmp_path / "report" / f"pareto_{name}.png").is_file()
+        _, table = common.read_sweep(tmp_path, name)
+        assert table.num_rows == specs[name].size
+    for t in data["thresholds"]:
+        assert f"| {100 * t:.3g}% |" in md
+    assert re.search(r"\*\*\d+\.\d\dx\*\* the pothole", md)
+    # MuJoCo's default time constant on the testbed's solimp sinks the EV ~100x deeper
+    # than the testbed's stiff contact (0.04 mm): the table shows both.
+    assert "| ev | testbed | testbed | 0.039" in md and "| ev | 0.02 1 | testbed |" in md
+
+
+def test_ev_retune_quick(tmp_path):
+    assert study_cmd.main(["ev-retune", "--quick", "--out", str(tmp_path), "--workers", "2", "--no-progress"]) == 0
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "## Verified in MuJoCo" in md and "| ev-preset | preset |" in md and "| ev-best-1 |" in md
+    for png in ("worst_ratio_grid", "pareto_ride_holding", "gobbi_mastinu"):
+        assert (tmp_path / "report" / f"{png}.png").is_file()
+    for name in ("ice", "ev-preset", "ev-best-1"):
+        _, table = common.read_sweep(tmp_path, name)
+        assert set(table.column("status").to_pylist()) == {"ok"}
+
+
+def test_unknown_study_is_one_line(capsys):
+    assert study_cmd.main(["sttings", "--out", "x"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "sttings" in err and "settings" in err
