@@ -54,7 +54,8 @@ def register(subparsers) -> None:
     p.add_argument("--road-class", metavar="A-H", help="iso_road: ISO 8608 class [default C]")
     p.add_argument("--seed", type=int, metavar="N", help="iso_road: seed of the random road [default 0]")
     p.add_argument("--road", metavar="FILE",
-                   help="road: the road profile, CSV (distance [m], height [m]) or OpenCRG (.crg)")
+                   help="road: the road profile, CSV (distance [m], height [m]) or OpenCRG (.crg); heights "
+                        "are taken relative to its start, where the car comes off a flat lead-in")
     p.add_argument("--road-offset", type=float, metavar="M",
                    help="road, OpenCRG only: long section this far left of the reference line [default 0]")
     p.add_argument("--terrain", dest="representation", metavar="KIND",
