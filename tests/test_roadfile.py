@@ -93,7 +93,7 @@ def test_road_scenario_over_a_crg_runs_and_grades(tmp_path, capsys):
     path = tmp_path / "wavy.crg"
     pycrg.write(str(path), z, 0.01, [0.0, 1.0], fmt="KRBI")
     # An OpenCRG grid is uniform: the heightfield, measured cheaper at the same agreement.
-    assert scenarios.make("road", road=str(path)).representation == "heightfield"
+    assert scenarios.make("road", road=str(path), road_offset=1.0).representation == "heightfield"
     code = main(["run", "--scenario", "road", "--road", str(path), "--road-offset", "1", "--speed", "5",
                  "--no-recording"])
     out = capsys.readouterr().out
