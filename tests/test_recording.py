@@ -16,7 +16,7 @@ import rerun as rr
 
 from qc_mujoco import cli, model, recording, runner, scenarios, terrain
 from qc_mujoco.commands import replay
-import qc_mujoco.recording.blueprint as recording_blueprint  # the module (recording.blueprint is the function)
+import qc_mujoco.recording.layout as recording_layout
 from qc_mujoco.recording import scene, stream
 from qc_mujoco.compare import CHANNEL_UNITS
 from qc_mujoco.errors import QcError
@@ -178,7 +178,7 @@ def test_report_and_blueprint(result, saved):
     expected = {f"{n} [{u}]" for n, u in CHANNEL_UNITS.items()} | {f"error {n} [{u}]" for n, u in CHANNEL_UNITS.items()}
     expected |= {"road input, tread [m]", "tyre load [N]"}
     if getattr(result.reference, "flights", None) is not None:
-        expected.add(recording_blueprint.AIRBORNE_TITLE)
+        expected.add(recording_layout.AIRBORNE_TITLE)
     assert views == dict.fromkeys(expected, "TimeSeries")
     # Every plotted line reads a field that the series struct of its entity has.
     mappings = _component(batches, "VisualizerInstruction:component_map")

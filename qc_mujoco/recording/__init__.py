@@ -10,7 +10,7 @@ and :func:`spawn` record the same thing:
   engine, the reference and their difference), on the ``sim_time`` (duration) and
   ``step`` (sequence) timelines;
 - ``panel``: the report panel, the run's report as the command line prints it;
-- ``blueprint``: the default layout;
+- ``layout``: the default blueprint (the layout of the viewer);
 - ``stream``: the logging sequence and the content-hash recording id;
 - ``writer``: recording files (default names, checks before any work, atomic writes);
 - ``viewer``: the live viewer (display check, the wheel's binary, spawn).
@@ -22,7 +22,7 @@ identical runs give recordings that ``rerun rrd compare`` finds equal.
 
 from __future__ import annotations
 
-from qc_mujoco.recording.blueprint import blueprint
+from qc_mujoco.recording.layout import blueprint
 from qc_mujoco.recording.entities import (
     AIRBORNE, AIRBORNE_LABEL, AIRBORNE_PLOT, APPLICATION_ID, BODY, CAR, CONTACT, ENGINE, ERROR, PLOTS, REFERENCE,
     REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_LABEL, REPORT, ROAD, ROAD_FIELD, ROAD_INPUT, SCENE_RATE_HZ, SEAT,

@@ -24,11 +24,13 @@ __all__ = ["AIRBORNE_TITLE", "blueprint", "series_view"]
 AIRBORNE_TITLE = "airborne (1: off the road)"
 
 
-def series_view(title: str, entity: str, lines) -> rrb.TimeSeriesView:
+def series_view(title: str, entity: str, lines, *, steps: bool = False) -> rrb.TimeSeriesView:
     """A plot of fields of ``entity``'s series struct; ``lines``: (field, legend name,
-    colour, width) each, drawn in that order."""
+    colour, width) each, drawn in that order; ``steps``: each value holds until the next
+    (rows only where a value changes), and no two rows are averaged into one point."""
+    style = dict(interpolation_mode="StepAfter", aggregation_policy="Off") if steps else {}
     visualizers = [
-        rr.SeriesLines(names=label, colors=color, widths=width).visualizer(mappings=[VisualizerComponentMapping(
+        rr.SeriesLines(names=label, colors=color, widths=width, **style).visualizer(mappings=[VisualizerComponentMapping(
             target="Scalars:scalars", source_kind=ComponentSourceKind.SourceComponent,
             source_component=f"{SERIES_ARCHETYPE}:{SERIES_COMPONENT}", selector=f".{field}")])
         for field, label, color, width in lines
@@ -38,9 +40,9 @@ def series_view(title: str, entity: str, lines) -> rrb.TimeSeriesView:
                               plot_legend=rrb.PlotLegend(corner="RightBottom", visible=True))
 
 
-def _pair(title, entity, ref_field, ref_label, eng_field, eng_label) -> rrb.TimeSeriesView:
+def _pair(title, entity, ref_field, ref_label, eng_field, eng_label, *, steps=False) -> rrb.TimeSeriesView:
     return series_view(title, entity, [(ref_field, ref_label, REFERENCE_COLOR, REFERENCE_WIDTH),
-                                       (eng_field, eng_label, ENGINE_COLOR, ENGINE_WIDTH)])
+                                       (eng_field, eng_label, ENGINE_COLOR, ENGINE_WIDTH)], steps=steps)
 
 
 def blueprint(result) -> rrb.Blueprint:
@@ -53,7 +55,8 @@ def blueprint(result) -> rrb.Blueprint:
         plots.append(_pair("tyre load [N]", plot_path(TYRE_LOAD), REFERENCE, "static + tyre force (reference)",
                            ENGINE, "contact force (engine)"))
     if reference_flights(result) is not None:
-        plots.append(_pair(AIRBORNE_TITLE, plot_path(AIRBORNE_PLOT), REFERENCE, "reference", ENGINE, "engine"))
+        plots.append(_pair(AIRBORNE_TITLE, plot_path(AIRBORNE_PLOT), REFERENCE, "reference", ENGINE, "engine",
+                           steps=True))
     errors = [series_view(f"error {n} [{CHANNEL_UNITS[n]}]", plot_path(n),
                           [(ERROR, "engine - reference", ERROR_COLOR, ENGINE_WIDTH)]) for n in names]
     # From the front right, a little above the body, looking at the car where it starts;

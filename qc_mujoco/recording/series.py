@@ -8,7 +8,7 @@ for terrain runs ``plots/tyre_load`` holds ``reference`` (static + dynamic tyre 
 negative where a linear tyre would pull) and ``engine`` (the contact force) [N]. Every
 entity has a row on every sample, on the ``sim_time`` timeline (row k is sample k; the
 ``step`` timeline is the 3D scene's, whose rows are thinned). The plots pick their lines
-by the field (blueprint.py), so a channel is one entity to select in the viewer and to
+by the field (layout.py), so a channel is one entity to select in the viewer and to
 query.
 
 Sizes (the budget: 5 MB per 10,000 samples). Rerun's overhead is ~14 bytes per row per
@@ -109,9 +109,11 @@ def reference_flights(result):
 
 def airborne_steps(result):
     """``plots/airborne`` as steps, or None without reference flights: (times [s] (m,),
-    sample rows (m,), {"engine": (m,), "reference": (m,)}), two rows at each instant where
-    either side lands or leaves (the states before and after), and the first and last
-    sample. The engine is airborne where it is not in contact (as the 3D scene shows it)."""
+    sample rows (m,), {"engine": (m,), "reference": (m,)}), a row at the first sample, at
+    each instant where either side lands or leaves (the state from then on: the plot draws
+    them as steps, StepAfter) and at the last sample. The engine is airborne where it is
+    not in contact (as the 3D scene shows it); the reference from each flight's lift-off
+    up to its landing."""
     flights = reference_flights(result)
     if flights is None:
         return None
@@ -119,23 +121,10 @@ def airborne_steps(result):
     touching = np.asarray(result.engine.in_contact, dtype=bool)
     engine_changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]
     ref_changes = [float(x) for f in flights for x in (f.lift_off_s, f.landing_s) if x is not None]
-    events = np.unique(np.concatenate([engine_changes, np.asarray(ref_changes, dtype=np.float64)]))
-    events = events[(events > t[0]) & (events <= t[-1])]
-
-    def engine_at(times, side):
-        k = np.searchsorted(t, times, side=side) - 1  # the last sample before (left) or at (right)
-        return (~touching[np.clip(k, 0, t.size - 1)]).astype(np.float64)
-
-    def reference_at(times, after):
-        out = np.zeros(times.size)
-        for f in flights:
-            end = np.inf if f.landing_s is None else f.landing_s
-            out[(times >= f.lift_off_s) & (times < end) if after else (times > f.lift_off_s) & (times <= end)] = 1.0
-        return out
-
-    times = np.concatenate([[t[0]], np.repeat(events, 2), [t[-1]]])
-    after = np.concatenate([[True], np.tile([False, True], events.size), [True]])
-    eng = np.where(after, engine_at(times, "right"), engine_at(times, "left"))
-    ref = np.where(after, reference_at(times, True), reference_at(times, False))
-    rows = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 1)
-    return times, rows, {ENGINE: eng, REFERENCE: ref}
+    times = np.unique(np.concatenate([[t[0], t[-1]], engine_changes, np.asarray(ref_changes, dtype=np.float64)]))
+    times = times[(times >= t[0]) & (times <= t[-1])]
+    rows = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 1)  # the last sample at or before
+    ref = np.zeros(times.size)
+    for f in flights:
+        ref[(times >= f.lift_off_s) & (times < (np.inf if f.landing_s is None else f.landing_s))] = 1.0
+    return times, rows, {ENGINE: (~touching[rows]).astype(np.float64), REFERENCE: ref}

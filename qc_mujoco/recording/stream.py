@@ -17,7 +17,7 @@ import uuid
 import numpy as np
 import rerun as rr
 
-from qc_mujoco.recording.blueprint import blueprint
+from qc_mujoco.recording.layout import blueprint
 from qc_mujoco.recording.entities import APPLICATION_ID, REPORT
 from qc_mujoco.recording.panel import report_markdown
 from qc_mujoco.recording.scene import log_scene
