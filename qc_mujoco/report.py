@@ -79,9 +79,10 @@ class Report:
             os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
         except OSError as exc:
             raise QcError(f"cannot write the report to {self.out_dir}: {exc.strerror or exc}") from None
-        # SIGTERM cleans up as Ctrl-C does, while the report is open.
+        # SIGTERM cleans up as Ctrl-C does, while the report is open (until finish or exit).
         self._sigterm = files.terminate_as_interrupt()
         self._sigterm.__enter__()
+        self._sigterm_active = True
         self._lines = [f"# {title}", ""]
         self._data: dict = {}
         self._done = False
@@ -96,6 +97,11 @@ class Report:
         finally:
             if not self._done:
                 shutil.rmtree(self._tmp, ignore_errors=True)
+            self._restore_sigterm()
+
+    def _restore_sigterm(self) -> None:
+        if self._sigterm_active:
+            self._sigterm_active = False
             self._sigterm.__exit__(None, None, None)
 
     def text(self, markdown: str) -> None:
@@ -154,6 +160,7 @@ class Report:
         else:
             self._tmp.rename(self.out_dir)
         self._done = True
+        self._restore_sigterm()
         return self.out_dir / "report.md"
 
 
