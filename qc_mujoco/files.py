@@ -9,6 +9,8 @@
   included), Ctrl-C or SIGTERM leaves no temporary behind and the old file untouched.
   ``exclusive=True`` never replaces an existing file: the name is taken with a hard link,
   which fails where the name exists.
+- :func:`atomic_path`: the same for a library that writes a file by name (pyarrow,
+  matplotlib): it is given the temporary's path.
 - :func:`terminate_as_interrupt`: while it is active, SIGTERM raises KeyboardInterrupt in
   the main thread, so that the clean-up that Ctrl-C runs (``finally`` blocks, context
   managers) also runs when a job is terminated.
@@ -30,7 +32,7 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["FILE_MODE", "FOLDER_MODE", "Terminated", "atomic_file", "check_file_target", "folder_mode",
+__all__ = ["FILE_MODE", "FOLDER_MODE", "Terminated", "atomic_file", "atomic_path", "check_file_target", "folder_mode",
            "probe_folder", "temp_name", "terminate_as_interrupt"]
 
 FILE_MODE = 0o666  # regular files, before the umask (as open() and shell redirection create them)
@@ -130,6 +132,13 @@ def temp_name(name: str, suffix: str = ".part") -> str:
     return f".{name}.{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}"
 
 
+def _reason(exc: OSError) -> str:
+    """The one-line reason of a failed write."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "no space left on the device"
+    return exc.strerror or str(exc)
+
+
 def _write_all(fd: int, data) -> None:
     """Write every byte of ``data`` to ``fd`` (os.write may write less than asked)."""
     view = memoryview(data)
@@ -200,14 +209,35 @@ def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, 
             except FileExistsError:
                 raise
             except OSError as exc:
-                if exc.errno == errno.ENOSPC or exc.errno == errno.EDQUOT:
-                    reason = "no space left on the device"
-                else:
-                    reason = exc.strerror or str(exc)
-                raise QcError(f"cannot write {what} {str(path)!r}: {reason}") from None
+                raise QcError(f"cannot write {what} {str(path)!r}: {_reason(exc)}") from None
         finally:
             if not closed:
                 with contextlib.suppress(OSError):
                     os.close(fd)
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, *, what: str):
+    """Like :func:`atomic_file` for a writer that takes a file name: yields the path of a
+    hidden temporary beside ``path`` (not yet created); once the body has written it, it is
+    flushed to disk and renamed to ``path``. A failure to write raises QcError "cannot
+    write WHAT PATH: why"; any failure, Ctrl-C or SIGTERM removes the temporary."""
+    path = Path(path)
+    tmp = path.with_name(temp_name(path.name))
+    with terminate_as_interrupt():
+        try:
+            try:
+                yield tmp
+                fd = os.open(tmp, os.O_RDONLY)
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise QcError(f"cannot write {what} {str(path)!r}: {_reason(exc)}") from None
+        finally:
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)

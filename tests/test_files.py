@@ -177,3 +177,19 @@ def test_terminate_as_interrupt_restores_the_handler():
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(1)  # the handler runs at the next bytecode; this never finishes
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_atomic_path_for_writers_that_take_a_name(tmp_path):
+    path = tmp_path / "table.csv"
+    with files.atomic_path(path, what="table") as tmp:
+        assert tmp.parent == tmp_path and tmp.name.startswith(".table.csv.")
+        tmp.write_text("a,b\n1,2\n")
+    assert path.read_text() == "a,b\n1,2\n"
+    with pytest.raises(RuntimeError):
+        with files.atomic_path(path, what="table") as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("writer failed")
+    assert path.read_text() == "a,b\n1,2\n" and sorted(p.name for p in tmp_path.iterdir()) == ["table.csv"]
+    with pytest.raises(QcError, match="cannot write table .*: No such file"):
+        with files.atomic_path(tmp_path / "table2.csv", what="table"):
+            pass  # the writer wrote nothing: nothing to put in place
