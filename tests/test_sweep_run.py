@@ -16,6 +16,7 @@ import pytest
 
 import qc_mujoco as qc
 from qc_mujoco.commands import sweep as sweep_cmd
+from qc_mujoco.sweep import cluster as cluster_module
 from qc_mujoco.sweep import driver, points, rows
 from qc_mujoco.sweep.spec import parse_spec
 from qc_mujoco.sweep.store import ResultStore
@@ -38,7 +39,8 @@ TIMING = {"wall_time_s", "engine_wall_time_s", "worker"}
 
 @pytest.fixture(scope="module")
 def cluster():
-    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=cluster_module.LOCAL_HTTP)
     yield c
     c.close()
 
@@ -128,6 +130,9 @@ def test_failed_runs_are_stored_with_their_error_and_retried(client, tmp_path):
     got = _by_index(tmp_path)
     assert got[0]["status"] == "failed" and got[0]["error"].startswith("QcError: m_wheel must be at least")
     assert got[1]["status"] == "ok" and got[1]["error"] == ""
+    # Every part has every column: a plain pyarrow dataset reads both rows' metrics.
+    plain = pads.dataset(tmp_path / "results").to_table().sort_by("index").to_pylist()
+    assert math.isnan(plain[0]["body_disp_nrmse"] or math.nan) and plain[1]["body_disp_nrmse"] > 0
     again = driver.run_sweep(spec, tmp_path, client=client, progress=False)
     assert again.ran == 0  # a failed run is stored: not rerun unless asked
     retry = driver.run_sweep(spec, tmp_path, client=client, retry_failed=True, progress=False)
@@ -191,7 +196,8 @@ def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
+                               "--dashboard-address", "127.0.0.1:0"],
                               cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
         procs.append(subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",

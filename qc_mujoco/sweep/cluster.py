@@ -16,6 +16,9 @@ from qc_mujoco.errors import QcError
 __all__ = ["connect", "scheduler_address"]
 
 CONNECT_TIMEOUT_S = 10  # s to reach an existing scheduler before giving up
+# The scheduler's HTTP server (health and metrics routes; the dashboard when bokeh is
+# installed) always starts: on a free port of the loopback interface, not 0.0.0.0:8787.
+LOCAL_HTTP = "127.0.0.1:0"
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -48,7 +51,7 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise QcError(f"--workers must be at least 1, got {n}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP,
                            silence_logs=logging.ERROR)
     try:
         client = Client(cluster)

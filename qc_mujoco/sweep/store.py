@@ -2,8 +2,10 @@
 written atomically (a hidden temporary file renamed into place), so that a sweep killed at
 any moment leaves only whole parts; and ``DIR/spec.toml``, the spec the results belong to.
 
-Read with ``pyarrow.dataset.dataset(DIR / "results")`` or :meth:`ResultStore.read` (which
-also unifies the columns of parts that differ, e.g. a part of failed runs only).
+Every part has the same columns (the union of all rows'; a part written before a new column
+appeared, e.g. one of failed runs only, is rewritten with it as nulls), so that
+``pyarrow.dataset.dataset(DIR / "results")`` reads them all; :meth:`ResultStore.read` gives
+one table sorted by run index.
 """
 
 from __future__ import annotations
@@ -39,12 +41,20 @@ def _atomic_write(path: Path, write) -> None:
             tmp.unlink()
 
 
+def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
+    """``table`` with the columns of ``schema``, in its order and types (missing ones null)."""
+    columns = [table.column(f.name).cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
+               for f in schema]
+    return pa.Table.from_arrays(columns, schema=schema)
+
+
 class ResultStore:
     """The results folder of one sweep (``out``), created on first use."""
 
     def __init__(self, out: str | os.PathLike):
         self.out = Path(out)
         self.results = self.out / RESULTS
+        self._schema: pa.Schema | None = None  # the parts' common schema, once read
 
     def bind(self, spec_source: str) -> None:
         """Make ``out`` the folder of the spec whose text is ``spec_source``: written the
@@ -83,8 +93,25 @@ class ResultStore:
         ids = "".join(sorted(r["run_id"] for r in rows))
         path = self.results / f"part-{hashlib.sha256(ids.encode()).hexdigest()[:16]}.parquet"
         table = pa.Table.from_pylist(rows)
+        schema = self._common_schema(table.schema)
+        table = _conform(table, schema)
         _atomic_write(path, lambda p: pq.write_table(table, p))
         return path
+
+    def _common_schema(self, new: pa.Schema) -> pa.Schema:
+        """The union of the stored parts' schemas and ``new``; parts lacking a column of it
+        are rewritten (atomically) with that column as nulls."""
+        if self._schema is None:
+            schemas = [pq.read_schema(p) for p in self.parts()]
+            self._schema = pa.unify_schemas(schemas, promote_options="permissive") if schemas else new
+        union = pa.unify_schemas([self._schema, new], promote_options="permissive")
+        if not union.equals(self._schema):
+            for part in self.parts():
+                if not pq.read_schema(part).equals(union):
+                    padded = _conform(pq.read_table(part), union)
+                    _atomic_write(part, lambda p: pq.write_table(padded, p))
+        self._schema = union
+        return union
 
     def stored(self) -> dict[str, str]:
         """run_id -> status of every stored run."""
@@ -110,6 +137,7 @@ class ResultStore:
             else:
                 kept = t.filter(keep)
                 _atomic_write(part, lambda p: pq.write_table(kept, p))
+        self._schema = None
         return removed
 
     def read(self) -> pa.Table:
