@@ -140,7 +140,7 @@ class BodeChecks:
     holds: BodeClaims
 
 
-def first_crossing(freqs, phase, level: float = PHASE_CROSSOVER_DEG) -> float:
+def first_crossing(freqs, phase, *, level: float = PHASE_CROSSOVER_DEG) -> float:
     """The first frequency [Hz] at which ``phase`` (F,) [deg] on ``freqs`` (F,) reaches
     ``level``, interpolated linearly between grid points; nan if it never does."""
     below = np.flatnonzero(phase <= level)

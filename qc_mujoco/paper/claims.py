@@ -244,6 +244,6 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
         ev_slower=bool(primary.ev_s > primary.ice_s), change_tolerance_pct=tolerance)
 
 
-def check_claims(runs: Mapping, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
+def check_claims(runs: Mapping, *, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
     """check_claim for each of ``claims`` (the paper's six by default)."""
     return [check_claim(c, runs) for c in claims]

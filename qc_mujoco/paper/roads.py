@@ -51,7 +51,7 @@ def reference_lift_off_time(t, tyre_force, static_load: float) -> float:
     return float(np.count_nonzero(static_load + np.asarray(tyre_force) < 0.0) * dt)
 
 
-def engine_lift_off_time(t, in_contact, gap, start: float = 0.0, lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
+def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0, lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
     """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose
     tread rises more than lift_off_gap [m] above the road (compare.flight_segments' rule:
     shorter separations are contact chatter), on (N,) t, in_contact, gap."""
@@ -153,7 +153,7 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
         m_body=params.m_body,
         engine=road_metrics(r.t, seat_acc=eng["seat_acc"], tyre_force=eng["tyre_force"], susp_defl=eng["susp_defl"],
                             static_load=load, start=start,
-                            lift_off_s=engine_lift_off_time(r.t, r.engine.in_contact, r.gap, start)),
+                            lift_off_s=engine_lift_off_time(r.t, r.engine.in_contact, r.gap, start=start)),
         reference=road_metrics(r.t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
                                susp_defl=ref["susp_defl"], static_load=load, start=start),
         verdict=r.verdict, max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
