@@ -42,7 +42,7 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
         try:
             client = Client(address, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
-            raise QcError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+            raise QcError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
         try:
             yield client
         finally:
