@@ -53,12 +53,11 @@ def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
 
 def run_sweeps(specs: dict, out: Path, *, client, progress: bool = True) -> dict:
     """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) on
-    ``client``; returns {name: SweepOutcome}. Every spec is checked before any runs."""
-    folders = {name: out / SWEEPS_DIR / name for name in specs}
-    for name, spec in specs.items():
-        driver.check(spec, folders[name])
-    return {name: driver.run_sweep(spec, folders[name], client=client, progress=progress)
-            for name, spec in specs.items()}
+    ``client``, all tasks submitted together; returns {name: SweepOutcome}. Every spec is
+    checked before any runs."""
+    outcomes = driver.run_sweeps([(spec, out / SWEEPS_DIR / name) for name, spec in specs.items()],
+                                 client=client, progress=progress)
+    return dict(zip(specs, outcomes))
 
 
 def read_sweep(out: Path, name: str):

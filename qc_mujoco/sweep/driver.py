@@ -19,7 +19,7 @@ from qc_mujoco.sweep.rows import STATUS_FAILED
 from qc_mujoco.sweep.spec import SweepSpec
 from qc_mujoco.sweep.store import ResultStore
 
-__all__ = ["SweepOutcome", "check", "run_sweep", "chunks", "default_chunk_size"]
+__all__ = ["SweepOutcome", "check", "run_sweep", "run_sweeps", "chunks", "default_chunk_size"]
 
 DEFAULT_RETRIES = 3  # a task that raises (not a run: runs catch their own errors) is tried this many more times
 MAX_CHUNK = 16  # runs per task at most: a lost task costs little, and progress stays smooth
@@ -37,7 +37,8 @@ class SweepOutcome:
       ran: runs run now.
       failed: of those, how many stored as failed.
       retried: failed runs removed to be run again (--retry-failed).
-      wall_time_s: seconds from the first task submitted to the last part written.
+      wall_time_s: seconds from the first task submitted to the last part written (of all
+        the sweeps run together, for run_sweeps).
       chunk_size: runs per task.
     """
 
@@ -84,27 +85,50 @@ def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, re
       progress: show a progress bar (tqdm) on stderr.
       on_part: called with (part path, number of runs done so far) after each part (tests).
     """
+    return run_sweeps([(spec, out)], client=client, chunk_size=chunk_size, retry_failed=retry_failed,
+                      retries=retries, progress=progress, on_part=on_part)[0]
+
+
+def run_sweeps(sweeps, *, client, chunk_size: int | None = None, retry_failed: bool = False,
+               retries: int = DEFAULT_RETRIES, progress: bool = True, on_part=None) -> list[SweepOutcome]:
+    """run_sweep for several (spec, out) pairs at once: every sweep's tasks are submitted
+    together, so the cluster stays busy across them. One progress bar over all runs."""
     from distributed import as_completed
 
-    configs = check(spec, out)
-    store = ResultStore(out)
-    retried = store.drop_failed() if retry_failed else 0
-    stored = store.stored()
-    todo = [c for c in configs if c.run_id not in stored]
+    plans = []
+    for spec, out in sweeps:
+        configs = check(spec, out)
+        store = ResultStore(out)
+        retried = store.drop_failed() if retry_failed else 0
+        stored = store.stored()
+        todo = [c for c in configs if c.run_id not in stored]
+        plans.append(_Plan(Path(out), store, configs, todo, retried))
     n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
-    size = chunk_size or default_chunk_size(len(todo), n_workers)
-    by_id = {c.run_id: c for c in todo}
-    bar = _bar(len(configs), len(configs) - len(todo), progress)
+    n_todo = sum(len(p.todo) for p in plans)
+    size = chunk_size or default_chunk_size(n_todo, n_workers)
+    total = sum(len(p.configs) for p in plans)
+    bar = _bar(total, total - n_todo, progress)
     start = time.perf_counter()
-    failed = done = 0
-    futures = [client.submit(run_chunk, chunk, retries=retries, pure=False) for chunk in chunks(todo, size)]
+    owner, futures = {}, []
+    for k, plan in enumerate(plans):
+        for chunk in chunks(plan.todo, size):
+            future = client.submit(run_chunk, chunk, retries=retries, pure=False)
+            owner[future.key] = k
+            futures.append(future)
+    done = failed = 0
     try:
         for future in as_completed(futures):
             records = future.result()
-            path = store.write_part([r.to_row(by_id[r.run_id]) for r in records])
+            plan = plans[owner[future.key]]
+            by_id = {c.run_id: c for c in plan.todo} if plan.by_id is None else plan.by_id
+            plan.by_id = by_id
+            path = plan.store.write_part([r.to_row(by_id[r.run_id]) for r in records])
             future.release()
+            n_failed = sum(r.status == STATUS_FAILED for r in records)
+            plan.done += len(records)
+            plan.failed += n_failed
             done += len(records)
-            failed += sum(r.status == STATUS_FAILED for r in records)
+            failed += n_failed
             bar.update(len(records))
             if failed:
                 bar.set_postfix(failed=failed)
@@ -113,8 +137,23 @@ def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, re
     finally:
         bar.close()
         client.cancel([f for f in futures if not f.done()])
-    return SweepOutcome(out=Path(out), total=len(configs), skipped=len(configs) - len(todo), ran=done,
-                        failed=failed, retried=retried, wall_time_s=time.perf_counter() - start, chunk_size=size)
+    wall = time.perf_counter() - start
+    return [SweepOutcome(out=p.out, total=len(p.configs), skipped=len(p.configs) - len(p.todo), ran=p.done,
+                         failed=p.failed, retried=p.retried, wall_time_s=wall, chunk_size=size) for p in plans]
+
+
+@dataclass
+class _Plan:
+    """One sweep's share of run_sweeps (mutable: its counters grow as parts are written)."""
+
+    out: Path
+    store: ResultStore
+    configs: tuple
+    todo: list
+    retried: int
+    by_id: dict | None = None
+    done: int = 0
+    failed: int = 0
 
 
 def _bar(total: int, initial: int, enabled: bool):
