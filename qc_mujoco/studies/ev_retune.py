@@ -155,6 +155,11 @@ def write_report(out: Path, data: dict, grid: ev_linear.LinearGrid, cands: list[
                  f"{grid.k_susp[i]:.4g} N/m ({grid.k_susp[i] / EV.k_susp:.3g}x the EV's), c_susp = "
                  f"{grid.c_susp[j]:.4g} N s/m ({grid.c_susp[j] / EV.c_susp:.3g}x): "
                  + ", ".join(f"{LABELS[m]} {best[k]:.3f}x" for k, m in enumerate(ev_linear.METRICS)) + ".")
+        edges = [name for name, idx, n in (("k_susp", i, grid.k_susp.size), ("c_susp", j, grid.c_susp.size))
+                 if idx in (0, n - 1)]
+        if edges:
+            rep.text(f"The best point lies on the grid's edge in {' and '.join(edges)}: a wider grid may do better "
+                     f"(and a softer spring means more static sag, which this study does not bound).")
         _grid_figures(rep, plt, grid, feasible)
         seat = _seat_scan(grid, _geom(data["linear"]["seat_factors"]))
         rep.text(f"Seat retune at that point (k_seat, c_seat x {', '.join(f'{f:.3g}' for f in _geom(data['linear']['seat_factors']))}): "
