@@ -96,6 +96,8 @@ def check_file_target(path: str | os.PathLike, *, what: str, create_parent: bool
         mode = os.lstat(path).st_mode
     except FileNotFoundError:
         mode = None
+    except NotADirectoryError:
+        raise QcError(f"cannot write {what} {str(path)!r}: {str(_file_above(path))!r} is a file, not a folder") from None
     except OSError as exc:
         raise QcError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
     if mode is not None:
@@ -118,13 +120,19 @@ def probe_folder(folder: str | os.PathLike, *, what: str, create: bool = True) -
         probe = folder / temp_name("probe", ".probe")
         os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
         os.unlink(probe)
-    except FileExistsError:
-        raise QcError(f"cannot write {what}: {str(folder)!r} is not a folder") from None
-    except NotADirectoryError:
-        raise QcError(f"cannot write {what}: a part of {str(folder)!r} is a file, not a folder") from None
+    except (FileExistsError, NotADirectoryError):
+        raise QcError(f"cannot write {what}: {str(_file_above(folder / 'x'))!r} is a file, not a folder") from None
     except OSError as exc:
         raise QcError(f"cannot write {what}: {exc.strerror or exc}") from None
     return folder
+
+
+def _file_above(path: Path) -> Path:
+    """The nearest folder of ``path`` (from its parent up) that exists and is not a folder."""
+    for parent in path.parents:
+        if os.path.lexists(parent) and not parent.is_dir():
+            return parent
+    return path.parent
 
 
 def temp_name(name: str, suffix: str = ".part") -> str:

@@ -138,7 +138,7 @@ def test_check_destination_probes_the_default_folder(tmp_path):
     assert recording.check_destination(None, out_dir=tmp_path / "new") == tmp_path / "new"
     blocker = tmp_path / "file"
     blocker.write_text("")
-    with pytest.raises(QcError, match="cannot write recordings to"):
+    with pytest.raises(QcError, match="cannot write recordings to .*file. is a file, not a folder"):
         recording.check_destination(None, out_dir=blocker / "recordings")
     with pytest.raises(QcError, match="it is a folder"):
         recording.check_destination(tmp_path)
