@@ -106,3 +106,14 @@ def test_bad_specs_give_one_line_naming_the_key(text, match):
     with pytest.raises(QcError, match=match) as info:
         points.expand(parse_spec(text))
     assert "\n" not in str(info.value)
+
+
+def test_chunks_bound_runs_and_steps():
+    from qc_mujoco.sweep import driver
+
+    configs = points.expand(parse_spec(EXAMPLE))  # 8 runs of 2000 steps (2 s at 1 ms)
+    assert {c.nstep for c in configs} == {2000}
+    assert [len(c) for c in driver.chunks(configs, 3)] == [3, 3, 2]
+    assert [len(c) for c in driver.chunks(configs, 8, max_steps=5000)] == [2, 2, 2, 2]
+    assert [len(c) for c in driver.chunks(configs, 8, max_steps=10)] == [1] * 8  # a long run goes alone
+    assert [c.index for chunk in driver.chunks(configs, 3) for c in chunk] == list(range(8))

@@ -24,6 +24,10 @@ __all__ = ["SweepOutcome", "check", "run_sweep", "run_sweeps", "chunks", "defaul
 DEFAULT_RETRIES = 3  # a task that raises (not a run: runs catch their own errors) is tried this many more times
 MAX_CHUNK = 16  # runs per task at most: a lost task costs little, and progress stays smooth
 TASKS_PER_WORKER = 4  # aim for this many tasks per worker, for load balance
+# MuJoCo steps per task at most (one run at least): ~1-5 s of work at 10-50 us per step, so
+# the ~1 ms a task costs Dask stays negligible while long runs (an ISO road: 50,000 steps)
+# go one or two per task and a lost task loses little.
+STEPS_PER_TASK = 100_000
 
 
 @dataclass(frozen=True)
@@ -57,10 +61,19 @@ def default_chunk_size(n_runs: int, n_workers: int) -> int:
     return max(1, min(MAX_CHUNK, math.ceil(n_runs / max(1, n_workers * TASKS_PER_WORKER))))
 
 
-def chunks(configs, size: int) -> list[tuple[RunConfig, ...]]:
-    """``configs`` cut into consecutive tuples of ``size`` (the last one shorter)."""
-    configs = tuple(configs)
-    return [configs[i:i + size] for i in range(0, len(configs), size)]
+def chunks(configs, size: int, *, max_steps: int = STEPS_PER_TASK) -> list[tuple[RunConfig, ...]]:
+    """``configs`` cut into consecutive tuples of at most ``size`` runs and ``max_steps``
+    MuJoCo steps (RunConfig.nstep; a longer run goes alone)."""
+    out, current, steps = [], [], 0
+    for c in configs:
+        if current and (len(current) == size or steps + c.nstep > max_steps):
+            out.append(tuple(current))
+            current, steps = [], 0
+        current.append(c)
+        steps += c.nstep
+    if current:
+        out.append(tuple(current))
+    return out
 
 
 def check(spec: SweepSpec, out) -> tuple[RunConfig, ...]:
@@ -79,7 +92,8 @@ def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, re
       spec: the parsed spec (checked: every run is expanded and checked before any work).
       out: the sweep folder (results in out/results/, the spec in out/spec.toml).
       client: a distributed.Client.
-      chunk_size: runs per task (default: default_chunk_size).
+      chunk_size: runs per task (default: default_chunk_size, and at most STEPS_PER_TASK
+        MuJoCo steps per task).
       retry_failed: run again the runs stored as failed.
       retries: Dask retries per task.
       progress: show a progress bar (tqdm) on stderr.
@@ -111,7 +125,7 @@ def run_sweeps(sweeps, *, client, chunk_size: int | None = None, retry_failed: b
     start = time.perf_counter()
     owner, futures = {}, []
     for k, plan in enumerate(plans):
-        for chunk in chunks(plan.todo, size):
+        for chunk in chunks(plan.todo, size, max_steps=STEPS_PER_TASK if chunk_size is None else math.inf):
             future = client.submit(run_chunk, chunk, retries=retries, pure=False)
             owner[future.key] = k
             futures.append(future)

@@ -40,6 +40,7 @@ class RunConfig:
       axes: ((name, value), ...) every value the spec sets for this run, in spec order
         (vectors as tuples): the row's axis columns.
       extras: names of extra metric sets to compute (sweep.extras).
+      nstep: MuJoCo steps of the run (its cost, for chunking).
     """
 
     index: int
@@ -51,6 +52,7 @@ class RunConfig:
     engine: settings.EngineSettings
     axes: tuple
     extras: tuple = ()
+    nstep: int = 0
 
 
 def resolve(config: RunConfig):
@@ -128,5 +130,6 @@ def _config(scenario_name: str, index: int, values: list, extras: tuple = ()) ->
     if extras:  # a run with more columns is another row (kept out of the hash otherwise: old ids stay)
         canonical["extras"] = list(extras)
     digest = hashlib.sha256(json.dumps(canonical, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    nstep = int(round(scenario.duration / canonical["engine"]["timestep"]))
     return RunConfig(index=index, run_id=digest, scenario=scenario_name, vehicle=vehicle, options=config.options,
-                     params=config.params, engine=engine_settings, axes=config.axes, extras=tuple(extras))
+                     params=config.params, engine=engine_settings, axes=config.axes, extras=tuple(extras), nstep=nstep)
