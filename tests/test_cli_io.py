@@ -70,9 +70,17 @@ def test_stdout_to_a_full_device_is_one_line(tmp_path):
 
 
 def test_stdout_to_a_closed_pipe_is_one_line(tmp_path):
-    proc = subprocess.run(f"{sys.executable} -m qc_mujoco run --no-recording | head -c 10", shell=True,
-                          capture_output=True, text=True, cwd=tmp_path)
-    assert proc.stdout == "qc-mujoco "  # what head took
+    # `| head -c 10` closes the pipe after 10 bytes, but whether the run writes after that
+    # is a race (the whole table may fit in the pipe's buffer first). A pipe whose reading
+    # end is closed before the run starts makes every write fail, as the late ones do there.
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--no-recording"], stdout=write_end,
+                              stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 2
     assert one_error_line(proc.stderr) == "qc-mujoco run: error: cannot write the output: Broken pipe"
 
 
