@@ -36,13 +36,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     if args.name not in STUDIES:
         raise UnknownNameError("study", args.name, STUDIES)
-    from qc_mujoco.commands.sweep import _terminate_as_interrupt
+    from qc_mujoco import files
     from qc_mujoco.sweep import cluster
 
     study = importlib.import_module(STUDIES[args.name])
     out = Path(args.out)
     study.load(args.quick)  # every spec checked before any cluster starts
-    with _terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
+    with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
         path = study.run(out, client=client, quick=args.quick, progress=not args.no_progress)
     print(f"study {args.name}{' (quick)' if args.quick else ''}: report {path}")
     return 0

@@ -4,8 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
 
 from qc_mujoco.errors import QcError
@@ -57,33 +55,16 @@ def run(args) -> int:
         raise QcError("--out DIR is required: the folder the results go to")
     if args.chunk_size is not None and args.chunk_size < 1:
         raise QcError(f"--chunk-size must be at least 1, got {args.chunk_size}")
+    from qc_mujoco import files
     from qc_mujoco.sweep import cluster, driver, spec
 
     sweep_spec = spec.load_spec(args.spec)
     driver.check(sweep_spec, args.out)  # every run checked, the folder checked: before any cluster starts
-    with _terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
+    with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
         outcome = driver.run_sweep(sweep_spec, args.out, client=client, chunk_size=args.chunk_size,
                                    retry_failed=args.retry_failed, progress=not args.no_progress)
     print(format_outcome(outcome))
     return 0
-
-
-@contextlib.contextmanager
-def _terminate_as_interrupt():
-    """SIGTERM handled as SIGINT (KeyboardInterrupt): the local cluster is stopped on the way
-    out, and every part already written stays (the next run resumes from them)."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave SIGTERM alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
 
 
 def format_outcome(o) -> str:

@@ -7,7 +7,6 @@ Every number in the text is computed from the stored table.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 
+from qc_mujoco import files
 from qc_mujoco.errors import QcError
 from qc_mujoco.report import Report
 from qc_mujoco.sweep import analysis
@@ -33,13 +33,8 @@ MAX_LISTED = 10  # rows listed in a table (failed runs, the front)
 
 def write_csv(table: pa.Table, path: Path) -> Path:
     """``table`` as CSV at ``path``, written atomically."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with files.atomic_path(path, what="the CSV export") as tmp:
         pacsv.write_csv(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

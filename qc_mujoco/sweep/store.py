@@ -18,6 +18,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from qc_mujoco import files
 from qc_mujoco.errors import QcError
 from qc_mujoco.sweep.rows import STATUS_FAILED
 
@@ -28,17 +29,10 @@ SPEC = "spec.toml"
 
 
 def _atomic_write(path: Path, write) -> None:
-    """write(tmp_path), then fsync and rename to ``path`` (a hidden name meanwhile, which
-    pyarrow's dataset discovery skips)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    """write(tmp_path) to a hidden temporary (skipped by pyarrow's dataset discovery), then
+    flush and rename it to ``path`` (files.atomic_path)."""
+    with files.atomic_path(path, what="sweep results") as tmp:
         write(tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
