@@ -26,7 +26,7 @@ EXIT_INTERRUPTED = 130
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="qc-mujoco",
-        description="Validate MuJoCo quarter-car simulations against an exact linear reference.",
+        description="Validate MuJoCo quarter-car simulations against exact references (linear, and with a tyre that can leave the road).",
     )
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qc_mujoco import findings as _text
+
 # Channels compared (the reference's outputs less tyre_defl, whose road end differs by
 # definition: the engine's tread versus the reference's road input), with units.
 CHANNEL_UNITS = {
@@ -26,7 +28,7 @@ DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
 # pothole's edges at 1 ms, 30 um on a class C road at 20 m/s and 60 um on class D at
 # 30 m/s, at 0.2 ms).
 LIFT_OFF_GAP_M = 1e-4
-VERDICTS = ("pass", "fail", "nonlinear")
+VERDICTS = ("pass", "fail")
 
 
 @dataclass(frozen=True)
@@ -60,10 +62,10 @@ class ContactDiagnostics:
       airborne_phases: number of those flights.
       max_gap_m: largest height of the tread above the road surface [m].
       min_tyre_force_n: smallest contact force of the road on the tread [N].
-      reference_predicts_lift_off: the reference's dynamic tyre force falls below minus
-        the static load somewhere, i.e. a linear tyre would have to pull on the road.
-      reference_min_tyre_force_n: static load plus the reference's smallest dynamic tyre
-        force [N] (negative means the linear model pulls).
+      reference_predicts_lift_off: terrain runs: the exact contact reference's tyre leaves
+        the road; kinematic runs: the linear tyre would have to pull on the road somewhere.
+      reference_min_tyre_force_n: static load plus the linear model's smallest dynamic tyre
+        force [N] (negative means the linear tyre pulls).
       static_load_n: the quarter car's weight [N].
       chatter_phases: separations that stayed below lift_off_gap_m (not lift-off).
       chatter_max_gap_m: the largest gap among them [m].
@@ -123,19 +125,79 @@ def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *, lift_off_gap: fl
 
 
 @dataclass(frozen=True)
+class ErrorShare:
+    """One displacement's error split by cause, each an NRMSE over the exact reference's range.
+
+    Attributes:
+      integration: the integrator's error on this road, estimated by a kinematic twin (the
+        same road samples under the tyre spring, same integrator, no contact) against the
+        linear reference of the twin's hold.
+      contact: the rest of the engine's error against the exact reference (contact
+        compliance, the tread, flights).
+      linearisation: the linear model's own error against the exact reference (nan for
+        kinematic runs, where the linear model is the exact reference).
+    """
+
+    integration: float
+    contact: float
+    linearisation: float = float("nan")
+
+
+@dataclass(frozen=True)
+class LinearModelCheck:
+    """The linear state-space model (whose tyre can pull on the road) as a model under test.
+
+    Attributes:
+      valid: the linear model holds: on terrain, every displacement NRMSE against the exact
+        contact reference within the tolerance; on a kinematic road (where it is the
+        reference), its tyre never has to pull on the road.
+      channels: channel -> NRMSE of the linear model against the exact reference (empty
+        for kinematic runs).
+      tyre_pulls: the linear tyre's total force (static load + dynamic) goes below zero.
+      min_tyre_force_n: the linear tyre's smallest total force [N] (negative: pulling).
+      first_pull_s: when it first pulls [s] (None if never).
+    """
+
+    valid: bool
+    channels: dict
+    tyre_pulls: bool
+    min_tyre_force_n: float
+    first_pull_s: float | None
+
+
+@dataclass(frozen=True)
 class Comparison:
-    channels: dict  # name -> ChannelMetrics
+    """Engine against its reference, and the verdict.
+
+    Attributes:
+      channels: channel -> ChannelMetrics of the engine against the reference.
+      contact: ContactDiagnostics (the engine's contact record).
+      linear_valid: the linear model holds (LinearModelCheck.valid).
+      verdict: 'pass' or 'fail' (VERDICTS).
+      verdict_reason: why, in one sentence of computed numbers.
+      tolerance: the displacement NRMSE bound of a pass.
+      worst_displacement: the displacement with the largest NRMSE.
+      reference_model: 'contact' (the exact piecewise-linear reference whose tyre can leave
+        the road: terrain runs) or 'linear' (the exact linear reference: kinematic roads and
+        forces, where MuJoCo's tyre spring is bilateral too).
+      flights: FlightAgreement of engine and exact reference (None for kinematic runs).
+      linear_model: LinearModelCheck.
+      findings: plain sentences: where and why they disagree.
+      budget: displacement -> ErrorShare (terrain runs; empty for kinematic runs).
+    """
+
+    channels: dict
     contact: ContactDiagnostics
     linear_valid: bool
-    verdict: str  # one of VERDICTS
+    verdict: str
     tolerance: float
     worst_displacement: str
-    findings: tuple = field(default_factory=tuple)  # plain sentences: where and why they disagree
-    # Terrain runs: NRMSE of each displacement split by cause, {name: {cause: nrmse}} with
-    # causes 'integration' (estimated by a kinematic twin: the same road samples under the
-    # tyre spring, same integrator, against the reference with the twin's hold) and
-    # 'contact' (the rest of the error: contact compliance, the tread, lift-off).
+    findings: tuple = field(default_factory=tuple)
     budget: dict = field(default_factory=dict)
+    reference_model: str = "linear"
+    flights: object = None
+    linear_model: LinearModelCheck | None = None
+    verdict_reason: str = ""
 
 
 def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, unit: str = "") -> ChannelMetrics:
@@ -154,16 +216,19 @@ def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, un
 
 def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact_force: np.ndarray | None,
                         gap: np.ndarray | None, reference_tyre_force: np.ndarray, static_load: float,
-                        lift_off_gap: float = LIFT_OFF_GAP_M) -> ContactDiagnostics:
+                        lift_off_gap: float = LIFT_OFF_GAP_M, reference_flies: bool | None = None) -> ContactDiagnostics:
     """Contact diagnostics from the engine's contact state and the reference's tyre force.
 
     A flight counts as lift-off when the tread rises more than ``lift_off_gap`` above the
     road; shorter separations are contact chatter (the stiff contact bouncing off the
     corners of the polyline road by micrometres) and are counted apart.
     in_contact, contact_force and gap are None for kinematic runs (no contact modelled).
+    reference_tyre_force is the linear model's dynamic tyre force; reference_flies, where the
+    exact contact reference was run, says whether its tyre left the road (else: whether the
+    linear tyre would have to pull).
     """
     ref_min = float(static_load + reference_tyre_force.min())
-    predicts = ref_min < 0.0
+    predicts = ref_min < 0.0 if reference_flies is None else reference_flies
     if in_contact is None:
         return ContactDiagnostics(False, False, None, 0.0, 0, 0.0, float("nan"), predicts, ref_min, static_load)
     dt = float(t[1] - t[0])
@@ -186,73 +251,58 @@ def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)) / span) if span > 0 else float("nan")
 
 
-def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict) -> dict:
-    """Split each displacement's error by cause (see Comparison.budget). Arguments are dicts
-    of (N,) channels: the terrain run, its kinematic twin, the reference of the terrain run
-    and the reference of the twin (same road samples, the twin's zero-order hold)."""
+def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict,
+                 linear: dict | None = None) -> dict:
+    """Split each displacement's error by cause: displacement -> ErrorShare. Arguments are
+    dicts of (N,) channels: the terrain run, its kinematic twin, the (exact) reference of the
+    terrain run, the linear reference of the twin (same road samples, the twin's zero-order
+    hold) and, when the reference is the contact one, the linear model on the same road."""
     out = {}
     for name in DISPLACEMENTS:
         span = float(np.ptp(reference[name]))
         integration = twin[name] - reference_twin[name]
         rest = (engine[name] - reference[name]) - integration
-        out[name] = {"integration": nrmse(integration, 0.0, span), "contact": nrmse(rest, 0.0, span)}
+        lin = nrmse(linear[name], reference[name], span) if linear is not None else float("nan")
+        out[name] = ErrorShare(nrmse(integration, 0.0, span), nrmse(rest, 0.0, span), lin)
     return out
 
 
+def linear_model_check(t: np.ndarray, linear: dict, reference: dict | None, *, static_load: float,
+                       tolerance: float) -> LinearModelCheck:
+    """LinearModelCheck of the linear model's channels ``linear`` against the exact
+    ``reference`` (None when the linear model is the reference: kinematic runs)."""
+    total = static_load + np.asarray(linear["tyre_force"])
+    pulls = total < 0.0
+    first = float(t[np.argmax(pulls)]) if pulls.any() else None
+    if reference is None:
+        return LinearModelCheck(not pulls.any(), {}, bool(pulls.any()), float(total.min()), first)
+    channels = {name: nrmse(linear[name], reference[name], float(np.ptp(reference[name])))
+                for name in CHANNEL_UNITS if name in linear and name in reference}
+    valid = all(_nan_to_zero(channels[n]) <= tolerance for n in DISPLACEMENTS)
+    return LinearModelCheck(valid, channels, bool(pulls.any()), float(total.min()), first)
+
+
 def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagnostics, *, tolerance: float,
-            context: dict | None = None, budget: dict | None = None) -> Comparison:
+            context: dict | None = None, budget: dict | None = None, flights=None,
+            linear_model: LinearModelCheck | None = None, reference_model: str = "linear") -> Comparison:
     """Compare engine and reference channels (dicts of (N,) arrays on t) and give a verdict.
 
-    Verdict: 'nonlinear' when the tyre left the road (the linear model no longer applies),
-    else 'pass' when every displacement's NRMSE is within ``tolerance``, else 'fail'.
+    Verdict: 'pass' when every displacement's NRMSE is within ``tolerance`` and, where the
+    reference is the exact contact one, the flights agree (``flights.agree``); else 'fail'.
     ``context`` (kinematic, integrator, timestep, feature_times) only shapes the findings.
     """
     metrics = {name: channel_metrics(t, engine[name], reference[name], unit)
                for name, unit in CHANNEL_UNITS.items() if name in engine and name in reference}
-    linear_valid = not contact.lift_off
     worst = max(DISPLACEMENTS, key=lambda n: _nan_to_zero(metrics[n].nrmse))
     within = all(_nan_to_zero(metrics[n].nrmse) <= tolerance for n in DISPLACEMENTS)
-    verdict = "nonlinear" if not linear_valid else ("pass" if within else "fail")
-    findings = _findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {})
-    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(findings), budget or {})
+    flights_ok = flights is None or flights.agree
+    verdict = "pass" if within and flights_ok else "fail"
+    linear_valid = linear_model.valid if linear_model is not None else not contact.lift_off
+    reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model)
+    found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights, linear_model)
+    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget or {},
+                      reference_model, flights, linear_model, reason)
 
 
 def _nan_to_zero(x: float) -> float:
     return 0.0 if np.isnan(x) else x
-
-
-def _findings(metrics, contact, verdict, tolerance, worst, context, budget) -> list[str]:
-    out = []
-    m = metrics[worst]
-    where = f"largest error on {worst}: {m.max_abs_error:.3g} {m.unit} at t = {m.max_error_time:.3f} s " \
-            f"(NRMSE {100 * _nan_to_zero(m.nrmse):.3g}%, tolerance {100 * tolerance:g}%)"
-    if context.get("kinematic", True):
-        out.append(f"kinematic road, no contact: the difference is integration error of "
-                   f"{context.get('integrator', '?')} at {context.get('timestep', float('nan')):g} s; {where}")
-    else:
-        out.append(where)
-    if contact.applicable:
-        if contact.lift_off:
-            out.append(
-                f"the tyre left the road at t = {contact.first_lift_off_s:.3f} s, {contact.airborne_phases} time(s), "
-                f"{contact.airborne_time_s:.3f} s in all, up to {1000 * contact.max_gap_m:.1f} mm above it: "
-                f"the linear model, whose tyre can pull, does not hold there")
-        else:
-            out.append(f"the tyre stayed on the road (no flight above {1000 * contact.lift_off_gap_m:g} mm; smallest "
-                       f"contact force {contact.min_tyre_force_n:.0f} N of {contact.static_load_n:.0f} N static)")
-        for t0, what in context.get("feature_times", ()):
-            if abs(m.max_error_time - t0) < 0.05:
-                out.append(f"the largest error falls within 50 ms of {what} (t = {t0:.3f} s): contact at an edge")
-                break
-    if worst in budget:
-        parts = budget[worst]
-        main = max(parts, key=lambda k: _nan_to_zero(parts[k]))
-        labels = {"integration": "integration (a kinematic twin's)", "contact": "contact and the rest"}
-        listed = ", ".join(f"{labels[k]} {100 * _nan_to_zero(v):.2g}%" for k, v in parts.items())
-        out.append(f"error budget of {worst}, NRMSE by cause: {listed}; {main} dominates")
-    if contact.reference_predicts_lift_off:
-        out.append(f"the reference predicts lift-off: its tyre force would reach {contact.reference_min_tyre_force_n:.0f} N "
-                   f"(pulling on the road)")
-    if verdict == "fail":
-        out.append(f"{worst} is outside the tolerance while the tyre stayed on the road")
-    return out

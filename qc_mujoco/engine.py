@@ -236,7 +236,7 @@ def _check_divergence(built: BuiltModel, states: np.ndarray, warnings: dict) -> 
     when = f" at t = {t_bad:.4g} s" if np.isfinite(t_bad) else ""
     raise DivergenceError(
         f"MuJoCo diverged{when} (integrator {built.integrator}, timestep {built.timestep:g} s): "
-        f"the timestep is too large for this model; try --timestep {built.timestep / 10:g}"
+        f"the timestep is too large for this model"
     )
 
 

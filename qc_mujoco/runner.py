@@ -16,6 +16,7 @@ import numpy as np
 import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import __version__, compare, engine, model, scenarios, terrain
+from qc_mujoco.flights import agreement as flight_agreement
 from qc_mujoco.errors import UnknownNameError
 
 # Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
@@ -37,10 +38,16 @@ class RunResult:
       road: (N,) road displacement given to the reference [m].
       x: (N,) nominal tread-centre position along the road [m] (nan when kinematic).
       engine: EngineResult (channels by name, contact state, carriage motion).
-      reference: the reference's response (linear_ref.Response: ``reference["seat_disp"]``).
-      gap: (N,) height of the tread above the road surface [m] (zeros when kinematic).
+      reference: the exact reference's response, by name (``reference["seat_disp"]``): a
+        linear_ref.ContactResponse (flights located to round-off) for terrain runs, the
+        linear_ref.Response of the linear model for kinematic and force runs.
+      gap: (N,) height of the engine's massless-tyre equivalent above the enveloped road,
+        measured from the wheel (see massless_gap), zero while on the road [m] (zeros when
+        kinematic). The engine's flights and contact diagnostics are read from it.
       comparison: Comparison (metrics, contact diagnostics, verdict, findings).
       provenance: versions and model hash.
+      linear: the linear model's response on the same input (the reference itself when
+        kinematic): the model under test beside the engine.
     """
 
     vehicle: str
@@ -56,6 +63,7 @@ class RunResult:
     gap: np.ndarray
     comparison: compare.Comparison
     provenance: dict = field(default_factory=dict)
+    linear: linear_ref.Response | None = None
 
     @property
     def verdict(self) -> str:
@@ -97,6 +105,7 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
     params = resolve_params(vehicle) if params is None else params
     timestep = scenario.timestep if timestep is None else timestep
     scenarios.check_wheel(scenario, params.wheel_radius)
+    scenarios.check_tyre(scenario, params, timestep=timestep)
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
                         kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
     t = scenario.time_grid(timestep)
@@ -121,34 +130,59 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
     of :func:`run`, for callers that ran the engine themselves, e.g. in a batch)."""
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
-    radius = params.wheel_radius
-    reference = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
+    forces = inputs.forces or None
+    load = params.static_tyre_load
+    linear = linear_ref.simulate(params, t, road=inputs.road, forces=forces, hold=scenario.hold)
 
     if scenario.kinematic:
+        # MuJoCo's tyre spring is bilateral on the kinematic road: the linear model is exact.
+        reference, flights = linear, None
         gap = np.zeros_like(t)
         contact = compare.contact_diagnostics(t, in_contact=None, contact_force=None, gap=None,
-                                              reference_tyre_force=reference["tyre_force"],
-                                              static_load=params.static_tyre_load)
+                                              reference_tyre_force=linear["tyre_force"], static_load=load)
+        linear_check = compare.linear_model_check(t, linear, None, static_load=load, tolerance=scenario.tolerance)
         features, budget = (), {}
     else:
-        # Height of the tread above the road surface where the tread actually is.
-        surface = terrain.road_input(scenario.profile, eng.carriage_x, radius)
-        gap = np.where(eng.in_contact, 0.0, np.maximum(eng.tread_height - surface, 0.0))
-        contact = compare.contact_diagnostics(t, in_contact=eng.in_contact, contact_force=eng.contact_force,
-                                              gap=gap, reference_tyre_force=reference["tyre_force"],
-                                              static_load=params.static_tyre_load)
+        # The exact reference on the same enveloped road: its massless tyre can leave it.
+        reference = linear_ref.simulate_contact(params, t, road=inputs.road, forces=forces)
+        # The engine's tyre is airborne where its massless-tyre equivalent is above the road.
+        gap = massless_gap(params, eng, terrain.road_input(scenario.profile, eng.carriage_x, params.wheel_radius))
+        on_road = gap <= 0.0
+        gap = np.maximum(gap, 0.0)
+        contact = compare.contact_diagnostics(t, in_contact=on_road, contact_force=eng.contact_force,
+                                              gap=gap, reference_tyre_force=linear["tyre_force"], static_load=load,
+                                              reference_flies=bool(reference.flights))
+        flights = flight_agreement(t, on_road, gap, reference.flights)
+        linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
         features = _feature_times(scenario, inputs)
-        budget = _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference)
+        budget = _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference, linear)
     comparison = compare.compare(
         t, eng.channels, reference, contact, tolerance=scenario.tolerance,
         context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
-                 "feature_times": features}, budget=budget)
+                 "feature_times": features}, budget=budget, flights=flights, linear_model=linear_check,
+        reference_model="linear" if scenario.kinematic else "contact")
     return RunResult(vehicle=vehicle, scenario=scenario, params=params, integrator=integrator, timestep=float(timestep),
                      t=t, road=inputs.road, x=inputs.x, engine=eng, reference=reference, gap=gap,
-                     comparison=comparison, provenance=provenance(vehicle))
+                     comparison=comparison, provenance=provenance(vehicle, built), linear=linear)
 
 
-def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference) -> dict:
+def massless_gap(params: QuarterCarParams, eng: engine.EngineResult, surface: np.ndarray) -> np.ndarray:
+    """(N,) height of the engine's *massless-tyre equivalent* above the enveloped road
+    ``surface`` (N,) [m], negative while it presses on the road: where the unloaded tyre's
+    bottom would be, measured from the wheel.
+
+    MuJoCo's tyre is a spring on a light tread (model.TREAD_MASS); after lift-off the tread
+    rings on it at ~178 Hz, undamped, by 1-3 mm, and touches down early or late by that much.
+    The reference's tyre is massless. Measured from the wheel, the two agree: the tread's
+    gap less the tyre spring's compression, where the spring carries the static load less
+    the tread's weight, (total_mass - TREAD_MASS) g / k_tyre, and tyre_defl is its extension
+    from there."""
+    static = (params.total_mass - model.TREAD_MASS) * GRAVITY / params.k_tyre
+    compression = static - eng.channels["tyre_defl"]
+    return eng.tread_height - surface - compression
+
+
+def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference, linear) -> dict:
     """The terrain run's error split by cause, from a kinematic twin: the same road samples
     moved under the tyre spring (no contact, no tread) by the same integrator."""
     twin_model = model.build(vehicle, params, kinematic=True, integrator=integrator, timestep=timestep)
@@ -159,7 +193,7 @@ def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference)
     twin = engine.run(twin_model, twin_inputs)
     ref_zoh = linear_ref.simulate(params, inputs.t, road=mid, hold="zoh")
     return compare.error_budget(eng.channels, twin.channels, reference,
-                                {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS})
+                                {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
 
 
 MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not a few edges
@@ -179,10 +213,17 @@ def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tu
     return tuple(out)
 
 
-def provenance(vehicle: str) -> dict:
-    return {
+def provenance(vehicle: str, built: model.BuiltModel | None = None) -> dict:
+    """Versions, the shipped model file and, for a run, the hash of the model it simulated."""
+    out = {
         "qc_mujoco": __version__, "mujoco": mujoco.__version__, "rerun_sdk": importlib.metadata.version("rerun-sdk"),
         "numpy": np.__version__, "python": platform.python_version(),
-        "model_file": str(model.model_path(vehicle).name), "model_sha256": model.model_hash(vehicle),
+        "model_file": str(model.model_path(vehicle).name), "model_file_sha256": model.model_hash(vehicle),
         "gravity": GRAVITY,
     }
+    if built is not None:
+        # The compiled model actually simulated (parameters, terrain, integrator, timestep
+        # applied): a --set m_wheel=60 run hashes differently from the shipped file.
+        out["model_sha256"] = built.model_hash
+        out["model_sha256_of"] = "the compiled model simulated (MJB bytes)"
+    return out

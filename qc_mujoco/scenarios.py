@@ -43,6 +43,16 @@ SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, 
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
+# The default step of the pothole and the bump, chosen against the exact contact reference
+# (linear_ref.simulate_contact) over the map of ICE and EV, 0.5-10 m/s, depths 0.01-0.1 m,
+# lengths 0.3-1.0 m (90 runs, sharp edges), and bumps of 0.04 and 0.08 m at 0.5-10 m/s:
+#   1 ms:    worst displacement NRMSE 7.7% (pothole) and 17% (bump), 34 of 90 potholes fail;
+#   0.5 ms:  worst 1.9%, 2 of 90 fail on flight times;
+#   0.25 ms: worst 0.39% (pothole) and 0.59% (bump), none fails, no flight missed.
+# Over a sharp edge the stiff contact lets go inside RK4's stages and the light tread falls
+# under the tyre's preload for a step (~g_eff dt^2 / 2): the error is second order in dt.
+# Measured by benchmarks/default_timesteps.py; it costs 4x the steps of 1 ms.
+EDGE_TIMESTEP = 2.5e-4
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
 # The smallest inputs graded. MuJoCo works with site positions of the order of 1 m and
 # forces of the order of the static loads (~3e3 N), whose round-off is ~2e-16 m and
@@ -299,7 +309,7 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
     else:
         prof = terrain.bump(height=h, length=length_, x_min=x_min, x_max=x_max, uniform=(rep == "heightfield"))
     return Scenario(name, "terrain", dur, opts, tol or TOLERANCE_TERRAIN, speed=v, profile=prof,
-                    representation=rep)
+                    representation=rep, timestep=EDGE_TIMESTEP)
 
 
 def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:

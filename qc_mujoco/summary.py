@@ -8,9 +8,30 @@ from qc_mujoco.report import to_jsonable
 from qc_mujoco.runner import RunResult
 
 
+def _flight(f) -> dict:
+    return {"lift_off_s": f.lift_off_s, "landing_s": f.landing_s, "max_gap_m": f.max_gap_m}
+
+
 def to_dict(result: RunResult) -> dict:
-    """The run as one JSON-safe object (what ``qc-mujoco run --json`` prints)."""
+    """The run as one JSON-safe object (what ``qc-mujoco run --json`` prints). Every
+    wall-clock figure is in the one ``timing`` object, so two identical runs give identical
+    output apart from it."""
     c = result.comparison
+    contact = c.contact.to_dict()
+    if c.flights is not None:
+        f = c.flights
+        contact.update({
+            "engine_flights": [_flight(x) for x in f.engine_flights],
+            "reference_flights": [_flight(x) for x in f.reference_flights],
+            "missed_flights": [_flight(x) for x in f.missed_flights],
+            "spurious_flights": [_flight(x) for x in f.spurious_flights],
+            "lift_off_time_error_s": f.lift_off_time_error_s,
+            "landing_time_error_s": f.landing_time_error_s,
+            "airborne_time_error_s": f.airborne_time_error_s,
+            "flight_time_tolerance_s": f.time_tolerance_s,
+            "flights_agree": f.agree,
+        })
+    lm = c.linear_model
     return to_jsonable({
         "vehicle": result.vehicle,
         "scenario": result.scenario.name,
@@ -19,15 +40,21 @@ def to_dict(result: RunResult) -> dict:
         "integrator": result.integrator,
         "timestep": result.timestep,
         "params": result.params.to_dict(),
+        "reference_model": c.reference_model,
         "channels": {name: m.to_dict() for name, m in c.channels.items()},
-        "contact": c.contact.to_dict(),
+        "contact": contact,
         "linear_valid": c.linear_valid,
+        "linear_model": None if lm is None else {
+            "valid": lm.valid, "channels": {n: {"nrmse": v} for n, v in lm.channels.items()},
+            "tyre_pulls": lm.tyre_pulls, "min_tyre_force_n": lm.min_tyre_force_n, "first_pull_s": lm.first_pull_s},
+        "budget": {n: dict(share.__dict__) for n, share in c.budget.items()},
         "verdict": c.verdict,
+        "verdict_reason": c.verdict_reason,
         "tolerance_nrmse": c.tolerance,
         "findings": list(c.findings),
-        "engine_wall_time_s": result.engine.wall_time_s,
         "mujoco_warnings": result.engine.warnings,
         "provenance": result.provenance,
+        "timing": {"engine_wall_time_s": result.engine.wall_time_s},
     })
 
 
@@ -68,16 +95,33 @@ def format_run(result: RunResult) -> str:
                          f"{1000 * k.lift_off_gap_m:g} mm, largest {1e6 * k.chatter_max_gap_m:.1f} um (not lift-off)")
     else:
         lines.append("contact: none modelled (kinematic road under the tyre spring)")
-    lines.append(f"  reference predicts lift-off {'yes' if k.reference_predicts_lift_off else 'no'} "
-                 f"(its smallest tyre force {k.reference_min_tyre_force_n:.1f} N)")
+    if c.flights is not None:
+        lines += _flight_lines(c.flights)
+    else:
+        lines.append(f"  linear tyre would pull      {'yes' if k.reference_predicts_lift_off else 'no'} "
+                     f"(its smallest tyre force {k.reference_min_tyre_force_n:.1f} N)")
     lines += ["", "findings:"] + [f"  - {f}" for f in c.findings]
-    why = {
-        "pass": f"in the linear regime, every displacement NRMSE <= {100 * c.tolerance:g}%",
-        "fail": f"in the linear regime, but {c.worst_displacement} NRMSE > {100 * c.tolerance:g}%",
-        "nonlinear": "the tyre left the road: the linear reference does not apply",
-    }[c.verdict]
-    lines += ["", f"linear_valid: {str(c.linear_valid).lower()}", f"verdict: {c.verdict.upper()} ({why})"]
+    lines += ["", f"reference: {c.reference_model}", f"linear_valid: {str(c.linear_valid).lower()}",
+              f"verdict: {c.verdict.upper()} ({c.verdict_reason})"]
     return "\n".join(lines)
+
+
+def _flight_lines(f) -> list[str]:
+    def times(flights):
+        return ", ".join(f"{x.lift_off_s:.4f}-{'end' if x.landing_s is None else f'{x.landing_s:.4f}'} s"
+                         for x in flights[:4]) + (" ..." if len(flights) > 4 else "") or "none"
+
+    return [
+        f"  exact reference flights     {len(f.reference_flights)}: {times(f.reference_flights)}",
+        f"  engine flights              {len(f.engine_flights)}: {times(f.engine_flights)}",
+        f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
+        f"  lift-off / landing error    {_ms(f.lift_off_time_error_s)} / {_ms(f.landing_time_error_s)} "
+        f"(tolerance {_ms(f.time_tolerance_s)}); airborne time {1000 * f.airborne_time_error_s:+.2f} ms",
+    ]
+
+
+def _ms(x: float) -> str:
+    return "-" if math.isnan(x) else f"{1000 * x:.2f} ms"
 
 
 def _pct(x: float) -> str:

@@ -27,7 +27,9 @@ def test_default_run_prints_table_and_verdict(capsys):
 
 
 def test_json_has_the_promised_fields(capsys):
-    out = run_json(capsys, "--vehicle", "ice", "--scenario", "pothole", "--speed", "10", status=1)  # not a pass
+    # The tyre flies off the far edge; at the default step MuJoCo matches the exact contact
+    # reference (measured 0.2% NRMSE, flights within 1 ms): a pass, exit status 0.
+    out = run_json(capsys, "--vehicle", "ice", "--scenario", "pothole", "--speed", "10")
     for key in ("vehicle", "scenario", "integrator", "timestep", "params", "channels", "contact", "linear_valid",
                 "verdict"):
         assert key in out
@@ -38,7 +40,15 @@ def test_json_has_the_promised_fields(capsys):
                  "body_acc", "wheel_acc", "susp_defl", "tyre_force"):
         assert REQUIRED_CHANNEL_KEYS <= set(out["channels"][name])
     assert REQUIRED_CONTACT_KEYS <= set(out["contact"])
-    assert out["contact"]["lift_off"] is True and out["verdict"] == "nonlinear" and out["linear_valid"] is False
+    assert out["contact"]["lift_off"] is True and out["verdict"] == "pass"
+    # Graded against the exact contact reference (issue 9's keys), the linear model under test.
+    assert out["reference_model"] == "contact" and out["verdict_reason"]
+    assert out["linear_model"]["valid"] is False and out["linear_valid"] is False
+    assert {"engine_flights", "reference_flights", "missed_flights", "lift_off_time_error_s",
+            "airborne_time_error_s"} <= set(out["contact"])
+    assert len(out["contact"]["reference_flights"]) >= 1 and out["contact"]["missed_flights"] == []
+    assert set(out["budget"]["body_disp"]) == {"integration", "contact", "linearisation"}
+    assert set(out["linear_model"]["channels"]["body_disp"]) == {"nrmse"}
 
 
 def test_set_overrides_a_parameter(capsys):

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from qc_mujoco import compare
+from linear_ref import Flight
+from qc_mujoco import compare, flights
 
 T = np.arange(0, 1.0001, 1e-3)  # 1001 samples, 1 ms
 
@@ -61,8 +62,29 @@ def test_verdicts():
     far = {n: v + 0.1 for n, v in ref.items()}
     assert compare.compare(T, close, ref, on_road, tolerance=0.01).verdict == "pass"
     assert compare.compare(T, far, ref, on_road, tolerance=0.01).verdict == "fail"
+    # Against the exact contact reference a run with lift-off is graded too: close channels
+    # pass when the flights agree and fail when the engine missed one.
     flying = np.ones(T.size, bool)
     flying[10:40] = False
     lifted = _diag(flying, np.where(flying, 0.0, 1e-3))
-    result = compare.compare(T, close, ref, lifted, tolerance=0.01)
-    assert result.verdict == "nonlinear" and not result.linear_valid
+    seen = flights.agreement(T, flying, np.where(flying, 0.0, 1e-3), (Flight(0.0101, 0.0398, 1.1e-3),))
+    missed = flights.agreement(T, np.ones(T.size, bool), np.zeros(T.size), (Flight(0.0101, 0.0398, 1.1e-3),))
+    graded = compare.compare(T, close, ref, lifted, tolerance=0.01, flights=seen, reference_model="contact")
+    assert graded.verdict == "pass" and "the 1 flight(s) agree" in graded.verdict_reason
+    failed = compare.compare(T, close, ref, on_road, tolerance=0.01, flights=missed, reference_model="contact")
+    assert failed.verdict == "fail" and "missed 1 flight(s)" in failed.verdict_reason
+    assert set(compare.VERDICTS) == {"pass", "fail"}
+
+
+def test_linear_model_check_grades_the_linear_model_against_the_exact_one():
+    exact = {n: np.sin(2 * np.pi * T) for n in compare.CHANNEL_UNITS}
+    off = {n: v + 0.05 for n, v in exact.items()}  # 0.05 / 2 = 2.5% NRMSE on every channel
+    off["tyre_force"] = -2500.0 * np.sin(np.pi * T)  # pulls: dips 500 N below a 2000 N static load
+    lm = compare.linear_model_check(T, off, exact, static_load=2000.0, tolerance=0.02)
+    assert not lm.valid and lm.channels["body_disp"] == pytest.approx(0.025, rel=1e-9)
+    assert lm.tyre_pulls and lm.min_tyre_force_n == pytest.approx(-500.0, abs=1e-3)
+    assert lm.first_pull_s == pytest.approx(np.arcsin(0.8) / np.pi, abs=1e-3)
+    assert compare.linear_model_check(T, off, exact, static_load=2000.0, tolerance=0.03).valid
+    # Kinematic: the linear model is the reference, valid while its tyre need not pull.
+    kin = compare.linear_model_check(T, off, None, static_load=2000.0, tolerance=0.02)
+    assert kin.channels == {} and not kin.valid and kin.tyre_pulls

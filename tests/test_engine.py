@@ -85,20 +85,26 @@ def test_carriage_speed_is_held_within_a_thousandth(pothole_default):
         assert np.abs(r.engine.carriage_speed - v).max() <= 1e-3 * v
 
 
-def test_fast_pothole_throws_the_tyre_off_the_road():
+def test_fast_pothole_throws_the_tyre_off_the_road_and_is_graded():
     r = runner.run("ev", scenarios.make("pothole", speed=10.0))
     c = r.comparison.contact
     assert c.lift_off and c.airborne_time_s > 0 and c.max_gap_m > 0
-    assert not r.comparison.linear_valid
-    assert r.verdict == "nonlinear"
+    assert r.comparison.reference_model == "contact" and r.verdict in ("pass", "fail")
+    assert r.comparison.verdict_reason
     assert any("left the road" in f for f in r.comparison.findings)
+    # The exact reference flies over the far edge: one flight, and the engine's matches it.
+    (flight,) = r.reference.flights
+    assert flight.landing_s is not None and flight.max_gap_m > 0.01
+    assert not r.comparison.flights.missed_flights
+    assert r.comparison.linear_model.tyre_pulls  # the linear tyre would have to pull there
 
 
-def test_reference_predicts_lift_off_when_its_tyre_would_pull():
-    r = runner.run("ev", scenarios.make("pothole", speed=10.0))
-    ref_min = r.params.static_tyre_load + r.reference["tyre_force"].min()
-    assert r.comparison.contact.reference_predicts_lift_off == (ref_min < 0)
-    slow = runner.run("ev", scenarios.make("pothole", speed=0.2))
+def test_reference_predicts_lift_off_at_speed_and_not_when_slow():
+    # Known outcomes of the default pothole (0.1 m deep, 0.6 m, sharp) for the EV: at 10 m/s
+    # the tyre flies off the far edge, at 0.5 m/s it rolls through (README, measured).
+    fast = runner.run("ev", scenarios.make("pothole", speed=10.0))
+    assert fast.comparison.contact.reference_predicts_lift_off
+    slow = runner.run("ev", scenarios.make("pothole", speed=0.5))
     assert not slow.comparison.contact.reference_predicts_lift_off
 
 
@@ -150,10 +156,12 @@ def test_error_budget_puts_the_rk4_pothole_error_on_the_contact(pothole_default)
     # the terrain run's error is the contact's; with Euler the integration share is real.
     for name in DISPLACEMENTS:
         part = pothole_default.comparison.budget[name]
-        assert part["integration"] < 1e-6
-        assert part["contact"] == pytest.approx(pothole_default.comparison.channels[name].nrmse, rel=1e-2)
+        assert part.integration < 1e-6
+        assert part.contact == pytest.approx(pothole_default.comparison.channels[name].nrmse, rel=1e-2)
+        # No flight at 0.5 m/s: the linear model is the exact reference (to round-off).
+        assert part.linearisation < 1e-9
     euler = runner.run("ev", scenarios.make("pothole"), integrator="Euler")
-    assert euler.comparison.budget["body_disp"]["integration"] > 1e-4
+    assert euler.comparison.budget["body_disp"].integration > 1e-4
     assert any("error budget" in f for f in euler.comparison.findings)
 
 
@@ -165,3 +173,24 @@ def test_rough_highway_road_agrees_at_the_scenario_timestep():
     # Measured 0.3-0.5% on class C at 20 m/s: the 2% terrain tolerance with room.
     assert max(c.channels[n].nrmse for n in DISPLACEMENTS) < 0.01
     assert c.contact.chatter_max_gap_m < 1e-4
+
+
+def test_kinematic_run_where_the_linear_tyre_pulls_says_a_real_tyre_would_leave():
+    # A 0.15 m step down under the EV: the linear tyre's dynamic force reaches about -15.8 kN
+    # against a 2.94 kN static load, so it pulls on the road; the integrator still passes.
+    r = runner.run("ev", scenarios.make("road_step", height=-0.15))
+    lm = r.comparison.linear_model
+    assert lm.tyre_pulls and lm.min_tyre_force_n < -0.1 * r.params.static_tyre_load
+    assert not r.comparison.linear_valid and r.verdict == "pass"
+    assert any("a real tyre would leave the road" in f for f in r.comparison.findings)
+    up = runner.run("ev", scenarios.make("road_step", height=0.05))
+    assert up.comparison.linear_valid and not up.comparison.linear_model.tyre_pulls
+
+
+def test_provenance_hashes_the_model_simulated():
+    a = runner.run("ev", scenarios.make("road_step", duration=0.2))
+    b = runner.run("ev", scenarios.make("road_step", duration=0.2), params=runner.resolve_params("ev", {"m_wheel": 60.0}))
+    assert a.provenance["model_file_sha256"] == b.provenance["model_file_sha256"]  # same shipped file
+    assert a.provenance["model_sha256"] != b.provenance["model_sha256"]
+    again = runner.run("ev", scenarios.make("road_step", duration=0.2))
+    assert again.provenance["model_sha256"] == a.provenance["model_sha256"]

@@ -38,8 +38,14 @@ def _chunk(path, entity):
 
 
 def test_without_flights_nothing_is_added(run):
-    assert series.airborne_steps(run) is None
-    assert recording.plot_path(recording.AIRBORNE_PLOT) not in series.series_columns(run)
+    # A kinematic run's reference gives no flights; a terrain run where neither tyre leaves
+    # the road (the default slow pothole) has nothing to draw either.
+    for quiet in (runner.run("ev", scenarios.make("road_step", duration=0.5)),
+                  runner.run("ev", scenarios.make("pothole", speed=0.5, duration=1.0))):
+        assert series.airborne_steps(quiet) is None
+        assert recording.plot_path(recording.AIRBORNE_PLOT) not in series.series_columns(quiet)
+    # The lift-off run has the exact reference's own flights, and draws them.
+    assert run.reference.flights and series.airborne_steps(run) is not None
 
 
 def test_reference_flights_drawn_beside_the_engine(run, tmp_path):

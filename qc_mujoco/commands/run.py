@@ -1,4 +1,4 @@
-"""``qc-mujoco run``: one scenario in MuJoCo and in the linear reference, compared.
+"""``qc-mujoco run``: one scenario in MuJoCo and in the exact reference, compared.
 
 Thin: parse the options, check everything that can be checked before any simulation
 (files, parameters, geometry, memory), run through the public API (qc_mujoco.api), print.
@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import api, model, paramfile, recording, resources, runner, scenarios, summary
+from qc_mujoco import api, files, model, paramfile, recording, resources, runner, scenarios, summary
 from qc_mujoco.errors import DivergenceError, QcError
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
@@ -19,7 +19,7 @@ EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
 EPILOG = f"""\
 exit status:
   {EXIT_PASS}  the verdict is pass
-  {EXIT_FAIL}  the verdict is anything else (fail, nonlinear)
+  {EXIT_FAIL}  the verdict is anything else: fail
   {EXIT_ERROR}  bad input (one line on stderr, before any simulation where it can be
      known before) or a runtime error (MuJoCo diverged, output or recording not written)
 
@@ -31,10 +31,11 @@ examples:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "run", help="run one scenario in MuJoCo and in the linear reference and compare them",
-        description="Run one scenario in MuJoCo and in the exact linear reference on the same input and time "
-                    "grid, and print engine vs reference per channel, contact diagnostics and a verdict "
-                    "(pass / fail / nonlinear). Writes a Rerun recording (see --rrd).",
+        "run", help="run one scenario in MuJoCo and in the exact reference and compare them",
+        description="Run one scenario in MuJoCo and in the exact reference on the same input and time grid "
+                    "(terrain: the piecewise-linear model whose tyre can leave the road; kinematic roads and "
+                    "forces: the linear model), and print engine vs reference per channel, flights, the linear "
+                    "model's own error, and a verdict (pass / fail). Writes a Rerun recording (see --rrd).",
         epilog=EPILOG,
         formatter_class=_Formatter,
     )
@@ -64,7 +65,8 @@ def register(subparsers) -> None:
     p.add_argument("--integrator", default=runner.DEFAULT_INTEGRATOR, metavar="NAME",
                    help=f"one of: {', '.join(model.INTEGRATORS)}")
     p.add_argument("--timestep", type=float, metavar="S",
-                   help="MuJoCo timestep [default: 0.001, iso_road and road 0.0002]")
+                   help=f"MuJoCo timestep [default: pothole and bump {scenarios.EDGE_TIMESTEP:g} (sharp edges), "
+                        f"iso_road and road 0.0002, kinematic and force scenarios 0.001]")
     p.add_argument("--duration", type=float, metavar="S",
                    help="simulated time [default: per scenario; road: to the end of the file]")
     p.add_argument("--tolerance", type=float, metavar="NRMSE",
@@ -122,23 +124,23 @@ def run(args) -> int:
         road=args.road, road_offset=args.road_offset)
     timestep = scenario.timestep if args.timestep is None else args.timestep
     # Everything that can be known before the run, cheapest first.
-    if args.rrd is not None:
-        if args.rrd == "":
-            raise QcError("--rrd needs a file name ending in .rrd, got an empty string")
-        recording.check_path(args.rrd)
+    if args.rrd == "":
+        raise QcError("--rrd needs a file name ending in .rrd, got an empty string")
+    if not (args.no_recording or args.spawn):
+        recording.check_destination(args.rrd)  # the default folder too: fail before simulating
     if args.spawn:
         recording.check_viewer()
     estimate = resources.estimate(scenario, timestep, recording=not args.no_recording)
     folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
-    scenarios.check_wheel(scenario, params.wheel_radius)
-    scenarios.check_tyre(scenario, params, timestep=timestep)
-    try:
-        result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
+    try:  # runner.prepare checks the wheel and tyre geometry before simulating
+        with files.terminate_as_interrupt():
+            result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep)
     except DivergenceError as exc:
         raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
 
-    recorded = _record(result, args)
+    with files.terminate_as_interrupt():
+        recorded = _record(result, args)
     if args.json:
         out = summary.to_dict(result)
         if recorded:
@@ -161,7 +163,7 @@ def _checked_divergence_hint(exc, vehicle, scenario, params, integrator, timeste
     """The divergence message with a timestep that was run and did not diverge (or says none was found)."""
     from qc_mujoco import engine
 
-    message = str(exc).split("; try --timestep")[0]
+    message = str(exc)
     dt = timestep
     for _ in range(DIVERGENCE_TRIES):
         dt /= 2
@@ -183,5 +185,5 @@ def _record(result, args) -> str | None:
     if args.spawn:
         recording.spawn(result)
         return None
-    path = recording.save(result, args.rrd or recording.default_path(result))
+    path = recording.save(result, args.rrd)  # None: a new default name, never one that exists
     return str(path)

@@ -59,7 +59,7 @@ def report_markdown(result) -> str:
         "## Parameters",
         *_table(["parameter", "value", "unit"], [(k, v, units.get(k, "")) for k, v in d["params"].items()]),
     ]
-    budget = getattr(result.comparison, "budget", None) or {}
+    budget = {n: dict(share.__dict__) for n, share in result.comparison.budget.items()}  # {cause: NRMSE}
     if budget:
         causes = list(dict.fromkeys(c for parts in budget.values() for c in parts))
         lines += ["", "## Error budget (NRMSE % by cause)",

@@ -108,17 +108,18 @@ def reference_flights(result):
 
 
 def airborne_steps(result):
-    """``plots/airborne`` as steps, or None without reference flights: (times [s] (m,),
+    """``plots/airborne`` as steps, or None where neither side flies (or the reference
+    gives no flights: kinematic runs): (times [s] (m,),
     sample rows (m,), {"engine": (m,), "reference": (m,)}), a row at the first sample, at
     each instant where either side lands or leaves (the state from then on: the plot draws
     them as steps, StepAfter) and at the last sample. The engine is airborne where it is
     not in contact (as the 3D scene shows it); the reference from each flight's lift-off
     up to its landing."""
     flights = reference_flights(result)
-    if flights is None:
+    touching = np.asarray(result.engine.in_contact, dtype=bool)
+    if flights is None or (not flights and touching.all()):
         return None
     t = np.asarray(result.t, dtype=np.float64)
-    touching = np.asarray(result.engine.in_contact, dtype=bool)
     engine_changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]
     ref_changes = [float(x) for f in flights for x in (f.lift_off_s, f.landing_s) if x is not None]
     times = np.unique(np.concatenate([[t[0], t[-1]], engine_changes, np.asarray(ref_changes, dtype=np.float64)]))

@@ -79,7 +79,8 @@ def metrics_from_comparison(comparison) -> dict:
             out[f"{name}_{metric}"] = float(getattr(m, metric))
     disp = [out[f"{n}_nrmse"] for n in compare.DISPLACEMENTS if f"{n}_nrmse" in out]
     out["worst_displacement_nrmse"] = float(np.nanmax(disp)) if disp and not np.all(np.isnan(disp)) else math.nan
-    for name, causes in (getattr(comparison, "budget", None) or {}).items():
+    for name, share in (getattr(comparison, "budget", None) or {}).items():
+        causes = share if isinstance(share, dict) else dataclasses.asdict(share)  # compare.ErrorShare
         for cause, value in causes.items():
             out[f"budget_{name}_{cause}"] = _scalar(value)
     for f in dataclasses.fields(comparison):

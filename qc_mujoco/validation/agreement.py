@@ -144,7 +144,7 @@ def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = 
                         cell = (iv, il, idp, isp)
                         nrmse[cell] = max(c.channels[n].nrmse for n in DISPLACEMENTS)
                         if c.budget:
-                            integration[cell] = max(c.budget[n]["integration"] for n in DISPLACEMENTS)
+                            integration[cell] = max(c.budget[n].integration for n in DISPLACEMENTS)
                         worst[cell], verdict[cell] = c.worst_displacement, c.verdict
                         lift[cell], ref_lift[cell] = c.contact.lift_off, c.contact.reference_predicts_lift_off
                         fmin[cell], ref_fmin[cell] = c.contact.min_tyre_force_n, c.contact.reference_min_tyre_force_n

@@ -1,0 +1,129 @@
+"""Plain words for a comparison: the verdict's reason and the findings, every number in
+them computed from the metrics they describe.
+
+Works on compare's and flights' data objects (ChannelMetrics, ContactDiagnostics,
+FlightAgreement, LinearModelCheck, ErrorShare), read by attribute.
+"""
+
+from __future__ import annotations
+
+import math
+
+REFERENCE_LABELS = {
+    "contact": "the exact contact reference (its tyre can leave the road)",
+    "linear": "the exact linear reference",
+}
+CAUSE_LABELS = {
+    "integration": "integration (a kinematic twin's)",
+    "contact": "contact (engine vs exact, less integration)",
+    "linearisation": "linearisation (the linear model vs exact)",
+}
+
+
+def _z(x: float) -> float:
+    return 0.0 if x is None or math.isnan(x) else x
+
+
+def _pct(x: float) -> str:
+    return f"{100 * _z(x):.3g}%"
+
+
+def _ms(x: float) -> str:
+    return f"{1000 * x:.2f} ms"
+
+
+def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, reference_model: str) -> str:
+    """One sentence: why the run passes or fails."""
+    m = metrics[worst]
+    against = REFERENCE_LABELS[reference_model]
+    problems = []
+    if _z(m.nrmse) > tolerance:
+        problems.append(f"{worst} NRMSE {_pct(m.nrmse)} > {100 * tolerance:g}% against {against}")
+    if flights is not None:
+        if flights.missed_flights:
+            f = flights.missed_flights[0]
+            problems.append(f"the engine missed {len(flights.missed_flights)} flight(s) of the exact reference "
+                            f"(first: lift-off at t = {f.lift_off_s:.4f} s, up to {1000 * f.max_gap_m:.2f} mm)")
+        if flights.spurious_flights:
+            f = flights.spurious_flights[0]
+            problems.append(f"the engine's tyre left the road {len(flights.spurious_flights)} time(s) where the exact "
+                            f"reference's stays on it (first at t = {f.lift_off_s:.4f} s)")
+        for what, err in (("lift-off", flights.lift_off_time_error_s), ("landing", flights.landing_time_error_s)):
+            if err > flights.time_tolerance_s:
+                problems.append(f"{what} times differ by up to {_ms(err)} (> {_ms(flights.time_tolerance_s)})")
+    if problems:
+        return "; ".join(problems)
+    flown = ""
+    if flights is not None:
+        flown = (f", and the {len(flights.reference_flights)} flight(s) agree" if flights.reference_flights
+                 else ", and neither tyre left the road")
+    return f"every displacement NRMSE <= {100 * tolerance:g}% against {against}{flown}"
+
+
+def findings(metrics, contact, verdict, tolerance, worst, context, budget, flights, linear_model) -> list[str]:
+    """Where and why engine and reference disagree, as plain sentences."""
+    out = []
+    m = metrics[worst]
+    where = (f"largest error on {worst}: {m.max_abs_error:.3g} {m.unit} at t = {m.max_error_time:.3f} s "
+             f"(NRMSE {_pct(m.nrmse)}, tolerance {100 * tolerance:g}%)")
+    if context.get("kinematic", True):
+        out.append(f"kinematic road, no contact: the difference is integration error of "
+                   f"{context.get('integrator', '?')} at {context.get('timestep', float('nan')):g} s; {where}")
+    else:
+        out.append(where)
+    if contact.applicable:
+        if contact.lift_off:
+            out.append(f"the engine's tyre left the road at t = {contact.first_lift_off_s:.3f} s, "
+                       f"{contact.airborne_phases} time(s), {contact.airborne_time_s:.3f} s in all, up to "
+                       f"{1000 * contact.max_gap_m:.1f} mm above it")
+        else:
+            out.append(f"the engine's tyre stayed on the road (no flight above {1000 * contact.lift_off_gap_m:g} mm; "
+                       f"smallest contact force {contact.min_tyre_force_n:.0f} N of {contact.static_load_n:.0f} N static)")
+        for t0, what in context.get("feature_times", ()):
+            if abs(m.max_error_time - t0) < 0.05:
+                out.append(f"the largest error falls within 50 ms of {what} (t = {t0:.3f} s): contact at an edge")
+                break
+    if flights is not None:
+        out += _flight_findings(flights)
+    share = budget.get(worst)
+    parts = {} if share is None else {k: getattr(share, k) for k in CAUSE_LABELS if not math.isnan(getattr(share, k))}
+    if parts:  # none where the reference is flat (every NRMSE is nan)
+        main = max(parts, key=lambda k: _z(parts[k]))
+        listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * _z(v):.2g}%" for k, v in parts.items())
+        out.append(f"error budget of {worst}, NRMSE by cause: {listed}; {main} is the largest")
+    if linear_model is not None:
+        out += _linear_findings(linear_model, tolerance, context.get("kinematic", True))
+    return out
+
+
+def _flight_findings(flights) -> list[str]:
+    ref = flights.reference_flights
+    if not ref:
+        return ["the exact reference's tyre stays on the road throughout"]
+    total = sum((f.landing_s if f.landing_s is not None else math.nan) - f.lift_off_s for f in ref)
+    out = [f"the exact reference's tyre leaves the road {len(ref)} time(s), first at t = {ref[0].lift_off_s:.4f} s, "
+           f"up to {1000 * max(f.max_gap_m for f in ref):.2f} mm"
+           + ("" if math.isnan(total) else f", {total:.4f} s in all")]
+    if not math.isnan(flights.lift_off_time_error_s):
+        out.append(f"flight times, engine against exact: lift-off within {_ms(flights.lift_off_time_error_s)}"
+                   + ("" if math.isnan(flights.landing_time_error_s)
+                      else f", landing within {_ms(flights.landing_time_error_s)}")
+                   + f", airborne time {1000 * flights.airborne_time_error_s:+.2f} ms "
+                     f"(tolerance {_ms(flights.time_tolerance_s)})")
+    return out
+
+
+def _linear_findings(lm, tolerance: float, kinematic: bool) -> list[str]:
+    if kinematic:
+        if lm.tyre_pulls:
+            return [f"the linear tyre pulls on the road from t = {lm.first_pull_s:.3f} s (its force reaches "
+                    f"{lm.min_tyre_force_n:.0f} N): a real tyre would leave the road there, so this kinematic "
+                    f"run tests the integrator, not a car"]
+        return []
+    worst = max(("seat_disp", "body_disp", "wheel_disp"), key=lambda n: _z(lm.channels.get(n, math.nan)))
+    err = lm.channels.get(worst, math.nan)
+    state = "holds" if lm.valid else "does not hold"
+    pull = (f"; its tyre would pull on the road (down to {lm.min_tyre_force_n:.0f} N) from t = {lm.first_pull_s:.3f} s"
+            if lm.tyre_pulls else "")
+    return [f"the linear model {state} here: {worst} NRMSE {_pct(err)} against the exact contact reference "
+            f"(tolerance {100 * tolerance:g}%){pull}"]

@@ -1,0 +1,113 @@
+"""Flights of the tyre: the engine's (from its sampled contact state) against the exact
+reference's (located to round-off by ``linear_ref.simulate_contact``).
+
+Everything here works on plain arrays and ``linear_ref.Flight`` records, so it knows
+nothing of MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from linear_ref import Flight
+from qc_mujoco.compare import LIFT_OFF_GAP_M, FlightSegments, flight_segments
+
+# A reference flight this long or longer must be seen by the engine (issue #9's rule): a
+# millisecond is one default step of the coarsest scenario, and shorter hops rise less than
+# g dt^2 / 8 ~ 1 um under the tyre preload's unloading, below anything a road feels.
+MIN_FLIGHT_S = 1e-3
+# Lift-off and landing times may differ by this many engine steps: the engine knows its
+# contact state only at samples (one step), its contact force builds up over its time
+# constant of two steps (model.py: solref = 2 dt), and RK4 evaluates the contact at the
+# step's stages, so a switch can show one step late (one step more).
+FLIGHT_TIME_STEPS = 4
+
+
+@dataclass(frozen=True)
+class FlightAgreement:
+    """Do the engine's flights agree with the exact reference's?
+
+    Attributes:
+      engine_flights: the engine's flights (tread more than lift_off_gap above the road),
+        lift-off and landing at the engine's samples [s], landing None if still airborne.
+      reference_flights: the exact reference's flights [s] (all of them).
+      missed_flights: reference flights of at least MIN_FLIGHT_S during which the engine
+        never left the road (not even by micrometres).
+      spurious_flights: engine flights of at least MIN_FLIGHT_S during which the exact
+        reference's tyre never left the road.
+      lift_off_time_error_s: largest |engine - reference| lift-off time over matched
+        flights [s] (nan if none matched).
+      landing_time_error_s: the same for landings [s] (nan if none matched with landings).
+      airborne_time_error_s: engine's total airborne time less the reference's, both over
+        flights rising above lift_off_gap [s].
+      time_tolerance_s: the bound on both time errors (FLIGHT_TIME_STEPS engine steps) [s].
+      agree: no missed or spurious flight and both time errors within the tolerance.
+    """
+
+    engine_flights: tuple[Flight, ...]
+    reference_flights: tuple[Flight, ...]
+    missed_flights: tuple[Flight, ...]
+    spurious_flights: tuple[Flight, ...]
+    lift_off_time_error_s: float
+    landing_time_error_s: float
+    airborne_time_error_s: float
+    time_tolerance_s: float
+    agree: bool
+
+
+def engine_flights(t: np.ndarray, segments: FlightSegments) -> tuple[Flight, ...]:
+    """The real flights of ``segments`` as Flight records on the sample grid ``t`` (N,)."""
+    out = []
+    for a, b, peak in zip(segments.starts[segments.real], segments.ends[segments.real],
+                          segments.peak_gap_m[segments.real]):
+        out.append(Flight(float(t[a]), float(t[b]) if b < t.size else None, float(peak)))
+    return tuple(out)
+
+
+def _duration(f: Flight, t_end: float) -> float:
+    return (t_end if f.landing_s is None else f.landing_s) - f.lift_off_s
+
+
+def _overlaps(a0: float, a1: float, b0: float, b1: float, slack: float) -> bool:
+    return a0 <= b1 + slack and b0 <= a1 + slack
+
+
+def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference: tuple[Flight, ...], *,
+              lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightAgreement:
+    """Match the engine's contact record ((N,) in_contact, gap [m] on t [s]) with the exact
+    reference's ``flights``: see FlightAgreement for the rules."""
+    t = np.asarray(t, dtype=float)
+    dt = float(t[1] - t[0])
+    t_end = float(t[-1])
+    tol = FLIGHT_TIME_STEPS * dt
+    seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
+    engine = engine_flights(t, seg)
+    # Every separation of the engine, however small: a reference flight it overlaps is seen.
+    separations = [(float(t[a]), float(t[min(b, t.size - 1)])) for a, b in zip(seg.starts, seg.ends)]
+
+    missed, lift_err, land_err = [], [], []
+    for f in reference:
+        f_end = t_end if f.landing_s is None else f.landing_s
+        seen = [s for s in separations if _overlaps(s[0], s[1], f.lift_off_s, f_end, dt)]
+        if not seen:
+            if _duration(f, t_end) >= MIN_FLIGHT_S:
+                missed.append(f)
+            continue
+        lift_err.append(abs(seen[0][0] - f.lift_off_s))
+        if f.landing_s is not None and seen[-1][1] < t_end:
+            land_err.append(abs(seen[-1][1] - f.landing_s))
+    spurious = tuple(
+        e for e in engine
+        if _duration(e, t_end) >= MIN_FLIGHT_S and not any(
+            _overlaps(e.lift_off_s, t_end if e.landing_s is None else e.landing_s,
+                      f.lift_off_s, t_end if f.landing_s is None else f.landing_s, dt) for f in reference))
+    lift = max(lift_err) if lift_err else math.nan
+    land = max(land_err) if land_err else math.nan
+    # Both totals by the same rule: flights rising above lift_off_gap.
+    airborne = (sum(_duration(e, t_end) for e in engine)
+                - sum(_duration(f, t_end) for f in reference if f.max_gap_m > lift_off_gap))
+    agree = not missed and not spurious and all(not (x > tol) for x in (lift, land))
+    return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree)

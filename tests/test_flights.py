@@ -1,0 +1,66 @@
+"""Engine flights against the exact reference's, on hand-made contact records with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from linear_ref import Flight
+from qc_mujoco import flights
+
+DT = 1e-3
+T = np.arange(0, 1.0 + DT / 2, DT)  # 1001 samples at 1 ms
+
+
+def _record(*spans, gap=2e-3):
+    """in_contact and gap with the tyre off the road on each (start, end) span of seconds."""
+    in_contact = np.ones(T.size, bool)
+    g = np.zeros(T.size)
+    for a, b in spans:
+        k = (T >= a - 1e-12) & (T < b - 1e-12)
+        in_contact[k] = False
+        g[k] = gap
+    return in_contact, g
+
+
+def test_matching_flights_agree_and_times_are_measured():
+    in_contact, gap = _record((0.300, 0.350))
+    ref = (Flight(0.3004, 0.3497, 2.1e-3),)
+    a = flights.agreement(T, in_contact, gap, ref)
+    assert a.agree and not a.missed_flights and not a.spurious_flights
+    assert a.lift_off_time_error_s == pytest.approx(0.4e-3, abs=1e-9)
+    assert a.landing_time_error_s == pytest.approx(0.3e-3, abs=1e-9)
+    # engine 50 ms airborne (samples 300..349, landing at sample 350), reference 49.3 ms
+    assert a.airborne_time_error_s == pytest.approx(0.7e-3, abs=1e-9)
+    (e,) = a.engine_flights
+    assert (e.lift_off_s, e.landing_s, e.max_gap_m) == pytest.approx((0.3, 0.35, 2e-3), abs=1e-12)
+    assert a.time_tolerance_s == pytest.approx(flights.FLIGHT_TIME_STEPS * DT)
+
+
+def test_a_missed_flight_of_a_millisecond_or_more_fails():
+    in_contact, gap = _record()
+    a = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5 + flights.MIN_FLIGHT_S, 1e-5),))
+    assert not a.agree and len(a.missed_flights) == 1
+    # A shorter one the engine cannot be asked to see.
+    b = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5 + 0.5 * flights.MIN_FLIGHT_S, 1e-6),))
+    assert b.agree and not b.missed_flights
+
+
+def test_chatter_overlapping_a_reference_flight_counts_as_seen():
+    in_contact, gap = _record((0.500, 0.503), gap=20e-6)  # below the 0.1 mm lift-off gap
+    a = flights.agreement(T, in_contact, gap, (Flight(0.5002, 0.5028, 15e-6),))
+    assert not a.missed_flights and a.engine_flights == () and a.agree
+
+
+def test_late_lift_off_beyond_the_tolerance_fails():
+    late = (flights.FLIGHT_TIME_STEPS + 2) * DT
+    in_contact, gap = _record((0.300 + late, 0.400))
+    a = flights.agreement(T, in_contact, gap, (Flight(0.300, 0.400, 3e-3),))
+    assert not a.agree and a.lift_off_time_error_s == pytest.approx(late, abs=1e-9)
+
+
+def test_a_spurious_engine_flight_fails_and_one_still_airborne_has_no_landing():
+    in_contact, gap = _record((0.9, 1.1))
+    a = flights.agreement(T, in_contact, gap, ())
+    assert not a.agree and len(a.spurious_flights) == 1
+    assert a.engine_flights[0].landing_s is None and math.isnan(a.landing_time_error_s)
