@@ -16,23 +16,48 @@ from qc_mujoco import __version__
 from linear_ref import ParameterError
 from qc_mujoco.errors import QcError
 
-# Subcommands in the order --help lists them; each names a module in qc_mujoco.commands.
-SUBCOMMANDS = ("run", "params", "linear", "replay", "validate", "paper", "sweep")
+# Subcommands in the order --help lists them; each names a module in qc_mujoco.commands,
+# with the one-line help that module registers (a test checks they are the same). Only the
+# subcommand being run is imported: validate, paper and sweep pull in scipy.signal,
+# matplotlib and Dask, which would add a second to every `qc-mujoco run`.
+SUBCOMMANDS = {
+    "run": "run one scenario in MuJoCo and in the exact reference and compare them",
+    "params": "print a vehicle's parameters as a TOML parameter file",
+    "linear": "modes and road-step metrics of the exact linear reference",
+    "replay": "open a recording (.rrd) in the Rerun viewer",
+    "validate": "run the validation matrix and write a report",
+    "paper": "reproduce and check the paper's ICE-vs-EV analysis (report with figures)",
+    "sweep": "run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
+    "study": "run a shipped study: settings (which MuJoCo settings to trust) or ev-retune",
+}
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The full parser; with ``only``, that subcommand's real parser and a one-line stand-in
+    for each of the others (enough for parsing ``only``'s arguments, nothing imported)."""
     parser = argparse.ArgumentParser(
         prog="qc-mujoco",
         description="Validate MuJoCo quarter-car simulations against exact references (linear, and with a tyre that can leave the road).",
     )
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"qc_mujoco.commands.{name}").register(subparsers)
+    for name, summary in SUBCOMMANDS.items():
+        if only is None or name == only:
+            importlib.import_module(f"qc_mujoco.commands.{name}").register(subparsers)
+        else:
+            subparsers.add_parser(name, help=summary, add_help=False)
     return parser
+
+
+def _subcommand(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first token that is not an option), if any."""
+    for token in argv:
+        if not token.startswith("-"):
+            return token if token in SUBCOMMANDS else None
+    return None
 
 
 def _quiet_mujoco_warnings() -> None:
@@ -118,8 +143,9 @@ def _silence_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    argv = join_negative_numbers(parser, sys.argv[1:] if argv is None else list(argv))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_subcommand(argv))
+    argv = join_negative_numbers(parser, argv)
     args = parser.parse_args(argv)
     _quiet_mujoco_warnings()
     if getattr(args, "func", None) is None:

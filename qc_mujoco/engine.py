@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -160,16 +161,30 @@ def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> lis
         # rollout batches models of one size signature (same terrain geom count and so on).
         groups.setdefault((p["control"].shape, p["spec"], p["built"].model.signature), []).append(i)
     results = [None] * len(runs)
-    for (shape, spec, _), members in groups.items():
-        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], spec, shape[0] - 1, nthread)
+    threads = nthread or os.cpu_count() or 1
+
+    def run_group(key, members, group_threads):
+        (shape, spec, _) = key
+        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], spec, shape[0] - 1, group_threads)
         if warnings and len(members) > 1:
             # MuJoCo counts warnings per thread, not per run: find out whose they are.
             for i in members:
                 st, se, w, t = _rollout([prepared[i]], spec, shape[0] - 1, 1)
                 results[i] = _finish(prepared[i], st[0], se[0], w, t)
-            continue
+            return
         for j, i in enumerate(members):
             results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
+
+    if len(groups) > 1 and threads > 1:
+        # Groups of different model signatures (a terrain run and its kinematic twin) side by
+        # side: rollout releases the GIL, so each group gets its share of the threads.
+        share = max(1, threads // len(groups))
+        with ThreadPoolExecutor(max_workers=min(len(groups), threads)) as pool:
+            for f in [pool.submit(run_group, key, members, share) for key, members in groups.items()]:
+                f.result()
+    else:
+        for key, members in groups.items():
+            run_group(key, members, threads)
     return results
 
 

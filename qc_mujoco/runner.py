@@ -6,6 +6,7 @@ command line prints, the Rerun logger records and the reports aggregate.
 from __future__ import annotations
 
 import importlib.metadata
+import os
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,13 +122,35 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     linear reference, and compare them. timestep defaults to the scenario's (1 ms for all
     but iso_road, 0.2 ms there)."""
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
-    return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
+    if scenario.kinematic:
+        return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
+    # The terrain run and its kinematic twin (the error budget's integration share) side by side.
+    eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, os.cpu_count() or 1))
+    return run_prepared(vehicle, scenario, prepared, eng=eng, twin=twin)
+
+
+def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
+    """The kinematic twin of a terrain run: the same road samples moved under the tyre spring
+    (no contact, no tread) by the same integrator at the same step. It holds the road's value
+    at the middle of each step: to second order the same input as the continuous road, so
+    its error is the integrator's on this road."""
+    built, inputs = prepared.built, prepared.inputs
+    twin_model = model.build(built.vehicle, built.params, kinematic=True, integrator=built.integrator,
+                             timestep=built.timestep)
+    return engine.EngineRun(twin_model, scenarios.Inputs(t=inputs.t, road=_mid_step_road(prepared), forces={},
+                                                         x=inputs.x))
+
+
+def _mid_step_road(prepared: engine.EngineRun) -> np.ndarray:
+    inputs = prepared.inputs
+    return np.interp(inputs.t + prepared.built.timestep / 2, inputs.t, inputs.road)
 
 
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *,
-                 eng: engine.EngineResult) -> RunResult:
+                 eng: engine.EngineResult, twin: engine.EngineResult | None = None) -> RunResult:
     """Grade an engine result ``eng`` of ``prepared`` against the reference (the second half
-    of :func:`run`, for callers that ran the engine themselves, e.g. in a batch)."""
+    of :func:`run`, for callers that ran the engine themselves, e.g. in a batch). ``twin``:
+    the result of :func:`twin_run` for terrain runs (run here if not given)."""
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
     forces = inputs.forces or None
@@ -155,7 +178,7 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
         flights = flight_agreement(t, on_road, gap, reference.flights)
         linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
         features = _feature_times(scenario, inputs)
-        budget = _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference, linear)
+        budget = _error_budget(prepared, eng, twin, reference, linear)
     comparison = compare.compare(
         t, eng.channels, reference, contact, tolerance=scenario.tolerance,
         context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
@@ -182,16 +205,11 @@ def massless_gap(params: QuarterCarParams, eng: engine.EngineResult, surface: np
     return eng.tread_height - surface - compression
 
 
-def _error_budget(vehicle, params, integrator, timestep, inputs, eng, reference, linear) -> dict:
-    """The terrain run's error split by cause, from a kinematic twin: the same road samples
-    moved under the tyre spring (no contact, no tread) by the same integrator."""
-    twin_model = model.build(vehicle, params, kinematic=True, integrator=integrator, timestep=timestep)
-    # The twin holds the road's value at the middle of each step: to second order the same
-    # input as the continuous road, so its error is the integrator's on this road.
-    mid = np.interp(inputs.t + timestep / 2, inputs.t, inputs.road)
-    twin_inputs = scenarios.Inputs(t=inputs.t, road=mid, forces={}, x=inputs.x)
-    twin = engine.run(twin_model, twin_inputs)
-    ref_zoh = linear_ref.simulate(params, inputs.t, road=mid, hold="zoh")
+def _error_budget(prepared: engine.EngineRun, eng, twin, reference, linear) -> dict:
+    """The terrain run's error split by cause (see compare.ErrorShare), from its kinematic twin."""
+    if twin is None:
+        twin = engine.run_batch([twin_run(prepared)], nthread=1)[0]
+    ref_zoh = linear_ref.simulate(prepared.built.params, prepared.inputs.t, road=_mid_step_road(prepared), hold="zoh")
     return compare.error_budget(eng.channels, twin.channels, reference,
                                 {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
 

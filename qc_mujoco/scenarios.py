@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import chirp as _chirp
 
 from qc_mujoco import terrain
 from qc_mujoco.errors import QcError, UnknownNameError
@@ -148,7 +147,9 @@ class Scenario:
         elif self.name == "sine":
             road = o["amplitude"] * np.sin(2 * np.pi * o["frequency"] * t)
         elif self.name == "chirp":
-            road = o["amplitude"] * _chirp(t, f0=o["f_start"], t1=t[-1], f1=o["f_end"], method="logarithmic", phi=-90)
+            from scipy.signal import chirp  # scipy.signal takes ~0.5 s to import: only when needed
+
+            road = o["amplitude"] * chirp(t, f0=o["f_start"], t1=t[-1], f1=o["f_end"], method="logarithmic", phi=-90)
         elif self.name == "force_step":
             forces = {o["target"]: np.full(n, o["force"])}
         elif self.kind == "terrain":
