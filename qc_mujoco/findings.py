@@ -86,14 +86,25 @@ def findings(metrics, contact, verdict, tolerance, worst, context, budget, fligh
     if flights is not None:
         out += _flight_findings(flights)
     share = budget.get(worst)
-    parts = {} if share is None else {k: getattr(share, k) for k in CAUSE_LABELS if not math.isnan(getattr(share, k))}
-    if parts:  # none where the reference is flat (every NRMSE is nan)
-        main = max(parts, key=lambda k: _z(parts[k]))
-        listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * _z(v):.2g}%" for k, v in parts.items())
-        out.append(f"error budget of {worst}, NRMSE by cause: {listed}; {main} is the largest")
+    if share is not None:
+        out += _budget_findings(worst, share)
     if linear_model is not None:
         out += _linear_findings(linear_model, tolerance, context.get("kinematic", True))
     return out
+
+
+def _budget_findings(name: str, share) -> list[str]:
+    """The engine's error split into integration and contact, and beside it (not part of it)
+    what the linear model's error on the same road would have been."""
+    engine_parts = {k: getattr(share, k) for k in ("integration", "contact") if not math.isnan(getattr(share, k))}
+    if not engine_parts:  # a flat reference: every NRMSE is nan
+        return []
+    main = max(engine_parts, key=lambda k: _z(engine_parts[k]))
+    listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * _z(v):.2g}%" for k, v in engine_parts.items())
+    line = f"error budget of {name}, NRMSE by cause: {listed}; {main} is the larger"
+    if not math.isnan(share.linearisation):
+        line += f"; the linear model's own error here ({CAUSE_LABELS['linearisation']}) is {100 * share.linearisation:.2g}%"
+    return [line]
 
 
 def _flight_findings(flights) -> list[str]:
