@@ -21,12 +21,15 @@ DATA_KEYS = ["constants", "step_road_body", "step_road_wheel", "step_road_seat",
              "wall_s"]
 CLAIM_KEYS = ["claim", "change_pct_testbed", "change_holds", "ev_slower", "primary_mujoco_s", "closest_mujoco_s",
               "candidates", "primary", "closest"]
+# New keys are added after the old ones: the exact reference's grading and the linear model.
 ROAD_CASE_KEYS = ["vehicle", "road_class", "speed", "m_wheel", "m_body", "engine", "reference", "verdict", "max_nrmse",
-                  "timestep", "start_s", "wall_s"]
+                  "timestep", "start_s", "wall_s", "linear_valid", "reference_model", "verdict_reason", "linear",
+                  "linear_max_nrmse", "reference_flights"]
 CONCLUSION_KEYS = ["bode_peak_db", "bode_peak_hz", "bode_peak_diff_db", "harsher_bode", "a_w_ratio_ev_over_ice",
                    "harsher_iso2631", "linear_roads", "a_w_ratio_ev_over_ice_reference_linear",
                    "harsher_iso2631_reference_linear", "body_mode_hz", "paper_band_of_peak", "paper_band_of_body_mode",
-                   "comfortable_paper_bands", "ev_reactions", "ev_roads_not_uncomfortable", "comfortable_iso2631"]
+                   "comfortable_paper_bands", "ev_reactions", "ev_roads_not_uncomfortable", "comfortable_iso2631",
+                   "harsher_iso2631_reference", "passing_roads"]
 
 
 def test_command_writes_the_report(tmp_path, capsys):
@@ -55,6 +58,11 @@ def test_command_writes_the_report(tmp_path, capsys):
     assert list(data["bode"]["mujoco_sines"]["ice"]) == ["freqs_hz", "engine_re", "engine_im"]
     assert len(data["claims"]) == len(paper.CLAIMS)
     assert {c["vehicle"] for c in data["iso_roads"]} == {"ice", "ev"}
+    # Every ISO road and sweep run is graded against the exact contact reference (the runs
+    # whose tyre left the road were 'nonlinear' before, which graded nothing).
+    for c in data["iso_roads"] + data["mass_sweep"]["cases"]:
+        assert c["verdict"] in ("pass", "fail") and c["reference_model"] == "contact", c
+    assert list(data["conclusion"]["a_w_ratio_ev_over_ice"]) == ["reference", "engine", "linear"]
     assert data["conclusion"]["bode_peak_diff_db"] > 0
 
 

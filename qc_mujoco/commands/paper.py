@@ -26,7 +26,9 @@ def register(subparsers) -> None:
                     "and MuJoCo: Table 2 and derived constants, the step responses of Figures 5-10, the Bode "
                     "plot of Figure 11, every claim checked with numbers, and beyond the paper ISO 2631-1 "
                     "comfort, road holding and working space on seeded ISO 8608 roads and over an "
-                    "unsprung-mass sweep. Writes DIR/report.md, PNG figures and DIR/data.json.",
+                    "unsprung-mass sweep, each MuJoCo run graded (pass / fail) against the exact contact "
+                    "reference, whose tyre can leave the road, with the linear model beside it. Writes "
+                    "DIR/report.md, PNG figures and DIR/data.json.",
     )
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"report folder [default: {DEFAULT_OUT}]")
     p.add_argument("--jobs", type=int, default=None, metavar="N",

@@ -1,4 +1,4 @@
-"""The paper's analysis, ICE against EV, in the linear reference and in MuJoCo.
+"""The paper's analysis, ICE against EV, in the exact references and in MuJoCo.
 
 Kulkarni, Ranjha, Kapoor, Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165); see the
 project's paper notes for the clean form of its model, Table 2 and its claims.
@@ -12,7 +12,8 @@ project's paper notes for the clean form of its model, Table 2 and its claims.
   bands       the paper's ride-comfort bands
   bode        the frequency response of Figure 11 and the paper's Bode claims
   sines       MuJoCo's own Bode points from kinematic sine runs
-  roads       ISO 2631-1 comfort, road holding, working space on ISO 8608 roads
+  roads       ISO 2631-1 comfort, road holding, working space on ISO 8608 roads (MuJoCo graded
+              against the exact contact reference; the linear model beside them)
   workers     worker processes that end with their parent
   sweep       the same metrics over the unsprung mass (the paper's question)
   conclusion  "EV slightly harsher but within the comfortable range", with numbers
@@ -39,7 +40,7 @@ from qc_mujoco.paper.config import FULL, QUICK, PaperConfig
 from qc_mujoco.paper.constants import DerivedConstants, derived_constants
 from qc_mujoco.paper.progress import ProgressCallback
 from qc_mujoco.paper.roads import (
-    ROAD_TAPER_M, RoadCase, RoadCaseSpec, RoadMetrics, engine_lift_off_time, reference_lift_off_time,
+    ROAD_TAPER_M, RoadCase, RoadCaseSpec, RoadMetrics, engine_lift_off_time, linear_pull_time, reference_lift_off_time,
     road_grid, road_metrics, road_window_start, run_road_case, run_road_cases,
 )
 from qc_mujoco.paper.serial import to_json
@@ -69,7 +70,7 @@ __all__ = [
     "STEP_INPUTS", "SWEEP_METRICS", "SineGains", "StepRun", "SweepLine", "SweepResult", "TIME_RESOLUTION_S",
     "VehicleBode", "WallTimes", "analyse", "bode", "bode_checks", "bode_grid", "candidate_criteria", "change_of_ev",
     "change_of_ice", "change_tolerance_pct", "check_claim", "check_claims", "conclusion_checks", "derived_constants",
-    "engine_lift_off_time", "evaluate", "fit_sine", "format_summary", "map_in_processes", "mass_sweep", "paper_band",
-    "reference_lift_off_time", "report_data", "road_grid", "road_metrics", "road_window_start", "run_road_case",
+    "engine_lift_off_time", "evaluate", "fit_sine", "format_summary", "linear_pull_time", "map_in_processes",
+    "mass_sweep", "paper_band", "reference_lift_off_time", "report_data", "road_grid", "road_metrics", "road_window_start", "run_road_case",
     "run_road_cases", "settling_time", "sine_gains", "step_runs", "summary_points", "to_json", "write_report",
 ]

@@ -3,6 +3,7 @@ still within the recommended comfortable range", checked three ways with numbers
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -14,6 +15,7 @@ from qc_mujoco.paper.bands import paper_band
 from qc_mujoco.paper.bode import SLIGHT_DB, BodeChecks
 from qc_mujoco.paper.constants import DerivedConstants
 from qc_mujoco.paper.roads import RoadCase
+from qc_mujoco.paper.serial import json_field
 from qc_mujoco.standards import iso2631
 
 SLIGHT_RATIO = 10.0 ** (SLIGHT_DB / 20.0)  # "slightly" harsher as an a_w ratio: at most 1 dB
@@ -37,11 +39,13 @@ class EvReaction(NamedTuple):
 
 @dataclass(frozen=True)
 class AwRatios:
-    """EV a_w / ICE a_w [-], one per road with both cars, sorted by road: from the reference
-    and from MuJoCo (engine)."""
+    """EV a_w / ICE a_w [-], one per road with both cars, sorted by road: from the run's
+    reference (the exact contact reference on the ISO roads), from MuJoCo (engine) and from
+    the linear model (nan where a case has no linear metrics)."""
 
     reference: np.ndarray
     engine: np.ndarray
+    linear: np.ndarray = json_field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True)
@@ -52,9 +56,10 @@ class Conclusion:
       bode_peak_db [dB], bode_peak_hz [Hz]: vehicle -> the seat's Bode peak;
         bode_peak_diff_db [dB]: EV - ICE; harsher_bode: 0 < difference <= SLIGHT_DB.
       a_w_ratio_ev_over_ice: AwRatios on every road; harsher_iso2631: MuJoCo's ratios all
-        in (1, SLIGHT_RATIO] (MuJoCo models the tyre leaving the road, so it holds on every
-        road).
-      linear_roads: RoadKeys where both cars' runs found the linear model valid;
+        in (1, SLIGHT_RATIO] (each MuJoCo run graded against the exact contact reference:
+        passing_roads).
+      linear_roads: RoadKeys where both cars' runs found the linear model valid (within the
+        runs' tolerance of the exact reference);
         a_w_ratio_ev_over_ice_reference_linear [-]: the reference's ratios there;
         harsher_iso2631_reference_linear: those all in (1, SLIGHT_RATIO].
       body_mode_hz [Hz]: vehicle -> the body mode's natural frequency; paper_band_of_peak,
@@ -62,6 +67,9 @@ class Conclusion:
         comfortable_paper_bands: both seat peaks in the paper's comfortable band.
       ev_reactions: EvReaction per road (MuJoCo); ev_roads_not_uncomfortable: RoadKeys where
         the EV's a_w is below NOT_UNCOMFORTABLE_BELOW; comfortable_iso2631: all of them are.
+      harsher_iso2631_reference: the reference's ratios (the exact contact reference, on
+        every road) all in (1, SLIGHT_RATIO].
+      passing_roads: RoadKeys where both cars' MuJoCo runs pass against their reference.
     """
 
     bode_peak_db: dict
@@ -80,6 +88,8 @@ class Conclusion:
     ev_reactions: tuple
     ev_roads_not_uncomfortable: tuple
     comfortable_iso2631: bool
+    harsher_iso2631_reference: bool = False
+    passing_roads: tuple = ()
 
 
 def slightly_harsher(ratios) -> bool:
@@ -101,16 +111,20 @@ def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Se
     seat_disp), ISO 2631-1 a_w on the ISO roads, and where the resonances lie among the
     paper's own comfort bands.
 
-    The ISO 2631-1 flags use MuJoCo's a_w: it models the tyre leaving the road, which the
-    linear reference does not. The reference's ratios are also given on the roads where
-    both cars' runs found the linear model valid ("linear_roads"), with their own flag."""
+    The ISO 2631-1 flags are given from MuJoCo's a_w (harsher_iso2631, comfortable_iso2631;
+    each run graded against the exact contact reference, passing_roads) and from the exact
+    reference's on every road (harsher_iso2631_reference); the reference's ratios also on
+    the roads where both cars' runs found the linear model valid ("linear_roads")."""
     v = checks.vehicles
     peak_diff = v["ev"].peak_db - v["ice"].peak_db
-    ratios = {"reference": [], "engine": []}
-    linear_roads, ref_linear, ev_reactions = [], [], []
+    ratios = {"reference": [], "engine": [], "linear": []}
+    linear_roads, ref_linear, ev_reactions, passing = [], [], [], []
     for key, both in road_pairs(roads):
         for source in ratios:
-            ratios[source].append(getattr(both["ev"], source).a_w / getattr(both["ice"], source).a_w)
+            ev, ice = getattr(both["ev"], source), getattr(both["ice"], source)
+            ratios[source].append(math.nan if ev is None or ice is None else ev.a_w / ice.a_w)
+        if all(both[n].verdict == "pass" for n in VEHICLES):
+            passing.append(key)
         if all(both[n].linear_valid for n in VEHICLES):
             linear_roads.append(key)
             ref_linear.append(ratios["reference"][-1])
@@ -120,7 +134,8 @@ def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Se
     return Conclusion(
         bode_peak_db={n: v[n].peak_db for n in VEHICLES}, bode_peak_hz={n: v[n].peak_hz for n in VEHICLES},
         bode_peak_diff_db=peak_diff, harsher_bode=bool(0.0 < peak_diff <= SLIGHT_DB),
-        a_w_ratio_ev_over_ice=AwRatios(reference=np.array(ratios["reference"]), engine=np.array(ratios["engine"])),
+        a_w_ratio_ev_over_ice=AwRatios(reference=np.array(ratios["reference"]), engine=np.array(ratios["engine"]),
+                                       linear=np.array(ratios["linear"])),
         harsher_iso2631=slightly_harsher(ratios["engine"]),
         linear_roads=tuple(linear_roads), a_w_ratio_ev_over_ice_reference_linear=np.array(ref_linear),
         harsher_iso2631_reference_linear=slightly_harsher(ref_linear),
@@ -130,4 +145,5 @@ def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Se
         comfortable_paper_bands=all(paper_band(v[n].peak_hz) == "comfortable" for n in VEHICLES),
         ev_reactions=tuple(ev_reactions), ev_roads_not_uncomfortable=comfortable_roads,
         comfortable_iso2631=bool(ev_reactions) and len(comfortable_roads) == len(ev_reactions),
+        harsher_iso2631_reference=slightly_harsher(ratios["reference"]), passing_roads=tuple(passing),
     )

@@ -32,6 +32,8 @@ STEP_WINDOW_S = 2.5  # every response has settled within 1% by ~1.6 s
 BAND_COLORS = {"comfortable": "#2ca02c", "harsh": "#ff7f0e", "abdominal injuries": "#d62728",
                "spinal injuries": "#9467bd", "head and neck": "#7f7f7f"}
 PAPER_STYLE = {"color": "0.35", "linestyle": "-.", "linewidth": 1.2}
+# Legend names of the comparison's reference_model ('contact': the ISO roads and the sweep).
+REFERENCE_LEGEND = {"contact": "exact contact reference", "linear": "exact linear reference"}
 MASS_ORDER = ("body", "wheel", "seat")
 # The engine line, wide enough that its colour shows on both sides of the dashed reference
 # drawn over it (they agree to ~1e-9 on the kinematic runs).
@@ -248,10 +250,16 @@ def _source_lines(ax, x, engine, reference, color):
     ax.plot(x, reference, marker="s", mfc="none", **_ref_style(color=color))
 
 
-def _source_handles() -> list:
+def _reference_label(cases) -> str:
+    """The legend's name of the reference ``cases`` were graded against."""
+    models = sorted({c.reference_model for c in cases})
+    return " / ".join(REFERENCE_LEGEND.get(m, m) for m in models) or REFERENCE_LEGEND["linear"]
+
+
+def _source_handles(reference_label: str) -> list:
     handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
     handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], marker="s", mfc="none", **_ref_style(color="k"), label="exact linear reference")]
+                Line2D([], [], marker="s", mfc="none", **_ref_style(color="k"), label=reference_label)]
     return handles
 
 
@@ -276,7 +284,7 @@ def roads_figure(roads) -> Figure:
         axes[row, 0].set_ylabel(label)
     limit = Line2D([], [], color="0.5", linestyle=":", linewidth=1.0,
                    label=f"a_w {NOT_UNCOMFORTABLE_BELOW:g} m/s^2: ISO 2631-1 'not uncomfortable' below")
-    fig.legend(handles=_source_handles() + [limit], loc="lower center", ncol=5, fontsize=9,
+    fig.legend(handles=_source_handles(_reference_label(roads)) + [limit], loc="lower center", ncol=5, fontsize=9,
                bbox_to_anchor=(0.5, -0.005))
     fig.suptitle("Seeded ISO 8608 roads: ride comfort (ISO 2631-1), road holding and suspension working space")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
@@ -319,7 +327,7 @@ def sweep_figure(sweep) -> Figure:
     handles = [Patch(color=VEHICLE_COLORS[v], label=f"{VEHICLE_LABELS[v]} body (m_body {PRESETS[v].m_body:g} kg)")
                for v in vehicles]
     handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], **_ref_style(color="k"), label="exact linear reference"),
+                Line2D([], [], **_ref_style(color="k"), label=_reference_label(sweep.cases)),
                 Line2D([], [], marker="*", color="w", mfc="0.5", mec="k", ms=14, linestyle="none",
                        label="the car's own m_wheel (Table 2)")]
     fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.005))

@@ -1,8 +1,11 @@
 """Beyond the paper: ISO 2631-1 ride comfort, road holding and suspension working space of
-each car on seeded ISO 8608 roads, in MuJoCo (heightfield) and in the reference."""
+each car on seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference
+(linear_ref.simulate_contact: its massless tyre can leave the road) against which every run
+is graded, and in the linear model (its tyre can pull on the road), the model under test."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -10,12 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_ref import PRESETS, QuarterCarParams
+from linear_ref.contact import Flight
 from qc_mujoco import compare, runner, scenarios
 from qc_mujoco.compare import DISPLACEMENTS, LIFT_OFF_GAP_M
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback, Tally
-from qc_mujoco.paper.serial import json_field
 from qc_mujoco.paper.workers import map_in_processes
 from qc_mujoco.standards import iso2631
 
@@ -30,8 +33,9 @@ class RoadMetrics:
     vdv [m/s^1.75] (meaningful where vdv_needed: crest factor above
     iso2631.CREST_FACTOR_LIMIT); reaction: Annex C's phrases; dtl_ratio [-]: RMS dynamic
     tyre load / static load; lift_off_s [s]: time in the window the tyre is off the road
-    (MuJoCo: engine_lift_off_time; reference: reference_lift_off_time); susp_peak_m,
-    susp_rms_m [m]: peak |suspension deflection| and its RMS.
+    (MuJoCo: engine_lift_off_time; the exact reference: reference_lift_off_time, its own
+    flights) or, for the linear model, would have to pull on it (linear_pull_time);
+    susp_peak_m, susp_rms_m [m]: peak |suspension deflection| and its RMS.
     """
 
     a_w: float
@@ -45,8 +49,20 @@ class RoadMetrics:
     susp_rms_m: float
 
 
-def reference_lift_off_time(t, tyre_force, static_load: float) -> float:
-    """Time [s] during which static_load + tyre_force (N,) < 0: the linear tyre would pull."""
+def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
+    """Time [s] the exact reference's tyre is off the road within [start, end] [s]: the sum
+    of its ``flights``' durations clipped to the window (a flight still airborne at the end
+    of the record, landing_s None, lasts to ``end``)."""
+    total = 0.0
+    for f in flights:
+        landing = end if f.landing_s is None else min(f.landing_s, end)
+        total += max(0.0, landing - max(f.lift_off_s, start))
+    return float(total)
+
+
+def linear_pull_time(t, tyre_force, static_load: float) -> float:
+    """Time [s] during which static_load + tyre_force (N,) < 0 on a uniform t (N,) [s]: where
+    the linear model's tyre would have to pull on the road (static_load [N])."""
     dt = float(t[1] - t[0])
     return float(np.count_nonzero(static_load + np.asarray(tyre_force) < 0.0) * dt)
 
@@ -66,9 +82,9 @@ def road_metrics(t, *, seat_acc, tyre_force, susp_defl, static_load: float, star
 
     The comfort metrics are iso2631.comfort_metrics over the window t >= start (its Wk
     filter runs over the whole record from rest: the car starts in equilibrium on a flat
-    lead-in). lift_off_s: the engine's airborne time over the same window
-    (engine_lift_off_time), or None for the reference rule (reference_lift_off_time).
-    static_load [N].
+    lead-in). lift_off_s: the time off the road over the same window, measured by the
+    caller (engine_lift_off_time, reference_lift_off_time), or None for the linear model's
+    rule, the time its tyre would pull (linear_pull_time). static_load [N].
     """
     t = np.asarray(t, dtype=float)
     window = t >= start
@@ -78,7 +94,7 @@ def road_metrics(t, *, seat_acc, tyre_force, susp_defl, static_load: float, star
     return RoadMetrics(
         a_w=comfort.a_w, crest_factor=comfort.crest_factor, vdv=comfort.vdv, vdv_needed=comfort.vdv_needed,
         reaction=comfort.reaction, dtl_ratio=float(np.sqrt(np.mean(tyre**2)) / static_load),
-        lift_off_s=reference_lift_off_time(t[window], tyre, static_load) if lift_off_s is None else float(lift_off_s),
+        lift_off_s=linear_pull_time(t[window], tyre, static_load) if lift_off_s is None else float(lift_off_s),
         susp_peak_m=float(np.abs(susp).max()), susp_rms_m=float(np.sqrt(np.mean(susp**2))))
 
 
@@ -102,16 +118,26 @@ class RoadCaseSpec:
 
 @dataclass(frozen=True)
 class RoadCase:
-    """One car on one ISO 8608 road in MuJoCo and in the reference.
+    """One car on one ISO 8608 road in MuJoCo, in the exact reference and in the linear model.
 
     Attributes:
       vehicle, road_class, speed [m/s]; m_wheel, m_body [kg]: the car's masses.
-      engine, reference: RoadMetrics of MuJoCo and of the reference.
-      verdict: the runner's; linear_valid: the runner found the linear model valid on this
-        run (the comparison's linear_valid; not in JSON); max_nrmse [-]: the worst
-        displacement NRMSE, MuJoCo against the reference.
+      engine, reference: RoadMetrics of MuJoCo and of the run's reference (the exact contact
+        reference, ``reference_model`` 'contact', on an iso_road: the runner's
+        ``result.reference``).
+      verdict: the runner's, MuJoCo graded against that reference: 'pass' or 'fail';
+        max_nrmse [-]: the worst displacement NRMSE, MuJoCo against the reference.
       timestep [s]; start_s [s]: the metrics' window start (the wheel's footprint past the
         fade-in); wall_s [s]: the run's wall time.
+      linear_valid: the linear model holds on this run (the comparison's linear_valid: its
+        displacements within the run's tolerance of the exact reference).
+      reference_model: the comparison's ('contact' or 'linear').
+      verdict_reason: the comparison's, one sentence.
+      linear: RoadMetrics of the linear model (its lift_off_s: the time its tyre would pull,
+        linear_pull_time); None where not computed.
+      linear_max_nrmse [-]: the linear model's worst displacement NRMSE against the exact
+        reference (nan where it is the reference).
+      reference_flights: how many flights the exact reference has over the whole record.
     """
 
     vehicle: str
@@ -126,7 +152,12 @@ class RoadCase:
     timestep: float
     start_s: float
     wall_s: float
-    linear_valid: bool = json_field(omit=True, default=True)
+    linear_valid: bool = True
+    reference_model: str = "contact"
+    verdict_reason: str = ""
+    linear: RoadMetrics | None = None
+    linear_max_nrmse: float = math.nan
+    reference_flights: int = 0
 
 
 def road_window_start(t, x, radius: float) -> float:
@@ -138,7 +169,8 @@ def road_window_start(t, x, radius: float) -> float:
 
 
 def run_road_case(spec: RoadCaseSpec) -> RoadCase:
-    """Run one ISO road in MuJoCo (heightfield) and the reference; summarise both."""
+    """Run one ISO road in MuJoCo (heightfield), the exact reference and the linear model;
+    summarise all three over the same window."""
     start_clock = time.perf_counter()
     params = spec.resolved_params
     scenario = scenarios.make("iso_road", road_class=spec.road_class, speed=spec.speed, seed=spec.seed,
@@ -146,8 +178,15 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
     r = runner.run(spec.vehicle, scenario, params=params)
     start = road_window_start(r.t, r.x, params.wheel_radius)
     load = params.static_tyre_load
-    eng, ref = r.engine.channels, r.reference
+    eng, ref, lin = r.engine.channels, r.reference, r.linear
     c = r.comparison
+    window = r.t >= start
+    flights = tuple(getattr(ref, "flights", ()))
+    if c.reference_model == "contact":
+        ref_off = reference_lift_off_time(flights, start=float(r.t[window][0]), end=float(r.t[-1]))
+    else:  # the linear model is the reference: its own rule
+        ref_off = None
+    lin_channels = c.linear_model.channels if c.linear_model is not None else {}
     return RoadCase(
         vehicle=spec.vehicle, road_class=spec.road_class, speed=float(spec.speed), m_wheel=params.m_wheel,
         m_body=params.m_body,
@@ -155,10 +194,14 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
                             static_load=load, start=start,
                             lift_off_s=engine_lift_off_time(r.t, r.engine.in_contact, r.gap, start=start)),
         reference=road_metrics(r.t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
-                               susp_defl=ref["susp_defl"], static_load=load, start=start),
+                               susp_defl=ref["susp_defl"], static_load=load, start=start, lift_off_s=ref_off),
         verdict=r.verdict, max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
         timestep=r.timestep, start_s=start, wall_s=time.perf_counter() - start_clock,
-        linear_valid=bool(c.linear_valid))
+        linear_valid=bool(c.linear_valid), reference_model=c.reference_model, verdict_reason=c.verdict_reason,
+        linear=None if lin is None else road_metrics(r.t, seat_acc=lin["seat_acc"], tyre_force=lin["tyre_force"],
+                                                      susp_defl=lin["susp_defl"], static_load=load, start=start),
+        linear_max_nrmse=max((float(lin_channels[n]) for n in DISPLACEMENTS if n in lin_channels), default=math.nan),
+        reference_flights=len(flights))
 
 
 def spec_label(spec: RoadCaseSpec) -> str:

@@ -10,6 +10,7 @@ import math
 
 from qc_mujoco import runner
 from qc_mujoco.compare import LIFT_OFF_GAP_M
+from qc_mujoco.findings import REFERENCE_LABELS
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper import plots
 from qc_mujoco.paper.analysis import PaperAnalysis
@@ -22,7 +23,7 @@ from qc_mujoco.paper.conclusion import NOT_UNCOMFORTABLE_BELOW, SLIGHT_RATIO, ro
 from qc_mujoco.paper.numbers import fmt, pair, percent, ratio, span
 from qc_mujoco.paper.roads import ROAD_TAPER_M
 from qc_mujoco.paper.steps import MASS_NAMES, STEP_INPUT_LABELS, STEP_INPUTS
-from qc_mujoco.paper.text import bode_claim_labels, summary_points
+from qc_mujoco.paper.text import bode_claim_labels, summary_points, verdict_counts
 from qc_mujoco.report import VEHICLE_LABELS, Report
 from qc_mujoco.standards.iso2631 import CREST_FACTOR_LIMIT
 
@@ -224,14 +225,41 @@ def bode(rep: Report, a: PaperAnalysis) -> None:
     rep.table(["output", f"ICE, max in {band}", f"EV, max in {band}", "EV - ICE in band", "claims that fail"], rows)
 
 
+def reference_labels(cases) -> str:
+    """The references ``cases`` were graded against, in words (findings.REFERENCE_LABELS)."""
+    models = sorted({c.reference_model for c in cases})
+    return " and ".join(REFERENCE_LABELS.get(m, m) for m in models) or "no reference"
+
+
+def _worst_a_w_error(cases, source: str) -> float:
+    """The largest |a_w of ``source`` / the reference's a_w - 1| [-] over cases (nan: none)."""
+    errors = [abs(getattr(c, source).a_w / c.reference.a_w - 1.0) for c in cases if getattr(c, source) is not None]
+    return max(errors) if errors else math.nan
+
+
+def engine_agreement(a: PaperAnalysis) -> str:
+    """How MuJoCo's a_w and the reference's compare on every road, with the runs' grades."""
+    cases = [c for _, both in road_pairs(a.roads) for c in both.values()]
+    if not cases:
+        return "no road has both cars"
+    n = len(cases) // len(VEHICLES)
+    roads = "the 1 road" if n == 1 else f"all {n} roads"
+    return (f"against {reference_labels(cases)}, MuJoCo's a_w is within {_worst_a_w_error(cases, 'engine'):.2%} of "
+            f"it on {roads} (its runs graded against it: {verdict_counts(c.verdict for c in cases)})")
+
+
 def linear_agreement(a: PaperAnalysis) -> str:
-    """How MuJoCo's a_w and the reference's compare where the linear model holds, in words."""
+    """How MuJoCo's a_w and the reference's compare where the linear model holds (its
+    displacements within the runs' tolerance of the exact reference, on both cars), and the
+    linear model's own a_w there, in words."""
     linear = [c for _, both in road_pairs(a.roads) for c in both.values() if all(x.linear_valid for x in both.values())]
     if not linear:
         return "the linear model holds on none of these roads"
-    worst = max(abs(c.engine.a_w / c.reference.a_w - 1.0) for c in linear)
+    worst = _worst_a_w_error(linear, "engine")
     n = len(linear) // len(VEHICLES)
-    return f"on the {n} road{'s' if n != 1 else ''} where it holds, MuJoCo's a_w is within {worst:.2%} of the reference's"
+    text = f"on the {n} road{'s' if n != 1 else ''} where it holds, MuJoCo's a_w is within {worst:.2%} of the reference's"
+    own = _worst_a_w_error(linear, "linear")
+    return text if math.isnan(own) else text + f" and the linear model's within {own:.2%}"
 
 
 def conclusion(rep: Report, a: PaperAnalysis) -> None:
@@ -242,10 +270,14 @@ def conclusion(rep: Report, a: PaperAnalysis) -> None:
         ["EV ride slightly harsher: Bode", f"seat resonance peak ICE {k.bode_peak_db['ice']:.2f} dB, EV "
          f"{k.bode_peak_db['ev']:.2f} dB: {k.bode_peak_diff_db:+.2f} dB (slightly: 0 to {SLIGHT_DB:g} dB)",
          yes(k.harsher_bode)],
-        ["EV ride slightly harsher: ISO 2631-1 a_w on the ISO 8608 roads (MuJoCo, every road)",
-         f"EV / ICE, MuJoCo {span(ratios.engine, '.4f')} on {len(ratios.engine)} roads "
-         f"(harsher: > 1; slightly: <= {SLIGHT_RATIO:.2f})", yes(k.harsher_iso2631)],
-        ["... the same from the reference, on the roads where both runs are linear",
+        [f"EV ride slightly harsher: ISO 2631-1 a_w on the ISO 8608 roads ({reference_labels(a.roads)}, every road)",
+         f"EV / ICE, reference {span(ratios.reference, '.4f')} on {len(ratios.reference)} roads "
+         f"(harsher: > 1; slightly: <= {SLIGHT_RATIO:.2f}; the linear model {span(ratios.linear, '.4f')})",
+         yes(k.harsher_iso2631_reference)],
+        ["... the same from MuJoCo, every road",
+         f"EV / ICE, MuJoCo {span(ratios.engine, '.4f')} on {len(ratios.engine)} roads (both cars' runs pass "
+         f"against the reference on {len(k.passing_roads)})", yes(k.harsher_iso2631)],
+        ["... the same from the reference, on the roads where the linear model holds for both cars",
          f"EV / ICE, reference {span(k.a_w_ratio_ev_over_ice_reference_linear, '.4f')} on "
          f"{len(k.linear_roads)} roads (all roads: {span(ratios.reference, '.4f')})",
          yes(k.harsher_iso2631_reference_linear)],
@@ -260,9 +292,9 @@ def conclusion(rep: Report, a: PaperAnalysis) -> None:
          + f"; EV a_w {span([r.a_w for r in k.ev_reactions])} m/s^2", yes(k.comfortable_iso2631)],
     ]
     rep.text("## The paper's conclusion\n\n\"The ride in the EV was slightly harsher than in the ICE; but it was "
-             "still within the recommended comfortable range\", checked three ways. The ISO 2631-1 checks use MuJoCo's "
-             "a_w: where the tyre leaves the road the linear reference does not hold; "
-             f"{linear_agreement(a)}.")
+             "still within the recommended comfortable range\", checked three ways. The ISO 2631-1 checks are "
+             f"given from the runs' reference and from MuJoCo: {engine_agreement(a)}; the linear model "
+             f"(whose tyre can pull on the road) is a model under test: {linear_agreement(a)}.")
     rep.table(["claim", "measured", "holds"], rows)
 
 
@@ -272,49 +304,72 @@ def _road_rows(cases, metric_rows) -> list:
         row = [c.road_class, f"{c.speed:g}", VEHICLE_LABELS[c.vehicle]]
         for key, scale, spec in metric_rows:
             e, r = scale * getattr(c.engine, key), scale * getattr(c.reference, key)
-            row += [fmt(r, spec), fmt(e, spec), ratio(e, r)]
-        row += [c.verdict, f"{100 * c.max_nrmse:.2g}%"]
+            lin = math.nan if c.linear is None else scale * getattr(c.linear, key)
+            row += [fmt(r, spec), fmt(e, spec), ratio(e, r), fmt(lin, spec)]
+        row += [c.verdict, f"{100 * c.max_nrmse:.2g}%", _linear_cell(c)]
         rows.append(row)
     return rows
 
 
+def _linear_cell(c) -> str:
+    """The linear model on one run: its worst displacement NRMSE against the reference, and
+    whether it holds."""
+    holds = "holds" if c.linear_valid else "does not hold"
+    return holds if math.isnan(c.linear_max_nrmse) else f"{100 * c.linear_max_nrmse:.2g}%, {holds}"
+
+
+def _failures(cases) -> str:
+    """"; failing: <run>: <reason>; ..." for the cases that fail, or "" when none does."""
+    failed = [f"{VEHICLE_LABELS[c.vehicle]} class {c.road_class} at {c.speed:g} m/s, m_wheel {c.m_wheel:g} kg: "
+              f"{c.verdict_reason or c.verdict}" for c in cases if c.verdict != "pass"]
+    return "; failing: " + "; ".join(failed) if failed else ""
+
+
 def roads(rep: Report, a: PaperAnalysis) -> None:
     gap_mm = f"{1e3 * LIFT_OFF_GAP_M:g} mm"
+    refs = reference_labels(a.roads)
     rep.text(
         "## Beyond the paper: seeded ISO 8608 roads\n\n"
-        "Each car drives a seeded ISO 8608 road (MuJoCo: the tread on a heightfield; the reference: the same "
-        "road's rolling-wheel input). Metrics over the record from the moment the wheel's footprint (its centre a "
-        f"radius ahead) is past the road's {ROAD_TAPER_M:g} m fade-in, on the full roughness: "
-        f"ISO 2631-1 Wk-weighted RMS seat acceleration a_w, its crest factor (VDV where it exceeds "
+        "Each car drives a seeded ISO 8608 road (MuJoCo: the tread on a heightfield; \"ref\": "
+        f"{refs}, on the same road's rolling-wheel input, against which each MuJoCo run is graded; \"linear\": the "
+        "linear model, whose tyre can pull on the road, on the same input). Metrics over the record from the moment "
+        f"the wheel's footprint (its centre a radius ahead) is past the road's {ROAD_TAPER_M:g} m fade-in, on the full "
+        f"roughness: ISO 2631-1 Wk-weighted RMS seat acceleration a_w, its crest factor (VDV where it exceeds "
         f"{CREST_FACTOR_LIMIT:g}), road holding as the RMS dynamic tyre load over the static load and the time off the "
-        f"road in the same window (MuJoCo: out of contact in flights that rise more than {gap_mm}; the reference: "
-        "where the linear tyre would have to pull, tyre force below minus the static load), and the suspension "
-        "working space. Both numbers and their ratio (MuJoCo / reference) are given with the run's verdict, so that "
-        "any disagreement shows.")
+        f"road in the same window (MuJoCo: out of contact in flights that rise more than {gap_mm}; the reference: its "
+        "own flights, clipped to the window; the linear model: where its tyre would have to pull, tyre force below "
+        "minus the static load), and the suspension working space. MuJoCo's and the reference's numbers and their "
+        "ratio (MuJoCo / reference) are given with the run's verdict against the reference, so that any disagreement "
+        "shows; the linear model's beside them, with its own worst displacement NRMSE against the reference and "
+        "whether it holds. Verdicts: "
+        f"{verdict_counts(c.verdict for c in a.roads)}{_failures(a.roads)}.")
     cases = sorted(a.roads, key=lambda c: (c.road_class, c.speed, c.vehicle != "ice"))
     comfort = []
     for c in cases:
         vdv = [fmt(x.vdv, ".3g") if x.vdv_needed else "-" for x in (c.reference, c.engine)]
         comfort.append([c.road_class, f"{c.speed:g}", VEHICLE_LABELS[c.vehicle], f"{c.reference.a_w:.3f}",
                         f"{c.engine.a_w:.3f}", ratio(c.engine.a_w, c.reference.a_w),
+                        fmt(math.nan if c.linear is None else c.linear.a_w, ".3f"),
                         pair(c.reference.crest_factor, c.engine.crest_factor, ".2f"), " / ".join(vdv),
                         ", ".join(c.reference.reaction), c.verdict])
     rep.text("### Ride comfort (ISO 2631-1)")
-    rep.table(["class", "speed [m/s]", "car", "a_w ref [m/s^2]", "a_w MuJoCo", "MuJoCo / ref",
+    rep.table(["class", "speed [m/s]", "car", "a_w ref [m/s^2]", "a_w MuJoCo", "MuJoCo / ref", "a_w linear",
                "crest factor ref / MuJoCo", f"VDV ref / MuJoCo [m/s^1.75] (crest > {CREST_FACTOR_LIMIT:g} only)",
                "reaction (ref, Annex C)", "verdict"], comfort)
+    tail = ["verdict", "worst disp. NRMSE", "linear: worst disp. NRMSE"]
     rep.text("### Road holding")
-    rep.table(["class", "speed [m/s]", "car", "RMS DTL / static ref [%]", "MuJoCo [%]", "MuJoCo / ref",
-               "lift-off ref [s] (in window, tyre force < -static)",
-               f"lift-off MuJoCo [s] (in window, flights > {gap_mm})", "MuJoCo / ref", "verdict", "worst disp. NRMSE"],
+    rep.table(["class", "speed [m/s]", "car", "RMS DTL / static ref [%]", "MuJoCo [%]", "MuJoCo / ref", "linear [%]",
+               "lift-off ref [s] (in window, its flights)",
+               f"lift-off MuJoCo [s] (in window, flights > {gap_mm})", "MuJoCo / ref",
+               "linear tyre pulls [s] (in window, tyre force < -static)", *tail],
               _road_rows(cases, [("dtl_ratio", 100.0, ".2f"), ("lift_off_s", 1.0, ".3f")]))
     rep.text("### Suspension working space")
-    rep.table(["class", "speed [m/s]", "car", "peak deflection ref [mm]", "MuJoCo [mm]", "MuJoCo / ref",
-               "RMS defl ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "verdict", "worst disp. NRMSE"],
+    rep.table(["class", "speed [m/s]", "car", "peak deflection ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]",
+               "RMS defl ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]", *tail],
               _road_rows(cases, [("susp_peak_m", 1e3, ".2f"), ("susp_rms_m", 1e3, ".2f")]))
     rep.figure("iso_roads", plots.roads_figure(a.roads),
-               caption="ISO 8608 roads: comfort, road holding and working space against speed per road class; "
-                       "MuJoCo solid, reference dashed.")
+               caption=f"ISO 8608 roads: comfort, road holding and working space against speed per road class; "
+                       f"MuJoCo solid, {refs} dashed.")
 
 
 def sweep(rep: Report, a: PaperAnalysis) -> None:
@@ -323,7 +378,10 @@ def sweep(rep: Report, a: PaperAnalysis) -> None:
         "## Beyond the paper: the unsprung mass swept\n\n"
         f"The paper's question, how the unsprung mass changes ride and road holding, answered directly: m_wheel "
         f"from {min(a.config.sweep_masses):g} to {max(a.config.sweep_masses):g} kg on each car's body, ISO 8608 class "
-        f"{s.road_class} at {s.speed:g} m/s (same seed). MuJoCo at the marked masses, the reference on a finer grid; "
+        f"{s.road_class} at {s.speed:g} m/s (same seed). MuJoCo at the marked masses, graded against "
+        f"{reference_labels(s.cases)}: {verdict_counts(c.verdict for c in s.cases)}{_failures(s.new_cases)}; the "
+        "reference alone on a finer "
+        "grid; "
         f"{sum(s.from_grid)} of the {len(s.cases)} cases are the road grid's own runs (a car's own m_wheel on a road "
         "and speed of the grid), not run again. Lift-off in the window, as in the road-holding table.")
     rows = []

@@ -13,7 +13,7 @@ from linear_ref import PRESETS
 from qc_mujoco import scenarios
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback
-from qc_mujoco.paper.roads import RoadCase, RoadCaseSpec, road_metrics, run_road_cases
+from qc_mujoco.paper.roads import RoadCase, RoadCaseSpec, reference_lift_off_time, road_metrics, run_road_cases
 from qc_mujoco.paper.serial import json_field
 
 SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
@@ -21,8 +21,8 @@ SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 
 @dataclass(frozen=True)
 class SweepLine:
-    """The reference alone on a fine grid of unsprung masses, one body: m_wheel (M,) [kg]
-    and RoadMetrics' SWEEP_METRICS at each (a_w [m/s^2], dtl_ratio [-], lift_off_s [s],
+    """The exact contact reference alone on a fine grid of unsprung masses, one body:
+    m_wheel (M,) [kg] and RoadMetrics' SWEEP_METRICS at each (a_w [m/s^2], dtl_ratio [-], lift_off_s [s],
     susp_peak_m and susp_rms_m [m]), each (M,)."""
 
     m_wheel: np.ndarray
@@ -41,8 +41,8 @@ class SweepLine:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """The unsprung mass swept on one road: MuJoCo and reference at ``cases``' masses, and
-    the reference alone on a finer grid (reference_line: vehicle -> SweepLine).
+    """The unsprung mass swept on one road: MuJoCo graded against the exact contact reference
+    at ``cases``' masses, and the exact reference alone on a finer grid (reference_line: vehicle -> SweepLine).
 
     road_class, speed [m/s]: the sweep's road (not in JSON); cases: RoadCase per body and
     mass; from_grid: per case, True where it is the road grid's own run (the car's own
@@ -71,8 +71,10 @@ def _grid_case(spec: RoadCaseSpec, roads: Sequence[RoadCase]) -> RoadCase | None
 
 
 def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_s: float) -> SweepLine:
-    """The reference alone at config.sweep_reference_masses on ``vehicle``'s body, on the
-    MuJoCo runs' own time grid (``timestep`` [s]) and road input, measured from start_s [s]."""
+    """The exact contact reference (linear_ref.simulate_contact, as the runner grades the
+    MuJoCo runs) alone at config.sweep_reference_masses on ``vehicle``'s body, on the MuJoCo
+    runs' own time grid (``timestep`` [s]) and road input, measured from start_s [s]; its
+    lift-off time is its own flights' in the window (reference_lift_off_time)."""
     scenario = scenarios.make("iso_road", road_class=config.sweep_class, speed=config.sweep_speed,
                               seed=config.seed, duration=config.road_duration)
     t = scenario.time_grid(timestep)
@@ -80,9 +82,11 @@ def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_
     rows = []
     for m in config.sweep_reference_masses:
         p = PRESETS[vehicle].replace(m_wheel=float(m))
-        ref = linear_ref.simulate(p, t, road=road, hold=scenario.hold)
+        ref = linear_ref.simulate_contact(p, t, road=road)
+        off = reference_lift_off_time(ref.flights, start=float(t[t >= start_s][0]), end=float(t[-1]))
         rows.append(road_metrics(t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
-                                 susp_defl=ref["susp_defl"], static_load=p.static_tyre_load, start=start_s))
+                                 susp_defl=ref["susp_defl"], static_load=p.static_tyre_load, start=start_s,
+                                 lift_off_s=off))
     return SweepLine(m_wheel=np.array(config.sweep_reference_masses, dtype=float),
                      **{k: np.array([getattr(r, k) for r in rows]) for k in SWEEP_METRICS})
 

@@ -56,19 +56,31 @@ def format_summary(a: PaperAnalysis) -> str:
     k = a.conclusion
     lines += ["Conclusion:",
               f"  EV slightly harsher: Bode peak {k.bode_peak_diff_db:+.2f} dB ({holds(k.harsher_bode)}); "
-              f"ISO 2631-1 a_w EV/ICE (MuJoCo) {span(k.a_w_ratio_ev_over_ice.engine, '.4f')} "
+              f"ISO 2631-1 a_w EV/ICE exact reference {span(k.a_w_ratio_ev_over_ice.reference, '.4f')} "
+              f"({holds(k.harsher_iso2631_reference)}), MuJoCo {span(k.a_w_ratio_ev_over_ice.engine, '.4f')} "
               f"({holds(k.harsher_iso2631)})",
               f"  within the comfortable range: seat resonance "
               f"{pair(k.bode_peak_hz['ice'], k.bode_peak_hz['ev'], '.2f')} Hz "
               f"({', '.join(k.paper_band_of_peak[n] for n in VEHICLES)}; {holds(k.comfortable_paper_bands)}); "
               f"EV not uncomfortable (ISO 2631-1, MuJoCo) on {len(k.ev_roads_not_uncomfortable)} of "
-              f"{len(k.ev_reactions)} roads"]
+              f"{len(k.ev_reactions)} roads",
+              f"ISO roads and sweep, MuJoCo against the exact reference: {graded_runs(a)}"]
     return "\n".join(lines)
 
 
+def graded_runs(a: PaperAnalysis) -> str:
+    """The ISO-road and sweep runs' verdicts against their reference, and where the linear
+    model holds, each run counted once (the sweep's runs at the cars' own masses are the
+    road grid's)."""
+    runs = a.roads + a.sweep.new_cases
+    return (f"{len(runs)} runs, {verdict_counts(c.verdict for c in runs)}; the linear model holds on "
+            f"{sum(c.linear_valid for c in runs)} of them")
+
+
 def _iso_word(k) -> str:
-    ratios = np.asarray(k.a_w_ratio_ev_over_ice.engine, dtype=float)
-    if k.harsher_iso2631:
+    """The exact reference's EV / ICE a_w ratios on the ISO roads, in words."""
+    ratios = np.asarray(k.a_w_ratio_ev_over_ice.reference, dtype=float)
+    if k.harsher_iso2631_reference:
         return "slightly harsher"
     if ratios.size and np.all(ratios > 1.0):
         return "harsher"
@@ -87,7 +99,7 @@ def summary_points(a: PaperAnalysis) -> list[str]:
     diff = k.bode_peak_diff_db
     bode_word = ("slightly harsher by the Bode plot" if k.harsher_bode else
                  "harsher by the Bode plot, more than slightly" if diff > 0 else "not harsher by the Bode plot")
-    bode_join = "and" if (k.harsher_bode == k.harsher_iso2631) else "but"
+    bode_join = "and" if (k.harsher_bode == k.harsher_iso2631_reference) else "but"
     comfort = band_text(*COMFORT_BAND_HZ)
     inside = [n.upper() for n in VEHICLES if k.paper_band_of_peak[n] == "comfortable"]
     bands = (f"the seat resonance lies inside the paper's comfortable {comfort} band for {', '.join(inside)}"
@@ -105,15 +117,16 @@ def summary_points(a: PaperAnalysis) -> list[str]:
         + "; ".join(f"{labels[key]}: {holds(ok)}" for key, ok in h.items()) + ".",
         f"Conclusion: the EV's seat resonance peak is {abs(diff):.2f} dB {'higher' if diff > 0 else 'lower'} than "
         f"the ICE's ({bode_word}), {bode_join} its ISO 2631-1 a_w is "
-        f"{span(k.a_w_ratio_ev_over_ice.engine, '.4f')} x the ICE's on the ISO roads (MuJoCo, every road; "
-        f"the reference {span(k.a_w_ratio_ev_over_ice_reference_linear, '.4f')} on the "
-        f"{len(k.linear_roads)} where both runs are linear): {_iso_word(k)}. "
+        f"{span(k.a_w_ratio_ev_over_ice.reference, '.4f')} x the ICE's on the ISO roads (the exact contact "
+        f"reference, every road; MuJoCo {span(k.a_w_ratio_ev_over_ice.engine, '.4f')}, both cars' runs passing on "
+        f"{len(k.passing_roads)} of {len(k.ev_reactions)} roads; the linear model "
+        f"{span(k.a_w_ratio_ev_over_ice.linear, '.4f')}, holding for both cars on {len(k.linear_roads)}): "
+        f"{_iso_word(k)}. "
         f"Seat resonances ICE {k.bode_peak_hz['ice']:.2f} Hz, EV {k.bode_peak_hz['ev']:.2f} Hz: {bands}; "
         f"the EV is 'not uncomfortable' (ISO 2631-1, MuJoCo) on "
         f"{len(k.ev_roads_not_uncomfortable)} of {len(k.ev_reactions)} roads.",
     ]
-    runs = a.roads + a.sweep.new_cases  # the sweep's cases at the cars' own masses are the grid's
     ratios = [c.engine.a_w / c.reference.a_w for c in a.roads]
-    out.append(f"MuJoCo against the reference on the ISO roads and the sweep ({len(runs)} runs, each counted once): "
-               f"{verdict_counts(c.verdict for c in runs)}; a_w MuJoCo / reference {span(ratios, '.3f')}.")
+    out.append(f"MuJoCo against the exact contact reference on the ISO roads and the sweep (each run counted once): "
+               f"{graded_runs(a)}; a_w MuJoCo / reference {span(ratios, '.3f')}.")
     return out
