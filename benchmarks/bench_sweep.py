@@ -65,9 +65,12 @@ def main() -> int:
     with cluster.connect(workers=args.workers) as client:
         client.run(lambda: qc.run("ev", "pothole", duration=1.0) and None)  # warm each worker alike
         t_up = time.perf_counter() - start
+        cpu0 = client.run(time.process_time)
         with tempfile.TemporaryDirectory() as tmp:
             outcome = driver.run_sweep(spec, tmp, client=client, progress=False)
             table = ResultStore(tmp).read()
+        cpu1 = client.run(time.process_time)
+    cpu = sum(cpu1[w] - cpu0[w] for w in cpu1 if w in cpu0)
     t_sweep = outcome.wall_time_s
     busy = float(np.nansum(np.array(table.column("wall_time_s").to_pylist(), dtype=float)))
     ok = sum(s == "ok" for s in table.column("status").to_pylist())
@@ -76,6 +79,10 @@ def main() -> int:
     print(f"local cluster: {args.workers} workers started and warmed in {t_up:.2f} s (once per sweep, not counted)")
     print(f"sweep: {outcome.ran} runs ({ok} ok) in {t_sweep:.2f} s, {outcome.chunk_size} runs per task; "
           f"worker time in runs {busy:.2f} s of {args.workers * t_sweep:.2f} s")
+    # A share well below 1 means the workers did not have a CPU each (other load on the
+    # machine): the speed-up then measures the machine, not the sweep.
+    print(f"workers' CPU time {cpu:.2f} s: {cpu / (args.workers * t_sweep):.0%} of {args.workers} CPUs over the sweep; "
+          f"runs on the workers took {busy / t_seq:.2f}x their time one after another")
     missed = []
     if speedup < TARGET_SPEEDUP:
         missed.append(f"speed-up below {TARGET_SPEEDUP}x")
