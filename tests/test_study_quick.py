@@ -23,9 +23,10 @@ def test_settings_quick(tmp_path, capsys):
     for t in data["thresholds"]:
         assert f"| {100 * t:.3g}% |" in md
     assert re.search(r"\*\*\d+\.\d\dx\*\* the pothole", md)
-    # MuJoCo's default time constant on the testbed's solimp sinks the EV ~100x deeper
-    # than the testbed's stiff contact (0.04 mm): the table shows both.
-    assert "| ev | testbed | testbed | 0.039" in md and "| ev | 0.02 1 | testbed |" in md
+    # The contact table has the testbed's contact and MuJoCo's default time constant, the
+    # latter sinking deeper (its static sink, in mm, is larger).
+    sinks = {m.group(1): float(m.group(2)) for m in re.finditer(r"\| ev \| (testbed|0\.02 1) \| testbed \| ([0-9.e+-]+) \|", md)}
+    assert sinks.keys() == {"testbed", "0.02 1"} and sinks["0.02 1"] > 10 * sinks["testbed"]
 
 
 def test_ev_retune_quick(tmp_path):

@@ -30,8 +30,9 @@ def _rest_drift(built) -> float:
 def test_testbed_values_reproduce_the_runner_exactly():
     p = runner.resolve_params("ev")
     plain = runner.prepare("ev", POTHOLE, params=p)
-    same = settings.prepare("ev", POTHOLE, p, EngineSettings(solref=(0.002, 1.0), tread_mass=model.TREAD_MASS))
-    # The testbed's contact at 1 ms is solref (2 dt, 1) and a 0.1 kg tread: nothing changes.
+    own = tuple(float(x) for x in plain.built.model.geom("tread").solref)
+    same = settings.prepare("ev", POTHOLE, p, EngineSettings(solref=own, tread_mass=model.TREAD_MASS))
+    # The testbed's own solref and 0.1 kg tread written again: nothing changes.
     np.testing.assert_array_equal(same.built.qpos_eq, plain.built.qpos_eq)
     a, b = engine.run_batch([plain, same], nthread=1)
     np.testing.assert_array_equal(a.channels["wheel_disp"], b.channels["wheel_disp"])

@@ -111,9 +111,12 @@ def test_bad_specs_give_one_line_naming_the_key(text, match):
 def test_chunks_bound_runs_and_steps():
     from qc_mujoco.sweep import driver
 
-    configs = points.expand(parse_spec(EXAMPLE))  # 8 runs of 2000 steps (2 s at 1 ms)
-    assert {c.nstep for c in configs} == {2000}
+    configs = points.expand(parse_spec(EXAMPLE))  # 8 runs of 2 s at the scenario's timestep
+    from qc_mujoco import scenarios
+
+    n = round(2.0 / scenarios.make("pothole").timestep)
+    assert {c.nstep for c in configs} == {n}
     assert [len(c) for c in driver.chunks(configs, 3)] == [3, 3, 2]
-    assert [len(c) for c in driver.chunks(configs, 8, max_steps=5000)] == [2, 2, 2, 2]
+    assert [len(c) for c in driver.chunks(configs, 8, max_steps=2.5 * n)] == [2, 2, 2, 2]
     assert [len(c) for c in driver.chunks(configs, 8, max_steps=10)] == [1] * 8  # a long run goes alone
     assert [c.index for chunk in driver.chunks(configs, 3) for c in chunk] == list(range(8))

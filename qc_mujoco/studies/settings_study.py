@@ -20,7 +20,7 @@ import numpy as np
 from qc_mujoco import runner, scenarios
 from qc_mujoco.report import Report
 from qc_mujoco.studies import common
-from qc_mujoco.sweep import analysis, settings
+from qc_mujoco.sweep import analysis, points, settings
 from qc_mujoco.sweep.settings import TESTBED
 
 __all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
@@ -97,8 +97,14 @@ def _value_of(s: Setting, axis: str, default=None):
     return dict(s.values).get(axis, DEFAULTS.get(axis, default))
 
 
-def _is_testbed_default(s: Setting) -> bool:
-    return (_value_of(s, "integrator") == runner.DEFAULT_INTEGRATOR and _value_of(s, "timestep", 1e-3) == 1e-3
+def scenario_timestep(spec) -> float:
+    """The default MuJoCo timestep of ``spec``'s scenario [s] (with its fixed options)."""
+    return points.resolve(points.expand(spec)[0])[1].timestep
+
+
+def _is_testbed_default(s: Setting, timestep: float) -> bool:
+    """RK4, the scenario's own timestep, the testbed's contact."""
+    return (_value_of(s, "integrator") == runner.DEFAULT_INTEGRATOR and _value_of(s, "timestep", timestep) == timestep
             and _value_of(s, "solref") == TESTBED and _value_of(s, "solimp") == TESTBED)
 
 
@@ -118,7 +124,8 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
                  f"(sweep folders under `{common.SWEEPS_DIR}/`). A setting's error is the worst displacement "
                  f"NRMSE over the cars; its cost the MuJoCo time per simulated second (mean over the cars) "
                  f"measured on this machine.")
-        base = next((s for s in found[data["baseline"]] if _is_testbed_default(s)), None)
+        base_dt = scenario_timestep(specs[data["baseline"]])
+        base = next((s for s in found[data["baseline"]] if _is_testbed_default(s, base_dt)), None)
         for name, settings_found in found.items():
             rep.text(f"## {name}")
             rows = []
@@ -146,12 +153,12 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
                              "error": err[front]})
             rep.table(["on the Pareto front", "cost [s/s]", "error"],
                       [[settings_found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
-        _iso_text(rep, found, base)
-        _contact_text(rep, out, data, found)
+        _iso_text(rep, found, base, specs)
+        _contact_text(rep, out, data, base_dt)
     return out / "report" / "report.md"
 
 
-def _iso_text(rep, found: dict, base: Setting | None) -> None:
+def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
     iso = [name for name in found if name.startswith("iso")]
     if not iso or base is None:
         return
@@ -161,46 +168,56 @@ def _iso_text(rep, found: dict, base: Setting | None) -> None:
         rep.text(f"No setting of the grid meets {_pct(ISO_TARGET_NRMSE)} on the ISO road.")
         return
     ratio = best.cost / base.cost
-    default = next((s for s in found[iso[0]] if _value_of(s, "timestep") == 2e-4
+    dt = scenario_timestep(specs[iso[0]])
+    default = next((s for s in found[iso[0]] if _value_of(s, "timestep", dt) == dt
                     and _value_of(s, "terrain_dx", 0.02) == 0.02 and _value_of(s, "representation", "heightfield")
                     == "heightfield" and _value_of(s, "solref") == TESTBED and _value_of(s, "integrator") == "RK4"),
                    None)
-    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4, 1 ms'}): {base.cost:.3g} s per simulated "
+    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4'}): {base.cost:.3g} s per simulated "
             f"second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
             f"{best.cost:.3g} s/s, error {_pct(best.error)}: **{ratio:.2f}x** the pothole (target at most "
             f"{ISO_TARGET_RATIO:g}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
     if default is not None:
-        text += (f" The scenario's own setting (2 cm heightfield, 0.2 ms) costs {default.cost:.3g} s/s "
+        text += (f" The scenario's own setting (2 cm heightfield, {dt * 1e3:g} ms, RK4) costs {default.cost:.3g} s/s "
                  f"({default.cost / base.cost:.2f}x the pothole) at {_pct(default.error)}.")
     rep.text(text)
 
 
-def _contact_text(rep, out: Path, data: dict, found: dict) -> None:
-    """The contacts of the baseline sweep at RK4 and 1 ms, with their static sink."""
+def _contact_text(rep, out: Path, data: dict, timestep: float) -> None:
+    """The contacts of the baseline sweep at RK4 and the scenario's timestep, with their
+    static sink."""
     spec, table = common.read_sweep(out, data["baseline"])
     rows = [r for r in table.to_pylist() if r["status"] == "ok"
-            and r.get("integrator", DEFAULTS["integrator"]) == "RK4" and r.get("timestep", 1e-3) == 1e-3]
+            and r.get("integrator", DEFAULTS["integrator"]) == "RK4" and r["timestep_s"] == timestep]
     if not rows:
         return
-    rep.text("## What the contact does (baseline road, RK4, 1 ms)\n\nStatic sink: how far the tread sinks "
-             "into the road under the car at rest, found here from each contact's equilibrium.")
+    rep.text(f"## What the contact does (baseline road, RK4, {timestep * 1e3:g} ms)\n\nStatic sink: how far the "
+             f"tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
     out_rows = []
     for r in rows:
         solref, solimp = r.get("solref", TESTBED), r.get("solimp", TESTBED)
-        sink = _static_sink(r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"], solref, solimp)
+        sink = _static_sink(r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"], solref, solimp, timestep)
         out_rows.append([r.get("vehicle", dict(spec.fixed).get("vehicle")), solref, solimp, 1000 * sink,
                          _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
-                         bool(r["contact_reference_predicts_lift_off"])])
-    rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "airborne [ms]",
-               "reference predicts lift-off"], out_rows)
+                         _ms(r.get("flights_airborne_time_error_s")), _count(r.get("flights_missed_flights_count"))])
+    rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "engine airborne [ms]",
+               "airborne error vs exact [ms]", "flights missed"], out_rows)
 
 
-def _static_sink(vehicle: str, solref: str, solimp: str) -> float:
+def _ms(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{1000 * x:.3g}"
+
+
+def _count(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else str(int(x))
+
+
+def _static_sink(vehicle: str, solref: str, solimp: str, timestep: float) -> float:
     def parse(v):
         return None if v == TESTBED else tuple(float(x) for x in v.split())
 
     scenario = scenarios.make("pothole", duration=0.01)
     params = runner.resolve_params(vehicle)
-    built = settings.prepare(vehicle, scenario, params,
-                             settings.EngineSettings(solref=parse(solref), solimp=parse(solimp))).built
+    built = settings.prepare(vehicle, scenario, params, settings.EngineSettings(
+        solref=parse(solref), solimp=parse(solimp), timestep=timestep)).built
     return float(-built.qpos_eq[built.joint_qpos("tread_z")])

@@ -22,7 +22,7 @@ __all__ = ["RunRecord", "record_from_result", "failed_record", "metrics_from_com
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 CHANNEL_METRICS = ("nrmse", "max_abs_error")  # per channel: <channel>_<metric>
 # Comparison fields that are not diagnostics: how they are read is fixed here.
-_SKIP = {"channels", "findings", "budget"}
+_SKIP = {"channels", "findings"}
 
 
 @dataclass(frozen=True)
@@ -70,33 +70,28 @@ def _cell(v):
 
 def metrics_from_comparison(comparison) -> dict:
     """Flat metrics of a compare.Comparison: ``<channel>_nrmse`` and ``<channel>_max_abs_error``
-    per channel, ``worst_displacement_nrmse`` (the largest displacement NRMSE),
-    ``budget_<channel>_<cause>`` per error-budget entry, and every scalar field of the
-    comparison and of its dataclass fields (``contact_lift_off``, ...)."""
+    per channel, ``worst_displacement_nrmse`` (the largest displacement NRMSE), and every
+    other field flattened by name: scalars as they are (``tolerance``), dataclasses and
+    dicts field by field (``contact_lift_off``, ``budget_wheel_disp_contact``,
+    ``linear_model_channels_body_disp``, ``flights_landing_time_error_s``), sequences by
+    their length (``flights_engine_flights_count``)."""
     out: dict = {}
     for name, m in comparison.channels.items():
         for metric in CHANNEL_METRICS:
             out[f"{name}_{metric}"] = float(getattr(m, metric))
     disp = [out[f"{n}_nrmse"] for n in compare.DISPLACEMENTS if f"{n}_nrmse" in out]
     out["worst_displacement_nrmse"] = float(np.nanmax(disp)) if disp and not np.all(np.isnan(disp)) else math.nan
-    for name, share in (getattr(comparison, "budget", None) or {}).items():
-        causes = share if isinstance(share, dict) else dataclasses.asdict(share)  # compare.ErrorShare
-        for cause, value in causes.items():
-            out[f"budget_{name}_{cause}"] = _scalar(value)
     for f in dataclasses.fields(comparison):
-        if f.name in _SKIP:
-            continue
-        value = getattr(comparison, f.name)
-        if dataclasses.is_dataclass(value):
-            for g in dataclasses.fields(value):
-                _put(out, f"{f.name}_{g.name}", getattr(value, g.name))
-        else:
-            _put(out, f.name, value)
+        if f.name not in _SKIP:
+            _flatten(out, f.name, getattr(comparison, f.name), depth=0)
     out.pop("verdict", None)  # its own column
     return out
 
 
-def _put(out: dict, key: str, value) -> None:
+MAX_DEPTH = 3  # nesting levels flattened (comparison -> diagnostics -> per-channel dict)
+
+
+def _flatten(out: dict, key: str, value, *, depth: int) -> None:
     if value is None:
         out[key] = math.nan
     elif isinstance(value, (bool, np.bool_)):
@@ -105,14 +100,17 @@ def _put(out: dict, key: str, value) -> None:
         out[key] = float(value)
     elif isinstance(value, str):
         out[key] = value
-    # arrays, tuples and dicts are not table cells: left out
-
-
-def _scalar(value) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return math.nan
+    elif depth >= MAX_DEPTH:
+        return
+    elif dataclasses.is_dataclass(value):
+        for g in dataclasses.fields(value):
+            _flatten(out, f"{key}_{g.name}", getattr(value, g.name), depth=depth + 1)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(out, f"{key}_{k}", v, depth=depth + 1)
+    elif isinstance(value, (tuple, list)):
+        out[f"{key}_count"] = float(len(value))
+    # arrays are not table cells: left out
 
 
 def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:

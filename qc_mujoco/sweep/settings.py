@@ -7,8 +7,8 @@ Terrain geometry is the engine's only: the road is resampled every ``terrain_dx`
 boxes, while the reference and the grading keep the scenario's own road: the run is graded
 against the exact reference on the road the user asked for.
 
-``model.build`` sets the testbed's contact (solref = two timesteps, critically damped; the
-MJCF's solimp; a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
+``model.build`` sets the testbed's contact (model.set_integrator's solref, the MJCF's
+solimp, a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
 here, and the static equilibrium is found again for them: a softer contact sinks further
 under the car's weight (MuJoCo's default contact sinks the EV's tread about 0.2 m), which
 is beyond ``model.static_equilibrium``'s stiff-contact bound, so the search widens here.
@@ -44,7 +44,7 @@ class EngineSettings:
       integrator: MuJoCo integrator name (model.INTEGRATORS); None: runner.DEFAULT_INTEGRATOR.
       timestep: [s]; None: the scenario's.
       solref: the tread contact's (timeconst [s], dampratio), or negative (-stiffness
-        [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (2 timesteps, 1).
+        [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (model.set_integrator).
       solimp: the tread contact's (dmin, dmax, width [m][, midpoint, power]); None: the MJCF's.
       tread_mass: the tread's mass [kg], taken out of m_wheel; None: model.TREAD_MASS.
       representation: the engine's terrain geometry, 'boxes' or 'heightfield', for
