@@ -5,15 +5,15 @@ import json
 
 import pytest
 
-from qc_mujoco import model, validation
+from qc_mujoco import model, scenarios, validation
 from qc_mujoco.cli import main
 from qc_mujoco.commands.validate import execute
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 
 # A matrix small enough for a test (~10 s with the figures): one car, three timesteps of
-# the road step, one pothole cell, a 5 s multisine period, the lift-off pothole at three
-# timesteps (the fewest the order fit takes).
+# the road step, one pothole cell and the default stops cell, a 5 s multisine period, the
+# lift-off pothole at three timesteps (the fewest the order fit takes).
 TINY = validation.QUICK.replace(
     name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
     convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
@@ -27,6 +27,7 @@ def test_validate_passes_writes_the_report_and_exits_0(tmp_path, capsys):
     assert execute(TINY, out, progress=False) == 0
     text = capsys.readouterr().out
     assert "PASSED: every check" in text and "RK4 order of convergence" in text
+    assert "agreement map at default settings" in text and "bump and rebound stops" in text
     names = {p.name for p in out.iterdir()}
     assert {"report.md", "data.json", "convergence.png", "modes_frequency.png", "modes_damping.png",
             "frequency_response.png", "agreement_nrmse.png", "agreement_lift_off.png",
@@ -57,6 +58,16 @@ def test_a_failing_check_exits_1_and_json_has_the_promised_keys(tmp_path, capsys
     fr = data["frequency_response"]
     assert fr["band_hz"] == [0.5, 20.0] and fr["coherence_threshold"] == 0.95 and fr["max_error_db"] < 0.5
     assert len(data["agreement_map"]["cells"]) == 1
+    amap = data["agreement_map"]
+    # The map at the pothole's default step, graded against the exact contact reference.
+    assert amap["timestep_s"] == scenarios.EDGE_TIMESTEP and amap["reference_model"] == "contact"
+    cell = amap["cells"][0]
+    assert cell["verdict"] in ("pass", "fail") and cell["missed_flights"] == 0
+    assert cell["linear_model_nrmse"] is not None and "verdict_reason" in cell
+    assert {"max", "worst_cell", "invalid_cells"} <= set(amap["summary"]["linear_model_nrmse"])
+    assert amap["summary"]["all_pass"] is True
+    (stop,) = amap["stops"]  # TINY's one car on the default stops case
+    assert stop["engaged"] and stop["verdict"] == "pass" and stop["reference_engagements"]["bump"] >= 1
     entry = data["contact_convergence"]["ice/lift_off_pothole"]
     assert entry["timesteps"] == [1e-3, 5e-4, 2.5e-4] and len(entry["nrmse"]) == 3 and entry["order"] >= 1.5
     assert set(entry["largest_timestep_for"]) == {"0.02", "0.005", "0.001"}

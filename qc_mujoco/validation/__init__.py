@@ -8,8 +8,9 @@ One part per module, each a function of a :class:`Config` returning a frozen dat
   kinematic model at rest, as continuous-time modes, against ``linear_ref.modes``.
 - :mod:`.frequency`: transfer functions estimated from an engine run on a periodic
   multisine road (Welch cross-spectra), against the analytic ones.
-- :mod:`.agreement`: the pothole over speed x depth x length: NRMSE, and lift-off in the
-  engine and in the reference's tyre force (a finding, not graded).
+- :mod:`.agreement`: the pothole over speed x depth x length at its default settings, every
+  cell graded against the exact contact reference (NRMSE, flights), and the linear model's
+  own error against it; :mod:`.stops` adds cells with bump and rebound stops.
 - :mod:`.contact_convergence`: terrain runs (the tyre free to leave the road) at a ladder
   of timesteps against the exact contact reference, ``linear_ref.simulate_contact``.
 - :mod:`.sanity`: static equilibrium, static tyre deflection, determinism.
@@ -27,8 +28,8 @@ Example::
     print(result.passed, result.failed)
 """
 
-from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_map, agreement_summary
-from qc_mujoco.validation.config import FULL, INTEGRATORS, QUICK, VEHICLES, Config, ContactCase
+from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, CellRun, agreement_map, agreement_summary
+from qc_mujoco.validation.config import FULL, INTEGRATORS, QUICK, VEHICLES, Config, ContactCase, StopCase
 from qc_mujoco.validation.contact_convergence import (ContactConvergence, ContactSeries, contact_convergence,
                                                       largest_timestep_meeting)
 from qc_mujoco.validation.convergence import (ROUNDOFF_FLOOR, Convergence, ConvergenceCase, IntegratorOrders,
@@ -43,16 +44,17 @@ from qc_mujoco.validation.modes import (FD_EPS, ModeRow, ModeTable, linearised_m
 from qc_mujoco.validation.runs import RunLog, no_progress
 from qc_mujoco.validation.sanity import (STATIC_SECONDS, Sanity, StaticDrift, TyreDeflection, sanity,
                                          static_tyre_deflection)
+from qc_mujoco.validation.stops import StopCell, stop_cells
 from qc_mujoco.validation.text import format_summary, write_report
 
 __all__ = [
     "BODE_OUTPUTS", "FD_EPS", "FULL", "INTEGRATORS", "QUICK", "ROUNDOFF_FLOOR", "STATIC_SECONDS", "VEHICLES",
-    "AgreementMap", "AgreementSummary", "Check", "Config", "ContactCase", "ContactConvergence", "ContactSeries",
+    "AgreementMap", "AgreementSummary", "CellRun", "Check", "Config", "ContactCase", "ContactConvergence", "ContactSeries",
     "Convergence", "ConvergenceCase", "FrequencyCheck", "IntegratorOrders", "ModeRow", "ModeTable", "OrderFit",
-    "RunLog", "Sanity", "StaticDrift", "Transfer", "TransferEstimate", "TyreDeflection", "Validation",
+    "RunLog", "Sanity", "StaticDrift", "StopCase", "StopCell", "Transfer", "TransferEstimate", "TyreDeflection", "Validation",
     "agreement_map", "agreement_summary", "contact_convergence", "convergence", "estimate_transfer",
     "fit_order", "format_summary", "frequency_response", "grade", "largest_timestep_meeting",
     "linearised_modes", "methods", "mode_table", "modes_of_transition", "multisine", "no_progress",
-    "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "to_dict", "transition_by_steps",
+    "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "stop_cells", "to_dict", "transition_by_steps",
     "transition_fd", "vertical_block", "work", "write_report",
 ]

@@ -1,6 +1,8 @@
-"""The agreement map: the pothole over speed x depth x length through the runner: NRMSE,
-its integration share, and lift-off in the engine and in the reference's tyre force.
-A finding, not a graded check.
+"""The agreement map: the pothole over speed x depth x length, every cell through the runner
+at the scenario's default settings and graded against the exact contact reference
+(``linear_ref.simulate_contact``): the engine's NRMSE and verdict, its integration share,
+the flights of both, and the linear model's own NRMSE against the same exact reference
+(the second map). Cells with bump and rebound stops (:mod:`.stops`) sit beside the grid.
 """
 
 from __future__ import annotations
@@ -10,27 +12,92 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco import compare, runner, scenarios
-from qc_mujoco.errors import DivergenceError
 from qc_mujoco.validation.config import Config
-from qc_mujoco.validation.runs import COST_TERRAIN_STEP, RunLog, no_progress, steps
+from qc_mujoco.validation.runs import COST_TERRAIN_STEP, GradedJob, RunLog, no_progress, run_graded, steps
 
 DISPLACEMENTS = compare.DISPLACEMENTS
 
 
 @dataclass(frozen=True)
+class CellRun:
+    """One graded terrain run reduced to its numbers (from runner.RunResult.comparison).
+
+    Attributes:
+      nrmse: the engine's largest displacement NRMSE against the exact reference [-].
+      integration_nrmse: the largest integration share of the error budget [-].
+      worst_channel: the displacement of nrmse.
+      verdict: 'pass' or 'fail' (compare.VERDICTS); verdict_reason: why, in words.
+      lift_off: the engine's tyre rose more than compare.LIFT_OFF_GAP_M above the road.
+      reference_lift_off: so did the exact reference's (a flight above the same gap).
+      min_tyre_force_n: the engine's smallest contact force [N].
+      linear_min_tyre_force_n: the linear model's smallest total tyre force [N] (negative:
+        it pulls on the road).
+      linear_model_nrmse: the linear model's largest displacement NRMSE against the exact
+        reference [-]; linear_model_valid: it is within the tolerance.
+      reference_flights: the exact reference's flights (any length); missed_flights:
+        those of flights.MIN_FLIGHT_S or more the engine never left the road in;
+        spurious_flights: engine flights of that length the reference does not have.
+      lift_off_time_error_s, landing_time_error_s: largest |engine - reference| over
+        matched flights [s] (nan if none); flight_time_tolerance_s: their bound [s].
+    """
+
+    nrmse: float
+    integration_nrmse: float
+    worst_channel: str
+    verdict: str
+    verdict_reason: str
+    lift_off: bool
+    reference_lift_off: bool
+    min_tyre_force_n: float
+    linear_min_tyre_force_n: float
+    linear_model_nrmse: float
+    linear_model_valid: bool
+    reference_flights: int
+    missed_flights: int
+    spurious_flights: int
+    lift_off_time_error_s: float
+    landing_time_error_s: float
+    flight_time_tolerance_s: float
+
+
+def measure(res: runner.RunResult) -> CellRun:
+    """The CellRun of a terrain run (its reference the exact contact one)."""
+    c = res.comparison
+    if c.reference_model != "contact" or c.flights is None:
+        raise ValueError(f"measure: a terrain run graded against the contact reference, got {c.reference_model!r}")
+    f, lin = c.flights, c.linear_model
+    return CellRun(
+        nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
+        integration_nrmse=max(c.budget[n].integration for n in DISPLACEMENTS) if c.budget else float("nan"),
+        worst_channel=c.worst_displacement, verdict=c.verdict, verdict_reason=c.verdict_reason,
+        lift_off=c.contact.lift_off,
+        reference_lift_off=any(r.max_gap_m > compare.LIFT_OFF_GAP_M for r in f.reference_flights),
+        min_tyre_force_n=c.contact.min_tyre_force_n, linear_min_tyre_force_n=lin.min_tyre_force_n,
+        linear_model_nrmse=max(lin.channels[n] for n in DISPLACEMENTS), linear_model_valid=lin.valid,
+        reference_flights=len(f.reference_flights), missed_flights=len(f.missed_flights),
+        spurious_flights=len(f.spurious_flights), lift_off_time_error_s=float(f.lift_off_time_error_s),
+        landing_time_error_s=float(f.landing_time_error_s), flight_time_tolerance_s=f.time_tolerance_s)
+
+
+# CellRun field -> (AgreementMap array, fill value of a diverged cell)
+_ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "verdict": "diverged",
+           "verdict_reason": "diverged", "lift_off": False, "reference_lift_off": False,
+           "min_tyre_force_n": np.nan, "linear_min_tyre_force_n": np.nan, "linear_model_nrmse": np.nan,
+           "linear_model_valid": False, "reference_flights": 0, "missed_flights": 0, "spurious_flights": 0,
+           "lift_off_time_error_s": np.nan, "landing_time_error_s": np.nan}
+
+
+@dataclass(frozen=True)
 class AgreementMap:
     """The pothole grid. Arrays are (vehicle x length x depth x speed), in the orders of
-    vehicles, lengths_m [m], depths_m [m], speeds_m_s [m/s].
+    vehicles, lengths_m [m], depths_m [m], speeds_m_s [m/s]; each is the CellRun field of
+    that name (see CellRun for meanings and units), verdict 'diverged' where the run did.
 
-    nrmse: largest displacement NRMSE of the cell [-] (nan if it diverged);
-    integration_nrmse: the part of it a kinematic twin attributes to integration [-]
-    (runner's error budget; the rest is contact, the tread and the rolling-wheel input);
-    worst_channel: the displacement with the largest NRMSE; verdict: 'pass', 'fail',
-    'nonlinear' or 'diverged'; lift_off: the engine's tyre left the road;
-    reference_lift_off: the reference's tyre force goes below minus the static load;
-    min_tyre_force_n / reference_min_tyre_force_n: smallest contact force in the engine
-    and static load plus smallest dynamic tyre force in the reference [N].
-    tolerance: the scenario's NRMSE bound [-]; integrator, timestep [s]: engine settings.
+    reference_min_tyre_force_n: the linear model's smallest total tyre force [N] (the
+      published name of CellRun.linear_min_tyre_force_n).
+    tolerance: the scenario's NRMSE bound [-]; integrator, timestep [s]: the engine's
+    settings, the scenario's defaults; flight_time_tolerance_s: the bound on flight time
+    errors [s]; stops: the cells with bump and rebound stops (stops.StopCell).
     """
 
     vehicles: tuple
@@ -41,18 +108,28 @@ class AgreementMap:
     integration_nrmse: np.ndarray
     worst_channel: np.ndarray
     verdict: np.ndarray
+    verdict_reason: np.ndarray
     lift_off: np.ndarray
     reference_lift_off: np.ndarray
     min_tyre_force_n: np.ndarray
     reference_min_tyre_force_n: np.ndarray
+    linear_model_nrmse: np.ndarray
+    linear_model_valid: np.ndarray
+    reference_flights: np.ndarray
+    missed_flights: np.ndarray
+    spurious_flights: np.ndarray
+    lift_off_time_error_s: np.ndarray
+    landing_time_error_s: np.ndarray
     tolerance: float
     integrator: str
     timestep: float
+    flight_time_tolerance_s: float = float("nan")
+    stops: tuple = ()
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One pothole cell: vehicle, length [m], depth [m], speed [m/s], its NRMSE [-]."""
+    """One pothole cell: vehicle, length [m], depth [m], speed [m/s], an NRMSE of it [-]."""
 
     vehicle: str
     length_m: float
@@ -63,16 +140,23 @@ class Cell:
 
 @dataclass(frozen=True)
 class AgreementSummary:
-    """Counts over the map (cells): where engine and reference agree on lift-off, and how
-    the linear-regime cells (no lift-off on either side) fare against the tolerance.
+    """Counts over the map (cells) and its extremes.
 
     Attributes:
-      cells, engine_lift_off, reference_predicts_lift_off, lift_off_agree, engine_only,
-      reference_only, linear_regime, linear_regime_above_tolerance, diverged: counts.
-      worst_linear_cell: the linear-regime cell of largest NRMSE (None if there is none).
+      cells, engine_lift_off, reference_predicts_lift_off (the exact reference's tyre
+      rises above the lift-off gap), lift_off_agree, engine_only, reference_only,
+      linear_regime (no lift-off on either side), linear_regime_above_tolerance, diverged,
+      passed, failed (verdicts), missed_flights, spurious_flights (flights over all cells),
+      cells_missing_a_flight, linear_model_invalid (cells where the linear model is
+      outside the tolerance): counts.
+      worst_linear_cell: the linear-regime cell of largest engine NRMSE (None if none).
+      worst_cell: the cell of largest engine NRMSE (None if every cell diverged).
+      worst_linear_model_cell: the cell of largest linear-model NRMSE, its nrmse that one.
       max_integration_nrmse: the largest integration share of any cell [-] (None if none).
       max_integration_fraction: the largest integration share over its cell's NRMSE,
         over the cells above the tolerance [-] (None if no cell is above it).
+      max_lift_off_time_error_s, max_landing_time_error_s: over the cells [s] (None if no
+        flight was matched).
     """
 
     cells: int
@@ -87,21 +171,48 @@ class AgreementSummary:
     worst_linear_cell: Cell | None
     max_integration_nrmse: float | None
     max_integration_fraction: float | None
+    passed: int = 0
+    failed: int = 0
+    missed_flights: int = 0
+    spurious_flights: int = 0
+    cells_missing_a_flight: int = 0
+    linear_model_invalid: int = 0
+    worst_cell: Cell | None = None
+    worst_linear_model_cell: Cell | None = None
+    max_lift_off_time_error_s: float | None = None
+    max_landing_time_error_s: float | None = None
+
+    @property
+    def all_pass(self) -> bool:
+        """Every cell passed (none failed or diverged) and no reference flight was missed."""
+        return self.cells > 0 and self.passed == self.cells and self.missed_flights == 0
 
 
-def _cell(amap: AgreementMap, idx: tuple) -> Cell:
+def _cell(amap: AgreementMap, idx: tuple, values: np.ndarray | None = None) -> Cell:
+    values = amap.nrmse if values is None else values
     return Cell(amap.vehicles[idx[0]], float(amap.lengths_m[idx[1]]), float(amap.depths_m[idx[2]]),
-                float(amap.speeds_m_s[idx[3]]), float(amap.nrmse[idx]))
+                float(amap.speeds_m_s[idx[3]]), float(values[idx]))
+
+
+def _worst(amap: AgreementMap, values: np.ndarray, where: np.ndarray) -> Cell | None:
+    if not (where & np.isfinite(values)).any():
+        return None
+    masked = np.where(where & np.isfinite(values), values, -np.inf)
+    return _cell(amap, np.unravel_index(int(np.argmax(masked)), values.shape), values)
+
+
+def _max(values: np.ndarray) -> float | None:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else None
 
 
 def agreement_summary(amap: AgreementMap) -> AgreementSummary:
     """The counts of :class:`AgreementSummary` over ``amap``."""
-    linear = ~amap.lift_off & ~amap.reference_lift_off & np.isfinite(amap.nrmse)
-    worst = None
-    if linear.any():
-        worst = _cell(amap, np.unravel_index(np.nanargmax(np.where(linear, amap.nrmse, np.nan)), amap.nrmse.shape))
+    ran = np.isfinite(amap.nrmse)
+    linear = ~amap.lift_off & ~amap.reference_lift_off & ran
     finite = np.isfinite(amap.integration_nrmse)
-    above = finite & np.isfinite(amap.nrmse) & (amap.nrmse > amap.tolerance)
+    above = finite & ran & (amap.nrmse > amap.tolerance)
+    lin_err = amap.linear_model_nrmse
     return AgreementSummary(
         cells=int(amap.nrmse.size), engine_lift_off=int(amap.lift_off.sum()),
         reference_predicts_lift_off=int(amap.reference_lift_off.sum()),
@@ -110,49 +221,61 @@ def agreement_summary(amap: AgreementMap) -> AgreementSummary:
         reference_only=int((~amap.lift_off & amap.reference_lift_off).sum()),
         linear_regime=int(linear.sum()),
         linear_regime_above_tolerance=int((linear & (amap.nrmse > amap.tolerance)).sum()),
-        diverged=int((amap.verdict == "diverged").sum()), worst_linear_cell=worst,
-        max_integration_nrmse=float(np.nanmax(amap.integration_nrmse)) if finite.any() else None,
+        diverged=int((amap.verdict == "diverged").sum()), worst_linear_cell=_worst(amap, amap.nrmse, linear),
+        max_integration_nrmse=_max(amap.integration_nrmse),
         max_integration_fraction=float(np.max(amap.integration_nrmse[above] / amap.nrmse[above]))
-        if above.any() else None)
+        if above.any() else None,
+        passed=int((amap.verdict == "pass").sum()), failed=int((amap.verdict == "fail").sum()),
+        missed_flights=int(amap.missed_flights.sum()), spurious_flights=int(amap.spurious_flights.sum()),
+        cells_missing_a_flight=int((amap.missed_flights > 0).sum()),
+        linear_model_invalid=int((ran & ~amap.linear_model_valid).sum()),
+        worst_cell=_worst(amap, amap.nrmse, ran), worst_linear_model_cell=_worst(amap, lin_err, ran),
+        max_lift_off_time_error_s=_max(amap.lift_off_time_error_s),
+        max_landing_time_error_s=_max(amap.landing_time_error_s))
+
+
+def _scenario(speed: float, depth: float, length: float) -> scenarios.Scenario:
+    return scenarios.make("pothole", speed=speed, depth=depth, length=length)
+
+
+def _jobs(config: Config) -> list:
+    jobs = []
+    for vehicle in config.vehicles:
+        for length in config.map_lengths:
+            for depth in config.map_depths:
+                for speed in config.map_speeds:
+                    jobs.append(GradedJob(vehicle, _scenario(speed, depth, length),
+                                          f"pothole {vehicle} v={speed:g} m/s depth={depth:g} m length={length:g} m"))
+    return jobs
 
 
 def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = None) -> AgreementMap:
     """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
-    of config.vehicles, through :func:`qc_mujoco.runner.run` at the scenario's defaults."""
+    of config.vehicles, through :func:`qc_mujoco.runner.run` at the scenario's defaults
+    (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
+    from qc_mujoco.validation.stops import stop_cells  # stops builds on this module's CellRun
+
     log = RunLog() if log is None else log
     shape = (len(config.vehicles), len(config.map_lengths), len(config.map_depths), len(config.map_speeds))
-    nrmse, integration = np.full(shape, np.nan), np.full(shape, np.nan)
-    worst = np.full(shape, "", dtype=object)
-    verdict = np.full(shape, "diverged", dtype=object)
-    lift, ref_lift = np.zeros(shape, bool), np.zeros(shape, bool)
-    fmin, ref_fmin = np.full(shape, np.nan), np.full(shape, np.nan)
-    tolerance, timestep = float("nan"), float("nan")
-    for iv, vehicle in enumerate(config.vehicles):
-        for il, length in enumerate(config.map_lengths):
-            for idp, depth in enumerate(config.map_depths):
-                for isp, speed in enumerate(config.map_speeds):
-                    sc = scenarios.make("pothole", speed=speed, depth=depth, length=length)
-                    label = f"pothole {vehicle} v={speed:g} m/s depth={depth:g} m length={length:g} m"
-                    tolerance, timestep = sc.tolerance, sc.timestep
-                    try:
-                        res = runner.run(vehicle, sc)
-                    except DivergenceError:
-                        log.add(label, None, "diverged")
-                    else:
-                        log.add(label, res.engine)
-                        c = res.comparison
-                        cell = (iv, il, idp, isp)
-                        nrmse[cell] = max(c.channels[n].nrmse for n in DISPLACEMENTS)
-                        if c.budget:
-                            integration[cell] = max(c.budget[n].integration for n in DISPLACEMENTS)
-                        worst[cell], verdict[cell] = c.worst_displacement, c.verdict
-                        lift[cell], ref_lift[cell] = c.contact.lift_off, c.contact.reference_predicts_lift_off
-                        fmin[cell], ref_fmin[cell] = c.contact.min_tyre_force_n, c.contact.reference_min_tyre_force_n
-                    progress(f"pothole {vehicle} {speed:g} m/s {depth * 100:g} cm", _cell_work(sc))
+    arrays = {name: np.full(shape, fill, dtype=object if isinstance(fill, str) else type(fill))
+              for name, fill in _ARRAYS.items()}
+    jobs = _jobs(config)
+    runs = run_graded(jobs, measure, log, progress=progress, work=lambda j: _cell_work(j.scenario))
+    tol_t = float("nan")
+    for flat, cell in enumerate(runs):
+        if cell is None:
+            continue
+        idx = np.unravel_index(flat, shape)
+        for name in _ARRAYS:
+            arrays[name][idx] = getattr(cell, name)
+        tol_t = cell.flight_time_tolerance_s
+    sc = jobs[0].scenario
+    linear_min = arrays.pop("linear_min_tyre_force_n")
     return AgreementMap(tuple(config.vehicles), np.asarray(config.map_lengths, float),
-                        np.asarray(config.map_depths, float), np.asarray(config.map_speeds, float), nrmse,
-                        integration, worst, verdict, lift, ref_lift, fmin, ref_fmin, tolerance,
-                        runner.DEFAULT_INTEGRATOR, timestep)
+                        np.asarray(config.map_depths, float), np.asarray(config.map_speeds, float),
+                        reference_min_tyre_force_n=linear_min, tolerance=sc.tolerance,
+                        integrator=runner.DEFAULT_INTEGRATOR, timestep=sc.timestep, flight_time_tolerance_s=tol_t,
+                        stops=stop_cells(config, progress=progress, log=log), **arrays)
 
 
 def _cell_work(sc: scenarios.Scenario) -> int:
@@ -160,7 +283,8 @@ def _cell_work(sc: scenarios.Scenario) -> int:
 
 
 def map_work(config: Config) -> int:
-    """Progress units of :func:`agreement_map`."""
-    return len(config.vehicles) * sum(_cell_work(scenarios.make("pothole", speed=s, depth=d, length=length))
-                                      for length in config.map_lengths for d in config.map_depths
-                                      for s in config.map_speeds)
+    """Progress units of :func:`agreement_map` (stops cells included)."""
+    from qc_mujoco.validation.stops import stops_work
+
+    return len(config.vehicles) * sum(_cell_work(_scenario(s, d, length)) for length in config.map_lengths
+                                      for d in config.map_depths for s in config.map_speeds) + stops_work(config)

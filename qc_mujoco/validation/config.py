@@ -60,6 +60,44 @@ CONTACT_LEVELS = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is 
 
 
 @dataclass(frozen=True)
+class StopCase:
+    """One agreement-map cell with bump and rebound stops: a pothole run on the preset with
+    the stops switched on (linear_ref.QuarterCarParams fields), graded like every cell.
+
+    Attributes:
+      speed_m_s [m/s], depth_m [m], length_m [m]: the pothole.
+      bump_clearance_m, rebound_clearance_m: suspension compression and extension from
+        static before each stop engages [m].
+      k_stop_n_m: the stops' rate [N/m].
+    """
+
+    speed_m_s: float
+    depth_m: float
+    length_m: float
+    bump_clearance_m: float
+    rebound_clearance_m: float
+    k_stop_n_m: float
+
+    @property
+    def overrides(self) -> dict:
+        """The QuarterCarParams fields the case sets (field -> value)."""
+        return {"bump_clearance": self.bump_clearance_m, "rebound_clearance": self.rebound_clearance_m,
+                "k_stop": self.k_stop_n_m}
+
+
+# Stops that the deep pothole reaches: the presets' suspension travels -32..+29 mm (ICE) and
+# -36..+30 mm (EV) over 0.1 m x 0.6 m at 5 m/s, so 20 mm clearances engage both stops on
+# both cars (measured with linear_ref.simulate_contact(...).stop_contacts); at 2 m/s the
+# wheel drops into the pothole and both stops engage three times each; at 10 m/s the wheel
+# flies over the pothole and reaches neither. 2e5 N/m is ~4.5x the suspension spring, a
+# stiff rubber stop.
+STOP_CLEARANCE_M = 0.02
+K_STOP_N_M = 2e5
+STOPS_5_M_S = StopCase(5.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP_N_M)
+STOPS_2_M_S = StopCase(2.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP_N_M)
+
+
+@dataclass(frozen=True)
 class Config:
     """What the matrix runs and the bounds it is graded against (SI units).
 
@@ -75,7 +113,9 @@ class Config:
         are analysed after one discarded for the transient.
       fr_band_hz, fr_coherence_min, fr_rms_m: band [Hz], coherence threshold [-], road RMS [m].
       fr_integrator, fr_timestep: engine settings of the frequency-response run [-, s].
-      map_speeds, map_depths, map_lengths: pothole grid [m/s, m, m].
+      map_speeds, map_depths, map_lengths: pothole grid [m/s, m, m], run at the pothole's
+        default settings (scenarios.make's timestep, RK4).
+      map_stops: StopCase cells run for every car beside the grid.
       contact_cases: contact-convergence cases (ContactCase), run for contact_vehicles.
       contact_vehicles: which cars the contact convergence runs (default: all of vehicles).
       contact_levels: NRMSE levels [-] for 'the largest timestep that meets it'.
@@ -107,6 +147,7 @@ class Config:
     fr_rms_m: float = 0.005
     fr_integrator: str = runner.DEFAULT_INTEGRATOR
     fr_timestep: float = 1e-3
+    map_stops: tuple = (STOPS_5_M_S,)
     contact_cases: tuple = (LIFT_OFF_POTHOLE, SHALLOW_POTHOLE, ISO_ROAD_C)
     contact_vehicles: tuple | None = None
     contact_levels: tuple = CONTACT_LEVELS
@@ -130,10 +171,14 @@ class Config:
 
 
 # --quick: a smaller matrix for a first look; the full one is the default.
+# The map runs at the pothole's default step (scenarios.EDGE_TIMESTEP, 0.25 ms: 4x the steps
+# of 1 ms), so its grids are sized to the time budgets (quick < 1 min, full < 5 min on 2
+# cores): quick the corners and the middle of the issue's range, full the range (ICE and EV,
+# 0.5-10 m/s, depths 0.01-0.1 m, lengths 0.3-1.0 m) at its edges and inside.
 QUICK = Config(
     name="quick",
     convergence_timesteps=tuple(2e-3 / 2**k for k in range(5)),  # 2 ms .. 0.125 ms
-    map_speeds=(0.5, 1.0, 2.0, 5.0, 10.0), map_depths=(0.01, 0.03, 0.1), map_lengths=(0.3, 1.0),
+    map_speeds=(1.0, 2.0, 5.0, 10.0), map_depths=(0.01, 0.1), map_lengths=(0.3, 1.0),
     fr_period_s=10.0, fr_periods=2,  # 0.1 Hz lines
     # The two potholes (the ISO road at 0.1 ms is the costliest run of the matrix).
     contact_cases=(LIFT_OFF_POTHOLE, SHALLOW_POTHOLE),
@@ -141,7 +186,8 @@ QUICK = Config(
 FULL = Config(
     name="full",
     convergence_timesteps=tuple(2e-3 / 2**k for k in range(7)),  # 2 ms .. 31.25 us
-    map_speeds=(0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0),
-    map_depths=(0.005, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1), map_lengths=(0.3, 0.6, 1.2),
+    map_speeds=(0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0),
+    map_depths=(0.01, 0.02, 0.03, 0.05, 0.1), map_lengths=(0.3, 0.6, 1.0),
+    map_stops=(STOPS_2_M_S, STOPS_5_M_S),
     fr_period_s=20.0, fr_periods=4,  # 0.05 Hz lines
 )

@@ -8,7 +8,9 @@ enveloped road samples the engine's run gives the linear reference (``inputs.roa
 ``inputs.t``). Out: the displacement NRMSE against it (the largest of seat, body and
 wheel), the order fitted to it (:func:`qc_mujoco.validation.convergence.fit_order`), the
 largest timestep that meets each of config.contact_levels, and the reference's flights
-the engine misses.
+the engine misses: the engine's flights read from its massless-tyre gap
+(:func:`qc_mujoco.runner.massless_gap`) and matched by :func:`qc_mujoco.flights.agreement`,
+exactly as the runner grades a run.
 """
 
 from __future__ import annotations
@@ -18,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 import linear_ref
-from qc_mujoco import compare, runner, scenarios, terrain
+from qc_mujoco import compare, flights, runner, scenarios, terrain
 from qc_mujoco.validation.config import Config, ContactCase
 from qc_mujoco.validation.convergence import OrderFit, fit_order
 from qc_mujoco.validation.runs import COST_TERRAIN_STEP, RunLog, no_progress, run_batch, steps
 
 DISPLACEMENTS = compare.DISPLACEMENTS
-MIN_FLIGHT_S = 1e-3  # s: a reference flight this long or longer must show in the engine
+MIN_FLIGHT_S = flights.MIN_FLIGHT_S  # s: a reference flight this long or longer must show in the engine
 # A step over a heightfield costs about 3x a step over boxes (measured on the ISO road
 # against the potholes, both at 0.1 ms).
 HEIGHTFIELD_COST = 3
@@ -46,8 +48,8 @@ class ContactSeries:
         config's levels: the largest timestep at which it and every smaller timestep run
         meet the level (None if the smallest does not).
       reference_flights: (K,) flights of the exact reference (any length).
-      missed_flights: (K,) reference flights of MIN_FLIGHT_S or more that no engine flight
-        overlaps.
+      missed_flights: (K,) reference flights of MIN_FLIGHT_S or more during which the
+        engine never left the road (flights.FlightAgreement.missed_flights).
     """
 
     case: ContactCase
@@ -93,26 +95,11 @@ def largest_timestep_meeting(timesteps, errors, level: float) -> float | None:
     return best
 
 
-def missed_flights(t: np.ndarray, flights, segments: compare.FlightSegments, *,
-                   min_flight_s: float = MIN_FLIGHT_S) -> int:
-    """Reference ``flights`` (linear_ref Flight: lift_off_s, landing_s or None) of at least
-    min_flight_s [s] that no real engine flight of ``segments`` (on grid t) overlaps."""
-    real = segments.real
-    engine = [(t[a], t[min(b, t.size - 1)]) for a, b in zip(segments.starts[real], segments.ends[real])]
-    count = 0
-    for f in flights:
-        landing = t[-1] if f.landing_s is None else f.landing_s
-        if landing - f.lift_off_s < min_flight_s:
-            continue
-        if not any(a < landing and f.lift_off_s < b for a, b in engine):
-            count += 1
-    return count
-
-
-def _engine_gap(sc: scenarios.Scenario, eng, radius: float) -> np.ndarray:
-    """Height of the tread above the road surface where the tread is (as the runner measures it)."""
-    surface = terrain.road_input(sc.profile, eng.carriage_x, radius)
-    return np.where(eng.in_contact, 0.0, np.maximum(eng.tread_height - surface, 0.0))
+def _flights(sc: scenarios.Scenario, params, eng, exact) -> flights.FlightAgreement:
+    """The engine's flights against the exact reference's, read as runner.run_prepared
+    reads them: on the road where the massless-tyre gap is not above it."""
+    gap = runner.massless_gap(params, eng, terrain.road_input(sc.profile, eng.carriage_x, params.wheel_radius))
+    return flights.agreement(exact.t, gap <= 0.0, np.maximum(gap, 0.0), exact.flights)
 
 
 def _scenario(case: ContactCase) -> scenarios.Scenario:
@@ -138,9 +125,8 @@ def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | N
             exact = linear_ref.simulate_contact(params, t, road=run.inputs.road)
             errs = {n: compare.channel_metrics(t, eng.channels[n], np.asarray(exact[n])).nrmse for n in DISPLACEMENTS}
             worst = max(errs, key=lambda n: np.nan_to_num(errs[n], nan=np.inf))
-            segments = compare.flight_segments(eng.in_contact, _engine_gap(sc, eng, params.wheel_radius))
             found[(case.name, vehicle, dt)] = (errs[worst], worst, len(exact.flights),
-                                               missed_flights(t, exact.flights, segments))
+                                               len(_flights(sc, params, eng, exact).missed_flights))
         progress(f"contact convergence {dt * 1e3:g} ms", sum(_run_work(sc, dt) for _, sc, _ in todo))
     series = []
     for case, _ in cases:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco.report import to_jsonable
-from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
+from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, CellRun, agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS, Config
 from qc_mujoco.validation.contact_convergence import MIN_FLIGHT_S, ContactConvergence
 from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
@@ -17,6 +17,7 @@ from qc_mujoco.validation.frequency import FrequencyCheck
 from qc_mujoco.validation.matrix import Validation
 from qc_mujoco.validation.modes import FD_EPS, METHOD_FD, METHOD_STEPS, ModeTable
 from qc_mujoco.validation.sanity import Sanity
+from qc_mujoco.validation.stops import StopCell
 
 
 @dataclass(frozen=True)
@@ -102,20 +103,53 @@ def frequency_dict(freq: FrequencyCheck) -> dict:
                            "window": "rectangular, one period per segment"}}
 
 
+def _cell_dict(c) -> dict | None:
+    return None if c is None else {"vehicle": c.vehicle, "length_m": c.length_m, "depth_m": c.depth_m,
+                                   "speed_m_s": c.speed_m_s, "nrmse": c.nrmse}
+
+
 def summary_dict(s: AgreementSummary) -> dict:
     """The map's counts (AgreementSummary) under their published keys."""
-    w = s.worst_linear_cell
-    worst = None if w is None else {"vehicle": w.vehicle, "length_m": w.length_m, "depth_m": w.depth_m,
-                                    "speed_m_s": w.speed_m_s, "nrmse": w.nrmse}
     return {"cells": s.cells, "engine_lift_off": s.engine_lift_off,
             "reference_predicts_lift_off": s.reference_predicts_lift_off, "lift_off_agree": s.lift_off_agree,
             "engine_only": s.engine_only, "reference_only": s.reference_only, "linear_regime": s.linear_regime,
             "linear_regime_above_tolerance": s.linear_regime_above_tolerance, "diverged": s.diverged,
-            "worst_linear_cell": worst, "max_integration_nrmse": s.max_integration_nrmse}
+            "worst_linear_cell": _cell_dict(s.worst_linear_cell), "max_integration_nrmse": s.max_integration_nrmse,
+            "passed": s.passed, "failed": s.failed, "all_pass": s.all_pass, "missed_flights": s.missed_flights,
+            "cells_missing_a_flight": s.cells_missing_a_flight, "spurious_flights": s.spurious_flights,
+            "worst_cell": _cell_dict(s.worst_cell), "max_nrmse": None if s.worst_cell is None else s.worst_cell.nrmse,
+            "max_lift_off_time_error_s": s.max_lift_off_time_error_s,
+            "max_landing_time_error_s": s.max_landing_time_error_s,
+            "linear_model_nrmse": {
+                "max": None if s.worst_linear_model_cell is None else s.worst_linear_model_cell.nrmse,
+                "worst_cell": _cell_dict(s.worst_linear_model_cell), "invalid_cells": s.linear_model_invalid}}
+
+
+def _run_dict(run: CellRun) -> dict:
+    return {"nrmse": run.nrmse, "integration_nrmse": run.integration_nrmse, "worst_channel": run.worst_channel,
+            "verdict": run.verdict, "verdict_reason": run.verdict_reason, "lift_off": run.lift_off,
+            "reference_predicts_lift_off": run.reference_lift_off, "min_tyre_force_n": run.min_tyre_force_n,
+            "reference_min_tyre_force_n": run.linear_min_tyre_force_n,
+            "linear_model_nrmse": run.linear_model_nrmse, "linear_model_valid": run.linear_model_valid,
+            "reference_flights": run.reference_flights, "missed_flights": run.missed_flights,
+            "spurious_flights": run.spurious_flights, "lift_off_time_error_s": run.lift_off_time_error_s,
+            "landing_time_error_s": run.landing_time_error_s}
+
+
+def stops_dict(cell: StopCell) -> dict:
+    """One stops cell: the case, its grade (the map's cell keys) and the stops' travel."""
+    c = cell.case
+    out = {"vehicle": cell.vehicle, "speed_m_s": c.speed_m_s, "depth_m": c.depth_m, "length_m": c.length_m,
+           "bump_clearance_m": c.bump_clearance_m, "rebound_clearance_m": c.rebound_clearance_m,
+           "k_stop_n_m": c.k_stop_n_m, "engaged": cell.engaged,
+           "reference_engagements": dict(cell.reference_engagements),
+           "reference_max_travel_past_clearance_m": dict(cell.reference_max_travel_m),
+           "engine_max_travel_past_clearance_m": dict(cell.engine_max_travel_m)}
+    return {**out, **(_run_dict(cell.run) if cell.run is not None else {"verdict": "diverged"})}
 
 
 def agreement_dict(amap: AgreementMap) -> dict:
-    """The map's axes, settings, counts and every cell."""
+    """The map's axes, settings, counts, every cell and the stops cells."""
     cells = []
     for iv, v in enumerate(amap.vehicles):
         for il, length in enumerate(amap.lengths_m):
@@ -125,13 +159,24 @@ def agreement_dict(amap: AgreementMap) -> dict:
                     cells.append({"vehicle": v, "length_m": length, "depth_m": depth, "speed_m_s": speed,
                                   "nrmse": amap.nrmse[c], "integration_nrmse": amap.integration_nrmse[c],
                                   "worst_channel": amap.worst_channel[c],
-                                  "verdict": amap.verdict[c], "lift_off": amap.lift_off[c],
+                                  "verdict": amap.verdict[c], "verdict_reason": amap.verdict_reason[c],
+                                  "lift_off": amap.lift_off[c],
                                   "reference_predicts_lift_off": amap.reference_lift_off[c],
                                   "min_tyre_force_n": amap.min_tyre_force_n[c],
-                                  "reference_min_tyre_force_n": amap.reference_min_tyre_force_n[c]})
+                                  "reference_min_tyre_force_n": amap.reference_min_tyre_force_n[c],
+                                  "linear_model_nrmse": amap.linear_model_nrmse[c],
+                                  "linear_model_valid": amap.linear_model_valid[c],
+                                  "reference_flights": amap.reference_flights[c],
+                                  "missed_flights": amap.missed_flights[c],
+                                  "spurious_flights": amap.spurious_flights[c],
+                                  "lift_off_time_error_s": amap.lift_off_time_error_s[c],
+                                  "landing_time_error_s": amap.landing_time_error_s[c]})
     return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
             "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
-            "timestep_s": amap.timestep, "summary": summary_dict(agreement_summary(amap)), "cells": cells}
+            "timestep_s": amap.timestep, "reference_model": "contact",
+            "flight_time_tolerance_s": amap.flight_time_tolerance_s, "min_flight_s": MIN_FLIGHT_S,
+            "summary": summary_dict(agreement_summary(amap)), "cells": cells,
+            "stops": [stops_dict(s) for s in amap.stops]}
 
 
 def contact_dict(contact: ContactConvergence) -> dict:

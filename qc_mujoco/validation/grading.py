@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qc_mujoco.validation.agreement import AgreementMap, agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS, Config
 from qc_mujoco.validation.contact_convergence import ContactConvergence
 from qc_mujoco.validation.convergence import Convergence
@@ -99,6 +100,43 @@ def grade_contact(config: Config, contact: ContactConvergence) -> list[Check]:
                        for s in graded)
     return [Check(f"contact convergence order >= {config.contact_min_order:g} against the exact contact reference "
                   f"({config.contact_graded_case})", ok, detail)]
+
+
+def _where(c) -> str:
+    return (f"{c.vehicle.upper()}, {c.speed_m_s:g} m/s, {100 * c.depth_m:g} cm deep, "
+            f"{100 * c.length_m:g} cm long")
+
+
+def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
+    """The map at the pothole's default settings: every cell passes against the exact
+    contact reference (displacement NRMSE within the tolerance and the flights agree) and no
+    reference flight is missed; and every stops cell passes with a stop engaged in the
+    exact reference (none if config.map_stops is empty)."""
+    s = agreement_summary(amap)
+    name = (f"agreement map at default settings ({amap.integrator} at {amap.timestep * 1e3:g} ms): every cell "
+            f"within {100 * amap.tolerance:g}% against the exact contact reference, flights agree, none missed")
+    detail = f"{s.passed} of {s.cells} cells pass"
+    if s.failed or s.diverged:
+        detail += f" ({s.failed} fail, {s.diverged} diverged)"
+    if s.worst_cell is not None:
+        detail += f"; worst NRMSE {100 * s.worst_cell.nrmse:.3g}% ({_where(s.worst_cell)})"
+    detail += f"; {s.missed_flights} reference flight(s) missed"
+    if s.max_lift_off_time_error_s is not None:
+        detail += (f"; lift-off times within {1e3 * s.max_lift_off_time_error_s:.2g} ms (bound "
+                   f"{1e3 * amap.flight_time_tolerance_s:.2g} ms)")
+    checks = [Check(name, s.all_pass, detail)]
+    if amap.stops:
+        bad = [c.label for c in amap.stops
+               if c.run is None or c.run.verdict != "pass" or c.run.missed_flights or not c.engaged]
+        ran = [c.run for c in amap.stops if c.run is not None]
+        worst = max((r.nrmse for r in ran), default=float("nan"))
+        engaged = sum(1 for c in amap.stops if c.engaged)
+        detail = (f"{len(amap.stops) - len(bad)} of {len(amap.stops)} cells pass, worst NRMSE {100 * worst:.3g}%; "
+                  f"the reference engages a stop in {engaged}")
+        checks.append(Check(f"bump and rebound stops: every stops cell within {100 * amap.tolerance:g}% against the "
+                            f"exact contact reference (which has the stops too), a stop engaged", not bad,
+                            detail + (f"; failing: {', '.join(bad)}" if bad else "")))
+    return checks
 
 
 def grade_sanity(config: Config, sane: Sanity) -> list[Check]:

@@ -63,10 +63,13 @@ def work(config: Config) -> int:
 
 
 def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, contact: ContactConvergence,
-          sane: Sanity, log: RunLog) -> list[Check]:
-    """The checks whose failure makes ``qc-mujoco validate`` exit 1."""
+          sane: Sanity, log: RunLog, *, agreement: AgreementMap | None = None) -> list[Check]:
+    """The checks whose failure makes ``qc-mujoco validate`` exit 1 (the agreement map's
+    where it is given)."""
     return (grading.grade_convergence(config, conv) + grading.grade_modes(config, modes)
-            + [grading.grade_bode(config, freq)] + grading.grade_contact(config, contact)
+            + [grading.grade_bode(config, freq)]
+            + (grading.grade_agreement(config, agreement) if agreement is not None else [])
+            + grading.grade_contact(config, contact)
             + grading.grade_sanity(config, sane) + [grading.grade_warnings(log)])
 
 
@@ -89,6 +92,6 @@ def run_matrix(config: Config = QUICK, *, progress=no_progress) -> Validation:
     amap = timed("agreement_map", agreement_map, log=log)
     contact = timed("contact_convergence", contact_convergence, log=log)
     sane = timed("sanity", sanity, log=log)
-    checks = grade(config, conv, modes, freq, contact, sane, log)
+    checks = grade(config, conv, modes, freq, contact, sane, log, agreement=amap)
     return Validation(config, conv, modes, freq, amap, contact, sane, log.count, dict(log.warned), tuple(checks),
                       time.perf_counter() - start, timings, runner.provenance(config.vehicles[0]))

@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLocator
 
 from qc_mujoco.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
@@ -42,8 +42,8 @@ BODE_LABELS = {"seat_disp": "seat displacement", "body_disp": "body displacement
                "wheel_disp": "wheel displacement", "seat_acc": "seat acceleration"}
 LIFT_CATEGORIES = (  # (label, colour) for code 0..3 = engine lift-off * 1 + reference * 2
     ("tyre stays on the road in both", "#e6e6e6"),
-    ("engine lifts off, reference does not predict it", "#ff9f40"),
-    ("reference predicts lift-off, engine does not lift", "#9b7fd1"),
+    ("engine lifts off, exact reference does not", "#ff9f40"),
+    ("exact reference lifts off, engine does not", "#9b7fd1"),
     ("both: lift-off", "#8c1c13"),
 )
 
@@ -228,46 +228,66 @@ def _map_axes(ax, amap: AgreementMap) -> None:
 
 ENGINE_BOUNDARY = {"color": "k", "linewidth": 2.6, "solid_capstyle": "butt"}
 REFERENCE_BOUNDARY = {"color": "#ffffff", "linewidth": 1.6, "linestyle": (0, (3, 2))}
+FAIL_FRAME = {"edgecolor": "#d62728", "linewidth": 2.0, "fill": False}
+
+
+MAP_ROWS = (("nrmse", "MuJoCo"), ("linear_model_nrmse", "linear model"))  # AgreementMap field, whose error
 
 
 def agreement_nrmse_figure(amap: AgreementMap) -> MplFigure:
-    """NRMSE heatmaps (vehicle rows x length columns) with both lift-off boundaries."""
-    rows, cols = len(amap.vehicles), amap.lengths_m.size
+    """NRMSE heatmaps against the exact contact reference: per car a row of MuJoCo's and a
+    row of the linear model's (one colour scale), a column per length, with both lift-off
+    boundaries; failing cells framed in red."""
+    rows, cols = 2 * len(amap.vehicles), amap.lengths_m.size
     fig, axes = _subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 2.5,
-                                               0.5 * amap.depths_m.size * rows + 2.2))
-    pct = 100 * amap.nrmse
-    finite = pct[np.isfinite(pct)]
-    norm = LogNorm(vmin=max(float(finite.min()), 1e-3), vmax=max(float(finite.max()), 1e-2))
+                                               0.5 * amap.depths_m.size * rows + 2.6))
+    pcts = {field: 100 * getattr(amap, field) for field, _ in MAP_ROWS}
+    finite = np.concatenate([p[np.isfinite(p) & (p > 0)] for p in pcts.values()])
+    norm = LogNorm(vmin=max(float(finite.min()), 1e-3) if finite.size else 1e-3,
+                   vmax=max(float(finite.max()), 1e-2) if finite.size else 1e-2)
     image = None
-    for r, vehicle in enumerate(amap.vehicles):
-        for c, length in enumerate(amap.lengths_m):
-            ax = axes[r][c]
-            values = pct[r, c]
-            image = ax.imshow(values, origin="lower", cmap="viridis", norm=norm, aspect="auto")
-            for i in range(values.shape[0]):
-                for j in range(values.shape[1]):
-                    v = values[i, j]
-                    text = "div." if not np.isfinite(v) else (f"{v:.2g}" if v >= 0.01 else "<.01")
-                    light = np.isfinite(v) and norm(v) > 0.6
-                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if light else "w")
-            _cell_boundary(ax, amap.lift_off[r, c], **ENGINE_BOUNDARY)
-            _cell_boundary(ax, amap.reference_lift_off[r, c], **REFERENCE_BOUNDARY)
-            _map_axes(ax, amap)
-            _title(ax, vehicle, f"pothole {100 * length:g} cm long")
-    bar = fig.colorbar(image, ax=axes, label="largest displacement NRMSE [%]", shrink=0.9)
+    for v, vehicle in enumerate(amap.vehicles):
+        for k, (field, whose) in enumerate(MAP_ROWS):
+            r = 2 * v + k
+            for c, length in enumerate(amap.lengths_m):
+                ax = axes[r][c]
+                values = pcts[field][v, c]
+                # The linear model is exact (0) while its tyre stays on the road: drawn at the
+                # scale's foot, a log scale has no 0.
+                image = ax.imshow(np.clip(values, norm.vmin, None), origin="lower", cmap="viridis", norm=norm,
+                                  aspect="auto")
+                for i in range(values.shape[0]):
+                    for j in range(values.shape[1]):
+                        x = values[i, j]
+                        text = ("div." if not np.isfinite(x) else "0" if x == 0 else
+                                f"{x:.2g}" if x >= 0.01 else "<.01")
+                        light = np.isfinite(x) and norm(max(x, norm.vmin)) > 0.6
+                        ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if light else "w")
+                        if field == "nrmse" and amap.verdict[v, c, i, j] != "pass":
+                            ax.add_patch(Rectangle((j - 0.45, i - 0.45), 0.9, 0.9, **FAIL_FRAME))
+                _cell_boundary(ax, amap.lift_off[v, c], **ENGINE_BOUNDARY)
+                _cell_boundary(ax, amap.reference_lift_off[v, c], **REFERENCE_BOUNDARY)
+                _map_axes(ax, amap)
+                ax.set_title(f"{vehicle.upper()} {whose}: pothole {100 * length:g} cm long",
+                             color=VEHICLE_COLORS[vehicle], fontsize=9)
+    bar = fig.colorbar(image, ax=axes, label="largest displacement NRMSE against the exact reference [%]",
+                       shrink=0.9)
     bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    handles = [Line2D([], [], **ENGINE_BOUNDARY), Line2D([], [], **{**REFERENCE_BOUNDARY, "color": "0.45"})]
+    handles = [Line2D([], [], **ENGINE_BOUNDARY), Line2D([], [], **{**REFERENCE_BOUNDARY, "color": "0.45"}),
+               Patch(facecolor="none", **{k: FAIL_FRAME[k] for k in ("edgecolor", "linewidth")})]
     fig.legend(handles, ["engine: tyre lifts off beyond this line (faster / deeper side)",
-                         "reference: predicts lift-off (tyre force < -static load) beyond this line"],
+                         "exact reference: tyre lifts off beyond this line", "MuJoCo fails (NRMSE or flights)"],
                loc="outside lower center", ncol=2, fontsize=8)
-    fig.suptitle(f"Engine against the linear reference over the pothole (NRMSE in %, tolerance "
-                 f"{100 * amap.tolerance:g}%; {amap.integrator} at {amap.timestep * 1e3:g} ms)", fontsize=11)
+    fig.suptitle(f"MuJoCo ({amap.integrator} at {amap.timestep * 1e3:g} ms, the default) and the linear model\nagainst "
+                 f"the exact contact reference over the pothole (NRMSE in %, tolerance {100 * amap.tolerance:g}%)",
+                 fontsize=11)
     return fig
 
 
 def agreement_lift_off_figure(amap: AgreementMap) -> MplFigure:
-    """Where the engine's tyre leaves the road and where the reference predicts it: a
-    category per cell; the numbers are the reference's smallest tyre force [kN]."""
+    """Where the engine's tyre leaves the road and where the exact reference's does: a
+    category per cell; the numbers are the linear model's smallest tyre force [kN]
+    (negative: that tyre would pull on the road)."""
     rows, cols = len(amap.vehicles), amap.lengths_m.size
     fig, axes = _subplots(rows, cols, figsize=(0.62 * amap.speeds_m_s.size * cols + 1.5,
                                                0.5 * amap.depths_m.size * rows + 2.4))
@@ -289,8 +309,8 @@ def agreement_lift_off_figure(amap: AgreementMap) -> MplFigure:
             _title(ax, vehicle, f"pothole {100 * length:g} cm long")
     fig.legend([Patch(color=colour) for _, colour in LIFT_CATEGORIES], [label for label, _ in LIFT_CATEGORIES],
                loc="outside lower center", ncol=2, fontsize=8)
-    fig.suptitle("Lift-off: engine (tread leaves the road) against the reference's prediction; "
-                 "numbers: reference's smallest tyre force [kN]", fontsize=11)
+    fig.suptitle("Lift-off: engine (massless-tyre gap above the road) against the exact contact reference;\n"
+                 "numbers: the linear model's smallest tyre force [kN]", fontsize=11)
     return fig
 
 
@@ -366,10 +386,10 @@ def figures(result: Validation) -> list[Figure]:
         Figure("frequency_response", bode_figure(result.frequency, tolerance_db=cfg.bode_tolerance_db),
                _bode_data(result.frequency), _bode_caption(result.frequency)),
         Figure("agreement_nrmse", agreement_nrmse_figure(result.agreement), amap,
-               "Largest displacement NRMSE per pothole cell, with the engine's and the reference's lift-off "
-               "boundaries."),
+               "Largest displacement NRMSE per pothole cell against the exact contact reference: MuJoCo's and the "
+               "linear model's rows, with the engine's and the exact reference's lift-off boundaries."),
         Figure("agreement_lift_off", agreement_lift_off_figure(result.agreement), amap,
-               "Lift-off in the engine against the reference's tyre-force prediction."),
+               "Lift-off in the engine against the exact contact reference."),
     ] + ([Figure("contact_convergence", contact_convergence_figure(result.contact),
                  export.contact_dict(result.contact),
                  "Displacement NRMSE against the exact contact reference over timestep; dotted: the levels whose "

@@ -8,9 +8,12 @@ One unit ~ one step of a cheap integrator on the kinematic road (~1 us of a core
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import Callable
 
-from qc_mujoco import engine
+from qc_mujoco import engine, runner, scenarios
 from qc_mujoco.errors import DivergenceError
 
 # Measured costs relative to one unit: a terrain step through the runner (RK4, contact,
@@ -42,8 +45,12 @@ class RunLog:
 
     def add(self, label: str, result: engine.EngineResult | None, error: str | None = None) -> None:
         """Log one run: its result (None if it failed) and, if it failed, why."""
+        self.add_warnings(label, dict(result.warnings) if result is not None else {}, error)
+
+    def add_warnings(self, label: str, warnings: dict, error: str | None = None) -> None:
+        """Log one run by its warnings (name -> count) and, if it failed, why."""
         self.count += 1
-        found = dict(result.warnings) if result is not None else {}
+        found = dict(warnings)
         if error:
             found["diverged"] = 1
         if found:
@@ -65,3 +72,39 @@ def run_batch(runs: list, labels: list, log: RunLog) -> list:
     for label, res in zip(labels, results):
         log.add(label, res, None if res is not None else "diverged")
     return results
+
+
+@dataclass(frozen=True)
+class GradedJob:
+    """One run through :func:`qc_mujoco.runner.run` at the scenario's default settings:
+    the car, the scenario, parameters (None: the preset) and the run's label in the log."""
+
+    vehicle: str
+    scenario: scenarios.Scenario
+    label: str
+    params: object = None
+
+
+def run_graded(jobs: list, reduce: Callable, log: RunLog, *, progress=no_progress, work: Callable | None = None,
+               nthread: int | None = None) -> list:
+    """``reduce(runner.run(job...))`` for every GradedJob, in order (None where the run
+    diverged), ``nthread`` at a time (default: one per CPU). Each run is logged; progress is
+    told ``work(job)`` units after each, by the job's label. ``reduce`` keeps only numbers,
+    so that no more than ``nthread`` whole runs are held at once. MuJoCo's rollout and
+    numpy's kernels release the GIL, so threads share the cores."""
+
+    def one(job: GradedJob):
+        try:
+            res = runner.run(job.vehicle, job.scenario, params=job.params)
+        except DivergenceError:
+            return None, {}
+        return reduce(res), dict(res.engine.warnings)
+
+    threads = max(1, min(nthread or os.cpu_count() or 1, len(jobs)))
+    out = []
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for job, (value, warnings) in zip(jobs, pool.map(one, jobs)):
+            log.add_warnings(job.label, warnings, None if value is not None else "diverged")
+            out.append(value)
+            progress(job.label, work(job) if work else 1)
+    return out

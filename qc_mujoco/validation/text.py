@@ -32,6 +32,26 @@ def share(x: float | None) -> str:
     return "-" if x is None else f"{100 * x:.2g}%"
 
 
+def _pct_of(cell) -> str:
+    """'x% (CAR, speed, depth, length)' of a Cell ('-' for None)."""
+    if cell is None:
+        return "-"
+    return (f"{100 * cell.nrmse:.3g}% ({cell.vehicle.upper()}, {cell.speed_m_s:g} m/s, {100 * cell.depth_m:g} cm "
+            f"deep, {100 * cell.length_m:g} cm long)")
+
+
+def _stop_words(c) -> str:
+    """A stops cell's grade and stops in words, from its numbers."""
+    if c.run is None:
+        return "diverged"
+    engaged = ", ".join(f"{stop} {n}x" for stop, n in c.reference_engagements)
+    ref, eng = dict(c.reference_max_travel_m), dict(c.engine_max_travel_m)
+    travel = ", ".join(f"{stop} {1e3 * ref[stop]:.3g} mm (engine {1e3 * eng[stop]:.3g} mm)" for stop in ref)
+    return (f"{c.run.verdict.upper()}, NRMSE {100 * c.run.nrmse:.3g}% (linear model, which has no stops, "
+            f"{100 * c.run.linear_model_nrmse:.3g}%); reference engages {engaged}; largest travel past the "
+            f"clearance {travel}; {c.run.missed_flights} flight(s) missed")
+
+
 def _worst_linear(result: Validation) -> str:
     w = agreement_summary(result.agreement).worst_linear_cell
     return (f"; worst without lift-off {100 * w.nrmse:.2g}% ({w.vehicle.upper()}, {w.speed_m_s:g} m/s, "
@@ -65,10 +85,15 @@ def format_summary(result: Validation, out: Path) -> str:
     lines.append(f"frequency response: max |engine - analytic| {f.max_error_db:.3g} dB over {f.band_hz[0]:g}-"
                  f"{f.band_hz[1]:g} Hz where coherence > {f.coherence_min:g}")
     s = agreement_summary(result.agreement)
-    lines.append(f"agreement map: {s.cells} pothole cells; lift-off engine {s.engine_lift_off}, reference "
-                 f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; "
-                 f"{s.linear_regime_above_tolerance} of {s.linear_regime} cells without lift-off above the "
-                 f"{100 * result.agreement.tolerance:g}% NRMSE tolerance{_worst_linear(result)} (not graded)")
+    a = result.agreement
+    lines.append(f"agreement map ({a.integrator} at {a.timestep * 1e3:g} ms, against the exact contact reference): "
+                 f"{s.passed} of {s.cells} pothole cells pass; worst NRMSE {_pct_of(s.worst_cell)}; "
+                 f"{s.missed_flights} reference flight(s) missed; lift-off engine {s.engine_lift_off}, reference "
+                 f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; linear model worst "
+                 f"{_pct_of(s.worst_linear_model_cell)}, outside the {100 * a.tolerance:g}% tolerance in "
+                 f"{s.linear_model_invalid} cells{_worst_linear(result)}")
+    for c in a.stops:
+        lines.append(f"stops cell {c.label}: {_stop_words(c)}")
     for s in result.contact.series:
         reach = ", ".join(f"{100 * level:g}% at {_ms(dt)}" for level, dt in s.largest_timestep_for)
         lines.append(f"contact convergence {s.vehicle.upper()} {s.case.name}: order {s.fit.order:.2f}, NRMSE "
@@ -94,8 +119,8 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
                 f"and landing located inside its sample interval) on the same enveloped road samples. Error: the "
                 f"largest displacement NRMSE of seat, body and wheel. Order: fitted as in section 1. 'Largest "
                 f"timestep for' a level: the largest timestep at which it and every smaller one tested meet the "
-                f"level. Missed flights: reference flights of {MIN_FLIGHT_S * 1e3:g} ms or more that no engine "
-                f"flight overlaps, at each timestep.")
+                f"level. Missed flights: reference flights of {MIN_FLIGHT_S * 1e3:g} ms or more during which the "
+                f"engine's tyre never left the road, at each timestep (as the runner grades a run).")
     for s in contact.series:
         reach = ", ".join(f"{100 * level:g}%: {_ms(dt)}" for level, dt in s.largest_timestep_for)
         report.text(f"**{s.vehicle.upper()}, {s.case.name}** ({s.case.label}; {s.integrator}): fitted "
@@ -105,6 +130,42 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
                       for dt, e, w, nf, nm in zip(s.timesteps, s.nrmse, s.worst_channel, s.reference_flights,
                                                   s.missed_flights)])
     _figure(report, figs["contact_convergence"])
+
+
+def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
+    s = agreement_summary(result.agreement)
+    a = result.agreement
+    flights = (f"lift-off times within {1e3 * s.max_lift_off_time_error_s:.2g} ms and landings within "
+               f"{_ms_or_dash(s.max_landing_time_error_s)} of the reference's (bound "
+               f"{1e3 * a.flight_time_tolerance_s:.2g} ms)" if s.max_lift_off_time_error_s is not None
+               else "no flight to time")
+    report.text("## 4. Agreement map over the pothole\n\n"
+                f"Sharp-edged potholes, {len(a.lengths_m)} lengths x {len(a.depths_m)} depths x {len(a.speeds_m_s)} "
+                f"speeds per car ({s.cells} cells), each through the runner at the pothole's default settings "
+                f"({a.integrator} at {a.timestep * 1e3:g} ms) and graded against the exact contact reference "
+                f"(linear_ref.simulate_contact on the same enveloped road): pass when every displacement NRMSE is "
+                f"within {100 * a.tolerance:g}% and the flights agree. **{s.passed} of {s.cells} cells pass** "
+                f"({s.failed} fail, {s.diverged} diverged); the worst NRMSE is {_pct_of(s.worst_cell)}. "
+                f"{s.missed_flights} reference flight(s) of {MIN_FLIGHT_S * 1e3:g} ms or more were missed "
+                f"({s.spurious_flights} spurious); {flights}. The engine's tyre leaves the road in "
+                f"{s.engine_lift_off} cells, the reference's in {s.reference_predicts_lift_off}; they agree in "
+                f"{s.lift_off_agree} (engine only: {s.engine_only}, reference only: {s.reference_only}). Of the "
+                f"{s.linear_regime} cells with no lift-off on either side, {s.linear_regime_above_tolerance} exceed "
+                f"the tolerance. {_integration_conclusion(result)}")
+    report.text(f"The linear model (its tyre bilateral) under test against the same exact reference, the second "
+                f"map: its worst displacement NRMSE is {_pct_of(s.worst_linear_model_cell)}, and it is outside "
+                f"the {100 * a.tolerance:g}% tolerance in {s.linear_model_invalid} of {s.cells} cells"
+                + (f", where MuJoCo's worst is {_pct_of(s.worst_cell)}." if s.worst_cell is not None else "."))
+    if a.stops:
+        report.text("Cells with bump and rebound stops (the presets have none; switched on here), graded alike, the "
+                    "exact reference switching on the stops too:")
+        report.table(["cell", "result"], [[c.label, _stop_words(c)] for c in a.stops])
+    _figure(report, figs["agreement_nrmse"])
+    _figure(report, figs["agreement_lift_off"])
+
+
+def _ms_or_dash(x: float | None) -> str:
+    return "-" if x is None else f"{1e3 * x:.2g} ms"
 
 
 def _integration_conclusion(result: Validation) -> str:
@@ -174,19 +235,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
                  [[v.upper()] + [f.transfer(v, n).max_error_db for n in BODE_OUTPUTS] for v in f.vehicles])
     _figure(report, figs["frequency_response"])
 
-    s = agreement_summary(result.agreement)
-    a = result.agreement
-    report.text("## 4. Agreement map over the pothole\n\n"
-                f"Sharp-edged potholes, {len(a.lengths_m)} lengths x {len(a.depths_m)} depths x {len(a.speeds_m_s)} "
-                f"speeds per car ({s.cells} cells), each through the runner (engine, reference, comparison). "
-                f"The engine's tyre leaves the road in {s.engine_lift_off} cells, the reference predicts it in "
-                f"{s.reference_predicts_lift_off}; they agree in {s.lift_off_agree} (engine only: "
-                f"{s.engine_only}, reference only: {s.reference_only}). Of the {s.linear_regime} cells "
-                f"with no lift-off on either side, {s.linear_regime_above_tolerance} exceed the "
-                f"{100 * a.tolerance:g}% NRMSE tolerance. {_integration_conclusion(result)} "
-                f"This map is a finding, not a graded check.")
-    _figure(report, figs["agreement_nrmse"])
-    _figure(report, figs["agreement_lift_off"])
+    _agreement_section(report, result, figs)
 
     _contact_section(report, result, figs)
 
