@@ -48,9 +48,10 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
             f = flights.spurious_flights[0]
             problems.append(f"the engine's tyre left the road {len(flights.spurious_flights)} time(s) where the exact "
                             f"reference's stays on it (first at t = {f.lift_off_s:.4f} s)")
-        for what, err in (("lift-off", flights.lift_off_time_error_s), ("landing", flights.landing_time_error_s)):
-            if err > flights.time_tolerance_s:
-                problems.append(f"{what} times differ by up to {_ms(err)} (> {_ms(flights.time_tolerance_s)})")
+        if flights.late_events:
+            what, at, err, tol = max(flights.late_events, key=lambda e: e[2] / e[3])
+            problems.append(f"{len(flights.late_events)} lift-off/landing time(s) off by more than their tolerance "
+                            f"(worst: {what} at t = {at:.4f} s off by {_ms(err)}, tolerance {_ms(tol)})")
     if problems:
         return "; ".join(problems)
     flown = ""
@@ -120,7 +121,8 @@ def _flight_findings(flights) -> list[str]:
                    + ("" if math.isnan(flights.landing_time_error_s)
                       else f", landing within {_ms(flights.landing_time_error_s)}")
                    + f", airborne time {1000 * flights.airborne_time_error_s:+.2f} ms "
-                     f"(tolerance {_ms(flights.time_tolerance_s)})")
+                     f"(tolerance {_ms(flights.time_tolerance_s)} plus the lift-off gap over the rate at which the "
+                     f"exact gap opens or closes)")
     return out
 
 

@@ -15,15 +15,22 @@ import numpy as np
 from linear_ref import Flight
 from qc_mujoco.compare import LIFT_OFF_GAP_M, FlightSegments, flight_segments
 
-# A reference flight this long or longer must be seen by the engine (issue #9's rule): a
-# millisecond is one default step of the coarsest scenario, and shorter hops rise less than
-# g dt^2 / 8 ~ 1 um under the tyre preload's unloading, below anything a road feels.
+# A reference flight this long or longer, rising above the lift-off gap, must be seen by the
+# engine (issue #9's rule, with the height rule that tells the engine's flights from chatter
+# applied to the reference's too): a millisecond is one default step of the coarsest
+# scenario, and 0.1 mm is compare.LIFT_OFF_GAP_M (the engine's static contact penetration is
+# 31-39 um, so lower hops are below what it resolves).
 MIN_FLIGHT_S = 1e-3
 # Lift-off and landing times may differ by this many engine steps: the engine knows its
 # contact state only at samples (one step), its contact force builds up over its time
 # constant of two steps (model.py: solref = 2 dt), and RK4 evaluates the contact at the
-# step's stages, so a switch can show one step late (one step more).
+# step's stages, so a switch can show one step late (one step more) ...
 FLIGHT_TIME_STEPS = 4
+# ... plus the time the gap takes to open or close by the height at which flights are
+# resolved (LIFT_OFF_GAP_M) at the rate it does so in the exact reference: a tyre leaving
+# the road slowly has an ill-defined lift-off time. Measured on an ISO class D road at
+# 30 m/s (0.2 ms): lift-off time errors of 0.5-1.1 ms are 0.32-0.44 mm over the rate.
+MIN_GAP_RATE = 1e-3  # m/s: below this the event's time is not graded (a grazing touch)
 
 
 @dataclass(frozen=True)
@@ -41,10 +48,14 @@ class FlightAgreement:
       lift_off_time_error_s: largest |engine - reference| lift-off time over matched
         flights [s] (nan if none matched).
       landing_time_error_s: the same for landings [s] (nan if none matched with landings).
+      late_events: the events whose time error exceeds their own tolerance, as
+        (what, reference time [s], error [s], tolerance [s]) with what 'lift-off'/'landing'.
       airborne_time_error_s: engine's total airborne time less the reference's, both over
         flights rising above lift_off_gap [s].
-      time_tolerance_s: the bound on both time errors (FLIGHT_TIME_STEPS engine steps) [s].
-      agree: no missed or spurious flight and both time errors within the tolerance.
+      time_tolerance_s: the step part of every event's tolerance (FLIGHT_TIME_STEPS engine
+        steps) [s]; an event's own tolerance adds LIFT_OFF_GAP_M over the exact reference's
+        gap rate at that event.
+      agree: no missed or spurious flight and no late event.
     """
 
     engine_flights: tuple[Flight, ...]
@@ -56,6 +67,7 @@ class FlightAgreement:
     airborne_time_error_s: float
     time_tolerance_s: float
     agree: bool
+    late_events: tuple = ()
 
 
 def engine_flights(t: np.ndarray, segments: FlightSegments) -> tuple[Flight, ...]:
@@ -76,9 +88,11 @@ def _overlaps(a0: float, a1: float, b0: float, b1: float, slack: float) -> bool:
 
 
 def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference: tuple[Flight, ...], *,
-              lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightAgreement:
+              gap_rate: np.ndarray | None = None, lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightAgreement:
     """Match the engine's contact record ((N,) in_contact, gap [m] on t [s]) with the exact
-    reference's ``flights``: see FlightAgreement for the rules."""
+    reference's ``flights``: see FlightAgreement for the rules. ``gap_rate`` (N,) [m/s]: how
+    fast the exact reference's tyre-road gap changes (wheel_vel - road_vel); without it an
+    event's tolerance is the step part alone."""
     t = np.asarray(t, dtype=float)
     dt = float(t[1] - t[0])
     t_end = float(t[-1])
@@ -88,17 +102,27 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
     # Every separation of the engine, however small: a reference flight it overlaps is seen.
     separations = [(float(t[a]), float(t[min(b, t.size - 1)])) for a, b in zip(seg.starts, seg.ends)]
 
-    missed, lift_err, land_err = [], [], []
+    def tolerance(at: float) -> float:
+        if gap_rate is None:
+            return tol
+        rate = abs(float(np.interp(at, t, gap_rate)))
+        return math.inf if rate < MIN_GAP_RATE else tol + lift_off_gap / rate
+
+    missed, lift_err, land_err, late = [], [], [], []
     for f in reference:
         f_end = t_end if f.landing_s is None else f.landing_s
         seen = [s for s in separations if _overlaps(s[0], s[1], f.lift_off_s, f_end, dt)]
         if not seen:
-            if _duration(f, t_end) >= MIN_FLIGHT_S:
+            if _duration(f, t_end) >= MIN_FLIGHT_S and f.max_gap_m > lift_off_gap:
                 missed.append(f)
             continue
-        lift_err.append(abs(seen[0][0] - f.lift_off_s))
+        events = [("lift-off", f.lift_off_s, abs(seen[0][0] - f.lift_off_s), lift_err)]
         if f.landing_s is not None and seen[-1][1] < t_end:
-            land_err.append(abs(seen[-1][1] - f.landing_s))
+            events.append(("landing", f.landing_s, abs(seen[-1][1] - f.landing_s), land_err))
+        for what, at, err, errors in events:
+            errors.append(err)
+            if err > tolerance(at):
+                late.append((what, at, err, tolerance(at)))
     spurious = tuple(
         e for e in engine
         if _duration(e, t_end) >= MIN_FLIGHT_S and not any(
@@ -109,5 +133,6 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
     # Both totals by the same rule: flights rising above lift_off_gap.
     airborne = (sum(_duration(e, t_end) for e in engine)
                 - sum(_duration(f, t_end) for f in reference if f.max_gap_m > lift_off_gap))
-    agree = not missed and not spurious and all(not (x > tol) for x in (lift, land))
-    return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree)
+    agree = not missed and not spurious and not late
+    return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree,
+                           tuple(late))

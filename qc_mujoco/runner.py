@@ -175,7 +175,9 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
         contact = compare.contact_diagnostics(t, in_contact=on_road, contact_force=eng.contact_force,
                                               gap=gap, reference_tyre_force=linear["tyre_force"], static_load=load,
                                               reference_flies=bool(reference.flights))
-        flights = flight_agreement(t, on_road, gap, reference.flights)
+        # How fast the exact tyre-road gap opens or closes: an event's time is only as sharp.
+        gap_rate = reference["wheel_vel"] - reference["road_vel"]
+        flights = flight_agreement(t, on_road, gap, reference.flights, gap_rate=gap_rate)
         linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
         features = _feature_times(scenario, inputs)
         budget = _error_budget(prepared, eng, twin, reference, linear)

@@ -29,6 +29,8 @@ def to_dict(result: RunResult) -> dict:
             "landing_time_error_s": f.landing_time_error_s,
             "airborne_time_error_s": f.airborne_time_error_s,
             "flight_time_tolerance_s": f.time_tolerance_s,
+            "late_flight_events": [{"event": w, "reference_s": at, "error_s": e, "tolerance_s": tol}
+                                   for w, at, e, tol in f.late_events],
             "flights_agree": f.agree,
         })
     lm = c.linear_model
@@ -116,7 +118,7 @@ def _flight_lines(f) -> list[str]:
         f"  engine flights              {len(f.engine_flights)}: {times(f.engine_flights)}",
         f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
         f"  lift-off / landing error    {_ms(f.lift_off_time_error_s)} / {_ms(f.landing_time_error_s)} "
-        f"(tolerance {_ms(f.time_tolerance_s)}); airborne time {1000 * f.airborne_time_error_s:+.2f} ms",
+        f"(tolerance {_ms(f.time_tolerance_s)} + gap term); airborne time {1000 * f.airborne_time_error_s:+.2f} ms",
     ]
 
 

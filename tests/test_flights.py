@@ -39,7 +39,7 @@ def test_matching_flights_agree_and_times_are_measured():
 
 def test_a_missed_flight_of_a_millisecond_or_more_fails():
     in_contact, gap = _record()
-    a = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5 + flights.MIN_FLIGHT_S, 1e-5),))
+    a = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5 + flights.MIN_FLIGHT_S, 1e-3),))
     assert not a.agree and len(a.missed_flights) == 1
     # A shorter one the engine cannot be asked to see.
     b = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5 + 0.5 * flights.MIN_FLIGHT_S, 1e-6),))
@@ -64,3 +64,27 @@ def test_a_spurious_engine_flight_fails_and_one_still_airborne_has_no_landing():
     a = flights.agreement(T, in_contact, gap, ())
     assert not a.agree and len(a.spurious_flights) == 1
     assert a.engine_flights[0].landing_s is None and math.isnan(a.landing_time_error_s)
+
+
+def test_a_slowly_opening_gap_widens_that_events_tolerance():
+    # 0.2 ms steps: the step part of the tolerance is 4 x 0.2 = 0.8 ms. A lift-off 1.6 ms late
+    # is beyond it when the exact gap opens at 1 m/s (0.1 mm / 1 m/s adds 0.1 ms) and within
+    # it when it opens at 0.05 m/s (adds 2 ms): a slow lift-off has an ill-defined time.
+    dt = 2e-4
+    t = np.arange(0, 1.0 + dt / 2, dt)
+    in_contact = ~((t >= 0.3016 - 1e-12) & (t < 0.4))
+    gap = np.where(in_contact, 0.0, 3e-3)
+    ref = (Flight(0.300, 0.400, 3e-3),)
+    fast = flights.agreement(t, in_contact, gap, ref, gap_rate=np.full(t.size, 1.0))
+    slow = flights.agreement(t, in_contact, gap, ref, gap_rate=np.full(t.size, 0.05))
+    assert not fast.agree and slow.agree and slow.late_events == ()
+    ((what, at, err, tol),) = fast.late_events
+    assert what == "lift-off" and at == 0.300
+    assert err == pytest.approx(1.6e-3, abs=1e-9)
+    assert tol == pytest.approx(4 * dt + 1e-4 / 1.0, rel=1e-9)
+
+
+def test_a_reference_hop_below_the_lift_off_gap_need_not_be_seen():
+    in_contact, gap = _record()
+    hop = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5015, 0.08e-3),))  # 1.5 ms, 0.08 mm
+    assert hop.agree and not hop.missed_flights
