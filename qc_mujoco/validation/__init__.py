@@ -49,12 +49,13 @@ from qc_mujoco.validation.text import format_summary, write_report
 
 __all__ = [
     "BODE_OUTPUTS", "FD_EPS", "FULL", "INTEGRATORS", "QUICK", "ROUNDOFF_FLOOR", "STATIC_SECONDS", "VEHICLES",
-    "AgreementMap", "AgreementSummary", "CellRun", "Check", "Config", "ContactCase", "ContactConvergence", "ContactSeries",
-    "Convergence", "ConvergenceCase", "FrequencyCheck", "IntegratorOrders", "ModeRow", "ModeTable", "OrderFit",
-    "RunLog", "Sanity", "StaticDrift", "StopCase", "StopCell", "Transfer", "TransferEstimate", "TyreDeflection", "Validation",
+    "AgreementMap", "AgreementSummary", "CellRun", "Check", "Config", "ContactCase", "ContactConvergence",
+    "ContactSeries", "Convergence", "ConvergenceCase", "FrequencyCheck", "IntegratorOrders", "ModeRow", "ModeTable",
+    "OrderFit", "RunLog", "Sanity", "StaticDrift", "StopCase", "StopCell", "Transfer", "TransferEstimate",
+    "TyreDeflection", "Validation",
     "agreement_map", "agreement_summary", "contact_convergence", "convergence", "estimate_transfer",
     "fit_order", "format_summary", "frequency_response", "grade", "largest_timestep_meeting",
     "linearised_modes", "methods", "mode_table", "modes_of_transition", "multisine", "no_progress",
-    "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "stop_cells", "to_dict", "transition_by_steps",
-    "transition_fd", "vertical_block", "work", "write_report",
+    "relative_error", "run_matrix", "sanity", "static_tyre_deflection", "stop_cells", "to_dict",
+    "transition_by_steps", "transition_fd", "vertical_block", "work", "write_report",
 ]

@@ -187,7 +187,7 @@ FULL = Config(
     name="full",
     convergence_timesteps=tuple(2e-3 / 2**k for k in range(7)),  # 2 ms .. 31.25 us
     map_speeds=(0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0),
-    map_depths=(0.01, 0.02, 0.03, 0.05, 0.1), map_lengths=(0.3, 0.6, 1.0),
+    map_depths=(0.01, 0.03, 0.05, 0.1), map_lengths=(0.3, 0.6, 1.0),
     map_stops=(STOPS_2_M_S, STOPS_5_M_S),
     fr_period_s=20.0, fr_periods=4,  # 0.05 Hz lines
 )
