@@ -27,8 +27,9 @@ def register(subparsers) -> None:
         "validate", help="run the validation matrix and write a report",
         description=textwrap.fill(
             "Run the validation matrix (integrator convergence, MuJoCo's linearised modes, the engine's frequency "
-            "response, an agreement map over the pothole, sanity checks) and write a report (report.md, PNG "
-            "figures, data.json) to --out.", width=79),
+            "response, an agreement map over the pothole at its default settings graded against the exact contact "
+            "reference, with bump and rebound stops, contact convergence, sanity checks) and write a report "
+            "(report.md, PNG figures, data.json) to --out.", width=79),
         epilog=EPILOG, formatter_class=_Formatter,
     )
     p.add_argument("--quick", action="store_true",
