@@ -143,7 +143,7 @@ def _matrices(p: QuarterCarParams, contact: bool, stop: str):
     if not contact:  # no tyre spring or damper; its total force 0 = static load + dynamic
         a[5, 2] += p.k_tyre / p.m_wheel
         a[5, 5] += p.c_tyre / p.m_wheel
-        b[5, :] = 0.0
+        b[5, ROAD] = b[5, ROAD_VEL] = 0.0  # the road no longer acts; a force on the wheel still does
         b[5, CONST] = -p.static_tyre_load / p.m_wheel
         force_row = OUTPUT_NAMES.index("tyre_force")
         c[force_row], d[force_row] = 0.0, 0.0

@@ -246,3 +246,24 @@ def test_two_samples_and_forces_only():
     assert flight.lift_off_s == pytest.approx(fine.flights[0].lift_off_s, abs=1e-12)
     assert flight.max_gap_m == pytest.approx(fine.flights[0].max_gap_m, abs=1e-12)
     np.testing.assert_allclose(r.states[-1], fine.states[-1], rtol=0, atol=1e-12)
+
+
+def test_forces_keep_acting_while_airborne():
+    # External forces on each mass while the tyre is off the road (a review found the wheel's
+    # force dropped in flight): with forces, the airborne wheel_acc is (suspension + F_wheel
+    # - static load) / m_wheel by hand, and the total momentum changes at exactly
+    # sum(F) - M g. Rounding of ~1e3 N terms: 1e-9.
+    params = ICE
+    t, road = _pothole(params, length=1.0, speed=10.0)
+    forces = _forces(t)
+    r = simulate_contact(params, t, road=road, forces=forces)
+    air = ~r.in_contact
+    assert air.sum() > 10
+    zb, zw, vb, vw = r["body_disp"], r["wheel_disp"], r["body_vel"], r["wheel_vel"]
+    susp = params.k_susp * (zb - zw) + params.c_susp * (vb - vw)
+    expected = (susp + forces["wheel"] - params.static_tyre_load) / params.m_wheel
+    np.testing.assert_allclose(r["wheel_acc"][air], expected[air], rtol=0, atol=1e-9)
+    mass = np.array([params.m_seat, params.m_body, params.m_wheel])
+    total_acc = r.outputs[:, [OUTPUT_NAMES.index(f"{m}_acc") for m in ("seat", "body", "wheel")]] @ mass
+    applied = forces["seat"] + forces["body"] + forces["wheel"] - params.static_tyre_load
+    np.testing.assert_allclose(total_acc[air], applied[air], rtol=0, atol=1e-8)
