@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qc_mujoco import findings as _text
+from qc_mujoco.numbers import nan_to_zero
 
 # Channels compared (the reference's outputs less tyre_defl, whose road end differs by
 # definition: the engine's tread versus the reference's road input), with units.
@@ -29,6 +30,10 @@ DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
 # 30 m/s, at 0.2 ms).
 LIFT_OFF_GAP_M = 1e-4
 VERDICTS = ("pass", "fail")
+# Where the reference's displacement is flat (a run that ends before the wheel meets the
+# feature), NRMSE is undefined: the engine must then stay within 1e-6 m of it, the standard
+# the shipped models are held to at rest (they stand within 1e-6 m for 1 s).
+FLAT_TOLERANCE_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -60,7 +65,8 @@ class ContactDiagnostics:
       first_lift_off_s: start of the first such flight (None if it never left).
       airborne_time_s: total time of those flights [s].
       airborne_phases: number of those flights.
-      max_gap_m: largest height of the tread above the road surface [m].
+      max_gap_m: largest height of the engine's tyre above the road [m] (the gap given:
+        the runner gives its massless-tyre equivalent, measured from the wheel).
       min_tyre_force_n: smallest contact force of the road on the tread [N].
       reference_predicts_lift_off: terrain runs: the exact contact reference's tyre leaves
         the road; kinematic runs: the linear tyre would have to pull on the road somewhere.
@@ -231,14 +237,16 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
     predicts = ref_min < 0.0 if reference_flies is None else reference_flies
     if in_contact is None:
         return ContactDiagnostics(False, False, None, 0.0, 0, 0.0, float("nan"), predicts, ref_min, static_load)
-    dt = float(t[1] - t[0])
     seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
     starts, ends, peak, real = seg.starts, seg.ends, seg.peak_gap_m, seg.real
     flights = np.flatnonzero(real)
+    # A flight from sample a to landing sample b lasts t[b] - t[a]; one still airborne at the
+    # end, to the last sample (as flights.engine_flights counts it).
+    durations = t[np.minimum(ends, t.size - 1)] - t[starts]
     return ContactDiagnostics(
         applicable=True, lift_off=bool(real.any()),
         first_lift_off_s=float(t[starts[flights[0]]]) if flights.size else None,
-        airborne_time_s=float(np.sum(ends[real] - starts[real]) * dt), airborne_phases=int(real.sum()),
+        airborne_time_s=float(np.sum(durations[real])), airborne_phases=int(real.sum()),
         max_gap_m=float(max(gap.max(), 0.0)), min_tyre_force_n=float(contact_force.min()),
         reference_predicts_lift_off=bool(predicts), reference_min_tyre_force_n=ref_min, static_load_n=static_load,
         chatter_phases=int((~real).sum()), chatter_max_gap_m=float(peak[~real].max()) if (~real).any() else 0.0,
@@ -294,15 +302,20 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
     metrics = {name: channel_metrics(t, engine[name], reference[name], unit)
                for name, unit in CHANNEL_UNITS.items() if name in engine and name in reference}
     worst = max(DISPLACEMENTS, key=lambda n: _nan_to_zero(metrics[n].nrmse))
-    within = all(_nan_to_zero(metrics[n].nrmse) <= tolerance for n in DISPLACEMENTS)
+    within = all(_within(metrics[n], tolerance) for n in DISPLACEMENTS)
     flights_ok = flights is None or flights.agree
     verdict = "pass" if within and flights_ok else "fail"
     linear_valid = linear_model.valid if linear_model is not None else not contact.lift_off
-    reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model)
+    reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model, flat_tolerance=FLAT_TOLERANCE_M)
     found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights, linear_model)
     return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget or {},
                       reference_model, flights, linear_model, reason)
 
 
-def _nan_to_zero(x: float) -> float:
-    return 0.0 if np.isnan(x) else x
+_nan_to_zero = nan_to_zero
+
+
+def _within(m: ChannelMetrics, tolerance: float) -> bool:
+    """NRMSE within ``tolerance``; where the reference is flat (NRMSE undefined) the largest
+    error within FLAT_TOLERANCE_M instead."""
+    return m.max_abs_error <= FLAT_TOLERANCE_M if np.isnan(m.nrmse) else m.nrmse <= tolerance

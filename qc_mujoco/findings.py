@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from qc_mujoco.numbers import milliseconds, nan_to_zero, percent
+
 REFERENCE_LABELS = {
     "contact": "the exact contact reference (its tyre can leave the road)",
     "linear": "the exact linear reference",
@@ -20,23 +22,25 @@ CAUSE_LABELS = {
 }
 
 
-def _z(x: float) -> float:
-    return 0.0 if x is None or math.isnan(x) else x
+_z = nan_to_zero
 
 
 def _pct(x: float) -> str:
-    return f"{100 * _z(x):.3g}%"
+    return percent(x, ".3g") if x is None or not math.isnan(x) else "n/a (flat reference)"
 
 
-def _ms(x: float) -> str:
-    return f"{1000 * x:.2f} ms"
+_ms = milliseconds
 
 
-def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, reference_model: str) -> str:
+def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, reference_model: str, *,
+                   flat_tolerance: float) -> str:
     """One sentence: why the run passes or fails."""
     m = metrics[worst]
     against = REFERENCE_LABELS[reference_model]
     problems = []
+    if math.isnan(m.nrmse) and m.max_abs_error > flat_tolerance:
+        problems.append(f"the reference's {worst} is flat and the engine's is off by {m.max_abs_error:.3g} {m.unit} "
+                        f"(> {flat_tolerance:g} {m.unit})")
     if _z(m.nrmse) > tolerance:
         problems.append(f"{worst} NRMSE {_pct(m.nrmse)} > {100 * tolerance:g}% against {against}")
     if flights is not None:
@@ -56,8 +60,12 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
         return "; ".join(problems)
     flown = ""
     if flights is not None:
-        flown = (f", and the {len(flights.reference_flights)} flight(s) agree" if flights.reference_flights
-                 else ", and neither tyre left the road")
+        flown = (f", and the {flights.graded_flights} graded flight(s) agree" if flights.graded_flights
+                 else ", and neither tyre left the road" if not flights.reference_flights
+                 else ", and no flight was long and high enough to grade")
+    if any(math.isnan(x.nrmse) for x in metrics.values() if x.unit == "m"):
+        return (f"every displacement within {100 * tolerance:g}% NRMSE, or {flat_tolerance:g} m where the reference "
+                f"is flat, against {against}{flown}")
     return f"every displacement NRMSE <= {100 * tolerance:g}% against {against}{flown}"
 
 

@@ -56,6 +56,8 @@ class FlightAgreement:
         steps) [s]; an event's own tolerance adds LIFT_OFF_GAP_M over the exact reference's
         gap rate at that event.
       agree: no missed or spurious flight and no late event.
+      graded_flights: how many reference flights are long and high enough to be graded
+        (at least MIN_FLIGHT_S, above lift_off_gap).
     """
 
     engine_flights: tuple[Flight, ...]
@@ -68,6 +70,7 @@ class FlightAgreement:
     time_tolerance_s: float
     agree: bool
     late_events: tuple = ()
+    graded_flights: int = 0
 
 
 def engine_flights(t: np.ndarray, segments: FlightSegments) -> tuple[Flight, ...]:
@@ -108,17 +111,25 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
         rate = abs(float(np.interp(at, t, gap_rate)))
         return math.inf if rate < MIN_GAP_RATE else tol + lift_off_gap / rate
 
+    def graded(f: Flight) -> bool:
+        return _duration(f, t_end) >= MIN_FLIGHT_S and f.max_gap_m > lift_off_gap
+
     missed, lift_err, land_err, late = [], [], [], []
     for f in reference:
         f_end = t_end if f.landing_s is None else f.landing_s
         seen = [s for s in separations if _overlaps(s[0], s[1], f.lift_off_s, f_end, dt)]
         if not seen:
-            if _duration(f, t_end) >= MIN_FLIGHT_S and f.max_gap_m > lift_off_gap:
+            if graded(f):
                 missed.append(f)
             continue
         events = [("lift-off", f.lift_off_s, abs(seen[0][0] - f.lift_off_s), lift_err)]
-        if f.landing_s is not None and seen[-1][1] < t_end:
-            events.append(("landing", f.landing_s, abs(seen[-1][1] - f.landing_s), land_err))
+        engine_lands = seen[-1][1] < t_end  # the engine's last separation here ends before the record
+        if f.landing_s is not None or engine_lands:
+            # Where only one side lands, the other is at least until the end of the record late.
+            engine_landing = seen[-1][1] if engine_lands else t_end
+            at = f.landing_s if f.landing_s is not None else engine_landing
+            reference_landing = f.landing_s if f.landing_s is not None else t_end
+            events.append(("landing", at, abs(engine_landing - reference_landing), land_err))
         for what, at, err, errors in events:
             errors.append(err)
             if err > tolerance(at):
@@ -135,4 +146,4 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
                 - sum(_duration(f, t_end) for f in reference if f.max_gap_m > lift_off_gap))
     agree = not missed and not spurious and not late
     return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree,
-                           tuple(late))
+                           tuple(late), sum(graded(f) for f in reference))

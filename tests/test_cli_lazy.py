@@ -20,10 +20,13 @@ def test_each_stand_in_has_the_modules_own_help(name):
 
 
 def test_run_does_not_import_the_analyses():
-    code = ("import sys; from qc_mujoco import cli; cli.build_parser(cli._subcommand(['run', '--help']))\n"
-            "heavy = [m for m in ('qc_mujoco.validation', 'qc_mujoco.paper', 'dask', 'matplotlib') if m in sys.modules]\n"
-            "print(','.join(heavy))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    # A whole short run through the command line, in a fresh interpreter.
+    code = ("import sys; from qc_mujoco import cli\n"
+            "assert cli.main(['run', '--scenario', 'road_step', '--duration', '0.2', '--no-recording']) == 0\n"
+            "heavy = [m for m in ('qc_mujoco.validation', 'qc_mujoco.paper', 'qc_mujoco.sweep', 'dask', 'matplotlib',\n"
+            "                     'scipy.signal') if m in sys.modules]\n"
+            "print(','.join(heavy), file=sys.stderr)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stderr.strip()
     assert out == ""
 
 

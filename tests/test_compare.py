@@ -70,7 +70,7 @@ def test_verdicts():
     seen = flights.agreement(T, flying, np.where(flying, 0.0, 1e-3), (Flight(0.0101, 0.0398, 1.1e-3),))
     missed = flights.agreement(T, np.ones(T.size, bool), np.zeros(T.size), (Flight(0.0101, 0.0398, 1.1e-3),))
     graded = compare.compare(T, close, ref, lifted, tolerance=0.01, flights=seen, reference_model="contact")
-    assert graded.verdict == "pass" and "the 1 flight(s) agree" in graded.verdict_reason
+    assert graded.verdict == "pass" and "the 1 graded flight(s) agree" in graded.verdict_reason
     failed = compare.compare(T, close, ref, on_road, tolerance=0.01, flights=missed, reference_model="contact")
     assert failed.verdict == "fail" and "missed 1 flight(s)" in failed.verdict_reason
     assert set(compare.VERDICTS) == {"pass", "fail"}

@@ -89,8 +89,10 @@ def test_fast_pothole_throws_the_tyre_off_the_road_and_is_graded():
     r = runner.run("ev", scenarios.make("pothole", speed=10.0))
     c = r.comparison.contact
     assert c.lift_off and c.airborne_time_s > 0 and c.max_gap_m > 0
-    assert r.comparison.reference_model == "contact" and r.verdict in ("pass", "fail")
-    assert r.comparison.verdict_reason
+    # At the default 0.25 ms MuJoCo matches the exact reference (measured 0.17% NRMSE,
+    # lift-off and landing within 0.1 ms): a pass, with the flights agreeing.
+    assert r.comparison.reference_model == "contact" and r.verdict == "pass"
+    assert r.comparison.flights.agree and "graded flight(s) agree" in r.comparison.verdict_reason
     assert any("left the road" in f for f in r.comparison.findings)
     # The exact reference flies over the far edge: one flight, and the engine's matches it.
     (flight,) = r.reference.flights

@@ -88,3 +88,21 @@ def test_a_reference_hop_below_the_lift_off_gap_need_not_be_seen():
     in_contact, gap = _record()
     hop = flights.agreement(T, in_contact, gap, (Flight(0.5, 0.5015, 0.08e-3),))  # 1.5 ms, 0.08 mm
     assert hop.agree and not hop.missed_flights
+
+
+def test_a_landing_on_one_side_only_is_graded():
+    # The reference lands at 0.8 s; the engine is still airborne when the record ends at 1 s:
+    # its landing is at least 0.2 s late. And the other way round.
+    in_contact, gap = _record((0.300, 1.1))
+    late = flights.agreement(T, in_contact, gap, (Flight(0.3002, 0.8, 3e-3),))
+    assert not late.agree and late.landing_time_error_s == pytest.approx(0.2, abs=1e-9)
+    in_contact, gap = _record((0.300, 0.600))
+    early = flights.agreement(T, in_contact, gap, (Flight(0.3002, None, 3e-3),))
+    assert not early.agree and early.landing_time_error_s == pytest.approx(0.4, abs=1e-9)
+    assert [e[0] for e in early.late_events] == ["landing"]
+
+
+def test_graded_flights_count_only_long_high_ones():
+    in_contact, gap = _record((0.300, 0.350))
+    ref = (Flight(0.3002, 0.3497, 2e-3), Flight(0.7, 0.7015, 0.05e-3), Flight(0.9, 0.9005, 1e-3))
+    assert flights.agreement(T, in_contact, gap, ref).graded_flights == 1

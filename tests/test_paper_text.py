@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 
-from qc_mujoco.paper import numbers, text
+from qc_mujoco import numbers
+from qc_mujoco.paper import text
 from qc_mujoco.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
 
 

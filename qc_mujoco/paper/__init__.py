@@ -20,7 +20,7 @@ project's paper notes for the clean form of its model, Table 2 and its claims.
   analysis    analyse: all of the above
   progress    the progress callback the long parts report to
   serial      the one JSON serialiser of these results (data.json)
-  numbers     the number formatter of the report text
+  (numbers    moved to qc_mujoco.numbers: the one number formatter of every report)
   text, sections, plots, report   the terminal summary, the report's prose, figures, folder
 """
 

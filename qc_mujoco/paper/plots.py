@@ -24,7 +24,7 @@ from qc_mujoco.paper.bands import PAPER_BANDS_HZ, band_text
 from qc_mujoco.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
 from qc_mujoco.paper.claims import PRIMARY_BAND
 from qc_mujoco.paper.conclusion import NOT_UNCOMFORTABLE_BELOW
-from qc_mujoco.paper.numbers import percent
+from qc_mujoco.numbers import percent
 from qc_mujoco.paper.steps import MASS_NAMES
 from qc_mujoco.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
 

@@ -20,7 +20,7 @@ from qc_mujoco.paper.claims import (
     BANDS, CHANGE_ROUNDING_PCT, PAPER_TIME_STEP_S, PRIMARY_BAND, TIME_RESOLUTION_S, change_of_ev, change_of_ice,
 )
 from qc_mujoco.paper.conclusion import NOT_UNCOMFORTABLE_BELOW, SLIGHT_RATIO, road_pairs
-from qc_mujoco.paper.numbers import fmt, pair, percent, ratio, span
+from qc_mujoco.numbers import fmt, pair, percent, ratio, span
 from qc_mujoco.paper.roads import ROAD_TAPER_M
 from qc_mujoco.paper.steps import MASS_NAMES, STEP_INPUT_LABELS, STEP_INPUTS
 from qc_mujoco.paper.text import bode_claim_labels, summary_points, verdict_counts

@@ -13,7 +13,7 @@ from qc_mujoco.paper.analysis import PaperAnalysis
 from qc_mujoco.paper.bands import COMFORT_BAND_HZ, NAMED_RANGE_HZ, band_text
 from qc_mujoco.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
 from qc_mujoco.paper.claims import PRIMARY_BAND
-from qc_mujoco.paper.numbers import pair, percent, span
+from qc_mujoco.numbers import pair, percent, span
 
 
 def bode_claim_labels() -> dict:

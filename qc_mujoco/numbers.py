@@ -1,5 +1,6 @@
-"""Numbers in report text: one formatter, and the few shapes the paper's report prints
-(pairs, ranges, ratios). Nothing here knows about the paper; validation could use it too."""
+"""Numbers in report text: one formatter, and the few shapes the reports print (pairs,
+ranges, ratios, percentages, milliseconds), used by the run table, the findings, the paper
+and the validation reports alike. A missing or non-finite number prints as MISSING."""
 
 from __future__ import annotations
 
@@ -36,5 +37,19 @@ def ratio(a: float, b: float, spec: str = ".3g") -> str:
 
 
 def percent(fraction: float, spec: str = ".0f") -> str:
-    """A fraction as a percentage: percent(0.02) == "2%"."""
+    """A fraction as a percentage: percent(0.02) == "2%"; MISSING for None, nan and inf."""
+    if fraction is None or not math.isfinite(fraction):
+        return MISSING
     return f"{fmt(100.0 * fraction, spec)}%"
+
+
+def milliseconds(seconds: float, spec: str = ".2f") -> str:
+    """Seconds as milliseconds: milliseconds(0.0005) == "0.50 ms"; MISSING for None and nan."""
+    if seconds is None or not math.isfinite(seconds):
+        return MISSING
+    return f"{fmt(1000.0 * seconds, spec)} ms"
+
+
+def nan_to_zero(x: float) -> float:
+    """0 for None and nan, else x (an NRMSE of a flat channel counts as no error in maxima)."""
+    return 0.0 if x is None or math.isnan(x) else x
