@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import math
 
+from qc_mujoco.numbers import fmt, milliseconds, percent
 from qc_mujoco.report import to_jsonable
 from qc_mujoco.runner import RunResult
 
@@ -61,9 +61,7 @@ def to_dict(result: RunResult) -> dict:
 
 
 def _fmt(x: float) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "-"
-    return f"{x:.4g}"
+    return fmt(x, ".4g")
 
 
 def format_run(result: RunResult) -> str:
@@ -122,9 +120,8 @@ def _flight_lines(f) -> list[str]:
     ]
 
 
-def _ms(x: float) -> str:
-    return "-" if math.isnan(x) else f"{1000 * x:.2f} ms"
+_ms = milliseconds
 
 
 def _pct(x: float) -> str:
-    return "-" if x is None or math.isnan(x) else f"{100 * x:.3g}%"
+    return percent(x, ".3g")
