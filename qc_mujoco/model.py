@@ -288,8 +288,10 @@ def _stack_mass(model: mujoco.MjModel) -> float:
     return float(sum(model.body_mass[model.body(name).id] for name in (*MASSES, "tread") if _has_body(model, name)))
 
 
-def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool) -> np.ndarray:
-    """qpos at static equilibrium with zero velocity.
+def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: float = MAX_SINK) -> np.ndarray:
+    """qpos at static equilibrium with zero velocity; QcError if the contact would have to
+    sink more than ``max_sink`` [m] (a stiff tyre contact: MAX_SINK; sweeps of softer
+    contacts pass more).
 
     The rest lengths make every joint at 0 an equilibrium of the springs; the tread's
     contact needs a small penetration (micrometres) to carry the weight, so the whole stack
@@ -313,11 +315,11 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool) -> np.ndarray:
     # constant is two steps): widen the bracket until it holds the root.
     upper = 1e-4
     while tread_acc(upper) < 0.0:
-        upper *= 10.0
-        if upper > MAX_SINK:
+        if upper >= max_sink:
             raise QcError(
                 f"the tyre contact cannot carry the {_stack_mass(model) * GRAVITY:.0f} N load within "
-                f"{MAX_SINK * 1000:g} mm at timestep {model.opt.timestep:g} s: use a smaller --timestep")
+                f"{max_sink * 1000:g} mm at timestep {model.opt.timestep:g} s: use a smaller --timestep")
+        upper = min(10.0 * upper, max_sink)
     sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
     qpos[stack] -= sink
     return qpos

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq
 
 from linear_ref import GRAVITY
 from qc_mujoco import engine, model, runner, terrain
@@ -165,26 +164,10 @@ def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_ma
 
 def _equilibrium(m: mujoco.MjModel, radius: float) -> np.ndarray:
     """Static equilibrium: model.static_equilibrium, widened for soft contacts that sink
-    further than its stiff-contact bound (model.MAX_SINK)."""
-    try:
-        return model.static_equilibrium(m, kinematic=False)
-    except QcError:
-        pass
-    qpos = m.qpos0.copy()
-    data = mujoco.MjData(m)
-    stack = [int(m.jnt_qposadr[m.joint(f"{name}_z").id]) for name in (*model.MASSES, "tread")]
-    tread_dof = int(m.jnt_dofadr[m.joint("tread_z").id])
-
-    def tread_acc(sink):
-        data.qpos[:] = qpos
-        data.qpos[stack] -= sink
-        data.qvel[:] = 0.0
-        mujoco.mj_forward(m, data)
-        return data.qacc[tread_dof]
-
+    further than its stiff-contact bound (model.MAX_SINK), up to MAX_SOFT_SINK_FRACTION of
+    the wheel radius."""
     upper = MAX_SOFT_SINK_FRACTION * radius
-    if tread_acc(upper) < 0.0:
-        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft")
-    sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
-    qpos[stack] -= sink
-    return qpos
+    try:
+        return model.static_equilibrium(m, kinematic=False, max_sink=upper)
+    except QcError:
+        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft") from None
