@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
 from pathlib import Path
 
-from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.errors import UnknownNameError
 from qc_mujoco.studies import STUDIES
 
 
@@ -49,21 +48,7 @@ def run(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``qc-mujoco study ...`` with ``argv``: the exit status."""
+    """Run ``qc-mujoco study ...`` with ``argv`` (for tests and scripts): the exit status."""
     from qc_mujoco import cli
 
-    if "study" in cli.SUBCOMMANDS:
-        return cli.main(["study", *(argv or [])])
-    from linear_ref import ParameterError
-
-    parser = argparse.ArgumentParser(prog="qc-mujoco study")
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except (QcError, ParameterError) as exc:
-        print(f"qc-mujoco study: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("qc-mujoco study: interrupted", file=sys.stderr)
-        return 130
+    return cli.main(["study", *(argv or [])])

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from qc_mujoco.errors import QcError
 
@@ -97,21 +96,4 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``qc-mujoco sweep ...`` with ``argv`` (for tests and scripts): the exit status."""
     from qc_mujoco import cli
 
-    return cli.main(["sweep", *(argv or [])]) if "sweep" in cli.SUBCOMMANDS else _standalone(argv)
-
-
-def _standalone(argv) -> int:
-    """The command without cli.py's registration (before the lead adds it)."""
-    from linear_ref import ParameterError
-
-    parser = argparse.ArgumentParser(prog="qc-mujoco sweep")
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except (QcError, ParameterError) as exc:
-        print(f"qc-mujoco sweep: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("qc-mujoco sweep: interrupted", file=sys.stderr)
-        return 130
+    return cli.main(["sweep", *(argv or [])])
