@@ -14,8 +14,10 @@ from __future__ import annotations
 import ctypes
 import multiprocessing
 import os
+import time
 import signal
 import sys
+import threading
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -37,6 +39,21 @@ def _init_worker(parent_pid: int) -> None:
     die_with_parent()
     if os.getppid() != parent_pid:  # the parent died before the request was made
         os._exit(1)
+
+
+def _stop_workers(before: set) -> None:
+    """Terminate every child process not in ``before`` and wait for it, until none is left
+    or JOIN_TIMEOUT_S has passed: the pool's management thread may still start a
+    replacement worker while it shuts down, so one pass is not enough."""
+    deadline = time.monotonic() + JOIN_TIMEOUT_S
+    while True:
+        workers = set(multiprocessing.active_children()) - before
+        if not workers or time.monotonic() > deadline:
+            return
+        for p in workers:
+            p.terminate()
+        for p in workers:
+            p.join(max(0.0, deadline - time.monotonic()))
 
 
 def map_in_processes(fn: Callable, items: Iterable, *, jobs: int, on_done: Callable | None = None) -> list:
@@ -65,11 +82,13 @@ def map_in_processes(fn: Callable, items: Iterable, *, jobs: int, on_done: Calla
                 on_done(items[i])
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
-        workers = set(multiprocessing.active_children()) - before
-        for p in workers:
-            p.terminate()
-        for p in workers:
-            p.join(JOIN_TIMEOUT_S)
+        _stop_workers(before)
+        # Let the pool's management thread see its workers gone and end (it may start a
+        # replacement on the way), within the same bound, then stop what is left.
+        closer = threading.Thread(target=pool.shutdown, kwargs={"wait": True}, daemon=True)
+        closer.start()
+        closer.join(JOIN_TIMEOUT_S)
+        _stop_workers(before)
         raise
     pool.shutdown(wait=True)
     return out
