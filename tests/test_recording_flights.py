@@ -71,8 +71,9 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
         for edge in (f.lift_off_s, f.landing_s):
             assert edge is None or np.isclose(times, edge, rtol=0, atol=1e-9).sum() == 1
     assert ref[-1] == 1.0 and times[-1] == pytest.approx(t[-1])  # still airborne at the end
-    # The engine's steps are its own contact state at each of those instants.
-    touching = run.engine.in_contact
+    # The engine's steps are its graded contact state at each of those instants: its
+    # massless-tyre equivalent on the road (RunResult.gap == 0).
+    touching = run.gap <= 0.0
     k = np.clip(np.searchsorted(t, times + 1e-12, side="right") - 1, 0, t.size - 1)
     np.testing.assert_array_equal(eng, (~touching[k]).astype(np.float32))
     changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]

@@ -112,11 +112,13 @@ def airborne_steps(result):
     gives no flights: kinematic runs): (times [s] (m,),
     sample rows (m,), {"engine": (m,), "reference": (m,)}), a row at the first sample, at
     each instant where either side lands or leaves (the state from then on: the plot draws
-    them as steps, StepAfter) and at the last sample. The engine is airborne where it is
-    not in contact (as the 3D scene shows it); the reference from each flight's lift-off
-    up to its landing."""
+    them as steps, StepAfter) and at the last sample. The engine is airborne where its
+    massless-tyre equivalent is above the road (RunResult.gap > 0, what the flights are graded
+    on); the reference from each flight's lift-off up to its landing."""
     flights = reference_flights(result)
-    touching = np.asarray(result.engine.in_contact, dtype=bool)
+    # The engine's flights as the grading reads them: its massless-tyre equivalent above the
+    # road (RunResult.gap > 0), not the ringing tread's contact flag.
+    touching = np.asarray(result.gap) <= 0.0
     if flights is None or (not flights and touching.all()):
         return None
     t = np.asarray(result.t, dtype=np.float64)
