@@ -286,7 +286,7 @@ def linear_model_check(t: np.ndarray, linear: dict, reference: dict | None, *, s
         return LinearModelCheck(not pulls.any(), {}, bool(pulls.any()), float(total.min()), first)
     channels = {name: nrmse(linear[name], reference[name], float(np.ptp(reference[name])))
                 for name in CHANNEL_UNITS if name in linear and name in reference}
-    valid = all(_nan_to_zero(channels[n]) <= tolerance for n in DISPLACEMENTS)
+    valid = all(nan_to_zero(channels[n]) <= tolerance for n in DISPLACEMENTS)
     return LinearModelCheck(valid, channels, bool(pulls.any()), float(total.min()), first)
 
 
@@ -301,7 +301,7 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
     """
     metrics = {name: channel_metrics(t, engine[name], reference[name], unit)
                for name, unit in CHANNEL_UNITS.items() if name in engine and name in reference}
-    worst = max(DISPLACEMENTS, key=lambda n: _nan_to_zero(metrics[n].nrmse))
+    worst = max(DISPLACEMENTS, key=lambda n: nan_to_zero(metrics[n].nrmse))
     within = all(_within(metrics[n], tolerance) for n in DISPLACEMENTS)
     flights_ok = flights is None or flights.agree
     verdict = "pass" if within and flights_ok else "fail"
@@ -310,9 +310,6 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
     found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights, linear_model)
     return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget or {},
                       reference_model, flights, linear_model, reason)
-
-
-_nan_to_zero = nan_to_zero
 
 
 def _within(m: ChannelMetrics, tolerance: float) -> bool:

@@ -22,14 +22,10 @@ CAUSE_LABELS = {
 }
 
 
-_z = nan_to_zero
-
-
 def _pct(x: float) -> str:
     return percent(x, ".3g") if x is None or not math.isnan(x) else "n/a (flat reference)"
 
 
-_ms = milliseconds
 
 
 def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, reference_model: str, *,
@@ -41,7 +37,7 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
     if math.isnan(m.nrmse) and m.max_abs_error > flat_tolerance:
         problems.append(f"the reference's {worst} is flat and the engine's is off by {m.max_abs_error:.3g} {m.unit} "
                         f"(> {flat_tolerance:g} {m.unit})")
-    if _z(m.nrmse) > tolerance:
+    if nan_to_zero(m.nrmse) > tolerance:
         problems.append(f"{worst} NRMSE {_pct(m.nrmse)} > {100 * tolerance:g}% against {against}")
     if flights is not None:
         if flights.missed_flights:
@@ -55,7 +51,7 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
         if flights.late_events:
             what, at, err, tol = max(flights.late_events, key=lambda e: e[2] / e[3])
             problems.append(f"{len(flights.late_events)} lift-off/landing time(s) off by more than their tolerance "
-                            f"(worst: {what} at t = {at:.4f} s off by {_ms(err)}, tolerance {_ms(tol)})")
+                            f"(worst: {what} at t = {at:.4f} s off by {milliseconds(err)}, tolerance {milliseconds(tol)})")
     if problems:
         return "; ".join(problems)
     flown = ""
@@ -108,8 +104,8 @@ def _budget_findings(name: str, share) -> list[str]:
     engine_parts = {k: getattr(share, k) for k in ("integration", "contact") if not math.isnan(getattr(share, k))}
     if not engine_parts:  # a flat reference: every NRMSE is nan
         return []
-    main = max(engine_parts, key=lambda k: _z(engine_parts[k]))
-    listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * _z(v):.2g}%" for k, v in engine_parts.items())
+    main = max(engine_parts, key=lambda k: nan_to_zero(engine_parts[k]))
+    listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * nan_to_zero(v):.2g}%" for k, v in engine_parts.items())
     line = f"error budget of {name}, NRMSE by cause: {listed}; {main} is the larger"
     if not math.isnan(share.linearisation):
         line += f"; the linear model's own error here ({CAUSE_LABELS['linearisation']}) is {100 * share.linearisation:.2g}%"
@@ -125,11 +121,11 @@ def _flight_findings(flights) -> list[str]:
            f"up to {1000 * max(f.max_gap_m for f in ref):.2f} mm"
            + ("" if math.isnan(total) else f", {total:.4f} s in all")]
     if not math.isnan(flights.lift_off_time_error_s):
-        out.append(f"flight times, engine against exact: lift-off within {_ms(flights.lift_off_time_error_s)}"
+        out.append(f"flight times, engine against exact: lift-off within {milliseconds(flights.lift_off_time_error_s)}"
                    + ("" if math.isnan(flights.landing_time_error_s)
-                      else f", landing within {_ms(flights.landing_time_error_s)}")
+                      else f", landing within {milliseconds(flights.landing_time_error_s)}")
                    + f", airborne time {1000 * flights.airborne_time_error_s:+.2f} ms "
-                     f"(tolerance {_ms(flights.time_tolerance_s)} plus the lift-off gap over the rate at which the "
+                     f"(tolerance {milliseconds(flights.time_tolerance_s)} plus the lift-off gap over the rate at which the "
                      f"exact gap opens or closes)")
     return out
 
@@ -141,7 +137,7 @@ def _linear_findings(lm, tolerance: float, kinematic: bool) -> list[str]:
                     f"{lm.min_tyre_force_n:.0f} N): a real tyre would leave the road there, so this kinematic "
                     f"run tests the integrator, not a car"]
         return []
-    worst = max(("seat_disp", "body_disp", "wheel_disp"), key=lambda n: _z(lm.channels.get(n, math.nan)))
+    worst = max(("seat_disp", "body_disp", "wheel_disp"), key=lambda n: nan_to_zero(lm.channels.get(n, math.nan)))
     err = lm.channels.get(worst, math.nan)
     state = "holds" if lm.valid else "does not hold"
     pull = (f"; its tyre would pull on the road (down to {lm.min_tyre_force_n:.0f} N) from t = {lm.first_pull_s:.3f} s"

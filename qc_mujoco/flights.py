@@ -132,8 +132,9 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
             events.append(("landing", at, abs(engine_landing - reference_landing), land_err))
         for what, at, err, errors in events:
             errors.append(err)
-            if err > tolerance(at):
-                late.append((what, at, err, tolerance(at)))
+            bound = tolerance(at)
+            if err > bound:
+                late.append((what, at, err, bound))
     spurious = tuple(
         e for e in engine
         if _duration(e, t_end) >= MIN_FLIGHT_S and not any(

@@ -118,9 +118,9 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
 
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
         integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> RunResult:
-    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in the
-    linear reference, and compare them. timestep defaults to the scenario's (1 ms for all
-    but iso_road, 0.2 ms there)."""
+    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in its exact
+    reference (contact for terrain, linear otherwise), and compare them. timestep defaults
+    to the scenario's (Scenario.timestep)."""
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
     if scenario.kinematic:
         return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])

@@ -161,20 +161,31 @@ def test_a_killed_worker_loses_nothing(client, tmp_path):
     client.wait_for_workers(2, timeout=60)  # the nanny restarts it: the next tests keep two
 
 
-def test_a_sweep_killed_mid_run_and_restarted_has_every_run_once(cluster, client, tmp_path):
+def _start_slow_sweep(tmp_path, *options, stderr=subprocess.DEVNULL):
+    """The SLOW spec swept by `qc-mujoco sweep` in a subprocess of its own session, one run
+    per task: (process, spec path, its ResultStore)."""
     spec_path = tmp_path / "slow.toml"
     spec_path.write_text(SLOW)
     out = tmp_path / "out"
-    code = ("import sys; from qc_mujoco.commands.sweep import main; "
-            f"sys.exit(main([{str(spec_path)!r}, '--out', {str(out)!r}, '--scheduler', {cluster.scheduler_address!r}, "
-            "'--chunk-size', '1', '--no-progress']))")
+    argv = [str(spec_path), "--out", str(out), *options, "--chunk-size", "1", "--no-progress"]
+    code = f"import sys; from qc_mujoco.commands.sweep import main; sys.exit(main({argv!r}))"
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    store = ResultStore(out)
+                            stdout=subprocess.DEVNULL, stderr=stderr, text=True)
+    return proc, spec_path, ResultStore(out)
+
+
+def _wait_for_a_part(proc, store) -> None:
+    """Until the sweep has stored its first part (or ended, or 120 s passed)."""
+    deadline = time.monotonic() + 120
+    while not store.parts() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.005)
+
+
+def test_a_sweep_killed_mid_run_and_restarted_has_every_run_once(cluster, client, tmp_path):
+    proc, spec_path, store = _start_slow_sweep(tmp_path, "--scheduler", cluster.scheduler_address)
+    out = store.out
     try:
-        deadline = time.monotonic() + 120
-        while not store.parts() and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.005)
+        _wait_for_a_part(proc, store)
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)
@@ -225,19 +236,9 @@ def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
 
 def test_sigterm_stops_the_local_cluster_and_keeps_what_is_stored(tmp_path):
     psutil = pytest.importorskip("psutil")
-    spec_path = tmp_path / "slow.toml"
-    spec_path.write_text(SLOW)
-    out = tmp_path / "out"
-    code = ("import sys; from qc_mujoco.commands.sweep import main; "
-            f"sys.exit(main([{str(spec_path)!r}, '--out', {str(out)!r}, '--workers', '1', '--chunk-size', '1', "
-            "'--no-progress']))")
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    store = ResultStore(out)
+    proc, _, store = _start_slow_sweep(tmp_path, "--workers", "1", stderr=subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 120
-        while not store.parts() and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.005)
+        _wait_for_a_part(proc, store)
         children = psutil.Process(proc.pid).children(recursive=True)
         assert children  # the local cluster's worker processes
         proc.send_signal(signal.SIGTERM)
