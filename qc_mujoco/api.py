@@ -31,7 +31,7 @@ def make_scenario(name: str, **options) -> scenarios.Scenario:
 def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         params: QuarterCarParams | Mapping[str, float] | None = None, integrator: str | None = None,
         timestep: float | None = None, duration: float | None = None, tolerance: float | None = None,
-        **scenario_options) -> runner.RunResult:
+        threads: int = 1, **scenario_options) -> runner.RunResult:
     """Run one scenario in MuJoCo and in the reference, and compare them.
 
     Args:
@@ -44,6 +44,9 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       timestep: MuJoCo timestep [s] (default: the scenario's).
       duration: simulated time [s] (default: the scenario's).
       tolerance: displacement NRMSE bound for a pass (default: the scenario's).
+      threads: CPU threads for MuJoCo (default 1). With 2, a terrain run's kinematic twin
+        (the error budget's integration share) rolls out beside it; the results are the
+        same. Keep 1 when running many at once (a process pool, Dask workers).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
 
     Returns:
@@ -63,7 +66,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         sc = make_scenario(scenario, duration=duration, tolerance=tolerance, **scenario_options)
     return runner.run(vehicle, sc, params=_params(vehicle, params),
                       integrator=runner.DEFAULT_INTEGRATOR if integrator is None else integrator,
-                      timestep=timestep)
+                      timestep=timestep, threads=threads)
 
 
 def _params(vehicle: str, params) -> QuarterCarParams:

@@ -6,7 +6,6 @@ command line prints, the Rerun logger records and the reports aggregate.
 from __future__ import annotations
 
 import importlib.metadata
-import os
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +17,7 @@ import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import __version__, compare, engine, model, scenarios, terrain
 from qc_mujoco.flights import agreement as flight_agreement
-from qc_mujoco.errors import UnknownNameError
+from qc_mujoco.errors import QcError, UnknownNameError
 
 # Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
 # kinematic road-step error is ~5e-9 m on a 0.1 m step, while Euler (5e-4 m), discrete
@@ -117,16 +116,29 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
 
 
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> RunResult:
+        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None, threads: int = 1) -> RunResult:
     """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in its exact
     reference (contact for terrain, linear otherwise), and compare them. timestep defaults
-    to the scenario's (Scenario.timestep)."""
+    to the scenario's (Scenario.timestep).
+
+    threads: CPU threads for MuJoCo. A terrain run is two rollouts, the run and its
+    kinematic twin (the error budget's integration share); with 2 they run side by side.
+    The default, one, leaves the parallelism to callers that run many at once (validate's
+    pool, paper's processes, a sweep's workers), which would otherwise oversubscribe the
+    cores. The results do not depend on it."""
+    threads = check_threads(threads)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
     if scenario.kinematic:
         return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
-    # The terrain run and its kinematic twin (the error budget's integration share) side by side.
-    eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, os.cpu_count() or 1))
+    eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, threads))
     return run_prepared(vehicle, scenario, prepared, eng=eng, twin=twin)
+
+
+def check_threads(threads) -> int:
+    """``threads`` as a positive int, or a QcError naming the allowed values."""
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise QcError(f"threads must be a whole number >= 1, got {threads!r}")
+    return int(threads)
 
 
 def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:

@@ -32,6 +32,17 @@ def test_run_equals_the_runner_on_the_same_point():
     assert result.summary() == direct.summary()
 
 
+def test_threads_change_the_time_not_the_result():
+    # threads=2 rolls out the terrain run and its kinematic twin side by side (what the command
+    # line does); every MuJoCo rollout is deterministic, so each channel and the error budget
+    # are bit-identical to the one-thread run.
+    one = qc.run("ev", "pothole", speed=3.0, duration=1.0)
+    two = qc.run("ev", "pothole", speed=3.0, duration=1.0, threads=2)
+    for name, values in one.engine.channels.items():
+        np.testing.assert_array_equal(two.engine.channels[name], values, err_msg=name)
+    assert one.comparison.budget == two.comparison.budget and one.comparison.budget
+
+
 def test_params_as_overrides_or_dataclass():
     a = qc.run("ev", "road_step", params={"m_wheel": 60.0}, duration=0.5)
     b = qc.run("ev", "road_step", params=qc.EV.replace(m_wheel=60.0), duration=0.5)
@@ -53,6 +64,8 @@ def test_a_built_scenario_is_accepted_once():
     (dict(params={"m_whel": 1.0}), r"m_whel"),
     (dict(params=[1, 2]), r"params must be a QuarterCarParams or a mapping"),
     (dict(speed=-1.0), r"speed must be"),
+    (dict(threads=0), r"threads must be a whole number >= 1, got 0"),
+    (dict(threads=1.5), r"threads must be a whole number >= 1, got 1.5"),
 ])
 def test_bad_input_is_a_user_error(kwargs, match):
     # User errors are QcError, or the reference's ParameterError for a bad parameter field:
