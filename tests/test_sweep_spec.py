@@ -1,5 +1,7 @@
 """Sweep specs: parsing, name resolution, the Latin hypercube, one-line errors naming the key."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -120,3 +122,22 @@ def test_chunks_bound_runs_and_steps():
     assert [len(c) for c in driver.chunks(configs, 8, max_steps=2.5 * n)] == [2, 2, 2, 2]
     assert [len(c) for c in driver.chunks(configs, 8, max_steps=10)] == [1] * 8  # a long run goes alone
     assert [c.index for chunk in driver.chunks(configs, 3) for c in chunk] == list(range(8))
+
+
+def test_guided_chunks_shrink_at_the_tail():
+    # 200 equal runs on 2 workers: whole tasks of 16 while there is plenty left, then each
+    # task at most the steps left / (GUIDED x workers), down to single runs at the end, so
+    # the workers' last tasks end within one run of each other.
+    from qc_mujoco.sweep import driver
+
+    configs = [dataclasses.replace(c, index=i) for i, c in
+               enumerate(points.expand(parse_spec(EXAMPLE)) * 25)]
+    sizes = [len(c) for c in driver.chunks(configs, 16, max_steps=float("inf"), workers=2)]
+    assert sum(sizes) == 200 and sizes[0] == 16
+    assert sizes == sorted(sizes, reverse=True) and sizes[-4:] == [1, 1, 1, 1]
+    left = 200
+    for k in sizes:
+        assert k == 1 or k <= left / (driver.GUIDED * 2), (k, left)
+        left -= k
+    flat = [c.index for chunk in driver.chunks(configs, 16, max_steps=float("inf"), workers=2) for c in chunk]
+    assert flat == list(range(200))

@@ -19,6 +19,19 @@ CONNECT_TIMEOUT_S = 10  # s to reach an existing scheduler before giving up
 # The scheduler's HTTP server (health and metrics routes; the dashboard when bokeh is
 # installed) always starts: on a free port of the loopback interface, not 0.0.0.0:8787.
 LOCAL_HTTP = "127.0.0.1:0"
+# Dask settings of the local cluster this module starts (never of an existing one):
+# - No MALLOC_TRIM_THRESHOLD_ in the workers' environment. Dask's nanny sets it to 65536 to
+#   hand freed memory back to the OS; setting it also turns off glibc's adaptive mmap
+#   threshold, so every array over 128 KiB of every run is mapped, zeroed and unmapped
+#   again. Measured in the workers of bench_sweep's sweep (1 s pothole runs of ~110 ms):
+#   3,500-4,100 page faults and 6-7 ms of system time per run with it, 110-120 and 1 ms
+#   without; its worker resident memory after the sweep was 214 MiB with it, 246 without.
+#   A worker holds one chunk of runs at a time, so its memory stays at one chunk's peak.
+#   A value in the environment still wins (Dask reads os.environ first).
+# - No statistical profiler: it samples every thread 100 times a second for the dashboard's
+#   profile page, which needs bokeh, not a dependency here.
+LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                "distributed.worker.profile.enabled": False}
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -51,8 +64,11 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise QcError(f"--workers must be at least 1, got {n}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP,
-                           silence_logs=logging.ERROR)
+    import dask
+
+    with dask.config.set(LOCAL_CONFIG):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP,
+                               silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:

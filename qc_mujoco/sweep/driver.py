@@ -28,6 +28,11 @@ TASKS_PER_WORKER = 4  # aim for this many tasks per worker, for load balance
 # the ~1 ms a task costs Dask stays negligible while long runs (an ISO road: 50,000 steps)
 # go one or two per task and a lost task loses little.
 STEPS_PER_TASK = 100_000
+# Guided scheduling's divisor (see chunks): the tail's tasks shrink as the work left does.
+# With 2 workers and whole-size tasks, the one that finished first waited about half a
+# task at the end: bench_sweep (200 runs, 2 workers) measured 5-7% overhead per run with
+# 13 tasks of 16, 3% with the guided tail (24 tasks).
+GUIDED = 2
 
 
 @dataclass(frozen=True)
@@ -61,14 +66,26 @@ def default_chunk_size(n_runs: int, n_workers: int) -> int:
     return max(1, min(MAX_CHUNK, math.ceil(n_runs / max(1, n_workers * TASKS_PER_WORKER))))
 
 
-def chunks(configs, size: int, *, max_steps: int = STEPS_PER_TASK) -> list[tuple[RunConfig, ...]]:
+def chunks(configs, size: int, *, max_steps: float = STEPS_PER_TASK,
+           workers: int | None = None) -> list[tuple[RunConfig, ...]]:
     """``configs`` cut into consecutive tuples of at most ``size`` runs and ``max_steps``
-    MuJoCo steps (RunConfig.nstep; a longer run goes alone)."""
-    out, current, steps = [], [], 0
+    MuJoCo steps (RunConfig.nstep; a longer run goes alone).
+
+    With ``workers``, the tail is cut finer (guided scheduling): a task holds at most
+    1/(GUIDED x workers) of the steps not yet handed out, so the last tasks are short and
+    the workers run out of work together instead of one idling through the other's last
+    full task. Dask hands out queued tasks in the order submitted."""
+    remaining = sum(c.nstep for c in configs)
+
+    def limit() -> float:
+        return max_steps if workers is None else min(max_steps, remaining / (GUIDED * max(1, workers)))
+
+    out, current, steps, cap = [], [], 0, limit()
     for c in configs:
-        if current and (len(current) == size or steps + c.nstep > max_steps):
+        if current and (len(current) == size or steps + c.nstep > cap):
             out.append(tuple(current))
-            current, steps = [], 0
+            remaining -= steps
+            current, steps, cap = [], 0, limit()
         current.append(c)
         steps += c.nstep
     if current:
@@ -125,7 +142,8 @@ def run_sweeps(sweeps, *, client, chunk_size: int | None = None, retry_failed: b
     start = time.perf_counter()
     owner, futures = {}, []
     for k, plan in enumerate(plans):
-        for chunk in chunks(plan.todo, size, max_steps=STEPS_PER_TASK if chunk_size is None else math.inf):
+        guided = dict(max_steps=STEPS_PER_TASK, workers=n_workers) if chunk_size is None else dict(max_steps=math.inf)
+        for chunk in chunks(plan.todo, size, **guided):
             future = client.submit(run_chunk, chunk, retries=retries, pure=False)
             owner[future.key] = k
             futures.append(future)

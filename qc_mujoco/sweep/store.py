@@ -37,6 +37,8 @@ def _atomic_write(path: Path, write) -> None:
 
 def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
     """``table`` with the columns of ``schema``, in its order and types (missing ones null)."""
+    if table.schema.equals(schema):
+        return table
     columns = [table.column(f.name).cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
                for f in schema]
     return pa.Table.from_arrays(columns, schema=schema)
