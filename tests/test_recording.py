@@ -154,11 +154,15 @@ def test_airborne_marked_where_the_tyre_leaves(tmp_path):
     rb = _chunk(path, recording.AIRBORNE)
     steps = rb.column(recording.STEP).to_numpy()
     labels = rb.column("Points3D:labels").to_pylist()
-    touching = run.engine.in_contact
-    changes = np.concatenate([[0], np.flatnonzero(touching[1:] != touching[:-1]) + 1])
+    # The label follows the flights as graded (the massless-tyre equivalent above the road,
+    # RunResult.gap > 0), as plots/airborne does: it changes exactly where they begin and end.
+    on_road = run.gap <= 0.0
+    changes = np.concatenate([[0], np.flatnonzero(on_road[1:] != on_road[:-1]) + 1])
     np.testing.assert_array_equal(steps, changes)
-    assert labels == [[] if touching[k] else [recording.AIRBORNE_LABEL] for k in changes]
-    # The force arrow is there exactly while the tyre touches.
+    assert labels == [[] if on_road[k] else [recording.AIRBORNE_LABEL] for k in changes]
+    assert len(changes) > 1  # the run flies
+    # The force arrow is there exactly while the tread touches (its own contact force).
+    touching = run.engine.in_contact
     contact = _chunk(path, recording.CONTACT)
     shown = np.array([len(v) for v in contact.column("Arrows3D:vectors").to_pylist()])
     np.testing.assert_array_equal(shown, touching[contact.column(recording.STEP).to_numpy()].astype(int))

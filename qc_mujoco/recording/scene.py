@@ -2,9 +2,11 @@
 (the scenario's profile extruded across y) or, for kinematic runs, the moving road plate;
 the carriage, seat, body, wheel hub and tyre as solids moving in time; the seat,
 suspension and tyre springs as zig-zag strips whose ends follow the bodies; the road's
-force on the tyre as an arrow from the contact point while they touch, and a red tyre
-with an "AIRBORNE" label while they do not (and "REFERENCE AIRBORNE" during the exact
-reference's own flights, where the result carries them).
+force on the tyre as an arrow from the contact point while the tread touches it, and a red
+tyre with an "AIRBORNE" label during the engine's flights as they are graded (its
+massless-tyre equivalent above the road, series.on_road: the ringing tread can touch a few
+ms before it lands), and "REFERENCE AIRBORNE" during the exact reference's own flights,
+where the result carries them.
 
 The scene is recorded at the samples :func:`scene_rows` picks (SCENE_RATE_HZ and every
 landing and lift-off); shapes are static, their motion goes in as columns.
@@ -23,19 +25,20 @@ from qc_mujoco.recording.entities import (
     REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_AT, REFERENCE_AIRBORNE_COLOR, REFERENCE_AIRBORNE_LABEL, ROAD, ROAD_COLOR,
     ROAD_EDGE_COLOR, ROAD_PLATE_HALF, SCENE_RATE_HZ, SEAT, SEAT_COLOR, SPRING_COILS, SPRING_COLORS, SPRING_LINE_POINTS,
     SPRING_WIDTH, SPRINGS, TERRAIN, TERRAIN_DEPTH, TERRAIN_EDGE, TYRE, TYRE_AIRBORNE_COLOR, TYRE_COLOR, WORLD)
-from qc_mujoco.recording.series import indexes, reference_flights
+from qc_mujoco.recording.series import indexes, on_road, reference_flights
 
 __all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
 
 def scene_rows(result) -> np.ndarray:
     """Sample indices the 3D scene is recorded at (sorted): every sample thinned to
-    SCENE_RATE_HZ, each sample where the tyre lands or leaves the road, the last one."""
+    SCENE_RATE_HZ, each sample where the tread's contact or the graded flight state
+    (series.on_road) changes, the last one."""
     n = result.t.size
     stride = max(1, int(round(1.0 / (SCENE_RATE_HZ * result.timestep))))
-    touching = np.asarray(result.engine.in_contact, dtype=bool)
-    change = np.flatnonzero(touching[1:] != touching[:-1]) + 1
-    return np.unique(np.concatenate([np.arange(0, n, stride), change, [n - 1]]))
+    changes = [np.flatnonzero(state[1:] != state[:-1]) + 1
+               for state in (np.asarray(result.engine.in_contact, dtype=bool), on_road(result))]
+    return np.unique(np.concatenate([np.arange(0, n, stride), *changes, [n - 1]]))
 
 
 def _send(rec, path, idx, *columns) -> None:
@@ -120,12 +123,13 @@ def log_scene(rec, result) -> None:
     _static(rec, CONTACT, rr.Arrows3D.from_fields(colors=[FORCE_COLOR], radii=[FORCE_ARROW_RADIUS]))
     _send(rec, CONTACT, idx, rr.Arrows3D.columns(origins=origins, vectors=vectors).partition(touching.astype(np.int64)))
 
-    # The tyre's colour and the airborne label change only where the tyre lands or leaves.
-    change = np.flatnonzero(np.concatenate([[True], touching[1:] != touching[:-1]]))
+    # The tyre's colour and the airborne label change only where a graded flight begins or ends.
+    graded = on_road(result)[rows]
+    change = np.flatnonzero(np.concatenate([[True], graded[1:] != graded[:-1]]))
     change_idx = indexes(t[rows[change]], rows[change])
-    colors = np.where(touching[change, None], np.uint8(TYRE_COLOR), np.uint8(TYRE_AIRBORNE_COLOR)).astype(np.uint8)
+    colors = np.where(graded[change, None], np.uint8(TYRE_COLOR), np.uint8(TYRE_AIRBORNE_COLOR)).astype(np.uint8)
     _send(rec, TYRE, change_idx, rr.Cylinders3D.columns(colors=colors))
-    air = ~touching[change]
+    air = ~graded[change]
     m = int(air.sum())
     _static(rec, AIRBORNE, rr.Points3D.from_fields(colors=[AIRBORNE_COLOR], radii=[0.02], show_labels=True))
     _send(rec, AIRBORNE, change_idx, rr.Points3D.columns(positions=np.tile(np.float32(AIRBORNE_AT), (m, 1)),

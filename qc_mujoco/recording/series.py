@@ -35,7 +35,7 @@ from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENC
                                           SERIES_ARCHETYPE, SERIES_COMPONENT, STEP, TIME, TREAD_FIELD, TYRE_LOAD,
                                           plot_path)
 
-__all__ = ["STORED_DTYPE", "airborne_steps", "channels", "indexes", "log_series", "reference_flights",
+__all__ = ["STORED_DTYPE", "airborne_steps", "channels", "indexes", "log_series", "on_road", "reference_flights",
            "series_columns"]
 
 STORED_DTYPE = np.float32  # what the file holds (see above)
@@ -107,6 +107,13 @@ def reference_flights(result):
     return None if flights is None else tuple(flights)
 
 
+def on_road(result) -> np.ndarray:
+    """(N,) bool: the engine's tyre on the road as the grading reads it, its massless-tyre
+    equivalent not above the road (RunResult.gap <= 0), not the ringing tread's contact flag.
+    The plot and the 3D scene's AIRBORNE label both follow it."""
+    return np.asarray(result.gap) <= 0.0
+
+
 def airborne_steps(result):
     """``plots/airborne`` as steps, or None where neither side flies (or the reference
     gives no flights: kinematic runs): (times [s] (m,),
@@ -116,9 +123,7 @@ def airborne_steps(result):
     massless-tyre equivalent is above the road (RunResult.gap > 0, what the flights are graded
     on); the reference from each flight's lift-off up to its landing."""
     flights = reference_flights(result)
-    # The engine's flights as the grading reads them: its massless-tyre equivalent above the
-    # road (RunResult.gap > 0), not the ringing tread's contact flag.
-    touching = np.asarray(result.gap) <= 0.0
+    touching = on_road(result)
     if flights is None or (not flights and touching.all()):
         return None
     t = np.asarray(result.t, dtype=np.float64)
