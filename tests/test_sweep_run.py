@@ -254,24 +254,25 @@ def test_sigterm_stops_the_local_cluster_and_keeps_what_is_stored(tmp_path):
     assert 1 <= n < 24
 
 
-
 CHECK_LOCAL_CLUSTER = """
-import os, dask
 from qc_mujoco.sweep import cluster
 def settings():
     import os, dask
     return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")
 if __name__ == "__main__":
     with cluster.connect(workers=1) as client:
-        (found,) = client.run(settings).values()
-    print(found)
+        (first,) = client.run(settings).values()
+        client.restart()  # the nanny starts a new worker process, as after a lost worker
+        (restarted,) = client.run(settings).values()
+    print(first, restarted)
 """
 
 
 def test_the_local_cluster_keeps_glibcs_adaptive_malloc(tmp_path):
     # cluster.LOCAL_CONFIG: Dask's nanny would set MALLOC_TRIM_THRESHOLD_=65536 in each worker,
     # which costs every run thousands of page faults; the cluster connect() starts has no such
-    # variable and no statistical profiler. In a fresh interpreter, as `qc-mujoco sweep` is:
+    # variable and no statistical profiler, also in a worker the nanny restarts. In a fresh
+    # interpreter, as `qc-mujoco sweep` is:
     # a nanny started with Dask's defaults copies the variable into its own process's
     # os.environ, where every later nanny of that process would find it (this one, after the
     # module's fixture cluster).
@@ -280,4 +281,4 @@ def test_the_local_cluster_keeps_glibcs_adaptive_malloc(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
     out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.strip().splitlines()[-1] == "(None, False)"
+    assert out.stdout.strip().splitlines()[-1] == "(None, False) (None, False)"

@@ -141,3 +141,12 @@ def test_guided_chunks_shrink_at_the_tail():
         left -= k
     flat = [c.index for chunk in driver.chunks(configs, 16, max_steps=float("inf"), workers=2) for c in chunk]
     assert flat == list(range(200))
+    # As the driver calls it: the step bound too (16 runs of 2 s at 0.25 ms would be 128,000
+    # steps), and work of other sweeps queued after these: then their tail is not cut fine.
+    n = configs[0].nstep
+    default = [len(c) for c in driver.chunks(configs, 16, max_steps=driver.STEPS_PER_TASK, workers=2)]
+    assert max(default) == driver.STEPS_PER_TASK // n and default[-1] == 1 and sum(default) == 200
+    before = [len(c) for c in driver.chunks(configs, 16, max_steps=driver.STEPS_PER_TASK, workers=2,
+                                             queued_after=100 * n * driver.GUIDED * 2)]
+    k = driver.STEPS_PER_TASK // n
+    assert before == [k] * (200 // k) + [200 % k]

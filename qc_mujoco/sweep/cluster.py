@@ -27,7 +27,7 @@ LOCAL_HTTP = "127.0.0.1:0"
 #   3,500-4,100 page faults and 6-7 ms of system time per run with it, 110-120 and 1 ms
 #   without; its worker resident memory after the sweep was 214 MiB with it, 246 without.
 #   A worker holds one chunk of runs at a time, so its memory stays at one chunk's peak.
-#   A value in the environment still wins (Dask reads os.environ first).
+#   A value already in this process's environment is still inherited by the workers.
 # - No statistical profiler: it samples every thread 100 times a second for the dashboard's
 #   profile page, which needs bokeh, not a dependency here.
 LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
@@ -66,14 +66,15 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
         raise QcError(f"--workers must be at least 1, got {n}")
     import dask
 
+    # Set for the cluster's whole life: a nanny that restarts a lost worker reads it again.
     with dask.config.set(LOCAL_CONFIG):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=LOCAL_HTTP,
                                silence_logs=logging.ERROR)
-    try:
-        client = Client(cluster)
         try:
-            yield client
+            client = Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()

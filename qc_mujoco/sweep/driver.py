@@ -48,7 +48,7 @@ class SweepOutcome:
       retried: failed runs removed to be run again (--retry-failed).
       wall_time_s: seconds from the first task submitted to the last part written (of all
         the sweeps run together, for run_sweeps).
-      chunk_size: runs per task.
+      chunk_size: runs per task at most (the default's last tasks are smaller: see chunks).
     """
 
     out: Path
@@ -66,16 +66,17 @@ def default_chunk_size(n_runs: int, n_workers: int) -> int:
     return max(1, min(MAX_CHUNK, math.ceil(n_runs / max(1, n_workers * TASKS_PER_WORKER))))
 
 
-def chunks(configs, size: int, *, max_steps: float = STEPS_PER_TASK,
-           workers: int | None = None) -> list[tuple[RunConfig, ...]]:
+def chunks(configs, size: int, *, max_steps: float = STEPS_PER_TASK, workers: int | None = None,
+           queued_after: int = 0) -> list[tuple[RunConfig, ...]]:
     """``configs`` cut into consecutive tuples of at most ``size`` runs and ``max_steps``
     MuJoCo steps (RunConfig.nstep; a longer run goes alone).
 
     With ``workers``, the tail is cut finer (guided scheduling): a task holds at most
-    1/(GUIDED x workers) of the steps not yet handed out, so the last tasks are short and
-    the workers run out of work together instead of one idling through the other's last
-    full task. Dask hands out queued tasks in the order submitted."""
-    remaining = sum(c.nstep for c in configs)
+    1/(GUIDED x workers) of the steps not yet handed out, ``queued_after`` steps of other
+    sweeps submitted after these included, so the last tasks are short and the workers run
+    out of work together instead of one idling through the other's last full task. Dask
+    hands out queued tasks in the order submitted."""
+    remaining = sum(c.nstep for c in configs) + queued_after
 
     def limit() -> float:
         return max_steps if workers is None else min(max_steps, remaining / (GUIDED * max(1, workers)))
@@ -109,8 +110,8 @@ def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, re
       spec: the parsed spec (checked: every run is expanded and checked before any work).
       out: the sweep folder (results in out/results/, the spec in out/spec.toml).
       client: a distributed.Client.
-      chunk_size: runs per task (default: default_chunk_size, and at most STEPS_PER_TASK
-        MuJoCo steps per task).
+      chunk_size: runs per task, every task that size (default: at most default_chunk_size
+        runs and STEPS_PER_TASK MuJoCo steps per task, fewer in the guided tail: see chunks).
       retry_failed: run again the runs stored as failed.
       retries: Dask retries per task.
       progress: show a progress bar (tqdm) on stderr.
@@ -141,8 +142,11 @@ def run_sweeps(sweeps, *, client, chunk_size: int | None = None, retry_failed: b
     bar = _bar(total, total - n_todo, progress)
     start = time.perf_counter()
     owner, futures = {}, []
+    steps = [sum(c.nstep for c in plan.todo) for plan in plans]
     for k, plan in enumerate(plans):
-        guided = dict(max_steps=STEPS_PER_TASK, workers=n_workers) if chunk_size is None else dict(max_steps=math.inf)
+        # Guided over all the work queued: only the last sweep's tail is cut fine.
+        guided = (dict(max_steps=STEPS_PER_TASK, workers=n_workers, queued_after=sum(steps[k + 1:]))
+                  if chunk_size is None else dict(max_steps=math.inf))
         for chunk in chunks(plan.todo, size, **guided):
             future = client.submit(run_chunk, chunk, retries=retries, pure=False)
             owner[future.key] = k
