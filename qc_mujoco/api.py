@@ -44,9 +44,9 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       timestep: MuJoCo timestep [s] (default: the scenario's).
       duration: simulated time [s] (default: the scenario's).
       tolerance: displacement NRMSE bound for a pass (default: the scenario's).
-      threads: CPU threads for MuJoCo (default 1). With 2, a terrain run's kinematic twin
-        (the error budget's integration share) rolls out beside it; the results are the
-        same. Keep 1 when running many at once (a process pool, Dask workers).
+      threads: CPU threads for MuJoCo (default 1, at most 2 used). With 2, a terrain run's
+        kinematic twin (the error budget's integration share) rolls out beside it; the
+        results are the same. Keep 1 when running many at once (a process pool).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
 
     Returns:

@@ -121,11 +121,11 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     reference (contact for terrain, linear otherwise), and compare them. timestep defaults
     to the scenario's (Scenario.timestep).
 
-    threads: CPU threads for MuJoCo. A terrain run is two rollouts, the run and its
-    kinematic twin (the error budget's integration share); with 2 they run side by side.
-    The default, one, leaves the parallelism to callers that run many at once (validate's
-    pool, paper's processes, a sweep's workers), which would otherwise oversubscribe the
-    cores. The results do not depend on it."""
+    threads: CPU threads for MuJoCo, at most 2 used. A terrain run is two rollouts, the
+    run and its kinematic twin (the error budget's integration share); with 2 they run side
+    by side (a kinematic run is one rollout). The default, one, leaves the parallelism to
+    callers that run many at once (validate's thread pool, paper's processes), which would
+    otherwise oversubscribe the cores. The results do not depend on it."""
     threads = check_threads(threads)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
     if scenario.kinematic:

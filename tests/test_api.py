@@ -8,7 +8,7 @@ import pytest
 
 import qc_mujoco as qc
 from linear_ref import ParameterError
-from qc_mujoco import runner, scenarios
+from qc_mujoco import engine, runner, scenarios
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -32,12 +32,21 @@ def test_run_equals_the_runner_on_the_same_point():
     assert result.summary() == direct.summary()
 
 
-def test_threads_change_the_time_not_the_result():
+def test_threads_change_the_time_not_the_result(monkeypatch):
     # threads=2 rolls out the terrain run and its kinematic twin side by side (what the command
     # line does); every MuJoCo rollout is deterministic, so each channel and the error budget
     # are bit-identical to the one-thread run.
+    asked = []
+    batch = engine.run_batch
+
+    def spy(runs, *, nthread=None):
+        asked.append(nthread)
+        return batch(runs, nthread=nthread)
+
+    monkeypatch.setattr(engine, "run_batch", spy)
     one = qc.run("ev", "pothole", speed=3.0, duration=1.0)
     two = qc.run("ev", "pothole", speed=3.0, duration=1.0, threads=2)
+    assert asked == [1, 2]
     for name, values in one.engine.channels.items():
         np.testing.assert_array_equal(two.engine.channels[name], values, err_msg=name)
     assert one.comparison.budget == two.comparison.budget and one.comparison.budget

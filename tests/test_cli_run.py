@@ -26,6 +26,23 @@ def test_default_run_prints_table_and_verdict(capsys):
         assert name in out
 
 
+def test_a_single_run_puts_its_twin_on_a_second_core(capsys, monkeypatch):
+    # qc.run uses one thread unless asked; the command line's one run asks for two where the
+    # machine has them (the terrain run and its kinematic twin side by side).
+    from qc_mujoco import api
+
+    asked = []
+    real = api.run
+
+    def spy(*args, **kwargs):
+        asked.append(kwargs.get("threads"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(api, "run", spy)
+    assert main(["run", "--no-recording", "--duration", "1"]) == 0
+    assert asked == [min(2, os.cpu_count() or 1)]
+
+
 def test_json_has_the_promised_fields(capsys):
     # The tyre flies off the far edge; at the default step MuJoCo matches the exact contact
     # reference (measured 0.2% NRMSE, flights within 1 ms): a pass, exit status 0.
