@@ -25,7 +25,7 @@ from qc_mujoco.recording.entities import (
     REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_AT, REFERENCE_AIRBORNE_COLOR, REFERENCE_AIRBORNE_LABEL, ROAD, ROAD_COLOR,
     ROAD_EDGE_COLOR, ROAD_PLATE_HALF, SCENE_RATE_HZ, SEAT, SEAT_COLOR, SPRING_COILS, SPRING_COLORS, SPRING_LINE_POINTS,
     SPRING_WIDTH, SPRINGS, TERRAIN, TERRAIN_DEPTH, TERRAIN_EDGE, TYRE, TYRE_AIRBORNE_COLOR, TYRE_COLOR, WORLD)
-from qc_mujoco.recording.series import indexes, on_road, reference_flights
+from qc_mujoco.recording.series import changes, indexes, on_road, reference_flights
 
 __all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
@@ -36,9 +36,8 @@ def scene_rows(result) -> np.ndarray:
     (series.on_road) changes, the last one."""
     n = result.t.size
     stride = max(1, int(round(1.0 / (SCENE_RATE_HZ * result.timestep))))
-    changes = [np.flatnonzero(state[1:] != state[:-1]) + 1
-               for state in (np.asarray(result.engine.in_contact, dtype=bool), on_road(result))]
-    return np.unique(np.concatenate([np.arange(0, n, stride), *changes, [n - 1]]))
+    switches = [changes(np.asarray(result.engine.in_contact, dtype=bool)), changes(on_road(result))]
+    return np.unique(np.concatenate([np.arange(0, n, stride), *switches, [n - 1]]))
 
 
 def _send(rec, path, idx, *columns) -> None:
@@ -125,7 +124,7 @@ def log_scene(rec, result) -> None:
 
     # The tyre's colour and the airborne label change only where a graded flight begins or ends.
     graded = on_road(result)[rows]
-    change = np.flatnonzero(np.concatenate([[True], graded[1:] != graded[:-1]]))
+    change = changes(graded, first=True)
     change_idx = indexes(t[rows[change]], rows[change])
     colors = np.where(graded[change, None], np.uint8(TYRE_COLOR), np.uint8(TYRE_AIRBORNE_COLOR)).astype(np.uint8)
     _send(rec, TYRE, change_idx, rr.Cylinders3D.columns(colors=colors))
@@ -149,7 +148,7 @@ def _log_reference_airborne(rec, result, t, rows) -> None:
     for f in flights:
         end = np.inf if f.landing_s is None else f.landing_s
         air |= (times >= f.lift_off_s) & (times < end)
-    change = np.flatnonzero(np.concatenate([[True], air[1:] != air[:-1]]))
+    change = changes(air, first=True)
     m = int(air[change].sum())
     _static(rec, REFERENCE_AIRBORNE, rr.Points3D.from_fields(colors=[REFERENCE_AIRBORNE_COLOR], radii=[0.02],
                                                              show_labels=True))

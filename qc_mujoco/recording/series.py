@@ -35,7 +35,7 @@ from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENC
                                           SERIES_ARCHETYPE, SERIES_COMPONENT, STEP, TIME, TREAD_FIELD, TYRE_LOAD,
                                           plot_path)
 
-__all__ = ["STORED_DTYPE", "airborne_steps", "channels", "indexes", "log_series", "on_road", "reference_flights",
+__all__ = ["STORED_DTYPE", "airborne_steps", "changes", "channels", "indexes", "log_series", "on_road", "reference_flights",
            "series_columns"]
 
 STORED_DTYPE = np.float32  # what the file holds (see above)
@@ -107,6 +107,13 @@ def reference_flights(result):
     return None if flights is None else tuple(flights)
 
 
+def changes(state: np.ndarray, *, first: bool = False) -> np.ndarray:
+    """Indices k >= 1 where ``state`` (n,) differs from state[k - 1] (with 0 first if ``first``)."""
+    state = np.asarray(state)
+    found = np.flatnonzero(state[1:] != state[:-1]) + 1
+    return np.concatenate([[0], found]) if first and state.size else found
+
+
 def on_road(result) -> np.ndarray:
     """(N,) bool: the engine's tyre on the road as the grading reads it, its massless-tyre
     equivalent not above the road (RunResult.gap <= 0), not the ringing tread's contact flag.
@@ -127,7 +134,7 @@ def airborne_steps(result):
     if flights is None or (not flights and touching.all()):
         return None
     t = np.asarray(result.t, dtype=np.float64)
-    engine_changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]
+    engine_changes = t[changes(touching)]
     ref_changes = [float(x) for f in flights for x in (f.lift_off_s, f.landing_s) if x is not None]
     times = np.unique(np.concatenate([[t[0], t[-1]], engine_changes, np.asarray(ref_changes, dtype=np.float64)]))
     times = times[(times >= t[0]) & (times <= t[-1])]
