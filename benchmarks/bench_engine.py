@@ -28,8 +28,10 @@ REPEATS = 5
 COLD = """
 import tempfile, time
 from qc_mujoco import recording, runner, scenarios
-r = runner.run("ev", scenarios.make("pothole", duration=10.0))
-t0 = time.perf_counter(); r = runner.run("ev", r.scenario); t1 = time.perf_counter()
+import os
+threads = min(2, os.cpu_count() or 1)  # as `qc-mujoco run` runs it
+r = runner.run("ev", scenarios.make("pothole", duration=10.0), timestep=1e-3, threads=threads)
+t0 = time.perf_counter(); r = runner.run("ev", r.scenario, timestep=1e-3, threads=threads); t1 = time.perf_counter()
 with tempfile.TemporaryDirectory() as tmp:
     recording.save(r, tmp + "/cold.rrd")
 t2 = time.perf_counter()
@@ -121,9 +123,12 @@ def main() -> int:
           f"ratio {ratio:.2f}x   (target <= 3x)")
     ok &= ratio <= 3.0
 
-    # The whole run (engine + reference + comparison) and the recording of it.
-    t_run = best_of(lambda: runner.run("ev", sc_p), repeats=3)
-    result = runner.run("ev", sc_p)
+    # The whole run (engine + reference + comparison) and the recording of it, the run with
+    # the threads `qc-mujoco run` gives it (its kinematic twin on a second core), at 1 kHz:
+    # the size budget is per 10,000 samples (the pothole's own default step is 0.25 ms).
+    threads = min(2, os.cpu_count() or 1)
+    t_run = best_of(lambda: runner.run("ev", sc_p, timestep=1e-3, threads=threads), repeats=3)
+    result = runner.run("ev", sc_p, timestep=1e-3, threads=threads)
     try:
         from qc_mujoco import recording
     except ImportError:
