@@ -116,7 +116,10 @@ def _alive(pid: int) -> bool:
         return False
 
 
-WORKER_WAIT_S = 240  # the quick analysis reaches its road runs after ~5 s alone, longer on a loaded machine
+# The whole analysis, not --quick: its road runs keep the workers busy for a minute or more
+# (--quick's finished within a second of its workers starting once each run took one core),
+# and the signal ends it within seconds. Its pool starts after ~3 s alone.
+WORKER_WAIT_S = 240
 GONE_WITHIN_S = 10  # the workers are stopped within a few seconds
 
 
@@ -127,7 +130,7 @@ GONE_WITHIN_S = 10  # the workers are stopped within a few seconds
                                        (signal.SIGKILL, -signal.SIGKILL)], ids=["SIGTERM", "SIGINT", "SIGKILL"])
 def test_workers_end_with_the_command(tmp_path, sig, code):
     out = tmp_path / "report"
-    proc = subprocess.Popen([sys.executable, "-m", "qc_mujoco", "paper", "--quick", "--jobs", "2", "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "qc_mujoco", "paper", "--jobs", "2", "--out", str(out)],
                             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + WORKER_WAIT_S
@@ -139,6 +142,7 @@ def test_workers_end_with_the_command(tmp_path, sig, code):
         time.sleep(1.0)  # let them start work
         family = _children(proc.pid)  # the workers and multiprocessing's resource tracker
         assert workers <= family
+        assert proc.poll() is None, "the command ended before the signal: nothing to interrupt"
         proc.send_signal(sig)
         assert proc.wait(timeout=60) == code, proc.stderr.read().decode()
         deadline = time.monotonic() + GONE_WITHIN_S
