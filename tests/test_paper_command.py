@@ -116,10 +116,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
-# The whole analysis, not --quick: its road runs keep the workers busy for a minute or more
-# (--quick's finished within a second of its workers starting once each run took one core),
-# and the signal ends it within seconds. Its pool starts after ~3 s alone.
-WORKER_WAIT_S = 240
+WORKER_WAIT_S = 240  # the quick analysis reaches its road runs after ~2 s alone, longer on a loaded machine
 GONE_WITHIN_S = 10  # the workers are stopped within a few seconds
 
 
@@ -130,8 +127,12 @@ GONE_WITHIN_S = 10  # the workers are stopped within a few seconds
                                        (signal.SIGKILL, -signal.SIGKILL)], ids=["SIGTERM", "SIGINT", "SIGKILL"])
 def test_workers_end_with_the_command(tmp_path, sig, code):
     out = tmp_path / "report"
-    proc = subprocess.Popen([sys.executable, "-m", "qc_mujoco", "paper", "--jobs", "2", "--out", str(out)],
-                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # SIGINT as a terminal delivers it: a shell starts background jobs (`.ci/run &`) with
+    # SIGINT ignored, children inherit that, and Python then installs no KeyboardInterrupt
+    # handler: the command would rightly run on (seen twice in a backgrounded CI run).
+    proc = subprocess.Popen([sys.executable, "-m", "qc_mujoco", "paper", "--quick", "--jobs", "2", "--out", str(out)],
+                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + WORKER_WAIT_S
         workers = set()
