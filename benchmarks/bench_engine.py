@@ -28,8 +28,7 @@ REPEATS = 5
 COLD = """
 import tempfile, time
 from qc_mujoco import recording, runner, scenarios
-import os
-threads = min(2, os.cpu_count() or 1)  # as `qc-mujoco run` runs it
+threads = runner.single_run_threads()  # as `qc-mujoco run` runs it
 r = runner.run("ev", scenarios.make("pothole", duration=10.0), timestep=1e-3, threads=threads)
 t0 = time.perf_counter(); r = runner.run("ev", r.scenario, timestep=1e-3, threads=threads); t1 = time.perf_counter()
 with tempfile.TemporaryDirectory() as tmp:
@@ -126,7 +125,7 @@ def main() -> int:
     # The whole run (engine + reference + comparison) and the recording of it, the run with
     # the threads `qc-mujoco run` gives it (its kinematic twin on a second core), at 1 kHz:
     # the size budget is per 10,000 samples (the pothole's own default step is 0.25 ms).
-    threads = min(2, os.cpu_count() or 1)
+    threads = runner.single_run_threads()
     t_run = best_of(lambda: runner.run("ev", sc_p, timestep=1e-3, threads=threads), repeats=3)
     result = runner.run("ev", sc_p, timestep=1e-3, threads=threads)
     try:

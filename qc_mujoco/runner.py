@@ -6,6 +6,7 @@ command line prints, the Rerun logger records and the reports aggregate.
 from __future__ import annotations
 
 import importlib.metadata
+import os
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -132,6 +133,12 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
         return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
     eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, threads))
     return run_prepared(vehicle, scenario, prepared, eng=eng, twin=twin)
+
+
+def single_run_threads() -> int:
+    """The threads a run given on its own gets (``qc-mujoco run``): its twin on a second
+    core, where the machine has one."""
+    return min(2, os.cpu_count() or 1)
 
 
 def check_threads(threads) -> int:

@@ -7,6 +7,7 @@ import sys
 
 import pytest
 
+from qc_mujoco import runner
 from qc_mujoco.cli import main
 
 REQUIRED_CHANNEL_KEYS = {"max_abs_error", "rms_error", "nrmse", "peak_engine", "peak_reference"}
@@ -40,7 +41,7 @@ def test_a_single_run_puts_its_twin_on_a_second_core(capsys, monkeypatch):
 
     monkeypatch.setattr(api, "run", spy)
     assert main(["run", "--no-recording", "--duration", "1"]) == 0
-    assert asked == [min(2, os.cpu_count() or 1)]
+    assert asked == [min(2, os.cpu_count() or 1)] == [runner.single_run_threads()]
 
 
 def test_json_has_the_promised_fields(capsys):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
@@ -136,9 +135,8 @@ def run(args) -> int:
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
         with files.terminate_as_interrupt():
-            # One run on the command line: its kinematic twin on a second core, if there is one.
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
-                             threads=min(2, os.cpu_count() or 1))
+                             threads=runner.single_run_threads())
     except DivergenceError as exc:
         raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
 

@@ -35,7 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
                         "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster]")
     p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
-    p.add_argument("--chunk-size", type=int, metavar="N", help="runs per Dask task, every task [default: ~4 tasks per worker, <= 16, smaller at the end]")
+    p.add_argument("--chunk-size", type=int, metavar="N",
+                   help="runs per Dask task, every task [default: ~4 tasks per worker, <= 16, smaller at the end]")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs stored as failed")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--metric", default=None, metavar="COLUMN",

@@ -35,8 +35,8 @@ from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENC
                                           SERIES_ARCHETYPE, SERIES_COMPONENT, STEP, TIME, TREAD_FIELD, TYRE_LOAD,
                                           plot_path)
 
-__all__ = ["STORED_DTYPE", "airborne_steps", "changes", "channels", "indexes", "log_series", "on_road", "reference_flights",
-           "series_columns"]
+__all__ = ["STORED_DTYPE", "airborne_steps", "changes", "channels", "indexes", "log_series", "on_road",
+           "reference_flights", "series_columns"]
 
 STORED_DTYPE = np.float32  # what the file holds (see above)
 
