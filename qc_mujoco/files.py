@@ -1,5 +1,8 @@
 """Files written so that nothing is ever damaged: checked targets, atomic writes, SIGTERM.
 
+- :func:`read_input`: the bytes of a file the user gave as input (a road, parameter or
+  sweep-spec file), refused unless it is a regular file (a FIFO would block forever, a
+  device never ends), and refused before reading when it is larger than a caller's limit.
 - :func:`check_file_target`: a path where a file may be written; an existing device,
   FIFO, socket, folder or symbolic link there is refused (a link is never replaced, nor
   written through), as is a parent that is not a folder.
@@ -32,7 +35,7 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["FILE_MODE", "FOLDER_MODE", "Terminated", "atomic_file", "atomic_path", "check_file_target", "folder_mode",
+__all__ = ["FILE_MODE", "read_input", "input_size", "FOLDER_MODE", "Terminated", "atomic_file", "atomic_path", "check_file_target", "folder_mode",
            "probe_folder", "temp_name", "terminate_as_interrupt"]
 
 FILE_MODE = 0o666  # regular files, before the umask (as open() and shell redirection create them)
@@ -82,6 +85,54 @@ def _describe(mode: int) -> str | None:
         if test(mode):
             return name
     return None if stat.S_ISREG(mode) else "not a regular file"
+
+
+def _input_reason(exc: OSError) -> str:
+    if exc.errno == errno.ENOENT:
+        return "no such file"
+    if exc.errno == errno.EISDIR:
+        return "it is a folder, not a file"
+    if exc.errno == errno.ENAMETOOLONG:
+        return "the file name is too long"
+    return exc.strerror or str(exc)
+
+
+def input_size(path: str | os.PathLike, *, what: str) -> int:
+    """The size in bytes of the input file ``path``, checked to be a regular file (links
+    are followed): a folder, FIFO, device or socket raises QcError "cannot read WHAT
+    'PATH': it is a FIFO; give a regular file", as does a missing or unreadable path."""
+    name = os.fspath(path)
+    if name == "":
+        raise QcError(f"the {what} name is empty; give a file")
+    try:
+        st = os.stat(name)
+    except OSError as exc:
+        raise QcError(f"cannot read {what} {name!r}: {_input_reason(exc)}") from None
+    kind = _describe(st.st_mode)
+    if kind is not None:
+        raise QcError(f"cannot read {what} {name!r}: it is {kind}; give a regular file")
+    return st.st_size
+
+
+def read_input(path: str | os.PathLike, *, what: str, max_bytes: int | None = None, size: int = -1) -> bytes:
+    """The first ``size`` bytes (all for -1) of the input file ``path``, a regular file
+    (see :func:`input_size`); QcError when it cannot be read, or when it is larger than
+    ``max_bytes`` (checked from its size before anything is read)."""
+    name = os.fspath(path)
+    total = input_size(name, what=what)
+    if max_bytes is not None and total > max_bytes:
+        raise QcError(f"{what} {name!r} is {total / 1e6:.4g} MB, over the {max_bytes / 1e6:.4g} MB that can be "
+                      f"read (raise --max-memory, or give a shorter file)")
+    try:
+        # O_NONBLOCK: should the path become a FIFO between the check and the open, the open
+        # does not wait for a writer.
+        fd = os.open(name, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                raise QcError(f"cannot read {what} {name!r}: it is not a regular file; give a regular file")
+            return f.read(size)
+    except OSError as exc:
+        raise QcError(f"cannot read {what} {name!r}: {_input_reason(exc)}") from None
 
 
 def check_file_target(path: str | os.PathLike, *, what: str, create_parent: bool = True) -> Path:
