@@ -22,6 +22,11 @@ Modules, one concept each, passing plain data objects:
   standards  ISO 8608 road roughness, ISO 2631-1 comfort weighting
   commands   one module per subcommand of the command line (cli)
 
+The public names are imported on first use (PEP 562), so that ``import qc_mujoco.cli`` (the
+``qc-mujoco`` command) costs milliseconds: the command line imports MuJoCo, NumPy and SciPy
+inside its main function, where Ctrl-C during those imports ends in one line, not a
+traceback.
+
 Importing the package has one side effect: it sets OPENBLAS_NUM_THREADS=1 in the process
 environment *unless the user has set it*. The reference works on tiny matrices (6x6 to
 16x16), which OpenBLAS's worker threads slow down ~100x on a busy 2-core machine; the
@@ -29,17 +34,34 @@ default only takes effect if numpy was not imported before qc_mujoco. Export the
 to choose otherwise.
 """
 
+import importlib as _importlib
 import os as _os
 
 _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
 
-from linear_ref import EV, ICE, QuarterCarParams  # noqa: E402
-from qc_mujoco.api import make_scenario, run  # noqa: E402
-from qc_mujoco.errors import QcError  # noqa: E402
-from qc_mujoco.runner import RunResult  # noqa: E402
-from qc_mujoco.scenarios import Scenario  # noqa: E402
+# Public name -> the module it comes from, imported when the name is first used.
+_PUBLIC = {
+    "EV": "linear_ref", "ICE": "linear_ref", "QuarterCarParams": "linear_ref",
+    "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api",
+    "QcError": "qc_mujoco.errors",
+    "RunResult": "qc_mujoco.runner",
+    "Scenario": "qc_mujoco.scenarios",
+}
 
 __all__ = ["EV", "ICE", "QcError", "QuarterCarParams", "RunResult", "Scenario", "make_scenario", "run",
            "__version__"]
+
+
+def __getattr__(name: str):
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'qc_mujoco' has no attribute {name!r}")
+    value = getattr(_importlib.import_module(module), name)
+    globals()[name] = value  # later uses skip this function
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -1,20 +1,26 @@
 """The ``qc-mujoco`` command line: one subcommand per module in qc_mujoco.commands.
 
 What every subcommand shares lives here: one-line errors (exit 2), negative numbers in any
-notation (``--force -1e3``), and output that ends in one line, not a traceback, when stdout
-cannot take it (a closed pipe, a full device).
+notation (``--force -1e3``), output that ends in one line, not a traceback, when stdout
+cannot take it (a closed pipe, a full device; --help and --version included), a full disk
+or a file name too long in one line, and Ctrl-C in one line ("interrupted", exit 130) from
+the moment :func:`main` is called, while the heavy libraries are still being imported too.
+
+Nothing heavy is imported at module level: the subcommand's module (and with it MuJoCo,
+NumPy, linear_ref) is imported inside :func:`main`, where Ctrl-C is caught.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import os
+import signal
 import sys
+import threading
 
 from qc_mujoco import __version__
-from linear_ref import ParameterError
-from qc_mujoco.errors import QcError
 
 # Subcommands in the order --help lists them; each names a module in qc_mujoco.commands,
 # with the one-line help that module registers (a test checks they are the same). Only the
@@ -142,34 +148,132 @@ def _silence_stdout() -> None:
     os.close(devnull)
 
 
+# OSErrors that are never a bug but the user's disk or names: reported in one line, exit 2.
+USER_OS_ERRORS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
+                  errno.ENAMETOOLONG: "a file name is too long"}
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """QcError: bad names, files, time steps; ParameterError: a non-physical parameter.
+    Imported when an exception is being matched, not at module level (linear_ref pulls in
+    NumPy and SciPy)."""
+    from linear_ref import ParameterError
+    from qc_mujoco.errors import QcError
+
+    return QcError, ParameterError
+
+
+def _os_error_line(exc: OSError) -> str:
+    """"no space left on the device: 'PATH'" (the path cut to 200 characters)."""
+    reason = USER_OS_ERRORS[exc.errno]
+    if not exc.filename:
+        return reason
+    name = os.fsdecode(exc.filename) if isinstance(exc.filename, bytes) else str(exc.filename)
+    return f"{reason}: {name[:200]!r}{'...' if len(name) > 200 else ''}"
+
+
+class _SigintWatch:
+    """While active, SIGINT does what Python's own handler does (raise KeyboardInterrupt)
+    and is remembered: Ctrl-C during the import of a C extension can surface as another
+    error (pybind11's "ImportError: initialization failed" around MuJoCo), which is then
+    known to be the interrupt. Where SIGINT is ignored (a background job) or handled by the
+    caller, or outside the main thread, nothing is changed."""
+
+    def __init__(self):
+        self.seen = False
+        self._previous = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+
+    def _handler(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); returns the exit
+    status: the subcommand's, 2 for bad input or output that cannot be written, 130 when
+    interrupted (Ctrl-C, or SIGTERM where a command turns it into an interrupt)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    command = _subcommand(argv)
+    prog = f"qc-mujoco {command}" if command else "qc-mujoco"
+    watch = _SigintWatch()
+    real_stdout = sys.stdout
+    sys.stdout = _GuardedStdout(real_stdout)
+    try:
+        code = _dispatch(argv)
+        sys.stdout.flush()  # a full device or a closed pipe shows here, not at exit
+        return code
+    except (KeyboardInterrupt, Exception) as exc:  # SystemExit (--help, usage errors) passes
+        outcome = _outcome(exc, interrupted=watch.seen)
+        if outcome is None:
+            raise  # a bug: its traceback is kept
+        message, code = outcome
+        if isinstance(exc, StdoutError):
+            _silence_stdout()
+        if code == EXIT_INTERRUPTED:
+            _forget_unhandled_interrupt()
+        print(f"{prog}: {message}", file=sys.stderr)
+        return code
+    finally:
+        sys.stdout = real_stdout
+        watch.restore()
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Make the interpreter exit with the status returned (130), not by SIGINT.
+
+    CPython remembers a KeyboardInterrupt that ended any code it ran through its PyRun API
+    (``unhandled_keyboard_interrupt``) and, at exit, kills itself with SIGINT instead of
+    exiting with the status given. MuJoCo's bindings run such code while they are imported,
+    so Ctrl-C there would end the process by the signal (-2 to a parent, whatever main
+    returned). The flag is cleared by the next code run through that API: an empty
+    statement. Elsewhere than CPython nothing is done."""
+    try:
+        import ctypes
+
+        ctypes.pythonapi.PyRun_SimpleStringFlags(b"pass", None)
+    except (ImportError, AttributeError, OSError):
+        pass
+
+
+def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None:
+    """The one line (after "qc-mujoco COMMAND: ") and exit status that end the command on
+    ``exc``, or None where ``exc`` is a bug. ``interrupted``: Ctrl-C was pressed, so any
+    error is its consequence."""
+    if isinstance(exc, KeyboardInterrupt) or interrupted:  # first: matching it imports nothing
+        return "interrupted", EXIT_INTERRUPTED
+    if isinstance(exc, StdoutError):
+        return f"error: cannot write the output: {exc}", EXIT_BAD_INPUT
+    if isinstance(exc, OSError) and exc.errno in USER_OS_ERRORS:
+        return f"error: {_os_error_line(exc)}", EXIT_BAD_INPUT
+    if isinstance(exc, _user_errors()):
+        return f"error: {exc}", EXIT_BAD_INPUT
+    return None
+
+
+def _dispatch(argv: list[str]) -> int:
+    """Parse ``argv`` and run its subcommand. --help, --version and a usage error raise
+    SystemExit as argparse does, once their text is flushed: a failure to write it is then a
+    StdoutError (exit 2), not a silent exit 0."""
     parser = build_parser(_subcommand(argv))
     argv = join_negative_numbers(parser, argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit:
+        sys.stdout.flush()  # raises StdoutError when the help text could not be written
+        raise
     _quiet_mujoco_warnings()
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    real_stdout = sys.stdout
-    sys.stdout = _GuardedStdout(real_stdout)
-    try:
-        code = int(args.func(args) or 0)
-        sys.stdout.flush()  # a full device or a closed pipe shows here, not at exit
-        return code
-    except (QcError, ParameterError) as exc:
-        # QcError: bad names, files, time steps; ParameterError: a non-physical parameter.
-        print(f"qc-mujoco {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except StdoutError as exc:
-        _silence_stdout()
-        print(f"qc-mujoco {args.command}: error: cannot write the output: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"qc-mujoco {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    finally:
-        sys.stdout = real_stdout
+    return int(args.func(args) or 0)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ pass plain data and matplotlib figures.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -21,6 +22,7 @@ import numpy as np
 from qc_mujoco import files
 from qc_mujoco.errors import QcError
 from qc_mujoco.progress import Progress
+from qc_mujoco.resources import existing_folder
 
 __all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "Progress", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS",
            "VEHICLE_LABELS", "check_out_dir", "to_jsonable"]
@@ -78,7 +80,7 @@ class Report:
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".part", dir=parent))
             os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
         except OSError as exc:
-            raise QcError(f"cannot write the report to {self.out_dir}: {exc.strerror or exc}") from None
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
         # SIGTERM cleans up as Ctrl-C does, while the report is open (until finish or exit).
         self._sigterm = files.terminate_as_interrupt()
         self._sigterm.__enter__()
@@ -127,8 +129,12 @@ class Report:
         import matplotlib.pyplot as plt
 
         path = self._tmp / f"{name}.png"
-        fig.savefig(path, dpi=110, bbox_inches="tight", metadata={"Software": None})
-        plt.close(fig)
+        try:
+            fig.savefig(path, dpi=110, bbox_inches="tight", metadata={"Software": None})
+        except OSError as exc:  # a full disk, a quota: one line, and __exit__ removes the temporary
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+        finally:
+            plt.close(fig)
         if data is not None:
             self.data(name, data)
         self._lines += [f"![{caption or name}]({name}.png)", ""]
@@ -139,26 +145,38 @@ class Report:
     def finish(self) -> Path:
         """Write report.md, data.json and the manifest, and put the folder in place."""
         try:
-            (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n")
-            (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n")
+            (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n", encoding="utf-8")
+            (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n",
+                                                 encoding="utf-8")
             names = sorted(p.name for p in self._tmp.iterdir())
-            (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n")
+            (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n",
+                                              encoding="utf-8")
         except OSError as exc:
-            raise QcError(f"cannot write the report to {self.out_dir}: {exc.strerror or exc}") from None
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
         try:
             _check_replaceable(self.out_dir)  # again: files may have appeared while the work ran
         except QcError as exc:
             kept = _free_sibling(self.out_dir, "new")
-            self._tmp.rename(kept)
+            try:
+                self._tmp.rename(kept)
+            except OSError as move:
+                raise QcError(f"{exc}; the new report could not be kept: {_reason(move)}") from None
             self._done = True
             raise QcError(f"{exc}; the new report is in {kept}") from None
-        if self.out_dir.exists():
-            old = _free_sibling(self.out_dir, "old", hidden=True)
-            self.out_dir.rename(old)  # a name nothing had: no sibling is overwritten
-            self._tmp.rename(self.out_dir)
-            shutil.rmtree(old, ignore_errors=True)  # the old report, moved aside by this call
-        else:
-            self._tmp.rename(self.out_dir)
+        try:
+            if self.out_dir.exists():
+                old = _free_sibling(self.out_dir, "old", hidden=True)
+                self.out_dir.rename(old)  # a name nothing had: no sibling is overwritten
+                try:
+                    self._tmp.rename(self.out_dir)
+                except OSError:
+                    old.rename(self.out_dir)  # the old report back where it was
+                    raise
+                shutil.rmtree(old, ignore_errors=True)  # the old report, moved aside by this call
+            else:
+                self._tmp.rename(self.out_dir)
+        except OSError as exc:
+            raise QcError(f"cannot put the report in place at {self.out_dir}: {_reason(exc)}") from None
         self._done = True
         self._restore_sigterm()
         return self.out_dir / "report.md"
@@ -180,13 +198,15 @@ def _free_sibling(path: Path, tag: str, *, hidden: bool = False) -> Path:
 def _manifest_files(path: Path) -> list[str] | None:
     """The file names the manifest in ``path`` lists, or None where there is none or it is not ours."""
     try:
-        manifest = json.loads((path / MANIFEST).read_text())
+        manifest = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    names = manifest.get("files") if isinstance(manifest, dict) else None
+    if not isinstance(manifest, dict):  # valid JSON, but not a manifest: a list, a number
+        return None
+    names = manifest.get("files")
     if manifest.get("written_by") != "qc-mujoco" or not isinstance(names, list):
         return None
-    return names
+    return [n for n in names if isinstance(n, str)]
 
 
 def _check_replaceable(path: Path) -> None:
@@ -216,18 +236,92 @@ def _check_replaceable(path: Path) -> None:
 def check_out_dir(out_dir: str | os.PathLike) -> Path:
     """The absolute report folder for ``out_dir``, checked before any work is done: it must
     be new, empty, or a report folder written before by this module (its manifest lists
-    every file in it), never the working folder or one above it. Raises QcError naming
-    the problem."""
-    path = Path(os.path.abspath(out_dir))
-    cwd = Path.cwd().resolve()
-    resolved = path.resolve()
-    if resolved == cwd or resolved in cwd.parents:
-        raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
-                      f"give a new folder such as out/report")
-    _check_replaceable(path)
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise QcError(f"cannot write the report to {path}: {parent} is a file")
-            break
+    every file in it), never the working folder or one above it; its name must leave room
+    for the temporary names written beside it, and a file must be creatable where it goes.
+    Raises QcError naming the problem."""
+    try:
+        path = Path(os.path.abspath(out_dir))
+    except OSError as exc:  # the working folder is gone
+        raise QcError(f"cannot write the report to {_short(out_dir)}: {_reason(exc)}") from None
+    try:
+        _check_name_lengths(path)
+        cwd = Path.cwd().resolve()
+        resolved = path.resolve()
+        if resolved == cwd or resolved in cwd.parents:
+            raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
+                          f"give a new folder such as out/report")
+        _check_replaceable(path)
+        for parent in path.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise QcError(f"cannot write the report to {path}: {parent} is a file")
+                # The folders below it do not exist yet: what they need is checked by creating a
+                # file here (a read-only folder, /proc, a full inode table fail now, not at the end).
+                files.probe_folder(parent, what=f"the report {_short(path)}", create=False)
+                break
+    except OSError as exc:
+        raise QcError(f"cannot write the report to {_short(path)}: {_reason(exc)}") from None
     return path
+
+
+# The longest name a report writes beside its folder NAME: ".NAME.old-<pid>-<n>" (_free_sibling)
+# and mkdtemp's ".NAME.<8 characters>.part"; a pid has at most 7 digits on Linux (pid_max
+# 4,194,304), n at most 4: 1 + 5 + 7 + 1 + 4 = 18 bytes, rounded up.
+SIBLING_EXTRA_BYTES = 24
+NAME_MAX_DEFAULT, PATH_MAX_DEFAULT = 255, 4096  # Linux's, where the file system does not say
+LONGEST_FILE = "/.qc-mujoco-manifest.json"  # the longest name a report holds but its figures'
+
+
+def _limits(path: Path) -> tuple[int, int]:
+    """(longest file name, longest path) in bytes on the file system where ``path`` would go."""
+    folder = existing_folder(path)
+    out = []
+    for name, default in (("PC_NAME_MAX", NAME_MAX_DEFAULT), ("PC_PATH_MAX", PATH_MAX_DEFAULT)):
+        try:
+            out.append(int(os.pathconf(folder, name)))
+        except (OSError, ValueError, AttributeError):
+            out.append(default)
+    return out[0], out[1]
+
+
+def _check_name_lengths(path: Path) -> None:
+    """Raise QcError when a part of ``path`` is longer than the file system allows, or the
+    folder's name leaves no room for the temporary names written beside it."""
+    name_max, path_max = _limits(path)
+    for part in path.parts[1:]:
+        if len(os.fsencode(part)) > name_max:
+            raise QcError(f"cannot write the report to {_short(path)}: the name {_short(part)} is "
+                          f"{len(os.fsencode(part))} bytes long, over the {name_max} bytes a file name may "
+                          f"have here")
+    size = len(os.fsencode(path.name))
+    if size + SIBLING_EXTRA_BYTES > name_max:
+        raise QcError(f"cannot write the report to {_short(path)}: its name is {size} bytes long; a report "
+                      f"folder's name may have at most {name_max - SIBLING_EXTRA_BYTES} here (the report is "
+                      f"assembled beside it under a longer temporary name)")
+    total = len(os.fsencode(str(path))) + SIBLING_EXTRA_BYTES + len(LONGEST_FILE)
+    if total > path_max:
+        raise QcError(f"cannot write the report to {_short(path)}: the path is "
+                      f"{len(os.fsencode(str(path)))} bytes long, over the "
+                      f"{path_max - SIBLING_EXTRA_BYTES - len(LONGEST_FILE)} a report folder's path may have here")
+
+
+SHORT_CHARS = 60  # names longer than this are cut in messages (a 4 kB path in one line reads badly)
+
+
+def _short(path) -> str:
+    """``path`` as text for a message: whole up to SHORT_CHARS characters, else its start
+    and end around "...", with its length."""
+    text = os.fsdecode(path) if isinstance(path, bytes) else str(path)
+    if len(text) <= SHORT_CHARS:
+        return text
+    keep = SHORT_CHARS // 2
+    return f"{text[:keep]}...{text[-keep:]} ({len(text)} characters)"
+
+
+def _reason(exc: OSError) -> str:
+    """The one-line reason of a failed file operation."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "no space left on the device"
+    if exc.errno == errno.ENAMETOOLONG:
+        return "the file name is too long"
+    return exc.strerror or str(exc)

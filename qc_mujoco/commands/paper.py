@@ -10,13 +10,18 @@ import os
 import sys
 import time
 
-from qc_mujoco import files, paper
+from qc_mujoco import files, paper, resources
 from qc_mujoco.errors import QcError
 from qc_mujoco.paper.config import all_cores
 from qc_mujoco.progress import Progress
 from qc_mujoco.report import check_out_dir
 
 DEFAULT_OUT = os.path.join("out", "paper")
+# The report folder's size, checked free before the analysis: --quick measured 6.1 MB (ten PNG
+# figures, a 4.6 MB data.json of step responses the full analysis shares); the full one adds
+# Bode points, roads and swept masses. Rounded up generously: a refusal costs nothing, a full
+# disk at the end costs the whole analysis.
+REPORT_BYTES = 40e6
 
 
 def register(subparsers) -> None:
@@ -57,7 +62,9 @@ class ProgressBars:
 
 
 def run(args) -> int:
-    check_out_dir(args.out)  # a bad --out fails now, not after minutes of work
+    out = check_out_dir(args.out)  # a bad --out fails now, not after minutes of work
+    resources.check_free_space(out.parent, REPORT_BYTES, what="the report",
+                               hint="free some space or give another --out")
     if args.jobs is not None and args.jobs < 1:
         raise QcError(f"--jobs must be at least 1, got {args.jobs}")
     config = paper.QUICK if args.quick else paper.FULL

@@ -18,6 +18,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from qc_mujoco import files
 from qc_mujoco.errors import QcError
 
 EXIT_NO_DISPLAY = 3  # distinct from the viewer's own failures (1) and bad input (2)
@@ -44,10 +45,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qc_mujoco import recording  # imports rerun: only when replaying
-
     path = Path(args.path)
     check_recording(path)
+    from qc_mujoco import recording  # imports rerun: only when replaying
     reason = recording.no_display_reason()
     if reason:
         print(f"qc-mujoco replay: {reason}, so no viewer can open here; on a machine with a display run: "
@@ -57,11 +57,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def check_recording(path: Path) -> None:
-    """Raise QcError unless ``path`` is a readable Rerun recording holding a recording store."""
-    if not path.exists():
-        raise QcError(f"no such file: {str(path)!r}")
-    if not path.is_file():
-        raise QcError(f"not a file: {str(path)!r}")
+    """Raise QcError unless ``path`` is a readable Rerun recording holding a recording store:
+    a missing file, a name too long, a folder, FIFO or device are refused before Rerun's
+    reader sees them (it would wait forever on a FIFO)."""
+    files.input_size(path, what="recording")
     from rerun.chunk import RrdReader
 
     try:

@@ -8,17 +8,23 @@ import json
 import textwrap
 from pathlib import Path
 
-from qc_mujoco import validation
+from qc_mujoco import resources, validation
 from qc_mujoco.report import Progress, Report, check_out_dir
 
 DEFAULT_OUT = "out/validate"
+# The report folder's size, checked free before the matrix runs: --quick measured 1.9 MB
+# (seven PNG figures and a 0.56 MB data.json); the full matrix has more cells and points in the
+# same figures. Rounded up generously: a refusal here costs nothing, a full disk at the end
+# costs the whole run.
+REPORT_BYTES = 20e6
 EXIT_PASS, EXIT_FAIL = 0, 1  # 2 (bad input) is the command line's, for any QcError
 
 EPILOG = """\
 exit status:
   0  every check passed
   1  a check failed (the summary, and --json's "failed", name it)
-  2  bad input (for example an --out that is a file), one line on stderr
+  2  bad input (for example an --out that is a file, or a disk without room for the
+     report), one line on stderr
 """
 
 
@@ -53,7 +59,9 @@ def execute(config: validation.Config, out: Path, *, as_json: bool = False, prog
     JSON with ``as_json``) and return the exit status: 0 every check passed, 1 one failed.
     Raises QcError (exit 2 in the command line) on a bad ``out``, before any work."""
     out = Path(out)
-    check_out_dir(out)  # a bad --out fails now, not after the matrix
+    folder = check_out_dir(out)  # a bad --out fails now, not after the matrix
+    resources.check_free_space(folder.parent, REPORT_BYTES, what="the report",
+                               hint="free some space or give another --out")
     with Report(out, f"qc-mujoco validation ({config.name})") as report:
         bar = Progress(validation.work(config), f"validate ({config.name})", enabled=progress)
         result = validation.run_matrix(config, progress=bar.step)
