@@ -7,24 +7,35 @@
 Names match the command line's (``qc-mujoco run --vehicle ev --scenario pothole --speed 2``):
 ``run`` builds the scenario with :func:`make_scenario`, resolves the parameters, runs MuJoCo
 and the reference on the same input and time grid, and grades one against the other.
+
+Every bad argument raises :class:`qc_mujoco.QcError` (or a subclass: UnknownNameError for
+names, ParameterError for parameter fields, which are also linear_ref's errors of the same
+names) naming the argument and what it allows, before any work; types follow one rule
+(qc_mujoco.arguments): numbers are int, float or numpy reals, never bool or str; names and
+paths are str.
 """
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import model, runner, scenarios
-from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco import arguments, model, runner, scenarios
+from qc_mujoco.errors import QcError
 
 __all__ = ["make_scenario", "run"]
+
+# qc.run's own arguments (its scenario options are scenarios.OPTIONS).
+RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads")
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
     """The scenario ``name`` (see ``qc_mujoco.scenarios.SCENARIOS``) with its options, in
     SI units as the command line's (``speed`` [m/s], ``depth`` [m], ``duration`` [s],
-    ``tolerance`` [NRMSE fraction], ...). Unknown names and options that do not apply
-    raise :class:`qc_mujoco.QcError` naming what is allowed."""
+    ``tolerance`` [NRMSE fraction], ...). Unknown names, unknown options and options that
+    do not apply raise :class:`qc_mujoco.QcError` naming what is allowed."""
+    _check_keywords(options, scenarios.OPTIONS, "qc.make_scenario takes the options", suggest=scenarios.OPTIONS)
     return scenarios.make(name, **options)
 
 
@@ -39,7 +50,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       scenario: a scenario name, or a :class:`Scenario` from :func:`make_scenario` (then
         ``duration``, ``tolerance`` and ``scenario_options`` must not be given).
       params: a QuarterCarParams to simulate instead of the vehicle's preset, or a mapping of
-        field -> value overriding some of the preset's fields (what ``--set`` does).
+        field -> value [SI] overriding some of the preset's fields (what ``--set`` does).
       integrator: MuJoCo integrator name (default RK4, see ``qc_mujoco.model.INTEGRATORS``).
       timestep: MuJoCo timestep [s] (default: the scenario's).
       duration: simulated time [s] (default: the scenario's).
@@ -52,9 +63,18 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     Returns:
       RunResult: ``.verdict``, ``.comparison``, ``.to_dict()`` (what ``--json`` prints),
       ``.summary()`` (the table) and ``.save_recording(path)`` (a Rerun file).
+
+    Raises:
+      QcError: for any bad argument (see the module docstring), before any simulation.
     """
-    if vehicle not in model.VEHICLES:
-        raise UnknownNameError("vehicle", vehicle, model.VEHICLES)
+    _check_keywords(scenario_options, tuple(o for o in scenarios.OPTIONS if o not in RUN_ARGUMENTS),
+                    f"qc.run takes {', '.join(RUN_ARGUMENTS)} and the scenario options",
+                    suggest=RUN_ARGUMENTS + scenarios.OPTIONS)
+    vehicle = arguments.name("vehicle", vehicle, model.VEHICLES)
+    resolved = _params(vehicle, params)
+    integrator = runner.DEFAULT_INTEGRATOR if integrator is None else runner.check_integrator(integrator)
+    timestep = None if timestep is None else runner.check_timestep(timestep)
+    threads = runner.check_threads(threads)
     if isinstance(scenario, scenarios.Scenario):
         given = dict(scenario_options, duration=duration, tolerance=tolerance)
         extra = sorted(k for k, v in given.items() if v is not None)
@@ -62,16 +82,27 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
             raise QcError(f"options {', '.join(extra)} apply to a scenario name, not to a built Scenario "
                           f"(pass them to make_scenario instead)")
         sc = scenario
-    else:
+    elif isinstance(scenario, str):
         sc = make_scenario(scenario, duration=duration, tolerance=tolerance, **scenario_options)
-    return runner.run(vehicle, sc, params=_params(vehicle, params),
-                      integrator=runner.DEFAULT_INTEGRATOR if integrator is None else integrator,
-                      timestep=timestep, threads=threads)
+    else:
+        raise QcError(f"scenario must be a scenario name ({', '.join(scenarios.SCENARIOS)}) or a Scenario from "
+                      f"make_scenario, got {arguments.describe(scenario)}")
+    return runner.run(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep, threads=threads)
 
 
 def _params(vehicle: str, params) -> QuarterCarParams:
-    if params is None or isinstance(params, QuarterCarParams):
-        return runner.resolve_params(vehicle) if params is None else params
-    if isinstance(params, Mapping):
-        return runner.resolve_params(vehicle, dict(params))
-    raise QcError(f"params must be a QuarterCarParams or a mapping of field -> value, got {type(params).__name__}")
+    """The QuarterCarParams of ``params`` (None: the vehicle's preset; a mapping: overrides
+    of it, checked by runner.resolve_params)."""
+    if isinstance(params, QuarterCarParams):
+        return params
+    return runner.resolve_params(vehicle, params)
+
+
+def _check_keywords(given: dict, allowed: tuple, what: str, *, suggest: tuple) -> None:
+    """QcError for a keyword that is not in ``allowed``: it lists them (``what`` says whose
+    they are) and the closest name of ``suggest``, if one is close."""
+    for key in given:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), suggest, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise QcError(f"unknown option {key!r}{hint}; {what}: {', '.join(allowed)}")

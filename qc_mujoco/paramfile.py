@@ -14,16 +14,20 @@ units as comments (``qc-mujoco params --vehicle ev``), which :func:`load` reads 
 
 from __future__ import annotations
 
-import errno
 import math
 import numbers
 import os
 import tomllib
 
 from linear_ref import FIELD_UNITS, QuarterCarParams
+from qc_mujoco import files
 from qc_mujoco.errors import QcError
 
-__all__ = ["load", "loads", "dumps"]
+__all__ = ["load", "loads", "dumps", "MAX_BYTES"]
+
+# The largest parameter file read [bytes]: a complete one (`qc-mujoco params`) is ~1 kB;
+# 1 MB leaves room for any comments and refuses a wrong file (a road, a log) before reading it.
+MAX_BYTES = 1_000_000
 
 # What each field is, for the comments of a written file (units from FIELD_UNITS).
 DESCRIPTIONS = {
@@ -46,17 +50,21 @@ DESCRIPTIONS = {
 def load(path: str | os.PathLike) -> dict[str, float]:
     """The fields set by the TOML parameter file at ``path``, {field: value [SI]}.
 
-    Raises QcError (one line, naming the file) when the file cannot be read, is not TOML,
-    names a field that does not exist (the message lists those that do) or gives a value
-    that is not a number. Ranges are checked where the values are applied
-    (QuarterCarParams raises ParameterError naming the field).
+    Raises QcError (one line, naming the file) when the file cannot be read or is not a
+    regular file (a FIFO would block the read forever: qc_mujoco.files.read_input), is
+    larger than MAX_BYTES, is not TOML, names a field that does not exist (the message lists
+    those that do) or gives a value that is not a number. Ranges are checked where the
+    values are applied (runner.resolve_params raises ParameterError naming the field).
     """
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise QcError(f"cannot read parameter file {str(path)!r}: {_reason(exc)}") from None
-    return loads(data, source=str(path))
+    name = os.fspath(path)
+    size = files.input_size(name, what="parameter file")  # a FIFO, device or folder is refused, never opened
+    if size > MAX_BYTES:
+        raise QcError(f"parameter file {name!r} is {size:,} bytes; a parameter file ({len(FIELD_UNITS)} fields) is "
+                      f"at most {MAX_BYTES:,} bytes")
+    data = files.read_input(name, what="parameter file", size=MAX_BYTES + 1)
+    if len(data) > MAX_BYTES:  # it grew since it was sized
+        raise QcError(f"parameter file {name!r} is over {MAX_BYTES:,} bytes; a parameter file is at most that")
+    return loads(data, source=name)
 
 
 def loads(text: str | bytes, *, source: str = "<string>") -> dict[str, float]:
@@ -100,10 +108,3 @@ def dumps(params: QuarterCarParams, *, title: str | None = None) -> str:
         lines.append(f"{assignment:<{width}}  # [{FIELD_UNITS[name]}] {DESCRIPTIONS.get(name, '')}".rstrip())
     return "\n".join(lines) + "\n"
 
-
-def _reason(exc: OSError) -> str:
-    if exc.errno == errno.ENOENT:
-        return "no such file"
-    if exc.errno == errno.EISDIR:
-        return "it is a folder"
-    return exc.strerror or str(exc)

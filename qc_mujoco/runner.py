@@ -6,8 +6,10 @@ command line prints, the Rerun logger records and the reports aggregate.
 from __future__ import annotations
 
 import importlib.metadata
+import math
 import os
 import platform
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,9 +18,10 @@ import numpy as np
 
 import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
-from qc_mujoco import __version__, compare, engine, model, scenarios, terrain
+from qc_mujoco import __version__, arguments, compare, engine, model, scenarios, terrain
 from qc_mujoco.flights import agreement as flight_agreement
-from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.errors import ParameterError, QcError, UnknownNameError
+from qc_mujoco.stiffness import check_stiffness
 
 # Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
 # kinematic road-step error is ~5e-9 m on a 0.1 m step, while Euler (5e-4 m), discrete
@@ -90,21 +93,73 @@ class RunResult:
         return recording.save(self, path)
 
 
-def resolve_params(vehicle: str, overrides: dict | None = None) -> QuarterCarParams:
-    """The vehicle's preset with ``overrides`` (field -> value) applied and validated."""
-    if vehicle not in PRESETS:
-        raise UnknownNameError("vehicle", vehicle, PRESETS)
+def resolve_params(vehicle: str, overrides=None) -> QuarterCarParams:
+    """The vehicle's preset with ``overrides`` (a mapping field -> value [SI]) applied and
+    validated. Every problem is a QcError: an unknown vehicle or field name (an
+    UnknownNameError listing those that exist), a value that is not a real number or out of
+    its field's range (errors.ParameterError, also a linear_ref.ParameterError)."""
+    vehicle = arguments.name("vehicle", vehicle, PRESETS)
     params = PRESETS[vehicle]
-    return params.replace(**overrides) if overrides else params
+    if overrides is None:
+        return params
+    if not isinstance(overrides, Mapping):
+        raise QcError(f"params must be a QuarterCarParams or a mapping of field -> value, got "
+                      f"{type(overrides).__name__}")
+    fields = QuarterCarParams.field_names()
+    for name in overrides:
+        if not isinstance(name, str) or name not in fields:
+            raise UnknownNameError("parameter", name, fields)
+    if not overrides:
+        return params
+    try:
+        return params.replace(**overrides)
+    except linear_ref.ParameterError as exc:
+        if isinstance(exc, QcError):
+            raise
+        raise ParameterError(str(exc)) from None
+
+
+def check_params(params) -> QuarterCarParams:
+    """``params`` if it is a QuarterCarParams, else a QcError naming its type."""
+    if not isinstance(params, QuarterCarParams):
+        raise QcError(f"params must be a QuarterCarParams, got {type(params).__name__}")
+    return params
+
+
+def check_integrator(integrator) -> str:
+    """``integrator`` if it is one of model.INTEGRATORS' names, else UnknownNameError listing them."""
+    return arguments.name("integrator", integrator, model.INTEGRATORS)
+
+
+def check_timestep(timestep) -> float:
+    """``timestep`` [s] as a float: a real number (not bool, not str), finite, in (0, 0.1]
+    (as the model's own check), else a QcError naming what is allowed."""
+    dt = arguments.real("timestep", timestep, "s")
+    if not (math.isfinite(dt) and 0 < dt <= 0.1):
+        raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {dt}")
+    return dt
 
 
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-            integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None) -> engine.EngineRun:
+            integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None,
+            tread_mass: float | None = None) -> engine.EngineRun:
     """The one "prepare a run" sequence: check the scenario against the wheel geometry,
     compile the model, sample the inputs on the time grid and place the carriage.
-    timestep defaults to the scenario's (Scenario.timestep)."""
-    params = resolve_params(vehicle) if params is None else params
-    timestep = scenario.timestep if timestep is None else timestep
+    timestep defaults to the scenario's (Scenario.timestep).
+
+    The arguments' types are checked first (QcError naming the argument), then a spring too
+    stiff for the integrator at this timestep is refused before anything is built or
+    simulated (:func:`qc_mujoco.stiffness.check_stiffness`). ``tread_mass`` [kg]: the tread
+    mass a caller will give the compiled model (a sweep's engine settings), for that check
+    only; None: model.TREAD_MASS, what the model is built with."""
+    vehicle = arguments.name("vehicle", vehicle, PRESETS)
+    if not isinstance(scenario, scenarios.Scenario):
+        raise QcError(f"scenario must be a Scenario (see scenarios.make), got {type(scenario).__name__}")
+    params = resolve_params(vehicle) if params is None else check_params(params)
+    integrator = check_integrator(integrator)
+    timestep = scenario.timestep if timestep is None else check_timestep(timestep)
+    check_stiffness(params, integrator=integrator, timestep=timestep, kinematic=scenario.kinematic,
+                    duration=scenario.duration, tread_mass=model.TREAD_MASS if tread_mass is None else tread_mass)
     scenarios.check_wheel(scenario, params.wheel_radius)
     scenarios.check_tyre(scenario, params, timestep=timestep)
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
@@ -142,10 +197,9 @@ def single_run_threads() -> int:
 
 
 def check_threads(threads) -> int:
-    """``threads`` as a positive int, or a QcError naming the allowed values."""
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise QcError(f"threads must be a whole number >= 1, got {threads!r}")
-    return int(threads)
+    """``threads`` as a positive int (int or numpy integer, not bool), or a QcError naming
+    the allowed values."""
+    return arguments.whole("threads", threads, lo=1)
 
 
 def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:

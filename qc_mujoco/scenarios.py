@@ -21,12 +21,13 @@ the signal floors below.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from qc_mujoco import terrain
+from qc_mujoco import arguments, terrain
 from qc_mujoco.errors import QcError, UnknownNameError
 
 TARGETS = ("seat", "body", "wheel")
@@ -110,12 +111,10 @@ class Scenario:
         return "foh" if self.kind == "terrain" else "zoh"
 
     def steps(self, timestep: float) -> int:
-        """N = round(duration / timestep), checked: a finite timestep in (0, 0.1] s (as the
-        model's own check) and 2 <= N <= MAX_STEPS."""
-        try:
-            timestep = float(timestep)
-        except (TypeError, ValueError):
-            raise QcError(f"timestep must be a number [s], got {timestep!r}") from None
+        """N = round(duration / timestep), checked: a timestep that is a real number (not
+        bool, not str: qc_mujoco.arguments), finite, in (0, 0.1] s (as the model's own
+        check) and 2 <= N <= MAX_STEPS."""
+        timestep = arguments.real("timestep", timestep, "s")
         if not (math.isfinite(timestep) and 0 < timestep <= 0.1):
             raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {timestep}")
         n = int(round(self.duration / timestep))
@@ -215,10 +214,9 @@ class Inputs:
 
 def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
          nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise QcError(f"{name} must be a number [{unit}], got {value!r}") from None
+    """``value`` as a float: a real number (qc_mujoco.arguments: not bool, not str), finite,
+    in the range given, or a QcError naming ``name``, the range and ``unit``."""
+    value = arguments.real(name, value, unit)
     bad = not math.isfinite(value) or (nonzero and value == 0.0)
     if lo is not None:
         bad |= value <= lo if lo_open else value < lo
@@ -235,6 +233,24 @@ def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | No
     return value
 
 
+# make()'s options by the kind of value they take (qc_mujoco.arguments); the rest are numbers.
+NAME_OPTIONS = ("target", "representation", "road_class")
+WHOLE_OPTIONS = ("seed",)
+PATH_OPTIONS = ("road",)
+
+
+def _check_types(given: dict) -> None:
+    """QcError for the first given option whose value is not of its kind: a number where a
+    number is taken (the ranges are checked where each is used)."""
+    for key, value in given.items():
+        if value is None or key in NAME_OPTIONS or key in WHOLE_OPTIONS:
+            continue  # names are checked against their lists, seed with its range, below
+        if key in PATH_OPTIONS:
+            arguments.path(key, value)
+        else:
+            arguments.real(key, value, OPTION_UNITS.get(key, ""))
+
+
 def _road_extent(start: float, end: float, speed: float, duration: float, radius_max: float = 0.5):
     """Road from well before the start to well past where the wheel gets to."""
     return start - 2.0 - radius_max, max(end, start + speed * duration) + 2.0 + radius_max
@@ -245,9 +261,13 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
          seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
-    """Build scenario ``name`` with its defaults; options that do not apply must be None."""
-    if name not in SCENARIOS:
-        raise UnknownNameError("scenario", name, SCENARIOS)
+    """Build scenario ``name`` with its defaults; options that do not apply must be None.
+
+    Every value is checked by one rule (qc_mujoco.arguments): numbers are real numbers
+    (int, float, numpy reals; never bool or str), ``seed`` a whole number, ``target``,
+    ``representation`` and ``road_class`` names (str), ``road`` a path; a bad one is a
+    QcError naming the option and what it allows."""
+    name = arguments.name("scenario", name, SCENARIOS)
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
                  frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
                  road=road, road_offset=road_offset)
@@ -256,6 +276,7 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
     if unused:
         raise QcError(f"option(s) {', '.join(option_flag(u) for u in unused)} do not apply to scenario {name!r} "
                       f"(it takes: {', '.join(option_flag(a) for a in allowed) or 'none of them'})")
+    _check_types(given)
     if duration is not None:
         duration = _num("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
     tol = None if tolerance is None else _num("tolerance", tolerance, "", lo=0, hi=1)
@@ -272,17 +293,15 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
         return Scenario(name, "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
                         tol or TOLERANCE_KINEMATIC)
     if name == "force_step":
-        tgt = "body" if target is None else target
-        if tgt not in TARGETS:
-            raise UnknownNameError("target", tgt, TARGETS)
+        tgt = "body" if target is None else arguments.name("target", target, TARGETS)
         f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True,
                  floor=SIGNAL_FLOOR_N)
         return Scenario(name, "force", duration or 3.0, {"target": tgt, "force": f}, tol or TOLERANCE_KINEMATIC)
 
     if name == "iso_road":
         return _iso_road(speed, road_class, seed, duration, tol)
-    if representation is not None and representation not in REPRESENTATIONS:
-        raise UnknownNameError("terrain", representation, REPRESENTATIONS)
+    if representation is not None:
+        arguments.name("terrain", representation, REPRESENTATIONS)
     if name == "road":
         from qc_mujoco import road_scenario
 
@@ -318,12 +337,12 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
     from qc_mujoco.standards import iso8608
 
     v = _num("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
-    cls = "C" if road_class is None else str(road_class).upper()
+    if road_class is not None and not isinstance(road_class, str):
+        raise UnknownNameError("road class", road_class, iso8608.ROAD_CLASSES)
+    cls = "C" if road_class is None else road_class.upper()  # 'c' is class C
     if cls not in iso8608.ROAD_CLASSES:
         raise UnknownNameError("road class", cls, iso8608.ROAD_CLASSES)
-    seed_ = 0 if seed is None else seed
-    if not isinstance(seed_, int) or isinstance(seed_, bool) or seed_ < 0:
-        raise QcError(f"seed must be a non-negative integer, got {seed_!r}")
+    seed_ = 0 if seed is None else arguments.whole("seed", seed, lo=0)
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
     taper = ISO_ROAD_TAPER_M
@@ -354,6 +373,12 @@ def option_flag(keyword: str) -> str:
     """The command-line option for make()'s ``keyword`` ('road_class' -> '--road-class')."""
     return OPTION_FLAGS.get(keyword, "--" + keyword.replace("_", "-"))
 
+
+# make()'s numeric keyword -> its unit, for messages.
+OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "force": "N", "frequency": "Hz",
+                "ramp": "m", "road_offset": "m"}
+# Every keyword of make(), in its order (api.make_scenario and api.run refuse any other).
+OPTIONS = tuple(inspect.signature(make).parameters)[1:]
 
 # Scenario name -> the options it takes.
 SCENARIOS = {

@@ -73,14 +73,17 @@ def test_a_built_scenario_is_accepted_once():
     (dict(params={"m_whel": 1.0}), r"m_whel"),
     (dict(params=[1, 2]), r"params must be a QuarterCarParams or a mapping"),
     (dict(speed=-1.0), r"speed must be"),
-    (dict(threads=0), r"threads must be a whole number >= 1, got 0"),
-    (dict(threads=1.5), r"threads must be a whole number >= 1, got 1.5"),
+    (dict(threads=0), r"threads must be a whole number >= 1 \(int, not bool, float or str\), got 0"),
+    (dict(threads=1.5), r"threads must be a whole number >= 1 .*got 1.5"),
 ])
 def test_bad_input_is_a_user_error(kwargs, match):
-    # User errors are QcError, or the reference's ParameterError for a bad parameter field:
-    # the two the command line turns into one line and exit 2.
-    with pytest.raises((qc.QcError, ParameterError), match=match):
+    # User errors are QcError (a bad parameter field's is also the reference's ParameterError):
+    # what the command line turns into one line and exit 2. tests/test_api_arguments.py
+    # covers every argument.
+    with pytest.raises(qc.QcError, match=match) as exc:
         qc.run(**kwargs)
+    if "params" in kwargs and isinstance(kwargs["params"], dict):
+        assert isinstance(exc.value, ParameterError)  # still the reference's error, for old except clauses
 
 
 def test_save_recording(tmp_path):

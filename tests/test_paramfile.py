@@ -2,6 +2,9 @@
 
 import json
 import math
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -76,3 +79,35 @@ def test_out_of_range_values_fail_in_the_command_line(text, message, tmp_path, c
 def test_missing_parameter_file(tmp_path, capsys):
     assert main(["run", "--no-recording", "--params", str(tmp_path / "none.toml")]) == 2
     assert "cannot read parameter file" in capsys.readouterr().err
+
+
+def test_a_fifo_is_refused_at_once_not_waited_on(tmp_path):
+    # Reading a FIFO blocks until something writes to it: `--params FIFO` hung forever. Run in
+    # a child process with a generous hang guard (60 s; it takes about a second).
+    fifo = tmp_path / "params.toml"
+    os.mkfifo(fifo)
+    try:
+        done = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--params", str(fifo), "--no-recording"],
+                              cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.fail("qc-mujoco run --params FIFO is still waiting after 60 s")
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == (f"qc-mujoco run: error: cannot read parameter file '{fifo}': it is a FIFO; "
+                           f"give a regular file\n")
+
+
+def test_a_device_or_a_folder_is_not_a_parameter_file(tmp_path):
+    # /dev/null read as an empty file (no overrides): the preset ran as if no file were given.
+    with pytest.raises(QcError, match="cannot read parameter file '/dev/null': it is a character device"):
+        paramfile.load("/dev/null")
+    with pytest.raises(QcError, match="it is a folder"):
+        paramfile.load(tmp_path)
+
+
+def test_a_huge_file_is_refused_from_its_size(tmp_path):
+    path = tmp_path / "big.toml"
+    path.write_text("m_wheel = 60\n" + "#" * 1_000_000 + "\n")  # valid TOML, over the limit
+    with pytest.raises(QcError, match=r"is 1,000,014 bytes; a parameter file \(13 fields\) is at most 1,000,000 bytes"):
+        paramfile.load(path)
+    path.write_text("m_wheel = 60\n" + "#" * 1000 + "\n")  # a long comment is fine
+    assert paramfile.load(path) == {"m_wheel": 60.0}

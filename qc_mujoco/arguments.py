@@ -1,0 +1,74 @@
+"""Argument types, one rule for every argument of the Python API (``qc.run``,
+``qc.make_scenario``) and of what it calls (scenarios.make, runner.prepare):
+
+- a number is a real number: an int, a float or a numpy real (``numbers.Real``), never a
+  bool (``True`` is an int to Python, not a speed) and never a str: ``speed="2.0"`` is
+  refused, not converted, so that a value read from a file or a form without its type
+  fails where it is given, not as a TypeError deep inside numpy;
+- a whole number is an int or a numpy integer, never a bool, a float or a str;
+- a name is a str from a fixed list (an unknown one lists those that exist);
+- a path is a str or an ``os.PathLike``.
+
+Each check raises :class:`qc_mujoco.errors.QcError` (one line) naming the argument, what is
+allowed and what arrived, and returns the value in its canonical type (float, int, str).
+Ranges are checked where the values are used (scenarios, runner, model).
+"""
+
+from __future__ import annotations
+
+import numbers
+import os
+
+from qc_mujoco.errors import QcError, UnknownNameError
+
+__all__ = ["is_real", "real", "whole", "name", "path", "describe"]
+
+
+def is_real(value) -> bool:
+    """True for int, float and numpy reals; False for bool, numpy.bool_, str and the rest."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def describe(value) -> str:
+    """``value`` as a message shows it: repr, with its type for what is not a plain number."""
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return text if is_real(value) else f"{text} ({type(value).__name__})"
+
+
+def real(arg: str, value, unit: str = "") -> float:
+    """``value`` as a float, or QcError "ARG must be a number [UNIT] (int or float, not
+    bool or str), got VALUE (TYPE)". The range is the caller's to check."""
+    if not is_real(value):
+        unit_s = f" [{unit}]" if unit else ""
+        raise QcError(f"{arg} must be a number{unit_s} (int or float, not bool or str), got {describe(value)}")
+    return float(value)
+
+
+def whole(arg: str, value, *, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as an int (int or numpy integer, not bool) within [lo, hi], or QcError."""
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    ok = ok and (lo is None or value >= lo) and (hi is None or value <= hi)
+    if not ok:
+        bounds = " and ".join(s for s in ("" if lo is None else f">= {lo}", "" if hi is None else f"<= {hi}") if s)
+        raise QcError(f"{arg} must be a whole number{' ' + bounds if bounds else ''} (int, not bool, float or "
+                      f"str), got {describe(value)}")
+    return int(value)
+
+
+def name(kind: str, value, allowed) -> str:
+    """``value`` if it is a str among ``allowed``; UnknownNameError listing them otherwise
+    (``1`` and ``'1'`` are told apart by their repr)."""
+    allowed = tuple(allowed)
+    if not isinstance(value, str) or value not in allowed:
+        raise UnknownNameError(kind, value, allowed)
+    return value
+
+
+def path(arg: str, value) -> str | os.PathLike:
+    """``value`` if it is a str or an os.PathLike, else QcError naming the argument."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise QcError(f"{arg} must be a file path (str or os.PathLike), got {describe(value)}")
+    return value
+
