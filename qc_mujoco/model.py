@@ -7,6 +7,9 @@ and a scene that puts it on the default pothole road with light, sky, camera and
 keyframe (``scene_ice.xml``, ``scene_ev.xml``), as MuJoCo Menagerie does; see
 models/README.md. :func:`build` compiles the vehicle file and adds the run's road itself.
 
+The road's own geoms (boxes or a heightfield) and the checks that they are the profile the
+reference rolls over live in :mod:`qc_mujoco.model_terrain` (re-exported here).
+
 The one place where QuarterCarParams become MuJoCo numbers is
 :func:`qc_mujoco.mjcf_params.apply_params` (re-exported here with :func:`read_params`).
 """
@@ -26,9 +29,11 @@ from scipy.optimize import brentq
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
-from qc_mujoco.terrain import Profile
-from qc_mujoco.terrain import corners as terrain_corners  # one box per straight run
-from qc_mujoco.terrain import pothole
+from qc_mujoco.model_terrain import (  # noqa: F401 (re-exported: the road's MuJoCo geometry)
+    ROAD_LEVEL_TOL, ROAD_RGBA, TERRAIN_THICKNESS, TERRAIN_WIDTH, check_boxes, set_terrain)
+from qc_mujoco.model_terrain import check_rest_on_road as _check_rest_on_road
+from qc_mujoco.model_terrain import terrain_geom as _terrain_geom
+from qc_mujoco.terrain import Profile, pothole
 
 VEHICLES = ("ice", "ev")
 INTEGRATORS = {
@@ -41,12 +46,9 @@ INTEGRATORS = {
 
 MASSES = ("seat", "body", "wheel")  # the three bodies on vertical slides, top to bottom
 CARRIAGE_START = -1.0  # m: tread centre 1 m before the default pothole's leading edge
-TERRAIN_WIDTH = 2.0  # m across y
-TERRAIN_THICKNESS = 0.5  # m: deeper than any pothole, so vertical walls are box faces
 # The road of the shipped scenes (models/scene_*.xml), which build uses when given no terrain:
 # the default pothole (depth 0.1 m, opening 0.6 m, sharp edges) at x = 0, road from -6 to 6.6 m.
 DEFAULT_ROAD = pothole(x_min=-6.0, x_max=6.6)
-ROAD_RGBA = (0.28, 0.28, 0.30, 1.0)  # the colour of the road geoms build adds
 MAX_SINK = 0.01  # m: a static contact penetration beyond this is no longer a stiff tyre contact
 
 
@@ -108,67 +110,6 @@ def load_spec(vehicle: str) -> mujoco.MjSpec:
 
 def _has_body(model: mujoco.MjModel, name: str) -> bool:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
-
-
-def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = "boxes") -> None:
-    """Make ``profile`` the road: replaces any road there is (geoms named terrain_*, heightfields).
-
-    representation 'boxes': one box per non-vertical segment, its top face exactly the
-    segment (cheap, exact for few segments); 'heightfield': one heightfield over a uniform
-    grid (the profile must be uniform), two rows across y, so every cell is planar and the
-    surface is exactly the polyline.
-    """
-    for geom in list(spec.geoms):
-        if geom.name.startswith("terrain_"):
-            spec.delete(geom)
-    for hfield in list(spec.hfields):
-        spec.delete(hfield)
-    if representation == "boxes":
-        _add_boxes(spec, profile)
-    elif representation == "heightfield":
-        _add_heightfield(spec, profile)
-    else:
-        raise UnknownNameError("terrain representation", representation, ("boxes", "heightfield"))
-
-
-def _terrain_geom(spec: mujoco.MjSpec, name: str, **kwargs):
-    kwargs.setdefault("rgba", ROAD_RGBA)
-    return spec.worldbody.add_geom(name=name, contype=0, conaffinity=1, **kwargs)
-
-
-def _add_boxes(spec: mujoco.MjSpec, profile: Profile) -> None:
-    t = TERRAIN_THICKNESS / 2
-    count = 0
-    x, z = terrain_corners(profile)
-    for x0, z0, x1, z1 in zip(x[:-1], z[:-1], x[1:], z[1:]):
-        if x1 <= x0:
-            continue  # vertical wall: the neighbouring boxes' faces make it
-        dx, dz = x1 - x0, z1 - z0
-        length = np.hypot(dx, dz)
-        nx, nz = -dz / length, dx / length  # upward normal
-        theta = np.arctan2(dz, dx)
-        # Rotation about y by -theta takes the box's x axis onto the segment.
-        quat = [np.cos(-theta / 2), 0.0, np.sin(-theta / 2), 0.0]
-        centre = [(x0 + x1) / 2 - t * nx, 0.0, (z0 + z1) / 2 - t * nz]
-        _terrain_geom(spec, f"terrain_{count}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      size=[length / 2, TERRAIN_WIDTH / 2, t], pos=centre, quat=quat)
-        count += 1
-
-
-def _add_heightfield(spec: mujoco.MjSpec, profile: Profile) -> None:
-    if not profile.uniform:
-        raise QcError("a heightfield needs a profile on a uniform grid (terrain.sampled)")
-    z = profile.z
-    lo, hi = float(z.min()), float(z.max())
-    elevation = max(hi - lo, 1e-9)  # MuJoCo normalises the data to [0, 1] at compile time
-    x0, x1 = profile.x_range
-    ncol = z.size
-    data = np.tile((z - lo) / elevation, 2)  # row-major, nrow = 2 identical rows across y
-    spec.add_hfield(name="terrain_hfield", nrow=2, ncol=ncol,
-                    size=[(x1 - x0) / 2, TERRAIN_WIDTH / 2, elevation, TERRAIN_THICKNESS],
-                    userdata=data.tolist())
-    _terrain_geom(spec, "terrain_hfield", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain_hfield",
-                  pos=[(x0 + x1) / 2, 0.0, lo])
 
 
 def use_kinematic_road(spec: mujoco.MjSpec) -> None:
@@ -275,12 +216,20 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
     if kinematic:
         use_kinematic_road(spec)
     else:
-        set_terrain(spec, DEFAULT_ROAD if terrain is None else terrain, representation=representation)
+        terrain = DEFAULT_ROAD if terrain is None else terrain
+        check_rest_on_road(terrain, params.wheel_radius)  # else static_equilibrium finds no road
+        set_terrain(spec, terrain, representation=representation)
     set_integrator(spec, integrator, timestep)
     model = spec.compile()
     qpos_eq = static_equilibrium(model, kinematic=kinematic)
     return BuiltModel(model=model, params=params, vehicle=vehicle, kinematic=kinematic, integrator=integrator,
                       timestep=float(timestep), qpos_eq=qpos_eq)
+
+
+def check_rest_on_road(profile: Profile, radius: float) -> None:
+    """QcError unless the wheel (``radius`` [m]) at its rest position CARRIAGE_START stands
+    on ``profile`` at z = 0 (see model_terrain.check_rest_on_road)."""
+    _check_rest_on_road(profile, radius, rest_x=CARRIAGE_START)
 
 
 def _stack_mass(model: mujoco.MjModel) -> float:
@@ -316,6 +265,10 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
     upper = 1e-4
     while tread_acc(upper) < 0.0:
         if upper >= max_sink:
+            if not _tread_touches(model, data):
+                x = float(data.geom_xpos[model.geom("tread").id][0])
+                raise QcError(f"the tread touches no road at its rest position x = {x:g} m, even "
+                              f"{max_sink * 1000:g} mm down: the terrain does not lie under the wheel there")
             raise QcError(
                 f"the tyre contact cannot carry the {_stack_mass(model) * GRAVITY:.0f} N load within "
                 f"{max_sink * 1000:g} mm at timestep {model.opt.timestep:g} s: use a smaller --timestep")
@@ -323,6 +276,12 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
     sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
     qpos[stack] -= sink
     return qpos
+
+
+def _tread_touches(model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+    """Whether any contact of the last mj_forward involves the tread geom."""
+    tread = model.geom("tread").id
+    return any(tread in (int(data.contact[i].geom1), int(data.contact[i].geom2)) for i in range(data.ncon))
 
 
 @dataclass(frozen=True)

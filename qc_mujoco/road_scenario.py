@@ -4,7 +4,12 @@ MuJoCo drives the tread over the file's profile as terrain geometry; the referen
 rolling-wheel (enveloped) input of the same profile (terrain.road_input), as for every
 terrain scenario. The car starts on a flat lead-in before the file's first sample, at the
 first sample's height (heights are relative to the road's start, see qc_mujoco.roadfile),
-and by default drives until its wheel reaches the end of the file.
+and by default drives until its wheel reaches the end of the file. The file's distances
+may start anywhere (a measured road's chainage): the geometry MuJoCo gets is moved so that
+the file starts at x = 0, and the file's own start is kept as the option ``road_start``,
+so that reports give distances as in the file. A zero-width spike is refused (solid
+terrain cannot carry it, see terrain.zero_width_spikes), as are more terrain samples than
+the memory budget holds.
 
 Built by ``scenarios.make("road", road=FILE, road_offset=V, speed=..., duration=...)``;
 its checks against the wheel's geometry run from ``scenarios.check_wheel``.
@@ -16,7 +21,7 @@ import math
 
 import numpy as np
 
-from qc_mujoco import roadfile, scenarios, terrain
+from qc_mujoco import resources, roadfile, scenarios, terrain
 from qc_mujoco.errors import QcError
 
 # Terrain geometry for a road file, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms) as
@@ -36,12 +41,20 @@ END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-
 
 
 def make(path, *, offset=None, speed=None, duration=None, tolerance=None, representation=None) -> scenarios.Scenario:
-    """The road scenario over the profile in ``path`` (see the module docstring)."""
+    """The road scenario over the profile in ``path`` (see the module docstring).
+
+    MuJoCo gets the road moved along x so that the file's first sample lies at x = 0,
+    wherever the file's distances start (a chainage of 730 m, 12 km): the car's rest
+    position (model.CARRIAGE_START) is then on the lead-in, as for every built-in road, and
+    the geometry keeps full float precision near the origin. The file's own first distance
+    is the option ``road_start`` [m]: a distance d along the scenario's profile is
+    d + road_start in the file, which is how this module's messages give them."""
     if path is None:
         raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
     road = roadfile.load(path, offset=offset)
     v = scenarios._num("speed", scenarios.ROAD_DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
-    profile = road.profile
+    terrain.check_no_zero_width_spike(road.profile, what=f"road file {road.path!r}")  # distances as in the file
+    profile = _moved(road.profile, road.start)
     span = float(np.ptp(profile.z))
     if span < scenarios.SIGNAL_FLOOR_M:
         raise QcError(f"road file {road.path!r} is flat within {scenarios.SIGNAL_FLOOR_M:g} m (heights span "
@@ -51,7 +64,11 @@ def make(path, *, offset=None, speed=None, duration=None, tolerance=None, repres
         raise QcError(f"--terrain heightfield needs a road on a uniform distance grid; {road.path!r} is not "
                       f"(a repeated distance or a varying spacing): use --terrain boxes")
     lead = max(scenarios.LEAD_S * v, scenarios.RADIUS_MAX + 0.1) + scenarios.RADIUS_MAX + 2.0
-    x0 = profile.x_range[0]
+    _check_samples(road, profile, lead)
+    if rep == "boxes":
+        from qc_mujoco import model  # MuJoCo's import: only for a road that needs its boxes checked
+
+        model.check_boxes(_with_lead_in(profile, lead), what=f"road file {road.path!r}", distance_offset=road.start)
     if duration is None:
         # Until the wheel's far side reaches the file's end, for any wheel up to RADIUS_MAX
         # (start_x puts the wheel at least LEAD_S * v before the file; see check_wheel).
@@ -65,9 +82,36 @@ def make(path, *, offset=None, speed=None, duration=None, tolerance=None, repres
     options = {"road": road.path, "speed": v}
     if road.format == "crg":
         options["road_offset"] = road.offset
+    options["road_start"] = road.start
     return scenarios.Scenario("road", "terrain", duration, options, tolerance or scenarios.TOLERANCE_TERRAIN,
                               speed=v, profile=_with_lead_in(profile, lead), representation=rep,
-                              feature_start=x0, timestep=DEFAULT_TIMESTEP)
+                              feature_start=0.0, timestep=DEFAULT_TIMESTEP)
+
+
+def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
+    """``profile`` moved along x by -``start`` [m], its first sample at x = 0 (a uniform
+    grid stays one: k dx from 0)."""
+    x = profile.x - start
+    x[0] = 0.0
+    if profile.uniform:
+        return terrain.sampled(x, profile.z, name=profile.name)
+    return terrain.Profile(x, profile.z, name=profile.name)
+
+
+def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
+    """Refuse, before allocating them, more terrain samples (the file's and, on a uniform
+    grid, the lead-in's at the file's spacing) than the memory budget holds
+    (roadfile.BYTES_PER_SAMPLE each; the budget is --max-memory, see roadfile.memory_limit)."""
+    n = profile.x.size
+    extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
+    need = roadfile.BYTES_PER_SAMPLE * (n + extra)
+    room = roadfile.limit_bytes() - resources.BASE_BYTES
+    if need > room:
+        spacing = f" at its {profile.x[1] - profile.x[0]:.3g} m spacing" if profile.uniform else ""
+        raise QcError(f"road file {road.path!r}: its {n:,} samples and the {lead:.3g} m lead-in{spacing} make "
+                      f"{n + extra:.4g} terrain samples, about {need / resources.GB:.2g} GB, more than the "
+                      f"{roadfile.limit_bytes() / resources.GB:g} GB allowed: give a coarser or shorter road, "
+                      f"or raise --max-memory")
 
 
 def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
@@ -87,6 +131,7 @@ def check_wheel(scenario: scenarios.Scenario, radius: float) -> None:
     the run, and nowhere is a wall the tread cannot climb (its contact normal more than
     MAX_CONTACT_ANGLE_DEG from vertical, as at a pothole edge deeper than half the radius)."""
     path = scenario.options["road"]
+    start_in_file = scenario.options.get("road_start", 0.0)  # file distance = profile x + this
     start = scenario.start_x(radius)
     end = start + scenario.speed * scenario.duration
     x_end = scenario.profile.x_range[1]
@@ -107,6 +152,6 @@ def check_wheel(scenario: scenarios.Scenario, radius: float) -> None:
     limit = math.tan(math.radians(scenarios.MAX_CONTACT_ANGLE_DEG))
     if slope[k] > limit:
         angle = math.degrees(math.atan(slope[k]))
-        raise QcError(f"road file {path!r} has a wall near distance {xq[k]:.3f} m that a wheel of radius {radius:g} m "
+        raise QcError(f"road file {path!r} has a wall near distance {xq[k] + start_in_file:.3f} m that a wheel of radius {radius:g} m "
                       f"meets {angle:.0f} degrees from vertical (at most {scenarios.MAX_CONTACT_ANGLE_DEG:g}, as at a "
                       f"step of half the wheel radius, {radius / 2:g} m): the tread cannot climb it")

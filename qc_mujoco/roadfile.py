@@ -4,43 +4,86 @@
   a semicolon, a tab or spaces), an optional header line, '#' comment lines. Distances
   must not decrease; a repeated distance is a vertical step (as at a pothole's edge).
 - OpenCRG (``.crg``, ASAM's road-surface standard), read by ASAM's own C API through
-  ``pycrg``: every encoding it reads (binary KRBI / KDBI, text LRFI / LDFI). The long
-  section is taken along the reference line, or ``offset`` metres left of it (negative:
-  right), at the file's own u increment, with the file's modifiers applied (by default
-  OpenCRG moves the reference line's start to the origin). Heights include the reference
-  line's own elevation (its slope), as the file states them.
+  ``pycrg``: see :mod:`qc_mujoco.road_crg`.
 
+Distances stay as in the file (a road's chainage may start anywhere: 0 m, 730 m, 12 km);
+the road scenario moves the geometry it gives MuJoCo, not the distances it reports.
 Heights are relative to the road's start: the first sample is z = 0, the level of the flat
-road the car starts on (scenarios puts that lead-in before the file's first sample).
+road the car starts on (the road scenario puts that lead-in before the file's first sample).
 
 Every problem with a file is a QcError of one line that names the file and, where it
-applies, the line or the position: missing, empty, unreadable, not the expected columns,
-distances that decrease, NaN or empty cells (holes), too few samples.
+applies, the line or the position: missing, not a regular file (a FIFO, a device), empty,
+unreadable, larger than the memory allowed, not the expected columns, distances that
+decrease, NaN or empty cells (holes), too few samples. The size is checked before
+anything is read (see :func:`check_memory`).
 """
 
 from __future__ import annotations
 
-import errno
+import contextlib
+import contextvars
+import io
 import math
 import os
 import re
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from qc_mujoco import terrain
+from qc_mujoco import files, resources, terrain
 from qc_mujoco.errors import QcError
 
-__all__ = ["RoadFile", "load", "FORMATS"]
+__all__ = ["RoadFile", "load", "memory_limit", "check_memory", "FORMATS", "BYTES_PER_SAMPLE"]
 
 FORMATS = ("csv", "crg")
+WHAT = "road file"
 CSV_EXPECTED = "two columns, distance [m] and height [m], with an optional header line"
-# A grid whose spacings agree to this fraction of the spacing is taken as uniform and its
-# distances snapped onto it (a heightfield carries a uniform grid exactly): CSV files
-# written with 6 significant digits move a sample by at most ~1e-6 of a 1 cm spacing,
-# 1e-8 m, far below the tyre contact's own static penetration (31-39 um).
-UNIFORM_RTOL = 1e-4
+UNIFORM_RTOL = terrain.UNIFORM_RTOL  # the one uniform-grid rule (terrain.uniform_grid)
 _SPLIT = re.compile(r"\s*[,;\t]\s*|\s+")
+
+# Memory a road costs, per byte of file while it is read (the bytes, NumPy's parsed copy)
+# and per sample for as long as the run holds it (profile copies: file, relative heights,
+# moved, lead-in; the heightfield's list handed to MjSpec, 2 Python floats a sample;
+# MuJoCo's float32 copies). Measured (peak RSS, ru_maxrss) through runner.prepare on a
+# 1 mm CSV grid with the 12.5 m lead-in of 20 m/s: 212,501 samples 134 MB, 2,012,501
+# samples 404 MB, so 150 B a sample; 250 leaves room for the recording's copy of the road.
+# Reading alone (roadfile.load and the scenario, no model) peaked at 111 MB and 220 MB for
+# the two files (4 MB, 42 MB): the bytes, counted 3 times here, and the samples together
+# stay within these two bounds.
+READ_BYTES_PER_FILE_BYTE = 3.0
+BYTES_PER_SAMPLE = 250.0
+_LIMIT_GB = contextvars.ContextVar("road_memory_limit_gb", default=resources.DEFAULT_LIMIT_GB)
+
+
+@contextlib.contextmanager
+def memory_limit(limit_gb: float):
+    """While active, road files are read within ``limit_gb`` [GB] (``--max-memory``);
+    outside it, within resources.DEFAULT_LIMIT_GB."""
+    token = _LIMIT_GB.set(float(limit_gb))
+    try:
+        yield
+    finally:
+        _LIMIT_GB.reset(token)
+
+
+def limit_bytes() -> float:
+    """The memory budget road files are read within now [B]."""
+    return _LIMIT_GB.get() * resources.GB
+
+
+def check_memory(name: str, *, file_bytes: int, samples: int | None = None) -> float:
+    """The memory [B] reading ``file_bytes`` of road file ``name`` (and holding ``samples``
+    samples, when known; else the file's bytes alone are counted) needs over the
+    interpreter's base; QcError, naming --max-memory, when it exceeds the budget."""
+    need = resources.BASE_BYTES + READ_BYTES_PER_FILE_BYTE * file_bytes + BYTES_PER_SAMPLE * (samples or 0)
+    limit = limit_bytes()
+    if need > limit:
+        held = f" and its {samples:,} samples" if samples else ""
+        raise QcError(f"{WHAT} {name!r} is {file_bytes / 1e6:.4g} MB: reading it{held} needs about "
+                      f"{need / resources.GB:.2g} GB of memory, more than the {limit / resources.GB:g} GB allowed: "
+                      f"raise --max-memory, or give a shorter road")
+    return need - resources.BASE_BYTES
 
 
 @dataclass(frozen=True)
@@ -69,90 +112,142 @@ class RoadFile:
         lo, hi = self.profile.x_range
         return hi - lo
 
+    @property
+    def start(self) -> float:
+        """The file's first distance [m] (its chainage at the first sample)."""
+        return self.profile.x_range[0]
+
 
 def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
     """Read the road profile in ``path`` (format from the extension ``.crg`` or its first
-    byte '$', else CSV); ``offset`` [m], left of the reference line, is for OpenCRG only."""
-    name = str(path)
+    byte '$', else CSV); ``offset`` [m], left of the reference line, is for OpenCRG only.
+    Only a regular file is read (a FIFO is refused, never waited on), within the memory
+    budget (:func:`memory_limit`), checked from its size first."""
+    name = os.fspath(path)
     if name == "":
         raise QcError("the road file name is empty; give a .csv or .crg file")
-    head = _read(name, 1)
+    size = files.input_size(name, what=WHAT)
+    if size == 0:
+        raise QcError(f"{WHAT} {name!r} is empty; expected {CSV_EXPECTED}, or an OpenCRG (.crg) file")
+    check_memory(name, file_bytes=size)
+    head = files.read_input(name, what=WHAT, size=1)
     fmt = "crg" if name.lower().endswith(".crg") or head.startswith(b"$") else "csv"
     if fmt == "csv":
         if offset not in (None, 0, 0.0):
             raise QcError(f"--road-offset applies to OpenCRG (.crg) files only; {name!r} is a CSV profile")
-        return _load_csv(name)
-    return _load_crg(name, 0.0 if offset is None else offset)
+        return _load_csv(name, size)
+    from qc_mujoco import road_crg
+
+    profile, offset, start = road_crg.load(name, 0.0 if offset is None else offset, size=size)
+    return RoadFile(profile=profile, path=name, format="crg", offset=offset, start_height=start)
 
 
-def _reason(exc: OSError) -> str:
-    if exc.errno == errno.ENOENT:
-        return "no such file"
-    if exc.errno == errno.EISDIR:
-        return "it is a folder, not a file"
-    if exc.errno == errno.ENAMETOOLONG:
-        return "the file name is too long"
-    return exc.strerror or str(exc)
-
-
-def _read(name: str, size: int = -1) -> bytes:
-    """The file's first ``size`` bytes (all of it for -1); QcError if it cannot be read or is empty."""
-    try:
-        with open(name, "rb") as f:
-            data = f.read(size)
-    except OSError as exc:
-        raise QcError(f"cannot read road file {name!r}: {_reason(exc)}") from None
-    if not data:
-        raise QcError(f"road file {name!r} is empty; expected {CSV_EXPECTED}, or an OpenCRG (.crg) file")
-    return data
-
-
-def _load_csv(name: str) -> RoadFile:
-    try:
-        text = _read(name).decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise QcError(f"road file {name!r} is not a text file; expected {CSV_EXPECTED}") from None
-    xs, zs, lines = [], [], []
-    first = True
-    for number, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        fields = _SPLIT.split(line)
-        values = [_float(f) for f in fields]
-        if first:
-            first = False
-            if all(v is None and not _is_hole(f) for f, v in zip(fields, values)):
-                continue  # a header line: names, not numbers ("distance [m], height [m]")
-        where = f"road file {name!r}, line {number}"
-        if len(fields) != 2:
-            raise QcError(f"{where}: expected {CSV_EXPECTED}; got {len(fields)} column(s): {line[:60]!r}")
-        for label, field, value in zip(("distance", "height"), fields, values):
-            if field == "" or _is_hole(field):
-                raise QcError(f"{where}: no {label} ({field or 'empty cell'}): a hole in the profile")
-            if value is None:
-                raise QcError(f"{where}: the {label} {field[:30]!r} is not a number; expected {CSV_EXPECTED}")
-            if not math.isfinite(value):
-                raise QcError(f"{where}: the {label} {field!r} is not finite")
-        if xs and values[0] < xs[-1]:
-            raise QcError(f"{where}: distance {values[0]:g} m comes after {xs[-1]:g} m (line {lines[-1]}); "
-                          f"distances must not decrease (a repeated distance is a vertical step)")
-        xs.append(values[0])
-        zs.append(values[1])
-        lines.append(number)
-    if len(xs) < 2:
-        raise QcError(f"road file {name!r} has {len(xs)} data line(s); expected at least 2 lines of {CSV_EXPECTED}")
-    x, z = np.array(xs), np.array(zs)
+def _load_csv(name: str, size: int) -> RoadFile:
+    data = files.read_input(name, what=WHAT)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if b"\0" in data:
+        raise QcError(f"{WHAT} {name!r} is not a text file (it holds NUL bytes); expected {CSV_EXPECTED}")
+    check_memory(name, file_bytes=size, samples=data.count(b"\n") + 1)
+    x, z = _parse_fast(data)
+    if x is None:
+        x, z = _parse_checked(name, data)  # the exact line of any problem
+    del data
+    if x.size < 2:
+        raise QcError(f"{WHAT} {name!r} has {x.size} data line(s); expected at least 2 lines of {CSV_EXPECTED}")
     if x[-1] == x[0]:
-        raise QcError(f"road file {name!r}: every distance is {x[0]:g} m; the profile must have a length")
+        raise QcError(f"{WHAT} {name!r}: every distance is {x[0]:g} m; the profile must have a length")
     label = f"road profile {os.path.basename(name)}"
     start = float(z[0])
-    grid = _uniform_grid(x)
-    if grid is not None:
-        profile = terrain.sampled(grid, z - start, name=label)
-    else:
-        profile = terrain.Profile(x, z - start, name=label)
+    z = z - start
+    grid = terrain.uniform_grid(x)
+    profile = terrain.sampled(grid, z, name=label) if grid is not None else terrain.Profile(x, z, name=label)
     return RoadFile(profile=profile, path=name, format="csv", start_height=start)
+
+
+HEAD_BYTES = 65536  # the head searched for comment and header lines before the data
+MAX_LINE_BYTES = 4096  # no line of two numbers (or a header, or a comment) is longer
+
+
+def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Both columns by NumPy's C reader, for a file whose comment and header lines all
+    come first, with one separator, every value finite and in order; else (None, None)
+    (the checked parser then finds the line at fault)."""
+    try:
+        head = data[:HEAD_BYTES].decode("utf-8").splitlines()
+    except UnicodeDecodeError:
+        return None, None
+    if len(data) > HEAD_BYTES:
+        head = head[:-1]  # its last line may be cut
+    skip, line, header = 0, None, True
+    for raw in head:
+        text = raw.strip()
+        if not text or text.startswith("#"):
+            skip += 1
+            continue
+        fields = _SPLIT.split(text)
+        if header and all(_float(f) is None and not _is_hole(f) for f in fields):
+            skip, header = skip + 1, False  # names, not numbers ("distance [m], height [m]")
+            continue
+        line = text
+        break
+    if line is None:
+        return None, None
+    delimiter = next((d for d in (",", ";", "\t") if d in line), None)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            values = np.loadtxt(io.BytesIO(data), delimiter=delimiter, skiprows=skip, comments=None, ndmin=2,
+                                dtype=float, encoding="utf-8")
+    except (ValueError, UnicodeDecodeError):
+        return None, None
+    if values.shape[1] != 2 or not np.all(np.isfinite(values)):
+        return None, None
+    x, z = np.ascontiguousarray(values[:, 0]), np.ascontiguousarray(values[:, 1])
+    if np.any(np.diff(x) < 0):
+        return None, None
+    return x, z
+
+
+def _parse_checked(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Line by line, without holding Python lists: the first problem is a QcError naming its line."""
+    def rows():
+        previous = None  # (distance, line number)
+        first = True
+        for number, raw in enumerate(io.BytesIO(data), start=1):
+            if len(raw) > MAX_LINE_BYTES:
+                raise QcError(f"{WHAT} {name!r}, line {number}: {len(raw):,} bytes long, more than the "
+                              f"{MAX_LINE_BYTES:,} of a line of {CSV_EXPECTED}")
+            try:
+                line = raw.decode("utf-8").strip()
+            except UnicodeDecodeError:
+                raise QcError(f"{WHAT} {name!r} is not a text file; expected {CSV_EXPECTED}") from None
+            if not line or line.startswith("#"):
+                continue
+            fields = _SPLIT.split(line)
+            values = [_float(f) for f in fields]
+            if first:
+                first = False
+                if all(v is None and not _is_hole(f) for f, v in zip(fields, values)):
+                    continue  # a header line
+            where = f"{WHAT} {name!r}, line {number}"
+            if len(fields) != 2:
+                raise QcError(f"{where}: expected {CSV_EXPECTED}; got {len(fields)} column(s): {line[:60]!r}")
+            for label, field, value in zip(("distance", "height"), fields, values):
+                if field == "" or _is_hole(field):
+                    raise QcError(f"{where}: no {label} ({field or 'empty cell'}): a hole in the profile")
+                if value is None:
+                    raise QcError(f"{where}: the {label} {field[:30]!r} is not a number; expected {CSV_EXPECTED}")
+                if not math.isfinite(value):
+                    raise QcError(f"{where}: the {label} {field!r} is not finite")
+            if previous is not None and values[0] < previous[0]:
+                raise QcError(f"{where}: distance {values[0]:g} m comes after {previous[0]:g} m (line {previous[1]}); "
+                              f"distances must not decrease (a repeated distance is a vertical step)")
+            previous = (values[0], number)
+            yield values[0], values[1]
+
+    table = np.fromiter(rows(), dtype=[("x", float), ("z", float)])
+    return np.ascontiguousarray(table["x"]), np.ascontiguousarray(table["z"])
 
 
 def _float(field: str) -> float | None:
@@ -164,66 +259,3 @@ def _float(field: str) -> float | None:
 
 def _is_hole(field: str) -> bool:
     return field.lower() in ("nan", "-nan", "+nan", "na", "n/a", "null", "none", "")
-
-
-def _uniform_grid(x: np.ndarray) -> np.ndarray | None:
-    """x snapped onto x0 + k dx when its spacings agree within UNIFORM_RTOL, else None."""
-    dx = np.diff(x)
-    if np.any(dx <= 0):
-        return None
-    step = (x[-1] - x[0]) / (x.size - 1)
-    grid = x[0] + step * np.arange(x.size)
-    return grid if np.max(np.abs(x - grid)) <= UNIFORM_RTOL * step else None
-
-
-def _load_crg(name: str, offset: float) -> RoadFile:
-    import pycrg
-
-    try:
-        offset = float(offset)
-    except (TypeError, ValueError):
-        raise QcError(f"road_offset must be a number [m], got {offset!r}") from None
-    if not math.isfinite(offset):
-        raise QcError(f"road_offset must be a finite number [m], got {offset:g}")
-    _read(name, 1)  # missing, a folder, unreadable, empty: said before OpenCRG tries
-    try:
-        ds = pycrg.DataSet.open(name, check=True)
-    except pycrg.OpenCRGError as exc:
-        raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(exc)}") from None
-    except OSError as exc:
-        raise QcError(f"cannot read road file {name!r}: {_reason(exc)}") from None
-    try:
-        u0, u1 = ds.u_range()
-        v_right, v_left = ds.v_range()
-        du, _ = ds.increments()
-        if not v_right <= offset <= v_left:
-            raise QcError(f"road_offset {offset:g} m is outside the road in {name!r}: it spans {v_right:g} to "
-                          f"{v_left:g} m across its reference line (positive: left)")
-        n = int(round((u1 - u0) / du)) + 1
-        if n < 2:
-            raise QcError(f"OpenCRG road file {name!r} has fewer than 2 cross sections")
-        u = u0 + du * np.arange(n)
-        u[-1] = min(u[-1], u1)
-        cp = ds.create_contact_point()
-        try:
-            z = np.asarray(cp.uv_to_z_many(u, offset), dtype=float)
-        finally:
-            cp.close()
-    finally:
-        ds.close()
-    bad = np.flatnonzero(~np.isfinite(z))
-    if bad.size:
-        raise QcError(f"OpenCRG road file {name!r} has no height at u = {u[bad[0]]:g} m, v = {offset:g} m "
-                      f"(cross section {bad[0] + 1} of {n}: a hole in the road's data)")
-    start = float(z[0])
-    label = f"OpenCRG road {os.path.basename(name)}, {offset:+g} m from its reference line"
-    return RoadFile(profile=terrain.sampled(u, z - start, name=label), path=name, format="crg", offset=offset,
-                    start_height=start)
-
-
-def _crg_reason(exc) -> str:
-    """The C API's own message, first line, without its 'crgLoaderAddFile:'-style prefix."""
-    messages = [str(m[1] if isinstance(m, tuple) else m).strip() for m in getattr(exc, "messages", ()) or ()]
-    messages = [m for m in messages if m and "released data set" not in m]
-    text = messages[0] if messages else str(exc)
-    return text.split(": ", 1)[-1].splitlines()[0]

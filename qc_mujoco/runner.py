@@ -52,6 +52,9 @@ class RunResult:
       provenance: versions and model hash.
       linear: the linear model's response on the same input (the reference itself when
         kinematic): the model under test beside the engine.
+      cached: True when this result was read from the run cache (qc_mujoco.pipeline.cache)
+        instead of computed; everything else is then the computed run's, its
+        ``engine.wall_time_s`` included (the original run's engine time).
     """
 
     vehicle: str
@@ -68,6 +71,7 @@ class RunResult:
     comparison: compare.Comparison
     provenance: dict = field(default_factory=dict)
     linear: linear_ref.Response | None = None
+    cached: bool = False
 
     @property
     def verdict(self) -> str:
@@ -184,6 +188,14 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     otherwise oversubscribe the cores. The results do not depend on it."""
     threads = check_threads(threads)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
+    return execute(vehicle, scenario, prepared, threads=threads)
+
+
+def execute(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *, threads: int = 1) -> RunResult:
+    """Run and grade a run :func:`prepare` made of ``scenario`` (the second half of
+    :func:`run`, for callers that look the prepared run up first, e.g. in the run cache:
+    qc_mujoco.pipeline.cache.run_key). ``threads``: as :func:`run`'s."""
+    threads = check_threads(threads)
     if scenario.kinematic:
         return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
     eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, threads))
@@ -294,7 +306,9 @@ MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not 
 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
     """Times at which the wheel centre passes a corner of the terrain (an edge); none for
-    rough roads, where every grid node is a corner."""
+    rough roads, where every grid node is a corner. Positions as the road's own distances
+    (a road file's geometry is moved to start at 0; ``road_start`` is where it starts)."""
+    shift = float(scenario.options.get("road_start", 0.0)) if scenario.name == "road" else 0.0
     corners_x, _ = terrain.corners(scenario.profile)
     if corners_x.size > MAX_FEATURES + 2:
         return ()
@@ -302,7 +316,7 @@ def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tu
     for xc in corners_x[1:-1]:
         k = np.searchsorted(inputs.x, xc)
         if 0 < k < inputs.x.size:
-            out.append((float(inputs.t[k]), f"the wheel centre passing the edge at x = {xc:.3f} m"))
+            out.append((float(inputs.t[k]), f"the wheel centre passing the edge at x = {xc + shift:.3f} m"))
     return tuple(out)
 
 

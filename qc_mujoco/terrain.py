@@ -131,13 +131,71 @@ def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segme
     return Profile(x, z, name=name)
 
 
-def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Profile:
-    """A profile on a uniform grid (a heightfield carries it exactly)."""
+# The one rule for "this x is a uniform grid", for every reader: each x lies within this
+# fraction of the spacing from x0 + k dx. Relative to the spacing, not to x, so that it
+# holds wherever the distances start (a 1 mm grid at 12 km carries float64 round-off of
+# ~2e-12 m, 2e-9 of its spacing); 1e-4 admits CSV files written with 6 significant digits
+# (a sample moved by ~1e-6 of a 1 cm spacing), far below the tyre contact's own static
+# penetration (31-39 um). A grid within it is snapped onto x0 + k dx, which is what a
+# heightfield carries, so that the engine and the reference see the same road.
+UNIFORM_RTOL = 1e-4
+
+
+def uniform_grid(x, *, rtol: float = UNIFORM_RTOL) -> np.ndarray | None:
+    """``x`` (n,) [m] snapped onto x0 + k dx, dx = (x[-1] - x[0]) / (n - 1), when every
+    sample lies within ``rtol`` dx of it and x increases; else None. An x that is already a
+    grid to round-off (spacings equal within 1e-9 of each other) is returned unchanged."""
     x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < 2 or not np.all(np.isfinite(x)):
+        return None
     dx = np.diff(x)
-    if x.size < 2 or np.any(dx <= 0) or np.ptp(dx) > 1e-9 * dx.mean():
-        raise QcError("a sampled road needs a uniform, increasing x grid")
-    return Profile(x, z, name=name, uniform=True)
+    if np.any(dx <= 0):
+        return None
+    if np.ptp(dx) <= 1e-9 * dx.mean():
+        return x
+    step = (x[-1] - x[0]) / (x.size - 1)
+    grid = x[0] + step * np.arange(x.size)
+    grid[-1] = x[-1]
+    return grid if np.max(np.abs(x - grid)) <= rtol * step else None
+
+
+def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Profile:
+    """A profile on a uniform grid (a heightfield carries it exactly): x within
+    UNIFORM_RTOL of its spacing from a grid (see :func:`uniform_grid`), snapped onto it."""
+    grid = uniform_grid(x)
+    if grid is None:
+        raise QcError("a sampled road needs a uniform, increasing x grid "
+                      f"(every x within {UNIFORM_RTOL:g} of the spacing from x0 + k dx)")
+    return Profile(grid, z, name=name, uniform=True)
+
+
+def zero_width_spikes(profile: Profile) -> np.ndarray:
+    """Distances [m] of the profile's zero-width spikes: vertices at a repeated x that rise
+    above both the first and the last vertex at that x (``5,0 / 5,0.05 / 5,0``). Solid
+    terrain cannot carry them (a box or heightfield has no zero-width part), while the
+    rolling wheel's envelope would climb their tip; a zero-width crack (a vertex below
+    both ends) is harmless: no wheel reaches into it, on either side of the comparison."""
+    x, z = profile.x, profile.z
+    same = np.diff(x) == 0.0
+    if x.size < 3 or not np.any(same[:-1] & same[1:]):
+        return np.empty(0)
+    # Runs of equal x with at least three vertices: [start, end] index pairs.
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
+    out = []
+    for a, b in zip(edges[::2], edges[1::2]):  # vertices a..b share one x
+        if b - a >= 2 and z[a + 1:b].max() > max(z[a], z[b]):
+            out.append(x[a])
+    return np.asarray(out, dtype=float)
+
+
+def check_no_zero_width_spike(profile: Profile, *, what: str = "the road") -> None:
+    """QcError naming the first zero-width spike of ``profile`` (see :func:`zero_width_spikes`)."""
+    spikes = zero_width_spikes(profile)
+    if spikes.size:
+        raise QcError(f"{what} has a spike of zero width at distance {spikes[0]:g} m (vertices at one distance "
+                      f"going up and back down): MuJoCo's solid terrain cannot carry a feature of no width, "
+                      f"so the engine would not see what the reference rolls over; give it a width "
+                      f"(distinct distances for its sides)")
 
 
 def corners(profile: Profile) -> tuple[np.ndarray, np.ndarray]:

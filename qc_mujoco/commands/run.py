@@ -7,11 +7,12 @@ Thin: parse the options, check everything that can be checked before any simulat
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import api, files, model, paramfile, recording, resources, runner, scenarios, summary
+from qc_mujoco import api, files, model, paramfile, recording, resources, roadfile, runner, scenarios, summary
 from qc_mujoco.errors import DivergenceError, QcError
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
@@ -117,11 +118,13 @@ def run(args) -> int:
     overrides = paramfile.load(args.params) if args.params is not None else {}
     overrides.update(parse_overrides(args.overrides))
     params = runner.resolve_params(args.vehicle, overrides)
-    scenario = api.make_scenario(
-        args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
-        target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
-        tolerance=args.tolerance, representation=args.representation, road_class=args.road_class, seed=args.seed,
-        road=args.road, road_offset=args.road_offset)
+    resources.check(resources.Estimate(0, 0.0, 0.0), limit_gb=args.max_memory)  # the limit itself, first
+    with roadfile.memory_limit(args.max_memory):  # a road file is sized, and refused, before it is read
+        scenario = api.make_scenario(
+            args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
+            target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
+            tolerance=args.tolerance, representation=args.representation, road_class=args.road_class,
+            seed=args.seed, road=args.road, road_offset=args.road_offset)
     timestep = scenario.timestep if args.timestep is None else args.timestep
     # Everything that can be known before the run, cheapest first.
     if args.rrd == "":
@@ -131,6 +134,9 @@ def run(args) -> int:
     if args.spawn:
         recording.check_viewer()
     estimate = resources.estimate(scenario, timestep, recording=not args.no_recording)
+    if scenario.name == "road":  # the road's samples are held for the whole run, on top of its steps
+        road_bytes = roadfile.BYTES_PER_SAMPLE * scenario.profile.x.size
+        estimate = dataclasses.replace(estimate, peak_bytes=estimate.peak_bytes + road_bytes)
     folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
