@@ -17,10 +17,20 @@ size, on this repository's defaults, EV, RK4):
 and, from the issue, iso_road --speed 8 --duration 600 (3,000,000 steps, recording
 written) peaking at 5.3 GB with a 1.1 GB file. Per step that is ~0.8 kB for the run
 (states, sensors, channels, the reference, a terrain run's kinematic twin) and ~0.6 kB more
-while the recording is built, over ~0.4 GB of imported libraries; a terrain recording takes
-380-450 B a step on disk (5 MB per 10,000 samples is the recording's own bound). The
-constants below round each up, so that the estimate errs high (500,000 steps recorded:
-estimated 1.30 GB, measured 1.25 GB).
+while the recording is built, over ~0.4 GB of imported libraries; a terrain recording took
+380-450 B a step on disk (those figures, and the estimate of 1.30 GB against the 1.25 GB
+measured for 500,000 steps recorded, are from the float32 recording of before issue 15).
+The constants below round each up, so that the estimate errs high.
+
+Recordings hold float64 Scalars since issue 15 (qc_mujoco.recording.series; the budget:
+10 MB per 10,000 samples). Re-measured with them (resource.getrusage, same machine, mujoco
+4.1): iso_road --speed 8 --duration 10 writes 27.7 MB (554 B a step) at a peak of 485 MB;
+--duration 40 writes 109.8 MB (549 B a step) at 925 MB, 739 MB without a recording (the
+float32 recording of before: 78.1 MB at 782 MB): ~0.93 kB a step while the recording is
+built, the encoded stream and its copy read out; --duration 100 (500,000 steps) writes
+273.9 MB (548 B a step) at 1509 MB, 969 MB without: ~1.08 kB a step (estimated 1.55 GB).
+road_step --duration 20 writes 7.6 MB (381 B a step); 10,000 samples of the pothole at
+1 kHz 5.6 MB, of iso_road at 5 kHz 6.1 MB.
 """
 
 from __future__ import annotations
@@ -32,12 +42,14 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["Estimate", "estimate", "check", "DEFAULT_LIMIT_GB"]
+__all__ = ["Estimate", "estimate", "check", "check_free_space", "existing_folder", "DEFAULT_LIMIT_GB"]
 
-BASE_BYTES = 450e6  # the interpreter with MuJoCo, Rerun, NumPy, SciPy imported (measured ~0.4 GB)
+# The interpreter with MuJoCo, Rerun, NumPy, SciPy imported: on mujoco 4.1 the runs without a
+# recording (200,000 and 500,000 steps: 739 and 969 MB) fit 590 MB + 0.77 kB a step.
+BASE_BYTES = 600e6
 RUN_BYTES_PER_STEP = 1000.0  # measured ~0.8 kB
-RECORDING_MEMORY_PER_STEP = 700.0  # measured ~0.6 kB while the recording is built and written
-RECORDING_FILE_PER_STEP = 500.0  # measured 378-446 B (terrain), 140-240 B (kinematic); bound 500 B
+RECORDING_MEMORY_PER_STEP = 1200.0  # measured 0.93-1.08 kB while the float64 recording is built and written
+RECORDING_FILE_PER_STEP = 1000.0  # measured 549-612 B (terrain), 381-474 B (kinematic); the budget: 10 MB / 10,000
 DEFAULT_LIMIT_GB = 2.0  # GB: the issue's limit; above it a run needs the user's say-so
 GB = 1e9
 
@@ -75,13 +87,41 @@ def check(est: Estimate, *, limit_gb: float = DEFAULT_LIMIT_GB, recording_dir: s
                       f"more than the {limit_gb:g} GB allowed: raise it with --max-memory GB, or use a shorter "
                       f"--duration, a larger --timestep or --no-recording")
     if recording_dir is not None and est.recording_bytes:
-        folder = Path(recording_dir)
-        while not folder.exists() and folder != folder.parent:
-            folder = folder.parent
+        check_free_space(recording_dir, est.recording_bytes, what="the recording",
+                         hint="use --no-recording or another --rrd")
+
+
+def existing_folder(path: str | os.PathLike) -> Path:
+    """``path`` itself or its nearest ancestor that exists (where new files would go)."""
+    folder = Path(path)
+    while folder != folder.parent:
         try:
-            free = shutil.disk_usage(folder).free
-        except OSError:
-            return  # the recording's own checks report a folder that cannot be used
-        if est.recording_bytes > free:
-            raise QcError(f"the recording needs about {est.recording_bytes / GB:.2g} GB, more than the "
-                          f"{free / GB:.2g} GB free in {str(folder)!r}: use --no-recording or another --rrd")
+            if folder.exists():
+                break
+        except OSError:  # a name too long, a loop of links: its parent is asked instead
+            pass
+        folder = folder.parent
+    return folder
+
+
+def check_free_space(path: str | os.PathLike, need_bytes: float, *, what: str, hint: str) -> None:
+    """Raise QcError "WHAT needs about N MB, more than the M MB free in FOLDER: HINT" when
+    fewer than ``need_bytes`` [B] are free on the disk that holds ``path`` (or the nearest
+    existing folder above it). A folder whose disk cannot be asked is let through: the
+    writer's own checks report a folder that cannot be used."""
+    folder = existing_folder(path)
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return
+    if need_bytes > free:
+        raise QcError(f"{what} needs about {_size(need_bytes)}, more than the {_size(free)} free in "
+                      f"{str(folder)!r}: {hint}")
+
+
+def _size(nbytes: float) -> str:
+    """A byte count in the unit that reads best: '1.2 GB', '35 MB', '512 kB'."""
+    for unit, scale in (("GB", GB), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale or unit == "kB":
+            value = nbytes / scale
+            return f"{value:.2g} {unit}" if value < 100 else f"{value:.0f} {unit}"

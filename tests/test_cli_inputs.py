@@ -89,10 +89,16 @@ def test_a_run_needing_too_much_memory_is_refused_naming_the_option(capsys, no_s
     assert main(["run", "--scenario", "iso_road", "--duration", "600", "--speed", "8", "--rrd", "/tmp/x.rrd"]) == 2
     err = capsys.readouterr().err
     assert "--max-memory GB" in err and "3,000,000 steps" in err and err.count("\n") == 1
-    est = resources.estimate(scenarios.make("iso_road", duration=600, speed=8), 2e-4)
-    assert 5.3e9 <= est.peak_bytes <= 1.3 * 5.3e9  # errs high, not by much, against the measurement
-    assert 1.1e9 <= est.recording_bytes <= 1.5 * 1.1e9
-    resources.check(est, limit_gb=100)  # a raised limit lets it through
+    # Against the float64 recording as measured (resources' docstring): iso_road --speed 8
+    # --duration 100, 500,000 steps, peak 1509 MB, file 273.9 MB.
+    est = resources.estimate(scenarios.make("iso_road", duration=100, speed=8), 2e-4)
+    assert 1.509e9 <= est.peak_bytes <= 1.3 * 1.509e9  # errs high, not by much
+    assert 273.9e6 <= est.recording_bytes <= 2 * 273.9e6  # bounded by the budget, 10 MB per 10,000 samples
+    # ... and without a recording: 200,000 and 500,000 steps peaked at 739 MB and 969 MB.
+    for duration, measured in ((40, 739e6), (100, 969e6)):
+        plain = resources.estimate(scenarios.make("iso_road", duration=duration, speed=8), 2e-4, recording=False)
+        assert measured <= plain.peak_bytes <= 1.3 * measured
+    resources.check(resources.estimate(scenarios.make("iso_road", duration=600, speed=8), 2e-4), limit_gb=100)
 
 
 def test_default_runs_are_well_inside_the_memory_limit():

@@ -32,8 +32,9 @@ def _with_flights(result, flights):
     return dataclasses.replace(result, reference=contact)
 
 
-def _chunk(path, entity):
-    (chunk,) = [c for c in RrdReader(path).stream().to_chunks() if c.entity_path == f"/{entity}" and not c.is_static]
+def _chunk(path, entity, *, static=False):
+    (chunk,) = [c for c in RrdReader(path).stream().to_chunks()
+                if c.entity_path == f"/{entity}" and c.is_static == static]
     return chunk.to_record_batch()
 
 
@@ -59,14 +60,17 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
 
     rb = _chunk(path, recording.plot_path(recording.AIRBORNE_PLOT))
     times = rb.column(recording.TIME).cast("int64").to_numpy() * 1e-9
-    rows = rb.column("QuarterCar:series").flatten()
-    ref = rows.field("reference").to_numpy(zero_copy_only=False)
-    eng = rows.field("engine").to_numpy(zero_copy_only=False)
+    # Rerun's Scalars, one value of each series a row, in the order the entity names them.
+    (names,) = _chunk(path, recording.plot_path(recording.AIRBORNE_PLOT), static=True).column(
+        "SeriesLines:names").to_pylist()
+    assert names == ["reference", "engine"]
+    values = rb.column(recording.SCALARS).flatten().to_numpy().reshape(-1, len(names))
+    ref, eng = values[:, 0], values[:, 1]
     # Rows where either side changes, holding until the next (the plot draws steps): the
     # reference is 1 exactly from each lift-off to its landing, compared with the flights.
     assert np.all(np.diff(times) > 0)
     inside = np.array([any(f.lift_off_s <= x < (f.landing_s or np.inf) for f in flights) for x in times])
-    np.testing.assert_array_equal(ref, inside.astype(np.float32))
+    np.testing.assert_array_equal(ref, inside.astype(np.float64))
     for f in flights:  # every lift-off and landing is a row (recorded to whole ns)
         for edge in (f.lift_off_s, f.landing_s):
             assert edge is None or np.isclose(times, edge, rtol=0, atol=1e-9).sum() == 1
@@ -75,7 +79,7 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
     # massless-tyre equivalent on the road (RunResult.gap == 0).
     touching = run.gap <= 0.0
     k = np.clip(np.searchsorted(t, times + 1e-12, side="right") - 1, 0, t.size - 1)
-    np.testing.assert_array_equal(eng, (~touching[k]).astype(np.float32))
+    np.testing.assert_array_equal(eng, (~touching[k]).astype(np.float64))
     changes = t[np.flatnonzero(touching[1:] != touching[:-1]) + 1]
     assert all(np.isclose(times, c, rtol=0, atol=1e-9).any() for c in changes)
 

@@ -33,14 +33,20 @@ SPRINGS = {  # each a unit zig-zag, moved to its lower end and stretched to its 
 CONTACT = "world/car/contact"  # the road's force on the tyre, from the contact point
 REPORT = "report"
 
-# Time series: one entity per channel, PLOTS/<channel> (see qc_mujoco.recording.series).
+# Time series: one entity per channel, PLOTS/<channel>, logged as Rerun's Scalars archetype
+# with one named series per instance (see qc_mujoco.recording.series).
 PLOTS = "plots"
 ROAD_INPUT = "road_input"  # PLOTS/road_input: the road given to the reference, the engine's tread
 TYRE_LOAD = "tyre_load"  # PLOTS/tyre_load: the reference's tyre load, the engine's contact force
-AIRBORNE_PLOT = "airborne"  # PLOTS/airborne/{engine,reference}: 1 while airborne, 0 on the road
-SERIES_ARCHETYPE, SERIES_COMPONENT = "QuarterCar", "series"  # the struct component of each entity
-ENGINE, REFERENCE, ERROR = "engine", "reference", "error"  # its fields for a channel
-ROAD_FIELD, TREAD_FIELD = "road", "tread"  # the fields of PLOTS/road_input
+AIRBORNE_PLOT = "airborne"  # PLOTS/airborne: reference, engine; 1 while airborne, 0 on the road
+SCALARS = "Scalars:scalars"  # the component (column) that holds every series' values
+ENGINE, REFERENCE, ERROR = "engine", "reference", "error"  # the series of a channel
+ROAD_FIELD, TREAD_FIELD = "road", "tread"  # the series of PLOTS/road_input
+# The series of each entity, in instance order: the reference first, so that the engine is
+# drawn over it (a plot draws an entity's instances in order), then the error.
+CHANNEL_SERIES = (REFERENCE, ENGINE, ERROR)
+ROAD_INPUT_SERIES = (ROAD_FIELD, TREAD_FIELD)
+TYRE_LOAD_SERIES = AIRBORNE_SERIES = (REFERENCE, ENGINE)
 
 
 def plot_path(channel: str) -> str:
@@ -65,6 +71,12 @@ SPRING_COLORS = {"seat": (77, 179, 255, 255), "suspension": (255, 204, 51, 255),
 FORCE_COLOR = (255, 140, 0, 255)
 AIRBORNE_COLOR = (230, 30, 30, 255)
 REFERENCE_AIRBORNE_COLOR = REFERENCE_COLOR
+# Each series' line (colour, width), logged with its entity so that any view draws it so.
+SERIES_STYLE = {
+    REFERENCE: (REFERENCE_COLOR, REFERENCE_WIDTH), ROAD_FIELD: (REFERENCE_COLOR, REFERENCE_WIDTH),
+    ENGINE: (ENGINE_COLOR, ENGINE_WIDTH), TREAD_FIELD: (ENGINE_COLOR, ENGINE_WIDTH),
+    ERROR: (ERROR_COLOR, ENGINE_WIDTH),
+}
 
 # --- Geometry of the drawing [m]: read from the MJCF (qc_mujoco.model.layout), except ----
 # what is drawn only, not in the model: an axle sticking out of the tyre on the viewer's

@@ -1,44 +1,40 @@
-"""The time series of a recording: one entity per channel, as Rerun's examples log series.
+"""The time series of a recording: one entity per channel, as Rerun's own convention logs series.
 
-``plots/<channel>`` (each of compare.CHANNEL_UNITS the run has) holds one struct
-component ``QuarterCar:series`` with the fields ``engine``, ``reference`` and ``error``
-(engine - reference, worked out in float64 before it is stored); ``plots/road_input``
-holds ``road`` (the road given to the reference) and ``tread`` (the engine's tread), and
-for terrain runs ``plots/tyre_load`` holds ``reference`` (static + dynamic tyre force;
-negative where a linear tyre would pull) and ``engine`` (the contact force) [N]. Every
-entity has a row on every sample, on the ``sim_time`` timeline (row k is sample k; the
-``step`` timeline is the 3D scene's, whose rows are thinned). The plots pick their lines
-by the field (layout.py), so a channel is one entity to select in the viewer and to
-query.
+``plots/<channel>`` (each of compare.CHANNEL_UNITS the run has) holds Rerun's ``Scalars``
+archetype, three instances a row in float64: the series ``reference``, ``engine`` and
+``error`` (engine - reference, worked out in float64), named, coloured and sized by a
+static ``SeriesLines`` on the entity (entities.SERIES_STYLE): Rerun's default views plot
+them as named time series without the shipped blueprint, and any reader of the file finds
+Rerun's own component (``Scalars:scalars``, float64), not a custom one. ``plots/road_input`` holds ``road`` (the road given to the reference)
+and ``tread`` (the engine's tread) [m]; terrain runs' ``plots/tyre_load`` holds
+``reference`` (static + dynamic tyre force; negative where a linear tyre would pull) and
+``engine`` (the contact force) [N]. The reference comes first: a plot draws an entity's
+series in instance order, so the engine is drawn over it. Every entity has a row on every
+sample, on the ``sim_time`` timeline (row k is sample k; the ``step`` timeline is the 3D
+scene's, whose rows are thinned). The plots show the series they need (layout.py).
 
-Sizes (the budget: 5 MB per 10,000 samples). Rerun's overhead is ~14 bytes per row per
-entity (row id, sim_time, list offsets) and ~4 more per timeline, whatever the row holds,
-and float64 noise does not compress: a separate ``errors/<channel>`` entity per channel,
-float64 values and both timelines gave 7.5 MB of series per 10,000 samples (measured on
-a 10 s pothole), this layout ~3.4. Values are stored as float32: 7 significant digits is
-more than a plot shows, and each error is rounded after the float64 subtraction, so it
-keeps 7 digits of its own however small it is.
+Sizes (the budget: 10 MB per 10,000 samples). Rerun's overhead is ~14 bytes per row per
+entity (row id, sim_time, list offsets) whatever the row holds, and float64 noise does not
+compress. Measured on a 10 s pothole at 1 kHz: these series take 4.8 MB, one entity per
+series (``plots/<channel>/engine``, ``.../reference``, ``errors/<channel>``) 8.4 MB.
 
 Runs whose reference knows its own flights (``result.reference.flights``, each with
-``lift_off_s`` and ``landing_s``) also get ``plots/airborne``: the fields ``engine`` and
-``reference``, 1 while airborne and 0 on the road, as steps at the instants they change.
+``lift_off_s`` and ``landing_s``) also get ``plots/airborne``: the series ``reference``
+and ``engine``, 1 while airborne and 0 on the road, as steps at the instants they change
+(drawn as steps, StepAfter, with no two rows averaged into one point).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pyarrow as pa
 import rerun as rr
 
 from qc_mujoco.compare import CHANNEL_UNITS
 from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENCE, ROAD_FIELD, ROAD_INPUT,
-                                          SERIES_ARCHETYPE, SERIES_COMPONENT, STEP, TIME, TREAD_FIELD, TYRE_LOAD,
-                                          plot_path)
+                                          SERIES_STYLE, STEP, TIME, TREAD_FIELD, TYRE_LOAD, plot_path)
 
-__all__ = ["STORED_DTYPE", "airborne_steps", "changes", "channels", "indexes", "log_series", "on_road",
-           "reference_flights", "series_columns"]
-
-STORED_DTYPE = np.float32  # what the file holds (see above)
+__all__ = ["airborne_steps", "changes", "channels", "indexes", "log_series", "on_road", "reference_flights",
+           "series_columns", "series_lines"]
 
 
 def channels(result) -> list[str]:
@@ -47,14 +43,15 @@ def channels(result) -> list[str]:
 
 
 def series_columns(result) -> dict[str, dict[str, np.ndarray]]:
-    """Every recorded series, {entity path: {field: (N,) float64}}, in the order logged:
-    ``plots/<channel>`` {engine, reference, error}, ``plots/road_input`` {road, tread},
+    """Every recorded series, {entity path: {series: (N,) float64}}, entities in the order
+    logged and series in instance order (entities.CHANNEL_SERIES and the others):
+    ``plots/<channel>`` {reference, engine, error}, ``plots/road_input`` {road, tread} [m],
     terrain runs ``plots/tyre_load`` {reference, engine} [N]."""
     eng, ref = result.engine.channels, result.reference
     out = {}
     for name in channels(result):
         e, r = np.asarray(eng[name], dtype=np.float64), np.asarray(ref[name], dtype=np.float64)
-        out[plot_path(name)] = {ENGINE: e, REFERENCE: r, ERROR: e - r}
+        out[plot_path(name)] = {REFERENCE: r, ENGINE: e, ERROR: e - r}
     out[plot_path(ROAD_INPUT)] = {ROAD_FIELD: np.asarray(result.road, dtype=np.float64),
                                   TREAD_FIELD: np.asarray(result.engine.tread_disp, dtype=np.float64)}
     if not result.scenario.kinematic:
@@ -77,14 +74,19 @@ def indexes(t: np.ndarray, steps: np.ndarray | None = None) -> list[rr.TimeColum
     return out
 
 
-def _struct(fields: dict[str, np.ndarray]) -> pa.StructArray:
-    return pa.StructArray.from_arrays([pa.array(np.asarray(v, dtype=STORED_DTYPE)) for v in fields.values()],
-                                      names=list(fields))
+def series_lines(names, **style) -> rr.SeriesLines:
+    """The static ``SeriesLines`` of an entity whose instances are the series ``names``:
+    each named, with its colour and width from entities.SERIES_STYLE; ``style``: more
+    of SeriesLines' arguments (interpolation_mode, aggregation_policy)."""
+    return rr.SeriesLines(names=list(names), colors=[SERIES_STYLE[n][0] for n in names],
+                          widths=[SERIES_STYLE[n][1] for n in names], **style)
 
 
-def _send(rec, path: str, idx, fields: dict[str, np.ndarray]) -> None:
-    rec.send_columns(path, indexes=idx, strict=True, columns=rr.DynamicArchetype.columns(
-        archetype=SERIES_ARCHETYPE, components={SERIES_COMPONENT: _struct(fields)}))
+def _send(rec, path: str, idx, series: dict[str, np.ndarray], **style) -> None:
+    """``series`` (each (n,) float64) as the instances of Scalars rows at ``idx``."""
+    rec.log(path, series_lines(series, **style), static=True, strict=True)
+    values = np.stack([np.asarray(v, dtype=np.float64) for v in series.values()], axis=1)  # (n, len(series))
+    rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=values), strict=True)
 
 
 def log_series(rec, result) -> None:
@@ -92,12 +94,13 @@ def log_series(rec, result) -> None:
     after the other."""
     t = np.asarray(result.t, dtype=np.float64)
     idx = indexes(t)  # sim_time only: a row per sample, so the row is the step
-    for path, fields in series_columns(result).items():
-        _send(rec, path, idx, fields)
+    for path, series in series_columns(result).items():
+        _send(rec, path, idx, series)
     steps = airborne_steps(result)
     if steps is not None:
-        times, _, fields = steps
-        _send(rec, plot_path(AIRBORNE_PLOT), indexes(times), fields)
+        times, _, series = steps
+        _send(rec, plot_path(AIRBORNE_PLOT), indexes(times), series, interpolation_mode="StepAfter",
+              aggregation_policy="Off")
 
 
 def reference_flights(result):
@@ -124,7 +127,7 @@ def on_road(result) -> np.ndarray:
 def airborne_steps(result):
     """``plots/airborne`` as steps, or None where neither side flies (or the reference
     gives no flights: kinematic runs): (times [s] (m,),
-    sample rows (m,), {"engine": (m,), "reference": (m,)}), a row at the first sample, at
+    sample rows (m,), {"reference": (m,), "engine": (m,)}), a row at the first sample, at
     each instant where either side lands or leaves (the state from then on: the plot draws
     them as steps, StepAfter) and at the last sample. The engine is airborne where its
     massless-tyre equivalent is above the road (RunResult.gap > 0, what the flights are graded
@@ -142,4 +145,4 @@ def airborne_steps(result):
     ref = np.zeros(times.size)
     for f in flights:
         ref[(times >= f.lift_off_s) & (times < (np.inf if f.landing_s is None else f.landing_s))] = 1.0
-    return times, rows, {ENGINE: (~touching[rows]).astype(np.float64), REFERENCE: ref}
+    return times, rows, {REFERENCE: ref, ENGINE: (~touching[rows]).astype(np.float64)}

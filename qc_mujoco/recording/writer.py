@@ -1,10 +1,14 @@
 """Recording files: where they go, checked before any work, written atomically.
 
-The recording is encoded by Rerun into memory (a binary stream, ~5 MB per 10,000
-samples) and written by this process with :func:`qc_mujoco.files.atomic_file`: a
-hidden temporary in the target folder, fsync, then a rename. Rerun's own file sink is not
+The recording is encoded by Rerun into memory (a binary stream, ~6 MB per 10,000
+samples, at most 10) and written by this process with :func:`qc_mujoco.files.atomic_file`:
+a hidden temporary in the target folder, fsync, then a rename. Rerun's own file sink is not
 used: on a full disk it blocked in its writer thread, and the process hung unkillable by
 Ctrl-C; here a full disk is one QcError, and nothing is left behind.
+
+A write that fails or is interrupted (Ctrl-C, SIGTERM) discards what the stream holds:
+Rerun warns "Dropping data in BinaryStreamStorage" on stderr when a stream that still
+holds bytes is freed, a line that would follow the command's one-line "interrupted".
 """
 
 from __future__ import annotations
@@ -82,4 +86,11 @@ def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.Pat
             out.write(stream.read(flush=False) or b"")
     finally:
         rec.disconnect()
+        _discard(stream)
     return out.final
+
+
+def _discard(stream) -> None:
+    """Read and drop what ``stream`` still holds (nothing after a complete write), so that
+    freeing it later prints no warning."""
+    stream.read(flush=False)
