@@ -10,23 +10,22 @@ dynamic tyre force; all 13 would add 1 GB of output per call); lsim gets the sam
 output rows, has no batch form, and is timed on a subset, its time per simulation
 extrapolated. Each time is the best of a few repeats (time.perf_counter). Exits 1 if a
 target is missed.
+
+BLAS threads: every matrix here is tiny (6 x 6 to 10,001 x 13), and waking OpenBLAS's threads
+for each product made both sides 3-4x slower on a 2-core machine. Ours limits itself to one
+thread (linear_ref.blas, whatever the import order); lsim is given the same limit here with
+threadpoolctl, so that both sides run alike. No environment variable is involved.
 """
 
 from __future__ import annotations
 
-import os
 import pathlib
 import sys
 import time
 
-# One BLAS thread for both sides, unless the caller exports another value: every matrix here is
-# tiny (6 x 6 to 10,001 x 13), and waking OpenBLAS threads for each product made both ours and
-# lsim 3-4x slower on a 2-core machine. Must be set before numpy loads OpenBLAS.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-import numpy as np  # noqa: E402
-import scipy.signal  # noqa: E402
+import numpy as np
+import scipy.signal
+import threadpoolctl
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run without installing
 
@@ -51,6 +50,11 @@ def make_road(t: np.ndarray) -> np.ndarray:
     return rough + pothole
 
 
+def blas_threads() -> list[int]:
+    """The thread counts of the loaded BLAS libraries (numpy's and scipy's OpenBLAS)."""
+    return sorted({lib["num_threads"] for lib in threadpoolctl.threadpool_info() if lib["user_api"] == "blas"})
+
+
 def best_time(fn, repeats: int = REPEATS):
     best, result = np.inf, None
     for _ in range(repeats):
@@ -70,7 +74,8 @@ def lsim_outputs(params, t: np.ndarray, road: np.ndarray, outputs=None) -> np.nd
     rows = [ss.index(name, kind="output") for name in names]
     u = np.zeros((t.size, len(ss.input_names)))
     u[:, ss.index("road_disp", kind="input")] = road
-    _, y, _ = scipy.signal.lsim((ss.A, ss.B, ss.C[rows], ss.D[rows]), u, t, interp=True)
+    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"):  # as ours (see the docstring)
+        _, y, _ = scipy.signal.lsim((ss.A, ss.B, ss.C[rows], ss.D[rows]), u, t, interp=True)
     return y
 
 
@@ -99,7 +104,7 @@ def main() -> int:
     t = np.arange(round(DURATION / DT) + 1) * DT
     road = make_road(t)
     print(f"{DURATION:g} s at {1 / DT:g} Hz ({t.size} samples), first-order hold; best of {REPEATS}; "
-          f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}")
+          f"BLAS threads outside the timed calls {blas_threads()}, one inside")
 
     ours_s, single = best_time(lambda: simulate(ICE, t, road=road))
     lsim_s, ref = best_time(lambda: lsim_outputs(ICE, t, road))

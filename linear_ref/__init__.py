@@ -9,6 +9,7 @@ Modules, one concept each:
   contact     the exact piecewise-linear reference across lift-off and stops (simulate_contact)
   frequency   frequency responses and vibration modes
   metrics     step-response metrics (peak, overshoot, settling time)
+  blas        one BLAS thread while the reference's calls run (threadpoolctl), whatever the import order
 """
 
 from linear_ref.errors import ParameterError, UnknownNameError

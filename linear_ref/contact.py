@@ -20,6 +20,10 @@ a switch can happen exactly at a sample.
 Switches are found by root finding (brentq) on the exact switching functions inside each
 step where a function changes sign between the samples or where it has an interior minimum
 (end derivatives of opposite sign) that may cross 0: flights shorter than a step are found.
+
+simulate_contact runs with one BLAS thread (``linear_ref.blas``), whatever the import order:
+its products are 6x6 to 18x18, where OpenBLAS's threads made it ~4x slower on a loaded
+machine (benchmarks/bench_contact.py).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_ref import switching
+from linear_ref.blas import one_blas_thread
 from linear_ref.discrete import forced_recurrence
 from linear_ref.params import QuarterCarParams, check_params
 from linear_ref.statespace import OUTPUT_NAMES
@@ -236,6 +241,7 @@ def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.nda
     return np.flatnonzero(flags)
 
 
+@one_blas_thread
 def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
                      initial_state=None) -> ContactResponse:
     """Exact response of the car on the unilateral tyre (and stops) to sampled inputs.

@@ -1,6 +1,7 @@
 """Exact discretisation of x' = A x + B u for held inputs, and a fast linear recurrence.
 
 Both work on stacks: leading dimensions of A, B, phi, gamma and x0 are batch dimensions.
+Both run with one BLAS thread (``linear_ref.blas``), as do the simulations built on them.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from linear_ref.blas import one_blas_thread
 from linear_ref.errors import UnknownNameError
 
 __all__ = ["HOLDS", "discretise", "forced_recurrence"]
@@ -18,6 +20,7 @@ HOLDS = ("foh", "zoh")
 _DIRECT_STEPS = 16  # below this many steps the plain loop is as fast as blocking
 
 
+@one_blas_thread
 def discretise(a, b, dt: float, *, hold: str = "foh"):
     """Exact one-step maps of x' = A x + B u over a step dt [s] with held inputs.
 
@@ -50,6 +53,7 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
     return phi, gamma0, gamma1
 
 
+@one_blas_thread
 def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
     """x[0] = x0, x[k+1] = phi x[k] + gamma u[k], without a Python loop over the steps.
 

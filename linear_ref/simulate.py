@@ -3,6 +3,7 @@
 "Exact" means: for inputs that really are piecewise linear ("foh") or piecewise constant
 ("zoh") between the samples, the states at the sample times are the exact solution up to
 rounding error (one matrix exponential per call, then a vectorised linear recurrence).
+Each public call runs with one BLAS thread (``linear_ref.blas``): the matrices are tiny.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from linear_ref.blas import one_blas_thread
 from linear_ref.discrete import HOLDS, discretise, forced_recurrence
 from linear_ref.errors import ParameterError, UnknownNameError
 from linear_ref.params import QuarterCarParams, check_params
@@ -182,6 +184,7 @@ def _propagate(a, b, dt: float, inputs: np.ndarray, x0, hold: str) -> np.ndarray
     return forced_recurrence(phi, gamma, np.hstack([inputs[:-1], change]), x0)
 
 
+@one_blas_thread
 def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_state=None,
              hold: str = "foh") -> Response:
     """Exact response to sampled road and force inputs.
@@ -210,6 +213,7 @@ def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_sta
     return Response(t=t, states=states, outputs=outputs, inputs=inputs)
 
 
+@one_blas_thread
 def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, forces=None,
                    initial_state=None, hold: str = "foh", outputs: Sequence[str] | None = None
                    ) -> BatchResponse:
@@ -249,6 +253,7 @@ def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, for
                          output_names=names)
 
 
+@one_blas_thread
 def step_response(params: QuarterCarParams, t, *, input: str = "road_disp",  # noqa: A002
                   amplitude: float = 1.0) -> Response:
     """Exact response to a step of one input at t[0] (normally 0), from equilibrium.

@@ -27,17 +27,13 @@ The public names are imported on first use (PEP 562), so that ``import qc_mujoco
 inside its main function, where Ctrl-C during those imports ends in one line, not a
 traceback.
 
-Importing the package has one side effect: it sets OPENBLAS_NUM_THREADS=1 in the process
-environment *unless the user has set it*. The reference works on tiny matrices (6x6 to
-16x16), which OpenBLAS's worker threads slow down ~100x on a busy 2-core machine; the
-default only takes effect if numpy was not imported before qc_mujoco. Export the variable
-to choose otherwise.
+Importing the package changes nothing in the process environment. The reference works on
+tiny matrices (6x6 to 18x18), which OpenBLAS's worker threads slow down; its calls limit BLAS
+to one thread while they run (linear_ref.blas, through threadpoolctl), whatever was imported
+first, and restore the caller's setting afterwards.
 """
 
 import importlib as _importlib
-import os as _os
-
-_os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
 
