@@ -18,16 +18,19 @@ paths are str.
 from __future__ import annotations
 
 import difflib
+import os
 from collections.abc import Mapping
 
 from linear_ref import QuarterCarParams
 from qc_mujoco import arguments, model, runner, scenarios
 from qc_mujoco.errors import QcError
+from qc_mujoco.pipeline import cache as run_cache
 
 __all__ = ["make_scenario", "run"]
 
 # qc.run's own arguments (its scenario options are scenarios.OPTIONS).
-RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads")
+RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads",
+                 "cache")
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
@@ -42,7 +45,7 @@ def make_scenario(name: str, **options) -> scenarios.Scenario:
 def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         params: QuarterCarParams | Mapping[str, float] | None = None, integrator: str | None = None,
         timestep: float | None = None, duration: float | None = None, tolerance: float | None = None,
-        threads: int = 1, **scenario_options) -> runner.RunResult:
+        threads: int = 1, cache: bool | str | os.PathLike | None = None, **scenario_options) -> runner.RunResult:
     """Run one scenario in MuJoCo and in the reference, and compare them.
 
     Args:
@@ -58,6 +61,11 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       threads: CPU threads for MuJoCo (default 1, at most 2 used). With 2, a terrain run's
         kinematic twin (the error budget's integration share) rolls out beside it; the
         results are the same. Keep 1 when running many at once (a process pool).
+      cache: the run cache (qc_mujoco.pipeline.cache). None or False (the default): none,
+        the run is computed; True: the user's cache folder (``qc-mujoco cache info``
+        names it); a folder path: that folder (created if new). A run asked for again is
+        then read back, identical but for ``cached`` (True) and the timing it reports
+        (the original run's engine time), and a new one is stored.
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
 
     Returns:
@@ -75,6 +83,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     integrator = runner.DEFAULT_INTEGRATOR if integrator is None else runner.check_integrator(integrator)
     timestep = None if timestep is None else runner.check_timestep(timestep)
     threads = runner.check_threads(threads)
+    _check_cache(cache)
     if isinstance(scenario, scenarios.Scenario):
         given = dict(scenario_options, duration=duration, tolerance=tolerance)
         extra = sorted(k for k, v in given.items() if v is not None)
@@ -87,7 +96,26 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     else:
         raise QcError(f"scenario must be a scenario name ({', '.join(scenarios.SCENARIOS)}) or a Scenario from "
                       f"make_scenario, got {arguments.describe(scenario)}")
-    return runner.run(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep, threads=threads)
+    prepared = runner.prepare(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep)
+    store = run_cache.open_cache(cache)  # after every other check: a bad run leaves no new folder
+    if store is None:
+        return runner.execute(vehicle, sc, prepared, threads=threads)
+    key = run_cache.run_key(vehicle, sc, prepared)
+    hit = store.get(key)
+    if hit is not None:
+        return hit
+    return store.put(key, runner.execute(vehicle, sc, prepared, threads=threads))
+
+
+def _check_cache(cache) -> None:
+    """QcError unless ``cache`` is None, a bool or a non-empty folder path (str or os.PathLike)."""
+    if cache is None or type(cache) is bool:
+        return
+    if not isinstance(cache, (str, os.PathLike)) or isinstance(cache, bytes):
+        raise QcError(f"cache must be None or False (no cache), True (the user's cache folder) or a folder path, "
+                      f"got {arguments.describe(cache)}")
+    if not os.fspath(cache):
+        raise QcError("cache folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
 
 
 def _params(vehicle: str, params) -> QuarterCarParams:

@@ -35,6 +35,7 @@ SUBCOMMANDS = {
     "paper": "reproduce and check the paper's ICE-vs-EV analysis (report with figures)",
     "sweep": "run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
     "study": "run a shipped study: settings (which MuJoCo settings to trust) or ev-retune",
+    "cache": "show or empty the run cache: 'cache info' or 'cache clear' [--cache DIR]",
 }
 
 EXIT_BAD_INPUT = 2

@@ -56,7 +56,7 @@ def to_dict(result: RunResult) -> dict:
         "findings": list(c.findings),
         "mujoco_warnings": result.engine.warnings,
         "provenance": result.provenance,
-        "timing": {"engine_wall_time_s": result.engine.wall_time_s},
+        "timing": {"engine_wall_time_s": result.engine.wall_time_s, "cached": result.cached},
     })
 
 

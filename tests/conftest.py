@@ -1,12 +1,10 @@
-"""Test-wide settings."""
+"""Test-wide settings.
 
-import os
+No BLAS thread setting here: numpy is imported first (by matplotlib), as in a notebook, and the
+reference limits its own BLAS threads (linear_ref.blas; tests/test_blas_limit.py).
+"""
 
-# Tiny matrices (6x6 to 16x16 expm) run ~100x slower with OpenBLAS's worker threads on a
-# shared 2-core machine; one thread is also what qc_mujoco's command line uses.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-import matplotlib  # noqa: E402
+import matplotlib
 
 matplotlib.use("Agg")  # no display in CI
 
@@ -15,3 +13,12 @@ import mujoco  # noqa: E402
 # The engine reads MuJoCo's warnings from mjData.warning; keep the printed copies (and
 # MUJOCO_LOG.TXT in the working folder) out of the test run, as the command line does.
 mujoco.set_mju_user_warning(lambda message: None)
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _own_cache_folder(tmp_path_factory, monkeypatch):
+    """The command line caches runs in the user's cache folder: every test gets an empty one
+    (subprocesses inherit it), so that tests compute their runs and leave nothing in ~/.cache."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))

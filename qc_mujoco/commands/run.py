@@ -80,6 +80,11 @@ def register(subparsers) -> None:
     p.add_argument("--max-memory", type=float, default=resources.DEFAULT_LIMIT_GB, metavar="GB",
                    help="refuse runs estimated to need more memory than this")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    cached = p.add_mutually_exclusive_group()
+    cached.add_argument("--cache", metavar="DIR",
+                        help="run cache folder: a run asked for again is read back, identical but for its timing "
+                             "[default: the user's cache folder, which `qc-mujoco cache info` names]")
+    cached.add_argument("--no-cache", action="store_true", help="compute the run; read and store nothing in the cache")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here [default: out/recordings/<name>.rrd]")
     rec.add_argument("--spawn", action="store_true", help="stream the recording live to a Rerun viewer instead")
@@ -142,7 +147,8 @@ def run(args) -> int:
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
         with files.terminate_as_interrupt():
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
-                             threads=runner.single_run_threads())
+                             threads=runner.single_run_threads(),
+                             cache=False if args.no_cache else True if args.cache is None else args.cache)
     except DivergenceError as exc:
         raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
 

@@ -1,0 +1,57 @@
+"""``qc-mujoco cache info|clear``: show or empty the run cache (qc_mujoco.pipeline.cache)."""
+
+from __future__ import annotations
+
+HELP = "show or empty the run cache: 'cache info' or 'cache clear' [--cache DIR]"
+
+
+def register(subparsers) -> None:
+    from qc_mujoco.pipeline import cache  # platformdirs names the default folder: only when this command runs
+
+    default = cache.default_folder()
+    p = subparsers.add_parser(
+        "cache", help=HELP,
+        description="The run cache holds one entry per run computed with caching on (qc.run(..., cache=...), "
+                    "`qc-mujoco run`), keyed by a hash of everything that determines its result; a run asked "
+                    "for again is read back. `info` shows the folder, its entries and their size; `clear` "
+                    "removes the entries (only files named run-<key>.npz and their temporaries, never "
+                    "anything else; a folder that qc-mujoco did not mark as its cache is refused).",
+        epilog=f"default folder: {default} (the user's cache folder)",
+    )
+    actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+    for name, text, func in (("info", "the cache folder, its entries and their total size", info),
+                             ("clear", "remove every entry of the cache", clear)):
+        a = actions.add_parser(name, help=text, description=f"{text[0].upper()}{text[1:]}.")
+        a.add_argument("--cache", metavar="DIR", help=f"the cache folder [default: {default}]")
+        a.set_defaults(func=func)
+
+
+def _megabytes(n: int) -> str:
+    return f"{n / 1e6:.3g} MB" if n else "0 MB"
+
+
+def info(args) -> int:
+    from qc_mujoco.pipeline import cache
+
+    got = cache.info(args.cache)
+    print(f"cache: {got.folder}")
+    if not got.is_cache:
+        print("entries: 0 (no cache there yet)")
+        return 0
+    print(f"entries: {got.entries}, {_megabytes(got.total_bytes)} ({got.total_bytes} bytes)")
+    if got.temporaries:
+        print(f"being written or left by a killed writer: {got.temporaries} temporary file(s) "
+              f"(`qc-mujoco cache clear` removes them)")
+    return 0
+
+
+def clear(args) -> int:
+    from qc_mujoco.pipeline import cache
+
+    got = cache.clear(args.cache)
+    if not got.is_cache:
+        print(f"cache: {got.folder}: nothing to clear (no cache there yet)")
+        return 0
+    extra = f" and {got.temporaries} temporary file(s)" if got.temporaries else ""
+    print(f"cache: {got.folder}: removed {got.entries} entries, {_megabytes(got.total_bytes)}{extra}")
+    return 0

@@ -1,0 +1,308 @@
+"""The run cache: a run's result stored under a hash of everything that determines it, so
+that a run asked for again (by qc.run, and later validate, paper, sweeps and studies) is
+read back instead of computed.
+
+    store = open_cache(True)  # the user's cache folder (a path: that folder; None/False: no cache)
+    prepared = runner.prepare(vehicle, scenario)
+    key = run_key(vehicle, scenario, prepared)
+    result = store.get(key)  # None: not cached (or a bad entry)
+    if result is None:
+        result = store.put(key, runner.execute(vehicle, scenario, prepared))  # put returns it
+
+**The key** (:func:`run_key`) is a SHA-256 over: the compiled model (its MJB bytes, by
+their SHA-256 ``BuiltModel.model_hash``), the equilibrium it starts from, the inputs on the
+time grid (time, road, forces, carriage positions, start and speed), the engine settings
+(integrator, timestep), the grading rules (the Scenario: its options, tolerance, kind,
+profile), the vehicle and its QuarterCarParams, the versions the run's provenance names
+(qc_mujoco, mujoco, numpy, rerun, python; scipy too), :data:`GRADING_VERSION`, and a
+SHA-256 of the source files of qc_mujoco and linear_ref (so a checkout whose code changed
+never reads a result of the old code, even where nobody bumped a version).
+
+**GRADING_VERSION must be bumped whenever what a run computes changes**: the engine, the
+references, the comparison, flights, findings (compare.py, flights.py, findings.py,
+runner.py, engine.py, linear_ref). The source hash catches it in a checkout; the constant
+says it for installed copies and for readers of this file.
+
+**An entry** is one file ``run-<key>.npz`` (:mod:`qc_mujoco.pipeline.codec`: the arrays and
+a JSON of the structure, no pickle), written atomically (a hidden temporary renamed into
+place, qc_mujoco.files.atomic_file): several processes may write the same or different keys
+at once, a reader sees a whole entry or none, and no lock file is ever left. An entry that
+is corrupt, truncated, of another format or that fails to rebuild is ignored (``get``
+returns None, the run is computed and the entry rewritten). A write that fails (a full
+disk) leaves the run's result as it is: caching is never why a run fails.
+
+**The folder** holds a ``CACHEDIR.TAG`` (the Cache Directory Tagging standard: backup tools
+skip it) that marks it as qc-mujoco's; the cache uses only a new folder, an empty one or
+one it marked, and :func:`clear` removes only its own entries by their name pattern.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import os
+import re
+import stat
+from pathlib import Path
+
+import numpy as np
+import platformdirs
+import scipy
+
+import linear_ref
+from qc_mujoco import __version__, engine, files, runner, scenarios
+from qc_mujoco.errors import QcError
+from qc_mujoco.pipeline import codec
+
+__all__ = ["GRADING_VERSION", "MARKER", "CacheInfo", "RunCache", "clear", "default_folder", "info", "open_cache",
+           "run_key", "source_sha256"]
+
+GRADING_VERSION = 1  # bump whenever what a run computes or grades changes (see the module docstring)
+KEY_FORMAT = 1  # of what run_key hashes
+MARKER = "CACHEDIR.TAG"
+_SIGNATURE = "Signature: 8a477f597d28d172789f06886806bc55"  # the Cache Directory Tagging standard's
+MARKER_TEXT = (f"{_SIGNATURE}\n# This file is a cache directory tag created by qc-mujoco: its run cache.\n"
+               f"# qc-mujoco cache info|clear shows and empties it. See https://bford.info/cachedir/\n")
+ENTRY = re.compile(r"run-[0-9a-f]{64}\.npz")
+# Temporaries of this module's writes (files.temp_name) and of files.probe_folder.
+_TEMPORARY = re.compile(r"\.(?:run-[0-9a-f]{64}\.npz|CACHEDIR\.TAG)\.\d+-[0-9a-f]{8}\.part"
+                        r"|\.probe\.\d+-[0-9a-f]{8}\.probe")
+_ENTRY_TEMPORARY = re.compile(r"\.run-[0-9a-f]{64}\.npz\.\d+-[0-9a-f]{8}\.part")
+_KEY = re.compile(r"[0-9a-f]{64}")
+MAX_ENTRY_BYTES = 512 * 2**20  # a result with more array data than this is not stored (held twice while written)
+
+
+def default_folder() -> Path:
+    """The user's cache folder for qc-mujoco (platformdirs: ``$XDG_CACHE_HOME/qc-mujoco``,
+    else ``~/.cache/qc-mujoco`` on Linux; ``~/Library/Caches/qc-mujoco`` on macOS)."""
+    return Path(platformdirs.user_cache_dir("qc-mujoco", appauthor=False))
+
+
+@functools.lru_cache(maxsize=1)
+def source_sha256() -> str:
+    """SHA-256 of the source of qc_mujoco and linear_ref: every ``.py`` file, by its path
+    inside its package and its bytes, in sorted order (read once per process)."""
+    h = hashlib.sha256()
+    for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parent):
+        for path in sorted(package.rglob("*.py")):
+            h.update(f"{package.name}/{path.relative_to(package).as_posix()}\0".encode())
+            h.update(path.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()
+
+
+def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun) -> str:
+    """The cache key of the run :func:`runner.prepare` made of ``vehicle`` and ``scenario``
+    (64 hex digits; see the module docstring for what it covers). The same run gives the
+    same key in every process; ``threads`` is not part of it (results do not depend on it)."""
+    built, inputs = prepared.built, prepared.inputs
+    material = {
+        "what": "qc-mujoco run", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
+        "entry_format": codec.FORMAT, "versions": {**runner.provenance(vehicle, built), "scipy": scipy.__version__},
+        "source_sha256": source_sha256(), "vehicle": vehicle, "scenario": scenario, "params": built.params,
+        "engine": {"integrator": built.integrator, "timestep": built.timestep, "kinematic": built.kinematic,
+                   "model_mjb_sha256": built.model_hash, "qpos_eq": np.asarray(built.qpos_eq)},
+        "inputs": inputs, "x0": prepared.x0, "speed": prepared.speed,
+    }
+    structure, arrays = codec.encode(material)
+    h = hashlib.sha256(json.dumps(structure, separators=(",", ":")).encode())
+    for a in arrays:
+        h.update(f"\0{a.dtype.str}{a.shape}\0".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+@dataclasses.dataclass(frozen=True)
+class CacheInfo:
+    """What a cache folder holds.
+
+    Attributes:
+      folder: the folder.
+      is_cache: it holds a cache (a cache not used yet has no folder, or an empty one).
+      entries: number of entries (``run-<key>.npz``).
+      total_bytes: their total size [bytes].
+      temporaries: entries being written, or left by a killed writer (hidden ``.part`` files).
+    """
+
+    folder: Path
+    is_cache: bool
+    entries: int = 0
+    total_bytes: int = 0
+    temporaries: int = 0
+
+
+@dataclasses.dataclass(frozen=True)
+class RunCache:
+    """An open cache folder (see :func:`open_cache`): ``get(key)``, ``put(key, result)``."""
+
+    folder: Path
+
+    def path(self, key: str) -> Path:
+        """The entry file of ``key`` (64 lowercase hex digits, else ValueError)."""
+        if not isinstance(key, str) or not _KEY.fullmatch(key):
+            raise ValueError(f"a run cache key is 64 lowercase hex digits, got {key!r}")
+        return self.folder / f"run-{key}.npz"
+
+    def get(self, key: str) -> runner.RunResult | None:
+        """The cached result of ``key`` (``cached`` True), or None: no entry, or one that
+        cannot be read or rebuilt (it is then recomputed and overwritten by ``put``)."""
+        path = self.path(key)
+        try:
+            data = files.read_input(path, what="cache entry")
+            result = codec.loads(data, header=_header(key))
+        except (QcError, codec.CodecError):
+            return None
+        if type(result) is not runner.RunResult:
+            return None
+        return dataclasses.replace(result, cached=True)
+
+    def put(self, key: str, result: runner.RunResult) -> runner.RunResult:
+        """Store ``result`` under ``key`` atomically; returns ``result``. Not stored (and
+        no error) where the write fails (a full disk, the folder gone) or the result's
+        arrays exceed MAX_ENTRY_BYTES."""
+        path = self.path(key)
+        if type(result) is not runner.RunResult:
+            raise TypeError(f"RunCache.put takes a RunResult, got {type(result).__name__}")
+        structure, arrays = codec.encode(dataclasses.replace(result, cached=False))
+        if sum(a.nbytes for a in arrays) > MAX_ENTRY_BYTES:
+            return result
+        data = codec.pack(structure, arrays, header=_header(key))
+        try:
+            with files.atomic_file(path, what="cache entry") as out:
+                out.write(data)
+        except QcError:
+            pass
+        return result
+
+
+def _header(key: str) -> dict:
+    return {"key": key, "grading_version": GRADING_VERSION, "qc_mujoco": __version__}
+
+
+def open_cache(cache, *, what: str = "cache") -> RunCache | None:
+    """The RunCache that ``cache`` asks for: None or False, none (caching off); True, the
+    :func:`default_folder`; a path (str or os.PathLike), that folder. The folder is created
+    and marked if new (or empty) and checked to be a cache that files can be written in:
+    QcError naming ``what`` otherwise (a file, another program's folder, read-only)."""
+    if cache is None or cache is False:
+        return None
+    if cache is True:
+        folder = default_folder()
+    elif isinstance(cache, (str, os.PathLike)) and not isinstance(cache, bytes):
+        folder = Path(cache)
+        if not os.fspath(cache):
+            raise QcError(f"{what} folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
+    else:
+        raise QcError(f"{what} must be None or False (no cache), True (the user's cache folder) or a folder path, "
+                      f"got {type(cache).__name__}")
+    _check_folder(folder, what=what, create=True)
+    return RunCache(folder)
+
+
+def _check_folder(folder: Path, *, what: str, create: bool) -> bool:
+    """Whether ``folder`` is a cache (creating and marking it when ``create``; without,
+    a missing or empty folder is no cache yet); QcError where it is not a folder, or holds
+    other files and no marker of qc-mujoco's (another program's folder)."""
+    try:
+        st = os.stat(folder)
+    except FileNotFoundError:
+        if not create:
+            return False
+        files.probe_folder(folder, what=f"{what} folder {str(folder)!r}", create=True)
+        _mark(folder, what)
+        return True
+    except OSError as exc:
+        raise QcError(f"cannot use {what} folder {str(folder)!r}: {exc.strerror or exc}") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise QcError(f"cannot use {what} folder {str(folder)!r}: it is a file, not a folder; give a folder")
+    try:
+        names = os.listdir(folder)
+    except OSError as exc:
+        raise QcError(f"cannot use {what} folder {str(folder)!r}: {exc.strerror or exc}") from None
+    if MARKER in names:
+        if not _is_our_marker(folder / MARKER):
+            raise QcError(f"{what} folder {str(folder)!r} is another program's cache (its {MARKER} is not "
+                          f"qc-mujoco's); give a folder of its own")
+    elif all(_TEMPORARY.fullmatch(n) for n in names):
+        # Empty, or a cache being created by another process (its probe, its marker's temporary).
+        if not create:
+            return False
+    else:
+        raise QcError(f"{what} folder {str(folder)!r} is not a qc-mujoco cache (it has no {MARKER} written by "
+                      f"qc-mujoco and holds other files); "
+                      f"{'give a new or empty folder' if create else 'nothing in it is touched'}")
+    if create:
+        files.probe_folder(folder, what=f"{what} folder {str(folder)!r}", create=False)
+        if MARKER not in names:
+            _mark(folder, what)
+    return True
+
+
+def _is_our_marker(path: Path) -> bool:
+    try:
+        text = files.read_input(path, what="cache marker", size=4096).decode("utf-8", "replace")
+    except QcError:
+        return False
+    return text.startswith(_SIGNATURE) and "qc-mujoco" in text
+
+
+def _mark(folder: Path, what: str) -> None:
+    with files.atomic_file(folder / MARKER, what=f"{what} marker") as out:
+        out.write(MARKER_TEXT.encode())
+
+
+def _scan(folder: Path) -> tuple[list[tuple[Path, int]], list[Path]]:
+    """The entries (path, size) and the entry temporaries in ``folder``, regular files only."""
+    entries, temporaries = [], []
+    for name in sorted(os.listdir(folder)):
+        path = folder / name
+        is_entry = ENTRY.fullmatch(name)
+        if not (is_entry or _ENTRY_TEMPORARY.fullmatch(name)):
+            continue
+        try:
+            st = os.lstat(path)
+        except FileNotFoundError:
+            continue  # written or removed meanwhile
+        if stat.S_ISREG(st.st_mode):
+            (entries.append((path, st.st_size)) if is_entry else temporaries.append(path))
+    return entries, temporaries
+
+
+def info(folder: str | os.PathLike | None = None) -> CacheInfo:
+    """What ``folder`` (default: :func:`default_folder`) holds; QcError where it exists but
+    is not a qc-mujoco cache folder."""
+    folder = default_folder() if folder is None else Path(folder)
+    if not _check_folder(folder, what="cache", create=False):
+        return CacheInfo(folder, is_cache=False)
+    entries, temporaries = _scan(folder)
+    return CacheInfo(folder, True, len(entries), sum(size for _, size in entries), len(temporaries))
+
+
+def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
+    """Remove every entry of the cache ``folder`` (default: :func:`default_folder`) and the
+    temporaries of entries (a writer still writing one then stores nothing); nothing else
+    in it is touched (the marker stays). Returns what was removed. QcError, before anything
+    is removed, where ``folder`` exists but is not a qc-mujoco cache folder."""
+    folder = default_folder() if folder is None else Path(folder)
+    if not _check_folder(folder, what="cache", create=False):
+        return CacheInfo(folder, is_cache=False)
+    entries, temporaries = _scan(folder)
+    removed, size = 0, 0
+    for path, n in entries:
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            continue  # another clear got there first
+        except OSError as exc:
+            raise QcError(f"cannot remove cache entry {str(path)!r}: {exc.strerror or exc}") from None
+        removed, size = removed + 1, size + n
+    gone = 0
+    for path in temporaries:
+        try:
+            os.unlink(path)
+            gone += 1
+        except FileNotFoundError:
+            pass
+    return CacheInfo(folder, True, removed, size, gone)

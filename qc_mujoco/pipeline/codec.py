@@ -1,0 +1,187 @@
+"""A run's frozen dataclasses as plain data and back: one ``.npz`` holding every array and
+a JSON of the structure, rebuilt into the same types. No pickle: reading an entry never
+runs code (``numpy.load(allow_pickle=False)``, ``json.loads``, and constructors of an
+allow-list of the testbed's own dataclasses).
+
+The walker is generic: a dataclass of :data:`TYPES` becomes
+``{"$dataclass": name, "$id": n, "fields": {...}}`` (a second reference to the same object,
+``{"$ref": n}``: a kinematic run's reference *is* its linear response), an array
+``{"$array": k}`` (member ``a<k>`` of the npz; the same array object is stored once), a
+numpy scalar ``{"$scalar": dtype, "value": v}``, a tuple ``{"$tuple": [...]}``, a dict
+``{"$dict": [[key, value], ...]}`` (any keys, in order); None, bool, int, float (nan and
+inf included, as Python's json writes them) and str are themselves. Anything else is
+refused when writing (TypeError), so that a field of a new type is caught by the round-trip
+tests rather than stored wrongly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+
+import numpy as np
+
+import linear_ref
+from linear_ref.contact import StopContact
+from qc_mujoco import compare, engine, flights, runner, scenarios, terrain
+
+__all__ = ["FORMAT", "TYPES", "CodecError", "decode", "dumps", "encode", "loads", "pack"]
+
+FORMAT = 1  # of the structure; an entry of another format is not read (bump on any change here)
+STRUCTURE = "structure"  # the npz member holding the JSON (UTF-8 bytes as uint8)
+# Numpy scalar and array kinds stored: bool, signed and unsigned integers, floats.
+_KINDS = "biuf"
+
+
+def _name(cls: type) -> str:
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+# Every dataclass a RunResult holds (and the inputs a run key hashes), by name.
+TYPES: dict[str, type] = {_name(c): c for c in (
+    runner.RunResult, scenarios.Scenario, scenarios.Inputs, terrain.Profile, linear_ref.QuarterCarParams,
+    engine.EngineResult, linear_ref.Response, linear_ref.ContactResponse, linear_ref.Flight, StopContact,
+    compare.Comparison, compare.ChannelMetrics, compare.ContactDiagnostics, compare.ErrorShare,
+    compare.LinearModelCheck, flights.FlightAgreement)}
+
+
+class CodecError(ValueError):
+    """An entry that cannot be rebuilt (another format, a missing member, an unknown type)."""
+
+
+def encode(value) -> tuple[object, list[np.ndarray]]:
+    """``value`` as (JSON-able structure, arrays): see the module docstring."""
+    arrays: list[np.ndarray] = []
+    array_ids: dict[int, int] = {}
+    object_ids: dict[int, int] = {}
+
+    def enc(v):
+        kind = type(v)
+        if v is None or kind in (bool, int, float, str):
+            return v
+        if isinstance(v, np.ndarray):
+            if v.dtype.kind not in _KINDS:
+                raise TypeError(f"cannot store an array of dtype {v.dtype} in the run cache")
+            if id(v) not in array_ids:
+                array_ids[id(v)] = len(arrays)
+                arrays.append(v)
+            return {"$array": array_ids[id(v)]}
+        if isinstance(v, np.generic):
+            if v.dtype.kind not in _KINDS:
+                raise TypeError(f"cannot store a numpy scalar of dtype {v.dtype} in the run cache")
+            return {"$scalar": v.dtype.str, "value": v.item()}
+        if kind is tuple:
+            return {"$tuple": [enc(x) for x in v]}
+        if kind is list:
+            return [enc(x) for x in v]
+        if kind is dict:
+            return {"$dict": [[enc(k), enc(x)] for k, x in v.items()]}
+        if dataclasses.is_dataclass(v) and TYPES.get(_name(kind)) is kind:
+            if id(v) in object_ids:
+                return {"$ref": object_ids[id(v)]}
+            object_ids[id(v)] = len(object_ids)
+            return {"$dataclass": _name(kind), "$id": object_ids[id(v)],
+                    "fields": {f.name: enc(getattr(v, f.name)) for f in dataclasses.fields(v)}}
+        raise TypeError(f"cannot store a {kind.__module__}.{kind.__qualname__} in the run cache "
+                        f"(add it to qc_mujoco.pipeline.codec.TYPES if it is a frozen dataclass of plain data)")
+
+    return enc(value), arrays
+
+
+def decode(structure, arrays: list[np.ndarray]):
+    """The value :func:`encode` gave ``structure`` and ``arrays`` for; CodecError if they
+    do not describe one."""
+    objects: dict[int, object] = {}
+
+    def dec(s):
+        if s is None or type(s) in (bool, int, float, str):
+            return s
+        if type(s) is list:
+            return [dec(x) for x in s]
+        if type(s) is not dict or len(s) == 0:
+            raise CodecError(f"unexpected element {type(s).__name__} in the structure")
+        tag = next(iter(s))
+        if tag == "$array":
+            return arrays[_index(s["$array"], len(arrays))]
+        if tag == "$scalar":
+            dtype = np.dtype(s["$scalar"])
+            if dtype.kind not in _KINDS:
+                raise CodecError(f"numpy scalar of dtype {dtype} is not stored")
+            return dtype.type(s["value"])
+        if tag == "$tuple":
+            return tuple(dec(x) for x in s["$tuple"])
+        if tag == "$dict":
+            return {dec(k): dec(v) for k, v in s["$dict"]}
+        if tag == "$ref":
+            if s["$ref"] not in objects:
+                raise CodecError(f"reference to object {s['$ref']!r} before it is defined")
+            return objects[s["$ref"]]
+        if tag == "$dataclass":
+            cls = TYPES.get(s["$dataclass"])
+            if cls is None:
+                raise CodecError(f"unknown type {s['$dataclass']!r}")
+            given = s["fields"]
+            names = [f.name for f in dataclasses.fields(cls)]
+            if type(given) is not dict or sorted(given) != sorted(names):
+                raise CodecError(f"{s['$dataclass']} has fields {names}, the entry {sorted(given)}")
+            obj = cls(**{k: dec(v) for k, v in given.items()})
+            objects[s["$id"]] = obj
+            return obj
+        raise CodecError(f"unknown tag {tag!r} in the structure")
+
+    return dec(structure)
+
+
+def _index(value, n: int) -> int:
+    if type(value) is not int or not 0 <= value < n:
+        raise CodecError(f"array index {value!r} out of range 0..{n - 1}")
+    return value
+
+
+def dumps(value, *, header: dict) -> bytes:
+    """``value`` as the bytes of one ``.npz`` (see :func:`pack`)."""
+    structure, arrays = encode(value)
+    return pack(structure, arrays, header=header)
+
+
+def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
+    """What :func:`encode` gave, as the bytes of one ``.npz``: member STRUCTURE, the JSON
+    ``{"format": FORMAT, **header, "value": structure}``, and the arrays ``a0, a1, ...``
+    (uncompressed: a run's float samples compress poorly, and reading stays at disk speed)."""
+    text = json.dumps({"format": FORMAT, **header, "value": structure}, separators=(",", ":"))
+    members = {STRUCTURE: np.frombuffer(text.encode(), dtype=np.uint8)}
+    members.update({f"a{k}": a for k, a in enumerate(arrays)})
+    buffer = io.BytesIO()
+    np.savez(buffer, **members)
+    return buffer.getvalue()
+
+
+def loads(data: bytes, *, header: dict):
+    """The value of :func:`dumps`' bytes ``data``; CodecError where it is not an entry of
+    this FORMAT whose header has ``header``'s items, or cannot be rebuilt."""
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            names = set(npz.files)
+            if STRUCTURE not in names:
+                raise CodecError(f"no {STRUCTURE!r} member")
+            doc = json.loads(npz[STRUCTURE].tobytes().decode())
+            n = len(names) - 1
+            if names != {STRUCTURE} | {f"a{k}" for k in range(n)}:
+                raise CodecError("members are not a0..aN")
+            arrays = [npz[f"a{k}"] for k in range(n)]
+    except CodecError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a truncated or foreign file fails in many ways (zip, json)
+        raise CodecError(f"not a readable entry: {type(exc).__name__}: {exc}") from None
+    if type(doc) is not dict or doc.get("format") != FORMAT:
+        raise CodecError(f"format {doc.get('format') if type(doc) is dict else None!r}, this code reads {FORMAT}")
+    for k, v in header.items():
+        if doc.get(k) != v:
+            raise CodecError(f"header {k} is {doc.get(k)!r}, expected {v!r}")
+    try:
+        return decode(doc.get("value"), arrays)
+    except CodecError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any failure to rebuild (a constructor's QcError included) is a bad entry
+        raise CodecError(f"cannot rebuild: {type(exc).__name__}: {exc}") from None
