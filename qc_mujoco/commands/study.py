@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-from pathlib import Path
 
 from qc_mujoco.errors import UnknownNameError
 from qc_mujoco.studies import STUDIES
@@ -36,10 +35,11 @@ def run(args) -> int:
     if args.name not in STUDIES:
         raise UnknownNameError("study", args.name, STUDIES)
     from qc_mujoco import files
-    from qc_mujoco.sweep import cluster
+    from qc_mujoco.sweep import cluster, folder
 
+    out = folder.check_name(args.out, what="--out")
+    cluster.check_workers(args.workers, args.scheduler)
     study = importlib.import_module(STUDIES[args.name])
-    out = Path(args.out)
     study.load(args.quick)  # every spec checked before any cluster starts
     with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
         path = study.run(out, client=client, quick=args.quick, progress=not args.no_progress)

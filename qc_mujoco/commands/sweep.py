@@ -56,13 +56,17 @@ def run(args) -> int:
     if args.chunk_size is not None and args.chunk_size < 1:
         raise QcError(f"--chunk-size must be at least 1, got {args.chunk_size}")
     from qc_mujoco import files
-    from qc_mujoco.sweep import cluster, driver, spec
+    from qc_mujoco.sweep import cluster, driver, folder, spec
 
+    folder.check_name(args.out, what="--out")
+    cluster.check_workers(args.workers, args.scheduler)
     sweep_spec = spec.load_spec(args.spec)
-    driver.check(sweep_spec, args.out)  # every run checked, the folder checked: before any cluster starts
+    # Every run checked and the folder checked, nothing created: before any cluster starts.
+    # The folder is written (spec.toml, results/) only once the cluster is there.
+    configs = driver.check(sweep_spec, args.out, create=False, progress=not args.no_progress)
     with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
         outcome = driver.run_sweep(sweep_spec, args.out, client=client, chunk_size=args.chunk_size,
-                                   retry_failed=args.retry_failed, progress=not args.no_progress)
+                                   retry_failed=args.retry_failed, progress=not args.no_progress, configs=configs)
     print(format_outcome(outcome))
     return 0
 
@@ -88,7 +92,7 @@ def _report(args) -> int:
         pareto = tuple(s.strip() for s in args.pareto.split(","))
         if len(pareto) != 2:
             raise QcError(f"--pareto expects X,Y (two metric columns), got {args.pareto!r}")
-    path = report.write_report(args.dir, metric=args.metric, pareto=pareto)
+    path = report.write_report(args.dir, metric=args.metric, pareto=pareto, what="sweep report")
     print(f"report: {path}\n  table: {path.parent.parent / report.CSV_NAME}")
     return 0
 

@@ -6,8 +6,10 @@
   execute   a worker's task: a chunk of runs through engine.run_batch, graded
   rows      one run as one table row (RunRecord), metrics read generically
   extras    extra metric sets (ride: ISO 2631-1 a_w, DLC, working space)
-  store     the Parquet results (parts written atomically), resume, failed rows
-  cluster   a local cluster or an existing scheduler
+  store     the Parquet results (parts written atomically), resume, failed rows, unreadable parts
+  folder    the sweep folder's own files: results.csv only if the testbed wrote it, stale temporaries
+  cluster   a local cluster or an existing scheduler (probed first)
+  worker_setup  the local workers' preload: they ignore SIGINT (Ctrl-C is the command's)
   driver    running a sweep: what is missing, in chunks, parts as chunks finish
   analysis  Pareto fronts and medians per axis (numbers only)
   report    ``qc-mujoco sweep report DIR``: Markdown, PNG, CSV

@@ -2,6 +2,11 @@
 configuration key ``scheduler-address`` / ``DASK_SCHEDULER_ADDRESS``), else a local cluster
 sized to the machine (one single-threaded worker process per CPU), started and stopped
 here.
+
+Ctrl-C reaches every process of the terminal's process group: the local cluster's worker
+processes ignore SIGINT (sweep.worker_setup, a Dask preload), so that only this process
+handles it and closes them, quietly. An existing scheduler is probed first
+(:func:`probe`): an address where nothing listens fails within PROBE_TIMEOUT_S.
 """
 
 from __future__ import annotations
@@ -9,13 +14,18 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
 from typing import Iterator
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["connect", "scheduler_address"]
+__all__ = ["connect", "scheduler_address", "check_workers", "probe"]
 
-CONNECT_TIMEOUT_S = 10  # s to reach an existing scheduler before giving up
+CONNECT_TIMEOUT_S = 10  # s for Dask's handshake with a scheduler that accepted the connection
+# s to open a TCP connection to an existing scheduler: one that listens answers in
+# milliseconds even across a network; nothing listening (refused) fails at once, a host
+# that drops packets fails here, not after Dask's retries.
+PROBE_TIMEOUT_S = 3
 # The scheduler's HTTP server (health and metrics routes; the dashboard when bokeh is
 # installed) always starts: on a free port of the loopback interface, not 0.0.0.0:8787.
 LOCAL_HTTP = "127.0.0.1:0"
@@ -30,8 +40,11 @@ LOCAL_HTTP = "127.0.0.1:0"
 #   A value already in this process's environment is still inherited by the workers.
 # - No statistical profiler: it samples every thread 100 times a second for the dashboard's
 #   profile page, which needs bokeh, not a dependency here.
+# - Workers ignore SIGINT (sweep.worker_setup): Ctrl-C to the process group is this
+#   process's to handle; each worker would print a traceback of its own.
 LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-                "distributed.worker.profile.enabled": False}
+                "distributed.worker.profile.enabled": False,
+                "distributed.worker.preload": ["qc_mujoco.sweep.worker_setup"]}
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -43,15 +56,49 @@ def scheduler_address(scheduler: str | None = None) -> str | None:
     return dask.config.get("scheduler-address", None) or None
 
 
+def check_workers(workers: int | None, scheduler: str | None = None) -> None:
+    """QcError unless ``workers`` can size a local cluster: None (one per CPU) or at least 1,
+    and only without a scheduler (``scheduler`` as given, or Dask's configured one)."""
+    if workers is None:
+        return
+    if scheduler_address(scheduler):
+        raise QcError("--workers sizes a local cluster; it does not apply with --scheduler")
+    if workers < 1:
+        raise QcError(f"--workers must be at least 1, got {workers}")
+
+
+def probe(address: str, *, timeout: float | None = None) -> None:
+    """QcError "cannot reach the Dask scheduler at ADDRESS: why" unless a TCP connection to
+    ``address`` (tcp:// or tls://, host:port) opens within ``timeout`` [s] (PROBE_TIMEOUT_S).
+    Other protocols are left to Dask."""
+    timeout = PROBE_TIMEOUT_S if timeout is None else timeout
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in ("tcp", "tls"):
+        return
+    host, colon, port = rest.rstrip("/").rpartition(":")
+    host = host.strip("[]")
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise QcError(f"cannot reach the Dask scheduler at {address}: expected tcp://HOST:PORT")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except TimeoutError:
+        raise QcError(f"cannot reach the Dask scheduler at {address}: no answer within {timeout:g} s") from None
+    except OSError as exc:
+        raise QcError(f"cannot reach the Dask scheduler at {address}: {exc.strerror or exc}") from None
+
+
 @contextlib.contextmanager
 def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iterator:
     """A distributed.Client on the cluster to use; a local cluster is closed on exit."""
     from distributed import Client, LocalCluster
 
+    check_workers(workers, scheduler)
     address = scheduler_address(scheduler)
     if address:
-        if workers is not None:
-            raise QcError("--workers sizes a local cluster; it does not apply with --scheduler")
+        probe(address)
         try:
             client = Client(address, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
@@ -62,8 +109,6 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
             client.close()
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
-    if n < 1:
-        raise QcError(f"--workers must be at least 1, got {n}")
     import dask
 
     # Set for the cluster's whole life: a nanny that restarts a lost worker reads it again.
@@ -74,7 +119,17 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
             client = Client(cluster)
             try:
                 yield client
+            except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the command says "interrupted", Dask nothing more
+                _quiet_shutdown()
+                raise
             finally:
                 client.close()
         finally:
             cluster.close()
+
+
+def _quiet_shutdown() -> None:
+    """No Dask log lines from this process while an interrupted cluster closes (tasks
+    cancelled, workers stopped mid-task: expected, and not the user's to read)."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)

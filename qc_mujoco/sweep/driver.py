@@ -94,16 +94,22 @@ def chunks(configs, size: int, *, max_steps: float = STEPS_PER_TASK, workers: in
     return out
 
 
-def check(spec: SweepSpec, out) -> tuple[RunConfig, ...]:
-    """Every run of ``spec`` expanded and checked, and ``out`` checked (and bound to the
-    spec): what a sweep does before any cluster starts. QcError on a problem."""
-    configs = expand(spec)
-    ResultStore(out).bind(spec.source)
+def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) -> tuple[RunConfig, ...]:
+    """Every run of ``spec`` expanded and checked, and ``out`` checked (and, with
+    ``create``, bound to the spec: spec.toml and results/ written): what a sweep does
+    before any cluster starts. QcError on a problem. ``progress``: show one while a large
+    spec is checked (points.expand)."""
+    configs = expand(spec, progress=progress)
+    store = ResultStore(out)
+    if create:
+        store.bind(spec.source)
+    else:
+        store.check(spec.source)
     return configs
 
 
 def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, retry_failed: bool = False,
-              retries: int = DEFAULT_RETRIES, progress: bool = True, on_part=None) -> SweepOutcome:
+              retries: int = DEFAULT_RETRIES, progress: bool = True, on_part=None, configs=None) -> SweepOutcome:
     """Run every run of ``spec`` not yet stored in ``out`` on the Dask ``client``.
 
     Args:
@@ -116,21 +122,28 @@ def run_sweep(spec: SweepSpec, out, *, client, chunk_size: int | None = None, re
       retries: Dask retries per task.
       progress: show a progress bar (tqdm) on stderr.
       on_part: called with (part path, number of runs done so far) after each part (tests).
+      configs: the spec's runs as check() gave them (not expanded again), or None.
     """
-    return run_sweeps([(spec, out)], client=client, chunk_size=chunk_size, retry_failed=retry_failed,
+    return run_sweeps([(spec, out, configs)], client=client, chunk_size=chunk_size, retry_failed=retry_failed,
                       retries=retries, progress=progress, on_part=on_part)[0]
 
 
 def run_sweeps(sweeps, *, client, chunk_size: int | None = None, retry_failed: bool = False,
                retries: int = DEFAULT_RETRIES, progress: bool = True, on_part=None) -> list[SweepOutcome]:
-    """run_sweep for several (spec, out) pairs at once: every sweep's tasks are submitted
-    together, so the cluster stays busy across them. One progress bar over all runs."""
+    """run_sweep for several (spec, out) pairs (or (spec, out, configs) triples, configs as
+    check() gave them) at once: every sweep's tasks are submitted together, so the cluster
+    stays busy across them. One progress bar over all runs. An unreadable part is set
+    aside (ResultStore.set_aside) and its runs run again."""
     from distributed import as_completed
 
     plans = []
-    for spec, out in sweeps:
-        configs = check(spec, out)
+    for spec, out, *given in sweeps:
+        known = given[0] if given and given[0] is not None else None
+        configs = check(spec, out) if known is None else known
         store = ResultStore(out)
+        if known is not None:
+            store.bind(spec.source)
+        store.set_aside()
         retried = store.drop_failed() if retry_failed else 0
         stored = store.stored()
         todo = [c for c in configs if c.run_id not in stored]

@@ -1,8 +1,9 @@
 """What a worker does with one task: a chunk of runs, prepared one by one, simulated
 together in one batched MuJoCo rollout (``engine.run_batch``), then graded one by one.
 
-A run that raises (a bad combination, a divergence) becomes a failed record; the others
-in its chunk are unaffected. Results do not depend on the chunking: every run is simulated
+A run that raises (a bad combination, a divergence, a road file whose bytes are no longer
+those the sweep checked: RunConfig.road_sha256) becomes a failed record; the others in its
+chunk are unaffected. Results do not depend on the chunking: every run is simulated
 on its own model from its own initial state, and a batch is only a loop inside MuJoCo.
 """
 
@@ -11,9 +12,10 @@ from __future__ import annotations
 import time
 
 from qc_mujoco import engine, runner
+from qc_mujoco.errors import QcError
 from qc_mujoco.sweep import settings
 from qc_mujoco.sweep.extras import EXTRAS
-from qc_mujoco.sweep.points import RunConfig, resolve
+from qc_mujoco.sweep.points import RunConfig, file_sha256, resolve
 from qc_mujoco.sweep.rows import RunRecord, failed_record, record_from_result
 
 __all__ = ["run_chunk"]
@@ -36,9 +38,11 @@ def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
     _silence_mujoco()
     records: dict[int, RunRecord] = {}
     ready = []  # (position, config, scenario, prepared, seconds spent preparing)
+    hashes: dict = {}  # road file -> sha256, once per chunk
     for pos, config in enumerate(configs):
         start = time.perf_counter()
         try:
+            _check_road(config, hashes)
             params, scenario = resolve(config)
             prepared = settings.prepare(config.vehicle, scenario, params, config.engine)
         except Exception as exc:  # noqa: BLE001: stored as the run's error
@@ -63,6 +67,18 @@ def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
         wall = prep_s + eng.wall_time_s + time.perf_counter() - start
         records[pos] = record_from_result(config, result, wall_time_s=wall, extra=extra)
     return tuple(records[i] for i in range(len(configs)))
+
+
+def _check_road(config: RunConfig, hashes: dict) -> None:
+    """QcError unless the run's road file (if any) still has the bytes the sweep checked."""
+    if not config.road_sha256:
+        return
+    path = dict(config.options)["road"]
+    if path not in hashes:
+        hashes[path] = file_sha256(path)
+    if hashes[path] != config.road_sha256:
+        raise QcError(f"road file {path!r} changed since the sweep checked it (sha256 {hashes[path][:16]}..., "
+                      f"was {config.road_sha256[:16]}...); run the sweep again in a new folder")
 
 
 def _simulate(prepared: list) -> list:

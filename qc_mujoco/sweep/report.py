@@ -1,7 +1,10 @@
 """``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a
 heatmap over the first two axes, the Pareto front of two metrics) and DIR/results.csv.
 
-Every number in the text is computed from the stored table.
+Every number in the text is computed from the stored table. Nothing but the testbed's own
+files is written: DIR/report/ under the report folders' manifest rule (qc_mujoco.report),
+DIR/results.csv only where it is absent or the testbed wrote it (sweep.folder), both
+checked before any work.
 """
 
 from __future__ import annotations
@@ -16,8 +19,8 @@ import pyarrow.csv as pacsv
 
 from qc_mujoco import files
 from qc_mujoco.errors import QcError
-from qc_mujoco.report import Report
-from qc_mujoco.sweep import analysis
+from qc_mujoco.report import Report, check_out_dir
+from qc_mujoco.sweep import analysis, folder
 from qc_mujoco.sweep.rows import STATUS_FAILED, STATUS_OK
 from qc_mujoco.sweep.spec import parse_spec
 from qc_mujoco.sweep.store import ResultStore
@@ -45,11 +48,16 @@ def _check_metric(table: pa.Table, name: str, what: str) -> None:
         raise QcError(f"{what}: no column {name!r} in the results; numeric columns: {', '.join(numeric)}")
 
 
-def write_report(out, *, metric: str | None = None, pareto: tuple | None = None) -> Path:
-    """Write DIR/report/ and DIR/results.csv for the sweep in ``out``; returns report.md."""
-    out = Path(out)
-    store = ResultStore(out)
+def write_report(out, *, metric: str | None = None, pareto: tuple | None = None, what: str = "DIR") -> Path:
+    """Write DIR/report/ and DIR/results.csv for the sweep in ``out``; returns report.md.
+    ``what`` names ``out`` in messages. A results.csv the testbed did not write, or a
+    report/ folder that is not the testbed's, is refused (QcError) before any work."""
+    store = ResultStore(out, what=what)
+    out = store.out
     spec = parse_spec(store.spec_source(), origin=str(out / "spec.toml"))
+    folder.remove_stale_temporaries(out)
+    folder.check_owned(out, CSV_NAME)
+    check_out_dir(out / REPORT_DIR)
     table = store.read()
     if table.num_rows == 0:
         raise QcError(f"{out}: no results stored yet")
@@ -60,7 +68,7 @@ def write_report(out, *, metric: str | None = None, pareto: tuple | None = None)
         _check_metric(ok_table, metric, "--metric")
         for name in pareto:
             _check_metric(ok_table, name, "--pareto")
-    write_csv(table, out / CSV_NAME)
+    folder.write_owned(out, CSV_NAME, lambda tmp: pacsv.write_csv(table, tmp))
 
     status = analysis.column(table, "status")
     n_ok, n_failed = int(np.sum(status == STATUS_OK)), int(np.sum(status == STATUS_FAILED))

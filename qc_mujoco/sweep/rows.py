@@ -38,7 +38,8 @@ class RunRecord:
       wall_time_s: seconds for the whole run on its worker (prepare, engine, grading).
       engine_wall_time_s: seconds in MuJoCo's rollout (the run's share of its batch).
       worker: host name of the machine that ran it.
-      provenance: versions and model hash (runner.provenance), column -> text.
+      provenance: versions and model hash (runner.provenance), column -> text; a run
+        over a road file adds ``road_sha256``, the SHA-256 of the file's bytes (to_row).
     """
 
     run_id: str
@@ -61,6 +62,8 @@ class RunRecord:
         row.update(self.metrics)
         row.update(wall_time_s=self.wall_time_s, engine_wall_time_s=self.engine_wall_time_s, worker=self.worker)
         row.update({f"prov_{k}": str(v) for k, v in self.provenance.items()})
+        if config.road_sha256:
+            row["prov_road_sha256"] = config.road_sha256
         return row
 
 

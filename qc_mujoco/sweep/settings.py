@@ -116,15 +116,18 @@ def canonical(s: EngineSettings, scenario) -> dict:
 def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
     """runner.prepare with ``s`` applied; the inputs are always the scenario's own."""
     integrator = s.integrator or runner.DEFAULT_INTEGRATOR
+    tread = None if s.tread_mass in (None, TESTBED) else s.tread_mass  # for the stiffness check
     if s.terrain_changed:
         geometry = dataclasses.replace(scenario, representation=s.representation or scenario.representation,
                                        profile=resample(scenario.profile, s.terrain_dx))
-        prepared = runner.prepare(vehicle, geometry, params=params, integrator=integrator, timestep=s.timestep)
+        prepared = runner.prepare(vehicle, geometry, params=params, integrator=integrator, timestep=s.timestep,
+                                  tread_mass=tread)
         inputs = scenario.inputs(prepared.inputs.t, params.wheel_radius)
         prepared = engine.EngineRun(prepared.built, inputs, x0=scenario.start_x(params.wheel_radius),
                                     speed=scenario.speed)
     else:
-        prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=s.timestep)
+        prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=s.timestep,
+                                  tread_mass=tread)
     if not s.contact_changed:
         return prepared
     built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)

@@ -18,21 +18,26 @@ plus ``duration`` and ``tolerance``), a ``QuarterCarParams`` field, or an engine
     [random.ranges]
     k_susp = [2.0e4, 6.0e4]
 
+A road file (scenario ``road``) is a name like any other, in [fixed] or [grid]
+(``road = ["a.csv", "b.crg"]``), with ``road_offset`` [m] beside it; a relative path is
+relative to the spec file's folder (:attr:`SweepSpec.base`).
+
 A problem is a one-line :class:`QcError` naming the key (``grid.speed: ...``).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import model, scenarios
+from qc_mujoco import files, model, scenarios
 from qc_mujoco.errors import QcError
 
-__all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind", "ENGINE_SETTINGS"]
+__all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind", "ENGINE_SETTINGS", "PATHS"]
 
 # Engine settings a sweep can vary (settings.EngineSettings). 'representation' is a scenario
 # option where the scenario takes it (pothole, bump), else the engine's terrain geometry.
@@ -43,7 +48,8 @@ RANDOM_KEYS = ("samples", "seed", "ranges")
 MAX_RUNS = 1_000_000  # a spec expanding beyond this is a typo, not a study
 
 # Options whose values are not real numbers: name -> type.
-_TEXT = {"vehicle", "integrator", "representation", "road_class", "target"}
+_TEXT = {"vehicle", "integrator", "representation", "road_class", "target", "road"}
+PATHS = {"road"}  # text options that name a file: relative to the spec's folder
 _INTEGER = {"seed"}
 _VECTOR = {"solref": (2,), "solimp": (3, 5)}  # allowed lengths
 from qc_mujoco.sweep.settings import TESTBED  # noqa: E402  (a solref / solimp value: the testbed's own)
@@ -77,6 +83,8 @@ class SweepSpec:
       extras: names of extra metric sets computed for every run (sweep.extras.EXTRAS).
       source: the spec's TOML text (stored beside the results).
       origin: where it came from (its path), for messages.
+      base: the folder relative file names (a road file) are relative to: the spec file's
+        folder (load_spec), else '' (the working folder).
     """
 
     scenario: str
@@ -87,6 +95,12 @@ class SweepSpec:
     extras: tuple = ()
     source: str = ""
     origin: str = "spec"
+    base: str = ""
+
+    def path(self, name: str) -> str:
+        """The file ``name`` (a road file as the spec gives it) as the runs open it:
+        absolute, relative names taken from :attr:`base`."""
+        return os.path.abspath(os.path.join(self.base, os.path.expanduser(name)))
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -123,29 +137,39 @@ def available_names(scenario: str) -> tuple[str, ...]:
             *ENGINE_SETTINGS)
 
 
+MAX_SPEC_BYTES = 16_000_000  # a spec file larger than this is not a spec
+
+
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and check the spec file at ``path``."""
-    path = Path(path)
+    """Read and check the spec file at ``path`` (a regular file: a FIFO or a device is
+    refused, never waited on); relative file names in it are relative to its folder."""
+    name = os.fspath(path)
+    size = files.input_size(name, what="the sweep spec")
+    if size > MAX_SPEC_BYTES:
+        raise QcError(f"the sweep spec {name!r} is {size / 1e6:.4g} MB; a spec is at most {MAX_SPEC_BYTES / 1e6:g} MB")
+    data = files.read_input(name, what="the sweep spec")
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise QcError(f"cannot read the sweep spec {path}: {exc.strerror or exc}") from None
-    return parse_spec(text, origin=str(path))
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise QcError(f"the sweep spec {name!r} is not UTF-8 text (byte {exc.start}); TOML files are UTF-8") from None
+    return parse_spec(text, origin=name, base=os.path.dirname(os.path.abspath(name)))
 
 
-def parse_spec(text: str, *, origin: str = "spec") -> SweepSpec:
-    """Parse and check a spec's TOML ``text``; errors name ``origin`` and the key."""
+def parse_spec(text: str, *, origin: str = "spec", base: str = "") -> SweepSpec:
+    """Parse and check a spec's TOML ``text``; errors name ``origin`` and the key.
+    ``base``: the folder relative file names in it are relative to ('' for the working
+    folder)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise QcError(f"{origin}: not valid TOML: {exc}") from None
     try:
-        return _parse(data, text, origin)
+        return _parse(data, text, origin, base)
     except QcError as exc:
         raise QcError(f"{origin}: {exc}") from None
 
 
-def _parse(data: dict, text: str, origin: str) -> SweepSpec:
+def _parse(data: dict, text: str, origin: str, base: str = "") -> SweepSpec:
     for key in data:
         if key not in TOP_LEVEL:
             raise QcError(f"{key}: unknown key; allowed: {', '.join(TOP_LEVEL)}")
@@ -199,7 +223,7 @@ def _parse(data: dict, text: str, origin: str) -> SweepSpec:
         random = _random(_table(data, "random"), claim)
 
     spec = SweepSpec(scenario=scenario, grid=tuple(grid), fixed=tuple(fixed), random=random,
-                     description=description, extras=tuple(extras), source=text, origin=origin)
+                     description=description, extras=tuple(extras), source=text, origin=origin, base=base)
     if spec.size > MAX_RUNS:
         raise QcError(f"grid/random: the spec expands to {spec.size} runs; at most {MAX_RUNS}")
     return spec
@@ -249,7 +273,10 @@ def _value(key: str, name: str, v):
     """One value of ``name`` in its canonical type (float, int, str or a tuple of floats)."""
     if name in _TEXT:
         if not isinstance(v, str):
-            raise QcError(f"{key}: expected a string, got {v!r}")
+            what = "a file name (a string, relative to the spec's folder)" if name in PATHS else "a string"
+            raise QcError(f"{key}: expected {what}, got {v!r}")
+        if name in PATHS and not v.strip():
+            raise QcError(f"{key}: empty file name; give a road file (.csv or .crg)")
         allowed = {"vehicle": model.VEHICLES, "integrator": tuple(model.INTEGRATORS)}.get(name)
         if allowed is not None and v not in allowed:
             raise QcError(f"{key}: unknown {name} {v!r}; available: {', '.join(allowed)}")
