@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from qc_mujoco import engine, files, model, roadfile, terrain
+from qc_mujoco import engine, files, model, resources, roadfile, terrain
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 
@@ -84,18 +84,23 @@ def test_a_file_over_the_memory_budget_is_refused_from_its_size_before_it_is_rea
     with open(path, "wb") as f:
         f.truncate(60_000_000)  # a sparse 60 MB file: made at once, no disk written
     monkeypatch.setattr(files, "read_input", lambda *a, **k: pytest.fail("read a file over the budget"))
-    # --max-memory 0.5 GB: the interpreter's 0.45 GB leave 50 MB, less than 3 x 60 MB.
-    err = refused(capsys, monkeypatch, path, "--max-memory", "0.5")
-    assert "is 60 MB: reading it needs about" in err and "more than the 0.5 GB allowed" in err
+    # The interpreter's base plus 50 MB: less than reading 60 MB takes (3 B a byte).
+    limit = f"{(resources.BASE_BYTES + 50e6) / resources.GB:.4f}"
+    err = refused(capsys, monkeypatch, path, "--max-memory", limit)
+    assert "is 60 MB: reading it needs about" in err and f"more than the {float(limit):g} GB allowed" in err
 
 
 def test_a_file_with_more_samples_than_the_budget_is_refused_before_parsing(tmp_path, capsys, monkeypatch):
     path = tmp_path / "many.csv"
-    path.write_bytes(b"".join(b"%d,0\n" % i for i in range(300_000)))  # 2.1 MB, 300,000 samples
+    path.write_bytes(b"".join(b"%d,0\n" % i for i in range(300_000)))  # 2.6 MB, 300,000 samples
     monkeypatch.setattr(np, "loadtxt", lambda *a, **k: pytest.fail("parsed a file over the budget"))
-    # 0.45 GB + 3 x 2.1 MB + 300,001 x 250 B = 0.531 GB > 0.52 GB; the bytes alone fit.
-    err = refused(capsys, monkeypatch, path, "--max-memory", "0.52")
-    assert "and its 300,001 samples needs about 0.53 GB" in err
+    # A budget between what the bytes alone need (base + 3 x 2.6 MB) and what they need with
+    # the 300,001 samples held (+ 300,001 x 250 B = 75 MB more): refused on the count.
+    size = path.stat().st_size
+    bytes_alone = resources.BASE_BYTES + roadfile.READ_BYTES_PER_FILE_BYTE * size
+    with_samples = bytes_alone + roadfile.BYTES_PER_SAMPLE * 300_001
+    err = refused(capsys, monkeypatch, path, "--max-memory", f"{(bytes_alone + with_samples) / 2 / resources.GB:.4f}")
+    assert f"and its 300,001 samples needs about {with_samples / resources.GB:.2g} GB" in err
 
 
 def test_the_fast_reader_and_the_line_checked_reader_agree(tmp_path):
