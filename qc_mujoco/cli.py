@@ -42,9 +42,11 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argparse.ArgumentParser:
     """The full parser; with ``only``, that subcommand's real parser and a one-line stand-in
-    for each of the others (enough for parsing ``only``'s arguments, nothing imported)."""
+    for each of the others (enough for parsing ``only``'s arguments, nothing imported); with
+    ``stand_ins``, stand-ins only (``qc-mujoco --help`` and ``--version``: no command module,
+    MuJoCo or SciPy imported)."""
     parser = argparse.ArgumentParser(
         prog="qc-mujoco",
         description="Validate MuJoCo quarter-car simulations against exact references (linear, and with a tyre that can leave the road).",
@@ -52,7 +54,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, summary in SUBCOMMANDS.items():
-        if only is None or name == only:
+        if not stand_ins and (only is None or name == only):
             importlib.import_module(f"qc_mujoco.commands.{name}").register(subparsers)
         else:
             subparsers.add_parser(name, help=summary, add_help=False)
@@ -263,17 +265,18 @@ def _dispatch(argv: list[str]) -> int:
     """Parse ``argv`` and run its subcommand. --help, --version and a usage error raise
     SystemExit as argparse does, once their text is flushed: a failure to write it is then a
     StdoutError (exit 2), not a silent exit 0."""
-    parser = build_parser(_subcommand(argv))
+    command = _subcommand(argv)
+    parser = build_parser(command, stand_ins=command is None)
     argv = join_negative_numbers(parser, argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit:
         sys.stdout.flush()  # raises StdoutError when the help text could not be written
         raise
-    _quiet_mujoco_warnings()
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    _quiet_mujoco_warnings()
     return int(args.func(args) or 0)
 
 

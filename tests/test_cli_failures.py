@@ -221,6 +221,18 @@ def test_import_of_the_command_line_is_cheap():
     assert out == ""
 
 
+@pytest.mark.parametrize("args", [["--version"], ["--help"], []], ids=["version", "help", "no-command"])
+def test_version_and_help_import_no_command(args):
+    # `qc-mujoco --version` and `--help` print the stand-ins' lines: no subcommand module, nor
+    # MuJoCo or SciPy, is imported for them (they took 2-3 s when every command was imported).
+    code = ("import sys\nfrom qc_mujoco.cli import main\n"
+            f"try:\n    main({args!r})\nexcept SystemExit:\n    pass\n"
+            "heavy = [m for m in sys.modules if m.startswith('qc_mujoco.commands.') or m in ('mujoco', 'scipy')]\n"
+            "print(','.join(sorted(heavy)), file=sys.stderr)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.stderr.strip().splitlines()[-1:] in ([], [""]), proc.stderr
+
+
 # --- 4. --help and --version to a full device ------------------------------------------------
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
