@@ -188,6 +188,22 @@ def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> lis
     return results
 
 
+def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list:
+    """:func:`run_batch`, but if the batch raises, every run is simulated again alone (one
+    thread), and a run that raises alone gives its exception in its place. Which failures a
+    caller accepts is its own: validation only a DivergenceError, a sweep any."""
+    try:
+        return run_batch(runs, nthread=nthread)
+    except Exception:  # noqa: BLE001: a run failed; find which, one by one
+        out = []
+        for r in runs:
+            try:
+                out.append(run_batch([r], nthread=1)[0])
+            except Exception as exc:  # noqa: BLE001: returned in the run's place
+                out.append(exc)
+        return out
+
+
 def _rollout(group: list[dict], spec: int, nstep: int, nthread: int | None):
     """One rollout call over runs of one model signature: states and sensors (nbatch x
     nstep x ...), the warnings of all of them together, and the wall time per run."""

@@ -1,8 +1,9 @@
 """Flights of the tyre: the engine's (from its sampled contact state) against the exact
 reference's (located to round-off by ``linear_ref.simulate_contact``).
 
-Everything here works on plain arrays and ``linear_ref.Flight`` records, so it knows
-nothing of MuJoCo.
+Everything here works on plain arrays and ``linear_ref`` records, so it knows nothing of
+MuJoCo. :func:`run_agreement` is the one rule by which a terrain run's flights are graded
+(the runner's, and the contact convergence's on the same runs).
 """
 
 from __future__ import annotations
@@ -148,3 +149,13 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
     agree = not missed and not spurious and not late
     return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree,
                            tuple(late), sum(graded(f) for f in reference))
+
+
+def run_agreement(t: np.ndarray, gap: np.ndarray, reference) -> FlightAgreement:
+    """A terrain run graded against ``reference`` (linear_ref.ContactResponse on t (N,) [s]):
+    the engine is on the road where its massless-tyre gap (N,) [m] (runner.massless_gap,
+    clipped at zero or not) is not above it, and an event's tolerance adds LIFT_OFF_GAP_M over
+    the rate at which the exact tyre-road gap opens or closes there (wheel_vel - road_vel)."""
+    gap = np.asarray(gap, dtype=float)
+    gap_rate = reference["wheel_vel"] - reference["road_vel"]
+    return agreement(t, gap <= 0.0, np.maximum(gap, 0.0), reference.flights, gap_rate=gap_rate)

@@ -106,3 +106,29 @@ def test_graded_flights_count_only_long_high_ones():
     in_contact, gap = _record((0.300, 0.350))
     ref = (Flight(0.3002, 0.3497, 2e-3), Flight(0.7, 0.7015, 0.05e-3), Flight(0.9, 0.9005, 1e-3))
     assert flights.agreement(T, in_contact, gap, ref).graded_flights == 1
+
+
+class _Reference(dict):
+    """The two channels and the flights of an exact reference (linear_ref.ContactResponse)."""
+
+    def __init__(self, flights_, **channels):
+        super().__init__(channels)
+        self.flights = flights_
+
+
+def test_a_run_is_graded_on_its_massless_gap_with_the_references_gap_rate():
+    # The massless-tyre gap: negative (pressing) on the road, 3 mm off it from 0.3016 s; the
+    # exact reference lifts off at 0.300 s as its gap opens at 0.05 m/s (wheel 0.05 m/s up
+    # on a flat road): 1.6 ms late is within 4 steps (0.8 ms) + 0.1 mm / 0.05 m/s (2 ms).
+    dt = 2e-4
+    t = np.arange(0, 1.0 + dt / 2, dt)
+    off = (t >= 0.3016 - 1e-12) & (t < 0.4)
+    gap = np.where(off, 3e-3, -35e-6)
+    ref = _Reference((Flight(0.300, 0.400, 3e-3),), wheel_vel=np.full(t.size, 0.05), road_vel=np.zeros(t.size))
+    a = flights.run_agreement(t, gap, ref)
+    assert a.agree and a.lift_off_time_error_s == pytest.approx(1.6e-3, abs=1e-9)
+    assert a == flights.run_agreement(t, np.maximum(gap, 0.0), ref)  # clipped or not, the same
+    # The same record against a gap opening at 1 m/s: late by more than 0.8 + 0.1 ms.
+    fast = flights.run_agreement(t, gap, _Reference(ref.flights, wheel_vel=np.ones(t.size), road_vel=np.zeros(t.size)))
+    ((what, _, _, tol),) = fast.late_events
+    assert what == "lift-off" and tol == pytest.approx(4 * dt + 1e-4, rel=1e-9)

@@ -5,12 +5,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from qc_mujoco import validation
+from qc_mujoco import runner, scenarios, validation
+from qc_mujoco.validation.config import ContactCase
 
 # The lift-off pothole (0.1 m deep, 0.6 m long, 5 m/s) for one car at three timesteps:
 # the fewest the order fit takes (MIN_FIT_POINTS).
 LIFT_OFF = dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4))
 CONFIG = validation.QUICK.replace(name="contact", contact_cases=(LIFT_OFF,), contact_vehicles=("ev",))
+# A slow, shallow pothole (3 m/s, 0.05 m): at 1 ms the ICE's lift-off here is graded late
+# (measured: 4.6 ms off against 4 ms of steps), so the event's tolerance shows in the grading.
+SLOW = ContactCase("slow_pothole", "pothole", (("speed", 3.0), ("depth", 0.05), ("length", 0.6)), (1e-3,))
 
 
 def test_largest_timestep_meeting_a_level_needs_every_smaller_one_to_meet_it():
@@ -52,3 +56,15 @@ def test_the_order_check_fails_when_the_bound_is_out_of_reach(contact):
     too_high = validation.grading.grade_contact(CONFIG.replace(contact_min_order=4.0), contact)
     assert [c.passed for c in ok] == [True] and [c.passed for c in too_high] == [False]
     assert LIFT_OFF.name in ok[0].name
+
+
+def test_contact_convergence_grades_flights_as_the_runner_grades_the_same_run():
+    contact = validation.contact_convergence(CONFIG.replace(contact_cases=(SLOW,), contact_vehicles=("ice",)))
+    (mine,) = contact.get("ice", SLOW.name).flights
+    theirs = runner.run("ice", scenarios.make(SLOW.scenario, **SLOW.options_dict), timestep=1e-3).comparison.flights
+    # The same deterministic run graded by the same rule: equal record for record, the late
+    # event with its tolerance included (the old reading left out the gap-rate term).
+    assert mine == theirs
+    ((what, _, err, tolerance),) = theirs.late_events
+    assert what == "lift-off" and err > tolerance > theirs.time_tolerance_s  # steps plus the gap-rate term
+    assert list(contact.get("ice", SLOW.name).missed_flights) == [len(theirs.missed_flights)]

@@ -50,7 +50,7 @@ def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
             continue
         ready.append((pos, config, scenario, prepared, time.perf_counter() - start))
 
-    results = _simulate([r[3] for r in ready])
+    results = engine.run_isolated([r[3] for r in ready], nthread=1)
     for (pos, config, scenario, prepared, prep_s), eng in zip(ready, results):
         start = time.perf_counter()
         if isinstance(eng, Exception):
@@ -79,19 +79,3 @@ def _check_road(config: RunConfig, hashes: dict) -> None:
     if hashes[path] != config.road_sha256:
         raise QcError(f"road file {path!r} changed since the sweep checked it (sha256 {hashes[path][:16]}..., "
                       f"was {config.road_sha256[:16]}...); run the sweep again in a new folder")
-
-
-def _simulate(prepared: list) -> list:
-    """Engine results (or the exception of each run that raised), batched when all succeed."""
-    if not prepared:
-        return []
-    try:
-        return engine.run_batch(prepared, nthread=1)
-    except Exception:  # noqa: BLE001: one run diverged; find which, one by one
-        out = []
-        for p in prepared:
-            try:
-                out.append(engine.run_batch([p], nthread=1)[0])
-            except Exception as exc:  # noqa: BLE001
-                out.append(exc)
-        return out

@@ -7,10 +7,10 @@ and cars at one timestep in one batch), and the exact reference is simulated on 
 enveloped road samples the engine's run gives the linear reference (``inputs.road`` on
 ``inputs.t``). Out: the displacement NRMSE against it (the largest of seat, body and
 wheel), the order fitted to it (:func:`qc_mujoco.validation.convergence.fit_order`), the
-largest timestep that meets each of config.contact_levels, and the reference's flights
-the engine misses: the engine's flights read from its massless-tyre gap
-(:func:`qc_mujoco.runner.massless_gap`) and matched by :func:`qc_mujoco.flights.agreement`,
-exactly as the runner grades a run.
+largest timestep that meets each of config.contact_levels, and the engine's flights
+against the reference's: read from its massless-tyre gap
+(:func:`qc_mujoco.runner.massless_gap`) and graded by :func:`qc_mujoco.flights.run_agreement`,
+the rule the runner grades every terrain run by (event tolerances included).
 """
 
 from __future__ import annotations
@@ -47,9 +47,8 @@ class ContactSeries:
       largest_timestep_for: ((level [-], timestep [s] or None), ...) for each of the
         config's levels: the largest timestep at which it and every smaller timestep run
         meet the level (None if the smallest does not).
-      reference_flights: (K,) flights of the exact reference (any length).
-      missed_flights: (K,) reference flights of MIN_FLIGHT_S or more during which the
-        engine never left the road (flights.FlightAgreement.missed_flights).
+      flights: (K,) the run's flights.FlightAgreement at each timestep (None where it
+        diverged), as the runner grades the same run.
     """
 
     case: ContactCase
@@ -60,8 +59,17 @@ class ContactSeries:
     worst_channel: tuple
     fit: OrderFit
     largest_timestep_for: tuple
-    reference_flights: np.ndarray
-    missed_flights: np.ndarray
+    flights: tuple
+
+    @property
+    def reference_flights(self) -> np.ndarray:
+        """(K,) flights of the exact reference (any length; 0 where diverged)."""
+        return np.array([len(f.reference_flights) if f is not None else 0 for f in self.flights])
+
+    @property
+    def missed_flights(self) -> np.ndarray:
+        """(K,) FlightAgreement.missed_flights, counted (0 where diverged)."""
+        return np.array([len(f.missed_flights) if f is not None else 0 for f in self.flights])
 
     @property
     def key(self) -> str:
@@ -96,10 +104,9 @@ def largest_timestep_meeting(timesteps, errors, level: float) -> float | None:
 
 
 def _flights(sc: scenarios.Scenario, params, eng, exact) -> flights.FlightAgreement:
-    """The engine's flights against the exact reference's, read as runner.run_prepared
-    reads them: on the road where the massless-tyre gap is not above it."""
+    """The engine's flights against the exact reference's, by the runner's rule."""
     gap = runner.massless_gap(params, eng, terrain.road_input(sc.profile, eng.carriage_x, params.wheel_radius))
-    return flights.agreement(exact.t, gap <= 0.0, np.maximum(gap, 0.0), exact.flights)
+    return flights.run_agreement(exact.t, gap, exact)
 
 
 def _scenario(case: ContactCase) -> scenarios.Scenario:
@@ -111,7 +118,7 @@ def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | N
     against the exact contact reference (see the module's docstring)."""
     log = RunLog() if log is None else log
     cases = [(case, _scenario(case)) for case in config.contact_cases]
-    found: dict = {}  # (case name, vehicle, dt) -> (nrmse, worst channel, reference flights, missed)
+    found: dict = {}  # (case name, vehicle, dt) -> (nrmse, worst channel, FlightAgreement)
     all_dts = sorted({dt for case in config.contact_cases for dt in case.timesteps}, reverse=True)
     for dt in all_dts:
         todo = [(case, sc, v) for case, sc in cases if dt in case.timesteps for v in config.contact_cars]
@@ -119,14 +126,13 @@ def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | N
         results = run_batch(prepared, [f"contact {v} {case.name} {dt:g} s" for case, _, v in todo], log)
         for (case, sc, vehicle), run, eng in zip(todo, prepared, results):
             if eng is None:
-                found[(case.name, vehicle, dt)] = (float("nan"), "", 0, 0)
+                found[(case.name, vehicle, dt)] = (float("nan"), "", None)
                 continue
             params, t = run.built.params, run.inputs.t
             exact = linear_ref.simulate_contact(params, t, road=run.inputs.road)
             errs = {n: compare.channel_metrics(t, eng.channels[n], np.asarray(exact[n])).nrmse for n in DISPLACEMENTS}
             worst = max(errs, key=lambda n: np.nan_to_num(errs[n], nan=np.inf))
-            found[(case.name, vehicle, dt)] = (errs[worst], worst, len(exact.flights),
-                                               len(_flights(sc, params, eng, exact).missed_flights))
+            found[(case.name, vehicle, dt)] = (errs[worst], worst, _flights(sc, params, eng, exact))
         progress(f"contact convergence {dt * 1e3:g} ms", sum(_run_work(sc, dt) for _, sc, _ in todo))
     series = []
     for case, _ in cases:
@@ -137,7 +143,7 @@ def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | N
             series.append(ContactSeries(
                 case, vehicle, runner.DEFAULT_INTEGRATOR, dts, err, tuple(r[1] for r in rows), fit_order(dts, err),
                 tuple((level, largest_timestep_meeting(dts, err, level)) for level in config.contact_levels),
-                np.array([r[2] for r in rows]), np.array([r[3] for r in rows])))
+                tuple(r[2] for r in rows)))
     return ContactConvergence(tuple(series), tuple(config.contact_levels))
 
 

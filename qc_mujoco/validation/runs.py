@@ -58,17 +58,13 @@ class RunLog:
 
 
 def run_batch(runs: list, labels: list, log: RunLog) -> list:
-    """:func:`qc_mujoco.engine.run_batch`, but a run that diverges gives None instead of
-    failing the batch; every run is logged under its label."""
-    try:
-        results = engine.run_batch(runs)
-    except DivergenceError:
-        results = []
-        for r in runs:
-            try:
-                results.append(engine.run_batch([r], nthread=1)[0])
-            except DivergenceError:
-                results.append(None)
+    """:func:`qc_mujoco.engine.run_isolated`: a run that diverges gives None and the others
+    their results; any other error is raised (a bug). Every run is logged under its label."""
+    results = engine.run_isolated(runs)
+    for res in results:
+        if isinstance(res, Exception) and not isinstance(res, DivergenceError):
+            raise res
+    results = [None if isinstance(res, DivergenceError) else res for res in results]
     for label, res in zip(labels, results):
         log.add(label, res, None if res is not None else "diverged")
     return results
