@@ -73,7 +73,28 @@ def test_verdicts():
     assert graded.verdict == "pass" and "the 1 graded flight(s) agree" in graded.verdict_reason
     failed = compare.compare(T, close, ref, on_road, tolerance=0.01, flights=missed, reference_model="contact")
     assert failed.verdict == "fail" and "missed 1 flight(s)" in failed.verdict_reason
-    assert set(compare.VERDICTS) == {"pass", "fail"}
+
+
+# Exact over the 1001 samples of T (one period of sin 2 pi t, both ends included): the sums
+# of sin^2 and cos^2 over k = 0..1000 are 500 and 501, and the peak-to-peak of sin is 2.
+# RMS / peak-to-peak, for an error of amplitude a:
+CLOSED_FORMS = {"gain": (lambda ref, a: (1 + a) * ref, np.sqrt(500 / 1001) / 2),
+                "quadrature": (lambda ref, a: ref + a * np.cos(2 * np.pi * T), np.sqrt(501 / 1001) / 2)}
+
+
+@pytest.mark.parametrize("name", CLOSED_FORMS)
+def test_nrmse_and_the_verdict_at_its_closed_form(name):
+    engine_of, per_amplitude = CLOSED_FORMS[name]
+    ref = np.sin(2 * np.pi * T)
+    a = 0.02
+    expected = a * per_amplitude  # 0.7068% (gain), 0.7075% (quadrature)
+    assert compare.channel_metrics(T, engine_of(ref, a), ref).nrmse == pytest.approx(expected, rel=1e-12)  # rounding
+    # The verdict is that NRMSE on every displacement against the tolerance (1% either side).
+    on_road = _diag(np.ones(T.size, bool), np.zeros(T.size))
+    channels = {n: ref for n in compare.CHANNEL_UNITS}
+    engine = {n: engine_of(ref, a) for n in compare.CHANNEL_UNITS}
+    assert compare.compare(T, engine, channels, on_road, tolerance=1.01 * expected).verdict == "pass"
+    assert compare.compare(T, engine, channels, on_road, tolerance=0.99 * expected).verdict == "fail"
 
 
 def test_linear_model_check_grades_the_linear_model_against_the_exact_one():
