@@ -1,10 +1,9 @@
-"""qc_mujoco.paper beyond the paper: road metrics against closed forms, the metrics' window,
+"""qc_mujoco.paper beyond the paper (its ride metrics and their window: test_ride.py):
 lift-off times (the engine's, the exact reference's flights, the linear tyre's pull), a road
 run graded against the exact contact reference, worker processes, the mass sweep's reuse of
 the grid, and the conclusion."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
@@ -15,41 +14,6 @@ from linear_ref.contact import Flight
 from qc_mujoco import paper, scenarios
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.standards import iso2631
-
-
-def test_road_metrics_of_sines_have_their_closed_forms():
-    fs, f, periods = 1000.0, 2.0, 20  # 500 samples per period, whole periods
-    n = int(periods * fs / f)
-    t = np.arange(n) / fs
-    static, a_tyre, b_susp = 1000.0, 1500.0, 0.02
-    tyre = a_tyre * np.sin(2 * np.pi * f * t)
-    susp = b_susp * np.sin(2 * np.pi * f * t)  # the crest falls on a sample (sample 125 of 500)
-    m = paper.road_metrics(t, seat_acc=np.zeros(n), tyre_force=tyre, susp_defl=susp, static_load=static)
-    # Over whole periods the sampled mean of sin^2 is exactly 1/2: rounding only.
-    assert m.dtl_ratio == pytest.approx(a_tyre / math.sqrt(2) / static, rel=1e-12)
-    assert m.susp_rms_m == pytest.approx(b_susp / math.sqrt(2), rel=1e-12)
-    assert m.susp_peak_m == pytest.approx(b_susp, rel=1e-12)
-    # Pulls where a sin < -static: a fraction 1/2 - asin(static / a) / pi of the time; the
-    # count misses at most one sample at each of the two crossings per period.
-    expected = (0.5 - math.asin(static / a_tyre) / math.pi) * n / fs
-    assert m.lift_off_s == pytest.approx(expected, abs=2 * periods / fs)
-    given = paper.road_metrics(t, seat_acc=np.zeros(n), tyre_force=tyre, susp_defl=susp, static_load=static,
-                               lift_off_s=0.25)
-    assert given.lift_off_s == 0.25  # the engine's own airborne time is passed through
-
-
-def test_road_metrics_window_and_comfort():
-    fs, f0 = 1000.0, 5.0
-    t = np.arange(int(20 * fs)) / fs
-    acc = np.sin(2 * np.pi * f0 * t)
-    susp = np.where(t < 10.0, 1.0, 0.01)  # large before the window, small inside it
-    m = paper.road_metrics(t, seat_acc=acc, tyre_force=np.zeros_like(t), susp_defl=susp, static_load=1.0,
-                           start=10.0)
-    assert m.susp_peak_m == pytest.approx(0.01, rel=1e-12)
-    # After 10 s the Wk filter's start-up transient (time constant 0.56 s) is gone; the IIR
-    # Wk is within 0.01% of the analog one below 8 Hz: a_w = |Wk(5 Hz)| / sqrt 2 to 1e-3.
-    assert m.a_w == pytest.approx(float(iso2631.wk_magnitude(f0)) / math.sqrt(2), rel=1e-3)
-    assert m.crest_factor == pytest.approx(math.sqrt(2), rel=1e-3) and not m.vdv_needed  # a sine's crest
 
 
 def test_engine_lift_off_time_counts_real_flights_in_the_window():
@@ -96,12 +60,6 @@ def test_a_flying_road_is_graded_against_the_exact_reference():
     # force passes minus the static load: where the exact reference flies, it pulls.
     assert case.linear is not None and case.linear.lift_off_s > 0.0
     assert 0.0 <= case.linear_max_nrmse < 1.0
-
-
-def test_road_window_starts_past_the_fade_in():
-    t = np.arange(0.0, 2.0, 0.01)
-    x = -10.0 + 20.0 * t
-    assert paper.road_window_start(t, x, 0.3) == pytest.approx((paper.ROAD_TAPER_M + 0.3 + 10.0) / 20.0, abs=0.01)
 
 
 def test_worker_processes_give_the_same_numbers():

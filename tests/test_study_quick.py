@@ -1,11 +1,13 @@
 """Both shipped studies, --quick, end to end through their command (a local cluster of 2)."""
 
+import json
 import re
 
 import pytest
 
+from qc_mujoco import paper
 from qc_mujoco.commands import study as study_cmd
-from qc_mujoco.studies import common, settings_study
+from qc_mujoco.studies import common, ev_retune, settings_study
 
 pytest.importorskip("distributed")
 
@@ -38,6 +40,20 @@ def test_ev_retune_quick(tmp_path):
     for name in ("ice", "ev-preset", "ev-best-1"):
         _, table = common.read_sweep(tmp_path, name)
         assert set(table.column("status").to_pylist()) == {"ok"}
+    # The study's MuJoCo ratios (EV preset over ICE) are the paper's on the same road: one
+    # definition of the ride metrics and of their window. The quick file has one road and
+    # seed, so each ratio is one run's over another's; to rounding, as JSON keeps floats
+    # exactly (the sweep rows' old window, from x >= taper, moved the a_w ratios by 0.14%).
+    verify = ev_retune.load(quick=True)["verify"]
+    road = [verify["grid"][k][0] for k in ("road_class", "speed", "seed")]
+    cases = {v: paper.run_road_case(paper.RoadCaseSpec(v, road[0], road[1], verify["fixed"]["duration"], road[2]))
+             for v in ("ice", "ev")}
+    ratios = json.loads((tmp_path / "report" / "data.json").read_text())["mujoco_ratios"]["ev-preset"]
+    for column, field in (("ride_a_w", "a_w"), ("ride_dlc", "dtl_ratio"), ("ride_sws_rms", "susp_rms_m"),
+                          ("ride_sws_peak", "susp_peak_m")):
+        expected = [getattr(getattr(cases["ev"], part), field) / getattr(getattr(cases["ice"], part), field)
+                    for part in ("engine", "reference")]
+        assert ratios[column] == pytest.approx(expected, rel=1e-12), column
 
 
 def test_unknown_study_is_one_line(capsys):

@@ -20,33 +20,13 @@ from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback, Tally
 from qc_mujoco.paper.workers import map_in_processes
-from qc_mujoco.standards import iso2631
+from qc_mujoco.ride import RideMetrics, linear_pull_time, ride_metrics, window_start
+from qc_mujoco.scenarios import ISO_ROAD_TAPER_M
 
-ROAD_TAPER_M = scenarios.ISO_ROAD_TAPER_M  # an iso_road is flat to x = 0, then fades in over this
-
-
-@dataclass(frozen=True)
-class RoadMetrics:
-    """Metrics of one record over its measured window.
-
-    a_w [m/s^2]: Wk-weighted RMS seat acceleration (ISO 2631-1); crest_factor [-];
-    vdv [m/s^1.75] (meaningful where vdv_needed: crest factor above
-    iso2631.CREST_FACTOR_LIMIT); reaction: Annex C's phrases; dtl_ratio [-]: RMS dynamic
-    tyre load / static load; lift_off_s [s]: time in the window the tyre is off the road
-    (MuJoCo: engine_lift_off_time; the exact reference: reference_lift_off_time, its own
-    flights) or, for the linear model, would have to pull on it (linear_pull_time);
-    susp_peak_m, susp_rms_m [m]: peak |suspension deflection| and its RMS.
-    """
-
-    a_w: float
-    crest_factor: float
-    vdv: float
-    vdv_needed: bool
-    reaction: tuple
-    dtl_ratio: float
-    lift_off_s: float
-    susp_peak_m: float
-    susp_rms_m: float
+ROAD_TAPER_M = ISO_ROAD_TAPER_M  # an iso_road is flat to x = 0, then fades in over this
+# The metrics and their window are qc_mujoco.ride's (one definition); qc_mujoco.paper exports
+# them (and linear_pull_time) under these names; data.json's keys are RideMetrics' fields.
+RoadMetrics, road_metrics, road_window_start = RideMetrics, ride_metrics, window_start
 
 
 def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
@@ -60,13 +40,6 @@ def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: flo
     return float(total)
 
 
-def linear_pull_time(t, tyre_force, static_load: float) -> float:
-    """Time [s] during which static_load + tyre_force (N,) < 0 on a uniform t (N,) [s]: where
-    the linear model's tyre would have to pull on the road (static_load [N])."""
-    dt = float(t[1] - t[0])
-    return float(np.count_nonzero(static_load + np.asarray(tyre_force) < 0.0) * dt)
-
-
 def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0, lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
     """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose
     tread rises more than lift_off_gap [m] above the road (compare.flight_segments' rule:
@@ -74,28 +47,6 @@ def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0, lift_off_gap
     t = np.asarray(t, dtype=float)
     real = compare.flight_segments(in_contact, gap, lift_off_gap=lift_off_gap).airborne_mask(t.size)
     return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
-
-
-def road_metrics(t, *, seat_acc, tyre_force, susp_defl, static_load: float, start: float = 0.0,
-                 lift_off_s: float | None = None) -> RoadMetrics:
-    """RoadMetrics of (N,) records on a uniform t (N,) [s], measured from ``start`` [s].
-
-    The comfort metrics are iso2631.comfort_metrics over the window t >= start (its Wk
-    filter runs over the whole record from rest: the car starts in equilibrium on a flat
-    lead-in). lift_off_s: the time off the road over the same window, measured by the
-    caller (engine_lift_off_time, reference_lift_off_time), or None for the linear model's
-    rule, the time its tyre would pull (linear_pull_time). static_load [N].
-    """
-    t = np.asarray(t, dtype=float)
-    window = t >= start
-    comfort = iso2631.comfort_metrics(np.asarray(seat_acc, dtype=float), 1.0 / float(t[1] - t[0]), window=window)
-    tyre = np.asarray(tyre_force, dtype=float)[window]
-    susp = np.asarray(susp_defl, dtype=float)[window]
-    return RoadMetrics(
-        a_w=comfort.a_w, crest_factor=comfort.crest_factor, vdv=comfort.vdv, vdv_needed=comfort.vdv_needed,
-        reaction=comfort.reaction, dtl_ratio=float(np.sqrt(np.mean(tyre**2)) / static_load),
-        lift_off_s=linear_pull_time(t[window], tyre, static_load) if lift_off_s is None else float(lift_off_s),
-        susp_peak_m=float(np.abs(susp).max()), susp_rms_m=float(np.sqrt(np.mean(susp**2))))
 
 
 @dataclass(frozen=True)
@@ -127,8 +78,8 @@ class RoadCase:
         ``result.reference``).
       verdict: the runner's, MuJoCo graded against that reference: 'pass' or 'fail';
         max_nrmse [-]: the worst displacement NRMSE, MuJoCo against the reference.
-      timestep [s]; start_s [s]: the metrics' window start (the wheel's footprint past the
-        fade-in); wall_s [s]: the run's wall time.
+      timestep [s]; start_s [s]: the metrics' window start (qc_mujoco.ride's rule: the
+        wheel's footprint past the fade-in); wall_s [s]: the run's wall time.
       linear_valid: the linear model holds on this run (the comparison's linear_valid: its
         displacements within the run's tolerance of the exact reference).
       reference_model: the comparison's ('contact' or 'linear').
@@ -160,14 +111,6 @@ class RoadCase:
     reference_flights: int = 0
 
 
-def road_window_start(t, x, radius: float) -> float:
-    """The first time [s] on t (N,) the tread centre x (N,) [m] is a wheel radius past the
-    fade-in: the rolling wheel (it feels the road within a radius of x) meets only the full
-    roughness from then on; 0 if it never is."""
-    past = np.flatnonzero(np.asarray(x) >= ROAD_TAPER_M + radius)
-    return float(t[past[0]]) if past.size else 0.0
-
-
 def run_road_case(spec: RoadCaseSpec) -> RoadCase:
     """Run one ISO road in MuJoCo (heightfield), the exact reference and the linear model;
     summarise all three over the same window."""
@@ -176,30 +119,23 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
     scenario = scenarios.make("iso_road", road_class=spec.road_class, speed=spec.speed, seed=spec.seed,
                               duration=spec.duration)
     r = runner.run(spec.vehicle, scenario, params=params)
-    start = road_window_start(r.t, r.x, params.wheel_radius)
-    load = params.static_tyre_load
-    eng, ref, lin = r.engine.channels, r.reference, r.linear
-    c = r.comparison
-    window = r.t >= start
+    start, load = window_start(r.t, r.x, params.wheel_radius), params.static_tyre_load
+    c, ref, lin = r.comparison, r.reference, r.linear
     flights = tuple(getattr(ref, "flights", ()))
-    if c.reference_model == "contact":
-        ref_off = reference_lift_off_time(flights, start=float(r.t[window][0]), end=float(r.t[-1]))
-    else:  # the linear model is the reference: its own rule
-        ref_off = None
+    # The exact contact reference's time off the road is its own flights'; where the linear
+    # model is the reference, its own rule (None: the time its tyre would pull).
+    ref_off = reference_lift_off_time(flights, start=start, end=float(r.t[-1])) if c.reference_model == "contact" else None
     lin_channels = c.linear_model.channels if c.linear_model is not None else {}
     return RoadCase(
         vehicle=spec.vehicle, road_class=spec.road_class, speed=float(spec.speed), m_wheel=params.m_wheel,
         m_body=params.m_body,
-        engine=road_metrics(r.t, seat_acc=eng["seat_acc"], tyre_force=eng["tyre_force"], susp_defl=eng["susp_defl"],
-                            static_load=load, start=start,
+        engine=ride_metrics(r.t, r.engine.channels, static_load=load, start=start,
                             lift_off_s=engine_lift_off_time(r.t, r.engine.in_contact, r.gap, start=start)),
-        reference=road_metrics(r.t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
-                               susp_defl=ref["susp_defl"], static_load=load, start=start, lift_off_s=ref_off),
+        reference=ride_metrics(r.t, ref, static_load=load, start=start, lift_off_s=ref_off),
         verdict=r.verdict, max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
         timestep=r.timestep, start_s=start, wall_s=time.perf_counter() - start_clock,
         linear_valid=bool(c.linear_valid), reference_model=c.reference_model, verdict_reason=c.verdict_reason,
-        linear=None if lin is None else road_metrics(r.t, seat_acc=lin["seat_acc"], tyre_force=lin["tyre_force"],
-                                                      susp_defl=lin["susp_defl"], static_load=load, start=start),
+        linear=None if lin is None else ride_metrics(r.t, lin, static_load=load, start=start),
         linear_max_nrmse=max((float(lin_channels[n]) for n in DISPLACEMENTS if n in lin_channels), default=math.nan),
         reference_flights=len(flights))
 

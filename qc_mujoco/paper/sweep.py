@@ -13,8 +13,9 @@ from linear_ref import PRESETS
 from qc_mujoco import scenarios
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback
-from qc_mujoco.paper.roads import RoadCase, RoadCaseSpec, reference_lift_off_time, road_metrics, run_road_cases
+from qc_mujoco.paper.roads import RoadCase, RoadCaseSpec, reference_lift_off_time, run_road_cases
 from qc_mujoco.paper.serial import json_field
+from qc_mujoco.ride import ride_metrics
 
 SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 
@@ -22,7 +23,7 @@ SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 @dataclass(frozen=True)
 class SweepLine:
     """The exact contact reference alone on a fine grid of unsprung masses, one body:
-    m_wheel (M,) [kg] and RoadMetrics' SWEEP_METRICS at each (a_w [m/s^2], dtl_ratio [-], lift_off_s [s],
+    m_wheel (M,) [kg] and RideMetrics' SWEEP_METRICS at each (a_w [m/s^2], dtl_ratio [-], lift_off_s [s],
     susp_peak_m and susp_rms_m [m]), each (M,)."""
 
     m_wheel: np.ndarray
@@ -83,10 +84,8 @@ def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_
     for m in config.sweep_reference_masses:
         p = PRESETS[vehicle].replace(m_wheel=float(m))
         ref = linear_ref.simulate_contact(p, t, road=road)
-        off = reference_lift_off_time(ref.flights, start=float(t[t >= start_s][0]), end=float(t[-1]))
-        rows.append(road_metrics(t, seat_acc=ref["seat_acc"], tyre_force=ref["tyre_force"],
-                                 susp_defl=ref["susp_defl"], static_load=p.static_tyre_load, start=start_s,
-                                 lift_off_s=off))
+        off = reference_lift_off_time(ref.flights, start=start_s, end=float(t[-1]))
+        rows.append(ride_metrics(t, ref, static_load=p.static_tyre_load, start=start_s, lift_off_s=off))
     return SweepLine(m_wheel=np.array(config.sweep_reference_masses, dtype=float),
                      **{k: np.array([getattr(r, k) for r in rows]) for k in SWEEP_METRICS})
 

@@ -23,7 +23,7 @@ from qc_mujoco.standards import iso2631, iso8608
 
 __all__ = ["spectral_metrics", "LinearGrid", "linear_grid", "pareto_3d", "METRICS", "REFERENCE_CLASS"]
 
-METRICS = ("a_w", "dlc", "sws_rms")  # m/s^2, -, m
+METRICS = ("a_w", "dtl_ratio", "susp_rms_m")  # m/s^2, -, m: qc_mujoco.ride.RideMetrics' names
 REFERENCE_CLASS = "C"
 NFREQ = 600  # log-spaced frequencies over the band: the integrands are smooth on a log axis
 
@@ -34,7 +34,7 @@ def _freqs(speeds) -> np.ndarray:
 
 
 def spectral_metrics(params: QuarterCarParams, speeds, *, road_class: str = REFERENCE_CLASS) -> np.ndarray:
-    """(S, 3) a_w [m/s^2], dlc [-], sws_rms [m] of ``params`` at each speed (S,) [m/s]."""
+    """(S, 3) a_w [m/s^2], dtl_ratio (DLC) [-], susp_rms_m [m] of ``params`` at each speed (S,) [m/s]."""
     f = _freqs(speeds)
     h = frequency_response(params, f).H
     seat = np.abs(h[:, OUTPUT_NAMES.index("seat_acc")]) ** 2 * iso2631.wk_magnitude(f) ** 2

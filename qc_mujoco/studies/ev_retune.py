@@ -7,8 +7,8 @@ ICE's ride comfort, road holding and working space.
    The seat's spring and damper are scanned at the best point (does retuning them pay?).
 2. Gobbi and Mastinu's two-degree-of-freedom closed forms beside the grid's optimum.
 3. MuJoCo on the points that decide the answer: the ICE, the EV preset and the best EV
-   settings on seeded ISO roads (one sweep each, ``extras = ["ride"]``), the ratios
-   measured in the engine and in the reference on the same roads.
+   settings on seeded ISO roads (one sweep each, ``extras = ["ride"]``: qc_mujoco.ride, the
+   paper's metrics and window), the ratios measured in the engine and the reference alike.
 """
 
 from __future__ import annotations
@@ -20,14 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from linear_ref import EV, ICE
+from qc_mujoco import ride
 from qc_mujoco.report import Report
 from qc_mujoco.studies import common, ev_linear, gobbi_mastinu
 
 __all__ = ["Candidate", "load", "run", "candidates", "write_report"]
 
 FILES = {False: "ev_retune.toml", True: "ev_retune_quick.toml"}
-RIDE = ("ride_a_w", "ride_dlc", "ride_sws_rms", "ride_sws_peak")  # MuJoCo row columns (sweep.extras)
-LABELS = {"a_w": "a_w (ISO 2631-1)", "dlc": "DLC (road holding)", "sws_rms": "RMS working space"}
+RIDE = tuple(ride.COLUMNS)  # the sweep rows' ride columns: a_w, DLC, RMS and peak working space
+LABELS = {"a_w": "a_w (ISO 2631-1)", "dtl_ratio": "DLC (road holding)", "susp_rms_m": "RMS working space"}
 
 
 @dataclass(frozen=True)
