@@ -17,10 +17,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from qc_mujoco import files
 from qc_mujoco.errors import QcError
+from qc_mujoco.jsonable import to_json
 from qc_mujoco.progress import Progress
 from qc_mujoco.resources import existing_folder
 
@@ -33,21 +32,7 @@ VEHICLE_COLORS = {"ice": "#1f77b4", "ev": "#d62728"}
 VEHICLE_LABELS = {"ice": "ICE", "ev": "EV (in-wheel motor)"}
 ENGINE_STYLE = {"linestyle": "-", "linewidth": 1.6}
 REFERENCE_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "k"}
-
-
-def to_jsonable(value):
-    """numpy arrays and scalars to lists and numbers, nan/inf to None, recursively."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+to_jsonable = to_json  # the one serialiser (qc_mujoco.jsonable), under the name summary and linear import
 
 
 class Report:
@@ -122,7 +107,7 @@ class Report:
 
     def data(self, key: str, value) -> None:
         """Add ``value`` to data.json under ``key``."""
-        self._data[key] = to_jsonable(value)
+        self._data[key] = to_json(value)
 
     def figure(self, name: str, fig, *, data=None, caption: str = "") -> Path:
         """Save a matplotlib figure as <name>.png (and its data under data.json[name])."""

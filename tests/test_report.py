@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from qc_mujoco.errors import QcError  # noqa: E402
-from qc_mujoco.report import MANIFEST, Progress, Report, to_jsonable  # noqa: E402
+from qc_mujoco.report import MANIFEST, Progress, Report  # noqa: E402
 
 
 def test_report_writes_markdown_figures_and_data(tmp_path):
@@ -65,10 +65,6 @@ def test_rewrite_replaces_the_folder(tmp_path):
             rep.text(text)
     assert "second" in (out / "report.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
-
-
-def test_to_jsonable_handles_numpy_and_nonfinite():
-    assert to_jsonable({"a": np.float64(1.5), "b": [np.inf, np.int64(2)]}) == {"a": 1.5, "b": [None, 2]}
 
 
 def test_progress_prints_deciles_when_not_a_tty(capsys):

@@ -19,11 +19,12 @@ project's paper notes for the clean form of its model, Table 2 and its claims.
   conclusion  "EV slightly harsher but within the comfortable range", with numbers
   analysis    analyse: all of the above
   progress    the progress callback the long parts report to
-  serial      the one JSON serialiser of these results (data.json)
+  serial      json_field and to_json of qc_mujoco.jsonable (the one serialiser), for data.json
   (numbers    moved to qc_mujoco.numbers: the one number formatter of every report)
   text, sections, plots, report   the terminal summary, the report's prose, figures, folder
 """
 
+from qc_mujoco.jsonable import to_json
 from qc_mujoco.paper.analysis import PaperAnalysis, WallTimes, analyse
 from qc_mujoco.paper.bands import COMFORT_BAND_HZ, PAPER_BANDS_HZ, paper_band
 from qc_mujoco.paper.bode import (
@@ -43,7 +44,6 @@ from qc_mujoco.paper.roads import (
     ROAD_TAPER_M, RoadCase, RoadCaseSpec, RoadMetrics, engine_lift_off_time, linear_pull_time, reference_lift_off_time,
     road_grid, road_metrics, road_window_start, run_road_case, run_road_cases,
 )
-from qc_mujoco.paper.serial import to_json
 from qc_mujoco.paper.sines import SineGains, fit_sine, sine_gains
 from qc_mujoco.paper.steps import MASS_NAMES, STEP_INPUTS, StepRun, step_runs
 from qc_mujoco.paper.sweep import SWEEP_METRICS, SweepLine, SweepResult, mass_sweep

@@ -1,16 +1,16 @@
 """The report folder of ``qc-mujoco paper``: report.md (the prose of qc_mujoco.paper.sections
 around tables), PNG figures (qc_mujoco.paper.plots) and data.json (every typed result
-through qc_mujoco.paper.serial.to_json), written whole or not at all (qc_mujoco.report)."""
+through qc_mujoco.jsonable.to_json), written whole or not at all (qc_mujoco.report)."""
 
 from __future__ import annotations
 
 import os
 
+from qc_mujoco.jsonable import to_json
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper import sections
 from qc_mujoco.paper.analysis import PaperAnalysis
 from qc_mujoco.paper.plots import MASS_ORDER
-from qc_mujoco.paper.serial import to_json
 from qc_mujoco.paper.steps import thinned
 from qc_mujoco.report import Report
 

@@ -1,6 +1,8 @@
 """The validation as JSON-ready data (what ``qc-mujoco validate --json`` prints and the
 report's data.json holds): the typed results mapped to the published keys, then through
-the one serialiser, :func:`qc_mujoco.report.to_jsonable`."""
+the one serialiser, :func:`qc_mujoco.jsonable.to_json`. Where a dataclass's fields are
+published as they are, the serialiser writes them; the tables below rename the few
+that the published keys call otherwise."""
 
 from __future__ import annotations
 
@@ -8,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qc_mujoco.report import to_jsonable
-from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, CellRun, agreement_summary
+from qc_mujoco.jsonable import fields_json, to_json
+from qc_mujoco.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS, Config
 from qc_mujoco.validation.contact_convergence import MIN_FLIGHT_S, ContactConvergence
 from qc_mujoco.validation.convergence import ROUNDOFF_FLOOR, Convergence
@@ -89,12 +91,11 @@ def frequency_dict(freq: FrequencyCheck) -> dict:
     """The Bode check's numbers."""
     per = {}
     for tr in freq.transfers:
-        m = tr.max_error_db
-        per.setdefault(tr.vehicle, {})[tr.output] = m if np.isfinite(m) else None
+        per.setdefault(tr.vehicle, {})[tr.output] = tr.max_error_db
     return {"max_error_db": freq.max_error_db,
             "at": {"vehicle": freq.max_error_vehicle, "output": freq.max_error_output,
                    "freq_hz": freq.max_error_freq_hz},
-            "zero_order_hold_db_at_band_edge": float(freq.hold_db[-1]),
+            "zero_order_hold_db_at_band_edge": freq.hold_db[-1],
             "band_hz": freq.band_hz, "coherence_threshold": freq.coherence_min,
             "min_coherence": min(float(np.min(tr.coherence)) for tr in freq.transfers),
             "max_error_db_by_output": per, "integrator": freq.integrator, "timestep_s": freq.timestep,
@@ -103,49 +104,37 @@ def frequency_dict(freq: FrequencyCheck) -> dict:
                            "window": "rectangular, one period per segment"}}
 
 
-def _cell_dict(c) -> dict | None:
-    return None if c is None else {"vehicle": c.vehicle, "length_m": c.length_m, "depth_m": c.depth_m,
-                                   "speed_m_s": c.speed_m_s, "nrmse": c.nrmse}
+# The published keys of a graded run (CellRun's fields; None: not published), and the
+# agreement map's per-cell arrays, in the order published, under the same keys.
+RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
+            "linear_min_tyre_force_n": "reference_min_tyre_force_n", "flight_time_tolerance_s": None}
+CELL_ARRAYS = ("nrmse", "integration_nrmse", "worst_channel", "verdict", "verdict_reason", "lift_off",
+               "reference_lift_off", "min_tyre_force_n", "reference_min_tyre_force_n", "linear_model_nrmse",
+               "linear_model_valid", "reference_flights", "missed_flights", "spurious_flights",
+               "lift_off_time_error_s", "landing_time_error_s")
+SUMMARY_KEYS = ("cells", "engine_lift_off", "reference_predicts_lift_off", "lift_off_agree", "engine_only",
+                "reference_only", "linear_regime", "linear_regime_above_tolerance", "diverged", "worst_linear_cell",
+                "max_integration_nrmse", "passed", "failed", "all_pass", "missed_flights", "cells_missing_a_flight",
+                "spurious_flights", "worst_cell")
 
 
 def summary_dict(s: AgreementSummary) -> dict:
     """The map's counts (AgreementSummary) under their published keys."""
-    return {"cells": s.cells, "engine_lift_off": s.engine_lift_off,
-            "reference_predicts_lift_off": s.reference_predicts_lift_off, "lift_off_agree": s.lift_off_agree,
-            "engine_only": s.engine_only, "reference_only": s.reference_only, "linear_regime": s.linear_regime,
-            "linear_regime_above_tolerance": s.linear_regime_above_tolerance, "diverged": s.diverged,
-            "worst_linear_cell": _cell_dict(s.worst_linear_cell), "max_integration_nrmse": s.max_integration_nrmse,
-            "passed": s.passed, "failed": s.failed, "all_pass": s.all_pass, "missed_flights": s.missed_flights,
-            "cells_missing_a_flight": s.cells_missing_a_flight, "spurious_flights": s.spurious_flights,
-            "worst_cell": _cell_dict(s.worst_cell), "max_nrmse": None if s.worst_cell is None else s.worst_cell.nrmse,
+    worst, linear = s.worst_cell, s.worst_linear_model_cell
+    return {**{key: getattr(s, key) for key in SUMMARY_KEYS}, "max_nrmse": None if worst is None else worst.nrmse,
             "max_lift_off_time_error_s": s.max_lift_off_time_error_s,
             "max_landing_time_error_s": s.max_landing_time_error_s,
-            "linear_model_nrmse": {
-                "max": None if s.worst_linear_model_cell is None else s.worst_linear_model_cell.nrmse,
-                "worst_cell": _cell_dict(s.worst_linear_model_cell), "invalid_cells": s.linear_model_invalid}}
-
-
-def _run_dict(run: CellRun) -> dict:
-    return {"nrmse": run.nrmse, "integration_nrmse": run.integration_nrmse, "worst_channel": run.worst_channel,
-            "verdict": run.verdict, "verdict_reason": run.verdict_reason, "lift_off": run.lift_off,
-            "reference_predicts_lift_off": run.reference_lift_off, "min_tyre_force_n": run.min_tyre_force_n,
-            "reference_min_tyre_force_n": run.linear_min_tyre_force_n,
-            "linear_model_nrmse": run.linear_model_nrmse, "linear_model_valid": run.linear_model_valid,
-            "reference_flights": run.reference_flights, "missed_flights": run.missed_flights,
-            "spurious_flights": run.spurious_flights, "lift_off_time_error_s": run.lift_off_time_error_s,
-            "landing_time_error_s": run.landing_time_error_s}
+            "linear_model_nrmse": {"max": None if linear is None else linear.nrmse, "worst_cell": linear,
+                                   "invalid_cells": s.linear_model_invalid}}
 
 
 def stops_dict(cell: StopCell) -> dict:
     """One stops cell: the case, its grade (the map's cell keys) and the stops' travel."""
-    c = cell.case
-    out = {"vehicle": cell.vehicle, "speed_m_s": c.speed_m_s, "depth_m": c.depth_m, "length_m": c.length_m,
-           "bump_clearance_m": c.bump_clearance_m, "rebound_clearance_m": c.rebound_clearance_m,
-           "k_stop_n_m": c.k_stop_n_m, "engaged": cell.engaged,
+    out = {"vehicle": cell.vehicle, **fields_json(cell.case), "engaged": cell.engaged,
            "reference_engagements": dict(cell.reference_engagements),
            "reference_max_travel_past_clearance_m": dict(cell.reference_max_travel_m),
            "engine_max_travel_past_clearance_m": dict(cell.engine_max_travel_m)}
-    return {**out, **(_run_dict(cell.run) if cell.run is not None else {"verdict": "diverged"})}
+    return {**out, **(fields_json(cell.run, RUN_KEYS) if cell.run is not None else {"verdict": "diverged"})}
 
 
 def agreement_dict(amap: AgreementMap) -> dict:
@@ -155,22 +144,9 @@ def agreement_dict(amap: AgreementMap) -> dict:
         for il, length in enumerate(amap.lengths_m):
             for idp, depth in enumerate(amap.depths_m):
                 for isp, speed in enumerate(amap.speeds_m_s):
-                    c = (iv, il, idp, isp)
                     cells.append({"vehicle": v, "length_m": length, "depth_m": depth, "speed_m_s": speed,
-                                  "nrmse": amap.nrmse[c], "integration_nrmse": amap.integration_nrmse[c],
-                                  "worst_channel": amap.worst_channel[c],
-                                  "verdict": amap.verdict[c], "verdict_reason": amap.verdict_reason[c],
-                                  "lift_off": amap.lift_off[c],
-                                  "reference_predicts_lift_off": amap.reference_lift_off[c],
-                                  "min_tyre_force_n": amap.min_tyre_force_n[c],
-                                  "reference_min_tyre_force_n": amap.reference_min_tyre_force_n[c],
-                                  "linear_model_nrmse": amap.linear_model_nrmse[c],
-                                  "linear_model_valid": amap.linear_model_valid[c],
-                                  "reference_flights": amap.reference_flights[c],
-                                  "missed_flights": amap.missed_flights[c],
-                                  "spurious_flights": amap.spurious_flights[c],
-                                  "lift_off_time_error_s": amap.lift_off_time_error_s[c],
-                                  "landing_time_error_s": amap.landing_time_error_s[c]})
+                                  **{RUN_KEYS.get(name, name): getattr(amap, name)[iv, il, idp, isp]
+                                     for name in CELL_ARRAYS}})
     return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
             "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
             "timestep_s": amap.timestep, "reference_model": "contact",
@@ -202,12 +178,11 @@ def sanity_dict(sane: Sanity) -> dict:
 def to_dict(result: Validation) -> dict:
     """The whole validation as JSON-ready data (what ``--json`` prints)."""
     cfg = result.config
-    m = methods(result)
-    return to_jsonable({
+    return to_json({
         "config": cfg.name,
         "passed": result.passed,
         "failed": result.failed,
-        "checks": [{"name": c.name, "passed": c.passed, "detail": c.detail} for c in result.checks],
+        "checks": result.checks,
         "convergence": convergence_dict(result.convergence, cfg),
         "modes": modes_dict(result.modes),
         "frequency_response": frequency_dict(result.frequency),
@@ -216,8 +191,7 @@ def to_dict(result: Validation) -> dict:
         "sanity": sanity_dict(result.sanity),
         "runs": result.runs,
         "warned_runs": result.warned_runs,
-        "method": {"convergence_error": m.convergence_error, "order_fit": m.order_fit, "modes": m.modes,
-                   "frequency_response": m.frequency_response},
+        "method": methods(result),
         "timing_s": {"total": result.wall_time_s, **result.timings_s},
         "provenance": result.provenance,
     })
