@@ -14,7 +14,7 @@ import numpy as np
 
 from qc_mujoco import paper, validation
 from qc_mujoco.paper.report import report_data
-from qc_mujoco.paper.serial import to_json
+from qc_mujoco.jsonable import to_json
 from qc_mujoco.report import Report
 
 GOLDEN = Path(__file__).with_name("json_outputs_skeleton.txt")

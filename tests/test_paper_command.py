@@ -199,7 +199,7 @@ def test_to_json_follows_field_metadata():
 
     import numpy as np
 
-    from qc_mujoco.paper.serial import json_field, to_json
+    from qc_mujoco.jsonable import json_field, to_json
 
     @dataclasses.dataclass(frozen=True)
     class Inner:

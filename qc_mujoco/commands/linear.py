@@ -10,7 +10,7 @@ import numpy as np
 
 import linear_ref
 from linear_ref import PRESETS, frequency_response, modes, step_metrics_table, step_response
-from qc_mujoco.report import to_jsonable
+from qc_mujoco.jsonable import to_json
 
 DURATION = 5.0  # [s] long enough for every Table 2 response to settle to 2% (slowest ~1.1 s)
 TIMESTEP = 1e-3  # [s] 1 ms, as the brief's MuJoCo runs; the reference is exact at any step
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     names = ("ice", "ev") if args.vehicle == "both" else (args.vehicle,)
     results = {name: _analyse(PRESETS[name]) for name in names}
     if args.json:
-        print(json.dumps(to_jsonable(results), indent=2, allow_nan=False))
+        print(json.dumps(to_json(results), indent=2, allow_nan=False))
         return 0
     lines = [
         f"Linear reference (exact), Table 2 parameters: response to a {AMPLITUDE:g} m road step "

@@ -19,7 +19,6 @@ project's paper notes for the clean form of its model, Table 2 and its claims.
   conclusion  "EV slightly harsher but within the comfortable range", with numbers
   analysis    analyse: all of the above
   progress    the progress callback the long parts report to
-  serial      json_field and to_json of qc_mujoco.jsonable (the one serialiser), for data.json
   (numbers    moved to qc_mujoco.numbers: the one number formatter of every report)
   text, sections, plots, report   the terminal summary, the report's prose, figures, folder
 """

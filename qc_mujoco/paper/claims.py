@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from linear_ref import step_metrics
 from qc_mujoco.model import VEHICLES
-from qc_mujoco.paper.serial import json_field
+from qc_mujoco.jsonable import json_field
 from qc_mujoco.paper.steps import STEP_INPUT_LABELS
 
 # Settling criteria searched for every claim (see Criterion): bands as fractions.

@@ -15,7 +15,7 @@ from qc_mujoco.paper.bands import paper_band
 from qc_mujoco.paper.bode import SLIGHT_DB, BodeChecks
 from qc_mujoco.paper.constants import DerivedConstants
 from qc_mujoco.paper.roads import RoadCase
-from qc_mujoco.paper.serial import json_field
+from qc_mujoco.jsonable import json_field
 from qc_mujoco.standards import iso2631
 
 SLIGHT_RATIO = 10.0 ** (SLIGHT_DB / 20.0)  # "slightly" harsher as an a_w ratio: at most 1 dB

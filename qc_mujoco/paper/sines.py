@@ -13,7 +13,7 @@ from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper.bode import BODE_OUTPUT
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback, Tally
-from qc_mujoco.paper.serial import json_field
+from qc_mujoco.jsonable import json_field
 
 SINE_SETTLE_S = 3.0  # the slowest mode (body, ~2 Hz, zeta ~0.3) decays e^-11 in 3 s
 MIN_PERIODS = 4  # fitted over at least this many whole periods ...

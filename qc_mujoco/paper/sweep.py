@@ -14,7 +14,7 @@ from qc_mujoco import scenarios
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.progress import ProgressCallback
 from qc_mujoco.paper.roads import RoadCase, RoadCaseSpec, reference_lift_off_time, run_road_cases
-from qc_mujoco.paper.serial import json_field
+from qc_mujoco.jsonable import json_field
 from qc_mujoco.ride import ride_metrics
 
 SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
