@@ -6,14 +6,16 @@ The public API (``import qc_mujoco as qc``):
   RunResult, Scenario, QcError, QuarterCarParams, ICE, EV
 
 Modules, one concept each, passing plain data objects:
-  api        the public entry points above
+  api        the public entry points above; its RunResult adds to_dict, summary, save_recording
+  version    __version__, from the installed distribution's metadata
   model      MJCF models from QuarterCarParams (MjSpec), terrain geometry
   terrain    road profiles and the rolling-wheel road input the reference receives
-  scenarios  scenario definitions: input, time grid, tolerance
+  scenarios  scenario definitions: input, time grid, tolerance (scenario_base: the Scenario
+             and its Builder; road_scenario: road files), a name -> builder registry
   engine     runs a scenario in MuJoCo (mujoco.rollout)
   compare    engine vs reference metrics, contact diagnostics, verdict
-  runner     one scenario end to end -> RunResult
-  summary    RunResult as a table or JSON
+  runner     one scenario end to end -> runner.RunResult, plain data
+  summary    a RunResult as a table or JSON
   recording  Rerun recordings
   report     report folders (Markdown, PNG, JSON) and progress bars
   validation the validation matrix (qc-mujoco validate)
@@ -35,15 +37,15 @@ first, and restore the caller's setting afterwards.
 
 import importlib as _importlib
 
-__version__ = "0.1.0"
-
-# Public name -> the module it comes from, imported when the name is first used.
+# Public name -> the module it comes from, imported when the name is first used. No module
+# of the package needs this one's names: each imports from where they are defined
+# (``__version__``: qc_mujoco.version).
 _PUBLIC = {
     "EV": "linear_ref", "ICE": "linear_ref", "QuarterCarParams": "linear_ref",
-    "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api",
+    "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api", "RunResult": "qc_mujoco.api",
     "QcError": "qc_mujoco.errors",
-    "RunResult": "qc_mujoco.runner",
-    "Scenario": "qc_mujoco.scenarios",
+    "Scenario": "qc_mujoco.scenario_base",
+    "__version__": "qc_mujoco.version",
 }
 
 __all__ = ["EV", "ICE", "QcError", "QuarterCarParams", "RunResult", "Scenario", "make_scenario", "run",

@@ -13,24 +13,55 @@ names, ParameterError for parameter fields, which are also linear_ref's errors o
 names) naming the argument and what it allows, before any work; types follow one rule
 (qc_mujoco.arguments): numbers are int, float or numpy reals, never bool or str; names and
 paths are str.
+
+:func:`run` returns a :class:`RunResult`: the runner's plain data (runner.RunResult) with
+the methods users reach for, which call the renderers (qc_mujoco.summary,
+qc_mujoco.recording); the runner itself imports neither.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 from collections.abc import Mapping
+from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import arguments, model, runner, scenarios
+from qc_mujoco import arguments, model, runner, scenarios, summary
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import cache as run_cache
 
-__all__ = ["make_scenario", "run"]
+__all__ = ["RunResult", "make_scenario", "run"]
 
 # qc.run's own arguments (its scenario options are scenarios.OPTIONS).
 RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads",
                  "cache")
+
+
+class RunResult(runner.RunResult):
+    """What :func:`run` returns: a runner.RunResult (the same fields, see there) with
+    ``to_dict()``, ``summary()`` and ``save_recording(path)``."""
+
+    def to_dict(self) -> dict:
+        """The run as one JSON-safe dict: what ``qc-mujoco run --json`` prints (summary.to_dict)."""
+        return summary.to_dict(self)
+
+    def summary(self) -> str:
+        """The plain-text table that ``qc-mujoco run`` prints (summary.format_run)."""
+        return summary.format_run(self)
+
+    def save_recording(self, path) -> Path:
+        """Write the run's Rerun recording to ``path`` (.rrd, atomically; recording.save);
+        returns the path."""
+        from qc_mujoco import recording  # Rerun's import (~0.5 s): only when a recording is asked for
+
+        return recording.save(self, path)
+
+
+def _public(result: runner.RunResult) -> RunResult:
+    """``result`` as a :class:`RunResult` (the same field values, not copies)."""
+    return RunResult(**{f.name: getattr(result, f.name) for f in dataclasses.fields(result)})
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
@@ -45,7 +76,7 @@ def make_scenario(name: str, **options) -> scenarios.Scenario:
 def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         params: QuarterCarParams | Mapping[str, float] | None = None, integrator: str | None = None,
         timestep: float | None = None, duration: float | None = None, tolerance: float | None = None,
-        threads: int = 1, cache: bool | str | os.PathLike | None = None, **scenario_options) -> runner.RunResult:
+        threads: int = 1, cache: bool | str | os.PathLike | None = None, **scenario_options) -> RunResult:
     """Run one scenario in MuJoCo and in the reference, and compare them.
 
     Args:
@@ -99,12 +130,12 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     prepared = runner.prepare(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep)
     store = run_cache.open_cache(cache)  # after every other check: a bad run leaves no new folder
     if store is None:
-        return runner.execute(vehicle, sc, prepared, threads=threads)
+        return _public(runner.execute(vehicle, sc, prepared, threads=threads))
     key = run_cache.run_key(vehicle, sc, prepared)
     hit = store.get(key)
     if hit is not None:
-        return hit
-    return store.put(key, runner.execute(vehicle, sc, prepared, threads=threads))
+        return _public(hit)
+    return _public(store.put(key, runner.execute(vehicle, sc, prepared, threads=threads)))
 
 
 def _check_cache(cache) -> None:

@@ -20,7 +20,7 @@ import signal
 import sys
 import threading
 
-from qc_mujoco import __version__
+from qc_mujoco.version import __version__
 
 # Subcommands in the order --help lists them; each names a module in qc_mujoco.commands,
 # with the one-line help that module registers (a test checks they are the same). Only the

@@ -11,8 +11,10 @@ so that reports give distances as in the file. A zero-width spike is refused (so
 terrain cannot carry it, see terrain.zero_width_spikes), as are more terrain samples than
 the memory budget holds.
 
-Built by ``scenarios.make("road", road=FILE, road_offset=V, speed=..., duration=...)``;
-its checks against the wheel's geometry run from ``scenarios.check_wheel``.
+Built by ``scenarios.make("road", road=FILE, road_offset=V, speed=..., duration=...)``
+through this module's entry of the scenario registry, :data:`BUILDER`; its checks against
+the wheel's geometry run from ``scenarios.check_wheel``. It builds on
+qc_mujoco.scenario_base alone, not on qc_mujoco.scenarios (which lists it).
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ import math
 
 import numpy as np
 
-from qc_mujoco import resources, roadfile, scenarios, terrain
+from qc_mujoco import resources, roadfile, terrain
 from qc_mujoco.errors import QcError
+from qc_mujoco.scenario_base import (LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, RADIUS_MAX, SIGNAL_FLOOR_M,
+                                     TOLERANCE_TERRAIN, Builder, Scenario, number)
 
 # Terrain geometry for a road file, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms) as
 # both representations carry a uniform polyline exactly:
@@ -37,11 +41,14 @@ from qc_mujoco.errors import QcError
 # repeated distance) gets boxes, which carry any polyline exactly; resampling it onto a
 # grid would change the road.
 DEFAULT_TIMESTEP = 2e-4  # s: a measured road is rough; see scenarios._iso_road for why 1 ms is not enough
+DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
 END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-length run
 
 
-def make(path, *, offset=None, speed=None, duration=None, tolerance=None, representation=None) -> scenarios.Scenario:
-    """The road scenario over the profile in ``path`` (see the module docstring).
+def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=None, representation=None) -> Scenario:
+    """The road scenario over the profile in the file ``road`` (see the module docstring),
+    ``road_offset`` [m] for OpenCRG, ``speed`` [m/s], ``duration`` [s] (both checked
+    here), ``tolerance`` and ``representation`` (already checked, as scenarios.make does).
 
     MuJoCo gets the road moved along x so that the file's first sample lies at x = 0,
     wherever the file's distances start (a chainage of 730 m, 12 km): the car's rest
@@ -49,21 +56,21 @@ def make(path, *, offset=None, speed=None, duration=None, tolerance=None, repres
     the geometry keeps full float precision near the origin. The file's own first distance
     is the option ``road_start`` [m]: a distance d along the scenario's profile is
     d + road_start in the file, which is how this module's messages give them."""
-    if path is None:
+    if road is None:
         raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
-    road = roadfile.load(path, offset=offset)
-    v = scenarios._num("speed", scenarios.ROAD_DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
+    road = roadfile.load(road, offset=road_offset)  # the file name -> the file
+    v = number("speed", DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
     terrain.check_no_zero_width_spike(road.profile, what=f"road file {road.path!r}")  # distances as in the file
     profile = _moved(road.profile, road.start)
     span = float(np.ptp(profile.z))
-    if span < scenarios.SIGNAL_FLOOR_M:
-        raise QcError(f"road file {road.path!r} is flat within {scenarios.SIGNAL_FLOOR_M:g} m (heights span "
+    if span < SIGNAL_FLOOR_M:
+        raise QcError(f"road file {road.path!r} is flat within {SIGNAL_FLOOR_M:g} m (heights span "
                       f"{span:g} m): below that the error measured is round-off over round-off")
     rep = representation or ("heightfield" if profile.uniform else "boxes")
     if rep == "heightfield" and not profile.uniform:
         raise QcError(f"--terrain heightfield needs a road on a uniform distance grid; {road.path!r} is not "
                       f"(a repeated distance or a varying spacing): use --terrain boxes")
-    lead = max(scenarios.LEAD_S * v, scenarios.RADIUS_MAX + 0.1) + scenarios.RADIUS_MAX + 2.0
+    lead = max(LEAD_S * v, RADIUS_MAX + 0.1) + RADIUS_MAX + 2.0
     _check_samples(road, profile, lead)
     if rep == "boxes":
         from qc_mujoco import model  # MuJoCo's import: only for a road that needs its boxes checked
@@ -72,20 +79,20 @@ def make(path, *, offset=None, speed=None, duration=None, tolerance=None, repres
     if duration is None:
         # Until the wheel's far side reaches the file's end, for any wheel up to RADIUS_MAX
         # (start_x puts the wheel at least LEAD_S * v before the file; see check_wheel).
-        duration = (road.length - scenarios.RADIUS_MAX - END_MARGIN_M + scenarios.LEAD_S * v) / v
+        duration = (road.length - RADIUS_MAX - END_MARGIN_M + LEAD_S * v) / v
         if duration <= 0:
             raise QcError(f"road file {road.path!r} covers {road.length:g} m, too short for any run: the wheel "
-                          f"needs at least {scenarios.RADIUS_MAX + END_MARGIN_M:g} m")
-        duration = min(duration, scenarios.MAX_DURATION_S)
+                          f"needs at least {RADIUS_MAX + END_MARGIN_M:g} m")
+        duration = min(duration, MAX_DURATION_S)
     else:
-        duration = scenarios._num("duration", duration, "s", lo=0, hi=scenarios.MAX_DURATION_S)
+        duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
     options = {"road": road.path, "speed": v}
     if road.format == "crg":
         options["road_offset"] = road.offset
     options["road_start"] = road.start
-    return scenarios.Scenario("road", "terrain", duration, options, tolerance or scenarios.TOLERANCE_TERRAIN,
-                              speed=v, profile=_with_lead_in(profile, lead), representation=rep,
-                              feature_start=0.0, timestep=DEFAULT_TIMESTEP)
+    return Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN, speed=v,
+                    profile=_with_lead_in(profile, lead), representation=rep, feature_start=0.0,
+                    timestep=DEFAULT_TIMESTEP)
 
 
 def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
@@ -126,7 +133,7 @@ def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
     return terrain.Profile(np.concatenate([[x[0] - lead], x]), np.concatenate([[0.0], z]), name=profile.name)
 
 
-def check_wheel(scenario: scenarios.Scenario, radius: float) -> None:
+def check_wheel(scenario: Scenario, radius: float) -> None:
     """The road scenario's geometry checks for a wheel of ``radius`` [m]: the profile covers
     the run, and nowhere is a wall the tread cannot climb (its contact normal more than
     MAX_CONTACT_ANGLE_DEG from vertical, as at a pothole edge deeper than half the radius)."""
@@ -149,9 +156,13 @@ def check_wheel(scenario: scenarios.Scenario, radius: float) -> None:
     zc = terrain.wheel_centre_height(scenario.profile, xq, radius)
     slope = np.abs(np.diff(zc)) / step
     k = int(np.argmax(slope))
-    limit = math.tan(math.radians(scenarios.MAX_CONTACT_ANGLE_DEG))
+    limit = math.tan(math.radians(MAX_CONTACT_ANGLE_DEG))
     if slope[k] > limit:
         angle = math.degrees(math.atan(slope[k]))
         raise QcError(f"road file {path!r} has a wall near distance {xq[k] + start_in_file:.3f} m that a wheel of radius {radius:g} m "
-                      f"meets {angle:.0f} degrees from vertical (at most {scenarios.MAX_CONTACT_ANGLE_DEG:g}, as at a "
+                      f"meets {angle:.0f} degrees from vertical (at most {MAX_CONTACT_ANGLE_DEG:g}, as at a "
                       f"step of half the wheel radius, {radius / 2:g} m): the tread cannot climb it")
+
+
+# This scenario's entry of the registry (scenarios.BUILDERS).
+BUILDER = Builder("road", ("road", "road_offset", "speed", "representation"), make, check_wheel)

@@ -1,27 +1,29 @@
 """One scenario, end to end: build the model, run the engine and the reference on the same
 input and time grid, compare. Returns a :class:`RunResult`, the plain data object that the
-command line prints, the Rerun logger records and the reports aggregate.
+command line prints (qc_mujoco.summary), the Rerun logger records (qc_mujoco.recording) and
+the reports aggregate; this module imports none of them (qc.run's RunResult, in
+qc_mujoco.api, adds the methods that call them).
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import math
 import os
 import platform
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
-from qc_mujoco import __version__, arguments, compare, engine, model, scenarios, terrain
-from qc_mujoco.flights import agreement as flight_agreement
+from qc_mujoco import arguments, compare, engine, model, scenarios, terrain
+from qc_mujoco.flights import run_agreement
 from qc_mujoco.errors import ParameterError, QcError, UnknownNameError
+from qc_mujoco.scenario_base import check_timestep
 from qc_mujoco.stiffness import check_stiffness
+from qc_mujoco.version import __version__
 
 # Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
 # kinematic road-step error is ~5e-9 m on a 0.1 m step, while Euler (5e-4 m), discrete
@@ -34,7 +36,8 @@ DEFAULT_INTEGRATOR = "RK4"
 
 @dataclass(frozen=True)
 class RunResult:
-    """Everything about one run.
+    """Everything about one run (plain data: qc_mujoco.summary renders it, qc_mujoco.recording
+    records it).
 
     Attributes:
       vehicle, scenario (Scenario), params (QuarterCarParams), integrator, timestep.
@@ -78,24 +81,6 @@ class RunResult:
         """'pass' or 'fail' (see ``comparison.verdict_reason`` for why)."""
         return self.comparison.verdict
 
-    def to_dict(self) -> dict:
-        """The run as one JSON-safe dict: what ``qc-mujoco run --json`` prints."""
-        from qc_mujoco import summary  # summary renders RunResult: imported here, not at module load
-
-        return summary.to_dict(self)
-
-    def summary(self) -> str:
-        """The plain-text table that ``qc-mujoco run`` prints."""
-        from qc_mujoco import summary
-
-        return summary.format_run(self)
-
-    def save_recording(self, path) -> "Path":
-        """Write the run's Rerun recording to ``path`` (.rrd, atomically); returns the path."""
-        from qc_mujoco import recording
-
-        return recording.save(self, path)
-
 
 def resolve_params(vehicle: str, overrides=None) -> QuarterCarParams:
     """The vehicle's preset with ``overrides`` (a mapping field -> value [SI]) applied and
@@ -133,15 +118,6 @@ def check_params(params) -> QuarterCarParams:
 def check_integrator(integrator) -> str:
     """``integrator`` if it is one of model.INTEGRATORS' names, else UnknownNameError listing them."""
     return arguments.name("integrator", integrator, model.INTEGRATORS)
-
-
-def check_timestep(timestep) -> float:
-    """``timestep`` [s] as a float: a real number (not bool, not str), finite, in (0, 0.1]
-    (as the model's own check), else a QcError naming what is allowed."""
-    dt = arguments.real("timestep", timestep, "s")
-    if not (math.isfinite(dt) and 0 < dt <= 0.1):
-        raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {dt}")
-    return dt
 
 
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
@@ -260,9 +236,7 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
         contact = compare.contact_diagnostics(t, in_contact=on_road, contact_force=eng.contact_force,
                                               gap=gap, reference_tyre_force=linear["tyre_force"], static_load=load,
                                               reference_flies=bool(reference.flights))
-        # How fast the exact tyre-road gap opens or closes: an event's time is only as sharp.
-        gap_rate = reference["wheel_vel"] - reference["road_vel"]
-        flights = flight_agreement(t, on_road, gap, reference.flights, gap_rate=gap_rate)
+        flights = run_agreement(t, gap, reference)  # qc_mujoco.flights: the one rule, the gap-rate term included
         linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
         features = _feature_times(scenario, inputs)
         budget = _error_budget(prepared, eng, twin, reference, linear)

@@ -1,9 +1,11 @@
 """Scenario definitions: what drives the quarter car, on which time grid, and how close
 engine and reference must agree.
 
-A :class:`Scenario` is plain data; :func:`make` builds one by name from keyword options,
-checking every value; :meth:`Scenario.inputs` samples its inputs on a time grid for a given
-wheel radius. Three kinds:
+A :class:`Scenario` is plain data (qc_mujoco.scenario_base); :func:`make` builds one by
+name from keyword options, checking every value, through the registry :data:`BUILDERS`
+(name -> :class:`~qc_mujoco.scenario_base.Builder`: this module's scenarios and
+qc_mujoco.road_scenario's); :meth:`Scenario.inputs` samples its inputs on a time grid for a
+given wheel radius. Three kinds:
 
 - kinematic road (``road_step``, ``sine``, ``chirp``): the road is moved under the tyre
   spring (a mocap body, held constant over each step), with no contact, so any difference
@@ -16,33 +18,25 @@ wheel radius. Three kinds:
 
 Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`
 (the wheel's geometry), :func:`check_tyre` (the tyre compressed through its radius) and
-the signal floors below.
+the signal floors (scenario_base.SIGNAL_FLOOR_M and SIGNAL_FLOOR_N).
 """
 
 from __future__ import annotations
 
+import functools
 import inspect
-import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from qc_mujoco import arguments, terrain
+from qc_mujoco import arguments, road_scenario, terrain
 from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.scenario_base import (  # noqa: F401 - re-exported: the scenario names callers know
+    LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N,
+    TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN, Builder, Inputs, Scenario, number)
 
 TARGETS = ("seat", "body", "wheel")
 
-# NRMSE tolerances per kind of scenario (verdict 'pass' when every displacement is within).
-# Kinematic and force runs measure integration error alone: 1% of the response's range is a
-# loose engineering bound that a sound integrator at a sensible step meets by orders of
-# magnitude. Terrain runs add contact and the sampled road: the issue's 2% bound.
-TOLERANCE_KINEMATIC = 0.01
-TOLERANCE_TERRAIN = 0.02
-
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
-LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
-MAX_DURATION_S = 600.0
-MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
 # The default step of the pothole and the bump, chosen against the exact contact reference
 # (linear_ref.simulate_contact) over the map of ICE and EV, 0.5-10 m/s, depths 0.01-0.1 m,
 # lengths 0.3-1.0 m (90 runs, sharp edges), and bumps of 0.04 and 0.08 m at 0.5-10 m/s:
@@ -54,128 +48,31 @@ MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
 # Measured by benchmarks/default_timesteps.py; it costs 4x the steps of 1 ms.
 EDGE_TIMESTEP = 2.5e-4
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
-# The smallest inputs graded. MuJoCo works with site positions of the order of 1 m and
-# forces of the order of the static loads (~3e3 N), whose round-off is ~2e-16 m and
-# ~7e-13 N; NRMSE of a smaller signal measures that round-off (--height 1e-300 gave
-# 3e285%). At 1 um and 1 mN the round-off is below 1e-9 of the signal, seven orders under
-# the tightest tolerance (1%), and no physical road or load of interest is smaller.
-SIGNAL_FLOOR_M = 1e-6
-SIGNAL_FLOOR_N = 1e-3
-# A contact normal further than this from vertical is a wall the tread cannot climb: the
-# angle at which a sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2),
-# the limit check_wheel sets for pothole depths, applied to any road as the slope of the
-# wheel centre's path.
-MAX_CONTACT_ANGLE_DEG = 60.0
-ROAD_DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
-RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (as _road_extent)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One scenario, fully specified (defaults filled in).
-
-    Attributes:
-      name: scenario name (one of SCENARIOS).
-      kind: 'kinematic', 'force' or 'terrain'.
-      duration: simulated time [s].
-      options: the scenario's own settings, by name, in SI units (for reports).
-      tolerance: NRMSE bound on every displacement for a 'pass'.
-      speed: forward speed [m/s] (0 unless terrain).
-      profile: the terrain (terrain scenarios only).
-      representation: 'boxes' or 'heightfield' (terrain scenarios only).
-      feature_start: x where the terrain feature begins [m] (terrain scenarios only).
-      timestep: the MuJoCo timestep runs use unless told otherwise [s].
-    """
-
-    name: str
-    kind: str
-    duration: float
-    options: dict = field(default_factory=dict)
-    tolerance: float = TOLERANCE_KINEMATIC
-    speed: float = 0.0
-    profile: terrain.Profile | None = None
-    representation: str = "boxes"
-    feature_start: float = 0.0
-    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (see make)
-
-    @property
-    def kinematic(self) -> bool:
-        """True when the MuJoCo model uses the kinematic road (no tread, no contact)."""
-        return self.kind != "terrain"
-
-    @property
-    def hold(self) -> str:
-        """How the road input is held between samples, on both sides of the comparison:
-        the mocap road is constant over each step ('zoh'); the terrain is continuous
-        geometry, sampled finely enough to be linear between samples ('foh')."""
-        return "foh" if self.kind == "terrain" else "zoh"
-
-    def steps(self, timestep: float) -> int:
-        """N = round(duration / timestep), checked: a timestep that is a real number (not
-        bool, not str: qc_mujoco.arguments), finite, in (0, 0.1] s (as the model's own
-        check) and 2 <= N <= MAX_STEPS."""
-        timestep = arguments.real("timestep", timestep, "s")
-        if not (math.isfinite(timestep) and 0 < timestep <= 0.1):
-            raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {timestep}")
-        n = int(round(self.duration / timestep))
-        if n < 2:
-            raise QcError(f"duration {self.duration} s is shorter than two timesteps of {timestep} s")
-        if n > MAX_STEPS:
-            raise QcError(f"duration / timestep = {self.duration:g} / {timestep:g} = {n:.3g} steps; at most "
-                          f"{MAX_STEPS:.0e}: use a larger --timestep or a shorter --duration")
-        return n
-
-    def time_grid(self, timestep: float) -> np.ndarray:
-        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
-        return np.arange(self.steps(timestep) + 1) * timestep
-
-    def start_x(self, radius: float) -> float:
-        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a
-        wheel radius plus 0.1 m before it so that it starts on the flat road."""
-        return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
-
-    def inputs(self, t: np.ndarray, radius: float) -> "Inputs":
-        """The scenario's inputs sampled on ``t`` for a wheel of ``radius`` [m]."""
-        n = t.size
-        road = np.zeros(n)
-        forces = {}
-        x = np.full(n, np.nan)
-        o = self.options
-        if self.name == "road_step":
-            road[:] = o["height"]  # the step is already there at t = 0 (zero-order hold)
-        elif self.name == "sine":
-            road = o["amplitude"] * np.sin(2 * np.pi * o["frequency"] * t)
-        elif self.name == "chirp":
-            from scipy.signal import chirp  # scipy.signal takes ~0.5 s to import: only when needed
-
-            road = o["amplitude"] * chirp(t, f0=o["f_start"], t1=t[-1], f1=o["f_end"], method="logarithmic", phi=-90)
-        elif self.name == "force_step":
-            forces = {o["target"]: np.full(n, o["force"])}
-        elif self.kind == "terrain":
-            x = self.start_x(radius) + self.speed * t
-            road = terrain.road_input(self.profile, x, radius)
-        return Inputs(t=t, road=road, forces=forces, x=x)
+REPRESENTATIONS = ("boxes", "heightfield")
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
     """Refuse inputs the quarter car's geometry cannot take with a wheel of ``radius`` [m]:
     a kinematic road moving more than half the radius (the tyre spring, as long as the
-    radius, would approach turning over), a pothole deeper than half the radius (its
-    far edge is a wall the tread meets with an almost horizontal contact force, and cannot
-    climb), and for a road file the same wall anywhere on it and a profile too short for
-    the run."""
+    radius, would approach turning over), and the scenario's own checks (its
+    Builder.check_wheel): a pothole deeper than half the radius (its far edge is a wall the
+    tread meets with an almost horizontal contact force, and cannot climb), and for a road
+    file the same wall anywhere on it and a profile too short for the run."""
     o, limit = scenario.options, 0.5 * radius
     for key in ("height", "amplitude"):
         if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
             raise QcError(f"{'height' if key == 'height' else 'height (amplitude)'} must be at most half the wheel "
                           f"radius, {limit:g} m for wheel_radius {radius:g} m, got {o[key]:g}")
-    if scenario.name == "pothole" and o["depth"] > limit:
-        raise QcError(f"depth must be at most half the wheel radius, {limit:g} m for wheel_radius {radius:g} m, "
-                      f"got {o['depth']:g}: a deeper edge is a wall the tread cannot climb")
-    if scenario.name == "road":
-        from qc_mujoco import road_scenario
+    own = BUILDERS[scenario.name].check_wheel
+    if own is not None:
+        own(scenario, radius)
 
-        road_scenario.check_wheel(scenario, radius)
+
+def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
+    depth, limit = scenario.options["depth"], 0.5 * radius
+    if depth > limit:
+        raise QcError(f"depth must be at most half the wheel radius, {limit:g} m for wheel_radius {radius:g} m, "
+                      f"got {depth:g}: a deeper edge is a wall the tread cannot climb")
 
 
 def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
@@ -199,38 +96,6 @@ def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> 
             f"the tyre would be compressed by {static + extra[k]:.3g} m at t = {t[k]:.3g} s (static {static:.3g} m "
             f"+ {extra[k]:.3g} m), beyond the wheel radius {params.wheel_radius:g} m: the rim would be on the road "
             f"and the tyre spring turned inside out; use a smaller force or road height")
-
-
-@dataclass(frozen=True)
-class Inputs:
-    """Sampled inputs: time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]},
-    nominal tread-centre position along the road (N,) [m] (nan without terrain)."""
-
-    t: np.ndarray
-    road: np.ndarray
-    forces: dict
-    x: np.ndarray
-
-
-def _num(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
-         nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    """``value`` as a float: a real number (qc_mujoco.arguments: not bool, not str), finite,
-    in the range given, or a QcError naming ``name``, the range and ``unit``."""
-    value = arguments.real(name, value, unit)
-    bad = not math.isfinite(value) or (nonzero and value == 0.0)
-    if lo is not None:
-        bad |= value <= lo if lo_open else value < lo
-    if hi is not None:
-        bad |= value > hi
-    if bad:
-        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
-        hi_s = "" if hi is None else f"<= {hi:g}"
-        allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
-        raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
-    if floor is not None and abs(value) < floor:
-        raise QcError(f"{name} must be at least {floor:g} {unit} in magnitude, got {value:g}: below that the "
-                      f"error measured is round-off over round-off")
-    return value
 
 
 # make()'s options by the kind of value they take (qc_mujoco.arguments); the rest are numbers.
@@ -271,72 +136,81 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
                  frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
                  road=road, road_offset=road_offset)
-    allowed = SCENARIOS[name]
+    allowed = BUILDERS[name].options
     unused = [k for k, v in given.items() if v is not None and k not in allowed]
     if unused:
         raise QcError(f"option(s) {', '.join(option_flag(u) for u in unused)} do not apply to scenario {name!r} "
                       f"(it takes: {', '.join(option_flag(a) for a in allowed) or 'none of them'})")
     _check_types(given)
     if duration is not None:
-        duration = _num("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
-    tol = None if tolerance is None else _num("tolerance", tolerance, "", lo=0, hi=1)
-
-    if name == "road_step":
-        h = _num("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True, floor=SIGNAL_FLOOR_M)
-        return Scenario(name, "kinematic", duration or 3.0, {"height": h}, tol or TOLERANCE_KINEMATIC)
-    if name == "sine":
-        a = _num("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
-        f = _num("frequency", 1.5 if frequency is None else frequency, "Hz", lo=0, hi=200)
-        return Scenario(name, "kinematic", duration or 5.0, {"amplitude": a, "frequency": f}, tol or TOLERANCE_KINEMATIC)
-    if name == "chirp":
-        a = _num("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
-        return Scenario(name, "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
-                        tol or TOLERANCE_KINEMATIC)
-    if name == "force_step":
-        tgt = "body" if target is None else arguments.name("target", target, TARGETS)
-        f = _num("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True,
-                 floor=SIGNAL_FLOOR_N)
-        return Scenario(name, "force", duration or 3.0, {"target": tgt, "force": f}, tol or TOLERANCE_KINEMATIC)
-
-    if name == "iso_road":
-        return _iso_road(speed, road_class, seed, duration, tol)
+        duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
+    tol = None if tolerance is None else number("tolerance", tolerance, "", lo=0, hi=1)
     if representation is not None:
         arguments.name("terrain", representation, REPRESENTATIONS)
-    if name == "road":
-        from qc_mujoco import road_scenario
+    return BUILDERS[name].make(duration=duration, tolerance=tol, **{k: given[k] for k in allowed})
 
-        return road_scenario.make(road, offset=road_offset, speed=speed, duration=duration, tolerance=tol,
-                                  representation=representation)
-    v = _num("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
-    rep = representation or ("boxes" if name == "pothole" else "heightfield")
-    if name == "pothole":
-        d = _num("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
-        length_ = _num("length", 0.6 if length is None else length, "m", lo=0, hi=20)
-        r = _num("ramp", 0.0 if ramp is None else ramp, "m", lo=0, hi=length_ / 2, lo_open=False)
-        feature = length_
-        opts = {"speed": v, "depth": d, "length": length_, "ramp": r}
-    else:  # bump
-        h = _num("height", 0.08 if height is None else height, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
-        length_ = _num("length", 3.7 if length is None else length, "m", lo=0, hi=50)
-        feature = length_
-        opts = {"speed": v, "height": h, "length": length_}
+
+def _road_step(*, height, duration, tolerance) -> Scenario:
+    h = number("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True, floor=SIGNAL_FLOOR_M)
+    return Scenario("road_step", "kinematic", duration or 3.0, {"height": h}, tolerance or TOLERANCE_KINEMATIC)
+
+
+def _sine(*, height, frequency, duration, tolerance) -> Scenario:
+    a = number("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
+    f = number("frequency", 1.5 if frequency is None else frequency, "Hz", lo=0, hi=200)
+    return Scenario("sine", "kinematic", duration or 5.0, {"amplitude": a, "frequency": f},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _chirp(*, height, duration, tolerance) -> Scenario:
+    a = number("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
+    return Scenario("chirp", "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _force_step(*, target, force, duration, tolerance) -> Scenario:
+    tgt = "body" if target is None else arguments.name("target", target, TARGETS)
+    f = number("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True,
+               floor=SIGNAL_FLOOR_N)
+    return Scenario("force_step", "force", duration or 3.0, {"target": tgt, "force": f},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _pothole(*, speed, depth, length, ramp, representation, duration, tolerance) -> Scenario:
+    v = number("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
+    d = number("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
+    length_ = number("length", 0.6 if length is None else length, "m", lo=0, hi=20)
+    r = number("ramp", 0.0 if ramp is None else ramp, "m", lo=0, hi=length_ / 2, lo_open=False)
+    return _feature("pothole", v, length_, {"speed": v, "depth": d, "length": length_, "ramp": r},
+                    representation or "boxes", duration, tolerance,
+                    functools.partial(terrain.pothole, depth=d, length=length_, ramp=r))
+
+
+def _bump(*, speed, height, length, representation, duration, tolerance) -> Scenario:
+    v = number("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
+    h = number("height", 0.08 if height is None else height, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
+    length_ = number("length", 3.7 if length is None else length, "m", lo=0, hi=50)
+    rep = representation or "heightfield"
+    return _feature("bump", v, length_, {"speed": v, "height": h, "length": length_}, rep, duration, tolerance,
+                    functools.partial(terrain.bump, height=h, length=length_, uniform=(rep == "heightfield")))
+
+
+def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scenario:
+    """A terrain feature ``feature`` [m] long at ``v`` [m/s] (the pothole, the bump):
+    ``profile(x_min=, x_max=)`` is its road over the extent [m] the run needs."""
     dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
     if v * dur > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
     x_min, x_max = _road_extent(-max(LEAD_S * v, 0.6), feature, v, dur)
-    if name == "pothole":
-        prof = terrain.pothole(depth=d, length=length_, ramp=r, x_min=x_min, x_max=x_max)
-    else:
-        prof = terrain.bump(height=h, length=length_, x_min=x_min, x_max=x_max, uniform=(rep == "heightfield"))
-    return Scenario(name, "terrain", dur, opts, tol or TOLERANCE_TERRAIN, speed=v, profile=prof,
-                    representation=rep, timestep=EDGE_TIMESTEP)
+    return Scenario(name, "terrain", dur, opts, tolerance or TOLERANCE_TERRAIN, speed=v,
+                    profile=profile(x_min=x_min, x_max=x_max), representation=rep, timestep=EDGE_TIMESTEP)
 
 
-def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
+def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
     """A seeded ISO 8608 random road on a 1 cm heightfield, flat where the car starts."""
     from qc_mujoco.standards import iso8608
 
-    v = _num("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
+    v = number("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
     if road_class is not None and not isinstance(road_class, str):
         raise UnknownNameError("road class", road_class, iso8608.ROAD_CLASSES)
     cls = "C" if road_class is None else road_class.upper()  # 'c' is class C
@@ -361,10 +235,9 @@ def _iso_road(speed, road_class, seed, duration, tol) -> Scenario:
     # the tyre's preload (a0 ~ 3e4 m/s^2): 15 mm at 1 ms, 0.6 mm at 0.2 ms. Measured on
     # classes A-D at 20-30 m/s: displacement NRMSE 5-76% at 1 ms, 0.3-1.6% at 0.2 ms.
     return Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
-                    tol or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
+                    tolerance or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
 
 
-REPRESENTATIONS = ("boxes", "heightfield")
 # make()'s keyword -> the command line's option, where they differ; messages name the option.
 OPTION_FLAGS = {"representation": "--terrain"}
 
@@ -380,14 +253,16 @@ OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "for
 # Every keyword of make(), in its order (api.make_scenario and api.run refuse any other).
 OPTIONS = tuple(inspect.signature(make).parameters)[1:]
 
+# The registry: scenario name -> its Builder, in the order scenarios are listed.
+BUILDERS = {b.name: b for b in (
+    Builder("road_step", ("height",), _road_step),
+    Builder("sine", ("height", "frequency"), _sine),
+    Builder("chirp", ("height",), _chirp),
+    Builder("force_step", ("target", "force"), _force_step),
+    Builder("pothole", ("speed", "depth", "length", "ramp", "representation"), _pothole, _check_pothole_wheel),
+    Builder("bump", ("speed", "height", "length", "representation"), _bump),
+    Builder("iso_road", ("speed", "road_class", "seed"), _iso_road),
+    road_scenario.BUILDER,
+)}
 # Scenario name -> the options it takes.
-SCENARIOS = {
-    "road_step": ("height",),
-    "sine": ("height", "frequency"),
-    "chirp": ("height",),
-    "force_step": ("target", "force"),
-    "pothole": ("speed", "depth", "length", "ramp", "representation"),
-    "bump": ("speed", "height", "length", "representation"),
-    "iso_road": ("speed", "road_class", "seed"),
-    "road": ("road", "road_offset", "speed", "representation"),
-}
+SCENARIOS = {name: b.options for name, b in BUILDERS.items()}

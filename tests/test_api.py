@@ -1,6 +1,11 @@
 """The public Python API (qc_mujoco.run and friends) and the README's Python block."""
 
+import importlib.metadata
+import os
 import re
+import subprocess
+import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -8,9 +13,10 @@ import pytest
 
 import qc_mujoco as qc
 from linear_ref import ParameterError
-from qc_mujoco import engine, runner, scenarios
+from qc_mujoco import engine, runner, scenarios, summary
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
 def test_all_names_resolve():
@@ -29,7 +35,21 @@ def test_run_equals_the_runner_on_the_same_point():
     for name, values in direct.engine.channels.items():
         np.testing.assert_array_equal(result.engine.channels[name], values, err_msg=name)
     assert result.verdict == direct.verdict == result.to_dict()["verdict"]
-    assert result.summary() == direct.summary()
+    # The runner's result is plain data; qc.run's renders the same run the same way.
+    assert isinstance(result, qc.RunResult) and isinstance(result, runner.RunResult)
+    assert result.summary() == summary.format_run(direct)
+    assert {k: v for k, v in result.to_dict().items() if k != "timing"} == {
+        k: v for k, v in summary.to_dict(direct).items() if k != "timing"}
+
+
+def test_a_cached_result_has_the_same_methods(tmp_path):
+    # A run read back from the run cache is a qc.RunResult too, rendered as the computed one.
+    first = qc.run("ice", "road_step", duration=0.5, cache=tmp_path)
+    again = qc.run("ice", "road_step", duration=0.5, cache=tmp_path)
+    assert (first.cached, again.cached) == (False, True) and isinstance(again, qc.RunResult)
+    assert again.summary() == first.summary()
+    assert again.to_dict()["timing"]["cached"] is True
+    assert again.save_recording(tmp_path / "again.rrd").is_file()
 
 
 def test_threads_change_the_time_not_the_result(monkeypatch):
@@ -103,3 +123,42 @@ def test_readme_python_blocks_run_as_written(tmp_path, monkeypatch):
     for block in blocks:
         exec(compile(block, str(README), "exec"), {"__name__": "__readme__"})
     assert list(tmp_path.glob("out/recordings/*.rrd"))
+
+
+def _version_seen(lookup: str) -> list[str]:
+    """qc.__version__, the provenance's and the command line's --version line in a fresh
+    interpreter (the same qc_mujoco as this one) whose metadata lookup of qc-mujoco is
+    ``lookup``, one statement (``return ...`` or ``raise ...``) of ``name``."""
+    code = f"""
+import contextlib, importlib.metadata, io
+real = importlib.metadata.version
+def fake(name):
+    if name != "qc-mujoco":
+        return real(name)
+    {lookup}
+importlib.metadata.version = fake
+import qc_mujoco, qc_mujoco.cli, qc_mujoco.runner
+out = io.StringIO()
+with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+    qc_mujoco.cli.main(["--version"])
+print(qc_mujoco.__version__, qc_mujoco.runner.provenance("ev")["qc_mujoco"], out.getvalue().strip(), sep="|")
+"""
+    env = {**os.environ, "PYTHONPATH": str(Path(qc.__file__).resolve().parents[1])}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip().split("|")
+
+
+def test_the_version_is_the_installed_distributions():
+    # __version__ comes from the installed metadata (importlib.metadata), so a release's
+    # version is stated once, in pyproject.toml: an installed 9.9.9 reads 9.9.9 everywhere.
+    assert qc.__version__ == importlib.metadata.version("qc-mujoco")
+    assert _version_seen('return "9.9.9"') == ["9.9.9", "9.9.9", "qc-mujoco 9.9.9"]
+
+
+def test_a_source_checkout_without_metadata_reads_pyproject():
+    # Never installed, only on sys.path: no metadata; the version is pyproject.toml's.
+    with open(ROOT / "pyproject.toml", "rb") as f:
+        declared = tomllib.load(f)["project"]["version"]
+    seen = _version_seen("raise importlib.metadata.PackageNotFoundError(name)")
+    assert seen == [declared, declared, f"qc-mujoco {declared}"]

@@ -52,7 +52,8 @@ import platformdirs
 import scipy
 
 import linear_ref
-from qc_mujoco import __version__, engine, files, runner, scenarios
+from qc_mujoco import engine, files, runner, scenarios
+from qc_mujoco.version import __version__
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import codec
 

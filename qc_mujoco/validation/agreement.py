@@ -2,7 +2,8 @@
 at the scenario's default settings and graded against the exact contact reference
 (``linear_ref.simulate_contact``): the engine's NRMSE and verdict, its integration share,
 the flights of both, and the linear model's own NRMSE against the same exact reference
-(the second map). Cells with bump and rebound stops (:mod:`.stops`) sit beside the grid.
+(the second map). Cells with bump and rebound stops (:mod:`.stops`) sit beside the grid;
+both reduce a run to a :class:`~.cell.CellRun`.
 """
 
 from __future__ import annotations
@@ -11,73 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qc_mujoco import compare, runner, scenarios
+from qc_mujoco import runner, scenarios
+from qc_mujoco.validation.cell import CellRun, cell_work, measure  # noqa: F401 - CellRun re-exported (export, __init__)
 from qc_mujoco.validation.config import Config
-from qc_mujoco.validation.runs import COST_TERRAIN_STEP, GradedJob, RunLog, no_progress, run_graded, steps
-
-DISPLACEMENTS = compare.DISPLACEMENTS
-
-
-@dataclass(frozen=True)
-class CellRun:
-    """One graded terrain run reduced to its numbers (from runner.RunResult.comparison).
-
-    Attributes:
-      nrmse: the engine's largest displacement NRMSE against the exact reference [-].
-      integration_nrmse: the largest integration share of the error budget [-].
-      worst_channel: the displacement of nrmse.
-      verdict: 'pass' or 'fail' (compare.VERDICTS); verdict_reason: why, in words.
-      lift_off: the engine's tyre rose more than compare.LIFT_OFF_GAP_M above the road.
-      reference_lift_off: so did the exact reference's (a flight above the same gap).
-      min_tyre_force_n: the engine's smallest contact force [N].
-      linear_min_tyre_force_n: the linear model's smallest total tyre force [N] (negative:
-        it pulls on the road).
-      linear_model_nrmse: the linear model's largest displacement NRMSE against the exact
-        reference [-]; linear_model_valid: it is within the tolerance.
-      reference_flights: the exact reference's flights (any length); missed_flights:
-        those of flights.MIN_FLIGHT_S or more the engine never left the road in;
-        spurious_flights: engine flights of that length the reference does not have.
-      lift_off_time_error_s, landing_time_error_s: largest |engine - reference| over
-        matched flights [s] (nan if none); flight_time_tolerance_s: their bound [s].
-    """
-
-    nrmse: float
-    integration_nrmse: float
-    worst_channel: str
-    verdict: str
-    verdict_reason: str
-    lift_off: bool
-    reference_lift_off: bool
-    min_tyre_force_n: float
-    linear_min_tyre_force_n: float
-    linear_model_nrmse: float
-    linear_model_valid: bool
-    reference_flights: int
-    missed_flights: int
-    spurious_flights: int
-    lift_off_time_error_s: float
-    landing_time_error_s: float
-    flight_time_tolerance_s: float
-
-
-def measure(res: runner.RunResult) -> CellRun:
-    """The CellRun of a terrain run (its reference the exact contact one)."""
-    c = res.comparison
-    if c.reference_model != "contact" or c.flights is None:
-        raise ValueError(f"measure: a terrain run graded against the contact reference, got {c.reference_model!r}")
-    f, lin = c.flights, c.linear_model
-    return CellRun(
-        nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
-        integration_nrmse=max(c.budget[n].integration for n in DISPLACEMENTS) if c.budget else float("nan"),
-        worst_channel=c.worst_displacement, verdict=c.verdict, verdict_reason=c.verdict_reason,
-        lift_off=c.contact.lift_off,
-        reference_lift_off=any(r.max_gap_m > compare.LIFT_OFF_GAP_M for r in f.reference_flights),
-        min_tyre_force_n=c.contact.min_tyre_force_n, linear_min_tyre_force_n=lin.min_tyre_force_n,
-        linear_model_nrmse=max(lin.channels[n] for n in DISPLACEMENTS), linear_model_valid=lin.valid,
-        reference_flights=len(f.reference_flights), missed_flights=len(f.missed_flights),
-        spurious_flights=len(f.spurious_flights), lift_off_time_error_s=float(f.lift_off_time_error_s),
-        landing_time_error_s=float(f.landing_time_error_s), flight_time_tolerance_s=f.time_tolerance_s)
-
+from qc_mujoco.validation.runs import GradedJob, RunLog, no_progress, run_graded
+from qc_mujoco.validation.stops import stop_cells, stops_work
 
 # CellRun field -> (AgreementMap array, fill value of a diverged cell)
 _ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "verdict": "diverged",
@@ -253,14 +192,12 @@ def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = 
     """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
     of config.vehicles, through :func:`qc_mujoco.runner.run` at the scenario's defaults
     (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
-    from qc_mujoco.validation.stops import stop_cells  # stops builds on this module's CellRun
-
     log = RunLog() if log is None else log
     shape = (len(config.vehicles), len(config.map_lengths), len(config.map_depths), len(config.map_speeds))
     arrays = {name: np.full(shape, fill, dtype=object if isinstance(fill, str) else type(fill))
               for name, fill in _ARRAYS.items()}
     jobs = _jobs(config)
-    runs = run_graded(jobs, measure, log, progress=progress, work=lambda j: _cell_work(j.scenario))
+    runs = run_graded(jobs, measure, log, progress=progress, work=lambda j: cell_work(j.scenario))
     tol_t = float("nan")
     for flat, cell in enumerate(runs):
         if cell is None:
@@ -278,13 +215,7 @@ def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = 
                         stops=stop_cells(config, progress=progress, log=log), **arrays)
 
 
-def _cell_work(sc: scenarios.Scenario) -> int:
-    return COST_TERRAIN_STEP * steps(sc.duration, sc.timestep)
-
-
 def map_work(config: Config) -> int:
     """Progress units of :func:`agreement_map` (stops cells included)."""
-    from qc_mujoco.validation.stops import stops_work
-
-    return len(config.vehicles) * sum(_cell_work(_scenario(s, d, length)) for length in config.map_lengths
+    return len(config.vehicles) * sum(cell_work(_scenario(s, d, length)) for length in config.map_lengths
                                       for d in config.map_depths for s in config.map_speeds) + stops_work(config)

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco import runner, scenarios
-from qc_mujoco.validation.agreement import CellRun, measure
+from qc_mujoco.validation.cell import CellRun, cell_work, measure
 from qc_mujoco.validation.config import Config, StopCase
-from qc_mujoco.validation.runs import COST_TERRAIN_STEP, GradedJob, RunLog, no_progress, run_graded, steps
+from qc_mujoco.validation.runs import GradedJob, RunLog, no_progress, run_graded
 
 STOPS = ("bump", "rebound")
 
@@ -78,15 +78,11 @@ def stop_cells(config: Config, *, progress=no_progress, log: RunLog | None = Non
     cases = [(case, v) for case in config.map_stops for v in config.vehicles]
     jobs = [GradedJob(v, _scenario(case), f"stops {v} v={case.speed_m_s:g} m/s depth={case.depth_m:g} m "
                       f"length={case.length_m:g} m", runner.resolve_params(v, case.overrides)) for case, v in cases]
-    rows = run_graded(jobs, _reduce, log, progress=progress, work=lambda j: _work(j.scenario))
+    rows = run_graded(jobs, _reduce, log, progress=progress, work=lambda j: cell_work(j.scenario))
     return tuple(StopCell(v, case, None, (), (), ()) if row is None else StopCell(v, case, *row)
                  for (case, v), row in zip(cases, rows))
 
 
-def _work(sc: scenarios.Scenario) -> int:
-    return COST_TERRAIN_STEP * steps(sc.duration, sc.timestep)
-
-
 def stops_work(config: Config) -> int:
     """Progress units of :func:`stop_cells`."""
-    return len(config.vehicles) * sum(_work(_scenario(case)) for case in config.map_stops)
+    return len(config.vehicles) * sum(cell_work(_scenario(case)) for case in config.map_stops)
