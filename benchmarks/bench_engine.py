@@ -8,6 +8,7 @@ on a scenario matrix (one rollout call over all cores against the plain loops in
 single RK4 run is physics-bound, its ratio is printed too); pothole step <= 3x the
 road_step step. (Issue 4, when recording is available: writing the .rrd
 adds <= 50% to the run's time, and a 10 s pothole run at 1 kHz gives a file <= 10 MB.)
+(Issue 17: the error budget's integration share costs <= 10% of a default pothole run.)
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from qc_mujoco import engine, model, runner, scenarios
+import linear_ref
+from qc_mujoco import engine, model, runner, scenarios, twin
 
 REPEATS = 5
 COLD = """
@@ -75,8 +77,28 @@ def plain_loop(built, inputs, x0, speed):
     return states, sensors
 
 
+def budget_share() -> bool:
+    """The error budget's integration share (its exact twin, the twin's check against MuJoCo's
+    step, the twin's zero-order-hold reference) against the default pothole run it is part of."""
+    sc = scenarios.make("pothole")  # the default run: EV, 0.5 m/s, RK4 at 0.25 ms
+    prepared = runner.prepare("ev", sc)
+    t_run = best_of(lambda: runner.run("ev", sc), repeats=3)
+    t_check = best_of(lambda: (twin._matches_mujoco.cache_clear(), twin.exact_displacements(prepared)))
+    t_map = best_of(lambda: twin.exact_displacements(prepared))  # the check cached, as for every later run
+    t_zoh = best_of(lambda: linear_ref.simulate(prepared.built.params, prepared.inputs.t,
+                                                road=twin.mid_step_road(prepared), hold="zoh"))
+    t_rollout = best_of(lambda: engine.run_batch([twin.twin_run(prepared)], nthread=1), repeats=3)
+    share = t_check + t_zoh  # a first run's: the check included
+    print(f"error budget's integration share, default pothole run ({prepared.inputs.t.size - 1} steps): exact twin "
+          f"{t_map * 1e3:.1f} ms (+{(t_check - t_map) * 1e3:.1f} ms check, once per model) + zoh reference "
+          f"{t_zoh * 1e3:.1f} ms = {100 * share / t_run:.1f}% of the run: {t_run * 1e3:.0f} ms with it, "
+          f"{(t_run - share) * 1e3:.0f} ms without (target <= 10%); the twin rollout it replaces "
+          f"{t_rollout * 1e3:.0f} ms")
+    return share <= 0.1 * t_run
+
+
 def main() -> int:
-    ok = True
+    ok = budget_share()
     sc_p, built_p, in_p, x0_p = setup("pothole")
     sc_s, built_s, in_s, x0_s = setup("road_step")
     nstep = in_p.t.size - 1

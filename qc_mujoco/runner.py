@@ -19,6 +19,7 @@ import numpy as np
 import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import arguments, compare, engine, model, scenarios, terrain
+from qc_mujoco import twin as kinematic_twin
 from qc_mujoco.flights import run_agreement
 from qc_mujoco.errors import ParameterError, QcError, UnknownNameError
 from qc_mujoco.scenario_base import check_timestep
@@ -157,11 +158,11 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
     reference (contact for terrain, linear otherwise), and compare them. timestep defaults
     to the scenario's (Scenario.timestep).
 
-    threads: CPU threads for MuJoCo, at most 2 used. A terrain run is two rollouts, the
-    run and its kinematic twin (the error budget's integration share); with 2 they run side
-    by side (a kinematic run is one rollout). The default, one, leaves the parallelism to
-    callers that run many at once (validate's thread pool, paper's processes), which would
-    otherwise oversubscribe the cores. The results do not depend on it."""
+    threads: CPU threads for MuJoCo, at most 2 used: a terrain run's kinematic twin (the
+    error budget's integration share) is exact from its linear map (qc_mujoco.twin), and
+    only where that does not hold (a suspension stop reached) a second rollout, beside the
+    run with 2. The default, one, leaves the parallelism to callers that run many at once
+    (validate's thread pool, paper's processes). The results do not depend on it."""
     threads = check_threads(threads)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
     return execute(vehicle, scenario, prepared, threads=threads)
@@ -172,15 +173,17 @@ def execute(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineR
     :func:`run`, for callers that look the prepared run up first, e.g. in the run cache:
     qc_mujoco.pipeline.cache.run_key). ``threads``: as :func:`run`'s."""
     threads = check_threads(threads)
-    if scenario.kinematic:
-        return run_prepared(vehicle, scenario, prepared, eng=engine.run_batch([prepared], nthread=1)[0])
-    eng, twin = engine.run_batch([prepared, twin_run(prepared)], nthread=min(2, threads))
-    return run_prepared(vehicle, scenario, prepared, eng=eng, twin=twin)
+    exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
+    if scenario.kinematic or exact is not None:
+        eng = engine.run_batch([prepared], nthread=min(2, threads))[0]
+        return run_prepared(vehicle, scenario, prepared, eng=eng, twin=exact)
+    eng, rolled = engine.run_batch([prepared, kinematic_twin.twin_run(prepared)], nthread=min(2, threads))
+    return run_prepared(vehicle, scenario, prepared, eng=eng, twin=rolled.channels)
 
 
 def single_run_threads() -> int:
-    """The threads a run given on its own gets (``qc-mujoco run``): its twin on a second
-    core, where the machine has one."""
+    """The threads a run given on its own gets (``qc-mujoco run``): a twin it rolls out on a
+    second core, where the machine has one."""
     return min(2, os.cpu_count() or 1)
 
 
@@ -190,28 +193,12 @@ def check_threads(threads) -> int:
     return arguments.whole("threads", threads, lo=1)
 
 
-def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
-    """The kinematic twin of a terrain run: the same road samples moved under the tyre spring
-    (no contact, no tread) by the same integrator at the same step. It holds the road's value
-    at the middle of each step: to second order the same input as the continuous road, so
-    its error is the integrator's on this road."""
-    built, inputs = prepared.built, prepared.inputs
-    twin_model = model.build(built.vehicle, built.params, kinematic=True, integrator=built.integrator,
-                             timestep=built.timestep)
-    return engine.EngineRun(twin_model, scenarios.Inputs(t=inputs.t, road=_mid_step_road(prepared), forces={},
-                                                         x=inputs.x))
-
-
-def _mid_step_road(prepared: engine.EngineRun) -> np.ndarray:
-    inputs = prepared.inputs
-    return np.interp(inputs.t + prepared.built.timestep / 2, inputs.t, inputs.road)
-
-
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *,
-                 eng: engine.EngineResult, twin: engine.EngineResult | None = None) -> RunResult:
+                 eng: engine.EngineResult, twin: dict | None = None) -> RunResult:
     """Grade an engine result ``eng`` of ``prepared`` against the reference (the second half
     of :func:`run`, for callers that ran the engine themselves, e.g. in a batch). ``twin``:
-    the result of :func:`twin_run` for terrain runs (run here if not given)."""
+    for terrain runs, the kinematic twin's displacements by name (qc_mujoco.twin; found
+    here if not given)."""
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
     forces = inputs.forces or None
@@ -266,12 +253,12 @@ def massless_gap(params: QuarterCarParams, eng: engine.EngineResult, surface: np
     return eng.tread_height - surface - compression
 
 
-def _error_budget(prepared: engine.EngineRun, eng, twin, reference, linear) -> dict:
+def _error_budget(prepared: engine.EngineRun, eng, twin_disp, reference, linear) -> dict:
     """The terrain run's error split by cause (see compare.ErrorShare), from its kinematic twin."""
-    if twin is None:
-        twin = engine.run_batch([twin_run(prepared)], nthread=1)[0]
-    ref_zoh = linear_ref.simulate(prepared.built.params, prepared.inputs.t, road=_mid_step_road(prepared), hold="zoh")
-    return compare.error_budget(eng.channels, twin.channels, reference,
+    twin_disp = kinematic_twin.displacements(prepared) if twin_disp is None else twin_disp
+    road = kinematic_twin.mid_step_road(prepared)
+    ref_zoh = linear_ref.simulate(prepared.built.params, prepared.inputs.t, road=road, hold="zoh")
+    return compare.error_budget(eng.channels, twin_disp, reference,
                                 {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
 
 
