@@ -89,9 +89,10 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       timestep: MuJoCo timestep [s] (default: the scenario's).
       duration: simulated time [s] (default: the scenario's).
       tolerance: displacement NRMSE bound for a pass (default: the scenario's).
-      threads: CPU threads for MuJoCo (default 1, at most 2 used). With 2, a terrain run's
-        kinematic twin (the error budget's integration share) rolls out beside it; the
-        results are the same. Keep 1 when running many at once (a process pool).
+      threads: CPU threads for MuJoCo (default 1, at most 2 used). The error budget's
+        kinematic twin is computed from exact integrator maps (qc_mujoco.twin); only where it
+        must be rolled out (it reaches a suspension stop) does it roll out beside the run with
+        2. The results are the same. Keep 1 when running many at once (a process pool).
       cache: the run cache (qc_mujoco.pipeline.cache). None or False (the default): none,
         the run is computed; True: the user's cache folder (``qc-mujoco cache info``
         names it); a folder path: that folder (created if new). A run asked for again is
