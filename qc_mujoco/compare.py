@@ -51,9 +51,6 @@ class ChannelMetrics:
     max_error_time: float  # when the largest error occurs [s]
     unit: str
 
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
-
 
 @dataclass(frozen=True)
 class ContactDiagnostics:
@@ -91,9 +88,6 @@ class ContactDiagnostics:
     chatter_phases: int = 0
     chatter_max_gap_m: float = 0.0
     lift_off_gap_m: float = 0.0
-
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
 
 
 @dataclass(frozen=True)

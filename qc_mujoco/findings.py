@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from qc_mujoco.numbers import milliseconds, nan_to_zero, percent
+from qc_mujoco.numbers import milliseconds, nan_to_zero, percent, quantity
 
 REFERENCE_LABELS = {
     "contact": "the exact contact reference (its tyre can leave the road)",
@@ -35,23 +35,25 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
     against = REFERENCE_LABELS[reference_model]
     problems = []
     if math.isnan(m.nrmse) and m.max_abs_error > flat_tolerance:
-        problems.append(f"the reference's {worst} is flat and the engine's is off by {m.max_abs_error:.3g} {m.unit} "
-                        f"(> {flat_tolerance:g} {m.unit})")
+        problems.append(f"the reference's {worst} is flat and the engine's is off by "
+                        f"{quantity(m.max_abs_error, m.unit)} (> {quantity(flat_tolerance, m.unit, 'g')})")
     if nan_to_zero(m.nrmse) > tolerance:
-        problems.append(f"{worst} NRMSE {_pct(m.nrmse)} > {100 * tolerance:g}% against {against}")
+        problems.append(f"{worst} NRMSE {_pct(m.nrmse)} > {percent(tolerance, 'g')} against {against}")
     if flights is not None:
         if flights.missed_flights:
             f = flights.missed_flights[0]
             problems.append(f"the engine missed {len(flights.missed_flights)} flight(s) of the exact reference "
-                            f"(first: lift-off at t = {f.lift_off_s:.4f} s, up to {1000 * f.max_gap_m:.2f} mm)")
+                            f"(first: lift-off at t = {quantity(f.lift_off_s, 's', '.4f')}, up to "
+                            f"{quantity(f.max_gap_m, 'mm', '.2f')})")
         if flights.spurious_flights:
             f = flights.spurious_flights[0]
             problems.append(f"the engine's tyre left the road {len(flights.spurious_flights)} time(s) where the exact "
-                            f"reference's stays on it (first at t = {f.lift_off_s:.4f} s)")
+                            f"reference's stays on it (first at t = {quantity(f.lift_off_s, 's', '.4f')})")
         if flights.late_events:
             what, at, err, tol = max(flights.late_events, key=lambda e: e[2] / e[3])
             problems.append(f"{len(flights.late_events)} lift-off/landing time(s) off by more than their tolerance "
-                            f"(worst: {what} at t = {at:.4f} s off by {milliseconds(err)}, tolerance {milliseconds(tol)})")
+                            f"(worst: {what} at t = {quantity(at, 's', '.4f')} off by {milliseconds(err)}, "
+                            f"tolerance {milliseconds(tol)})")
     if problems:
         return "; ".join(problems)
     flown = ""
@@ -60,33 +62,36 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
                  else ", and neither tyre left the road" if not flights.reference_flights
                  else ", and no flight was long and high enough to grade")
     if any(math.isnan(x.nrmse) for x in metrics.values() if x.unit == "m"):
-        return (f"every displacement within {100 * tolerance:g}% NRMSE, or {flat_tolerance:g} m where the reference "
-                f"is flat, against {against}{flown}")
-    return f"every displacement NRMSE <= {100 * tolerance:g}% against {against}{flown}"
+        return (f"every displacement within {percent(tolerance, 'g')} NRMSE, or {quantity(flat_tolerance, 'm', 'g')} "
+                f"where the reference is flat, against {against}{flown}")
+    return f"every displacement NRMSE <= {percent(tolerance, 'g')} against {against}{flown}"
 
 
 def findings(metrics, contact, verdict, tolerance, worst, context, budget, flights, linear_model) -> list[str]:
     """Where and why engine and reference disagree, as plain sentences."""
     out = []
     m = metrics[worst]
-    where = (f"largest error on {worst}: {m.max_abs_error:.3g} {m.unit} at t = {m.max_error_time:.3f} s "
-             f"(NRMSE {_pct(m.nrmse)}, tolerance {100 * tolerance:g}%)")
+    where = (f"largest error on {worst}: {quantity(m.max_abs_error, m.unit)} at t = "
+             f"{quantity(m.max_error_time, 's', '.3f')} (NRMSE {_pct(m.nrmse)}, tolerance {percent(tolerance, 'g')})")
     if context.get("kinematic", True):
         out.append(f"kinematic road, no contact: the difference is integration error of "
-                   f"{context.get('integrator', '?')} at {context.get('timestep', float('nan')):g} s; {where}")
+                   f"{context.get('integrator', '?')} at {quantity(context.get('timestep'), 's', 'g')}; {where}")
     else:
         out.append(where)
     if contact.applicable:
         if contact.lift_off:
-            out.append(f"the engine's tyre left the road at t = {contact.first_lift_off_s:.3f} s, "
-                       f"{contact.airborne_phases} time(s), {contact.airborne_time_s:.3f} s in all, up to "
-                       f"{1000 * contact.max_gap_m:.1f} mm above it")
+            out.append(f"the engine's tyre left the road at t = {quantity(contact.first_lift_off_s, 's', '.3f')}, "
+                       f"{contact.airborne_phases} time(s), {quantity(contact.airborne_time_s, 's', '.3f')} in all, "
+                       f"up to {quantity(contact.max_gap_m, 'mm', '.1f')} above it")
         else:
-            out.append(f"the engine's tyre stayed on the road (no flight above {1000 * contact.lift_off_gap_m:g} mm; "
-                       f"smallest contact force {contact.min_tyre_force_n:.0f} N of {contact.static_load_n:.0f} N static)")
+            out.append(f"the engine's tyre stayed on the road (no flight above "
+                       f"{quantity(contact.lift_off_gap_m, 'mm', 'g')}; smallest contact force "
+                       f"{quantity(contact.min_tyre_force_n, 'N', '.0f')} of "
+                       f"{quantity(contact.static_load_n, 'N', '.0f')} static)")
         for t0, what in context.get("feature_times", ()):
             if abs(m.max_error_time - t0) < 0.05:
-                out.append(f"the largest error falls within 50 ms of {what} (t = {t0:.3f} s): contact at an edge")
+                out.append(f"the largest error falls within 50 ms of {what} (t = {quantity(t0, 's', '.3f')}): "
+                           f"contact at an edge")
                 break
     if flights is not None:
         out += _flight_findings(flights)
@@ -105,10 +110,11 @@ def _budget_findings(name: str, share) -> list[str]:
     if not engine_parts:  # a flat reference: every NRMSE is nan
         return []
     main = max(engine_parts, key=lambda k: nan_to_zero(engine_parts[k]))
-    listed = ", ".join(f"{CAUSE_LABELS[k]} {100 * nan_to_zero(v):.2g}%" for k, v in engine_parts.items())
+    listed = ", ".join(f"{CAUSE_LABELS[k]} {percent(nan_to_zero(v), '.2g')}" for k, v in engine_parts.items())
     line = f"error budget of {name}, NRMSE by cause: {listed}; {main} is the larger"
     if not math.isnan(share.linearisation):
-        line += f"; the linear model's own error here ({CAUSE_LABELS['linearisation']}) is {100 * share.linearisation:.2g}%"
+        line += (f"; the linear model's own error here ({CAUSE_LABELS['linearisation']}) is "
+                 f"{percent(share.linearisation, '.2g')}")
     return [line]
 
 
@@ -117,30 +123,30 @@ def _flight_findings(flights) -> list[str]:
     if not ref:
         return ["the exact reference's tyre stays on the road throughout"]
     total = sum((f.landing_s if f.landing_s is not None else math.nan) - f.lift_off_s for f in ref)
-    out = [f"the exact reference's tyre leaves the road {len(ref)} time(s), first at t = {ref[0].lift_off_s:.4f} s, "
-           f"up to {1000 * max(f.max_gap_m for f in ref):.2f} mm"
-           + ("" if math.isnan(total) else f", {total:.4f} s in all")]
+    out = [f"the exact reference's tyre leaves the road {len(ref)} time(s), first at t = "
+           f"{quantity(ref[0].lift_off_s, 's', '.4f')}, up to {quantity(max(f.max_gap_m for f in ref), 'mm', '.2f')}"
+           + ("" if math.isnan(total) else f", {quantity(total, 's', '.4f')} in all")]
     if not math.isnan(flights.lift_off_time_error_s):
         out.append(f"flight times, engine against exact: lift-off within {milliseconds(flights.lift_off_time_error_s)}"
                    + ("" if math.isnan(flights.landing_time_error_s)
                       else f", landing within {milliseconds(flights.landing_time_error_s)}")
-                   + f", airborne time {1000 * flights.airborne_time_error_s:+.2f} ms "
-                     f"(tolerance {milliseconds(flights.time_tolerance_s)} plus the lift-off gap over the rate at which the "
-                     f"exact gap opens or closes)")
+                   + f", airborne time {milliseconds(flights.airborne_time_error_s, '+.2f')} "
+                     f"(tolerance {milliseconds(flights.time_tolerance_s)} plus the lift-off gap over the rate at "
+                     f"which the exact gap opens or closes)")
     return out
 
 
 def _linear_findings(lm, tolerance: float, kinematic: bool) -> list[str]:
     if kinematic:
         if lm.tyre_pulls:
-            return [f"the linear tyre pulls on the road from t = {lm.first_pull_s:.3f} s (its force reaches "
-                    f"{lm.min_tyre_force_n:.0f} N): a real tyre would leave the road there, so this kinematic "
-                    f"run tests the integrator, not a car"]
+            return [f"the linear tyre pulls on the road from t = {quantity(lm.first_pull_s, 's', '.3f')} (its force "
+                    f"reaches {quantity(lm.min_tyre_force_n, 'N', '.0f')}): a real tyre would leave the road there, so "
+                    f"this kinematic run tests the integrator, not a car"]
         return []
     worst = max(("seat_disp", "body_disp", "wheel_disp"), key=lambda n: nan_to_zero(lm.channels.get(n, math.nan)))
     err = lm.channels.get(worst, math.nan)
     state = "holds" if lm.valid else "does not hold"
-    pull = (f"; its tyre would pull on the road (down to {lm.min_tyre_force_n:.0f} N) from t = {lm.first_pull_s:.3f} s"
-            if lm.tyre_pulls else "")
+    pull = (f"; its tyre would pull on the road (down to {quantity(lm.min_tyre_force_n, 'N', '.0f')}) from t = "
+            f"{quantity(lm.first_pull_s, 's', '.3f')}" if lm.tyre_pulls else "")
     return [f"the linear model {state} here: {worst} NRMSE {_pct(err)} against the exact contact reference "
-            f"(tolerance {100 * tolerance:g}%){pull}"]
+            f"(tolerance {percent(tolerance, 'g')}){pull}"]

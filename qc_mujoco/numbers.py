@@ -1,6 +1,11 @@
-"""Numbers in report text: one formatter, and the few shapes the reports print (pairs,
-ranges, ratios, percentages, milliseconds), used by the run table, the findings, the paper
-and the validation reports alike. A missing or non-finite number prints as MISSING."""
+"""Numbers in report text: one formatter, and the few shapes the reports print (quantities
+in a unit, percentages, milliseconds, pairs, ranges, ratios), used by the run table, the
+findings, the recording's panel, the paper, the studies and the validation reports alike:
+no report formats a number itself. A missing or non-finite number prints as MISSING.
+
+Its name shadows the standard library's ``numbers`` only for a script run from inside
+``qc_mujoco/`` (which puts that folder on sys.path); the package imports it as
+``qc_mujoco.numbers`` and ``import numbers`` stays the standard library's."""
 
 from __future__ import annotations
 
@@ -36,18 +41,29 @@ def ratio(a: float, b: float, spec: str = ".3g") -> str:
     return fmt(a / b, spec)
 
 
-def percent(fraction: float, spec: str = ".0f") -> str:
-    """A fraction as a percentage: percent(0.02) == "2%"; MISSING for None, nan and inf."""
-    if fraction is None or not math.isfinite(fraction):
+# Units a quantity may be printed in, by their factor from the SI unit it is kept in
+# (fractions for "%", seconds for "ms", metres for "mm", "cm" and "um").
+SCALES = {"%": 100.0, "ms": 1e3, "mm": 1e3, "cm": 100.0, "um": 1e6}
+
+
+def quantity(x, unit: str = "", spec: str = ".3g") -> str:
+    """``x``, kept in SI units, printed in ``unit`` by fmt: quantity(0.0728, "mm", ".1f") ==
+    "72.8 mm", quantity(0.02, "%", "g") == "2%" (no space before "%"), a unit not in SCALES
+    as it is ("dB", "m"), none for ""; MISSING for None, nan and inf."""
+    if x is None or not math.isfinite(x):
         return MISSING
-    return f"{fmt(100.0 * fraction, spec)}%"
+    text = fmt(SCALES[unit] * x if unit in SCALES else x, spec)
+    return text + unit if unit in ("", "%") else f"{text} {unit}"
+
+
+def percent(fraction: float, spec: str = ".0f") -> str:
+    """A fraction as a percentage: percent(0.02) == "2%", percent(0.0123, "+.3g") == "+1.23%"."""
+    return quantity(fraction, "%", spec)
 
 
 def milliseconds(seconds: float, spec: str = ".2f") -> str:
-    """Seconds as milliseconds: milliseconds(0.0005) == "0.50 ms"; MISSING for None and nan."""
-    if seconds is None or not math.isfinite(seconds):
-        return MISSING
-    return f"{fmt(1000.0 * seconds, spec)} ms"
+    """Seconds as milliseconds: milliseconds(0.0005) == "0.50 ms"."""
+    return quantity(seconds, "ms", spec)
 
 
 def nan_to_zero(x: float) -> float:

@@ -24,7 +24,7 @@ from qc_mujoco.progress import Progress
 from qc_mujoco.resources import existing_folder
 
 __all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "Progress", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS",
-           "VEHICLE_LABELS", "check_out_dir", "to_jsonable"]
+           "VEHICLE_LABELS", "check_out_dir"]
 
 # One look for every figure: ICE and EV always in these colours, engine and reference in
 # these line styles.
@@ -32,7 +32,6 @@ VEHICLE_COLORS = {"ice": "#1f77b4", "ev": "#d62728"}
 VEHICLE_LABELS = {"ice": "ICE", "ev": "EV (in-wheel motor)"}
 ENGINE_STYLE = {"linestyle": "-", "linewidth": 1.6}
 REFERENCE_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "k"}
-to_jsonable = to_json  # the one serialiser (qc_mujoco.jsonable), under the name summary and linear import
 
 
 class Report:

@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-
-from qc_mujoco.numbers import fmt, milliseconds, percent
-from qc_mujoco.report import to_jsonable
+from qc_mujoco.jsonable import fields_json, to_json
+from qc_mujoco.numbers import fmt, milliseconds, percent, quantity
 from qc_mujoco.runner import RunResult
-
-
-def _flight(f) -> dict:
-    return {"lift_off_s": f.lift_off_s, "landing_s": f.landing_s, "max_gap_m": f.max_gap_m}
 
 
 def to_dict(result: RunResult) -> dict:
@@ -17,14 +12,12 @@ def to_dict(result: RunResult) -> dict:
     wall-clock figure is in the one ``timing`` object, so two identical runs give identical
     output apart from it."""
     c = result.comparison
-    contact = c.contact.to_dict()
+    contact = fields_json(c.contact)
     if c.flights is not None:
         f = c.flights
         contact.update({
-            "engine_flights": [_flight(x) for x in f.engine_flights],
-            "reference_flights": [_flight(x) for x in f.reference_flights],
-            "missed_flights": [_flight(x) for x in f.missed_flights],
-            "spurious_flights": [_flight(x) for x in f.spurious_flights],
+            "engine_flights": f.engine_flights, "reference_flights": f.reference_flights,
+            "missed_flights": f.missed_flights, "spurious_flights": f.spurious_flights,
             "lift_off_time_error_s": f.lift_off_time_error_s,
             "landing_time_error_s": f.landing_time_error_s,
             "airborne_time_error_s": f.airborne_time_error_s,
@@ -34,7 +27,7 @@ def to_dict(result: RunResult) -> dict:
             "flights_agree": f.agree,
         })
     lm = c.linear_model
-    return to_jsonable({
+    return to_json({
         "vehicle": result.vehicle,
         "scenario": result.scenario.name,
         "scenario_options": result.scenario.options,
@@ -43,13 +36,13 @@ def to_dict(result: RunResult) -> dict:
         "timestep": result.timestep,
         "params": result.params.to_dict(),
         "reference_model": c.reference_model,
-        "channels": {name: m.to_dict() for name, m in c.channels.items()},
+        "channels": c.channels,
         "contact": contact,
         "linear_valid": c.linear_valid,
         "linear_model": None if lm is None else {
             "valid": lm.valid, "channels": {n: {"nrmse": v} for n, v in lm.channels.items()},
             "tyre_pulls": lm.tyre_pulls, "min_tyre_force_n": lm.min_tyre_force_n, "first_pull_s": lm.first_pull_s},
-        "budget": {n: dict(share.__dict__) for n, share in c.budget.items()},
+        "budget": c.budget,
         "verdict": c.verdict,
         "verdict_reason": c.verdict_reason,
         "tolerance_nrmse": c.tolerance,
@@ -67,10 +60,10 @@ def _fmt(x: float) -> str:
 def format_run(result: RunResult) -> str:
     """A plain-text report: header, per-channel table, contact diagnostics, verdict."""
     s, c = result.scenario, result.comparison
-    opts = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in s.options.items())
+    opts = ", ".join(f"{k}={fmt(v, 'g')}" if isinstance(v, float) else f"{k}={v}" for k, v in s.options.items())
     lines = [
-        f"qc-mujoco run: {result.vehicle.upper()} {s.name} ({opts}), {s.duration:g} s, "
-        f"{result.integrator} at {result.timestep:g} s",
+        f"qc-mujoco run: {result.vehicle.upper()} {s.name} ({opts}), {quantity(s.duration, 's', 'g')}, "
+        f"{result.integrator} at {quantity(result.timestep, 's', 'g')}",
         "",
         f"{'channel':<12} {'unit':<6} {'peak engine':>12} {'peak ref':>12} {'max |err|':>11} {'RMS err':>11} "
         f"{'NRMSE':>9} {'dt peak [s]':>11}",
@@ -78,28 +71,30 @@ def format_run(result: RunResult) -> str:
     for name, m in c.channels.items():
         lines.append(
             f"{name:<12} {m.unit:<6} {_fmt(m.peak_engine):>12} {_fmt(m.peak_reference):>12} {_fmt(m.max_abs_error):>11} "
-            f"{_fmt(m.rms_error):>11} {_pct(m.nrmse):>9} {m.peak_time_difference:>11.4f}")
+            f"{_fmt(m.rms_error):>11} {_pct(m.nrmse):>9} {fmt(m.peak_time_difference, '>11.4f')}")
     k = c.contact
     lines.append("")
     if k.applicable:
-        lift = f"yes, first at t = {k.first_lift_off_s:.3f} s" if k.lift_off else "no"
+        lift = f"yes, first at t = {quantity(k.first_lift_off_s, 's', '.3f')}" if k.lift_off else "no"
         lines += [
             "contact:",
             f"  tyre left the road          {lift}",
-            f"  airborne time               {k.airborne_time_s:.3f} s in {k.airborne_phases} phase(s)",
-            f"  largest gap                 {1000 * k.max_gap_m:.2f} mm",
-            f"  smallest tyre force         {k.min_tyre_force_n:.1f} N (static load {k.static_load_n:.1f} N)",
+            f"  airborne time               {quantity(k.airborne_time_s, 's', '.3f')} in {k.airborne_phases} phase(s)",
+            f"  largest gap                 {quantity(k.max_gap_m, 'mm', '.2f')}",
+            f"  smallest tyre force         {quantity(k.min_tyre_force_n, 'N', '.1f')} "
+            f"(static load {quantity(k.static_load_n, 'N', '.1f')})",
         ]
         if k.chatter_phases:
             lines.append(f"  contact chatter             {k.chatter_phases} separation(s) below "
-                         f"{1000 * k.lift_off_gap_m:g} mm, largest {1e6 * k.chatter_max_gap_m:.1f} um (not lift-off)")
+                         f"{quantity(k.lift_off_gap_m, 'mm', 'g')}, largest {quantity(k.chatter_max_gap_m, 'um', '.1f')} "
+                         f"(not lift-off)")
     else:
         lines.append("contact: none modelled (kinematic road under the tyre spring)")
     if c.flights is not None:
         lines += _flight_lines(c.flights)
     else:
         lines.append(f"  linear tyre would pull      {'yes' if k.reference_predicts_lift_off else 'no'} "
-                     f"(its smallest tyre force {k.reference_min_tyre_force_n:.1f} N)")
+                     f"(its smallest tyre force {quantity(k.reference_min_tyre_force_n, 'N', '.1f')})")
     lines += ["", "findings:"] + [f"  - {f}" for f in c.findings]
     lines += ["", f"reference: {c.reference_model}", f"linear_valid: {str(c.linear_valid).lower()}",
               f"verdict: {c.verdict.upper()} ({c.verdict_reason})"]
@@ -108,19 +103,17 @@ def format_run(result: RunResult) -> str:
 
 def _flight_lines(f) -> list[str]:
     def times(flights):
-        return ", ".join(f"{x.lift_off_s:.4f}-{'end' if x.landing_s is None else f'{x.landing_s:.4f}'} s"
+        return ", ".join(f"{fmt(x.lift_off_s, '.4f')}-{'end' if x.landing_s is None else fmt(x.landing_s, '.4f')} s"
                          for x in flights[:4]) + (" ..." if len(flights) > 4 else "") or "none"
 
     return [
         f"  exact reference flights     {len(f.reference_flights)}: {times(f.reference_flights)}",
         f"  engine flights              {len(f.engine_flights)}: {times(f.engine_flights)}",
         f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
-        f"  lift-off / landing error    {_ms(f.lift_off_time_error_s)} / {_ms(f.landing_time_error_s)} "
-        f"(tolerance {_ms(f.time_tolerance_s)} + gap term); airborne time {1000 * f.airborne_time_error_s:+.2f} ms",
+        f"  lift-off / landing error    {milliseconds(f.lift_off_time_error_s)} / "
+        f"{milliseconds(f.landing_time_error_s)} (tolerance {milliseconds(f.time_tolerance_s)} + gap term); "
+        f"airborne time {milliseconds(f.airborne_time_error_s, '+.2f')}",
     ]
-
-
-_ms = milliseconds
 
 
 def _pct(x: float) -> str:

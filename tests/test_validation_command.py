@@ -44,7 +44,7 @@ def test_a_failing_check_exits_1_and_json_has_the_promised_keys(tmp_path, capsys
     assert [c["name"] for c in data["checks"] if not c["passed"]] == data["failed"]
     assert len(data["failed"]) == 1 and "Bode" in data["failed"][0]
     for check in data["checks"]:
-        assert set(check) == {"name", "passed", "detail"}
+        assert set(check) == {"name", "passed", "measures", "value", "bound", "comparison", "unit", "detail"}
     for integ in model.INTEGRATORS:
         entry = data["convergence"][integ]
         assert "order" in entry and len(entry["error"]) == len(TINY.convergence_timesteps)

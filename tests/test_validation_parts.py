@@ -1,5 +1,7 @@
 """``qc_mujoco.validation``: its parts on small inputs, each against something independent."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -7,6 +9,10 @@ from scipy import signal
 
 import linear_ref
 from qc_mujoco import model, validation
+from qc_mujoco.jsonable import to_json
+from qc_mujoco.validation import grading
+from qc_mujoco.validation.runs import RunLog
+from qc_mujoco.validation.sanity import Sanity, StaticDrift, TyreDeflection
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 
@@ -86,3 +92,39 @@ def test_engine_transfer_estimate_within_half_a_db_where_coherent():
         # The whole residual is the road's zero-order hold in the engine (sinc(f dt)).
         np.testing.assert_allclose(tr.error_db, freq.hold_db, atol=1e-4)
 
+
+
+def _sanity(drift_m: float) -> Sanity:
+    """A Sanity of two static runs, the larger moving ``drift_m``, and two tyre deflections."""
+    drifts = (StaticDrift("ice", "contact", "RK4", 1e-9), StaticDrift("ev", "kinematic", "Euler", drift_m))
+    tyres = (TyreDeflection("ice", 0.0189, 0.0188), TyreDeflection("ev", 0.0235, 0.0236))
+    return Sanity(drifts, tyres, True, "EV pothole: all channels identical")
+
+
+def test_a_check_keeps_its_value_and_bound_as_numbers_and_renders_them_in_one_template():
+    drift, tyre, determinism = grading.grade_sanity(TINY, _sanity(3e-7))
+    assert (drift.value, drift.bound, drift.comparison, drift.unit) == (3e-7, TINY.static_drift_m, "<=", "m")
+    assert drift.passed == (3e-7 <= TINY.static_drift_m)
+    assert drift.detail == "largest 3e-07 m (ev kinematic Euler), 2 runs: ICE x contact/kinematic x 2 integrators"
+    # The detail is rendered from the numbers, not kept as text: another value, another detail.
+    assert dataclasses.replace(drift, value=2e-6).detail.startswith("largest 2e-06 m (ev")
+    # The largest relative error of the two cars (computed here from their millimetres).
+    assert tyre.value == pytest.approx(max(abs(0.0189 / 0.0188 - 1), abs(0.0235 / 0.0236 - 1)), rel=1e-12)
+    assert (tyre.bound, tyre.unit) == (TINY.tyre_deflection_rtol, "%")
+    assert tyre.detail.startswith("largest error 0.532%: ICE 18.900 mm vs 18.800 mm (+0.532%), EV 23.500 mm")
+    assert (determinism.value, determinism.detail) == (None, "EV pothole: all channels identical")
+
+
+def test_a_blown_up_static_run_fails_its_check():
+    drift = grading.grade_sanity(TINY, _sanity(float("nan")))[0]
+    assert not drift.passed and drift.value == float("inf")  # a NaN counts as infinitely far
+
+
+def test_validate_json_gives_each_check_its_numbers_beside_the_detail():
+    log = RunLog()
+    log.add_warnings("a", {})
+    log.add_warnings("b", {"mjWARN_BADQACC": 2})
+    check = grading.grade_warnings(log)
+    assert not check.passed and check.detail == "1 of 2 runs warned, e.g. b: {'mjWARN_BADQACC': 2}"
+    assert to_json(check) == {"name": "no MuJoCo warnings", "passed": False, "measures": "", "value": 1, "bound": 0,
+                              "comparison": "==", "unit": "", "detail": check.detail}

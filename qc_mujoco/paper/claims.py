@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from linear_ref import step_metrics
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.jsonable import json_field
+from qc_mujoco.numbers import fmt, percent
 from qc_mujoco.paper.steps import STEP_INPUT_LABELS
 
 # Settling criteria searched for every claim (see Criterion): bands as fractions.
@@ -53,7 +54,7 @@ class Criterion:
             ref = "of peak (final value 0)"
         else:
             ref = "of final value" if self.relative_to == "final" else "of peak value"
-        return f"{STEP_INPUT_LABELS[self.input]}, {self.output}, {self.band:.0%} {ref}"
+        return f"{STEP_INPUT_LABELS[self.input]}, {self.output}, {percent(self.band, '.0f')} {ref}"
 
 
 def settling_time(t, y, *, band: float, final: float, relative_to: str = "final") -> float:
@@ -67,7 +68,7 @@ def settling_time(t, y, *, band: float, final: float, relative_to: str = "final"
     # band x |peak| expressed as a band on |final| for step_metrics.
     scaled = band * abs(m.peak) / abs(final)
     if not scaled < 1.0:
-        raise ValueError(f"band {band} of peak {m.peak:.4g} exceeds the final value {final:.4g}")
+        raise ValueError(f"band {band} of peak {fmt(m.peak, '.4g')} exceeds the final value {fmt(final, '.4g')}")
     return step_metrics(t, y, band=scaled, final_value=final).settling_time
 
 

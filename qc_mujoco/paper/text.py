@@ -13,15 +13,15 @@ from qc_mujoco.paper.analysis import PaperAnalysis
 from qc_mujoco.paper.bands import COMFORT_BAND_HZ, NAMED_RANGE_HZ, band_text
 from qc_mujoco.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
 from qc_mujoco.paper.claims import PRIMARY_BAND
-from qc_mujoco.numbers import pair, percent, span
+from qc_mujoco.numbers import fmt, pair, percent, quantity, span
 
 
 def bode_claim_labels() -> dict:
     """BodeClaims field -> the claim in words."""
     band = band_text(*COMFORT_BAND_HZ)
     return {
-        "no_minus_180_crossover_in_band": f"no {PHASE_CROSSOVER_DEG:g} deg phase crossover in {band}",
-        "magnitude_below_10db_in_band": f"magnitude below {MAGNITUDE_LIMIT_DB:g} dB in {band}",
+        "no_minus_180_crossover_in_band": f"no {quantity(PHASE_CROSSOVER_DEG, 'deg', 'g')} phase crossover in {band}",
+        "magnitude_below_10db_in_band": f"magnitude below {quantity(MAGNITUDE_LIMIT_DB, 'dB', 'g')} in {band}",
         "ev_differs_slightly_in_band": f"EV differs only slightly in {band}",
         "ev_differs_only_in_band": f"... and only there ({band_text(*NAMED_RANGE_HZ)})",
     }
@@ -43,19 +43,22 @@ def format_summary(a: PaperAnalysis) -> str:
     """A short plain-text summary for the terminal: the claims and the headline checks."""
     worst = max(s.max_nrmse for s in a.steps.values())
     primary = percent(PRIMARY_BAND)
-    lines = [f"Settling-time claims (road step, exact reference; MuJoCo's step runs agree to NRMSE {worst:.1e}):",
+    lines = [f"Settling-time claims (road step, exact reference; MuJoCo's step runs agree to NRMSE "
+             f"{fmt(worst, '.1e')}):",
              f"  {'response':<27} {'paper ICE/EV':>13} {primary + ' ICE/EV':>13} {'closest ICE/EV':>15}  times  change"]
     for c in a.claims:
         cl, p, q = c.claim, c.primary, c.closest
-        lines.append(f"  {cl.response:<27} {cl.ice_s:>6g}/{cl.ev_s:<6g} {p.ice_s:6.3f}/{p.ev_s:<6.3f} "
-                     f"{q.ice_s:7.3f}/{q.ev_s:<7.3f}  {'yes' if c.reproduced_by else 'no':<5}  "
-                     f"{c.change_pct:+.1f}% vs {cl.change_text}: {holds(c.change_holds)}")
+        lines.append(f"  {cl.response:<27} {fmt(cl.ice_s, '>6g')}/{fmt(cl.ev_s, '<6g')} "
+                     f"{fmt(p.ice_s, '6.3f')}/{fmt(p.ev_s, '<6.3f')} "
+                     f"{fmt(q.ice_s, '7.3f')}/{fmt(q.ev_s, '<7.3f')}  {'yes' if c.reproduced_by else 'no':<5}  "
+                     f"{fmt(c.change_pct, '+.1f')}% vs {cl.change_text}: {holds(c.change_holds)}")
     labels = bode_claim_labels()
     lines += ["Bode claims (seat displacement per road displacement):"]
     lines += [f"  {labels[k]}: {holds(v)}" for k, v in a.bode_checks.holds.items()]
     k = a.conclusion
     lines += ["Conclusion:",
-              f"  EV slightly harsher: Bode peak {k.bode_peak_diff_db:+.2f} dB ({holds(k.harsher_bode)}); "
+              f"  EV slightly harsher: Bode peak {quantity(k.bode_peak_diff_db, 'dB', '+.2f')} "
+              f"({holds(k.harsher_bode)}); "
               f"ISO 2631-1 a_w EV/ICE exact reference {span(k.a_w_ratio_ev_over_ice.reference, '.4f')} "
               f"({holds(k.harsher_iso2631_reference)}), MuJoCo {span(k.a_w_ratio_ev_over_ice.engine, '.4f')} "
               f"({holds(k.harsher_iso2631)})",
@@ -109,20 +112,23 @@ def summary_points(a: PaperAnalysis) -> list[str]:
     out = [
         f"Settling times: {len(reproduced)} of {len(claims)} of the paper's ICE/EV pairs are reproduced from its own "
         f"Table 2 under any searched criterion ({percent(PRIMARY_BAND)} band: e.g. {first.claim.response} "
-        f"{first.primary.ice_s:.2f} / {first.primary.ev_s:.2f} s against the paper's {first.claim.ice_s:g} / "
-        f"{first.claim.ev_s:g} s; the worst, {worst.claim.response}, is {100 * worst.closest.error:.0f}% off even "
+        f"{pair(first.primary.ice_s, first.primary.ev_s, '.2f')} s against the paper's "
+        f"{pair(first.claim.ice_s, first.claim.ev_s, 'g')} s; the worst, {worst.claim.response}, is "
+        f"{percent(worst.closest.error, '.0f')} off even "
         f"under its closest criterion). The EV settles later in {sum(c.ev_slower for c in claims)} of {len(claims)}; "
         f"the stated change holds for {len(changes)} ({', '.join(c.claim.response for c in changes) or 'none'}).",
         "Bode (seat displacement per road displacement): "
         + "; ".join(f"{labels[key]}: {holds(ok)}" for key, ok in h.items()) + ".",
-        f"Conclusion: the EV's seat resonance peak is {abs(diff):.2f} dB {'higher' if diff > 0 else 'lower'} than "
+        f"Conclusion: the EV's seat resonance peak is {quantity(abs(diff), 'dB', '.2f')} "
+        f"{'higher' if diff > 0 else 'lower'} than "
         f"the ICE's ({bode_word}), {bode_join} its ISO 2631-1 a_w is "
         f"{span(k.a_w_ratio_ev_over_ice.reference, '.4f')} x the ICE's on the ISO roads (the exact contact "
         f"reference, every road; MuJoCo {span(k.a_w_ratio_ev_over_ice.engine, '.4f')}, both cars' runs passing on "
         f"{len(k.passing_roads)} of {len(k.ev_reactions)} roads; the linear model "
         f"{span(k.a_w_ratio_ev_over_ice.linear, '.4f')}, holding for both cars on {len(k.linear_roads)}): "
         f"{_iso_word(k)}. "
-        f"Seat resonances ICE {k.bode_peak_hz['ice']:.2f} Hz, EV {k.bode_peak_hz['ev']:.2f} Hz: {bands}; "
+        f"Seat resonances ICE {quantity(k.bode_peak_hz['ice'], 'Hz', '.2f')}, EV "
+        f"{quantity(k.bode_peak_hz['ev'], 'Hz', '.2f')}: {bands}; "
         f"the EV is 'not uncomfortable' (ISO 2631-1, MuJoCo) on "
         f"{len(k.ev_roads_not_uncomfortable)} of {len(k.ev_reactions)} roads.",
     ]

@@ -10,9 +10,8 @@ depends on when the run was made and two identical runs give identical recording
 
 from __future__ import annotations
 
-import math
-
 from qc_mujoco import summary
+from qc_mujoco.numbers import fmt
 from qc_mujoco.recording.entities import SCENE_RATE_HZ
 
 __all__ = ["WALL_CLOCK_KEYS", "report_markdown"]
@@ -22,13 +21,12 @@ WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s")
 
 
 def _fmt(value) -> str:
+    """A table cell: yes / no, a number by numbers.fmt (MISSING for None and nan), else the text."""
     if isinstance(value, bool):
         return "yes" if value else "no"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return "nan" if math.isnan(value) else f"{value:.6g}"
-    return "–" if value is None else str(value)
+    if value is None or isinstance(value, (int, float)):
+        return fmt(value, "d" if isinstance(value, int) else ".6g")
+    return str(value)
 
 
 def _table(header: list[str], rows) -> list[str]:

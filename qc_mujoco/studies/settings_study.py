@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from qc_mujoco import runner, scenarios
+from qc_mujoco.numbers import MISSING, fmt, milliseconds, percent, quantity
 from qc_mujoco.report import Report
 from qc_mujoco.studies import common
 from qc_mujoco.sweep import analysis, points, settings
@@ -109,7 +110,7 @@ def _is_testbed_default(s: Setting, timestep: float) -> bool:
 
 
 def _pct(x: float) -> str:
-    return "failed" if not math.isfinite(x) else f"{100 * x:.3g}%"
+    return "failed" if not math.isfinite(x) else percent(x, ".3g")
 
 
 def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
@@ -173,13 +174,14 @@ def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
                     and _value_of(s, "terrain_dx", 0.02) == 0.02 and _value_of(s, "representation", "heightfield")
                     == "heightfield" and _value_of(s, "solref") == TESTBED and _value_of(s, "integrator") == "RK4"),
                    None)
-    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4'}): {base.cost:.3g} s per simulated "
-            f"second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
-            f"{best.cost:.3g} s/s, error {_pct(best.error)}: **{ratio:.2f}x** the pothole (target at most "
-            f"{ISO_TARGET_RATIO:g}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
+    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4'}): {quantity(base.cost, 's', '.3g')} per "
+            f"simulated second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
+            f"{quantity(best.cost, 's', '.3g')}/s, error {_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole "
+            f"(target at most {fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
     if default is not None:
-        text += (f" The scenario's own setting (2 cm heightfield, {dt * 1e3:g} ms, RK4) costs {default.cost:.3g} s/s "
-                 f"({default.cost / base.cost:.2f}x the pothole) at {_pct(default.error)}.")
+        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, RK4) costs "
+                 f"{quantity(default.cost, 's', '.3g')}/s "
+                 f"({fmt(default.cost / base.cost, '.2f')}x the pothole) at {_pct(default.error)}.")
     rep.text(text)
 
 
@@ -191,25 +193,22 @@ def _contact_text(rep, out: Path, data: dict, timestep: float) -> None:
             and r.get("integrator", DEFAULTS["integrator"]) == "RK4" and r["timestep_s"] == timestep]
     if not rows:
         return
-    rep.text(f"## What the contact does (baseline road, RK4, {timestep * 1e3:g} ms)\n\nStatic sink: how far the "
-             f"tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
+    rep.text(f"## What the contact does (baseline road, RK4, {milliseconds(timestep, 'g')})\n\nStatic sink: how far "
+             f"the tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
     out_rows = []
     for r in rows:
         solref, solimp = r.get("solref", TESTBED), r.get("solimp", TESTBED)
         sink = _static_sink(r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"], solref, solimp, timestep)
         out_rows.append([r.get("vehicle", dict(spec.fixed).get("vehicle")), solref, solimp, 1000 * sink,
                          _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
-                         _ms(r.get("flights_airborne_time_error_s")), _count(r.get("flights_missed_flights_count"))])
+                         _ms(r.get("flights_airborne_time_error_s")), fmt(r.get("flights_missed_flights_count"), ".0f")])
     rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "engine airborne [ms]",
                "airborne error vs exact [ms]", "flights missed"], out_rows)
 
 
 def _ms(x) -> str:
-    return "-" if x is None or not math.isfinite(x) else f"{1000 * x:.3g}"
-
-
-def _count(x) -> str:
-    return "-" if x is None or not math.isfinite(x) else str(int(x))
+    """Seconds as a number of milliseconds (the column names the unit)."""
+    return MISSING if x is None else fmt(1000 * x, ".3g")
 
 
 def _static_sink(vehicle: str, solref: str, solimp: str, timestep: float) -> float:

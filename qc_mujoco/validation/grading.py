@@ -1,5 +1,6 @@
 """Grading: the checks whose failure makes ``qc-mujoco validate`` exit 1, each a
-:class:`Check` whose name states its bound and whose detail states what was measured."""
+:class:`Check` that keeps what it measured and the bound it is held to as numbers; every
+report renders them through ``Check.detail``, the one template."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qc_mujoco.jsonable import json_field
+from qc_mujoco.numbers import fmt, milliseconds, percent, quantity
 from qc_mujoco.validation.agreement import AgreementMap, agreement_summary
 from qc_mujoco.validation.config import INTEGRATORS, Config
 from qc_mujoco.validation.contact_convergence import ContactConvergence
@@ -16,15 +19,46 @@ from qc_mujoco.validation.modes import MODE_NOISE, ModeTable
 from qc_mujoco.validation.runs import RunLog
 from qc_mujoco.validation.sanity import STATIC_SECONDS, Sanity
 
-
 @dataclass(frozen=True)
 class Check:
-    """One graded check: its name (with its bound), whether it passed, and the measured
-    values behind it (detail)."""
+    """One graded check: what it measured and its bound kept as numbers, rendered in words
+    by one template (``detail``).
+
+    Attributes:
+      name: what is checked, with its bound, in words; passed: whether it passed.
+      measures: what ``value`` is, the words that lead its detail ("fitted", "largest";
+        empty where the value leads: "32 of 32 cells pass"; all of it where there is no value).
+      value: the measured number held to ``bound``, in ``unit`` (a fraction for "%"), or
+        (lowest, highest) where each end is held to it; None where there is no number.
+      bound: the bound, a number or (low, high) for "in"; None where there is none.
+      comparison: ">=", "<=", "in", "==" or "" (no number). passed may ask more, as the name
+        says (the modes must also converge, no reference flight be missed).
+      unit: of value and bound, as numbers.quantity prints it ("", "%", "dB", "m").
+      spec: the format of value (numbers.fmt); context: what follows the value in the
+        detail (where it was measured, the numbers beside it), already in words.
+    In JSON: name, passed, measures, value, bound, comparison, unit, and the detail.
+    """
 
     name: str
     passed: bool
-    detail: str
+    measures: str
+    value: float | tuple | None
+    bound: float | tuple | None
+    comparison: str
+    unit: str = ""
+    spec: str = json_field(omit=True, default=".3g")
+    context: str = json_field(omit=True, default="")
+
+    JSON_EXTRA = ("detail",)
+
+    @property
+    def detail(self) -> str:
+        """The one template of every check's measured side: measures, the value in its unit
+        (a range as "low to high"), then the context: "fitted 4.01 to 4.01 over ICE/EV x
+        road_step", "largest 9.9e-08 m (ice contact implicit), ...", "32 of 32 cells pass; ..."."""
+        values = () if self.value is None else self.value if isinstance(self.value, tuple) else (self.value,)
+        shown = " to ".join(quantity(x, self.unit, self.spec) for x in values)
+        return " ".join(part for part in (self.measures, shown) if part) + self.context
 
 
 def _cars(vehicles) -> str:
@@ -33,13 +67,15 @@ def _cars(vehicles) -> str:
 
 def grade_convergence(config: Config, conv: Convergence) -> list[Check]:
     """RK4's lowest order at least config.rk4_min_order; Euler's within euler_order_range."""
-    cases = f"{_cars(config.vehicles)} x {'/'.join(config.convergence_scenarios)}"
+    over = f" over {_cars(config.vehicles)} x {'/'.join(config.convergence_scenarios)}"
     rk4, euler = conv.order("RK4"), conv.order("Euler")
     a, b = config.euler_order_range
-    return [Check(f"RK4 order of convergence >= {config.rk4_min_order:g}", bool(rk4.lowest >= config.rk4_min_order),
-                  f"fitted {rk4.lowest:.2f} to {rk4.highest:.2f} over {cases}"),
-            Check(f"Euler order of convergence in [{a:g}, {b:g}]", bool(a <= euler.lowest and euler.highest <= b),
-                  f"fitted {euler.lowest:.3f} to {euler.highest:.3f} over {cases}")]
+    return [Check(f"RK4 order of convergence >= {fmt(config.rk4_min_order, 'g')}",
+                  bool(rk4.lowest >= config.rk4_min_order), "fitted", (rk4.lowest, rk4.highest),
+                  config.rk4_min_order, ">=", spec=".2f", context=over),
+            Check(f"Euler order of convergence in [{fmt(a, 'g')}, {fmt(b, 'g')}]",
+                  bool(a <= euler.lowest and euler.highest <= b), "fitted", (euler.lowest, euler.highest),
+                  (a, b), "in", spec=".3f", context=over)]
 
 
 def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
@@ -48,6 +84,7 @@ def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
     config.mode_tolerance at the last."""
     out = []
     checked = config.mode_check_timesteps
+    last = milliseconds(checked[-1], "g")
     for integ in INTEGRATORS:
         if integ in modes.excluded:
             continue
@@ -61,30 +98,32 @@ def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
             errs = np.array([np.abs(rows[dt].freq_rel_error) for dt in checked])  # (timesteps x modes)
             worst_last = max(worst_last, float(errs[-1].max()))
             if errs[-1].max() > config.mode_tolerance:
-                problems.append(f"{vehicle.upper()} off by {100 * errs[-1].max():.3g}% at {checked[-1] * 1e3:g} ms")
+                problems.append(f"{vehicle.upper()} off by {percent(errs[-1].max(), '.3g')} at {last}")
             falling = np.all((errs[1:] < errs[:-1]) | (errs[1:] < MODE_NOISE), axis=0)
             for label, ok in zip(rows[checked[0]].labels, falling):
                 if not ok:
                     problems.append(f"{vehicle.upper()} {label} mode does not converge")
-        steps = ", ".join(f"{dt * 1e3:g}" for dt in checked)
-        detail = (f"largest frequency error {100 * worst_last:.3g}% at {checked[-1] * 1e3:g} ms; errors fall "
-                  f"along {steps} ms") if not problems else "; ".join(problems)
-        out.append(Check(f"modes ({integ}) converge, within {100 * config.mode_tolerance:g}% at "
-                         f"{checked[-1] * 1e3:g} ms", not problems, detail))
+        steps = ", ".join(fmt(1e3 * dt, "g") for dt in checked)
+        context = f" at {last}; " + ("; ".join(problems) if problems else f"errors fall along {steps} ms")
+        out.append(Check(f"modes ({integ}) converge, within {percent(config.mode_tolerance, 'g')} at {last}",
+                         not problems, "largest frequency error", worst_last, config.mode_tolerance, "<=", "%",
+                         context=context))
     return out
 
 
 def grade_bode(config: Config, freq: FrequencyCheck) -> Check:
     """The engine's Bode magnitude within config.bode_tolerance_db where coherent."""
     lo, hi = freq.band_hz
-    name = (f"engine Bode magnitude within {config.bode_tolerance_db:g} dB "
-            f"({lo:g}-{hi:g} Hz, coherence > {freq.coherence_min:g})")
+    name = (f"engine Bode magnitude within {quantity(config.bode_tolerance_db, 'dB', 'g')} "
+            f"({fmt(lo, 'g')}-{quantity(hi, 'Hz', 'g')}, coherence > {fmt(freq.coherence_min, 'g')})")
     if not np.isfinite(freq.max_error_db):
-        return Check(name, False, "no frequency with coherence above the threshold")
-    return Check(name, bool(freq.max_error_db <= config.bode_tolerance_db),
-                 f"largest {freq.max_error_db:.3g} dB ({freq.max_error_vehicle.upper()} {freq.max_error_output} at "
-                 f"{freq.max_error_freq_hz:.2f} Hz), {freq.lines} lines, {freq.integrator} at "
-                 f"{freq.timestep * 1e3:g} ms")
+        return Check(name, False, "no frequency with coherence above the threshold", None,
+                     config.bode_tolerance_db, "<=", "dB")
+    return Check(name, bool(freq.max_error_db <= config.bode_tolerance_db), "largest", freq.max_error_db,
+                 config.bode_tolerance_db, "<=", "dB",
+                 context=f" ({freq.max_error_vehicle.upper()} {freq.max_error_output} at "
+                         f"{quantity(freq.max_error_freq_hz, 'Hz', '.2f')}), {freq.lines} lines, {freq.integrator} "
+                         f"at {milliseconds(freq.timestep, 'g')}")
 
 
 def grade_contact(config: Config, contact: ContactConvergence) -> list[Check]:
@@ -95,16 +134,18 @@ def grade_contact(config: Config, contact: ContactConvergence) -> list[Check]:
         return []
     order = np.array([s.fit.order for s in graded])
     ok = bool(np.all(np.nan_to_num(order, nan=-np.inf) >= config.contact_min_order))
-    detail = "; ".join(f"{s.vehicle.upper()} fitted {s.fit.order:.2f}, NRMSE {100 * s.nrmse[0]:.3g}% at "
-                       f"{s.timesteps[0] * 1e3:g} ms to {100 * s.nrmse[-1]:.3g}% at {s.timesteps[-1] * 1e3:g} ms"
-                       for s in graded)
-    return [Check(f"contact convergence order >= {config.contact_min_order:g} against the exact contact reference "
-                  f"({config.contact_graded_case})", ok, detail)]
+    nrmse = ", ".join(f"{s.vehicle.upper()} {percent(s.nrmse[0], '.3g')} at {milliseconds(s.timesteps[0], 'g')} to "
+                      f"{percent(s.nrmse[-1], '.3g')} at {milliseconds(s.timesteps[-1], 'g')}" for s in graded)
+    return [Check(f"contact convergence order >= {fmt(config.contact_min_order, 'g')} against the exact contact "
+                  f"reference ({config.contact_graded_case})", ok, "fitted", (float(order.min()), float(order.max())),
+                  config.contact_min_order, ">=", spec=".2f",
+                  context=f" over {_cars(s.vehicle for s in graded)}; NRMSE {nrmse}")]
 
 
-def _where(c) -> str:
-    return (f"{c.vehicle.upper()}, {c.speed_m_s:g} m/s, {100 * c.depth_m:g} cm deep, "
-            f"{100 * c.length_m:g} cm long")
+def cell_words(c) -> str:
+    """Where a map cell is: "CAR, speed, depth deep, length long"."""
+    return (f"{c.vehicle.upper()}, {quantity(c.speed_m_s, 'm/s', 'g')}, {quantity(c.depth_m, 'cm', 'g')} deep, "
+            f"{quantity(c.length_m, 'cm', 'g')} long")
 
 
 def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
@@ -113,29 +154,30 @@ def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
     reference flight is missed; and every stops cell passes with a stop engaged in the
     exact reference (none if config.map_stops is empty)."""
     s = agreement_summary(amap)
-    name = (f"agreement map at default settings ({amap.integrator} at {amap.timestep * 1e3:g} ms): every cell "
-            f"within {100 * amap.tolerance:g}% against the exact contact reference, flights agree, none missed")
-    detail = f"{s.passed} of {s.cells} cells pass"
+    tolerance = percent(amap.tolerance, "g")
+    name = (f"agreement map at default settings ({amap.integrator} at {milliseconds(amap.timestep, 'g')}): every "
+            f"cell within {tolerance} against the exact contact reference, flights agree, none missed")
+    context = f" of {s.cells} cells pass"
     if s.failed or s.diverged:
-        detail += f" ({s.failed} fail, {s.diverged} diverged)"
+        context += f" ({s.failed} fail, {s.diverged} diverged)"
     if s.worst_cell is not None:
-        detail += f"; worst NRMSE {100 * s.worst_cell.nrmse:.3g}% ({_where(s.worst_cell)})"
-    detail += f"; {s.missed_flights} reference flight(s) missed"
+        context += f"; worst NRMSE {percent(s.worst_cell.nrmse, '.3g')} ({cell_words(s.worst_cell)})"
+    context += f"; {s.missed_flights} reference flight(s) missed"
     if s.max_lift_off_time_error_s is not None:
-        detail += (f"; lift-off times within {1e3 * s.max_lift_off_time_error_s:.2g} ms (bound "
-                   f"{1e3 * amap.flight_time_tolerance_s:.2g} ms)")
-    checks = [Check(name, s.all_pass, detail)]
+        context += (f"; lift-off times within {milliseconds(s.max_lift_off_time_error_s, '.2g')} (bound "
+                    f"{milliseconds(amap.flight_time_tolerance_s, '.2g')})")
+    checks = [Check(name, s.all_pass, "", s.passed, s.cells, "==", spec="d", context=context)]
     if amap.stops:
         bad = [c.label for c in amap.stops
                if c.run is None or c.run.verdict != "pass" or c.run.missed_flights or not c.engaged]
         ran = [c.run for c in amap.stops if c.run is not None]
         worst = max((r.nrmse for r in ran), default=float("nan"))
         engaged = sum(1 for c in amap.stops if c.engaged)
-        detail = (f"{len(amap.stops) - len(bad)} of {len(amap.stops)} cells pass, worst NRMSE {100 * worst:.3g}%; "
-                  f"the reference engages a stop in {engaged}")
-        checks.append(Check(f"bump and rebound stops: every stops cell within {100 * amap.tolerance:g}% against the "
-                            f"exact contact reference (which has the stops too), a stop engaged", not bad,
-                            detail + (f"; failing: {', '.join(bad)}" if bad else "")))
+        context = (f" of {len(amap.stops)} cells pass, worst NRMSE {percent(worst, '.3g')}; the reference engages a "
+                   f"stop in {engaged}" + (f"; failing: {', '.join(bad)}" if bad else ""))
+        checks.append(Check(f"bump and rebound stops: every stops cell within {tolerance} against the exact contact "
+                            f"reference (which has the stops too), a stop engaged", not bad, "",
+                            len(amap.stops) - len(bad), len(amap.stops), "==", spec="d", context=context))
     return checks
 
 
@@ -146,22 +188,26 @@ def grade_sanity(config: Config, sane: Sanity) -> list[Check]:
     drift = float(np.nan_to_num(worst.drift_m, nan=np.inf))  # a NaN (blown-up run) fails
     roads = "/".join(dict.fromkeys(d.road for d in sane.static_drift))
     integrators = len(dict.fromkeys(d.integrator for d in sane.static_drift))
-    checks = [Check(f"static equilibrium: no mass moves > {config.static_drift_m:g} m in {STATIC_SECONDS:g} s",
-                    bool(drift <= config.static_drift_m),
-                    f"largest {drift:.2g} m ({worst.vehicle} {worst.road} {worst.integrator}), "
-                    f"{len(sane.static_drift)} runs: {_cars(config.vehicles)} x {roads} x {integrators} integrators")]
-    checks.append(Check(f"static tyre deflection within {100 * config.tyre_deflection_rtol:g}% of weight / k_tyre",
-                        bool(all(abs(d.rel_error) <= config.tyre_deflection_rtol for d in sane.tyre_deflection)),
-                        ", ".join(f"{d.vehicle.upper()} {1e3 * d.measured_m:.3f} mm vs {1e3 * d.expected_m:.3f} mm "
-                                  f"({100 * d.rel_error:+.3f}%)" for d in sane.tyre_deflection)))
-    checks.append(Check("determinism: same run, same numbers, bit for bit", sane.deterministic,
-                        sane.determinism_detail))
-    return checks
+    deflection = max(abs(d.rel_error) for d in sane.tyre_deflection)
+    return [
+        Check(f"static equilibrium: no mass moves > {quantity(config.static_drift_m, 'm', 'g')} in "
+              f"{quantity(STATIC_SECONDS, 's', 'g')}", bool(drift <= config.static_drift_m), "largest", drift,
+              config.static_drift_m, "<=", "m", spec=".2g",
+              context=f" ({worst.vehicle} {worst.road} {worst.integrator}), {len(sane.static_drift)} runs: "
+                      f"{_cars(config.vehicles)} x {roads} x {integrators} integrators"),
+        Check(f"static tyre deflection within {percent(config.tyre_deflection_rtol, 'g')} of weight / k_tyre",
+              bool(deflection <= config.tyre_deflection_rtol), "largest error", deflection,
+              config.tyre_deflection_rtol, "<=", "%", spec=".3f",
+              context=": " + ", ".join(f"{d.vehicle.upper()} {quantity(d.measured_m, 'mm', '.3f')} vs "
+                                       f"{quantity(d.expected_m, 'mm', '.3f')} ({percent(d.rel_error, '+.3f')})"
+                                       for d in sane.tyre_deflection)),
+        Check("determinism: same run, same numbers, bit for bit", sane.deterministic, sane.determinism_detail,
+              None, None, ""),
+    ]
 
 
 def grade_warnings(log: RunLog) -> Check:
     """No MuJoCo warning (and no divergence) in any run of the matrix."""
     warned = ", ".join(f"{k}: {v}" for k, v in list(log.warned.items())[:3])
-    return Check("no MuJoCo warnings", not log.warned,
-                 f"none in {log.count} runs" if not log.warned
-                 else f"{len(log.warned)} of {log.count} runs warned, e.g. {warned}")
+    return Check("no MuJoCo warnings", not log.warned, "", len(log.warned), 0, "==", spec="d",
+                 context=f" of {log.count} runs warned" + (f", e.g. {warned}" if log.warned else ""))
