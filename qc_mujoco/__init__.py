@@ -2,11 +2,13 @@
 
 The public API (``import qc_mujoco as qc``):
   run(vehicle, scenario, ...) -> RunResult   one scenario in MuJoCo and the reference, graded
+  find_settings(vehicle, scenario, ...) -> advice.Ladder   settings graded on it, its front
   make_scenario(name, **options) -> Scenario
   RunResult, Scenario, QcError, QuarterCarParams, ICE, EV
 
 Modules, one concept each, passing plain data objects:
   api        the public entry points above; its RunResult adds to_dict, summary, save_recording
+  advice     what would pass: settings (integrator, timestep) graded on one scenario
   version    __version__, from the installed distribution's metadata
   model      MJCF models from QuarterCarParams (MjSpec), terrain geometry
   terrain    road profiles and the rolling-wheel road input the reference receives
@@ -42,14 +44,15 @@ import importlib as _importlib
 # (``__version__``: qc_mujoco.version).
 _PUBLIC = {
     "EV": "linear_ref", "ICE": "linear_ref", "QuarterCarParams": "linear_ref",
-    "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api", "RunResult": "qc_mujoco.api",
+    "find_settings": "qc_mujoco.api", "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api",
+    "RunResult": "qc_mujoco.api",
     "QcError": "qc_mujoco.errors",
     "Scenario": "qc_mujoco.scenario_base",
     "__version__": "qc_mujoco.version",
 }
 
-__all__ = ["EV", "ICE", "QcError", "QuarterCarParams", "RunResult", "Scenario", "make_scenario", "run",
-           "__version__"]
+__all__ = ["EV", "ICE", "QcError", "QuarterCarParams", "RunResult", "Scenario", "find_settings", "make_scenario",
+           "run", "__version__"]
 
 
 def __getattr__(name: str):

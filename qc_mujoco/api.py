@@ -28,20 +28,25 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
+from qc_mujoco import advice as advice_of
 from qc_mujoco import arguments, model, runner, scenarios, summary
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import cache as run_cache
 
-__all__ = ["RunResult", "make_scenario", "run"]
+__all__ = ["RunResult", "find_settings", "make_scenario", "run"]
 
 # qc.run's own arguments (its scenario options are scenarios.OPTIONS).
 RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads",
-                 "cache")
+                 "cache", "advice")
 
 
+@dataclasses.dataclass(frozen=True)
 class RunResult(runner.RunResult):
     """What :func:`run` returns: a runner.RunResult (the same fields, see there) with
-    ``to_dict()``, ``summary()`` and ``save_recording(path)``."""
+    ``to_dict()``, ``summary()`` and ``save_recording(path)``, and ``settings_advice``: the
+    advice.Ladder of settings graded on its scenario (None unless ``run(..., advice=True)``)."""
+
+    settings_advice: advice_of.Ladder | None = None
 
     def to_dict(self) -> dict:
         """The run as one JSON-safe dict: what ``qc-mujoco run --json`` prints (summary.to_dict)."""
@@ -59,9 +64,10 @@ class RunResult(runner.RunResult):
         return recording.save(self, path)
 
 
-def _public(result: runner.RunResult) -> RunResult:
-    """``result`` as a :class:`RunResult` (the same field values, not copies)."""
-    return RunResult(**{f.name: getattr(result, f.name) for f in dataclasses.fields(result)})
+def _public(result: runner.RunResult, ladder: advice_of.Ladder | None = None) -> RunResult:
+    """``result`` as a :class:`RunResult` (the same field values, not copies), with ``ladder``."""
+    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(runner.RunResult)}
+    return RunResult(**fields, settings_advice=ladder)
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
@@ -76,7 +82,8 @@ def make_scenario(name: str, **options) -> scenarios.Scenario:
 def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         params: QuarterCarParams | Mapping[str, float] | None = None, integrator: str | None = None,
         timestep: float | None = None, duration: float | None = None, tolerance: float | None = None,
-        threads: int = 1, cache: bool | str | os.PathLike | None = None, **scenario_options) -> RunResult:
+        threads: int = 1, cache: bool | str | os.PathLike | None = None, advice: bool = False,
+        **scenario_options) -> RunResult:
     """Run one scenario in MuJoCo and in the reference, and compare them.
 
     Args:
@@ -98,6 +105,10 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         names it); a folder path: that folder (created if new). A run asked for again is
         then read back, identical but for ``cached`` (True) and the timing it reports
         (the original run's engine time), and a new one is stored.
+      advice: also grade a few other settings on this scenario (qc_mujoco.advice.advise:
+        on a fail, the cheapest setting found to pass it; on a pass, a cheaper one that
+        still passes), through the same cache; the result's ``settings_advice``. Off by
+        default: on a fail it costs several runs (a few times the run's time).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
 
     Returns:
@@ -116,6 +127,8 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     timestep = None if timestep is None else runner.check_timestep(timestep)
     threads = runner.check_threads(threads)
     _check_cache(cache)
+    if type(advice) is not bool:
+        raise QcError(f"advice must be True or False, got {arguments.describe(advice)}")
     if isinstance(scenario, scenarios.Scenario):
         given = dict(scenario_options, duration=duration, tolerance=tolerance)
         extra = sorted(k for k, v in given.items() if v is not None)
@@ -131,12 +144,33 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     prepared = runner.prepare(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep)
     store = run_cache.open_cache(cache)  # after every other check: a bad run leaves no new folder
     if store is None:
-        return _public(runner.execute(vehicle, sc, prepared, threads=threads))
-    key = run_cache.run_key(vehicle, sc, prepared)
-    hit = store.get(key)
-    if hit is not None:
-        return _public(hit)
-    return _public(store.put(key, runner.execute(vehicle, sc, prepared, threads=threads)))
+        result = runner.execute(vehicle, sc, prepared, threads=threads)
+    else:
+        key = run_cache.run_key(vehicle, sc, prepared)
+        result = store.get(key) or store.put(key, runner.execute(vehicle, sc, prepared, threads=threads))
+    return _public(result, advice_of.advise(result, cache=cache) if advice else None)
+
+
+def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
+                  workers: int | None = None, **run_arguments) -> advice_of.Ladder:
+    """The full ladder of settings on one scenario (qc_mujoco.advice.find_settings; what
+    ``qc-mujoco run --find-settings`` prints): :func:`run` with ``run_arguments`` (its
+    arguments but ``advice``; the integrator and timestep are the ladder's start), then
+    every integrator of advice.INTEGRATORS at twice, once and half its step, each refined
+    by its own fitted order. ``workers``: rungs run at once (default
+    advice.default_workers(): two where a core is left beside them).
+
+    Returns:
+      advice.Ladder: ``.rungs`` (each an advice.Rung: integrator, timestep [s], verdict,
+      NRMSE, flights, cost [MuJoCo s per simulated s]), ``.cheapest_pass``, ``.front``,
+      ``.save_plot(path)``.
+    """
+    if "advice" in run_arguments:
+        raise QcError("find_settings grades the settings itself: it takes qc.run's arguments but advice")
+    if workers is not None:
+        workers = arguments.whole("workers", workers, lo=1)
+    result = run(vehicle, scenario, **run_arguments)
+    return advice_of.find_settings(result, cache=run_arguments.get("cache"), workers=workers)
 
 
 def _check_cache(cache) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from qc_mujoco.numbers import milliseconds, nan_to_zero, percent, quantity
+from qc_mujoco.numbers import fmt, milliseconds, nan_to_zero, percent, quantity
 
 REFERENCE_LABELS = {
     "contact": "the exact contact reference (its tyre can leave the road)",
@@ -24,8 +24,6 @@ CAUSE_LABELS = {
 
 def _pct(x: float) -> str:
     return percent(x, ".3g") if x is None or not math.isnan(x) else "n/a (flat reference)"
-
-
 
 
 def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, reference_model: str, *,
@@ -150,3 +148,40 @@ def _linear_findings(lm, tolerance: float, kinematic: bool) -> list[str]:
             f"{quantity(lm.first_pull_s, 's', '.3f')}" if lm.tyre_pulls else "")
     return [f"the linear model {state} here: {worst} NRMSE {_pct(err)} against the exact contact reference "
             f"(tolerance {percent(tolerance, 'g')}){pull}"]
+
+
+def advice_findings(ladder) -> list[str]:
+    """What would pass, from an advice.Ladder: on a fail, the cheapest setting measured to
+    pass this scenario (or that none tried did); on a pass, a cheaper one that still passes."""
+    run, best = ladder.run, ladder.cheapest_pass
+    tried = f"{len(ladder.rungs) - 1} other setting(s) graded on this scenario, listed below"
+    out = []
+    order = ladder.orders.get(run.integrator, math.nan)
+    if not math.isnan(order) and not run.passed:
+        step = ladder.predicted.get(run.integrator)
+        out.append(f"the error of {run.integrator} here falls at order {fmt(order, '.2g')} in the timestep"
+                   + ("" if step is None else f"; that order predicts {percent(ladder.target, 'g')} NRMSE at "
+                                              f"{_step(step)}, run to confirm"))
+    if not run.passed:
+        out.append(f"the cheapest setting measured to pass this scenario: {_setting(best, run)}; {tried}"
+                   if best is not None else
+                   f"no setting tried passes this scenario ({tried}): try qc-mujoco run --find-settings, or a "
+                   f"smaller --timestep")
+    elif ladder.cheaper_pass is not None:
+        out.append(f"a cheaper setting still passes: {_setting(ladder.cheaper_pass, run)}")
+    else:
+        out.append(f"no cheaper setting tried passes ({tried})")
+    return out
+
+
+def _step(timestep: float) -> str:
+    return quantity(timestep, "ms", "g")
+
+
+def _setting(rung, run) -> str:
+    """'Euler at 0.083 ms (body_disp NRMSE 1.21%, flights agree), 0.085 s of MuJoCo per
+    simulated second, 0.78x the run's'."""
+    flights = "" if rung.flights_agree is None else ", flights agree" if rung.flights_agree else ", flights disagree"
+    return (f"--integrator {rung.integrator} --timestep {fmt(rung.timestep, 'g')} ({rung.worst} NRMSE "
+            f"{_pct(rung.nrmse)}{flights}), {fmt(rung.cost, '.2g')} s of MuJoCo per simulated second, "
+            f"{fmt(rung.cost / run.cost, '.2g')}x the run's")

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
+from qc_mujoco.findings import advice_findings
 from qc_mujoco.jsonable import fields_json, to_json
-from qc_mujoco.numbers import fmt, milliseconds, percent, quantity
+from qc_mujoco.numbers import fmt, milliseconds, nan_to_zero, percent, quantity
 from qc_mujoco.runner import RunResult
 
 
 def to_dict(result: RunResult) -> dict:
     """The run as one JSON-safe object (what ``qc-mujoco run --json`` prints). Every
     wall-clock figure is in the one ``timing`` object, so two identical runs give identical
-    output apart from it."""
+    output apart from it, and from ``settings_advice`` (its rungs' measured costs, and the
+    cheapest rung they make; null unless advice was asked for: qc.run(..., advice=True))."""
     c = result.comparison
     contact = fields_json(c.contact)
     if c.flights is not None:
@@ -47,10 +51,44 @@ def to_dict(result: RunResult) -> dict:
         "verdict_reason": c.verdict_reason,
         "tolerance_nrmse": c.tolerance,
         "findings": list(c.findings),
+        "settings_advice": advice_dict(getattr(result, "settings_advice", None)),
         "mujoco_warnings": result.engine.warnings,
         "provenance": result.provenance,
         "timing": {"engine_wall_time_s": result.engine.wall_time_s, "cached": result.cached},
     })
+
+
+def advice_dict(ladder) -> dict | None:
+    """An advice.Ladder as JSON: its fields (a rung's cost as ``cost_s_per_s``), its
+    cheapest passing rung, the one cheaper than the run (if any), the front and the findings."""
+    if ladder is None:
+        return None
+    out = fields_json(ladder, {"rungs": None, "predicted": "predicted_timesteps"})
+    out.update({
+        "rungs": [_rung_json(r) for r in ladder.rungs],
+        "cheapest_pass": _rung_json(ladder.cheapest_pass), "cheaper_pass": _rung_json(ladder.cheaper_pass),
+        "front": [ladder.rungs.index(r) for r in ladder.front], "findings": advice_findings(ladder)})
+    return to_json(out)
+
+
+def _rung_json(rung) -> dict | None:
+    return None if rung is None else fields_json(rung, {"cost": "cost_s_per_s"})
+
+
+def format_ladder(ladder) -> str:
+    """The rungs as a table, cheapest first: '*' marks the speed-accuracy front, '->' the
+    cheapest passing rung."""
+    front, best = set(map(id, ladder.front)), ladder.cheapest_pass
+    lines = [f"settings graded on this scenario (NRMSE: worst displacement against the exact reference, tolerance "
+             f"{percent(ladder.tolerance, 'g')}; cost: MuJoCo seconds per simulated second, measured; * the front, "
+             f"-> the cheapest pass):",
+             f"  {'integrator':<13} {'timestep':>10} {'NRMSE':>9} {'flights':>9} {'verdict':>9} {'cost':>8}  role"]
+    for r in sorted(ladder.rungs, key=lambda r: (math.isnan(r.cost), nan_to_zero(r.cost), r.timestep)):
+        flights = "-" if r.flights_agree is None else "agree" if r.flights_agree else "disagree"
+        lines.append(f"{'->' if r is best else '  '}{r.integrator:<13} {quantity(r.timestep, 'ms', 'g'):>10} "
+                     f"{_pct(r.nrmse):>9} {flights:>9} {r.verdict:>9} {fmt(r.cost, '.2g'):>8}"
+                     f"{'*' if id(r) in front else ' '} {r.role}" + (f": {r.note}" if r.note else ""))
+    return "\n".join(lines)
 
 
 def _fmt(x: float) -> str:
@@ -95,9 +133,13 @@ def format_run(result: RunResult) -> str:
     else:
         lines.append(f"  linear tyre would pull      {'yes' if k.reference_predicts_lift_off else 'no'} "
                      f"(its smallest tyre force {quantity(k.reference_min_tyre_force_n, 'N', '.1f')})")
-    lines += ["", "findings:"] + [f"  - {f}" for f in c.findings]
+    ladder = getattr(result, "settings_advice", None)
+    advice = [] if ladder is None else advice_findings(ladder)
+    lines += ["", "findings:"] + [f"  - {f}" for f in (*c.findings, *advice)]
     lines += ["", f"reference: {c.reference_model}", f"linear_valid: {str(c.linear_valid).lower()}",
               f"verdict: {c.verdict.upper()} ({c.verdict_reason})"]
+    if ladder is not None:
+        lines += ["", format_ladder(ladder)]
     return "\n".join(lines)
 
 

@@ -73,7 +73,7 @@ RUN_CASES = [
     (dict(scenario="road", road=3), r"road must be a file path \(str or os.PathLike\), got 3"),
     (dict(scenario="road", road="r.csv", road_offset="1"), r"road_offset " + NUMBER),
     (dict(sped=2.0), r"unknown option 'sped' \(did you mean 'speed'\?\); qc.run takes vehicle, scenario, params, "
-                     r"integrator, timestep, duration, tolerance, threads, cache and the scenario options: speed, depth"),
+                     r"integrator, timestep, duration, tolerance, threads, cache, advice and the scenario options: speed, depth"),
     (dict(thread=2), r"unknown option 'thread' \(did you mean 'threads'\?\)"),
 ]
 

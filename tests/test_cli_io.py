@@ -49,7 +49,7 @@ def test_exit_status_of_the_process_and_help(tmp_path):
 def test_two_identical_runs_print_identical_json_but_for_timing(capsys):
     texts = []
     for _ in range(2):
-        assert main(["run", "--scenario", "pothole", "--json", "--no-recording", "--no-cache"]) == 0
+        assert main(["run", "--scenario", "pothole", "--json", "--no-recording", "--no-cache", "--no-advice"]) == 0
         texts.append(capsys.readouterr().out)
     a, b = (json.loads(t) for t in texts)
     for key in WALL_CLOCK_KEYS:

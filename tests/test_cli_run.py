@@ -131,3 +131,41 @@ def test_spawn_without_a_display_fails_before_the_run(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "qc_mujoco", "run", "--spawn"], capture_output=True, text=True,
                           cwd=tmp_path, env=env)
     assert proc.returncode == 2 and "cannot start a viewer" in proc.stderr and proc.stdout == ""
+
+
+# Issue 17's narrow pothole cut to 1 s: RK4 at 0.25 ms fails it (9.2% NRMSE, measured).
+NARROW = ["--speed", "6.83", "--length", "0.079", "--depth", "0.063", "--duration", "1"]
+
+
+def test_a_failing_run_names_the_setting_that_would_pass_and_no_advice_skips_it(capsys):
+    out = run_json(capsys, *NARROW, "--no-cache", status=1)
+    advice = out["settings_advice"]
+    best = advice["cheapest_pass"]
+    assert best["verdict"] == "pass" and best["nrmse"] <= out["tolerance_nrmse"]
+    assert best in advice["rungs"] and advice["rungs"][0]["role"] == "the run"
+    assert all({"integrator", "timestep", "nrmse", "flights_agree", "verdict", "cost_s_per_s"} <= set(r)
+               for r in advice["rungs"])
+    assert any(f.startswith("the cheapest setting measured to pass this scenario: --integrator "
+                            f"{best['integrator']} --timestep {best['timestep']:g}") for f in advice["findings"])
+    # The advised setting run on its own passes (the issue's target, on the short run).
+    again = run_json(capsys, *NARROW, "--no-cache", "--no-advice", "--integrator", best["integrator"],
+                     "--timestep", repr(best["timestep"]), status=0)
+    assert again["settings_advice"] is None and again["verdict"] == "pass"
+
+
+def test_find_settings_prints_the_front_and_writes_its_png(capsys, tmp_path):
+    rrd = tmp_path / "narrow.rrd"
+    assert main(["run", "--find-settings", "--rrd", str(rrd), "--no-cache", *NARROW]) == 1  # the run's verdict
+    text = capsys.readouterr().out
+    assert "settings graded on this scenario" in text and "->" in text  # the table and its cheapest pass
+    for integrator in ("RK4", "Euler", "implicitfast", "implicit"):
+        assert f"  {integrator} " in text
+    png = tmp_path / "narrow.settings.png"
+    assert f"settings plot: {png}" in text
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_no_advice_and_find_settings_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--no-advice", "--find-settings"])
+    assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import api, files, model, paramfile, recording, resources, roadfile, runner, scenarios, summary
+from qc_mujoco import advice, api, files, model, paramfile, recording, resources, roadfile, runner, scenarios, summary
 from qc_mujoco.errors import DivergenceError, QcError
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
@@ -80,6 +80,16 @@ def register(subparsers) -> None:
     p.add_argument("--max-memory", type=float, default=resources.DEFAULT_LIMIT_GB, metavar="GB",
                    help="refuse runs estimated to need more memory than this")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    advised = p.add_mutually_exclusive_group()
+    advised.add_argument("--no-advice", action="store_true",
+                         help="grade no other settings: by default a failing run is followed by a short ladder of "
+                              "(integrator, timestep) settings graded on its scenario, and the cheapest that passes is "
+                              "named (settings_advice in --json); a passing run by the cheaper settings that may "
+                              "still pass, up to the first that does")
+    advised.add_argument("--find-settings", action="store_true",
+                         help="grade every integrator at twice, once and half the timestep and at the step its fitted "
+                              "order predicts (two at a time where a core is left beside them), and print the "
+                              "speed-accuracy front (and a PNG of it beside the recording, or under out/settings/)")
     cached = p.add_mutually_exclusive_group()
     cached.add_argument("--cache", metavar="DIR",
                         help="run cache folder: a run asked for again is read back, identical but for its timing "
@@ -144,26 +154,43 @@ def run(args) -> int:
         estimate = dataclasses.replace(estimate, peak_bytes=estimate.peak_bytes + road_bytes)
     folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
+    cache = False if args.no_cache else True if args.cache is None else args.cache
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
         with files.terminate_as_interrupt():
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
                              threads=runner.single_run_threads(),
-                             cache=False if args.no_cache else True if args.cache is None else args.cache)
+                             cache=cache)
+        if not args.no_advice:  # the rungs use the run's cache
+            with files.terminate_as_interrupt():
+                ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
+            result = dataclasses.replace(result, settings_advice=ladder)
     except DivergenceError as exc:
         raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
 
     with files.terminate_as_interrupt():
         recorded = _record(result, args)
+        plot = _plot(result, recorded) if args.find_settings else None
     if args.json:
         out = summary.to_dict(result)
-        if recorded:
-            out["recording"] = recorded
+        out.update({k: v for k, v in (("recording", recorded), ("settings_plot", plot)) if v})
         print(json.dumps(out, indent=2))
     else:
         print(summary.format_run(result))
+        if plot:
+            print(f"\nsettings plot: {plot}")
         if recorded:
             print(f"\nrecording: {recorded}\n  open it with: qc-mujoco replay {recorded}")
     return exit_status(result.verdict)
+
+
+SETTINGS_DIR = "out/settings"  # the front's PNG where there is no recording to put it beside
+
+
+def _plot(result, recorded: str | None) -> str:
+    """Write the ladder's front beside the recording (<name>.settings.png) or under SETTINGS_DIR."""
+    path = (Path(recorded).with_suffix(".settings.png") if recorded
+            else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
+    return str(result.settings_advice.save_plot(path))
 
 
 # A smaller timestep is suggested only once it has been seen to run: halving up to this many
