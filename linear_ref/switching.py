@@ -27,10 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from linear_ref.discrete import discretise
 from linear_ref.params import QuarterCarParams
+from linear_ref.roots import brentq
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, state_space
 
 __all__ = ["STOPS", "Mode", "Event", "mode", "observable", "unsafe_start", "first_event", "segment_max",
@@ -45,7 +45,7 @@ STOPS = ("none", "bump", "rebound")
 TAYLOR_TERMS = 16  # coefficients of the intra-step series, for (balanced norm x sub-step) <= 0.5
 _SUBSTEP_NORM = 0.5
 START_TOL = 1e-12  # [m] a switching function this close below 0 where a mode starts counts as 0
-_XTOL = 1e-16  # [s] root-finding tolerance inside a step (plus brentq's relative 4 eps)
+_XTOL = 1e-16  # [s] root-finding tolerance inside a step (plus brentq's relative 4 eps: linear_ref.roots)
 
 
 @dataclass(frozen=True)
@@ -213,12 +213,8 @@ def _deriv(c):
     return [j * c[j] for j in range(1, len(c))]
 
 
-def _at(s: float, c) -> float:
-    return _poly(c, s)
-
-
 def _root(c, lo: float, hi: float) -> float:
-    return scipy.optimize.brentq(_at, lo, hi, args=(c,), xtol=_XTOL)
+    return brentq(lambda s: _poly(c, s), lo, hi, xtol=_XTOL)
 
 
 def _monotone_pieces(c, lo: float, hi: float) -> list[float]:

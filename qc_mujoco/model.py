@@ -24,9 +24,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq
 
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
+from linear_ref.roots import brentq
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.model_terrain import (  # noqa: F401 (re-exported: the road's MuJoCo geometry)

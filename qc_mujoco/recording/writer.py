@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 from qc_mujoco import files
-from qc_mujoco.recording.stream import log_run, new_stream
 
 __all__ = ["DEFAULT_OUT_DIR", "FLUSH_TIMEOUT_S", "check_destination", "check_path", "default_path", "save"]
 
@@ -73,6 +72,8 @@ def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.Pat
         target, exclusive = default_path(result, out_dir), True  # never replaces: a taken name is skipped
     else:
         target, exclusive = check_path(path), False
+    from qc_mujoco.recording.stream import log_run, new_stream  # Rerun: only once a file is written
+
     rec = new_stream(result)
     stream = rec.binary_stream()
     try:
