@@ -10,14 +10,17 @@ depends on when the run was made and two identical runs give identical recording
 
 from __future__ import annotations
 
+import dataclasses
+
 from qc_mujoco import summary
 from qc_mujoco.numbers import fmt
 from qc_mujoco.recording.entities import SCENE_RATE_HZ
 
 __all__ = ["WALL_CLOCK_KEYS", "report_markdown"]
 
-# Keys of summary.to_dict that hold wall-clock figures (left out of the recording).
-WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s")
+# Keys of summary.to_dict that hold wall-clock figures (left out of the recording): the
+# settings advice too, whose rungs carry their measured costs.
+WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s", "settings_advice")
 
 
 def _fmt(value) -> str:
@@ -35,7 +38,10 @@ def _table(header: list[str], rows) -> list[str]:
 
 
 def report_markdown(result) -> str:
-    """The report panel (markdown); nothing in it depends on when the run was made."""
+    """The report panel (markdown); nothing in it depends on when the run was made (the
+    settings advice, whose costs are measured, is left out: it is in --json and the terminal)."""
+    if getattr(result, "settings_advice", None) is not None:
+        result = dataclasses.replace(result, settings_advice=None)
     d = {k: v for k, v in summary.to_dict(result).items() if k not in WALL_CLOCK_KEYS}
     s = result.scenario
     units = result.params.units()
