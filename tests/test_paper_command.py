@@ -166,25 +166,12 @@ def _fails(x):  # module level: picklable for the workers
     return x
 
 
-def _death_signal(_):
-    import ctypes
-
-    value = ctypes.c_int()
-    ctypes.CDLL(None).prctl(2, ctypes.byref(value), 0, 0, 0)  # PR_GET_PDEATHSIG
-    return value.value, os.getppid()
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
-def test_workers_ask_to_die_with_their_parent():
-    got = paper.map_in_processes(_death_signal, [0, 1], jobs=2)
-    assert got == [(int(signal.SIGTERM), os.getpid())] * 2
-
-
 def test_a_failing_case_stops_the_other_workers():
     start = time.monotonic()
     with pytest.raises(RuntimeError, match="case 1 failed"):
         paper.map_in_processes(_fails, [0, 1], jobs=2)
-    # Case 0 sleeps 30 s: returning well before means its worker was stopped, not waited for.
+    # Case 0 sleeps 30 s: returning well before means its worker was stopped, not waited for
+    # (the map runs on a local Dask cluster, closed on the way out).
     assert time.monotonic() - start < 25
     import multiprocessing
 
@@ -221,3 +208,31 @@ def test_to_json_follows_field_metadata():
     assert to_json(value) == {"other": None, "shown": 1.5, "items": [{"x": 2.0}, [0, 1]], "twice": None}
     with pytest.raises(TypeError, match="complex arrays"):
         to_json(np.ones(2, dtype=complex))
+
+
+# --- the executor: cached, and the same on a local cluster ---------------------------------
+
+
+def _without_wall(value):
+    if isinstance(value, dict):
+        return {k: _without_wall(v) for k, v in value.items() if k != "wall_s"}
+    if isinstance(value, list):
+        return [_without_wall(v) for v in value]
+    return value
+
+
+def test_a_second_analysis_comes_from_the_cache_and_matches_the_cluster_run(tmp_path):
+    from qc_mujoco.jsonable import to_json
+    from qc_mujoco.paper.report import report_data
+
+    folder = tmp_path / "cache"
+    here = paper.analyse(paper.QUICK, workers=1, cache=folder)  # in this process
+    entries = {p.name: p.stat().st_ino for p in folder.glob("run-*.npz")}
+    # The steps, the sines, the grid's two cars, the sweep's two masses (neither the ICE's
+    # own, so neither reused from the grid), the ICE's reference line: one entry each.
+    assert len(entries) == 7
+    again = paper.analyse(paper.QUICK, cache=folder)
+    assert {p.name: p.stat().st_ino for p in folder.glob("run-*.npz")} == entries  # nothing recomputed
+    there = paper.analyse(paper.QUICK, workers=2, cache=False)  # on a 2-worker local cluster
+    data = [json.dumps(_without_wall(to_json(report_data(a))), allow_nan=True) for a in (here, again, there)]
+    assert data[0] == data[1] == data[2]

@@ -11,10 +11,11 @@ import sys
 import time
 
 from qc_mujoco import files, paper, resources
+from qc_mujoco.commands.validate import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 from qc_mujoco.paper.config import all_cores
-from qc_mujoco.progress import Progress
 from qc_mujoco.report import check_out_dir
+from qc_mujoco.sweep import cluster
 
 DEFAULT_OUT = os.path.join("out", "paper")
 # The report folder's size, checked free before the analysis: --quick measured 6.1 MB (ten PNG
@@ -37,28 +38,15 @@ def register(subparsers) -> None:
     )
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"report folder [default: {DEFAULT_OUT}]")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help=f"worker processes for the ISO-road runs [default: every core ({all_cores()} here); "
-                        f"{paper.QUICK.jobs} with --quick]")
+                   help=f"worker processes (the local cluster's size; --workers' former name) [default: every "
+                        f"core ({all_cores()} here); {paper.QUICK.jobs}, this process, with --quick]")
     p.add_argument("--quick", action="store_true",
                    help=f"a quick look at every part: {len(paper.QUICK.sine_freqs_hz)} Bode points, "
                         f"{len(paper.QUICK.road_classes) * len(paper.QUICK.speeds)} road of "
                         f"{paper.QUICK.road_duration:g} s, {len(paper.QUICK.sweep_masses)} swept masses on the "
                         f"{'/'.join(v.upper() for v in paper.QUICK.sweep_vehicles)} body (seconds, not minutes)")
+    add_pipeline_options(p)
     p.set_defaults(func=run)
-
-
-class ProgressBars:
-    """A qc_mujoco.paper progress callback drawing one qc_mujoco.progress.Progress bar per part."""
-
-    def __init__(self, stream=None):
-        self.stream = stream
-        self.bars: dict = {}
-
-    def __call__(self, part: str, done: int, total: int, what: str) -> None:
-        if done == 0:
-            self.bars[part] = Progress(total, part, stream=self.stream)
-        else:
-            self.bars[part].step(what)
 
 
 def run(args) -> int:
@@ -67,14 +55,22 @@ def run(args) -> int:
                                hint="free some space or give another --out")
     if args.jobs is not None and args.jobs < 1:
         raise QcError(f"--jobs must be at least 1, got {args.jobs}")
+    if args.jobs is not None and args.workers is not None and args.jobs != args.workers:
+        raise QcError(f"--jobs is --workers' former name: give one of them, got {args.jobs} and {args.workers}")
+    options = pipeline_options(args)
+    workers = options.pop("workers")
+    workers = args.jobs if workers is None else workers
     config = paper.QUICK if args.quick else paper.FULL
-    if args.jobs is not None:
-        config = config.replace(jobs=args.jobs)
+    if workers is not None:
+        config = config.replace(jobs=workers)
+    elif cluster.scheduler_address(args.scheduler) is None and config.jobs < all_cores():
+        workers = config.jobs  # --quick: this process
+    cluster.check_workers(workers, args.scheduler)
     start = time.perf_counter()
-    # SIGTERM unwinds as Ctrl-C does: the worker processes are stopped, no temporary
-    # report folder is left, and the command exits 130.
+    # SIGTERM unwinds as Ctrl-C does: the workers are stopped, no temporary report folder
+    # is left, the command exits 130, and a rerun resumes from the cached tasks.
     with files.terminate_as_interrupt():
-        analysis = paper.analyse(config, progress=ProgressBars())
+        analysis = paper.analyse(config, progress=not args.no_progress, workers=workers, **options)
         path = paper.write_report(analysis, args.out)
     print(paper.format_summary(analysis))
     print(f"\nreport: {path}  ({time.perf_counter() - start:.0f} s)")

@@ -8,8 +8,9 @@ import json
 import textwrap
 from pathlib import Path
 
-from qc_mujoco import resources, validation
-from qc_mujoco.report import Progress, Report, check_out_dir
+from qc_mujoco import files, resources, validation
+from qc_mujoco.report import Report, check_out_dir
+from qc_mujoco.sweep import cluster
 
 DEFAULT_OUT = "out/validate"
 # The report folder's size, checked free before the matrix runs: --quick measured 1.9 MB
@@ -43,7 +44,30 @@ def register(subparsers) -> None:
                         f"multisine periods) for a first look; without it the '{validation.FULL.name}' matrix")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help="report folder (replaced whole)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the summary table")
+    add_pipeline_options(p)
     p.set_defaults(func=run)
+
+
+def add_pipeline_options(p) -> None:
+    """--scheduler, --workers, --cache DIR, --no-cache and --no-progress (validate, paper)."""
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
+                        "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster, or this process for "
+                        "work too small to pay for one]")
+    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
+    cached = p.add_mutually_exclusive_group()
+    cached.add_argument("--cache", metavar="DIR",
+                        help="cache folder: every finished task is kept, so a rerun (after a change elsewhere, or "
+                             "an interruption) reads it back [default: the user's cache folder, which "
+                             "`qc-mujoco cache info` names]")
+    cached.add_argument("--no-cache", action="store_true", help="compute everything; read and store nothing")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def pipeline_options(args: argparse.Namespace) -> dict:
+    """The executor's keyword arguments from add_pipeline_options' options."""
+    return {"scheduler": args.scheduler, "workers": args.workers,
+            "cache": False if args.no_cache else True if args.cache is None else args.cache}
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -51,20 +75,24 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
 
 
 def run(args: argparse.Namespace) -> int:
-    return execute(validation.QUICK if args.quick else validation.FULL, Path(args.out), as_json=args.json)
+    return execute(validation.QUICK if args.quick else validation.FULL, Path(args.out), as_json=args.json,
+                   progress=not args.no_progress, **pipeline_options(args))
 
 
-def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True) -> int:
+def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True,
+            scheduler: str | None = None, workers: int | None = None, cache=False) -> int:
     """Run the matrix ``config``, write its report to ``out``, print the summary (or the
     JSON with ``as_json``) and return the exit status: 0 every check passed, 1 one failed.
-    Raises QcError (exit 2 in the command line) on a bad ``out``, before any work."""
+    Raises QcError (exit 2 in the command line) on a bad ``out``, before any work.
+    ``scheduler``, ``workers``, ``cache``: the executor's (qc_mujoco.pipeline.executor);
+    SIGTERM unwinds as Ctrl-C does, and a rerun resumes from the cached tasks."""
     out = Path(out)
+    cluster.check_workers(workers, scheduler)
     folder = check_out_dir(out)  # a bad --out fails now, not after the matrix
     resources.check_free_space(folder.parent, REPORT_BYTES, what="the report",
                                hint="free some space or give another --out")
-    with Report(out, f"qc-mujoco validation ({config.name})") as report:
-        bar = Progress(validation.work(config), f"validate ({config.name})", enabled=progress)
-        result = validation.run_matrix(config, progress=bar.step)
+    with files.terminate_as_interrupt(), Report(out, f"qc-mujoco validation ({config.name})") as report:
+        result = validation.run_matrix(config, progress=progress, scheduler=scheduler, workers=workers, cache=cache)
         data = validation.to_dict(result)
         data["report"] = str(out / "report.md")
         validation.write_report(report, result, data)

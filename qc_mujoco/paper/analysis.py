@@ -1,20 +1,32 @@
-"""Every part of the paper's analysis and the testbed's additions, for one PaperConfig."""
+"""Every part of the paper's analysis and the testbed's additions, for one PaperConfig, as
+tasks on the one executor (qc_mujoco.pipeline.executor: cached, resumable, local cluster or
+Dask): the step runs, MuJoCo's sine runs, one task per ISO-road case of the grid and of the
+unsprung-mass sweep, then the sweep's reference lines; the analytic parts (constants, Bode
+data, claims, conclusion) are computed here from the tasks' results."""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
+from linear_ref import PRESETS
+from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper.bode import BODE_OUTPUT, BODE_OUTPUTS, BodeChecks, bode, bode_checks
 from qc_mujoco.paper.claims import check_claims
 from qc_mujoco.paper.conclusion import Conclusion, conclusion_checks
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.constants import DerivedConstants, derived_constants
-from qc_mujoco.paper.progress import ProgressCallback
-from qc_mujoco.paper.roads import road_grid
-from qc_mujoco.paper.sines import sine_gains
-from qc_mujoco.paper.steps import step_runs
-from qc_mujoco.paper.sweep import SweepResult, mass_sweep
+from qc_mujoco.paper.roads import RoadCaseSpec, spec_label
+from qc_mujoco.paper.sweep import SweepResult, reference_line
+from qc_mujoco.pipeline.executor import Task, run_tasks
+
+# Estimated cost of each task on one core [s] per simulated second, measured on 2 cores
+# (paper --quick: six 5 s step runs 1.2 s; two 2 s ISO roads 4.1 s; three 2 s reference
+# lines with two 2 s sweep runs 3.7 s).
+STEP_COST = 0.04 * 6  # per second of step_duration, all six step runs
+SINE_COST_S = 0.15  # per Bode point and car
+ROAD_COST = 1.0  # per second of road_duration, one case
+LINE_COST = 0.05  # per second of road_duration and reference mass
 
 
 @dataclass(frozen=True)
@@ -57,27 +69,89 @@ class PaperAnalysis:
     wall_s: WallTimes
 
 
-def analyse(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None) -> PaperAnalysis:
-    """Run every part of the paper's analysis and the testbed's additions; ``progress``
-    (qc_mujoco.paper.progress) hears of each unit of the long parts."""
-    begin = t0 = time.perf_counter()
+def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
+    """The road grid's cases: every car on every class at every speed (seeded: one road for all)."""
+    return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
+            for c in config.road_classes for sp in config.speeds for v in VEHICLES]
+
+
+def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
+    """The unsprung-mass sweep's cases: config.sweep_masses on each sweep vehicle's body."""
+    return [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
+                         params=PRESETS[v].replace(m_wheel=float(m)))
+            for v in config.sweep_vehicles for m in config.sweep_masses]
+
+
+def _in_grid(spec: RoadCaseSpec, grid: list) -> int | None:
+    """The index of the grid's run of a sweep ``spec`` (the car's own parameters on the same
+    road and speed: the same run, reused), or None."""
+    if spec.params != PRESETS[spec.vehicle]:
+        return None
+    return next((k for k, g in enumerate(grid) if (g.vehicle, g.road_class, g.speed) == (spec.vehicle, spec.road_class,
+                                                                                           spec.speed)), None)
+
+
+def reference_line_task(config: PaperConfig, vehicle: str, timestep: float, start_s: float):
+    """sweep.reference_line as a task (positional arguments)."""
+    return reference_line(config, vehicle, timestep=timestep, start_s=start_s)
+
+
+def analyse(config: PaperConfig = FULL, *, progress=None, scheduler: str | None = None, workers: int | None = None,
+            cache=False) -> PaperAnalysis:
+    """Run every part of the paper's analysis and the testbed's additions on the executor
+    (``scheduler``, ``workers``, ``cache`` as qc_mujoco.pipeline.executor.run_tasks'; by
+    default no cache). ``progress``: a qc_mujoco.paper.progress callback (part "paper"
+    hears of each task), True for the executor's bar, None or False for nothing.
+    config.jobs is not an input of any task: results do not depend on it."""
+    begin = time.perf_counter()
+    canonical = config.replace(jobs=1)
+    grid, sweep = grid_specs(config), sweep_specs(config)
+    reused = [_in_grid(s, grid) for s in sweep]
+    new = [s for s, k in zip(sweep, reused) if k is None]
+    road = "qc_mujoco.paper.roads:run_road_case"
+    tasks = ([Task("qc_mujoco.paper.steps:step_runs", (canonical,), "step responses", STEP_COST * config.step_duration),
+              Task("qc_mujoco.paper.sines:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
+                   SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]
+             + [Task(road, (s,), f"road {spec_label(s)}", ROAD_COST * s.duration) for s in grid + new])
+    options = {"scheduler": scheduler, "workers": workers, "cache": cache}
+    tell = _tell(progress, len(tasks) + len(config.sweep_vehicles))
+    first = run_tasks(tasks, progress=tell, label="paper", **options)
+    steps, sines = first.results[:2]
+    grid_cases, ran = list(first.results[2:2 + len(grid)]), iter(first.results[2 + len(grid):])
+    done = [next(ran) if k is None else grid_cases[k] for k in reused]
+    lead = {v: next(c for c in done if c.vehicle == v) for v in config.sweep_vehicles}
+    lines = run_tasks([Task(f"{__name__}:reference_line_task", (canonical, v, c.timestep, c.start_s),
+                            f"reference line {v}", LINE_COST * config.road_duration
+                            * len(config.sweep_reference_masses)) for v, c in lead.items()],
+                      progress=tell, label="paper (reference lines)", **options)
+    sweep_result = SweepResult(config.sweep_class, float(config.sweep_speed), done,
+                               dict(zip(lead, lines.results)), from_grid=tuple(k is not None for k in reused))
+    t0 = time.perf_counter()
     constants = derived_constants()
-    steps = step_runs(config, progress=progress)
     claims = check_claims(steps)
-    wall = {"steps": time.perf_counter() - t0}
+    wall = {"steps": first.seconds[0] + time.perf_counter() - t0}
     t0 = time.perf_counter()
     bode_data = bode()
     checks_all = {name: bode_checks(bode_data, name) for name in BODE_OUTPUTS}
-    sines = sine_gains(config, progress=progress)
-    wall["bode"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    roads = road_grid(config, progress=progress)
-    wall["roads"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    sweep = mass_sweep(config, progress=progress, roads=roads)
-    wall["sweep"] = time.perf_counter() - t0
-    conclusion = conclusion_checks(checks_all[BODE_OUTPUT], constants, roads)
+    wall["bode"] = first.seconds[1] + time.perf_counter() - t0
+    wall["roads"] = sum(first.seconds[2:2 + len(grid)])
+    wall["sweep"] = sum(first.seconds[2 + len(grid):]) + sum(lines.seconds)
+    conclusion = conclusion_checks(checks_all[BODE_OUTPUT], constants, grid_cases)
     return PaperAnalysis(config=config, constants=constants, steps=steps, claims=claims, bode=bode_data,
-                         bode_checks=checks_all[BODE_OUTPUT], bode_checks_all=checks_all, sines=sines, roads=roads,
-                         sweep=sweep, conclusion=conclusion,
+                         bode_checks=checks_all[BODE_OUTPUT], bode_checks_all=checks_all, sines=sines,
+                         roads=grid_cases, sweep=sweep_result, conclusion=conclusion,
                          wall_s=WallTimes(**wall, total=time.perf_counter() - begin))
+
+
+def _tell(progress, total: int):
+    """The executor's progress argument for analyse's ``progress``."""
+    if progress is None or progress is True or progress is False:
+        return bool(progress)
+    done = [0]
+    progress("paper", 0, total, "")
+
+    def tell(label: str, cost_s: float) -> None:
+        done[0] += 1
+        progress("paper", done[0], total, label)
+
+    return tell

@@ -23,6 +23,10 @@ references, the comparison, flights, findings (compare.py, flights.py, findings.
 runner.py, engine.py, linear_ref). The source hash catches it in a checkout; the constant
 says it for installed copies and for readers of this file.
 
+**A task's key** (:func:`task_key`, for qc_mujoco.pipeline.executor) hashes the task's
+function by name, its arguments, the package version, GRADING_VERSION and the source hash;
+its entry is stored like a run's and read back with ``load``/``store``.
+
 **An entry** is one file ``run-<key>.npz`` (:mod:`qc_mujoco.pipeline.codec`: the arrays and
 a JSON of the structure, no pickle), written atomically (a hidden temporary renamed into
 place, qc_mujoco.files.atomic_file): several processes may write the same or different keys
@@ -57,8 +61,8 @@ from qc_mujoco.version import __version__
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import codec
 
-__all__ = ["GRADING_VERSION", "MARKER", "CacheInfo", "RunCache", "clear", "default_folder", "info", "open_cache",
-           "run_key", "source_sha256"]
+__all__ = ["GRADING_VERSION", "MARKER", "CacheInfo", "RunCache", "clear", "default_folder", "digest", "info",
+           "open_cache", "run_key", "source_sha256", "task_key"]
 
 GRADING_VERSION = 1  # bump whenever what a run computes or grades changes (see the module docstring)
 KEY_FORMAT = 1  # of what run_key hashes
@@ -107,6 +111,21 @@ def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineR
                    "model_mjb_sha256": built.model_hash, "qpos_eq": np.asarray(built.qpos_eq)},
         "inputs": inputs, "x0": prepared.x0, "speed": prepared.speed,
     }
+    return digest(material)
+
+
+def task_key(function: str, args: tuple) -> str:
+    """The cache key of a task (qc_mujoco.pipeline.executor): ``function`` ("module:qualname")
+    called with ``args`` (plain data and frozen dataclasses, as the codec stores them), in
+    this version of the code (package version, :data:`GRADING_VERSION`, :func:`source_sha256`)."""
+    return digest({"what": "qc-mujoco task", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
+                   "entry_format": codec.FORMAT, "qc_mujoco": __version__, "source_sha256": source_sha256(),
+                   "function": function, "args": tuple(args)})
+
+
+def digest(material) -> str:
+    """SHA-256 (64 hex digits) of ``material``'s canonical bytes: the codec's JSON structure
+    and every array's dtype, shape and bytes."""
     structure, arrays = codec.encode(material)
     h = hashlib.sha256(json.dumps(structure, separators=(",", ":")).encode())
     for a in arrays:
@@ -149,12 +168,7 @@ class RunCache:
     def get(self, key: str) -> runner.RunResult | None:
         """The cached result of ``key`` (``cached`` True), or None: no entry, or one that
         cannot be read or rebuilt (it is then recomputed and overwritten by ``put``)."""
-        path = self.path(key)
-        try:
-            data = files.read_input(path, what="cache entry")
-            result = codec.loads(data, header=_header(key))
-        except (QcError, codec.CodecError):
-            return None
+        result = self.load(key)
         if type(result) is not runner.RunResult:
             return None
         return dataclasses.replace(result, cached=True)
@@ -163,19 +177,35 @@ class RunCache:
         """Store ``result`` under ``key`` atomically; returns ``result``. Not stored (and
         no error) where the write fails (a full disk, the folder gone) or the result's
         arrays exceed MAX_ENTRY_BYTES."""
-        path = self.path(key)
         if type(result) is not runner.RunResult:
             raise TypeError(f"RunCache.put takes a RunResult, got {type(result).__name__}")
-        structure, arrays = codec.encode(dataclasses.replace(result, cached=False))
+        self.store(key, dataclasses.replace(result, cached=False))
+        return result
+
+    def load(self, key: str):
+        """The value stored under ``key`` (any value the codec rebuilds), or None: no entry,
+        or one that cannot be read or rebuilt."""
+        try:
+            data = files.read_input(self.path(key), what="cache entry")
+            return codec.loads(data, header=_header(key))
+        except (QcError, codec.CodecError):
+            return None
+
+    def store(self, key: str, value) -> bool:
+        """Store ``value`` (what the codec encodes; TypeError otherwise) under ``key``
+        atomically; whether it was stored (not where the write fails or its arrays exceed
+        MAX_ENTRY_BYTES)."""
+        path = self.path(key)
+        structure, arrays = codec.encode(value)
         if sum(a.nbytes for a in arrays) > MAX_ENTRY_BYTES:
-            return result
+            return False
         data = codec.pack(structure, arrays, header=_header(key))
         try:
             with files.atomic_file(path, what="cache entry") as out:
                 out.write(data)
         except QcError:
-            pass
-        return result
+            return False
+        return True
 
 
 def _header(key: str) -> dict:

@@ -3,11 +3,12 @@ a JSON of the structure, rebuilt into the same types. No pickle: reading an entr
 runs code (``numpy.load(allow_pickle=False)``, ``json.loads``, and constructors of an
 allow-list of the testbed's own dataclasses).
 
-The walker is generic: a dataclass of :data:`TYPES` becomes
+The walker is generic: a frozen dataclass defined in ``qc_mujoco`` or ``linear_ref`` (a
+run's parts, a task's results; see :func:`dataclass_type`) becomes
 ``{"$dataclass": name, "$id": n, "fields": {...}}`` (a second reference to the same object,
 ``{"$ref": n}``: a kinematic run's reference *is* its linear response), an array
 ``{"$array": k}`` (member ``a<k>`` of the npz; the same array object is stored once), a
-numpy scalar ``{"$scalar": dtype, "value": v}``, a tuple ``{"$tuple": [...]}``, a dict
+numpy scalar ``{"$scalar": dtype, "value": v}`` (a complex one ``"value": [re, im]``), a tuple ``{"$tuple": [...]}``, a dict
 ``{"$dict": [[key, value], ...]}`` (any keys, in order); None, bool, int, float (nan and
 inf included, as Python's json writes them) and str are themselves. Anything else is
 refused when writing (TypeError), so that a field of a new type is caught by the round-trip
@@ -17,33 +18,47 @@ tests rather than stored wrongly.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import io
 import json
+import sys
 
 import numpy as np
 
-import linear_ref
-from linear_ref.contact import StopContact
-from qc_mujoco import compare, engine, flights, runner, scenarios, terrain
+__all__ = ["FORMAT", "PACKAGES", "CodecError", "dataclass_type", "decode", "dumps", "encode", "loads", "pack"]
 
-__all__ = ["FORMAT", "TYPES", "CodecError", "decode", "dumps", "encode", "loads", "pack"]
-
-FORMAT = 1  # of the structure; an entry of another format is not read (bump on any change here)
+FORMAT = 2  # of the structure; an entry of another format is not read (bump on any change here)
 STRUCTURE = "structure"  # the npz member holding the JSON (UTF-8 bytes as uint8)
-# Numpy scalar and array kinds stored: bool, signed and unsigned integers, floats.
-_KINDS = "biuf"
+# Numpy scalar and array kinds stored: bool, signed and unsigned integers, floats, complex.
+_KINDS = "biufc"
+PACKAGES = ("qc_mujoco", "linear_ref")  # the only packages whose dataclasses are rebuilt (and imported)
 
 
 def _name(cls: type) -> str:
-    return f"{cls.__module__}.{cls.__qualname__}"
+    return f"{cls.__module__}:{cls.__qualname__}"
 
 
-# Every dataclass a RunResult holds (and the inputs a run key hashes), by name.
-TYPES: dict[str, type] = {_name(c): c for c in (
-    runner.RunResult, scenarios.Scenario, scenarios.Inputs, terrain.Profile, linear_ref.QuarterCarParams,
-    engine.EngineResult, linear_ref.Response, linear_ref.ContactResponse, linear_ref.Flight, StopContact,
-    compare.Comparison, compare.ChannelMetrics, compare.ContactDiagnostics, compare.ErrorShare,
-    compare.LinearModelCheck, flights.FlightAgreement)}
+def _ours(cls: type) -> bool:
+    return (dataclasses.is_dataclass(cls) and isinstance(cls, type) and cls.__dataclass_params__.frozen
+            and cls.__module__.partition(".")[0] in PACKAGES and "<locals>" not in cls.__qualname__)
+
+
+def dataclass_type(name: str) -> type:
+    """The frozen dataclass named ``name`` ("module:qualname", the module in :data:`PACKAGES`),
+    its module imported if it is not yet; CodecError for any other name (nothing outside
+    those packages is ever imported)."""
+    module, sep, qualname = name.partition(":") if type(name) is str else ("", "", "")
+    if not sep or module.partition(".")[0] not in PACKAGES:
+        raise CodecError(f"unknown type {name!r}: only frozen dataclasses of {', '.join(PACKAGES)} are stored")
+    try:
+        obj = sys.modules.get(module) or importlib.import_module(module)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError):
+        raise CodecError(f"unknown type {name!r}") from None
+    if not _ours(obj) or _name(obj) != name:
+        raise CodecError(f"{name!r} is not a frozen dataclass of {', '.join(PACKAGES)}")
+    return obj
 
 
 class CodecError(ValueError):
@@ -70,21 +85,22 @@ def encode(value) -> tuple[object, list[np.ndarray]]:
         if isinstance(v, np.generic):
             if v.dtype.kind not in _KINDS:
                 raise TypeError(f"cannot store a numpy scalar of dtype {v.dtype} in the run cache")
-            return {"$scalar": v.dtype.str, "value": v.item()}
+            item = v.item()
+            return {"$scalar": v.dtype.str, "value": [item.real, item.imag] if v.dtype.kind == "c" else item}
         if kind is tuple:
             return {"$tuple": [enc(x) for x in v]}
         if kind is list:
             return [enc(x) for x in v]
         if kind is dict:
             return {"$dict": [[enc(k), enc(x)] for k, x in v.items()]}
-        if dataclasses.is_dataclass(v) and TYPES.get(_name(kind)) is kind:
+        if _ours(kind):
             if id(v) in object_ids:
                 return {"$ref": object_ids[id(v)]}
             object_ids[id(v)] = len(object_ids)
             return {"$dataclass": _name(kind), "$id": object_ids[id(v)],
                     "fields": {f.name: enc(getattr(v, f.name)) for f in dataclasses.fields(v)}}
         raise TypeError(f"cannot store a {kind.__module__}.{kind.__qualname__} in the run cache "
-                        f"(add it to qc_mujoco.pipeline.codec.TYPES if it is a frozen dataclass of plain data)")
+                        f"(only plain data and frozen dataclasses of {', '.join(PACKAGES)})")
 
     return enc(value), arrays
 
@@ -108,7 +124,7 @@ def decode(structure, arrays: list[np.ndarray]):
             dtype = np.dtype(s["$scalar"])
             if dtype.kind not in _KINDS:
                 raise CodecError(f"numpy scalar of dtype {dtype} is not stored")
-            return dtype.type(s["value"])
+            return dtype.type(complex(*s["value"]) if dtype.kind == "c" else s["value"])
         if tag == "$tuple":
             return tuple(dec(x) for x in s["$tuple"])
         if tag == "$dict":
@@ -118,9 +134,7 @@ def decode(structure, arrays: list[np.ndarray]):
                 raise CodecError(f"reference to object {s['$ref']!r} before it is defined")
             return objects[s["$ref"]]
         if tag == "$dataclass":
-            cls = TYPES.get(s["$dataclass"])
-            if cls is None:
-                raise CodecError(f"unknown type {s['$dataclass']!r}")
+            cls = dataclass_type(s["$dataclass"])
             given = s["fields"]
             names = [f.name for f in dataclasses.fields(cls)]
             if type(given) is not dict or sorted(given) != sorted(names):

@@ -15,11 +15,14 @@ One part per module, each a function of a :class:`Config` returning a frozen dat
   of timesteps against the exact contact reference, ``linear_ref.simulate_contact``.
 - :mod:`.sanity`: static equilibrium, static tyre deflection, determinism.
 
-:mod:`.matrix` runs them all (:func:`run_matrix`) and :mod:`.grading` grades them
+:mod:`.matrix` splits them into tasks (one per convergence batch, per row of pothole cells,
+and per other part) on the one executor (qc_mujoco.pipeline.executor: cached, resumable,
+local Dask cluster or ``scheduler``), runs them all (:func:`run_matrix`) and :mod:`.grading` grades them
 (:class:`Check`; no MuJoCo warning may appear in any run); :mod:`.export` gives the JSON,
 :mod:`.text` the summary and the report's prose, :mod:`.plots` the figures (matplotlib,
 imported only when drawing). :mod:`.config` holds :class:`Config`, :data:`QUICK` and
-:data:`FULL`; :mod:`.runs` what the parts share (the run log, progress units).
+:data:`FULL`; :mod:`.runs` what the parts share (the run log and a task's Logged share of it,
+progress units).
 
 Example::
 

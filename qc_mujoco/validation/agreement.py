@@ -188,31 +188,41 @@ def _jobs(config: Config) -> list:
     return jobs
 
 
+def map_jobs(config: Config) -> list:
+    """The GradedJob of every pothole cell of config, in the map's (C) order."""
+    return _jobs(config)
+
+
 def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = None) -> AgreementMap:
     """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
     of config.vehicles, through :func:`qc_mujoco.runner.run` at the scenario's defaults
     (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
     log = RunLog() if log is None else log
+    cells = run_graded(map_jobs(config), measure, log, progress=progress, work=lambda j: cell_work(j.scenario))
+    return assemble_map(config, cells, stop_cells(config, progress=progress, log=log))
+
+
+def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
+    """The AgreementMap of the CellRun (None: diverged) of every :func:`map_jobs` cell, in
+    order, and the StopCells ``stops``."""
     shape = (len(config.vehicles), len(config.map_lengths), len(config.map_depths), len(config.map_speeds))
     arrays = {name: np.full(shape, fill, dtype=object if isinstance(fill, str) else type(fill))
               for name, fill in _ARRAYS.items()}
-    jobs = _jobs(config)
-    runs = run_graded(jobs, measure, log, progress=progress, work=lambda j: cell_work(j.scenario))
     tol_t = float("nan")
-    for flat, cell in enumerate(runs):
+    for flat, cell in enumerate(cells):
         if cell is None:
             continue
         idx = np.unravel_index(flat, shape)
         for name in _ARRAYS:
             arrays[name][idx] = getattr(cell, name)
         tol_t = cell.flight_time_tolerance_s
-    sc = jobs[0].scenario
+    sc = _scenario(config.map_speeds[0], config.map_depths[0], config.map_lengths[0])
     linear_min = arrays.pop("linear_min_tyre_force_n")
     return AgreementMap(tuple(config.vehicles), np.asarray(config.map_lengths, float),
                         np.asarray(config.map_depths, float), np.asarray(config.map_speeds, float),
                         reference_min_tyre_force_n=linear_min, tolerance=sc.tolerance,
                         integrator=runner.DEFAULT_INTEGRATOR, timestep=sc.timestep, flight_time_tolerance_s=tol_t,
-                        stops=stop_cells(config, progress=progress, log=log), **arrays)
+                        stops=stops, **arrays)
 
 
 def map_work(config: Config) -> int:

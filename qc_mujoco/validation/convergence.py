@@ -118,41 +118,63 @@ class Convergence:
         return float(found.min()) if found.size else float("nan")
 
 
-def convergence(config: Config, *, progress=no_progress, log: RunLog | None = None) -> Convergence:
-    """Run every integrator on config.vehicles x config.convergence_scenarios at every
-    timestep of config.convergence_timesteps (batched per timestep), and fit the orders."""
-    log = RunLog() if log is None else log
+def convergence_points(config: Config) -> list[tuple[str, str, float]]:
+    """The (vehicle, scenario name, timestep [s]) of every batch of :func:`convergence`, in order."""
+    return [(v, s, float(dt)) for v in config.vehicles for s in config.convergence_scenarios
+            for dt in config.convergence_timesteps]
+
+
+def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
+    """Every integrator (INTEGRATORS) on ``vehicle`` and kinematic scenario ``name`` at
+    timestep ``dt`` [s], in one batch: the relative error of each [-] (nan where it diverged)."""
+    params = PRESETS[vehicle]
+    sc = scenarios.make(name)
+    t = sc.time_grid(dt)
+    inputs = sc.inputs(t, params.wheel_radius)
+    runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt), inputs)
+            for i in INTEGRATORS]
+    results = run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
+    ref = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
+    return tuple(float("nan") if res is None else relative_error(res.channels, ref) for res in results)
+
+
+def point_work(name: str, dt: float) -> int:
+    """Progress units of one :func:`convergence_errors` batch."""
+    return len(INTEGRATORS) * steps(scenarios.make(name).duration, dt)
+
+
+def fit_convergence(config: Config, errors: list) -> Convergence:
+    """The Convergence of the :func:`convergence_errors` of every :func:`convergence_points`
+    (``errors``, in that order): the errors per case and the fitted orders."""
     dts = np.asarray(config.convergence_timesteps, dtype=float)
-    errors = {(i, v, s): np.full(dts.size, np.nan)
-              for i in INTEGRATORS for v in config.vehicles for s in config.convergence_scenarios}
-    for vehicle in config.vehicles:
-        params = PRESETS[vehicle]
-        for name in config.convergence_scenarios:
-            sc = scenarios.make(name)
-            for k, dt in enumerate(dts):
-                t = sc.time_grid(dt)
-                inputs = sc.inputs(t, params.wheel_radius)
-                runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt),
-                                         inputs) for i in INTEGRATORS]
-                results = run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
-                ref = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
-                for i, res in zip(INTEGRATORS, results):
-                    if res is not None:
-                        errors[(i, vehicle, name)][k] = relative_error(res.channels, ref)
-                del results, runs
-                progress(f"convergence {vehicle} {name} {dt * 1e3:g} ms", len(INTEGRATORS) * steps(sc.duration, dt))
-    cases = tuple(ConvergenceCase(i, v, s, err, fit_order(dts, err)) for (i, v, s), err in errors.items())
+    found = {(i, v, s): np.full(dts.size, np.nan)
+             for i in INTEGRATORS for v in config.vehicles for s in config.convergence_scenarios}
+    for (vehicle, name, dt), errs in zip(convergence_points(config), errors):
+        k = list(config.convergence_timesteps).index(dt)
+        for i, e in zip(INTEGRATORS, errs):
+            found[(i, vehicle, name)][k] = e
+    cases = tuple(ConvergenceCase(i, v, s, err, fit_order(dts, err)) for (i, v, s), err in found.items())
     orders = []
     for i in INTEGRATORS:
         mine = [c for c in cases if c.integrator == i]
-        found = [c.fit.order for c in mine]
-        lo, hi = ((float(np.min(found)), float(np.max(found))) if np.all(np.isfinite(found))
+        fits = [c.fit.order for c in mine]
+        lo, hi = ((float(np.min(fits)), float(np.max(fits))) if np.all(np.isfinite(fits))
                   else (float("nan"), float("nan")))
         orders.append(IntegratorOrders(i, lo, hi, np.nanmax(np.array([c.errors for c in mine]), axis=0)))
     return Convergence(dts, cases, tuple(orders))
 
 
+def convergence(config: Config, *, progress=no_progress, log: RunLog | None = None) -> Convergence:
+    """Run every integrator on config.vehicles x config.convergence_scenarios at every
+    timestep of config.convergence_timesteps (batched per timestep), and fit the orders."""
+    log = RunLog() if log is None else log
+    errors = []
+    for vehicle, name, dt in convergence_points(config):
+        errors.append(convergence_errors(vehicle, name, dt, log=log))
+        progress(f"convergence {vehicle} {name} {dt * 1e3:g} ms", point_work(name, dt))
+    return fit_convergence(config, errors)
+
+
 def convergence_work(config: Config) -> int:
     """Progress units of :func:`convergence`."""
-    return sum(len(INTEGRATORS) * steps(scenarios.make(s).duration, dt)
-               for _ in config.vehicles for s in config.convergence_scenarios for dt in config.convergence_timesteps)
+    return sum(point_work(name, dt) for _, name, dt in convergence_points(config))

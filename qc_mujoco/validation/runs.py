@@ -1,15 +1,14 @@
 """What every part of the matrix shares: the log of engine runs (for the no-warnings
 check), a batch that survives a diverging run, progress units and the no-op progress.
 
-Progress is a callback ``progress(what: str, n: int)`` told of n more units done; the
-command line passes a progress bar's ``step``, the numerics default to :func:`no_progress`.
+Progress is a callback ``progress(what: str, n: int)`` told of n more units done (the
+matrix tells it as each task is done), the numerics default to :func:`no_progress`;
+:class:`Logged` carries a task's value and its runs' warnings back from a worker.
 One unit ~ one step of a cheap integrator on the kinematic road (~1 us of a core).
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -57,6 +56,27 @@ class RunLog:
             self.warned[label] = found
 
 
+@dataclass(frozen=True)
+class Logged:
+    """What one task of the matrix returns: its ``value`` and its part of the RunLog
+    (``runs`` made, ``warned``: label -> {warning: count}), merged in task order."""
+
+    value: object
+    runs: int = 0
+    warned: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, value, log: RunLog) -> "Logged":
+        """``value`` with ``log``'s runs and warnings."""
+        return cls(value, log.count, dict(log.warned))
+
+    def into(self, log: RunLog):
+        """Add this task's runs and warnings to ``log``; returns the value."""
+        log.count += self.runs
+        log.warned.update(self.warned)
+        return self.value
+
+
 def run_batch(runs: list, labels: list, log: RunLog) -> list:
     """:func:`qc_mujoco.engine.run_isolated`: a run that diverges gives None and the others
     their results; any other error is raised (a bug). Every run is logged under its label."""
@@ -81,26 +101,19 @@ class GradedJob:
     params: object = None
 
 
-def run_graded(jobs: list, reduce: Callable, log: RunLog, *, progress=no_progress, work: Callable | None = None,
-               nthread: int | None = None) -> list:
-    """``reduce(runner.run(job...))`` for every GradedJob, in order (None where the run
-    diverged), ``nthread`` at a time (default: one per CPU). Each run is logged; progress is
-    told ``work(job)`` units after each, by the job's label. ``reduce`` keeps only numbers,
-    so that no more than ``nthread`` whole runs are held at once. MuJoCo's rollout and
-    numpy's kernels release the GIL, so threads share the cores."""
-
-    def one(job: GradedJob):
+def run_graded(jobs: list, reduce: Callable, log: RunLog, *, progress=no_progress, work: Callable | None = None) -> list:
+    """``reduce(runner.run(job...))`` for every GradedJob, in order, one after another (None
+    where the run diverged; the executor, qc_mujoco.pipeline.executor, runs tasks side by
+    side). Each run is logged; progress is told ``work(job)`` units after each, by the job's
+    label. ``reduce`` keeps only numbers, so that one whole run is held at a time."""
+    out = []
+    for job in jobs:
         try:
             res = runner.run(job.vehicle, job.scenario, params=job.params)
         except DivergenceError:
-            return None, {}
-        return reduce(res), dict(res.engine.warnings)
-
-    threads = max(1, min(nthread or os.cpu_count() or 1, len(jobs)))
-    out = []
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        for job, (value, warnings) in zip(jobs, pool.map(one, jobs)):
-            log.add_warnings(job.label, warnings, None if value is not None else "diverged")
-            out.append(value)
-            progress(job.label, work(job) if work else 1)
+            res = None
+        value, warnings = (None, {}) if res is None else (reduce(res), dict(res.engine.warnings))
+        log.add_warnings(job.label, warnings, None if value is not None else "diverged")
+        out.append(value)
+        progress(job.label, work(job) if work else 1)
     return out

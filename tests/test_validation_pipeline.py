@@ -1,0 +1,92 @@
+"""``validate`` on the task executor: a second run is all cache hits and prints the same
+report; a run interrupted by SIGINT resumes, computing only the tasks it had not finished."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from qc_mujoco import validation
+from qc_mujoco.commands.validate import execute
+from qc_mujoco.pipeline import cache
+from qc_mujoco.pipeline.executor import run_tasks
+
+ROOT = Path(__file__).resolve().parent.parent
+# The tiny matrix of test_validation_command (one car, three timesteps, one pothole cell),
+# as source: the interrupted run below builds it in a subprocess.
+TINY_SOURCE = """
+import dataclasses
+from qc_mujoco import validation
+TINY = validation.QUICK.replace(
+    name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
+    convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
+    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1,
+    contact_cases=(dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4)),),
+    contact_vehicles=("ice",))
+"""
+scope: dict = {}
+exec(TINY_SOURCE, scope)
+TINY = scope["TINY"]
+
+
+def _entries(folder: Path) -> dict:
+    """Entry name -> inode (a rewritten entry is a new file: atomic rename)."""
+    return {p.name: p.stat().st_ino for p in folder.glob("run-*.npz")}
+
+
+def _without_timing(text: str) -> dict:
+    data = json.loads(text)
+    data.pop("timing_s")
+    return data
+
+
+def test_a_second_validate_is_all_cache_hits_and_prints_the_same_report(tmp_path, capsys):
+    folder = tmp_path / "cache"
+    assert execute(TINY, tmp_path / "r1", as_json=True, progress=False, cache=folder) == 0
+    first, before = capsys.readouterr().out, _entries(folder)
+    assert execute(TINY, tmp_path / "r2", as_json=True, progress=False, cache=folder) == 0
+    second = capsys.readouterr().out
+    assert _entries(folder) == before  # nothing written again
+    a, b = _without_timing(first), _without_timing(second)
+    assert a.pop("report") != b.pop("report") and a == b
+    # The report's words and the figures' data: the same but for the wall time in line 3.
+    md1, md2 = ((tmp_path / r / "report.md").read_text().splitlines() for r in ("r1", "r2"))
+    assert [line for line in md1 if " MuJoCo runs in " not in line] == \
+        [line for line in md2 if " MuJoCo runs in " not in line]
+    d1, d2 = (json.loads((tmp_path / r / "data.json").read_text()) for r in ("r1", "r2"))
+    for d in (d1, d2):
+        for k in ("timing_s", "report"):
+            d["summary"].pop(k, None)
+    assert d1 == d2
+    outcome = run_tasks(validation.matrix.tasks(TINY), cache=folder, progress=False)
+    assert (outcome.hits, outcome.computed) == (len(before), 0)
+
+
+def test_an_interrupted_validate_resumes_with_only_the_unfinished_tasks(tmp_path):
+    cache.source_sha256.cache_clear()  # keys of the code as the subprocess reads it (a checkout being edited)
+    folder, tasks = tmp_path / "cache", validation.matrix.tasks(TINY)
+    code = TINY_SOURCE + (f"from qc_mujoco.commands.validate import execute\n"
+                          f"execute(TINY, {str(tmp_path / 'r')!r}, progress=False, workers=1, cache={str(folder)!r})\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    try:
+        while proc.poll() is None and len(_entries(folder) if folder.exists() else {}) < 3:
+            time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode != 0 and b"KeyboardInterrupt" in err
+    kept = _entries(folder)
+    assert 3 <= len(kept) < len(tasks)
+    assert not (tmp_path / "r").exists()  # no half-written report
+    outcome = run_tasks(tasks, cache=folder, progress=False, workers=1)
+    assert (outcome.hits, outcome.computed) == (len(kept), len(tasks) - len(kept))
+    after = _entries(folder)
+    assert len(after) == len(tasks) and all(after[name] == ino for name, ino in kept.items())
+    assert {t.key for t in tasks} == {name[4:-4] for name in after}
