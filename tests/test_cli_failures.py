@@ -194,7 +194,9 @@ def test_ctrl_c_while_importing_is_one_line(entry, delay_s, tmp_path):
         argv = [sys.executable, "-m", "qc_mujoco"]
     # SIGINT's default disposition in the child: a shell starts background jobs with SIGINT
     # ignored, and the command would inherit that (see test_paper_command, commit ca550ab).
-    proc = subprocess.Popen([*argv, "run", "--scenario", "road_step", "--no-recording"], cwd=tmp_path,
+    # A run long enough to be still going at 1 s (a road_step run now ends within a second).
+    proc = subprocess.Popen([*argv, "run", "--scenario", "road_step", "--duration", "60", "--no-recording",
+                             "--no-cache", "--no-advice"], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:

@@ -15,6 +15,7 @@ import contextlib
 import logging
 import os
 import socket
+import time
 from typing import Iterator
 
 from qc_mujoco.errors import QcError
@@ -121,11 +122,35 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
                 yield client
             except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the command says "interrupted", Dask nothing more
                 _quiet_shutdown()
+                _stop_local_workers()
                 raise
             finally:
-                client.close()
+                client.close(timeout=CLOSE_TIMEOUT_S)
         finally:
-            cluster.close()
+            cluster.close(timeout=CLOSE_TIMEOUT_S)
+
+
+# How long closing the client and the local cluster may take: an interrupt that arrives while
+# Dask's event loop is mid-call can leave a close waiting on replies that never come (seen once
+# in a full test run: the sweep hung over 60 s after Ctrl-C); bounded, the command still ends.
+CLOSE_TIMEOUT_S = 10.0
+STOP_TIMEOUT_S = 5.0  # how long an interrupted worker process gets to end after SIGTERM
+
+
+def _stop_local_workers() -> None:
+    """Terminate the local cluster's worker processes (this process's children, which ignore
+    SIGINT) and wait for them up to STOP_TIMEOUT_S, so that an interrupted sweep does not wait
+    for their tasks to finish nor on a close that a broken event loop never completes."""
+    import multiprocessing
+
+    workers = multiprocessing.active_children()
+    for proc in workers:
+        proc.terminate()
+    deadline = time.monotonic() + STOP_TIMEOUT_S
+    for proc in workers:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
 
 
 def _quiet_shutdown() -> None:
