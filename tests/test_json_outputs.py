@@ -19,14 +19,7 @@ from qc_mujoco.report import Report
 
 GOLDEN = Path(__file__).with_name("json_outputs_skeleton.txt")
 JSON_TYPES = {type(None): "null", bool: "bool", int: "int", float: "float", str: "str"}
-# A small validation matrix (~5 s): one car, one convergence scenario at three timesteps,
-# one map cell, a 5 s multisine, the lift-off pothole at three timesteps.
-TINY = validation.QUICK.replace(
-    name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
-    convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
-    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1,
-    contact_cases=(dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4)),),
-    contact_vehicles=("ice",))
+from tiny_matrix import TINY  # noqa: E402 (tests/tiny_matrix.py)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,6 +1,5 @@
 """``qc-mujoco validate`` on a tiny matrix: the report, the JSON's keys and the exit codes."""
 
-import dataclasses
 import json
 
 import pytest
@@ -11,15 +10,7 @@ from qc_mujoco.commands.validate import execute
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 
-# A matrix small enough for a test (~10 s with the figures): one car, three timesteps of
-# the road step, one pothole cell and the default stops cell, a 5 s multisine period, the
-# lift-off pothole at three timesteps (the fewest the order fit takes).
-TINY = validation.QUICK.replace(
-    name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
-    convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
-    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1,
-    contact_cases=(dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4)),),
-    contact_vehicles=("ice",))
+from tiny_matrix import TINY  # noqa: E402 (tests/tiny_matrix.py)
 
 
 def test_validate_passes_writes_the_report_and_exits_0(tmp_path, capsys):

@@ -15,21 +15,10 @@ from qc_mujoco.pipeline import cache
 from qc_mujoco.pipeline.executor import run_tasks
 
 ROOT = Path(__file__).resolve().parent.parent
-# The tiny matrix of test_validation_command (one car, three timesteps, one pothole cell),
-# as source: the interrupted run below builds it in a subprocess.
-TINY_SOURCE = """
-import dataclasses
-from qc_mujoco import validation
-TINY = validation.QUICK.replace(
-    name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),
-    convergence_timesteps=(2e-3, 1e-3, 5e-4), mode_timesteps=(1e-3, 1e-4, 1e-5),
-    map_speeds=(1.0,), map_depths=(0.03,), map_lengths=(0.6,), fr_period_s=5.0, fr_periods=1,
-    contact_cases=(dataclasses.replace(validation.config.LIFT_OFF_POTHOLE, timesteps=(1e-3, 5e-4, 2.5e-4)),),
-    contact_vehicles=("ice",))
-"""
-scope: dict = {}
-exec(TINY_SOURCE, scope)
-TINY = scope["TINY"]
+# The tiny matrix of tests/tiny_matrix.py; the interrupted run below imports it in a subprocess.
+from tiny_matrix import TINY  # noqa: E402
+TINY_SOURCE = "from tiny_matrix import TINY\n"
+TESTS = Path(__file__).resolve().parent
 
 
 def _entries(folder: Path) -> dict:
@@ -71,7 +60,8 @@ def test_an_interrupted_validate_resumes_with_only_the_unfinished_tasks(tmp_path
     code = TINY_SOURCE + (f"from qc_mujoco.commands.validate import execute\n"
                           f"execute(TINY, {str(tmp_path / 'r')!r}, progress=False, workers=1, cache={str(folder)!r})\n")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(ROOT)})
+                            stderr=subprocess.PIPE,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join((str(ROOT), str(TESTS)))})
     try:
         while proc.poll() is None and len(_entries(folder) if folder.exists() else {}) < 3:
             time.sleep(0.05)
