@@ -9,15 +9,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from linear_ref import PRESETS
 from qc_mujoco.model import VEHICLES
 from qc_mujoco.paper.bode import BODE_OUTPUT, BODE_OUTPUTS, BodeChecks, bode, bode_checks
 from qc_mujoco.paper.claims import check_claims
 from qc_mujoco.paper.conclusion import Conclusion, conclusion_checks
 from qc_mujoco.paper.config import FULL, PaperConfig
 from qc_mujoco.paper.constants import DerivedConstants, derived_constants
-from qc_mujoco.paper.roads import RoadCaseSpec, spec_label
-from qc_mujoco.paper.sweep import SweepResult, reference_line
+from qc_mujoco.paper.roads import grid_specs, spec_label
+from qc_mujoco.paper.sweep import SweepResult, grid_index, reference_line, sweep_specs
 from qc_mujoco.pipeline.executor import Task, run_tasks
 
 # Estimated cost of each task on one core [s] per simulated second, measured on 2 cores
@@ -69,28 +68,6 @@ class PaperAnalysis:
     wall_s: WallTimes
 
 
-def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
-    """The road grid's cases: every car on every class at every speed (seeded: one road for all)."""
-    return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
-            for c in config.road_classes for sp in config.speeds for v in VEHICLES]
-
-
-def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
-    """The unsprung-mass sweep's cases: config.sweep_masses on each sweep vehicle's body."""
-    return [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
-                         params=PRESETS[v].replace(m_wheel=float(m)))
-            for v in config.sweep_vehicles for m in config.sweep_masses]
-
-
-def _in_grid(spec: RoadCaseSpec, grid: list) -> int | None:
-    """The index of the grid's run of a sweep ``spec`` (the car's own parameters on the same
-    road and speed: the same run, reused), or None."""
-    if spec.params != PRESETS[spec.vehicle]:
-        return None
-    return next((k for k, g in enumerate(grid) if (g.vehicle, g.road_class, g.speed) == (spec.vehicle, spec.road_class,
-                                                                                           spec.speed)), None)
-
-
 def reference_line_task(config: PaperConfig, vehicle: str, timestep: float, start_s: float):
     """sweep.reference_line as a task (positional arguments)."""
     return reference_line(config, vehicle, timestep=timestep, start_s=start_s)
@@ -106,7 +83,7 @@ def analyse(config: PaperConfig = FULL, *, progress=None, scheduler: str | None 
     begin = time.perf_counter()
     canonical = config.replace(jobs=1)
     grid, sweep = grid_specs(config), sweep_specs(config)
-    reused = [_in_grid(s, grid) for s in sweep]
+    reused = [grid_index(s, grid) for s in sweep]
     new = [s for s, k in zip(sweep, reused) if k is None]
     road = "qc_mujoco.paper.roads:run_road_case"
     tasks = ([Task("qc_mujoco.paper.steps:step_runs", (canonical,), "step responses", STEP_COST * config.step_duration),

@@ -154,8 +154,12 @@ def run_road_cases(specs: Sequence[RoadCaseSpec], *, jobs: int = 1, progress: Pr
     return map_in_processes(run_road_case, specs, jobs=jobs, on_done=lambda s: tally.step(spec_label(s)))
 
 
+def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
+    """The road grid's cases: every car on every class at every speed (seeded: one road for all)."""
+    return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
+            for c in config.road_classes for sp in config.speeds for v in VEHICLES]
+
+
 def road_grid(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None) -> list[RoadCase]:
     """Every car on every road class at every speed (seeded, the same road for all)."""
-    specs = [RoadCaseSpec(v, c, float(s), config.road_duration, config.seed)
-             for c in config.road_classes for s in config.speeds for v in VEHICLES]
-    return run_road_cases(specs, jobs=config.jobs, progress=progress)
+    return run_road_cases(grid_specs(config), jobs=config.jobs, progress=progress)

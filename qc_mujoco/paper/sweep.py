@@ -62,13 +62,22 @@ class SweepResult:
         return [c for c, g in zip(self.cases, self.from_grid or (False,) * len(self.cases)) if not g]
 
 
-def _grid_case(spec: RoadCaseSpec, roads: Sequence[RoadCase]) -> RoadCase | None:
-    """The road grid's run of ``spec``, if it has one: the car's own parameters on the same
-    road and speed (same duration and seed: the same config)."""
+def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
+    """The unsprung-mass sweep's cases: config.sweep_masses on each sweep vehicle's body."""
+    return [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
+                         params=PRESETS[v].replace(m_wheel=float(m)))
+            for v in config.sweep_vehicles for m in config.sweep_masses]
+
+
+def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
+    """The index in ``grid`` (the road grid's RoadCaseSpecs or RoadCases) of a sweep
+    ``spec``'s run, if the grid has it: the car's own parameters on the same road and speed
+    (same duration and seed: the same config) are the same run, reused; else None."""
     if spec.params != PRESETS[spec.vehicle]:
         return None
-    return next((c for c in roads if (c.vehicle, c.road_class, c.speed) == (spec.vehicle, spec.road_class,
-                                                                           float(spec.speed))), None)
+    return next((k for k, g in enumerate(grid)
+                 if (g.vehicle, g.road_class, float(g.speed)) == (spec.vehicle, spec.road_class, float(spec.speed))),
+                None)
 
 
 def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_s: float) -> SweepLine:
@@ -96,10 +105,8 @@ def mass_sweep(config: PaperConfig = FULL, *, progress: ProgressCallback | None 
 
     roads: road_grid(config)'s cases; one with the sweep's road, speed and the car's own
     parameters is the same run, and is reused."""
-    specs = [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
-                          params=PRESETS[v].replace(m_wheel=float(m)))
-             for v in config.sweep_vehicles for m in config.sweep_masses]
-    reused = [_grid_case(s, roads) for s in specs]
+    specs = sweep_specs(config)
+    reused = [None if k is None else roads[k] for k in (grid_index(s, roads) for s in specs)]
     ran = iter(run_road_cases([s for s, g in zip(specs, reused) if g is None], jobs=config.jobs, progress=progress,
                               part="unsprung-mass sweep"))
     done = [next(ran) if g is None else g for g in reused]
