@@ -11,7 +11,7 @@ import sys
 import time
 
 from qc_mujoco import files, paper, resources
-from qc_mujoco.commands.validate import add_pipeline_options, pipeline_options
+from qc_mujoco.commands._options import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 from qc_mujoco.paper.config import all_cores
 from qc_mujoco.report import check_out_dir

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from linear_ref import QuarterCarParams
 from qc_mujoco import advice, api, files, model, paramfile, recording, resources, roadfile, runner, scenarios, summary
+from qc_mujoco.commands._options import add_cache_options, cache_option
 from qc_mujoco.errors import DivergenceError, QcError
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
@@ -90,11 +91,8 @@ def register(subparsers) -> None:
                          help="grade every integrator at twice, once and half the timestep and at the step its fitted "
                               "order predicts (two at a time where a core is left beside them), and print the "
                               "speed-accuracy front (and a PNG of it beside the recording, or under out/settings/)")
-    cached = p.add_mutually_exclusive_group()
-    cached.add_argument("--cache", metavar="DIR",
-                        help="run cache folder: a run asked for again is read back, identical but for its timing "
-                             "[default: the user's cache folder, which `qc-mujoco cache info` names]")
-    cached.add_argument("--no-cache", action="store_true", help="compute the run; read and store nothing in the cache")
+    add_cache_options(p, cache_help="run cache folder: a run asked for again is read back, identical but for its "
+                                    "timing", no_cache_help="compute the run; read and store nothing in the cache")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here [default: out/recordings/<name>.rrd]")
     rec.add_argument("--spawn", action="store_true", help="stream the recording live to a Rerun viewer instead")
@@ -154,7 +152,7 @@ def run(args) -> int:
         estimate = dataclasses.replace(estimate, peak_bytes=estimate.peak_bytes + road_bytes)
     folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
-    cache = False if args.no_cache else True if args.cache is None else args.cache
+    cache = cache_option(args)
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
         with files.terminate_as_interrupt():
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,

@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 from qc_mujoco import files, resources, validation
+from qc_mujoco.commands._options import add_pipeline_options, pipeline_options
 from qc_mujoco.report import Report, check_out_dir
 from qc_mujoco.sweep import cluster
 
@@ -46,28 +47,6 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the summary table")
     add_pipeline_options(p)
     p.set_defaults(func=run)
-
-
-def add_pipeline_options(p) -> None:
-    """--scheduler, --workers, --cache DIR, --no-cache and --no-progress (validate, paper)."""
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
-                        "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster, or this process for "
-                        "work too small to pay for one]")
-    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
-    cached = p.add_mutually_exclusive_group()
-    cached.add_argument("--cache", metavar="DIR",
-                        help="cache folder: every finished task is kept, so a rerun (after a change elsewhere, or "
-                             "an interruption) reads it back [default: the user's cache folder, which "
-                             "`qc-mujoco cache info` names]")
-    cached.add_argument("--no-cache", action="store_true", help="compute everything; read and store nothing")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-
-
-def pipeline_options(args: argparse.Namespace) -> dict:
-    """The executor's keyword arguments from add_pipeline_options' options."""
-    return {"scheduler": args.scheduler, "workers": args.workers,
-            "cache": False if args.no_cache else True if args.cache is None else args.cache}
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
