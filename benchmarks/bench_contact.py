@@ -68,7 +68,9 @@ def child(order: str) -> None:
 
     import linear_ref
     from linear_ref import blas
-    from qc_mujoco import engine, runner, scenarios
+    from qc_mujoco.sim import engine
+    from qc_mujoco.pipeline import runner
+    from qc_mujoco.scenario import scenarios
 
     if order == "limit off":
         blas._enter = blas._leave = lambda: None

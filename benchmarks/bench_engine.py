@@ -24,12 +24,16 @@ import mujoco
 import numpy as np
 
 import linear_ref
-from qc_mujoco import engine, model, runner, scenarios, twin
+from qc_mujoco.sim import engine, model, twin
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 
 REPEATS = 5
 COLD = """
 import tempfile, time
-from qc_mujoco import recording, runner, scenarios
+from qc_mujoco import recording
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 threads = runner.single_run_threads()  # as `qc-mujoco run` runs it
 r = runner.run("ev", scenarios.make("pothole", duration=10.0), timestep=1e-3, threads=threads)
 t0 = time.perf_counter(); r = runner.run("ev", r.scenario, timestep=1e-3, threads=threads); t1 = time.perf_counter()

@@ -27,9 +27,10 @@ import time
 import numpy as np
 
 import qc_mujoco as qc
-from qc_mujoco.sweep import cluster, driver, points
-from qc_mujoco.sweep.spec import parse_spec
-from qc_mujoco.sweep.store import ResultStore
+from qc_mujoco.pipeline import cluster
+from qc_mujoco.analyses.sweep import driver, points
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
 
 SPEC = """
 scenario = "pothole"

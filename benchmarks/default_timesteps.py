@@ -16,7 +16,10 @@ import itertools
 import sys
 import time
 
-from qc_mujoco import compare, engine, runner, scenarios
+from qc_mujoco.grading import compare
+from qc_mujoco.sim import engine
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 
 VEHICLES = ("ice", "ev")
 POTHOLES = list(itertools.product(VEHICLES, (0.5, 1.0, 2.0, 5.0, 10.0), (0.01, 0.03, 0.1), (0.3, 0.6, 1.0)))

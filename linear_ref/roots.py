@@ -5,7 +5,7 @@ so that it returns the same float, bit for bit, for the same function, bracket a
 tolerances (tests/test_startup.py checks it against scipy.optimize.brentq). It exists so
 that a run need not import scipy.optimize (~0.2-0.3 s with scipy.sparse and scipy.special,
 which it pulls in) for its two scalar root searches: the static sink of the tyre contact
-(qc_mujoco.model) and the switch times inside a step (linear_ref.switching).
+(qc_mujoco.sim.model) and the switch times inside a step (linear_ref.switching).
 """
 
 from __future__ import annotations

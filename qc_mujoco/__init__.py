@@ -47,7 +47,7 @@ _PUBLIC = {
     "find_settings": "qc_mujoco.api", "make_scenario": "qc_mujoco.api", "run": "qc_mujoco.api",
     "RunResult": "qc_mujoco.api",
     "QcError": "qc_mujoco.errors",
-    "Scenario": "qc_mujoco.scenario_base",
+    "Scenario": "qc_mujoco.scenario.base",
     "__version__": "qc_mujoco.version",
 }
 

@@ -15,7 +15,7 @@ names) naming the argument and what it allows, before any work; types follow one
 paths are str.
 
 :func:`run` returns a :class:`RunResult`: the runner's plain data (runner.RunResult) with
-the methods users reach for, which call the renderers (qc_mujoco.summary,
+the methods users reach for, which call the renderers (qc_mujoco.fileio.summary,
 qc_mujoco.recording); the runner itself imports neither.
 """
 
@@ -28,8 +28,12 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from linear_ref import QuarterCarParams
-from qc_mujoco import advice as advice_of
-from qc_mujoco import arguments, model, runner, scenarios, summary
+from qc_mujoco.analyses import advice as advice_of
+from qc_mujoco import arguments
+from qc_mujoco.sim import model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.fileio import summary
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import cache as run_cache
 
@@ -71,7 +75,7 @@ def _public(result: runner.RunResult, ladder: advice_of.Ladder | None = None) ->
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
-    """The scenario ``name`` (see ``qc_mujoco.scenarios.SCENARIOS``) with its options, in
+    """The scenario ``name`` (see ``qc_mujoco.scenario.scenarios.SCENARIOS``) with its options, in
     SI units as the command line's (``speed`` [m/s], ``depth`` [m], ``duration`` [s],
     ``tolerance`` [NRMSE fraction], ...). Unknown names, unknown options and options that
     do not apply raise :class:`qc_mujoco.QcError` naming what is allowed."""
@@ -92,12 +96,12 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         ``duration``, ``tolerance`` and ``scenario_options`` must not be given).
       params: a QuarterCarParams to simulate instead of the vehicle's preset, or a mapping of
         field -> value [SI] overriding some of the preset's fields (what ``--set`` does).
-      integrator: MuJoCo integrator name (default RK4, see ``qc_mujoco.model.INTEGRATORS``).
+      integrator: MuJoCo integrator name (default RK4, see ``qc_mujoco.sim.model.INTEGRATORS``).
       timestep: MuJoCo timestep [s] (default: the scenario's).
       duration: simulated time [s] (default: the scenario's).
       tolerance: displacement NRMSE bound for a pass (default: the scenario's).
       threads: CPU threads for MuJoCo (default 1, at most 2 used). The error budget's
-        kinematic twin is computed from exact integrator maps (qc_mujoco.twin); only where it
+        kinematic twin is computed from exact integrator maps (qc_mujoco.sim.twin); only where it
         must be rolled out (it reaches a suspension stop) does it roll out beside the run with
         2. The results are the same. Keep 1 when running many at once (a process pool).
       cache: the run cache (qc_mujoco.pipeline.cache). None or False (the default): none,
@@ -105,7 +109,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         names it); a folder path: that folder (created if new). A run asked for again is
         then read back, identical but for ``cached`` (True) and the timing it reports
         (the original run's engine time), and a new one is stored.
-      advice: also grade a few other settings on this scenario (qc_mujoco.advice.advise:
+      advice: also grade a few other settings on this scenario (qc_mujoco.analyses.advice.advise:
         on a fail, the cheapest setting found to pass it; on a pass, a cheaper one that
         still passes), through the same cache; the result's ``settings_advice``. Off by
         default: on a fail it costs several runs (a few times the run's time).
@@ -153,7 +157,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
 
 def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
                   workers: int | None = None, **run_arguments) -> advice_of.Ladder:
-    """The full ladder of settings on one scenario (qc_mujoco.advice.find_settings; what
+    """The full ladder of settings on one scenario (qc_mujoco.analyses.advice.find_settings; what
     ``qc-mujoco run --find-settings`` prints): :func:`run` with ``run_arguments`` (its
     arguments but ``advice``; the integrator and timestep are the ladder's start), then
     every integrator of advice.INTEGRATORS at twice, once and half its step, each refined

@@ -1,4 +1,4 @@
-"""What would pass (qc_mujoco.advice): a failing run names a setting that passes when run on
+"""What would pass (qc_mujoco.analyses.advice): a failing run names a setting that passes when run on
 its own, a pass names a cheaper setting only where one was run and passed, the order fit
 against closed forms, and the ladder as frozen data through the API and the cache."""
 
@@ -8,8 +8,8 @@ import math
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco import advice
-from qc_mujoco.advice import Ladder, Rung
+from qc_mujoco.analyses import advice
+from qc_mujoco.analyses.advice import Ladder, Rung
 
 # Issue 17's narrow pothole: EV, 0.079 m long, 0.063 m deep, 6.83 m/s, second order in the
 # timestep at RK4 0.25 ms. Cut to 1 s (the pothole and the wheel's answer to it, measured

@@ -13,7 +13,10 @@ import pytest
 
 import qc_mujoco as qc
 from linear_ref import ParameterError
-from qc_mujoco import engine, runner, scenarios, summary
+from qc_mujoco.sim import engine
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.fileio import summary
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -137,11 +140,11 @@ def fake(name):
         return real(name)
     {lookup}
 importlib.metadata.version = fake
-import qc_mujoco, qc_mujoco.cli, qc_mujoco.runner
+import qc_mujoco, qc_mujoco.cli, qc_mujoco.pipeline.runner
 out = io.StringIO()
 with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
     qc_mujoco.cli.main(["--version"])
-print(qc_mujoco.__version__, qc_mujoco.runner.provenance("ev")["qc_mujoco"], out.getvalue().strip(), sep="|")
+print(qc_mujoco.__version__, qc_mujoco.pipeline.runner.provenance("ev")["qc_mujoco"], out.getvalue().strip(), sep="|")
 """
     env = {**os.environ, "PYTHONPATH": str(Path(qc.__file__).resolve().parents[1])}
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)

@@ -7,7 +7,7 @@ import pytest
 
 import linear_ref
 import qc_mujoco as qc
-from qc_mujoco import engine
+from qc_mujoco.sim import engine
 
 NUMBER = r"must be a number.*\(int or float, not bool or str\), got "
 

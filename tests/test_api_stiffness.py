@@ -11,7 +11,9 @@ import pytest
 
 import qc_mujoco as qc
 from linear_ref import EV, ICE, PRESETS
-from qc_mujoco import engine, model, runner, scenarios
+from qc_mujoco.sim import engine, model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.cli import main
 from qc_mujoco.errors import DivergenceError
 
@@ -50,7 +52,7 @@ def test_the_api_refuses_it_too_naming_the_timestep_that_would_do(no_simulation)
 def test_rk4_limit_is_the_edge_of_its_stability_region():
     # The region |R(z)| <= 1 of R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, on a grid: it reaches
     # 2 sqrt 2 on the imaginary axis and no further than RK4_LIMIT anywhere (grid step 2e-3).
-    from qc_mujoco.stiffness import RK4_LIMIT
+    from qc_mujoco.sim.stiffness import RK4_LIMIT
 
     x, y = np.meshgrid(np.linspace(-3.2, 0.2, 1701), np.linspace(0.0, 3.2, 1601))
     z = x + 1j * y
@@ -64,7 +66,7 @@ def test_semi_implicit_limit_against_the_step_map(c_over_m):
     # The semi-implicit step (velocity with the damping implicit, then the position from it)
     # of m x'' + c x' + k x = 0 is a 2x2 map; its spectral radius crosses 1 at the timestep
     # largest_timestep gives.
-    from qc_mujoco.stiffness import SpringMass, largest_timestep
+    from qc_mujoco.sim.stiffness import SpringMass, largest_timestep
 
     pair = SpringMass("k", 1e6, "m", 1.0, c_over_m)  # omega = 1000 rad/s
     limit = largest_timestep(pair, "implicitfast")
@@ -95,7 +97,7 @@ def _all_settings():
 
 
 def test_nothing_the_testbed_ships_or_its_tests_run_is_refused():
-    from qc_mujoco.stiffness import check_stiffness
+    from qc_mujoco.sim.stiffness import check_stiffness
 
     variants = [None, {"k_tyre": 12_000.0}, {"bump_clearance": 0.02, "rebound_clearance": 0.03, "k_stop": 2e5},
                 {"m_wheel": 60.0, "k_susp": 51234.0, "c_tyre": 120.0}, {"k_susp": 3e4}, {"k_susp": 6e4}]
@@ -114,7 +116,7 @@ def test_what_is_refused_does_diverge_in_mujoco(integrator, kinematic, monkeypat
     # 20% past the limit on the stiffest pair (k_tyre on the wheel on the kinematic road, on the
     # tread on terrain), the check switched off: MuJoCo diverges within the run. The runs
     # measured diverge from 1.04x (kinematic, RK4, 0.5 s) and 0.99x (terrain, RK4, 0.8 s).
-    from qc_mujoco import stiffness
+    from qc_mujoco.sim import stiffness
 
     dt = 1e-3 if kinematic else 2.5e-4
     sc = scenarios.make("road_step", duration=0.5) if kinematic else scenarios.make("pothole", speed=5.0, duration=0.8)
@@ -131,7 +133,7 @@ def test_what_is_refused_does_diverge_in_mujoco(integrator, kinematic, monkeypat
 
 def test_just_inside_the_limit_is_not_refused():
     # The ICE's tyre at 0.9x the RK4 limit on the kinematic road: checked, not refused.
-    from qc_mujoco.stiffness import RK4_LIMIT, check_stiffness
+    from qc_mujoco.sim.stiffness import RK4_LIMIT, check_stiffness
 
     k = (0.9 * RK4_LIMIT / 1e-3) ** 2 * ICE.m_wheel
     check_stiffness(ICE.replace(k_tyre=k), integrator="RK4", timestep=1e-3, kinematic=True)

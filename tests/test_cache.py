@@ -11,7 +11,11 @@ import numpy as np
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco import engine, recording, runner, scenarios, summary
+from qc_mujoco.sim import engine
+from qc_mujoco import recording
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.fileio import summary
 from qc_mujoco.pipeline import cache
 
 # 1 s at 10 m/s: the wheel flies off the pothole's far edge at 0.51 s (README), so the
@@ -130,7 +134,7 @@ def test_threads_are_not_part_of_the_key(tmp_path):
 
 
 def test_the_key_is_the_same_in_a_fresh_process():
-    code = ("from qc_mujoco import runner, scenarios\nfrom qc_mujoco.pipeline import cache\n"
+    code = ("from qc_mujoco.pipeline import runner\nfrom qc_mujoco.scenario import scenarios\nfrom qc_mujoco.pipeline import cache\n"
             "sc = scenarios.make('pothole', duration=1.0)\n"
             "print(cache.run_key('ev', sc, runner.prepare('ev', sc)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)

@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco import cli, runner, scenarios
+from qc_mujoco import cli
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.pipeline import cache, codec
 
 SHORT = dict(duration=0.2)  # a kinematic road step: 200 steps, a few milliseconds
@@ -53,7 +55,7 @@ def _bad_entries(result, key, tmp_path) -> dict:
              a0=np.array([_Evil(str(tmp_path / "ran"))], dtype=object))
     structure, arrays = codec.encode(result)
     header = {"key": key, "grading_version": cache.GRADING_VERSION, "qc_mujoco": qc.__version__}
-    unknown = codec.pack(dict(structure, **{"$dataclass": "qc_mujoco.runner.Stranger"}), arrays, header=header)
+    unknown = codec.pack(dict(structure, **{"$dataclass": "qc_mujoco.pipeline.runner.Stranger"}), arrays, header=header)
     missing = codec.pack(structure, arrays[:-1], header=header)
     middle = len(good) // 2
     return {
@@ -104,7 +106,8 @@ def test_a_failed_write_leaves_the_run_as_it_is(run_and_key, tmp_path):
 
 WRITER = textwrap.dedent("""
     import os, sys, time
-    from qc_mujoco import runner, scenarios
+    from qc_mujoco.pipeline import runner
+    from qc_mujoco.scenario import scenarios
     from qc_mujoco.pipeline import cache
     folder, go = sys.argv[1], sys.argv[2]
     sc = scenarios.make("road_step", duration=0.2)
@@ -212,7 +215,7 @@ def test_info_and_clear_refuse_what_is_not_a_cache(tmp_path, capsys, kind):
 
 
 def test_the_cli_stand_in_help_is_the_modules_own():
-    from qc_mujoco.commands import cache as command
+    from qc_mujoco.cli import cache as command
 
     assert cli.SUBCOMMANDS["cache"] == command.HELP
 

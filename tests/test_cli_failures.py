@@ -16,10 +16,11 @@ from pathlib import Path
 
 import pytest
 
-from qc_mujoco import paper, report, resources, validation
+from qc_mujoco.analyses import paper, validation
+from qc_mujoco.fileio import report, resources
 from qc_mujoco.cli import main
-from qc_mujoco.commands import paper as paper_command
-from qc_mujoco.commands import validate as validate_command
+from qc_mujoco.cli import paper as paper_command
+from qc_mujoco.cli import validate as validate_command
 from qc_mujoco.errors import QcError
 
 LONG_NAME = "a" * 300  # over the 255 bytes a file name may have on Linux's file systems
@@ -229,7 +230,7 @@ def test_version_and_help_import_no_command(args):
     # MuJoCo or SciPy, is imported for them (they took 2-3 s when every command was imported).
     code = ("import sys\nfrom qc_mujoco.cli import main\n"
             f"try:\n    main({args!r})\nexcept SystemExit:\n    pass\n"
-            "heavy = [m for m in sys.modules if m.startswith('qc_mujoco.commands.') or m in ('mujoco', 'scipy')]\n"
+            "heavy = [m for m in sys.modules if m.startswith('qc_mujoco.cli.') or m in ('mujoco', 'scipy')]\n"
             "print(','.join(sorted(heavy)), file=sys.stderr)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.stderr.strip().splitlines()[-1:] in ([], [""]), proc.stderr

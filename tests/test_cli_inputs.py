@@ -7,7 +7,9 @@ import re
 import pytest
 
 from linear_ref import EV
-from qc_mujoco import engine, resources, scenarios
+from qc_mujoco.sim import engine
+from qc_mujoco.fileio import resources
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.cli import build_parser, main
 from qc_mujoco.errors import QcError
 

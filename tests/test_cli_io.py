@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from qc_mujoco import engine
+from qc_mujoco.sim import engine
 from qc_mujoco.cli import join_negative_numbers, build_parser, main
-from qc_mujoco.commands import run as run_command
+from qc_mujoco.cli import run as run_command
 
 # Every wall-clock figure --json prints (the lead moves them into one "timing" object).
 WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s")

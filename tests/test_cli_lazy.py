@@ -9,13 +9,13 @@ import sys
 
 import pytest
 
-import qc_mujoco.commands
+import qc_mujoco.cli
 from qc_mujoco.cli import main
 
-# One subcommand per module of qc_mujoco.commands (cli's rule): found on disk, not in cli.
-COMMANDS = sorted(m.name for m in pkgutil.iter_modules(qc_mujoco.commands.__path__) if not m.name.startswith("_"))
+# One subcommand per module of qc_mujoco.cli (cli's rule): found on disk, not in cli.
+COMMANDS = sorted(m.name for m in pkgutil.iter_modules(qc_mujoco.cli.__path__) if not m.name.startswith("_"))
 # What `qc-mujoco run` must not import: the analyses and what only they use.
-ANALYSES = ("qc_mujoco.validation", "qc_mujoco.paper", "qc_mujoco.sweep", "qc_mujoco.studies", "dask", "distributed",
+ANALYSES = ("qc_mujoco.analyses.validation", "qc_mujoco.analyses.paper", "qc_mujoco.analyses.sweep", "qc_mujoco.analyses.studies", "dask", "distributed",
             "matplotlib", "scipy.signal")
 
 
@@ -73,5 +73,5 @@ def test_run_imports_no_analysis_package(tmp_path):
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 0 and "verdict: PASS" in proc.stdout, proc.stderr[-2000:]
     loaded = set(listing.read_text().split())
-    assert {"mujoco", "qc_mujoco.runner", "qc_mujoco.commands.run"} <= loaded  # the listing is the run's
+    assert {"mujoco", "qc_mujoco.pipeline.runner", "qc_mujoco.cli.run"} <= loaded  # the listing is the run's
     assert sorted(m for m in loaded if m.startswith(ANALYSES)) == []

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from qc_mujoco import runner
+from qc_mujoco.pipeline import runner
 from qc_mujoco.cli import main
 
 REQUIRED_CHANNEL_KEYS = {"max_abs_error", "rms_error", "nrmse", "peak_engine", "peak_reference"}

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from linear_ref import Flight
-from qc_mujoco import compare, flights
+from qc_mujoco.grading import compare, flights
 
 T = np.arange(0, 1.0001, 1e-3)  # 1001 samples, 1 ms
 

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from linear_ref import EV, ICE
-from qc_mujoco import engine, model, runner, scenarios
-from qc_mujoco.compare import DISPLACEMENTS
+from qc_mujoco.sim import engine, model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.grading.compare import DISPLACEMENTS
 from qc_mujoco.errors import DivergenceError, QcError
 
 

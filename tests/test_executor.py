@@ -12,12 +12,12 @@ import pytest
 import linear_ref
 from qc_mujoco.pipeline import cache, codec
 from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
-from qc_mujoco.validation.cell import CellRun
-from qc_mujoco.validation.config import QUICK
+from qc_mujoco.analyses.validation.cell import CellRun
+from qc_mujoco.analyses.validation.config import QUICK
 
 # Two real tasks of the validation matrix: one convergence batch (every integrator on the
 # road step at 2 ms, ~0.3 s) and MuJoCo-free linear modes of a preset (complex eigenvectors).
-CONV = "qc_mujoco.validation.matrix:convergence_task"
+CONV = "qc_mujoco.analyses.validation.matrix:convergence_task"
 
 
 def _tasks(cost_s: float = 0.1) -> list:
@@ -100,4 +100,4 @@ def test_other_types_are_refused_and_never_imported():
         codec.decode(structure, [])
     assert "xml.dom.minidom" not in sys.modules
     with pytest.raises(codec.CodecError, match="not a frozen dataclass"):
-        codec.decode({"$dataclass": "qc_mujoco.validation.runs:RunLog", "$id": 0, "fields": {}}, [])
+        codec.decode({"$dataclass": "qc_mujoco.analyses.validation.runs:RunLog", "$id": 0, "fields": {}}, [])

@@ -1,6 +1,6 @@
 """Files are never damaged: recording targets that are not regular files are refused, a
 full disk is one error with nothing left behind, default names never collide, SIGTERM
-cleans up as Ctrl-C does (qc_mujoco.files and qc_mujoco.recording.writer)."""
+cleans up as Ctrl-C does (qc_mujoco.fileio.files and qc_mujoco.recording.writer)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,10 @@ import time
 
 import pytest
 
-from qc_mujoco import files, recording, runner, scenarios
+from qc_mujoco.fileio import files
+from qc_mujoco import recording
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
 
 SHORT = dict(duration=0.5)  # a recording of any content will do: these tests are about files
@@ -150,7 +153,7 @@ def test_sigterm_while_writing_leaves_no_part_file(tmp_path):
     target = tmp_path / "slow.bin"
     code = textwrap.dedent(f"""
         import sys, time
-        from qc_mujoco import files
+        from qc_mujoco.fileio import files
         try:
             with files.atomic_file({str(target)!r}, what="file") as out:
                 print("writing", flush=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from linear_ref import Flight
-from qc_mujoco import flights
+from qc_mujoco.grading import flights
 
 DT = 1e-3
 T = np.arange(0, 1.0 + DT / 2, DT)  # 1001 samples at 1 ms

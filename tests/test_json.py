@@ -1,4 +1,4 @@
-"""The one serialiser (qc_mujoco.jsonable): a nested typed result against JSON written out by
+"""The one serialiser (qc_mujoco.fileio.jsonable): a nested typed result against JSON written out by
 hand, field metadata and rename tables, and what has no JSON form."""
 
 import dataclasses
@@ -8,7 +8,7 @@ import types
 import numpy as np
 import pytest
 
-from qc_mujoco.jsonable import fields_json, json_field, to_json
+from qc_mujoco.fileio.jsonable import fields_json, json_field, to_json
 
 
 @dataclasses.dataclass(frozen=True)

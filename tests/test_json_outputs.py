@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from qc_mujoco import paper, validation
-from qc_mujoco.paper.report import report_data
-from qc_mujoco.jsonable import to_json
-from qc_mujoco.report import Report
+from qc_mujoco.analyses import paper, validation
+from qc_mujoco.analyses.paper.report import report_data
+from qc_mujoco.fileio.jsonable import to_json
+from qc_mujoco.fileio.report import Report
 
 GOLDEN = Path(__file__).with_name("json_outputs_skeleton.txt")
 JSON_TYPES = {type(None): "null", bool: "bool", int: "int", float: "float", str: "str"}

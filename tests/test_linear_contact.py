@@ -12,7 +12,7 @@ from linear_ref import (
     EV, ICE, ContactResponse, Flight, OUTPUT_NAMES, ParameterError, Response, StopContact, discretise,
     simulate, simulate_contact, switching,
 )
-from qc_mujoco import scenarios
+from qc_mujoco.scenario import scenarios
 
 DT = 1e-3  # [s]
 DAMPED_TYRE = ICE.replace(c_tyre=150.0)  # [N s/m] the tyre-damper path (force-based switching)

@@ -18,7 +18,7 @@ import pytest
 import scipy.integrate
 
 from linear_ref import EV, ICE, simulate_contact, switching
-from qc_mujoco import scenarios
+from qc_mujoco.scenario import scenarios
 
 DT = 1e-3  # [s] the MuJoCo runs' default grid
 DISP_TOL = 1e-8  # [m] see the module docstring

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from linear_ref import PRESETS
-from qc_mujoco import model
+from qc_mujoco.sim import model
 
 VEHICLES = list(model.VEHICLES)
 SHIPPED = model.shipped_files()

@@ -1,4 +1,4 @@
-"""Bump and rebound stops in the MuJoCo model (qc_mujoco.mjcf_params): the force the model
+"""Bump and rebound stops in the MuJoCo model (qc_mujoco.sim.mjcf_params): the force the model
 applies is the stop formula, a drop into the stop follows the exact piecewise-linear
 solution, the stops read back, and without stops the model is exactly the one without them.
 
@@ -14,9 +14,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from linear_ref import EV, ICE
-from qc_mujoco import mjcf_params, model, terrain
+from qc_mujoco.sim import mjcf_params, model
+from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
-from qc_mujoco.mjcf_params import STOP_TENDON
+from qc_mujoco.sim.mjcf_params import STOP_TENDON
 
 BUMP, REBOUND, K_STOP = 0.02, 0.03, 2.0e5  # m, m, N/m: a stiff stop 20 mm / 30 mm from static
 STOPS = EV.replace(bump_clearance=BUMP, rebound_clearance=REBOUND, k_stop=K_STOP)

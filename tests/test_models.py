@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from linear_ref import EV, GRAVITY, ICE, PRESETS, QuarterCarParams
-from qc_mujoco import model, terrain
+from qc_mujoco.sim import model
+from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 
 VEHICLES = ["ice", "ev"]
@@ -98,7 +99,7 @@ def test_static_tyre_deflection_has_no_contact_spring(vehicle):
     """Drop the car with unloaded springs onto the road (validate's measurement): the hub
     sinks by the weight over k_tyre, within the issue's 0.5%, so the contact adds (almost)
     no compliance; and the road carries the whole weight."""
-    from qc_mujoco.validation import static_tyre_deflection
+    from qc_mujoco.analyses.validation import static_tyre_deflection
 
     p = PRESETS[vehicle]
     sink, expected, road = static_tyre_deflection(vehicle)
@@ -177,7 +178,7 @@ def test_built_model_hash_is_the_compiled_model_s_own():
 def test_built_model_hash_is_the_same_for_the_same_inputs_in_another_process():
     here = model.build("ice", ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash
     again = model.build("ice", ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash
-    code = ("from linear_ref import ICE; from qc_mujoco import model, terrain; "
+    code = ("from linear_ref import ICE; from qc_mujoco.sim import model; from qc_mujoco.scenario import terrain; "
             "print(model.build('ice', ICE.replace(m_wheel=60.0), terrain=terrain.pothole(depth=0.05)).model_hash)")
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert here == again == other

@@ -1,4 +1,4 @@
-"""qc_mujoco.numbers, the one formatter of report text: what it prints, and that the
+"""qc_mujoco.fileio.formatting, the one formatter of report text: what it prints, and that the
 reports print numbers only through it."""
 
 import ast
@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qc_mujoco.numbers import MISSING, fmt, milliseconds, percent, quantity
+from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, percent, quantity
 
 PACKAGE = Path(__file__).resolve().parents[1] / "qc_mujoco"
 # The report writers that the issue found formatting their own numbers (issue 16, item 3),
 # and the paper's terminal text and claims. (paper/sections.py still formats its own.)
-REPORTS = ["findings.py", "summary.py", "recording/panel.py", "studies/settings_study.py",
-           "validation/grading.py", "validation/text.py", "paper/text.py", "paper/claims.py"]
+REPORTS = ["grading/findings.py", "fileio/summary.py", "recording/panel.py", "analyses/studies/settings_study.py",
+           "analyses/validation/grading.py", "analyses/validation/text.py", "analyses/paper/text.py",
+           "analyses/paper/claims.py"]
 
 
 @pytest.mark.parametrize("args, text", [
@@ -45,15 +46,6 @@ def test_percent_and_milliseconds_are_quantities():
     assert percent(0.02) == "2%" and milliseconds(0.0005) == "0.50 ms"  # the defaults
 
 
-def test_the_standard_librarys_numbers_module_is_not_shadowed():
-    # qc_mujoco/numbers.py must not replace the standard library's ``numbers`` (which
-    # fractions, decimal and numpy's type checks import) for any user of the package.
-    code = ("import qc_mujoco, qc_mujoco.numbers, numbers, fractions; "
-            "assert numbers.Real.__module__ == 'numbers' and isinstance(fractions.Fraction(1, 3), numbers.Rational); "
-            "assert qc_mujoco.numbers.fmt(1.5) == '1.5'")
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=PACKAGE.parent)
-
-
 def _own_formats(path: Path) -> list[str]:
     """The f-string fields of ``path`` that format a number themselves ("{x:.3f}", "{x:g}"):
     a format spec with a precision or a numeric presentation type."""
@@ -68,4 +60,4 @@ def _own_formats(path: Path) -> list[str]:
 
 def test_the_reports_format_numbers_only_through_qc_mujoco_numbers():
     found = [f for name in REPORTS for f in _own_formats(PACKAGE / name)]
-    assert not found, "numbers formatted outside qc_mujoco.numbers:\n" + "\n".join(found)
+    assert not found, "numbers formatted outside qc_mujoco.fileio.formatting:\n" + "\n".join(found)

@@ -1,4 +1,4 @@
-"""qc_mujoco.paper's Bode plot: the paper's Bode claims against an independent frequency
+"""qc_mujoco.analyses.paper's Bode plot: the paper's Bode claims against an independent frequency
 response, the -180 degree crossing, MuJoCo's sine runs, the paper's bands, Table 2's
 derived constants."""
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from linear_ref import EV, ICE, frequency_response
-from qc_mujoco import paper
+from qc_mujoco.analyses import paper
 
 DT = 1e-3  # [s] the sine runs' grid
 

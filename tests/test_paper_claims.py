@@ -1,4 +1,4 @@
-"""qc_mujoco.paper's settling-time claims: the settling rule against closed forms, the
+"""qc_mujoco.analyses.paper's settling-time claims: the settling rule against closed forms, the
 criterion search, the paper's change convention, and the real model's step runs."""
 
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.special import lambertw
 
-from qc_mujoco import paper
+from qc_mujoco.analyses import paper
 
 DT = 1e-3  # [s] the step runs' grid
 T = np.arange(0.0, 5.0 + DT / 2, DT)  # 5 s, as paper.FULL.step_duration

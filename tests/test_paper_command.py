@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from qc_mujoco import paper
+from qc_mujoco.analyses import paper
 from qc_mujoco.cli import main
-from qc_mujoco.paper.config import all_cores
+from qc_mujoco.analyses.paper.config import all_cores
 
 
 # data.json's keys are an interface: readers of earlier reports rely on them.
@@ -186,7 +186,7 @@ def test_to_json_follows_field_metadata():
 
     import numpy as np
 
-    from qc_mujoco.jsonable import json_field, to_json
+    from qc_mujoco.fileio.jsonable import json_field, to_json
 
     @dataclasses.dataclass(frozen=True)
     class Inner:
@@ -222,8 +222,8 @@ def _without_wall(value):
 
 
 def test_a_second_analysis_comes_from_the_cache_and_matches_the_cluster_run(tmp_path):
-    from qc_mujoco.jsonable import to_json
-    from qc_mujoco.paper.report import report_data
+    from qc_mujoco.fileio.jsonable import to_json
+    from qc_mujoco.analyses.paper.report import report_data
 
     folder = tmp_path / "cache"
     here = paper.analyse(paper.QUICK, workers=1, cache=folder)  # in this process

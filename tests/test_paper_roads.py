@@ -1,4 +1,4 @@
-"""qc_mujoco.paper beyond the paper (its ride metrics and their window: test_ride.py):
+"""qc_mujoco.analyses.paper beyond the paper (its ride metrics and their window: test_ride.py):
 lift-off times (the engine's, the exact reference's flights, the linear tyre's pull), a road
 run graded against the exact contact reference, worker processes, the mass sweep's reuse of
 the grid, and the conclusion."""
@@ -11,8 +11,9 @@ import pytest
 import linear_ref
 from linear_ref import PRESETS
 from linear_ref.contact import Flight
-from qc_mujoco import paper, scenarios
-from qc_mujoco.model import VEHICLES
+from qc_mujoco.analyses import paper
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.standards import iso2631
 
 
@@ -136,7 +137,7 @@ def test_conclusion_flags():
 def test_the_agreement_sentence_follows_the_numbers():
     from types import SimpleNamespace
 
-    from qc_mujoco.paper.sections import engine_agreement, linear_agreement
+    from qc_mujoco.analyses.paper.sections import engine_agreement, linear_agreement
 
     # MuJoCo 2% above the reference on the linear road; the road where the linear model
     # does not hold does not count. (Those runs were 'nonlinear'; now graded: MuJoCo 100%

@@ -6,20 +6,20 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from qc_mujoco import numbers
-from qc_mujoco.paper import text
-from qc_mujoco.paper.bode import BodeLine, VehicleBode, bode_checks
-from qc_mujoco.paper.conclusion import conclusion_checks
-from qc_mujoco.paper.constants import derived_constants
+from qc_mujoco.fileio import formatting
+from qc_mujoco.analyses.paper import text
+from qc_mujoco.analyses.paper.bode import BodeLine, VehicleBode, bode_checks
+from qc_mujoco.analyses.paper.conclusion import conclusion_checks
+from qc_mujoco.analyses.paper.constants import derived_constants
 
 
 def test_numbers():
-    assert numbers.fmt(math.nan) == numbers.fmt(None) == numbers.fmt(np.float64(math.inf)) == numbers.MISSING
-    assert numbers.fmt(0.123456) == "0.123" and numbers.fmt(2, "d") == "2"
-    assert numbers.pair(1.0, math.nan, ".1f") == "1.0 / -"
-    assert numbers.span([3.0, 1.0, 2.0], ".1f") == "1.0-3.0" and numbers.span([]) == numbers.MISSING
-    assert numbers.ratio(1.0, 4.0) == "0.25" and numbers.ratio(1.0, 0.0) == numbers.ratio(math.nan, 1.0) == "-"
-    assert numbers.percent(0.02) == "2%" and numbers.percent(0.005, ".1f") == "0.5%"
+    assert formatting.fmt(math.nan) == formatting.fmt(None) == formatting.fmt(np.float64(math.inf)) == formatting.MISSING
+    assert formatting.fmt(0.123456) == "0.123" and formatting.fmt(2, "d") == "2"
+    assert formatting.pair(1.0, math.nan, ".1f") == "1.0 / -"
+    assert formatting.span([3.0, 1.0, 2.0], ".1f") == "1.0-3.0" and formatting.span([]) == formatting.MISSING
+    assert formatting.ratio(1.0, 4.0) == "0.25" and formatting.ratio(1.0, 0.0) == formatting.ratio(math.nan, 1.0) == "-"
+    assert formatting.percent(0.02) == "2%" and formatting.percent(0.005, ".1f") == "0.5%"
 
 
 # Bode data made up for the test, on a grid through the 1-1.5 Hz band in 10 mHz steps: each

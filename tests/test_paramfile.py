@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from linear_ref import PRESETS, QuarterCarParams
-from qc_mujoco import paramfile
+from qc_mujoco.fileio import paramfile
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 

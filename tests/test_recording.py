@@ -14,11 +14,14 @@ from rerun.chunk import RrdReader
 
 import rerun as rr
 
-from qc_mujoco import cli, model, recording, runner, scenarios, terrain
-from qc_mujoco.commands import replay
+from qc_mujoco import cli, recording
+from qc_mujoco.sim import model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios, terrain
+from qc_mujoco.cli import replay
 import qc_mujoco.recording.layout as recording_layout
 from qc_mujoco.recording import scene, stream
-from qc_mujoco.compare import CHANNEL_UNITS
+from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.errors import QcError
 
 SHORT = dict(duration=2.0)  # 2 s at the default 0.5 m/s: the wheel crosses the whole pothole

@@ -12,7 +12,9 @@ from rerun.chunk import RrdReader
 import qc_mujoco.recording.layout as recording_layout
 from qc_mujoco.recording import series
 from linear_ref.contact import ContactResponse, Flight
-from qc_mujoco import recording, runner, scenarios
+from qc_mujoco import recording
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 
 LIFT_OFF = dict(speed=2.0, duration=1.0)  # the tyre leaves the road at the pothole's edges
 

@@ -11,8 +11,10 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from qc_mujoco import recording, runner, scenarios
-from qc_mujoco.compare import CHANNEL_UNITS
+from qc_mujoco import recording
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.grading.compare import CHANNEL_UNITS
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from qc_mujoco.errors import QcError  # noqa: E402
-from qc_mujoco.report import MANIFEST, Progress, Report  # noqa: E402
+from qc_mujoco.fileio.report import MANIFEST, Progress, Report  # noqa: E402
 
 
 def test_report_writes_markdown_figures_and_data(tmp_path):
@@ -145,7 +145,7 @@ def test_sigterm_removes_the_temporary_folder(tmp_path):
     out = tmp_path / "rep"
     code = textwrap.dedent(f"""
         import sys, time
-        from qc_mujoco.report import Report
+        from qc_mujoco.fileio.report import Report
         try:
             with Report({str(out)!r}, "T") as rep:
                 print("working", flush=True)

@@ -4,11 +4,12 @@ it the same way (engine.run_isolated), and the runs beside it keep their results
 import numpy as np
 import pytest
 
-from qc_mujoco import engine, runner
+from qc_mujoco.sim import engine
+from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import DivergenceError
-from qc_mujoco.sweep import execute, points, settings
-from qc_mujoco.sweep.spec import parse_spec
-from qc_mujoco.validation.runs import RunLog, run_batch
+from qc_mujoco.analyses.sweep import execute, points, settings
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.validation.runs import RunLog, run_batch
 
 # The kinematic road step by Euler: at 1 ms it runs, at 50 ms MuJoCo diverges (the step
 # test_engine.py checks raises DivergenceError), and the stiffness check lets both through.

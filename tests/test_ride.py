@@ -1,4 +1,4 @@
-"""Ride metrics, one definition (qc_mujoco.ride): the metrics of sines against their closed
+"""Ride metrics, one definition (qc_mujoco.grading.ride): the metrics of sines against their closed
 forms, the sweep rows' ``ride`` columns over the window where the wheel meets only the full
 roughness (against closed forms on a synthetic run), and the same ISO road measured alike by
 the paper and by a sweep row (the path the studies read)."""
@@ -9,13 +9,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from qc_mujoco import paper, ride
+from qc_mujoco.analyses import paper
+from qc_mujoco.grading import ride
 from qc_mujoco.errors import QcError
-from qc_mujoco.scenarios import ISO_ROAD_TAPER_M
+from qc_mujoco.scenario.scenarios import ISO_ROAD_TAPER_M
 from qc_mujoco.standards import iso2631
-from qc_mujoco.sweep import execute, points
-from qc_mujoco.sweep.extras import EXTRAS
-from qc_mujoco.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep import execute, points
+from qc_mujoco.analyses.sweep.extras import EXTRAS
+from qc_mujoco.analyses.sweep.spec import parse_spec
 
 
 def test_ride_metrics_of_sines_have_their_closed_forms():

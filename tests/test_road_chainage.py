@@ -6,7 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from qc_mujoco import model, roadfile, runner, scenarios, terrain
+from qc_mujoco.sim import model
+from qc_mujoco.scenario import roadfile, scenarios, terrain
+from qc_mujoco.pipeline import runner
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 

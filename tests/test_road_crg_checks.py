@@ -8,7 +8,8 @@ import numpy as np
 import pycrg
 import pytest
 
-from qc_mujoco import engine, roadfile
+from qc_mujoco.sim import engine
+from qc_mujoco.scenario import roadfile
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 

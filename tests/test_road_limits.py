@@ -10,7 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from qc_mujoco import engine, files, model, resources, roadfile, terrain
+from qc_mujoco.sim import engine, model
+from qc_mujoco.fileio import files, resources
+from qc_mujoco.scenario import roadfile, terrain
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 

@@ -5,7 +5,9 @@ import numpy as np
 import pycrg
 import pytest
 
-from qc_mujoco import engine, roadfile, runner, scenarios
+from qc_mujoco.sim import engine
+from qc_mujoco.scenario import roadfile, scenarios
+from qc_mujoco.pipeline import runner
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 

@@ -29,8 +29,8 @@ def _imported_after(statement: str) -> set[str]:
 
 @pytest.mark.parametrize("statement", [
     "import linear_ref",
-    "import qc_mujoco.model",
-    "import qc_mujoco.commands.run",  # what `qc-mujoco run` imports before it simulates
+    "import qc_mujoco.sim.model",
+    "import qc_mujoco.cli.run",  # what `qc-mujoco run` imports before it simulates
 ], ids=["linear_ref", "model", "run_command"])
 def test_a_run_imports_no_scipy_it_does_not_use(statement):
     assert _imported_after(statement) == set()

@@ -8,7 +8,7 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from linear_ref import EV, ICE, simulate
 from qc_mujoco.standards import iso2631, iso8608
-from qc_mujoco.studies import ev_linear, gobbi_mastinu
+from qc_mujoco.analyses.studies import ev_linear, gobbi_mastinu
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -5,9 +5,9 @@ import re
 
 import pytest
 
-from qc_mujoco import paper
-from qc_mujoco.commands import study as study_cmd
-from qc_mujoco.studies import common, ev_retune, settings_study
+from qc_mujoco.analyses import paper
+from qc_mujoco.cli import study as study_cmd
+from qc_mujoco.analyses.studies import common, ev_retune, settings_study
 
 pytest.importorskip("distributed")
 

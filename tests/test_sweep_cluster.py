@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from qc_mujoco.errors import QcError
-from qc_mujoco.sweep import cluster
+from qc_mujoco.pipeline import cluster
 
 dask = pytest.importorskip("dask")
 distributed = pytest.importorskip("distributed")

@@ -10,12 +10,12 @@ import sys
 import pyarrow.dataset as pads
 import pytest
 
-from qc_mujoco.commands import sweep as sweep_cmd
-from qc_mujoco.sweep import driver, points
-from qc_mujoco.sweep.report import CSV_NAME
-from qc_mujoco.sweep.rows import RunRecord
-from qc_mujoco.sweep.spec import parse_spec
-from qc_mujoco.sweep.store import ResultStore
+from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.analyses.sweep import driver, points
+from qc_mujoco.analyses.sweep.report import CSV_NAME
+from qc_mujoco.analyses.sweep.rows import RunRecord
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
 
 SPEC = 'scenario = "pothole"\n[grid]\nvehicle = ["ice", "ev"]\nspeed = [1.0, 2.0, 3.0]\n[fixed]\nduration = 0.3\n'
 USER_CSV = "my own table,keep it\n1,2\n"

@@ -19,10 +19,11 @@ from pathlib import Path
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco.commands import sweep as sweep_cmd
+from qc_mujoco.cli import sweep as sweep_cmd
 from qc_mujoco.errors import QcError
-from qc_mujoco.sweep import cluster, execute, points, rows, settings
-from qc_mujoco.sweep.spec import load_spec, parse_spec
+from qc_mujoco.pipeline import cluster
+from qc_mujoco.analyses.sweep import execute, points, rows, settings
+from qc_mujoco.analyses.sweep.spec import load_spec, parse_spec
 
 REPO = Path(qc.__file__).resolve().parents[1]  # the code under test: subprocesses run it
 # A 5 cm deep, 0.5 m long sharp pothole at 1 m, on 20 m of road (as the README's road file).
@@ -128,7 +129,7 @@ def test_bad_road_entries_are_one_line(tmp_path, text, match):
 
 def test_a_spring_too_stiff_for_the_step_is_refused_when_the_spec_is_checked(tmp_path):
     """k_tyre = 1e300 N/m: its natural period is ~1e-150 s, no timestep can integrate it, and
-    the spec is refused at once naming the run (qc_mujoco.stiffness), not in a worker after
+    the spec is refused at once naming the run (qc_mujoco.sim.stiffness), not in a worker after
     MuJoCo diverges. The preset's tyre beside it is accepted."""
     path = tmp_path / "spec.toml"
     path.write_text('scenario = "pothole"\n[grid]\nk_tyre = [125000.0, 1e300]\n[fixed]\nduration = 1.0\n')
@@ -171,7 +172,7 @@ def test_run_ids_are_the_hash_of_the_canonical_configuration(text):
 def test_a_fifo_as_the_spec_is_refused_not_waited_on(tmp_path):
     fifo = tmp_path / "spec.toml"
     os.mkfifo(fifo)
-    code = ("import sys; from qc_mujoco.commands.sweep import main; "
+    code = ("import sys; from qc_mujoco.cli.sweep import main; "
             f"sys.exit(main([{str(fifo)!r}, '--out', {str(tmp_path / 'out')!r}]))")
     try:
         # Hang guard: on a FIFO with no writer, reading it would block forever.
@@ -192,7 +193,7 @@ def test_long_names_are_one_line(tmp_path, capsys):
     _one_line_error(capsys, sweep_cmd.main(["report", long]), r"sweep report .*: the name is too long")
     _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", str(tmp_path / ("y" * 300) / "sub")]),
                     r"the name is too long")
-    from qc_mujoco.commands import study as study_cmd
+    from qc_mujoco.cli import study as study_cmd
 
     _one_line_error(capsys, study_cmd.main(["settings", "--quick", "--out", long]), r"--out .*: the name is too long")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
@@ -251,7 +252,7 @@ def test_a_spec_of_a_million_runs_shows_its_progress(tmp_path):
     assert parse_spec(MILLION).size == 10 ** 6  # at the limit (spec.MAX_RUNS): accepted, so checked
     spec = tmp_path / "million.toml"
     spec.write_text(MILLION)
-    code = ("import sys; from qc_mujoco.commands.sweep import main; "
+    code = ("import sys; from qc_mujoco.cli.sweep import main; "
             f"sys.exit(main([{str(spec)!r}, '--out', {str(tmp_path / 'out')!r}]))")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

@@ -13,7 +13,7 @@ import pytest
 
 import qc_mujoco
 
-from qc_mujoco.sweep.store import ResultStore
+from qc_mujoco.analyses.sweep.store import ResultStore
 
 psutil = pytest.importorskip("psutil")
 pytest.importorskip("distributed")
@@ -28,7 +28,7 @@ def test_ctrl_c_to_the_process_group_prints_one_line(tmp_path):
     spec.write_text(SLOW)
     store = ResultStore(tmp_path / "out")
     argv = [str(spec), "--out", str(store.out), "--workers", "2", "--chunk-size", "1", "--no-progress"]
-    code = f"import sys; from qc_mujoco.commands.sweep import main; sys.exit(main({argv!r}))"
+    code = f"import sys; from qc_mujoco.cli.sweep import main; sys.exit(main({argv!r}))"
     # SIGINT as a terminal delivers it: to a process group of its own, with SIGINT's default
     # disposition (a shell's background job would inherit it ignored).
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
@@ -57,13 +57,13 @@ def test_ctrl_c_to_the_process_group_prints_one_line(tmp_path):
 
 
 def test_the_worker_preload_ignores_sigint_in_the_main_thread_only():
-    code = ("import signal, threading; from qc_mujoco.sweep import worker_setup as w; "
+    code = ("import signal, threading; from qc_mujoco.pipeline import worker_setup as w; "
             "t = threading.Thread(target=lambda: print(w.ignore_sigint())); t.start(); t.join(); "
             "print(signal.getsignal(signal.SIGINT) is signal.default_int_handler); "
             "w.dask_setup(None); print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN)")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert out.stdout.split() == ["False", "True", "True"], out.stderr
-    from qc_mujoco.sweep import cluster, worker_setup
+    from qc_mujoco.pipeline import cluster, worker_setup
 
     assert worker_setup.__name__ in cluster.LOCAL_CONFIG["distributed.worker.preload"]

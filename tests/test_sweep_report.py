@@ -6,13 +6,13 @@ import csv
 import numpy as np
 import pytest
 
-from qc_mujoco.commands import sweep as sweep_cmd
+from qc_mujoco.cli import sweep as sweep_cmd
 from qc_mujoco.errors import QcError
-from qc_mujoco.sweep import analysis, points
-from qc_mujoco.sweep.report import CSV_NAME, write_report
-from qc_mujoco.sweep.rows import RunRecord
-from qc_mujoco.sweep.spec import parse_spec
-from qc_mujoco.sweep.store import ResultStore
+from qc_mujoco.analyses.sweep import analysis, points
+from qc_mujoco.analyses.sweep.report import CSV_NAME, write_report
+from qc_mujoco.analyses.sweep.rows import RunRecord
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
 
 SPEC = 'scenario = "pothole"\n[grid]\nvehicle = ["ice", "ev"]\nspeed = [1.0, 2.0, 3.0]\n[fixed]\nduration = 1.0\n'
 

@@ -15,11 +15,11 @@ import pyarrow.dataset as pads
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco.commands import sweep as sweep_cmd
-from qc_mujoco.sweep import cluster as cluster_module
-from qc_mujoco.sweep import driver, points, rows
-from qc_mujoco.sweep.spec import parse_spec
-from qc_mujoco.sweep.store import ResultStore
+from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.pipeline import cluster as cluster_module
+from qc_mujoco.analyses.sweep import driver, points, rows
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
 
 distributed = pytest.importorskip("distributed")
 
@@ -168,7 +168,7 @@ def _start_slow_sweep(tmp_path, *options, stderr=subprocess.DEVNULL):
     spec_path.write_text(SLOW)
     out = tmp_path / "out"
     argv = [str(spec_path), "--out", str(out), *options, "--chunk-size", "1", "--no-progress"]
-    code = f"import sys; from qc_mujoco.commands.sweep import main; sys.exit(main({argv!r}))"
+    code = f"import sys; from qc_mujoco.cli.sweep import main; sys.exit(main({argv!r}))"
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=stderr, text=True)
     return proc, spec_path, ResultStore(out)
@@ -255,7 +255,7 @@ def test_sigterm_stops_the_local_cluster_and_keeps_what_is_stored(tmp_path):
 
 
 CHECK_LOCAL_CLUSTER = """
-from qc_mujoco.sweep import cluster
+from qc_mujoco.pipeline import cluster
 def settings():
     import os, dask
     return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")

@@ -7,9 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from qc_mujoco import engine, model, runner, scenarios
-from qc_mujoco.sweep import settings
-from qc_mujoco.sweep.settings import EngineSettings
+from qc_mujoco.sim import engine, model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses.sweep import settings
+from qc_mujoco.analyses.sweep.settings import EngineSettings
 
 POTHOLE = scenarios.make("pothole", speed=2.0, duration=1.0)
 

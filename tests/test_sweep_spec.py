@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from qc_mujoco.errors import QcError
-from qc_mujoco.sweep import points, settings
-from qc_mujoco.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep import points, settings
+from qc_mujoco.analyses.sweep.spec import parse_spec
 
 EXAMPLE = """
 scenario = "pothole"
@@ -111,10 +111,10 @@ def test_bad_specs_give_one_line_naming_the_key(text, match):
 
 
 def test_chunks_bound_runs_and_steps():
-    from qc_mujoco.sweep import driver
+    from qc_mujoco.analyses.sweep import driver
 
     configs = points.expand(parse_spec(EXAMPLE))  # 8 runs of 2 s at the scenario's timestep
-    from qc_mujoco import scenarios
+    from qc_mujoco.scenario import scenarios
 
     n = round(2.0 / scenarios.make("pothole").timestep)
     assert {c.nstep for c in configs} == {n}
@@ -128,7 +128,7 @@ def test_guided_chunks_shrink_at_the_tail():
     # 200 equal runs on 2 workers: whole tasks of 16 while there is plenty left, then each
     # task at most the steps left / (GUIDED x workers), down to single runs at the end, so
     # the workers' last tasks end within one run of each other.
-    from qc_mujoco.sweep import driver
+    from qc_mujoco.analyses.sweep import driver
 
     configs = [dataclasses.replace(c, index=i) for i, c in
                enumerate(points.expand(parse_spec(EXAMPLE)) * 25)]

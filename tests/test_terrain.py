@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from qc_mujoco import terrain
+from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 
 R = 0.3  # m, wheel radius used throughout

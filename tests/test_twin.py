@@ -1,12 +1,14 @@
-"""The kinematic twin from MuJoCo's integrators as linear maps (qc_mujoco.twin) against a real
+"""The kinematic twin from MuJoCo's integrators as linear maps (qc_mujoco.sim.twin) against a real
 MuJoCo twin, and the error budget a terrain run reports with it, from one rollout."""
 
 import numpy as np
 import pytest
 
 import linear_ref
-from qc_mujoco import engine, runner, scenarios, twin
-from qc_mujoco.compare import DISPLACEMENTS
+from qc_mujoco.sim import engine, twin
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.grading.compare import DISPLACEMENTS
 
 INTEGRATORS = ["RK4", "Euler", "implicit", "implicitfast", "discrete"]
 # 1e-12 of the 0.1 m pothole: the map and MuJoCo's rollout differ by round-off alone

@@ -4,9 +4,11 @@ import json
 
 import pytest
 
-from qc_mujoco import model, scenarios, validation
+from qc_mujoco.sim import model
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses import validation
 from qc_mujoco.cli import main
-from qc_mujoco.commands.validate import execute
+from qc_mujoco.cli.validate import execute
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 
@@ -88,6 +90,6 @@ def test_importing_the_package_draws_nothing():
     import subprocess
     import sys
 
-    code = "import sys, qc_mujoco.validation, qc_mujoco.commands.validate; print('matplotlib' in sys.modules)"
+    code = "import sys, qc_mujoco.analyses.validation, qc_mujoco.cli.validate; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"

@@ -5,8 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from qc_mujoco import runner, scenarios, validation
-from qc_mujoco.validation.config import ContactCase
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses import validation
+from qc_mujoco.analyses.validation.config import ContactCase
 
 # The lift-off pothole (0.1 m deep, 0.6 m long, 5 m/s) for one car at three timesteps:
 # the fewest the order fit takes (MIN_FIT_POINTS).

@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 
 import linear_ref
-from qc_mujoco import compare, engine, flights, runner, scenarios
-from qc_mujoco.validation import FULL, QUICK, agreement, agreement_summary, grading, stops
-from qc_mujoco.validation.config import STOPS_5_M_S
-from qc_mujoco.validation.contact_convergence import _flights
+from qc_mujoco.grading import compare, flights
+from qc_mujoco.sim import engine
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses.validation import FULL, QUICK, agreement, agreement_summary, grading, stops
+from qc_mujoco.analyses.validation.config import STOPS_5_M_S
+from qc_mujoco.analyses.validation.contact_convergence import _flights
 
 # The lift-off pothole of issue 9 (0.1 m deep, 0.6 m long, 5 m/s): the exact reference's
 # tyre flies, the linear model's pulls on the road.

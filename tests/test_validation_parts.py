@@ -1,4 +1,4 @@
-"""``qc_mujoco.validation``: its parts on small inputs, each against something independent."""
+"""``qc_mujoco.analyses.validation``: its parts on small inputs, each against something independent."""
 
 import dataclasses
 
@@ -8,11 +8,12 @@ import pytest
 from scipy import signal
 
 import linear_ref
-from qc_mujoco import model, validation
-from qc_mujoco.jsonable import to_json
-from qc_mujoco.validation import grading
-from qc_mujoco.validation.runs import RunLog
-from qc_mujoco.validation.sanity import Sanity, StaticDrift, TyreDeflection
+from qc_mujoco.sim import model
+from qc_mujoco.analyses import validation
+from qc_mujoco.fileio.jsonable import to_json
+from qc_mujoco.analyses.validation import grading
+from qc_mujoco.analyses.validation.runs import RunLog
+from qc_mujoco.analyses.validation.sanity import Sanity, StaticDrift, TyreDeflection
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises
 

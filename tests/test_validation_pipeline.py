@@ -9,8 +9,8 @@ import sys
 import time
 from pathlib import Path
 
-from qc_mujoco import validation
-from qc_mujoco.commands.validate import execute
+from qc_mujoco.analyses import validation
+from qc_mujoco.cli.validate import execute
 from qc_mujoco.pipeline import cache
 from qc_mujoco.pipeline.executor import run_tasks
 
@@ -57,7 +57,7 @@ def test_a_second_validate_is_all_cache_hits_and_prints_the_same_report(tmp_path
 def test_an_interrupted_validate_resumes_with_only_the_unfinished_tasks(tmp_path):
     cache.source_sha256.cache_clear()  # keys of the code as the subprocess reads it (a checkout being edited)
     folder, tasks = tmp_path / "cache", validation.matrix.tasks(TINY)
-    code = TINY_SOURCE + (f"from qc_mujoco.commands.validate import execute\n"
+    code = TINY_SOURCE + (f"from qc_mujoco.cli.validate import execute\n"
                           f"execute(TINY, {str(tmp_path / 'r')!r}, progress=False, workers=1, cache={str(folder)!r})\n")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE,

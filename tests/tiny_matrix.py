@@ -5,7 +5,7 @@ fit takes)."""
 
 import dataclasses
 
-from qc_mujoco import validation
+from qc_mujoco.analyses import validation
 
 TINY = validation.QUICK.replace(
     name="tiny", vehicles=("ice",), convergence_scenarios=("road_step",),

@@ -29,7 +29,7 @@ its entry is stored like a run's and read back with ``load``/``store``.
 
 **An entry** is one file ``run-<key>.npz`` (:mod:`qc_mujoco.pipeline.codec`: the arrays and
 a JSON of the structure, no pickle), written atomically (a hidden temporary renamed into
-place, qc_mujoco.files.atomic_file): several processes may write the same or different keys
+place, qc_mujoco.fileio.files.atomic_file): several processes may write the same or different keys
 at once, a reader sees a whole entry or none, and no lock file is ever left. An entry that
 is corrupt, truncated, of another format or that fails to rebuild is ignored (``get``
 returns None, the run is computed and the entry rewritten). A write that fails (a full
@@ -56,7 +56,10 @@ import platformdirs
 import scipy
 
 import linear_ref
-from qc_mujoco import engine, files, runner, scenarios
+from qc_mujoco.sim import engine
+from qc_mujoco.fileio import files
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.version import __version__
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import codec
@@ -90,7 +93,7 @@ def source_sha256() -> str:
     """SHA-256 of the source of qc_mujoco and linear_ref: every ``.py`` file, by its path
     inside its package and its bytes, in sorted order (read once per process)."""
     h = hashlib.sha256()
-    for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parent):
+    for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parents[1]):  # linear_ref, qc_mujoco
         for path in sorted(package.rglob("*.py")):
             h.update(f"{package.name}/{path.relative_to(package).as_posix()}\0".encode())
             h.update(path.read_bytes())

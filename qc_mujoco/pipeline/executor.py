@@ -10,7 +10,7 @@ codec stores and hashes), a label for the progress bar and an estimate of its co
   back, not run;
 - the rest run in this process when their estimated cost is below :data:`CLUSTER_START_S`
   (a local cluster costs more to start than it saves) or one worker is asked for, else on
-  the local Dask cluster (:mod:`qc_mujoco.sweep.cluster`: one single-threaded worker per
+  the local Dask cluster (:mod:`qc_mujoco.pipeline.cluster`: one single-threaded worker per
   CPU, ignoring SIGINT) or the scheduler given (``scheduler`` / DASK_SCHEDULER_ADDRESS);
 - each result is stored in the cache as it arrives (atomically), so an analysis stopped by
   Ctrl-C, SIGTERM or a kill resumes when run again: its finished tasks are cache hits.
@@ -89,7 +89,7 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
     cache folder, a path that folder, False/None none). ``progress``: True a tqdm bar on
     stderr when it is a terminal, False none, or a callable told ``(task.label, cost_s)``
     as each task is done (hits included)."""
-    from qc_mujoco.sweep import cluster
+    from qc_mujoco.pipeline import cluster
 
     tasks = list(tasks)
     cluster.check_workers(workers, scheduler)
@@ -134,7 +134,7 @@ def _on_dask(tasks: list, todo: list, keys: list, arrived: Callable, *, schedule
     result to ``arrived(i, value, seconds)`` as it comes."""
     from distributed import as_completed
 
-    from qc_mujoco.sweep import cluster
+    from qc_mujoco.pipeline import cluster
 
     with cluster.connect(scheduler, workers=workers) as client:
         order = sorted(todo, key=lambda i: -tasks[i].cost_s)

@@ -1,4 +1,4 @@
-"""Writes a :class:`~qc_mujoco.runner.RunResult` to Rerun: a ``.rrd`` file or a live viewer.
+"""Writes a :class:`~qc_mujoco.pipeline.runner.RunResult` to Rerun: a ``.rrd`` file or a live viewer.
 
 One module per concern; :func:`stream.log_run` logs the whole content, so :func:`save`
 and :func:`spawn` record the same thing:

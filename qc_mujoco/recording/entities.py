@@ -4,7 +4,7 @@ the recording; the modules beside this one use them, tests and users select by t
 
 from __future__ import annotations
 
-from qc_mujoco.model import TERRAIN_WIDTH
+from qc_mujoco.sim.model import TERRAIN_WIDTH
 
 APPLICATION_ID = "qc-mujoco"
 
@@ -78,7 +78,7 @@ SERIES_STYLE = {
     ERROR: (ERROR_COLOR, ENGINE_WIDTH),
 }
 
-# --- Geometry of the drawing [m]: read from the MJCF (qc_mujoco.model.layout), except ----
+# --- Geometry of the drawing [m]: read from the MJCF (qc_mujoco.sim.model.layout), except ----
 # what is drawn only, not in the model: an axle sticking out of the tyre on the viewer's
 # side (-y), out to the line where the MJCF's spring sites are, so that the tyre does not
 # hide the springs, and the force arrow between the tyre and the springs.

@@ -12,7 +12,7 @@ from __future__ import annotations
 import rerun as rr
 import rerun.blueprint as rrb
 
-from qc_mujoco.compare import CHANNEL_UNITS
+from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.recording.entities import (AIRBORNE_PLOT, AIRBORNE_SERIES, BODY, CAMERA_OFFSET, CAMERA_TARGET_Z,
                                           CHANNEL_SERIES, ENGINE, ERROR, REFERENCE, REPORT, ROAD_FIELD, ROAD_INPUT,
                                           ROAD_INPUT_SERIES, TIME, TREAD_FIELD, TYRE_LOAD, TYRE_LOAD_SERIES, WORLD,

@@ -1,9 +1,9 @@
 """The report panel of a recording: the run's report as markdown.
 
 It is the command line's report, not a third rendering of it: the plain-text summary
-that ``qc-mujoco run`` prints (:func:`qc_mujoco.summary.format_run`: per-channel table,
+that ``qc-mujoco run`` prints (:func:`qc_mujoco.fileio.summary.format_run`: per-channel table,
 contact, findings, verdict) in a code block, then the scenario, parameters, error budget,
-MuJoCo warnings and provenance as tables read from :func:`qc_mujoco.summary.to_dict`
+MuJoCo warnings and provenance as tables read from :func:`qc_mujoco.fileio.summary.to_dict`
 (what ``--json`` prints). Wall-clock figures are left out, so that nothing in the panel
 depends on when the run was made and two identical runs give identical recordings.
 """
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from qc_mujoco import summary
-from qc_mujoco.numbers import fmt
+from qc_mujoco.fileio import summary
+from qc_mujoco.fileio.formatting import fmt
 from qc_mujoco.recording.entities import SCENE_RATE_HZ
 
 __all__ = ["WALL_CLOCK_KEYS", "report_markdown"]

@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from qc_mujoco import model
-from qc_mujoco.model import CARRIAGE_START, TERRAIN_WIDTH
+from qc_mujoco.sim import model
+from qc_mujoco.sim.model import CARRIAGE_START, TERRAIN_WIDTH
 from qc_mujoco.recording.entities import (
     AIRBORNE, AIRBORNE_AT, AIRBORNE_COLOR, AIRBORNE_LABEL, AXLE_HALF_LENGTH, AXLE_RADIUS, BODY, BODY_COLOR, CAR,
     CARRIAGE, CARRIAGE_COLOR, CONTACT, CONTACT_Y, FORCE_ARROW_RADIUS, FORCE_COLOR, FORCE_SCALE, HUB, HUB_COLOR,

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from qc_mujoco.compare import CHANNEL_UNITS
+from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENCE, ROAD_FIELD, ROAD_INPUT,
                                           SERIES_STYLE, STEP, TIME, TREAD_FIELD, TYRE_LOAD, plot_path)
 

@@ -1,7 +1,7 @@
 """Recording files: where they go, checked before any work, written atomically.
 
 The recording is encoded by Rerun into memory (a binary stream, ~6 MB per 10,000
-samples, at most 10) and written by this process with :func:`qc_mujoco.files.atomic_file`:
+samples, at most 10) and written by this process with :func:`qc_mujoco.fileio.files.atomic_file`:
 a hidden temporary in the target folder, fsync, then a rename. Rerun's own file sink is not
 used: on a full disk it blocked in its writer thread, and the process hung unkillable by
 Ctrl-C; here a full disk is one QcError, and nothing is left behind.
@@ -17,7 +17,7 @@ import os
 import time
 from pathlib import Path
 
-from qc_mujoco import files
+from qc_mujoco.fileio import files
 
 __all__ = ["DEFAULT_OUT_DIR", "FLUSH_TIMEOUT_S", "check_destination", "check_path", "default_path", "save"]
 

@@ -1,0 +1,2 @@
+"""Analyses built on the run pipeline: validation matrix, the paper, studies, sweeps, and the
+settings advice."""

@@ -1,0 +1,341 @@
+"""What would pass: a short ladder of engine settings graded on one scenario.
+
+A rung is one (integrator, timestep) setting, run and graded in full on the very scenario
+of a run (runner.prepare / runner.execute, through the run cache where the run used it):
+its worst displacement NRMSE against the exact reference, whether its flights agree, its
+verdict and its cost, the MuJoCo rollout's wall time per simulated second [s/s], measured.
+Nothing is extrapolated into a rung: a predicted timestep is only reported once run.
+
+    ladder = advise(result)                          # after a run: what would pass, cheaper or at all
+    ladder = find_settings("ev", scenario, ...)      # the full ladder: every integrator, its front
+    ladder.cheapest_pass, ladder.front, ladder.rungs
+
+On a fail (:func:`advise`): the run's integrator at half the step, the other integrators
+at the run's step, the order ``p`` fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p), the
+timestep that order predicts for ``target`` (half the tolerance: a margin for an order
+that is only asymptotic; where half the step already passes and the prediction is finer,
+that step instead) run for every integrator, then, while nothing passes, the run's
+integrator at half the smallest failing step, up to REFINE_ROUNDS rounds. On a pass: the
+settings at twice the step (the run's integrator) or at the run's step (the others) that
+should cost less than the run (STEP_COST: RK4 does four evaluations a step), cheapest
+first, up to the first that passes (PASS_TRIES). These rungs run one after another.
+:func:`find_settings` grades every integrator at 2 dt, dt and dt / 2, fits each its own
+order, runs each its predicted step and refines those that still fail; its rungs run two
+at a time in threads where the machine has a core to spare (default_workers; MuJoCo's
+rollout releases the GIL), each on one core.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+from qc_mujoco.pipeline import runner
+from qc_mujoco.errors import DivergenceError, QcError
+from qc_mujoco.fileio.formatting import nan_to_zero
+from qc_mujoco.pipeline import cache as run_cache
+
+__all__ = ["INTEGRATORS", "Ladder", "Rung", "advise", "default_workers", "find_settings", "fitted_order",
+           "predicted_step"]
+
+INTEGRATORS = ("RK4", "Euler", "implicitfast", "implicit")  # the ladder's; discrete is implicit's older twin
+TARGET_FRACTION = 0.5  # a predicted step aims at half the tolerance: the fitted order is only asymptotic
+REFINE_ROUNDS = 3  # rounds of predicted, then halved, steps after the first grid
+MIN_FRACTION = 1 / 64  # no rung below 1/64 of the run's step...
+MAX_FACTOR = 4.0  # ...nor a predicted one above 4x it
+MAX_STEPS = 2_000_000  # nor one with more steps than this (as the divergence hint's)
+PASS_TRIES = 3  # after a pass: the cheapest-looking settings tried, up to the first that passes
+# MuJoCo's cost per step relative to Euler's (measured on the default pothole, rungs run one
+# after another: RK4 0.076, Euler 0.021, implicitfast 0.023, implicit 0.029 s per simulated
+# second at 0.25 ms): the order in which a pass's cheaper settings are tried, never a cost reported.
+STEP_COST = {"RK4": 3.6, "Euler": 1.0, "implicitfast": 1.1, "implicit": 1.4, "discrete": 1.4}
+ORDER_RANGE = (0.5, 8.0)  # a fitted order is clipped to this: two noisy NRMSEs can give anything
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One setting graded on the scenario.
+
+    Attributes:
+      integrator: MuJoCo integrator name.
+      timestep: MuJoCo timestep [s].
+      role: why it was run, in words ("the run", "half the step", "predicted by the fitted order", ...).
+      verdict: 'pass', 'fail', 'diverged' (MuJoCo diverged) or 'refused' (the run was
+        refused before simulating, e.g. a spring too stiff for the integrator at this step).
+      nrmse: worst displacement NRMSE against the exact reference (nan unless run).
+      worst: the displacement it was found on ('' unless run).
+      flights_agree: the engine's flights agree with the exact reference's (None for
+        kinematic runs and rungs not run).
+      cost: MuJoCo rollout wall time per simulated second [s/s], measured (nan unless run;
+        read back from the cache with the cached run's own time).
+      cached: the rung was read from the run cache.
+      note: the error message of a diverged or refused rung.
+    """
+
+    integrator: str
+    timestep: float
+    role: str
+    verdict: str
+    nrmse: float = math.nan
+    worst: str = ""
+    flights_agree: bool | None = None
+    cost: float = math.nan
+    cached: bool = False
+    note: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return self.verdict == "pass"
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """The rungs graded on one scenario and what they say.
+
+    Attributes:
+      vehicle, scenario (its name), options (the scenario's options), duration [s].
+      tolerance: the displacement NRMSE bound of a pass; target: what a predicted step aims at.
+      full: True for find_settings' ladder (every integrator refined), False for a run's advice.
+      rungs: every rung, the run's first, in the order run.
+      orders: integrator -> the order fitted to its NRMSE at two steps (where fitted).
+      predicted: integrator -> the timestep its order predicts for ``target`` [s] (where run).
+    """
+
+    vehicle: str
+    scenario: str
+    options: dict
+    duration: float
+    tolerance: float
+    target: float
+    full: bool
+    rungs: tuple
+    orders: dict = field(default_factory=dict)
+    predicted: dict = field(default_factory=dict)
+
+    @property
+    def run(self) -> Rung:
+        """The setting asked for (the first rung)."""
+        return self.rungs[0]
+
+    @property
+    def cheapest_pass(self) -> Rung | None:
+        """The passing rung of least measured cost (None: none passed)."""
+        passed = [r for r in self.rungs if r.passed and not math.isnan(r.cost)]
+        return min(passed, key=lambda r: r.cost) if passed else None
+
+    @property
+    def cheaper_pass(self) -> Rung | None:
+        """The cheapest passing rung where it costs less than the run (None otherwise)."""
+        best = self.cheapest_pass
+        return best if best is not None and best is not self.run and best.cost < self.run.cost else None
+
+    @property
+    def front(self) -> tuple:
+        """The speed-accuracy front: rungs run, by cost, each more accurate than every cheaper one."""
+        out, best = [], math.inf
+        for r in sorted((r for r in self.rungs if not math.isnan(r.cost)), key=lambda r: r.cost):
+            if nan_to_zero(r.nrmse) < best:
+                out.append(r)
+                best = nan_to_zero(r.nrmse)
+        return tuple(out)
+
+    def save_plot(self, path) -> os.PathLike:
+        """The front as a PNG at ``path`` (qc_mujoco.analyses.advice_plot; matplotlib, Agg); returns the path."""
+        from qc_mujoco.analyses import advice_plot  # matplotlib only when drawing
+
+        return advice_plot.save(self, path)
+
+
+def fitted_order(coarse: float, fine: float, ratio: float = 2.0) -> float:
+    """The order p of an error e ~ C dt^p from its values at dt and dt / ratio (nan where
+    it does not fall: a setting that does not converge there, or a missing value)."""
+    if not (coarse > 0 and fine > 0 and math.isfinite(coarse) and math.isfinite(fine)) or fine >= coarse:
+        return math.nan
+    return math.log(coarse / fine) / math.log(ratio)
+
+
+def predicted_step(timestep: float, error: float, order: float, target: float) -> float:
+    """The timestep [s] at which an error ``error`` at ``timestep`` falling at ``order``
+    reaches ``target``, rounded down to two significant digits (nan without an order)."""
+    if math.isnan(order) or not error > 0:
+        return math.nan
+    order = min(max(order, ORDER_RANGE[0]), ORDER_RANGE[1])
+    step = timestep * (target / error) ** (1 / order)
+    scale = 10.0 ** (math.floor(math.log10(step)) - 1)
+    return float(f"{math.floor(step / scale + 1e-9) * scale:.2g}")
+
+
+def advise(result, *, cache=None, workers: int = 1) -> Ladder:
+    """The short ladder after ``result`` (a runner.RunResult): on a fail, the cheapest
+    setting found to pass this scenario; on a pass, the cheaper settings tried (see the
+    module docstring). ``cache``: as qc.run's (None/False: none). ``workers``: rungs run at
+    once (default 1: one after another, as the run was, so that their costs compare with
+    its; two rungs side by side on a busy 2-core machine measured up to twice their cost)."""
+    grader = _Grader(result, cache, workers)
+    dt, own = result.timestep, result.integrator
+    others = [i for i in INTEGRATORS if i != own]
+    if result.verdict == "pass":
+        cheaper = sorted(((i, f * dt) for i in dict.fromkeys((own, *INTEGRATORS)) for f in (2.0, 1.0)
+                          if _step_cost(i, f * dt) < _step_cost(own, dt)), key=lambda a: _step_cost(*a))
+        for integrator, step in cheaper[:PASS_TRIES]:
+            grader.grade([(integrator, step, "twice the step" if integrator == own else
+                           "another integrator" + (" at twice the step" if step > dt else " at the run's step"))])
+            if grader.rungs[-1].passed:
+                break
+        return grader.ladder(full=False)
+    grader.grade([(own, dt / 2, "half the step")] + [(i, dt, "another integrator at the run's step") for i in others])
+    step = grader.prediction(own, dt)  # None: nothing to learn from it, as half the step passes
+    passed = [r.timestep for r in grader.of(own) if r.passed]
+    if step is not None or passed:
+        step = max(passed) if step is None else step
+        how = "predicted" if own in grader.predicted else "passing" if step in passed else "halved"
+        grader.grade([(i, step, f"another integrator at {own}'s {how} step" if i != own else
+                       "predicted by the fitted order" if how == "predicted" else "half the smallest failing step")
+                      for i in INTEGRATORS])
+    for _ in range(REFINE_ROUNDS - 1):
+        if any(r.passed for r in grader.rungs):
+            break
+        step = grader.halved(own)
+        if step is None:
+            break
+        grader.grade([(own, step, "half the smallest failing step")])
+    return grader.ladder(full=False)
+
+
+def find_settings(result, *, cache=None, workers: int | None = None) -> Ladder:
+    """The full ladder after ``result`` (a runner.RunResult): every integrator of
+    INTEGRATORS at twice, once and half the run's step, each one's predicted step from its
+    own fitted order, then half the smallest failing step for those that still fail, up to
+    REFINE_ROUNDS rounds. ``cache``: as :func:`advise`'s; ``workers``: rungs run at once
+    (default :func:`default_workers`)."""
+    grader = _Grader(result, cache, workers)
+    dt = result.timestep
+    grader.grade([(i, f * dt, role) for i in INTEGRATORS
+                  for f, role in ((2.0, "twice the step"), (1.0, "the run's step"), (0.5, "half the step"))])
+    grader.grade([(i, step, "predicted by the fitted order") for i in INTEGRATORS
+                  for step in [grader.prediction(i, dt)] if step is not None])
+    for _ in range(REFINE_ROUNDS - 1):
+        asks = [(i, step, "half the smallest failing step") for i in INTEGRATORS
+                if not any(r.passed for r in grader.of(i)) for step in [grader.halved(i)] if step is not None]
+        if not asks:
+            break
+        grader.grade(asks)
+    return grader.ladder(full=True)
+
+
+class _Grader:
+    """The rungs of one ladder, graded as asked (duplicates and out-of-range steps skipped)."""
+
+    def __init__(self, result, cache, workers):
+        self.result, self.scenario = result, result.scenario
+        self.store = run_cache.open_cache(cache)
+        self.workers = default_workers() if workers is None else max(1, int(workers))
+        self.rungs = [_rung(result, "the run")]
+        self.orders, self.predicted = {}, {}
+        self.target = TARGET_FRACTION * self.scenario.tolerance
+
+    def of(self, integrator: str) -> list:
+        return [r for r in self.rungs if r.integrator == integrator]
+
+    def find(self, integrator: str, timestep: float) -> Rung | None:
+        return next((r for r in self.of(integrator) if math.isclose(r.timestep, timestep, rel_tol=1e-9)), None)
+
+    def grade(self, asks) -> None:
+        """Grade the (integrator, timestep, role) asked that are new and in range, in parallel."""
+        new, seen = [], set()
+        for integrator, timestep, role in asks:
+            key = (integrator, float(f"{timestep:.12g}"))
+            if key in seen or self.find(*key) is not None or not self._in_range(key[1]):
+                continue
+            seen.add(key)
+            new.append((*key, role))
+        if not new:
+            return
+        if self.workers == 1 or len(new) == 1:
+            self.rungs += [self._grade_one(*a) for a in new]
+            return
+        with ThreadPoolExecutor(min(self.workers, len(new))) as pool:
+            self.rungs += list(pool.map(lambda a: self._grade_one(*a), new))
+
+    def prediction(self, integrator: str, dt: float) -> float | None:
+        """The step ``integrator``'s order, fitted at dt and dt / 2, predicts for the target,
+        where it can still tell something; records the order and the step."""
+        coarse, fine = self.find(integrator, dt), self.find(integrator, dt / 2)
+        if coarse is None or fine is None:
+            return None
+        order = fitted_order(coarse.nrmse, fine.nrmse)
+        self.orders[integrator] = order
+        step = predicted_step(dt, coarse.nrmse, order, self.target)
+        if math.isnan(step):
+            return self.halved(integrator)
+        step = self._useful(integrator, step)
+        if step is not None:
+            self.predicted[integrator] = step
+        return step
+
+    def halved(self, integrator: str) -> float | None:
+        """Half the smallest step at which ``integrator`` failed (None: nothing to learn)."""
+        failed = [r.timestep for r in self.of(integrator) if not r.passed]
+        return self._useful(integrator, min(failed) / 2) if failed else None
+
+    def _useful(self, integrator: str, step: float) -> float | None:
+        """``step`` where it can tell something new: below every failing step of the
+        integrator (else half the smallest), above every passing one, not yet run."""
+        rungs = self.of(integrator)
+        failed = [r.timestep for r in rungs if not r.passed]
+        if failed and step >= min(failed) * (1 - 1e-9):
+            step = min(failed) / 2
+        if any(r.passed and r.timestep >= step * (1 - 1e-9) for r in rungs) or self.find(integrator, step):
+            return None
+        return step
+
+    def _in_range(self, timestep: float) -> bool:
+        dt = self.result.timestep
+        return (MIN_FRACTION * dt * (1 - 1e-9) <= timestep <= MAX_FACTOR * dt * (1 + 1e-9)
+                and self.scenario.duration / timestep <= MAX_STEPS)
+
+    def _grade_one(self, integrator: str, timestep: float, role: str) -> Rung:
+        r = self.result
+        try:
+            prepared = runner.prepare(r.vehicle, self.scenario, params=r.params, integrator=integrator,
+                                      timestep=timestep)
+            if self.store is None:
+                return _rung(runner.execute(r.vehicle, self.scenario, prepared), role)
+            key = run_cache.run_key(r.vehicle, self.scenario, prepared)
+            graded = self.store.get(key) or self.store.put(key, runner.execute(r.vehicle, self.scenario, prepared))
+            return _rung(graded, role)
+        except DivergenceError as exc:
+            return Rung(integrator, timestep, role, "diverged", note=str(exc))
+        except QcError as exc:
+            return Rung(integrator, timestep, role, "refused", note=str(exc))
+
+    def ladder(self, *, full: bool) -> Ladder:
+        s = self.scenario
+        return Ladder(vehicle=self.result.vehicle, scenario=s.name, options=dict(s.options), duration=s.duration,
+                      tolerance=s.tolerance, target=self.target, full=full, rungs=tuple(self.rungs),
+                      orders=dict(self.orders), predicted=dict(self.predicted))
+
+
+def default_workers() -> int:
+    """Rungs graded at once by :func:`find_settings`: two where a core is left beside them,
+    min(2, CPUs - 1), else one. On a loaded 2-core machine two at once took longer than one
+    after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and measured each
+    rung at about twice its cost, which would mislead the front."""
+    return max(1, min(2, (os.cpu_count() or 1) - 1))
+
+
+def _step_cost(integrator: str, timestep: float) -> float:
+    """A priori MuJoCo cost per simulated second, in Euler steps (STEP_COST): only an order."""
+    return STEP_COST[integrator] / timestep
+
+
+def _rung(result, role: str) -> Rung:
+    """The Rung of a graded run ``result`` (runner.RunResult)."""
+    c = result.comparison
+    worst = c.worst_displacement
+    return Rung(result.integrator, float(result.timestep), role, c.verdict, nrmse=c.channels[worst].nrmse,
+                worst=worst, flights_agree=None if c.flights is None else bool(c.flights.agree),
+                cost=result.engine.wall_time_s / result.scenario.duration, cached=bool(result.cached))
+

@@ -1,0 +1,48 @@
+"""The speed-accuracy front of an advice.Ladder as a PNG (matplotlib, Agg backend): every
+rung run, cost [MuJoCo s per simulated s] against worst displacement NRMSE, one marker per
+integrator, the front joined, the tolerance drawn. Imported only when drawing."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+
+from qc_mujoco.fileio import files  # noqa: E402
+from qc_mujoco.fileio.formatting import percent, quantity  # noqa: E402
+
+MARKERS = {"RK4": "o", "Euler": "s", "implicitfast": "^", "implicit": "v", "discrete": "D"}
+
+
+def save(ladder, path: str | os.PathLike) -> Path:
+    """Draw ``ladder``'s rungs and front into the PNG ``path`` (atomically; parent folders
+    made); returns the path. Rungs not run (diverged, refused) are left out."""
+    path = Path(path)
+    files.check_file_target(path, what="the settings plot")
+    run = [r for r in ladder.rungs if not math.isnan(r.cost) and r.nrmse > 0]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for integrator in dict.fromkeys(r.integrator for r in run):
+        mine = [r for r in run if r.integrator == integrator]
+        ax.scatter([r.cost for r in mine], [r.nrmse for r in mine], marker=MARKERS.get(integrator, "o"),
+                   label=integrator, facecolors=["C2" if r.passed else "C3" for r in mine], edgecolors="k")
+        for r in mine:
+            ax.annotate(quantity(r.timestep, "ms", "g"), (r.cost, r.nrmse), fontsize=7, xytext=(4, 3),
+                        textcoords="offset points")
+    front = [r for r in ladder.front if r.nrmse > 0]
+    ax.plot([r.cost for r in front], [r.nrmse for r in front], "k--", lw=0.8, label="front")
+    ax.axhline(ladder.tolerance, color="C3", lw=0.8, label=f"tolerance {percent(ladder.tolerance, 'g')}")
+    ax.set(xscale="log", yscale="log", xlabel="cost: MuJoCo seconds per simulated second (measured)",
+           ylabel="worst displacement NRMSE", title=f"{ladder.vehicle.upper()} {ladder.scenario}: settings "
+                                                     f"(green: pass, red: fail)")
+    ax.legend(fontsize=8)
+    try:
+        with files.atomic_path(path, what="the settings plot") as tmp:
+            fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
+    finally:
+        plt.close(fig)
+    return path

@@ -1,0 +1,250 @@
+"""The paper's settling-time claims (Figures 5-10), each checked against the step runs under
+a documented set of settling criteria."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from linear_ref import step_metrics
+from qc_mujoco.sim.model import VEHICLES
+from qc_mujoco.fileio.jsonable import json_field
+from qc_mujoco.fileio.formatting import fmt, percent
+from qc_mujoco.analyses.paper.steps import STEP_INPUT_LABELS
+
+# Settling criteria searched for every claim (see Criterion): bands as fractions.
+BANDS = (0.01, 0.02, 0.05)  # 2% and 5% are the textbook bands, 1% the common tight one
+PRIMARY_BAND = 0.02
+RELATIVE_TO = ("final", "peak")
+# The paper quotes times to 0.1 s (1.25 s once) read off its plots: agreement within half
+# that step is all its text allows.
+PAPER_TIME_STEP_S = 0.1
+TIME_RESOLUTION_S = PAPER_TIME_STEP_S / 2
+# An "about X%" change holds within change_tolerance_pct(claim): how far moving both of the
+# paper's times by up to TIME_RESOLUTION_S moves its (EV - ICE) / EV, plus the 0.5 point of
+# its rounding to whole percent. The same tolerance the times themselves are held to: a pair
+# of times that reproduces the paper's cannot fail its change, whatever the claim's times.
+CHANGE_ROUNDING_PCT = 0.5
+# The paper's states x2, x4, x6 are the relative displacements below each mass: the
+# alternative output searched for a displacement claim.
+DEFLECTION_BELOW = {"seat_disp": "seat_defl", "body_disp": "susp_defl", "wheel_disp": "tyre_defl"}
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A settling-time rule: the last time |y - final| exceeds band x reference.
+
+    input: which step run ("road" or a mass the force acts on); output: the channel;
+    relative_to "final": the reference is |final value|, or |peak| when the final value is
+    zero (linear_ref.step_metrics; for these responses also MATLAB stepinfo's "2% of the
+    peak error", since a displacement's largest error is its initial one); "peak": the
+    reference is |peak value| (settling relative to the peak).
+    """
+
+    input: str
+    output: str
+    band: float
+    relative_to: str = "final"
+
+    def describe(self, returns_to_zero: bool = False) -> str:
+        """In words; ``returns_to_zero``: the output's final value is 0 (a velocity), where
+        both rules are relative to the peak."""
+        if returns_to_zero:
+            ref = "of peak (final value 0)"
+        else:
+            ref = "of final value" if self.relative_to == "final" else "of peak value"
+        return f"{STEP_INPUT_LABELS[self.input]}, {self.output}, {percent(self.band, '.0f')} {ref}"
+
+
+def settling_time(t, y, *, band: float, final: float, relative_to: str = "final") -> float:
+    """Settling time [s] of y (N,) on t (N,) to ``final`` under a Criterion's rule; nan if
+    still outside the band at the end."""
+    if relative_to not in RELATIVE_TO:
+        raise ValueError(f"relative_to must be one of {', '.join(RELATIVE_TO)}, got {relative_to!r}")
+    m = step_metrics(t, y, band=band, final_value=final)
+    if relative_to == "final" or math.isnan(m.overshoot):  # nan overshoot: returns to 0, already peak-relative
+        return m.settling_time
+    # band x |peak| expressed as a band on |final| for step_metrics.
+    scaled = band * abs(m.peak) / abs(final)
+    if not scaled < 1.0:
+        raise ValueError(f"band {band} of peak {fmt(m.peak, '.4g')} exceeds the final value {fmt(final, '.4g')}")
+    return step_metrics(t, y, band=scaled, final_value=final).settling_time
+
+
+def evaluate(criterion: Criterion, runs: Mapping, *, source: str = "reference") -> tuple[float, float]:
+    """(ICE, EV) settling times [s] under ``criterion``, from the reference or the engine."""
+    times = []
+    for vehicle in VEHICLES:
+        run = runs[(criterion.input, vehicle)]
+        series = run.reference if source == "reference" else run.engine
+        times.append(settling_time(run.t, series[criterion.output], band=criterion.band,
+                                   final=run.finals[criterion.output], relative_to=criterion.relative_to))
+    return times[0], times[1]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One settling claim of the paper.
+
+    response: what settles, in the paper's words; output: the channel; figures: where the
+    paper shows it; ice_s, ev_s: its settling times [s]; change_pct [%], change_kind ("more
+    than" or "about") and change_text: the change it states, as a number and in its words.
+    """
+
+    response: str
+    output: str
+    figures: str
+    ice_s: float
+    ev_s: float
+    change_pct: float
+    change_kind: str
+    change_text: str
+
+    @property
+    def mass(self) -> str:
+        """The mass the claim is about: "body", "wheel" or "seat"."""
+        return self.output.split("_")[0]
+
+
+CLAIMS = (
+    Claim("sprung mass velocity", "body_vel", "Figs 5-6", 1.5, 1.8, 16.0, "more than", "more than 16%"),
+    Claim("sprung mass displacement", "body_disp", "Figs 5-6", 1.1, 1.4, 21.0, "about", "21%"),
+    Claim("unsprung mass velocity", "wheel_vel", "Figs 7-8", 1.2, 1.5, 20.0, "more than", "greater than 20%"),
+    Claim("unsprung mass displacement", "wheel_disp", "Figs 7-8", 0.6, 0.8, 25.0, "about", "25%"),
+    Claim("seat velocity", "seat_vel", "Figs 9-10", 1.5, 1.8, 16.0, "more than", "more than 16%"),
+    Claim("seat displacement", "seat_disp", "Figs 9-10", 1.0, 1.25, 20.0, "about", "20%"),
+)
+
+
+def change_of_ev(ice_s: float, ev_s: float) -> float:
+    """(EV - ICE) / EV [%]: the paper's convention; its six percentages all follow from its
+    own times this way (0.3 / 1.8 = 16.7% "more than 16%", 0.3 / 1.4 = 21%, ...)."""
+    return 100.0 * (ev_s - ice_s) / ev_s
+
+
+def change_of_ice(ice_s: float, ev_s: float) -> float:
+    """(EV - ICE) / ICE [%]: the usual convention (the paper's 1.5 -> 1.8 s is 20% this way)."""
+    return 100.0 * (ev_s - ice_s) / ice_s
+
+
+def change_tolerance_pct(claim: Claim) -> float:
+    """Points [%] an "about X%" change may miss X by: the largest shift of (EV - ICE) / EV
+    when each of the paper's times moves by up to TIME_RESOLUTION_S (to first order
+    100 d (1/EV + ICE/EV^2), 6-11 points for the paper's times; taken exactly at the four
+    corners, where the extremes of this monotonic function lie), plus CHANGE_ROUNDING_PCT."""
+    d, base = TIME_RESOLUTION_S, change_of_ev(claim.ice_s, claim.ev_s)
+    shift = max(abs(change_of_ev(claim.ice_s + a, claim.ev_s + b) - base) for a in (-d, d) for b in (-d, d))
+    return shift + CHANGE_ROUNDING_PCT
+
+
+@dataclass(frozen=True)
+class CriterionResult:
+    """One criterion applied to a claim: ice_s, ev_s, the settling times [s]; error [-]: the
+    larger of the two cars' |testbed - paper| / paper; reproduces: both cars within
+    TIME_RESOLUTION_S of the paper; description: the criterion in words (its JSON
+    "criterion")."""
+
+    criterion: Criterion = json_field(omit=True)
+    description: str = json_field(key="criterion", default="")
+    ice_s: float = math.nan
+    ev_s: float = math.nan
+    error: float = math.nan
+    reproduces: bool = False
+
+
+def _described(result: CriterionResult) -> str:
+    return result.description
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """A claim checked: the primary (2%) criterion, the closest of the searched ones, the change.
+
+    Attributes:
+      claim: the Claim.
+      primary, closest: CriterionResult of the reference (in JSON: their descriptions).
+      primary_mujoco, closest_mujoco: (ICE, EV) [s] of those criteria on the MuJoCo responses.
+      candidates: CriterionResult of every criterion searched, the primary first.
+      change_pct: the testbed's change under the primary criterion, (EV - ICE) / EV [%].
+      change_holds: it bears out the paper's stated change; ev_slower: the EV settles later.
+      change_tolerance_pct: points [%] an "about" change may miss by
+        (change_tolerance_pct(claim)); nan for "more than".
+    """
+
+    claim: Claim
+    change_pct: float = json_field(key="change_pct_testbed")
+    change_holds: bool = False
+    ev_slower: bool = False
+    primary_mujoco: tuple = json_field(key="primary_mujoco_s", default=())
+    closest_mujoco: tuple = json_field(key="closest_mujoco_s", default=())
+    candidates: tuple = ()
+    primary: CriterionResult = json_field(view=_described, default=None)
+    closest: CriterionResult = json_field(view=_described, default=None)
+    change_tolerance_pct: float = json_field(omit=True, default=math.nan)
+
+    @property
+    def reproduced_by(self) -> tuple:
+        """The candidates that reproduce the paper's times."""
+        return tuple(c for c in self.candidates if c.reproduces)
+
+
+def candidate_criteria(claim: Claim, runs: Mapping) -> list[Criterion]:
+    """The documented set searched for ``claim``: BANDS x RELATIVE_TO on the claimed output
+    and, for a displacement, the deflection of the spring below that mass (the paper's own
+    states x2, x4, x6), each for the road step and for a force step on that mass (where
+    those runs exist). The 2% road-step criterion on the claimed output comes first."""
+    inputs = [i for i in ("road", claim.mass) if all((i, v) in runs for v in VEHICLES)]
+    outputs = [claim.output] + ([DEFLECTION_BELOW[claim.output]] if claim.output in DEFLECTION_BELOW else [])
+    found = [Criterion("road", claim.output, PRIMARY_BAND, "final")]
+    for step_input in inputs:
+        for output in outputs:
+            if not all(output in runs[(step_input, v)].reference for v in VEHICLES):
+                continue
+            for band in BANDS:
+                for rel in RELATIVE_TO:
+                    c = Criterion(step_input, output, band, rel)
+                    if c not in found:
+                        found.append(c)
+    return found
+
+
+def _score(criterion: Criterion, times: tuple, claim: Claim, runs: Mapping) -> CriterionResult:
+    paper = (claim.ice_s, claim.ev_s)
+    errors = [abs(t - p) / p if math.isfinite(t) else math.inf for t, p in zip(times, paper)]
+    within = all(math.isfinite(t) and abs(t - p) <= TIME_RESOLUTION_S + 1e-12 for t, p in zip(times, paper))
+    to_zero = all(runs[(criterion.input, v)].finals[criterion.output] == 0.0 for v in VEHICLES)
+    return CriterionResult(criterion=criterion, description=criterion.describe(returns_to_zero=to_zero),
+                           ice_s=float(times[0]), ev_s=float(times[1]), error=max(errors), reproduces=within)
+
+
+def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
+    """Check one claim against the step runs ((input, vehicle) -> StepRun)."""
+    scored, seen = [], set()
+    for criterion in candidate_criteria(claim, runs):
+        times = evaluate(criterion, runs)
+        key = tuple(round(t, 9) for t in times)  # the same numbers under another name: keep the first
+        if key in seen:
+            continue
+        seen.add(key)
+        scored.append(_score(criterion, times, claim, runs))
+    primary = scored[0]
+    closest = min(scored, key=lambda c: c.error)  # first of equals: the primary wins ties
+    change = change_of_ev(primary.ice_s, primary.ev_s)
+    tolerance = math.nan
+    if claim.change_kind == "more than":
+        # At least the bound: the paper's own "greater than 20%" is exactly 20% of its times.
+        holds = change >= claim.change_pct
+    else:
+        tolerance = change_tolerance_pct(claim)
+        holds = abs(change - claim.change_pct) <= tolerance
+    return ClaimResult(
+        claim=claim, primary=primary, primary_mujoco=evaluate(primary.criterion, runs, source="engine"),
+        closest=closest, closest_mujoco=evaluate(closest.criterion, runs, source="engine"),
+        candidates=tuple(scored), change_pct=change, change_holds=bool(holds),
+        ev_slower=bool(primary.ev_s > primary.ice_s), change_tolerance_pct=tolerance)
+
+
+def check_claims(runs: Mapping, *, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
+    """check_claim for each of ``claims`` (the paper's six by default)."""
+    return [check_claim(c, runs) for c in claims]

@@ -1,0 +1,149 @@
+"""The paper's conclusion, "the ride in the EV was slightly harsher than in the ICE; but it was
+still within the recommended comfortable range", checked three ways with numbers."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from qc_mujoco.sim.model import VEHICLES
+from qc_mujoco.analyses.paper.bands import paper_band
+from qc_mujoco.analyses.paper.bode import SLIGHT_DB, BodeChecks
+from qc_mujoco.analyses.paper.constants import DerivedConstants
+from qc_mujoco.analyses.paper.roads import RoadCase
+from qc_mujoco.fileio.jsonable import json_field
+from qc_mujoco.standards import iso2631
+
+SLIGHT_RATIO = 10.0 ** (SLIGHT_DB / 20.0)  # "slightly" harsher as an a_w ratio: at most 1 dB
+NOT_UNCOMFORTABLE_BELOW = iso2631.COMFORT_BANDS[0][1]  # [m/s^2]: Annex C's first band
+
+
+class RoadKey(NamedTuple):
+    """One road of the grid: road_class and speed [m/s] (a list in JSON)."""
+
+    road_class: str
+    speed: float
+
+
+class EvReaction(NamedTuple):
+    """The EV on one road: road (RoadKey), a_w [m/s^2] (MuJoCo), reaction (Annex C phrases)."""
+
+    road: RoadKey
+    a_w: float
+    reaction: tuple
+
+
+@dataclass(frozen=True)
+class AwRatios:
+    """EV a_w / ICE a_w [-], one per road with both cars, sorted by road: from the run's
+    reference (the exact contact reference on the ISO roads), from MuJoCo (engine) and from
+    the linear model (nan where a case has no linear metrics)."""
+
+    reference: np.ndarray
+    engine: np.ndarray
+    linear: np.ndarray = json_field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass(frozen=True)
+class Conclusion:
+    """The conclusion checked.
+
+    Attributes:
+      bode_peak_db [dB], bode_peak_hz [Hz]: vehicle -> the seat's Bode peak;
+        bode_peak_diff_db [dB]: EV - ICE; harsher_bode: 0 < difference <= SLIGHT_DB.
+      a_w_ratio_ev_over_ice: AwRatios on every road; harsher_iso2631: MuJoCo's ratios all
+        in (1, SLIGHT_RATIO] (each MuJoCo run graded against the exact contact reference:
+        passing_roads).
+      linear_roads: RoadKeys where both cars' runs found the linear model valid (within the
+        runs' tolerance of the exact reference);
+        a_w_ratio_ev_over_ice_reference_linear [-]: the reference's ratios there;
+        harsher_iso2631_reference_linear: those all in (1, SLIGHT_RATIO].
+      body_mode_hz [Hz]: vehicle -> the body mode's natural frequency; paper_band_of_peak,
+        paper_band_of_body_mode: vehicle -> the paper's band each lies in;
+        comfortable_paper_bands: both seat peaks in the paper's comfortable band.
+      ev_reactions: EvReaction per road (MuJoCo); ev_roads_not_uncomfortable: RoadKeys where
+        the EV's a_w is below NOT_UNCOMFORTABLE_BELOW; comfortable_iso2631: all of them are.
+      harsher_iso2631_reference: the reference's ratios (the exact contact reference, on
+        every road) all in (1, SLIGHT_RATIO].
+      passing_roads: RoadKeys where both cars' MuJoCo runs pass against their reference.
+    """
+
+    bode_peak_db: dict
+    bode_peak_hz: dict
+    bode_peak_diff_db: float
+    harsher_bode: bool
+    a_w_ratio_ev_over_ice: AwRatios
+    harsher_iso2631: bool
+    linear_roads: tuple
+    a_w_ratio_ev_over_ice_reference_linear: np.ndarray
+    harsher_iso2631_reference_linear: bool
+    body_mode_hz: dict
+    paper_band_of_peak: dict
+    paper_band_of_body_mode: dict
+    comfortable_paper_bands: bool
+    ev_reactions: tuple
+    ev_roads_not_uncomfortable: tuple
+    comfortable_iso2631: bool
+    harsher_iso2631_reference: bool = False
+    passing_roads: tuple = ()
+
+
+def slightly_harsher(ratios) -> bool:
+    """Every EV / ICE ratio [-] in (1, SLIGHT_RATIO]; False for none."""
+    r = np.asarray(ratios, dtype=float)
+    return bool(r.size and np.all((r > 1.0) & (r <= SLIGHT_RATIO)))
+
+
+def road_pairs(roads: Sequence[RoadCase]) -> list[tuple[RoadKey, dict]]:
+    """(RoadKey, vehicle -> RoadCase) for each road that has every car, sorted by road."""
+    pairs: dict = {}
+    for case in roads:
+        pairs.setdefault(RoadKey(case.road_class, case.speed), {})[case.vehicle] = case
+    return [(key, both) for key, both in sorted(pairs.items()) if set(both) == set(VEHICLES)]
+
+
+def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Sequence[RoadCase]) -> Conclusion:
+    """The conclusion checked three ways: the Bode peak of the seat (``checks``, for
+    seat_disp), ISO 2631-1 a_w on the ISO roads, and where the resonances lie among the
+    paper's own comfort bands.
+
+    The ISO 2631-1 flags are given from MuJoCo's a_w (harsher_iso2631, comfortable_iso2631;
+    each run graded against the exact contact reference, passing_roads) and from the exact
+    reference's on every road (harsher_iso2631_reference); the reference's ratios also on
+    the roads where both cars' runs found the linear model valid ("linear_roads")."""
+    v = checks.vehicles
+    peak_diff = v["ev"].peak_db - v["ice"].peak_db
+    ratios = {"reference": [], "engine": [], "linear": []}
+    linear_roads, ref_linear, ev_reactions, passing = [], [], [], []
+    for key, both in road_pairs(roads):
+        for source in ratios:
+            ev, ice = getattr(both["ev"], source), getattr(both["ice"], source)
+            ratios[source].append(math.nan if ev is None or ice is None else ev.a_w / ice.a_w)
+        if all(both[n].verdict == "pass" for n in VEHICLES):
+            passing.append(key)
+        if all(both[n].linear_valid for n in VEHICLES):
+            linear_roads.append(key)
+            ref_linear.append(ratios["reference"][-1])
+        ev_reactions.append(EvReaction(key, both["ev"].engine.a_w, both["ev"].engine.reaction))
+    body_mode = {n: constants.mode(n, "body").freq_hz for n in VEHICLES}
+    comfortable_roads = tuple(r.road for r in ev_reactions if r.a_w < NOT_UNCOMFORTABLE_BELOW)
+    return Conclusion(
+        bode_peak_db={n: v[n].peak_db for n in VEHICLES}, bode_peak_hz={n: v[n].peak_hz for n in VEHICLES},
+        bode_peak_diff_db=peak_diff, harsher_bode=bool(0.0 < peak_diff <= SLIGHT_DB),
+        a_w_ratio_ev_over_ice=AwRatios(reference=np.array(ratios["reference"]), engine=np.array(ratios["engine"]),
+                                       linear=np.array(ratios["linear"])),
+        harsher_iso2631=slightly_harsher(ratios["engine"]),
+        linear_roads=tuple(linear_roads), a_w_ratio_ev_over_ice_reference_linear=np.array(ref_linear),
+        harsher_iso2631_reference_linear=slightly_harsher(ref_linear),
+        body_mode_hz=body_mode,
+        paper_band_of_peak={n: paper_band(v[n].peak_hz) for n in VEHICLES},
+        paper_band_of_body_mode={n: paper_band(body_mode[n]) for n in VEHICLES},
+        comfortable_paper_bands=all(paper_band(v[n].peak_hz) == "comfortable" for n in VEHICLES),
+        ev_reactions=tuple(ev_reactions), ev_roads_not_uncomfortable=comfortable_roads,
+        comfortable_iso2631=bool(ev_reactions) and len(comfortable_roads) == len(ev_reactions),
+        harsher_iso2631_reference=slightly_harsher(ratios["reference"]), passing_roads=tuple(passing),
+    )

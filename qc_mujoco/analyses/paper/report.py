@@ -1,0 +1,49 @@
+"""The report folder of ``qc-mujoco paper``: report.md (the prose of qc_mujoco.analyses.paper.sections
+around tables), PNG figures (qc_mujoco.analyses.paper.plots) and data.json (every typed result
+through qc_mujoco.fileio.jsonable.to_json), written whole or not at all (qc_mujoco.fileio.report)."""
+
+from __future__ import annotations
+
+import os
+
+from qc_mujoco.fileio.jsonable import to_json
+from qc_mujoco.sim.model import VEHICLES
+from qc_mujoco.analyses.paper import sections
+from qc_mujoco.analyses.paper.analysis import PaperAnalysis
+from qc_mujoco.analyses.paper.plots import MASS_ORDER
+from qc_mujoco.analyses.paper.steps import thinned
+from qc_mujoco.fileio.report import Report
+
+DATA_STEP_S = 0.005  # step-response series in data.json every 5 ms (the runs are at 1 ms)
+TITLE = "The paper's ICE-vs-EV analysis, reproduced and checked"
+
+
+def report_data(a: PaperAnalysis) -> dict:
+    """data.json: key -> plain JSON value, every value by to_json from the analysis' objects."""
+    road = {v: thinned(a.steps[("road", v)], DATA_STEP_S) for v in VEHICLES}
+    force = {target: {v: thinned(a.steps[(target, v)], DATA_STEP_S) for v in VEHICLES} for target in MASS_ORDER}
+    data = {"constants": a.constants}
+    data.update({f"step_road_{mass}": road for mass in MASS_ORDER})
+    data.update({f"step_force_{target}": force[target] for target in MASS_ORDER})
+    data.update({
+        "claims": a.claims,
+        "bode": {"bode": a.bode, "mujoco_sines": a.sines},
+        "bode_checks": a.bode_checks_all,
+        "conclusion": a.conclusion,
+        "iso_roads": a.roads,
+        "mass_sweep": a.sweep,
+        "config": a.config,
+        "wall_s": a.wall_s,
+    })
+    return to_json(data)
+
+
+def write_report(a: PaperAnalysis, out_dir: str | os.PathLike) -> str:
+    """Write the whole report folder; returns the path of report.md."""
+    with Report(out_dir, TITLE) as rep:
+        for write in (sections.introduction, sections.summary, sections.constants, sections.steps, sections.claims,
+                      sections.bode, sections.conclusion, sections.roads, sections.sweep):
+            write(rep, a)
+        for key, value in report_data(a).items():
+            rep.data(key, value)
+    return os.path.join(os.fspath(out_dir), "report.md")

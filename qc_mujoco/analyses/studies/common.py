@@ -1,0 +1,70 @@
+"""What every study shares: its TOML file shipped in this package, sweep specs written as
+TOML text (so that each sweep folder stores the spec it holds), and running a study's
+sweeps on one Dask client, each in its own folder under the study's folder."""
+
+from __future__ import annotations
+
+import importlib.resources
+import json
+import tomllib
+from pathlib import Path
+
+from qc_mujoco.errors import QcError
+from qc_mujoco.analyses.sweep import driver
+from qc_mujoco.analyses.sweep.spec import SweepSpec, parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
+
+__all__ = ["load_study_file", "to_toml", "sweep_spec", "run_sweeps", "read_sweep"]
+
+SWEEPS_DIR = "sweeps"  # DIR/sweeps/<name>/ holds each sweep's results
+
+
+def load_study_file(filename: str) -> dict:
+    """The parsed TOML study file ``filename`` shipped in qc_mujoco.analyses.studies."""
+    text = importlib.resources.files("qc_mujoco.analyses.studies").joinpath(filename).read_text()
+    return tomllib.loads(text)
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def to_toml(spec: dict) -> str:
+    """A sweep spec (scenario, description, extras, grid, fixed) as TOML text."""
+    lines = [f"{k} = {_value(spec[k])}" for k in ("scenario", "description", "extras") if k in spec]
+    for table in ("grid", "fixed"):
+        if spec.get(table):
+            lines += ["", f"[{table}]"] + [f"{k} = {_value(v)}" for k, v in spec[table].items()]
+    return "\n".join(lines) + "\n"
+
+
+def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
+    """The checked SweepSpec of a spec dict (written as TOML and parsed back)."""
+    return parse_spec(to_toml(spec), origin=origin)
+
+
+def run_sweeps(specs: dict, out: Path, *, client, progress: bool = True) -> dict:
+    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) on
+    ``client``, all tasks submitted together; returns {name: SweepOutcome}. Every spec is
+    checked before any runs."""
+    outcomes = driver.run_sweeps([(spec, out / SWEEPS_DIR / name) for name, spec in specs.items()],
+                                 client=client, progress=progress)
+    return dict(zip(specs, outcomes))
+
+
+def read_sweep(out: Path, name: str):
+    """(SweepSpec, pyarrow.Table of its rows) of the study's sweep ``name``."""
+    store = ResultStore(out / SWEEPS_DIR / name)
+    spec = parse_spec(store.spec_source(), origin=str(store.out / "spec.toml"))
+    table = store.read()
+    if table.num_rows == 0:
+        raise QcError(f"{store.out}: no results stored")
+    return spec, table

@@ -1,0 +1,223 @@
+"""``qc-mujoco study settings``: which MuJoCo settings can be trusted, at what cost.
+
+Each sweep of the study file runs one road with both cars over integrator x timestep x
+tread contact (x terrain geometry on the ISO road), every run graded against the exact
+reference. A *setting* is one combination of the engine axes; its error is the worst
+displacement NRMSE over the cars, its cost the MuJoCo time per simulated second (the mean
+over the cars). The report gives the Pareto front of cost and error per road, the cheapest
+settings that meet each threshold, the ISO road's cost against the pothole's, and what
+MuJoCo's default contact does to the car.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, percent, quantity
+from qc_mujoco.fileio.report import Report
+from qc_mujoco.analyses.studies import common
+from qc_mujoco.analyses.sweep import analysis, points, settings
+from qc_mujoco.analyses.sweep.settings import TESTBED
+
+__all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
+
+FILES = {False: "settings.toml", True: "settings_quick.toml"}
+# What a setting is when an axis is not swept: the runner's defaults.
+DEFAULTS = {"integrator": runner.DEFAULT_INTEGRATOR, "solref": TESTBED, "solimp": TESTBED}
+ISO_TARGET_RATIO = 3.0  # the issue's target: an ISO road at most 3x the pothole per simulated second
+ISO_TARGET_NRMSE = 0.005  # ... at 0.5% NRMSE
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One combination of engine axes over the cars of a sweep.
+
+    Attributes:
+      values: ((axis, value), ...) the engine axes' values (row cells).
+      error: worst displacement NRMSE over the cars (inf if a run failed).
+      cost: MuJoCo wall time per simulated second, mean over the cars [s/s].
+      runs: number of runs (one per car).
+      failed: how many of them raised.
+    """
+
+    values: tuple
+    error: float
+    cost: float
+    runs: int
+    failed: int
+
+    def label(self) -> str:
+        return ", ".join(f"{k}={v}" for k, v in self.values)
+
+
+def load(quick: bool) -> tuple[dict, dict]:
+    """(study file dict, {sweep name: SweepSpec})."""
+    data = common.load_study_file(FILES[quick])
+    specs = {}
+    for entry in data["sweeps"]:
+        spec = {k: entry[k] for k in ("scenario", "grid", "fixed") if k in entry}
+        spec["description"] = f"study settings: {entry['name']}"
+        specs[entry["name"]] = common.sweep_spec(spec, origin=f"{FILES[quick]}: {entry['name']}")
+    return data, specs
+
+
+def run(out: Path, *, client, quick: bool = False, progress: bool = True) -> Path:
+    data, specs = load(quick)
+    common.run_sweeps(specs, out, client=client, progress=progress)
+    return write_report(out, data, specs, quick=quick)
+
+
+def settings_of(spec, table) -> list[Setting]:
+    """The settings of one sweep (engine axes: every axis but vehicle)."""
+    axes = [a for a in spec.axes if a != "vehicle"]
+    groups: dict = {}
+    for row in table.to_pylist():
+        groups.setdefault(tuple((a, row[a]) for a in axes), []).append(row)
+    out = []
+    for values, rows in groups.items():
+        ok = [r for r in rows if r["status"] == "ok"]
+        failed = len(rows) - len(ok)
+        error = max((r["worst_displacement_nrmse"] for r in ok), default=math.inf) if not failed else math.inf
+        cost = float(np.mean([r["engine_wall_time_s"] / r["duration_s"] for r in ok])) if ok else math.inf
+        out.append(Setting(values, float(error), cost, len(rows), failed))
+    return sorted(out, key=lambda s: s.cost)
+
+
+def cheapest(found: list[Setting], threshold: float) -> Setting | None:
+    """The lowest-cost setting whose error is at most ``threshold``, or None."""
+    meeting = [s for s in found if s.error <= threshold]
+    return min(meeting, key=lambda s: s.cost) if meeting else None
+
+
+def _value_of(s: Setting, axis: str, default=None):
+    return dict(s.values).get(axis, DEFAULTS.get(axis, default))
+
+
+def scenario_timestep(spec) -> float:
+    """The default MuJoCo timestep of ``spec``'s scenario [s] (with its fixed options)."""
+    return points.resolve(points.expand(spec)[0])[1].timestep
+
+
+def _is_testbed_default(s: Setting, timestep: float) -> bool:
+    """RK4, the scenario's own timestep, the testbed's contact."""
+    return (_value_of(s, "integrator") == runner.DEFAULT_INTEGRATOR and _value_of(s, "timestep", timestep) == timestep
+            and _value_of(s, "solref") == TESTBED and _value_of(s, "solimp") == TESTBED)
+
+
+def _pct(x: float) -> str:
+    return "failed" if not math.isfinite(x) else percent(x, ".3g")
+
+
+def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
+    import matplotlib.pyplot as plt
+
+    thresholds = [float(t) for t in data["thresholds"]]
+    found = {name: settings_of(*common.read_sweep(out, name)) for name in specs}
+    with Report(out / "report", "Study: which MuJoCo settings can be trusted, at what cost") as rep:
+        n_runs = sum(s.runs for f in found.values() for s in f)
+        rep.text(f"{data['description']}. {'Quick version (reduced grid). ' if quick else ''}"
+                 f"{n_runs} MuJoCo runs in {len(found)} sweeps, every one graded against the exact reference "
+                 f"(sweep folders under `{common.SWEEPS_DIR}/`). A setting's error is the worst displacement "
+                 f"NRMSE over the cars; its cost the MuJoCo time per simulated second (mean over the cars) "
+                 f"measured on this machine.")
+        base_dt = scenario_timestep(specs[data["baseline"]])
+        base = next((s for s in found[data["baseline"]] if _is_testbed_default(s, base_dt)), None)
+        for name, settings_found in found.items():
+            rep.text(f"## {name}")
+            rows = []
+            for t in thresholds:
+                best = cheapest(settings_found, t)
+                rows.append([_pct(t), best.label() if best else "none of the grid",
+                             best.cost if best else math.nan, _pct(best.error) if best else "-"])
+            rep.table(["NRMSE at most", "cheapest setting", "cost [s per simulated s]", "its error"], rows)
+            err = np.array([s.error for s in settings_found])
+            cost = np.array([s.cost for s in settings_found])
+            front = analysis.pareto_front(cost, err)
+            fig, ax = plt.subplots(figsize=(6, 4))
+            ok = np.isfinite(err)
+            ax.loglog(cost[ok], err[ok], "o", alpha=0.5, ms=4, label="settings")
+            ax.loglog(cost[front], err[front], "-o", color="#d62728", ms=5, label="Pareto front")
+            for t in thresholds:
+                ax.axhline(t, color="k", lw=0.6, ls=":")
+            ax.set_xlabel("MuJoCo time per simulated second [s/s]")
+            ax.set_ylabel("worst displacement NRMSE")
+            ax.legend(fontsize=8)
+            n_failed = int(np.sum(~ok))
+            rep.figure(f"pareto_{name}", fig, caption=f"{name}: error against cost, {len(settings_found)} settings"
+                       + (f" ({n_failed} with a failed run, not drawn)" if n_failed else ""),
+                       data={"labels": [settings_found[i].label() for i in front], "cost": cost[front],
+                             "error": err[front]})
+            rep.table(["on the Pareto front", "cost [s/s]", "error"],
+                      [[settings_found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
+        _iso_text(rep, found, base, specs)
+        _contact_text(rep, out, data, base_dt)
+    return out / "report" / "report.md"
+
+
+def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
+    iso = [name for name in found if name.startswith("iso")]
+    if not iso or base is None:
+        return
+    best = cheapest(found[iso[0]], ISO_TARGET_NRMSE)
+    rep.text("## The ISO road's cost against the pothole's")
+    if best is None:
+        rep.text(f"No setting of the grid meets {_pct(ISO_TARGET_NRMSE)} on the ISO road.")
+        return
+    ratio = best.cost / base.cost
+    dt = scenario_timestep(specs[iso[0]])
+    default = next((s for s in found[iso[0]] if _value_of(s, "timestep", dt) == dt
+                    and _value_of(s, "terrain_dx", 0.02) == 0.02 and _value_of(s, "representation", "heightfield")
+                    == "heightfield" and _value_of(s, "solref") == TESTBED and _value_of(s, "integrator") == "RK4"),
+                   None)
+    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4'}): {quantity(base.cost, 's', '.3g')} per "
+            f"simulated second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
+            f"{quantity(best.cost, 's', '.3g')}/s, error {_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole "
+            f"(target at most {fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
+    if default is not None:
+        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, RK4) costs "
+                 f"{quantity(default.cost, 's', '.3g')}/s "
+                 f"({fmt(default.cost / base.cost, '.2f')}x the pothole) at {_pct(default.error)}.")
+    rep.text(text)
+
+
+def _contact_text(rep, out: Path, data: dict, timestep: float) -> None:
+    """The contacts of the baseline sweep at RK4 and the scenario's timestep, with their
+    static sink."""
+    spec, table = common.read_sweep(out, data["baseline"])
+    rows = [r for r in table.to_pylist() if r["status"] == "ok"
+            and r.get("integrator", DEFAULTS["integrator"]) == "RK4" and r["timestep_s"] == timestep]
+    if not rows:
+        return
+    rep.text(f"## What the contact does (baseline road, RK4, {milliseconds(timestep, 'g')})\n\nStatic sink: how far "
+             f"the tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
+    out_rows = []
+    for r in rows:
+        solref, solimp = r.get("solref", TESTBED), r.get("solimp", TESTBED)
+        sink = _static_sink(r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"], solref, solimp, timestep)
+        out_rows.append([r.get("vehicle", dict(spec.fixed).get("vehicle")), solref, solimp, 1000 * sink,
+                         _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
+                         _ms(r.get("flights_airborne_time_error_s")), fmt(r.get("flights_missed_flights_count"), ".0f")])
+    rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "engine airborne [ms]",
+               "airborne error vs exact [ms]", "flights missed"], out_rows)
+
+
+def _ms(x) -> str:
+    """Seconds as a number of milliseconds (the column names the unit)."""
+    return MISSING if x is None else fmt(1000 * x, ".3g")
+
+
+def _static_sink(vehicle: str, solref: str, solimp: str, timestep: float) -> float:
+    def parse(v):
+        return None if v == TESTBED else tuple(float(x) for x in v.split())
+
+    scenario = scenarios.make("pothole", duration=0.01)
+    params = runner.resolve_params(vehicle)
+    built = settings.prepare(vehicle, scenario, params, settings.EngineSettings(
+        solref=parse(solref), solimp=parse(solimp), timestep=timestep)).built
+    return float(-built.qpos_eq[built.joint_qpos("tread_z")])

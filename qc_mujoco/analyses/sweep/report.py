@@ -1,0 +1,191 @@
+"""``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a
+heatmap over the first two axes, the Pareto front of two metrics) and DIR/results.csv.
+
+Every number in the text is computed from the stored table. Nothing but the testbed's own
+files is written: DIR/report/ under the report folders' manifest rule (qc_mujoco.fileio.report),
+DIR/results.csv only where it is absent or the testbed wrote it (sweep.folder), both
+checked before any work.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pacsv
+
+from qc_mujoco.fileio import files
+from qc_mujoco.errors import QcError
+from qc_mujoco.fileio.report import Report, check_out_dir
+from qc_mujoco.analyses.sweep import analysis, folder
+from qc_mujoco.analyses.sweep.rows import STATUS_FAILED, STATUS_OK
+from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep.store import ResultStore
+
+__all__ = ["write_report", "write_csv", "CSV_NAME", "DEFAULT_METRIC", "DEFAULT_PARETO"]
+
+CSV_NAME = "results.csv"
+REPORT_DIR = "report"
+DEFAULT_METRIC = "worst_displacement_nrmse"
+DEFAULT_PARETO = ("engine_wall_time_s", "worst_displacement_nrmse")
+MAX_LISTED = 10  # rows listed in a table (failed runs, the front)
+
+
+def write_csv(table: pa.Table, path: Path) -> Path:
+    """``table`` as CSV at ``path``, written atomically."""
+    with files.atomic_path(path, what="the CSV export") as tmp:
+        pacsv.write_csv(table, tmp)
+    return path
+
+
+def _check_metric(table: pa.Table, name: str, what: str) -> None:
+    if name not in table.column_names:
+        numeric = [c for c in table.column_names
+                   if pa.types.is_floating(table.schema.field(c).type) or pa.types.is_integer(table.schema.field(c).type)]
+        raise QcError(f"{what}: no column {name!r} in the results; numeric columns: {', '.join(numeric)}")
+
+
+def write_report(out, *, metric: str | None = None, pareto: tuple | None = None, what: str = "DIR") -> Path:
+    """Write DIR/report/ and DIR/results.csv for the sweep in ``out``; returns report.md.
+    ``what`` names ``out`` in messages. A results.csv the testbed did not write, or a
+    report/ folder that is not the testbed's, is refused (QcError) before any work."""
+    store = ResultStore(out, what=what)
+    out = store.out
+    spec = parse_spec(store.spec_source(), origin=str(out / "spec.toml"))
+    folder.remove_stale_temporaries(out)
+    folder.check_owned(out, CSV_NAME)
+    check_out_dir(out / REPORT_DIR)
+    table = store.read()
+    if table.num_rows == 0:
+        raise QcError(f"{out}: no results stored yet")
+    metric = metric or DEFAULT_METRIC
+    pareto = tuple(pareto or DEFAULT_PARETO)
+    ok_table = table.filter(pc.equal(table.column("status"), STATUS_OK))
+    if ok_table.num_rows:
+        _check_metric(ok_table, metric, "--metric")
+        for name in pareto:
+            _check_metric(ok_table, name, "--pareto")
+    folder.write_owned(out, CSV_NAME, lambda tmp: pacsv.write_csv(table, tmp))
+
+    status = analysis.column(table, "status")
+    n_ok, n_failed = int(np.sum(status == STATUS_OK)), int(np.sum(status == STATUS_FAILED))
+    with Report(out / REPORT_DIR, f"Sweep: {spec.scenario}") as rep:
+        rep.text(_summary(spec, table, n_ok, n_failed))
+        if n_failed:
+            _failed(rep, spec, table)
+        if ok_table.num_rows:
+            _per_axis(rep, spec, ok_table, metric)
+            if len(spec.axes) >= 2:
+                _heatmap(rep, spec, ok_table, metric)
+            _pareto(rep, spec, ok_table, pareto)
+        rep.text(f"Every row: `{CSV_NAME}` beside this folder, or "
+                 f"`pyarrow.dataset.dataset('{out / 'results'}')`.")
+    return out / REPORT_DIR / "report.md"
+
+
+def _summary(spec, table, n_ok, n_failed) -> str:
+    lines = [spec.description, ""] if spec.description else []
+    lines.append(f"{table.num_rows} of {spec.size} runs stored: {n_ok} ok, {n_failed} failed.")
+    if spec.axes:
+        lines.append(f"Axes: {', '.join(f'`{a}`' for a in spec.axes)}; fixed: "
+                     f"{', '.join(f'`{n}` = {v}' for n, v in spec.fixed) or 'nothing'}.")
+    verdict = analysis.column(table, "verdict")
+    counts = {v: int(np.sum(verdict == v)) for v in dict.fromkeys(verdict.tolist()) if v}
+    if counts:
+        lines.append("Verdicts: " + ", ".join(f"{v} {n}" for v, n in counts.items()) + ".")
+    if "wall_time_s" in table.column_names:
+        wall = analysis.column(table, "wall_time_s")
+        if np.any(np.isfinite(wall)):
+            lines.append(f"Wall time per run on its worker: median {np.nanmedian(wall):.3g} s, "
+                         f"total {np.nansum(wall):.3g} s.")
+    return "\n".join(lines)
+
+
+def _axes_of(row: dict, spec) -> str:
+    return ", ".join(f"{a}={row[a]}" for a in spec.axes if a in row)
+
+
+def _failed(rep, spec, table) -> None:
+    failed = [r for r in table.to_pylist() if r["status"] == STATUS_FAILED]
+    rep.text(f"## Failed runs\n\n{len(failed)} runs raised (rerun them with `--retry-failed`)"
+             + (f"; the first {MAX_LISTED}:" if len(failed) > MAX_LISTED else ":"))
+    rep.table(["index", "axes", "error"], [[r["index"], _axes_of(r, spec), r["error"]] for r in failed[:MAX_LISTED]])
+
+
+def _per_axis(rep, spec, table, metric) -> None:
+    import matplotlib.pyplot as plt
+
+    y = analysis.column(table, metric)
+    rep.text(f"## `{metric}` against each axis\n\nDots: every run; line: the median per value (binned "
+             f"into {analysis.BINS} when an axis has more than {analysis.MAX_LEVELS} values).")
+    for axis in spec.axes:
+        x = analysis.column(table, axis)
+        g = analysis.group_by(x, y)
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        pos = g.centres if analysis.is_numeric(x) else np.arange(len(g.labels), dtype=float)
+        xs = x if analysis.is_numeric(x) else g.level_of.astype(float)
+        ax.plot(xs, y, "o", alpha=0.45, ms=4, label="runs")
+        ax.plot(pos, g.median, "-", color="k", lw=1.5, label="median")
+        if not analysis.is_numeric(x):
+            ax.set_xticks(pos, g.labels)
+        ax.set_xlabel(axis)
+        ax.set_ylabel(metric)
+        _log_if_wide(ax, y)
+        ax.legend(fontsize=8)
+        rep.figure(f"{metric}_vs_{axis}", fig, caption=f"{metric} against {axis}",
+                   data={"labels": list(g.labels), "median": g.median, "min": g.lo, "max": g.hi,
+                         "count": g.count})
+
+
+def _log_if_wide(ax, y) -> None:
+    f = y[np.isfinite(y)]
+    if f.size and f.min() > 0 and f.max() / f.min() > 30:
+        ax.set_yscale("log")
+
+
+def _heatmap(rep, spec, table, metric) -> None:
+    import matplotlib.pyplot as plt
+
+    a, b = spec.axes[:2]
+    la, lb, grid = analysis.group_by_two(analysis.column(table, a), analysis.column(table, b),
+                                         analysis.column(table, metric))
+    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(lb), 1.0 + 0.6 * len(la)))
+    im = ax.imshow(grid, aspect="auto", origin="lower", cmap="viridis")
+    ax.set_xticks(range(len(lb)), lb, rotation=45 if len(lb) > 4 else 0)
+    ax.set_yticks(range(len(la)), la)
+    ax.set_xlabel(b)
+    ax.set_ylabel(a)
+    for i in range(len(la)):
+        for j in range(len(lb)):
+            if math.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+    fig.colorbar(im, ax=ax, label=f"median {metric}")
+    rep.text(f"## `{metric}` over `{a}` x `{b}`\n\nMedian over the other axes in each cell.")
+    rep.figure(f"{metric}_heatmap_{a}_{b}", fig, caption=f"median {metric} over {a} and {b}",
+               data={a: list(la), b: list(lb), "median": grid})
+
+
+def _pareto(rep, spec, table, names) -> None:
+    import matplotlib.pyplot as plt
+
+    xn, yn = names
+    x, y = analysis.column(table, xn), analysis.column(table, yn)
+    front = analysis.pareto_front(x, y)
+    rows = table.to_pylist()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(x, y, "o", alpha=0.4, ms=4, label="runs")
+    ax.plot(x[front], y[front], "-o", color="#d62728", ms=5, label="Pareto front")
+    ax.set_xlabel(xn)
+    ax.set_ylabel(yn)
+    _log_if_wide(ax, y)
+    ax.legend(fontsize=8)
+    rep.text(f"## Pareto front: `{xn}` against `{yn}` (both smaller is better)\n\n"
+             f"{front.size} of {table.num_rows} runs are on the front"
+             + (f"; the first {MAX_LISTED} by `{xn}`:" if front.size > MAX_LISTED else ":"))
+    rep.figure(f"pareto_{xn}_{yn}", fig, caption=f"Pareto front of {xn} and {yn}",
+               data={"index": [rows[i]["index"] for i in front], xn: x[front], yn: y[front]})
+    rep.table(["index", "axes", xn, yn], [[rows[i]["index"], _axes_of(rows[i], spec), float(x[i]), float(y[i])]
+                                          for i in front[:MAX_LISTED]])

@@ -1,0 +1,137 @@
+"""One sweep run as one table row: :class:`RunRecord`, built from a graded RunResult by one
+function that reads the comparison generically (every channel's metrics, every scalar of
+the contact diagnostics and of any diagnostics dataclass the comparison gains, the error
+budget), so new fields become new columns without a change here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import socket
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qc_mujoco.grading import compare
+from qc_mujoco.analyses.sweep.points import RunConfig
+
+__all__ = ["RunRecord", "record_from_result", "failed_record", "metrics_from_comparison", "STATUS_OK",
+           "STATUS_FAILED", "CHANNEL_METRICS"]
+
+STATUS_OK, STATUS_FAILED = "ok", "failed"
+CHANNEL_METRICS = ("nrmse", "max_abs_error")  # per channel: <channel>_<metric>
+# Comparison fields that are not diagnostics: how they are read is fixed here.
+_SKIP = {"channels", "findings"}
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The outcome of one run (what a worker sends back).
+
+    Attributes:
+      run_id, index: from the RunConfig.
+      status: 'ok' or 'failed'.
+      error: the exception's type and message for a failed run ('' when ok).
+      verdict: compare.VERDICTS, '' when failed.
+      metrics: column -> number or bool (flat; see metrics_from_comparison).
+      wall_time_s: seconds for the whole run on its worker (prepare, engine, grading).
+      engine_wall_time_s: seconds in MuJoCo's rollout (the run's share of its batch).
+      worker: host name of the machine that ran it.
+      provenance: versions and model hash (runner.provenance), column -> text; a run
+        over a road file adds ``road_sha256``, the SHA-256 of the file's bytes (to_row).
+    """
+
+    run_id: str
+    index: int
+    status: str
+    error: str = ""
+    verdict: str = ""
+    metrics: dict = field(default_factory=dict)
+    wall_time_s: float = math.nan
+    engine_wall_time_s: float = math.nan
+    worker: str = ""
+    provenance: dict = field(default_factory=dict)
+
+    def to_row(self, config: RunConfig) -> dict:
+        """Column -> value: run_id, index, every axis value, status, verdict, metrics,
+        timings, provenance (vectors such as solref as space-separated text)."""
+        row = {"run_id": self.run_id, "index": self.index}
+        row.update({name: _cell(v) for name, v in config.axes})
+        row.update(status=self.status, error=self.error, verdict=self.verdict)
+        row.update(self.metrics)
+        row.update(wall_time_s=self.wall_time_s, engine_wall_time_s=self.engine_wall_time_s, worker=self.worker)
+        row.update({f"prov_{k}": str(v) for k, v in self.provenance.items()})
+        if config.road_sha256:
+            row["prov_road_sha256"] = config.road_sha256
+        return row
+
+
+def _cell(v):
+    return " ".join(f"{x:g}" for x in v) if isinstance(v, tuple) else v
+
+
+def metrics_from_comparison(comparison) -> dict:
+    """Flat metrics of a compare.Comparison: ``<channel>_nrmse`` and ``<channel>_max_abs_error``
+    per channel, ``worst_displacement_nrmse`` (the largest displacement NRMSE), and every
+    other field flattened by name: scalars as they are (``tolerance``), dataclasses and
+    dicts field by field (``contact_lift_off``, ``budget_wheel_disp_contact``,
+    ``linear_model_channels_body_disp``, ``flights_landing_time_error_s``), sequences by
+    their length (``flights_engine_flights_count``)."""
+    out: dict = {}
+    for name, m in comparison.channels.items():
+        for metric in CHANNEL_METRICS:
+            out[f"{name}_{metric}"] = float(getattr(m, metric))
+    disp = [out[f"{n}_nrmse"] for n in compare.DISPLACEMENTS if f"{n}_nrmse" in out]
+    out["worst_displacement_nrmse"] = float(np.nanmax(disp)) if disp and not np.all(np.isnan(disp)) else math.nan
+    for f in dataclasses.fields(comparison):
+        if f.name not in _SKIP:
+            _flatten(out, f.name, getattr(comparison, f.name), depth=0)
+    out.pop("verdict", None)  # its own column
+    return out
+
+
+MAX_DEPTH = 3  # nesting levels flattened (comparison -> diagnostics -> per-channel dict)
+
+
+def _flatten(out: dict, key: str, value, *, depth: int) -> None:
+    if value is None:
+        out[key] = math.nan
+    elif isinstance(value, (bool, np.bool_)):
+        out[key] = bool(value)
+    elif isinstance(value, (int, float, np.integer, np.floating)):
+        out[key] = float(value)
+    elif isinstance(value, str):
+        out[key] = value
+    elif depth >= MAX_DEPTH:
+        return
+    elif dataclasses.is_dataclass(value):
+        for g in dataclasses.fields(value):
+            _flatten(out, f"{key}_{g.name}", getattr(value, g.name), depth=depth + 1)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(out, f"{key}_{k}", v, depth=depth + 1)
+    elif isinstance(value, (tuple, list)):
+        out[f"{key}_count"] = float(len(value))
+    # arrays are not table cells: left out
+
+
+def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:
+    """The row of a graded runner.RunResult: the comparison's metrics, the run's simulated
+    duration_s, timestep_s and nstep, and ``extra`` columns."""
+    metrics = metrics_from_comparison(result.comparison)
+    metrics.update(duration_s=float(result.scenario.duration), timestep_s=float(result.timestep),
+                   nstep=float(result.t.size - 1))
+    metrics.update(extra or {})
+    return RunRecord(run_id=config.run_id, index=config.index, status=STATUS_OK, verdict=result.verdict,
+                     metrics=metrics, wall_time_s=float(wall_time_s),
+                     engine_wall_time_s=float(result.engine.wall_time_s), worker=socket.gethostname(),
+                     provenance=dict(result.provenance))
+
+
+def failed_record(config: RunConfig, exc: BaseException, *, wall_time_s: float) -> RunRecord:
+    """The row of a run that raised ``exc``."""
+    message = " ".join(str(exc).split()) or "(no message)"
+    return RunRecord(run_id=config.run_id, index=config.index, status=STATUS_FAILED,
+                     error=f"{type(exc).__name__}: {message}", wall_time_s=float(wall_time_s),
+                     worker=socket.gethostname())

@@ -1,0 +1,178 @@
+"""Engine settings a sweep varies: integrator, timestep, the tread contact (solref,
+solimp, tread mass), applied to the compiled model of a prepared run, and the engine's
+terrain geometry (representation, grid spacing) for roads sampled on a grid.
+
+Terrain geometry is the engine's only: the road is resampled every ``terrain_dx`` metres
+(its heights taken from the scenario's profile) and given to MuJoCo as a heightfield or as
+boxes, while the reference and the grading keep the scenario's own road: the run is graded
+against the exact reference on the road the user asked for.
+
+``model.build`` sets the testbed's contact (model.set_integrator's solref, the MJCF's
+solimp, a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
+here, and the static equilibrium is found again for them: a softer contact sinks further
+under the car's weight (MuJoCo's default contact sinks the EV's tread about 0.2 m), which
+is beyond ``model.static_equilibrium``'s stiff-contact bound, so the search widens here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from linear_ref import GRAVITY
+from qc_mujoco.sim import engine, model
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import terrain
+from qc_mujoco.errors import QcError
+
+__all__ = ["EngineSettings", "check", "canonical", "prepare", "apply_contact", "resample", "REPRESENTATIONS"]
+
+REPRESENTATIONS = ("boxes", "heightfield")
+
+TESTBED = "testbed"  # a solref / solimp value: the testbed's own
+MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wheel radius cannot carry the car
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """How MuJoCo runs: None (or 'testbed') keeps the runner's default.
+
+    Attributes:
+      integrator: MuJoCo integrator name (model.INTEGRATORS); None: runner.DEFAULT_INTEGRATOR.
+      timestep: [s]; None: the scenario's.
+      solref: the tread contact's (timeconst [s], dampratio), or negative (-stiffness
+        [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (model.set_integrator).
+      solimp: the tread contact's (dmin, dmax, width [m][, midpoint, power]); None: the MJCF's.
+      tread_mass: the tread's mass [kg], taken out of m_wheel; None: model.TREAD_MASS.
+      representation: the engine's terrain geometry, 'boxes' or 'heightfield', for
+        scenarios that do not take it as an option (iso_road); None: the scenario's.
+      terrain_dx: grid spacing of the engine's terrain [m] for sampled roads; None: the
+        scenario's grid.
+    """
+
+    integrator: str | None = None
+    timestep: float | None = None
+    solref: tuple | str | None = None
+    solimp: tuple | str | None = None
+    tread_mass: float | None = None
+    representation: str | None = None
+    terrain_dx: float | None = None
+
+    @property
+    def contact_changed(self) -> bool:
+        return any(v not in (None, TESTBED) for v in (self.solref, self.solimp, self.tread_mass))
+
+    @property
+    def terrain_changed(self) -> bool:
+        return self.representation is not None or self.terrain_dx is not None
+
+
+def check(s: EngineSettings, scenario, params) -> None:
+    """QcError if ``s`` cannot apply to ``scenario`` with ``params``."""
+    if s.contact_changed and scenario.kinematic:
+        raise QcError(f"solref, solimp and tread_mass apply to terrain scenarios only, not {scenario.name!r} "
+                      f"(it has no tread contact)")
+    if s.terrain_changed and scenario.kinematic:
+        raise QcError(f"representation and terrain_dx apply to terrain scenarios only, not {scenario.name!r}")
+    if s.representation is not None and s.representation not in REPRESENTATIONS:
+        raise QcError(f"unknown terrain representation {s.representation!r}; available: {', '.join(REPRESENTATIONS)}")
+    if s.terrain_dx is not None:
+        if not scenario.profile.uniform:
+            raise QcError(f"terrain_dx applies to roads sampled on a grid (iso_road, bump on a heightfield), "
+                          f"not {scenario.profile.name!r}")
+        if not 0 < s.terrain_dx <= params.wheel_radius:
+            raise QcError(f"terrain_dx must be in (0, wheel_radius] = (0, {params.wheel_radius:g}] m, "
+                          f"got {s.terrain_dx:g}")
+    if s.timestep is not None and not 0 < s.timestep <= 0.1:
+        raise QcError(f"timestep must be in (0, 0.1] s, got {s.timestep:g}")
+    if s.tread_mass is not None and not 0 < s.tread_mass <= params.m_wheel / 10:
+        raise QcError(f"tread_mass must be in (0, m_wheel / 10] = (0, {params.m_wheel / 10:g}] kg, "
+                      f"got {s.tread_mass:g}")
+    if isinstance(s.solimp, tuple):
+        dmin, dmax, width = s.solimp[:3]
+        if not (0 < dmin <= dmax < 1 and width > 0):
+            raise QcError(f"solimp needs 0 < dmin <= dmax < 1 and width > 0, got {' '.join(map(str, s.solimp))}")
+    if isinstance(s.solref, tuple):
+        a, b = s.solref
+        if (a > 0) != (b > 0) or a == 0:
+            raise QcError(f"solref needs (timeconst > 0, dampratio > 0) or (-stiffness < 0, -damping < 0), "
+                          f"got {a:g} {b:g}")
+
+
+def canonical(s: EngineSettings, scenario) -> dict:
+    """The settings with the defaults filled in (for the run's hash)."""
+    return {
+        "integrator": s.integrator or runner.DEFAULT_INTEGRATOR,
+        "timestep": scenario.timestep if s.timestep is None else s.timestep,
+        "solref": None if s.solref in (None, TESTBED) else list(s.solref),
+        "solimp": None if s.solimp in (None, TESTBED) else list(s.solimp),
+        "tread_mass": model.TREAD_MASS if s.tread_mass is None else s.tread_mass,
+        "representation": s.representation, "terrain_dx": s.terrain_dx,
+    }
+
+
+def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
+    """runner.prepare with ``s`` applied; the inputs are always the scenario's own."""
+    integrator = s.integrator or runner.DEFAULT_INTEGRATOR
+    tread = None if s.tread_mass in (None, TESTBED) else s.tread_mass  # for the stiffness check
+    if s.terrain_changed:
+        geometry = dataclasses.replace(scenario, representation=s.representation or scenario.representation,
+                                       profile=resample(scenario.profile, s.terrain_dx))
+        prepared = runner.prepare(vehicle, geometry, params=params, integrator=integrator, timestep=s.timestep,
+                                  tread_mass=tread)
+        inputs = scenario.inputs(prepared.inputs.t, params.wheel_radius)
+        prepared = engine.EngineRun(prepared.built, inputs, x0=scenario.start_x(params.wheel_radius),
+                                    speed=scenario.speed)
+    else:
+        prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=s.timestep,
+                                  tread_mass=tread)
+    if not s.contact_changed:
+        return prepared
+    built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)
+    return dataclasses.replace(prepared, built=built)
+
+
+def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
+    """``profile`` on a uniform grid of spacing about ``dx`` [m] over the same range (heights
+    from the profile), or ``profile`` itself when dx is None."""
+    if dx is None:
+        return profile
+    x0, x1 = profile.x_range
+    n = max(2, math.ceil((x1 - x0) / dx) + 1)
+    x = np.linspace(x0, x1, n)
+    return terrain.sampled(x, profile.height(x), name=f"{profile.name}, resampled every {dx:g} m")
+
+
+def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
+    """A copy of ``built`` with the tread contact changed and its static equilibrium found
+    again. tread_mass keeps m_wheel: the wheel body loses what the tread gains, and the tyre
+    spring's rest length follows its new preload (as model.apply_params sets it)."""
+    m = built.model.__copy__()
+    tread = m.geom("tread").id
+    if solref not in (None, TESTBED):
+        m.geom_solref[tread] = solref
+    if solimp not in (None, TESTBED):
+        m.geom_solimp[tread, :len(solimp)] = solimp
+    if tread_mass not in (None, TESTBED):
+        p = built.params
+        m.body_mass[m.body("tread").id] = tread_mass
+        m.body_mass[m.body("wheel").id] = p.m_wheel - tread_mass
+        rest = p.wheel_radius + (p.total_mass - tread_mass) * GRAVITY / p.k_tyre
+        m.tendon_lengthspring[m.tendon("tyre").id] = [rest, rest]
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+    return dataclasses.replace(built, model=m, qpos_eq=_equilibrium(m, built.params.wheel_radius))
+
+
+def _equilibrium(m: mujoco.MjModel, radius: float) -> np.ndarray:
+    """Static equilibrium: model.static_equilibrium, widened for soft contacts that sink
+    further than its stiff-contact bound (model.MAX_SINK), up to MAX_SOFT_SINK_FRACTION of
+    the wheel radius."""
+    upper = MAX_SOFT_SINK_FRACTION * radius
+    try:
+        return model.static_equilibrium(m, kinematic=False, max_sink=upper)
+    except QcError:
+        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft") from None

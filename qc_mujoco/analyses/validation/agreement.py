@@ -1,0 +1,232 @@
+"""The agreement map: the pothole over speed x depth x length, every cell through the runner
+at the scenario's default settings and graded against the exact contact reference
+(``linear_ref.simulate_contact``): the engine's NRMSE and verdict, its integration share,
+the flights of both, and the linear model's own NRMSE against the same exact reference
+(the second map). Cells with bump and rebound stops (:mod:`.stops`) sit beside the grid;
+both reduce a run to a :class:`~.cell.CellRun`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses.validation.cell import CellRun, cell_work, measure  # noqa: F401 - CellRun re-exported (export, __init__)
+from qc_mujoco.analyses.validation.config import Config
+from qc_mujoco.analyses.validation.runs import GradedJob, RunLog, no_progress, run_graded
+from qc_mujoco.analyses.validation.stops import stop_cells, stops_work
+
+# CellRun field -> (AgreementMap array, fill value of a diverged cell)
+_ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "verdict": "diverged",
+           "verdict_reason": "diverged", "lift_off": False, "reference_lift_off": False,
+           "min_tyre_force_n": np.nan, "linear_min_tyre_force_n": np.nan, "linear_model_nrmse": np.nan,
+           "linear_model_valid": False, "reference_flights": 0, "missed_flights": 0, "spurious_flights": 0,
+           "lift_off_time_error_s": np.nan, "landing_time_error_s": np.nan}
+
+
+@dataclass(frozen=True)
+class AgreementMap:
+    """The pothole grid. Arrays are (vehicle x length x depth x speed), in the orders of
+    vehicles, lengths_m [m], depths_m [m], speeds_m_s [m/s]; each is the CellRun field of
+    that name (see CellRun for meanings and units), verdict 'diverged' where the run did.
+
+    reference_min_tyre_force_n: the linear model's smallest total tyre force [N] (the
+      published name of CellRun.linear_min_tyre_force_n).
+    tolerance: the scenario's NRMSE bound [-]; integrator, timestep [s]: the engine's
+    settings, the scenario's defaults; flight_time_tolerance_s: the bound on flight time
+    errors [s]; stops: the cells with bump and rebound stops (stops.StopCell).
+    """
+
+    vehicles: tuple
+    lengths_m: np.ndarray
+    depths_m: np.ndarray
+    speeds_m_s: np.ndarray
+    nrmse: np.ndarray
+    integration_nrmse: np.ndarray
+    worst_channel: np.ndarray
+    verdict: np.ndarray
+    verdict_reason: np.ndarray
+    lift_off: np.ndarray
+    reference_lift_off: np.ndarray
+    min_tyre_force_n: np.ndarray
+    reference_min_tyre_force_n: np.ndarray
+    linear_model_nrmse: np.ndarray
+    linear_model_valid: np.ndarray
+    reference_flights: np.ndarray
+    missed_flights: np.ndarray
+    spurious_flights: np.ndarray
+    lift_off_time_error_s: np.ndarray
+    landing_time_error_s: np.ndarray
+    tolerance: float
+    integrator: str
+    timestep: float
+    flight_time_tolerance_s: float = float("nan")
+    stops: tuple = ()
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One pothole cell: vehicle, length [m], depth [m], speed [m/s], an NRMSE of it [-]."""
+
+    vehicle: str
+    length_m: float
+    depth_m: float
+    speed_m_s: float
+    nrmse: float
+
+
+@dataclass(frozen=True)
+class AgreementSummary:
+    """Counts over the map (cells) and its extremes.
+
+    Attributes:
+      cells, engine_lift_off, reference_predicts_lift_off (the exact reference's tyre
+      rises above the lift-off gap), lift_off_agree, engine_only, reference_only,
+      linear_regime (no lift-off on either side), linear_regime_above_tolerance, diverged,
+      passed, failed (verdicts), missed_flights, spurious_flights (flights over all cells),
+      cells_missing_a_flight, linear_model_invalid (cells where the linear model is
+      outside the tolerance): counts.
+      worst_linear_cell: the linear-regime cell of largest engine NRMSE (None if none).
+      worst_cell: the cell of largest engine NRMSE (None if every cell diverged).
+      worst_linear_model_cell: the cell of largest linear-model NRMSE, its nrmse that one.
+      max_integration_nrmse: the largest integration share of any cell [-] (None if none).
+      max_integration_fraction: the largest integration share over its cell's NRMSE,
+        over the cells above the tolerance [-] (None if no cell is above it).
+      max_lift_off_time_error_s, max_landing_time_error_s: over the cells [s] (None if no
+        flight was matched).
+    """
+
+    cells: int
+    engine_lift_off: int
+    reference_predicts_lift_off: int
+    lift_off_agree: int
+    engine_only: int
+    reference_only: int
+    linear_regime: int
+    linear_regime_above_tolerance: int
+    diverged: int
+    worst_linear_cell: Cell | None
+    max_integration_nrmse: float | None
+    max_integration_fraction: float | None
+    passed: int = 0
+    failed: int = 0
+    missed_flights: int = 0
+    spurious_flights: int = 0
+    cells_missing_a_flight: int = 0
+    linear_model_invalid: int = 0
+    worst_cell: Cell | None = None
+    worst_linear_model_cell: Cell | None = None
+    max_lift_off_time_error_s: float | None = None
+    max_landing_time_error_s: float | None = None
+
+    @property
+    def all_pass(self) -> bool:
+        """Every cell passed (none failed or diverged) and no reference flight was missed."""
+        return self.cells > 0 and self.passed == self.cells and self.missed_flights == 0
+
+
+def _cell(amap: AgreementMap, idx: tuple, values: np.ndarray | None = None) -> Cell:
+    values = amap.nrmse if values is None else values
+    return Cell(amap.vehicles[idx[0]], float(amap.lengths_m[idx[1]]), float(amap.depths_m[idx[2]]),
+                float(amap.speeds_m_s[idx[3]]), float(values[idx]))
+
+
+def _worst(amap: AgreementMap, values: np.ndarray, where: np.ndarray) -> Cell | None:
+    if not (where & np.isfinite(values)).any():
+        return None
+    masked = np.where(where & np.isfinite(values), values, -np.inf)
+    return _cell(amap, np.unravel_index(int(np.argmax(masked)), values.shape), values)
+
+
+def _max(values: np.ndarray) -> float | None:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else None
+
+
+def agreement_summary(amap: AgreementMap) -> AgreementSummary:
+    """The counts of :class:`AgreementSummary` over ``amap``."""
+    ran = np.isfinite(amap.nrmse)
+    linear = ~amap.lift_off & ~amap.reference_lift_off & ran
+    finite = np.isfinite(amap.integration_nrmse)
+    above = finite & ran & (amap.nrmse > amap.tolerance)
+    lin_err = amap.linear_model_nrmse
+    return AgreementSummary(
+        cells=int(amap.nrmse.size), engine_lift_off=int(amap.lift_off.sum()),
+        reference_predicts_lift_off=int(amap.reference_lift_off.sum()),
+        lift_off_agree=int((amap.lift_off == amap.reference_lift_off).sum()),
+        engine_only=int((amap.lift_off & ~amap.reference_lift_off).sum()),
+        reference_only=int((~amap.lift_off & amap.reference_lift_off).sum()),
+        linear_regime=int(linear.sum()),
+        linear_regime_above_tolerance=int((linear & (amap.nrmse > amap.tolerance)).sum()),
+        diverged=int((amap.verdict == "diverged").sum()), worst_linear_cell=_worst(amap, amap.nrmse, linear),
+        max_integration_nrmse=_max(amap.integration_nrmse),
+        max_integration_fraction=float(np.max(amap.integration_nrmse[above] / amap.nrmse[above]))
+        if above.any() else None,
+        passed=int((amap.verdict == "pass").sum()), failed=int((amap.verdict == "fail").sum()),
+        missed_flights=int(amap.missed_flights.sum()), spurious_flights=int(amap.spurious_flights.sum()),
+        cells_missing_a_flight=int((amap.missed_flights > 0).sum()),
+        linear_model_invalid=int((ran & ~amap.linear_model_valid).sum()),
+        worst_cell=_worst(amap, amap.nrmse, ran), worst_linear_model_cell=_worst(amap, lin_err, ran),
+        max_lift_off_time_error_s=_max(amap.lift_off_time_error_s),
+        max_landing_time_error_s=_max(amap.landing_time_error_s))
+
+
+def _scenario(speed: float, depth: float, length: float) -> scenarios.Scenario:
+    return scenarios.make("pothole", speed=speed, depth=depth, length=length)
+
+
+def _jobs(config: Config) -> list:
+    jobs = []
+    for vehicle in config.vehicles:
+        for length in config.map_lengths:
+            for depth in config.map_depths:
+                for speed in config.map_speeds:
+                    jobs.append(GradedJob(vehicle, _scenario(speed, depth, length),
+                                          f"pothole {vehicle} v={speed:g} m/s depth={depth:g} m length={length:g} m"))
+    return jobs
+
+
+def map_jobs(config: Config) -> list:
+    """The GradedJob of every pothole cell of config, in the map's (C) order."""
+    return _jobs(config)
+
+
+def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = None) -> AgreementMap:
+    """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
+    of config.vehicles, through :func:`qc_mujoco.pipeline.runner.run` at the scenario's defaults
+    (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
+    log = RunLog() if log is None else log
+    cells = run_graded(map_jobs(config), measure, log, progress=progress, work=lambda j: cell_work(j.scenario))
+    return assemble_map(config, cells, stop_cells(config, progress=progress, log=log))
+
+
+def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
+    """The AgreementMap of the CellRun (None: diverged) of every :func:`map_jobs` cell, in
+    order, and the StopCells ``stops``."""
+    shape = (len(config.vehicles), len(config.map_lengths), len(config.map_depths), len(config.map_speeds))
+    arrays = {name: np.full(shape, fill, dtype=object if isinstance(fill, str) else type(fill))
+              for name, fill in _ARRAYS.items()}
+    tol_t = float("nan")
+    for flat, cell in enumerate(cells):
+        if cell is None:
+            continue
+        idx = np.unravel_index(flat, shape)
+        for name in _ARRAYS:
+            arrays[name][idx] = getattr(cell, name)
+        tol_t = cell.flight_time_tolerance_s
+    sc = _scenario(config.map_speeds[0], config.map_depths[0], config.map_lengths[0])
+    linear_min = arrays.pop("linear_min_tyre_force_n")
+    return AgreementMap(tuple(config.vehicles), np.asarray(config.map_lengths, float),
+                        np.asarray(config.map_depths, float), np.asarray(config.map_speeds, float),
+                        reference_min_tyre_force_n=linear_min, tolerance=sc.tolerance,
+                        integrator=runner.DEFAULT_INTEGRATOR, timestep=sc.timestep, flight_time_tolerance_s=tol_t,
+                        stops=stops, **arrays)
+
+
+def map_work(config: Config) -> int:
+    """Progress units of :func:`agreement_map` (stops cells included)."""
+    return len(config.vehicles) * sum(cell_work(_scenario(s, d, length)) for length in config.map_lengths
+                                      for d in config.map_depths for s in config.map_speeds) + stops_work(config)

@@ -1,0 +1,194 @@
+"""What ``qc-mujoco validate`` runs and the bounds it is graded against: :class:`Config`,
+and its two shipped sizes, :data:`QUICK` (``--quick``) and :data:`FULL` (the default).
+
+A caller may build its own (``QUICK.replace(vehicles=("ice",), ...)``) and pass it to
+:func:`qc_mujoco.analyses.validation.run_matrix`, or to ``qc_mujoco.cli.validate.execute``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from qc_mujoco.sim import model
+from qc_mujoco.pipeline import runner
+
+INTEGRATORS = tuple(model.INTEGRATORS)
+VEHICLES = model.VEHICLES
+
+
+@dataclass(frozen=True)
+class ContactCase:
+    """One contact-convergence case: a terrain scenario run at a ladder of timesteps.
+
+    Attributes:
+      name: the case's key in the report and the JSON (e.g. 'lift_off_pothole').
+      scenario: a scenario name of :func:`qc_mujoco.scenario.scenarios.make`.
+      options: its options (speed [m/s], depth [m], length [m], road_class ...).
+      timesteps: MuJoCo timesteps, largest first [s].
+    """
+
+    name: str
+    scenario: str
+    options: tuple  # ((option, value), ...): hashable, in the order given
+    timesteps: tuple
+
+    @property
+    def options_dict(self) -> dict:
+        """The options as a dict."""
+        return dict(self.options)
+
+    @property
+    def label(self) -> str:
+        """The scenario and its options in words, with units."""
+        words = [f"{k} {v:g} {OPTION_UNITS.get(k, '')}".rstrip() if isinstance(v, (int, float)) else f"{k} {v}"
+                 for k, v in self.options]
+        return f"{self.scenario}: {', '.join(words)}"
+
+
+OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "ramp": "m"}
+
+
+# The cases of issue 9: a pothole deep and long enough for the tyre to leave the road, a
+# shallow sharp one at speed that stays on it, and a rough road at highway speed.
+CONTACT_TIMESTEPS = (1e-3, 5e-4, 2.5e-4, 1e-4)  # s
+LIFT_OFF_POTHOLE = ContactCase("lift_off_pothole", "pothole", (("speed", 5.0), ("depth", 0.1), ("length", 0.6)),
+                               CONTACT_TIMESTEPS)
+SHALLOW_POTHOLE = ContactCase("shallow_pothole", "pothole", (("speed", 10.0), ("depth", 0.01), ("length", 0.3)),
+                              CONTACT_TIMESTEPS)
+ISO_ROAD_C = ContactCase("iso_road_c", "iso_road", (("speed", 20.0), ("road_class", "C")),
+                         (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4))
+CONTACT_LEVELS = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is reported
+
+
+@dataclass(frozen=True)
+class StopCase:
+    """One agreement-map cell with bump and rebound stops: a pothole run on the preset with
+    the stops switched on (linear_ref.QuarterCarParams fields), graded like every cell.
+
+    Attributes:
+      speed_m_s [m/s], depth_m [m], length_m [m]: the pothole.
+      bump_clearance_m, rebound_clearance_m: suspension compression and extension from
+        static before each stop engages [m].
+      k_stop_n_m: the stops' rate [N/m].
+    """
+
+    speed_m_s: float
+    depth_m: float
+    length_m: float
+    bump_clearance_m: float
+    rebound_clearance_m: float
+    k_stop_n_m: float
+
+    @property
+    def overrides(self) -> dict:
+        """The QuarterCarParams fields the case sets (field -> value)."""
+        return {"bump_clearance": self.bump_clearance_m, "rebound_clearance": self.rebound_clearance_m,
+                "k_stop": self.k_stop_n_m}
+
+
+# Stops that the deep pothole reaches: the presets' suspension travels -32..+29 mm (ICE) and
+# -36..+30 mm (EV) over 0.1 m x 0.6 m at 5 m/s, so 20 mm clearances engage both stops on
+# both cars (measured with linear_ref.simulate_contact(...).stop_contacts); at 2 m/s the
+# wheel drops into the pothole and both stops engage three times each; at 10 m/s the wheel
+# flies over the pothole and reaches neither. 2e5 N/m is ~4.5x the suspension spring, a
+# stiff rubber stop.
+STOP_CLEARANCE_M = 0.02
+K_STOP_N_M = 2e5
+STOPS_5_M_S = StopCase(5.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP_N_M)
+STOPS_2_M_S = StopCase(2.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP_N_M)
+
+
+@dataclass(frozen=True)
+class Config:
+    """What the matrix runs and the bounds it is graded against (SI units).
+
+    Attributes:
+      name: 'quick' or 'full' (for the report).
+      vehicles: which Table 2 cars.
+      convergence_scenarios: kinematic scenarios run at every timestep.
+      convergence_timesteps: the ladder [s], largest first.
+      mode_timesteps: timesteps of the linearisations [s].
+      mode_check_timesteps: the ones graded: errors must fall along them, and meet
+        mode_tolerance at the last.
+      fr_period_s, fr_periods: multisine period (= Welch segment) [s] and how many periods
+        are analysed after one discarded for the transient.
+      fr_band_hz, fr_coherence_min, fr_rms_m: band [Hz], coherence threshold [-], road RMS [m].
+      fr_integrator, fr_timestep: engine settings of the frequency-response run [-, s].
+      map_speeds, map_depths, map_lengths: pothole grid [m/s, m, m], run at the pothole's
+        default settings (scenarios.make's timestep, RK4).
+      map_stops: StopCase cells run for every car beside the grid.
+      contact_cases: contact-convergence cases (ContactCase), run for contact_vehicles.
+      contact_vehicles: which cars the contact convergence runs (default: all of vehicles).
+      contact_levels: NRMSE levels [-] for 'the largest timestep that meets it'.
+      contact_min_order: the lowest fitted order the contact convergence may show on
+        contact_graded_case [-]. RK4's fourth order does not survive contact: the tyre
+        force jumps where the wheel meets a sharp edge and where it lifts off or lands,
+        inside a step, and a jump in the right-hand side inside a step leaves an O(dt^2)
+        local error; a fixed number of such events gives a global error of order ~2
+        (measured ~2 on the 0.1 m potholes, issue 9). 1.5 leaves 0.5 for a fit over four
+        timesteps that are not all in the asymptotic range.
+      contact_graded_case: the case whose order is graded (the others are findings).
+      rk4_min_order, euler_order_range, mode_tolerance [-], bode_tolerance_db [dB],
+      static_drift_m [m], tyre_deflection_rtol [-]: the bounds of the checks.
+    """
+
+    name: str
+    convergence_timesteps: tuple
+    map_speeds: tuple
+    map_depths: tuple
+    map_lengths: tuple
+    fr_period_s: float
+    fr_periods: int
+    vehicles: tuple = VEHICLES
+    convergence_scenarios: tuple = ("road_step", "chirp")
+    mode_timesteps: tuple = (2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
+    mode_check_timesteps: tuple = (1e-3, 1e-4, 1e-5)
+    fr_band_hz: tuple = (0.5, 20.0)
+    fr_coherence_min: float = 0.95
+    fr_rms_m: float = 0.005
+    fr_integrator: str = runner.DEFAULT_INTEGRATOR
+    fr_timestep: float = 1e-3
+    map_stops: tuple = (STOPS_5_M_S,)
+    contact_cases: tuple = (LIFT_OFF_POTHOLE, SHALLOW_POTHOLE, ISO_ROAD_C)
+    contact_vehicles: tuple | None = None
+    contact_levels: tuple = CONTACT_LEVELS
+    contact_min_order: float = 1.5
+    contact_graded_case: str = LIFT_OFF_POTHOLE.name
+    rk4_min_order: float = 3.5
+    euler_order_range: tuple = (0.8, 1.2)
+    mode_tolerance: float = 0.002
+    bode_tolerance_db: float = 0.5
+    static_drift_m: float = 1e-6
+    tyre_deflection_rtol: float = 0.005
+
+    def replace(self, **changes) -> "Config":
+        """A copy with ``changes`` (field -> value)."""
+        return replace(self, **changes)
+
+    @property
+    def contact_cars(self) -> tuple:
+        """The cars the contact convergence runs."""
+        return self.vehicles if self.contact_vehicles is None else self.contact_vehicles
+
+
+# --quick: a smaller matrix for a first look; the full one is the default.
+# The map runs at the pothole's default step (scenarios.EDGE_TIMESTEP, 0.25 ms: 4x the steps
+# of 1 ms), so its grids are sized to the time budgets (quick < 1 min, full < 5 min on 2
+# cores): quick the corners and the middle of the issue's range, full the range (ICE and EV,
+# 0.5-10 m/s, depths 0.01-0.1 m, lengths 0.3-1.0 m) at its edges and inside.
+QUICK = Config(
+    name="quick",
+    convergence_timesteps=tuple(2e-3 / 2**k for k in range(5)),  # 2 ms .. 0.125 ms
+    map_speeds=(1.0, 2.0, 5.0, 10.0), map_depths=(0.01, 0.1), map_lengths=(0.3, 1.0),
+    fr_period_s=10.0, fr_periods=2,  # 0.1 Hz lines
+    # The two potholes (the ISO road at 0.1 ms is the costliest run of the matrix).
+    contact_cases=(LIFT_OFF_POTHOLE, SHALLOW_POTHOLE),
+)
+FULL = Config(
+    name="full",
+    convergence_timesteps=tuple(2e-3 / 2**k for k in range(7)),  # 2 ms .. 31.25 us
+    map_speeds=(0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0),
+    map_depths=(0.01, 0.03, 0.05, 0.1), map_lengths=(0.3, 0.6, 1.0),
+    map_stops=(STOPS_2_M_S, STOPS_5_M_S),
+    fr_period_s=20.0, fr_periods=4,  # 0.05 Hz lines
+)

@@ -1,0 +1,182 @@
+"""Integrator convergence: kinematic road_step and chirp with every integrator at a ladder
+of timesteps; the error against the exact reference and the fitted order per integrator.
+
+Kinematic runs hold the road constant over each step and the reference does the same
+(zero-order hold), so the difference is integration error alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import linear_ref
+from linear_ref import PRESETS
+from qc_mujoco.grading import compare
+from qc_mujoco.sim import engine, model
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
+from qc_mujoco.analyses.validation.runs import RunLog, no_progress, run_batch, steps
+
+DISPLACEMENTS = compare.DISPLACEMENTS
+
+# Round-off threshold of the order fit: relative errors at or below this are left out.
+# Measured: RK4's error falls as dt^4 down to 7e-13 (road step, 62.5 us) and flattens at
+# 2.5e-13 below 31 us, where the engine's and the reference's rounding meet; 1e-11 stays
+# 40x above that floor.
+ROUNDOFF_FLOOR = 1e-11
+MIN_FIT_POINTS = 3  # fewer points above the floor than this: no order is fitted (nan)
+
+
+@dataclass(frozen=True)
+class OrderFit:
+    """Least-squares line log10(error) = order log10(dt [s]) + log10_constant over the
+    points with error > floor (``used``, (K,) bool); order nan when fewer than
+    MIN_FIT_POINTS qualify. floor: the threshold used [-]."""
+
+    order: float
+    log10_constant: float
+    used: np.ndarray
+    floor: float
+
+
+def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
+    """Order of convergence from errors (K,) at timesteps (K,) [s] (see OrderFit)."""
+    dt = np.asarray(timesteps, dtype=float)
+    err = np.asarray(errors, dtype=float)
+    if dt.shape != err.shape or dt.ndim != 1:
+        raise ValueError(f"timesteps and errors must be 1-D of one length, got {dt.shape} and {err.shape}")
+    used = np.isfinite(err) & (err > floor) & (dt > 0)
+    if used.sum() < MIN_FIT_POINTS:
+        return OrderFit(float("nan"), float("nan"), used, floor)
+    order, constant = np.polyfit(np.log10(dt[used]), np.log10(err[used]), 1)
+    return OrderFit(float(order), float(constant), used, floor)
+
+
+def relative_error(channels: dict, reference) -> float:
+    """Largest |engine - reference| over the three displacements, each over its reference
+    peak |value| (dimensionless). ``reference`` is read by output name."""
+    worst = 0.0
+    for name in DISPLACEMENTS:
+        ref = np.asarray(reference[name])
+        worst = max(worst, float(np.max(np.abs(channels[name] - ref)) / np.max(np.abs(ref))))
+    return worst
+
+
+@dataclass(frozen=True)
+class ConvergenceCase:
+    """One integrator on one car and kinematic scenario.
+
+    Attributes:
+      integrator, vehicle, scenario: the case.
+      errors: (K,) relative errors at Convergence.timesteps (see relative_error) [-]; nan
+        where the run diverged.
+      fit: the order fitted to them.
+    """
+
+    integrator: str
+    vehicle: str
+    scenario: str
+    errors: np.ndarray
+    fit: OrderFit
+
+
+@dataclass(frozen=True)
+class IntegratorOrders:
+    """One integrator over all its cases: lowest and highest fitted order [-] (nan if any
+    case has none) and the worst error per timestep (K,) [-]."""
+
+    integrator: str
+    lowest: float
+    highest: float
+    worst_error: np.ndarray
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """Errors and fitted orders: timesteps (K,) [s], every case, and per integrator the
+    range of orders (in the order of INTEGRATORS)."""
+
+    timesteps: np.ndarray
+    cases: tuple
+    orders: tuple
+
+    def case(self, integrator: str, vehicle: str, scenario: str) -> ConvergenceCase:
+        """The case of ``integrator`` on ``vehicle`` and ``scenario``."""
+        for c in self.cases:
+            if (c.integrator, c.vehicle, c.scenario) == (integrator, vehicle, scenario):
+                return c
+        raise KeyError((integrator, vehicle, scenario))
+
+    def order(self, integrator: str) -> IntegratorOrders:
+        """The range of orders of ``integrator``."""
+        return next(o for o in self.orders if o.integrator == integrator)
+
+    @property
+    def smallest_error(self) -> float:
+        """The smallest finite error of any case [-] (nan if none)."""
+        found = np.concatenate([c.errors[np.isfinite(c.errors)] for c in self.cases])
+        return float(found.min()) if found.size else float("nan")
+
+
+def convergence_points(config: Config) -> list[tuple[str, str, float]]:
+    """The (vehicle, scenario name, timestep [s]) of every batch of :func:`convergence`, in order."""
+    return [(v, s, float(dt)) for v in config.vehicles for s in config.convergence_scenarios
+            for dt in config.convergence_timesteps]
+
+
+def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
+    """Every integrator (INTEGRATORS) on ``vehicle`` and kinematic scenario ``name`` at
+    timestep ``dt`` [s], in one batch: the relative error of each [-] (nan where it diverged)."""
+    params = PRESETS[vehicle]
+    sc = scenarios.make(name)
+    t = sc.time_grid(dt)
+    inputs = sc.inputs(t, params.wheel_radius)
+    runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt), inputs)
+            for i in INTEGRATORS]
+    results = run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
+    ref = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
+    return tuple(float("nan") if res is None else relative_error(res.channels, ref) for res in results)
+
+
+def point_work(name: str, dt: float) -> int:
+    """Progress units of one :func:`convergence_errors` batch."""
+    return len(INTEGRATORS) * steps(scenarios.make(name).duration, dt)
+
+
+def fit_convergence(config: Config, errors: list) -> Convergence:
+    """The Convergence of the :func:`convergence_errors` of every :func:`convergence_points`
+    (``errors``, in that order): the errors per case and the fitted orders."""
+    dts = np.asarray(config.convergence_timesteps, dtype=float)
+    found = {(i, v, s): np.full(dts.size, np.nan)
+             for i in INTEGRATORS for v in config.vehicles for s in config.convergence_scenarios}
+    for (vehicle, name, dt), errs in zip(convergence_points(config), errors):
+        k = list(config.convergence_timesteps).index(dt)
+        for i, e in zip(INTEGRATORS, errs):
+            found[(i, vehicle, name)][k] = e
+    cases = tuple(ConvergenceCase(i, v, s, err, fit_order(dts, err)) for (i, v, s), err in found.items())
+    orders = []
+    for i in INTEGRATORS:
+        mine = [c for c in cases if c.integrator == i]
+        fits = [c.fit.order for c in mine]
+        lo, hi = ((float(np.min(fits)), float(np.max(fits))) if np.all(np.isfinite(fits))
+                  else (float("nan"), float("nan")))
+        orders.append(IntegratorOrders(i, lo, hi, np.nanmax(np.array([c.errors for c in mine]), axis=0)))
+    return Convergence(dts, cases, tuple(orders))
+
+
+def convergence(config: Config, *, progress=no_progress, log: RunLog | None = None) -> Convergence:
+    """Run every integrator on config.vehicles x config.convergence_scenarios at every
+    timestep of config.convergence_timesteps (batched per timestep), and fit the orders."""
+    log = RunLog() if log is None else log
+    errors = []
+    for vehicle, name, dt in convergence_points(config):
+        errors.append(convergence_errors(vehicle, name, dt, log=log))
+        progress(f"convergence {vehicle} {name} {dt * 1e3:g} ms", point_work(name, dt))
+    return fit_convergence(config, errors)
+
+
+def convergence_work(config: Config) -> int:
+    """Progress units of :func:`convergence`."""
+    return sum(point_work(name, dt) for _, name, dt in convergence_points(config))

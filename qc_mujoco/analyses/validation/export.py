@@ -1,0 +1,197 @@
+"""The validation as JSON-ready data (what ``qc-mujoco validate --json`` prints and the
+report's data.json holds): the typed results mapped to the published keys, then through
+the one serialiser, :func:`qc_mujoco.fileio.jsonable.to_json`. Where a dataclass's fields are
+published as they are, the serialiser writes them; the tables below rename the few
+that the published keys call otherwise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qc_mujoco.fileio.jsonable import fields_json, to_json
+from qc_mujoco.analyses.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
+from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
+from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S, ContactConvergence
+from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
+from qc_mujoco.analyses.validation.frequency import FrequencyCheck
+from qc_mujoco.analyses.validation.matrix import Validation
+from qc_mujoco.analyses.validation.modes import FD_EPS, METHOD_FD, METHOD_STEPS, ModeTable
+from qc_mujoco.analyses.validation.sanity import Sanity
+from qc_mujoco.analyses.validation.stops import StopCell
+
+
+@dataclass(frozen=True)
+class Methods:
+    """How each part measures, in words, from the constants it uses (the report and the
+    JSON's 'method')."""
+
+    convergence_error: str
+    order_fit: str
+    modes: str
+    frequency_response: str
+
+
+def methods(result: Validation) -> Methods:
+    """The :class:`Methods` of ``result`` (the smallest error it measured included)."""
+    smallest = result.convergence.smallest_error
+    return Methods(
+        convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
+                          "reference peak; kinematic road, zero-order hold on both sides",
+        order_fit=f"least-squares slope of log10(error) on log10(timestep) over the points with error > "
+                  f"{ROUNDOFF_FLOOR:g} (the round-off threshold; the smallest error measured here is "
+                  f"{smallest:.2g}); 'order' is the lowest over the cases, 'order_max' the highest",
+        modes=f"{METHOD_FD} (centred, eps {np.format_float_scientific(FD_EPS, trim='-', exp_digits=1)}) at the static "
+              f"equilibrium of the kinematic model, carriage x rows/columns dropped, eigenvalues log(eig(A)) / "
+              f"timestep, matched to linear_ref.modes by label; integrators it refuses are linearised by centred "
+              f"{METHOD_STEPS} and not graded",
+        frequency_response="H = Pxy / Pxx (scipy.signal.csd / welch), coherence by scipy.signal.coherence, "
+                           "one multisine period per segment, first period discarded")
+
+
+def _key(dt: float) -> str:
+    return f"{dt:g}"
+
+
+def convergence_dict(conv: Convergence, config: Config) -> dict:
+    """Per integrator: lowest and highest order, timesteps, worst error, and each case."""
+    out = {}
+    for integ in INTEGRATORS:
+        cases = {}
+        for v in config.vehicles:
+            for s in config.convergence_scenarios:
+                c = conv.case(integ, v, s)
+                cases[f"{v}/{s}"] = {"order": c.fit.order, "error": c.errors, "fitted": c.fit.used}
+        o = conv.order(integ)
+        out[integ] = {"order": o.lowest, "order_max": o.highest, "timesteps_s": conv.timesteps,
+                      "error": o.worst_error, "cases": cases}
+    return out
+
+
+def modes_dict(modes: ModeTable) -> dict:
+    """Per integrator: method, whether graded, and every linearisation by timestep and car."""
+    out = {}
+    for integ in INTEGRATORS:
+        rows = [r for r in modes.rows if r.integrator == integ]
+        entry = {"method": rows[0].method if rows else "", "graded": integ not in modes.excluded,
+                 "by_timestep": {}}
+        if integ in modes.excluded:
+            entry["excluded_from_mjd_transitionFD"] = modes.excluded[integ]
+        for r in rows:
+            entry["by_timestep"].setdefault(_key(r.timestep), {})[r.vehicle] = {
+                "labels": r.labels, "mujoco_freqs_hz": r.freqs_hz, "reference_freqs_hz": r.reference_freqs_hz,
+                "freq_rel_error": r.freq_rel_error, "mujoco_damping_ratios": r.damping,
+                "reference_damping_ratios": r.reference_damping, "damping_rel_error": r.damping_rel_error}
+        out[integ] = entry
+    return out
+
+
+def frequency_dict(freq: FrequencyCheck) -> dict:
+    """The Bode check's numbers."""
+    per = {}
+    for tr in freq.transfers:
+        per.setdefault(tr.vehicle, {})[tr.output] = tr.max_error_db
+    return {"max_error_db": freq.max_error_db,
+            "at": {"vehicle": freq.max_error_vehicle, "output": freq.max_error_output,
+                   "freq_hz": freq.max_error_freq_hz},
+            "zero_order_hold_db_at_band_edge": freq.hold_db[-1],
+            "band_hz": freq.band_hz, "coherence_threshold": freq.coherence_min,
+            "min_coherence": min(float(np.min(tr.coherence)) for tr in freq.transfers),
+            "max_error_db_by_output": per, "integrator": freq.integrator, "timestep_s": freq.timestep,
+            "excitation": {"kind": "random-phase multisine on the kinematic road", "lines": freq.lines,
+                           "period_s": freq.period_s, "periods_analysed": freq.periods,
+                           "window": "rectangular, one period per segment"}}
+
+
+# The published keys of a graded run (CellRun's fields; None: not published), and the
+# agreement map's per-cell arrays, in the order published, under the same keys.
+RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
+            "linear_min_tyre_force_n": "reference_min_tyre_force_n", "flight_time_tolerance_s": None}
+CELL_ARRAYS = ("nrmse", "integration_nrmse", "worst_channel", "verdict", "verdict_reason", "lift_off",
+               "reference_lift_off", "min_tyre_force_n", "reference_min_tyre_force_n", "linear_model_nrmse",
+               "linear_model_valid", "reference_flights", "missed_flights", "spurious_flights",
+               "lift_off_time_error_s", "landing_time_error_s")
+SUMMARY_KEYS = ("cells", "engine_lift_off", "reference_predicts_lift_off", "lift_off_agree", "engine_only",
+                "reference_only", "linear_regime", "linear_regime_above_tolerance", "diverged", "worst_linear_cell",
+                "max_integration_nrmse", "passed", "failed", "all_pass", "missed_flights", "cells_missing_a_flight",
+                "spurious_flights", "worst_cell")
+
+
+def summary_dict(s: AgreementSummary) -> dict:
+    """The map's counts (AgreementSummary) under their published keys."""
+    worst, linear = s.worst_cell, s.worst_linear_model_cell
+    return {**{key: getattr(s, key) for key in SUMMARY_KEYS}, "max_nrmse": None if worst is None else worst.nrmse,
+            "max_lift_off_time_error_s": s.max_lift_off_time_error_s,
+            "max_landing_time_error_s": s.max_landing_time_error_s,
+            "linear_model_nrmse": {"max": None if linear is None else linear.nrmse, "worst_cell": linear,
+                                   "invalid_cells": s.linear_model_invalid}}
+
+
+def stops_dict(cell: StopCell) -> dict:
+    """One stops cell: the case, its grade (the map's cell keys) and the stops' travel."""
+    out = {"vehicle": cell.vehicle, **fields_json(cell.case), "engaged": cell.engaged,
+           "reference_engagements": dict(cell.reference_engagements),
+           "reference_max_travel_past_clearance_m": dict(cell.reference_max_travel_m),
+           "engine_max_travel_past_clearance_m": dict(cell.engine_max_travel_m)}
+    return {**out, **(fields_json(cell.run, RUN_KEYS) if cell.run is not None else {"verdict": "diverged"})}
+
+
+def agreement_dict(amap: AgreementMap) -> dict:
+    """The map's axes, settings, counts, every cell and the stops cells."""
+    cells = []
+    for iv, v in enumerate(amap.vehicles):
+        for il, length in enumerate(amap.lengths_m):
+            for idp, depth in enumerate(amap.depths_m):
+                for isp, speed in enumerate(amap.speeds_m_s):
+                    cells.append({"vehicle": v, "length_m": length, "depth_m": depth, "speed_m_s": speed,
+                                  **{RUN_KEYS.get(name, name): getattr(amap, name)[iv, il, idp, isp]
+                                     for name in CELL_ARRAYS}})
+    return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
+            "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
+            "timestep_s": amap.timestep, "reference_model": "contact",
+            "flight_time_tolerance_s": amap.flight_time_tolerance_s, "min_flight_s": MIN_FLIGHT_S,
+            "summary": summary_dict(agreement_summary(amap)), "cells": cells,
+            "stops": [stops_dict(s) for s in amap.stops]}
+
+
+def contact_dict(contact: ContactConvergence) -> dict:
+    """Per '<vehicle>/<case>': timesteps, NRMSE, fitted order, largest timestep per level."""
+    return {s.key: {"vehicle": s.vehicle, "case": s.case.name, "scenario": s.case.scenario,
+                    "options": s.case.options_dict, "integrator": s.integrator,
+                    "timesteps": s.timesteps, "nrmse": s.nrmse, "worst_channel": s.worst_channel,
+                    "order": s.fit.order, "fitted": s.fit.used,
+                    "largest_timestep_for": {f"{level:g}": dt for level, dt in s.largest_timestep_for},
+                    "reference_flights": s.reference_flights, "missed_flights": s.missed_flights,
+                    "min_flight_s": MIN_FLIGHT_S}
+            for s in contact.series}
+
+
+def sanity_dict(sane: Sanity) -> dict:
+    """Static drift by 'vehicle road integrator', tyre deflection by vehicle, determinism."""
+    return {"static_drift_m": {f"{d.vehicle} {d.road} {d.integrator}": d.drift_m for d in sane.static_drift},
+            "tyre_deflection_m": {d.vehicle: {"measured": d.measured_m, "expected": d.expected_m,
+                                              "rel_error": d.rel_error} for d in sane.tyre_deflection},
+            "deterministic": sane.deterministic}
+
+
+def to_dict(result: Validation) -> dict:
+    """The whole validation as JSON-ready data (what ``--json`` prints)."""
+    cfg = result.config
+    return to_json({
+        "config": cfg.name,
+        "passed": result.passed,
+        "failed": result.failed,
+        "checks": result.checks,
+        "convergence": convergence_dict(result.convergence, cfg),
+        "modes": modes_dict(result.modes),
+        "frequency_response": frequency_dict(result.frequency),
+        "agreement_map": agreement_dict(result.agreement),
+        "contact_convergence": contact_dict(result.contact),
+        "sanity": sanity_dict(result.sanity),
+        "runs": result.runs,
+        "warned_runs": result.warned_runs,
+        "method": methods(result),
+        "timing_s": {"total": result.wall_time_s, **result.timings_s},
+        "provenance": result.provenance,
+    })

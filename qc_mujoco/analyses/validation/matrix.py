@@ -1,0 +1,171 @@
+"""The whole matrix as tasks (:func:`tasks`) on the one executor
+(:func:`qc_mujoco.pipeline.executor.run_tasks`: cached, resumable, local cluster or Dask),
+reduced by :func:`reduce` and graded into one :class:`Validation`.
+
+The tasks: one per convergence batch (car x scenario x timestep), the modes, the frequency
+response, one per row of pothole cells (car x length x depth), the stop cells, the contact
+convergence and the sanity checks. Each returns a runs.Logged (its value and its runs'
+warnings), so the no-warnings check sees every run, cached or not.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from qc_mujoco.pipeline import runner
+from qc_mujoco.pipeline.executor import Task, run_tasks
+from qc_mujoco.analyses.validation import grading
+from qc_mujoco.analyses.validation.agreement import AgreementMap, assemble_map, map_jobs, map_work
+from qc_mujoco.analyses.validation.cell import cell_work, measure
+from qc_mujoco.analyses.validation.config import QUICK, Config
+from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence, contact_convergence, contact_work
+from qc_mujoco.analyses.validation.convergence import (Convergence, convergence_errors, convergence_points, convergence_work,
+                                              fit_convergence, point_work)
+from qc_mujoco.analyses.validation.frequency import FrequencyCheck, frequency_response, frequency_work
+from qc_mujoco.analyses.validation.grading import Check
+from qc_mujoco.analyses.validation.modes import ModeTable, mode_table, modes_work
+from qc_mujoco.analyses.validation.runs import Logged, RunLog, no_progress, run_graded
+from qc_mujoco.analyses.validation.sanity import Sanity, sanity, sanity_work
+from qc_mujoco.analyses.validation.stops import stop_cells, stops_work
+
+# Seconds of one core per progress unit (runs.py), for the executor's cost estimates:
+# measured, the quick matrix's 9.2e6 units took 52 s of one core.
+UNIT_S = 5.6e-6
+PARTS = ("convergence", "modes", "frequency_response", "agreement_map", "stops", "contact_convergence", "sanity")
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Everything ``qc-mujoco validate`` measured.
+
+    Attributes:
+      config: what was run.
+      convergence, modes, frequency, agreement, contact, sanity: the parts' results.
+      runs: engine runs made; warned_runs: label -> {warning: count} of those that warned.
+      checks: the graded checks (Check), in report order.
+      wall_time_s: the whole matrix [s]; timings_s: part name -> seconds.
+      provenance: versions and model hash (runner.provenance).
+    """
+
+    config: Config
+    convergence: Convergence
+    modes: ModeTable
+    frequency: FrequencyCheck
+    agreement: AgreementMap
+    contact: ContactConvergence
+    sanity: Sanity
+    runs: int
+    warned_runs: dict
+    checks: tuple
+    wall_time_s: float
+    timings_s: dict = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        """Every check passed."""
+        return all(c.passed for c in self.checks)
+
+    @property
+    def failed(self) -> list[str]:
+        """Names of the checks that failed."""
+        return [c.name for c in self.checks if not c.passed]
+
+
+def work(config: Config) -> int:
+    """Total progress units of run_matrix (roughly proportional to time; see runs.COST_*)."""
+    return (convergence_work(config) + modes_work(config) + frequency_work(config) + map_work(config)
+            + contact_work(config) + sanity_work(config))
+
+
+def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, contact: ContactConvergence,
+          sane: Sanity, log: RunLog, *, agreement: AgreementMap | None = None) -> list[Check]:
+    """The checks whose failure makes ``qc-mujoco validate`` exit 1 (the agreement map's
+    where it is given)."""
+    return (grading.grade_convergence(config, conv) + grading.grade_modes(config, modes)
+            + [grading.grade_bode(config, freq)]
+            + (grading.grade_agreement(config, agreement) if agreement is not None else [])
+            + grading.grade_contact(config, contact)
+            + grading.grade_sanity(config, sane) + [grading.grade_warnings(log)])
+
+
+def _task(part: str, function: str, args: tuple, label: str, units: int) -> Task:
+    return Task(f"{__name__}:{function}", (part, *args), label, units * UNIT_S)
+
+
+def tasks(config: Config) -> list[Task]:
+    """The matrix's tasks, in report order; each task's args begin with its part's name."""
+    out = [_task("convergence", "convergence_task", (v, s, dt), f"convergence {v} {s} {dt * 1e3:g} ms",
+                 point_work(s, dt)) for v, s, dt in convergence_points(config)]
+    out.append(_task("modes", "part_task", (config,), "modes", modes_work(config)))
+    out.append(_task("frequency_response", "part_task", (config,), "frequency response", frequency_work(config)))
+    jobs, row = map_jobs(config), len(config.map_speeds)  # one task per row of speeds
+    rows = [(v, length, d) for v in config.vehicles for length in config.map_lengths for d in config.map_depths]
+    for k, (v, length, d) in enumerate(rows):
+        chunk = tuple(jobs[k * row:(k + 1) * row])
+        out.append(_task("agreement_map", "cells_task", (chunk,), f"pothole {v} depth={d:g} m length={length:g} m",
+                         sum(cell_work(j.scenario) for j in chunk)))
+    out.append(_task("stops", "part_task", (config,), "stop cells", stops_work(config)))
+    out.append(_task("contact_convergence", "part_task", (config,), "contact convergence", contact_work(config)))
+    out.append(_task("sanity", "part_task", (config,), "sanity", sanity_work(config)))
+    return out
+
+
+_PARTS = {"modes": lambda c, log: mode_table(c), "frequency_response": lambda c, log: frequency_response(c, log=log),
+          "stops": lambda c, log: stop_cells(c, log=log),
+          "contact_convergence": lambda c, log: contact_convergence(c, log=log),
+          "sanity": lambda c, log: sanity(c, log=log)}
+
+
+def part_task(part: str, config: Config) -> Logged:
+    """One whole part of the matrix (modes, frequency_response, stops, contact_convergence, sanity)."""
+    log = RunLog()
+    return Logged.of(_PARTS[part](config, log), log)
+
+
+def convergence_task(part: str, vehicle: str, name: str, dt: float) -> Logged:
+    """One convergence batch (convergence.convergence_errors)."""
+    log = RunLog()
+    return Logged.of(convergence_errors(vehicle, name, dt, log=log), log)
+
+
+def cells_task(part: str, jobs: tuple) -> Logged:
+    """Pothole cells (GradedJob) one after another: their CellRun (None: diverged)."""
+    log = RunLog()
+    return Logged.of(tuple(run_graded(list(jobs), measure, log)), log)
+
+
+def reduce(config: Config, task_list: list, values: list, seconds: list, wall_time_s: float) -> Validation:
+    """The graded Validation of the tasks' Logged ``values`` (in :func:`tasks`' order);
+    ``seconds`` each task took [s] (timings_s per part), ``wall_time_s`` the whole [s]."""
+    log = RunLog()
+    by_part: dict = {p: [] for p in PARTS}
+    timings = {p: 0.0 for p in PARTS}
+    for task, value, took in zip(task_list, values, seconds):
+        by_part[task.args[0]].append(value.into(log))
+        timings[task.args[0]] += took
+    conv = fit_convergence(config, by_part["convergence"])
+    modes, freq = by_part["modes"][0], by_part["frequency_response"][0]
+    cells = [cell for chunk in by_part["agreement_map"] for cell in chunk]
+    amap = assemble_map(config, cells, by_part["stops"][0])
+    timings["agreement_map"] += timings.pop("stops")
+    contact, sane = by_part["contact_convergence"][0], by_part["sanity"][0]
+    checks = grade(config, conv, modes, freq, contact, sane, log, agreement=amap)
+    return Validation(config, conv, modes, freq, amap, contact, sane, log.count, dict(log.warned), tuple(checks),
+                      wall_time_s, timings, runner.provenance(config.vehicles[0]))
+
+
+def run_matrix(config: Config = QUICK, *, progress=no_progress, scheduler: str | None = None,
+               workers: int | None = None, cache=False) -> Validation:
+    """Run the matrix's tasks (:func:`qc_mujoco.pipeline.executor.run_tasks` with
+    ``scheduler``, ``workers``, ``cache``; by default no cache) and grade them.
+    ``progress(what, n)`` is told of n more units (see :func:`work`) as each task is done;
+    ``progress=True`` draws the executor's bar instead."""
+    start = time.perf_counter()
+    task_list = tasks(config)
+    tell = progress if progress is True or progress is False else (
+        lambda label, cost: progress(label, round(cost / UNIT_S)))
+    outcome = run_tasks(task_list, scheduler=scheduler, workers=workers, cache=cache, progress=tell,
+                        label=f"validate ({config.name})")
+    return reduce(config, task_list, list(outcome.results), list(outcome.seconds), time.perf_counter() - start)

@@ -1,0 +1,245 @@
+"""The words of ``qc-mujoco validate``: the summary printed on the terminal and the
+report's prose, both written from the computed results and the constants they describe."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
+from qc_mujoco.fileio.report import Report
+from qc_mujoco.analyses.validation import export
+from qc_mujoco.analyses.validation.agreement import agreement_summary
+from qc_mujoco.analyses.validation.config import INTEGRATORS
+from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S
+from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS
+from qc_mujoco.analyses.validation.grading import cell_words
+from qc_mujoco.analyses.validation.matrix import Validation
+from qc_mujoco.analyses.validation.modes import METHOD_FD, METHOD_STEPS
+from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS
+
+# Integration "is the smaller part" of the map's error when its share of every cell above
+# the tolerance is below this fraction of the cell's NRMSE.
+MINOR_SHARE = 0.5
+
+
+def _pct_of(cell, spec: str = ".3g") -> str:
+    """'x% (CAR, speed, depth, length)' of a Cell ('-' for None)."""
+    if cell is None:
+        return "-"
+    return f"{percent(cell.nrmse, spec)} ({cell_words(cell)})"
+
+
+def _stop_words(c) -> str:
+    """A stops cell's grade and stops in words, from its numbers."""
+    if c.run is None:
+        return "diverged"
+    engaged = ", ".join(f"{stop} {n}x" for stop, n in c.reference_engagements)
+    ref, eng = dict(c.reference_max_travel_m), dict(c.engine_max_travel_m)
+    travel = ", ".join(f"{stop} {quantity(ref[stop], 'mm', '.3g')} (engine {quantity(eng[stop], 'mm', '.3g')})"
+                       for stop in ref)
+    return (f"{c.run.verdict.upper()}, NRMSE {percent(c.run.nrmse, '.3g')} (linear model, which has no stops, "
+            f"{percent(c.run.linear_model_nrmse, '.3g')}); reference engages {engaged}; largest travel past the "
+            f"clearance {travel}; {c.run.missed_flights} flight(s) missed")
+
+
+def _worst_linear(result: Validation) -> str:
+    w = agreement_summary(result.agreement).worst_linear_cell
+    return f"; worst without lift-off {_pct_of(w, '.2g')}" if w else ""
+
+
+def format_summary(result: Validation, out: Path) -> str:
+    """The terminal summary: the checks, then the headline numbers of each part."""
+    cfg = result.config
+    width = max(len(c.name) for c in result.checks)
+    lines = [f"qc-mujoco validate ({cfg.name}): {result.runs} MuJoCo runs, {quantity(result.wall_time_s, 's', '.0f')}; "
+             f"report in {out / 'report.md'}", "",
+             f"{'check':<{width}}  result  detail"]
+    for c in result.checks:
+        lines.append(f"{c.name:<{width}}  {'PASS' if c.passed else 'FAIL':<6}  {c.detail}")
+    lines += ["", "convergence order (lowest-highest over cases):  " + ", ".join(
+        f"{o.integrator} {fmt(o.lowest, '.2f')}-{fmt(o.highest, '.2f')}" for o in result.convergence.orders)]
+    steps = cfg.mode_check_timesteps
+    n_modes = len(result.modes.rows[0].labels) if result.modes.rows else 0
+    lines.append("mode frequencies, MuJoCo's linearisation against the reference: largest |relative error| over "
+                 f"the {n_modes} modes")
+    lines.append(f"  {'car':<4}{'integrator':<13}" + "".join(f"{milliseconds(dt, 'g'):>11}" for dt in steps))
+    for vehicle in cfg.vehicles:
+        for integ in INTEGRATORS:
+            by_dt = result.modes.rows_of(vehicle, integ)
+            cells = [f"{percent(abs(by_dt[dt].freq_rel_error).max(), '.3g'):>11}" if dt in by_dt else f"{'-':>11}"
+                     for dt in steps]
+            note = f"  ({METHOD_FD} refuses it: {METHOD_STEPS}, not graded)" if integ in result.modes.excluded else ""
+            lines.append(f"  {vehicle.upper():<4}{integ:<13}" + "".join(cells) + note)
+    f = result.frequency
+    lines.append(f"frequency response: max |engine - analytic| {quantity(f.max_error_db, 'dB', '.3g')} over "
+                 f"{fmt(f.band_hz[0], 'g')}-{quantity(f.band_hz[1], 'Hz', 'g')} where coherence > "
+                 f"{fmt(f.coherence_min, 'g')}")
+    s = agreement_summary(result.agreement)
+    a = result.agreement
+    lines.append(f"agreement map ({a.integrator} at {milliseconds(a.timestep, 'g')}, against the exact contact "
+                 f"reference): {s.passed} of {s.cells} pothole cells pass; worst NRMSE {_pct_of(s.worst_cell)}; "
+                 f"{s.missed_flights} reference flight(s) missed; lift-off engine {s.engine_lift_off}, reference "
+                 f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; linear model worst "
+                 f"{_pct_of(s.worst_linear_model_cell)}, outside the {percent(a.tolerance, 'g')} tolerance in "
+                 f"{s.linear_model_invalid} cells{_worst_linear(result)}")
+    for c in a.stops:
+        lines.append(f"stops cell {c.label}: {_stop_words(c)}")
+    for s in result.contact.series:
+        reach = ", ".join(f"{percent(level, 'g')} at {_ms(dt)}" for level, dt in s.largest_timestep_for)
+        lines.append(f"contact convergence {s.vehicle.upper()} {s.case.name}: order {fmt(s.fit.order, '.2f')}, NRMSE "
+                     + ", ".join(f"{percent(e, '.3g')}" for e in s.nrmse) + f" at "
+                     + ", ".join(fmt(1e3 * dt, "g") for dt in s.timesteps) + f" ms; largest timestep for {reach}")
+    lines += ["", "PASSED: every check" if result.passed else "FAILED: " + "; ".join(result.failed)]
+    return "\n".join(lines)
+
+
+def _ms(dt: float | None) -> str:
+    return "none tested" if dt is None else milliseconds(dt, "g")
+
+
+def _contact_section(report: Report, result: Validation, figs: dict) -> None:
+    contact = result.contact
+    if not contact.series:
+        return
+    cfg = result.config
+    report.text("## 5. Contact convergence\n\n"
+                f"Terrain runs, the tyre free to leave the road, for {'/'.join(v.upper() for v in cfg.contact_cars)} "
+                f"at a ladder of timesteps, against the exact contact reference (linear_ref.simulate_contact: the "
+                f"same three masses on a massless unilateral tyre, each phase propagated exactly, every lift-off "
+                f"and landing located inside its sample interval) on the same enveloped road samples. Error: the "
+                f"largest displacement NRMSE of seat, body and wheel. Order: fitted as in section 1. 'Largest "
+                f"timestep for' a level: the largest timestep at which it and every smaller one tested meet the "
+                f"level. Missed flights: reference flights of {milliseconds(MIN_FLIGHT_S, 'g')} or more during which "
+                f"the engine's tyre never left the road, at each timestep (as the runner grades a run).")
+    for s in contact.series:
+        reach = ", ".join(f"{percent(level, 'g')}: {_ms(dt)}" for level, dt in s.largest_timestep_for)
+        report.text(f"**{s.vehicle.upper()}, {s.case.name}** ({s.case.label}; {s.integrator}): fitted "
+                    f"order {fmt(s.fit.order, '.2f')}; largest timestep for {reach}.")
+        report.table(["timestep", "NRMSE", "worst channel", "reference flights", "missed flights"],
+                     [[f"{milliseconds(dt, 'g')}", f"{percent(e, '.3g')}", w, int(nf), int(nm)]
+                      for dt, e, w, nf, nm in zip(s.timesteps, s.nrmse, s.worst_channel, s.reference_flights,
+                                                  s.missed_flights)])
+    _figure(report, figs["contact_convergence"])
+
+
+def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
+    s = agreement_summary(result.agreement)
+    a = result.agreement
+    flights = (f"lift-off times within {milliseconds(s.max_lift_off_time_error_s, '.2g')} and landings within "
+               f"{milliseconds(s.max_landing_time_error_s, '.2g')} of the reference's (bound "
+               f"{milliseconds(a.flight_time_tolerance_s, '.2g')})" if s.max_lift_off_time_error_s is not None
+               else "no flight to time")
+    report.text("## 4. Agreement map over the pothole\n\n"
+                f"Sharp-edged potholes, {len(a.lengths_m)} lengths x {len(a.depths_m)} depths x {len(a.speeds_m_s)} "
+                f"speeds per car ({s.cells} cells), each through the runner at the pothole's default settings "
+                f"({a.integrator} at {milliseconds(a.timestep, 'g')}) and graded against the exact contact reference "
+                f"(linear_ref.simulate_contact on the same enveloped road): pass when every displacement NRMSE is "
+                f"within {percent(a.tolerance, 'g')} and the flights agree. **{s.passed} of {s.cells} cells pass** "
+                f"({s.failed} fail, {s.diverged} diverged); the worst NRMSE is {_pct_of(s.worst_cell)}. "
+                f"{s.missed_flights} reference flight(s) of {milliseconds(MIN_FLIGHT_S, 'g')} or more were missed "
+                f"({s.spurious_flights} spurious); {flights}. The engine's tyre leaves the road in "
+                f"{s.engine_lift_off} cells, the reference's in {s.reference_predicts_lift_off}; they agree in "
+                f"{s.lift_off_agree} (engine only: {s.engine_only}, reference only: {s.reference_only}). Of the "
+                f"{s.linear_regime} cells with no lift-off on either side, {s.linear_regime_above_tolerance} exceed "
+                f"the tolerance. {_integration_conclusion(result)}")
+    report.text(f"The linear model (its tyre bilateral) under test against the same exact reference, the second "
+                f"map: its worst displacement NRMSE is {_pct_of(s.worst_linear_model_cell)}, and it is outside "
+                f"the {percent(a.tolerance, 'g')} tolerance in {s.linear_model_invalid} of {s.cells} cells"
+                + (f", where MuJoCo's worst is {_pct_of(s.worst_cell)}." if s.worst_cell is not None else "."))
+    if a.stops:
+        report.text("Cells with bump and rebound stops (the presets have none; switched on here), graded alike, the "
+                    "exact reference switching on the stops too:")
+        report.table(["cell", "result"], [[c.label, _stop_words(c)] for c in a.stops])
+    _figure(report, figs["agreement_nrmse"])
+    _figure(report, figs["agreement_lift_off"])
+
+
+def _integration_conclusion(result: Validation) -> str:
+    """What the error budget says about the map, from its numbers."""
+    s = agreement_summary(result.agreement)
+    head = (f"The runner's error budget (a kinematic twin on the same road samples) puts integration's share at "
+            f"{percent(s.max_integration_nrmse, '.2g')} NRMSE at most")
+    if s.max_integration_fraction is None:
+        return head + "; no cell exceeds the tolerance."
+    if s.max_integration_fraction < MINOR_SHARE:
+        return (head + f", at most {percent(s.max_integration_fraction, '.2g')} of the NRMSE of any cell above the "
+                f"tolerance: there the error is mostly contact at the sharp edges, the light tread and the "
+                f"rolling-wheel input, not the integrator.")
+    return (head + f"; in a cell above the tolerance integration is {percent(s.max_integration_fraction, '.2g')} "
+            f"of its NRMSE: there the integrator's error is not the smaller part.")
+
+
+def write_report(report: Report, result: Validation, data: dict) -> None:
+    """The report folder's Markdown, figures and data.json (``data``: export.to_dict)."""
+    from qc_mujoco.analyses.validation import plots
+
+    cfg = result.config
+    m = export.methods(result)
+    figs = {f.name: f for f in plots.figures(result)}
+    report.text(f"{'All checks pass.' if result.passed else 'FAILED: ' + '; '.join(result.failed)} "
+                f"{result.runs} MuJoCo runs in {quantity(result.wall_time_s, 's', '.0f')} (matrix '{cfg.name}'). "
+                f"MuJoCo {result.provenance.get('mujoco')}, qc_mujoco {result.provenance.get('qc_mujoco')}.")
+    report.table(["check", "result", "detail"], [[c.name, "PASS" if c.passed else "**FAIL**", c.detail]
+                                                 for c in result.checks])
+
+    conv = result.convergence
+    report.text("## 1. Integrator convergence\n\n"
+                f"Kinematic {' and '.join(cfg.convergence_scenarios)} (no contact: the error is integration error "
+                f"alone) with every integrator at {len(conv.timesteps)} timesteps. Error: {m.convergence_error}. "
+                f"Order: {m.order_fit}.")
+    header = ["integrator", "order (lowest)", "order (highest)"] + [f"{milliseconds(dt, 'g')}" for dt in conv.timesteps]
+    report.table(header, [[o.integrator, o.lowest, o.highest] + [fmt(e, ".2e")
+                                                                   for e in o.worst_error] for o in conv.orders])
+    _figure(report, figs["convergence"])
+
+    modes = result.modes
+    excluded = "; ".join(f"**{k}**: `{v}` (its documentation says so too); it is linearised here by centred "
+                         f"differences of `mj_step` instead, shown but not graded" for k, v in modes.excluded.items())
+    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m.modes}. "
+                f"Excluded from {METHOD_FD}: {excluded or 'none'}. Signed relative errors of the natural "
+                "frequency (f) and damping ratio (zeta), MuJoCo against linear_ref:")
+    for vehicle in cfg.vehicles:
+        ref = modes.reference[vehicle]
+        labels = modes.rows[0].labels
+        report.text(f"**{vehicle.upper()}**, reference: " + ", ".join(
+            f"{lab} {quantity(ref.freqs_hz[i], 'Hz', '.3f')}, zeta {fmt(ref.damping_ratios[i], '.3f')}"
+            for i, lab in enumerate(labels)))
+        header = ["integrator", "timestep"] + [f"{lab} f" for lab in labels] + [f"{lab} zeta" for lab in labels]
+        rows = [[r.integrator, f"{milliseconds(r.timestep, 'g')}"] + [percent(e, '+.3g') for e in r.freq_rel_error]
+                + [percent(e, '+.3g') for e in r.damping_rel_error]
+                for r in modes.rows if r.vehicle == vehicle and r.timestep in cfg.mode_check_timesteps]
+        report.table(header, rows)
+    _figure(report, figs["modes_frequency"])
+    _figure(report, figs["modes_damping"])
+
+    f = result.frequency
+    report.text("## 3. Frequency response measured from the engine\n\n"
+                f"The kinematic road carries a random-phase multisine ({f.lines} lines, {fmt(f.band_hz[0], 'g')}-"
+                f"{quantity(f.band_hz[1], 'Hz', 'g')}, {quantity(cfg.fr_rms_m, 'mm', 'g')} RMS, period "
+                f"{quantity(f.period_s, 's', 'g')}); after one period for the transient, {f.periods} periods are "
+                f"analysed: {m.frequency_response}. Largest magnitude "
+                f"error where the coherence exceeds {fmt(f.coherence_min, 'g')}: "
+                f"**{quantity(f.max_error_db, 'dB', '.3g')}**.")
+    report.table(["vehicle"] + [f"{n} [dB]" for n in BODE_OUTPUTS],
+                 [[v.upper()] + [f.transfer(v, n).max_error_db for n in BODE_OUTPUTS] for v in f.vehicles])
+    _figure(report, figs["frequency_response"])
+
+    _agreement_section(report, result, figs)
+
+    _contact_section(report, result, figs)
+
+    sane = result.sanity
+    report.text(f"## 6. Sanity checks\n\nStatic drift in {quantity(STATIC_SECONDS, 's', 'g')} on a flat road (largest "
+                "displacement of any mass, and of the tread where there is contact):")
+    report.table(["vehicle", "road", "integrator", "drift [m]"],
+                 [[d.vehicle.upper(), d.road, d.integrator, fmt(d.drift_m, ".2g")] for d in sane.static_drift])
+    if result.warned_runs:
+        report.text("Runs with MuJoCo warnings:")
+        report.table(["run", "warnings"], [[k, json.dumps(v)] for k, v in result.warned_runs.items()])
+    report.text("## Provenance\n\n" + ", ".join(f"{k} {v}" for k, v in result.provenance.items()))
+    report.data("summary", data)
+
+
+def _figure(report: Report, figure) -> None:
+    report.figure(figure.name, figure.fig, data=figure.data, caption=figure.caption)

@@ -1,0 +1,105 @@
+"""``qc-mujoco sweep SPEC.toml --out DIR`` (runs on Dask, results as Parquet, resumable) and
+``qc-mujoco sweep report DIR`` (Markdown + PNG + CSV of the stored results)."""
+
+from __future__ import annotations
+
+import argparse
+
+from qc_mujoco.errors import QcError
+
+USAGE_EXAMPLE = """examples:
+  qc-mujoco sweep spec.toml --out out/sweep                 # a local cluster, one worker per CPU
+  qc-mujoco sweep spec.toml --out out/sweep --scheduler tcp://host:8786
+  qc-mujoco sweep report out/sweep                          # out/sweep/report/report.md, results.csv
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sweep", help="run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
+        description="Run every run of a sweep spec (TOML: scenario, [grid], [fixed], [random]) on a Dask "
+                    "cluster, each graded against the exact reference, one Parquet row per run in DIR/results/. "
+                    "The same command on the same DIR runs only what is not stored yet. "
+                    "`qc-mujoco sweep report DIR` writes DIR/report/ (Markdown, PNG, CSV).",
+        epilog=USAGE_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", metavar="SPEC.toml | report", help="the sweep spec, or 'report' followed by DIR")
+    p.add_argument("dir", nargs="?", metavar="DIR", help="(report only) the sweep folder")
+    p.add_argument("--out", metavar="DIR", help="sweep folder: results/ and spec.toml go here")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
+                        "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster]")
+    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
+    p.add_argument("--chunk-size", type=int, metavar="N",
+                   help="runs per Dask task, every task [default: ~4 tasks per worker, <= 16, smaller at the end]")
+    p.add_argument("--retry-failed", action="store_true", help="run again the runs stored as failed")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--metric", default=None, metavar="COLUMN",
+                   help="(report) the metric plotted against each axis [default: worst_displacement_nrmse]")
+    p.add_argument("--pareto", default=None, metavar="X,Y",
+                   help="(report) two metrics to minimise for the Pareto front "
+                        "[default: engine_wall_time_s,worst_displacement_nrmse]")
+
+
+def run(args) -> int:
+    if args.spec == "report":
+        return _report(args)
+    if args.dir is not None:
+        raise QcError(f"unexpected argument {args.dir!r} (did you mean --out {args.dir}?)")
+    if not args.out:
+        raise QcError("--out DIR is required: the folder the results go to")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise QcError(f"--chunk-size must be at least 1, got {args.chunk_size}")
+    from qc_mujoco.fileio import files
+    from qc_mujoco.pipeline import cluster
+    from qc_mujoco.analyses.sweep import driver, folder, spec
+
+    folder.check_name(args.out, what="--out")
+    cluster.check_workers(args.workers, args.scheduler)
+    sweep_spec = spec.load_spec(args.spec)
+    # Every run checked and the folder checked, nothing created: before any cluster starts.
+    # The folder is written (spec.toml, results/) only once the cluster is there.
+    configs = driver.check(sweep_spec, args.out, create=False, progress=not args.no_progress)
+    with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
+        outcome = driver.run_sweep(sweep_spec, args.out, client=client, chunk_size=args.chunk_size,
+                                   retry_failed=args.retry_failed, progress=not args.no_progress, configs=configs)
+    print(format_outcome(outcome))
+    return 0
+
+
+def format_outcome(o) -> str:
+    lines = [f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
+             f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"]
+    if o.retried:
+        lines.append(f"  {o.retried} failed runs were run again (--retry-failed)")
+    if o.failed:
+        lines.append(f"  failed runs keep their error in the 'error' column; rerun them with --retry-failed")
+    lines.append(f"  report: qc-mujoco sweep report {o.out}")
+    return "\n".join(lines)
+
+
+def _report(args) -> int:
+    if not args.dir:
+        raise QcError("sweep report needs DIR: qc-mujoco sweep report DIR")
+    from qc_mujoco.analyses.sweep import report
+
+    pareto = None
+    if args.pareto:
+        pareto = tuple(s.strip() for s in args.pareto.split(","))
+        if len(pareto) != 2:
+            raise QcError(f"--pareto expects X,Y (two metric columns), got {args.pareto!r}")
+    path = report.write_report(args.dir, metric=args.metric, pareto=pareto, what="sweep report")
+    print(f"report: {path}\n  table: {path.parent.parent / report.CSV_NAME}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``qc-mujoco sweep ...`` with ``argv`` (for tests and scripts): the exit status."""
+    from qc_mujoco import cli
+
+    return cli.main(["sweep", *(argv or [])])

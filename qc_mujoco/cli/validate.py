@@ -1,0 +1,83 @@
+"""``qc-mujoco validate``: parse the arguments, run the validation matrix, write the
+report folder, print the summary (or the JSON), and return the exit status."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import textwrap
+from pathlib import Path
+
+from qc_mujoco.fileio import files, resources
+from qc_mujoco.analyses import validation
+from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
+from qc_mujoco.fileio.report import Report, check_out_dir
+from qc_mujoco.pipeline import cluster
+
+DEFAULT_OUT = "out/validate"
+# The report folder's size, checked free before the matrix runs: --quick measured 1.9 MB
+# (seven PNG figures and a 0.56 MB data.json); the full matrix has more cells and points in the
+# same figures. Rounded up generously: a refusal here costs nothing, a full disk at the end
+# costs the whole run.
+REPORT_BYTES = 20e6
+EXIT_PASS, EXIT_FAIL = 0, 1  # 2 (bad input) is the command line's, for any QcError
+
+EPILOG = """\
+exit status:
+  0  every check passed
+  1  a check failed (the summary, and --json's "failed", name it)
+  2  bad input (for example an --out that is a file, or a disk without room for the
+     report), one line on stderr
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "validate", help="run the validation matrix and write a report",
+        description=textwrap.fill(
+            "Run the validation matrix (integrator convergence, MuJoCo's linearised modes, the engine's frequency "
+            "response, an agreement map over the pothole at its default settings graded against the exact contact "
+            "reference, with bump and rebound stops, contact convergence, sanity checks) and write a report "
+            "(report.md, PNG figures, data.json) to --out.", width=79),
+        epilog=EPILOG, formatter_class=_Formatter,
+    )
+    p.add_argument("--quick", action="store_true",
+                   help=f"the smaller matrix ('{validation.QUICK.name}': fewer timesteps, pothole cells and "
+                        f"multisine periods) for a first look; without it the '{validation.FULL.name}' matrix")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help="report folder (replaced whole)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the summary table")
+    add_pipeline_options(p)
+    p.set_defaults(func=run)
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults in the option help, the epilog's lines kept as written."""
+
+
+def run(args: argparse.Namespace) -> int:
+    return execute(validation.QUICK if args.quick else validation.FULL, Path(args.out), as_json=args.json,
+                   progress=not args.no_progress, **pipeline_options(args))
+
+
+def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True,
+            scheduler: str | None = None, workers: int | None = None, cache=False) -> int:
+    """Run the matrix ``config``, write its report to ``out``, print the summary (or the
+    JSON with ``as_json``) and return the exit status: 0 every check passed, 1 one failed.
+    Raises QcError (exit 2 in the command line) on a bad ``out``, before any work.
+    ``scheduler``, ``workers``, ``cache``: the executor's (qc_mujoco.pipeline.executor);
+    SIGTERM unwinds as Ctrl-C does, and a rerun resumes from the cached tasks."""
+    out = Path(out)
+    cluster.check_workers(workers, scheduler)
+    folder = check_out_dir(out)  # a bad --out fails now, not after the matrix
+    resources.check_free_space(folder.parent, REPORT_BYTES, what="the report",
+                               hint="free some space or give another --out")
+    with files.terminate_as_interrupt(), Report(out, f"qc-mujoco validation ({config.name})") as report:
+        result = validation.run_matrix(config, progress=progress, scheduler=scheduler, workers=workers, cache=cache)
+        data = validation.to_dict(result)
+        data["report"] = str(out / "report.md")
+        validation.write_report(report, result, data)
+    if as_json:
+        print(json.dumps(data, indent=1, allow_nan=False))
+    else:
+        print(validation.format_summary(result, out))
+    return EXIT_PASS if result.passed else EXIT_FAIL

@@ -1,0 +1,311 @@
+"""Writing reports: a folder with a Markdown file, PNG figures and a JSON file of every
+figure's data, put in place only when complete, and never over anything but a report
+this module wrote (see :class:`Report`). ``Progress`` (the progress bar, now in
+qc_mujoco.fileio.progress) is importable from here as before.
+
+Used by ``qc-mujoco validate`` and ``qc-mujoco paper``. Numerics stay out of here: callers
+pass plain data and matplotlib figures.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from qc_mujoco.fileio import files
+from qc_mujoco.errors import QcError
+from qc_mujoco.fileio.jsonable import to_json
+from qc_mujoco.fileio.progress import Progress
+from qc_mujoco.fileio.resources import existing_folder
+
+__all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "Progress", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS",
+           "VEHICLE_LABELS", "check_out_dir"]
+
+# One look for every figure: ICE and EV always in these colours, engine and reference in
+# these line styles.
+VEHICLE_COLORS = {"ice": "#1f77b4", "ev": "#d62728"}
+VEHICLE_LABELS = {"ice": "ICE", "ev": "EV (in-wheel motor)"}
+ENGINE_STYLE = {"linestyle": "-", "linewidth": 1.6}
+REFERENCE_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "k"}
+
+
+class Report:
+    """A report folder assembled in a temporary folder beside ``out_dir`` and moved into
+    place by :meth:`finish`; if the work fails first (an exception, Ctrl-C, SIGTERM),
+    ``out_dir`` is left as it was and the temporary folder is removed.
+
+    ``out_dir`` may be new, empty, or a report this module wrote: one holding the
+    manifest MANIFEST that lists its files, and nothing else. It is checked when the
+    report starts (:func:`check_out_dir`) and again just before the swap, so that files
+    added meanwhile are never lost (the report is then refused, and the new one kept
+    beside it under a visible name). Folders get the mode mkdir gives (0o777 less the
+    umask), files the mode open gives. No folder is deleted but the old report being
+    replaced and the temporary ones this report made.
+
+    Use as a context manager::
+
+        with Report(out, "Validation") as rep:
+            rep.text("Some **markdown**.")
+            rep.figure("convergence", fig, data={...}, caption="...")
+            rep.table(["a", "b"], [[1, 2]])
+        # out/report.md, out/*.png, out/data.json, out/.qc-mujoco-manifest.json now exist
+    """
+
+    def __init__(self, out_dir: str | os.PathLike, title: str):
+        self.out_dir = check_out_dir(out_dir)
+        parent = self.out_dir.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".part", dir=parent))
+            os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
+        except OSError as exc:
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+        # SIGTERM cleans up as Ctrl-C does, while the report is open (until finish or exit).
+        self._sigterm = files.terminate_as_interrupt()
+        self._sigterm.__enter__()
+        self._sigterm_active = True
+        self._lines = [f"# {title}", ""]
+        self._data: dict = {}
+        self._done = False
+
+    def __enter__(self) -> "Report":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            if exc_type is None and not self._done:
+                self.finish()
+        finally:
+            if not self._done:
+                shutil.rmtree(self._tmp, ignore_errors=True)
+            self._restore_sigterm()
+
+    def _restore_sigterm(self) -> None:
+        if self._sigterm_active:
+            self._sigterm_active = False
+            self._sigterm.__exit__(None, None, None)
+
+    def text(self, markdown: str) -> None:
+        self._lines += [markdown.rstrip(), ""]
+
+    def table(self, header: list[str], rows: list[list]) -> None:
+        def cell(v):
+            if isinstance(v, float):
+                return "-" if not math.isfinite(v) else f"{v:.4g}"
+            return str(v)
+
+        self._lines.append("| " + " | ".join(header) + " |")
+        self._lines.append("|" + "|".join("---" for _ in header) + "|")
+        self._lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
+        self._lines.append("")
+
+    def data(self, key: str, value) -> None:
+        """Add ``value`` to data.json under ``key``."""
+        self._data[key] = to_json(value)
+
+    def figure(self, name: str, fig, *, data=None, caption: str = "") -> Path:
+        """Save a matplotlib figure as <name>.png (and its data under data.json[name])."""
+        import matplotlib.pyplot as plt
+
+        path = self._tmp / f"{name}.png"
+        try:
+            fig.savefig(path, dpi=110, bbox_inches="tight", metadata={"Software": None})
+        except OSError as exc:  # a full disk, a quota: one line, and __exit__ removes the temporary
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+        finally:
+            plt.close(fig)
+        if data is not None:
+            self.data(name, data)
+        self._lines += [f"![{caption or name}]({name}.png)", ""]
+        if caption:
+            self._lines += [f"*{caption}*", ""]
+        return self.out_dir / f"{name}.png"
+
+    def finish(self) -> Path:
+        """Write report.md, data.json and the manifest, and put the folder in place."""
+        try:
+            (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n", encoding="utf-8")
+            (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n",
+                                                 encoding="utf-8")
+            names = sorted(p.name for p in self._tmp.iterdir())
+            (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n",
+                                              encoding="utf-8")
+        except OSError as exc:
+            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+        try:
+            _check_replaceable(self.out_dir)  # again: files may have appeared while the work ran
+        except QcError as exc:
+            kept = _free_sibling(self.out_dir, "new")
+            try:
+                self._tmp.rename(kept)
+            except OSError as move:
+                raise QcError(f"{exc}; the new report could not be kept: {_reason(move)}") from None
+            self._done = True
+            raise QcError(f"{exc}; the new report is in {kept}") from None
+        try:
+            if self.out_dir.exists():
+                old = _free_sibling(self.out_dir, "old", hidden=True)
+                self.out_dir.rename(old)  # a name nothing had: no sibling is overwritten
+                try:
+                    self._tmp.rename(self.out_dir)
+                except OSError:
+                    old.rename(self.out_dir)  # the old report back where it was
+                    raise
+                shutil.rmtree(old, ignore_errors=True)  # the old report, moved aside by this call
+            else:
+                self._tmp.rename(self.out_dir)
+        except OSError as exc:
+            raise QcError(f"cannot put the report in place at {self.out_dir}: {_reason(exc)}") from None
+        self._done = True
+        self._restore_sigterm()
+        return self.out_dir / "report.md"
+
+
+MARKER = "report.md"  # every report holds it
+MANIFEST = ".qc-mujoco-manifest.json"  # the files a report folder holds, as this module wrote them
+
+
+def _free_sibling(path: Path, tag: str, *, hidden: bool = False) -> Path:
+    """A name beside ``path`` that nothing has: ``NAME.TAG-<pid>-<n>`` (``.NAME...`` hidden)."""
+    for k in range(1, 10_000):
+        candidate = path.with_name(f"{'.' if hidden else ''}{path.name}.{tag}-{os.getpid()}-{k}")
+        if not os.path.lexists(candidate):
+            return candidate
+    raise QcError(f"cannot find a free name beside {path}")
+
+
+def _manifest_files(path: Path) -> list[str] | None:
+    """The file names the manifest in ``path`` lists, or None where there is none or it is not ours."""
+    try:
+        manifest = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(manifest, dict):  # valid JSON, but not a manifest: a list, a number
+        return None
+    names = manifest.get("files")
+    if manifest.get("written_by") != "qc-mujoco" or not isinstance(names, list):
+        return None
+    return [n for n in names if isinstance(n, str)]
+
+
+def _check_replaceable(path: Path) -> None:
+    """Raise QcError unless ``path`` is absent, an empty folder, or a report folder this
+    module wrote holding exactly the files its manifest lists (regular files, no links)."""
+    if os.path.islink(path):
+        raise QcError(f"refusing to replace {path}: it is a symbolic link; give a new folder")
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise QcError(f"cannot write the report to {path}: it is a file")
+    present = sorted(p.name for p in path.iterdir())
+    if not present:
+        return
+    listed = _manifest_files(path)
+    if listed is None or MARKER not in present:
+        raise QcError(f"refusing to replace {path}: it is not empty and holds no {MARKER} with a {MANIFEST} "
+                      f"from an earlier report; give a new or empty folder")
+    extra = sorted(set(present) - set(listed) - {MANIFEST})
+    odd = [n for n in present if n not in extra and ((path / n).is_symlink() or not (path / n).is_file())]
+    if extra or odd:
+        names = ", ".join(extra + odd)
+        raise QcError(f"refusing to replace {path}: it holds files the earlier report did not write ({names}); "
+                      f"move them or give another folder")
+
+
+def check_out_dir(out_dir: str | os.PathLike) -> Path:
+    """The absolute report folder for ``out_dir``, checked before any work is done: it must
+    be new, empty, or a report folder written before by this module (its manifest lists
+    every file in it), never the working folder or one above it; its name must leave room
+    for the temporary names written beside it, and a file must be creatable where it goes.
+    Raises QcError naming the problem."""
+    try:
+        path = Path(os.path.abspath(out_dir))
+    except OSError as exc:  # the working folder is gone
+        raise QcError(f"cannot write the report to {_short(out_dir)}: {_reason(exc)}") from None
+    try:
+        _check_name_lengths(path)
+        cwd = Path.cwd().resolve()
+        resolved = path.resolve()
+        if resolved == cwd or resolved in cwd.parents:
+            raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
+                          f"give a new folder such as out/report")
+        _check_replaceable(path)
+        for parent in path.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise QcError(f"cannot write the report to {path}: {parent} is a file")
+                # The folders below it do not exist yet: what they need is checked by creating a
+                # file here (a read-only folder, /proc, a full inode table fail now, not at the end).
+                files.probe_folder(parent, what=f"the report {_short(path)}", create=False)
+                break
+    except OSError as exc:
+        raise QcError(f"cannot write the report to {_short(path)}: {_reason(exc)}") from None
+    return path
+
+
+# The longest name a report writes beside its folder NAME: ".NAME.old-<pid>-<n>" (_free_sibling)
+# and mkdtemp's ".NAME.<8 characters>.part"; a pid has at most 7 digits on Linux (pid_max
+# 4,194,304), n at most 4: 1 + 5 + 7 + 1 + 4 = 18 bytes, rounded up.
+SIBLING_EXTRA_BYTES = 24
+NAME_MAX_DEFAULT, PATH_MAX_DEFAULT = 255, 4096  # Linux's, where the file system does not say
+LONGEST_FILE = "/.qc-mujoco-manifest.json"  # the longest name a report holds but its figures'
+
+
+def _limits(path: Path) -> tuple[int, int]:
+    """(longest file name, longest path) in bytes on the file system where ``path`` would go."""
+    folder = existing_folder(path)
+    out = []
+    for name, default in (("PC_NAME_MAX", NAME_MAX_DEFAULT), ("PC_PATH_MAX", PATH_MAX_DEFAULT)):
+        try:
+            out.append(int(os.pathconf(folder, name)))
+        except (OSError, ValueError, AttributeError):
+            out.append(default)
+    return out[0], out[1]
+
+
+def _check_name_lengths(path: Path) -> None:
+    """Raise QcError when a part of ``path`` is longer than the file system allows, or the
+    folder's name leaves no room for the temporary names written beside it."""
+    name_max, path_max = _limits(path)
+    for part in path.parts[1:]:
+        if len(os.fsencode(part)) > name_max:
+            raise QcError(f"cannot write the report to {_short(path)}: the name {_short(part)} is "
+                          f"{len(os.fsencode(part))} bytes long, over the {name_max} bytes a file name may "
+                          f"have here")
+    size = len(os.fsencode(path.name))
+    if size + SIBLING_EXTRA_BYTES > name_max:
+        raise QcError(f"cannot write the report to {_short(path)}: its name is {size} bytes long; a report "
+                      f"folder's name may have at most {name_max - SIBLING_EXTRA_BYTES} here (the report is "
+                      f"assembled beside it under a longer temporary name)")
+    total = len(os.fsencode(str(path))) + SIBLING_EXTRA_BYTES + len(LONGEST_FILE)
+    if total > path_max:
+        raise QcError(f"cannot write the report to {_short(path)}: the path is "
+                      f"{len(os.fsencode(str(path)))} bytes long, over the "
+                      f"{path_max - SIBLING_EXTRA_BYTES - len(LONGEST_FILE)} a report folder's path may have here")
+
+
+SHORT_CHARS = 60  # names longer than this are cut in messages (a 4 kB path in one line reads badly)
+
+
+def _short(path) -> str:
+    """``path`` as text for a message: whole up to SHORT_CHARS characters, else its start
+    and end around "...", with its length."""
+    text = os.fsdecode(path) if isinstance(path, bytes) else str(path)
+    if len(text) <= SHORT_CHARS:
+        return text
+    keep = SHORT_CHARS // 2
+    return f"{text[:keep]}...{text[-keep:]} ({len(text)} characters)"
+
+
+def _reason(exc: OSError) -> str:
+    """The one-line reason of a failed file operation."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "no space left on the device"
+    if exc.errno == errno.ENAMETOOLONG:
+        return "the file name is too long"
+    return exc.strerror or str(exc)

@@ -1,0 +1,192 @@
+"""What every scenario module shares: the :class:`Scenario` and its sampled :class:`Inputs`,
+a scenario's :class:`Builder` (an entry of the name -> builder registry,
+``qc_mujoco.scenario.scenarios.BUILDERS``), the option check :func:`number` and the limits the
+checks apply. It imports no scenario module, so that each (``scenarios``,
+``road_scenario``) builds on it one way.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qc_mujoco import arguments
+from qc_mujoco.scenario import terrain
+from qc_mujoco.errors import QcError
+
+# NRMSE tolerances per kind of scenario (verdict 'pass' when every displacement is within).
+# Kinematic and force runs measure integration error alone: 1% of the response's range is a
+# loose engineering bound that a sound integrator at a sensible step meets by orders of
+# magnitude. Terrain runs add contact and the sampled road: the issue's 2% bound.
+TOLERANCE_KINEMATIC = 0.01
+TOLERANCE_TERRAIN = 0.02
+
+LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
+MAX_DURATION_S = 600.0
+MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
+# The smallest inputs graded. MuJoCo works with site positions of the order of 1 m and
+# forces of the order of the static loads (~3e3 N), whose round-off is ~2e-16 m and
+# ~7e-13 N; NRMSE of a smaller signal measures that round-off (--height 1e-300 gave
+# 3e285%). At 1 um and 1 mN the round-off is below 1e-9 of the signal, seven orders under
+# the tightest tolerance (1%), and no physical road or load of interest is smaller.
+SIGNAL_FLOOR_M = 1e-6
+SIGNAL_FLOOR_N = 1e-3
+# A contact normal further than this from vertical is a wall the tread cannot climb: the
+# angle at which a sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2),
+# the limit check_wheel sets for pothole depths, applied to any road as the slope of the
+# wheel centre's path.
+MAX_CONTACT_ANGLE_DEG = 60.0
+RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scenarios._road_extent)
+
+
+def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
+           nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
+    """``value`` as a float: a real number (qc_mujoco.arguments: not bool, not str), finite,
+    in the range given (``lo`` excluded unless not ``lo_open``, ``hi`` included), non-zero
+    if asked, at least ``floor`` in magnitude if given; else a QcError naming ``name``, the
+    range and ``unit``."""
+    value = arguments.real(name, value, unit)
+    bad = not math.isfinite(value) or (nonzero and value == 0.0)
+    if lo is not None:
+        bad |= value <= lo if lo_open else value < lo
+    if hi is not None:
+        bad |= value > hi
+    if bad:
+        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
+        hi_s = "" if hi is None else f"<= {hi:g}"
+        allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
+        raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
+    if floor is not None and abs(value) < floor:
+        raise QcError(f"{name} must be at least {floor:g} {unit} in magnitude, got {value:g}: below that the "
+                      f"error measured is round-off over round-off")
+    return value
+
+
+def check_timestep(timestep) -> float:
+    """``timestep`` [s] as a float: a real number (not bool, not str: qc_mujoco.arguments),
+    finite, in (0, 0.1] (as the model's own check), else a QcError naming what is allowed."""
+    dt = arguments.real("timestep", timestep, "s")
+    if not (math.isfinite(dt) and 0 < dt <= 0.1):
+        raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {dt}")
+    return dt
+
+
+def _chirp(o: dict, t: np.ndarray) -> np.ndarray:
+    from scipy.signal import chirp  # scipy.signal takes ~0.5 s to import: only when needed
+
+    return o["amplitude"] * chirp(t, f0=o["f_start"], t1=t[-1], f1=o["f_end"], method="logarithmic", phi=-90)
+
+
+# Kinematic scenario name -> its road (N,) [m] from its options and the time grid (N,) [s].
+KINEMATIC_ROADS: dict[str, Callable[[dict, np.ndarray], np.ndarray]] = {
+    "road_step": lambda o, t: np.full(t.size, o["height"]),  # already there at t = 0 (zero-order hold)
+    "sine": lambda o, t: o["amplitude"] * np.sin(2 * np.pi * o["frequency"] * t),
+    "chirp": _chirp,
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario, fully specified (defaults filled in).
+
+    Attributes:
+      name: scenario name (one of qc_mujoco.scenario.scenarios.SCENARIOS).
+      kind: 'kinematic', 'force' or 'terrain'.
+      duration: simulated time [s].
+      options: the scenario's own settings, by name, in SI units (for reports).
+      tolerance: NRMSE bound on every displacement for a 'pass'.
+      speed: forward speed [m/s] (0 unless terrain).
+      profile: the terrain (terrain scenarios only).
+      representation: 'boxes' or 'heightfield' (terrain scenarios only).
+      feature_start: x where the terrain feature begins [m] (terrain scenarios only).
+      timestep: the MuJoCo timestep runs use unless told otherwise [s].
+    """
+
+    name: str
+    kind: str
+    duration: float
+    options: dict = field(default_factory=dict)
+    tolerance: float = TOLERANCE_KINEMATIC
+    speed: float = 0.0
+    profile: terrain.Profile | None = None
+    representation: str = "boxes"
+    feature_start: float = 0.0
+    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (see scenarios.make)
+
+    @property
+    def kinematic(self) -> bool:
+        """True when the MuJoCo model uses the kinematic road (no tread, no contact)."""
+        return self.kind != "terrain"
+
+    @property
+    def hold(self) -> str:
+        """How the road input is held between samples, on both sides of the comparison:
+        the mocap road is constant over each step ('zoh'); the terrain is continuous
+        geometry, sampled finely enough to be linear between samples ('foh')."""
+        return "foh" if self.kind == "terrain" else "zoh"
+
+    def steps(self, timestep: float) -> int:
+        """N = round(duration / timestep), checked: a timestep that passes
+        :func:`check_timestep` and 2 <= N <= MAX_STEPS."""
+        timestep = check_timestep(timestep)
+        n = int(round(self.duration / timestep))
+        if n < 2:
+            raise QcError(f"duration {self.duration} s is shorter than two timesteps of {timestep} s")
+        if n > MAX_STEPS:
+            raise QcError(f"duration / timestep = {self.duration:g} / {timestep:g} = {n:.3g} steps; at most "
+                          f"{MAX_STEPS:.0e}: use a larger --timestep or a shorter --duration")
+        return n
+
+    def time_grid(self, timestep: float) -> np.ndarray:
+        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
+        return np.arange(self.steps(timestep) + 1) * timestep
+
+    def start_x(self, radius: float) -> float:
+        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a
+        wheel radius plus 0.1 m before it so that it starts on the flat road."""
+        return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
+
+    def inputs(self, t: np.ndarray, radius: float) -> Inputs:
+        """The scenario's inputs sampled on ``t`` for a wheel of ``radius`` [m]: the road
+        under the tyre spring (KINEMATIC_ROADS), a force held on its target, or the
+        rolling-wheel road input of the terrain at the tread centre's positions."""
+        n, o = t.size, self.options
+        if self.kind == "terrain":
+            x = self.start_x(radius) + self.speed * t
+            return Inputs(t=t, road=terrain.road_input(self.profile, x, radius), forces={}, x=x)
+        road = KINEMATIC_ROADS[self.name](o, t) if self.kind == "kinematic" else np.zeros(n)
+        forces = {o["target"]: np.full(n, o["force"])} if self.kind == "force" else {}
+        return Inputs(t=t, road=road, forces=forces, x=np.full(n, np.nan))
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Sampled inputs: time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]},
+    nominal tread-centre position along the road (N,) [m] (nan without terrain)."""
+
+    t: np.ndarray
+    road: np.ndarray
+    forces: dict
+    x: np.ndarray
+
+
+@dataclass(frozen=True)
+class Builder:
+    """One entry of the scenario registry (qc_mujoco.scenario.scenarios.BUILDERS).
+
+    Attributes:
+      name: the scenario's name.
+      options: the keywords of scenarios.make it takes, besides duration and tolerance.
+      make: (duration=, tolerance=, **options) -> Scenario, every value checked
+        (duration [s] and tolerance already checked, None for the scenario's default).
+      check_wheel: (scenario, radius [m]) -> None, its own checks against the wheel's
+        geometry (QcError), beside those every scenario gets (scenarios.check_wheel).
+    """
+
+    name: str
+    options: tuple
+    make: Callable[..., Scenario]
+    check_wheel: Callable[[Scenario, float], None] | None = None

@@ -1,0 +1,169 @@
+"""The ``road`` scenario: the quarter car over a measured road profile read from a file.
+
+MuJoCo drives the tread over the file's profile as terrain geometry; the reference gets the
+rolling-wheel (enveloped) input of the same profile (terrain.road_input), as for every
+terrain scenario. The car starts on a flat lead-in before the file's first sample, at the
+first sample's height (heights are relative to the road's start, see qc_mujoco.scenario.roadfile),
+and by default drives until its wheel reaches the end of the file. The file's distances
+may start anywhere (a measured road's chainage): the geometry MuJoCo gets is moved so that
+the file starts at x = 0, and the file's own start is kept as the option ``road_start``,
+so that reports give distances as in the file. A zero-width spike is refused (solid
+terrain cannot carry it, see terrain.zero_width_spikes), as are more terrain samples than
+the memory budget holds.
+
+Built by ``scenarios.make("road", road=FILE, road_offset=V, speed=..., duration=...)``
+through this module's entry of the scenario registry, :data:`BUILDER`; its checks against
+the wheel's geometry run from ``scenarios.check_wheel``. It builds on
+qc_mujoco.scenario.base alone, not on qc_mujoco.scenario.scenarios (which lists it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from qc_mujoco.fileio import resources
+from qc_mujoco.scenario import roadfile, terrain
+from qc_mujoco.errors import QcError
+from qc_mujoco.scenario.base import (LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, RADIUS_MAX, SIGNAL_FLOOR_M,
+                                     TOLERANCE_TERRAIN, Builder, Scenario, number)
+
+# Terrain geometry for a road file, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms) as
+# both representations carry a uniform polyline exactly:
+#   class C at 20 m/s (5051 vertices): heightfield engine 1.13 s, body NRMSE 0.36%;
+#                                      boxes 4.34 s, 0.29%
+#   class D at 10 m/s (2801 vertices): heightfield 0.83 s, 0.18%; boxes 2.53 s, 0.17%
+# and as a road file: class C, seed 1, written to CSV (2 cm, 6 digits), 20 m/s for 4 s
+# (6626 vertices, the machine busier): heightfield 3.06 s, 0.27%; boxes 15.9 s, 0.22%.
+# The heightfield costs a fifth to a third of the boxes for agreement within 0.07
+# percentage points (both far inside the 2% tolerance), so it is the default on a uniform
+# grid (every OpenCRG file, most CSV files). A non-uniform CSV profile (a vertical step is a
+# repeated distance) gets boxes, which carry any polyline exactly; resampling it onto a
+# grid would change the road.
+DEFAULT_TIMESTEP = 2e-4  # s: a measured road is rough; see scenarios._iso_road for why 1 ms is not enough
+DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
+END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-length run
+
+
+def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=None, representation=None) -> Scenario:
+    """The road scenario over the profile in the file ``road`` (see the module docstring),
+    ``road_offset`` [m] for OpenCRG, ``speed`` [m/s], ``duration`` [s] (both checked
+    here), ``tolerance`` and ``representation`` (already checked, as scenarios.make does).
+
+    MuJoCo gets the road moved along x so that the file's first sample lies at x = 0,
+    wherever the file's distances start (a chainage of 730 m, 12 km): the car's rest
+    position (model.CARRIAGE_START) is then on the lead-in, as for every built-in road, and
+    the geometry keeps full float precision near the origin. The file's own first distance
+    is the option ``road_start`` [m]: a distance d along the scenario's profile is
+    d + road_start in the file, which is how this module's messages give them."""
+    if road is None:
+        raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
+    road = roadfile.load(road, offset=road_offset)  # the file name -> the file
+    v = number("speed", DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
+    terrain.check_no_zero_width_spike(road.profile, what=f"road file {road.path!r}")  # distances as in the file
+    profile = _moved(road.profile, road.start)
+    span = float(np.ptp(profile.z))
+    if span < SIGNAL_FLOOR_M:
+        raise QcError(f"road file {road.path!r} is flat within {SIGNAL_FLOOR_M:g} m (heights span "
+                      f"{span:g} m): below that the error measured is round-off over round-off")
+    rep = representation or ("heightfield" if profile.uniform else "boxes")
+    if rep == "heightfield" and not profile.uniform:
+        raise QcError(f"--terrain heightfield needs a road on a uniform distance grid; {road.path!r} is not "
+                      f"(a repeated distance or a varying spacing): use --terrain boxes")
+    lead = max(LEAD_S * v, RADIUS_MAX + 0.1) + RADIUS_MAX + 2.0
+    _check_samples(road, profile, lead)
+    if rep == "boxes":
+        from qc_mujoco.sim import model  # MuJoCo's import: only for a road that needs its boxes checked
+
+        model.check_boxes(_with_lead_in(profile, lead), what=f"road file {road.path!r}", distance_offset=road.start)
+    if duration is None:
+        # Until the wheel's far side reaches the file's end, for any wheel up to RADIUS_MAX
+        # (start_x puts the wheel at least LEAD_S * v before the file; see check_wheel).
+        duration = (road.length - RADIUS_MAX - END_MARGIN_M + LEAD_S * v) / v
+        if duration <= 0:
+            raise QcError(f"road file {road.path!r} covers {road.length:g} m, too short for any run: the wheel "
+                          f"needs at least {RADIUS_MAX + END_MARGIN_M:g} m")
+        duration = min(duration, MAX_DURATION_S)
+    else:
+        duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
+    options = {"road": road.path, "speed": v}
+    if road.format == "crg":
+        options["road_offset"] = road.offset
+    options["road_start"] = road.start
+    return Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN, speed=v,
+                    profile=_with_lead_in(profile, lead), representation=rep, feature_start=0.0,
+                    timestep=DEFAULT_TIMESTEP)
+
+
+def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
+    """``profile`` moved along x by -``start`` [m], its first sample at x = 0 (a uniform
+    grid stays one: k dx from 0)."""
+    x = profile.x - start
+    x[0] = 0.0
+    if profile.uniform:
+        return terrain.sampled(x, profile.z, name=profile.name)
+    return terrain.Profile(x, profile.z, name=profile.name)
+
+
+def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
+    """Refuse, before allocating them, more terrain samples (the file's and, on a uniform
+    grid, the lead-in's at the file's spacing) than the memory budget holds
+    (roadfile.BYTES_PER_SAMPLE each; the budget is --max-memory, see roadfile.memory_limit)."""
+    n = profile.x.size
+    extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
+    need = roadfile.BYTES_PER_SAMPLE * (n + extra)
+    room = roadfile.limit_bytes() - resources.BASE_BYTES
+    if need > room:
+        spacing = f" at its {profile.x[1] - profile.x[0]:.3g} m spacing" if profile.uniform else ""
+        raise QcError(f"road file {road.path!r}: its {n:,} samples and the {lead:.3g} m lead-in{spacing} make "
+                      f"{n + extra:.4g} terrain samples, about {need / resources.GB:.2g} GB, more than the "
+                      f"{roadfile.limit_bytes() / resources.GB:g} GB allowed: give a coarser or shorter road, "
+                      f"or raise --max-memory")
+
+
+def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
+    """The profile with ``lead`` metres of flat road at z = 0 before its first sample (on
+    its own grid where it is uniform, so that a heightfield still carries it exactly)."""
+    x, z = profile.x, profile.z
+    if profile.uniform:
+        dx = x[1] - x[0]
+        k = math.ceil(lead / dx)
+        xs = x[0] + dx * np.arange(-k, x.size)
+        return terrain.sampled(xs, np.concatenate([np.zeros(k), z]), name=profile.name)
+    return terrain.Profile(np.concatenate([[x[0] - lead], x]), np.concatenate([[0.0], z]), name=profile.name)
+
+
+def check_wheel(scenario: Scenario, radius: float) -> None:
+    """The road scenario's geometry checks for a wheel of ``radius`` [m]: the profile covers
+    the run, and nowhere is a wall the tread cannot climb (its contact normal more than
+    MAX_CONTACT_ANGLE_DEG from vertical, as at a pothole edge deeper than half the radius)."""
+    path = scenario.options["road"]
+    start_in_file = scenario.options.get("road_start", 0.0)  # file distance = profile x + this
+    start = scenario.start_x(radius)
+    end = start + scenario.speed * scenario.duration
+    x_end = scenario.profile.x_range[1]
+    if end + radius > x_end:
+        covered = x_end - scenario.feature_start
+        need = end + radius - scenario.feature_start
+        raise QcError(f"road file {path!r} covers {covered:g} m; at {scenario.speed:g} m/s for {scenario.duration:g} s "
+                      f"the wheel needs {need:.4g} m of it (speed x duration - lead-in {scenario.feature_start - start:g} m "
+                      f"+ wheel radius {radius:g} m): use a shorter --duration or a lower --speed")
+    # The wheel centre's path, finely sampled over the driven part: its slope is the
+    # tangent of the contact normal's angle from vertical.
+    step = min(radius / 100.0, 0.005)
+    xq = np.arange(start, end + step, step)
+    xq = xq[xq <= x_end - radius]
+    zc = terrain.wheel_centre_height(scenario.profile, xq, radius)
+    slope = np.abs(np.diff(zc)) / step
+    k = int(np.argmax(slope))
+    limit = math.tan(math.radians(MAX_CONTACT_ANGLE_DEG))
+    if slope[k] > limit:
+        angle = math.degrees(math.atan(slope[k]))
+        raise QcError(f"road file {path!r} has a wall near distance {xq[k] + start_in_file:.3f} m that a wheel of radius {radius:g} m "
+                      f"meets {angle:.0f} degrees from vertical (at most {MAX_CONTACT_ANGLE_DEG:g}, as at a "
+                      f"step of half the wheel radius, {radius / 2:g} m): the tread cannot climb it")
+
+
+# This scenario's entry of the registry (scenarios.BUILDERS).
+BUILDER = Builder("road", ("road", "road_offset", "speed", "representation"), make, check_wheel)

@@ -1,0 +1,225 @@
+"""OpenCRG road files read into a long section, by ASAM's own C API through ``pycrg``.
+
+Every encoding it reads (binary KRBI / KDBI, text LRFI / LDFI). The long section is taken
+along the reference line, or ``offset`` metres left of it (negative: right), at the file's
+own u increment, its distances the file's u (a measured road's chainage: ASAM's samples
+start hundreds of metres from u = 0), with the file's modifiers applied (by default
+OpenCRG moves the reference line's start to the origin). Heights include the reference
+line's own elevation (its slope), as the file states them.
+
+What this refuses, each in one line before the C library allocates anything for it:
+
+- a header that cannot describe a road: an increment that is not a number > 0 (0 would
+  divide by zero), a start or end that is not finite, an end before the start;
+- data that do not cover what the header declares ("declares 22 m, holds 9 m"): a
+  truncated data section, END_U = 1e9 over 22 m of data, an increment of 1e-9 m over
+  221 cross sections declared as 22 m;
+- a hole (a missing value, NaN) on the long section driven, with its u and v: read
+  before the library's NaN modifier fills it from its neighbours (holes off the driven
+  section, as at unmeasured road edges, are fine);
+- anything the library itself refuses, in its own words, first line.
+
+The C library prints some messages straight to the process's stderr (``calcRefLine:
+Reference line definition error``); they are captured at the file descriptor and never
+reach the user raw: they name the problem in the one line, or are dropped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+from qc_mujoco.scenario import terrain
+from qc_mujoco.errors import QcError
+from qc_mujoco.scenario.road_memory import check_memory
+
+__all__ = ["load"]
+
+WHAT = "road file"
+
+
+def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float, float]:
+    """The long section ``offset`` [m] left of the reference line of the OpenCRG file
+    ``name`` (``size`` bytes, a regular file): (profile, offset, start height [m]), the
+    profile's u as in the file, its heights relative to the first sample."""
+    import pycrg
+
+    try:
+        offset = float(offset)
+    except (TypeError, ValueError):
+        raise QcError(f"road_offset must be a number [m], got {offset!r}") from None
+    if not math.isfinite(offset):
+        raise QcError(f"road_offset must be a finite number [m], got {offset:g}")
+    declared = _check_header(name, size)
+    failure = None
+    with _quiet() as noise:
+        try:
+            ds = pycrg.DataSet.open(name, apply_modifiers=False, check=True)
+        except pycrg.OpenCRGError as exc:
+            failure = exc
+        except OSError as exc:
+            raise QcError(f"cannot read road file {name!r}: {exc.strerror or exc}") from None
+    if failure is not None:  # said once the C library's own lines are in
+        raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(failure, noise)}") from None
+    try:
+        u0, u1 = ds.u_range()
+        du, _ = ds.increments()
+        _check_held(name, declared, u0, u1, du, noise, size)
+        v_right, v_left = ds.v_range()
+        if not v_right <= offset <= v_left:
+            raise QcError(f"road_offset {offset:g} m is outside the road in {name!r}: it spans {v_right:g} to "
+                          f"{v_left:g} m across its reference line (positive: left)")
+        _check_holes(name, ds.grid(), offset)  # the data as stored, before any NaN modifier
+        with _quiet() as more:
+            try:
+                ds.modifiers_apply()
+            except pycrg.OpenCRGError as exc:
+                failure = exc
+        if failure is not None:
+            raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(failure, more)}") from None
+        u0, u1 = ds.u_range()
+        n = int(round((u1 - u0) / du)) + 1
+        if n < 2:
+            raise QcError(f"OpenCRG road file {name!r} has fewer than 2 cross sections")
+        u = u0 + du * np.arange(n)
+        u[-1] = min(u[-1], u1)
+        with _quiet():
+            cp = ds.create_contact_point()
+            try:
+                z = np.asarray(cp.uv_to_z_many(u, offset), dtype=float)
+            finally:
+                cp.close()
+    finally:
+        ds.close()
+    bad = np.flatnonzero(~np.isfinite(z))
+    if bad.size:
+        raise QcError(f"OpenCRG road file {name!r} has no height at u = {u[bad[0]]:g} m, v = {offset:g} m "
+                      f"(cross section {bad[0] + 1} of {n}: a hole in the road's data)")
+    start = float(z[0])
+    label = f"OpenCRG road {os.path.basename(name)}, {offset:+g} m from its reference line"
+    return terrain.sampled(u, z - start, name=label), offset, start
+
+
+def _number(road: dict, key: str) -> float | None:
+    value = road.get(key)
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return math.nan
+    return float(value)
+
+
+def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
+    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves
+    them to the data), checked before the C library reads the data: a positive increment
+    (0 divides by zero), finite numbers, an end after the start. The library allocates for
+    the data the file holds, not for what its header declares; what it holds is compared
+    with the declaration once read (:func:`_check_held`)."""
+    from pycrg.header import read_header
+
+    try:
+        header = read_header(name)
+    except OSError as exc:
+        raise QcError(f"cannot read road file {name!r}: {exc.strerror or exc}") from None
+    road = header.road
+    start, end = _number(road, "reference_line_start_u"), _number(road, "reference_line_end_u")
+    inc = _number(road, "reference_line_increment")
+    where = f"OpenCRG road file {name!r}"
+    if inc is not None and not (math.isfinite(inc) and inc > 0):
+        raise QcError(f"{where}: reference_line_increment = {road.get('reference_line_increment')} m; the u "
+                      f"increment must be a number > 0 m")
+    for key, value in (("reference_line_start_u", start), ("reference_line_end_u", end)):
+        if value is not None and not math.isfinite(value):
+            raise QcError(f"{where}: {key} = {road.get(key)}; it must be a finite number [m]")
+    if start is None or end is None or inc is None:
+        return None
+    if not end > start:
+        raise QcError(f"{where}: reference_line_end_u = {end:g} m is not after reference_line_start_u = "
+                      f"{start:g} m")
+    return start, end, inc
+
+
+def _check_held(name, declared, u0, u1, du, noise, size) -> None:
+    """The data as loaded covers what the header declares (a truncated data section does
+    not), and its samples fit the memory budget (road_memory.check_memory)."""
+    if not (math.isfinite(du) and du > 0):
+        raise QcError(f"OpenCRG road file {name!r}: its u increment is {du:g} m; it must be a number > 0 m")
+    if declared is not None:
+        start, end, inc = declared
+        if abs((u1 - u0) - (end - start)) > 0.5 * inc:
+            raise QcError(f"OpenCRG road file {name!r} declares {end - start:g} m, holds {u1 - u0:g} m "
+                          f"(u from {u0:g} m every {du:g} m): its data section is truncated or longer than "
+                          f"its header says")
+    check_memory(name, file_bytes=size, samples=int(round((u1 - u0) / du)) + 1)
+    errors = [line for line in noise if "error" in line.lower()]
+    if errors:
+        raise QcError(f"OpenCRG road file {name!r}: the OpenCRG library reports {errors[0].strip()}")
+
+
+def _check_holes(name: str, grid, offset: float) -> None:
+    """QcError at the first missing value (NaN) among the long sections the height at
+    ``offset`` [m] is interpolated from (one, or the two either side of it)."""
+    v, z = np.asarray(grid.v), np.asarray(grid.z)
+    j = int(np.clip(np.searchsorted(v, offset, side="right") - 1, 0, v.size - 1))
+    columns = [j]
+    if j + 1 < v.size:
+        w = (offset - v[j]) / (v[j + 1] - v[j])  # the weight of long section j + 1
+        if w >= 1.0 - 1e-9:
+            columns = [j + 1]
+        elif w > 1e-9:
+            columns = [j, j + 1]
+    for c in columns:
+        holes = np.flatnonzero(~np.isfinite(z[:, c]))
+        if holes.size:
+            i = int(holes[0])
+            raise QcError(f"OpenCRG road file {name!r} has a hole (a missing value) at u = {grid.u[i]:g} m, "
+                          f"v = {v[c]:g} m, on the long section driven at v = {offset:g} m ({holes.size} missing "
+                          f"there); a holed road is refused, not filled in: drive another --road-offset or "
+                          f"measure it again")
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Collect what OpenCRG says while active, as a list of lines: the messages it routes
+    through pycrg, and what its C code prints to file descriptor 2 (captured in a temporary
+    file, so that it never reaches the user's terminal raw)."""
+    import pycrg
+
+    lines: list[str] = []
+    pycrg.set_message_callback(lambda level, text: lines.append(str(text)))
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all (closed by the caller): nothing to keep from it
+        try:
+            yield lines
+        finally:
+            pycrg.clear_message_callback()
+        return
+    try:
+        with tempfile.TemporaryFile() as tmp:
+            os.dup2(tmp.fileno(), 2)
+            try:
+                yield lines
+            finally:
+                os.dup2(saved, 2)
+                tmp.seek(0)
+                lines.extend(tmp.read(1 << 16).decode("utf-8", "replace").splitlines())
+    finally:
+        os.close(saved)
+        pycrg.clear_message_callback()
+
+
+def _crg_reason(exc, noise=()) -> str:
+    """The C API's own message, first line, without its 'crgLoaderAddFile:'-style prefix."""
+    messages = [str(m[1] if isinstance(m, tuple) else m).strip() for m in getattr(exc, "messages", ()) or ()]
+    messages += [str(m).strip() for m in noise]
+    messages = [m for m in messages if m and "released data set" not in m]
+    text = messages[0] if messages else str(exc)
+    return text.split(": ", 1)[-1].splitlines()[0]

@@ -1,0 +1,218 @@
+"""Measured road profiles from files: CSV and OpenCRG, read into a terrain.Profile.
+
+- CSV: two columns, distance along the road [m] and height [m], separated by a comma (or
+  a semicolon, a tab or spaces), an optional header line, '#' comment lines. Distances
+  must not decrease; a repeated distance is a vertical step (as at a pothole's edge).
+- OpenCRG (``.crg``, ASAM's road-surface standard), read by ASAM's own C API through
+  ``pycrg``: see :mod:`qc_mujoco.scenario.road_crg`.
+
+Distances stay as in the file (a road's chainage may start anywhere: 0 m, 730 m, 12 km);
+the road scenario moves the geometry it gives MuJoCo, not the distances it reports.
+Heights are relative to the road's start: the first sample is z = 0, the level of the flat
+road the car starts on (the road scenario puts that lead-in before the file's first sample).
+
+Every problem with a file is a QcError of one line that names the file and, where it
+applies, the line or the position: missing, not a regular file (a FIFO, a device), empty,
+unreadable, larger than the memory allowed, not the expected columns, distances that
+decrease, NaN or empty cells (holes), too few samples. The size is checked before
+anything is read (see :func:`check_memory`).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from qc_mujoco.fileio import files
+from qc_mujoco.scenario import terrain
+from qc_mujoco.errors import QcError
+from qc_mujoco.scenario.road_memory import (  # noqa: F401 - the budget, as callers know it
+    BYTES_PER_SAMPLE, READ_BYTES_PER_FILE_BYTE, check_memory, limit_bytes, memory_limit)
+
+__all__ = ["RoadFile", "load", "memory_limit", "check_memory", "FORMATS", "BYTES_PER_SAMPLE"]
+
+FORMATS = ("csv", "crg")
+WHAT = "road file"
+CSV_EXPECTED = "two columns, distance [m] and height [m], with an optional header line"
+UNIFORM_RTOL = terrain.UNIFORM_RTOL  # the one uniform-grid rule (terrain.uniform_grid)
+_SPLIT = re.compile(r"\s*[,;\t]\s*|\s+")
+
+@dataclass(frozen=True)
+class RoadFile:
+    """A road profile read from a file.
+
+    Attributes:
+      profile: the long section, distances as in the file (u for OpenCRG) [m], heights
+        relative to the first sample [m]; uniform when the file's grid is.
+      path: the file, as given.
+      format: 'csv' or 'crg'.
+      offset: lateral position of the long section, positive left of the reference line [m]
+        (0 for CSV).
+      start_height: the first sample's height as the file states it [m] (subtracted).
+    """
+
+    profile: terrain.Profile
+    path: str
+    format: str
+    offset: float = 0.0
+    start_height: float = 0.0
+
+    @property
+    def length(self) -> float:
+        """Distance the profile covers [m]."""
+        lo, hi = self.profile.x_range
+        return hi - lo
+
+    @property
+    def start(self) -> float:
+        """The file's first distance [m] (its chainage at the first sample)."""
+        return self.profile.x_range[0]
+
+
+def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
+    """Read the road profile in ``path`` (format from the extension ``.crg`` or its first
+    byte '$', else CSV); ``offset`` [m], left of the reference line, is for OpenCRG only.
+    Only a regular file is read (a FIFO is refused, never waited on), within the memory
+    budget (:func:`memory_limit`), checked from its size first."""
+    name = os.fspath(path)
+    if name == "":
+        raise QcError("the road file name is empty; give a .csv or .crg file")
+    size = files.input_size(name, what=WHAT)
+    if size == 0:
+        raise QcError(f"{WHAT} {name!r} is empty; expected {CSV_EXPECTED}, or an OpenCRG (.crg) file")
+    check_memory(name, file_bytes=size)
+    head = files.read_input(name, what=WHAT, size=1)
+    fmt = "crg" if name.lower().endswith(".crg") or head.startswith(b"$") else "csv"
+    if fmt == "csv":
+        if offset not in (None, 0, 0.0):
+            raise QcError(f"--road-offset applies to OpenCRG (.crg) files only; {name!r} is a CSV profile")
+        return _load_csv(name, size)
+    from qc_mujoco.scenario import road_crg
+
+    profile, offset, start = road_crg.load(name, 0.0 if offset is None else offset, size=size)
+    return RoadFile(profile=profile, path=name, format="crg", offset=offset, start_height=start)
+
+
+def _load_csv(name: str, size: int) -> RoadFile:
+    data = files.read_input(name, what=WHAT)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if b"\0" in data:
+        raise QcError(f"{WHAT} {name!r} is not a text file (it holds NUL bytes); expected {CSV_EXPECTED}")
+    check_memory(name, file_bytes=size, samples=data.count(b"\n") + 1)
+    x, z = _parse_fast(data)
+    if x is None:
+        x, z = _parse_checked(name, data)  # the exact line of any problem
+    del data
+    if x.size < 2:
+        raise QcError(f"{WHAT} {name!r} has {x.size} data line(s); expected at least 2 lines of {CSV_EXPECTED}")
+    if x[-1] == x[0]:
+        raise QcError(f"{WHAT} {name!r}: every distance is {x[0]:g} m; the profile must have a length")
+    label = f"road profile {os.path.basename(name)}"
+    start = float(z[0])
+    z = z - start
+    grid = terrain.uniform_grid(x)
+    profile = terrain.sampled(grid, z, name=label) if grid is not None else terrain.Profile(x, z, name=label)
+    return RoadFile(profile=profile, path=name, format="csv", start_height=start)
+
+
+HEAD_BYTES = 65536  # the head searched for comment and header lines before the data
+MAX_LINE_BYTES = 4096  # no line of two numbers (or a header, or a comment) is longer
+
+
+def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Both columns by NumPy's C reader, for a file whose comment and header lines all
+    come first, with one separator, every value finite and in order; else (None, None)
+    (the checked parser then finds the line at fault)."""
+    try:
+        head = data[:HEAD_BYTES].decode("utf-8").splitlines()
+    except UnicodeDecodeError:
+        return None, None
+    if len(data) > HEAD_BYTES:
+        head = head[:-1]  # its last line may be cut
+    skip, line, header = 0, None, True
+    for raw in head:
+        text = raw.strip()
+        if not text or text.startswith("#"):
+            skip += 1
+            continue
+        fields = _SPLIT.split(text)
+        if header and all(_float(f) is None and not _is_hole(f) for f in fields):
+            skip, header = skip + 1, False  # names, not numbers ("distance [m], height [m]")
+            continue
+        line = text
+        break
+    if line is None:
+        return None, None
+    delimiter = next((d for d in (",", ";", "\t") if d in line), None)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            values = np.loadtxt(io.BytesIO(data), delimiter=delimiter, skiprows=skip, comments=None, ndmin=2,
+                                dtype=float, encoding="utf-8")
+    except (ValueError, UnicodeDecodeError):
+        return None, None
+    if values.shape[1] != 2 or not np.all(np.isfinite(values)):
+        return None, None
+    x, z = np.ascontiguousarray(values[:, 0]), np.ascontiguousarray(values[:, 1])
+    if np.any(np.diff(x) < 0):
+        return None, None
+    return x, z
+
+
+def _parse_checked(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Line by line, without holding Python lists: the first problem is a QcError naming its line."""
+    def rows():
+        previous = None  # (distance, line number)
+        first = True
+        for number, raw in enumerate(io.BytesIO(data), start=1):
+            if len(raw) > MAX_LINE_BYTES:
+                raise QcError(f"{WHAT} {name!r}, line {number}: {len(raw):,} bytes long, more than the "
+                              f"{MAX_LINE_BYTES:,} of a line of {CSV_EXPECTED}")
+            try:
+                line = raw.decode("utf-8").strip()
+            except UnicodeDecodeError:
+                raise QcError(f"{WHAT} {name!r} is not a text file; expected {CSV_EXPECTED}") from None
+            if not line or line.startswith("#"):
+                continue
+            fields = _SPLIT.split(line)
+            values = [_float(f) for f in fields]
+            if first:
+                first = False
+                if all(v is None and not _is_hole(f) for f, v in zip(fields, values)):
+                    continue  # a header line
+            where = f"{WHAT} {name!r}, line {number}"
+            if len(fields) != 2:
+                raise QcError(f"{where}: expected {CSV_EXPECTED}; got {len(fields)} column(s): {line[:60]!r}")
+            for label, field, value in zip(("distance", "height"), fields, values):
+                if field == "" or _is_hole(field):
+                    raise QcError(f"{where}: no {label} ({field or 'empty cell'}): a hole in the profile")
+                if value is None:
+                    raise QcError(f"{where}: the {label} {field[:30]!r} is not a number; expected {CSV_EXPECTED}")
+                if not math.isfinite(value):
+                    raise QcError(f"{where}: the {label} {field!r} is not finite")
+            if previous is not None and values[0] < previous[0]:
+                raise QcError(f"{where}: distance {values[0]:g} m comes after {previous[0]:g} m (line {previous[1]}); "
+                              f"distances must not decrease (a repeated distance is a vertical step)")
+            previous = (values[0], number)
+            yield values[0], values[1]
+
+    table = np.fromiter(rows(), dtype=[("x", float), ("z", float)])
+    return np.ascontiguousarray(table["x"]), np.ascontiguousarray(table["z"])
+
+
+def _float(field: str) -> float | None:
+    try:
+        return float(field)
+    except ValueError:
+        return None
+
+
+def _is_hole(field: str) -> bool:
+    return field.lower() in ("nan", "-nan", "+nan", "na", "n/a", "null", "none", "")

@@ -1,0 +1,269 @@
+"""Scenario definitions: what drives the quarter car, on which time grid, and how close
+engine and reference must agree.
+
+A :class:`Scenario` is plain data (qc_mujoco.scenario.base); :func:`make` builds one by
+name from keyword options, checking every value, through the registry :data:`BUILDERS`
+(name -> :class:`~qc_mujoco.scenario.base.Builder`: this module's scenarios and
+qc_mujoco.scenario.road's); :meth:`Scenario.inputs` samples its inputs on a time grid for a
+given wheel radius. Three kinds:
+
+- kinematic road (``road_step``, ``sine``, ``chirp``): the road is moved under the tyre
+  spring (a mocap body, held constant over each step), with no contact, so any difference
+  from the reference is integration error alone;
+- force steps (``force_step``) on the seat, body or wheel, on a kinematic flat road;
+- terrain (``pothole``, ``bump``, ``iso_road``, ``road``): the tread drives over MuJoCo
+  geometry at a held forward speed; the reference receives the rolling-wheel road input of
+  the same geometry. ``road`` reads a measured profile from a CSV or OpenCRG file
+  (qc_mujoco.scenario.roadfile).
+
+Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`
+(the wheel's geometry), :func:`check_tyre` (the tyre compressed through its radius) and
+the signal floors (scenario_base.SIGNAL_FLOOR_M and SIGNAL_FLOOR_N).
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+
+import numpy as np
+
+from qc_mujoco import arguments
+from qc_mujoco.scenario import road as road_scenario, terrain
+from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.scenario.base import (  # noqa: F401 - re-exported: the scenario names callers know
+    LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N,
+    TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN, Builder, Inputs, Scenario, number)
+
+TARGETS = ("seat", "body", "wheel")
+
+SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
+# The default step of the pothole and the bump, chosen against the exact contact reference
+# (linear_ref.simulate_contact) over the map of ICE and EV, 0.5-10 m/s, depths 0.01-0.1 m,
+# lengths 0.3-1.0 m (90 runs, sharp edges), and bumps of 0.04 and 0.08 m at 0.5-10 m/s:
+#   1 ms:    worst displacement NRMSE 7.7% (pothole) and 17% (bump), 34 of 90 potholes fail;
+#   0.5 ms:  worst 1.9%, 2 of 90 fail on flight times;
+#   0.25 ms: worst 0.39% (pothole) and 0.59% (bump), none fails, no flight missed.
+# Over a sharp edge the stiff contact lets go inside RK4's stages and the light tread falls
+# under the tyre's preload for a step (~g_eff dt^2 / 2): the error is second order in dt.
+# Measured by benchmarks/default_timesteps.py; it costs 4x the steps of 1 ms.
+EDGE_TIMESTEP = 2.5e-4
+ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
+REPRESENTATIONS = ("boxes", "heightfield")
+
+
+def check_wheel(scenario: Scenario, radius: float) -> None:
+    """Refuse inputs the quarter car's geometry cannot take with a wheel of ``radius`` [m]:
+    a kinematic road moving more than half the radius (the tyre spring, as long as the
+    radius, would approach turning over), and the scenario's own checks (its
+    Builder.check_wheel): a pothole deeper than half the radius (its far edge is a wall the
+    tread meets with an almost horizontal contact force, and cannot climb), and for a road
+    file the same wall anywhere on it and a profile too short for the run."""
+    o, limit = scenario.options, 0.5 * radius
+    for key in ("height", "amplitude"):
+        if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
+            raise QcError(f"{'height' if key == 'height' else 'height (amplitude)'} must be at most half the wheel "
+                          f"radius, {limit:g} m for wheel_radius {radius:g} m, got {o[key]:g}")
+    own = BUILDERS[scenario.name].check_wheel
+    if own is not None:
+        own(scenario, radius)
+
+
+def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
+    depth, limit = scenario.options["depth"], 0.5 * radius
+    if depth > limit:
+        raise QcError(f"depth must be at most half the wheel radius, {limit:g} m for wheel_radius {radius:g} m, "
+                      f"got {depth:g}: a deeper edge is a wall the tread cannot climb")
+
+
+def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
+    """Refuse a run whose tyre the reference predicts compressed through the wheel's
+    geometry: its total compression (static + the input's) beyond the wheel radius puts the
+    rim on the road, and the tyre tendon's length, which is what is left of the radius,
+    towards zero, where its force turns round (``--target wheel --force=-4e4`` reported a
+    276% "integration error" there). The linear reference of the same inputs gives the
+    compression exactly; it costs one reference run, ``timestep`` [s] the run's."""
+    import linear_ref
+
+    dt = scenario.timestep if timestep is None else timestep
+    t = scenario.time_grid(dt)
+    inputs = scenario.inputs(t, params.wheel_radius)
+    ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
+    extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]
+    k = int(np.argmax(extra))
+    static = params.static_deflections["tyre"]
+    if static + extra[k] >= params.wheel_radius:
+        raise QcError(
+            f"the tyre would be compressed by {static + extra[k]:.3g} m at t = {t[k]:.3g} s (static {static:.3g} m "
+            f"+ {extra[k]:.3g} m), beyond the wheel radius {params.wheel_radius:g} m: the rim would be on the road "
+            f"and the tyre spring turned inside out; use a smaller force or road height")
+
+
+# make()'s options by the kind of value they take (qc_mujoco.arguments); the rest are numbers.
+NAME_OPTIONS = ("target", "representation", "road_class")
+WHOLE_OPTIONS = ("seed",)
+PATH_OPTIONS = ("road",)
+
+
+def _check_types(given: dict) -> None:
+    """QcError for the first given option whose value is not of its kind: a number where a
+    number is taken (the ranges are checked where each is used)."""
+    for key, value in given.items():
+        if value is None or key in NAME_OPTIONS or key in WHOLE_OPTIONS:
+            continue  # names are checked against their lists, seed with its range, below
+        if key in PATH_OPTIONS:
+            arguments.path(key, value)
+        else:
+            arguments.real(key, value, OPTION_UNITS.get(key, ""))
+
+
+def _road_extent(start: float, end: float, speed: float, duration: float, radius_max: float = 0.5):
+    """Road from well before the start to well past where the wheel gets to."""
+    return start - 2.0 - radius_max, max(end, start + speed * duration) + 2.0 + radius_max
+
+
+def make(name: str, *, speed: float | None = None, depth: float | None = None, length: float | None = None,
+         height: float | None = None, target: str | None = None, force: float | None = None,
+         frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
+         tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
+         seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
+    """Build scenario ``name`` with its defaults; options that do not apply must be None.
+
+    Every value is checked by one rule (qc_mujoco.arguments): numbers are real numbers
+    (int, float, numpy reals; never bool or str), ``seed`` a whole number, ``target``,
+    ``representation`` and ``road_class`` names (str), ``road`` a path; a bad one is a
+    QcError naming the option and what it allows."""
+    name = arguments.name("scenario", name, SCENARIOS)
+    given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
+                 frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
+                 road=road, road_offset=road_offset)
+    allowed = BUILDERS[name].options
+    unused = [k for k, v in given.items() if v is not None and k not in allowed]
+    if unused:
+        raise QcError(f"option(s) {', '.join(option_flag(u) for u in unused)} do not apply to scenario {name!r} "
+                      f"(it takes: {', '.join(option_flag(a) for a in allowed) or 'none of them'})")
+    _check_types(given)
+    if duration is not None:
+        duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
+    tol = None if tolerance is None else number("tolerance", tolerance, "", lo=0, hi=1)
+    if representation is not None:
+        arguments.name("terrain", representation, REPRESENTATIONS)
+    return BUILDERS[name].make(duration=duration, tolerance=tol, **{k: given[k] for k in allowed})
+
+
+def _road_step(*, height, duration, tolerance) -> Scenario:
+    h = number("height", 0.1 if height is None else height, "m", lo=-1, hi=1, nonzero=True, floor=SIGNAL_FLOOR_M)
+    return Scenario("road_step", "kinematic", duration or 3.0, {"height": h}, tolerance or TOLERANCE_KINEMATIC)
+
+
+def _sine(*, height, frequency, duration, tolerance) -> Scenario:
+    a = number("height (amplitude)", 0.02 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
+    f = number("frequency", 1.5 if frequency is None else frequency, "Hz", lo=0, hi=200)
+    return Scenario("sine", "kinematic", duration or 5.0, {"amplitude": a, "frequency": f},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _chirp(*, height, duration, tolerance) -> Scenario:
+    a = number("height (amplitude)", 0.01 if height is None else height, "m", lo=0, hi=1, floor=SIGNAL_FLOOR_M)
+    return Scenario("chirp", "kinematic", duration or 20.0, {"amplitude": a, "f_start": 0.5, "f_end": 20.0},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _force_step(*, target, force, duration, tolerance) -> Scenario:
+    tgt = "body" if target is None else arguments.name("target", target, TARGETS)
+    f = number("force", -1000.0 if force is None else force, "N", lo=-1e6, hi=1e6, nonzero=True,
+               floor=SIGNAL_FLOOR_N)
+    return Scenario("force_step", "force", duration or 3.0, {"target": tgt, "force": f},
+                    tolerance or TOLERANCE_KINEMATIC)
+
+
+def _pothole(*, speed, depth, length, ramp, representation, duration, tolerance) -> Scenario:
+    v = number("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
+    d = number("depth", 0.1 if depth is None else depth, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
+    length_ = number("length", 0.6 if length is None else length, "m", lo=0, hi=20)
+    r = number("ramp", 0.0 if ramp is None else ramp, "m", lo=0, hi=length_ / 2, lo_open=False)
+    return _feature("pothole", v, length_, {"speed": v, "depth": d, "length": length_, "ramp": r},
+                    representation or "boxes", duration, tolerance,
+                    functools.partial(terrain.pothole, depth=d, length=length_, ramp=r))
+
+
+def _bump(*, speed, height, length, representation, duration, tolerance) -> Scenario:
+    v = number("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
+    h = number("height", 0.08 if height is None else height, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
+    length_ = number("length", 3.7 if length is None else length, "m", lo=0, hi=50)
+    rep = representation or "heightfield"
+    return _feature("bump", v, length_, {"speed": v, "height": h, "length": length_}, rep, duration, tolerance,
+                    functools.partial(terrain.bump, height=h, length=length_, uniform=(rep == "heightfield")))
+
+
+def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scenario:
+    """A terrain feature ``feature`` [m] long at ``v`` [m/s] (the pothole, the bump):
+    ``profile(x_min=, x_max=)`` is its road over the extent [m] the run needs."""
+    dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
+    if v * dur > 5000:
+        raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
+    x_min, x_max = _road_extent(-max(LEAD_S * v, 0.6), feature, v, dur)
+    return Scenario(name, "terrain", dur, opts, tolerance or TOLERANCE_TERRAIN, speed=v,
+                    profile=profile(x_min=x_min, x_max=x_max), representation=rep, timestep=EDGE_TIMESTEP)
+
+
+def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
+    """A seeded ISO 8608 random road on a 1 cm heightfield, flat where the car starts."""
+    from qc_mujoco.standards import iso8608
+
+    v = number("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
+    if road_class is not None and not isinstance(road_class, str):
+        raise UnknownNameError("road class", road_class, iso8608.ROAD_CLASSES)
+    cls = "C" if road_class is None else road_class.upper()  # 'c' is class C
+    if cls not in iso8608.ROAD_CLASSES:
+        raise UnknownNameError("road class", cls, iso8608.ROAD_CLASSES)
+    seed_ = 0 if seed is None else arguments.whole("seed", seed, lo=0)
+    dur = duration or 10.0
+    lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
+    taper = ISO_ROAD_TAPER_M
+    length = lead_in + taper + v * dur + 3.0
+    if length > 5000:
+        raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
+    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel
+    # bridges everything shorter; a finer grid costs more per step for no change.
+    try:
+        road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in, taper=taper)
+    except ValueError as exc:
+        raise QcError(f"cannot make the ISO 8608 road: {exc}") from None
+    prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
+    # 0.2 ms: at highway speed the wheel meets a corner of the polyline road every step, and
+    # each time the stiff contact lets go for a step the light tread falls a0 dt^2 / 2 under
+    # the tyre's preload (a0 ~ 3e4 m/s^2): 15 mm at 1 ms, 0.6 mm at 0.2 ms. Measured on
+    # classes A-D at 20-30 m/s: displacement NRMSE 5-76% at 1 ms, 0.3-1.6% at 0.2 ms.
+    return Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
+                    tolerance or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
+
+
+# make()'s keyword -> the command line's option, where they differ; messages name the option.
+OPTION_FLAGS = {"representation": "--terrain"}
+
+
+def option_flag(keyword: str) -> str:
+    """The command-line option for make()'s ``keyword`` ('road_class' -> '--road-class')."""
+    return OPTION_FLAGS.get(keyword, "--" + keyword.replace("_", "-"))
+
+
+# make()'s numeric keyword -> its unit, for messages.
+OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "force": "N", "frequency": "Hz",
+                "ramp": "m", "road_offset": "m"}
+# Every keyword of make(), in its order (api.make_scenario and api.run refuse any other).
+OPTIONS = tuple(inspect.signature(make).parameters)[1:]
+
+# The registry: scenario name -> its Builder, in the order scenarios are listed.
+BUILDERS = {b.name: b for b in (
+    Builder("road_step", ("height",), _road_step),
+    Builder("sine", ("height", "frequency"), _sine),
+    Builder("chirp", ("height",), _chirp),
+    Builder("force_step", ("target", "force"), _force_step),
+    Builder("pothole", ("speed", "depth", "length", "ramp", "representation"), _pothole, _check_pothole_wheel),
+    Builder("bump", ("speed", "height", "length", "representation"), _bump),
+    Builder("iso_road", ("speed", "road_class", "seed"), _iso_road),
+    road_scenario.BUILDER,
+)}
+# Scenario name -> the options it takes.
+SCENARIOS = {name: b.options for name, b in BUILDERS.items()}
