@@ -1,113 +1,98 @@
-"""Sweep benchmark: 200 short pothole runs as a sweep on a local Dask cluster, against the
-same runs one after another through qc_mujoco.run, in this one process run.
+"""Sweep benchmark (issue 16): `qc-mujoco sweep` of 80 two-second pothole runs, end to end
+from the command line (interpreter start, imports, spec checks and, where it is used, the
+cluster's start included), against the same runs one after another through qc_mujoco.run
+in one process (its interpreter start and imports included too). Each is its own fresh
+process, timed from outside, with no run cache (--no-cache); in turn, ``--repeat`` times,
+so that a drift of the shared machine's speed falls on every variant alike.
 
-The baseline is qc_mujoco.run with its defaults: one core per run, as on a sweep worker.
-Until qc_mujoco.run took ``threads`` (default 1), each of its terrain runs rolled out its
-kinematic twin on the second core, and this baseline measured that: 1.37-1.38x, the target
-out of reach, because such a loop already uses part of the second core. The loop with
-threads=2 (what `qc-mujoco run` does for its one run) is still timed for comparison; the
-sweep's speed-up over it cannot exceed about 2 x (threads=2 loop) / (one-thread loop).
+Variants:
+  sequential   python -c "for each run: qc_mujoco.run(...)"
+  sweep        qc-mujoco sweep SPEC --out DIR --no-cache --no-progress (the executor picks
+               this process, on every core, for this grid: executor.in_process)
+  cluster      the same command with the executor's choice forced to the local cluster
+               (what the sweep did before issue 16); the in-process mode's gain over it.
 
-Run: python benchmarks/bench_sweep.py [--workers N]
-Target (issue 11), on 2 cores: speed-up >= 1.8x, and the sweep machinery's overhead at most
-10% of a run. The overhead per run is the cluster's worker time not spent inside runs
-(workers x sweep wall time - the runs' own wall times on their workers), over the runs,
-as a share of a run's time in the sequential loop. The cluster's start-up is timed apart
-(it is paid once per sweep, whatever its size). Exits non-zero if a target is missed.
+Run: python benchmarks/bench_sweep.py [--repeat N]
+Target (issue 16), on 2 cores: sequential / sweep >= 1.6x (best of the repeats for each).
+Exits non-zero if it is missed.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
-import numpy as np
-
-import qc_mujoco as qc
-from qc_mujoco.pipeline import cluster
-from qc_mujoco.analyses.sweep import driver, points
-from qc_mujoco.analyses.sweep.spec import parse_spec
-from qc_mujoco.analyses.sweep.store import ResultStore
-
-SPEC = """
-scenario = "pothole"
-description = "200 short pothole runs (bench_sweep)"
+SPEC = """scenario = "pothole"
+description = "80 two-second pothole runs (bench_sweep)"
 [grid]
 vehicle = ["ice", "ev"]
-speed = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]
-m_wheel = [35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
+speed = [1.0, 2.0, 3.0, 4.0, 5.0]
+m_wheel = [35.0, 45.0, 55.0, 65.0, 75.0, 85.0, 95.0, 105.0]
 [fixed]
-duration = 1.0
+duration = 2.0
 """
-TARGET_SPEEDUP = 1.8
-TARGET_OVERHEAD = 0.10
+TARGET_SPEEDUP = 1.6
+SEQUENTIAL = """
+import itertools, qc_mujoco as qc
+for vehicle, speed, m_wheel in itertools.product(["ice", "ev"], [1.0, 2.0, 3.0, 4.0, 5.0],
+                                                 [35.0, 45.0, 55.0, 65.0, 75.0, 85.0, 95.0, 105.0]):
+    qc.run(vehicle, "pothole", params={"m_wheel": m_wheel}, speed=speed, duration=2.0)
+"""
+CLUSTER = """
+import sys
+from qc_mujoco.pipeline import executor
+executor.in_process = lambda cost_s, **kw: False  # the local cluster, whatever the grid
+from qc_mujoco import cli
+sys.exit(cli.main(sys.argv[1:]))
+"""
 
 
-def sequential(configs, threads: int = 1) -> float:
+def _timed(argv: list[str], cwd: Path) -> tuple[float, float]:
+    """(wall time, CPU time) [s] of the command, its child processes (workers) included."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    for c in configs:
-        a = dict(c.axes)
-        qc.run(a["vehicle"], "pothole", params={"m_wheel": a["m_wheel"]}, speed=a["speed"], duration=a["duration"],
-               threads=threads)
-    return time.perf_counter() - start
+    proc = subprocess.run(argv, cwd=cwd, capture_output=True, text=True)
+    took = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        sys.exit(f"{argv[:3]} failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
+    return took, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--repeat", type=int, default=2)
     args = parser.parse_args()
-    import mujoco
-
-    mujoco.set_mju_user_warning(lambda message: None)
-    spec = parse_spec(SPEC, origin="bench_sweep")
-    configs = points.expand(spec)
-    n = len(configs)
-
-    qc.run("ev", "pothole", duration=1.0)  # warm: imports and first compile
-    start = time.perf_counter()
-    with cluster.connect(workers=args.workers) as client:
-        client.run(lambda: qc.run("ev", "pothole", duration=1.0) and None)  # warm each worker alike
-        t_up = time.perf_counter() - start
-        # Each loop runs half of the points before the sweep and half after it (the cluster
-        # idle), so that a slow drift of the shared machine's speed falls on both sides alike.
-        t_seq = sequential(configs[:n // 2])
-        t_two = sequential(configs[:n // 2], threads=2)
-        cpu0, main0 = client.run(time.process_time), time.process_time()
-        with tempfile.TemporaryDirectory() as tmp:
-            outcome = driver.run_sweep(spec, tmp, client=client, progress=False)
-            table = ResultStore(tmp).read()
-        cpu1, main_cpu = client.run(time.process_time), time.process_time() - main0
-        t_seq += sequential(configs[n // 2:])
-        t_two += sequential(configs[n // 2:], threads=2)
-    print(f"sequential: {n} runs through qc_mujoco.run in {t_seq:.2f} s ({1e3 * t_seq / n:.1f} ms per run)")
-    print(f"sequential, threads=2 (each twin on the second core): {t_two:.2f} s ({1e3 * t_two / n:.1f} ms per run)")
-    cpu = sum(cpu1[w] - cpu0[w] for w in cpu1 if w in cpu0)
-    t_sweep = outcome.wall_time_s
-    busy = float(np.nansum(np.array(table.column("wall_time_s").to_pylist(), dtype=float)))
-    ok = sum(s == "ok" for s in table.column("status").to_pylist())
-    overhead = (args.workers * t_sweep - busy) / n / (t_seq / n)
-    speedup = t_seq / t_sweep
-    print(f"local cluster: {args.workers} workers started and warmed in {t_up:.2f} s (once per sweep, not counted)")
-    print(f"sweep: {outcome.ran} runs ({ok} ok) in {t_sweep:.2f} s, {outcome.chunk_size} runs per task; "
-          f"worker time in runs {busy:.2f} s of {args.workers * t_sweep:.2f} s")
-    # A share well below 1 means the workers did not have a CPU each (other load on the
-    # machine): the speed-up then measures the machine, not the sweep.
-    print(f"workers' CPU time {cpu:.2f} s: {cpu / (args.workers * t_sweep):.0%} of {args.workers} CPUs over the sweep; "
-          f"runs on the workers took {busy / t_seq:.2f}x their time one after another")
-    print(f"this process (scheduler, driver, Parquet parts): {main_cpu:.2f} s CPU over the sweep")
-    print(f"the sweep against the threads=2 loop: {t_two / t_sweep:.2f}x (at most about {2 * t_two / t_seq:.2f}x)")
-    missed = []
+    py = sys.executable
+    times: dict = {"sequential": [], "sweep": [], "cluster": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        (tmp / "spec.toml").write_text(SPEC)
+        for k in range(args.repeat):
+            sweep = ["sweep", "spec.toml", "--no-cache", "--no-progress", "--out"]
+            times["sequential"].append(_timed([py, "-c", SEQUENTIAL], tmp))
+            times["sweep"].append(_timed([str(Path(py).with_name("qc-mujoco")), *sweep, f"sweep-{k}"], tmp))
+            times["cluster"].append(_timed([py, "-c", CLUSTER, *sweep, f"cluster-{k}"], tmp))
+    best = {name: min(w for w, _ in t) for name, t in times.items()}
+    for name, t in times.items():
+        print(f"{name:>10}: " + ", ".join(f"{w:.2f} s ({c:.1f} s CPU)" for w, c in t) + f"; best {best[name]:.2f} s, "
+              f"{1e3 * best[name] / 80:.0f} ms per run")
+    # Other work on the machine takes CPUs from the parallel variants, not from the loop.
+    print(f"load average over the last 5 minutes: {os.getloadavg()[1]:.2f} on {os.cpu_count()} CPUs")
+    speedup = best["sequential"] / best["sweep"]
+    print(f"in this process against the local cluster: {best['cluster'] / best['sweep']:.2f}x "
+          f"({os.cpu_count()} CPUs)")
+    print(f"sweep speed-up over the sequential loop: {speedup:.2f}x (target {TARGET_SPEEDUP}x)")
     if speedup < TARGET_SPEEDUP:
-        missed.append(f"speed-up below {TARGET_SPEEDUP}x")
-    if overhead > TARGET_OVERHEAD:
-        missed.append(f"overhead above {TARGET_OVERHEAD:.0%}")
-    if missed:
-        print(f"target missed ({args.workers} workers on {os.cpu_count()} CPUs): {'; '.join(missed)}")
-    print(f"sweep speed-up: {speedup:.2f}x (overhead {100 * overhead:.0f}% of a run)")
-    return 1 if missed else 0
+        print("target missed")
+        return 1
+    return 0
 
 
 if __name__ == "__main__":

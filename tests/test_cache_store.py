@@ -57,7 +57,10 @@ def _bad_entries(result, key, tmp_path) -> dict:
     header = {"key": key, "grading_version": cache.GRADING_VERSION, "qc_mujoco": qc.__version__}
     unknown = codec.pack(dict(structure, **{"$dataclass": "qc_mujoco.pipeline.runner.Stranger"}), arrays, header=header)
     missing = codec.pack(structure, arrays[:-1], header=header)
-    middle = len(good) // 2
+    # A bit flipped inside the largest array's bytes (not in a zip header field that readers
+    # ignore, such as a local header's copy of the sizes: the data would still be whole).
+    info = max(zipfile.ZipFile(io.BytesIO(good)).infolist(), key=lambda i: i.compress_size)
+    middle = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra) + info.compress_size // 2
     return {
         "truncated": good[:middle],
         "a flipped bit": good[:middle] + bytes([good[middle] ^ 1]) + good[middle + 1:],

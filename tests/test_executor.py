@@ -101,3 +101,18 @@ def test_other_types_are_refused_and_never_imported():
     assert "xml.dom.minidom" not in sys.modules
     with pytest.raises(codec.CodecError, match="not a frozen dataclass"):
         codec.decode({"$dataclass": "qc_mujoco.analyses.validation.runs:RunLog", "$id": 0, "fields": {}}, [])
+
+
+def test_a_batch_stays_in_this_process_while_a_cluster_would_not_pay():
+    from qc_mujoco.pipeline.executor import GIL_SHARE, IN_PROCESS_LOSS, in_process
+
+    # On 2 cores a batch runs IN_PROCESS_LOSS slower here: the cluster pays once the loss
+    # exceeds its start, at CLUSTER_START_S * 2 / (IN_PROCESS_LOSS - 1) of work.
+    even = CLUSTER_START_S * 2 / (IN_PROCESS_LOSS - 1)
+    assert in_process(0.99 * even, workers=2, batch=True) and not in_process(1.01 * even, workers=2, batch=True)
+    # On 16 cores the GIL bounds the threads here (1 / GIL_SHARE of them busy): far sooner.
+    even_16 = CLUSTER_START_S / (GIL_SHARE * IN_PROCESS_LOSS - 1 / 16)
+    assert in_process(0.99 * even_16, workers=16, batch=True) and not in_process(1.01 * even_16, workers=16, batch=True)
+    # Plain tasks run one after another here: only work below one cluster start stays.
+    assert in_process(0.99 * CLUSTER_START_S, workers=2, batch=False)
+    assert not in_process(CLUSTER_START_S, workers=2, batch=False)

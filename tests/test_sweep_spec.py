@@ -1,7 +1,5 @@
 """Sweep specs: parsing, name resolution, the Latin hypercube, one-line errors naming the key."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -110,43 +108,31 @@ def test_bad_specs_give_one_line_naming_the_key(text, match):
     assert "\n" not in str(info.value)
 
 
-def test_chunks_bound_runs_and_steps():
-    from qc_mujoco.analyses.sweep import driver
+def test_chunks_bound_items_and_cost():
+    from qc_mujoco.pipeline.executor import chunks
 
-    configs = points.expand(parse_spec(EXAMPLE))  # 8 runs of 2 s at the scenario's timestep
-    from qc_mujoco.scenario import scenarios
-
-    n = round(2.0 / scenarios.make("pothole").timestep)
-    assert {c.nstep for c in configs} == {n}
-    assert [len(c) for c in driver.chunks(configs, 3)] == [3, 3, 2]
-    assert [len(c) for c in driver.chunks(configs, 8, max_steps=2.5 * n)] == [2, 2, 2, 2]
-    assert [len(c) for c in driver.chunks(configs, 8, max_steps=10)] == [1] * 8  # a long run goes alone
-    assert [c.index for chunk in driver.chunks(configs, 3) for c in chunk] == list(range(8))
+    costs = [1.0] * 8
+    assert chunks(costs, 3) == [[0, 1, 2], [3, 4, 5], [6, 7]]
+    assert [len(c) for c in chunks(costs, 8, max_cost=2.5)] == [2, 2, 2, 2]
+    assert chunks(costs, 8, max_cost=0.5) == [[i] for i in range(8)]  # a costlier item goes alone
+    assert chunks([], 3) == []
 
 
 def test_guided_chunks_shrink_at_the_tail():
-    # 200 equal runs on 2 workers: whole tasks of 16 while there is plenty left, then each
-    # task at most the steps left / (GUIDED x workers), down to single runs at the end, so
-    # the workers' last tasks end within one run of each other.
-    from qc_mujoco.analyses.sweep import driver
+    # 200 equal items on 2 workers: whole chunks of 16 while there is plenty left, then each
+    # chunk at most the cost left / (GUIDED x workers), down to single items at the end, so
+    # the workers' last chunks end within one item of each other.
+    from qc_mujoco.pipeline.executor import GUIDED, chunks
 
-    configs = [dataclasses.replace(c, index=i) for i, c in
-               enumerate(points.expand(parse_spec(EXAMPLE)) * 25)]
-    sizes = [len(c) for c in driver.chunks(configs, 16, max_steps=float("inf"), workers=2)]
+    sizes = [len(c) for c in chunks([1.0] * 200, 16, max_cost=float("inf"), workers=2)]
     assert sum(sizes) == 200 and sizes[0] == 16
     assert sizes == sorted(sizes, reverse=True) and sizes[-4:] == [1, 1, 1, 1]
     left = 200
     for k in sizes:
-        assert k == 1 or k <= left / (driver.GUIDED * 2), (k, left)
+        assert k == 1 or k <= left / (GUIDED * 2), (k, left)
         left -= k
-    flat = [c.index for chunk in driver.chunks(configs, 16, max_steps=float("inf"), workers=2) for c in chunk]
+    flat = [i for chunk in chunks([1.0] * 200, 16, max_cost=float("inf"), workers=2) for i in chunk]
     assert flat == list(range(200))
-    # As the driver calls it: the step bound too (16 runs of 2 s at 0.25 ms would be 128,000
-    # steps), and work of other sweeps queued after these: then their tail is not cut fine.
-    n = configs[0].nstep
-    default = [len(c) for c in driver.chunks(configs, 16, max_steps=driver.STEPS_PER_TASK, workers=2)]
-    assert max(default) == driver.STEPS_PER_TASK // n and default[-1] == 1 and sum(default) == 200
-    before = [len(c) for c in driver.chunks(configs, 16, max_steps=driver.STEPS_PER_TASK, workers=2,
-                                             queued_after=100 * n * driver.GUIDED * 2)]
-    k = driver.STEPS_PER_TASK // n
-    assert before == [k] * (200 // k) + [200 % k]
+    # The cost bound too: 0.3 s items, at most 3 s a chunk, so 10 per chunk before the tail.
+    default = [len(c) for c in chunks([0.3] * 200, 16, max_cost=3.0, workers=2)]
+    assert max(default) == 10 and default[-1] == 1 and sum(default) == 200

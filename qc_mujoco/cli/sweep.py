@@ -1,14 +1,16 @@
-"""``qc-mujoco sweep SPEC.toml --out DIR`` (runs on Dask, results as Parquet, resumable) and
-``qc-mujoco sweep report DIR`` (Markdown + PNG + CSV of the stored results)."""
+"""``qc-mujoco sweep SPEC.toml --out DIR`` (on the one executor: Dask, or this process for a
+small grid; the run cache; results as Parquet, resumable) and ``qc-mujoco sweep report DIR``
+(Markdown + PNG + CSV of the stored results)."""
 
 from __future__ import annotations
 
 import argparse
 
+from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 
 USAGE_EXAMPLE = """examples:
-  qc-mujoco sweep spec.toml --out out/sweep                 # a local cluster, one worker per CPU
+  qc-mujoco sweep spec.toml --out out/sweep                 # a local cluster, or this process if small
   qc-mujoco sweep spec.toml --out out/sweep --scheduler tcp://host:8786
   qc-mujoco sweep report out/sweep                          # out/sweep/report/report.md, results.csv
 """
@@ -18,8 +20,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "sweep", help="run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
         description="Run every run of a sweep spec (TOML: scenario, [grid], [fixed], [random]) on a Dask "
-                    "cluster, each graded against the exact reference, one Parquet row per run in DIR/results/. "
-                    "The same command on the same DIR runs only what is not stored yet. "
+                    "cluster (or in this process, on every core, for a grid too small to pay for one), each "
+                    "graded against the exact reference, one Parquet row per run in DIR/results/. "
+                    "The same command on the same DIR runs only what is not stored yet; a run already in the "
+                    "run cache (another sweep's, a study's) is read back. "
                     "`qc-mujoco sweep report DIR` writes DIR/report/ (Markdown, PNG, CSV).",
         epilog=USAGE_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -31,14 +35,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", metavar="SPEC.toml | report", help="the sweep spec, or 'report' followed by DIR")
     p.add_argument("dir", nargs="?", metavar="DIR", help="(report only) the sweep folder")
     p.add_argument("--out", metavar="DIR", help="sweep folder: results/ and spec.toml go here")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
-                        "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster]")
-    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
+    add_pipeline_options(p)
     p.add_argument("--chunk-size", type=int, metavar="N",
                    help="runs per Dask task, every task [default: ~4 tasks per worker, <= 16, smaller at the end]")
     p.add_argument("--retry-failed", action="store_true", help="run again the runs stored as failed")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--metric", default=None, metavar="COLUMN",
                    help="(report) the metric plotted against each axis [default: worst_displacement_nrmse]")
     p.add_argument("--pareto", default=None, metavar="X,Y",
@@ -56,25 +56,29 @@ def run(args) -> int:
     if args.chunk_size is not None and args.chunk_size < 1:
         raise QcError(f"--chunk-size must be at least 1, got {args.chunk_size}")
     from qc_mujoco.fileio import files
-    from qc_mujoco.pipeline import cluster
+    from qc_mujoco.pipeline import cache, cluster
     from qc_mujoco.analyses.sweep import driver, folder, spec
 
     folder.check_name(args.out, what="--out")
     cluster.check_workers(args.workers, args.scheduler)
     sweep_spec = spec.load_spec(args.spec)
     # Every run checked and the folder checked, nothing created: before any cluster starts.
-    # The folder is written (spec.toml, results/) only once the cluster is there.
     configs = driver.check(sweep_spec, args.out, create=False, progress=not args.no_progress)
-    with files.terminate_as_interrupt(), cluster.connect(args.scheduler, workers=args.workers) as client:
-        outcome = driver.run_sweep(sweep_spec, args.out, client=client, chunk_size=args.chunk_size,
-                                   retry_failed=args.retry_failed, progress=not args.no_progress, configs=configs)
+    options = pipeline_options(args)
+    cache.open_cache(options["cache"])  # a bad --cache is refused before the sweep folder is written
+    with files.terminate_as_interrupt():
+        outcome = driver.run_sweep(sweep_spec, args.out, chunk_size=args.chunk_size, retry_failed=args.retry_failed,
+                                   progress=not args.no_progress, configs=configs, **options)
     print(format_outcome(outcome))
     return 0
 
 
 def format_outcome(o) -> str:
     lines = [f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
-             f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"]
+             f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"
+             + (f" ({o.where})" if o.where and o.where != "cache" else "")]
+    if o.cached:
+        lines.append(f"  {o.cached} of them read from the run cache")
     if o.retried:
         lines.append(f"  {o.retried} failed runs were run again (--retry-failed)")
     if o.failed:

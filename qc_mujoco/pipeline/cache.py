@@ -1,43 +1,32 @@
-"""The run cache: a run's result stored under a hash of everything that determines it, so
-that a run asked for again (by qc.run, and later validate, paper, sweeps and studies) is
-read back instead of computed.
+"""The run cache: a run's or a task's result stored under a hash of everything that
+determines it, read back instead of computed (qc.run, validate, paper, sweeps, studies).
 
-    store = open_cache(True)  # the user's cache folder (a path: that folder; None/False: no cache)
-    prepared = runner.prepare(vehicle, scenario)
-    key = run_key(vehicle, scenario, prepared)
-    result = store.get(key)  # None: not cached (or a bad entry)
-    if result is None:
-        result = store.put(key, runner.execute(vehicle, scenario, prepared))  # put returns it
+    store = open_cache(True)  # the user's cache folder (a path: that folder; None/False: none)
+    key = run_key(vehicle, scenario, prepared)  # prepared = runner.prepare(vehicle, scenario)
+    result = store.get(key) or store.put(key, runner.execute(vehicle, scenario, prepared))
 
-**The key** (:func:`run_key`) is a SHA-256 over: the compiled model (its MJB bytes, by
-their SHA-256 ``BuiltModel.model_hash``), the equilibrium it starts from, the inputs on the
-time grid (time, road, forces, carriage positions, start and speed), the engine settings
-(integrator, timestep), the grading rules (the Scenario: its options, tolerance, kind,
-profile), the vehicle and its QuarterCarParams, the versions the run's provenance names
-(qc_mujoco, mujoco, numpy, rerun, python; scipy too), :data:`GRADING_VERSION`, and a
-SHA-256 of the source files of qc_mujoco and linear_ref (so a checkout whose code changed
-never reads a result of the old code, even where nobody bumped a version).
+**A run's key** (:func:`run_key`) is a SHA-256 over the compiled model (its MJB bytes'
+SHA-256, ``BuiltModel.model_hash``) and its equilibrium, the inputs on the time grid, the
+engine settings, the grading rules (the Scenario), the vehicle and its QuarterCarParams,
+the versions the provenance names (and scipy's), :data:`GRADING_VERSION`, and a SHA-256 of
+the source of qc_mujoco and linear_ref (a checkout whose code changed never reads the old
+code's results, even where nobody bumped a version). **A task's key** (:func:`task_key`,
+for the executor) hashes its function's name, its arguments, the package version,
+GRADING_VERSION and the source hash.
 
-**GRADING_VERSION must be bumped whenever what a run computes changes**: the engine, the
-references, the comparison, flights, findings (compare.py, flights.py, findings.py,
-runner.py, engine.py, linear_ref). The source hash catches it in a checkout; the constant
-says it for installed copies and for readers of this file.
+**GRADING_VERSION must be bumped whenever what a run computes changes** (the engine, the
+references, compare.py, flights.py, findings.py, runner.py, linear_ref): the source hash
+catches it in a checkout; the constant says it for installed copies.
 
-**A task's key** (:func:`task_key`, for qc_mujoco.pipeline.executor) hashes the task's
-function by name, its arguments, the package version, GRADING_VERSION and the source hash;
-its entry is stored like a run's and read back with ``load``/``store``.
-
-**An entry** is one file ``run-<key>.npz`` (:mod:`qc_mujoco.pipeline.codec`: the arrays and
-a JSON of the structure, no pickle), written atomically (a hidden temporary renamed into
-place, qc_mujoco.fileio.files.atomic_file): several processes may write the same or different keys
-at once, a reader sees a whole entry or none, and no lock file is ever left. An entry that
-is corrupt, truncated, of another format or that fails to rebuild is ignored (``get``
-returns None, the run is computed and the entry rewritten). A write that fails (a full
-disk) leaves the run's result as it is: caching is never why a run fails.
+**An entry** is one file ``run-<key>.npz`` (qc_mujoco.pipeline.codec: no pickle), written
+atomically (files.atomic_file): several processes may write at once, a reader sees a whole
+entry or none, and no lock file is left. An entry that is corrupt, of another format or
+that fails to rebuild is ignored (recomputed and rewritten); a write that fails (a full
+disk) is skipped: caching is never why a run fails.
 
 **The folder** holds a ``CACHEDIR.TAG`` (the Cache Directory Tagging standard: backup tools
-skip it) that marks it as qc-mujoco's; the cache uses only a new folder, an empty one or
-one it marked, and :func:`clear` removes only its own entries by their name pattern.
+skip it) marking it as qc-mujoco's; only a new folder, an empty one or one so marked is
+used, and :func:`clear` removes only entries, by their name pattern.
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
-"""Where a sweep runs: an existing Dask cluster (``--scheduler ADDRESS``, or Dask's own
+"""Which Dask cluster the executor uses: an existing one (``--scheduler ADDRESS``, or Dask's
 configuration key ``scheduler-address`` / ``DASK_SCHEDULER_ADDRESS``), else a local cluster
-sized to the machine (one single-threaded worker process per CPU), started and stopped
-here.
+sized to the machine (one single-threaded worker process per CPU), started and stopped here.
 
 Ctrl-C reaches every process of the terminal's process group: the local cluster's worker
-processes ignore SIGINT (sweep.worker_setup, a Dask preload), so that only this process
-handles it and closes them, quietly. An existing scheduler is probed first
-(:func:`probe`): an address where nothing listens fails within PROBE_TIMEOUT_S.
+processes ignore SIGINT (this module is their Dask preload: :func:`dask_setup`), so that only
+this process handles it and closes them, quietly (a worker that also handled it would print
+a KeyboardInterrupt traceback each). An existing scheduler is probed first (:func:`probe`):
+an address where nothing listens fails within PROBE_TIMEOUT_S.
 """
 
 from __future__ import annotations
@@ -14,13 +14,15 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
 import socket
+import threading
 import time
 from typing import Iterator
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["connect", "scheduler_address", "check_workers", "probe"]
+__all__ = ["connect", "scheduler_address", "check_workers", "probe", "dask_setup", "ignore_sigint"]
 
 CONNECT_TIMEOUT_S = 10  # s for Dask's handshake with a scheduler that accepted the connection
 # s to open a TCP connection to an existing scheduler: one that listens answers in
@@ -41,11 +43,11 @@ LOCAL_HTTP = "127.0.0.1:0"
 #   A value already in this process's environment is still inherited by the workers.
 # - No statistical profiler: it samples every thread 100 times a second for the dashboard's
 #   profile page, which needs bokeh, not a dependency here.
-# - Workers ignore SIGINT (sweep.worker_setup): Ctrl-C to the process group is this
-#   process's to handle; each worker would print a traceback of its own.
+# - Workers ignore SIGINT (dask_setup below, run in every worker process, one a nanny
+#   restarts included, before it takes tasks): Ctrl-C to the process group is this process's.
 LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                 "distributed.worker.profile.enabled": False,
-                "distributed.worker.preload": ["qc_mujoco.pipeline.worker_setup"]}
+                "distributed.worker.preload": [__name__]}
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -158,3 +160,17 @@ def _quiet_shutdown() -> None:
     cancelled, workers stopped mid-task: expected, and not the user's to read)."""
     for name in ("distributed", "tornado", "asyncio"):
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def ignore_sigint() -> bool:
+    """SIGINT ignored in this process (from its main thread only, where Python can set
+    handlers); True when set."""
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return True
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook (LOCAL_CONFIG): called with each local worker as it starts."""
+    ignore_sigint()

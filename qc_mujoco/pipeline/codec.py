@@ -1,18 +1,15 @@
-"""A run's frozen dataclasses as plain data and back: one ``.npz`` holding every array and
-a JSON of the structure, rebuilt into the same types. No pickle: reading an entry never
-runs code (``numpy.load(allow_pickle=False)``, ``json.loads``, and constructors of an
-allow-list of the testbed's own dataclasses).
+"""Frozen dataclasses as plain data and back: one ``.npz`` of every array and a JSON of the
+structure, rebuilt into the same types. No pickle: reading never runs code
+(``numpy.load(allow_pickle=False)``, ``json.loads``, constructors of an allow-list).
 
-The walker is generic: a frozen dataclass defined in ``qc_mujoco`` or ``linear_ref`` (a
-run's parts, a task's results; see :func:`dataclass_type`) becomes
-``{"$dataclass": name, "$id": n, "fields": {...}}`` (a second reference to the same object,
+A frozen dataclass of ``qc_mujoco`` or ``linear_ref`` (:func:`dataclass_type`) becomes
+``{"$dataclass": name, "$id": n, "fields": {...}}`` (a second reference to the same object
 ``{"$ref": n}``: a kinematic run's reference *is* its linear response), an array
-``{"$array": k}`` (member ``a<k>`` of the npz; the same array object is stored once), a
-numpy scalar ``{"$scalar": dtype, "value": v}`` (a complex one ``"value": [re, im]``), a tuple ``{"$tuple": [...]}``, a dict
-``{"$dict": [[key, value], ...]}`` (any keys, in order); None, bool, int, float (nan and
-inf included, as Python's json writes them) and str are themselves. Anything else is
-refused when writing (TypeError), so that a field of a new type is caught by the round-trip
-tests rather than stored wrongly.
+``{"$array": k}`` (npz member ``a<k>``, each array object once), a numpy scalar
+``{"$scalar": dtype, "value": v}`` (complex: ``[re, im]``), a tuple ``{"$tuple": [...]}``, a
+dict ``{"$dict": [[key, value], ...]}``; None, bool, int, float (nan, inf) and str are
+themselves. Anything else is refused (TypeError), so that a field of a new type is caught
+by the round-trip tests rather than stored wrongly.
 """
 
 from __future__ import annotations

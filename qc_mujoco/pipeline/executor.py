@@ -1,70 +1,93 @@
-"""One executor for the analyses' tasks: cached, resumable, in this process or on Dask.
+"""One executor for every analysis' tasks: cached, resumable, in this process or on Dask.
 
 A :class:`Task` is plain data: a module-level function by import path ("module:qualname"),
-its arguments (plain data and frozen dataclasses of qc_mujoco / linear_ref, which the
-codec stores and hashes), a label for the progress bar and an estimate of its cost [s].
-:func:`run_tasks` gives their results in task order:
+its arguments (what the codec stores and hashes), a progress label and an estimated cost.
+:func:`run_tasks` gives their results in task order: a task whose key
+(:func:`qc_mujoco.pipeline.cache.task_key`) is in the cache is read back; the rest run on
+the Dask ``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else in this process
+where a local cluster costs more than it saves (:func:`in_process`), else on a local
+cluster (qc_mujoco.pipeline.cluster). Each result is cached as it arrives, so an analysis
+stopped by Ctrl-C, SIGTERM or a kill resumes: its finished tasks are hits.
 
-- a task whose key (:func:`qc_mujoco.pipeline.cache.task_key`: the function, its
-  arguments, the package version and the source hash) has an entry in the cache is read
-  back, not run;
-- the rest run in this process when their estimated cost is below :data:`CLUSTER_START_S`
-  (a local cluster costs more to start than it saves) or one worker is asked for, else on
-  the local Dask cluster (:mod:`qc_mujoco.pipeline.cluster`: one single-threaded worker per
-  CPU, ignoring SIGINT) or the scheduler given (``scheduler`` / DASK_SCHEDULER_ADDRESS);
-- each result is stored in the cache as it arrives (atomically), so an analysis stopped by
-  Ctrl-C, SIGTERM or a kill resumes when run again: its finished tasks are cache hits.
+``batch=True`` (sweeps): a task's function takes a sequence of items and ``nthread`` and
+returns one result per item; the tasks' items (``args == (item,)``) go in chunks, one Dask
+task per chunk, or here one chunk per thread: MuJoCo's rollout releases the GIL, so the
+rollouts (most of a run) run side by side while one chunk's grading overlaps another's.
 
-Task functions isolate their own divergences and warnings (engine.run_isolated,
-validation.runs.RunLog) and return them as data; an exception from a task is a bug and
-is raised here.
+Task functions isolate their own divergences and warnings (engine.run_isolated) and return
+them as data; an exception from a task is a bug, raised here.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
+import os
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Callable
 
 from qc_mujoco.pipeline import cache as run_cache
+from qc_mujoco.pipeline import cluster
 
-__all__ = ["CLUSTER_START_S", "Outcome", "Task", "call", "run_tasks"]
+__all__ = ["CLUSTER_START_S", "Outcome", "Task", "call", "chunks", "in_process", "run_tasks"]
 
-# Measured on 2 cores: connect() of a 2-worker local cluster, its first task included,
-# took 2.4-3.1 s; work estimated below this runs in this process.
-CLUSTER_START_S = 3.0
+# A local cluster's cost, measured on this 2-core machine (load average ~3.9, others' work
+# beside it), 4 times each: connect() of 2 workers 2.0-2.8 s, the workers' first import of
+# the runner 1.4-1.9 s, closing 0.7-1.1 s; 4.2-5.2 s in all. Work that saves less than
+# this on a cluster runs in this process.
+CLUSTER_START_S = 4.5
+# A batch here, one chunk per thread, holds the GIL while a run is prepared and graded, not
+# in its rollout: 22 + 34 ms of a 2 s pothole run's 278 ms (GIL_SHARE), so threads beyond
+# 1 / GIL_SHARE gain nothing. Below that it is IN_PROCESS_LOSS slower than as many cluster
+# workers once started: bench_sweep's 80 such runs on 2 cores (load average 4.3 from other
+# work) took 21.4 s of CPU here, 20.3 s one after another (1.05x), 30.1 s on the local
+# cluster; 1.15 leaves a margin for waits on the GIL.
+GIL_SHARE = 0.2
+IN_PROCESS_LOSS = 1.15
+MAX_CHUNK = 16  # items per chunk at most: a lost task costs little, and progress stays smooth
+TASKS_PER_WORKER = 4  # aim for this many chunks per worker, for load balance
+# Estimated seconds per chunk at most (one item at least): the ~1 ms a Dask task costs stays
+# negligible while long runs (an ISO road: 50,000 steps, ~2 s) go one or two per chunk.
+MAX_CHUNK_COST_S = 3.0
+# Guided scheduling's divisor (see chunks): the tail's chunks shrink as the work left does.
+# With 2 workers and whole-size tasks, the one that finished first waited about half a
+# task at the end: bench_sweep (200 runs, 2 workers) measured 5-7% overhead per run with
+# 13 tasks of 16, 3% with the guided tail (24 tasks).
+GUIDED = 2
 
 
 @dataclass(frozen=True)
 class Task:
-    """One unit of work: ``function`` ("package.module:qualname", module level) applied to
-    ``args``; ``label`` names it in the progress bar; ``cost_s`` is its estimated cost on
-    one core [s] (progress weight, and whether a cluster pays)."""
+    """``function`` ("module:qualname") applied to ``args``; ``cost_s``: estimated cost on
+    one core [s]; ``ident``: what the key hashes in place of ``args`` (a sweep run's run_id:
+    the same run at another index, in another sweep, is the same entry)."""
 
     function: str
     args: tuple
     label: str
     cost_s: float = 1.0
+    ident: tuple | None = None
 
     @property
     def key(self) -> str:
-        """The task's cache key (64 hex digits)."""
-        return run_cache.task_key(self.function, self.args)
+        return run_cache.task_key(self.function, self.args if self.ident is None else self.ident)
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """What :func:`run_tasks` did: ``results`` in task order, ``seconds`` each took to
-    compute [s] (0 for a cache hit), ``hits`` read from the cache, ``computed`` run, and
-    ``where`` they ran ('cache' when none ran, 'process', 'local cluster', or an address)."""
+    """``results`` in task order, ``seconds`` each took [s] (0 for a hit, a chunk's share in
+    a batch), ``hits``, ``computed``, ``where`` ('cache', 'process', 'local cluster' or an
+    address) and ``chunk_size`` (most items per chunk)."""
 
     results: tuple
     seconds: tuple
     hits: int
     computed: int
     where: str
+    chunk_size: int = 1
 
 
 def resolve(function: str) -> Callable:
@@ -83,65 +106,174 @@ def call(function: str, args: tuple) -> tuple:
     return value, time.perf_counter() - t0
 
 
-def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None, cache=True,
-              progress: bool | Callable = True, label: str = "tasks") -> Outcome:
-    """Run ``tasks`` (see the module docstring). ``cache``: as qc.run's (True the user's
-    cache folder, a path that folder, False/None none). ``progress``: True a tqdm bar on
-    stderr when it is a terminal, False none, or a callable told ``(task.label, cost_s)``
-    as each task is done (hits included)."""
-    from qc_mujoco.pipeline import cluster
+def call_batch(function: str, items: tuple, nthread: int = 1) -> tuple:
+    """(``function(items, nthread=nthread)``, its wall time [s]): a worker's chunk."""
+    t0 = time.perf_counter()
+    values = tuple(resolve(function)(items, nthread=nthread))
+    return values, time.perf_counter() - t0
 
+
+def chunks(costs, size: int, *, max_cost: float = MAX_CHUNK_COST_S, workers: int | None = None) -> list[list[int]]:
+    """Indices of ``costs`` [s] in consecutive lists of at most ``size`` items and ``max_cost``
+    (a costlier item alone). With ``workers``, guided: a chunk holds at most 1/(GUIDED x
+    workers) of the cost not yet handed out, so the workers run out of work together (Dask
+    hands out queued tasks in submission order)."""
+    remaining = float(sum(costs))
+
+    def limit() -> float:
+        return max_cost if workers is None else min(max_cost, remaining / (GUIDED * max(1, workers)))
+
+    out, current, spent, cap = [], [], 0.0, limit()
+    for i, c in enumerate(costs):
+        if current and (len(current) == size or spent + c > cap):
+            out.append(current)
+            remaining -= spent
+            current, spent, cap = [], 0.0, limit()
+        current.append(i)
+        spent += c
+    if current:
+        out.append(current)
+    return out
+
+
+def in_process(cost_s: float, *, workers: int, batch: bool) -> bool:
+    """Whether ``cost_s`` [s on one core] is done sooner here than on a local cluster of
+    ``workers`` (CLUSTER_START_S, then cost_s / workers): plain tasks run one after another
+    here; a batch on ``workers`` threads, at most 1 / GIL_SHARE of them busy."""
+    if not batch:
+        return cost_s < CLUSTER_START_S
+    here = max(cost_s / workers, GIL_SHARE * cost_s) * IN_PROCESS_LOSS
+    return here < CLUSTER_START_S + cost_s / workers
+
+
+def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None, client=None, cache=True,
+              progress: bool | Callable = True, label: str = "tasks", batch: bool = False,
+              chunk_size: int | None = None, retries: int = 0, keep: Callable | None = None,
+              on_done: Callable | None = None) -> Outcome:
+    """Run ``tasks`` (module docstring).
+
+    Args:
+      scheduler, workers, client: the Dask scheduler's address, the local cluster's size
+        (None: one per CPU; threads here), or a distributed.Client to use.
+      cache: as qc.run's (True the user's cache folder, a path that folder, False/None none).
+      progress: True a tqdm bar on a terminal's stderr, False none, or a callable told
+        ``(task.label, cost_s)`` as each task is done (hits included).
+      batch, chunk_size: chunks (module docstring) of ``chunk_size`` items (default: at most
+        MAX_CHUNK and MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, a guided tail).
+      retries: Dask retries of a task that raises (a lost worker's are rescheduled anyway).
+      keep: ``keep(result)`` False: not cached (a sweep's failed runs).
+      on_done: ``on_done(indices, results, cached)`` as results arrive: the hits first.
+    """
     tasks = list(tasks)
-    cluster.check_workers(workers, scheduler)
+    if client is None:
+        cluster.check_workers(workers, scheduler)
     store = run_cache.open_cache(cache)
     keys = [t.key if store is not None else None for t in tasks]  # no cache: args need only pickle
     results, seconds = [None] * len(tasks), [0.0] * len(tasks)
-    done = [False] * len(tasks)
     tick, close = _progress(progress, sum(t.cost_s for t in tasks), label)
+    size = 1
     try:
+        hits = []
         for i, key in enumerate(keys):
-            if store is not None:
-                value = store.load(key)
-                if type(value) is tuple and len(value) == 1:  # a task's entry: (result,)
-                    results[i], done[i] = value[0], True
-                    tick(tasks[i])
-        todo = [i for i in range(len(tasks)) if not done[i]]
+            value = store.load(key) if store is not None else None
+            if type(value) is tuple and len(value) == 1:  # a task's entry: (result,)
+                results[i] = value[0]
+                hits.append(i)
+                tick(tasks[i])
+        if hits and on_done is not None:
+            on_done(hits, [results[i] for i in hits], True)
+        todo = sorted(set(range(len(tasks))) - set(hits))
 
-        def arrived(i: int, value, took: float) -> None:
-            results[i], seconds[i] = value, took
-            if store is not None:
-                store.store(keys[i], (value,))
-            tick(tasks[i])
+        def arrived(indices: list, values, took: float) -> None:
+            for i, value in zip(indices, values):
+                results[i], seconds[i] = value, took / len(indices)
+                if store is not None and (keep is None or keep(value)):
+                    store.store(keys[i], (value,))
+                tick(tasks[i])
+            if on_done is not None:
+                on_done(list(indices), list(values), False)
 
-        address = cluster.scheduler_address(scheduler)
+        address = None if client is not None else cluster.scheduler_address(scheduler)
+        n = workers or os.cpu_count() or 1
+        cost = sum(tasks[i].cost_s for i in todo)
+        local = client is None and address is None and (workers == 1 or len(todo) == 1
+                                                       or in_process(cost, workers=n, batch=batch))
+        if batch and todo:
+            size = chunk_size or max(1, min(MAX_CHUNK, math.ceil(len(todo) / (n * TASKS_PER_WORKER))))
+            guided = {"workers": n} if chunk_size is None else {"max_cost": math.inf}
+            groups = [[todo[j] for j in g] for g in chunks([tasks[i].cost_s for i in todo], size, **guided)]
+        else:
+            groups = [[i] for i in todo]
         if not todo:
             where = "cache"
-        elif address is None and (workers == 1 or sum(tasks[i].cost_s for i in todo) < CLUSTER_START_S
-                                  or len(todo) == 1):
+        elif local:
             where = "process"
-            for i in todo:
-                arrived(i, *call(tasks[i].function, tasks[i].args))
+            _in_this_process(tasks, groups, arrived, batch=batch, threads=n)
         else:
-            where = address or "local cluster"
-            _on_dask(tasks, todo, keys, arrived, scheduler=scheduler, workers=workers)
+            where = address or ("local cluster" if client is None else client.scheduler.address)
+            _on_dask(tasks, groups, keys, arrived, batch=batch, retries=retries, client=client,
+                     scheduler=scheduler, workers=workers)
     finally:
         close()
-    return Outcome(tuple(results), tuple(seconds), len(tasks) - len(todo), len(todo), where)
+    return Outcome(tuple(results), tuple(seconds), len(hits), len(todo), where, size)
 
 
-def _on_dask(tasks: list, todo: list, keys: list, arrived: Callable, *, scheduler, workers) -> None:
-    """Submit tasks ``todo`` (indices) to the cluster, the costliest first, and hand each
-    result to ``arrived(i, value, seconds)`` as it comes."""
-    from distributed import as_completed
-
-    from qc_mujoco.pipeline import cluster
-
-    with cluster.connect(scheduler, workers=workers) as client:
-        order = sorted(todo, key=lambda i: -tasks[i].cost_s)
-        futures = {client.submit(call, tasks[i].function, tasks[i].args, pure=False, retries=0,
-                                 key=f"qc-task-{keys[i]}" if keys[i] else None): i for i in order}
+def _in_this_process(tasks: list, groups: list, arrived: Callable, *, batch: bool, threads: int) -> None:
+    """Plain tasks one after another; chunks of a batch on ``threads`` threads."""
+    if not batch:
+        for (i,) in groups:
+            value, took = call(tasks[i].function, tasks[i].args)
+            arrived([i], [value], took)
+        return
+    pool = ThreadPoolExecutor(max_workers=max(1, min(threads, len(groups))))
+    try:
+        futures = {pool.submit(call_batch, tasks[g[0]].function, tuple(tasks[i].args[0] for i in g)): g
+                   for g in groups}
         for future in as_completed(futures):
             arrived(futures[future], *future.result())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)  # an interrupted batch waits for its running chunks only
+
+
+def _on_dask(tasks: list, groups: list, keys: list, arrived: Callable, *, batch: bool, retries: int, client,
+             scheduler, workers) -> None:
+    """Submit ``groups`` (task indices: one task, or a chunk) as cut (a batch) or costliest
+    first, each result to ``arrived(indices, values, seconds)`` as it comes."""
+    import contextlib
+
+    from distributed import as_completed as dask_completed
+
+    with (contextlib.nullcontext(client) if client is not None else cluster.connect(scheduler, workers=workers)) as cl:
+        # Each worker imports the tasks' modules once, before any task: two worker threads
+        # unpickling arguments while importing a task's package deadlocked on its module lock
+        # (importlib's _DeadlockError, seen in 3 of 5 cold `validate --quick` runs).
+        cl.run(import_modules, sorted({t.function.partition(":")[0] for t in tasks}))
+        if not batch:
+            groups = sorted(groups, key=lambda g: -tasks[g[0]].cost_s)
+        futures = {}
+        for g in groups:
+            first = tasks[g[0]]
+            if batch:
+                name = f"qc-chunk-{keys[g[0]]}-{len(g)}" if keys[g[0]] else None
+                f = cl.submit(call_batch, first.function, tuple(tasks[i].args[0] for i in g), pure=False,
+                              retries=retries, key=name)
+            else:
+                f = cl.submit(call, first.function, first.args, pure=False, retries=retries,
+                              key=f"qc-task-{keys[g[0]]}" if keys[g[0]] else None)
+            futures[f] = g
+        try:
+            for future in dask_completed(futures):
+                value, took = future.result()
+                arrived(futures[future], value if batch else (value,), took)
+                future.release()
+        finally:
+            cl.cancel([f for f in futures if not f.done()])
+
+
+def import_modules(modules: list[str]) -> None:
+    """Import ``modules`` (on a worker, through Client.run)."""
+    for module in modules:
+        importlib.import_module(module)
 
 
 def _progress(progress, total: float, label: str) -> tuple[Callable, Callable]:

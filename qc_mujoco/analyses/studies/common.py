@@ -1,6 +1,6 @@
 """What every study shares: its TOML file shipped in this package, sweep specs written as
 TOML text (so that each sweep folder stores the spec it holds), and running a study's
-sweeps on one Dask client, each in its own folder under the study's folder."""
+sweeps as one batch on the executor, each in its own folder under the study's folder."""
 
 from __future__ import annotations
 
@@ -51,12 +51,12 @@ def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
     return parse_spec(to_toml(spec), origin=origin)
 
 
-def run_sweeps(specs: dict, out: Path, *, client, progress: bool = True) -> dict:
-    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) on
-    ``client``, all tasks submitted together; returns {name: SweepOutcome}. Every spec is
-    checked before any runs."""
+def run_sweeps(specs: dict, out: Path, *, progress: bool = True, **options) -> dict:
+    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored), all as
+    one batch; returns {name: SweepOutcome}. Every spec is checked before any runs.
+    ``options``: driver.run_sweeps' (client, scheduler, workers, cache)."""
     outcomes = driver.run_sweeps([(spec, out / SWEEPS_DIR / name) for name, spec in specs.items()],
-                                 client=client, progress=progress)
+                                 progress=progress, **options)
     return dict(zip(specs, outcomes))
 
 

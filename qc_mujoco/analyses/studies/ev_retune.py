@@ -97,7 +97,8 @@ def _seat_scan(grid: ev_linear.LinearGrid, factors: np.ndarray) -> tuple[float, 
     return best
 
 
-def run(out: Path, *, client, quick: bool = False, progress: bool = True) -> Path:
+def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> Path:
+    """Run the study's sweeps (``options``: driver.run_sweeps') and write its report; its path."""
     data = load(quick)
     data["_quick"] = quick
     lin = data["linear"]
@@ -105,7 +106,7 @@ def run(out: Path, *, client, quick: bool = False, progress: bool = True) -> Pat
                                  speeds=lin["speeds"])
     cands = candidates(grid, int(data["verify"]["candidates"]))
     specs = _specs(data, cands)
-    common.run_sweeps(specs, out, client=client, progress=progress)
+    common.run_sweeps(specs, out, progress=progress, **options)
     return write_report(out, data, grid, cands, quick=quick)
 
 

@@ -1,5 +1,6 @@
-"""What a worker does with one task: a chunk of runs, prepared one by one, simulated
-together in one batched MuJoCo rollout (``engine.run_batch``), then graded one by one.
+"""What a worker does with one chunk of a sweep's runs: prepared one by one, simulated
+together in one batched MuJoCo rollout (engine.run_isolated, the one divergence and warning
+isolation), then graded one by one.
 
 A run that raises (a bad combination, a divergence, a road file whose bytes are no longer
 those the sweep checked: RunConfig.road_sha256) becomes a failed record; the others in its
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from qc_mujoco.sim import engine
+from qc_mujoco.sim import engine, library
 from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.sweep import settings
@@ -21,22 +22,9 @@ from qc_mujoco.analyses.sweep.rows import RunRecord, failed_record, record_from_
 
 __all__ = ["run_chunk"]
 
-_quiet = False
-
-
-def _silence_mujoco() -> None:
-    """MuJoCo prints its warnings; the engine reads them from mjData (as the CLI does)."""
-    global _quiet
-    if not _quiet:
-        import mujoco
-
-        mujoco.set_mju_user_warning(lambda message: None)
-        _quiet = True
-
-
-def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
-    """Run, grade and record every run of ``configs`` (in the order given)."""
-    _silence_mujoco()
+def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunRecord, ...]:
+    """Run, grade and record every run of ``configs`` (in the order given), the rollout
+    on ``nthread`` threads (the executor's batch function: qc_mujoco.pipeline.executor)."""
     records: dict[int, RunRecord] = {}
     ready = []  # (position, config, scenario, prepared, seconds spent preparing)
     hashes: dict = {}  # road file -> sha256, once per chunk
@@ -51,7 +39,8 @@ def run_chunk(configs: tuple[RunConfig, ...]) -> tuple[RunRecord, ...]:
             continue
         ready.append((pos, config, scenario, prepared, time.perf_counter() - start))
 
-    results = engine.run_isolated([r[3] for r in ready], nthread=1)
+    library.quiet_warnings()  # printed copies of what the engine reads from mjData
+    results = engine.run_isolated([r[3] for r in ready], nthread=nthread)
     for (pos, config, scenario, prepared, prep_s), eng in zip(ready, results):
         start = time.perf_counter()
         if isinstance(eng, Exception):

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 from qc_mujoco.grading import ride
 
-__all__ = ["EXTRAS", "RIDE_METRICS"]
-
-RIDE_METRICS = tuple(ride.COLUMNS)
+__all__ = ["EXTRAS"]
 
 EXTRAS = {"ride": ride.columns}

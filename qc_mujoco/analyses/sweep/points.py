@@ -1,13 +1,8 @@
-"""A spec's runs: the grid's combinations times the Latin hypercube's samples, each one a
-:class:`RunConfig` checked (scenario, parameters, engine settings) before any work, with a
-``run_id`` that hashes its full configuration.
-
-Checked in bulk: a spec of 10^6 runs has far fewer distinct scenarios (its scenario
-options) and parameter sets, so each is built and checked once (:class:`_Checker`) and
-every run costs a hash and a few lookups; a spec of PROGRESS_MIN_RUNS runs or more shows a
-progress bar on stderr while it is checked. A road file's hash (SHA-256 of its bytes) goes
-into the run_id in place of its path (the same road anywhere is the same run) and into
-every row's provenance (``prov_road_sha256``).
+"""A spec's runs: the grid's combinations times the Latin hypercube's samples, each a
+:class:`RunConfig` checked before any work, its ``run_id`` a hash of its full configuration
+(a road file by the SHA-256 of its bytes, not its path: the same road anywhere is the same
+run, and the run cache's key). Checked in bulk: a spec of 10^6 runs has far fewer distinct
+scenarios and parameter sets, each built and checked once (:class:`_Checker`).
 """
 
 from __future__ import annotations
@@ -46,18 +41,16 @@ class RunConfig:
     Attributes:
       index: position in the spec's expansion (grid order, then sample order).
       run_id: 16 hex digits of the SHA-256 of the run's full configuration (scenario with
-        its defaults filled in, every parameter, integrator, timestep and contact).
-      scenario: scenario name.
-      vehicle: 'ice' or 'ev'.
-      options: ((name, value), ...) scenario options given by the spec.
-      params: ((name, value), ...) QuarterCarParams overrides given by the spec [SI].
-      engine: the engine settings (integrator, timestep, contact).
+        its defaults, every parameter, the engine settings, vehicle, extras).
+      scenario, vehicle: their names.
+      options, params: ((name, value), ...) scenario options, QuarterCarParams overrides [SI].
+      engine: the engine settings.
       axes: ((name, value), ...) every value the spec sets for this run, in spec order
         (vectors as tuples): the row's axis columns.
-      extras: names of extra metric sets to compute (sweep.extras).
-      nstep: MuJoCo steps of the run (its cost, for chunking).
-      road_sha256: SHA-256 (hex) of the road file's bytes when the run drives one, else ''
-        (the worker checks the file it reads still has it).
+      extras: names of extra metric sets (sweep.extras).
+      nstep: MuJoCo steps of the run (its cost).
+      road_sha256: the road file's SHA-256 where the run drives one, else '' (the worker
+        checks the file it reads still has it).
     """
 
     index: int
@@ -205,7 +198,7 @@ class _Checker:
             tread = engine_settings.tread_mass
             stiff = (vehicle, pars, engine_settings.integrator, timestep, scenario.kinematic, scenario.duration, tread)
             if stiff not in self.stiffness:  # each distinct spring set and step is checked once
-                check_stiffness(p, integrator=engine_settings.integrator or runner.DEFAULT_INTEGRATOR,
+                check_stiffness(p, integrator=engine_settings.integrator or scenario.integrator,
                                 timestep=timestep, kinematic=scenario.kinematic, duration=scenario.duration,
                                 tread_mass=model.TREAD_MASS if tread in (None, settings.TESTBED) else tread)
                 self.stiffness.add(stiff)

@@ -17,7 +17,6 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 
-from qc_mujoco.fileio import files
 from qc_mujoco.errors import QcError
 from qc_mujoco.fileio.report import Report, check_out_dir
 from qc_mujoco.analyses.sweep import analysis, folder
@@ -25,20 +24,13 @@ from qc_mujoco.analyses.sweep.rows import STATUS_FAILED, STATUS_OK
 from qc_mujoco.analyses.sweep.spec import parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
 
-__all__ = ["write_report", "write_csv", "CSV_NAME", "DEFAULT_METRIC", "DEFAULT_PARETO"]
+__all__ = ["write_report", "CSV_NAME", "DEFAULT_METRIC", "DEFAULT_PARETO"]
 
 CSV_NAME = "results.csv"
 REPORT_DIR = "report"
 DEFAULT_METRIC = "worst_displacement_nrmse"
 DEFAULT_PARETO = ("engine_wall_time_s", "worst_displacement_nrmse")
 MAX_LISTED = 10  # rows listed in a table (failed runs, the front)
-
-
-def write_csv(table: pa.Table, path: Path) -> Path:
-    """``table`` as CSV at ``path``, written atomically."""
-    with files.atomic_path(path, what="the CSV export") as tmp:
-        pacsv.write_csv(table, tmp)
-    return path
 
 
 def _check_metric(table: pa.Table, name: str, what: str) -> None:

@@ -1,8 +1,5 @@
-"""One sweep run as one table row: :class:`RunRecord`, built from a graded RunResult by one
-function that reads the comparison generically (every channel's metrics, every scalar of
-the contact diagnostics and of any diagnostics dataclass the comparison gains, the error
-budget), so new fields become new columns without a change here.
-"""
+"""One sweep run as one table row (:class:`RunRecord`), read generically from the graded
+comparison, so that a field it gains becomes a column without a change here."""
 
 from __future__ import annotations
 

@@ -7,11 +7,8 @@ Terrain geometry is the engine's only: the road is resampled every ``terrain_dx`
 boxes, while the reference and the grading keep the scenario's own road: the run is graded
 against the exact reference on the road the user asked for.
 
-``model.build`` sets the testbed's contact (model.set_integrator's solref, the MJCF's
-solimp, a 0.1 kg tread). Other contacts are written into the compiled ``MjModel``
-here, and the static equilibrium is found again for them: a softer contact sinks further
-under the car's weight (MuJoCo's default contact sinks the EV's tread about 0.2 m), which
-is beyond ``model.static_equilibrium``'s stiff-contact bound, so the search widens here.
+Other contacts than the testbed's are written into the compiled model by
+:func:`qc_mujoco.sim.tread.apply_contact`, which finds the static equilibrium again.
 """
 
 from __future__ import annotations
@@ -20,21 +17,17 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
-from linear_ref import GRAVITY
 from qc_mujoco.sim import engine, model
+from qc_mujoco.sim.tread import TESTBED, apply_contact
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 
-__all__ = ["EngineSettings", "check", "canonical", "prepare", "apply_contact", "resample", "REPRESENTATIONS"]
+__all__ = ["EngineSettings", "check", "canonical", "prepare", "resample", "REPRESENTATIONS"]
 
 REPRESENTATIONS = ("boxes", "heightfield")
-
-TESTBED = "testbed"  # a solref / solimp value: the testbed's own
-MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wheel radius cannot carry the car
 
 
 @dataclass(frozen=True)
@@ -42,7 +35,7 @@ class EngineSettings:
     """How MuJoCo runs: None (or 'testbed') keeps the runner's default.
 
     Attributes:
-      integrator: MuJoCo integrator name (model.INTEGRATORS); None: runner.DEFAULT_INTEGRATOR.
+      integrator: MuJoCo integrator name (model.INTEGRATORS); None: the scenario's (Scenario.integrator).
       timestep: [s]; None: the scenario's.
       solref: the tread contact's (timeconst [s], dampratio), or negative (-stiffness
         [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (model.set_integrator).
@@ -106,7 +99,7 @@ def check(s: EngineSettings, scenario, params) -> None:
 def canonical(s: EngineSettings, scenario) -> dict:
     """The settings with the defaults filled in (for the run's hash)."""
     return {
-        "integrator": s.integrator or runner.DEFAULT_INTEGRATOR,
+        "integrator": s.integrator or scenario.integrator,
         "timestep": scenario.timestep if s.timestep is None else s.timestep,
         "solref": None if s.solref in (None, TESTBED) else list(s.solref),
         "solimp": None if s.solimp in (None, TESTBED) else list(s.solimp),
@@ -117,7 +110,7 @@ def canonical(s: EngineSettings, scenario) -> dict:
 
 def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
     """runner.prepare with ``s`` applied; the inputs are always the scenario's own."""
-    integrator = s.integrator or runner.DEFAULT_INTEGRATOR
+    integrator = s.integrator or scenario.integrator
     tread = None if s.tread_mass in (None, TESTBED) else s.tread_mass  # for the stiffness check
     if s.terrain_changed:
         geometry = dataclasses.replace(scenario, representation=s.representation or scenario.representation,
@@ -145,34 +138,3 @@ def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
     n = max(2, math.ceil((x1 - x0) / dx) + 1)
     x = np.linspace(x0, x1, n)
     return terrain.sampled(x, profile.height(x), name=f"{profile.name}, resampled every {dx:g} m")
-
-
-def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
-    """A copy of ``built`` with the tread contact changed and its static equilibrium found
-    again. tread_mass keeps m_wheel: the wheel body loses what the tread gains, and the tyre
-    spring's rest length follows its new preload (as model.apply_params sets it)."""
-    m = built.model.__copy__()
-    tread = m.geom("tread").id
-    if solref not in (None, TESTBED):
-        m.geom_solref[tread] = solref
-    if solimp not in (None, TESTBED):
-        m.geom_solimp[tread, :len(solimp)] = solimp
-    if tread_mass not in (None, TESTBED):
-        p = built.params
-        m.body_mass[m.body("tread").id] = tread_mass
-        m.body_mass[m.body("wheel").id] = p.m_wheel - tread_mass
-        rest = p.wheel_radius + (p.total_mass - tread_mass) * GRAVITY / p.k_tyre
-        m.tendon_lengthspring[m.tendon("tyre").id] = [rest, rest]
-        mujoco.mj_setConst(m, mujoco.MjData(m))
-    return dataclasses.replace(built, model=m, qpos_eq=_equilibrium(m, built.params.wheel_radius))
-
-
-def _equilibrium(m: mujoco.MjModel, radius: float) -> np.ndarray:
-    """Static equilibrium: model.static_equilibrium, widened for soft contacts that sink
-    further than its stiff-contact bound (model.MAX_SINK), up to MAX_SOFT_SINK_FRACTION of
-    the wheel radius."""
-    upper = MAX_SOFT_SINK_FRACTION * radius
-    try:
-        return model.static_equilibrium(m, kinematic=False, max_sink=upper)
-    except QcError:
-        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft") from None

@@ -36,6 +36,7 @@ from pathlib import Path
 from linear_ref import QuarterCarParams
 from qc_mujoco.fileio import files
 from qc_mujoco.sim import model
+from qc_mujoco.sim.tread import TESTBED
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
 
@@ -54,7 +55,6 @@ _TEXT = {"vehicle", "integrator", "representation", "road_class", "target", "roa
 PATHS = {"road"}  # text options that name a file: relative to the spec's folder
 _INTEGER = {"seed"}
 _VECTOR = {"solref": (2,), "solimp": (3, 5)}  # allowed lengths
-from qc_mujoco.analyses.sweep.settings import TESTBED  # noqa: E402  (a solref / solimp value: the testbed's own)
 
 
 @dataclass(frozen=True)

@@ -43,8 +43,7 @@ def _warn(message: str) -> None:
 
 
 def _atomic_write(path: Path, write) -> None:
-    """write(tmp_path) to a hidden temporary (skipped by pyarrow's dataset discovery), then
-    flush and rename it to ``path`` (files.atomic_path)."""
+    """write(tmp) to a hidden temporary (pyarrow's discovery skips it), renamed to ``path``."""
     with files.atomic_path(path, what="sweep results") as tmp:
         write(tmp)
 
@@ -79,12 +78,7 @@ class ResultStore:
             raise QcError(f"{self.what} {self.out}: is a file, not a folder")
         stored = self.out / SPEC
         if stored.is_file():
-            try:
-                text = stored.read_text()
-            except (OSError, UnicodeDecodeError) as exc:
-                why = getattr(exc, "strerror", None) or exc
-                raise QcError(f"{self.what} {self.out}: cannot read its {SPEC}: {why}") from None
-            if text != spec_source:
+            if self.spec_source() != spec_source:
                 raise QcError(f"{self.what} {self.out}: holds the results of another spec ({stored} differs); "
                               f"give a new folder or the same spec")
         elif os.path.lexists(stored):
@@ -109,13 +103,14 @@ class ResultStore:
         folder.remove_stale_temporaries(self.out)
 
     def spec_source(self) -> str:
+        """The text of the folder's spec.toml; QcError where there is none or it cannot be read."""
         path = self.out / SPEC
         if not path.is_file():
             raise QcError(f"{self.out}: no sweep here (no {SPEC}); run `qc-mujoco sweep SPEC --out {self.out}` first")
         try:
             return path.read_text()
         except (OSError, UnicodeDecodeError) as exc:
-            raise QcError(f"cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
+            raise QcError(f"{self.what} {self.out}: cannot read its {SPEC}: {getattr(exc, 'strerror', None) or exc}") from None
 
     def parts(self) -> list[Path]:
         """The complete, readable parts, sorted by name (an unreadable one is skipped with
@@ -123,23 +118,7 @@ class ResultStore:
         if not self.results.is_dir():
             return []
         found = sorted(p for p in self.results.glob("part-*.parquet") if not p.name.startswith("."))
-        return [p for p in found if self._readable(p)]
-
-    def _readable(self, part: Path) -> bool:
-        if part in self._bad:
-            return False
-        try:
-            pq.read_metadata(part)
-        except _BAD as exc:
-            self._mark_bad(part, exc)
-            return False
-        return True
-
-    def _mark_bad(self, part: Path, exc: BaseException) -> None:
-        if part not in self._bad:
-            self._bad[part] = " ".join(str(exc).split()) or type(exc).__name__
-            self._warn(f"skipping {part}: not a readable Parquet file ({self._bad[part]}); "
-                       f"its runs count as not stored (a sweep on this folder runs them again)")
+        return [p for p in found if p not in self._bad and self._read(pq.read_metadata, p) is not None]
 
     def unreadable(self) -> dict[Path, str]:
         """The parts found unreadable so far: path -> why."""
@@ -196,11 +175,14 @@ class ResultStore:
         return union
 
     def _read(self, reader, part: Path):
-        """reader(part), or None (with a warning, the part marked unreadable) when it fails."""
+        """reader(part), or None (with one warning, the part marked unreadable) when it fails."""
         try:
             return reader(part)
         except _BAD as exc:
-            self._mark_bad(part, exc)
+            if part not in self._bad:
+                self._bad[part] = " ".join(str(exc).split()) or type(exc).__name__
+                self._warn(f"skipping {part}: not a readable Parquet file ({self._bad[part]}); "
+                           f"its runs count as not stored (a sweep on this folder runs them again)")
             return None
 
     def stored(self) -> dict[str, str]:
