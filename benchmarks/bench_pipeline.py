@@ -1,21 +1,26 @@
 """validate + paper on the task executor (issue 16, item 1): cold (an empty cache), warm
-(the same commands again, nothing changed: every task from the cache) and, for comparison,
-the old code's cold time (a checkout of it given with --old, e.g. a git worktree of main).
+(the same commands again, nothing changed: every task and every figure from the cache) and,
+for comparison, the old code's cold time (a checkout of it given with --old, e.g. a git
+worktree of main).
 
-Run from the repository root:  python benchmarks/bench_pipeline.py [--full] [--old DIR]
+Run from the repository root:  python benchmarks/bench_pipeline.py [--quick | --full] [--old DIR]
+(--quick, the quick matrices, is the default; --full the full ones, minutes each).
 
 Each command runs end to end from the command line in a fresh interpreter (imports, the
 local cluster's start and the report's figures included), with XDG_CACHE_HOME pointed at a
 new temporary folder, so the cache starts empty and nothing of the user's is touched. Per
 run it prints the command's wall time and the analysis' own (validate --json's timing_s.total,
 paper's wall_s.total); the last lines are the targets: warm validate + paper at most
-WARM_TARGET_S together, and cold no slower than the old code's. Exits 1 if one is missed.
+WARM_TARGET_S together, with outputs identical to the cold run's but for timing (validate's
+JSON, both report.md, data.json and every PNG byte for byte), and cold no slower than the old
+code's. Exits 1 if one is missed.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import os
 import pathlib
 import subprocess
@@ -43,9 +48,45 @@ def run(command: list, *, code: pathlib.Path, env: dict, out: pathlib.Path) -> t
     return wall, inner
 
 
+# What differs between two runs of a report only by timing: validate's "timing_s", paper's
+# "wall_s", the report.md lines that print them, and validate's "report" (the folder's path).
+TIMING_KEYS = ("timing_s", "wall_s", "report")
+TIMING_LINES = re.compile(r" MuJoCo runs in | s wall time ")
+
+
+def _without_timing(value):
+    if isinstance(value, dict):
+        return {k: _without_timing(v) for k, v in value.items() if k not in TIMING_KEYS}
+    if isinstance(value, list):
+        return [_without_timing(v) for v in value]
+    return value
+
+
+def differences(a: pathlib.Path, b: pathlib.Path) -> list[str]:
+    """The files of report folders ``a`` and ``b`` that differ other than by timing."""
+    names = sorted({p.name for p in a.iterdir()} | {p.name for p in b.iterdir()})
+    out = []
+    for name in names:
+        x, y = a / name, b / name
+        if not (x.is_file() and y.is_file()):
+            out.append(name)
+        elif name.endswith(".json"):
+            if _without_timing(json.loads(x.read_text())) != _without_timing(json.loads(y.read_text())):
+                out.append(name)
+        elif name.endswith(".md"):
+            keep = [[line for line in p.read_text().splitlines() if not TIMING_LINES.search(line)] for p in (x, y)]
+            if keep[0] != keep[1]:
+                out.append(name)
+        elif x.read_bytes() != y.read_bytes():
+            out.append(name)
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--full", action="store_true", help="the full matrix and analysis (minutes each)")
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="the quick matrix and analysis (the default)")
+    size.add_argument("--full", action="store_true", help="the full matrix and analysis (minutes each)")
     parser.add_argument("--old", type=pathlib.Path, default=None, help="a checkout of the old code to compare with")
     args = parser.parse_args()
     quick = [] if args.full else ["--quick"]
@@ -58,6 +99,8 @@ def main() -> int:
         for phase in ("cold", "warm"):
             for cmd in commands:
                 rows[(phase, cmd[0])] = run(cmd, code=ROOT, env=env, out=tmp / f"{phase}-{cmd[0]}")
+        differ = [f"{cmd[0]}/{name}" for cmd in commands
+                  for name in differences(tmp / f"cold-{cmd[0]}", tmp / f"warm-{cmd[0]}")]
         if args.old is not None:
             for cmd in commands:
                 rows[("old", cmd[0])] = run(cmd, code=args.old.resolve(), env=env, out=tmp / f"old-{cmd[0]}")
@@ -65,8 +108,10 @@ def main() -> int:
     for (phase, name), (wall, inner) in rows.items():
         print(f"{phase:<6} {name:<10} {wall:9.1f} {inner:13.2f}")
     total = {p: sum(rows[(p, c[0])][0] for c in commands) for p in ("cold", "warm", "old") if (p, "paper") in rows}
-    ok = total["warm"] <= WARM_TARGET_S
-    print(f"warm validate + paper: {total['warm']:.1f} s (target <= {WARM_TARGET_S:g} s): {'met' if ok else 'MISSED'}")
+    ok = total["warm"] <= WARM_TARGET_S and not differ
+    print(f"warm validate + paper: {total['warm']:.1f} s (target <= {WARM_TARGET_S:g} s): "
+          f"{'met' if total['warm'] <= WARM_TARGET_S else 'MISSED'}; outputs "
+          + (f"DIFFER from the cold run's: {', '.join(differ)}" if differ else "identical to the cold run's but for timing"))
     if "old" in total:
         fast = total["cold"] <= total["old"]
         print(f"cold validate + paper: {total['cold']:.1f} s, old code {total['old']:.1f} s: "

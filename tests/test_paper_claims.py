@@ -112,35 +112,13 @@ def test_change_tolerance_follows_the_time_tolerance():
 # --- results of the real model ----------------------------------------------------------
 
 
-class Recorder:
-    """A progress callback that keeps every call."""
-
-    def __init__(self):
-        self.calls = []
-
-    def __call__(self, part, done, total, what):
-        self.calls.append((part, done, total, what))
-
-
 @pytest.fixture(scope="module")
-def recorded_steps():
-    progress = Recorder()
-    return paper.step_runs(paper.FULL, progress=progress), progress  # 8 runs of 5 s at 1 ms, ~1 s
+def steps():
+    return paper.step_runs(paper.FULL)  # 8 runs of 5 s at 1 ms, ~1 s
 
 
-@pytest.fixture(scope="module")
-def steps(recorded_steps):
-    return recorded_steps[0]
-
-
-def test_step_runs_report_progress_through_the_callback(recorded_steps):
-    runs, progress = recorded_steps
-    n = len(paper.STEP_INPUTS) * 2  # every input on both cars
-    assert len(runs) == n
-    # A start call (done 0), then one per run, counting up to the total.
-    assert [done for _, done, _, _ in progress.calls] == list(range(n + 1))
-    assert {(part, total) for part, _, total, _ in progress.calls} == {("step responses", n)}
-    assert progress.calls[1][3] == "road ice"
+def test_step_runs_cover_every_input_on_both_cars(steps):
+    assert sorted(steps) == sorted((i, v) for i in paper.STEP_INPUTS for v in ("ice", "ev"))
 
 
 def test_road_step_settling_times_of_the_real_model(steps):

@@ -167,11 +167,14 @@ def _fails(x):  # module level: picklable for the workers
 
 
 def test_a_failing_case_stops_the_other_workers():
+    from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
+
     start = time.monotonic()
     with pytest.raises(RuntimeError, match="case 1 failed"):
-        paper.map_in_processes(_fails, [0, 1], jobs=2)
+        run_tasks([Task(f"{__name__}:_fails", (x,), str(x), CLUSTER_START_S) for x in (0, 1)], workers=2,
+                  cache=False, progress=False)
     # Case 0 sleeps 30 s: returning well before means its worker was stopped, not waited for
-    # (the map runs on a local Dask cluster, closed on the way out).
+    # (the tasks run on a local Dask cluster, closed on the way out).
     assert time.monotonic() - start < 25
     import multiprocessing
 

@@ -12,6 +12,7 @@ import linear_ref
 from linear_ref import PRESETS
 from linear_ref.contact import Flight
 from qc_mujoco.analyses import paper
+from qc_mujoco.grading.ride import RideMetrics
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.standards import iso2631
@@ -66,9 +67,12 @@ def test_a_flying_road_is_graded_against_the_exact_reference():
 def test_worker_processes_give_the_same_numbers():
     # MuJoCo and the reference are deterministic: two worker processes must reproduce the
     # serial results exactly. 1 s of road keeps the two spawned interpreters the main cost.
+    from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
+
     specs = [paper.RoadCaseSpec(vehicle=v, road_class="A", speed=20.0, duration=1.0, seed=0) for v in VEHICLES]
-    serial = paper.run_road_cases(specs, jobs=1)
-    parallel = paper.run_road_cases(specs, jobs=2)
+    tasks = [Task("qc_mujoco.analyses.paper.roads:run_road_case", (s,), s.vehicle, CLUSTER_START_S) for s in specs]
+    serial = run_tasks(tasks, workers=1, cache=False, progress=False).results
+    parallel = run_tasks(tasks, workers=2, cache=False, progress=False).results
     for a, b in zip(serial, parallel):
         assert (a.vehicle, a.engine, a.reference, a.verdict) == (b.vehicle, b.engine, b.reference, b.verdict)
         assert (a.linear, a.linear_max_nrmse, a.linear_valid) == (b.linear, b.linear_max_nrmse, b.linear_valid)
@@ -77,8 +81,8 @@ def test_worker_processes_give_the_same_numbers():
 def test_sweep_reuses_the_grid_at_the_cars_own_masses():
     cfg = dataclasses.replace(paper.QUICK, road_classes=("C",), speeds=(20.0,), road_duration=1.0,
                               sweep_masses=(40.0, 50.0), sweep_reference_masses=(40.0,), sweep_vehicles=("ice",))
-    roads = paper.road_grid(cfg)
-    sweep = paper.mass_sweep(cfg, roads=roads)
+    a = paper.analyse(cfg, workers=1)
+    roads, sweep = a.roads, a.sweep
     grid_ice = next(c for c in roads if c.vehicle == "ice")
     assert sweep.from_grid == (True, False)
     assert sweep.cases[0] is grid_ice and sweep.new_cases == [sweep.cases[1]]
@@ -96,7 +100,7 @@ def test_sweep_reuses_the_grid_at_the_cars_own_masses():
 
 def _case(vehicle, road_class, speed, a_w_engine, a_w_reference, verdict, *, linear_valid=True, a_w_linear=None):
     def metrics(a_w):
-        return paper.RoadMetrics(a_w=a_w, crest_factor=3.0, vdv=0.0, vdv_needed=False,
+        return RideMetrics(a_w=a_w, crest_factor=3.0, vdv=0.0, vdv_needed=False,
                                  reaction=iso2631.comfort_reaction(a_w), dtl_ratio=0.1, lift_off_s=0.0,
                                  susp_peak_m=0.01, susp_rms_m=0.005)
     return paper.RoadCase(vehicle=vehicle, road_class=road_class, speed=speed, m_wheel=40.0, m_body=110.0,
@@ -137,7 +141,7 @@ def test_conclusion_flags():
 def test_the_agreement_sentence_follows_the_numbers():
     from types import SimpleNamespace
 
-    from qc_mujoco.analyses.paper.sections import engine_agreement, linear_agreement
+    from qc_mujoco.analyses.paper.sections_roads import engine_agreement, linear_agreement
 
     # MuJoCo 2% above the reference on the linear road; the road where the linear model
     # does not hold does not count. (Those runs were 'nonlinear'; now graded: MuJoCo 100%

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from qc_mujoco.errors import QcError  # noqa: E402
-from qc_mujoco.fileio.report import MANIFEST, Progress, Report  # noqa: E402
+from qc_mujoco.fileio.report import MANIFEST, Report  # noqa: E402
 
 
 def test_report_writes_markdown_figures_and_data(tmp_path):
@@ -65,17 +65,6 @@ def test_rewrite_replaces_the_folder(tmp_path):
             rep.text(text)
     assert "second" in (out / "report.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
-
-
-def test_progress_prints_deciles_when_not_a_tty(capsys):
-    import sys
-
-    p = Progress(20, "work", stream=sys.stderr)
-    for _ in range(20):
-        p.step()
-    lines = capsys.readouterr().err.splitlines()
-    assert lines[-1].startswith("work: 20/20")
-    assert 10 <= len(lines) <= 11
 
 
 # --- Folders are never damaged (issue 10, item 5) ----------------------------------------------

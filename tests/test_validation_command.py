@@ -52,9 +52,11 @@ def test_a_failing_check_exits_1_and_json_has_the_promised_keys(tmp_path, capsys
     assert fr["band_hz"] == [0.5, 20.0] and fr["coherence_threshold"] == 0.95 and fr["max_error_db"] < 0.5
     assert len(data["agreement_map"]["cells"]) == 1
     amap = data["agreement_map"]
-    # The map at the pothole's default step, graded against the exact contact reference.
-    assert amap["timestep_s"] == scenarios.EDGE_TIMESTEP and amap["reference_model"] == "contact"
+    # The map at each cell's default step, graded against the exact contact reference.
     cell = amap["cells"][0]
+    sc = scenarios.make("pothole", speed=cell["speed_m_s"], depth=cell["depth_m"], length=cell["length_m"])
+    assert amap["timestep_s"] == [sc.timestep, sc.timestep] == [cell["timestep_s"]] * 2
+    assert amap["integrator"] == sc.integrator and amap["reference_model"] == "contact"
     assert cell["verdict"] in ("pass", "fail") and cell["missed_flights"] == 0
     assert cell["linear_model_nrmse"] is not None and "verdict_reason" in cell
     assert {"max", "worst_cell", "invalid_cells"} <= set(amap["summary"]["linear_model_nrmse"])

@@ -35,7 +35,8 @@ def one_cell():
 
 def test_the_map_runs_at_the_default_step_and_grades_against_the_exact_reference(one_cell):
     sc = scenarios.make("pothole", **LIFT_OFF)
-    assert one_cell.timestep == sc.timestep == scenarios.EDGE_TIMESTEP  # the default, not a forced 1 ms
+    # the scenario's default (qc_mujoco.scenario.defaults), not a forced 1 ms
+    assert one_cell.timestep_range == (sc.timestep, sc.timestep) and one_cell.integrator == sc.integrator
     assert set(one_cell.verdict.ravel()) <= set(compare.VERDICTS)
     # Independently: the engine run and the exact contact reference on the same road samples.
     prepared = runner.prepare("ice", sc)
@@ -80,7 +81,7 @@ def _synthetic(verdicts, missed, nrmse, linear):
         reference_min_tyre_force_n=nan, linear_model_nrmse=arr(linear),
         linear_model_valid=arr([x <= 0.02 for x in linear]), reference_flights=arr(missed),
         missed_flights=arr(missed), spurious_flights=zeros, lift_off_time_error_s=nan, landing_time_error_s=nan,
-        tolerance=0.02, integrator="RK4", timestep=2.5e-4, flight_time_tolerance_s=1e-3)
+        timestep_s=arr([2.5e-4] * n), tolerance=0.02, integrator="RK4", flight_time_tolerance_s=1e-3)
 
 
 def test_summary_counts_and_the_map_check():

@@ -8,7 +8,7 @@ import pytest
 from scipy import signal
 
 import linear_ref
-from qc_mujoco.sim import model
+from qc_mujoco.sim import linearise, model
 from qc_mujoco.analyses import validation
 from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.analyses.validation import grading
@@ -41,13 +41,13 @@ def test_order_fit_needs_three_points_above_the_floor():
 def test_mjd_transition_fd_refuses_rk4():
     built = model.build("ice", kinematic=True, integrator="RK4", timestep=1e-3)
     with pytest.raises(mujoco.FatalError, match="RK4"):
-        validation.transition_fd(built)
+        linearise.transition_fd(built)
 
 
 def test_step_differences_reproduce_mjd_transition_fd():
     # The plain implementation (differences of mj_step) against MuJoCo's own.
     built = model.build("ev", kinematic=True, integrator="Euler", timestep=1e-3)
-    np.testing.assert_allclose(validation.transition_by_steps(built), validation.transition_fd(built),
+    np.testing.assert_allclose(linearise.transition_by_steps(built), linearise.transition_fd(built),
                                atol=1e-8)  # both centred, eps 1e-6: exact for this linear model up to round-off
 
 
@@ -55,7 +55,7 @@ def test_step_differences_reproduce_mjd_transition_fd():
 @pytest.mark.parametrize("vehicle", ["ice", "ev"])
 def test_modes_from_mjd_transition_fd_at_10us_match_the_reference(vehicle, integrator):
     built = model.build(vehicle, kinematic=True, integrator=integrator, timestep=1e-5)
-    found, method, _ = validation.linearised_modes(built)
+    found, method, _ = linearise.linearised_modes(built)
     ref = linear_ref.modes(linear_ref.PRESETS[vehicle])
     assert method == "mjd_transitionFD"
     assert sorted(found.labels) == sorted(ref.labels)

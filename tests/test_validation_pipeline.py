@@ -38,7 +38,11 @@ def test_a_second_validate_is_all_cache_hits_and_prints_the_same_report(tmp_path
     first, before = capsys.readouterr().out, _entries(folder)
     assert execute(TINY, tmp_path / "r2", as_json=True, progress=False, cache=folder) == 0
     second = capsys.readouterr().out
-    assert _entries(folder) == before  # nothing written again
+    assert _entries(folder) == before  # nothing written again: every task and figure read back
+    pngs = sorted(p.name for p in (tmp_path / "r1").glob("*.png"))
+    assert len(pngs) == 7 and pngs == sorted(p.name for p in (tmp_path / "r2").glob("*.png"))
+    for name in pngs:  # the figures kept in the cache: the same bytes
+        assert (tmp_path / "r1" / name).read_bytes() == (tmp_path / "r2" / name).read_bytes(), name
     a, b = _without_timing(first), _without_timing(second)
     assert a.pop("report") != b.pop("report") and a == b
     # The report's words and the figures' data: the same but for the wall time in line 3.
@@ -51,7 +55,22 @@ def test_a_second_validate_is_all_cache_hits_and_prints_the_same_report(tmp_path
             d["summary"].pop(k, None)
     assert d1 == d2
     outcome = run_tasks(validation.matrix.tasks(TINY), cache=folder, progress=False)
-    assert (outcome.hits, outcome.computed) == (len(before), 0)
+    assert (outcome.hits, outcome.computed) == (len(before) - len(pngs), 0)  # a task's entry or a figure's
+
+
+def test_a_report_from_the_cache_copies_its_figures_without_importing_matplotlib(tmp_path):
+    cache.source_sha256.cache_clear()  # keys of the code as the subprocesses read it (a checkout being edited)
+    folder = tmp_path / "cache"
+    code = TINY_SOURCE + ("import sys\nfrom qc_mujoco.cli.validate import execute\n"
+                          "out = sys.argv[1]\nexecute(TINY, out, progress=False, workers=1, cache=sys.argv[2])\n"
+                          "print('matplotlib' in sys.modules)\n")
+    code_root = Path(cache.__file__).resolve().parents[2]  # the checkout whose qc_mujoco is under test
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join((str(code_root), str(TESTS)))}
+    seen = [subprocess.run([sys.executable, "-c", code, str(tmp_path / r), str(folder)], cwd=code_root, env=env,
+                           capture_output=True, text=True, check=True).stdout.splitlines()[-1] for r in ("r1", "r2")]
+    assert seen == ["True", "False"]  # drawn the first time; the second, every figure from the cache
+    for png in (tmp_path / "r1").glob("*.png"):
+        assert png.read_bytes() == (tmp_path / "r2" / png.name).read_bytes(), png.name
 
 
 def test_an_interrupted_validate_resumes_with_only_the_unfinished_tasks(tmp_path):

@@ -72,7 +72,7 @@ def run(args) -> int:
     # is left, the command exits 130, and a rerun resumes from the cached tasks.
     with files.terminate_as_interrupt():
         analysis = paper.analyse(config, progress=not args.no_progress, workers=workers, **options)
-        path = paper.write_report(analysis, args.out)
+        path = paper.write_report(analysis, args.out, cache=options["cache"])
     print(paper.format_summary(analysis))
     print(f"\nreport: {path}  ({time.perf_counter() - start:.0f} s)")
     sys.stdout.flush()

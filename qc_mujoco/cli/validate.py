@@ -13,6 +13,7 @@ from qc_mujoco.analyses import validation
 from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
 from qc_mujoco.fileio.report import Report, check_out_dir
 from qc_mujoco.pipeline import cluster
+from qc_mujoco.pipeline.cache import open_cache
 
 DEFAULT_OUT = "out/validate"
 # The report folder's size, checked free before the matrix runs: --quick measured 1.9 MB
@@ -71,7 +72,8 @@ def execute(config: validation.Config, out: Path, *, as_json: bool = False, prog
     folder = check_out_dir(out)  # a bad --out fails now, not after the matrix
     resources.check_free_space(folder.parent, REPORT_BYTES, what="the report",
                                hint="free some space or give another --out")
-    with files.terminate_as_interrupt(), Report(out, f"qc-mujoco validation ({config.name})") as report:
+    title = f"qc-mujoco validation ({config.name})"
+    with files.terminate_as_interrupt(), Report(out, title, cache=open_cache(cache)) as report:
         result = validation.run_matrix(config, progress=progress, scheduler=scheduler, workers=workers, cache=cache)
         data = validation.to_dict(result)
         data["report"] = str(out / "report.md")

@@ -1,10 +1,9 @@
 """Writing reports: a folder with a Markdown file, PNG figures and a JSON file of every
 figure's data, put in place only when complete, and never over anything but a report
-this module wrote (see :class:`Report`). ``Progress`` (the progress bar, now in
-qc_mujoco.fileio.progress) is importable from here as before.
+this module wrote (see :class:`Report`).
 
 Used by ``qc-mujoco validate`` and ``qc-mujoco paper``. Numerics stay out of here: callers
-pass plain data and matplotlib figures.
+pass plain data and matplotlib figures (or their PNG bytes).
 """
 
 from __future__ import annotations
@@ -20,11 +19,10 @@ from pathlib import Path
 from qc_mujoco.fileio import files
 from qc_mujoco.errors import QcError
 from qc_mujoco.fileio.jsonable import to_json
-from qc_mujoco.fileio.progress import Progress
 from qc_mujoco.fileio.resources import existing_folder
 
-__all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "Progress", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS",
-           "VEHICLE_LABELS", "check_out_dir"]
+__all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS", "VEHICLE_LABELS",
+           "check_out_dir"]
 
 # One look for every figure: ICE and EV always in these colours, engine and reference in
 # these line styles.
@@ -32,6 +30,7 @@ VEHICLE_COLORS = {"ice": "#1f77b4", "ev": "#d62728"}
 VEHICLE_LABELS = {"ice": "ICE", "ev": "EV (in-wheel motor)"}
 ENGINE_STYLE = {"linestyle": "-", "linewidth": 1.6}
 REFERENCE_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "k"}
+SAVEFIG = {"dpi": 110, "bbox_inches": "tight", "metadata": {"Software": None}}  # no version stamp: same bytes
 
 
 class Report:
@@ -54,10 +53,14 @@ class Report:
             rep.figure("convergence", fig, data={...}, caption="...")
             rep.table(["a", "b"], [[1, 2]])
         # out/report.md, out/*.png, out/data.json, out/.qc-mujoco-manifest.json now exist
+
+    ``cache``: the run cache its figures may be kept in (qc_mujoco.analyses.figures: an open
+    RunCache, or what qc_mujoco.pipeline.cache.open_cache takes; False none).
     """
 
-    def __init__(self, out_dir: str | os.PathLike, title: str):
+    def __init__(self, out_dir: str | os.PathLike, title: str, *, cache=False):
         self.out_dir = check_out_dir(out_dir)
+        self.cache = cache
         parent = self.out_dir.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
@@ -109,16 +112,21 @@ class Report:
         self._data[key] = to_json(value)
 
     def figure(self, name: str, fig, *, data=None, caption: str = "") -> Path:
-        """Save a matplotlib figure as <name>.png (and its data under data.json[name])."""
-        import matplotlib.pyplot as plt
-
+        """Save a matplotlib figure, or a figure's PNG bytes, as <name>.png (and its data
+        under data.json[name])."""
         path = self._tmp / f"{name}.png"
         try:
-            fig.savefig(path, dpi=110, bbox_inches="tight", metadata={"Software": None})
+            if isinstance(fig, bytes):
+                path.write_bytes(fig)
+            else:
+                import matplotlib.pyplot as plt
+
+                try:
+                    fig.savefig(path, **SAVEFIG)
+                finally:
+                    plt.close(fig)
         except OSError as exc:  # a full disk, a quota: one line, and __exit__ removes the temporary
             raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
-        finally:
-            plt.close(fig)
         if data is not None:
             self.data(name, data)
         self._lines += [f"![{caption or name}]({name}.png)", ""]

@@ -16,7 +16,7 @@ from qc_mujoco.analyses.paper.conclusion import Conclusion, conclusion_checks
 from qc_mujoco.analyses.paper.config import FULL, PaperConfig
 from qc_mujoco.analyses.paper.constants import DerivedConstants, derived_constants
 from qc_mujoco.analyses.paper.roads import grid_specs, spec_label
-from qc_mujoco.analyses.paper.sweep import SweepResult, grid_index, reference_line, sweep_specs
+from qc_mujoco.analyses.paper.sweep import SweepResult, grid_index, sweep_specs
 from qc_mujoco.pipeline.executor import Task, run_tasks
 
 # Estimated cost of each task on one core [s] per simulated second, measured on 2 cores
@@ -68,17 +68,12 @@ class PaperAnalysis:
     wall_s: WallTimes
 
 
-def reference_line_task(config: PaperConfig, vehicle: str, timestep: float, start_s: float):
-    """sweep.reference_line as a task (positional arguments)."""
-    return reference_line(config, vehicle, timestep=timestep, start_s=start_s)
-
-
-def analyse(config: PaperConfig = FULL, *, progress=None, scheduler: str | None = None, workers: int | None = None,
+def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None = None, workers: int | None = None,
             cache=False) -> PaperAnalysis:
     """Run every part of the paper's analysis and the testbed's additions on the executor
     (``scheduler``, ``workers``, ``cache`` as qc_mujoco.pipeline.executor.run_tasks'; by
-    default no cache). ``progress``: a qc_mujoco.analyses.paper.progress callback (part "paper"
-    hears of each task), True for the executor's bar, None or False for nothing.
+    default no cache). ``progress``: the executor's (True its bar, False none, or a callable
+    told ``(label, cost_s)`` as each task is done).
     config.jobs is not an input of any task: results do not depend on it."""
     begin = time.perf_counter()
     canonical = config.replace(jobs=1)
@@ -90,17 +85,16 @@ def analyse(config: PaperConfig = FULL, *, progress=None, scheduler: str | None 
               Task("qc_mujoco.analyses.paper.sines:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
                    SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]
              + [Task(road, (s,), f"road {spec_label(s)}", ROAD_COST * s.duration) for s in grid + new])
-    options = {"scheduler": scheduler, "workers": workers, "cache": cache}
-    tell = _tell(progress, len(tasks) + len(config.sweep_vehicles))
-    first = run_tasks(tasks, progress=tell, label="paper", **options)
+    options = {"scheduler": scheduler, "workers": workers, "cache": cache, "progress": progress}
+    first = run_tasks(tasks, label="paper", **options)
     steps, sines = first.results[:2]
     grid_cases, ran = list(first.results[2:2 + len(grid)]), iter(first.results[2 + len(grid):])
     done = [next(ran) if k is None else grid_cases[k] for k in reused]
     lead = {v: next(c for c in done if c.vehicle == v) for v in config.sweep_vehicles}
-    lines = run_tasks([Task(f"{__name__}:reference_line_task", (canonical, v, c.timestep, c.start_s),
+    lines = run_tasks([Task("qc_mujoco.analyses.paper.sweep:reference_line", (canonical, v, c.timestep, c.start_s),
                             f"reference line {v}", LINE_COST * config.road_duration
                             * len(config.sweep_reference_masses)) for v, c in lead.items()],
-                      progress=tell, label="paper (reference lines)", **options)
+                      label="paper (reference lines)", **options)
     sweep_result = SweepResult(config.sweep_class, float(config.sweep_speed), done,
                                dict(zip(lead, lines.results)), from_grid=tuple(k is not None for k in reused))
     t0 = time.perf_counter()
@@ -118,17 +112,3 @@ def analyse(config: PaperConfig = FULL, *, progress=None, scheduler: str | None 
                          bode_checks=checks_all[BODE_OUTPUT], bode_checks_all=checks_all, sines=sines,
                          roads=grid_cases, sweep=sweep_result, conclusion=conclusion,
                          wall_s=WallTimes(**wall, total=time.perf_counter() - begin))
-
-
-def _tell(progress, total: int):
-    """The executor's progress argument for analyse's ``progress``."""
-    if progress is None or progress is True or progress is False:
-        return bool(progress)
-    done = [0]
-    progress("paper", 0, total, "")
-
-    def tell(label: str, cost_s: float) -> None:
-        done[0] += 1
-        progress("paper", done[0], total, label)
-
-    return tell

@@ -25,7 +25,7 @@ from qc_mujoco.analyses.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DE
 from qc_mujoco.analyses.paper.claims import PRIMARY_BAND
 from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW
 from qc_mujoco.fileio.formatting import percent
-from qc_mujoco.analyses.paper.steps import MASS_NAMES
+from qc_mujoco.analyses.paper.steps import MASS_NAMES, MASS_ORDER
 from qc_mujoco.fileio.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
 
 STEP_WINDOW_S = 2.5  # every response has settled within 1% by ~1.6 s
@@ -34,7 +34,6 @@ BAND_COLORS = {"comfortable": "#2ca02c", "harsh": "#ff7f0e", "abdominal injuries
 PAPER_STYLE = {"color": "0.35", "linestyle": "-.", "linewidth": 1.2}
 # Legend names of the comparison's reference_model ('contact': the ISO roads and the sweep).
 REFERENCE_LEGEND = {"contact": "exact contact reference", "linear": "exact linear reference"}
-MASS_ORDER = ("body", "wheel", "seat")
 # The engine line, wide enough that its colour shows on both sides of the dashed reference
 # drawn over it (they agree to ~1e-9 on the kinematic runs).
 ENGINE = dict(ENGINE_STYLE, linewidth=2.6)
@@ -44,12 +43,6 @@ def _subplots(nrows: int, ncols: int, *, figsize, **kwargs):
     """A new Figure and its grid of axes (Figure.subplots' kwargs)."""
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **kwargs)
-
-
-def _ref_style(**kw) -> dict:
-    style = dict(REFERENCE_STYLE)
-    style.update(kw)
-    return style
 
 
 def _legend_handles(with_paper: bool = False) -> list:
@@ -247,7 +240,7 @@ def _from_zero(ax) -> None:
 
 def _source_lines(ax, x, engine, reference, color):
     ax.plot(x, engine, marker="o", color=color, **ENGINE_STYLE)
-    ax.plot(x, reference, marker="s", mfc="none", **_ref_style(color=color))
+    ax.plot(x, reference, marker="s", mfc="none", **dict(REFERENCE_STYLE, color=color))
 
 
 def _reference_label(cases) -> str:
@@ -259,7 +252,7 @@ def _reference_label(cases) -> str:
 def _source_handles(reference_label: str) -> list:
     handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
     handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], marker="s", mfc="none", **_ref_style(color="k"), label=reference_label)]
+                Line2D([], [], marker="s", mfc="none", **dict(REFERENCE_STYLE, color="k"), label=reference_label)]
     return handles
 
 
@@ -304,14 +297,14 @@ def sweep_figure(sweep) -> Figure:
         cases = sorted((c for c in sweep.cases if c.vehicle == vehicle), key=lambda c: c.m_wheel)
         masses = [c.m_wheel for c in cases]
         for ax, (key, label, scale) in zip(flat, rows):
-            ax.plot(line.m_wheel, scale * line.metric(key), **_ref_style(color=color))
+            ax.plot(line.m_wheel, scale * line.metric(key), **dict(REFERENCE_STYLE, color=color))
             ax.plot(masses, [scale * getattr(c.engine, key) for c in cases], marker="o", color=color, **ENGINE_STYLE)
             preset = np.interp(presets[vehicle], line.m_wheel, line.metric(key))
             ax.plot(presets[vehicle], scale * preset, "*", color=color, ms=14, mec="k", zorder=5)
             ax.set_ylabel(label)
             ax.set_xlabel("unsprung mass m_wheel [kg]")
         ax = flat[-1]
-        ax.plot(100 * line.dtl_ratio, line.a_w, **_ref_style(color=color))
+        ax.plot(100 * line.dtl_ratio, line.a_w, **dict(REFERENCE_STYLE, color=color))
         ax.plot([100 * c.engine.dtl_ratio for c in cases], [c.engine.a_w for c in cases], marker="o", color=color,
                 **ENGINE_STYLE)
         for m, x, y in zip(line.m_wheel, line.dtl_ratio, line.a_w):
@@ -327,7 +320,7 @@ def sweep_figure(sweep) -> Figure:
     handles = [Patch(color=VEHICLE_COLORS[v], label=f"{VEHICLE_LABELS[v]} body (m_body {PRESETS[v].m_body:g} kg)")
                for v in vehicles]
     handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], **_ref_style(color="k"), label=_reference_label(sweep.cases)),
+                Line2D([], [], **dict(REFERENCE_STYLE, color="k"), label=_reference_label(sweep.cases)),
                 Line2D([], [], marker="*", color="w", mfc="0.5", mec="k", ms=14, linestyle="none",
                        label="the car's own m_wheel (Table 2)")]
     fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.005))

@@ -8,11 +8,11 @@ import os
 
 from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.sim.model import VEHICLES
-from qc_mujoco.analyses.paper import sections
+from qc_mujoco.analyses.paper import sections, sections_roads
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis
-from qc_mujoco.analyses.paper.plots import MASS_ORDER
-from qc_mujoco.analyses.paper.steps import thinned
+from qc_mujoco.analyses.paper.steps import MASS_ORDER, thinned
 from qc_mujoco.fileio.report import Report
+from qc_mujoco.pipeline.cache import open_cache
 
 DATA_STEP_S = 0.005  # step-response series in data.json every 5 ms (the runs are at 1 ms)
 TITLE = "The paper's ICE-vs-EV analysis, reproduced and checked"
@@ -20,6 +20,11 @@ TITLE = "The paper's ICE-vs-EV analysis, reproduced and checked"
 
 def report_data(a: PaperAnalysis) -> dict:
     """data.json: key -> plain JSON value, every value by to_json from the analysis' objects."""
+    return to_json(_data(a))
+
+
+def _data(a: PaperAnalysis) -> dict:
+    """data.json's key -> the analysis' objects it holds."""
     road = {v: thinned(a.steps[("road", v)], DATA_STEP_S) for v in VEHICLES}
     force = {target: {v: thinned(a.steps[(target, v)], DATA_STEP_S) for v in VEHICLES} for target in MASS_ORDER}
     data = {"constants": a.constants}
@@ -35,15 +40,16 @@ def report_data(a: PaperAnalysis) -> dict:
         "config": a.config,
         "wall_s": a.wall_s,
     })
-    return to_json(data)
+    return data
 
 
-def write_report(a: PaperAnalysis, out_dir: str | os.PathLike) -> str:
-    """Write the whole report folder; returns the path of report.md."""
-    with Report(out_dir, TITLE) as rep:
+def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
+    """Write the whole report folder; returns the path of report.md. ``cache``: where its
+    figures are kept (qc_mujoco.analyses.figures)."""
+    with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
         for write in (sections.introduction, sections.summary, sections.constants, sections.steps, sections.claims,
-                      sections.bode, sections.conclusion, sections.roads, sections.sweep):
+                      sections.bode, sections_roads.conclusion, sections_roads.roads, sections_roads.sweep):
             write(rep, a)
-        for key, value in report_data(a).items():
+        for key, value in _data(a).items():  # through to_json once, in rep.data
             rep.data(key, value)
     return os.path.join(os.fspath(out_dir), "report.md")

@@ -19,16 +19,8 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.grading.compare import DISPLACEMENTS, LIFT_OFF_GAP_M
 from qc_mujoco.sim.model import VEHICLES
-from qc_mujoco.analyses.paper.config import FULL, PaperConfig
-from qc_mujoco.analyses.paper.progress import ProgressCallback, Tally
-from qc_mujoco.analyses.paper.workers import map_in_processes
-from qc_mujoco.grading.ride import RideMetrics, linear_pull_time, ride_metrics, window_start
-from qc_mujoco.scenario.scenarios import ISO_ROAD_TAPER_M
-
-ROAD_TAPER_M = ISO_ROAD_TAPER_M  # an iso_road is flat to x = 0, then fades in over this
-# The metrics and their window are qc_mujoco.grading.ride's (one definition); qc_mujoco.analyses.paper exports
-# them (and linear_pull_time) under these names; data.json's keys are RideMetrics' fields.
-RoadMetrics, road_metrics, road_window_start = RideMetrics, ride_metrics, window_start
+from qc_mujoco.analyses.paper.config import PaperConfig
+from qc_mujoco.grading.ride import RideMetrics, ride_metrics, window_start
 
 
 def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
@@ -75,7 +67,8 @@ class RoadCase:
 
     Attributes:
       vehicle, road_class, speed [m/s]; m_wheel, m_body [kg]: the car's masses.
-      engine, reference: RoadMetrics of MuJoCo and of the run's reference (the exact contact
+      engine, reference: RideMetrics (qc_mujoco.grading.ride: the one definition of the
+        metrics and their window; data.json's keys are its fields) of MuJoCo and of the run's reference (the exact contact
         reference, ``reference_model`` 'contact', on an iso_road: the runner's
         ``result.reference``).
       verdict: the runner's, MuJoCo graded against that reference: 'pass' or 'fail';
@@ -86,7 +79,7 @@ class RoadCase:
         displacements within the run's tolerance of the exact reference).
       reference_model: the comparison's ('contact' or 'linear').
       verdict_reason: the comparison's, one sentence.
-      linear: RoadMetrics of the linear model (its lift_off_s: the time its tyre would pull,
+      linear: RideMetrics of the linear model (its lift_off_s: the time its tyre would pull,
         linear_pull_time); None where not computed.
       linear_max_nrmse [-]: the linear model's worst displacement NRMSE against the exact
         reference (nan where it is the reference).
@@ -98,8 +91,8 @@ class RoadCase:
     speed: float
     m_wheel: float
     m_body: float
-    engine: RoadMetrics
-    reference: RoadMetrics
+    engine: RideMetrics
+    reference: RideMetrics
     verdict: str
     max_nrmse: float
     timestep: float
@@ -108,7 +101,7 @@ class RoadCase:
     linear_valid: bool = True
     reference_model: str = "contact"
     verdict_reason: str = ""
-    linear: RoadMetrics | None = None
+    linear: RideMetrics | None = None
     linear_max_nrmse: float = math.nan
     reference_flights: int = 0
 
@@ -148,20 +141,7 @@ def spec_label(spec: RoadCaseSpec) -> str:
     return f"{spec.vehicle} {spec.road_class} {spec.speed:g} m/s{mass}"
 
 
-def run_road_cases(specs: Sequence[RoadCaseSpec], *, jobs: int = 1, progress: ProgressCallback | None = None,
-                   part: str = "ISO 8608 roads") -> list[RoadCase]:
-    """run_road_case over ``specs`` in ``jobs`` worker processes (which end with this one),
-    in order; progress reports each as it finishes under ``part``."""
-    tally = Tally(progress, part, len(specs))
-    return map_in_processes(run_road_case, specs, jobs=jobs, on_done=lambda s: tally.step(spec_label(s)))
-
-
 def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
     """The road grid's cases: every car on every class at every speed (seeded: one road for all)."""
     return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
             for c in config.road_classes for sp in config.speeds for v in VEHICLES]
-
-
-def road_grid(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None) -> list[RoadCase]:
-    """Every car on every road class at every speed (seeded, the same road for all)."""
-    return run_road_cases(grid_specs(config), jobs=config.jobs, progress=progress)

@@ -13,7 +13,6 @@ from qc_mujoco.scenario import scenarios
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.bode import BODE_OUTPUT
 from qc_mujoco.analyses.paper.config import FULL, PaperConfig
-from qc_mujoco.analyses.paper.progress import ProgressCallback, Tally
 from qc_mujoco.fileio.jsonable import json_field
 
 SINE_SETTLE_S = 3.0  # the slowest mode (body, ~2 Hz, zeta ~0.3) decays e^-11 in 3 s
@@ -55,14 +54,13 @@ def fit_sine(t, y, freq_hz: float) -> complex:
     return complex(a, b)
 
 
-def sine_gains(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None) -> dict:
+def sine_gains(config: PaperConfig = FULL) -> dict:
     """vehicle -> SineGains at config.sine_freqs_hz.
 
     Fitted over whole periods after SINE_SETTLE_S; the mocap road holds each sample for a
     step (zero-order hold), a delay of dt/2 both runs share (-0.36 deg at 20 Hz per 0.1 ms).
     """
     freqs = tuple(config.sine_freqs_hz)
-    tally = Tally(progress, "Bode points (MuJoCo sines)", len(freqs) * len(VEHICLES))
     out = {}
     for vehicle in VEHICLES:
         eng, ref = [], []
@@ -75,7 +73,6 @@ def sine_gains(config: PaperConfig = FULL, *, progress: ProgressCallback | None 
             road = fit_sine(r.t[keep], r.road[keep], f)
             eng.append(fit_sine(r.t[keep], r.engine.channels[BODE_OUTPUT][keep], f) / road)
             ref.append(fit_sine(r.t[keep], r.reference[BODE_OUTPUT][keep], f) / road)
-            tally.step(f"{vehicle} {f:g} Hz")
         eng, ref = np.array(eng), np.array(ref)
         ratio = eng / ref
         out[vehicle] = SineGains(freqs_hz=np.array(freqs), engine=eng, reference=ref,

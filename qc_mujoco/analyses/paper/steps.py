@@ -14,9 +14,9 @@ from qc_mujoco.scenario import scenarios
 from qc_mujoco.grading.compare import DISPLACEMENTS
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.config import FULL, PaperConfig
-from qc_mujoco.analyses.paper.progress import ProgressCallback, Tally
 
 MASS_NAMES = {"body": "sprung mass", "wheel": "unsprung mass", "seat": "seat"}
+MASS_ORDER = ("body", "wheel", "seat")  # of the step figures and data.json's step keys
 # Step inputs: the road step (the paper's pothole, "Xr equal to 1") and a step force on each
 # mass (the other reading of its "step loads ... sprung, unsprung and driver's seat").
 STEP_INPUTS = ("road", "body", "wheel", "seat")
@@ -67,9 +67,8 @@ def step_scenario(config: PaperConfig, step_input: str) -> tuple[scenarios.Scena
             config.step_force)
 
 
-def step_runs(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None) -> dict:
+def step_runs(config: PaperConfig = FULL) -> dict:
     """(input, vehicle) -> StepRun for the road step and a force step on each mass."""
-    tally = Tally(progress, "step responses", len(STEP_INPUTS) * len(VEHICLES))
     out = {}
     for step_input in STEP_INPUTS:
         for vehicle in VEHICLES:
@@ -81,7 +80,6 @@ def step_runs(config: PaperConfig = FULL, *, progress: ProgressCallback | None =
                 engine=dict(result.engine.channels), reference=dict(result.reference),
                 finals=final_values(result.params, step_input, amplitude), verdict=result.verdict,
                 max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS), timestep=float(result.timestep))
-            tally.step(f"{step_input} {vehicle}")
     return out
 
 

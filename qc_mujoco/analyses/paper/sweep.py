@@ -11,9 +11,8 @@ import numpy as np
 import linear_ref
 from linear_ref import PRESETS
 from qc_mujoco.scenario import scenarios
-from qc_mujoco.analyses.paper.config import FULL, PaperConfig
-from qc_mujoco.analyses.paper.progress import ProgressCallback
-from qc_mujoco.analyses.paper.roads import RoadCase, RoadCaseSpec, reference_lift_off_time, run_road_cases
+from qc_mujoco.analyses.paper.config import PaperConfig
+from qc_mujoco.analyses.paper.roads import RoadCaseSpec, reference_lift_off_time
 from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.grading.ride import ride_metrics
 
@@ -80,7 +79,7 @@ def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
                 None)
 
 
-def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_s: float) -> SweepLine:
+def reference_line(config: PaperConfig, vehicle: str, timestep: float, start_s: float) -> SweepLine:
     """The exact contact reference (linear_ref.simulate_contact, as the runner grades the
     MuJoCo runs) alone at config.sweep_reference_masses on ``vehicle``'s body, on the MuJoCo
     runs' own time grid (``timestep`` [s]) and road input, measured from start_s [s]; its
@@ -97,22 +96,3 @@ def reference_line(config: PaperConfig, vehicle: str, *, timestep: float, start_
         rows.append(ride_metrics(t, ref, static_load=p.static_tyre_load, start=start_s, lift_off_s=off))
     return SweepLine(m_wheel=np.array(config.sweep_reference_masses, dtype=float),
                      **{k: np.array([getattr(r, k) for r in rows]) for k in SWEEP_METRICS})
-
-
-def mass_sweep(config: PaperConfig = FULL, *, progress: ProgressCallback | None = None,
-               roads: Sequence[RoadCase] = ()) -> SweepResult:
-    """m_wheel over config.sweep_masses on each sweep vehicle's body, one road and speed.
-
-    roads: road_grid(config)'s cases; one with the sweep's road, speed and the car's own
-    parameters is the same run, and is reused."""
-    specs = sweep_specs(config)
-    reused = [None if k is None else roads[k] for k in (grid_index(s, roads) for s in specs)]
-    ran = iter(run_road_cases([s for s, g in zip(specs, reused) if g is None], jobs=config.jobs, progress=progress,
-                              part="unsprung-mass sweep"))
-    done = [next(ran) if g is None else g for g in reused]
-    lines = {}
-    for vehicle in config.sweep_vehicles:
-        first = next(c for c in done if c.vehicle == vehicle)
-        lines[vehicle] = reference_line(config, vehicle, timestep=first.timestep, start_s=first.start_s)
-    return SweepResult(config.sweep_class, float(config.sweep_speed), done, lines,
-                       from_grid=tuple(g is not None for g in reused))

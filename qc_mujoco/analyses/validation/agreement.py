@@ -10,21 +10,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
-from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
-from qc_mujoco.analyses.validation.cell import CellRun, cell_work, measure  # noqa: F401 - CellRun re-exported (export, __init__)
+from qc_mujoco.analyses.validation.cell import measure
 from qc_mujoco.analyses.validation.config import Config
-from qc_mujoco.analyses.validation.runs import GradedJob, RunLog, no_progress, run_graded
-from qc_mujoco.analyses.validation.stops import stop_cells, stops_work
+from qc_mujoco.analyses.validation.runs import GradedJob, RunLog, run_graded
+from qc_mujoco.analyses.validation.stops import stop_cells
 
 # CellRun field -> (AgreementMap array, fill value of a diverged cell)
 _ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "verdict": "diverged",
            "verdict_reason": "diverged", "lift_off": False, "reference_lift_off": False,
            "min_tyre_force_n": np.nan, "linear_min_tyre_force_n": np.nan, "linear_model_nrmse": np.nan,
            "linear_model_valid": False, "reference_flights": 0, "missed_flights": 0, "spurious_flights": 0,
-           "lift_off_time_error_s": np.nan, "landing_time_error_s": np.nan}
+           "lift_off_time_error_s": np.nan, "landing_time_error_s": np.nan, "timestep_s": np.nan}
 
 
 @dataclass(frozen=True)
@@ -35,8 +36,9 @@ class AgreementMap:
 
     reference_min_tyre_force_n: the linear model's smallest total tyre force [N] (the
       published name of CellRun.linear_min_tyre_force_n).
-    tolerance: the scenario's NRMSE bound [-]; integrator, timestep [s]: the engine's
-    settings, the scenario's defaults; flight_time_tolerance_s: the bound on flight time
+    tolerance: the scenario's NRMSE bound [-]; integrator and timestep_s [s] (per cell): the
+    engine's settings, each cell's scenario defaults (qc_mujoco.scenario.defaults);
+    flight_time_tolerance_s: the bound on flight time
     errors [s]; stops: the cells with bump and rebound stops (stops.StopCell).
     """
 
@@ -60,11 +62,17 @@ class AgreementMap:
     spurious_flights: np.ndarray
     lift_off_time_error_s: np.ndarray
     landing_time_error_s: np.ndarray
+    timestep_s: np.ndarray
     tolerance: float
     integrator: str
-    timestep: float
     flight_time_tolerance_s: float = float("nan")
     stops: tuple = ()
+
+    @property
+    def timestep_range(self) -> tuple[float, float]:
+        """The smallest and largest MuJoCo step of the cells that ran [s] (nan: none ran)."""
+        ran = self.timestep_s[np.isfinite(self.timestep_s)]
+        return (float(ran.min()), float(ran.max())) if ran.size else (math.nan, math.nan)
 
 
 @dataclass(frozen=True)
@@ -178,29 +186,21 @@ def _scenario(speed: float, depth: float, length: float) -> scenarios.Scenario:
     return scenarios.make("pothole", speed=speed, depth=depth, length=length)
 
 
-def _jobs(config: Config) -> list:
-    jobs = []
-    for vehicle in config.vehicles:
-        for length in config.map_lengths:
-            for depth in config.map_depths:
-                for speed in config.map_speeds:
-                    jobs.append(GradedJob(vehicle, _scenario(speed, depth, length),
-                                          f"pothole {vehicle} v={speed:g} m/s depth={depth:g} m length={length:g} m"))
-    return jobs
-
-
 def map_jobs(config: Config) -> list:
     """The GradedJob of every pothole cell of config, in the map's (C) order."""
-    return _jobs(config)
+    return [GradedJob(v, _scenario(speed, depth, length), f"pothole {v} v={speed:g} m/s depth={depth:g} m "
+                                                          f"length={length:g} m")
+            for v in config.vehicles for length in config.map_lengths for depth in config.map_depths
+            for speed in config.map_speeds]
 
 
-def agreement_map(config: Config, *, progress=no_progress, log: RunLog | None = None) -> AgreementMap:
+def agreement_map(config: Config, *, log: RunLog | None = None) -> AgreementMap:
     """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
     of config.vehicles, through :func:`qc_mujoco.pipeline.runner.run` at the scenario's defaults
     (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
     log = RunLog() if log is None else log
-    cells = run_graded(map_jobs(config), measure, log, progress=progress, work=lambda j: cell_work(j.scenario))
-    return assemble_map(config, cells, stop_cells(config, progress=progress, log=log))
+    cells = run_graded(map_jobs(config), measure, log)
+    return assemble_map(config, cells, stop_cells(config, log=log))
 
 
 def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
@@ -222,11 +222,5 @@ def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
     return AgreementMap(tuple(config.vehicles), np.asarray(config.map_lengths, float),
                         np.asarray(config.map_depths, float), np.asarray(config.map_speeds, float),
                         reference_min_tyre_force_n=linear_min, tolerance=sc.tolerance,
-                        integrator=runner.DEFAULT_INTEGRATOR, timestep=sc.timestep, flight_time_tolerance_s=tol_t,
+                        integrator=sc.integrator, flight_time_tolerance_s=tol_t,
                         stops=stops, **arrays)
-
-
-def map_work(config: Config) -> int:
-    """Progress units of :func:`agreement_map` (stops cells included)."""
-    return len(config.vehicles) * sum(cell_work(_scenario(s, d, length)) for length in config.map_lengths
-                                      for d in config.map_depths for s in config.map_speeds) + stops_work(config)

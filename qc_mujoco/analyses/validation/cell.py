@@ -55,6 +55,7 @@ class CellRun:
     lift_off_time_error_s: float
     landing_time_error_s: float
     flight_time_tolerance_s: float
+    timestep_s: float = float("nan")  # the run's MuJoCo step [s] (the scenario's default on the map)
 
 
 def measure(res: runner.RunResult) -> CellRun:
@@ -73,7 +74,8 @@ def measure(res: runner.RunResult) -> CellRun:
         linear_model_nrmse=max(lin.channels[n] for n in DISPLACEMENTS), linear_model_valid=lin.valid,
         reference_flights=len(f.reference_flights), missed_flights=len(f.missed_flights),
         spurious_flights=len(f.spurious_flights), lift_off_time_error_s=float(f.lift_off_time_error_s),
-        landing_time_error_s=float(f.landing_time_error_s), flight_time_tolerance_s=f.time_tolerance_s)
+        landing_time_error_s=float(f.landing_time_error_s), flight_time_tolerance_s=f.time_tolerance_s,
+        timestep_s=float(res.timestep))
 
 
 def cell_work(sc: scenarios.Scenario) -> int:

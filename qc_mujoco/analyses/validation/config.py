@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from qc_mujoco.scenario import defaults
 from qc_mujoco.sim import model
-from qc_mujoco.pipeline import runner
 
 INTEGRATORS = tuple(model.INTEGRATORS)
 VEHICLES = model.VEHICLES
@@ -146,7 +146,7 @@ class Config:
     fr_band_hz: tuple = (0.5, 20.0)
     fr_coherence_min: float = 0.95
     fr_rms_m: float = 0.005
-    fr_integrator: str = runner.DEFAULT_INTEGRATOR
+    fr_integrator: str = defaults.KINEMATIC_INTEGRATOR
     fr_timestep: float = 1e-3
     map_stops: tuple = (STOPS_5_M_S,)
     contact_cases: tuple = (LIFT_OFF_POTHOLE, SHALLOW_POTHOLE, ISO_ROAD_C)
@@ -172,8 +172,7 @@ class Config:
 
 
 # --quick: a smaller matrix for a first look; the full one is the default.
-# The map runs at the pothole's default step (scenarios.EDGE_TIMESTEP, 0.25 ms: 4x the steps
-# of 1 ms), so its grids are sized to the time budgets (quick < 1 min, full < 5 min on 2
+# The map runs each cell at its scenario's default (qc_mujoco.scenario.defaults), so its grids are sized to the time budgets (quick < 1 min, full < 5 min on 2
 # cores): quick the corners and the middle of the range, full the range (ICE and EV,
 # 0.5-10 m/s, depths 0.01-0.1 m, lengths 0.3-1.0 m) at its edges and inside.
 QUICK = Config(

@@ -25,7 +25,7 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.analyses.validation.config import Config, ContactCase
 from qc_mujoco.analyses.validation.convergence import OrderFit, fit_order
-from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, no_progress, run_batch, steps
+from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
 
 DISPLACEMENTS = compare.DISPLACEMENTS
 MIN_FLIGHT_S = flights.MIN_FLIGHT_S  # s: a reference flight this long or longer must show in the engine
@@ -115,7 +115,7 @@ def _scenario(case: ContactCase) -> scenarios.Scenario:
     return scenarios.make(case.scenario, **case.options_dict)
 
 
-def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | None = None) -> ContactConvergence:
+def contact_convergence(config: Config, *, log: RunLog | None = None) -> ContactConvergence:
     """Run every case of config.contact_cases for config.contact_cars at its timesteps
     against the exact contact reference (see the module's docstring)."""
     log = RunLog() if log is None else log
@@ -135,15 +135,14 @@ def contact_convergence(config: Config, *, progress=no_progress, log: RunLog | N
             errs = {n: compare.channel_metrics(t, eng.channels[n], np.asarray(exact[n])).nrmse for n in DISPLACEMENTS}
             worst = max(errs, key=lambda n: np.nan_to_num(errs[n], nan=np.inf))
             found[(case.name, vehicle, dt)] = (errs[worst], worst, _flights(sc, params, eng, exact))
-        progress(f"contact convergence {dt * 1e3:g} ms", sum(_run_work(sc, dt) for _, sc, _ in todo))
     series = []
-    for case, _ in cases:
+    for case, sc in cases:
         dts = np.asarray(case.timesteps, dtype=float)
         for vehicle in config.contact_cars:
             rows = [found[(case.name, vehicle, dt)] for dt in case.timesteps]
             err = np.array([r[0] for r in rows])
             series.append(ContactSeries(
-                case, vehicle, runner.DEFAULT_INTEGRATOR, dts, err, tuple(r[1] for r in rows), fit_order(dts, err),
+                case, vehicle, sc.integrator, dts, err, tuple(r[1] for r in rows), fit_order(dts, err),
                 tuple((level, largest_timestep_meeting(dts, err, level)) for level in config.contact_levels),
                 tuple(r[2] for r in rows)))
     return ContactConvergence(tuple(series), tuple(config.contact_levels))

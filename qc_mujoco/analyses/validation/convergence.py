@@ -17,7 +17,7 @@ from qc_mujoco.grading import compare
 from qc_mujoco.sim import engine, model
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.runs import RunLog, no_progress, run_batch, steps
+from qc_mujoco.analyses.validation.runs import RunLog, run_batch, steps
 
 DISPLACEMENTS = compare.DISPLACEMENTS
 
@@ -164,19 +164,3 @@ def fit_convergence(config: Config, errors: list) -> Convergence:
                   else (float("nan"), float("nan")))
         orders.append(IntegratorOrders(i, lo, hi, np.nanmax(np.array([c.errors for c in mine]), axis=0)))
     return Convergence(dts, cases, tuple(orders))
-
-
-def convergence(config: Config, *, progress=no_progress, log: RunLog | None = None) -> Convergence:
-    """Run every integrator on config.vehicles x config.convergence_scenarios at every
-    timestep of config.convergence_timesteps (batched per timestep), and fit the orders."""
-    log = RunLog() if log is None else log
-    errors = []
-    for vehicle, name, dt in convergence_points(config):
-        errors.append(convergence_errors(vehicle, name, dt, log=log))
-        progress(f"convergence {vehicle} {name} {dt * 1e3:g} ms", point_work(name, dt))
-    return fit_convergence(config, errors)
-
-
-def convergence_work(config: Config) -> int:
-    """Progress units of :func:`convergence`."""
-    return sum(point_work(name, dt) for _, name, dt in convergence_points(config))

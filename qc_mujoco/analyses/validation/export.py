@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qc_mujoco.sim.linearise import FD_EPS, METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.jsonable import fields_json, to_json
 from qc_mujoco.analyses.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
@@ -17,7 +18,7 @@ from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S, Cont
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
 from qc_mujoco.analyses.validation.frequency import FrequencyCheck
 from qc_mujoco.analyses.validation.matrix import Validation
-from qc_mujoco.analyses.validation.modes import FD_EPS, METHOD_FD, METHOD_STEPS, ModeTable
+from qc_mujoco.analyses.validation.modes import ModeTable
 from qc_mujoco.analyses.validation.sanity import Sanity
 from qc_mujoco.analyses.validation.stops import StopCell
 
@@ -104,6 +105,20 @@ def frequency_dict(freq: FrequencyCheck) -> dict:
                            "window": "rectangular, one period per segment"}}
 
 
+def bode_dict(freq: FrequencyCheck) -> dict:
+    """The frequency-response figure's curves: per car and output, engine and analytic
+    magnitude [dB] and unwrapped phase [deg], coherence and error [dB]."""
+    out = {"freqs_hz": freq.freqs_hz}
+    for tr in freq.transfers:
+        out.setdefault(tr.vehicle, {})[tr.output] = {
+            "engine_magnitude_db": 20 * np.log10(np.abs(tr.estimate)),
+            "engine_phase_deg": np.degrees(np.unwrap(np.angle(tr.estimate))),
+            "analytic_magnitude_db": 20 * np.log10(np.abs(tr.reference)),
+            "analytic_phase_deg": np.degrees(np.unwrap(np.angle(tr.reference))),
+            "coherence": tr.coherence, "error_db": tr.error_db}
+    return out
+
+
 # The published keys of a graded run (CellRun's fields; None: not published), and the
 # agreement map's per-cell arrays, in the order published, under the same keys.
 RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
@@ -111,7 +126,7 @@ RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
 CELL_ARRAYS = ("nrmse", "integration_nrmse", "worst_channel", "verdict", "verdict_reason", "lift_off",
                "reference_lift_off", "min_tyre_force_n", "reference_min_tyre_force_n", "linear_model_nrmse",
                "linear_model_valid", "reference_flights", "missed_flights", "spurious_flights",
-               "lift_off_time_error_s", "landing_time_error_s")
+               "lift_off_time_error_s", "landing_time_error_s", "timestep_s")
 SUMMARY_KEYS = ("cells", "engine_lift_off", "reference_predicts_lift_off", "lift_off_agree", "engine_only",
                 "reference_only", "linear_regime", "linear_regime_above_tolerance", "diverged", "worst_linear_cell",
                 "max_integration_nrmse", "passed", "failed", "all_pass", "missed_flights", "cells_missing_a_flight",
@@ -149,7 +164,7 @@ def agreement_dict(amap: AgreementMap) -> dict:
                                      for name in CELL_ARRAYS}})
     return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
             "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
-            "timestep_s": amap.timestep, "reference_model": "contact",
+            "timestep_s": list(amap.timestep_range), "reference_model": "contact",
             "flight_time_tolerance_s": amap.flight_time_tolerance_s, "min_flight_s": MIN_FLIGHT_S,
             "summary": summary_dict(agreement_summary(amap)), "cells": cells,
             "stops": [stops_dict(s) for s in amap.stops]}

@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 import linear_ref
 from linear_ref import PRESETS
@@ -15,7 +14,7 @@ from qc_mujoco.sim import engine, model
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.validation.config import Config
-from qc_mujoco.analyses.validation.runs import RunLog, no_progress, run_batch, steps
+from qc_mujoco.analyses.validation.runs import RunLog, run_batch, steps
 
 BODE_OUTPUTS = {"seat_disp": "m/m", "body_disp": "m/m", "wheel_disp": "m/m", "seat_acc": "(m/s^2)/m"}
 
@@ -64,6 +63,8 @@ def estimate_transfer(u: np.ndarray, outputs: dict, *, fs: float, nperseg: int, 
     window and whole periods per segment there is no leakage, so the estimate is exact at
     the excited lines. Means are kept (detrend=False): the road has none.
     """
+    from scipy import signal  # ~1 s to import: not for a report read back from the cache
+
     kw = dict(fs=fs, window=window, nperseg=nperseg, noverlap=noverlap, detrend=False)
     freqs, pxx = signal.welch(u, **kw)
     h, coh = {}, {}
@@ -163,7 +164,7 @@ class FrequencyCheck:
         return worst
 
 
-def frequency_response(config: Config, *, progress=no_progress, log: RunLog | None = None) -> FrequencyCheck:
+def frequency_response(config: Config, *, log: RunLog | None = None) -> FrequencyCheck:
     """One engine run per vehicle on the kinematic multisine road of config, and the
     transfer functions it gives against the analytic ones."""
     log = RunLog() if log is None else log
@@ -199,7 +200,6 @@ def frequency_response(config: Config, *, progress=no_progress, log: RunLog | No
                 k = int(np.nanargmax(np.abs(e)))
                 if abs(e[k]) >= worst:
                     worst, worst_at = float(abs(e[k])), (vehicle, name, float(freqs[k]))
-        progress(f"frequency response {vehicle}", steps(t[-1], dt))
     coherent = any(np.any(np.isfinite(tr.error_db)) for tr in transfers)
     return FrequencyCheck(freqs, tuple(transfers), worst if coherent else float("nan"), *worst_at,
                           20.0 * np.log10(np.sinc(freqs * dt)), tuple(config.fr_band_hz), config.fr_coherence_min,

@@ -155,7 +155,7 @@ def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
     exact reference (none if config.map_stops is empty)."""
     s = agreement_summary(amap)
     tolerance = percent(amap.tolerance, "g")
-    name = (f"agreement map at default settings ({amap.integrator} at {milliseconds(amap.timestep, 'g')}): every "
+    name = (f"agreement map at default settings ({amap.integrator} at {map_steps(amap)}): every "
             f"cell within {tolerance} against the exact contact reference, flights agree, none missed")
     context = f" of {s.cells} cells pass"
     if s.failed or s.diverged:
@@ -211,3 +211,9 @@ def grade_warnings(log: RunLog) -> Check:
     warned = ", ".join(f"{k}: {v}" for k, v in list(log.warned.items())[:3])
     return Check("no MuJoCo warnings", not log.warned, "", len(log.warned), 0, "==", spec="d",
                  context=f" of {log.count} runs warned" + (f", e.g. {warned}" if log.warned else ""))
+
+
+def map_steps(amap) -> str:
+    """The map's MuJoCo steps, "0.0625-1 ms" (each cell at its scenario's default)."""
+    lo, hi = amap.timestep_range
+    return milliseconds(lo, "g") if lo == hi else f"{fmt(lo * 1e3, 'g')}-{milliseconds(hi, 'g')}"

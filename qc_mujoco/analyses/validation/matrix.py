@@ -16,16 +16,16 @@ from dataclasses import dataclass, field
 from qc_mujoco.pipeline import runner
 from qc_mujoco.pipeline.executor import Task, run_tasks
 from qc_mujoco.analyses.validation import grading
-from qc_mujoco.analyses.validation.agreement import AgreementMap, assemble_map, map_jobs, map_work
+from qc_mujoco.analyses.validation.agreement import AgreementMap, assemble_map, map_jobs
 from qc_mujoco.analyses.validation.cell import cell_work, measure
 from qc_mujoco.analyses.validation.config import QUICK, Config
 from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence, contact_convergence, contact_work
-from qc_mujoco.analyses.validation.convergence import (Convergence, convergence_errors, convergence_points, convergence_work,
+from qc_mujoco.analyses.validation.convergence import (Convergence, convergence_errors, convergence_points,
                                               fit_convergence, point_work)
 from qc_mujoco.analyses.validation.frequency import FrequencyCheck, frequency_response, frequency_work
 from qc_mujoco.analyses.validation.grading import Check
 from qc_mujoco.analyses.validation.modes import ModeTable, mode_table, modes_work
-from qc_mujoco.analyses.validation.runs import Logged, RunLog, no_progress, run_graded
+from qc_mujoco.analyses.validation.runs import Logged, RunLog, run_graded
 from qc_mujoco.analyses.validation.sanity import Sanity, sanity, sanity_work
 from qc_mujoco.analyses.validation.stops import stop_cells, stops_work
 
@@ -71,12 +71,6 @@ class Validation:
     def failed(self) -> list[str]:
         """Names of the checks that failed."""
         return [c.name for c in self.checks if not c.passed]
-
-
-def work(config: Config) -> int:
-    """Total progress units of run_matrix (roughly proportional to time; see runs.COST_*)."""
-    return (convergence_work(config) + modes_work(config) + frequency_work(config) + map_work(config)
-            + contact_work(config) + sanity_work(config))
 
 
 def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, contact: ContactConvergence,
@@ -156,16 +150,14 @@ def reduce(config: Config, task_list: list, values: list, seconds: list, wall_ti
                       wall_time_s, timings, runner.provenance(config.vehicles[0]))
 
 
-def run_matrix(config: Config = QUICK, *, progress=no_progress, scheduler: str | None = None,
+def run_matrix(config: Config = QUICK, *, progress=False, scheduler: str | None = None,
                workers: int | None = None, cache=False) -> Validation:
     """Run the matrix's tasks (:func:`qc_mujoco.pipeline.executor.run_tasks` with
     ``scheduler``, ``workers``, ``cache``; by default no cache) and grade them.
-    ``progress(what, n)`` is told of n more units (see :func:`work`) as each task is done;
-    ``progress=True`` draws the executor's bar instead."""
+    ``progress``: the executor's (True its bar, False none, or a callable told
+    ``(label, cost_s)`` as each task is done)."""
     start = time.perf_counter()
     task_list = tasks(config)
-    tell = progress if progress is True or progress is False else (
-        lambda label, cost: progress(label, round(cost / UNIT_S)))
-    outcome = run_tasks(task_list, scheduler=scheduler, workers=workers, cache=cache, progress=tell,
+    outcome = run_tasks(task_list, scheduler=scheduler, workers=workers, cache=cache, progress=progress,
                         label=f"validate ({config.name})")
     return reduce(config, task_list, list(outcome.results), list(outcome.seconds), time.perf_counter() - start)

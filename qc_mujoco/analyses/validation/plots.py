@@ -12,8 +12,6 @@ colours below and the vehicles a panel row each.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.figure import Figure as MplFigure
@@ -22,13 +20,11 @@ from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLocator
 
 from qc_mujoco.fileio.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
-from qc_mujoco.analyses.validation import export
 from qc_mujoco.analyses.validation.agreement import AgreementMap
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
 from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
 from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, FrequencyCheck
-from qc_mujoco.analyses.validation.matrix import Validation
 from qc_mujoco.analyses.validation.modes import ModeTable
 
 INTEGRATOR_STYLES = {  # colour, marker, line style; implicit and implicitfast coincide here
@@ -46,17 +42,6 @@ LIFT_CATEGORIES = (  # (label, colour) for code 0..3 = engine lift-off * 1 + ref
     ("exact reference lifts off, engine does not", "#9b7fd1"),
     ("both: lift-off", "#8c1c13"),
 )
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One figure of the report: its file stem, the matplotlib Figure, the data it shows
-    (JSON-ready, for data.json) and its caption."""
-
-    name: str
-    fig: MplFigure
-    data: dict
-    caption: str
 
 
 def _subplots(rows: int, cols: int, *, figsize, **kw):
@@ -158,7 +143,7 @@ def modes_damping_figure(modes, config) -> MplFigure:
     return _mode_error_figure(modes, config, "damping")
 
 
-def bode_figure(freq: FrequencyCheck, *, tolerance_db: float) -> MplFigure:
+def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
     """Columns: the outputs. Rows: magnitude, its error (where coherent), phase, coherence."""
     names = list(BODE_OUTPUTS)
     fig, axes = _subplots(4, len(names), figsize=(4.4 * len(names), 11.5), sharex=True,
@@ -278,7 +263,8 @@ def agreement_nrmse_figure(amap: AgreementMap) -> MplFigure:
     fig.legend(handles, ["engine: tyre lifts off beyond this line (faster / deeper side)",
                          "exact reference: tyre lifts off beyond this line", "MuJoCo fails (NRMSE or flights)"],
                loc="outside lower center", ncol=2, fontsize=8)
-    fig.suptitle(f"MuJoCo ({amap.integrator} at {amap.timestep * 1e3:g} ms, the default) and the linear model\nagainst "
+    lo, hi = amap.timestep_range
+    fig.suptitle(f"MuJoCo ({amap.integrator} at {lo * 1e3:g}-{hi * 1e3:g} ms, the defaults) and the linear model\nagainst "
                  f"the exact contact reference over the pothole (NRMSE in %, tolerance {100 * amap.tolerance:g}%)",
                  fontsize=11)
     return fig
@@ -342,55 +328,3 @@ def contact_convergence_figure(contact: ContactConvergence) -> MplFigure:
     fig.suptitle(f"MuJoCo ({contact.series[0].integrator}) over terrain against the exact contact reference "
                  "(unilateral tyre, same enveloped road)", fontsize=11)
     return fig
-
-
-def _bode_data(freq: FrequencyCheck) -> dict:
-    out = {"freqs_hz": freq.freqs_hz}
-    for tr in freq.transfers:
-        out.setdefault(tr.vehicle, {})[tr.output] = {
-            "engine_magnitude_db": 20 * np.log10(np.abs(tr.estimate)),
-            "engine_phase_deg": np.degrees(np.unwrap(np.angle(tr.estimate))),
-            "analytic_magnitude_db": 20 * np.log10(np.abs(tr.reference)),
-            "analytic_phase_deg": np.degrees(np.unwrap(np.angle(tr.reference))),
-            "coherence": tr.coherence, "error_db": tr.error_db}
-    return out
-
-
-COINCIDE_DB = 0.01  # dB: the cars' error curves "coincide" when closer than this everywhere
-
-
-def _bode_caption(freq: FrequencyCheck) -> str:
-    caption = ("Engine transfer functions (Welch, H = Pxy/Pxx) over the analytic ones. The magnitude error is the "
-               f"road's zero-order hold, sinc(f dt), and so is the phase lag growing to "
-               f"{freq.half_step_phase_lag_deg:.2g} deg at {freq.band_hz[1]:g} Hz (half a step)")
-    if len(freq.vehicles) > 1 and freq.vehicles_coincide_db < COINCIDE_DB:
-        caption += f"; {' and '.join(v.upper() for v in freq.vehicles)} coincide in the error and coherence rows"
-    return caption + "."
-
-
-def figures(result: Validation) -> list[Figure]:
-    """Every figure of the report, with its data and caption."""
-    cfg = result.config
-    modes = export.modes_dict(result.modes)
-    excluded = ", ".join(f"{k} ({v})" for k, v in result.modes.excluded.items()) or "none"
-    amap = export.agreement_dict(result.agreement)
-    return [
-        Figure("convergence", convergence_figure(result.convergence, cfg),
-               export.convergence_dict(result.convergence, cfg),
-               f"Relative error against timestep; orders fitted over the filled points (error > "
-               f"{ROUNDOFF_FLOOR:g})."),
-        Figure("modes_frequency", modes_frequency_figure(result.modes, cfg), modes,
-               "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + "."),
-        Figure("modes_damping", modes_damping_figure(result.modes, cfg), modes,
-               "Relative error of each mode's damping ratio (same linearisations)."),
-        Figure("frequency_response", bode_figure(result.frequency, tolerance_db=cfg.bode_tolerance_db),
-               _bode_data(result.frequency), _bode_caption(result.frequency)),
-        Figure("agreement_nrmse", agreement_nrmse_figure(result.agreement), amap,
-               "Largest displacement NRMSE per pothole cell against the exact contact reference: MuJoCo's and the "
-               "linear model's rows, with the engine's and the exact reference's lift-off boundaries."),
-        Figure("agreement_lift_off", agreement_lift_off_figure(result.agreement), amap,
-               "Lift-off in the engine against the exact contact reference."),
-    ] + ([Figure("contact_convergence", contact_convergence_figure(result.contact),
-                 export.contact_dict(result.contact),
-                 "Displacement NRMSE against the exact contact reference over timestep; dotted: the levels whose "
-                 "largest timestep the report gives.")] if result.contact.series else [])

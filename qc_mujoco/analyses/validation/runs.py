@@ -1,10 +1,8 @@
 """What every part of the matrix shares: the log of engine runs (for the no-warnings
-check), a batch that survives a diverging run, progress units and the no-op progress.
+check), a batch that survives a diverging run, and cost units (the executor's estimates).
 
-Progress is a callback ``progress(what: str, n: int)`` told of n more units done (the
-matrix tells it as each task is done), the numerics default to :func:`no_progress`;
 :class:`Logged` carries a task's value and its runs' warnings back from a worker.
-One unit ~ one step of a cheap integrator on the kinematic road (~1 us of a core).
+One cost unit ~ one step of a cheap integrator on the kinematic road (~1 us of a core).
 """
 
 from __future__ import annotations
@@ -21,10 +19,6 @@ from qc_mujoco.errors import DivergenceError
 # reference, kinematic twin) ~5 units; a linearisation (build + differences) ~3000.
 COST_TERRAIN_STEP = 5
 COST_LINEARISATION = 3000
-
-
-def no_progress(what: str, n: int = 1) -> None:
-    """The default progress callback: does nothing."""
 
 
 def steps(duration: float, timestep: float) -> int:
@@ -103,11 +97,11 @@ class GradedJob:
     params: object = None
 
 
-def run_graded(jobs: list, reduce: Callable, log: RunLog, *, progress=no_progress, work: Callable | None = None) -> list:
+def run_graded(jobs: list, reduce: Callable, log: RunLog) -> list:
     """``reduce(runner.run(job...))`` for every GradedJob, in order, one after another (None
     where the run diverged; the executor, qc_mujoco.pipeline.executor, runs tasks side by
-    side). Each run is logged; progress is told ``work(job)`` units after each, by the job's
-    label. ``reduce`` keeps only numbers, so that one whole run is held at a time."""
+    side). Each run is logged under its label. ``reduce`` keeps only numbers, so that one
+    whole run is held at a time."""
     out = []
     for job in jobs:
         try:
@@ -117,5 +111,4 @@ def run_graded(jobs: list, reduce: Callable, log: RunLog, *, progress=no_progres
         value, warnings = (None, {}) if res is None else (reduce(res), dict(res.engine.warnings))
         log.add_warnings(job.label, warnings, None if value is not None else "diverged")
         out.append(value)
-        progress(job.label, work(job) if work else 1)
     return out

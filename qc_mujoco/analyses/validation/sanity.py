@@ -6,21 +6,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
-from linear_ref import GRAVITY, PRESETS
+from qc_mujoco.scenario import defaults
 from qc_mujoco.sim import engine, model
+from qc_mujoco.sim.statics import SETTLE_STEPS, static_tyre_deflection
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, no_progress, run_batch, steps
+from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
 
 STATIC_SECONDS = 1.0  # s on a flat road for the static-equilibrium check
 STATIC_TIMESTEP = 1e-3  # s
-SETTLE_STEPS = 8000  # 8 s at 1 ms: the tyre-deflection drop settles (see static_tyre_deflection)
-SETTLE_TIMESTEP = 1e-3  # s
-SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the statics
 ROADS = ("contact", "kinematic")  # the static runs: on a flat terrain, and on the kinematic road
 
 
@@ -95,34 +92,6 @@ def static_drift(config: Config, *, log: RunLog | None = None) -> tuple:
     return tuple(out)
 
 
-def static_tyre_deflection(vehicle: str) -> tuple[float, float, float]:
-    """Unload every spring (rest length = geometric length), drop the car onto a flat road
-    and let it settle with extra damping on the masses: the hub sinks by weight / k_tyre
-    if the contact adds no compliance of its own. Returns (sink, weight / k_tyre) [m] and
-    the vertical force the road then carries [N]."""
-    p = PRESETS[vehicle]
-    spec = model.load_spec(vehicle)
-    model.apply_params(spec, p)
-    model.set_terrain(spec, terrain.flat(-5.0, 5.0))
-    model.set_integrator(spec, runner.DEFAULT_INTEGRATOR, SETTLE_TIMESTEP)
-    for name, (a, b) in {"seat_spring": ("seat_bottom", "body_top"), "suspension": ("body_bottom", "wheel_hub"),
-                         "tyre": ("wheel_hub", "tread_patch")}.items():
-        free = spec.site(a).pos[2] - spec.site(b).pos[2]
-        spec.tendon(name).springlength = [free, free]
-    m = spec.compile()
-    for mass in model.MASSES:
-        m.dof_damping[m.jnt_dofadr[m.joint(f"{mass}_z").id]] = SETTLE_DAMPING
-    d = mujoco.MjData(m)
-    for _ in range(SETTLE_STEPS):
-        mujoco.mj_step(m, d)
-    sink = -float(d.qpos[m.jnt_qposadr[m.joint("wheel_z").id]])
-    force, road = np.zeros(6), 0.0
-    for i in range(d.ncon):
-        mujoco.mj_contactForce(m, d, i, force)
-        road += abs(force[0] * d.contact[i].frame[2])  # normal force, its vertical share
-    return sink, p.total_mass * GRAVITY / p.k_tyre, road
-
-
 def _same(a: engine.EngineResult, b: engine.EngineResult) -> list[str]:
     return [n for n in a.channels if not np.array_equal(a.channels[n], b.channels[n])]
 
@@ -154,27 +123,18 @@ def determinism(config: Config, *, log: RunLog | None = None) -> tuple[bool, str
                   f"all channels identical")
 
 
-def sanity(config: Config, *, progress=no_progress, log: RunLog | None = None) -> Sanity:
+def sanity(config: Config, *, log: RunLog | None = None) -> Sanity:
     """The three sanity checks for config.vehicles."""
     log = RunLog() if log is None else log
-    parts = _parts(config)
     drift = static_drift(config, log=log)
-    progress("static equilibrium", parts[0])
-    deflection = tuple(TyreDeflection(v, *static_tyre_deflection(v)[:2]) for v in config.vehicles)
-    progress("static tyre deflection", parts[1])
-    ok, detail = determinism(config, log=log)
-    progress("determinism", parts[2])
-    return Sanity(drift, deflection, ok, detail)
-
-
-def _parts(config: Config) -> tuple[int, int, int]:
-    n = len(config.vehicles)
-    pothole = scenarios.make("pothole")
-    return (n * len(ROADS) * len(INTEGRATORS) * steps(STATIC_SECONDS, STATIC_TIMESTEP),
-            n * COST_TERRAIN_STEP * SETTLE_STEPS,
-            4 * COST_TERRAIN_STEP * steps(pothole.duration, pothole.timestep))
+    deflection = tuple(TyreDeflection(v, *static_tyre_deflection(v, integrator=defaults.TERRAIN_INTEGRATOR)[:2])
+                       for v in config.vehicles)
+    return Sanity(drift, deflection, *determinism(config, log=log))
 
 
 def sanity_work(config: Config) -> int:
-    """Progress units of :func:`sanity`."""
-    return sum(_parts(config))
+    """Cost units of :func:`sanity` (runs.py): static runs, the drops, four pothole runs."""
+    pothole = scenarios.make("pothole")
+    return (len(config.vehicles) * (len(ROADS) * len(INTEGRATORS) * steps(STATIC_SECONDS, STATIC_TIMESTEP)
+                                    + COST_TERRAIN_STEP * SETTLE_STEPS)
+            + 4 * COST_TERRAIN_STEP * steps(pothole.duration, pothole.timestep))

@@ -15,7 +15,7 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.analyses.validation.cell import CellRun, cell_work, measure
 from qc_mujoco.analyses.validation.config import Config, StopCase
-from qc_mujoco.analyses.validation.runs import GradedJob, RunLog, no_progress, run_graded
+from qc_mujoco.analyses.validation.runs import GradedJob, RunLog, run_graded
 
 STOPS = ("bump", "rebound")
 
@@ -73,13 +73,13 @@ def _scenario(case: StopCase) -> scenarios.Scenario:
     return scenarios.make("pothole", speed=case.speed_m_s, depth=case.depth_m, length=case.length_m)
 
 
-def stop_cells(config: Config, *, progress=no_progress, log: RunLog | None = None) -> tuple:
+def stop_cells(config: Config, *, log: RunLog | None = None) -> tuple:
     """A StopCell per car of config.vehicles and case of config.map_stops (cases first)."""
     log = RunLog() if log is None else log
     cases = [(case, v) for case in config.map_stops for v in config.vehicles]
     jobs = [GradedJob(v, _scenario(case), f"stops {v} v={case.speed_m_s:g} m/s depth={case.depth_m:g} m "
                       f"length={case.length_m:g} m", runner.resolve_params(v, case.overrides)) for case, v in cases]
-    rows = run_graded(jobs, _reduce, log, progress=progress, work=lambda j: cell_work(j.scenario))
+    rows = run_graded(jobs, _reduce, log)
     return tuple(StopCell(v, case, None, (), (), ()) if row is None else StopCell(v, case, *row)
                  for (case, v), row in zip(cases, rows))
 

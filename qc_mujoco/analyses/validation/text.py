@@ -6,21 +6,61 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from qc_mujoco.sim.linearise import METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
 from qc_mujoco.fileio.report import Report
+from qc_mujoco.analyses.figures import Plot, add
 from qc_mujoco.analyses.validation import export
 from qc_mujoco.analyses.validation.agreement import agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS
 from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S
-from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS
-from qc_mujoco.analyses.validation.grading import cell_words
+from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR
+from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, FrequencyCheck
+from qc_mujoco.analyses.validation.grading import cell_words, map_steps
 from qc_mujoco.analyses.validation.matrix import Validation
-from qc_mujoco.analyses.validation.modes import METHOD_FD, METHOD_STEPS
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS
 
 # Integration "is the smaller part" of the map's error when its share of every cell above
 # the tolerance is below this fraction of the cell's NRMSE.
 MINOR_SHARE = 0.5
+COINCIDE_DB = 0.01  # dB: the cars' error curves "coincide" when closer than this everywhere
+PLOTS = "qc_mujoco.analyses.validation.plots:"  # the drawing functions' module (matplotlib)
+
+
+def _bode_caption(freq: FrequencyCheck) -> str:
+    caption = ("Engine transfer functions (Welch, H = Pxy/Pxx) over the analytic ones. The magnitude error is the "
+               f"road's zero-order hold, sinc(f dt), and so is the phase lag growing to "
+               f"{quantity(freq.half_step_phase_lag_deg, 'deg', '.2g')} at {quantity(freq.band_hz[1], 'Hz', 'g')} "
+               f"(half a step)")
+    if len(freq.vehicles) > 1 and freq.vehicles_coincide_db < COINCIDE_DB:
+        caption += f"; {' and '.join(v.upper() for v in freq.vehicles)} coincide in the error and coherence rows"
+    return caption + "."
+
+
+def plots(result: Validation) -> dict:
+    """Every figure of the report (name -> Plot), with its data and caption."""
+    cfg, modes, amap = result.config, export.modes_dict(result.modes), export.agreement_dict(result.agreement)
+    excluded = ", ".join(f"{k} ({v})" for k, v in result.modes.excluded.items()) or "none"
+    out = [
+        Plot("convergence", PLOTS + "convergence_figure", (result.convergence, cfg),
+             f"Relative error against timestep; orders fitted over the filled points (error > "
+             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", export.convergence_dict(result.convergence, cfg)),
+        Plot("modes_frequency", PLOTS + "modes_frequency_figure", (result.modes, cfg),
+             "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + ".", modes),
+        Plot("modes_damping", PLOTS + "modes_damping_figure", (result.modes, cfg),
+             "Relative error of each mode's damping ratio (same linearisations).", modes),
+        Plot("frequency_response", PLOTS + "bode_figure", (result.frequency, cfg.bode_tolerance_db),
+             _bode_caption(result.frequency), export.bode_dict(result.frequency)),
+        Plot("agreement_nrmse", PLOTS + "agreement_nrmse_figure", (result.agreement,),
+             "Largest displacement NRMSE per pothole cell against the exact contact reference: MuJoCo's and the "
+             "linear model's rows, with the engine's and the exact reference's lift-off boundaries.", amap),
+        Plot("agreement_lift_off", PLOTS + "agreement_lift_off_figure", (result.agreement,),
+             "Lift-off in the engine against the exact contact reference.", amap),
+        Plot("contact_convergence", PLOTS + "contact_convergence_figure", (result.contact,),
+             "Displacement NRMSE against the exact contact reference over timestep; dotted: the levels whose "
+             "largest timestep the report gives.", export.contact_dict(result.contact)),
+    ]
+    return {p.name: p for p in out}
 
 
 def _pct_of(cell, spec: str = ".3g") -> str:
@@ -77,7 +117,7 @@ def format_summary(result: Validation, out: Path) -> str:
                  f"{fmt(f.coherence_min, 'g')}")
     s = agreement_summary(result.agreement)
     a = result.agreement
-    lines.append(f"agreement map ({a.integrator} at {milliseconds(a.timestep, 'g')}, against the exact contact "
+    lines.append(f"agreement map ({a.integrator} at {map_steps(a)}, against the exact contact "
                  f"reference): {s.passed} of {s.cells} pothole cells pass; worst NRMSE {_pct_of(s.worst_cell)}; "
                  f"{s.missed_flights} reference flight(s) missed; lift-off engine {s.engine_lift_off}, reference "
                  f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; linear model worst "
@@ -120,7 +160,7 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
                      [[f"{milliseconds(dt, 'g')}", f"{percent(e, '.3g')}", w, int(nf), int(nm)]
                       for dt, e, w, nf, nm in zip(s.timesteps, s.nrmse, s.worst_channel, s.reference_flights,
                                                   s.missed_flights)])
-    _figure(report, figs["contact_convergence"])
+    add(report, figs["contact_convergence"])
 
 
 def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
@@ -133,7 +173,7 @@ def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
     report.text("## 4. Agreement map over the pothole\n\n"
                 f"Sharp-edged potholes, {len(a.lengths_m)} lengths x {len(a.depths_m)} depths x {len(a.speeds_m_s)} "
                 f"speeds per car ({s.cells} cells), each through the runner at the pothole's default settings "
-                f"({a.integrator} at {milliseconds(a.timestep, 'g')}) and graded against the exact contact reference "
+                f"({a.integrator} at {map_steps(a)}) and graded against the exact contact reference "
                 f"(linear_ref.simulate_contact on the same enveloped road): pass when every displacement NRMSE is "
                 f"within {percent(a.tolerance, 'g')} and the flights agree. **{s.passed} of {s.cells} cells pass** "
                 f"({s.failed} fail, {s.diverged} diverged); the worst NRMSE is {_pct_of(s.worst_cell)}. "
@@ -151,8 +191,8 @@ def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
         report.text("Cells with bump and rebound stops (the presets have none; switched on here), graded alike, the "
                     "exact reference switching on the stops too:")
         report.table(["cell", "result"], [[c.label, _stop_words(c)] for c in a.stops])
-    _figure(report, figs["agreement_nrmse"])
-    _figure(report, figs["agreement_lift_off"])
+    add(report, figs["agreement_nrmse"])
+    add(report, figs["agreement_lift_off"])
 
 
 def _integration_conclusion(result: Validation) -> str:
@@ -172,11 +212,9 @@ def _integration_conclusion(result: Validation) -> str:
 
 def write_report(report: Report, result: Validation, data: dict) -> None:
     """The report folder's Markdown, figures and data.json (``data``: export.to_dict)."""
-    from qc_mujoco.analyses.validation import plots
-
     cfg = result.config
     m = export.methods(result)
-    figs = {f.name: f for f in plots.figures(result)}
+    figs = plots(result)
     report.text(f"{'All checks pass.' if result.passed else 'FAILED: ' + '; '.join(result.failed)} "
                 f"{result.runs} MuJoCo runs in {quantity(result.wall_time_s, 's', '.0f')} (matrix '{cfg.name}'). "
                 f"MuJoCo {result.provenance.get('mujoco')}, qc_mujoco {result.provenance.get('qc_mujoco')}.")
@@ -191,7 +229,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     header = ["integrator", "order (lowest)", "order (highest)"] + [f"{milliseconds(dt, 'g')}" for dt in conv.timesteps]
     report.table(header, [[o.integrator, o.lowest, o.highest] + [fmt(e, ".2e")
                                                                    for e in o.worst_error] for o in conv.orders])
-    _figure(report, figs["convergence"])
+    add(report, figs["convergence"])
 
     modes = result.modes
     excluded = "; ".join(f"**{k}**: `{v}` (its documentation says so too); it is linearised here by centred "
@@ -210,8 +248,8 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
                 + [percent(e, '+.3g') for e in r.damping_rel_error]
                 for r in modes.rows if r.vehicle == vehicle and r.timestep in cfg.mode_check_timesteps]
         report.table(header, rows)
-    _figure(report, figs["modes_frequency"])
-    _figure(report, figs["modes_damping"])
+    add(report, figs["modes_frequency"])
+    add(report, figs["modes_damping"])
 
     f = result.frequency
     report.text("## 3. Frequency response measured from the engine\n\n"
@@ -223,7 +261,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
                 f"**{quantity(f.max_error_db, 'dB', '.3g')}**.")
     report.table(["vehicle"] + [f"{n} [dB]" for n in BODE_OUTPUTS],
                  [[v.upper()] + [f.transfer(v, n).max_error_db for n in BODE_OUTPUTS] for v in f.vehicles])
-    _figure(report, figs["frequency_response"])
+    add(report, figs["frequency_response"])
 
     _agreement_section(report, result, figs)
 
@@ -240,6 +278,3 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     report.text("## Provenance\n\n" + ", ".join(f"{k} {v}" for k, v in result.provenance.items()))
     report.data("summary", data)
 
-
-def _figure(report: Report, figure) -> None:
-    report.figure(figure.name, figure.fig, data=figure.data, caption=figure.caption)

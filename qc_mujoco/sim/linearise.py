@@ -1,0 +1,100 @@
+"""MuJoCo's own linearisation of a built model at rest: its one-step transition matrix
+(``mjd_transitionFD``, or centred differences of ``mj_step`` for the integrators it
+refuses) and the continuous-time modes it implies, for comparison with ``linear_ref.modes``.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+import linear_ref
+from qc_mujoco.errors import QcError
+from qc_mujoco.sim import model
+
+__all__ = ["FD_EPS", "METHOD_FD", "METHOD_STEPS", "linearised_modes", "modes_of_transition", "transition_by_steps",
+           "transition_fd", "vertical_block"]
+
+FD_EPS = 1e-6  # state perturbation of the finite-difference linearisation [m, m/s]
+METHOD_FD = "mjd_transitionFD"
+METHOD_STEPS = "mj_step differences"
+
+
+def _at_rest(built: model.BuiltModel) -> mujoco.MjData:
+    data = mujoco.MjData(built.model)
+    data.qpos[:] = built.qpos_eq
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(built.model, data)
+    return data
+
+
+def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
+    """MuJoCo's one-step transition matrix A (2nv x 2nv) at the static equilibrium, from
+    ``mjd_transitionFD`` (centred differences). Raises mujoco.FatalError for RK4, which it
+    does not support."""
+    m = built.model
+    if m.na:
+        raise QcError(f"the linearisation expects a model without actuator activations, got na = {m.na}")
+    a = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, _at_rest(built), eps, True, a, None, None, None)
+    return a
+
+
+def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
+    """The same matrix as :func:`transition_fd`, by centred differences of ``mj_step``
+    itself (what mjd_transitionFD does, written out): works for every integrator, RK4
+    included. Columns: perturbations of the tangent position (nv) then of the velocity (nv)."""
+    m = built.model
+    nv = m.nv
+    data = _at_rest(built)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    saved = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, data, saved, spec)
+
+    def step(dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        mujoco.mj_setState(m, data, saved, spec)
+        qpos = data.qpos.copy()
+        mujoco.mj_integratePos(m, qpos, dx[:nv], 1.0)
+        data.qpos[:] = qpos
+        data.qvel[:] += dx[nv:]
+        mujoco.mj_step(m, data)
+        return data.qpos.copy(), data.qvel.copy()
+
+    a = np.zeros((2 * nv, 2 * nv))
+    dq = np.zeros(nv)
+    for col in range(2 * nv):
+        dx = np.zeros(2 * nv)
+        dx[col] = eps
+        qp, vp = step(dx)
+        qm, vm = step(-dx)
+        mujoco.mj_differentiatePos(m, dq, 1.0, qm, qp)  # qp - qm in tangent space
+        a[:nv, col] = dq / (2 * eps)
+        a[nv:, col] = (vp - vm) / (2 * eps)
+    return a
+
+
+def vertical_block(built: model.BuiltModel, a: np.ndarray) -> np.ndarray:
+    """The 6 x 6 block of a (2nv x 2nv) transition matrix on (seat, body, wheel)
+    displacement then velocity: the carriage's x DOF (no stiffness) dropped."""
+    dofs = [built.joint_dof(f"{m}_z") for m in model.MASSES]
+    keep = dofs + [built.model.nv + d for d in dofs]
+    return a[np.ix_(keep, keep)]
+
+
+def modes_of_transition(a: np.ndarray, timestep: float, params) -> linear_ref.Modes:
+    """Continuous-time modes of a 6 x 6 one-step transition matrix over ``timestep`` [s]:
+    log(eig) / timestep."""
+    eigenvalues, eigenvectors = np.linalg.eig(a)
+    return linear_ref.modes_from_eigenvalues(np.log(eigenvalues.astype(complex)) / timestep, eigenvectors,
+                                             spring_rates=(params.k_seat, params.k_susp, params.k_tyre))
+
+
+def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str, str]:
+    """Modes of MuJoCo's linearisation of ``built``, the method used (METHOD_FD, or
+    METHOD_STEPS where mjd_transitionFD refuses the integrator) and, then, its refusal."""
+    refusal = ""
+    try:
+        a, method = transition_fd(built), METHOD_FD
+    except mujoco.FatalError as exc:
+        a, method, refusal = transition_by_steps(built), METHOD_STEPS, str(exc).strip()
+    return modes_of_transition(vertical_block(built, a), built.timestep, built.params), method, refusal
