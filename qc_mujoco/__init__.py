@@ -6,25 +6,8 @@ The public API (``import qc_mujoco as qc``):
   make_scenario(name, **options) -> Scenario
   RunResult, Scenario, QcError, QuarterCarParams, ICE, EV
 
-Modules, one concept each, passing plain data objects:
-  api        the public entry points above; its RunResult adds to_dict, summary, save_recording
-  advice     what would pass: settings (integrator, timestep) graded on one scenario
-  version    __version__, from the installed distribution's metadata
-  model      MJCF models from QuarterCarParams (MjSpec), terrain geometry
-  terrain    road profiles and the rolling-wheel road input the reference receives
-  scenarios  scenario definitions: input, time grid, tolerance (scenario_base: the Scenario
-             and its Builder; road_scenario: road files), a name -> builder registry
-  engine     runs a scenario in MuJoCo (mujoco.rollout)
-  compare    engine vs reference metrics, contact diagnostics, verdict
-  runner     one scenario end to end -> runner.RunResult, plain data
-  summary    a RunResult as a table or JSON
-  recording  Rerun recordings
-  report     report folders (Markdown, PNG, JSON) and progress bars
-  validation the validation matrix (qc-mujoco validate)
-  paper      the paper's analysis (qc-mujoco paper)
-  sweep      sweeps and studies on Dask (qc-mujoco sweep, qc-mujoco study)
-  standards  ISO 8608 road roughness, ISO 2631-1 comfort weighting
-  commands   one module per subcommand of the command line (cli)
+The layers, and which may import which, are in the README's Layout section (checked by
+tests/test_import_cycles.py).
 
 The public names are imported on first use (PEP 562), so that ``import qc_mujoco.cli`` (the
 ``qc-mujoco`` command) costs milliseconds: the command line imports MuJoCo, NumPy and SciPy

@@ -11,17 +11,19 @@
 
 Each check raises :class:`qc_mujoco.errors.QcError` (one line) naming the argument, what is
 allowed and what arrived, and returns the value in its canonical type (float, int, str).
-Ranges are checked where the values are used (scenarios, runner, model).
+Ranges are checked where the values are used (scenarios, runner, model), by :func:`number`
+for a real number in a range.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
 import os
 
 from qc_mujoco.errors import QcError, UnknownNameError
 
-__all__ = ["is_real", "real", "whole", "name", "path", "describe"]
+__all__ = ["is_real", "real", "number", "whole", "name", "path", "describe"]
 
 
 def is_real(value) -> bool:
@@ -44,6 +46,29 @@ def real(arg: str, value, unit: str = "") -> float:
         unit_s = f" [{unit}]" if unit else ""
         raise QcError(f"{arg} must be a number{unit_s} (int or float, not bool or str), got {describe(value)}")
     return float(value)
+
+
+def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
+           nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
+    """``value`` as a float: a real number (:func:`real`: not bool, not str), finite,
+    in the range given (``lo`` excluded unless not ``lo_open``, ``hi`` included), non-zero
+    if asked, at least ``floor`` in magnitude if given; else a QcError naming ``name``, the
+    range and ``unit``."""
+    value = real(name, value, unit)
+    bad = not math.isfinite(value) or (nonzero and value == 0.0)
+    if lo is not None:
+        bad |= value <= lo if lo_open else value < lo
+    if hi is not None:
+        bad |= value > hi
+    if bad:
+        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
+        hi_s = "" if hi is None else f"<= {hi:g}"
+        allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
+        raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
+    if floor is not None and abs(value) < floor:
+        raise QcError(f"{name} must be at least {floor:g} {unit} in magnitude, got {value:g}: below that the "
+                      f"error measured is round-off over round-off")
+    return value
 
 
 def whole(arg: str, value, *, lo: int | None = None, hi: int | None = None) -> int:

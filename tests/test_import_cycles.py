@@ -1,4 +1,5 @@
-"""No import cycles in qc_mujoco and linear_ref, function-level imports included.
+"""No import cycles in qc_mujoco and linear_ref, function-level imports included, and the layers
+(LAYERS_BELOW: which layer may import which; only sim/ imports mujoco, only recording/ rerun).
 
 The imports are read from the source with ``ast``, not by importing it: every ``import X``
 and ``from X import Y`` anywhere in a module (at module level, inside functions, methods,
@@ -165,3 +166,94 @@ def test_the_walk_sees_every_kind_of_import(tmp_path):
     assert graph["pkg.b"] == {"pkg.a"} and graph["pkg.e"] == set() and graph["pkg.h"] == {"pkg"}
     assert cycles(graph) == [["pkg.a", "pkg.b", "pkg.a"], ["pkg.c", "pkg.d", "pkg.c"],
                              ["pkg.sub", "pkg.sub.g", "pkg.sub"]]
+
+
+# --- Layers ------------------------------------------------------------------------------------
+# The layer of a module: its subpackage of qc_mujoco (qc_mujoco.analyses.X counts as "analyses"),
+# a top-level module's own name (api, arguments, errors, version, cli), or "linear_ref";
+# fileio.summary, the renderer of a RunResult, is its own layer "reports", above pipeline (the
+# rest of fileio, files and formatting, is below everything that reads or writes them).
+# LAYERS_BELOW[layer]: the only layers of the two packages it may import (besides itself).
+_BASE = {"linear_ref", "errors", "arguments", "version"}
+LAYERS_BELOW = {
+    "linear_ref": set(),
+    "errors": {"linear_ref"},
+    "arguments": {"errors"},
+    "version": set(),
+    "standards": set(),
+    "fileio": _BASE,
+    "scenario": _BASE | {"standards", "fileio"},
+    "grading": _BASE | {"standards", "scenario", "fileio"},
+    "sim": _BASE | {"scenario"},
+    "pipeline": _BASE | {"sim", "scenario", "grading", "standards", "fileio"},
+    "reports": _BASE | {"grading", "fileio", "pipeline"},
+    "recording": _BASE | {"sim", "scenario", "grading", "fileio", "pipeline", "reports"},
+    "analyses": _BASE | {"sim", "scenario", "grading", "standards", "fileio", "pipeline", "reports", "recording"},
+    "api": _BASE | {"sim", "scenario", "grading", "standards", "fileio", "pipeline", "reports", "recording",
+                    "analyses"},
+}
+LAYER_OF_MODULE = {"qc_mujoco.fileio.summary": "reports"}
+# Third-party libraries one layer owns: only it imports them (rerun_cli is rerun-sdk's viewer).
+OWNED = {"mujoco": "sim", "rerun": "recording", "rerun_cli": "recording"}
+
+
+def layer_of(module: str) -> str:
+    if module in LAYER_OF_MODULE:
+        return LAYER_OF_MODULE[module]
+    parts = module.split(".")
+    if parts[0] != "qc_mujoco":
+        return parts[0]
+    return parts[1] if len(parts) > 1 else "qc_mujoco"
+
+
+def external_imports(path: Path) -> set[str]:
+    """The top-level names of every module ``path`` imports absolutely, function-level included."""
+    out = set()
+    for node in _import_nodes(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+        if isinstance(node, ast.Import):
+            out.update(alias.name.split(".")[0] for alias in node.names)
+        elif not node.level and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def layer_violations(graph: dict[str, set[str]], files: dict[str, Path]) -> list[str]:
+    """'a -> b (layer -> layer)' for each import across layers that LAYERS_BELOW does not
+    allow, and 'a imports lib' for each library of OWNED imported outside its layer. The
+    command line (cli, __main__) and the package's lazy __init__ may import anything."""
+    bad = []
+    for module in sorted(graph):
+        here = layer_of(module)
+        if here not in LAYERS_BELOW:
+            continue
+        for target in sorted(graph[module]):
+            there = layer_of(target)
+            if there != here and there not in LAYERS_BELOW[here]:
+                bad.append(f"{module} -> {target} ({here} -> {there})")
+    for module, path in sorted(files.items()):
+        for lib in sorted(external_imports(path) & set(OWNED)):
+            if layer_of(module) != OWNED[lib]:
+                bad.append(f"{module} imports {lib} (only {OWNED[lib]}/ may)")
+    return bad
+
+
+def test_layers_import_only_the_layers_below_them():
+    found = layer_violations(import_graph(), module_files())
+    assert not found, "imports against the layering:\n" + "\n".join("  " + line for line in found)
+
+
+def test_the_layer_check_sees_a_function_level_import(tmp_path):
+    # The check itself: grading importing sim inside a function, and mujoco imported by a
+    # scenario module, are both reported; sim importing mujoco and scenario is not.
+    pkg = tmp_path / "qc_mujoco"
+    for sub in ("grading", "sim", "scenario"):
+        (pkg / sub).mkdir(parents=True)
+        (pkg / sub / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sim" / "engine.py").write_text("import mujoco\nfrom qc_mujoco.scenario import base\n")
+    (pkg / "scenario" / "base.py").write_text("def f():\n    import mujoco.rollout\n")
+    (pkg / "grading" / "compare.py").write_text("def f():\n    from qc_mujoco.sim import engine\n")
+    files = module_files(tmp_path, ("qc_mujoco",))
+    assert layer_violations(import_graph(tmp_path, ("qc_mujoco",)), files) == [
+        "qc_mujoco.grading.compare -> qc_mujoco.sim.engine (grading -> sim)",
+        "qc_mujoco.scenario.base imports mujoco (only sim/ may)"]

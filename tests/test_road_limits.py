@@ -99,8 +99,8 @@ def test_a_file_with_more_samples_than_the_budget_is_refused_before_parsing(tmp_
     # A budget between what the bytes alone need (base + 3 x 2.6 MB) and what they need with
     # the 300,001 samples held (+ 300,001 x 250 B = 75 MB more): refused on the count.
     size = path.stat().st_size
-    bytes_alone = resources.BASE_BYTES + roadfile.READ_BYTES_PER_FILE_BYTE * size
-    with_samples = bytes_alone + roadfile.BYTES_PER_SAMPLE * 300_001
+    bytes_alone = resources.BASE_BYTES + resources.ROAD_READ_BYTES_PER_FILE_BYTE * size
+    with_samples = bytes_alone + resources.ROAD_BYTES_PER_SAMPLE * 300_001
     err = refused(capsys, monkeypatch, path, "--max-memory", f"{(bytes_alone + with_samples) / 2 / resources.GB:.4f}")
     assert f"and its 300,001 samples needs about {with_samples / resources.GB:.2g} GB" in err
 

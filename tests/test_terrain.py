@@ -67,10 +67,20 @@ def test_uniform_bump_equals_polyline_bump_on_its_nodes():
     (dict(depth=-0.1), "depth must be a finite number > 0 m"),
     (dict(length=float("nan")), "length must be a finite number > 0 m"),
     (dict(ramp=0.4), "ramp must be below half the pothole length"),
+    # The one type rule of qc_mujoco.arguments: a str or a bool is not a depth.
+    (dict(depth="0.1"), r"depth must be a number \[m\] \(int or float, not bool or str\)"),
+    (dict(length=True), r"length must be a number \[m\]"),
 ])
 def test_bad_pothole_raises(kwargs, match):
     with pytest.raises(QcError, match=match):
         terrain.pothole(**kwargs)
+
+
+def test_bad_bump_and_radius_raise():
+    with pytest.raises(QcError, match="segment must be a finite number > 0 m"):
+        terrain.bump(segment=0.0)
+    with pytest.raises(QcError, match=r"radius must be a number \[m\]"):
+        terrain.road_input(terrain.flat(-1, 1), [0.0], "0.3")
 
 
 def test_wheel_off_the_road_raises():

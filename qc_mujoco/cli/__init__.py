@@ -69,15 +69,6 @@ def _subcommand(argv: list[str]) -> str | None:
     return None
 
 
-def _quiet_mujoco_warnings() -> None:
-    """MuJoCo prints its warnings to stderr and appends them to MUJOCO_LOG.TXT in the working
-    folder. The engine reads the same warnings from mjData.warning and turns a divergence
-    into a one-line error, so the command line silences the printed copies."""
-    import mujoco
-
-    mujoco.set_mju_user_warning(lambda message: None)
-
-
 def _is_number(token: str) -> bool:
     try:
         float(token)
@@ -276,7 +267,9 @@ def _dispatch(argv: list[str]) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    _quiet_mujoco_warnings()
+    from qc_mujoco.sim import library  # after the subcommand's parser: imports MuJoCo
+
+    library.quiet_warnings()
     return int(args.func(args) or 0)
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 import numpy as np
 
 import linear_ref
 from linear_ref import PRESETS, frequency_response, modes, step_metrics_table, step_response
+from qc_mujoco.fileio.formatting import fmt
 from qc_mujoco.fileio.jsonable import to_json
 
 DURATION = 5.0  # [s] long enough for every Table 2 response to settle to 2% (slowest ~1.1 s)
@@ -73,10 +73,6 @@ def _snap(gain: float) -> float:
     return 0.0 if abs(gain) < 1e-9 else gain
 
 
-def _num(value: float, fmt: str) -> str:
-    return "-" if math.isnan(value) else format(value, fmt)
-
-
 def _table(name: str, result: dict) -> list[str]:
     p = result["params"]
     lines = [
@@ -96,9 +92,8 @@ def _table(name: str, result: dict) -> list[str]:
         f"{'settling [s]':>12}  criterion",
     ]
     for output, m in result["step"]["outputs"].items():
-        overshoot = "-" if math.isnan(m["overshoot"]) else f"{m['overshoot']:.1%}"
         lines.append(f"    {output:<11} {m['unit']:<6} {m['peak']:9.4g} {m['peak_time_s']:10.3f} "
-                     f"{overshoot:>9} {_num(m['settling_time_s'], '12.3f'):>12}  {m['criterion']}")
+                     f"{fmt(m['overshoot'], '.1%'):>9} {fmt(m['settling_time_s'], '12.3f'):>12}  {m['criterion']}")
     return lines
 
 

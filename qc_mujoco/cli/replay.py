@@ -15,11 +15,8 @@ import argparse
 import shlex
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 
-from qc_mujoco.fileio import files
-from qc_mujoco.errors import QcError
 
 EXIT_NO_DISPLAY = 3  # distinct from the viewer's own failures (1) and bad input (2)
 EXIT_BAD_INPUT = 2  # as every qc-mujoco command (cli.EXIT_BAD_INPUT)
@@ -45,41 +42,14 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from qc_mujoco.recording import viewer  # imports rerun: only when replaying
+
     path = Path(args.path)
-    check_recording(path)
-    from qc_mujoco import recording  # imports rerun: only when replaying
-    reason = recording.no_display_reason()
+    viewer.check_recording(path)
+    reason = viewer.no_display_reason()
     if reason:
         print(f"qc-mujoco replay: {reason}, so no viewer can open here; on a machine with a display run: "
-              f"{viewer_command_line(path)}", file=sys.stderr)
+              f"rerun {shlex.quote(str(path))}", file=sys.stderr)
         return EXIT_NO_DISPLAY
-    return subprocess.call(viewer_command(path))
-
-
-def check_recording(path: Path) -> None:
-    """Raise QcError unless ``path`` is a readable Rerun recording holding a recording store:
-    a missing file, a name too long, a folder, FIFO or device are refused before Rerun's
-    reader sees them (it would wait forever on a FIFO)."""
-    files.input_size(path, what="recording")
-    from rerun.chunk import RrdReader
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # e.g. "no footer": the error below says what matters
-            stores = RrdReader(path).recordings()
-    except Exception as exc:  # the reader raises plain Exceptions (ValueError, OSError, ...)
-        detail = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        detail = detail.split(f"{path}: ", 1)[-1]  # "Failed to read RRD file at PATH: why"
-        raise QcError(f"{str(path)!r} is not a readable Rerun recording (.rrd): {detail}") from None
-    if not stores:
-        raise QcError(f"{str(path)!r} holds no recording (only a blueprint?)")
-
-
-def viewer_command(path: Path) -> list[str]:
-    """The command that opens ``path`` in the viewer of the installed rerun-sdk."""
-    return [sys.executable, "-m", "rerun", str(path)]
-
-
-def viewer_command_line(path: Path) -> str:
-    """What to type on another machine (with rerun-sdk 0.41 installed)."""
-    return f"rerun {shlex.quote(str(path))}"
+    # python -m rerun with this interpreter: the viewer of the installed rerun-sdk
+    return subprocess.call([sys.executable, "-m", "rerun", str(path)])

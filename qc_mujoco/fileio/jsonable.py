@@ -59,6 +59,8 @@ def to_json(value):
     if isinstance(value, np.ndarray):
         if np.iscomplexobj(value):
             raise TypeError("complex arrays have no JSON form: give their real and imaginary parts")
+        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # plain numbers already: no walk item by item
         return to_json(value.tolist())
     if isinstance(value, np.generic):
         value = value.item()

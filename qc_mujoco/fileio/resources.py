@@ -35,6 +35,8 @@ road_step --duration 20 writes 7.6 MB (381 B a step); 10,000 samples of the poth
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import shutil
 from dataclasses import dataclass
@@ -42,7 +44,8 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["Estimate", "estimate", "check", "check_free_space", "existing_folder", "DEFAULT_LIMIT_GB"]
+__all__ = ["Estimate", "estimate", "check", "check_free_space", "existing_folder", "DEFAULT_LIMIT_GB",
+           "memory_limit", "road_limit_bytes", "check_road_memory", "ROAD_BYTES_PER_SAMPLE"]
 
 # The interpreter with MuJoCo, Rerun, NumPy, SciPy imported: on mujoco 4.1 the runs without a
 # recording (200,000 and 500,000 steps: 739 and 969 MB) fit 590 MB + 0.77 kB a step.
@@ -52,6 +55,18 @@ RECORDING_MEMORY_PER_STEP = 1200.0  # measured 0.93-1.08 kB while the float64 re
 RECORDING_FILE_PER_STEP = 1000.0  # measured 549-612 B (terrain), 381-474 B (kinematic); the budget: 10 MB / 10,000
 DEFAULT_LIMIT_GB = 2.0  # GB: the issue's limit; above it a run needs the user's say-so
 GB = 1e9
+# Memory a road file costs, per byte of file while it is read (the bytes, NumPy's parsed copy)
+# and per sample for as long as the run holds it (profile copies: file, relative heights,
+# moved, lead-in; the heightfield's list handed to MjSpec, 2 Python floats a sample;
+# MuJoCo's float32 copies). Measured (peak RSS, ru_maxrss) through runner.prepare on a
+# 1 mm CSV grid with the 12.5 m lead-in of 20 m/s: 212,501 samples 134 MB, 2,012,501
+# samples 404 MB, so 150 B a sample; 250 leaves room for the recording's copy of the road.
+# Reading alone (roadfile.load and the scenario, no model) peaked at 111 MB and 220 MB for
+# the two files (4 MB, 42 MB): the bytes, counted 3 times here, and the samples together
+# stay within these two bounds.
+ROAD_READ_BYTES_PER_FILE_BYTE = 3.0
+ROAD_BYTES_PER_SAMPLE = 250.0
+_LIMIT_GB = contextvars.ContextVar("road_memory_limit_gb", default=DEFAULT_LIMIT_GB)
 
 
 @dataclass(frozen=True)
@@ -70,9 +85,12 @@ class Estimate:
 
 
 def estimate(scenario, timestep: float, *, recording: bool = True) -> Estimate:
-    """The estimate for ``scenario`` at ``timestep`` [s], with or without a recording."""
+    """The estimate for ``scenario`` at ``timestep`` [s], with or without a recording (a road
+    file's samples included)."""
     steps = scenario.steps(timestep)  # checks the timestep and the step cap first
     peak = BASE_BYTES + steps * (RUN_BYTES_PER_STEP + (RECORDING_MEMORY_PER_STEP if recording else 0.0))
+    if scenario.name == "road":  # the road's samples are held for the whole run, on top of its steps
+        peak += ROAD_BYTES_PER_SAMPLE * scenario.profile.x.size
     return Estimate(steps=steps, peak_bytes=peak, recording_bytes=steps * RECORDING_FILE_PER_STEP if recording else 0.0)
 
 
@@ -125,3 +143,33 @@ def _size(nbytes: float) -> str:
         if nbytes >= scale or unit == "kB":
             value = nbytes / scale
             return f"{value:.2g} {unit}" if value < 100 else f"{value:.0f} {unit}"
+
+
+@contextlib.contextmanager
+def memory_limit(limit_gb: float):
+    """While active, road files are read within ``limit_gb`` [GB] (``--max-memory``);
+    outside it, within DEFAULT_LIMIT_GB."""
+    token = _LIMIT_GB.set(float(limit_gb))
+    try:
+        yield
+    finally:
+        _LIMIT_GB.reset(token)
+
+
+def road_limit_bytes() -> float:
+    """The memory budget road files are read within now [B]."""
+    return _LIMIT_GB.get() * GB
+
+
+def check_road_memory(name: str, *, file_bytes: int, samples: int | None = None) -> float:
+    """The memory [B] reading ``file_bytes`` of road file ``name`` (and holding ``samples``
+    samples, when known; else the file's bytes alone are counted) needs over the
+    interpreter's base; QcError, naming --max-memory, when it exceeds the budget."""
+    need = BASE_BYTES + ROAD_READ_BYTES_PER_FILE_BYTE * file_bytes + ROAD_BYTES_PER_SAMPLE * (samples or 0)
+    limit = road_limit_bytes()
+    if need > limit:
+        held = f" and its {samples:,} samples" if samples else ""
+        raise QcError(f"road file {name!r} is {file_bytes / 1e6:.4g} MB: reading it{held} needs about "
+                      f"{need / GB:.2g} GB of memory, more than the {limit / GB:g} GB allowed: "
+                      f"raise --max-memory, or give a shorter road")
+    return need - BASE_BYTES

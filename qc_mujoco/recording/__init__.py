@@ -1,23 +1,10 @@
 """Writes a :class:`~qc_mujoco.pipeline.runner.RunResult` to Rerun: a ``.rrd`` file or a live viewer.
 
-One module per concern; :func:`stream.log_run` logs the whole content, so :func:`save`
-and :func:`spawn` record the same thing:
-
-- ``entities``: application id, timelines, entity paths, colours and drawing sizes;
-- ``scene``: the 3D scene (terrain or road plate, carriage, seat, body, hub, tyre,
-  springs, contact force, airborne labels);
-- ``series``: the time series, one entity per channel (``plots/<channel>``: Rerun's
-  ``Scalars`` in float64, the named series reference, engine and their difference), on
-  the ``sim_time`` (duration) timeline;
-- ``panel``: the report panel, the run's report as the command line prints it;
-- ``layout``: the default blueprint (the layout of the viewer);
-- ``stream``: the logging sequence and the content-hash recording id;
-- ``writer``: recording files (default names, checks before any work, atomic writes);
-- ``viewer``: the live viewer (display check, the wheel's binary, spawn).
-
-Trajectories go in as columns (``send_columns``), never one ``log`` call per step.
-Nothing in the file depends on when or where it was written (see ``stream``), so two
-identical runs give recordings that ``rerun rrd compare`` finds equal.
+One module per concern (entities: paths and colours; scene: the 3D scene; series: one
+Scalars entity per channel; panel: the report; layout: the blueprint; stream: the logging
+sequence and the content-hash recording id; writer: files; viewer: the live viewer);
+:func:`stream.log_run` logs the whole content, so :func:`save` and :func:`spawn` record the
+same thing, and two identical runs give recordings that ``rerun rrd compare`` finds equal.
 
 The names below are imported on first use (PEP 562): ``writer``'s checks (check_destination,
 DEFAULT_OUT_DIR, ...) import no Rerun, so a run that writes no recording never pays for

@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import rerun as rr
+from rerun.chunk import RrdReader
 
 from qc_mujoco.errors import QcError
+from qc_mujoco.fileio import files
 from qc_mujoco.recording.stream import log_run, new_stream
 
-__all__ = ["check_viewer", "no_display_reason", "spawn", "viewer_executable"]
+__all__ = ["check_recording", "check_viewer", "no_display_reason", "spawn", "viewer_executable"]
 
 
 def no_display_reason(environ=None, platform: str | None = None) -> str | None:
@@ -58,3 +61,20 @@ def spawn(result, *, port: int = 9876) -> None:
         rec.flush()
     finally:
         rec.disconnect()
+
+
+def check_recording(path: Path) -> None:
+    """Raise QcError unless ``path`` is a readable Rerun recording holding a recording store:
+    a missing file, a name too long, a folder, FIFO or device are refused before Rerun's
+    reader sees them (it would wait forever on a FIFO)."""
+    files.input_size(path, what="recording")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. "no footer": the error below says what matters
+            stores = RrdReader(path).recordings()
+    except Exception as exc:  # the reader raises plain Exceptions (ValueError, OSError, ...)
+        detail = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        detail = detail.split(f"{path}: ", 1)[-1]  # "Failed to read RRD file at PATH: why"
+        raise QcError(f"{str(path)!r} is not a readable Rerun recording (.rrd): {detail}") from None
+    if not stores:
+        raise QcError(f"{str(path)!r} holds no recording (only a blueprint?)")

@@ -36,7 +36,7 @@ import numpy as np
 
 from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
-from qc_mujoco.scenario.road_memory import check_memory
+from qc_mujoco.fileio.resources import check_road_memory
 
 __all__ = ["load"]
 
@@ -146,7 +146,7 @@ def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
 
 def _check_held(name, declared, u0, u1, du, noise, size) -> None:
     """The data as loaded covers what the header declares (a truncated data section does
-    not), and its samples fit the memory budget (road_memory.check_memory)."""
+    not), and its samples fit the memory budget (resources.check_road_memory)."""
     if not (math.isfinite(du) and du > 0):
         raise QcError(f"OpenCRG road file {name!r}: its u increment is {du:g} m; it must be a number > 0 m")
     if declared is not None:
@@ -155,7 +155,7 @@ def _check_held(name, declared, u0, u1, du, noise, size) -> None:
             raise QcError(f"OpenCRG road file {name!r} declares {end - start:g} m, holds {u1 - u0:g} m "
                           f"(u from {u0:g} m every {du:g} m): its data section is truncated or longer than "
                           f"its header says")
-    check_memory(name, file_bytes=size, samples=int(round((u1 - u0) / du)) + 1)
+    check_road_memory(name, file_bytes=size, samples=int(round((u1 - u0) / du)) + 1)
     errors = [line for line in noise if "error" in line.lower()]
     if errors:
         raise QcError(f"OpenCRG road file {name!r}: the OpenCRG library reports {errors[0].strip()}")

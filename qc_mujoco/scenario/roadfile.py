@@ -15,7 +15,7 @@ Every problem with a file is a QcError of one line that names the file and, wher
 applies, the line or the position: missing, not a regular file (a FIFO, a device), empty,
 unreadable, larger than the memory allowed, not the expected columns, distances that
 decrease, NaN or empty cells (holes), too few samples. The size is checked before
-anything is read (see :func:`check_memory`).
+anything is read (resources.check_road_memory, within resources.memory_limit).
 """
 
 from __future__ import annotations
@@ -32,10 +32,9 @@ import numpy as np
 from qc_mujoco.fileio import files
 from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
-from qc_mujoco.scenario.road_memory import (  # noqa: F401 - the budget, as callers know it
-    BYTES_PER_SAMPLE, READ_BYTES_PER_FILE_BYTE, check_memory, limit_bytes, memory_limit)
+from qc_mujoco.fileio.resources import check_road_memory
 
-__all__ = ["RoadFile", "load", "memory_limit", "check_memory", "FORMATS", "BYTES_PER_SAMPLE"]
+__all__ = ["RoadFile", "load", "FORMATS"]
 
 FORMATS = ("csv", "crg")
 WHAT = "road file"
@@ -79,14 +78,14 @@ def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
     """Read the road profile in ``path`` (format from the extension ``.crg`` or its first
     byte '$', else CSV); ``offset`` [m], left of the reference line, is for OpenCRG only.
     Only a regular file is read (a FIFO is refused, never waited on), within the memory
-    budget (:func:`memory_limit`), checked from its size first."""
+    budget (resources.memory_limit), checked from its size first."""
     name = os.fspath(path)
     if name == "":
         raise QcError("the road file name is empty; give a .csv or .crg file")
     size = files.input_size(name, what=WHAT)
     if size == 0:
         raise QcError(f"{WHAT} {name!r} is empty; expected {CSV_EXPECTED}, or an OpenCRG (.crg) file")
-    check_memory(name, file_bytes=size)
+    check_road_memory(name, file_bytes=size)
     head = files.read_input(name, what=WHAT, size=1)
     fmt = "crg" if name.lower().endswith(".crg") or head.startswith(b"$") else "csv"
     if fmt == "csv":
@@ -105,7 +104,7 @@ def _load_csv(name: str, size: int) -> RoadFile:
         data = data[3:]
     if b"\0" in data:
         raise QcError(f"{WHAT} {name!r} is not a text file (it holds NUL bytes); expected {CSV_EXPECTED}")
-    check_memory(name, file_bytes=size, samples=data.count(b"\n") + 1)
+    check_road_memory(name, file_bytes=size, samples=data.count(b"\n") + 1)
     x, z = _parse_fast(data)
     if x is None:
         x, z = _parse_checked(name, data)  # the exact line of any problem

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qc_mujoco.arguments import number
 from qc_mujoco.errors import QcError
 
 
@@ -61,15 +62,6 @@ class Profile:
         return float(self.x[0]), float(self.x[-1])
 
 
-def _check_positive(name: str, value: float, unit: str, *, allow_zero: bool = False) -> float:
-    value = float(value)
-    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise QcError(f"{name} must be a finite number {bound} {unit}, got {value}")
-    return value
-
-
 def flat(x_min: float, x_max: float) -> Profile:
     """A flat road at z = 0 from x_min to x_max."""
     return Profile(np.array([x_min, x_max]), np.zeros(2), name="flat road")
@@ -86,9 +78,9 @@ def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp
       ramp: horizontal run of each edge [m]; 0 gives vertical walls (a sharp pothole).
       x_min, x_max: extent of the road [m].
     """
-    depth = _check_positive("depth", depth, "m")
-    length = _check_positive("length", length, "m")
-    ramp = _check_positive("ramp", ramp, "m", allow_zero=True)
+    depth = number("depth", depth, "m", lo=0)
+    length = number("length", length, "m", lo=0)
+    ramp = number("ramp", ramp, "m", lo=0, lo_open=False)
     if 2 * ramp >= length:
         raise QcError(f"ramp must be below half the pothole length ({length / 2} m), got {ramp}")
     end = start + length
@@ -109,9 +101,9 @@ def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segme
     the whole road is on one grid of that spacing (for a heightfield), the hump's ends on
     grid nodes.
     """
-    height = _check_positive("height", height, "m")
-    length = _check_positive("length", length, "m")
-    segment = _check_positive("segment", segment, "m")
+    height = number("height", height, "m", lo=0)
+    length = number("length", length, "m", lo=0)
+    segment = number("segment", segment, "m", lo=0)
     end = start + length
     if not x_min < start or not end < x_max:
         raise QcError(f"bump [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
@@ -225,7 +217,7 @@ def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
     Returns:
       (m,) wheel-centre heights [m].
     """
-    radius = _check_positive("radius", radius, "m")
+    radius = number("radius", radius, "m", lo=0)
     xq = np.atleast_1d(np.asarray(xq, dtype=float))
     lo, hi = profile.x_range
     if xq.size and (xq.min() < lo + radius or xq.max() > hi - radius):
@@ -272,3 +264,40 @@ def road_input(profile: Profile, xq, radius: float) -> np.ndarray:
     """The road displacement the linear reference receives: the path of the lowest point
     of the rolling wheel, wheel_centre_height - radius [m] (0 on the flat road)."""
     return wheel_centre_height(profile, xq, radius) - radius
+
+
+TERRAIN_THICKNESS = 0.5  # m: MuJoCo's road boxes' depth, deeper than any pothole, so vertical walls are box faces
+
+
+def check_boxes(profile: Profile, *, what: str | None = None, distance_offset: float = 0.0) -> None:
+    """QcError unless MuJoCo's terrain boxes (one per sloped segment, sim.model_terrain) carry ``profile`` exactly: no
+    zero-width spike (terrain.zero_width_spikes), and no box standing above the road. A box
+    is TERRAIN_THICKNESS deep along its segment's normal, so under a steep side its depth
+    runs sideways: a narrow steep feature (``5,0 / 5.0001,0.05 / 5.0002,0``) would get a
+    0.05 m block 0.5 m long beside it that the reference does not roll over (measured: body
+    NRMSE 30%). Every box's bottom corners must lie at or below the road (to 1e-9 m).
+    ``what`` names the road in the message; ``distance_offset`` [m] is added to the
+    distances it gives (a road file's own distances)."""
+    what = what or f"the road ({profile.name})"
+    check_no_zero_width_spike(profile, what=what)
+    x, z = corners(profile)
+    dx, dz = np.diff(x), np.diff(z)
+    sloped = dx > 0
+    if not np.any(sloped):
+        return
+    x0, z0, x1, z1, dx, dz = (a[sloped] for a in (x[:-1], z[:-1], x[1:], z[1:], dx, dz))
+    length = np.hypot(dx, dz)
+    nx, nz = -dz / length, dx / length  # upward normal
+    lo, hi = profile.x_range
+    for ex, ez in ((x0, z0), (x1, z1)):
+        bx, bz = ex - TERRAIN_THICKNESS * nx, ez - TERRAIN_THICKNESS * nz  # a bottom corner
+        inside = (bx >= lo) & (bx <= hi)
+        above = np.where(inside, bz - np.interp(bx, profile.x, profile.z), -np.inf)
+        k = int(np.argmax(above))
+        if above[k] > 1e-9:
+            raise QcError(
+                f"{what} has a feature too narrow for MuJoCo's terrain boxes near distance "
+                f"{ex[k] + distance_offset:.4g} m: the box under its steep side there ({TERRAIN_THICKNESS:g} m deep "
+                f"along its normal) would stand {above[k]:.3g} m above the road at {bx[k] + distance_offset:.4g} m, "
+                f"where the reference rolls over none; give its sides vertical walls (a repeated distance) "
+                f"or make it wider, or give the road on a uniform grid (a heightfield carries any shape)")

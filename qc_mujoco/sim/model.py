@@ -27,12 +27,14 @@ import numpy as np
 
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from linear_ref.roots import brentq
+from qc_mujoco import arguments
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.sim.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.sim.model_terrain import (  # noqa: F401 (re-exported: the road's MuJoCo geometry)
     ROAD_LEVEL_TOL, ROAD_RGBA, TERRAIN_THICKNESS, TERRAIN_WIDTH, check_boxes, set_terrain)
-from qc_mujoco.sim.model_terrain import check_rest_on_road as _check_rest_on_road
+from qc_mujoco.sim.model_terrain import check_rest_on_road
 from qc_mujoco.sim.model_terrain import terrain_geom as _terrain_geom
+from qc_mujoco.scenario.base import check_timestep
 from qc_mujoco.scenario.terrain import Profile, pothole
 
 VEHICLES = ("ice", "ev")
@@ -141,13 +143,9 @@ def use_kinematic_road(spec: mujoco.MjSpec) -> None:
 
 
 def set_integrator(spec: mujoco.MjSpec, integrator: str, timestep: float) -> None:
-    if integrator not in INTEGRATORS:
-        raise UnknownNameError("integrator", integrator, INTEGRATORS)
-    timestep = float(timestep)
-    if not (np.isfinite(timestep) and 0 < timestep <= 0.1):
-        raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {timestep}")
-    spec.option.integrator = INTEGRATORS[integrator]
-    spec.option.timestep = timestep
+    """Set the integrator (a name of INTEGRATORS) and the timestep [s] (scenario.base.check_timestep)."""
+    spec.option.integrator = INTEGRATORS[arguments.name("integrator", integrator, INTEGRATORS)]
+    spec.option.timestep = timestep = check_timestep(timestep)
     if _spec_has_geom(spec, "tread"):
         # As stiff as refsafe allows: time constant two timesteps (critically damped).
         spec.geom("tread").solref = [2.0 * timestep, 1.0]
@@ -217,19 +215,13 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
         use_kinematic_road(spec)
     else:
         terrain = DEFAULT_ROAD if terrain is None else terrain
-        check_rest_on_road(terrain, params.wheel_radius)  # else static_equilibrium finds no road
+        check_rest_on_road(terrain, params.wheel_radius, rest_x=CARRIAGE_START)  # else static_equilibrium finds no road
         set_terrain(spec, terrain, representation=representation)
     set_integrator(spec, integrator, timestep)
     model = spec.compile()
     qpos_eq = static_equilibrium(model, kinematic=kinematic)
     return BuiltModel(model=model, params=params, vehicle=vehicle, kinematic=kinematic, integrator=integrator,
                       timestep=float(timestep), qpos_eq=qpos_eq)
-
-
-def check_rest_on_road(profile: Profile, radius: float) -> None:
-    """QcError unless the wheel (``radius`` [m]) at its rest position CARRIAGE_START stands
-    on ``profile`` at z = 0 (see model_terrain.check_rest_on_road)."""
-    _check_rest_on_road(profile, radius, rest_x=CARRIAGE_START)
 
 
 def _stack_mass(model: mujoco.MjModel) -> float:

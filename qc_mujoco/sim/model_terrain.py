@@ -1,7 +1,9 @@
 """The road in MuJoCo: a terrain.Profile as geoms (boxes, or one heightfield), and the
 checks that those geoms are the profile the reference rolls over, no more and no less.
 
-Used by qc_mujoco.sim.model (which re-exports set_terrain, check_boxes and the constants).
+Used by qc_mujoco.sim.model (which re-exports set_terrain, check_boxes and the constants); the
+boxes' geometry check itself is numpy alone (scenario.terrain.check_boxes), so that a road file
+is checked without MuJoCo.
 Units: metres.
 """
 
@@ -11,11 +13,10 @@ import mujoco
 import numpy as np
 
 from qc_mujoco.errors import QcError, UnknownNameError
-from qc_mujoco.scenario.terrain import Profile, check_no_zero_width_spike, road_input
+from qc_mujoco.scenario.terrain import TERRAIN_THICKNESS, Profile, check_boxes, road_input
 from qc_mujoco.scenario.terrain import corners as terrain_corners  # one box per straight run
 
 TERRAIN_WIDTH = 2.0  # m across y
-TERRAIN_THICKNESS = 0.5  # m: deeper than any pothole, so vertical walls are box faces
 ROAD_RGBA = (0.28, 0.28, 0.30, 1.0)  # the colour of the road geoms build adds
 # m: the road under the wheel at rest must be at z = 0 to this (round-off of the envelope
 # over a road moved to the origin, ~1e-15 m), far below the static sink (31-39 um).
@@ -46,40 +47,6 @@ def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = 
 def terrain_geom(spec: mujoco.MjSpec, name: str, **kwargs):
     kwargs.setdefault("rgba", ROAD_RGBA)
     return spec.worldbody.add_geom(name=name, contype=0, conaffinity=1, **kwargs)
-
-
-def check_boxes(profile: Profile, *, what: str | None = None, distance_offset: float = 0.0) -> None:
-    """QcError unless the boxes of :func:`_add_boxes` carry ``profile`` exactly: no
-    zero-width spike (terrain.zero_width_spikes), and no box standing above the road. A box
-    is TERRAIN_THICKNESS deep along its segment's normal, so under a steep side its depth
-    runs sideways: a narrow steep feature (``5,0 / 5.0001,0.05 / 5.0002,0``) would get a
-    0.05 m block 0.5 m long beside it that the reference does not roll over (measured: body
-    NRMSE 30%). Every box's bottom corners must lie at or below the road (to 1e-9 m).
-    ``what`` names the road in the message; ``distance_offset`` [m] is added to the
-    distances it gives (a road file's own distances)."""
-    what = what or f"the road ({profile.name})"
-    check_no_zero_width_spike(profile, what=what)
-    x, z = terrain_corners(profile)
-    dx, dz = np.diff(x), np.diff(z)
-    sloped = dx > 0
-    if not np.any(sloped):
-        return
-    x0, z0, x1, z1, dx, dz = (a[sloped] for a in (x[:-1], z[:-1], x[1:], z[1:], dx, dz))
-    length = np.hypot(dx, dz)
-    nx, nz = -dz / length, dx / length  # upward normal
-    lo, hi = profile.x_range
-    for ex, ez in ((x0, z0), (x1, z1)):
-        bx, bz = ex - TERRAIN_THICKNESS * nx, ez - TERRAIN_THICKNESS * nz  # a bottom corner
-        inside = (bx >= lo) & (bx <= hi)
-        above = np.where(inside, bz - np.interp(bx, profile.x, profile.z), -np.inf)
-        k = int(np.argmax(above))
-        if above[k] > 1e-9:
-            raise QcError(
-                f"{what} has a feature too narrow for MuJoCo's terrain boxes near distance "
-                f"{ex[k] + distance_offset:.4g} m: the box under its steep side there ({TERRAIN_THICKNESS:g} m deep "
-                f"along its normal) would stand {above[k]:.3g} m above the road at {bx[k] + distance_offset:.4g} m, "
-                f"where the reference rolls over none; give its sides vertical walls (a repeated distance) "
-                f"or make it wider, or give the road on a uniform grid (a heightfield carries any shape)")
 
 
 def _add_boxes(spec: mujoco.MjSpec, profile: Profile) -> None:

@@ -39,7 +39,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
-import scipy.signal
 
 # ISO 2631-1:1997 Table A.2, weighting Wk.
 F1, F2, Q1 = 0.4, 100.0, 1.0 / math.sqrt(2.0)  # band limits [Hz], Butterworth Q
@@ -103,11 +102,8 @@ def _check_signal(acc, fs, method: str | None = None) -> tuple[np.ndarray, float
         if method not in MIN_FS:
             raise ValueError(f"method must be one of {', '.join(MIN_FS)}, got {method!r}")
         if fs < MIN_FS[method]:
-            raise ValueError(
-                f"fs must be at least {MIN_FS[method]:g} Hz for method {method!r} "
-                f"(Wk extends to {F2:g} Hz), got {fs:g}; resample, "
-                f"or use method 'fft' from {MIN_FS['fft']:g} Hz"
-            )
+            raise ValueError(f"fs must be at least {MIN_FS[method]:g} Hz for method {method!r} (Wk extends to "
+                             f"{F2:g} Hz), got {fs:g}; resample, or use method 'fft' from {MIN_FS['fft']:g} Hz")
     return acc, fs
 
 
@@ -133,6 +129,8 @@ def wk_sos(fs: float) -> np.ndarray:
     characteristic frequency, so each corner lands where the standard puts it.
     """
     _check_signal(np.zeros(2), fs, "iir")
+    import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
+
     sos = []
     for b, a, f_warp in _sections():
         # Bilinear s = 2 k (z - 1)/(z + 1) with k chosen so f_warp maps onto itself.
@@ -156,7 +154,9 @@ def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
     """
     acc, fs = _check_signal(acc, fs, method)
     if method == "iir":
-        return scipy.signal.sosfilt(wk_sos(fs), acc)
+        from scipy.signal import sosfilt  # here, not at import (see wk_sos)
+
+        return sosfilt(wk_sos(fs), acc)
     npad = scipy.fft.next_fast_len(acc.size + int(math.ceil(_FFT_PAD * fs)), real=True)
     spectrum = scipy.fft.rfft(acc, n=npad)
     weights = wk_response(scipy.fft.rfftfreq(npad, d=1.0 / fs))
@@ -241,11 +241,6 @@ def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> Comf
         aw = aw[mask]
     a_w = weighted_rms(aw, fs, weighted=True)
     cf = crest_factor(aw, fs, weighted=True)
-    return ComfortMetrics(
-        a_w=a_w,
-        crest_factor=cf,
-        vdv=vdv(aw, fs, weighted=True),
-        vdv_needed=bool(cf > CREST_FACTOR_LIMIT),
-        reaction=comfort_reaction(a_w),
-        duration=aw.size / float(fs),
-    )
+    return ComfortMetrics(a_w=a_w, crest_factor=cf, vdv=vdv(aw, fs, weighted=True),
+                          vdv_needed=bool(cf > CREST_FACTOR_LIMIT), reaction=comfort_reaction(a_w),
+                          duration=aw.size / float(fs))

@@ -25,25 +25,13 @@ import types
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 N0 = 0.1  # reference spatial frequency [cycle/m], ISO 8608
 WAVINESS = 2.0  # exponent w of the class PSD, ISO 8608
 ISO_BAND = (0.011, 2.83)  # spatial-frequency range the standard covers [cycle/m]
 
 # Geometric-mean Gd(n0) of each class [m^3]; each class is a factor 4 above the previous.
-ROAD_CLASSES = types.MappingProxyType(
-    {
-        "A": 16e-6,
-        "B": 64e-6,
-        "C": 256e-6,
-        "D": 1024e-6,
-        "E": 4096e-6,
-        "F": 16384e-6,
-        "G": 65536e-6,
-        "H": 262144e-6,
-    }
-)
+ROAD_CLASSES = types.MappingProxyType({letter: 16e-6 * 4**k for k, letter in enumerate("ABCDEFGH")})
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: comparing the arrays with == is ambiguous
@@ -85,18 +73,14 @@ class RoadProfile:
         """
         x = np.asarray(x, dtype=float)
         if not np.all(np.isfinite(x)) or np.any(x < 0.0) or np.any(x > self.length):
-            raise ValueError(
-                f"x must lie in [0, {self.length:g}] m (the road's extent), "
-                f"got values in [{np.nanmin(x):g}, {np.nanmax(x):g}]"
-            )
+            raise ValueError(f"x must lie in [0, {self.length:g}] m (the road's extent), "
+                             f"got values in [{np.nanmin(x):g}, {np.nanmax(x):g}]")
         return np.interp(x, self.x, self.z)
 
 
 def _check_class(road_class) -> float:
     if road_class not in ROAD_CLASSES:
-        raise ValueError(
-            f"road_class must be one of {', '.join(ROAD_CLASSES)}, got {road_class!r}"
-        )
+        raise ValueError(f"road_class must be one of {', '.join(ROAD_CLASSES)}, got {road_class!r}")
     return ROAD_CLASSES[road_class]
 
 
@@ -130,17 +114,8 @@ def displacement_psd(n, road_class: str) -> np.ndarray:
     return gd0 * (n / N0) ** -WAVINESS
 
 
-def generate_road(
-    road_class: str,
-    length: float,
-    *,
-    dx: float = 0.01,
-    seed: int = 0,
-    n_min: float = ISO_BAND[0],
-    n_max: float | None = None,
-    lead_in: float = 5.0,
-    taper: float = 5.0,
-) -> RoadProfile:
+def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int = 0, n_min: float = ISO_BAND[0],
+                  n_max: float | None = None, lead_in: float = 5.0, taper: float = 5.0) -> RoadProfile:
     """A seeded random road of an ISO 8608 class.
 
     Args:
@@ -172,19 +147,15 @@ def generate_road(
     nyquist = 0.5 / dx
     n_max = min(ISO_BAND[1], nyquist) if n_max is None else _check_positive("n_max", n_max)
     if n_max > nyquist:
-        raise ValueError(
-            f"n_max must be at most the Nyquist frequency 1/(2 dx) = {nyquist:g}, got {n_max:g}"
-        )
+        raise ValueError(f"n_max must be at most the Nyquist frequency 1/(2 dx) = {nyquist:g}, got {n_max:g}")
     if not n_min < n_max:
         raise ValueError(f"n_min must be less than n_max = {n_max:g} cycle/m, got {n_min:g}")
     npts = int(math.floor(length / dx * (1.0 + 1e-12))) + 1  # tolerate length/dx = 99.999...
     if npts < 2:
         raise ValueError(f"length must be at least dx = {dx:g} m, got {length:g}")
     if lead_in + taper >= (npts - 1) * dx:
-        raise ValueError(
-            f"lead_in + taper must be shorter than the road ({(npts - 1) * dx:g} m), "
-            f"got {lead_in + taper:g} m"
-        )
+        raise ValueError(f"lead_in + taper must be shorter than the road ({(npts - 1) * dx:g} m), "
+                         f"got {lead_in + taper:g} m")
 
     dn = 1.0 / (npts * dx)  # the profile is one period of npts samples
     n = np.arange(npts // 2 + 1) * dn  # rfft bin frequencies
@@ -192,10 +163,8 @@ def generate_road(
     # Only bins strictly below Nyquist: the Nyquist bin of a real signal has no phase.
     k_hi = min(math.floor(n_max / dn + 1e-9), (npts - 1) // 2)
     if k_lo > k_hi:
-        raise ValueError(
-            f"no spatial frequency k / {npts * dx:g} m lies in [n_min, n_max] = "
-            f"[{n_min:g}, {n_max:g}] cycle/m; lengthen the road or widen the band"
-        )
+        raise ValueError(f"no spatial frequency k / {npts * dx:g} m lies in [n_min, n_max] = "
+                         f"[{n_min:g}, {n_max:g}] cycle/m; lengthen the road or widen the band")
     used = slice(k_lo, k_hi + 1)
     rng = np.random.default_rng(seed)
     phase = rng.uniform(0.0, 2.0 * np.pi, size=n.size)  # one per bin, used or not
@@ -212,14 +181,8 @@ def generate_road(
     z = window * (rough - offset)
     x.flags.writeable = False
     z.flags.writeable = False
-    return RoadProfile(
-        x=x,
-        z=z,
-        road_class=road_class,
-        seed=seed,
-        n_band=(float(n[k_lo]), float(n[k_hi])),
-        rough_start=lead_in + taper,
-    )
+    return RoadProfile(x=x, z=z, road_class=road_class, seed=seed, n_band=(float(n[k_lo]), float(n[k_hi])),
+                       rough_start=lead_in + taper)
 
 
 def _default_nperseg(nsamples: int) -> int:
@@ -228,9 +191,7 @@ def _default_nperseg(nsamples: int) -> int:
     return max(16, 2 ** int(math.floor(math.log2(max(nsamples / 4, 1)))))
 
 
-def estimate_psd(
-    profile: RoadProfile, *, nperseg: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def estimate_psd(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Welch estimate of the one-sided displacement PSD of the rough part of a profile.
 
     Uses `scipy.signal.welch` (Hann window, 50% overlap, constant detrend) with sampling
@@ -250,8 +211,9 @@ def estimate_psd(
         nperseg = _default_nperseg(z.size)
     elif not (isinstance(nperseg, (int, np.integer)) and 2 <= nperseg <= z.size):
         raise ValueError(f"nperseg must be an integer in [2, {z.size}], got {nperseg!r}")
-    n, gd = scipy.signal.welch(z, fs=1.0 / profile.dx, nperseg=int(nperseg))
-    return n, gd
+    import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
+
+    return scipy.signal.welch(z, fs=1.0 / profile.dx, nperseg=int(nperseg))
 
 
 def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, float]:
@@ -270,10 +232,8 @@ def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, 
     lo, hi = profile.n_band
     fit = (n >= max(lo, 3.0 * n[1])) & (n <= hi) & (gd > 0.0)
     if np.count_nonzero(fit) < 3:
-        raise ValueError(
-            f"profile must give at least 3 PSD bins in its band [{lo:g}, {hi:g}] cycle/m, "
-            f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg"
-        )
+        raise ValueError(f"profile must give at least 3 PSD bins in its band [{lo:g}, {hi:g}] cycle/m, "
+                         f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg")
     log_gd0 = np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))
     gd0 = float(np.exp(log_gd0))
     for letter, mean in ROAD_CLASSES.items():
