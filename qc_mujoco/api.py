@@ -8,15 +8,9 @@ Names match the command line's (``qc-mujoco run --vehicle ev --scenario pothole 
 ``run`` builds the scenario with :func:`make_scenario`, resolves the parameters, runs MuJoCo
 and the reference on the same input and time grid, and grades one against the other.
 
-Every bad argument raises :class:`qc_mujoco.QcError` (or a subclass: UnknownNameError for
-names, ParameterError for parameter fields, which are also linear_ref's errors of the same
-names) naming the argument and what it allows, before any work; types follow one rule
-(qc_mujoco.arguments): numbers are int, float or numpy reals, never bool or str; names and
-paths are str.
-
-:func:`run` returns a :class:`RunResult`: the runner's plain data (runner.RunResult) with
-the methods users reach for, which call the renderers (qc_mujoco.fileio.summary,
-qc_mujoco.recording); the runner itself imports neither.
+Every bad argument raises :class:`qc_mujoco.QcError` (types: qc_mujoco.arguments) naming the
+argument and what it allows, before any work. :func:`run`'s :class:`RunResult` is the runner's
+plain data with thin methods that call the renderers (fileio.summary, recording).
 """
 
 from __future__ import annotations
@@ -96,8 +90,9 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         ``duration``, ``tolerance`` and ``scenario_options`` must not be given).
       params: a QuarterCarParams to simulate instead of the vehicle's preset, or a mapping of
         field -> value [SI] overriding some of the preset's fields (what ``--set`` does).
-      integrator: MuJoCo integrator name (default RK4, see ``qc_mujoco.sim.model.INTEGRATORS``).
-      timestep: MuJoCo timestep [s] (default: the scenario's).
+      integrator: MuJoCo integrator name (``qc_mujoco.sim.model.INTEGRATORS``; default: the
+        scenario's, Euler on terrain and RK4 otherwise: ``qc_mujoco.scenario.defaults``).
+      timestep: MuJoCo timestep [s] (default: the scenario's, measured per scenario family).
       duration: simulated time [s] (default: the scenario's).
       tolerance: displacement NRMSE bound for a pass (default: the scenario's).
       threads: CPU threads for MuJoCo (default 1, at most 2 used). The error budget's
@@ -126,10 +121,10 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
                     f"qc.run takes {', '.join(RUN_ARGUMENTS)} and the scenario options",
                     suggest=RUN_ARGUMENTS + scenarios.OPTIONS)
     vehicle = arguments.name("vehicle", vehicle, model.VEHICLES)
-    resolved = _params(vehicle, params)
-    integrator = runner.DEFAULT_INTEGRATOR if integrator is None else runner.check_integrator(integrator)
+    resolved = runner.resolve_params(vehicle, params)
+    integrator = None if integrator is None else arguments.name("integrator", integrator, model.INTEGRATORS)
     timestep = None if timestep is None else runner.check_timestep(timestep)
-    threads = runner.check_threads(threads)
+    threads = arguments.whole("threads", threads, lo=1)
     _check_cache(cache)
     if type(advice) is not bool:
         raise QcError(f"advice must be True or False, got {arguments.describe(advice)}")
@@ -186,14 +181,6 @@ def _check_cache(cache) -> None:
                       f"got {arguments.describe(cache)}")
     if not os.fspath(cache):
         raise QcError("cache folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
-
-
-def _params(vehicle: str, params) -> QuarterCarParams:
-    """The QuarterCarParams of ``params`` (None: the vehicle's preset; a mapping: overrides
-    of it, checked by runner.resolve_params)."""
-    if isinstance(params, QuarterCarParams):
-        return params
-    return runner.resolve_params(vehicle, params)
 
 
 def _check_keywords(given: dict, allowed: tuple, what: str, *, suggest: tuple) -> None:

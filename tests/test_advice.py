@@ -13,13 +13,16 @@ from qc_mujoco.analyses.advice import Ladder, Rung
 
 # Issue 17's narrow pothole: EV, 0.079 m long, 0.063 m deep, 6.83 m/s, second order in the
 # timestep at RK4 0.25 ms. Cut to 1 s (the pothole and the wheel's answer to it, measured
-# 9.2% NRMSE at 0.25 ms, 2.3% at 0.125 ms): a fail whose ladder takes about a second.
+# 9.2% NRMSE at 0.25 ms, 2.3% at 0.125 ms): a fail whose ladder takes about a second. It
+# passes at its default (qc_mujoco.scenario.defaults: Euler at 62.5 us), so the failing run
+# is forced onto the previous default, RK4 at 0.25 ms.
 NARROW = dict(speed=6.83, length=0.079, depth=0.063, duration=1.0)
+FAILING = dict(integrator="RK4", timestep=2.5e-4)
 
 
 @pytest.fixture(scope="module")
 def failed():
-    return qc.run("ev", "pothole", advice=True, **NARROW)
+    return qc.run("ev", "pothole", advice=True, **FAILING, **NARROW)
 
 
 def test_a_failing_run_names_the_cheapest_setting_that_passes_it_run_on_its_own(failed):
@@ -96,10 +99,11 @@ def test_a_pass_names_a_cheaper_setting_only_where_one_was_run_and_passed():
 
 
 def test_a_passing_run_reports_a_cheaper_setting_that_passes_on_its_own():
-    result = qc.run("ev", "pothole", duration=2.0, advice=True)
+    # At the previous default, RK4 at 0.25 ms (the default, Euler at 1 ms, is already the
+    # cheapest the stiffness check allows here). The cheapest-looking setting, Euler at twice
+    # the step (an eighth of RK4's work per simulated second), passes (measured 8e-5 NRMSE).
+    result = qc.run("ev", "pothole", duration=2.0, advice=True, **FAILING)
     assert result.verdict == "pass"
-    # The cheapest-looking setting, Euler at twice the step (an eighth of RK4's work per
-    # simulated second), passes here (measured 8e-5 NRMSE on the full default run).
     ladder = result.settings_advice
     cheaper = ladder.cheaper_pass
     assert cheaper is not None and cheaper in ladder.rungs[1:] and cheaper.passed and cheaper.cost < ladder.run.cost
@@ -118,7 +122,7 @@ def test_advice_is_off_unless_asked_and_checked():
 
 
 def test_find_settings_returns_the_ladder_as_frozen_data():
-    ladder = qc.find_settings("ev", "pothole", workers=2, **NARROW)
+    ladder = qc.find_settings("ev", "pothole", workers=2, **FAILING, **NARROW)
     assert isinstance(ladder, Ladder) and ladder.full and all(isinstance(r, Rung) for r in ladder.rungs)
     with pytest.raises(dataclasses.FrozenInstanceError):
         ladder.tolerance = 1.0

@@ -35,14 +35,17 @@ def test_the_issues_tyre_is_refused_in_one_line_before_any_simulation(capsys, no
     assert stated, err
     assert float(stated.group(1)) == pytest.approx(period, rel=1e-2)  # printed to 3 digits
     # The default pothole: RK4 at 0.25 ms, 6.7 s; no timestep the testbed allows (1e7 steps) runs it.
-    assert "RK4 cannot be stable at timestep 0.00025 s" in err
+    assert "Euler cannot be stable at timestep 0.001 s" in err  # the default pothole's setting
     assert "smaller than the testbed allows for 6.7 s (at most 1e+07 steps): use a softer k_tyre" in err
 
 
 def test_the_api_refuses_it_too_naming_the_timestep_that_would_do(no_simulation):
-    # 1e9 N/m on the 0.1 kg tread: omega = 1e5 rad/s; RK4 needs dt omega <= 2.96, dt < 2.96e-5 s.
+    # 1e9 N/m on the 0.1 kg tread: omega = 1e5 rad/s; RK4 needs dt omega <= 2.96, dt < 2.96e-5 s;
+    # the pothole's default, semi-implicit Euler, dt omega < 2: dt < 2e-5 s.
     with pytest.raises(qc.QcError, match=r"k_tyre = 1e\+09 N/m on the tread .* needs a timestep below 2.96e-05 s "
                                          r"\(--timestep\)$"):
+        qc.run("ev", "pothole", params={"k_tyre": 1e9}, integrator="RK4")
+    with pytest.raises(qc.QcError, match=r"Euler cannot be stable .* needs a timestep below 2e-05 s \(--timestep\)$"):
         qc.run("ev", "pothole", params={"k_tyre": 1e9})
     # A light seat is as stiff: k_seat on m_seat = 1e-12 kg.
     with pytest.raises(qc.QcError, match=r"k_seat = 176280 N/m on m_seat \(1e-12 kg\).*or a heavier m_seat$"):

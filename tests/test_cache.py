@@ -101,7 +101,7 @@ def test_a_kinematic_run_keeps_its_reference_the_linear_response(tmp_path):
     _same(first, again)
 
 
-def _key(vehicle="ev", scenario="pothole", *, params=None, integrator="RK4", timestep=None, **options):
+def _key(vehicle="ev", scenario="pothole", *, params=None, integrator=None, timestep=None, **options):
     sc = scenarios.make(scenario, duration=options.pop("duration", 1.0), **options)
     resolved = runner.resolve_params(vehicle, params)
     prepared = runner.prepare(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep)
@@ -111,7 +111,7 @@ def _key(vehicle="ev", scenario="pothole", *, params=None, integrator="RK4", tim
 CHANGES = {
     "param": dict(params={"m_wheel": 80.001}),
     "timestep": dict(timestep=2e-4),
-    "integrator": dict(integrator="Euler"),
+    "integrator": dict(integrator="RK4"),  # the pothole's default is Euler
     "scenario option": dict(depth=0.0999),
     "tolerance": dict(tolerance=0.0201),
     "duration": dict(duration=1.001),

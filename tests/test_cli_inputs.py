@@ -87,8 +87,9 @@ def test_divergence_hint_names_a_timestep_that_runs(capsys):
 
 
 def test_a_run_needing_too_much_memory_is_refused_naming_the_option(capsys, no_simulation):
-    # The issue's case: 3,000,000 steps, measured at a 5.3 GB peak with a 1.1 GB recording.
-    assert main(["run", "--scenario", "iso_road", "--duration", "600", "--speed", "8", "--rrd", "/tmp/x.rrd"]) == 2
+    # The issue's case: 3,000,000 steps at 0.2 ms, measured at a 5.3 GB peak with a 1.1 GB recording.
+    assert main(["run", "--scenario", "iso_road", "--duration", "600", "--speed", "8", "--timestep", "0.0002",
+                 "--rrd", "/tmp/x.rrd"]) == 2
     err = capsys.readouterr().err
     assert "--max-memory GB" in err and "3,000,000 steps" in err and err.count("\n") == 1
     # Against the float64 recording as measured (resources' docstring): iso_road --speed 8

@@ -51,7 +51,7 @@ def test_json_has_the_promised_fields(capsys):
     for key in ("vehicle", "scenario", "integrator", "timestep", "params", "channels", "contact", "linear_valid",
                 "verdict"):
         assert key in out
-    assert out["vehicle"] == "ice" and out["scenario"] == "pothole" and out["integrator"] == "RK4"
+    assert out["vehicle"] == "ice" and out["scenario"] == "pothole" and out["integrator"] == "Euler"
     assert set(out["params"]) >= {"m_seat", "m_body", "m_wheel", "k_seat", "k_susp", "k_tyre", "c_seat", "c_susp",
                                   "c_tyre", "wheel_radius"}
     for name in ("seat_disp", "body_disp", "wheel_disp", "seat_vel", "body_vel", "wheel_vel", "seat_acc",
@@ -133,12 +133,14 @@ def test_spawn_without_a_display_fails_before_the_run(tmp_path):
     assert proc.returncode == 2 and "cannot start a viewer" in proc.stderr and proc.stdout == ""
 
 
-# Issue 17's narrow pothole cut to 1 s: RK4 at 0.25 ms fails it (9.2% NRMSE, measured).
+# Issue 17's narrow pothole cut to 1 s: RK4 at 0.25 ms, the previous default, fails it (9.2%
+# NRMSE, measured); its default (Euler at 62.5 us) passes.
 NARROW = ["--speed", "6.83", "--length", "0.079", "--depth", "0.063", "--duration", "1"]
+FAILING = ["--integrator", "RK4", "--timestep", "0.00025"]
 
 
 def test_a_failing_run_names_the_setting_that_would_pass_and_no_advice_skips_it(capsys):
-    out = run_json(capsys, *NARROW, "--no-cache", status=1)
+    out = run_json(capsys, *NARROW, *FAILING, "--no-cache", status=1)
     advice = out["settings_advice"]
     best = advice["cheapest_pass"]
     assert best["verdict"] == "pass" and best["nrmse"] <= out["tolerance_nrmse"]
@@ -155,7 +157,7 @@ def test_a_failing_run_names_the_setting_that_would_pass_and_no_advice_skips_it(
 
 def test_find_settings_prints_the_front_and_writes_its_png(capsys, tmp_path):
     rrd = tmp_path / "narrow.rrd"
-    assert main(["run", "--find-settings", "--rrd", str(rrd), "--no-cache", *NARROW]) == 1  # the run's verdict
+    assert main(["run", "--find-settings", "--rrd", str(rrd), "--no-cache", *NARROW, *FAILING]) == 1  # its verdict
     text = capsys.readouterr().out
     assert "settings graded on this scenario" in text and "->" in text  # the table and its cheapest pass
     for integrator in ("RK4", "Euler", "implicitfast", "implicit"):

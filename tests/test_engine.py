@@ -157,21 +157,24 @@ def test_bad_scenario_options_raise_one_line(name, kwargs, match):
 
 def test_error_budget_puts_the_rk4_pothole_error_on_the_contact(pothole_default):
     # RK4's integration error on this road (its kinematic twin) is ~1e-9 of the range, so
-    # the terrain run's error is the contact's; with Euler the integration share is real.
+    # the terrain run's error is the contact's; with Euler (the default here, at 1 ms) the
+    # integration share is real.
+    rk4 = runner.run("ev", scenarios.make("pothole"), integrator="RK4", timestep=2.5e-4)
     for name in DISPLACEMENTS:
-        part = pothole_default.comparison.budget[name]
+        part = rk4.comparison.budget[name]
         assert part.integration < 1e-6
-        assert part.contact == pytest.approx(pothole_default.comparison.channels[name].nrmse, rel=1e-2)
+        assert part.contact == pytest.approx(rk4.comparison.channels[name].nrmse, rel=1e-2)
         # No flight at 0.5 m/s: the linear model is the exact reference (to round-off).
         assert part.linearisation < 1e-9
-    euler = runner.run("ev", scenarios.make("pothole"), integrator="Euler")
-    assert euler.comparison.budget["body_disp"].integration > 1e-4
+    euler = pothole_default
+    assert euler.integrator == "Euler" and euler.comparison.budget["body_disp"].integration > 1e-4
     assert any("error budget" in f for f in euler.comparison.findings)
 
 
 def test_rough_highway_road_agrees_at_the_scenario_timestep():
-    r = runner.run("ev", scenarios.make("iso_road", road_class="C", speed=20.0, duration=2.0))
-    assert r.timestep == 2e-4  # the scenario's own default
+    sc = scenarios.make("iso_road", road_class="C", speed=20.0, duration=2.0)
+    r = runner.run("ev", sc)
+    assert (r.integrator, r.timestep) == ("Euler", sc.timestep) == ("Euler", 1.25e-4)  # the scenario's default
     c = r.comparison
     assert not c.contact.lift_off and c.verdict == "pass"
     # Measured 0.3-0.5% on class C at 20 m/s: the 2% terrain tolerance with room.

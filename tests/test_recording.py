@@ -362,7 +362,7 @@ def test_default_path(result):
 @pytest.mark.parametrize("name, options", [("pothole", dict(duration=10.0)), ("iso_road", dict(duration=2.0))],
                          ids=["pothole_1kHz", "iso_road_5kHz"])
 def test_ten_thousand_samples_are_below_10_mb(name, options, tmp_path):
-    timestep = 1e-3 if name == "pothole" else None  # 10 s at 1 kHz; iso_road's own 0.2 ms
+    timestep = 1e-3 if name == "pothole" else 2e-4  # 10 s at 1 kHz; 2 s at 5 kHz
     run = runner.run("ev", scenarios.make(name, **options), timestep=timestep)
     path = recording.save(run, tmp_path / "ten.rrd")
     assert run.t.size == 10_001

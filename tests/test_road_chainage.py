@@ -33,7 +33,9 @@ def test_a_road_starting_at_1200_m_runs_exactly_as_the_same_road_at_0_m(tmp_path
     far = scenarios.make("road", road=wavy_csv(tmp_path, 1200.0, name="b.csv"), speed=SPEED, duration=DURATION)
     assert far.options["road_start"] == 1200.0 and at_zero.options["road_start"] == 0.0
     assert far.representation == at_zero.representation == "heightfield"
-    a, b = runner.run("ev", at_zero), runner.run("ev", far)
+    # At RK4 0.2 ms, the setting the 1e-7 below was measured at (Euler, the default, amplifies
+    # the extent's round-off in the accelerations' largest errors to ~1e-6).
+    a, b = (runner.run("ev", sc, integrator="RK4", timestep=2e-4) for sc in (at_zero, far))
     assert a.verdict == b.verdict == "pass"
     for name, m in a.comparison.channels.items():
         other = b.comparison.channels[name]

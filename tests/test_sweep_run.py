@@ -141,7 +141,7 @@ def test_failed_runs_are_stored_with_their_error_and_retried(client, tmp_path):
 
 
 SLOW = ('scenario = "pothole"\n[grid]\nspeed = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5]\n'
-        'm_wheel = [40.0, 50.0, 60.0]\n[fixed]\nduration = 3.0\n')  # 24 runs of ~0.1 s each
+        'm_wheel = [40.0, 50.0, 60.0]\n[fixed]\nduration = 3.0\nintegrator = "RK4"\ntimestep = 2.5e-4\n')  # 24 runs of ~0.1 s each
 
 
 def test_a_killed_worker_loses_nothing(client, tmp_path):
@@ -161,11 +161,11 @@ def test_a_killed_worker_loses_nothing(client, tmp_path):
     client.wait_for_workers(2, timeout=60)  # the nanny restarts it: the next tests keep two
 
 
-def _start_slow_sweep(tmp_path, *options, stderr=subprocess.DEVNULL):
-    """The SLOW spec swept by `qc-mujoco sweep` in a subprocess of its own session, one run
-    per task: (process, spec path, its ResultStore)."""
+def _start_slow_sweep(tmp_path, *options, stderr=subprocess.DEVNULL, text=SLOW):
+    """The SLOW spec (or ``text``) swept by `qc-mujoco sweep` in a subprocess of its own
+    session, one run per task: (process, spec path, its ResultStore)."""
     spec_path = tmp_path / "slow.toml"
-    spec_path.write_text(SLOW)
+    spec_path.write_text(text)
     out = tmp_path / "out"
     argv = [str(spec_path), "--out", str(out), *options, "--chunk-size", "1", "--no-progress"]
     code = f"import sys; from qc_mujoco.cli.sweep import main; sys.exit(main({argv!r}))"
@@ -234,9 +234,14 @@ def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
                 p.wait()
 
 
+# 240 runs of 3 s, ~100 s of work: the executor starts a local cluster for them
+# (executor.in_process); the test stops the sweep after its first part.
+LARGE = SLOW.replace("[40.0, 50.0, 60.0]", "[" + ", ".join(f"{30.0 + 2 * k}" for k in range(30)) + "]")
+
+
 def test_sigterm_stops_the_local_cluster_and_keeps_what_is_stored(tmp_path):
     psutil = pytest.importorskip("psutil")
-    proc, _, store = _start_slow_sweep(tmp_path, "--workers", "1", stderr=subprocess.PIPE)
+    proc, _, store = _start_slow_sweep(tmp_path, "--workers", "2", stderr=subprocess.PIPE, text=LARGE)
     try:
         _wait_for_a_part(proc, store)
         children = psutil.Process(proc.pid).children(recursive=True)
@@ -251,7 +256,7 @@ def test_sigterm_stops_the_local_cluster_and_keeps_what_is_stored(tmp_path):
     gone, alive = psutil.wait_procs(children, timeout=30)
     assert not alive, alive
     n = len(store.stored())
-    assert 1 <= n < 24
+    assert 1 <= n < 240
 
 
 CHECK_LOCAL_CLUSTER = """

@@ -16,7 +16,7 @@ from qc_mujoco.analyses import advice
 from qc_mujoco import api, recording
 from qc_mujoco.fileio import files, paramfile, resources, summary
 from qc_mujoco.sim import model
-from qc_mujoco.scenario import roadfile, scenarios
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.pipeline import runner
 from qc_mujoco.cli._options import add_cache_options, cache_option
 from qc_mujoco.errors import DivergenceError, QcError
@@ -69,11 +69,11 @@ def register(subparsers) -> None:
     p.add_argument("--terrain", dest="representation", metavar="KIND",
                    help="terrain geometry: boxes or heightfield [pothole: boxes; bump, iso_road: heightfield; "
                         "road: heightfield on a uniform grid, else boxes]")
-    p.add_argument("--integrator", default=runner.DEFAULT_INTEGRATOR, metavar="NAME",
-                   help=f"one of: {', '.join(model.INTEGRATORS)}")
+    p.add_argument("--integrator", metavar="NAME",
+                   help=f"one of: {', '.join(model.INTEGRATORS)} [default: terrain Euler, kinematic and force RK4]")
     p.add_argument("--timestep", type=float, metavar="S",
-                   help=f"MuJoCo timestep [default: pothole and bump {scenarios.EDGE_TIMESTEP:g} (sharp edges), "
-                        f"iso_road and road 0.0002, kinematic and force scenarios 0.001]")
+                   help="MuJoCo timestep [default: terrain: from the feature's height, length and speed, "
+                        "62.5 us to 1 ms (README: Defaults); kinematic and force scenarios 0.001]")
     p.add_argument("--duration", type=float, metavar="S",
                    help="simulated time [default: per scenario; road: to the end of the file]")
     p.add_argument("--tolerance", type=float, metavar="NRMSE",
@@ -137,13 +137,14 @@ def run(args) -> int:
     overrides.update(parse_overrides(args.overrides))
     params = runner.resolve_params(args.vehicle, overrides)
     resources.check(resources.Estimate(0, 0.0, 0.0), limit_gb=args.max_memory)  # the limit itself, first
-    with roadfile.memory_limit(args.max_memory):  # a road file is sized, and refused, before it is read
+    with resources.memory_limit(args.max_memory):  # a road file is sized, and refused, before it is read
         scenario = api.make_scenario(
             args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
             target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
             tolerance=args.tolerance, representation=args.representation, road_class=args.road_class,
             seed=args.seed, road=args.road, road_offset=args.road_offset)
     timestep = scenario.timestep if args.timestep is None else args.timestep
+    integrator = scenario.integrator if args.integrator is None else args.integrator
     # Everything that can be known before the run, cheapest first.
     if args.rrd == "":
         raise QcError("--rrd needs a file name ending in .rrd, got an empty string")
@@ -152,9 +153,6 @@ def run(args) -> int:
     if args.spawn:
         recording.check_viewer()
     estimate = resources.estimate(scenario, timestep, recording=not args.no_recording)
-    if scenario.name == "road":  # the road's samples are held for the whole run, on top of its steps
-        road_bytes = roadfile.BYTES_PER_SAMPLE * scenario.profile.x.size
-        estimate = dataclasses.replace(estimate, peak_bytes=estimate.peak_bytes + road_bytes)
     folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
@@ -168,7 +166,7 @@ def run(args) -> int:
                 ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
             result = dataclasses.replace(result, settings_advice=ladder)
     except DivergenceError as exc:
-        raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, args.integrator, timestep)) from None
+        raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, integrator, timestep)) from None
 
     with files.terminate_as_interrupt():
         recorded = _record(result, args)

@@ -13,14 +13,13 @@ import platform
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import arguments
 from qc_mujoco.grading import compare
-from qc_mujoco.sim import engine, model
+from qc_mujoco.sim import engine, library, model
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.sim import twin as kinematic_twin
 from qc_mujoco.grading.flights import run_agreement
@@ -29,13 +28,6 @@ from qc_mujoco.scenario.base import check_timestep
 from qc_mujoco.sim.stiffness import check_stiffness
 from qc_mujoco.version import __version__
 
-# Defaults chosen by measurement: RK4 is the only 4th-order integrator; at 1 ms its
-# kinematic road-step error is ~5e-9 m on a 0.1 m step, while Euler (5e-4 m), discrete
-# (1e-3 m) and implicit/implicitfast (8e-3 m) are first order. On the default pothole the
-# displacement NRMSE is RK4 0.007%, Euler 0.017%, discrete 0.05%, implicit(fast) 0.5%.
-# 1 ms resolves the wheel-hop mode (7-9 Hz) with >100 steps per period; rough roads at
-# speed need a finer step, which their scenario sets (Scenario.timestep).
-DEFAULT_INTEGRATOR = "RK4"
 
 
 @dataclass(frozen=True)
@@ -86,50 +78,37 @@ class RunResult:
         return self.comparison.verdict
 
 
-def resolve_params(vehicle: str, overrides=None) -> QuarterCarParams:
-    """The vehicle's preset with ``overrides`` (a mapping field -> value [SI]) applied and
+def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
+    """The parameters of a run: ``params`` itself if it is a QuarterCarParams, else the
+    vehicle's preset with ``params`` (None, or a mapping field -> value [SI]) applied and
     validated. Every problem is a QcError: an unknown vehicle or field name (an
     UnknownNameError listing those that exist), a value that is not a real number or out of
     its field's range (errors.ParameterError, also a linear_ref.ParameterError)."""
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
-    params = PRESETS[vehicle]
-    if overrides is None:
-        return params
-    if not isinstance(overrides, Mapping):
+    if isinstance(params, QuarterCarParams) or params is None:
+        return PRESETS[vehicle] if params is None else params
+    if not isinstance(params, Mapping):
         raise QcError(f"params must be a QuarterCarParams or a mapping of field -> value, got "
-                      f"{type(overrides).__name__}")
+                      f"{type(params).__name__}")
     fields = QuarterCarParams.field_names()
-    for name in overrides:
+    for name in params:
         if not isinstance(name, str) or name not in fields:
             raise UnknownNameError("parameter", name, fields)
-    if not overrides:
-        return params
     try:
-        return params.replace(**overrides)
+        return PRESETS[vehicle].replace(**params) if params else PRESETS[vehicle]
     except linear_ref.ParameterError as exc:
         if isinstance(exc, QcError):
             raise
         raise ParameterError(str(exc)) from None
 
 
-def check_params(params) -> QuarterCarParams:
-    """``params`` if it is a QuarterCarParams, else a QcError naming its type."""
-    if not isinstance(params, QuarterCarParams):
-        raise QcError(f"params must be a QuarterCarParams, got {type(params).__name__}")
-    return params
-
-
-def check_integrator(integrator) -> str:
-    """``integrator`` if it is one of model.INTEGRATORS' names, else UnknownNameError listing them."""
-    return arguments.name("integrator", integrator, model.INTEGRATORS)
-
-
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-            integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None,
+            integrator: str | None = None, timestep: float | None = None,
             tread_mass: float | None = None) -> engine.EngineRun:
     """The one "prepare a run" sequence: check the scenario against the wheel geometry,
     compile the model, sample the inputs on the time grid and place the carriage.
-    timestep defaults to the scenario's (Scenario.timestep).
+    integrator and timestep default to the scenario's (Scenario.integrator and .timestep,
+    chosen by measurement: qc_mujoco.scenario.defaults).
 
     The arguments' types are checked first (QcError naming the argument), then a spring too
     stiff for the integrator at this timestep is refused before anything is built or
@@ -139,8 +118,11 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
     if not isinstance(scenario, scenarios.Scenario):
         raise QcError(f"scenario must be a Scenario (see scenarios.make), got {type(scenario).__name__}")
-    params = resolve_params(vehicle) if params is None else check_params(params)
-    integrator = check_integrator(integrator)
+    if not isinstance(params, (QuarterCarParams, type(None))):
+        raise QcError(f"params must be a QuarterCarParams, got {type(params).__name__}")
+    params = resolve_params(vehicle, params)
+    integrator = scenario.integrator if integrator is None else arguments.name("integrator", integrator,
+                                                                                model.INTEGRATORS)
     timestep = scenario.timestep if timestep is None else check_timestep(timestep)
     check_stiffness(params, integrator=integrator, timestep=timestep, kinematic=scenario.kinematic,
                     duration=scenario.duration, tread_mass=model.TREAD_MASS if tread_mass is None else tread_mass)
@@ -156,17 +138,17 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
 
 
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-        integrator: str = DEFAULT_INTEGRATOR, timestep: float | None = None, threads: int = 1) -> RunResult:
+        integrator: str | None = None, timestep: float | None = None, threads: int = 1) -> RunResult:
     """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in its exact
-    reference (contact for terrain, linear otherwise), and compare them. timestep defaults
-    to the scenario's (Scenario.timestep).
+    reference (contact for terrain, linear otherwise), and compare them. integrator and
+    timestep default to the scenario's (Scenario.integrator and .timestep).
 
     threads: CPU threads for MuJoCo, at most 2 used: a terrain run's kinematic twin (the
     error budget's integration share) is exact from its linear map (qc_mujoco.sim.twin), and
     only where that does not hold (a suspension stop reached) a second rollout, beside the
     run with 2. The default, one, leaves the parallelism to callers that run many at once
     (validate's thread pool, paper's processes). The results do not depend on it."""
-    threads = check_threads(threads)
+    threads = arguments.whole("threads", threads, lo=1)  # before any work
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
     return execute(vehicle, scenario, prepared, threads=threads)
 
@@ -175,7 +157,7 @@ def execute(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineR
     """Run and grade a run :func:`prepare` made of ``scenario`` (the second half of
     :func:`run`, for callers that look the prepared run up first, e.g. in the run cache:
     qc_mujoco.pipeline.cache.run_key). ``threads``: as :func:`run`'s."""
-    threads = check_threads(threads)
+    threads = arguments.whole("threads", threads, lo=1)
     exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
     if scenario.kinematic or exact is not None:
         eng = engine.run_batch([prepared], nthread=min(2, threads))[0]
@@ -188,12 +170,6 @@ def single_run_threads() -> int:
     """The threads a run given on its own gets (``qc-mujoco run``): a twin it rolls out on a
     second core, where the machine has one."""
     return min(2, os.cpu_count() or 1)
-
-
-def check_threads(threads) -> int:
-    """``threads`` as a positive int (int or numpy integer, not bool), or a QcError naming
-    the allowed values."""
-    return arguments.whole("threads", threads, lo=1)
 
 
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *,
@@ -287,7 +263,7 @@ def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tu
 def provenance(vehicle: str, built: model.BuiltModel | None = None) -> dict:
     """Versions, the shipped model file and, for a run, the hash of the model it simulated."""
     out = {
-        "qc_mujoco": __version__, "mujoco": mujoco.__version__, "rerun_sdk": importlib.metadata.version("rerun-sdk"),
+        "qc_mujoco": __version__, "mujoco": library.version(), "rerun_sdk": importlib.metadata.version("rerun-sdk"),
         "numpy": np.__version__, "python": platform.python_version(),
         "model_file": str(model.model_path(vehicle).name), "model_file_sha256": model.model_hash(vehicle),
         "gravity": GRAVITY,

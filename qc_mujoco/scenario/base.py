@@ -1,8 +1,7 @@
 """What every scenario module shares: the :class:`Scenario` and its sampled :class:`Inputs`,
 a scenario's :class:`Builder` (an entry of the name -> builder registry,
-``qc_mujoco.scenario.scenarios.BUILDERS``), the option check :func:`number` and the limits the
-checks apply. It imports no scenario module, so that each (``scenarios``,
-``road_scenario``) builds on it one way.
+``qc_mujoco.scenario.scenarios.BUILDERS``) and the limits the checks apply. It imports no
+scenario module, so that each (``scenarios``, ``road``) builds on it one way.
 """
 
 from __future__ import annotations
@@ -40,29 +39,6 @@ SIGNAL_FLOOR_N = 1e-3
 # wheel centre's path.
 MAX_CONTACT_ANGLE_DEG = 60.0
 RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scenarios._road_extent)
-
-
-def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
-           nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    """``value`` as a float: a real number (qc_mujoco.arguments: not bool, not str), finite,
-    in the range given (``lo`` excluded unless not ``lo_open``, ``hi`` included), non-zero
-    if asked, at least ``floor`` in magnitude if given; else a QcError naming ``name``, the
-    range and ``unit``."""
-    value = arguments.real(name, value, unit)
-    bad = not math.isfinite(value) or (nonzero and value == 0.0)
-    if lo is not None:
-        bad |= value <= lo if lo_open else value < lo
-    if hi is not None:
-        bad |= value > hi
-    if bad:
-        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
-        hi_s = "" if hi is None else f"<= {hi:g}"
-        allowed = " and ".join(s for s in (lo_s, hi_s, "non-zero" if nonzero else "") if s) or "finite"
-        raise QcError(f"{name} must be a finite number {allowed} {unit}, got {value:g}")
-    if floor is not None and abs(value) < floor:
-        raise QcError(f"{name} must be at least {floor:g} {unit} in magnitude, got {value:g}: below that the "
-                      f"error measured is round-off over round-off")
-    return value
 
 
 def check_timestep(timestep) -> float:
@@ -103,6 +79,7 @@ class Scenario:
       representation: 'boxes' or 'heightfield' (terrain scenarios only).
       feature_start: x where the terrain feature begins [m] (terrain scenarios only).
       timestep: the MuJoCo timestep runs use unless told otherwise [s].
+      integrator: the MuJoCo integrator runs use unless told otherwise (scenario.defaults).
     """
 
     name: str
@@ -114,7 +91,8 @@ class Scenario:
     profile: terrain.Profile | None = None
     representation: str = "boxes"
     feature_start: float = 0.0
-    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (see scenarios.make)
+    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (scenario.defaults)
+    integrator: str = "RK4"  # the default MuJoCo integrator for this scenario (scenario.defaults)
 
     @property
     def kinematic(self) -> bool:

@@ -23,11 +23,12 @@ import math
 
 import numpy as np
 
+from qc_mujoco.arguments import number
 from qc_mujoco.fileio import resources
-from qc_mujoco.scenario import roadfile, terrain
+from qc_mujoco.scenario import defaults, roadfile, terrain
 from qc_mujoco.errors import QcError
 from qc_mujoco.scenario.base import (LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, RADIUS_MAX, SIGNAL_FLOOR_M,
-                                     TOLERANCE_TERRAIN, Builder, Scenario, number)
+                                     TOLERANCE_TERRAIN, Builder, Scenario)
 
 # Terrain geometry for a road file, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms) as
 # both representations carry a uniform polyline exactly:
@@ -41,7 +42,6 @@ from qc_mujoco.scenario.base import (LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION
 # grid (every OpenCRG file, most CSV files). A non-uniform CSV profile (a vertical step is a
 # repeated distance) gets boxes, which carry any polyline exactly; resampling it onto a
 # grid would change the road.
-DEFAULT_TIMESTEP = 2e-4  # s: a measured road is rough; see scenarios._iso_road for why 1 ms is not enough
 DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
 END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-length run
 
@@ -74,9 +74,7 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
     lead = max(LEAD_S * v, RADIUS_MAX + 0.1) + RADIUS_MAX + 2.0
     _check_samples(road, profile, lead)
     if rep == "boxes":
-        from qc_mujoco.sim import model  # MuJoCo's import: only for a road that needs its boxes checked
-
-        model.check_boxes(_with_lead_in(profile, lead), what=f"road file {road.path!r}", distance_offset=road.start)
+        terrain.check_boxes(_with_lead_in(profile, lead), what=f"road file {road.path!r}", distance_offset=road.start)
     if duration is None:
         # Until the wheel's far side reaches the file's end, for any wheel up to RADIUS_MAX
         # (start_x puts the wheel at least LEAD_S * v before the file; see check_wheel).
@@ -91,9 +89,9 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
     if road.format == "crg":
         options["road_offset"] = road.offset
     options["road_start"] = road.start
-    return Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN, speed=v,
-                    profile=_with_lead_in(profile, lead), representation=rep, feature_start=0.0,
-                    timestep=DEFAULT_TIMESTEP)
+    return defaults.with_default_setting(Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN,
+                                                  speed=v, profile=_with_lead_in(profile, lead), representation=rep,
+                                                  feature_start=0.0))
 
 
 def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
@@ -109,16 +107,16 @@ def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
 def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
     """Refuse, before allocating them, more terrain samples (the file's and, on a uniform
     grid, the lead-in's at the file's spacing) than the memory budget holds
-    (roadfile.BYTES_PER_SAMPLE each; the budget is --max-memory, see roadfile.memory_limit)."""
+    (resources.ROAD_BYTES_PER_SAMPLE each; the budget is --max-memory, see resources.memory_limit)."""
     n = profile.x.size
     extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
-    need = roadfile.BYTES_PER_SAMPLE * (n + extra)
-    room = roadfile.limit_bytes() - resources.BASE_BYTES
+    need = resources.ROAD_BYTES_PER_SAMPLE * (n + extra)
+    room = resources.road_limit_bytes() - resources.BASE_BYTES
     if need > room:
         spacing = f" at its {profile.x[1] - profile.x[0]:.3g} m spacing" if profile.uniform else ""
         raise QcError(f"road file {road.path!r}: its {n:,} samples and the {lead:.3g} m lead-in{spacing} make "
                       f"{n + extra:.4g} terrain samples, about {need / resources.GB:.2g} GB, more than the "
-                      f"{roadfile.limit_bytes() / resources.GB:g} GB allowed: give a coarser or shorter road, "
+                      f"{resources.road_limit_bytes() / resources.GB:g} GB allowed: give a coarser or shorter road, "
                       f"or raise --max-memory")
 
 

@@ -29,25 +29,17 @@ import inspect
 import numpy as np
 
 from qc_mujoco import arguments
-from qc_mujoco.scenario import road as road_scenario, terrain
+from qc_mujoco.arguments import number
+from qc_mujoco.scenario import defaults, road as road_scenario, terrain
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.scenario.base import (  # noqa: F401 - re-exported: the scenario names callers know
     LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N,
-    TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN, Builder, Inputs, Scenario, number)
+    TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN, Builder, Inputs, Scenario)
 
 TARGETS = ("seat", "body", "wheel")
 
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
-# The default step of the pothole and the bump, chosen against the exact contact reference
-# (linear_ref.simulate_contact) over the map of ICE and EV, 0.5-10 m/s, depths 0.01-0.1 m,
-# lengths 0.3-1.0 m (90 runs, sharp edges), and bumps of 0.04 and 0.08 m at 0.5-10 m/s:
-#   1 ms:    worst displacement NRMSE 7.7% (pothole) and 17% (bump), 34 of 90 potholes fail;
-#   0.5 ms:  worst 1.9%, 2 of 90 fail on flight times;
-#   0.25 ms: worst 0.39% (pothole) and 0.59% (bump), none fails, no flight missed.
-# Over a sharp edge the stiff contact lets go inside RK4's stages and the light tread falls
-# under the tyre's preload for a step (~g_eff dt^2 / 2): the error is second order in dt.
-# Measured by benchmarks/default_timesteps.py; it costs 4x the steps of 1 ms.
-EDGE_TIMESTEP = 2.5e-4
+# The default integrator and step of every scenario: qc_mujoco.scenario.defaults (measured).
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
 REPRESENTATIONS = ("boxes", "heightfield")
 
@@ -203,8 +195,8 @@ def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scena
     if v * dur > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
     x_min, x_max = _road_extent(-max(LEAD_S * v, 0.6), feature, v, dur)
-    return Scenario(name, "terrain", dur, opts, tolerance or TOLERANCE_TERRAIN, speed=v,
-                    profile=profile(x_min=x_min, x_max=x_max), representation=rep, timestep=EDGE_TIMESTEP)
+    return defaults.with_default_setting(Scenario(name, "terrain", dur, opts, tolerance or TOLERANCE_TERRAIN, speed=v,
+                                                  profile=profile(x_min=x_min, x_max=x_max), representation=rep))
 
 
 def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
@@ -231,12 +223,9 @@ def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
     except ValueError as exc:
         raise QcError(f"cannot make the ISO 8608 road: {exc}") from None
     prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
-    # 0.2 ms: at highway speed the wheel meets a corner of the polyline road every step, and
-    # each time the stiff contact lets go for a step the light tread falls a0 dt^2 / 2 under
-    # the tyre's preload (a0 ~ 3e4 m/s^2): 15 mm at 1 ms, 0.6 mm at 0.2 ms. Measured on
-    # classes A-D at 20-30 m/s: displacement NRMSE 5-76% at 1 ms, 0.3-1.6% at 0.2 ms.
-    return Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
-                    tolerance or TOLERANCE_TERRAIN, speed=v, profile=prof, representation="heightfield", timestep=2e-4)
+    return defaults.with_default_setting(Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
+                                                  tolerance or TOLERANCE_TERRAIN, speed=v, profile=prof,
+                                                  representation="heightfield"))
 
 
 # make()'s keyword -> the command line's option, where they differ; messages name the option.

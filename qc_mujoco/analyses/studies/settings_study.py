@@ -23,13 +23,14 @@ from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, percent, qua
 from qc_mujoco.fileio.report import Report
 from qc_mujoco.analyses.studies import common
 from qc_mujoco.analyses.sweep import analysis, points, settings
-from qc_mujoco.analyses.sweep.settings import TESTBED
+from qc_mujoco.sim.tread import TESTBED
 
 __all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
 
 FILES = {False: "settings.toml", True: "settings_quick.toml"}
-# What a setting is when an axis is not swept: the runner's defaults.
-DEFAULTS = {"integrator": runner.DEFAULT_INTEGRATOR, "solref": TESTBED, "solimp": TESTBED}
+# What a setting is when an axis is not swept: the testbed's contact (the integrator and
+# timestep: the scenario's, scenario_setting).
+DEFAULTS = {"solref": TESTBED, "solimp": TESTBED}
 ISO_TARGET_RATIO = 3.0  # the issue's target: an ISO road at most 3x the pothole per simulated second
 ISO_TARGET_NRMSE = 0.005  # ... at 0.5% NRMSE
 
@@ -67,9 +68,10 @@ def load(quick: bool) -> tuple[dict, dict]:
     return data, specs
 
 
-def run(out: Path, *, client, quick: bool = False, progress: bool = True) -> Path:
+def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> Path:
+    """Run the study's sweeps (``options``: driver.run_sweeps') and write its report; its path."""
     data, specs = load(quick)
-    common.run_sweeps(specs, out, client=client, progress=progress)
+    common.run_sweeps(specs, out, progress=progress, **options)
     return write_report(out, data, specs, quick=quick)
 
 
@@ -99,14 +101,17 @@ def _value_of(s: Setting, axis: str, default=None):
     return dict(s.values).get(axis, DEFAULTS.get(axis, default))
 
 
-def scenario_timestep(spec) -> float:
-    """The default MuJoCo timestep of ``spec``'s scenario [s] (with its fixed options)."""
-    return points.resolve(points.expand(spec)[0])[1].timestep
+def scenario_setting(spec) -> tuple[str, float]:
+    """The default (integrator, timestep [s]) of ``spec``'s scenario (with its fixed options,
+    qc_mujoco.scenario.defaults)."""
+    sc = points.resolve(points.expand(spec)[0])[1]
+    return sc.integrator, sc.timestep
 
 
-def _is_testbed_default(s: Setting, timestep: float) -> bool:
-    """RK4, the scenario's own timestep, the testbed's contact."""
-    return (_value_of(s, "integrator") == runner.DEFAULT_INTEGRATOR and _value_of(s, "timestep", timestep) == timestep
+def _is_testbed_default(s: Setting, setting: tuple[str, float]) -> bool:
+    """The scenario's own integrator and timestep, the testbed's contact."""
+    integrator, timestep = setting
+    return (_value_of(s, "integrator", integrator) == integrator and _value_of(s, "timestep", timestep) == timestep
             and _value_of(s, "solref") == TESTBED and _value_of(s, "solimp") == TESTBED)
 
 
@@ -126,8 +131,11 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
                  f"(sweep folders under `{common.SWEEPS_DIR}/`). A setting's error is the worst displacement "
                  f"NRMSE over the cars; its cost the MuJoCo time per simulated second (mean over the cars) "
                  f"measured on this machine.")
-        base_dt = scenario_timestep(specs[data["baseline"]])
-        base = next((s for s in found[data["baseline"]] if _is_testbed_default(s, base_dt)), None)
+        base_setting = scenario_setting(specs[data["baseline"]])
+        base = next((s for s in found[data["baseline"]] if _is_testbed_default(s, base_setting)), None)
+        if base is None:
+            rep.text(f"The baseline's default setting ({base_setting[0]} at {milliseconds(base_setting[1], 'g')}) "
+                     f"is not on its grid: no comparison with the defaults below.")
         for name, settings_found in found.items():
             rep.text(f"## {name}")
             rows = []
@@ -156,7 +164,7 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
             rep.table(["on the Pareto front", "cost [s/s]", "error"],
                       [[settings_found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
         _iso_text(rep, found, base, specs)
-        _contact_text(rep, out, data, base_dt)
+        _contact_text(rep, out, data, base_setting)
     return out / "report" / "report.md"
 
 
@@ -170,31 +178,31 @@ def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
         rep.text(f"No setting of the grid meets {_pct(ISO_TARGET_NRMSE)} on the ISO road.")
         return
     ratio = best.cost / base.cost
-    dt = scenario_timestep(specs[iso[0]])
-    default = next((s for s in found[iso[0]] if _value_of(s, "timestep", dt) == dt
+    integrator, dt = scenario_setting(specs[iso[0]])
+    default = next((s for s in found[iso[0]] if _is_testbed_default(s, (integrator, dt))
                     and _value_of(s, "terrain_dx", 0.02) == 0.02 and _value_of(s, "representation", "heightfield")
-                    == "heightfield" and _value_of(s, "solref") == TESTBED and _value_of(s, "integrator") == "RK4"),
-                   None)
-    text = (f"Pothole at the testbed's defaults ({base.label() or 'RK4'}): {quantity(base.cost, 's', '.3g')} per "
+                    == "heightfield"), None)
+    text = (f"Pothole at the testbed's defaults ({base.label() or 'its defaults'}): {quantity(base.cost, 's', '.3g')} per "
             f"simulated second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
             f"{quantity(best.cost, 's', '.3g')}/s, error {_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole "
             f"(target at most {fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
     if default is not None:
-        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, RK4) costs "
+        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, {integrator}) costs "
                  f"{quantity(default.cost, 's', '.3g')}/s "
                  f"({fmt(default.cost / base.cost, '.2f')}x the pothole) at {_pct(default.error)}.")
     rep.text(text)
 
 
-def _contact_text(rep, out: Path, data: dict, timestep: float) -> None:
-    """The contacts of the baseline sweep at RK4 and the scenario's timestep, with their
-    static sink."""
+def _contact_text(rep, out: Path, data: dict, setting: tuple[str, float]) -> None:
+    """The contacts of the baseline sweep at the scenario's integrator and timestep, with
+    their static sink."""
+    integrator, timestep = setting
     spec, table = common.read_sweep(out, data["baseline"])
     rows = [r for r in table.to_pylist() if r["status"] == "ok"
-            and r.get("integrator", DEFAULTS["integrator"]) == "RK4" and r["timestep_s"] == timestep]
+            and r.get("integrator", integrator) == integrator and r["timestep_s"] == timestep]
     if not rows:
         return
-    rep.text(f"## What the contact does (baseline road, RK4, {milliseconds(timestep, 'g')})\n\nStatic sink: how far "
+    rep.text(f"## What the contact does (baseline road, {integrator}, {milliseconds(timestep, 'g')})\n\nStatic sink: how far "
              f"the tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
     out_rows = []
     for r in rows:
