@@ -7,13 +7,18 @@ Each measurement is a fresh interpreter (this one's Python) with PYTHONPATH set 
 it measures, so that its qc_mujoco and linear_ref are the ones imported; every row runs the
 old tree and the new one alternately, repeat after repeat, so that a loaded machine slows
 both alike. Times are wall clock, the best of the repeats:
-  --version      ``python -m qc_mujoco --version``: starting the command alone
+  version        ``python -m qc_mujoco --version``: starting the command alone
   import + run   ``import qc_mujoco as qc; qc.run`` (the API's import, resolving the name)
-  run            ``python -m qc_mujoco run --no-cache`` (the default scenario, its
+  run --no-cache ``python -m qc_mujoco run --no-cache`` (the default scenario, its
                  recording written to a temporary folder): what a user waits for
-  run (cache)    the same without --no-cache, the run cache in a temporary folder filled by
-                 the first repeat: the default command as typed
-The last column is new / old. --new defaults to this tree; without --old, only it is measured.
+  run (fresh)    ``python -m qc_mujoco run``, the default command as typed, on an empty run
+                 cache (a new folder each repeat): issue 17's target, at most 1.0 s
+  run (cache)    the same, the run cache filled by the first repeat (a run read back)
+The last column is new / old. --new defaults to this tree; without --old, only it is measured;
+--rows picks rows by name (default: all). Python's bytecode caching is as in this shell
+(PYTHONDONTWRITEBYTECODE=1 makes every run compile qc_mujoco's and linear_ref's sources, about
+0.3 s); --cached-bytecode lets the measured interpreters cache it in a folder of their own
+(PYTHONPYCACHEPREFIX), filled by one untimed run of each row first, as for an installed package.
 """
 
 from __future__ import annotations
@@ -29,17 +34,24 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPEATS = 3  # best of
 ROWS = {
-    "--version": ["-m", "qc_mujoco", "--version"],
+    "version": ["-m", "qc_mujoco", "--version"],
     "import + run": ["-c", "import qc_mujoco as qc; qc.run"],
     "run --no-cache": ["-m", "qc_mujoco", "run", "--no-cache"],
+    "run (fresh)": ["-m", "qc_mujoco", "run"],
     "run (cache)": ["-m", "qc_mujoco", "run"],
 }
+FRESH = "run (fresh)"  # the row whose cache folder is new at every repeat
 
 
-def wall(tree: pathlib.Path, args: list[str], scratch: pathlib.Path) -> float:
+def wall(tree: pathlib.Path, args: list[str], scratch: pathlib.Path, cache: str = "cache",
+         pycache: pathlib.Path | None = None) -> float:
     """Seconds one fresh interpreter takes for ``args`` with ``tree`` first on its path, run
-    in ``scratch`` (recordings go to scratch/out/recordings, the cache to scratch/cache)."""
-    env = dict(os.environ, PYTHONPATH=str(tree), XDG_CACHE_HOME=str(scratch / "cache"))
+    in ``scratch`` (recordings go to scratch/out/recordings, the cache to scratch/<cache>);
+    ``pycache``: its bytecode cached there."""
+    env = dict(os.environ, PYTHONPATH=str(tree), XDG_CACHE_HOME=str(scratch / cache))
+    if pycache is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
     start = time.perf_counter()
     subprocess.run([sys.executable, *args], cwd=scratch, env=env, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
@@ -50,6 +62,8 @@ def main() -> int:
     ap.add_argument("--old", type=pathlib.Path, help="the tree to compare with (a checkout's root)")
     ap.add_argument("--new", type=pathlib.Path, default=ROOT, help="the tree measured [default: this one]")
     ap.add_argument("--repeats", type=int, default=REPEATS)
+    ap.add_argument("--rows", nargs="+", choices=ROWS, default=list(ROWS), metavar="ROW", help="rows to measure")
+    ap.add_argument("--cached-bytecode", action="store_true", help="let the interpreters cache their bytecode")
     args = ap.parse_args()
     trees = {"new": args.new.resolve()} if args.old is None else {"old": args.old.resolve(), "new": args.new.resolve()}
     print(f"{'':16}" + "".join(f"{name:>10}" for name in trees) + ("  new/old" if len(trees) == 2 else ""))
@@ -57,11 +71,16 @@ def main() -> int:
         scratch = {name: pathlib.Path(tmp) / name for name in trees}
         for folder in scratch.values():
             folder.mkdir()
-        for row, cmd in ROWS.items():
+        pycache = pathlib.Path(tmp) / "pycache" if args.cached_bytecode else None
+        for row in args.rows:
             best = {name: float("inf") for name in trees}
-            for _ in range(args.repeats):
+            if pycache is not None:  # compiles what the row imports (every row's cache is warm after)
                 for name, tree in trees.items():
-                    best[name] = min(best[name], wall(tree, cmd, scratch[name]))
+                    wall(tree, ROWS[row], scratch[name], "warm-up-cache", pycache)
+            for k in range(args.repeats):
+                for name, tree in trees.items():
+                    cache = f"fresh-cache-{k}" if row == FRESH else "cache"
+                    best[name] = min(best[name], wall(tree, ROWS[row], scratch[name], cache, pycache))
             line = f"{row:16}" + "".join(f"{best[name]:9.2f}s" for name in trees)
             if len(trees) == 2:
                 line += f"  {best['new'] / best['old']:7.2f}"

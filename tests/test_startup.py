@@ -1,5 +1,5 @@
-"""Start-up: a run imports no more of SciPy than it uses, and the root search that replaced
-scipy.optimize.brentq (linear_ref.roots) returns scipy's very floats.
+"""Start-up: a run imports no more of SciPy than it uses, nor MuJoCo's OpenGL backend, and the
+root search that replaced scipy.optimize.brentq (linear_ref.roots) returns scipy's very floats.
 
 The import checks run in a fresh interpreter (this one has imported everything by now).
 """
@@ -7,6 +7,7 @@ The import checks run in a fresh interpreter (this one has imported everything b
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 
@@ -98,3 +99,19 @@ def test_a_run_without_a_recording_imports_no_rerun(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
     assert out.stdout.split()[-2:] == ["0", "False"], out.stdout + out.stderr
     assert not (tmp_path / "out").exists()  # and wrote nothing
+
+
+@pytest.mark.parametrize("user_gl", [None, "egl"], ids=["unset", "users_own"])
+def test_the_run_command_loads_no_opengl_backend_and_leaves_mujoco_gl_as_it_was(user_gl):
+    """`qc-mujoco run` renders nothing: MuJoCo is imported with MUJOCO_GL=disable (no glfw,
+    0.1-0.3 s), unless the user set MUJOCO_GL, and the variable is as it was afterwards."""
+    code = ("import os, sys\nimport qc_mujoco.cli.run\n"
+            "print('mujoco' in sys.modules, 'glfw' in sys.modules, os.environ.get('MUJOCO_GL', '-'))")
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    if user_gl is not None:
+        env["MUJOCO_GL"] = user_gl
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    loaded, glfw, after = out.stdout.split()
+    assert loaded == "True" and after == (user_gl or "-")
+    if user_gl is None:
+        assert glfw == "False"

@@ -9,17 +9,28 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 from pathlib import Path
 
-from linear_ref import QuarterCarParams
-from qc_mujoco.analyses import advice
-from qc_mujoco import api, recording
-from qc_mujoco.fileio import files, paramfile, resources, summary
-from qc_mujoco.sim import model
-from qc_mujoco.scenario import scenarios
-from qc_mujoco.pipeline import runner
-from qc_mujoco.cli._options import add_cache_options, cache_option
-from qc_mujoco.errors import DivergenceError, QcError
+# MuJoCo's bindings load an OpenGL backend (glfw: 0.1-0.3 s of a 2 s run, measured here) when
+# imported, unless MUJOCO_GL disables it; a run renders nothing. Set only while the imports
+# below run (the environment is as it was afterwards); a MUJOCO_GL of the user's is kept.
+_GL_UNSET = "MUJOCO_GL" not in os.environ
+if _GL_UNSET:
+    os.environ["MUJOCO_GL"] = "disable"
+try:
+    from linear_ref import QuarterCarParams
+    from qc_mujoco.analyses import advice
+    from qc_mujoco import api, recording
+    from qc_mujoco.fileio import files, paramfile, resources, summary
+    from qc_mujoco.sim import model
+    from qc_mujoco.scenario import scenarios
+    from qc_mujoco.pipeline import runner
+    from qc_mujoco.cli._options import add_cache_options, cache_option
+    from qc_mujoco.errors import DivergenceError, QcError
+finally:
+    if _GL_UNSET:
+        del os.environ["MUJOCO_GL"]
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
 
@@ -223,8 +234,8 @@ def _record(result, args) -> str | None:
     """Write or stream the Rerun recording as asked; returns the file written, if any."""
     if args.no_recording:
         return None
-    if args.spawn:
-        recording.spawn(result)
-        return None
-    path = recording.save(result, args.rrd)  # None: a new default name, never one that exists
-    return str(path)
+    with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
+        if args.spawn:
+            recording.spawn(result)
+            return None
+        return str(recording.save(result, args.rrd))  # None: a new default name, never one that exists

@@ -2,7 +2,8 @@
 
 One module per concern (entities: paths and colours; scene: the 3D scene; series: one
 Scalars entity per channel; panel: the report; layout: the blueprint; stream: the logging
-sequence and the content-hash recording id; writer: files; viewer: the live viewer);
+sequence and the content-hash recording id; writer: files; viewer: the live viewer; arrow:
+pandas kept out of the command's process);
 :func:`stream.log_run` logs the whole content, so :func:`save` and :func:`spawn` record the
 same thing, and two identical runs give recordings that ``rerun rrd compare`` finds equal.
 
@@ -26,9 +27,9 @@ _PUBLIC = {
     **dict.fromkeys(("DEFAULT_OUT_DIR", "check_destination", "check_path", "default_path", "save"), "writer"),
     **dict.fromkeys(("check_viewer", "no_display_reason", "spawn", "viewer_executable"), "viewer"),
     "blueprint": "layout", "report_markdown": "panel", "scene_rows": "scene", "series_columns": "series",
-    "log_run": "stream", "recording_id": "stream",
+    "log_run": "stream", "recording_id": "stream", "pandas_hidden": "arrow",
 }
-_MODULES = ("entities", "layout", "panel", "scene", "series", "stream", "viewer", "writer")
+_MODULES = ("arrow", "entities", "layout", "panel", "scene", "series", "stream", "viewer", "writer")
 __all__ = sorted(_PUBLIC)
 
 
