@@ -12,7 +12,7 @@ Variants:
   cluster      the same command with the executor's choice forced to the local cluster
                (what the sweep did before issue 16); the in-process mode's gain over it.
 
-Run: python benchmarks/bench_sweep.py [--repeat N]
+Run: python benchmarks/bench_sweep.py [--repeat N] [--setting default|previous]
 Target (issue 16), on 2 cores: sequential / sweep >= 1.6x (best of the repeats for each).
 Exits non-zero if it is missed.
 """
@@ -36,14 +36,19 @@ speed = [1.0, 2.0, 3.0, 4.0, 5.0]
 m_wheel = [35.0, 45.0, 55.0, 65.0, 75.0, 85.0, 95.0, 105.0]
 [fixed]
 duration = 2.0
-"""
+{fixed}"""
 TARGET_SPEEDUP = 1.6
 SEQUENTIAL = """
 import itertools, qc_mujoco as qc
 for vehicle, speed, m_wheel in itertools.product(["ice", "ev"], [1.0, 2.0, 3.0, 4.0, 5.0],
                                                  [35.0, 45.0, 55.0, 65.0, 75.0, 85.0, 95.0, 105.0]):
-    qc.run(vehicle, "pothole", params={"m_wheel": m_wheel}, speed=speed, duration=2.0)
+    qc.run(vehicle, "pothole", params={{"m_wheel": m_wheel}}, speed=speed, duration=2.0{kwargs})
 """
+# --setting previous: the runs the issue timed (RK4 at 0.25 ms, the default then: ~0.3 s each);
+# default: each scenario's default setting now (Euler at 0.56-1 ms here: ~0.08 s each, so the
+# processes' start-up, about 2 s, is most of the sequential loop's time).
+SETTINGS = {"default": ("", ""), "previous": ('integrator = "RK4"\ntimestep = 2.5e-4\n',
+                                            ', integrator="RK4", timestep=2.5e-4')}
 CLUSTER = """
 import sys
 from qc_mujoco.pipeline import executor
@@ -68,15 +73,19 @@ def _timed(argv: list[str], cwd: Path) -> tuple[float, float]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--setting", choices=tuple(SETTINGS), default="default",
+                        help="the runs' engine setting: each scenario's default, or the previous default")
     args = parser.parse_args()
+    fixed, kwargs = SETTINGS[args.setting]
+    sequential = SEQUENTIAL.format(kwargs=kwargs)
     py = sys.executable
     times: dict = {"sequential": [], "sweep": [], "cluster": []}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        (tmp / "spec.toml").write_text(SPEC)
+        (tmp / "spec.toml").write_text(SPEC.format(fixed=fixed))
         for k in range(args.repeat):
             sweep = ["sweep", "spec.toml", "--no-cache", "--no-progress", "--out"]
-            times["sequential"].append(_timed([py, "-c", SEQUENTIAL], tmp))
+            times["sequential"].append(_timed([py, "-c", sequential], tmp))
             times["sweep"].append(_timed([str(Path(py).with_name("qc-mujoco")), *sweep, f"sweep-{k}"], tmp))
             times["cluster"].append(_timed([py, "-c", CLUSTER, *sweep, f"cluster-{k}"], tmp))
     best = {name: min(w for w, _ in t) for name, t in times.items()}
