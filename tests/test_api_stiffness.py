@@ -35,7 +35,7 @@ def test_the_issues_tyre_is_refused_in_one_line_before_any_simulation(capsys, no
     assert stated, err
     assert float(stated.group(1)) == pytest.approx(period, rel=1e-2)  # printed to 3 digits
     # The default pothole: RK4 at 0.25 ms, 6.7 s; no timestep the testbed allows (1e7 steps) runs it.
-    assert "Euler cannot be stable at timestep 0.001 s" in err  # the default pothole's setting
+    assert "Euler cannot be stable at timestep 0.00025 s" in err  # the default pothole's setting
     assert "smaller than the testbed allows for 6.7 s (at most 1e+07 steps): use a softer k_tyre" in err
 
 

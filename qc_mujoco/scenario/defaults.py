@@ -19,7 +19,8 @@ The step follows the scenario: dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C
 [DT_MIN, DT_MAX], with h the height the wheel follows into or over the feature [m], T the time
 the wheel takes to cross it (its length, or a sampled road's spacing, over the speed) [s]
 and v the speed [m/s]. Narrow, deep, fast features get small steps (the 0.079 m x 0.063 m
-pothole at 6.83 m/s: 71 us, 0.42%; RK4 at 0.25 ms gave 4.4%); the paper's slow pothole 1 ms.
+pothole at 6.83 m/s: 62.5 us, 0.32%; RK4 at 0.25 ms gave 4.4%); wide ones 0.25 ms, where the
+flight times need it.
 Kinematic and force scenarios keep RK4 at their own step (their error is integration alone,
 where RK4's fourth order pays).
 """
@@ -38,10 +39,14 @@ KINEMATIC_INTEGRATOR = "RK4"
 H_REF, T_REF, V_REF = 0.01, 0.01, 10.0  # m, s, m/s: the rule's reference height, transit time, speed
 # family: (K [s], A, B, C, DT_MIN [s], DT_MAX [s]). Sampled roads (iso_road, road): below
 # 125 us nothing failed; at 250 us classes D/E miss flights and class A exceeds 1%.
-# DT_MAX 1 ms: Euler at 2 ms is refused by the stiffness check (sim/stiffness.py).
+# DT_MAX of the features 0.25 ms: the map's criterion (NRMSE and flights missed) let the rule
+# reach 1 ms on slow, deep, long potholes, where the verdict's flight times fail: on
+# validate's map (168 cells) and stops cells, with the rule capped at 1 ms 6 cells and 2 stops
+# cells fail on landing times (off by up to 7.9 ms, tolerance 4 ms), capped at 0.5 ms 2 and 2,
+# capped at 0.25 ms none (worst NRMSE 0.38%, lift-off within 0.68 ms, landing 1.56 ms).
 STEP_RULES = {
-    "pothole": (105e-6, 0.32, 0.38, -0.01, 62.5e-6, 1e-3),
-    "bump": (105e-6, 0.40, 0.00, 0.50, 62.5e-6, 1e-3),
+    "pothole": (105e-6, 0.32, 0.38, -0.01, 62.5e-6, 2.5e-4),
+    "bump": (105e-6, 0.40, 0.00, 0.50, 62.5e-6, 2.5e-4),
     "sampled": (105e-6, 0.37, 0.29, -0.34, 125e-6, 1e-3),
 }
 
