@@ -6,10 +6,11 @@ contact reference over a drawn map of 99 terrain cells (ICE and EV; potholes 0.0
 5-145 mm deep, 0.3-30 m/s, a third with ramps; bumps 10-100 mm high, 0.3-30 m/s; ISO 8608
 classes A-E at 10-30 m/s, two seeds each; a road file; stops on some cells). The rule of each
 family was fitted on half of its cells and checked on the other half (the bump's on all 24,
-after its first check failed 4 of 6: see the README). At these defaults the worst
-displacement NRMSE over the map is 0.81% (the target: half the 2% tolerance), no exact
-flight is missed, and MuJoCo costs 0.29x what the previous defaults (RK4 at 0.25 ms for
-features, 0.2 ms for roads) cost on the same cells, which missed by up to 9.8%.
+after its first check failed 4 of 6: see the README). At these defaults (features capped
+at 0.25 ms, see STEP_RULES) the worst displacement NRMSE over the map is 0.81% (the target:
+half the 2% tolerance), no exact flight is missed, and MuJoCo costs 0.33x what the previous
+defaults (RK4 at 0.25 ms for features, 0.2 ms for roads) cost on the same cells, which missed
+by up to 9.8%; every cell of validate's map and stops cells passes, flight times included.
 
 Why Euler: over a terrain feature the error is the contact's, second order in the step for
 every integrator (the tread falls under the tyre's preload for part of a step where the stiff
