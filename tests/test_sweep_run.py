@@ -5,7 +5,6 @@ are stored and retried, and an external `dask scheduler` + `dask worker` run the
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -20,11 +19,11 @@ from qc_mujoco.pipeline import cluster as cluster_module
 from qc_mujoco.analyses.sweep import driver, points, rows
 from qc_mujoco.analyses.sweep.spec import parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
+from dask_services import external_scheduler
 
 distributed = pytest.importorskip("distributed")
 
 REPO = Path(__file__).resolve().parents[1]
-DASK = Path(sys.executable).with_name("dask")
 EXAMPLE = """scenario = "pothole"
 [grid]                 # every combination is one run
 vehicle = ["ice", "ev"]
@@ -197,25 +196,8 @@ def test_a_sweep_killed_mid_run_and_restarted_has_every_run_once(cluster, client
     assert len(ids) == len(set(ids)) == 24
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
-                               "--dashboard-address", "127.0.0.1:0"],
-                              cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        procs.append(subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                       "--no-dashboard"], cwd=REPO, env=env, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL))
-        with distributed.Client(address, timeout=60) as probe:
-            probe.wait_for_workers(1, timeout=60)
+    with external_scheduler(REPO) as address:
         spec = tmp_path / "example.toml"
         spec.write_text(EXAMPLE)
         status = sweep_cmd.main([str(spec), "--out", str(tmp_path / "out"), "--scheduler", address, "--no-progress"])
@@ -223,15 +205,6 @@ def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
         assert "8 runs" in capsys.readouterr().out
         table = ResultStore(tmp_path / "out").read()
         assert table.num_rows == 8 and set(table.column("status").to_pylist()) == {"ok"}
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
 
 
 # 240 runs of 3 s, ~100 s of work: the executor starts a local cluster for them

@@ -101,44 +101,17 @@ def test_an_interrupted_validate_resumes_with_only_the_unfinished_tasks(tmp_path
     assert {t.key for t in tasks} == {name[4:-4] for name in after}
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
 
 def test_validate_on_an_external_scheduler_and_worker_gives_the_same_report(tmp_path, capsys):
     # Issue 16: `validate --scheduler tcp://...` on a `dask scheduler` + `dask worker` started
     # here on 127.0.0.1 gives the report the in-process run gives (timing and path aside).
-    import distributed
+    from dask_services import external_scheduler
 
-    dask = Path(sys.executable).with_name("dask")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
+    assert execute(TINY, tmp_path / "here", as_json=True, progress=False, workers=1) == 0
+    here = capsys.readouterr().out
     code_root = Path(cache.__file__).resolve().parents[2]  # the checkout under test, for the worker
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(code_root)}
-    quiet = dict(cwd=code_root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], **quiet)]
-    try:
-        procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                       "--no-dashboard"], **quiet))
-        with distributed.Client(address, timeout=60) as probe:
-            probe.wait_for_workers(1, timeout=60)
-        assert execute(TINY, tmp_path / "here", as_json=True, progress=False, workers=1) == 0
-        here = capsys.readouterr().out
+    with external_scheduler(code_root) as address:
         assert execute(TINY, tmp_path / "there", as_json=True, progress=False, scheduler=address) == 0
         there = capsys.readouterr().out
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
     a, b = _without_timing(here), _without_timing(there)
     assert a.pop("report") != b.pop("report") and a == b
