@@ -1,25 +1,15 @@
-"""linear_ref: the exact linear reference for the 3-DOF quarter car (seat on body on wheel).
-
-Modules, one concept each:
-  params      QuarterCarParams (SI), the paper's ICE and EV presets, derived constants
-  statespace  continuous-time state-space models (ours and the paper's corrected form)
-  discrete    exact discretisation (matrix exponential) and a vectorised linear recurrence
-  simulate    exact time responses to sampled inputs, batched runs, step responses
-  switching   the linear modes of the car on a unilateral tyre with stops, switch location
-  contact     the exact piecewise-linear reference across lift-off and stops (simulate_contact)
-  frequency   frequency responses and vibration modes
-  metrics     step-response metrics (peak, overshoot, settling time)
-  blas        one BLAS thread while the reference's calls run (threadpoolctl), whatever the import order
-"""
+"""linear_ref: the exact linear reference for the 3-DOF quarter car (seat on body on wheel):
+params, statespace, discrete, simulate, switching and contact (the exact piecewise-linear
+reference across lift-off and stops), frequency, metrics, blas (one BLAS thread)."""
 
 from linear_ref.errors import ParameterError, UnknownNameError
 from linear_ref.params import (
-    EV, FIELD_UNITS, GRAVITY, ICE, PRESETS, QuarterCarParams, coil_spring_rate,
-    paper_eq4_damping, sprung_damping_from_table,
+    EV, FIELD_UNITS, GRAVITY, ICE, PRESETS, QuarterCarParams, coil_spring_rate, paper_eq4_damping,
+    sprung_damping_from_table,
 )
 from linear_ref.statespace import (
-    INPUT_NAMES, OUTPUT_NAMES, PAPER_INPUT_NAMES, PAPER_OUTPUT_NAMES, PAPER_STATE_NAMES,
-    STATE_NAMES, StateSpace, paper_state_space, state_space,
+    INPUT_NAMES, OUTPUT_NAMES, PAPER_INPUT_NAMES, PAPER_OUTPUT_NAMES, PAPER_STATE_NAMES, STATE_NAMES,
+    StateSpace, paper_state_space, state_space,
 )
 from linear_ref.discrete import discretise, forced_recurrence
 from linear_ref.simulate import (
@@ -27,8 +17,8 @@ from linear_ref.simulate import (
 )
 from linear_ref.contact import ContactResponse, Flight, StopContact, simulate_contact
 from linear_ref.frequency import (
-    FREQUENCY_INPUTS, FrequencyResponse, Modes, frequency_response, modes,
-    modes_from_eigenvalues, transfer_matrix,
+    FREQUENCY_INPUTS, FrequencyResponse, Modes, frequency_response, modes, modes_from_eigenvalues,
+    transfer_matrix,
 )
 from linear_ref.metrics import StepMetrics, step_metrics, step_metrics_table
 
@@ -37,12 +27,9 @@ __all__ = [
     "EV", "FIELD_UNITS", "GRAVITY", "ICE", "PRESETS", "QuarterCarParams", "coil_spring_rate",
     "paper_eq4_damping", "sprung_damping_from_table",
     "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_INPUT_NAMES", "PAPER_OUTPUT_NAMES", "PAPER_STATE_NAMES",
-    "STATE_NAMES", "StateSpace", "paper_state_space", "state_space",
-    "discretise", "forced_recurrence",
-    "FORCE_NAMES", "STEP_INPUTS", "BatchResponse", "Response", "simulate", "simulate_batch",
-    "step_response",
+    "STATE_NAMES", "StateSpace", "paper_state_space", "state_space", "discretise", "forced_recurrence",
+    "FORCE_NAMES", "STEP_INPUTS", "BatchResponse", "Response", "simulate", "simulate_batch", "step_response",
     "ContactResponse", "Flight", "StopContact", "simulate_contact",
     "FREQUENCY_INPUTS", "FrequencyResponse", "Modes", "frequency_response", "modes",
-    "modes_from_eigenvalues", "transfer_matrix",
-    "StepMetrics", "step_metrics", "step_metrics_table",
+    "modes_from_eigenvalues", "transfer_matrix", "StepMetrics", "step_metrics", "step_metrics_table",
 ]

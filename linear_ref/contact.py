@@ -1,29 +1,12 @@
 """The exact piecewise-linear reference: the quarter car on a massless unilateral tyre.
 
-The tyre pushes with F = max(0, k_tyre comp + c_tyre comp') where comp = static tyre
-deflection + road - wheel_disp is its compression; optional bump and rebound stops
-(QuarterCarParams.bump_clearance, rebound_clearance, k_stop) add an undamped k_stop x
-(travel past the clearance) between body and wheel. Between switches the car is linear
-and time-invariant (see ``linear_ref.switching``), so each phase is propagated exactly: the
-blocked recurrence of ``simulate`` (matrix exponential, first-order hold of the samples)
-from sample to sample, and the exact intra-step solution (the Taylor series of the same
-matrix exponential, truncated at rounding error) where a switch happens inside a step.
-
-When the tyre switches (c_tyre > 0 included): the tyre is on the road exactly while it is
-compressed and would push, comp > 0 and k_tyre comp + c_tyre comp' > 0. Lift-off is when the
-force k_tyre comp + c_tyre comp' reaches 0 going down; landing is when both become positive
-again (comp rising through 0, where the force c_tyre comp' >= 0, or with c_tyre > 0 the
-force rising through 0 while comp > 0). With c_tyre = 0 (the presets): contact iff comp > 0.
-A FOH road's slope changes at the samples, so with c_tyre > 0 the force can jump there and
-a switch can happen exactly at a sample.
-
-Switches are found by root finding (brentq) on the exact switching functions inside each
-step where a function changes sign between the samples or where it has an interior minimum
-(end derivatives of opposite sign) that may cross 0: flights shorter than a step are found.
-
-simulate_contact runs with one BLAS thread (``linear_ref.blas``), whatever the import order:
-its products are 6x6 to 18x18, where OpenBLAS's threads made it ~4x slower on a loaded
-machine (benchmarks/bench_contact.py).
+The tyre pushes with F = max(0, k_tyre comp + c_tyre comp'), comp = static tyre deflection +
+road - wheel_disp: on the road while comp > 0 and F > 0 (c_tyre = 0: iff comp > 0); stops add
+an undamped k_stop x (travel past the clearance) between body and wheel. Each linear phase
+(``linear_ref.switching``) is propagated exactly: the blocked recurrence from sample to sample,
+the intra-step Taylor series where brentq finds a switch, in any step where a switching
+function changes sign or may dip below 0 (flights shorter than a step are found; with c_tyre >
+0 a FOH road's slope change can switch exactly at a sample). One BLAS thread: ~4x faster loaded.
 """
 
 from __future__ import annotations
@@ -49,56 +32,35 @@ _MAX_EVENTS_PER_STEP = 32  # more means chattering on a grazing contact (an inte
 
 @dataclass(frozen=True)
 class Flight:
-    """One flight of the tyre.
+    """One flight of the tyre."""
 
-    lift_off_s: when the tyre force reached 0 [s] (t[0] if airborne from the start).
-    landing_s: when it touched down again [s]; None if still airborne at the end.
-    max_gap_m: the largest height of the massless tyre above the enveloped road during the
-      flight, max of wheel_disp - road - static tyre deflection [m] (> 0 except with tyre
-      damping, which can lift the tyre off while still compressed).
-    """
-
-    lift_off_s: float
-    landing_s: float | None
-    max_gap_m: float
+    lift_off_s: float  # when the tyre force reached 0 (t[0] if airborne from the start)
+    landing_s: float | None  # None if still airborne at the end
+    max_gap_m: float  # max of wheel_disp - road - static tyre deflection (> 0 unless damping lifts)
 
     @property
     def duration_s(self) -> float | None:
-        """landing_s - lift_off_s [s]; None if still airborne at the end."""
+        """landing_s - lift_off_s [s]; None if still airborne."""
         return None if self.landing_s is None else self.landing_s - self.lift_off_s
 
 
 @dataclass(frozen=True)
 class StopContact:
-    """One engagement of a suspension stop.
+    """One engagement of a suspension stop."""
 
-    stop: "bump" (compression past bump_clearance) or "rebound" (extension past
-      rebound_clearance).
-    start_s: when the travel passed the clearance [s] (t[0] if engaged from the start).
-    end_s: when it came back to the clearance [s]; None if still engaged at the end.
-    max_travel_m: the largest travel past the clearance [m] (the stop's deflection).
-    """
-
-    stop: str
-    start_s: float
-    end_s: float | None
-    max_travel_m: float
+    stop: str  # "bump" (compression past bump_clearance) or "rebound" (extension)
+    start_s: float  # when the travel passed the clearance (t[0] if engaged from the start)
+    end_s: float | None  # when it came back; None if still engaged at the end
+    max_travel_m: float  # the largest travel past the clearance
 
 
 @dataclass(frozen=True, kw_only=True)
 class ContactResponse(Response):
-    """A Response (t (N,), states (N x 6), outputs (N x 13), inputs (N x 5), named as in
-    ``Response``) of the car on the unilateral tyre, plus:
-
-    in_contact: (N,) bool, the tyre on the road in the phase that starts at each sample.
-    flights: every flight, in time order.
-    stop_contacts: every stop engagement, in time order (empty without stops).
-
-    Outputs are those of the phase that starts at each sample (the last sample: the phase
-    that ends there). ``tyre_force`` is the dynamic unilateral force, total minus static load
-    [N]: >= -static_tyre_load, exactly -static_tyre_load while airborne; ``tyre_defl`` keeps
-    its linear meaning wheel - road [m]; accelerations include the stop forces.
-    """
+    """A Response on the unilateral tyre plus in_contact (N,) bool, flights and stop_contacts
+    (in time order). Each sample has the outputs and contact of the phase starting there (the
+    last: the phase ending there); tyre_force [N] is total minus static load, exactly
+    -static_tyre_load while airborne; tyre_defl stays wheel - road [m]; accelerations include
+    the stop forces."""
 
     in_contact: np.ndarray
     flights: tuple[Flight, ...] = ()
@@ -139,8 +101,7 @@ class _Episodes:
             self.stops.append(StopContact(stop=name, start_s=start, end_s=time, max_travel_m=peak))
 
     def samples(self, md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray):
-        """Whole steps in md between the states xs ((K+1) x 6), inputs (K x 12) at their
-        starts and ends: maxima at the samples and inside the steps."""
+        """Maxima over whole steps in md: states xs ((K+1) x 6), inputs (K x 12) at step ends."""
         for name in self._tracked(md):
             row = self.rows[name]
             both = np.stack([row, row @ md.m])
@@ -165,26 +126,18 @@ class _Episodes:
 
 
 def _initial_mode(params: QuarterCarParams, dt: float, z: np.ndarray) -> Mode:
-    """The mode valid at z (18,): in contact if the tyre is compressed and pushes (comp > 0
-    and k_tyre comp + c_tyre comp' > 0), else airborne; a stop if its travel is past its
-    clearance."""
-    stop = "none"
+    """The mode valid at z (18,): in contact if the tyre is compressed and pushes; a stop if
+    its travel is past its clearance."""
     ext = z[switching.ZB] - z[switching.ZW]
-    if ext < -params.bump_clearance:
-        stop = "bump"
-    elif ext > params.rebound_clearance:
-        stop = "rebound"
+    stop = "bump" if ext < -params.bump_clearance else "rebound" if ext > params.rebound_clearance else "none"
     airborne = switching.mode(params, dt, False, stop)  # valid unless the tyre is pressed and pushes
     return switching.mode(params, dt, True, stop) if switching.unsafe_start(airborne, z) else airborne
 
 
 class _Phase:
-    """The states of one mode from any sample k and state x there, by superposition: the
-    mode's solution P from where it was first entered (blocked recurrences, extended in
-    doubling blocks as far as needed) plus the free response phi^m (x - P[k]) (the powers of
-    phi, grown by doubling). Exact to rounding; P is bounded in contact and grows as free fall
-    (~g t^2 / 2) in flight, so the cancellation costs at most ~1e-16 of that (~1e-13 m after
-    10 s)."""
+    """One mode's states from any sample k and state x there: its solution P from where it
+    was first entered (extended in doubling blocks) plus the free response phi^m (x - P[k]).
+    P grows as free fall (~g t^2 / 2) in flight: the cancellation costs ~1e-13 m after 10 s."""
 
     def __init__(self, md: Mode, drive: np.ndarray, k: int, x: np.ndarray):
         self.md, self.drive, self.start = md, drive, k
@@ -192,7 +145,7 @@ class _Phase:
         self.powers = np.eye(NX)[None]  # (L x 6 x 6): phi^0 .. phi^(L-1)
 
     def _extend(self, last: int):
-        """P up to sample ``last`` at least (doubling its length, within the horizon)."""
+        """P up to sample ``last`` at least (doubling its length within the horizon)."""
         have = self.start + len(self.particular) - 1
         if last <= have:
             return
@@ -226,11 +179,9 @@ def _values(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray) -> np.ndarray:
 
 def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray,
                 dt: float) -> np.ndarray:
-    """Steps (indices) where some event of md may happen, for the states xs ((K+1) x 6) at
-    the samples and the step-start / step-end inputs (K x 12): every row of the event is < 0
-    at an end of the step or may dip below 0 at an interior minimum. The dip test bounds the
-    minimum of a convex function by its end tangents, extended over twice the step (the
-    margin covers a curvature that varies within the step)."""
+    """Steps where an event of md may happen (states xs ((K+1) x 6), inputs (K x 12) at step
+    starts and ends): every row of the event < 0 at an end or possibly at an interior minimum,
+    bounded by the end tangents extended over twice the step (margin for varying curvature)."""
     flags = np.zeros(len(zin_start), dtype=bool)
     for ev in md.events:
         rows = ev.slopes.reshape(-1, switching.NZ)  # g, g' of each row
@@ -244,22 +195,9 @@ def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.nda
 @one_blas_thread
 def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
                      initial_state=None) -> ContactResponse:
-    """Exact response of the car on the unilateral tyre (and stops) to sampled inputs.
-
-    Args:
-      params: the quarter car (its stops, if any, switch too).
-      t: uniform time grid (N,) [s], N >= 2.
-      road: enveloped road displacement samples (N,) [m], linear between samples (the
-        first-order hold of ``simulate(..., hold="foh")``); None: flat road.
-      forces: {"seat" | "body" | "wheel": scalar or (N,) [N]}, upward, linear between samples.
-      initial_state: (6,) deviations from static equilibrium [m, m/s]; default equilibrium,
-        in contact. The phase at t[0] is the one valid there (airborne if the tyre is not
-        pressed).
-
-    Returns:
-      ContactResponse (see there): states, outputs, in_contact at the samples; flights and
-      stop engagements located to rounding error between the samples.
-    """
+    """Exact ContactResponse on the unilateral tyre (and stops) to the inputs of
+    ``simulate(..., hold="foh")`` (road: the enveloped road [m]); the phase at t[0] is the one
+    valid at initial_state. Flights and stop engagements are located to rounding error."""
     p = check_params(params)
     t, dt = _check_time_grid(t)
     inputs = _input_samples(t, dt, road, forces, "foh")
@@ -274,11 +212,10 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     z_in_start, z_in_end = np.hstack([u[:-1], udot]), np.hstack([u_end, udot])
 
     states = np.empty((n, NX))
-    labels: list[tuple[int, Mode]] = []  # (first sample, mode), in order
     md = _initial_mode(p, dt, np.concatenate([x0, z_in_start[0]]))
+    labels: list[tuple[int, Mode]] = [(0, md)]  # (first sample, mode), in order
     episodes = _Episodes(p, dt)
     episodes.enter(md, float(t[0]), np.concatenate([x0, z_in_start[0]]))
-    labels.append((0, md))
     states[0] = x0
     phases: dict[tuple[bool, str], _Phase] = {}
     k, x, chunk = 0, x0, n  # the whole horizon first: most runs have few switches
@@ -323,8 +260,8 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
 
 
 def _step_with_events(p, dt, episodes, labels, md, z, s, event, t_step, j):
-    """Finish step j (from t_step [s], z (18,) at its start in mode md) whose first event is
-    ``event`` at local time s [s]. Returns (the mode at the step's end, z at the step's end)."""
+    """Finish step j (from t_step [s], z (18,), mode md) whose first event is at local time
+    s [s]: (the mode, z) at the step's end."""
     s_prev = 0.0
     for _ in range(_MAX_EVENTS_PER_STEP):
         z_event = switching.advance(md, z, s - s_prev)

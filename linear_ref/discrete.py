@@ -1,8 +1,5 @@
 """Exact discretisation of x' = A x + B u for held inputs, and a fast linear recurrence.
-
-Both work on stacks: leading dimensions of A, B, phi, gamma and x0 are batch dimensions.
-Both run with one BLAS thread (``linear_ref.blas``), as do the simulations built on them.
-"""
+Leading dimensions of A, B, phi, gamma and x0 are batch dimensions; one BLAS thread each."""
 
 from __future__ import annotations
 
@@ -22,20 +19,10 @@ _DIRECT_STEPS = 16  # below this many steps the plain loop is as fast as blockin
 
 @one_blas_thread
 def discretise(a, b, dt: float, *, hold: str = "foh"):
-    """Exact one-step maps of x' = A x + B u over a step dt [s] with held inputs.
-
-    Args:
-      a: A (... x n x n).
-      b: B (... x n x m).
-      dt: the step [s], > 0.
-      hold: "foh": u linear between samples, x[k+1] = phi x[k] + gamma0 u[k]
-        + gamma1 (u[k+1] - u[k]); "zoh": u constant at u[k], gamma1 is None.
-
-    Returns:
-      (phi (... x n x n), gamma0 (... x n x m), gamma1 (... x n x m) or None), from one
-      matrix exponential of the augmented matrix [[A dt, B dt, 0], [0, 0, I], [0, 0, 0]]
-      (the same construction as scipy.signal.lsim).
-    """
+    """(phi, gamma0, gamma1) of A (... x n x n), B (... x n x m) over a step dt [s] > 0:
+    "foh" (u linear between samples): x[k+1] = phi x[k] + gamma0 u[k] + gamma1 (u[k+1] - u[k]);
+    "zoh" (u held at u[k]): gamma1 None. One expm of [[A dt, B dt, 0], [0, 0, I], [0, 0, 0]],
+    as scipy.signal.lsim builds it."""
     if hold not in HOLDS:
         raise UnknownNameError("hold", hold, HOLDS)
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -55,24 +42,11 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
 
 @one_blas_thread
 def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
-    """x[0] = x0, x[k+1] = phi x[k] + gamma u[k], without a Python loop over the steps.
-
-    Args:
-      phi: (... x n x n).
-      gamma: (... x n x m).
-      u: (K x m), shared by every batch member, or (... x K x m).
-      x0: (... x n).
-
-    Returns:
-      x (... x (K+1) x n), a view of a time-major array (strided when there is a batch).
-
-    The K steps are split into blocks of L ~ sqrt(K) consecutive steps. The zero-state
-    response of every block is advanced for all blocks at once (L vectorised products), the
-    block start states follow from the same recurrence one level up (phi^L, driven by each
-    block's end state), and each block is then filled in from its start with the powers
-    phi^1 .. phi^L. About 2 sqrt(K) vectorised operations instead of K; the result equals the
-    plain recursion to rounding error (the powers of a stable phi stay bounded).
-    """
+    """x (... x (K+1) x n), a view of time-major storage: x[0] = x0 (... x n), x[k+1] = phi x[k]
+    + gamma u[k]; phi (... x n x n), gamma (... x n x m), u (K x m) shared or (... x K x m).
+    Blocks of L ~ sqrt(K) steps: all blocks' zero-state responses at once, their starts by the
+    same recurrence with phi^L, then each filled in with phi^1 .. phi^L: ~2 sqrt(K) vectorised
+    operations instead of K, equal to the plain loop to rounding (stable phi: bounded powers)."""
     phi, gamma = np.asarray(phi, dtype=float), np.asarray(gamma, dtype=float)
     u, x0 = np.asarray(u, dtype=float), np.asarray(x0, dtype=float)
     n, m = gamma.shape[-2:]

@@ -22,10 +22,8 @@ _REAL_TOL = 1e-9  # |Im(lambda)| <= this * |lambda| counts as a real eigenvalue
 
 @dataclass(frozen=True)
 class FrequencyResponse:
-    """Complex gains H (F x 13) of every output per unit ``input``, at freqs_hz (F,) [Hz].
-
-    Units: output unit per input unit, e.g. (m/s^2) per m of road for seat_acc.
-    """
+    """Complex gains H (F x 13) of every output per unit ``input`` at freqs_hz (F,) [Hz], e.g.
+    (m/s^2) per m of road for seat_acc."""
 
     freqs_hz: np.ndarray
     H: np.ndarray
@@ -33,7 +31,6 @@ class FrequencyResponse:
     output_names: tuple[str, ...] = OUTPUT_NAMES
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """The complex gain (F,) of output ``name``."""
         if name not in self.output_names:
             raise UnknownNameError("output", name, self.output_names)
         return self.H[:, self.output_names.index(name)]
@@ -44,41 +41,29 @@ class FrequencyResponse:
             return 20.0 * np.log10(np.abs(self[name]))
 
     def phase_deg(self, name: str) -> np.ndarray:
-        """Phase (F,) [deg], unwrapped along the frequency grid (so it needs a fine enough grid)."""
+        """Phase (F,) [deg], unwrapped along the grid (which must be fine enough)."""
         return np.degrees(np.unwrap(np.angle(self[name])))
-
-
-def _check_freqs(freqs_hz) -> np.ndarray:
-    freqs = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
-    if freqs.ndim != 1 or not np.all(np.isfinite(freqs)) or np.any(freqs < 0):
-        raise ParameterError(f"freqs_hz must be a 1-D array of finite frequencies >= 0 Hz, got {freqs_hz!r}")
-    return freqs
 
 
 def transfer_matrix(ss: StateSpace, s) -> np.ndarray:
     """H(s) = C (s I - A)^-1 B + D at complex frequencies s (F,) [rad/s]: (F x p x m)."""
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    n = ss.A.shape[0]
-    pencil = s[:, None, None] * np.eye(n) - ss.A
+    pencil = s[:, None, None] * np.eye(ss.A.shape[0]) - ss.A
     resolvent_b = np.linalg.solve(pencil, np.broadcast_to(ss.B, s.shape + ss.B.shape))
     return ss.C @ resolvent_b + ss.D
 
 
 def frequency_response(params: QuarterCarParams, freqs_hz, *, input: str = "road_disp"  # noqa: A002
                        ) -> FrequencyResponse:
-    """Steady-state complex gains of all 13 outputs per unit of ``input``.
-
-    Args:
-      params: the quarter car.
-      freqs_hz: frequencies (F,) [Hz], >= 0.
-      input: "road_disp": the physical road, per m (road_vel = j omega road_disp, both inputs
-        together); "road_vel": the raw road-velocity input alone, per m/s; "seat_force",
-        "body_force", "wheel_force": per N.
-    """
+    """Steady-state gains of the 13 outputs at freqs_hz (F,) [Hz] >= 0 per unit ``input``:
+    "road_disp" the physical road per m (road_vel = j omega road_disp too), "road_vel" that
+    input alone per m/s, a force per N."""
     if input not in FREQUENCY_INPUTS:
         raise UnknownNameError("input", input, FREQUENCY_INPUTS)
     ss = state_space(params)
-    freqs = _check_freqs(freqs_hz)
+    freqs = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
+    if freqs.ndim != 1 or not np.all(np.isfinite(freqs)) or np.any(freqs < 0):
+        raise ParameterError(f"freqs_hz must be a 1-D array of finite frequencies >= 0 Hz, got {freqs_hz!r}")
     s = 2j * np.pi * freqs
     h = transfer_matrix(ss, s)
     if input == "road_disp":
@@ -90,24 +75,14 @@ def frequency_response(params: QuarterCarParams, freqs_hz, *, input: str = "road
 
 @dataclass(frozen=True)
 class Modes:
-    """k vibration modes (k = 3 for the quarter car), sorted by natural frequency.
+    """k vibration modes (3 for the quarter car), sorted by natural frequency."""
 
-    freqs_hz (k,) [Hz]: undamped natural frequency omega_n / (2 pi).
-    damping_ratios (k,) [-]: zeta; >= 1 for an overdamped (real-pair) mode.
-    damped_freqs_hz (k,) [Hz]: |Im lambda| / (2 pi); 0 for an overdamped mode.
-    eigenvalues (2k,) [1/s]: the pair of each mode, adjacent, in mode order (complex: the
-      one with Im > 0 first; overdamped: the slower first).
-    shapes (k x d) complex: displacement mode shapes (seat, body, wheel), the largest
-      component scaled to 1; nan without eigenvectors.
-    labels (k,): the mass that dominates each mode ("seat", "body", "wheel").
-    """
-
-    freqs_hz: np.ndarray
-    damping_ratios: np.ndarray
-    damped_freqs_hz: np.ndarray
-    eigenvalues: np.ndarray
-    shapes: np.ndarray
-    labels: tuple[str, ...]
+    freqs_hz: np.ndarray  # (k,) omega_n / (2 pi) [Hz]
+    damping_ratios: np.ndarray  # (k,) zeta; >= 1 for an overdamped (real-pair) mode
+    damped_freqs_hz: np.ndarray  # (k,) |Im lambda| / (2 pi) [Hz]; 0 overdamped
+    eigenvalues: np.ndarray  # (2k,) [1/s] each mode's pair adjacent (Im > 0, or the slower, first)
+    shapes: np.ndarray  # (k x 3) complex seat, body, wheel displacements, largest 1; nan without vectors
+    labels: tuple[str, ...]  # the mass that dominates each mode
 
 
 def _normalised(vector: np.ndarray) -> np.ndarray:
@@ -131,24 +106,10 @@ def _pair_reals(index: list[int], lam: np.ndarray, dominant: np.ndarray | None) 
     return pairs
 
 
-def _check_spring_rates(spring_rates) -> np.ndarray | None:
-    if spring_rates is None:
-        return None
-    rates = np.asarray(spring_rates, dtype=float)
-    if rates.shape != (len(DOF_NAMES),) or not np.all(np.isfinite(rates)) or np.any(rates <= 0):
-        raise ParameterError(f"spring_rates must be 3 finite stiffnesses > 0 N/m (k_seat, k_susp, k_tyre), "
-                             f"got {spring_rates!r}")
-    return rates
-
-
 def _dominance(shapes: np.ndarray, spring_rates: np.ndarray | None) -> np.ndarray:
-    """(k x 3) weights of seat, body, wheel in each displacement shape (rows of ``shapes``).
-
-    With spring rates: the strain energy k |deflection|^2 of the seat spring (seat - body),
-    suspension (body - wheel) and tyre (wheel - road), credited to the mass each carries.
-    Without: the displacement magnitudes, a cruder guide (in the quarter car's body-bounce
-    mode the seat rides along with a slightly larger amplitude than the body).
-    """
+    """(k x 3) weights of seat, body, wheel in each shape: the strain energy k |deflection|^2
+    of the spring each carries (seat - body, body - wheel, wheel - road), or without spring
+    rates the cruder displacement magnitudes (body bounce moves the seat slightly more)."""
     if spring_rates is None:
         return np.abs(shapes)
     deflections = shapes - np.concatenate([shapes[:, 1:], np.zeros((shapes.shape[0], 1))], axis=1)
@@ -166,33 +127,26 @@ def _assign_labels(weight: np.ndarray) -> tuple[str, ...]:
 
 
 def modes_from_eigenvalues(eigenvalues, eigenvectors=None, *, spring_rates=None) -> Modes:
-    """Group the eigenvalues of the quarter car (or of a MuJoCo linearisation of it) into modes.
+    """Modes from eigenvalues (n,) [1/s] of a real continuous-time system (of a MuJoCo
+    linearisation: log(eig(A_discrete)) / timestep), optional eigenvectors (n x n, columns as
+    np.linalg.eig gives them, rows 0-2 the seat, body, wheel displacements) and spring_rates
+    (k_seat, k_susp, k_tyre) [N/m] for the labels.
 
-    Args:
-      eigenvalues: (n,) [1/s] of a real continuous-time system matrix; for a MuJoCo
-        linearisation of one step, log(eig(A_discrete)) / timestep.
-      eigenvectors: optional (n x n), column i belonging to eigenvalues[i] (as np.linalg.eig
-        returns them), whose first 3 rows are the seat, body and wheel displacements.
-      spring_rates: optional (k_seat, k_susp, k_tyre) [N/m], used to label the modes.
-
-    Pairing rule. A complex eigenvalue with Im > 0 and its conjugate form an underdamped
-    mode: omega_n = |lambda|, zeta = -Re(lambda) / |lambda|. Real eigenvalues
-    (|Im| <= 1e-9 |lambda|) pair into overdamped modes with omega_n = sqrt(l1 l2) and
-    zeta = -(l1 + l2) / (2 omega_n) >= 1: two reals are simply paired; with more, and
-    eigenvectors given, reals dominated by the same mass pair first (slowest with next
-    slowest), the rest (all of them without eigenvectors) pair in order of |lambda|. The shape
-    of an overdamped mode is the eigenvector of its slower eigenvalue.
-
-    Labels (which mass dominates). With eigenvectors and spring_rates: the spring storing most
-    strain energy in the shape names the mass it carries (seat spring -> "seat",
-    suspension -> "body", tyre -> "wheel"); with eigenvectors only: the largest displacement.
-    With three modes the one-to-one assignment with the largest total weight is chosen.
-    Without eigenvectors labels are "mode1", "mode2", ... and shapes are nan.
+    A complex lambda with Im > 0 and its conjugate: omega_n = |lambda|, zeta = -Re / |lambda|.
+    Reals (|Im| <= 1e-9 |lambda|) pair into overdamped modes, omega_n = sqrt(l1 l2), zeta =
+    -(l1 + l2) / (2 omega_n): with more than two and eigenvectors, those dominated by the same
+    mass first (slowest with next), the rest by |lambda|; the shape is the slower one's.
+    Labels: the mass carried by the spring storing most strain energy (with spring_rates), else
+    the largest displacement; three modes get the one-to-one assignment of largest total
+    weight; without eigenvectors "mode1", "mode2", ... and nan shapes.
     """
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
     vectors = None if eigenvectors is None else np.asarray(eigenvectors, dtype=complex)
-    rates = _check_spring_rates(spring_rates)
     d = len(DOF_NAMES)
+    rates = None if spring_rates is None else np.asarray(spring_rates, dtype=float)
+    if rates is not None and (rates.shape != (d,) or not np.all(np.isfinite(rates)) or np.any(rates <= 0)):
+        raise ParameterError(f"spring_rates must be 3 finite stiffnesses > 0 N/m (k_seat, k_susp, k_tyre), "
+                             f"got {spring_rates!r}")
     if vectors is not None and (vectors.shape != (lam.size, lam.size) or lam.size < d):
         raise ParameterError(f"eigenvectors must have shape {(lam.size, lam.size)} with at least {d} rows, "
                              f"got {vectors.shape}")
@@ -223,19 +177,14 @@ def modes_from_eigenvalues(eigenvalues, eigenvectors=None, *, spring_rates=None)
     shapes = np.array([row[4] for row in rows]).reshape(len(rows), d)
     labels = (tuple(f"mode{k + 1}" for k in range(len(rows))) if vectors is None
               else _assign_labels(_dominance(shapes, rates)))
-    return Modes(
-        freqs_hz=np.array([row[0] for row in rows]) / (2.0 * np.pi),
-        damping_ratios=np.array([row[1] for row in rows]),
-        damped_freqs_hz=np.array([row[2] for row in rows]) / (2.0 * np.pi),
-        eigenvalues=np.array([value for row in rows for value in row[3]]),
-        shapes=shapes,
-        labels=labels,
-    )
+    column = [np.array([row[k] for row in rows]) for k in range(3)]
+    return Modes(freqs_hz=column[0] / (2.0 * np.pi), damping_ratios=column[1],
+                 damped_freqs_hz=column[2] / (2.0 * np.pi), shapes=shapes, labels=labels,
+                 eigenvalues=np.array([value for row in rows for value in row[3]]))
 
 
 def modes(params: QuarterCarParams) -> Modes:
-    """The three modes of the quarter car from the eigen-decomposition of A, labelled by strain
-    energy (see modes_from_eigenvalues)."""
+    """The three modes of the quarter car from eig(A), labelled by strain energy."""
     eigenvalues, eigenvectors = np.linalg.eig(state_space(params).A)
     return modes_from_eigenvalues(eigenvalues, eigenvectors,
                                   spring_rates=(params.k_seat, params.k_susp, params.k_tyre))

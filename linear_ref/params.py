@@ -1,9 +1,8 @@
 """Quarter-car parameters: one frozen dataclass in SI units, the paper's presets, derived constants.
 
-Reference: Kulkarni, Ranjha, Kapoor, "A quarter-car suspension model for dynamic evaluations
-of an in-wheel electric vehicle", Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165).
-Table 2 gives every value below except the tyre damping (the paper has none) and the wheel
-radius (the paper gives none: an assumption, see ``ICE`` and ``EV``).
+Kulkarni, Ranjha, Kapoor, "A quarter-car suspension model for dynamic evaluations of an in-wheel
+electric vehicle", Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165). Table 2 gives every
+value except the tyre damping (the paper has none) and the wheel radius (an assumption).
 """
 
 from __future__ import annotations
@@ -30,26 +29,24 @@ FIELD_UNITS = {
     "wheel_radius": "m",
     "bump_clearance": "m", "rebound_clearance": "m", "k_stop": "N/m",
 }
-# Fields that may be zero (dampers, the stop rate); all others must be strictly positive.
-_NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre", "k_stop"})
-# Fields that may be +inf (a stop clearance: no stop on that side).
-_MAY_BE_INFINITE = frozenset({"bump_clearance", "rebound_clearance"})
+_NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre", "k_stop"})  # may be 0; the others > 0
+_MAY_BE_INFINITE = frozenset({"bump_clearance", "rebound_clearance"})  # inf: no stop on that side
 
 
-def _is_real_number(value) -> bool:
-    # bool is an int subclass (and numpy.bool_ is not Real): both are rejected explicitly.
+def is_real_number(value) -> bool:
+    """A real number and not a bool (bool is an int; numpy.bool_ is not Real)."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _describe(value) -> str:
-    return repr(float(value)) if _is_real_number(value) else repr(value)
+    return repr(float(value)) if is_real_number(value) else repr(value)
 
 
 def _check_physical(name: str, value, unit: str) -> float:
-    """Return ``value`` as a float, or raise naming the field, the allowed range and the value."""
+    """``value`` as a float, or ParameterError naming the field, the allowed range and the value."""
     allowed = ">= 0" if name in _NONNEGATIVE else "> 0"
     finite = "" if name in _MAY_BE_INFINITE else "finite "
-    ok = _is_real_number(value) and not math.isnan(value)
+    ok = is_real_number(value) and not math.isnan(value)
     ok = ok and (name in _MAY_BE_INFINITE or math.isfinite(value))
     ok = ok and (value >= 0 if name in _NONNEGATIVE else value > 0)
     if not ok:
@@ -60,40 +57,24 @@ def _check_physical(name: str, value, unit: str) -> float:
 
 @dataclass(frozen=True)
 class QuarterCarParams:
-    """A 3-DOF quarter car: seat (driver + seat) on body (sprung mass) on wheel (unsprung mass).
+    """A 3-DOF quarter car: seat (driver + seat) on body (sprung mass) on wheel (unsprung mass),
+    springs and dampers seat-body, body-wheel, wheel-road; SI units (FIELD_UNITS). The paper
+    has no stops, so the presets have none; a finite clearance needs k_stop > 0."""
 
-    Springs and dampers act between seat and body (``k_seat``, ``c_seat``), body and wheel
-    (``k_susp``, ``c_susp``) and wheel and road (``k_tyre``, ``c_tyre``). All values SI:
-
-    m_seat, m_body, m_wheel   [kg]     masses, > 0
-    k_seat, k_susp, k_tyre    [N/m]    stiffnesses, > 0
-    c_seat, c_susp, c_tyre    [N s/m]  viscous dampings, >= 0 (the paper has c_tyre = 0)
-    wheel_radius              [m]      loaded tyre radius, > 0; geometry only (MJCF), the
-                                       linear model does not use it
-    bump_clearance            [m]      suspension compression from static before the bump
-                                       stop engages, > 0; inf (default): no bump stop
-    rebound_clearance         [m]      suspension extension from static before the rebound
-                                       stop engages, > 0; inf (default): no rebound stop
-    k_stop                    [N/m]    rate of both stops, >= 0 (0, the default: no stops);
-                                       an engaged stop adds k_stop x (travel past its
-                                       clearance) between body and wheel, undamped
-
-    The paper has no stops, so the presets have none. A finite clearance needs k_stop > 0.
-    """
-
-    m_seat: float
+    m_seat: float  # masses > 0
     m_body: float
     m_wheel: float
-    k_seat: float
+    k_seat: float  # stiffnesses > 0
     k_susp: float
     k_tyre: float
-    c_seat: float
+    c_seat: float  # viscous dampings >= 0
     c_susp: float
-    c_tyre: float = 0.0
-    wheel_radius: float = 0.29
+    c_tyre: float = 0.0  # zero in the paper
+    wheel_radius: float = 0.29  # loaded radius: MJCF geometry only, not the linear model
+    # Suspension compression / extension from static before that stop engages (inf: no stop).
     bump_clearance: float = math.inf
     rebound_clearance: float = math.inf
-    k_stop: float = 0.0
+    k_stop: float = 0.0  # both stops' rate: k_stop x (travel past the clearance), undamped
 
     def __post_init__(self):
         for name, unit in FIELD_UNITS.items():
@@ -105,17 +86,16 @@ class QuarterCarParams:
 
     @property
     def has_stops(self) -> bool:
-        """True if either stop clearance is finite (the suspension has a bump or rebound stop)."""
+        """True if either stop clearance is finite."""
         return math.isfinite(self.bump_clearance) or math.isfinite(self.rebound_clearance)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
-        """The field names in declaration order."""
         return tuple(f.name for f in dataclasses.fields(cls))
 
     @classmethod
     def units(cls) -> dict[str, str]:
-        """Field name -> SI unit string (a copy of ``FIELD_UNITS``)."""
+        """Field name -> SI unit (a copy of FIELD_UNITS)."""
         return dict(FIELD_UNITS)
 
     def replace(self, **changes) -> "QuarterCarParams":
@@ -126,7 +106,6 @@ class QuarterCarParams:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
-        """Field name -> value [SI], in declaration order."""
         return {name: getattr(self, name) for name in self.field_names()}
 
     @property
@@ -136,16 +115,12 @@ class QuarterCarParams:
 
     @property
     def static_tyre_load(self) -> float:
-        """The tyre's static load total_mass * GRAVITY [N]."""
+        """total_mass * GRAVITY [N]."""
         return self.total_mass * GRAVITY
 
     @property
     def static_deflections(self) -> dict[str, float]:
-        """Static spring compressions under gravity [m]: "seat", "susp", "tyre".
-
-        Each spring carries the weight of everything above it: m_seat g / k_seat,
-        (m_seat + m_body) g / k_susp, total_mass g / k_tyre.
-        """
+        """Static compressions [m] of "seat", "susp", "tyre": each carries the weight above it."""
         return {
             "seat": self.m_seat * GRAVITY / self.k_seat,
             "susp": (self.m_seat + self.m_body) * GRAVITY / self.k_susp,
@@ -153,41 +128,34 @@ class QuarterCarParams:
         }
 
 
-# Table 2 of the paper. The wheel radius is an ASSUMPTION (the paper gives none): the ICE car
-# (Holden Barina Spark) runs 155/70 R14 tyres, about 0.29 m loaded radius.
+# Table 2. ASSUMED wheel radius (the paper gives none): the ICE car (Holden Barina Spark) runs
+# 155/70 R14 tyres, about 0.29 m loaded.
 ICE = QuarterCarParams(
     m_seat=90.0, m_body=110.0, m_wheel=40.0,
     k_seat=176_280.0, k_susp=44_070.0, k_tyre=125_000.0,
     c_seat=8372.0, c_susp=2969.0, c_tyre=0.0,
     wheel_radius=0.29,
 )
-# Table 2, EV column: heavier body (130 kg) and doubled unsprung mass (80 kg = 40 kg in-wheel
-# SRM + 25 kg 17-inch wheel and tyre + 15 kg brake); k_susp 44,071 N/m as printed. The wheel
-# radius is an ASSUMPTION: a 17-inch wheel (size not given), e.g. 205/45 R17, about 0.31 m loaded.
+# Table 2, EV: body 130 kg, unsprung 80 kg (40 kg in-wheel SRM + 25 kg 17-inch wheel and tyre
+# + 15 kg brake), k_susp 44,071 N/m as printed. ASSUMED radius: e.g. 205/45 R17, ~0.31 m loaded.
 EV = ICE.replace(m_body=130.0, m_wheel=80.0, k_susp=44_071.0, wheel_radius=0.31)
 
 PRESETS = {"ice": ICE, "ev": EV}
 
 
 def _check_positive(name: str, value) -> float:
-    if not (_is_real_number(value) and math.isfinite(value) and value > 0):
+    if not (is_real_number(value) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} must be a finite number > 0, got {_describe(value)}")
     return float(value)
 
 
 def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> float:
-    """Rate of a helical coil spring, the paper's eqs 1-3 [N/m].
+    """Rate [N/m] of a helical coil spring, the paper's eqs 1-3, from wire diameter d [m],
+    mean coil radius r [m], active coils n and shear modulus G [Pa].
 
-    Eq 1: the load at shear stress tau, F = pi d^3 tau / (16 r); eq 2: its deflection,
-    f = 64 n r^3 F / (d^4 G); eq 3: K = F / f = G d^4 / (64 n r^3) (tau cancels).
-
-    Args:
-      wire_diameter: d [m].
-      coil_radius: mean coil radius r [m].
-      n_coils: number of active coils n [-].
-      shear_modulus: G [Pa].
-
-    The paper's d = 14 mm, r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070).
+    Eq 1: load at shear stress tau, F = pi d^3 tau / (16 r); eq 2: deflection
+    f = 64 n r^3 F / (d^4 G); eq 3: K = F / f = G d^4 / (64 n r^3). The paper's d = 14 mm,
+    r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070).
     """
     d = _check_positive("wire_diameter", wire_diameter)
     r = _check_positive("coil_radius", coil_radius)
@@ -200,28 +168,20 @@ def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> floa
 
 
 def paper_eq4_damping(k_susp, m_body) -> float:
-    """The suspension damping as the paper's eq 4 prints it, sqrt(Ks Ms) / sqrt(2) [N s/m].
-
-    MISPRINT: this gives about 1557 N s/m for the ICE (Ks = 44,070 N/m, Ms = 110 kg), but
-    Table 2 (what the paper simulated) has Cs = 2969 N s/m, which equals
-    sqrt(Ks (Ms + Mds)) = sqrt(44,070 x 200) (see ``sprung_damping_from_table``). The presets
-    use Table 2's value; this function exists to document the discrepancy.
-    """
+    """Eq 4 as printed, sqrt(Ks Ms) / sqrt(2) [N s/m]: a MISPRINT, ~1557 N s/m for the ICE,
+    where Table 2 (what the paper simulated) has 2969 = sqrt(Ks (Ms + Mds)); kept to document it."""
     return math.sqrt(_check_positive("k_susp", k_susp) * _check_positive("m_body", m_body)) / math.sqrt(2.0)
 
 
 def sprung_damping_from_table(k_susp, m_body, m_seat) -> float:
-    """sqrt(Ks (Ms + Mds)) [N s/m]: the reading of eq 4 that reproduces Table 2's 2969 N s/m.
-
-    For the ICE, sqrt(44,070 x 200) = 2968.8 N s/m. The paper keeps 2969 N s/m for the EV too,
-    although this rule would give sqrt(44,071 x 220) = 3113.8 N s/m there.
-    """
+    """sqrt(Ks (Ms + Mds)) [N s/m], the reading of eq 4 that gives Table 2's value: ICE
+    sqrt(44,070 x 200) = 2968.8; the paper keeps 2969 for the EV, where this gives 3113.8."""
     return math.sqrt(_check_positive("k_susp", k_susp)
                      * (_check_positive("m_body", m_body) + _check_positive("m_seat", m_seat)))
 
 
 def check_params(params) -> QuarterCarParams:
-    """``params`` itself if it is a QuarterCarParams, else ParameterError naming the type."""
+    """``params`` if it is a QuarterCarParams, else ParameterError naming the type."""
     if not isinstance(params, QuarterCarParams):
         raise ParameterError(f"params must be a QuarterCarParams, got {type(params).__name__}")
     return params

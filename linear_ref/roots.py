@@ -1,11 +1,7 @@
-"""Brent's root search on a bracket: scipy.optimize.brentq's algorithm, step for step.
-
-A line-by-line port of SciPy's C routine (scipy/optimize/Zeros/brentq.c, Charles Harris),
-so that it returns the same float, bit for bit, for the same function, bracket and
-tolerances (tests/test_startup.py checks it against scipy.optimize.brentq). It exists so
-that a run need not import scipy.optimize (~0.2-0.3 s with scipy.sparse and scipy.special,
-which it pulls in) for its two scalar root searches: the static sink of the tyre contact
-(qc_mujoco.sim.model) and the switch times inside a step (linear_ref.switching).
+"""Brent's root search on a bracket: a line-by-line port of scipy.optimize.brentq's C routine
+(scipy/optimize/Zeros/brentq.c), returning the same float bit for bit (tests/test_startup.py),
+so that a run need not import scipy.optimize (~0.2-0.3 s) for its two scalar root searches
+(the tyre's static sink in qc_mujoco.sim.model, the switch times in linear_ref.switching).
 """
 
 from __future__ import annotations
@@ -18,10 +14,8 @@ RTOL = 4 * 2.220446049250313e-16  # the smallest relative tolerance scipy's bren
 
 
 def brentq(f, a: float, b: float, *, xtol: float = 2e-12, rtol: float = RTOL, maxiter: int = 100) -> float:
-    """A root of ``f`` (a float -> float function) in [a, b], where f(a) and f(b) have
-    different signs, to within xtol + rtol |x| (scipy.optimize.brentq's defaults).
-    ValueError for a bad tolerance, a bracket without a sign change or a NaN value of f;
-    RuntimeError when ``maxiter`` iterations do not converge (as scipy's, with disp=True)."""
+    """A root of f in [a, b] (f(a), f(b) of opposite signs) to within xtol + rtol |x|.
+    ValueError for a bad tolerance, no sign change or a NaN of f; RuntimeError after maxiter."""
     if xtol <= 0:
         raise ValueError(f"xtol too small ({xtol:g} <= 0)")
     if rtol < RTOL:

@@ -1,15 +1,11 @@
-"""Exact time responses of the linear quarter car to sampled road and force inputs.
-
-"Exact" means: for inputs that really are piecewise linear ("foh") or piecewise constant
-("zoh") between the samples, the states at the sample times are the exact solution up to
-rounding error (one matrix exponential per call, then a vectorised linear recurrence).
-Each public call runs with one BLAS thread (``linear_ref.blas``): the matrices are tiny.
+"""Exact time responses of the linear quarter car to sampled road and force inputs: for inputs
+that really are piecewise linear ("foh") or constant ("zoh") between the samples, the states
+at the samples are exact to rounding (one matrix exponential, then a vectorised recurrence).
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -18,7 +14,7 @@ import numpy as np
 from linear_ref.blas import one_blas_thread
 from linear_ref.discrete import HOLDS, discretise, forced_recurrence
 from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import QuarterCarParams, check_params
+from linear_ref.params import QuarterCarParams, check_params, is_real_number
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, state_space
 
 __all__ = ["FORCE_NAMES", "STEP_INPUTS", "Response", "BatchResponse", "simulate", "simulate_batch",
@@ -33,12 +29,9 @@ _UNIFORM_RTOL = 1e-9  # largest accepted relative deviation of a time step from 
 
 @dataclass(frozen=True)
 class Response:
-    """One time response: t (N,) [s], states (N x 6), outputs (N x 13), inputs (N x 5).
-
-    Units follow STATE_NAMES, OUTPUT_NAMES and INPUT_NAMES (m, m/s, m/s^2, N). ``inputs``
-    are the values the model sees at each sample (for "foh", road_vel is the slope of the
-    interval that starts there; for "zoh" it is 0).
-    """
+    """t (N,) [s], states (N x 6), outputs (N x 13), inputs (N x 5), units as their names say.
+    inputs: what the model sees at each sample ("foh": road_vel is the slope of the interval
+    starting there; "zoh": 0)."""
 
     t: np.ndarray
     states: np.ndarray
@@ -49,7 +42,7 @@ class Response:
     input_names: tuple[str, ...] = INPUT_NAMES
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """The column (N,) of an output, else of a state, else of an input called ``name``."""
+        """The column (N,) of an output, else a state, else an input called ``name``."""
         for names, values in ((self.output_names, self.outputs), (self.state_names, self.states),
                               (self.input_names, self.inputs)):
             if name in names:
@@ -57,11 +50,10 @@ class Response:
         raise UnknownNameError("output", name, dict.fromkeys(self.output_names + self.input_names))
 
     def __contains__(self, name: str) -> bool:
-        """True if ``name`` is an output, state or input of this response."""
         return name in self.output_names or name in self.state_names or name in self.input_names
 
     def keys(self) -> tuple[str, ...]:
-        """The output names (so that ``dict(response)`` maps each output to its column)."""
+        """The output names (so that ``dict(response)`` maps outputs to columns)."""
         return self.output_names
 
     def as_dict(self) -> dict[str, np.ndarray]:
@@ -71,11 +63,8 @@ class Response:
 
 @dataclass(frozen=True)
 class BatchResponse:
-    """Responses of nbatch parameter sets to the same inputs.
-
-    t (N,) [s]; states (nbatch x N x 6); outputs (nbatch x N x p) for the p ``output_names``
-    asked for; inputs (N x 5); params (nbatch,).
-    """
+    """nbatch parameter sets, the same inputs: t (N,) [s], states (nbatch x N x 6), outputs
+    (nbatch x N x p) of the p ``output_names`` asked for, inputs (N x 5), params (nbatch,)."""
 
     t: np.ndarray
     states: np.ndarray
@@ -140,20 +129,10 @@ def _check_state(name: str, value, batch: tuple[int, ...] = ()) -> np.ndarray:
     return array
 
 
-def _check_amplitude(value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise ParameterError(f"amplitude must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _check_hold(hold: str) -> str:
-    if hold not in HOLDS:
-        raise UnknownNameError("hold", hold, HOLDS)
-    return hold
-
-
 def _input_samples(t: np.ndarray, dt: float, road, forces, hold: str) -> np.ndarray:
     """The model inputs at the samples (N x 5); road_vel as the chosen hold defines it."""
+    if hold not in HOLDS:
+        raise UnknownNameError("hold", hold, HOLDS)
     n = t.size
     inputs = np.zeros((n, len(INPUT_NAMES)))
     if road is not None:
@@ -187,27 +166,15 @@ def _propagate(a, b, dt: float, inputs: np.ndarray, x0, hold: str) -> np.ndarray
 @one_blas_thread
 def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_state=None,
              hold: str = "foh") -> Response:
-    """Exact response to sampled road and force inputs.
-
-    Args:
-      params: the quarter car.
-      t: uniform time grid (N,) [s], N >= 2, starting anywhere.
-      road: road displacement samples (N,) [m]; None: flat road.
-      forces: {"seat" | "body" | "wheel": scalar or (N,) [N]}, upward on that mass; None: none.
-      initial_state: (6,) in STATE_NAMES order [m, m/s] at t[0]; default equilibrium.
-      hold: "foh": inputs linear between samples; the tyre damper then sees the exact
-        derivative of the piecewise-linear road, the constant slope (r[k+1] - r[k]) / dt on
-        each interval. "zoh": inputs constant at their left sample over each interval and
-        road_vel = 0: a kinematic road that jumps between samples, as a MuJoCo mocap body
-        does (the engine sees no road velocity).
-
-    Returns:
-      Response with t (N,), states (N x 6), outputs (N x 13) = C x + D u at the samples,
-      inputs (N x 5).
-    """
+    """Exact Response on a uniform grid t (N,) [s], N >= 2, to road displacement samples (N,)
+    [m] (None: flat) and forces {"seat" | "body" | "wheel": scalar or (N,) [N]} upward on that
+    mass, from initial_state (6,) [m, m/s] (default equilibrium). hold "foh": inputs linear
+    between samples, the tyre damper seeing the slope (r[k+1] - r[k]) / dt; "zoh": inputs held
+    at their left sample, road_vel = 0: a road that jumps between samples, as a MuJoCo mocap
+    body does."""
     ss = state_space(check_params(params))
     t, dt = _check_time_grid(t)
-    inputs = _input_samples(t, dt, road, forces, _check_hold(hold))
+    inputs = _input_samples(t, dt, road, forces, hold)
     states = _propagate(ss.A, ss.B, dt, inputs, _check_state("initial_state", initial_state), hold)
     outputs = states @ ss.C.T + inputs @ ss.D.T
     return Response(t=t, states=states, outputs=outputs, inputs=inputs)
@@ -217,17 +184,8 @@ def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_sta
 def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, forces=None,
                    initial_state=None, hold: str = "foh", outputs: Sequence[str] | None = None
                    ) -> BatchResponse:
-    """``simulate`` for nbatch parameter sets and the same inputs, vectorised over the batch.
-
-    Args as ``simulate``, plus:
-      params_list: nbatch QuarterCarParams.
-      initial_state: (6,) for all, or (nbatch x 6).
-      outputs: output names to compute (default all 13); at 1000 x 10,001 samples each output
-        column costs 80 MB, so ask only for what you need.
-
-    Returns:
-      BatchResponse: states (nbatch x N x 6), outputs (nbatch x N x p).
-    """
+    """``simulate`` vectorised over nbatch QuarterCarParams; initial_state (6,) or (nbatch x 6);
+    outputs: the names to compute (default all 13; at 1000 x 10,001 samples each costs 80 MB)."""
     params_list = tuple(check_params(p) for p in params_list)
     if not params_list:
         raise ParameterError("params_list must hold at least one QuarterCarParams, got none")
@@ -241,7 +199,7 @@ def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, for
     c_t = np.stack([m.C[rows].T for m in models])  # (nbatch x 6 x p)
     d_t = np.stack([m.D[rows].T for m in models])  # (nbatch x 5 x p)
     t, dt = _check_time_grid(t)
-    inputs = _input_samples(t, dt, road, forces, _check_hold(hold))
+    inputs = _input_samples(t, dt, road, forces, hold)
     x0 = _check_state("initial_state", initial_state, (len(models),))
     states = np.ascontiguousarray(_propagate(a, b, dt, inputs, x0, hold))  # from time-major storage
     values = np.matmul(states, c_t)
@@ -256,25 +214,17 @@ def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, for
 @one_blas_thread
 def step_response(params: QuarterCarParams, t, *, input: str = "road_disp",  # noqa: A002
                   amplitude: float = 1.0) -> Response:
-    """Exact response to a step of one input at t[0] (normally 0), from equilibrium.
-
-    Args:
-      params: the quarter car.
-      t: uniform time grid (N,) [s]; the step happens at t[0].
-      input: "road_disp" (amplitude in m) or "seat_force" / "body_force" / "wheel_force" (N).
-      amplitude: the step height [m or N].
-
-    A physical road step r = amplitude H(t) also has the velocity r' = amplitude delta(t).
-    When c_tyre > 0 that impulse moves the wheel at once: the state jumps to
-    x(0+) = B[:, road_vel] amplitude (the wheel velocity c_tyre amplitude / m_wheel), which
-    is applied exactly; after 0+ road_vel is 0. The first sample holds the values at 0+.
-    With c_tyre = 0 (the paper) there is no jump.
-    """
+    """Exact response from equilibrium to a step of ``input`` (a STEP_INPUTS name, [m] or [N])
+    of height amplitude at t[0] on a uniform grid t (N,) [s]. A road step has r' = amplitude
+    delta(t): with c_tyre > 0 the state jumps to x(0+) = B[:, road_vel] amplitude (the wheel
+    velocity c_tyre amplitude / m_wheel), applied exactly; the first sample holds 0+."""
     if input not in STEP_INPUTS:
         raise UnknownNameError("step input", input, STEP_INPUTS)
     ss = state_space(check_params(params))
     t, dt = _check_time_grid(t)
-    amplitude = _check_amplitude(amplitude)
+    if not is_real_number(amplitude) or not math.isfinite(amplitude):
+        raise ParameterError(f"amplitude must be a finite number, got {amplitude!r}")
+    amplitude = float(amplitude)
     inputs = np.zeros((t.size, len(INPUT_NAMES)))
     inputs[:, INPUT_NAMES.index(input)] = amplitude
     x0 = ss.B[:, _ROAD_VEL] * amplitude if input == "road_disp" else np.zeros(len(STATE_NAMES))

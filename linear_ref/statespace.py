@@ -1,8 +1,8 @@
 """Continuous-time state-space models of the quarter car: x' = A x + B u, y = C x + D u.
 
-Equations of motion (the paper's eqs 5, 7, 9 with the misprints fixed), displacements from
-static equilibrium, upward positive, so gravity drops out; the tyre damper ``c_tyre`` acts
-between wheel and road (zero in the paper):
+The paper's eqs 5, 7, 9 with the misprints fixed; displacements from static equilibrium,
+upward positive (gravity drops out); the tyre damper c_tyre (zero in the paper) acts between
+wheel and road:
 
     m_seat  zs'' = -k_seat (zs - zb) - c_seat (vs - vb)                              + F_seat
     m_body  zb'' =  k_seat (zs - zb) + c_seat (vs - vb) - k_susp (zb - zw) - c_susp (vb - vw) + F_body
@@ -33,7 +33,6 @@ INPUT_NAMES = ("road_disp", "road_vel", "seat_force", "body_force", "wheel_force
 OUTPUT_NAMES = STATE_NAMES + (
     "seat_acc", "body_acc", "wheel_acc", "seat_defl", "susp_defl", "tyre_defl", "tyre_force",
 )
-
 # The paper's states (eqs 11-16): x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs,
 # x5 = Xu', x6 = Xr - Xu.
 PAPER_STATE_NAMES = (
@@ -49,18 +48,11 @@ PAPER_OUTPUT_NAMES = (
 _KINDS = ("state", "input", "output")
 
 
-def _readonly(array) -> np.ndarray:
-    array = np.array(array, dtype=float)
-    array.setflags(write=False)
-    return array
-
-
 @dataclass(frozen=True)
 class StateSpace:
-    """x' = A x + B u, y = C x + D u, with named states, inputs and outputs.
+    """x' = A x + B u, y = C x + D u with named states, inputs and outputs; arrays read-only.
 
-    For ``state_space``: A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5), names STATE_NAMES,
-    INPUT_NAMES, OUTPUT_NAMES. Arrays are read-only. Units: see the name tuples.
+    ``state_space``: A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5); units: see the name tuples.
     """
 
     A: np.ndarray
@@ -72,28 +64,21 @@ class StateSpace:
     output_names: tuple[str, ...]
 
     def __post_init__(self):
-        for name in "ABCD":
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
         for name in ("state_names", "input_names", "output_names"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
-        self._check_shapes()
-
-    def _check_shapes(self):
         n, m, p = len(self.state_names), len(self.input_names), len(self.output_names)
-        expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
-        for name, shape in expected.items():
-            got = getattr(self, name).shape
-            if got != shape:
-                raise ParameterError(f"{name} must have shape {shape} to match the names, got {got}")
+        for name, shape in {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}.items():
+            array = np.array(getattr(self, name), dtype=float)
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+            if array.shape != shape:
+                raise ParameterError(f"{name} must have shape {shape} to match the names, got {array.shape}")
 
     def index(self, name: str, kind: str | None = None) -> int:
-        """Index of a state, input or output called ``name``.
-
-        ``kind`` ("state", "input" or "output") says where to look; without it every kind is
-        searched, and a name that means different indices in different kinds (the paper form's
-        "body_vel" is state 2 but output 1) raises and asks for ``kind``.
-        Unknown names raise UnknownNameError (a KeyError) listing the names available.
-        """
+        """Index of a state, input or output ``name``; ``kind`` ("state", "input", "output") says
+        where to look. Without it, a name at different indices in different kinds (the paper
+        form's "body_vel": state 2, output 1) raises and asks for kind. UnknownNameError
+        (a KeyError) lists the names available."""
         if kind is not None and kind not in _KINDS:
             raise UnknownNameError("name kind", kind, _KINDS)
         kinds = _KINDS if kind is None else (kind,)
@@ -108,33 +93,19 @@ class StateSpace:
         return next(iter(found.values()))
 
 
-def _mass_spring_damper(params: QuarterCarParams):
-    """M, K, Cm (3 x 3) of M z'' + Cm z' + K z = forcing, order seat, body, wheel."""
-    p = params
-    mass = np.diag([p.m_seat, p.m_body, p.m_wheel])
-    stiffness = np.array([
-        [p.k_seat, -p.k_seat, 0.0],
-        [-p.k_seat, p.k_seat + p.k_susp, -p.k_susp],
-        [0.0, -p.k_susp, p.k_susp + p.k_tyre],
-    ])
-    damping = np.array([
-        [p.c_seat, -p.c_seat, 0.0],
-        [-p.c_seat, p.c_seat + p.c_susp, -p.c_susp],
-        [0.0, -p.c_susp, p.c_susp + p.c_tyre],
-    ])
-    return mass, stiffness, damping
+def _chain(seat: float, susp: float, tyre: float) -> np.ndarray:
+    """The 3 x 3 matrix (seat, body, wheel) of three springs or dampers in series to the road."""
+    return np.array([[seat, -seat, 0.0], [-seat, seat + susp, -susp], [0.0, -susp, susp + tyre]])
 
 
 def state_space(params: QuarterCarParams) -> StateSpace:
-    """The displacement/velocity model: states STATE_NAMES, inputs INPUT_NAMES, outputs OUTPUT_NAMES.
-
-    A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5). The road enters through road_disp (tyre
-    spring) and road_vel (tyre damper); for a physical road, road_vel is the derivative of
-    road_disp (``frequency_response`` and ``simulate`` take care of that).
-    """
+    """The displacement/velocity model (STATE_NAMES, INPUT_NAMES, OUTPUT_NAMES). The road enters
+    through road_disp (tyre spring) and road_vel (tyre damper); for a physical road road_vel is
+    road_disp's derivative (``frequency_response`` and ``simulate`` see to that)."""
     p = check_params(params)
-    mass, stiffness, damping = _mass_spring_damper(p)
-    minv = np.diag(1.0 / np.diag(mass))
+    minv = np.diag(1.0 / np.array([p.m_seat, p.m_body, p.m_wheel]))
+    stiffness = _chain(p.k_seat, p.k_susp, p.k_tyre)
+    damping = _chain(p.c_seat, p.c_susp, p.c_tyre)
     # Generalised forces from the inputs (3 x 5): tyre spring/damper from the road, the forces.
     forcing = np.array([
         [0.0, 0.0, 1.0, 0.0, 0.0],
@@ -158,25 +129,16 @@ def state_space(params: QuarterCarParams) -> StateSpace:
 
 
 def paper_state_space(params: QuarterCarParams) -> StateSpace:
-    """The paper's own state choice (eqs 11-18), corrected.
+    """The paper's own state choice (eqs 11-18), corrected: PAPER_STATE_NAMES; the natural road
+    input is then its velocity (x6' = Xr' - Xu'), so inputs PAPER_INPUT_NAMES, B (6 x 4); the
+    outputs PAPER_OUTPUT_NAMES (C 10 x 6, D 10 x 4) are defined as in OUTPUT_NAMES. Its transfer
+    functions equal ``state_space``'s with road_vel = s road_disp.
 
-    States PAPER_STATE_NAMES: x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs, x5 = Xu',
-    x6 = Xr - Xu. With these states the natural road input is its velocity Xr'
-    (x6' = Xr' - Xu'), so the inputs are PAPER_INPUT_NAMES (road_vel, then the three forces
-    [N]): B (6 x 4), D (10 x 4). Absolute displacements are not states and cannot be formed
-    from them without the road displacement, so the outputs PAPER_OUTPUT_NAMES (10: C 10 x 6)
-    are the velocities, accelerations, deflections and tyre force, defined as in
-    OUTPUT_NAMES. Its transfer functions equal those of ``state_space`` with
-    road_vel = s road_disp.
-
-    Misprints in the paper that this corrects:
-      * eq 7 writes Ms Xds'' where Ms Xs'' is meant;
-      * several A-matrix entries have wrong signs or masses (e.g. Cs/Mu in the sprung-mass
-        row, where the body's acceleration can only involve 1/Ms);
-      * B = [0 0 0 0 0 Kt/Mu]^T fits neither a road-displacement nor a road-velocity input:
-        with these states the road velocity enters x6' = Xr' - Xu' with gain 1 (and the
-        wheel row only through a tyre damper, c_tyre/Mu, absent in the paper);
-      * the output equation (18) selects x1 (a velocity) as Xds and adds u.
+    Misprints corrected: eq 7 writes Ms Xds'' for Ms Xs''; several A entries have wrong signs
+    or masses (e.g. Cs/Mu in the sprung-mass row, which can only involve 1/Ms);
+    B = [0 0 0 0 0 Kt/Mu]^T fits neither road input (the road velocity enters x6' with gain 1,
+    the wheel row only through a tyre damper, c_tyre/Mu); eq 18 selects x1 (a velocity) as
+    Xds and adds u.
     """
     p = check_params(params)
     ms, mb, mw = p.m_seat, p.m_body, p.m_wheel

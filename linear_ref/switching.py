@@ -1,22 +1,12 @@
 """The linear modes of the quarter car on a unilateral tyre with bump and rebound stops.
 
-Between switches the car is linear and time-invariant in one of up to 2 x 3 modes: tyre on
-the road or airborne, times no stop, bump stop or rebound stop engaged. Each mode is
-x' = A x + B u with the inputs u = (road_disp, road_vel, seat_force, body_force,
-wheel_force, 1): the constant last input carries the force offsets of the mode (the
-tyre's static load once airborne, a stop's clearance). Along one sample interval the input
-is linear in time (first-order hold), so z = (x, u, u') obeys z' = M z with the constant
-augmented matrix M = [[A, B, 0], [0, 0, I], [0, 0, 0]] (6 + 6 + 6 = 18 components).
-
-Switching functions are linear in z, g = w z, valid while g >= 0. Inside an interval they
-are evaluated from the Taylor series of expm(M s): g(s) = sum_j (w M^j / j!) z0 s^j, on
-sub-steps short enough (balanced norm of M times the sub-step <= 0.5) that the series
-truncated after TAYLOR_TERMS terms equals the matrix exponential to rounding error
-(remainder below 0.5^16 / 16! ~ 7e-19 of the balanced state).
-
-Sub-interval search assumption: on one sub-step a switching function's second derivative
-changes sign at most once (true while the sub-step is well below a quarter of the
-shortest period; the presets' fastest mode is ~170 rad/s, the sub-step <= 0.5 / ~280 s).
+2 x 3 modes (tyre on the road or airborne; no stop, bump or rebound): x' = A x + B u, u =
+(road_disp, road_vel, seat_force, body_force, wheel_force, 1), the 1 carrying force offsets.
+With u linear over an interval, z = (x, u, u') obeys z' = M z, M = [[A, B, 0], [0, 0, I],
+[0, 0, 0]] (18 x 18). Switching functions g = w z (valid while g >= 0) are Taylor series
+sum_j (w M^j / j!) z0 s^j on sub-steps with (balanced norm of M) x sub-step <= 0.5, where 16
+terms equal expm to rounding (remainder 0.5^16 / 16! ~ 7e-19). Assumed: g'' changes sign at
+most once per sub-step (the presets' fastest mode ~170 rad/s, the sub-step <= 0.5 / ~280 s).
 """
 
 from __future__ import annotations
@@ -50,43 +40,33 @@ _XTOL = 1e-16  # [s] root-finding tolerance inside a step (plus brentq's relativ
 
 @dataclass(frozen=True)
 class Event:
-    """A mode change: happens when every row of ``rows`` (k x 18) is < 0 (k = 1 unless the
-    condition is a "max" of several functions), leading to mode (``contact``, ``stop``).
-    ``taylor`` (k x TAYLOR_TERMS x 18): rows w M^j / j!; ``slopes`` (k x 2 x 18): w and w M
-    (the function and its time derivative)."""
+    """A change to mode (contact, stop) when every row of ``rows`` (k x 18) is < 0."""
 
     rows: np.ndarray
     contact: bool
     stop: str
-    taylor: np.ndarray
-    slopes: np.ndarray
+    taylor: np.ndarray  # (k x TAYLOR_TERMS x 18): w M^j / j!
+    slopes: np.ndarray  # (k x 2 x 18): w and w M, the function and its time derivative
 
 
 @dataclass(frozen=True)
 class Mode:
-    """One linear mode for one time step dt [s].
-
-    a (6 x 6), b (6 x 6) continuous model; c (13 x 6), d (13 x 6) the outputs; phi (6 x 6),
-    gamma (6 x 12): x[k+1] = phi x[k] + gamma (u[k], u[k+1] - u[k]) (road_vel and the constant
-    have no change); m (18 x 18) the augmented matrix; substep [s] and nsub sub-steps per
-    dt; step_map (18 x 18) = expm(m substep); taylor (TAYLOR_TERMS x 18 x 18) = m^j / j!;
-    events: the ways out of this mode.
-    """
+    """One linear mode for a step dt [s]."""
 
     contact: bool
     stop: str
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    d: np.ndarray
-    phi: np.ndarray
+    a: np.ndarray  # (6 x 6)
+    b: np.ndarray  # (6 x 6)
+    c: np.ndarray  # (13 x 6)
+    d: np.ndarray  # (13 x 6)
+    phi: np.ndarray  # (6 x 6) and gamma (6 x 12): x[k+1] = phi x[k] + gamma (u[k], u[k+1] - u[k])
     gamma: np.ndarray
-    m: np.ndarray
-    substep: float
+    m: np.ndarray  # (18 x 18) the augmented matrix
+    substep: float  # [s], nsub of them per dt
     nsub: int
-    step_map: np.ndarray
-    taylor: np.ndarray
-    events: tuple[Event, ...]
+    step_map: np.ndarray  # expm(m substep)
+    taylor: np.ndarray  # (TAYLOR_TERMS x 18 x 18): m^j / j!
+    events: tuple[Event, ...]  # the ways out of this mode
 
 
 def _rows(params: QuarterCarParams) -> dict[str, np.ndarray]:
@@ -105,8 +85,8 @@ def _rows(params: QuarterCarParams) -> dict[str, np.ndarray]:
 
 
 def observable(params: QuarterCarParams, name: str) -> np.ndarray:
-    """Row (18,) over z of "gap" (tyre height above the road, -compression) [m] or of a stop's
-    travel past its clearance, "bump" / "rebound" [m]."""
+    """Row (18,) over z of "gap" (-compression) [m] or a stop's travel past its clearance,
+    "bump" / "rebound" [m]."""
     r = _rows(params)
     if name == "gap":
         return -r["comp"]
@@ -120,20 +100,13 @@ def _event_specs(p: QuarterCarParams, contact: bool, stop: str):
     r = _rows(p)
     specs = []
     if contact:  # lift-off when the force reaches 0
-        specs.append(([r["force"]], False, stop))
+        specs.append((np.array([r["force"]]), False, stop))
     else:  # landing when the tyre is pressed and would push: compression and force > 0
-        rows = [-r["comp"]] + ([-r["force"]] if p.c_tyre > 0 else [])
-        specs.append((rows, True, stop))
-    if stop == "none":
-        if math.isfinite(p.bump_clearance):
-            specs.append(([r["ext"] + p.bump_clearance * r["one"]], contact, "bump"))
-        if math.isfinite(p.rebound_clearance):
-            specs.append(([p.rebound_clearance * r["one"] - r["ext"]], contact, "rebound"))
-    elif stop == "bump":
-        specs.append(([observable(p, "bump")], contact, "none"))
-    else:
-        specs.append(([observable(p, "rebound")], contact, "none"))
-    return specs
+        specs.append((np.array([-r["comp"]] + ([-r["force"]] if p.c_tyre > 0 else [])), True, stop))
+    if stop != "none":  # the engaged stop releases when its travel returns to 0
+        return specs + [(np.array([observable(p, stop)]), contact, "none")]
+    return specs + [(np.array([-observable(p, name)]), contact, name) for name in ("bump", "rebound")
+                    if math.isfinite(getattr(p, f"{name}_clearance"))]
 
 
 def _matrices(p: QuarterCarParams, contact: bool, stop: str):
@@ -151,12 +124,9 @@ def _matrices(p: QuarterCarParams, contact: bool, stop: str):
     if stop != "none":  # k_stop between body and wheel, offset by the clearance
         k = p.k_stop
         offset = -k * p.bump_clearance if stop == "bump" else k * p.rebound_clearance  # on the body
-        a[4, 1] -= k / p.m_body
-        a[4, 2] += k / p.m_body
-        a[5, 1] += k / p.m_wheel
-        a[5, 2] -= k / p.m_wheel
-        b[4, CONST] += offset / p.m_body
-        b[5, CONST] -= offset / p.m_wheel
+        masses = np.array([[p.m_body], [p.m_wheel]])
+        a[4:6, 1:3] += np.array([[-k, k], [k, -k]]) / masses  # the body and wheel accelerations
+        b[4:6, CONST] += np.array([offset, -offset]) / masses[:, 0]
     acc = slice(OUTPUT_NAMES.index("seat_acc"), OUTPUT_NAMES.index("wheel_acc") + 1)
     c[acc], d[acc] = a[3:], b[3:]
     return a, b, c, d
@@ -164,7 +134,7 @@ def _matrices(p: QuarterCarParams, contact: bool, stop: str):
 
 @functools.lru_cache(maxsize=64)
 def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
-    """The mode (``contact``, ``stop``) of ``params`` discretised for step ``dt`` [s] (cached)."""
+    """The mode (contact, stop) of params discretised for step dt [s] (cached)."""
     a, b, c, d = _matrices(params, contact, stop)
     phi, gamma0, gamma1 = discretise(a, b, dt, hold="foh")
     m = np.zeros((NZ, NZ))
@@ -176,14 +146,11 @@ def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     powers[0] = np.eye(NZ)
     for j in range(1, TAYLOR_TERMS):
         powers[j] = powers[j - 1] @ m / j
-    events = []
-    for rows, to_contact, to_stop in _event_specs(params, contact, stop):
-        rows = np.array(rows)
-        taylor = np.einsum("kz,jzy->kjy", rows, powers)
-        slopes = np.stack([rows, rows @ m], axis=1)
-        events.append(Event(rows, to_contact, to_stop, taylor, slopes))
+    events = tuple(Event(rows, to_contact, to_stop, np.einsum("kz,jzy->kjy", rows, powers),
+                         np.stack([rows, rows @ m], axis=1))
+                   for rows, to_contact, to_stop in _event_specs(params, contact, stop))
     return Mode(contact, stop, a, b, c, d, phi, np.hstack([gamma0, gamma1]), m, substep, nsub,
-                scipy.linalg.expm(m * substep), powers, tuple(events))
+                scipy.linalg.expm(m * substep), powers, events)
 
 
 def advance(md: Mode, z0: np.ndarray, s: float) -> np.ndarray:
@@ -191,13 +158,9 @@ def advance(md: Mode, z0: np.ndarray, s: float) -> np.ndarray:
     z = z0
     while s > md.substep:
         z, s = md.step_map @ z, s - md.substep
-    series = md.taylor[:, :, :] @ z  # (TAYLOR_TERMS x 18): m^j z / j!
-    return _horner_vec(series, s)
-
-
-def _horner_vec(coefs: np.ndarray, s: float) -> np.ndarray:
-    out = coefs[-1].copy()
-    for c in coefs[-2::-1]:
+    series = md.taylor @ z  # (TAYLOR_TERMS x 18): m^j z / j!, summed by Horner's rule
+    out = series[-1].copy()
+    for c in series[-2::-1]:
         out = out * s + c
     return out
 
@@ -233,8 +196,8 @@ def _monotone_pieces(c, lo: float, hi: float) -> list[float]:
 
 
 def _unsafe(c, lo: float, hi: float, clamp: bool) -> list[tuple[float, float]]:
-    """Intervals of [lo, hi] where the polynomial c is < 0. ``clamp``: the value at lo is
-    taken as 0 if it is within START_TOL below 0 (where a mode starts on its own boundary)."""
+    """Intervals of [lo, hi] where the polynomial c is < 0; clamp: a value at lo within
+    START_TOL below 0 counts as 0 (a mode starting on its own boundary)."""
     out = []
     pts = _monotone_pieces(c, lo, hi)
     for i, (u, v) in enumerate(zip(pts[:-1], pts[1:])):
@@ -256,17 +219,10 @@ def _intersect(a: list, b: list) -> list:
 
 
 def first_event(md: Mode, z0: np.ndarray, lo: float, hi: float, *, from_event: bool):
-    """The earliest (s, event) with lo <= s <= hi where an event of md happens, in local time
-    s [s] of a step that starts (s = 0) at z0 (18,); None if there is none. ``from_event``:
-    the mode starts at lo on a switching boundary (values within START_TOL below 0 count as 0).
-    """
+    """The earliest (s, event), lo <= s <= hi [s] local time from z0 (18,) at s = 0, or None.
+    from_event: the mode starts at lo on a boundary (within START_TOL below 0 counts as 0)."""
     best = None
-    for piece in range(md.nsub):
-        p0, p1 = piece * md.substep, (piece + 1) * md.substep
-        if p1 < lo or p0 > hi:
-            continue
-        zp = z0 if piece == 0 else _piece_start(md, z0, piece)
-        a, b = max(lo, p0) - p0, min(hi, p1) - p0
+    for p0, zp, a, b in _pieces(md, z0, lo, hi):
         for ev in md.events:
             sets = None
             for taylor in ev.taylor:
@@ -284,23 +240,24 @@ def first_event(md: Mode, z0: np.ndarray, lo: float, hi: float, *, from_event: b
     return None
 
 
-def _piece_start(md: Mode, z0: np.ndarray, piece: int) -> np.ndarray:
+def _pieces(md: Mode, z0: np.ndarray, lo: float, hi: float):
+    """(start p0 [s], z there, local bounds a, b [s]) of each sub-step overlapping [lo, hi]."""
     z = z0
-    for _ in range(piece):
+    for piece in range(md.nsub):
+        p0, p1 = piece * md.substep, (piece + 1) * md.substep
+        if p0 > hi:  # the sub-steps are in time order
+            return
+        if p1 >= lo:
+            yield p0, z, max(lo, p0) - p0, min(hi, p1) - p0
         z = md.step_map @ z
-    return z
 
 
 def segment_max(md: Mode, z0: np.ndarray, row: np.ndarray, lo: float, hi: float) -> float:
     """max over lo <= s <= hi of row . z(s) in mode md, z(0) = z0 (local time s [s])."""
     best = -math.inf
     taylor = np.einsum("z,jzy->jy", row, md.taylor)
-    for piece in range(md.nsub):
-        p0, p1 = piece * md.substep, (piece + 1) * md.substep
-        if p1 < lo or p0 > hi:
-            continue
-        c = (taylor @ _piece_start(md, z0, piece)).tolist()
-        a, b = max(lo, p0) - p0, min(hi, p1) - p0
+    for _, z, a, b in _pieces(md, z0, lo, hi):
+        c = (taylor @ z).tolist()
         best = max(best, *(_poly(c, s) for s in _monotone_pieces(c, a, b)))
     return best
 

@@ -1,9 +1,5 @@
-"""Engine against reference: per-channel error metrics, contact diagnostics, a verdict, and
-a plain-words account of where and why the two disagree.
-
-Everything here works on plain arrays (dicts of (N,) channels on one time grid), so it
-knows nothing of MuJoCo or of the linear model.
-"""
+"""Engine against reference: per-channel error metrics, contact diagnostics, a verdict and the
+findings, on plain arrays (dicts of (N,) channels on one time grid)."""
 
 from __future__ import annotations
 
@@ -23,16 +19,13 @@ CHANNEL_UNITS = {
     "seat_defl": "m", "susp_defl": "m", "tyre_force": "N",
 }
 DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
-# A separation counts as the tyre leaving the road once the tread rises 0.1 mm above it:
-# 0.5% of the 17-24 mm static tyre deflection, and above the micro-separations of the
-# stiff contact chattering over the corners of a polyline road (measured: 4 um over the
-# pothole's edges at 1 ms, 30 um on a class C road at 20 m/s and 60 um on class D at
-# 30 m/s, at 0.2 ms).
+# A separation is lift-off once the tread rises 0.1 mm: 0.5% of the 17-24 mm static tyre
+# deflection, above the stiff contact's chatter over a polyline road's corners (measured: 4 um
+# at the pothole's edges at 1 ms; 30 um class C at 20 m/s, 60 um class D at 30 m/s, 0.2 ms).
 LIFT_OFF_GAP_M = 1e-4
 VERDICTS = ("pass", "fail")
-# Where the reference's displacement is flat (a run that ends before the wheel meets the
-# feature), NRMSE is undefined: the engine must then stay within 1e-6 m of it, the standard
-# the shipped models are held to at rest (they stand within 1e-6 m for 1 s).
+# Where the reference's displacement is flat (NRMSE undefined) the engine must stay within
+# 1e-6 m of it, as the shipped models stand at rest (within 1e-6 m for 1 s).
 FLAT_TOLERANCE_M = 1e-6
 
 
@@ -54,59 +47,33 @@ class ChannelMetrics:
 
 @dataclass(frozen=True)
 class ContactDiagnostics:
-    """Did the tyre stay on the road, in the engine and in the reference's prediction?
+    """Did the tyre stay on the road, in the engine and in the reference's prediction?"""
 
-    Attributes:
-      applicable: False for kinematic runs (no contact in the model).
-      lift_off: the engine's tyre left the road (a flight higher than lift_off_gap_m).
-      first_lift_off_s: start of the first such flight (None if it never left).
-      airborne_time_s: total time of those flights [s].
-      airborne_phases: number of those flights.
-      max_gap_m: largest height of the engine's tyre above the road [m] (the gap given:
-        the runner gives its massless-tyre equivalent, measured from the wheel).
-      min_tyre_force_n: smallest contact force of the road on the tread [N].
-      reference_predicts_lift_off: terrain runs: the exact contact reference's tyre leaves
-        the road; kinematic runs: the linear tyre would have to pull on the road somewhere.
-      reference_min_tyre_force_n: static load plus the linear model's smallest dynamic tyre
-        force [N] (negative means the linear tyre pulls).
-      static_load_n: the quarter car's weight [N].
-      chatter_phases: separations that stayed below lift_off_gap_m (not lift-off).
-      chatter_max_gap_m: the largest gap among them [m].
-      lift_off_gap_m: the gap above which a separation counts as lift-off [m].
-    """
-
-    applicable: bool
-    lift_off: bool
-    first_lift_off_s: float | None
-    airborne_time_s: float
-    airborne_phases: int
-    max_gap_m: float
-    min_tyre_force_n: float
-    reference_predicts_lift_off: bool
-    reference_min_tyre_force_n: float
+    applicable: bool  # False for kinematic runs (no contact modelled)
+    lift_off: bool  # the engine's tyre flew higher than lift_off_gap_m
+    first_lift_off_s: float | None  # start of its first such flight
+    airborne_time_s: float  # total time of those flights
+    airborne_phases: int  # their number
+    max_gap_m: float  # the engine's largest gap (the runner gives its massless-tyre equivalent)
+    min_tyre_force_n: float  # the smallest contact force on the tread
+    reference_predicts_lift_off: bool  # the exact tyre flies (terrain); the linear tyre pulls (kinematic)
+    reference_min_tyre_force_n: float  # static load + the linear smallest dynamic tyre force (< 0: pulls)
     static_load_n: float
-    chatter_phases: int = 0
-    chatter_max_gap_m: float = 0.0
+    chatter_phases: int = 0  # separations below lift_off_gap_m
+    chatter_max_gap_m: float = 0.0  # the largest gap among them
     lift_off_gap_m: float = 0.0
 
 
 @dataclass(frozen=True)
 class FlightSegments:
-    """The engine's separations from the road, on a sampled record.
-
-    Attributes:
-      starts, ends: (K,) sample indices; separation k is samples [starts[k], ends[k]).
-      peak_gap_m: (K,) largest tread height above the road in each [m].
-      real: (K,) bool, the separation rose above the lift-off gap (a flight, not chatter).
-    """
+    """The engine's separations k, samples [starts[k], ends[k]); each array (K,)."""
 
     starts: np.ndarray
     ends: np.ndarray
-    peak_gap_m: np.ndarray
-    real: np.ndarray
+    peak_gap_m: np.ndarray  # the largest gap in each
+    real: np.ndarray  # rose above the lift-off gap: a flight, not chatter
 
     def airborne_mask(self, n: int) -> np.ndarray:
-        """(n,) bool: True on the samples of real flights."""
         mask = np.zeros(n, dtype=bool)
         for a, b in zip(self.starts[self.real], self.ends[self.real]):
             mask[a:b] = True
@@ -114,8 +81,8 @@ class FlightSegments:
 
 
 def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *, lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightSegments:
-    """Split (N,) ``in_contact`` into separations and tell flights (peak ``gap`` [m] above
-    ``lift_off_gap``) from chatter: the one flight segmentation of the testbed."""
+    """The testbed's one flight segmentation: separations of (N,) in_contact, flights where
+    the peak gap (N,) [m] exceeds lift_off_gap."""
     air = ~np.asarray(in_contact, dtype=bool)
     gap = np.asarray(gap, dtype=float)
     edges = np.diff(np.concatenate([[0], air.astype(np.int8), [0]]))
@@ -126,85 +93,48 @@ def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *, lift_off_gap: fl
 
 @dataclass(frozen=True)
 class ErrorShare:
-    """One displacement's error split by cause, each an NRMSE over the exact reference's range.
+    """One displacement's error by cause, each an NRMSE over the exact reference's range."""
 
-    Attributes:
-      integration: the integrator's error on this road, estimated by a kinematic twin (the
-        same road samples under the tyre spring, same integrator, no contact) against the
-        linear reference of the twin's hold.
-      contact: the rest of the engine's error against the exact reference (contact
-        compliance, the tread, flights).
-      linearisation: the linear model's own error against the exact reference (nan for
-        kinematic runs, where the linear model is the exact reference).
-    """
-
-    integration: float
-    contact: float
-    linearisation: float = float("nan")
+    integration: float  # a kinematic twin's (same road samples and integrator) against its linear reference
+    contact: float  # the rest of the engine's error: compliance, tread, flights
+    linearisation: float = float("nan")  # the linear model against the exact reference (nan: kinematic)
 
 
 @dataclass(frozen=True)
 class LinearModelCheck:
-    """The linear state-space model (whose tyre can pull on the road) as a model under test.
+    """The linear model (whose tyre can pull on the road) as a model under test."""
 
-    Attributes:
-      valid: the linear model holds: on terrain, every displacement NRMSE against the exact
-        contact reference within the tolerance; on a kinematic road (where it is the
-        reference), its tyre never has to pull on the road.
-      channels: channel -> NRMSE of the linear model against the exact reference (empty
-        for kinematic runs).
-      tyre_pulls: the linear tyre's total force (static load + dynamic) goes below zero.
-      min_tyre_force_n: the linear tyre's smallest total force [N] (negative: pulling).
-      first_pull_s: when it first pulls [s] (None if never).
-    """
-
-    valid: bool
-    channels: dict
-    tyre_pulls: bool
-    min_tyre_force_n: float
+    valid: bool  # terrain: displacement NRMSEs within tolerance; kinematic: its tyre never pulls
+    channels: dict  # channel -> NRMSE against the exact reference (empty for kinematic runs)
+    tyre_pulls: bool  # its total tyre force (static load + dynamic) goes below zero
+    min_tyre_force_n: float  # that total's minimum
     first_pull_s: float | None
 
 
 @dataclass(frozen=True)
 class Comparison:
-    """Engine against its reference, and the verdict.
+    """Engine against its reference, and the verdict."""
 
-    Attributes:
-      channels: channel -> ChannelMetrics of the engine against the reference.
-      contact: ContactDiagnostics (the engine's contact record).
-      linear_valid: the linear model holds (LinearModelCheck.valid).
-      verdict: 'pass' or 'fail' (VERDICTS).
-      verdict_reason: why, in one sentence of computed numbers.
-      tolerance: the displacement NRMSE bound of a pass.
-      worst_displacement: the displacement with the largest NRMSE.
-      reference_model: 'contact' (the exact piecewise-linear reference whose tyre can leave
-        the road: terrain runs) or 'linear' (the exact linear reference: kinematic roads and
-        forces, where MuJoCo's tyre spring is bilateral too).
-      flights: FlightAgreement of engine and exact reference (None for kinematic runs).
-      linear_model: LinearModelCheck.
-      findings: plain sentences: where and why they disagree.
-      budget: displacement -> ErrorShare (terrain runs; empty for kinematic runs).
-    """
-
-    channels: dict
+    channels: dict  # channel -> ChannelMetrics
     contact: ContactDiagnostics
-    linear_valid: bool
-    verdict: str
-    tolerance: float
+    linear_valid: bool  # LinearModelCheck.valid
+    verdict: str  # VERDICTS
+    tolerance: float  # the displacement NRMSE bound of a pass
     worst_displacement: str
-    findings: tuple = field(default_factory=tuple)
-    budget: dict = field(default_factory=dict)
+    findings: tuple = field(default_factory=tuple)  # plain sentences: where and why they disagree
+    budget: dict = field(default_factory=dict)  # displacement -> ErrorShare (terrain runs)
+    # "contact": the exact reference whose tyre can leave the road (terrain runs); "linear": the
+    # exact linear one (kinematic roads and forces, where MuJoCo's tyre spring is bilateral too).
     reference_model: str = "linear"
-    flights: object = None
+    flights: object = None  # FlightAgreement (None for kinematic runs)
     linear_model: LinearModelCheck | None = None
-    verdict_reason: str = ""
+    verdict_reason: str = ""  # why, in one sentence of computed numbers
 
 
 def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, unit: str = "") -> ChannelMetrics:
     """Metrics of one engine channel against its reference, both (N,) on grid t (N,)."""
     err = engine - reference
-    span = float(np.ptp(reference))
-    rms = float(np.sqrt(np.mean(err**2)))
+    rms, span = float(np.sqrt(np.mean(err**2))), float(np.ptp(reference))
     ie, ir, ix = int(np.argmax(np.abs(engine))), int(np.argmax(np.abs(reference))), int(np.argmax(np.abs(err)))
     return ChannelMetrics(
         max_abs_error=float(np.abs(err[ix])), rms_error=rms, nrmse=rms / span if span > 0 else float("nan"),
@@ -217,16 +147,9 @@ def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, un
 def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact_force: np.ndarray | None,
                         gap: np.ndarray | None, reference_tyre_force: np.ndarray, static_load: float,
                         lift_off_gap: float = LIFT_OFF_GAP_M, reference_flies: bool | None = None) -> ContactDiagnostics:
-    """Contact diagnostics from the engine's contact state and the reference's tyre force.
-
-    A flight counts as lift-off when the tread rises more than ``lift_off_gap`` above the
-    road; shorter separations are contact chatter (the stiff contact bouncing off the
-    corners of the polyline road by micrometres) and are counted apart.
-    in_contact, contact_force and gap are None for kinematic runs (no contact modelled).
-    reference_tyre_force is the linear model's dynamic tyre force; reference_flies, where the
-    exact contact reference was run, says whether its tyre left the road (else: whether the
-    linear tyre would have to pull).
-    """
+    """ContactDiagnostics from the engine's in_contact, contact_force, gap (None: kinematic) and
+    the linear model's dynamic reference_tyre_force (N,); reference_flies: whether the exact
+    contact reference's tyre left the road (None: whether the linear tyre would pull)."""
     ref_min = float(static_load + reference_tyre_force.min())
     predicts = ref_min < 0.0 if reference_flies is None else reference_flies
     if in_contact is None:
@@ -234,8 +157,7 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
     seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
     starts, ends, peak, real = seg.starts, seg.ends, seg.peak_gap_m, seg.real
     flights = np.flatnonzero(real)
-    # A flight from sample a to landing sample b lasts t[b] - t[a]; one still airborne at the
-    # end, to the last sample (as flights.engine_flights counts it).
+    # Flight a..b lasts t[b] - t[a]; one airborne at the end, to the last sample.
     durations = t[np.minimum(ends, t.size - 1)] - t[starts]
     return ContactDiagnostics(
         applicable=True, lift_off=bool(real.any()),
@@ -255,10 +177,9 @@ def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
 
 def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict,
                  linear: dict | None = None) -> dict:
-    """Split each displacement's error by cause: displacement -> ErrorShare. Arguments are
-    dicts of (N,) channels: the terrain run, its kinematic twin, the (exact) reference of the
-    terrain run, the linear reference of the twin (same road samples, the twin's zero-order
-    hold) and, when the reference is the contact one, the linear model on the same road."""
+    """displacement -> ErrorShare from dicts of (N,) channels: the terrain run, its kinematic
+    twin, the run's exact reference, the twin's linear reference (its zero-order hold) and,
+    against the contact reference, the linear model on the same road."""
     out = {}
     for name in DISPLACEMENTS:
         span = float(np.ptp(reference[name]))
@@ -271,8 +192,7 @@ def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict
 
 def linear_model_check(t: np.ndarray, linear: dict, reference: dict | None, *, static_load: float,
                        tolerance: float) -> LinearModelCheck:
-    """LinearModelCheck of the linear model's channels ``linear`` against the exact
-    ``reference`` (None when the linear model is the reference: kinematic runs)."""
+    """LinearModelCheck of ``linear`` against the exact ``reference`` (None: kinematic runs)."""
     total = static_load + np.asarray(linear["tyre_force"])
     pulls = total < 0.0
     first = float(t[np.argmax(pulls)]) if pulls.any() else None
@@ -287,12 +207,9 @@ def linear_model_check(t: np.ndarray, linear: dict, reference: dict | None, *, s
 def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagnostics, *, tolerance: float,
             context: dict | None = None, budget: dict | None = None, flights=None,
             linear_model: LinearModelCheck | None = None, reference_model: str = "linear") -> Comparison:
-    """Compare engine and reference channels (dicts of (N,) arrays on t) and give a verdict.
-
-    Verdict: 'pass' when every displacement's NRMSE is within ``tolerance`` and, where the
-    reference is the exact contact one, the flights agree (``flights.agree``); else 'fail'.
-    ``context`` (kinematic, integrator, timestep, feature_times) only shapes the findings.
-    """
+    """Comparison of dicts of (N,) channels on t: 'pass' when every displacement's NRMSE is
+    within tolerance (or, flat, FLAT_TOLERANCE_M) and the flights (if any) agree. ``context``
+    (kinematic, integrator, timestep, feature_times) only shapes the findings."""
     metrics = {name: channel_metrics(t, engine[name], reference[name], unit)
                for name, unit in CHANNEL_UNITS.items() if name in engine and name in reference}
     worst = max(DISPLACEMENTS, key=lambda n: nan_to_zero(metrics[n].nrmse))
@@ -307,6 +224,4 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
 
 
 def _within(m: ChannelMetrics, tolerance: float) -> bool:
-    """NRMSE within ``tolerance``; where the reference is flat (NRMSE undefined) the largest
-    error within FLAT_TOLERANCE_M instead."""
     return m.max_abs_error <= FLAT_TOLERANCE_M if np.isnan(m.nrmse) else m.nrmse <= tolerance

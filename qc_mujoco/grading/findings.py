@@ -1,9 +1,5 @@
-"""Plain words for a comparison: the verdict's reason and the findings, every number in
-them computed from the metrics they describe.
-
-Works on compare's and flights' data objects (ChannelMetrics, ContactDiagnostics,
-FlightAgreement, LinearModelCheck, ErrorShare), read by attribute.
-"""
+"""Plain words for a comparison: the verdict's reason and the findings, every number computed
+from the metrics (compare's and flights' data objects, read by attribute) they describe."""
 
 from __future__ import annotations
 
@@ -102,8 +98,7 @@ def findings(metrics, contact, verdict, tolerance, worst, context, budget, fligh
 
 
 def _budget_findings(name: str, share) -> list[str]:
-    """The engine's error split into integration and contact, and beside it (not part of it)
-    what the linear model's error on the same road would have been."""
+    """The engine's error by integration and contact; beside it the linear model's own."""
     engine_parts = {k: getattr(share, k) for k in ("integration", "contact") if not math.isnan(getattr(share, k))}
     if not engine_parts:  # a flat reference: every NRMSE is nan
         return []
@@ -151,8 +146,8 @@ def _linear_findings(lm, tolerance: float, kinematic: bool) -> list[str]:
 
 
 def advice_findings(ladder) -> list[str]:
-    """What would pass, from an advice.Ladder: on a fail, the cheapest setting measured to
-    pass this scenario (or that none tried did); on a pass, a cheaper one that still passes."""
+    """From an advice.Ladder: on a fail the cheapest setting measured to pass (or that none
+    did); on a pass a cheaper one that still passes."""
     run, best = ladder.run, ladder.cheapest_pass
     tried = f"{len(ladder.rungs) - 1} other setting(s) graded on this scenario, listed below"
     out = []
@@ -161,7 +156,7 @@ def advice_findings(ladder) -> list[str]:
         step = ladder.predicted.get(run.integrator)
         out.append(f"the error of {run.integrator} here falls at order {fmt(order, '.2g')} in the timestep"
                    + ("" if step is None else f"; that order predicts {percent(ladder.target, 'g')} NRMSE at "
-                                              f"{_step(step)}, run to confirm"))
+                                              f"{quantity(step, 'ms', 'g')}, run to confirm"))
     if not run.passed:
         out.append(f"the cheapest setting measured to pass this scenario: {_setting(best, run)}; {tried}"
                    if best is not None else
@@ -174,13 +169,8 @@ def advice_findings(ladder) -> list[str]:
     return out
 
 
-def _step(timestep: float) -> str:
-    return quantity(timestep, "ms", "g")
-
-
 def _setting(rung, run) -> str:
-    """'Euler at 0.083 ms (body_disp NRMSE 1.21%, flights agree), 0.085 s of MuJoCo per
-    simulated second, 0.78x the run's'."""
+    """'--integrator Euler --timestep 8.3e-05 (body_disp NRMSE 1.21%, flights agree), ...'."""
     flights = "" if rung.flights_agree is None else ", flights agree" if rung.flights_agree else ", flights disagree"
     return (f"--integrator {rung.integrator} --timestep {fmt(rung.timestep, 'g')} ({rung.worst} NRMSE "
             f"{_pct(rung.nrmse)}{flights}), {fmt(rung.cost, '.2g')} s of MuJoCo per simulated second, "

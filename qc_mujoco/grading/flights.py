@@ -1,10 +1,6 @@
 """Flights of the tyre: the engine's (from its sampled contact state) against the exact
-reference's (located to round-off by ``linear_ref.simulate_contact``).
-
-Everything here works on plain arrays and ``linear_ref`` records, so it knows nothing of
-MuJoCo. :func:`run_agreement` is the one rule by which a terrain run's flights are graded
-(the runner's, and the contact convergence's on the same runs).
-"""
+reference's (``linear_ref.simulate_contact``). ``run_agreement`` is the one rule by which a
+terrain run's flights are graded (the runner's and the contact convergence's)."""
 
 from __future__ import annotations
 
@@ -16,62 +12,33 @@ import numpy as np
 from linear_ref import Flight
 from qc_mujoco.grading.compare import LIFT_OFF_GAP_M, FlightSegments, flight_segments
 
-# A reference flight this long or longer, rising above the lift-off gap, must be seen by the
-# engine (issue #9's rule, with the height rule that tells the engine's flights from chatter
-# applied to the reference's too): a millisecond is one default step of the coarsest
-# scenario, and 0.1 mm is compare.LIFT_OFF_GAP_M (the engine's static contact penetration is
-# 31-39 um, so lower hops are below what it resolves).
+# A reference flight this long, rising above LIFT_OFF_GAP_M, must be seen by the engine
+# (issue #9): 1 ms is one default step of the coarsest scenario; the engine's static contact
+# penetration is 31-39 um, so lower hops are below what it resolves.
 MIN_FLIGHT_S = 1e-3
-# Lift-off and landing times may differ by this many engine steps: the engine knows its
-# contact state only at samples (one step), its contact force builds up over its time
-# constant of two steps (model.py: solref = 2 dt), and RK4 evaluates the contact at the
-# step's stages, so a switch can show one step late (one step more) ...
+# Event times may differ by this many engine steps: contact state known at samples (1), the
+# contact force's time constant of 2 steps (model.py: solref = 2 dt), RK4's stages (1) ...
 FLIGHT_TIME_STEPS = 4
-# ... plus the time the gap takes to open or close by the height at which flights are
-# resolved (LIFT_OFF_GAP_M) at the rate it does so in the exact reference: a tyre leaving
-# the road slowly has an ill-defined lift-off time. Measured on an ISO class D road at
-# 30 m/s (0.2 ms): lift-off time errors of 0.5-1.1 ms are 0.32-0.44 mm over the rate.
+# ... plus LIFT_OFF_GAP_M over the exact gap's rate there: a slow lift-off is ill-defined in
+# time (ISO class D road, 30 m/s, 0.2 ms: errors of 0.5-1.1 ms are 0.32-0.44 mm over the rate).
 MIN_GAP_RATE = 1e-3  # m/s: below this the event's time is not graded (a grazing touch)
 
 
 @dataclass(frozen=True)
 class FlightAgreement:
-    """Do the engine's flights agree with the exact reference's?
+    """Do the engine's flights agree with the exact reference's? (Times [s].)"""
 
-    Attributes:
-      engine_flights: the engine's flights (tread more than lift_off_gap above the road),
-        lift-off and landing at the engine's samples [s], landing None if still airborne.
-      reference_flights: the exact reference's flights [s] (all of them).
-      missed_flights: reference flights of at least MIN_FLIGHT_S during which the engine
-        never left the road (not even by micrometres).
-      spurious_flights: engine flights of at least MIN_FLIGHT_S during which the exact
-        reference's tyre never left the road.
-      lift_off_time_error_s: largest |engine - reference| lift-off time over matched
-        flights [s] (nan if none matched).
-      landing_time_error_s: the same for landings [s] (nan if none matched with landings).
-      late_events: the events whose time error exceeds their own tolerance, as
-        (what, reference time [s], error [s], tolerance [s]) with what 'lift-off'/'landing'.
-      airborne_time_error_s: engine's total airborne time less the reference's, both over
-        flights rising above lift_off_gap [s].
-      time_tolerance_s: the step part of every event's tolerance (FLIGHT_TIME_STEPS engine
-        steps) [s]; an event's own tolerance adds LIFT_OFF_GAP_M over the exact reference's
-        gap rate at that event.
-      agree: no missed or spurious flight and no late event.
-      graded_flights: how many reference flights are long and high enough to be graded
-        (at least MIN_FLIGHT_S, above lift_off_gap).
-    """
-
-    engine_flights: tuple[Flight, ...]
-    reference_flights: tuple[Flight, ...]
-    missed_flights: tuple[Flight, ...]
-    spurious_flights: tuple[Flight, ...]
-    lift_off_time_error_s: float
+    engine_flights: tuple[Flight, ...]  # above lift_off_gap, at the engine's samples
+    reference_flights: tuple[Flight, ...]  # all of them
+    missed_flights: tuple[Flight, ...]  # >= MIN_FLIGHT_S, the engine never left the road (not even by um)
+    spurious_flights: tuple[Flight, ...]  # the engine's >= MIN_FLIGHT_S where the reference stays on
+    lift_off_time_error_s: float  # largest |engine - reference| over matched flights (nan: none)
     landing_time_error_s: float
-    airborne_time_error_s: float
-    time_tolerance_s: float
-    agree: bool
-    late_events: tuple = ()
-    graded_flights: int = 0
+    airborne_time_error_s: float  # engine less reference total, both over flights above lift_off_gap
+    time_tolerance_s: float  # FLIGHT_TIME_STEPS steps; each event adds LIFT_OFF_GAP_M over its gap rate
+    agree: bool  # nothing missed, spurious or late
+    late_events: tuple = ()  # (what: 'lift-off' / 'landing', reference time, error, tolerance)
+    graded_flights: int = 0  # reference flights >= MIN_FLIGHT_S rising above lift_off_gap
 
 
 def engine_flights(t: np.ndarray, segments: FlightSegments) -> tuple[Flight, ...]:
@@ -93,10 +60,8 @@ def _overlaps(a0: float, a1: float, b0: float, b1: float, slack: float) -> bool:
 
 def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference: tuple[Flight, ...], *,
               gap_rate: np.ndarray | None = None, lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightAgreement:
-    """Match the engine's contact record ((N,) in_contact, gap [m] on t [s]) with the exact
-    reference's ``flights``: see FlightAgreement for the rules. ``gap_rate`` (N,) [m/s]: how
-    fast the exact reference's tyre-road gap changes (wheel_vel - road_vel); without it an
-    event's tolerance is the step part alone."""
+    """FlightAgreement of the engine's (N,) in_contact and gap [m] on t [s] with the reference
+    flights; gap_rate (N,) [m/s]: the exact gap's rate (None: tolerances of steps alone)."""
     t = np.asarray(t, dtype=float)
     dt = float(t[1] - t[0])
     t_end = float(t[-1])
@@ -152,10 +117,9 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
 
 
 def run_agreement(t: np.ndarray, gap: np.ndarray, reference) -> FlightAgreement:
-    """A terrain run graded against ``reference`` (linear_ref.ContactResponse on t (N,) [s]):
-    the engine is on the road where its massless-tyre gap (N,) [m] (runner.massless_gap,
-    clipped at zero or not) is not above it, and an event's tolerance adds LIFT_OFF_GAP_M over
-    the rate at which the exact tyre-road gap opens or closes there (wheel_vel - road_vel)."""
+    """A terrain run's agreement with ``reference`` (a ContactResponse on t (N,) [s]): on the
+    road where the massless-tyre gap (N,) [m] (runner.massless_gap) is <= 0; the gap rate is
+    the reference's wheel_vel - road_vel."""
     gap = np.asarray(gap, dtype=float)
     gap_rate = reference["wheel_vel"] - reference["road_vel"]
     return agreement(t, gap <= 0.0, np.maximum(gap, 0.0), reference.flights, gap_rate=gap_rate)

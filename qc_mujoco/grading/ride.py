@@ -1,16 +1,8 @@
-"""Ride metrics of one record, defined once for the paper's ISO roads, the sweep rows'
-``ride`` columns (and so the studies that read them): ISO 2631-1 comfort at the seat, road
-holding and suspension working space, all over one window of the record.
-
-The window. An iso_road is flat up to x = 0 and its roughness fades in over
-scenarios.ISO_ROAD_TAPER_M (taper) after that. The road input at tread centre x is the path
-of the lowest point of a wheel of radius r rolling over the terrain, so it depends on the
-profile anywhere in [x - r, x + r]: the wheel meets only the full roughness once
-x - r >= taper, that is from the first sample with x >= taper + r. (From x >= taper its rear
-half would still rest on the fade-in for r / speed.) Every other scenario is measured over
-its whole record: a pothole's, a bump's or a road file's features are the point of the run.
-The ISO 2631-1 Wk filter runs over the whole record from rest (the car starts in equilibrium
-on a flat lead-in), and the window selects its output.
+"""Ride metrics of one record, defined once for the paper, the sweep rows and the studies:
+ISO 2631-1 comfort at the seat, road holding and suspension working space over one window.
+An iso_road fades in over ISO_ROAD_TAPER_M after x = 0 and the road input at tread centre x
+depends on [x - r, x + r], so its window starts at x >= taper + r; other scenarios are measured
+whole (their features are the point). Wk runs over the whole record from rest.
 """
 
 from __future__ import annotations
@@ -33,32 +25,22 @@ COLUMNS = {"ride_a_w": "a_w", "ride_dlc": "dtl_ratio", "ride_sws_rms": "susp_rms
 
 @dataclass(frozen=True)
 class RideMetrics:
-    """Ride metrics of one record over its window.
+    """Ride metrics of one record over its window."""
 
-    a_w [m/s^2]: Wk-weighted RMS seat acceleration (ISO 2631-1); crest_factor [-];
-    vdv [m/s^1.75] (meaningful where vdv_needed: crest factor above
-    iso2631.CREST_FACTOR_LIMIT); reaction: Annex C's phrases; dtl_ratio [-]: the dynamic
-    load coefficient, RMS dynamic tyre load / static load; lift_off_s [s]: time in the window
-    the tyre is off the road, as its caller measures it (ride_metrics); susp_peak_m,
-    susp_rms_m [m]: peak |suspension deflection| and its RMS (the working space).
-    """
-
-    a_w: float
+    a_w: float  # [m/s^2] Wk-weighted RMS seat acceleration (ISO 2631-1)
     crest_factor: float
-    vdv: float
+    vdv: float  # [m/s^1.75], meaningful where vdv_needed
     vdv_needed: bool
-    reaction: tuple
-    dtl_ratio: float
-    lift_off_s: float
-    susp_peak_m: float
+    reaction: tuple  # Annex C's phrases
+    dtl_ratio: float  # dynamic load coefficient: RMS dynamic tyre load / static load
+    lift_off_s: float  # time off the road in the window, as the caller measures it
+    susp_peak_m: float  # peak |suspension deflection| (the working space)
     susp_rms_m: float
 
 
 def window_start(t, x, radius: float, *, scenario: str = "iso_road") -> float:
-    """The window's first time [s] on t (N,) [s] for tread centre x (N,) [m] and wheel
-    radius [m] (the module docstring's rule): on an iso_road the first t with
-    x >= ISO_ROAD_TAPER_M + radius; on any other ``scenario`` t[0]. QcError if an iso_road
-    record ends before that point."""
+    """The window's first t [s] for tread centre x (N,) [m]: on an iso_road at x >=
+    ISO_ROAD_TAPER_M + radius [m] (QcError if the record ends before), else t[0]."""
     if scenario != "iso_road":
         return float(t[0])
     past = np.flatnonzero(np.asarray(x) >= ISO_ROAD_TAPER_M + radius)
@@ -70,23 +52,17 @@ def window_start(t, x, radius: float, *, scenario: str = "iso_road") -> float:
 
 
 def linear_pull_time(t, tyre_force, static_load: float) -> float:
-    """Time [s] during which static_load + tyre_force (N,) < 0 on a uniform t (N,) [s]: where
-    the linear model's tyre would have to pull on the road (static_load [N])."""
+    """Time [s] on a uniform t (N,) where static_load [N] + tyre_force (N,) < 0: the linear
+    tyre would pull on the road."""
     dt = float(t[1] - t[0])
     return float(np.count_nonzero(static_load + np.asarray(tyre_force) < 0.0) * dt)
 
 
 def ride_metrics(t, record: Mapping, *, static_load: float, start: float = 0.0,
                  lift_off_s: float | None = None) -> RideMetrics:
-    """RideMetrics of a record on a uniform t (N,) [s] over the window t >= start [s].
-
-    record: any mapping holding CHANNELS, each (N,): seat_acc [m/s^2], tyre_force [N]
-    (dynamic, about the static load), susp_defl [m] (a RunResult's engine.channels, its
-    reference or linear record, a dict). static_load [N]. lift_off_s: the time off the road
-    in the window, measured by the caller (for the engine its flights, for the exact
-    reference its own), or None for the linear model's rule, the time its tyre would pull
-    (linear_pull_time).
-    """
+    """RideMetrics over t >= start [s] of a mapping of (N,) CHANNELS on a uniform t (N,) [s]
+    (tyre_force dynamic, about static_load [N]); lift_off_s: measured by the caller, or None
+    for the linear model's rule (linear_pull_time)."""
     t = np.asarray(t, dtype=float)
     window = t >= start
     seat, tyre, susp = (np.asarray(record[name], dtype=float) for name in CHANNELS)
@@ -100,8 +76,7 @@ def ride_metrics(t, record: Mapping, *, static_load: float, start: float = 0.0,
 
 
 def columns(result) -> dict:
-    """The sweep rows' ride columns (COLUMNS) of a runner.RunResult over its window: the
-    engine's, then ref_<column> of the reference it is graded against, on the same road."""
+    """A RunResult's COLUMNS over its window: the engine's, then ref_<column> of its reference."""
     start = window_start(result.t, result.x, result.params.wheel_radius, scenario=result.scenario.name)
     out = {}
     for prefix, record in (("", result.engine.channels), ("ref_", result.reference)):

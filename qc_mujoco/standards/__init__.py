@@ -1,5 +1,2 @@
-"""Standards the testbed measures against, one module each.
-
-  iso8608  road roughness classes (displacement PSD) and a seeded random road generator
-  iso2631  ISO 2631-1 whole-body vibration: Wk weighting, a_w, crest factor, VDV, comfort
-"""
+"""Standards the testbed measures against: iso8608 (road roughness classes, a seeded random road)
+and iso2631 (ISO 2631-1 whole-body vibration: Wk weighting, a_w, crest factor, VDV, comfort)."""

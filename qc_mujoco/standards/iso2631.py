@@ -1,35 +1,14 @@
 """ISO 2631-1 whole-body vibration: frequency weighting Wk and ride-comfort metrics.
 
-Wk (vertical, seated) is defined in ISO 2631-1:1997 Annex A as the product of four analog
-transfer functions, s = j 2 pi f:
-
-  band limiting, 2nd-order Butterworth high-pass and low-pass (Q1 = 1/sqrt(2)):
-    Hh(s) = s^2 / (s^2 + s w1/Q1 + w1^2),       f1 = 0.4 Hz
-    Hl(s) = w2^2 / (s^2 + s w2/Q1 + w2^2),      f2 = 100 Hz
-  acceleration-velocity transition:
-    Ht(s) = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2),          f3 = f4 = 12.5 Hz, Q4 = 0.63
-  upward step:
-    Hs(s) = (1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2) * (w5/w6)^2,
-                                         f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91
-
-|Wk| computed from these agrees with the standard's Table 3 (0.1 Hz to 250 Hz, given to
-three figures) within 0.3%: 0.418 at 0.5 Hz, 0.482 at 1 Hz, 0.967 at 4 Hz, 1.054 at 6.3 Hz.
-
-Time-domain weighting (`wk_filter`) comes in two realisations:
-  "iir" (default): each factor is mapped to a digital biquad by the bilinear transform,
-    prewarped at that factor's own characteristic frequency (f1, f2, f4, sqrt(f5 f6)), and
-    run causally with `scipy.signal.sosfilt`, as a vibration meter would. Against the
-    analog |Wk| it is within 0.01% below 8 Hz, 0.5% at 50 Hz and 3.3% at 100 Hz for
-    fs = 1 kHz; 2.1% at 50 Hz for fs = 500 Hz, the lowest fs it accepts.
-  "fft": the record, zero-padded by 10 s so the filter's memory does not wrap around, is
-    multiplied by the analog Wk(f) at each DFT bin: exact gain and phase up to Nyquist, for
-    any fs of at least 2 f2 = 200 Hz. It is the reference the IIR version is tested against.
-Both start from rest (the signal is taken as zero before its first sample): a record that
-does not start at rest has a start-up transient lasting about 1/(zeta1 w1) = 0.56 s.
-
-Metrics follow ISO 2631-1 clause 6: a_w is the RMS of the weighted acceleration; the
-crest factor is peak |a_w(t)| / a_w, and above 9 the standard asks for the vibration dose
-value VDV = (integral a_w(t)^4 dt)^(1/4) as well. Comfort reactions are Annex C's.
+Wk (vertical, seated; ISO 2631-1:1997 Annex A) is the product of four analog factors, s = j 2 pi f:
+  Hh(s) = s^2 / (s^2 + s w1/Q1 + w1^2),   Hl(s) = w2^2 / (s^2 + s w2/Q1 + w2^2)   (band limits)
+  Ht(s) = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2)                (acceleration-velocity transition)
+  Hs(s) = (1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2) * (w5/w6)^2         (upward step)
+|Wk| is within 0.3% of Table 3 (0.418 at 0.5 Hz, 0.482 at 1, 0.967 at 4, 1.054 at 6.3).
+``wk_filter`` "iir": bilinear biquads prewarped at each factor's frequency, causal: within 0.01%
+below 8 Hz, 0.5% at 50 Hz, 3.3% at 100 Hz at fs = 1 kHz (2.1% at 50 Hz at 500 Hz, the lowest).
+"fft": zero-padded by 10 s, times Wk(f) per bin: exact, the IIR's reference. Both start from
+rest (transient ~1/(zeta1 w1) = 0.56 s). Clause 6: a_w (RMS), crest factor (above 9 VDV too).
 """
 
 from __future__ import annotations
@@ -79,13 +58,6 @@ def _sections() -> list[tuple[list[float], list[float], float]]:
     ]
 
 
-def _check_freqs(freqs_hz) -> np.ndarray:
-    f = np.asarray(freqs_hz, dtype=float)
-    if not np.all(np.isfinite(f)) or np.any(f < 0.0):
-        raise ValueError("freqs_hz must be finite and >= 0 [Hz], got negative or non-finite values")
-    return f
-
-
 def _check_signal(acc, fs, method: str | None = None) -> tuple[np.ndarray, float]:
     acc = np.asarray(acc, dtype=float)
     if acc.ndim != 1 or acc.size < 2:
@@ -109,7 +81,9 @@ def _check_signal(acc, fs, method: str | None = None) -> tuple[np.ndarray, float
 
 def wk_response(freqs_hz) -> np.ndarray:
     """Complex analog response Wk(j 2 pi f) at frequencies freqs_hz [Hz] (any shape)."""
-    f = _check_freqs(freqs_hz)
+    f = np.asarray(freqs_hz, dtype=float)
+    if not np.all(np.isfinite(f)) or np.any(f < 0.0):
+        raise ValueError("freqs_hz must be finite and >= 0 [Hz], got negative or non-finite values")
     s = 2j * np.pi * f
     h = np.ones_like(s)
     for b, a, _ in _sections():
@@ -123,11 +97,8 @@ def wk_magnitude(freqs_hz) -> np.ndarray:
 
 
 def wk_sos(fs: float) -> np.ndarray:
-    """Second-order sections (4 x 6) of the digital Wk at sampling frequency fs [Hz].
-
-    Each analog factor goes through the bilinear transform prewarped at its own
-    characteristic frequency, so each corner lands where the standard puts it.
-    """
+    """Second-order sections (4 x 6) of the digital Wk at fs [Hz], each factor prewarped at its
+    own frequency so that each corner lands where the standard puts it."""
     _check_signal(np.zeros(2), fs, "iir")
     import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
 
@@ -141,17 +112,8 @@ def wk_sos(fs: float) -> np.ndarray:
 
 
 def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
-    """Wk-weighted acceleration a_w(t).
-
-    Args:
-      acc: (N,) acceleration [m/s^2] sampled at fs, taken as zero before the first sample.
-      fs: sampling frequency [Hz]; at least 500 Hz for "iir", above 200 Hz for "fft".
-      method: "iir" (causal bilinear biquads) or "fft" (exact frequency-domain weighting);
-        see the module docstring for their accuracy.
-
-    Returns:
-      (N,) weighted acceleration [m/s^2].
-    """
+    """Wk-weighted acceleration (N,) [m/s^2] of acc (N,) [m/s^2] at fs [Hz] (zero before the
+    first sample); fs >= 500 Hz for "iir", >= 200 Hz for "fft" (see the module docstring)."""
     acc, fs = _check_signal(acc, fs, method)
     if method == "iir":
         from scipy.signal import sosfilt  # here, not at import (see wk_sos)
@@ -170,11 +132,8 @@ def _weighted(acc, fs, weighted: bool, method: str) -> tuple[np.ndarray, float]:
 
 
 def weighted_rms(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
-    """Frequency-weighted RMS acceleration a_w [m/s^2] of a record.
-
-    acc: (N,) acceleration [m/s^2] at fs [Hz]; pass weighted=True if it is already the
-    output of `wk_filter` (the same applies to `crest_factor` and `vdv`).
-    """
+    """a_w [m/s^2] of acc (N,) [m/s^2] at fs [Hz]; weighted=True: acc is wk_filter's output
+    already (so for crest_factor and vdv)."""
     aw, _ = _weighted(acc, fs, weighted, method)
     return float(np.sqrt(np.mean(aw**2)))
 
@@ -193,11 +152,8 @@ def vdv(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float
 
 
 def comfort_reaction(a_w: float) -> tuple[str, ...]:
-    """ISO 2631-1 Annex C reactions whose band contains a_w [m/s^2], mildest first.
-
-    The bands overlap, so one or two phrases come back: 0.55 m/s^2 is both "a little
-    uncomfortable" and "fairly uncomfortable". Each band is [lower, upper).
-    """
+    """Annex C reactions whose [lower, upper) band holds a_w [m/s^2], mildest first: one or
+    two, as the bands overlap (0.55 is "a little" and "fairly uncomfortable")."""
     try:
         a_w = float(a_w)
     except (TypeError, ValueError):
@@ -209,11 +165,8 @@ def comfort_reaction(a_w: float) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class ComfortMetrics:
-    """ISO 2631-1 ride-comfort summary of one acceleration record.
-
-    a_w [m/s^2], crest_factor [-] (NaN for an all-zero record), vdv [m/s^1.75],
-    vdv_needed (crest factor above 9), reaction (Annex C phrases), duration [s].
-    """
+    """a_w [m/s^2], crest_factor (NaN for an all-zero record), vdv [m/s^1.75], vdv_needed
+    (crest factor above 9), reaction (Annex C phrases), duration [s] of one record."""
 
     a_w: float
     crest_factor: float
@@ -224,13 +177,9 @@ class ComfortMetrics:
 
 
 def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> ComfortMetrics:
-    """Weights a (N,) acceleration record [m/s^2] at fs [Hz] once and summarises it.
-
-    window: None (the whole record) or a (N,) bool mask of the samples to measure over.
-    The Wk filter always runs over the whole record from rest, so a window that starts
-    after the filter's start-up transient (about 0.56 s) measures the steady weighting;
-    duration is then the window's [s].
-    """
+    """ComfortMetrics of acc (N,) [m/s^2] at fs [Hz], weighted once over the whole record from
+    rest, then measured over window, an (N,) bool mask (None: all); a window starting after
+    the 0.56 s transient measures the steady weighting; duration is the window's [s]."""
     aw = wk_filter(acc, fs, method=method)
     if window is not None:
         mask = np.asarray(window)

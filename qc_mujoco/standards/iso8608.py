@@ -1,21 +1,13 @@
 """ISO 8608 road roughness: class PSDs, a seeded random road generator, classification.
 
-ISO 8608 describes a road's vertical displacement by its one-sided power spectral density
-in spatial frequency n [cycle/m],
-
-    Gd(n) = Gd(n0) * (n / n0) ** -w,      n0 = 0.1 cycle/m,  w = 2,
-
-with Gd in m^3 (m^2 per cycle/m). The classes A..H differ by their geometric-mean Gd(n0),
-a factor 4 apart, each spanning a factor 2 either side of its mean: A is 16e-6 m^3 (band
-8e-6 .. 32e-6), B 64e-6 (32e-6 .. 128e-6), ... The standard leaves A open below and H open
-above; `classify` follows it. Beware public generators that take the class *upper* limit
-as the class value, or quote Gd(n0) in 1e-8 m^3 instead of 1e-6 m^3 (100x too small).
-
-The generator is the usual sum of sinusoids, evaluated with one inverse FFT: component i at
-n_i = i * dn (dn = 1 / (N dx)) has the deterministic amplitude sqrt(2 Gd(n_i) dn) and a
-uniform random phase from `numpy.random.default_rng(seed)`. Only the phases are random, so
-the profile's variance equals sum(Gd(n_i) dn) exactly and its PSD matches the class PSD in
-expectation; the estimate of a single road scatters like any periodogram.
+A road's one-sided displacement PSD in spatial frequency n [cycle/m] is Gd(n) = Gd(n0)
+(n / n0)^-w, n0 = 0.1 cycle/m, w = 2, Gd in m^3. Classes A..H have geometric-mean Gd(n0) a
+factor 4 apart, each spanning a factor 2 either side (A 16e-6 m^3, band 8e-6 .. 32e-6; B 64e-6
+...), A open below, H open above. Beware generators that take the class upper limit as its
+value, or Gd(n0) in 1e-8 m^3 (100x too small). The generator sums sinusoids by one inverse
+FFT: at n_i = i dn (dn = 1 / (N dx)) the amplitude sqrt(2 Gd(n_i) dn), a uniform random phase
+(numpy.random.default_rng(seed)); so the variance is sum(Gd(n_i) dn) exactly and the PSD
+matches the class in expectation (one road's estimate scatters like any periodogram).
 """
 
 from __future__ import annotations
@@ -36,41 +28,25 @@ ROAD_CLASSES = types.MappingProxyType({letter: 16e-6 * 4**k for k, letter in enu
 
 @dataclass(frozen=True, eq=False)  # eq=False: comparing the arrays with == is ambiguous
 class RoadProfile:
-    """A road's height along its length, on a uniform grid starting at x = 0.
+    """A road's height on a uniform grid from x = 0 (read-only arrays)."""
 
-    Attributes:
-      x: (N,) positions [m], x[i] = i * dx.
-      z: (N,) heights [m]; zero on the flat lead-in, zero mean over the whole profile.
-      road_class: ISO 8608 class letter the road was generated for.
-      seed: seed of the random phases.
-      n_band: (lowest, highest) spatial frequency of the sinusoids used [cycle/m].
-      rough_start: position [m] from which the roughness is at full amplitude
-        (lead-in plus taper); the PSD estimate uses only x >= rough_start.
-    The arrays are read-only.
-    """
-
-    x: np.ndarray
-    z: np.ndarray
+    x: np.ndarray  # (N,) [m], x[i] = i dx
+    z: np.ndarray  # (N,) [m], zero on the flat lead-in, zero mean overall
     road_class: str
     seed: int
-    n_band: tuple[float, float]
-    rough_start: float = 0.0
+    n_band: tuple[float, float]  # [cycle/m] lowest and highest sinusoid used
+    rough_start: float = 0.0  # [m] full roughness from here (lead-in + taper): the PSD's samples
 
     @property
     def dx(self) -> float:
-        """Grid spacing [m]."""
         return float(self.x[1] - self.x[0])
 
     @property
     def length(self) -> float:
-        """Position of the last sample [m]."""
         return float(self.x[-1])
 
     def height_at(self, x) -> np.ndarray:
-        """Height [m] at positions x [m] (any shape), by linear interpolation.
-
-        Raises ValueError for positions outside [0, length]: the road is not extended.
-        """
+        """Height [m] at x [m] (any shape), interpolated; ValueError outside [0, length]."""
         x = np.asarray(x, dtype=float)
         if not np.all(np.isfinite(x)) or np.any(x < 0.0) or np.any(x > self.length):
             raise ValueError(f"x must lie in [0, {self.length:g}] m (the road's extent), "
@@ -103,10 +79,7 @@ def class_band(road_class: str) -> tuple[float, float]:
 
 
 def displacement_psd(n, road_class: str) -> np.ndarray:
-    """One-sided displacement PSD Gd(n) [m^3] of a class at spatial frequencies n [cycle/m].
-
-    n: any shape, positive [cycle/m]. Returns an array of the same shape.
-    """
+    """Gd(n) [m^3] of a class at spatial frequencies n [cycle/m] > 0 (any shape)."""
     gd0 = _check_class(road_class)
     n = np.asarray(n, dtype=float)
     if not np.all(np.isfinite(n)) or np.any(n <= 0.0):
@@ -116,27 +89,14 @@ def displacement_psd(n, road_class: str) -> np.ndarray:
 
 def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int = 0, n_min: float = ISO_BAND[0],
                   n_max: float | None = None, lead_in: float = 5.0, taper: float = 5.0) -> RoadProfile:
-    """A seeded random road of an ISO 8608 class.
+    """A seeded random road of class "A" .. "H", on x = 0, dx, .. <= length [m].
 
-    Args:
-      road_class: "A" .. "H".
-      length: road length [m]; the grid runs from 0 to dx * floor(length / dx).
-      dx: grid spacing [m].
-      seed: seed for `numpy.random.default_rng`; the same seed gives the same phases for
-        every class and band, so changing the class only scales the road (by 2 per class).
-      n_min, n_max: band of spatial frequencies [cycle/m] the road contains. n_max defaults
-        to the standard's upper limit 2.83 cycle/m (wavelength 0.35 m), or to the grid's
-        Nyquist frequency 1 / (2 dx) if that is lower. Only multiples of 1 / (N dx) below
-        the Nyquist frequency are available: a road shorter than 1 / n_min (91 m for the
-        standard's 0.011 cycle/m) starts at its first harmonic; see `n_band` of the result.
-      lead_in: length [m] of flat road (z = 0) at the start, so that a vehicle at rest at
-        x = 0 starts in equilibrium.
-      taper: length [m] after the lead-in over which the roughness is blended in with a
-        raised-cosine ramp (continuous height and slope).
-
-    Returns:
-      RoadProfile with zero-mean z: the rough part is offset by a constant (much smaller than
-      its RMS) so that the whole profile, lead-in included, averages to zero.
+    The same seed gives the same phases for every class and band (a class only scales the
+    road, by 2 per class). n_min, n_max [cycle/m]: the band, n_max by default 2.83 cycle/m
+    (0.35 m) or the Nyquist 1 / (2 dx) if lower; only multiples of 1 / (N dx) exist, so a road
+    shorter than 1 / n_min (91 m) starts at its first harmonic (see n_band). lead_in [m]: flat
+    start, so a car at rest at x = 0 is in equilibrium; taper [m]: a raised-cosine fade-in
+    (continuous height and slope). z is offset by a small constant to average zero overall.
     """
     gd0 = _check_class(road_class)
     length = _check_positive("length", length)
@@ -185,30 +145,14 @@ def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int
                        rough_start=lead_in + taper)
 
 
-def _default_nperseg(nsamples: int) -> int:
-    # The largest power of 2 <= N/4: about 7 half-overlapping Hann segments, which keeps
-    # the resolution near 4 / length while averaging the periodogram's scatter down.
-    return max(16, 2 ** int(math.floor(math.log2(max(nsamples / 4, 1)))))
-
-
 def estimate_psd(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Welch estimate of the one-sided displacement PSD of the rough part of a profile.
-
-    Uses `scipy.signal.welch` (Hann window, 50% overlap, constant detrend) with sampling
-    frequency 1 / dx on the samples with x >= profile.rough_start.
-
-    Args:
-      profile: the road.
-      nperseg: samples per segment; default the largest power of 2 <= N / 4.
-
-    Returns:
-      (n, Gd): (M,) spatial frequencies [cycle/m] and (M,) PSD [m^3].
-    """
+    """(n (M,) [cycle/m], Gd (M,) [m^3]): scipy.signal.welch (Hann, 50% overlap, constant
+    detrend) of the samples x >= rough_start; nperseg default the largest power of 2 <= N / 4."""
     z = profile.z[profile.x >= profile.rough_start]
     if z.size < 16:
         raise ValueError(f"profile must have at least 16 rough samples, got {z.size}")
-    if nperseg is None:
-        nperseg = _default_nperseg(z.size)
+    if nperseg is None:  # ~7 half-overlapping Hann segments, a resolution of ~4 / length
+        nperseg = max(16, 2 ** int(math.floor(math.log2(max(z.size / 4, 1)))))
     elif not (isinstance(nperseg, (int, np.integer)) and 2 <= nperseg <= z.size):
         raise ValueError(f"nperseg must be an integer in [2, {z.size}], got {nperseg!r}")
     import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
@@ -217,25 +161,16 @@ def estimate_psd(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[n
 
 
 def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, float]:
-    """ISO 8608 class of a profile from its estimated PSD.
-
-    Fits Gd(n0) by least squares on log Gd with the slope fixed at -w = -2, over the Welch
-    bins inside the profile's band, leaving out the first three bins (the Hann window's
-    leakage from n = 0). The estimate of log Gd is biased low by about 1/(2 K) for K
-    averaged segments, a few per cent, small against the factor 4 between classes.
-
-    Returns:
-      (letter, gd0): the class whose band contains gd0 (A open below, H open above) and the
-      fitted Gd(n0) [m^3].
-    """
+    """(letter, fitted Gd(n0) [m^3]): least squares on log Gd, slope fixed at -2, over the
+    Welch bins in the profile's band less the first three (the Hann window's leakage from 0).
+    log Gd is biased low by ~1/(2 K) for K segments: a few %, small against the factor 4."""
     n, gd = estimate_psd(profile, nperseg=nperseg)
     lo, hi = profile.n_band
     fit = (n >= max(lo, 3.0 * n[1])) & (n <= hi) & (gd > 0.0)
     if np.count_nonzero(fit) < 3:
         raise ValueError(f"profile must give at least 3 PSD bins in its band [{lo:g}, {hi:g}] cycle/m, "
                          f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg")
-    log_gd0 = np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))
-    gd0 = float(np.exp(log_gd0))
+    gd0 = float(np.exp(np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))))
     for letter, mean in ROAD_CLASSES.items():
         if gd0 < 2.0 * mean:
             return letter, gd0
@@ -243,9 +178,6 @@ def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, 
 
 
 def speed_to_time(profile: RoadProfile, speed: float, t, *, x0: float = 0.0) -> np.ndarray:
-    """Road height [m] under a wheel moving at constant speed: z(x0 + speed * t).
-
-    speed [m/s] >= 0, t [s] any shape, x0 [m] the wheel's position at t = 0.
-    """
+    """z(x0 + speed t) [m]: the height under a wheel at speed [m/s] >= 0, t [s] any shape."""
     speed = _check_positive("speed", speed, allow_zero=True)
     return profile.height_at(x0 + speed * np.asarray(t, dtype=float))
