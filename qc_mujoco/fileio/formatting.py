@@ -1,11 +1,6 @@
-"""Numbers in report text: one formatter, and the few shapes the reports print (quantities
-in a unit, percentages, milliseconds, pairs, ranges, ratios), used by the run table, the
-findings, the recording's panel, the paper, the studies and the validation reports alike:
-no report formats a number itself. A missing or non-finite number prints as MISSING.
-
-Its name shadows the standard library's ``numbers`` only for a script run from inside
-``qc_mujoco/`` (which puts that folder on sys.path); the package imports it as
-``qc_mujoco.fileio.formatting`` and ``import numbers`` stays the standard library's."""
+"""Numbers in report text: the one formatter and the shapes reports print (quantities in a
+unit, percentages, milliseconds, pairs, ranges, ratios), for every report alike. A missing or
+non-finite number prints as MISSING."""
 
 from __future__ import annotations
 
@@ -24,7 +19,6 @@ def fmt(x, spec: str = ".3g") -> str:
 
 
 def pair(a, b, spec: str = ".3f") -> str:
-    """"a / b", each by fmt."""
     return f"{fmt(a, spec)} / {fmt(b, spec)}"
 
 

@@ -1,14 +1,8 @@
-"""The one serialiser from typed results to JSON: frozen dataclasses, mappings, sequences and
-numpy arrays and scalars to plain dicts, lists, numbers, strings, bools and None, with nan
-and inf as null (JSON has no such numbers). Every JSON output goes through :func:`to_json`:
-``run --json``, ``validate --json``, ``linear --json`` and every report's data.json.
-
-A dataclass appears as its fields, in order, under their names. A field may say otherwise
-through its metadata, made by :func:`json_field`: under another key, as a view of its
-value, or not at all; a class may add computed properties with a ``JSON_EXTRA`` tuple of
-their names. Where the class cannot carry that metadata (its module publishes no JSON),
-:func:`fields_json` takes a rename table instead.
-"""
+"""The one serialiser from typed results to JSON (``run --json``, ``validate --json``,
+``linear --json``, every data.json): dataclasses, mappings, sequences, numpy arrays and scalars
+to plain values, nan and inf as null. A dataclass appears as its fields, in order; a field's
+:func:`json_field` metadata may rename, view or omit it, a class's ``JSON_EXTRA`` adds
+properties; :func:`fields_json` takes a rename table for classes that carry no metadata."""
 
 from __future__ import annotations
 
@@ -46,10 +40,7 @@ def fields_json(value, rename: Mapping[str, str | None] | None = None) -> dict:
 
 
 def to_json(value):
-    """``value`` as plain JSON values, recursively: dataclass instances by
-    :func:`fields_json`, mappings to objects (keys as str), lists, tuples and arrays to
-    lists, numpy scalars to numbers, non-finite floats to None; anything else as it is.
-    Complex arrays raise TypeError (give their real and imaginary parts)."""
+    """``value`` as plain JSON values, recursively; complex arrays raise TypeError."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return fields_json(value)
     if isinstance(value, Mapping):

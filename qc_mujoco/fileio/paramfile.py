@@ -1,16 +1,8 @@
-"""Parameter files: QuarterCarParams fields in TOML, read and written.
-
-A parameter file is a flat TOML table of ``field = number`` lines, any subset of
-``linear_ref.QuarterCarParams``'s fields in SI units, for example::
-
-    m_wheel = 60.0        # [kg]
-    bump_clearance = inf  # [m]
-
-:func:`load` returns the fields it sets as a dict, the same overrides the Python API
-(``qc_mujoco.run(params=...)``) and ``--set`` take; the preset they are applied to checks
-each value's range. :func:`dumps` writes a complete parameter set as such a file, with
-units as comments (``qc-mujoco params --vehicle ev``), which :func:`load` reads back exactly.
-"""
+"""Parameter files: a flat TOML table of ``field = number`` lines, any subset of
+``linear_ref.QuarterCarParams``'s fields in SI units (``m_wheel = 60.0``, ``bump_clearance =
+inf``). :func:`load` returns the overrides ``qc.run(params=...)`` and ``--set`` take (ranges are
+checked where applied); :func:`dumps` writes a complete set with units as comments
+(``qc-mujoco params``), which :func:`load` reads back exactly."""
 
 from __future__ import annotations
 
@@ -25,21 +17,15 @@ from qc_mujoco.errors import QcError
 
 __all__ = ["load", "loads", "dumps", "MAX_BYTES"]
 
-# The largest parameter file read [bytes]: a complete one (`qc-mujoco params`) is ~1 kB;
-# 1 MB leaves room for any comments and refuses a wrong file (a road, a log) before reading it.
+# The largest parameter file read [bytes]: a complete one is ~1 kB; 1 MB leaves room for any
+# comments and refuses a wrong file (a road, a log) before reading it.
 MAX_BYTES = 1_000_000
 
 # What each field is, for the comments of a written file (units from FIELD_UNITS).
 DESCRIPTIONS = {
-    "m_seat": "driver + seat mass",
-    "m_body": "sprung mass",
-    "m_wheel": "unsprung mass",
-    "k_seat": "seat stiffness",
-    "k_susp": "suspension stiffness",
-    "k_tyre": "tyre stiffness",
-    "c_seat": "seat damping",
-    "c_susp": "suspension damping",
-    "c_tyre": "tyre damping",
+    "m_seat": "driver + seat mass", "m_body": "sprung mass", "m_wheel": "unsprung mass",
+    "k_seat": "seat stiffness", "k_susp": "suspension stiffness", "k_tyre": "tyre stiffness",
+    "c_seat": "seat damping", "c_susp": "suspension damping", "c_tyre": "tyre damping",
     "wheel_radius": "loaded tyre radius",
     "bump_clearance": "suspension compression before the bump stop engages; inf: no stop",
     "rebound_clearance": "suspension extension before the rebound stop engages; inf: no stop",
@@ -48,14 +34,9 @@ DESCRIPTIONS = {
 
 
 def load(path: str | os.PathLike) -> dict[str, float]:
-    """The fields set by the TOML parameter file at ``path``, {field: value [SI]}.
-
-    Raises QcError (one line, naming the file) when the file cannot be read or is not a
-    regular file (a FIFO would block the read forever: qc_mujoco.fileio.files.read_input), is
-    larger than MAX_BYTES, is not TOML, names a field that does not exist (the message lists
-    those that do) or gives a value that is not a number. Ranges are checked where the
-    values are applied (runner.resolve_params raises ParameterError naming the field).
-    """
+    """{field: value [SI]} set by the file; a one-line QcError naming it when it cannot be read,
+    is not a regular file, is over MAX_BYTES, is not TOML, names an unknown field (the message
+    lists those that exist) or gives a value that is not a number."""
     name = os.fspath(path)
     size = files.input_size(name, what="parameter file")  # a FIFO, device or folder is refused, never opened
     if size > MAX_BYTES:
@@ -90,15 +71,12 @@ def loads(text: str | bytes, *, source: str = "<string>") -> dict[str, float]:
 
 
 def _toml_float(value: float) -> str:
-    # repr round-trips a float exactly, and its forms (1e-05, 44071.0) are TOML floats;
-    # TOML spells infinity 'inf'.
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    return repr(float(value))
+    # repr round-trips a float exactly, and its forms (1e-05, 44071.0) are TOML floats.
+    return ("inf" if value > 0 else "-inf") if math.isinf(value) else repr(float(value))
 
 
 def dumps(params: QuarterCarParams, *, title: str | None = None) -> str:
-    """``params`` as a parameter file: every field, one line each, its unit as a comment."""
+    """``params`` as a parameter file, one field a line, its unit as a comment."""
     lines = [f"# {title}" if title else "# qc-mujoco parameter file",
              "# QuarterCarParams fields in SI units; give any subset with --params FILE.toml", ""]
     values = {name: _toml_float(v) for name, v in params.to_dict().items()}

@@ -1,16 +1,11 @@
-"""Writing reports: a folder with a Markdown file, PNG figures and a JSON file of every
-figure's data, put in place only when complete, and never over anything but a report
-this module wrote (see :class:`Report`).
-
-Used by ``qc-mujoco validate`` and ``qc-mujoco paper``. Numerics stay out of here: callers
-pass plain data and matplotlib figures (or their PNG bytes).
-"""
+"""Report folders (``validate``, ``paper``, sweeps): a Markdown file, PNG figures and a JSON
+file of every figure's data, put in place only when complete, and never over anything but a
+report this module wrote. Callers pass plain data and matplotlib figures (or PNG bytes)."""
 
 from __future__ import annotations
 
-import errno
+import contextlib
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -18,14 +13,15 @@ from pathlib import Path
 
 from qc_mujoco.fileio import files
 from qc_mujoco.errors import QcError
+from qc_mujoco.fileio.files import os_reason
+from qc_mujoco.fileio.formatting import fmt
 from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.fileio.resources import existing_folder
 
 __all__ = ["ENGINE_STYLE", "MANIFEST", "MARKER", "REFERENCE_STYLE", "Report", "VEHICLE_COLORS", "VEHICLE_LABELS",
            "check_out_dir"]
 
-# One look for every figure: ICE and EV always in these colours, engine and reference in
-# these line styles.
+# One look for every figure: ICE and EV in these colours, engine and reference in these styles.
 VEHICLE_COLORS = {"ice": "#1f77b4", "ev": "#d62728"}
 VEHICLE_LABELS = {"ice": "ICE", "ev": "EV (in-wheel motor)"}
 ENGINE_STYLE = {"linestyle": "-", "linewidth": 1.6}
@@ -34,28 +30,17 @@ SAVEFIG = {"dpi": 110, "bbox_inches": "tight", "metadata": {"Software": None}}  
 
 
 class Report:
-    """A report folder assembled in a temporary folder beside ``out_dir`` and moved into
-    place by :meth:`finish`; if the work fails first (an exception, Ctrl-C, SIGTERM),
-    ``out_dir`` is left as it was and the temporary folder is removed.
-
-    ``out_dir`` may be new, empty, or a report this module wrote: one holding the
-    manifest MANIFEST that lists its files, and nothing else. It is checked when the
-    report starts (:func:`check_out_dir`) and again just before the swap, so that files
-    added meanwhile are never lost (the report is then refused, and the new one kept
-    beside it under a visible name). Folders get the mode mkdir gives (0o777 less the
-    umask), files the mode open gives. No folder is deleted but the old report being
-    replaced and the temporary ones this report made.
-
-    Use as a context manager::
+    """A report folder assembled in a temporary folder beside ``out_dir`` and moved into place
+    by :meth:`finish`; should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir``
+    is left as it was and the temporary removed. ``out_dir`` may be new, empty, or a report
+    this module wrote (its MANIFEST lists its files, and it holds nothing else): checked at the
+    start (:func:`check_out_dir`) and again before the swap, so that files added meanwhile are
+    never lost (the new report is then kept beside it). Folders and files get the modes mkdir
+    and open give. ``cache``: the run cache its figures may be kept in (analyses.figures).
 
         with Report(out, "Validation") as rep:
             rep.text("Some **markdown**.")
             rep.figure("convergence", fig, data={...}, caption="...")
-            rep.table(["a", "b"], [[1, 2]])
-        # out/report.md, out/*.png, out/data.json, out/.qc-mujoco-manifest.json now exist
-
-    ``cache``: the run cache its figures may be kept in (qc_mujoco.analyses.figures: an open
-    RunCache, or what qc_mujoco.pipeline.cache.open_cache takes; False none).
     """
 
     def __init__(self, out_dir: str | os.PathLike, title: str, *, cache=False):
@@ -67,11 +52,10 @@ class Report:
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".part", dir=parent))
             os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
         except OSError as exc:
-            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
-        # SIGTERM cleans up as Ctrl-C does, while the report is open (until finish or exit).
-        self._sigterm = files.terminate_as_interrupt()
-        self._sigterm.__enter__()
-        self._sigterm_active = True
+            raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
+        # SIGTERM cleans up as Ctrl-C does while the report is open.
+        self._sigterm = contextlib.ExitStack()  # close() restores the handler; a second does nothing
+        self._sigterm.enter_context(files.terminate_as_interrupt())
         self._lines = [f"# {title}", ""]
         self._data: dict = {}
         self._done = False
@@ -86,34 +70,21 @@ class Report:
         finally:
             if not self._done:
                 shutil.rmtree(self._tmp, ignore_errors=True)
-            self._restore_sigterm()
-
-    def _restore_sigterm(self) -> None:
-        if self._sigterm_active:
-            self._sigterm_active = False
-            self._sigterm.__exit__(None, None, None)
+            self._sigterm.close()
 
     def text(self, markdown: str) -> None:
         self._lines += [markdown.rstrip(), ""]
 
     def table(self, header: list[str], rows: list[list]) -> None:
-        def cell(v):
-            if isinstance(v, float):
-                return "-" if not math.isfinite(v) else f"{v:.4g}"
-            return str(v)
-
-        self._lines.append("| " + " | ".join(header) + " |")
-        self._lines.append("|" + "|".join("---" for _ in header) + "|")
-        self._lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
-        self._lines.append("")
+        self._lines += ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+        cells = ([fmt(v, ".4g") if isinstance(v, float) else str(v) for v in row] for row in rows)
+        self._lines += ["| " + " | ".join(row) + " |" for row in cells] + [""]
 
     def data(self, key: str, value) -> None:
-        """Add ``value`` to data.json under ``key``."""
         self._data[key] = to_json(value)
 
     def figure(self, name: str, fig, *, data=None, caption: str = "") -> Path:
-        """Save a matplotlib figure, or a figure's PNG bytes, as <name>.png (and its data
-        under data.json[name])."""
+        """A matplotlib figure or PNG bytes as <name>.png, ``data`` under data.json[name]."""
         path = self._tmp / f"{name}.png"
         try:
             if isinstance(fig, bytes):
@@ -125,8 +96,8 @@ class Report:
                     fig.savefig(path, **SAVEFIG)
                 finally:
                     plt.close(fig)
-        except OSError as exc:  # a full disk, a quota: one line, and __exit__ removes the temporary
-            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+        except OSError as exc:  # a full disk: one line, and __exit__ removes the temporary
+            raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
         if data is not None:
             self.data(name, data)
         self._lines += [f"![{caption or name}]({name}.png)", ""]
@@ -144,7 +115,7 @@ class Report:
             (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n",
                                               encoding="utf-8")
         except OSError as exc:
-            raise QcError(f"cannot write the report to {self.out_dir}: {_reason(exc)}") from None
+            raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
         try:
             _check_replaceable(self.out_dir)  # again: files may have appeared while the work ran
         except QcError as exc:
@@ -152,7 +123,7 @@ class Report:
             try:
                 self._tmp.rename(kept)
             except OSError as move:
-                raise QcError(f"{exc}; the new report could not be kept: {_reason(move)}") from None
+                raise QcError(f"{exc}; the new report could not be kept: {os_reason(move)}") from None
             self._done = True
             raise QcError(f"{exc}; the new report is in {kept}") from None
         try:
@@ -168,9 +139,9 @@ class Report:
             else:
                 self._tmp.rename(self.out_dir)
         except OSError as exc:
-            raise QcError(f"cannot put the report in place at {self.out_dir}: {_reason(exc)}") from None
+            raise QcError(f"cannot put the report in place at {self.out_dir}: {os_reason(exc)}") from None
         self._done = True
-        self._restore_sigterm()
+        self._sigterm.close()
         return self.out_dir / "report.md"
 
 
@@ -187,23 +158,9 @@ def _free_sibling(path: Path, tag: str, *, hidden: bool = False) -> Path:
     raise QcError(f"cannot find a free name beside {path}")
 
 
-def _manifest_files(path: Path) -> list[str] | None:
-    """The file names the manifest in ``path`` lists, or None where there is none or it is not ours."""
-    try:
-        manifest = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(manifest, dict):  # valid JSON, but not a manifest: a list, a number
-        return None
-    names = manifest.get("files")
-    if manifest.get("written_by") != "qc-mujoco" or not isinstance(names, list):
-        return None
-    return [n for n in names if isinstance(n, str)]
-
-
 def _check_replaceable(path: Path) -> None:
-    """Raise QcError unless ``path`` is absent, an empty folder, or a report folder this
-    module wrote holding exactly the files its manifest lists (regular files, no links)."""
+    """QcError unless ``path`` is absent, empty, or a report this module wrote holding exactly
+    the files its manifest lists (regular files, no links)."""
     if os.path.islink(path):
         raise QcError(f"refusing to replace {path}: it is a symbolic link; give a new folder")
     if not path.exists():
@@ -213,11 +170,15 @@ def _check_replaceable(path: Path) -> None:
     present = sorted(p.name for p in path.iterdir())
     if not present:
         return
-    listed = _manifest_files(path)
-    if listed is None or MARKER not in present:
+    try:  # the names the manifest lists, where it is ours
+        manifest = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
+        listed = manifest["files"] if manifest.get("written_by") == "qc-mujoco" else None
+    except (OSError, ValueError, AttributeError, KeyError, TypeError):  # not JSON, not an object
+        listed = None
+    if not isinstance(listed, list) or MARKER not in present:
         raise QcError(f"refusing to replace {path}: it is not empty and holds no {MARKER} with a {MANIFEST} "
                       f"from an earlier report; give a new or empty folder")
-    extra = sorted(set(present) - set(listed) - {MANIFEST})
+    extra = sorted(set(present) - {n for n in listed if isinstance(n, str)} - {MANIFEST})
     odd = [n for n in present if n not in extra and ((path / n).is_symlink() or not (path / n).is_file())]
     if extra or odd:
         names = ", ".join(extra + odd)
@@ -226,15 +187,13 @@ def _check_replaceable(path: Path) -> None:
 
 
 def check_out_dir(out_dir: str | os.PathLike) -> Path:
-    """The absolute report folder for ``out_dir``, checked before any work is done: it must
-    be new, empty, or a report folder written before by this module (its manifest lists
-    every file in it), never the working folder or one above it; its name must leave room
-    for the temporary names written beside it, and a file must be creatable where it goes.
-    Raises QcError naming the problem."""
+    """The absolute report folder for ``out_dir``, checked before any work: new, empty or a
+    report this module wrote, never the working folder or one above it, its name leaving room
+    for the temporary names beside it, and a file creatable where it goes."""
     try:
         path = Path(os.path.abspath(out_dir))
     except OSError as exc:  # the working folder is gone
-        raise QcError(f"cannot write the report to {_short(out_dir)}: {_reason(exc)}") from None
+        raise QcError(f"cannot write the report to {_short(out_dir)}: {os_reason(exc)}") from None
     try:
         _check_name_lengths(path)
         cwd = Path.cwd().resolve()
@@ -247,39 +206,29 @@ def check_out_dir(out_dir: str | os.PathLike) -> Path:
             if parent.exists():
                 if not parent.is_dir():
                     raise QcError(f"cannot write the report to {path}: {parent} is a file")
-                # The folders below it do not exist yet: what they need is checked by creating a
-                # file here (a read-only folder, /proc, a full inode table fail now, not at the end).
+                # A file created here: a read-only folder, /proc, a full inode table fail now.
                 files.probe_folder(parent, what=f"the report {_short(path)}", create=False)
                 break
     except OSError as exc:
-        raise QcError(f"cannot write the report to {_short(path)}: {_reason(exc)}") from None
+        raise QcError(f"cannot write the report to {_short(path)}: {os_reason(exc)}") from None
     return path
 
 
-# The longest name a report writes beside its folder NAME: ".NAME.old-<pid>-<n>" (_free_sibling)
-# and mkdtemp's ".NAME.<8 characters>.part"; a pid has at most 7 digits on Linux (pid_max
-# 4,194,304), n at most 4: 1 + 5 + 7 + 1 + 4 = 18 bytes, rounded up.
+# The longest name written beside a report folder NAME: ".NAME.old-<pid>-<n>" (a pid at most 7
+# digits on Linux, n at most 4: 18 bytes) and mkdtemp's ".NAME.<8 characters>.part", rounded up.
 SIBLING_EXTRA_BYTES = 24
 NAME_MAX_DEFAULT, PATH_MAX_DEFAULT = 255, 4096  # Linux's, where the file system does not say
 LONGEST_FILE = "/.qc-mujoco-manifest.json"  # the longest name a report holds but its figures'
 
 
-def _limits(path: Path) -> tuple[int, int]:
-    """(longest file name, longest path) in bytes on the file system where ``path`` would go."""
-    folder = existing_folder(path)
-    out = []
+def _check_name_lengths(path: Path) -> None:
+    limits = []  # (longest file name, longest path) [bytes] on the file system where it would go
     for name, default in (("PC_NAME_MAX", NAME_MAX_DEFAULT), ("PC_PATH_MAX", PATH_MAX_DEFAULT)):
         try:
-            out.append(int(os.pathconf(folder, name)))
+            limits.append(int(os.pathconf(existing_folder(path), name)))
         except (OSError, ValueError, AttributeError):
-            out.append(default)
-    return out[0], out[1]
-
-
-def _check_name_lengths(path: Path) -> None:
-    """Raise QcError when a part of ``path`` is longer than the file system allows, or the
-    folder's name leaves no room for the temporary names written beside it."""
-    name_max, path_max = _limits(path)
+            limits.append(default)
+    name_max, path_max = limits
     for part in path.parts[1:]:
         if len(os.fsencode(part)) > name_max:
             raise QcError(f"cannot write the report to {_short(path)}: the name {_short(part)} is "
@@ -301,19 +250,10 @@ SHORT_CHARS = 60  # names longer than this are cut in messages (a 4 kB path in o
 
 
 def _short(path) -> str:
-    """``path`` as text for a message: whole up to SHORT_CHARS characters, else its start
-    and end around "...", with its length."""
+    """``path`` for a message: up to SHORT_CHARS characters, else its ends around "..."."""
     text = os.fsdecode(path) if isinstance(path, bytes) else str(path)
     if len(text) <= SHORT_CHARS:
         return text
     keep = SHORT_CHARS // 2
     return f"{text[:keep]}...{text[-keep:]} ({len(text)} characters)"
 
-
-def _reason(exc: OSError) -> str:
-    """The one-line reason of a failed file operation."""
-    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
-        return "no space left on the device"
-    if exc.errno == errno.ENAMETOOLONG:
-        return "the file name is too long"
-    return exc.strerror or str(exc)

@@ -11,10 +11,8 @@ from qc_mujoco.pipeline.runner import RunResult
 
 
 def to_dict(result: RunResult) -> dict:
-    """The run as one JSON-safe object (what ``qc-mujoco run --json`` prints). Every
-    wall-clock figure is in the one ``timing`` object, so two identical runs give identical
-    output apart from it, and from ``settings_advice`` (its rungs' measured costs, and the
-    cheapest rung they make; null unless advice was asked for: qc.run(..., advice=True))."""
+    """What ``qc-mujoco run --json`` prints. Wall-clock figures are only in ``timing`` and in
+    ``settings_advice`` (its rungs' measured costs; null unless qc.run(..., advice=True))."""
     c = result.comparison
     contact = fields_json(c.contact)
     if c.flights is not None:
@@ -59,25 +57,24 @@ def to_dict(result: RunResult) -> dict:
 
 
 def advice_dict(ladder) -> dict | None:
-    """An advice.Ladder as JSON: its fields (a rung's cost as ``cost_s_per_s``), its
-    cheapest passing rung, the one cheaper than the run (if any), the front and the findings."""
+    """An advice.Ladder as JSON (a rung's cost as ``cost_s_per_s``), its cheapest passing rung,
+    the one cheaper than the run (if any), the front (rung indices) and the findings."""
     if ladder is None:
         return None
+
+    def rung(r):
+        return None if r is None else fields_json(r, {"cost": "cost_s_per_s"})
+
     out = fields_json(ladder, {"rungs": None, "predicted": "predicted_timesteps"})
     out.update({
-        "rungs": [_rung_json(r) for r in ladder.rungs],
-        "cheapest_pass": _rung_json(ladder.cheapest_pass), "cheaper_pass": _rung_json(ladder.cheaper_pass),
-        "front": [ladder.rungs.index(r) for r in ladder.front], "findings": advice_findings(ladder)})
+        "rungs": [rung(r) for r in ladder.rungs], "cheapest_pass": rung(ladder.cheapest_pass),
+        "cheaper_pass": rung(ladder.cheaper_pass), "front": [ladder.rungs.index(r) for r in ladder.front],
+        "findings": advice_findings(ladder)})
     return to_json(out)
 
 
-def _rung_json(rung) -> dict | None:
-    return None if rung is None else fields_json(rung, {"cost": "cost_s_per_s"})
-
-
 def format_ladder(ladder) -> str:
-    """The rungs as a table, cheapest first: '*' marks the speed-accuracy front, '->' the
-    cheapest passing rung."""
+    """The rungs as a table, cheapest first: '*' the speed-accuracy front, '->' the cheapest pass."""
     front, best = set(map(id, ladder.front)), ladder.cheapest_pass
     lines = [f"settings graded on this scenario (NRMSE: worst displacement against the exact reference, tolerance "
              f"{percent(ladder.tolerance, 'g')}; cost: MuJoCo seconds per simulated second, measured; * the front, "
@@ -86,17 +83,13 @@ def format_ladder(ladder) -> str:
     for r in sorted(ladder.rungs, key=lambda r: (math.isnan(r.cost), nan_to_zero(r.cost), r.timestep)):
         flights = "-" if r.flights_agree is None else "agree" if r.flights_agree else "disagree"
         lines.append(f"{'->' if r is best else '  '}{r.integrator:<13} {quantity(r.timestep, 'ms', 'g'):>10} "
-                     f"{_pct(r.nrmse):>9} {flights:>9} {r.verdict:>9} {fmt(r.cost, '.2g'):>8}"
+                     f"{percent(r.nrmse, '.3g'):>9} {flights:>9} {r.verdict:>9} {fmt(r.cost, '.2g'):>8}"
                      f"{'*' if id(r) in front else ' '} {r.role}" + (f": {r.note}" if r.note else ""))
     return "\n".join(lines)
 
 
-def _fmt(x: float) -> str:
-    return fmt(x, ".4g")
-
-
 def format_run(result: RunResult) -> str:
-    """A plain-text report: header, per-channel table, contact diagnostics, verdict."""
+    """The plain-text report: header, per-channel table, contact, flights, findings, verdict."""
     s, c = result.scenario, result.comparison
     opts = ", ".join(f"{k}={fmt(v, 'g')}" if isinstance(v, float) else f"{k}={v}" for k, v in s.options.items())
     lines = [
@@ -108,8 +101,9 @@ def format_run(result: RunResult) -> str:
     ]
     for name, m in c.channels.items():
         lines.append(
-            f"{name:<12} {m.unit:<6} {_fmt(m.peak_engine):>12} {_fmt(m.peak_reference):>12} {_fmt(m.max_abs_error):>11} "
-            f"{_fmt(m.rms_error):>11} {_pct(m.nrmse):>9} {fmt(m.peak_time_difference, '>11.4f')}")
+            f"{name:<12} {m.unit:<6} {fmt(m.peak_engine, '.4g'):>12} {fmt(m.peak_reference, '.4g'):>12} "
+            f"{fmt(m.max_abs_error, '.4g'):>11} {fmt(m.rms_error, '.4g'):>11} {percent(m.nrmse, '.3g'):>9} "
+            f"{fmt(m.peak_time_difference, '>11.4f')}")
     k = c.contact
     lines.append("")
     if k.applicable:
@@ -129,7 +123,21 @@ def format_run(result: RunResult) -> str:
     else:
         lines.append("contact: none modelled (kinematic road under the tyre spring)")
     if c.flights is not None:
-        lines += _flight_lines(c.flights)
+        f = c.flights
+
+        def times(flights):
+            return ", ".join(f"{fmt(x.lift_off_s, '.4f')}-{'end' if x.landing_s is None else fmt(x.landing_s, '.4f')} s"
+                             for x in flights[:4]) + (" ..." if len(flights) > 4 else "") or "none"
+
+        lines += [
+            f"  exact reference flights     {len(f.reference_flights)}: {times(f.reference_flights)}",
+            f"  engine flights              {len(f.engine_flights)}: {times(f.engine_flights)}",
+            f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
+            f"  lift-off / landing error    {milliseconds(f.lift_off_time_error_s)} / "
+            f"{milliseconds(f.landing_time_error_s)} (tolerance {milliseconds(f.time_tolerance_s)} "
+            f"+ gap term); "
+            f"airborne time {milliseconds(f.airborne_time_error_s, '+.2f')}",
+        ]
     else:
         lines.append(f"  linear tyre would pull      {'yes' if k.reference_predicts_lift_off else 'no'} "
                      f"(its smallest tyre force {quantity(k.reference_min_tyre_force_n, 'N', '.1f')})")
@@ -142,21 +150,3 @@ def format_run(result: RunResult) -> str:
         lines += ["", format_ladder(ladder)]
     return "\n".join(lines)
 
-
-def _flight_lines(f) -> list[str]:
-    def times(flights):
-        return ", ".join(f"{fmt(x.lift_off_s, '.4f')}-{'end' if x.landing_s is None else fmt(x.landing_s, '.4f')} s"
-                         for x in flights[:4]) + (" ..." if len(flights) > 4 else "") or "none"
-
-    return [
-        f"  exact reference flights     {len(f.reference_flights)}: {times(f.reference_flights)}",
-        f"  engine flights              {len(f.engine_flights)}: {times(f.engine_flights)}",
-        f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
-        f"  lift-off / landing error    {milliseconds(f.lift_off_time_error_s)} / "
-        f"{milliseconds(f.landing_time_error_s)} (tolerance {milliseconds(f.time_tolerance_s)} + gap term); "
-        f"airborne time {milliseconds(f.airborne_time_error_s, '+.2f')}",
-    ]
-
-
-def _pct(x: float) -> str:
-    return percent(x, ".3g")

@@ -1,16 +1,6 @@
-"""Writes a :class:`~qc_mujoco.pipeline.runner.RunResult` to Rerun: a ``.rrd`` file or a live viewer.
-
-One module per concern (entities: paths and colours; scene: the 3D scene; series: one
-Scalars entity per channel; panel: the report; layout: the blueprint; stream: the logging
-sequence and the content-hash recording id; writer: files; viewer: the live viewer; arrow:
-pandas kept out of the command's process);
-:func:`stream.log_run` logs the whole content, so :func:`save` and :func:`spawn` record the
-same thing, and two identical runs give recordings that ``rerun rrd compare`` finds equal.
-
-The names below are imported on first use (PEP 562): ``writer``'s checks (check_destination,
-DEFAULT_OUT_DIR, ...) import no Rerun, so a run that writes no recording never pays for
-Rerun's import (~0.3-0.5 s); the modules that log import it.
-"""
+"""Writes a RunResult to Rerun, a ``.rrd`` file or a live viewer: one module per concern, and
+:func:`stream.log_run` logs the whole content for both. Names are imported on first use (PEP
+562): ``writer``'s checks import no Rerun, so a run without a recording never pays its ~0.4 s."""
 
 from __future__ import annotations
 
@@ -36,11 +26,9 @@ __all__ = sorted(_PUBLIC)
 def __getattr__(name: str):
     if name in _MODULES:  # recording.series, ...: importing it makes it an attribute
         return _importlib.import_module(f"{__name__}.{name}")
-    module = _PUBLIC.get(name)
-    if module is None:
+    if name not in _PUBLIC:
         raise AttributeError(f"module 'qc_mujoco.recording' has no attribute {name!r}")
-    value = getattr(_importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value  # later uses skip this function
+    value = globals()[name] = getattr(_importlib.import_module(f"{__name__}.{_PUBLIC[name]}"), name)
     return value
 
 

@@ -1,17 +1,10 @@
-"""Rerun's arrays without pandas: a command that writes one recording and exits skips pandas' import.
+"""Rerun's arrays without pandas: a command that writes one recording and exits skips pandas.
 
-Rerun converts every value it logs with ``pyarrow.array``, whose first call asks pyarrow's
-pandas shim whether pandas is installed, which imports pandas (0.3-0.5 s measured here, a
-third of a default ``qc-mujoco run``) only to learn that none of the values are pandas
-objects. While :func:`pandas_hidden` is in force, pandas cannot be imported, so the shim
-records it as absent and the arrays are built from the same numpy arrays and lists, byte for
-byte the same (``rerun rrd compare`` finds the recordings equal).
-
-For a process that goes on, and may use pandas with pyarrow, this is not free: the shim keeps
-"absent" until a pyarrow call that needs pandas (``Table.from_pandas``, ``to_pandas``) imports
-it, and until then ``pyarrow.array`` of a pandas Series reads it as a plain sequence. So only
-the command line uses it (cli/run.py); the API's ``save`` leaves pandas alone. Where pandas is
-already imported, nothing changes.
+Rerun converts every value with ``pyarrow.array``, whose first call asks pyarrow's pandas shim
+whether pandas is installed, which imports it (0.3-0.5 s, a third of a default ``qc-mujoco
+run``). While :func:`pandas_hidden` is in force pandas cannot be imported, the shim records it
+absent, and the arrays are byte for byte the same. The shim keeps "absent" afterwards until a
+call that needs pandas imports it, so only the command line uses this (cli/run.py).
 """
 
 from __future__ import annotations
@@ -34,8 +27,7 @@ class _NoPandas:
 
 @contextlib.contextmanager
 def pandas_hidden():
-    """While in force, ``import pandas`` fails, unless pandas is already imported; afterwards
-    it imports as usual."""
+    """While in force ``import pandas`` fails, unless pandas is already imported."""
     if "pandas" in sys.modules:
         yield
         return

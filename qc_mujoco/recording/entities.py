@@ -1,6 +1,5 @@
-"""What a recording holds, by name: application id, timelines, entity paths, and the
-colours, widths and drawing sizes of everything drawn (one place for every constant of
-the recording; the modules beside this one use them, tests and users select by them)."""
+"""Every constant of a recording: application id, timelines, entity paths, colours, widths and
+drawing sizes (the modules beside this one use them, tests and users select by them)."""
 
 from __future__ import annotations
 
@@ -8,9 +7,7 @@ from qc_mujoco.sim.model import TERRAIN_WIDTH
 
 APPLICATION_ID = "qc-mujoco"
 
-# Timelines: simulated time (a duration) and the integration step (a sequence).
-TIME = "sim_time"
-STEP = "step"
+TIME, STEP = "sim_time", "step"  # timelines: simulated time (a duration), the integration step (a sequence)
 
 # --- Entity paths -------------------------------------------------------------------------
 WORLD = "world"  # the 3D space, z up, metres
@@ -33,8 +30,7 @@ SPRINGS = {  # each a unit zig-zag, moved to its lower end and stretched to its 
 CONTACT = "world/car/contact"  # the road's force on the tyre, from the contact point
 REPORT = "report"
 
-# Time series: one entity per channel, PLOTS/<channel>, logged as Rerun's Scalars archetype
-# with one named series per instance (see qc_mujoco.recording.series).
+# Time series: one entity per channel, PLOTS/<channel>, one named series per instance (series.py).
 PLOTS = "plots"
 ROAD_INPUT = "road_input"  # PLOTS/road_input: the road given to the reference, the engine's tread
 TYRE_LOAD = "tyre_load"  # PLOTS/tyre_load: the reference's tyre load, the engine's contact force
@@ -42,8 +38,7 @@ AIRBORNE_PLOT = "airborne"  # PLOTS/airborne: reference, engine; 1 while airborn
 SCALARS = "Scalars:scalars"  # the component (column) that holds every series' values
 ENGINE, REFERENCE, ERROR = "engine", "reference", "error"  # the series of a channel
 ROAD_FIELD, TREAD_FIELD = "road", "tread"  # the series of PLOTS/road_input
-# The series of each entity, in instance order: the reference first, so that the engine is
-# drawn over it (a plot draws an entity's instances in order), then the error.
+# The series of each entity in instance order: the reference first, so that the engine is drawn over it.
 CHANNEL_SERIES = (REFERENCE, ENGINE, ERROR)
 ROAD_INPUT_SERIES = (ROAD_FIELD, TREAD_FIELD)
 TYRE_LOAD_SERIES = AIRBORNE_SERIES = (REFERENCE, ENGINE)
@@ -59,17 +54,12 @@ ENGINE_COLOR = (31, 119, 180, 255)  # MuJoCo, on every plot
 REFERENCE_COLOR = (255, 127, 14, 255)  # the linear reference, on every plot
 ERROR_COLOR = (214, 39, 40, 255)
 REFERENCE_WIDTH, ENGINE_WIDTH = 3.0, 1.5  # the reference wide underneath, the engine on top
-ROAD_COLOR = (110, 110, 116, 255)
-ROAD_EDGE_COLOR = (230, 230, 230, 255)
-SEAT_COLOR = (51, 115, 204, 255)  # the MJCF materials
-BODY_COLOR = (204, 77, 64, 255)
-TYRE_COLOR = (38, 38, 38, 255)
-TYRE_AIRBORNE_COLOR = (230, 30, 30, 255)
-HUB_COLOR = (179, 179, 184, 255)
-CARRIAGE_COLOR = (140, 140, 140, 255)
+ROAD_COLOR, ROAD_EDGE_COLOR = (110, 110, 116, 255), (230, 230, 230, 255)
+SEAT_COLOR, BODY_COLOR = (51, 115, 204, 255), (204, 77, 64, 255)  # the MJCF materials
+TYRE_COLOR, TYRE_AIRBORNE_COLOR = (38, 38, 38, 255), (230, 30, 30, 255)
+HUB_COLOR, CARRIAGE_COLOR = (179, 179, 184, 255), (140, 140, 140, 255)
 SPRING_COLORS = {"seat": (77, 179, 255, 255), "suspension": (255, 204, 51, 255), "tyre": (77, 255, 102, 255)}
-FORCE_COLOR = (255, 140, 0, 255)
-AIRBORNE_COLOR = (230, 30, 30, 255)
+FORCE_COLOR, AIRBORNE_COLOR = (255, 140, 0, 255), (230, 30, 30, 255)
 REFERENCE_AIRBORNE_COLOR = REFERENCE_COLOR
 # Each series' line (colour, width), logged with its entity so that any view draws it so.
 SERIES_STYLE = {
@@ -78,26 +68,19 @@ SERIES_STYLE = {
     ERROR: (ERROR_COLOR, ENGINE_WIDTH),
 }
 
-# --- Geometry of the drawing [m]: read from the MJCF (qc_mujoco.sim.model.layout), except ----
-# what is drawn only, not in the model: an axle sticking out of the tyre on the viewer's
-# side (-y), out to the line where the MJCF's spring sites are, so that the tyre does not
-# hide the springs, and the force arrow between the tyre and the springs.
-AXLE_HALF_LENGTH, AXLE_RADIUS = 0.3, 0.025
-CONTACT_Y = -0.2
+# --- Geometry [m]: from the MJCF (sim.model.layout) but what is drawn only: an axle out of the
+# tyre on the viewer's side (-y) to the springs' line, so the tyre does not hide them, and the arrow.
+AXLE_HALF_LENGTH, AXLE_RADIUS, CONTACT_Y = 0.3, 0.025, -0.2
 SPRING_COILS, SPRING_WIDTH = 6, 0.04  # zig-zags, their half width
 SPRING_LINE_POINTS = 2.0  # line width in UI points: unaffected by the spring's stretch
-FORCE_SCALE = 1e-4  # m per N: the static load of ~3 kN is a 0.3 m arrow
-FORCE_ARROW_RADIUS = 0.012
-AIRBORNE_LABEL = "AIRBORNE"
-AIRBORNE_AT = (0.5, -0.3, 0.0)  # label position from the tyre centre: beside the tyre
-REFERENCE_AIRBORNE_LABEL = "REFERENCE AIRBORNE"
-REFERENCE_AIRBORNE_AT = (0.5, -0.3, -0.12)  # below the engine's label
+FORCE_SCALE, FORCE_ARROW_RADIUS = 1e-4, 0.012  # m per N: the static load of ~3 kN is a 0.3 m arrow
+AIRBORNE_LABEL, AIRBORNE_AT = "AIRBORNE", (0.5, -0.3, 0.0)  # position from the tyre centre: beside it
+REFERENCE_AIRBORNE_LABEL, REFERENCE_AIRBORNE_AT = "REFERENCE AIRBORNE", (0.5, -0.3, -0.12)  # below it
 CAMERA_OFFSET, CAMERA_TARGET_Z = (0.9, -2.6, 1.0), 0.5  # eye from the tread centre; look-at height
 TERRAIN_DEPTH = 0.3  # drawn below the profile's lowest point
 ROAD_PLATE_HALF = (1.0, TERRAIN_WIDTH / 2, 0.05)
 
-# The 3D scene is sampled down to this rate, plus every sample where the tyre lands or
-# leaves: above a screen's 60 Hz refresh, and each moving part costs ~30 bytes per row, so
-# at 1 kHz the scene alone would be ~5 MB for 10 s (measured: 1.0 MB at 200 Hz, 0.5 at
-# 100 Hz, uncompressed). The plots keep every sample.
+# The 3D scene's rate (plus every landing and lift-off): above a screen's 60 Hz; each moving part
+# costs ~30 bytes a row, so at 1 kHz the scene alone is ~5 MB for 10 s (measured: 1.0 MB at 200 Hz,
+# 0.5 at 100 Hz, uncompressed). The plots keep every sample.
 SCENE_RATE_HZ = 100.0

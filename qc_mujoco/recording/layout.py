@@ -1,11 +1,7 @@
-"""The default layout of a recording: the 3D scene above the report on the left; on the
-right two tabs, the engine-vs-reference plots (one per channel, the road input and the
-tyre load) and the error plots (one per channel), each a grid.
-
-Each plot shows one entity, ``plots/<channel>`` (see series.py), and of its series the
-ones it needs: the others are hidden in that view (SeriesLines' ``visible_series``), and
-the legend names the shown ones for the plot. Colours and widths are the entity's own.
-"""
+"""The default layout: the 3D scene above the report on the left; on the right two tabs of plot
+grids, engine vs reference (each channel, the road input, the tyre load) and the errors. Each
+plot shows one entity ``plots/<channel>`` and of its series those it needs (SeriesLines'
+``visible_series``), named in its legend; colours and widths are the entity's own."""
 
 from __future__ import annotations
 
@@ -25,8 +21,7 @@ AIRBORNE_TITLE = "airborne (1: off the road)"
 
 
 def series_view(title: str, entity: str, series, shown: dict[str, str]) -> rrb.TimeSeriesView:
-    """A plot of ``entity``, whose instances are the series ``series`` (in order), showing
-    those in ``shown`` ({series: legend name}) and hiding the others."""
+    """A plot of ``entity`` (instances ``series``) showing those in ``shown`` ({series: legend})."""
     lines = rr.SeriesLines(names=[shown.get(n, n) for n in series], visible_series=[n in shown for n in series])
     return rrb.TimeSeriesView(origin=f"/{entity}", contents=[f"/{entity}"], name=title,
                               overrides={entity: lines},
@@ -34,7 +29,6 @@ def series_view(title: str, entity: str, series, shown: dict[str, str]) -> rrb.T
 
 
 def blueprint(result) -> rrb.Blueprint:
-    """The layout of ``result``'s recording (see the module docstring)."""
     names = channels(result)
     plots = [series_view(f"{n} [{CHANNEL_UNITS[n]}]", plot_path(n), CHANNEL_SERIES,
                          {REFERENCE: "reference", ENGINE: "engine"}) for n in names]

@@ -1,12 +1,7 @@
-"""The report panel of a recording: the run's report as markdown.
-
-It is the command line's report, not a third rendering of it: the plain-text summary
-that ``qc-mujoco run`` prints (:func:`qc_mujoco.fileio.summary.format_run`: per-channel table,
-contact, findings, verdict) in a code block, then the scenario, parameters, error budget,
-MuJoCo warnings and provenance as tables read from :func:`qc_mujoco.fileio.summary.to_dict`
-(what ``--json`` prints). Wall-clock figures are left out, so that nothing in the panel
-depends on when the run was made and two identical runs give identical recordings.
-"""
+"""The report panel of a recording (markdown): the plain-text report ``qc-mujoco run`` prints
+(summary.format_run) in a code block, then scenario, parameters, error budget, MuJoCo warnings
+and provenance as tables from summary.to_dict. Wall-clock figures are left out, so that two
+identical runs give identical recordings."""
 
 from __future__ import annotations
 
@@ -24,7 +19,7 @@ WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s", "settings_advice")
 
 
 def _fmt(value) -> str:
-    """A table cell: yes / no, a number by numbers.fmt (MISSING for None and nan), else the text."""
+    """A table cell: yes / no, a number by fmt (MISSING for None and nan), else the text."""
     if isinstance(value, bool):
         return "yes" if value else "no"
     if value is None or isinstance(value, (int, float)):
@@ -38,8 +33,7 @@ def _table(header: list[str], rows) -> list[str]:
 
 
 def report_markdown(result) -> str:
-    """The report panel (markdown); nothing in it depends on when the run was made (the
-    settings advice, whose costs are measured, is left out: it is in --json and the terminal)."""
+    """The panel; the settings advice (measured costs) is left out: it is in --json and the terminal."""
     if getattr(result, "settings_advice", None) is not None:
         result = dataclasses.replace(result, settings_advice=None)
     d = {k: v for k, v in summary.to_dict(result).items() if k not in WALL_CLOCK_KEYS}

@@ -1,15 +1,9 @@
-"""The 3D scene of a recording (z up, metres, the layout of the shipped MJCF): the terrain
-(the scenario's profile extruded across y) or, for kinematic runs, the moving road plate;
-the carriage, seat, body, wheel hub and tyre as solids moving in time; the seat,
-suspension and tyre springs as zig-zag strips whose ends follow the bodies; the road's
-force on the tyre as an arrow from the contact point while the tread touches it, and a red
-tyre with an "AIRBORNE" label during the engine's flights as they are graded (its
-massless-tyre equivalent above the road, series.on_road: the ringing tread can touch a few
-ms before it lands), and "REFERENCE AIRBORNE" during the exact reference's own flights,
-where the result carries them.
-
-The scene is recorded at the samples :func:`scene_rows` picks (SCENE_RATE_HZ and every
-landing and lift-off); shapes are static, their motion goes in as columns.
+"""The 3D scene of a recording (z up, metres, the shipped MJCF's layout): the terrain extruded
+across y or the moving road plate; carriage, seat, body, hub and tyre as moving solids; the
+springs as zig-zags whose ends follow the bodies; the road's force on the tyre as an arrow from
+the contact point; a red tyre labelled "AIRBORNE" during the engine's graded flights
+(series.on_road) and "REFERENCE AIRBORNE" during the exact reference's. Recorded at the samples
+:func:`scene_rows` picks; shapes are static, their motion goes in as columns.
 """
 
 from __future__ import annotations
@@ -31,9 +25,8 @@ __all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
 
 def scene_rows(result) -> np.ndarray:
-    """Sample indices the 3D scene is recorded at (sorted): every sample thinned to
-    SCENE_RATE_HZ, each sample where the tread's contact or the graded flight state
-    (series.on_road) changes, the last one."""
+    """Sorted sample indices of the scene: every sample thinned to SCENE_RATE_HZ, each where the
+    tread's contact or the graded flight state changes, and the last."""
     n = result.t.size
     stride = max(1, int(round(1.0 / (SCENE_RATE_HZ * result.timestep))))
     switches = [changes(np.asarray(result.engine.in_contact, dtype=bool)), changes(on_road(result))]
@@ -49,14 +42,12 @@ def _static(rec, path, *archetypes) -> None:
 
 
 def _vec3(x, y, z, n) -> np.ndarray:
-    """(n, 3) float32 from scalars or (n,) arrays."""
     out = np.empty((n, 3), dtype=np.float32)
     out[:, 0], out[:, 1], out[:, 2] = x, y, z
     return out
 
 
 def log_scene(rec, result) -> None:
-    """Log the 3D scene of ``result`` to ``rec``."""
     t = np.asarray(result.t, dtype=np.float64)
     eng, radius = result.engine, result.params.wheel_radius
     lay = model.layout(result.vehicle, result.params)
@@ -74,7 +65,6 @@ def log_scene(rec, result) -> None:
         _static(rec, ROAD, rr.Boxes3D(half_sizes=[ROAD_PLATE_HALF], centers=[(0.0, 0.0, -ROAD_PLATE_HALF[2])],
                                       colors=[ROAD_COLOR], fill_mode="solid"))
         _send(rec, ROAD, idx, rr.Transform3D.columns(translation=_vec3(CARRIAGE_START, 0.0, at(result.road), n)))
-
     # The carriage frame, moving along x (static when it does not move).
     carriage_x = at(eng.carriage_x)
     if np.ptp(carriage_x) == 0.0:
@@ -83,7 +73,6 @@ def log_scene(rec, result) -> None:
         _send(rec, CAR, idx, rr.Transform3D.columns(translation=_vec3(carriage_x, 0.0, 0.0, n)))
     _static(rec, CARRIAGE, rr.Boxes3D(half_sizes=[lay.carriage_half], centers=[lay.carriage_centre],
                                       colors=[CARRIAGE_COLOR], fill_mode="solid"))
-
     # The masses: static shapes in frames moving up and down.
     seat_z = lay.seat_z + at(eng.channels["seat_disp"])
     body_z = lay.body_z + at(eng.channels["body_disp"])
@@ -100,7 +89,6 @@ def log_scene(rec, result) -> None:
                                       fill_mode="solid"))
     for path, z in ((SEAT, seat_z), (BODY, body_z), (HUB, hub_z), (TYRE, tyre_z)):
         _send(rec, path, idx, rr.Transform3D.columns(translation=_vec3(0.0, 0.0, z, n)))
-
     # Springs between the MJCF's spring sites: (x, y, lower end z, upper end z).
     springs = {
         "seat": (0.0, lay.spring_y, lay.body_top - lay.body_z + body_z, lay.seat_bottom - lay.seat_z + seat_z),
@@ -113,7 +101,6 @@ def log_scene(rec, result) -> None:
                                                     radii=[rr.components.Radius.ui_points(SPRING_LINE_POINTS)]))
         _send(rec, SPRINGS[name], idx, rr.Transform3D.columns(translation=_vec3(x, y, lo, n),
                                                               scale=_vec3(1.0, 1.0, hi - lo, n)))
-
     # The road's force on the tyre from the contact point, while they touch.
     contact, force, touching = _contact(result, rows, tyre_z)
     origins = contact[touching].astype(np.float32)
@@ -121,51 +108,36 @@ def log_scene(rec, result) -> None:
     vectors[:, 2] = force[touching] * FORCE_SCALE
     _static(rec, CONTACT, rr.Arrows3D.from_fields(colors=[FORCE_COLOR], radii=[FORCE_ARROW_RADIUS]))
     _send(rec, CONTACT, idx, rr.Arrows3D.columns(origins=origins, vectors=vectors).partition(touching.astype(np.int64)))
-
-    # The tyre's colour and the airborne label change only where a graded flight begins or ends.
+    # The tyre's colour and the airborne labels change only where a flight begins or ends.
     graded = on_road(result)[rows]
     change = changes(graded, first=True)
-    change_idx = indexes(t[rows[change]], rows[change])
     colors = np.where(graded[change, None], np.uint8(TYRE_COLOR), np.uint8(TYRE_AIRBORNE_COLOR)).astype(np.uint8)
-    _send(rec, TYRE, change_idx, rr.Cylinders3D.columns(colors=colors))
-    air = ~graded[change]
-    m = int(air.sum())
-    _static(rec, AIRBORNE, rr.Points3D.from_fields(colors=[AIRBORNE_COLOR], radii=[0.02], show_labels=True))
-    _send(rec, AIRBORNE, change_idx, rr.Points3D.columns(positions=np.tile(np.float32(AIRBORNE_AT), (m, 1)),
-                                                         labels=[AIRBORNE_LABEL] * m).partition(air.astype(np.int64)))
-    _log_reference_airborne(rec, result, t, rows)
-
-
-def _log_reference_airborne(rec, result, t, rows) -> None:
-    """The label REFERENCE_AIRBORNE during the exact reference's flights (where the result
-    carries them), at the scene's samples: shown from the first sample at or after a lift-off
-    to the first at or after its landing."""
+    _send(rec, TYRE, indexes(t[rows[change]], rows[change]), rr.Cylinders3D.columns(colors=colors))
+    _log_label(rec, AIRBORNE, AIRBORNE_COLOR, AIRBORNE_AT, AIRBORNE_LABEL, t, rows, ~graded)
     flights = reference_flights(result)
-    if flights is None:
-        return
-    times = t[rows]
-    air = np.zeros(rows.size, dtype=bool)
-    for f in flights:
-        end = np.inf if f.landing_s is None else f.landing_s
-        air |= (times >= f.lift_off_s) & (times < end)
+    if flights is not None:
+        air = np.zeros(rows.size, dtype=bool)
+        for f in flights:  # from the first scene sample at or after a lift-off to the first after its landing
+            air |= (t[rows] >= f.lift_off_s) & (t[rows] < (np.inf if f.landing_s is None else f.landing_s))
+        _log_label(rec, REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_COLOR, REFERENCE_AIRBORNE_AT,
+                   REFERENCE_AIRBORNE_LABEL, t, rows, air)
+
+
+def _log_label(rec, path, color, at, label, t, rows, air) -> None:
+    """``label`` at ``at`` from the tyre centre while ``air`` (at the scene's samples ``rows``)."""
     change = changes(air, first=True)
     m = int(air[change].sum())
-    _static(rec, REFERENCE_AIRBORNE, rr.Points3D.from_fields(colors=[REFERENCE_AIRBORNE_COLOR], radii=[0.02],
-                                                             show_labels=True))
-    _send(rec, REFERENCE_AIRBORNE, indexes(times[change], rows[change]),
-          rr.Points3D.columns(positions=np.tile(np.float32(REFERENCE_AIRBORNE_AT), (m, 1)),
-                              labels=[REFERENCE_AIRBORNE_LABEL] * m).partition(air[change].astype(np.int64)))
+    _static(rec, path, rr.Points3D.from_fields(colors=[color], radii=[0.02], show_labels=True))
+    _send(rec, path, indexes(t[rows[change]], rows[change]),
+          rr.Points3D.columns(positions=np.tile(np.float32(at), (m, 1)),
+                              labels=[label] * m).partition(air[change].astype(np.int64)))
 
 
 def _contact(result, rows, tyre_z):
-    """At the samples ``rows`` (n,), tyre centres at heights ``tyre_z`` (n,): the contact
-    point in the carriage frame, drawn at y = CONTACT_Y (n, 3), the road's upward force on
-    the tyre (n,) [N], and whether they touch (n,) bool.
-
-    Terrain runs: the point of the profile nearest the tread centre (exact for a sphere on
-    a polyline: at a sharp edge, the corner) and the engine's contact force. Kinematic
-    runs: the road under the wheel and the tyre spring's static plus dynamic force.
-    """
+    """At ``rows`` (n,), tyre centres at ``tyre_z`` (n,): the contact point in the carriage frame
+    at y = CONTACT_Y (n, 3), the road's upward force [N] (n,) and whether they touch (n,).
+    Terrain: the profile point nearest the tread centre (exact for a sphere on a polyline) and
+    the engine's contact force; kinematic: the road and the tyre spring's total force."""
     eng, p = result.engine, result.params
     n = rows.size
     contact = np.zeros((n, 3))
@@ -182,9 +154,8 @@ def _contact(result, rows, tyre_z):
 
 
 def nearest_on_profile(profile, qx: np.ndarray, qz: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """The points (x, z) of the profile's polyline nearest the points (qx, qz), each (n,),
-    among the segments within ``reach`` of qx along x (a tyre of radius R touches the road
-    within R of its centre: reach R keeps the work small on long, finely sampled roads)."""
+    """The points (x, z) of the polyline nearest (qx, qz), each (n,), among the segments within
+    ``reach`` [m] of qx (a tyre of radius R touches within R: the work stays small)."""
     x, z = profile.x, profile.z
     last_seg = x.size - 2
     first = np.clip(np.searchsorted(x, qx - reach, side="left") - 1, 0, last_seg)
@@ -206,7 +177,7 @@ def nearest_on_profile(profile, qx: np.ndarray, qz: np.ndarray, reach: float) ->
 
 
 def zigzag(coils: int, width: float) -> np.ndarray:
-    """A spring's centre line from (0, 0, 0) to (0, 0, 1) (k, 3): straight ends, ``coils``
+    """A spring's centre line (k, 3) from (0, 0, 0) to (0, 0, 1): straight ends, ``coils``
     zig-zags of half width ``width`` across x."""
     k = 2 * coils
     z = np.concatenate([[0.0, 0.1], 0.1 + 0.8 * (np.arange(k) + 0.5) / k, [0.9, 1.0]])
@@ -215,8 +186,7 @@ def zigzag(coils: int, width: float) -> np.ndarray:
 
 
 def _log_terrain(rec, profile) -> None:
-    """The profile extruded across y as a solid (top surface, front and back faces), and
-    the profile itself drawn along the front edge."""
+    """The profile as a solid across y (top, front and back faces) and its front edge line."""
     x, z = profile.x, profile.z
     w = TERRAIN_WIDTH / 2
     bottom = float(z.min()) - TERRAIN_DEPTH
@@ -242,5 +212,3 @@ def _log_terrain(rec, profile) -> None:
     edge = np.stack([x, np.full_like(x, -w - 1e-3), z], axis=1).astype(np.float32)
     _static(rec, TERRAIN_EDGE, rr.LineStrips3D([edge], colors=[ROAD_EDGE_COLOR],
                                                radii=[rr.components.Radius.ui_points(1.5)]))
-
-

@@ -1,12 +1,7 @@
-"""What a recording holds, logged in one sequence for a file and a viewer alike, under a
-recording id that is a hash of its content.
-
-Nothing in the stream depends on when or where it was written: the id is a hash of the
-run's configuration and results, nothing carries a log_time (``send_columns`` adds none
-and the few ``log`` calls are static), the default properties (which hold the wall-clock
-start time) are not sent, and the report holds no wall-clock numbers, so two identical
-runs give recordings that ``rerun rrd compare`` finds equal.
-"""
+"""What a recording holds, logged in one sequence for a file and a viewer alike, under an id
+hashed from its content. Nothing depends on when or where it was written (no log_time, static
+``log`` calls, no default properties, no wall-clock numbers in the report), so two identical
+runs give recordings that ``rerun rrd compare`` finds equal."""
 
 from __future__ import annotations
 
@@ -27,9 +22,8 @@ __all__ = ["log_run", "new_stream", "recording_id"]
 
 
 def recording_id(result) -> str:
-    """A UUID from a hash of the run's configuration, provenance and every recorded series:
-    the same run gives the same id (recordings of it compare equal), a different result
-    a different one (a viewer keeps them apart)."""
+    """A UUID hashed from the run's configuration, provenance and every recorded series: the
+    same run gives the same id, a different result another (a viewer keeps them apart)."""
     config = {
         "vehicle": result.vehicle, "integrator": result.integrator, "timestep": result.timestep,
         "scenario": [result.scenario.name, result.scenario.kind, result.scenario.duration, result.scenario.options,
@@ -54,9 +48,8 @@ def new_stream(result) -> rr.RecordingStream:
 
 
 def log_run(rec: rr.RecordingStream, result) -> None:
-    """Log the whole run to ``rec``: properties, the report, the 3D scene, the series, and
-    last the blueprint (a view made before the car exists would start its camera, which
-    follows the body, from the wrong place)."""
+    """Log the whole run; the blueprint last (a view made before the car exists would start its
+    camera, which follows the body, from the wrong place)."""
     rec.send_recording_name(f"{result.vehicle} {result.scenario.name}")
     rec.send_property("run", rr.AnyValues(vehicle=result.vehicle, scenario=result.scenario.name,
                                           integrator=result.integrator, timestep=result.timestep,

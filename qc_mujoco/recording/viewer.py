@@ -1,5 +1,4 @@
-"""A live Rerun viewer: whether one can start here, the wheel's viewer binary, and
-streaming a run to it (the same content a file holds, see stream.py)."""
+"""A live Rerun viewer: whether one can start here, the wheel's binary, streaming a run to it."""
 
 from __future__ import annotations
 
@@ -19,8 +18,7 @@ __all__ = ["check_recording", "check_viewer", "no_display_reason", "spawn", "vie
 
 
 def no_display_reason(environ=None, platform: str | None = None) -> str | None:
-    """Why no viewer window can open here, or None: on Linux a viewer needs DISPLAY (X11)
-    or WAYLAND_DISPLAY; other systems are taken to have a desktop."""
+    """Why no viewer window can open here, or None (on Linux one needs DISPLAY or WAYLAND_DISPLAY)."""
     environ = os.environ if environ is None else environ
     platform = sys.platform if platform is None else platform
     if platform.startswith("linux") and not (environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")):
@@ -37,8 +35,7 @@ def check_viewer(environ=None, platform: str | None = None) -> None:
 
 
 def viewer_executable() -> str | None:
-    """The viewer binary shipped in the rerun-sdk wheel (package rerun_cli), or None (then
-    ``rerun`` is looked up in PATH)."""
+    """The viewer binary of the rerun-sdk wheel (package rerun_cli), or None (``rerun`` from PATH)."""
     try:
         import rerun_cli
     except ImportError:
@@ -49,12 +46,10 @@ def viewer_executable() -> str | None:
 
 
 def spawn(result, *, port: int = 9876) -> None:
-    """Stream the run to a Rerun viewer on ``port``, starting one (the ``rerun`` of the
-    rerun-sdk wheel) unless one is running. Raises QcError where no viewer can start."""
+    """Stream the run to a viewer on ``port``, starting the wheel's own unless one is running."""
     check_viewer()
     rec = new_stream(result)
-    # The wheel's own viewer: rr.spawn would search PATH for `rerun`, which misses it
-    # when the virtual environment is not activated.
+    # rr.spawn alone would search PATH for `rerun`, missing it outside an activated venv.
     rr.spawn(port=port, executable_path=viewer_executable(), recording=rec)
     try:
         log_run(rec, result)
@@ -64,9 +59,8 @@ def spawn(result, *, port: int = 9876) -> None:
 
 
 def check_recording(path: Path) -> None:
-    """Raise QcError unless ``path`` is a readable Rerun recording holding a recording store:
-    a missing file, a name too long, a folder, FIFO or device are refused before Rerun's
-    reader sees them (it would wait forever on a FIFO)."""
+    """QcError unless ``path`` is a readable recording holding a recording store; a FIFO (which
+    Rerun's reader would wait on forever), a folder or a device is refused first."""
     files.input_size(path, what="recording")
     try:
         with warnings.catch_warnings():

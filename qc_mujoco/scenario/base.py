@@ -1,8 +1,6 @@
-"""What every scenario module shares: the :class:`Scenario` and its sampled :class:`Inputs`,
-a scenario's :class:`Builder` (an entry of the name -> builder registry,
-``qc_mujoco.scenario.scenarios.BUILDERS``) and the limits the checks apply. It imports no
-scenario module, so that each (``scenarios``, ``road``) builds on it one way.
-"""
+"""The :class:`Scenario` and its sampled :class:`Inputs`, a scenario's :class:`Builder` (an
+entry of the registry ``scenarios.BUILDERS``) and the limits the checks apply. It imports no
+scenario module, so that ``scenarios`` and ``road`` each build on it one way."""
 
 from __future__ import annotations
 
@@ -16,34 +14,29 @@ from qc_mujoco import arguments
 from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 
-# NRMSE tolerances per kind of scenario (verdict 'pass' when every displacement is within).
-# Kinematic and force runs measure integration error alone: 1% of the response's range is a
-# loose engineering bound that a sound integrator at a sensible step meets by orders of
-# magnitude. Terrain runs add contact and the sampled road: the issue's 2% bound.
+# NRMSE tolerances (a 'pass' when every displacement is within). Kinematic and force runs
+# measure integration error alone: 1% of the response's range, which a sound integrator at a
+# sensible step meets by orders of magnitude. Terrain runs add contact: the issue's 2%.
 TOLERANCE_KINEMATIC = 0.01
 TOLERANCE_TERRAIN = 0.02
 
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
-# The smallest inputs graded. MuJoCo works with site positions of the order of 1 m and
-# forces of the order of the static loads (~3e3 N), whose round-off is ~2e-16 m and
-# ~7e-13 N; NRMSE of a smaller signal measures that round-off (--height 1e-300 gave
-# 3e285%). At 1 um and 1 mN the round-off is below 1e-9 of the signal, seven orders under
-# the tightest tolerance (1%), and no physical road or load of interest is smaller.
+# The smallest inputs graded: round-off of ~1 m positions and ~3e3 N loads is ~2e-16 m and
+# ~7e-13 N, and NRMSE of a smaller signal measures it (--height 1e-300 gave 3e285%). At 1 um
+# and 1 mN round-off is below 1e-9 of the signal, seven orders under the 1% tolerance.
 SIGNAL_FLOOR_M = 1e-6
 SIGNAL_FLOOR_N = 1e-3
-# A contact normal further than this from vertical is a wall the tread cannot climb: the
-# angle at which a sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2),
-# the limit check_wheel sets for pothole depths, applied to any road as the slope of the
-# wheel centre's path.
+# A contact normal further than this from vertical is a wall the tread cannot climb: where a
+# sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2), applied to any road
+# as the slope of the wheel centre's path.
 MAX_CONTACT_ANGLE_DEG = 60.0
 RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scenarios._road_extent)
 
 
 def check_timestep(timestep) -> float:
-    """``timestep`` [s] as a float: a real number (not bool, not str: qc_mujoco.arguments),
-    finite, in (0, 0.1] (as the model's own check), else a QcError naming what is allowed."""
+    """``timestep`` [s] as a float: a real number, finite, in (0, 0.1] (as the model's own check)."""
     dt = arguments.real("timestep", timestep, "s")
     if not (math.isfinite(dt) and 0 < dt <= 0.1):
         raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {dt}")
@@ -66,21 +59,11 @@ KINEMATIC_ROADS: dict[str, Callable[[dict, np.ndarray], np.ndarray]] = {
 
 @dataclass(frozen=True)
 class Scenario:
-    """One scenario, fully specified (defaults filled in).
-
-    Attributes:
-      name: scenario name (one of qc_mujoco.scenario.scenarios.SCENARIOS).
-      kind: 'kinematic', 'force' or 'terrain'.
-      duration: simulated time [s].
-      options: the scenario's own settings, by name, in SI units (for reports).
-      tolerance: NRMSE bound on every displacement for a 'pass'.
-      speed: forward speed [m/s] (0 unless terrain).
-      profile: the terrain (terrain scenarios only).
-      representation: 'boxes' or 'heightfield' (terrain scenarios only).
-      feature_start: x where the terrain feature begins [m] (terrain scenarios only).
-      timestep: the MuJoCo timestep runs use unless told otherwise [s].
-      integrator: the MuJoCo integrator runs use unless told otherwise (scenario.defaults).
-    """
+    """One scenario, defaults filled in: ``kind`` 'kinematic', 'force' or 'terrain';
+    ``duration`` [s]; ``options`` its own settings in SI units; ``tolerance`` the NRMSE bound;
+    ``speed`` [m/s], ``profile``, ``representation`` ('boxes' or 'heightfield') and
+    ``feature_start`` [m] for terrain; ``timestep`` [s] and ``integrator`` the defaults runs
+    use unless told otherwise (scenario.defaults)."""
 
     name: str
     kind: str
@@ -91,8 +74,8 @@ class Scenario:
     profile: terrain.Profile | None = None
     representation: str = "boxes"
     feature_start: float = 0.0
-    timestep: float = 1e-3  # s, the default MuJoCo step for this scenario (scenario.defaults)
-    integrator: str = "RK4"  # the default MuJoCo integrator for this scenario (scenario.defaults)
+    timestep: float = 1e-3
+    integrator: str = "RK4"
 
     @property
     def kinematic(self) -> bool:
@@ -101,14 +84,12 @@ class Scenario:
 
     @property
     def hold(self) -> str:
-        """How the road input is held between samples, on both sides of the comparison:
-        the mocap road is constant over each step ('zoh'); the terrain is continuous
-        geometry, sampled finely enough to be linear between samples ('foh')."""
+        """How the road input is held between samples on both sides: the mocap road is constant
+        over each step ('zoh'); terrain is sampled finely enough to be linear between ('foh')."""
         return "foh" if self.kind == "terrain" else "zoh"
 
     def steps(self, timestep: float) -> int:
-        """N = round(duration / timestep), checked: a timestep that passes
-        :func:`check_timestep` and 2 <= N <= MAX_STEPS."""
+        """N = round(duration / timestep), checked: 2 <= N <= MAX_STEPS."""
         timestep = check_timestep(timestep)
         n = int(round(self.duration / timestep))
         if n < 2:
@@ -119,18 +100,17 @@ class Scenario:
         return n
 
     def time_grid(self, timestep: float) -> np.ndarray:
-        """Uniform grid 0, dt, ..., N dt with N = round(duration / dt) (N + 1,) [s]."""
+        """0, dt, ..., N dt (N + 1,) [s]."""
         return np.arange(self.steps(timestep) + 1) * timestep
 
     def start_x(self, radius: float) -> float:
-        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a
-        wheel radius plus 0.1 m before it so that it starts on the flat road."""
+        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a wheel
+        radius plus 0.1 m before it, on the flat road."""
         return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
 
     def inputs(self, t: np.ndarray, radius: float) -> Inputs:
-        """The scenario's inputs sampled on ``t`` for a wheel of ``radius`` [m]: the road
-        under the tyre spring (KINEMATIC_ROADS), a force held on its target, or the
-        rolling-wheel road input of the terrain at the tread centre's positions."""
+        """The inputs on ``t`` for a wheel of ``radius`` [m]: the road under the tyre spring,
+        a force held on its target, or the terrain's rolling-wheel input at the tread centre."""
         n, o = t.size, self.options
         if self.kind == "terrain":
             x = self.start_x(radius) + self.speed * t
@@ -142,8 +122,8 @@ class Scenario:
 
 @dataclass(frozen=True)
 class Inputs:
-    """Sampled inputs: time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]},
-    nominal tread-centre position along the road (N,) [m] (nan without terrain)."""
+    """Time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]}, nominal
+    tread-centre position along the road (N,) [m] (nan without terrain)."""
 
     t: np.ndarray
     road: np.ndarray
@@ -153,16 +133,9 @@ class Inputs:
 
 @dataclass(frozen=True)
 class Builder:
-    """One entry of the scenario registry (qc_mujoco.scenario.scenarios.BUILDERS).
-
-    Attributes:
-      name: the scenario's name.
-      options: the keywords of scenarios.make it takes, besides duration and tolerance.
-      make: (duration=, tolerance=, **options) -> Scenario, every value checked
-        (duration [s] and tolerance already checked, None for the scenario's default).
-      check_wheel: (scenario, radius [m]) -> None, its own checks against the wheel's
-        geometry (QcError), beside those every scenario gets (scenarios.check_wheel).
-    """
+    """A registry entry: ``options`` the keywords of scenarios.make it takes besides duration
+    and tolerance; ``make(duration=, tolerance=, **options)`` (those two checked already, None
+    for the default); ``check_wheel(scenario, radius [m])`` its own geometry checks, if any."""
 
     name: str
     options: tuple

@@ -1,20 +1,12 @@
-"""The ``road`` scenario: the quarter car over a measured road profile read from a file.
+"""The ``road`` scenario: the quarter car over a measured road profile read from a file
+(qc_mujoco.scenario.roadfile), the reference given its rolling-wheel input as for any terrain.
 
-MuJoCo drives the tread over the file's profile as terrain geometry; the reference gets the
-rolling-wheel (enveloped) input of the same profile (terrain.road_input), as for every
-terrain scenario. The car starts on a flat lead-in before the file's first sample, at the
-first sample's height (heights are relative to the road's start, see qc_mujoco.scenario.roadfile),
-and by default drives until its wheel reaches the end of the file. The file's distances
-may start anywhere (a measured road's chainage): the geometry MuJoCo gets is moved so that
-the file starts at x = 0, and the file's own start is kept as the option ``road_start``,
-so that reports give distances as in the file. A zero-width spike is refused (solid
-terrain cannot carry it, see terrain.zero_width_spikes), as are more terrain samples than
-the memory budget holds.
-
-Built by ``scenarios.make("road", road=FILE, road_offset=V, speed=..., duration=...)``
-through this module's entry of the scenario registry, :data:`BUILDER`; its checks against
-the wheel's geometry run from ``scenarios.check_wheel``. It builds on
-qc_mujoco.scenario.base alone, not on qc_mujoco.scenario.scenarios (which lists it).
+The car starts on a flat lead-in at the first sample's height and by default drives until its
+wheel reaches the file's end. The geometry MuJoCo gets is moved so that the file starts at
+x = 0 (the car's rest position is then on the lead-in, and the geometry keeps full float
+precision near the origin); the file's own first distance (a chainage of 730 m, 12 km) is the
+option ``road_start``, so that messages give distances as in the file. Built by
+``scenarios.make("road", road=FILE, ...)`` through :data:`BUILDER`; builds on base alone.
 """
 
 from __future__ import annotations
@@ -30,39 +22,28 @@ from qc_mujoco.errors import QcError
 from qc_mujoco.scenario.base import (LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, RADIUS_MAX, SIGNAL_FLOOR_M,
                                      TOLERANCE_TERRAIN, Builder, Scenario)
 
-# Terrain geometry for a road file, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms) as
-# both representations carry a uniform polyline exactly:
-#   class C at 20 m/s (5051 vertices): heightfield engine 1.13 s, body NRMSE 0.36%;
-#                                      boxes 4.34 s, 0.29%
-#   class D at 10 m/s (2801 vertices): heightfield 0.83 s, 0.18%; boxes 2.53 s, 0.17%
-# and as a road file: class C, seed 1, written to CSV (2 cm, 6 digits), 20 m/s for 4 s
-# (6626 vertices, the machine busier): heightfield 3.06 s, 0.27%; boxes 15.9 s, 0.22%.
-# The heightfield costs a fifth to a third of the boxes for agreement within 0.07
-# percentage points (both far inside the 2% tolerance), so it is the default on a uniform
-# grid (every OpenCRG file, most CSV files). A non-uniform CSV profile (a vertical step is a
-# repeated distance) gets boxes, which carry any polyline exactly; resampling it onto a
-# grid would change the road.
+# Geometry, measured on ISO 8608 roads (4 s, EV, RK4 at 0.2 ms), both exact on a uniform
+# polyline: class C at 20 m/s heightfield 1.13 s engine, body NRMSE 0.36%, boxes 4.34 s, 0.29%;
+# class D at 10 m/s 0.83 s, 0.18% against 2.53 s, 0.17%; class C as a 2 cm CSV file 3.06 s,
+# 0.27% against 15.9 s, 0.22%. So a uniform grid gets the heightfield (a fifth to a third of the
+# cost); a non-uniform CSV profile boxes, which carry any polyline (resampling changes the road).
 DEFAULT_SPEED = 20.0  # m/s, as iso_road: measured roads are driven at road speeds
 END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-length run
 
 
 def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=None, representation=None) -> Scenario:
-    """The road scenario over the profile in the file ``road`` (see the module docstring),
-    ``road_offset`` [m] for OpenCRG, ``speed`` [m/s], ``duration`` [s] (both checked
-    here), ``tolerance`` and ``representation`` (already checked, as scenarios.make does).
-
-    MuJoCo gets the road moved along x so that the file's first sample lies at x = 0,
-    wherever the file's distances start (a chainage of 730 m, 12 km): the car's rest
-    position (model.CARRIAGE_START) is then on the lead-in, as for every built-in road, and
-    the geometry keeps full float precision near the origin. The file's own first distance
-    is the option ``road_start`` [m]: a distance d along the scenario's profile is
-    d + road_start in the file, which is how this module's messages give them."""
+    """The road scenario over the file ``road``; ``road_offset`` [m] for OpenCRG, ``speed``
+    [m/s] and ``duration`` [s] checked here, ``tolerance`` and ``representation`` already.
+    A distance d along the scenario's profile is d + road_start in the file."""
     if road is None:
         raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
     road = roadfile.load(road, offset=road_offset)  # the file name -> the file
     v = number("speed", DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
     terrain.check_no_zero_width_spike(road.profile, what=f"road file {road.path!r}")  # distances as in the file
-    profile = _moved(road.profile, road.start)
+    x = road.profile.x - road.start  # the file's first sample at x = 0 (a uniform grid stays one)
+    x[0] = 0.0
+    make_profile = terrain.sampled if road.profile.uniform else terrain.Profile
+    profile = make_profile(x, road.profile.z, name=road.profile.name)
     span = float(np.ptp(profile.z))
     if span < SIGNAL_FLOOR_M:
         raise QcError(f"road file {road.path!r} is flat within {SIGNAL_FLOOR_M:g} m (heights span "
@@ -73,11 +54,11 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
                       f"(a repeated distance or a varying spacing): use --terrain boxes")
     lead = max(LEAD_S * v, RADIUS_MAX + 0.1) + RADIUS_MAX + 2.0
     _check_samples(road, profile, lead)
+    profile = _with_lead_in(profile, lead)
     if rep == "boxes":
-        terrain.check_boxes(_with_lead_in(profile, lead), what=f"road file {road.path!r}", distance_offset=road.start)
+        terrain.check_boxes(profile, what=f"road file {road.path!r}", distance_offset=road.start)
     if duration is None:
-        # Until the wheel's far side reaches the file's end, for any wheel up to RADIUS_MAX
-        # (start_x puts the wheel at least LEAD_S * v before the file; see check_wheel).
+        # Until the far side of any wheel up to RADIUS_MAX reaches the file's end.
         duration = (road.length - RADIUS_MAX - END_MARGIN_M + LEAD_S * v) / v
         if duration <= 0:
             raise QcError(f"road file {road.path!r} covers {road.length:g} m, too short for any run: the wheel "
@@ -90,24 +71,12 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
         options["road_offset"] = road.offset
     options["road_start"] = road.start
     return defaults.with_default_setting(Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN,
-                                                  speed=v, profile=_with_lead_in(profile, lead), representation=rep,
-                                                  feature_start=0.0))
-
-
-def _moved(profile: terrain.Profile, start: float) -> terrain.Profile:
-    """``profile`` moved along x by -``start`` [m], its first sample at x = 0 (a uniform
-    grid stays one: k dx from 0)."""
-    x = profile.x - start
-    x[0] = 0.0
-    if profile.uniform:
-        return terrain.sampled(x, profile.z, name=profile.name)
-    return terrain.Profile(x, profile.z, name=profile.name)
+                                                  speed=v, profile=profile, representation=rep))
 
 
 def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
-    """Refuse, before allocating them, more terrain samples (the file's and, on a uniform
-    grid, the lead-in's at the file's spacing) than the memory budget holds
-    (resources.ROAD_BYTES_PER_SAMPLE each; the budget is --max-memory, see resources.memory_limit)."""
+    """Refuse, before allocating them, more terrain samples (the file's and, on a uniform grid,
+    the lead-in's) than the --max-memory budget holds (resources.ROAD_BYTES_PER_SAMPLE each)."""
     n = profile.x.size
     extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
     need = resources.ROAD_BYTES_PER_SAMPLE * (n + extra)
@@ -121,8 +90,7 @@ def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: floa
 
 
 def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
-    """The profile with ``lead`` metres of flat road at z = 0 before its first sample (on
-    its own grid where it is uniform, so that a heightfield still carries it exactly)."""
+    """The profile after ``lead`` [m] of flat road at z = 0 (on its own grid where uniform)."""
     x, z = profile.x, profile.z
     if profile.uniform:
         dx = x[1] - x[0]
@@ -133,9 +101,8 @@ def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """The road scenario's geometry checks for a wheel of ``radius`` [m]: the profile covers
-    the run, and nowhere is a wall the tread cannot climb (its contact normal more than
-    MAX_CONTACT_ANGLE_DEG from vertical, as at a pothole edge deeper than half the radius)."""
+    """For a wheel of ``radius`` [m]: the profile covers the run, and nowhere is a wall the
+    tread cannot climb (contact normal over MAX_CONTACT_ANGLE_DEG from vertical)."""
     path = scenario.options["road"]
     start_in_file = scenario.options.get("road_start", 0.0)  # file distance = profile x + this
     start = scenario.start_x(radius)
@@ -147,8 +114,7 @@ def check_wheel(scenario: Scenario, radius: float) -> None:
         raise QcError(f"road file {path!r} covers {covered:g} m; at {scenario.speed:g} m/s for {scenario.duration:g} s "
                       f"the wheel needs {need:.4g} m of it (speed x duration - lead-in {scenario.feature_start - start:g} m "
                       f"+ wheel radius {radius:g} m): use a shorter --duration or a lower --speed")
-    # The wheel centre's path, finely sampled over the driven part: its slope is the
-    # tangent of the contact normal's angle from vertical.
+    # The wheel centre's path over the driven part: its slope is the tangent of the normal's angle.
     step = min(radius / 100.0, 0.005)
     xq = np.arange(start, end + step, step)
     xq = xq[xq <= x_end - radius]
@@ -163,5 +129,4 @@ def check_wheel(scenario: Scenario, radius: float) -> None:
                       f"step of half the wheel radius, {radius / 2:g} m): the tread cannot climb it")
 
 
-# This scenario's entry of the registry (scenarios.BUILDERS).
 BUILDER = Builder("road", ("road", "road_offset", "speed", "representation"), make, check_wheel)

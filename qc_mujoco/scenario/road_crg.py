@@ -1,27 +1,12 @@
-"""OpenCRG road files read into a long section, by ASAM's own C API through ``pycrg``.
-
-Every encoding it reads (binary KRBI / KDBI, text LRFI / LDFI). The long section is taken
-along the reference line, or ``offset`` metres left of it (negative: right), at the file's
-own u increment, its distances the file's u (a measured road's chainage: ASAM's samples
-start hundreds of metres from u = 0), with the file's modifiers applied (by default
-OpenCRG moves the reference line's start to the origin). Heights include the reference
-line's own elevation (its slope), as the file states them.
-
-What this refuses, each in one line before the C library allocates anything for it:
-
-- a header that cannot describe a road: an increment that is not a number > 0 (0 would
-  divide by zero), a start or end that is not finite, an end before the start;
-- data that do not cover what the header declares ("declares 22 m, holds 9 m"): a
-  truncated data section, END_U = 1e9 over 22 m of data, an increment of 1e-9 m over
-  221 cross sections declared as 22 m;
-- a hole (a missing value, NaN) on the long section driven, with its u and v: read
-  before the library's NaN modifier fills it from its neighbours (holes off the driven
-  section, as at unmeasured road edges, are fine);
-- anything the library itself refuses, in its own words, first line.
-
-The C library prints some messages straight to the process's stderr (``calcRefLine:
-Reference line definition error``); they are captured at the file descriptor and never
-reach the user raw: they name the problem in the one line, or are dropped.
+"""OpenCRG road files (any encoding: KRBI, KDBI, LRFI, LDFI) read into a long section by ASAM's
+C API through ``pycrg``: along the reference line or ``offset`` metres left of it (negative:
+right), at the file's u increment, distances the file's u, modifiers applied, heights with the
+reference line's own elevation. Refused in one line before the C library allocates for it: a
+header that cannot describe a road (increment not > 0, start or end not finite, end before
+start); data that do not cover what the header declares (truncated, END_U = 1e9 over 22 m); a
+hole (NaN) on the long section driven, read before the NaN modifier fills it; anything the
+library refuses, in its own words. What the C code prints to stderr is captured at the file
+descriptor and never reaches the user raw.
 """
 
 from __future__ import annotations
@@ -40,13 +25,10 @@ from qc_mujoco.fileio.resources import check_road_memory
 
 __all__ = ["load"]
 
-WHAT = "road file"
-
 
 def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float, float]:
-    """The long section ``offset`` [m] left of the reference line of the OpenCRG file
-    ``name`` (``size`` bytes, a regular file): (profile, offset, start height [m]), the
-    profile's u as in the file, its heights relative to the first sample."""
+    """(profile, offset, start height [m]) of the long section ``offset`` [m] left of the
+    reference line of ``name`` (``size`` bytes), u as in the file, heights from the first sample."""
     import pycrg
 
     try:
@@ -107,19 +89,12 @@ def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float
 
 def _number(road: dict, key: str) -> float | None:
     value = road.get(key)
-    if value is None:
-        return None
-    if isinstance(value, str):
-        return math.nan
-    return float(value)
+    return None if value is None else math.nan if isinstance(value, str) else float(value)
 
 
 def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
-    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves
-    them to the data), checked before the C library reads the data: a positive increment
-    (0 divides by zero), finite numbers, an end after the start. The library allocates for
-    the data the file holds, not for what its header declares; what it holds is compared
-    with the declaration once read (:func:`_check_held`)."""
+    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves them
+    to the data), checked before the C library reads the data, which it allocates for as held."""
     from pycrg.header import read_header
 
     try:
@@ -145,8 +120,7 @@ def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
 
 
 def _check_held(name, declared, u0, u1, du, noise, size) -> None:
-    """The data as loaded covers what the header declares (a truncated data section does
-    not), and its samples fit the memory budget (resources.check_road_memory)."""
+    """The data as loaded covers what the header declares, and fits the memory budget."""
     if not (math.isfinite(du) and du > 0):
         raise QcError(f"OpenCRG road file {name!r}: its u increment is {du:g} m; it must be a number > 0 m")
     if declared is not None:
@@ -162,8 +136,8 @@ def _check_held(name, declared, u0, u1, du, noise, size) -> None:
 
 
 def _check_holes(name: str, grid, offset: float) -> None:
-    """QcError at the first missing value (NaN) among the long sections the height at
-    ``offset`` [m] is interpolated from (one, or the two either side of it)."""
+    """QcError at the first NaN on the long sections the height at ``offset`` [m] is
+    interpolated from (one, or the two either side)."""
     v, z = np.asarray(grid.v), np.asarray(grid.z)
     j = int(np.clip(np.searchsorted(v, offset, side="right") - 1, 0, v.size - 1))
     columns = [j]
@@ -185,35 +159,30 @@ def _check_holes(name: str, grid, offset: float) -> None:
 
 @contextlib.contextmanager
 def _quiet():
-    """Collect what OpenCRG says while active, as a list of lines: the messages it routes
-    through pycrg, and what its C code prints to file descriptor 2 (captured in a temporary
-    file, so that it never reaches the user's terminal raw)."""
+    """The lines OpenCRG says while active: its pycrg messages and what its C code prints to
+    file descriptor 2 (into a temporary file, never the user's terminal)."""
     import pycrg
 
     lines: list[str] = []
-    pycrg.set_message_callback(lambda level, text: lines.append(str(text)))
-    with contextlib.suppress(Exception):
-        sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:  # no stderr at all (closed by the caller): nothing to keep from it
+    with contextlib.ExitStack() as stack:
+        pycrg.set_message_callback(lambda level, text: lines.append(str(text)))
+        stack.callback(pycrg.clear_message_callback)
+        with contextlib.suppress(Exception):
+            sys.stderr.flush()
+        try:
+            saved = os.dup(2)
+        except OSError:  # no stderr at all (closed by the caller): nothing to keep from it
+            yield lines
+            return
+        stack.callback(os.close, saved)
+        tmp = stack.enter_context(tempfile.TemporaryFile())
+        os.dup2(tmp.fileno(), 2)
         try:
             yield lines
         finally:
-            pycrg.clear_message_callback()
-        return
-    try:
-        with tempfile.TemporaryFile() as tmp:
-            os.dup2(tmp.fileno(), 2)
-            try:
-                yield lines
-            finally:
-                os.dup2(saved, 2)
-                tmp.seek(0)
-                lines.extend(tmp.read(1 << 16).decode("utf-8", "replace").splitlines())
-    finally:
-        os.close(saved)
-        pycrg.clear_message_callback()
+            os.dup2(saved, 2)
+            tmp.seek(0)
+            lines.extend(tmp.read(1 << 16).decode("utf-8", "replace").splitlines())
 
 
 def _crg_reason(exc, noise=()) -> str:

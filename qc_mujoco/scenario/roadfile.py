@@ -1,21 +1,13 @@
-"""Measured road profiles from files: CSV and OpenCRG, read into a terrain.Profile.
+"""Measured road profiles from files, CSV or OpenCRG, read into a terrain.Profile.
 
-- CSV: two columns, distance along the road [m] and height [m], separated by a comma (or
-  a semicolon, a tab or spaces), an optional header line, '#' comment lines. Distances
-  must not decrease; a repeated distance is a vertical step (as at a pothole's edge).
-- OpenCRG (``.crg``, ASAM's road-surface standard), read by ASAM's own C API through
-  ``pycrg``: see :mod:`qc_mujoco.scenario.road_crg`.
+- CSV: distance along the road [m] and height [m], separated by a comma, semicolon, tab or
+  spaces, an optional header line, '#' comments; a repeated distance is a vertical step.
+- OpenCRG (``.crg``, ASAM's road-surface standard): :mod:`qc_mujoco.scenario.road_crg`.
 
-Distances stay as in the file (a road's chainage may start anywhere: 0 m, 730 m, 12 km);
-the road scenario moves the geometry it gives MuJoCo, not the distances it reports.
-Heights are relative to the road's start: the first sample is z = 0, the level of the flat
-road the car starts on (the road scenario puts that lead-in before the file's first sample).
-
-Every problem with a file is a QcError of one line that names the file and, where it
-applies, the line or the position: missing, not a regular file (a FIFO, a device), empty,
-unreadable, larger than the memory allowed, not the expected columns, distances that
-decrease, NaN or empty cells (holes), too few samples. The size is checked before
-anything is read (resources.check_road_memory, within resources.memory_limit).
+Distances stay as in the file (a chainage may start anywhere); heights are relative to the
+first sample, the level of the flat lead-in. Every problem (missing, not a regular file,
+empty, larger than the memory allowed, not two columns, decreasing distances, holes, too few
+samples) is a one-line QcError naming the file and, where it applies, the line.
 """
 
 from __future__ import annotations
@@ -34,27 +26,18 @@ from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 from qc_mujoco.fileio.resources import check_road_memory
 
-__all__ = ["RoadFile", "load", "FORMATS"]
+__all__ = ["RoadFile", "load"]
 
-FORMATS = ("csv", "crg")
 WHAT = "road file"
 CSV_EXPECTED = "two columns, distance [m] and height [m], with an optional header line"
-UNIFORM_RTOL = terrain.UNIFORM_RTOL  # the one uniform-grid rule (terrain.uniform_grid)
 _SPLIT = re.compile(r"\s*[,;\t]\s*|\s+")
+
 
 @dataclass(frozen=True)
 class RoadFile:
-    """A road profile read from a file.
-
-    Attributes:
-      profile: the long section, distances as in the file (u for OpenCRG) [m], heights
-        relative to the first sample [m]; uniform when the file's grid is.
-      path: the file, as given.
-      format: 'csv' or 'crg'.
-      offset: lateral position of the long section, positive left of the reference line [m]
-        (0 for CSV).
-      start_height: the first sample's height as the file states it [m] (subtracted).
-    """
+    """A road profile read from a file: ``profile`` distances as in the file (u for OpenCRG)
+    [m], heights relative to the first sample; ``format`` 'csv' or 'crg'; ``offset`` [m] left
+    of the reference line (0 for CSV); ``start_height`` the first height as stated [m]."""
 
     profile: terrain.Profile
     path: str
@@ -64,7 +47,6 @@ class RoadFile:
 
     @property
     def length(self) -> float:
-        """Distance the profile covers [m]."""
         lo, hi = self.profile.x_range
         return hi - lo
 
@@ -75,10 +57,8 @@ class RoadFile:
 
 
 def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
-    """Read the road profile in ``path`` (format from the extension ``.crg`` or its first
-    byte '$', else CSV); ``offset`` [m], left of the reference line, is for OpenCRG only.
-    Only a regular file is read (a FIFO is refused, never waited on), within the memory
-    budget (resources.memory_limit), checked from its size first."""
+    """The road in ``path`` (OpenCRG for a ``.crg`` name or a first byte '$', else CSV);
+    ``offset`` [m] for OpenCRG only. Only a regular file is read, its size checked first."""
     name = os.fspath(path)
     if name == "":
         raise QcError("the road file name is empty; give a .csv or .crg file")
@@ -114,9 +94,8 @@ def _load_csv(name: str, size: int) -> RoadFile:
     if x[-1] == x[0]:
         raise QcError(f"{WHAT} {name!r}: every distance is {x[0]:g} m; the profile must have a length")
     label = f"road profile {os.path.basename(name)}"
-    start = float(z[0])
+    grid, start = terrain.uniform_grid(x), float(z[0])
     z = z - start
-    grid = terrain.uniform_grid(x)
     profile = terrain.sampled(grid, z, name=label) if grid is not None else terrain.Profile(x, z, name=label)
     return RoadFile(profile=profile, path=name, format="csv", start_height=start)
 
@@ -126,9 +105,8 @@ MAX_LINE_BYTES = 4096  # no line of two numbers (or a header, or a comment) is l
 
 
 def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Both columns by NumPy's C reader, for a file whose comment and header lines all
-    come first, with one separator, every value finite and in order; else (None, None)
-    (the checked parser then finds the line at fault)."""
+    """Both columns by NumPy's C reader, for a file whose comment and header lines come first,
+    one separator, every value finite and in order; else (None, None)."""
     try:
         head = data[:HEAD_BYTES].decode("utf-8").splitlines()
     except UnicodeDecodeError:

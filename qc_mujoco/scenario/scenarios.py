@@ -1,24 +1,14 @@
-"""Scenario definitions: what drives the quarter car, on which time grid, and how close
-engine and reference must agree.
+"""Scenario definitions: :func:`make` builds a :class:`~qc_mujoco.scenario.base.Scenario` by
+name through the registry :data:`BUILDERS`, checking every value. Three kinds:
 
-A :class:`Scenario` is plain data (qc_mujoco.scenario.base); :func:`make` builds one by
-name from keyword options, checking every value, through the registry :data:`BUILDERS`
-(name -> :class:`~qc_mujoco.scenario.base.Builder`: this module's scenarios and
-qc_mujoco.scenario.road's); :meth:`Scenario.inputs` samples its inputs on a time grid for a
-given wheel radius. Three kinds:
+- kinematic road (``road_step``, ``sine``, ``chirp``): the road moved under the tyre spring
+  (a mocap body, held over each step), no contact: any error is the integrator's;
+- force steps (``force_step``) on the seat, body or wheel, on a flat kinematic road;
+- terrain (``pothole``, ``bump``, ``iso_road``, ``road``): the tread driven over MuJoCo
+  geometry at a held speed, the reference given the rolling-wheel input of the same geometry.
 
-- kinematic road (``road_step``, ``sine``, ``chirp``): the road is moved under the tyre
-  spring (a mocap body, held constant over each step), with no contact, so any difference
-  from the reference is integration error alone;
-- force steps (``force_step``) on the seat, body or wheel, on a kinematic flat road;
-- terrain (``pothole``, ``bump``, ``iso_road``, ``road``): the tread drives over MuJoCo
-  geometry at a held forward speed; the reference receives the rolling-wheel road input of
-  the same geometry. ``road`` reads a measured profile from a CSV or OpenCRG file
-  (qc_mujoco.scenario.roadfile).
-
-Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`
-(the wheel's geometry), :func:`check_tyre` (the tyre compressed through its radius) and
-the signal floors (scenario_base.SIGNAL_FLOOR_M and SIGNAL_FLOOR_N).
+Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`,
+:func:`check_tyre` and the signal floors (base.SIGNAL_FLOOR_M and SIGNAL_FLOOR_N).
 """
 
 from __future__ import annotations
@@ -32,25 +22,20 @@ from qc_mujoco import arguments
 from qc_mujoco.arguments import number
 from qc_mujoco.scenario import defaults, road as road_scenario, terrain
 from qc_mujoco.errors import QcError, UnknownNameError
-from qc_mujoco.scenario.base import (  # noqa: F401 - re-exported: the scenario names callers know
-    LEAD_S, MAX_CONTACT_ANGLE_DEG, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N,
-    TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN, Builder, Inputs, Scenario)
+from qc_mujoco.scenario.base import (  # noqa: F401 - Inputs, MAX_STEPS: re-exported
+    LEAD_S, MAX_DURATION_S, MAX_STEPS, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N, TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN,
+    Builder, Inputs, Scenario)
 
 TARGETS = ("seat", "body", "wheel")
-
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
-# The default integrator and step of every scenario: qc_mujoco.scenario.defaults (measured).
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
 REPRESENTATIONS = ("boxes", "heightfield")
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """Refuse inputs the quarter car's geometry cannot take with a wheel of ``radius`` [m]:
-    a kinematic road moving more than half the radius (the tyre spring, as long as the
-    radius, would approach turning over), and the scenario's own checks (its
-    Builder.check_wheel): a pothole deeper than half the radius (its far edge is a wall the
-    tread meets with an almost horizontal contact force, and cannot climb), and for a road
-    file the same wall anywhere on it and a profile too short for the run."""
+    """Refuse what the geometry cannot take with a wheel of ``radius`` [m]: a kinematic road
+    moving more than half the radius (the tyre spring, as long as the radius, would approach
+    turning over), and the scenario's own checks (Builder.check_wheel)."""
     o, limit = scenario.options, 0.5 * radius
     for key in ("height", "amplitude"):
         if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
@@ -69,12 +54,9 @@ def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
 
 
 def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
-    """Refuse a run whose tyre the reference predicts compressed through the wheel's
-    geometry: its total compression (static + the input's) beyond the wheel radius puts the
-    rim on the road, and the tyre tendon's length, which is what is left of the radius,
-    towards zero, where its force turns round (``--target wheel --force=-4e4`` reported a
-    276% "integration error" there). The linear reference of the same inputs gives the
-    compression exactly; it costs one reference run, ``timestep`` [s] the run's."""
+    """Refuse a run whose tyre the linear reference (one run at ``timestep`` [s]) predicts
+    compressed beyond the wheel radius: the rim on the road, the tyre tendon's length towards
+    zero, where its force turns round (``--target wheel --force=-4e4`` reported a 276% error)."""
     import linear_ref
 
     dt = scenario.timestep if timestep is None else timestep
@@ -91,24 +73,6 @@ def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> 
             f"and the tyre spring turned inside out; use a smaller force or road height")
 
 
-# make()'s options by the kind of value they take (qc_mujoco.arguments); the rest are numbers.
-NAME_OPTIONS = ("target", "representation", "road_class")
-WHOLE_OPTIONS = ("seed",)
-PATH_OPTIONS = ("road",)
-
-
-def _check_types(given: dict) -> None:
-    """QcError for the first given option whose value is not of its kind: a number where a
-    number is taken (the ranges are checked where each is used)."""
-    for key, value in given.items():
-        if value is None or key in NAME_OPTIONS or key in WHOLE_OPTIONS:
-            continue  # names are checked against their lists, seed with its range, below
-        if key in PATH_OPTIONS:
-            arguments.path(key, value)
-        else:
-            arguments.real(key, value, OPTION_UNITS.get(key, ""))
-
-
 def _road_extent(start: float, end: float, speed: float, duration: float, radius_max: float = 0.5):
     """Road from well before the start to well past where the wheel gets to."""
     return start - 2.0 - radius_max, max(end, start + speed * duration) + 2.0 + radius_max
@@ -120,11 +84,8 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
          seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
     """Build scenario ``name`` with its defaults; options that do not apply must be None.
-
-    Every value is checked by one rule (qc_mujoco.arguments): numbers are real numbers
-    (int, float, numpy reals; never bool or str), ``seed`` a whole number, ``target``,
-    ``representation`` and ``road_class`` names (str), ``road`` a path; a bad one is a
-    QcError naming the option and what it allows."""
+    Numbers are real numbers (never bool or str), ``seed`` whole, ``target``, ``representation``
+    and ``road_class`` names, ``road`` a path (qc_mujoco.arguments); else a QcError naming it."""
     name = arguments.name("scenario", name, SCENARIOS)
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
                  frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
@@ -134,7 +95,11 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
     if unused:
         raise QcError(f"option(s) {', '.join(option_flag(u) for u in unused)} do not apply to scenario {name!r} "
                       f"(it takes: {', '.join(option_flag(a) for a in allowed) or 'none of them'})")
-    _check_types(given)
+    for key, value in given.items():  # names are checked against their lists, seed with its range, later
+        if key == "road" and value is not None:
+            arguments.path(key, value)
+        elif value is not None and key not in ("target", "representation", "road_class", "seed"):
+            arguments.real(key, value, OPTION_UNITS.get(key, ""))
     if duration is not None:
         duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
     tol = None if tolerance is None else number("tolerance", tolerance, "", lo=0, hi=1)
@@ -189,8 +154,7 @@ def _bump(*, speed, height, length, representation, duration, tolerance) -> Scen
 
 
 def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scenario:
-    """A terrain feature ``feature`` [m] long at ``v`` [m/s] (the pothole, the bump):
-    ``profile(x_min=, x_max=)`` is its road over the extent [m] the run needs."""
+    """A terrain feature ``feature`` [m] long at ``v`` [m/s]; ``profile(x_min=, x_max=)`` its road."""
     dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
     if v * dur > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
@@ -200,7 +164,7 @@ def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scena
 
 
 def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
-    """A seeded ISO 8608 random road on a 1 cm heightfield, flat where the car starts."""
+    """A seeded ISO 8608 random road on a heightfield, flat where the car starts."""
     from qc_mujoco.standards import iso8608
 
     v = number("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
@@ -212,14 +176,14 @@ def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
     seed_ = 0 if seed is None else arguments.whole("seed", seed, lo=0)
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
-    taper = ISO_ROAD_TAPER_M
-    length = lead_in + taper + v * dur + 3.0
+    length = lead_in + ISO_ROAD_TAPER_M + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
-    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel
-    # bridges everything shorter; a finer grid costs more per step for no change.
+    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel bridges
+    # everything shorter; a finer grid costs more per step for no change.
     try:
-        road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in, taper=taper)
+        road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in,
+                                     taper=ISO_ROAD_TAPER_M)
     except ValueError as exc:
         raise QcError(f"cannot make the ISO 8608 road: {exc}") from None
     prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
@@ -228,20 +192,15 @@ def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
                                                   representation="heightfield"))
 
 
-# make()'s keyword -> the command line's option, where they differ; messages name the option.
-OPTION_FLAGS = {"representation": "--terrain"}
-
-
 def option_flag(keyword: str) -> str:
     """The command-line option for make()'s ``keyword`` ('road_class' -> '--road-class')."""
-    return OPTION_FLAGS.get(keyword, "--" + keyword.replace("_", "-"))
+    return "--terrain" if keyword == "representation" else "--" + keyword.replace("_", "-")
 
 
 # make()'s numeric keyword -> its unit, for messages.
 OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "force": "N", "frequency": "Hz",
                 "ramp": "m", "road_offset": "m"}
-# Every keyword of make(), in its order (api.make_scenario and api.run refuse any other).
-OPTIONS = tuple(inspect.signature(make).parameters)[1:]
+OPTIONS = tuple(inspect.signature(make).parameters)[1:]  # api.make_scenario and api.run refuse any other
 
 # The registry: scenario name -> its Builder, in the order scenarios are listed.
 BUILDERS = {b.name: b for b in (
@@ -254,5 +213,4 @@ BUILDERS = {b.name: b for b in (
     Builder("iso_road", ("speed", "road_class", "seed"), _iso_road),
     road_scenario.BUILDER,
 )}
-# Scenario name -> the options it takes.
-SCENARIOS = {name: b.options for name, b in BUILDERS.items()}
+SCENARIOS = {name: b.options for name, b in BUILDERS.items()}  # name -> the options it takes
