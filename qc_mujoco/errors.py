@@ -1,13 +1,6 @@
-"""The package's exception base: anything raised as a QcError is a user-facing problem.
-
-The command line turns a QcError (and a linear_ref.ParameterError) into one
-line on stderr and exit status 2; everything else is a bug and keeps its traceback.
-
-The linear reference keeps its own errors (linear_ref.ParameterError, a ValueError, and
-linear_ref.UnknownNameError); where qc_mujoco passes them on they are re-raised as the
-subclasses below, which are both a QcError and the linear reference's error, so that
-``except qc.QcError`` and an older ``except linear_ref.ParameterError`` both catch them.
-"""
+"""The package's exceptions: a QcError is a user-facing problem (one line, exit 2, in the command
+line; anything else is a bug). The linear reference's errors are passed on as subclasses of
+both, so that ``except qc.QcError`` and ``except linear_ref.ParameterError`` both catch them."""
 
 from linear_ref.errors import ParameterError as _Parameter
 from linear_ref.errors import UnknownNameError as _UnknownName
@@ -18,13 +11,11 @@ class QcError(Exception):
 
 
 class ParameterError(QcError, _Parameter):
-    """A non-physical or malformed QuarterCarParams field (the linear reference's error of
-    the same name, made a QcError); the message names the field and its allowed range."""
+    """A non-physical or malformed QuarterCarParams field; the message gives its allowed range."""
 
 
 class UnknownNameError(QcError, _UnknownName):
-    """An unknown vehicle, scenario, channel or integrator name; the message lists the
-    names that exist (the linear reference's error of the same name, made a QcError)."""
+    """An unknown vehicle, scenario, channel or integrator; the message lists those that exist."""
 
 
 class DivergenceError(QcError):

@@ -1,8 +1,5 @@
-"""``__version__``: the installed distribution's, ``importlib.metadata.version("qc-mujoco")``
-(pyproject.toml's version when it was installed, ``pip install -e .`` included). A source
-checkout that was never installed, only put on ``sys.path``, has no metadata: the version
-is then read from the pyproject.toml beside the package (tomllib), "0+unknown" without one.
-"""
+"""``__version__``: the installed distribution's (``pip install -e .`` included); in a source
+checkout never installed, pyproject.toml's beside the package, else "0+unknown"."""
 
 from __future__ import annotations
 

@@ -1,13 +1,8 @@
-"""The ``qc-mujoco`` command line: one subcommand per module in qc_mujoco.cli.
-
-What every subcommand shares lives here: one-line errors (exit 2), negative numbers in any
-notation (``--force -1e3``), output that ends in one line, not a traceback, when stdout
-cannot take it (a closed pipe, a full device; --help and --version included), a full disk
-or a file name too long in one line, and Ctrl-C in one line ("interrupted", exit 130) from
-the moment :func:`main` is called, while the heavy libraries are still being imported too.
-
-Nothing heavy is imported at module level: the subcommand's module (and with it MuJoCo,
-NumPy, linear_ref) is imported inside :func:`main`, where Ctrl-C is caught.
+"""The ``qc-mujoco`` command line, one subcommand per module in qc_mujoco.cli, and what they share:
+one-line errors (exit 2; a closed pipe, a full disk, a too long file name included), negative
+numbers in any notation (``--force -1e3``), and Ctrl-C in one line (exit 130) from the moment
+:func:`main` is called. Only the subcommand run is imported, inside :func:`main`: validate,
+paper and sweep pull in scipy.signal, matplotlib and Dask, a second more for every `qc-mujoco run`.
 """
 
 from __future__ import annotations
@@ -20,12 +15,7 @@ import signal
 import sys
 import threading
 
-from qc_mujoco.version import __version__
-
-# Subcommands in the order --help lists them; each names a module in qc_mujoco.cli,
-# with the one-line help that module registers (a test checks they are the same). Only the
-# subcommand being run is imported: validate, paper and sweep pull in scipy.signal,
-# matplotlib and Dask, which would add a second to every `qc-mujoco run`.
+# Subcommands in the order --help lists them, with the help each module registers (tested).
 SUBCOMMANDS = {
     "run": "run one scenario in MuJoCo and in the exact reference and compare them",
     "params": "print a vehicle's parameters as a TOML parameter file",
@@ -34,22 +24,26 @@ SUBCOMMANDS = {
     "validate": "run the validation matrix and write a report",
     "paper": "reproduce and check the paper's ICE-vs-EV analysis (report with figures)",
     "sweep": "run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
-    "study": "run a shipped study: settings (which MuJoCo settings to trust) or ev-retune",
+    "study": "run a shipped study: settings (which MuJoCo settings to trust), ev-retune or engines",
     "cache": "show or empty the run cache: 'cache info' or 'cache clear' [--cache DIR]",
 }
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+# OSErrors that are never a bug but the user's disk or names: reported in one line, exit 2.
+USER_OS_ERRORS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
+                  errno.ENAMETOOLONG: "a file name is too long"}
 
 
 def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argparse.ArgumentParser:
-    """The full parser; with ``only``, that subcommand's real parser and a one-line stand-in
-    for each of the others (enough for parsing ``only``'s arguments, nothing imported); with
-    ``stand_ins``, stand-ins only (``qc-mujoco --help`` and ``--version``: no command module,
-    MuJoCo or SciPy imported)."""
+    """The full parser; with ``only``, that subcommand's and a one-line stand-in for each other
+    one (nothing imported); with ``stand_ins``, stand-ins only (``--help``, ``--version``)."""
+    from qc_mujoco.version import __version__  # importlib.metadata: here, where Ctrl-C is caught
+
     parser = argparse.ArgumentParser(
         prog="qc-mujoco",
-        description="Validate MuJoCo quarter-car simulations against exact references (linear, and with a tyre that can leave the road).",
+        description="Validate MuJoCo quarter-car simulations against exact references (linear, and with a "
+                    "tyre that can leave the road).",
     )
     parser.add_argument("--version", action="version", version=f"qc-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -63,10 +57,8 @@ def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argpars
 
 def _subcommand(argv: list[str]) -> str | None:
     """The subcommand named in ``argv`` (its first token that is not an option), if any."""
-    for token in argv:
-        if not token.startswith("-"):
-            return token if token in SUBCOMMANDS else None
-    return None
+    token = next((t for t in argv if not t.startswith("-")), None)
+    return token if token in SUBCOMMANDS else None
 
 
 def _is_number(token: str) -> bool:
@@ -78,13 +70,8 @@ def _is_number(token: str) -> bool:
 
 
 def join_negative_numbers(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
-    """``['run', '--force', '-1e3']`` -> ``['run', '--force=-1e3']``.
-
-    argparse takes a token that starts with '-' for an option unless it looks like a plain
-    negative number ('-3', '-0.5'): '-1e3', '-inf' and '-.5e-2' are refused with "expected
-    one argument". Joining each option that takes a value with a following number-like
-    token makes every notation of a negative number work, as '--force=-1e3' always did.
-    """
+    """``['run', '--force', '-1e3']`` -> ``['run', '--force=-1e3']``: argparse takes '-1e3',
+    '-inf' or '-.5e-2' (unlike '-3') for an option and refuses it ("expected one argument")."""
     sub = next((a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None)
     out, current = [], parser
     for token in argv:
@@ -107,32 +94,30 @@ class StdoutError(Exception):
 
 
 class _GuardedStdout:
-    """sys.stdout, with its write failures marked as StdoutError so that main can tell them
-    from every other OSError (which are bugs or belong to files the command writes)."""
+    """sys.stdout, its write failures raised as StdoutError (told from every other OSError)."""
 
     def __init__(self, stream):
         self._stream = stream
 
-    def write(self, text):
+    def _guarded(self, name, *args):
         try:
-            return self._stream.write(text)
+            return getattr(self._stream, name)(*args)
         except OSError as exc:
             raise StdoutError(exc.strerror or str(exc)) from exc
 
+    def write(self, text):
+        return self._guarded("write", text)
+
     def flush(self):
-        try:
-            return self._stream.flush()
-        except OSError as exc:
-            raise StdoutError(exc.strerror or str(exc)) from exc
+        return self._guarded("flush")
 
     def __getattr__(self, name):
         return getattr(self._stream, name)
 
 
 def _silence_stdout() -> None:
-    """After a failed write, point the stdout file descriptor at /dev/null so that the
-    interpreter's own flush at exit fails no more (Python's documented BrokenPipeError
-    recipe); the buffered text is lost, as it would be anyway."""
+    """Point the stdout descriptor at /dev/null after a failed write, so that the flush at exit
+    fails no more (Python's BrokenPipeError recipe)."""
     try:
         fd = sys.__stdout__.fileno()
     except (AttributeError, OSError, ValueError):
@@ -142,36 +127,11 @@ def _silence_stdout() -> None:
     os.close(devnull)
 
 
-# OSErrors that are never a bug but the user's disk or names: reported in one line, exit 2.
-USER_OS_ERRORS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
-                  errno.ENAMETOOLONG: "a file name is too long"}
-
-
-def _user_errors() -> tuple[type[BaseException], ...]:
-    """QcError: bad names, files, time steps; ParameterError: a non-physical parameter.
-    Imported when an exception is being matched, not at module level (linear_ref pulls in
-    NumPy and SciPy)."""
-    from linear_ref import ParameterError
-    from qc_mujoco.errors import QcError
-
-    return QcError, ParameterError
-
-
-def _os_error_line(exc: OSError) -> str:
-    """"no space left on the device: 'PATH'" (the path cut to 200 characters)."""
-    reason = USER_OS_ERRORS[exc.errno]
-    if not exc.filename:
-        return reason
-    name = os.fsdecode(exc.filename) if isinstance(exc.filename, bytes) else str(exc.filename)
-    return f"{reason}: {name[:200]!r}{'...' if len(name) > 200 else ''}"
-
-
 class _SigintWatch:
-    """While active, SIGINT does what Python's own handler does (raise KeyboardInterrupt)
-    and is remembered: Ctrl-C during the import of a C extension can surface as another
-    error (pybind11's "ImportError: initialization failed" around MuJoCo), which is then
-    known to be the interrupt. Where SIGINT is ignored (a background job) or handled by the
-    caller, or outside the main thread, nothing is changed."""
+    """While active, SIGINT raises KeyboardInterrupt, as Python's handler does, and is
+    remembered: Ctrl-C while a C extension is imported can surface as another error
+    (pybind11's "ImportError: initialization failed" around MuJoCo). Nothing is changed where
+    SIGINT is ignored or handled by the caller, or outside the main thread."""
 
     def __init__(self):
         self.seen = False
@@ -191,17 +151,15 @@ class _SigintWatch:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); returns the exit
-    status: the subcommand's, 2 for bad input or output that cannot be written, 130 when
-    interrupted (Ctrl-C, or SIGTERM where a command turns it into an interrupt)."""
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``): the subcommand's exit
+    status, 2 for bad input or unwritable output, 130 when interrupted (Ctrl-C, or SIGTERM
+    where a command turns it into an interrupt)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = _subcommand(argv)
-    prog = f"qc-mujoco {command}" if command else "qc-mujoco"
     watch = _SigintWatch()
-    real_stdout = sys.stdout
-    sys.stdout = _GuardedStdout(real_stdout)
+    real_stdout, sys.stdout = sys.stdout, _GuardedStdout(sys.stdout)
     try:
-        code = _dispatch(argv)
+        code = _dispatch(argv, command)
         sys.stdout.flush()  # a full device or a closed pipe shows here, not at exit
         return code
     except (KeyboardInterrupt, Exception) as exc:  # SystemExit (--help, usage errors) passes
@@ -213,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             _silence_stdout()
         if code == EXIT_INTERRUPTED:
             _forget_unhandled_interrupt()
-        print(f"{prog}: {message}", file=sys.stderr)
+        print(f"qc-mujoco{' ' + command if command else ''}: {message}", file=sys.stderr)
         return code
     finally:
         sys.stdout = real_stdout
@@ -221,14 +179,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _forget_unhandled_interrupt() -> None:
-    """Make the interpreter exit with the status returned (130), not by SIGINT.
-
-    CPython remembers a KeyboardInterrupt that ended any code it ran through its PyRun API
-    (``unhandled_keyboard_interrupt``) and, at exit, kills itself with SIGINT instead of
-    exiting with the status given. MuJoCo's bindings run such code while they are imported,
-    so Ctrl-C there would end the process by the signal (-2 to a parent, whatever main
-    returned). The flag is cleared by the next code run through that API: an empty
-    statement. Elsewhere than CPython nothing is done."""
+    """Exit with the status returned (130), not by SIGINT: CPython remembers a
+    KeyboardInterrupt that ended code run through its PyRun API (as MuJoCo's bindings run
+    while imported) and kills itself with SIGINT at exit; the next such run, an empty
+    statement, clears the flag. Elsewhere than CPython nothing is done."""
     try:
         import ctypes
 
@@ -238,25 +192,29 @@ def _forget_unhandled_interrupt() -> None:
 
 
 def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None:
-    """The one line (after "qc-mujoco COMMAND: ") and exit status that end the command on
-    ``exc``, or None where ``exc`` is a bug. ``interrupted``: Ctrl-C was pressed, so any
-    error is its consequence."""
+    """The line after "qc-mujoco COMMAND: " and the exit status for ``exc``, None for a bug.
+    ``interrupted``: Ctrl-C was pressed, so any error is its consequence."""
     if isinstance(exc, KeyboardInterrupt) or interrupted:  # first: matching it imports nothing
         return "interrupted", EXIT_INTERRUPTED
     if isinstance(exc, StdoutError):
         return f"error: cannot write the output: {exc}", EXIT_BAD_INPUT
     if isinstance(exc, OSError) and exc.errno in USER_OS_ERRORS:
-        return f"error: {_os_error_line(exc)}", EXIT_BAD_INPUT
-    if isinstance(exc, _user_errors()):
+        reason, name = USER_OS_ERRORS[exc.errno], exc.filename
+        if not name:
+            return f"error: {reason}", EXIT_BAD_INPUT
+        name = os.fsdecode(name) if isinstance(name, bytes) else str(name)
+        return f"error: {reason}: {name[:200]!r}{'...' if len(name) > 200 else ''}", EXIT_BAD_INPUT
+    from linear_ref import ParameterError  # here, not at module level: linear_ref imports NumPy, SciPy
+    from qc_mujoco.errors import QcError
+
+    if isinstance(exc, (QcError, ParameterError)):
         return f"error: {exc}", EXIT_BAD_INPUT
     return None
 
 
-def _dispatch(argv: list[str]) -> int:
-    """Parse ``argv`` and run its subcommand. --help, --version and a usage error raise
-    SystemExit as argparse does, once their text is flushed: a failure to write it is then a
-    StdoutError (exit 2), not a silent exit 0."""
-    command = _subcommand(argv)
+def _dispatch(argv: list[str], command: str | None) -> int:
+    """Parse ``argv`` and run its subcommand. --help, --version and usage errors raise
+    SystemExit once their text is flushed (a failure to write it is a StdoutError, exit 2)."""
     parser = build_parser(command, stand_ins=command is None)
     argv = join_negative_numbers(parser, argv)
     try:
@@ -271,7 +229,3 @@ def _dispatch(argv: list[str]) -> int:
 
     library.quiet_warnings()
     return int(args.func(args) or 0)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

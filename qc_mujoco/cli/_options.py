@@ -1,6 +1,5 @@
-"""Options several subcommands share: the run cache (run, validate, paper) and the task
-executor (validate, paper). One definition, so that ``--cache``/``--no-cache`` mean the same
-everywhere; imports nothing heavy (the subcommands' modules are imported at start-up)."""
+"""Options several subcommands share, defined once: the run cache (run, validate, paper, ...)
+and the task executor (validate, paper, ...). Imports nothing heavy."""
 
 from __future__ import annotations
 
@@ -17,13 +16,12 @@ def add_cache_options(p, *, cache_help: str, no_cache_help: str) -> None:
 
 
 def cache_option(args: argparse.Namespace):
-    """The ``cache=`` argument of qc.run and the executor: False (--no-cache), True (the
-    user's cache folder) or the folder given."""
+    """``cache=`` of qc.run and the executor: False (--no-cache), True (the default folder) or DIR."""
     return False if args.no_cache else True if args.cache is None else args.cache
 
 
 def add_pipeline_options(p) -> None:
-    """--scheduler, --workers, --cache DIR, --no-cache and --no-progress (validate, paper)."""
+    """--scheduler, --workers, --cache DIR, --no-cache and --no-progress."""
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
                         "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster, or this process for "

@@ -49,9 +49,7 @@ def clear(args) -> int:
     from qc_mujoco.pipeline import cache
 
     got = cache.clear(args.cache)
-    if not got.is_cache:
-        print(f"cache: {got.folder}: nothing to clear (no cache there yet)")
-        return 0
     extra = f" and {got.temporaries} temporary file(s)" if got.temporaries else ""
-    print(f"cache: {got.folder}: removed {got.entries} entries, {_megabytes(got.total_bytes)}{extra}")
+    print(f"cache: {got.folder}: " + (f"removed {got.entries} entries, {_megabytes(got.total_bytes)}{extra}"
+                                      if got.is_cache else "nothing to clear (no cache there yet)"))
     return 0

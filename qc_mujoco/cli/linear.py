@@ -16,23 +16,17 @@ DURATION = 5.0  # [s] long enough for every Table 2 response to settle to 2% (sl
 TIMESTEP = 1e-3  # [s] 1 ms, as the brief's MuJoCo runs; the reference is exact at any step
 AMPLITUDE = 1.0  # [m] a unit road step: responses per metre of step, as the paper plots them
 BAND = 0.02  # the usual 2% settling band (the paper does not state its criterion)
-# Outputs reported, with their units per metre of road step.
-STEP_OUTPUTS = {
-    "seat_disp": "m", "body_disp": "m", "wheel_disp": "m",
-    "seat_vel": "m/s", "body_vel": "m/s", "wheel_vel": "m/s",
-    "seat_acc": "m/s^2",
-}
+STEP_OUTPUTS = {"seat_disp": "m", "body_disp": "m", "wheel_disp": "m", "seat_vel": "m/s", "body_vel": "m/s",
+                "wheel_vel": "m/s", "seat_acc": "m/s^2"}  # reported, units per metre of road step
 VEHICLES = ("ice", "ev", "both")
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "linear",
-        help="modes and road-step metrics of the exact linear reference",
+        "linear", help="modes and road-step metrics of the exact linear reference",
         description="Print the vibration modes and the response metrics to a unit (1 m) road "
                     f"step of the linear quarter car: {DURATION:g} s at {TIMESTEP * 1e3:g} ms, "
-                    f"settling within {BAND:.0%}, Table 2 parameters.",
-    )
+                    f"settling within {BAND:.0%}, Table 2 parameters.")
     parser.add_argument("--vehicle", choices=VEHICLES, default="both",
                         help="which Table 2 car (default: both)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
@@ -44,33 +38,26 @@ def _analyse(params: linear_ref.QuarterCarParams) -> dict:
     t = np.arange(round(DURATION / TIMESTEP) + 1) * TIMESTEP
     response = step_response(params, t, input="road_disp", amplitude=AMPLITUDE)
     dc = frequency_response(params, [0.0], input="road_disp")  # analytic final values per m
-    finals = {name: AMPLITUDE * _snap(float(dc[name][0].real)) for name in STEP_OUTPUTS}
+    # A DC gain is 1 (displacements) or exactly 0: the solve leaves ~1e-14 of rounding on zeros.
+    gains = {name: float(dc[name][0].real) for name in STEP_OUTPUTS}
+    finals = {name: AMPLITUDE * (0.0 if abs(g) < 1e-9 else g) for name, g in gains.items()}
     metrics = step_metrics_table(response, list(STEP_OUTPUTS), band=BAND, final_values=finals)
     found = modes(params)
     return {
         "params": params.to_dict(),
-        "modes": [
-            {"label": label, "freq_hz": float(f), "damping_ratio": float(z), "damped_freq_hz": float(fd)}
-            for label, f, z, fd in zip(found.labels, found.freqs_hz, found.damping_ratios,
-                                       found.damped_freqs_hz)
-        ],
+        "modes": [{"label": label, "freq_hz": float(f), "damping_ratio": float(z),
+                   "damped_freq_hz": float(fd)}
+                  for label, f, z, fd in zip(found.labels, found.freqs_hz, found.damping_ratios,
+                                             found.damped_freqs_hz)],
         "step": {
-            "input": "road_disp", "amplitude_m": AMPLITUDE, "duration_s": DURATION,
-            "timestep_s": TIMESTEP, "band": BAND,
-            "outputs": {
-                name: {"unit": unit, "peak": m.peak, "peak_time_s": m.peak_time, "overshoot": m.overshoot,
-                       "settling_time_s": m.settling_time, "final_value": m.final_value,
-                       "criterion": m.criterion}
-                for (name, unit), m in zip(STEP_OUTPUTS.items(), metrics.values())
-            },
+            "input": "road_disp", "amplitude_m": AMPLITUDE, "duration_s": DURATION, "timestep_s": TIMESTEP,
+            "band": BAND,
+            "outputs": {name: {"unit": unit, "peak": m.peak, "peak_time_s": m.peak_time,
+                               "overshoot": m.overshoot, "settling_time_s": m.settling_time,
+                               "final_value": m.final_value, "criterion": m.criterion}
+                        for (name, unit), m in zip(STEP_OUTPUTS.items(), metrics.values())},
         },
     }
-
-
-def _snap(gain: float) -> float:
-    """A DC gain is 1 (displacements) or exactly 0 (velocities, accelerations); the linear
-    solve leaves ~1e-14 of rounding on the zeros, which would print as a final value."""
-    return 0.0 if abs(gain) < 1e-9 else gain
 
 
 def _table(name: str, result: dict) -> list[str]:
@@ -82,19 +69,14 @@ def _table(name: str, result: dict) -> list[str]:
         "  modes",
         f"    {'mass':<6} {'freq [Hz]':>9} {'zeta':>6} {'damped [Hz]':>11}",
     ]
-    for mode in result["modes"]:
-        note = "  (overdamped)" if mode["damping_ratio"] >= 1 else ""
-        lines.append(f"    {mode['label']:<6} {mode['freq_hz']:9.3f} {mode['damping_ratio']:6.3f} "
-                     f"{mode['damped_freq_hz']:11.3f}{note}")
-    lines += [
-        "  unit road step",
-        f"    {'output':<11} {'unit':<6} {'peak':>9} {'t_peak [s]':>10} {'overshoot':>9} "
-        f"{'settling [s]':>12}  criterion",
-    ]
-    for output, m in result["step"]["outputs"].items():
-        lines.append(f"    {output:<11} {m['unit']:<6} {m['peak']:9.4g} {m['peak_time_s']:10.3f} "
-                     f"{fmt(m['overshoot'], '.1%'):>9} {fmt(m['settling_time_s'], '12.3f'):>12}  {m['criterion']}")
-    return lines
+    lines += [f"    {m['label']:<6} {m['freq_hz']:9.3f} {m['damping_ratio']:6.3f} {m['damped_freq_hz']:11.3f}"
+              + ("  (overdamped)" if m["damping_ratio"] >= 1 else "") for m in result["modes"]]
+    lines += ["  unit road step",
+              f"    {'output':<11} {'unit':<6} {'peak':>9} {'t_peak [s]':>10} {'overshoot':>9} "
+              f"{'settling [s]':>12}  criterion"]
+    return lines + [f"    {output:<11} {m['unit']:<6} {m['peak']:9.4g} {m['peak_time_s']:10.3f} "
+                    f"{fmt(m['overshoot'], '.1%'):>9} {fmt(m['settling_time_s'], '12.3f'):>12}  "
+                    f"{m['criterion']}" for output, m in result["step"]["outputs"].items()]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -103,12 +85,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(to_json(results), indent=2, allow_nan=False))
         return 0
-    lines = [
-        f"Linear reference (exact), Table 2 parameters: response to a {AMPLITUDE:g} m road step "
-        f"(values per metre of step, as in the paper),",
-        f"{DURATION:g} s at {TIMESTEP * 1e3:g} ms; settling = last time outside a {BAND:.0%} band around the "
-        "analytic final value (or around 0, relative to the peak, for velocities and accelerations).",
-    ]
+    lines = [f"Linear reference (exact), Table 2 parameters: response to a {AMPLITUDE:g} m road step "
+             f"(values per metre of step, as in the paper),",
+             f"{DURATION:g} s at {TIMESTEP * 1e3:g} ms; settling = last time outside a {BAND:.0%} band "
+             "around the analytic final value (or around 0, relative to the peak, for velocities and "
+             "accelerations)."]
     for name, result in results.items():
         lines += [""] + _table(name, result)
     print("\n".join(lines))

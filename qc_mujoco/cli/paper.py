@@ -1,8 +1,4 @@
-"""``qc-mujoco paper``: the paper's ICE-vs-EV analysis, reproduced and checked, as a report.
-
-Parses the arguments and calls qc_mujoco.analyses.paper: the numbers come from its analysis, the
-words, figures and data.json from its report modules.
-"""
+"""``qc-mujoco paper``: the paper's ICE-vs-EV analysis (qc_mujoco.analyses.paper) as a report."""
 
 from __future__ import annotations
 
@@ -19,10 +15,8 @@ from qc_mujoco.fileio.report import check_out_dir
 from qc_mujoco.pipeline import cluster
 
 DEFAULT_OUT = os.path.join("out", "paper")
-# The report folder's size, checked free before the analysis: --quick measured 6.1 MB (ten PNG
-# figures, a 4.6 MB data.json of step responses the full analysis shares); the full one adds
-# Bode points, roads and swept masses. Rounded up generously: a refusal costs nothing, a full
-# disk at the end costs the whole analysis.
+# Free space checked before the analysis: --quick's report measured 6.1 MB (10 PNGs, a 4.6 MB
+# data.json), the full one adds Bode points, roads and masses; generous, as in cli.validate.
 REPORT_BYTES = 40e6
 
 
@@ -68,8 +62,7 @@ def run(args) -> int:
         workers = config.jobs  # --quick: this process
     cluster.check_workers(workers, args.scheduler)
     start = time.perf_counter()
-    # SIGTERM unwinds as Ctrl-C does: the workers are stopped, no temporary report folder
-    # is left, the command exits 130, and a rerun resumes from the cached tasks.
+    # SIGTERM unwinds as Ctrl-C does (workers stopped, no partial report, exit 130; rerun resumes).
     with files.terminate_as_interrupt():
         analysis = paper.analyse(config, progress=not args.no_progress, workers=workers, **options)
         path = paper.write_report(analysis, args.out, cache=options["cache"])

@@ -1,13 +1,6 @@
-"""``qc-mujoco replay PATH``: open a recording in the Rerun viewer.
-
-The viewer is the ``rerun`` executable of the rerun-sdk wheel, started as
-``python -m rerun PATH`` with this interpreter (not ``-m rerun_cli``, whose ``__main__``
-drops the exit status in 0.41). Exit status: the viewer's (0 once it is closed normally,
-1 or another code where it fails); 2 for a missing file or one that is not a Rerun
-recording; EXIT_NO_DISPLAY (3) where no viewer can start here (Linux without a display):
-one line says so and gives the command to run on a machine with one, so that a script
-can tell "nothing to show on" from a failure.
-"""
+"""``qc-mujoco replay PATH``: open a recording in the Rerun viewer, ``python -m rerun PATH`` with
+this interpreter (``-m rerun_cli`` drops the exit status in 0.41). Without a display it exits
+EXIT_NO_DISPLAY, so that a script can tell "nothing to show on" from a failure (EPILOG)."""
 
 from __future__ import annotations
 
@@ -16,7 +9,6 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
-
 
 EXIT_NO_DISPLAY = 3  # distinct from the viewer's own failures (1) and bad input (2)
 EXIT_BAD_INPUT = 2  # as every qc-mujoco command (cli.EXIT_BAD_INPUT)
@@ -51,5 +43,4 @@ def run(args: argparse.Namespace) -> int:
         print(f"qc-mujoco replay: {reason}, so no viewer can open here; on a machine with a display run: "
               f"rerun {shlex.quote(str(path))}", file=sys.stderr)
         return EXIT_NO_DISPLAY
-    # python -m rerun with this interpreter: the viewer of the installed rerun-sdk
     return subprocess.call([sys.executable, "-m", "rerun", str(path)])

@@ -1,5 +1,4 @@
-"""``qc-mujoco validate``: parse the arguments, run the validation matrix, write the
-report folder, print the summary (or the JSON), and return the exit status."""
+"""``qc-mujoco validate``: run the validation matrix, write the report, print the summary."""
 
 from __future__ import annotations
 
@@ -16,10 +15,8 @@ from qc_mujoco.pipeline import cluster
 from qc_mujoco.pipeline.cache import open_cache
 
 DEFAULT_OUT = "out/validate"
-# The report folder's size, checked free before the matrix runs: --quick measured 1.9 MB
-# (seven PNG figures and a 0.56 MB data.json); the full matrix has more cells and points in the
-# same figures. Rounded up generously: a refusal here costs nothing, a full disk at the end
-# costs the whole run.
+# Free space checked before the matrix runs: --quick's report measured 1.9 MB (7 PNGs, a 0.56 MB
+# data.json), the full one has more points; generous, as a full disk at the end costs the run.
 REPORT_BYTES = 20e6
 EXIT_PASS, EXIT_FAIL = 0, 1  # 2 (bad input) is the command line's, for any QcError
 
@@ -62,11 +59,9 @@ def run(args: argparse.Namespace) -> int:
 
 def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True,
             scheduler: str | None = None, workers: int | None = None, cache=False) -> int:
-    """Run the matrix ``config``, write its report to ``out``, print the summary (or the
-    JSON with ``as_json``) and return the exit status: 0 every check passed, 1 one failed.
-    Raises QcError (exit 2 in the command line) on a bad ``out``, before any work.
-    ``scheduler``, ``workers``, ``cache``: the executor's (qc_mujoco.pipeline.executor);
-    SIGTERM unwinds as Ctrl-C does, and a rerun resumes from the cached tasks."""
+    """Run the matrix ``config``, write its report to ``out``, print the summary (or the JSON)
+    and return 0 (every check passed) or 1; QcError on a bad ``out``, before any work.
+    SIGTERM unwinds as Ctrl-C does; a rerun resumes from the cached tasks."""
     out = Path(out)
     cluster.check_workers(workers, scheduler)
     folder = check_out_dir(out)  # a bad --out fails now, not after the matrix

@@ -1,5 +1,4 @@
-"""MuJoCo itself, for the layers above sim/ (the only layer that imports mujoco): its version
-and its printed warnings."""
+"""MuJoCo's version and printed warnings, for the layers above sim/ (which never import mujoco)."""
 
 from __future__ import annotations
 
@@ -12,8 +11,7 @@ def version() -> str:
 
 
 def quiet_warnings() -> None:
-    """Stop MuJoCo printing its warnings to stderr and appending them to MUJOCO_LOG.TXT in the
-    working folder: the engine reads the same warnings from mjData.warning and turns a
-    divergence into a one-line error, so the printed copies only repeat it."""
+    """Stop MuJoCo printing its warnings and appending them to MUJOCO_LOG.TXT: the engine
+    reads them from mjData.warning, so the printed copies only repeat it."""
     mujoco.set_mju_user_warning(lambda message: None)
 

@@ -1,7 +1,6 @@
 """MuJoCo's own linearisation of a built model at rest: its one-step transition matrix
-(``mjd_transitionFD``, or centred differences of ``mj_step`` for the integrators it
-refuses) and the continuous-time modes it implies, for comparison with ``linear_ref.modes``.
-"""
+(``mjd_transitionFD``, or centred differences of ``mj_step`` where it refuses the integrator)
+and the continuous-time modes it implies, for comparison with ``linear_ref.modes``."""
 
 from __future__ import annotations
 
@@ -9,11 +8,10 @@ import mujoco
 import numpy as np
 
 import linear_ref
-from qc_mujoco.errors import QcError
 from qc_mujoco.sim import model
 
-__all__ = ["FD_EPS", "METHOD_FD", "METHOD_STEPS", "linearised_modes", "modes_of_transition", "transition_by_steps",
-           "transition_fd", "vertical_block"]
+__all__ = ["FD_EPS", "METHOD_FD", "METHOD_STEPS", "linearised_modes", "modes_of_transition",
+           "transition_by_steps", "transition_fd", "vertical_block"]
 
 FD_EPS = 1e-6  # state perturbation of the finite-difference linearisation [m, m/s]
 METHOD_FD = "mjd_transitionFD"
@@ -29,21 +27,17 @@ def _at_rest(built: model.BuiltModel) -> mujoco.MjData:
 
 
 def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
-    """MuJoCo's one-step transition matrix A (2nv x 2nv) at the static equilibrium, from
-    ``mjd_transitionFD`` (centred differences). Raises mujoco.FatalError for RK4, which it
-    does not support."""
+    """MuJoCo's one-step transition matrix A (2nv x 2nv) at rest, from ``mjd_transitionFD``
+    (centred); mujoco.FatalError for RK4, which it does not support."""
     m = built.model
-    if m.na:
-        raise QcError(f"the linearisation expects a model without actuator activations, got na = {m.na}")
     a = np.zeros((2 * m.nv, 2 * m.nv))
     mujoco.mjd_transitionFD(m, _at_rest(built), eps, True, a, None, None, None)
     return a
 
 
 def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
-    """The same matrix as :func:`transition_fd`, by centred differences of ``mj_step``
-    itself (what mjd_transitionFD does, written out): works for every integrator, RK4
-    included. Columns: perturbations of the tangent position (nv) then of the velocity (nv)."""
+    """:func:`transition_fd`'s matrix by centred differences of ``mj_step`` itself, for every
+    integrator. Columns: perturbations of the tangent position (nv), then of the velocity (nv)."""
     m = built.model
     nv = m.nv
     data = _at_rest(built)
@@ -62,9 +56,7 @@ def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.n
 
     a = np.zeros((2 * nv, 2 * nv))
     dq = np.zeros(nv)
-    for col in range(2 * nv):
-        dx = np.zeros(2 * nv)
-        dx[col] = eps
+    for col, dx in enumerate(eps * np.eye(2 * nv)):
         qp, vp = step(dx)
         qm, vm = step(-dx)
         mujoco.mj_differentiatePos(m, dq, 1.0, qm, qp)  # qp - qm in tangent space
@@ -82,16 +74,15 @@ def vertical_block(built: model.BuiltModel, a: np.ndarray) -> np.ndarray:
 
 
 def modes_of_transition(a: np.ndarray, timestep: float, params) -> linear_ref.Modes:
-    """Continuous-time modes of a 6 x 6 one-step transition matrix over ``timestep`` [s]:
-    log(eig) / timestep."""
+    """Continuous-time modes, log(eig) / ``timestep`` [s], of a 6 x 6 one-step transition matrix."""
     eigenvalues, eigenvectors = np.linalg.eig(a)
     return linear_ref.modes_from_eigenvalues(np.log(eigenvalues.astype(complex)) / timestep, eigenvectors,
                                              spring_rates=(params.k_seat, params.k_susp, params.k_tyre))
 
 
 def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str, str]:
-    """Modes of MuJoCo's linearisation of ``built``, the method used (METHOD_FD, or
-    METHOD_STEPS where mjd_transitionFD refuses the integrator) and, then, its refusal."""
+    """Modes of MuJoCo's linearisation of ``built``, the method (METHOD_FD, or METHOD_STEPS
+    where mjd_transitionFD refuses the integrator) and that refusal ('' without one)."""
     refusal = ""
     try:
         a, method = transition_fd(built), METHOD_FD

@@ -1,5 +1,4 @@
-"""The static tyre deflection of a MuJoCo model: drop the unloaded car onto a flat road and
-let it settle, to show that the contact adds no compliance of its own to the tyre spring."""
+"""The static tyre deflection of a MuJoCo model: the contact adds no compliance of its own."""
 
 from __future__ import annotations
 
@@ -18,11 +17,10 @@ SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the s
 
 
 def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[float, float, float]:
-    """Unload every spring (rest length = geometric length), drop the car onto a flat road
-    and let it settle with extra damping on the masses: the hub sinks by weight / k_tyre
-    if the contact adds no compliance of its own. ``integrator``: at SETTLE_TIMESTEP (the
-    runner's default, RK4). Returns (sink, weight / k_tyre) [m] and the vertical force the
-    road then carries [N]."""
+    """Unload every spring (rest length = geometric length), drop the car onto a flat road and
+    let it settle (``integrator`` at SETTLE_TIMESTEP, extra damping on the masses): the hub
+    sinks by weight / k_tyre if the contact adds no compliance. Returns (sink, weight / k_tyre)
+    [m] and the vertical force the road then carries [N]."""
     p = PRESETS[vehicle]
     spec = model.load_spec(vehicle)
     model.apply_params(spec, p)

@@ -1,39 +1,21 @@
-"""Springs too stiff for the integrator at the run's timestep: refused before anything is
-built or simulated (``--set k_tyre=1e300`` took 20-30 s to end in "MuJoCo diverged").
+"""Springs too stiff for the integrator at the run's timestep, refused before anything is built
+(``--set k_tyre=1e300`` took 20-30 s to end in "MuJoCo diverged").
 
-The rule. For each spring of the engine's model and each mass it pulls on, the pair's
-natural frequency omega = sqrt(k / m) [rad/s] (period 2 pi sqrt(m / k) [s]) is a lower bound
-on the model's highest natural frequency: moving that mass alone, the Rayleigh quotient is
-(the sum of its springs) / m >= k / m. An integrator at timestep dt is stable on a pair
-only while dt x omega stays within its limit:
+For each spring and each mass it pulls on, omega = sqrt(k / m) [rad/s] bounds the model's
+highest natural frequency from below (the Rayleigh quotient of that mass alone); at timestep dt
+the integrator is stable on the pair only while dt omega stays within its limit:
+- RK4: |R(z)| <= 1 (R its 4th-order polynomial) reaches 2 sqrt(2) = 2.83 on the imaginary axis
+  and nowhere beyond 2.96 from 0; a damped pair's faster eigenvalue is at least omega.
+- Euler, implicit, implicitfast (semi-implicit springs): (dt omega)^2 < 4 + 2 dt c / m, c the
+  damping on that mass (taken explicitly it only lowers the limit).
+- discrete: no limit (stable at dt omega = 1e8, where it fails the grade, quickly).
+Measured (EV, bisection on k_tyre; road_step 0.5 s at 1 ms, pothole 0.8 s at 0.25 ms): divergence
+from dt omega = 3.09 (kinematic) and 2.93 (terrain) with RK4, 2.00-2.04 with the others.
 
-- RK4: its stability region R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, |R| <= 1, reaches
-  2 sqrt(2) = 2.83 on the imaginary axis (an undamped pair) and no point of it is further
-  than 2.96 from 0 (computed on a grid). A damped pair's faster eigenvalue is at least
-  omega in magnitude (the two multiply to k / m), so beyond dt omega = 2.96 no damping
-  makes it stable: RK4_LIMIT.
-- Euler, implicit, implicitfast: the springs are integrated semi-implicitly (the new
-  velocity first, the position from it), stable while (dt omega)^2 < 4 + 2 dt c / m, where c
-  is the damping on that mass taken implicitly (implicit, implicitfast; treated explicitly
-  it only lowers the limit): dt omega < 2 sqrt(1 + dt c / (2 m)), 2 undamped.
-- discrete: no limit (measured stable at dt omega = 1e8, where it fails the grade, quickly).
-
-Measured with MuJoCo (EV; road_step for 0.5 s at 1 ms, k_tyre on m_wheel; pothole at 5 m/s
-for 0.8 s at 0.25 ms, k_tyre on the 0.1 kg tread; bisection on k_tyre): the runs diverge
-from dt omega = 3.09 (kinematic) and 2.93 (terrain) with RK4, 2.00-2.04 with Euler,
-implicit and implicitfast, against the limits 2.96 and 2.0-2.02 here: a refused run could
-only diverge (a weakly unstable one takes longer than 0.5 s to show it, whence 3.09).
-
-The pairs (the engine's masses): k_seat on m_seat and on m_body; k_susp on m_body and on
-the wheel; k_susp + k_stop (an engaged stop acts beside the suspension) on the same, with
-stops; k_tyre on the wheel and, on terrain, on the tread (model.TREAD_MASS = 0.1 kg, taken
-out of m_wheel), whose hop when airborne is the stiffest pair of the presets: 1118 rad/s,
-178 Hz, period 5.6 ms; RK4 up to 2.65 ms and the others up to 1.79 ms (the terrain defaults
-are 0.2-0.25 ms). On the kinematic road the presets' stiffest pair is k_tyre on the ICE's
-40 kg wheel, 56 rad/s: RK4 up to 53 ms.
-
-Where the timestep needed is below what the testbed allows (duration / scenarios.MAX_STEPS),
-the message says so: no timestep can run it.
+The pairs: k_seat on m_seat and m_body; k_susp (with stops also k_susp + k_stop) on m_body and
+the wheel; k_tyre on the wheel and, on terrain, on the 0.1 kg tread, the presets' stiffest
+(1118 rad/s: RK4 up to 2.65 ms, the others 1.79 ms; on the kinematic road the ICE wheel, 56
+rad/s: RK4 up to 53 ms). Below duration / scenarios.MAX_STEPS no timestep can run it.
 """
 
 from __future__ import annotations
@@ -53,37 +35,23 @@ SEMI_IMPLICIT = ("Euler", "implicit", "implicitfast")  # dt omega < 2 sqrt(1 + d
 
 @dataclass(frozen=True)
 class SpringMass:
-    """One spring and one mass it pulls on.
+    """One spring and one mass it pulls on."""
 
-    Attributes:
-      spring: the parameter(s) of the spring ('k_tyre', 'k_susp + k_stop').
-      k: its stiffness [N/m].
-      mass: what the mass is ('m_seat', 'the tread').
-      m: the mass [kg].
-      c: the damping on that mass [N s/m] (every damper attached to it).
-    """
-
-    spring: str
-    k: float
-    mass: str
-    m: float
-    c: float
+    spring: str  # its parameter(s): 'k_tyre', 'k_susp + k_stop'
+    k: float  # N/m
+    mass: str  # 'm_seat', 'the tread'
+    m: float  # kg
+    c: float  # N s/m: every damper attached to the mass
 
     @property
     def omega(self) -> float:
         """sqrt(k / m) [rad/s] (as sqrt(k) / sqrt(m): no overflow for k near the float maximum)."""
         return math.sqrt(self.k) / math.sqrt(self.m)
 
-    @property
-    def period(self) -> float:
-        """The natural period 2 pi sqrt(m / k) [s]."""
-        return 2.0 * math.pi * math.sqrt(self.m) / math.sqrt(self.k)
-
 
 def pairs(params: QuarterCarParams, *, kinematic: bool, tread_mass: float = TREAD_MASS) -> tuple[SpringMass, ...]:
-    """The engine model's spring-mass pairs (see the module docstring). On terrain the wheel
-    body is m_wheel less the tread; a pair whose mass is not positive is left out (the
-    model refuses such an m_wheel with its own message)."""
+    """The model's spring-mass pairs (on terrain the wheel body is m_wheel less the tread); one
+    whose mass is not positive is left out (the model refuses such an m_wheel itself)."""
     p = params
     wheel = p.m_wheel if kinematic else p.m_wheel - tread_mass
     c_wheel = p.c_susp + p.c_tyre
@@ -101,8 +69,7 @@ def pairs(params: QuarterCarParams, *, kinematic: bool, tread_mass: float = TREA
 
 
 def largest_timestep(pair: SpringMass, integrator: str) -> float:
-    """The largest timestep [s] at which ``integrator`` can be stable on ``pair``; inf for
-    an integrator without a limit (discrete)."""
+    """The largest timestep [s] at which ``integrator`` can be stable on ``pair`` (inf: discrete)."""
     w = pair.omega
     if integrator == "RK4":
         return RK4_LIMIT / w
@@ -116,17 +83,14 @@ def largest_timestep(pair: SpringMass, integrator: str) -> float:
 
 def check_stiffness(params: QuarterCarParams, *, integrator: str, timestep: float, kinematic: bool,
                     duration: float | None = None, tread_mass: float = TREAD_MASS) -> None:
-    """QcError (one line) if ``integrator`` cannot be stable at ``timestep`` [s] on one of
-    the model's spring-mass pairs: it names the spring and the mass, the pair's natural
-    period and the timestep it needs; with ``duration`` [s], whether the testbed allows
-    such a timestep at all (scenarios.MAX_STEPS)."""
+    """QcError naming the spring, the mass, its period and the timestep needed, if
+    ``integrator`` cannot be stable at ``timestep`` [s] on a pair; with ``duration`` [s],
+    whether the testbed allows that timestep at all (scenarios.MAX_STEPS)."""
     from qc_mujoco.scenario.scenarios import MAX_STEPS
 
-    worst, worst_dt = None, math.inf
-    for pair in pairs(params, kinematic=kinematic, tread_mass=tread_mass):
-        dt = largest_timestep(pair, integrator)
-        if dt < worst_dt:
-            worst, worst_dt = pair, dt
+    found = [(largest_timestep(p, integrator), i, p)
+             for i, p in enumerate(pairs(params, kinematic=kinematic, tread_mass=tread_mass))]
+    worst_dt, _, worst = min(found, default=(math.inf, 0, None))
     if worst is None or timestep < worst_dt:
         return
     if duration is not None and worst_dt <= duration / MAX_STEPS:
@@ -137,5 +101,6 @@ def check_stiffness(params: QuarterCarParams, *, integrator: str, timestep: floa
         fix = " (--timestep)"
     raise QcError(
         f"{worst.spring} = {worst.k:g} N/m on {worst.mass} ({worst.m:g} kg) has a natural period of "
-        f"{worst.period:.3g} s (2 pi sqrt(m/k)): {integrator} cannot be stable at timestep {timestep:g} s "
-        f"(timestep x omega = {timestep * worst.omega:.3g}); it needs a timestep below {worst_dt:.3g} s{fix}")
+        f"{2.0 * math.pi / worst.omega:.3g} s (2 pi sqrt(m/k)): {integrator} cannot be stable at timestep "
+        f"{timestep:g} s (timestep x omega = {timestep * worst.omega:.3g}); it needs a timestep below "
+        f"{worst_dt:.3g} s{fix}")

@@ -1,11 +1,6 @@
-"""The tread contact of a compiled model changed after ``model.build`` (a sweep's solref,
-solimp, tread mass), and its static equilibrium found again.
-
-``model.build`` sets the testbed's contact (model.set_integrator's solref, the MJCF's
-solimp, a 0.1 kg tread). A softer contact sinks further under the car's weight (MuJoCo's
-default contact sinks the EV's tread about 0.2 m), beyond ``model.static_equilibrium``'s
-stiff-contact bound (model.MAX_SINK), so the search widens here.
-"""
+"""A built model's tread contact changed (a sweep's solref, solimp, tread mass) and its static
+equilibrium found again: a softer contact sinks further (MuJoCo's default contact sinks the
+EV's tread about 0.2 m) than model.MAX_SINK allows, so the search widens here."""
 
 from __future__ import annotations
 
@@ -24,10 +19,9 @@ MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wh
 
 
 def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
-    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged) and its
-    static equilibrium found again. tread_mass [kg] keeps m_wheel: the wheel body loses what
-    the tread gains, and the tyre spring's rest length follows its new preload (as
-    model.apply_params sets it)."""
+    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged).
+    tread_mass [kg] keeps m_wheel (the wheel body loses what the tread gains) and moves the
+    tyre spring's rest length with its preload, as model.apply_params sets it."""
     m = built.model.__copy__()
     tread = m.geom("tread").id
     if solref not in (None, TESTBED):

@@ -1,33 +1,25 @@
 """A terrain run's kinematic twin without a second rollout: MuJoCo's integrators as linear maps.
 
-The twin (the error budget's integration share, compare.error_budget) is the run's road
-samples, held at mid-step, under the tyre spring of the 3-mass car (the tread's mass back in
-the wheel, no contact: model.use_kinematic_road), stepped by the run's integrator. That model
-is linear_ref's linear model, so each MuJoCo step is a linear map of its state x (STATE_NAMES)
-and the road height r held over the step (a mocap body: no road velocity reaches the tyre
-damper), x[k+1] = phi x[k] + gamma r[k], with A, b = state_space's A and road_disp column:
+The twin (compare.error_budget's integration share) is the run's road, held at mid-step,
+under the tyre spring of the 3-mass car (model.use_kinematic_road), stepped by the run's
+integrator. That is linear_ref's model, so each step is linear in the state x (STATE_NAMES)
+and the road height r held over it (a mocap body: no road velocity reaches the tyre damper),
+x[k+1] = phi x[k] + gamma r[k], with A, b = state_space's A and road_disp column:
 
   RK4           phi = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24,
                 gamma = h (I + hA/2 + (hA)^2/6 + (hA)^3/24) b
-  the others    velocities first, then positions with the new velocities, q' = q + h v';
-                with A = [[0, I], [Aq, Av]] (Aq = -M^-1 K, Av = -M^-1 C):
-                (I - h Dv - h^2 Dq) (v' - v) = h (Aq q + (Av + h Dq) v + b r)
-    Euler         Dv = Dq = 0: MuJoCo integrates only joint damping implicitly (mjDSBL_EULERDAMP
-                  unset), and these dampers are tendons
-    implicit,     Dv = diag(Av), Dq = 0: MuJoCo 4.1 takes the tendon dampers' velocity
-    implicitfast  derivative on the dof diagonal only (measured: the full Av is off by 9e-3
-                  in the step, the diagonal matches to round-off; it seems to keep the
-                  sparsity of the mass matrix, diagonal for these sibling bodies)
+  the others    velocities first, then q' = q + h v'; with A = [[0, I], [Aq, Av]]
+                (Aq = -M^-1 K, Av = -M^-1 C): (I - h Dv - h^2 Dq) (v' - v) = h (Aq q + (Av + h Dq) v + b r)
+    Euler         Dv = Dq = 0: MuJoCo integrates only joint damping implicitly, and these are tendons
+    implicit,     Dv = diag(Av), Dq = 0: MuJoCo 4.1 takes the tendon dampers' velocity derivative
+    implicitfast  on the dof diagonal only (measured: the full Av is off by 9e-3 in the step)
     discrete      Dv = Av, Dq = Aq: backward Euler in M + hD + h^2 K
 
-Measured against MuJoCo 4.1's twin rollout (tests/test_twin.py): every integrator, both
-cars, within 3e-15 m over a 0.15 m range. Each model's maps are checked against MuJoCo's own
-step of its twin (one mj_step per state and input; cached): where they differ, as they may
-in another MuJoCo version, or where the twin reaches a suspension stop (no longer linear) or
-diverges, the twin is rolled out in MuJoCo as before (:func:`twin_run`).
-
-Cost on the default pothole run (26,800 steps): the map's trajectory ~3 ms, the check a few
-ms once per model, against ~0.3-0.8 s for the twin's rollout (benchmarks/bench_engine.py).
+Against MuJoCo 4.1's twin rollout (tests/test_twin.py): every integrator, both cars, within
+3e-15 m over a 0.15 m range. Each model's map is checked against one mj_step per state and
+input (cached); where it differs (another MuJoCo version), or the twin reaches a stop or
+diverges, the twin is rolled out (:func:`twin_run`). Default pothole run (26,800 steps): ~3 ms
+against 0.3-0.8 s for the rollout (benchmarks/bench_engine.py).
 """
 
 from __future__ import annotations
@@ -53,9 +45,8 @@ _DISPLACEMENTS = STATE_NAMES[:3]  # seat_disp, body_disp, wheel_disp
 
 
 def step_map(params: QuarterCarParams, integrator: str, timestep: float) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's step of ``integrator`` over ``timestep`` [s] on the linear 3-mass car ``params``:
-    (phi (6 x 6), gamma (6,)), x[k+1] = phi x[k] + gamma r[k], x in STATE_NAMES (m, m/s), r
-    the road height held over the step [m]. See the module docstring for each form."""
+    """(phi (6 x 6), gamma (6,)): MuJoCo's step of ``integrator`` over ``timestep`` [s] on the
+    linear car ``params`` (x in m, m/s; r in m), in the form the module docstring gives."""
     ss = linear_ref.state_space(params)
     a, b, h = np.array(ss.A), np.array(ss.B[:, 0]), float(timestep)
     if integrator == "RK4":
@@ -78,10 +69,8 @@ def mid_step_road(prepared: engine.EngineRun) -> np.ndarray:
 
 
 def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
-    """The kinematic twin of a terrain run as a MuJoCo run: the same road samples moved under
-    the tyre spring (no contact, no tread) by the same integrator at the same step. It holds
-    the road's value at the middle of each step: to second order the same input as the
-    continuous road, so its error is the integrator's on this road."""
+    """The kinematic twin as a MuJoCo run: the road at mid-step (to second order the continuous
+    road) under the tyre spring, by the same integrator at the same step."""
     built, inputs = prepared.built, prepared.inputs
     twin_model = model.build(built.vehicle, built.params, kinematic=True, integrator=built.integrator,
                              timestep=built.timestep)
@@ -90,9 +79,8 @@ def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
 
 
 def exact_displacements(prepared: engine.EngineRun) -> dict | None:
-    """The twin's displacements by name, each (N,) [m] on the run's grid, from
-    :func:`step_map`; None where it does not hold (the map differs from MuJoCo's step, the
-    twin reaches a stop, or it diverges): then roll :func:`twin_run` out instead."""
+    """The twin's displacements by name, each (N,) [m], from :func:`step_map`; None where the
+    map does not hold (see the module docstring): then roll :func:`twin_run` out."""
     built = prepared.built
     if not _matches_mujoco(built.vehicle, built.params, built.integrator, built.timestep):
         return None
@@ -114,8 +102,8 @@ def displacements(prepared: engine.EngineRun) -> dict:
 
 @functools.lru_cache(maxsize=256)
 def _matches_mujoco(vehicle: str, params: QuarterCarParams, integrator: str, timestep: float) -> bool:
-    """Whether :func:`step_map` is MuJoCo's own step of the twin model, to _PROBE_TOL: one
-    mj_step from the equilibrium per state and input moved by _DELTA (the map is affine)."""
+    """Whether :func:`step_map` is MuJoCo's own step, to _PROBE_TOL: one mj_step per state and
+    input moved by _DELTA from the equilibrium (the map is affine)."""
     built = model.build(vehicle, params, kinematic=True, integrator=integrator, timestep=timestep)
     m, d = built.model, mujoco.MjData(built.model)
     qpos = [built.joint_qpos(f"{n}_z") for n in model.MASSES]
