@@ -1,28 +1,14 @@
-"""What would pass: a short ladder of engine settings graded on one scenario.
+"""What would pass: a short ladder of engine settings, each (integrator, timestep) run and
+graded in full on the run's own scenario (through the run cache where the run used it);
+its cost is the rollout's measured wall time per simulated second [s/s]. Nothing is
+extrapolated into a rung: a predicted timestep is reported only once run.
 
-A rung is one (integrator, timestep) setting, run and graded in full on the very scenario
-of a run (runner.prepare / runner.execute, through the run cache where the run used it):
-its worst displacement NRMSE against the exact reference, whether its flights agree, its
-verdict and its cost, the MuJoCo rollout's wall time per simulated second [s/s], measured.
-Nothing is extrapolated into a rung: a predicted timestep is only reported once run.
-
-    ladder = advise(result)                          # after a run: what would pass, cheaper or at all
-    ladder = find_settings("ev", scenario, ...)      # the full ladder: every integrator, its front
-    ladder.cheapest_pass, ladder.front, ladder.rungs
-
-On a fail (:func:`advise`): the run's integrator at half the step, the other integrators
-at the run's step, the order ``p`` fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p), the
-timestep that order predicts for ``target`` (half the tolerance: a margin for an order
-that is only asymptotic; where half the step already passes and the prediction is finer,
-that step instead) run for every integrator, then, while nothing passes, the run's
-integrator at half the smallest failing step, up to REFINE_ROUNDS rounds. On a pass: the
-settings at twice the step (the run's integrator) or at the run's step (the others) that
-should cost less than the run (STEP_COST: RK4 does four evaluations a step), cheapest
-first, up to the first that passes (PASS_TRIES). These rungs run one after another.
-:func:`find_settings` grades every integrator at 2 dt, dt and dt / 2, fits each its own
-order, runs each its predicted step and refines those that still fail; its rungs run two
-at a time in threads where the machine has a core to spare (default_workers; MuJoCo's
-rollout releases the GIL), each on one core.
+:func:`advise`, on a fail: half the step and the other integrators, then the step the
+order fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p) predicts for half the tolerance
+(a margin: the order is only asymptotic), then halving while nothing passes. On a pass:
+the settings that should cost less (STEP_COST), cheapest first, up to the first pass.
+:func:`find_settings`: every integrator at 2 dt, dt, dt / 2, its own predicted step, and
+halving, two rungs at a time in threads where a core is spare (the rollout releases the GIL).
 """
 
 from __future__ import annotations
@@ -56,23 +42,11 @@ ORDER_RANGE = (0.5, 8.0)  # a fitted order is clipped to this: two noisy NRMSEs 
 
 @dataclass(frozen=True)
 class Rung:
-    """One setting graded on the scenario.
-
-    Attributes:
-      integrator: MuJoCo integrator name.
-      timestep: MuJoCo timestep [s].
-      role: why it was run, in words ("the run", "half the step", "predicted by the fitted order", ...).
-      verdict: 'pass', 'fail', 'diverged' (MuJoCo diverged) or 'refused' (the run was
-        refused before simulating, e.g. a spring too stiff for the integrator at this step).
-      nrmse: worst displacement NRMSE against the exact reference (nan unless run).
-      worst: the displacement it was found on ('' unless run).
-      flights_agree: the engine's flights agree with the exact reference's (None for
-        kinematic runs and rungs not run).
-      cost: MuJoCo rollout wall time per simulated second [s/s], measured (nan unless run;
-        read back from the cache with the cached run's own time).
-      cached: the rung was read from the run cache.
-      note: the error message of a diverged or refused rung.
-    """
+    """One setting graded on the scenario: timestep [s]; role: why it was run, in words;
+    verdict: 'pass', 'fail', 'diverged' or 'refused' (before simulating, e.g. a spring too
+    stiff for the step; ``note`` says why); nrmse: the worst displacement NRMSE on ``worst``;
+    flights_agree: None for kinematic runs; cost: measured rollout wall time per simulated
+    second [s/s] (from the cache: the cached run's own). nan/''/None unless run."""
 
     integrator: str
     timestep: float
@@ -92,16 +66,9 @@ class Rung:
 
 @dataclass(frozen=True)
 class Ladder:
-    """The rungs graded on one scenario and what they say.
-
-    Attributes:
-      vehicle, scenario (its name), options (the scenario's options), duration [s].
-      tolerance: the displacement NRMSE bound of a pass; target: what a predicted step aims at.
-      full: True for find_settings' ladder (every integrator refined), False for a run's advice.
-      rungs: every rung, the run's first, in the order run.
-      orders: integrator -> the order fitted to its NRMSE at two steps (where fitted).
-      predicted: integrator -> the timestep its order predicts for ``target`` [s] (where run).
-    """
+    """The rungs graded on one scenario (duration [s]), the run's first, in the order run.
+    tolerance: a pass's NRMSE bound; target: what a predicted step aims at; full: find_settings'
+    ladder; orders: integrator -> fitted order; predicted: integrator -> its predicted step [s]."""
 
     vehicle: str
     scenario: str
@@ -116,7 +83,6 @@ class Ladder:
 
     @property
     def run(self) -> Rung:
-        """The setting asked for (the first rung)."""
         return self.rungs[0]
 
     @property
@@ -127,7 +93,7 @@ class Ladder:
 
     @property
     def cheaper_pass(self) -> Rung | None:
-        """The cheapest passing rung where it costs less than the run (None otherwise)."""
+        """The cheapest passing rung where it costs less than the run."""
         best = self.cheapest_pass
         return best if best is not None and best is not self.run and best.cost < self.run.cost else None
 
@@ -142,7 +108,7 @@ class Ladder:
         return tuple(out)
 
     def save_plot(self, path) -> os.PathLike:
-        """The front as a PNG at ``path`` (qc_mujoco.analyses.advice_plot; matplotlib, Agg); returns the path."""
+        """The front as a PNG at ``path`` (advice_plot; matplotlib); returns the path."""
         from qc_mujoco.analyses import advice_plot  # matplotlib only when drawing
 
         return advice_plot.save(self, path)
@@ -150,15 +116,15 @@ class Ladder:
 
 def fitted_order(coarse: float, fine: float, ratio: float = 2.0) -> float:
     """The order p of an error e ~ C dt^p from its values at dt and dt / ratio (nan where
-    it does not fall: a setting that does not converge there, or a missing value)."""
+    it does not fall or a value is missing)."""
     if not (coarse > 0 and fine > 0 and math.isfinite(coarse) and math.isfinite(fine)) or fine >= coarse:
         return math.nan
     return math.log(coarse / fine) / math.log(ratio)
 
 
 def predicted_step(timestep: float, error: float, order: float, target: float) -> float:
-    """The timestep [s] at which an error ``error`` at ``timestep`` falling at ``order``
-    reaches ``target``, rounded down to two significant digits (nan without an order)."""
+    """The timestep [s] at which ``error`` at ``timestep`` falling at ``order`` reaches
+    ``target``, rounded down to two significant digits (nan without an order)."""
     if math.isnan(order) or not error > 0:
         return math.nan
     order = min(max(order, ORDER_RANGE[0]), ORDER_RANGE[1])
@@ -168,14 +134,11 @@ def predicted_step(timestep: float, error: float, order: float, target: float) -
 
 
 def advise(result, *, cache=None, workers: int = 1) -> Ladder:
-    """The short ladder after ``result`` (a runner.RunResult): on a fail, the cheapest
-    setting found to pass this scenario; on a pass, the cheaper settings tried (see the
-    module docstring). ``cache``: as qc.run's (None/False: none). ``workers``: rungs run at
-    once (default 1: one after another, as the run was, so that their costs compare with
-    its; two rungs side by side on a busy 2-core machine measured up to twice their cost)."""
+    """The short ladder after ``result`` (a runner.RunResult). ``cache``: as qc.run's.
+    ``workers`` default 1, one rung after another as the run was, so that costs compare
+    (two side by side on a busy 2-core machine measured up to twice their cost)."""
     grader = _Grader(result, cache, workers)
     dt, own = result.timestep, result.integrator
-    others = [i for i in INTEGRATORS if i != own]
     if result.verdict == "pass":
         cheaper = sorted(((i, f * dt) for i in dict.fromkeys((own, *INTEGRATORS)) for f in (2.0, 1.0)
                           if _step_cost(i, f * dt) < _step_cost(own, dt)), key=lambda a: _step_cost(*a))
@@ -185,7 +148,8 @@ def advise(result, *, cache=None, workers: int = 1) -> Ladder:
             if grader.rungs[-1].passed:
                 break
         return grader.ladder(full=False)
-    grader.grade([(own, dt / 2, "half the step")] + [(i, dt, "another integrator at the run's step") for i in others])
+    grader.grade([(own, dt / 2, "half the step")]
+                 + [(i, dt, "another integrator at the run's step") for i in INTEGRATORS if i != own])
     step = grader.prediction(own, dt)  # None: nothing to learn from it, as half the step passes
     passed = [r.timestep for r in grader.of(own) if r.passed]
     if step is not None or passed:
@@ -195,9 +159,7 @@ def advise(result, *, cache=None, workers: int = 1) -> Ladder:
                        "predicted by the fitted order" if how == "predicted" else "half the smallest failing step")
                       for i in INTEGRATORS])
     for _ in range(REFINE_ROUNDS - 1):
-        if any(r.passed for r in grader.rungs):
-            break
-        step = grader.halved(own)
+        step = None if any(r.passed for r in grader.rungs) else grader.halved(own)
         if step is None:
             break
         grader.grade([(own, step, "half the smallest failing step")])
@@ -205,11 +167,7 @@ def advise(result, *, cache=None, workers: int = 1) -> Ladder:
 
 
 def find_settings(result, *, cache=None, workers: int | None = None) -> Ladder:
-    """The full ladder after ``result`` (a runner.RunResult): every integrator of
-    INTEGRATORS at twice, once and half the run's step, each one's predicted step from its
-    own fitted order, then half the smallest failing step for those that still fail, up to
-    REFINE_ROUNDS rounds. ``cache``: as :func:`advise`'s; ``workers``: rungs run at once
-    (default :func:`default_workers`)."""
+    """The full ladder after ``result`` (a runner.RunResult); ``workers`` default :func:`default_workers`."""
     grader = _Grader(result, cache, workers)
     dt = result.timestep
     grader.grade([(i, f * dt, role) for i in INTEGRATORS
@@ -243,7 +201,7 @@ class _Grader:
         return next((r for r in self.of(integrator) if math.isclose(r.timestep, timestep, rel_tol=1e-9)), None)
 
     def grade(self, asks) -> None:
-        """Grade the (integrator, timestep, role) asked that are new and in range, in parallel."""
+        """Grade the (integrator, timestep, role) asked that are new and in range."""
         new, seen = [], set()
         for integrator, timestep, role in asks:
             key = (integrator, float(f"{timestep:.12g}"))
@@ -251,17 +209,14 @@ class _Grader:
                 continue
             seen.add(key)
             new.append((*key, role))
-        if not new:
-            return
-        if self.workers == 1 or len(new) == 1:
+        if self.workers == 1 or len(new) <= 1:
             self.rungs += [self._grade_one(*a) for a in new]
             return
         with ThreadPoolExecutor(min(self.workers, len(new))) as pool:
             self.rungs += list(pool.map(lambda a: self._grade_one(*a), new))
 
     def prediction(self, integrator: str, dt: float) -> float | None:
-        """The step ``integrator``'s order, fitted at dt and dt / 2, predicts for the target,
-        where it can still tell something; records the order and the step."""
+        """The step ``integrator``'s order fitted at dt and dt / 2 predicts, where it tells something."""
         coarse, fine = self.find(integrator, dt), self.find(integrator, dt / 2)
         if coarse is None or fine is None:
             return None
@@ -281,8 +236,7 @@ class _Grader:
         return self._useful(integrator, min(failed) / 2) if failed else None
 
     def _useful(self, integrator: str, step: float) -> float | None:
-        """``step`` where it can tell something new: below every failing step of the
-        integrator (else half the smallest), above every passing one, not yet run."""
+        """``step`` below every failing step (else half the smallest), above every passing one, not run."""
         rungs = self.of(integrator)
         failed = [r.timestep for r in rungs if not r.passed]
         if failed and step >= min(failed) * (1 - 1e-9):
@@ -301,10 +255,12 @@ class _Grader:
         try:
             prepared = runner.prepare(r.vehicle, self.scenario, params=r.params, integrator=integrator,
                                       timestep=timestep)
+            how = {"engine": r.provenance.get("engine", "mujoco"), "precision": r.provenance.get("precision")}
             if self.store is None:
-                return _rung(runner.execute(r.vehicle, self.scenario, prepared), role)
-            key = run_cache.run_key(r.vehicle, self.scenario, prepared)
-            graded = self.store.get(key) or self.store.put(key, runner.execute(r.vehicle, self.scenario, prepared))
+                return _rung(runner.execute(r.vehicle, self.scenario, prepared, **how), role)
+            key = run_cache.run_key(r.vehicle, self.scenario, prepared, **how)
+            graded = self.store.get(key) or self.store.put(
+                key, runner.execute(r.vehicle, self.scenario, prepared, **how))
             return _rung(graded, role)
         except DivergenceError as exc:
             return Rung(integrator, timestep, role, "diverged", note=str(exc))
@@ -319,23 +275,18 @@ class _Grader:
 
 
 def default_workers() -> int:
-    """Rungs graded at once by :func:`find_settings`: two where a core is left beside them,
-    min(2, CPUs - 1), else one. On a loaded 2-core machine two at once took longer than one
-    after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and measured each
-    rung at about twice its cost, which would mislead the front."""
+    """min(2, CPUs - 1), at least 1: on a loaded 2-core machine two at once took longer than one
+    after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and doubled each cost."""
     return max(1, min(2, (os.cpu_count() or 1) - 1))
 
 
 def _step_cost(integrator: str, timestep: float) -> float:
-    """A priori MuJoCo cost per simulated second, in Euler steps (STEP_COST): only an order."""
+    """A priori cost per simulated second, in Euler steps: only an order."""
     return STEP_COST[integrator] / timestep
 
 
 def _rung(result, role: str) -> Rung:
-    """The Rung of a graded run ``result`` (runner.RunResult)."""
-    c = result.comparison
-    worst = c.worst_displacement
+    c, worst = result.comparison, result.comparison.worst_displacement
     return Rung(result.integrator, float(result.timestep), role, c.verdict, nrmse=c.channels[worst].nrmse,
                 worst=worst, flights_agree=None if c.flights is None else bool(c.flights.agree),
                 cost=result.engine.wall_time_s / result.scenario.duration, cached=bool(result.cached))
-

@@ -1,6 +1,5 @@
-"""The speed-accuracy front of an advice.Ladder as a PNG (matplotlib, Agg backend): every
-rung run, cost [MuJoCo s per simulated s] against worst displacement NRMSE, one marker per
-integrator, the front joined, the tolerance drawn. Imported only when drawing."""
+"""The speed-accuracy front of an advice.Ladder as a PNG (matplotlib, Agg): every rung run,
+cost [s/s] against worst NRMSE, a marker per integrator, the front and the tolerance."""
 
 from __future__ import annotations
 
@@ -20,8 +19,7 @@ MARKERS = {"RK4": "o", "Euler": "s", "implicitfast": "^", "implicit": "v", "disc
 
 
 def save(ladder, path: str | os.PathLike) -> Path:
-    """Draw ``ladder``'s rungs and front into the PNG ``path`` (atomically; parent folders
-    made); returns the path. Rungs not run (diverged, refused) are left out."""
+    """Draw ``ladder``'s rungs run and its front into the PNG ``path`` (atomically); returns it."""
     path = Path(path)
     files.check_file_target(path, what="the settings plot")
     run = [r for r in ladder.rungs if not math.isnan(r.cost) and r.nrmse > 0]

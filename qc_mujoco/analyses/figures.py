@@ -1,14 +1,8 @@
-"""Report figures drawn once: each figure's PNG kept in the run cache, so that a report
-written again from cached results (``validate`` or ``paper`` a second time, nothing
-changed) copies its figures instead of drawing them, and never imports matplotlib.
-
-A figure is named by its drawing function ("module:qualname", returning a matplotlib
-Figure) and that function's arguments (the typed results it draws). Its key
-(:func:`figure_key`) is a SHA-256 of the function, every value in its arguments (arrays
-by their bytes), matplotlib's version, the package's version and the source hash of
-qc_mujoco and linear_ref (so any change to plotting code draws again), stored and read
-through the run cache's ``store``/``load``.
-"""
+"""Report figures drawn once: each PNG kept in the run cache, so that a report written again
+from cached results copies its figures and never imports matplotlib. A figure's key is a
+SHA-256 of its drawing function ("module:qualname"), every value in its arguments,
+matplotlib's and the package's versions and the source hash of qc_mujoco and linear_ref
+(so any change to plotting code draws again)."""
 
 from __future__ import annotations
 
@@ -36,9 +30,8 @@ def png(function: str, args: tuple) -> bytes:
 
 @dataclasses.dataclass(frozen=True)
 class Plot:
-    """One figure of a report: its file stem ``name``, the ``function`` that draws it
-    ("module:qualname", returning a matplotlib Figure) and its ``args``; the ``caption``
-    and the ``data`` it shows (for data.json; None: none)."""
+    """One figure of a report: file stem, the ``function`` ("module:qualname") drawing a
+    matplotlib Figure of ``args``, its caption and the data it shows (for data.json)."""
 
     name: str
     function: str
@@ -48,8 +41,8 @@ class Plot:
 
 
 def _feed(h, v) -> None:
-    """Hash ``v``'s type and value into ``h``: dataclasses by their fields, containers by
-    their items in order, arrays by dtype, shape and bytes (object arrays item by item)."""
+    """Hash ``v``'s type and value into ``h``: dataclasses by fields, containers by items,
+    arrays by dtype, shape and bytes (object arrays item by item)."""
     h.update(f"<{type(v).__module__}.{type(v).__qualname__}".encode())
     if dataclasses.is_dataclass(v) and not isinstance(v, type):
         for f in dataclasses.fields(v):
@@ -62,15 +55,10 @@ def _feed(h, v) -> None:
                 _feed(h, item)
         else:
             h.update(np.ascontiguousarray(v).tobytes())
-    elif isinstance(v, dict):
-        for k, item in v.items():
-            _feed(h, k)
-            _feed(h, item)
-    elif isinstance(v, (list, tuple)):
-        for item in v:
-            _feed(h, item)
-    elif isinstance(v, (set, frozenset)):
-        for item in sorted(v, key=repr):
+    elif isinstance(v, (dict, list, tuple, set, frozenset)):
+        items = ([x for kv in v.items() for x in kv] if isinstance(v, dict)
+                 else sorted(v, key=repr) if isinstance(v, (set, frozenset)) else v)
+        for item in items:
             _feed(h, item)
     else:
         h.update(repr(v).encode())
@@ -86,8 +74,8 @@ def figure_key(function: str, args: tuple) -> str:
 
 
 def add(rep: Report, plot: Plot) -> None:
-    """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache, or what open_cache
-    takes) where it is kept there, else drawn (and kept)."""
+    """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache or what open_cache
+    takes) where kept there, else drawn (and kept)."""
     store = rep.cache if isinstance(rep.cache, run_cache.RunCache) else run_cache.open_cache(rep.cache)
     image = key = None
     if store is not None:

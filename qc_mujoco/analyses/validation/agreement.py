@@ -1,10 +1,6 @@
-"""The agreement map: the pothole over speed x depth x length, every cell through the runner
-at the scenario's default settings and graded against the exact contact reference
-(``linear_ref.simulate_contact``): the engine's NRMSE and verdict, its integration share,
-the flights of both, and the linear model's own NRMSE against the same exact reference
-(the second map). Cells with bump and rebound stops (:mod:`.stops`) sit beside the grid;
-both reduce a run to a :class:`~.cell.CellRun`.
-"""
+"""The agreement map: the pothole over speed x depth x length, every cell run at the
+scenario's defaults and graded against the exact contact reference (the engine's and the
+linear model's NRMSE, flights); the stops cells (:mod:`.stops`) sit beside the grid."""
 
 from __future__ import annotations
 
@@ -30,17 +26,11 @@ _ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "v
 
 @dataclass(frozen=True)
 class AgreementMap:
-    """The pothole grid. Arrays are (vehicle x length x depth x speed), in the orders of
-    vehicles, lengths_m [m], depths_m [m], speeds_m_s [m/s]; each is the CellRun field of
-    that name (see CellRun for meanings and units), verdict 'diverged' where the run did.
-
-    reference_min_tyre_force_n: the linear model's smallest total tyre force [N] (the
-      published name of CellRun.linear_min_tyre_force_n).
-    tolerance: the scenario's NRMSE bound [-]; integrator and timestep_s [s] (per cell): the
-    engine's settings, each cell's scenario defaults (qc_mujoco.scenario.defaults);
-    flight_time_tolerance_s: the bound on flight time
-    errors [s]; stops: the cells with bump and rebound stops (stops.StopCell).
-    """
+    """The pothole grid: arrays (vehicle x length x depth x speed) over vehicles, lengths_m
+    [m], depths_m [m], speeds_m_s [m/s], each the CellRun field of its name (verdict
+    'diverged' where the run did; reference_min_tyre_force_n is CellRun's
+    linear_min_tyre_force_n [N]). tolerance: NRMSE bound [-]; flight_time_tolerance_s [s];
+    stops: the StopCells."""
 
     vehicles: tuple
     lengths_m: np.ndarray
@@ -88,24 +78,11 @@ class Cell:
 
 @dataclass(frozen=True)
 class AgreementSummary:
-    """Counts over the map (cells) and its extremes.
-
-    Attributes:
-      cells, engine_lift_off, reference_predicts_lift_off (the exact reference's tyre
-      rises above the lift-off gap), lift_off_agree, engine_only, reference_only,
-      linear_regime (no lift-off on either side), linear_regime_above_tolerance, diverged,
-      passed, failed (verdicts), missed_flights, spurious_flights (flights over all cells),
-      cells_missing_a_flight, linear_model_invalid (cells where the linear model is
-      outside the tolerance): counts.
-      worst_linear_cell: the linear-regime cell of largest engine NRMSE (None if none).
-      worst_cell: the cell of largest engine NRMSE (None if every cell diverged).
-      worst_linear_model_cell: the cell of largest linear-model NRMSE, its nrmse that one.
-      max_integration_nrmse: the largest integration share of any cell [-] (None if none).
-      max_integration_fraction: the largest integration share over its cell's NRMSE,
-        over the cells above the tolerance [-] (None if no cell is above it).
-      max_lift_off_time_error_s, max_landing_time_error_s: over the cells [s] (None if no
-        flight was matched).
-    """
+    """Counts of cells over the map and its extremes (None where no cell qualifies).
+    linear_regime: no lift-off on either side; worst_linear_cell: of those, the largest
+    engine NRMSE; worst_linear_model_cell carries the linear model's NRMSE;
+    max_integration_fraction: the largest integration share over its cell's NRMSE among
+    the cells above the tolerance [-]."""
 
     cells: int
     engine_lift_off: int
@@ -136,17 +113,13 @@ class AgreementSummary:
         return self.cells > 0 and self.passed == self.cells and self.missed_flights == 0
 
 
-def _cell(amap: AgreementMap, idx: tuple, values: np.ndarray | None = None) -> Cell:
-    values = amap.nrmse if values is None else values
+def _worst(amap: AgreementMap, values: np.ndarray, where: np.ndarray) -> Cell | None:
+    where = where & np.isfinite(values)
+    if not where.any():
+        return None
+    idx = np.unravel_index(int(np.argmax(np.where(where, values, -np.inf))), values.shape)
     return Cell(amap.vehicles[idx[0]], float(amap.lengths_m[idx[1]]), float(amap.depths_m[idx[2]]),
                 float(amap.speeds_m_s[idx[3]]), float(values[idx]))
-
-
-def _worst(amap: AgreementMap, values: np.ndarray, where: np.ndarray) -> Cell | None:
-    if not (where & np.isfinite(values)).any():
-        return None
-    masked = np.where(where & np.isfinite(values), values, -np.inf)
-    return _cell(amap, np.unravel_index(int(np.argmax(masked)), values.shape), values)
 
 
 def _max(values: np.ndarray) -> float | None:
@@ -160,7 +133,6 @@ def agreement_summary(amap: AgreementMap) -> AgreementSummary:
     linear = ~amap.lift_off & ~amap.reference_lift_off & ran
     finite = np.isfinite(amap.integration_nrmse)
     above = finite & ran & (amap.nrmse > amap.tolerance)
-    lin_err = amap.linear_model_nrmse
     return AgreementSummary(
         cells=int(amap.nrmse.size), engine_lift_off=int(amap.lift_off.sum()),
         reference_predicts_lift_off=int(amap.reference_lift_off.sum()),
@@ -177,7 +149,8 @@ def agreement_summary(amap: AgreementMap) -> AgreementSummary:
         missed_flights=int(amap.missed_flights.sum()), spurious_flights=int(amap.spurious_flights.sum()),
         cells_missing_a_flight=int((amap.missed_flights > 0).sum()),
         linear_model_invalid=int((ran & ~amap.linear_model_valid).sum()),
-        worst_cell=_worst(amap, amap.nrmse, ran), worst_linear_model_cell=_worst(amap, lin_err, ran),
+        worst_cell=_worst(amap, amap.nrmse, ran),
+        worst_linear_model_cell=_worst(amap, amap.linear_model_nrmse, ran),
         max_lift_off_time_error_s=_max(amap.lift_off_time_error_s),
         max_landing_time_error_s=_max(amap.landing_time_error_s))
 
@@ -195,17 +168,14 @@ def map_jobs(config: Config) -> list:
 
 
 def agreement_map(config: Config, *, log: RunLog | None = None) -> AgreementMap:
-    """Every pothole cell of config (map_lengths x map_depths x map_speeds) for every car
-    of config.vehicles, through :func:`qc_mujoco.pipeline.runner.run` at the scenario's defaults
-    (timestep and integrator), and config.map_stops (:func:`.stops.stop_cells`)."""
+    """Every pothole cell and stops cell of config, run in this process."""
     log = RunLog() if log is None else log
     cells = run_graded(map_jobs(config), measure, log)
     return assemble_map(config, cells, stop_cells(config, log=log))
 
 
 def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
-    """The AgreementMap of the CellRun (None: diverged) of every :func:`map_jobs` cell, in
-    order, and the StopCells ``stops``."""
+    """The AgreementMap of the CellRuns (None: diverged) of :func:`map_jobs`, in order, and ``stops``."""
     shape = (len(config.vehicles), len(config.map_lengths), len(config.map_depths), len(config.map_speeds))
     arrays = {name: np.full(shape, fill, dtype=object if isinstance(fill, str) else type(fill))
               for name, fill in _ARRAYS.items()}

@@ -1,7 +1,5 @@
 """One graded terrain run of the agreement map reduced to its numbers (:class:`CellRun`),
-and what a cell costs in progress units: shared by the pothole grid (:mod:`.agreement`)
-and the cells with bump and rebound stops (:mod:`.stops`), which both build on it.
-"""
+shared by the pothole grid (:mod:`.agreement`) and the stops cells (:mod:`.stops`)."""
 
 from __future__ import annotations
 
@@ -12,30 +10,17 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, steps
 
-DISPLACEMENTS = compare.DISPLACEMENTS
-
 
 @dataclass(frozen=True)
 class CellRun:
-    """One graded terrain run reduced to its numbers (from runner.RunResult.comparison).
+    """One terrain run against the exact contact reference (from RunResult.comparison).
 
-    Attributes:
-      nrmse: the engine's largest displacement NRMSE against the exact reference [-].
-      integration_nrmse: the largest integration share of the error budget [-].
-      worst_channel: the displacement of nrmse.
-      verdict: 'pass' or 'fail' (compare.VERDICTS); verdict_reason: why, in words.
-      lift_off: the engine's tyre rose more than compare.LIFT_OFF_GAP_M above the road.
-      reference_lift_off: so did the exact reference's (a flight above the same gap).
-      min_tyre_force_n: the engine's smallest contact force [N].
-      linear_min_tyre_force_n: the linear model's smallest total tyre force [N] (negative:
-        it pulls on the road).
-      linear_model_nrmse: the linear model's largest displacement NRMSE against the exact
-        reference [-]; linear_model_valid: it is within the tolerance.
-      reference_flights: the exact reference's flights (any length); missed_flights:
-        those of flights.MIN_FLIGHT_S or more the engine never left the road in;
-        spurious_flights: engine flights of that length the reference does not have.
-      lift_off_time_error_s, landing_time_error_s: largest |engine - reference| over
-        matched flights [s] (nan if none); flight_time_tolerance_s: their bound [s].
+    nrmse, integration_nrmse, linear_model_nrmse: the largest displacement NRMSE of the
+    engine, of its integration share, of the linear model [-]; lift_off, reference_lift_off:
+    a tyre rose above compare.LIFT_OFF_GAP_M; linear_min_tyre_force_n [N] (negative: it
+    pulls on the road); reference_flights (any length), missed_flights and spurious_flights
+    (of flights.MIN_FLIGHT_S or more); lift-off/landing time errors: the largest over matched
+    flights [s] (nan if none), flight_time_tolerance_s their bound [s].
     """
 
     nrmse: float
@@ -63,15 +48,15 @@ def measure(res: runner.RunResult) -> CellRun:
     c = res.comparison
     if c.reference_model != "contact" or c.flights is None:
         raise ValueError(f"measure: a terrain run graded against the contact reference, got {c.reference_model!r}")
-    f, lin = c.flights, c.linear_model
+    f, lin, names = c.flights, c.linear_model, compare.DISPLACEMENTS
     return CellRun(
-        nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS),
-        integration_nrmse=max(c.budget[n].integration for n in DISPLACEMENTS) if c.budget else float("nan"),
+        nrmse=max(c.channels[n].nrmse for n in names),
+        integration_nrmse=max(c.budget[n].integration for n in names) if c.budget else float("nan"),
         worst_channel=c.worst_displacement, verdict=c.verdict, verdict_reason=c.verdict_reason,
         lift_off=c.contact.lift_off,
         reference_lift_off=any(r.max_gap_m > compare.LIFT_OFF_GAP_M for r in f.reference_flights),
         min_tyre_force_n=c.contact.min_tyre_force_n, linear_min_tyre_force_n=lin.min_tyre_force_n,
-        linear_model_nrmse=max(lin.channels[n] for n in DISPLACEMENTS), linear_model_valid=lin.valid,
+        linear_model_nrmse=max(lin.channels[n] for n in names), linear_model_valid=lin.valid,
         reference_flights=len(f.reference_flights), missed_flights=len(f.missed_flights),
         spurious_flights=len(f.spurious_flights), lift_off_time_error_s=float(f.lift_off_time_error_s),
         landing_time_error_s=float(f.landing_time_error_s), flight_time_tolerance_s=f.time_tolerance_s,
@@ -79,5 +64,5 @@ def measure(res: runner.RunResult) -> CellRun:
 
 
 def cell_work(sc: scenarios.Scenario) -> int:
-    """Progress units of one cell run of ``sc`` (qc_mujoco.analyses.validation.runs)."""
+    """Progress units of one cell run of ``sc`` (runs.py)."""
     return COST_TERRAIN_STEP * steps(sc.duration, sc.timestep)

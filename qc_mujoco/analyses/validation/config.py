@@ -1,15 +1,12 @@
 """What ``qc-mujoco validate`` runs and the bounds it is graded against: :class:`Config`,
-and its two shipped sizes, :data:`QUICK` (``--quick``) and :data:`FULL` (the default).
-
-A caller may build its own (``QUICK.replace(vehicles=("ice",), ...)``) and pass it to
-:func:`qc_mujoco.analyses.validation.run_matrix`, or to ``qc_mujoco.cli.validate.execute``.
-"""
+:data:`QUICK` (``--quick``) and :data:`FULL` (the default); ``QUICK.replace(...)`` makes others."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
 from qc_mujoco.scenario import defaults
+from qc_mujoco.scenario.scenarios import OPTION_UNITS
 from qc_mujoco.sim import model
 
 INTEGRATORS = tuple(model.INTEGRATORS)
@@ -18,14 +15,8 @@ VEHICLES = model.VEHICLES
 
 @dataclass(frozen=True)
 class ContactCase:
-    """One contact-convergence case: a terrain scenario run at a ladder of timesteps.
-
-    Attributes:
-      name: the case's key in the report and the JSON (e.g. 'lift_off_pothole').
-      scenario: a scenario name of :func:`qc_mujoco.scenario.scenarios.make`.
-      options: its options (speed [m/s], depth [m], length [m], road_class ...).
-      timesteps: MuJoCo timesteps, largest first [s].
-    """
+    """One contact-convergence case: ``name`` (its key in the report and JSON), a scenario
+    of scenarios.make with its options, run at ``timesteps`` [s], largest first."""
 
     name: str
     scenario: str
@@ -34,7 +25,6 @@ class ContactCase:
 
     @property
     def options_dict(self) -> dict:
-        """The options as a dict."""
         return dict(self.options)
 
     @property
@@ -43,9 +33,6 @@ class ContactCase:
         words = [f"{k} {v:g} {OPTION_UNITS.get(k, '')}".rstrip() if isinstance(v, (int, float)) else f"{k} {v}"
                  for k, v in self.options]
         return f"{self.scenario}: {', '.join(words)}"
-
-
-OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "ramp": "m"}
 
 
 # The cases of issue 9: a pothole deep and long enough for the tyre to leave the road, a
@@ -62,15 +49,8 @@ CONTACT_LEVELS = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is 
 
 @dataclass(frozen=True)
 class StopCase:
-    """One agreement-map cell with bump and rebound stops: a pothole run on the preset with
-    the stops switched on (linear_ref.QuarterCarParams fields), graded like every cell.
-
-    Attributes:
-      speed_m_s [m/s], depth_m [m], length_m [m]: the pothole.
-      bump_clearance_m, rebound_clearance_m: suspension compression and extension from
-        static before each stop engages [m].
-      k_stop_n_m: the stops' rate [N/m].
-    """
+    """A pothole cell run on the preset with bump and rebound stops: clearances from static
+    before each stop engages [m] and the stops' rate [N/m]."""
 
     speed_m_s: float
     depth_m: float
@@ -81,7 +61,6 @@ class StopCase:
 
     @property
     def overrides(self) -> dict:
-        """The QuarterCarParams fields the case sets (field -> value)."""
         return {"bump_clearance": self.bump_clearance_m, "rebound_clearance": self.rebound_clearance_m,
                 "k_stop": self.k_stop_n_m}
 
@@ -100,36 +79,16 @@ STOPS_2_M_S = StopCase(2.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP
 
 @dataclass(frozen=True)
 class Config:
-    """What the matrix runs and the bounds it is graded against (SI units).
+    """What the matrix runs and the bounds it is graded against (SI units; timesteps [s]
+    largest first). mode_check_timesteps: the graded ones (errors fall along them and meet
+    mode_tolerance at the last); fr_period_s: multisine period = Welch segment, fr_periods
+    analysed after one discarded; contact_vehicles None: all of vehicles.
 
-    Attributes:
-      name: 'quick' or 'full' (for the report).
-      vehicles: which Table 2 cars.
-      convergence_scenarios: kinematic scenarios run at every timestep.
-      convergence_timesteps: the ladder [s], largest first.
-      mode_timesteps: timesteps of the linearisations [s].
-      mode_check_timesteps: the ones graded: errors must fall along them, and meet
-        mode_tolerance at the last.
-      fr_period_s, fr_periods: multisine period (= Welch segment) [s] and how many periods
-        are analysed after one discarded for the transient.
-      fr_band_hz, fr_coherence_min, fr_rms_m: band [Hz], coherence threshold [-], road RMS [m].
-      fr_integrator, fr_timestep: engine settings of the frequency-response run [-, s].
-      map_speeds, map_depths, map_lengths: pothole grid [m/s, m, m], run at the pothole's
-        default settings (scenarios.make's timestep, RK4).
-      map_stops: StopCase cells run for every car beside the grid.
-      contact_cases: contact-convergence cases (ContactCase), run for contact_vehicles.
-      contact_vehicles: which cars the contact convergence runs (default: all of vehicles).
-      contact_levels: NRMSE levels [-] for 'the largest timestep that meets it'.
-      contact_min_order: the lowest fitted order the contact convergence may show on
-        contact_graded_case [-]. RK4's fourth order does not survive contact: the tyre
-        force jumps where the wheel meets a sharp edge and where it lifts off or lands,
-        inside a step, and a jump in the right-hand side inside a step leaves an O(dt^2)
-        local error; a fixed number of such events gives a global error of order ~2
-        (measured ~2 on the 0.1 m potholes, issue 9). 1.5 leaves 0.5 for a fit over four
-        timesteps that are not all in the asymptotic range.
-      contact_graded_case: the case whose order is graded (the others are findings).
-      rk4_min_order, euler_order_range, mode_tolerance [-], bode_tolerance_db [dB],
-      static_drift_m [m], tyre_deflection_rtol [-]: the bounds of the checks.
+    contact_min_order: RK4's fourth order does not survive contact: the tyre force jumps
+    inside a step (sharp edges, lift-off, landing), leaving an O(dt^2) local error at a
+    fixed number of events, a global order ~2 (measured ~2 on the 0.1 m potholes); 1.5
+    leaves 0.5 for a fit over four timesteps not all asymptotic. Only contact_graded_case
+    is graded.
     """
 
     name: str
@@ -162,19 +121,16 @@ class Config:
     tyre_deflection_rtol: float = 0.005
 
     def replace(self, **changes) -> "Config":
-        """A copy with ``changes`` (field -> value)."""
         return replace(self, **changes)
 
     @property
     def contact_cars(self) -> tuple:
-        """The cars the contact convergence runs."""
         return self.vehicles if self.contact_vehicles is None else self.contact_vehicles
 
 
-# --quick: a smaller matrix for a first look; the full one is the default.
-# The map runs each cell at its scenario's default (qc_mujoco.scenario.defaults), so its grids are sized to the time budgets (quick < 1 min, full < 5 min on 2
-# cores): quick the corners and the middle of the issue's range, full the range (ICE and EV,
-# 0.5-10 m/s, depths 0.01-0.1 m, lengths 0.3-1.0 m) at its edges and inside.
+# The map's grids are sized to the time budgets (quick < 1 min, full < 5 min on 2 cores):
+# quick the corners and middle of the range, full the range (0.5-10 m/s, depths 0.01-0.1 m,
+# lengths 0.3-1.0 m) at its edges and inside.
 QUICK = Config(
     name="quick",
     convergence_timesteps=tuple(2e-3 / 2**k for k in range(5)),  # 2 ms .. 0.125 ms

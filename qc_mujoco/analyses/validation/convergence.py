@@ -1,9 +1,6 @@
-"""Integrator convergence: kinematic road_step and chirp with every integrator at a ladder
-of timesteps; the error against the exact reference and the fitted order per integrator.
-
-Kinematic runs hold the road constant over each step and the reference does the same
-(zero-order hold), so the difference is integration error alone.
-"""
+"""Integrator convergence: kinematic scenarios with every integrator at a ladder of
+timesteps against the exact reference, and the fitted orders. Both sides hold the road
+over each step (zero-order hold), so the difference is integration error alone."""
 
 from __future__ import annotations
 
@@ -19,8 +16,6 @@ from qc_mujoco.scenario import scenarios
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
 from qc_mujoco.analyses.validation.runs import RunLog, run_batch, steps
 
-DISPLACEMENTS = compare.DISPLACEMENTS
-
 # Round-off threshold of the order fit: relative errors at or below this are left out.
 # Measured: RK4's error falls as dt^4 down to 7e-13 (road step, 62.5 us) and flattens at
 # 2.5e-13 below 31 us, where the engine's and the reference's rounding meet; 1e-11 stays
@@ -32,8 +27,7 @@ MIN_FIT_POINTS = 3  # fewer points above the floor than this: no order is fitted
 @dataclass(frozen=True)
 class OrderFit:
     """Least-squares line log10(error) = order log10(dt [s]) + log10_constant over the
-    points with error > floor (``used``, (K,) bool); order nan when fewer than
-    MIN_FIT_POINTS qualify. floor: the threshold used [-]."""
+    points with error > floor (``used``, (K,) bool); order nan below MIN_FIT_POINTS."""
 
     order: float
     log10_constant: float
@@ -43,8 +37,7 @@ class OrderFit:
 
 def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
     """Order of convergence from errors (K,) at timesteps (K,) [s] (see OrderFit)."""
-    dt = np.asarray(timesteps, dtype=float)
-    err = np.asarray(errors, dtype=float)
+    dt, err = np.asarray(timesteps, dtype=float), np.asarray(errors, dtype=float)
     if dt.shape != err.shape or dt.ndim != 1:
         raise ValueError(f"timesteps and errors must be 1-D of one length, got {dt.shape} and {err.shape}")
     used = np.isfinite(err) & (err > floor) & (dt > 0)
@@ -55,25 +48,14 @@ def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
 
 
 def relative_error(channels: dict, reference) -> float:
-    """Largest |engine - reference| over the three displacements, each over its reference
-    peak |value| (dimensionless). ``reference`` is read by output name."""
-    worst = 0.0
-    for name in DISPLACEMENTS:
-        ref = np.asarray(reference[name])
-        worst = max(worst, float(np.max(np.abs(channels[name] - ref)) / np.max(np.abs(ref))))
-    return worst
+    """Largest |engine - reference| over the displacements, each over its reference peak [-]."""
+    refs = {n: np.asarray(reference[n]) for n in compare.DISPLACEMENTS}
+    return max(0.0, *(float(np.max(np.abs(channels[n] - r)) / np.max(np.abs(r))) for n, r in refs.items()))
 
 
 @dataclass(frozen=True)
 class ConvergenceCase:
-    """One integrator on one car and kinematic scenario.
-
-    Attributes:
-      integrator, vehicle, scenario: the case.
-      errors: (K,) relative errors at Convergence.timesteps (see relative_error) [-]; nan
-        where the run diverged.
-      fit: the order fitted to them.
-    """
+    """One integrator on one car and scenario: relative errors (K,) [-] (nan: diverged)."""
 
     integrator: str
     vehicle: str
@@ -84,8 +66,8 @@ class ConvergenceCase:
 
 @dataclass(frozen=True)
 class IntegratorOrders:
-    """One integrator over all its cases: lowest and highest fitted order [-] (nan if any
-    case has none) and the worst error per timestep (K,) [-]."""
+    """One integrator's lowest and highest fitted order [-] (nan if any case has none) and
+    worst error per timestep (K,) [-]."""
 
     integrator: str
     lowest: float
@@ -95,22 +77,17 @@ class IntegratorOrders:
 
 @dataclass(frozen=True)
 class Convergence:
-    """Errors and fitted orders: timesteps (K,) [s], every case, and per integrator the
-    range of orders (in the order of INTEGRATORS)."""
+    """timesteps (K,) [s], every case, and the orders per integrator (INTEGRATORS' order)."""
 
     timesteps: np.ndarray
     cases: tuple
     orders: tuple
 
     def case(self, integrator: str, vehicle: str, scenario: str) -> ConvergenceCase:
-        """The case of ``integrator`` on ``vehicle`` and ``scenario``."""
-        for c in self.cases:
-            if (c.integrator, c.vehicle, c.scenario) == (integrator, vehicle, scenario):
-                return c
-        raise KeyError((integrator, vehicle, scenario))
+        key = (integrator, vehicle, scenario)
+        return next(c for c in self.cases if (c.integrator, c.vehicle, c.scenario) == key)
 
     def order(self, integrator: str) -> IntegratorOrders:
-        """The range of orders of ``integrator``."""
         return next(o for o in self.orders if o.integrator == integrator)
 
     @property
@@ -121,14 +98,14 @@ class Convergence:
 
 
 def convergence_points(config: Config) -> list[tuple[str, str, float]]:
-    """The (vehicle, scenario name, timestep [s]) of every batch of :func:`convergence`, in order."""
+    """The (vehicle, scenario name, timestep [s]) of every convergence batch, in order."""
     return [(v, s, float(dt)) for v in config.vehicles for s in config.convergence_scenarios
             for dt in config.convergence_timesteps]
 
 
 def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
-    """Every integrator (INTEGRATORS) on ``vehicle`` and kinematic scenario ``name`` at
-    timestep ``dt`` [s], in one batch: the relative error of each [-] (nan where it diverged)."""
+    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], in one
+    batch: the relative error of each [-] (nan: diverged)."""
     params = PRESETS[vehicle]
     sc = scenarios.make(name)
     t = sc.time_grid(dt)
@@ -146,8 +123,7 @@ def point_work(name: str, dt: float) -> int:
 
 
 def fit_convergence(config: Config, errors: list) -> Convergence:
-    """The Convergence of the :func:`convergence_errors` of every :func:`convergence_points`
-    (``errors``, in that order): the errors per case and the fitted orders."""
+    """The Convergence of the :func:`convergence_errors` of :func:`convergence_points`, in order."""
     dts = np.asarray(config.convergence_timesteps, dtype=float)
     found = {(i, v, s): np.full(dts.size, np.nan)
              for i in INTEGRATORS for v in config.vehicles for s in config.convergence_scenarios}

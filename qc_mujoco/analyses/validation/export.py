@@ -1,8 +1,5 @@
-"""The validation as JSON-ready data (what ``qc-mujoco validate --json`` prints and the
-report's data.json holds): the typed results mapped to the published keys, then through
-the one serialiser, :func:`qc_mujoco.fileio.jsonable.to_json`. Where a dataclass's fields are
-published as they are, the serialiser writes them; the tables below rename the few
-that the published keys call otherwise."""
+"""The validation as JSON-ready data (``validate --json`` and data.json): the typed results
+under their published keys, through the one serialiser (qc_mujoco.fileio.jsonable)."""
 
 from __future__ import annotations
 
@@ -12,9 +9,10 @@ import numpy as np
 
 from qc_mujoco.sim.linearise import FD_EPS, METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.jsonable import fields_json, to_json
+from qc_mujoco.grading.flights import MIN_FLIGHT_S
 from qc_mujoco.analyses.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S, ContactConvergence
+from qc_mujoco.analyses.validation.config import INTEGRATORS
+from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
 from qc_mujoco.analyses.validation.frequency import FrequencyCheck
 from qc_mujoco.analyses.validation.matrix import Validation
@@ -25,8 +23,7 @@ from qc_mujoco.analyses.validation.stops import StopCell
 
 @dataclass(frozen=True)
 class Methods:
-    """How each part measures, in words, from the constants it uses (the report and the
-    JSON's 'method')."""
+    """How each part measures, in words (the report and the JSON's 'method')."""
 
     convergence_error: str
     order_fit: str
@@ -35,7 +32,6 @@ class Methods:
 
 
 def methods(result: Validation) -> Methods:
-    """The :class:`Methods` of ``result`` (the smallest error it measured included)."""
     smallest = result.convergence.smallest_error
     return Methods(
         convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
@@ -51,19 +47,12 @@ def methods(result: Validation) -> Methods:
                            "one multisine period per segment, first period discarded")
 
 
-def _key(dt: float) -> str:
-    return f"{dt:g}"
-
-
-def convergence_dict(conv: Convergence, config: Config) -> dict:
+def convergence_dict(conv: Convergence) -> dict:
     """Per integrator: lowest and highest order, timesteps, worst error, and each case."""
     out = {}
     for integ in INTEGRATORS:
-        cases = {}
-        for v in config.vehicles:
-            for s in config.convergence_scenarios:
-                c = conv.case(integ, v, s)
-                cases[f"{v}/{s}"] = {"order": c.fit.order, "error": c.errors, "fitted": c.fit.used}
+        cases = {f"{c.vehicle}/{c.scenario}": {"order": c.fit.order, "error": c.errors, "fitted": c.fit.used}
+                 for c in conv.cases if c.integrator == integ}
         o = conv.order(integ)
         out[integ] = {"order": o.lowest, "order_max": o.highest, "timesteps_s": conv.timesteps,
                       "error": o.worst_error, "cases": cases}
@@ -80,7 +69,7 @@ def modes_dict(modes: ModeTable) -> dict:
         if integ in modes.excluded:
             entry["excluded_from_mjd_transitionFD"] = modes.excluded[integ]
         for r in rows:
-            entry["by_timestep"].setdefault(_key(r.timestep), {})[r.vehicle] = {
+            entry["by_timestep"].setdefault(f"{r.timestep:g}", {})[r.vehicle] = {
                 "labels": r.labels, "mujoco_freqs_hz": r.freqs_hz, "reference_freqs_hz": r.reference_freqs_hz,
                 "freq_rel_error": r.freq_rel_error, "mujoco_damping_ratios": r.damping,
                 "reference_damping_ratios": r.reference_damping, "damping_rel_error": r.damping_rel_error}
@@ -89,7 +78,6 @@ def modes_dict(modes: ModeTable) -> dict:
 
 
 def frequency_dict(freq: FrequencyCheck) -> dict:
-    """The Bode check's numbers."""
     per = {}
     for tr in freq.transfers:
         per.setdefault(tr.vehicle, {})[tr.output] = tr.max_error_db
@@ -106,8 +94,7 @@ def frequency_dict(freq: FrequencyCheck) -> dict:
 
 
 def bode_dict(freq: FrequencyCheck) -> dict:
-    """The frequency-response figure's curves: per car and output, engine and analytic
-    magnitude [dB] and unwrapped phase [deg], coherence and error [dB]."""
+    """The frequency-response figure's curves per car and output ([dB], unwrapped [deg])."""
     out = {"freqs_hz": freq.freqs_hz}
     for tr in freq.transfers:
         out.setdefault(tr.vehicle, {})[tr.output] = {
@@ -119,8 +106,8 @@ def bode_dict(freq: FrequencyCheck) -> dict:
     return out
 
 
-# The published keys of a graded run (CellRun's fields; None: not published), and the
-# agreement map's per-cell arrays, in the order published, under the same keys.
+# CellRun fields published under another key (None: not published); the map's per-cell
+# arrays in the order published.
 RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
             "linear_min_tyre_force_n": "reference_min_tyre_force_n", "flight_time_tolerance_s": None}
 CELL_ARRAYS = ("nrmse", "integration_nrmse", "worst_channel", "verdict", "verdict_reason", "lift_off",
@@ -134,7 +121,6 @@ SUMMARY_KEYS = ("cells", "engine_lift_off", "reference_predicts_lift_off", "lift
 
 
 def summary_dict(s: AgreementSummary) -> dict:
-    """The map's counts (AgreementSummary) under their published keys."""
     worst, linear = s.worst_cell, s.worst_linear_model_cell
     return {**{key: getattr(s, key) for key in SUMMARY_KEYS}, "max_nrmse": None if worst is None else worst.nrmse,
             "max_lift_off_time_error_s": s.max_lift_off_time_error_s,
@@ -144,7 +130,6 @@ def summary_dict(s: AgreementSummary) -> dict:
 
 
 def stops_dict(cell: StopCell) -> dict:
-    """One stops cell: the case, its grade (the map's cell keys) and the stops' travel."""
     out = {"vehicle": cell.vehicle, **fields_json(cell.case), "engaged": cell.engaged,
            "reference_engagements": dict(cell.reference_engagements),
            "reference_max_travel_past_clearance_m": dict(cell.reference_max_travel_m),
@@ -154,14 +139,10 @@ def stops_dict(cell: StopCell) -> dict:
 
 def agreement_dict(amap: AgreementMap) -> dict:
     """The map's axes, settings, counts, every cell and the stops cells."""
-    cells = []
-    for iv, v in enumerate(amap.vehicles):
-        for il, length in enumerate(amap.lengths_m):
-            for idp, depth in enumerate(amap.depths_m):
-                for isp, speed in enumerate(amap.speeds_m_s):
-                    cells.append({"vehicle": v, "length_m": length, "depth_m": depth, "speed_m_s": speed,
-                                  **{RUN_KEYS.get(name, name): getattr(amap, name)[iv, il, idp, isp]
-                                     for name in CELL_ARRAYS}})
+    cells = [{"vehicle": amap.vehicles[i[0]], "length_m": amap.lengths_m[i[1]],
+              "depth_m": amap.depths_m[i[2]], "speed_m_s": amap.speeds_m_s[i[3]],
+              **{RUN_KEYS.get(n, n): getattr(amap, n)[i] for n in CELL_ARRAYS}}
+             for i in np.ndindex(amap.nrmse.shape)]
     return {"speeds_m_s": amap.speeds_m_s, "depths_m": amap.depths_m, "lengths_m": amap.lengths_m,
             "vehicles": amap.vehicles, "tolerance_nrmse": amap.tolerance, "integrator": amap.integrator,
             "timestep_s": list(amap.timestep_range), "reference_model": "contact",
@@ -171,7 +152,6 @@ def agreement_dict(amap: AgreementMap) -> dict:
 
 
 def contact_dict(contact: ContactConvergence) -> dict:
-    """Per '<vehicle>/<case>': timesteps, NRMSE, fitted order, largest timestep per level."""
     return {s.key: {"vehicle": s.vehicle, "case": s.case.name, "scenario": s.case.scenario,
                     "options": s.case.options_dict, "integrator": s.integrator,
                     "timesteps": s.timesteps, "nrmse": s.nrmse, "worst_channel": s.worst_channel,
@@ -183,7 +163,6 @@ def contact_dict(contact: ContactConvergence) -> dict:
 
 
 def sanity_dict(sane: Sanity) -> dict:
-    """Static drift by 'vehicle road integrator', tyre deflection by vehicle, determinism."""
     return {"static_drift_m": {f"{d.vehicle} {d.road} {d.integrator}": d.drift_m for d in sane.static_drift},
             "tyre_deflection_m": {d.vehicle: {"measured": d.measured_m, "expected": d.expected_m,
                                               "rel_error": d.rel_error} for d in sane.tyre_deflection},
@@ -191,22 +170,12 @@ def sanity_dict(sane: Sanity) -> dict:
 
 
 def to_dict(result: Validation) -> dict:
-    """The whole validation as JSON-ready data (what ``--json`` prints)."""
-    cfg = result.config
+    """The whole validation as JSON-ready data."""
+    r = result
     return to_json({
-        "config": cfg.name,
-        "passed": result.passed,
-        "failed": result.failed,
-        "checks": result.checks,
-        "convergence": convergence_dict(result.convergence, cfg),
-        "modes": modes_dict(result.modes),
-        "frequency_response": frequency_dict(result.frequency),
-        "agreement_map": agreement_dict(result.agreement),
-        "contact_convergence": contact_dict(result.contact),
-        "sanity": sanity_dict(result.sanity),
-        "runs": result.runs,
-        "warned_runs": result.warned_runs,
-        "method": methods(result),
-        "timing_s": {"total": result.wall_time_s, **result.timings_s},
-        "provenance": result.provenance,
-    })
+        "config": r.config.name, "passed": r.passed, "failed": r.failed, "checks": r.checks,
+        "convergence": convergence_dict(r.convergence), "modes": modes_dict(r.modes),
+        "frequency_response": frequency_dict(r.frequency), "agreement_map": agreement_dict(r.agreement),
+        "contact_convergence": contact_dict(r.contact), "sanity": sanity_dict(r.sanity), "runs": r.runs,
+        "warned_runs": r.warned_runs, "method": methods(r),
+        "timing_s": {"total": r.wall_time_s, **r.timings_s}, "provenance": r.provenance})

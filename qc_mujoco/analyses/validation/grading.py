@@ -1,6 +1,5 @@
-"""Grading: the checks whose failure makes ``qc-mujoco validate`` exit 1, each a
-:class:`Check` that keeps what it measured and the bound it is held to as numbers; every
-report renders them through ``Check.detail``, the one template."""
+"""The checks whose failure makes ``qc-mujoco validate`` exit 1, each a :class:`Check`
+keeping its value and bound as numbers, rendered by one template (``Check.detail``)."""
 
 from __future__ import annotations
 
@@ -19,25 +18,14 @@ from qc_mujoco.analyses.validation.modes import MODE_NOISE, ModeTable
 from qc_mujoco.analyses.validation.runs import RunLog
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS, Sanity
 
+
 @dataclass(frozen=True)
 class Check:
-    """One graded check: what it measured and its bound kept as numbers, rendered in words
-    by one template (``detail``).
-
-    Attributes:
-      name: what is checked, with its bound, in words; passed: whether it passed.
-      measures: what ``value`` is, the words that lead its detail ("fitted", "largest";
-        empty where the value leads: "32 of 32 cells pass"; all of it where there is no value).
-      value: the measured number held to ``bound``, in ``unit`` (a fraction for "%"), or
-        (lowest, highest) where each end is held to it; None where there is no number.
-      bound: the bound, a number or (low, high) for "in"; None where there is none.
-      comparison: ">=", "<=", "in", "==" or "" (no number). passed may ask more, as the name
-        says (the modes must also converge, no reference flight be missed).
-      unit: of value and bound, as numbers.quantity prints it ("", "%", "dB", "m").
-      spec: the format of value (numbers.fmt); context: what follows the value in the
-        detail (where it was measured, the numbers beside it), already in words.
-    In JSON: name, passed, measures, value, bound, comparison, unit, and the detail.
-    """
+    """One graded check. measures: the words leading the detail ("fitted", "largest"; empty
+    where the value leads). value: in ``unit`` (a fraction for "%"), or (lowest, highest);
+    bound: a number or (low, high) for "in"; comparison: ">=", "<=", "in", "==" or "" (no
+    number); passed may ask more than the comparison, as the name says. spec formats the
+    value; context follows it in the detail. Not in JSON: spec, context."""
 
     name: str
     passed: bool
@@ -53,9 +41,7 @@ class Check:
 
     @property
     def detail(self) -> str:
-        """The one template of every check's measured side: measures, the value in its unit
-        (a range as "low to high"), then the context: "fitted 4.01 to 4.01 over ICE/EV x
-        road_step", "largest 9.9e-08 m (ice contact implicit), ...", "32 of 32 cells pass; ..."."""
+        """Measures, the value in its unit ("low to high"), the context: "fitted 4.01 to 4.01 over ..."."""
         values = () if self.value is None else self.value if isinstance(self.value, tuple) else (self.value,)
         shown = " to ".join(quantity(x, self.unit, self.spec) for x in values)
         return " ".join(part for part in (self.measures, shown) if part) + self.context
@@ -79,9 +65,8 @@ def grade_convergence(config: Config, conv: Convergence) -> list[Check]:
 
 
 def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
-    """Per integrator that mjd_transitionFD linearises: every mode's frequency error falls
-    along config.mode_check_timesteps (or is below MODE_NOISE) and is within
-    config.mode_tolerance at the last."""
+    """Per integrator mjd_transitionFD linearises: every mode's frequency error falls along
+    config.mode_check_timesteps (or is below MODE_NOISE), within mode_tolerance at the last."""
     out = []
     checked = config.mode_check_timesteps
     last = milliseconds(checked[-1], "g")
@@ -127,8 +112,7 @@ def grade_bode(config: Config, freq: FrequencyCheck) -> Check:
 
 
 def grade_contact(config: Config, contact: ContactConvergence) -> list[Check]:
-    """MuJoCo converges to the exact contact reference on config.contact_graded_case at an
-    order of at least config.contact_min_order, for every car (none if the case is not run)."""
+    """Every car's order on config.contact_graded_case at least contact_min_order (none if not run)."""
     graded = [s for s in contact.series if s.case.name == config.contact_graded_case]
     if not graded:
         return []
@@ -149,10 +133,8 @@ def cell_words(c) -> str:
 
 
 def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
-    """The map at the pothole's default settings: every cell passes against the exact
-    contact reference (displacement NRMSE within the tolerance and the flights agree) and no
-    reference flight is missed; and every stops cell passes with a stop engaged in the
-    exact reference (none if config.map_stops is empty)."""
+    """Every map cell passes (NRMSE and flights) with no reference flight missed; every stops
+    cell passes with a stop engaged in the exact reference."""
     s = agreement_summary(amap)
     tolerance = percent(amap.tolerance, "g")
     name = (f"agreement map at default settings ({amap.integrator} at {map_steps(amap)}): every "
@@ -182,8 +164,7 @@ def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
 
 
 def grade_sanity(config: Config, sane: Sanity) -> list[Check]:
-    """Static drift within config.static_drift_m, tyre deflection within
-    config.tyre_deflection_rtol, determinism."""
+    """Static drift, static tyre deflection, determinism."""
     worst = sane.worst_drift
     drift = float(np.nan_to_num(worst.drift_m, nan=np.inf))  # a NaN (blown-up run) fails
     roads = "/".join(dict.fromkeys(d.road for d in sane.static_drift))

@@ -1,12 +1,7 @@
-"""The whole matrix as tasks (:func:`tasks`) on the one executor
-(:func:`qc_mujoco.pipeline.executor.run_tasks`: cached, resumable, local cluster or Dask),
-reduced by :func:`reduce` and graded into one :class:`Validation`.
-
-The tasks: one per convergence batch (car x scenario x timestep), the modes, the frequency
-response, one per row of pothole cells (car x length x depth), the stop cells, the contact
-convergence and the sanity checks. Each returns a runs.Logged (its value and its runs'
-warnings), so the no-warnings check sees every run, cached or not.
-"""
+"""The matrix as tasks on the one executor (qc_mujoco.pipeline.executor: cached, resumable):
+one per convergence batch, per row of pothole cells and per other part, each returning a
+runs.Logged so that the no-warnings check sees every run, cached or not; :func:`reduce`
+grades them into one :class:`Validation`."""
 
 from __future__ import annotations
 
@@ -23,7 +18,6 @@ from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
 from qc_mujoco.analyses.validation.convergence import (Convergence, convergence_errors, convergence_points,
                                               fit_convergence, point_work)
 from qc_mujoco.analyses.validation.frequency import FrequencyCheck, frequency_response, frequency_work
-from qc_mujoco.analyses.validation.grading import Check
 from qc_mujoco.analyses.validation.modes import ModeTable, mode_table, modes_work
 from qc_mujoco.analyses.validation.runs import Logged, RunLog, run_graded
 from qc_mujoco.analyses.validation.sanity import Sanity, sanity, sanity_work
@@ -37,16 +31,9 @@ PARTS = ("convergence", "modes", "frequency_response", "agreement_map", "stops",
 
 @dataclass(frozen=True)
 class Validation:
-    """Everything ``qc-mujoco validate`` measured.
-
-    Attributes:
-      config: what was run.
-      convergence, modes, frequency, agreement, contact, sanity: the parts' results.
-      runs: engine runs made; warned_runs: label -> {warning: count} of those that warned.
-      checks: the graded checks (Check), in report order.
-      wall_time_s: the whole matrix [s]; timings_s: part name -> seconds.
-      provenance: versions and model hash (runner.provenance).
-    """
+    """Everything ``qc-mujoco validate`` measured: the parts' results, runs made,
+    warned_runs (label -> {warning: count}), the checks in report order, wall_time_s [s],
+    timings_s (part -> s) and provenance (runner.provenance)."""
 
     config: Config
     convergence: Convergence
@@ -64,24 +51,11 @@ class Validation:
 
     @property
     def passed(self) -> bool:
-        """Every check passed."""
         return all(c.passed for c in self.checks)
 
     @property
     def failed(self) -> list[str]:
-        """Names of the checks that failed."""
         return [c.name for c in self.checks if not c.passed]
-
-
-def grade(config: Config, conv: Convergence, modes: ModeTable, freq: FrequencyCheck, contact: ContactConvergence,
-          sane: Sanity, log: RunLog, *, agreement: AgreementMap | None = None) -> list[Check]:
-    """The checks whose failure makes ``qc-mujoco validate`` exit 1 (the agreement map's
-    where it is given)."""
-    return (grading.grade_convergence(config, conv) + grading.grade_modes(config, modes)
-            + [grading.grade_bode(config, freq)]
-            + (grading.grade_agreement(config, agreement) if agreement is not None else [])
-            + grading.grade_contact(config, contact)
-            + grading.grade_sanity(config, sane) + [grading.grade_warnings(log)])
 
 
 def _task(part: str, function: str, args: tuple, label: str, units: int) -> Task:
@@ -89,7 +63,7 @@ def _task(part: str, function: str, args: tuple, label: str, units: int) -> Task
 
 
 def tasks(config: Config) -> list[Task]:
-    """The matrix's tasks, in report order; each task's args begin with its part's name."""
+    """The matrix's tasks, in report order; each one's args begin with its part's name."""
     out = [_task("convergence", "convergence_task", (v, s, dt), f"convergence {v} {s} {dt * 1e3:g} ms",
                  point_work(s, dt)) for v, s, dt in convergence_points(config)]
     out.append(_task("modes", "part_task", (config,), "modes", modes_work(config)))
@@ -106,33 +80,27 @@ def tasks(config: Config) -> list[Task]:
     return out
 
 
-_PARTS = {"modes": lambda c, log: mode_table(c), "frequency_response": lambda c, log: frequency_response(c, log=log),
-          "stops": lambda c, log: stop_cells(c, log=log),
-          "contact_convergence": lambda c, log: contact_convergence(c, log=log),
-          "sanity": lambda c, log: sanity(c, log=log)}
+_PARTS = {"modes": lambda c, log: mode_table(c), "frequency_response": frequency_response,
+          "stops": stop_cells, "contact_convergence": contact_convergence, "sanity": sanity}
 
 
 def part_task(part: str, config: Config) -> Logged:
-    """One whole part of the matrix (modes, frequency_response, stops, contact_convergence, sanity)."""
     log = RunLog()
-    return Logged.of(_PARTS[part](config, log), log)
+    return Logged.of(_PARTS[part](config, log=log), log)
 
 
 def convergence_task(part: str, vehicle: str, name: str, dt: float) -> Logged:
-    """One convergence batch (convergence.convergence_errors)."""
     log = RunLog()
     return Logged.of(convergence_errors(vehicle, name, dt, log=log), log)
 
 
 def cells_task(part: str, jobs: tuple) -> Logged:
-    """Pothole cells (GradedJob) one after another: their CellRun (None: diverged)."""
     log = RunLog()
     return Logged.of(tuple(run_graded(list(jobs), measure, log)), log)
 
 
 def reduce(config: Config, task_list: list, values: list, seconds: list, wall_time_s: float) -> Validation:
-    """The graded Validation of the tasks' Logged ``values`` (in :func:`tasks`' order);
-    ``seconds`` each task took [s] (timings_s per part), ``wall_time_s`` the whole [s]."""
+    """The graded Validation of the tasks' Logged ``values`` and ``seconds`` [s], in :func:`tasks`' order."""
     log = RunLog()
     by_part: dict = {p: [] for p in PARTS}
     timings = {p: 0.0 for p in PARTS}
@@ -145,17 +113,18 @@ def reduce(config: Config, task_list: list, values: list, seconds: list, wall_ti
     amap = assemble_map(config, cells, by_part["stops"][0])
     timings["agreement_map"] += timings.pop("stops")
     contact, sane = by_part["contact_convergence"][0], by_part["sanity"][0]
-    checks = grade(config, conv, modes, freq, contact, sane, log, agreement=amap)
+    checks = (grading.grade_convergence(config, conv) + grading.grade_modes(config, modes)
+              + [grading.grade_bode(config, freq)] + grading.grade_agreement(config, amap)
+              + grading.grade_contact(config, contact) + grading.grade_sanity(config, sane)
+              + [grading.grade_warnings(log)])
     return Validation(config, conv, modes, freq, amap, contact, sane, log.count, dict(log.warned), tuple(checks),
                       wall_time_s, timings, runner.provenance(config.vehicles[0]))
 
 
 def run_matrix(config: Config = QUICK, *, progress=False, scheduler: str | None = None,
                workers: int | None = None, cache=False) -> Validation:
-    """Run the matrix's tasks (:func:`qc_mujoco.pipeline.executor.run_tasks` with
-    ``scheduler``, ``workers``, ``cache``; by default no cache) and grade them.
-    ``progress``: the executor's (True its bar, False none, or a callable told
-    ``(label, cost_s)`` as each task is done)."""
+    """Run the matrix's tasks on the executor (by default no cache) and grade them.
+    ``progress``: True a bar, False none, or a callable told ``(label, cost_s)`` per task."""
     start = time.perf_counter()
     task_list = tasks(config)
     outcome = run_tasks(task_list, scheduler=scheduler, workers=workers, cache=cache, progress=progress,

@@ -1,6 +1,5 @@
 """Modes of MuJoCo's linearisation (qc_mujoco.sim.linearise) of the kinematic model at rest,
-at every integrator and timestep, against ``linear_ref.modes``.
-"""
+at every integrator and timestep, against ``linear_ref.modes``."""
 
 from __future__ import annotations
 
@@ -22,9 +21,8 @@ MODE_NOISE = 1e-6
 
 @dataclass(frozen=True)
 class ModeRow:
-    """One linearisation: a vehicle, an integrator, a timestep [s]; per mode, in the
-    reference's order (labels): frequencies [Hz] and damping ratios [-], MuJoCo's and the
-    reference's. method: qc_mujoco.sim.linearise's METHOD_FD or METHOD_STEPS."""
+    """One linearisation (method: linearise.METHOD_FD or METHOD_STEPS); per mode, in the
+    reference's order (labels), MuJoCo's and the reference's frequencies [Hz] and damping ratios [-]."""
 
     vehicle: str
     integrator: str
@@ -38,27 +36,23 @@ class ModeRow:
 
     @property
     def freq_rel_error(self) -> np.ndarray:
-        """(modes,) signed relative frequency error [-]."""
         return self.freqs_hz / self.reference_freqs_hz - 1.0
 
     @property
     def damping_rel_error(self) -> np.ndarray:
-        """(modes,) signed relative damping-ratio error [-]."""
         return self.damping / self.reference_damping - 1.0
 
 
 @dataclass(frozen=True)
 class ModeTable:
-    """rows: every (vehicle, integrator, timestep). excluded: integrator -> why
-    mjd_transitionFD cannot linearise it (its rows then come from mj_step differences and
-    are shown, not graded). reference: vehicle -> linear_ref.Modes."""
+    """rows: every (vehicle, integrator, timestep); excluded: integrator -> why mjd_transitionFD
+    refuses it (its rows, from mj_step differences, are not graded); reference: vehicle -> Modes."""
 
     rows: tuple
     excluded: dict
     reference: dict
 
     def rows_of(self, vehicle: str, integrator: str) -> dict:
-        """timestep [s] -> ModeRow of ``vehicle`` and ``integrator``."""
         return {r.timestep: r for r in self.rows if r.vehicle == vehicle and r.integrator == integrator}
 
 
@@ -67,27 +61,20 @@ def mode_table(config: Config) -> ModeTable:
     rows, excluded, reference = [], {}, {}
     for vehicle in config.vehicles:
         params = PRESETS[vehicle]
-        ref = linear_ref.modes(params)
-        reference[vehicle] = ref
+        ref = reference[vehicle] = linear_ref.modes(params)
         for integ in INTEGRATORS:
             for dt in config.mode_timesteps:
                 built = model.build(vehicle, params, kinematic=True, integrator=integ, timestep=dt)
                 found, method, refusal = linearised_modes(built)
                 if refusal:
                     excluded[integ] = refusal
-                order = _match(found.labels, ref.labels)
+                # by label; by frequency rank where the label sets differ
+                same = sorted(found.labels) == sorted(ref.labels)
+                order = [found.labels.index(n) for n in ref.labels] if same else list(range(len(ref.labels)))
                 rows.append(ModeRow(vehicle, integ, float(dt), method, ref.labels,
                                     found.freqs_hz[order], ref.freqs_hz, found.damping_ratios[order],
                                     ref.damping_ratios))
     return ModeTable(tuple(rows), excluded, reference)
-
-
-def _match(labels: tuple, reference_labels: tuple) -> list[int]:
-    """Indices putting ``labels`` in the order of ``reference_labels``; by frequency rank
-    when the two label sets differ."""
-    if sorted(labels) == sorted(reference_labels):
-        return [labels.index(name) for name in reference_labels]
-    return list(range(len(reference_labels)))
 
 
 def modes_work(config: Config) -> int:

@@ -1,14 +1,6 @@
-"""Figures of ``qc-mujoco validate``: matplotlib pictures of the typed results that
-:mod:`qc_mujoco.analyses.validation` returns. No numerics beyond unit conversion happen here.
-
-Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot, no backend
-chosen, nothing global), so importing this module changes nothing; saving a figure to PNG
-needs no display.
-
-Vehicles keep the report's colours (ICE blue, EV red) wherever they are compared on one
-axis; integrators, compared on one axis in the convergence and mode figures, get the
-colours below and the vehicles a panel row each.
-"""
+"""Figures of ``qc-mujoco validate``, drawn from the typed results on matplotlib's Figure
+directly (no pyplot, no backend, nothing global). Vehicles keep the report's colours
+wherever compared on one axis; integrators get the colours below, vehicles a row each."""
 
 from __future__ import annotations
 
@@ -50,13 +42,12 @@ def _subplots(rows: int, cols: int, *, figsize, **kw):
     return fig, fig.subplots(rows, cols, squeeze=False, **kw)
 
 
-def _log_ticks(ax, values, axis: str = "x") -> None:
-    """Label a log axis at ``values`` only, as plain numbers."""
-    target = ax.xaxis if axis == "x" else ax.yaxis
-    target.set_major_locator(FixedLocator(list(values)))
-    target.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    target.set_minor_locator(NullLocator())
-    target.set_minor_formatter(NullFormatter())
+def _log_ticks(ax, values) -> None:
+    """Label a log x axis at ``values`` only, as plain numbers."""
+    ax.xaxis.set_major_locator(FixedLocator(list(values)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def _title(ax, vehicle: str, text: str) -> None:
@@ -82,8 +73,7 @@ def convergence_figure(conv: Convergence, config: Config) -> MplFigure:
             ax.axhline(ROUNDOFF_FLOOR, color="0.4", linestyle="--", linewidth=0.9)
             ax.text(dt_ms.min(), ROUNDOFF_FLOOR * 1.6, "fit threshold (round-off)", fontsize=8, color="0.3")
             _log_ticks(ax, dt_ms)
-            ax.set_xlabel("timestep [ms]")
-            ax.set_ylabel("max |error| / peak displacement [-]")
+            ax.set(xlabel="timestep [ms]", ylabel="max |error| / peak displacement [-]")
             ax.grid(True, which="major", alpha=0.3)
             _title(ax, vehicle, f"kinematic {scenario}")
             ax.legend(fontsize=8, loc="lower right", title="filled: fitted, hollow: left out", title_fontsize=7)
@@ -91,9 +81,9 @@ def convergence_figure(conv: Convergence, config: Config) -> MplFigure:
     return fig
 
 
-def _mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure:
-    """|relative error| of frequency or damping ratio against timestep; a row per vehicle,
-    a column per mode; up-triangles where MuJoCo's value is higher, down where lower."""
+def mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure:
+    """|relative error| of ``what`` ('frequency' or 'damping') against timestep; a row per
+    vehicle, a column per mode; up-triangles where MuJoCo's value is higher, down where lower."""
     labels = modes.rows[0].labels
     rows, cols = len(config.vehicles), len(labels)
     fig, axes = _subplots(rows, cols, figsize=(4.8 * cols, 3.9 * rows))
@@ -123,8 +113,7 @@ def _mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure
             value = (f"{ref.freqs_hz[m]:.2f} Hz" if what == "frequency" else f"zeta {ref.damping_ratios[m]:.3f}")
             _title(ax, vehicle, f"{label} mode ({value})")
             _log_ticks(ax, sorted({x.timestep * 1e3 for x in modes.rows}))
-            ax.set_xlabel("timestep [ms]")
-            ax.set_ylabel(f"|{what} error| [%]")
+            ax.set(xlabel="timestep [ms]", ylabel=f"|{what} error| [%]")
             ax.grid(True, which="major", alpha=0.3)
     handles, names = axes[0][0].get_legend_handles_labels()
     handles += [Line2D([], [], marker="^", color="0.3", linestyle="none"),
@@ -133,14 +122,6 @@ def _mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure
     fig.legend(handles, names, loc="outside lower center", ncol=4, fontsize=8)
     fig.suptitle(f"Mode {what} of MuJoCo's one-step linearisation against linear_ref.modes", fontsize=12)
     return fig
-
-
-def modes_frequency_figure(modes, config) -> MplFigure:
-    return _mode_error_figure(modes, config, "frequency")
-
-
-def modes_damping_figure(modes, config) -> MplFigure:
-    return _mode_error_figure(modes, config, "damping")
 
 
 def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
@@ -160,8 +141,7 @@ def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
                                 label=f"{VEHICLE_LABELS[vehicle]}: engine (Welch)")
             axes[0][c].semilogx(f, 20 * np.log10(np.abs(ref)), **REFERENCE_STYLE,
                                 label="analytic (linear_ref)" if k == 0 else None)
-            axes[1][c].semilogx(f, tr.error_db, color=colour, linewidth=under,
-                                label=VEHICLE_LABELS[vehicle])
+            axes[1][c].semilogx(f, tr.error_db, color=colour, linewidth=under, label=VEHICLE_LABELS[vehicle])
             axes[2][c].semilogx(f, np.degrees(np.unwrap(np.angle(est))), color=colour, **ENGINE_STYLE)
             axes[2][c].semilogx(f, np.degrees(np.unwrap(np.angle(ref))), **REFERENCE_STYLE)
             axes[3][c].semilogx(f, tr.coherence, color=colour, linewidth=under)
@@ -175,12 +155,9 @@ def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
         axes[1][c].text(0.02, 0.06, f"max |error| {worst:.3g} dB (tolerance {tolerance_db:g} dB)",
                         transform=axes[1][c].transAxes, fontsize=7.5)
         axes[2][c].set_ylabel("phase [deg]")
-        axes[3][c].set_ylabel("coherence [-]")
         axes[3][c].axhline(freq.coherence_min, color="k", linestyle="--", linewidth=0.9)
         lowest = min(float(np.min(freq.transfer(v, name).coherence)) for v in freq.vehicles)
-        axes[3][c].set_ylim(min(0.9, lowest - 0.01),
-                            1.01)
-        axes[3][c].set_xlabel("frequency [Hz]")
+        axes[3][c].set(ylabel="coherence [-]", ylim=(min(0.9, lowest - 0.01), 1.01), xlabel="frequency [Hz]")
         for ax in axes[:, c]:
             ax.grid(True, which="major", alpha=0.3)
             ax.set_xlim(*freq.band_hz)
@@ -207,15 +184,12 @@ def _cell_boundary(ax, mask: np.ndarray, **style) -> None:
 def _map_axes(ax, amap: AgreementMap) -> None:
     ax.set_xticks(range(amap.speeds_m_s.size), [f"{s:g}" for s in amap.speeds_m_s])
     ax.set_yticks(range(amap.depths_m.size), [f"{100 * d:g}" for d in amap.depths_m])
-    ax.set_xlabel("speed [m/s]")
-    ax.set_ylabel("pothole depth [cm]")
+    ax.set(xlabel="speed [m/s]", ylabel="pothole depth [cm]")
 
 
 ENGINE_BOUNDARY = {"color": "k", "linewidth": 2.6, "solid_capstyle": "butt"}
 REFERENCE_BOUNDARY = {"color": "#ffffff", "linewidth": 1.6, "linestyle": (0, (3, 2))}
 FAIL_FRAME = {"edgecolor": "#d62728", "linewidth": 2.0, "fill": False}
-
-
 MAP_ROWS = (("nrmse", "MuJoCo"), ("linear_model_nrmse", "linear model"))  # AgreementMap field, whose error
 
 
@@ -241,15 +215,13 @@ def agreement_nrmse_figure(amap: AgreementMap) -> MplFigure:
                 # scale's foot, a log scale has no 0.
                 image = ax.imshow(np.clip(values, norm.vmin, None), origin="lower", cmap="viridis", norm=norm,
                                   aspect="auto")
-                for i in range(values.shape[0]):
-                    for j in range(values.shape[1]):
-                        x = values[i, j]
-                        text = ("div." if not np.isfinite(x) else "0" if x == 0 else
-                                f"{x:.2g}" if x >= 0.01 else "<.01")
-                        light = np.isfinite(x) and norm(max(x, norm.vmin)) > 0.6
-                        ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if light else "w")
-                        if field == "nrmse" and amap.verdict[v, c, i, j] != "pass":
-                            ax.add_patch(Rectangle((j - 0.45, i - 0.45), 0.9, 0.9, **FAIL_FRAME))
+                for (i, j), x in np.ndenumerate(values):
+                    text = ("div." if not np.isfinite(x) else "0" if x == 0 else
+                            f"{x:.2g}" if x >= 0.01 else "<.01")
+                    light = np.isfinite(x) and norm(max(x, norm.vmin)) > 0.6
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if light else "w")
+                    if field == "nrmse" and amap.verdict[v, c, i, j] != "pass":
+                        ax.add_patch(Rectangle((j - 0.45, i - 0.45), 0.9, 0.9, **FAIL_FRAME))
                 _cell_boundary(ax, amap.lift_off[v, c], **ENGINE_BOUNDARY)
                 _cell_boundary(ax, amap.reference_lift_off[v, c], **REFERENCE_BOUNDARY)
                 _map_axes(ax, amap)
@@ -283,14 +255,10 @@ def agreement_lift_off_figure(amap: AgreementMap) -> MplFigure:
         for c, length in enumerate(amap.lengths_m):
             ax = axes[r][c]
             ax.imshow(code[r, c], origin="lower", cmap=cmap, vmin=-0.5, vmax=3.5, aspect="auto")
-            force = amap.reference_min_tyre_force_n[r, c] / 1e3
-            for i in range(force.shape[0]):
-                for j in range(force.shape[1]):
-                    dark = code[r, c, i, j] == 3
-                    value = force[i, j]
-                    text = "-" if not np.isfinite(value) else f"{value:.2f}" if abs(value) < 0.1 else f"{value:.1f}"
-                    ax.text(j, i, text, ha="center",
-                            va="center", fontsize=7, color="w" if dark else "k")
+            dark = code[r, c] == 3
+            for (i, j), value in np.ndenumerate(amap.reference_min_tyre_force_n[r, c] / 1e3):
+                text = f"{value:.2f}" if abs(value) < 0.1 else f"{value:.1f}" if np.isfinite(value) else "-"
+                ax.text(j, i, text, ha="center", va="center", fontsize=7, color="w" if dark[i, j] else "k")
             _map_axes(ax, amap)
             _title(ax, vehicle, f"pothole {100 * length:g} cm long")
     fig.legend([Patch(color=colour) for _, colour in LIFT_CATEGORIES], [label for label, _ in LIFT_CATEGORIES],
@@ -321,8 +289,7 @@ def contact_convergence_figure(contact: ContactConvergence) -> MplFigure:
                     fontsize=7, color="0.3")
         _log_ticks(ax, sorted({dt * 1e3 for s in mine for dt in s.timesteps}))
         ax.set_title(mine[0].case.label, fontsize=9)
-        ax.set_xlabel("timestep [ms]")
-        ax.set_ylabel("largest displacement NRMSE [%]")
+        ax.set(xlabel="timestep [ms]", ylabel="largest displacement NRMSE [%]")
         ax.grid(True, which="major", alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
     fig.suptitle(f"MuJoCo ({contact.series[0].integrator}) over terrain against the exact contact reference "

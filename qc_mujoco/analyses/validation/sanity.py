@@ -1,6 +1,5 @@
 """Sanity checks: static equilibrium on a flat road, the static tyre deflection, and
-determinism (the same run gives the same numbers, bit for bit, alone and in a batch).
-"""
+determinism (the same run gives the same numbers, bit for bit, alone and in a batch)."""
 
 from __future__ import annotations
 
@@ -8,11 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qc_mujoco.scenario import defaults
 from qc_mujoco.sim import engine, model
 from qc_mujoco.sim.statics import SETTLE_STEPS, static_tyre_deflection
 from qc_mujoco.pipeline import runner
-from qc_mujoco.scenario import scenarios, terrain
+from qc_mujoco.scenario import defaults, scenarios, terrain
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
 from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
 
@@ -23,9 +21,8 @@ ROADS = ("contact", "kinematic")  # the static runs: on a flat terrain, and on t
 
 @dataclass(frozen=True)
 class StaticDrift:
-    """One static run: vehicle, road ('contact' or 'kinematic'), integrator, and the
-    largest displacement of any mass (and of the tread on contact) from equilibrium in
-    STATIC_SECONDS on a flat road [m] (nan if the run blew up)."""
+    """One static run (road: one of ROADS): the largest displacement of any mass (and of the
+    tread on contact) from equilibrium in STATIC_SECONDS [m] (nan if the run blew up)."""
 
     vehicle: str
     road: str
@@ -35,8 +32,7 @@ class StaticDrift:
 
 @dataclass(frozen=True)
 class TyreDeflection:
-    """The hub's sink when the unloaded car settles on a flat road, measured_m [m],
-    against weight / k_tyre, expected_m [m]."""
+    """The hub's sink as the car settles on a flat road [m], against weight / k_tyre [m]."""
 
     vehicle: str
     measured_m: float
@@ -44,15 +40,13 @@ class TyreDeflection:
 
     @property
     def rel_error(self) -> float:
-        """measured / expected - 1 [-]."""
         return self.measured_m / self.expected_m - 1.0
 
 
 @dataclass(frozen=True)
 class Sanity:
-    """static_drift: a StaticDrift per vehicle, road and integrator; tyre_deflection: a
-    TyreDeflection per vehicle; deterministic: repeated and threaded runs equal bit for
-    bit; determinism_detail says what was compared or what differed."""
+    """A StaticDrift per car, road and integrator; a TyreDeflection per car; whether repeated
+    and threaded runs are equal bit for bit, and what was compared or differed."""
 
     static_drift: tuple
     tyre_deflection: tuple
@@ -61,13 +55,11 @@ class Sanity:
 
     @property
     def worst_drift(self) -> StaticDrift:
-        """The static run that moved most (a run that blew up counts as infinitely far)."""
+        """The static run that moved most (one that blew up counts as infinitely far)."""
         return max(self.static_drift, key=lambda d: np.nan_to_num(d.drift_m, nan=np.inf))
 
 
-def static_drift(config: Config, *, log: RunLog | None = None) -> tuple:
-    """A StaticDrift per car of config.vehicles, road of ROADS and integrator."""
-    log = RunLog() if log is None else log
+def static_drift(config: Config, log: RunLog) -> tuple:
     t = np.arange(steps(STATIC_SECONDS, STATIC_TIMESTEP) + 1) * STATIC_TIMESTEP
     flat = terrain.flat(-5.0, 5.0)
     keys, runs = [], []
@@ -82,11 +74,8 @@ def static_drift(config: Config, *, log: RunLog | None = None) -> tuple:
     results = run_batch(runs, [f"static {v} {r} {i}" for v, r, i in keys], log)
     out = []
     for key, res in zip(keys, results):
-        if res is None:
-            out.append(StaticDrift(*key, float("nan")))
-            continue
-        moved = [np.abs(res.channels[f"{m}_disp"]).max() for m in model.MASSES]
-        if key[1] == "contact":
+        moved = [np.nan] if res is None else [np.abs(res.channels[f"{m}_disp"]).max() for m in model.MASSES]
+        if res is not None and key[1] == "contact":
             moved.append(np.abs(res.tread_disp).max())
         out.append(StaticDrift(*key, float(max(moved))))
     return tuple(out)
@@ -96,11 +85,9 @@ def _same(a: engine.EngineResult, b: engine.EngineResult) -> list[str]:
     return [n for n in a.channels if not np.array_equal(a.channels[n], b.channels[n])]
 
 
-def determinism(config: Config, *, log: RunLog | None = None) -> tuple[bool, str]:
-    """The default pothole twice through the runner, and inside a threaded batch beside
-    other runs: every channel equal bit for bit. Returns (equal, what was compared or
-    what differed)."""
-    log = RunLog() if log is None else log
+def determinism(config: Config, log: RunLog) -> tuple[bool, str]:
+    """The default pothole twice through the runner and twice in a threaded batch beside
+    another run: (every channel equal bit for bit, what was compared or differed)."""
     vehicle = config.vehicles[-1]
     sc = scenarios.make("pothole")
     first, second = runner.run(vehicle, sc), runner.run(vehicle, sc)
@@ -109,7 +96,6 @@ def determinism(config: Config, *, log: RunLog | None = None) -> tuple[bool, str
     diffs = [f"engine {n}" for n in _same(first.engine, second.engine)]
     diffs += [f"reference {n}" for n in first.reference.keys()
               if not np.array_equal(first.reference[n], second.reference[n])]
-    # The same run inside a threaded batch, between two other runs.
     threads = 2
     alone = runner.prepare(vehicle, sc)
     other = runner.prepare(vehicle, scenarios.make("pothole", speed=2.0 * sc.speed))
@@ -124,16 +110,14 @@ def determinism(config: Config, *, log: RunLog | None = None) -> tuple[bool, str
 
 
 def sanity(config: Config, *, log: RunLog | None = None) -> Sanity:
-    """The three sanity checks for config.vehicles."""
     log = RunLog() if log is None else log
-    drift = static_drift(config, log=log)
     deflection = tuple(TyreDeflection(v, *static_tyre_deflection(v, integrator=defaults.TERRAIN_INTEGRATOR)[:2])
                        for v in config.vehicles)
-    return Sanity(drift, deflection, *determinism(config, log=log))
+    return Sanity(static_drift(config, log), deflection, *determinism(config, log))
 
 
 def sanity_work(config: Config) -> int:
-    """Cost units of :func:`sanity` (runs.py): static runs, the drops, four pothole runs."""
+    """Cost units of :func:`sanity`: static runs, the drops, four pothole runs."""
     pothole = scenarios.make("pothole")
     return (len(config.vehicles) * (len(ROADS) * len(INTEGRATORS) * steps(STATIC_SECONDS, STATIC_TIMESTEP)
                                     + COST_TERRAIN_STEP * SETTLE_STEPS)

@@ -1,9 +1,6 @@
-"""Bump and rebound stops in the agreement map: the deep pothole on the presets with stops
-switched on (config.map_stops), for every car, through the runner at the scenario's
-default settings and graded like every cell against the exact contact reference, which
-switches on the stops too. Beside the grade: the stops each side engaged, and how far past
-its clearance the suspension travelled in the reference and in the engine.
-"""
+"""Bump and rebound stops in the agreement map: config.map_stops on every car, graded like
+every cell (the exact contact reference has the stops too), with the stops engaged and the
+travel past each clearance in the reference and the engine."""
 
 from __future__ import annotations
 
@@ -22,17 +19,9 @@ STOPS = ("bump", "rebound")
 
 @dataclass(frozen=True)
 class StopCell:
-    """One car on one StopCase.
-
-    Attributes:
-      vehicle: the car; case: the StopCase (pothole, clearances [m], stop rate [N/m]).
-      run: the graded run's numbers (CellRun; None if it diverged).
-      reference_engagements: ((stop, count), ...) for 'bump' and 'rebound': how often the
-        exact reference's suspension passed that clearance.
-      reference_max_travel_m, engine_max_travel_m: ((stop, travel [m]), ...): the largest
-        travel past each clearance (negative: the clearance was never reached), from the
-        reference's stop contacts and from the engine's suspension deflection.
-    """
+    """One car on one StopCase: run (None: diverged); reference_engagements: ((stop, count),
+    ...), how often the reference passed each clearance; *_max_travel_m: ((stop, m), ...),
+    the largest travel past each clearance (negative: never reached)."""
 
     vehicle: str
     case: StopCase
@@ -43,12 +32,10 @@ class StopCell:
 
     @property
     def engaged(self) -> bool:
-        """The exact reference engaged a stop."""
         return any(n > 0 for _, n in self.reference_engagements)
 
     @property
     def label(self) -> str:
-        """The cell in words, with units."""
         c = self.case
         return (f"{self.vehicle.upper()} pothole {100 * c.depth_m:g} cm x {100 * c.length_m:g} cm at "
                 f"{c.speed_m_s:g} m/s, stops at -{1e3 * c.bump_clearance_m:g}/+{1e3 * c.rebound_clearance_m:g} mm, "
@@ -56,8 +43,7 @@ class StopCell:
 
 
 def _travel(susp_defl: np.ndarray, params) -> tuple:
-    """Largest travel past each clearance of params (QuarterCarParams) of a suspension
-    deflection (N,) [m] (body - wheel from static: extension positive)."""
+    """Largest travel past each clearance of a suspension deflection (N,) [m] (extension positive)."""
     return (("bump", float(np.max(-susp_defl)) - params.bump_clearance),
             ("rebound", float(np.max(susp_defl)) - params.rebound_clearance))
 
@@ -74,7 +60,7 @@ def _scenario(case: StopCase) -> scenarios.Scenario:
 
 
 def stop_cells(config: Config, *, log: RunLog | None = None) -> tuple:
-    """A StopCell per car of config.vehicles and case of config.map_stops (cases first)."""
+    """A StopCell per case of config.map_stops and car (cases first)."""
     log = RunLog() if log is None else log
     cases = [(case, v) for case in config.map_stops for v in config.vehicles]
     jobs = [GradedJob(v, _scenario(case), f"stops {v} v={case.speed_m_s:g} m/s depth={case.depth_m:g} m "

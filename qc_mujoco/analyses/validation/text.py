@@ -13,7 +13,7 @@ from qc_mujoco.analyses.figures import Plot, add
 from qc_mujoco.analyses.validation import export
 from qc_mujoco.analyses.validation.agreement import agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS
-from qc_mujoco.analyses.validation.contact_convergence import MIN_FLIGHT_S
+from qc_mujoco.grading.flights import MIN_FLIGHT_S
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR
 from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, FrequencyCheck
 from qc_mujoco.analyses.validation.grading import cell_words, map_steps
@@ -44,10 +44,10 @@ def plots(result: Validation) -> dict:
     out = [
         Plot("convergence", PLOTS + "convergence_figure", (result.convergence, cfg),
              f"Relative error against timestep; orders fitted over the filled points (error > "
-             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", export.convergence_dict(result.convergence, cfg)),
-        Plot("modes_frequency", PLOTS + "modes_frequency_figure", (result.modes, cfg),
+             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", export.convergence_dict(result.convergence)),
+        Plot("modes_frequency", PLOTS + "mode_error_figure", (result.modes, cfg, "frequency"),
              "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + ".", modes),
-        Plot("modes_damping", PLOTS + "modes_damping_figure", (result.modes, cfg),
+        Plot("modes_damping", PLOTS + "mode_error_figure", (result.modes, cfg, "damping"),
              "Relative error of each mode's damping ratio (same linearisations).", modes),
         Plot("frequency_response", PLOTS + "bode_figure", (result.frequency, cfg.bode_tolerance_db),
              _bode_caption(result.frequency), export.bode_dict(result.frequency)),
@@ -65,9 +65,7 @@ def plots(result: Validation) -> dict:
 
 def _pct_of(cell, spec: str = ".3g") -> str:
     """'x% (CAR, speed, depth, length)' of a Cell ('-' for None)."""
-    if cell is None:
-        return "-"
-    return f"{percent(cell.nrmse, spec)} ({cell_words(cell)})"
+    return "-" if cell is None else f"{percent(cell.nrmse, spec)} ({cell_words(cell)})"
 
 
 def _stop_words(c) -> str:
@@ -81,11 +79,6 @@ def _stop_words(c) -> str:
     return (f"{c.run.verdict.upper()}, NRMSE {percent(c.run.nrmse, '.3g')} (linear model, which has no stops, "
             f"{percent(c.run.linear_model_nrmse, '.3g')}); reference engages {engaged}; largest travel past the "
             f"clearance {travel}; {c.run.missed_flights} flight(s) missed")
-
-
-def _worst_linear(result: Validation) -> str:
-    w = agreement_summary(result.agreement).worst_linear_cell
-    return f"; worst without lift-off {_pct_of(w, '.2g')}" if w else ""
 
 
 def format_summary(result: Validation, out: Path) -> str:
@@ -115,14 +108,14 @@ def format_summary(result: Validation, out: Path) -> str:
     lines.append(f"frequency response: max |engine - analytic| {quantity(f.max_error_db, 'dB', '.3g')} over "
                  f"{fmt(f.band_hz[0], 'g')}-{quantity(f.band_hz[1], 'Hz', 'g')} where coherence > "
                  f"{fmt(f.coherence_min, 'g')}")
-    s = agreement_summary(result.agreement)
-    a = result.agreement
+    s, a = agreement_summary(result.agreement), result.agreement
+    linear = f"; worst without lift-off {_pct_of(s.worst_linear_cell, '.2g')}" if s.worst_linear_cell else ""
     lines.append(f"agreement map ({a.integrator} at {map_steps(a)}, against the exact contact "
                  f"reference): {s.passed} of {s.cells} pothole cells pass; worst NRMSE {_pct_of(s.worst_cell)}; "
                  f"{s.missed_flights} reference flight(s) missed; lift-off engine {s.engine_lift_off}, reference "
                  f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; linear model worst "
                  f"{_pct_of(s.worst_linear_model_cell)}, outside the {percent(a.tolerance, 'g')} tolerance in "
-                 f"{s.linear_model_invalid} cells{_worst_linear(result)}")
+                 f"{s.linear_model_invalid} cells{linear}")
     for c in a.stops:
         lines.append(f"stops cell {c.label}: {_stop_words(c)}")
     for s in result.contact.series:
@@ -164,8 +157,7 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
 
 
 def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
-    s = agreement_summary(result.agreement)
-    a = result.agreement
+    s, a = agreement_summary(result.agreement), result.agreement
     flights = (f"lift-off times within {milliseconds(s.max_lift_off_time_error_s, '.2g')} and landings within "
                f"{milliseconds(s.max_landing_time_error_s, '.2g')} of the reference's (bound "
                f"{milliseconds(a.flight_time_tolerance_s, '.2g')})" if s.max_lift_off_time_error_s is not None
@@ -182,7 +174,7 @@ def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
                 f"{s.engine_lift_off} cells, the reference's in {s.reference_predicts_lift_off}; they agree in "
                 f"{s.lift_off_agree} (engine only: {s.engine_only}, reference only: {s.reference_only}). Of the "
                 f"{s.linear_regime} cells with no lift-off on either side, {s.linear_regime_above_tolerance} exceed "
-                f"the tolerance. {_integration_conclusion(result)}")
+                f"the tolerance. {_integration_conclusion(s)}")
     report.text(f"The linear model (its tyre bilateral) under test against the same exact reference, the second "
                 f"map: its worst displacement NRMSE is {_pct_of(s.worst_linear_model_cell)}, and it is outside "
                 f"the {percent(a.tolerance, 'g')} tolerance in {s.linear_model_invalid} of {s.cells} cells"
@@ -195,9 +187,8 @@ def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
     add(report, figs["agreement_lift_off"])
 
 
-def _integration_conclusion(result: Validation) -> str:
-    """What the error budget says about the map, from its numbers."""
-    s = agreement_summary(result.agreement)
+def _integration_conclusion(s) -> str:
+    """What the error budget says about the map (an AgreementSummary)."""
     head = (f"The runner's error budget (a kinematic twin on the same road samples) puts integration's share at "
             f"{percent(s.max_integration_nrmse, '.2g')} NRMSE at most")
     if s.max_integration_fraction is None:
