@@ -92,7 +92,7 @@ def test_sweep_reuses_the_grid_at_the_cars_own_masses():
     line = sweep.reference_line["ice"]
     for key in paper.SWEEP_METRICS:
         if key != "lift_off_s":
-            assert line.metric(key)[0] == pytest.approx(getattr(grid_ice.reference, key), rel=1e-9), key
+            assert getattr(line, key)[0] == pytest.approx(getattr(grid_ice.reference, key), rel=1e-9), key
     assert line.lift_off_s[0] == grid_ice.reference.lift_off_s
     # Every sweep run is graded against the exact contact reference (no 'nonlinear').
     assert all(c.verdict in ("pass", "fail") and c.reference_model == "contact" for c in sweep.cases)

@@ -1,50 +1,34 @@
-"""The paper's analysis, ICE against EV, in the exact references and in MuJoCo.
+"""The paper's analysis, ICE against EV, in the exact references and in MuJoCo: Kulkarni, Ranjha,
+Kapoor, Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165; the project's paper notes give
+the clean form of its model, Table 2 and its claims).
 
-Kulkarni, Ranjha, Kapoor, Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165); see the
-project's paper notes for the clean form of its model, Table 2 and its claims.
-
-``analyse(config)`` runs every part and returns a :class:`PaperAnalysis` of typed results;
-``write_report(analysis, out_dir)`` lays it out as a report folder. Modules, one part each:
-  config      PaperConfig, FULL, QUICK
-  constants   Table 2, the coil spring (eqs 1-3), the eq 4 damping misprint, the modes
-  steps       road step and a step force on each mass, MuJoCo and reference (Figs 5-10)
-  claims      every settling-time claim against a documented set of criteria
-  bands       the paper's ride-comfort bands
-  bode        the frequency response of Figure 11 and the paper's Bode claims
-  sines       MuJoCo's own Bode points from kinematic sine runs
-  roads       ISO 2631-1 comfort, road holding, working space on ISO 8608 roads (MuJoCo graded
-              against the exact contact reference; the linear model beside them)
-  sweep       the same metrics over the unsprung mass (the paper's question)
-  conclusion  "EV slightly harsher but within the comfortable range", with numbers
-  analysis    analyse: all of the above
-  text, sections, plots, report   the terminal summary, the report's prose, figures, folder
-"""
-
+``analyse(config)`` runs every part (steps, claims, bode with MuJoCo's sines, roads with the mass
+sweep, conclusion: one module each) and returns a :class:`PaperAnalysis`; ``write_report(a, dir)``
+lays it out as a report folder (text, sections, sections_roads, plots, report)."""
 
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis, analyse
-from qc_mujoco.analyses.paper.bands import paper_band
-from qc_mujoco.analyses.paper.bode import SLIGHT_DB, SLIGHT_PHASE_DEG, bode, bode_checks
+from qc_mujoco.analyses.paper.bode import (SLIGHT_DB, SLIGHT_PHASE_DEG, bode, bode_checks, fit_sine,
+                                           paper_band, sine_gains)
 from qc_mujoco.analyses.paper.claims import (
     BANDS, CHANGE_ROUNDING_PCT, CLAIMS, PRIMARY_BAND, RELATIVE_TO, TIME_RESOLUTION_S, Claim, Criterion,
-    candidate_criteria, change_of_ev, change_of_ice, change_tolerance_pct, check_claim, evaluate, settling_time,
+    candidate_criteria, change_of_ev, change_of_ice, change_tolerance_pct, check_claim, evaluate,
+    settling_time,
 )
 from qc_mujoco.analyses.paper.conclusion import conclusion_checks
 from qc_mujoco.analyses.paper.config import FULL, QUICK, PaperConfig
 from qc_mujoco.analyses.paper.constants import derived_constants
 from qc_mujoco.analyses.paper.report import report_data, write_report
-from qc_mujoco.analyses.paper.roads import (RoadCase, RoadCaseSpec, engine_lift_off_time,
+from qc_mujoco.analyses.paper.roads import (SWEEP_METRICS, RoadCase, RoadCaseSpec, engine_lift_off_time,
                                             reference_lift_off_time, run_road_case)
-from qc_mujoco.analyses.paper.sines import fit_sine, sine_gains
 from qc_mujoco.analyses.paper.steps import STEP_INPUTS, StepRun, step_runs
-from qc_mujoco.analyses.paper.sweep import SWEEP_METRICS
 from qc_mujoco.analyses.paper.text import format_summary
 
 __all__ = [
     "BANDS", "CHANGE_ROUNDING_PCT", "CLAIMS", "FULL", "PRIMARY_BAND", "QUICK", "RELATIVE_TO", "SLIGHT_DB",
-    "SLIGHT_PHASE_DEG", "STEP_INPUTS", "SWEEP_METRICS", "TIME_RESOLUTION_S", "Claim", "Criterion", "PaperAnalysis",
-    "PaperConfig", "RoadCase", "RoadCaseSpec", "StepRun", "analyse", "bode", "bode_checks",
-    "candidate_criteria", "change_of_ev", "change_of_ice", "change_tolerance_pct", "check_claim", "conclusion_checks",
-    "derived_constants", "engine_lift_off_time", "evaluate", "fit_sine", "format_summary", "paper_band",
-    "reference_lift_off_time", "report_data", "run_road_case", "settling_time", "sine_gains", "step_runs",
-    "write_report",
+    "SLIGHT_PHASE_DEG", "STEP_INPUTS", "SWEEP_METRICS", "TIME_RESOLUTION_S", "Claim", "Criterion",
+    "PaperAnalysis", "PaperConfig", "RoadCase", "RoadCaseSpec", "StepRun", "analyse", "bode", "bode_checks",
+    "candidate_criteria", "change_of_ev", "change_of_ice", "change_tolerance_pct", "check_claim",
+    "conclusion_checks", "derived_constants", "engine_lift_off_time", "evaluate", "fit_sine",
+    "format_summary", "paper_band", "reference_lift_off_time", "report_data", "run_road_case",
+    "settling_time", "sine_gains", "step_runs", "write_report",
 ]

@@ -1,4 +1,5 @@
-"""The paper's Bode plot (Figure 11) from the exact linear reference, and its Bode claims
+"""The paper's Bode plot (Figure 11) from the exact linear reference and MuJoCo's own points
+(kinematic sine runs fitted over whole periods), its ride-comfort bands, and its Bode claims
 checked with numbers."""
 
 from __future__ import annotations
@@ -11,9 +12,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from linear_ref import PRESETS, frequency_response
+from qc_mujoco.analyses.paper.config import FULL, PaperConfig
+from qc_mujoco.fileio.jsonable import json_field
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
 from qc_mujoco.sim.model import VEHICLES
-from qc_mujoco.analyses.paper.bands import COMFORT_BAND_HZ, NAMED_RANGE_HZ
 
+# The paper's ride-comfort bands [Hz]: (name, lower, upper), each [lower, upper).
+PAPER_BANDS_HZ = (
+    ("comfortable", 1.0, 1.5), ("harsh", 2.0, 5.0), ("abdominal injuries", 5.0, 7.0),
+    ("spinal injuries", 7.0, 18.0), ("head and neck", 18.0, math.inf),
+)
+COMFORT_BAND_HZ = PAPER_BANDS_HZ[0][1:]  # the band its Bode claims are about
+NAMED_RANGE_HZ = (PAPER_BANDS_HZ[0][1], PAPER_BANDS_HZ[-1][1])  # the bands with an upper limit: 1-18 Hz
 BODE_OUTPUTS = ("seat_disp", "body_disp", "wheel_disp")  # per m of road displacement
 BODE_OUTPUT = "seat_disp"  # the testbed's reading of Figure 11: what the driver feels
 MAGNITUDE_LIMIT_DB = 10.0  # the paper: "less than 10 dB" in 1-1.5 Hz
@@ -27,12 +38,27 @@ SLIGHT_PHASE_DEG = 10.0  # a tenth of the phase swing across one mode (~180 deg)
 # response is a tenth of the road's; beyond ~15 Hz both fall to -30 dB and below, where a
 # few dB between two negligible responses say nothing about the ride.
 SIGNIFICANT_GAIN_DB = -20.0
+SINE_SETTLE_S = 3.0  # the slowest mode (body, ~2 Hz, zeta ~0.3) decays e^-11 in 3 s
+MIN_PERIODS = 4  # fitted over at least this many whole periods ...
+MIN_FIT_S = 2.0  # ... and at least this long [s]
+
+
+def paper_band(freq_hz: float) -> str:
+    """The paper's comfort band a frequency [Hz] lies in, "below 1 Hz" or "between bands"."""
+    for name, lo, hi in PAPER_BANDS_HZ:
+        if lo <= freq_hz < hi:
+            return name
+    return f"below {PAPER_BANDS_HZ[0][1]:g} Hz" if freq_hz < PAPER_BANDS_HZ[0][1] else "between bands"
+
+
+def band_text(lo: float, hi: float) -> str:
+    """A band in words: "1-1.5 Hz", or "> 18 Hz" when open above."""
+    return f"{lo:g}-{hi:g} Hz" if math.isfinite(hi) else f"> {lo:g} Hz"
 
 
 @dataclass(frozen=True)
 class BodeLine:
-    """One output's frequency response: magnitude_db (F,) [dB re 1 m/m], phase_deg (F,)
-    [deg, unwrapped from 0 at DC]."""
+    """magnitude_db (F,) [dB re 1 m/m], phase_deg (F,) [deg, unwrapped from 0 at DC]."""
 
     magnitude_db: np.ndarray
     phase_deg: np.ndarray
@@ -40,8 +66,7 @@ class BodeLine:
 
 @dataclass(frozen=True)
 class VehicleBode:
-    """One car's Bode data on freqs_hz (F,) [Hz]: a BodeLine per BODE_OUTPUTS, per m of
-    road displacement."""
+    """One car's BodeLine per BODE_OUTPUTS on freqs_hz (F,) [Hz]."""
 
     freqs_hz: np.ndarray
     seat_disp: BodeLine
@@ -49,7 +74,6 @@ class VehicleBode:
     wheel_disp: BodeLine
 
     def line(self, output: str) -> BodeLine:
-        """The BodeLine of ``output`` (one of BODE_OUTPUTS)."""
         if output not in BODE_OUTPUTS:
             raise ValueError(f"output must be one of {', '.join(BODE_OUTPUTS)}, got {output!r}")
         return getattr(self, output)
@@ -74,13 +98,9 @@ def bode(freqs_hz=None) -> dict:
 
 @dataclass(frozen=True)
 class BodeVehicleCheck:
-    """One car's response in the comfort band and its peak.
-
-    phase_min_deg, phase_max_deg [deg]: the phase range in the band;
-    crosses_minus_180_in_band: it reaches PHASE_CROSSOVER_DEG there; minus_180_at_hz [Hz]:
-    where it first does (nan if never); magnitude_max_db, magnitude_min_db [dB]: in the band;
-    peak_db [dB], peak_hz [Hz]: the largest gain over the whole grid.
-    """
+    """One car in the comfort band: its phase and magnitude ranges [deg, dB], whether and where
+    [Hz] the phase first reaches PHASE_CROSSOVER_DEG (nan: never); peak_db, peak_hz: the largest
+    gain over the whole grid."""
 
     phase_min_deg: float
     phase_max_deg: float
@@ -94,14 +114,9 @@ class BodeVehicleCheck:
 
 @dataclass(frozen=True)
 class BodeDifference:
-    """EV - ICE.
-
-    band_max_abs_db [dB], band_max_abs_deg [deg]: the largest |difference| in the comfort
-    band; range_hz: the range "elsewhere" means (the paper's named bands) [Hz];
-    significant_gain_db [dB]: magnitudes compared only where both gains exceed it, which
-    they do over significant_hz [Hz]; max_abs_db [dB] at max_abs_db_at_hz [Hz] and
-    max_abs_deg [deg] at max_abs_deg_at_hz [Hz]: the largest |difference| over that range.
-    """
+    """EV - ICE: the largest |difference| [dB, deg] in the comfort band (band_*) and over range_hz
+    (the paper's named bands), with where [Hz]; magnitudes are compared there only where both
+    gains exceed significant_gain_db, which they do over significant_hz."""
 
     band_max_abs_db: float
     band_max_abs_deg: float
@@ -130,8 +145,7 @@ class BodeClaims:
 
 @dataclass(frozen=True)
 class BodeChecks:
-    """The Bode claims for one output: band_hz [Hz] the comfort band; vehicles: vehicle ->
-    BodeVehicleCheck; difference: BodeDifference; holds: BodeClaims."""
+    """The Bode claims for one output: vehicles: vehicle -> BodeVehicleCheck."""
 
     output: str
     band_hz: tuple
@@ -141,8 +155,8 @@ class BodeChecks:
 
 
 def first_crossing(freqs, phase, *, level: float = PHASE_CROSSOVER_DEG) -> float:
-    """The first frequency [Hz] at which ``phase`` (F,) [deg] on ``freqs`` (F,) reaches
-    ``level``, interpolated linearly between grid points; nan if it never does."""
+    """The first frequency [Hz] at which ``phase`` (F,) [deg] reaches ``level``, interpolated
+    linearly between grid points; nan if it never does."""
     below = np.flatnonzero(phase <= level)
     if below.size == 0:
         return math.nan
@@ -153,47 +167,100 @@ def first_crossing(freqs, phase, *, level: float = PHASE_CROSSOVER_DEG) -> float
     return float(f0 + (f1 - f0) * (level - p0) / (p1 - p0))
 
 
+def _in(f, band) -> np.ndarray:
+    return (f >= band[0]) & (f <= band[1])
+
+
 def _vehicle_check(d: VehicleBode, output: str) -> BodeVehicleCheck:
     f, line = d.freqs_hz, d.line(output)
-    mag, ph = line.magnitude_db, line.phase_deg
-    band = (f >= COMFORT_BAND_HZ[0]) & (f <= COMFORT_BAND_HZ[1])
+    mag, ph, band = line.magnitude_db, line.phase_deg, _in(d.freqs_hz, COMFORT_BAND_HZ)
     k = int(np.argmax(mag))
     return BodeVehicleCheck(
         phase_min_deg=float(ph[band].min()), phase_max_deg=float(ph[band].max()),
-        crosses_minus_180_in_band=bool(np.any(ph[band] <= PHASE_CROSSOVER_DEG)), minus_180_at_hz=first_crossing(f, ph),
-        magnitude_max_db=float(mag[band].max()), magnitude_min_db=float(mag[band].min()),
-        peak_db=float(mag[k]), peak_hz=float(f[k]))
+        crosses_minus_180_in_band=bool(np.any(ph[band] <= PHASE_CROSSOVER_DEG)),
+        minus_180_at_hz=first_crossing(f, ph), magnitude_max_db=float(mag[band].max()),
+        magnitude_min_db=float(mag[band].min()), peak_db=float(mag[k]), peak_hz=float(f[k]))
 
 
 def bode_checks(bode_data: Mapping, output: str = BODE_OUTPUT) -> BodeChecks:
-    """The paper's Bode claims for ``output`` with numbers, per car and EV - ICE, from
-    bode()'s data (vehicle -> VehicleBode, on one grid)."""
+    """The paper's Bode claims for ``output`` with numbers, per car and EV - ICE, from bode()'s
+    data (vehicle -> VehicleBode, on one grid)."""
     vehicles = {v: _vehicle_check(bode_data[v], output) for v in VEHICLES}
     ice, ev = bode_data["ice"].line(output), bode_data["ev"].line(output)
     f = bode_data["ice"].freqs_hz
-    band = (f >= COMFORT_BAND_HZ[0]) & (f <= COMFORT_BAND_HZ[1])
-    dmag = ev.magnitude_db - ice.magnitude_db
-    dph = ev.phase_deg - ice.phase_deg
-    # Elsewhere: over the bands the paper names (1-18 Hz); beyond, both gains are tens of
-    # dB down and a dB difference between two negligible responses says nothing. Within
-    # them the magnitude is compared only where both gains exceed SIGNIFICANT_GAIN_DB (near
-    # 18 Hz they are ~-31 / -37 dB); the phase over the whole range.
-    rest = (f >= NAMED_RANGE_HZ[0]) & (f <= NAMED_RANGE_HZ[1])
+    band = _in(f, COMFORT_BAND_HZ)
+    dmag, dph = ev.magnitude_db - ice.magnitude_db, ev.phase_deg - ice.phase_deg
+    # Elsewhere: over the bands the paper names (1-18 Hz): magnitudes where both gains exceed
+    # SIGNIFICANT_GAIN_DB (near 18 Hz they are ~-31 / -37 dB), the phase over the whole range.
+    rest = _in(f, NAMED_RANGE_HZ)
     loud = rest & (np.minimum(ev.magnitude_db, ice.magnitude_db) > SIGNIFICANT_GAIN_DB)
     k = np.flatnonzero(loud)[int(np.argmax(np.abs(dmag[loud])))]
     j = np.flatnonzero(rest)[int(np.argmax(np.abs(dph[rest])))]
-    above = f[loud]
     diff = BodeDifference(
         band_max_abs_db=float(np.abs(dmag[band]).max()), band_max_abs_deg=float(np.abs(dph[band]).max()),
         range_hz=NAMED_RANGE_HZ, significant_gain_db=SIGNIFICANT_GAIN_DB,
-        significant_hz=(float(above.min()), float(above.max())),
-        max_abs_db=float(abs(dmag[k])), max_abs_db_at_hz=float(f[k]),
-        max_abs_deg=float(abs(dph[j])), max_abs_deg_at_hz=float(f[j]))
+        significant_hz=(float(f[loud].min()), float(f[loud].max())), max_abs_db=float(abs(dmag[k])),
+        max_abs_db_at_hz=float(f[k]), max_abs_deg=float(abs(dph[j])), max_abs_deg_at_hz=float(f[j]))
     holds = BodeClaims(
         no_minus_180_crossover_in_band=not any(c.crosses_minus_180_in_band for c in vehicles.values()),
         magnitude_below_10db_in_band=all(c.magnitude_max_db < MAGNITUDE_LIMIT_DB for c in vehicles.values()),
-        ev_differs_slightly_in_band=diff.band_max_abs_db <= SLIGHT_DB and diff.band_max_abs_deg <= SLIGHT_PHASE_DEG,
-        # "The small change for the EV only occurred in the 1-1.5 Hz range": nowhere in
-        # 1-18 Hz may it differ by more than slightly.
+        ev_differs_slightly_in_band=(diff.band_max_abs_db <= SLIGHT_DB
+                                     and diff.band_max_abs_deg <= SLIGHT_PHASE_DEG),
+        # "only occurred in the 1-1.5 Hz range": nowhere in 1-18 Hz more than slightly.
         ev_differs_only_in_band=diff.max_abs_db <= SLIGHT_DB and diff.max_abs_deg <= SLIGHT_PHASE_DEG)
     return BodeChecks(output=output, band_hz=COMFORT_BAND_HZ, vehicles=vehicles, difference=diff, holds=holds)
+
+
+@dataclass(frozen=True)
+class SineGains:
+    """One car's gains of BODE_OUTPUT per road displacement at freqs_hz (F,) [Hz]: engine and
+    reference complex (F,) [m/m]; dev_db [dB], dev_deg [deg]: the largest |MuJoCo - reference|.
+    In JSON: freqs_hz and the engine's real and imaginary parts."""
+
+    freqs_hz: np.ndarray
+    engine: np.ndarray = json_field(omit=True)
+    reference: np.ndarray = json_field(omit=True)
+    dev_db: float = json_field(omit=True)
+    dev_deg: float = json_field(omit=True)
+
+    JSON_EXTRA = ("engine_re", "engine_im")
+
+    @property
+    def engine_re(self) -> np.ndarray:
+        return self.engine.real
+
+    @property
+    def engine_im(self) -> np.ndarray:
+        return self.engine.imag
+
+
+def fit_sine(t, y, freq_hz: float) -> complex:
+    """Complex amplitude A of y ~ Re(A e^{j 2 pi f t}) + c by least squares, y (N,) on t (N,)."""
+    w = 2.0 * np.pi * freq_hz
+    basis = np.column_stack([np.cos(w * t), -np.sin(w * t), np.ones_like(t)])
+    (a, b, _), *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return complex(a, b)
+
+
+def sine_gains(config: PaperConfig = FULL) -> dict:
+    """vehicle -> SineGains at config.sine_freqs_hz, fitted over whole periods after
+    SINE_SETTLE_S. The mocap road holds each sample for a step (zero-order hold), a delay of dt/2
+    both runs share (-0.36 deg at 20 Hz per 0.1 ms)."""
+    freqs = tuple(config.sine_freqs_hz)
+    out = {}
+    for vehicle in VEHICLES:
+        gains = []  # (engine, reference) per frequency
+        for f in freqs:
+            periods = max(MIN_PERIODS, math.ceil(MIN_FIT_S * f))
+            r = runner.run(vehicle, scenarios.make("sine", height=config.sine_height, frequency=f,
+                                                   duration=SINE_SETTLE_S + periods / f))
+            keep = r.t >= r.t[-1] - periods / f
+            road = fit_sine(r.t[keep], r.road[keep], f)
+            gains.append([fit_sine(r.t[keep], y[BODE_OUTPUT][keep], f) / road
+                          for y in (r.engine.channels, r.reference)])
+        eng, ref = (np.array(g) for g in zip(*gains))
+        ratio = eng / ref
+        out[vehicle] = SineGains(freqs_hz=np.array(freqs), engine=eng, reference=ref,
+                                 dev_db=float(np.max(np.abs(20.0 * np.log10(np.abs(ratio))))),
+                                 dev_deg=float(np.max(np.abs(np.degrees(np.angle(ratio))))))
+    return out

@@ -1,11 +1,12 @@
-"""The paper's settling-time claims (Figures 5-10), each checked against the step runs under
-a documented set of settling criteria."""
+"""The paper's settling-time claims (Figures 5-10), each checked against the step runs under a
+documented set of settling criteria."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from operator import attrgetter
 
 from linear_ref import step_metrics
 from qc_mujoco.sim.model import VEHICLES
@@ -13,18 +14,15 @@ from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.fileio.formatting import fmt, percent
 from qc_mujoco.analyses.paper.steps import STEP_INPUT_LABELS
 
-# Settling criteria searched for every claim (see Criterion): bands as fractions.
-BANDS = (0.01, 0.02, 0.05)  # 2% and 5% are the textbook bands, 1% the common tight one
+BANDS = (0.01, 0.02, 0.05)  # settling bands searched: 2% and 5% the textbook ones, 1% the common tight one
 PRIMARY_BAND = 0.02
 RELATIVE_TO = ("final", "peak")
 # The paper quotes times to 0.1 s (1.25 s once) read off its plots: agreement within half
 # that step is all its text allows.
 PAPER_TIME_STEP_S = 0.1
 TIME_RESOLUTION_S = PAPER_TIME_STEP_S / 2
-# An "about X%" change holds within change_tolerance_pct(claim): how far moving both of the
-# paper's times by up to TIME_RESOLUTION_S moves its (EV - ICE) / EV, plus the 0.5 point of
-# its rounding to whole percent. The same tolerance the times themselves are held to: a pair
-# of times that reproduces the paper's cannot fail its change, whatever the claim's times.
+# An "about X%" change holds within change_tolerance_pct(claim); this is the 0.5 point of the
+# paper's rounding to whole percent in it.
 CHANGE_ROUNDING_PCT = 0.5
 # The paper's states x2, x4, x6 are the relative displacements below each mass: the
 # alternative output searched for a displacement claim.
@@ -33,14 +31,10 @@ DEFLECTION_BELOW = {"seat_disp": "seat_defl", "body_disp": "susp_defl", "wheel_d
 
 @dataclass(frozen=True)
 class Criterion:
-    """A settling-time rule: the last time |y - final| exceeds band x reference.
-
-    input: which step run ("road" or a mass the force acts on); output: the channel;
-    relative_to "final": the reference is |final value|, or |peak| when the final value is
-    zero (linear_ref.step_metrics; for these responses also MATLAB stepinfo's "2% of the
-    peak error", since a displacement's largest error is its initial one); "peak": the
-    reference is |peak value| (settling relative to the peak).
-    """
+    """A settling-time rule: the last time |y - final| exceeds band x reference, on the step run
+    of ``input`` ("road" or the mass a force acts on) and channel ``output``. relative_to "final":
+    the reference is |final value|, or |peak| when the final value is zero (linear_ref.step_metrics;
+    here also MATLAB stepinfo's "2% of the peak error"); "peak": |peak value|."""
 
     input: str
     output: str
@@ -48,49 +42,42 @@ class Criterion:
     relative_to: str = "final"
 
     def describe(self, returns_to_zero: bool = False) -> str:
-        """In words; ``returns_to_zero``: the output's final value is 0 (a velocity), where
-        both rules are relative to the peak."""
-        if returns_to_zero:
-            ref = "of peak (final value 0)"
-        else:
-            ref = "of final value" if self.relative_to == "final" else "of peak value"
+        """In words; ``returns_to_zero``: the final value is 0 (a velocity), where both rules
+        are relative to the peak."""
+        ref = ("of peak (final value 0)" if returns_to_zero else
+               "of final value" if self.relative_to == "final" else "of peak value")
         return f"{STEP_INPUT_LABELS[self.input]}, {self.output}, {percent(self.band, '.0f')} {ref}"
 
 
 def settling_time(t, y, *, band: float, final: float, relative_to: str = "final") -> float:
-    """Settling time [s] of y (N,) on t (N,) to ``final`` under a Criterion's rule; nan if
-    still outside the band at the end."""
+    """Settling time [s] of y (N,) on t (N,) to ``final`` under a Criterion's rule; nan if still
+    outside the band at the end."""
     if relative_to not in RELATIVE_TO:
         raise ValueError(f"relative_to must be one of {', '.join(RELATIVE_TO)}, got {relative_to!r}")
     m = step_metrics(t, y, band=band, final_value=final)
-    if relative_to == "final" or math.isnan(m.overshoot):  # nan overshoot: returns to 0, already peak-relative
+    if relative_to == "final" or math.isnan(m.overshoot):  # nan overshoot: returns to 0, peak-relative
         return m.settling_time
-    # band x |peak| expressed as a band on |final| for step_metrics.
-    scaled = band * abs(m.peak) / abs(final)
+    scaled = band * abs(m.peak) / abs(final)  # band x |peak| as a band on |final|
     if not scaled < 1.0:
-        raise ValueError(f"band {band} of peak {fmt(m.peak, '.4g')} exceeds the final value {fmt(final, '.4g')}")
+        raise ValueError(f"band {band} of peak {fmt(m.peak, '.4g')} exceeds the final value "
+                         f"{fmt(final, '.4g')}")
     return step_metrics(t, y, band=scaled, final_value=final).settling_time
 
 
 def evaluate(criterion: Criterion, runs: Mapping, *, source: str = "reference") -> tuple[float, float]:
     """(ICE, EV) settling times [s] under ``criterion``, from the reference or the engine."""
-    times = []
-    for vehicle in VEHICLES:
-        run = runs[(criterion.input, vehicle)]
-        series = run.reference if source == "reference" else run.engine
-        times.append(settling_time(run.t, series[criterion.output], band=criterion.band,
-                                   final=run.finals[criterion.output], relative_to=criterion.relative_to))
-    return times[0], times[1]
+    c = criterion
+    ice, ev = (settling_time(r.t, (r.reference if source == "reference" else r.engine)[c.output], band=c.band,
+                             final=r.finals[c.output], relative_to=c.relative_to)
+               for r in (runs[(c.input, v)] for v in VEHICLES))
+    return ice, ev
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One settling claim of the paper.
-
-    response: what settles, in the paper's words; output: the channel; figures: where the
-    paper shows it; ice_s, ev_s: its settling times [s]; change_pct [%], change_kind ("more
-    than" or "about") and change_text: the change it states, as a number and in its words.
-    """
+    """One settling claim of the paper: what settles (its words), the channel, its figures, its
+    times [s], and the change it states as a number [%], a kind ("more than" or "about") and its
+    words."""
 
     response: str
     output: str
@@ -118,8 +105,8 @@ CLAIMS = (
 
 
 def change_of_ev(ice_s: float, ev_s: float) -> float:
-    """(EV - ICE) / EV [%]: the paper's convention; its six percentages all follow from its
-    own times this way (0.3 / 1.8 = 16.7% "more than 16%", 0.3 / 1.4 = 21%, ...)."""
+    """(EV - ICE) / EV [%]: the paper's convention; its six percentages all follow from its own
+    times this way (0.3 / 1.8 = 16.7% "more than 16%", 0.3 / 1.4 = 21%, ...)."""
     return 100.0 * (ev_s - ice_s) / ev_s
 
 
@@ -129,10 +116,11 @@ def change_of_ice(ice_s: float, ev_s: float) -> float:
 
 
 def change_tolerance_pct(claim: Claim) -> float:
-    """Points [%] an "about X%" change may miss X by: the largest shift of (EV - ICE) / EV
-    when each of the paper's times moves by up to TIME_RESOLUTION_S (to first order
-    100 d (1/EV + ICE/EV^2), 6-11 points for the paper's times; taken exactly at the four
-    corners, where the extremes of this monotonic function lie), plus CHANGE_ROUNDING_PCT."""
+    """Points [%] an "about X%" change may miss X by: the largest shift of (EV - ICE) / EV when
+    each of the paper's times moves by up to TIME_RESOLUTION_S (to first order
+    100 d (1/EV + ICE/EV^2), 6-11 points for its times; exact at the four corners, where the
+    extremes of this monotonic function lie), plus CHANGE_ROUNDING_PCT. So a pair of times that
+    reproduces the paper's cannot fail its change."""
     d, base = TIME_RESOLUTION_S, change_of_ev(claim.ice_s, claim.ev_s)
     shift = max(abs(change_of_ev(claim.ice_s + a, claim.ev_s + b) - base) for a in (-d, d) for b in (-d, d))
     return shift + CHANGE_ROUNDING_PCT
@@ -140,10 +128,8 @@ def change_tolerance_pct(claim: Claim) -> float:
 
 @dataclass(frozen=True)
 class CriterionResult:
-    """One criterion applied to a claim: ice_s, ev_s, the settling times [s]; error [-]: the
-    larger of the two cars' |testbed - paper| / paper; reproduces: both cars within
-    TIME_RESOLUTION_S of the paper; description: the criterion in words (its JSON
-    "criterion")."""
+    """One criterion applied to a claim: the settling times [s]; error [-]: the larger of the two
+    cars' |testbed - paper| / paper; reproduces: both within TIME_RESOLUTION_S of the paper."""
 
     criterion: Criterion = json_field(omit=True)
     description: str = json_field(key="criterion", default="")
@@ -153,24 +139,12 @@ class CriterionResult:
     reproduces: bool = False
 
 
-def _described(result: CriterionResult) -> str:
-    return result.description
-
-
 @dataclass(frozen=True)
 class ClaimResult:
-    """A claim checked: the primary (2%) criterion, the closest of the searched ones, the change.
-
-    Attributes:
-      claim: the Claim.
-      primary, closest: CriterionResult of the reference (in JSON: their descriptions).
-      primary_mujoco, closest_mujoco: (ICE, EV) [s] of those criteria on the MuJoCo responses.
-      candidates: CriterionResult of every criterion searched, the primary first.
-      change_pct: the testbed's change under the primary criterion, (EV - ICE) / EV [%].
-      change_holds: it bears out the paper's stated change; ev_slower: the EV settles later.
-      change_tolerance_pct: points [%] an "about" change may miss by
-        (change_tolerance_pct(claim)); nan for "more than".
-    """
+    """A claim checked: the primary (2%) and the closest searched criterion (CriterionResult of
+    the reference; *_mujoco: their (ICE, EV) [s] on MuJoCo), every candidate (the primary first),
+    the testbed's change under the primary, (EV - ICE) / EV [%], whether it bears out the paper's,
+    and the points [%] an "about" change may miss by (nan for "more than")."""
 
     claim: Claim
     change_pct: float = json_field(key="change_pct_testbed")
@@ -179,8 +153,8 @@ class ClaimResult:
     primary_mujoco: tuple = json_field(key="primary_mujoco_s", default=())
     closest_mujoco: tuple = json_field(key="closest_mujoco_s", default=())
     candidates: tuple = ()
-    primary: CriterionResult = json_field(view=_described, default=None)
-    closest: CriterionResult = json_field(view=_described, default=None)
+    primary: CriterionResult = json_field(view=attrgetter("description"), default=None)
+    closest: CriterionResult = json_field(view=attrgetter("description"), default=None)
     change_tolerance_pct: float = json_field(omit=True, default=math.nan)
 
     @property
@@ -190,22 +164,17 @@ class ClaimResult:
 
 
 def candidate_criteria(claim: Claim, runs: Mapping) -> list[Criterion]:
-    """The documented set searched for ``claim``: BANDS x RELATIVE_TO on the claimed output
-    and, for a displacement, the deflection of the spring below that mass (the paper's own
-    states x2, x4, x6), each for the road step and for a force step on that mass (where
-    those runs exist). The 2% road-step criterion on the claimed output comes first."""
+    """BANDS x RELATIVE_TO on the claimed output and, for a displacement, on the deflection of
+    the spring below that mass, each for the road step and a force step on that mass (where those
+    runs exist); the 2% road-step criterion on the claimed output first."""
     inputs = [i for i in ("road", claim.mass) if all((i, v) in runs for v in VEHICLES)]
     outputs = [claim.output] + ([DEFLECTION_BELOW[claim.output]] if claim.output in DEFLECTION_BELOW else [])
     found = [Criterion("road", claim.output, PRIMARY_BAND, "final")]
     for step_input in inputs:
         for output in outputs:
-            if not all(output in runs[(step_input, v)].reference for v in VEHICLES):
-                continue
-            for band in BANDS:
-                for rel in RELATIVE_TO:
-                    c = Criterion(step_input, output, band, rel)
-                    if c not in found:
-                        found.append(c)
+            if all(output in runs[(step_input, v)].reference for v in VEHICLES):
+                found += [c for band in BANDS for rel in RELATIVE_TO
+                          if (c := Criterion(step_input, output, band, rel)) not in found]
     return found
 
 
@@ -224,17 +193,15 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
     for criterion in candidate_criteria(claim, runs):
         times = evaluate(criterion, runs)
         key = tuple(round(t, 9) for t in times)  # the same numbers under another name: keep the first
-        if key in seen:
-            continue
-        seen.add(key)
-        scored.append(_score(criterion, times, claim, runs))
+        if key not in seen:
+            seen.add(key)
+            scored.append(_score(criterion, times, claim, runs))
     primary = scored[0]
     closest = min(scored, key=lambda c: c.error)  # first of equals: the primary wins ties
     change = change_of_ev(primary.ice_s, primary.ev_s)
     tolerance = math.nan
     if claim.change_kind == "more than":
-        # At least the bound: the paper's own "greater than 20%" is exactly 20% of its times.
-        holds = change >= claim.change_pct
+        holds = change >= claim.change_pct  # the paper's own "greater than 20%" is exactly 20% of its times
     else:
         tolerance = change_tolerance_pct(claim)
         holds = abs(change - claim.change_pct) <= tolerance
@@ -246,5 +213,4 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
 
 
 def check_claims(runs: Mapping, *, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
-    """check_claim for each of ``claims`` (the paper's six by default)."""
     return [check_claim(c, runs) for c in claims]

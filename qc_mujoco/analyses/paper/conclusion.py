@@ -1,5 +1,6 @@
 """The paper's conclusion, "the ride in the EV was slightly harsher than in the ICE; but it was
-still within the recommended comfortable range", checked three ways with numbers."""
+still within the recommended comfortable range", checked three ways with numbers: the seat's Bode
+peak, ISO 2631-1 a_w on the ISO roads, and where the resonances lie among the paper's bands."""
 
 from __future__ import annotations
 
@@ -11,8 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from qc_mujoco.sim.model import VEHICLES
-from qc_mujoco.analyses.paper.bands import paper_band
-from qc_mujoco.analyses.paper.bode import SLIGHT_DB, BodeChecks
+from qc_mujoco.analyses.paper.bode import SLIGHT_DB, BodeChecks, paper_band
 from qc_mujoco.analyses.paper.constants import DerivedConstants
 from qc_mujoco.analyses.paper.roads import RoadCase
 from qc_mujoco.fileio.jsonable import json_field
@@ -30,7 +30,7 @@ class RoadKey(NamedTuple):
 
 
 class EvReaction(NamedTuple):
-    """The EV on one road: road (RoadKey), a_w [m/s^2] (MuJoCo), reaction (Annex C phrases)."""
+    """The EV on one road: a_w [m/s^2] (MuJoCo) and its Annex C reaction phrases."""
 
     road: RoadKey
     a_w: float
@@ -39,9 +39,8 @@ class EvReaction(NamedTuple):
 
 @dataclass(frozen=True)
 class AwRatios:
-    """EV a_w / ICE a_w [-], one per road with both cars, sorted by road: from the run's
-    reference (the exact contact reference on the ISO roads), from MuJoCo (engine) and from
-    the linear model (nan where a case has no linear metrics)."""
+    """EV a_w / ICE a_w [-] per road with both cars, sorted by road: from the run's reference
+    (the exact contact reference), MuJoCo and the linear model (nan where not computed)."""
 
     reference: np.ndarray
     engine: np.ndarray
@@ -50,27 +49,14 @@ class AwRatios:
 
 @dataclass(frozen=True)
 class Conclusion:
-    """The conclusion checked.
-
-    Attributes:
-      bode_peak_db [dB], bode_peak_hz [Hz]: vehicle -> the seat's Bode peak;
-        bode_peak_diff_db [dB]: EV - ICE; harsher_bode: 0 < difference <= SLIGHT_DB.
-      a_w_ratio_ev_over_ice: AwRatios on every road; harsher_iso2631: MuJoCo's ratios all
-        in (1, SLIGHT_RATIO] (each MuJoCo run graded against the exact contact reference:
-        passing_roads).
-      linear_roads: RoadKeys where both cars' runs found the linear model valid (within the
-        runs' tolerance of the exact reference);
-        a_w_ratio_ev_over_ice_reference_linear [-]: the reference's ratios there;
-        harsher_iso2631_reference_linear: those all in (1, SLIGHT_RATIO].
-      body_mode_hz [Hz]: vehicle -> the body mode's natural frequency; paper_band_of_peak,
-        paper_band_of_body_mode: vehicle -> the paper's band each lies in;
-        comfortable_paper_bands: both seat peaks in the paper's comfortable band.
-      ev_reactions: EvReaction per road (MuJoCo); ev_roads_not_uncomfortable: RoadKeys where
-        the EV's a_w is below NOT_UNCOMFORTABLE_BELOW; comfortable_iso2631: all of them are.
-      harsher_iso2631_reference: the reference's ratios (the exact contact reference, on
-        every road) all in (1, SLIGHT_RATIO].
-      passing_roads: RoadKeys where both cars' MuJoCo runs pass against their reference.
-    """
+    """The conclusion checked. Bode: the seat's peaks [dB, Hz] and EV - ICE [dB], harsher_bode
+    when 0 < difference <= SLIGHT_DB. ISO 2631-1: a_w ratios, "harsher" when all lie in
+    (1, SLIGHT_RATIO], from MuJoCo (harsher_iso2631), from the reference on every road
+    (harsher_iso2631_reference) and on the linear_roads where both cars' runs found the linear
+    model valid (*_reference_linear); passing_roads: both cars' MuJoCo runs pass there. Bands:
+    the paper's band of each seat peak and body mode [Hz]; comfortable_paper_bands: both peaks in
+    its comfortable band. ev_reactions per road; comfortable_iso2631: the EV's a_w below
+    NOT_UNCOMFORTABLE_BELOW on every road (ev_roads_not_uncomfortable)."""
 
     bode_peak_db: dict
     bode_peak_hz: dict
@@ -106,15 +92,9 @@ def road_pairs(roads: Sequence[RoadCase]) -> list[tuple[RoadKey, dict]]:
     return [(key, both) for key, both in sorted(pairs.items()) if set(both) == set(VEHICLES)]
 
 
-def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Sequence[RoadCase]) -> Conclusion:
-    """The conclusion checked three ways: the Bode peak of the seat (``checks``, for
-    seat_disp), ISO 2631-1 a_w on the ISO roads, and where the resonances lie among the
-    paper's own comfort bands.
-
-    The ISO 2631-1 flags are given from MuJoCo's a_w (harsher_iso2631, comfortable_iso2631;
-    each run graded against the exact contact reference, passing_roads) and from the exact
-    reference's on every road (harsher_iso2631_reference); the reference's ratios also on
-    the roads where both cars' runs found the linear model valid ("linear_roads")."""
+def conclusion_checks(checks: BodeChecks, constants: DerivedConstants,
+                      roads: Sequence[RoadCase]) -> Conclusion:
+    """The conclusion from the seat_disp BodeChecks, the constants' modes and the road cases."""
     v = checks.vehicles
     peak_diff = v["ev"].peak_db - v["ice"].peak_db
     ratios = {"reference": [], "engine": [], "linear": []}
@@ -134,12 +114,10 @@ def conclusion_checks(checks: BodeChecks, constants: DerivedConstants, roads: Se
     return Conclusion(
         bode_peak_db={n: v[n].peak_db for n in VEHICLES}, bode_peak_hz={n: v[n].peak_hz for n in VEHICLES},
         bode_peak_diff_db=peak_diff, harsher_bode=bool(0.0 < peak_diff <= SLIGHT_DB),
-        a_w_ratio_ev_over_ice=AwRatios(reference=np.array(ratios["reference"]), engine=np.array(ratios["engine"]),
-                                       linear=np.array(ratios["linear"])),
+        a_w_ratio_ev_over_ice=AwRatios(**{k: np.array(r) for k, r in ratios.items()}),
         harsher_iso2631=slightly_harsher(ratios["engine"]),
         linear_roads=tuple(linear_roads), a_w_ratio_ev_over_ice_reference_linear=np.array(ref_linear),
-        harsher_iso2631_reference_linear=slightly_harsher(ref_linear),
-        body_mode_hz=body_mode,
+        harsher_iso2631_reference_linear=slightly_harsher(ref_linear), body_mode_hz=body_mode,
         paper_band_of_peak={n: paper_band(v[n].peak_hz) for n in VEHICLES},
         paper_band_of_body_mode={n: paper_band(body_mode[n]) for n in VEHICLES},
         comfortable_paper_bands=all(paper_band(v[n].peak_hz) == "comfortable" for n in VEHICLES),

@@ -17,31 +17,20 @@ def all_cores() -> int:
 
 @dataclass(frozen=True)
 class PaperConfig:
-    """What :func:`qc_mujoco.analyses.paper.analyse` runs. Times [s], speeds [m/s], masses [kg], forces [N].
+    """What :func:`qc_mujoco.analyses.paper.analyse` runs; times [s], speeds [m/s], masses [kg].
 
-    Attributes:
-      step_duration: length of each step run [s] (every response settles within 1% by ~1.6 s).
-      step_height: the road step [m]: the paper's 100 mm pothole as an upward step, plotted
-        per metre of step.
-      step_force: the load step on one mass [N] (negative: downward).
-      sine_freqs_hz: frequencies of MuJoCo's kinematic sine runs, the Bode points [Hz].
-      sine_height: their amplitude [m] (small: the kinematic road is linear anyway).
-      road_classes: ISO 8608 classes of the road grid; speeds: its speeds [m/s].
-      road_duration: length of each road run [s]; seed: one road per class, the same for
-        every car and speed.
-      sweep_masses: unsprung masses run in MuJoCo and the reference [kg];
-        sweep_reference_masses: the finer grid of the reference alone [kg] (cheap).
-      sweep_class, sweep_speed: the sweep's road and speed [m/s];
-        sweep_vehicles: the bodies the unsprung mass is swept on.
-      jobs: worker processes for the ISO-road runs (default: every core of the machine).
-    """
+    step_height [m]: the paper's 100 mm pothole as an upward step (plotted per metre of step);
+    step_force [N]: the load step on one mass (negative: downward); sine_height [m]: small, the
+    kinematic road is linear anyway; seed: one road per class, the same for every car and speed;
+    sweep_masses: run in MuJoCo and the reference, sweep_reference_masses: the reference alone
+    (cheap); jobs: worker processes for the ISO-road runs."""
 
-    step_duration: float = 5.0
+    step_duration: float = 5.0  # every response settles within 1% by ~1.6 s
     step_height: float = 0.1
     step_force: float = -1000.0
-    sine_freqs_hz: tuple = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0)
+    sine_freqs_hz: tuple = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0)  # MuJoCo's Bode points
     sine_height: float = 0.01
-    road_classes: tuple = ("A", "B", "C", "D")
+    road_classes: tuple = ("A", "B", "C", "D")  # ISO 8608
     speeds: tuple = (10.0, 20.0, 30.0)
     road_duration: float = 10.0
     seed: int = 0
@@ -49,21 +38,18 @@ class PaperConfig:
     sweep_reference_masses: tuple = tuple(float(m) for m in np.arange(30.0, 100.01, 2.5))
     sweep_class: str = "C"  # an average road ...
     sweep_speed: float = 20.0  # ... at 72 km/h
-    sweep_vehicles: tuple = ("ice", "ev")
+    sweep_vehicles: tuple = ("ice", "ev")  # the bodies the unsprung mass is swept on
     jobs: int = field(default_factory=all_cores)
 
     def replace(self, **changes) -> "PaperConfig":
-        """A copy with ``changes`` (field -> value)."""
         return dataclasses.replace(self, **changes)
 
 
 FULL = PaperConfig()
-"""The whole analysis: four road classes at three speeds, eight swept masses on both bodies
-(2-3 minutes on 2 cores)."""
+"""Four road classes at three speeds, eight swept masses on both bodies (2-3 minutes on 2 cores)."""
 
 QUICK = PaperConfig(sine_freqs_hz=(1.0, 5.0), road_classes=("A",), speeds=(20.0,), road_duration=2.0,
-                    sweep_masses=(40.0, 80.0), sweep_reference_masses=(40.0, 60.0, 80.0), sweep_vehicles=("ice",),
-                    jobs=1)
-"""A quick look at every part (``qc-mujoco paper --quick``, about 10 s): two Bode points,
-one 2 s road, two swept masses on the ICE body. It runs in one process: its three road runs
-take less time than starting worker interpreters would (``--jobs`` overrides)."""
+                    sweep_masses=(40.0, 80.0), sweep_reference_masses=(40.0, 60.0, 80.0),
+                    sweep_vehicles=("ice",), jobs=1)
+"""``--quick``, about 10 s: two Bode points, one 2 s road, two swept masses on the ICE body, in one
+process (its three road runs take less time than starting worker interpreters would)."""

@@ -1,12 +1,6 @@
-"""Figures of ``qc-mujoco paper``: each function takes the analysis' typed results and returns
-a matplotlib Figure; it computes nothing the data does not hold.
-
-Figures are made with matplotlib's object API (matplotlib.figure.Figure), so drawing them
-needs no display and importing this module chooses no backend.
-
-One look throughout (qc_mujoco.fileio.report): ICE and EV in VEHICLE_COLORS, MuJoCo solid
-(ENGINE_STYLE), the exact linear reference dashed (REFERENCE_STYLE, drawn over the engine).
-"""
+"""Figures of ``qc-mujoco paper``: each function takes the analysis' typed results and returns a
+matplotlib Figure (object API: no display, no backend chosen), computing nothing the data does
+not hold. ICE and EV in VEHICLE_COLORS, MuJoCo solid, the exact reference dashed over it."""
 
 from __future__ import annotations
 
@@ -20,8 +14,7 @@ from matplotlib.patches import Patch
 
 from linear_ref import PRESETS
 from qc_mujoco.sim.model import VEHICLES
-from qc_mujoco.analyses.paper.bands import PAPER_BANDS_HZ, band_text
-from qc_mujoco.analyses.paper.bode import MAGNITUDE_LIMIT_DB, PHASE_CROSSOVER_DEG
+from qc_mujoco.analyses.paper.bode import MAGNITUDE_LIMIT_DB, PAPER_BANDS_HZ, PHASE_CROSSOVER_DEG, band_text
 from qc_mujoco.analyses.paper.claims import PRIMARY_BAND
 from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW
 from qc_mujoco.fileio.formatting import percent
@@ -32,17 +25,27 @@ STEP_WINDOW_S = 2.5  # every response has settled within 1% by ~1.6 s
 BAND_COLORS = {"comfortable": "#2ca02c", "harsh": "#ff7f0e", "abdominal injuries": "#d62728",
                "spinal injuries": "#9467bd", "head and neck": "#7f7f7f"}
 PAPER_STYLE = {"color": "0.35", "linestyle": "-.", "linewidth": 1.2}
-# Legend names of the comparison's reference_model ('contact': the ISO roads and the sweep).
 REFERENCE_LEGEND = {"contact": "exact contact reference", "linear": "exact linear reference"}
-# The engine line, wide enough that its colour shows on both sides of the dashed reference
-# drawn over it (they agree to ~1e-9 on the kinematic runs).
+# Wide enough that its colour shows on both sides of the dashed reference drawn over it
+# (they agree to ~1e-9 on the kinematic runs).
 ENGINE = dict(ENGINE_STYLE, linewidth=2.6)
+WORDS = {"vel": "velocity", "disp": "displacement"}
+ROAD_ROWS = (
+    ("a_w", "a_w, Wk-weighted\nseat acc. [m/s^2]", 1.0),
+    ("dtl_ratio", "RMS dynamic tyre load\n/ static load [%]", 100.0),
+    ("lift_off_s", "lift-off time [s]", 1.0),
+    ("susp_peak_m", "peak |suspension\ndeflection| [mm]", 1e3),
+    ("susp_rms_m", "RMS suspension\ndeflection [mm]", 1e3),
+)
 
 
 def _subplots(nrows: int, ncols: int, *, figsize, **kwargs):
-    """A new Figure and its grid of axes (Figure.subplots' kwargs)."""
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
+def _by_car(vehicle: str, ice, ev):
+    return ice if vehicle == "ice" else ev
 
 
 def _legend_handles(with_paper: bool = False) -> list:
@@ -50,9 +53,19 @@ def _legend_handles(with_paper: bool = False) -> list:
                for v in VEHICLES]
     handles.append(Line2D([], [], **REFERENCE_STYLE, label="exact linear reference"))
     if with_paper:
-        handles += [Line2D([], [], color="k", linestyle=":", linewidth=1.2, label=f"testbed {percent(PRIMARY_BAND)} settling time"),
+        handles += [Line2D([], [], color="k", linestyle=":", linewidth=1.2,
+                           label=f"testbed {percent(PRIMARY_BAND)} settling time"),
                     Line2D([], [], **PAPER_STYLE, label="paper's settling time")]
     return handles
+
+
+def _label_axes(ax, row: int, ylabel: str, title: str, **title_kw) -> None:
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if row == 0:
+        ax.set_title(title, **title_kw)
+    else:
+        ax.set_xlabel("time [s]")
 
 
 def road_step_figure(runs, mass: str, claims) -> Figure:
@@ -63,28 +76,23 @@ def road_step_figure(runs, mass: str, claims) -> Figure:
     for col, vehicle in enumerate(VEHICLES):
         run = runs[("road", vehicle)]
         keep = run.t <= STEP_WINDOW_S
-        t = run.t[keep]
         for row, (kind, unit) in enumerate((("vel", "m/s"), ("disp", "m"))):
-            name = f"{mass}_{kind}"
-            ax = axes[row, col]
-            ax.plot(t, run.engine[name][keep] / run.amplitude, color=VEHICLE_COLORS[vehicle], **ENGINE)
+            name, ax = f"{mass}_{kind}", axes[row, col]
+            t, color = run.t[keep], VEHICLE_COLORS[vehicle]
+            ax.plot(t, run.engine[name][keep] / run.amplitude, color=color, **ENGINE)
             ax.plot(t, run.reference[name][keep] / run.amplitude, **REFERENCE_STYLE)
             ax.axhline(run.finals[name] / run.amplitude, color="0.7", linewidth=0.8, zorder=0)
             claim = by_output.get(name)
             if claim is not None:
-                testbed = claim.primary.ice_s if vehicle == "ice" else claim.primary.ev_s
-                stated = claim.claim.ice_s if vehicle == "ice" else claim.claim.ev_s
-                ax.axvline(testbed, color=VEHICLE_COLORS[vehicle], linestyle=":", linewidth=1.4)
+                testbed = _by_car(vehicle, claim.primary.ice_s, claim.primary.ev_s)
+                stated = _by_car(vehicle, claim.claim.ice_s, claim.claim.ev_s)
+                ax.axvline(testbed, color=color, linestyle=":", linewidth=1.4)
                 ax.axvline(stated, **PAPER_STYLE)
-                ax.text(0.98, 0.95, f"{percent(PRIMARY_BAND)} settling {testbed:.2f} s\npaper {stated:g} s", transform=ax.transAxes,
-                        ha="right", va="top", fontsize=9, bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
-            label = "velocity" if kind == "vel" else "displacement"
-            ax.set_ylabel(f"{MASS_NAMES[mass]} {label}\n[{unit} per m of step]")
-            ax.grid(alpha=0.3)
-            if row == 0:
-                ax.set_title(VEHICLE_LABELS[vehicle], color=VEHICLE_COLORS[vehicle])
-            else:
-                ax.set_xlabel("time [s]")
+                ax.text(0.98, 0.95, f"{percent(PRIMARY_BAND)} settling {testbed:.2f} s\npaper {stated:g} s",
+                        transform=ax.transAxes, ha="right", va="top", fontsize=9,
+                        bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+            _label_axes(ax, row, f"{MASS_NAMES[mass]} {WORDS[kind]}\n[{unit} per m of step]",
+                        VEHICLE_LABELS[vehicle], color=color)
     fig.suptitle(f"Unit road step: {MASS_NAMES[mass]}, ICE beside EV (the paper's "
                  f"{next((c.claim.figures for c in claims if c.claim.mass == mass), '')})")
     fig.legend(handles=_legend_handles(with_paper=True), loc="lower center", ncol=5, fontsize=9,
@@ -94,40 +102,32 @@ def road_step_figure(runs, mass: str, claims) -> Figure:
 
 
 def force_step_figure(runs, target: str) -> Figure:
-    """Velocity and displacement of all three masses for a step force on ``target``; ICE
-    and EV on the same axes."""
+    """Velocity and displacement of all three masses for a step force on ``target``; ICE and EV
+    on the same axes, the references drawn last (dashed over both engines)."""
     fig, axes = _subplots(2, 3, figsize=(13, 7), sharex=True)
     force = runs[(target, "ice")].amplitude
     for col, mass in enumerate(MASS_ORDER):
-        for row, (kind, unit, scale) in enumerate((("vel", "mm/s", 1e3), ("disp", "mm", 1e3))):
-            name = f"{mass}_{kind}"
-            ax = axes[row, col]
-            for vehicle in VEHICLES:
-                run = runs[(target, vehicle)]
-                keep = run.t <= STEP_WINDOW_S
-                ax.plot(run.t[keep], scale * run.engine[name][keep], color=VEHICLE_COLORS[vehicle], **ENGINE)
-            for vehicle in VEHICLES:  # references last: dashed over both engines
-                run = runs[(target, vehicle)]
-                keep = run.t <= STEP_WINDOW_S
-                ax.plot(run.t[keep], scale * run.reference[name][keep], **REFERENCE_STYLE)
-            label = "velocity" if kind == "vel" else "displacement"
-            ax.set_ylabel(f"{label} [{unit}]")
-            ax.grid(alpha=0.3)
-            if row == 0:
-                ax.set_title(MASS_NAMES[mass])
-            else:
-                ax.set_xlabel("time [s]")
+        for row, (kind, unit) in enumerate((("vel", "mm/s"), ("disp", "mm"))):
+            name, ax = f"{mass}_{kind}", axes[row, col]
+            for source in ("engine", "reference"):
+                for vehicle in VEHICLES:
+                    run = runs[(target, vehicle)]
+                    keep = run.t <= STEP_WINDOW_S
+                    engine = source == "engine"
+                    style = dict(ENGINE, color=VEHICLE_COLORS[vehicle]) if engine else REFERENCE_STYLE
+                    ax.plot(run.t[keep], 1e3 * getattr(run, source)[name][keep], **style)
+            _label_axes(ax, row, f"{WORDS[kind]} [{unit}]", MASS_NAMES[mass])
     direction = "downward" if force < 0 else "upward"
     fig.suptitle(f"Step force of {abs(force):g} N ({direction}) on the {MASS_NAMES[target]}: "
-                 f"response of each mass")
+                 "response of each mass")
     fig.legend(handles=_legend_handles(), loc="lower center", ncol=3, fontsize=9, bbox_to_anchor=(0.5, -0.01))
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 
 def bode_figure(bode_data, sines, checks) -> Figure:
-    """Figure 11: seat displacement per road displacement, ICE and EV, the paper's comfort
-    bands shaded; MuJoCo's sine runs as markers."""
+    """Figure 11: ``checks.output`` per road displacement, ICE and EV, the paper's comfort bands
+    shaded; MuJoCo's sine runs as markers."""
     output = checks.output
     fig, (ax_m, ax_p) = _subplots(2, 1, figsize=(11, 8), sharex=True)
     fmax = float(bode_data["ice"].freqs_hz[-1])
@@ -135,27 +135,21 @@ def bode_figure(bode_data, sines, checks) -> Figure:
         for name, lo, hi in PAPER_BANDS_HZ:
             ax.axvspan(lo, min(hi, fmax), color=BAND_COLORS[name], alpha=0.12, lw=0)
         ax.grid(alpha=0.3, which="both")
-    for vehicle in VEHICLES:
-        d = bode_data[vehicle]
-        color = VEHICLE_COLORS[vehicle]
-        line = d.line(output)
-        ax_m.semilogx(d.freqs_hz, line.magnitude_db, color=color, linewidth=1.6)
-        ax_p.semilogx(d.freqs_hz, line.phase_deg, color=color, linewidth=1.6)
-        s = sines[vehicle]
-        ax_m.semilogx(s.freqs_hz, 20 * np.log10(np.abs(s.engine)), "o", mfc="none", color=color, ms=7)
-        # Phases from the fit lie in (-180, 180]; shift them onto the unwrapped curve.
-        curve = np.interp(s.freqs_hz, d.freqs_hz, line.phase_deg)
-        phase = np.degrees(np.angle(s.engine))
-        phase += 360.0 * np.round((curve - phase) / 360.0)
-        ax_p.semilogx(s.freqs_hz, phase, "o", mfc="none", color=color, ms=7)
-    # Inset: the comfort band and the body resonance on a linear scale, where ICE and EV differ by < 1 dB.
+    # Inset: the comfort band and the body resonance on a linear scale (ICE and EV within 1 dB).
     inset = ax_m.inset_axes([0.34, 0.1, 0.3, 0.5])
     for name, lo, hi in PAPER_BANDS_HZ[:2]:
         inset.axvspan(lo, hi, color=BAND_COLORS[name], alpha=0.12, lw=0)
     for vehicle in VEHICLES:
-        d = bode_data[vehicle]
-        zoom = (d.freqs_hz >= 0.8) & (d.freqs_hz <= 3.0)
-        inset.plot(d.freqs_hz[zoom], d.line(output).magnitude_db[zoom], color=VEHICLE_COLORS[vehicle], linewidth=1.6)
+        d, color, s = bode_data[vehicle], VEHICLE_COLORS[vehicle], sines[vehicle]
+        line, zoom = d.line(output), (d.freqs_hz >= 0.8) & (d.freqs_hz <= 3.0)
+        ax_m.semilogx(d.freqs_hz, line.magnitude_db, color=color, linewidth=1.6)
+        ax_p.semilogx(d.freqs_hz, line.phase_deg, color=color, linewidth=1.6)
+        ax_m.semilogx(s.freqs_hz, 20 * np.log10(np.abs(s.engine)), "o", mfc="none", color=color, ms=7)
+        # The fit's phases lie in (-180, 180]: shifted onto the unwrapped curve.
+        phase = np.degrees(np.angle(s.engine))
+        phase += 360.0 * np.round((np.interp(s.freqs_hz, d.freqs_hz, line.phase_deg) - phase) / 360.0)
+        ax_p.semilogx(s.freqs_hz, phase, "o", mfc="none", color=color, ms=7)
+        inset.plot(d.freqs_hz[zoom], line.magnitude_db[zoom], color=color, linewidth=1.6)
     inset.set_xlim(0.8, 3.0)
     inset.set_xlabel("frequency [Hz]", fontsize=8)
     inset.set_ylabel("magnitude [dB]", fontsize=8)
@@ -169,15 +163,12 @@ def bode_figure(bode_data, sines, checks) -> Figure:
     ax_m.text(0.11, MAGNITUDE_LIMIT_DB + 0.8, f"{MAGNITUDE_LIMIT_DB:g} dB (paper's limit)", fontsize=9)
     ax_p.axhline(PHASE_CROSSOVER_DEG, color="k", linestyle=":", linewidth=1.0)
     ax_p.text(0.11, PHASE_CROSSOVER_DEG + 8.0, f"{PHASE_CROSSOVER_DEG:g} deg", fontsize=9)
-    ax_m.set_ylabel("magnitude [dB re 1 m/m]")
-    ax_p.set_ylabel("phase [deg]")
-    ax_p.set_xlabel("frequency [Hz]")
     lowest = min(float(np.min(bode_data[n].line(output).magnitude_db)) for n in VEHICLES)
-    ax_m.set_ylim(10.0 * math.floor(lowest / 10.0), 15)
-    ax_p.set_xlim(0.1, fmax)
+    ax_m.set(ylabel="magnitude [dB re 1 m/m]", ylim=(10.0 * math.floor(lowest / 10.0), 15))
+    ax_p.set(ylabel="phase [deg]", xlabel="frequency [Hz]", xlim=(0.1, fmax))
     ax_p.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
-    handles = [Line2D([], [], color=VEHICLE_COLORS[v], linewidth=1.6, label=f"{VEHICLE_LABELS[v]}, exact linear")
-               for v in VEHICLES]
+    handles = [Line2D([], [], color=VEHICLE_COLORS[v], linewidth=1.6,
+                      label=f"{VEHICLE_LABELS[v]}, exact linear") for v in VEHICLES]
     handles += [Line2D([], [], marker="o", mfc="none", color=VEHICLE_COLORS[v], linestyle="none",
                        label=f"{VEHICLE_LABELS[v]}, MuJoCo sine run") for v in VEHICLES]
     handles += [Patch(color=BAND_COLORS[n], alpha=0.3, label=f"{n} ({band_text(lo, hi)})")
@@ -193,26 +184,22 @@ def claims_figure(claims) -> Figure:
     """Settling times per claim: the paper's, the testbed's 2% and the closest criterion's."""
     fig, ax = _subplots(1, 1, figsize=(11, 6))
     n = len(claims)
-    offsets = {"ice": 0.17, "ev": -0.17}
     for i, c in enumerate(claims):
-        y0 = n - 1 - i
         for vehicle in VEHICLES:
-            y = y0 + offsets[vehicle]
-            color = VEHICLE_COLORS[vehicle]
-            stated = c.claim.ice_s if vehicle == "ice" else c.claim.ev_s
-            primary = c.primary.ice_s if vehicle == "ice" else c.primary.ev_s
-            closest = c.closest.ice_s if vehicle == "ice" else c.closest.ev_s
+            y, color = n - 1 - i + {"ice": 0.17, "ev": -0.17}[vehicle], VEHICLE_COLORS[vehicle]
+            stated, primary, closest = (_by_car(vehicle, r.ice_s, r.ev_s)
+                                        for r in (c.claim, c.primary, c.closest))
             ax.plot([primary, stated], [y, y], color=color, linewidth=0.8, alpha=0.6)
             ax.plot(stated, y, "s", color=color, ms=9)
             ax.plot(primary, y, "o", mfc="white", color=color, ms=8, mew=1.6)
             ax.plot(closest, y, "^", mfc="none", color=color, ms=8, mew=1.2)
-    ax.set_yticks(range(n))
-    ax.set_yticklabels([c.claim.response for c in reversed(claims)])
-    ax.set_xlabel("settling time [s]")
+    right = max(max(c.claim.ev_s, c.closest.ev_s, c.primary.ev_s) for c in claims) * 1.1
+    ax.set(yticks=range(n), yticklabels=[c.claim.response for c in reversed(claims)],
+           xlabel="settling time [s]", xlim=(0, right))
     ax.grid(alpha=0.3, axis="x")
-    ax.set_xlim(0, max(max(c.claim.ev_s, c.closest.ev_s, c.primary.ev_s) for c in claims) * 1.1)
     handles = [Line2D([], [], marker="s", color="k", linestyle="none", label="paper"),
-               Line2D([], [], marker="o", mfc="white", color="k", linestyle="none", label=f"testbed, {percent(PRIMARY_BAND)} band"),
+               Line2D([], [], marker="o", mfc="white", color="k", linestyle="none",
+                      label=f"testbed, {percent(PRIMARY_BAND)} band"),
                Line2D([], [], marker="^", mfc="none", color="k", linestyle="none",
                       label="testbed, closest searched criterion")]
     handles += [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
@@ -222,64 +209,45 @@ def claims_figure(claims) -> Figure:
     return fig
 
 
-ROAD_ROWS = (
-    ("a_w", "a_w, Wk-weighted\nseat acc. [m/s^2]", 1.0),
-    ("dtl_ratio", "RMS dynamic tyre load\n/ static load [%]", 100.0),
-    ("lift_off_s", "lift-off time [s]", 1.0),
-    ("susp_peak_m", "peak |suspension\ndeflection| [mm]", 1e3),
-    ("susp_rms_m", "RMS suspension\ndeflection [mm]", 1e3),
-)
-
-
-def _from_zero(ax) -> None:
-    """y from 0, with headroom so that markers at the top are not cut."""
-    ax.grid(alpha=0.3)
-    top = ax.get_ylim()[1]
-    ax.set_ylim(0.0, 1.08 * top if top > 0 else 1.0)
-
-
-def _source_lines(ax, x, engine, reference, color):
-    ax.plot(x, engine, marker="o", color=color, **ENGINE_STYLE)
-    ax.plot(x, reference, marker="s", mfc="none", **dict(REFERENCE_STYLE, color=color))
-
-
 def _reference_label(cases) -> str:
     """The legend's name of the reference ``cases`` were graded against."""
     models = sorted({c.reference_model for c in cases})
     return " / ".join(REFERENCE_LEGEND.get(m, m) for m in models) or REFERENCE_LEGEND["linear"]
 
 
-def _source_handles(reference_label: str) -> list:
-    handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
-    handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], marker="s", mfc="none", **dict(REFERENCE_STYLE, color="k"), label=reference_label)]
-    return handles
-
-
 def roads_figure(roads) -> Figure:
     """Comfort, road holding and working space against speed, one column per road class."""
     classes = sorted({c.road_class for c in roads})
     fig, axes = _subplots(len(ROAD_ROWS), len(classes), figsize=(3.4 * len(classes) + 1.5, 13),
-                             sharex=True, squeeze=False)
+                          sharex=True, squeeze=False)
     for col, cls in enumerate(classes):
         for vehicle in VEHICLES:
-            cases = sorted((c for c in roads if c.road_class == cls and c.vehicle == vehicle), key=lambda c: c.speed)
-            speeds = [c.speed for c in cases]
+            cases = sorted((c for c in roads if c.road_class == cls and c.vehicle == vehicle),
+                           key=lambda c: c.speed)
+            speeds, color = [c.speed for c in cases], VEHICLE_COLORS[vehicle]
             for row, (key, _, scale) in enumerate(ROAD_ROWS):
-                _source_lines(axes[row, col], speeds, [scale * getattr(c.engine, key) for c in cases],
-                              [scale * getattr(c.reference, key) for c in cases], VEHICLE_COLORS[vehicle])
+                axes[row, col].plot(speeds, [scale * getattr(c.engine, key) for c in cases], marker="o",
+                                    color=color, **ENGINE_STYLE)
+                axes[row, col].plot(speeds, [scale * getattr(c.reference, key) for c in cases], marker="s",
+                                    mfc="none", **dict(REFERENCE_STYLE, color=color))
         axes[0, col].set_title(f"ISO 8608 class {cls}")
         axes[0, col].axhline(NOT_UNCOMFORTABLE_BELOW, color="0.5", linestyle=":", linewidth=1.0)
         axes[-1, col].set_xlabel("speed [m/s]")
-        for row in range(len(ROAD_ROWS)):
-            _from_zero(axes[row, col])
+        for ax in axes[:, col]:  # y from 0, with headroom for markers at the top
+            ax.grid(alpha=0.3)
+            top = ax.get_ylim()[1]
+            ax.set_ylim(0.0, 1.08 * top if top > 0 else 1.0)
     for row, (_, label, _) in enumerate(ROAD_ROWS):
         axes[row, 0].set_ylabel(label)
-    limit = Line2D([], [], color="0.5", linestyle=":", linewidth=1.0,
-                   label=f"a_w {NOT_UNCOMFORTABLE_BELOW:g} m/s^2: ISO 2631-1 'not uncomfortable' below")
-    fig.legend(handles=_source_handles(_reference_label(roads)) + [limit], loc="lower center", ncol=5, fontsize=9,
-               bbox_to_anchor=(0.5, -0.005))
-    fig.suptitle("Seeded ISO 8608 roads: ride comfort (ISO 2631-1), road holding and suspension working space")
+    handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
+    handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
+                Line2D([], [], marker="s", mfc="none", **dict(REFERENCE_STYLE, color="k"),
+                       label=_reference_label(roads)),
+                Line2D([], [], color="0.5", linestyle=":", linewidth=1.0,
+                       label=f"a_w {NOT_UNCOMFORTABLE_BELOW:g} m/s^2: ISO 2631-1 'not uncomfortable' below")]
+    fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.005))
+    fig.suptitle("Seeded ISO 8608 roads: ride comfort (ISO 2631-1), road holding and suspension "
+                 "working space")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
 
@@ -287,37 +255,33 @@ def roads_figure(roads) -> Figure:
 def sweep_figure(sweep) -> Figure:
     """The metrics against the unsprung mass, and the comfort / road-holding trade-off."""
     fig, axes = _subplots(2, 3, figsize=(14, 8.5))
-    flat = axes.ravel()
-    rows = ROAD_ROWS
-    vehicles = list(sweep.reference_line)
-    presets = {v: PRESETS[v].m_wheel for v in vehicles}
+    flat, vehicles = axes.ravel(), list(sweep.reference_line)
     for vehicle in vehicles:
-        color = VEHICLE_COLORS[vehicle]
-        line = sweep.reference_line[vehicle]
+        color, line, own = VEHICLE_COLORS[vehicle], sweep.reference_line[vehicle], PRESETS[vehicle].m_wheel
         cases = sorted((c for c in sweep.cases if c.vehicle == vehicle), key=lambda c: c.m_wheel)
-        masses = [c.m_wheel for c in cases]
-        for ax, (key, label, scale) in zip(flat, rows):
-            ax.plot(line.m_wheel, scale * line.metric(key), **dict(REFERENCE_STYLE, color=color))
-            ax.plot(masses, [scale * getattr(c.engine, key) for c in cases], marker="o", color=color, **ENGINE_STYLE)
-            preset = np.interp(presets[vehicle], line.m_wheel, line.metric(key))
-            ax.plot(presets[vehicle], scale * preset, "*", color=color, ms=14, mec="k", zorder=5)
-            ax.set_ylabel(label)
-            ax.set_xlabel("unsprung mass m_wheel [kg]")
+        for ax, (key, label, scale) in zip(flat, ROAD_ROWS):
+            ax.plot(line.m_wheel, scale * getattr(line, key), **dict(REFERENCE_STYLE, color=color))
+            ax.plot([c.m_wheel for c in cases], [scale * getattr(c.engine, key) for c in cases], marker="o",
+                    color=color, **ENGINE_STYLE)
+            ax.plot(own, scale * np.interp(own, line.m_wheel, getattr(line, key)), "*", color=color, ms=14,
+                    mec="k", zorder=5)
+            ax.set(ylabel=label, xlabel="unsprung mass m_wheel [kg]")
         ax = flat[-1]
         ax.plot(100 * line.dtl_ratio, line.a_w, **dict(REFERENCE_STYLE, color=color))
-        ax.plot([100 * c.engine.dtl_ratio for c in cases], [c.engine.a_w for c in cases], marker="o", color=color,
-                **ENGINE_STYLE)
+        ax.plot([100 * c.engine.dtl_ratio for c in cases], [c.engine.a_w for c in cases], marker="o",
+                color=color, **ENGINE_STYLE)
         for m, x, y in zip(line.m_wheel, line.dtl_ratio, line.a_w):
             if float(m) % 20 == 0:
-                ax.annotate(f"{m:g} kg", (100 * x, y), xytext=(4, -10), textcoords="offset points", fontsize=8,
-                            color=color)
+                ax.annotate(f"{m:g} kg", (100 * x, y), xytext=(4, -10), textcoords="offset points",
+                            fontsize=8, color=color)
     ax = flat[-1]
-    ax.set_xlabel("RMS dynamic tyre load / static load [%]  (road holding, lower is better)")
-    ax.set_ylabel("a_w [m/s^2]  (comfort, lower is better)")
+    ax.set(xlabel="RMS dynamic tyre load / static load [%]  (road holding, lower is better)",
+           ylabel="a_w [m/s^2]  (comfort, lower is better)")
     ax.set_title("trade-off, parametrised by m_wheel", fontsize=10)
     for ax in flat:
         ax.grid(alpha=0.3)
-    handles = [Patch(color=VEHICLE_COLORS[v], label=f"{VEHICLE_LABELS[v]} body (m_body {PRESETS[v].m_body:g} kg)")
+    handles = [Patch(color=VEHICLE_COLORS[v],
+                     label=f"{VEHICLE_LABELS[v]} body (m_body {PRESETS[v].m_body:g} kg)")
                for v in vehicles]
     handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
                 Line2D([], [], **dict(REFERENCE_STYLE, color="k"), label=_reference_label(sweep.cases)),

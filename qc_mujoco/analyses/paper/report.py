@@ -1,6 +1,6 @@
-"""The report folder of ``qc-mujoco paper``: report.md (the prose of qc_mujoco.analyses.paper.sections
-around tables), PNG figures (qc_mujoco.analyses.paper.plots) and data.json (every typed result
-through qc_mujoco.fileio.jsonable.to_json), written whole or not at all (qc_mujoco.fileio.report)."""
+"""The report folder of ``qc-mujoco paper``: report.md (sections, sections_roads), PNG figures
+(plots) and data.json (every typed result through fileio.jsonable.to_json), written whole or not
+at all (fileio.report)."""
 
 from __future__ import annotations
 
@@ -16,39 +16,30 @@ from qc_mujoco.pipeline.cache import open_cache
 
 DATA_STEP_S = 0.005  # step-response series in data.json every 5 ms (the runs are at 1 ms)
 TITLE = "The paper's ICE-vs-EV analysis, reproduced and checked"
+SECTIONS = (sections.introduction, sections.summary, sections.constants, sections.steps, sections.claims,
+            sections.bode, sections_roads.conclusion, sections_roads.roads, sections_roads.sweep)
 
 
 def report_data(a: PaperAnalysis) -> dict:
-    """data.json: key -> plain JSON value, every value by to_json from the analysis' objects."""
+    """data.json: key -> plain JSON value."""
     return to_json(_data(a))
 
 
 def _data(a: PaperAnalysis) -> dict:
     """data.json's key -> the analysis' objects it holds."""
-    road = {v: thinned(a.steps[("road", v)], DATA_STEP_S) for v in VEHICLES}
-    force = {target: {v: thinned(a.steps[(target, v)], DATA_STEP_S) for v in VEHICLES} for target in MASS_ORDER}
-    data = {"constants": a.constants}
-    data.update({f"step_road_{mass}": road for mass in MASS_ORDER})
-    data.update({f"step_force_{target}": force[target] for target in MASS_ORDER})
-    data.update({
-        "claims": a.claims,
-        "bode": {"bode": a.bode, "mujoco_sines": a.sines},
-        "bode_checks": a.bode_checks_all,
-        "conclusion": a.conclusion,
-        "iso_roads": a.roads,
-        "mass_sweep": a.sweep,
-        "config": a.config,
-        "wall_s": a.wall_s,
-    })
-    return data
+    steps = {i: {v: thinned(a.steps[(i, v)], DATA_STEP_S) for v in VEHICLES} for i in ("road", *MASS_ORDER)}
+    return {"constants": a.constants, **{f"step_road_{mass}": steps["road"] for mass in MASS_ORDER},
+            **{f"step_force_{target}": steps[target] for target in MASS_ORDER}, "claims": a.claims,
+            "bode": {"bode": a.bode, "mujoco_sines": a.sines}, "bode_checks": a.bode_checks_all,
+            "conclusion": a.conclusion, "iso_roads": a.roads, "mass_sweep": a.sweep, "config": a.config,
+            "wall_s": a.wall_s}
 
 
 def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
-    """Write the whole report folder; returns the path of report.md. ``cache``: where its
-    figures are kept (qc_mujoco.analyses.figures)."""
+    """Write the whole report folder; returns the path of report.md. ``cache``: where its figures
+    are kept (qc_mujoco.analyses.figures)."""
     with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
-        for write in (sections.introduction, sections.summary, sections.constants, sections.steps, sections.claims,
-                      sections.bode, sections_roads.conclusion, sections_roads.roads, sections_roads.sweep):
+        for write in SECTIONS:
             write(rep, a)
         for key, value in _data(a).items():  # through to_json once, in rep.data
             rep.data(key, value)

@@ -1,7 +1,9 @@
-"""Beyond the paper: ISO 2631-1 ride comfort, road holding and suspension working space of
-each car on seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference
-(linear_ref.simulate_contact: its massless tyre can leave the road) against which every run
-is graded, and in the linear model (its tyre can pull on the road), the model under test."""
+"""Beyond the paper: ISO 2631-1 ride comfort, road holding and suspension working space of each
+car on seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference
+(linear_ref.simulate_contact: its massless tyre can leave the road) against which every run is
+graded, and in the linear model (its tyre can pull on the road), the model under test; the grid
+of roads and speeds, and the unsprung mass swept on each car's body on one road (the paper's own
+question, answered directly)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import linear_ref
 from linear_ref import PRESETS, QuarterCarParams
 from linear_ref.contact import Flight
 from qc_mujoco.grading import compare
@@ -20,24 +23,24 @@ from qc_mujoco.scenario import scenarios
 from qc_mujoco.grading.compare import DISPLACEMENTS, LIFT_OFF_GAP_M
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.config import PaperConfig
+from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.grading.ride import RideMetrics, ride_metrics, window_start
+
+SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 
 
 def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
-    """Time [s] the exact reference's tyre is off the road within [start, end] [s]: the sum
-    of its ``flights``' durations clipped to the window (a flight still airborne at the end
-    of the record, landing_s None, lasts to ``end``)."""
-    total = 0.0
-    for f in flights:
-        landing = end if f.landing_s is None else min(f.landing_s, end)
-        total += max(0.0, landing - max(f.lift_off_s, start))
-    return float(total)
+    """Time [s] the exact reference's tyre is off the road within [start, end] [s]: its flights
+    clipped to the window (one still airborne at the end, landing_s None, lasts to ``end``)."""
+    landings = (end if f.landing_s is None else min(f.landing_s, end) for f in flights)
+    return float(sum(max(0.0, land - max(f.lift_off_s, start)) for f, land in zip(flights, landings)))
 
 
-def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0, lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
-    """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose
-    tread rises more than lift_off_gap [m] above the road (compare.flight_segments' rule:
-    shorter separations are contact chatter), on (N,) t, in_contact, gap."""
+def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0,
+                         lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
+    """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose tread
+    rises more than lift_off_gap [m] (compare.flight_segments' rule: shorter separations are
+    contact chatter), on (N,) t, in_contact, gap."""
     t = np.asarray(t, dtype=float)
     real = compare.flight_segments(in_contact, gap, lift_off_gap=lift_off_gap).airborne_mask(t.size)
     return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
@@ -45,8 +48,8 @@ def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0, lift_off_gap
 
 @dataclass(frozen=True)
 class RoadCaseSpec:
-    """One road run to do: a car (its preset, or ``params``) on an ISO 8608 road of
-    road_class at speed [m/s] for duration [s], the road drawn from seed."""
+    """One road run: a car (its preset, or ``params``) on an ISO 8608 road of road_class at speed
+    [m/s] for duration [s], the road drawn from seed."""
 
     vehicle: str
     road_class: str
@@ -57,34 +60,18 @@ class RoadCaseSpec:
 
     @property
     def resolved_params(self) -> QuarterCarParams:
-        """params, or the vehicle's preset."""
         return PRESETS[self.vehicle] if self.params is None else self.params
 
 
 @dataclass(frozen=True)
 class RoadCase:
-    """One car on one ISO 8608 road in MuJoCo, in the exact reference and in the linear model.
-
-    Attributes:
-      vehicle, road_class, speed [m/s]; m_wheel, m_body [kg]: the car's masses.
-      engine, reference: RideMetrics (qc_mujoco.grading.ride: the one definition of the
-        metrics and their window; data.json's keys are its fields) of MuJoCo and of the run's reference (the exact contact
-        reference, ``reference_model`` 'contact', on an iso_road: the runner's
-        ``result.reference``).
-      verdict: the runner's, MuJoCo graded against that reference: 'pass' or 'fail';
-        max_nrmse [-]: the worst displacement NRMSE, MuJoCo against the reference.
-      timestep [s]; start_s [s]: the metrics' window start (qc_mujoco.grading.ride's rule: the
-        wheel's footprint past the fade-in); wall_s [s]: the run's wall time.
-      linear_valid: the linear model holds on this run (the comparison's linear_valid: its
-        displacements within the run's tolerance of the exact reference).
-      reference_model: the comparison's ('contact' or 'linear').
-      verdict_reason: the comparison's, one sentence.
-      linear: RideMetrics of the linear model (its lift_off_s: the time its tyre would pull,
-        linear_pull_time); None where not computed.
-      linear_max_nrmse [-]: the linear model's worst displacement NRMSE against the exact
-        reference (nan where it is the reference).
-      reference_flights: how many flights the exact reference has over the whole record.
-    """
+    """One car on one ISO 8608 road: RideMetrics (qc_mujoco.grading.ride, one window for all,
+    from start_s [s]) of MuJoCo (engine), of the run's reference (the runner's, the exact contact
+    reference on an iso_road) and of the linear model (None where not computed; its lift_off_s:
+    the time its tyre would pull). verdict, verdict_reason, reference_model, linear_valid: the
+    runner's comparison; max_nrmse, linear_max_nrmse [-]: the worst displacement NRMSE of MuJoCo
+    and of the linear model against the reference (nan where the linear model is it);
+    reference_flights: the reference's flights over the whole record; wall_s [s]."""
 
     vehicle: str
     road_class: str
@@ -107,8 +94,8 @@ class RoadCase:
 
 
 def run_road_case(spec: RoadCaseSpec) -> RoadCase:
-    """Run one ISO road in MuJoCo (heightfield), the exact reference and the linear model;
-    summarise all three over the same window."""
+    """Run one ISO road in MuJoCo, the exact reference and the linear model; summarise all three
+    over the same window."""
     start_clock = time.perf_counter()
     params = spec.resolved_params
     scenario = scenarios.make("iso_road", road_class=spec.road_class, speed=spec.speed, seed=spec.seed,
@@ -119,7 +106,8 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
     flights = tuple(getattr(ref, "flights", ()))
     # The exact contact reference's time off the road is its own flights'; where the linear
     # model is the reference, its own rule (None: the time its tyre would pull).
-    ref_off = reference_lift_off_time(flights, start=start, end=float(r.t[-1])) if c.reference_model == "contact" else None
+    contact = c.reference_model == "contact"
+    ref_off = reference_lift_off_time(flights, start=start, end=float(r.t[-1])) if contact else None
     lin_channels = c.linear_model.channels if c.linear_model is not None else {}
     return RoadCase(
         vehicle=spec.vehicle, road_class=spec.road_class, speed=float(spec.speed), m_wheel=params.m_wheel,
@@ -131,7 +119,8 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
         timestep=r.timestep, start_s=start, wall_s=time.perf_counter() - start_clock,
         linear_valid=bool(c.linear_valid), reference_model=c.reference_model, verdict_reason=c.verdict_reason,
         linear=None if lin is None else ride_metrics(r.t, lin, static_load=load, start=start),
-        linear_max_nrmse=max((float(lin_channels[n]) for n in DISPLACEMENTS if n in lin_channels), default=math.nan),
+        linear_max_nrmse=max((float(lin_channels[n]) for n in DISPLACEMENTS if n in lin_channels),
+                             default=math.nan),
         reference_flights=len(flights))
 
 
@@ -142,6 +131,71 @@ def spec_label(spec: RoadCaseSpec) -> str:
 
 
 def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
-    """The road grid's cases: every car on every class at every speed (seeded: one road for all)."""
+    """Every car on every class at every speed (seeded: one road for all)."""
     return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
             for c in config.road_classes for sp in config.speeds for v in VEHICLES]
+
+
+@dataclass(frozen=True)
+class SweepLine:
+    """The exact contact reference alone on a fine grid of unsprung masses m_wheel (M,) [kg], one
+    body: each of SWEEP_METRICS (RideMetrics' fields, SI units) at each mass, (M,)."""
+
+    m_wheel: np.ndarray
+    a_w: np.ndarray
+    dtl_ratio: np.ndarray
+    lift_off_s: np.ndarray
+    susp_peak_m: np.ndarray
+    susp_rms_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """The unsprung mass swept on one road (road_class, speed [m/s]): ``cases`` (RoadCase per
+    body and mass, MuJoCo graded against the exact contact reference), reference_line (vehicle ->
+    SweepLine); from_grid: per case, True where it is the road grid's own run, reused."""
+
+    road_class: str = json_field(omit=True)
+    speed: float = json_field(omit=True)
+    cases: list = json_field(default_factory=list)
+    reference_line: dict = json_field(default_factory=dict)
+    from_grid: tuple = json_field(omit=True, default=())
+
+    @property
+    def new_cases(self) -> list:
+        """The cases run for the sweep alone (not the grid's)."""
+        return [c for c, g in zip(self.cases, self.from_grid or (False,) * len(self.cases)) if not g]
+
+
+def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
+    """config.sweep_masses on each sweep vehicle's body."""
+    return [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
+                         params=PRESETS[v].replace(m_wheel=float(m)))
+            for v in config.sweep_vehicles for m in config.sweep_masses]
+
+
+def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
+    """The index in ``grid`` (RoadCaseSpecs or RoadCases of one config) of the run a sweep
+    ``spec`` is, if the grid has it (the car's own parameters on the same road and speed)."""
+    if spec.params != PRESETS[spec.vehicle]:
+        return None
+    same = (spec.vehicle, spec.road_class, float(spec.speed))
+    return next((k for k, g in enumerate(grid) if (g.vehicle, g.road_class, float(g.speed)) == same), None)
+
+
+def reference_line(config: PaperConfig, vehicle: str, timestep: float, start_s: float) -> SweepLine:
+    """The exact contact reference (as the runner grades the MuJoCo runs) alone at
+    config.sweep_reference_masses on ``vehicle``'s body, on the MuJoCo runs' time grid
+    (``timestep`` [s]) and road input, measured from start_s [s]."""
+    scenario = scenarios.make("iso_road", road_class=config.sweep_class, speed=config.sweep_speed,
+                              seed=config.seed, duration=config.road_duration)
+    t = scenario.time_grid(timestep)
+    road = scenario.inputs(t, PRESETS[vehicle].wheel_radius).road
+    rows = []
+    for m in config.sweep_reference_masses:
+        p = PRESETS[vehicle].replace(m_wheel=float(m))
+        ref = linear_ref.simulate_contact(p, t, road=road)
+        off = reference_lift_off_time(ref.flights, start=start_s, end=float(t[-1]))
+        rows.append(ride_metrics(t, ref, static_load=p.static_tyre_load, start=start_s, lift_off_s=off))
+    return SweepLine(m_wheel=np.array(config.sweep_reference_masses, dtype=float),
+                     **{k: np.array([getattr(r, k) for r in rows]) for k in SWEEP_METRICS})

@@ -1,10 +1,7 @@
 """The sections of the paper's report.md on the paper itself (introduction, summary, Table 2,
 step responses, settling-time claims, Bode plot); those on the ISO roads are in
-:mod:`.sections_roads`. Each writes its prose and tables from the analysis.
-
-Every number printed comes from a computed value or from the constant it describes; a
-sentence that judges the numbers is chosen by them.
-"""
+:mod:`.sections_roads`. Every number printed is computed or is the constant it describes; a
+sentence that judges the numbers is chosen by them."""
 
 from __future__ import annotations
 
@@ -13,10 +10,12 @@ import math
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.figures import Plot, add
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis
-from qc_mujoco.analyses.paper.bands import COMFORT_BAND_HZ, band_text, paper_band
-from qc_mujoco.analyses.paper.bode import PHASE_CROSSOVER_DEG, SLIGHT_DB, SLIGHT_PHASE_DEG
+from qc_mujoco.analyses.paper.bode import (
+    COMFORT_BAND_HZ, PHASE_CROSSOVER_DEG, SLIGHT_DB, SLIGHT_PHASE_DEG, band_text, paper_band,
+)
 from qc_mujoco.analyses.paper.claims import (
-    BANDS, CHANGE_ROUNDING_PCT, PAPER_TIME_STEP_S, PRIMARY_BAND, TIME_RESOLUTION_S, change_of_ev, change_of_ice,
+    BANDS, CHANGE_ROUNDING_PCT, PAPER_TIME_STEP_S, PRIMARY_BAND, TIME_RESOLUTION_S, change_of_ev,
+    change_of_ice,
 )
 from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity
 from qc_mujoco.analyses.paper.steps import MASS_NAMES, MASS_ORDER, STEP_INPUT_LABELS, STEP_INPUTS
@@ -24,6 +23,10 @@ from qc_mujoco.analyses.paper.text import bode_claim_labels, summary_points
 from qc_mujoco.fileio.report import VEHICLE_LABELS, Report
 
 PLOTS = "qc_mujoco.analyses.paper.plots:"  # the drawing functions' module (matplotlib)
+PARAM_SYMBOLS = {"m_seat": ("Mds", "kg"), "m_body": ("Ms", "kg"), "m_wheel": ("Mu", "kg"),
+                 "k_seat": ("Kds", "N/m"), "k_susp": ("Ks", "N/m"), "k_tyre": ("Kt", "N/m"),
+                 "c_seat": ("Cds", "N s/m"), "c_susp": ("Cs", "N s/m"), "c_tyre": ("(none)", "N s/m"),
+                 "wheel_radius": ("(none)", "m")}
 
 
 def yes(flag: bool) -> str:
@@ -31,117 +34,107 @@ def yes(flag: bool) -> str:
     return "yes" if flag else "**no**"
 
 
+def _values(xs) -> str:
+    return ", ".join(fmt(x, 'g') for x in xs)
+
+
 def introduction(rep: Report, a: PaperAnalysis) -> None:
-    cfg = a.config
+    cfg, w = a.config, a.wall_s
     road_dt = a.roads[0].timestep if a.roads else math.nan
-    step_dts = sorted({s.timestep for s in a.steps.values()})
     rep.text(
-        "Kulkarni, Ranjha, Kapoor, *A quarter-car suspension model for dynamic evaluations of an in-wheel "
-        "electric vehicle*, Proc IMechE Part D, 2017. Every number below is computed by this run: the exact "
-        f"linear reference (`linear_ref`) and MuJoCo (`qc_mujoco.pipeline.runner`, each "
-        "scenario's own integrator and timestep: RK4 for the kinematic runs, Euler on terrain) on the same inputs.\n\n"
+        "Kulkarni, Ranjha, Kapoor, *A quarter-car suspension model for dynamic evaluations of an "
+        "in-wheel electric vehicle*, Proc IMechE Part D, 2017. Every number below is computed by this "
+        "run: the exact linear reference (`linear_ref`) and MuJoCo (`qc_mujoco.pipeline.runner`, each "
+        "scenario's own integrator and timestep: RK4 for the kinematic runs, Euler on terrain) on the "
+        "same inputs.\n\n"
         f"Configuration: step responses {quantity(cfg.step_duration, 's', 'g')} at a timestep of "
-        f"{', '.join(fmt(dt, 'g') for dt in step_dts)} s; MuJoCo Bode points from kinematic "
-        f"sine runs at {', '.join(fmt(f, 'g') for f in cfg.sine_freqs_hz)} Hz; ISO 8608 roads classes "
-        f"{', '.join(cfg.road_classes)} at {', '.join(fmt(s, 'g') for s in cfg.speeds)} m/s, "
-        f"{quantity(cfg.road_duration, 's', 'g')} "
-        f"each (seed {cfg.seed}, the same road for both cars and every speed), timestep {quantity(road_dt, 's', 'g')}; "
-        f"unsprung-mass sweep {fmt(min(cfg.sweep_masses), 'g')}-{quantity(max(cfg.sweep_masses), 'kg', 'g')} "
-        f"({len(cfg.sweep_masses)} MuJoCo masses per body, the car's own taken from the road grid where it has that "
-        f"road; {len(cfg.sweep_reference_masses)} reference points) on "
-        f"class {cfg.sweep_class} at {quantity(cfg.sweep_speed, 'm/s', 'g')}; {cfg.jobs} worker process"
-        f"{'es' if cfg.jobs != 1 else ''}. Computation {quantity(a.wall_s.total, 's', '.0f')} wall time "
-        f"(steps {quantity(a.wall_s.steps, 's', '.0f')}, bode {quantity(a.wall_s.bode, 's', '.0f')}, roads "
-        f"{quantity(a.wall_s.roads, 's', '.0f')}, sweep "
-        f"{quantity(a.wall_s.sweep, 's', '.0f')}; figures and files not counted).")
+        f"{_values(sorted({s.timestep for s in a.steps.values()}))} s; MuJoCo Bode points from "
+        f"kinematic sine runs at {_values(cfg.sine_freqs_hz)} Hz; ISO 8608 roads classes "
+        f"{', '.join(cfg.road_classes)} at {_values(cfg.speeds)} m/s, "
+        f"{quantity(cfg.road_duration, 's', 'g')} each (seed {cfg.seed}, the same road for both cars "
+        f"and every speed), timestep {quantity(road_dt, 's', 'g')}; unsprung-mass sweep "
+        f"{fmt(min(cfg.sweep_masses), 'g')}-{quantity(max(cfg.sweep_masses), 'kg', 'g')} "
+        f"({len(cfg.sweep_masses)} MuJoCo masses per body, the car's own taken from the road grid "
+        f"where it has that road; {len(cfg.sweep_reference_masses)} reference points) on class "
+        f"{cfg.sweep_class} at {quantity(cfg.sweep_speed, 'm/s', 'g')}; {cfg.jobs} worker "
+        f"process{'es' if cfg.jobs != 1 else ''}. Computation {quantity(w.total, 's', '.0f')} wall "
+        f"time (steps {quantity(w.steps, 's', '.0f')}, bode {quantity(w.bode, 's', '.0f')}, roads "
+        f"{quantity(w.roads, 's', '.0f')}, sweep {quantity(w.sweep, 's', '.0f')}; figures and files "
+        "not counted).")
 
 
 def summary(rep: Report, a: PaperAnalysis) -> None:
     rep.text("## Summary\n\n" + "\n".join(f"- {line}" for line in summary_points(a)))
 
 
-PARAM_SYMBOLS = {"m_seat": ("Mds", "kg"), "m_body": ("Ms", "kg"), "m_wheel": ("Mu", "kg"), "k_seat": ("Kds", "N/m"),
-                 "k_susp": ("Ks", "N/m"), "k_tyre": ("Kt", "N/m"), "c_seat": ("Cds", "N s/m"),
-                 "c_susp": ("Cs", "N s/m"), "c_tyre": ("(none)", "N s/m"), "wheel_radius": ("(none)", "m")}
-
-
 def constants(rep: Report, a: PaperAnalysis) -> None:
     k = a.constants
-    t2 = k.table2
+    t2, coil, d = k.table2, k.coil, k.damping
     rep.text("## Table 2 and derived constants")
     rep.table(["field", "paper", "ICE", "EV", "unit"],
               [[name, sym, fmt(getattr(t2['ice'], name), 'g'), fmt(getattr(t2['ev'], name), 'g'), unit]
                for name, (sym, unit) in PARAM_SYMBOLS.items()])
     tyre = ("The tyre damping is zero, as in the paper" if all(t2[v].c_tyre == 0 for v in VEHICLES) else
-            f"The tyre damping is {pair(t2['ice'].c_tyre, t2['ev'].c_tyre, 'g')} N s/m (ICE / EV; the paper has none)")
+            f"The tyre damping is {pair(t2['ice'].c_tyre, t2['ev'].c_tyre, 'g')} N s/m (ICE / EV; "
+            "the paper has none)")
     rep.text(f"{tyre}. The wheel radius, ICE {quantity(t2['ice'].wheel_radius, 'm', 'g')} and EV "
-             f"{quantity(t2['ev'].wheel_radius, 'm', 'g')}, is an "
-             "assumption (the paper gives none; `linear_ref.params` says where each comes from) and only shapes the "
-             "MuJoCo geometry and the rolling-wheel road input.")
-    coil, d = k.coil, k.damping
-    rows = [["coil spring, eqs 1-3", f"K = G d^4 / (64 n r^3), d {quantity(coil.wire_diameter, 'mm', 'g')}, r "
-             f"{quantity(coil.coil_radius, 'mm', 'g')}, n {fmt(coil.n_coils, 'g')}, G "
-             f"{quantity(coil.shear_modulus / 1e9, 'GPa', 'g')}",
-             f"{quantity(coil.k_eqs_1_3, 'N/m', '.0f')}", f"Table 2: {quantity(coil.k_table2, 'N/m', '.0f')} "
-             f"({fmt(100 * (coil.k_eqs_1_3 / coil.k_table2 - 1), '+.3f')}%)"]]
+             f"{quantity(t2['ev'].wheel_radius, 'm', 'g')}, is an assumption (the paper gives none; "
+             "`linear_ref.params` says where each comes from) and only shapes the MuJoCo geometry and "
+             "the rolling-wheel road input.")
+    off = fmt(100 * (coil.k_eqs_1_3 / coil.k_table2 - 1), '+.3f')
+    rows = [["coil spring, eqs 1-3", f"K = G d^4 / (64 n r^3), d {quantity(coil.wire_diameter, 'mm', 'g')}, "
+             f"r {quantity(coil.coil_radius, 'mm', 'g')}, n {fmt(coil.n_coils, 'g')}, G "
+             f"{quantity(coil.shear_modulus / 1e9, 'GPa', 'g')}", f"{quantity(coil.k_eqs_1_3, 'N/m', '.0f')}",
+             f"Table 2: {quantity(coil.k_table2, 'N/m', '.0f')} ({off}%)"]]
     for v in VEHICLES:
         p = t2[v]
         kept = (f" (the paper kept the ICE's {quantity(t2['ice'].c_susp, 'N s/m', 'g')} for the EV)"
                 if v != "ice" and p.c_susp == t2["ice"].c_susp else "")
         rows += [
-            [f"{v.upper()} Cs, eq 4 as "
-             "printed", f"sqrt(Ks Ms) / sqrt 2 = sqrt({fmt(p.k_susp, 'g')} x {fmt(p.m_body, 'g')}) / sqrt 2",
-             f"{quantity(d[v].eq4_printed, 'N s/m', '.0f')}", f"Table 2: {quantity(d[v].table2, 'N s/m', 'g')}: the "
-                                                              "printed formula is a misprint"],
-            [f"{v.upper()} Cs, the reading that gives Table 2", f"sqrt(Ks (Ms + Mds)) = sqrt({fmt(p.k_susp, 'g')} x "
-             f"{fmt(p.m_body + p.m_seat, 'g')})", f"{quantity(d[v].sqrt_ks_ms_plus_mds, 'N s/m', '.1f')}",
+            [f"{v.upper()} Cs, eq 4 as printed", f"sqrt(Ks Ms) / sqrt 2 = sqrt({fmt(p.k_susp, 'g')} x "
+             f"{fmt(p.m_body, 'g')}) / sqrt 2", f"{quantity(d[v].eq4_printed, 'N s/m', '.0f')}",
+             f"Table 2: {quantity(d[v].table2, 'N s/m', 'g')}: the printed formula is a misprint"],
+            [f"{v.upper()} Cs, the reading that gives Table 2",
+             f"sqrt(Ks (Ms + Mds)) = sqrt({fmt(p.k_susp, 'g')} x {fmt(p.m_body + p.m_seat, 'g')})",
+             f"{quantity(d[v].sqrt_ks_ms_plus_mds, 'N s/m', '.1f')}",
              f"damping ratio of Table 2's Cs on Ms + Mds: {fmt(d[v].zeta_table2, '.3f')}{kept}"],
         ]
     n = k.seat.k_seat_over_k_susp
-    multiple = f"exactly {fmt(n, 'g')} Ks" if float(n).is_integer() else f"{fmt(n, '.4g')} Ks, no round multiple"
-    rows.append(["seat stiffness", "Kds / Ks", fmt(n, '.4f'), f"{multiple}; Cds has no derivation (damping ratio of "
-                                                              "the "
-                 f"seat on the body {fmt(k.seat.zeta_seat_on_body, '.2f')})"])
+    multiple = (f"exactly {fmt(n, 'g')} Ks" if float(n).is_integer() else
+                f"{fmt(n, '.4g')} Ks, no round multiple")
+    rows.append(["seat stiffness", "Kds / Ks", fmt(n, '.4f'), f"{multiple}; Cds has no derivation "
+                 f"(damping ratio of the seat on the body {fmt(k.seat.zeta_seat_on_body, '.2f')})"])
     rep.table(["quantity", "formula", "value", "note"], rows)
-    rows = [[VEHICLE_LABELS[v], m.label, fmt(m.freq_hz, '.3f'), fmt(m.damping_ratio, '.3f'), paper_band(m.freq_hz)]
-            for v in VEHICLES for m in k.modes[v]]
-    rep.text("Vibration modes of the linear model (also printed by `qc-mujoco linear`), with the paper's comfort "
-             "band each natural frequency falls in:")
-    rep.table(["car", "mode", "natural frequency [Hz]", "damping ratio", "paper's band"], rows)
+    rep.text("Vibration modes of the linear model (also printed by `qc-mujoco linear`), with the paper's "
+             "comfort band each natural frequency falls in:")
+    rep.table(["car", "mode", "natural frequency [Hz]", "damping ratio", "paper's band"],
+              [[VEHICLE_LABELS[v], m.label, fmt(m.freq_hz, '.3f'), fmt(m.damping_ratio, '.3f'),
+                paper_band(m.freq_hz)] for v in VEHICLES for m in k.modes[v]])
 
 
 def steps(rep: Report, a: PaperAnalysis) -> None:
     cfg = a.config
-    direction = "downward" if cfg.step_force < 0 else "upward"
     rep.text("## Step responses (Figures 5-10)\n\n"
-             f"Road step: the paper's pothole as a step of {quantity(cfg.step_height, 'm', 'g')} (kinematic road "
-             "under the tyre "
-             "spring), plotted per metre of step as the paper does (\"Xr equal to 1\"). Force steps: "
-             f"{quantity(abs(cfg.step_force), 'N', 'g')} {direction} on one mass. MuJoCo solid, the exact reference "
-             "dashed over it.")
-    rows = [[STEP_INPUT_LABELS[i], VEHICLE_LABELS[v], a.steps[(i, v)].verdict, fmt(a.steps[(i, v)].max_nrmse, '.1e')]
-            for i in STEP_INPUTS for v in VEHICLES]
-    rep.table(["input", "car", "verdict", "worst displacement NRMSE, MuJoCo vs reference"], rows)
+             f"Road step: the paper's pothole as a step of {quantity(cfg.step_height, 'm', 'g')} "
+             "(kinematic road under the tyre spring), plotted per metre of step as the paper does "
+             f"(\"Xr equal to 1\"). Force steps: {quantity(abs(cfg.step_force), 'N', 'g')} "
+             f"{'downward' if cfg.step_force < 0 else 'upward'} on one mass. MuJoCo solid, the exact "
+             "reference dashed over it.")
+    rep.table(["input", "car", "verdict", "worst displacement NRMSE, MuJoCo vs reference"],
+              [[STEP_INPUT_LABELS[i], VEHICLE_LABELS[v], a.steps[(i, v)].verdict,
+                fmt(a.steps[(i, v)].max_nrmse, '.1e')] for i in STEP_INPUTS for v in VEHICLES])
     primary = percent(PRIMARY_BAND)
-    of = {i: {k: run for k, run in a.steps.items() if k[0] == i} for i in STEP_INPUTS}  # what each figure draws
+    of = {i: {k: run for k, run in a.steps.items() if k[0] == i} for i in STEP_INPUTS}  # each figure's
     for mass in MASS_ORDER:
         claim = next(c for c in a.claims if c.claim.mass == mass)
         add(rep, Plot(f"step_road_{mass}", PLOTS + "road_step_figure", (of["road"], mass, a.claims),
-                   caption=f"{claim.claim.figures}: {MASS_NAMES[mass]} velocity and displacement after a unit "
-                           f"road step, ICE (left) beside EV (right); dotted: the testbed's {primary} settling time, "
-                           "dash-dot: the paper's."))
+                      caption=f"{claim.claim.figures}: {MASS_NAMES[mass]} velocity and displacement after "
+                              "a unit road step, ICE (left) beside EV (right); dotted: the testbed's "
+                              f"{primary} settling time, dash-dot: the paper's."))
     for target in MASS_ORDER:
         add(rep, Plot(f"step_force_{target}", PLOTS + "force_step_figure", (of[target], target),
-                   caption=f"Step force on the {MASS_NAMES[target]}: velocity and displacement of every mass, "
-                           "ICE and EV."))
-
-
-def claim_header() -> list[str]:
-    primary = percent(PRIMARY_BAND)
-    return ["response", "paper ICE / EV [s]", f"testbed {primary} ICE / EV [s]", f"MuJoCo {primary} ICE / EV [s]",
-            "closest searched criterion", "its ICE / EV [s]", "its worst error", "paper's change",
-            f"testbed change ({primary}), of EV", "EV slower", "times reproduced (first criterion that does)",
-            "change holds"]
+                      caption=f"Step force on the {MASS_NAMES[target]}: velocity and displacement of every "
+                              "mass, ICE and EV."))
 
 
 def claim_row(c) -> list:
@@ -150,99 +143,98 @@ def claim_row(c) -> list:
                f"({fmt(change_of_ice(cl.ice_s, cl.ev_s), '.0f')}% of ICE)")
     by = c.reproduced_by
     times = "yes" if p.reproduces else ("only " + by[0].description if by else "**no**")
-    change = f"{fmt(c.change_pct, '+.1f')}%" + (f" (within {fmt(c.change_tolerance_pct, '.1f')} points)"
-                                        if math.isfinite(c.change_tolerance_pct) else " (at least the bound)")
+    bound = (f" (within {fmt(c.change_tolerance_pct, '.1f')} points)" if math.isfinite(c.change_tolerance_pct)
+             else " (at least the bound)")
     return [f"{cl.response} ({cl.figures})", pair(cl.ice_s, cl.ev_s, "g"), pair(p.ice_s, p.ev_s),
             pair(*c.primary_mujoco), q.description, pair(q.ice_s, q.ev_s), f"{fmt(100 * q.error, '.0f')}%",
-            f"{cl.change_text}; its times: {implied}", change, yes(c.ev_slower), times, yes(c.change_holds)]
+            f"{cl.change_text}; its times: {implied}", f"{fmt(c.change_pct, '+.1f')}%{bound}",
+            yes(c.ev_slower), times, yes(c.change_holds)]
 
 
 def claims(rep: Report, a: PaperAnalysis) -> None:
-    bands = ", ".join(percent(b) for b in BANDS)
-    primary = percent(PRIMARY_BAND)
-    first = a.claims[0].claim
+    primary, first, step = percent(PRIMARY_BAND), a.claims[0].claim, quantity(TIME_RESOLUTION_S, 's', 'g')
     example = (f"{fmt(first.ev_s - first.ice_s, 'g')} / {fmt(first.ev_s, 'g')} = "
-               f"{fmt(change_of_ev(first.ice_s, first.ev_s), '.1f')}%, "
-               f"\"{first.change_text}\"")
+               f"{fmt(change_of_ev(first.ice_s, first.ev_s), '.1f')}%, \"{first.change_text}\"")
     exact = next((c.claim for c in a.claims if c.claim.change_kind == "more than"
                   and abs(change_of_ev(c.claim.ice_s, c.claim.ev_s) - c.claim.change_pct) < 1e-9), None)
-    exact_text = (f" (the paper's own \"{exact.change_text}\" is exactly {fmt(exact.change_pct, 'g')}% of its times)"
-                  if exact is not None else "")
+    exact_text = ("" if exact is None else f" (the paper's own \"{exact.change_text}\" is exactly "
+                  f"{fmt(exact.change_pct, 'g')}% of its times)")
     rep.text(
         "## The paper's settling-time claims\n\n"
-        f"The paper does not state its settling criterion. The testbed's is the {primary} band: the last time "
-        f"|y - final| exceeds {primary} of |final| (of |peak| for a velocity, which returns to 0; for these responses "
-        f"this is also MATLAB stepinfo's {primary} of the peak error), on the road step and the exact reference. "
-        f"Searched for the closest match to the paper's pair of times: bands {bands}, relative to the final value "
-        "or to the peak, on the road step and on a force step on that mass, and for a displacement also on the "
-        "deflection of the spring below it (the paper's own states x2, x4, x6 are such relative displacements). "
-        "\"Closest\" minimises the larger of the two cars' relative errors; a time is reproduced within "
-        f"{quantity(TIME_RESOLUTION_S, 's', 'g')} (the paper quotes {quantity(PAPER_TIME_STEP_S, 's', 'g')}). The "
-        "paper's percentages are "
-        f"(EV - ICE) / EV of its own times ({example}); the testbed's change is given the same way; a \"more "
-        f"than X%\" change holds at X% or more{exact_text}, an \"about X%\" change within the shift that moving both "
-        f"of the paper's times by up to {quantity(TIME_RESOLUTION_S, 's', 'g')} makes to it, plus "
-        f"{fmt(CHANGE_ROUNDING_PCT, 'g')} point of "
+        "The paper does not state its settling criterion. The testbed's is the "
+        f"{primary} band: the last time |y - final| exceeds {primary} of |final| (of |peak| for a "
+        "velocity, which returns to 0; for these responses this is also MATLAB stepinfo's "
+        f"{primary} of the peak error), on the road step and the exact reference. Searched for the "
+        f"closest match to the paper's pair of times: bands {', '.join(percent(b) for b in BANDS)}, "
+        "relative to the final value or to the peak, on the road step and on a force step on that mass, "
+        "and for a displacement also on the deflection of the spring below it (the paper's own states "
+        "x2, x4, x6 are such relative displacements). \"Closest\" minimises the larger of the two cars' "
+        f"relative errors; a time is reproduced within {step} (the paper quotes "
+        f"{quantity(PAPER_TIME_STEP_S, 's', 'g')}). The paper's percentages are (EV - ICE) / EV of its "
+        f"own times ({example}); the testbed's change is given the same way; a \"more than X%\" change "
+        f"holds at X% or more{exact_text}, an \"about X%\" change within the shift that moving both of "
+        f"the paper's times by up to {step} makes to it, plus {fmt(CHANGE_ROUNDING_PCT, 'g')} point of "
         "rounding (per claim in the table).")
-    rep.table(claim_header(), [claim_row(c) for c in a.claims])
+    rep.table(["response", "paper ICE / EV [s]", f"testbed {primary} ICE / EV [s]",
+               f"MuJoCo {primary} ICE / EV [s]", "closest searched criterion", "its ICE / EV [s]",
+               "its worst error", "paper's change", f"testbed change ({primary}), of EV", "EV slower",
+               "times reproduced (first criterion that does)", "change holds"],
+              [claim_row(c) for c in a.claims])
     add(rep, Plot("claims", PLOTS + "claims_figure", (a.claims,),
-               caption=f"Settling times: the paper's (squares), the testbed's {primary} band (circles), the closest "
-                       "searched criterion (triangles)."))
+                  caption=f"Settling times: the paper's (squares), the testbed's {primary} band (circles), "
+                          "the closest searched criterion (triangles)."))
+
+
+def _db_range(c) -> str:
+    return f"{fmt(c.magnitude_min_db, '.2f')} to {quantity(c.magnitude_max_db, 'dB', '.2f')}"
+
+
+def _crossing(c) -> str:
+    return (f"phase {fmt(c.phase_min_deg, '.1f')} to {quantity(c.phase_max_deg, 'deg', '.1f')}; "
+            f"{quantity(PHASE_CROSSOVER_DEG, 'deg', 'g')} at {quantity(c.minus_180_at_hz, 'Hz', '.2f')}")
+
+
+def _vehicle_cell(c) -> str:
+    return (f"{quantity(c.magnitude_max_db, 'dB', '.2f')}, phase >= "
+            f"{quantity(c.phase_min_deg, 'deg', '.1f')}, peak {quantity(c.peak_db, 'dB', '.2f')} at "
+            f"{quantity(c.peak_hz, 'Hz', '.2f')}")
 
 
 def bode(rep: Report, a: PaperAnalysis) -> None:
     ch = a.bode_checks
     v, d, h = ch.vehicles, ch.difference, ch.holds
-    labels = bode_claim_labels()
-    dev_db = max(a.sines[n].dev_db for n in VEHICLES)
-    dev_deg = max(a.sines[n].dev_deg for n in VEHICLES)
+    labels, band = bode_claim_labels(), band_text(*COMFORT_BAND_HZ)
     rep.text(
         "## Bode plot (Figure 11)\n\n"
-        "The paper does not say which transfer function it plotted (its B matrix and output equation match none; "
-        "see paper-notes). The testbed's reading: seat displacement per road displacement, which is also seat "
-        "velocity per road velocity. MuJoCo's points come from kinematic sine runs fitted over whole periods; they "
-        f"agree with their runs' references within {quantity(dev_db, 'dB', '.1e')} and "
-        f"{quantity(dev_deg, 'deg', '.1e')}.")
+        "The paper does not say which transfer function it plotted (its B matrix and output equation "
+        "match none; see paper-notes). The testbed's reading: seat displacement per road displacement, "
+        "which is also seat velocity per road velocity. MuJoCo's points come from kinematic sine runs "
+        "fitted over whole periods; they agree with their runs' references within "
+        f"{quantity(max(a.sines[n].dev_db for n in VEHICLES), 'dB', '.1e')} and "
+        f"{quantity(max(a.sines[n].dev_deg for n in VEHICLES), 'deg', '.1e')}.")
     add(rep, Plot("bode", PLOTS + "bode_figure", (a.bode, a.sines, ch),
-               caption="Seat displacement per road displacement, ICE and EV, with the paper's comfort bands shaded; "
-                       "circles: MuJoCo sine runs."))
-    band = band_text(*COMFORT_BAND_HZ)
-
-    def crossing(c) -> str:
-        return (f"phase {fmt(c.phase_min_deg, '.1f')} to {quantity(c.phase_max_deg, 'deg', '.1f')}; "
-                f"{quantity(PHASE_CROSSOVER_DEG, 'deg', 'g')} at "
-                f"{quantity(c.minus_180_at_hz, 'Hz', '.2f')}")
-
-    rows = [
-        [labels["no_minus_180_crossover_in_band"], crossing(v["ice"]), crossing(v["ev"]),
+                  caption="Seat displacement per road displacement, ICE and EV, with the paper's comfort "
+                          "bands shaded; circles: MuJoCo sine runs."))
+    rep.table(["Bode claim", "ICE", "EV", "holds"], [
+        [labels["no_minus_180_crossover_in_band"], _crossing(v["ice"]), _crossing(v["ev"]),
          yes(h.no_minus_180_crossover_in_band)],
-        [labels["magnitude_below_10db_in_band"], f"{fmt(v['ice'].magnitude_min_db, '.2f')} to "
-                                                 f"{quantity(v['ice'].magnitude_max_db, 'dB', '.2f')}",
-         f"{fmt(v['ev'].magnitude_min_db, '.2f')} to "
-         f"{quantity(v['ev'].magnitude_max_db, 'dB', '.2f')}", yes(h.magnitude_below_10db_in_band)],
+        [labels["magnitude_below_10db_in_band"], _db_range(v["ice"]), _db_range(v["ev"]),
+         yes(h.magnitude_below_10db_in_band)],
         [f"{labels['ev_differs_slightly_in_band']} (<= {quantity(SLIGHT_DB, 'dB', 'g')}, <= "
          f"{quantity(SLIGHT_PHASE_DEG, 'deg', 'g')})", "EV - ICE:",
-         f"up to {quantity(d.band_max_abs_db, 'dB', '.2f')}, "
-         f"{quantity(d.band_max_abs_deg, 'deg', '.1f')}", yes(h.ev_differs_slightly_in_band)],
+         f"up to {quantity(d.band_max_abs_db, 'dB', '.2f')}, {quantity(d.band_max_abs_deg, 'deg', '.1f')}",
+         yes(h.ev_differs_slightly_in_band)],
         [f"... and only there (\"the small change ... only occurred in the {band} range\"), "
          f"{band_text(*d.range_hz)}", "EV - ICE elsewhere:",
-         f"up to {quantity(d.max_abs_db, 'dB', '.2f')} at {quantity(d.max_abs_db_at_hz, 'Hz', '.2f')} (magnitude "
-         "compared where both gains are "
-         f"above {quantity(d.significant_gain_db, 'dB', 'g')}: "
+         f"up to {quantity(d.max_abs_db, 'dB', '.2f')} at {quantity(d.max_abs_db_at_hz, 'Hz', '.2f')} "
+         f"(magnitude compared where both gains are above {quantity(d.significant_gain_db, 'dB', 'g')}: "
          f"{fmt(d.significant_hz[0], 'g')}-{quantity(d.significant_hz[1], 'Hz', '.2f')}), "
-         f"{quantity(d.max_abs_deg, 'deg', '.1f')} at {quantity(d.max_abs_deg_at_hz, 'Hz', '.2f')} (phase over the "
-         "whole range)",
-         yes(h.ev_differs_only_in_band)],
-    ]
-    rep.table(["Bode claim", "ICE", "EV", "holds"], rows)
-    rows = []
-    for name, c in a.bode_checks_all.items():
-        cv = c.vehicles
-        rows.append([name, *(f"{quantity(cv[n].magnitude_max_db, 'dB', '.2f')}, phase >= "
-                             f"{quantity(cv[n].phase_min_deg, 'deg', '.1f')}, peak "
-                             f"{quantity(cv[n].peak_db, 'dB', '.2f')} at "
-                             f"{quantity(cv[n].peak_hz, 'Hz', '.2f')}" for n in VEHICLES),
-                     f"{quantity(c.difference.band_max_abs_db, 'dB', '.2f')}",
-                     "; ".join(labels[k] for k, ok in c.holds.items() if not ok) or "none"])
+         f"{quantity(d.max_abs_deg, 'deg', '.1f')} at {quantity(d.max_abs_deg_at_hz, 'Hz', '.2f')} "
+         "(phase over the whole range)", yes(h.ev_differs_only_in_band)],
+    ])
     rep.text("The same checks on the other displacements (per m of road):")
-    rep.table(["output", f"ICE, max in {band}", f"EV, max in {band}", "EV - ICE in band", "claims that fail"], rows)
+    rep.table(["output", f"ICE, max in {band}", f"EV, max in {band}", "EV - ICE in band", "claims that fail"],
+              [[name, *(_vehicle_cell(c.vehicles[n]) for n in VEHICLES),
+                f"{quantity(c.difference.band_max_abs_db, 'dB', '.2f')}",
+                "; ".join(labels[k] for k, ok in c.holds.items() if not ok) or "none"]
+               for name, c in a.bode_checks_all.items()])

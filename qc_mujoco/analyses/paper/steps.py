@@ -1,5 +1,5 @@
-"""Step responses (the paper's Figures 5-10): the road step and a step force on each mass,
-in MuJoCo and in the exact linear reference."""
+"""Step responses (the paper's Figures 5-10): the road step and a step force on each mass, in
+MuJoCo and in the exact linear reference."""
 
 from __future__ import annotations
 
@@ -17,27 +17,22 @@ from qc_mujoco.analyses.paper.config import FULL, PaperConfig
 
 MASS_NAMES = {"body": "sprung mass", "wheel": "unsprung mass", "seat": "seat"}
 MASS_ORDER = ("body", "wheel", "seat")  # of the step figures and data.json's step keys
-# Step inputs: the road step (the paper's pothole, "Xr equal to 1") and a step force on each
-# mass (the other reading of its "step loads ... sprung, unsprung and driver's seat").
+# The road step (the paper's pothole, "Xr equal to 1") and a step force on each mass (the
+# other reading of its "step loads ... sprung, unsprung and driver's seat").
 STEP_INPUTS = ("road", "body", "wheel", "seat")
 STEP_INPUT_LABELS = {"road": "road step", "body": "force step on the sprung mass",
                      "wheel": "force step on the unsprung mass", "seat": "force step on the seat"}
 # The DC solve leaves ~1e-14 of rounding where a gain is exactly 0 (velocities,
 # accelerations, the deflections of a road step); real gains here are >= 1e-6 per unit.
 ZERO_GAIN = 1e-9
+SERIES_CHANNELS = tuple(f"{m}_{q}" for m in ("seat", "body", "wheel") for q in ("disp", "vel"))
 
 
 @dataclass(frozen=True)
 class StepRun:
-    """One step input on one car, MuJoCo beside the reference, on t (N,) [s].
-
-    Attributes:
-      vehicle; input: "road" or the mass the force acts on; amplitude: the step [m or N].
-      t: (N,) time [s]; engine, reference: channel name -> (N,) in SI units.
-      finals: channel name -> the analytic value it settles to (DC gain x amplitude).
-      verdict: the runner's; max_nrmse: the worst displacement NRMSE [-], MuJoCo against
-        the reference; timestep: the MuJoCo run's [s].
-    """
+    """One step input ("road" or the mass the force acts on) of ``amplitude`` [m or N] on one car:
+    engine, reference: channel -> (N,) on t (N,) [s], SI units; finals: channel -> the analytic
+    value it settles to; verdict and max_nrmse (worst displacement NRMSE): the runner's."""
 
     vehicle: str
     input: str
@@ -52,49 +47,42 @@ class StepRun:
 
 
 def final_values(params: QuarterCarParams, step_input: str, amplitude: float) -> dict:
-    """Channel -> the value each output settles to after a step of ``amplitude`` [m or N]
-    on ``step_input`` ("road" or a mass): the DC gain times the amplitude."""
+    """Channel -> the value it settles to after a step on ``step_input``: DC gain x amplitude."""
     name = "road_disp" if step_input == "road" else f"{step_input}_force"
     dc = frequency_response(params, [0.0], input=name)
-    return {out: 0.0 if abs(g) < ZERO_GAIN else float(g) * amplitude for out, g in zip(dc.output_names, dc.H[0].real)}
-
-
-def step_scenario(config: PaperConfig, step_input: str) -> tuple[scenarios.Scenario, float]:
-    """The scenario of ``step_input`` and its amplitude [m or N]."""
-    if step_input == "road":
-        return scenarios.make("road_step", height=config.step_height, duration=config.step_duration), config.step_height
-    return (scenarios.make("force_step", target=step_input, force=config.step_force, duration=config.step_duration),
-            config.step_force)
+    return {out: 0.0 if abs(g) < ZERO_GAIN else float(g) * amplitude
+            for out, g in zip(dc.output_names, dc.H[0].real)}
 
 
 def step_runs(config: PaperConfig = FULL) -> dict:
     """(input, vehicle) -> StepRun for the road step and a force step on each mass."""
     out = {}
     for step_input in STEP_INPUTS:
+        if step_input == "road":
+            scenario = scenarios.make("road_step", height=config.step_height, duration=config.step_duration)
+        else:
+            scenario = scenarios.make("force_step", target=step_input, force=config.step_force,
+                                      duration=config.step_duration)
+        amplitude = config.step_height if step_input == "road" else config.step_force
         for vehicle in VEHICLES:
-            scenario, amplitude = step_scenario(config, step_input)
             result = runner.run(vehicle, scenario)
-            c = result.comparison
             out[(step_input, vehicle)] = StepRun(
                 vehicle=vehicle, input=step_input, amplitude=amplitude, t=result.t,
                 engine=dict(result.engine.channels), reference=dict(result.reference),
                 finals=final_values(result.params, step_input, amplitude), verdict=result.verdict,
-                max_nrmse=max(c.channels[n].nrmse for n in DISPLACEMENTS), timestep=float(result.timestep))
+                max_nrmse=max(result.comparison.channels[n].nrmse for n in DISPLACEMENTS),
+                timestep=float(result.timestep))
     return out
 
 
 @dataclass(frozen=True)
 class StepSeries:
-    """A step run's displacements and velocities thinned for data.json: t (M,) [s],
-    amplitude [m or N], engine and reference: channel -> (M,)."""
+    """A step run thinned for data.json: t (M,) [s], engine and reference: channel -> (M,)."""
 
     t: np.ndarray
     amplitude: float
     engine: dict
     reference: dict
-
-
-SERIES_CHANNELS = tuple(f"{m}_{q}" for m in ("seat", "body", "wheel") for q in ("disp", "vel"))
 
 
 def thinned(run: StepRun, every_s: float) -> StepSeries:

@@ -1,6 +1,6 @@
-"""What every study shares: its TOML file shipped in this package, sweep specs written as
-TOML text (so that each sweep folder stores the spec it holds), and running a study's
-sweeps as one batch on the executor, each in its own folder under the study's folder."""
+"""What every study shares: its TOML file shipped in this package, sweep specs written as TOML
+text (so that each sweep folder stores the spec it holds), and its sweeps run as one batch on the
+executor, each in its own folder DIR/sweeps/<name>/."""
 
 from __future__ import annotations
 
@@ -16,22 +16,19 @@ from qc_mujoco.analyses.sweep.store import ResultStore
 
 __all__ = ["load_study_file", "to_toml", "sweep_spec", "run_sweeps", "read_sweep"]
 
-SWEEPS_DIR = "sweeps"  # DIR/sweeps/<name>/ holds each sweep's results
+SWEEPS_DIR = "sweeps"
 
 
 def load_study_file(filename: str) -> dict:
     """The parsed TOML study file ``filename`` shipped in qc_mujoco.analyses.studies."""
-    text = importlib.resources.files("qc_mujoco.analyses.studies").joinpath(filename).read_text()
-    return tomllib.loads(text)
+    return tomllib.loads(importlib.resources.files(__package__).joinpath(filename).read_text())
 
 
 def _value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
+    if isinstance(v, (int, float, str)):
+        return json.dumps(v) if isinstance(v, str) else repr(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} as TOML")
@@ -52,9 +49,8 @@ def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
 
 
 def run_sweeps(specs: dict, out: Path, *, progress: bool = True, **options) -> dict:
-    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored), all as
-    one batch; returns {name: SweepOutcome}. Every spec is checked before any runs.
-    ``options``: driver.run_sweeps' (client, scheduler, workers, cache)."""
+    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) as one batch,
+    every spec checked before any runs; {name: SweepOutcome}. ``options``: driver.run_sweeps'."""
     outcomes = driver.run_sweeps([(spec, out / SWEEPS_DIR / name) for name, spec in specs.items()],
                                  progress=progress, **options)
     return dict(zip(specs, outcomes))

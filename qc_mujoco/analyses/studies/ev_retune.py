@@ -1,15 +1,9 @@
-"""``qc-mujoco study ev-retune``: the suspension that gives the in-wheel-motor EV back the
-ICE's ride comfort, road holding and working space.
-
-1. Dense grid on the exact linear model (ev_linear: closed form over the ISO 8608 PSD):
-   k_susp x c_susp, each point's a_w, DLC and RMS working space as ratios to the ICE's at
-   every speed; the 3-D Pareto front; the settings that match or beat the ICE on all three.
-   The seat's spring and damper are scanned at the best point (does retuning them pay?).
-2. Gobbi and Mastinu's two-degree-of-freedom closed forms beside the grid's optimum.
-3. MuJoCo on the points that decide the answer: the ICE, the EV preset and the best EV
-   settings on seeded ISO roads (one sweep each, ``extras = ["ride"]``: qc_mujoco.grading.ride, the
-   paper's metrics and window), the ratios measured in the engine and the reference alike.
-"""
+"""``qc-mujoco study ev-retune``: the suspension that gives the in-wheel-motor EV back the ICE's
+ride comfort, road holding and working space: a dense k_susp x c_susp grid on the exact linear
+model (ev_linear) with its 3-D Pareto front and a seat scan at the best point; Gobbi and
+Mastinu's closed forms beside its optimum; MuJoCo on the points that decide the answer (the ICE,
+the EV preset, the best EV settings; one sweep each, ``extras = ["ride"]``: the paper's metrics
+and window), the ratios measured in the engine and the reference alike."""
 
 from __future__ import annotations
 
@@ -33,14 +27,9 @@ LABELS = {"a_w": "a_w (ISO 2631-1)", "dtl_ratio": "DLC (road holding)", "susp_rm
 
 @dataclass(frozen=True)
 class Candidate:
-    """A suspension run in MuJoCo.
-
-    Attributes:
-      name: sweep folder name ('ice', 'ev-preset', 'ev-best-1', ...).
-      vehicle: 'ice' or 'ev'.
-      params: ((field, value), ...) overrides of the vehicle's preset [SI].
-      linear_ratio: (S, 3) the linear model's ratios to the ICE at each grid speed.
-    """
+    """A suspension run in MuJoCo: its sweep folder name ('ice', 'ev-preset', 'ev-best-1', ...),
+    vehicle, params ((field, value), ...) overriding the preset [SI], and linear_ratio (S, 3) the
+    linear model's ratios to the ICE at each grid speed."""
 
     name: str
     vehicle: str
@@ -63,29 +52,32 @@ def load(quick: bool) -> dict:
 
 def candidates(grid: ev_linear.LinearGrid, n: int) -> list[Candidate]:
     """The ICE, the EV preset and the n EV settings with the smallest worst ratio."""
-    out = [Candidate("ice", "ice", (), np.ones_like(grid.preset)), Candidate("ev-preset", "ev", (), grid.preset)]
-    order = np.argsort(grid.worst, axis=None)[:n]
-    for rank, flat in enumerate(order, start=1):
+    out = [Candidate("ice", "ice", (), np.ones_like(grid.preset)),
+           Candidate("ev-preset", "ev", (), grid.preset)]
+    for rank, flat in enumerate(np.argsort(grid.worst, axis=None)[:n], start=1):
         i, j = np.unravel_index(flat, grid.worst.shape)
-        out.append(Candidate(f"ev-best-{rank}", "ev", (("k_susp", float(grid.k_susp[i])), ("c_susp", float(grid.c_susp[j]))),
-                             grid.ratio[i, j]))
+        params = (("k_susp", float(grid.k_susp[i])), ("c_susp", float(grid.c_susp[j])))
+        out.append(Candidate(f"ev-best-{rank}", "ev", params, grid.ratio[i, j]))
     return out
 
 
-def _specs(data: dict, cands: list[Candidate]) -> dict:
+def _specs(data: dict, cands: list[Candidate], quick: bool) -> dict:
     v = data["verify"]
-    specs = {}
-    for c in cands:
-        fixed = {"vehicle": c.vehicle, **dict(v.get("fixed", {})), **dict(c.params)}
-        spec = {"scenario": "iso_road", "description": f"study ev-retune: {c.name}", "extras": ["ride"],
-                "grid": dict(v["grid"]), "fixed": fixed}
-        specs[c.name] = common.sweep_spec(spec, origin=f"{FILES[data.get('_quick', False)]}: {c.name}")
-    return specs
+    return {c.name: common.sweep_spec(
+        {"scenario": "iso_road", "description": f"study ev-retune: {c.name}", "extras": ["ride"],
+         "grid": dict(v["grid"]),
+         "fixed": {"vehicle": c.vehicle, **dict(v.get("fixed", {})), **dict(c.params)}},
+        origin=f"{FILES[quick]}: {c.name}") for c in cands}
+
+
+def _best(grid: ev_linear.LinearGrid) -> tuple:
+    """(i, j): the grid point with the smallest worst ratio."""
+    return np.unravel_index(np.argmin(grid.worst), grid.worst.shape)
 
 
 def _seat_scan(grid: ev_linear.LinearGrid, factors: np.ndarray) -> tuple[float, float, float]:
     """(best worst ratio, k_seat factor, c_seat factor) at the grid's best k_susp, c_susp."""
-    i, j = np.unravel_index(np.argmin(grid.worst), grid.worst.shape)
+    i, j = _best(grid)
     base = EV.replace(k_susp=float(grid.k_susp[i]), c_susp=float(grid.c_susp[j]))
     best = (float(grid.worst[i, j]), 1.0, 1.0)
     for fk in factors:
@@ -100,71 +92,67 @@ def _seat_scan(grid: ev_linear.LinearGrid, factors: np.ndarray) -> tuple[float, 
 def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> Path:
     """Run the study's sweeps (``options``: driver.run_sweeps') and write its report; its path."""
     data = load(quick)
-    data["_quick"] = quick
     lin = data["linear"]
-    grid = ev_linear.linear_grid(EV, ICE, k_factors=_geom(lin["k_factors"]), c_factors=_geom(lin["c_factors"]),
-                                 speeds=lin["speeds"])
+    grid = ev_linear.linear_grid(EV, ICE, k_factors=_geom(lin["k_factors"]),
+                                 c_factors=_geom(lin["c_factors"]), speeds=lin["speeds"])
     cands = candidates(grid, int(data["verify"]["candidates"]))
-    specs = _specs(data, cands)
-    common.run_sweeps(specs, out, progress=progress, **options)
+    common.run_sweeps(_specs(data, cands, quick), out, progress=progress, **options)
     return write_report(out, data, grid, cands, quick=quick)
 
 
 def _mujoco_ratios(out: Path, cands: list[Candidate]) -> dict:
-    """{name: {column: (engine ratio, reference ratio)}}: each candidate's ride metrics over
-    the ICE's, per road averaged over seeds, worst over the roads."""
-    per = {}
+    """{name: {column: (engine ratio, reference ratio)}}: each candidate's ride metrics over the
+    ICE's, per road averaged over seeds, worst over the roads."""
+    means = {}  # name -> {(road_class, speed): {column: mean over seeds}}
     for c in cands:
-        _, table = common.read_sweep(out, c.name)
-        rows = [r for r in table.to_pylist() if r["status"] == "ok"]
-        per[c.name] = {}
-        for r in rows:
-            key = (r["road_class"], r["speed"])
-            acc = per[c.name].setdefault(key, {k: [] for k in (*RIDE, *(f"ref_{k}" for k in RIDE))})
-            for k in acc:
-                acc[k].append(r[k])
-    result = {}
+        roads: dict = {}
+        for r in common.read_sweep(out, c.name)[1].to_pylist():
+            if r["status"] == "ok":
+                roads.setdefault((r["road_class"], r["speed"]), []).append(r)
+        means[c.name] = {key: {k: np.mean([r[k] for r in rows]) for k in (*RIDE, *(f"ref_{k}" for k in RIDE))}
+                         for key, rows in roads.items()}
+    ice, result = means["ice"], {}
     for c in cands:
         result[c.name] = {}
         for col in RIDE:
-            worst = []
-            for key, acc in per[c.name].items():
-                if key not in per["ice"]:
-                    continue
-                worst.append((np.mean(acc[col]) / np.mean(per["ice"][key][col]),
-                              np.mean(acc[f"ref_{col}"]) / np.mean(per["ice"][key][f"ref_{col}"])))
+            worst = [(m[col] / ice[key][col], m[f"ref_{col}"] / ice[key][f"ref_{col}"])
+                     for key, m in means[c.name].items() if key in ice]
             result[c.name][col] = tuple(np.max(worst, axis=0)) if worst else (math.nan, math.nan)
     return result
 
 
-def write_report(out: Path, data: dict, grid: ev_linear.LinearGrid, cands: list[Candidate], *, quick: bool) -> Path:
+def _ratios_text(ratios) -> str:
+    return ", ".join(f"{LABELS[m]} {ratios[k]:.3f}x" for k, m in enumerate(ev_linear.METRICS)) + "."
+
+
+def write_report(out: Path, data: dict, grid: ev_linear.LinearGrid, cands: list[Candidate], *,
+                 quick: bool) -> Path:
     import matplotlib.pyplot as plt
 
-    speeds = ", ".join(f"{v:g}" for v in grid.speeds)
     feasible = grid.worst <= 1.0
+    i, j = _best(grid)
     with Report(out / "report", "Study: retuning the EV's suspension") as rep:
         rep.text(f"{data['description']}. {'Quick version (reduced grid). ' if quick else ''}"
-                 f"Dense grid ({grid.k_susp.size} x {grid.c_susp.size} k_susp x c_susp) on the exact linear model, "
-                 f"closed form over the ISO 8608 PSD at {speeds} m/s (ratios to the ICE are the same on every "
+                 f"Dense grid ({grid.k_susp.size} x {grid.c_susp.size} k_susp x c_susp) on the exact linear "
+                 "model, closed form over the ISO 8608 PSD at "
+                 f"{', '.join(f'{v:g}' for v in grid.speeds)} m/s (ratios to the ICE are the same on every "
                  f"road class); MuJoCo (sweeps under `{common.SWEEPS_DIR}/`) on {len(cands)} suspensions.")
-        pre = grid.preset.max(axis=0)
         rep.text("## The EV preset against the ICE (linear model, worst over speeds)\n\n"
-                 + ", ".join(f"{LABELS[m]} {pre[k]:.3f}x" for k, m in enumerate(ev_linear.METRICS)) + ".")
-        i, j = np.unravel_index(np.argmin(grid.worst), grid.worst.shape)
-        best = grid.ratio[i, j].max(axis=0)
-        rep.text(f"## The grid\n\n{int(feasible.sum())} of {feasible.size} settings match or beat the ICE on all "
-                 f"three at every speed. Best (smallest worst ratio {grid.worst[i, j]:.4f}): k_susp = "
+                 + _ratios_text(grid.preset.max(axis=0)))
+        rep.text(f"## The grid\n\n{int(feasible.sum())} of {feasible.size} settings match or beat the ICE on "
+                 f"all three at every speed. Best (smallest worst ratio {grid.worst[i, j]:.4f}): k_susp = "
                  f"{grid.k_susp[i]:.4g} N/m ({grid.k_susp[i] / EV.k_susp:.3g}x the EV's), c_susp = "
                  f"{grid.c_susp[j]:.4g} N s/m ({grid.c_susp[j] / EV.c_susp:.3g}x): "
-                 + ", ".join(f"{LABELS[m]} {best[k]:.3f}x" for k, m in enumerate(ev_linear.METRICS)) + ".")
+                 + _ratios_text(grid.ratio[i, j].max(axis=0)))
         edges = [name for name, idx, n in (("k_susp", i, grid.k_susp.size), ("c_susp", j, grid.c_susp.size))
                  if idx in (0, n - 1)]
         if edges:
-            rep.text(f"The best point lies on the grid's edge in {' and '.join(edges)}: a wider grid may do better "
-                     f"(and a softer spring means more static sag, which this study does not bound).")
+            rep.text(f"The best point lies on the grid's edge in {' and '.join(edges)}: a wider grid may do "
+                     "better (and a softer spring means more static sag, which this study does not bound).")
         _grid_figures(rep, plt, grid, feasible)
-        seat = _seat_scan(grid, _geom(data["linear"]["seat_factors"]))
-        rep.text(f"Seat retune at that point (k_seat, c_seat x {', '.join(f'{f:.3g}' for f in _geom(data['linear']['seat_factors']))}): "
+        factors = _geom(data["linear"]["seat_factors"])
+        seat = _seat_scan(grid, factors)
+        rep.text(f"Seat retune at that point (k_seat, c_seat x {', '.join(f'{f:.3g}' for f in factors)}): "
                  f"best worst ratio {seat[0]:.4f} at k_seat x {seat[1]:.3g}, c_seat x {seat[2]:.3g} "
                  f"({'it pays' if seat[0] < grid.worst[i, j] - 1e-4 else 'no gain'}: "
                  f"{grid.worst[i, j] - seat[0]:.2g} off the worst ratio).")
@@ -180,13 +168,11 @@ def _grid_figures(rep, plt, grid, feasible) -> None:
     if feasible.any() and not feasible.all():
         ax.contour(cf, kf, grid.worst, levels=[1.0], colors="w")
     ax.plot([1], [1], "r*", ms=12, label="EV preset")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("c_susp / EV's")
-    ax.set_ylabel("k_susp / EV's")
+    ax.set(xscale="log", yscale="log", xlabel="c_susp / EV's", ylabel="k_susp / EV's")
     fig.colorbar(im, ax=ax, label="worst ratio to the ICE (<= 1: matches or beats it)")
     ax.legend(fontsize=8)
-    rep.figure("worst_ratio_grid", fig, caption="worst ratio to the ICE over a_w, DLC and working space and speeds",
+    rep.figure("worst_ratio_grid", fig,
+               caption="worst ratio to the ICE over a_w, DLC and working space and speeds",
                data={"k_susp": grid.k_susp, "c_susp": grid.c_susp, "worst": grid.worst})
     pts = grid.mean_ratio.reshape(-1, 3)
     front = ev_linear.pareto_3d(pts)
@@ -195,54 +181,51 @@ def _grid_figures(rep, plt, grid, feasible) -> None:
     ax.plot(pts[front, 0], pts[front, 1], "o", mfc="none", mec="k", ms=6, label="Pareto front (3 metrics)")
     ax.plot([1], [1], "ks", ms=9, label="ICE")
     ax.plot(*np.exp(np.log(grid.preset).mean(axis=0))[:2], "r*", ms=12, label="EV preset")
-    ax.set_xlabel("a_w / ICE's (geometric mean over speeds)")
-    ax.set_ylabel("DLC / ICE's")
+    ax.set(xlabel="a_w / ICE's (geometric mean over speeds)", ylabel="DLC / ICE's")
     fig.colorbar(sc, ax=ax, label="RMS working space / ICE's")
     ax.legend(fontsize=8)
-    rep.figure("pareto_ride_holding", fig, caption=f"{front.size} of {len(pts)} settings on the 3-metric Pareto front",
+    rep.figure("pareto_ride_holding", fig,
+               caption=f"{front.size} of {len(pts)} settings on the 3-metric Pareto front",
                data={"front": pts[front]})
 
 
 def _gobbi_mastinu(rep, plt, grid) -> None:
     m_s, m_u = EV.m_seat + EV.m_body, EV.m_wheel
-    c_star = np.array([gobbi_mastinu.optimal_damping(m_s=m_s, m_u=m_u, k=k, k_t=EV.k_tyre) for k in grid.k_susp])
-    a_w = grid.ev[:, :, :, 0].mean(axis=2)  # (K, C)
-    c_grid = grid.c_susp[np.argmin(a_w, axis=1)]
+    c_star = np.array([gobbi_mastinu.optimal_damping(m_s=m_s, m_u=m_u, k=k, k_t=EV.k_tyre)
+                       for k in grid.k_susp])
+    c_grid = grid.c_susp[np.argmin(grid.ev[:, :, :, 0].mean(axis=2), axis=1)]  # a_w-optimal per spring
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.loglog(grid.k_susp, c_grid, "o-", label="grid: c_susp minimising a_w (3 DOF, seat, Wk)")
     ax.loglog(grid.k_susp, c_star, "k--", label="Gobbi & Mastinu: c* = k sqrt((m_s + m_u) / k_t) (2 DOF)")
-    ax.set_xlabel("k_susp [N/m]")
-    ax.set_ylabel("c_susp [N s/m]")
+    ax.set(xlabel="k_susp [N/m]", ylabel="c_susp [N s/m]")
     ax.legend(fontsize=8)
     interior = (c_grid > grid.c_susp[0]) & (c_grid < grid.c_susp[-1])
     ratio = c_grid[interior] / c_star[interior]
     rep.text("## Against Gobbi and Mastinu (2001)\n\nTheir two-degree-of-freedom closed forms (white road "
-             "velocity): the working space depends on the damper alone, var = W/2 (m_s + m_u) / c, and the body "
-             "acceleration is least at c* = k sqrt((m_s + m_u) / k_t). "
-             + (f"The grid's a_w-optimal damping is {ratio.min():.2f}-{ratio.max():.2f}x c* over the springs where "
-                f"it lies inside the grid: the seat, the Wk weighting and the tyre damping shift it."
-                if ratio.size else "The grid's a_w-optimal damping lies on the grid's edge for every spring."))
+             "velocity): the working space depends on the damper alone, var = W/2 (m_s + m_u) / c, and the "
+             "body acceleration is least at c* = k sqrt((m_s + m_u) / k_t). "
+             + (f"The grid's a_w-optimal damping is {ratio.min():.2f}-{ratio.max():.2f}x c* over the springs "
+                "where it lies inside the grid: the seat, the Wk weighting and the tyre damping shift it."
+                if ratio.size else
+                "The grid's a_w-optimal damping lies on the grid's edge for every spring."))
     rep.figure("gobbi_mastinu", fig, caption="a_w-optimal damping against the two-DOF closed form",
                data={"k_susp": grid.k_susp, "c_grid": c_grid, "c_star": c_star})
 
 
 def _verify(rep, out: Path, cands: list[Candidate]) -> None:
     ratios = _mujoco_ratios(out, cands)
-    rep.text("## Verified in MuJoCo\n\nWorst over the roads of each metric's ratio to the ICE on the same roads "
-             "(seed-averaged), in MuJoCo and in the reference on the same road input; the linear grid's "
-             "prediction beside (worst over its speeds).")
+    rep.text("## Verified in MuJoCo\n\nWorst over the roads of each metric's ratio to the ICE on the same "
+             "roads (seed-averaged), in MuJoCo and in the reference on the same road input; the linear "
+             "grid's prediction beside (worst over its speeds).")
     rows, verdict = [], []
     for c in cands[1:]:
-        lin = c.linear_ratio.max(axis=0)
-        cells = [c.name, ", ".join(f"{k}={v:.4g}" for k, v in c.params) or "preset"]
-        for k, col in enumerate(RIDE[:3]):
-            eng, ref = ratios[c.name][col]
-            cells.append(f"{eng:.3f} / {ref:.3f} / {lin[k]:.3f}")
-        eng_peak, ref_peak = ratios[c.name]["ride_sws_peak"]
-        cells.append(f"{eng_peak:.3f} / {ref_peak:.3f}")
-        rows.append(cells)
-        ok = all(ratios[c.name][col][0] <= 1.0 for col in RIDE[:3])
-        verdict.append(f"{c.name}: {'matches or beats the ICE on all three in MuJoCo' if ok else 'does not beat the ICE on all three in MuJoCo'}")
+        r, lin = ratios[c.name], c.linear_ratio.max(axis=0)
+        rows.append([c.name, ", ".join(f"{k}={v:.4g}" for k, v in c.params) or "preset",
+                     *(f"{r[col][0]:.3f} / {r[col][1]:.3f} / {lin[k]:.3f}" for k, col in enumerate(RIDE[:3])),
+                     "{:.3f} / {:.3f}".format(*r["ride_sws_peak"])])
+        ok = all(r[col][0] <= 1.0 for col in RIDE[:3])
+        verdict.append(f"{c.name}: {'matches or beats' if ok else 'does not beat'} the ICE on all three in "
+                       "MuJoCo")
     rep.table(["suspension", "settings", "a_w (MuJoCo / ref / linear)", "DLC", "RMS working space",
                "peak working space (MuJoCo / ref)"], rows)
     rep.text("\n".join(f"- {v}" for v in verdict))

@@ -1,13 +1,8 @@
-"""``qc-mujoco study settings``: which MuJoCo settings can be trusted, at what cost.
-
-Each sweep of the study file runs one road with both cars over integrator x timestep x
-tread contact (x terrain geometry on the ISO road), every run graded against the exact
-reference. A *setting* is one combination of the engine axes; its error is the worst
-displacement NRMSE over the cars, its cost the MuJoCo time per simulated second (the mean
-over the cars). The report gives the Pareto front of cost and error per road, the cheapest
-settings that meet each threshold, the ISO road's cost against the pothole's, and what
-MuJoCo's default contact does to the car.
-"""
+"""``qc-mujoco study settings``: which MuJoCo settings can be trusted, at what cost. Each sweep runs
+one road with both cars over the engine axes (integrator, timestep, tread contact, terrain
+geometry), every run graded against the exact reference. A *setting* is one combination of those
+axes: its error the worst displacement NRMSE over the cars, its cost the MuJoCo time per
+simulated second (mean over the cars)."""
 
 from __future__ import annotations
 
@@ -28,8 +23,8 @@ from qc_mujoco.sim.tread import TESTBED
 __all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
 
 FILES = {False: "settings.toml", True: "settings_quick.toml"}
-# What a setting is when an axis is not swept: the testbed's contact (the integrator and
-# timestep: the scenario's, scenario_setting).
+# A setting's contact when the axis is not swept: the testbed's (its integrator and timestep:
+# the scenario's, scenario_setting).
 DEFAULTS = {"solref": TESTBED, "solimp": TESTBED}
 ISO_TARGET_RATIO = 3.0  # the issue's target: an ISO road at most 3x the pothole per simulated second
 ISO_TARGET_NRMSE = 0.005  # ... at 0.5% NRMSE
@@ -37,15 +32,8 @@ ISO_TARGET_NRMSE = 0.005  # ... at 0.5% NRMSE
 
 @dataclass(frozen=True)
 class Setting:
-    """One combination of engine axes over the cars of a sweep.
-
-    Attributes:
-      values: ((axis, value), ...) the engine axes' values (row cells).
-      error: worst displacement NRMSE over the cars (inf if a run failed).
-      cost: MuJoCo wall time per simulated second, mean over the cars [s/s].
-      runs: number of runs (one per car).
-      failed: how many of them raised.
-    """
+    """One combination of engine axes, values ((axis, value), ...), over the cars of a sweep:
+    error (inf if a run failed), cost [s/s], runs (one per car) and how many failed."""
 
     values: tuple
     error: float
@@ -76,7 +64,7 @@ def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> 
 
 
 def settings_of(spec, table) -> list[Setting]:
-    """The settings of one sweep (engine axes: every axis but vehicle)."""
+    """The settings of one sweep (engine axes: every axis but vehicle), cheapest first."""
     axes = [a for a in spec.axes if a != "vehicle"]
     groups: dict = {}
     for row in table.to_pylist():
@@ -93,8 +81,7 @@ def settings_of(spec, table) -> list[Setting]:
 
 def cheapest(found: list[Setting], threshold: float) -> Setting | None:
     """The lowest-cost setting whose error is at most ``threshold``, or None."""
-    meeting = [s for s in found if s.error <= threshold]
-    return min(meeting, key=lambda s: s.cost) if meeting else None
+    return min((s for s in found if s.error <= threshold), key=lambda s: s.cost, default=None)
 
 
 def _value_of(s: Setting, axis: str, default=None):
@@ -102,8 +89,7 @@ def _value_of(s: Setting, axis: str, default=None):
 
 
 def scenario_setting(spec) -> tuple[str, float]:
-    """The default (integrator, timestep [s]) of ``spec``'s scenario (with its fixed options,
-    qc_mujoco.scenario.defaults)."""
+    """The default (integrator, timestep [s]) of ``spec``'s scenario with its fixed options."""
     sc = points.resolve(points.expand(spec)[0])[1]
     return sc.integrator, sc.timestep
 
@@ -111,12 +97,32 @@ def scenario_setting(spec) -> tuple[str, float]:
 def _is_testbed_default(s: Setting, setting: tuple[str, float]) -> bool:
     """The scenario's own integrator and timestep, the testbed's contact."""
     integrator, timestep = setting
-    return (_value_of(s, "integrator", integrator) == integrator and _value_of(s, "timestep", timestep) == timestep
-            and _value_of(s, "solref") == TESTBED and _value_of(s, "solimp") == TESTBED)
+    return (_value_of(s, "integrator", integrator) == integrator
+            and _value_of(s, "timestep", timestep) == timestep and _value_of(s, "solref") == TESTBED
+            and _value_of(s, "solimp") == TESTBED)
 
 
 def _pct(x: float) -> str:
     return "failed" if not math.isfinite(x) else percent(x, ".3g")
+
+
+def _pareto(rep, plt, name: str, found: list[Setting], thresholds) -> None:
+    err, cost = np.array([s.error for s in found]), np.array([s.cost for s in found])
+    front = analysis.pareto_front(cost, err)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ok = np.isfinite(err)
+    ax.loglog(cost[ok], err[ok], "o", alpha=0.5, ms=4, label="settings")
+    ax.loglog(cost[front], err[front], "-o", color="#d62728", ms=5, label="Pareto front")
+    for t in thresholds:
+        ax.axhline(t, color="k", lw=0.6, ls=":")
+    ax.set(xlabel="MuJoCo time per simulated second [s/s]", ylabel="worst displacement NRMSE")
+    ax.legend(fontsize=8)
+    n_failed = int(np.sum(~ok))
+    rep.figure(f"pareto_{name}", fig, caption=f"{name}: error against cost, {len(found)} settings"
+               + (f" ({n_failed} with a failed run, not drawn)" if n_failed else ""),
+               data={"labels": [found[i].label() for i in front], "cost": cost[front], "error": err[front]})
+    rep.table(["on the Pareto front", "cost [s/s]", "error"],
+              [[found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
 
 
 def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
@@ -125,44 +131,25 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
     thresholds = [float(t) for t in data["thresholds"]]
     found = {name: settings_of(*common.read_sweep(out, name)) for name in specs}
     with Report(out / "report", "Study: which MuJoCo settings can be trusted, at what cost") as rep:
-        n_runs = sum(s.runs for f in found.values() for s in f)
         rep.text(f"{data['description']}. {'Quick version (reduced grid). ' if quick else ''}"
-                 f"{n_runs} MuJoCo runs in {len(found)} sweeps, every one graded against the exact reference "
-                 f"(sweep folders under `{common.SWEEPS_DIR}/`). A setting's error is the worst displacement "
-                 f"NRMSE over the cars; its cost the MuJoCo time per simulated second (mean over the cars) "
-                 f"measured on this machine.")
+                 f"{sum(s.runs for f in found.values() for s in f)} MuJoCo runs in {len(found)} sweeps, "
+                 "every one graded against the exact reference (sweep folders under "
+                 f"`{common.SWEEPS_DIR}/`). A setting's error is the worst displacement NRMSE over the cars; "
+                 "its cost the MuJoCo time per simulated second (mean over the cars) measured on this "
+                 "machine.")
         base_setting = scenario_setting(specs[data["baseline"]])
         base = next((s for s in found[data["baseline"]] if _is_testbed_default(s, base_setting)), None)
         if base is None:
-            rep.text(f"The baseline's default setting ({base_setting[0]} at {milliseconds(base_setting[1], 'g')}) "
-                     f"is not on its grid: no comparison with the defaults below.")
+            rep.text(f"The baseline's default setting ({base_setting[0]} at "
+                     f"{milliseconds(base_setting[1], 'g')}) is not on its grid: no comparison with the "
+                     "defaults below.")
         for name, settings_found in found.items():
             rep.text(f"## {name}")
-            rows = []
-            for t in thresholds:
-                best = cheapest(settings_found, t)
-                rows.append([_pct(t), best.label() if best else "none of the grid",
-                             best.cost if best else math.nan, _pct(best.error) if best else "-"])
-            rep.table(["NRMSE at most", "cheapest setting", "cost [s per simulated s]", "its error"], rows)
-            err = np.array([s.error for s in settings_found])
-            cost = np.array([s.cost for s in settings_found])
-            front = analysis.pareto_front(cost, err)
-            fig, ax = plt.subplots(figsize=(6, 4))
-            ok = np.isfinite(err)
-            ax.loglog(cost[ok], err[ok], "o", alpha=0.5, ms=4, label="settings")
-            ax.loglog(cost[front], err[front], "-o", color="#d62728", ms=5, label="Pareto front")
-            for t in thresholds:
-                ax.axhline(t, color="k", lw=0.6, ls=":")
-            ax.set_xlabel("MuJoCo time per simulated second [s/s]")
-            ax.set_ylabel("worst displacement NRMSE")
-            ax.legend(fontsize=8)
-            n_failed = int(np.sum(~ok))
-            rep.figure(f"pareto_{name}", fig, caption=f"{name}: error against cost, {len(settings_found)} settings"
-                       + (f" ({n_failed} with a failed run, not drawn)" if n_failed else ""),
-                       data={"labels": [settings_found[i].label() for i in front], "cost": cost[front],
-                             "error": err[front]})
-            rep.table(["on the Pareto front", "cost [s/s]", "error"],
-                      [[settings_found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
+            best = [(t, cheapest(settings_found, t)) for t in thresholds]
+            rep.table(["NRMSE at most", "cheapest setting", "cost [s per simulated s]", "its error"],
+                      [[_pct(t), b.label(), b.cost, _pct(b.error)] if b else
+                       [_pct(t), "none of the grid", math.nan, "-"] for t, b in best])
+            _pareto(rep, plt, name, settings_found, thresholds)
         _iso_text(rep, found, base, specs)
         _contact_text(rep, out, data, base_setting)
     return out / "report" / "report.md"
@@ -180,52 +167,53 @@ def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
     ratio = best.cost / base.cost
     integrator, dt = scenario_setting(specs[iso[0]])
     default = next((s for s in found[iso[0]] if _is_testbed_default(s, (integrator, dt))
-                    and _value_of(s, "terrain_dx", 0.02) == 0.02 and _value_of(s, "representation", "heightfield")
-                    == "heightfield"), None)
-    text = (f"Pothole at the testbed's defaults ({base.label() or 'its defaults'}): {quantity(base.cost, 's', '.3g')} per "
-            f"simulated second. Cheapest ISO road setting within {_pct(ISO_TARGET_NRMSE)}: {best.label()}, "
-            f"{quantity(best.cost, 's', '.3g')}/s, error {_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole "
-            f"(target at most {fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
+                    and _value_of(s, "terrain_dx", 0.02) == 0.02
+                    and _value_of(s, "representation", "heightfield") == "heightfield"), None)
+    text = (f"Pothole at the testbed's defaults ({base.label() or 'its defaults'}): "
+            f"{quantity(base.cost, 's', '.3g')} per simulated second. Cheapest ISO road setting within "
+            f"{_pct(ISO_TARGET_NRMSE)}: {best.label()}, {quantity(best.cost, 's', '.3g')}/s, error "
+            f"{_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole (target at most "
+            f"{fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
     if default is not None:
-        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, {integrator}) costs "
-                 f"{quantity(default.cost, 's', '.3g')}/s "
-                 f"({fmt(default.cost / base.cost, '.2f')}x the pothole) at {_pct(default.error)}.")
+        text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, {integrator}) "
+                 f"costs {quantity(default.cost, 's', '.3g')}/s ({fmt(default.cost / base.cost, '.2f')}x the "
+                 f"pothole) at {_pct(default.error)}.")
     rep.text(text)
 
 
 def _contact_text(rep, out: Path, data: dict, setting: tuple[str, float]) -> None:
-    """The contacts of the baseline sweep at the scenario's integrator and timestep, with
-    their static sink."""
+    """The contacts of the baseline sweep at the scenario's integrator and timestep, with their
+    static sink."""
     integrator, timestep = setting
     spec, table = common.read_sweep(out, data["baseline"])
     rows = [r for r in table.to_pylist() if r["status"] == "ok"
             and r.get("integrator", integrator) == integrator and r["timestep_s"] == timestep]
     if not rows:
         return
-    rep.text(f"## What the contact does (baseline road, {integrator}, {milliseconds(timestep, 'g')})\n\nStatic sink: how far "
-             f"the tread sinks into the road under the car at rest, found here from each contact's equilibrium.")
-    out_rows = []
+    rep.text(f"## What the contact does (baseline road, {integrator}, {milliseconds(timestep, 'g')})\n\n"
+             "Static sink: how far the tread sinks into the road under the car at rest, found here from each "
+             "contact's equilibrium.")
+    fixed = dict(spec.fixed)
+    table_rows = []
     for r in rows:
         solref, solimp = r.get("solref", TESTBED), r.get("solimp", TESTBED)
-        sink = _static_sink(r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"], solref, solimp, timestep)
-        out_rows.append([r.get("vehicle", dict(spec.fixed).get("vehicle")), solref, solimp, 1000 * sink,
-                         _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
-                         _ms(r.get("flights_airborne_time_error_s")), fmt(r.get("flights_missed_flights_count"), ".0f")])
+        vehicle = r["vehicle"] if "vehicle" in r else fixed["vehicle"]
+        airborne = r.get("flights_airborne_time_error_s")
+        table_rows.append([r.get("vehicle", fixed.get("vehicle")), solref, solimp,
+                           1000 * _static_sink(vehicle, solref, solimp, timestep),
+                           _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
+                           MISSING if airborne is None else fmt(1000 * airborne, ".3g"),
+                           fmt(r.get("flights_missed_flights_count"), ".0f")])
     rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "engine airborne [ms]",
-               "airborne error vs exact [ms]", "flights missed"], out_rows)
-
-
-def _ms(x) -> str:
-    """Seconds as a number of milliseconds (the column names the unit)."""
-    return MISSING if x is None else fmt(1000 * x, ".3g")
+               "airborne error vs exact [ms]", "flights missed"], table_rows)
 
 
 def _static_sink(vehicle: str, solref: str, solimp: str, timestep: float) -> float:
+    """The tread's static sink [m] under ``vehicle`` at rest with this contact."""
     def parse(v):
         return None if v == TESTBED else tuple(float(x) for x in v.split())
 
+    engine = settings.EngineSettings(solref=parse(solref), solimp=parse(solimp), timestep=timestep)
     scenario = scenarios.make("pothole", duration=0.01)
-    params = runner.resolve_params(vehicle)
-    built = settings.prepare(vehicle, scenario, params, settings.EngineSettings(
-        solref=parse(solref), solimp=parse(solimp), timestep=timestep)).built
+    built = settings.prepare(vehicle, scenario, runner.resolve_params(vehicle), engine).built
     return float(-built.qpos_eq[built.joint_qpos("tread_z")])
