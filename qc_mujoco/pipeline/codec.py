@@ -1,15 +1,12 @@
 """Frozen dataclasses as plain data and back: one ``.npz`` of every array and a JSON of the
-structure, rebuilt into the same types. No pickle: reading never runs code
-(``numpy.load(allow_pickle=False)``, ``json.loads``, constructors of an allow-list).
+structure, without pickle (reading runs no code but constructors of an allow-list).
 
-A frozen dataclass of ``qc_mujoco`` or ``linear_ref`` (:func:`dataclass_type`) becomes
-``{"$dataclass": name, "$id": n, "fields": {...}}`` (a second reference to the same object
-``{"$ref": n}``: a kinematic run's reference *is* its linear response), an array
-``{"$array": k}`` (npz member ``a<k>``, each array object once), a numpy scalar
-``{"$scalar": dtype, "value": v}`` (complex: ``[re, im]``), a tuple ``{"$tuple": [...]}``, a
-dict ``{"$dict": [[key, value], ...]}``; None, bool, int, float (nan, inf) and str are
-themselves. Anything else is refused (TypeError), so that a field of a new type is caught
-by the round-trip tests rather than stored wrongly.
+A frozen dataclass of ``qc_mujoco`` or ``linear_ref`` becomes ``{"$dataclass": name, "$id": n,
+"fields": {...}}`` (a second reference to it ``{"$ref": n}``: a kinematic run's reference *is*
+its linear response), an array ``{"$array": k}`` (npz member ``a<k>``, each array once), a
+numpy scalar ``{"$scalar": dtype, "value": v}`` (complex ``[re, im]``), a tuple ``{"$tuple":
+[...]}``, a dict ``{"$dict": [[key, value], ...]}``; None, bool, int, float, str are
+themselves. Anything else is a TypeError, caught by the round-trip tests, not stored wrongly.
 """
 
 from __future__ import annotations
@@ -26,8 +23,7 @@ __all__ = ["FORMAT", "PACKAGES", "CodecError", "dataclass_type", "decode", "dump
 
 FORMAT = 2  # of the structure; an entry of another format is not read (bump on any change here)
 STRUCTURE = "structure"  # the npz member holding the JSON (UTF-8 bytes as uint8)
-# Numpy scalar and array kinds stored: bool, signed and unsigned integers, floats, complex.
-_KINDS = "biufc"
+_KINDS = "biufc"  # numpy kinds stored: bool, signed and unsigned integers, floats, complex
 PACKAGES = ("qc_mujoco", "linear_ref")  # the only packages whose dataclasses are rebuilt (and imported)
 
 
@@ -41,9 +37,8 @@ def _ours(cls: type) -> bool:
 
 
 def dataclass_type(name: str) -> type:
-    """The frozen dataclass named ``name`` ("module:qualname", the module in :data:`PACKAGES`),
-    its module imported if it is not yet; CodecError for any other name (nothing outside
-    those packages is ever imported)."""
+    """The frozen dataclass named ``name`` ("module:qualname"); CodecError for any other name
+    (nothing outside PACKAGES is ever imported)."""
     module, sep, qualname = name.partition(":") if type(name) is str else ("", "", "")
     if not sep or module.partition(".")[0] not in PACKAGES:
         raise CodecError(f"unknown type {name!r}: only frozen dataclasses of {', '.join(PACKAGES)} are stored")
@@ -63,7 +58,7 @@ class CodecError(ValueError):
 
 
 def encode(value) -> tuple[object, list[np.ndarray]]:
-    """``value`` as (JSON-able structure, arrays): see the module docstring."""
+    """``value`` as (JSON-able structure, arrays)."""
     arrays: list[np.ndarray] = []
     array_ids: dict[int, int] = {}
     object_ids: dict[int, int] = {}
@@ -72,16 +67,15 @@ def encode(value) -> tuple[object, list[np.ndarray]]:
         kind = type(v)
         if v is None or kind in (bool, int, float, str):
             return v
+        if isinstance(v, (np.ndarray, np.generic)) and v.dtype.kind not in _KINDS:
+            what = "an array" if isinstance(v, np.ndarray) else "a numpy scalar"
+            raise TypeError(f"cannot store {what} of dtype {v.dtype} in the run cache")
         if isinstance(v, np.ndarray):
-            if v.dtype.kind not in _KINDS:
-                raise TypeError(f"cannot store an array of dtype {v.dtype} in the run cache")
             if id(v) not in array_ids:
                 array_ids[id(v)] = len(arrays)
                 arrays.append(v)
             return {"$array": array_ids[id(v)]}
         if isinstance(v, np.generic):
-            if v.dtype.kind not in _KINDS:
-                raise TypeError(f"cannot store a numpy scalar of dtype {v.dtype} in the run cache")
             item = v.item()
             return {"$scalar": v.dtype.str, "value": [item.real, item.imag] if v.dtype.kind == "c" else item}
         if kind is tuple:
@@ -103,8 +97,7 @@ def encode(value) -> tuple[object, list[np.ndarray]]:
 
 
 def decode(structure, arrays: list[np.ndarray]):
-    """The value :func:`encode` gave ``structure`` and ``arrays`` for; CodecError if they
-    do not describe one."""
+    """The value :func:`encode` gave ``structure`` and ``arrays`` for, else CodecError."""
     objects: dict[int, object] = {}
 
     def dec(s):
@@ -116,7 +109,10 @@ def decode(structure, arrays: list[np.ndarray]):
             raise CodecError(f"unexpected element {type(s).__name__} in the structure")
         tag = next(iter(s))
         if tag == "$array":
-            return arrays[_index(s["$array"], len(arrays))]
+            k = s["$array"]
+            if type(k) is not int or not 0 <= k < len(arrays):
+                raise CodecError(f"array index {k!r} out of range 0..{len(arrays) - 1}")
+            return arrays[k]
         if tag == "$scalar":
             dtype = np.dtype(s["$scalar"])
             if dtype.kind not in _KINDS:
@@ -144,22 +140,15 @@ def decode(structure, arrays: list[np.ndarray]):
     return dec(structure)
 
 
-def _index(value, n: int) -> int:
-    if type(value) is not int or not 0 <= value < n:
-        raise CodecError(f"array index {value!r} out of range 0..{n - 1}")
-    return value
-
-
 def dumps(value, *, header: dict) -> bytes:
-    """``value`` as the bytes of one ``.npz`` (see :func:`pack`)."""
-    structure, arrays = encode(value)
-    return pack(structure, arrays, header=header)
+    """``value`` as the bytes of one ``.npz`` (:func:`pack`)."""
+    return pack(*encode(value), header=header)
 
 
 def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
-    """What :func:`encode` gave, as the bytes of one ``.npz``: member STRUCTURE, the JSON
-    ``{"format": FORMAT, **header, "value": structure}``, and the arrays ``a0, a1, ...``
-    (uncompressed: a run's float samples compress poorly, and reading stays at disk speed)."""
+    """What :func:`encode` gave as one ``.npz``: member STRUCTURE (the JSON ``{"format": FORMAT,
+    **header, "value": structure}``) and ``a0, a1, ...``, uncompressed (a run's float samples
+    compress poorly, and reading stays at disk speed)."""
     text = json.dumps({"format": FORMAT, **header, "value": structure}, separators=(",", ":"))
     members = {STRUCTURE: np.frombuffer(text.encode(), dtype=np.uint8)}
     members.update({f"a{k}": a for k, a in enumerate(arrays)})
@@ -169,8 +158,8 @@ def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
 
 
 def loads(data: bytes, *, header: dict):
-    """The value of :func:`dumps`' bytes ``data``; CodecError where it is not an entry of
-    this FORMAT whose header has ``header``'s items, or cannot be rebuilt."""
+    """The value of :func:`dumps`' bytes ``data``; CodecError unless it is an entry of this
+    FORMAT whose header has ``header``'s items, and can be rebuilt."""
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             names = set(npz.files)

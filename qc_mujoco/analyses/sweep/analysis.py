@@ -27,29 +27,21 @@ def is_numeric(values: np.ndarray) -> bool:
 
 
 def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Indices of the points not dominated when minimising both x and y (nan rows never
-    count), sorted by x. A point is dominated if another is no worse in both and better in one."""
+    """Indices, sorted by x, of the points no other is no worse than in both x and y and better
+    in one (both minimised; nan rows never count)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.flatnonzero(np.isfinite(x) & np.isfinite(y))
     order = ok[np.lexsort((y[ok], x[ok]))]
-    front, best = [], np.inf
-    for i in order:
-        if y[i] < best:
-            front.append(i)
-            best = y[i]
-    return np.array(front, dtype=int)
+    ys = y[order]
+    # strictly below every earlier point's y (ties in x come sorted by y)
+    return order[ys < np.concatenate(([np.inf], np.minimum.accumulate(ys)[:-1]))].astype(int)
 
 
 @dataclass(frozen=True)
 class Grouped:
-    """A metric summarised per level of an axis.
-
-    Attributes:
-      labels: (L,) level labels (the value, or the bin's range for a binned axis).
-      centres: (L,) numeric position of each level (nan for text axes).
-      median, lo, hi, count: (L,) median, min, max and number of finite values per level.
-      level_of: (N,) level index of each row (-1: no level).
-    """
+    """A metric per level of an axis: (L,) ``labels`` (the value, or a bin's range), numeric
+    ``centres`` (nan for text), ``median``, ``lo``, ``hi`` and ``count`` of the finite values;
+    (N,) ``level_of`` each row (-1: none)."""
 
     labels: tuple
     centres: np.ndarray
@@ -80,23 +72,17 @@ def _levels(values: np.ndarray):
 def group_by(axis: np.ndarray, metric: np.ndarray) -> Grouped:
     """``metric`` (N,) summarised per level of ``axis`` (N,)."""
     labels, centres, idx = _levels(axis)
-    stats = np.full((4, len(labels)), np.nan)
-    for k in range(len(labels)):
-        m = metric[(idx == k) & np.isfinite(metric)]
-        stats[3, k] = m.size
-        if m.size:
-            stats[:3, k] = np.median(m), m.min(), m.max()
-    return Grouped(labels, centres, stats[0], stats[1], stats[2], stats[3].astype(int), idx)
+    per = [metric[(idx == k) & np.isfinite(metric)] for k in range(len(labels))]
+    stats = np.array([(np.median(m), m.min(), m.max()) if m.size else (np.nan,) * 3
+                      for m in per]).reshape(-1, 3).T
+    return Grouped(labels, centres, *stats, np.array([m.size for m in per], dtype=int), idx)
 
 
 def group_by_two(a: np.ndarray, b: np.ndarray, metric: np.ndarray):
     """(labels_a, labels_b, median (La x Lb)) of ``metric`` per pair of levels."""
     la, _, ia = _levels(a)
     lb, _, ib = _levels(b)
-    grid = np.full((len(la), len(lb)), np.nan)
-    for i in range(len(la)):
-        for j in range(len(lb)):
-            m = metric[(ia == i) & (ib == j) & np.isfinite(metric)]
-            if m.size:
-                grid[i, j] = np.median(m)
+    ok = np.isfinite(metric)
+    grid = np.array([[np.median(m) if (m := metric[(ia == i) & (ib == j) & ok]).size else np.nan
+                      for j in range(len(lb))] for i in range(len(la))]).reshape(len(la), len(lb))
     return la, lb, grid

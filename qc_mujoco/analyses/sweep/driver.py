@@ -1,17 +1,10 @@
-"""Running a sweep: the spec's runs less those already stored, as one batch on the one
-executor (qc_mujoco.pipeline.executor: the run cache, chunks on Dask or threads in this
-process), each chunk's rows written as one part the moment it arrives.
-
-Loss-free by construction: a run is stored only inside a complete part, a restarted sweep
-runs exactly the runs not stored, and a task whose worker dies is run again elsewhere
-(Dask reschedules it; ``retries`` covers a task that raises). A run's cache entry is keyed
-by its run_id (the hash of its whole configuration), so a run computed by one sweep or
-study is read back by any other that has it; failed runs are not cached.
+"""Running a sweep: the spec's runs not stored yet, as one batch on the one executor, each
+chunk's rows written as one part as it arrives (so a restarted sweep runs exactly the runs not
+stored). A run's cache entry is keyed by its run_id, for any sweep or study; failures are not.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,21 +26,10 @@ SECONDS_PER_STEP = 35e-6
 
 @dataclass(frozen=True)
 class SweepOutcome:
-    """What a sweep did.
-
-    Attributes:
-      out: the sweep folder.
-      total: runs in the spec.
-      skipped: runs found stored and not run again.
-      ran: runs stored now (computed, or read from the run cache).
-      failed: of those, how many stored as failed.
-      retried: failed runs removed to be run again (--retry-failed).
-      wall_time_s: seconds from the first task submitted to the last part written (of all
-        the sweeps run together, for run_sweeps).
-      chunk_size: runs per task at most (the default's last tasks are smaller).
-      cached: of ``ran``, how many were read from the run cache.
-      where: where they ran (the executor's Outcome.where).
-    """
+    """What a sweep did: of ``total`` runs, ``skipped`` found stored, ``ran`` stored now
+    (``failed`` of them as failed, ``cached`` read from the run cache), ``retried`` failed
+    runs removed to run again; ``wall_time_s`` from the first task to the last part (of all
+    sweeps run together), ``chunk_size`` runs per task at most, ``where`` Outcome.where."""
 
     out: Path
     total: int
@@ -62,10 +44,8 @@ class SweepOutcome:
 
 
 def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) -> tuple[RunConfig, ...]:
-    """Every run of ``spec`` expanded and checked, and ``out`` checked (and, with
-    ``create``, bound to the spec: spec.toml and results/ written): what a sweep does
-    before any cluster starts. QcError on a problem. ``progress``: show one while a large
-    spec is checked (points.expand)."""
+    """Every run of ``spec`` expanded and checked, and ``out`` checked (with ``create``, bound
+    to the spec): what a sweep does before any cluster starts. QcError on a problem."""
     configs = expand(spec, progress=progress)
     store = ResultStore(out)
     if create:
@@ -76,29 +56,19 @@ def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) 
 
 
 def run_sweep(spec: SweepSpec, out, *, configs=None, **options) -> SweepOutcome:
-    """Run every run of ``spec`` not yet stored in ``out`` (results in out/results/, the
-    spec in out/spec.toml); ``configs``: the spec's runs as check() gave them (not expanded
-    again). ``options``: run_sweeps'."""
+    """Run every run of ``spec`` not yet stored in ``out``; ``configs``: as check() gave them;
+    ``options``: run_sweeps'."""
     return run_sweeps([(spec, out, configs)], **options)[0]
 
 
 def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: int | None = None, cache=False,
                chunk_size: int | None = None, retry_failed: bool = False, retries: int = DEFAULT_RETRIES,
                progress: bool = True, on_part=None) -> list[SweepOutcome]:
-    """Run several (spec, out) pairs (or (spec, out, configs) triples, configs as check()
-    gave them) as one batch, so that the workers stay busy across them. A folder is bound
-    to its spec (spec.toml, results/) when its first part is written. An unreadable part
-    is set aside (ResultStore.set_aside) and its runs run again.
-
-    Args:
-      client, scheduler, workers, cache: the executor's (run_tasks): a distributed.Client,
-        else a scheduler's address, else a local cluster of ``workers`` or this process.
-      chunk_size: runs per task, every task that size (default: the executor's chunks).
-      retry_failed: run again the runs stored as failed.
-      retries: Dask retries per task.
-      progress: show a progress bar (tqdm) on stderr.
-      on_part: called with (part path, number of runs done so far) after each part (tests).
-    """
+    """Run several (spec, out) pairs, or (spec, out, configs) triples, as one batch, so that
+    the workers stay busy across them. A folder is bound to its spec when its first part is
+    written; an unreadable part is set aside and its runs run again. ``client``,
+    ``scheduler``, ``workers``, ``cache``, ``chunk_size``, ``retries``: run_tasks';
+    ``retry_failed``: run the failed runs again; ``on_part(path, runs done)`` after each part."""
     plans = []
     for spec, out, *given in sweeps:
         configs = check(spec, out, create=False) if not given or given[0] is None else given[0]
@@ -117,8 +87,7 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
         rows: dict = {}
         for i, record in zip(indices, records):
             plan, config = todo[i]
-            rows.setdefault(id(plan), (plan, []))[1].append(dataclasses.replace(record, index=config.index)
-                                                            .to_row(config))
+            rows.setdefault(id(plan), (plan, []))[1].append(record.to_row(config))
         for plan, part in rows.values():
             if not plan.bound:  # the folder is written once there is a result for it (not if a cluster fails)
                 plan.store.bind(plan.source)
@@ -143,7 +112,7 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
 
 @dataclass
 class _Plan:
-    """One sweep's share of run_sweeps (mutable: its counters grow as parts are written)."""
+    """One sweep's share of run_sweeps (mutable: counters grow as parts are written)."""
 
     out: Path
     source: str

@@ -1,20 +1,13 @@
-"""A sweep folder's own files: which of them the testbed may replace, and the temporaries
-a killed run left behind.
-
-- :func:`check_name`: a folder name the system can take (a 300-character name is one
-  line, "the name is too long", not a traceback).
-- :func:`remove_stale_temporaries`: the hidden temporaries of files.atomic_path /
-  atomic_file (``.NAME.<pid>-<8 hex>.part``) of the files this package writes in a sweep
-  folder, left by a ``kill -9``, are removed by the next run on the folder: only those
-  names, only regular files, and only where the process that made them is gone.
-- :func:`check_owned` / :func:`write_owned`: a file beside the results that the testbed
-  writes (``results.csv``) is replaced only where the folder's manifest (MANIFEST) says
-  the testbed wrote it, with those very bytes (its SHA-256): a user's own file of that
-  name, or ours changed since, is never overwritten.
+"""A sweep folder's own files: a name the system can take (:func:`check_name`), the hidden
+temporaries (``.NAME.<pid>-<8 hex>.part``) a ``kill -9`` left, removed by the next run where
+their process is gone (:func:`remove_stale_temporaries`), and ``results.csv``, replaced only
+where the folder's manifest lists its very bytes as the testbed's (:func:`write_owned`): a
+user's own file of that name, or ours changed since, is never overwritten.
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import hashlib
 import json
@@ -29,19 +22,17 @@ __all__ = ["MANIFEST", "check_name", "remove_stale_temporaries", "check_owned", 
 
 MANIFEST = ".qc-mujoco-sweep.json"  # {"written_by": "qc-mujoco", "files": {name: [sha256, ...]}}
 NAME_MAX = 255  # bytes in one path component (Linux, macOS)
-# The names files.temp_name gives the temporaries of the files written in a sweep folder:
-# in DIR/results/ the parts, in DIR/ the spec, the CSV export and the manifest.
+# files.temp_name's temporaries: of the parts in DIR/results/; the spec, CSV and manifest in DIR/.
 _PID = r"(?P<pid>\d+)-[0-9a-f]{8}\.part"
 TEMPORARIES = {
     "results": re.compile(rf"^\.part-[0-9a-f]{{16}}\.parquet\.{_PID}$"),
     "": re.compile(rf"^\.(spec\.toml|results\.csv|{re.escape(MANIFEST)})\.{_PID}$"),
 }
-_HASH_BLOCK = 1 << 20
 
 
 def check_name(path: str | os.PathLike, *, what: str) -> Path:
-    """``path`` as a Path, QcError "WHAT 'PATH': the name is too long" where a component
-    (or the whole) is longer than the system takes, or the path cannot be looked up."""
+    """``path`` as a Path; QcError "WHAT 'PATH': the name is too long" (one line, not a
+    traceback) or why it cannot be looked up."""
     name = os.fspath(path)
     if any(len(os.fsencode(part)) > NAME_MAX for part in Path(name).parts):
         raise QcError(f"{what} {name!r}: the name is too long (at most {NAME_MAX} bytes per folder name)")
@@ -57,20 +48,18 @@ def check_name(path: str | os.PathLike, *, what: str) -> Path:
 
 
 def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
     try:
-        os.kill(pid, 0)
+        os.kill(pid, 0)  # this process's own pid too
     except ProcessLookupError:
         return False
     except OSError:  # it exists, another user's
-        return True
+        pass
     return True
 
 
 def remove_stale_temporaries(out: str | os.PathLike) -> list[Path]:
-    """Remove the testbed's temporaries in the sweep folder ``out`` (TEMPORARIES) whose
-    process is gone; returns the paths removed. Nothing else is touched."""
+    """Remove the regular files named as TEMPORARIES in ``out`` whose process is gone; returns
+    their paths."""
     removed = []
     for sub, pattern in TEMPORARIES.items():
         folder = Path(out) / sub
@@ -83,22 +72,16 @@ def remove_stale_temporaries(out: str | os.PathLike) -> list[Path]:
             if m is None or _alive(int(m.group("pid"))):
                 continue
             path = folder / name
-            try:
-                if not os.path.isfile(path) or os.path.islink(path):
-                    continue
-                os.unlink(path)
-                removed.append(path)
-            except OSError:
-                continue
+            with contextlib.suppress(OSError):
+                if os.path.isfile(path) and not os.path.islink(path):
+                    os.unlink(path)
+                    removed.append(path)
     return removed
 
 
 def sha256_of(path: str | os.PathLike) -> str:
-    digest = hashlib.sha256()
     with open(path, "rb") as f:
-        while block := f.read(_HASH_BLOCK):
-            digest.update(block)
-    return digest.hexdigest()
+        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 def _manifest(out: Path) -> dict:
@@ -108,9 +91,8 @@ def _manifest(out: Path) -> dict:
     except (OSError, ValueError):
         return {}
     listed = data.get("files") if isinstance(data, dict) and data.get("written_by") == "qc-mujoco" else None
-    if not isinstance(listed, dict):
-        return {}
-    return {k: [h for h in v if isinstance(h, str)] for k, v in listed.items() if isinstance(v, list)}
+    return {k: [h for h in v if isinstance(h, str)] for k, v in listed.items()
+            if isinstance(v, list)} if isinstance(listed, dict) else {}
 
 
 def _write_manifest(out: Path, listed: dict) -> None:
@@ -120,17 +102,16 @@ def _write_manifest(out: Path, listed: dict) -> None:
 
 
 def check_owned(out: str | os.PathLike, name: str) -> Path:
-    """The path of ``name`` in ``out``, QcError unless the testbed may write it: nothing is
-    there, or a regular file whose bytes the manifest lists as written by the testbed."""
-    out = Path(out)
-    path = out / name
+    """The path of ``name`` in ``out``; QcError unless nothing is there or a regular file whose
+    bytes the manifest lists."""
+    path = Path(out) / name
     if not os.path.lexists(path):
         return path
     if os.path.islink(path) or not path.is_file():
         raise QcError(f"refusing to replace {path}: it is not a regular file the testbed wrote; "
                       f"move it, then run the report again")
     try:
-        ours = sha256_of(path) in _manifest(out).get(name, [])
+        ours = sha256_of(path) in _manifest(path.parent).get(name, [])
     except OSError as exc:
         raise QcError(f"cannot read {path}: {exc.strerror or exc}") from None
     if not ours:
@@ -140,13 +121,11 @@ def check_owned(out: str | os.PathLike, name: str) -> Path:
 
 
 def write_owned(out: str | os.PathLike, name: str, write) -> Path:
-    """Write ``name`` in ``out`` atomically, ``write(tmp_path)`` writing its content, and
-    record its SHA-256 in the manifest (check_owned first). The manifest lists the new
-    bytes before they replace the old ones, so that a kill at any moment leaves a file the
-    next report may replace."""
-    out = Path(out)
+    """Write ``name`` in ``out`` atomically (``write(tmp_path)``) after check_owned, its SHA-256
+    in the manifest before the bytes replace the old ones: a kill at any moment leaves a
+    file the next report may replace."""
     path = check_owned(out, name)
-    listed = _manifest(out)
+    listed = _manifest(path.parent)
     old = listed.get(name, [])
     with files.atomic_path(path, what=name) as tmp:
         write(tmp)
@@ -154,6 +133,6 @@ def write_owned(out: str | os.PathLike, name: str, write) -> Path:
             new = sha256_of(tmp)
         except OSError as exc:
             raise QcError(f"cannot write {path}: {exc.strerror or exc}") from None
-        _write_manifest(out, {**listed, name: sorted({*old, new})})
-    _write_manifest(out, {**listed, name: [new]})
+        _write_manifest(path.parent, {**listed, name: sorted({*old, new})})
+    _write_manifest(path.parent, {**listed, name: [new]})
     return path

@@ -1,10 +1,7 @@
 """``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a
-heatmap over the first two axes, the Pareto front of two metrics) and DIR/results.csv.
-
-Every number in the text is computed from the stored table. Nothing but the testbed's own
-files is written: DIR/report/ under the report folders' manifest rule (qc_mujoco.fileio.report),
-DIR/results.csv only where it is absent or the testbed wrote it (sweep.folder), both
-checked before any work.
+heatmap over the first two axes, the Pareto front of two metrics) and DIR/results.csv, every
+number from the stored table. Only the testbed's own files are replaced (fileio.report's and
+sweep.folder's manifest rules), both checked before any work.
 """
 
 from __future__ import annotations
@@ -41,9 +38,8 @@ def _check_metric(table: pa.Table, name: str, what: str) -> None:
 
 
 def write_report(out, *, metric: str | None = None, pareto: tuple | None = None, what: str = "DIR") -> Path:
-    """Write DIR/report/ and DIR/results.csv for the sweep in ``out``; returns report.md.
-    ``what`` names ``out`` in messages. A results.csv the testbed did not write, or a
-    report/ folder that is not the testbed's, is refused (QcError) before any work."""
+    """Write DIR/report/ and DIR/results.csv for the sweep in ``out`` (``what`` in messages);
+    returns report.md."""
     store = ResultStore(out, what=what)
     out = store.out
     spec = parse_spec(store.spec_source(), origin=str(out / "spec.toml"))
@@ -53,13 +49,11 @@ def write_report(out, *, metric: str | None = None, pareto: tuple | None = None,
     table = store.read()
     if table.num_rows == 0:
         raise QcError(f"{out}: no results stored yet")
-    metric = metric or DEFAULT_METRIC
-    pareto = tuple(pareto or DEFAULT_PARETO)
+    metric, pareto = metric or DEFAULT_METRIC, tuple(pareto or DEFAULT_PARETO)
     ok_table = table.filter(pc.equal(table.column("status"), STATUS_OK))
     if ok_table.num_rows:
-        _check_metric(ok_table, metric, "--metric")
-        for name in pareto:
-            _check_metric(ok_table, name, "--pareto")
+        for name, option in ((metric, "--metric"), *((n, "--pareto") for n in pareto)):
+            _check_metric(ok_table, name, option)
     folder.write_owned(out, CSV_NAME, lambda tmp: pacsv.write_csv(table, tmp))
 
     status = analysis.column(table, "status")
@@ -123,19 +117,19 @@ def _per_axis(rep, spec, table, metric) -> None:
         ax.plot(pos, g.median, "-", color="k", lw=1.5, label="median")
         if not analysis.is_numeric(x):
             ax.set_xticks(pos, g.labels)
-        ax.set_xlabel(axis)
-        ax.set_ylabel(metric)
-        _log_if_wide(ax, y)
-        ax.legend(fontsize=8)
+        _finish(ax, axis, metric, y)
         rep.figure(f"{metric}_vs_{axis}", fig, caption=f"{metric} against {axis}",
                    data={"labels": list(g.labels), "median": g.median, "min": g.lo, "max": g.hi,
                          "count": g.count})
 
 
-def _log_if_wide(ax, y) -> None:
+def _finish(ax, xlabel: str, ylabel: str, y) -> None:
+    """Labels, a legend, and a log y axis where ``y`` spans more than 30x."""
+    ax.set(xlabel=xlabel, ylabel=ylabel)
     f = y[np.isfinite(y)]
     if f.size and f.min() > 0 and f.max() / f.min() > 30:
         ax.set_yscale("log")
+    ax.legend(fontsize=8)
 
 
 def _heatmap(rep, spec, table, metric) -> None:
@@ -148,12 +142,10 @@ def _heatmap(rep, spec, table, metric) -> None:
     im = ax.imshow(grid, aspect="auto", origin="lower", cmap="viridis")
     ax.set_xticks(range(len(lb)), lb, rotation=45 if len(lb) > 4 else 0)
     ax.set_yticks(range(len(la)), la)
-    ax.set_xlabel(b)
-    ax.set_ylabel(a)
-    for i in range(len(la)):
-        for j in range(len(lb)):
-            if math.isfinite(grid[i, j]):
-                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+    ax.set(xlabel=b, ylabel=a)
+    for (i, j), v in np.ndenumerate(grid):
+        if math.isfinite(v):
+            ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
     fig.colorbar(im, ax=ax, label=f"median {metric}")
     rep.text(f"## `{metric}` over `{a}` x `{b}`\n\nMedian over the other axes in each cell.")
     rep.figure(f"{metric}_heatmap_{a}_{b}", fig, caption=f"median {metric} over {a} and {b}",
@@ -170,10 +162,7 @@ def _pareto(rep, spec, table, names) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(x, y, "o", alpha=0.4, ms=4, label="runs")
     ax.plot(x[front], y[front], "-o", color="#d62728", ms=5, label="Pareto front")
-    ax.set_xlabel(xn)
-    ax.set_ylabel(yn)
-    _log_if_wide(ax, y)
-    ax.legend(fontsize=8)
+    _finish(ax, xn, yn, y)
     rep.text(f"## Pareto front: `{xn}` against `{yn}` (both smaller is better)\n\n"
              f"{front.size} of {table.num_rows} runs are on the front"
              + (f"; the first {MAX_LISTED} by `{xn}`:" if front.size > MAX_LISTED else ":"))

@@ -1,5 +1,5 @@
 """One sweep run as one table row (:class:`RunRecord`), read generically from the graded
-comparison, so that a field it gains becomes a column without a change here."""
+comparison: a field it gains becomes a column without a change here."""
 
 from __future__ import annotations
 
@@ -24,20 +24,11 @@ _SKIP = {"channels", "findings"}
 
 @dataclass(frozen=True)
 class RunRecord:
-    """The outcome of one run (what a worker sends back).
-
-    Attributes:
-      run_id, index: from the RunConfig.
-      status: 'ok' or 'failed'.
-      error: the exception's type and message for a failed run ('' when ok).
-      verdict: compare.VERDICTS, '' when failed.
-      metrics: column -> number or bool (flat; see metrics_from_comparison).
-      wall_time_s: seconds for the whole run on its worker (prepare, engine, grading).
-      engine_wall_time_s: seconds in MuJoCo's rollout (the run's share of its batch).
-      worker: host name of the machine that ran it.
-      provenance: versions and model hash (runner.provenance), column -> text; a run
-        over a road file adds ``road_sha256``, the SHA-256 of the file's bytes (to_row).
-    """
+    """The outcome of one run (what a worker sends back): ``status`` 'ok' or 'failed' (then
+    ``error``: the exception's type and message), ``verdict`` (compare.VERDICTS, '' when
+    failed), flat ``metrics`` (metrics_from_comparison), ``wall_time_s`` the whole run on its
+    worker (prepare, engine, grading) and ``engine_wall_time_s`` its share of the rollout [s],
+    ``worker`` the host name, ``provenance`` (runner.provenance) column -> text."""
 
     run_id: str
     index: int
@@ -51,9 +42,10 @@ class RunRecord:
     provenance: dict = field(default_factory=dict)
 
     def to_row(self, config: RunConfig) -> dict:
-        """Column -> value: run_id, index, every axis value, status, verdict, metrics,
-        timings, provenance (vectors such as solref as space-separated text)."""
-        row = {"run_id": self.run_id, "index": self.index}
+        """Column -> value: run_id, index (``config``'s: a cached record may come from another
+        sweep), axis values (vectors as space-separated text), status, verdict, metrics,
+        timings, ``prov_*`` (a road file's SHA-256 as prov_road_sha256)."""
+        row = {"run_id": self.run_id, "index": config.index}
         row.update({name: _cell(v) for name, v in config.axes})
         row.update(status=self.status, error=self.error, verdict=self.verdict)
         row.update(self.metrics)
@@ -69,12 +61,10 @@ def _cell(v):
 
 
 def metrics_from_comparison(comparison) -> dict:
-    """Flat metrics of a compare.Comparison: ``<channel>_nrmse`` and ``<channel>_max_abs_error``
-    per channel, ``worst_displacement_nrmse`` (the largest displacement NRMSE), and every
-    other field flattened by name: scalars as they are (``tolerance``), dataclasses and
-    dicts field by field (``contact_lift_off``, ``budget_wheel_disp_contact``,
-    ``linear_model_channels_body_disp``, ``flights_landing_time_error_s``), sequences by
-    their length (``flights_engine_flights_count``)."""
+    """Flat metrics of a compare.Comparison: ``<channel>_<metric>`` per channel,
+    ``worst_displacement_nrmse``, and every other field by name: scalars as they are,
+    dataclasses and dicts field by field (``contact_lift_off``), sequences by their length
+    (``flights_engine_flights_count``), arrays left out."""
     out: dict = {}
     for name, m in comparison.channels.items():
         for metric in CHANNEL_METRICS:
@@ -114,8 +104,8 @@ def _flatten(out: dict, key: str, value, *, depth: int) -> None:
 
 
 def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:
-    """The row of a graded runner.RunResult: the comparison's metrics, the run's simulated
-    duration_s, timestep_s and nstep, and ``extra`` columns."""
+    """The record of a graded runner.RunResult: its metrics, duration_s, timestep_s, nstep
+    and ``extra`` columns."""
     metrics = metrics_from_comparison(result.comparison)
     metrics.update(duration_s=float(result.scenario.duration), timestep_s=float(result.timestep),
                    nstep=float(result.t.size - 1))
@@ -127,7 +117,7 @@ def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: 
 
 
 def failed_record(config: RunConfig, exc: BaseException, *, wall_time_s: float) -> RunRecord:
-    """The row of a run that raised ``exc``."""
+    """The record of a run that raised ``exc``."""
     message = " ".join(str(exc).split()) or "(no message)"
     return RunRecord(run_id=config.run_id, index=config.index, status=STATUS_FAILED,
                      error=f"{type(exc).__name__}: {message}", wall_time_s=float(wall_time_s),

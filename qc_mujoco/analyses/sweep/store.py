@@ -1,17 +1,7 @@
-"""A sweep's results on disk: ``DIR/results/part-*.parquet``, one row per run, each part
-written atomically (a hidden temporary file renamed into place), so that a sweep killed at
-any moment leaves only whole parts; and ``DIR/spec.toml``, the spec the results belong to.
-
-Every part has the same columns (the union of all rows'; a part written before a new column
-appeared, e.g. one of failed runs only, is rewritten with it as nulls), so that
-``pyarrow.dataset.dataset(DIR / "results")`` reads them all; :meth:`ResultStore.read` gives
-one table sorted by run index.
-
-A part that is not a readable Parquet file (truncated, damaged) is skipped with one line on
-stderr naming it; its runs count as not stored, so the next sweep on the folder runs them
-again, after moving the part aside to a hidden name (:meth:`ResultStore.set_aside`) where
-Parquet readers do not look. Temporaries a killed sweep left are removed by the next one
-(sweep.folder.remove_stale_temporaries).
+"""A sweep's results: ``DIR/spec.toml`` and ``DIR/results/part-*.parquet``, one row per run,
+each part written atomically (a killed sweep leaves only whole parts), all with the same
+columns (``pyarrow.dataset.dataset(DIR / "results")`` reads them). An unreadable part is
+skipped with one line on stderr; the next sweep moves it aside and runs its runs again.
 """
 
 from __future__ import annotations
@@ -43,8 +33,7 @@ def _warn(message: str) -> None:
 
 
 def _atomic_write(path: Path, write) -> None:
-    """write(tmp) to a hidden temporary (pyarrow's discovery skips it), renamed to ``path``."""
-    with files.atomic_path(path, what="sweep results") as tmp:
+    with files.atomic_path(path, what="sweep results") as tmp:  # hidden: pyarrow's discovery skips it
         write(tmp)
 
 
@@ -58,10 +47,8 @@ def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
 
 
 class ResultStore:
-    """The results folder of one sweep (``out``), created on first use (:meth:`bind`).
-
-    ``what`` names the folder in messages ('--out'); ``warn`` takes each one-line warning
-    (an unreadable part), by default printed on stderr."""
+    """The results folder of one sweep (``out``), created by :meth:`bind`; ``what`` names it in
+    messages, ``warn`` takes each one-line warning (default: stderr)."""
 
     def __init__(self, out: str | os.PathLike, *, what: str = "--out", warn=None):
         self.out = folder.check_name(out, what=what)
@@ -72,8 +59,7 @@ class ResultStore:
         self._bad: dict[Path, str] = {}  # unreadable part -> why
 
     def check(self, spec_source: str) -> None:
-        """QcError unless ``out`` can be (or is) the folder of the spec whose text is
-        ``spec_source``; creates nothing."""
+        """QcError unless ``out`` can be (or is) the folder of the spec ``spec_source``."""
         if os.path.lexists(self.out) and not self.out.is_dir():
             raise QcError(f"{self.what} {self.out}: is a file, not a folder")
         stored = self.out / SPEC
@@ -89,9 +75,8 @@ class ResultStore:
             raise QcError(f"{self.what} {self.out}: its {RESULTS} is not a folder; give a new folder")
 
     def bind(self, spec_source: str) -> None:
-        """Make ``out`` the folder of the spec whose text is ``spec_source``: written the
-        first time, refused (QcError) if ``out`` holds another spec's results (:meth:`check`).
-        Removes the temporaries a killed run left in it."""
+        """Make ``out`` the folder of the spec ``spec_source`` (after :meth:`check`), and remove
+        the temporaries a killed run left in it."""
         self.check(spec_source)
         stored = self.out / SPEC
         try:
@@ -103,7 +88,7 @@ class ResultStore:
         folder.remove_stale_temporaries(self.out)
 
     def spec_source(self) -> str:
-        """The text of the folder's spec.toml; QcError where there is none or it cannot be read."""
+        """The text of the folder's spec.toml, else QcError."""
         path = self.out / SPEC
         if not path.is_file():
             raise QcError(f"{self.out}: no sweep here (no {SPEC}); run `qc-mujoco sweep SPEC --out {self.out}` first")
@@ -113,20 +98,15 @@ class ResultStore:
             raise QcError(f"{self.what} {self.out}: cannot read its {SPEC}: {getattr(exc, 'strerror', None) or exc}") from None
 
     def parts(self) -> list[Path]:
-        """The complete, readable parts, sorted by name (an unreadable one is skipped with
-        one warning naming it; see :meth:`unreadable`)."""
+        """The readable parts, sorted by name (an unreadable one warned about once)."""
         if not self.results.is_dir():
             return []
         found = sorted(p for p in self.results.glob("part-*.parquet") if not p.name.startswith("."))
         return [p for p in found if p not in self._bad and self._read(pq.read_metadata, p) is not None]
 
-    def unreadable(self) -> dict[Path, str]:
-        """The parts found unreadable so far: path -> why."""
-        return dict(self._bad)
-
     def set_aside(self) -> list[Path]:
-        """Move every unreadable part to a hidden name beside it (``.NAME.unreadable``, never
-        over another file), where Parquet readers do not look; returns the new names."""
+        """Move every unreadable part to a new hidden name beside it (``.NAME.unreadable``);
+        returns the new names."""
         self.parts()
         moved = []
         for part in list(self._bad):
@@ -146,36 +126,30 @@ class ResultStore:
         return moved
 
     def write_part(self, rows: list[dict]) -> Path:
-        """Write ``rows`` (column -> value) as one new part, atomically; returns its path.
-        The part's name hashes its run_ids, so the same runs always land in the same file."""
+        """Write ``rows`` (column -> value) as one part named by a hash of its run_ids."""
         ids = "".join(sorted(r["run_id"] for r in rows))
         path = self.results / f"part-{hashlib.sha256(ids.encode()).hexdigest()[:16]}.parquet"
         table = pa.Table.from_pylist(rows)
-        schema = self._common_schema(table.schema)
-        table = _conform(table, schema)
+        table = _conform(table, self._common_schema(table.schema))
         _atomic_write(path, lambda p: pq.write_table(table, p))
         return path
 
     def _common_schema(self, new: pa.Schema) -> pa.Schema:
-        """The union of the stored parts' schemas and ``new``; parts lacking a column of it
-        are rewritten (atomically) with that column as nulls."""
+        """The union of the parts' schemas and ``new``; parts lacking a column are rewritten."""
         if self._schema is None:
             schemas = [s for s in (self._read(pq.read_schema, p) for p in self.parts()) if s is not None]
             self._schema = pa.unify_schemas(schemas, promote_options="permissive") if schemas else new
         union = pa.unify_schemas([self._schema, new], promote_options="permissive")
         if not union.equals(self._schema):
-            for part in self.parts():
-                schema = self._read(pq.read_schema, part)
-                if schema is not None and not schema.equals(union):
-                    table = self._read(pq.read_table, part)
-                    if table is not None:
-                        padded = _conform(table, union)
-                        _atomic_write(part, lambda p: pq.write_table(padded, p))
+            for part, table in self._tables():
+                if not table.schema.equals(union):
+                    padded = _conform(table, union)
+                    _atomic_write(part, lambda p: pq.write_table(padded, p))
         self._schema = union
         return union
 
     def _read(self, reader, part: Path):
-        """reader(part), or None (with one warning, the part marked unreadable) when it fails."""
+        """reader(part), or None (the part marked unreadable, warned once) when it fails."""
         try:
             return reader(part)
         except _BAD as exc:
@@ -185,40 +159,33 @@ class ResultStore:
                            f"its runs count as not stored (a sweep on this folder runs them again)")
             return None
 
+    def _tables(self, columns=None):
+        """(part, table) of every readable part."""
+        for part in self.parts():
+            if (t := self._read(lambda p: pq.read_table(p, columns=columns), part)) is not None:
+                yield part, t
+
     def stored(self) -> dict[str, str]:
         """run_id -> status of every stored run."""
-        out = {}
-        for part in self.parts():
-            t = self._read(lambda p: pq.read_table(p, columns=["run_id", "status"]), part)
-            if t is None:
-                continue
-            out.update(zip(t.column("run_id").to_pylist(), t.column("status").to_pylist()))
-        return out
+        return {run_id: status for _, t in self._tables(["run_id", "status"])
+                for run_id, status in zip(t.column("run_id").to_pylist(), t.column("status").to_pylist())}
 
     def drop_failed(self) -> int:
-        """Remove the failed rows from every part (each part rewritten atomically, or
-        deleted when nothing is left); returns how many were removed."""
+        """Remove the failed rows from every part (a part left empty is deleted); returns how many."""
         removed = 0
-        for part in self.parts():
-            t = self._read(pq.read_table, part)
-            if t is None:
-                continue
-            keep = pc.not_equal(t.column("status"), STATUS_FAILED)
-            n_keep = pc.sum(keep.cast(pa.int64())).as_py() or 0
-            if n_keep == t.num_rows:
-                continue
-            removed += t.num_rows - n_keep
-            if n_keep == 0:
+        for part, t in self._tables():
+            kept = t.filter(pc.not_equal(t.column("status"), STATUS_FAILED))
+            removed += t.num_rows - kept.num_rows
+            if kept.num_rows == 0:
                 part.unlink()
-            else:
-                kept = t.filter(keep)
+            elif kept.num_rows < t.num_rows:
                 _atomic_write(part, lambda p: pq.write_table(kept, p))
         self._schema = None
         return removed
 
     def read(self) -> pa.Table:
-        """Every stored row, one table sorted by index (columns unified across parts)."""
-        tables = [t for t in (self._read(pq.read_table, p) for p in self.parts()) if t is not None]
+        """Every stored row, one table sorted by index."""
+        tables = [t for _, t in self._tables()]
         if not tables:
             return pa.table({"run_id": pa.array([], pa.string()), "index": pa.array([], pa.int64())})
         table = pa.concat_tables(tables, promote_options="permissive")
