@@ -1,11 +1,13 @@
-"""Engines benchmark (issue 18): per engine x precision on the default pothole cut short,
-agreement with MuJoCo C, the exact reference's NRMSE through the testbed's own grading, the
-JIT time, the cost per step of one world and per world-step in a batch.
+"""Engines benchmark (issue 18): per engine x precision on the pothole, agreement with MuJoCo C,
+the exact reference's NRMSE through the testbed's own grading, the JIT / kernel-compile time,
+the cost per step of one world and per world-step in batches of --worlds worlds; then the
+default pothole run (what `qc-mujoco run --engine NAME` simulates) against C's time.
 
-Run: python benchmarks/bench_engines.py [--duration 1.0] [--batch 64]
-     (needs pip install -e '.[mjx]' for the MJX rows; they are left out without it)
-Prints one row per engine x precision; measures whatever device JAX finds (CPU here; on a
-GPU pass larger --batch values, e.g. --batch 64 1024 4096).
+Run: python benchmarks/bench_engines.py [--duration 1.0] [--worlds 64] [--engines mujoco mjx warp]
+     (the MJX and Warp rows need pip install -e '.[mjx]' / '.[warp]'; they are left out without)
+Measures whatever device each engine finds. On CPU Warp is launch-bound (~54 ms a step whatever
+the batch): give it --warp-duration 0.3 and leave it out of --full; on a GPU pass
+--worlds 64 1024 4096 10000.
 """
 
 from __future__ import annotations
@@ -27,45 +29,81 @@ def timed(fn):
     return out, time.perf_counter() - start
 
 
+def worlds(run: engine.EngineRun, n: int) -> list[engine.EngineRun]:
+    """``n`` runs of ``run``'s model at speeds 0.1% apart: one batch of distinct worlds."""
+    return [engine.EngineRun(run.built, run.inputs, x0=run.x0, speed=run.speed * (1 + 1e-3 * k))
+            for k in range(n)]
+
+
+def rows(name: str, eng, args) -> None:
+    """One row per precision of ``eng`` on the short pothole."""
+    duration = args.warp_duration if name == "warp" and args.warp_duration else args.duration
+    sc = scenarios.make("pothole", speed=args.speed, duration=duration)
+    run = runner.prepare("ev", sc, integrator=args.integrator)
+    steps = run.inputs.t.size - 1
+    c = engine.run_batch([run], nthread=1)[0]
+    for precision in [p for p in eng.precisions if p in args.precisions]:
+        _, t_first = timed(lambda: eng.run_batch([run], precision=precision, nthread=1)[0])
+        again = eng.run_batch([run], precision=precision, nthread=1)[0]
+        graded = runner.run_prepared("ev", sc, run, eng=again, engine=name, precision=precision)
+        worst = max(float(np.max(np.abs(again.channels[n] - c.channels[n]))) for n in DISPLACEMENTS)
+        per_world = []
+        for b in args.worlds:
+            batch = worlds(run, b)
+            eng.run_batch(batch, precision=precision)  # compiles (MJX) or warms up
+            _, wall = timed(lambda: eng.run_batch(batch, precision=precision))
+            per_world.append(wall / (b * steps) * 1e6)
+        print(f"{name:8s} {precision:9s} {duration:5.2g} {worst:9.2e} "
+              f"{graded.comparison.channels['body_disp'].nrmse:10.3%} {graded.verdict:7s} "
+              f"{max(0.0, t_first - again.wall_time_s):7.1f} {again.wall_time_s / steps * 1e6:9.1f}"
+              + "".join(f" {w:13.1f}" for w in per_world))
+
+
+def full_run(names: list[str]) -> None:
+    """The default pothole (scenarios.make('pothole'), its default setting) per engine's default
+    precision: engine seconds after the first call, the first call's extra (JIT), the ratio to C."""
+    sc = scenarios.make("pothole")
+    run = runner.prepare("ev", sc)
+    print(f"\ndefault pothole: {run.inputs.t.size - 1} steps of {run.built.integrator} at "
+          f"{run.built.timestep * 1e3:g} ms (ev)")
+    c = min(engine.run_batch([run], nthread=1)[0].wall_time_s for _ in range(3))
+    print(f"{'mujoco':8s} engine {c:8.3f} s")
+    for name in names:
+        eng, precision = engines.resolve(name)
+        _, first = timed(lambda: eng.run_batch([run], precision=precision))
+        again = eng.run_batch([run], precision=precision)[0].wall_time_s
+        print(f"{name:8s} engine {again:8.3f} s ({again / c:.1f}x C), first call {first:.1f} s "
+              f"(JIT {max(0.0, first - again):.1f} s), {precision}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=1.0, help="simulated seconds [s] (default 1)")
+    ap.add_argument("--warp-duration", type=float, default=None,
+                    help="Warp's simulated seconds (default --duration)")
     ap.add_argument("--speed", type=float, default=2.0, help="carriage speed [m/s] (default 2)")
     ap.add_argument("--integrator", default=None, help="default: the scenario's (Euler)")
-    ap.add_argument("--batch", type=int, nargs="+", default=[64], help="batch sizes (default 64)")
+    ap.add_argument("--worlds", "--batch", type=int, nargs="+", default=[64], help="batch sizes (default 64)")
+    ap.add_argument("--engines", nargs="+", default=list(engines.ENGINES), help="engines (default all)")
+    ap.add_argument("--precisions", nargs="+", default=list(engines.PRECISIONS),
+                    help="precisions (default all)")
+    ap.add_argument("--full", nargs="*", default=None, metavar="ENGINE",
+                    help="also time the default pothole run for these engines (default: mjx)")
     args = ap.parse_args()
-    sc = scenarios.make("pothole", speed=args.speed, duration=args.duration)
-    run = runner.prepare("ev", sc, integrator=args.integrator)
-    steps = run.inputs.t.size - 1
-    print(f"pothole {args.speed:g} m/s, {args.duration:g} s: {steps} steps of {run.built.integrator} at "
-          f"{run.built.timestep * 1e3:g} ms (ev)")
-    c = engine.run_batch([run], nthread=1)[0]
+    print(f"pothole {args.speed:g} m/s, ev, {args.integrator or 'the scenario default'}")
+    print(f"{'engine':8s} {'precision':9s} {'T [s]':>5s} {'vs C [m]':>9s} {'body NRMSE':>10s} {'verdict':7s} "
+          f"{'JIT [s]':>7s} {'us/step':>9s}" + "".join(f" {'us/wstep@' + str(b):>13s}" for b in args.worlds))
     devices = []
-    header = (f"{'engine':8s} {'precision':9s} {'vs C [m]':>9s} {'body NRMSE':>10s} {'verdict':7s} {'JIT [s]':>7s} "
-              f"{'us/step':>8s}" + "".join(f" {'us/wstep@' + str(b):>13s}" for b in args.batch))
-    print(header)
-    for name, eng in engines.ENGINES.items():
+    for name in args.engines:
+        eng = engines.ENGINES[name]
         if not eng.available():
             print(f"{name:8s} (not installed: pip install -e '.[{name}]')")
             continue
-        for precision in eng.precisions:
-            _, t_first = timed(lambda: eng.run_batch([run], precision=precision)[0])
-            again, t_again = timed(lambda: eng.run_batch([run], precision=precision)[0])
-            graded = runner.run_prepared("ev", sc, run, eng=again)
-            worst = max(float(np.max(np.abs(again.channels[n] - c.channels[n]))) for n in DISPLACEMENTS)
-            per_world = []
-            for b in args.batch:
-                batch = [engine.EngineRun(run.built, run.inputs, x0=run.x0, speed=run.speed * (1 + 1e-3 * k))
-                         for k in range(b)]
-                eng.run_batch(batch, precision=precision)  # compiles (MJX) or warms up
-                _, wall = timed(lambda: eng.run_batch(batch, precision=precision))
-                per_world.append(wall / (b * steps) * 1e6)
-            jit = max(0.0, t_first - t_again)
-            print(f"{name:8s} {precision:9s} {worst:9.2e} {graded.comparison.channels['body_disp'].nrmse:10.3%} "
-                  f"{graded.verdict:7s} {jit:7.1f} {again.wall_time_s / steps * 1e6:8.1f}"
-                  + "".join(f" {w:13.1f}" for w in per_world))
+        rows(name, eng, args)
         devices.append(f"{name} {eng.version()} on {eng.device()}")
     print("; ".join(devices))
+    if args.full is not None:
+        full_run([n for n in (args.full or ["mjx"]) if engines.ENGINES[n].available()])
 
 
 if __name__ == "__main__":

@@ -1,18 +1,9 @@
-"""Argument types, one rule for every argument of the Python API (``qc.run``,
-``qc.make_scenario``) and of what it calls (scenarios.make, runner.prepare):
-
-- a number is a real number: an int, a float or a numpy real (``numbers.Real``), never a
-  bool (``True`` is an int to Python, not a speed) and never a str: ``speed="2.0"`` is
-  refused, not converted, so that a value read from a file or a form without its type
-  fails where it is given, not as a TypeError deep inside numpy;
-- a whole number is an int or a numpy integer, never a bool, a float or a str;
-- a name is a str from a fixed list (an unknown one lists those that exist);
-- a path is a str or an ``os.PathLike``.
-
-Each check raises :class:`qc_mujoco.errors.QcError` (one line) naming the argument, what is
-allowed and what arrived, and returns the value in its canonical type (float, int, str).
-Ranges are checked where the values are used (scenarios, runner, model), by :func:`number`
-for a real number in a range.
+"""Argument types, one rule for every argument of the Python API (qc.run, qc.make_scenario)
+and what it calls: a number is a real (int, float, numpy real), never a bool or a str (a value
+read without its type fails where it is given, not deep inside numpy); a whole number an int
+or numpy integer; a name a str from a fixed list; a path a str or os.PathLike. Each check
+raises a one-line QcError naming the argument, what is allowed and what arrived, and returns
+the value in its canonical type. Ranges are checked where the values are used (:func:`number`).
 """
 
 from __future__ import annotations
@@ -40,8 +31,7 @@ def describe(value) -> str:
 
 
 def real(arg: str, value, unit: str = "") -> float:
-    """``value`` as a float, or QcError "ARG must be a number [UNIT] (int or float, not
-    bool or str), got VALUE (TYPE)". The range is the caller's to check."""
+    """``value`` as a float, or QcError "ARG must be a number [UNIT] (int or float, ...)"."""
     if not is_real(value):
         unit_s = f" [{unit}]" if unit else ""
         raise QcError(f"{arg} must be a number{unit_s} (int or float, not bool or str), got {describe(value)}")
@@ -50,10 +40,9 @@ def real(arg: str, value, unit: str = "") -> float:
 
 def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
            nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    """``value`` as a float: a real number (:func:`real`: not bool, not str), finite,
-    in the range given (``lo`` excluded unless not ``lo_open``, ``hi`` included), non-zero
-    if asked, at least ``floor`` in magnitude if given; else a QcError naming ``name``, the
-    range and ``unit``."""
+    """``value`` as a finite float (:func:`real`) in the range (``lo`` excluded unless not
+    ``lo_open``, ``hi`` included), non-zero if asked, at least ``floor`` in magnitude if
+    given; else a QcError naming ``name``, the range and ``unit``."""
     value = real(name, value, unit)
     bad = not math.isfinite(value) or (nonzero and value == 0.0)
     if lo is not None:
@@ -83,8 +72,7 @@ def whole(arg: str, value, *, lo: int | None = None, hi: int | None = None) -> i
 
 
 def name(kind: str, value, allowed) -> str:
-    """``value`` if it is a str among ``allowed``; UnknownNameError listing them otherwise
-    (``1`` and ``'1'`` are told apart by their repr)."""
+    """``value`` if a str among ``allowed``; else an UnknownNameError listing them."""
     allowed = tuple(allowed)
     if not isinstance(value, str) or value not in allowed:
         raise UnknownNameError(kind, value, allowed)

@@ -1,8 +1,6 @@
-"""``qc-mujoco run``: one scenario in MuJoCo and in the exact reference, compared.
-
-Thin: parse the options, check everything that can be checked before any simulation
-(files, parameters, geometry, memory), run through the public API (qc_mujoco.api), print.
-"""
+"""``qc-mujoco run``: one scenario in an engine and in the exact reference, compared. Thin: parse,
+check all that can be checked before any simulation (engine, files, parameters, geometry,
+memory), run through the public API (qc_mujoco.api), print."""
 
 from __future__ import annotations
 
@@ -23,7 +21,7 @@ try:
     from qc_mujoco.analyses import advice
     from qc_mujoco import api, recording
     from qc_mujoco.fileio import files, paramfile, resources, summary
-    from qc_mujoco.sim import model
+    from qc_mujoco.sim import engines, model
     from qc_mujoco.scenario import scenarios
     from qc_mujoco.pipeline import runner
     from qc_mujoco.cli._options import add_cache_options, cache_option
@@ -89,6 +87,10 @@ def register(subparsers) -> None:
                    help="simulated time [default: per scenario; road: to the end of the file]")
     p.add_argument("--tolerance", type=float, metavar="NRMSE",
                    help="displacement NRMSE bound for a pass [kinematic 0.01, terrain 0.02]")
+    p.add_argument("--engine", default="mujoco", metavar="NAME",
+                   help="the engine under test: mujoco (C), mjx or warp (pip install -e '.[mjx,warp]')")
+    p.add_argument("--precision", metavar="NAME",
+                   help="float64 or float32 [default: the engine's: float64, warp float32]")
     p.add_argument("--params", metavar="FILE.toml",
                    help="parameters from a TOML file (any subset of the fields; start from `qc-mujoco params`)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
@@ -144,6 +146,7 @@ def exit_status(verdict: str) -> int:
 
 
 def run(args) -> int:
+    engines.get(args.engine, args.precision)  # an unknown engine or precision, a missing extra: first
     overrides = paramfile.load(args.params) if args.params is not None else {}
     overrides.update(parse_overrides(args.overrides))
     params = runner.resolve_params(args.vehicle, overrides)
@@ -164,20 +167,21 @@ def run(args) -> int:
     if args.spawn:
         recording.check_viewer()
     estimate = resources.estimate(scenario, timestep, recording=not args.no_recording)
-    folder = None if args.no_recording or args.spawn else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR)
+    folder = (None if args.no_recording or args.spawn
+              else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR))
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
     try:  # runner.prepare checks the wheel and tyre geometry before simulating
         with files.terminate_as_interrupt():
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
-                             threads=runner.single_run_threads(),
-                             cache=cache)
+                             threads=runner.single_run_threads(), cache=cache, engine=args.engine,
+                             precision=args.precision)
         if not args.no_advice:  # the rungs use the run's cache
             with files.terminate_as_interrupt():
                 ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
             result = dataclasses.replace(result, settings_advice=ladder)
     except DivergenceError as exc:
-        raise QcError(_checked_divergence_hint(exc, args.vehicle, scenario, params, integrator, timestep)) from None
+        raise QcError(_checked_divergence_hint(exc, args, scenario, params, integrator, timestep)) from None
 
     with files.terminate_as_interrupt():
         recorded = _record(result, args)
@@ -211,19 +215,17 @@ DIVERGENCE_TRIES = 6
 DIVERGENCE_MAX_STEPS = 2_000_000
 
 
-def _checked_divergence_hint(exc, vehicle, scenario, params, integrator, timestep) -> str:
+def _checked_divergence_hint(exc, args, scenario, params, integrator, timestep) -> str:
     """The divergence message with a timestep that was run and did not diverge (or says none was found)."""
-    from qc_mujoco.sim import engine
-
-    message = str(exc)
-    dt = timestep
+    engine, precision = engines.resolve(args.engine, args.precision)
+    message, dt = str(exc), timestep
     for _ in range(DIVERGENCE_TRIES):
         dt /= 2
         if scenario.duration / dt > DIVERGENCE_MAX_STEPS:
             break
         try:
-            prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=dt)
-            engine.run_batch([prepared], nthread=1)
+            run = runner.prepare(args.vehicle, scenario, params=params, integrator=integrator, timestep=dt)
+            engine.run_batch([run], precision=precision, nthread=1)
         except DivergenceError:
             continue
         return f"{message}; --timestep {dt:g} runs without diverging (tried)"

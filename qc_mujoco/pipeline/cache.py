@@ -5,32 +5,22 @@ determines it, read back instead of computed (qc.run, validate, paper, sweeps, s
     key = run_key(vehicle, scenario, prepared)  # prepared = runner.prepare(vehicle, scenario)
     result = store.get(key) or store.put(key, runner.execute(vehicle, scenario, prepared))
 
-**A run's key** (:func:`run_key`) is a SHA-256 over the compiled model (its MJB bytes'
-SHA-256, ``BuiltModel.model_hash``) and its equilibrium, the inputs on the time grid, the
-engine settings, the grading rules (the Scenario), the vehicle and its QuarterCarParams,
-the versions the provenance names (and scipy's), :data:`GRADING_VERSION`, and a SHA-256 of
-the source of qc_mujoco and linear_ref (a checkout whose code changed never reads the old
-code's results, even where nobody bumped a version). **A task's key** (:func:`task_key`,
-for the executor) hashes its function's name, its arguments, the package version,
-GRADING_VERSION and the source hash.
+**A run's key** hashes the compiled model (MJB SHA-256) and its equilibrium, the inputs, the
+engine (name, version, device, precision) and its settings, the Scenario, the vehicle and its
+params, the provenance's versions (and scipy's), :data:`GRADING_VERSION` and a SHA-256 of the
+source of qc_mujoco and linear_ref (changed code never reads old results). **A task's key**
+hashes its function, arguments, the package version, GRADING_VERSION and the source hash.
+**GRADING_VERSION must be bumped whenever what a run computes changes** (for installed copies).
 
-**GRADING_VERSION must be bumped whenever what a run computes changes** (the engine, the
-references, compare.py, flights.py, findings.py, runner.py, linear_ref): the source hash
-catches it in a checkout; the constant says it for installed copies.
-
-**An entry** is one file ``run-<key>.npz`` (qc_mujoco.pipeline.codec: no pickle), written
-atomically (files.atomic_file): several processes may write at once, a reader sees a whole
-entry or none, and no lock file is left. An entry that is corrupt, of another format or
-that fails to rebuild is ignored (recomputed and rewritten); a write that fails (a full
-disk) is skipped: caching is never why a run fails.
-
-**The folder** holds a ``CACHEDIR.TAG`` (the Cache Directory Tagging standard: backup tools
-skip it) marking it as qc-mujoco's; only a new folder, an empty one or one so marked is
-used, and :func:`clear` removes only entries, by their name pattern.
+**An entry** is one ``run-<key>.npz`` (pipeline.codec: no pickle), written atomically: a reader
+sees a whole entry or none; a corrupt one is recomputed, a failed write skipped (caching is
+never why a run fails). **The folder** is marked by a ``CACHEDIR.TAG`` (backup tools skip it);
+only a new, empty or so marked folder is used, and :func:`clear` removes only entries.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
@@ -45,7 +35,8 @@ import platformdirs
 import scipy
 
 import linear_ref
-from qc_mujoco.sim import engine
+from qc_mujoco.sim import engine as sim_engine, engines
+from qc_mujoco import arguments
 from qc_mujoco.fileio import files
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
@@ -53,11 +44,11 @@ from qc_mujoco.version import __version__
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import codec
 
-__all__ = ["GRADING_VERSION", "MARKER", "CacheInfo", "RunCache", "clear", "default_folder", "digest", "info",
-           "open_cache", "run_key", "source_sha256", "task_key"]
+__all__ = ["GRADING_VERSION", "MARKER", "CacheInfo", "RunCache", "clear", "default_folder", "digest",
+           "folder_of", "info", "open_cache", "run_key", "source_sha256", "task_key"]
 
-GRADING_VERSION = 1  # bump whenever what a run computes or grades changes (see the module docstring)
-KEY_FORMAT = 1  # of what run_key hashes
+GRADING_VERSION = 2  # bump whenever what a run computes or grades changes (see the module docstring)
+KEY_FORMAT = 2  # of what run_key hashes (2: the engine's name, version, device, precision)
 MARKER = "CACHEDIR.TAG"
 _SIGNATURE = "Signature: 8a477f597d28d172789f06886806bc55"  # the Cache Directory Tagging standard's
 MARKER_TEXT = (f"{_SIGNATURE}\n# This file is a cache directory tag created by qc-mujoco: its run cache.\n"
@@ -72,15 +63,13 @@ MAX_ENTRY_BYTES = 512 * 2**20  # a result with more array data than this is not 
 
 
 def default_folder() -> Path:
-    """The user's cache folder for qc-mujoco (platformdirs: ``$XDG_CACHE_HOME/qc-mujoco``,
-    else ``~/.cache/qc-mujoco`` on Linux; ``~/Library/Caches/qc-mujoco`` on macOS)."""
+    """The user's cache folder (platformdirs: ``~/.cache/qc-mujoco`` on Linux)."""
     return Path(platformdirs.user_cache_dir("qc-mujoco", appauthor=False))
 
 
 @functools.lru_cache(maxsize=1)
 def source_sha256() -> str:
-    """SHA-256 of the source of qc_mujoco and linear_ref: every ``.py`` file, by its path
-    inside its package and its bytes, in sorted order (read once per process)."""
+    """SHA-256 of every ``.py`` file of qc_mujoco and linear_ref (path and bytes; once per process)."""
     h = hashlib.sha256()
     for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parents[1]):  # linear_ref, qc_mujoco
         for path in sorted(package.rglob("*.py")):
@@ -90,34 +79,34 @@ def source_sha256() -> str:
     return h.hexdigest()
 
 
-def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun) -> str:
-    """The cache key of the run :func:`runner.prepare` made of ``vehicle`` and ``scenario``
-    (64 hex digits; see the module docstring for what it covers). The same run gives the
-    same key in every process; ``threads`` is not part of it (results do not depend on it)."""
+def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
+            engine: str = engines.DEFAULT, precision: str | None = None) -> str:
+    """The cache key (64 hex digits) of the run :func:`runner.prepare` made, simulated by
+    ``engine`` at ``precision`` (None: its default): the same in every process; ``threads``
+    is not part of it (results do not depend on it)."""
     built, inputs = prepared.built, prepared.inputs
     material = {
         "what": "qc-mujoco run", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
         "entry_format": codec.FORMAT, "versions": {**runner.provenance(vehicle, built), "scipy": scipy.__version__},
         "source_sha256": source_sha256(), "vehicle": vehicle, "scenario": scenario, "params": built.params,
         "engine": {"integrator": built.integrator, "timestep": built.timestep, "kinematic": built.kinematic,
-                   "model_mjb_sha256": built.model_hash, "qpos_eq": np.asarray(built.qpos_eq)},
+                   "model_mjb_sha256": built.model_hash, "qpos_eq": np.asarray(built.qpos_eq),
+                   **engines.provenance(engine, precision)},
         "inputs": inputs, "x0": prepared.x0, "speed": prepared.speed,
     }
     return digest(material)
 
 
 def task_key(function: str, args: tuple) -> str:
-    """The cache key of a task (qc_mujoco.pipeline.executor): ``function`` ("module:qualname")
-    called with ``args`` (plain data and frozen dataclasses, as the codec stores them), in
-    this version of the code (package version, :data:`GRADING_VERSION`, :func:`source_sha256`)."""
+    """The cache key of a task (pipeline.executor): ``function`` ("module:qualname") called
+    with ``args`` (what the codec stores), in this version of the code."""
     return digest({"what": "qc-mujoco task", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
                    "entry_format": codec.FORMAT, "qc_mujoco": __version__, "source_sha256": source_sha256(),
                    "function": function, "args": tuple(args)})
 
 
 def digest(material) -> str:
-    """SHA-256 (64 hex digits) of ``material``'s canonical bytes: the codec's JSON structure
-    and every array's dtype, shape and bytes."""
+    """SHA-256 of ``material``'s codec JSON structure and every array's dtype, shape and bytes."""
     structure, arrays = codec.encode(material)
     h = hashlib.sha256(json.dumps(structure, separators=(",", ":")).encode())
     for a in arrays:
@@ -128,15 +117,9 @@ def digest(material) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class CacheInfo:
-    """What a cache folder holds.
-
-    Attributes:
-      folder: the folder.
-      is_cache: it holds a cache (a cache not used yet has no folder, or an empty one).
-      entries: number of entries (``run-<key>.npz``).
-      total_bytes: their total size [bytes].
-      temporaries: entries being written, or left by a killed writer (hidden ``.part`` files).
-    """
+    """What a cache folder holds: whether it is a cache (one not used yet has no folder, or an
+    empty one), its entries, their total size [bytes] and the entry temporaries (``.part``:
+    being written, or left by a killed writer)."""
 
     folder: Path
     is_cache: bool
@@ -158,25 +141,21 @@ class RunCache:
         return self.folder / f"run-{key}.npz"
 
     def get(self, key: str) -> runner.RunResult | None:
-        """The cached result of ``key`` (``cached`` True), or None: no entry, or one that
-        cannot be read or rebuilt (it is then recomputed and overwritten by ``put``)."""
+        """The cached result of ``key`` (``cached`` True), or None (none, or unreadable)."""
         result = self.load(key)
         if type(result) is not runner.RunResult:
             return None
         return dataclasses.replace(result, cached=True)
 
     def put(self, key: str, result: runner.RunResult) -> runner.RunResult:
-        """Store ``result`` under ``key`` atomically; returns ``result``. Not stored (and
-        no error) where the write fails (a full disk, the folder gone) or the result's
-        arrays exceed MAX_ENTRY_BYTES."""
+        """Store ``result`` under ``key`` (:meth:`store`); returns ``result``."""
         if type(result) is not runner.RunResult:
             raise TypeError(f"RunCache.put takes a RunResult, got {type(result).__name__}")
         self.store(key, dataclasses.replace(result, cached=False))
         return result
 
     def load(self, key: str):
-        """The value stored under ``key`` (any value the codec rebuilds), or None: no entry,
-        or one that cannot be read or rebuilt."""
+        """The value stored under ``key`` (any the codec rebuilds), or None (none, or unreadable)."""
         try:
             data = files.read_input(self.path(key), what="cache entry")
             return codec.loads(data, header=_header(key))
@@ -184,9 +163,8 @@ class RunCache:
             return None
 
     def store(self, key: str, value) -> bool:
-        """Store ``value`` (what the codec encodes; TypeError otherwise) under ``key``
-        atomically; whether it was stored (not where the write fails or its arrays exceed
-        MAX_ENTRY_BYTES)."""
+        """Store ``value`` (what the codec encodes) under ``key`` atomically; whether it was
+        (not where the write fails, a full disk, or its arrays exceed MAX_ENTRY_BYTES)."""
         path = self.path(key)
         structure, arrays = codec.encode(value)
         if sum(a.nbytes for a in arrays) > MAX_ENTRY_BYTES:
@@ -204,30 +182,35 @@ def _header(key: str) -> dict:
     return {"key": key, "grading_version": GRADING_VERSION, "qc_mujoco": __version__}
 
 
-def open_cache(cache, *, what: str = "cache") -> RunCache | None:
-    """The RunCache that ``cache`` asks for: None or False, none (caching off); True, the
-    :func:`default_folder`; a path (str or os.PathLike), that folder. The folder is created
-    and marked if new (or empty) and checked to be a cache that files can be written in:
-    QcError naming ``what`` otherwise (a file, another program's folder, read-only)."""
+def folder_of(cache, *, what: str = "cache") -> Path | None:
+    """The folder ``cache`` names: None or False, none; True, :func:`default_folder`; a
+    non-empty path (str or os.PathLike), that folder; a one-line QcError otherwise."""
     if cache is None or cache is False:
         return None
     if cache is True:
-        folder = default_folder()
-    elif isinstance(cache, (str, os.PathLike)) and not isinstance(cache, bytes):
-        folder = Path(cache)
-        if not os.fspath(cache):
-            raise QcError(f"{what} folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
-    else:
+        return default_folder()
+    if not isinstance(cache, (str, os.PathLike)) or isinstance(cache, bytes):
         raise QcError(f"{what} must be None or False (no cache), True (the user's cache folder) or a folder path, "
-                      f"got {type(cache).__name__}")
+                      f"got {arguments.describe(cache)}")
+    if not os.fspath(cache):
+        raise QcError(f"{what} folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
+    return Path(cache)
+
+
+def open_cache(cache, *, what: str = "cache") -> RunCache | None:
+    """The RunCache of :func:`folder_of` ``cache``, its folder created and marked if new or
+    empty; QcError naming ``what`` where it is no cache files can be written in (a file,
+    another program's folder, read-only)."""
+    folder = folder_of(cache, what=what)
+    if folder is None:
+        return None
     _check_folder(folder, what=what, create=True)
     return RunCache(folder)
 
 
 def _check_folder(folder: Path, *, what: str, create: bool) -> bool:
-    """Whether ``folder`` is a cache (creating and marking it when ``create``; without,
-    a missing or empty folder is no cache yet); QcError where it is not a folder, or holds
-    other files and no marker of qc-mujoco's (another program's folder)."""
+    """Whether ``folder`` is a cache (created and marked when ``create``); QcError where it is
+    not a folder, or holds other files and no marker of qc-mujoco's."""
     try:
         st = os.stat(folder)
     except FileNotFoundError:
@@ -294,8 +277,7 @@ def _scan(folder: Path) -> tuple[list[tuple[Path, int]], list[Path]]:
 
 
 def info(folder: str | os.PathLike | None = None) -> CacheInfo:
-    """What ``folder`` (default: :func:`default_folder`) holds; QcError where it exists but
-    is not a qc-mujoco cache folder."""
+    """What ``folder`` (default: :func:`default_folder`) holds; QcError where it is no cache."""
     folder = default_folder() if folder is None else Path(folder)
     if not _check_folder(folder, what="cache", create=False):
         return CacheInfo(folder, is_cache=False)
@@ -304,10 +286,9 @@ def info(folder: str | os.PathLike | None = None) -> CacheInfo:
 
 
 def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
-    """Remove every entry of the cache ``folder`` (default: :func:`default_folder`) and the
-    temporaries of entries (a writer still writing one then stores nothing); nothing else
-    in it is touched (the marker stays). Returns what was removed. QcError, before anything
-    is removed, where ``folder`` exists but is not a qc-mujoco cache folder."""
+    """Remove every entry and entry temporary of the cache ``folder`` (default:
+    :func:`default_folder`), nothing else; returns what was removed. QcError, before anything
+    is removed, where it is no qc-mujoco cache."""
     folder = default_folder() if folder is None else Path(folder)
     if not _check_folder(folder, what="cache", create=False):
         return CacheInfo(folder, is_cache=False)
@@ -323,9 +304,7 @@ def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
         removed, size = removed + 1, size + n
     gone = 0
     for path in temporaries:
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(path)
             gone += 1
-        except FileNotFoundError:
-            pass
     return CacheInfo(folder, True, removed, size, gone)

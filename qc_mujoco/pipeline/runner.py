@@ -1,8 +1,7 @@
 """One scenario, end to end: build the model, run the engine and the reference on the same
-input and time grid, compare. Returns a :class:`RunResult`, the plain data object that the
-command line prints (qc_mujoco.fileio.summary), the Rerun logger records (qc_mujoco.recording) and
-the reports aggregate; this module imports none of them (qc.run's RunResult, in
-qc_mujoco.api, adds the methods that call them).
+input and time grid, compare. Returns a :class:`RunResult`, plain data that fileio.summary
+prints, recording records and the reports aggregate (none of them imported here; qc.run's
+RunResult adds the methods that call them).
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ import linear_ref
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from qc_mujoco import arguments
 from qc_mujoco.grading import compare
-from qc_mujoco.sim import engine, library, model
+from qc_mujoco.sim import engine as sim_engine, engines, library, model
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.sim import twin as kinematic_twin
 from qc_mujoco.grading.flights import run_agreement
@@ -29,31 +28,22 @@ from qc_mujoco.sim.stiffness import check_stiffness
 from qc_mujoco.version import __version__
 
 
-
 @dataclass(frozen=True)
 class RunResult:
-    """Everything about one run (plain data: qc_mujoco.fileio.summary renders it, qc_mujoco.recording
-    records it).
+    """Everything about one run.
 
     Attributes:
-      vehicle, scenario (Scenario), params (QuarterCarParams), integrator, timestep.
-      t: (N,) time grid [s].
-      road: (N,) road displacement given to the reference [m].
-      x: (N,) nominal tread-centre position along the road [m] (nan when kinematic).
-      engine: EngineResult (channels by name, contact state, carriage motion).
-      reference: the exact reference's response, by name (``reference["seat_disp"]``): a
-        linear_ref.ContactResponse (flights located to round-off) for terrain runs, the
-        linear_ref.Response of the linear model for kinematic and force runs.
-      gap: (N,) height of the engine's massless-tyre equivalent above the enveloped road,
-        measured from the wheel (see massless_gap), zero while on the road [m] (zeros when
-        kinematic). The engine's flights and contact diagnostics are read from it.
-      comparison: Comparison (metrics, contact diagnostics, verdict, findings).
-      provenance: versions and model hash.
-      linear: the linear model's response on the same input (the reference itself when
-        kinematic): the model under test beside the engine.
-      cached: True when this result was read from the run cache (qc_mujoco.pipeline.cache)
-        instead of computed; everything else is then the computed run's, its
-        ``engine.wall_time_s`` included (the original run's engine time).
+      t, road, x: (N,) time grid [s], the reference's road [m], the nominal tread-centre
+        position [m] (nan when kinematic).
+      engine: the EngineResult; reference: the exact reference's response by name (a
+        linear_ref.ContactResponse for terrain runs, the linear Response otherwise).
+      gap: (N,) height of the engine's massless-tyre equivalent above the enveloped road [m]
+        (massless_gap), zero on the road and when kinematic: its flights are read from it.
+      comparison: metrics, contact diagnostics, verdict, findings.
+      provenance: versions, model hash, the engine (name, version, device, precision) and who
+        computed the error budget's twin.
+      linear: the linear model's response on the same input (the model under test).
+      cached: read from the run cache (everything else, wall times included, the computed run's).
     """
 
     vehicle: str
@@ -64,7 +54,7 @@ class RunResult:
     t: np.ndarray
     road: np.ndarray
     x: np.ndarray
-    engine: engine.EngineResult
+    engine: sim_engine.EngineResult
     reference: linear_ref.Response
     gap: np.ndarray
     comparison: compare.Comparison
@@ -79,11 +69,9 @@ class RunResult:
 
 
 def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
-    """The parameters of a run: ``params`` itself if it is a QuarterCarParams, else the
-    vehicle's preset with ``params`` (None, or a mapping field -> value [SI]) applied and
-    validated. Every problem is a QcError: an unknown vehicle or field name (an
-    UnknownNameError listing those that exist), a value that is not a real number or out of
-    its field's range (errors.ParameterError, also a linear_ref.ParameterError)."""
+    """``params`` if a QuarterCarParams, else the vehicle's preset with ``params`` (None, or a
+    mapping field -> value [SI]) applied; QcError for an unknown vehicle or field (listing
+    those that exist) or a bad value (errors.ParameterError, also a linear_ref one)."""
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
     if isinstance(params, QuarterCarParams) or params is None:
         return PRESETS[vehicle] if params is None else params
@@ -104,17 +92,12 @@ def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
 
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
             integrator: str | None = None, timestep: float | None = None,
-            tread_mass: float | None = None) -> engine.EngineRun:
-    """The one "prepare a run" sequence: check the scenario against the wheel geometry,
-    compile the model, sample the inputs on the time grid and place the carriage.
-    integrator and timestep default to the scenario's (Scenario.integrator and .timestep,
-    chosen by measurement: qc_mujoco.scenario.defaults).
-
-    The arguments' types are checked first (QcError naming the argument), then a spring too
-    stiff for the integrator at this timestep is refused before anything is built or
-    simulated (:func:`qc_mujoco.sim.stiffness.check_stiffness`). ``tread_mass`` [kg]: the tread
-    mass a caller will give the compiled model (a sweep's engine settings), for that check
-    only; None: model.TREAD_MASS, what the model is built with."""
+            tread_mass: float | None = None) -> sim_engine.EngineRun:
+    """The one "prepare a run" sequence: check the arguments, refuse a spring too stiff for
+    the integrator at this timestep (sim.stiffness), check the wheel and tyre geometry, compile
+    the model, sample the inputs and place the carriage. integrator and timestep default to
+    the scenario's (scenario.defaults). ``tread_mass`` [kg]: the tread a caller will give the
+    model (a sweep's setting), for the stiffness check only; None: model.TREAD_MASS."""
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
     if not isinstance(scenario, scenarios.Scenario):
         raise QcError(f"scenario must be a Scenario (see scenarios.make), got {type(scenario).__name__}")
@@ -130,54 +113,56 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
     scenarios.check_tyre(scenario, params, timestep=timestep)
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
                         kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
-    t = scenario.time_grid(timestep)
-    radius = params.wheel_radius
-    inputs = scenario.inputs(t, radius)
-    x0 = model.CARRIAGE_START if scenario.kinematic else scenario.start_x(radius)
-    return engine.EngineRun(built, inputs, x0=x0, speed=scenario.speed)
+    x0 = model.CARRIAGE_START if scenario.kinematic else scenario.start_x(params.wheel_radius)
+    inputs = scenario.inputs(scenario.time_grid(timestep), params.wheel_radius)
+    return sim_engine.EngineRun(built, inputs, x0=x0, speed=scenario.speed)
 
 
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
-        integrator: str | None = None, timestep: float | None = None, threads: int = 1) -> RunResult:
-    """Run ``scenario`` for ``vehicle`` (preset params unless given) in MuJoCo and in its exact
-    reference (contact for terrain, linear otherwise), and compare them. integrator and
-    timestep default to the scenario's (Scenario.integrator and .timestep).
+        integrator: str | None = None, timestep: float | None = None, threads: int = 1,
+        engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
+    """Run ``scenario`` for ``vehicle`` (preset params unless given) in ``engine`` at
+    ``precision`` (None: the engine's default; sim.engines) and in its exact reference, and
+    compare them. integrator and timestep default to the scenario's.
 
-    threads: CPU threads for MuJoCo, at most 2 used: a terrain run's kinematic twin (the
-    error budget's integration share) is exact from its linear map (qc_mujoco.sim.twin), and
-    only where that does not hold (a suspension stop reached) a second rollout, beside the
-    run with 2. The default, one, leaves the parallelism to callers that run many at once
-    (validate's thread pool, paper's processes). The results do not depend on it."""
+    threads: CPU threads for MuJoCo C, at most 2 used: a terrain run's kinematic twin (the
+    error budget's integration share) is exact from its linear map (sim.twin), else rolled
+    out beside the run. Keep 1 where many run at once. The results do not depend on it."""
     threads = arguments.whole("threads", threads, lo=1)  # before any work
+    engines.get(engine, precision)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
-    return execute(vehicle, scenario, prepared, threads=threads)
+    return execute(vehicle, scenario, prepared, threads=threads, engine=engine, precision=precision)
 
 
-def execute(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *, threads: int = 1) -> RunResult:
-    """Run and grade a run :func:`prepare` made of ``scenario`` (the second half of
-    :func:`run`, for callers that look the prepared run up first, e.g. in the run cache:
-    qc_mujoco.pipeline.cache.run_key). ``threads``: as :func:`run`'s."""
+def execute(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *, threads: int = 1,
+            engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
+    """Simulate and grade a run :func:`prepare` made (the second half of :func:`run`, for
+    callers that look it up first in the run cache). The twin is exact where its linear map
+    holds, else rolled out by the same engine in the same batch."""
     threads = arguments.whole("threads", threads, lo=1)
+    impl, precision = engines.resolve(engine, precision)
     exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
-    if scenario.kinematic or exact is not None:
-        eng = engine.run_batch([prepared], nthread=min(2, threads))[0]
-        return run_prepared(vehicle, scenario, prepared, eng=eng, twin=exact)
-    eng, rolled = engine.run_batch([prepared, kinematic_twin.twin_run(prepared)], nthread=min(2, threads))
-    return run_prepared(vehicle, scenario, prepared, eng=eng, twin=rolled.channels)
+    rolled = not scenario.kinematic and exact is None
+    results = impl.run_batch([prepared, kinematic_twin.twin_run(prepared)] if rolled else [prepared],
+                             precision=precision, nthread=min(2, threads))
+    twin, source = (results[1].channels, engine) if rolled else (exact, "exact")
+    return run_prepared(vehicle, scenario, prepared, eng=results[0], twin=twin, twin_source=source,
+                        engine=engine, precision=precision)
 
 
 def single_run_threads() -> int:
-    """The threads a run given on its own gets (``qc-mujoco run``): a twin it rolls out on a
-    second core, where the machine has one."""
+    """The threads a run on its own gets (``qc-mujoco run``): a second core for its twin."""
     return min(2, os.cpu_count() or 1)
 
 
-def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.EngineRun, *,
-                 eng: engine.EngineResult, twin: dict | None = None) -> RunResult:
-    """Grade an engine result ``eng`` of ``prepared`` against the reference (the second half
-    of :func:`run`, for callers that ran the engine themselves, e.g. in a batch). ``twin``:
-    for terrain runs, the kinematic twin's displacements by name (qc_mujoco.sim.twin; found
-    here if not given)."""
+def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
+                 eng: sim_engine.EngineResult, twin: dict | None = None, twin_source: str | None = None,
+                 engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
+    """Grade ``eng``, what ``engine`` at ``precision`` computed of ``prepared``, against the
+    reference. ``twin``: a terrain run's kinematic twin displacements by name and who computed
+    them (``twin_source``: 'exact', or an engine, by default ``engine``); where not given,
+    exact (sim.twin) or a MuJoCo C rollout. The provenance's error_budget_twin says which."""
+    twin_source = twin_source or engine
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
     forces = inputs.forces or None
@@ -205,7 +190,11 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
         flights = run_agreement(t, gap, reference)  # qc_mujoco.grading.flights: the one rule, the gap-rate term included
         linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
         features = _feature_times(scenario, inputs)
-        budget = _error_budget(prepared, eng, twin, reference, linear)
+        if twin is None:
+            twin, twin_source = kinematic_twin.exact_displacements(prepared), "exact"
+            if twin is None:
+                twin, twin_source = kinematic_twin.displacements(prepared), "mujoco"  # rolled out in C
+        budget = _error_budget(prepared, twin, eng, reference, linear)
     comparison = compare.compare(
         t, eng.channels, reference, contact, tolerance=scenario.tolerance,
         context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
@@ -213,28 +202,24 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: engine.En
         reference_model="linear" if scenario.kinematic else "contact")
     return RunResult(vehicle=vehicle, scenario=scenario, params=params, integrator=integrator, timestep=float(timestep),
                      t=t, road=inputs.road, x=inputs.x, engine=eng, reference=reference, gap=gap,
-                     comparison=comparison, provenance=provenance(vehicle, built), linear=linear)
+                     comparison=comparison, linear=linear,
+                     provenance={**provenance(vehicle, built), **engines.provenance(engine, precision),
+                                 **({} if scenario.kinematic else {"error_budget_twin": twin_source})})
 
 
-def massless_gap(params: QuarterCarParams, eng: engine.EngineResult, surface: np.ndarray) -> np.ndarray:
-    """(N,) height of the engine's *massless-tyre equivalent* above the enveloped road
-    ``surface`` (N,) [m], negative while it presses on the road: where the unloaded tyre's
-    bottom would be, measured from the wheel.
-
-    MuJoCo's tyre is a spring on a light tread (model.TREAD_MASS); after lift-off the tread
-    rings on it at ~178 Hz, undamped, by 1-3 mm, and touches down early or late by that much.
-    The reference's tyre is massless. Measured from the wheel, the two agree: the tread's
-    gap less the tyre spring's compression, where the spring carries the static load less
-    the tread's weight, (total_mass - TREAD_MASS) g / k_tyre, and tyre_defl is its extension
-    from there."""
+def massless_gap(params: QuarterCarParams, eng: sim_engine.EngineResult, surface: np.ndarray) -> np.ndarray:
+    """(N,) height [m] of the engine's massless-tyre equivalent (the unloaded tyre's bottom,
+    measured from the wheel) above the enveloped road ``surface`` (N,), negative on it. The
+    engine's tread (model.TREAD_MASS) rings after lift-off at ~178 Hz by 1-3 mm; measured from
+    the wheel it agrees with the massless reference: the tread's gap less the tyre spring's
+    compression, (total_mass - TREAD_MASS) g / k_tyre at rest, less tyre_defl."""
     static = (params.total_mass - model.TREAD_MASS) * GRAVITY / params.k_tyre
     compression = static - eng.channels["tyre_defl"]
     return eng.tread_height - surface - compression
 
 
-def _error_budget(prepared: engine.EngineRun, eng, twin_disp, reference, linear) -> dict:
+def _error_budget(prepared: sim_engine.EngineRun, twin_disp: dict, eng, reference, linear) -> dict:
     """The terrain run's error split by cause (see compare.ErrorShare), from its kinematic twin."""
-    twin_disp = kinematic_twin.displacements(prepared) if twin_disp is None else twin_disp
     road = kinematic_twin.mid_step_road(prepared)
     ref_zoh = linear_ref.simulate(prepared.built.params, prepared.inputs.t, road=road, hold="zoh")
     return compare.error_budget(eng.channels, twin_disp, reference,
@@ -245,9 +230,8 @@ MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not 
 
 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
-    """Times at which the wheel centre passes a corner of the terrain (an edge); none for
-    rough roads, where every grid node is a corner. Positions as the road's own distances
-    (a road file's geometry is moved to start at 0; ``road_start`` is where it starts)."""
+    """Times the wheel centre passes a terrain corner (none on rough roads), at the road's own
+    distances (a road file's geometry starts at 0; ``road_start`` is where it starts)."""
     shift = float(scenario.options.get("road_start", 0.0)) if scenario.name == "road" else 0.0
     corners_x, _ = terrain.corners(scenario.profile)
     if corners_x.size > MAX_FEATURES + 2:

@@ -1,19 +1,18 @@
-"""Runs a scenario's inputs through a compiled quarter car in MuJoCo.
+"""Runs a scenario's inputs through a compiled quarter car in MuJoCo C (``mujoco.rollout``: no
+Python loop over steps), and the helpers every engine adapter shares (sim/engines/).
 
-MuJoCo steps the whole run itself (``mujoco.rollout``): no Python loop over steps. The
-inputs enter as per-step controls: the carriage servo's set speed (ctrl), the applied
-forces (qfrc_applied) and the kinematic road's height (mocap_pos), each held over its step.
-
-Sample alignment: rollout returns the state *after* each step (t_1 .. t_N) and the sensor
-values computed *during* each step, i.e. at its start (t_0 .. t_N-1). The result puts both
-on the grid t_0 .. t_N: positions and velocities are prefixed with the initial state, and
-the sensors at t_N come from one extra mj_forward.
+Inputs are per-step controls held over their step: the carriage servo's set speed (ctrl), the
+applied forces (qfrc_applied), the kinematic road's height (mocap_pos). Alignment: rollout
+returns the state *after* each step (t_1 .. t_N) and the sensors computed *during* it (at its
+start, t_0 .. t_N-1); results put both on t_0 .. t_N: the initial state first, the sensors at
+t_N from one extra mj_forward.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -27,33 +26,28 @@ from qc_mujoco.errors import DivergenceError
 from qc_mujoco.sim.model import CARRIAGE_START, MASSES, BuiltModel
 from qc_mujoco.scenario.scenarios import Inputs
 
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-_CTRL = mujoco.mjtState.mjSTATE_CTRL
-_QFRC = mujoco.mjtState.mjSTATE_QFRC_APPLIED
-_MOCAP = mujoco.mjtState.mjSTATE_MOCAP_POS
+__all__ = ["CONTACT_EPS_N", "CTRL", "MAXVAL", "MOCAP", "QFRC", "STATE", "EngineResult", "EngineRun",
+           "Prepared", "bad_values", "batch_key", "channels", "check_divergence", "controls", "group",
+           "initial_state", "prepare_all", "result", "run", "run_batch", "run_isolated"]
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+CTRL = mujoco.mjtState.mjSTATE_CTRL
+QFRC = mujoco.mjtState.mjSTATE_QFRC_APPLIED
+MOCAP = mujoco.mjtState.mjSTATE_MOCAP_POS
 
 CONTACT_EPS_N = 1e-6  # N: a contact force below this counts as no contact (solver round-off)
+MAXVAL = 1e10  # mjMAXVAL: C's mj_checkPos/Vel/Acc warn on a value beyond it or not finite
 
 
 @dataclass(frozen=True)
 class EngineResult:
-    """What MuJoCo computed, on the time grid t (N,) [s].
-
-    Attributes:
-      t: (N,) time [s].
-      channels: engine values by reference output name (seat_disp ... tyre_force), each (N,),
-        displacements from the static equilibrium, SI units.
-      carriage_x: (N,) tread-centre position along the road [m].
-      carriage_speed: (N,) forward speed [m/s].
-      tread_disp: (N,) tread height from its equilibrium [m] (the kinematic road's height
-        for kinematic runs).
-      tread_height: (N,) height of the tread's lowest point above the flat road level [m]:
-        tread_disp less the contact's static penetration (what a gap is measured from).
-      contact_force: (N,) upward force of the terrain on the tread [N] (zeros when kinematic).
-      in_contact: (N,) bool, a contact force above CONTACT_EPS_N (all True when kinematic).
-      warnings: MuJoCo warning name -> count over the run.
-      wall_time_s: seconds spent in rollout.
-    """
+    """What an engine computed on the time grid t (N,) [s], each array (N,), SI units,
+    displacements from the static equilibrium: ``channels`` by reference output name;
+    carriage_x (tread centre [m]), carriage_speed; tread_disp (the road when kinematic);
+    tread_height, the tread's bottom above the flat road (tread_disp less the static
+    penetration: what a gap is measured from); contact_force, upward on the tread [N] (zeros
+    when kinematic); in_contact, a force above CONTACT_EPS_N (all True when kinematic);
+    warnings, MuJoCo's name -> count; wall_time_s, engine seconds per run."""
 
     t: np.ndarray
     channels: dict
@@ -69,15 +63,9 @@ class EngineResult:
 
 @dataclass(frozen=True)
 class EngineRun:
-    """One engine run, checked when made: a compiled model, its inputs, where the tread
-    centre starts and how fast the carriage moves.
-
-    Attributes:
-      built: the compiled quarter car (model.build).
-      inputs: the scenario's inputs on their time grid, whose spacing is the model's timestep.
-      x0: tread-centre position along the road at t = 0 [m].
-      speed: forward speed of the carriage [m/s] (0 for kinematic and force runs).
-    """
+    """One engine run, checked when made: the compiled model, its inputs (grid spacing = the
+    model's timestep), the tread centre's start x0 [m] and the carriage speed [m/s] (0 for
+    kinematic and force runs)."""
 
     built: BuiltModel
     inputs: Inputs
@@ -112,34 +100,31 @@ def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
     data.qvel[built.joint_dof("carriage_x")] = speed
     if built.kinematic:
         data.mocap_pos[0] = [x0, 0.0, 0.0]
-    state = np.empty(mujoco.mj_stateSize(model, _STATE))
-    mujoco.mj_getState(model, data, state, _STATE)
+    state = np.empty(mujoco.mj_stateSize(model, STATE))
+    mujoco.mj_getState(model, data, state, STATE)
     return state
 
 
 def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.ndarray, int]:
-    """Controls, one row per sample (N, ncontrol), and their mjtState spec.
-
-    Step k holds row k, as the reference's zero-order hold does; the last row (sample N)
-    drives no step, only the sensors evaluated at the final sample.
-    """
+    """Controls (N x ncontrol, columns in mjtState bit order) and their mjtState spec. Step
+    k holds row k (the reference's zero-order hold); the last row drives only the last sensors."""
     model = built.model
     n = inputs.t.size
     parts = [np.full((n, model.nu), speed)]
-    spec = _CTRL
+    spec = CTRL
     if inputs.forces:
         qfrc = np.zeros((n, model.nv))
         for target, values in inputs.forces.items():
             qfrc[:, built.joint_dof(f"{target}_z")] = np.broadcast_to(values, inputs.t.shape)
         parts.append(qfrc)
-        spec |= _QFRC
+        spec |= QFRC
     if built.kinematic:
         mocap = np.zeros((n, 3))
         mocap[:, 0] = CARRIAGE_START
         mocap[:, 2] = inputs.road
         parts.append(mocap)
-        spec |= _MOCAP
-    return np.concatenate(parts, axis=1), spec  # columns in mjtState bit order: ctrl, qfrc, mocap
+        spec |= MOCAP
+    return np.concatenate(parts, axis=1), spec
 
 
 def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed: float = 0.0) -> EngineResult:
@@ -148,108 +133,124 @@ def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed:
 
 
 def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list[EngineResult]:
-    """Simulate several runs in one rollout call, ``nthread`` threads (default: one per CPU,
-    at most one per run). Models may differ (terrain, parameters), but runs are batched per
-    common number of steps and control layout. Returns the results in the order given.
-    """
-    for i, r in enumerate(runs):
-        if not isinstance(r, EngineRun):
-            raise TypeError(f"run_batch: runs[{i}] must be an EngineRun, got {type(r).__name__}")
-    prepared = [_prepare(r) for r in runs]
-    groups: dict = {}
-    for i, p in enumerate(prepared):
-        # rollout batches models of one size signature (same terrain geom count and so on).
-        groups.setdefault((p["control"].shape, p["spec"], p["built"].model.signature), []).append(i)
+    """Simulate runs in rollout calls of one size signature, step count and control layout
+    each, ``nthread`` threads (default one per CPU); results in the order given."""
+    prepared = prepare_all(runs)
+    groups = group(prepared, lambda p: (p.control.shape, p.spec, p.run.built.model.signature))
     results = [None] * len(runs)
     threads = nthread or os.cpu_count() or 1
 
-    def run_group(key, members, group_threads):
-        (shape, spec, _) = key
-        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], spec, shape[0] - 1, group_threads)
+    def run_group(members, group_threads):
+        nstep = prepared[members[0]].control.shape[0] - 1
+        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], nstep, group_threads)
         if warnings and len(members) > 1:
             # MuJoCo counts warnings per thread, not per run: find out whose they are.
             for i in members:
-                st, se, w, t = _rollout([prepared[i]], spec, shape[0] - 1, 1)
+                st, se, w, t = _rollout([prepared[i]], nstep, 1)
                 results[i] = _finish(prepared[i], st[0], se[0], w, t)
             return
         for j, i in enumerate(members):
             results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
 
     if len(groups) > 1 and threads > 1:
-        # Groups of different model signatures (a terrain run and its kinematic twin) side by
-        # side: rollout releases the GIL, so each group gets its share of the threads.
+        # Groups of different signatures (a terrain run and its kinematic twin) side by side:
+        # rollout releases the GIL, so each group gets its share of the threads.
         share = max(1, threads // len(groups))
         with ThreadPoolExecutor(max_workers=min(len(groups), threads)) as pool:
-            for f in [pool.submit(run_group, key, members, share) for key, members in groups.items()]:
+            for f in [pool.submit(run_group, members, share) for members in groups.values()]:
                 f.result()
     else:
-        for key, members in groups.items():
-            run_group(key, members, threads)
+        for members in groups.values():
+            run_group(members, threads)
     return results
 
 
-def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list:
-    """:func:`run_batch`, but if the batch raises, every run is simulated again alone (one
-    thread), and a run that raises alone gives its exception in its place. Which failures a
-    caller accepts is its own: validation only a DivergenceError, a sweep any."""
+def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None, batch=None) -> list:
+    """``batch(runs)`` (default :func:`run_batch` on ``nthread`` threads), but if it raises,
+    every run is simulated again alone, and a run that raises alone gives its exception in
+    its place. Which failures a caller accepts is its own (validation: DivergenceError)."""
+    batch = batch or (lambda rs: run_batch(rs, nthread=nthread if len(rs) > 1 else 1))
     try:
-        return run_batch(runs, nthread=nthread)
+        return batch(runs)
     except Exception:  # noqa: BLE001: a run failed; find which, one by one
         out = []
         for r in runs:
             try:
-                out.append(run_batch([r], nthread=1)[0])
+                out.append(batch([r])[0])
             except Exception as exc:  # noqa: BLE001: returned in the run's place
                 out.append(exc)
         return out
 
 
-def _rollout(group: list[dict], spec: int, nstep: int, nthread: int | None):
-    """One rollout call over runs of one model signature: states and sensors (nbatch x
-    nstep x ...), the warnings of all of them together, and the wall time per run."""
-    models = [p["built"].model for p in group]
+@dataclass(frozen=True)
+class Prepared:
+    """An EngineRun as every engine feeds it: its initial state (nstate,) and its controls
+    (N x ncontrol, see :func:`controls`) with their mjtState spec."""
+
+    run: EngineRun
+    state0: np.ndarray
+    control: np.ndarray
+    spec: int
+
+
+def prepare_all(runs: "Sequence[EngineRun]") -> list[Prepared]:
+    """The runs prepared for an engine; TypeError for what is not an EngineRun."""
+    out = []
+    for i, r in enumerate(runs):
+        if not isinstance(r, EngineRun):
+            raise TypeError(f"run_batch: runs[{i}] must be an EngineRun, got {type(r).__name__}")
+        control, spec = controls(r.built, r.inputs, speed=r.speed)
+        out.append(Prepared(r, initial_state(r.built, x0=r.x0, speed=r.speed), control, spec))
+    return out
+
+
+def batch_key(p: Prepared) -> tuple:
+    """What runs batched as worlds of one model share: the compiled model, step count, control layout."""
+    return p.run.built.model_hash, p.control.shape, p.spec
+
+
+def group(prepared: list[Prepared], key) -> dict:
+    """Positions in ``prepared`` by ``key(p)``: the runs one batched call can take."""
+    out: dict = {}
+    for i, p in enumerate(prepared):
+        out.setdefault(key(p), []).append(i)
+    return out
+
+
+def _rollout(group: list[Prepared], nstep: int, nthread: int | None):
+    """One rollout over runs of one signature: states and sensors (nbatch x nstep x ...),
+    the warnings of all of them together, and the wall time per run."""
+    models = [p.run.built.model for p in group]
     threads = min(len(group), nthread or os.cpu_count() or 1)
     datas = [mujoco.MjData(models[0]) for _ in range(threads)]
     start = time.perf_counter()
     states, sensors = rollout.rollout(
         models if len(group) > 1 else models[0], datas if threads > 1 else datas[0],
-        np.stack([p["state0"] for p in group]), np.stack([p["control"][:-1] for p in group]),
-        control_spec=spec, nstep=nstep)
+        np.stack([p.state0 for p in group]), np.stack([p.control[:-1] for p in group]),
+        control_spec=group[0].spec, nstep=nstep)
     wall = (time.perf_counter() - start) / len(group)
-    warnings: dict = {}
-    for d in datas:
-        for name, n in _warnings(d).items():
-            warnings[name] = warnings.get(name, 0) + n
-    return states, sensors, warnings, wall
+    warnings = sum((Counter(_warnings(d)) for d in datas), Counter())
+    return states, sensors, dict(warnings), wall
 
 
-def _prepare(r: EngineRun) -> dict:
-    control, spec = controls(r.built, r.inputs, speed=r.speed)
-    return {"built": r.built, "inputs": r.inputs, "state0": initial_state(r.built, x0=r.x0, speed=r.speed),
-            "control": control, "spec": spec}
-
-
-def _finish(p: dict, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
-    built, model = p["built"], p["built"].model
-    _check_divergence(built, states, warnings)
+def _finish(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float):
     # Sensors at the last sample: one forward pass at the final state and sample N's inputs.
+    model = p.run.built.model
     data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, states[-1], _STATE)
-    _set_controls(built, data, p["control"][-1], p["spec"])
+    mujoco.mj_setState(model, data, states[-1], STATE)
+    _set_controls(p.run.built, data, p.control[-1], p.spec)
     mujoco.mj_forward(model, data)
-    sensors = np.vstack([sensors, data.sensordata[None]])
-    states = np.vstack([p["state0"][None], states])
-    return _channels(built, p["inputs"], states, sensors, warnings, wall)
+    return result(p, states, np.vstack([sensors, data.sensordata[None]]), warnings, wall)
 
 
 def _set_controls(built: BuiltModel, data: mujoco.MjData, row: np.ndarray, spec: int) -> None:
     model = built.model
     data.ctrl[:] = row[:model.nu]
     at = model.nu
-    if spec & _QFRC:
+    if spec & QFRC:
         data.qfrc_applied[:] = row[at:at + model.nv]
         at += model.nv
-    if spec & _MOCAP:
+    if spec & MOCAP:
         data.mocap_pos[0] = row[at:at + 3]
 
 
@@ -258,24 +259,40 @@ def _warnings(data: mujoco.MjData) -> dict:
             if w.name != "mjNWARNING" and data.warning[w].number > 0}
 
 
-def _check_divergence(built: BuiltModel, states: np.ndarray, warnings: dict) -> None:
-    bad = warnings.get("mjWARN_BADQACC", 0) > 0 or not np.all(np.isfinite(states))
-    if not bad:
-        return
+def check_divergence(built: BuiltModel, states: np.ndarray, warnings: dict) -> None:
+    """DivergenceError where ``states`` (N x nstate, time first) are not finite or
+    ``warnings`` (MuJoCo's names -> counts) count a bad acceleration."""
     finite = np.all(np.isfinite(states), axis=1)
-    t_bad = float(states[np.argmin(finite), 0]) if not finite.all() else float("nan")
-    when = f" at t = {t_bad:.4g} s" if np.isfinite(t_bad) else ""
+    if warnings.get("mjWARN_BADQACC", 0) == 0 and finite.all():
+        return
+    when = "" if finite.all() else f" at t = {float(states[np.argmin(finite), 0]):.4g} s"
     raise DivergenceError(
         f"MuJoCo diverged{when} (integrator {built.integrator}, timestep {built.timestep:g} s): "
         f"the timestep is too large for this model"
     )
 
 
-def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
-    model, p = built.model, built.params
-    nq = model.nq
-    qpos = states[:, 1:1 + nq]
-    qvel = states[:, 1 + nq:1 + nq + model.nv]
+def bad_values(qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> dict:
+    """For engines that keep no mjData.warning: the steps whose qpos, qvel or qacc (each N x
+    ...) C's mj_checkPos/Vel/Acc would count (a value not finite or beyond MAXVAL), by
+    MuJoCo's warning names."""
+    counts = {name: int(np.sum(np.any(~np.isfinite(x) | (np.abs(x) > MAXVAL), axis=1)))
+              for name, x in zip(("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"), (qpos, qvel, qacc))}
+    return {name: n for name, n in counts.items() if n}
+
+
+def result(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
+    """The EngineResult of ``p`` from what an engine computed: ``states`` (N-1 x nstate)
+    after each step, ``sensors`` (N x nsensordata) at each sample, MuJoCo's warning counts and
+    the wall time [s]; DivergenceError (:func:`check_divergence`) first."""
+    check_divergence(p.run.built, states, warnings)
+    return channels(p.run.built, p.run.inputs, np.vstack([p.state0[None], states]), sensors, warnings, wall)
+
+
+def channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
+    """The EngineResult of states (N x nstate) and sensors (N x nsensordata) on the grid."""
+    model, p, nq = built.model, built.params, built.model.nq
+    qpos, qvel = states[:, 1:1 + nq], states[:, 1 + nq:1 + nq + model.nv]
 
     def disp(name):
         adr = built.joint_qpos(f"{name}_z")
@@ -294,10 +311,8 @@ def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
     # framelinacc includes MuJoCo's gravity offset: +g at rest.
     ch.update({f"{m}_acc": sensor(f"{m}_acc")[:, 2] - GRAVITY for m in MASSES})
     if built.kinematic:
-        tread, tread_vel = inputs.road.copy(), np.zeros_like(inputs.road)
-        height = tread
-        contact = np.zeros_like(inputs.road)
-        in_contact = np.ones(inputs.road.shape, dtype=bool)
+        tread, tread_vel, contact = inputs.road.copy(), np.zeros_like(inputs.road), np.zeros_like(inputs.road)
+        height, in_contact = tread, np.ones(inputs.road.shape, dtype=bool)
     else:
         tread, tread_vel = disp("tread"), vel("tread")
         height = qpos[:, built.joint_qpos("tread_z")].copy()  # 0: touching the flat road unloaded
@@ -314,6 +329,4 @@ def _channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
     return EngineResult(
         t=inputs.t.copy(), channels=ch, carriage_x=qpos[:, cx] + CARRIAGE_START,
         carriage_speed=qvel[:, built.joint_dof("carriage_x")].copy(), tread_disp=tread, tread_height=height,
-        contact_force=contact,
-        in_contact=in_contact, warnings=warnings, wall_time_s=wall,
-    )
+        contact_force=contact, in_contact=in_contact, warnings=warnings, wall_time_s=wall)

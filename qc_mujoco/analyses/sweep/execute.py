@@ -1,18 +1,17 @@
-"""What a worker does with one chunk of a sweep's runs: prepared one by one, simulated
-together in one batched MuJoCo rollout (engine.run_isolated, the one divergence and warning
-isolation), then graded one by one.
-
-A run that raises (a bad combination, a divergence, a road file whose bytes are no longer
-those the sweep checked: RunConfig.road_sha256) becomes a failed record; the others in its
-chunk are unaffected. Results do not depend on the chunking: every run is simulated
-on its own model from its own initial state, and a batch is only a loop inside MuJoCo.
+"""What a worker does with one chunk of a sweep's runs: prepared one by one, simulated in one
+batch per (engine, precision) (engine.run_isolated), graded one by one. A run that raises (a
+divergence, a road file changed since the sweep checked it) becomes a failed record, the
+others unaffected; results do not depend on the chunking. A kinematic twin is exact where its
+map holds, else rolled out by the run's engine in the same batch (C's: by the grading).
 """
 
 from __future__ import annotations
 
 import time
+from functools import partial
 
-from qc_mujoco.sim import engine, library
+from qc_mujoco.sim import engine, engines, library
+from qc_mujoco.sim import twin as kinematic_twin
 from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.sweep import settings
@@ -22,11 +21,12 @@ from qc_mujoco.analyses.sweep.rows import RunRecord, failed_record, record_from_
 
 __all__ = ["run_chunk"]
 
+
 def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunRecord, ...]:
-    """Run, grade and record every run of ``configs`` (in the order given), the rollout
-    on ``nthread`` threads (the executor's batch function: qc_mujoco.pipeline.executor)."""
+    """Run, grade and record every run of ``configs`` (in the order given), MuJoCo C on
+    ``nthread`` threads (the executor's batch function: qc_mujoco.pipeline.executor)."""
     records: dict[int, RunRecord] = {}
-    ready = []  # (position, config, scenario, prepared, seconds spent preparing)
+    ready: dict = {}  # (engine, precision) -> [(position, config, scenario, prepared, seconds preparing)]
     hashes: dict = {}  # road file -> sha256, once per chunk
     for pos, config in enumerate(configs):
         start = time.perf_counter()
@@ -34,29 +34,49 @@ def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunR
             _check_road(config, hashes)
             params, scenario = resolve(config)
             prepared = settings.prepare(config.vehicle, scenario, params, config.engine)
+            how = engines.resolve(config.engine.engine or engines.DEFAULT, config.engine.precision)
         except Exception as exc:  # noqa: BLE001: stored as the run's error
             records[pos] = failed_record(config, exc, wall_time_s=time.perf_counter() - start)
             continue
-        ready.append((pos, config, scenario, prepared, time.perf_counter() - start))
+        ready.setdefault(how, []).append((pos, config, scenario, prepared, time.perf_counter() - start))
 
     library.quiet_warnings()  # printed copies of what the engine reads from mjData
-    results = engine.run_isolated([r[3] for r in ready], nthread=nthread)
-    for (pos, config, scenario, prepared, prep_s), eng in zip(ready, results):
-        start = time.perf_counter()
-        if isinstance(eng, Exception):
-            records[pos] = failed_record(config, eng, wall_time_s=prep_s)
-            continue
-        try:
-            result = runner.run_prepared(config.vehicle, scenario, prepared, eng=eng)
-            extra = {}
-            for name in config.extras:
-                extra.update(EXTRAS[name](result))
-        except Exception as exc:  # noqa: BLE001
-            records[pos] = failed_record(config, exc, wall_time_s=prep_s + time.perf_counter() - start)
-            continue
-        wall = prep_s + eng.wall_time_s + time.perf_counter() - start
-        records[pos] = record_from_result(config, result, wall_time_s=wall, extra=extra)
+    for (impl, precision), group in ready.items():
+        runs, twins = [r[3] for r in group], {}  # twins: run -> exact displacements, or its twin's position
+        for j, (_, _, scenario, prepared, _) in enumerate(group):
+            if impl.name != engines.DEFAULT and not scenario.kinematic:
+                twins[j] = kinematic_twin.exact_displacements(prepared)
+                if twins[j] is None:
+                    twins[j] = len(runs)
+                    runs.append(kinematic_twin.twin_run(prepared))
+        batch = partial(impl.run_batch, precision=precision, nthread=nthread)
+        results = engine.run_isolated(runs, batch=batch)
+        for j, (pos, config, scenario, prepared, prep_s) in enumerate(group):
+            twin = results[twins[j]] if isinstance(twins.get(j), int) else twins.get(j)
+            records[pos] = _record(config, scenario, prepared, prep_s, results[j], twin, impl.name, precision)
     return tuple(records[i] for i in range(len(configs)))
+
+
+def _record(config, scenario, prepared, prep_s: float, eng, twin, name: str, precision: str) -> RunRecord:
+    """The row of one simulated run, graded (``twin``: its exact displacements, its twin's
+    EngineResult or exception, None: found by the grading), or failed where anything raised."""
+    start = time.perf_counter()
+    if isinstance(eng, Exception):
+        return failed_record(config, eng, wall_time_s=prep_s)
+    try:
+        if isinstance(twin, Exception):
+            raise twin
+        rolled = isinstance(twin, engine.EngineResult)
+        result = runner.run_prepared(config.vehicle, scenario, prepared, eng=eng, engine=name,
+                                     precision=precision, twin=twin.channels if rolled else twin,
+                                     twin_source=None if rolled else "exact")
+        extra = {}
+        for extra_name in config.extras:
+            extra.update(EXTRAS[extra_name](result))
+    except Exception as exc:  # noqa: BLE001
+        return failed_record(config, exc, wall_time_s=prep_s + time.perf_counter() - start)
+    wall = prep_s + eng.wall_time_s + time.perf_counter() - start
+    return record_from_result(config, result, wall_time_s=wall, extra=extra)
 
 
 def _check_road(config: RunConfig, hashes: dict) -> None:

@@ -1,8 +1,7 @@
 """A spec's runs: the grid's combinations times the Latin hypercube's samples, each a
-:class:`RunConfig` checked before any work, its ``run_id`` a hash of its full configuration
-(a road file by the SHA-256 of its bytes, not its path: the same road anywhere is the same
-run, and the run cache's key). Checked in bulk: a spec of 10^6 runs has far fewer distinct
-scenarios and parameter sets, each built and checked once (:class:`_Checker`).
+:class:`RunConfig` checked before any work, its ``run_id`` a hash of its full configuration (a
+road file by its bytes' SHA-256: the same road anywhere is the same run). Checked in bulk: each
+distinct scenario and parameter set of 10^6 runs is built and checked once (:class:`_Checker`).
 """
 
 from __future__ import annotations
@@ -15,7 +14,6 @@ import stat
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import qmc
 
 from linear_ref import ParameterError
 from qc_mujoco.sim import model
@@ -40,17 +38,11 @@ class RunConfig:
 
     Attributes:
       index: position in the spec's expansion (grid order, then sample order).
-      run_id: 16 hex digits of the SHA-256 of the run's full configuration (scenario with
-        its defaults, every parameter, the engine settings, vehicle, extras).
-      scenario, vehicle: their names.
+      run_id: 16 hex digits of the SHA-256 of its full configuration.
       options, params: ((name, value), ...) scenario options, QuarterCarParams overrides [SI].
-      engine: the engine settings.
-      axes: ((name, value), ...) every value the spec sets for this run, in spec order
-        (vectors as tuples): the row's axis columns.
-      extras: names of extra metric sets (sweep.extras).
-      nstep: MuJoCo steps of the run (its cost).
-      road_sha256: the road file's SHA-256 where the run drives one, else '' (the worker
-        checks the file it reads still has it).
+      engine: the engine settings; axes: ((name, value), ...) every value the spec sets for
+        it, in spec order (the row's axis columns); nstep: its steps (its cost).
+      road_sha256: the road file's SHA-256 where it drives one (the worker checks it), else ''.
     """
 
     index: int
@@ -75,8 +67,7 @@ def resolve(config: RunConfig):
 
 
 def file_sha256(path: str) -> str:
-    """SHA-256 (hex) of the bytes of the input file ``path``, a regular file (a FIFO or a
-    device is refused, never waited on: files.input_size); QcError when it cannot be read."""
+    """SHA-256 (hex) of the regular file ``path`` (a FIFO is never waited on); else QcError."""
     from qc_mujoco.fileio import files
 
     files.input_size(path, what="road file")
@@ -94,9 +85,8 @@ def file_sha256(path: str) -> str:
 
 
 def expand(spec: SweepSpec, *, progress: bool = False) -> tuple[RunConfig, ...]:
-    """Every run of ``spec``, in order, each checked; a problem with a run is a one-line
-    QcError naming the run's values. Raises QcError if two runs are the same.
-    ``progress``: a progress bar on stderr for specs of PROGRESS_MIN_RUNS runs or more."""
+    """Every run of ``spec``, in order, each checked (a QcError naming the run's values; also
+    where two runs are the same); a progress bar for PROGRESS_MIN_RUNS runs or more."""
     axes = [[(name, v) for v in values] for name, values in spec.grid]  # (name, value) pairs shared by the runs
     samples = _latin_hypercube(spec)
     checker = _Checker(spec)
@@ -138,10 +128,10 @@ def _latin_hypercube(spec: SweepSpec) -> list[list]:
     if spec.random is None:
         return [[]]
     r = spec.random
+    from scipy.stats import qmc  # only for [random]: its import cost 1.4 s of start-up (load 3.5)
+
     unit = qmc.LatinHypercube(d=len(r.ranges), rng=np.random.default_rng(r.seed)).random(r.samples)
-    lo = np.array([b[0] for _, b in r.ranges])
-    hi = np.array([b[1] for _, b in r.ranges])
-    points = qmc.scale(unit, lo, hi)
+    points = qmc.scale(unit, *np.array([b for _, b in r.ranges]).T)
     return [[(name, float(p[j])) for j, (name, _) in enumerate(r.ranges)] for p in points]
 
 
@@ -154,13 +144,10 @@ def _json(value) -> str:
 
 
 class _Checker:
-    """Builds and checks the runs of one spec, each distinct scenario (by its options),
-    parameter set (by vehicle and overrides), wheel check and engine setting once.
-
-    The run_id hashes ``json.dumps(canonical, sort_keys=True, default=str)`` of the run's
-    canonical configuration (scenario with its defaults, params, engine settings, vehicle,
-    extras); that text is assembled from the cached JSON of its parts, which is the same
-    text, byte for byte (json.dumps writes a dict's sorted items joined by ', ')."""
+    """Builds and checks the runs of one spec, each distinct scenario, parameter set, wheel
+    check and engine setting once. The run_id hashes ``json.dumps(canonical, sort_keys=True,
+    default=str)`` of the run's configuration, assembled from the cached JSON of its parts
+    (byte for byte the same text: json.dumps joins a dict's sorted items by ', ')."""
 
     def __init__(self, spec: SweepSpec):
         self.spec = spec
@@ -174,19 +161,12 @@ class _Checker:
         self.extras = _json(list(spec.extras)) if spec.extras else None
 
     def config(self, index: int, values: list) -> RunConfig:
-        vehicle, options, params, eng = DEFAULT_VEHICLE, {}, {}, {}
+        given: dict = {"vehicle": {}, "scenario": {}, "params": {}, "engine": {}}  # by name_kind
         for name, value in values:
-            kind = self.kinds[name]
-            if kind == "vehicle":
-                vehicle = value
-            elif kind == "scenario":
-                options[name] = self.spec.path(value) if name in PATHS else value
-            elif kind == "params":
-                params[name] = value
-            else:
-                eng[name] = value
-        opts, pars = tuple(sorted(options.items())), tuple(sorted(params.items()))
-        engine_settings = settings.EngineSettings(**eng)
+            given[self.kinds[name]][name] = self.spec.path(value) if name in PATHS else value
+        vehicle = given["vehicle"].get("vehicle", DEFAULT_VEHICLE)
+        opts, pars = tuple(sorted(given["scenario"].items())), tuple(sorted(given["params"].items()))
+        engine_settings = settings.EngineSettings(**given["engine"])
         try:
             scenario, parts, road_sha = self._scenario(opts)
             p, params_json = self._params(vehicle, pars)

@@ -1,14 +1,8 @@
-"""Engine settings a sweep varies: integrator, timestep, the tread contact (solref,
-solimp, tread mass), applied to the compiled model of a prepared run, and the engine's
-terrain geometry (representation, grid spacing) for roads sampled on a grid.
-
-Terrain geometry is the engine's only: the road is resampled every ``terrain_dx`` metres
-(its heights taken from the scenario's profile) and given to MuJoCo as a heightfield or as
-boxes, while the reference and the grading keep the scenario's own road: the run is graded
-against the exact reference on the road the user asked for.
-
-Other contacts than the testbed's are written into the compiled model by
-:func:`qc_mujoco.sim.tread.apply_contact`, which finds the static equilibrium again.
+"""Engine settings a sweep varies: the engine and its precision, the integrator, timestep and
+tread contact (solref, solimp, tread mass, written into the compiled model by
+sim.tread.apply_contact, which finds the equilibrium again), and for roads sampled on a grid
+the engine's terrain geometry (representation, spacing: the road resampled every
+``terrain_dx`` m), while the reference and the grading keep the scenario's own road.
 """
 
 from __future__ import annotations
@@ -19,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qc_mujoco.sim import engine, model
+from qc_mujoco.sim import engine, engines, model
 from qc_mujoco.sim.tread import TESTBED, apply_contact
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import terrain
@@ -32,19 +26,16 @@ REPRESENTATIONS = ("boxes", "heightfield")
 
 @dataclass(frozen=True)
 class EngineSettings:
-    """How MuJoCo runs: None (or 'testbed') keeps the runner's default.
+    """How the engine runs: None (or 'testbed') keeps the runner's default.
 
     Attributes:
-      integrator: MuJoCo integrator name (model.INTEGRATORS); None: the scenario's (Scenario.integrator).
-      timestep: [s]; None: the scenario's.
-      solref: the tread contact's (timeconst [s], dampratio), or negative (-stiffness
-        [N/m], -damping [N s/m]) as MuJoCo reads it; None: the testbed's (model.set_integrator).
-      solimp: the tread contact's (dmin, dmax, width [m][, midpoint, power]); None: the MJCF's.
-      tread_mass: the tread's mass [kg], taken out of m_wheel; None: model.TREAD_MASS.
-      representation: the engine's terrain geometry, 'boxes' or 'heightfield', for
-        scenarios that do not take it as an option (iso_road); None: the scenario's.
-      terrain_dx: grid spacing of the engine's terrain [m] for sampled roads; None: the
-        scenario's grid.
+      integrator (model.INTEGRATORS), timestep [s]: None, the scenario's.
+      solref: the tread contact's (timeconst [s], dampratio), or (-stiffness [N/m], -damping
+        [N s/m]); solimp: (dmin, dmax, width [m][, midpoint, power]); None: the testbed's.
+      tread_mass: the tread's mass [kg], out of m_wheel; None: model.TREAD_MASS.
+      representation: 'boxes' or 'heightfield' where the scenario has no such option (iso_road).
+      terrain_dx: grid spacing of the engine's terrain [m] for sampled roads.
+      engine, precision: sim.engines' name and precision; None: MuJoCo C, the engine's default.
     """
 
     integrator: str | None = None
@@ -54,6 +45,8 @@ class EngineSettings:
     tread_mass: float | None = None
     representation: str | None = None
     terrain_dx: float | None = None
+    engine: str | None = None
+    precision: str | None = None
 
     @property
     def contact_changed(self) -> bool:
@@ -65,7 +58,9 @@ class EngineSettings:
 
 
 def check(s: EngineSettings, scenario, params) -> None:
-    """QcError if ``s`` cannot apply to ``scenario`` with ``params``."""
+    """QcError if ``s`` cannot apply to ``scenario`` with ``params`` (an engine that is not
+    installed or lacks the precision included)."""
+    engines.get(s.engine or engines.DEFAULT, s.precision)
     if s.contact_changed and scenario.kinematic:
         raise QcError(f"solref, solimp and tread_mass apply to terrain scenarios only, not {scenario.name!r} "
                       f"(it has no tread contact)")
@@ -97,8 +92,12 @@ def check(s: EngineSettings, scenario, params) -> None:
 
 
 def canonical(s: EngineSettings, scenario) -> dict:
-    """The settings with the defaults filled in (for the run's hash)."""
-    return {
+    """The settings with the defaults filled in (for the run's hash); the engine and precision
+    only where they are not MuJoCo C's float64 (the runs of earlier sweeps keep their ids)."""
+    engine = s.engine or engines.DEFAULT
+    precision = s.precision or engines.ENGINES[engine].precisions[0]
+    other = {"engine": engine, "precision": precision}
+    return {**({} if other == {"engine": engines.DEFAULT, "precision": "float64"} else other),
         "integrator": s.integrator or scenario.integrator,
         "timestep": scenario.timestep if s.timestep is None else s.timestep,
         "solref": None if s.solref in (None, TESTBED) else list(s.solref),
@@ -130,8 +129,7 @@ def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineR
 
 
 def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
-    """``profile`` on a uniform grid of spacing about ``dx`` [m] over the same range (heights
-    from the profile), or ``profile`` itself when dx is None."""
+    """``profile`` on a uniform grid of about ``dx`` [m] over its range (itself when dx is None)."""
     if dx is None:
         return profile
     x0, x1 = profile.x_range

@@ -3,8 +3,8 @@ work.
 
 Every name is resolved as one of: ``vehicle``, an option of the scenario (``scenarios.make``
 plus ``duration`` and ``tolerance``), a ``QuarterCarParams`` field, or an engine setting
-(``integrator``, ``timestep``, ``solref``, ``solimp``, ``tread_mass``, and for sampled roads
-``representation`` and ``terrain_dx``)::
+(``engine``, ``precision``, ``integrator``, ``timestep``, ``solref``, ``solimp``, ``tread_mass``,
+and for sampled roads ``representation`` and ``terrain_dx``)::
 
     scenario = "pothole"
     [grid]                 # every combination is one run
@@ -18,11 +18,8 @@ plus ``duration`` and ``tolerance``), a ``QuarterCarParams`` field, or an engine
     [random.ranges]
     k_susp = [2.0e4, 6.0e4]
 
-A road file (scenario ``road``) is a name like any other, in [fixed] or [grid]
-(``road = ["a.csv", "b.crg"]``), with ``road_offset`` [m] beside it; a relative path is
-relative to the spec file's folder (:attr:`SweepSpec.base`).
-
-A problem is a one-line :class:`QcError` naming the key (``grid.speed: ...``).
+A road file (scenario ``road``) is a name like any other (``road = ["a.csv", "b.crg"]``),
+relative to the spec file's folder. A problem is a one-line QcError naming the key.
 """
 
 from __future__ import annotations
@@ -35,7 +32,7 @@ from pathlib import Path
 
 from linear_ref import QuarterCarParams
 from qc_mujoco.fileio import files
-from qc_mujoco.sim import model
+from qc_mujoco.sim import engines, model
 from qc_mujoco.sim.tread import TESTBED
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
@@ -44,14 +41,15 @@ __all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind",
 
 # Engine settings a sweep can vary (settings.EngineSettings). 'representation' is a scenario
 # option where the scenario takes it (pothole, bump), else the engine's terrain geometry.
-ENGINE_SETTINGS = ("integrator", "timestep", "solref", "solimp", "tread_mass", "representation", "terrain_dx")
+ENGINE_SETTINGS = ("integrator", "timestep", "solref", "solimp", "tread_mass", "representation", "terrain_dx",
+                   "engine", "precision")
 SCENARIO_COMMON = ("duration", "tolerance")  # options every scenario takes
 TOP_LEVEL = ("scenario", "description", "extras", "grid", "fixed", "random")
 RANDOM_KEYS = ("samples", "seed", "ranges")
 MAX_RUNS = 1_000_000  # a spec expanding beyond this is a typo, not a study
 
 # Options whose values are not real numbers: name -> type.
-_TEXT = {"vehicle", "integrator", "representation", "road_class", "target", "road"}
+_TEXT = {"vehicle", "integrator", "representation", "road_class", "target", "road", "engine", "precision"}
 PATHS = {"road"}  # text options that name a file: relative to the spec's folder
 _INTEGER = {"seed"}
 _VECTOR = {"solref": (2,), "solimp": (3, 5)}  # allowed lengths
@@ -59,13 +57,8 @@ _VECTOR = {"solref": (2,), "solimp": (3, 5)}  # allowed lengths
 
 @dataclass(frozen=True)
 class RandomSection:
-    """A Latin hypercube over real-valued names.
-
-    Attributes:
-      samples: number of points drawn.
-      seed: the generator's seed (the same seed draws the same points).
-      ranges: ((name, (lo, hi)), ...) in the spec's order, SI units of each name.
-    """
+    """A Latin hypercube of ``samples`` points (``seed``: the same points) over ``ranges``,
+    ((name, (lo, hi)), ...) in the spec's order, SI units."""
 
     samples: int
     seed: int
@@ -77,16 +70,11 @@ class SweepSpec:
     """A parsed, checked sweep spec.
 
     Attributes:
-      scenario: scenario name (scenarios.SCENARIOS).
-      grid: ((name, (value, ...)), ...): every combination is a run (spec order).
-      fixed: ((name, value), ...): the same for every run.
+      grid: ((name, (value, ...)), ...): every combination is a run; fixed: ((name, value), ...).
       random: the Latin hypercube section, or None.
-      description: free text from the spec.
-      extras: names of extra metric sets computed for every run (sweep.extras.EXTRAS).
-      source: the spec's TOML text (stored beside the results).
-      origin: where it came from (its path), for messages.
-      base: the folder relative file names (a road file) are relative to: the spec file's
-        folder (load_spec), else '' (the working folder).
+      extras: names of extra metric sets for every run (sweep.extras.EXTRAS).
+      source: the TOML text (stored beside the results); origin: its path, for messages.
+      base: the folder relative file names are relative to (the spec's; '' the working one).
     """
 
     scenario: str
@@ -100,8 +88,7 @@ class SweepSpec:
     base: str = ""
 
     def path(self, name: str) -> str:
-        """The file ``name`` (a road file as the spec gives it) as the runs open it:
-        absolute, relative names taken from :attr:`base`."""
+        """The file ``name`` as the runs open it: absolute, relative to :attr:`base`."""
         return os.path.abspath(os.path.join(self.base, os.path.expanduser(name)))
 
     @property
@@ -131,20 +118,16 @@ def name_kind(scenario: str, name: str) -> str:
         return "params"
     if name in ENGINE_SETTINGS:
         return "engine"
-    raise QcError(f"unknown name; available: {', '.join(available_names(scenario))}")
-
-
-def available_names(scenario: str) -> tuple[str, ...]:
-    return ("vehicle", *scenarios.SCENARIOS[scenario], *SCENARIO_COMMON, *QuarterCarParams.field_names(),
-            *ENGINE_SETTINGS)
+    names = ("vehicle", *scenarios.SCENARIOS[scenario], *SCENARIO_COMMON, *QuarterCarParams.field_names(),
+             *ENGINE_SETTINGS)
+    raise QcError(f"unknown name; available: {', '.join(names)}")
 
 
 MAX_SPEC_BYTES = 16_000_000  # a spec file larger than this is not a spec
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and check the spec file at ``path`` (a regular file: a FIFO or a device is
-    refused, never waited on); relative file names in it are relative to its folder."""
+    """Read and check the spec file at ``path`` (a regular file: a FIFO is never waited on)."""
     name = os.fspath(path)
     size = files.input_size(name, what="the sweep spec")
     if size > MAX_SPEC_BYTES:
@@ -158,9 +141,7 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 
 def parse_spec(text: str, *, origin: str = "spec", base: str = "") -> SweepSpec:
-    """Parse and check a spec's TOML ``text``; errors name ``origin`` and the key.
-    ``base``: the folder relative file names in it are relative to ('' for the working
-    folder)."""
+    """Parse and check a spec's TOML ``text``; errors name ``origin`` and the key."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -279,7 +260,8 @@ def _value(key: str, name: str, v):
             raise QcError(f"{key}: expected {what}, got {v!r}")
         if name in PATHS and not v.strip():
             raise QcError(f"{key}: empty file name; give a road file (.csv or .crg)")
-        allowed = {"vehicle": model.VEHICLES, "integrator": tuple(model.INTEGRATORS)}.get(name)
+        allowed = {"vehicle": model.VEHICLES, "integrator": tuple(model.INTEGRATORS),
+                   "engine": tuple(engines.ENGINES), "precision": engines.PRECISIONS}.get(name)
         if allowed is not None and v not in allowed:
             raise QcError(f"{key}: unknown {name} {v!r}; available: {', '.join(allowed)}")
         return v

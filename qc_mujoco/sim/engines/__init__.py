@@ -1,18 +1,8 @@
-"""Engines under test: implementations of MuJoCo's physics that run the same compiled
-quarter car and return :class:`qc_mujoco.sim.engine.EngineResult` on the same grid, so that
-every engine is graded by the same code against the same exact reference (issue 18).
-
-An engine is a frozen dataclass with:
-  name: its registry key ('mujoco', 'mjx').
-  precisions: the floating-point precisions it runs ('float64', 'float32').
-  version(): the version of the library that implements it (a run's provenance).
-  device(): where it runs, e.g. 'cpu' or 'gpu (NVIDIA H100)' (a run's provenance).
-  available(): whether its optional dependency is installed.
-  run_batch(runs, *, precision): one EngineResult per EngineRun, in the order given, with
-    divergence raised as sim.engine does (DivergenceError) and warnings by MuJoCo's names.
-
-What each engine changes in the model to run it (always on the compiled MjModel the runner
-built, never a second copy of the MJCF) is listed in models/ENGINES.md.
+"""Engines under test (issue 18): implementations of MuJoCo's physics that run the same compiled
+quarter car and return sim.engine's EngineResult on the same grid, graded by the same code
+against the same exact reference. An :class:`Engine` runs ``run_batch(runs, *, precision)``:
+one EngineResult per EngineRun in order, divergence raised as sim.engine does. What each
+changes in the model (on a copy of the compiled MjModel) is listed in models/ENGINES.md.
 """
 
 from __future__ import annotations
@@ -22,18 +12,21 @@ from typing import Protocol, Sequence
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
 from qc_mujoco.sim.engine import EngineResult, EngineRun
-from qc_mujoco.sim.engines import mjx, mujoco_c
+from qc_mujoco.sim.engines import mjx, mujoco_c, warp
 
-__all__ = ["ENGINES", "PRECISIONS", "Engine", "get"]
+__all__ = ["DEFAULT", "ENGINES", "PRECISIONS", "Engine", "get", "provenance", "resolve"]
 
 PRECISIONS = ("float64", "float32")
+DEFAULT = "mujoco"
 
 
 class Engine(Protocol):
-    """What the runner needs of an engine (see the module docstring)."""
+    """``precisions``: the first is the default; ``requires``: what to install; ``version()``
+    and ``device()``: what a run's provenance names."""
 
     name: str
     precisions: tuple
+    requires: str
 
     def version(self) -> str: ...
 
@@ -41,19 +34,33 @@ class Engine(Protocol):
 
     def available(self) -> bool: ...
 
-    def run_batch(self, runs: Sequence[EngineRun], *, precision: str = "float64") -> list[EngineResult]: ...
+    def run_batch(self, runs: Sequence[EngineRun], *, precision: str,
+                  nthread: int | None = None) -> list[EngineResult]: ...
 
 
-ENGINES: dict = {"mujoco": mujoco_c.ENGINE, "mjx": mjx.ENGINE}
+ENGINES: dict = {"mujoco": mujoco_c.ENGINE, "mjx": mjx.ENGINE, "warp": warp.ENGINE}
 
 
 def get(name: str, precision: str | None = None) -> Engine:
-    """The engine called ``name``: an UnknownNameError (a one-line QcError) listing the
-    engines if there is none, a QcError saying what to install if its optional dependency
-    is missing, and, when ``precision`` is given, one listing the precisions it runs."""
+    """The engine ``name``; one-line QcErrors: an unknown name (listing the engines), a missing
+    optional dependency (what to install), a ``precision`` it does not run (listing those it does)."""
     engine = ENGINES[arguments.name("engine", name, ENGINES)]
+    if precision is not None:
+        arguments.name("precision", precision, PRECISIONS)
+        arguments.name(f"precision for engine {name!r}", precision, engine.precisions)
     if not engine.available():
         raise QcError(f"engine {name!r} needs {engine.requires}: install with pip install -e '.[{name}]'")
-    if precision is not None:
-        arguments.name(f"precision for engine {name!r}", precision, engine.precisions)
     return engine
+
+
+def resolve(name: str, precision: str | None = None) -> tuple[Engine, str]:
+    """:func:`get`, and the precision: ``precision``, or None for the engine's default."""
+    engine = get(name, precision)
+    return engine, engine.precisions[0] if precision is None else precision
+
+
+def provenance(name: str, precision: str | None = None) -> dict:
+    """What a result's provenance says of its engine: name, version, device, precision."""
+    engine, precision = resolve(name, precision)
+    return {"engine": name, "engine_version": engine.version(), "device": engine.device(),
+            "precision": precision}

@@ -1,5 +1,4 @@
-"""MuJoCo C (``mujoco.rollout``), the engine the testbed has always run: today's
-:func:`qc_mujoco.sim.engine.run_batch` behind the engine interface. float64 only."""
+"""MuJoCo C (``mujoco.rollout``), the testbed's reference engine: sim.engine.run_batch. float64."""
 
 from __future__ import annotations
 
@@ -27,7 +26,7 @@ class MujocoC:
 
     def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float64",
                   nthread: int | None = None) -> list[engine.EngineResult]:
-        """:func:`qc_mujoco.sim.engine.run_batch` (``nthread`` threads, default one per CPU)."""
+        """sim.engine.run_batch on ``nthread`` threads (default one per CPU)."""
         arguments.name("precision for engine 'mujoco'", precision, self.precisions)
         return engine.run_batch(runs, nthread=nthread)
 

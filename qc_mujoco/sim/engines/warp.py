@@ -1,0 +1,126 @@
+"""MuJoCo Warp (``mujoco_warp`` on NVIDIA Warp) as an engine under test: float32, on the Warp
+device (the first CUDA GPU, else the CPU).
+
+It runs the runner's compiled MjModel (full precision, never re-read XML) with, in a copy, the
+one flag it lacks cleared (:func:`adapt`; models/ENGINES.md), on sim.engine's controls: per
+step, its controls copied in (ctrl, qfrc_applied, mocap_pos), then ``mjw.step`` (forward at
+the step's start, sensors there, then the integrator), states and sensors kept on the device;
+one extra forward at t_N. Runs of one compiled model, control layout and step count are the
+worlds of one batch. On CPU it is launch-bound (about 63 s of kernel compilation once, cached
+in ~/.cache/warp, then 54 ms per step idle, whatever the batch): smoke runs only; real runs
+on a GPU.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import importlib.metadata
+import importlib.util
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from qc_mujoco import arguments
+from qc_mujoco.errors import QcError
+from qc_mujoco.sim import engine
+
+
+
+def _import():
+    import mujoco_warp as mjw
+    import warp as wp
+
+    wp.config.log_level = wp.LOG_WARNING  # its module-load lines on stdout would corrupt --json
+    return wp, mjw
+
+
+def adapt(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of ``model`` that MuJoCo Warp loads: ``<flag autoreset="disable"/>`` cleared
+    ("mjDSBL_AUTORESET is unsupported"; it has no auto-reset, and a divergence is caught from
+    the states as for MJX). Nothing else changes: it runs the netforce contact sensor."""
+    adapted = copy.deepcopy(model)
+    adapted.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    return adapted
+
+
+@functools.cache
+def _installed() -> bool:  # once per process: a sweep's check asks for every run
+    return all(importlib.util.find_spec(m) is not None for m in ("warp", "mujoco_warp"))
+
+
+@dataclass(frozen=True)
+class Warp:
+    name: str = "warp"
+    precisions: tuple = ("float32",)
+    requires: str = "mujoco-warp and warp-lang"
+
+    def version(self) -> str:
+        return importlib.metadata.version("mujoco-warp")
+
+    def device(self) -> str:
+        """The Warp device: 'cuda:0 (NVIDIA H100 80GB HBM3)' where a GPU is present, else 'cpu'."""
+        d = _import()[0].get_device()
+        return f"{d.alias} ({d.name})" if d.is_cuda else "cpu"
+
+    def available(self) -> bool:
+        return _installed()
+
+    def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float32",
+                  nthread: int | None = None) -> list[engine.EngineResult]:
+        """Simulate ``runs`` in MuJoCo Warp (``nthread``: unused); results in the order given."""
+        arguments.name("precision for engine 'warp'", precision, self.precisions)
+        prepared = engine.prepare_all(runs)
+        results = [None] * len(runs)
+        for members in engine.group(prepared, engine.batch_key).values():
+            for i, result in zip(members, _run_group([prepared[i] for i in members])):
+                results[i] = result
+        return results
+
+
+def _run_group(group: list[engine.Prepared]) -> list[engine.EngineResult]:
+    """The runs of one compiled model, control layout and step count as the worlds of one batch."""
+    wp, mjw = _import()
+    adapted = adapt(group[0].run.built.model)
+    nq, nv, nu, nstep = adapted.nq, adapted.nv, adapted.nu, group[0].control.shape[0] - 1
+    if mujoco.mj_stateSize(adapted, engine.STATE) != 1 + nq + nv + adapted.na:
+        raise QcError("engine 'warp': models with history or plugin state are not supported")
+    m = mjw.put_model(adapted)
+    d = mjw.put_data(adapted, mujoco.MjData(adapted), nworld=len(group))
+    rows = np.stack([p.control for p in group], axis=1)  # (N+1) x nworld x ncontrol, mjtState order
+    inputs = [(d.ctrl, wp.array(rows[..., :nu], dtype=float))]
+    if group[0].spec & engine.QFRC:
+        inputs.append((d.qfrc_applied, wp.array(rows[..., nu:nu + nv], dtype=float)))
+    if group[0].spec & engine.MOCAP:
+        inputs.append((d.mocap_pos, wp.array(rows[..., None, -3:], dtype=wp.vec3)))
+    names = ("time", "qpos", "qvel", "qacc") + (("act",) if adapted.na else ())
+    kept = {name: wp.zeros((nstep, *getattr(d, name).shape), dtype=float) for name in names}
+    sensors = wp.zeros((nstep + 1, *d.sensordata.shape), dtype=float)
+    start = time.perf_counter()
+    mjw.set_state(m, d, wp.array(np.stack([p.state0 for p in group]), dtype=float), int(engine.STATE))
+    for k in range(nstep + 1):
+        for target, values in inputs:
+            wp.copy(target, values[k])
+        (mjw.step if k < nstep else mjw.forward)(m, d)  # sensors at the step's start, then the integrator
+        wp.copy(sensors[k], d.sensordata)
+        for name, values in kept.items():
+            if k < nstep:
+                wp.copy(values[k], getattr(d, name))
+    wp.synchronize()
+    wall = (time.perf_counter() - start) / len(group)
+    kept = {name: np.asarray(values.numpy(), dtype=float) for name, values in kept.items()}
+    kept.setdefault("act", np.zeros((nstep, len(group), 0)))
+    sensors = np.asarray(sensors.numpy(), dtype=float)
+    out = []
+    for j, p in enumerate(group):
+        states = np.concatenate([kept["time"][:, j, None], *(kept[n][:, j] for n in ("qpos", "qvel", "act"))],
+                                axis=1)
+        warnings = engine.bad_values(*(kept[n][:, j] for n in ("qpos", "qvel", "qacc")))
+        out.append(engine.result(p, states, sensors[:, j], warnings, wall))
+    return out
+
+
+ENGINE = Warp()
