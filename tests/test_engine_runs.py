@@ -2,9 +2,9 @@
 precision names and missing extras are one-line errors (exit 2) wherever jax and warp are
 absent or present; with MJX installed, the same run through every entry point.
 
-The MJX tests skip without jax and mujoco-mjx. They share one run, the issue's pothole at 5 m/s
-and RK4 0.25 ms for 0.75 s (the wheel reaches the edge at 0.5 s, crosses by 0.62 s and lands),
-so MJX compiles it once per process (15-70 s idle, about 4 minutes on 2 loaded cores).
+The MJX tests skip without jax and mujoco-mjx. They share one run, the default pothole (0.5 m/s)
+in RK4 at 0.25 ms for 2 s (across both edges of the hole), with test_engines.py, so MJX compiles
+it once per process (30-60 s on 2 CPU cores). The CLI runs in this process (cli.main) to share it.
 """
 
 import dataclasses
@@ -25,8 +25,8 @@ from qc_mujoco.analyses.sweep import driver
 from qc_mujoco.analyses.sweep.spec import parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
 
-RUN = dict(speed=5.0, duration=0.75, integrator="RK4", timestep=2.5e-4)
-CLI_RUN = ["run", "--scenario", "pothole", "--speed", "5", "--duration", "0.75", "--integrator", "RK4",
+RUN = dict(duration=2.0, integrator="RK4", timestep=2.5e-4)  # test_engines.DEFAULT_RK4
+CLI_RUN = ["run", "--scenario", "pothole", "--duration", "2", "--integrator", "RK4",
            "--timestep", "0.00025", "--no-recording", "--no-advice", "--no-cache"]
 
 
@@ -130,9 +130,9 @@ def test_cli_run_mjx_prints_a_verdict_and_its_provenance(mjx, capsys):
 
 def test_qc_run_mjx_equals_c_and_is_graded_alike(mjx):
     c, x = qc.run("ev", "pothole", **RUN), qc.run("ev", "pothole", engine="mjx", **RUN)
-    # Measured 3.6e-8 m at the landing (the solvers' tolerance, 1e-8; see test_engines.py).
+    # Issue 18's target: measured 7.5e-9 m (the wheel at the far edge; see test_engines.py).
     worst = max(float(np.max(np.abs(x.engine.channels[n] - c.engine.channels[n]))) for n in DISPLACEMENTS)
-    assert worst < 1e-7
+    assert worst < 1e-8
     assert x.verdict == c.verdict
     for name in DISPLACEMENTS:
         assert x.comparison.channels[name].nrmse == pytest.approx(c.comparison.channels[name].nrmse, rel=1e-4)

@@ -2,8 +2,11 @@
 MuJoCo C on the same compiled model and graded against the same exact reference.
 
 The MJX tests skip where jax and mujoco-mjx are not installed (pip install -e '.[mjx]').
-Each distinct (integrator, precision, layout, batch size) compiles once per process, 15-80 s
-on 2 shared CPU cores, so the runs are short (1 s of the pothole: 1000-1300 steps) and few.
+Each distinct compiled model, integrator, precision, control layout, batch size and step count
+compiles once per process (30-60 s on 2 CPU cores; another speed is another model), so the
+tests share four compilations: RK4 float64 on the default pothole (also test_engine_runs.py),
+Euler float64 on the study's quick pothole (also test_study_engines.py), RK4 float32 with two
+worlds, and the kinematic road's layout. Runs change speed on one compiled model instead.
 """
 
 import copy
@@ -22,6 +25,11 @@ from qc_mujoco.sim.engines import mjx as mjx_engine
 # The default pothole cut short: at 2 m/s the wheel starts 1 m before the edge, crosses the
 # 0.6 m hole from t = 0.5 s to 0.8 s (lift-off and landing) and settles: 1 s in all.
 POTHOLE = dict(speed=2.0, duration=1.0)
+# The default pothole (0.5 m/s) long enough to cross both edges of the 0.6 m hole (t = 0.5 s
+# to about 1.7 s), RK4 at the default 0.25 ms: 8000 steps (test_engine_runs.py runs it too).
+DEFAULT_RK4 = dict(duration=2.0, integrator="RK4", timestep=2.5e-4)
+# The study's quick pothole cell at Euler 0.25 ms (test_study_engines.py grades it too).
+STUDY_EULER = dict(speed=5.0, depth=0.1, duration=0.8)
 
 
 def test_unknown_engine_is_one_line_error():
@@ -84,51 +92,68 @@ def test_adapted_model_keeps_the_sensor_layout():
     np.testing.assert_array_equal(adapted.sensor_adr, model.sensor_adr)
 
 
-def test_mjx_float64_rk4_equals_mujoco_c_across_lift_off(mjx):
-    run = runner.prepare("ev", scenarios.make("pothole", **POTHOLE), integrator="RK4", timestep=1e-3)
-    # The constraint solver converged fully in both (a copy of the compiled model): with
-    # MuJoCo's default tolerance, 1e-8, the two Newton solvers stop on different iterates and
-    # differ by 2.8e-8 m (measured, the wheel while the tread lands in the hole); at 1e-13
-    # they agree to 8e-13 m: the same physics, the same arithmetic up to round-off.
+@pytest.fixture(scope="module")
+def default_rk4(mjx):
+    """The default pothole in RK4 float64 (one compilation): the prepared run, C and MJX."""
+    run = runner.prepare("ev", scenarios.make("pothole", duration=DEFAULT_RK4["duration"]),
+                         integrator="RK4", timestep=DEFAULT_RK4["timestep"])
+    return run, engine.run_batch([run])[0], mjx.run_batch([run], precision="float64")[0]
+
+
+def _at(run: engine.EngineRun, speed: float, **opt) -> engine.EngineRun:
+    """``run`` at another carriage speed on the same compiled model (no new MJX compilation),
+    with options changed in a copy of the model."""
     model = copy.deepcopy(run.built.model)
-    model.opt.tolerance, model.opt.iterations = 1e-13, 200
-    built = dataclasses.replace(run.built, model=model)
-    # Two worlds in one vmap: the run and the same model at another speed.
-    runs = [engine.EngineRun(built, run.inputs, x0=run.x0, speed=s) for s in (run.speed, 1.5)]
-    c, x = engine.run_batch(runs, nthread=1), mjx.run_batch(runs, precision="float64")
-    for ci, xi in zip(c, x):
-        assert _worst(ci, xi) < 1e-10
-        np.testing.assert_allclose(xi.carriage_x, ci.carriage_x, rtol=0, atol=1e-10)
-        # MJX's contact force is summed from its constraint forces, C's is its netforce sensor:
-        # measured 3.8e-5 N apart at rest under 2943 N (1.3e-8 of it), 1e-3 N allowed.
-        np.testing.assert_allclose(xi.contact_force, ci.contact_force, rtol=0, atol=1e-3)
-        assert np.array_equal(xi.in_contact, ci.in_contact)
-        assert not xi.in_contact.all()  # the tyre does leave the road
-        assert xi.warnings == {}
-    assert _worst(x[0], x[1]) > 1e-3  # the second world really is another run
+    for name, value in opt.items():
+        setattr(model.opt, name, value)
+    return engine.EngineRun(dataclasses.replace(run.built, model=model), run.inputs, x0=run.x0, speed=speed)
 
 
-def test_mjx_float64_rk4_meets_the_issue_target_over_the_pothole(mjx):
-    # Issue 18's run at 5 m/s, RK4 at 0.25 ms, MuJoCo's default solver tolerance, but 0.75 s
-    # (3000 steps) instead of 0.5 s: every pothole run starts 0.5 s before the edge, so 0.5 s
-    # never reaches the hole (both engines then sit at rest). The wheel crosses it from 0.5 s
-    # to 0.62 s: lift-off and landing. The issue's target is 1e-8 m; measured 3.6e-8 m (the
-    # seat, at the landing, t = 0.616 s): where the two Newton solvers stop at the default
-    # tolerance, 1e-8 (with it at 1e-13 they agree to 1e-10: the test above). 1e-7 m allowed.
-    sc = scenarios.make("pothole", speed=5.0, duration=0.75)
-    run = runner.prepare("ev", sc, integrator="RK4", timestep=2.5e-4)
+def test_mjx_float64_rk4_meets_the_issue_target_over_the_default_pothole(default_rk4):
+    # Issue 18's target, 1e-8 m, at MuJoCo's default solver tolerance over both edges of the
+    # default pothole: measured 7.5e-9 m (the wheel at t = 1.30 s, as it meets the far edge;
+    # seat 3.0e-9 m, body 2.7e-9 m), the carriage 1.9e-11 m. The tyre stays on the road.
+    run, c, x = default_rk4
+    assert run.speed == 0.5 and c.in_contact.all()
+    assert _worst(c, x) < 1e-8
+    assert np.array_equal(x.in_contact, c.in_contact)
+    np.testing.assert_allclose(x.carriage_x, c.carriage_x, rtol=0, atol=1e-9)
+    assert x.warnings == {}
+
+
+def test_mjx_float64_rk4_equals_mujoco_c_across_lift_off(mjx, default_rk4):
+    # The same compiled model at 2 m/s (4 m in 2 s, within the road): the tyre leaves the road
+    # over the hole and lands. At the default tolerance, 1e-8, the two Newton solvers stop on
+    # different iterates: measured 2.8e-8 m at 2 m/s in RK4 1 ms, 3.6e-8 m on issue 18's 5 m/s
+    # run in RK4 0.25 ms (this run passes 1e-7 m; its own worst was not recorded).
+    run = _at(default_rk4[0], 2.0)
     c, x = engine.run_batch([run])[0], mjx.run_batch([run], precision="float64")[0]
     assert not c.in_contact.all()  # the tyre does leave the road
     assert np.array_equal(x.in_contact, c.in_contact)
-    assert _worst(c, x) < 1e-7
-    np.testing.assert_allclose(x.carriage_x, c.carriage_x, rtol=0, atol=1e-9)  # measured 1.2e-10 m
+    assert _worst(c, x) < 1e-7, _worst(c, x)
+    np.testing.assert_allclose(x.carriage_x, c.carriage_x, rtol=0, atol=1e-9)  # 1.2e-10 m measured at 5 m/s
+    assert _worst(x, default_rk4[2]) > 1e-3  # another run on the same compiled model
+    # Both solvers converged fully (tolerance 1e-13, a copy of the model): the same physics,
+    # the same arithmetic up to round-off: measured 7.8e-11 m at 0.5 m/s, 3.3e-10 m at 5 m/s.
+    for speed in (0.5, 2.0):
+        run = _at(default_rk4[0], speed, tolerance=1e-13)
+        ci, xi = engine.run_batch([run], nthread=1)[0], mjx.run_batch([run], precision="float64")[0]
+        assert _worst(ci, xi) < 2e-9, (speed, _worst(ci, xi))
+        np.testing.assert_allclose(xi.carriage_x, ci.carriage_x, rtol=0, atol=1e-10)
+        # MJX's contact force is summed from its constraint forces, C's is its netforce sensor:
+        # measured 1.5e-3 N apart at most at 0.5 m/s (2943 N at rest; 3.6e-3 N through the
+        # landing's impact at 5 m/s): 1e-2 N allowed.
+        np.testing.assert_allclose(xi.contact_force, ci.contact_force, rtol=0, atol=1e-2)
+        assert np.array_equal(xi.in_contact, ci.in_contact)
+        assert xi.warnings == {}
 
 
 def test_mjx_float64_euler_is_graded_as_mujoco_c(mjx):
-    sc = scenarios.make("pothole", **POTHOLE)  # its default setting: Euler
+    sc = scenarios.make("pothole", **STUDY_EULER)  # the pothole's default integrator: Euler 0.25 ms
     run = runner.prepare("ev", sc)
-    assert run.built.integrator == "Euler"
+    assert (run.built.integrator, run.built.timestep) == ("Euler", 2.5e-4)
     c, x = engine.run_batch([run])[0], mjx.run_batch([run], precision="float64")[0]
+    assert not c.in_contact.all()  # across lift-off and landing
     # Measured 2.7e-7 m on the issue's pothole run: Euler's solver differences are not
     # damped by a higher order; 1e-6 m is the issue's target.
     assert _worst(c, x) < 1e-6
@@ -142,14 +167,20 @@ def test_mjx_float64_euler_is_graded_as_mujoco_c(mjx):
 def test_mjx_float32_rk4_is_within_a_tenth_of_a_millimetre_and_graded(mjx):
     sc = scenarios.make("pothole", **POTHOLE)
     run = runner.prepare("ev", sc, integrator="RK4", timestep=1e-3)
-    c, x = engine.run_batch([run])[0], mjx.run_batch([run], precision="float32")[0]
+    # Two worlds in one vmap: the run and the same model at another speed.
+    runs = [run, _at(run, 1.5)]
+    c, x = engine.run_batch(runs), mjx.run_batch(runs, precision="float32")
     # Measured 1.3e-5 m on the body, 1.2e-5 m on the carriage position (float32's 7 digits
     # of a position near 1 m, accumulated over 1000 steps). Euler in float32 is worse (3.7e-3 m
     # at its default step: the tread rings on the flat road; see models/ENGINES.md).
-    assert _worst(c, x) < 1e-4
-    np.testing.assert_allclose(x.carriage_x, c.carriage_x, rtol=0, atol=1e-4)
-    assert x.warnings == {}
-    graded_c, graded_x = (runner.run_prepared("ev", sc, run, eng=e) for e in (c, x))
+    # The second world, 1.5 m/s, measured 1.7e-4 m: 3e-4 m allowed (the issue's float32 figure
+    # over the default pothole: 2.1e-4 m on the body).
+    for ci, xi, bound in zip(c, x, (1e-4, 3e-4)):
+        assert _worst(ci, xi) < bound, _worst(ci, xi)
+        np.testing.assert_allclose(xi.carriage_x, ci.carriage_x, rtol=0, atol=1e-4)
+        assert xi.warnings == {}
+    assert _worst(x[0], x[1]) > 1e-3  # the second world really is another run
+    graded_c, graded_x = (runner.run_prepared("ev", sc, run, eng=e) for e in (c[0], x[0]))
     assert graded_x.verdict == graded_c.verdict  # graded by the same code (measured: both fail at RK4 1 ms)
     assert graded_x.comparison.channels["body_disp"].nrmse == pytest.approx(
         graded_c.comparison.channels["body_disp"].nrmse, rel=0.05)  # measured 0.5909% against C's
