@@ -1,6 +1,10 @@
-"""MuJoCo's version and printed warnings, for the layers above sim/ (which never import mujoco)."""
+"""MuJoCo's version and printed warnings (for the layers above sim/, which never import mujoco),
+and whether an optional engine's modules are installed."""
 
 from __future__ import annotations
+
+import functools
+import importlib.util
 
 import mujoco
 
@@ -15,3 +19,9 @@ def quiet_warnings() -> None:
     reads them from mjData.warning, so the printed copies only repeat it."""
     mujoco.set_mju_user_warning(lambda message: None)
 
+
+@functools.cache
+def installed(*modules: str) -> bool:
+    """Whether every one of ``modules`` is importable (an optional engine's dependencies);
+    looked up once per process: a sweep's check asks for every run."""
+    return all(importlib.util.find_spec(m) is not None for m in modules)

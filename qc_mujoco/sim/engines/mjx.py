@@ -16,7 +16,6 @@ import contextlib
 import copy
 import functools
 import importlib.metadata
-import importlib.util
 import io
 import time
 from dataclasses import dataclass
@@ -27,7 +26,7 @@ import numpy as np
 
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
-from qc_mujoco.sim import engine
+from qc_mujoco.sim import engine, library
 
 INTEGRATORS = ("Euler", "RK4", "implicitfast")  # those MJX implements (mjx.step); not implicit, discrete
 _REDUCE_NONE, _REDUCE_NETFORCE = 0, 3  # sensor_intprm[:, 1] of a contact sensor (MJCF reduce=)
@@ -62,11 +61,6 @@ def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple]:
     return adapted, tuple(replaced)
 
 
-@functools.cache
-def _installed() -> bool:  # once per process: a sweep's check asks for every run
-    return all(importlib.util.find_spec(m) is not None for m in ("jax", "mujoco.mjx"))
-
-
 @dataclass(frozen=True)
 class Mjx:
     name: str = "mjx"
@@ -82,7 +76,7 @@ class Mjx:
         return f"{d.platform} ({d.device_kind})"
 
     def available(self) -> bool:
-        return _installed()
+        return library.installed("jax", "mujoco.mjx")
 
     def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float64",
                   nthread: int | None = None) -> list[engine.EngineResult]:

@@ -14,9 +14,7 @@ on a GPU.
 from __future__ import annotations
 
 import copy
-import functools
 import importlib.metadata
-import importlib.util
 import time
 from dataclasses import dataclass
 from typing import Sequence
@@ -26,7 +24,7 @@ import numpy as np
 
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
-from qc_mujoco.sim import engine
+from qc_mujoco.sim import engine, library
 
 
 
@@ -47,11 +45,6 @@ def adapt(model: mujoco.MjModel) -> mujoco.MjModel:
     return adapted
 
 
-@functools.cache
-def _installed() -> bool:  # once per process: a sweep's check asks for every run
-    return all(importlib.util.find_spec(m) is not None for m in ("warp", "mujoco_warp"))
-
-
 @dataclass(frozen=True)
 class Warp:
     name: str = "warp"
@@ -67,7 +60,7 @@ class Warp:
         return f"{d.alias} ({d.name})" if d.is_cuda else "cpu"
 
     def available(self) -> bool:
-        return _installed()
+        return library.installed("warp", "mujoco_warp")
 
     def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float32",
                   nthread: int | None = None) -> list[engine.EngineResult]:
