@@ -183,9 +183,27 @@ def _console_script() -> str | None:
 INTERRUPTED_WITHIN_S = 60  # a hang guard: an interrupted command ends within a second or two
 
 
+def _wait_for_main(proc: subprocess.Popen, hang_s: float = 60.0) -> None:
+    """Until the child has loaded NumPy's core, which only main() imports (the command line's
+    own import is cheap: test below): a signal before that lands in Python's own start-up,
+    whose KeyboardInterrupt traceback no program can catch. On a loaded CI machine start-up
+    alone took more than 0.3 s. Without /proc nothing is waited for."""
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + hang_s
+    while maps.exists() and time.monotonic() < deadline and proc.poll() is None:
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                return
+        except OSError:
+            return
+        time.sleep(0.005)
+
+
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name != "posix", reason="POSIX signals")
-@pytest.mark.parametrize("entry, delay_s", [("module", 0.3), ("module", 1.0), ("script", 0.3)],
-                         ids=["python-m-at-0.3s", "python-m-at-1s", "console-script-at-0.3s"])
+@pytest.mark.parametrize("entry, delay_s", [("module", 0.0), ("module", 0.3), ("module", 1.0), ("script", 0.0),
+                                            ("script", 0.3)],
+                         ids=["python-m-at-numpy", "python-m-0.3s-later", "python-m-1s-later",
+                              "console-script-at-numpy", "console-script-0.3s-later"])
 def test_ctrl_c_while_importing_is_one_line(entry, delay_s, tmp_path):
     if entry == "script":
         if _console_script() is None:
@@ -201,6 +219,7 @@ def test_ctrl_c_while_importing_is_one_line(entry, delay_s, tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
+        _wait_for_main(proc)
         time.sleep(delay_s)  # importing MuJoCo, NumPy and SciPy takes 1.5-2.5 s here
         assert proc.poll() is None, "the command ended before the signal: nothing to interrupt"
         proc.send_signal(signal.SIGINT)
@@ -212,6 +231,27 @@ def test_ctrl_c_while_importing_is_one_line(entry, delay_s, tmp_path):
     assert proc.returncode == 130, err
     assert one_error_line(err, "qc-mujoco run: interrupted") == "qc-mujoco run: interrupted"
     assert out == ""
+
+
+def test_a_ctrl_c_that_an_import_swallowed_still_interrupts(monkeypatch, capsys):
+    # MuJoCo's package imports its renderer in try/except ImportError, and pybind11 turns a
+    # Ctrl-C during that import into "ImportError: initialization failed": the run went on and
+    # exited 0 (seen once in CI). Here the same swallow, after the parser and before the work.
+    from qc_mujoco.sim import library
+
+    def swallowing_import():
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass  # what `except ImportError` around a pybind11 module does to it
+
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        pytest.skip("SIGINT is handled by the test runner here")
+    monkeypatch.setattr(library, "quiet_warnings", swallowing_import)
+    assert main(["run", "--scenario", "road_step", "--no-recording", "--no-cache", "--no-advice"]) == 130
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert one_error_line(captured.err, "qc-mujoco run: interrupted") == "qc-mujoco run: interrupted"
 
 
 def test_import_of_the_command_line_is_cheap():

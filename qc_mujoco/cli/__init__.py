@@ -159,7 +159,9 @@ def main(argv: list[str] | None = None) -> int:
     watch = _SigintWatch()
     real_stdout, sys.stdout = sys.stdout, _GuardedStdout(sys.stdout)
     try:
-        code = _dispatch(argv, command)
+        code = _dispatch(argv, command, watch)
+        if watch.seen:  # a Ctrl-C that a library swallowed (an optional import's ImportError)
+            raise KeyboardInterrupt
         sys.stdout.flush()  # a full device or a closed pipe shows here, not at exit
         return code
     except (KeyboardInterrupt, Exception) as exc:  # SystemExit (--help, usage errors) passes
@@ -212,7 +214,7 @@ def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None
     return None
 
 
-def _dispatch(argv: list[str], command: str | None) -> int:
+def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
     """Parse ``argv`` and run its subcommand. --help, --version and usage errors raise
     SystemExit once their text is flushed (a failure to write it is a StdoutError, exit 2)."""
     parser = build_parser(command, stand_ins=command is None)
@@ -228,4 +230,6 @@ def _dispatch(argv: list[str], command: str | None) -> int:
     from qc_mujoco.sim import library  # after the subcommand's parser: imports MuJoCo
 
     library.quiet_warnings()
+    if watch.seen:  # Ctrl-C during the imports, turned into a caught ImportError: stop before the work
+        raise KeyboardInterrupt
     return int(args.func(args) or 0)
