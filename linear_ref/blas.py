@@ -5,8 +5,7 @@ pothole's contact reference 44 ms with them, 10 ms without; benchmarks/bench_con
 OPENBLAS_NUM_THREADS acts only before numpy's import, so threadpoolctl sets the limit at run
 time. Nested and concurrent calls share it (first in sets, last out restores, under a lock);
 threadpoolctl >= 3.8 obeys only its "controlling" thread, so each change releases control.
-Cost ~20 us per outermost call; results do not depend on it (tests/test_blas_limit.py).
-"""
+Cost ~20 us per outermost call; results do not depend on it (tests/test_blas_limit.py)."""
 
 from __future__ import annotations
 
@@ -18,10 +17,9 @@ import threadpoolctl
 
 __all__ = ["one_blas_thread", "in_force"]
 
-_LIMIT = 1  # BLAS threads while the reference runs
 _lock = threading.Lock()
 _depth = 0  # reference calls in progress, all threads together
-_limiter = None  # the limit in force while _depth > 0
+_limiter = None  # the limit in force while _depth > 0 (stale after)
 _controller = None  # the loaded BLAS libraries, enumerated on the first call
 
 
@@ -39,26 +37,25 @@ def _enter() -> None:
             if _controller is None:  # numpy and scipy.linalg are loaded by then
                 _controller = threadpoolctl.ThreadpoolController()
             _release_control()
-            _limiter = _controller.limit(limits=_LIMIT, user_api="blas")
+            _limiter = _controller.limit(limits=1, user_api="blas")
             _release_control()
         _depth += 1
 
 
 def _leave() -> None:
-    global _depth, _limiter
+    global _depth
     with _lock:
         _depth -= 1
         if _depth == 0:
             _release_control()
             _limiter.restore_original_limits()
             _release_control()
-            _limiter = None
 
 
 def _after_fork_in_child() -> None:
     """A forked child has no call in progress and a free lock (the parent's threads are gone)."""
-    global _lock, _depth, _limiter
-    _lock, _depth, _limiter = threading.Lock(), 0, None
+    global _lock, _depth
+    _lock, _depth = threading.Lock(), 0
 
 
 if hasattr(os, "register_at_fork"):  # POSIX

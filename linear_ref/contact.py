@@ -6,8 +6,7 @@ an undamped k_stop x (travel past the clearance) between body and wheel. Each li
 (``linear_ref.switching``) is propagated exactly: the blocked recurrence from sample to sample,
 the intra-step Taylor series where brentq finds a switch, in any step where a switching
 function changes sign or may dip below 0 (flights shorter than a step are found; with c_tyre >
-0 a FOH road's slope change can switch exactly at a sample). One BLAS thread: ~4x faster loaded.
-"""
+0 a FOH road's slope change can switch exactly at a sample). One BLAS thread: ~4x faster loaded."""
 
 from __future__ import annotations
 
@@ -67,31 +66,29 @@ class ContactResponse(Response):
     stop_contacts: tuple[StopContact, ...] = ()
 
 
+def _tracked(md: Mode) -> list[str]:
+    """What is open while in md: "gap" when airborne, the engaged stop's name."""
+    return (["gap"] if not md.contact else []) + ([md.stop] if md.stop != "none" else [])
+
+
 class _Episodes:
-    """Flights and stop engagements as they open and close, with their running maxima."""
+    """Flights ("gap") and stop engagements as they open and close, with their running maxima."""
 
     def __init__(self, params: QuarterCarParams, dt: float):
-        self.params, self.dt = params, dt
+        self.dt = dt
         names = ("gap",) + tuple(stop for stop in ("bump", "rebound")
                                  if math.isfinite(getattr(params, f"{stop}_clearance")))
         self.rows = {name: switching.observable(params, name) for name in names}
-        self.open: dict[str, list] = {}  # "gap" / stop name -> [start_s, max]
+        self.open: dict[str, list] = {}  # name -> [start_s, max]
         self.flights: list[Flight] = []
         self.stops: list[StopContact] = []
 
-    def _tracked(self, md: Mode) -> list[str]:
-        """What is open while in md: "gap" when airborne, the engaged stop's name."""
-        return (["gap"] if not md.contact else []) + ([md.stop] if md.stop != "none" else [])
-
-    def enter(self, md: Mode, time: float, z: np.ndarray):
-        for name in self._tracked(md):
-            if name not in self.open:
-                self.open[name] = [time, float(self.rows[name] @ z)]
-
-    def switch(self, old: Mode, new: Mode, time: float, z: np.ndarray):
-        for name in set(self._tracked(old)) - set(self._tracked(new)):
+    def switch(self, old: Mode | None, new: Mode, time: float, z: np.ndarray):
+        """At time [s], z (18,): close what old (None: the start) had open and new has not."""
+        for name in set(_tracked(old) if old else ()) - set(_tracked(new)):
             self._close(name, time)
-        self.enter(new, time, z)
+        for name in _tracked(new):
+            self.open.setdefault(name, [time, float(self.rows[name] @ z)])
 
     def _close(self, name: str, time: float | None):
         start, peak = self.open.pop(name)
@@ -102,7 +99,7 @@ class _Episodes:
 
     def samples(self, md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray):
         """Maxima over whole steps in md: states xs ((K+1) x 6), inputs (K x 12) at step ends."""
-        for name in self._tracked(md):
+        for name in _tracked(md):
             row = self.rows[name]
             both = np.stack([row, row @ md.m])
             a, b = _values(both, xs[:-1], zin_start), _values(both, xs[1:], zin_end)
@@ -114,7 +111,7 @@ class _Episodes:
 
     def segment(self, md: Mode, z: np.ndarray, length: float):
         """Part of a step in md: [0, length] [s] from z (18,)."""
-        for name in self._tracked(md):
+        for name in _tracked(md):
             peak = switching.segment_max(md, z, self.rows[name], 0.0, length)
             self.open[name][1] = max(self.open[name][1], peak)
 
@@ -126,8 +123,7 @@ class _Episodes:
 
 
 def _initial_mode(params: QuarterCarParams, dt: float, z: np.ndarray) -> Mode:
-    """The mode valid at z (18,): in contact if the tyre is compressed and pushes; a stop if
-    its travel is past its clearance."""
+    """The mode valid at z (18,): in contact if the tyre is pressed and pushes; a stop past its clearance."""
     ext = z[switching.ZB] - z[switching.ZW]
     stop = "bump" if ext < -params.bump_clearance else "rebound" if ext > params.rebound_clearance else "none"
     airborne = switching.mode(params, dt, False, stop)  # valid unless the tyre is pressed and pushes
@@ -144,18 +140,13 @@ class _Phase:
         self.particular = np.asarray(x, dtype=float)[None]  # P at samples start, start + 1, ...
         self.powers = np.eye(NX)[None]  # (L x 6 x 6): phi^0 .. phi^(L-1)
 
-    def _extend(self, last: int):
-        """P up to sample ``last`` at least (doubling its length within the horizon)."""
-        have = self.start + len(self.particular) - 1
-        if last <= have:
-            return
-        last = min(len(self.drive), max(last, self.start + 2 * len(self.particular)))
-        more = forced_recurrence(self.md.phi, self.md.gamma, self.drive[have:last], self.particular[-1])
-        self.particular = np.concatenate([self.particular, more[1:]])
-
     def states(self, k: int, x: np.ndarray, steps: int) -> np.ndarray:
         """States ((steps + 1) x 6) at samples k .. k + steps from x at k."""
-        self._extend(k + steps)
+        have = self.start + len(self.particular) - 1
+        if k + steps > have:  # extend P to k + steps at least, doubling its length within the horizon
+            last = min(len(self.drive), max(k + steps, self.start + 2 * len(self.particular)))
+            more = forced_recurrence(self.md.phi, self.md.gamma, self.drive[have:last], self.particular[-1])
+            self.particular = np.concatenate([self.particular, more[1:]])
         off = k - self.start
         part = self.particular[off:off + steps + 1]
         d = x - part[0]
@@ -166,10 +157,6 @@ class _Phase:
             self.powers = np.concatenate([self.powers, self.powers @ top])
         free = (self.powers[:steps + 1].reshape(-1, NX) @ d).reshape(steps + 1, NX)
         return part + free
-
-
-def _key(md: Mode) -> tuple[bool, str]:
-    return md.contact, md.stop
 
 
 def _values(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray) -> np.ndarray:
@@ -203,7 +190,7 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     inputs = _input_samples(t, dt, road, forces, "foh")
     x0 = _check_state("initial_state", initial_state)
     n = t.size
-    u = np.hstack([inputs, np.ones((n, 1))])
+    u = np.hstack([inputs, np.ones((n, 1))])  # (N x 6) the inputs and the constant 1
     udot = np.diff(u, axis=0) / dt
     udot[:, ROAD_VEL] = udot[:, CONST] = 0.0  # road_vel is constant on each step (the slope)
     drive = np.hstack([u[:-1], udot * dt])
@@ -212,18 +199,17 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     z_in_start, z_in_end = np.hstack([u[:-1], udot]), np.hstack([u_end, udot])
 
     states = np.empty((n, NX))
-    md = _initial_mode(p, dt, np.concatenate([x0, z_in_start[0]]))
+    states[0] = x0
+    z0 = np.concatenate([x0, z_in_start[0]])
+    md = _initial_mode(p, dt, z0)
     labels: list[tuple[int, Mode]] = [(0, md)]  # (first sample, mode), in order
     episodes = _Episodes(p, dt)
-    episodes.enter(md, float(t[0]), np.concatenate([x0, z_in_start[0]]))
-    states[0] = x0
-    phases: dict[tuple[bool, str], _Phase] = {}
+    episodes.switch(None, md, float(t[0]), z0)
+    phases: dict[tuple[bool, str], _Phase] = {}  # (contact, stop) -> its phase
     k, x, chunk = 0, x0, n  # the whole horizon first: most runs have few switches
     while k < n - 1:
         end = min(n - 1, k + chunk)
-        if _key(md) not in phases:
-            phases[_key(md)] = _Phase(md, drive, k, x)
-        xs = phases[_key(md)].states(k, x, end - k)
+        xs = phases.setdefault((md.contact, md.stop), _Phase(md, drive, k, x)).states(k, x, end - k)
         zin_start, zin_end = z_in_start[k:end], z_in_end[k:end]
         hit = None
         for i in _candidates(md, xs, zin_start, zin_end, dt):
@@ -244,17 +230,15 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
         md, z_end = _step_with_events(p, dt, episodes, labels, md, z, s, event, t[j], j)
         states[j + 1] = x = z_end[:NX]
         k, chunk = j + 1, _FIRST_CHUNK
-        if _key(labels[-1][1]) != _key(md):
+        if (labels[-1][1].contact, labels[-1][1].stop) != (md.contact, md.stop):
             labels.append((k, md))
     flights, stops = episodes.finish()
 
     in_contact = np.empty(n, dtype=bool)
     outputs = np.empty((n, len(OUTPUT_NAMES)))
-    bounds = [first for first, _ in labels] + [n]
-    for (first, m), last in zip(labels, bounds[1:]):
-        rows = slice(first, last)
-        in_contact[rows] = m.contact
-        outputs[rows] = states[rows] @ m.c.T + u[rows] @ m.d.T
+    for (first, m), (last, _) in zip(labels, labels[1:] + [(n, None)]):
+        in_contact[first:last] = m.contact
+        outputs[first:last] = states[first:last] @ m.c.T + u[first:last] @ m.d.T
     return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
                            flights=flights, stop_contacts=stops)
 

@@ -30,14 +30,11 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
     batch = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
     size = n + (2 * m if hold == "foh" else m)
     aug = np.zeros(batch + (size, size))
-    aug[..., :n, :n] = a * dt
-    aug[..., :n, n:n + m] = b * dt
+    aug[..., :n, :n], aug[..., :n, n:n + m] = a * dt, b * dt
     if hold == "foh":
         aug[..., n:n + m, n + m:] = np.eye(m)
     expm = scipy.linalg.expm(aug)
-    phi, gamma0 = expm[..., :n, :n], expm[..., :n, n:n + m]
-    gamma1 = expm[..., :n, n + m:] if hold == "foh" else None
-    return phi, gamma0, gamma1
+    return expm[..., :n, :n], expm[..., :n, n:n + m], (expm[..., :n, n + m:] if hold == "foh" else None)
 
 
 @one_blas_thread
@@ -73,22 +70,14 @@ def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
         u_blocks = np.zeros(u.shape[:-2] + (nblocks * block, m))
         u_blocks[..., :nsteps, :] = u
         u_blocks = u_blocks.reshape(u.shape[:-2] + (nblocks, block, m))
-
-        def forcing(i):
-            return u_blocks[..., i, :] @ gamma_t
     else:  # all steps in one matrix product
         drive = np.zeros((nblocks * block, n))
         np.matmul(u, gamma_t, out=drive[:nsteps])
         drive = drive.reshape(nblocks, block, n)
-
-        def forcing(i):
-            return drive[:, i]
-
     # Zero-state response of every block: after i + 1 steps of block b.
-    steps[..., 0, :] = forcing(0)
-    for i in range(1, block):
-        steps[..., i, :] = steps[..., i - 1, :] @ phi_t + forcing(i)
-
+    for i in range(block):
+        forcing = u_blocks[..., i, :] @ gamma_t if batch else drive[:, i]
+        steps[..., i, :] = forcing if i == 0 else steps[..., i - 1, :] @ phi_t + forcing
     # Powers (phi^T)^j, j = 0 .. L, by doubling: powers[f .. 2f-1] = powers[1 .. f] phi^(f-1).
     powers = np.empty((block + 1,) + batch + (n, n))
     powers[0], powers[1] = np.eye(n), phi_t
@@ -97,11 +86,9 @@ def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
         take = min(done - 1, block + 1 - done)
         np.matmul(powers[1:take + 1], powers[done - 1], out=powers[done:done + take])
         done += take
-
     # Block start states x[b L]: the same recurrence with phi^L, driven by each block's end.
     last = steps[..., block - 1, :]
     starts = forced_recurrence(np.swapaxes(powers[block], -1, -2), np.eye(n), last, x0)
-
     # Add the free response from each block's start: x[b L + i + 1] += starts[b] phi^(i+1).
     if batch:  # one product per step: keeps the temporaries small
         for i in range(block - 1):

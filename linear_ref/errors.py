@@ -1,7 +1,5 @@
 """Exceptions of the linear reference: one base for bad input, one for unknown names."""
 
-from __future__ import annotations
-
 
 class ParameterError(ValueError):
     """A non-physical or malformed parameter, time grid or input; the message says which."""

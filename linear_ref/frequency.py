@@ -11,11 +11,9 @@ from linear_ref.errors import ParameterError, UnknownNameError
 from linear_ref.params import QuarterCarParams
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, StateSpace, state_space
 
-__all__ = ["FREQUENCY_INPUTS", "DOF_NAMES", "FrequencyResponse", "Modes", "transfer_matrix",
-           "frequency_response", "modes", "modes_from_eigenvalues"]
+__all__ = ["DOF_NAMES", "FrequencyResponse", "Modes", "transfer_matrix", "frequency_response", "modes",
+           "modes_from_eigenvalues"]
 
-# "road_disp" is the physical road (road_vel = j omega road_disp); "road_vel" the raw input.
-FREQUENCY_INPUTS = INPUT_NAMES
 DOF_NAMES = ("seat", "body", "wheel")
 _REAL_TOL = 1e-9  # |Im(lambda)| <= this * |lambda| counts as a real eigenvalue
 
@@ -58,8 +56,8 @@ def frequency_response(params: QuarterCarParams, freqs_hz, *, input: str = "road
     """Steady-state gains of the 13 outputs at freqs_hz (F,) [Hz] >= 0 per unit ``input``:
     "road_disp" the physical road per m (road_vel = j omega road_disp too), "road_vel" that
     input alone per m/s, a force per N."""
-    if input not in FREQUENCY_INPUTS:
-        raise UnknownNameError("input", input, FREQUENCY_INPUTS)
+    if input not in INPUT_NAMES:
+        raise UnknownNameError("input", input, INPUT_NAMES)
     ss = state_space(params)
     freqs = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
     if freqs.ndim != 1 or not np.all(np.isfinite(freqs)) or np.any(freqs < 0):
@@ -83,10 +81,6 @@ class Modes:
     eigenvalues: np.ndarray  # (2k,) [1/s] each mode's pair adjacent (Im > 0, or the slower, first)
     shapes: np.ndarray  # (k x 3) complex seat, body, wheel displacements, largest 1; nan without vectors
     labels: tuple[str, ...]  # the mass that dominates each mode
-
-
-def _normalised(vector: np.ndarray) -> np.ndarray:
-    return vector / vector[np.argmax(np.abs(vector))]
 
 
 def _pair_reals(index: list[int], lam: np.ndarray, dominant: np.ndarray | None) -> list[tuple[int, int]]:
@@ -132,50 +126,45 @@ def modes_from_eigenvalues(eigenvalues, eigenvectors=None, *, spring_rates=None)
     np.linalg.eig gives them, rows 0-2 the seat, body, wheel displacements) and spring_rates
     (k_seat, k_susp, k_tyre) [N/m] for the labels.
 
-    A complex lambda with Im > 0 and its conjugate: omega_n = |lambda|, zeta = -Re / |lambda|.
-    Reals (|Im| <= 1e-9 |lambda|) pair into overdamped modes, omega_n = sqrt(l1 l2), zeta =
-    -(l1 + l2) / (2 omega_n): with more than two and eigenvectors, those dominated by the same
-    mass first (slowest with next), the rest by |lambda|; the shape is the slower one's.
-    Labels: the mass carried by the spring storing most strain energy (with spring_rates), else
-    the largest displacement; three modes get the one-to-one assignment of largest total
-    weight; without eigenvectors "mode1", "mode2", ... and nan shapes.
-    """
+    A complex lambda with Im > 0 and its conjugate: omega_n = |lambda|, zeta = -Re / |lambda|. Reals
+    (|Im| <= 1e-9 |lambda|) pair into overdamped modes, omega_n = sqrt(l1 l2), zeta = -(l1 +
+    l2) / (2 omega_n): with more than two and eigenvectors, those dominated by the same mass
+    first (slowest with next), the rest by |lambda|; the shape is the slower one's. Labels: the
+    mass carried by the spring storing most strain energy (with spring_rates), else the largest
+    displacement; three modes get the one-to-one assignment of largest total weight; without
+    eigenvectors "mode1", "mode2", ... and nan shapes."""
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    vectors = None if eigenvectors is None else np.asarray(eigenvectors, dtype=complex)
     d = len(DOF_NAMES)
     rates = None if spring_rates is None else np.asarray(spring_rates, dtype=float)
     if rates is not None and (rates.shape != (d,) or not np.all(np.isfinite(rates)) or np.any(rates <= 0)):
         raise ParameterError(f"spring_rates must be 3 finite stiffnesses > 0 N/m (k_seat, k_susp, k_tyre), "
                              f"got {spring_rates!r}")
-    if vectors is not None and (vectors.shape != (lam.size, lam.size) or lam.size < d):
-        raise ParameterError(f"eigenvectors must have shape {(lam.size, lam.size)} with at least {d} rows, "
-                             f"got {vectors.shape}")
+    if eigenvectors is None:
+        shapes_all, dominant = np.full((lam.size, d), np.nan + 0j), None
+    else:
+        if np.shape(eigenvectors) != (lam.size, lam.size) or lam.size < d:
+            raise ParameterError(f"eigenvectors must have shape {(lam.size, lam.size)} with at least {d} "
+                                 f"rows, got {np.shape(eigenvectors)}")
+        top = np.asarray(eigenvectors, dtype=complex)[:d]
+        shapes_all = (top / top[np.argmax(np.abs(top), axis=0), np.arange(lam.size)]).T  # largest 1
+        dominant = np.argmax(_dominance(shapes_all, rates), axis=1)
     is_real = np.abs(lam.imag) <= _REAL_TOL * np.abs(lam)
-    upper = [i for i in range(lam.size) if not is_real[i] and lam[i].imag > 0]
-    lower = [i for i in range(lam.size) if not is_real[i] and lam[i].imag < 0]
-    if len(upper) != len(lower):
-        raise ParameterError(f"complex eigenvalues must come in conjugate pairs, got {len(upper)} "
-                             f"with Im > 0 and {len(lower)} with Im < 0")
-    shapes_all = None if vectors is None else np.array([_normalised(vectors[:d, i]) for i in range(lam.size)])
-    dominant = None if vectors is None else np.argmax(_dominance(shapes_all, rates), axis=1)
-    reals = [i for i in range(lam.size) if is_real[i]]
-    nan_shape = np.full(d, np.nan + 0j)
-
-    rows = []  # (omega_n, zeta, damped omega, (lambda_a, lambda_b), shape)
-    for i in upper:
-        shape = nan_shape if vectors is None else shapes_all[i]
-        rows.append((abs(lam[i]), -lam[i].real / abs(lam[i]), lam[i].imag, (lam[i], np.conj(lam[i])), shape))
-    for i, j in _pair_reals(reals, lam, dominant):  # i is the slower
+    upper, lower = (np.flatnonzero(~is_real & (sign * lam.imag > 0)) for sign in (1.0, -1.0))
+    if upper.size != lower.size:
+        raise ParameterError(f"complex eigenvalues must come in conjugate pairs, got {upper.size} "
+                             f"with Im > 0 and {lower.size} with Im < 0")
+    rows = [(abs(lam[i]), -lam[i].real / abs(lam[i]), lam[i].imag, (lam[i], np.conj(lam[i])), shapes_all[i])
+            for i in upper]  # (omega_n, zeta, damped omega, (lambda_a, lambda_b), shape)
+    for i, j in _pair_reals(np.flatnonzero(is_real).tolist(), lam, dominant):  # i is the slower
         l1, l2 = lam[i].real, lam[j].real
         omega = np.sqrt(abs(l1 * l2))
         with np.errstate(divide="ignore", invalid="ignore"):
             zeta = -(l1 + l2) / (2.0 * omega)
-        shape = nan_shape if vectors is None else shapes_all[i].real + 0j
-        rows.append((omega, zeta, 0.0, (complex(l1), complex(l2)), shape))
+        rows.append((omega, zeta, 0.0, (complex(l1), complex(l2)), shapes_all[i].real + 0j))
     rows.sort(key=lambda row: row[0])
 
     shapes = np.array([row[4] for row in rows]).reshape(len(rows), d)
-    labels = (tuple(f"mode{k + 1}" for k in range(len(rows))) if vectors is None
+    labels = (tuple(f"mode{k + 1}" for k in range(len(rows))) if eigenvectors is None
               else _assign_labels(_dominance(shapes, rates)))
     column = [np.array([row[k] for row in rows]) for k in range(3)]
     return Modes(freqs_hz=column[0] / (2.0 * np.pi), damping_ratios=column[1],

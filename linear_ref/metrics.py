@@ -31,7 +31,9 @@ class StepMetrics:
     criterion: str  # the rule in words, e.g. "within 2% of final value 1"
 
 
-def _check_signal(t, y) -> tuple[np.ndarray, np.ndarray]:
+def step_metrics(t, y, *, band: float = 0.02, final_value: float | None = None) -> StepMetrics:
+    """StepMetrics of y (N,) on increasing t (N,) [s]; band: a fraction in (0, 1) (0.02: 2%);
+    final_value: e.g. the analytic DC gain, default y[-1]; |final| <= 1e-3 |peak| counts as zero."""
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     if t.ndim != 1 or t.size < 2 or y.shape != t.shape:
         raise ParameterError(f"t and y must be 1-D of the same length >= 2, "
@@ -40,13 +42,6 @@ def _check_signal(t, y) -> tuple[np.ndarray, np.ndarray]:
         raise ParameterError("t and y must be finite, got nan or inf")
     if np.any(np.diff(t) <= 0):
         raise ParameterError("t must be strictly increasing")
-    return t, y
-
-
-def step_metrics(t, y, *, band: float = 0.02, final_value: float | None = None) -> StepMetrics:
-    """StepMetrics of y (N,) on increasing t (N,) [s]; band: a fraction in (0, 1) (0.02: 2%);
-    final_value: e.g. the analytic DC gain, default y[-1]; |final| <= 1e-3 |peak| counts as zero."""
-    t, y = _check_signal(t, y)
     if not is_real_number(band) or not 0.0 < band < 1.0:
         raise ParameterError(f"band must be a fraction in (0, 1), e.g. 0.02 for 2%, got {band!r}")
     band = float(band)

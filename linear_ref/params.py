@@ -2,8 +2,7 @@
 
 Kulkarni, Ranjha, Kapoor, "A quarter-car suspension model for dynamic evaluations of an in-wheel
 electric vehicle", Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165). Table 2 gives every
-value except the tyre damping (the paper has none) and the wheel radius (an assumption).
-"""
+value except the tyre damping (the paper has none) and the wheel radius (an assumption)."""
 
 from __future__ import annotations
 
@@ -14,10 +13,8 @@ from dataclasses import dataclass
 
 from linear_ref.errors import ParameterError, UnknownNameError
 
-__all__ = [
-    "GRAVITY", "FIELD_UNITS", "ParameterError", "QuarterCarParams", "ICE", "EV", "PRESETS",
-    "coil_spring_rate", "paper_eq4_damping", "sprung_damping_from_table",
-]
+__all__ = ["GRAVITY", "FIELD_UNITS", "QuarterCarParams", "ICE", "EV", "PRESETS", "coil_spring_rate",
+           "paper_eq4_damping", "sprung_damping_from_table"]
 
 GRAVITY = 9.81  # [m/s^2] MuJoCo's default |gravity|, which the MJCF keeps, so both sides agree.
 
@@ -44,14 +41,12 @@ def _describe(value) -> str:
 
 def _check_physical(name: str, value, unit: str) -> float:
     """``value`` as a float, or ParameterError naming the field, the allowed range and the value."""
-    allowed = ">= 0" if name in _NONNEGATIVE else "> 0"
-    finite = "" if name in _MAY_BE_INFINITE else "finite "
-    ok = is_real_number(value) and not math.isnan(value)
-    ok = ok and (name in _MAY_BE_INFINITE or math.isfinite(value))
-    ok = ok and (value >= 0 if name in _NONNEGATIVE else value > 0)
-    if not ok:
-        suffix = " (inf: no stop)" if name in _MAY_BE_INFINITE else ""
-        raise ParameterError(f"{name} must be a {finite}number {allowed} {unit}{suffix}, got {_describe(value)}")
+    nonnegative, may_be_infinite = name in _NONNEGATIVE, name in _MAY_BE_INFINITE
+    if not (is_real_number(value) and not math.isnan(value) and (may_be_infinite or math.isfinite(value))
+            and (value >= 0 if nonnegative else value > 0)):
+        suffix = " (inf: no stop)" if may_be_infinite else ""
+        raise ParameterError(f"{name} must be a {'' if may_be_infinite else 'finite '}number "
+                             f"{'>= 0' if nonnegative else '> 0'} {unit}{suffix}, got {_describe(value)}")
     return float(value)
 
 
@@ -86,7 +81,6 @@ class QuarterCarParams:
 
     @property
     def has_stops(self) -> bool:
-        """True if either stop clearance is finite."""
         return math.isfinite(self.bump_clearance) or math.isfinite(self.rebound_clearance)
 
     @classmethod
@@ -100,9 +94,8 @@ class QuarterCarParams:
 
     def replace(self, **changes) -> "QuarterCarParams":
         """A copy with some fields changed (validated again); unknown names raise ParameterError."""
-        for name in changes:
-            if name not in FIELD_UNITS:
-                raise UnknownNameError("parameter", name, self.field_names())
+        if unknown := [name for name in changes if name not in FIELD_UNITS]:
+            raise UnknownNameError("parameter", unknown[0], self.field_names())
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
@@ -121,11 +114,9 @@ class QuarterCarParams:
     @property
     def static_deflections(self) -> dict[str, float]:
         """Static compressions [m] of "seat", "susp", "tyre": each carries the weight above it."""
-        return {
-            "seat": self.m_seat * GRAVITY / self.k_seat,
-            "susp": (self.m_seat + self.m_body) * GRAVITY / self.k_susp,
-            "tyre": self.total_mass * GRAVITY / self.k_tyre,
-        }
+        return {"seat": self.m_seat * GRAVITY / self.k_seat,
+                "susp": (self.m_seat + self.m_body) * GRAVITY / self.k_susp,
+                "tyre": self.total_mass * GRAVITY / self.k_tyre}
 
 
 # Table 2. ASSUMED wheel radius (the paper gives none): the ICE car (Holden Barina Spark) runs
@@ -155,12 +146,10 @@ def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> floa
 
     Eq 1: load at shear stress tau, F = pi d^3 tau / (16 r); eq 2: deflection
     f = 64 n r^3 F / (d^4 G); eq 3: K = F / f = G d^4 / (64 n r^3). The paper's d = 14 mm,
-    r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070).
-    """
-    d = _check_positive("wire_diameter", wire_diameter)
-    r = _check_positive("coil_radius", coil_radius)
-    n = _check_positive("n_coils", n_coils)
-    g = _check_positive("shear_modulus", shear_modulus)
+    r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070)."""
+    d, r, n, g = (_check_positive(name, value) for name, value in (
+        ("wire_diameter", wire_diameter), ("coil_radius", coil_radius), ("n_coils", n_coils),
+        ("shear_modulus", shear_modulus)))
     tau = 1.0  # [Pa] any shear stress: it cancels in K = F / f
     force = math.pi * d**3 * tau / (16.0 * r)  # eq 1
     deflection = 64.0 * n * r**3 * force / (d**4 * g)  # eq 2

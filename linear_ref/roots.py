@@ -1,8 +1,7 @@
 """Brent's root search on a bracket: a line-by-line port of scipy.optimize.brentq's C routine
 (scipy/optimize/Zeros/brentq.c), returning the same float bit for bit (tests/test_startup.py),
 so that a run need not import scipy.optimize (~0.2-0.3 s) for its two scalar root searches
-(the tyre's static sink in qc_mujoco.sim.model, the switch times in linear_ref.switching).
-"""
+(the tyre's static sink in qc_mujoco.sim.model, the switch times in linear_ref.switching)."""
 
 from __future__ import annotations
 

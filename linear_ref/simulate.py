@@ -1,7 +1,6 @@
 """Exact time responses of the linear quarter car to sampled road and force inputs: for inputs
-that really are piecewise linear ("foh") or constant ("zoh") between the samples, the states
-at the samples are exact to rounding (one matrix exponential, then a vectorised recurrence).
-"""
+that really are piecewise linear ("foh") or constant ("zoh") between the samples, the states at
+the samples are exact to rounding (one matrix exponential, then a vectorised recurrence)."""
 
 from __future__ import annotations
 
@@ -176,8 +175,7 @@ def simulate(params: QuarterCarParams, t, *, road=None, forces=None, initial_sta
     t, dt = _check_time_grid(t)
     inputs = _input_samples(t, dt, road, forces, hold)
     states = _propagate(ss.A, ss.B, dt, inputs, _check_state("initial_state", initial_state), hold)
-    outputs = states @ ss.C.T + inputs @ ss.D.T
-    return Response(t=t, states=states, outputs=outputs, inputs=inputs)
+    return Response(t=t, states=states, outputs=states @ ss.C.T + inputs @ ss.D.T, inputs=inputs)
 
 
 @one_blas_thread
@@ -190,9 +188,8 @@ def simulate_batch(params_list: Sequence[QuarterCarParams], t, *, road=None, for
     if not params_list:
         raise ParameterError("params_list must hold at least one QuarterCarParams, got none")
     names = OUTPUT_NAMES if outputs is None else tuple(outputs)
-    for name in names:
-        if name not in OUTPUT_NAMES:
-            raise UnknownNameError("output", name, OUTPUT_NAMES)
+    if unknown := [name for name in names if name not in OUTPUT_NAMES]:
+        raise UnknownNameError("output", unknown[0], OUTPUT_NAMES)
     rows = [OUTPUT_NAMES.index(name) for name in names]
     models = [state_space(p) for p in params_list]
     a, b = np.stack([m.A for m in models]), np.stack([m.B for m in models])
@@ -229,5 +226,4 @@ def step_response(params: QuarterCarParams, t, *, input: str = "road_disp",  # n
     inputs[:, INPUT_NAMES.index(input)] = amplitude
     x0 = ss.B[:, _ROAD_VEL] * amplitude if input == "road_disp" else np.zeros(len(STATE_NAMES))
     states = _propagate(ss.A, ss.B, dt, inputs, x0, "zoh")  # constant input: any hold is exact
-    outputs = states @ ss.C.T + inputs @ ss.D.T
-    return Response(t=t, states=states, outputs=outputs, inputs=inputs)
+    return Response(t=t, states=states, outputs=states @ ss.C.T + inputs @ ss.D.T, inputs=inputs)

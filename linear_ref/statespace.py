@@ -6,8 +6,7 @@ wheel and road:
 
     m_seat  zs'' = -k_seat (zs - zb) - c_seat (vs - vb)                              + F_seat
     m_body  zb'' =  k_seat (zs - zb) + c_seat (vs - vb) - k_susp (zb - zw) - c_susp (vb - vw) + F_body
-    m_wheel zw'' =  k_susp (zb - zw) + c_susp (vb - vw) - k_tyre (zw - r) - c_tyre (vw - r') + F_wheel
-"""
+    m_wheel zw'' =  k_susp (zb - zw) + c_susp (vb - vw) - k_tyre (zw - r) - c_tyre (vw - r') + F_wheel"""
 
 from __future__ import annotations
 
@@ -18,10 +17,8 @@ import numpy as np
 from linear_ref.errors import ParameterError, UnknownNameError
 from linear_ref.params import QuarterCarParams, check_params
 
-__all__ = [
-    "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_STATE_NAMES", "PAPER_INPUT_NAMES",
-    "PAPER_OUTPUT_NAMES", "StateSpace", "state_space", "paper_state_space",
-]
+__all__ = ["STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_STATE_NAMES", "PAPER_INPUT_NAMES",
+           "PAPER_OUTPUT_NAMES", "StateSpace", "state_space", "paper_state_space"]
 
 # Displacements [m] from static equilibrium and velocities [m/s], upward positive.
 STATE_NAMES = ("seat_disp", "body_disp", "wheel_disp", "seat_vel", "body_vel", "wheel_vel")
@@ -30,20 +27,14 @@ INPUT_NAMES = ("road_disp", "road_vel", "seat_force", "body_force", "wheel_force
 # The states, accelerations [m/s^2], spring deflections [m] (seat - body, body - wheel,
 # wheel - road: positive = extended) and the dynamic tyre force on the wheel [N], upward
 # positive: k_tyre (road - wheel) + c_tyre (road_vel - wheel_vel).
-OUTPUT_NAMES = STATE_NAMES + (
-    "seat_acc", "body_acc", "wheel_acc", "seat_defl", "susp_defl", "tyre_defl", "tyre_force",
-)
-# The paper's states (eqs 11-16): x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs,
-# x5 = Xu', x6 = Xr - Xu.
-PAPER_STATE_NAMES = (
-    "seat_vel", "body_minus_seat", "body_vel", "wheel_minus_body", "wheel_vel", "road_minus_wheel",
-)
+OUTPUT_NAMES = STATE_NAMES + ("seat_acc", "body_acc", "wheel_acc", "seat_defl", "susp_defl", "tyre_defl",
+                              "tyre_force")
+# The paper's states (eqs 11-16): x1 = Xds', x2 = Xs - Xds, x3 = Xs', x4 = Xu - Xs, x5 = Xu', x6 = Xr - Xu.
+PAPER_STATE_NAMES = ("seat_vel", "body_minus_seat", "body_vel", "wheel_minus_body", "wheel_vel",
+                     "road_minus_wheel")
 PAPER_INPUT_NAMES = ("road_vel", "seat_force", "body_force", "wheel_force")
 # Without the road displacement as an input, absolute displacements are not outputs.
-PAPER_OUTPUT_NAMES = (
-    "seat_vel", "body_vel", "wheel_vel", "seat_acc", "body_acc", "wheel_acc",
-    "seat_defl", "susp_defl", "tyre_defl", "tyre_force",
-)
+PAPER_OUTPUT_NAMES = OUTPUT_NAMES[3:]
 
 _KINDS = ("state", "input", "output")
 
@@ -51,9 +42,7 @@ _KINDS = ("state", "input", "output")
 @dataclass(frozen=True)
 class StateSpace:
     """x' = A x + B u, y = C x + D u with named states, inputs and outputs; arrays read-only.
-
-    ``state_space``: A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5); units: see the name tuples.
-    """
+    ``state_space``: A (6 x 6), B (6 x 5), C (13 x 6), D (13 x 5); units: see the name tuples."""
 
     A: np.ndarray
     B: np.ndarray
@@ -75,10 +64,9 @@ class StateSpace:
                 raise ParameterError(f"{name} must have shape {shape} to match the names, got {array.shape}")
 
     def index(self, name: str, kind: str | None = None) -> int:
-        """Index of a state, input or output ``name``; ``kind`` ("state", "input", "output") says
-        where to look. Without it, a name at different indices in different kinds (the paper
-        form's "body_vel": state 2, output 1) raises and asks for kind. UnknownNameError
-        (a KeyError) lists the names available."""
+        """Index of a state, input or output ``name``; kind ("state", "input", "output") says where
+        to look, and is needed for a name at different indices in different kinds (the paper
+        form's "body_vel": state 2, output 1). UnknownNameError lists the names available."""
         if kind is not None and kind not in _KINDS:
             raise UnknownNameError("name kind", kind, _KINDS)
         kinds = _KINDS if kind is None else (kind,)
@@ -107,11 +95,8 @@ def state_space(params: QuarterCarParams) -> StateSpace:
     stiffness = _chain(p.k_seat, p.k_susp, p.k_tyre)
     damping = _chain(p.c_seat, p.c_susp, p.c_tyre)
     # Generalised forces from the inputs (3 x 5): tyre spring/damper from the road, the forces.
-    forcing = np.array([
-        [0.0, 0.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0, 0.0],
-        [p.k_tyre, p.c_tyre, 0.0, 0.0, 1.0],
-    ])
+    forcing = np.hstack([np.zeros((3, 2)), np.eye(3)])
+    forcing[2, :2] = p.k_tyre, p.c_tyre
     a = np.block([[np.zeros((3, 3)), np.eye(3)], [-minv @ stiffness, -minv @ damping]])
     b = np.vstack([np.zeros((3, 5)), minv @ forcing])
     c_defl = np.array([
@@ -138,8 +123,7 @@ def paper_state_space(params: QuarterCarParams) -> StateSpace:
     or masses (e.g. Cs/Mu in the sprung-mass row, which can only involve 1/Ms);
     B = [0 0 0 0 0 Kt/Mu]^T fits neither road input (the road velocity enters x6' with gain 1,
     the wheel row only through a tyre damper, c_tyre/Mu); eq 18 selects x1 (a velocity) as
-    Xds and adds u.
-    """
+    Xds and adds u."""
     p = check_params(params)
     ms, mb, mw = p.m_seat, p.m_body, p.m_wheel
     a = np.array([
@@ -150,14 +134,8 @@ def paper_state_space(params: QuarterCarParams) -> StateSpace:
         [0.0, 0.0, p.c_susp / mw, -p.k_susp / mw, -(p.c_susp + p.c_tyre) / mw, p.k_tyre / mw],
         [0.0, 0.0, 0.0, 0.0, -1.0, 0.0],
     ])
-    b = np.array([
-        [0.0, 1.0 / ms, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0 / mb, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [p.c_tyre / mw, 0.0, 0.0, 1.0 / mw],
-        [1.0, 0.0, 0.0, 0.0],
-    ])
+    b = np.zeros((6, 4))  # the forces into x1', x3', x5'; road_vel into x5' (tyre damper) and x6'
+    b[0, 1], b[2, 2], b[4, 0], b[4, 3], b[5, 0] = 1.0 / ms, 1.0 / mb, p.c_tyre / mw, 1.0 / mw, 1.0
     c_rest = np.array([
         [0.0, -1.0, 0.0, 0.0, 0.0, 0.0],  # seat_defl = Xds - Xs = -x2
         [0.0, 0.0, 0.0, -1.0, 0.0, 0.0],  # susp_defl = Xs - Xu = -x4

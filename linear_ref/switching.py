@@ -6,8 +6,7 @@ With u linear over an interval, z = (x, u, u') obeys z' = M z, M = [[A, B, 0], [
 [0, 0, 0]] (18 x 18). Switching functions g = w z (valid while g >= 0) are Taylor series
 sum_j (w M^j / j!) z0 s^j on sub-steps with (balanced norm of M) x sub-step <= 0.5, where 16
 terms equal expm to rounding (remainder 0.5^16 / 16! ~ 7e-19). Assumed: g'' changes sign at
-most once per sub-step (the presets' fastest mode ~170 rad/s, the sub-step <= 0.5 / ~280 s).
-"""
+most once per sub-step (the presets' fastest mode ~170 rad/s, the sub-step <= 0.5 / ~280 s)."""
 
 from __future__ import annotations
 
@@ -71,17 +70,12 @@ class Mode:
 
 def _rows(params: QuarterCarParams) -> dict[str, np.ndarray]:
     """Switching observables as rows over z (18,), all in metres."""
-    p = params
-    comp = np.zeros(NZ)  # tyre compression static_tyre_defl + road - wheel
-    comp[ZW], comp[NX + ROAD], comp[NX + CONST] = -1.0, 1.0, p.static_deflections["tyre"]
-    rate = np.zeros(NZ)  # its rate road_vel - wheel_vel
-    rate[VW], rate[NX + ROAD_VEL] = -1.0, 1.0
-    ext = np.zeros(NZ)  # suspension extension body - wheel from static
-    ext[ZB], ext[ZW] = 1.0, -1.0
-    one = np.zeros(NZ)
-    one[NX + CONST] = 1.0
-    force = comp + (p.c_tyre / p.k_tyre) * rate  # total tyre force / k_tyre
-    return {"comp": comp, "force": force, "ext": ext, "one": one}
+    e = np.eye(NZ)
+    one = e[NX + CONST]
+    comp = e[NX + ROAD] - e[ZW] + params.static_deflections["tyre"] * one  # static_tyre_defl + road - wheel
+    rate = e[NX + ROAD_VEL] - e[VW]  # its rate road_vel - wheel_vel
+    force = comp + (params.c_tyre / params.k_tyre) * rate  # total tyre force / k_tyre
+    return {"comp": comp, "force": force, "ext": e[ZB] - e[ZW], "one": one}  # ext: body - wheel from static
 
 
 def observable(params: QuarterCarParams, name: str) -> np.ndarray:
@@ -172,18 +166,14 @@ def _poly(c, s: float) -> float:
     return v
 
 
-def _deriv(c):
-    return [j * c[j] for j in range(1, len(c))]
-
-
 def _root(c, lo: float, hi: float) -> float:
     return brentq(lambda s: _poly(c, s), lo, hi, xtol=_XTOL)
 
 
 def _monotone_pieces(c, lo: float, hi: float) -> list[float]:
     """Break points lo < ... < hi between which the polynomial c is monotone."""
-    c1 = _deriv(c)
-    c2 = _deriv(c1)
+    c1 = [j * c[j] for j in range(1, len(c))]  # the derivatives' coefficients
+    c2 = [j * c1[j] for j in range(1, len(c1))]
     pts = [lo, hi]
     if _poly(c2, lo) * _poly(c2, hi) < 0:
         pts.insert(1, _root(c2, lo, hi))

@@ -13,9 +13,8 @@ from qc_mujoco.fileio.formatting import nan_to_zero
 # Channels compared (the reference's outputs less tyre_defl, whose road end differs by
 # definition: the engine's tread versus the reference's road input), with units.
 CHANNEL_UNITS = {
-    "seat_disp": "m", "body_disp": "m", "wheel_disp": "m",
-    "seat_vel": "m/s", "body_vel": "m/s", "wheel_vel": "m/s",
-    "seat_acc": "m/s^2", "body_acc": "m/s^2", "wheel_acc": "m/s^2",
+    "seat_disp": "m", "body_disp": "m", "wheel_disp": "m", "seat_vel": "m/s", "body_vel": "m/s",
+    "wheel_vel": "m/s", "seat_acc": "m/s^2", "body_acc": "m/s^2", "wheel_acc": "m/s^2",
     "seat_defl": "m", "susp_defl": "m", "tyre_force": "N",
 }
 DISPLACEMENTS = ("seat_disp", "body_disp", "wheel_disp")
@@ -80,7 +79,8 @@ class FlightSegments:
         return mask
 
 
-def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *, lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightSegments:
+def flight_segments(in_contact: np.ndarray, gap: np.ndarray, *,
+                    lift_off_gap: float = LIFT_OFF_GAP_M) -> FlightSegments:
     """The testbed's one flight segmentation: separations of (N,) in_contact, flights where
     the peak gap (N,) [m] exceeds lift_off_gap."""
     air = ~np.asarray(in_contact, dtype=bool)
@@ -135,13 +135,12 @@ def channel_metrics(t: np.ndarray, engine: np.ndarray, reference: np.ndarray, un
     """Metrics of one engine channel against its reference, both (N,) on grid t (N,)."""
     err = engine - reference
     rms, span = float(np.sqrt(np.mean(err**2))), float(np.ptp(reference))
-    ie, ir, ix = int(np.argmax(np.abs(engine))), int(np.argmax(np.abs(reference))), int(np.argmax(np.abs(err)))
+    ie, ir, ix = (int(np.argmax(np.abs(v))) for v in (engine, reference, err))
     return ChannelMetrics(
         max_abs_error=float(np.abs(err[ix])), rms_error=rms, nrmse=rms / span if span > 0 else float("nan"),
         peak_engine=float(engine[ie]), peak_reference=float(reference[ir]),
         peak_time_engine=float(t[ie]), peak_time_reference=float(t[ir]),
-        peak_time_difference=float(t[ie] - t[ir]), max_error_time=float(t[ix]), unit=unit,
-    )
+        peak_time_difference=float(t[ie] - t[ir]), max_error_time=float(t[ix]), unit=unit)
 
 
 def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact_force: np.ndarray | None,
@@ -155,19 +154,17 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
     if in_contact is None:
         return ContactDiagnostics(False, False, None, 0.0, 0, 0.0, float("nan"), predicts, ref_min, static_load)
     seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
-    starts, ends, peak, real = seg.starts, seg.ends, seg.peak_gap_m, seg.real
-    flights = np.flatnonzero(real)
+    starts, peak, real = seg.starts, seg.peak_gap_m, seg.real
     # Flight a..b lasts t[b] - t[a]; one airborne at the end, to the last sample.
-    durations = t[np.minimum(ends, t.size - 1)] - t[starts]
+    durations = t[np.minimum(seg.ends, t.size - 1)] - t[starts]
     return ContactDiagnostics(
         applicable=True, lift_off=bool(real.any()),
-        first_lift_off_s=float(t[starts[flights[0]]]) if flights.size else None,
+        first_lift_off_s=float(t[starts[real][0]]) if real.any() else None,
         airborne_time_s=float(np.sum(durations[real])), airborne_phases=int(real.sum()),
         max_gap_m=float(max(gap.max(), 0.0)), min_tyre_force_n=float(contact_force.min()),
         reference_predicts_lift_off=bool(predicts), reference_min_tyre_force_n=ref_min, static_load_n=static_load,
         chatter_phases=int((~real).sum()), chatter_max_gap_m=float(peak[~real].max()) if (~real).any() else 0.0,
-        lift_off_gap_m=lift_off_gap,
-    )
+        lift_off_gap_m=lift_off_gap)
 
 
 def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
@@ -213,15 +210,13 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
     metrics = {name: channel_metrics(t, engine[name], reference[name], unit)
                for name, unit in CHANNEL_UNITS.items() if name in engine and name in reference}
     worst = max(DISPLACEMENTS, key=lambda n: nan_to_zero(metrics[n].nrmse))
-    within = all(_within(metrics[n], tolerance) for n in DISPLACEMENTS)
-    flights_ok = flights is None or flights.agree
-    verdict = "pass" if within and flights_ok else "fail"
+    within = all(m.max_abs_error <= FLAT_TOLERANCE_M if np.isnan(m.nrmse) else m.nrmse <= tolerance
+                 for m in (metrics[n] for n in DISPLACEMENTS))
+    verdict = "pass" if within and (flights is None or flights.agree) else "fail"
     linear_valid = linear_model.valid if linear_model is not None else not contact.lift_off
-    reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model, flat_tolerance=FLAT_TOLERANCE_M)
-    found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights, linear_model)
+    reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model,
+                                  flat_tolerance=FLAT_TOLERANCE_M)
+    found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights,
+                           linear_model)
     return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget or {},
                       reference_model, flights, linear_model, reason)
-
-
-def _within(m: ChannelMetrics, tolerance: float) -> bool:
-    return m.max_abs_error <= FLAT_TOLERANCE_M if np.isnan(m.nrmse) else m.nrmse <= tolerance

@@ -7,15 +7,11 @@ import math
 
 from qc_mujoco.fileio.formatting import fmt, milliseconds, nan_to_zero, percent, quantity
 
-REFERENCE_LABELS = {
-    "contact": "the exact contact reference (its tyre can leave the road)",
-    "linear": "the exact linear reference",
-}
-CAUSE_LABELS = {
-    "integration": "integration (a kinematic twin's)",
-    "contact": "contact (engine vs exact, less integration)",
-    "linearisation": "linearisation (the linear model vs exact)",
-}
+REFERENCE_LABELS = {"contact": "the exact contact reference (its tyre can leave the road)",
+                    "linear": "the exact linear reference"}
+CAUSE_LABELS = {"integration": "integration (a kinematic twin's)",
+                "contact": "contact (engine vs exact, less integration)",
+                "linearisation": "linearisation (the linear model vs exact)"}
 
 
 def _pct(x: float) -> str:
@@ -63,15 +59,12 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
 
 def findings(metrics, contact, verdict, tolerance, worst, context, budget, flights, linear_model) -> list[str]:
     """Where and why engine and reference disagree, as plain sentences."""
-    out = []
     m = metrics[worst]
     where = (f"largest error on {worst}: {quantity(m.max_abs_error, m.unit)} at t = "
              f"{quantity(m.max_error_time, 's', '.3f')} (NRMSE {_pct(m.nrmse)}, tolerance {percent(tolerance, 'g')})")
-    if context.get("kinematic", True):
-        out.append(f"kinematic road, no contact: the difference is integration error of "
-                   f"{context.get('integrator', '?')} at {quantity(context.get('timestep'), 's', 'g')}; {where}")
-    else:
-        out.append(where)
+    out = [f"kinematic road, no contact: the difference is integration error of "
+           f"{context.get('integrator', '?')} at {quantity(context.get('timestep'), 's', 'g')}; {where}"
+           if context.get("kinematic", True) else where]
     if contact.applicable:
         if contact.lift_off:
             out.append(f"the engine's tyre left the road at t = {quantity(contact.first_lift_off_s, 's', '.3f')}, "
@@ -89,8 +82,7 @@ def findings(metrics, contact, verdict, tolerance, worst, context, budget, fligh
                 break
     if flights is not None:
         out += _flight_findings(flights)
-    share = budget.get(worst)
-    if share is not None:
+    if (share := budget.get(worst)) is not None:
         out += _budget_findings(worst, share)
     if linear_model is not None:
         out += _linear_findings(linear_model, tolerance, context.get("kinematic", True))

@@ -43,19 +43,9 @@ class FlightAgreement:
 
 def engine_flights(t: np.ndarray, segments: FlightSegments) -> tuple[Flight, ...]:
     """The real flights of ``segments`` as Flight records on the sample grid ``t`` (N,)."""
-    out = []
-    for a, b, peak in zip(segments.starts[segments.real], segments.ends[segments.real],
-                          segments.peak_gap_m[segments.real]):
-        out.append(Flight(float(t[a]), float(t[b]) if b < t.size else None, float(peak)))
-    return tuple(out)
-
-
-def _duration(f: Flight, t_end: float) -> float:
-    return (t_end if f.landing_s is None else f.landing_s) - f.lift_off_s
-
-
-def _overlaps(a0: float, a1: float, b0: float, b1: float, slack: float) -> bool:
-    return a0 <= b1 + slack and b0 <= a1 + slack
+    real = segments.real
+    return tuple(Flight(float(t[a]), float(t[b]) if b < t.size else None, float(peak))
+                 for a, b, peak in zip(segments.starts[real], segments.ends[real], segments.peak_gap_m[real]))
 
 
 def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference: tuple[Flight, ...], *,
@@ -63,57 +53,47 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
     """FlightAgreement of the engine's (N,) in_contact and gap [m] on t [s] with the reference
     flights; gap_rate (N,) [m/s]: the exact gap's rate (None: tolerances of steps alone)."""
     t = np.asarray(t, dtype=float)
-    dt = float(t[1] - t[0])
-    t_end = float(t[-1])
+    dt, t_end = float(t[1] - t[0]), float(t[-1])
     tol = FLIGHT_TIME_STEPS * dt
     seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
     engine = engine_flights(t, seg)
     # Every separation of the engine, however small: a reference flight it overlaps is seen.
     separations = [(float(t[a]), float(t[min(b, t.size - 1)])) for a, b in zip(seg.starts, seg.ends)]
 
+    def end(f: Flight) -> float:  # airborne at the end: until the end of the record
+        return t_end if f.landing_s is None else f.landing_s
+
     def tolerance(at: float) -> float:
-        if gap_rate is None:
-            return tol
-        rate = abs(float(np.interp(at, t, gap_rate)))
+        rate = math.inf if gap_rate is None else abs(float(np.interp(at, t, gap_rate)))
         return math.inf if rate < MIN_GAP_RATE else tol + lift_off_gap / rate
 
     def graded(f: Flight) -> bool:
-        return _duration(f, t_end) >= MIN_FLIGHT_S and f.max_gap_m > lift_off_gap
+        return end(f) - f.lift_off_s >= MIN_FLIGHT_S and f.max_gap_m > lift_off_gap
 
-    missed, lift_err, land_err, late = [], [], [], []
+    missed, late, errors = [], [], {"lift-off": [], "landing": []}
     for f in reference:
-        f_end = t_end if f.landing_s is None else f.landing_s
-        seen = [s for s in separations if _overlaps(s[0], s[1], f.lift_off_s, f_end, dt)]
+        seen = [(a, b) for a, b in separations if a <= end(f) + dt and f.lift_off_s <= b + dt]
         if not seen:
-            if graded(f):
-                missed.append(f)
+            missed += [f] if graded(f) else []
             continue
-        events = [("lift-off", f.lift_off_s, abs(seen[0][0] - f.lift_off_s), lift_err)]
+        events = [("lift-off", f.lift_off_s, abs(seen[0][0] - f.lift_off_s))]
         engine_lands = seen[-1][1] < t_end  # the engine's last separation here ends before the record
-        if f.landing_s is not None or engine_lands:
-            # Where only one side lands, the other is at least until the end of the record late.
-            engine_landing = seen[-1][1] if engine_lands else t_end
-            at = f.landing_s if f.landing_s is not None else engine_landing
-            reference_landing = f.landing_s if f.landing_s is not None else t_end
-            events.append(("landing", at, abs(engine_landing - reference_landing), land_err))
-        for what, at, err, errors in events:
-            errors.append(err)
-            bound = tolerance(at)
-            if err > bound:
+        if f.landing_s is not None or engine_lands:  # where one side lands, the other is late to t_end
+            events.append(("landing", f.landing_s if f.landing_s is not None else seen[-1][1],
+                           abs((seen[-1][1] if engine_lands else t_end) - end(f))))
+        for what, at, err in events:
+            errors[what].append(err)
+            if err > (bound := tolerance(at)):
                 late.append((what, at, err, bound))
-    spurious = tuple(
-        e for e in engine
-        if _duration(e, t_end) >= MIN_FLIGHT_S and not any(
-            _overlaps(e.lift_off_s, t_end if e.landing_s is None else e.landing_s,
-                      f.lift_off_s, t_end if f.landing_s is None else f.landing_s, dt) for f in reference))
-    lift = max(lift_err) if lift_err else math.nan
-    land = max(land_err) if land_err else math.nan
+    spurious = tuple(e for e in engine if end(e) - e.lift_off_s >= MIN_FLIGHT_S and not any(
+        e.lift_off_s <= end(f) + dt and f.lift_off_s <= end(e) + dt for f in reference))
+    lift, land = (max(errors[what]) if errors[what] else math.nan for what in ("lift-off", "landing"))
     # Both totals by the same rule: flights rising above lift_off_gap.
-    airborne = (sum(_duration(e, t_end) for e in engine)
-                - sum(_duration(f, t_end) for f in reference if f.max_gap_m > lift_off_gap))
-    agree = not missed and not spurious and not late
-    return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne), tol, agree,
-                           tuple(late), sum(graded(f) for f in reference))
+    airborne = (sum(end(e) - e.lift_off_s for e in engine)
+                - sum(end(f) - f.lift_off_s for f in reference if f.max_gap_m > lift_off_gap))
+    return FlightAgreement(engine, tuple(reference), tuple(missed), spurious, lift, land, float(airborne),
+                           tol, not missed and not spurious and not late, tuple(late),
+                           sum(graded(f) for f in reference))
 
 
 def run_agreement(t: np.ndarray, gap: np.ndarray, reference) -> FlightAgreement:
@@ -121,5 +101,5 @@ def run_agreement(t: np.ndarray, gap: np.ndarray, reference) -> FlightAgreement:
     road where the massless-tyre gap (N,) [m] (runner.massless_gap) is <= 0; the gap rate is
     the reference's wheel_vel - road_vel."""
     gap = np.asarray(gap, dtype=float)
-    gap_rate = reference["wheel_vel"] - reference["road_vel"]
-    return agreement(t, gap <= 0.0, np.maximum(gap, 0.0), reference.flights, gap_rate=gap_rate)
+    return agreement(t, gap <= 0.0, np.maximum(gap, 0.0), reference.flights,
+                     gap_rate=reference["wheel_vel"] - reference["road_vel"])

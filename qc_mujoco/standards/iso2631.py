@@ -8,8 +8,7 @@ Wk (vertical, seated; ISO 2631-1:1997 Annex A) is the product of four analog fac
 ``wk_filter`` "iir": bilinear biquads prewarped at each factor's frequency, causal: within 0.01%
 below 8 Hz, 0.5% at 50 Hz, 3.3% at 100 Hz at fs = 1 kHz (2.1% at 50 Hz at 500 Hz, the lowest).
 "fft": zero-padded by 10 s, times Wk(f) per bin: exact, the IIR's reference. Both start from
-rest (transient ~1/(zeta1 w1) = 0.56 s). Clause 6: a_w (RMS), crest factor (above 9 VDV too).
-"""
+rest (transient ~1/(zeta1 w1) = 0.56 s). Clause 6: a_w (RMS), crest factor (above 9 VDV too)."""
 
 from __future__ import annotations
 
@@ -40,13 +39,9 @@ COMFORT_BANDS = (
 )
 
 
-def _w(f: float) -> float:
-    return 2.0 * math.pi * f
-
-
 def _sections() -> list[tuple[list[float], list[float], float]]:
     """The four analog factors as (b, a, prewarp frequency [Hz]), polynomials in s."""
-    w1, w2, w3, w4, w5, w6 = map(_w, (F1, F2, F3, F4, F5, F6))
+    w1, w2, w3, w4, w5, w6 = (2.0 * math.pi * f for f in (F1, F2, F3, F4, F5, F6))
     return [
         ([1.0, 0.0, 0.0], [1.0, w1 / Q1, w1**2], F1),  # Hh
         ([0.0, 0.0, w2**2], [1.0, w2 / Q1, w2**2], F2),  # Hl
@@ -74,8 +69,9 @@ def _check_signal(acc, fs, method: str | None = None) -> tuple[np.ndarray, float
         if method not in MIN_FS:
             raise ValueError(f"method must be one of {', '.join(MIN_FS)}, got {method!r}")
         if fs < MIN_FS[method]:
-            raise ValueError(f"fs must be at least {MIN_FS[method]:g} Hz for method {method!r} (Wk extends to "
-                             f"{F2:g} Hz), got {fs:g}; resample, or use method 'fft' from {MIN_FS['fft']:g} Hz")
+            raise ValueError(f"fs must be at least {MIN_FS[method]:g} Hz for method {method!r} (Wk extends "
+                             f"to {F2:g} Hz), got {fs:g}; resample, or use method 'fft' from "
+                             f"{MIN_FS['fft']:g} Hz")
     return acc, fs
 
 
@@ -102,13 +98,10 @@ def wk_sos(fs: float) -> np.ndarray:
     _check_signal(np.zeros(2), fs, "iir")
     import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
 
-    sos = []
-    for b, a, f_warp in _sections():
-        # Bilinear s = 2 k (z - 1)/(z + 1) with k chosen so f_warp maps onto itself.
-        k = _w(f_warp) / (2.0 * math.tan(math.pi * f_warp / fs))
-        bz, az = scipy.signal.bilinear(b, a, fs=k)
-        sos.append(np.concatenate([bz, az]))
-    return np.array(sos)
+    # Bilinear s = 2 k (z - 1)/(z + 1) with k chosen so f_warp maps onto itself.
+    return np.array([np.concatenate(scipy.signal.bilinear(b, a, fs=2.0 * math.pi * f_warp
+                                                          / (2.0 * math.tan(math.pi * f_warp / fs))))
+                     for b, a, f_warp in _sections()])
 
 
 def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
@@ -184,7 +177,8 @@ def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> Comf
     if window is not None:
         mask = np.asarray(window)
         if mask.dtype != bool or mask.shape != aw.shape:
-            raise ValueError(f"window must be a bool mask of shape {aw.shape}, got {mask.dtype} of shape {mask.shape}")
+            raise ValueError(f"window must be a bool mask of shape {aw.shape}, got {mask.dtype} of shape "
+                             f"{mask.shape}")
         if np.count_nonzero(mask) < 2:
             raise ValueError(f"window must hold at least 2 samples, got {np.count_nonzero(mask)}")
         aw = aw[mask]

@@ -7,8 +7,7 @@ factor 4 apart, each spanning a factor 2 either side (A 16e-6 m^3, band 8e-6 .. 
 value, or Gd(n0) in 1e-8 m^3 (100x too small). The generator sums sinusoids by one inverse
 FFT: at n_i = i dn (dn = 1 / (N dx)) the amplitude sqrt(2 Gd(n_i) dn), a uniform random phase
 (numpy.random.default_rng(seed)); so the variance is sum(Gd(n_i) dn) exactly and the PSD
-matches the class in expectation (one road's estimate scatters like any periodogram).
-"""
+matches the class in expectation (one road's estimate scatters like any periodogram)."""
 
 from __future__ import annotations
 
@@ -65,8 +64,7 @@ def _check_positive(name: str, value, *, allow_zero: bool = False) -> float:
         value = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
+    if not (math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)):
         expected = "finite and >= 0" if allow_zero else "positive and finite"
         raise ValueError(f"{name} must be {expected}, got {value!r}")
     return value
@@ -87,22 +85,20 @@ def displacement_psd(n, road_class: str) -> np.ndarray:
     return gd0 * (n / N0) ** -WAVINESS
 
 
-def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int = 0, n_min: float = ISO_BAND[0],
-                  n_max: float | None = None, lead_in: float = 5.0, taper: float = 5.0) -> RoadProfile:
-    """A seeded random road of class "A" .. "H", on x = 0, dx, .. <= length [m].
-
-    The same seed gives the same phases for every class and band (a class only scales the
-    road, by 2 per class). n_min, n_max [cycle/m]: the band, n_max by default 2.83 cycle/m
-    (0.35 m) or the Nyquist 1 / (2 dx) if lower; only multiples of 1 / (N dx) exist, so a road
-    shorter than 1 / n_min (91 m) starts at its first harmonic (see n_band). lead_in [m]: flat
-    start, so a car at rest at x = 0 is in equilibrium; taper [m]: a raised-cosine fade-in
-    (continuous height and slope). z is offset by a small constant to average zero overall.
-    """
+def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int = 0,
+                  n_min: float = ISO_BAND[0], n_max: float | None = None, lead_in: float = 5.0,
+                  taper: float = 5.0) -> RoadProfile:
+    """A seeded random road of class "A" .. "H", on x = 0, dx, .. <= length [m]. The same seed
+    gives the same phases for every class and band (a class only scales the road, by 2 per
+    class). n_min, n_max [cycle/m]: the band, n_max by default 2.83 cycle/m (0.35 m) or the
+    Nyquist 1 / (2 dx) if lower; only multiples of 1 / (N dx) exist, so a road shorter than
+    1 / n_min (91 m) starts at its first harmonic (see n_band). lead_in [m]: flat start, so a car
+    at rest at x = 0 is in equilibrium; taper [m]: a raised-cosine fade-in (continuous height and
+    slope). z is offset by a small constant to average zero overall."""
     gd0 = _check_class(road_class)
-    length = _check_positive("length", length)
-    dx = _check_positive("dx", dx)
-    lead_in = _check_positive("lead_in", lead_in, allow_zero=True)
-    taper = _check_positive("taper", taper, allow_zero=True)
+    length, dx = _check_positive("length", length), _check_positive("dx", dx)
+    lead_in, taper = (_check_positive(name, value, allow_zero=True)
+                      for name, value in (("lead_in", lead_in), ("taper", taper)))
     n_min = _check_positive("n_min", n_min)
     nyquist = 0.5 / dx
     n_max = min(ISO_BAND[1], nyquist) if n_max is None else _check_positive("n_max", n_max)
@@ -139,8 +135,7 @@ def generate_road(road_class: str, length: float, *, dx: float = 0.01, seed: int
     window = 0.5 - 0.5 * np.cos(np.pi * s)
     offset = np.sum(window * rough) / np.sum(window)  # makes the windowed road zero-mean
     z = window * (rough - offset)
-    x.flags.writeable = False
-    z.flags.writeable = False
+    x.flags.writeable = z.flags.writeable = False
     return RoadProfile(x=x, z=z, road_class=road_class, seed=seed, n_band=(float(n[k_lo]), float(n[k_hi])),
                        rough_start=lead_in + taper)
 
@@ -171,10 +166,7 @@ def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, 
         raise ValueError(f"profile must give at least 3 PSD bins in its band [{lo:g}, {hi:g}] cycle/m, "
                          f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg")
     gd0 = float(np.exp(np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))))
-    for letter, mean in ROAD_CLASSES.items():
-        if gd0 < 2.0 * mean:
-            return letter, gd0
-    return "H", gd0
+    return next((letter for letter, mean in ROAD_CLASSES.items() if gd0 < 2.0 * mean), "H"), gd0
 
 
 def speed_to_time(profile: RoadProfile, speed: float, t, *, x0: float = 0.0) -> np.ndarray:
