@@ -12,12 +12,12 @@ import pytest
 import linear_ref
 from qc_mujoco.pipeline import cache, codec
 from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
-from qc_mujoco.analyses.validation.cell import CellRun
+from qc_mujoco.analyses.validation.agreement import CellRun
 from qc_mujoco.analyses.validation.config import QUICK
 
 # Two real tasks of the validation matrix: one convergence batch (every integrator on the
 # road step at 2 ms, ~0.3 s) and MuJoCo-free linear modes of a preset (complex eigenvectors).
-CONV = "qc_mujoco.analyses.validation.matrix:convergence_task"
+CONV = "qc_mujoco.analyses.validation.matrix:part_task"
 
 
 def _tasks(cost_s: float = 0.1) -> list:

@@ -11,9 +11,9 @@ from qc_mujoco.grading import compare, flights
 from qc_mujoco.sim import engine
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
-from qc_mujoco.analyses.validation import FULL, QUICK, agreement, agreement_summary, grading, stops
+from qc_mujoco.analyses.validation import FULL, QUICK, agreement, agreement_summary, grading
 from qc_mujoco.analyses.validation.config import STOPS_5_M_S
-from qc_mujoco.analyses.validation.contact_convergence import _flights
+from qc_mujoco.analyses.validation.convergence import _flights
 
 # The lift-off pothole of issue 9 (0.1 m deep, 0.6 m long, 5 m/s): the exact reference's
 # tyre flies, the linear model's pulls on the road.
@@ -114,7 +114,7 @@ def test_full_covers_the_issue_range_and_both_sizes_grade_the_map():
 @pytest.fixture(scope="module")
 def stop_cell():
     cfg = QUICK.replace(name="stops", vehicles=("ice",), map_stops=(STOPS_5_M_S,))
-    (cell,) = stops.stop_cells(cfg)
+    (cell,) = agreement.stop_cells(cfg)
     return cell
 
 
@@ -132,7 +132,7 @@ def test_the_stops_cell_reaches_both_stops_and_passes(stop_cell):
     prepared = runner.prepare("ice", sc, params=params)
     exact = linear_ref.simulate_contact(params, prepared.inputs.t, road=prepared.inputs.road)
     ref = dict(stop_cell.reference_max_travel_m)
-    for stop in stops.STOPS:
+    for stop in agreement.STOPS:
         located = max(c.max_travel_m for c in exact.stop_contacts if c.stop == stop)
         assert ref[stop] <= located + 1e-12 and ref[stop] == pytest.approx(located, abs=1e-6)
     # The stops matter, and the engine has them: without stops the reference travels more

@@ -123,8 +123,8 @@ def test_a_blown_up_static_run_fails_its_check():
 
 def test_validate_json_gives_each_check_its_numbers_beside_the_detail():
     log = RunLog()
-    log.add_warnings("a", {})
-    log.add_warnings("b", {"mjWARN_BADQACC": 2})
+    log.add("a", {})
+    log.add("b", {"mjWARN_BADQACC": 2})
     check = grading.grade_warnings(log)
     assert not check.passed and check.detail == "1 of 2 runs warned, e.g. b: {'mjWARN_BADQACC': 2}"
     assert to_json(check) == {"name": "no MuJoCo warnings", "passed": False, "measures": "", "value": 1, "bound": 0,

@@ -1,14 +1,12 @@
-"""What would pass: a short ladder of engine settings, each (integrator, timestep) run and
-graded in full on the run's own scenario (through the run cache where the run used it);
-its cost is the rollout's measured wall time per simulated second [s/s]. Nothing is
-extrapolated into a rung: a predicted timestep is reported only once run.
+"""What would pass: a short ladder of (integrator, timestep) settings, each run and graded in
+full on the run's own scenario (through the run cache where the run used it), its cost the
+rollout's measured wall time per simulated second [s/s]. A predicted step is reported only once run.
 
-:func:`advise`, on a fail: half the step and the other integrators, then the step the
-order fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p) predicts for half the tolerance
-(a margin: the order is only asymptotic), then halving while nothing passes. On a pass:
-the settings that should cost less (STEP_COST), cheapest first, up to the first pass.
-:func:`find_settings`: every integrator at 2 dt, dt, dt / 2, its own predicted step, and
-halving, two rungs at a time in threads where a core is spare (the rollout releases the GIL).
+:func:`advise`, on a fail: half the step and the other integrators, then the step that the order
+fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p) predicts for half the tolerance, then halving
+while nothing passes; on a pass: the settings that should cost less (STEP_COST), cheapest first,
+up to the first pass. :func:`find_settings`: every integrator at 2 dt, dt, dt / 2, its predicted
+step and halving, two rungs at a time in threads where a core is spare (the rollout releases the GIL).
 """
 
 from __future__ import annotations
@@ -42,11 +40,10 @@ ORDER_RANGE = (0.5, 8.0)  # a fitted order is clipped to this: two noisy NRMSEs 
 
 @dataclass(frozen=True)
 class Rung:
-    """One setting graded on the scenario: timestep [s]; role: why it was run, in words;
-    verdict: 'pass', 'fail', 'diverged' or 'refused' (before simulating, e.g. a spring too
-    stiff for the step; ``note`` says why); nrmse: the worst displacement NRMSE on ``worst``;
-    flights_agree: None for kinematic runs; cost: measured rollout wall time per simulated
-    second [s/s] (from the cache: the cached run's own). nan/''/None unless run."""
+    """One setting graded: timestep [s]; role: why it was run; verdict 'pass', 'fail', 'diverged'
+    or 'refused' (before simulating, ``note`` says why); nrmse: the worst displacement NRMSE, on
+    ``worst``; flights_agree None for kinematic runs; cost: rollout wall time per simulated
+    second [s/s] (a cached run's own). nan/''/None unless run."""
 
     integrator: str
     timestep: float
@@ -66,9 +63,8 @@ class Rung:
 
 @dataclass(frozen=True)
 class Ladder:
-    """The rungs graded on one scenario (duration [s]), the run's first, in the order run.
-    tolerance: a pass's NRMSE bound; target: what a predicted step aims at; full: find_settings'
-    ladder; orders: integrator -> fitted order; predicted: integrator -> its predicted step [s]."""
+    """The rungs graded on one scenario (duration [s]), the run's first, in the order run; target:
+    the NRMSE a predicted step aims at; full: find_settings'; predicted: integrator -> step [s]."""
 
     vehicle: str
     scenario: str
@@ -87,13 +83,11 @@ class Ladder:
 
     @property
     def cheapest_pass(self) -> Rung | None:
-        """The passing rung of least measured cost (None: none passed)."""
         passed = [r for r in self.rungs if r.passed and not math.isnan(r.cost)]
         return min(passed, key=lambda r: r.cost) if passed else None
 
     @property
     def cheaper_pass(self) -> Rung | None:
-        """The cheapest passing rung where it costs less than the run."""
         best = self.cheapest_pass
         return best if best is not None and best is not self.run and best.cost < self.run.cost else None
 
@@ -108,15 +102,13 @@ class Ladder:
         return tuple(out)
 
     def save_plot(self, path) -> os.PathLike:
-        """The front as a PNG at ``path`` (advice_plot; matplotlib); returns the path."""
         from qc_mujoco.analyses import advice_plot  # matplotlib only when drawing
 
         return advice_plot.save(self, path)
 
 
 def fitted_order(coarse: float, fine: float, ratio: float = 2.0) -> float:
-    """The order p of an error e ~ C dt^p from its values at dt and dt / ratio (nan where
-    it does not fall or a value is missing)."""
+    """The order p of an error e ~ C dt^p from its values at dt and dt / ratio (nan: it does not fall)."""
     if not (coarse > 0 and fine > 0 and math.isfinite(coarse) and math.isfinite(fine)) or fine >= coarse:
         return math.nan
     return math.log(coarse / fine) / math.log(ratio)
@@ -134,14 +126,14 @@ def predicted_step(timestep: float, error: float, order: float, target: float) -
 
 
 def advise(result, *, cache=None, workers: int = 1) -> Ladder:
-    """The short ladder after ``result`` (a runner.RunResult). ``cache``: as qc.run's.
-    ``workers`` default 1, one rung after another as the run was, so that costs compare
-    (two side by side on a busy 2-core machine measured up to twice their cost)."""
+    """The short ladder after ``result`` (a runner.RunResult); ``workers`` 1: one rung after another
+    as the run was, so that costs compare (two at once on a busy 2-core machine cost up to twice)."""
     grader = _Grader(result, cache, workers)
     dt, own = result.timestep, result.integrator
     if result.verdict == "pass":
-        cheaper = sorted(((i, f * dt) for i in dict.fromkeys((own, *INTEGRATORS)) for f in (2.0, 1.0)
-                          if _step_cost(i, f * dt) < _step_cost(own, dt)), key=lambda a: _step_cost(*a))
+        cost = {(i, f * dt): STEP_COST[i] / (f * dt) for i in dict.fromkeys((own, *INTEGRATORS))
+                for f in (2.0, 1.0)}
+        cheaper = sorted((a for a in cost if cost[a] < STEP_COST[own] / dt), key=cost.get)
         for integrator, step in cheaper[:PASS_TRIES]:
             grader.grade([(integrator, step, "twice the step" if integrator == own else
                            "another integrator" + (" at twice the step" if step > dt else " at the run's step"))])
@@ -167,7 +159,7 @@ def advise(result, *, cache=None, workers: int = 1) -> Ladder:
 
 
 def find_settings(result, *, cache=None, workers: int | None = None) -> Ladder:
-    """The full ladder after ``result`` (a runner.RunResult); ``workers`` default :func:`default_workers`."""
+    """The full ladder after ``result`` (a runner.RunResult)."""
     grader = _Grader(result, cache, workers)
     dt = result.timestep
     grader.grade([(i, f * dt, role) for i in INTEGRATORS
@@ -184,7 +176,7 @@ def find_settings(result, *, cache=None, workers: int | None = None) -> Ladder:
 
 
 class _Grader:
-    """The rungs of one ladder, graded as asked (duplicates and out-of-range steps skipped)."""
+    """The rungs of one ladder, graded as asked."""
 
     def __init__(self, result, cache, workers):
         self.result, self.scenario = result, result.scenario
@@ -216,7 +208,7 @@ class _Grader:
             self.rungs += list(pool.map(lambda a: self._grade_one(*a), new))
 
     def prediction(self, integrator: str, dt: float) -> float | None:
-        """The step ``integrator``'s order fitted at dt and dt / 2 predicts, where it tells something."""
+        """The step that ``integrator``'s order fitted at dt and dt / 2 predicts (None: nothing new)."""
         coarse, fine = self.find(integrator, dt), self.find(integrator, dt / 2)
         if coarse is None or fine is None:
             return None
@@ -278,11 +270,6 @@ def default_workers() -> int:
     """min(2, CPUs - 1), at least 1: on a loaded 2-core machine two at once took longer than one
     after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and doubled each cost."""
     return max(1, min(2, (os.cpu_count() or 1) - 1))
-
-
-def _step_cost(integrator: str, timestep: float) -> float:
-    """A priori cost per simulated second, in Euler steps: only an order."""
-    return STEP_COST[integrator] / timestep
 
 
 def _rung(result, role: str) -> Rung:

@@ -1,4 +1,4 @@
-"""The speed-accuracy front of an advice.Ladder as a PNG (matplotlib, Agg): every rung run,
+"""The speed-accuracy front of an advice.Ladder as a PNG (matplotlib, no pyplot): every rung run,
 cost [s/s] against worst NRMSE, a marker per integrator, the front and the tolerance."""
 
 from __future__ import annotations
@@ -7,13 +7,10 @@ import math
 import os
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
-
-from qc_mujoco.fileio import files  # noqa: E402
-from qc_mujoco.fileio.formatting import percent, quantity  # noqa: E402
+from qc_mujoco.fileio import files
+from qc_mujoco.fileio.formatting import percent, quantity
 
 MARKERS = {"RK4": "o", "Euler": "s", "implicitfast": "^", "implicit": "v", "discrete": "D"}
 
@@ -23,7 +20,8 @@ def save(ladder, path: str | os.PathLike) -> Path:
     path = Path(path)
     files.check_file_target(path, what="the settings plot")
     run = [r for r in ladder.rungs if not math.isnan(r.cost) and r.nrmse > 0]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
     for integrator in dict.fromkeys(r.integrator for r in run):
         mine = [r for r in run if r.integrator == integrator]
         ax.scatter([r.cost for r in mine], [r.nrmse for r in mine], marker=MARKERS.get(integrator, "o"),
@@ -38,9 +36,6 @@ def save(ladder, path: str | os.PathLike) -> Path:
            ylabel="worst displacement NRMSE", title=f"{ladder.vehicle.upper()} {ladder.scenario}: settings "
                                                      f"(green: pass, red: fail)")
     ax.legend(fontsize=8)
-    try:
-        with files.atomic_path(path, what="the settings plot") as tmp:
-            fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
-    finally:
-        plt.close(fig)
+    with files.atomic_path(path, what="the settings plot") as tmp:
+        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
     return path

@@ -1,8 +1,7 @@
-"""Report figures drawn once: each PNG kept in the run cache, so that a report written again
-from cached results copies its figures and never imports matplotlib. A figure's key is a
-SHA-256 of its drawing function ("module:qualname"), every value in its arguments,
-matplotlib's and the package's versions and the source hash of qc_mujoco and linear_ref
-(so any change to plotting code draws again)."""
+"""Report figures drawn once: each PNG kept in the run cache, so that a report written again from
+cached results copies its figures and never imports matplotlib. A figure's key is a SHA-256 of
+its drawing function ("module:qualname"), every value in its arguments, matplotlib's and the
+package's versions and the source hash of qc_mujoco and linear_ref (a change to plotting code draws again)."""
 
 from __future__ import annotations
 
@@ -74,8 +73,8 @@ def figure_key(function: str, args: tuple) -> str:
 
 
 def add(rep: Report, plot: Plot) -> None:
-    """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache or what open_cache
-    takes) where kept there, else drawn (and kept)."""
+    """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache or what open_cache takes)
+    where kept there, else drawn (and kept)."""
     store = rep.cache if isinstance(rep.cache, run_cache.RunCache) else run_cache.open_cache(rep.cache)
     image = key = None
     if store is not None:

@@ -1,9 +1,8 @@
-"""The validation matrix behind ``qc-mujoco validate``: each part a function of a
-:class:`Config` returning a frozen dataclass (:mod:`.convergence`, :mod:`.modes`,
-:mod:`.frequency`, :mod:`.agreement` with :mod:`.stops`, :mod:`.contact_convergence`,
-:mod:`.sanity`); :mod:`.matrix` runs them as tasks on qc_mujoco.pipeline.executor and
-:mod:`.grading` grades them; :mod:`.export` gives the JSON, :mod:`.text` the words,
-:mod:`.plots` the figures.
+"""The validation matrix behind ``qc-mujoco validate``: each part a function of a :class:`Config`
+returning a frozen dataclass (:mod:`.convergence`, integrator and contact; :mod:`.linear`, modes
+and frequency response; :mod:`.agreement` with the stops cells; :mod:`.sanity`); :mod:`.matrix`
+runs them as executor tasks and :mod:`.grading` grades them; :mod:`.export` gives the JSON,
+:mod:`.text` the words, :mod:`.plots` the figures.
 
 Example::
 
@@ -14,10 +13,10 @@ Example::
 
 from qc_mujoco.analyses.validation.agreement import agreement_summary
 from qc_mujoco.analyses.validation.config import FULL, QUICK, Config
-from qc_mujoco.analyses.validation.contact_convergence import contact_convergence, largest_timestep_meeting
-from qc_mujoco.analyses.validation.convergence import fit_order
+from qc_mujoco.analyses.validation.convergence import contact_convergence, fit_order, largest_timestep_meeting
 from qc_mujoco.analyses.validation.export import to_dict
-from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, estimate_transfer, frequency_response, multisine
+from qc_mujoco.analyses.validation.linear import (BODE_OUTPUTS, estimate_transfer, frequency_response,
+                                                  multisine)
 from qc_mujoco.analyses.validation.matrix import Validation, run_matrix
 from qc_mujoco.analyses.validation.text import format_summary, write_report
 

@@ -10,13 +10,12 @@ from qc_mujoco.scenario.scenarios import OPTION_UNITS
 from qc_mujoco.sim import model
 
 INTEGRATORS = tuple(model.INTEGRATORS)
-VEHICLES = model.VEHICLES
 
 
 @dataclass(frozen=True)
 class ContactCase:
-    """One contact-convergence case: ``name`` (its key in the report and JSON), a scenario
-    of scenarios.make with its options, run at ``timesteps`` [s], largest first."""
+    """One contact-convergence case (``name``: its key in the report and JSON): a scenario of
+    scenarios.make with its options, run at ``timesteps`` [s], largest first."""
 
     name: str
     scenario: str
@@ -44,7 +43,6 @@ SHALLOW_POTHOLE = ContactCase("shallow_pothole", "pothole", (("speed", 10.0), ("
                               CONTACT_TIMESTEPS)
 ISO_ROAD_C = ContactCase("iso_road_c", "iso_road", (("speed", 20.0), ("road_class", "C")),
                          (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4))
-CONTACT_LEVELS = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is reported
 
 
 @dataclass(frozen=True)
@@ -79,17 +77,14 @@ STOPS_2_M_S = StopCase(2.0, 0.1, 0.6, STOP_CLEARANCE_M, STOP_CLEARANCE_M, K_STOP
 
 @dataclass(frozen=True)
 class Config:
-    """What the matrix runs and the bounds it is graded against (SI units; timesteps [s]
-    largest first). mode_check_timesteps: the graded ones (errors fall along them and meet
-    mode_tolerance at the last); fr_period_s: multisine period = Welch segment, fr_periods
-    analysed after one discarded; contact_vehicles None: all of vehicles.
-
-    contact_min_order: RK4's fourth order does not survive contact: the tyre force jumps
-    inside a step (sharp edges, lift-off, landing), leaving an O(dt^2) local error at a
-    fixed number of events, a global order ~2 (measured ~2 on the 0.1 m potholes); 1.5
-    leaves 0.5 for a fit over four timesteps not all asymptotic. Only contact_graded_case
-    is graded.
-    """
+    """What the matrix runs and its bounds (SI units; timesteps [s] largest first).
+    mode_check_timesteps: the graded ones (errors fall along them, meet mode_tolerance at the
+    last); fr_period_s: multisine period = Welch segment, fr_periods analysed after one
+    discarded; contact_vehicles None: all of vehicles. contact_min_order: RK4's fourth order
+    does not survive contact: the tyre force jumps inside a step (edges, lift-off, landing),
+    an O(dt^2) local error at a fixed number of events, a global order ~2 (measured on the
+    0.1 m potholes); 1.5 leaves 0.5 for a fit over four timesteps not all asymptotic. Only
+    contact_graded_case is graded."""
 
     name: str
     convergence_timesteps: tuple
@@ -98,7 +93,7 @@ class Config:
     map_lengths: tuple
     fr_period_s: float
     fr_periods: int
-    vehicles: tuple = VEHICLES
+    vehicles: tuple = model.VEHICLES
     convergence_scenarios: tuple = ("road_step", "chirp")
     mode_timesteps: tuple = (2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
     mode_check_timesteps: tuple = (1e-3, 1e-4, 1e-5)
@@ -110,7 +105,7 @@ class Config:
     map_stops: tuple = (STOPS_5_M_S,)
     contact_cases: tuple = (LIFT_OFF_POTHOLE, SHALLOW_POTHOLE, ISO_ROAD_C)
     contact_vehicles: tuple | None = None
-    contact_levels: tuple = CONTACT_LEVELS
+    contact_levels: tuple = (0.02, 0.005, 0.001)  # NRMSE levels whose largest timestep is reported
     contact_min_order: float = 1.5
     contact_graded_case: str = LIFT_OFF_POTHOLE.name
     rk4_min_order: float = 3.5

@@ -1,6 +1,9 @@
-"""Integrator convergence: kinematic scenarios with every integrator at a ladder of
-timesteps against the exact reference, and the fitted orders. Both sides hold the road
-over each step (zero-order hold), so the difference is integration error alone."""
+"""Convergence in the timestep against the exact references, and the fitted orders.
+Integrator convergence: kinematic scenarios with every integrator; both sides hold the road over
+each step (zero-order hold), so the difference is integration error alone. Contact convergence:
+MuJoCo over terrain (the tyre free to leave the road) against ``linear_ref.simulate_contact`` on
+the same enveloped road samples: the displacement NRMSE, the largest timestep meeting each
+level, and the flights graded by the runner's rule (flights.run_agreement), a batch per timestep."""
 
 from __future__ import annotations
 
@@ -10,11 +13,12 @@ import numpy as np
 
 import linear_ref
 from linear_ref import PRESETS
-from qc_mujoco.grading import compare
+from qc_mujoco.grading import compare, flights
+from qc_mujoco.pipeline import runner
 from qc_mujoco.sim import engine, model
-from qc_mujoco.scenario import scenarios
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.runs import RunLog, run_batch, steps
+from qc_mujoco.scenario import scenarios, terrain
+from qc_mujoco.analyses.validation.config import INTEGRATORS, Config, ContactCase
+from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
 
 # Round-off threshold of the order fit: relative errors at or below this are left out.
 # Measured: RK4's error falls as dt^4 down to 7e-13 (road step, 62.5 us) and flattens at
@@ -22,6 +26,9 @@ from qc_mujoco.analyses.validation.runs import RunLog, run_batch, steps
 # 40x above that floor.
 ROUNDOFF_FLOOR = 1e-11
 MIN_FIT_POINTS = 3  # fewer points above the floor than this: no order is fitted (nan)
+# A step over a heightfield costs about 3x a step over boxes (measured on the ISO road
+# against the potholes, both at 0.1 ms).
+HEIGHTFIELD_COST = 3
 
 
 @dataclass(frozen=True)
@@ -45,12 +52,6 @@ def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
         return OrderFit(float("nan"), float("nan"), used, floor)
     order, constant = np.polyfit(np.log10(dt[used]), np.log10(err[used]), 1)
     return OrderFit(float(order), float(constant), used, floor)
-
-
-def relative_error(channels: dict, reference) -> float:
-    """Largest |engine - reference| over the displacements, each over its reference peak [-]."""
-    refs = {n: np.asarray(reference[n]) for n in compare.DISPLACEMENTS}
-    return max(0.0, *(float(np.max(np.abs(channels[n] - r)) / np.max(np.abs(r))) for n, r in refs.items()))
 
 
 @dataclass(frozen=True)
@@ -90,12 +91,6 @@ class Convergence:
     def order(self, integrator: str) -> IntegratorOrders:
         return next(o for o in self.orders if o.integrator == integrator)
 
-    @property
-    def smallest_error(self) -> float:
-        """The smallest finite error of any case [-] (nan if none)."""
-        found = np.concatenate([c.errors[np.isfinite(c.errors)] for c in self.cases])
-        return float(found.min()) if found.size else float("nan")
-
 
 def convergence_points(config: Config) -> list[tuple[str, str, float]]:
     """The (vehicle, scenario name, timestep [s]) of every convergence batch, in order."""
@@ -104,8 +99,9 @@ def convergence_points(config: Config) -> list[tuple[str, str, float]]:
 
 
 def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
-    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], in one
-    batch: the relative error of each [-] (nan: diverged)."""
+    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], in one batch:
+    each one's largest |engine - reference| over the displacements, over its reference peak [-]
+    (nan: diverged)."""
     params = PRESETS[vehicle]
     sc = scenarios.make(name)
     t = sc.time_grid(dt)
@@ -113,30 +109,126 @@ def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tu
     runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt), inputs)
             for i in INTEGRATORS]
     results = run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
-    ref = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
-    return tuple(float("nan") if res is None else relative_error(res.channels, ref) for res in results)
+    exact = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
+    ref = {n: np.asarray(exact[n]) for n in compare.DISPLACEMENTS}
+    return tuple(float("nan") if res is None else max(
+        0.0, *(float(np.max(np.abs(res.channels[n] - r)) / np.max(np.abs(r))) for n, r in ref.items()))
+        for res in results)
 
 
 def point_work(name: str, dt: float) -> int:
-    """Progress units of one :func:`convergence_errors` batch."""
     return len(INTEGRATORS) * steps(scenarios.make(name).duration, dt)
 
 
 def fit_convergence(config: Config, errors: list) -> Convergence:
     """The Convergence of the :func:`convergence_errors` of :func:`convergence_points`, in order."""
     dts = np.asarray(config.convergence_timesteps, dtype=float)
-    found = {(i, v, s): np.full(dts.size, np.nan)
-             for i in INTEGRATORS for v in config.vehicles for s in config.convergence_scenarios}
-    for (vehicle, name, dt), errs in zip(convergence_points(config), errors):
-        k = list(config.convergence_timesteps).index(dt)
-        for i, e in zip(INTEGRATORS, errs):
-            found[(i, vehicle, name)][k] = e
-    cases = tuple(ConvergenceCase(i, v, s, err, fit_order(dts, err)) for (i, v, s), err in found.items())
+    shape = (len(config.vehicles), len(config.convergence_scenarios), dts.size, len(INTEGRATORS))
+    found = np.ascontiguousarray(np.asarray(errors, dtype=float).reshape(shape).transpose(3, 0, 1, 2))
+    cases = tuple(ConvergenceCase(i, v, s, found[k, a, b], fit_order(dts, found[k, a, b]))
+                  for k, i in enumerate(INTEGRATORS) for a, v in enumerate(config.vehicles)
+                  for b, s in enumerate(config.convergence_scenarios))
     orders = []
-    for i in INTEGRATORS:
-        mine = [c for c in cases if c.integrator == i]
-        fits = [c.fit.order for c in mine]
-        lo, hi = ((float(np.min(fits)), float(np.max(fits))) if np.all(np.isfinite(fits))
-                  else (float("nan"), float("nan")))
-        orders.append(IntegratorOrders(i, lo, hi, np.nanmax(np.array([c.errors for c in mine]), axis=0)))
+    for k, i in enumerate(INTEGRATORS):
+        fits = [c.fit.order for c in cases if c.integrator == i]
+        lo, hi = (min(fits), max(fits)) if np.all(np.isfinite(fits)) else (float("nan"), float("nan"))
+        worst = np.nanmax(found[k].reshape(-1, dts.size), axis=0)
+        orders.append(IntegratorOrders(i, float(lo), float(hi), worst))
     return Convergence(dts, cases, tuple(orders))
+
+
+@dataclass(frozen=True)
+class ContactSeries:
+    """One car on one case: timesteps (K,) [s] largest first; nrmse (K,) the largest displacement
+    NRMSE [-] (nan: diverged) and worst_channel (K,) its displacement; largest_timestep_for:
+    ((level, timestep [s] or None), ...); flights (K,): flights.FlightAgreement (None: diverged)."""
+
+    case: ContactCase
+    vehicle: str
+    integrator: str
+    timesteps: np.ndarray
+    nrmse: np.ndarray
+    worst_channel: tuple
+    fit: OrderFit
+    largest_timestep_for: tuple
+    flights: tuple
+
+    def _count(self, what: str) -> np.ndarray:
+        return np.array([len(getattr(f, what)) if f is not None else 0 for f in self.flights])
+
+    reference_flights = property(lambda self: self._count("reference_flights"))
+    missed_flights = property(lambda self: self._count("missed_flights"))
+
+    @property
+    def key(self) -> str:
+        return f"{self.vehicle}/{self.case.name}"
+
+
+@dataclass(frozen=True)
+class ContactConvergence:
+    """Every ContactSeries (cases in the config's order, cars within) and the NRMSE levels [-]."""
+
+    series: tuple
+    levels: tuple
+
+    def get(self, vehicle: str, case: str) -> ContactSeries:
+        return next(s for s in self.series if (s.vehicle, s.case.name) == (vehicle, case))
+
+
+def largest_timestep_meeting(timesteps, errors, level: float) -> float | None:
+    """The largest timestep [s] at which ``errors`` and the errors at every smaller timestep are
+    at most ``level``; None if the smallest timestep misses it."""
+    dts, errs = np.asarray(timesteps, dtype=float), np.asarray(errors, dtype=float)
+    best = None
+    for d, e in zip(dts[np.argsort(dts)], errs[np.argsort(dts)]):  # smallest first
+        if not (np.isfinite(e) and e <= level):
+            break
+        best = float(d)
+    return best
+
+
+def _flights(sc: scenarios.Scenario, params, eng, exact) -> flights.FlightAgreement:
+    gap = runner.massless_gap(params, eng, terrain.road_input(sc.profile, eng.carriage_x, params.wheel_radius))
+    return flights.run_agreement(exact.t, gap, exact)
+
+
+def _scenario(case: ContactCase) -> scenarios.Scenario:
+    return scenarios.make(case.scenario, **case.options_dict)
+
+
+def contact_convergence(config: Config, *, log: RunLog | None = None) -> ContactConvergence:
+    """Every case of config.contact_cases for config.contact_cars at its timesteps."""
+    log = RunLog() if log is None else log
+    cases = [(case, _scenario(case)) for case in config.contact_cases]
+    found: dict = {}  # (case name, vehicle, dt) -> (nrmse, worst channel, FlightAgreement)
+    for dt in sorted({dt for case in config.contact_cases for dt in case.timesteps}, reverse=True):
+        todo = [(case, sc, v) for case, sc in cases if dt in case.timesteps for v in config.contact_cars]
+        prepared = [runner.prepare(v, sc, timestep=dt) for _, sc, v in todo]
+        results = run_batch(prepared, [f"contact {v} {case.name} {dt:g} s" for case, _, v in todo], log)
+        for (case, sc, vehicle), run, eng in zip(todo, prepared, results):
+            if eng is None:
+                found[(case.name, vehicle, dt)] = (float("nan"), "", None)
+                continue
+            params, t = run.built.params, run.inputs.t
+            exact = linear_ref.simulate_contact(params, t, road=run.inputs.road)
+            errs = {n: compare.channel_metrics(t, eng.channels[n], np.asarray(exact[n])).nrmse
+                    for n in compare.DISPLACEMENTS}
+            worst = max(errs, key=lambda n: np.nan_to_num(errs[n], nan=np.inf))
+            found[(case.name, vehicle, dt)] = (errs[worst], worst, _flights(sc, params, eng, exact))
+    series = []
+    for case, sc in cases:
+        dts = np.asarray(case.timesteps, dtype=float)
+        for vehicle in config.contact_cars:
+            rows = [found[(case.name, vehicle, dt)] for dt in case.timesteps]
+            err = np.array([r[0] for r in rows])
+            series.append(ContactSeries(
+                case, vehicle, sc.integrator, dts, err, tuple(r[1] for r in rows), fit_order(dts, err),
+                tuple((level, largest_timestep_meeting(dts, err, level)) for level in config.contact_levels),
+                tuple(r[2] for r in rows)))
+    return ContactConvergence(tuple(series), tuple(config.contact_levels))
+
+
+def contact_work(config: Config) -> int:
+    return len(config.contact_cars) * COST_TERRAIN_STEP * sum(
+        (HEIGHTFIELD_COST if sc.representation == "heightfield" else 1) * steps(sc.duration, dt)
+        for case in config.contact_cases for sc in [_scenario(case)] for dt in case.timesteps)

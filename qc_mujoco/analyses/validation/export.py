@@ -3,37 +3,25 @@ under their published keys, through the one serialiser (qc_mujoco.fileio.jsonabl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from qc_mujoco.sim.linearise import FD_EPS, METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.jsonable import fields_json, to_json
 from qc_mujoco.grading.flights import MIN_FLIGHT_S
-from qc_mujoco.analyses.validation.agreement import AgreementMap, AgreementSummary, agreement_summary
+from qc_mujoco.analyses.validation.agreement import (CELL_ARRAYS, AgreementMap, AgreementSummary, StopCell,
+                                                     agreement_summary)
 from qc_mujoco.analyses.validation.config import INTEGRATORS
-from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
-from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
-from qc_mujoco.analyses.validation.frequency import FrequencyCheck
+from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, ContactConvergence, Convergence
+from qc_mujoco.analyses.validation.linear import FrequencyCheck, ModeTable
 from qc_mujoco.analyses.validation.matrix import Validation
-from qc_mujoco.analyses.validation.modes import ModeTable
 from qc_mujoco.analyses.validation.sanity import Sanity
-from qc_mujoco.analyses.validation.stops import StopCell
 
 
-@dataclass(frozen=True)
-class Methods:
+def methods(result: Validation) -> dict:
     """How each part measures, in words (the report and the JSON's 'method')."""
-
-    convergence_error: str
-    order_fit: str
-    modes: str
-    frequency_response: str
-
-
-def methods(result: Validation) -> Methods:
-    smallest = result.convergence.smallest_error
-    return Methods(
+    found = np.concatenate([c.errors[np.isfinite(c.errors)] for c in result.convergence.cases])
+    smallest = float(found.min()) if found.size else float("nan")
+    return dict(
         convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
                           "reference peak; kinematic road, zero-order hold on both sides",
         order_fit=f"least-squares slope of log10(error) on log10(timestep) over the points with error > "
@@ -49,14 +37,12 @@ def methods(result: Validation) -> Methods:
 
 def convergence_dict(conv: Convergence) -> dict:
     """Per integrator: lowest and highest order, timesteps, worst error, and each case."""
-    out = {}
-    for integ in INTEGRATORS:
-        cases = {f"{c.vehicle}/{c.scenario}": {"order": c.fit.order, "error": c.errors, "fitted": c.fit.used}
-                 for c in conv.cases if c.integrator == integ}
-        o = conv.order(integ)
-        out[integ] = {"order": o.lowest, "order_max": o.highest, "timesteps_s": conv.timesteps,
-                      "error": o.worst_error, "cases": cases}
-    return out
+    return {o.integrator: {"order": o.lowest, "order_max": o.highest, "timesteps_s": conv.timesteps,
+                           "error": o.worst_error, "cases": {
+                               f"{c.vehicle}/{c.scenario}": {"order": c.fit.order, "error": c.errors,
+                                                             "fitted": c.fit.used}
+                               for c in conv.cases if c.integrator == o.integrator}}
+            for o in conv.orders}
 
 
 def modes_dict(modes: ModeTable) -> dict:
@@ -78,9 +64,7 @@ def modes_dict(modes: ModeTable) -> dict:
 
 
 def frequency_dict(freq: FrequencyCheck) -> dict:
-    per = {}
-    for tr in freq.transfers:
-        per.setdefault(tr.vehicle, {})[tr.output] = tr.max_error_db
+    per = {v: {tr.output: tr.max_error_db for tr in freq.transfers if tr.vehicle == v} for v in freq.vehicles}
     return {"max_error_db": freq.max_error_db,
             "at": {"vehicle": freq.max_error_vehicle, "output": freq.max_error_output,
                    "freq_hz": freq.max_error_freq_hz},
@@ -106,14 +90,9 @@ def bode_dict(freq: FrequencyCheck) -> dict:
     return out
 
 
-# CellRun fields published under another key (None: not published); the map's per-cell
-# arrays in the order published.
+# CellRun fields published under another key (None: not published).
 RUN_KEYS = {"reference_lift_off": "reference_predicts_lift_off",
             "linear_min_tyre_force_n": "reference_min_tyre_force_n", "flight_time_tolerance_s": None}
-CELL_ARRAYS = ("nrmse", "integration_nrmse", "worst_channel", "verdict", "verdict_reason", "lift_off",
-               "reference_lift_off", "min_tyre_force_n", "reference_min_tyre_force_n", "linear_model_nrmse",
-               "linear_model_valid", "reference_flights", "missed_flights", "spurious_flights",
-               "lift_off_time_error_s", "landing_time_error_s", "timestep_s")
 SUMMARY_KEYS = ("cells", "engine_lift_off", "reference_predicts_lift_off", "lift_off_agree", "engine_only",
                 "reference_only", "linear_regime", "linear_regime_above_tolerance", "diverged", "worst_linear_cell",
                 "max_integration_nrmse", "passed", "failed", "all_pass", "missed_flights", "cells_missing_a_flight",

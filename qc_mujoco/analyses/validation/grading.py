@@ -11,10 +11,8 @@ from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
 from qc_mujoco.analyses.validation.agreement import AgreementMap, agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
-from qc_mujoco.analyses.validation.convergence import Convergence
-from qc_mujoco.analyses.validation.frequency import FrequencyCheck
-from qc_mujoco.analyses.validation.modes import MODE_NOISE, ModeTable
+from qc_mujoco.analyses.validation.convergence import ContactConvergence, Convergence
+from qc_mujoco.analyses.validation.linear import MODE_NOISE, FrequencyCheck, ModeTable
 from qc_mujoco.analyses.validation.runs import RunLog
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS, Sanity
 
@@ -165,8 +163,8 @@ def grade_agreement(config: Config, amap: AgreementMap) -> list[Check]:
 
 def grade_sanity(config: Config, sane: Sanity) -> list[Check]:
     """Static drift, static tyre deflection, determinism."""
-    worst = sane.worst_drift
-    drift = float(np.nan_to_num(worst.drift_m, nan=np.inf))  # a NaN (blown-up run) fails
+    worst = max(sane.static_drift, key=lambda d: np.nan_to_num(d.drift_m, nan=np.inf))
+    drift = float(np.nan_to_num(worst.drift_m, nan=np.inf))  # a NaN (blown-up run) fails: infinitely far
     roads = "/".join(dict.fromkeys(d.road for d in sane.static_drift))
     integrators = len(dict.fromkeys(d.integrator for d in sane.static_drift))
     deflection = max(abs(d.rel_error) for d in sane.tyre_deflection)

@@ -11,17 +11,16 @@ from dataclasses import dataclass, field
 from qc_mujoco.pipeline import runner
 from qc_mujoco.pipeline.executor import Task, run_tasks
 from qc_mujoco.analyses.validation import grading
-from qc_mujoco.analyses.validation.agreement import AgreementMap, assemble_map, map_jobs
-from qc_mujoco.analyses.validation.cell import cell_work, measure
+from qc_mujoco.analyses.validation.agreement import (AgreementMap, assemble_map, cell_work, map_jobs, measure,
+                                                     run_graded, stop_cells, stops_work)
 from qc_mujoco.analyses.validation.config import QUICK, Config
-from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence, contact_convergence, contact_work
-from qc_mujoco.analyses.validation.convergence import (Convergence, convergence_errors, convergence_points,
-                                              fit_convergence, point_work)
-from qc_mujoco.analyses.validation.frequency import FrequencyCheck, frequency_response, frequency_work
-from qc_mujoco.analyses.validation.modes import ModeTable, mode_table, modes_work
-from qc_mujoco.analyses.validation.runs import Logged, RunLog, run_graded
+from qc_mujoco.analyses.validation.convergence import (ContactConvergence, Convergence, contact_convergence,
+                                                       contact_work, convergence_errors, convergence_points,
+                                                       fit_convergence, point_work)
+from qc_mujoco.analyses.validation.linear import (FrequencyCheck, ModeTable, frequency_response,
+                                                  frequency_work, mode_table, modes_work)
+from qc_mujoco.analyses.validation.runs import Logged, RunLog
 from qc_mujoco.analyses.validation.sanity import Sanity, sanity, sanity_work
-from qc_mujoco.analyses.validation.stops import stop_cells, stops_work
 
 # Seconds of one core per progress unit (runs.py), for the executor's cost estimates:
 # measured, the quick matrix's 9.2e6 units took 52 s of one core.
@@ -58,45 +57,38 @@ class Validation:
         return [c.name for c in self.checks if not c.passed]
 
 
-def _task(part: str, function: str, args: tuple, label: str, units: int) -> Task:
-    return Task(f"{__name__}:{function}", (part, *args), label, units * UNIT_S)
+def _task(part: str, args: tuple, label: str, units: int) -> Task:
+    return Task(f"{__name__}:part_task", (part, *args), label, units * UNIT_S)
 
 
 def tasks(config: Config) -> list[Task]:
     """The matrix's tasks, in report order; each one's args begin with its part's name."""
-    out = [_task("convergence", "convergence_task", (v, s, dt), f"convergence {v} {s} {dt * 1e3:g} ms",
+    out = [_task("convergence", (v, s, dt), f"convergence {v} {s} {dt * 1e3:g} ms",
                  point_work(s, dt)) for v, s, dt in convergence_points(config)]
-    out.append(_task("modes", "part_task", (config,), "modes", modes_work(config)))
-    out.append(_task("frequency_response", "part_task", (config,), "frequency response", frequency_work(config)))
+    out.append(_task("modes", (config,), "modes", modes_work(config)))
+    out.append(_task("frequency_response", (config,), "frequency response", frequency_work(config)))
     jobs, row = map_jobs(config), len(config.map_speeds)  # one task per row of speeds
     rows = [(v, length, d) for v in config.vehicles for length in config.map_lengths for d in config.map_depths]
     for k, (v, length, d) in enumerate(rows):
         chunk = tuple(jobs[k * row:(k + 1) * row])
-        out.append(_task("agreement_map", "cells_task", (chunk,), f"pothole {v} depth={d:g} m length={length:g} m",
+        out.append(_task("agreement_map", (chunk,), f"pothole {v} depth={d:g} m length={length:g} m",
                          sum(cell_work(j.scenario) for j in chunk)))
-    out.append(_task("stops", "part_task", (config,), "stop cells", stops_work(config)))
-    out.append(_task("contact_convergence", "part_task", (config,), "contact convergence", contact_work(config)))
-    out.append(_task("sanity", "part_task", (config,), "sanity", sanity_work(config)))
+    out.append(_task("stops", (config,), "stop cells", stops_work(config)))
+    out.append(_task("contact_convergence", (config,), "contact convergence", contact_work(config)))
+    out.append(_task("sanity", (config,), "sanity", sanity_work(config)))
     return out
 
 
-_PARTS = {"modes": lambda c, log: mode_table(c), "frequency_response": frequency_response,
-          "stops": stop_cells, "contact_convergence": contact_convergence, "sanity": sanity}
+_PARTS = {"convergence": convergence_errors, "modes": lambda config, log: mode_table(config),
+          "frequency_response": frequency_response, "stops": stop_cells, "sanity": sanity,
+          "agreement_map": lambda jobs, log: tuple(run_graded(list(jobs), measure, log)),
+          "contact_convergence": contact_convergence}
 
 
-def part_task(part: str, config: Config) -> Logged:
+def part_task(part: str, *args) -> Logged:
+    """Every task: ``part`` of ``args``, with its share of the RunLog."""
     log = RunLog()
-    return Logged.of(_PARTS[part](config, log=log), log)
-
-
-def convergence_task(part: str, vehicle: str, name: str, dt: float) -> Logged:
-    log = RunLog()
-    return Logged.of(convergence_errors(vehicle, name, dt, log=log), log)
-
-
-def cells_task(part: str, jobs: tuple) -> Logged:
-    log = RunLog()
-    return Logged.of(tuple(run_graded(list(jobs), measure, log)), log)
+    return Logged.of(_PARTS[part](*args, log=log), log)
 
 
 def reduce(config: Config, task_list: list, values: list, seconds: list, wall_time_s: float) -> Validation:

@@ -14,40 +14,33 @@ from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter, NullLo
 from qc_mujoco.fileio.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
 from qc_mujoco.analyses.validation.agreement import AgreementMap
 from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.contact_convergence import ContactConvergence
-from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, Convergence
-from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, FrequencyCheck
-from qc_mujoco.analyses.validation.modes import ModeTable
+from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR, ContactConvergence, Convergence
+from qc_mujoco.analyses.validation.linear import BODE_OUTPUTS, FrequencyCheck, ModeTable
 
 INTEGRATOR_STYLES = {  # colour, marker, line style; implicit and implicitfast coincide here
-    "Euler": ("#2ca02c", "o", "-"),
-    "implicit": ("#9467bd", "s", "-"),
-    "implicitfast": ("#e377c2", "D", ":"),
-    "RK4": ("#ff7f0e", "^", "-"),
-    "discrete": ("#17becf", "v", "-"),
-}
+    "Euler": ("#2ca02c", "o", "-"), "implicit": ("#9467bd", "s", "-"), "implicitfast": ("#e377c2", "D", ":"),
+    "RK4": ("#ff7f0e", "^", "-"), "discrete": ("#17becf", "v", "-")}
 BODE_LABELS = {"seat_disp": "seat displacement", "body_disp": "body displacement",
                "wheel_disp": "wheel displacement", "seat_acc": "seat acceleration"}
 LIFT_CATEGORIES = (  # (label, colour) for code 0..3 = engine lift-off * 1 + reference * 2
-    ("tyre stays on the road in both", "#e6e6e6"),
-    ("engine lifts off, exact reference does not", "#ff9f40"),
-    ("exact reference lifts off, engine does not", "#9b7fd1"),
-    ("both: lift-off", "#8c1c13"),
-)
+    ("tyre stays on the road in both", "#e6e6e6"), ("engine lifts off, exact reference does not", "#ff9f40"),
+    ("exact reference lifts off, engine does not", "#9b7fd1"), ("both: lift-off", "#8c1c13"))
 
 
 def _subplots(rows: int, cols: int, *, figsize, **kw):
-    """A constrained-layout Figure and its (rows x cols) axes array."""
     fig = MplFigure(figsize=figsize, layout="constrained")
     return fig, fig.subplots(rows, cols, squeeze=False, **kw)
 
 
-def _log_ticks(ax, values) -> None:
-    """Label a log x axis at ``values`` only, as plain numbers."""
+def _log_ticks(ax, values, **labels) -> None:
+    """Label a log x axis at ``values`` only, as plain numbers; ``labels``: ax.set's, then a major grid."""
     ax.xaxis.set_major_locator(FixedLocator(list(values)))
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_locator(NullLocator())
     ax.xaxis.set_minor_formatter(NullFormatter())
+    if labels:
+        ax.set(**labels)
+        ax.grid(True, which="major", alpha=0.3)
 
 
 def _title(ax, vehicle: str, text: str) -> None:
@@ -72,9 +65,7 @@ def convergence_figure(conv: Convergence, config: Config) -> MplFigure:
                 ax.loglog(dt_ms[~fit.used], err[~fit.used], marker, color=colour, markersize=6, markerfacecolor="none")
             ax.axhline(ROUNDOFF_FLOOR, color="0.4", linestyle="--", linewidth=0.9)
             ax.text(dt_ms.min(), ROUNDOFF_FLOOR * 1.6, "fit threshold (round-off)", fontsize=8, color="0.3")
-            _log_ticks(ax, dt_ms)
-            ax.set(xlabel="timestep [ms]", ylabel="max |error| / peak displacement [-]")
-            ax.grid(True, which="major", alpha=0.3)
+            _log_ticks(ax, dt_ms, xlabel="timestep [ms]", ylabel="max |error| / peak displacement [-]")
             _title(ax, vehicle, f"kinematic {scenario}")
             ax.legend(fontsize=8, loc="lower right", title="filled: fitted, hollow: left out", title_fontsize=7)
     fig.suptitle("Integrator convergence against the exact (zero-order-hold) reference", fontsize=12)
@@ -112,9 +103,8 @@ def mode_error_figure(modes: ModeTable, config: Config, what: str) -> MplFigure:
                         fontsize=8)
             value = (f"{ref.freqs_hz[m]:.2f} Hz" if what == "frequency" else f"zeta {ref.damping_ratios[m]:.3f}")
             _title(ax, vehicle, f"{label} mode ({value})")
-            _log_ticks(ax, sorted({x.timestep * 1e3 for x in modes.rows}))
-            ax.set(xlabel="timestep [ms]", ylabel=f"|{what} error| [%]")
-            ax.grid(True, which="major", alpha=0.3)
+            _log_ticks(ax, sorted({x.timestep * 1e3 for x in modes.rows}), xlabel="timestep [ms]",
+                       ylabel=f"|{what} error| [%]")
     handles, names = axes[0][0].get_legend_handles_labels()
     handles += [Line2D([], [], marker="^", color="0.3", linestyle="none"),
                 Line2D([], [], marker="v", color="0.3", markerfacecolor="none", linestyle="none")]
@@ -159,9 +149,8 @@ def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
         lowest = min(float(np.min(freq.transfer(v, name).coherence)) for v in freq.vehicles)
         axes[3][c].set(ylabel="coherence [-]", ylim=(min(0.9, lowest - 0.01), 1.01), xlabel="frequency [Hz]")
         for ax in axes[:, c]:
-            ax.grid(True, which="major", alpha=0.3)
-            ax.set_xlim(*freq.band_hz)
-            _log_ticks(ax, [v for v in (0.5, 1, 2, 5, 10, 20) if freq.band_hz[0] <= v <= freq.band_hz[1]])
+            _log_ticks(ax, [v for v in (0.5, 1, 2, 5, 10, 20) if freq.band_hz[0] <= v <= freq.band_hz[1]],
+                       xlim=freq.band_hz)
     axes[0][0].legend(fontsize=8, loc="lower left")
     axes[1][0].legend(fontsize=7, loc="center left")
     axes[3][0].text(0.02, 0.1, f"threshold {freq.coherence_min:g}", transform=axes[3][0].transAxes, fontsize=8)
@@ -287,10 +276,9 @@ def contact_convergence_figure(contact: ContactConvergence) -> MplFigure:
             ax.axhline(100 * level, **LEVEL_STYLE)
             ax.text(min(s.timesteps.min() for s in mine) * 1e3, 100 * level * 1.08, f"{100 * level:g}%",
                     fontsize=7, color="0.3")
-        _log_ticks(ax, sorted({dt * 1e3 for s in mine for dt in s.timesteps}))
+        _log_ticks(ax, sorted({dt * 1e3 for s in mine for dt in s.timesteps}), xlabel="timestep [ms]",
+                   ylabel="largest displacement NRMSE [%]")
         ax.set_title(mine[0].case.label, fontsize=9)
-        ax.set(xlabel="timestep [ms]", ylabel="largest displacement NRMSE [%]")
-        ax.grid(True, which="major", alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
     fig.suptitle(f"MuJoCo ({contact.series[0].integrator}) over terrain against the exact contact reference "
                  "(unilateral tyre, same enveloped road)", fontsize=11)

@@ -1,15 +1,13 @@
 """What the parts share: the log of engine runs (for the no-warnings check; :class:`Logged`
-carries a task's share back from a worker), runs that survive a diverging one, and cost
-units (one ~ a cheap integrator's step on the kinematic road, ~1 us of a core)."""
+carries a task's share back from a worker), batches that survive a diverging run, and cost
+units (one ~ a cheap integrator's step on the kinematic road, ~1 us of a core), in which each
+part's ``*_work`` gives its progress."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
 
 from qc_mujoco.sim import engine
-from qc_mujoco.pipeline import runner
-from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import DivergenceError
 
 # Measured costs relative to one unit: a terrain step through the runner (RK4, contact,
@@ -29,14 +27,10 @@ class RunLog:
     count: int = 0
     warned: dict = field(default_factory=dict)
 
-    def add(self, label: str, result: engine.EngineResult | None, error: str | None = None) -> None:
-        self.add_warnings(label, dict(result.warnings) if result is not None else {}, error)
-
-    def add_warnings(self, label: str, warnings: dict, error: str | None = None) -> None:
+    def add(self, label: str, warnings, diverged: bool = False) -> None:
+        """Count one run with its ``warnings`` ({name: count} or its items)."""
         self.count += 1
-        found = dict(warnings)
-        if error:
-            found["diverged"] = 1
+        found = {**dict(warnings), **({"diverged": 1} if diverged else {})}
         if found:
             self.warned[label] = found
 
@@ -63,36 +57,9 @@ class Logged:
 def run_batch(runs: list, labels: list, log: RunLog) -> list:
     """engine.run_isolated, each run logged under its label: None where one diverged; any
     other error is raised (a bug)."""
-    results = engine.run_isolated(runs)
-    for res in results:
-        if isinstance(res, Exception) and not isinstance(res, DivergenceError):
-            raise res
-    results = [None if isinstance(res, DivergenceError) else res for res in results]
+    results = [None if isinstance(res, DivergenceError) else res for res in engine.run_isolated(runs)]
     for label, res in zip(labels, results):
-        log.add(label, res, None if res is not None else "diverged")
+        if isinstance(res, Exception):
+            raise res
+        log.add(label, {} if res is None else res.warnings, diverged=res is None)
     return results
-
-
-@dataclass(frozen=True)
-class GradedJob:
-    """One runner.run at the scenario's defaults (params None: the preset), logged under ``label``."""
-
-    vehicle: str
-    scenario: scenarios.Scenario
-    label: str
-    params: object = None
-
-
-def run_graded(jobs: list, reduce: Callable, log: RunLog) -> list:
-    """``reduce(runner.run(job))`` for every GradedJob, one after another (None: diverged),
-    each logged; ``reduce`` keeps only numbers, so one whole run is held at a time."""
-    out = []
-    for job in jobs:
-        try:
-            res = runner.run(job.vehicle, job.scenario, params=job.params)
-        except DivergenceError:
-            res = None
-        value, warnings = (None, {}) if res is None else (reduce(res), dict(res.engine.warnings))
-        log.add_warnings(job.label, warnings, None if value is not None else "diverged")
-        out.append(value)
-    return out

@@ -21,8 +21,8 @@ ROADS = ("contact", "kinematic")  # the static runs: on a flat terrain, and on t
 
 @dataclass(frozen=True)
 class StaticDrift:
-    """One static run (road: one of ROADS): the largest displacement of any mass (and of the
-    tread on contact) from equilibrium in STATIC_SECONDS [m] (nan if the run blew up)."""
+    """One static run (road: one of ROADS): the largest displacement of any mass (and of the tread
+    on contact) from equilibrium in STATIC_SECONDS [m] (nan if the run blew up)."""
 
     vehicle: str
     road: str
@@ -45,32 +45,23 @@ class TyreDeflection:
 
 @dataclass(frozen=True)
 class Sanity:
-    """A StaticDrift per car, road and integrator; a TyreDeflection per car; whether repeated
-    and threaded runs are equal bit for bit, and what was compared or differed."""
+    """A StaticDrift per car, road and integrator; a TyreDeflection per car; whether repeated and
+    threaded runs are equal bit for bit, and what was compared or differed."""
 
     static_drift: tuple
     tyre_deflection: tuple
     deterministic: bool
     determinism_detail: str
 
-    @property
-    def worst_drift(self) -> StaticDrift:
-        """The static run that moved most (one that blew up counts as infinitely far)."""
-        return max(self.static_drift, key=lambda d: np.nan_to_num(d.drift_m, nan=np.inf))
-
 
 def static_drift(config: Config, log: RunLog) -> tuple:
     t = np.arange(steps(STATIC_SECONDS, STATIC_TIMESTEP) + 1) * STATIC_TIMESTEP
-    flat = terrain.flat(-5.0, 5.0)
-    keys, runs = [], []
-    for vehicle in config.vehicles:
-        for road in ROADS:
-            for integ in INTEGRATORS:
-                built = model.build(vehicle, terrain=None if road == "kinematic" else flat,
-                                    kinematic=road == "kinematic", integrator=integ, timestep=STATIC_TIMESTEP)
-                keys.append((vehicle, road, integ))
-                runs.append(engine.EngineRun(
-                    built, scenarios.Inputs(t=t, road=np.zeros(t.size), forces={}, x=np.full(t.size, np.nan))))
+    flat, inputs = terrain.flat(-5.0, 5.0), scenarios.Inputs(t=t, road=np.zeros(t.size), forces={},
+                                                             x=np.full(t.size, np.nan))
+    keys = [(v, road, i) for v in config.vehicles for road in ROADS for i in INTEGRATORS]
+    runs = [engine.EngineRun(model.build(v, terrain=None if road == "kinematic" else flat, integrator=i,
+                                         kinematic=road == "kinematic", timestep=STATIC_TIMESTEP), inputs)
+            for v, road, i in keys]
     results = run_batch(runs, [f"static {v} {r} {i}" for v, r, i in keys], log)
     out = []
     for key, res in zip(keys, results):
@@ -91,8 +82,8 @@ def determinism(config: Config, log: RunLog) -> tuple[bool, str]:
     vehicle = config.vehicles[-1]
     sc = scenarios.make("pothole")
     first, second = runner.run(vehicle, sc), runner.run(vehicle, sc)
-    log.add(f"determinism {vehicle} pothole (1)", first.engine)
-    log.add(f"determinism {vehicle} pothole (2)", second.engine)
+    log.add(f"determinism {vehicle} pothole (1)", first.engine.warnings)
+    log.add(f"determinism {vehicle} pothole (2)", second.engine.warnings)
     diffs = [f"engine {n}" for n in _same(first.engine, second.engine)]
     diffs += [f"reference {n}" for n in first.reference.keys()
               if not np.array_equal(first.reference[n], second.reference[n])]
@@ -101,7 +92,7 @@ def determinism(config: Config, log: RunLog) -> tuple[bool, str]:
     other = runner.prepare(vehicle, scenarios.make("pothole", speed=2.0 * sc.speed))
     batch = engine.run_batch([alone, other, alone], nthread=threads)
     for j, res in enumerate(batch):
-        log.add(f"determinism {vehicle} batch run {j}", res)
+        log.add(f"determinism {vehicle} batch run {j}", res.warnings)
     diffs += [f"threaded batch {n}" for n in _same(first.engine, batch[0]) + _same(first.engine, batch[2])]
     if diffs:
         return False, "differ: " + ", ".join(diffs[:6])

@@ -1,5 +1,5 @@
-"""The words of ``qc-mujoco validate``: the summary printed on the terminal and the
-report's prose, both written from the computed results and the constants they describe."""
+"""The words of ``qc-mujoco validate``: the terminal summary and the report's prose, written from
+the computed results and the constants they describe."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from qc_mujoco.analyses.validation.agreement import agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS
 from qc_mujoco.grading.flights import MIN_FLIGHT_S
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR
-from qc_mujoco.analyses.validation.frequency import BODE_OUTPUTS, FrequencyCheck
+from qc_mujoco.analyses.validation.linear import BODE_OUTPUTS, FrequencyCheck
 from qc_mujoco.analyses.validation.grading import cell_words, map_steps
 from qc_mujoco.analyses.validation.matrix import Validation
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS
@@ -28,9 +28,10 @@ PLOTS = "qc_mujoco.analyses.validation.plots:"  # the drawing functions' module 
 
 
 def _bode_caption(freq: FrequencyCheck) -> str:
+    lag_deg = 360.0 * freq.band_hz[1] * freq.timestep / 2.0  # the hold's: half a step at the band's top
     caption = ("Engine transfer functions (Welch, H = Pxy/Pxx) over the analytic ones. The magnitude error is the "
                f"road's zero-order hold, sinc(f dt), and so is the phase lag growing to "
-               f"{quantity(freq.half_step_phase_lag_deg, 'deg', '.2g')} at {quantity(freq.band_hz[1], 'Hz', 'g')} "
+               f"{quantity(lag_deg, 'deg', '.2g')} at {quantity(freq.band_hz[1], 'Hz', 'g')} "
                f"(half a step)")
     if len(freq.vehicles) > 1 and freq.vehicles_coincide_db < COINCIDE_DB:
         caption += f"; {' and '.join(v.upper() for v in freq.vehicles)} coincide in the error and coherence rows"
@@ -88,8 +89,7 @@ def format_summary(result: Validation, out: Path) -> str:
     lines = [f"qc-mujoco validate ({cfg.name}): {result.runs} MuJoCo runs, {quantity(result.wall_time_s, 's', '.0f')}; "
              f"report in {out / 'report.md'}", "",
              f"{'check':<{width}}  result  detail"]
-    for c in result.checks:
-        lines.append(f"{c.name:<{width}}  {'PASS' if c.passed else 'FAIL':<6}  {c.detail}")
+    lines += [f"{c.name:<{width}}  {'PASS' if c.passed else 'FAIL':<6}  {c.detail}" for c in result.checks]
     lines += ["", "convergence order (lowest-highest over cases):  " + ", ".join(
         f"{o.integrator} {fmt(o.lowest, '.2f')}-{fmt(o.highest, '.2f')}" for o in result.convergence.orders)]
     steps = cfg.mode_check_timesteps
@@ -116,8 +116,7 @@ def format_summary(result: Validation, out: Path) -> str:
                  f"{s.reference_predicts_lift_off}, agree in {s.lift_off_agree}; linear model worst "
                  f"{_pct_of(s.worst_linear_model_cell)}, outside the {percent(a.tolerance, 'g')} tolerance in "
                  f"{s.linear_model_invalid} cells{linear}")
-    for c in a.stops:
-        lines.append(f"stops cell {c.label}: {_stop_words(c)}")
+    lines += [f"stops cell {c.label}: {_stop_words(c)}" for c in a.stops]
     for s in result.contact.series:
         reach = ", ".join(f"{percent(level, 'g')} at {_ms(dt)}" for level, dt in s.largest_timestep_for)
         lines.append(f"contact convergence {s.vehicle.upper()} {s.case.name}: order {fmt(s.fit.order, '.2f')}, NRMSE "
@@ -188,7 +187,7 @@ def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
 
 
 def _integration_conclusion(s) -> str:
-    """What the error budget says about the map (an AgreementSummary)."""
+    """What the error budget says about the map (s: an AgreementSummary)."""
     head = (f"The runner's error budget (a kinematic twin on the same road samples) puts integration's share at "
             f"{percent(s.max_integration_nrmse, '.2g')} NRMSE at most")
     if s.max_integration_fraction is None:
@@ -215,8 +214,8 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     conv = result.convergence
     report.text("## 1. Integrator convergence\n\n"
                 f"Kinematic {' and '.join(cfg.convergence_scenarios)} (no contact: the error is integration error "
-                f"alone) with every integrator at {len(conv.timesteps)} timesteps. Error: {m.convergence_error}. "
-                f"Order: {m.order_fit}.")
+                f"alone) with every integrator at {len(conv.timesteps)} timesteps. "
+                f"Error: {m['convergence_error']}. Order: {m['order_fit']}.")
     header = ["integrator", "order (lowest)", "order (highest)"] + [f"{milliseconds(dt, 'g')}" for dt in conv.timesteps]
     report.table(header, [[o.integrator, o.lowest, o.highest] + [fmt(e, ".2e")
                                                                    for e in o.worst_error] for o in conv.orders])
@@ -225,20 +224,19 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     modes = result.modes
     excluded = "; ".join(f"**{k}**: `{v}` (its documentation says so too); it is linearised here by centred "
                          f"differences of `mj_step` instead, shown but not graded" for k, v in modes.excluded.items())
-    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m.modes}. "
+    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m['modes']}. "
                 f"Excluded from {METHOD_FD}: {excluded or 'none'}. Signed relative errors of the natural "
                 "frequency (f) and damping ratio (zeta), MuJoCo against linear_ref:")
+    labels = modes.rows[0].labels
     for vehicle in cfg.vehicles:
         ref = modes.reference[vehicle]
-        labels = modes.rows[0].labels
         report.text(f"**{vehicle.upper()}**, reference: " + ", ".join(
             f"{lab} {quantity(ref.freqs_hz[i], 'Hz', '.3f')}, zeta {fmt(ref.damping_ratios[i], '.3f')}"
             for i, lab in enumerate(labels)))
-        header = ["integrator", "timestep"] + [f"{lab} f" for lab in labels] + [f"{lab} zeta" for lab in labels]
-        rows = [[r.integrator, f"{milliseconds(r.timestep, 'g')}"] + [percent(e, '+.3g') for e in r.freq_rel_error]
-                + [percent(e, '+.3g') for e in r.damping_rel_error]
-                for r in modes.rows if r.vehicle == vehicle and r.timestep in cfg.mode_check_timesteps]
-        report.table(header, rows)
+        report.table(["integrator", "timestep"] + [f"{n} f" for n in labels] + [f"{n} zeta" for n in labels],
+                     [[r.integrator, milliseconds(r.timestep, "g")]
+                      + [percent(e, "+.3g") for e in (*r.freq_rel_error, *r.damping_rel_error)]
+                      for r in modes.rows if r.vehicle == vehicle and r.timestep in cfg.mode_check_timesteps])
     add(report, figs["modes_frequency"])
     add(report, figs["modes_damping"])
 
@@ -247,7 +245,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
                 f"The kinematic road carries a random-phase multisine ({f.lines} lines, {fmt(f.band_hz[0], 'g')}-"
                 f"{quantity(f.band_hz[1], 'Hz', 'g')}, {quantity(cfg.fr_rms_m, 'mm', 'g')} RMS, period "
                 f"{quantity(f.period_s, 's', 'g')}); after one period for the transient, {f.periods} periods are "
-                f"analysed: {m.frequency_response}. Largest magnitude "
+                f"analysed: {m['frequency_response']}. Largest magnitude "
                 f"error where the coherence exceeds {fmt(f.coherence_min, 'g')}: "
                 f"**{quantity(f.max_error_db, 'dB', '.3g')}**.")
     report.table(["vehicle"] + [f"{n} [dB]" for n in BODE_OUTPUTS],
