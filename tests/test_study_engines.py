@@ -79,7 +79,7 @@ def test_findings_state_the_numbers():
 
 
 def test_default_selection_lists_what_is_not_installed():
-    chosen, skipped = study.load(None)
+    chosen, skipped = study.load(quick=False)
     assert ("mujoco", "float64") in chosen
     for name, impl in registry.ENGINES.items():
         if not impl.available():

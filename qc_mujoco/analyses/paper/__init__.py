@@ -1,10 +1,6 @@
 """The paper's analysis, ICE against EV, in the exact references and in MuJoCo: Kulkarni, Ranjha,
-Kapoor, Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165; the project's paper notes give
-the clean form of its model, Table 2 and its claims).
-
-``analyse(config)`` runs every part (steps, claims, bode with MuJoCo's sines, roads with the mass
-sweep, conclusion: one module each) and returns a :class:`PaperAnalysis`; ``write_report(a, dir)``
-lays it out as a report folder (text, sections, sections_roads, plots, report)."""
+Kapoor, Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165). ``analyse(config)`` runs every
+part into a :class:`PaperAnalysis`; ``write_report(a, dir)`` lays it out as a report folder."""
 
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis, analyse
 from qc_mujoco.analyses.paper.bode import (SLIGHT_DB, SLIGHT_PHASE_DEG, bode, bode_checks, fit_sine,

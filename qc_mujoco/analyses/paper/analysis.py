@@ -1,7 +1,7 @@
-"""Every part of the paper's analysis for one PaperConfig, as tasks on the one executor
-(qc_mujoco.pipeline.executor: cached, resumable, local cluster or Dask): the step runs, MuJoCo's
-sine runs, one task per ISO-road case of the grid and of the unsprung-mass sweep, then the
-sweep's reference lines; the analytic parts (constants, Bode, claims, conclusion) run here."""
+"""Every part of the paper's analysis for one PaperConfig: the step runs, MuJoCo's sine runs and
+one task per ISO-road case (grid and unsprung-mass sweep) on the one executor (cached,
+resumable), then the sweep's reference lines; the analytic parts (constants, Bode, claims,
+conclusion) run here."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.bode import BODE_OUTPUT, BODE_OUTPUTS, BodeChecks, bode, bode_checks
-from qc_mujoco.analyses.paper.claims import check_claims
+from qc_mujoco.analyses.paper.claims import CLAIMS, check_claim
 from qc_mujoco.analyses.paper.conclusion import Conclusion, conclusion_checks
 from qc_mujoco.analyses.paper.config import FULL, PaperConfig
 from qc_mujoco.analyses.paper.constants import DerivedConstants, derived_constants
-from qc_mujoco.analyses.paper.roads import SweepResult, grid_index, grid_specs, spec_label, sweep_specs
+from qc_mujoco.analyses.paper.roads import SweepResult, grid_index, grid_specs, sweep_specs
 from qc_mujoco.pipeline.executor import Task, run_tasks
 
 # Estimated cost of each task on one core [s] per simulated second, measured on 2 cores
@@ -40,9 +40,9 @@ class WallTimes:
 
 @dataclass(frozen=True)
 class PaperAnalysis:
-    """The whole analysis: steps: (input, vehicle) -> StepRun; claims: ClaimResult per claim;
-    bode, sines: vehicle -> VehicleBode, SineGains; bode_checks: BODE_OUTPUT's, bode_checks_all:
-    output -> BodeChecks; roads: RoadCase per car, class and speed."""
+    """steps: (input, vehicle) -> StepRun; claims: ClaimResult per claim; bode, sines: vehicle ->
+    VehicleBode, SineGains; bode_checks: BODE_OUTPUT's, bode_checks_all: output -> BodeChecks;
+    roads: RoadCase per car, class and speed."""
 
     config: PaperConfig
     constants: DerivedConstants
@@ -60,24 +60,25 @@ class PaperAnalysis:
 
 def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None = None,
             workers: int | None = None, cache=False) -> PaperAnalysis:
-    """Run every part on the executor (``scheduler``, ``workers``, ``cache``, ``progress``: as
-    qc_mujoco.pipeline.executor.run_tasks'; no cache by default). config.jobs is no task's input:
-    results do not depend on it."""
+    """Run every part (the options: executor.run_tasks'; no cache by default). config.jobs is no
+    task's input: results do not depend on it."""
     begin = time.perf_counter()
     canonical = config.replace(jobs=1)
     grid, sweep = grid_specs(config), sweep_specs(config)
     reused = [grid_index(s, grid) for s in sweep]
-    new = [s for s, k in zip(sweep, reused) if k is None]
+    roads = grid + [s for s, k in zip(sweep, reused) if k is None]
+    labels = [f"road {s.vehicle} {s.road_class} {s.speed:g} m/s"
+              + ("" if s.params is None else f" m_wheel {s.params.m_wheel:g} kg") for s in roads]
     tasks = ([Task(PAPER + "steps:step_runs", (canonical,), "step responses",
                    STEP_COST * config.step_duration),
               Task(PAPER + "bode:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
                    SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]
-             + [Task(PAPER + "roads:run_road_case", (s,), f"road {spec_label(s)}", ROAD_COST * s.duration)
-                for s in grid + new])
+             + [Task(PAPER + "roads:run_road_case", (s,), text, ROAD_COST * s.duration)
+                for s, text in zip(roads, labels)])
     options = {"scheduler": scheduler, "workers": workers, "cache": cache, "progress": progress}
     first = run_tasks(tasks, label="paper", **options)
-    steps, sines = first.results[:2]
-    grid_cases, ran = list(first.results[2:2 + len(grid)]), iter(first.results[2 + len(grid):])
+    n = 2 + len(grid)
+    (steps, sines), grid_cases, ran = first.results[:2], list(first.results[2:n]), iter(first.results[n:])
     done = [next(ran) if k is None else grid_cases[k] for k in reused]
     lead = {v: next(c for c in done if c.vehicle == v) for v in config.sweep_vehicles}
     line_cost = LINE_COST * config.road_duration * len(config.sweep_reference_masses)
@@ -87,14 +88,12 @@ def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None
     sweep_result = SweepResult(config.sweep_class, float(config.sweep_speed), done,
                                dict(zip(lead, lines.results)), from_grid=tuple(k is not None for k in reused))
     t0 = time.perf_counter()
-    constants, claims = derived_constants(), check_claims(steps)
-    wall = {"steps": first.seconds[0] + time.perf_counter() - t0}
-    t0 = time.perf_counter()
+    constants, claims = derived_constants(), [check_claim(c, steps) for c in CLAIMS]
+    t1 = time.perf_counter()
     bode_data = bode()
     checks_all = {name: bode_checks(bode_data, name) for name in BODE_OUTPUTS}
-    wall["bode"] = first.seconds[1] + time.perf_counter() - t0
-    wall["roads"] = sum(first.seconds[2:2 + len(grid)])
-    wall["sweep"] = sum(first.seconds[2 + len(grid):]) + sum(lines.seconds)
+    wall = {"steps": first.seconds[0] + t1 - t0, "bode": first.seconds[1] + time.perf_counter() - t1,
+            "roads": sum(first.seconds[2:n]), "sweep": sum(first.seconds[n:]) + sum(lines.seconds)}
     return PaperAnalysis(config=config, constants=constants, steps=steps, claims=claims, bode=bode_data,
                          bode_checks=checks_all[BODE_OUTPUT], bode_checks_all=checks_all, sines=sines,
                          roads=grid_cases, sweep=sweep_result,

@@ -79,15 +79,12 @@ class VehicleBode:
         return getattr(self, output)
 
 
-def bode_grid() -> np.ndarray:
-    """0.1-50 Hz, logarithmic, plus 1 mHz steps through the 1-1.5 Hz band (F,) [Hz]; fine
-    enough to unwrap the phase (the fastest swing, the wheel mode, spans ~40 points)."""
-    return np.unique(np.concatenate([np.geomspace(0.1, 50.0, 800), np.linspace(*COMFORT_BAND_HZ, 501)]))
-
-
 def bode(freqs_hz=None) -> dict:
-    """vehicle -> VehicleBode from the exact linear reference, on bode_grid() unless given."""
-    freqs = bode_grid() if freqs_hz is None else np.asarray(freqs_hz, dtype=float)
+    """vehicle -> VehicleBode from the exact linear reference. Default grid: 0.1-50 Hz logarithmic
+    plus 1 mHz steps through the comfort band, fine enough to unwrap the phase (the fastest swing,
+    the wheel mode, spans ~40 points)."""
+    freqs = (np.unique(np.concatenate([np.geomspace(0.1, 50.0, 800), np.linspace(*COMFORT_BAND_HZ, 501)]))
+             if freqs_hz is None else np.asarray(freqs_hz, dtype=float))
     out = {}
     for vehicle in VEHICLES:
         fr = frequency_response(PRESETS[vehicle], freqs, input="road_disp")
@@ -171,24 +168,20 @@ def _in(f, band) -> np.ndarray:
     return (f >= band[0]) & (f <= band[1])
 
 
-def _vehicle_check(d: VehicleBode, output: str) -> BodeVehicleCheck:
-    f, line = d.freqs_hz, d.line(output)
-    mag, ph, band = line.magnitude_db, line.phase_deg, _in(d.freqs_hz, COMFORT_BAND_HZ)
-    k = int(np.argmax(mag))
-    return BodeVehicleCheck(
-        phase_min_deg=float(ph[band].min()), phase_max_deg=float(ph[band].max()),
-        crosses_minus_180_in_band=bool(np.any(ph[band] <= PHASE_CROSSOVER_DEG)),
-        minus_180_at_hz=first_crossing(f, ph), magnitude_max_db=float(mag[band].max()),
-        magnitude_min_db=float(mag[band].min()), peak_db=float(mag[k]), peak_hz=float(f[k]))
-
-
 def bode_checks(bode_data: Mapping, output: str = BODE_OUTPUT) -> BodeChecks:
     """The paper's Bode claims for ``output`` with numbers, per car and EV - ICE, from bode()'s
     data (vehicle -> VehicleBode, on one grid)."""
-    vehicles = {v: _vehicle_check(bode_data[v], output) for v in VEHICLES}
-    ice, ev = bode_data["ice"].line(output), bode_data["ev"].line(output)
     f = bode_data["ice"].freqs_hz
-    band = _in(f, COMFORT_BAND_HZ)
+    band, vehicles = _in(f, COMFORT_BAND_HZ), {}
+    for v in VEHICLES:
+        mag, ph = bode_data[v].line(output).magnitude_db, bode_data[v].line(output).phase_deg
+        k = int(np.argmax(mag))
+        vehicles[v] = BodeVehicleCheck(
+            phase_min_deg=float(ph[band].min()), phase_max_deg=float(ph[band].max()),
+            crosses_minus_180_in_band=bool(np.any(ph[band] <= PHASE_CROSSOVER_DEG)),
+            minus_180_at_hz=first_crossing(f, ph), magnitude_max_db=float(mag[band].max()),
+            magnitude_min_db=float(mag[band].min()), peak_db=float(mag[k]), peak_hz=float(f[k]))
+    ice, ev = bode_data["ice"].line(output), bode_data["ev"].line(output)
     dmag, dph = ev.magnitude_db - ice.magnitude_db, ev.phase_deg - ice.phase_deg
     # Elsewhere: over the bands the paper names (1-18 Hz): magnitudes where both gains exceed
     # SIGNIFICANT_GAIN_DB (near 18 Hz they are ~-31 / -37 dB), the phase over the whole range.
@@ -224,14 +217,8 @@ class SineGains:
     dev_deg: float = json_field(omit=True)
 
     JSON_EXTRA = ("engine_re", "engine_im")
-
-    @property
-    def engine_re(self) -> np.ndarray:
-        return self.engine.real
-
-    @property
-    def engine_im(self) -> np.ndarray:
-        return self.engine.imag
+    engine_re = property(lambda self: self.engine.real)
+    engine_im = property(lambda self: self.engine.imag)
 
 
 def fit_sine(t, y, freq_hz: float) -> complex:
@@ -246,8 +233,7 @@ def sine_gains(config: PaperConfig = FULL) -> dict:
     """vehicle -> SineGains at config.sine_freqs_hz, fitted over whole periods after
     SINE_SETTLE_S. The mocap road holds each sample for a step (zero-order hold), a delay of dt/2
     both runs share (-0.36 deg at 20 Hz per 0.1 ms)."""
-    freqs = tuple(config.sine_freqs_hz)
-    out = {}
+    freqs, out = tuple(config.sine_freqs_hz), {}
     for vehicle in VEHICLES:
         gains = []  # (engine, reference) per frequency
         for f in freqs:
@@ -259,8 +245,7 @@ def sine_gains(config: PaperConfig = FULL) -> dict:
             gains.append([fit_sine(r.t[keep], y[BODE_OUTPUT][keep], f) / road
                           for y in (r.engine.channels, r.reference)])
         eng, ref = (np.array(g) for g in zip(*gains))
-        ratio = eng / ref
         out[vehicle] = SineGains(freqs_hz=np.array(freqs), engine=eng, reference=ref,
-                                 dev_db=float(np.max(np.abs(20.0 * np.log10(np.abs(ratio))))),
-                                 dev_deg=float(np.max(np.abs(np.degrees(np.angle(ratio))))))
+                                 dev_db=float(np.max(np.abs(20.0 * np.log10(np.abs(eng / ref))))),
+                                 dev_deg=float(np.max(np.abs(np.degrees(np.angle(eng / ref))))))
     return out

@@ -4,7 +4,7 @@ documented set of settling criteria."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from operator import attrgetter
 
@@ -14,7 +14,7 @@ from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.fileio.formatting import fmt, percent
 from qc_mujoco.analyses.paper.steps import STEP_INPUT_LABELS
 
-BANDS = (0.01, 0.02, 0.05)  # settling bands searched: 2% and 5% the textbook ones, 1% the common tight one
+BANDS = (0.01, 0.02, 0.05)  # settling bands searched: 2% and 5% the textbook ones, 1% a common tight one
 PRIMARY_BAND = 0.02
 RELATIVE_TO = ("final", "peak")
 # The paper quotes times to 0.1 s (1.25 s once) read off its plots: agreement within half
@@ -42,8 +42,7 @@ class Criterion:
     relative_to: str = "final"
 
     def describe(self, returns_to_zero: bool = False) -> str:
-        """In words; ``returns_to_zero``: the final value is 0 (a velocity), where both rules
-        are relative to the peak."""
+        """In words; ``returns_to_zero``: the final value is 0 (a velocity): both rules use the peak."""
         ref = ("of peak (final value 0)" if returns_to_zero else
                "of final value" if self.relative_to == "final" else "of peak value")
         return f"{STEP_INPUT_LABELS[self.input]}, {self.output}, {percent(self.band, '.0f')} {ref}"
@@ -64,13 +63,10 @@ def settling_time(t, y, *, band: float, final: float, relative_to: str = "final"
     return step_metrics(t, y, band=scaled, final_value=final).settling_time
 
 
-def evaluate(criterion: Criterion, runs: Mapping, *, source: str = "reference") -> tuple[float, float]:
-    """(ICE, EV) settling times [s] under ``criterion``, from the reference or the engine."""
-    c = criterion
-    ice, ev = (settling_time(r.t, (r.reference if source == "reference" else r.engine)[c.output], band=c.band,
-                             final=r.finals[c.output], relative_to=c.relative_to)
-               for r in (runs[(c.input, v)] for v in VEHICLES))
-    return ice, ev
+def evaluate(c: Criterion, runs: Mapping, *, source: str = "reference") -> tuple[float, float]:
+    """(ICE, EV) settling times [s] under criterion ``c``, from the reference or the engine."""
+    return tuple(settling_time(r.t, getattr(r, source)[c.output], band=c.band, final=r.finals[c.output],
+                               relative_to=c.relative_to) for r in (runs[(c.input, v)] for v in VEHICLES))
 
 
 @dataclass(frozen=True)
@@ -90,7 +86,7 @@ class Claim:
 
     @property
     def mass(self) -> str:
-        """The mass the claim is about: "body", "wheel" or "seat"."""
+        """"body", "wheel" or "seat"."""
         return self.output.split("_")[0]
 
 
@@ -117,10 +113,9 @@ def change_of_ice(ice_s: float, ev_s: float) -> float:
 
 def change_tolerance_pct(claim: Claim) -> float:
     """Points [%] an "about X%" change may miss X by: the largest shift of (EV - ICE) / EV when
-    each of the paper's times moves by up to TIME_RESOLUTION_S (to first order
-    100 d (1/EV + ICE/EV^2), 6-11 points for its times; exact at the four corners, where the
-    extremes of this monotonic function lie), plus CHANGE_ROUNDING_PCT. So a pair of times that
-    reproduces the paper's cannot fail its change."""
+    each of the paper's times moves by up to TIME_RESOLUTION_S (6-11 points for its times; exact at
+    the four corners, where this monotonic function's extremes lie), plus CHANGE_ROUNDING_PCT: a
+    pair of times that reproduces the paper's cannot fail its change."""
     d, base = TIME_RESOLUTION_S, change_of_ev(claim.ice_s, claim.ev_s)
     shift = max(abs(change_of_ev(claim.ice_s + a, claim.ev_s + b) - base) for a in (-d, d) for b in (-d, d))
     return shift + CHANGE_ROUNDING_PCT
@@ -178,24 +173,22 @@ def candidate_criteria(claim: Claim, runs: Mapping) -> list[Criterion]:
     return found
 
 
-def _score(criterion: Criterion, times: tuple, claim: Claim, runs: Mapping) -> CriterionResult:
-    paper = (claim.ice_s, claim.ev_s)
-    errors = [abs(t - p) / p if math.isfinite(t) else math.inf for t, p in zip(times, paper)]
-    within = all(math.isfinite(t) and abs(t - p) <= TIME_RESOLUTION_S + 1e-12 for t, p in zip(times, paper))
-    to_zero = all(runs[(criterion.input, v)].finals[criterion.output] == 0.0 for v in VEHICLES)
-    return CriterionResult(criterion=criterion, description=criterion.describe(returns_to_zero=to_zero),
-                           ice_s=float(times[0]), ev_s=float(times[1]), error=max(errors), reproduces=within)
-
-
 def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
     """Check one claim against the step runs ((input, vehicle) -> StepRun)."""
-    scored, seen = [], set()
-    for criterion in candidate_criteria(claim, runs):
-        times = evaluate(criterion, runs)
+    scored, seen, paper = [], set(), (claim.ice_s, claim.ev_s)
+    for c in candidate_criteria(claim, runs):
+        times = evaluate(c, runs)
         key = tuple(round(t, 9) for t in times)  # the same numbers under another name: keep the first
-        if key not in seen:
-            seen.add(key)
-            scored.append(_score(criterion, times, claim, runs))
+        if key in seen:
+            continue
+        seen.add(key)
+        errors = [abs(t - p) / p if math.isfinite(t) else math.inf for t, p in zip(times, paper)]
+        within = all(math.isfinite(t) and abs(t - p) <= TIME_RESOLUTION_S + 1e-12
+                     for t, p in zip(times, paper))
+        to_zero = all(runs[(c.input, v)].finals[c.output] == 0.0 for v in VEHICLES)
+        scored.append(CriterionResult(criterion=c, description=c.describe(returns_to_zero=to_zero),
+                                      ice_s=float(times[0]), ev_s=float(times[1]), error=max(errors),
+                                      reproduces=within))
     primary = scored[0]
     closest = min(scored, key=lambda c: c.error)  # first of equals: the primary wins ties
     change = change_of_ev(primary.ice_s, primary.ev_s)
@@ -210,7 +203,3 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
         closest=closest, closest_mujoco=evaluate(closest.criterion, runs, source="engine"),
         candidates=tuple(scored), change_pct=change, change_holds=bool(holds),
         ev_slower=bool(primary.ev_s > primary.ice_s), change_tolerance_pct=tolerance)
-
-
-def check_claims(runs: Mapping, *, claims: Sequence[Claim] = CLAIMS) -> list[ClaimResult]:
-    return [check_claim(c, runs) for c in claims]

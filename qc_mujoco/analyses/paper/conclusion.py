@@ -49,14 +49,12 @@ class AwRatios:
 
 @dataclass(frozen=True)
 class Conclusion:
-    """The conclusion checked. Bode: the seat's peaks [dB, Hz] and EV - ICE [dB], harsher_bode
-    when 0 < difference <= SLIGHT_DB. ISO 2631-1: a_w ratios, "harsher" when all lie in
-    (1, SLIGHT_RATIO], from MuJoCo (harsher_iso2631), from the reference on every road
-    (harsher_iso2631_reference) and on the linear_roads where both cars' runs found the linear
-    model valid (*_reference_linear); passing_roads: both cars' MuJoCo runs pass there. Bands:
-    the paper's band of each seat peak and body mode [Hz]; comfortable_paper_bands: both peaks in
-    its comfortable band. ev_reactions per road; comfortable_iso2631: the EV's a_w below
-    NOT_UNCOMFORTABLE_BELOW on every road (ev_roads_not_uncomfortable)."""
+    """The conclusion checked. Bode: the seat's peaks [dB, Hz], harsher_bode when 0 < EV - ICE <=
+    SLIGHT_DB. ISO 2631-1: "harsher" when all a_w ratios lie in (1, SLIGHT_RATIO], from MuJoCo,
+    from the reference on every road and on the linear_roads where both cars' runs found the
+    linear model valid (*_reference_linear); passing_roads: both cars' MuJoCo runs pass. Bands: the
+    paper's band of each seat peak and body mode; comfortable_iso2631: the EV's a_w below
+    NOT_UNCOMFORTABLE_BELOW on every road."""
 
     bode_peak_db: dict
     bode_peak_hz: dict
@@ -95,9 +93,8 @@ def road_pairs(roads: Sequence[RoadCase]) -> list[tuple[RoadKey, dict]]:
 def conclusion_checks(checks: BodeChecks, constants: DerivedConstants,
                       roads: Sequence[RoadCase]) -> Conclusion:
     """The conclusion from the seat_disp BodeChecks, the constants' modes and the road cases."""
-    v = checks.vehicles
+    v, ratios = checks.vehicles, {"reference": [], "engine": [], "linear": []}
     peak_diff = v["ev"].peak_db - v["ice"].peak_db
-    ratios = {"reference": [], "engine": [], "linear": []}
     linear_roads, ref_linear, ev_reactions, passing = [], [], [], []
     for key, both in road_pairs(roads):
         for source in ratios:

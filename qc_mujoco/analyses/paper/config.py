@@ -18,18 +18,15 @@ def all_cores() -> int:
 @dataclass(frozen=True)
 class PaperConfig:
     """What :func:`qc_mujoco.analyses.paper.analyse` runs; times [s], speeds [m/s], masses [kg].
-
-    step_height [m]: the paper's 100 mm pothole as an upward step (plotted per metre of step);
-    step_force [N]: the load step on one mass (negative: downward); sine_height [m]: small, the
-    kinematic road is linear anyway; seed: one road per class, the same for every car and speed;
-    sweep_masses: run in MuJoCo and the reference, sweep_reference_masses: the reference alone
-    (cheap); jobs: worker processes for the ISO-road runs."""
+    step_height [m]: the paper's 100 mm pothole as an upward step; step_force [N]: the load step on
+    one mass (negative: downward); seed: one road per class for every car and speed; sweep_masses:
+    MuJoCo and the reference, sweep_reference_masses: the reference alone; jobs: worker processes."""
 
     step_duration: float = 5.0  # every response settles within 1% by ~1.6 s
     step_height: float = 0.1
     step_force: float = -1000.0
     sine_freqs_hz: tuple = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0)  # MuJoCo's Bode points
-    sine_height: float = 0.01
+    sine_height: float = 0.01  # small: the kinematic road is linear anyway
     road_classes: tuple = ("A", "B", "C", "D")  # ISO 8608
     speeds: tuple = (10.0, 20.0, 30.0)
     road_duration: float = 10.0
@@ -51,5 +48,5 @@ FULL = PaperConfig()
 QUICK = PaperConfig(sine_freqs_hz=(1.0, 5.0), road_classes=("A",), speeds=(20.0,), road_duration=2.0,
                     sweep_masses=(40.0, 80.0), sweep_reference_masses=(40.0, 60.0, 80.0),
                     sweep_vehicles=("ice",), jobs=1)
-"""``--quick``, about 10 s: two Bode points, one 2 s road, two swept masses on the ICE body, in one
-process (its three road runs take less time than starting worker interpreters would)."""
+"""``--quick``, about 10 s, in one process (its three road runs take less time than starting
+worker interpreters would)."""

@@ -6,8 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from linear_ref import (PRESETS, QuarterCarParams, coil_spring_rate, modes, paper_eq4_damping,
-                        sprung_damping_from_table)
+from linear_ref import PRESETS, coil_spring_rate, modes, paper_eq4_damping, sprung_damping_from_table
 from qc_mujoco.sim.model import VEHICLES
 
 # The paper's coil spring: wire diameter and coil radius [m], active coils, shear modulus [Pa].
@@ -66,25 +65,22 @@ class DerivedConstants:
     modes: dict
 
     def mode(self, vehicle: str, label: str) -> Mode:
-        """The mode called ``label`` ("body", "wheel", "seat") of ``vehicle``."""
+        """``vehicle``'s mode ``label`` ("body", "wheel", "seat")."""
         return next(m for m in self.modes[vehicle] if m.label == label)
-
-
-def _damping(p: QuarterCarParams) -> Damping:
-    return Damping(
-        eq4_printed=paper_eq4_damping(p.k_susp, p.m_body),
-        sqrt_ks_ms_plus_mds=sprung_damping_from_table(p.k_susp, p.m_body, p.m_seat),
-        table2=p.c_susp,
-        # c = sqrt(k m) is zeta = 0.5 on m = Ms + Mds; the printed eq 4 is zeta = 0.35 on Ms.
-        zeta_table2=p.c_susp / (2.0 * math.sqrt(p.k_susp * (p.m_body + p.m_seat))))
 
 
 def derived_constants() -> DerivedConstants:
     ice, found = PRESETS["ice"], {v: modes(PRESETS[v]) for v in VEHICLES}
+    # c = sqrt(k m) is zeta = 0.5 on m = Ms + Mds; the printed eq 4 is zeta = 0.35 on Ms.
+    damping = {v: Damping(eq4_printed=paper_eq4_damping(p.k_susp, p.m_body),
+                          sqrt_ks_ms_plus_mds=sprung_damping_from_table(p.k_susp, p.m_body, p.m_seat),
+                          table2=p.c_susp,
+                          zeta_table2=p.c_susp / (2.0 * math.sqrt(p.k_susp * (p.m_body + p.m_seat))))
+               for v in VEHICLES for p in [PRESETS[v]]}
     return DerivedConstants(
         table2=dict(PRESETS),
         coil=CoilSpring(**COIL, k_eqs_1_3=coil_spring_rate(**COIL), k_table2=ice.k_susp),
-        damping={v: _damping(PRESETS[v]) for v in VEHICLES},
+        damping=damping,
         seat=SeatConstants(k_seat_over_k_susp=ice.k_seat / ice.k_susp,
                            zeta_seat_on_body=ice.c_seat / (2.0 * math.sqrt(ice.k_seat * ice.m_seat))),
         modes={v: tuple(map(Mode, m.labels, map(float, m.freqs_hz), map(float, m.damping_ratios)))

@@ -44,10 +44,6 @@ def _subplots(nrows: int, ncols: int, *, figsize, **kwargs):
     return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
-def _by_car(vehicle: str, ice, ev):
-    return ice if vehicle == "ice" else ev
-
-
 def _legend_handles(with_paper: bool = False) -> list:
     handles = [Line2D([], [], color=VEHICLE_COLORS[v], **ENGINE, label=f"{VEHICLE_LABELS[v]}, MuJoCo")
                for v in VEHICLES]
@@ -57,6 +53,15 @@ def _legend_handles(with_paper: bool = False) -> list:
                            label=f"testbed {percent(PRIMARY_BAND)} settling time"),
                     Line2D([], [], **PAPER_STYLE, label="paper's settling time")]
     return handles
+
+
+def _finish(fig, handles, *, ncol: int, bottom: float, title: str | None, below: float = -0.01) -> Figure:
+    """``title`` above, the legend of ``handles`` centred below, the layout above ``bottom``."""
+    if title:
+        fig.suptitle(title)
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=9, bbox_to_anchor=(0.5, below))
+    fig.tight_layout(rect=(0, bottom, 1, 1))
+    return fig
 
 
 def _label_axes(ax, row: int, ylabel: str, title: str, **title_kw) -> None:
@@ -84,8 +89,7 @@ def road_step_figure(runs, mass: str, claims) -> Figure:
             ax.axhline(run.finals[name] / run.amplitude, color="0.7", linewidth=0.8, zorder=0)
             claim = by_output.get(name)
             if claim is not None:
-                testbed = _by_car(vehicle, claim.primary.ice_s, claim.primary.ev_s)
-                stated = _by_car(vehicle, claim.claim.ice_s, claim.claim.ev_s)
+                testbed, stated = (getattr(r, f"{vehicle}_s") for r in (claim.primary, claim.claim))
                 ax.axvline(testbed, color=color, linestyle=":", linewidth=1.4)
                 ax.axvline(stated, **PAPER_STYLE)
                 ax.text(0.98, 0.95, f"{percent(PRIMARY_BAND)} settling {testbed:.2f} s\npaper {stated:g} s",
@@ -93,12 +97,9 @@ def road_step_figure(runs, mass: str, claims) -> Figure:
                         bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
             _label_axes(ax, row, f"{MASS_NAMES[mass]} {WORDS[kind]}\n[{unit} per m of step]",
                         VEHICLE_LABELS[vehicle], color=color)
-    fig.suptitle(f"Unit road step: {MASS_NAMES[mass]}, ICE beside EV (the paper's "
-                 f"{next((c.claim.figures for c in claims if c.claim.mass == mass), '')})")
-    fig.legend(handles=_legend_handles(with_paper=True), loc="lower center", ncol=5, fontsize=9,
-               bbox_to_anchor=(0.5, -0.01))
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish(fig, _legend_handles(with_paper=True), ncol=5, bottom=0.05,
+                   title=f"Unit road step: {MASS_NAMES[mass]}, ICE beside EV (the paper's "
+                         f"{next((c.claim.figures for c in claims if c.claim.mass == mass), '')})")
 
 
 def force_step_figure(runs, target: str) -> Figure:
@@ -118,11 +119,8 @@ def force_step_figure(runs, target: str) -> Figure:
                     ax.plot(run.t[keep], 1e3 * getattr(run, source)[name][keep], **style)
             _label_axes(ax, row, f"{WORDS[kind]} [{unit}]", MASS_NAMES[mass])
     direction = "downward" if force < 0 else "upward"
-    fig.suptitle(f"Step force of {abs(force):g} N ({direction}) on the {MASS_NAMES[target]}: "
-                 "response of each mass")
-    fig.legend(handles=_legend_handles(), loc="lower center", ncol=3, fontsize=9, bbox_to_anchor=(0.5, -0.01))
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish(fig, _legend_handles(), ncol=3, bottom=0.05, title=f"Step force of {abs(force):g} N "
+                   f"({direction}) on the {MASS_NAMES[target]}: response of each mass")
 
 
 def bode_figure(bode_data, sines, checks) -> Figure:
@@ -173,11 +171,8 @@ def bode_figure(bode_data, sines, checks) -> Figure:
                        label=f"{VEHICLE_LABELS[v]}, MuJoCo sine run") for v in VEHICLES]
     handles += [Patch(color=BAND_COLORS[n], alpha=0.3, label=f"{n} ({band_text(lo, hi)})")
                 for n, lo, hi in PAPER_BANDS_HZ]
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=9, bbox_to_anchor=(0.5, -0.01))
-    fig.suptitle("Bode plot (the paper's Figure 11): seat displacement per road displacement, "
-                 "with the paper's ride-comfort bands")
-    fig.tight_layout(rect=(0, 0.11, 1, 1))
-    return fig
+    return _finish(fig, handles, ncol=3, bottom=0.11, title="Bode plot (the paper's Figure 11): seat "
+                   "displacement per road displacement, with the paper's ride-comfort bands")
 
 
 def claims_figure(claims) -> Figure:
@@ -187,8 +182,7 @@ def claims_figure(claims) -> Figure:
     for i, c in enumerate(claims):
         for vehicle in VEHICLES:
             y, color = n - 1 - i + {"ice": 0.17, "ev": -0.17}[vehicle], VEHICLE_COLORS[vehicle]
-            stated, primary, closest = (_by_car(vehicle, r.ice_s, r.ev_s)
-                                        for r in (c.claim, c.primary, c.closest))
+            stated, primary, closest = (getattr(r, f"{vehicle}_s") for r in (c.claim, c.primary, c.closest))
             ax.plot([primary, stated], [y, y], color=color, linewidth=0.8, alpha=0.6)
             ax.plot(stated, y, "s", color=color, ms=9)
             ax.plot(primary, y, "o", mfc="white", color=color, ms=8, mew=1.6)
@@ -203,16 +197,16 @@ def claims_figure(claims) -> Figure:
                Line2D([], [], marker="^", mfc="none", color="k", linestyle="none",
                       label="testbed, closest searched criterion")]
     handles += [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
-    fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.01))
     ax.set_title("The paper's settling-time claims against the testbed (road step; exact linear reference)")
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return fig
+    return _finish(fig, handles, ncol=5, bottom=0.06, title=None)
 
 
-def _reference_label(cases) -> str:
-    """The legend's name of the reference ``cases`` were graded against."""
+def _graded_handles(cases, **reference_marker) -> list:
+    """Legend entries of MuJoCo and of the reference ``cases`` were graded against."""
     models = sorted({c.reference_model for c in cases})
-    return " / ".join(REFERENCE_LEGEND.get(m, m) for m in models) or REFERENCE_LEGEND["linear"]
+    label = " / ".join(REFERENCE_LEGEND.get(m, m) for m in models) or REFERENCE_LEGEND["linear"]
+    return [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
+            Line2D([], [], **reference_marker, **dict(REFERENCE_STYLE, color="k"), label=label)]
 
 
 def roads_figure(roads) -> Figure:
@@ -240,16 +234,11 @@ def roads_figure(roads) -> Figure:
     for row, (_, label, _) in enumerate(ROAD_ROWS):
         axes[row, 0].set_ylabel(label)
     handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
-    handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], marker="s", mfc="none", **dict(REFERENCE_STYLE, color="k"),
-                       label=_reference_label(roads)),
+    handles += [*_graded_handles(roads, marker="s", mfc="none"),
                 Line2D([], [], color="0.5", linestyle=":", linewidth=1.0,
                        label=f"a_w {NOT_UNCOMFORTABLE_BELOW:g} m/s^2: ISO 2631-1 'not uncomfortable' below")]
-    fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.005))
-    fig.suptitle("Seeded ISO 8608 roads: ride comfort (ISO 2631-1), road holding and suspension "
-                 "working space")
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    return fig
+    return _finish(fig, handles, ncol=5, bottom=0.03, below=-0.005, title="Seeded ISO 8608 roads: ride "
+                   "comfort (ISO 2631-1), road holding and suspension working space")
 
 
 def sweep_figure(sweep) -> Figure:
@@ -283,11 +272,8 @@ def sweep_figure(sweep) -> Figure:
     handles = [Patch(color=VEHICLE_COLORS[v],
                      label=f"{VEHICLE_LABELS[v]} body (m_body {PRESETS[v].m_body:g} kg)")
                for v in vehicles]
-    handles += [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
-                Line2D([], [], **dict(REFERENCE_STYLE, color="k"), label=_reference_label(sweep.cases)),
+    handles += [*_graded_handles(sweep.cases),
                 Line2D([], [], marker="*", color="w", mfc="0.5", mec="k", ms=14, linestyle="none",
                        label="the car's own m_wheel (Table 2)")]
-    fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, bbox_to_anchor=(0.5, -0.005))
-    fig.suptitle(f"Unsprung-mass sweep on ISO 8608 class {sweep.road_class} at {sweep.speed:g} m/s")
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish(fig, handles, ncol=5, bottom=0.05, below=-0.005,
+                   title=f"Unsprung-mass sweep on ISO 8608 class {sweep.road_class} at {sweep.speed:g} m/s")

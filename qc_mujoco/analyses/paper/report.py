@@ -1,6 +1,6 @@
 """The report folder of ``qc-mujoco paper``: report.md (sections, sections_roads), PNG figures
 (plots) and data.json (every typed result through fileio.jsonable.to_json), written whole or not
-at all (fileio.report)."""
+at all."""
 
 from __future__ import annotations
 
@@ -20,19 +20,15 @@ SECTIONS = (sections.introduction, sections.summary, sections.constants, section
             sections.bode, sections_roads.conclusion, sections_roads.roads, sections_roads.sweep)
 
 
-def report_data(a: PaperAnalysis) -> dict:
-    """data.json: key -> plain JSON value."""
-    return to_json(_data(a))
-
-
-def _data(a: PaperAnalysis) -> dict:
-    """data.json's key -> the analysis' objects it holds."""
+def report_data(a: PaperAnalysis, *, plain: bool = True) -> dict:
+    """data.json: key -> plain JSON value (``plain``), else the analysis' objects it holds."""
     steps = {i: {v: thinned(a.steps[(i, v)], DATA_STEP_S) for v in VEHICLES} for i in ("road", *MASS_ORDER)}
-    return {"constants": a.constants, **{f"step_road_{mass}": steps["road"] for mass in MASS_ORDER},
+    data = {"constants": a.constants, **{f"step_road_{mass}": steps["road"] for mass in MASS_ORDER},
             **{f"step_force_{target}": steps[target] for target in MASS_ORDER}, "claims": a.claims,
             "bode": {"bode": a.bode, "mujoco_sines": a.sines}, "bode_checks": a.bode_checks_all,
             "conclusion": a.conclusion, "iso_roads": a.roads, "mass_sweep": a.sweep, "config": a.config,
             "wall_s": a.wall_s}
+    return to_json(data) if plain else data
 
 
 def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
@@ -41,6 +37,6 @@ def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -
     with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
         for write in SECTIONS:
             write(rep, a)
-        for key, value in _data(a).items():  # through to_json once, in rep.data
+        for key, value in report_data(a, plain=False).items():  # through to_json once, in rep.data
             rep.data(key, value)
     return os.path.join(os.fspath(out_dir), "report.md")

@@ -1,9 +1,8 @@
-"""Beyond the paper: ISO 2631-1 ride comfort, road holding and suspension working space of each
-car on seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference
-(linear_ref.simulate_contact: its massless tyre can leave the road) against which every run is
-graded, and in the linear model (its tyre can pull on the road), the model under test; the grid
-of roads and speeds, and the unsprung mass swept on each car's body on one road (the paper's own
-question, answered directly)."""
+"""Beyond the paper: ride comfort (ISO 2631-1), road holding and working space of each car on
+seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference (its massless tyre
+can leave the road) against which every run is graded, and in the linear model (its tyre can
+pull), the model under test; over a grid of roads and speeds, and with the unsprung mass swept
+on one road (the paper's own question)."""
 
 from __future__ import annotations
 
@@ -30,8 +29,8 @@ SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
 
 
 def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
-    """Time [s] the exact reference's tyre is off the road within [start, end] [s]: its flights
-    clipped to the window (one still airborne at the end, landing_s None, lasts to ``end``)."""
+    """Time [s] the exact reference's tyre is off the road in [start, end] [s]: its flights
+    clipped to the window (landing_s None, still airborne: to ``end``)."""
     landings = (end if f.landing_s is None else min(f.landing_s, end) for f in flights)
     return float(sum(max(0.0, land - max(f.lift_off_s, start)) for f, land in zip(flights, landings)))
 
@@ -39,8 +38,7 @@ def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: flo
 def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0,
                          lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
     """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose tread
-    rises more than lift_off_gap [m] (compare.flight_segments' rule: shorter separations are
-    contact chatter), on (N,) t, in_contact, gap."""
+    rises more than lift_off_gap [m] (compare.flight_segments' rule), on (N,) t, in_contact, gap."""
     t = np.asarray(t, dtype=float)
     real = compare.flight_segments(in_contact, gap, lift_off_gap=lift_off_gap).airborne_mask(t.size)
     return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
@@ -58,20 +56,15 @@ class RoadCaseSpec:
     seed: int
     params: QuarterCarParams | None = None
 
-    @property
-    def resolved_params(self) -> QuarterCarParams:
-        return PRESETS[self.vehicle] if self.params is None else self.params
-
 
 @dataclass(frozen=True)
 class RoadCase:
-    """One car on one ISO 8608 road: RideMetrics (qc_mujoco.grading.ride, one window for all,
-    from start_s [s]) of MuJoCo (engine), of the run's reference (the runner's, the exact contact
-    reference on an iso_road) and of the linear model (None where not computed; its lift_off_s:
-    the time its tyre would pull). verdict, verdict_reason, reference_model, linear_valid: the
-    runner's comparison; max_nrmse, linear_max_nrmse [-]: the worst displacement NRMSE of MuJoCo
-    and of the linear model against the reference (nan where the linear model is it);
-    reference_flights: the reference's flights over the whole record; wall_s [s]."""
+    """One car on one ISO 8608 road: RideMetrics (one window, from start_s [s]) of MuJoCo
+    (engine), the run's reference and the linear model (None where not computed; its lift_off_s:
+    the time its tyre would pull); verdict, verdict_reason, reference_model, linear_valid: the
+    runner's; max_nrmse, linear_max_nrmse: the worst displacement NRMSE of MuJoCo and of the
+    linear model against the reference (nan where it is the reference); reference_flights: over
+    the whole record."""
 
     vehicle: str
     road_class: str
@@ -94,20 +87,18 @@ class RoadCase:
 
 
 def run_road_case(spec: RoadCaseSpec) -> RoadCase:
-    """Run one ISO road in MuJoCo, the exact reference and the linear model; summarise all three
-    over the same window."""
+    """Run one ISO road in MuJoCo, the exact reference and the linear model; all three over one window."""
     start_clock = time.perf_counter()
-    params = spec.resolved_params
+    params = PRESETS[spec.vehicle] if spec.params is None else spec.params
     scenario = scenarios.make("iso_road", road_class=spec.road_class, speed=spec.speed, seed=spec.seed,
                               duration=spec.duration)
     r = runner.run(spec.vehicle, scenario, params=params)
     start, load = window_start(r.t, r.x, params.wheel_radius), params.static_tyre_load
     c, ref, lin = r.comparison, r.reference, r.linear
     flights = tuple(getattr(ref, "flights", ()))
-    # The exact contact reference's time off the road is its own flights'; where the linear
-    # model is the reference, its own rule (None: the time its tyre would pull).
-    contact = c.reference_model == "contact"
-    ref_off = reference_lift_off_time(flights, start=start, end=float(r.t[-1])) if contact else None
+    # The contact reference's time off the road is its flights'; the linear model's, its own rule.
+    ref_off = (reference_lift_off_time(flights, start=start, end=float(r.t[-1]))
+               if c.reference_model == "contact" else None)
     lin_channels = c.linear_model.channels if c.linear_model is not None else {}
     return RoadCase(
         vehicle=spec.vehicle, road_class=spec.road_class, speed=float(spec.speed), m_wheel=params.m_wheel,
@@ -124,12 +115,6 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
         reference_flights=len(flights))
 
 
-def spec_label(spec: RoadCaseSpec) -> str:
-    """A road case in a few words, for progress reports."""
-    mass = "" if spec.params is None else f" m_wheel {spec.params.m_wheel:g} kg"
-    return f"{spec.vehicle} {spec.road_class} {spec.speed:g} m/s{mass}"
-
-
 def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
     """Every car on every class at every speed (seeded: one road for all)."""
     return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
@@ -138,8 +123,8 @@ def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
 
 @dataclass(frozen=True)
 class SweepLine:
-    """The exact contact reference alone on a fine grid of unsprung masses m_wheel (M,) [kg], one
-    body: each of SWEEP_METRICS (RideMetrics' fields, SI units) at each mass, (M,)."""
+    """The exact contact reference alone at unsprung masses m_wheel (M,) [kg] on one body: each of
+    SWEEP_METRICS (RideMetrics' fields, SI units), (M,)."""
 
     m_wheel: np.ndarray
     a_w: np.ndarray
@@ -151,9 +136,9 @@ class SweepLine:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """The unsprung mass swept on one road (road_class, speed [m/s]): ``cases`` (RoadCase per
-    body and mass, MuJoCo graded against the exact contact reference), reference_line (vehicle ->
-    SweepLine); from_grid: per case, True where it is the road grid's own run, reused."""
+    """The unsprung mass swept on one road (road_class, speed [m/s]): cases (RoadCase per body and
+    mass), reference_line (vehicle -> SweepLine); from_grid: per case, True where it is the road
+    grid's own run, reused."""
 
     road_class: str = json_field(omit=True)
     speed: float = json_field(omit=True)
@@ -175,8 +160,8 @@ def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
 
 
 def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
-    """The index in ``grid`` (RoadCaseSpecs or RoadCases of one config) of the run a sweep
-    ``spec`` is, if the grid has it (the car's own parameters on the same road and speed)."""
+    """The index in ``grid`` (RoadCaseSpecs or RoadCases) of the run a sweep ``spec`` is (the car's
+    own parameters on the same road and speed), or None."""
     if spec.params != PRESETS[spec.vehicle]:
         return None
     same = (spec.vehicle, spec.road_class, float(spec.speed))
@@ -184,9 +169,8 @@ def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
 
 
 def reference_line(config: PaperConfig, vehicle: str, timestep: float, start_s: float) -> SweepLine:
-    """The exact contact reference (as the runner grades the MuJoCo runs) alone at
-    config.sweep_reference_masses on ``vehicle``'s body, on the MuJoCo runs' time grid
-    (``timestep`` [s]) and road input, measured from start_s [s]."""
+    """The exact contact reference alone at config.sweep_reference_masses on ``vehicle``'s body, on
+    the MuJoCo runs' time grid (``timestep`` [s]) and road input, measured from start_s [s]."""
     scenario = scenarios.make("iso_road", road_class=config.sweep_class, speed=config.sweep_speed,
                               seed=config.seed, duration=config.road_duration)
     t = scenario.time_grid(timestep)

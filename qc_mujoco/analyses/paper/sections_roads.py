@@ -1,6 +1,5 @@
 """The sections of the paper's report.md on the ISO 8608 roads: the paper's conclusion (checked on
-the Bode plot and on the roads), the road grid, the unsprung-mass sweep. Every number printed is
-computed or is the constant it describes; a sentence that judges the numbers is chosen by them."""
+the Bode plot and on the roads), the road grid, the unsprung-mass sweep (the rules: sections')."""
 
 from __future__ import annotations
 
@@ -11,7 +10,7 @@ from qc_mujoco.analyses.paper.analysis import PaperAnalysis
 from qc_mujoco.analyses.paper.bode import SLIGHT_DB
 from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW, SLIGHT_RATIO, road_pairs
 from qc_mujoco.analyses.paper.sections import PLOTS, yes
-from qc_mujoco.analyses.paper.text import verdict_counts
+from qc_mujoco.analyses.paper.text import holds, verdict_counts
 from qc_mujoco.fileio.formatting import fmt, pair, quantity, ratio, span
 from qc_mujoco.fileio.report import VEHICLE_LABELS, Report
 from qc_mujoco.grading.compare import LIFT_OFF_GAP_M
@@ -116,9 +115,8 @@ def _road_rows(cases, columns) -> list:
             e, r = scale * getattr(c.engine, key), scale * getattr(c.reference, key)
             row += [fmt(r, spec), fmt(e, spec), ratio(e, r),
                     fmt(math.nan if c.linear is None else scale * getattr(c.linear, key), spec)]
-        holds = "holds" if c.linear_valid else "does not hold"
-        linear = (holds if math.isnan(c.linear_max_nrmse) else
-                  f"{fmt(100 * c.linear_max_nrmse, '.2g')}%, {holds}")
+        nrmse, state = c.linear_max_nrmse, holds(c.linear_valid)
+        linear = state if math.isnan(nrmse) else f"{fmt(100 * nrmse, '.2g')}%, {state}"
         rows.append(row + [c.verdict, f"{fmt(100 * c.max_nrmse, '.2g')}%", linear])
     return rows
 

@@ -31,8 +31,8 @@ SERIES_CHANNELS = tuple(f"{m}_{q}" for m in ("seat", "body", "wheel") for q in (
 @dataclass(frozen=True)
 class StepRun:
     """One step input ("road" or the mass the force acts on) of ``amplitude`` [m or N] on one car:
-    engine, reference: channel -> (N,) on t (N,) [s], SI units; finals: channel -> the analytic
-    value it settles to; verdict and max_nrmse (worst displacement NRMSE): the runner's."""
+    engine, reference: channel -> (N,) on t (N,) [s]; finals: channel -> the analytic value it
+    settles to; verdict and max_nrmse (worst displacement NRMSE): the runner's."""
 
     vehicle: str
     input: str
@@ -58,12 +58,11 @@ def step_runs(config: PaperConfig = FULL) -> dict:
     """(input, vehicle) -> StepRun for the road step and a force step on each mass."""
     out = {}
     for step_input in STEP_INPUTS:
-        if step_input == "road":
-            scenario = scenarios.make("road_step", height=config.step_height, duration=config.step_duration)
-        else:
-            scenario = scenarios.make("force_step", target=step_input, force=config.step_force,
-                                      duration=config.step_duration)
-        amplitude = config.step_height if step_input == "road" else config.step_force
+        road = step_input == "road"
+        amplitude = config.step_height if road else config.step_force
+        scenario = (scenarios.make("road_step", height=amplitude, duration=config.step_duration) if road
+                    else scenarios.make("force_step", target=step_input, force=amplitude,
+                                        duration=config.step_duration))
         for vehicle in VEHICLES:
             result = runner.run(vehicle, scenario)
             out[(step_input, vehicle)] = StepRun(

@@ -80,18 +80,6 @@ def graded_runs(a: PaperAnalysis) -> str:
             f"{sum(c.linear_valid for c in runs)} of them")
 
 
-def _iso_word(k) -> str:
-    """The exact reference's EV / ICE a_w ratios on the ISO roads, in words."""
-    ratios = np.asarray(k.a_w_ratio_ev_over_ice.reference, dtype=float)
-    if k.harsher_iso2631_reference:
-        return "slightly harsher"
-    if ratios.size and np.all(ratios > 1.0):
-        return "harsher"
-    if ratios.size and np.all(ratios <= 1.0):
-        return "not harsher"
-    return "harsher on some roads only"
-
-
 def summary_points(a: PaperAnalysis) -> list[str]:
     """The headline findings, each a sentence with its numbers."""
     claims, k = a.claims, a.conclusion
@@ -99,6 +87,10 @@ def summary_points(a: PaperAnalysis) -> list[str]:
     changes = [c for c in claims if c.change_holds]
     worst = max(claims, key=lambda c: c.closest.error)
     diff, ratios = k.bode_peak_diff_db, k.a_w_ratio_ev_over_ice
+    ref = np.asarray(ratios.reference, dtype=float)  # the exact reference's, in words:
+    iso_word = ("slightly harsher" if k.harsher_iso2631_reference
+                else "harsher" if ref.size and np.all(ref > 1)
+                else "not harsher" if ref.size and np.all(ref <= 1) else "harsher on some roads only")
     bode_word = ("slightly harsher by the Bode plot" if k.harsher_bode
                  else "harsher by the Bode plot, more than slightly" if diff > 0
                  else "not harsher by the Bode plot")
@@ -123,7 +115,7 @@ def summary_points(a: PaperAnalysis) -> list[str]:
         f"{span(ratios.reference, '.4f')} x the ICE's on the ISO roads (the exact contact reference, every "
         f"road; MuJoCo {span(ratios.engine, '.4f')}, both cars' runs passing on {len(k.passing_roads)} of "
         f"{len(k.ev_reactions)} roads; the linear model {span(ratios.linear, '.4f')}, holding for both cars "
-        f"on {len(k.linear_roads)}): {_iso_word(k)}. Seat resonances ICE "
+        f"on {len(k.linear_roads)}): {iso_word}. Seat resonances ICE "
         f"{quantity(k.bode_peak_hz['ice'], 'Hz', '.2f')}, EV {quantity(k.bode_peak_hz['ev'], 'Hz', '.2f')}: "
         f"{bands}; the EV is 'not uncomfortable' (ISO 2631-1, MuJoCo) on {len(k.ev_roads_not_uncomfortable)} "
         f"of {len(k.ev_reactions)} roads.",

@@ -1,11 +1,12 @@
 """What every study shares: its TOML file shipped in this package, sweep specs written as TOML
-text (so that each sweep folder stores the spec it holds), and its sweeps run as one batch on the
-executor, each in its own folder DIR/sweeps/<name>/."""
+text (so that each sweep folder stores the spec it holds), its sweeps run as one batch on the
+executor, each in its own folder DIR/sweeps/<name>/, and the printing of an error."""
 
 from __future__ import annotations
 
 import importlib.resources
 import json
+import math
 import tomllib
 from pathlib import Path
 
@@ -13,8 +14,9 @@ from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.sweep import driver
 from qc_mujoco.analyses.sweep.spec import SweepSpec, parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
+from qc_mujoco.fileio.formatting import percent
 
-__all__ = ["load_study_file", "to_toml", "sweep_spec", "run_sweeps", "read_sweep"]
+__all__ = ["load_study_file", "to_toml", "sweep_spec", "run_sweeps", "read_sweep", "pct"]
 
 SWEEPS_DIR = "sweeps"
 
@@ -24,22 +26,13 @@ def load_study_file(filename: str) -> dict:
     return tomllib.loads(importlib.resources.files(__package__).joinpath(filename).read_text())
 
 
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float, str)):
-        return json.dumps(v) if isinstance(v, str) else repr(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} as TOML")
-
-
 def to_toml(spec: dict) -> str:
-    """A sweep spec (scenario, description, extras, grid, fixed) as TOML text."""
-    lines = [f"{k} = {_value(spec[k])}" for k in ("scenario", "description", "extras") if k in spec]
+    """A sweep spec (scenario, description, extras, grid, fixed) as TOML text: its values are
+    strings, numbers, booleans and lists of them, written alike in JSON and TOML."""
+    lines = [f"{k} = {json.dumps(spec[k])}" for k in ("scenario", "description", "extras") if k in spec]
     for table in ("grid", "fixed"):
         if spec.get(table):
-            lines += ["", f"[{table}]"] + [f"{k} = {_value(v)}" for k, v in spec[table].items()]
+            lines += ["", f"[{table}]"] + [f"{k} = {json.dumps(v)}" for k, v in spec[table].items()]
     return "\n".join(lines) + "\n"
 
 
@@ -49,8 +42,8 @@ def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
 
 
 def run_sweeps(specs: dict, out: Path, *, progress: bool = True, **options) -> dict:
-    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) as one batch,
-    every spec checked before any runs; {name: SweepOutcome}. ``options``: driver.run_sweeps'."""
+    """Run each {name: SweepSpec} in out/sweeps/<name>/ (resuming what is stored) as one batch;
+    {name: SweepOutcome}. ``options``: driver.run_sweeps'."""
     outcomes = driver.run_sweeps([(spec, out / SWEEPS_DIR / name) for name, spec in specs.items()],
                                  progress=progress, **options)
     return dict(zip(specs, outcomes))
@@ -64,3 +57,8 @@ def read_sweep(out: Path, name: str):
     if table.num_rows == 0:
         raise QcError(f"{store.out}: no results stored")
     return spec, table
+
+
+def pct(error: float) -> str:
+    """An error [-] as a percentage, "failed" where it is not finite (a run failed)."""
+    return percent(error, ".3g") if math.isfinite(error) else "failed"

@@ -1,10 +1,8 @@
 """``qc-mujoco study engines``: the engines under test (sim.engines), each engine x precision x
-integrator x timestep a *setting*, run on cells of validate's pothole map and an ISO 8608 road
-and graded by the runner against the exact reference (tasks on the one executor, cached),
-and each engine's batch throughput through Engine.run_batch (measured now, never cached).
-Rows are plain dicts; the reducer (:func:`settings_of`, :func:`fronts`, :func:`findings`)
-draws nothing: engines_report writes the folder.
-"""
+integrator x timestep a *setting*, run on cells of validate's pothole map and an ISO 8608 road,
+graded by the runner (tasks on the one executor, cached), and each engine's batch throughput
+(measured now, never cached). Rows are plain dicts, reduced by :func:`settings_of`,
+:func:`fronts` and :func:`findings` into DIR/report/ (report.md, data.json, front_<engine>.png)."""
 
 from __future__ import annotations
 
@@ -12,19 +10,22 @@ import itertools
 import math
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
+from qc_mujoco.fileio.report import Report, check_out_dir
 from qc_mujoco.pipeline import executor, runner
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.sim import engines as registry
+from qc_mujoco.analyses.studies.common import pct
 from qc_mujoco.analyses.sweep.analysis import pareto_front
 from qc_mujoco.analyses.sweep.rows import metrics_from_comparison
 
-__all__ = ["Measured", "Setting", "load", "tasks", "grade", "throughput", "run", "settings_of", "fronts",
-           "findings", "pct"]
+__all__ = ["Measured", "Setting", "load", "tasks", "grade", "throughput", "measure", "settings_of", "fronts",
+           "findings", "check_out", "run", "write_report"]
 
 VEHICLE = "ev"
 # {quick: {case: (scenario, options)}}: cells of validate's map, one with a flight (5 m/s, 100 mm)
@@ -48,6 +49,9 @@ TARGET = 0.01  # the issue's question: which timestep each engine needs for 1% N
 COST = {"mujoco": (0.2, 4e-5), "mjx": (50.0, 3e-4), "warp": (63.0, 5.4e-2)}
 METRICS = ("worst_displacement_nrmse", "flights_missed_flights_count", "flights_lift_off_time_error_s",
            "flights_landing_time_error_s")
+MARKERS = {"float64": "o", "float32": "s"}
+SETTING_COLUMNS = ["precision", "integrator", "timestep [ms]", "worst NRMSE", "flights missed",
+                   "lift-off error [ms]", "landing error [ms]", "carriage error [mm]", "cost [s/s]", "front"]
 
 
 @dataclass(frozen=True)
@@ -85,17 +89,17 @@ class Measured:
     load_average: float
 
 
-def load(names: str | None) -> tuple[list, dict]:
+def load(quick: bool = False, engines: str | None = None) -> tuple[list, dict]:
     """([(engine, precision), ...], {engine: why skipped}) for ``--engines`` (comma-separated;
-    None: every engine installed). A named engine must exist and be installed (QcError);
-    Warp on a CPU is skipped unless named."""
-    wanted = list(registry.ENGINES) if names is None else [n.strip() for n in names.split(",")]
+    None: every engine installed), the same quick or not. A named engine must exist and be
+    installed (QcError); Warp on a CPU is skipped unless named."""
+    wanted = list(registry.ENGINES) if engines is None else [n.strip() for n in engines.split(",")]
     if len(set(wanted)) != len(wanted):
-        raise QcError(f"--engines {names!r}: an engine is named twice")
+        raise QcError(f"--engines {engines!r}: an engine is named twice")
     chosen, skipped = [], {}
     for name in wanted:
         impl = registry.ENGINES[arguments.name("engine", name, registry.ENGINES)]
-        if names is not None:
+        if engines is not None:
             registry.get(name)  # not installed: the QcError with the install line
         elif not impl.available():
             skipped[name] = f"not installed: pip install -e '.[{name}]'"
@@ -116,8 +120,8 @@ def tasks(quick: bool, chosen: list) -> list:
                 tuple(sorted(opts.items())))
         once, per_step = COST[name]
         label = f"{name} {precision} {integrator} {dt:g} s {case}"
-        cost = once + per_step * opts["duration"] / dt
-        out.append(executor.Task(f"{__name__}:grade", args, label, cost_s=cost))
+        out.append(executor.Task(f"{__name__}:grade", args, label,
+                                 cost_s=once + per_step * opts["duration"] / dt))
     return out
 
 
@@ -154,10 +158,10 @@ def throughput(chosen: list, batches: tuple) -> list[dict]:
     return rows
 
 
-def run(*, quick: bool = False, engines: str | None = None, progress: bool = True, **options) -> Measured:
+def measure(*, quick: bool = False, engines: str | None = None, progress: bool = True, **options) -> Measured:
     """The study's tasks (``options``: executor.run_tasks') and throughput batches; with
     ``quick`` the throughput at each engine's default precision only (MJX compiles per batch)."""
-    chosen, skipped = load(engines)
+    chosen, skipped = load(quick, engines)
     load_average = os.getloadavg()[0]
     rows = executor.run_tasks(tasks(quick, chosen), progress=progress, label="study engines", **options)
     speed = throughput([c for c in chosen if not quick or c[1] == registry.ENGINES[c[0]].precisions[0]],
@@ -170,20 +174,19 @@ def settings_of(rows: list[dict]) -> list[Setting]:
     groups: dict = {}
     for r in rows:
         groups.setdefault((r["engine"], r["precision"], r["integrator"], r["timestep_s"]), []).append(r)
-
-    def worst(ok, key):
-        return max((r[key] for r in ok if not math.isnan(r[key])), default=math.nan)
-
     out = []
     for key, members in groups.items():
         ok = [r for r in members if r["status"] == "ok"]
         failed = len(members) - len(ok)
-        out.append(Setting(*key, error=math.inf if failed else worst(ok, "worst_displacement_nrmse"),
+        worst = {k: max((r[k] for r in ok if not math.isnan(r[k])), default=math.nan) for k in (
+            "worst_displacement_nrmse", "flights_lift_off_time_error_s", "flights_landing_time_error_s",
+            "carriage_error_m")}
+        out.append(Setting(*key, error=math.inf if failed else worst["worst_displacement_nrmse"],
                            cost=float(np.mean([r["cost_s_per_s"] for r in ok])) if ok else math.inf,
                            flights_missed=int(sum(r["flights_missed_flights_count"] for r in ok)),
-                           lift_off_error_s=worst(ok, "flights_lift_off_time_error_s"),
-                           landing_error_s=worst(ok, "flights_landing_time_error_s"),
-                           carriage_error_m=worst(ok, "carriage_error_m"), failed=failed))
+                           lift_off_error_s=worst["flights_lift_off_time_error_s"],
+                           landing_error_s=worst["flights_landing_time_error_s"],
+                           carriage_error_m=worst["carriage_error_m"], failed=failed))
     return sorted(out, key=lambda s: s.cost)
 
 
@@ -194,10 +197,6 @@ def fronts(found: list[Setting]) -> dict:
         mine = [s for s in found if s.engine == engine]
         out[engine] = [mine[i] for i in pareto_front([s.cost for s in mine], [s.error for s in mine])]
     return out
-
-
-def pct(x: float) -> str:
-    return f"{100 * x:.3g}%" if math.isfinite(x) else "failed"
 
 
 def _timesteps_for_target(mine: list[Setting]) -> str:
@@ -246,3 +245,78 @@ def findings(found: list[Setting], speed: list[dict], skipped: dict) -> list[str
             f"({c[r['batch']]:.3g}) on {r['device']}."
             for r in speed if r["engine"] != "mujoco" and r["batch"] in c]
     return out + [f"{name}: skipped, {why}." for name, why in skipped.items()]
+
+
+def check_out(out: Path) -> None:
+    """QcError unless ``out`` is new or an empty folder where a report can go (the run cache makes
+    a rerun cheap)."""
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise QcError(f"--out {str(out)!r} exists and is not an empty folder: give a new one")
+    check_out_dir(out / "report")
+
+
+def run(out: Path, *, quick: bool = False, engines: str | None = None, progress: bool = True,
+        **options) -> Path:
+    """Run the study (``options``: executor.run_tasks') and write its report; report.md's path."""
+    check_out(out)
+    return write_report(out, measure(quick=quick, engines=engines, progress=progress, **options))
+
+
+def _ms(x: float) -> float:
+    return 1000 * x if math.isfinite(x) else math.nan
+
+
+def _front_figure(engine: str, mine: list, front: list):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for precision, marker in MARKERS.items():
+        pts = [s for s in mine if s.precision == precision and math.isfinite(s.error)]
+        if pts:
+            ax.loglog([s.cost for s in pts], [s.error for s in pts], marker, alpha=0.6, ms=5, label=precision)
+    ax.loglog([s.cost for s in front], [s.error for s in front], "-", color="#d62728", label="Pareto front")
+    ax.axhline(TARGET, color="k", lw=0.6, ls=":")
+    ax.set(xlabel=f"{engine}: engine time per simulated second [s/s]", ylabel="worst displacement NRMSE")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def write_report(out: Path, measured: Measured) -> Path:
+    """DIR/report/ of ``measured``; the path of its report.md."""
+    rows, speed = list(measured.rows), list(measured.throughput)
+    found = settings_of(rows)
+    with Report(out / "report", "Study: the engines under test against the exact reference") as rep:
+        rep.text(f"{'Quick version (reduced grid). ' if measured.quick else ''}{len(rows)} runs of the "
+                 f"{VEHICLE.upper()}: {len(found)} settings (engine x precision x integrator x timestep) on "
+                 f"{', '.join(CASES[measured.quick])}, each graded by the runner against the exact contact "
+                 f"reference. Error: the worst displacement NRMSE over the cases; cost: engine seconds per "
+                 f"simulated second (mean over the cases, compilation excluded) on this machine, load "
+                 f"average {measured.load_average:.2f} at the start; carriage error: the largest distance "
+                 f"from its nominal path.")
+        said = findings(found, speed, measured.skipped)
+        rep.text("## Findings\n\n" + "\n".join(f"- {f}" for f in said))
+        for engine, front in fronts(found).items():
+            mine = [s for s in found if s.engine == engine]
+            rep.text(f"## {engine}")
+            rep.table(SETTING_COLUMNS, [[s.precision, s.integrator, f"{1000 * s.timestep:g}", pct(s.error),
+                                         s.flights_missed, _ms(s.lift_off_error_s), _ms(s.landing_error_s),
+                                         _ms(s.carriage_error_m), s.cost, "yes" if s in front else ""]
+                                        for s in mine])
+            rep.figure(f"front_{engine}", _front_figure(engine, mine, front),
+                       caption=f"{engine}: error against cost, {len(mine)} settings",
+                       data={"labels": [s.label() for s in front], "cost": [s.cost for s in front],
+                             "error": [s.error for s in front]})
+        rep.text(f"## Batch throughput\n\n{THROUGHPUT_STEPS} Euler steps of {1000 * THROUGHPUT_DT:g} ms on "
+                 "the pothole road, one Engine.run_batch call per batch of identical worlds.")
+        rep.table(["engine", "precision", "device", "batch", "wall [s]", "world-steps per s"],
+                  [[r[k] for k in ("engine", "precision", "device", "batch", "wall_s", "world_steps_per_s")]
+                   for r in speed])
+        failed = [r for r in rows if r["status"] != "ok"]
+        if failed:
+            rep.table(["failed run", "error"], [[f"{r['engine']} {r['precision']} {r['integrator']} "
+                                                 f"{1000 * r['timestep_s']:g} ms {r['case']}", r["error"]]
+                                                for r in failed])
+        for key, value in (("rows", rows), ("throughput", speed), ("skipped", measured.skipped),
+                           ("settings", found), ("findings", said)):
+            rep.data(key, value)
+    return out / "report" / "report.md"

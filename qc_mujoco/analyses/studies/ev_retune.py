@@ -1,12 +1,12 @@
 """``qc-mujoco study ev-retune``: the suspension that gives the in-wheel-motor EV back the ICE's
 ride comfort, road holding and working space: a dense k_susp x c_susp grid on the exact linear
-model (ev_linear) with its 3-D Pareto front and a seat scan at the best point; Gobbi and
-Mastinu's closed forms beside its optimum; MuJoCo on the points that decide the answer (the ICE,
-the EV preset, the best EV settings; one sweep each, ``extras = ["ride"]``: the paper's metrics
-and window), the ratios measured in the engine and the reference alike."""
+model (ev_linear) with its 3-D Pareto front and a seat scan at the best point, Gobbi and
+Mastinu's closed forms beside its optimum, and MuJoCo (one sweep each, ``extras = ["ride"]``) on
+the ICE, the EV preset and the best EV settings, measured in the engine and the reference."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,15 +61,6 @@ def candidates(grid: ev_linear.LinearGrid, n: int) -> list[Candidate]:
     return out
 
 
-def _specs(data: dict, cands: list[Candidate], quick: bool) -> dict:
-    v = data["verify"]
-    return {c.name: common.sweep_spec(
-        {"scenario": "iso_road", "description": f"study ev-retune: {c.name}", "extras": ["ride"],
-         "grid": dict(v["grid"]),
-         "fixed": {"vehicle": c.vehicle, **dict(v.get("fixed", {})), **dict(c.params)}},
-        origin=f"{FILES[quick]}: {c.name}") for c in cands}
-
-
 def _best(grid: ev_linear.LinearGrid) -> tuple:
     """(i, j): the grid point with the smallest worst ratio."""
     return np.unravel_index(np.argmin(grid.worst), grid.worst.shape)
@@ -80,12 +71,11 @@ def _seat_scan(grid: ev_linear.LinearGrid, factors: np.ndarray) -> tuple[float, 
     i, j = _best(grid)
     base = EV.replace(k_susp=float(grid.k_susp[i]), c_susp=float(grid.c_susp[j]))
     best = (float(grid.worst[i, j]), 1.0, 1.0)
-    for fk in factors:
-        for fc in factors:
-            p = base.replace(k_seat=EV.k_seat * float(fk), c_seat=EV.c_seat * float(fc))
-            worst = float((ev_linear.spectral_metrics(p, grid.speeds) / grid.ice).max())
-            if worst < best[0]:
-                best = (worst, float(fk), float(fc))
+    for fk, fc in itertools.product(map(float, factors), repeat=2):
+        p = base.replace(k_seat=EV.k_seat * fk, c_seat=EV.c_seat * fc)
+        worst = float((ev_linear.spectral_metrics(p, grid.speeds) / grid.ice).max())
+        if worst < best[0]:
+            best = (worst, fk, fc)
     return best
 
 
@@ -95,30 +85,15 @@ def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> 
     lin = data["linear"]
     grid = ev_linear.linear_grid(EV, ICE, k_factors=_geom(lin["k_factors"]),
                                  c_factors=_geom(lin["c_factors"]), speeds=lin["speeds"])
-    cands = candidates(grid, int(data["verify"]["candidates"]))
-    common.run_sweeps(_specs(data, cands, quick), out, progress=progress, **options)
+    v = data["verify"]
+    cands = candidates(grid, int(v["candidates"]))
+    specs = {c.name: common.sweep_spec(
+        {"scenario": "iso_road", "description": f"study ev-retune: {c.name}", "extras": ["ride"],
+         "grid": dict(v["grid"]),
+         "fixed": {"vehicle": c.vehicle, **dict(v.get("fixed", {})), **dict(c.params)}},
+        origin=f"{FILES[quick]}: {c.name}") for c in cands}
+    common.run_sweeps(specs, out, progress=progress, **options)
     return write_report(out, data, grid, cands, quick=quick)
-
-
-def _mujoco_ratios(out: Path, cands: list[Candidate]) -> dict:
-    """{name: {column: (engine ratio, reference ratio)}}: each candidate's ride metrics over the
-    ICE's, per road averaged over seeds, worst over the roads."""
-    means = {}  # name -> {(road_class, speed): {column: mean over seeds}}
-    for c in cands:
-        roads: dict = {}
-        for r in common.read_sweep(out, c.name)[1].to_pylist():
-            if r["status"] == "ok":
-                roads.setdefault((r["road_class"], r["speed"]), []).append(r)
-        means[c.name] = {key: {k: np.mean([r[k] for r in rows]) for k in (*RIDE, *(f"ref_{k}" for k in RIDE))}
-                         for key, rows in roads.items()}
-    ice, result = means["ice"], {}
-    for c in cands:
-        result[c.name] = {}
-        for col in RIDE:
-            worst = [(m[col] / ice[key][col], m[f"ref_{col}"] / ice[key][f"ref_{col}"])
-                     for key, m in means[c.name].items() if key in ice]
-            result[c.name][col] = tuple(np.max(worst, axis=0)) if worst else (math.nan, math.nan)
-    return result
 
 
 def _ratios_text(ratios) -> str:
@@ -213,7 +188,23 @@ def _gobbi_mastinu(rep, plt, grid) -> None:
 
 
 def _verify(rep, out: Path, cands: list[Candidate]) -> None:
-    ratios = _mujoco_ratios(out, cands)
+    """MuJoCo's and the reference's ratios {name: {column: (engine, reference)}}: each candidate's
+    ride metrics over the ICE's, per road averaged over seeds, worst over the roads."""
+    means = {}  # name -> {(road_class, speed): {column: mean over seeds}}
+    for c in cands:
+        roads: dict = {}
+        for r in common.read_sweep(out, c.name)[1].to_pylist():
+            if r["status"] == "ok":
+                roads.setdefault((r["road_class"], r["speed"]), []).append(r)
+        means[c.name] = {key: {k: np.mean([r[k] for r in rows]) for k in (*RIDE, *(f"ref_{k}" for k in RIDE))}
+                         for key, rows in roads.items()}
+    ice, ratios = means["ice"], {}
+    for c in cands:
+        ratios[c.name] = {}
+        for col in RIDE:
+            worst = [(m[col] / ice[key][col], m[f"ref_{col}"] / ice[key][f"ref_{col}"])
+                     for key, m in means[c.name].items() if key in ice]
+            ratios[c.name][col] = tuple(np.max(worst, axis=0)) if worst else (math.nan, math.nan)
     rep.text("## Verified in MuJoCo\n\nWorst over the roads of each metric's ratio to the ICE on the same "
              "roads (seed-averaged), in MuJoCo and in the reference on the same road input; the linear "
              "grid's prediction beside (worst over its speeds).")

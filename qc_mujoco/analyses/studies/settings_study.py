@@ -1,8 +1,7 @@
 """``qc-mujoco study settings``: which MuJoCo settings can be trusted, at what cost. Each sweep runs
 one road with both cars over the engine axes (integrator, timestep, tread contact, terrain
 geometry), every run graded against the exact reference. A *setting* is one combination of those
-axes: its error the worst displacement NRMSE over the cars, its cost the MuJoCo time per
-simulated second (mean over the cars)."""
+axes (its error and cost: :class:`Setting`)."""
 
 from __future__ import annotations
 
@@ -14,26 +13,25 @@ import numpy as np
 
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
-from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, percent, quantity
+from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, quantity
 from qc_mujoco.fileio.report import Report
 from qc_mujoco.analyses.studies import common
+from qc_mujoco.analyses.studies.common import pct
 from qc_mujoco.analyses.sweep import analysis, points, settings
 from qc_mujoco.sim.tread import TESTBED
 
 __all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
 
 FILES = {False: "settings.toml", True: "settings_quick.toml"}
-# A setting's contact when the axis is not swept: the testbed's (its integrator and timestep:
-# the scenario's, scenario_setting).
-DEFAULTS = {"solref": TESTBED, "solimp": TESTBED}
 ISO_TARGET_RATIO = 3.0  # the issue's target: an ISO road at most 3x the pothole per simulated second
 ISO_TARGET_NRMSE = 0.005  # ... at 0.5% NRMSE
 
 
 @dataclass(frozen=True)
 class Setting:
-    """One combination of engine axes, values ((axis, value), ...), over the cars of a sweep:
-    error (inf if a run failed), cost [s/s], runs (one per car) and how many failed."""
+    """One combination of engine axes, values ((axis, value), ...), over the cars of a sweep: error,
+    the worst displacement NRMSE (inf if a run failed); cost, the MuJoCo time per simulated second
+    (mean) [s/s]; runs (one per car) and how many failed."""
 
     values: tuple
     error: float
@@ -48,12 +46,9 @@ class Setting:
 def load(quick: bool) -> tuple[dict, dict]:
     """(study file dict, {sweep name: SweepSpec})."""
     data = common.load_study_file(FILES[quick])
-    specs = {}
-    for entry in data["sweeps"]:
-        spec = {k: entry[k] for k in ("scenario", "grid", "fixed") if k in entry}
-        spec["description"] = f"study settings: {entry['name']}"
-        specs[entry["name"]] = common.sweep_spec(spec, origin=f"{FILES[quick]}: {entry['name']}")
-    return data, specs
+    return data, {e["name"]: common.sweep_spec({"description": f"study settings: {e['name']}",
+                                                **{k: e[k] for k in ("scenario", "grid", "fixed") if k in e}},
+                                               origin=f"{FILES[quick]}: {e['name']}") for e in data["sweeps"]}
 
 
 def run(out: Path, *, quick: bool = False, progress: bool = True, **options) -> Path:
@@ -84,45 +79,34 @@ def cheapest(found: list[Setting], threshold: float) -> Setting | None:
     return min((s for s in found if s.error <= threshold), key=lambda s: s.cost, default=None)
 
 
-def _value_of(s: Setting, axis: str, default=None):
-    return dict(s.values).get(axis, DEFAULTS.get(axis, default))
-
-
 def scenario_setting(spec) -> tuple[str, float]:
     """The default (integrator, timestep [s]) of ``spec``'s scenario with its fixed options."""
     sc = points.resolve(points.expand(spec)[0])[1]
     return sc.integrator, sc.timestep
 
 
-def _is_testbed_default(s: Setting, setting: tuple[str, float]) -> bool:
-    """The scenario's own integrator and timestep, the testbed's contact."""
-    integrator, timestep = setting
-    return (_value_of(s, "integrator", integrator) == integrator
-            and _value_of(s, "timestep", timestep) == timestep and _value_of(s, "solref") == TESTBED
-            and _value_of(s, "solimp") == TESTBED)
-
-
-def _pct(x: float) -> str:
-    return "failed" if not math.isfinite(x) else percent(x, ".3g")
+def _is_testbed_default(s: Setting, setting: tuple[str, float], **more) -> bool:
+    """The scenario's own (integrator, timestep) ``setting``, the testbed's contact, and ``more``
+    (axis=value); an axis not swept has its default."""
+    wanted = {"integrator": setting[0], "timestep": setting[1], "solref": TESTBED, "solimp": TESTBED, **more}
+    return all(dict(s.values).get(axis, value) == value for axis, value in wanted.items())
 
 
 def _pareto(rep, plt, name: str, found: list[Setting], thresholds) -> None:
     err, cost = np.array([s.error for s in found]), np.array([s.cost for s in found])
-    front = analysis.pareto_front(cost, err)
+    front, ok = analysis.pareto_front(cost, err), np.isfinite(err)
     fig, ax = plt.subplots(figsize=(6, 4))
-    ok = np.isfinite(err)
     ax.loglog(cost[ok], err[ok], "o", alpha=0.5, ms=4, label="settings")
     ax.loglog(cost[front], err[front], "-o", color="#d62728", ms=5, label="Pareto front")
     for t in thresholds:
         ax.axhline(t, color="k", lw=0.6, ls=":")
     ax.set(xlabel="MuJoCo time per simulated second [s/s]", ylabel="worst displacement NRMSE")
     ax.legend(fontsize=8)
-    n_failed = int(np.sum(~ok))
-    rep.figure(f"pareto_{name}", fig, caption=f"{name}: error against cost, {len(found)} settings"
-               + (f" ({n_failed} with a failed run, not drawn)" if n_failed else ""),
+    failed = f" ({int(np.sum(~ok))} with a failed run, not drawn)" if not ok.all() else ""
+    rep.figure(f"pareto_{name}", fig, caption=f"{name}: error against cost, {len(found)} settings{failed}",
                data={"labels": [found[i].label() for i in front], "cost": cost[front], "error": err[front]})
     rep.table(["on the Pareto front", "cost [s/s]", "error"],
-              [[found[i].label(), float(cost[i]), _pct(err[i])] for i in front])
+              [[found[i].label(), float(cost[i]), pct(err[i])] for i in front])
 
 
 def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
@@ -147,8 +131,8 @@ def write_report(out: Path, data: dict, specs: dict, *, quick: bool) -> Path:
             rep.text(f"## {name}")
             best = [(t, cheapest(settings_found, t)) for t in thresholds]
             rep.table(["NRMSE at most", "cheapest setting", "cost [s per simulated s]", "its error"],
-                      [[_pct(t), b.label(), b.cost, _pct(b.error)] if b else
-                       [_pct(t), "none of the grid", math.nan, "-"] for t, b in best])
+                      [[pct(t), b.label(), b.cost, pct(b.error)] if b else
+                       [pct(t), "none of the grid", math.nan, "-"] for t, b in best])
             _pareto(rep, plt, name, settings_found, thresholds)
         _iso_text(rep, found, base, specs)
         _contact_text(rep, out, data, base_setting)
@@ -162,22 +146,21 @@ def _iso_text(rep, found: dict, base: Setting | None, specs: dict) -> None:
     best = cheapest(found[iso[0]], ISO_TARGET_NRMSE)
     rep.text("## The ISO road's cost against the pothole's")
     if best is None:
-        rep.text(f"No setting of the grid meets {_pct(ISO_TARGET_NRMSE)} on the ISO road.")
+        rep.text(f"No setting of the grid meets {pct(ISO_TARGET_NRMSE)} on the ISO road.")
         return
     ratio = best.cost / base.cost
     integrator, dt = scenario_setting(specs[iso[0]])
-    default = next((s for s in found[iso[0]] if _is_testbed_default(s, (integrator, dt))
-                    and _value_of(s, "terrain_dx", 0.02) == 0.02
-                    and _value_of(s, "representation", "heightfield") == "heightfield"), None)
+    default = next((s for s in found[iso[0]] if _is_testbed_default(
+        s, (integrator, dt), terrain_dx=0.02, representation="heightfield")), None)
     text = (f"Pothole at the testbed's defaults ({base.label() or 'its defaults'}): "
             f"{quantity(base.cost, 's', '.3g')} per simulated second. Cheapest ISO road setting within "
-            f"{_pct(ISO_TARGET_NRMSE)}: {best.label()}, {quantity(best.cost, 's', '.3g')}/s, error "
-            f"{_pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole (target at most "
+            f"{pct(ISO_TARGET_NRMSE)}: {best.label()}, {quantity(best.cost, 's', '.3g')}/s, error "
+            f"{pct(best.error)}: **{fmt(ratio, '.2f')}x** the pothole (target at most "
             f"{fmt(ISO_TARGET_RATIO, 'g')}x: {'met' if ratio <= ISO_TARGET_RATIO else 'not met'}).")
     if default is not None:
         text += (f" The scenario's own setting (2 cm heightfield, {milliseconds(dt, 'g')}, {integrator}) "
                  f"costs {quantity(default.cost, 's', '.3g')}/s ({fmt(default.cost / base.cost, '.2f')}x the "
-                 f"pothole) at {_pct(default.error)}.")
+                 f"pothole) at {pct(default.error)}.")
     rep.text(text)
 
 
@@ -193,15 +176,14 @@ def _contact_text(rep, out: Path, data: dict, setting: tuple[str, float]) -> Non
     rep.text(f"## What the contact does (baseline road, {integrator}, {milliseconds(timestep, 'g')})\n\n"
              "Static sink: how far the tread sinks into the road under the car at rest, found here from each "
              "contact's equilibrium.")
-    fixed = dict(spec.fixed)
     table_rows = []
     for r in rows:
         solref, solimp = r.get("solref", TESTBED), r.get("solimp", TESTBED)
-        vehicle = r["vehicle"] if "vehicle" in r else fixed["vehicle"]
+        vehicle = r["vehicle"] if "vehicle" in r else dict(spec.fixed)["vehicle"]
         airborne = r.get("flights_airborne_time_error_s")
-        table_rows.append([r.get("vehicle", fixed.get("vehicle")), solref, solimp,
+        table_rows.append([vehicle, solref, solimp,
                            1000 * _static_sink(vehicle, solref, solimp, timestep),
-                           _pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
+                           pct(r["worst_displacement_nrmse"]), 1000 * r["contact_airborne_time_s"],
                            MISSING if airborne is None else fmt(1000 * airborne, ".3g"),
                            fmt(r.get("flights_missed_flights_count"), ".0f")])
     rep.table(["car", "solref", "solimp", "static sink [mm]", "worst NRMSE", "engine airborne [ms]",
@@ -209,11 +191,9 @@ def _contact_text(rep, out: Path, data: dict, setting: tuple[str, float]) -> Non
 
 
 def _static_sink(vehicle: str, solref: str, solimp: str, timestep: float) -> float:
-    """The tread's static sink [m] under ``vehicle`` at rest with this contact."""
-    def parse(v):
-        return None if v == TESTBED else tuple(float(x) for x in v.split())
-
-    engine = settings.EngineSettings(solref=parse(solref), solimp=parse(solimp), timestep=timestep)
+    """The tread's static sink [m] under ``vehicle`` at rest with this contact ("testbed" or numbers)."""
+    solref, solimp = (None if v == TESTBED else tuple(float(x) for x in v.split()) for v in (solref, solimp))
+    engine = settings.EngineSettings(solref=solref, solimp=solimp, timestep=timestep)
     scenario = scenarios.make("pothole", duration=0.01)
     built = settings.prepare(vehicle, scenario, runner.resolve_params(vehicle), engine).built
     return float(-built.qpos_eq[built.joint_qpos("tread_z")])
