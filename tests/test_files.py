@@ -46,7 +46,7 @@ def test_a_fifo_a_folder_a_socket_are_refused(result, tmp_path):
     try:
         for target, kind in ((fifo, "a FIFO"), (folder, "a folder"), (sock_path, "a socket")):
             with pytest.raises(QcError, match=f"cannot write recording .*: it is {kind}") as err:
-                recording.check_path(target)
+                recording.check_destination(target)
             assert "\n" not in str(err.value)
             with pytest.raises(QcError, match=kind):
                 recording.save(result, target)
@@ -60,7 +60,7 @@ def test_a_device_is_refused():
     # /dev/null is a character device on every Linux and macOS; run as root, the code as it
     # was replaced it with a 2.9 MB regular file.
     with pytest.raises(QcError, match="it is a character device"):
-        recording.check_path("/dev/null")
+        recording.check_destination("/dev/null")
     assert stat.S_ISCHR(os.lstat("/dev/null").st_mode)
 
 

@@ -20,7 +20,7 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.cli import replay
 import qc_mujoco.recording.layout as recording_layout
-from qc_mujoco.recording import scene, stream
+from qc_mujoco.recording import entities, scene, stream
 from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.errors import QcError
 
@@ -65,9 +65,9 @@ def _entity_series(path, entity) -> dict[str, np.ndarray]:
     instance (each row holds one value of every series)."""
     (names,) = _chunk(path, entity, static=True).column("SeriesLines:names").to_pylist()
     rb = _chunk(path, entity)
-    field = rb.schema.field(recording.SCALARS)
+    field = rb.schema.field(entities.SCALARS)
     assert field.metadata[b"rerun:archetype"] == b"rerun.archetypes.Scalars"  # Rerun's own, not a custom struct
-    column = rb.column(recording.SCALARS)
+    column = rb.column(entities.SCALARS)
     assert column.type.value_type == pa.float64()
     assert np.all(np.diff(column.offsets.to_numpy()) == len(names)), "one value of every series per row"
     values = column.flatten().to_numpy().reshape(-1, len(names))
@@ -76,9 +76,9 @@ def _entity_series(path, entity) -> dict[str, np.ndarray]:
 
 def _series(path) -> dict[str, dict[str, np.ndarray]]:
     """Every series entity under plots/ read back: {entity path: {field: (N,) array}}."""
-    entities = sorted({c.entity_path.lstrip("/") for c in _chunks(path)
-                       if c.entity_path.startswith(f"/{recording.PLOTS}/") and not c.is_static})
-    return {e: _entity_series(path, e) for e in entities}
+    found = sorted({c.entity_path.lstrip("/") for c in _chunks(path)
+                    if c.entity_path.startswith(f"/{entities.PLOTS}/") and not c.is_static})
+    return {e: _entity_series(path, e) for e in found}
 
 
 def _blueprint_chunks(path):
@@ -123,28 +123,28 @@ def test_series_equal_the_run(result, saved):
 def test_series_on_the_simulated_time(result, saved):
     for entity in recording.series_columns(result):
         rb = _chunk(saved, entity)
-        ns = rb.column(recording.TIME).cast(pa.int64()).to_numpy()
+        ns = rb.column(entities.TIME).cast(pa.int64()).to_numpy()
         np.testing.assert_array_equal(ns, np.round(result.t * 1e9).astype(np.int64))  # whole ns, not truncated
-        assert recording.STEP not in rb.schema.names  # a row per sample: the row is the step (size budget)
-    rb = _chunk(saved, recording.BODY)  # the scene, thinned, keeps both timelines
-    np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), recording.scene_rows(result))
+        assert entities.STEP not in rb.schema.names  # a row per sample: the row is the step (size budget)
+    rb = _chunk(saved, entities.BODY)  # the scene, thinned, keeps both timelines
+    np.testing.assert_array_equal(rb.column(entities.STEP).to_numpy(), recording.scene_rows(result))
 
 
 def test_only_simulation_timelines(saved):
     # No log_time or log_tick anywhere: they would differ between two writes of one run.
     timelines = {name for chunk in _chunks(saved) for name in chunk.timeline_names}
-    assert timelines == {recording.TIME, recording.STEP}
+    assert timelines == {entities.TIME, entities.STEP}
 
 
 def test_scene_moves_with_the_engine(result, saved):
     rows = recording.scene_rows(result)
-    rb = _chunk(saved, recording.BODY)
-    np.testing.assert_array_equal(rb.column(recording.STEP).to_numpy(), rows)
+    rb = _chunk(saved, entities.BODY)
+    np.testing.assert_array_equal(rb.column(entities.STEP).to_numpy(), rows)
     z = np.array([v[0][2] for v in rb.column("Transform3D:translation").to_pylist()])
     body_z = model.layout(result.vehicle, result.params).body_z  # the body box centre at rest, from the MJCF
     expected = (body_z + result.engine.channels["body_disp"][rows]).astype(np.float32)
     np.testing.assert_array_equal(z, expected)  # float32 in the file
-    car = _chunk(saved, recording.CAR)
+    car = _chunk(saved, entities.CAR)
     x = np.array([v[0][0] for v in car.column("Transform3D:translation").to_pylist()])
     np.testing.assert_array_equal(x, result.engine.carriage_x[rows].astype(np.float32))
 
@@ -153,25 +153,25 @@ def test_airborne_marked_where_the_tyre_leaves(tmp_path):
     run = _run(**LIFT_OFF)
     assert run.comparison.contact.lift_off, "the scenario must lift off for this test to mean anything"
     path = recording.save(run, tmp_path / "air.rrd")
-    rb = _chunk(path, recording.AIRBORNE)
-    steps = rb.column(recording.STEP).to_numpy()
+    rb = _chunk(path, entities.AIRBORNE)
+    steps = rb.column(entities.STEP).to_numpy()
     labels = rb.column("Points3D:labels").to_pylist()
     # The label follows the flights as graded (the massless-tyre equivalent above the road,
     # RunResult.gap > 0), as plots/airborne does: it changes exactly where they begin and end.
     on_road = run.gap <= 0.0
     changes = np.concatenate([[0], np.flatnonzero(on_road[1:] != on_road[:-1]) + 1])
     np.testing.assert_array_equal(steps, changes)
-    assert labels == [[] if on_road[k] else [recording.AIRBORNE_LABEL] for k in changes]
+    assert labels == [[] if on_road[k] else [entities.AIRBORNE_LABEL] for k in changes]
     assert len(changes) > 1  # the run flies
     # The force arrow is there exactly while the tread touches (its own contact force).
     touching = run.engine.in_contact
-    contact = _chunk(path, recording.CONTACT)
+    contact = _chunk(path, entities.CONTACT)
     shown = np.array([len(v) for v in contact.column("Arrows3D:vectors").to_pylist()])
-    np.testing.assert_array_equal(shown, touching[contact.column(recording.STEP).to_numpy()].astype(int))
+    np.testing.assert_array_equal(shown, touching[contact.column(entities.STEP).to_numpy()].astype(int))
 
 
 def test_report_and_blueprint(result, saved):
-    (text,) = _component([_chunk(saved, recording.REPORT, static=True)], "TextDocument:text")
+    (text,) = _component([_chunk(saved, entities.REPORT, static=True)], "TextDocument:text")
     assert f"verdict **{result.verdict}**" in text and result.provenance["model_sha256"] in text
     assert all(finding in text for finding in result.comparison.findings)
 

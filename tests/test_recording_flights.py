@@ -10,7 +10,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 import qc_mujoco.recording.layout as recording_layout
-from qc_mujoco.recording import series
+from qc_mujoco.recording import entities, series
 from linear_ref.contact import ContactResponse, Flight
 from qc_mujoco import recording
 from qc_mujoco.pipeline import runner
@@ -46,7 +46,7 @@ def test_without_flights_nothing_is_added(run):
     for quiet in (runner.run("ev", scenarios.make("road_step", duration=0.5)),
                   runner.run("ev", scenarios.make("pothole", speed=0.5, duration=1.0))):
         assert series.airborne_steps(quiet) is None
-        assert recording.plot_path(recording.AIRBORNE_PLOT) not in series.series_columns(quiet)
+        assert entities.plot_path(entities.AIRBORNE_PLOT) not in series.series_columns(quiet)
     # The lift-off run has the exact reference's own flights, and draws them.
     assert run.reference.flights and series.airborne_steps(run) is not None
 
@@ -60,13 +60,13 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
     result = _with_flights(run, flights)
     path = recording.save(result, tmp_path / "flights.rrd")
 
-    rb = _chunk(path, recording.plot_path(recording.AIRBORNE_PLOT))
-    times = rb.column(recording.TIME).cast("int64").to_numpy() * 1e-9
+    rb = _chunk(path, entities.plot_path(entities.AIRBORNE_PLOT))
+    times = rb.column(entities.TIME).cast("int64").to_numpy() * 1e-9
     # Rerun's Scalars, one value of each series a row, in the order the entity names them.
-    (names,) = _chunk(path, recording.plot_path(recording.AIRBORNE_PLOT), static=True).column(
+    (names,) = _chunk(path, entities.plot_path(entities.AIRBORNE_PLOT), static=True).column(
         "SeriesLines:names").to_pylist()
     assert names == ["reference", "engine"]
-    values = rb.column(recording.SCALARS).flatten().to_numpy().reshape(-1, len(names))
+    values = rb.column(entities.SCALARS).flatten().to_numpy().reshape(-1, len(names))
     ref, eng = values[:, 0], values[:, 1]
     # Rows where either side changes, holding until the next (the plot draws steps): the
     # reference is 1 exactly from each lift-off to its landing, compared with the flights.
@@ -92,8 +92,8 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
              if "ViewBlueprint:display_name" in rb.schema.names for row in rb.column("ViewBlueprint:display_name").to_pylist()
              for n in row]
     assert names.count(recording_layout.AIRBORNE_TITLE) == 1
-    label = _chunk(path, recording.REFERENCE_AIRBORNE)
+    label = _chunk(path, entities.REFERENCE_AIRBORNE)
     shown = [len(v) > 0 for v in label.column("Points3D:labels").to_pylist()]
-    label_t = label.column(recording.TIME).cast("int64").to_numpy() * 1e-9
+    label_t = label.column(entities.TIME).cast("int64").to_numpy() * 1e-9
     inside = [any(f.lift_off_s <= x < (f.landing_s or np.inf) for f in flights) for x in label_t]
     assert shown == inside and shown.count(True) == 2

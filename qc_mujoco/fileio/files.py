@@ -1,9 +1,8 @@
-"""Files read and written so that nothing is ever damaged: inputs only from regular files (a
-FIFO would block forever, a device never ends), write targets checked (a link is never replaced
-nor written through), atomic writes under a hidden ``.NAME.<pid>-<hex>.part`` renamed into
-place when complete (a failure, Ctrl-C or SIGTERM leaves no temporary and the old file as it
-was), and SIGTERM raised as KeyboardInterrupt so that Ctrl-C's clean-up runs. Every problem a
-user can fix is a QcError naming the path and the reason."""
+"""Files read and written so that nothing is damaged: inputs only from regular files (a FIFO
+would block forever), write targets checked (a link is never replaced nor written through),
+atomic writes under a hidden ``.NAME.<pid>-<hex>.part`` renamed into place when complete (a
+failure, Ctrl-C or SIGTERM leaves the old file and no temporary), SIGTERM raised as
+KeyboardInterrupt. Every problem a user can fix is a QcError naming the path and the reason."""
 
 from __future__ import annotations
 
@@ -43,8 +42,8 @@ def _raise_terminated(signum, frame):
 
 @contextlib.contextmanager
 def terminate_as_interrupt():
-    """While active, SIGTERM raises :class:`Terminated` in the main thread (elsewhere nothing
-    happens: Python cannot install handlers there); the previous handler is restored. Nests."""
+    """While active, SIGTERM raises :class:`Terminated` in the main thread (Python installs
+    handlers nowhere else); the previous handler is restored after. Nests."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -66,14 +65,13 @@ def _describe(mode: int) -> str | None:
 
 
 def _input_reason(exc: OSError) -> str:
-    reasons = {errno.ENOENT: "no such file", errno.EISDIR: "it is a folder, not a file",
-               errno.ENAMETOOLONG: "the file name is too long"}
-    return reasons.get(exc.errno) or exc.strerror or str(exc)
+    reason = {errno.ENOENT: "no such file", errno.EISDIR: "it is a folder, not a file"}.get(exc.errno)
+    return reason or os_reason(exc)
 
 
 def input_size(path: str | os.PathLike, *, what: str) -> int:
     """The size [bytes] of the regular input file ``path`` (links followed), else QcError
-    "cannot read WHAT 'PATH': it is a FIFO; give a regular file" (or why it cannot be read)."""
+    "cannot read WHAT 'PATH': it is a FIFO; give a regular file" (or why)."""
     name = os.fspath(path)
     if name == "":
         raise QcError(f"the {what} name is empty; give a file")
@@ -87,14 +85,10 @@ def input_size(path: str | os.PathLike, *, what: str) -> int:
     return st.st_size
 
 
-def read_input(path: str | os.PathLike, *, what: str, max_bytes: int | None = None, size: int = -1) -> bytes:
-    """The first ``size`` bytes (all for -1) of the regular file ``path``; QcError when it
-    cannot be read or is larger than ``max_bytes`` (checked before reading)."""
+def read_input(path: str | os.PathLike, *, what: str, size: int = -1) -> bytes:
+    """The first ``size`` bytes (all for -1) of the regular file ``path``; QcError when it cannot."""
     name = os.fspath(path)
-    total = input_size(name, what=what)
-    if max_bytes is not None and total > max_bytes:
-        raise QcError(f"{what} {name!r} is {total / 1e6:.4g} MB, over the {max_bytes / 1e6:.4g} MB that can be "
-                      f"read (raise --max-memory, or give a shorter file)")
+    input_size(name, what=what)
     try:
         # O_NONBLOCK: should the path have become a FIFO since the check, the open does not wait.
         fd = os.open(name, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
@@ -106,31 +100,30 @@ def read_input(path: str | os.PathLike, *, what: str, max_bytes: int | None = No
         raise QcError(f"cannot read {what} {name!r}: {_input_reason(exc)}") from None
 
 
-def check_file_target(path: str | os.PathLike, *, what: str, create_parent: bool = True) -> Path:
-    """``path`` where a file may be (re)written: nothing there or a regular file, in a folder
-    made (``create_parent``) and probed."""
+def check_file_target(path: str | os.PathLike, *, what: str) -> Path:
+    """``path`` where a file may be (re)written: nothing there or a regular file, in a folder made
+    and probed."""
     path = Path(path)
     if not str(path) or path.name in ("", ".", ".."):
         raise QcError(f"cannot write {what} {str(path)!r}: give a file name")
     try:
-        mode = os.lstat(path).st_mode
+        kind = _describe(os.lstat(path).st_mode)
     except FileNotFoundError:
-        mode = None
+        kind = None
     except NotADirectoryError:
         raise QcError(f"cannot write {what} {str(path)!r}: {str(_file_above(path))!r} is a file, not a folder") from None
     except OSError as exc:
         raise QcError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
-    kind = None if mode is None else _describe(mode)
     if kind is not None:
         hint = "; give a file name" if kind == "a folder" else "; it is never replaced, give another path"
         raise QcError(f"cannot write {what} {str(path)!r}: it is {kind}{hint}")
-    probe_folder(path.parent, what=f"{what} {str(path)!r}", create=create_parent)
+    probe_folder(path.parent, what=f"{what} {str(path)!r}")
     return path
 
 
 def probe_folder(folder: str | os.PathLike, *, what: str, create: bool = True) -> Path:
-    """``folder`` (made when ``create``) where a file could be created: ``os.access`` says yes
-    to root where nothing can be written (/proc, a read-only mount)."""
+    """``folder`` (made when ``create``), probed by creating a file: ``os.access`` says yes to
+    root where nothing can be written (/proc, a read-only mount)."""
     folder = Path(folder)
     try:
         if create:
@@ -187,10 +180,10 @@ def _link_new(tmp: Path, path: Path, alternatives) -> Path:
 
 
 class _AtomicFile:
-    """The open temporary of :func:`atomic_file`: ``write(bytes)``; ``final`` the path written."""
+    """The temporary ``path`` of :func:`atomic_file`: ``write(bytes)``; ``final`` the path written."""
 
-    def __init__(self, fd: int, path: Path):
-        self._fd, self.path, self.final = fd, path, None
+    def __init__(self, path: Path):
+        self.path, self.final, self._fd = path, None, None
 
     def write(self, data) -> None:
         if data:
@@ -198,59 +191,52 @@ class _AtomicFile:
 
 
 @contextlib.contextmanager
-def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None):
-    """Write ``path`` atomically through the yielded ``write(bytes)``; ``exclusive``: never
-    replace an existing file (the name is taken with a hard link; where it exists,
-    ``alternatives(k)``, k = 2, 3, ..., names the next to try, else FileExistsError). A failed
-    write raises QcError "cannot write WHAT PATH: why"; any failure removes the temporary."""
+def _atomic(path, what: str, *, exclusive: bool, alternatives, open_fd: bool):
+    """The temporary (an _AtomicFile, its fd open when ``open_fd``) fsynced and moved into place
+    after the body; any failure removes it, an OSError is QcError "cannot write WHAT PATH: why"."""
     path = Path(path)
-    tmp = path.with_name(temp_name(path.name))
+    out = _AtomicFile(path.with_name(temp_name(path.name)))
     with terminate_as_interrupt():
         try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), FILE_MODE)
-        except OSError as exc:
-            raise QcError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
-        closed = False
-        try:
             try:
-                out = _AtomicFile(fd, tmp)
+                if open_fd:
+                    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+                    out._fd = os.open(out.path, flags, FILE_MODE)
                 yield out
-                os.fsync(fd)
-                closed = True
-                os.close(fd)
-                out.final = _link_new(tmp, path, alternatives) if exclusive else path
+                fd = out._fd if open_fd else os.open(out.path, os.O_RDONLY)
+                out._fd = None  # closed below
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
+                out.final = _link_new(out.path, path, alternatives) if exclusive else path
                 if not exclusive:
-                    os.replace(tmp, path)
+                    os.replace(out.path, path)
             except FileExistsError:
                 raise
             except OSError as exc:
                 raise QcError(f"cannot write {what} {str(path)!r}: {os_reason(exc)}") from None
         finally:
-            if not closed:
+            if out._fd is not None:
                 with contextlib.suppress(OSError):
-                    os.close(fd)
+                    os.close(out._fd)
             with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
+                os.unlink(out.path)
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None):
+    """Write ``path`` atomically through the yielded ``write(bytes)`` (``final``: the path
+    written); ``exclusive``: never replace an existing file (the name is taken with a hard link;
+    where it exists, ``alternatives(k)``, k = 2, 3, ..., names the next to try, else
+    FileExistsError)."""
+    with _atomic(path, what, exclusive=exclusive, alternatives=alternatives, open_fd=True) as out:
+        yield out
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, what: str):
-    """:func:`atomic_file` for a writer that takes a file name (pyarrow, matplotlib): yields
-    the temporary's path (not yet created), fsynced and renamed to ``path`` after the body."""
-    path = Path(path)
-    tmp = path.with_name(temp_name(path.name))
-    with terminate_as_interrupt():
-        try:
-            try:
-                yield tmp
-                fd = os.open(tmp, os.O_RDONLY)
-                try:
-                    os.fsync(fd)
-                finally:
-                    os.close(fd)
-                os.replace(tmp, path)
-            except OSError as exc:
-                raise QcError(f"cannot write {what} {str(path)!r}: {os_reason(exc)}") from None
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
+    """:func:`atomic_file` for a writer that takes a file name (pyarrow, matplotlib): yields the
+    temporary's path (not yet created), renamed to ``path`` after the body."""
+    with _atomic(path, what, exclusive=False, alternatives=None, open_fd=False) as out:
+        yield out.path

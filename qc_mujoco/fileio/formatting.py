@@ -1,6 +1,5 @@
-"""Numbers in report text: the one formatter and the shapes reports print (quantities in a
-unit, percentages, milliseconds, pairs, ranges, ratios), for every report alike. A missing or
-non-finite number prints as MISSING."""
+"""Numbers in report text: the one formatter and the shapes every report prints (quantities in a
+unit, percentages, pairs, ranges, ratios); a missing or non-finite number prints as MISSING."""
 
 from __future__ import annotations
 

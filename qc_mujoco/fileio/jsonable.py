@@ -1,8 +1,7 @@
-"""The one serialiser from typed results to JSON (``run --json``, ``validate --json``,
-``linear --json``, every data.json): dataclasses, mappings, sequences, numpy arrays and scalars
-to plain values, nan and inf as null. A dataclass appears as its fields, in order; a field's
-:func:`json_field` metadata may rename, view or omit it, a class's ``JSON_EXTRA`` adds
-properties; :func:`fields_json` takes a rename table for classes that carry no metadata."""
+"""The one serialiser from typed results to JSON (every ``--json`` and data.json): dataclasses,
+mappings, sequences, numpy arrays and scalars to plain values, nan and inf as null. A dataclass
+is its fields in order (:func:`json_field` metadata may rename, view or omit one) and its
+class's ``JSON_EXTRA`` properties."""
 
 from __future__ import annotations
 
@@ -24,9 +23,8 @@ def json_field(*, key: str | None = "", view: Callable | None = None, omit: bool
 
 
 def fields_json(value, rename: Mapping[str, str | None] | None = None) -> dict:
-    """The dataclass instance ``value`` as a JSON object: its fields in order (after their
-    :func:`json_field` metadata), then its ``JSON_EXTRA`` properties. ``rename`` maps a
-    field's name to the key it is published under, or to None to leave it out."""
+    """The dataclass instance ``value`` as a JSON object; ``rename`` maps a field's name to the key
+    it is published under, or to None to leave it out."""
     out = {}
     for f in dataclasses.fields(value):
         key, view = f.metadata.get(_KEY, ("", None))

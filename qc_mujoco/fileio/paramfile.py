@@ -1,8 +1,6 @@
-"""Parameter files: a flat TOML table of ``field = number`` lines, any subset of
-``linear_ref.QuarterCarParams``'s fields in SI units (``m_wheel = 60.0``, ``bump_clearance =
-inf``). :func:`load` returns the overrides ``qc.run(params=...)`` and ``--set`` take (ranges are
-checked where applied); :func:`dumps` writes a complete set with units as comments
-(``qc-mujoco params``), which :func:`load` reads back exactly."""
+"""Parameter files: a flat TOML table of ``field = number`` lines, any subset of QuarterCarParams'
+fields in SI units (``m_wheel = 60.0``, ``bump_clearance = inf``). :func:`load` returns overrides
+as ``qc.run(params=...)`` takes them; :func:`dumps` writes a complete set that it reads back exactly."""
 
 from __future__ import annotations
 
@@ -34,9 +32,8 @@ DESCRIPTIONS = {
 
 
 def load(path: str | os.PathLike) -> dict[str, float]:
-    """{field: value [SI]} set by the file; a one-line QcError naming it when it cannot be read,
-    is not a regular file, is over MAX_BYTES, is not TOML, names an unknown field (the message
-    lists those that exist) or gives a value that is not a number."""
+    """{field: value [SI]} set by the file; a one-line QcError naming it when it cannot be read, is
+    over MAX_BYTES, is not TOML, names an unknown field or gives a value that is not a number."""
     name = os.fspath(path)
     size = files.input_size(name, what="parameter file")  # a FIFO, device or folder is refused, never opened
     if size > MAX_BYTES:
@@ -70,16 +67,13 @@ def loads(text: str | bytes, *, source: str = "<string>") -> dict[str, float]:
     return out
 
 
-def _toml_float(value: float) -> str:
-    # repr round-trips a float exactly, and its forms (1e-05, 44071.0) are TOML floats.
-    return ("inf" if value > 0 else "-inf") if math.isinf(value) else repr(float(value))
-
-
 def dumps(params: QuarterCarParams, *, title: str | None = None) -> str:
     """``params`` as a parameter file, one field a line, its unit as a comment."""
     lines = [f"# {title}" if title else "# qc-mujoco parameter file",
              "# QuarterCarParams fields in SI units; give any subset with --params FILE.toml", ""]
-    values = {name: _toml_float(v) for name, v in params.to_dict().items()}
+    # repr round-trips a float exactly, and its forms (1e-05, 44071.0) are TOML floats.
+    values = {name: ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(float(v))
+              for name, v in params.to_dict().items()}
     width = max(len(f"{n} = {v}") for n, v in values.items())
     for name, value in values.items():
         assignment = f"{name} = {value}"

@@ -1,6 +1,5 @@
-"""Report folders (``validate``, ``paper``, sweeps): a Markdown file, PNG figures and a JSON
-file of every figure's data, put in place only when complete, and never over anything but a
-report this module wrote. Callers pass plain data and matplotlib figures (or PNG bytes)."""
+"""Report folders (``validate``, ``paper``, sweeps): Markdown, PNG figures and a JSON file of
+every figure's data, put in place only when complete, never over anything but such a report."""
 
 from __future__ import annotations
 
@@ -30,13 +29,11 @@ SAVEFIG = {"dpi": 110, "bbox_inches": "tight", "metadata": {"Software": None}}  
 
 
 class Report:
-    """A report folder assembled in a temporary folder beside ``out_dir`` and moved into place
-    by :meth:`finish`; should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir``
-    is left as it was and the temporary removed. ``out_dir`` may be new, empty, or a report
-    this module wrote (its MANIFEST lists its files, and it holds nothing else): checked at the
-    start (:func:`check_out_dir`) and again before the swap, so that files added meanwhile are
-    never lost (the new report is then kept beside it). Folders and files get the modes mkdir
-    and open give. ``cache``: the run cache its figures may be kept in (analyses.figures).
+    """A report folder assembled in a temporary folder beside ``out_dir``, moved into place by
+    :meth:`finish`; should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir`` is
+    left as it was. ``out_dir`` (new, empty, or a report whose MANIFEST lists all it holds) is
+    checked at the start and again before the swap: files added meanwhile are never lost (the
+    new report is then kept beside it). ``cache``: the run cache for its figures (analyses.figures).
 
         with Report(out, "Validation") as rep:
             rep.text("Some **markdown**.")
@@ -47,14 +44,11 @@ class Report:
         self.out_dir = check_out_dir(out_dir)
         self.cache = cache
         parent = self.out_dir.parent
-        try:
+        with self._writing():
             parent.mkdir(parents=True, exist_ok=True)
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".part", dir=parent))
             os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
-        except OSError as exc:
-            raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
-        # SIGTERM cleans up as Ctrl-C does while the report is open.
-        self._sigterm = contextlib.ExitStack()  # close() restores the handler; a second does nothing
+        self._sigterm = contextlib.ExitStack()  # SIGTERM cleans up as Ctrl-C while open; close() restores
         self._sigterm.enter_context(files.terminate_as_interrupt())
         self._lines = [f"# {title}", ""]
         self._data: dict = {}
@@ -86,7 +80,7 @@ class Report:
     def figure(self, name: str, fig, *, data=None, caption: str = "") -> Path:
         """A matplotlib figure or PNG bytes as <name>.png, ``data`` under data.json[name]."""
         path = self._tmp / f"{name}.png"
-        try:
+        with self._writing():
             if isinstance(fig, bytes):
                 path.write_bytes(fig)
             else:
@@ -96,8 +90,6 @@ class Report:
                     fig.savefig(path, **SAVEFIG)
                 finally:
                     plt.close(fig)
-        except OSError as exc:  # a full disk: one line, and __exit__ removes the temporary
-            raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
         if data is not None:
             self.data(name, data)
         self._lines += [f"![{caption or name}]({name}.png)", ""]
@@ -105,17 +97,21 @@ class Report:
             self._lines += [f"*{caption}*", ""]
         return self.out_dir / f"{name}.png"
 
-    def finish(self) -> Path:
-        """Write report.md, data.json and the manifest, and put the folder in place."""
-        try:
-            (self._tmp / "report.md").write_text("\n".join(self._lines) + "\n", encoding="utf-8")
-            (self._tmp / "data.json").write_text(json.dumps(self._data, indent=1, allow_nan=False) + "\n",
-                                                 encoding="utf-8")
-            names = sorted(p.name for p in self._tmp.iterdir())
-            (self._tmp / MANIFEST).write_text(json.dumps({"written_by": "qc-mujoco", "files": names}, indent=1) + "\n",
-                                              encoding="utf-8")
+    @contextlib.contextmanager
+    def _writing(self):
+        try:  # a full disk: one line, and __exit__ removes the temporary
+            yield
         except OSError as exc:
             raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
+
+    def finish(self) -> Path:
+        """Write report.md, data.json and the manifest, and put the folder in place."""
+        with self._writing():
+            data = json.dumps(self._data, indent=1, allow_nan=False)
+            for name, text in ((MARKER, "\n".join(self._lines)), ("data.json", data)):
+                (self._tmp / name).write_text(text + "\n", encoding="utf-8")
+            manifest = {"written_by": "qc-mujoco", "files": sorted(p.name for p in self._tmp.iterdir())}
+            (self._tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
         try:
             _check_replaceable(self.out_dir)  # again: files may have appeared while the work ran
         except QcError as exc:
@@ -142,7 +138,7 @@ class Report:
             raise QcError(f"cannot put the report in place at {self.out_dir}: {os_reason(exc)}") from None
         self._done = True
         self._sigterm.close()
-        return self.out_dir / "report.md"
+        return self.out_dir / MARKER
 
 
 MARKER = "report.md"  # every report holds it
@@ -159,8 +155,8 @@ def _free_sibling(path: Path, tag: str, *, hidden: bool = False) -> Path:
 
 
 def _check_replaceable(path: Path) -> None:
-    """QcError unless ``path`` is absent, empty, or a report this module wrote holding exactly
-    the files its manifest lists (regular files, no links)."""
+    """QcError unless ``path`` is absent, empty, or a report holding exactly the regular files its
+    manifest lists."""
     if os.path.islink(path):
         raise QcError(f"refusing to replace {path}: it is a symbolic link; give a new folder")
     if not path.exists():
@@ -187,9 +183,8 @@ def _check_replaceable(path: Path) -> None:
 
 
 def check_out_dir(out_dir: str | os.PathLike) -> Path:
-    """The absolute report folder for ``out_dir``, checked before any work: new, empty or a
-    report this module wrote, never the working folder or one above it, its name leaving room
-    for the temporary names beside it, and a file creatable where it goes."""
+    """The absolute report folder for ``out_dir``, checked before any work: new, empty or a report,
+    not the working folder or above it, names short enough, a file creatable where it goes."""
     try:
         path = Path(os.path.abspath(out_dir))
     except OSError as exc:  # the working folder is gone
@@ -221,14 +216,16 @@ NAME_MAX_DEFAULT, PATH_MAX_DEFAULT = 255, 4096  # Linux's, where the file system
 LONGEST_FILE = "/.qc-mujoco-manifest.json"  # the longest name a report holds but its figures'
 
 
+def _pathconf(path: Path, name: str, default: int) -> int:
+    try:
+        return int(os.pathconf(existing_folder(path), name))
+    except (OSError, ValueError, AttributeError):
+        return default
+
+
 def _check_name_lengths(path: Path) -> None:
-    limits = []  # (longest file name, longest path) [bytes] on the file system where it would go
-    for name, default in (("PC_NAME_MAX", NAME_MAX_DEFAULT), ("PC_PATH_MAX", PATH_MAX_DEFAULT)):
-        try:
-            limits.append(int(os.pathconf(existing_folder(path), name)))
-        except (OSError, ValueError, AttributeError):
-            limits.append(default)
-    name_max, path_max = limits
+    name_max = _pathconf(path, "PC_NAME_MAX", NAME_MAX_DEFAULT)  # [bytes] where it would go
+    path_max = _pathconf(path, "PC_PATH_MAX", PATH_MAX_DEFAULT)
     for part in path.parts[1:]:
         if len(os.fsencode(part)) > name_max:
             raise QcError(f"cannot write the report to {_short(path)}: the name {_short(part)} is "
@@ -239,11 +236,10 @@ def _check_name_lengths(path: Path) -> None:
         raise QcError(f"cannot write the report to {_short(path)}: its name is {size} bytes long; a report "
                       f"folder's name may have at most {name_max - SIBLING_EXTRA_BYTES} here (the report is "
                       f"assembled beside it under a longer temporary name)")
-    total = len(os.fsencode(str(path))) + SIBLING_EXTRA_BYTES + len(LONGEST_FILE)
-    if total > path_max:
-        raise QcError(f"cannot write the report to {_short(path)}: the path is "
-                      f"{len(os.fsencode(str(path)))} bytes long, over the "
-                      f"{path_max - SIBLING_EXTRA_BYTES - len(LONGEST_FILE)} a report folder's path may have here")
+    size, room = len(os.fsencode(str(path))), path_max - SIBLING_EXTRA_BYTES - len(LONGEST_FILE)
+    if size > room:
+        raise QcError(f"cannot write the report to {_short(path)}: the path is {size} bytes long, over the "
+                      f"{room} a report folder's path may have here")
 
 
 SHORT_CHARS = 60  # names longer than this are cut in messages (a 4 kB path in one line reads badly)

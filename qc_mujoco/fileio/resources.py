@@ -5,9 +5,8 @@ Calibrated by peak RSS (resource.getrusage, EV, mujoco 4.1) of iso_road --speed 
 recording 200,000 and 500,000 steps peaked at 739 and 969 MB (590 MB + 0.77 kB a step); with
 the float64 recording --duration 10 wrote 27.7 MB (554 B a step) at 485 MB, --duration 40
 109.8 MB at 925 MB, --duration 100 273.9 MB (548 B a step) at 1509 MB: 0.93-1.08 kB a step
-while the recording is built. road_step --duration 20 wrote 7.6 MB (381 B a step). From the
-issue, 3,000,000 steps recorded peaked at 5.3 GB. The constants round each up: the estimate
-errs high.
+while the recording is built. road_step --duration 20 wrote 7.6 MB (381 B a step); 3,000,000
+steps recorded peaked at 5.3 GB. The constants round each up: the estimate errs high.
 """
 
 from __future__ import annotations
@@ -75,16 +74,10 @@ def check(est: Estimate, *, limit_gb: float = DEFAULT_LIMIT_GB, recording_dir: s
 
 
 def existing_folder(path: str | os.PathLike) -> Path:
-    """``path`` itself or its nearest ancestor that exists (where new files would go)."""
-    folder = Path(path)
-    while folder != folder.parent:
-        try:
-            if folder.exists():
-                break
-        except OSError:  # a name too long, a loop of links: its parent is asked instead
-            pass
-        folder = folder.parent
-    return folder
+    """``path`` itself or its nearest ancestor that exists (where new files would go); a name too
+    long or a loop of links counts as absent (os.path.exists)."""
+    chain = (Path(path), *Path(path).parents)
+    return next((p for p in chain if os.path.exists(p)), chain[-1])
 
 
 def check_free_space(path: str | os.PathLike, need_bytes: float, *, what: str, hint: str) -> None:

@@ -17,17 +17,11 @@ def to_dict(result: RunResult) -> dict:
     contact = fields_json(c.contact)
     if c.flights is not None:
         f = c.flights
-        contact.update({
-            "engine_flights": f.engine_flights, "reference_flights": f.reference_flights,
-            "missed_flights": f.missed_flights, "spurious_flights": f.spurious_flights,
-            "lift_off_time_error_s": f.lift_off_time_error_s,
-            "landing_time_error_s": f.landing_time_error_s,
-            "airborne_time_error_s": f.airborne_time_error_s,
-            "flight_time_tolerance_s": f.time_tolerance_s,
-            "late_flight_events": [{"event": w, "reference_s": at, "error_s": e, "tolerance_s": tol}
-                                   for w, at, e, tol in f.late_events],
-            "flights_agree": f.agree,
-        })
+        contact.update(fields_json(f, {"time_tolerance_s": "flight_time_tolerance_s", "agree": None,
+                                       "late_events": None, "graded_flights": None}))
+        contact["late_flight_events"] = [{"event": w, "reference_s": at, "error_s": e, "tolerance_s": tol}
+                                         for w, at, e, tol in f.late_events]
+        contact["flights_agree"] = f.agree
     lm = c.linear_model
     return to_json({
         "vehicle": result.vehicle,
@@ -135,8 +129,7 @@ def format_run(result: RunResult) -> str:
             f"  missed / spurious flights   {len(f.missed_flights)} / {len(f.spurious_flights)}",
             f"  lift-off / landing error    {milliseconds(f.lift_off_time_error_s)} / "
             f"{milliseconds(f.landing_time_error_s)} (tolerance {milliseconds(f.time_tolerance_s)} "
-            f"+ gap term); "
-            f"airborne time {milliseconds(f.airborne_time_error_s, '+.2f')}",
+            f"+ gap term); airborne time {milliseconds(f.airborne_time_error_s, '+.2f')}",
         ]
     else:
         lines.append(f"  linear tyre would pull      {'yes' if k.reference_predicts_lift_off else 'no'} "

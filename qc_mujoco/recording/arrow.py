@@ -1,10 +1,7 @@
-"""Rerun's arrays without pandas: a command that writes one recording and exits skips pandas.
-
-Rerun converts every value with ``pyarrow.array``, whose first call asks pyarrow's pandas shim
-whether pandas is installed, which imports it (0.3-0.5 s, a third of a default ``qc-mujoco
-run``). While :func:`pandas_hidden` is in force pandas cannot be imported, the shim records it
-absent, and the arrays are byte for byte the same. The shim keeps "absent" afterwards until a
-call that needs pandas imports it, so only the command line uses this (cli/run.py).
+"""Rerun's arrays without pandas: ``pyarrow.array``'s first call asks pyarrow's pandas shim
+whether pandas is installed, which imports it (0.3-0.5 s, a third of a default ``qc-mujoco run``).
+While :func:`pandas_hidden` is in force the shim records pandas absent; the arrays are byte for
+byte the same. The shim keeps "absent" afterwards, so only the command line uses it (cli/run.py).
 """
 
 from __future__ import annotations

@@ -22,11 +22,8 @@ HUB = "world/car/hub"  # the wheel body (unsprung mass): hub and axle
 TYRE = "world/car/tyre"  # centred on the tread (on the road plate when kinematic)
 AIRBORNE = "world/car/tyre/airborne"  # label shown while the tyre is off the road
 REFERENCE_AIRBORNE = "world/car/tyre/reference_airborne"  # label during the exact reference's flights
-SPRINGS = {  # each a unit zig-zag, moved to its lower end and stretched to its upper one
-    "seat": "world/car/springs/seat",
-    "suspension": "world/car/springs/suspension",
-    "tyre": "world/car/springs/tyre",
-}
+# Each spring a unit zig-zag, moved to its lower end and stretched to its upper one.
+SPRINGS = {name: f"world/car/springs/{name}" for name in ("seat", "suspension", "tyre")}
 CONTACT = "world/car/contact"  # the road's force on the tyre, from the contact point
 REPORT = "report"
 
@@ -68,8 +65,8 @@ SERIES_STYLE = {
     ERROR: (ERROR_COLOR, ENGINE_WIDTH),
 }
 
-# --- Geometry [m]: from the MJCF (sim.model.layout) but what is drawn only: an axle out of the
-# tyre on the viewer's side (-y) to the springs' line, so the tyre does not hide them, and the arrow.
+# --- Geometry [m] drawn only (the rest is sim.model.layout's): an axle out of the tyre on the
+# viewer's side (-y) to the springs' line, so the tyre does not hide them, and the arrow.
 AXLE_HALF_LENGTH, AXLE_RADIUS, CONTACT_Y = 0.3, 0.025, -0.2
 SPRING_COILS, SPRING_WIDTH = 6, 0.04  # zig-zags, their half width
 SPRING_LINE_POINTS = 2.0  # line width in UI points: unaffected by the spring's stretch
@@ -80,7 +77,6 @@ CAMERA_OFFSET, CAMERA_TARGET_Z = (0.9, -2.6, 1.0), 0.5  # eye from the tread cen
 TERRAIN_DEPTH = 0.3  # drawn below the profile's lowest point
 ROAD_PLATE_HALF = (1.0, TERRAIN_WIDTH / 2, 0.05)
 
-# The 3D scene's rate (plus every landing and lift-off): above a screen's 60 Hz; each moving part
-# costs ~30 bytes a row, so at 1 kHz the scene alone is ~5 MB for 10 s (measured: 1.0 MB at 200 Hz,
-# 0.5 at 100 Hz, uncompressed). The plots keep every sample.
+# The 3D scene's rate (plus every landing and lift-off): above a screen's 60 Hz; ~30 bytes a row
+# per moving part (measured for 10 s: 1.0 MB at 200 Hz, 0.5 at 100 Hz). The plots keep every sample.
 SCENE_RATE_HZ = 100.0

@@ -1,7 +1,6 @@
-"""The default layout: the 3D scene above the report on the left; on the right two tabs of plot
-grids, engine vs reference (each channel, the road input, the tyre load) and the errors. Each
-plot shows one entity ``plots/<channel>`` and of its series those it needs (SeriesLines'
-``visible_series``), named in its legend; colours and widths are the entity's own."""
+"""The default layout: the 3D scene above the report on the left; on the right tabs of plot grids,
+engine vs reference and the errors. Each plot shows one entity ``plots/<channel>`` and those of
+its series it needs (SeriesLines' ``visible_series``); colours and widths are the entity's own."""
 
 from __future__ import annotations
 

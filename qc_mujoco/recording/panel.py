@@ -1,7 +1,5 @@
-"""The report panel of a recording (markdown): the plain-text report ``qc-mujoco run`` prints
-(summary.format_run) in a code block, then scenario, parameters, error budget, MuJoCo warnings
-and provenance as tables from summary.to_dict. Wall-clock figures are left out, so that two
-identical runs give identical recordings."""
+"""The report panel of a recording (markdown): ``qc-mujoco run``'s report in a code block, then
+tables from summary.to_dict. Wall-clock figures are left out: identical runs, identical files."""
 
 from __future__ import annotations
 
@@ -13,8 +11,7 @@ from qc_mujoco.recording.entities import SCENE_RATE_HZ
 
 __all__ = ["WALL_CLOCK_KEYS", "report_markdown"]
 
-# Keys of summary.to_dict that hold wall-clock figures (left out of the recording): the
-# settings advice too, whose rungs carry their measured costs.
+# Keys of summary.to_dict holding wall-clock figures (the settings advice: its rungs' measured costs).
 WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s", "settings_advice")
 
 

@@ -1,9 +1,7 @@
-"""The 3D scene of a recording (z up, metres, the shipped MJCF's layout): the terrain extruded
-across y or the moving road plate; carriage, seat, body, hub and tyre as moving solids; the
-springs as zig-zags whose ends follow the bodies; the road's force on the tyre as an arrow from
-the contact point; a red tyre labelled "AIRBORNE" during the engine's graded flights
-(series.on_road) and "REFERENCE AIRBORNE" during the exact reference's. Recorded at the samples
-:func:`scene_rows` picks; shapes are static, their motion goes in as columns.
+"""The 3D scene of a recording (z up, metres, the MJCF's layout): terrain or the moving road
+plate; carriage, seat, body, hub and tyre; springs as zig-zags following the bodies; the road's
+force as an arrow from the contact point; "AIRBORNE" (a red tyre) and "REFERENCE AIRBORNE"
+labels during flights. Shapes are static; their motion goes in as columns at :func:`scene_rows`.
 """
 
 from __future__ import annotations
@@ -19,14 +17,14 @@ from qc_mujoco.recording.entities import (
     REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_AT, REFERENCE_AIRBORNE_COLOR, REFERENCE_AIRBORNE_LABEL, ROAD, ROAD_COLOR,
     ROAD_EDGE_COLOR, ROAD_PLATE_HALF, SCENE_RATE_HZ, SEAT, SEAT_COLOR, SPRING_COILS, SPRING_COLORS, SPRING_LINE_POINTS,
     SPRING_WIDTH, SPRINGS, TERRAIN, TERRAIN_DEPTH, TERRAIN_EDGE, TYRE, TYRE_AIRBORNE_COLOR, TYRE_COLOR, WORLD)
-from qc_mujoco.recording.series import changes, indexes, on_road, reference_flights
+from qc_mujoco.recording.series import changes, indexes, on_road, reference_airborne, reference_flights
 
 __all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
 
 def scene_rows(result) -> np.ndarray:
-    """Sorted sample indices of the scene: every sample thinned to SCENE_RATE_HZ, each where the
-    tread's contact or the graded flight state changes, and the last."""
+    """Sorted sample indices: thinned to SCENE_RATE_HZ, plus where the tread's contact or the
+    graded flight state changes, and the last."""
     n = result.t.size
     stride = max(1, int(round(1.0 / (SCENE_RATE_HZ * result.timestep))))
     switches = [changes(np.asarray(result.engine.in_contact, dtype=bool)), changes(on_road(result))]
@@ -116,9 +114,7 @@ def log_scene(rec, result) -> None:
     _log_label(rec, AIRBORNE, AIRBORNE_COLOR, AIRBORNE_AT, AIRBORNE_LABEL, t, rows, ~graded)
     flights = reference_flights(result)
     if flights is not None:
-        air = np.zeros(rows.size, dtype=bool)
-        for f in flights:  # from the first scene sample at or after a lift-off to the first after its landing
-            air |= (t[rows] >= f.lift_off_s) & (t[rows] < (np.inf if f.landing_s is None else f.landing_s))
+        air = reference_airborne(flights, t[rows])
         _log_label(rec, REFERENCE_AIRBORNE, REFERENCE_AIRBORNE_COLOR, REFERENCE_AIRBORNE_AT,
                    REFERENCE_AIRBORNE_LABEL, t, rows, air)
 
@@ -134,10 +130,9 @@ def _log_label(rec, path, color, at, label, t, rows, air) -> None:
 
 
 def _contact(result, rows, tyre_z):
-    """At ``rows`` (n,), tyre centres at ``tyre_z`` (n,): the contact point in the carriage frame
-    at y = CONTACT_Y (n, 3), the road's upward force [N] (n,) and whether they touch (n,).
-    Terrain: the profile point nearest the tread centre (exact for a sphere on a polyline) and
-    the engine's contact force; kinematic: the road and the tyre spring's total force."""
+    """At ``rows`` (n,), tyre centres ``tyre_z`` (n,): the contact point in the carriage frame at
+    y = CONTACT_Y (n, 3), the road's upward force [N] (n,) and whether they touch (n,). Terrain:
+    the profile point nearest the tread centre; kinematic: the road, the tyre spring's force."""
     eng, p = result.engine, result.params
     n = rows.size
     contact = np.zeros((n, 3))

@@ -1,14 +1,9 @@
-"""The time series of a recording, one entity per channel as Rerun's own convention logs them.
-
-``plots/<channel>`` holds Rerun's ``Scalars`` (float64), three instances a row: ``reference``,
-``engine`` and ``error`` (engine - reference), named and styled by a static ``SeriesLines``
-(entities.SERIES_STYLE), so that Rerun's default views plot them without the blueprint.
-``plots/road_input`` holds ``road`` and ``tread`` [m]; terrain runs' ``plots/tyre_load``
-``reference`` (static + dynamic tyre force) and ``engine`` (the contact force) [N]; runs whose
-reference gives its flights ``plots/airborne`` (1 while airborne, as steps). The reference
-comes first, so that the engine is drawn over it. Row k is sample k on ``sim_time``.
-Measured on a 10 s pothole at 1 kHz: 4.8 MB; one entity per series took 8.4 MB (Rerun adds
-~14 bytes per row per entity, and float64 noise does not compress).
+"""The time series of a recording, one entity per channel: ``plots/<channel>`` holds float64
+``Scalars``, instances ``reference``, ``engine``, ``error`` (engine - reference), named and styled
+by a static ``SeriesLines`` so that Rerun's default views plot them; ``plots/road_input``
+``road`` and ``tread`` [m]; terrain runs' ``plots/tyre_load`` [N]; ``plots/airborne`` (1 while
+airborne, as steps). Row k is sample k on ``sim_time``. Measured on a 10 s pothole at 1 kHz:
+4.8 MB; one entity per series took 8.4 MB (Rerun adds ~14 bytes per row per entity).
 """
 
 from __future__ import annotations
@@ -20,8 +15,8 @@ from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.recording.entities import (AIRBORNE_PLOT, ENGINE, ERROR, REFERENCE, ROAD_FIELD, ROAD_INPUT,
                                           SERIES_STYLE, STEP, TIME, TREAD_FIELD, TYRE_LOAD, plot_path)
 
-__all__ = ["airborne_steps", "changes", "channels", "indexes", "log_series", "on_road", "reference_flights",
-           "series_columns"]
+__all__ = ["airborne_steps", "changes", "channels", "indexes", "log_series", "on_road", "reference_airborne",
+           "reference_flights", "series_columns"]
 
 
 def channels(result) -> list[str]:
@@ -57,8 +52,8 @@ def indexes(t: np.ndarray, steps: np.ndarray | None = None) -> list[rr.TimeColum
 
 
 def _send(rec, path: str, idx, series: dict[str, np.ndarray], **style) -> None:
-    """``series`` (each (n,) float64) as the instances of Scalars rows at ``idx``, with a static
-    SeriesLines naming and styling them (entities.SERIES_STYLE; ``style``: more of its arguments)."""
+    """``series`` (each (n,) float64) as the instances of Scalars rows at ``idx``, named and styled
+    by a static SeriesLines (``style``: more of its arguments)."""
     lines = rr.SeriesLines(names=list(series), colors=[SERIES_STYLE[n][0] for n in series],
                            widths=[SERIES_STYLE[n][1] for n in series], **style)
     rec.log(path, lines, static=True, strict=True)
@@ -68,8 +63,7 @@ def _send(rec, path: str, idx, series: dict[str, np.ndarray], **style) -> None:
 
 def log_series(rec, result) -> None:
     """Log every series of :func:`series_columns`, then ``plots/airborne``."""
-    t = np.asarray(result.t, dtype=np.float64)
-    idx = indexes(t)  # sim_time only: a row per sample, so the row is the step
+    idx = indexes(result.t)  # sim_time only: a row per sample, so the row is the step
     for path, series in series_columns(result).items():
         _send(rec, path, idx, series)
     steps = airborne_steps(result)
@@ -85,6 +79,14 @@ def reference_flights(result):
     return None if flights is None else tuple(flights)
 
 
+def reference_airborne(flights, times: np.ndarray) -> np.ndarray:
+    """(m,) bool at ``times`` [s] (m,): from each lift-off up to its landing."""
+    air = np.zeros(times.size, dtype=bool)
+    for f in flights:
+        air |= (times >= f.lift_off_s) & (times < (np.inf if f.landing_s is None else f.landing_s))
+    return air
+
+
 def changes(state: np.ndarray, *, first: bool = False) -> np.ndarray:
     """Indices k >= 1 where ``state`` (n,) differs from state[k - 1] (with 0 first if ``first``)."""
     state = np.asarray(state)
@@ -93,15 +95,14 @@ def changes(state: np.ndarray, *, first: bool = False) -> np.ndarray:
 
 
 def on_road(result) -> np.ndarray:
-    """(N,) bool: the engine's tyre on the road as graded (RunResult.gap <= 0, its massless-tyre
-    equivalent), not the ringing tread's contact flag; the plot and the 3D label follow it."""
+    """(N,) bool: the engine's tyre on the road as graded (RunResult.gap <= 0), not the ringing
+    tread's contact flag; the plot and the 3D label follow it."""
     return np.asarray(result.gap) <= 0.0
 
 
 def airborne_steps(result):
     """``plots/airborne`` as (times [s] (m,), sample rows (m,), {series: (m,)}), or None where
-    neither side flies: a row at the first and last samples and wherever either side lands or
-    leaves (drawn StepAfter); the reference airborne from each lift-off up to its landing."""
+    neither side flies: rows at the first and last samples and where either side lands or leaves."""
     flights = reference_flights(result)
     touching = on_road(result)
     if flights is None or (not flights and touching.all()):
@@ -112,7 +113,5 @@ def airborne_steps(result):
     times = np.unique(np.concatenate([[t[0], t[-1]], engine_changes, np.asarray(ref_changes, dtype=np.float64)]))
     times = times[(times >= t[0]) & (times <= t[-1])]
     rows = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 1)  # the last sample at or before
-    ref = np.zeros(times.size)
-    for f in flights:
-        ref[(times >= f.lift_off_s) & (times < (np.inf if f.landing_s is None else f.landing_s))] = 1.0
-    return times, rows, {REFERENCE: ref, ENGINE: (~touching[rows]).astype(np.float64)}
+    return times, rows, {REFERENCE: reference_airborne(flights, times).astype(np.float64),
+                         ENGINE: (~touching[rows]).astype(np.float64)}

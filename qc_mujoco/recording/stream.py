@@ -1,7 +1,6 @@
-"""What a recording holds, logged in one sequence for a file and a viewer alike, under an id
-hashed from its content. Nothing depends on when or where it was written (no log_time, static
-``log`` calls, no default properties, no wall-clock numbers in the report), so two identical
-runs give recordings that ``rerun rrd compare`` finds equal."""
+"""What a recording holds, logged in one sequence for a file and a viewer, under an id hashed from
+its content. Nothing depends on when it was written (static ``log`` calls, no default
+properties, no wall-clock numbers): ``rerun rrd compare`` finds two identical runs' files equal."""
 
 from __future__ import annotations
 
@@ -39,10 +38,8 @@ def recording_id(result) -> str:
 
 
 def new_stream(result) -> rr.RecordingStream:
-    """A recording stream for ``result``, id from its content, no default properties."""
-    # send_properties=False: the default properties carry the wall-clock start time.
-    # batcher NEVER: every log call is its own chunk, sent in program order, so that two
-    # writes of one run hold the same chunks (the batcher merges by timing otherwise).
+    """A recording stream for ``result``, id from its content. No default properties (they carry
+    the start time); batcher NEVER: a chunk per log call in program order (else merged by timing)."""
     return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(result), send_properties=False,
                               batcher_config=rr.ChunkBatcherConfig.NEVER())
 

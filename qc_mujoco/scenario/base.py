@@ -1,6 +1,5 @@
-"""The :class:`Scenario` and its sampled :class:`Inputs`, a scenario's :class:`Builder` (an
-entry of the registry ``scenarios.BUILDERS``) and the limits the checks apply. It imports no
-scenario module, so that ``scenarios`` and ``road`` each build on it one way."""
+"""The :class:`Scenario`, its sampled :class:`Inputs`, a registry entry :class:`Builder` and the
+limits the checks apply. Imports no scenario module, so ``scenarios`` and ``road`` build on it."""
 
 from __future__ import annotations
 
@@ -14,25 +13,22 @@ from qc_mujoco import arguments
 from qc_mujoco.scenario import terrain
 from qc_mujoco.errors import QcError
 
-# NRMSE tolerances (a 'pass' when every displacement is within). Kinematic and force runs
-# measure integration error alone: 1% of the response's range, which a sound integrator at a
-# sensible step meets by orders of magnitude. Terrain runs add contact: the issue's 2%.
+# NRMSE tolerances (a pass: every displacement within). Kinematic and force runs measure
+# integration error alone (1%, met by orders of magnitude); terrain adds contact: the issue's 2%.
 TOLERANCE_KINEMATIC = 0.01
 TOLERANCE_TERRAIN = 0.02
 
 LEAD_S = 0.5  # s of flat road before the wheel reaches a terrain feature
 MAX_DURATION_S = 600.0
 MAX_STEPS = 10_000_000  # ~1 GB of state history; 10 s at 1 MHz
-# The smallest inputs graded: round-off of ~1 m positions and ~3e3 N loads is ~2e-16 m and
-# ~7e-13 N, and NRMSE of a smaller signal measures it (--height 1e-300 gave 3e285%). At 1 um
-# and 1 mN round-off is below 1e-9 of the signal, seven orders under the 1% tolerance.
+# The smallest inputs graded: round-off of ~1 m positions and ~3e3 N loads is ~2e-16 m, ~7e-13 N
+# (--height 1e-300 gave 3e285%); at 1 um and 1 mN it is below 1e-9 of the signal.
 SIGNAL_FLOOR_M = 1e-6
 SIGNAL_FLOOR_N = 1e-3
-# A contact normal further than this from vertical is a wall the tread cannot climb: where a
-# sharp pothole edge half a wheel radius deep meets the wheel (cos = 1/2), applied to any road
-# as the slope of the wheel centre's path.
+# A contact normal further than this from vertical is a wall the tread cannot climb: a sharp
+# edge half a wheel radius deep (cos = 1/2), applied to any road as the wheel centre's slope.
 MAX_CONTACT_ANGLE_DEG = 60.0
-RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scenarios._road_extent)
+RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scenarios._feature)
 
 
 def check_timestep(timestep) -> float:
@@ -59,11 +55,9 @@ KINEMATIC_ROADS: dict[str, Callable[[dict, np.ndarray], np.ndarray]] = {
 
 @dataclass(frozen=True)
 class Scenario:
-    """One scenario, defaults filled in: ``kind`` 'kinematic', 'force' or 'terrain';
-    ``duration`` [s]; ``options`` its own settings in SI units; ``tolerance`` the NRMSE bound;
-    ``speed`` [m/s], ``profile``, ``representation`` ('boxes' or 'heightfield') and
-    ``feature_start`` [m] for terrain; ``timestep`` [s] and ``integrator`` the defaults runs
-    use unless told otherwise (scenario.defaults)."""
+    """One scenario, defaults filled in: ``kind`` 'kinematic', 'force' or 'terrain'; ``duration``
+    [s]; ``options`` in SI units; ``tolerance`` the NRMSE bound; for terrain ``speed`` [m/s],
+    ``profile``, ``representation`` and ``feature_start`` [m]; default ``timestep`` [s], ``integrator``."""
 
     name: str
     kind: str
@@ -84,8 +78,8 @@ class Scenario:
 
     @property
     def hold(self) -> str:
-        """How the road input is held between samples on both sides: the mocap road is constant
-        over each step ('zoh'); terrain is sampled finely enough to be linear between ('foh')."""
+        """The road input's hold: the mocap road is constant over each step ('zoh'); terrain is
+        sampled finely enough to be linear between samples ('foh')."""
         return "foh" if self.kind == "terrain" else "zoh"
 
     def steps(self, timestep: float) -> int:
@@ -104,8 +98,7 @@ class Scenario:
         return np.arange(self.steps(timestep) + 1) * timestep
 
     def start_x(self, radius: float) -> float:
-        """Where the tread centre starts [m]: LEAD_S before the feature, and at least a wheel
-        radius plus 0.1 m before it, on the flat road."""
+        """The tread centre's start [m]: LEAD_S, and at least radius + 0.1 m, before the feature."""
         return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
 
     def inputs(self, t: np.ndarray, radius: float) -> Inputs:
@@ -133,9 +126,8 @@ class Inputs:
 
 @dataclass(frozen=True)
 class Builder:
-    """A registry entry: ``options`` the keywords of scenarios.make it takes besides duration
-    and tolerance; ``make(duration=, tolerance=, **options)`` (those two checked already, None
-    for the default); ``check_wheel(scenario, radius [m])`` its own geometry checks, if any."""
+    """A registry entry: ``options`` the keywords of scenarios.make it takes besides duration and
+    tolerance (checked already, None for the default); ``check_wheel(scenario, radius [m])``."""
 
     name: str
     options: tuple

@@ -1,18 +1,16 @@
 """The default engine setting of each scenario: the cheapest setting measured to stay right.
 
-Chosen by ``benchmarks/defaults_map.py`` (mujoco 4.1.0, 2 cores): Euler, implicitfast and RK4
-at 2 ms down to 31.25 us graded against the exact contact reference on a map of 99 terrain
-cells (ICE and EV; potholes, bumps, ISO 8608 classes A-E, a road file). Each family's rule was
-fitted on half its cells and checked on the other half (the bump's on all 24: see the README).
-At these defaults the worst displacement NRMSE is 0.81% (target: half the 2% tolerance), no
-flight is missed, and MuJoCo costs 0.33x the previous defaults (RK4 at 0.25 ms / 0.2 ms).
-Euler: over a feature the error is the contact's, second order in the step for every
-integrator; RK4 is no more accurate there and costs about 3.5x per step.
+Chosen by ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to
+31.25 us graded against the exact contact reference on 99 terrain cells (ICE and EV; potholes,
+bumps, ISO 8608 classes A-E, a road file), each rule fitted on half its family's cells and
+checked on the other half (the bump's on all 24). Worst displacement NRMSE 0.81% (target: half
+the 2% tolerance), no flight missed, MuJoCo at 0.33x the cost of RK4 at 0.25 ms / 0.2 ms. Euler:
+over a feature the error is the contact's, second order in the step for every integrator; RK4
+is no more accurate there and costs about 3.5x per step.
 
-dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height
-the wheel follows into or over the feature [m], T the time it takes to cross it (its length, or
-a sampled road's spacing, over the speed) [s], v the speed. Kinematic and force scenarios keep
-RK4 at their own step (integration error alone, where RK4's fourth order pays).
+dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height the
+wheel follows [m], T the time to cross the feature (or a sampled road's spacing) [s], v the
+speed. Kinematic and force scenarios keep RK4 at their own step (RK4's fourth order pays there).
 """
 
 from __future__ import annotations
@@ -39,9 +37,8 @@ STEP_RULES = {
 
 
 def feature_height_and_transit(scenario: Scenario) -> tuple[float, float]:
-    """(h [m], T [s]) of a terrain scenario. A pothole narrower than the wheel gives how far a
-    wheel of RADIUS_MAX (the smallest sink, so the smallest step) sinks into it; a sampled
-    road the standard deviation of its height past the lead-in and its spacing over the speed."""
+    """(h [m], T [s]) of a terrain scenario: for a narrow pothole how far a wheel of RADIUS_MAX sinks
+    (the smallest sink and step); for a sampled road the std of its height and its spacing / v."""
     o, v = scenario.options, scenario.speed
     if scenario.name == "pothole":
         half = o["length"] / 2

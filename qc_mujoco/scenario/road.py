@@ -1,12 +1,9 @@
-"""The ``road`` scenario: the quarter car over a measured road profile read from a file
-(qc_mujoco.scenario.roadfile), the reference given its rolling-wheel input as for any terrain.
+"""The ``road`` scenario: the quarter car over a road profile from a file (scenario.roadfile).
 
-The car starts on a flat lead-in at the first sample's height and by default drives until its
-wheel reaches the file's end. The geometry MuJoCo gets is moved so that the file starts at
-x = 0 (the car's rest position is then on the lead-in, and the geometry keeps full float
-precision near the origin); the file's own first distance (a chainage of 730 m, 12 km) is the
-option ``road_start``, so that messages give distances as in the file. Built by
-``scenarios.make("road", road=FILE, ...)`` through :data:`BUILDER`; builds on base alone.
+The car starts on a flat lead-in at the first sample's height and by default drives to the
+file's end. The geometry is moved so that the file starts at x = 0 (full float precision near
+the origin); the file's first distance (a chainage of 730 m, 12 km) is the option
+``road_start``, so that messages give distances as in the file.
 """
 
 from __future__ import annotations
@@ -32,12 +29,11 @@ END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-
 
 
 def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=None, representation=None) -> Scenario:
-    """The road scenario over the file ``road``; ``road_offset`` [m] for OpenCRG, ``speed``
-    [m/s] and ``duration`` [s] checked here, ``tolerance`` and ``representation`` already.
-    A distance d along the scenario's profile is d + road_start in the file."""
+    """The road scenario over the file ``road`` (``road_offset`` [m] for OpenCRG); ``tolerance``
+    and ``representation`` are checked already. Profile distance d is d + road_start in the file."""
     if road is None:
         raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
-    road = roadfile.load(road, offset=road_offset)  # the file name -> the file
+    road = roadfile.load(road, offset=road_offset)
     v = number("speed", DEFAULT_SPEED if speed is None else speed, "m/s", lo=0, hi=60)
     terrain.check_no_zero_width_spike(road.profile, what=f"road file {road.path!r}")  # distances as in the file
     x = road.profile.x - road.start  # the file's first sample at x = 0 (a uniform grid stays one)
@@ -66,17 +62,15 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
         duration = min(duration, MAX_DURATION_S)
     else:
         duration = number("duration", duration, "s", lo=0, hi=MAX_DURATION_S)
-    options = {"road": road.path, "speed": v}
-    if road.format == "crg":
-        options["road_offset"] = road.offset
-    options["road_start"] = road.start
+    crg = {"road_offset": road.offset} if road.format == "crg" else {}
+    options = {"road": road.path, "speed": v, **crg, "road_start": road.start}
     return defaults.with_default_setting(Scenario("road", "terrain", duration, options, tolerance or TOLERANCE_TERRAIN,
                                                   speed=v, profile=profile, representation=rep))
 
 
 def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
-    """Refuse, before allocating them, more terrain samples (the file's and, on a uniform grid,
-    the lead-in's) than the --max-memory budget holds (resources.ROAD_BYTES_PER_SAMPLE each)."""
+    """Refuse, before allocating them, more terrain samples (the file's and a uniform lead-in's)
+    than the --max-memory budget holds."""
     n = profile.x.size
     extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
     need = resources.ROAD_BYTES_PER_SAMPLE * (n + extra)
@@ -101,8 +95,8 @@ def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """For a wheel of ``radius`` [m]: the profile covers the run, and nowhere is a wall the
-    tread cannot climb (contact normal over MAX_CONTACT_ANGLE_DEG from vertical)."""
+    """For a wheel of ``radius`` [m]: the profile covers the run, and has no wall the tread cannot
+    climb (contact normal over MAX_CONTACT_ANGLE_DEG from vertical)."""
     path = scenario.options["road"]
     start_in_file = scenario.options.get("road_start", 0.0)  # file distance = profile x + this
     start = scenario.start_x(radius)
@@ -121,12 +115,12 @@ def check_wheel(scenario: Scenario, radius: float) -> None:
     zc = terrain.wheel_centre_height(scenario.profile, xq, radius)
     slope = np.abs(np.diff(zc)) / step
     k = int(np.argmax(slope))
-    limit = math.tan(math.radians(MAX_CONTACT_ANGLE_DEG))
-    if slope[k] > limit:
+    if slope[k] > math.tan(math.radians(MAX_CONTACT_ANGLE_DEG)):
         angle = math.degrees(math.atan(slope[k]))
-        raise QcError(f"road file {path!r} has a wall near distance {xq[k] + start_in_file:.3f} m that a wheel of radius {radius:g} m "
-                      f"meets {angle:.0f} degrees from vertical (at most {MAX_CONTACT_ANGLE_DEG:g}, as at a "
-                      f"step of half the wheel radius, {radius / 2:g} m): the tread cannot climb it")
+        raise QcError(f"road file {path!r} has a wall near distance {xq[k] + start_in_file:.3f} m that a "
+                      f"wheel of radius {radius:g} m meets {angle:.0f} degrees from vertical (at most "
+                      f"{MAX_CONTACT_ANGLE_DEG:g}, as at a step of half the wheel radius, {radius / 2:g} m): "
+                      f"the tread cannot climb it")
 
 
 BUILDER = Builder("road", ("road", "road_offset", "speed", "representation"), make, check_wheel)

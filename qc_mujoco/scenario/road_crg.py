@@ -1,12 +1,9 @@
-"""OpenCRG road files (any encoding: KRBI, KDBI, LRFI, LDFI) read into a long section by ASAM's
-C API through ``pycrg``: along the reference line or ``offset`` metres left of it (negative:
-right), at the file's u increment, distances the file's u, modifiers applied, heights with the
-reference line's own elevation. Refused in one line before the C library allocates for it: a
-header that cannot describe a road (increment not > 0, start or end not finite, end before
-start); data that do not cover what the header declares (truncated, END_U = 1e9 over 22 m); a
-hole (NaN) on the long section driven, read before the NaN modifier fills it; anything the
-library refuses, in its own words. What the C code prints to stderr is captured at the file
-descriptor and never reaches the user raw.
+"""OpenCRG road files (KRBI, KDBI, LRFI, LDFI) read into a long section by ASAM's C API
+(``pycrg``): ``offset`` metres left of the reference line, at the file's u increment, modifiers
+applied. Refused in one line before the C library allocates for it: a header that cannot
+describe a road; data not covering what the header declares (END_U = 1e9 over 22 m); a hole
+(NaN) on the long section driven (read before the NaN modifier fills it); anything the library
+refuses, in its own words. What the C code prints to stderr is captured, never shown raw.
 """
 
 from __future__ import annotations
@@ -38,16 +35,7 @@ def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float
     if not math.isfinite(offset):
         raise QcError(f"road_offset must be a finite number [m], got {offset:g}")
     declared = _check_header(name, size)
-    failure = None
-    with _quiet() as noise:
-        try:
-            ds = pycrg.DataSet.open(name, apply_modifiers=False, check=True)
-        except pycrg.OpenCRGError as exc:
-            failure = exc
-        except OSError as exc:
-            raise QcError(f"cannot read road file {name!r}: {exc.strerror or exc}") from None
-    if failure is not None:  # said once the C library's own lines are in
-        raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(failure, noise)}") from None
+    ds, noise = _call(name, lambda: pycrg.DataSet.open(name, apply_modifiers=False, check=True))
     try:
         u0, u1 = ds.u_range()
         du, _ = ds.increments()
@@ -57,13 +45,7 @@ def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float
             raise QcError(f"road_offset {offset:g} m is outside the road in {name!r}: it spans {v_right:g} to "
                           f"{v_left:g} m across its reference line (positive: left)")
         _check_holes(name, ds.grid(), offset)  # the data as stored, before any NaN modifier
-        with _quiet() as more:
-            try:
-                ds.modifiers_apply()
-            except pycrg.OpenCRGError as exc:
-                failure = exc
-        if failure is not None:
-            raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(failure, more)}") from None
+        _call(name, ds.modifiers_apply)
         u0, u1 = ds.u_range()
         n = int(round((u1 - u0) / du)) + 1
         if n < 2:
@@ -87,14 +69,32 @@ def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float
     return terrain.sampled(u, z - start, name=label), offset, start
 
 
+def _call(name: str, fn):
+    """(fn(), the lines OpenCRG said meanwhile); its refusal a QcError in its own words (said
+    once the C library's own lines are in)."""
+    import pycrg
+
+    failure = None
+    with _quiet() as noise:
+        try:
+            value = fn()
+        except pycrg.OpenCRGError as exc:
+            failure = exc
+        except OSError as exc:
+            raise QcError(f"cannot read road file {name!r}: {exc.strerror or exc}") from None
+    if failure is not None:
+        raise QcError(f"cannot read OpenCRG road file {name!r}: {_crg_reason(failure, noise)}") from None
+    return value, noise
+
+
 def _number(road: dict, key: str) -> float | None:
     value = road.get(key)
     return None if value is None else math.nan if isinstance(value, str) else float(value)
 
 
 def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
-    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves them
-    to the data), checked before the C library reads the data, which it allocates for as held."""
+    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves them to
+    the data), checked before the C library allocates for the data."""
     from pycrg.header import read_header
 
     try:
@@ -136,8 +136,8 @@ def _check_held(name, declared, u0, u1, du, noise, size) -> None:
 
 
 def _check_holes(name: str, grid, offset: float) -> None:
-    """QcError at the first NaN on the long sections the height at ``offset`` [m] is
-    interpolated from (one, or the two either side)."""
+    """QcError at the first NaN on the long sections (one, or two) the height at ``offset`` [m]
+    is interpolated from."""
     v, z = np.asarray(grid.v), np.asarray(grid.z)
     j = int(np.clip(np.searchsorted(v, offset, side="right") - 1, 0, v.size - 1))
     columns = [j]
@@ -159,8 +159,8 @@ def _check_holes(name: str, grid, offset: float) -> None:
 
 @contextlib.contextmanager
 def _quiet():
-    """The lines OpenCRG says while active: its pycrg messages and what its C code prints to
-    file descriptor 2 (into a temporary file, never the user's terminal)."""
+    """The lines OpenCRG says while active: pycrg's messages and what its C code prints to file
+    descriptor 2 (into a temporary file)."""
     import pycrg
 
     lines: list[str] = []

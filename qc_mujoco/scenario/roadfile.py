@@ -1,13 +1,8 @@
-"""Measured road profiles from files, CSV or OpenCRG, read into a terrain.Profile.
-
-- CSV: distance along the road [m] and height [m], separated by a comma, semicolon, tab or
-  spaces, an optional header line, '#' comments; a repeated distance is a vertical step.
-- OpenCRG (``.crg``, ASAM's road-surface standard): :mod:`qc_mujoco.scenario.road_crg`.
-
-Distances stay as in the file (a chainage may start anywhere); heights are relative to the
-first sample, the level of the flat lead-in. Every problem (missing, not a regular file,
-empty, larger than the memory allowed, not two columns, decreasing distances, holes, too few
-samples) is a one-line QcError naming the file and, where it applies, the line.
+"""Measured road profiles from files read into a terrain.Profile: CSV (distance [m] and height
+[m] separated by a comma, semicolon, tab or spaces, an optional header line, '#' comments; a
+repeated distance is a vertical step) or OpenCRG (``.crg``: scenario.road_crg). Distances stay
+as in the file; heights are relative to the first sample. Every problem is a one-line QcError
+naming the file and, where it applies, the line.
 """
 
 from __future__ import annotations
@@ -35,9 +30,8 @@ _SPLIT = re.compile(r"\s*[,;\t]\s*|\s+")
 
 @dataclass(frozen=True)
 class RoadFile:
-    """A road profile read from a file: ``profile`` distances as in the file (u for OpenCRG)
-    [m], heights relative to the first sample; ``format`` 'csv' or 'crg'; ``offset`` [m] left
-    of the reference line (0 for CSV); ``start_height`` the first height as stated [m]."""
+    """``profile`` as in the file (u for OpenCRG) [m]; ``format`` 'csv' or 'crg'; ``offset`` [m]
+    left of the reference line (0 for CSV); ``start_height`` the first height as stated [m]."""
 
     profile: terrain.Profile
     path: str
@@ -57,8 +51,8 @@ class RoadFile:
 
 
 def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
-    """The road in ``path`` (OpenCRG for a ``.crg`` name or a first byte '$', else CSV);
-    ``offset`` [m] for OpenCRG only. Only a regular file is read, its size checked first."""
+    """The road in ``path`` (OpenCRG for a ``.crg`` name or a first byte '$', else CSV); ``offset``
+    [m] for OpenCRG only. Only a regular file is read, its size checked first."""
     name = os.fspath(path)
     if name == "":
         raise QcError("the road file name is empty; give a .csv or .crg file")
@@ -105,8 +99,8 @@ MAX_LINE_BYTES = 4096  # no line of two numbers (or a header, or a comment) is l
 
 
 def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Both columns by NumPy's C reader, for a file whose comment and header lines come first,
-    one separator, every value finite and in order; else (None, None)."""
+    """Both columns by NumPy's C reader, for a file with comment and header lines first, one
+    separator, every value finite and in order; else (None, None)."""
     try:
         head = data[:HEAD_BYTES].decode("utf-8").splitlines()
     except UnicodeDecodeError:
@@ -119,9 +113,8 @@ def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
         if not text or text.startswith("#"):
             skip += 1
             continue
-        fields = _SPLIT.split(text)
-        if header and all(_float(f) is None and not _is_hole(f) for f in fields):
-            skip, header = skip + 1, False  # names, not numbers ("distance [m], height [m]")
+        if header and _is_header(_SPLIT.split(text)):
+            skip, header = skip + 1, False
             continue
         line = text
         break
@@ -159,11 +152,11 @@ def _parse_checked(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray]:
             if not line or line.startswith("#"):
                 continue
             fields = _SPLIT.split(line)
-            values = [_float(f) for f in fields]
             if first:
                 first = False
-                if all(v is None and not _is_hole(f) for f, v in zip(fields, values)):
-                    continue  # a header line
+                if _is_header(fields):
+                    continue
+            values = [_float(f) for f in fields]
             where = f"{WHAT} {name!r}, line {number}"
             if len(fields) != 2:
                 raise QcError(f"{where}: expected {CSV_EXPECTED}; got {len(fields)} column(s): {line[:60]!r}")
@@ -189,6 +182,11 @@ def _float(field: str) -> float | None:
         return float(field)
     except ValueError:
         return None
+
+
+def _is_header(fields: list[str]) -> bool:
+    """Names, not numbers ("distance [m], height [m]")."""
+    return all(_float(f) is None and not _is_hole(f) for f in fields)
 
 
 def _is_hole(field: str) -> bool:

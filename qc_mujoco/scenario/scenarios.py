@@ -1,14 +1,9 @@
-"""Scenario definitions: :func:`make` builds a :class:`~qc_mujoco.scenario.base.Scenario` by
-name through the registry :data:`BUILDERS`, checking every value. Three kinds:
-
-- kinematic road (``road_step``, ``sine``, ``chirp``): the road moved under the tyre spring
-  (a mocap body, held over each step), no contact: any error is the integrator's;
-- force steps (``force_step``) on the seat, body or wheel, on a flat kinematic road;
-- terrain (``pothole``, ``bump``, ``iso_road``, ``road``): the tread driven over MuJoCo
-  geometry at a held speed, the reference given the rolling-wheel input of the same geometry.
-
-Inputs the comparison cannot grade are refused before any work: :func:`check_wheel`,
-:func:`check_tyre` and the signal floors (base.SIGNAL_FLOOR_M and SIGNAL_FLOOR_N).
+"""Scenario definitions: :func:`make` builds a Scenario by name through the registry
+:data:`BUILDERS`, checking every value. Kinematic roads (``road_step``, ``sine``, ``chirp``: a
+mocap road under the tyre spring, no contact, any error is the integrator's); ``force_step`` on
+the seat, body or wheel; terrain (``pothole``, ``bump``, ``iso_road``, ``road``: the tread driven
+over MuJoCo geometry, the reference given the same geometry's rolling-wheel input). What cannot
+be graded is refused before any work (:func:`check_wheel`, :func:`check_tyre`, signal floors).
 """
 
 from __future__ import annotations
@@ -23,8 +18,8 @@ from qc_mujoco.arguments import number
 from qc_mujoco.scenario import defaults, road as road_scenario, terrain
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.scenario.base import (  # noqa: F401 - Inputs, MAX_STEPS: re-exported
-    LEAD_S, MAX_DURATION_S, MAX_STEPS, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N, TOLERANCE_KINEMATIC, TOLERANCE_TERRAIN,
-    Builder, Inputs, Scenario)
+    LEAD_S, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N, TOLERANCE_KINEMATIC,
+    TOLERANCE_TERRAIN, Builder, Inputs, Scenario)
 
 TARGETS = ("seat", "body", "wheel")
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
@@ -33,9 +28,8 @@ REPRESENTATIONS = ("boxes", "heightfield")
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """Refuse what the geometry cannot take with a wheel of ``radius`` [m]: a kinematic road
-    moving more than half the radius (the tyre spring, as long as the radius, would approach
-    turning over), and the scenario's own checks (Builder.check_wheel)."""
+    """Refuse what a wheel of ``radius`` [m] cannot take: a kinematic road moving more than half
+    the radius (the tyre spring, as long as it, nears turning over), and Builder.check_wheel."""
     o, limit = scenario.options, 0.5 * radius
     for key in ("height", "amplitude"):
         if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
@@ -54,9 +48,8 @@ def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
 
 
 def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
-    """Refuse a run whose tyre the linear reference (one run at ``timestep`` [s]) predicts
-    compressed beyond the wheel radius: the rim on the road, the tyre tendon's length towards
-    zero, where its force turns round (``--target wheel --force=-4e4`` reported a 276% error)."""
+    """Refuse a run whose tyre the linear reference (at ``timestep`` [s]) compresses beyond the
+    wheel radius: the tendon's force turns round there (``--target wheel --force=-4e4``: 276%)."""
     import linear_ref
 
     dt = scenario.timestep if timestep is None else timestep
@@ -73,19 +66,13 @@ def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> 
             f"and the tyre spring turned inside out; use a smaller force or road height")
 
 
-def _road_extent(start: float, end: float, speed: float, duration: float, radius_max: float = 0.5):
-    """Road from well before the start to well past where the wheel gets to."""
-    return start - 2.0 - radius_max, max(end, start + speed * duration) + 2.0 + radius_max
-
-
 def make(name: str, *, speed: float | None = None, depth: float | None = None, length: float | None = None,
          height: float | None = None, target: str | None = None, force: float | None = None,
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
          seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
-    """Build scenario ``name`` with its defaults; options that do not apply must be None.
-    Numbers are real numbers (never bool or str), ``seed`` whole, ``target``, ``representation``
-    and ``road_class`` names, ``road`` a path (qc_mujoco.arguments); else a QcError naming it."""
+    """Build scenario ``name`` with its defaults; options that do not apply must be None. Numbers
+    real (never bool or str), ``seed`` whole, ``road`` a path; else a QcError naming it."""
     name = arguments.name("scenario", name, SCENARIOS)
     given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
                  frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
@@ -154,11 +141,13 @@ def _bump(*, speed, height, length, representation, duration, tolerance) -> Scen
 
 
 def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scenario:
-    """A terrain feature ``feature`` [m] long at ``v`` [m/s]; ``profile(x_min=, x_max=)`` its road."""
+    """A terrain feature ``feature`` [m] long at ``v`` [m/s]; ``profile(x_min=, x_max=)`` its road,
+    from well before the start to well past where the wheel gets to."""
     dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
     if v * dur > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
-    x_min, x_max = _road_extent(-max(LEAD_S * v, 0.6), feature, v, dur)
+    start = -max(LEAD_S * v, 0.6)
+    x_min, x_max = start - 2.0 - RADIUS_MAX, max(feature, start + v * dur) + 2.0 + RADIUS_MAX
     return defaults.with_default_setting(Scenario(name, "terrain", dur, opts, tolerance or TOLERANCE_TERRAIN, speed=v,
                                                   profile=profile(x_min=x_min, x_max=x_max), representation=rep))
 
@@ -179,8 +168,7 @@ def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
     length = lead_in + ISO_ROAD_TAPER_M + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
-    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m), and a 0.3 m wheel bridges
-    # everything shorter; a finer grid costs more per step for no change.
+    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m); a 0.3 m wheel bridges anything shorter.
     try:
         road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in,
                                      taper=ISO_ROAD_TAPER_M)

@@ -1,11 +1,9 @@
 """Road profiles, and the road input the linear reference receives from them.
 
-A road is a piecewise-linear profile z(x) [m], extruded across y, x non-decreasing (two
-vertices at one x make a vertical wall, as at a sharp pothole edge); z = 0 before any feature.
-qc_mujoco.sim.model turns it into MuJoCo boxes or a heightfield (exactly the same polyline);
-:func:`road_input` into the reference's road displacement: the path of the lowest point of a
-wheel of radius R rolling over it (the envelope of circles of radius R, minus R). A wheel
-pivots on a sharp corner, as the engine's tread sphere does.
+A road is a piecewise-linear profile z(x) [m] extruded across y, x non-decreasing (two vertices
+at one x make a vertical wall); z = 0 before any feature. sim.model makes MuJoCo boxes or a
+heightfield of the same polyline; :func:`road_input` the path of the lowest point of a wheel of
+radius R rolling over it (the envelope of circles of radius R, minus R), pivoting on corners.
 """
 
 from __future__ import annotations
@@ -53,19 +51,22 @@ def flat(x_min: float, x_max: float) -> Profile:
     return Profile(np.array([x_min, x_max]), np.zeros(2), name="flat road")
 
 
+def _check_inside(what: str, start: float, end: float, x_min: float, x_max: float) -> None:
+    if not x_min < start or not end < x_max:
+        raise QcError(f"{what} [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
+
+
 def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp: float = 0.0,
             x_min: float = -10.0, x_max: float = 10.0) -> Profile:
-    """Flat road, an edge down, a flat bottom ``depth`` [m] deep, an edge up: ``start`` the
-    leading edge, ``length`` the opening at road level, ``ramp`` each edge's horizontal run
-    (0: vertical walls), ``x_min``/``x_max`` the road's extent [m]."""
+    """Flat road, an edge down, a flat bottom ``depth`` [m] deep, an edge up: ``start`` the leading
+    edge, ``length`` the opening at road level, ``ramp`` each edge's run (0: vertical walls) [m]."""
     depth = number("depth", depth, "m", lo=0)
     length = number("length", length, "m", lo=0)
     ramp = number("ramp", ramp, "m", lo=0, lo_open=False)
     if 2 * ramp >= length:
         raise QcError(f"ramp must be below half the pothole length ({length / 2} m), got {ramp}")
     end = start + length
-    if not x_min < start or not end < x_max:
-        raise QcError(f"pothole [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
+    _check_inside("pothole", start, end, x_min, x_max)
     x = [x_min, start, start + ramp, end - ramp, end, x_max]
     z = [0.0, 0.0, -depth, -depth, 0.0, 0.0]
     return Profile(np.array(x), np.array(z), name=f"pothole depth {depth:g} m, length {length:g} m, ramp {ramp:g} m")
@@ -73,33 +74,29 @@ def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp
 
 def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segment: float = 0.01,
          x_min: float = -10.0, x_max: float = 10.0, uniform: bool = False) -> Profile:
-    """A speed hump z = h/2 (1 - cos(2 pi (x - start) / length)) (smooth, zero slope at its
-    ends) as straight segments of about ``segment`` [m], the same polyline on both sides.
-    ``uniform``: the whole road on one grid of that spacing (a heightfield), ends on nodes."""
+    """A speed hump z = h/2 (1 - cos(2 pi (x - start) / length)) (zero slope at its ends) as
+    segments of about ``segment`` [m]; ``uniform``: the whole road on one grid (a heightfield)."""
     height = number("height", height, "m", lo=0)
     length = number("length", length, "m", lo=0)
     segment = number("segment", segment, "m", lo=0)
     end = start + length
-    if not x_min < start or not end < x_max:
-        raise QcError(f"bump [{start}, {end}] m must lie inside the road [{x_min}, {x_max}] m")
+    _check_inside("bump", start, end, x_min, x_max)
     name = f"cosine bump height {height:g} m, length {length:g} m"
     n = max(int(np.ceil(length / segment)), 4)
     if uniform:
         step = length / n
         x = start + step * np.arange(np.floor((x_min - start) / step), np.ceil((x_max - start) / step) + 1)
-        inside = (x >= start) & (x <= end)
-        z = np.where(inside, 0.5 * height * (1.0 - np.cos(2.0 * np.pi * (x - start) / length)), 0.0)
-        return Profile(x, z, name=name, uniform=True)
-    xs = np.linspace(start, end, n + 1)
-    zs = 0.5 * height * (1.0 - np.cos(2.0 * np.pi * (xs - start) / length))
-    return Profile(np.concatenate([[x_min], xs, [x_max]]), np.concatenate([[0.0], zs, [0.0]]), name=name)
+    else:
+        x = np.concatenate([[x_min], np.linspace(start, end, n + 1), [x_max]])
+    hump = 0.5 * height * (1.0 - np.cos(2.0 * np.pi * (x - start) / length))
+    z = np.where((x >= start) & (x <= end), hump, 0.0)
+    return Profile(x, z, name=name, uniform=uniform)
 
 
-# The one rule for "x is a uniform grid": every x within this fraction of the spacing from
-# x0 + k dx. Relative to the spacing, so that it holds far from the origin (a 1 mm grid at
-# 12 km carries ~2e-9 of its spacing of round-off); 1e-4 admits CSV files written with 6
-# significant digits, far below the tyre contact's static penetration (31-39 um). Such a grid
-# is snapped onto x0 + k dx, what a heightfield carries, so engine and reference see one road.
+# "x is a uniform grid": every x within this fraction of the spacing from x0 + k dx (relative, so
+# it holds at 12 km, where a 1 mm grid carries ~2e-9 of round-off); 1e-4 admits CSV files with 6
+# significant digits, far below the contact's static penetration (31-39 um). Such a grid is
+# snapped onto x0 + k dx, what a heightfield carries, so engine and reference see one road.
 UNIFORM_RTOL = 1e-4
 
 
@@ -130,9 +127,8 @@ def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Prof
 
 
 def zero_width_spikes(profile: Profile) -> np.ndarray:
-    """Distances [m] of vertices at a repeated x rising above both the first and the last
-    vertex at that x (``5,0 / 5,0.05 / 5,0``): solid terrain has no zero-width part, while
-    the rolling wheel's envelope would climb the tip. A zero-width crack is harmless."""
+    """Distances [m] of vertices at a repeated x rising above the first and last vertex there
+    (``5,0 / 5,0.05 / 5,0``): solid terrain has no zero-width part, the wheel's envelope would."""
     x, z = profile.x, profile.z
     same = np.diff(x) == 0.0
     if x.size < 3 or not np.any(same[:-1] & same[1:]):
@@ -162,10 +158,9 @@ def corners(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
 
 
 def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
-    """Height (m,) [m] of the centre of a wheel of ``radius`` resting on the profile at xq (m,)
-    [m], within the profile's range less the radius: the maximum over everything within reach
-    of the circles about the vertices and the segments offset by ``radius`` along their upward
-    normal (where the normal's foot lies on the segment). Exact for the polyline."""
+    """Height (m,) [m] of the centre of a wheel of ``radius`` resting on the profile at xq (m,) [m]:
+    the maximum of the circles about the vertices within reach and the segments offset by
+    ``radius`` along their upward normal (where its foot is on the segment). Exact."""
     radius = number("radius", radius, "m", lo=0)
     xq = np.atleast_1d(np.asarray(xq, dtype=float))
     lo, hi = profile.x_range
@@ -209,11 +204,9 @@ TERRAIN_THICKNESS = 0.5  # m: MuJoCo's road boxes' depth, deeper than any pothol
 
 
 def check_boxes(profile: Profile, *, what: str | None = None, distance_offset: float = 0.0) -> None:
-    """QcError unless MuJoCo's terrain boxes (one per sloped segment, TERRAIN_THICKNESS deep
-    along its normal) carry ``profile`` exactly: no zero-width spike, and no box's bottom corner
-    above the road (to 1e-9 m). Under a narrow steep feature (``5,0 / 5.0001,0.05 / 5.0002,0``)
-    a box's depth runs sideways into a block the reference does not roll over (measured: body
-    NRMSE 30%). ``distance_offset`` [m] is added to the distances in the message."""
+    """QcError unless MuJoCo's boxes (one per sloped segment, TERRAIN_THICKNESS deep along its
+    normal) carry ``profile`` exactly: no zero-width spike, no box's bottom corner above the road
+    (to 1e-9 m); under ``5,0 / 5.0001,0.05 / 5.0002,0`` a box would stand out (body NRMSE 30%)."""
     what = what or f"the road ({profile.name})"
     check_no_zero_width_spike(profile, what=what)
     x, z = corners(profile)
