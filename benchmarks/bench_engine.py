@@ -74,7 +74,7 @@ def plain_loop(built, inputs, x0, speed):
     states = np.empty((nstep, state.size))
     sensors = np.empty((nstep, m.nsensordata))
     for k in range(nstep):
-        engine._set_controls(built, d, control[k], cspec)
+        mujoco.mj_setState(m, d, control[k], cspec)
         mujoco.mj_step(m, d)
         mujoco.mj_getState(m, d, states[k], spec)
         sensors[k] = d.sensordata

@@ -7,8 +7,7 @@ The public API (``import qc_mujoco as qc``):
   RunResult, Scenario, QcError, QuarterCarParams, ICE, EV
 
 Names are imported on first use (PEP 562): ``import qc_mujoco.cli`` takes milliseconds. Importing
-changes nothing in the process environment (linear_ref limits BLAS to one thread only while its
-calls run)."""
+changes nothing in the process environment."""
 
 import importlib as _importlib
 

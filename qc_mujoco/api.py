@@ -5,9 +5,7 @@
     >>> result.verdict, result.comparison.channels["body_disp"].nrmse
 
 Names match the command line's (``qc-mujoco run --vehicle ev --scenario pothole --speed 2``).
-Every bad argument raises a one-line :class:`qc_mujoco.QcError` naming it and what it allows,
-before any work. :class:`RunResult` is the runner's plain data with methods that call the
-renderers (fileio.summary, recording).
+A bad argument raises a one-line :class:`qc_mujoco.QcError` naming it, before any work.
 """
 
 from __future__ import annotations
@@ -57,16 +55,9 @@ class RunResult(runner.RunResult):
         return recording.save(self, path)
 
 
-def _public(result: runner.RunResult, ladder: advice_of.Ladder | None = None) -> RunResult:
-    """``result`` as a :class:`RunResult` (the same field values), with ``ladder``."""
-    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(runner.RunResult)}
-    return RunResult(**fields, settings_advice=ladder)
-
-
 def make_scenario(name: str, **options) -> scenarios.Scenario:
     """The scenario ``name`` (scenarios.SCENARIOS) with its options in SI units (``speed``
-    [m/s], ``depth`` [m], ``duration`` [s], ``tolerance`` [NRMSE fraction], ...); QcError for
-    an unknown name or option, or one that does not apply."""
+    [m/s], ``depth`` [m], ``duration`` [s], ``tolerance`` [NRMSE fraction], ...)."""
     _check_keywords(options, scenarios.OPTIONS, "qc.make_scenario takes the options", suggest=scenarios.OPTIONS)
     return scenarios.make(name, **options)
 
@@ -83,26 +74,22 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       scenario: a name, or a Scenario from :func:`make_scenario` (then no duration, tolerance
         or scenario options).
       params: a QuarterCarParams, or a mapping field -> value [SI] over the preset (``--set``).
-      integrator, timestep [s], duration [s], tolerance (displacement NRMSE for a pass):
-        default the scenario's (scenario.defaults).
-      threads: CPU threads for MuJoCo C (at most 2 used: a twin that must be rolled out runs
-        beside the run); the results are the same. Keep 1 when running many at once.
-      cache: the run cache: None or False (default), none; True, the user's cache folder; a
-        folder path. A run asked for again is read back, identical but for ``cached`` and timing.
-      advice: also grade a few other settings (analyses.advice.advise; ``settings_advice``):
-        off by default, it costs several runs.
+      integrator, timestep [s], duration [s], tolerance (displacement NRMSE): the scenario's.
+      threads: CPU threads for MuJoCo C (at most 2 used: a twin rolled out beside the run);
+        the results are the same. Keep 1 when running many at once.
+      cache: None or False (default), none; True, the user's cache folder; a folder path. A run
+        asked for again is read back, identical but for ``cached`` and timing.
+      advice: also grade a few other settings (``settings_advice``; costs several runs).
       engine: 'mujoco' (C), 'mjx' or 'warp' (sim.engines; the latter two are extras).
       precision: 'float64' or 'float32'; None: the engine's default (float32 for warp only).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
 
-    Returns a RunResult (``.verdict``, ``.comparison``, ``.to_dict()``: what ``--json``
-    prints); QcError for any bad argument, before any simulation.
+    Returns a RunResult (``.verdict``, ``.comparison``, ``.to_dict()``: what ``--json`` prints).
     """
     _check_keywords(scenario_options, tuple(o for o in scenarios.OPTIONS if o not in RUN_ARGUMENTS),
                     f"qc.run takes {', '.join(RUN_ARGUMENTS)} and the scenario options",
                     suggest=RUN_ARGUMENTS + scenarios.OPTIONS)
-    vehicle = arguments.name("vehicle", vehicle, model.VEHICLES)
-    resolved = runner.resolve_params(vehicle, params)
+    resolved = runner.resolve_params(vehicle, params)  # the vehicle's name checked first
     integrator = None if integrator is None else arguments.name("integrator", integrator, model.INTEGRATORS)
     timestep = None if timestep is None else runner.check_timestep(timestep)
     threads = arguments.whole("threads", threads, lo=1)
@@ -131,17 +118,16 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         key = run_cache.run_key(vehicle, sc, prepared, **how)
         result = store.get(key) or store.put(key, runner.execute(vehicle, sc, prepared, threads=threads,
                                                                  **how))
-    return _public(result, advice_of.advise(result, cache=cache) if advice else None)
+    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(runner.RunResult)}
+    return RunResult(**fields, settings_advice=advice_of.advise(result, cache=cache) if advice else None)
 
 
 def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
                   workers: int | None = None, **run_arguments) -> advice_of.Ladder:
-    """The full ladder of settings on one scenario (advice.find_settings; ``run
-    --find-settings``): :func:`run` with ``run_arguments`` (but ``advice``), then every
-    integrator of advice.INTEGRATORS at twice, once and half its step, each refined by its
-    fitted order; ``workers`` rungs at once (default advice.default_workers()). Returns an
-    advice.Ladder (``.rungs``, ``.cheapest_pass``, ``.front``, ``.save_plot(path)``).
-    """
+    """The full ladder of settings on one scenario (``run --find-settings``): :func:`run` with
+    ``run_arguments`` (but ``advice``), then every integrator of advice.INTEGRATORS at twice,
+    once and half its step, each refined by its fitted order, ``workers`` rungs at once.
+    Returns an advice.Ladder (``.rungs``, ``.cheapest_pass``, ``.front``, ``.save_plot(path)``)."""
     if "advice" in run_arguments:
         raise QcError("find_settings grades the settings itself: it takes qc.run's arguments but advice")
     if workers is not None:
@@ -152,8 +138,7 @@ def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pot
 
 def _check_keywords(given: dict, allowed: tuple, what: str, *, suggest: tuple) -> None:
     """QcError for a keyword not in ``allowed``, listing them and the closest of ``suggest``."""
-    for key in given:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), suggest, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise QcError(f"unknown option {key!r}{hint}; {what}: {', '.join(allowed)}")
+    for key in (k for k in given if k not in allowed):
+        close = difflib.get_close_matches(str(key), suggest, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise QcError(f"unknown option {key!r}{hint}; {what}: {', '.join(allowed)}")

@@ -1,9 +1,8 @@
-"""Argument types, one rule for every argument of the Python API (qc.run, qc.make_scenario)
-and what it calls: a number is a real (int, float, numpy real), never a bool or a str (a value
-read without its type fails where it is given, not deep inside numpy); a whole number an int
-or numpy integer; a name a str from a fixed list; a path a str or os.PathLike. Each check
-raises a one-line QcError naming the argument, what is allowed and what arrived, and returns
-the value in its canonical type. Ranges are checked where the values are used (:func:`number`).
+"""Argument types, one rule for every argument of the Python API and what it calls: a number is
+a real (int, float, numpy real), never a bool or a str (it fails where it is given, not deep in
+numpy); a whole number an int or numpy integer; a name a str from a fixed list; a path a str or
+os.PathLike. Each check raises a one-line QcError naming the argument, what is allowed and what
+arrived, and returns the value in its canonical type.
 """
 
 from __future__ import annotations
@@ -31,7 +30,7 @@ def describe(value) -> str:
 
 
 def real(arg: str, value, unit: str = "") -> float:
-    """``value`` as a float, or QcError "ARG must be a number [UNIT] (int or float, ...)"."""
+    """``value`` as a float, or a QcError."""
     if not is_real(value):
         unit_s = f" [{unit}]" if unit else ""
         raise QcError(f"{arg} must be a number{unit_s} (int or float, not bool or str), got {describe(value)}")
@@ -40,9 +39,8 @@ def real(arg: str, value, unit: str = "") -> float:
 
 def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
            nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    """``value`` as a finite float (:func:`real`) in the range (``lo`` excluded unless not
-    ``lo_open``, ``hi`` included), non-zero if asked, at least ``floor`` in magnitude if
-    given; else a QcError naming ``name``, the range and ``unit``."""
+    """``value`` as a finite float in (``lo``, ``hi``] (``lo`` included unless ``lo_open``),
+    non-zero if asked, at least ``floor`` in magnitude if given; else a QcError."""
     value = real(name, value, unit)
     bad = not math.isfinite(value) or (nonzero and value == 0.0)
     if lo is not None:

@@ -1,6 +1,6 @@
-"""The package's exceptions: a QcError is a user-facing problem (one line, exit 2, in the command
-line; anything else is a bug). The linear reference's errors are passed on as subclasses of
-both, so that ``except qc.QcError`` and ``except linear_ref.ParameterError`` both catch them."""
+"""The package's exceptions: a QcError is a user-facing problem (one line, exit 2; anything else
+is a bug). The linear reference's errors are subclassed, so that both ``except qc.QcError`` and
+``except linear_ref.ParameterError`` catch them."""
 
 from linear_ref.errors import ParameterError as _Parameter
 from linear_ref.errors import UnknownNameError as _UnknownName

@@ -13,7 +13,7 @@ from linear_ref import PRESETS
 from qc_mujoco.sim import model
 
 VEHICLES = list(model.VEHICLES)
-SHIPPED = model.shipped_files()
+SHIPPED = tuple(sorted(model.models_dir().glob("*.xml")))  # each meant to be opened on its own
 SCENES = [p for p in SHIPPED if p.name.startswith("scene_")]
 SECONDS = 1.0  # Menagerie's model test steps each scene for 1 s
 

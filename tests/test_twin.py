@@ -78,11 +78,11 @@ def test_a_twin_that_reaches_a_stop_is_rolled_out():
     prepared = runner.prepare("ev", sc, params=params)
     assert twin.exact_displacements(prepared) is None
     rolled = _rolled_out(prepared)
-    for name, values in twin.displacements(prepared).items():
-        np.testing.assert_array_equal(values, rolled[name], err_msg=name)
     result = runner.execute("ev", sc, prepared)
     again = runner.run_prepared("ev", sc, prepared, eng=result.engine, twin=rolled)
-    assert result.comparison.budget == again.comparison.budget
+    alone = runner.run_prepared("ev", sc, prepared, eng=result.engine)  # rolls the twin out itself
+    assert result.comparison.budget == again.comparison.budget == alone.comparison.budget
+    assert result.provenance["error_budget_twin"] == alone.provenance["error_budget_twin"] == "mujoco"
     assert result.comparison.budget["body_disp"].integration > 0.01  # the stops' force, not the integrator's
 
 

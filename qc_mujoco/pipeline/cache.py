@@ -5,17 +5,13 @@ determines it, read back instead of computed (qc.run, validate, paper, sweeps, s
     key = run_key(vehicle, scenario, prepared)  # prepared = runner.prepare(vehicle, scenario)
     result = store.get(key) or store.put(key, runner.execute(vehicle, scenario, prepared))
 
-**A run's key** hashes the compiled model (MJB SHA-256) and its equilibrium, the inputs, the
-engine (name, version, device, precision) and its settings, the Scenario, the vehicle and its
-params, the provenance's versions (and scipy's), :data:`GRADING_VERSION` and a SHA-256 of the
-source of qc_mujoco and linear_ref (changed code never reads old results). **A task's key**
-hashes its function, arguments, the package version, GRADING_VERSION and the source hash.
-**GRADING_VERSION must be bumped whenever what a run computes changes** (for installed copies).
-
-**An entry** is one ``run-<key>.npz`` (pipeline.codec: no pickle), written atomically: a reader
-sees a whole entry or none; a corrupt one is recomputed, a failed write skipped (caching is
-never why a run fails). **The folder** is marked by a ``CACHEDIR.TAG`` (backup tools skip it);
-only a new, empty or so marked folder is used, and :func:`clear` removes only entries.
+A run's key hashes the compiled model (MJB) and its equilibrium, the inputs, the engine and its
+settings, the Scenario, vehicle and params, the versions, :data:`GRADING_VERSION` (**bump it
+whenever what a run computes changes**, for installed copies) and a SHA-256 of the source of
+qc_mujoco and linear_ref; a task's key its function, arguments and the same versions. An entry
+is one ``run-<key>.npz`` (pipeline.codec), written atomically; a corrupt one is recomputed, a
+failed write skipped. Only a new, empty or ``CACHEDIR.TAG``-marked folder is used, and
+:func:`clear` removes only entries.
 """
 
 from __future__ import annotations
@@ -69,7 +65,7 @@ def default_folder() -> Path:
 
 @functools.lru_cache(maxsize=1)
 def source_sha256() -> str:
-    """SHA-256 of every ``.py`` file of qc_mujoco and linear_ref (path and bytes; once per process)."""
+    """SHA-256 of every ``.py`` file of qc_mujoco and linear_ref (paths and bytes)."""
     h = hashlib.sha256()
     for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parents[1]):  # linear_ref, qc_mujoco
         for path in sorted(package.rglob("*.py")):
@@ -82,24 +78,21 @@ def source_sha256() -> str:
 def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
             engine: str = engines.DEFAULT, precision: str | None = None) -> str:
     """The cache key (64 hex digits) of the run :func:`runner.prepare` made, simulated by
-    ``engine`` at ``precision`` (None: its default): the same in every process; ``threads``
-    is not part of it (results do not depend on it)."""
-    built, inputs = prepared.built, prepared.inputs
-    material = {
+    ``engine`` at ``precision`` (None: its default); the same in every process."""
+    built = prepared.built
+    return digest({
         "what": "qc-mujoco run", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
         "entry_format": codec.FORMAT, "versions": {**runner.provenance(vehicle, built), "scipy": scipy.__version__},
         "source_sha256": source_sha256(), "vehicle": vehicle, "scenario": scenario, "params": built.params,
         "engine": {"integrator": built.integrator, "timestep": built.timestep, "kinematic": built.kinematic,
                    "model_mjb_sha256": built.model_hash, "qpos_eq": np.asarray(built.qpos_eq),
                    **engines.provenance(engine, precision)},
-        "inputs": inputs, "x0": prepared.x0, "speed": prepared.speed,
-    }
-    return digest(material)
+        "inputs": prepared.inputs, "x0": prepared.x0, "speed": prepared.speed,
+    })
 
 
 def task_key(function: str, args: tuple) -> str:
-    """The cache key of a task (pipeline.executor): ``function`` ("module:qualname") called
-    with ``args`` (what the codec stores), in this version of the code."""
+    """The cache key of a task (pipeline.executor): ``function`` ("module:qualname") of ``args``."""
     return digest({"what": "qc-mujoco task", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
                    "entry_format": codec.FORMAT, "qc_mujoco": __version__, "source_sha256": source_sha256(),
                    "function": function, "args": tuple(args)})
@@ -117,9 +110,8 @@ def digest(material) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class CacheInfo:
-    """What a cache folder holds: whether it is a cache (one not used yet has no folder, or an
-    empty one), its entries, their total size [bytes] and the entry temporaries (``.part``:
-    being written, or left by a killed writer)."""
+    """What a cache folder holds: whether it is a cache (not yet: no folder, or an empty one),
+    its entries, their size [bytes] and entry temporaries (being written, or left by a kill)."""
 
     folder: Path
     is_cache: bool
@@ -143,9 +135,7 @@ class RunCache:
     def get(self, key: str) -> runner.RunResult | None:
         """The cached result of ``key`` (``cached`` True), or None (none, or unreadable)."""
         result = self.load(key)
-        if type(result) is not runner.RunResult:
-            return None
-        return dataclasses.replace(result, cached=True)
+        return dataclasses.replace(result, cached=True) if type(result) is runner.RunResult else None
 
     def put(self, key: str, result: runner.RunResult) -> runner.RunResult:
         """Store ``result`` under ``key`` (:meth:`store`); returns ``result``."""
@@ -157,16 +147,14 @@ class RunCache:
     def load(self, key: str):
         """The value stored under ``key`` (any the codec rebuilds), or None (none, or unreadable)."""
         try:
-            data = files.read_input(self.path(key), what="cache entry")
-            return codec.loads(data, header=_header(key))
+            return codec.loads(files.read_input(self.path(key), what="cache entry"), header=_header(key))
         except (QcError, codec.CodecError):
             return None
 
     def store(self, key: str, value) -> bool:
-        """Store ``value`` (what the codec encodes) under ``key`` atomically; whether it was
-        (not where the write fails, a full disk, or its arrays exceed MAX_ENTRY_BYTES)."""
-        path = self.path(key)
-        structure, arrays = codec.encode(value)
+        """Store ``value`` under ``key`` atomically; False where the write fails or its arrays
+        exceed MAX_ENTRY_BYTES."""
+        path, (structure, arrays) = self.path(key), codec.encode(value)
         if sum(a.nbytes for a in arrays) > MAX_ENTRY_BYTES:
             return False
         data = codec.pack(structure, arrays, header=_header(key))
@@ -182,7 +170,7 @@ def _header(key: str) -> dict:
     return {"key": key, "grading_version": GRADING_VERSION, "qc_mujoco": __version__}
 
 
-def folder_of(cache, *, what: str = "cache") -> Path | None:
+def folder_of(cache) -> Path | None:
     """The folder ``cache`` names: None or False, none; True, :func:`default_folder`; a
     non-empty path (str or os.PathLike), that folder; a one-line QcError otherwise."""
     if cache is None or cache is False:
@@ -190,59 +178,54 @@ def folder_of(cache, *, what: str = "cache") -> Path | None:
     if cache is True:
         return default_folder()
     if not isinstance(cache, (str, os.PathLike)) or isinstance(cache, bytes):
-        raise QcError(f"{what} must be None or False (no cache), True (the user's cache folder) or a folder path, "
-                      f"got {arguments.describe(cache)}")
+        raise QcError(f"cache must be None or False (no cache), True (the user's cache folder) or a folder "
+                      f"path, got {arguments.describe(cache)}")
     if not os.fspath(cache):
-        raise QcError(f"{what} folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
+        raise QcError("cache folder name is empty; give a folder, or no cache (cache=False, --no-cache)")
     return Path(cache)
 
 
-def open_cache(cache, *, what: str = "cache") -> RunCache | None:
+def open_cache(cache) -> RunCache | None:
     """The RunCache of :func:`folder_of` ``cache``, its folder created and marked if new or
-    empty; QcError naming ``what`` where it is no cache files can be written in (a file,
-    another program's folder, read-only)."""
-    folder = folder_of(cache, what=what)
+    empty; QcError where no cache can be written in it (a file, another program's, read-only)."""
+    folder = folder_of(cache)
     if folder is None:
         return None
-    _check_folder(folder, what=what, create=True)
+    _check_folder(folder, create=True)
     return RunCache(folder)
 
 
-def _check_folder(folder: Path, *, what: str, create: bool) -> bool:
+def _check_folder(folder: Path, *, create: bool) -> bool:
     """Whether ``folder`` is a cache (created and marked when ``create``); QcError where it is
     not a folder, or holds other files and no marker of qc-mujoco's."""
-    try:
-        st = os.stat(folder)
-    except FileNotFoundError:
-        if not create:
-            return False
-        files.probe_folder(folder, what=f"{what} folder {str(folder)!r}", create=True)
-        _mark(folder, what)
-        return True
-    except OSError as exc:
-        raise QcError(f"cannot use {what} folder {str(folder)!r}: {exc.strerror or exc}") from None
-    if not stat.S_ISDIR(st.st_mode):
-        raise QcError(f"cannot use {what} folder {str(folder)!r}: it is a file, not a folder; give a folder")
+    where = f"cache folder {str(folder)!r}"
     try:
         names = os.listdir(folder)
+    except FileNotFoundError:
+        if create:
+            files.probe_folder(folder, what=where, create=True)
+            _mark(folder)
+        return create
+    except NotADirectoryError:
+        raise QcError(f"cannot use {where}: it is a file, not a folder; give a folder") from None
     except OSError as exc:
-        raise QcError(f"cannot use {what} folder {str(folder)!r}: {exc.strerror or exc}") from None
+        raise QcError(f"cannot use {where}: {exc.strerror or exc}") from None
     if MARKER in names:
         if not _is_our_marker(folder / MARKER):
-            raise QcError(f"{what} folder {str(folder)!r} is another program's cache (its {MARKER} is not "
-                          f"qc-mujoco's); give a folder of its own")
+            raise QcError(f"{where} is another program's cache (its {MARKER} is not qc-mujoco's); "
+                          f"give a folder of its own")
     elif all(_TEMPORARY.fullmatch(n) for n in names):
         # Empty, or a cache being created by another process (its probe, its marker's temporary).
         if not create:
             return False
     else:
-        raise QcError(f"{what} folder {str(folder)!r} is not a qc-mujoco cache (it has no {MARKER} written by "
-                      f"qc-mujoco and holds other files); "
-                      f"{'give a new or empty folder' if create else 'nothing in it is touched'}")
+        fix = "give a new or empty folder" if create else "nothing in it is touched"
+        raise QcError(f"{where} is not a qc-mujoco cache (it has no {MARKER} written by qc-mujoco and holds "
+                      f"other files); {fix}")
     if create:
-        files.probe_folder(folder, what=f"{what} folder {str(folder)!r}", create=False)
+        files.probe_folder(folder, what=where, create=False)
         if MARKER not in names:
-            _mark(folder, what)
+            _mark(folder)
     return True
 
 
@@ -254,34 +237,36 @@ def _is_our_marker(path: Path) -> bool:
     return text.startswith(_SIGNATURE) and "qc-mujoco" in text
 
 
-def _mark(folder: Path, what: str) -> None:
-    with files.atomic_file(folder / MARKER, what=f"{what} marker") as out:
+def _mark(folder: Path) -> None:
+    with files.atomic_file(folder / MARKER, what="cache marker") as out:
         out.write(MARKER_TEXT.encode())
 
 
-def _scan(folder: Path) -> tuple[list[tuple[Path, int]], list[Path]]:
-    """The entries (path, size) and the entry temporaries in ``folder``, regular files only."""
+def _scan(folder) -> tuple[Path, list[tuple[Path, int]] | None, list[Path]]:
+    """The cache ``folder`` (default: :func:`default_folder`), its entries (path, size; None
+    where it is no cache yet) and entry temporaries, regular files only."""
+    folder = default_folder() if folder is None else Path(folder)
+    if not _check_folder(folder, create=False):
+        return folder, None, []
     entries, temporaries = [], []
     for name in sorted(os.listdir(folder)):
-        path = folder / name
         is_entry = ENTRY.fullmatch(name)
         if not (is_entry or _ENTRY_TEMPORARY.fullmatch(name)):
             continue
         try:
-            st = os.lstat(path)
+            st = os.lstat(folder / name)
         except FileNotFoundError:
             continue  # written or removed meanwhile
         if stat.S_ISREG(st.st_mode):
-            (entries.append((path, st.st_size)) if is_entry else temporaries.append(path))
-    return entries, temporaries
+            (entries.append((folder / name, st.st_size)) if is_entry else temporaries.append(folder / name))
+    return folder, entries, temporaries
 
 
 def info(folder: str | os.PathLike | None = None) -> CacheInfo:
     """What ``folder`` (default: :func:`default_folder`) holds; QcError where it is no cache."""
-    folder = default_folder() if folder is None else Path(folder)
-    if not _check_folder(folder, what="cache", create=False):
+    folder, entries, temporaries = _scan(folder)
+    if entries is None:
         return CacheInfo(folder, is_cache=False)
-    entries, temporaries = _scan(folder)
     return CacheInfo(folder, True, len(entries), sum(size for _, size in entries), len(temporaries))
 
 
@@ -289,11 +274,10 @@ def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
     """Remove every entry and entry temporary of the cache ``folder`` (default:
     :func:`default_folder`), nothing else; returns what was removed. QcError, before anything
     is removed, where it is no qc-mujoco cache."""
-    folder = default_folder() if folder is None else Path(folder)
-    if not _check_folder(folder, what="cache", create=False):
+    folder, entries, temporaries = _scan(folder)
+    if entries is None:
         return CacheInfo(folder, is_cache=False)
-    entries, temporaries = _scan(folder)
-    removed, size = 0, 0
+    removed, size, gone = 0, 0, 0
     for path, n in entries:
         try:
             os.unlink(path)
@@ -302,7 +286,6 @@ def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
         except OSError as exc:
             raise QcError(f"cannot remove cache entry {str(path)!r}: {exc.strerror or exc}") from None
         removed, size = removed + 1, size + n
-    gone = 0
     for path in temporaries:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(path)

@@ -1,8 +1,7 @@
 """Which Dask cluster the executor uses: an existing one (``--scheduler ADDRESS``, or Dask's
 ``scheduler-address`` / DASK_SCHEDULER_ADDRESS), probed first, else a local cluster of one
-single-threaded worker process per CPU. Ctrl-C reaches the whole process group: the workers
-(and the executor's forked ones) ignore SIGINT, so that only this process handles it and
-stops them, quietly (each worker would print a KeyboardInterrupt traceback)."""
+single-threaded worker process per CPU. The workers ignore SIGINT: Ctrl-C reaches the whole
+process group, and only this process handles it and stops them, quietly."""
 
 from __future__ import annotations
 
@@ -23,17 +22,15 @@ __all__ = ["connect", "scheduler_address", "check_workers", "probe", "dask_setup
 CONNECT_TIMEOUT_S = 10  # s for Dask's handshake with a scheduler that accepted the connection
 PROBE_TIMEOUT_S = 3  # s to connect: a listening scheduler answers in ms, even across a network
 LOCAL_HTTP = "127.0.0.1:0"  # the scheduler's HTTP server: a free port of loopback, not 0.0.0.0:8787
-# The local cluster's settings: no MALLOC_TRIM_THRESHOLD_ in the workers (the nanny's 65536
-# turns off glibc's adaptive mmap threshold: bench_sweep's 110 ms runs measured 3,500-4,100
-# page faults and 6-7 ms of system time each with it, 110-120 and 1 ms without; resident
-# memory 214 MiB with it, 246 without); no statistical profiler (100 samples a second for a
-# dashboard that needs bokeh); dask_setup in every worker, a restarted one too.
+# No MALLOC_TRIM_THRESHOLD_ in the workers (the nanny's 65536 turns off glibc's adaptive mmap
+# threshold: bench_sweep's 110 ms runs measured 3,500-4,100 page faults and 6-7 ms of system
+# time each with it, 110-120 and 1 ms without; 214 MiB resident against 246); no statistical
+# profiler (for a dashboard that needs bokeh); dask_setup in every worker, a restarted one too.
 LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                 "distributed.worker.profile.enabled": False,
                 "distributed.worker.preload": [__name__]}
-# Closing: after an interrupt a close can wait on replies that never come (once, over 60 s
-# after Ctrl-C), and under load (average 16) a SIGTERM's took over 10 s: bounded, its
-# timeout ignored, so that the command still ends as it would.
+# A close after an interrupt can wait on replies that never come (once over 60 s after Ctrl-C;
+# under load 16 a SIGTERM's took over 10 s): bounded, its timeout ignored.
 CLOSE_TIMEOUT_S = 10.0
 STOP_TIMEOUT_S = 5.0  # how long an interrupted worker process gets to end after SIGTERM
 
@@ -49,7 +46,7 @@ def scheduler_address(scheduler: str | None = None) -> str | None:
 
 def check_workers(workers: int | None, scheduler: str | None = None) -> None:
     """QcError unless ``workers`` can size a local cluster: None (one per CPU) or at least 1,
-    and only without a scheduler (given or configured)."""
+    without a scheduler."""
     if workers is None:
         return
     if scheduler_address(scheduler):
@@ -59,8 +56,7 @@ def check_workers(workers: int | None, scheduler: str | None = None) -> None:
 
 
 def probe(address: str, *, timeout: float = PROBE_TIMEOUT_S) -> None:
-    """QcError "cannot reach the Dask scheduler at ADDRESS: why" unless a TCP connection to a
-    tcp:// or tls:// ``address`` opens within ``timeout`` [s]."""
+    """QcError unless a TCP connection to a tcp:// or tls:// ``address`` opens within ``timeout`` [s]."""
     scheme, sep, rest = address.partition("://")
     if not sep:
         scheme, rest = "tcp", address
@@ -71,8 +67,7 @@ def probe(address: str, *, timeout: float = PROBE_TIMEOUT_S) -> None:
     if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise QcError(f"cannot reach the Dask scheduler at {address}: expected tcp://HOST:PORT")
     try:
-        with socket.create_connection((host, int(port)), timeout=timeout):
-            pass
+        socket.create_connection((host, int(port)), timeout=timeout).close()
     except TimeoutError:
         raise QcError(f"cannot reach the Dask scheduler at {address}: no answer within {timeout:g} s") from None
     except OSError as exc:
@@ -107,7 +102,6 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
             try:
                 yield client
             except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the command says "interrupted", Dask nothing more
-                # (cancelled tasks and stopped workers are expected)
                 for name in ("distributed", "tornado", "asyncio"):
                     logging.getLogger(name).setLevel(logging.CRITICAL + 1)
                 stop_children(multiprocessing.active_children())
@@ -121,8 +115,7 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
 
 
 def stop_children(processes) -> None:
-    """Terminate ``processes`` (multiprocessing children), kill those alive after
-    STOP_TIMEOUT_S: an interrupted sweep waits neither for their tasks nor on a close."""
+    """Terminate ``processes`` (multiprocessing children), kill those alive after STOP_TIMEOUT_S."""
     for proc in processes:
         proc.terminate()
     deadline = time.monotonic() + STOP_TIMEOUT_S
@@ -141,6 +134,6 @@ def ignore_sigint() -> bool:
 
 
 def dask_setup(worker) -> None:
-    """Dask's preload hook (LOCAL_CONFIG): called with each local worker as it starts."""
+    """Dask's preload hook (LOCAL_CONFIG), called as each local worker starts."""
     ignore_sigint()
 

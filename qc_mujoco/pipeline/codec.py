@@ -1,12 +1,11 @@
 """Frozen dataclasses as plain data and back: one ``.npz`` of every array and a JSON of the
 structure, without pickle (reading runs no code but constructors of an allow-list).
 
-A frozen dataclass of ``qc_mujoco`` or ``linear_ref`` becomes ``{"$dataclass": name, "$id": n,
-"fields": {...}}`` (a second reference to it ``{"$ref": n}``: a kinematic run's reference *is*
-its linear response), an array ``{"$array": k}`` (npz member ``a<k>``, each array once), a
-numpy scalar ``{"$scalar": dtype, "value": v}`` (complex ``[re, im]``), a tuple ``{"$tuple":
-[...]}``, a dict ``{"$dict": [[key, value], ...]}``; None, bool, int, float, str are
-themselves. Anything else is a TypeError, caught by the round-trip tests, not stored wrongly.
+A frozen dataclass of PACKAGES becomes ``{"$dataclass": name, "$id": n, "fields": {...}}`` (a
+second reference to it ``{"$ref": n}``: a kinematic run's reference *is* its linear response),
+an array ``{"$array": k}`` (npz member ``a<k>``, each array once), a numpy scalar ``{"$scalar":
+dtype, "value": v}`` (complex ``[re, im]``), a tuple ``{"$tuple": [...]}``, a dict ``{"$dict":
+[[key, value], ...]}``; None, bool, int, float, str are themselves; anything else a TypeError.
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ def _ours(cls: type) -> bool:
 
 def dataclass_type(name: str) -> type:
     """The frozen dataclass named ``name`` ("module:qualname"); CodecError for any other name
-    (nothing outside PACKAGES is ever imported)."""
+    (nothing outside PACKAGES is imported)."""
     module, sep, qualname = name.partition(":") if type(name) is str else ("", "", "")
     if not sep or module.partition(".")[0] not in PACKAGES:
         raise CodecError(f"unknown type {name!r}: only frozen dataclasses of {', '.join(PACKAGES)} are stored")
@@ -147,8 +146,7 @@ def dumps(value, *, header: dict) -> bytes:
 
 def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
     """What :func:`encode` gave as one ``.npz``: member STRUCTURE (the JSON ``{"format": FORMAT,
-    **header, "value": structure}``) and ``a0, a1, ...``, uncompressed (a run's float samples
-    compress poorly, and reading stays at disk speed)."""
+    **header, "value": structure}``) and ``a0, a1, ...``, uncompressed (floats compress poorly)."""
     text = json.dumps({"format": FORMAT, **header, "value": structure}, separators=(",", ":"))
     members = {STRUCTURE: np.frombuffer(text.encode(), dtype=np.uint8)}
     members.update({f"a{k}": a for k, a in enumerate(arrays)})
@@ -159,29 +157,22 @@ def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
 
 def loads(data: bytes, *, header: dict):
     """The value of :func:`dumps`' bytes ``data``; CodecError unless it is an entry of this
-    FORMAT whose header has ``header``'s items, and can be rebuilt."""
+    FORMAT with ``header``'s items that can be rebuilt."""
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-            names = set(npz.files)
-            if STRUCTURE not in names:
-                raise CodecError(f"no {STRUCTURE!r} member")
-            doc = json.loads(npz[STRUCTURE].tobytes().decode())
-            n = len(names) - 1
+            names, n = set(npz.files), len(npz.files) - 1
             if names != {STRUCTURE} | {f"a{k}" for k in range(n)}:
-                raise CodecError("members are not a0..aN")
+                raise CodecError(f"members are not {STRUCTURE!r} and a0..aN")
+            doc = json.loads(npz[STRUCTURE].tobytes().decode())
             arrays = [npz[f"a{k}"] for k in range(n)]
-    except CodecError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - a truncated or foreign file fails in many ways (zip, json)
-        raise CodecError(f"not a readable entry: {type(exc).__name__}: {exc}") from None
-    if type(doc) is not dict or doc.get("format") != FORMAT:
-        raise CodecError(f"format {doc.get('format') if type(doc) is dict else None!r}, this code reads {FORMAT}")
-    for k, v in header.items():
-        if doc.get(k) != v:
-            raise CodecError(f"header {k} is {doc.get(k)!r}, expected {v!r}")
-    try:
+        if type(doc) is not dict or doc.get("format") != FORMAT:
+            found = doc.get("format") if type(doc) is dict else None
+            raise CodecError(f"format {found!r}, this code reads {FORMAT}")
+        for k, v in header.items():
+            if doc.get(k) != v:
+                raise CodecError(f"header {k} is {doc.get(k)!r}, expected {v!r}")
         return decode(doc.get("value"), arrays)
     except CodecError:
         raise
-    except Exception as exc:  # noqa: BLE001 - any failure to rebuild (a constructor's QcError included) is a bad entry
-        raise CodecError(f"cannot rebuild: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a truncated or foreign file (zip, json), a failed rebuild
+        raise CodecError(f"not a readable entry: {type(exc).__name__}: {exc}") from None

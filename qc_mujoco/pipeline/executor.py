@@ -1,25 +1,22 @@
 """One executor for every analysis' tasks: cached, resumable, in this process or on Dask.
 
-A :class:`Task` is plain data: a module-level function by import path ("module:qualname"),
-its arguments (what the codec stores and hashes), a progress label and an estimated cost.
-:func:`run_tasks` gives their results in task order: a task whose key
-(:func:`qc_mujoco.pipeline.cache.task_key`) is in the cache is read back; the rest run on
-the Dask ``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else in this process
-where a local cluster costs more than it saves (:func:`in_process`), else on a local
-cluster (qc_mujoco.pipeline.cluster). Each result is cached as it arrives, so an analysis
-stopped by Ctrl-C, SIGTERM or a kill resumes: its finished tasks are hits.
+A :class:`Task` is plain data: a module-level function ("module:qualname"), its arguments (what
+the codec stores and hashes), a progress label and an estimated cost. :func:`run_tasks` gives
+their results in task order: a task whose key is in the cache is read back; the rest run on the
+Dask ``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else here where a local
+cluster costs more than it saves (:func:`in_process`), else on a local cluster (pipeline.cluster).
+Each result is cached as it arrives, so an analysis stopped by Ctrl-C, SIGTERM or a kill resumes.
 
-``batch=True`` (sweeps): a task's function takes a sequence of items and ``nthread`` and
-returns one result per item; the tasks' items (``args == (item,)``) go in chunks, one Dask
-task per chunk, or here one chunk per thread: MuJoCo's rollout releases the GIL, so the
-rollouts (most of a run) run side by side while one chunk's grading overlaps another's.
-
-Task functions isolate their own divergences and warnings (engine.run_isolated) and return
-them as data; an exception from a task is a bug, raised here.
+``batch=True`` (sweeps): the function takes a sequence of items (``args == (item,)``) and
+``nthread``, and returns one result per item; items go in chunks, one Dask task per chunk, or
+here one chunk per thread (rollout releases the GIL: one chunk's grading overlaps another's
+rollout). Task functions isolate their own divergences (engine.run_isolated) and return them
+as data; an exception from a task is a bug, raised here.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import math
 import os
@@ -34,10 +31,8 @@ from qc_mujoco.pipeline import cluster
 
 __all__ = ["CLUSTER_START_S", "Outcome", "Task", "call", "chunks", "in_process", "run_tasks"]
 
-# A local cluster's cost, measured on this 2-core machine (load average ~3.9, others' work
-# beside it), 4 times each: connect() of 2 workers 2.0-2.8 s, the workers' first import of
-# the runner 1.4-1.9 s, closing 0.7-1.1 s; 4.2-5.2 s in all. Work that saves less than
-# this on a cluster runs in this process.
+# A local cluster's cost, measured 4 times on this 2-core machine (load average ~3.9): connect()
+# of 2 workers 2.0-2.8 s, their first import of the runner 1.4-1.9 s, closing 0.7-1.1 s; 4.2-5.2 s.
 CLUSTER_START_S = 4.5
 # A batch here, one chunk per thread, holds the GIL while a run is prepared and graded, not
 # in its rollout: 22 + 34 ms of a 2 s pothole run's 278 ms (GIL_SHARE), so threads beyond
@@ -53,9 +48,8 @@ TASKS_PER_WORKER = 4  # aim for this many chunks per worker, for load balance
 # negligible while long runs (an ISO road: 50,000 steps, ~2 s) go one or two per chunk.
 MAX_CHUNK_COST_S = 3.0
 # Guided scheduling's divisor (see chunks): the tail's chunks shrink as the work left does.
-# With 2 workers and whole-size tasks, the one that finished first waited about half a
-# task at the end: bench_sweep (200 runs, 2 workers) measured 5-7% overhead per run with
-# 13 tasks of 16, 3% with the guided tail (24 tasks).
+# bench_sweep (200 runs, 2 workers) measured 5-7% overhead per run with 13 tasks of 16 (the
+# first worker done waited about half a task), 3% with the guided tail (24 tasks).
 GUIDED = 2
 
 
@@ -99,25 +93,18 @@ def resolve(function: str) -> Callable:
     return obj
 
 
-def call(function: str, args: tuple) -> tuple:
-    """(``function(*args)``, its wall time [s]): what a worker runs for one task."""
+def call(function: str, args: tuple, batch: bool = False) -> tuple:
+    """What a worker runs: (the results, ``(function(*args),)`` or of a chunk ``function(args,
+    nthread=1)``, and the wall time [s])."""
     t0 = time.perf_counter()
-    value = resolve(function)(*args)
-    return value, time.perf_counter() - t0
-
-
-def call_batch(function: str, items: tuple, nthread: int = 1) -> tuple:
-    """(``function(items, nthread=nthread)``, its wall time [s]): a worker's chunk."""
-    t0 = time.perf_counter()
-    values = tuple(resolve(function)(items, nthread=nthread))
+    values = tuple(resolve(function)(args, nthread=1)) if batch else (resolve(function)(*args),)
     return values, time.perf_counter() - t0
 
 
 def chunks(costs, size: int, *, max_cost: float = MAX_CHUNK_COST_S, workers: int | None = None) -> list[list[int]]:
     """Indices of ``costs`` [s] in consecutive lists of at most ``size`` items and ``max_cost``
-    (a costlier item alone). With ``workers``, guided: a chunk holds at most 1/(GUIDED x
-    workers) of the cost not yet handed out, so the workers run out of work together (Dask
-    hands out queued tasks in submission order)."""
+    (a costlier item alone); with ``workers``, guided: a chunk holds at most 1/(GUIDED x workers)
+    of the cost not yet handed out, so the workers run out of work together."""
     remaining = float(sum(costs))
 
     def limit() -> float:
@@ -137,9 +124,8 @@ def chunks(costs, size: int, *, max_cost: float = MAX_CHUNK_COST_S, workers: int
 
 
 def in_process(cost_s: float, *, workers: int, batch: bool) -> bool:
-    """Whether ``cost_s`` [s on one core] is done sooner here than on a local cluster of
-    ``workers`` (CLUSTER_START_S, then cost_s / workers): plain tasks run one after another
-    here; a batch on ``workers`` threads, at most 1 / GIL_SHARE of them busy."""
+    """Whether ``cost_s`` [s on one core] is done sooner here (plain tasks one after another; a
+    batch on ``workers`` threads, at most 1 / GIL_SHARE busy) than on a local cluster."""
     if not batch:
         return cost_s < CLUSTER_START_S
     here = max(cost_s / workers, GIL_SHARE * cost_s) * IN_PROCESS_LOSS
@@ -154,12 +140,11 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
 
     Args:
       scheduler, workers, client: the Dask scheduler's address, the local cluster's size
-        (None: one per CPU; threads here), or a distributed.Client to use.
-      cache: as qc.run's (True the user's cache folder, a path that folder, False/None none).
+        (None: one per CPU; threads here), or a distributed.Client to use; cache: as qc.run's.
       progress: True a tqdm bar on a terminal's stderr, False none, or a callable told
-        ``(task.label, cost_s)`` as each task is done (hits included).
-      batch, chunk_size: chunks (module docstring) of ``chunk_size`` items (default: at most
-        MAX_CHUNK and MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, a guided tail).
+        ``(task.label, cost_s)`` as each task is done, hits included.
+      batch, chunk_size: chunks of ``chunk_size`` items (default: at most MAX_CHUNK and
+        MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, a guided tail).
       retries: Dask retries of a task that raises (a lost worker's are rescheduled anyway).
       keep: ``keep(result)`` False: not cached (a sweep's failed runs).
       on_done: ``on_done(indices, results, cached)`` as results arrive: the hits first.
@@ -204,67 +189,57 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
             groups = [[todo[j] for j in g] for g in chunks([tasks[i].cost_s for i in todo], size, **guided)]
         else:
             groups = [[i] for i in todo]
+        # (indices, function, arguments) of each call
+        jobs = [(g, tasks[g[0]].function, tuple(tasks[i].args[0] for i in g) if batch else tasks[g[0]].args)
+                for g in groups]
         if not todo:
             where = "cache"
         elif local:
             where = "process"
-            _in_this_process(tasks, groups, arrived, batch=batch, threads=n)
+            _in_this_process(jobs, arrived, batch=batch, threads=n)
         else:
             where = address or ("local cluster" if client is None else client.scheduler.address)
-            _on_dask(tasks, groups, keys, arrived, batch=batch, retries=retries, client=client,
-                     scheduler=scheduler, workers=workers)
+            if not batch:
+                jobs.sort(key=lambda job: -tasks[job[0][0]].cost_s)  # costliest first
+            _on_dask(jobs, keys, arrived, batch=batch, retries=retries, client=client, scheduler=scheduler,
+                     workers=workers)
     finally:
         close()
     return Outcome(tuple(results), tuple(seconds), len(hits), len(todo), where, size)
 
 
-def _in_this_process(tasks: list, groups: list, arrived: Callable, *, batch: bool, threads: int) -> None:
+def _in_this_process(jobs: list, arrived: Callable, *, batch: bool, threads: int) -> None:
     """Plain tasks one after another; chunks of a batch on ``threads`` threads."""
     if not batch:
-        for (i,) in groups:
-            value, took = call(tasks[i].function, tasks[i].args)
-            arrived([i], [value], took)
+        for g, function, args in jobs:
+            arrived(g, *call(function, args))
         return
-    pool = ThreadPoolExecutor(max_workers=max(1, min(threads, len(groups))))
+    pool = ThreadPoolExecutor(max_workers=max(1, min(threads, len(jobs))))
     try:
-        futures = {pool.submit(call_batch, tasks[g[0]].function, tuple(tasks[i].args[0] for i in g)): g
-                   for g in groups}
+        futures = {pool.submit(call, function, args, True): g for g, function, args in jobs}
         for future in as_completed(futures):
             arrived(futures[future], *future.result())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)  # an interrupted batch waits for its running chunks only
 
 
-def _on_dask(tasks: list, groups: list, keys: list, arrived: Callable, *, batch: bool, retries: int, client,
-             scheduler, workers) -> None:
-    """Submit ``groups`` (task indices: one task, or a chunk) as cut (a batch) or costliest
-    first, each result to ``arrived(indices, values, seconds)`` as it comes."""
-    import contextlib
-
+def _on_dask(jobs: list, keys: list, arrived: Callable, *, batch: bool, retries: int, client, scheduler,
+             workers) -> None:
+    """Submit ``jobs`` in order, each result to ``arrived(indices, values, seconds)`` as it comes."""
     from distributed import as_completed as dask_completed
 
     with (contextlib.nullcontext(client) if client is not None else cluster.connect(scheduler, workers=workers)) as cl:
         # Each worker imports the tasks' modules once, before any task: two worker threads
         # unpickling arguments while importing a task's package deadlocked on its module lock
         # (importlib's _DeadlockError, seen in 3 of 5 cold `validate --quick` runs).
-        cl.run(import_modules, sorted({t.function.partition(":")[0] for t in tasks}))
-        if not batch:
-            groups = sorted(groups, key=lambda g: -tasks[g[0]].cost_s)
+        cl.run(import_modules, sorted({function.partition(":")[0] for _, function, _ in jobs}))
         futures = {}
-        for g in groups:
-            first = tasks[g[0]]
-            if batch:
-                name = f"qc-chunk-{keys[g[0]]}-{len(g)}" if keys[g[0]] else None
-                f = cl.submit(call_batch, first.function, tuple(tasks[i].args[0] for i in g), pure=False,
-                              retries=retries, key=name)
-            else:
-                f = cl.submit(call, first.function, first.args, pure=False, retries=retries,
-                              key=f"qc-task-{keys[g[0]]}" if keys[g[0]] else None)
-            futures[f] = g
+        for g, function, args in jobs:
+            key = keys[g[0]] and (f"qc-chunk-{keys[g[0]]}-{len(g)}" if batch else f"qc-task-{keys[g[0]]}")
+            futures[cl.submit(call, function, args, batch, pure=False, retries=retries, key=key)] = g
         try:
             for future in dask_completed(futures):
-                value, took = future.result()
-                arrived(futures[future], value if batch else (value,), took)
+                arrived(futures[future], *future.result())
                 future.release()
         finally:
             cl.cancel([f for f in futures if not f.done()])

@@ -1,8 +1,6 @@
 """One scenario, end to end: build the model, run the engine and the reference on the same
-input and time grid, compare. Returns a :class:`RunResult`, plain data that fileio.summary
-prints, recording records and the reports aggregate (none of them imported here; qc.run's
-RunResult adds the methods that call them).
-"""
+input and time grid, compare. A :class:`RunResult` is plain data (fileio.summary prints it,
+recording records it; qc.run's RunResult adds the methods that call them)."""
 
 from __future__ import annotations
 
@@ -30,21 +28,12 @@ from qc_mujoco.version import __version__
 
 @dataclass(frozen=True)
 class RunResult:
-    """Everything about one run.
-
-    Attributes:
-      t, road, x: (N,) time grid [s], the reference's road [m], the nominal tread-centre
-        position [m] (nan when kinematic).
-      engine: the EngineResult; reference: the exact reference's response by name (a
-        linear_ref.ContactResponse for terrain runs, the linear Response otherwise).
-      gap: (N,) height of the engine's massless-tyre equivalent above the enveloped road [m]
-        (massless_gap), zero on the road and when kinematic: its flights are read from it.
-      comparison: metrics, contact diagnostics, verdict, findings.
-      provenance: versions, model hash, the engine (name, version, device, precision) and who
-        computed the error budget's twin.
-      linear: the linear model's response on the same input (the model under test).
-      cached: read from the run cache (everything else, wall times included, the computed run's).
-    """
+    """Everything about one run. t, road, x: (N,) time [s], the reference's road [m], the
+    nominal tread centre [m] (nan when kinematic); reference: a linear_ref.ContactResponse on
+    terrain, the linear Response when kinematic; gap: (N,) :func:`massless_gap`, 0 on the road
+    and when kinematic (flights are read from it); provenance: versions, model hash, engine and
+    who computed the error budget's twin; linear: the linear model's response (the model under
+    test); cached: read from the run cache (wall times included, the computed run's)."""
 
     vehicle: str
     scenario: scenarios.Scenario
@@ -69,9 +58,8 @@ class RunResult:
 
 
 def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
-    """``params`` if a QuarterCarParams, else the vehicle's preset with ``params`` (None, or a
-    mapping field -> value [SI]) applied; QcError for an unknown vehicle or field (listing
-    those that exist) or a bad value (errors.ParameterError, also a linear_ref one)."""
+    """``params`` if a QuarterCarParams, else the preset with ``params`` (None, or a mapping
+    field -> value [SI]) applied; QcError for an unknown vehicle or field, or a bad value."""
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
     if isinstance(params, QuarterCarParams) or params is None:
         return PRESETS[vehicle] if params is None else params
@@ -93,17 +81,15 @@ def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
             integrator: str | None = None, timestep: float | None = None,
             tread_mass: float | None = None) -> sim_engine.EngineRun:
-    """The one "prepare a run" sequence: check the arguments, refuse a spring too stiff for
-    the integrator at this timestep (sim.stiffness), check the wheel and tyre geometry, compile
-    the model, sample the inputs and place the carriage. integrator and timestep default to
-    the scenario's (scenario.defaults). ``tread_mass`` [kg]: the tread a caller will give the
-    model (a sweep's setting), for the stiffness check only; None: model.TREAD_MASS."""
-    vehicle = arguments.name("vehicle", vehicle, PRESETS)
+    """Check the arguments, refuse a spring too stiff for the integrator (sim.stiffness), check
+    wheel and tyre, compile the model, sample the inputs. integrator and timestep default to
+    the scenario's; ``tread_mass`` [kg] (a sweep's, None: model.TREAD_MASS) is for the
+    stiffness check only."""
     if not isinstance(scenario, scenarios.Scenario):
         raise QcError(f"scenario must be a Scenario (see scenarios.make), got {type(scenario).__name__}")
     if not isinstance(params, (QuarterCarParams, type(None))):
         raise QcError(f"params must be a QuarterCarParams, got {type(params).__name__}")
-    params = resolve_params(vehicle, params)
+    params = resolve_params(vehicle, params)  # the vehicle's name checked first
     integrator = scenario.integrator if integrator is None else arguments.name("integrator", integrator,
                                                                                 model.INTEGRATORS)
     timestep = scenario.timestep if timestep is None else check_timestep(timestep)
@@ -121,13 +107,9 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
         integrator: str | None = None, timestep: float | None = None, threads: int = 1,
         engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Run ``scenario`` for ``vehicle`` (preset params unless given) in ``engine`` at
-    ``precision`` (None: the engine's default; sim.engines) and in its exact reference, and
-    compare them. integrator and timestep default to the scenario's.
-
-    threads: CPU threads for MuJoCo C, at most 2 used: a terrain run's kinematic twin (the
-    error budget's integration share) is exact from its linear map (sim.twin), else rolled
-    out beside the run. Keep 1 where many run at once. The results do not depend on it."""
+    """Run ``scenario`` in ``engine`` at ``precision`` (None: its default) and in its exact
+    reference, and compare them. ``threads``: at most 2 used, a twin that is not exact
+    (sim.twin) rolled out beside the run; the results do not depend on it."""
     threads = arguments.whole("threads", threads, lo=1)  # before any work
     engines.get(engine, precision)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
@@ -136,9 +118,8 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
 
 def execute(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *, threads: int = 1,
             engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Simulate and grade a run :func:`prepare` made (the second half of :func:`run`, for
-    callers that look it up first in the run cache). The twin is exact where its linear map
-    holds, else rolled out by the same engine in the same batch."""
+    """Simulate and grade a run :func:`prepare` made (:func:`run`'s second half, for callers
+    of the run cache); a twin that is not exact is rolled out by the same engine, same batch."""
     threads = arguments.whole("threads", threads, lo=1)
     impl, precision = engines.resolve(engine, precision)
     exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
@@ -158,10 +139,9 @@ def single_run_threads() -> int:
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
                  eng: sim_engine.EngineResult, twin: dict | None = None, twin_source: str | None = None,
                  engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Grade ``eng``, what ``engine`` at ``precision`` computed of ``prepared``, against the
-    reference. ``twin``: a terrain run's kinematic twin displacements by name and who computed
-    them (``twin_source``: 'exact', or an engine, by default ``engine``); where not given,
-    exact (sim.twin) or a MuJoCo C rollout. The provenance's error_budget_twin says which."""
+    """Grade ``eng``, what ``engine`` at ``precision`` computed of ``prepared``. ``twin``: a
+    terrain run's twin displacements by name, computed by ``twin_source`` ('exact' or an
+    engine, default ``engine``); None: exact (sim.twin) or a MuJoCo C rollout."""
     twin_source = twin_source or engine
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
@@ -171,30 +151,31 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engin
 
     if scenario.kinematic:
         # MuJoCo's tyre spring is bilateral on the kinematic road: the linear model is exact.
-        reference, flights = linear, None
-        gap = np.zeros_like(t)
+        reference, flights, gap, features, budget = linear, None, np.zeros_like(t), (), {}
         contact = compare.contact_diagnostics(t, in_contact=None, contact_force=None, gap=None,
                                               reference_tyre_force=linear["tyre_force"], static_load=load)
-        linear_check = compare.linear_model_check(t, linear, None, static_load=load, tolerance=scenario.tolerance)
-        features, budget = (), {}
     else:
         # The exact reference on the same enveloped road: its massless tyre can leave it.
         reference = linear_ref.simulate_contact(params, t, road=inputs.road, forces=forces)
         # The engine's tyre is airborne where its massless-tyre equivalent is above the road.
         gap = massless_gap(params, eng, terrain.road_input(scenario.profile, eng.carriage_x, params.wheel_radius))
-        on_road = gap <= 0.0
-        gap = np.maximum(gap, 0.0)
+        on_road, gap = gap <= 0.0, np.maximum(gap, 0.0)
         contact = compare.contact_diagnostics(t, in_contact=on_road, contact_force=eng.contact_force,
                                               gap=gap, reference_tyre_force=linear["tyre_force"], static_load=load,
                                               reference_flies=bool(reference.flights))
-        flights = run_agreement(t, gap, reference)  # qc_mujoco.grading.flights: the one rule, the gap-rate term included
-        linear_check = compare.linear_model_check(t, linear, reference, static_load=load, tolerance=scenario.tolerance)
+        flights = run_agreement(t, gap, reference)  # grading.flights: the one rule (gap-rate term included)
         features = _feature_times(scenario, inputs)
         if twin is None:
             twin, twin_source = kinematic_twin.exact_displacements(prepared), "exact"
             if twin is None:
-                twin, twin_source = kinematic_twin.displacements(prepared), "mujoco"  # rolled out in C
-        budget = _error_budget(prepared, twin, eng, reference, linear)
+                twin_run = kinematic_twin.twin_run(prepared)
+                twin, twin_source = sim_engine.run_batch([twin_run], nthread=1)[0].channels, "mujoco"
+        # The error split by cause (compare.ErrorShare), from the kinematic twin.
+        ref_zoh = linear_ref.simulate(params, t, road=kinematic_twin.mid_step_road(prepared), hold="zoh")
+        budget = compare.error_budget(eng.channels, twin, reference,
+                                      {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
+    linear_check = compare.linear_model_check(t, linear, None if scenario.kinematic else reference,
+                                              static_load=load, tolerance=scenario.tolerance)
     comparison = compare.compare(
         t, eng.channels, reference, contact, tolerance=scenario.tolerance,
         context={"kinematic": scenario.kinematic, "integrator": integrator, "timestep": timestep,
@@ -209,39 +190,25 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engin
 
 def massless_gap(params: QuarterCarParams, eng: sim_engine.EngineResult, surface: np.ndarray) -> np.ndarray:
     """(N,) height [m] of the engine's massless-tyre equivalent (the unloaded tyre's bottom,
-    measured from the wheel) above the enveloped road ``surface`` (N,), negative on it. The
-    engine's tread (model.TREAD_MASS) rings after lift-off at ~178 Hz by 1-3 mm; measured from
-    the wheel it agrees with the massless reference: the tread's gap less the tyre spring's
-    compression, (total_mass - TREAD_MASS) g / k_tyre at rest, less tyre_defl."""
+    from the wheel) above the enveloped road ``surface`` (N,), negative on it: the tread rings
+    after lift-off at ~178 Hz by 1-3 mm, but measured from the wheel it agrees with the
+    massless reference (the tread's gap less the tyre spring's compression)."""
     static = (params.total_mass - model.TREAD_MASS) * GRAVITY / params.k_tyre
-    compression = static - eng.channels["tyre_defl"]
-    return eng.tread_height - surface - compression
-
-
-def _error_budget(prepared: sim_engine.EngineRun, twin_disp: dict, eng, reference, linear) -> dict:
-    """The terrain run's error split by cause (see compare.ErrorShare), from its kinematic twin."""
-    road = kinematic_twin.mid_step_road(prepared)
-    ref_zoh = linear_ref.simulate(prepared.built.params, prepared.inputs.t, road=road, hold="zoh")
-    return compare.error_budget(eng.channels, twin_disp, reference,
-                                {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
+    return eng.tread_height - surface - (static - eng.channels["tyre_defl"])  # less the spring's compression
 
 
 MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not a few edges
 
 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
-    """Times the wheel centre passes a terrain corner (none on rough roads), at the road's own
-    distances (a road file's geometry starts at 0; ``road_start`` is where it starts)."""
+    """Times the wheel centre passes a terrain corner (none on rough roads), named at the road's
+    own distances (``road_start`` shifts a road file's)."""
     shift = float(scenario.options.get("road_start", 0.0)) if scenario.name == "road" else 0.0
-    corners_x, _ = terrain.corners(scenario.profile)
-    if corners_x.size > MAX_FEATURES + 2:
+    inner = terrain.corners(scenario.profile)[0][1:-1]
+    if inner.size > MAX_FEATURES:
         return ()
-    out = []
-    for xc in corners_x[1:-1]:
-        k = np.searchsorted(inputs.x, xc)
-        if 0 < k < inputs.x.size:
-            out.append((float(inputs.t[k]), f"the wheel centre passing the edge at x = {xc + shift:.3f} m"))
-    return tuple(out)
+    return tuple((float(inputs.t[k]), f"the wheel centre passing the edge at x = {xc + shift:.3f} m")
+                 for xc, k in zip(inner, np.searchsorted(inputs.x, inner)) if 0 < k < inputs.x.size)
 
 
 def provenance(vehicle: str, built: model.BuiltModel | None = None) -> dict:
@@ -252,9 +219,7 @@ def provenance(vehicle: str, built: model.BuiltModel | None = None) -> dict:
         "model_file": str(model.model_path(vehicle).name), "model_file_sha256": model.model_hash(vehicle),
         "gravity": GRAVITY,
     }
-    if built is not None:
-        # The compiled model actually simulated (parameters, terrain, integrator, timestep
-        # applied): a --set m_wheel=60 run hashes differently from the shipped file.
+    if built is not None:  # the compiled model simulated: --set m_wheel=60 hashes differently
         out["model_sha256"] = built.model_hash
         out["model_sha256_of"] = "the compiled model simulated (MJB bytes)"
     return out

@@ -1,11 +1,9 @@
-"""Runs a scenario's inputs through a compiled quarter car in MuJoCo C (``mujoco.rollout``: no
-Python loop over steps), and the helpers every engine adapter shares (sim/engines/).
-
-Inputs are per-step controls held over their step: the carriage servo's set speed (ctrl), the
-applied forces (qfrc_applied), the kinematic road's height (mocap_pos). Alignment: rollout
-returns the state *after* each step (t_1 .. t_N) and the sensors computed *during* it (at its
-start, t_0 .. t_N-1); results put both on t_0 .. t_N: the initial state first, the sensors at
-t_N from one extra mj_forward.
+"""Runs a scenario's inputs through a compiled quarter car in MuJoCo C (``mujoco.rollout``), and
+the helpers every engine adapter (sim/engines/) shares. Inputs are per-step controls held over
+their step: the carriage servo's set speed (ctrl), applied forces (qfrc_applied), the kinematic
+road's height (mocap_pos). rollout returns the state *after* each step (t_1 .. t_N) and the
+sensors *during* it (t_0 .. t_N-1); results put both on t_0 .. t_N: the initial state first,
+the sensors at t_N from one extra mj_forward.
 """
 
 from __future__ import annotations
@@ -27,8 +25,8 @@ from qc_mujoco.sim.model import CARRIAGE_START, MASSES, BuiltModel
 from qc_mujoco.scenario.scenarios import Inputs
 
 __all__ = ["CONTACT_EPS_N", "CTRL", "MAXVAL", "MOCAP", "QFRC", "STATE", "EngineResult", "EngineRun",
-           "Prepared", "bad_values", "batch_key", "channels", "check_divergence", "controls", "group",
-           "initial_state", "prepare_all", "result", "run", "run_batch", "run_isolated"]
+           "Prepared", "bad_values", "batch_key", "controls", "group", "initial_state", "prepare_all",
+           "result", "run", "run_batch", "run_isolated"]
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CTRL = mujoco.mjtState.mjSTATE_CTRL
@@ -41,13 +39,11 @@ MAXVAL = 1e10  # mjMAXVAL: C's mj_checkPos/Vel/Acc warn on a value beyond it or 
 
 @dataclass(frozen=True)
 class EngineResult:
-    """What an engine computed on the time grid t (N,) [s], each array (N,), SI units,
-    displacements from the static equilibrium: ``channels`` by reference output name;
-    carriage_x (tread centre [m]), carriage_speed; tread_disp (the road when kinematic);
-    tread_height, the tread's bottom above the flat road (tread_disp less the static
-    penetration: what a gap is measured from); contact_force, upward on the tread [N] (zeros
-    when kinematic); in_contact, a force above CONTACT_EPS_N (all True when kinematic);
-    warnings, MuJoCo's name -> count; wall_time_s, engine seconds per run."""
+    """What an engine computed on the grid t (N,) [s], each array (N,), SI, displacements from
+    static equilibrium: ``channels`` by reference output name; carriage_x (tread centre [m]);
+    tread_disp (the road when kinematic); tread_height, the tread's bottom above the flat road
+    (what a gap is measured from); contact_force, upward on the tread [N] (0 when kinematic);
+    in_contact, a force above CONTACT_EPS_N (all True when kinematic); warnings, name -> count."""
 
     t: np.ndarray
     channels: dict
@@ -63,9 +59,8 @@ class EngineResult:
 
 @dataclass(frozen=True)
 class EngineRun:
-    """One engine run, checked when made: the compiled model, its inputs (grid spacing = the
-    model's timestep), the tread centre's start x0 [m] and the carriage speed [m/s] (0 for
-    kinematic and force runs)."""
+    """One engine run, checked when made: inputs on a grid of the model's timestep, the tread
+    centre's start x0 [m], the carriage speed [m/s] (0 for kinematic and force runs)."""
 
     built: BuiltModel
     inputs: Inputs
@@ -73,10 +68,9 @@ class EngineRun:
     speed: float = 0.0
 
     def __post_init__(self):
-        if not isinstance(self.built, BuiltModel):
-            raise TypeError(f"EngineRun.built must be a BuiltModel, got {type(self.built).__name__}")
-        if not isinstance(self.inputs, Inputs):
-            raise TypeError(f"EngineRun.inputs must be an Inputs, got {type(self.inputs).__name__}")
+        if not isinstance(self.built, BuiltModel) or not isinstance(self.inputs, Inputs):
+            raise TypeError(f"EngineRun needs a BuiltModel and an Inputs, got {type(self.built).__name__} "
+                            f"and {type(self.inputs).__name__}")
         t = np.asarray(self.inputs.t)
         if t.ndim != 1 or t.size < 2:
             raise ValueError(f"EngineRun inputs need a 1-D time grid of at least 2 samples, got shape {t.shape}")
@@ -93,8 +87,7 @@ class EngineRun:
 
 def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
     """Full physics state (nstate,) at static equilibrium, tread centre at x0, moving at speed."""
-    model = built.model
-    data = mujoco.MjData(model)
+    model, data = built.model, mujoco.MjData(built.model)
     data.qpos[:] = built.qpos_eq
     data.qpos[built.joint_qpos("carriage_x")] = x0 - CARRIAGE_START
     data.qvel[built.joint_dof("carriage_x")] = speed
@@ -106,12 +99,10 @@ def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
 
 
 def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.ndarray, int]:
-    """Controls (N x ncontrol, columns in mjtState bit order) and their mjtState spec. Step
-    k holds row k (the reference's zero-order hold); the last row drives only the last sensors."""
-    model = built.model
-    n = inputs.t.size
+    """Controls (N x ncontrol, columns in mjtState bit order) and their mjtState spec: step k
+    holds row k (zero-order hold); the last row drives only the last sensors."""
+    model, n, spec = built.model, inputs.t.size, CTRL
     parts = [np.full((n, model.nu), speed)]
-    spec = CTRL
     if inputs.forces:
         qfrc = np.zeros((n, model.nv))
         for target, values in inputs.forces.items():
@@ -133,21 +124,18 @@ def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed:
 
 
 def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list[EngineResult]:
-    """Simulate runs in rollout calls of one size signature, step count and control layout
-    each, ``nthread`` threads (default one per CPU); results in the order given."""
+    """Simulate runs, one rollout per size signature, step count and control layout, on
+    ``nthread`` threads (default one per CPU); results in the order given."""
     prepared = prepare_all(runs)
     groups = group(prepared, lambda p: (p.control.shape, p.spec, p.run.built.model.signature))
     results = [None] * len(runs)
     threads = nthread or os.cpu_count() or 1
 
     def run_group(members, group_threads):
-        nstep = prepared[members[0]].control.shape[0] - 1
-        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], nstep, group_threads)
-        if warnings and len(members) > 1:
-            # MuJoCo counts warnings per thread, not per run: find out whose they are.
+        states, sensors, warnings, wall = _rollout([prepared[i] for i in members], group_threads)
+        if warnings and len(members) > 1:  # MuJoCo counts warnings per thread, not per run: whose?
             for i in members:
-                st, se, w, t = _rollout([prepared[i]], nstep, 1)
-                results[i] = _finish(prepared[i], st[0], se[0], w, t)
+                run_group([i], 1)
             return
         for j, i in enumerate(members):
             results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
@@ -166,9 +154,8 @@ def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> lis
 
 
 def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None, batch=None) -> list:
-    """``batch(runs)`` (default :func:`run_batch` on ``nthread`` threads), but if it raises,
-    every run is simulated again alone, and a run that raises alone gives its exception in
-    its place. Which failures a caller accepts is its own (validation: DivergenceError)."""
+    """``batch(runs)`` (default :func:`run_batch`); if it raises, each run again alone, a run
+    that raises alone giving its exception in its place (the caller judges it)."""
     batch = batch or (lambda rs: run_batch(rs, nthread=nthread if len(rs) > 1 else 1))
     try:
         return batch(runs)
@@ -184,8 +171,7 @@ def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None, bat
 
 @dataclass(frozen=True)
 class Prepared:
-    """An EngineRun as every engine feeds it: its initial state (nstate,) and its controls
-    (N x ncontrol, see :func:`controls`) with their mjtState spec."""
+    """An EngineRun as engines feed it: initial state (nstate,), :func:`controls` and spec."""
 
     run: EngineRun
     state0: np.ndarray
@@ -195,17 +181,15 @@ class Prepared:
 
 def prepare_all(runs: "Sequence[EngineRun]") -> list[Prepared]:
     """The runs prepared for an engine; TypeError for what is not an EngineRun."""
-    out = []
     for i, r in enumerate(runs):
         if not isinstance(r, EngineRun):
             raise TypeError(f"run_batch: runs[{i}] must be an EngineRun, got {type(r).__name__}")
-        control, spec = controls(r.built, r.inputs, speed=r.speed)
-        out.append(Prepared(r, initial_state(r.built, x0=r.x0, speed=r.speed), control, spec))
-    return out
+    return [Prepared(r, initial_state(r.built, x0=r.x0, speed=r.speed),
+                     *controls(r.built, r.inputs, speed=r.speed)) for r in runs]
 
 
 def batch_key(p: Prepared) -> tuple:
-    """What runs batched as worlds of one model share: the compiled model, step count, control layout."""
+    """What the worlds of one batched model share: compiled model, step count, control layout."""
     return p.run.built.model_hash, p.control.shape, p.spec
 
 
@@ -217,9 +201,8 @@ def group(prepared: list[Prepared], key) -> dict:
     return out
 
 
-def _rollout(group: list[Prepared], nstep: int, nthread: int | None):
-    """One rollout over runs of one signature: states and sensors (nbatch x nstep x ...),
-    the warnings of all of them together, and the wall time per run."""
+def _rollout(group: list[Prepared], nthread: int | None):
+    """States and sensors (nbatch x nstep x ...), all runs' warnings together, wall time per run."""
     models = [p.run.built.model for p in group]
     threads = min(len(group), nthread or os.cpu_count() or 1)
     datas = [mujoco.MjData(models[0]) for _ in range(threads)]
@@ -227,7 +210,7 @@ def _rollout(group: list[Prepared], nstep: int, nthread: int | None):
     states, sensors = rollout.rollout(
         models if len(group) > 1 else models[0], datas if threads > 1 else datas[0],
         np.stack([p.state0 for p in group]), np.stack([p.control[:-1] for p in group]),
-        control_spec=group[0].spec, nstep=nstep)
+        control_spec=group[0].spec, nstep=group[0].control.shape[0] - 1)
     wall = (time.perf_counter() - start) / len(group)
     warnings = sum((Counter(_warnings(d)) for d in datas), Counter())
     return states, sensors, dict(warnings), wall
@@ -235,23 +218,11 @@ def _rollout(group: list[Prepared], nstep: int, nthread: int | None):
 
 def _finish(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float):
     # Sensors at the last sample: one forward pass at the final state and sample N's inputs.
-    model = p.run.built.model
-    data = mujoco.MjData(model)
+    model, data = p.run.built.model, mujoco.MjData(p.run.built.model)
     mujoco.mj_setState(model, data, states[-1], STATE)
-    _set_controls(p.run.built, data, p.control[-1], p.spec)
+    mujoco.mj_setState(model, data, p.control[-1], p.spec)  # the columns are in mjtState order
     mujoco.mj_forward(model, data)
     return result(p, states, np.vstack([sensors, data.sensordata[None]]), warnings, wall)
-
-
-def _set_controls(built: BuiltModel, data: mujoco.MjData, row: np.ndarray, spec: int) -> None:
-    model = built.model
-    data.ctrl[:] = row[:model.nu]
-    at = model.nu
-    if spec & QFRC:
-        data.qfrc_applied[:] = row[at:at + model.nv]
-        at += model.nv
-    if spec & MOCAP:
-        data.mocap_pos[0] = row[at:at + 3]
 
 
 def _warnings(data: mujoco.MjData) -> dict:
@@ -259,39 +230,26 @@ def _warnings(data: mujoco.MjData) -> dict:
             if w.name != "mjNWARNING" and data.warning[w].number > 0}
 
 
-def check_divergence(built: BuiltModel, states: np.ndarray, warnings: dict) -> None:
-    """DivergenceError where ``states`` (N x nstate, time first) are not finite or
-    ``warnings`` (MuJoCo's names -> counts) count a bad acceleration."""
-    finite = np.all(np.isfinite(states), axis=1)
-    if warnings.get("mjWARN_BADQACC", 0) == 0 and finite.all():
-        return
-    when = "" if finite.all() else f" at t = {float(states[np.argmin(finite), 0]):.4g} s"
-    raise DivergenceError(
-        f"MuJoCo diverged{when} (integrator {built.integrator}, timestep {built.timestep:g} s): "
-        f"the timestep is too large for this model"
-    )
-
-
 def bad_values(qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> dict:
-    """For engines that keep no mjData.warning: the steps whose qpos, qvel or qacc (each N x
-    ...) C's mj_checkPos/Vel/Acc would count (a value not finite or beyond MAXVAL), by
-    MuJoCo's warning names."""
+    """For engines without mjData.warning: per MuJoCo warning name, the steps whose qpos, qvel or
+    qacc (each N x ...) C's mj_checkPos/Vel/Acc would count (not finite or beyond MAXVAL)."""
     counts = {name: int(np.sum(np.any(~np.isfinite(x) | (np.abs(x) > MAXVAL), axis=1)))
               for name, x in zip(("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"), (qpos, qvel, qacc))}
     return {name: n for name, n in counts.items() if n}
 
 
 def result(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
-    """The EngineResult of ``p`` from what an engine computed: ``states`` (N-1 x nstate)
-    after each step, ``sensors`` (N x nsensordata) at each sample, MuJoCo's warning counts and
-    the wall time [s]; DivergenceError (:func:`check_divergence`) first."""
-    check_divergence(p.run.built, states, warnings)
-    return channels(p.run.built, p.run.inputs, np.vstack([p.state0[None], states]), sensors, warnings, wall)
-
-
-def channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
-    """The EngineResult of states (N x nstate) and sensors (N x nsensordata) on the grid."""
-    model, p, nq = built.model, built.params, built.model.nq
+    """The EngineResult of ``p`` from ``states`` (N-1 x nstate) after each step, ``sensors``
+    (N x nsensordata) at each sample, MuJoCo's warning counts and the wall time [s];
+    DivergenceError where a state is not finite or a bad acceleration was counted."""
+    built, inputs = p.run.built, p.run.inputs
+    finite = np.all(np.isfinite(states), axis=1)
+    if warnings.get("mjWARN_BADQACC", 0) or not finite.all():
+        when = "" if finite.all() else f" at t = {float(states[np.argmin(finite), 0]):.4g} s"
+        raise DivergenceError(f"MuJoCo diverged{when} (integrator {built.integrator}, timestep "
+                              f"{built.timestep:g} s): the timestep is too large for this model")
+    states = np.vstack([p.state0[None], states])
+    model, params, nq = built.model, built.params, built.model.nq
     qpos, qvel = states[:, 1:1 + nq], states[:, 1 + nq:1 + nq + model.nv]
 
     def disp(name):
@@ -322,9 +280,8 @@ def channels(built, inputs, states, sensors, warnings, wall) -> EngineResult:
     ch["seat_defl"] = ch["seat_disp"] - ch["body_disp"]
     ch["susp_defl"] = ch["body_disp"] - ch["wheel_disp"]
     ch["tyre_defl"] = ch["wheel_disp"] - tread
-    # Dynamic force of the tyre spring on the wheel, upward: what the linear model's
-    # tyre_force is (the static preload taken out).
-    ch["tyre_force"] = -p.k_tyre * ch["tyre_defl"] - p.c_tyre * (ch["wheel_vel"] - tread_vel)
+    # The tyre spring's dynamic force on the wheel, upward (the linear model's tyre_force).
+    ch["tyre_force"] = -params.k_tyre * ch["tyre_defl"] - params.c_tyre * (ch["wheel_vel"] - tread_vel)
     cx = built.joint_qpos("carriage_x")
     return EngineResult(
         t=inputs.t.copy(), channels=ch, carriage_x=qpos[:, cx] + CARRIAGE_START,

@@ -15,13 +15,12 @@ def version() -> str:
 
 
 def quiet_warnings() -> None:
-    """Stop MuJoCo printing its warnings and appending them to MUJOCO_LOG.TXT: the engine
-    reads them from mjData.warning, so the printed copies only repeat it."""
+    """Stop MuJoCo printing its warnings and adding them to MUJOCO_LOG.TXT (the engine reads
+    mjData.warning)."""
     mujoco.set_mju_user_warning(lambda message: None)
 
 
 @functools.cache
 def installed(*modules: str) -> bool:
-    """Whether every one of ``modules`` is importable (an optional engine's dependencies);
-    looked up once per process: a sweep's check asks for every run."""
+    """Whether every one of ``modules`` is importable (once per process: a sweep asks per run)."""
     return all(importlib.util.find_spec(m) is not None for m in modules)

@@ -10,8 +10,7 @@ import numpy as np
 import linear_ref
 from qc_mujoco.sim import model
 
-__all__ = ["FD_EPS", "METHOD_FD", "METHOD_STEPS", "linearised_modes", "modes_of_transition",
-           "transition_by_steps", "transition_fd", "vertical_block"]
+__all__ = ["FD_EPS", "METHOD_FD", "METHOD_STEPS", "linearised_modes", "transition_by_steps", "transition_fd"]
 
 FD_EPS = 1e-6  # state perturbation of the finite-difference linearisation [m, m/s]
 METHOD_FD = "mjd_transitionFD"
@@ -28,7 +27,7 @@ def _at_rest(built: model.BuiltModel) -> mujoco.MjData:
 
 def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
     """MuJoCo's one-step transition matrix A (2nv x 2nv) at rest, from ``mjd_transitionFD``
-    (centred); mujoco.FatalError for RK4, which it does not support."""
+    (centred); mujoco.FatalError for RK4."""
     m = built.model
     a = np.zeros((2 * m.nv, 2 * m.nv))
     mujoco.mjd_transitionFD(m, _at_rest(built), eps, True, a, None, None, None)
@@ -36,11 +35,9 @@ def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray
 
 
 def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
-    """:func:`transition_fd`'s matrix by centred differences of ``mj_step`` itself, for every
-    integrator. Columns: perturbations of the tangent position (nv), then of the velocity (nv)."""
-    m = built.model
-    nv = m.nv
-    data = _at_rest(built)
+    """:func:`transition_fd`'s matrix by centred differences of ``mj_step``, for every integrator.
+    Columns: perturbations of the tangent position (nv), then of the velocity (nv)."""
+    m, nv, data = built.model, built.model.nv, _at_rest(built)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     saved = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, data, saved, spec)
@@ -65,27 +62,18 @@ def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.n
     return a
 
 
-def vertical_block(built: model.BuiltModel, a: np.ndarray) -> np.ndarray:
-    """The 6 x 6 block of a (2nv x 2nv) transition matrix on (seat, body, wheel)
-    displacement then velocity: the carriage's x DOF (no stiffness) dropped."""
-    dofs = [built.joint_dof(f"{m}_z") for m in model.MASSES]
-    keep = dofs + [built.model.nv + d for d in dofs]
-    return a[np.ix_(keep, keep)]
-
-
-def modes_of_transition(a: np.ndarray, timestep: float, params) -> linear_ref.Modes:
-    """Continuous-time modes, log(eig) / ``timestep`` [s], of a 6 x 6 one-step transition matrix."""
-    eigenvalues, eigenvectors = np.linalg.eig(a)
-    return linear_ref.modes_from_eigenvalues(np.log(eigenvalues.astype(complex)) / timestep, eigenvectors,
-                                             spring_rates=(params.k_seat, params.k_susp, params.k_tyre))
-
-
 def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str, str]:
-    """Modes of MuJoCo's linearisation of ``built``, the method (METHOD_FD, or METHOD_STEPS
-    where mjd_transitionFD refuses the integrator) and that refusal ('' without one)."""
+    """Modes, log(eig) / timestep [1/s], of MuJoCo's one-step transition matrix of ``built`` on
+    (seat, body, wheel) displacement then velocity (the carriage's x DOF dropped); the method
+    (METHOD_STEPS where mjd_transitionFD refuses the integrator) and that refusal ('' if none)."""
     refusal = ""
     try:
         a, method = transition_fd(built), METHOD_FD
     except mujoco.FatalError as exc:
         a, method, refusal = transition_by_steps(built), METHOD_STEPS, str(exc).strip()
-    return modes_of_transition(vertical_block(built, a), built.timestep, built.params), method, refusal
+    dofs = [built.joint_dof(f"{m}_z") for m in model.MASSES]
+    keep = dofs + [built.model.nv + d for d in dofs]
+    eigenvalues, eigenvectors = np.linalg.eig(a[np.ix_(keep, keep)])
+    rates, p = np.log(eigenvalues.astype(complex)) / built.timestep, built.params
+    springs = (p.k_seat, p.k_susp, p.k_tyre)
+    return linear_ref.modes_from_eigenvalues(rates, eigenvectors, spring_rates=springs), method, refusal

@@ -1,12 +1,12 @@
 """QuarterCarParams <-> MuJoCo numbers: the one place where parameters become the quarter
 car's masses, springs, dampers, rest lengths, wheel geometry and suspension stops.
 
-The stops are a tendon beside the suspension, STOP_TENDON: an undamped spring k_stop with a
-dead band ``springlength = [L0 - bump_clearance, L0 + rebound_clearance]`` (L0 the static
-length), which equals the stop formula to rounding. A tendon limit was measured and rejected:
+The stops are a tendon beside the suspension, STOP_TENDON (none without stops): an undamped
+spring k_stop with a dead band ``springlength = [L0 - bump_clearance, L0 + rebound_clearance]``
+(L0 the static length), the stop formula to rounding. A tendon limit was measured and rejected:
 its solver force depends on every other load (under a 10 kN push 1346 N at 1 mm, against
-k_stop x 1 mm = 200 N) and a drop goes nearly as deep as with no stop (34-35 mm, exact 26.6 mm);
-see models/README.md and ``python tests/test_model_stops.py``. No stops: no tendon at all.
+k_stop x 1 mm = 200 N) and a drop goes nearly as deep as with no stop (34-35 mm, exact 26.6 mm;
+models/README.md, ``python tests/test_model_stops.py``).
 """
 
 from __future__ import annotations
@@ -40,9 +40,8 @@ def suspension_length(spec: mujoco.MjSpec, wheel_radius: float) -> float:
 
 
 def apply_params(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
-    """Write ``params`` into the quarter-car spec. Each rest length is the tendon's length
-    plus its static preload over its stiffness, so that every slide joint at 0 is the static
-    equilibrium; stops replace any the spec had."""
+    """Write ``params`` into the spec. Each rest length is the tendon's length plus its static
+    preload over its stiffness: every slide joint at 0 is the static equilibrium."""
     if params.m_wheel < MIN_WHEEL_MASS:
         raise QcError(f"m_wheel must be at least {MIN_WHEEL_MASS:g} kg for the MuJoCo model "
                       f"(its tread takes {TREAD_MASS:g} kg), got {params.m_wheel:g}")
@@ -59,14 +58,13 @@ def apply_params(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
         spec.geom(name).pos = [0.0, 0.0, radius]
     hub_site = spec.site("wheel_hub")
     hub_site.pos = [hub_site.pos[0], hub_site.pos[1], radius]
-    g = GRAVITY
+    p, g = params, GRAVITY
+    seat_length = _site_z(spec, "seat_bottom") - _site_z(spec, "body_top")
     preloads = {  # tendon -> (stiffness, damping, geometric length, static compression force)
-        "seat_spring": (params.k_seat, params.c_seat,
-                        _site_z(spec, "seat_bottom") - _site_z(spec, "body_top"), params.m_seat * g),
-        "suspension": (params.k_susp, params.c_susp,
-                       suspension_length(spec, radius), (params.m_seat + params.m_body) * g),
+        "seat_spring": (p.k_seat, p.c_seat, seat_length, p.m_seat * g),
+        "suspension": (p.k_susp, p.c_susp, suspension_length(spec, radius), (p.m_seat + p.m_body) * g),
         # The tread's own weight rests on the road, not on the tyre spring.
-        "tyre": (params.k_tyre, params.c_tyre, radius, (params.total_mass - TREAD_MASS) * g),
+        "tyre": (p.k_tyre, p.c_tyre, radius, (p.total_mass - TREAD_MASS) * g),
     }
     for name, (k, c, length, load) in preloads.items():
         tendon = spec.tendon(name)
@@ -96,8 +94,7 @@ def _apply_stops(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
 
 
 def read_params(model: mujoco.MjModel) -> QuarterCarParams:
-    """The QuarterCarParams a compiled quarter-car model carries (inverse of apply_params);
-    without the stop tendon, no stops."""
+    """The QuarterCarParams a compiled model carries (inverse of apply_params)."""
 
     def body_mass(name):
         return float(model.body_mass[model.body(name).id])
@@ -108,25 +105,21 @@ def read_params(model: mujoco.MjModel) -> QuarterCarParams:
 
     (k_seat, c_seat), (k_susp, c_susp), (k_tyre, c_tyre) = map(tendon, ("seat_spring", "suspension", "tyre"))
     has_tread = _has(model, mujoco.mjtObj.mjOBJ_BODY, "tread")
+    stops = {}  # without the stop tendon, no stops
+    if _has(model, mujoco.mjtObj.mjOBJ_TENDON, STOP_TENDON):
+        tid = model.tendon(STOP_TENDON).id
+        length = float(model.tendon_length0[tid])  # L0, the tendon's length with every joint at 0
+        lo, hi = (float(v) for v in model.tendon_lengthspring[tid])  # -inf / inf: no stop that side
+        stops = {"k_stop": tendon(STOP_TENDON)[0], "bump_clearance": length - lo,
+                 "rebound_clearance": hi - length}
     return QuarterCarParams(
         m_seat=body_mass("seat"), m_body=body_mass("body"),
         m_wheel=body_mass("wheel") + (body_mass("tread") if has_tread else 0.0),
         k_seat=k_seat, k_susp=k_susp, k_tyre=k_tyre, c_seat=c_seat, c_susp=c_susp, c_tyre=c_tyre,
         wheel_radius=float(model.geom_size[model.geom("tread").id][0]) if has_tread
         else float(model.site_pos[model.site("wheel_hub").id][2]),
-        **_read_stops(model),
+        **stops,
     )
-
-
-def _read_stops(model: mujoco.MjModel) -> dict:
-    if not _has(model, mujoco.mjtObj.mjOBJ_TENDON, STOP_TENDON):
-        return {}
-    tid = model.tendon(STOP_TENDON).id
-    length = float(model.tendon_length0[tid])  # L0, the tendon's length with every joint at 0
-    lo, hi = (float(v) for v in model.tendon_lengthspring[tid])
-    return {"bump_clearance": length - lo if math.isfinite(lo) else math.inf,
-            "rebound_clearance": hi - length if math.isfinite(hi) else math.inf,
-            "k_stop": float(np.ravel(model.tendon_stiffness[tid])[0])}
 
 
 def _has(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> bool:

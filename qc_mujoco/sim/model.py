@@ -1,7 +1,6 @@
 """MuJoCo quarter-car models [m, kg, s]: the shipped MJCF files (models/README.md), a run's model
 compiled from them with MjSpec on its road (a terrain.Profile as boxes or a heightfield, checked
-to be the profile the reference rolls over; the boxes' check, scenario.terrain.check_boxes, is
-numpy alone), its static equilibrium, and the rest layout for drawings."""
+to be the profile the reference rolls over), its static equilibrium, the rest layout for drawings."""
 
 from __future__ import annotations
 
@@ -51,10 +50,8 @@ def models_dir() -> Path:
 
 
 def model_path(vehicle: str) -> Path:
-    """models/<vehicle>.xml, the car alone, for vehicle 'ice' or 'ev'."""
-    if vehicle not in VEHICLES:
-        raise UnknownNameError("vehicle", vehicle, VEHICLES)
-    return models_dir() / f"{vehicle}.xml"
+    """models/<vehicle>.xml, the car alone."""
+    return models_dir() / f"{arguments.name('vehicle', vehicle, VEHICLES)}.xml"
 
 
 def scene_path(vehicle: str) -> Path:
@@ -62,20 +59,14 @@ def scene_path(vehicle: str) -> Path:
     return model_path(vehicle).with_name(f"scene_{vehicle}.xml")
 
 
-def shipped_files() -> tuple[Path, ...]:
-    """Every MJCF file in models/, each meant to be opened on its own."""
-    return tuple(sorted(models_dir().glob("*.xml")))
-
-
 def model_hash(vehicle: str) -> str:
-    """SHA-256 of models/<vehicle>.xml: the file a run started from, not the model it
-    simulated (see :attr:`BuiltModel.model_hash`)."""
+    """SHA-256 of models/<vehicle>.xml, the file a run started from (not what it simulated)."""
     return hashlib.sha256(model_path(vehicle).read_bytes()).hexdigest()
 
 
 def compiled_hash(model: mujoco.MjModel) -> str:
-    """SHA-256 of the model's MJB (``mj_saveModel``: every number exactly), not of its XML,
-    whose 6 significant digits would hash a mass of 90 and 90.00001 kg alike."""
+    """SHA-256 of the model's MJB (every number exactly; the XML's 6 significant digits would
+    hash a mass of 90 and 90.00001 kg alike)."""
     buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
     mujoco.mj_saveModel(model, None, buffer)
     return hashlib.sha256(buffer.tobytes()).hexdigest()
@@ -87,13 +78,10 @@ def load_spec(vehicle: str) -> mujoco.MjSpec:
 
 
 def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = "boxes") -> None:
-    """Make ``profile`` the road, replacing any (geoms named terrain_*, heightfields):
-    'boxes', one box per non-vertical segment, its top face exactly the segment; 'heightfield',
-    one over the profile's uniform grid, two rows across y, so each cell is planar and the
-    surface exactly the polyline."""
-    for geom in list(spec.geoms):
-        if geom.name.startswith("terrain_"):
-            spec.delete(geom)
+    """Make ``profile`` the road, replacing any: 'boxes', one per non-vertical segment, its top
+    face exactly the segment; 'heightfield', on the profile's uniform grid, two rows across y
+    (each cell planar: the surface is exactly the polyline)."""
+    _remove_terrain_geoms(spec)
     for hfield in list(spec.hfields):
         spec.delete(hfield)
     if representation == "boxes":
@@ -102,6 +90,12 @@ def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = 
         _add_heightfield(spec, profile)
     else:
         raise UnknownNameError("terrain representation", representation, ("boxes", "heightfield"))
+
+
+def _remove_terrain_geoms(spec: mujoco.MjSpec) -> None:
+    for geom in list(spec.geoms):
+        if geom.name.startswith("terrain_"):
+            spec.delete(geom)
 
 
 def _terrain_geom(spec: mujoco.MjSpec, name: str, **kwargs):
@@ -144,8 +138,7 @@ def _add_heightfield(spec: mujoco.MjSpec, profile: Profile) -> None:
 
 def check_rest_on_road(profile: Profile, radius: float, *, rest_x: float) -> None:
     """QcError unless the wheel (``radius`` [m]) at rest, x = rest_x, stands on the road at
-    z = 0, where static_equilibrium looks for it (a road not moved to the origin would leave
-    the tread touching nothing)."""
+    z = 0, where static_equilibrium looks for it."""
     lo, hi = profile.x_range
     if not lo + radius <= rest_x <= hi - radius:
         raise QcError(f"the road ({profile.name}) spans x = {lo:g} to {hi:g} m, not under the wheel at its rest "
@@ -159,9 +152,9 @@ def check_rest_on_road(profile: Profile, radius: float, *, rest_x: float) -> Non
 
 
 def use_kinematic_road(spec: mujoco.MjSpec) -> None:
-    """Replace the tread and its contact by a mocap body 'road' under the tyre spring, its
-    height the road input: no contact, so any difference from the linear reference is
-    integration error alone. The tread's mass goes back into the wheel."""
+    """Replace the tread and its contact by a mocap body 'road' under the tyre spring (its
+    height the road input; the tread's mass back in the wheel): no contact, so any difference
+    from the linear reference is integration error alone."""
     spec.geom("wheel_mass").mass = spec.geom("wheel_mass").mass + spec.geom("tread").mass
     old = spec.tendon("tyre")
     tyre = {key: np.array(getattr(old, key)) for key in ("stiffness", "damping", "springlength", "rgba")}
@@ -175,16 +168,14 @@ def use_kinematic_road(spec: mujoco.MjSpec) -> None:
     tendon = spec.add_tendon(name="tyre", **tyre)
     tendon.wrap_site("tread_patch")
     tendon.wrap_site("wheel_hub")
-    for geom in list(spec.geoms):
-        if geom.name.startswith("terrain_"):
-            spec.delete(geom)
+    _remove_terrain_geoms(spec)
     _terrain_geom(spec, "terrain_0", type=mujoco.mjtGeom.mjGEOM_BOX,
                   size=[3.0, TERRAIN_WIDTH / 2, TERRAIN_THICKNESS / 2], pos=[CARRIAGE_START, 0, -0.3 - TERRAIN_THICKNESS / 2],
                   rgba=[0.3, 0.3, 0.3, 0.3])
 
 
 def set_integrator(spec: mujoco.MjSpec, integrator: str, timestep: float) -> None:
-    """Set the integrator (a name of INTEGRATORS) and the timestep [s]."""
+    """Set the integrator (a name of INTEGRATORS), the timestep [s] and the tread's solref."""
     spec.option.integrator = INTEGRATORS[arguments.name("integrator", integrator, INTEGRATORS)]
     spec.option.timestep = timestep = check_timestep(timestep)
     if any(g.name == "tread" for g in spec.geoms):
@@ -206,8 +197,7 @@ class BuiltModel:
 
     @cached_property
     def model_hash(self) -> str:
-        """:func:`compiled_hash` of ``model``: it changes with every parameter, the terrain,
-        the integrator and the timestep."""
+        """:func:`compiled_hash` of ``model`` (parameters, terrain, integrator, timestep)."""
         return compiled_hash(self.model)
 
     def joint_qpos(self, name: str) -> int:
@@ -221,8 +211,7 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
           representation: str = "boxes", kinematic: bool = False, integrator: str = "RK4",
           timestep: float = 0.001) -> BuiltModel:
     """Compile the quarter car for a run: ``vehicle``'s file with ``params`` (default its
-    preset), on ``terrain`` ('boxes' or 'heightfield'; None: DEFAULT_ROAD; ignored when
-    ``kinematic``), with ``integrator`` (a name of INTEGRATORS) at ``timestep`` [s]."""
+    preset), on ``terrain`` (None: DEFAULT_ROAD; ignored when ``kinematic``)."""
     spec = load_spec(vehicle)
     params = PRESETS[vehicle] if params is None else params
     apply_params(spec, params)
@@ -241,9 +230,9 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
 
 
 def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: float = MAX_SINK) -> np.ndarray:
-    """qpos at rest: every joint at 0 balances the springs, and the whole stack sinks by the
-    contact penetration (micrometres) that carries the weight, found by a root search on the
-    tread's acceleration; QcError beyond ``max_sink`` [m] (softer contacts pass more)."""
+    """qpos at rest: every joint at 0 balances the springs, and the stack sinks by the contact
+    penetration (micrometres) that carries the weight (a root of the tread's acceleration);
+    QcError beyond ``max_sink`` [m]."""
     qpos = model.qpos0.copy()
     if kinematic:
         return qpos
@@ -280,9 +269,8 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
 
 @dataclass(frozen=True)
 class Layout:
-    """Where the quarter car's parts sit at rest, for drawings: heights above the road [m] in
-    the carriage frame (x = 0 the tread centre); half sizes of boxes, (radius, half width) of
-    cylinders."""
+    """Where the parts sit at rest, for drawings: heights above the road [m] in the carriage
+    frame (x = 0 the tread centre); half sizes of boxes, (radius, half width) of cylinders."""
 
     seat_z: float
     seat_half: tuple
@@ -301,7 +289,7 @@ class Layout:
 
 
 def layout(vehicle: str, params: QuarterCarParams | None = None) -> Layout:
-    """The rest layout of ``vehicle`` with ``params`` applied (the preset by default)."""
+    """The rest layout of ``vehicle`` with ``params`` (default its preset)."""
     spec = load_spec(vehicle)
     apply_params(spec, PRESETS[vehicle] if params is None else params)
     m = spec.compile()

@@ -17,10 +17,9 @@ SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the s
 
 
 def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[float, float, float]:
-    """Unload every spring (rest length = geometric length), drop the car onto a flat road and
-    let it settle (``integrator`` at SETTLE_TIMESTEP, extra damping on the masses): the hub
-    sinks by weight / k_tyre if the contact adds no compliance. Returns (sink, weight / k_tyre)
-    [m] and the vertical force the road then carries [N]."""
+    """Drop the car, every spring unloaded, onto a flat road and let it settle (extra damping):
+    the hub sinks by weight / k_tyre if the contact adds no compliance. Returns (sink, weight /
+    k_tyre) [m] and the vertical force the road then carries [N]."""
     p = PRESETS[vehicle]
     spec = model.load_spec(vehicle)
     model.apply_params(spec, p)
@@ -34,8 +33,7 @@ def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[fl
     for mass in model.MASSES:
         m.dof_damping[m.jnt_dofadr[m.joint(f"{mass}_z").id]] = SETTLE_DAMPING
     d = mujoco.MjData(m)
-    for _ in range(SETTLE_STEPS):
-        mujoco.mj_step(m, d)
+    mujoco.mj_step(m, d, nstep=SETTLE_STEPS)
     sink = -float(d.qpos[m.jnt_qposadr[m.joint("wheel_z").id]])
     force, road = np.zeros(6), 0.0
     for i in range(d.ncon):

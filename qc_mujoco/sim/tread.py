@@ -1,6 +1,6 @@
 """A built model's tread contact changed (a sweep's solref, solimp, tread mass) and its static
-equilibrium found again: a softer contact sinks further (MuJoCo's default contact sinks the
-EV's tread about 0.2 m) than model.MAX_SINK allows, so the search widens here."""
+equilibrium found again, the search wider than model.MAX_SINK (MuJoCo's default contact sinks
+the EV's tread about 0.2 m)."""
 
 from __future__ import annotations
 
@@ -19,9 +19,8 @@ MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wh
 
 
 def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
-    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged).
-    tread_mass [kg] keeps m_wheel (the wheel body loses what the tread gains) and moves the
-    tyre spring's rest length with its preload, as model.apply_params sets it."""
+    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged);
+    tread_mass [kg] keeps m_wheel and moves the tyre spring's rest length with its preload."""
     m = built.model.__copy__()
     tread = m.geom("tread").id
     if solref not in (None, TESTBED):

@@ -1,10 +1,10 @@
 """A terrain run's kinematic twin without a second rollout: MuJoCo's integrators as linear maps.
 
-The twin (compare.error_budget's integration share) is the run's road, held at mid-step,
-under the tyre spring of the 3-mass car (model.use_kinematic_road), stepped by the run's
-integrator. That is linear_ref's model, so each step is linear in the state x (STATE_NAMES)
-and the road height r held over it (a mocap body: no road velocity reaches the tyre damper),
-x[k+1] = phi x[k] + gamma r[k], with A, b = state_space's A and road_disp column:
+The twin (compare.error_budget's integration share) is the run's road, held at mid-step, under
+the tyre spring (model.use_kinematic_road), stepped by the run's integrator: linear_ref's model,
+so each step is linear in the state x (STATE_NAMES) and the road r held over it (a mocap body:
+no road velocity reaches the tyre damper), x[k+1] = phi x[k] + gamma r[k], with A, b
+state_space's A and road_disp column:
 
   RK4           phi = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24,
                 gamma = h (I + hA/2 + (hA)^2/6 + (hA)^3/24) b
@@ -15,11 +15,10 @@ x[k+1] = phi x[k] + gamma r[k], with A, b = state_space's A and road_disp column
     implicitfast  on the dof diagonal only (measured: the full Av is off by 9e-3 in the step)
     discrete      Dv = Av, Dq = Aq: backward Euler in M + hD + h^2 K
 
-Against MuJoCo 4.1's twin rollout (tests/test_twin.py): every integrator, both cars, within
-3e-15 m over a 0.15 m range. Each model's map is checked against one mj_step per state and
-input (cached); where it differs (another MuJoCo version), or the twin reaches a stop or
-diverges, the twin is rolled out (:func:`twin_run`). Default pothole run (26,800 steps): ~3 ms
-against 0.3-0.8 s for the rollout (benchmarks/bench_engine.py).
+Against MuJoCo 4.1's twin rollout: every integrator, both cars, within 3e-15 m over a 0.15 m
+range. Each model's map is checked against one mj_step per state and input; where it differs
+(another MuJoCo version), or the twin reaches a stop or diverges, the twin is rolled out
+(:func:`twin_run`). Default pothole run (26,800 steps): ~3 ms against 0.3-0.8 s for the rollout.
 """
 
 from __future__ import annotations
@@ -34,19 +33,18 @@ from linear_ref import STATE_NAMES, QuarterCarParams, forced_recurrence
 from qc_mujoco.sim import engine, model
 from qc_mujoco.scenario import scenarios
 
-__all__ = ["step_map", "exact_displacements", "displacements", "twin_run", "mid_step_road"]
+__all__ = ["step_map", "exact_displacements", "twin_run", "mid_step_road"]
 
 _DELTA = 1e-3  # m, m/s: the probe's step in each state; MuJoCo's positions (~1 m) lose 1e-13 over it
 _PROBE_TOL = 1e-9  # map against probe, per entry (SI): the probe's round-off is <= 2.2e-13 (measured,
 #                    1e-5 to 1e-3 s, both cars); a wrong form is off by >= 1.3e-4 at 0.25 ms (discrete
 #                    without its h^2 K v term), ~2e-7 at 10 us (the gap goes as h^2)
 _MAX_STATE = 1e10  # MuJoCo's mjMAXVAL: beyond it a rollout flags the state bad (a diverging twin)
-_DISPLACEMENTS = STATE_NAMES[:3]  # seat_disp, body_disp, wheel_disp
 
 
 def step_map(params: QuarterCarParams, integrator: str, timestep: float) -> tuple[np.ndarray, np.ndarray]:
     """(phi (6 x 6), gamma (6,)): MuJoCo's step of ``integrator`` over ``timestep`` [s] on the
-    linear car ``params`` (x in m, m/s; r in m), in the form the module docstring gives."""
+    linear car (x in m, m/s; r in m), as the module docstring gives it."""
     ss = linear_ref.state_space(params)
     a, b, h = np.array(ss.A), np.array(ss.B[:, 0]), float(timestep)
     if integrator == "RK4":
@@ -64,8 +62,8 @@ def step_map(params: QuarterCarParams, integrator: str, timestep: float) -> tupl
 
 def mid_step_road(prepared: engine.EngineRun) -> np.ndarray:
     """(N,) the twin's road [m]: the run's road at the middle of each step, held over the step."""
-    inputs = prepared.inputs
-    return np.interp(inputs.t + prepared.built.timestep / 2, inputs.t, inputs.road)
+    t = prepared.inputs.t
+    return np.interp(t + prepared.built.timestep / 2, t, prepared.inputs.road)
 
 
 def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
@@ -80,7 +78,7 @@ def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
 
 def exact_displacements(prepared: engine.EngineRun) -> dict | None:
     """The twin's displacements by name, each (N,) [m], from :func:`step_map`; None where the
-    map does not hold (see the module docstring): then roll :func:`twin_run` out."""
+    map does not hold (module docstring): then roll :func:`twin_run` out."""
     built = prepared.built
     if not _matches_mujoco(built.vehicle, built.params, built.integrator, built.timestep):
         return None
@@ -91,13 +89,7 @@ def exact_displacements(prepared: engine.EngineRun) -> dict | None:
     if np.any(-extension > p.bump_clearance) or np.any(extension > p.rebound_clearance) \
             or not np.all(np.abs(x) < _MAX_STATE):
         return None
-    return {name: x[:, i] for i, name in enumerate(_DISPLACEMENTS)}
-
-
-def displacements(prepared: engine.EngineRun) -> dict:
-    """The twin's displacements by name, (N,) [m]: exact where the map holds, else rolled out."""
-    exact = exact_displacements(prepared)
-    return exact if exact is not None else engine.run_batch([twin_run(prepared)], nthread=1)[0].channels
+    return {name: x[:, i] for i, name in enumerate(STATE_NAMES[:3])}  # the displacements
 
 
 @functools.lru_cache(maxsize=256)

@@ -1,28 +1,30 @@
 """Engines under test (issue 18): implementations of MuJoCo's physics that run the same compiled
 quarter car and return sim.engine's EngineResult on the same grid, graded by the same code
-against the same exact reference. An :class:`Engine` runs ``run_batch(runs, *, precision)``:
-one EngineResult per EngineRun in order, divergence raised as sim.engine does. What each
-changes in the model (on a copy of the compiled MjModel) is listed in models/ENGINES.md.
+against the same exact reference. What each changes in the model (on a copy of the compiled
+MjModel) is listed in models/ENGINES.md.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, Sequence
 
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
+from qc_mujoco.sim import engine, library
 from qc_mujoco.sim.engine import EngineResult, EngineRun
-from qc_mujoco.sim.engines import mjx, mujoco_c, warp
+from qc_mujoco.sim.engines import mjx, warp
 
-__all__ = ["DEFAULT", "ENGINES", "PRECISIONS", "Engine", "get", "provenance", "resolve"]
+__all__ = ["DEFAULT", "ENGINES", "PRECISIONS", "Engine", "MujocoC", "get", "provenance", "resolve"]
 
 PRECISIONS = ("float64", "float32")
 DEFAULT = "mujoco"
 
 
 class Engine(Protocol):
-    """``precisions``: the first is the default; ``requires``: what to install; ``version()``
-    and ``device()``: what a run's provenance names."""
+    """``run_batch`` gives one EngineResult per EngineRun in order, divergence raised as
+    sim.engine does; ``precisions``: the first is the default; ``requires``: what to install;
+    ``version()`` and ``device()``: what a run's provenance names."""
 
     name: str
     precisions: tuple
@@ -38,29 +40,53 @@ class Engine(Protocol):
                   nthread: int | None = None) -> list[EngineResult]: ...
 
 
-ENGINES: dict = {"mujoco": mujoco_c.ENGINE, "mjx": mjx.ENGINE, "warp": warp.ENGINE}
+@dataclass(frozen=True)
+class MujocoC:
+    """MuJoCo C (``mujoco.rollout``: sim.engine.run_batch), the testbed's reference engine."""
+
+    name: str = "mujoco"
+    precisions: tuple = ("float64",)
+    requires: str = "mujoco"
+
+    def version(self) -> str:
+        return library.version()
+
+    def device(self) -> str:
+        return "cpu"
+
+    def available(self) -> bool:
+        return True
+
+    def run_batch(self, runs: Sequence[EngineRun], *, precision: str = "float64",
+                  nthread: int | None = None) -> list[EngineResult]:
+        """sim.engine.run_batch on ``nthread`` threads (default one per CPU)."""
+        arguments.name("precision for engine 'mujoco'", precision, self.precisions)
+        return engine.run_batch(runs, nthread=nthread)
+
+
+ENGINES: dict = {"mujoco": MujocoC(), "mjx": mjx.ENGINE, "warp": warp.ENGINE}
 
 
 def get(name: str, precision: str | None = None) -> Engine:
     """The engine ``name``; one-line QcErrors: an unknown name (listing the engines), a missing
     optional dependency (what to install), a ``precision`` it does not run (listing those it does)."""
-    engine = ENGINES[arguments.name("engine", name, ENGINES)]
+    impl = ENGINES[arguments.name("engine", name, ENGINES)]
     if precision is not None:
         arguments.name("precision", precision, PRECISIONS)
-        arguments.name(f"precision for engine {name!r}", precision, engine.precisions)
-    if not engine.available():
-        raise QcError(f"engine {name!r} needs {engine.requires}: install with pip install -e '.[{name}]'")
-    return engine
+        arguments.name(f"precision for engine {name!r}", precision, impl.precisions)
+    if not impl.available():
+        raise QcError(f"engine {name!r} needs {impl.requires}: install with pip install -e '.[{name}]'")
+    return impl
 
 
 def resolve(name: str, precision: str | None = None) -> tuple[Engine, str]:
-    """:func:`get`, and the precision: ``precision``, or None for the engine's default."""
-    engine = get(name, precision)
-    return engine, engine.precisions[0] if precision is None else precision
+    """:func:`get`, and the precision: ``precision``, or the engine's default."""
+    impl = get(name, precision)
+    return impl, impl.precisions[0] if precision is None else precision
 
 
 def provenance(name: str, precision: str | None = None) -> dict:
     """What a result's provenance says of its engine: name, version, device, precision."""
-    engine, precision = resolve(name, precision)
-    return {"engine": name, "engine_version": engine.version(), "device": engine.device(),
+    impl, precision = resolve(name, precision)
+    return {"engine": name, "engine_version": impl.version(), "device": impl.device(),
             "precision": precision}

@@ -1,14 +1,10 @@
-"""MuJoCo Warp (``mujoco_warp`` on NVIDIA Warp) as an engine under test: float32, on the Warp
-device (the first CUDA GPU, else the CPU).
-
-It runs the runner's compiled MjModel (full precision, never re-read XML) with, in a copy, the
-one flag it lacks cleared (:func:`adapt`; models/ENGINES.md), on sim.engine's controls: per
-step, its controls copied in (ctrl, qfrc_applied, mocap_pos), then ``mjw.step`` (forward at
-the step's start, sensors there, then the integrator), states and sensors kept on the device;
-one extra forward at t_N. Runs of one compiled model, control layout and step count are the
-worlds of one batch. On CPU it is launch-bound (about 63 s of kernel compilation once, cached
-in ~/.cache/warp, then 54 ms per step idle, whatever the batch): smoke runs only; real runs
-on a GPU.
+"""MuJoCo Warp (``mujoco_warp`` on NVIDIA Warp) as an engine under test: float32, on the first
+CUDA GPU, else the CPU. It runs the runner's compiled MjModel with the one flag it lacks cleared
+(:func:`adapt`; models/ENGINES.md), on sim.engine's controls: per step the controls copied in,
+then ``mjw.step`` (sensors at the step's start), states and sensors kept on the device; one
+extra forward at t_N. Runs of one compiled model, control layout and step count are the worlds
+of one batch. On CPU it is launch-bound (~63 s of kernel compilation once, cached in
+~/.cache/warp, then 54 ms per step whatever the batch): smoke runs only.
 """
 
 from __future__ import annotations
@@ -27,7 +23,6 @@ from qc_mujoco.errors import QcError
 from qc_mujoco.sim import engine, library
 
 
-
 def _import():
     import mujoco_warp as mjw
     import warp as wp
@@ -37,9 +32,8 @@ def _import():
 
 
 def adapt(model: mujoco.MjModel) -> mujoco.MjModel:
-    """A copy of ``model`` that MuJoCo Warp loads: ``<flag autoreset="disable"/>`` cleared
-    ("mjDSBL_AUTORESET is unsupported"; it has no auto-reset, and a divergence is caught from
-    the states as for MJX). Nothing else changes: it runs the netforce contact sensor."""
+    """A copy of ``model`` with ``<flag autoreset="disable"/>`` cleared, which MuJoCo Warp
+    refuses (it has no auto-reset; a divergence is caught from the states)."""
     adapted = copy.deepcopy(model)
     adapted.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     return adapted
@@ -75,7 +69,7 @@ class Warp:
 
 
 def _run_group(group: list[engine.Prepared]) -> list[engine.EngineResult]:
-    """The runs of one compiled model, control layout and step count as the worlds of one batch."""
+    """The runs of one compiled model, control layout and step count as one batch's worlds."""
     wp, mjw = _import()
     adapted = adapt(group[0].run.built.model)
     nq, nv, nu, nstep = adapted.nq, adapted.nv, adapted.nu, group[0].control.shape[0] - 1
@@ -107,13 +101,10 @@ def _run_group(group: list[engine.Prepared]) -> list[engine.EngineResult]:
     kept = {name: np.asarray(values.numpy(), dtype=float) for name, values in kept.items()}
     kept.setdefault("act", np.zeros((nstep, len(group), 0)))
     sensors = np.asarray(sensors.numpy(), dtype=float)
-    out = []
-    for j, p in enumerate(group):
-        states = np.concatenate([kept["time"][:, j, None], *(kept[n][:, j] for n in ("qpos", "qvel", "act"))],
-                                axis=1)
-        warnings = engine.bad_values(*(kept[n][:, j] for n in ("qpos", "qvel", "qacc")))
-        out.append(engine.result(p, states, sensors[:, j], warnings, wall))
-    return out
+    return [engine.result(p, np.concatenate([kept["time"][:, j, None], kept["qpos"][:, j], kept["qvel"][:, j],
+                                             kept["act"][:, j]], axis=1), sensors[:, j],
+                          engine.bad_values(kept["qpos"][:, j], kept["qvel"][:, j], kept["qacc"][:, j]), wall)
+            for j, p in enumerate(group)]
 
 
 ENGINE = Warp()
