@@ -7,7 +7,7 @@ import pytest
 from qc_mujoco.sim import engine
 from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import DivergenceError
-from qc_mujoco.analyses.sweep import execute, points, settings
+from qc_mujoco.analyses.sweep import driver, points, settings
 from qc_mujoco.analyses.sweep.spec import parse_spec
 from qc_mujoco.analyses.validation.runs import RunLog, run_batch
 
@@ -49,7 +49,7 @@ def test_validate_and_a_sweep_isolate_the_same_run_the_same_way(prepared):
     log = RunLog()
     labels = [c.run_id for c in CONFIGS]
     validated = run_batch([p for _, p in prepared], labels, log)
-    records = execute.run_chunk(CONFIGS)  # what a sweep's worker does with one task
+    records = driver.run_chunk(CONFIGS)  # what a sweep's worker does with one task
     assert [r is None for r in validated] == DIVERGES == [r.status == "failed" for r in records]
     assert log.count == 3 and set(log.warned) == {labels[1]} and log.warned[labels[1]]["diverged"] == 1
     assert records[1].error.startswith("DivergenceError: MuJoCo diverged")

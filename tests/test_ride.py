@@ -14,9 +14,8 @@ from qc_mujoco.grading import ride
 from qc_mujoco.errors import QcError
 from qc_mujoco.scenario.scenarios import ISO_ROAD_TAPER_M
 from qc_mujoco.standards import iso2631
-from qc_mujoco.analyses.sweep import execute, points
-from qc_mujoco.analyses.sweep.extras import EXTRAS
-from qc_mujoco.analyses.sweep.spec import parse_spec
+from qc_mujoco.analyses.sweep import driver, points
+from qc_mujoco.analyses.sweep.spec import EXTRAS, parse_spec
 
 
 def test_ride_metrics_of_sines_have_their_closed_forms():
@@ -111,7 +110,7 @@ def test_the_paper_and_a_sweep_row_measure_the_same_run_alike():
     spec = parse_spec('scenario = "iso_road"\nextras = ["ride"]\n[fixed]\nvehicle = "ev"\nroad_class = "C"\n'
                       'speed = 20.0\nseed = 0\nduration = 1.5\n')
     (config,) = points.expand(spec)
-    (record,) = execute.run_chunk((config,))
+    (record,) = driver.run_chunk((config,))
     row = record.to_row(config)
     assert row["status"] == "ok", row["error"]
     case = paper.run_road_case(paper.RoadCaseSpec("ev", "C", 20.0, 1.5, 0))

@@ -7,10 +7,10 @@ import math
 import pytest
 
 from qc_mujoco.analyses.studies import common
-from qc_mujoco.analyses.sweep import driver, execute
+from qc_mujoco.analyses.sweep import driver
 from qc_mujoco.analyses.sweep.spec import parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
-from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.cli import main
 from qc_mujoco.pipeline import cache as run_cache
 
 SPEC = 'scenario = "pothole"\n[grid]\nvehicle = ["ice", "ev"]\nspeed = [2.0, 4.0]\n[fixed]\nduration = 1.0\n'
@@ -33,7 +33,7 @@ def _refuse_to_compute(monkeypatch):
     def computed(*args, **kwargs):
         raise AssertionError("a run was computed")
 
-    monkeypatch.setattr(execute, "run_chunk", computed)
+    monkeypatch.setattr(driver, "run_chunk", computed)
 
 
 def test_a_study_reads_back_what_a_sweep_computed(tmp_path, monkeypatch):
@@ -77,18 +77,18 @@ def test_the_command_takes_cache_and_no_cache(tmp_path, capsys, monkeypatch):
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
     cache = tmp_path / "cache"
-    assert sweep_cmd.main([str(spec), "--out", str(tmp_path / "a"), "--cache", str(cache), "--no-progress"]) == 0
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "a"), "--cache", str(cache), "--no-progress"]) == 0
     assert "read from the run cache" not in capsys.readouterr().out
-    assert sweep_cmd.main([str(spec), "--out", str(tmp_path / "b"), "--no-cache", "--no-progress"]) == 0
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "b"), "--no-cache", "--no-progress"]) == 0
     assert not run_cache.default_folder().exists()  # --no-cache: not the user's cache folder either
     n_entries = len(list(cache.glob("run-*.npz")))
     assert n_entries == 4
     _refuse_to_compute(monkeypatch)
-    assert sweep_cmd.main([str(spec), "--out", str(tmp_path / "c"), "--cache", str(cache), "--no-progress"]) == 0
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "c"), "--cache", str(cache), "--no-progress"]) == 0
     assert "4 of them read from the run cache" in capsys.readouterr().out
     assert len(list(cache.glob("run-*.npz"))) == n_entries
     not_a_folder = tmp_path / "file"
     not_a_folder.write_text("x")
-    assert sweep_cmd.main([str(spec), "--out", str(tmp_path / "d"), "--cache", str(not_a_folder)]) == 2
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "d"), "--cache", str(not_a_folder)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cache folder" in err and not (tmp_path / "d").exists()

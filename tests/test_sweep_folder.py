@@ -10,7 +10,7 @@ import sys
 import pyarrow.dataset as pads
 import pytest
 
-from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.cli import main
 from qc_mujoco.analyses.sweep import driver, points
 from qc_mujoco.analyses.sweep.report import CSV_NAME
 from qc_mujoco.analyses.sweep.rows import RunRecord
@@ -46,7 +46,7 @@ def test_report_never_overwrites_a_users_results_csv(tmp_path, capsys):
     _stored_sweep(tmp_path)
     user = tmp_path / CSV_NAME
     user.write_text(USER_CSV)
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 2
+    assert main(["sweep", "report", str(tmp_path)]) == 2
     (line,) = _err_lines(capsys)
     assert line.startswith(f"qc-mujoco sweep: error: refusing to replace {user}: the testbed did not write it")
     assert user.read_text() == USER_CSV
@@ -55,14 +55,14 @@ def test_report_never_overwrites_a_users_results_csv(tmp_path, capsys):
 
 def test_report_replaces_its_own_csv_but_not_one_changed_since(tmp_path, capsys):
     _stored_sweep(tmp_path)
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 0
+    assert main(["sweep", "report", str(tmp_path)]) == 0
     first = (tmp_path / CSV_NAME).read_text()
     assert first.count("\n") == 7  # header + 6 rows
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 0  # its own file: replaced
+    assert main(["sweep", "report", str(tmp_path)]) == 0  # its own file: replaced
     assert (tmp_path / CSV_NAME).read_text() == first
     capsys.readouterr()
     (tmp_path / CSV_NAME).write_text(first + "a note of mine\n")  # the user edits it
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 2
+    assert main(["sweep", "report", str(tmp_path)]) == 2
     assert "refusing to replace" in _err_lines(capsys)[0]
     assert (tmp_path / CSV_NAME).read_text().endswith("a note of mine\n")
 
@@ -72,7 +72,7 @@ def test_a_link_named_results_csv_is_not_written_through(tmp_path, capsys):
     target = tmp_path / "elsewhere.csv"
     target.write_text(USER_CSV)
     (tmp_path / CSV_NAME).symlink_to(target)
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 2
+    assert main(["sweep", "report", str(tmp_path)]) == 2
     assert "refusing to replace" in _err_lines(capsys)[0]
     assert target.read_text() == USER_CSV and (tmp_path / CSV_NAME).is_symlink()
 
@@ -87,7 +87,7 @@ def _truncate(part):
 def test_report_skips_a_truncated_part_in_one_line(tmp_path, capsys):
     _, parts = _stored_sweep(tmp_path)
     _truncate(parts[0])
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 0
+    assert main(["sweep", "report", str(tmp_path)]) == 0
     lines = _err_lines(capsys)
     assert len(lines) == 1 and lines[0].startswith(f"qc-mujoco sweep: warning: skipping {parts[0]}: "
                                                    f"not a readable Parquet file")
@@ -153,5 +153,5 @@ def test_report_removes_the_temporaries_too(tmp_path):
     _stored_sweep(tmp_path)
     stale = tmp_path / f".results.csv.{_dead_pid()}-0a1b2c3d.part"
     stale.write_text("x")
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 0
+    assert main(["sweep", "report", str(tmp_path)]) == 0
     assert not stale.exists()

@@ -19,10 +19,10 @@ from pathlib import Path
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 from qc_mujoco.pipeline import cluster
-from qc_mujoco.analyses.sweep import execute, points, rows, settings
+from qc_mujoco.analyses.sweep import driver, points, rows, settings
 from qc_mujoco.analyses.sweep.spec import load_spec, parse_spec
 
 REPO = Path(qc.__file__).resolve().parents[1]  # the code under test: subprocesses run it
@@ -72,7 +72,7 @@ def test_a_road_file_in_fixed_is_relative_to_the_spec_and_hashed(tmp_path, monke
 def test_a_road_sweep_row_equals_the_single_run(tmp_path, monkeypatch):
     spec_path, road = _road_spec(tmp_path)
     (config,) = points.expand(load_spec(spec_path))[:1]
-    (record,) = execute.run_chunk((config,))  # what a worker does with a task
+    (record,) = driver.run_chunk((config,))  # what a worker does with a task
     assert record.status == "ok", record.error
     single = qc.run("ev", "road", road=str(road), speed=1.0, duration=2.0)
     assert record.verdict == single.verdict
@@ -109,7 +109,7 @@ def test_a_road_file_changed_after_the_check_fails_its_run(tmp_path):
     spec_path, road = _road_spec(tmp_path)
     config = points.expand(load_spec(spec_path))[0]
     road.write_text(ROAD_CSV.replace("-0.05", "-0.04"))
-    (record,) = execute.run_chunk((config,))
+    (record,) = driver.run_chunk((config,))
     assert record.status == "failed" and "changed since the sweep checked it" in record.error
 
 
@@ -172,8 +172,8 @@ def test_run_ids_are_the_hash_of_the_canonical_configuration(text):
 def test_a_fifo_as_the_spec_is_refused_not_waited_on(tmp_path):
     fifo = tmp_path / "spec.toml"
     os.mkfifo(fifo)
-    code = ("import sys; from qc_mujoco.cli.sweep import main; "
-            f"sys.exit(main([{str(fifo)!r}, '--out', {str(tmp_path / 'out')!r}]))")
+    code = ("import sys; from qc_mujoco.cli import main; "
+            f"sys.exit(main(['sweep', {str(fifo)!r}, '--out', {str(tmp_path / 'out')!r}]))")
     try:
         # Hang guard: on a FIFO with no writer, reading it would block forever.
         out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
@@ -189,13 +189,11 @@ def test_long_names_are_one_line(tmp_path, capsys):
     spec = tmp_path / "spec.toml"
     spec.write_text('scenario = "pothole"\n[fixed]\nduration = 0.5\n')
     long = str(tmp_path / ("x" * 300))
-    _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", long]), r"--out .*: the name is too long")
-    _one_line_error(capsys, sweep_cmd.main(["report", long]), r"sweep report .*: the name is too long")
-    _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", str(tmp_path / ("y" * 300) / "sub")]),
+    _one_line_error(capsys, main(["sweep", str(spec), "--out", long]), r"--out .*: the name is too long")
+    _one_line_error(capsys, main(["sweep", "report", long]), r"sweep report .*: the name is too long")
+    _one_line_error(capsys, main(["sweep", str(spec), "--out", str(tmp_path / ("y" * 300) / "sub")]),
                     r"the name is too long")
-    from qc_mujoco.cli import study as study_cmd
-
-    _one_line_error(capsys, study_cmd.main(["settings", "--quick", "--out", long]), r"--out .*: the name is too long")
+    _one_line_error(capsys, main(["study", "settings", "--quick", "--out", long]), r"--out .*: the name is too long")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
 
 
@@ -211,9 +209,9 @@ def test_workers_zero_is_refused_before_the_folder_is_written(tmp_path, capsys):
     spec = tmp_path / "spec.toml"
     spec.write_text('scenario = "pothole"\n[fixed]\nduration = 0.5\n')
     out = tmp_path / "out"
-    _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", str(out), "--workers", "0"]),
+    _one_line_error(capsys, main(["sweep", str(spec), "--out", str(out), "--workers", "0"]),
                     r"--workers must be at least 1, got 0")
-    _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", str(out), "--workers", "-3"]),
+    _one_line_error(capsys, main(["sweep", str(spec), "--out", str(out), "--workers", "-3"]),
                     r"--workers must be at least 1, got -3")
     assert not out.exists()
 
@@ -223,7 +221,7 @@ def test_an_unreachable_scheduler_is_refused_within_5_s_before_the_folder_is_wri
     spec.write_text('scenario = "pothole"\n[fixed]\nduration = 0.5\n')
     out = tmp_path / "out"
     address = f"tcp://127.0.0.1:{_closed_port()}"
-    _one_line_error(capsys, sweep_cmd.main([str(spec), "--out", str(out), "--scheduler", address]),
+    _one_line_error(capsys, main(["sweep", str(spec), "--out", str(out), "--scheduler", address]),
                     rf"cannot reach the Dask scheduler at {address}: ")
     assert not out.exists()
     # The bound on the connection itself (Dask is imported by now): nothing listens,
@@ -252,8 +250,8 @@ def test_a_spec_of_a_million_runs_shows_its_progress(tmp_path):
     assert parse_spec(MILLION).size == 10 ** 6  # at the limit (spec.MAX_RUNS): accepted, so checked
     spec = tmp_path / "million.toml"
     spec.write_text(MILLION)
-    code = ("import sys; from qc_mujoco.cli.sweep import main; "
-            f"sys.exit(main([{str(spec)!r}, '--out', {str(tmp_path / 'out')!r}]))")
+    code = ("import sys; from qc_mujoco.cli import main; "
+            f"sys.exit(main(['sweep', {str(spec)!r}, '--out', {str(tmp_path / 'out')!r}]))")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     seen = bytearray()

@@ -33,7 +33,7 @@ def _interrupt(tmp_path, text: str, *, local_cluster: bool):
     spec.write_text(text)
     store = ResultStore(tmp_path / "out")
     argv = [str(spec), "--out", str(store.out), "--workers", "2", "--chunk-size", "1", "--no-progress"]
-    code = f"import sys; from qc_mujoco.cli.sweep import main; sys.exit(main({argv!r}))"
+    code = f"import sys; from qc_mujoco.cli import main; sys.exit(main(['sweep', *{argv!r}]))"
     # SIGINT as a terminal delivers it: to a process group of its own, with SIGINT's default
     # disposition (a shell's background job would inherit it ignored).
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,

@@ -6,7 +6,7 @@ import csv
 import numpy as np
 import pytest
 
-from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.sweep import analysis, points
 from qc_mujoco.analyses.sweep.report import CSV_NAME, write_report
@@ -73,7 +73,7 @@ def _stored_sweep(out):
 
 def test_report_folder_csv_and_front(tmp_path):
     _stored_sweep(tmp_path)
-    assert sweep_cmd.main(["report", str(tmp_path)]) == 0
+    assert main(["sweep", "report", str(tmp_path)]) == 0
     md = (tmp_path / "report" / "report.md").read_text()
     assert "6 of 6 runs stored: 5 ok, 1 failed." in md
     for png in ("worst_displacement_nrmse_vs_vehicle", "worst_displacement_nrmse_vs_speed",

@@ -14,7 +14,7 @@ import pyarrow.dataset as pads
 import pytest
 
 import qc_mujoco as qc
-from qc_mujoco.cli import sweep as sweep_cmd
+from qc_mujoco.cli import main
 from qc_mujoco.pipeline import cluster as cluster_module
 from qc_mujoco.analyses.sweep import driver, points, rows
 from qc_mujoco.analyses.sweep.spec import parse_spec
@@ -167,7 +167,7 @@ def _start_slow_sweep(tmp_path, *options, stderr=subprocess.DEVNULL, text=SLOW):
     spec_path.write_text(text)
     out = tmp_path / "out"
     argv = [str(spec_path), "--out", str(out), *options, "--chunk-size", "1", "--no-progress"]
-    code = f"import sys; from qc_mujoco.cli.sweep import main; sys.exit(main({argv!r}))"
+    code = f"import sys; from qc_mujoco.cli import main; sys.exit(main(['sweep', *{argv!r}]))"
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=stderr, text=True)
     return proc, spec_path, ResultStore(out)
@@ -200,7 +200,7 @@ def test_example_on_an_external_scheduler_and_worker(tmp_path, capsys):
     with external_scheduler(REPO) as address:
         spec = tmp_path / "example.toml"
         spec.write_text(EXAMPLE)
-        status = sweep_cmd.main([str(spec), "--out", str(tmp_path / "out"), "--scheduler", address, "--no-progress"])
+        status = main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler", address, "--no-progress"])
         assert status == 0, capsys.readouterr().err
         assert "8 runs" in capsys.readouterr().out
         table = ResultStore(tmp_path / "out").read()

@@ -1,17 +1,20 @@
-"""Options several subcommands share, defined once: the run cache (run, validate, paper, ...)
-and the task executor (validate, paper, ...). Imports nothing heavy."""
+"""What several subcommands share: the run cache and executor options, and a help formatter.
+Imports nothing heavy."""
 
 from __future__ import annotations
 
 import argparse
 
-DEFAULT_CACHE = "[default: the user's cache folder, which `qc-mujoco cache info` names]"
+
+class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown after each option; the epilog's layout kept as written."""
 
 
 def add_cache_options(p, *, cache_help: str, no_cache_help: str) -> None:
     """--cache DIR | --no-cache, with each command's own help (the default is appended)."""
     cached = p.add_mutually_exclusive_group()
-    cached.add_argument("--cache", metavar="DIR", help=f"{cache_help} {DEFAULT_CACHE}")
+    cached.add_argument("--cache", metavar="DIR", help=f"{cache_help} [default: the user's cache folder, "
+                                                       "which `qc-mujoco cache info` names]")
     cached.add_argument("--no-cache", action="store_true", help=no_cache_help)
 
 

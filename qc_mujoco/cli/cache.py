@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+from qc_mujoco.pipeline import cache  # imported with this command only (platformdirs names its folder)
+
 HELP = "show or empty the run cache: 'cache info' or 'cache clear' [--cache DIR]"
 
 
 def register(subparsers) -> None:
-    from qc_mujoco.pipeline import cache  # platformdirs names the default folder: only when this command runs
-
     default = cache.default_folder()
     p = subparsers.add_parser(
         "cache", help=HELP,
@@ -31,8 +31,6 @@ def _megabytes(n: int) -> str:
 
 
 def info(args) -> int:
-    from qc_mujoco.pipeline import cache
-
     got = cache.info(args.cache)
     print(f"cache: {got.folder}")
     if not got.is_cache:
@@ -46,8 +44,6 @@ def info(args) -> int:
 
 
 def clear(args) -> int:
-    from qc_mujoco.pipeline import cache
-
     got = cache.clear(args.cache)
     extra = f" and {got.temporaries} temporary file(s)" if got.temporaries else ""
     print(f"cache: {got.folder}: " + (f"removed {got.entries} entries, {_megabytes(got.total_bytes)}{extra}"

@@ -18,7 +18,6 @@ AMPLITUDE = 1.0  # [m] a unit road step: responses per metre of step, as the pap
 BAND = 0.02  # the usual 2% settling band (the paper does not state its criterion)
 STEP_OUTPUTS = {"seat_disp": "m", "body_disp": "m", "wheel_disp": "m", "seat_vel": "m/s", "body_vel": "m/s",
                 "wheel_vel": "m/s", "seat_acc": "m/s^2"}  # reported, units per metre of road step
-VEHICLES = ("ice", "ev", "both")
 
 
 def register(subparsers) -> None:
@@ -27,7 +26,7 @@ def register(subparsers) -> None:
         description="Print the vibration modes and the response metrics to a unit (1 m) road "
                     f"step of the linear quarter car: {DURATION:g} s at {TIMESTEP * 1e3:g} ms, "
                     f"settling within {BAND:.0%}, Table 2 parameters.")
-    parser.add_argument("--vehicle", choices=VEHICLES, default="both",
+    parser.add_argument("--vehicle", choices=("ice", "ev", "both"), default="both",
                         help="which Table 2 car (default: both)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     parser.set_defaults(func=run)

@@ -38,8 +38,7 @@ def run(args: argparse.Namespace) -> int:
 
     path = Path(args.path)
     viewer.check_recording(path)
-    reason = viewer.no_display_reason()
-    if reason:
+    if reason := viewer.no_display_reason():
         print(f"qc-mujoco replay: {reason}, so no viewer can open here; on a machine with a display run: "
               f"rerun {shlex.quote(str(path))}", file=sys.stderr)
         return EXIT_NO_DISPLAY

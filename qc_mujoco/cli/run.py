@@ -1,10 +1,8 @@
-"""``qc-mujoco run``: one scenario in an engine and in the exact reference, compared. Thin: parse,
-check all that can be checked before any simulation (engine, files, parameters, geometry,
-memory), run through the public API (qc_mujoco.api), print."""
+"""``qc-mujoco run``: one scenario in an engine and in the exact reference, compared: everything
+checkable is checked before any simulation, then qc_mujoco.api runs it."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -24,13 +22,14 @@ try:
     from qc_mujoco.sim import engines, model
     from qc_mujoco.scenario import scenarios
     from qc_mujoco.pipeline import runner
-    from qc_mujoco.cli._options import add_cache_options, cache_option
+    from qc_mujoco.cli._options import Formatter, add_cache_options, cache_option
     from qc_mujoco.errors import DivergenceError, QcError
 finally:
     if _GL_UNSET:
         del os.environ["MUJOCO_GL"]
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
+SETTINGS_DIR = "out/settings"  # the settings front's PNG where there is no recording to put it beside
 
 EPILOG = f"""\
 exit status:
@@ -53,7 +52,7 @@ def register(subparsers) -> None:
                     "forces: the linear model), and print engine vs reference per channel, flights, the linear "
                     "model's own error, and a verdict (pass / fail). Writes a Rerun recording (see --rrd).",
         epilog=EPILOG,
-        formatter_class=_Formatter,
+        formatter_class=Formatter,
     )
     p.add_argument("--vehicle", default="ev", choices=model.VEHICLES, help="parameter set (Table 2 of the paper)")
     p.add_argument("--scenario", default="pothole", metavar="NAME",
@@ -118,14 +117,9 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults shown after each option; the epilog's layout kept as written."""
-
-
 def parse_overrides(items: list[str]) -> dict:
     """['m_wheel=60', 'k_susp=5e4'] -> {'m_wheel': 60.0, 'k_susp': 50000.0}."""
-    fields = QuarterCarParams.field_names()
-    out = {}
+    fields, out = QuarterCarParams.field_names(), {}
     for item in items:
         name, sep, value = item.partition("=")
         name = name.strip()
@@ -176,16 +170,24 @@ def run(args) -> int:
             result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
                              threads=runner.single_run_threads(), cache=cache, engine=args.engine,
                              precision=args.precision)
-        if not args.no_advice:  # the rungs use the run's cache
-            with files.terminate_as_interrupt():
+            if not args.no_advice:  # the rungs use the run's cache
                 ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
-            result = dataclasses.replace(result, settings_advice=ladder)
+                result = dataclasses.replace(result, settings_advice=ladder)
     except DivergenceError as exc:
         raise QcError(_checked_divergence_hint(exc, args, scenario, params, integrator, timestep)) from None
 
     with files.terminate_as_interrupt():
-        recorded = _record(result, args)
-        plot = _plot(result, recorded) if args.find_settings else None
+        recorded = plot = None
+        if not args.no_recording:
+            with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
+                if args.spawn:
+                    recording.spawn(result)
+                else:  # --rrd None: a new default name, never one that exists
+                    recorded = str(recording.save(result, args.rrd))
+        if args.find_settings:  # the front's PNG: <recording>.settings.png, or in SETTINGS_DIR
+            path = (Path(recorded).with_suffix(".settings.png") if recorded
+                    else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
+            plot = str(result.settings_advice.save_plot(path))
     if args.json:
         out = summary.to_dict(result)
         out.update({k: v for k, v in (("recording", recorded), ("settings_plot", plot)) if v})
@@ -197,16 +199,6 @@ def run(args) -> int:
         if recorded:
             print(f"\nrecording: {recorded}\n  open it with: qc-mujoco replay {recorded}")
     return exit_status(result.verdict)
-
-
-SETTINGS_DIR = "out/settings"  # the front's PNG where there is no recording to put it beside
-
-
-def _plot(result, recorded: str | None) -> str:
-    """Write the ladder's front beside the recording (<name>.settings.png) or under SETTINGS_DIR."""
-    path = (Path(recorded).with_suffix(".settings.png") if recorded
-            else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
-    return str(result.settings_advice.save_plot(path))
 
 
 # A smaller timestep is suggested only once it has been seen to run: halving up to this many
@@ -230,14 +222,3 @@ def _checked_divergence_hint(exc, args, scenario, params, integrator, timestep) 
             continue
         return f"{message}; --timestep {dt:g} runs without diverging (tried)"
     return f"{message}; no timestep down to {dt:g} s was found that runs: try another --integrator"
-
-
-def _record(result, args) -> str | None:
-    """Write or stream the Rerun recording as asked; returns the file written, if any."""
-    if args.no_recording:
-        return None
-    with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
-        if args.spawn:
-            recording.spawn(result)
-            return None
-        return str(recording.save(result, args.rrd))  # None: a new default name, never one that exists

@@ -1,6 +1,5 @@
-"""``qc-mujoco study NAME --out DIR [--quick]``: a shipped study (its sweeps on the one
-executor, then its analysis and report in DIR/report/). ``study engines [--engines A,B]``:
-the engines under test (analyses.studies.engines), DIR new or empty."""
+"""``qc-mujoco study NAME --out DIR [--quick]``: a shipped study's sweeps on the one executor, then
+its report in DIR/report/ (``study engines [--engines A,B]``: the engines under test)."""
 
 from __future__ import annotations
 
@@ -11,43 +10,37 @@ from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.analyses.studies import STUDIES
 
-NAMES = STUDIES
-
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "study", help="run a shipped study: settings (which MuJoCo settings to trust), ev-retune or engines",
         description="Run a shipped study's sweeps on Dask or in this process (resumable: the same command on "
                     "the same DIR runs only what is missing; runs in the run cache are read back) and write "
-                    "its report to DIR/report/. Studies: " + ", ".join(NAMES) + ".",
+                    "its report to DIR/report/. Studies: " + ", ".join(STUDIES) + ".",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    add_arguments(p)
-    p.set_defaults(func=run)
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("name", metavar="NAME", help=f"one of: {', '.join(NAMES)}")
+    p.add_argument("name", metavar="NAME", help=f"one of: {', '.join(STUDIES)}")
     p.add_argument("--out", required=True, metavar="DIR", help="study folder (sweeps/ and report/ go here)")
     p.add_argument("--quick", action="store_true", help="the reduced grid (under 2 minutes on 2 cores; "
                                                         "engines with MJX: under 5)")
     p.add_argument("--engines", metavar="A,B", help="(engines) the engines to run [default: each one "
                                                    "installed; Warp on a CPU only if named]")
     add_pipeline_options(p)
+    p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    if args.name not in NAMES:
-        raise UnknownNameError("study", args.name, NAMES)
+    if args.name not in STUDIES:
+        raise UnknownNameError("study", args.name, STUDIES)
     if args.engines is not None and args.name != "engines":
         raise QcError(f"--engines applies to study engines, not {args.name}")
     from qc_mujoco.fileio import files
     from qc_mujoco.pipeline import cache, cluster
-    from qc_mujoco.analyses.sweep import folder
+    from qc_mujoco.analyses.sweep import store
 
-    out = folder.check_name(args.out, what="--out")
+    out = store.check_name(args.out, what="--out")
     cluster.check_workers(args.workers, args.scheduler)
-    study = importlib.import_module(NAMES[args.name])
+    study = importlib.import_module(STUDIES[args.name])
     extra = {"engines": args.engines} if args.name == "engines" else {}
     study.load(args.quick, **extra)  # every spec checked before any cluster starts
     options = pipeline_options(args)

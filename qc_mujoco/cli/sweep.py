@@ -1,6 +1,5 @@
-"""``qc-mujoco sweep SPEC.toml --out DIR`` (on the one executor: Dask, or this process for a
-small grid; the run cache; results as Parquet, resumable) and ``qc-mujoco sweep report DIR``
-(Markdown + PNG + CSV of the stored results)."""
+"""``qc-mujoco sweep SPEC.toml --out DIR`` (Parquet results, resumable) and ``qc-mujoco sweep
+report DIR`` (Markdown + PNG + CSV of the stored results)."""
 
 from __future__ import annotations
 
@@ -9,7 +8,7 @@ import argparse
 from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 
-USAGE_EXAMPLE = """examples:
+EPILOG = """examples:
   qc-mujoco sweep spec.toml --out out/sweep                 # a local cluster, or this process if small
   qc-mujoco sweep spec.toml --out out/sweep --scheduler tcp://host:8786
   qc-mujoco sweep report out/sweep                          # out/sweep/report/report.md, results.csv
@@ -25,13 +24,8 @@ def register(subparsers) -> None:
                     "The same command on the same DIR runs only what is not stored yet; a run already in the "
                     "run cache (another sweep's, a study's) is read back. "
                     "`qc-mujoco sweep report DIR` writes DIR/report/ (Markdown, PNG, CSV).",
-        epilog=USAGE_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_arguments(p)
-    p.set_defaults(func=run)
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", metavar="SPEC.toml | report", help="the sweep spec, or 'report' followed by DIR")
     p.add_argument("dir", nargs="?", metavar="DIR", help="(report only) the sweep folder")
     p.add_argument("--out", metavar="DIR", help="sweep folder: results/ and spec.toml go here")
@@ -44,6 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pareto", default=None, metavar="X,Y",
                    help="(report) two metrics to minimise for the Pareto front "
                         "[default: engine_wall_time_s,worst_displacement_nrmse]")
+    p.set_defaults(func=run)
 
 
 def run(args) -> int:
@@ -57,9 +52,9 @@ def run(args) -> int:
         raise QcError(f"--chunk-size must be at least 1, got {args.chunk_size}")
     from qc_mujoco.fileio import files
     from qc_mujoco.pipeline import cache, cluster
-    from qc_mujoco.analyses.sweep import driver, folder, spec
+    from qc_mujoco.analyses.sweep import driver, spec, store
 
-    folder.check_name(args.out, what="--out")
+    store.check_name(args.out, what="--out")
     cluster.check_workers(args.workers, args.scheduler)
     sweep_spec = spec.load_spec(args.spec)
     # Every run checked and the folder checked, nothing created: before any cluster starts.
@@ -69,24 +64,19 @@ def run(args) -> int:
     from qc_mujoco.recording.arrow import pandas_hidden  # the parts' arrays need no pandas (0.3-0.5 s)
 
     with files.terminate_as_interrupt(), pandas_hidden():
-        outcome = driver.run_sweep(sweep_spec, args.out, chunk_size=args.chunk_size, retry_failed=args.retry_failed,
-                                   progress=not args.no_progress, configs=configs, **options)
-    print(format_outcome(outcome))
-    return 0
-
-
-def format_outcome(o) -> str:
-    lines = [f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
-             f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"
-             + (f" ({o.where})" if o.where and o.where != "cache" else "")]
+        o = driver.run_sweep(sweep_spec, args.out, chunk_size=args.chunk_size, retry_failed=args.retry_failed,
+                             progress=not args.no_progress, configs=configs, **options)
+    print(f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
+          f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"
+          + (f" ({o.where})" if o.where and o.where != "cache" else ""))
     if o.cached:
-        lines.append(f"  {o.cached} of them read from the run cache")
+        print(f"  {o.cached} of them read from the run cache")
     if o.retried:
-        lines.append(f"  {o.retried} failed runs were run again (--retry-failed)")
+        print(f"  {o.retried} failed runs were run again (--retry-failed)")
     if o.failed:
-        lines.append(f"  failed runs keep their error in the 'error' column; rerun them with --retry-failed")
-    lines.append(f"  report: qc-mujoco sweep report {o.out}")
-    return "\n".join(lines)
+        print("  failed runs keep their error in the 'error' column; rerun them with --retry-failed")
+    print(f"  report: qc-mujoco sweep report {o.out}")
+    return 0
 
 
 def _report(args) -> int:
@@ -94,18 +84,9 @@ def _report(args) -> int:
         raise QcError("sweep report needs DIR: qc-mujoco sweep report DIR")
     from qc_mujoco.analyses.sweep import report
 
-    pareto = None
-    if args.pareto:
-        pareto = tuple(s.strip() for s in args.pareto.split(","))
-        if len(pareto) != 2:
-            raise QcError(f"--pareto expects X,Y (two metric columns), got {args.pareto!r}")
+    pareto = tuple(s.strip() for s in args.pareto.split(",")) if args.pareto else None
+    if pareto is not None and len(pareto) != 2:
+        raise QcError(f"--pareto expects X,Y (two metric columns), got {args.pareto!r}")
     path = report.write_report(args.dir, metric=args.metric, pareto=pareto, what="sweep report")
     print(f"report: {path}\n  table: {path.parent.parent / report.CSV_NAME}")
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``qc-mujoco sweep ...`` with ``argv`` (for tests and scripts): the exit status."""
-    from qc_mujoco import cli
-
-    return cli.main(["sweep", *(argv or [])])

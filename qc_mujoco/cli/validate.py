@@ -9,7 +9,7 @@ from pathlib import Path
 
 from qc_mujoco.fileio import files, resources
 from qc_mujoco.analyses import validation
-from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
+from qc_mujoco.cli._options import Formatter, add_pipeline_options, pipeline_options
 from qc_mujoco.fileio.report import Report, check_out_dir
 from qc_mujoco.pipeline import cluster
 from qc_mujoco.pipeline.cache import open_cache
@@ -37,7 +37,7 @@ def register(subparsers) -> None:
             "response, an agreement map over the pothole at its default settings graded against the exact contact "
             "reference, with bump and rebound stops, contact convergence, sanity checks) and write a report "
             "(report.md, PNG figures, data.json) to --out.", width=79),
-        epilog=EPILOG, formatter_class=_Formatter,
+        epilog=EPILOG, formatter_class=Formatter,
     )
     p.add_argument("--quick", action="store_true",
                    help=f"the smaller matrix ('{validation.QUICK.name}': fewer timesteps, pothole cells and "
@@ -48,10 +48,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults in the option help, the epilog's lines kept as written."""
-
-
 def run(args: argparse.Namespace) -> int:
     return execute(validation.QUICK if args.quick else validation.FULL, Path(args.out), as_json=args.json,
                    progress=not args.no_progress, **pipeline_options(args))
@@ -59,9 +55,8 @@ def run(args: argparse.Namespace) -> int:
 
 def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True,
             scheduler: str | None = None, workers: int | None = None, cache=False) -> int:
-    """Run the matrix ``config``, write its report to ``out``, print the summary (or the JSON)
-    and return 0 (every check passed) or 1; QcError on a bad ``out``, before any work.
-    SIGTERM unwinds as Ctrl-C does; a rerun resumes from the cached tasks."""
+    """Run the matrix ``config``, write its report to ``out``, print the summary (or the JSON): 0
+    (every check passed) or 1; QcError on a bad ``out`` before any work. A rerun resumes from the cache."""
     out = Path(out)
     cluster.check_workers(workers, scheduler)
     folder = check_out_dir(out)  # a bad --out fails now, not after the matrix

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-__all__ = ["column", "pareto_front", "Grouped", "group_by", "group_by_two", "is_numeric", "MAX_LEVELS"]
+__all__ = ["column", "pareto_front", "Grouped", "group_by", "group_by_two", "MAX_LEVELS", "BINS"]
 
 MAX_LEVELS = 12  # an axis with more distinct values than this is binned (random axes)
 BINS = 8
@@ -20,10 +20,6 @@ def column(table: pa.Table, name: str) -> np.ndarray:
     if all(v is None or isinstance(v, (int, float, bool)) for v in values):
         return np.array([np.nan if v is None else float(v) for v in values])
     return np.array(["" if v is None else str(v) for v in values], dtype=object)
-
-
-def is_numeric(values: np.ndarray) -> bool:
-    return values.dtype != object
 
 
 def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -54,11 +50,10 @@ class Grouped:
 
 def _levels(values: np.ndarray):
     """(labels, centres, level index per row) of an axis column."""
-    if not is_numeric(values):
+    if values.dtype == object:  # text
         labels = tuple(dict.fromkeys(values.tolist()))
         return labels, np.full(len(labels), np.nan), np.array([labels.index(v) for v in values])
-    finite = values[np.isfinite(values)]
-    uniq = np.unique(finite)
+    uniq = np.unique(values[np.isfinite(values)])
     if uniq.size <= MAX_LEVELS:
         idx = np.array([int(np.searchsorted(uniq, v)) if np.isfinite(v) else -1 for v in values])
         return tuple(f"{u:g}" for u in uniq), uniq.astype(float), idx
@@ -80,8 +75,7 @@ def group_by(axis: np.ndarray, metric: np.ndarray) -> Grouped:
 
 def group_by_two(a: np.ndarray, b: np.ndarray, metric: np.ndarray):
     """(labels_a, labels_b, median (La x Lb)) of ``metric`` per pair of levels."""
-    la, _, ia = _levels(a)
-    lb, _, ib = _levels(b)
+    (la, _, ia), (lb, _, ib) = _levels(a), _levels(b)
     ok = np.isfinite(metric)
     grid = np.array([[np.median(m) if (m := metric[(ia == i) & (ib == j) & ok]).size else np.nan
                       for j in range(len(lb))] for i in range(len(la))]).reshape(len(la), len(lb))

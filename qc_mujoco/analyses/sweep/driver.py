@@ -1,24 +1,35 @@
-"""Running a sweep: the spec's runs not stored yet, as one batch on the one executor, each
-chunk's rows written as one part as it arrives (so a restarted sweep runs exactly the runs not
-stored). A run's cache entry is keyed by its run_id, for any sweep or study; failures are not.
-"""
+"""Running sweeps. On the client (:func:`run_sweeps`): the runs not stored yet, as one batch on the
+one executor, each chunk's rows written as one part as it arrives (a restarted sweep runs exactly
+the runs not stored); a run's cache entry is keyed by its run_id, for any sweep or study (failures
+are not cached). On a worker (:func:`run_chunk`): a chunk's runs prepared one by one, simulated in
+one batch per (engine, precision) (engine.run_isolated), graded one by one; a run that raises
+becomes a failed record, the others unaffected, and no result depends on the chunking. A
+kinematic twin is exact where its map holds, else rolled out by the run's engine in the same
+batch (C's: by the grading)."""
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from qc_mujoco.sim import engine, engines, library
+from qc_mujoco.sim import twin as kinematic_twin
+from qc_mujoco.pipeline import runner
 from qc_mujoco.pipeline.executor import Task, run_tasks
-from qc_mujoco.analyses.sweep.points import RunConfig, expand
-from qc_mujoco.analyses.sweep.rows import STATUS_FAILED, STATUS_OK
-from qc_mujoco.analyses.sweep.spec import SweepSpec
+from qc_mujoco.errors import QcError
+from qc_mujoco.analyses.sweep import settings
+from qc_mujoco.analyses.sweep.points import RunConfig, expand, file_sha256, resolve
+from qc_mujoco.analyses.sweep.rows import (STATUS_FAILED, STATUS_OK, RunRecord, failed_record,
+                                           record_from_result)
+from qc_mujoco.analyses.sweep.spec import EXTRAS, SweepSpec
 from qc_mujoco.analyses.sweep.store import ResultStore
 
-__all__ = ["SweepOutcome", "check", "run_sweep", "run_sweeps", "SECONDS_PER_STEP"]
+__all__ = ["SweepOutcome", "check", "run_sweep", "run_sweeps", "run_chunk", "SECONDS_PER_STEP"]
 
 DEFAULT_RETRIES = 3  # a task that raises (not a run: runs catch their own errors) is tried this many more times
-RUN_CHUNK = "qc_mujoco.analyses.sweep.execute:run_chunk"
+RUN_CHUNK = "qc_mujoco.analyses.sweep.driver:run_chunk"
 # A run's estimated cost per MuJoCo step [s], grading included: a 2 s pothole run (8,000
 # steps at 0.25 ms) measured 22 ms to prepare, 222 ms of rollout and 34 ms of grading.
 SECONDS_PER_STEP = 35e-6
@@ -26,21 +37,18 @@ SECONDS_PER_STEP = 35e-6
 
 @dataclass(frozen=True)
 class SweepOutcome:
-    """What a sweep did: of ``total`` runs, ``skipped`` found stored, ``ran`` stored now
-    (``failed`` of them as failed, ``cached`` read from the run cache), ``retried`` failed
-    runs removed to run again; ``wall_time_s`` from the first task to the last part (of all
-    sweeps run together), ``chunk_size`` runs per task at most, ``where`` Outcome.where."""
+    """What a sweep did, in runs."""
 
     out: Path
     total: int
-    skipped: int
-    ran: int
-    failed: int
-    retried: int
-    wall_time_s: float
-    chunk_size: int
-    cached: int = 0
-    where: str = ""
+    skipped: int  # found stored
+    ran: int  # stored now
+    failed: int  # of them, as failed
+    retried: int  # failed runs removed to run again
+    wall_time_s: float  # of all the sweeps run together
+    chunk_size: int  # runs per task at most
+    cached: int = 0  # of ran, read from the run cache
+    where: str = ""  # the executor's Outcome.where
 
 
 def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) -> tuple[RunConfig, ...]:
@@ -48,27 +56,22 @@ def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) 
     to the spec): what a sweep does before any cluster starts. QcError on a problem."""
     configs = expand(spec, progress=progress)
     store = ResultStore(out)
-    if create:
-        store.bind(spec.source)
-    else:
-        store.check(spec.source)
+    (store.bind if create else store.check)(spec.source)
     return configs
 
 
 def run_sweep(spec: SweepSpec, out, *, configs=None, **options) -> SweepOutcome:
-    """Run every run of ``spec`` not yet stored in ``out``; ``configs``: as check() gave them;
-    ``options``: run_sweeps'."""
+    """Run every run of ``spec`` not stored in ``out`` (``configs``: check()'s; ``options``: run_sweeps')."""
     return run_sweeps([(spec, out, configs)], **options)[0]
 
 
 def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: int | None = None, cache=False,
                chunk_size: int | None = None, retry_failed: bool = False, retries: int = DEFAULT_RETRIES,
                progress: bool = True, on_part=None) -> list[SweepOutcome]:
-    """Run several (spec, out) pairs, or (spec, out, configs) triples, as one batch, so that
-    the workers stay busy across them. A folder is bound to its spec when its first part is
-    written; an unreadable part is set aside and its runs run again. ``client``,
-    ``scheduler``, ``workers``, ``cache``, ``chunk_size``, ``retries``: run_tasks';
-    ``retry_failed``: run the failed runs again; ``on_part(path, runs done)`` after each part."""
+    """Run (spec, out) pairs or (spec, out, configs) triples as one batch, so that the workers stay
+    busy across them. A folder is bound to its spec at its first part; an unreadable part is set
+    aside and its runs run again. ``client`` ... ``retries``: run_tasks'; ``retry_failed``: run
+    the failed runs again; ``on_part(path, runs done)`` after each part."""
     plans = []
     for spec, out, *given in sweeps:
         configs = check(spec, out, create=False) if not given or given[0] is None else given[0]
@@ -76,7 +79,7 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
         store.set_aside()
         retried = store.drop_failed() if retry_failed else 0
         stored = store.stored()
-        plans.append(_Plan(Path(out), spec.source, store, configs, [c for c in configs if c.run_id not in stored],
+        plans.append(_Plan(spec.source, store, configs, [c for c in configs if c.run_id not in stored],
                            retried))
     todo = [(plan, c) for plan in plans for c in plan.todo]
     tasks = [Task(RUN_CHUNK, (c,), f"run {c.index}", c.nstep * SECONDS_PER_STEP, ident=(c.run_id,))
@@ -105,16 +108,15 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
                         label="sweep", batch=True, chunk_size=chunk_size, retries=retries,
                         keep=lambda r: r.status == STATUS_OK, on_done=write_parts)
     wall = time.perf_counter() - start
-    return [SweepOutcome(out=p.out, total=len(p.configs), skipped=len(p.configs) - len(p.todo), ran=p.done,
-                         failed=p.failed, retried=p.retried, wall_time_s=wall, chunk_size=outcome.chunk_size,
-                         cached=p.cached, where=outcome.where) for p in plans]
+    return [SweepOutcome(out=p.store.out, total=len(p.configs), skipped=len(p.configs) - len(p.todo),
+                         ran=p.done, failed=p.failed, retried=p.retried, wall_time_s=wall,
+                         chunk_size=outcome.chunk_size, cached=p.cached, where=outcome.where) for p in plans]
 
 
 @dataclass
 class _Plan:
     """One sweep's share of run_sweeps (mutable: counters grow as parts are written)."""
 
-    out: Path
     source: str
     store: ResultStore
     configs: tuple
@@ -124,3 +126,62 @@ class _Plan:
     failed: int = 0
     cached: int = 0
     bound: bool = False
+
+
+def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunRecord, ...]:
+    """Run, grade and record every run of ``configs`` (in the order given), MuJoCo C on
+    ``nthread`` threads (the executor's batch function: qc_mujoco.pipeline.executor)."""
+    records: dict[int, RunRecord] = {}
+    ready: dict = {}  # (engine, precision) -> [(position, config, scenario, prepared, seconds preparing)]
+    sha256 = functools.cache(file_sha256)  # road file -> sha256, once per chunk
+    for pos, config in enumerate(configs):
+        start = time.perf_counter()
+        try:
+            road = dict(config.options)["road"] if config.road_sha256 else None
+            if road is not None and sha256(road) != config.road_sha256:  # the bytes the sweep checked
+                raise QcError(f"road file {road!r} changed since the sweep checked it (sha256 "
+                              f"{sha256(road)[:16]}..., was {config.road_sha256[:16]}...); "
+                              f"run the sweep again in a new folder")
+            params, scenario = resolve(config)
+            prepared = settings.prepare(config.vehicle, scenario, params, config.engine)
+            how = engines.resolve(config.engine.engine or engines.DEFAULT, config.engine.precision)
+        except Exception as exc:  # noqa: BLE001: stored as the run's error
+            records[pos] = failed_record(config, exc, wall_time_s=time.perf_counter() - start)
+            continue
+        ready.setdefault(how, []).append((pos, config, scenario, prepared, time.perf_counter() - start))
+
+    library.quiet_warnings()  # printed copies of what the engine reads from mjData
+    for (impl, precision), group in ready.items():
+        runs, twins = [r[3] for r in group], {}  # twins: run -> exact displacements, or its twin's position
+        for j, (_, _, scenario, prepared, _) in enumerate(group):
+            if impl.name != engines.DEFAULT and not scenario.kinematic:
+                twins[j] = kinematic_twin.exact_displacements(prepared)
+                if twins[j] is None:
+                    twins[j] = len(runs)
+                    runs.append(kinematic_twin.twin_run(prepared))
+        batch = functools.partial(impl.run_batch, precision=precision, nthread=nthread)
+        results = engine.run_isolated(runs, batch=batch)
+        for j, (pos, config, scenario, prepared, prep_s) in enumerate(group):
+            twin = results[twins[j]] if isinstance(twins.get(j), int) else twins.get(j)
+            records[pos] = _record(config, scenario, prepared, prep_s, results[j], twin, impl.name, precision)
+    return tuple(records[i] for i in range(len(configs)))
+
+
+def _record(config, scenario, prepared, prep_s: float, eng, twin, name: str, precision: str) -> RunRecord:
+    """The row of one simulated run, graded (``twin``: its exact displacements, its twin's
+    EngineResult or exception, None: found by the grading), or failed where anything raised."""
+    start = time.perf_counter()
+    if isinstance(eng, Exception):
+        return failed_record(config, eng, wall_time_s=prep_s)
+    try:
+        if isinstance(twin, Exception):
+            raise twin
+        rolled = isinstance(twin, engine.EngineResult)
+        result = runner.run_prepared(config.vehicle, scenario, prepared, eng=eng, engine=name,
+                                     precision=precision, twin=twin.channels if rolled else twin,
+                                     twin_source=None if rolled else "exact")
+        extra = {k: v for extra_name in config.extras for k, v in EXTRAS[extra_name](result).items()}
+    except Exception as exc:  # noqa: BLE001
+        return failed_record(config, exc, wall_time_s=prep_s + time.perf_counter() - start)
+    wall = prep_s + eng.wall_time_s + time.perf_counter() - start
+    return record_from_result(config, result, wall_time_s=wall, extra=extra)

@@ -1,14 +1,13 @@
-"""``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a
-heatmap over the first two axes, the Pareto front of two metrics) and DIR/results.csv, every
-number from the stored table. Only the testbed's own files are replaced (fileio.report's and
-sweep.folder's manifest rules), both checked before any work.
-"""
+"""``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a heatmap
+over the first two axes, the Pareto front of two metrics) and DIR/results.csv, from the stored
+table. Only the testbed's own files are replaced (checked before any work)."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -16,10 +15,10 @@ import pyarrow.csv as pacsv
 
 from qc_mujoco.errors import QcError
 from qc_mujoco.fileio.report import Report, check_out_dir
-from qc_mujoco.analyses.sweep import analysis, folder
+from qc_mujoco.analyses.sweep import analysis
 from qc_mujoco.analyses.sweep.rows import STATUS_FAILED, STATUS_OK
 from qc_mujoco.analyses.sweep.spec import parse_spec
-from qc_mujoco.analyses.sweep.store import ResultStore
+from qc_mujoco.analyses.sweep.store import ResultStore, check_owned, remove_stale_temporaries, write_owned
 
 __all__ = ["write_report", "CSV_NAME", "DEFAULT_METRIC", "DEFAULT_PARETO"]
 
@@ -30,38 +29,49 @@ DEFAULT_PARETO = ("engine_wall_time_s", "worst_displacement_nrmse")
 MAX_LISTED = 10  # rows listed in a table (failed runs, the front)
 
 
-def _check_metric(table: pa.Table, name: str, what: str) -> None:
-    if name not in table.column_names:
-        numeric = [c for c in table.column_names
-                   if pa.types.is_floating(table.schema.field(c).type) or pa.types.is_integer(table.schema.field(c).type)]
-        raise QcError(f"{what}: no column {name!r} in the results; numeric columns: {', '.join(numeric)}")
-
-
 def write_report(out, *, metric: str | None = None, pareto: tuple | None = None, what: str = "DIR") -> Path:
-    """Write DIR/report/ and DIR/results.csv for the sweep in ``out`` (``what`` in messages);
-    returns report.md."""
+    """Write DIR/report/ and DIR/results.csv for the sweep in ``out`` (``what`` in messages); report.md."""
     store = ResultStore(out, what=what)
     out = store.out
     spec = parse_spec(store.spec_source(), origin=str(out / "spec.toml"))
-    folder.remove_stale_temporaries(out)
-    folder.check_owned(out, CSV_NAME)
+    remove_stale_temporaries(out)
+    check_owned(out, CSV_NAME)
     check_out_dir(out / REPORT_DIR)
     table = store.read()
     if table.num_rows == 0:
         raise QcError(f"{out}: no results stored yet")
     metric, pareto = metric or DEFAULT_METRIC, tuple(pareto or DEFAULT_PARETO)
     ok_table = table.filter(pc.equal(table.column("status"), STATUS_OK))
-    if ok_table.num_rows:
-        for name, option in ((metric, "--metric"), *((n, "--pareto") for n in pareto)):
-            _check_metric(ok_table, name, option)
-    folder.write_owned(out, CSV_NAME, lambda tmp: pacsv.write_csv(table, tmp))
+    for name, option in ((metric, "--metric"), *((n, "--pareto") for n in pareto)):
+        if ok_table.num_rows and name not in ok_table.column_names:
+            numeric = [f.name for f in ok_table.schema
+                       if pa.types.is_floating(f.type) or pa.types.is_integer(f.type)]
+            raise QcError(f"{option}: no column {name!r} in the results; numeric columns: "
+                          f"{', '.join(numeric)}")
+    write_owned(out, CSV_NAME, lambda tmp: pacsv.write_csv(table, tmp))
 
     status = analysis.column(table, "status")
     n_ok, n_failed = int(np.sum(status == STATUS_OK)), int(np.sum(status == STATUS_FAILED))
+    lines = [spec.description, ""] if spec.description else []
+    lines.append(f"{table.num_rows} of {spec.size} runs stored: {n_ok} ok, {n_failed} failed.")
+    if spec.axes:
+        lines.append(f"Axes: {', '.join(f'`{a}`' for a in spec.axes)}; fixed: "
+                     f"{', '.join(f'`{n}` = {v}' for n, v in spec.fixed) or 'nothing'}.")
+    verdict = analysis.column(table, "verdict")
+    if counts := {v: int(np.sum(verdict == v)) for v in dict.fromkeys(verdict.tolist()) if v}:
+        lines.append("Verdicts: " + ", ".join(f"{v} {n}" for v, n in counts.items()) + ".")
+    wall = analysis.column(table, "wall_time_s") if "wall_time_s" in table.column_names else np.array([])
+    if np.any(np.isfinite(wall)):
+        lines.append(f"Wall time per run on its worker: median {np.nanmedian(wall):.3g} s, "
+                     f"total {np.nansum(wall):.3g} s.")
     with Report(out / REPORT_DIR, f"Sweep: {spec.scenario}") as rep:
-        rep.text(_summary(spec, table, n_ok, n_failed))
+        rep.text("\n".join(lines))
         if n_failed:
-            _failed(rep, spec, table)
+            failed = [r for r in table.to_pylist() if r["status"] == STATUS_FAILED]
+            rep.text(f"## Failed runs\n\n{len(failed)} runs raised (rerun them with `--retry-failed`)"
+                     + (f"; the first {MAX_LISTED}:" if len(failed) > MAX_LISTED else ":"))
+            rep.table(["index", "axes", "error"],
+                      [[r["index"], _axes_of(r, spec), r["error"]] for r in failed[:MAX_LISTED]])
         if ok_table.num_rows:
             _per_axis(rep, spec, ok_table, metric)
             if len(spec.axes) >= 2:
@@ -72,38 +82,11 @@ def write_report(out, *, metric: str | None = None, pareto: tuple | None = None,
     return out / REPORT_DIR / "report.md"
 
 
-def _summary(spec, table, n_ok, n_failed) -> str:
-    lines = [spec.description, ""] if spec.description else []
-    lines.append(f"{table.num_rows} of {spec.size} runs stored: {n_ok} ok, {n_failed} failed.")
-    if spec.axes:
-        lines.append(f"Axes: {', '.join(f'`{a}`' for a in spec.axes)}; fixed: "
-                     f"{', '.join(f'`{n}` = {v}' for n, v in spec.fixed) or 'nothing'}.")
-    verdict = analysis.column(table, "verdict")
-    counts = {v: int(np.sum(verdict == v)) for v in dict.fromkeys(verdict.tolist()) if v}
-    if counts:
-        lines.append("Verdicts: " + ", ".join(f"{v} {n}" for v, n in counts.items()) + ".")
-    if "wall_time_s" in table.column_names:
-        wall = analysis.column(table, "wall_time_s")
-        if np.any(np.isfinite(wall)):
-            lines.append(f"Wall time per run on its worker: median {np.nanmedian(wall):.3g} s, "
-                         f"total {np.nansum(wall):.3g} s.")
-    return "\n".join(lines)
-
-
 def _axes_of(row: dict, spec) -> str:
     return ", ".join(f"{a}={row[a]}" for a in spec.axes if a in row)
 
 
-def _failed(rep, spec, table) -> None:
-    failed = [r for r in table.to_pylist() if r["status"] == STATUS_FAILED]
-    rep.text(f"## Failed runs\n\n{len(failed)} runs raised (rerun them with `--retry-failed`)"
-             + (f"; the first {MAX_LISTED}:" if len(failed) > MAX_LISTED else ":"))
-    rep.table(["index", "axes", "error"], [[r["index"], _axes_of(r, spec), r["error"]] for r in failed[:MAX_LISTED]])
-
-
 def _per_axis(rep, spec, table, metric) -> None:
-    import matplotlib.pyplot as plt
-
     y = analysis.column(table, metric)
     rep.text(f"## `{metric}` against each axis\n\nDots: every run; line: the median per value (binned "
              f"into {analysis.BINS} when an axis has more than {analysis.MAX_LEVELS} values).")
@@ -111,11 +94,11 @@ def _per_axis(rep, spec, table, metric) -> None:
         x = analysis.column(table, axis)
         g = analysis.group_by(x, y)
         fig, ax = plt.subplots(figsize=(6, 3.6))
-        pos = g.centres if analysis.is_numeric(x) else np.arange(len(g.labels), dtype=float)
-        xs = x if analysis.is_numeric(x) else g.level_of.astype(float)
-        ax.plot(xs, y, "o", alpha=0.45, ms=4, label="runs")
+        text = x.dtype == object
+        pos = np.arange(len(g.labels), dtype=float) if text else g.centres
+        ax.plot(g.level_of.astype(float) if text else x, y, "o", alpha=0.45, ms=4, label="runs")
         ax.plot(pos, g.median, "-", color="k", lw=1.5, label="median")
-        if not analysis.is_numeric(x):
+        if text:
             ax.set_xticks(pos, g.labels)
         _finish(ax, axis, metric, y)
         rep.figure(f"{metric}_vs_{axis}", fig, caption=f"{metric} against {axis}",
@@ -133,8 +116,6 @@ def _finish(ax, xlabel: str, ylabel: str, y) -> None:
 
 
 def _heatmap(rep, spec, table, metric) -> None:
-    import matplotlib.pyplot as plt
-
     a, b = spec.axes[:2]
     la, lb, grid = analysis.group_by_two(analysis.column(table, a), analysis.column(table, b),
                                          analysis.column(table, metric))
@@ -153,8 +134,6 @@ def _heatmap(rep, spec, table, metric) -> None:
 
 
 def _pareto(rep, spec, table, names) -> None:
-    import matplotlib.pyplot as plt
-
     xn, yn = names
     x, y = analysis.column(table, xn), analysis.column(table, yn)
     front = analysis.pareto_front(x, y)

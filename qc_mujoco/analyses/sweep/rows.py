@@ -18,46 +18,37 @@ __all__ = ["RunRecord", "record_from_result", "failed_record", "metrics_from_com
 
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 CHANNEL_METRICS = ("nrmse", "max_abs_error")  # per channel: <channel>_<metric>
-# Comparison fields that are not diagnostics: how they are read is fixed here.
-_SKIP = {"channels", "findings"}
+_SKIP = {"channels", "findings"}  # Comparison fields that are not diagnostics: read as fixed here
+MAX_DEPTH = 3  # nesting levels flattened (comparison -> diagnostics -> per-channel dict)
 
 
 @dataclass(frozen=True)
 class RunRecord:
-    """The outcome of one run (what a worker sends back): ``status`` 'ok' or 'failed' (then
-    ``error``: the exception's type and message), ``verdict`` (compare.VERDICTS, '' when
-    failed), flat ``metrics`` (metrics_from_comparison), ``wall_time_s`` the whole run on its
-    worker (prepare, engine, grading) and ``engine_wall_time_s`` its share of the rollout [s],
-    ``worker`` the host name, ``provenance`` (runner.provenance) column -> text."""
+    """The outcome of one run (what a worker sends back)."""
 
     run_id: str
     index: int
-    status: str
-    error: str = ""
-    verdict: str = ""
-    metrics: dict = field(default_factory=dict)
-    wall_time_s: float = math.nan
-    engine_wall_time_s: float = math.nan
-    worker: str = ""
-    provenance: dict = field(default_factory=dict)
+    status: str  # STATUS_OK or STATUS_FAILED
+    error: str = ""  # where failed: the exception's type and message
+    verdict: str = ""  # compare.VERDICTS; '' where failed
+    metrics: dict = field(default_factory=dict)  # metrics_from_comparison's, flat
+    wall_time_s: float = math.nan  # [s] the whole run on its worker: prepare, engine, grading
+    engine_wall_time_s: float = math.nan  # [s] its share of the rollout
+    worker: str = ""  # the host name
+    provenance: dict = field(default_factory=dict)  # runner.provenance: column -> text
 
     def to_row(self, config: RunConfig) -> dict:
-        """Column -> value: run_id, index (``config``'s: a cached record may come from another
-        sweep), axis values (vectors as space-separated text), status, verdict, metrics,
-        timings, ``prov_*`` (a road file's SHA-256 as prov_road_sha256)."""
-        row = {"run_id": self.run_id, "index": config.index}
-        row.update({name: _cell(v) for name, v in config.axes})
-        row.update(status=self.status, error=self.error, verdict=self.verdict)
-        row.update(self.metrics)
-        row.update(wall_time_s=self.wall_time_s, engine_wall_time_s=self.engine_wall_time_s, worker=self.worker)
-        row.update({f"prov_{k}": str(v) for k, v in self.provenance.items()})
+        """Column -> value; ``index`` is ``config``'s (a cached record may come from another sweep),
+        vectors are space-separated text, a road file's SHA-256 is prov_road_sha256."""
+        row = {"run_id": self.run_id, "index": config.index,
+               **{n: " ".join(f"{x:g}" for x in v) if isinstance(v, tuple) else v for n, v in config.axes},
+               "status": self.status, "error": self.error, "verdict": self.verdict, **self.metrics,
+               "wall_time_s": self.wall_time_s, "engine_wall_time_s": self.engine_wall_time_s,
+               "worker": self.worker,
+               **{f"prov_{k}": str(v) for k, v in self.provenance.items()}}
         if config.road_sha256:
             row["prov_road_sha256"] = config.road_sha256
         return row
-
-
-def _cell(v):
-    return " ".join(f"{x:g}" for x in v) if isinstance(v, tuple) else v
 
 
 def metrics_from_comparison(comparison) -> dict:
@@ -76,9 +67,6 @@ def metrics_from_comparison(comparison) -> dict:
             _flatten(out, f.name, getattr(comparison, f.name), depth=0)
     out.pop("verdict", None)  # its own column
     return out
-
-
-MAX_DEPTH = 3  # nesting levels flattened (comparison -> diagnostics -> per-channel dict)
 
 
 def _flatten(out: dict, key: str, value, *, depth: int) -> None:
@@ -104,8 +92,7 @@ def _flatten(out: dict, key: str, value, *, depth: int) -> None:
 
 
 def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:
-    """The record of a graded runner.RunResult: its metrics, duration_s, timestep_s, nstep
-    and ``extra`` columns."""
+    """The record of a graded runner.RunResult: its metrics, duration_s, timestep_s, nstep, ``extra``."""
     metrics = metrics_from_comparison(result.comparison)
     metrics.update(duration_s=float(result.scenario.duration), timestep_s=float(result.timestep),
                    nstep=float(result.t.size - 1))

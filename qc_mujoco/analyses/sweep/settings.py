@@ -1,9 +1,7 @@
-"""Engine settings a sweep varies: the engine and its precision, the integrator, timestep and
-tread contact (solref, solimp, tread mass, written into the compiled model by
-sim.tread.apply_contact, which finds the equilibrium again), and for roads sampled on a grid
-the engine's terrain geometry (representation, spacing: the road resampled every
-``terrain_dx`` m), while the reference and the grading keep the scenario's own road.
-"""
+"""Engine settings a sweep varies: engine, precision, integrator, timestep, tread contact (written
+into the compiled model by sim.tread.apply_contact, which finds the equilibrium again) and, for
+roads sampled on a grid, the engine's terrain geometry; the reference and the grading keep the
+scenario's own road."""
 
 from __future__ import annotations
 
@@ -17,36 +15,25 @@ from qc_mujoco.sim import engine, engines, model
 from qc_mujoco.sim.tread import TESTBED, apply_contact
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import terrain
+from qc_mujoco.scenario.scenarios import REPRESENTATIONS
 from qc_mujoco.errors import QcError
 
-__all__ = ["EngineSettings", "check", "canonical", "prepare", "resample", "REPRESENTATIONS"]
-
-REPRESENTATIONS = ("boxes", "heightfield")
+__all__ = ["EngineSettings", "check", "canonical", "prepare", "resample"]
 
 
 @dataclass(frozen=True)
 class EngineSettings:
-    """How the engine runs: None (or 'testbed') keeps the runner's default.
+    """How the engine runs; None (or 'testbed') keeps the runner's default."""
 
-    Attributes:
-      integrator (model.INTEGRATORS), timestep [s]: None, the scenario's.
-      solref: the tread contact's (timeconst [s], dampratio), or (-stiffness [N/m], -damping
-        [N s/m]); solimp: (dmin, dmax, width [m][, midpoint, power]); None: the testbed's.
-      tread_mass: the tread's mass [kg], out of m_wheel; None: model.TREAD_MASS.
-      representation: 'boxes' or 'heightfield' where the scenario has no such option (iso_road).
-      terrain_dx: grid spacing of the engine's terrain [m] for sampled roads.
-      engine, precision: sim.engines' name and precision; None: MuJoCo C, the engine's default.
-    """
-
-    integrator: str | None = None
-    timestep: float | None = None
-    solref: tuple | str | None = None
-    solimp: tuple | str | None = None
-    tread_mass: float | None = None
-    representation: str | None = None
-    terrain_dx: float | None = None
-    engine: str | None = None
-    precision: str | None = None
+    integrator: str | None = None  # model.INTEGRATORS; None: the scenario's
+    timestep: float | None = None  # [s]; None: the scenario's
+    solref: tuple | str | None = None  # tread contact: (timeconst [s], dampratio) or (-k [N/m], -c [N s/m])
+    solimp: tuple | str | None = None  # (dmin, dmax, width [m][, midpoint, power])
+    tread_mass: float | None = None  # [kg], out of m_wheel; None: model.TREAD_MASS
+    representation: str | None = None  # 'boxes' or 'heightfield' where the scenario has no such option
+    terrain_dx: float | None = None  # [m] the engine's terrain grid spacing, for sampled roads
+    engine: str | None = None  # sim.engines' name; None: MuJoCo C
+    precision: str | None = None  # None: the engine's default
 
     @property
     def contact_changed(self) -> bool:
@@ -109,23 +96,20 @@ def canonical(s: EngineSettings, scenario) -> dict:
 
 def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineRun:
     """runner.prepare with ``s`` applied; the inputs are always the scenario's own."""
-    integrator = s.integrator or scenario.integrator
+    geometry = scenario if not s.terrain_changed else dataclasses.replace(
+        scenario, representation=s.representation or scenario.representation,
+        profile=resample(scenario.profile, s.terrain_dx))
     tread = None if s.tread_mass in (None, TESTBED) else s.tread_mass  # for the stiffness check
+    prepared = runner.prepare(vehicle, geometry, params=params, timestep=s.timestep, tread_mass=tread,
+                              integrator=s.integrator or scenario.integrator)
     if s.terrain_changed:
-        geometry = dataclasses.replace(scenario, representation=s.representation or scenario.representation,
-                                       profile=resample(scenario.profile, s.terrain_dx))
-        prepared = runner.prepare(vehicle, geometry, params=params, integrator=integrator, timestep=s.timestep,
-                                  tread_mass=tread)
         inputs = scenario.inputs(prepared.inputs.t, params.wheel_radius)
         prepared = engine.EngineRun(prepared.built, inputs, x0=scenario.start_x(params.wheel_radius),
                                     speed=scenario.speed)
-    else:
-        prepared = runner.prepare(vehicle, scenario, params=params, integrator=integrator, timestep=s.timestep,
-                                  tread_mass=tread)
-    if not s.contact_changed:
-        return prepared
-    built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)
-    return dataclasses.replace(prepared, built=built)
+    if s.contact_changed:
+        built = apply_contact(prepared.built, solref=s.solref, solimp=s.solimp, tread_mass=s.tread_mass)
+        prepared = dataclasses.replace(prepared, built=built)
+    return prepared
 
 
 def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
@@ -133,6 +117,5 @@ def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
     if dx is None:
         return profile
     x0, x1 = profile.x_range
-    n = max(2, math.ceil((x1 - x0) / dx) + 1)
-    x = np.linspace(x0, x1, n)
+    x = np.linspace(x0, x1, max(2, math.ceil((x1 - x0) / dx) + 1))
     return terrain.sampled(x, profile.height(x), name=f"{profile.name}, resampled every {dx:g} m")

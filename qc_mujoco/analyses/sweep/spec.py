@@ -1,25 +1,15 @@
-"""A sweep's spec file (TOML): the scenario, the axes and their values, checked before any
-work.
+"""A sweep's spec file (TOML; README: Sweeps), checked before any work. Every name is ``vehicle``,
+an option of the scenario (``scenarios.make``'s, ``duration``, ``tolerance``), a
+``QuarterCarParams`` field or an engine setting (ENGINE_SETTINGS). Beside [grid] and [fixed]::
 
-Every name is resolved as one of: ``vehicle``, an option of the scenario (``scenarios.make``
-plus ``duration`` and ``tolerance``), a ``QuarterCarParams`` field, or an engine setting
-(``engine``, ``precision``, ``integrator``, ``timestep``, ``solref``, ``solimp``, ``tread_mass``,
-and for sampled roads ``representation`` and ``terrain_dx``)::
-
-    scenario = "pothole"
-    [grid]                 # every combination is one run
-    vehicle = ["ice", "ev"]
-    speed = [2.0, 5.0]
-    [fixed]
-    duration = 2.0
     [random]               # Latin hypercube samples, each combined with every grid point
     samples = 8
     seed = 0
     [random.ranges]
     k_susp = [2.0e4, 6.0e4]
 
-A road file (scenario ``road``) is a name like any other (``road = ["a.csv", "b.crg"]``),
-relative to the spec file's folder. A problem is a one-line QcError naming the key.
+A road file is a value like any other, relative to the spec file's folder. A problem is a one-line
+QcError naming the key.
 """
 
 from __future__ import annotations
@@ -32,12 +22,14 @@ from pathlib import Path
 
 from linear_ref import QuarterCarParams
 from qc_mujoco.fileio import files
+from qc_mujoco.grading import ride
 from qc_mujoco.sim import engines, model
 from qc_mujoco.sim.tread import TESTBED
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
 
-__all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind", "ENGINE_SETTINGS", "PATHS"]
+__all__ = ["SweepSpec", "RandomSection", "parse_spec", "load_spec", "name_kind", "ENGINE_SETTINGS", "PATHS",
+           "EXTRAS"]
 
 # Engine settings a sweep can vary (settings.EngineSettings). 'representation' is a scenario
 # option where the scenario takes it (pothole, bump), else the engine's terrain geometry.
@@ -47,6 +39,10 @@ SCENARIO_COMMON = ("duration", "tolerance")  # options every scenario takes
 TOP_LEVEL = ("scenario", "description", "extras", "grid", "fixed", "random")
 RANDOM_KEYS = ("samples", "seed", "ranges")
 MAX_RUNS = 1_000_000  # a spec expanding beyond this is a typo, not a study
+MAX_SPEC_BYTES = 16_000_000  # a spec file larger than this is not a spec
+# Extra metric sets a spec can ask for (extras = ["ride"]), computed on the worker from the graded
+# RunResult: ride_a_w [m/s^2], ride_dlc [-], ride_sws_rms and ride_sws_peak [m], and ref_<name>.
+EXTRAS = {"ride": ride.columns}
 
 # Options whose values are not real numbers: name -> type.
 _TEXT = {"vehicle", "integrator", "representation", "road_class", "target", "road", "engine", "precision"}
@@ -67,25 +63,17 @@ class RandomSection:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parsed, checked sweep spec.
-
-    Attributes:
-      grid: ((name, (value, ...)), ...): every combination is a run; fixed: ((name, value), ...).
-      random: the Latin hypercube section, or None.
-      extras: names of extra metric sets for every run (sweep.extras.EXTRAS).
-      source: the TOML text (stored beside the results); origin: its path, for messages.
-      base: the folder relative file names are relative to (the spec's; '' the working one).
-    """
+    """A parsed, checked sweep spec."""
 
     scenario: str
-    grid: tuple = ()
-    fixed: tuple = ()
+    grid: tuple = ()  # ((name, (value, ...)), ...): every combination is a run
+    fixed: tuple = ()  # ((name, value), ...)
     random: RandomSection | None = None
     description: str = ""
-    extras: tuple = ()
-    source: str = ""
-    origin: str = "spec"
-    base: str = ""
+    extras: tuple = ()  # EXTRAS' names
+    source: str = ""  # the TOML text (stored beside the results)
+    origin: str = "spec"  # its path, for messages
+    base: str = ""  # the folder relative file names are relative to ('' the working one)
 
     def path(self, name: str) -> str:
         """The file ``name`` as the runs open it: absolute, relative to :attr:`base`."""
@@ -97,33 +85,18 @@ class SweepSpec:
         return tuple(n for n, _ in self.grid) + (tuple(n for n, _ in self.random.ranges) if self.random else ())
 
     @property
-    def names(self) -> tuple[str, ...]:
-        """Every name the spec sets (axes, then fixed)."""
-        return self.axes + tuple(n for n, _ in self.fixed)
-
-    @property
     def size(self) -> int:
-        """Number of runs the spec expands to."""
-        n = math.prod(len(v) for _, v in self.grid)
-        return n * (self.random.samples if self.random else 1)
+        return math.prod(len(v) for _, v in self.grid) * (self.random.samples if self.random else 1)
 
 
 def name_kind(scenario: str, name: str) -> str:
     """'vehicle', 'scenario', 'params' or 'engine' for ``name``; QcError if it is none."""
-    if name == "vehicle":
-        return "vehicle"
-    if name in scenarios.SCENARIOS.get(scenario, ()) or name in SCENARIO_COMMON:
-        return "scenario"
-    if name in QuarterCarParams.field_names():
-        return "params"
-    if name in ENGINE_SETTINGS:
-        return "engine"
-    names = ("vehicle", *scenarios.SCENARIOS[scenario], *SCENARIO_COMMON, *QuarterCarParams.field_names(),
-             *ENGINE_SETTINGS)
-    raise QcError(f"unknown name; available: {', '.join(names)}")
-
-
-MAX_SPEC_BYTES = 16_000_000  # a spec file larger than this is not a spec
+    kinds = {"vehicle": ("vehicle",), "scenario": (*scenarios.SCENARIOS.get(scenario, ()), *SCENARIO_COMMON),
+             "params": QuarterCarParams.field_names(), "engine": ENGINE_SETTINGS}
+    for kind, names in kinds.items():
+        if name in names:
+            return kind
+    raise QcError(f"unknown name; available: {', '.join(n for names in kinds.values() for n in names)}")
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -153,9 +126,7 @@ def parse_spec(text: str, *, origin: str = "spec", base: str = "") -> SweepSpec:
 
 
 def _parse(data: dict, text: str, origin: str, base: str = "") -> SweepSpec:
-    for key in data:
-        if key not in TOP_LEVEL:
-            raise QcError(f"{key}: unknown key; allowed: {', '.join(TOP_LEVEL)}")
+    _known_keys(data, TOP_LEVEL)
     scenario = data.get("scenario")
     if scenario is None:
         raise QcError(f"scenario: missing; one of: {', '.join(scenarios.SCENARIOS)}")
@@ -164,9 +135,6 @@ def _parse(data: dict, text: str, origin: str, base: str = "") -> SweepSpec:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise QcError("description: must be a string")
-
-    from qc_mujoco.analyses.sweep.extras import EXTRAS
-
     extras = data.get("extras", [])
     if not isinstance(extras, list) or not all(isinstance(e, str) and e in EXTRAS for e in extras):
         raise QcError(f"extras: expected a list of names from: {', '.join(EXTRAS)}; got {extras!r}")
@@ -201,10 +169,7 @@ def _parse(data: dict, text: str, origin: str, base: str = "") -> SweepSpec:
         claim("fixed", name)
         fixed.append((name, _value(f"fixed.{name}", name, value)))
 
-    random = None
-    if "random" in data:
-        random = _random(_table(data, "random"), claim)
-
+    random = _random(_table(data, "random"), claim) if "random" in data else None
     spec = SweepSpec(scenario=scenario, grid=tuple(grid), fixed=tuple(fixed), random=random,
                      description=description, extras=tuple(extras), source=text, origin=origin, base=base)
     if spec.size > MAX_RUNS:
@@ -219,10 +184,14 @@ def _table(data: dict, key: str) -> dict:
     return value
 
 
+def _known_keys(data: dict, allowed: tuple, prefix: str = "") -> None:
+    unknown = next((key for key in data if key not in allowed), None)
+    if unknown is not None:
+        raise QcError(f"{prefix}{unknown}: unknown key; allowed: {', '.join(allowed)}")
+
+
 def _random(section: dict, claim) -> RandomSection:
-    for key in section:
-        if key not in RANDOM_KEYS:
-            raise QcError(f"random.{key}: unknown key; allowed: {', '.join(RANDOM_KEYS)}")
+    _known_keys(section, RANDOM_KEYS, "random.")
     samples = section.get("samples")
     if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
         raise QcError(f"random.samples: must be a positive integer, got {samples!r}")

@@ -1,13 +1,17 @@
-"""A sweep's results: ``DIR/spec.toml`` and ``DIR/results/part-*.parquet``, one row per run,
-each part written atomically (a killed sweep leaves only whole parts), all with the same
-columns (``pyarrow.dataset.dataset(DIR / "results")`` reads them). An unreadable part is
-skipped with one line on stderr; the next sweep moves it aside and runs its runs again.
-"""
+"""A sweep's folder: ``DIR/spec.toml`` and ``DIR/results/part-*.parquet``, one row per run, each
+part written atomically, all with the same columns (``pyarrow.dataset.dataset(DIR / "results")``
+reads them); an unreadable part is skipped with one line on stderr, then set aside by the next
+sweep, which runs its runs again. A ``kill -9``'s temporaries are removed (remove_stale_temporaries);
+``results.csv`` is replaced only where the folder's manifest lists its very bytes (write_owned)."""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import hashlib
+import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -17,19 +21,126 @@ import pyarrow.parquet as pq
 
 from qc_mujoco.fileio import files
 from qc_mujoco.errors import QcError
-from qc_mujoco.analyses.sweep import folder
 from qc_mujoco.analyses.sweep.rows import STATUS_FAILED
 
-__all__ = ["ResultStore"]
+__all__ = ["ResultStore", "MANIFEST", "check_name", "remove_stale_temporaries", "check_owned", "write_owned"]
 
 RESULTS = "results"
 SPEC = "spec.toml"
 UNREADABLE = ".unreadable"  # suffix of a part set aside: .part-<hash>.parquet.unreadable[-n]
 _BAD = (pa.ArrowException, OSError)  # what reading a damaged Parquet file raises
+MANIFEST = ".qc-mujoco-sweep.json"  # {"written_by": "qc-mujoco", "files": {name: [sha256, ...]}}
+NAME_MAX = 255  # bytes in one path component (Linux, macOS)
+# files.temp_name's temporaries: of the parts in DIR/results/; the spec, CSV and manifest in DIR/.
+_PID = r"(?P<pid>\d+)-[0-9a-f]{8}\.part"
+TEMPORARIES = {
+    "results": re.compile(rf"^\.part-[0-9a-f]{{16}}\.parquet\.{_PID}$"),
+    "": re.compile(rf"^\.(spec\.toml|results\.csv|{re.escape(MANIFEST)})\.{_PID}$"),
+}
 
 
-def _warn(message: str) -> None:
-    print(f"qc-mujoco sweep: warning: {message}", file=sys.stderr, flush=True)
+def check_name(path: str | os.PathLike, *, what: str) -> Path:
+    """``path`` as a Path; QcError "WHAT 'PATH': the name is too long" or why it cannot be looked up."""
+    name = os.fspath(path)
+    if any(len(os.fsencode(part)) > NAME_MAX for part in Path(name).parts):
+        raise QcError(f"{what} {name!r}: the name is too long (at most {NAME_MAX} bytes per folder name)")
+    try:
+        os.lstat(name)
+    except (FileNotFoundError, NotADirectoryError):
+        pass
+    except OSError as exc:
+        reason = "the name is too long" if exc.errno == errno.ENAMETOOLONG else exc.strerror or exc
+        raise QcError(f"{what} {name!r}: {reason}") from None
+    return Path(name)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # this process's own pid too
+    except ProcessLookupError:
+        return False
+    except OSError:  # it exists, another user's
+        pass
+    return True
+
+
+def remove_stale_temporaries(out: str | os.PathLike) -> list[Path]:
+    """Remove the regular files named as TEMPORARIES in ``out`` whose process is gone; their paths."""
+    removed = []
+    for sub, pattern in TEMPORARIES.items():
+        folder = Path(out) / sub
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        for name in names:
+            m = pattern.match(name)
+            if m is None or _alive(int(m.group("pid"))):
+                continue
+            path = folder / name
+            with contextlib.suppress(OSError):
+                if os.path.isfile(path) and not os.path.islink(path):
+                    os.unlink(path)
+                    removed.append(path)
+    return removed
+
+
+def _sha256(path: str | os.PathLike) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def _manifest(out: Path) -> dict:
+    """name -> [sha256, ...] of the files the testbed wrote in ``out`` ({} without a manifest)."""
+    try:
+        data = json.loads((out / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return {}
+    listed = data.get("files") if isinstance(data, dict) and data.get("written_by") == "qc-mujoco" else None
+    return {k: [h for h in v if isinstance(h, str)] for k, v in listed.items()
+            if isinstance(v, list)} if isinstance(listed, dict) else {}
+
+
+def _write_manifest(out: Path, listed: dict) -> None:
+    data = json.dumps({"written_by": "qc-mujoco", "files": listed}, indent=1, sort_keys=True) + "\n"
+    with files.atomic_file(out / MANIFEST, what="the sweep folder's manifest") as f:
+        f.write(data.encode())
+
+
+def check_owned(out: str | os.PathLike, name: str) -> Path:
+    """The path of ``name`` in ``out``; QcError unless nothing is there or a regular file whose
+    bytes the manifest lists."""
+    path = Path(out) / name
+    if not os.path.lexists(path):
+        return path
+    if os.path.islink(path) or not path.is_file():
+        raise QcError(f"refusing to replace {path}: it is not a regular file the testbed wrote; "
+                      f"move it, then run the report again")
+    try:
+        ours = _sha256(path) in _manifest(path.parent).get(name, [])
+    except OSError as exc:
+        raise QcError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if not ours:
+        raise QcError(f"refusing to replace {path}: the testbed did not write it (or it was changed since); "
+                      f"move it, then run the report again")
+    return path
+
+
+def write_owned(out: str | os.PathLike, name: str, write) -> Path:
+    """Write ``name`` in ``out`` atomically (``write(tmp_path)``) after check_owned, its SHA-256 in
+    the manifest before the bytes replace the old ones: a kill leaves a file the next report may replace."""
+    path = check_owned(out, name)
+    listed = _manifest(path.parent)
+    old = listed.get(name, [])
+    with files.atomic_path(path, what=name) as tmp:
+        write(tmp)
+        try:
+            new = _sha256(tmp)
+        except OSError as exc:
+            raise QcError(f"cannot write {path}: {exc.strerror or exc}") from None
+        _write_manifest(path.parent, {**listed, name: sorted({*old, new})})
+    _write_manifest(path.parent, {**listed, name: [new]})
+    return path
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -51,11 +162,12 @@ class ResultStore:
     messages, ``warn`` takes each one-line warning (default: stderr)."""
 
     def __init__(self, out: str | os.PathLike, *, what: str = "--out", warn=None):
-        self.out = folder.check_name(out, what=what)
+        self.out = check_name(out, what=what)
         self.what = what
         self.results = self.out / RESULTS
         self._schema: pa.Schema | None = None  # the parts' common schema, once read
-        self._warn = warn or _warn
+        self._warn = warn or (lambda message: print(f"qc-mujoco sweep: warning: {message}", file=sys.stderr,
+                                                    flush=True))
         self._bad: dict[Path, str] = {}  # unreadable part -> why
 
     def check(self, spec_source: str) -> None:
@@ -75,8 +187,7 @@ class ResultStore:
             raise QcError(f"{self.what} {self.out}: its {RESULTS} is not a folder; give a new folder")
 
     def bind(self, spec_source: str) -> None:
-        """Make ``out`` the folder of the spec ``spec_source`` (after :meth:`check`), and remove
-        the temporaries a killed run left in it."""
+        """:meth:`check`, then make ``out`` the folder of the spec and remove a killed run's temporaries."""
         self.check(spec_source)
         stored = self.out / SPEC
         try:
@@ -85,7 +196,7 @@ class ResultStore:
                 _atomic_write(stored, lambda p: p.write_text(spec_source))
         except OSError as exc:
             raise QcError(f"{self.what} {self.out}: cannot write: {exc.strerror or exc}") from None
-        folder.remove_stale_temporaries(self.out)
+        remove_stale_temporaries(self.out)
 
     def spec_source(self) -> str:
         """The text of the folder's spec.toml, else QcError."""
@@ -105,8 +216,7 @@ class ResultStore:
         return [p for p in found if p not in self._bad and self._read(pq.read_metadata, p) is not None]
 
     def set_aside(self) -> list[Path]:
-        """Move every unreadable part to a new hidden name beside it (``.NAME.unreadable``);
-        returns the new names."""
+        """Move every unreadable part to a new hidden name beside it (UNREADABLE); the new names."""
         self.parts()
         moved = []
         for part in list(self._bad):
@@ -188,5 +298,4 @@ class ResultStore:
         tables = [t for _, t in self._tables()]
         if not tables:
             return pa.table({"run_id": pa.array([], pa.string()), "index": pa.array([], pa.int64())})
-        table = pa.concat_tables(tables, promote_options="permissive")
-        return table.sort_by("index")
+        return pa.concat_tables(tables, promote_options="permissive").sort_by("index")
