@@ -12,6 +12,7 @@ worlds, and the kinematic road's layout. Runs change speed on one compiled model
 import copy
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -85,11 +86,19 @@ def _worst(a: engine.EngineResult, b: engine.EngineResult, names=DISPLACEMENTS) 
 def test_adapted_model_keeps_the_sensor_layout():
     run = runner.prepare("ev", scenarios.make("pothole", **POTHOLE))
     model = run.built.model
-    adapted, replaced = mjx_engine.adapt(model)
+    adapted, replaced, accels = mjx_engine.adapt(model)
     sid = model.sensor("tyre_contact").id
     assert replaced == ((int(model.sensor_adr[sid]), model.geom("tread").id),)
     assert adapted.sensor_intprm[sid, 1] == 0 and model.sensor_intprm[sid, 1] == 3  # the original is untouched
     np.testing.assert_array_equal(adapted.sensor_adr, model.sensor_adr)
+    # Every joint slides: the three accelerometers come from qacc, so MJX's sensor stage is off
+    # (in the copy only). Each mass slides on the carriage: its own joint and the carriage's.
+    sensor_off = mujoco.mjtDisableBit.mjDSBL_SENSOR
+    assert adapted.opt.disableflags & sensor_off and not model.opt.disableflags & sensor_off
+    assert [adr for adr, _ in accels] == [int(model.sensor_adr[model.sensor(f"{m}_acc").id])
+                                          for m in ("seat", "body", "wheel")]
+    for (_, dofs), mass in zip(accels, ("seat", "body", "wheel")):
+        assert {joint for joint, _ in dofs} == {model.joint(f"{mass}_z").id, model.joint("carriage_x").id}
 
 
 @pytest.fixture(scope="module")
@@ -144,6 +153,9 @@ def test_mjx_float64_rk4_equals_mujoco_c_across_lift_off(mjx, default_rk4):
         # measured 1.5e-3 N apart at most at 0.5 m/s (2943 N at rest; 3.6e-3 N through the
         # landing's impact at 5 m/s): 1e-2 N allowed.
         np.testing.assert_allclose(xi.contact_force, ci.contact_force, rtol=0, atol=1e-2)
+        # The accelerometers, from MJX's qacc (adapt) against C's framelinacc sensors: measured
+        # 2.1e-6 m/s^2 at most (body, 2 m/s; 29 m/s^2 peak): 1e-5 allowed.
+        assert _worst(ci, xi, [f"{m}_acc" for m in ("seat", "body", "wheel")]) < 1e-5
         assert np.array_equal(xi.in_contact, ci.in_contact)
         assert xi.warnings == {}
 

@@ -42,23 +42,51 @@ def _import():
     return jax, mjx
 
 
-def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple]:
-    """A copy of ``model`` that MJX loads, and the contact sensors the engine computes itself,
-    ((sensordata address, geom id), ...): MJX refuses ``reduce="netforce"`` (``tyre_contact``),
-    so it becomes unreduced (one "found force" slot: same dimension and address) and its value
-    is replaced at every sample by the net force over all the geom's contacts (:func:`_net_force`)."""
+def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple, tuple]:
+    """A copy of ``model`` that MJX loads, the contact sensors the engine computes itself,
+    ((sensordata address, geom id), ...), and the frame accelerometers it computes itself,
+    ((sensordata address, ((joint, dof), ...)), ...). MJX refuses ``reduce="netforce"``
+    (``tyre_contact``): it becomes unreduced (same dimension and address) and its value is the
+    net force over the geom's contacts (:func:`_net_force`). Where every joint slides, a frame's
+    linear acceleration is -gravity plus its ancestors' qacc along their axes (C's framelinacc
+    exactly: no rotation, no centripetal term); if then no sensor is left to MJX, its sensor
+    stage (44% of a step on CPU: rne_postconstraint) is disabled in the copy."""
     adapted = copy.deepcopy(model)
-    replaced = []
-    for sid in np.flatnonzero(model.sensor_type == mujoco.mjtSensor.mjSENS_CONTACT):
-        if model.sensor_intprm[sid, 1] != _REDUCE_NETFORCE:
-            continue
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, sid)
-        if (model.sensor_intprm[sid, 0] != _FOUND_FORCE or model.sensor_objtype[sid] != mujoco.mjtObj.mjOBJ_GEOM
-                or model.sensor_reftype[sid] != mujoco.mjtObj.mjOBJ_UNKNOWN):
-            raise QcError(f"engine 'mjx': contact sensor {name!r} is adapted only as data=\"found force\" on geom1")
-        adapted.sensor_intprm[sid, 1] = _REDUCE_NONE
-        replaced.append((int(model.sensor_adr[sid]), int(model.sensor_objid[sid])))
-    return adapted, tuple(replaced)
+    replaced, accels, kept = [], [], 0
+    slides = bool(np.all(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE))
+    for sid in range(model.nsensor):
+        kind, adr = model.sensor_type[sid], int(model.sensor_adr[sid])
+        if kind == mujoco.mjtSensor.mjSENS_CONTACT and model.sensor_intprm[sid, 1] == _REDUCE_NETFORCE:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, sid)
+            if (model.sensor_intprm[sid, 0] != _FOUND_FORCE or model.sensor_objtype[sid] != mujoco.mjtObj.mjOBJ_GEOM
+                    or model.sensor_reftype[sid] != mujoco.mjtObj.mjOBJ_UNKNOWN):
+                raise QcError(f"engine 'mjx': contact sensor {name!r} is adapted only as data=\"found force\" on geom1")
+            adapted.sensor_intprm[sid, 1] = _REDUCE_NONE
+            replaced.append((adr, int(model.sensor_objid[sid])))
+        elif (kind == mujoco.mjtSensor.mjSENS_FRAMELINACC and slides and model.sensor_cutoff[sid] == 0
+              and model.sensor_reftype[sid] == mujoco.mjtObj.mjOBJ_UNKNOWN and int(model.sensor_objtype[sid]) in _FRAMES):
+            body = _FRAMES[int(model.sensor_objtype[sid])](model, model.sensor_objid[sid])
+            accels.append((adr, _ancestor_dofs(model, body)))
+        else:
+            kept += 1
+    if not kept:
+        adapted.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    return adapted, tuple(replaced), tuple(accels) if not kept else ()
+
+
+_FRAMES = {int(mujoco.mjtObj.mjOBJ_BODY): lambda m, i: i, int(mujoco.mjtObj.mjOBJ_XBODY): lambda m, i: i,
+           int(mujoco.mjtObj.mjOBJ_SITE): lambda m, i: m.site_bodyid[i],
+           int(mujoco.mjtObj.mjOBJ_GEOM): lambda m, i: m.geom_bodyid[i]}  # sensor_objtype -> its body
+
+
+def _ancestor_dofs(model: mujoco.MjModel, body: int) -> tuple:
+    """((joint, dof), ...) of ``body`` and the bodies above it."""
+    dofs = []
+    while body > 0:
+        dofs += [(j, int(model.jnt_dofadr[j])) for j in range(model.body_jntadr[body],
+                                                               model.body_jntadr[body] + model.body_jntnum[body])]
+        body = model.body_parentid[body]
+    return tuple(dofs)
 
 
 @dataclass(frozen=True)
@@ -99,9 +127,9 @@ def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.Engi
     nq, nv = model.nq, model.nv
     if mujoco.mj_stateSize(model, engine.STATE) != 1 + nq + nv + model.na:
         raise QcError("engine 'mjx': models with history or plugin state are not supported")
-    adapted, contacts = adapt(model)
+    adapted, contacts, accels = adapt(model)
     spec = group[0].spec
-    layout = (model.nu, nv if spec & engine.QFRC else 0, 3 if spec & engine.MOCAP else 0, contacts)
+    layout = (model.nu, nv if spec & engine.QFRC else 0, 3 if spec & engine.MOCAP else 0, contacts, accels)
     with jax.enable_x64(precision == "float64"):
         import jax.numpy as jp
 
@@ -141,7 +169,7 @@ def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
     jax, mjx = _import()
     import jax.numpy as jp
 
-    nu, nqfrc, nmocap, contacts = layout
+    nu, nqfrc, nmocap, contacts, accels = layout
     integrate = {mjx.IntegratorType.EULER: mjx.euler, mjx.IntegratorType.RK4: mjx.rungekutta4,
                  mjx.IntegratorType.IMPLICITFAST: mjx.implicit}[m.opt.integrator]
 
@@ -155,6 +183,11 @@ def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
 
     def observed(d):
         sensors = d.sensordata
+        for adr, dofs in accels:  # adapt: the sensor stage is off, these are exact from qacc
+            acc = -m.opt.gravity.astype(d.qpos.dtype)
+            for joint, dof in dofs:
+                acc = acc + d.xaxis[joint] * d.qacc[dof]
+            sensors = sensors.at[adr:adr + 3].set(acc)
         for adr, geom in contacts:
             sensors = sensors.at[adr:adr + 4].set(_net_force(jp, mjx, m, d, geom))
         return sensors
@@ -170,6 +203,8 @@ def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
         d, out = jax.lax.scan(step, d, inputs[:-1])
         return out, observed(mjx.forward(m, with_inputs(d, inputs[-1])))
 
+    if qpos.shape[0] == 1:  # one world unbatched: vmap's batched solver loop made it 5x slower on CPU
+        return jax.tree_util.tree_map(lambda y: y[None], one(qpos[0], qvel[0], time0[0], rows[0]))
     return jax.vmap(one)(qpos, qvel, time0, rows)
 
 
