@@ -17,6 +17,7 @@ import copy
 import functools
 import importlib.metadata
 import io
+import os
 import time
 from dataclasses import dataclass
 from typing import Sequence
@@ -35,11 +36,25 @@ _FOUND_FORCE = 3  # sensor_intprm[:, 0]: data="found force" (bits 0 and 1 of mjt
 
 def _import():
     """jax and mujoco.mjx (which prints to stdout when MuJoCo Warp is absent: swallowed, it
-    would corrupt ``--json``)."""
+    would corrupt ``--json``). Where this starts JAX, it asks for one CPU device per core, as
+    C's rollout has one thread per core (a batch is split across them: :func:`_shards`); where
+    JAX already runs, its devices are kept."""
     with contextlib.redirect_stdout(io.StringIO()):
         import jax
         from mujoco import mjx
+    if jax.config.jax_num_cpu_devices < 0 and "host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        with contextlib.suppress(RuntimeError):  # JAX's backends are running: too late
+            jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
     return jax, mjx
+
+
+def _shards(jax, nbatch: int):
+    """The CPU devices a batch of ``nbatch`` worlds is split across (on one device a batch of
+    64 ran 3.7x C's batch per world-step, on 2 cores' 2 devices 1.8x), or None for one."""
+    devices = jax.devices()
+    if nbatch < 2 or len(devices) < 2 or devices[0].platform != "cpu":
+        return None
+    return devices[:min(len(devices), nbatch)]
 
 
 def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple, tuple]:
@@ -135,9 +150,18 @@ def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.Engi
 
         dtype = jp.float64 if precision == "float64" else jp.float32
         m = mjx.put_model(adapted)
-        s0 = np.stack([p.state0 for p in group])
-        args = (m, mjx.make_data(m), *(jp.asarray(a, dtype) for a in (
-            s0[:, 1:1 + nq], s0[:, 1 + nq:1 + nq + nv], s0[:, 0], np.stack([p.control for p in group]))))
+        d0, devices = mjx.make_data(m), _shards(jax, len(group))
+        worlds = group + group[-1:] * (-len(group) % len(devices) if devices else 0)  # equal shards
+        s0 = np.stack([p.state0 for p in worlds])
+        batch = [jp.asarray(a, dtype) for a in (s0[:, 1:1 + nq], s0[:, 1 + nq:1 + nq + nv], s0[:, 0],
+                                                 np.stack([p.control for p in worlds]))]
+        if devices:
+            from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+            mesh = Mesh(np.array(devices), ("world",))
+            m, d0 = jax.device_put((m, d0), NamedSharding(mesh, PartitionSpec()))
+            batch = jax.device_put(batch, NamedSharding(mesh, PartitionSpec("world")))
+        args = (m, d0, *batch)
         compiled = _compiled(jax, args, layout)
         start = time.perf_counter()
         out, last = jax.block_until_ready(compiled(*args))
