@@ -3,6 +3,8 @@ under their published keys, through the one serialiser (qc_mujoco.fileio.jsonabl
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from qc_mujoco.sim.linearise import FD_EPS, METHOD_FD, METHOD_STEPS
@@ -17,11 +19,20 @@ from qc_mujoco.analyses.validation.matrix import Validation
 from qc_mujoco.analyses.validation.sanity import Sanity
 
 
-def methods(result: Validation) -> dict:
+@dataclass(frozen=True)
+class Methods:
     """How each part measures, in words (the report and the JSON's 'method')."""
+
+    convergence_error: str
+    order_fit: str
+    modes: str
+    frequency_response: str
+
+
+def methods(result: Validation) -> Methods:
     found = np.concatenate([c.errors[np.isfinite(c.errors)] for c in result.convergence.cases])
     smallest = float(found.min()) if found.size else float("nan")
-    return dict(
+    return Methods(
         convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
                           "reference peak; kinematic road, zero-order hold on both sides",
         order_fit=f"least-squares slope of log10(error) on log10(timestep) over the points with error > "

@@ -215,7 +215,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     report.text("## 1. Integrator convergence\n\n"
                 f"Kinematic {' and '.join(cfg.convergence_scenarios)} (no contact: the error is integration error "
                 f"alone) with every integrator at {len(conv.timesteps)} timesteps. "
-                f"Error: {m['convergence_error']}. Order: {m['order_fit']}.")
+                f"Error: {m.convergence_error}. Order: {m.order_fit}.")
     header = ["integrator", "order (lowest)", "order (highest)"] + [f"{milliseconds(dt, 'g')}" for dt in conv.timesteps]
     report.table(header, [[o.integrator, o.lowest, o.highest] + [fmt(e, ".2e")
                                                                    for e in o.worst_error] for o in conv.orders])
@@ -224,7 +224,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
     modes = result.modes
     excluded = "; ".join(f"**{k}**: `{v}` (its documentation says so too); it is linearised here by centred "
                          f"differences of `mj_step` instead, shown but not graded" for k, v in modes.excluded.items())
-    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m['modes']}. "
+    report.text(f"## 2. Modes of MuJoCo's linearisation\n\n{m.modes}. "
                 f"Excluded from {METHOD_FD}: {excluded or 'none'}. Signed relative errors of the natural "
                 "frequency (f) and damping ratio (zeta), MuJoCo against linear_ref:")
     labels = modes.rows[0].labels
@@ -245,7 +245,7 @@ def write_report(report: Report, result: Validation, data: dict) -> None:
                 f"The kinematic road carries a random-phase multisine ({f.lines} lines, {fmt(f.band_hz[0], 'g')}-"
                 f"{quantity(f.band_hz[1], 'Hz', 'g')}, {quantity(cfg.fr_rms_m, 'mm', 'g')} RMS, period "
                 f"{quantity(f.period_s, 's', 'g')}); after one period for the transient, {f.periods} periods are "
-                f"analysed: {m['frequency_response']}. Largest magnitude "
+                f"analysed: {m.frequency_response}. Largest magnitude "
                 f"error where the coherence exceeds {fmt(f.coherence_min, 'g')}: "
                 f"**{quantity(f.max_error_db, 'dB', '.3g')}**.")
     report.table(["vehicle"] + [f"{n} [dB]" for n in BODE_OUTPUTS],
