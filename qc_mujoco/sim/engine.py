@@ -26,7 +26,7 @@ from qc_mujoco.scenario.scenarios import Inputs
 
 __all__ = ["CONTACT_EPS_N", "CTRL", "MAXVAL", "MOCAP", "QFRC", "STATE", "EngineResult", "EngineRun",
            "Prepared", "bad_values", "batch_key", "controls", "group", "initial_state", "prepare_all",
-           "result", "run", "run_batch", "run_isolated"]
+           "result", "run", "run_batch", "run_grouped", "run_isolated"]
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CTRL = mujoco.mjtState.mjSTATE_CTRL
@@ -199,6 +199,16 @@ def group(prepared: list[Prepared], key) -> dict:
     for i, p in enumerate(prepared):
         out.setdefault(key(p), []).append(i)
     return out
+
+
+def run_grouped(prepared: list[Prepared], run_group) -> list[EngineResult]:
+    """Each batch_key group of ``prepared`` through ``run_group(list[Prepared])`` (a batched
+    engine's one call per compiled model); results in the order of ``prepared``."""
+    results = [None] * len(prepared)
+    for members in group(prepared, batch_key).values():
+        for i, result in zip(members, run_group([prepared[i] for i in members])):
+            results[i] = result
+    return results
 
 
 def _rollout(group: list[Prepared], nthread: int | None):

@@ -128,11 +128,7 @@ class Mjx:
         prepared = engine.prepare_all(runs)
         for p in prepared:
             arguments.name("integrator for engine 'mjx'", p.run.built.integrator, INTEGRATORS)
-        results = [None] * len(runs)
-        for members in engine.group(prepared, engine.batch_key).values():
-            for i, result in zip(members, _run_group([prepared[i] for i in members], precision)):
-                results[i] = result
-        return results
+        return engine.run_grouped(prepared, lambda group: _run_group(group, precision))
 
 
 def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.EngineResult]:

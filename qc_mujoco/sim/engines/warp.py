@@ -61,11 +61,7 @@ class Warp:
         """Simulate ``runs`` in MuJoCo Warp (``nthread``: unused); results in the order given."""
         arguments.name("precision for engine 'warp'", precision, self.precisions)
         prepared = engine.prepare_all(runs)
-        results = [None] * len(runs)
-        for members in engine.group(prepared, engine.batch_key).values():
-            for i, result in zip(members, _run_group([prepared[i] for i in members])):
-                results[i] = result
-        return results
+        return engine.run_grouped(prepared, _run_group)
 
 
 def _run_group(group: list[engine.Prepared]) -> list[engine.EngineResult]:
