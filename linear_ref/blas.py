@@ -15,7 +15,7 @@ import threading
 
 import threadpoolctl
 
-__all__ = ["one_blas_thread", "in_force"]
+__all__ = ["one_blas_thread"]
 
 _lock = threading.Lock()
 _depth = 0  # reference calls in progress, all threads together
@@ -60,11 +60,6 @@ def _after_fork_in_child() -> None:
 
 if hasattr(os, "register_at_fork"):  # POSIX
     os.register_at_fork(after_in_child=_after_fork_in_child)
-
-
-def in_force() -> bool:
-    """True while some reference call holds the one-thread limit (in any thread)."""
-    return _depth > 0
 
 
 def one_blas_thread(function):

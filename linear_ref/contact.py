@@ -17,10 +17,9 @@ import numpy as np
 
 from linear_ref import switching
 from linear_ref.blas import one_blas_thread
-from linear_ref.discrete import forced_recurrence
 from linear_ref.params import QuarterCarParams, check_params
 from linear_ref.statespace import OUTPUT_NAMES
-from linear_ref.simulate import Response, _check_state, _check_time_grid, _input_samples
+from linear_ref.simulate import Response, _check_state, _check_time_grid, _input_samples, forced_recurrence
 from linear_ref.switching import CONST, NX, ROAD_VEL, Mode
 
 __all__ = ["Flight", "StopContact", "ContactResponse", "simulate_contact"]
@@ -39,7 +38,6 @@ class Flight:
 
     @property
     def duration_s(self) -> float | None:
-        """landing_s - lift_off_s [s]; None if still airborne."""
         return None if self.landing_s is None else self.landing_s - self.lift_off_s
 
 

@@ -35,18 +35,15 @@ def is_real_number(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def _describe(value) -> str:
-    return repr(float(value)) if is_real_number(value) else repr(value)
-
-
-def _check_physical(name: str, value, unit: str) -> float:
-    """``value`` as a float, or ParameterError naming the field, the allowed range and the value."""
+def _check_physical(name: str, value, unit: str = "") -> float:
+    """``value`` as a float, or ParameterError naming it, the allowed range and the value."""
     nonnegative, may_be_infinite = name in _NONNEGATIVE, name in _MAY_BE_INFINITE
     if not (is_real_number(value) and not math.isnan(value) and (may_be_infinite or math.isfinite(value))
             and (value >= 0 if nonnegative else value > 0)):
         suffix = " (inf: no stop)" if may_be_infinite else ""
         raise ParameterError(f"{name} must be a {'' if may_be_infinite else 'finite '}number "
-                             f"{'>= 0' if nonnegative else '> 0'} {unit}{suffix}, got {_describe(value)}")
+                             f"{'>= 0' if nonnegative else '> 0'}{f' {unit}' if unit else ''}{suffix}, "
+                             f"got {repr(float(value)) if is_real_number(value) else repr(value)}")
     return float(value)
 
 
@@ -89,7 +86,6 @@ class QuarterCarParams:
 
     @classmethod
     def units(cls) -> dict[str, str]:
-        """Field name -> SI unit (a copy of FIELD_UNITS)."""
         return dict(FIELD_UNITS)
 
     def replace(self, **changes) -> "QuarterCarParams":
@@ -103,12 +99,10 @@ class QuarterCarParams:
 
     @property
     def total_mass(self) -> float:
-        """m_seat + m_body + m_wheel [kg]."""
         return self.m_seat + self.m_body + self.m_wheel
 
     @property
     def static_tyre_load(self) -> float:
-        """total_mass * GRAVITY [N]."""
         return self.total_mass * GRAVITY
 
     @property
@@ -134,20 +128,13 @@ EV = ICE.replace(m_body=130.0, m_wheel=80.0, k_susp=44_071.0, wheel_radius=0.31)
 PRESETS = {"ice": ICE, "ev": EV}
 
 
-def _check_positive(name: str, value) -> float:
-    if not (is_real_number(value) and math.isfinite(value) and value > 0):
-        raise ParameterError(f"{name} must be a finite number > 0, got {_describe(value)}")
-    return float(value)
-
-
 def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> float:
     """Rate [N/m] of a helical coil spring, the paper's eqs 1-3, from wire diameter d [m],
-    mean coil radius r [m], active coils n and shear modulus G [Pa].
-
-    Eq 1: load at shear stress tau, F = pi d^3 tau / (16 r); eq 2: deflection
-    f = 64 n r^3 F / (d^4 G); eq 3: K = F / f = G d^4 / (64 n r^3). The paper's d = 14 mm,
-    r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m (Table 2: 44,070)."""
-    d, r, n, g = (_check_positive(name, value) for name, value in (
+    mean coil radius r [m], active coils n and shear modulus G [Pa]. Eq 1: load at shear stress
+    tau, F = pi d^3 tau / (16 r); eq 2: deflection f = 64 n r^3 F / (d^4 G); eq 3: K = F / f =
+    G d^4 / (64 n r^3). The paper's d = 14 mm, r = 60 mm, n = 5, G = 79.3 GPa give 44,074 N/m
+    (Table 2: 44,070)."""
+    d, r, n, g = (_check_physical(name, value) for name, value in (
         ("wire_diameter", wire_diameter), ("coil_radius", coil_radius), ("n_coils", n_coils),
         ("shear_modulus", shear_modulus)))
     tau = 1.0  # [Pa] any shear stress: it cancels in K = F / f
@@ -159,14 +146,14 @@ def coil_spring_rate(wire_diameter, coil_radius, n_coils, shear_modulus) -> floa
 def paper_eq4_damping(k_susp, m_body) -> float:
     """Eq 4 as printed, sqrt(Ks Ms) / sqrt(2) [N s/m]: a MISPRINT, ~1557 N s/m for the ICE,
     where Table 2 (what the paper simulated) has 2969 = sqrt(Ks (Ms + Mds)); kept to document it."""
-    return math.sqrt(_check_positive("k_susp", k_susp) * _check_positive("m_body", m_body)) / math.sqrt(2.0)
+    return math.sqrt(_check_physical("k_susp", k_susp) * _check_physical("m_body", m_body)) / math.sqrt(2.0)
 
 
 def sprung_damping_from_table(k_susp, m_body, m_seat) -> float:
     """sqrt(Ks (Ms + Mds)) [N s/m], the reading of eq 4 that gives Table 2's value: ICE
     sqrt(44,070 x 200) = 2968.8; the paper keeps 2969 for the EV, where this gives 3113.8."""
-    return math.sqrt(_check_positive("k_susp", k_susp)
-                     * (_check_positive("m_body", m_body) + _check_positive("m_seat", m_seat)))
+    return math.sqrt(_check_physical("k_susp", k_susp)
+                     * (_check_physical("m_body", m_body) + _check_physical("m_seat", m_seat)))
 
 
 def check_params(params) -> QuarterCarParams:

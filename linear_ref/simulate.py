@@ -1,6 +1,8 @@
 """Exact time responses of the linear quarter car to sampled road and force inputs: for inputs
 that really are piecewise linear ("foh") or constant ("zoh") between the samples, the states at
-the samples are exact to rounding (one matrix exponential, then a vectorised recurrence)."""
+the samples are exact to rounding (one matrix exponential, then a blocked linear recurrence;
+leading dimensions of A, B, phi, gamma and x0 are batch dimensions); and step-response metrics
+(peak, overshoot, settling time) with their criterion spelled out."""
 
 from __future__ import annotations
 
@@ -9,21 +11,26 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from linear_ref.blas import one_blas_thread
-from linear_ref.discrete import HOLDS, discretise, forced_recurrence
 from linear_ref.errors import ParameterError, UnknownNameError
 from linear_ref.params import QuarterCarParams, check_params, is_real_number
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, state_space
 
-__all__ = ["FORCE_NAMES", "STEP_INPUTS", "Response", "BatchResponse", "simulate", "simulate_batch",
-           "step_response"]
+__all__ = ["HOLDS", "FORCE_NAMES", "STEP_INPUTS", "Response", "BatchResponse", "discretise",
+           "forced_recurrence", "simulate", "simulate_batch", "step_response", "StepMetrics", "step_metrics",
+           "step_metrics_table"]
+
+HOLDS = ("foh", "zoh")
 
 # forces= keys -> input names; forces act upward on that mass [N].
 FORCE_NAMES = {"seat": "seat_force", "body": "body_force", "wheel": "wheel_force"}
 STEP_INPUTS = ("road_disp", "seat_force", "body_force", "wheel_force")
 _ROAD_DISP, _ROAD_VEL = INPUT_NAMES.index("road_disp"), INPUT_NAMES.index("road_vel")
 _UNIFORM_RTOL = 1e-9  # largest accepted relative deviation of a time step from the mean step
+_ZERO_FINAL = 1e-3  # |final| <= this * |peak| counts as a response that returns to zero
+_DIRECT_STEPS = 16  # below this many steps the plain loop is as fast as blocking
 
 
 @dataclass(frozen=True)
@@ -52,12 +59,8 @@ class Response:
         return name in self.output_names or name in self.state_names or name in self.input_names
 
     def keys(self) -> tuple[str, ...]:
-        """The output names (so that ``dict(response)`` maps outputs to columns)."""
+        """The output names (so that ``dict(response)`` maps outputs to columns (N,))."""
         return self.output_names
-
-    def as_dict(self) -> dict[str, np.ndarray]:
-        """Output name -> column (N,)."""
-        return {name: self.outputs[:, i] for i, name in enumerate(self.output_names)}
 
 
 @dataclass(frozen=True)
@@ -150,6 +153,89 @@ def _input_samples(t: np.ndarray, dt: float, road, forces, hold: str) -> np.ndar
     return inputs
 
 
+@one_blas_thread
+def discretise(a, b, dt: float, *, hold: str = "foh"):
+    """(phi, gamma0, gamma1) of A (... x n x n), B (... x n x m) over a step dt [s] > 0:
+    "foh" (u linear between samples): x[k+1] = phi x[k] + gamma0 u[k] + gamma1 (u[k+1] - u[k]);
+    "zoh" (u held at u[k]): gamma1 None. One expm of [[A dt, B dt, 0], [0, 0, I], [0, 0, 0]],
+    as scipy.signal.lsim builds it."""
+    if hold not in HOLDS:
+        raise UnknownNameError("hold", hold, HOLDS)
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    n, m = b.shape[-2:]
+    batch = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    size = n + (2 * m if hold == "foh" else m)
+    aug = np.zeros(batch + (size, size))
+    aug[..., :n, :n], aug[..., :n, n:n + m] = a * dt, b * dt
+    if hold == "foh":
+        aug[..., n:n + m, n + m:] = np.eye(m)
+    expm = scipy.linalg.expm(aug)
+    return expm[..., :n, :n], expm[..., :n, n:n + m], (expm[..., :n, n + m:] if hold == "foh" else None)
+
+
+@one_blas_thread
+def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
+    """x (... x (K+1) x n), a view of time-major storage: x[0] = x0 (... x n), x[k+1] = phi x[k]
+    + gamma u[k]; phi (... x n x n), gamma (... x n x m), u (K x m) shared or (... x K x m).
+    Blocks of L ~ sqrt(K) steps: all blocks' zero-state responses at once, their starts by the
+    same recurrence with phi^L, then each filled in with phi^1 .. phi^L: ~2 sqrt(K) vectorised
+    operations instead of K, equal to the plain loop to rounding (stable phi: bounded powers)."""
+    phi, gamma = np.asarray(phi, dtype=float), np.asarray(gamma, dtype=float)
+    u, x0 = np.asarray(u, dtype=float), np.asarray(x0, dtype=float)
+    n, m = gamma.shape[-2:]
+    nsteps = u.shape[-2]
+    batch = np.broadcast_shapes(phi.shape[:-2], gamma.shape[:-2], u.shape[:-2], x0.shape[:-1])
+    # Row-vector form x[k+1] = x[k] phi^T + u[k] gamma^T; contiguous, so matmul uses BLAS.
+    phi_t = np.ascontiguousarray(np.broadcast_to(np.swapaxes(phi, -1, -2), batch + (n, n)))
+    gamma_t = np.ascontiguousarray(np.broadcast_to(np.swapaxes(gamma, -1, -2), batch + (m, n)))
+    if nsteps <= _DIRECT_STEPS:
+        x = np.empty(batch + (nsteps + 1, n))
+        x[..., 0, :] = x0
+        for k in range(nsteps):
+            x[..., k + 1, :] = (x[..., k, None, :] @ phi_t + u[..., k, None, :] @ gamma_t)[..., 0, :]
+        return x
+    block = math.isqrt(nsteps)
+    nblocks = -(-nsteps // block)
+    # Time-major storage: x_tm[k] is x[k]. steps[..., b, i, :] is x[b L + i + 1], a view
+    # with the batch dimensions first, so that matmul sees (nblocks x n) matrices.
+    x_tm = np.empty((nblocks * block + 1,) + batch + (n,))
+    x_tm[0] = x0
+    blocks = x_tm[1:].reshape((nblocks, block) + batch + (n,))
+    steps = np.moveaxis(blocks, (0, 1), (-3, -2))
+    if batch:  # the forcing of step i of every block when needed: no (K x batch x n) array
+        u_blocks = np.zeros(u.shape[:-2] + (nblocks * block, m))
+        u_blocks[..., :nsteps, :] = u
+        u_blocks = u_blocks.reshape(u.shape[:-2] + (nblocks, block, m))
+    else:  # all steps in one matrix product
+        drive = np.zeros((nblocks * block, n))
+        np.matmul(u, gamma_t, out=drive[:nsteps])
+        drive = drive.reshape(nblocks, block, n)
+    # Zero-state response of every block: after i + 1 steps of block b.
+    for i in range(block):
+        forcing = u_blocks[..., i, :] @ gamma_t if batch else drive[:, i]
+        steps[..., i, :] = forcing if i == 0 else steps[..., i - 1, :] @ phi_t + forcing
+    # Powers (phi^T)^j, j = 0 .. L, by doubling: powers[f .. 2f-1] = powers[1 .. f] phi^(f-1).
+    powers = np.empty((block + 1,) + batch + (n, n))
+    powers[0], powers[1] = np.eye(n), phi_t
+    done = 2
+    while done <= block:
+        take = min(done - 1, block + 1 - done)
+        np.matmul(powers[1:take + 1], powers[done - 1], out=powers[done:done + take])
+        done += take
+    # Block start states x[b L]: the same recurrence with phi^L, driven by each block's end.
+    last = steps[..., block - 1, :]
+    starts = forced_recurrence(np.swapaxes(powers[block], -1, -2), np.eye(n), last, x0)
+    # Add the free response from each block's start: x[b L + i + 1] += starts[b] phi^(i+1).
+    if batch:  # one product per step: keeps the temporaries small
+        for i in range(block - 1):
+            steps[..., i, :] += starts[..., :nblocks, :] @ powers[i + 1]
+        last[...] = starts[..., 1:, :]
+    else:  # all steps in one product with the powers side by side, (n x L n)
+        side_by_side = powers[1:].transpose(1, 0, 2).reshape(n, block * n)
+        blocks += (starts[:nblocks] @ side_by_side).reshape(nblocks, block, n)
+    return np.moveaxis(x_tm[:nsteps + 1], 0, -2)
+
+
 def _propagate(a, b, dt: float, inputs: np.ndarray, x0, hold: str) -> np.ndarray:
     """States (... x N x 6) for inputs (N x 5) held as ``hold`` says; A, B may be stacked."""
     phi, gamma0, gamma1 = discretise(a, b, dt, hold=hold)
@@ -227,3 +313,64 @@ def step_response(params: QuarterCarParams, t, *, input: str = "road_disp",  # n
     x0 = ss.B[:, _ROAD_VEL] * amplitude if input == "road_disp" else np.zeros(len(STATE_NAMES))
     states = _propagate(ss.A, ss.B, dt, inputs, x0, "zoh")  # constant input: any hold is exact
     return Response(t=t, states=states, outputs=states @ ss.C.T + inputs @ ss.D.T, inputs=inputs)
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Metrics of one step response y(t); values in y's unit, times [s]."""
+
+    peak: float  # the value farthest from y[0], signed
+    peak_time: float
+    overshoot: float  # (peak - final) / final; nan for a zero final value
+    # The last time |y - final| exceeds band * (|final|, or |peak| for a zero final: a velocity),
+    # interpolated; 0 if y never leaves the band, nan if it is still outside at the end.
+    settling_time: float
+    final_value: float
+    band: float
+    criterion: str  # the rule in words, e.g. "within 2% of final value 1"
+
+
+def step_metrics(t, y, *, band: float = 0.02, final_value: float | None = None) -> StepMetrics:
+    """StepMetrics of y (N,) on increasing t (N,) [s]; band: a fraction in (0, 1) (0.02: 2%);
+    final_value: e.g. the analytic DC gain, default y[-1]; |final| <= 1e-3 |peak| counts as zero."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.size < 2 or y.shape != t.shape:
+        raise ParameterError(f"t and y must be 1-D of the same length >= 2, "
+                             f"got shapes {t.shape} and {y.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+        raise ParameterError("t and y must be finite, got nan or inf")
+    if np.any(np.diff(t) <= 0):
+        raise ParameterError("t must be strictly increasing")
+    if not is_real_number(band) or not 0.0 < band < 1.0:
+        raise ParameterError(f"band must be a fraction in (0, 1), e.g. 0.02 for 2%, got {band!r}")
+    band = float(band)
+    final = float(y[-1]) if final_value is None else float(final_value)
+    if not math.isfinite(final):
+        raise ParameterError(f"final_value must be finite, got {final_value!r}")
+    i_peak = int(np.argmax(np.abs(y - y[0])))
+    peak, peak_time = float(y[i_peak]), float(t[i_peak])
+    if abs(final) <= _ZERO_FINAL * abs(peak):
+        overshoot, tolerance = math.nan, band * abs(peak)
+        criterion = f"within {band:.0%} of peak {peak:.4g} (final value {final:.4g})"
+    else:
+        overshoot, tolerance = (peak - final) / final, band * abs(final)
+        criterion = f"within {band:.0%} of final value {final:.4g}"
+    outside = np.flatnonzero(np.abs(y - final) > tolerance)
+    if outside.size == 0:
+        settling = 0.0
+    elif outside[-1] == y.size - 1:
+        settling = math.nan
+        criterion = f"not settled {criterion} by t = {t[-1]:.4g}"
+    else:  # where |y - final| falls to the tolerance after the last sample outside
+        k = outside[-1]
+        e0, e1 = abs(y[k] - final), abs(y[k + 1] - final)
+        settling = float(t[k] + (t[k + 1] - t[k]) * (e0 - tolerance) / (e0 - e1))
+    return StepMetrics(peak=peak, peak_time=peak_time, overshoot=overshoot, settling_time=settling,
+                       final_value=final, band=band, criterion=criterion)
+
+
+def step_metrics_table(response, names: Sequence[str], *, band: float = 0.02,
+                       final_values: Mapping[str, float] | None = None) -> dict[str, StepMetrics]:
+    """name -> step_metrics of that column of a Response; final_values: name -> final (else y[-1])."""
+    return {name: step_metrics(response.t, response[name], band=band,
+                               final_value=(final_values or {}).get(name)) for name in names}

@@ -17,20 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from linear_ref.discrete import discretise
 from linear_ref.params import QuarterCarParams
 from linear_ref.roots import brentq
+from linear_ref.simulate import discretise
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, state_space
 
-__all__ = ["STOPS", "Mode", "Event", "mode", "observable", "unsafe_start", "first_event", "segment_max",
-           "advance"]
+__all__ = ["Mode", "Event", "mode", "observable", "unsafe_start", "first_event", "segment_max", "advance"]
 
 NX, NU = 6, len(INPUT_NAMES) + 1  # states; inputs plus the constant 1
 NZ = NX + 2 * NU
 CONST = NU - 1  # index of the constant input
 ROAD, ROAD_VEL, SEAT, BODY, WHEEL = range(5)
 ZB, ZW, VW = 1, 2, 5
-STOPS = ("none", "bump", "rebound")
 TAYLOR_TERMS = 16  # coefficients of the intra-step series, for (balanced norm x sub-step) <= 0.5
 _SUBSTEP_NORM = 0.5
 START_TOL = 1e-12  # [m] a switching function this close below 0 where a mode starts counts as 0
@@ -54,10 +52,8 @@ class Mode:
 
     contact: bool
     stop: str
-    a: np.ndarray  # (6 x 6)
-    b: np.ndarray  # (6 x 6)
-    c: np.ndarray  # (13 x 6)
-    d: np.ndarray  # (13 x 6)
+    c: np.ndarray  # (13 x 6) and d (13 x 6): the outputs; A, B are m's top blocks
+    d: np.ndarray
     phi: np.ndarray  # (6 x 6) and gamma (6 x 12): x[k+1] = phi x[k] + gamma (u[k], u[k+1] - u[k])
     gamma: np.ndarray
     m: np.ndarray  # (18 x 18) the augmented matrix
@@ -143,7 +139,7 @@ def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     events = tuple(Event(rows, to_contact, to_stop, np.einsum("kz,jzy->kjy", rows, powers),
                          np.stack([rows, rows @ m], axis=1))
                    for rows, to_contact, to_stop in _event_specs(params, contact, stop))
-    return Mode(contact, stop, a, b, c, d, phi, np.hstack([gamma0, gamma1]), m, substep, nsub,
+    return Mode(contact, stop, c, d, phi, np.hstack([gamma0, gamma1]), m, substep, nsub,
                 scipy.linalg.expm(m * substep), powers, events)
 
 
@@ -204,7 +200,6 @@ def _unsafe(c, lo: float, hi: float, clamp: bool) -> list[tuple[float, float]]:
 
 
 def _intersect(a: list, b: list) -> list:
-    """The intersection of two lists of closed intervals."""
     return [(max(u0, u1), min(v0, v1)) for u0, v0 in a for u1, v1 in b if max(u0, u1) <= min(v0, v1)]
 
 

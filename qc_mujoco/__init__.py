@@ -6,8 +6,7 @@ The public API (``import qc_mujoco as qc``):
   make_scenario(name, **options) -> Scenario
   RunResult, Scenario, QcError, QuarterCarParams, ICE, EV
 
-Names are imported on first use (PEP 562): ``import qc_mujoco.cli`` takes milliseconds. Importing
-changes nothing in the process environment."""
+Names are imported on first use (PEP 562): ``import qc_mujoco.cli`` takes milliseconds."""
 
 import importlib as _importlib
 

@@ -35,17 +35,16 @@ RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "dur
 
 @dataclasses.dataclass(frozen=True)
 class RunResult(runner.RunResult):
-    """A runner.RunResult with ``to_dict()``, ``summary()``, ``save_recording(path)`` and
-    ``settings_advice`` (the advice.Ladder graded on its scenario; None unless asked for)."""
+    """A runner.RunResult with methods and ``settings_advice`` (an advice.Ladder, if asked for)."""
 
     settings_advice: advice_of.Ladder | None = None
 
     def to_dict(self) -> dict:
-        """The run as one JSON-safe dict: what ``qc-mujoco run --json`` prints (summary.to_dict)."""
+        """What ``qc-mujoco run --json`` prints."""
         return summary.to_dict(self)
 
     def summary(self) -> str:
-        """The plain-text table that ``qc-mujoco run`` prints (summary.format_run)."""
+        """The table that ``qc-mujoco run`` prints."""
         return summary.format_run(self)
 
     def save_recording(self, path) -> Path:
@@ -56,8 +55,7 @@ class RunResult(runner.RunResult):
 
 
 def make_scenario(name: str, **options) -> scenarios.Scenario:
-    """The scenario ``name`` (scenarios.SCENARIOS) with its options in SI units (``speed``
-    [m/s], ``depth`` [m], ``duration`` [s], ``tolerance`` [NRMSE fraction], ...)."""
+    """The scenario ``name`` (scenarios.SCENARIOS), options in SI units (``speed`` [m/s], ...)."""
     _check_keywords(options, scenarios.OPTIONS, "qc.make_scenario takes the options", suggest=scenarios.OPTIONS)
     return scenarios.make(name, **options)
 
@@ -71,20 +69,16 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
 
     Args:
       vehicle: 'ice' or 'ev' (the paper's Table 2 parameter sets).
-      scenario: a name, or a Scenario from :func:`make_scenario` (then no duration, tolerance
-        or scenario options).
+      scenario: a name, or a Scenario from :func:`make_scenario` (then no scenario options).
       params: a QuarterCarParams, or a mapping field -> value [SI] over the preset (``--set``).
       integrator, timestep [s], duration [s], tolerance (displacement NRMSE): the scenario's.
-      threads: CPU threads for MuJoCo C (at most 2 used: a twin rolled out beside the run);
-        the results are the same. Keep 1 when running many at once.
+      threads: CPU threads for MuJoCo C (at most 2 used; keep 1 when running many at once).
       cache: None or False (default), none; True, the user's cache folder; a folder path. A run
         asked for again is read back, identical but for ``cached`` and timing.
       advice: also grade a few other settings (``settings_advice``; costs several runs).
-      engine: 'mujoco' (C), 'mjx' or 'warp' (sim.engines; the latter two are extras).
+      engine: 'mujoco' (C), 'mjx' or 'warp' (the latter two are extras).
       precision: 'float64' or 'float32'; None: the engine's default (float32 for warp only).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
-
-    Returns a RunResult (``.verdict``, ``.comparison``, ``.to_dict()``: what ``--json`` prints).
     """
     _check_keywords(scenario_options, tuple(o for o in scenarios.OPTIONS if o not in RUN_ARGUMENTS),
                     f"qc.run takes {', '.join(RUN_ARGUMENTS)} and the scenario options",
@@ -112,22 +106,18 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     prepared = runner.prepare(vehicle, sc, params=resolved, integrator=integrator, timestep=timestep)
     store = run_cache.open_cache(cache)  # after every other check: a bad run leaves no new folder
     how = {"engine": engine, "precision": precision}
-    if store is None:
-        result = runner.execute(vehicle, sc, prepared, threads=threads, **how)
-    else:
-        key = run_cache.run_key(vehicle, sc, prepared, **how)
-        result = store.get(key) or store.put(key, runner.execute(vehicle, sc, prepared, threads=threads,
-                                                                 **how))
+    key = None if store is None else run_cache.run_key(vehicle, sc, prepared, **how)
+    result = (store and store.get(key)) or runner.execute(vehicle, sc, prepared, threads=threads, **how)
+    if store is not None and not result.cached:
+        store.put(key, result)
     fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(runner.RunResult)}
     return RunResult(**fields, settings_advice=advice_of.advise(result, cache=cache) if advice else None)
 
 
 def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
                   workers: int | None = None, **run_arguments) -> advice_of.Ladder:
-    """The full ladder of settings on one scenario (``run --find-settings``): :func:`run` with
-    ``run_arguments`` (but ``advice``), then every integrator of advice.INTEGRATORS at twice,
-    once and half its step, each refined by its fitted order, ``workers`` rungs at once.
-    Returns an advice.Ladder (``.rungs``, ``.cheapest_pass``, ``.front``, ``.save_plot(path)``)."""
+    """The advice.Ladder of settings on one scenario (``run --find-settings``): :func:`run`, then each
+    integrator of advice.INTEGRATORS at twice, once and half its step, refined, ``workers`` at once."""
     if "advice" in run_arguments:
         raise QcError("find_settings grades the settings itself: it takes qc.run's arguments but advice")
     if workers is not None:

@@ -1,8 +1,7 @@
-"""Argument types, one rule for every argument of the Python API and what it calls: a number is
-a real (int, float, numpy real), never a bool or a str (it fails where it is given, not deep in
-numpy); a whole number an int or numpy integer; a name a str from a fixed list; a path a str or
-os.PathLike. Each check raises a one-line QcError naming the argument, what is allowed and what
-arrived, and returns the value in its canonical type.
+"""Argument types for the Python API and what it calls: a number is a real (int, float, numpy
+real), never a bool or a str; a whole number an int or numpy integer; a name a str from a list;
+a path a str or os.PathLike. Each check raises a one-line QcError naming the argument, what is
+allowed and what arrived, and returns the value in its canonical type.
 """
 
 from __future__ import annotations
@@ -17,7 +16,6 @@ __all__ = ["is_real", "real", "number", "whole", "name", "path", "describe"]
 
 
 def is_real(value) -> bool:
-    """True for int, float and numpy reals; False for bool, numpy.bool_, str and the rest."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
@@ -30,7 +28,6 @@ def describe(value) -> str:
 
 
 def real(arg: str, value, unit: str = "") -> float:
-    """``value`` as a float, or a QcError."""
     if not is_real(value):
         unit_s = f" [{unit}]" if unit else ""
         raise QcError(f"{arg} must be a number{unit_s} (int or float, not bool or str), got {describe(value)}")
@@ -39,8 +36,7 @@ def real(arg: str, value, unit: str = "") -> float:
 
 def number(name: str, value, unit: str, *, lo: float | None = None, hi: float | None = None,
            nonzero: bool = False, lo_open: bool = True, floor: float | None = None) -> float:
-    """``value`` as a finite float in (``lo``, ``hi``] (``lo`` included unless ``lo_open``),
-    non-zero if asked, at least ``floor`` in magnitude if given; else a QcError."""
+    """``value`` as a finite float in (``lo``, ``hi``], non-zero, at least ``floor``, as asked."""
     value = real(name, value, unit)
     bad = not math.isfinite(value) or (nonzero and value == 0.0)
     if lo is not None:
@@ -78,7 +74,6 @@ def name(kind: str, value, allowed) -> str:
 
 
 def path(arg: str, value) -> str | os.PathLike:
-    """``value`` if it is a str or an os.PathLike, else QcError naming the argument."""
     if not isinstance(value, (str, os.PathLike)):
         raise QcError(f"{arg} must be a file path (str or os.PathLike), got {describe(value)}")
     return value

@@ -1,5 +1,5 @@
-"""``__version__``: the installed distribution's (``pip install -e .`` included); in a source
-checkout never installed, pyproject.toml's beside the package, else "0+unknown"."""
+"""``__version__``: the installed distribution's, else pyproject.toml's beside the package, else
+"0+unknown"."""
 
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ def run_and_key():
 
 def _entry_bytes(result, key, **header_changes) -> bytes:
     header = {"key": key, "grading_version": cache.GRADING_VERSION, "qc_mujoco": qc.__version__}
-    return codec.dumps(result, header=dict(header, **header_changes))
+    return codec.pack(*codec.encode(result), header=dict(header, **header_changes))
 
 
 class _Evil:
@@ -218,9 +218,11 @@ def test_info_and_clear_refuse_what_is_not_a_cache(tmp_path, capsys, kind):
 
 
 def test_the_cli_stand_in_help_is_the_modules_own():
-    from qc_mujoco.cli import cache as command
-
-    assert cli.SUBCOMMANDS["cache"] == command.HELP
+    # `qc-mujoco --help` lists the commands from stand-ins (no command module imported): the same
+    # listing, the cache command's line included, as the parser with every module's own options.
+    listing = cli.build_parser(stand_ins=True).format_help()
+    assert listing == cli.build_parser().format_help()
+    assert cli.SUBCOMMANDS["cache"].split(":")[0] in " ".join(listing.split())
 
 
 def test_put_refuses_what_is_not_a_run_result(tmp_path):
@@ -241,9 +243,9 @@ def test_codec_refuses_types_it_cannot_rebuild():
         codec.encode(np.array([None], dtype=object))
     value = {"t": (1, 2.5, float("nan"), float("inf"), None, "s", True), 3: [np.float32(1.5), np.int64(7)],
              "a": np.arange(3)}
-    back = codec.loads(codec.dumps(value, header={}), header={})
+    back = codec.loads(codec.pack(*codec.encode(value), header={}), header={})
     assert list(back) == ["t", 3, "a"] and back["t"][:2] == (1, 2.5) and back["t"][4:] == (None, "s", True)
     assert np.isnan(back["t"][2]) and back["t"][3] == float("inf")
     assert type(back[3][0]) is np.float32 and type(back[3][1]) is np.int64 and back[3] == [1.5, 7]
     assert back["a"].dtype == np.arange(3).dtype and list(back["a"]) == [0, 1, 2]
-    assert zipfile.is_zipfile(io.BytesIO(codec.dumps(value, header={})))
+    assert zipfile.is_zipfile(io.BytesIO(codec.pack(*codec.encode(value), header={})))

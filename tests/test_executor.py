@@ -79,7 +79,7 @@ def test_frozen_dataclasses_of_our_packages_round_trip():
                    1e-3, float("nan"), 5e-3)
     value = {"config": QUICK, "cell": cell, "modes": linear_ref.modes(linear_ref.PRESETS["ice"]),
              "z": np.complex128(1 - 2j)}
-    back = codec.loads(codec.dumps(value, header={}), header={})
+    back = codec.loads(codec.pack(*codec.encode(value), header={}), header={})
     assert back["config"] == QUICK and back["z"] == np.complex128(1 - 2j)
     assert repr(back["cell"]) == repr(cell)  # nan != nan, so compare the text
     assert np.array_equal(back["modes"].shapes, value["modes"].shapes)
@@ -100,7 +100,7 @@ def test_other_types_are_refused_and_never_imported():
         codec.decode(structure, [])
     assert "xml.dom.minidom" not in sys.modules
     with pytest.raises(codec.CodecError, match="not a frozen dataclass"):
-        codec.decode({"$dataclass": "qc_mujoco.analyses.validation.runs:RunLog", "$id": 0, "fields": {}}, [])
+        codec.decode({"$dataclass": "qc_mujoco.analyses.validation.config:RunLog", "$id": 0, "fields": {}}, [])
 
 
 def test_a_batch_stays_in_this_process_while_a_cluster_would_not_pay():

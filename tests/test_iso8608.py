@@ -24,7 +24,6 @@ def test_class_means_are_the_standard_values_in_m3():
     assert list(iso8608.ROAD_CLASSES) == list(table)
     for letter, value in table.items():
         assert iso8608.ROAD_CLASSES[letter] == pytest.approx(value * 1e-6, rel=1e-15)
-    assert iso8608.class_band("C") == pytest.approx((128e-6, 512e-6), rel=1e-15)
 
 
 @pytest.mark.parametrize("n", [0.011, 0.1, 0.5, 2.83])
@@ -138,18 +137,26 @@ def test_classify_open_ended_classes():
     assert iso8608.classify(rougher)[0] == "H"
 
 
+def test_classify_at_the_class_limits():
+    # Class C spans 128e-6 .. 512e-6 m^3 (its mean 256e-6 over and times 2; each limit belongs
+    # to the class above): scaling a road's height by sqrt(k) scales its fitted Gd(n0) by k.
+    road = _road("C")
+    gd0 = iso8608.classify(road)[1]
+    for target, letter in ((0.99 * 128e-6, "B"), (1.01 * 128e-6, "C"), (0.99 * 512e-6, "C"),
+                           (1.01 * 512e-6, "D")):
+        z = road.z * math.sqrt(target / gd0)
+        scaled = iso8608.RoadProfile(road.x, z, "C", 0, road.n_band, road.rough_start)
+        assert iso8608.classify(scaled) == (letter, pytest.approx(target, rel=1e-12))
+
+
 # --- sampling the road --------------------------------------------------------------------
 
 
-def test_height_at_and_speed_to_time():
+def test_height_at():
     road = _road()
     np.testing.assert_allclose(road.height_at(road.x[100:110]), road.z[100:110])
     midpoint = 0.5 * (road.x[200] + road.x[201])
     assert road.height_at(midpoint) == pytest.approx(0.5 * (road.z[200] + road.z[201]))
-    t = np.linspace(0.0, 10.0, 11)  # [s]
-    speed, x0 = 20.0, 3.0  # [m/s], [m]
-    z_t = iso8608.speed_to_time(road, speed, t, x0=x0)
-    np.testing.assert_allclose(z_t, road.height_at(x0 + speed * t))
     with pytest.raises(ValueError, match=r"x must lie in \[0, 1000\] m"):
         road.height_at(1000.5)
 

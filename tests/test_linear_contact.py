@@ -54,7 +54,7 @@ def test_response_interface():
     assert r.states.shape == (t.size, 6) and r.outputs.shape == (t.size, 13) and r.inputs.shape == (t.size, 5)
     assert r.in_contact.shape == (t.size,) and r.in_contact.dtype == bool
     np.testing.assert_array_equal(r["wheel_disp"], r.states[:, 2])
-    assert "tyre_force" in r and set(r.as_dict()) == set(OUTPUT_NAMES)
+    assert "tyre_force" in r and set(dict(r)) == set(OUTPUT_NAMES)
     with pytest.raises(dataclasses.FrozenInstanceError):
         r.flights = ()
 
@@ -227,7 +227,7 @@ def test_intra_step_series_equals_the_matrix_exponential(contact, stop):
     udot[0] = u[1]  # the road's rate is its slope
     z = np.concatenate([x, u, udot])
     for s in (DT * 0.37, DT):
-        phi, gamma0, gamma1 = discretise(md.a, md.b, s)
+        phi, gamma0, gamma1 = discretise(md.m[:6, :6], md.m[:6, 6:12], s)  # A, B
         expected = phi @ x + gamma0 @ u + gamma1 @ (udot * s)
         got = switching.advance(md, z, s)[:6]
         assert np.abs(got - expected).max() <= 1e-13 * np.abs(expected).max()

@@ -171,7 +171,7 @@ def test_time_invariance_and_response_interface():
     assert a.output_names == OUTPUT_NAMES and a.state_names == STATE_NAMES and a.input_names == INPUT_NAMES
     np.testing.assert_array_equal(a["body_acc"], a.outputs[:, OUTPUT_NAMES.index("body_acc")])
     np.testing.assert_array_equal(a["road_disp"], road)
-    assert list(a.as_dict()) == list(OUTPUT_NAMES)
+    assert list(dict(a)) == list(OUTPUT_NAMES)
     slopes = np.diff(road) / DT
     np.testing.assert_allclose(a["road_vel"], np.append(slopes, slopes[-1]))  # foh road_vel convention
     with pytest.raises(KeyError, match="unknown output 'sprung_disp'"):

@@ -27,7 +27,7 @@ def test_models_folder_holds_a_vehicle_file_and_a_scene_per_car_and_a_readme():
     assert {p.name for p in SHIPPED} == {f"{v}.xml" for v in VEHICLES} | {f"scene_{v}.xml" for v in VEHICLES}
     assert (model.models_dir() / "README.md").is_file()
     for v in VEHICLES:
-        assert model.model_path(v) in SHIPPED and model.scene_path(v) in SHIPPED
+        assert model.model_path(v) in SHIPPED and (model.models_dir() / f"scene_{v}.xml") in SHIPPED
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
@@ -41,7 +41,7 @@ def test_vehicle_file_compiles_alone(vehicle, tmp_path):
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_scene_compiles_with_only_its_vehicle_file(vehicle, tmp_path):
     shutil.copy(model.model_path(vehicle), tmp_path)
-    scene = shutil.copy(model.scene_path(vehicle), tmp_path)
+    scene = shutil.copy(model.models_dir() / f"scene_{vehicle}.xml", tmp_path)
     m = mujoco.MjModel.from_xml_path(str(scene))
     assert m.key("home").id == 0 and m.nlight >= 1 and m.ncam >= 1
 
@@ -72,7 +72,7 @@ def test_every_body_joint_geom_site_tendon_actuator_and_sensor_is_named(path):
 @pytest.mark.parametrize("vehicle", VEHICLES)
 @pytest.mark.parametrize("which", ["vehicle", "scene"])
 def test_shipped_files_carry_exactly_the_preset(vehicle, which):
-    path = model.model_path(vehicle) if which == "vehicle" else model.scene_path(vehicle)
+    path = model.model_path(vehicle) if which == "vehicle" else model.models_dir() / f"scene_{vehicle}.xml"
     got = model.read_params(mujoco.MjModel.from_xml_path(str(path))).to_dict()
     want = PRESETS[vehicle].to_dict()
     # The XML holds the same decimal numbers as the preset; m_wheel is a sum of two of them.
@@ -128,7 +128,7 @@ def test_build_with_no_terrain_is_the_shipped_scene(vehicle):
     RK4 at 1 ms) compiles to the scene's physics. Rest lengths agree to 1e-9 m (the XML writes
     them to 9 decimals; apply_params computes them exactly), everything else to 1e-12 (build
     computes a road box's centre as (0.6 + 6.6) / 2, one rounding from the XML's 3.6)."""
-    scene = mujoco.MjModel.from_xml_path(str(model.scene_path(vehicle)))
+    scene = mujoco.MjModel.from_xml_path(str(model.models_dir() / f"scene_{vehicle}.xml"))
     built = model.build(vehicle).model
     for name in PHYSICS:
         atol = 1e-9 if name == "tendon_lengthspring" else 1e-12

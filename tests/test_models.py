@@ -73,7 +73,7 @@ def test_no_mass_moves_on_a_flat_road(vehicle, kinematic):
 def test_shipped_model_stands_still_as_loaded(vehicle):
     # Opened as it is (the scene at qpos0, as in the viewer), the car sinks only by the
     # contact's static penetration, ~30-40 um, and rings about it: it stands on the road.
-    m = mujoco.MjModel.from_xml_path(str(model.scene_path(vehicle)))
+    m = mujoco.MjModel.from_xml_path(str(model.models_dir() / f"scene_{vehicle}.xml"))
     d = mujoco.MjData(m)
     for _ in range(1000):
         mujoco.mj_step(m, d)
@@ -82,7 +82,7 @@ def test_shipped_model_stands_still_as_loaded(vehicle):
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_shipped_home_keyframe_is_the_static_equilibrium(vehicle):
-    m = mujoco.MjModel.from_xml_path(str(model.scene_path(vehicle)))
+    m = mujoco.MjModel.from_xml_path(str(model.models_dir() / f"scene_{vehicle}.xml"))
     home = m.key("home").qpos
     np.testing.assert_allclose(home, model.static_equilibrium(m, kinematic=False), atol=1e-12)  # 9 digits in XML
     d = mujoco.MjData(m)

@@ -51,7 +51,7 @@ def _synthetic_runs(taus):
     runs = {}
     for vehicle, tau in taus.items():
         y = 1.0 - np.exp(-T / tau)
-        runs[("road", vehicle)] = paper.StepRun(vehicle=vehicle, input="road", amplitude=1.0, t=T,
+        runs[("road", vehicle)] = paper.StepRun(amplitude=1.0, t=T,
                                                 engine={"body_disp": y}, reference={"body_disp": y},
                                                 finals={"body_disp": 1.0}, verdict="pass", max_nrmse=0.0)
     return runs

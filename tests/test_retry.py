@@ -9,7 +9,7 @@ from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import DivergenceError
 from qc_mujoco.analyses.sweep import driver, points, settings
 from qc_mujoco.analyses.sweep.spec import parse_spec
-from qc_mujoco.analyses.validation.runs import RunLog, run_batch
+from qc_mujoco.analyses.validation.config import RunLog, run_batch
 
 # The kinematic road step by Euler: at 1 ms it runs, at 50 ms MuJoCo diverges (the step
 # test_engine.py checks raises DivergenceError), and the stiffness check lets both through.

@@ -8,7 +8,7 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from linear_ref import EV, ICE, simulate
 from qc_mujoco.standards import iso2631, iso8608
-from qc_mujoco.analyses.studies import ev_linear, gobbi_mastinu
+from qc_mujoco.analyses.studies import ev_linear
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -23,12 +23,12 @@ def test_gobbi_mastinu_variances_equal_the_lyapunov_solution(seed):
     p = solve_continuous_lyapunov(a, -b @ b.T)
     w = 0.7
     # rtol 1e-9: both are exact; what is left is the Lyapunov solver's round-off.
-    assert gobbi_mastinu.travel_variance(m_s=ms, m_u=mu, c=c, w=w) == pytest.approx(w * p[0, 0], rel=1e-9)
-    assert gobbi_mastinu.body_acc_variance(m_s=ms, m_u=mu, k=k, c=c, k_t=kt, w=w) == pytest.approx(
+    assert ev_linear.travel_variance(m_s=ms, m_u=mu, c=c, w=w) == pytest.approx(w * p[0, 0], rel=1e-9)
+    assert ev_linear.body_acc_variance(m_s=ms, m_u=mu, k=k, c=c, k_t=kt, w=w) == pytest.approx(
         w * a[1] @ p @ a[1], rel=1e-9)
     # c* minimises the body acceleration: neighbours on either side are worse.
-    cs = gobbi_mastinu.optimal_damping(m_s=ms, m_u=mu, k=k, k_t=kt)
-    f = [gobbi_mastinu.body_acc_variance(m_s=ms, m_u=mu, k=k, c=x, k_t=kt, w=w) for x in (0.99 * cs, cs, 1.01 * cs)]
+    cs = ev_linear.optimal_damping(m_s=ms, m_u=mu, k=k, k_t=kt)
+    f = [ev_linear.body_acc_variance(m_s=ms, m_u=mu, k=k, c=x, k_t=kt, w=w) for x in (0.99 * cs, cs, 1.01 * cs)]
     assert f[1] < f[0] and f[1] < f[2]
 
 
@@ -61,8 +61,8 @@ def test_working_space_close_to_the_two_dof_form():
     # space is within 5% of the 2-DOF closed form (measured 2.2% low: the ISO band's lower
     # edge cuts the longest waves the white-velocity form includes).
     v = 20.0
-    w = gobbi_mastinu.road_intensity(iso8608.ROAD_CLASSES["C"], iso8608.N0, v)
-    gm = np.sqrt(gobbi_mastinu.travel_variance(m_s=EV.m_seat + EV.m_body, m_u=EV.m_wheel, c=EV.c_susp, w=w))
+    w = ev_linear.road_intensity(iso8608.ROAD_CLASSES["C"], iso8608.N0, v)
+    gm = np.sqrt(ev_linear.travel_variance(m_s=EV.m_seat + EV.m_body, m_u=EV.m_wheel, c=EV.c_susp, w=w))
     assert ev_linear.spectral_metrics(EV, [v])[0, 2] == pytest.approx(gm, rel=0.05)
 
 

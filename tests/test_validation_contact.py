@@ -63,7 +63,8 @@ def test_the_order_check_fails_when_the_bound_is_out_of_reach(contact):
 def test_contact_convergence_grades_flights_as_the_runner_grades_the_same_run():
     contact = validation.contact_convergence(CONFIG.replace(contact_cases=(SLOW,), contact_vehicles=("ice",)))
     (mine,) = contact.get("ice", SLOW.name).flights
-    theirs = runner.run("ice", scenarios.make(SLOW.scenario, **SLOW.options_dict), timestep=1e-3).comparison.flights
+    theirs = runner.run("ice", scenarios.make(SLOW.scenario, **dict(SLOW.options)),
+                        timestep=1e-3).comparison.flights
     # The same deterministic run graded by the same rule: equal record for record, the late
     # event with its tolerance included (the old reading left out the gap-rate term).
     assert mine == theirs

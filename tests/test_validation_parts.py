@@ -12,7 +12,7 @@ from qc_mujoco.sim import linearise, model
 from qc_mujoco.analyses import validation
 from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.analyses.validation import grading
-from qc_mujoco.analyses.validation.runs import RunLog
+from qc_mujoco.analyses.validation.config import RunLog
 from qc_mujoco.analyses.validation.sanity import Sanity, StaticDrift, TyreDeflection
 
 GRADED = [i for i in model.INTEGRATORS if i != "RK4"]  # what mjd_transitionFD linearises

@@ -1,13 +1,11 @@
-"""What would pass: a short ladder of (integrator, timestep) settings, each run and graded in
-full on the run's own scenario (through the run cache where the run used it), its cost the
-rollout's measured wall time per simulated second [s/s]. A predicted step is reported only once run.
-
-:func:`advise`, on a fail: half the step and the other integrators, then the step that the order
-fitted to the two NRMSEs (e(dt) / e(dt/2) = 2^p) predicts for half the tolerance, then halving
-while nothing passes; on a pass: the settings that should cost less (STEP_COST), cheapest first,
-up to the first pass. :func:`find_settings`: every integrator at 2 dt, dt, dt / 2, its predicted
-step and halving, two rungs at a time in threads where a core is spare (the rollout releases the GIL).
-"""
+"""What would pass: a ladder of (integrator, timestep) settings, each graded in full on the run's
+own scenario (through the run cache where the run used it), its cost the rollout's measured wall
+time per simulated second [s/s]; a predicted step is reported only once run. :func:`advise`, on a
+fail: half the step and the other integrators, then the step that the order fitted to the two
+NRMSEs (e(dt) / e(dt/2) = 2^p) predicts for half the tolerance, then halving while nothing passes;
+on a pass: the settings that should cost less (STEP_COST), cheapest first, up to the first pass.
+:func:`find_settings`: every integrator at 2 dt, dt, dt / 2, its predicted step and halving, two
+rungs at a time in threads where a core is spare (the rollout releases the GIL)."""
 
 from __future__ import annotations
 
@@ -15,10 +13,12 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from qc_mujoco.pipeline import runner
 from qc_mujoco.errors import DivergenceError, QcError
-from qc_mujoco.fileio.formatting import nan_to_zero
+from qc_mujoco.fileio import files
+from qc_mujoco.fileio.formatting import nan_to_zero, percent, quantity
 from qc_mujoco.pipeline import cache as run_cache
 
 __all__ = ["INTEGRATORS", "Ladder", "Rung", "advise", "default_workers", "find_settings", "fitted_order",
@@ -36,6 +36,7 @@ PASS_TRIES = 3  # after a pass: the cheapest-looking settings tried, up to the f
 # second at 0.25 ms): the order in which a pass's cheaper settings are tried, never a cost reported.
 STEP_COST = {"RK4": 3.6, "Euler": 1.0, "implicitfast": 1.1, "implicit": 1.4, "discrete": 1.4}
 ORDER_RANGE = (0.5, 8.0)  # a fitted order is clipped to this: two noisy NRMSEs can give anything
+MARKERS = {"RK4": "o", "Euler": "s", "implicitfast": "^", "implicit": "v", "discrete": "D"}  # the plot's
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,8 @@ class Ladder:
 
     @property
     def cheapest_pass(self) -> Rung | None:
-        passed = [r for r in self.rungs if r.passed and not math.isnan(r.cost)]
-        return min(passed, key=lambda r: r.cost) if passed else None
+        return min((r for r in self.rungs if r.passed and not math.isnan(r.cost)), key=lambda r: r.cost,
+                   default=None)
 
     @property
     def cheaper_pass(self) -> Rung | None:
@@ -101,10 +102,34 @@ class Ladder:
                 best = nan_to_zero(r.nrmse)
         return tuple(out)
 
-    def save_plot(self, path) -> os.PathLike:
-        from qc_mujoco.analyses import advice_plot  # matplotlib only when drawing
+    def save_plot(self, path: str | os.PathLike) -> Path:
+        """The speed-accuracy front as the PNG ``path`` (atomically): every rung run, cost [s/s]
+        against worst NRMSE, a marker per integrator, the front and the tolerance; returns it."""
+        from matplotlib.figure import Figure  # matplotlib only when drawing
 
-        return advice_plot.save(self, path)
+        path = Path(path)
+        files.check_file_target(path, what="the settings plot")
+        run = [r for r in self.rungs if not math.isnan(r.cost) and r.nrmse > 0]
+        fig = Figure(figsize=(7, 4.5))
+        ax = fig.subplots()
+        for integrator in dict.fromkeys(r.integrator for r in run):
+            mine = [r for r in run if r.integrator == integrator]
+            ax.scatter([r.cost for r in mine], [r.nrmse for r in mine], marker=MARKERS.get(integrator, "o"),
+                       label=integrator, facecolors=["C2" if r.passed else "C3" for r in mine],
+                       edgecolors="k")
+            for r in mine:
+                ax.annotate(quantity(r.timestep, "ms", "g"), (r.cost, r.nrmse), fontsize=7, xytext=(4, 3),
+                            textcoords="offset points")
+        front = [r for r in self.front if r.nrmse > 0]
+        ax.plot([r.cost for r in front], [r.nrmse for r in front], "k--", lw=0.8, label="front")
+        ax.axhline(self.tolerance, color="C3", lw=0.8, label=f"tolerance {percent(self.tolerance, 'g')}")
+        ax.set(xscale="log", yscale="log", xlabel="cost: MuJoCo seconds per simulated second (measured)",
+               ylabel="worst displacement NRMSE",
+               title=f"{self.vehicle.upper()} {self.scenario}: settings (green: pass, red: fail)")
+        ax.legend(fontsize=8)
+        with files.atomic_path(path, what="the settings plot") as tmp:
+            fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
+        return path
 
 
 def fitted_order(coarse: float, fine: float, ratio: float = 2.0) -> float:
@@ -151,8 +176,7 @@ def advise(result, *, cache=None, workers: int = 1) -> Ladder:
                        "predicted by the fitted order" if how == "predicted" else "half the smallest failing step")
                       for i in INTEGRATORS])
     for _ in range(REFINE_ROUNDS - 1):
-        step = None if any(r.passed for r in grader.rungs) else grader.halved(own)
-        if step is None:
+        if any(r.passed for r in grader.rungs) or (step := grader.halved(own)) is None:
             break
         grader.grade([(own, step, "half the smallest failing step")])
     return grader.ladder(full=False)
@@ -233,9 +257,8 @@ class _Grader:
         failed = [r.timestep for r in rungs if not r.passed]
         if failed and step >= min(failed) * (1 - 1e-9):
             step = min(failed) / 2
-        if any(r.passed and r.timestep >= step * (1 - 1e-9) for r in rungs) or self.find(integrator, step):
-            return None
-        return step
+        passed_above = any(r.passed and r.timestep >= step * (1 - 1e-9) for r in rungs)
+        return None if passed_above or self.find(integrator, step) else step
 
     def _in_range(self, timestep: float) -> bool:
         dt = self.result.timestep
@@ -251,9 +274,8 @@ class _Grader:
             if self.store is None:
                 return _rung(runner.execute(r.vehicle, self.scenario, prepared, **how), role)
             key = run_cache.run_key(r.vehicle, self.scenario, prepared, **how)
-            graded = self.store.get(key) or self.store.put(
-                key, runner.execute(r.vehicle, self.scenario, prepared, **how))
-            return _rung(graded, role)
+            return _rung(self.store.get(key) or self.store.put(
+                key, runner.execute(r.vehicle, self.scenario, prepared, **how)), role)
         except DivergenceError as exc:
             return Rung(integrator, timestep, role, "diverged", note=str(exc))
         except QcError as exc:

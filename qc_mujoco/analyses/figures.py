@@ -76,13 +76,11 @@ def add(rep: Report, plot: Plot) -> None:
     """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache or what open_cache takes)
     where kept there, else drawn (and kept)."""
     store = rep.cache if isinstance(rep.cache, run_cache.RunCache) else run_cache.open_cache(rep.cache)
-    image = key = None
-    if store is not None:
-        key = figure_key(plot.function, plot.args)
-        kept = store.load(key)
-        if type(kept) is tuple and len(kept) == 1 and isinstance(kept[0], np.ndarray):
-            image = kept[0].tobytes()
-    if image is None:
+    key = None if store is None else figure_key(plot.function, plot.args)
+    kept = None if store is None else store.load(key)
+    if type(kept) is tuple and len(kept) == 1 and isinstance(kept[0], np.ndarray):
+        image = kept[0].tobytes()
+    else:
         image = png(plot.function, tuple(plot.args))
         if store is not None:
             store.store(key, (np.frombuffer(image, dtype=np.uint8),))

@@ -1,21 +1,21 @@
-"""The ``qc-mujoco`` command line, one subcommand per module in qc_mujoco.cli, and what they share:
-one-line errors (exit 2; a closed pipe, a full disk, a too long file name included), negative
-numbers in any notation (``--force -1e3``), and Ctrl-C in one line (exit 130) from the moment
-:func:`main` is called. Only the subcommand run is imported, inside :func:`main`: validate,
-paper and sweep pull in scipy.signal, matplotlib and Dask, a second more for every `qc-mujoco run`.
-"""
+"""The ``qc-mujoco`` command line, one subcommand per module in qc_mujoco.cli (only the one run is
+imported: others pull in matplotlib and Dask, a second more), and what they share: one-line errors
+(exit 2; a closed pipe, a full disk, a too long file name included), negative numbers in any notation
+(``--force -1e3``), Ctrl-C in one line (exit 130) from :func:`main` on, the pipeline options."""
 
 from __future__ import annotations
 
 import argparse
 import errno
+import functools
 import importlib
 import os
 import signal
 import sys
 import threading
 
-# Subcommands in the order --help lists them, with the help each module registers (tested).
+# Subcommands in the order --help lists them, with their help; each module's register(add_parser)
+# adds its options to the parser that add_parser(**kwargs) makes with its name and this help.
 SUBCOMMANDS = {
     "run": "run one scenario in MuJoCo and in the exact reference and compare them",
     "params": "print a vehicle's parameters as a TOML parameter file",
@@ -36,8 +36,7 @@ USER_OS_ERRORS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "di
 
 
 def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argparse.ArgumentParser:
-    """The full parser; with ``only``, that subcommand's and a one-line stand-in for each other
-    one (nothing imported); with ``stand_ins``, stand-ins only (``--help``, ``--version``)."""
+    """The parser; ``only``: that subcommand's, a stand-in for each other; ``stand_ins``: stand-ins only."""
     from qc_mujoco.version import __version__  # importlib.metadata: here, where Ctrl-C is caught
 
     parser = argparse.ArgumentParser(
@@ -49,14 +48,14 @@ def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argpars
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, summary in SUBCOMMANDS.items():
         if not stand_ins and (only is None or name == only):
-            importlib.import_module(f"qc_mujoco.cli.{name}").register(subparsers)
+            module = importlib.import_module(f"qc_mujoco.cli.{name}")
+            module.register(functools.partial(subparsers.add_parser, name, help=summary))
         else:
             subparsers.add_parser(name, help=summary, add_help=False)
     return parser
 
 
 def _subcommand(argv: list[str]) -> str | None:
-    """The subcommand named in ``argv`` (its first token that is not an option), if any."""
     token = next((t for t in argv if not t.startswith("-")), None)
     return token if token in SUBCOMMANDS else None
 
@@ -80,7 +79,7 @@ def join_negative_numbers(parser: argparse.ArgumentParser, argv: list[str]) -> l
             out.append(token)
             continue
         prev = out[-1] if out else ""
-        action = current._option_string_actions.get(prev) if prev.startswith("-") and "=" not in prev else None
+        action = current._option_string_actions.get(prev) if "=" not in prev else None
         if (action is not None and action.nargs is None and action.option_strings
                 and token.startswith("-") and _is_number(token)):
             out[-1] = f"{prev}={token}"
@@ -89,8 +88,41 @@ def join_negative_numbers(parser: argparse.ArgumentParser, argv: list[str]) -> l
     return out
 
 
+class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown after each option; the epilog's layout kept as written."""
+
+
+def add_cache_options(p, *, cache_help: str, no_cache_help: str) -> None:
+    """--cache DIR | --no-cache, with each command's own help (the default is appended)."""
+    cached = p.add_mutually_exclusive_group()
+    cached.add_argument("--cache", metavar="DIR", help=f"{cache_help} [default: the user's cache folder, "
+                                                       "which `qc-mujoco cache info` names]")
+    cached.add_argument("--no-cache", action="store_true", help=no_cache_help)
+
+
+def cache_option(args: argparse.Namespace):
+    """``cache=`` of qc.run and the executor: False (--no-cache), True (the default folder) or DIR."""
+    return False if args.no_cache else True if args.cache is None else args.cache
+
+
+def add_pipeline_options(p) -> None:
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (tcp://host:8786) [default: Dask's configured "
+                        "scheduler-address / DASK_SCHEDULER_ADDRESS, else a local cluster, or this process "
+                        "for work too small to pay for one]")
+    p.add_argument("--workers", type=int, metavar="N", help="local cluster size [default: one per CPU]")
+    add_cache_options(p, cache_help="cache folder: every finished task is kept, so a rerun (after a change "
+                                    "elsewhere, or an interruption) reads it back",
+                      no_cache_help="compute everything; read and store nothing")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def pipeline_options(args: argparse.Namespace) -> dict:
+    return {"scheduler": args.scheduler, "workers": args.workers, "cache": cache_option(args)}
+
+
 class StdoutError(Exception):
-    """Writing to stdout failed (a closed pipe, a full device): reported in one line."""
+    """Writing to stdout failed (a closed pipe, a full device)."""
 
 
 class _GuardedStdout:
@@ -99,25 +131,19 @@ class _GuardedStdout:
     def __init__(self, stream):
         self._stream = stream
 
-    def _guarded(self, name, *args):
+    def _guarded(self, method, *args):
         try:
-            return getattr(self._stream, name)(*args)
+            return method(*args)
         except OSError as exc:
             raise StdoutError(exc.strerror or str(exc)) from exc
 
-    def write(self, text):
-        return self._guarded("write", text)
-
-    def flush(self):
-        return self._guarded("flush")
-
-    def __getattr__(self, name):
-        return getattr(self._stream, name)
+    def __getattr__(self, name):  # write and flush guarded, the rest the stream's own
+        attr = getattr(self._stream, name)
+        return functools.partial(self._guarded, attr) if name in ("write", "flush") else attr
 
 
 def _silence_stdout() -> None:
-    """Point the stdout descriptor at /dev/null after a failed write, so that the flush at exit
-    fails no more (Python's BrokenPipeError recipe)."""
+    """stdout's descriptor onto /dev/null: the flush at exit fails no more (BrokenPipeError recipe)."""
     try:
         fd = sys.__stdout__.fileno()
     except (AttributeError, OSError, ValueError):
@@ -151,9 +177,8 @@ class _SigintWatch:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``): the subcommand's exit
-    status, 2 for bad input or unwritable output, 130 when interrupted (Ctrl-C, or SIGTERM
-    where a command turns it into an interrupt)."""
+    """The exit status of ``argv`` (default ``sys.argv[1:]``): the subcommand's, 2 for bad input or
+    unwritable output, 130 when interrupted (Ctrl-C, or SIGTERM where a command makes it one)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = _subcommand(argv)
     watch = _SigintWatch()
@@ -181,10 +206,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _forget_unhandled_interrupt() -> None:
-    """Exit with the status returned (130), not by SIGINT: CPython remembers a
-    KeyboardInterrupt that ended code run through its PyRun API (as MuJoCo's bindings run
-    while imported) and kills itself with SIGINT at exit; the next such run, an empty
-    statement, clears the flag. Elsewhere than CPython nothing is done."""
+    """Exit with 130, not by SIGINT: CPython remembers a KeyboardInterrupt that ended code run
+    through its PyRun API (as MuJoCo's bindings run while imported) and kills itself with SIGINT
+    at exit; the next such run, an empty statement, clears the flag (CPython only)."""
     try:
         import ctypes
 
@@ -215,8 +239,7 @@ def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None
 
 
 def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
-    """Parse ``argv`` and run its subcommand. --help, --version and usage errors raise
-    SystemExit once their text is flushed (a failure to write it is a StdoutError, exit 2)."""
+    """Parse ``argv`` and run its subcommand (--help and usage errors: SystemExit, once flushed)."""
     parser = build_parser(command, stand_ins=command is None)
     argv = join_negative_numbers(parser, argv)
     try:

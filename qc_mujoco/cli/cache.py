@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
+from qc_mujoco.fileio.formatting import quantity
 from qc_mujoco.pipeline import cache  # imported with this command only (platformdirs names its folder)
 
-HELP = "show or empty the run cache: 'cache info' or 'cache clear' [--cache DIR]"
 
-
-def register(subparsers) -> None:
+def register(add_parser) -> None:
     default = cache.default_folder()
-    p = subparsers.add_parser(
-        "cache", help=HELP,
+    p = add_parser(
         description="The run cache holds one entry per run computed with caching on (qc.run(..., cache=...), "
                     "`qc-mujoco run`), keyed by a hash of everything that determines its result; a run asked "
                     "for again is read back. `info` shows the folder, its entries and their size; `clear` "
@@ -26,17 +24,13 @@ def register(subparsers) -> None:
         a.set_defaults(func=func)
 
 
-def _megabytes(n: int) -> str:
-    return f"{n / 1e6:.3g} MB" if n else "0 MB"
-
-
 def info(args) -> int:
     got = cache.info(args.cache)
     print(f"cache: {got.folder}")
     if not got.is_cache:
         print("entries: 0 (no cache there yet)")
         return 0
-    print(f"entries: {got.entries}, {_megabytes(got.total_bytes)} ({got.total_bytes} bytes)")
+    print(f"entries: {got.entries}, {quantity(got.total_bytes / 1e6, 'MB')} ({got.total_bytes} bytes)")
     if got.temporaries:
         print(f"being written or left by a killed writer: {got.temporaries} temporary file(s) "
               f"(`qc-mujoco cache clear` removes them)")
@@ -46,6 +40,7 @@ def info(args) -> int:
 def clear(args) -> int:
     got = cache.clear(args.cache)
     extra = f" and {got.temporaries} temporary file(s)" if got.temporaries else ""
-    print(f"cache: {got.folder}: " + (f"removed {got.entries} entries, {_megabytes(got.total_bytes)}{extra}"
-                                      if got.is_cache else "nothing to clear (no cache there yet)"))
+    size = quantity(got.total_bytes / 1e6, "MB")
+    print(f"cache: {got.folder}: " + (f"removed {got.entries} entries, {size}{extra}" if got.is_cache
+                                      else "nothing to clear (no cache there yet)"))
     return 0

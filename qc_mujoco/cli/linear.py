@@ -20,9 +20,8 @@ STEP_OUTPUTS = {"seat_disp": "m", "body_disp": "m", "wheel_disp": "m", "seat_vel
                 "wheel_vel": "m/s", "seat_acc": "m/s^2"}  # reported, units per metre of road step
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "linear", help="modes and road-step metrics of the exact linear reference",
+def register(add_parser) -> None:
+    parser = add_parser(
         description="Print the vibration modes and the response metrics to a unit (1 m) road "
                     f"step of the linear quarter car: {DURATION:g} s at {TIMESTEP * 1e3:g} ms, "
                     f"settling within {BAND:.0%}, Table 2 parameters.")

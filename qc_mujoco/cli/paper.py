@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
-import sys
 import time
 
 from qc_mujoco.fileio import files, resources
 from qc_mujoco.analyses import paper
-from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
+from qc_mujoco.cli import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 from qc_mujoco.analyses.paper.config import all_cores
 from qc_mujoco.fileio.report import check_out_dir
@@ -20,9 +20,8 @@ DEFAULT_OUT = os.path.join("out", "paper")
 REPORT_BYTES = 40e6
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "paper", help="reproduce and check the paper's ICE-vs-EV analysis (report with figures)",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Reproduce Kulkarni et al. (2017) for the ICE and the EV with the exact linear reference "
                     "and MuJoCo: Table 2 and derived constants, the step responses of Figures 5-10, the Bode "
                     "plot of Figure 11, every claim checked with numbers, and beyond the paper ISO 2631-1 "
@@ -57,7 +56,7 @@ def run(args) -> int:
     workers = args.jobs if workers is None else workers
     config = paper.QUICK if args.quick else paper.FULL
     if workers is not None:
-        config = config.replace(jobs=workers)
+        config = dataclasses.replace(config, jobs=workers)
     elif cluster.scheduler_address(args.scheduler) is None and config.jobs < all_cores():
         workers = config.jobs  # --quick: this process
     cluster.check_workers(workers, args.scheduler)
@@ -68,5 +67,4 @@ def run(args) -> int:
         path = paper.write_report(analysis, args.out, cache=options["cache"])
     print(paper.format_summary(analysis))
     print(f"\nreport: {path}  ({time.perf_counter() - start:.0f} s)")
-    sys.stdout.flush()
     return 0

@@ -7,9 +7,8 @@ from qc_mujoco.sim import model
 from qc_mujoco.fileio import paramfile
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "params", help="print a vehicle's parameters as a TOML parameter file",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Print the preset of a vehicle (Table 2 of the paper) as a TOML parameter file, "
                     "units as comments. Edit it and pass it to `qc-mujoco run --params FILE.toml`; "
                     "--set FIELD=VALUE applies on top of it.",

@@ -1,6 +1,5 @@
-"""``qc-mujoco replay PATH``: open a recording in the Rerun viewer, ``python -m rerun PATH`` with
-this interpreter (``-m rerun_cli`` drops the exit status in 0.41). Without a display it exits
-EXIT_NO_DISPLAY, so that a script can tell "nothing to show on" from a failure (EPILOG)."""
+"""``qc-mujoco replay PATH``: ``python -m rerun PATH`` with this interpreter (``-m rerun_cli`` drops
+the exit status in 0.41); without a display, EXIT_NO_DISPLAY (a script tells it from a failure)."""
 
 from __future__ import annotations
 
@@ -20,9 +19,8 @@ EPILOG = f"""exit status:
   other  the viewer's own exit status (it failed)"""
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "replay", help="open a recording (.rrd) in the Rerun viewer",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Open a recording written by `qc-mujoco run` in the Rerun viewer, laid out by its "
                     "blueprint. Without a display (Linux, DISPLAY and WAYLAND_DISPLAY unset) it prints the "
                     f"command to run elsewhere and exits {EXIT_NO_DISPLAY}; a missing or unreadable file "

@@ -22,13 +22,16 @@ try:
     from qc_mujoco.sim import engines, model
     from qc_mujoco.scenario import scenarios
     from qc_mujoco.pipeline import runner
-    from qc_mujoco.cli._options import Formatter, add_cache_options, cache_option
+    from qc_mujoco.cli import Formatter, add_cache_options, cache_option
     from qc_mujoco.errors import DivergenceError, QcError
 finally:
     if _GL_UNSET:
         del os.environ["MUJOCO_GL"]
 
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
+# The scenario options, as argparse names them (api.make_scenario's keywords).
+SCENARIO_OPTIONS = ("speed", "depth", "length", "height", "target", "force", "frequency", "duration", "ramp",
+                    "tolerance", "representation", "road_class", "seed", "road", "road_offset")
 SETTINGS_DIR = "out/settings"  # the settings front's PNG where there is no recording to put it beside
 
 EPILOG = f"""\
@@ -44,15 +47,13 @@ examples:
 """
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "run", help="run one scenario in MuJoCo and in the exact reference and compare them",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Run one scenario in MuJoCo and in the exact reference on the same input and time grid "
                     "(terrain: the piecewise-linear model whose tyre can leave the road; kinematic roads and "
                     "forces: the linear model), and print engine vs reference per channel, flights, the linear "
                     "model's own error, and a verdict (pass / fail). Writes a Rerun recording (see --rrd).",
-        epilog=EPILOG,
-        formatter_class=Formatter,
+        epilog=EPILOG, formatter_class=Formatter,
     )
     p.add_argument("--vehicle", default="ev", choices=model.VEHICLES, help="parameter set (Table 2 of the paper)")
     p.add_argument("--scenario", default="pothole", metavar="NAME",
@@ -135,7 +136,6 @@ def parse_overrides(items: list[str]) -> dict:
 
 
 def exit_status(verdict: str) -> int:
-    """0 for 'pass', 1 for any other verdict."""
     return EXIT_PASS if verdict == "pass" else EXIT_FAIL
 
 
@@ -146,11 +146,7 @@ def run(args) -> int:
     params = runner.resolve_params(args.vehicle, overrides)
     resources.check(resources.Estimate(0, 0.0, 0.0), limit_gb=args.max_memory)  # the limit itself, first
     with resources.memory_limit(args.max_memory):  # a road file is sized, and refused, before it is read
-        scenario = api.make_scenario(
-            args.scenario, speed=args.speed, depth=args.depth, length=args.length, height=args.height,
-            target=args.target, force=args.force, frequency=args.frequency, duration=args.duration, ramp=args.ramp,
-            tolerance=args.tolerance, representation=args.representation, road_class=args.road_class,
-            seed=args.seed, road=args.road, road_offset=args.road_offset)
+        scenario = api.make_scenario(args.scenario, **{k: getattr(args, k) for k in SCENARIO_OPTIONS})
     timestep = scenario.timestep if args.timestep is None else args.timestep
     integrator = scenario.integrator if args.integrator is None else args.integrator
     # Everything that can be known before the run, cheapest first.

@@ -6,14 +6,13 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
+from qc_mujoco.cli import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError, UnknownNameError
 from qc_mujoco.analyses.studies import STUDIES
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "study", help="run a shipped study: settings (which MuJoCo settings to trust), ev-retune or engines",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Run a shipped study's sweeps on Dask or in this process (resumable: the same command on "
                     "the same DIR runs only what is missing; runs in the run cache are read back) and write "
                     "its report to DIR/report/. Studies: " + ", ".join(STUDIES) + ".",

@@ -1,11 +1,10 @@
-"""``qc-mujoco sweep SPEC.toml --out DIR`` (Parquet results, resumable) and ``qc-mujoco sweep
-report DIR`` (Markdown + PNG + CSV of the stored results)."""
+"""``qc-mujoco sweep SPEC.toml --out DIR`` (Parquet results, resumable) and ``sweep report DIR``."""
 
 from __future__ import annotations
 
 import argparse
 
-from qc_mujoco.cli._options import add_pipeline_options, pipeline_options
+from qc_mujoco.cli import add_pipeline_options, pipeline_options
 from qc_mujoco.errors import QcError
 
 EPILOG = """examples:
@@ -15,9 +14,8 @@ EPILOG = """examples:
 """
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "sweep", help="run a sweep spec on Dask (Parquet results, resumable); 'sweep report DIR' to report",
+def register(add_parser) -> None:
+    p = add_parser(
         description="Run every run of a sweep spec (TOML: scenario, [grid], [fixed], [random]) on a Dask "
                     "cluster (or in this process, on every core, for a grid too small to pay for one), each "
                     "graded against the exact reference, one Parquet row per run in DIR/results/. "
@@ -66,16 +64,15 @@ def run(args) -> int:
     with files.terminate_as_interrupt(), pandas_hidden():
         o = driver.run_sweep(sweep_spec, args.out, chunk_size=args.chunk_size, retry_failed=args.retry_failed,
                              progress=not args.no_progress, configs=configs, **options)
-    print(f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
-          f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"
-          + (f" ({o.where})" if o.where and o.where != "cache" else ""))
-    if o.cached:
-        print(f"  {o.cached} of them read from the run cache")
-    if o.retried:
-        print(f"  {o.retried} failed runs were run again (--retry-failed)")
-    if o.failed:
-        print("  failed runs keep their error in the 'error' column; rerun them with --retry-failed")
-    print(f"  report: qc-mujoco sweep report {o.out}")
+    lines = [f"sweep: {o.total} runs in {o.out}/results: {o.skipped} already stored, {o.ran} run now "
+             f"({o.failed} failed) in {o.wall_time_s:.1f} s, up to {o.chunk_size} per task"
+             + (f" ({o.where})" if o.where and o.where != "cache" else ""),
+             o.cached and f"  {o.cached} of them read from the run cache",
+             o.retried and f"  {o.retried} failed runs were run again (--retry-failed)",
+             o.failed and "  failed runs keep their error in the 'error' column; rerun them with "
+                          "--retry-failed",
+             f"  report: qc-mujoco sweep report {o.out}"]
+    print("\n".join(line for line in lines if line))
     return 0
 
 

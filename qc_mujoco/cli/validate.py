@@ -9,7 +9,7 @@ from pathlib import Path
 
 from qc_mujoco.fileio import files, resources
 from qc_mujoco.analyses import validation
-from qc_mujoco.cli._options import Formatter, add_pipeline_options, pipeline_options
+from qc_mujoco.cli import Formatter, add_pipeline_options, pipeline_options
 from qc_mujoco.fileio.report import Report, check_out_dir
 from qc_mujoco.pipeline import cluster
 from qc_mujoco.pipeline.cache import open_cache
@@ -29,9 +29,8 @@ exit status:
 """
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "validate", help="run the validation matrix and write a report",
+def register(add_parser) -> None:
+    p = add_parser(
         description=textwrap.fill(
             "Run the validation matrix (integrator convergence, MuJoCo's linearised modes, the engine's frequency "
             "response, an agreement map over the pothole at its default settings graded against the exact contact "
@@ -55,8 +54,7 @@ def run(args: argparse.Namespace) -> int:
 
 def execute(config: validation.Config, out: Path, *, as_json: bool = False, progress: bool = True,
             scheduler: str | None = None, workers: int | None = None, cache=False) -> int:
-    """Run the matrix ``config``, write its report to ``out``, print the summary (or the JSON): 0
-    (every check passed) or 1; QcError on a bad ``out`` before any work. A rerun resumes from the cache."""
+    """Run ``config``, write its report to ``out``, print the summary (or JSON): 0 (all passed) or 1."""
     out = Path(out)
     cluster.check_workers(workers, scheduler)
     folder = check_out_dir(out)  # a bad --out fails now, not after the matrix

@@ -1,2 +1,1 @@
-"""Files and text: input files, parameter files, atomic writes, report folders, JSON, number
-formatting, progress bars, resource estimates."""
+"""Files and text: checked reads, atomic writes, parameter files, reports, JSON, number formatting."""

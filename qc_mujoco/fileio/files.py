@@ -191,9 +191,14 @@ class _AtomicFile:
 
 
 @contextlib.contextmanager
-def _atomic(path, what: str, *, exclusive: bool, alternatives, open_fd: bool):
-    """The temporary (an _AtomicFile, its fd open when ``open_fd``) fsynced and moved into place
-    after the body; any failure removes it, an OSError is QcError "cannot write WHAT PATH: why"."""
+def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None,
+                open_fd: bool = True):
+    """Write ``path`` atomically through the yielded ``write(bytes)`` (``final``: the path
+    written); ``exclusive``: never replace an existing file (the name is taken with a hard link;
+    where it exists, ``alternatives(k)``, k = 2, 3, ..., names the next to try, else
+    FileExistsError); ``open_fd`` False: the body creates the temporary ``.path`` itself. It is
+    fsynced and moved into place after the body; any failure removes it, an OSError is QcError
+    "cannot write WHAT PATH: why"."""
     path = Path(path)
     out = _AtomicFile(path.with_name(temp_name(path.name)))
     with terminate_as_interrupt():
@@ -225,18 +230,8 @@ def _atomic(path, what: str, *, exclusive: bool, alternatives, open_fd: bool):
 
 
 @contextlib.contextmanager
-def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None):
-    """Write ``path`` atomically through the yielded ``write(bytes)`` (``final``: the path
-    written); ``exclusive``: never replace an existing file (the name is taken with a hard link;
-    where it exists, ``alternatives(k)``, k = 2, 3, ..., names the next to try, else
-    FileExistsError)."""
-    with _atomic(path, what, exclusive=exclusive, alternatives=alternatives, open_fd=True) as out:
-        yield out
-
-
-@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, what: str):
     """:func:`atomic_file` for a writer that takes a file name (pyarrow, matplotlib): yields the
     temporary's path (not yet created), renamed to ``path`` after the body."""
-    with _atomic(path, what, exclusive=False, alternatives=None, open_fd=False) as out:
+    with atomic_file(path, what=what, open_fd=False) as out:
         yield out.path

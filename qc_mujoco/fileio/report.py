@@ -30,19 +30,14 @@ SAVEFIG = {"dpi": 110, "bbox_inches": "tight", "metadata": {"Software": None}}  
 
 class Report:
     """A report folder assembled in a temporary folder beside ``out_dir``, moved into place by
-    :meth:`finish`; should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir`` is
-    left as it was. ``out_dir`` (new, empty, or a report whose MANIFEST lists all it holds) is
-    checked at the start and again before the swap: files added meanwhile are never lost (the
-    new report is then kept beside it). ``cache``: the run cache for its figures (analyses.figures).
-
-        with Report(out, "Validation") as rep:
-            rep.text("Some **markdown**.")
-            rep.figure("convergence", fig, data={...}, caption="...")
-    """
+    :meth:`finish` (``with Report(out, "Validation") as rep: rep.text(...); rep.figure(...)``);
+    should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir`` is left as it was.
+    ``out_dir`` (new, empty, or a report whose MANIFEST lists all it holds) is checked at the start
+    and again before the swap: files added meanwhile are never lost (the new report is then kept
+    beside it). ``cache``: the run cache for its figures (analyses.figures)."""
 
     def __init__(self, out_dir: str | os.PathLike, title: str, *, cache=False):
-        self.out_dir = check_out_dir(out_dir)
-        self.cache = cache
+        self.out_dir, self.cache = check_out_dir(out_dir), cache
         parent = self.out_dir.parent
         with self._writing():
             parent.mkdir(parents=True, exist_ok=True)
@@ -50,9 +45,7 @@ class Report:
             os.chmod(self._tmp, files.folder_mode())  # mkdtemp makes it 0700
         self._sigterm = contextlib.ExitStack()  # SIGTERM cleans up as Ctrl-C while open; close() restores
         self._sigterm.enter_context(files.terminate_as_interrupt())
-        self._lines = [f"# {title}", ""]
-        self._data: dict = {}
-        self._done = False
+        self._lines, self._data, self._done = [f"# {title}", ""], {}, False
 
     def __enter__(self) -> "Report":
         return self
@@ -191,8 +184,7 @@ def check_out_dir(out_dir: str | os.PathLike) -> Path:
         raise QcError(f"cannot write the report to {_short(out_dir)}: {os_reason(exc)}") from None
     try:
         _check_name_lengths(path)
-        cwd = Path.cwd().resolve()
-        resolved = path.resolve()
+        cwd, resolved = Path.cwd().resolve(), path.resolve()
         if resolved == cwd or resolved in cwd.parents:
             raise QcError(f"refusing to write a report over {path}: it is the working folder or above it; "
                           f"give a new folder such as out/report")

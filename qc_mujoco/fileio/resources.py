@@ -6,8 +6,7 @@ recording 200,000 and 500,000 steps peaked at 739 and 969 MB (590 MB + 0.77 kB a
 the float64 recording --duration 10 wrote 27.7 MB (554 B a step) at 485 MB, --duration 40
 109.8 MB at 925 MB, --duration 100 273.9 MB (548 B a step) at 1509 MB: 0.93-1.08 kB a step
 while the recording is built. road_step --duration 20 wrote 7.6 MB (381 B a step); 3,000,000
-steps recorded peaked at 5.3 GB. The constants round each up: the estimate errs high.
-"""
+steps recorded peaked at 5.3 GB. The constants round each up: the estimate errs high."""
 
 from __future__ import annotations
 

@@ -23,29 +23,17 @@ def to_dict(result: RunResult) -> dict:
                                          for w, at, e, tol in f.late_events]
         contact["flights_agree"] = f.agree
     lm = c.linear_model
+    if lm is not None:  # its fields, each channel's NRMSE as {"nrmse": value}
+        lm = {**fields_json(lm), "channels": {n: {"nrmse": v} for n, v in lm.channels.items()}}
+    s = result.scenario
     return to_json({
-        "vehicle": result.vehicle,
-        "scenario": result.scenario.name,
-        "scenario_options": result.scenario.options,
-        "duration_s": result.scenario.duration,
-        "integrator": result.integrator,
-        "timestep": result.timestep,
-        "params": result.params.to_dict(),
-        "reference_model": c.reference_model,
-        "channels": c.channels,
-        "contact": contact,
-        "linear_valid": c.linear_valid,
-        "linear_model": None if lm is None else {
-            "valid": lm.valid, "channels": {n: {"nrmse": v} for n, v in lm.channels.items()},
-            "tyre_pulls": lm.tyre_pulls, "min_tyre_force_n": lm.min_tyre_force_n, "first_pull_s": lm.first_pull_s},
-        "budget": c.budget,
-        "verdict": c.verdict,
-        "verdict_reason": c.verdict_reason,
-        "tolerance_nrmse": c.tolerance,
-        "findings": list(c.findings),
-        "settings_advice": advice_dict(getattr(result, "settings_advice", None)),
-        "mujoco_warnings": result.engine.warnings,
-        "provenance": result.provenance,
+        "vehicle": result.vehicle, "scenario": s.name, "scenario_options": s.options, "duration_s": s.duration,
+        "integrator": result.integrator, "timestep": result.timestep, "params": result.params.to_dict(),
+        "reference_model": c.reference_model, "channels": c.channels, "contact": contact,
+        "linear_valid": c.linear_valid, "linear_model": lm, "budget": c.budget,
+        "verdict": c.verdict, "verdict_reason": c.verdict_reason, "tolerance_nrmse": c.tolerance,
+        "findings": list(c.findings), "settings_advice": advice_dict(getattr(result, "settings_advice", None)),
+        "mujoco_warnings": result.engine.warnings, "provenance": result.provenance,
         "timing": {"engine_wall_time_s": result.engine.wall_time_s, "cached": result.cached},
     })
 
@@ -136,9 +124,8 @@ def format_run(result: RunResult) -> str:
                      f"(its smallest tyre force {quantity(k.reference_min_tyre_force_n, 'N', '.1f')})")
     ladder = getattr(result, "settings_advice", None)
     advice = [] if ladder is None else advice_findings(ladder)
-    lines += ["", "findings:"] + [f"  - {f}" for f in (*c.findings, *advice)]
-    lines += ["", f"reference: {c.reference_model}", f"linear_valid: {str(c.linear_valid).lower()}",
-              f"verdict: {c.verdict.upper()} ({c.verdict_reason})"]
+    lines += ["", "findings:", *(f"  - {f}" for f in (*c.findings, *advice)), "", f"reference: {c.reference_model}",
+              f"linear_valid: {str(c.linear_valid).lower()}", f"verdict: {c.verdict.upper()} ({c.verdict_reason})"]
     if ladder is not None:
         lines += ["", format_ladder(ladder)]
     return "\n".join(lines)

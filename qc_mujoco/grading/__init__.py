@@ -1,2 +1,1 @@
-"""Grading: engine against reference (metrics, verdict, flights, findings, ride metrics).
-numpy only: no engine, no files."""
+"""Grading, numpy only: engine against reference (metrics, verdict, flights, findings, ride metrics)."""

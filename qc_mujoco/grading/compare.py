@@ -168,7 +168,6 @@ def contact_diagnostics(t: np.ndarray, *, in_contact: np.ndarray | None, contact
 
 
 def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
-    """RMS of a - b over ``span`` (nan when span is 0)."""
     return float(np.sqrt(np.mean((a - b) ** 2)) / span) if span > 0 else float("nan")
 
 
@@ -214,9 +213,9 @@ def compare(t: np.ndarray, engine: dict, reference: dict, contact: ContactDiagno
                  for m in (metrics[n] for n in DISPLACEMENTS))
     verdict = "pass" if within and (flights is None or flights.agree) else "fail"
     linear_valid = linear_model.valid if linear_model is not None else not contact.lift_off
+    budget = budget or {}
+    found = _text.findings(metrics, contact, tolerance, worst, context or {}, budget, flights, linear_model)
     reason = _text.verdict_reason(metrics, worst, tolerance, flights, reference_model,
                                   flat_tolerance=FLAT_TOLERANCE_M)
-    found = _text.findings(metrics, contact, verdict, tolerance, worst, context or {}, budget or {}, flights,
-                           linear_model)
-    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget or {},
+    return Comparison(metrics, contact, linear_valid, verdict, tolerance, worst, tuple(found), budget,
                       reference_model, flights, linear_model, reason)

@@ -46,18 +46,17 @@ def verdict_reason(metrics: dict, worst: str, tolerance: float, flights, referen
                             f"tolerance {milliseconds(tol)})")
     if problems:
         return "; ".join(problems)
-    flown = ""
-    if flights is not None:
-        flown = (f", and the {flights.graded_flights} graded flight(s) agree" if flights.graded_flights
-                 else ", and neither tyre left the road" if not flights.reference_flights
-                 else ", and no flight was long and high enough to grade")
+    flown = ("" if flights is None
+             else f", and the {flights.graded_flights} graded flight(s) agree" if flights.graded_flights
+             else ", and neither tyre left the road" if not flights.reference_flights
+             else ", and no flight was long and high enough to grade")
     if any(math.isnan(x.nrmse) for x in metrics.values() if x.unit == "m"):
         return (f"every displacement within {percent(tolerance, 'g')} NRMSE, or {quantity(flat_tolerance, 'm', 'g')} "
                 f"where the reference is flat, against {against}{flown}")
     return f"every displacement NRMSE <= {percent(tolerance, 'g')} against {against}{flown}"
 
 
-def findings(metrics, contact, verdict, tolerance, worst, context, budget, flights, linear_model) -> list[str]:
+def findings(metrics, contact, tolerance, worst, context, budget, flights, linear_model) -> list[str]:
     """Where and why engine and reference disagree, as plain sentences."""
     m = metrics[worst]
     where = (f"largest error on {worst}: {quantity(m.max_abs_error, m.unit)} at t = "

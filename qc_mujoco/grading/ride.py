@@ -39,8 +39,7 @@ class RideMetrics:
 
 
 def window_start(t, x, radius: float, *, scenario: str = "iso_road") -> float:
-    """The window's first t [s] for tread centre x (N,) [m]: on an iso_road at x >=
-    ISO_ROAD_TAPER_M + radius [m] (QcError if the record ends before), else t[0]."""
+    """The window's first t [s] for tread centre x (N,) [m], radius [m]; QcError if it is never reached."""
     if scenario != "iso_road":
         return float(t[0])
     past = np.flatnonzero(np.asarray(x) >= ISO_ROAD_TAPER_M + radius)

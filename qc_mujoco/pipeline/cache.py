@@ -1,17 +1,14 @@
-"""The run cache: a run's or a task's result stored under a hash of everything that
-determines it, read back instead of computed (qc.run, validate, paper, sweeps, studies).
+"""The run cache: a run's or a task's result stored under a hash of all that determines it.
 
     store = open_cache(True)  # the user's cache folder (a path: that folder; None/False: none)
     key = run_key(vehicle, scenario, prepared)  # prepared = runner.prepare(vehicle, scenario)
     result = store.get(key) or store.put(key, runner.execute(vehicle, scenario, prepared))
 
-A run's key hashes the compiled model (MJB) and its equilibrium, the inputs, the engine and its
-settings, the Scenario, vehicle and params, the versions, :data:`GRADING_VERSION` (**bump it
-whenever what a run computes changes**, for installed copies) and a SHA-256 of the source of
-qc_mujoco and linear_ref; a task's key its function, arguments and the same versions. An entry
-is one ``run-<key>.npz`` (pipeline.codec), written atomically; a corrupt one is recomputed, a
-failed write skipped. Only a new, empty or ``CACHEDIR.TAG``-marked folder is used, and
-:func:`clear` removes only entries.
+A run's key hashes the compiled model (MJB), its equilibrium, inputs, engine settings, Scenario,
+vehicle, params, versions, :data:`GRADING_VERSION` (**bump it whenever what a run computes
+changes**) and qc_mujoco's and linear_ref's source; a task's its function and arguments. An entry
+is one ``run-<key>.npz`` written atomically; a corrupt one is recomputed. Only a new, empty or
+``CACHEDIR.TAG``-marked folder is used; :func:`clear` removes only entries.
 """
 
 from __future__ import annotations
@@ -58,14 +55,12 @@ _KEY = re.compile(r"[0-9a-f]{64}")
 MAX_ENTRY_BYTES = 512 * 2**20  # a result with more array data than this is not stored (held twice while written)
 
 
-def default_folder() -> Path:
-    """The user's cache folder (platformdirs: ``~/.cache/qc-mujoco`` on Linux)."""
+def default_folder() -> Path:  # ~/.cache/qc-mujoco on Linux
     return Path(platformdirs.user_cache_dir("qc-mujoco", appauthor=False))
 
 
 @functools.lru_cache(maxsize=1)
 def source_sha256() -> str:
-    """SHA-256 of every ``.py`` file of qc_mujoco and linear_ref (paths and bytes)."""
     h = hashlib.sha256()
     for package in (Path(linear_ref.__file__).parent, Path(runner.__file__).parents[1]):  # linear_ref, qc_mujoco
         for path in sorted(package.rglob("*.py")):
@@ -77,8 +72,7 @@ def source_sha256() -> str:
 
 def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
             engine: str = engines.DEFAULT, precision: str | None = None) -> str:
-    """The cache key (64 hex digits) of the run :func:`runner.prepare` made, simulated by
-    ``engine`` at ``precision`` (None: its default); the same in every process."""
+    """The key (64 hex digits) of the run :func:`runner.prepare` made, by ``engine`` at ``precision``."""
     built = prepared.built
     return digest({
         "what": "qc-mujoco run", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
@@ -92,7 +86,7 @@ def run_key(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.Eng
 
 
 def task_key(function: str, args: tuple) -> str:
-    """The cache key of a task (pipeline.executor): ``function`` ("module:qualname") of ``args``."""
+    """The key of a task (pipeline.executor): ``function`` ("module:qualname") of ``args``."""
     return digest({"what": "qc-mujoco task", "key_format": KEY_FORMAT, "grading_version": GRADING_VERSION,
                    "entry_format": codec.FORMAT, "qc_mujoco": __version__, "source_sha256": source_sha256(),
                    "function": function, "args": tuple(args)})
@@ -110,8 +104,7 @@ def digest(material) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class CacheInfo:
-    """What a cache folder holds: whether it is a cache (not yet: no folder, or an empty one),
-    its entries, their size [bytes] and entry temporaries (being written, or left by a kill)."""
+    """A cache folder: whether it is one yet, its entries, their size [bytes], entry temporaries."""
 
     folder: Path
     is_cache: bool
@@ -122,7 +115,7 @@ class CacheInfo:
 
 @dataclasses.dataclass(frozen=True)
 class RunCache:
-    """An open cache folder (see :func:`open_cache`): ``get(key)``, ``put(key, result)``."""
+    """An open cache folder (:func:`open_cache`)."""
 
     folder: Path
 
@@ -133,27 +126,25 @@ class RunCache:
         return self.folder / f"run-{key}.npz"
 
     def get(self, key: str) -> runner.RunResult | None:
-        """The cached result of ``key`` (``cached`` True), or None (none, or unreadable)."""
+        """The cached result of ``key`` (``cached`` True), or None."""
         result = self.load(key)
         return dataclasses.replace(result, cached=True) if type(result) is runner.RunResult else None
 
     def put(self, key: str, result: runner.RunResult) -> runner.RunResult:
-        """Store ``result`` under ``key`` (:meth:`store`); returns ``result``."""
         if type(result) is not runner.RunResult:
             raise TypeError(f"RunCache.put takes a RunResult, got {type(result).__name__}")
         self.store(key, dataclasses.replace(result, cached=False))
         return result
 
     def load(self, key: str):
-        """The value stored under ``key`` (any the codec rebuilds), or None (none, or unreadable)."""
+        """The value stored under ``key``, or None (none, or unreadable)."""
         try:
             return codec.loads(files.read_input(self.path(key), what="cache entry"), header=_header(key))
         except (QcError, codec.CodecError):
             return None
 
     def store(self, key: str, value) -> bool:
-        """Store ``value`` under ``key`` atomically; False where the write fails or its arrays
-        exceed MAX_ENTRY_BYTES."""
+        """Store ``value`` atomically; False where the write fails or it exceeds MAX_ENTRY_BYTES."""
         path, (structure, arrays) = self.path(key), codec.encode(value)
         if sum(a.nbytes for a in arrays) > MAX_ENTRY_BYTES:
             return False
@@ -171,8 +162,7 @@ def _header(key: str) -> dict:
 
 
 def folder_of(cache) -> Path | None:
-    """The folder ``cache`` names: None or False, none; True, :func:`default_folder`; a
-    non-empty path (str or os.PathLike), that folder; a one-line QcError otherwise."""
+    """The folder ``cache`` names: None or False, none; True, :func:`default_folder`; a path."""
     if cache is None or cache is False:
         return None
     if cache is True:
@@ -186,8 +176,7 @@ def folder_of(cache) -> Path | None:
 
 
 def open_cache(cache) -> RunCache | None:
-    """The RunCache of :func:`folder_of` ``cache``, its folder created and marked if new or
-    empty; QcError where no cache can be written in it (a file, another program's, read-only)."""
+    """The RunCache of ``cache``, created and marked if new; QcError where none can be written."""
     folder = folder_of(cache)
     if folder is None:
         return None
@@ -196,8 +185,7 @@ def open_cache(cache) -> RunCache | None:
 
 
 def _check_folder(folder: Path, *, create: bool) -> bool:
-    """Whether ``folder`` is a cache (created and marked when ``create``); QcError where it is
-    not a folder, or holds other files and no marker of qc-mujoco's."""
+    """Whether ``folder`` is a cache (made when ``create``); QcError if not a folder or another's."""
     where = f"cache folder {str(folder)!r}"
     try:
         names = os.listdir(folder)
@@ -243,8 +231,7 @@ def _mark(folder: Path) -> None:
 
 
 def _scan(folder) -> tuple[Path, list[tuple[Path, int]] | None, list[Path]]:
-    """The cache ``folder`` (default: :func:`default_folder`), its entries (path, size; None
-    where it is no cache yet) and entry temporaries, regular files only."""
+    """The cache ``folder``, its entries (path, size; None: no cache yet) and entry temporaries."""
     folder = default_folder() if folder is None else Path(folder)
     if not _check_folder(folder, create=False):
         return folder, None, []
@@ -263,7 +250,7 @@ def _scan(folder) -> tuple[Path, list[tuple[Path, int]] | None, list[Path]]:
 
 
 def info(folder: str | os.PathLike | None = None) -> CacheInfo:
-    """What ``folder`` (default: :func:`default_folder`) holds; QcError where it is no cache."""
+    """What the cache ``folder`` holds; QcError where it is no cache."""
     folder, entries, temporaries = _scan(folder)
     if entries is None:
         return CacheInfo(folder, is_cache=False)
@@ -271,9 +258,7 @@ def info(folder: str | os.PathLike | None = None) -> CacheInfo:
 
 
 def clear(folder: str | os.PathLike | None = None) -> CacheInfo:
-    """Remove every entry and entry temporary of the cache ``folder`` (default:
-    :func:`default_folder`), nothing else; returns what was removed. QcError, before anything
-    is removed, where it is no qc-mujoco cache."""
+    """Remove the cache's entries and entry temporaries (QcError first if no cache); what was removed."""
     folder, entries, temporaries = _scan(folder)
     if entries is None:
         return CacheInfo(folder, is_cache=False)

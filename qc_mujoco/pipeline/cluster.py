@@ -1,7 +1,6 @@
-"""Which Dask cluster the executor uses: an existing one (``--scheduler ADDRESS``, or Dask's
-``scheduler-address`` / DASK_SCHEDULER_ADDRESS), probed first, else a local cluster of one
-single-threaded worker process per CPU. The workers ignore SIGINT: Ctrl-C reaches the whole
-process group, and only this process handles it and stops them, quietly."""
+"""The executor's Dask cluster: an existing one (``--scheduler``, or DASK_SCHEDULER_ADDRESS),
+probed first, else a local cluster of one single-threaded worker process per CPU. The workers
+ignore SIGINT: Ctrl-C reaches the whole process group; only this process handles it."""
 
 from __future__ import annotations
 
@@ -16,8 +15,7 @@ from typing import Iterator
 
 from qc_mujoco.errors import QcError
 
-__all__ = ["connect", "scheduler_address", "check_workers", "probe", "dask_setup", "ignore_sigint",
-           "stop_children"]
+__all__ = ["connect", "scheduler_address", "check_workers", "probe", "dask_setup", "ignore_sigint"]
 
 CONNECT_TIMEOUT_S = 10  # s for Dask's handshake with a scheduler that accepted the connection
 PROBE_TIMEOUT_S = 3  # s to connect: a listening scheduler answers in ms, even across a network
@@ -36,7 +34,6 @@ STOP_TIMEOUT_S = 5.0  # how long an interrupted worker process gets to end after
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
-    """``scheduler``, else Dask's configured address, else None (local)."""
     if scheduler:
         return scheduler
     import dask
@@ -45,8 +42,7 @@ def scheduler_address(scheduler: str | None = None) -> str | None:
 
 
 def check_workers(workers: int | None, scheduler: str | None = None) -> None:
-    """QcError unless ``workers`` can size a local cluster: None (one per CPU) or at least 1,
-    without a scheduler."""
+    """QcError unless ``workers`` can size a local cluster: None or at least 1, no scheduler."""
     if workers is None:
         return
     if scheduler_address(scheduler):
@@ -56,7 +52,7 @@ def check_workers(workers: int | None, scheduler: str | None = None) -> None:
 
 
 def probe(address: str, *, timeout: float = PROBE_TIMEOUT_S) -> None:
-    """QcError unless a TCP connection to a tcp:// or tls:// ``address`` opens within ``timeout`` [s]."""
+    """QcError unless a TCP connection to ``address`` opens within ``timeout`` [s]."""
     scheme, sep, rest = address.partition("://")
     if not sep:
         scheme, rest = "tcp", address
@@ -76,7 +72,6 @@ def probe(address: str, *, timeout: float = PROBE_TIMEOUT_S) -> None:
 
 @contextlib.contextmanager
 def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iterator:
-    """A distributed.Client on the cluster to use; a local cluster is closed on exit."""
     from distributed import Client, LocalCluster
 
     check_workers(workers, scheduler)
@@ -104,7 +99,14 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
             except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the command says "interrupted", Dask nothing more
                 for name in ("distributed", "tornado", "asyncio"):
                     logging.getLogger(name).setLevel(logging.CRITICAL + 1)
-                stop_children(multiprocessing.active_children())
+                children = multiprocessing.active_children()
+                for proc in children:
+                    proc.terminate()
+                deadline = time.monotonic() + STOP_TIMEOUT_S  # then killed
+                for proc in children:
+                    proc.join(max(0.0, deadline - time.monotonic()))
+                    if proc.is_alive():
+                        proc.kill()
                 raise
             finally:
                 with contextlib.suppress(TimeoutError):
@@ -114,19 +116,8 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
                 cluster.close(timeout=CLOSE_TIMEOUT_S)
 
 
-def stop_children(processes) -> None:
-    """Terminate ``processes`` (multiprocessing children), kill those alive after STOP_TIMEOUT_S."""
-    for proc in processes:
-        proc.terminate()
-    deadline = time.monotonic() + STOP_TIMEOUT_S
-    for proc in processes:
-        proc.join(max(0.0, deadline - time.monotonic()))
-        if proc.is_alive():
-            proc.kill()
-
-
 def ignore_sigint() -> bool:
-    """SIGINT ignored in this process, from its main thread only (else False)."""
+    """SIGINT ignored, from the main thread only (else False)."""
     if threading.current_thread() is not threading.main_thread():
         return False
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -134,6 +125,5 @@ def ignore_sigint() -> bool:
 
 
 def dask_setup(worker) -> None:
-    """Dask's preload hook (LOCAL_CONFIG), called as each local worker starts."""
     ignore_sigint()
 

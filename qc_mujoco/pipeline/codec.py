@@ -1,5 +1,5 @@
-"""Frozen dataclasses as plain data and back: one ``.npz`` of every array and a JSON of the
-structure, without pickle (reading runs no code but constructors of an allow-list).
+"""Frozen dataclasses to one ``.npz`` (every array, and a JSON of the structure) and back,
+without pickle: reading runs no code but constructors of an allow-list.
 
 A frozen dataclass of PACKAGES becomes ``{"$dataclass": name, "$id": n, "fields": {...}}`` (a
 second reference to it ``{"$ref": n}``: a kinematic run's reference *is* its linear response),
@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["FORMAT", "PACKAGES", "CodecError", "dataclass_type", "decode", "dumps", "encode", "loads", "pack"]
+__all__ = ["FORMAT", "PACKAGES", "CodecError", "dataclass_type", "decode", "encode", "loads", "pack"]
 
 FORMAT = 2  # of the structure; an entry of another format is not read (bump on any change here)
 STRUCTURE = "structure"  # the npz member holding the JSON (UTF-8 bytes as uint8)
@@ -36,8 +36,7 @@ def _ours(cls: type) -> bool:
 
 
 def dataclass_type(name: str) -> type:
-    """The frozen dataclass named ``name`` ("module:qualname"); CodecError for any other name
-    (nothing outside PACKAGES is imported)."""
+    """The frozen dataclass named ``name`` ("module:qualname") of PACKAGES, else CodecError."""
     module, sep, qualname = name.partition(":") if type(name) is str else ("", "", "")
     if not sep or module.partition(".")[0] not in PACKAGES:
         raise CodecError(f"unknown type {name!r}: only frozen dataclasses of {', '.join(PACKAGES)} are stored")
@@ -57,7 +56,6 @@ class CodecError(ValueError):
 
 
 def encode(value) -> tuple[object, list[np.ndarray]]:
-    """``value`` as (JSON-able structure, arrays)."""
     arrays: list[np.ndarray] = []
     array_ids: dict[int, int] = {}
     object_ids: dict[int, int] = {}
@@ -139,14 +137,8 @@ def decode(structure, arrays: list[np.ndarray]):
     return dec(structure)
 
 
-def dumps(value, *, header: dict) -> bytes:
-    """``value`` as the bytes of one ``.npz`` (:func:`pack`)."""
-    return pack(*encode(value), header=header)
-
-
 def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
-    """What :func:`encode` gave as one ``.npz``: member STRUCTURE (the JSON ``{"format": FORMAT,
-    **header, "value": structure}``) and ``a0, a1, ...``, uncompressed (floats compress poorly)."""
+    """One uncompressed ``.npz``: STRUCTURE (JSON ``{"format", **header, "value"}``), ``a0, a1, ...``."""
     text = json.dumps({"format": FORMAT, **header, "value": structure}, separators=(",", ":"))
     members = {STRUCTURE: np.frombuffer(text.encode(), dtype=np.uint8)}
     members.update({f"a{k}": a for k, a in enumerate(arrays)})
@@ -156,8 +148,7 @@ def pack(structure, arrays: list[np.ndarray], *, header: dict) -> bytes:
 
 
 def loads(data: bytes, *, header: dict):
-    """The value of :func:`dumps`' bytes ``data``; CodecError unless it is an entry of this
-    FORMAT with ``header``'s items that can be rebuilt."""
+    """The value of :func:`pack`'s ``data``; CodecError unless an entry of this FORMAT and ``header``."""
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             names, n = set(npz.files), len(npz.files) - 1

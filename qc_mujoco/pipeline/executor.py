@@ -1,17 +1,10 @@
-"""One executor for every analysis' tasks: cached, resumable, in this process or on Dask.
-
-A :class:`Task` is plain data: a module-level function ("module:qualname"), its arguments (what
-the codec stores and hashes), a progress label and an estimated cost. :func:`run_tasks` gives
-their results in task order: a task whose key is in the cache is read back; the rest run on the
-Dask ``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else here where a local
-cluster costs more than it saves (:func:`in_process`), else on a local cluster (pipeline.cluster).
-Each result is cached as it arrives, so an analysis stopped by Ctrl-C, SIGTERM or a kill resumes.
-
-``batch=True`` (sweeps): the function takes a sequence of items (``args == (item,)``) and
-``nthread``, and returns one result per item; items go in chunks, one Dask task per chunk, or
-here one chunk per thread (rollout releases the GIL: one chunk's grading overlaps another's
-rollout). Task functions isolate their own divergences (engine.run_isolated) and return them
-as data; an exception from a task is a bug, raised here.
+"""One executor for every analysis' tasks, cached and resumable: :func:`run_tasks` gives the
+results of :class:`Task` s (plain data) in order, a cached one read back, the rest on the Dask
+``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else here where a local cluster
+costs more (:func:`in_process`), else on a local cluster; each cached as it arrives. ``batch=True``
+(sweeps): the function takes items (``args == (item,)``) and ``nthread``, one result per item, in
+chunks (here one per thread: rollout releases the GIL). Task functions return their divergences
+as data; an exception from a task is a bug.
 """
 
 from __future__ import annotations
@@ -55,9 +48,7 @@ GUIDED = 2
 
 @dataclass(frozen=True)
 class Task:
-    """``function`` ("module:qualname") applied to ``args``; ``cost_s``: estimated cost on
-    one core [s]; ``ident``: what the key hashes in place of ``args`` (a sweep run's run_id:
-    the same run at another index, in another sweep, is the same entry)."""
+    """``function`` ("module:qualname") of ``args``; ``ident``: hashed in place of ``args``."""
 
     function: str
     args: tuple
@@ -72,9 +63,8 @@ class Task:
 
 @dataclass(frozen=True)
 class Outcome:
-    """``results`` in task order, ``seconds`` each took [s] (0 for a hit, a chunk's share in
-    a batch), ``hits``, ``computed``, ``where`` ('cache', 'process', 'local cluster' or an
-    address) and ``chunk_size`` (most items per chunk)."""
+    """``results`` in task order, ``seconds`` each took (0 for a hit, a chunk's share in a batch),
+    ``where`` ('cache', 'process', 'local cluster' or an address), ``chunk_size`` (most per chunk)."""
 
     results: tuple
     seconds: tuple
@@ -85,7 +75,6 @@ class Outcome:
 
 
 def resolve(function: str) -> Callable:
-    """The function named "module:qualname" (its module imported)."""
     module, _, qualname = function.partition(":")
     obj = importlib.import_module(module)
     for part in qualname.split("."):
@@ -94,17 +83,15 @@ def resolve(function: str) -> Callable:
 
 
 def call(function: str, args: tuple, batch: bool = False) -> tuple:
-    """What a worker runs: (the results, ``(function(*args),)`` or of a chunk ``function(args,
-    nthread=1)``, and the wall time [s])."""
+    """What a worker runs: (``(function(*args),)`` or ``function(args, nthread=1)``, wall time [s])."""
     t0 = time.perf_counter()
     values = tuple(resolve(function)(args, nthread=1)) if batch else (resolve(function)(*args),)
     return values, time.perf_counter() - t0
 
 
 def chunks(costs, size: int, *, max_cost: float = MAX_CHUNK_COST_S, workers: int | None = None) -> list[list[int]]:
-    """Indices of ``costs`` [s] in consecutive lists of at most ``size`` items and ``max_cost``
-    (a costlier item alone); with ``workers``, guided: a chunk holds at most 1/(GUIDED x workers)
-    of the cost not yet handed out, so the workers run out of work together."""
+    """Indices of ``costs`` [s] in consecutive lists of at most ``size`` items and ``max_cost`` (a
+    costlier item alone); with ``workers``, guided: at most 1/(GUIDED x workers) of the cost left."""
     remaining = float(sum(costs))
 
     def limit() -> float:
@@ -124,8 +111,7 @@ def chunks(costs, size: int, *, max_cost: float = MAX_CHUNK_COST_S, workers: int
 
 
 def in_process(cost_s: float, *, workers: int, batch: bool) -> bool:
-    """Whether ``cost_s`` [s on one core] is done sooner here (plain tasks one after another; a
-    batch on ``workers`` threads, at most 1 / GIL_SHARE busy) than on a local cluster."""
+    """Whether ``cost_s`` [s on one core] is done sooner here than on a local cluster."""
     if not batch:
         return cost_s < CLUSTER_START_S
     here = max(cost_s / workers, GIL_SHARE * cost_s) * IN_PROCESS_LOSS
@@ -136,19 +122,10 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
               progress: bool | Callable = True, label: str = "tasks", batch: bool = False,
               chunk_size: int | None = None, retries: int = 0, keep: Callable | None = None,
               on_done: Callable | None = None) -> Outcome:
-    """Run ``tasks`` (module docstring).
-
-    Args:
-      scheduler, workers, client: the Dask scheduler's address, the local cluster's size
-        (None: one per CPU; threads here), or a distributed.Client to use; cache: as qc.run's.
-      progress: True a tqdm bar on a terminal's stderr, False none, or a callable told
-        ``(task.label, cost_s)`` as each task is done, hits included.
-      batch, chunk_size: chunks of ``chunk_size`` items (default: at most MAX_CHUNK and
-        MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, a guided tail).
-      retries: Dask retries of a task that raises (a lost worker's are rescheduled anyway).
-      keep: ``keep(result)`` False: not cached (a sweep's failed runs).
-      on_done: ``on_done(indices, results, cached)`` as results arrive: the hits first.
-    """
+    """Run ``tasks`` (module docstring). ``workers``: the local cluster's size (None: one per CPU);
+    ``progress``: a tqdm bar on a terminal, False none, or a callable told ``(task.label, cost_s)``;
+    ``chunk_size`` default: <= MAX_CHUNK and MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, guided;
+    ``keep(result)`` False: not cached; ``on_done(indices, results, cached)`` as they arrive."""
     tasks = list(tasks)
     if client is None:
         cluster.check_workers(workers, scheduler)
@@ -189,7 +166,6 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
             groups = [[todo[j] for j in g] for g in chunks([tasks[i].cost_s for i in todo], size, **guided)]
         else:
             groups = [[i] for i in todo]
-        # (indices, function, arguments) of each call
         jobs = [(g, tasks[g[0]].function, tuple(tasks[i].args[0] for i in g) if batch else tasks[g[0]].args)
                 for g in groups]
         if not todo:
@@ -209,7 +185,6 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
 
 
 def _in_this_process(jobs: list, arrived: Callable, *, batch: bool, threads: int) -> None:
-    """Plain tasks one after another; chunks of a batch on ``threads`` threads."""
     if not batch:
         for g, function, args in jobs:
             arrived(g, *call(function, args))
@@ -225,7 +200,6 @@ def _in_this_process(jobs: list, arrived: Callable, *, batch: bool, threads: int
 
 def _on_dask(jobs: list, keys: list, arrived: Callable, *, batch: bool, retries: int, client, scheduler,
              workers) -> None:
-    """Submit ``jobs`` in order, each result to ``arrived(indices, values, seconds)`` as it comes."""
     from distributed import as_completed as dask_completed
 
     with (contextlib.nullcontext(client) if client is not None else cluster.connect(scheduler, workers=workers)) as cl:
@@ -246,13 +220,11 @@ def _on_dask(jobs: list, keys: list, arrived: Callable, *, batch: bool, retries:
 
 
 def import_modules(modules: list[str]) -> None:
-    """Import ``modules`` (on a worker, through Client.run)."""
     for module in modules:
         importlib.import_module(module)
 
 
 def _progress(progress, total: float, label: str) -> tuple[Callable, Callable]:
-    """(tick(task), close()) of the progress asked for."""
     if callable(progress):
         return (lambda task: progress(task.label, task.cost_s)), (lambda: None)
     if not progress or not sys.stderr.isatty():

@@ -1,6 +1,5 @@
-"""One scenario, end to end: build the model, run the engine and the reference on the same
-input and time grid, compare. A :class:`RunResult` is plain data (fileio.summary prints it,
-recording records it; qc.run's RunResult adds the methods that call them)."""
+"""One scenario, end to end: build the model, run the engine and the reference on the same input
+and time grid, compare. A :class:`RunResult` is plain data (fileio.summary, recording render it)."""
 
 from __future__ import annotations
 
@@ -28,12 +27,9 @@ from qc_mujoco.version import __version__
 
 @dataclass(frozen=True)
 class RunResult:
-    """Everything about one run. t, road, x: (N,) time [s], the reference's road [m], the
-    nominal tread centre [m] (nan when kinematic); reference: a linear_ref.ContactResponse on
-    terrain, the linear Response when kinematic; gap: (N,) :func:`massless_gap`, 0 on the road
-    and when kinematic (flights are read from it); provenance: versions, model hash, engine and
-    who computed the error budget's twin; linear: the linear model's response (the model under
-    test); cached: read from the run cache (wall times included, the computed run's)."""
+    """One run. t, road, x: (N,) time [s], the reference's road, the tread centre [m] (nan when
+    kinematic); reference: a ContactResponse (the linear Response when kinematic); gap: (N,)
+    :func:`massless_gap`, 0 on the road; cached: read from the run cache (the computed run's times)."""
 
     vehicle: str
     scenario: scenarios.Scenario
@@ -53,13 +49,11 @@ class RunResult:
 
     @property
     def verdict(self) -> str:
-        """'pass' or 'fail' (see ``comparison.verdict_reason`` for why)."""
         return self.comparison.verdict
 
 
 def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
-    """``params`` if a QuarterCarParams, else the preset with ``params`` (None, or a mapping
-    field -> value [SI]) applied; QcError for an unknown vehicle or field, or a bad value."""
+    """``params``, or the preset with ``params`` (None or a mapping field -> value [SI]) applied."""
     vehicle = arguments.name("vehicle", vehicle, PRESETS)
     if isinstance(params, QuarterCarParams) or params is None:
         return PRESETS[vehicle] if params is None else params
@@ -81,10 +75,7 @@ def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
 def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
             integrator: str | None = None, timestep: float | None = None,
             tread_mass: float | None = None) -> sim_engine.EngineRun:
-    """Check the arguments, refuse a spring too stiff for the integrator (sim.stiffness), check
-    wheel and tyre, compile the model, sample the inputs. integrator and timestep default to
-    the scenario's; ``tread_mass`` [kg] (a sweep's, None: model.TREAD_MASS) is for the
-    stiffness check only."""
+    """Check the arguments, stiffness, wheel and tyre; compile the model; sample the inputs."""
     if not isinstance(scenario, scenarios.Scenario):
         raise QcError(f"scenario must be a Scenario (see scenarios.make), got {type(scenario).__name__}")
     if not isinstance(params, (QuarterCarParams, type(None))):
@@ -107,9 +98,7 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
 def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams | None = None,
         integrator: str | None = None, timestep: float | None = None, threads: int = 1,
         engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Run ``scenario`` in ``engine`` at ``precision`` (None: its default) and in its exact
-    reference, and compare them. ``threads``: at most 2 used, a twin that is not exact
-    (sim.twin) rolled out beside the run; the results do not depend on it."""
+    """``scenario`` in ``engine`` at ``precision`` and its exact reference, compared (threads: <= 2)."""
     threads = arguments.whole("threads", threads, lo=1)  # before any work
     engines.get(engine, precision)
     prepared = prepare(vehicle, scenario, params=params, integrator=integrator, timestep=timestep)
@@ -118,8 +107,7 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
 
 def execute(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *, threads: int = 1,
             engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Simulate and grade a run :func:`prepare` made (:func:`run`'s second half, for callers
-    of the run cache); a twin that is not exact is rolled out by the same engine, same batch."""
+    """:func:`run`'s second half; a twin that is not exact is rolled out by the same engine, same batch."""
     threads = arguments.whole("threads", threads, lo=1)
     impl, precision = engines.resolve(engine, precision)
     exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
@@ -139,9 +127,7 @@ def single_run_threads() -> int:
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
                  eng: sim_engine.EngineResult, twin: dict | None = None, twin_source: str | None = None,
                  engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Grade ``eng``, what ``engine`` at ``precision`` computed of ``prepared``. ``twin``: a
-    terrain run's twin displacements by name, computed by ``twin_source`` ('exact' or an
-    engine, default ``engine``); None: exact (sim.twin) or a MuJoCo C rollout."""
+    """Grade ``eng`` of ``prepared``; ``twin`` (by ``twin_source``): its twin's displacements, or None."""
     twin_source = twin_source or engine
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
@@ -189,10 +175,8 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engin
 
 
 def massless_gap(params: QuarterCarParams, eng: sim_engine.EngineResult, surface: np.ndarray) -> np.ndarray:
-    """(N,) height [m] of the engine's massless-tyre equivalent (the unloaded tyre's bottom,
-    from the wheel) above the enveloped road ``surface`` (N,), negative on it: the tread rings
-    after lift-off at ~178 Hz by 1-3 mm, but measured from the wheel it agrees with the
-    massless reference (the tread's gap less the tyre spring's compression)."""
+    """(N,) height [m] of the unloaded tyre's bottom, from the wheel, above the road ``surface`` (N,):
+    the tread rings after lift-off (~178 Hz, 1-3 mm); from the wheel it agrees with the reference."""
     static = (params.total_mass - model.TREAD_MASS) * GRAVITY / params.k_tyre
     return eng.tread_height - surface - (static - eng.channels["tyre_defl"])  # less the spring's compression
 
@@ -201,8 +185,7 @@ MAX_FEATURES = 50  # a profile with more corners than this is a rough road, not 
 
 
 def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tuple:
-    """Times the wheel centre passes a terrain corner (none on rough roads), named at the road's
-    own distances (``road_start`` shifts a road file's)."""
+    """Times the wheel centre passes a terrain corner (none on rough roads), at the road's distances."""
     shift = float(scenario.options.get("road_start", 0.0)) if scenario.name == "road" else 0.0
     inner = terrain.corners(scenario.profile)[0][1:-1]
     if inner.size > MAX_FEATURES:
@@ -212,13 +195,11 @@ def _feature_times(scenario: scenarios.Scenario, inputs: scenarios.Inputs) -> tu
 
 
 def provenance(vehicle: str, built: model.BuiltModel | None = None) -> dict:
-    """Versions, the shipped model file and, for a run, the hash of the model it simulated."""
-    out = {
-        "qc_mujoco": __version__, "mujoco": library.version(), "rerun_sdk": importlib.metadata.version("rerun-sdk"),
-        "numpy": np.__version__, "python": platform.python_version(),
-        "model_file": str(model.model_path(vehicle).name), "model_file_sha256": model.model_hash(vehicle),
-        "gravity": GRAVITY,
-    }
+    """Versions, the shipped model file and, for a run, the hash of the model simulated."""
+    out = {"qc_mujoco": __version__, "mujoco": library.version(),
+           "rerun_sdk": importlib.metadata.version("rerun-sdk"), "numpy": np.__version__,
+           "python": platform.python_version(), "model_file": str(model.model_path(vehicle).name),
+           "model_file_sha256": model.model_hash(vehicle), "gravity": GRAVITY}
     if built is not None:  # the compiled model simulated: --set m_wheel=60 hashes differently
         out["model_sha256"] = built.model_hash
         out["model_sha256_of"] = "the compiled model simulated (MJB bytes)"

@@ -1,7 +1,6 @@
-"""Rerun's arrays without pandas: ``pyarrow.array``'s first call asks pyarrow's pandas shim
-whether pandas is installed, which imports it (0.3-0.5 s, a third of a default ``qc-mujoco run``).
-While :func:`pandas_hidden` is in force the shim records pandas absent; the arrays are byte for
-byte the same. The shim keeps "absent" afterwards, so only the command line uses it (cli/run.py).
+"""Rerun's arrays without pandas: ``pyarrow.array``'s first call imports pandas (0.3-0.5 s, a third
+of a default ``qc-mujoco run``). Under :func:`pandas_hidden` pyarrow records pandas absent (and
+keeps it so: only the command line uses it); the arrays are byte for byte the same.
 """
 
 from __future__ import annotations
@@ -13,7 +12,7 @@ __all__ = ["pandas_hidden"]
 
 
 class _NoPandas:
-    """A meta path finder that refuses pandas (ModuleNotFoundError, as if not installed)."""
+    """A meta path finder that refuses pandas, as if not installed."""
 
     @staticmethod
     def find_spec(name, path=None, target=None):

@@ -42,7 +42,6 @@ TYRE_LOAD_SERIES = AIRBORNE_SERIES = (REFERENCE, ENGINE)
 
 
 def plot_path(channel: str) -> str:
-    """The entity of a channel's series: ``plots/<channel>``."""
     return f"{PLOTS}/{channel}"
 
 

@@ -1,6 +1,5 @@
 """The default layout: the 3D scene above the report on the left; on the right tabs of plot grids,
-engine vs reference and the errors. Each plot shows one entity ``plots/<channel>`` and those of
-its series it needs (SeriesLines' ``visible_series``); colours and widths are the entity's own."""
+engine vs reference and the errors, each plot one entity and those of its series it needs."""
 
 from __future__ import annotations
 
@@ -41,8 +40,7 @@ def blueprint(result) -> rrb.Blueprint:
                                  {REFERENCE: "reference", ENGINE: "engine"}))
     errors = [series_view(f"error {n} [{CHANNEL_UNITS[n]}]", plot_path(n), CHANNEL_SERIES,
                           {ERROR: "engine - reference"}) for n in names]
-    # From the front right, a little above the body, looking at the car where it starts;
-    # the camera then follows the body (the carriage frame has no extent to follow).
+    # From the front right, a little above, at the car where it starts; then following the body.
     x0 = float(result.engine.carriage_x[0])
     scene = rrb.Spatial3DView(
         origin=WORLD, name="quarter car", line_grid=rrb.LineGrid3D(visible=False),

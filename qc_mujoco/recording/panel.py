@@ -1,5 +1,5 @@
-"""The report panel of a recording (markdown): ``qc-mujoco run``'s report in a code block, then
-tables from summary.to_dict. Wall-clock figures are left out: identical runs, identical files."""
+"""A recording's report panel (markdown): ``qc-mujoco run``'s report, then tables from
+summary.to_dict, without wall-clock figures (identical runs, identical files)."""
 
 from __future__ import annotations
 

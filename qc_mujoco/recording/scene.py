@@ -1,7 +1,6 @@
-"""The 3D scene of a recording (z up, metres, the MJCF's layout): terrain or the moving road
-plate; carriage, seat, body, hub and tyre; springs as zig-zags following the bodies; the road's
-force as an arrow from the contact point; "AIRBORNE" (a red tyre) and "REFERENCE AIRBORNE"
-labels during flights. Shapes are static; their motion goes in as columns at :func:`scene_rows`.
+"""The 3D scene of a recording (z up, metres, the MJCF's layout): terrain or the road plate; the
+car, its springs as zig-zags, the road's force as an arrow, "AIRBORNE" (a red tyre) and "REFERENCE
+AIRBORNE" labels during flights. Shapes are static; their motion columns at :func:`scene_rows`.
 """
 
 from __future__ import annotations
@@ -23,8 +22,7 @@ __all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
 
 def scene_rows(result) -> np.ndarray:
-    """Sorted sample indices: thinned to SCENE_RATE_HZ, plus where the tread's contact or the
-    graded flight state changes, and the last."""
+    """Sample indices at SCENE_RATE_HZ, where the contact or the flight state changes, and the last."""
     n = result.t.size
     stride = max(1, int(round(1.0 / (SCENE_RATE_HZ * result.timestep))))
     switches = [changes(np.asarray(result.engine.in_contact, dtype=bool)), changes(on_road(result))]
@@ -130,9 +128,7 @@ def _log_label(rec, path, color, at, label, t, rows, air) -> None:
 
 
 def _contact(result, rows, tyre_z):
-    """At ``rows`` (n,), tyre centres ``tyre_z`` (n,): the contact point in the carriage frame at
-    y = CONTACT_Y (n, 3), the road's upward force [N] (n,) and whether they touch (n,). Terrain:
-    the profile point nearest the tread centre; kinematic: the road, the tyre spring's force."""
+    """Contact point (n, 3) in the carriage frame, the road's upward force [N] (n,), whether touching."""
     eng, p = result.engine, result.params
     n = rows.size
     contact = np.zeros((n, 3))
@@ -149,8 +145,7 @@ def _contact(result, rows, tyre_z):
 
 
 def nearest_on_profile(profile, qx: np.ndarray, qz: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """The points (x, z) of the polyline nearest (qx, qz), each (n,), among the segments within
-    ``reach`` [m] of qx (a tyre of radius R touches within R: the work stays small)."""
+    """The points (x, z) of the polyline nearest (qx, qz) (n,), of segments within ``reach`` [m]."""
     x, z = profile.x, profile.z
     last_seg = x.size - 2
     first = np.clip(np.searchsorted(x, qx - reach, side="left") - 1, 0, last_seg)
@@ -172,8 +167,7 @@ def nearest_on_profile(profile, qx: np.ndarray, qz: np.ndarray, reach: float) ->
 
 
 def zigzag(coils: int, width: float) -> np.ndarray:
-    """A spring's centre line (k, 3) from (0, 0, 0) to (0, 0, 1): straight ends, ``coils``
-    zig-zags of half width ``width`` across x."""
+    """A spring's centre line (k, 3) from (0, 0, 0) to (0, 0, 1), ``coils`` zig-zags ``width`` wide."""
     k = 2 * coils
     z = np.concatenate([[0.0, 0.1], 0.1 + 0.8 * (np.arange(k) + 0.5) / k, [0.9, 1.0]])
     x = np.concatenate([[0.0, 0.0], width * np.where(np.arange(k) % 2, -1.0, 1.0), [0.0, 0.0]])
@@ -181,7 +175,6 @@ def zigzag(coils: int, width: float) -> np.ndarray:
 
 
 def _log_terrain(rec, profile) -> None:
-    """The profile as a solid across y (top, front and back faces) and its front edge line."""
     x, z = profile.x, profile.z
     w = TERRAIN_WIDTH / 2
     bottom = float(z.min()) - TERRAIN_DEPTH

@@ -1,9 +1,7 @@
-"""The time series of a recording, one entity per channel: ``plots/<channel>`` holds float64
-``Scalars``, instances ``reference``, ``engine``, ``error`` (engine - reference), named and styled
-by a static ``SeriesLines`` so that Rerun's default views plot them; ``plots/road_input``
-``road`` and ``tread`` [m]; terrain runs' ``plots/tyre_load`` [N]; ``plots/airborne`` (1 while
-airborne, as steps). Row k is sample k on ``sim_time``. Measured on a 10 s pothole at 1 kHz:
-4.8 MB; one entity per series took 8.4 MB (Rerun adds ~14 bytes per row per entity).
+"""A recording's time series: ``plots/<channel>`` float64 ``Scalars``, instances ``reference``,
+``engine``, ``error`` (styled by a static ``SeriesLines``); ``plots/road_input`` ``road`` and ``tread``
+[m]; ``plots/tyre_load`` [N]; ``plots/airborne`` (1 while airborne). Row k is sample k on ``sim_time``.
+A 10 s pothole at 1 kHz: 4.8 MB; one entity per series took 8.4 MB (~14 bytes per row per entity).
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ def channels(result) -> list[str]:
 
 
 def series_columns(result) -> dict[str, dict[str, np.ndarray]]:
-    """{entity path: {series: (N,) float64}}, in the order logged and instance order."""
+    """{entity path: {series: (N,) float64}}, in the order logged."""
     eng, ref = result.engine.channels, result.reference
     out = {}
     for name in channels(result):
@@ -52,8 +50,7 @@ def indexes(t: np.ndarray, steps: np.ndarray | None = None) -> list[rr.TimeColum
 
 
 def _send(rec, path: str, idx, series: dict[str, np.ndarray], **style) -> None:
-    """``series`` (each (n,) float64) as the instances of Scalars rows at ``idx``, named and styled
-    by a static SeriesLines (``style``: more of its arguments)."""
+    """``series`` (each (n,)) as Scalars instances at ``idx``, named and styled by SeriesLines."""
     lines = rr.SeriesLines(names=list(series), colors=[SERIES_STYLE[n][0] for n in series],
                            widths=[SERIES_STYLE[n][1] for n in series], **style)
     rec.log(path, lines, static=True, strict=True)
@@ -62,7 +59,6 @@ def _send(rec, path: str, idx, series: dict[str, np.ndarray], **style) -> None:
 
 
 def log_series(rec, result) -> None:
-    """Log every series of :func:`series_columns`, then ``plots/airborne``."""
     idx = indexes(result.t)  # sim_time only: a row per sample, so the row is the step
     for path, series in series_columns(result).items():
         _send(rec, path, idx, series)
@@ -95,14 +91,12 @@ def changes(state: np.ndarray, *, first: bool = False) -> np.ndarray:
 
 
 def on_road(result) -> np.ndarray:
-    """(N,) bool: the engine's tyre on the road as graded (RunResult.gap <= 0), not the ringing
-    tread's contact flag; the plot and the 3D label follow it."""
+    """(N,) bool: the engine's tyre on the road as graded (gap <= 0), not the ringing tread's flag."""
     return np.asarray(result.gap) <= 0.0
 
 
 def airborne_steps(result):
-    """``plots/airborne`` as (times [s] (m,), sample rows (m,), {series: (m,)}), or None where
-    neither side flies: rows at the first and last samples and where either side lands or leaves."""
+    """``plots/airborne``: (times [s], sample rows, {series: values}), each (m,), or None (no flight)."""
     flights = reference_flights(result)
     touching = on_road(result)
     if flights is None or (not flights and touching.all()):

@@ -1,6 +1,5 @@
-"""What a recording holds, logged in one sequence for a file and a viewer, under an id hashed from
-its content. Nothing depends on when it was written (static ``log`` calls, no default
-properties, no wall-clock numbers): ``rerun rrd compare`` finds two identical runs' files equal."""
+"""A recording, logged in one sequence for a file and a viewer, under an id hashed from its
+content. Nothing depends on when it was written: ``rerun rrd compare`` finds two runs' equal."""
 
 from __future__ import annotations
 
@@ -21,14 +20,11 @@ __all__ = ["log_run", "new_stream", "recording_id"]
 
 
 def recording_id(result) -> str:
-    """A UUID hashed from the run's configuration, provenance and every recorded series: the
-    same run gives the same id, a different result another (a viewer keeps them apart)."""
-    config = {
-        "vehicle": result.vehicle, "integrator": result.integrator, "timestep": result.timestep,
-        "scenario": [result.scenario.name, result.scenario.kind, result.scenario.duration, result.scenario.options,
-                     result.scenario.representation],
-        "params": result.params.to_dict(), "provenance": result.provenance,
-    }
+    """A UUID hashed from the run's configuration, provenance and every recorded series."""
+    config = {"vehicle": result.vehicle, "integrator": result.integrator, "timestep": result.timestep,
+              "scenario": [result.scenario.name, result.scenario.kind, result.scenario.duration,
+                           result.scenario.options, result.scenario.representation],
+              "params": result.params.to_dict(), "provenance": result.provenance}
     digest = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
     for path, fields in series_columns(result).items():
         for field, values in fields.items():
@@ -38,15 +34,13 @@ def recording_id(result) -> str:
 
 
 def new_stream(result) -> rr.RecordingStream:
-    """A recording stream for ``result``, id from its content. No default properties (they carry
-    the start time); batcher NEVER: a chunk per log call in program order (else merged by timing)."""
+    """A stream: no default properties (the start time); batcher NEVER: chunks in program order."""
     return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(result), send_properties=False,
                               batcher_config=rr.ChunkBatcherConfig.NEVER())
 
 
 def log_run(rec: rr.RecordingStream, result) -> None:
-    """Log the whole run; the blueprint last (a view made before the car exists would start its
-    camera, which follows the body, from the wrong place)."""
+    """Log the run; the blueprint last (a view made before the car exists starts its camera wrong)."""
     rec.send_recording_name(f"{result.vehicle} {result.scenario.name}")
     rec.send_property("run", rr.AnyValues(vehicle=result.vehicle, scenario=result.scenario.name,
                                           integrator=result.integrator, timestep=result.timestep,

@@ -18,7 +18,7 @@ __all__ = ["check_recording", "check_viewer", "no_display_reason", "spawn", "vie
 
 
 def no_display_reason(environ=None, platform: str | None = None) -> str | None:
-    """Why no viewer window can open here, or None (on Linux one needs DISPLAY or WAYLAND_DISPLAY)."""
+    """Why no viewer window can open here (on Linux: no DISPLAY or WAYLAND_DISPLAY), or None."""
     environ = os.environ if environ is None else environ
     platform = sys.platform if platform is None else platform
     if platform.startswith("linux") and not (environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")):
@@ -27,7 +27,6 @@ def no_display_reason(environ=None, platform: str | None = None) -> str | None:
 
 
 def check_viewer(environ=None, platform: str | None = None) -> None:
-    """Raise QcError, before any work, where no viewer can start (no display)."""
     reason = no_display_reason(environ, platform)
     if reason:
         raise QcError(f"cannot start a viewer: {reason}; save the run with --rrd PATH and open it with "
@@ -46,7 +45,7 @@ def viewer_executable() -> str | None:
 
 
 def spawn(result, *, port: int = 9876) -> None:
-    """Stream the run to a viewer on ``port``, starting the wheel's own unless one is running."""
+    """Stream the run to a viewer on ``port``, starting the wheel's own unless one runs."""
     check_viewer()
     rec = new_stream(result)
     # rr.spawn alone would search PATH for `rerun`, missing it outside an activated venv.
@@ -59,8 +58,7 @@ def spawn(result, *, port: int = 9876) -> None:
 
 
 def check_recording(path: Path) -> None:
-    """QcError unless ``path`` is a readable recording holding a recording store; a FIFO (which
-    Rerun's reader would wait on forever), a folder or a device is refused first."""
+    """QcError unless ``path`` is a readable recording (a FIFO, folder or device refused first)."""
     files.input_size(path, what="recording")
     try:
         with warnings.catch_warnings():

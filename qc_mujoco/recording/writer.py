@@ -1,8 +1,6 @@
-"""Recording files: where they go, checked before any work, written atomically.
-
-Rerun encodes the recording into memory (~6 MB per 10,000 samples) and files.atomic_file writes
-it: Rerun's own file sink blocked on a full disk, unkillable by Ctrl-C. A failed or interrupted
-write discards what the stream holds (else Rerun warns "Dropping data in BinaryStreamStorage").
+"""Recording files, checked before any work, written atomically: Rerun encodes into memory (~6 MB
+per 10,000 samples), files.atomic_file writes it (Rerun's file sink blocked on a full disk,
+unkillable by Ctrl-C). A failed write discards what the stream holds (else Rerun warns).
 """
 
 from __future__ import annotations
@@ -21,23 +19,20 @@ FLUSH_TIMEOUT_S = 600.0
 
 
 def default_path(result, out_dir: str | os.PathLike = DEFAULT_OUT_DIR, *, now: float | None = None) -> Path:
-    """``out_dir/<vehicle>_<scenario>_<YYYYmmdd-HHMMSS>.rrd`` at local time ``now`` (default: now);
-    :func:`save` writes ``..._<stamp>-2.rrd``, ``-3``, ... where the name is taken."""
+    """``out_dir/<vehicle>_<scenario>_<YYYYmmdd-HHMMSS>.rrd`` at local time ``now`` (default: now)."""
     stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
     return Path(out_dir) / f"{result.vehicle}_{result.scenario.name}_{stamp}.rrd"
 
 
 def check_destination(path: str | os.PathLike | None, *, out_dir: str | os.PathLike = DEFAULT_OUT_DIR) -> Path:
-    """Before any work: ``path`` (nothing there but a regular file; its folder made), or for None
-    that files can be made in ``out_dir``."""
+    """Before any work: ``path`` (a regular file or nothing), or for None that ``out_dir`` takes files."""
     if path is not None:
         return files.check_file_target(path, what="recording")
     return files.probe_folder(out_dir, what=f"recordings to {str(out_dir)!r}")
 
 
 def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.PathLike = DEFAULT_OUT_DIR) -> Path:
-    """Write the run to the ``.rrd`` file ``path`` (None: a new :func:`default_path` in ``out_dir``,
-    never one that exists) atomically; returns the path written."""
+    """Write the run to ``path`` (None: a new :func:`default_path`, -2, -3, ... if taken) atomically."""
     target = check_destination(path, out_dir=out_dir)  # the file; for None the folder, then a new name in it
     target = target if path is not None else default_path(result, out_dir)
     from qc_mujoco.recording.stream import log_run, new_stream  # Rerun: only once a file is written

@@ -1,5 +1,5 @@
 """The :class:`Scenario`, its sampled :class:`Inputs`, a registry entry :class:`Builder` and the
-limits the checks apply. Imports no scenario module, so ``scenarios`` and ``road`` build on it."""
+limits the checks apply (no scenario module imported: ``scenarios`` and ``road`` build on it)."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ RADIUS_MAX = 0.5  # m, the largest wheel radius the road extents allow for (scen
 
 
 def check_timestep(timestep) -> float:
-    """``timestep`` [s] as a float: a real number, finite, in (0, 0.1] (as the model's own check)."""
+    """``timestep`` [s] as a float in (0, 0.1]."""
     dt = arguments.real("timestep", timestep, "s")
     if not (math.isfinite(dt) and 0 < dt <= 0.1):
         raise QcError(f"timestep must be a finite number in (0, 0.1] s, got {dt}")
@@ -55,9 +55,7 @@ KINEMATIC_ROADS: dict[str, Callable[[dict, np.ndarray], np.ndarray]] = {
 
 @dataclass(frozen=True)
 class Scenario:
-    """One scenario, defaults filled in: ``kind`` 'kinematic', 'force' or 'terrain'; ``duration``
-    [s]; ``options`` in SI units; ``tolerance`` the NRMSE bound; for terrain ``speed`` [m/s],
-    ``profile``, ``representation`` and ``feature_start`` [m]; default ``timestep`` [s], ``integrator``."""
+    """One scenario, defaults filled in: ``kind`` 'kinematic', 'force' or 'terrain'; options in SI."""
 
     name: str
     kind: str
@@ -72,18 +70,16 @@ class Scenario:
     integrator: str = "RK4"
 
     @property
-    def kinematic(self) -> bool:
-        """True when the MuJoCo model uses the kinematic road (no tread, no contact)."""
+    def kinematic(self) -> bool:  # the MuJoCo model on the kinematic road (no tread, no contact)
         return self.kind != "terrain"
 
     @property
     def hold(self) -> str:
-        """The road input's hold: the mocap road is constant over each step ('zoh'); terrain is
-        sampled finely enough to be linear between samples ('foh')."""
+        """The road input's hold: the mocap road 'zoh', terrain 'foh'."""
         return "foh" if self.kind == "terrain" else "zoh"
 
     def steps(self, timestep: float) -> int:
-        """N = round(duration / timestep), checked: 2 <= N <= MAX_STEPS."""
+        """N = round(duration / timestep), 2 <= N <= MAX_STEPS."""
         timestep = check_timestep(timestep)
         n = int(round(self.duration / timestep))
         if n < 2:
@@ -94,7 +90,6 @@ class Scenario:
         return n
 
     def time_grid(self, timestep: float) -> np.ndarray:
-        """0, dt, ..., N dt (N + 1,) [s]."""
         return np.arange(self.steps(timestep) + 1) * timestep
 
     def start_x(self, radius: float) -> float:
@@ -102,8 +97,7 @@ class Scenario:
         return self.feature_start - max(LEAD_S * self.speed, radius + 0.1)
 
     def inputs(self, t: np.ndarray, radius: float) -> Inputs:
-        """The inputs on ``t`` for a wheel of ``radius`` [m]: the road under the tyre spring,
-        a force held on its target, or the terrain's rolling-wheel input at the tread centre."""
+        """The inputs on ``t`` for a wheel of ``radius`` [m] (terrain: at the tread centre)."""
         n, o = t.size, self.options
         if self.kind == "terrain":
             x = self.start_x(radius) + self.speed * t
@@ -115,8 +109,7 @@ class Scenario:
 
 @dataclass(frozen=True)
 class Inputs:
-    """Time (N,) [s], road displacement (N,) [m], forces {target: (N,) [N]}, nominal
-    tread-centre position along the road (N,) [m] (nan without terrain)."""
+    """t (N,) [s], road (N,) [m], forces {target: (N,) [N]}, x the tread centre (N,) [m] (or nan)."""
 
     t: np.ndarray
     road: np.ndarray
@@ -126,8 +119,7 @@ class Inputs:
 
 @dataclass(frozen=True)
 class Builder:
-    """A registry entry: ``options`` the keywords of scenarios.make it takes besides duration and
-    tolerance (checked already, None for the default); ``check_wheel(scenario, radius [m])``."""
+    """A registry entry: ``options`` the make() keywords it takes (checked; None: the default)."""
 
     name: str
     options: tuple

@@ -1,13 +1,10 @@
 """The default engine setting of each scenario: the cheapest setting measured to stay right.
 
-Chosen by ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to
-31.25 us graded against the exact contact reference on 99 terrain cells (ICE and EV; potholes,
-bumps, ISO 8608 classes A-E, a road file), each rule fitted on half its family's cells and
-checked on the other half (the bump's on all 24). Worst displacement NRMSE 0.81% (target: half
-the 2% tolerance), no flight missed, MuJoCo at 0.33x the cost of RK4 at 0.25 ms / 0.2 ms. Euler:
-over a feature the error is the contact's, second order in the step for every integrator; RK4
-is no more accurate there and costs about 3.5x per step.
-
+By ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to 31.25 us
+on 99 terrain cells (ICE, EV; potholes, bumps, ISO 8608 A-E, a road file), each rule fitted on half
+its family's cells, checked on the rest (the bump's on all 24). Worst displacement NRMSE 0.81%,
+no flight missed, 0.33x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
+the contact's, second order for every integrator; RK4 is no better there and 3.5x the cost.
 dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height the
 wheel follows [m], T the time to cross the feature (or a sampled road's spacing) [s], v the
 speed. Kinematic and force scenarios keep RK4 at their own step (RK4's fourth order pays there).
@@ -36,27 +33,23 @@ STEP_RULES = {
 }
 
 
-def feature_height_and_transit(scenario: Scenario) -> tuple[float, float]:
-    """(h [m], T [s]) of a terrain scenario: for a narrow pothole how far a wheel of RADIUS_MAX sinks
-    (the smallest sink and step); for a sampled road the std of its height and its spacing / v."""
+def with_default_setting(scenario: Scenario) -> Scenario:
+    """``scenario`` with the rule's integrator and timestep [s] (3 digits). h: for a narrow pothole
+    how far a wheel of RADIUS_MAX sinks; for a sampled road the std of its height."""
+    if scenario.kind != "terrain":
+        return dataclasses.replace(scenario, integrator=KINEMATIC_INTEGRATOR)
+    k, a, b, c, lo, hi = STEP_RULES[scenario.name if scenario.name in ("pothole", "bump") else "sampled"]
     o, v = scenario.options, scenario.speed
     if scenario.name == "pothole":
         half = o["length"] / 2
         sink = RADIUS_MAX - math.sqrt(RADIUS_MAX ** 2 - half ** 2) if half < RADIUS_MAX else RADIUS_MAX
-        return min(o["depth"], sink), o["length"] / v
-    if scenario.name == "bump":
-        return o["height"], o["length"] / v
-    x, z = np.asarray(scenario.profile.x), np.asarray(scenario.profile.z)
-    dx = np.diff(x)
-    return float(np.std(z[x >= scenario.feature_start])), float(np.median(dx[dx > 0])) / v
-
-
-def with_default_setting(scenario: Scenario) -> Scenario:
-    """``scenario`` with the integrator and timestep [s] of the rule above (3 significant digits)."""
-    if scenario.kind != "terrain":
-        return dataclasses.replace(scenario, integrator=KINEMATIC_INTEGRATOR)
-    k, a, b, c, lo, hi = STEP_RULES[scenario.name if scenario.name in ("pothole", "bump") else "sampled"]
-    h, t = feature_height_and_transit(scenario)
+        h, t = min(o["depth"], sink), o["length"] / v
+    elif scenario.name == "bump":
+        h, t = o["height"], o["length"] / v
+    else:
+        x, z = np.asarray(scenario.profile.x), np.asarray(scenario.profile.z)
+        dx = np.diff(x)
+        h, t = float(np.std(z[x >= scenario.feature_start])), float(np.median(dx[dx > 0])) / v
     dt = k * (max(h, 1e-6) / H_REF) ** a * (t / T_REF) ** b * (scenario.speed / V_REF) ** -c
     dt = float(f"{min(max(dt, lo), hi):.3g}")
     return dataclasses.replace(scenario, integrator=TERRAIN_INTEGRATOR, timestep=dt)

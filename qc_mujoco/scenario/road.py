@@ -1,9 +1,6 @@
-"""The ``road`` scenario: the quarter car over a road profile from a file (scenario.roadfile).
-
-The car starts on a flat lead-in at the first sample's height and by default drives to the
-file's end. The geometry is moved so that the file starts at x = 0 (full float precision near
-the origin); the file's first distance (a chainage of 730 m, 12 km) is the option
-``road_start``, so that messages give distances as in the file.
+"""The ``road`` scenario: the car over a road file (scenario.roadfile) from a flat lead-in, by
+default to its end. The file is moved to start at x = 0 (full float precision); its first distance
+(a chainage: 730 m, 12 km) is the option ``road_start``, so that messages give the file's distances.
 """
 
 from __future__ import annotations
@@ -29,8 +26,7 @@ END_MARGIN_M = 0.01  # m of profile left past the wheel at the end of a default-
 
 
 def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=None, representation=None) -> Scenario:
-    """The road scenario over the file ``road`` (``road_offset`` [m] for OpenCRG); ``tolerance``
-    and ``representation`` are checked already. Profile distance d is d + road_start in the file."""
+    """The road scenario over the file ``road`` (``road_offset`` [m] for OpenCRG)."""
     if road is None:
         raise QcError("scenario 'road' needs a road file: --road FILE (.csv: distance [m], height [m]; or .crg)")
     road = roadfile.load(road, offset=road_offset)
@@ -69,8 +65,7 @@ def make(*, road=None, road_offset=None, speed=None, duration=None, tolerance=No
 
 
 def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: float) -> None:
-    """Refuse, before allocating them, more terrain samples (the file's and a uniform lead-in's)
-    than the --max-memory budget holds."""
+    """Refuse, before allocating them, more terrain samples than the --max-memory budget holds."""
     n = profile.x.size
     extra = math.ceil(lead / (profile.x[1] - profile.x[0])) if profile.uniform else 1
     need = resources.ROAD_BYTES_PER_SAMPLE * (n + extra)
@@ -84,7 +79,7 @@ def _check_samples(road: roadfile.RoadFile, profile: terrain.Profile, lead: floa
 
 
 def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
-    """The profile after ``lead`` [m] of flat road at z = 0 (on its own grid where uniform)."""
+    """The profile after ``lead`` [m] of flat road at z = 0 (on its grid where uniform)."""
     x, z = profile.x, profile.z
     if profile.uniform:
         dx = x[1] - x[0]
@@ -95,8 +90,7 @@ def _with_lead_in(profile: terrain.Profile, lead: float) -> terrain.Profile:
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """For a wheel of ``radius`` [m]: the profile covers the run, and has no wall the tread cannot
-    climb (contact normal over MAX_CONTACT_ANGLE_DEG from vertical)."""
+    """The profile covers the run, with no wall steeper than MAX_CONTACT_ANGLE_DEG for ``radius`` [m]."""
     path = scenario.options["road"]
     start_in_file = scenario.options.get("road_start", 0.0)  # file distance = profile x + this
     start = scenario.start_x(radius)

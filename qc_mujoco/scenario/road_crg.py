@@ -1,9 +1,7 @@
-"""OpenCRG road files (KRBI, KDBI, LRFI, LDFI) read into a long section by ASAM's C API
-(``pycrg``): ``offset`` metres left of the reference line, at the file's u increment, modifiers
-applied. Refused in one line before the C library allocates for it: a header that cannot
-describe a road; data not covering what the header declares (END_U = 1e9 over 22 m); a hole
-(NaN) on the long section driven (read before the NaN modifier fills it); anything the library
-refuses, in its own words. What the C code prints to stderr is captured, never shown raw.
+"""OpenCRG files (KRBI, KDBI, LRFI, LDFI) read by ``pycrg`` into the long section ``offset`` m left
+of the reference line, modifiers applied. Refused before the C library allocates: a header that
+cannot describe a road; data not covering what it declares (END_U = 1e9 over 22 m); a hole (NaN)
+on the section driven (before the NaN modifier fills it); what the library refuses, in its words.
 """
 
 from __future__ import annotations
@@ -24,8 +22,7 @@ __all__ = ["load"]
 
 
 def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float, float]:
-    """(profile, offset, start height [m]) of the long section ``offset`` [m] left of the
-    reference line of ``name`` (``size`` bytes), u as in the file, heights from the first sample."""
+    """(profile, offset, start height [m]) of the long section ``offset`` [m] left of the reference line."""
     import pycrg
 
     try:
@@ -70,8 +67,7 @@ def load(name: str, offset: float, *, size: int) -> tuple[terrain.Profile, float
 
 
 def _call(name: str, fn):
-    """(fn(), the lines OpenCRG said meanwhile); its refusal a QcError in its own words (said
-    once the C library's own lines are in)."""
+    """(fn(), the lines OpenCRG said meanwhile); its refusal a QcError in its own words."""
     import pycrg
 
     failure = None
@@ -93,8 +89,7 @@ def _number(road: dict, key: str) -> float | None:
 
 
 def _check_header(name: str, size: int) -> tuple[float, float, float] | None:
-    """(start_u, end_u, increment) [m] as the header declares them (None where it leaves them to
-    the data), checked before the C library allocates for the data."""
+    """(start_u, end_u, increment) [m] as the header declares them (None: left to the data)."""
     from pycrg.header import read_header
 
     try:
@@ -136,8 +131,7 @@ def _check_held(name, declared, u0, u1, du, noise, size) -> None:
 
 
 def _check_holes(name: str, grid, offset: float) -> None:
-    """QcError at the first NaN on the long sections (one, or two) the height at ``offset`` [m]
-    is interpolated from."""
+    """QcError at the first NaN on the long sections the height at ``offset`` [m] comes from."""
     v, z = np.asarray(grid.v), np.asarray(grid.z)
     j = int(np.clip(np.searchsorted(v, offset, side="right") - 1, 0, v.size - 1))
     columns = [j]
@@ -159,8 +153,7 @@ def _check_holes(name: str, grid, offset: float) -> None:
 
 @contextlib.contextmanager
 def _quiet():
-    """The lines OpenCRG says while active: pycrg's messages and what its C code prints to file
-    descriptor 2 (into a temporary file)."""
+    """The lines OpenCRG says while active: pycrg's messages and what its C code prints to fd 2."""
     import pycrg
 
     lines: list[str] = []
@@ -186,7 +179,7 @@ def _quiet():
 
 
 def _crg_reason(exc, noise=()) -> str:
-    """The C API's own message, first line, without its 'crgLoaderAddFile:'-style prefix."""
+    """The C API's message, first line, without its 'crgLoaderAddFile:'-style prefix."""
     messages = [str(m[1] if isinstance(m, tuple) else m).strip() for m in getattr(exc, "messages", ()) or ()]
     messages += [str(m).strip() for m in noise]
     messages = [m for m in messages if m and "released data set" not in m]

@@ -1,8 +1,6 @@
-"""Measured road profiles from files read into a terrain.Profile: CSV (distance [m] and height
-[m] separated by a comma, semicolon, tab or spaces, an optional header line, '#' comments; a
-repeated distance is a vertical step) or OpenCRG (``.crg``: scenario.road_crg). Distances stay
-as in the file; heights are relative to the first sample. Every problem is a one-line QcError
-naming the file and, where it applies, the line.
+"""Road files read into a terrain.Profile, heights relative to the first sample: CSV (distance [m],
+height [m], separated by a comma, semicolon, tab or spaces; a header, '#' comments; a repeated
+distance is a vertical step) or OpenCRG (scenario.road_crg). A problem is a QcError naming the line.
 """
 
 from __future__ import annotations
@@ -30,8 +28,7 @@ _SPLIT = re.compile(r"\s*[,;\t]\s*|\s+")
 
 @dataclass(frozen=True)
 class RoadFile:
-    """``profile`` as in the file (u for OpenCRG) [m]; ``format`` 'csv' or 'crg'; ``offset`` [m]
-    left of the reference line (0 for CSV); ``start_height`` the first height as stated [m]."""
+    """``profile`` as in the file [m]; ``offset`` [m] left of the reference line (0 for CSV)."""
 
     profile: terrain.Profile
     path: str
@@ -45,14 +42,12 @@ class RoadFile:
         return hi - lo
 
     @property
-    def start(self) -> float:
-        """The file's first distance [m] (its chainage at the first sample)."""
+    def start(self) -> float:  # the file's first distance [m]
         return self.profile.x_range[0]
 
 
 def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
-    """The road in ``path`` (OpenCRG for a ``.crg`` name or a first byte '$', else CSV); ``offset``
-    [m] for OpenCRG only. Only a regular file is read, its size checked first."""
+    """The road in ``path``: OpenCRG for ``.crg`` or a first byte '$' (``offset`` [m]), else CSV."""
     name = os.fspath(path)
     if name == "":
         raise QcError("the road file name is empty; give a .csv or .crg file")
@@ -60,9 +55,7 @@ def load(path: str | os.PathLike, *, offset: float | None = None) -> RoadFile:
     if size == 0:
         raise QcError(f"{WHAT} {name!r} is empty; expected {CSV_EXPECTED}, or an OpenCRG (.crg) file")
     check_road_memory(name, file_bytes=size)
-    head = files.read_input(name, what=WHAT, size=1)
-    fmt = "crg" if name.lower().endswith(".crg") or head.startswith(b"$") else "csv"
-    if fmt == "csv":
+    if not (name.lower().endswith(".crg") or files.read_input(name, what=WHAT, size=1).startswith(b"$")):
         if offset not in (None, 0, 0.0):
             raise QcError(f"--road-offset applies to OpenCRG (.crg) files only; {name!r} is a CSV profile")
         return _load_csv(name, size)
@@ -99,8 +92,7 @@ MAX_LINE_BYTES = 4096  # no line of two numbers (or a header, or a comment) is l
 
 
 def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Both columns by NumPy's C reader, for a file with comment and header lines first, one
-    separator, every value finite and in order; else (None, None)."""
+    """Both columns by NumPy's C reader for a well-formed file, else (None, None)."""
     try:
         head = data[:HEAD_BYTES].decode("utf-8").splitlines()
     except UnicodeDecodeError:
@@ -137,7 +129,7 @@ def _parse_fast(data: bytes) -> tuple[np.ndarray | None, np.ndarray | None]:
 
 
 def _parse_checked(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """Line by line, without holding Python lists: the first problem is a QcError naming its line."""
+    """Line by line, without Python lists: the first problem a QcError naming its line."""
     def rows():
         previous = None  # (distance, line number)
         first = True

@@ -1,9 +1,8 @@
-"""Scenario definitions: :func:`make` builds a Scenario by name through the registry
-:data:`BUILDERS`, checking every value. Kinematic roads (``road_step``, ``sine``, ``chirp``: a
-mocap road under the tyre spring, no contact, any error is the integrator's); ``force_step`` on
-the seat, body or wheel; terrain (``pothole``, ``bump``, ``iso_road``, ``road``: the tread driven
-over MuJoCo geometry, the reference given the same geometry's rolling-wheel input). What cannot
-be graded is refused before any work (:func:`check_wheel`, :func:`check_tyre`, signal floors).
+"""Scenarios by name (:func:`make`, through the registry :data:`BUILDERS`), every value checked:
+kinematic roads (``road_step``, ``sine``, ``chirp``: a mocap road under the tyre spring, any error
+the integrator's); ``force_step``; terrain (``pothole``, ``bump``, ``iso_road``, ``road``: the tread
+over MuJoCo geometry, the reference on its rolling-wheel input). What cannot be graded is refused
+before any work (:func:`check_wheel`, :func:`check_tyre`, signal floors).
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ import numpy as np
 from qc_mujoco import arguments
 from qc_mujoco.arguments import number
 from qc_mujoco.scenario import defaults, road as road_scenario, terrain
-from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.errors import QcError
 from qc_mujoco.scenario.base import (  # noqa: F401 - Inputs, MAX_STEPS: re-exported
     LEAD_S, MAX_DURATION_S, MAX_STEPS, RADIUS_MAX, SIGNAL_FLOOR_M, SIGNAL_FLOOR_N, TOLERANCE_KINEMATIC,
     TOLERANCE_TERRAIN, Builder, Inputs, Scenario)
@@ -28,8 +27,7 @@ REPRESENTATIONS = ("boxes", "heightfield")
 
 
 def check_wheel(scenario: Scenario, radius: float) -> None:
-    """Refuse what a wheel of ``radius`` [m] cannot take: a kinematic road moving more than half
-    the radius (the tyre spring, as long as it, nears turning over), and Builder.check_wheel."""
+    """Refuse a kinematic road over half the ``radius`` [m] (the tyre nears turning over); Builder's."""
     o, limit = scenario.options, 0.5 * radius
     for key in ("height", "amplitude"):
         if scenario.kind == "kinematic" and key in o and abs(o[key]) > limit:
@@ -48,12 +46,10 @@ def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
 
 
 def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
-    """Refuse a run whose tyre the linear reference (at ``timestep`` [s]) compresses beyond the
-    wheel radius: the tendon's force turns round there (``--target wheel --force=-4e4``: 276%)."""
+    """Refuse a tyre compressed beyond the wheel radius: its force turns round (``--force=-4e4``: 276%)."""
     import linear_ref
 
-    dt = scenario.timestep if timestep is None else timestep
-    t = scenario.time_grid(dt)
+    t = scenario.time_grid(scenario.timestep if timestep is None else timestep)
     inputs = scenario.inputs(t, params.wheel_radius)
     ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
     extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]
@@ -71,12 +67,9 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
          seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
-    """Build scenario ``name`` with its defaults; options that do not apply must be None. Numbers
-    real (never bool or str), ``seed`` whole, ``road`` a path; else a QcError naming it."""
+    """Scenario ``name`` with its defaults, every option checked (those that do not apply: None)."""
+    given = {k: v for k, v in locals().items() if k not in ("name", "duration", "tolerance")}
     name = arguments.name("scenario", name, SCENARIOS)
-    given = dict(speed=speed, depth=depth, length=length, height=height, target=target, force=force,
-                 frequency=frequency, ramp=ramp, representation=representation, road_class=road_class, seed=seed,
-                 road=road, road_offset=road_offset)
     allowed = BUILDERS[name].options
     unused = [k for k, v in given.items() if v is not None and k not in allowed]
     if unused:
@@ -141,8 +134,7 @@ def _bump(*, speed, height, length, representation, duration, tolerance) -> Scen
 
 
 def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scenario:
-    """A terrain feature ``feature`` [m] long at ``v`` [m/s]; ``profile(x_min=, x_max=)`` its road,
-    from well before the start to well past where the wheel gets to."""
+    """A terrain feature ``feature`` [m] long at ``v`` [m/s]; ``profile(x_min=, x_max=)`` its road."""
     dur = duration or (LEAD_S + max(1.0, (feature + 1.0) / v) + SETTLE_S)
     if v * dur > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
@@ -153,15 +145,11 @@ def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scena
 
 
 def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
-    """A seeded ISO 8608 random road on a heightfield, flat where the car starts."""
     from qc_mujoco.standards import iso8608
 
     v = number("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
-    if road_class is not None and not isinstance(road_class, str):
-        raise UnknownNameError("road class", road_class, iso8608.ROAD_CLASSES)
-    cls = "C" if road_class is None else road_class.upper()  # 'c' is class C
-    if cls not in iso8608.ROAD_CLASSES:
-        raise UnknownNameError("road class", cls, iso8608.ROAD_CLASSES)
+    cls = "C" if road_class is None else road_class.upper() if isinstance(road_class, str) else road_class
+    arguments.name("road class", cls, iso8608.ROAD_CLASSES)  # 'c' is class C
     seed_ = 0 if seed is None else arguments.whole("seed", seed, lo=0)
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
@@ -180,8 +168,7 @@ def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
                                                   representation="heightfield"))
 
 
-def option_flag(keyword: str) -> str:
-    """The command-line option for make()'s ``keyword`` ('road_class' -> '--road-class')."""
+def option_flag(keyword: str) -> str:  # 'road_class' -> '--road-class'
     return "--terrain" if keyword == "representation" else "--" + keyword.replace("_", "-")
 
 

@@ -1,9 +1,7 @@
-"""Road profiles, and the road input the linear reference receives from them.
-
-A road is a piecewise-linear profile z(x) [m] extruded across y, x non-decreasing (two vertices
-at one x make a vertical wall); z = 0 before any feature. sim.model makes MuJoCo boxes or a
-heightfield of the same polyline; :func:`road_input` the path of the lowest point of a wheel of
-radius R rolling over it (the envelope of circles of radius R, minus R), pivoting on corners.
+"""Road profiles and the reference's road input: a piecewise-linear z(x) [m] extruded across y,
+x non-decreasing (two vertices at one x make a vertical wall), z = 0 before any feature. sim.model
+makes MuJoCo boxes or a heightfield of it; :func:`road_input` is the path of the lowest point of
+a wheel of radius R rolling over it (the envelope of circles of radius R, minus R).
 """
 
 from __future__ import annotations
@@ -18,8 +16,7 @@ from qc_mujoco.errors import QcError
 
 @dataclass(frozen=True)
 class Profile:
-    """Vertices x (n,) [m] non-decreasing and z (n,) [m]; ``name`` for reports; ``uniform``
-    when x is a uniform grid (a heightfield carries it exactly)."""
+    """Vertices x (n,) [m] non-decreasing and z (n,) [m]; ``uniform``: x a uniform grid."""
 
     x: np.ndarray
     z: np.ndarray
@@ -27,8 +24,7 @@ class Profile:
     uniform: bool = field(default=False)
 
     def __post_init__(self):
-        x = np.asarray(self.x, dtype=float)
-        z = np.asarray(self.z, dtype=float)
+        x, z = (np.asarray(a, dtype=float) for a in (self.x, self.z))
         if x.ndim != 1 or x.shape != z.shape or x.size < 2:
             raise QcError(f"profile needs matching 1-D x and z with at least 2 vertices, got {x.shape} and {z.shape}")
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
@@ -39,7 +35,7 @@ class Profile:
         object.__setattr__(self, "z", z)
 
     def height(self, xq) -> np.ndarray:
-        """Surface height at xq [m] (at a vertical wall np.interp takes the last vertex there)."""
+        """Surface height at xq [m] (at a vertical wall the last vertex there)."""
         return np.interp(xq, self.x, self.z)
 
     @property
@@ -58,8 +54,7 @@ def _check_inside(what: str, start: float, end: float, x_min: float, x_max: floa
 
 def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp: float = 0.0,
             x_min: float = -10.0, x_max: float = 10.0) -> Profile:
-    """Flat road, an edge down, a flat bottom ``depth`` [m] deep, an edge up: ``start`` the leading
-    edge, ``length`` the opening at road level, ``ramp`` each edge's run (0: vertical walls) [m]."""
+    """A pothole from ``start``, ``length`` open at road level, each edge's run ``ramp`` (0: walls) [m]."""
     depth = number("depth", depth, "m", lo=0)
     length = number("length", length, "m", lo=0)
     ramp = number("ramp", ramp, "m", lo=0, lo_open=False)
@@ -74,8 +69,7 @@ def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp
 
 def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segment: float = 0.01,
          x_min: float = -10.0, x_max: float = 10.0, uniform: bool = False) -> Profile:
-    """A speed hump z = h/2 (1 - cos(2 pi (x - start) / length)) (zero slope at its ends) as
-    segments of about ``segment`` [m]; ``uniform``: the whole road on one grid (a heightfield)."""
+    """A hump z = h/2 (1 - cos(2 pi (x - start) / length)); ``uniform``: one grid (a heightfield)."""
     height = number("height", height, "m", lo=0)
     length = number("length", length, "m", lo=0)
     segment = number("segment", segment, "m", lo=0)
@@ -101,8 +95,7 @@ UNIFORM_RTOL = 1e-4
 
 
 def uniform_grid(x, *, rtol: float = UNIFORM_RTOL) -> np.ndarray | None:
-    """``x`` (n,) [m] snapped onto x0 + k dx when every sample lies within ``rtol`` dx of it
-    and x increases, else None; returned unchanged where its spacings agree within 1e-9."""
+    """``x`` (n,) [m] snapped onto x0 + k dx where each sample is within ``rtol`` dx of it, else None."""
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 2 or not np.all(np.isfinite(x)):
         return None
@@ -118,7 +111,6 @@ def uniform_grid(x, *, rtol: float = UNIFORM_RTOL) -> np.ndarray | None:
 
 
 def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Profile:
-    """A uniform profile, x snapped onto its grid (:func:`uniform_grid`)."""
     grid = uniform_grid(x)
     if grid is None:
         raise QcError("a sampled road needs a uniform, increasing x grid "
@@ -127,8 +119,7 @@ def sampled(x: np.ndarray, z: np.ndarray, *, name: str = "sampled road") -> Prof
 
 
 def zero_width_spikes(profile: Profile) -> np.ndarray:
-    """Distances [m] of vertices at a repeated x rising above the first and last vertex there
-    (``5,0 / 5,0.05 / 5,0``): solid terrain has no zero-width part, the wheel's envelope would."""
+    """Distances [m] of vertices at a repeated x rising above both ends there (``5,0 / 5,0.05 / 5,0``)."""
     x, z = profile.x, profile.z
     same = np.diff(x) == 0.0
     if x.size < 3 or not np.any(same[:-1] & same[1:]):
@@ -158,9 +149,7 @@ def corners(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
 
 
 def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
-    """Height (m,) [m] of the centre of a wheel of ``radius`` resting on the profile at xq (m,) [m]:
-    the maximum of the circles about the vertices within reach and the segments offset by
-    ``radius`` along their upward normal (where its foot is on the segment). Exact."""
+    """Height (m,) [m] of the centre of a wheel of ``radius`` on the profile at xq (m,) [m], exactly."""
     radius = number("radius", radius, "m", lo=0)
     xq = np.atleast_1d(np.asarray(xq, dtype=float))
     lo, hi = profile.x_range
@@ -204,9 +193,9 @@ TERRAIN_THICKNESS = 0.5  # m: MuJoCo's road boxes' depth, deeper than any pothol
 
 
 def check_boxes(profile: Profile, *, what: str | None = None, distance_offset: float = 0.0) -> None:
-    """QcError unless MuJoCo's boxes (one per sloped segment, TERRAIN_THICKNESS deep along its
-    normal) carry ``profile`` exactly: no zero-width spike, no box's bottom corner above the road
-    (to 1e-9 m); under ``5,0 / 5.0001,0.05 / 5.0002,0`` a box would stand out (body NRMSE 30%)."""
+    """QcError unless MuJoCo's boxes (one per sloped segment, TERRAIN_THICKNESS deep) carry
+    ``profile`` exactly: no zero-width spike, no box's bottom corner above the road (to 1e-9 m);
+    under ``5,0 / 5.0001,0.05 / 5.0002,0`` a box would stand out (body NRMSE 30%)."""
     what = what or f"the road ({profile.name})"
     check_no_zero_width_spike(profile, what=what)
     x, z = corners(profile)

@@ -1,9 +1,7 @@
-"""Runs a scenario's inputs through a compiled quarter car in MuJoCo C (``mujoco.rollout``), and
-the helpers every engine adapter (sim/engines/) shares. Inputs are per-step controls held over
-their step: the carriage servo's set speed (ctrl), applied forces (qfrc_applied), the kinematic
-road's height (mocap_pos). rollout returns the state *after* each step (t_1 .. t_N) and the
-sensors *during* it (t_0 .. t_N-1); results put both on t_0 .. t_N: the initial state first,
-the sensors at t_N from one extra mj_forward.
+"""Inputs through a compiled quarter car in MuJoCo C (``mujoco.rollout``), and the helpers every
+engine (sim/engines/) shares. Controls held over each step: the carriage's speed (ctrl), forces
+(qfrc_applied), the kinematic road (mocap_pos). Results on t_0 .. t_N: the initial state first
+(rollout gives the state after each step), the sensors at t_N from one extra mj_forward.
 """
 
 from __future__ import annotations
@@ -39,11 +37,10 @@ MAXVAL = 1e10  # mjMAXVAL: C's mj_checkPos/Vel/Acc warn on a value beyond it or 
 
 @dataclass(frozen=True)
 class EngineResult:
-    """What an engine computed on the grid t (N,) [s], each array (N,), SI, displacements from
-    static equilibrium: ``channels`` by reference output name; carriage_x (tread centre [m]);
-    tread_disp (the road when kinematic); tread_height, the tread's bottom above the flat road
-    (what a gap is measured from); contact_force, upward on the tread [N] (0 when kinematic);
-    in_contact, a force above CONTACT_EPS_N (all True when kinematic); warnings, name -> count."""
+    """What an engine computed on t (N,) [s], each (N,), SI, from static equilibrium: ``channels``
+    by reference output name; carriage_x, the tread centre; tread_height, the tread's bottom above
+    the flat road; contact_force, upward on the tread [N] (0 when kinematic); in_contact, a force
+    above CONTACT_EPS_N (all True when kinematic); warnings, name -> count."""
 
     t: np.ndarray
     channels: dict
@@ -59,8 +56,7 @@ class EngineResult:
 
 @dataclass(frozen=True)
 class EngineRun:
-    """One engine run, checked when made: inputs on a grid of the model's timestep, the tread
-    centre's start x0 [m], the carriage speed [m/s] (0 for kinematic and force runs)."""
+    """One engine run, checked: x0 [m] the tread centre's start, speed [m/s] the carriage's."""
 
     built: BuiltModel
     inputs: Inputs
@@ -99,8 +95,7 @@ def initial_state(built: BuiltModel, *, x0: float, speed: float) -> np.ndarray:
 
 
 def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.ndarray, int]:
-    """Controls (N x ncontrol, columns in mjtState bit order) and their mjtState spec: step k
-    holds row k (zero-order hold); the last row drives only the last sensors."""
+    """Controls (N x ncontrol, columns in mjtState order) and their spec: step k holds row k."""
     model, n, spec = built.model, inputs.t.size, CTRL
     parts = [np.full((n, model.nu), speed)]
     if inputs.forces:
@@ -119,13 +114,12 @@ def controls(built: BuiltModel, inputs: Inputs, *, speed: float) -> tuple[np.nda
 
 
 def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed: float = 0.0) -> EngineResult:
-    """Simulate ``inputs`` (on their time grid, whose spacing must be the model's timestep)."""
+    """Simulate ``inputs`` (their grid spacing the model's timestep)."""
     return run_batch([EngineRun(built, inputs, x0, speed)], nthread=1)[0]
 
 
 def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list[EngineResult]:
-    """Simulate runs, one rollout per size signature, step count and control layout, on
-    ``nthread`` threads (default one per CPU); results in the order given."""
+    """One rollout per signature, step count and control layout; results in the order given."""
     prepared = prepare_all(runs)
     groups = group(prepared, lambda p: (p.control.shape, p.spec, p.run.built.model.signature))
     results = [None] * len(runs)
@@ -141,8 +135,7 @@ def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> lis
             results[i] = _finish(prepared[i], states[j], sensors[j], warnings, wall)
 
     if len(groups) > 1 and threads > 1:
-        # Groups of different signatures (a terrain run and its kinematic twin) side by side:
-        # rollout releases the GIL, so each group gets its share of the threads.
+        # A terrain run and its kinematic twin side by side: rollout releases the GIL.
         share = max(1, threads // len(groups))
         with ThreadPoolExecutor(max_workers=min(len(groups), threads)) as pool:
             for f in [pool.submit(run_group, members, share) for members in groups.values()]:
@@ -154,8 +147,7 @@ def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> lis
 
 
 def run_isolated(runs: "Sequence[EngineRun]", *, nthread: int | None = None, batch=None) -> list:
-    """``batch(runs)`` (default :func:`run_batch`); if it raises, each run again alone, a run
-    that raises alone giving its exception in its place (the caller judges it)."""
+    """``batch(runs)``; if it raises, each run alone, an exception in the place of one that fails."""
     batch = batch or (lambda rs: run_batch(rs, nthread=nthread if len(rs) > 1 else 1))
     try:
         return batch(runs)
@@ -180,7 +172,6 @@ class Prepared:
 
 
 def prepare_all(runs: "Sequence[EngineRun]") -> list[Prepared]:
-    """The runs prepared for an engine; TypeError for what is not an EngineRun."""
     for i, r in enumerate(runs):
         if not isinstance(r, EngineRun):
             raise TypeError(f"run_batch: runs[{i}] must be an EngineRun, got {type(r).__name__}")
@@ -189,12 +180,11 @@ def prepare_all(runs: "Sequence[EngineRun]") -> list[Prepared]:
 
 
 def batch_key(p: Prepared) -> tuple:
-    """What the worlds of one batched model share: compiled model, step count, control layout."""
+    """What one batch's worlds share: the model as it is now (its MJB hash), step count, control layout."""
     return p.run.built.model_hash, p.control.shape, p.spec
 
 
 def group(prepared: list[Prepared], key) -> dict:
-    """Positions in ``prepared`` by ``key(p)``: the runs one batched call can take."""
     out: dict = {}
     for i, p in enumerate(prepared):
         out.setdefault(key(p), []).append(i)
@@ -202,8 +192,7 @@ def group(prepared: list[Prepared], key) -> dict:
 
 
 def run_grouped(prepared: list[Prepared], run_group) -> list[EngineResult]:
-    """Each batch_key group of ``prepared`` through ``run_group(list[Prepared])`` (a batched
-    engine's one call per compiled model); results in the order of ``prepared``."""
+    """Each batch_key group through ``run_group(list[Prepared])``; results in the order given."""
     results = [None] * len(prepared)
     for members in group(prepared, batch_key).values():
         for i, result in zip(members, run_group([prepared[i] for i in members])):
@@ -241,17 +230,14 @@ def _warnings(data: mujoco.MjData) -> dict:
 
 
 def bad_values(qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> dict:
-    """For engines without mjData.warning: per MuJoCo warning name, the steps whose qpos, qvel or
-    qacc (each N x ...) C's mj_checkPos/Vel/Acc would count (not finite or beyond MAXVAL)."""
+    """Per warning name, the steps whose qpos, qvel or qacc C's mj_checkPos/Vel/Acc would count."""
     counts = {name: int(np.sum(np.any(~np.isfinite(x) | (np.abs(x) > MAXVAL), axis=1)))
               for name, x in zip(("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"), (qpos, qvel, qacc))}
     return {name: n for name, n in counts.items() if n}
 
 
 def result(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
-    """The EngineResult of ``p`` from ``states`` (N-1 x nstate) after each step, ``sensors``
-    (N x nsensordata) at each sample, MuJoCo's warning counts and the wall time [s];
-    DivergenceError where a state is not finite or a bad acceleration was counted."""
+    """``p``'s EngineResult of ``states`` (N-1 x nstate), ``sensors`` (N x nsensordata); DivergenceError."""
     built, inputs = p.run.built, p.run.inputs
     finite = np.all(np.isfinite(states), axis=1)
     if warnings.get("mjWARN_BADQACC", 0) or not finite.all():

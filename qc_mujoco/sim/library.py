@@ -10,13 +10,11 @@ import mujoco
 
 
 def version() -> str:
-    """The MuJoCo bindings' version, e.g. '3.3.0' (a run's provenance)."""
     return mujoco.__version__
 
 
 def quiet_warnings() -> None:
-    """Stop MuJoCo printing its warnings and adding them to MUJOCO_LOG.TXT (the engine reads
-    mjData.warning)."""
+    """Stop MuJoCo printing warnings to MUJOCO_LOG.TXT (the engine reads mjData.warning)."""
     mujoco.set_mju_user_warning(lambda message: None)
 
 

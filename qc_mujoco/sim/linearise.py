@@ -26,8 +26,7 @@ def _at_rest(built: model.BuiltModel) -> mujoco.MjData:
 
 
 def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
-    """MuJoCo's one-step transition matrix A (2nv x 2nv) at rest, from ``mjd_transitionFD``
-    (centred); mujoco.FatalError for RK4."""
+    """The one-step transition matrix (2nv x 2nv) at rest by ``mjd_transitionFD``; FatalError for RK4."""
     m = built.model
     a = np.zeros((2 * m.nv, 2 * m.nv))
     mujoco.mjd_transitionFD(m, _at_rest(built), eps, True, a, None, None, None)
@@ -35,8 +34,7 @@ def transition_fd(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray
 
 
 def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.ndarray:
-    """:func:`transition_fd`'s matrix by centred differences of ``mj_step``, for every integrator.
-    Columns: perturbations of the tangent position (nv), then of the velocity (nv)."""
+    """:func:`transition_fd`'s matrix by centred differences of ``mj_step``, for every integrator."""
     m, nv, data = built.model, built.model.nv, _at_rest(built)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     saved = np.empty(mujoco.mj_stateSize(m, spec))
@@ -63,9 +61,7 @@ def transition_by_steps(built: model.BuiltModel, *, eps: float = FD_EPS) -> np.n
 
 
 def linearised_modes(built: model.BuiltModel) -> tuple[linear_ref.Modes, str, str]:
-    """Modes, log(eig) / timestep [1/s], of MuJoCo's one-step transition matrix of ``built`` on
-    (seat, body, wheel) displacement then velocity (the carriage's x DOF dropped); the method
-    (METHOD_STEPS where mjd_transitionFD refuses the integrator) and that refusal ('' if none)."""
+    """Modes, log(eig) / timestep [1/s], of the transition on (seat, body, wheel); method; refusal or ''."""
     refusal = ""
     try:
         a, method = transition_fd(built), METHOD_FD

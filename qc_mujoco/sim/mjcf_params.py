@@ -1,12 +1,9 @@
-"""QuarterCarParams <-> MuJoCo numbers: the one place where parameters become the quarter
-car's masses, springs, dampers, rest lengths, wheel geometry and suspension stops.
-
-The stops are a tendon beside the suspension, STOP_TENDON (none without stops): an undamped
-spring k_stop with a dead band ``springlength = [L0 - bump_clearance, L0 + rebound_clearance]``
-(L0 the static length), the stop formula to rounding. A tendon limit was measured and rejected:
-its solver force depends on every other load (under a 10 kN push 1346 N at 1 mm, against
-k_stop x 1 mm = 200 N) and a drop goes nearly as deep as with no stop (34-35 mm, exact 26.6 mm;
-models/README.md, ``python tests/test_model_stops.py``).
+"""QuarterCarParams <-> MuJoCo numbers: masses, springs, dampers, rest lengths, wheel geometry,
+suspension stops. The stops are a tendon beside the suspension, STOP_TENDON: an undamped spring
+k_stop with a dead band ``springlength = [L0 - bump_clearance, L0 + rebound_clearance]`` (L0 the
+static length). A tendon limit was rejected: its solver force depends on every other load (under
+a 10 kN push 1346 N at 1 mm, against k_stop x 1 mm = 200 N) and a drop goes nearly as deep as
+with no stop (34-35 mm, exact 26.6 mm; models/README.md, ``python tests/test_model_stops.py``).
 """
 
 from __future__ import annotations
@@ -35,13 +32,12 @@ def _site_z(spec: mujoco.MjSpec, name: str) -> float:
 
 
 def suspension_length(spec: mujoco.MjSpec, wheel_radius: float) -> float:
-    """The suspension tendon's length at rest [m]: body_bottom's height less the hub's."""
+    """The suspension tendon's length at rest [m]."""
     return _site_z(spec, "body_bottom") - wheel_radius
 
 
 def apply_params(spec: mujoco.MjSpec, params: QuarterCarParams) -> None:
-    """Write ``params`` into the spec. Each rest length is the tendon's length plus its static
-    preload over its stiffness: every slide joint at 0 is the static equilibrium."""
+    """Write ``params`` into the spec, each rest length with its preload: every joint at 0 is static."""
     if params.m_wheel < MIN_WHEEL_MASS:
         raise QcError(f"m_wheel must be at least {MIN_WHEEL_MASS:g} kg for the MuJoCo model "
                       f"(its tread takes {TREAD_MASS:g} kg), got {params.m_wheel:g}")

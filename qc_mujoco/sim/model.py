@@ -1,13 +1,12 @@
 """MuJoCo quarter-car models [m, kg, s]: the shipped MJCF files (models/README.md), a run's model
-compiled from them with MjSpec on its road (a terrain.Profile as boxes or a heightfield, checked
-to be the profile the reference rolls over), its static equilibrium, the rest layout for drawings."""
+compiled from them with MjSpec on its road (boxes or a heightfield carrying exactly the profile
+the reference rolls over), its static equilibrium, the rest layout for drawings."""
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -16,7 +15,7 @@ import numpy as np
 from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from linear_ref.roots import brentq
 from qc_mujoco import arguments
-from qc_mujoco.errors import QcError, UnknownNameError
+from qc_mujoco.errors import QcError
 from qc_mujoco.sim.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.scenario.base import check_timestep
 from qc_mujoco.scenario.terrain import TERRAIN_THICKNESS, Profile, check_boxes, pothole, road_input
@@ -54,42 +53,30 @@ def model_path(vehicle: str) -> Path:
     return models_dir() / f"{arguments.name('vehicle', vehicle, VEHICLES)}.xml"
 
 
-def scene_path(vehicle: str) -> Path:
-    """models/scene_<vehicle>.xml (what ``python -m mujoco.viewer --mjcf=...`` opens)."""
-    return model_path(vehicle).with_name(f"scene_{vehicle}.xml")
-
-
 def model_hash(vehicle: str) -> str:
     """SHA-256 of models/<vehicle>.xml, the file a run started from (not what it simulated)."""
     return hashlib.sha256(model_path(vehicle).read_bytes()).hexdigest()
 
 
 def compiled_hash(model: mujoco.MjModel) -> str:
-    """SHA-256 of the model's MJB (every number exactly; the XML's 6 significant digits would
-    hash a mass of 90 and 90.00001 kg alike)."""
+    """SHA-256 of the model's MJB (the XML's 6 digits would hash 90 and 90.00001 kg alike)."""
     buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
     mujoco.mj_saveModel(model, None, buffer)
     return hashlib.sha256(buffer.tobytes()).hexdigest()
 
 
 def load_spec(vehicle: str) -> mujoco.MjSpec:
-    """The MjSpec of the shipped vehicle file (the car alone, no road)."""
     return mujoco.MjSpec.from_file(str(model_path(vehicle)))
 
 
 def set_terrain(spec: mujoco.MjSpec, profile: Profile, *, representation: str = "boxes") -> None:
-    """Make ``profile`` the road, replacing any: 'boxes', one per non-vertical segment, its top
-    face exactly the segment; 'heightfield', on the profile's uniform grid, two rows across y
-    (each cell planar: the surface is exactly the polyline)."""
+    """Make ``profile`` the road: 'boxes', one per sloped segment, or 'heightfield' on its uniform grid."""
+    add = {"boxes": _add_boxes, "heightfield": _add_heightfield}[
+        arguments.name("terrain representation", representation, ("boxes", "heightfield"))]
     _remove_terrain_geoms(spec)
     for hfield in list(spec.hfields):
         spec.delete(hfield)
-    if representation == "boxes":
-        _add_boxes(spec, profile)
-    elif representation == "heightfield":
-        _add_heightfield(spec, profile)
-    else:
-        raise UnknownNameError("terrain representation", representation, ("boxes", "heightfield"))
+    add(spec, profile)
 
 
 def _remove_terrain_geoms(spec: mujoco.MjSpec) -> None:
@@ -137,8 +124,7 @@ def _add_heightfield(spec: mujoco.MjSpec, profile: Profile) -> None:
 
 
 def check_rest_on_road(profile: Profile, radius: float, *, rest_x: float) -> None:
-    """QcError unless the wheel (``radius`` [m]) at rest, x = rest_x, stands on the road at
-    z = 0, where static_equilibrium looks for it."""
+    """QcError unless the wheel (``radius`` [m]) at rest at rest_x stands on the road at z = 0."""
     lo, hi = profile.x_range
     if not lo + radius <= rest_x <= hi - radius:
         raise QcError(f"the road ({profile.name}) spans x = {lo:g} to {hi:g} m, not under the wheel at its rest "
@@ -152,9 +138,7 @@ def check_rest_on_road(profile: Profile, radius: float, *, rest_x: float) -> Non
 
 
 def use_kinematic_road(spec: mujoco.MjSpec) -> None:
-    """Replace the tread and its contact by a mocap body 'road' under the tyre spring (its
-    height the road input; the tread's mass back in the wheel): no contact, so any difference
-    from the linear reference is integration error alone."""
+    """Replace the tread and its contact by a mocap body 'road' under the tyre spring."""
     spec.geom("wheel_mass").mass = spec.geom("wheel_mass").mass + spec.geom("tread").mass
     old = spec.tendon("tyre")
     tyre = {key: np.array(getattr(old, key)) for key in ("stiffness", "damping", "springlength", "rgba")}
@@ -185,7 +169,7 @@ def set_integrator(spec: mujoco.MjSpec, integrator: str, timestep: float) -> Non
 
 @dataclass(frozen=True)
 class BuiltModel:
-    """A compiled quarter car and what the engine needs to know about it."""
+    """A compiled quarter car and what the engine needs of it."""
 
     model: mujoco.MjModel
     params: QuarterCarParams
@@ -195,9 +179,9 @@ class BuiltModel:
     timestep: float  # s
     qpos_eq: np.ndarray  # (nq,) static equilibrium (carriage at its start)
 
-    @cached_property
+    @property
     def model_hash(self) -> str:
-        """:func:`compiled_hash` of ``model`` (parameters, terrain, integrator, timestep)."""
+        """:func:`compiled_hash` of ``model`` as it is now (an in-memory change hashes anew)."""
         return compiled_hash(self.model)
 
     def joint_qpos(self, name: str) -> int:
@@ -210,8 +194,7 @@ class BuiltModel:
 def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Profile | None = None,
           representation: str = "boxes", kinematic: bool = False, integrator: str = "RK4",
           timestep: float = 0.001) -> BuiltModel:
-    """Compile the quarter car for a run: ``vehicle``'s file with ``params`` (default its
-    preset), on ``terrain`` (None: DEFAULT_ROAD; ignored when ``kinematic``)."""
+    """Compile ``vehicle`` with ``params`` on ``terrain`` (None: DEFAULT_ROAD; unused if ``kinematic``)."""
     spec = load_spec(vehicle)
     params = PRESETS[vehicle] if params is None else params
     apply_params(spec, params)
@@ -230,9 +213,7 @@ def build(vehicle: str, params: QuarterCarParams | None = None, *, terrain: Prof
 
 
 def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: float = MAX_SINK) -> np.ndarray:
-    """qpos at rest: every joint at 0 balances the springs, and the stack sinks by the contact
-    penetration (micrometres) that carries the weight (a root of the tread's acceleration);
-    QcError beyond ``max_sink`` [m]."""
+    """qpos at rest: sunk by the contact penetration that carries the weight; QcError beyond ``max_sink``."""
     qpos = model.qpos0.copy()
     if kinematic:
         return qpos
@@ -248,8 +229,7 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
         mujoco.mj_forward(model, data)
         return data.qacc[tread_dof]
 
-    # The sink grows with the load and with the timestep squared (the contact's time
-    # constant is two steps): widen the bracket until it holds the root.
+    # The sink grows with the load and the timestep squared: widen the bracket to the root.
     upper = 1e-4
     while tread_acc(upper) < 0.0:
         if upper >= max_sink:
@@ -269,8 +249,7 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
 
 @dataclass(frozen=True)
 class Layout:
-    """Where the parts sit at rest, for drawings: heights above the road [m] in the carriage
-    frame (x = 0 the tread centre); half sizes of boxes, (radius, half width) of cylinders."""
+    """The parts at rest, for drawings: heights above the road [m] in the carriage frame; half sizes."""
 
     seat_z: float
     seat_half: tuple
@@ -289,7 +268,6 @@ class Layout:
 
 
 def layout(vehicle: str, params: QuarterCarParams | None = None) -> Layout:
-    """The rest layout of ``vehicle`` with ``params`` (default its preset)."""
     spec = load_spec(vehicle)
     apply_params(spec, PRESETS[vehicle] if params is None else params)
     m = spec.compile()

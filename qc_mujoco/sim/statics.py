@@ -17,9 +17,7 @@ SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the s
 
 
 def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[float, float, float]:
-    """Drop the car, every spring unloaded, onto a flat road and let it settle (extra damping):
-    the hub sinks by weight / k_tyre if the contact adds no compliance. Returns (sink, weight /
-    k_tyre) [m] and the vertical force the road then carries [N]."""
+    """(sink, weight / k_tyre) [m] of the car dropped onto a flat road, and the road's load [N]."""
     p = PRESETS[vehicle]
     spec = model.load_spec(vehicle)
     model.apply_params(spec, p)

@@ -1,15 +1,13 @@
 """Springs too stiff for the integrator at the run's timestep, refused before anything is built
 (``--set k_tyre=1e300`` took 20-30 s to end in "MuJoCo diverged").
 
-For each spring and each mass it pulls on, omega = sqrt(k / m) [rad/s] bounds the model's
-highest natural frequency from below (the Rayleigh quotient of that mass alone); the integrator
-is stable on the pair only while dt omega stays within its limit: RK4, 2.96 (|R(z)| <= 1 reaches
-2 sqrt(2) = 2.83 on the imaginary axis, nowhere beyond 2.96); Euler, implicit, implicitfast
-(semi-implicit springs), (dt omega)^2 < 4 + 2 dt c / m with c the damping on that mass;
-discrete, none. Measured (EV, bisection on k_tyre; road_step 0.5 s at 1 ms, pothole 0.8 s at
-0.25 ms): divergence from dt omega = 3.09 (kinematic) and 2.93 (terrain) with RK4, 2.00-2.04
-with the others. The presets' stiffest pair is k_tyre on the 0.1 kg tread (1118 rad/s: RK4 up
-to 2.65 ms, the others 1.79 ms; kinematic, the ICE wheel, 56 rad/s: RK4 up to 53 ms).
+For each spring and mass it pulls on, omega = sqrt(k / m) [rad/s] bounds the highest natural
+frequency from below (the Rayleigh quotient of that mass alone); the integrator is stable on the
+pair only while dt omega stays within its limit: RK4, 2.96 (2 sqrt(2) on the imaginary axis);
+Euler, implicit, implicitfast, (dt omega)^2 < 4 + 2 dt c / m (c the damping on the mass);
+discrete, none. Measured (EV, bisection on k_tyre): divergence from dt omega = 3.09 (kinematic)
+and 2.93 (terrain) with RK4, 2.00-2.04 with the others. The stiffest pair, k_tyre on the 0.1 kg
+tread: 1118 rad/s (RK4 to 2.65 ms, others 1.79 ms); kinematic, the ICE wheel: 56 rad/s (RK4 53 ms).
 """
 
 from __future__ import annotations
@@ -39,14 +37,12 @@ class SpringMass:
 
     @property
     def omega(self) -> float:
-        """sqrt(k / m) [rad/s] (as sqrt(k) / sqrt(m): no overflow for k near the float maximum)."""
+        """sqrt(k / m) [rad/s], as sqrt(k) / sqrt(m): no overflow for k near the float maximum."""
         return math.sqrt(self.k) / math.sqrt(self.m)
 
 
 def pairs(params: QuarterCarParams, *, kinematic: bool, tread_mass: float = TREAD_MASS) -> tuple[SpringMass, ...]:
-    """The model's spring-mass pairs: k_seat on m_seat and m_body, k_susp (and k_susp + k_stop)
-    on m_body and the wheel (less the tread on terrain), k_tyre on the wheel and the tread;
-    a pair whose mass is not positive is left out (the model refuses such an m_wheel)."""
+    """The spring-mass pairs (the wheel less the tread on terrain), those of positive mass."""
     p = params
     wheel = p.m_wheel if kinematic else p.m_wheel - tread_mass
     c_wheel = p.c_susp + p.c_tyre
@@ -78,9 +74,7 @@ def largest_timestep(pair: SpringMass, integrator: str) -> float:
 
 def check_stiffness(params: QuarterCarParams, *, integrator: str, timestep: float, kinematic: bool,
                     duration: float | None = None, tread_mass: float = TREAD_MASS) -> None:
-    """QcError naming the spring, the mass, its period and the timestep needed, if ``integrator``
-    cannot be stable at ``timestep`` [s] on a pair; with ``duration`` [s], whether any timestep
-    the testbed allows (scenarios.MAX_STEPS) can be."""
+    """QcError naming the spring, mass and the timestep needed where ``integrator`` is unstable."""
     from qc_mujoco.scenario.scenarios import MAX_STEPS
 
     found = [(largest_timestep(p, integrator), i, p)

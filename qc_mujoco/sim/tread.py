@@ -19,8 +19,7 @@ MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wh
 
 
 def apply_contact(built: model.BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> model.BuiltModel:
-    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged);
-    tread_mass [kg] keeps m_wheel and moves the tyre spring's rest length with its preload."""
+    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged)."""
     m = built.model.__copy__()
     tread = m.geom("tread").id
     if solref not in (None, TESTBED):

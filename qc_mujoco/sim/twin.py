@@ -1,10 +1,6 @@
-"""A terrain run's kinematic twin without a second rollout: MuJoCo's integrators as linear maps.
-
-The twin (compare.error_budget's integration share) is the run's road, held at mid-step, under
-the tyre spring (model.use_kinematic_road), stepped by the run's integrator: linear_ref's model,
-so each step is linear in the state x (STATE_NAMES) and the road r held over it (a mocap body:
-no road velocity reaches the tyre damper), x[k+1] = phi x[k] + gamma r[k], with A, b
-state_space's A and road_disp column:
+"""A terrain run's kinematic twin (error_budget's integration share) without a rollout: its road at
+mid-step under the tyre spring is linear in the state x (STATE_NAMES) and the road r: x[k+1] = phi
+x[k] + gamma r[k] (A, b: state_space's A and road_disp column; no road velocity reaches the damper):
 
   RK4           phi = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24,
                 gamma = h (I + hA/2 + (hA)^2/6 + (hA)^3/24) b
@@ -15,10 +11,8 @@ state_space's A and road_disp column:
     implicitfast  on the dof diagonal only (measured: the full Av is off by 9e-3 in the step)
     discrete      Dv = Av, Dq = Aq: backward Euler in M + hD + h^2 K
 
-Against MuJoCo 4.1's twin rollout: every integrator, both cars, within 3e-15 m over a 0.15 m
-range. Each model's map is checked against one mj_step per state and input; where it differs
-(another MuJoCo version), or the twin reaches a stop or diverges, the twin is rolled out
-(:func:`twin_run`). Default pothole run (26,800 steps): ~3 ms against 0.3-0.8 s for the rollout.
+Against MuJoCo 4.1's rollout: every integrator, both cars, within 3e-15 m over a 0.15 m range
+(checked against mj_step; else, or at a stop, rolled out). Default pothole: ~3 ms, not 0.3-0.8 s.
 """
 
 from __future__ import annotations
@@ -43,8 +37,7 @@ _MAX_STATE = 1e10  # MuJoCo's mjMAXVAL: beyond it a rollout flags the state bad 
 
 
 def step_map(params: QuarterCarParams, integrator: str, timestep: float) -> tuple[np.ndarray, np.ndarray]:
-    """(phi (6 x 6), gamma (6,)): MuJoCo's step of ``integrator`` over ``timestep`` [s] on the
-    linear car (x in m, m/s; r in m), as the module docstring gives it."""
+    """(phi (6 x 6), gamma (6,)) of the module docstring (x in m, m/s; r in m; timestep [s])."""
     ss = linear_ref.state_space(params)
     a, b, h = np.array(ss.A), np.array(ss.B[:, 0]), float(timestep)
     if integrator == "RK4":
@@ -67,8 +60,7 @@ def mid_step_road(prepared: engine.EngineRun) -> np.ndarray:
 
 
 def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
-    """The kinematic twin as a MuJoCo run: the road at mid-step (to second order the continuous
-    road) under the tyre spring, by the same integrator at the same step."""
+    """The kinematic twin as a MuJoCo run (the road at mid-step: to second order the continuous one)."""
     built, inputs = prepared.built, prepared.inputs
     twin_model = model.build(built.vehicle, built.params, kinematic=True, integrator=built.integrator,
                              timestep=built.timestep)
@@ -77,8 +69,7 @@ def twin_run(prepared: engine.EngineRun) -> engine.EngineRun:
 
 
 def exact_displacements(prepared: engine.EngineRun) -> dict | None:
-    """The twin's displacements by name, each (N,) [m], from :func:`step_map`; None where the
-    map does not hold (module docstring): then roll :func:`twin_run` out."""
+    """The twin's displacements (N,) [m] by name from :func:`step_map`; None where it does not hold."""
     built = prepared.built
     if not _matches_mujoco(built.vehicle, built.params, built.integrator, built.timestep):
         return None
@@ -94,8 +85,7 @@ def exact_displacements(prepared: engine.EngineRun) -> dict | None:
 
 @functools.lru_cache(maxsize=256)
 def _matches_mujoco(vehicle: str, params: QuarterCarParams, integrator: str, timestep: float) -> bool:
-    """Whether :func:`step_map` is MuJoCo's own step, to _PROBE_TOL: one mj_step per state and
-    input moved by _DELTA from the equilibrium (the map is affine)."""
+    """Whether :func:`step_map` is MuJoCo's step to _PROBE_TOL (one mj_step per state and input)."""
     built = model.build(vehicle, params, kinematic=True, integrator=integrator, timestep=timestep)
     m, d = built.model, mujoco.MjData(built.model)
     qpos = [built.joint_qpos(f"{n}_z") for n in model.MASSES]

@@ -118,30 +118,20 @@ def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
     return scipy.fft.irfft(spectrum * weights, n=npad)[: acc.size]
 
 
-def _weighted(acc, fs, weighted: bool, method: str) -> tuple[np.ndarray, float]:
-    if weighted:
-        return _check_signal(acc, fs)
-    return wk_filter(acc, fs, method=method), float(fs)
-
-
 def weighted_rms(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
     """a_w [m/s^2] of acc (N,) [m/s^2] at fs [Hz]; weighted=True: acc is wk_filter's output
     already (so for crest_factor and vdv)."""
-    aw, _ = _weighted(acc, fs, weighted, method)
-    return float(np.sqrt(np.mean(aw**2)))
+    return comfort_metrics(acc, fs, weighted=weighted, method=method).a_w
 
 
 def crest_factor(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
     """Peak |a_w(t)| over a_w (dimensionless); NaN for a record that is zero throughout."""
-    aw, _ = _weighted(acc, fs, weighted, method)
-    rms = np.sqrt(np.mean(aw**2))
-    return float(np.max(np.abs(aw)) / rms) if rms > 0.0 else math.nan
+    return comfort_metrics(acc, fs, weighted=weighted, method=method).crest_factor
 
 
 def vdv(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
     """Vibration dose value (integral a_w(t)^4 dt)^(1/4) [m/s^1.75], rectangle rule."""
-    aw, fs = _weighted(acc, fs, weighted, method)
-    return float((np.sum(aw**4) / fs) ** 0.25)
+    return comfort_metrics(acc, fs, weighted=weighted, method=method).vdv
 
 
 def comfort_reaction(a_w: float) -> tuple[str, ...]:
@@ -159,7 +149,7 @@ def comfort_reaction(a_w: float) -> tuple[str, ...]:
 @dataclass(frozen=True)
 class ComfortMetrics:
     """a_w [m/s^2], crest_factor (NaN for an all-zero record), vdv [m/s^1.75], vdv_needed
-    (crest factor above 9), reaction (Annex C phrases), duration [s] of one record."""
+    (crest factor above 9), reaction (Annex C phrases), duration [s] of the window."""
 
     a_w: float
     crest_factor: float
@@ -169,11 +159,12 @@ class ComfortMetrics:
     duration: float
 
 
-def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> ComfortMetrics:
-    """ComfortMetrics of acc (N,) [m/s^2] at fs [Hz], weighted once over the whole record from
-    rest, then measured over window, an (N,) bool mask (None: all); a window starting after
-    the 0.56 s transient measures the steady weighting; duration is the window's [s]."""
-    aw = wk_filter(acc, fs, method=method)
+def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None, weighted: bool = False
+                    ) -> ComfortMetrics:
+    """ComfortMetrics of acc (N,) [m/s^2] at fs [Hz] (weighted=True: wk_filter's output already),
+    weighted once over the whole record from rest, then measured over window, an (N,) bool mask
+    (None: all); a window starting after the 0.56 s transient measures the steady weighting."""
+    aw, fs = _check_signal(acc, fs) if weighted else (wk_filter(acc, fs, method=method), float(fs))
     if window is not None:
         mask = np.asarray(window)
         if mask.dtype != bool or mask.shape != aw.shape:
@@ -182,8 +173,8 @@ def comfort_metrics(acc, fs: float, *, method: str = "iir", window=None) -> Comf
         if np.count_nonzero(mask) < 2:
             raise ValueError(f"window must hold at least 2 samples, got {np.count_nonzero(mask)}")
         aw = aw[mask]
-    a_w = weighted_rms(aw, fs, weighted=True)
-    cf = crest_factor(aw, fs, weighted=True)
-    return ComfortMetrics(a_w=a_w, crest_factor=cf, vdv=vdv(aw, fs, weighted=True),
+    a_w = float(np.sqrt(np.mean(aw**2)))
+    cf = float(np.max(np.abs(aw)) / a_w) if a_w > 0.0 else math.nan
+    return ComfortMetrics(a_w=a_w, crest_factor=cf, vdv=float((np.sum(aw**4) / fs) ** 0.25),
                           vdv_needed=bool(cf > CREST_FACTOR_LIMIT), reaction=comfort_reaction(a_w),
-                          duration=aw.size / float(fs))
+                          duration=aw.size / fs)

@@ -70,12 +70,6 @@ def _check_positive(name: str, value, *, allow_zero: bool = False) -> float:
     return value
 
 
-def class_band(road_class: str) -> tuple[float, float]:
-    """(lower, upper) limit of Gd(n0) [m^3] for a class: its mean divided and multiplied by 2."""
-    mean = _check_class(road_class)
-    return mean / 2.0, mean * 2.0
-
-
 def displacement_psd(n, road_class: str) -> np.ndarray:
     """Gd(n) [m^3] of a class at spatial frequencies n [cycle/m] > 0 (any shape)."""
     gd0 = _check_class(road_class)
@@ -167,9 +161,3 @@ def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, 
                          f"got {np.count_nonzero(fit)}; use a longer road or a larger nperseg")
     gd0 = float(np.exp(np.mean(np.log(gd[fit]) + WAVINESS * np.log(n[fit] / N0))))
     return next((letter for letter, mean in ROAD_CLASSES.items() if gd0 < 2.0 * mean), "H"), gd0
-
-
-def speed_to_time(profile: RoadProfile, speed: float, t, *, x0: float = 0.0) -> np.ndarray:
-    """z(x0 + speed t) [m]: the height under a wheel at speed [m/s] >= 0, t [s] any shape."""
-    speed = _check_positive("speed", speed, allow_zero=True)
-    return profile.height_at(x0 + speed * np.asarray(t, dtype=float))

@@ -6,9 +6,9 @@ from qc_mujoco.analyses.paper.analysis import PaperAnalysis, analyse
 from qc_mujoco.analyses.paper.bode import (SLIGHT_DB, SLIGHT_PHASE_DEG, bode, bode_checks, fit_sine,
                                            paper_band, sine_gains)
 from qc_mujoco.analyses.paper.claims import (
-    BANDS, CHANGE_ROUNDING_PCT, CLAIMS, PRIMARY_BAND, RELATIVE_TO, TIME_RESOLUTION_S, Claim, Criterion,
-    candidate_criteria, change_of_ev, change_of_ice, change_tolerance_pct, check_claim, evaluate,
-    settling_time,
+    BANDS, CHANGE_ROUNDING_PCT, CLAIMS, PRIMARY_BAND, RELATIVE_TO, STEP_INPUTS, TIME_RESOLUTION_S, Claim,
+    Criterion, StepRun, candidate_criteria, change_of_ev, change_of_ice, change_tolerance_pct, check_claim,
+    evaluate, settling_time, step_runs,
 )
 from qc_mujoco.analyses.paper.conclusion import conclusion_checks
 from qc_mujoco.analyses.paper.config import FULL, QUICK, PaperConfig
@@ -16,7 +16,6 @@ from qc_mujoco.analyses.paper.constants import derived_constants
 from qc_mujoco.analyses.paper.report import report_data, write_report
 from qc_mujoco.analyses.paper.roads import (SWEEP_METRICS, RoadCase, RoadCaseSpec, engine_lift_off_time,
                                             reference_lift_off_time, run_road_case)
-from qc_mujoco.analyses.paper.steps import STEP_INPUTS, StepRun, step_runs
 from qc_mujoco.analyses.paper.text import format_summary
 
 __all__ = [

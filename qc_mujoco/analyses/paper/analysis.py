@@ -1,12 +1,10 @@
-"""Every part of the paper's analysis for one PaperConfig: the step runs, MuJoCo's sine runs and
-one task per ISO-road case (grid and unsprung-mass sweep) on the one executor (cached,
-resumable), then the sweep's reference lines; the analytic parts (constants, Bode, claims,
-conclusion) run here."""
+"""The paper's analysis for one PaperConfig: the step, sine and ISO-road runs on the one executor
+(cached, resumable), then the sweep's reference lines; the analytic parts run here."""
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.bode import BODE_OUTPUT, BODE_OUTPUTS, BodeChecks, bode, bode_checks
@@ -60,16 +58,15 @@ class PaperAnalysis:
 
 def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None = None,
             workers: int | None = None, cache=False) -> PaperAnalysis:
-    """Run every part (the options: executor.run_tasks'; no cache by default). config.jobs is no
-    task's input: results do not depend on it."""
+    """Every part (options: executor.run_tasks'); config.jobs is no task's input."""
     begin = time.perf_counter()
-    canonical = config.replace(jobs=1)
+    canonical = replace(config, jobs=1)
     grid, sweep = grid_specs(config), sweep_specs(config)
     reused = [grid_index(s, grid) for s in sweep]
     roads = grid + [s for s, k in zip(sweep, reused) if k is None]
     labels = [f"road {s.vehicle} {s.road_class} {s.speed:g} m/s"
               + ("" if s.params is None else f" m_wheel {s.params.m_wheel:g} kg") for s in roads]
-    tasks = ([Task(PAPER + "steps:step_runs", (canonical,), "step responses",
+    tasks = ([Task(PAPER + "claims:step_runs", (canonical,), "step responses",
                    STEP_COST * config.step_duration),
               Task(PAPER + "bode:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
                    SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]

@@ -1,6 +1,5 @@
-"""The paper's Bode plot (Figure 11) from the exact linear reference and MuJoCo's own points
-(kinematic sine runs fitted over whole periods), its ride-comfort bands, and its Bode claims
-checked with numbers."""
+"""The paper's Bode plot (Figure 11) from the exact linear reference and MuJoCo's sine runs, its
+ride-comfort bands, and its Bode claims checked with numbers."""
 
 from __future__ import annotations
 
@@ -44,7 +43,7 @@ MIN_FIT_S = 2.0  # ... and at least this long [s]
 
 
 def paper_band(freq_hz: float) -> str:
-    """The paper's comfort band a frequency [Hz] lies in, "below 1 Hz" or "between bands"."""
+    """The paper's band of a frequency [Hz], "below 1 Hz" or "between bands"."""
     for name, lo, hi in PAPER_BANDS_HZ:
         if lo <= freq_hz < hi:
             return name
@@ -52,7 +51,7 @@ def paper_band(freq_hz: float) -> str:
 
 
 def band_text(lo: float, hi: float) -> str:
-    """A band in words: "1-1.5 Hz", or "> 18 Hz" when open above."""
+    """In words: "1-1.5 Hz", or "> 18 Hz" when open above."""
     return f"{lo:g}-{hi:g} Hz" if math.isfinite(hi) else f"> {lo:g} Hz"
 
 
@@ -80,24 +79,18 @@ class VehicleBode:
 
 
 def bode(freqs_hz=None) -> dict:
-    """vehicle -> VehicleBode from the exact linear reference. Default grid: 0.1-50 Hz logarithmic
-    plus 1 mHz steps through the comfort band, fine enough to unwrap the phase (the fastest swing,
-    the wheel mode, spans ~40 points)."""
+    """vehicle -> VehicleBode of the exact linear reference; default grid 0.1-50 Hz logarithmic plus
+    1 mHz steps through the comfort band (fine enough to unwrap: the wheel mode spans ~40 points)."""
     freqs = (np.unique(np.concatenate([np.geomspace(0.1, 50.0, 800), np.linspace(*COMFORT_BAND_HZ, 501)]))
              if freqs_hz is None else np.asarray(freqs_hz, dtype=float))
-    out = {}
-    for vehicle in VEHICLES:
-        fr = frequency_response(PRESETS[vehicle], freqs, input="road_disp")
-        out[vehicle] = VehicleBode(freqs, **{name: BodeLine(fr.magnitude_db(name), fr.phase_deg(name))
-                                             for name in BODE_OUTPUTS})
-    return out
+    responses = {v: frequency_response(PRESETS[v], freqs, input="road_disp") for v in VEHICLES}
+    return {v: VehicleBode(freqs, **{n: BodeLine(fr.magnitude_db(n), fr.phase_deg(n)) for n in BODE_OUTPUTS})
+            for v, fr in responses.items()}
 
 
 @dataclass(frozen=True)
 class BodeVehicleCheck:
-    """One car in the comfort band: its phase and magnitude ranges [deg, dB], whether and where
-    [Hz] the phase first reaches PHASE_CROSSOVER_DEG (nan: never); peak_db, peak_hz: the largest
-    gain over the whole grid."""
+    """One car in the comfort band [deg, dB, Hz] (minus_180_at_hz: nan: never; peak: over the whole grid)."""
 
     phase_min_deg: float
     phase_max_deg: float
@@ -111,9 +104,8 @@ class BodeVehicleCheck:
 
 @dataclass(frozen=True)
 class BodeDifference:
-    """EV - ICE: the largest |difference| [dB, deg] in the comfort band (band_*) and over range_hz
-    (the paper's named bands), with where [Hz]; magnitudes are compared there only where both
-    gains exceed significant_gain_db, which they do over significant_hz."""
+    """EV - ICE: the largest |difference| [dB, deg] in the comfort band (band_*) and over range_hz,
+    with where [Hz]; magnitudes only where both gains exceed significant_gain_db (over significant_hz)."""
 
     band_max_abs_db: float
     band_max_abs_deg: float
@@ -128,7 +120,7 @@ class BodeDifference:
 
 @dataclass(frozen=True)
 class BodeClaims:
-    """The paper's four Bode claims, each True where it holds."""
+    """The paper's four Bode claims, True where it holds."""
 
     no_minus_180_crossover_in_band: bool
     magnitude_below_10db_in_band: bool
@@ -136,7 +128,6 @@ class BodeClaims:
     ev_differs_only_in_band: bool  # "the small change ... only occurred in the 1-1.5 Hz range"
 
     def items(self) -> tuple:
-        """(name, holds) per claim, in the paper's order."""
         return tuple((f.name, getattr(self, f.name)) for f in dataclasses.fields(self))
 
 
@@ -152,8 +143,7 @@ class BodeChecks:
 
 
 def first_crossing(freqs, phase, *, level: float = PHASE_CROSSOVER_DEG) -> float:
-    """The first frequency [Hz] at which ``phase`` (F,) [deg] reaches ``level``, interpolated
-    linearly between grid points; nan if it never does."""
+    """The first frequency [Hz] where ``phase`` (F,) [deg] reaches ``level``, interpolated; nan: never."""
     below = np.flatnonzero(phase <= level)
     if below.size == 0:
         return math.nan
@@ -169,8 +159,7 @@ def _in(f, band) -> np.ndarray:
 
 
 def bode_checks(bode_data: Mapping, output: str = BODE_OUTPUT) -> BodeChecks:
-    """The paper's Bode claims for ``output`` with numbers, per car and EV - ICE, from bode()'s
-    data (vehicle -> VehicleBode, on one grid)."""
+    """The paper's Bode claims for ``output``, per car and EV - ICE, from bode()'s data (one grid)."""
     f = bode_data["ice"].freqs_hz
     band, vehicles = _in(f, COMFORT_BAND_HZ), {}
     for v in VEHICLES:
@@ -206,9 +195,8 @@ def bode_checks(bode_data: Mapping, output: str = BODE_OUTPUT) -> BodeChecks:
 
 @dataclass(frozen=True)
 class SineGains:
-    """One car's gains of BODE_OUTPUT per road displacement at freqs_hz (F,) [Hz]: engine and
-    reference complex (F,) [m/m]; dev_db [dB], dev_deg [deg]: the largest |MuJoCo - reference|.
-    In JSON: freqs_hz and the engine's real and imaginary parts."""
+    """One car's gains of BODE_OUTPUT at freqs_hz (F,) [Hz]: engine and reference complex (F,) [m/m];
+    dev_db, dev_deg: the largest |MuJoCo - reference|. JSON: freqs_hz, the engine's re and im."""
 
     freqs_hz: np.ndarray
     engine: np.ndarray = json_field(omit=True)
@@ -230,9 +218,8 @@ def fit_sine(t, y, freq_hz: float) -> complex:
 
 
 def sine_gains(config: PaperConfig = FULL) -> dict:
-    """vehicle -> SineGains at config.sine_freqs_hz, fitted over whole periods after
-    SINE_SETTLE_S. The mocap road holds each sample for a step (zero-order hold), a delay of dt/2
-    both runs share (-0.36 deg at 20 Hz per 0.1 ms)."""
+    """vehicle -> SineGains, fitted over whole periods after SINE_SETTLE_S. The mocap road's zero-order
+    hold delays by dt/2 in both runs alike (-0.36 deg at 20 Hz per 0.1 ms)."""
     freqs, out = tuple(config.sine_freqs_hz), {}
     for vehicle in VEHICLES:
         gains = []  # (engine, reference) per frequency

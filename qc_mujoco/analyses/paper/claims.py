@@ -1,5 +1,6 @@
-"""The paper's settling-time claims (Figures 5-10), each checked against the step runs under a
-documented set of settling criteria."""
+"""Step responses (the paper's Figures 5-10): the road step and a step force on each mass, in MuJoCo
+and in the exact linear reference; and the paper's settling-time claims, checked on them under
+searched criteria."""
 
 from __future__ import annotations
 
@@ -8,12 +9,28 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from operator import attrgetter
 
-from linear_ref import step_metrics
+import numpy as np
+
+from linear_ref import QuarterCarParams, frequency_response, step_metrics
+from qc_mujoco.pipeline import runner
+from qc_mujoco.scenario import scenarios
+from qc_mujoco.grading.compare import DISPLACEMENTS
 from qc_mujoco.sim.model import VEHICLES
+from qc_mujoco.analyses.paper.config import FULL, PaperConfig
 from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.fileio.formatting import fmt, percent
-from qc_mujoco.analyses.paper.steps import STEP_INPUT_LABELS
 
+MASS_NAMES = {"body": "sprung mass", "wheel": "unsprung mass", "seat": "seat"}
+MASS_ORDER = ("body", "wheel", "seat")  # of the step figures and data.json's step keys
+# The road step (the paper's pothole, "Xr equal to 1") and a step force on each mass (the
+# other reading of its "step loads ... sprung, unsprung and driver's seat").
+STEP_INPUTS = ("road", "body", "wheel", "seat")
+STEP_INPUT_LABELS = {"road": "road step", "body": "force step on the sprung mass",
+                     "wheel": "force step on the unsprung mass", "seat": "force step on the seat"}
+# The DC solve leaves ~1e-14 of rounding where a gain is exactly 0 (velocities,
+# accelerations, the deflections of a road step); real gains here are >= 1e-6 per unit.
+ZERO_GAIN = 1e-9
+SERIES_CHANNELS = tuple(f"{m}_{q}" for m in ("seat", "body", "wheel") for q in ("disp", "vel"))
 BANDS = (0.01, 0.02, 0.05)  # settling bands searched: 2% and 5% the textbook ones, 1% a common tight one
 PRIMARY_BAND = 0.02
 RELATIVE_TO = ("final", "peak")
@@ -30,11 +47,71 @@ DEFLECTION_BELOW = {"seat_disp": "seat_defl", "body_disp": "susp_defl", "wheel_d
 
 
 @dataclass(frozen=True)
+class StepRun:
+    """One step run (step_runs' key: input and car) of ``amplitude`` [m or N]: channel -> (N,) on t (N,)
+    [s]; finals: the analytic values; max_nrmse: the worst displacement NRMSE."""
+
+    amplitude: float
+    t: np.ndarray
+    engine: dict
+    reference: dict
+    finals: dict
+    verdict: str
+    max_nrmse: float
+    timestep: float = math.nan
+
+
+def final_values(params: QuarterCarParams, step_input: str, amplitude: float) -> dict:
+    """Channel -> DC gain x amplitude, the value it settles to after a step on ``step_input``."""
+    name = "road_disp" if step_input == "road" else f"{step_input}_force"
+    dc = frequency_response(params, [0.0], input=name)
+    return {out: 0.0 if abs(g) < ZERO_GAIN else float(g) * amplitude
+            for out, g in zip(dc.output_names, dc.H[0].real)}
+
+
+def step_runs(config: PaperConfig = FULL) -> dict:
+    """(input, vehicle) -> StepRun for the road step and a force step on each mass."""
+    out = {}
+    for step_input in STEP_INPUTS:
+        road = step_input == "road"
+        amplitude = config.step_height if road else config.step_force
+        scenario = (scenarios.make("road_step", height=amplitude, duration=config.step_duration) if road
+                    else scenarios.make("force_step", target=step_input, force=amplitude,
+                                        duration=config.step_duration))
+        for vehicle in VEHICLES:
+            result = runner.run(vehicle, scenario)
+            out[(step_input, vehicle)] = StepRun(
+                amplitude=amplitude, t=result.t, engine=dict(result.engine.channels),
+                reference=dict(result.reference), verdict=result.verdict,
+                finals=final_values(result.params, step_input, amplitude),
+                max_nrmse=max(result.comparison.channels[n].nrmse for n in DISPLACEMENTS),
+                timestep=float(result.timestep))
+    return out
+
+
+@dataclass(frozen=True)
+class StepSeries:
+    """A step run thinned for data.json: t (M,) [s], engine and reference: channel -> (M,)."""
+
+    t: np.ndarray
+    amplitude: float
+    engine: dict
+    reference: dict
+
+
+def thinned(run: StepRun, every_s: float) -> StepSeries:
+    """``run`` every ``every_s`` [s] (or at its own samples, if sparser)."""
+    keep = slice(None, None, max(1, int(round(every_s / (run.t[1] - run.t[0])))))
+    return StepSeries(t=run.t[keep], amplitude=run.amplitude,
+                      engine={n: run.engine[n][keep] for n in SERIES_CHANNELS},
+                      reference={n: run.reference[n][keep] for n in SERIES_CHANNELS})
+
+
+@dataclass(frozen=True)
 class Criterion:
-    """A settling-time rule: the last time |y - final| exceeds band x reference, on the step run
-    of ``input`` ("road" or the mass a force acts on) and channel ``output``. relative_to "final":
-    the reference is |final value|, or |peak| when the final value is zero (linear_ref.step_metrics;
-    here also MATLAB stepinfo's "2% of the peak error"); "peak": |peak value|."""
+    """The last time |y - final| exceeds band x reference on the step run of ``input`` ("road" or the
+    mass a force acts on), channel ``output``; the reference is |final| ("final"; |peak| where the
+    final value is 0, also MATLAB stepinfo's "2% of the peak error") or |peak| ("peak")."""
 
     input: str
     output: str
@@ -49,8 +126,7 @@ class Criterion:
 
 
 def settling_time(t, y, *, band: float, final: float, relative_to: str = "final") -> float:
-    """Settling time [s] of y (N,) on t (N,) to ``final`` under a Criterion's rule; nan if still
-    outside the band at the end."""
+    """Settling time [s] of y (N,) on t (N,) to ``final`` under a Criterion's rule; nan: never settles."""
     if relative_to not in RELATIVE_TO:
         raise ValueError(f"relative_to must be one of {', '.join(RELATIVE_TO)}, got {relative_to!r}")
     m = step_metrics(t, y, band=band, final_value=final)
@@ -71,9 +147,7 @@ def evaluate(c: Criterion, runs: Mapping, *, source: str = "reference") -> tuple
 
 @dataclass(frozen=True)
 class Claim:
-    """One settling claim of the paper: what settles (its words), the channel, its figures, its
-    times [s], and the change it states as a number [%], a kind ("more than" or "about") and its
-    words."""
+    """One settling claim of the paper: its times [s] and its change [%] ("more than" or "about")."""
 
     response: str
     output: str
@@ -86,7 +160,6 @@ class Claim:
 
     @property
     def mass(self) -> str:
-        """"body", "wheel" or "seat"."""
         return self.output.split("_")[0]
 
 
@@ -107,7 +180,7 @@ def change_of_ev(ice_s: float, ev_s: float) -> float:
 
 
 def change_of_ice(ice_s: float, ev_s: float) -> float:
-    """(EV - ICE) / ICE [%]: the usual convention (the paper's 1.5 -> 1.8 s is 20% this way)."""
+    """(EV - ICE) / ICE [%], the usual convention (the paper's 1.5 -> 1.8 s is 20% this way)."""
     return 100.0 * (ev_s - ice_s) / ice_s
 
 
@@ -123,8 +196,7 @@ def change_tolerance_pct(claim: Claim) -> float:
 
 @dataclass(frozen=True)
 class CriterionResult:
-    """One criterion applied to a claim: the settling times [s]; error [-]: the larger of the two
-    cars' |testbed - paper| / paper; reproduces: both within TIME_RESOLUTION_S of the paper."""
+    """One criterion on a claim [s]; error: the cars' larger |testbed - paper| / paper [-]."""
 
     criterion: Criterion = json_field(omit=True)
     description: str = json_field(key="criterion", default="")
@@ -136,10 +208,9 @@ class CriterionResult:
 
 @dataclass(frozen=True)
 class ClaimResult:
-    """A claim checked: the primary (2%) and the closest searched criterion (CriterionResult of
-    the reference; *_mujoco: their (ICE, EV) [s] on MuJoCo), every candidate (the primary first),
-    the testbed's change under the primary, (EV - ICE) / EV [%], whether it bears out the paper's,
-    and the points [%] an "about" change may miss by (nan for "more than")."""
+    """A claim checked: the primary (2%) and closest criterion on the reference (*_mujoco: their
+    (ICE, EV) [s] on MuJoCo), every candidate (primary first), the testbed's (EV - ICE) / EV [%]
+    under the primary, and the points [%] an "about" change may miss by (nan for "more than")."""
 
     claim: Claim
     change_pct: float = json_field(key="change_pct_testbed")
@@ -154,14 +225,12 @@ class ClaimResult:
 
     @property
     def reproduced_by(self) -> tuple:
-        """The candidates that reproduce the paper's times."""
         return tuple(c for c in self.candidates if c.reproduces)
 
 
 def candidate_criteria(claim: Claim, runs: Mapping) -> list[Criterion]:
-    """BANDS x RELATIVE_TO on the claimed output and, for a displacement, on the deflection of
-    the spring below that mass, each for the road step and a force step on that mass (where those
-    runs exist); the 2% road-step criterion on the claimed output first."""
+    """BANDS x RELATIVE_TO on the claimed output (and a displacement's spring deflection below it), on
+    the road step and a force step on that mass where run; the 2% road step on the output first."""
     inputs = [i for i in ("road", claim.mass) if all((i, v) in runs for v in VEHICLES)]
     outputs = [claim.output] + ([DEFLECTION_BELOW[claim.output]] if claim.output in DEFLECTION_BELOW else [])
     found = [Criterion("road", claim.output, PRIMARY_BAND, "final")]
@@ -174,7 +243,7 @@ def candidate_criteria(claim: Claim, runs: Mapping) -> list[Criterion]:
 
 
 def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
-    """Check one claim against the step runs ((input, vehicle) -> StepRun)."""
+    """``claim`` against the step runs ((input, vehicle) -> StepRun)."""
     scored, seen, paper = [], set(), (claim.ice_s, claim.ev_s)
     for c in candidate_criteria(claim, runs):
         times = evaluate(c, runs)
@@ -192,12 +261,9 @@ def check_claim(claim: Claim, runs: Mapping) -> ClaimResult:
     primary = scored[0]
     closest = min(scored, key=lambda c: c.error)  # first of equals: the primary wins ties
     change = change_of_ev(primary.ice_s, primary.ev_s)
-    tolerance = math.nan
-    if claim.change_kind == "more than":
-        holds = change >= claim.change_pct  # the paper's own "greater than 20%" is exactly 20% of its times
-    else:
-        tolerance = change_tolerance_pct(claim)
-        holds = abs(change - claim.change_pct) <= tolerance
+    more = claim.change_kind == "more than"  # the paper's own "greater than 20%" is exactly 20% of its times
+    tolerance = math.nan if more else change_tolerance_pct(claim)
+    holds = change >= claim.change_pct if more else abs(change - claim.change_pct) <= tolerance
     return ClaimResult(
         claim=claim, primary=primary, primary_mujoco=evaluate(primary.criterion, runs, source="engine"),
         closest=closest, closest_mujoco=evaluate(closest.criterion, runs, source="engine"),

@@ -23,7 +23,7 @@ NOT_UNCOMFORTABLE_BELOW = iso2631.COMFORT_BANDS[0][1]  # [m/s^2]: Annex C's firs
 
 
 class RoadKey(NamedTuple):
-    """One road of the grid: road_class and speed [m/s] (a list in JSON)."""
+    """One road of the grid, speed [m/s] (a list in JSON)."""
 
     road_class: str
     speed: float
@@ -39,8 +39,7 @@ class EvReaction(NamedTuple):
 
 @dataclass(frozen=True)
 class AwRatios:
-    """EV a_w / ICE a_w [-] per road with both cars, sorted by road: from the run's reference
-    (the exact contact reference), MuJoCo and the linear model (nan where not computed)."""
+    """EV a_w / ICE a_w [-] per road with both cars, sorted: reference, MuJoCo, linear (nan: none)."""
 
     reference: np.ndarray
     engine: np.ndarray
@@ -49,12 +48,10 @@ class AwRatios:
 
 @dataclass(frozen=True)
 class Conclusion:
-    """The conclusion checked. Bode: the seat's peaks [dB, Hz], harsher_bode when 0 < EV - ICE <=
-    SLIGHT_DB. ISO 2631-1: "harsher" when all a_w ratios lie in (1, SLIGHT_RATIO], from MuJoCo,
-    from the reference on every road and on the linear_roads where both cars' runs found the
-    linear model valid (*_reference_linear); passing_roads: both cars' MuJoCo runs pass. Bands: the
-    paper's band of each seat peak and body mode; comfortable_iso2631: the EV's a_w below
-    NOT_UNCOMFORTABLE_BELOW on every road."""
+    """Bode: the seat's peaks [dB, Hz], harsher when 0 < EV - ICE <= SLIGHT_DB. ISO 2631-1: harsher
+    when all a_w ratios lie in (1, SLIGHT_RATIO], from MuJoCo, the reference, and the reference on
+    the linear_roads (the linear model valid for both cars); passing_roads: both cars' runs pass.
+    comfortable_iso2631: the EV's a_w below NOT_UNCOMFORTABLE_BELOW on every road."""
 
     bode_peak_db: dict
     bode_peak_hz: dict
@@ -77,7 +74,7 @@ class Conclusion:
 
 
 def slightly_harsher(ratios) -> bool:
-    """Every EV / ICE ratio [-] in (1, SLIGHT_RATIO]; False for none."""
+    """Every ratio [-] in (1, SLIGHT_RATIO]; False for none."""
     r = np.asarray(ratios, dtype=float)
     return bool(r.size and np.all((r > 1.0) & (r <= SLIGHT_RATIO)))
 
@@ -92,7 +89,6 @@ def road_pairs(roads: Sequence[RoadCase]) -> list[tuple[RoadKey, dict]]:
 
 def conclusion_checks(checks: BodeChecks, constants: DerivedConstants,
                       roads: Sequence[RoadCase]) -> Conclusion:
-    """The conclusion from the seat_disp BodeChecks, the constants' modes and the road cases."""
     v, ratios = checks.vehicles, {"reference": [], "engine": [], "linear": []}
     peak_diff = v["ev"].peak_db - v["ice"].peak_db
     linear_roads, ref_linear, ev_reactions, passing = [], [], [], []

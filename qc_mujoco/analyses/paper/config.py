@@ -1,9 +1,7 @@
-"""What ``qc-mujoco paper`` runs: :class:`PaperConfig`, the full analysis (:data:`FULL`) and a
-quick look (:data:`QUICK`)."""
+"""What ``qc-mujoco paper`` runs: :class:`PaperConfig`, :data:`FULL` and :data:`QUICK`."""
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from dataclasses import dataclass, field
 
@@ -11,16 +9,15 @@ import numpy as np
 
 
 def all_cores() -> int:
-    """The machine's core count (at least 1): the default number of worker processes."""
+    """The machine's core count (at least 1), the default workers."""
     return max(1, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
 class PaperConfig:
-    """What :func:`qc_mujoco.analyses.paper.analyse` runs; times [s], speeds [m/s], masses [kg].
-    step_height [m]: the paper's 100 mm pothole as an upward step; step_force [N]: the load step on
-    one mass (negative: downward); seed: one road per class for every car and speed; sweep_masses:
-    MuJoCo and the reference, sweep_reference_masses: the reference alone; jobs: worker processes."""
+    """Times [s], speeds [m/s], masses [kg]; step_height [m]: the paper's 100 mm pothole as a step;
+    step_force [N] on one mass (negative: down); seed: one road per class for every car and speed;
+    sweep_masses: MuJoCo and the reference, sweep_reference_masses: the reference alone."""
 
     step_duration: float = 5.0  # every response settles within 1% by ~1.6 s
     step_height: float = 0.1
@@ -38,9 +35,6 @@ class PaperConfig:
     sweep_vehicles: tuple = ("ice", "ev")  # the bodies the unsprung mass is swept on
     jobs: int = field(default_factory=all_cores)
 
-    def replace(self, **changes) -> "PaperConfig":
-        return dataclasses.replace(self, **changes)
-
 
 FULL = PaperConfig()
 """Four road classes at three speeds, eight swept masses on both bodies (2-3 minutes on 2 cores)."""
@@ -48,5 +42,4 @@ FULL = PaperConfig()
 QUICK = PaperConfig(sine_freqs_hz=(1.0, 5.0), road_classes=("A",), speeds=(20.0,), road_duration=2.0,
                     sweep_masses=(40.0, 80.0), sweep_reference_masses=(40.0, 60.0, 80.0),
                     sweep_vehicles=("ice",), jobs=1)
-"""``--quick``, about 10 s, in one process (its three road runs take less time than starting
-worker interpreters would)."""
+"""``--quick``, about 10 s, in one process (cheaper than starting worker interpreters)."""

@@ -55,8 +55,7 @@ class Mode:
 
 @dataclass(frozen=True)
 class DerivedConstants:
-    """table2, damping, modes: vehicle -> its Table 2 parameters, Damping, Modes (in
-    linear_ref.modes' order); seat: the ICE's SeatConstants (the seat is the same in both)."""
+    """table2, damping, modes: vehicle -> ...; seat: the ICE's (the seat is the same in both)."""
 
     table2: dict
     coil: CoilSpring
@@ -65,7 +64,6 @@ class DerivedConstants:
     modes: dict
 
     def mode(self, vehicle: str, label: str) -> Mode:
-        """``vehicle``'s mode ``label`` ("body", "wheel", "seat")."""
         return next(m for m in self.modes[vehicle] if m.label == label)
 
 

@@ -1,6 +1,5 @@
-"""Figures of ``qc-mujoco paper``: each function takes the analysis' typed results and returns a
-matplotlib Figure (object API: no display, no backend chosen), computing nothing the data does
-not hold. ICE and EV in VEHICLE_COLORS, MuJoCo solid, the exact reference dashed over it."""
+"""Figures of ``qc-mujoco paper``: the analysis' typed results in, a matplotlib Figure out (object API: no
+backend chosen). ICE and EV in VEHICLE_COLORS, MuJoCo solid, the exact reference dashed over it."""
 
 from __future__ import annotations
 
@@ -15,10 +14,10 @@ from matplotlib.patches import Patch
 from linear_ref import PRESETS
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.bode import MAGNITUDE_LIMIT_DB, PAPER_BANDS_HZ, PHASE_CROSSOVER_DEG, band_text
-from qc_mujoco.analyses.paper.claims import PRIMARY_BAND
+from qc_mujoco.analyses.paper.claims import MASS_NAMES, MASS_ORDER, PRIMARY_BAND
 from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW
 from qc_mujoco.fileio.formatting import percent
-from qc_mujoco.analyses.paper.steps import MASS_NAMES, MASS_ORDER
+from qc_mujoco.analyses.paper.roads import METRICS
 from qc_mujoco.fileio.report import ENGINE_STYLE, REFERENCE_STYLE, VEHICLE_COLORS, VEHICLE_LABELS
 
 STEP_WINDOW_S = 2.5  # every response has settled within 1% by ~1.6 s
@@ -30,13 +29,6 @@ REFERENCE_LEGEND = {"contact": "exact contact reference", "linear": "exact linea
 # (they agree to ~1e-9 on the kinematic runs).
 ENGINE = dict(ENGINE_STYLE, linewidth=2.6)
 WORDS = {"vel": "velocity", "disp": "displacement"}
-ROAD_ROWS = (
-    ("a_w", "a_w, Wk-weighted\nseat acc. [m/s^2]", 1.0),
-    ("dtl_ratio", "RMS dynamic tyre load\n/ static load [%]", 100.0),
-    ("lift_off_s", "lift-off time [s]", 1.0),
-    ("susp_peak_m", "peak |suspension\ndeflection| [mm]", 1e3),
-    ("susp_rms_m", "RMS suspension\ndeflection [mm]", 1e3),
-)
 
 
 def _subplots(nrows: int, ncols: int, *, figsize, **kwargs):
@@ -56,7 +48,6 @@ def _legend_handles(with_paper: bool = False) -> list:
 
 
 def _finish(fig, handles, *, ncol: int, bottom: float, title: str | None, below: float = -0.01) -> Figure:
-    """``title`` above, the legend of ``handles`` centred below, the layout above ``bottom``."""
     if title:
         fig.suptitle(title)
     fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=9, bbox_to_anchor=(0.5, below))
@@ -74,8 +65,7 @@ def _label_axes(ax, row: int, ylabel: str, title: str, **title_kw) -> None:
 
 
 def road_step_figure(runs, mass: str, claims) -> Figure:
-    """Figures 5-10 for one mass: velocity and displacement per metre of road step, ICE
-    beside EV, with the testbed's 2% settling time and the paper's claimed time marked."""
+    """Figures 5-10 for one mass, per metre of road step, ICE beside EV, settling times marked."""
     by_output = {c.claim.output: c for c in claims}
     fig, axes = _subplots(2, 2, figsize=(11, 7), sharex=True, sharey="row")
     for col, vehicle in enumerate(VEHICLES):
@@ -103,8 +93,7 @@ def road_step_figure(runs, mass: str, claims) -> Figure:
 
 
 def force_step_figure(runs, target: str) -> Figure:
-    """Velocity and displacement of all three masses for a step force on ``target``; ICE and EV
-    on the same axes, the references drawn last (dashed over both engines)."""
+    """Every mass after a step force on ``target``, ICE and EV on the same axes, references drawn last."""
     fig, axes = _subplots(2, 3, figsize=(13, 7), sharex=True)
     force = runs[(target, "ice")].amplitude
     for col, mass in enumerate(MASS_ORDER):
@@ -113,9 +102,8 @@ def force_step_figure(runs, target: str) -> Figure:
             for source in ("engine", "reference"):
                 for vehicle in VEHICLES:
                     run = runs[(target, vehicle)]
-                    keep = run.t <= STEP_WINDOW_S
-                    engine = source == "engine"
-                    style = dict(ENGINE, color=VEHICLE_COLORS[vehicle]) if engine else REFERENCE_STYLE
+                    keep, color = run.t <= STEP_WINDOW_S, VEHICLE_COLORS[vehicle]
+                    style = dict(ENGINE, color=color) if source == "engine" else REFERENCE_STYLE
                     ax.plot(run.t[keep], 1e3 * getattr(run, source)[name][keep], **style)
             _label_axes(ax, row, f"{WORDS[kind]} [{unit}]", MASS_NAMES[mass])
     direction = "downward" if force < 0 else "upward"
@@ -124,8 +112,7 @@ def force_step_figure(runs, target: str) -> Figure:
 
 
 def bode_figure(bode_data, sines, checks) -> Figure:
-    """Figure 11: ``checks.output`` per road displacement, ICE and EV, the paper's comfort bands
-    shaded; MuJoCo's sine runs as markers."""
+    """Figure 11: ``checks.output`` per road displacement, bands shaded, MuJoCo's sine runs as markers."""
     output = checks.output
     fig, (ax_m, ax_p) = _subplots(2, 1, figsize=(11, 8), sharex=True)
     fmax = float(bode_data["ice"].freqs_hz[-1])
@@ -202,7 +189,6 @@ def claims_figure(claims) -> Figure:
 
 
 def _graded_handles(cases, **reference_marker) -> list:
-    """Legend entries of MuJoCo and of the reference ``cases`` were graded against."""
     models = sorted({c.reference_model for c in cases})
     label = " / ".join(REFERENCE_LEGEND.get(m, m) for m in models) or REFERENCE_LEGEND["linear"]
     return [Line2D([], [], color="k", marker="o", **ENGINE_STYLE, label="MuJoCo (heightfield)"),
@@ -212,14 +198,14 @@ def _graded_handles(cases, **reference_marker) -> list:
 def roads_figure(roads) -> Figure:
     """Comfort, road holding and working space against speed, one column per road class."""
     classes = sorted({c.road_class for c in roads})
-    fig, axes = _subplots(len(ROAD_ROWS), len(classes), figsize=(3.4 * len(classes) + 1.5, 13),
+    fig, axes = _subplots(len(METRICS), len(classes), figsize=(3.4 * len(classes) + 1.5, 13),
                           sharex=True, squeeze=False)
     for col, cls in enumerate(classes):
         for vehicle in VEHICLES:
             cases = sorted((c for c in roads if c.road_class == cls and c.vehicle == vehicle),
                            key=lambda c: c.speed)
             speeds, color = [c.speed for c in cases], VEHICLE_COLORS[vehicle]
-            for row, (key, _, scale) in enumerate(ROAD_ROWS):
+            for row, (key, scale, _, _) in enumerate(METRICS):
                 axes[row, col].plot(speeds, [scale * getattr(c.engine, key) for c in cases], marker="o",
                                     color=color, **ENGINE_STYLE)
                 axes[row, col].plot(speeds, [scale * getattr(c.reference, key) for c in cases], marker="s",
@@ -231,7 +217,7 @@ def roads_figure(roads) -> Figure:
             ax.grid(alpha=0.3)
             top = ax.get_ylim()[1]
             ax.set_ylim(0.0, 1.08 * top if top > 0 else 1.0)
-    for row, (_, label, _) in enumerate(ROAD_ROWS):
+    for row, (*_, label) in enumerate(METRICS):
         axes[row, 0].set_ylabel(label)
     handles = [Patch(color=VEHICLE_COLORS[v], label=VEHICLE_LABELS[v]) for v in VEHICLES]
     handles += [*_graded_handles(roads, marker="s", mfc="none"),
@@ -248,7 +234,7 @@ def sweep_figure(sweep) -> Figure:
     for vehicle in vehicles:
         color, line, own = VEHICLE_COLORS[vehicle], sweep.reference_line[vehicle], PRESETS[vehicle].m_wheel
         cases = sorted((c for c in sweep.cases if c.vehicle == vehicle), key=lambda c: c.m_wheel)
-        for ax, (key, label, scale) in zip(flat, ROAD_ROWS):
+        for ax, (key, scale, _, label) in zip(flat, METRICS):
             ax.plot(line.m_wheel, scale * getattr(line, key), **dict(REFERENCE_STYLE, color=color))
             ax.plot([c.m_wheel for c in cases], [scale * getattr(c.engine, key) for c in cases], marker="o",
                     color=color, **ENGINE_STYLE)

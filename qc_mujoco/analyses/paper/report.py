@@ -1,6 +1,4 @@
-"""The report folder of ``qc-mujoco paper``: report.md (sections, sections_roads), PNG figures
-(plots) and data.json (every typed result through fileio.jsonable.to_json), written whole or not
-at all."""
+"""The report folder of ``qc-mujoco paper`` (report.md, PNGs, data.json), written whole or not at all."""
 
 from __future__ import annotations
 
@@ -10,7 +8,7 @@ from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper import sections, sections_roads
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis
-from qc_mujoco.analyses.paper.steps import MASS_ORDER, thinned
+from qc_mujoco.analyses.paper.claims import MASS_ORDER, thinned
 from qc_mujoco.fileio.report import Report
 from qc_mujoco.pipeline.cache import open_cache
 
@@ -32,8 +30,7 @@ def report_data(a: PaperAnalysis, *, plain: bool = True) -> dict:
 
 
 def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
-    """Write the whole report folder; returns the path of report.md. ``cache``: where its figures
-    are kept (qc_mujoco.analyses.figures)."""
+    """Write the report folder (``cache``: its figures', analyses.figures); the path of report.md."""
     with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
         for write in SECTIONS:
             write(rep, a)

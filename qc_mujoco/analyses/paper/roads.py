@@ -1,8 +1,6 @@
-"""Beyond the paper: ride comfort (ISO 2631-1), road holding and working space of each car on
-seeded ISO 8608 roads, in MuJoCo (heightfield), in the exact contact reference (its massless tyre
-can leave the road) against which every run is graded, and in the linear model (its tyre can
-pull), the model under test; over a grid of roads and speeds, and with the unsprung mass swept
-on one road (the paper's own question)."""
+"""Beyond the paper: ride comfort (ISO 2631-1), road holding and working space on seeded ISO 8608
+roads in MuJoCo (heightfield), the exact contact reference (every run's grade) and the linear model
+(its tyre can pull), over a grid of roads and speeds and with the unsprung mass swept on one road."""
 
 from __future__ import annotations
 
@@ -25,20 +23,26 @@ from qc_mujoco.analyses.paper.config import PaperConfig
 from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.grading.ride import RideMetrics, ride_metrics, window_start
 
-SWEEP_METRICS = ("a_w", "dtl_ratio", "lift_off_s", "susp_peak_m", "susp_rms_m")
+# The RideMetrics fields shown: (field, scale to the printed unit, table format, figure label).
+METRICS = (
+    ("a_w", 1.0, ".3f", "a_w, Wk-weighted\nseat acc. [m/s^2]"),
+    ("dtl_ratio", 100.0, ".2f", "RMS dynamic tyre load\n/ static load [%]"),
+    ("lift_off_s", 1.0, ".3f", "lift-off time [s]"),
+    ("susp_peak_m", 1e3, ".2f", "peak |suspension\ndeflection| [mm]"),
+    ("susp_rms_m", 1e3, ".2f", "RMS suspension\ndeflection [mm]"),
+)
+SWEEP_METRICS = tuple(m[0] for m in METRICS)
 
 
 def reference_lift_off_time(flights: Sequence[Flight], *, start: float, end: float) -> float:
-    """Time [s] the exact reference's tyre is off the road in [start, end] [s]: its flights
-    clipped to the window (landing_s None, still airborne: to ``end``)."""
+    """Time [s] the exact reference's tyre is off the road in [start, end] [s] (landing_s None: to end)."""
     landings = (end if f.landing_s is None else min(f.landing_s, end) for f in flights)
     return float(sum(max(0.0, land - max(f.lift_off_s, start)) for f, land in zip(flights, landings)))
 
 
 def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0,
                          lift_off_gap: float = LIFT_OFF_GAP_M) -> float:
-    """Time [s] at t >= start that the engine's tyre is out of contact in a flight whose tread
-    rises more than lift_off_gap [m] (compare.flight_segments' rule), on (N,) t, in_contact, gap."""
+    """Time [s] at t (N,) >= start out of contact in flights rising > lift_off_gap [m] (flight_segments')."""
     t = np.asarray(t, dtype=float)
     real = compare.flight_segments(in_contact, gap, lift_off_gap=lift_off_gap).airborne_mask(t.size)
     return float(np.count_nonzero(real & (t >= start)) * float(t[1] - t[0]))
@@ -46,8 +50,7 @@ def engine_lift_off_time(t, in_contact, gap, *, start: float = 0.0,
 
 @dataclass(frozen=True)
 class RoadCaseSpec:
-    """One road run: a car (its preset, or ``params``) on an ISO 8608 road of road_class at speed
-    [m/s] for duration [s], the road drawn from seed."""
+    """A car (its preset, or ``params``) on an ISO 8608 road: speed [m/s], duration [s]."""
 
     vehicle: str
     road_class: str
@@ -59,12 +62,10 @@ class RoadCaseSpec:
 
 @dataclass(frozen=True)
 class RoadCase:
-    """One car on one ISO 8608 road: RideMetrics (one window, from start_s [s]) of MuJoCo
-    (engine), the run's reference and the linear model (None where not computed; its lift_off_s:
-    the time its tyre would pull); verdict, verdict_reason, reference_model, linear_valid: the
-    runner's; max_nrmse, linear_max_nrmse: the worst displacement NRMSE of MuJoCo and of the
-    linear model against the reference (nan where it is the reference); reference_flights: over
-    the whole record."""
+    """One car on one ISO 8608 road: RideMetrics from start_s [s] of MuJoCo (engine), the reference
+    and the linear model (None: not computed; its lift_off_s: the time its tyre would pull); the
+    worst displacement NRMSE of MuJoCo and of the linear model against the reference (nan where it
+    is the reference); reference_flights over the whole record."""
 
     vehicle: str
     road_class: str
@@ -87,7 +88,7 @@ class RoadCase:
 
 
 def run_road_case(spec: RoadCaseSpec) -> RoadCase:
-    """Run one ISO road in MuJoCo, the exact reference and the linear model; all three over one window."""
+    """One ISO road in MuJoCo, the exact reference and the linear model, all over one window."""
     start_clock = time.perf_counter()
     params = PRESETS[spec.vehicle] if spec.params is None else spec.params
     scenario = scenarios.make("iso_road", road_class=spec.road_class, speed=spec.speed, seed=spec.seed,
@@ -116,15 +117,14 @@ def run_road_case(spec: RoadCaseSpec) -> RoadCase:
 
 
 def grid_specs(config: PaperConfig) -> list[RoadCaseSpec]:
-    """Every car on every class at every speed (seeded: one road for all)."""
+    """Every car on every class at every speed (one seeded road for all)."""
     return [RoadCaseSpec(v, c, float(sp), config.road_duration, config.seed)
             for c in config.road_classes for sp in config.speeds for v in VEHICLES]
 
 
 @dataclass(frozen=True)
 class SweepLine:
-    """The exact contact reference alone at unsprung masses m_wheel (M,) [kg] on one body: each of
-    SWEEP_METRICS (RideMetrics' fields, SI units), (M,)."""
+    """The exact contact reference alone at m_wheel (M,) [kg] on one body: SWEEP_METRICS (M,) [SI]."""
 
     m_wheel: np.ndarray
     a_w: np.ndarray
@@ -136,9 +136,8 @@ class SweepLine:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """The unsprung mass swept on one road (road_class, speed [m/s]): cases (RoadCase per body and
-    mass), reference_line (vehicle -> SweepLine); from_grid: per case, True where it is the road
-    grid's own run, reused."""
+    """The unsprung mass swept on one road (speed [m/s]): a RoadCase per body and mass, vehicle ->
+    SweepLine; from_grid: per case, True where it is the road grid's own run, reused."""
 
     road_class: str = json_field(omit=True)
     speed: float = json_field(omit=True)
@@ -148,20 +147,17 @@ class SweepResult:
 
     @property
     def new_cases(self) -> list:
-        """The cases run for the sweep alone (not the grid's)."""
-        return [c for c, g in zip(self.cases, self.from_grid or (False,) * len(self.cases)) if not g]
+            return [c for c, g in zip(self.cases, self.from_grid or (False,) * len(self.cases)) if not g]
 
 
 def sweep_specs(config: PaperConfig) -> list[RoadCaseSpec]:
-    """config.sweep_masses on each sweep vehicle's body."""
     return [RoadCaseSpec(v, config.sweep_class, float(config.sweep_speed), config.road_duration, config.seed,
                          params=PRESETS[v].replace(m_wheel=float(m)))
             for v in config.sweep_vehicles for m in config.sweep_masses]
 
 
 def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
-    """The index in ``grid`` (RoadCaseSpecs or RoadCases) of the run a sweep ``spec`` is (the car's
-    own parameters on the same road and speed), or None."""
+    """The index in ``grid`` (specs or cases) of the run a sweep ``spec`` is (the car's own), or None."""
     if spec.params != PRESETS[spec.vehicle]:
         return None
     same = (spec.vehicle, spec.road_class, float(spec.speed))
@@ -169,8 +165,7 @@ def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
 
 
 def reference_line(config: PaperConfig, vehicle: str, timestep: float, start_s: float) -> SweepLine:
-    """The exact contact reference alone at config.sweep_reference_masses on ``vehicle``'s body, on
-    the MuJoCo runs' time grid (``timestep`` [s]) and road input, measured from start_s [s]."""
+    """The exact contact reference alone on ``vehicle``'s body, on the MuJoCo runs' time grid and road."""
     scenario = scenarios.make("iso_road", road_class=config.sweep_class, speed=config.sweep_speed,
                               seed=config.seed, duration=config.road_duration)
     t = scenario.time_grid(timestep)

@@ -1,7 +1,5 @@
-"""The sections of the paper's report.md on the paper itself (introduction, summary, Table 2,
-step responses, settling-time claims, Bode plot); those on the ISO roads are in
-:mod:`.sections_roads`. Every number printed is computed or is the constant it describes; a
-sentence that judges the numbers is chosen by them."""
+"""The sections of the paper's report.md on the paper itself (those on the ISO roads: sections_roads).
+Every number printed is computed or is the constant it describes; a judging sentence is chosen by them."""
 
 from __future__ import annotations
 
@@ -14,11 +12,10 @@ from qc_mujoco.analyses.paper.bode import (
     COMFORT_BAND_HZ, PHASE_CROSSOVER_DEG, SLIGHT_DB, SLIGHT_PHASE_DEG, band_text, paper_band,
 )
 from qc_mujoco.analyses.paper.claims import (
-    BANDS, CHANGE_ROUNDING_PCT, PAPER_TIME_STEP_S, PRIMARY_BAND, TIME_RESOLUTION_S, change_of_ev,
-    change_of_ice,
+    BANDS, CHANGE_ROUNDING_PCT, MASS_NAMES, MASS_ORDER, PAPER_TIME_STEP_S, PRIMARY_BAND, STEP_INPUT_LABELS,
+    STEP_INPUTS, TIME_RESOLUTION_S, change_of_ev, change_of_ice,
 )
 from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity
-from qc_mujoco.analyses.paper.steps import MASS_NAMES, MASS_ORDER, STEP_INPUT_LABELS, STEP_INPUTS
 from qc_mujoco.analyses.paper.text import bode_claim_labels, summary_points
 from qc_mujoco.fileio.report import VEHICLE_LABELS, Report
 
@@ -30,7 +27,6 @@ PARAM_SYMBOLS = {"m_seat": ("Mds", "kg"), "m_body": ("Ms", "kg"), "m_wheel": ("M
 
 
 def yes(flag: bool) -> str:
-    """A table cell for a claim that holds ("yes") or not (bold "no")."""
     return "yes" if flag else "**no**"
 
 

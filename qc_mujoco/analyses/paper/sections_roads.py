@@ -9,6 +9,7 @@ from qc_mujoco.analyses.figures import Plot, add
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis
 from qc_mujoco.analyses.paper.bode import SLIGHT_DB
 from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW, SLIGHT_RATIO, road_pairs
+from qc_mujoco.analyses.paper.roads import METRICS
 from qc_mujoco.analyses.paper.sections import PLOTS, yes
 from qc_mujoco.analyses.paper.text import holds, verdict_counts
 from qc_mujoco.fileio.formatting import fmt, pair, quantity, ratio, span
@@ -19,13 +20,8 @@ from qc_mujoco.scenario.scenarios import ISO_ROAD_TAPER_M  # an iso_road is flat
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.standards.iso2631 import CREST_FACTOR_LIMIT
 
-# (RideMetrics field, scale to the printed unit, format) of the tables' metric columns.
-SWEEP_COLUMNS = (("a_w", 1.0, ".3f"), ("dtl_ratio", 100.0, ".2f"), ("lift_off_s", 1.0, ".3f"),
-                 ("susp_peak_m", 1e3, ".2f"), ("susp_rms_m", 1e3, ".2f"))
-
 
 def reference_labels(cases) -> str:
-    """The references ``cases`` were graded against, in words (findings.REFERENCE_LABELS)."""
     models = sorted({c.reference_model for c in cases})
     return " and ".join(REFERENCE_LABELS.get(m, m) for m in models) or "no reference"
 
@@ -55,8 +51,7 @@ def engine_agreement(a: PaperAnalysis) -> str:
 
 
 def linear_agreement(a: PaperAnalysis) -> str:
-    """MuJoCo's a_w against the reference's where the linear model holds for both cars, and the
-    linear model's own there, in words."""
+    """MuJoCo's a_w and the linear model's against the reference's where the linear model holds."""
     linear = _paired(a, linear_only=True)
     if not linear:
         return "the linear model holds on none of these roads"
@@ -111,7 +106,7 @@ def _road_rows(cases, columns) -> list:
     rows = []
     for c in cases:
         row = [c.road_class, fmt(c.speed, 'g'), VEHICLE_LABELS[c.vehicle]]
-        for key, scale, spec in columns:
+        for key, scale, spec, _ in columns:
             e, r = scale * getattr(c.engine, key), scale * getattr(c.reference, key)
             row += [fmt(r, spec), fmt(e, spec), ratio(e, r),
                     fmt(math.nan if c.linear is None else scale * getattr(c.linear, key), spec)]
@@ -166,11 +161,11 @@ def roads(rep: Report, a: PaperAnalysis) -> None:
                "lift-off ref [s] (in window, its flights)",
                f"lift-off MuJoCo [s] (in window, flights > {gap_mm})",
                "MuJoCo / ref", "linear tyre pulls [s] (in window, tyre force < -static)", *tail],
-              _road_rows(cases, SWEEP_COLUMNS[1:3]))
+              _road_rows(cases, METRICS[1:3]))
     rep.text("### Suspension working space")
     rep.table([*head, "peak deflection ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]",
                "RMS defl ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]", *tail],
-              _road_rows(cases, SWEEP_COLUMNS[3:]))
+              _road_rows(cases, METRICS[3:]))
     add(rep, Plot("iso_roads", PLOTS + "roads_figure", (a.roads,),
                   caption="ISO 8608 roads: comfort, road holding and working space against speed per road "
                           f"class; MuJoCo solid, {refs} dashed."))
@@ -190,7 +185,7 @@ def sweep(rep: Report, a: PaperAnalysis) -> None:
         "road-holding table.")
     rows = [[VEHICLE_LABELS[c.vehicle], fmt(c.m_wheel, 'g'),
              *(pair(scale * getattr(c.reference, key), scale * getattr(c.engine, key), spec)
-               for key, scale, spec in SWEEP_COLUMNS), c.verdict]
+               for key, scale, spec, _ in METRICS), c.verdict]
             for c in sorted(s.cases, key=lambda c: (c.vehicle != "ice", c.m_wheel))]
     rep.table(["body", "m_wheel [kg]", "a_w ref / MuJoCo [m/s^2]", "RMS DTL / static ref / MuJoCo [%]",
                "lift-off ref / MuJoCo [s]", "peak deflection ref / MuJoCo [mm]",

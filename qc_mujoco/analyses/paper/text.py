@@ -1,5 +1,4 @@
-"""The paper's results in words: the terminal summary, the report's headline findings and the
-labels both use. Every number comes from the analysis or from the constant it describes."""
+"""The paper's results in words: the terminal summary and the report's headline findings."""
 
 from __future__ import annotations
 
@@ -18,7 +17,6 @@ from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity, span
 
 
 def bode_claim_labels() -> dict:
-    """BodeClaims field -> the claim in words."""
     band = band_text(*COMFORT_BAND_HZ)
     crossover, limit = quantity(PHASE_CROSSOVER_DEG, 'deg', 'g'), quantity(MAGNITUDE_LIMIT_DB, 'dB', 'g')
     return {
@@ -41,7 +39,7 @@ def verdict_counts(verdicts) -> str:
 
 
 def format_summary(a: PaperAnalysis) -> str:
-    """A short plain-text summary for the terminal: the claims and the headline checks."""
+    """The terminal summary: the claims and the headline checks."""
     primary = percent(PRIMARY_BAND)
     lines = [f"Settling-time claims (road step, exact reference; MuJoCo's step runs agree to NRMSE "
              f"{fmt(max(s.max_nrmse for s in a.steps.values()), '.1e')}):",
@@ -73,15 +71,13 @@ def format_summary(a: PaperAnalysis) -> str:
 
 
 def graded_runs(a: PaperAnalysis) -> str:
-    """The ISO-road and sweep runs' verdicts and where the linear model holds, each run counted once
-    (the sweep's runs at the cars' own masses are the road grid's)."""
+    """The ISO-road and sweep runs' verdicts and linear model, each run once (the sweep reuses the grid's)."""
     runs = a.roads + a.sweep.new_cases
     return (f"{len(runs)} runs, {verdict_counts(c.verdict for c in runs)}; the linear model holds on "
             f"{sum(c.linear_valid for c in runs)} of them")
 
 
 def summary_points(a: PaperAnalysis) -> list[str]:
-    """The headline findings, each a sentence with its numbers."""
     claims, k = a.claims, a.conclusion
     reproduced = [c for c in claims if c.reproduced_by]
     changes = [c for c in claims if c.change_holds]

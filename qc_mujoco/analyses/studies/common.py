@@ -16,7 +16,7 @@ from qc_mujoco.analyses.sweep.spec import SweepSpec, parse_spec
 from qc_mujoco.analyses.sweep.store import ResultStore
 from qc_mujoco.fileio.formatting import percent
 
-__all__ = ["load_study_file", "to_toml", "sweep_spec", "run_sweeps", "read_sweep", "pct"]
+__all__ = ["load_study_file", "sweep_spec", "run_sweeps", "read_sweep", "pct"]
 
 SWEEPS_DIR = "sweeps"
 
@@ -26,19 +26,15 @@ def load_study_file(filename: str) -> dict:
     return tomllib.loads(importlib.resources.files(__package__).joinpath(filename).read_text())
 
 
-def to_toml(spec: dict) -> str:
-    """A sweep spec (scenario, description, extras, grid, fixed) as TOML text: its values are
-    strings, numbers, booleans and lists of them, written alike in JSON and TOML."""
+def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
+    """The checked SweepSpec of a spec dict (scenario, description, extras, grid, fixed), written as
+    TOML and parsed back: its values are strings, numbers, booleans and lists of them, written alike
+    in JSON and TOML."""
     lines = [f"{k} = {json.dumps(spec[k])}" for k in ("scenario", "description", "extras") if k in spec]
     for table in ("grid", "fixed"):
         if spec.get(table):
             lines += ["", f"[{table}]"] + [f"{k} = {json.dumps(v)}" for k, v in spec[table].items()]
-    return "\n".join(lines) + "\n"
-
-
-def sweep_spec(spec: dict, *, origin: str) -> SweepSpec:
-    """The checked SweepSpec of a spec dict (written as TOML and parsed back)."""
-    return parse_spec(to_toml(spec), origin=origin)
+    return parse_spec("\n".join(lines) + "\n", origin=origin)
 
 
 def run_sweeps(specs: dict, out: Path, *, progress: bool = True, **options) -> dict:

@@ -25,19 +25,16 @@ from qc_mujoco.analyses.sweep.analysis import pareto_front
 from qc_mujoco.analyses.sweep.rows import metrics_from_comparison
 
 __all__ = ["Measured", "Setting", "load", "tasks", "grade", "throughput", "measure", "settings_of", "fronts",
-           "findings", "check_out", "run", "write_report"]
+           "findings", "run", "write_report"]
 
 VEHICLE = "ev"
 # {quick: {case: (scenario, options)}}: cells of validate's map, one with a flight (5 m/s, 100 mm)
-# and a slow short one, and a class C road. MJX compiles once per model, step count and
-# precision (~50 s on 2 loaded cores): the quick grid is small to stay within 5 minutes.
-CASES = {
-    False: {"pothole-5-100": ("pothole", {"speed": 5.0, "depth": 0.1, "length": 0.6, "duration": 1.5}),
-            "pothole-2-30": ("pothole", {"speed": 2.0, "depth": 0.03, "length": 0.3, "duration": 1.5}),
-            "iso-C-20": ("iso_road", {"speed": 20.0, "road_class": "C", "duration": 2.0})},
-    True: {"pothole-5-100": ("pothole", {"speed": 5.0, "depth": 0.1, "length": 0.6, "duration": 1.0}),
-           "iso-C-20": ("iso_road", {"speed": 20.0, "road_class": "C", "duration": 1.0})},
-}
+# and a slow short one, and a class C road; quick: not the slow one, 1 s each. MJX compiles once
+# per model, step count and precision (~50 s on 2 loaded cores): the quick grid stays within 5 min.
+CASES = {False: {"pothole-5-100": ("pothole", {"speed": 5.0, "depth": 0.1, "length": 0.6, "duration": 1.5}),
+                 "pothole-2-30": ("pothole", {"speed": 2.0, "depth": 0.03, "length": 0.3, "duration": 1.5}),
+                 "iso-C-20": ("iso_road", {"speed": 20.0, "road_class": "C", "duration": 2.0})}}
+CASES[True] = {k: (s, {**o, "duration": 1.0}) for k, (s, o) in CASES[False].items() if k != "pothole-2-30"}
 INTEGRATORS = {False: ("Euler", "RK4", "implicitfast"), True: ("Euler",)}  # the three MJX runs
 # s; quick: the ISO road's default only (one MJX compile fewer per case and precision)
 TIMESTEPS = {False: (1e-3, 5e-4, 2.5e-4, 1.25e-4), True: (1.25e-4,)}
@@ -118,10 +115,9 @@ def tasks(quick: bool, chosen: list) -> list:
             chosen, INTEGRATORS[quick], TIMESTEPS[quick], CASES[quick].items()):
         args = (name, registry.ENGINES[name].version(), precision, integrator, dt, case, scenario,
                 tuple(sorted(opts.items())))
-        once, per_step = COST[name]
         label = f"{name} {precision} {integrator} {dt:g} s {case}"
         out.append(executor.Task(f"{__name__}:grade", args, label,
-                                 cost_s=once + per_step * opts["duration"] / dt))
+                                 cost_s=COST[name][0] + COST[name][1] * opts["duration"] / dt))
     return out
 
 
@@ -247,18 +243,13 @@ def findings(found: list[Setting], speed: list[dict], skipped: dict) -> list[str
     return out + [f"{name}: skipped, {why}." for name, why in skipped.items()]
 
 
-def check_out(out: Path) -> None:
-    """QcError unless ``out`` is new or an empty folder where a report can go (the run cache makes
-    a rerun cheap)."""
+def run(out: Path, *, quick: bool = False, engines: str | None = None, progress: bool = True,
+        **options) -> Path:
+    """Run the study (``options``: executor.run_tasks') into ``out``, new or an empty folder (the run
+    cache makes a rerun cheap), and write its report; report.md's path."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise QcError(f"--out {str(out)!r} exists and is not an empty folder: give a new one")
     check_out_dir(out / "report")
-
-
-def run(out: Path, *, quick: bool = False, engines: str | None = None, progress: bool = True,
-        **options) -> Path:
-    """Run the study (``options``: executor.run_tasks') and write its report; report.md's path."""
-    check_out(out)
     return write_report(out, measure(quick=quick, engines=engines, progress=progress, **options))
 
 

@@ -7,10 +7,21 @@ frequency response and the road's PSD over the standard's spatial band (ISO_BAND
 W the Wk weighting for a_w and 1 otherwise. Every metric scales with sqrt(Gd(n0)), so its ratio
 to the ICE's is the same on every road class: the grid is computed once per speed, on class C.
 (The wheel's rolling envelope of the time-domain runs is left out: it only removes wavelengths
-shorter than the tyre's contact.)"""
+shorter than the tyre's contact.)
+
+Closed-form anchors after Gobbi and Mastinu (2001), for the two-DOF quarter car (sprung m_s on
+spring k and damper c, unsprung m_u on tyre spring k_t, no tyre damping) on a white road
+*velocity* of intensity W [m^2/s] (E[w(t) w(t')] = W delta(t - t')):
+
+    var(body acceleration)   = W / 2 * (c k_t / m_s^2 + k^2 (m_s + m_u) / (c m_s^2))
+    var(suspension travel)   = W / 2 * (m_s + m_u) / c
+
+so the working space depends on the damper alone, and at a given spring the body acceleration is
+least at c* = k sqrt((m_s + m_u) / k_t). The tests check both against the Lyapunov solution."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,7 +30,8 @@ from linear_ref import QuarterCarParams, frequency_response
 from linear_ref.statespace import OUTPUT_NAMES
 from qc_mujoco.standards import iso2631, iso8608
 
-__all__ = ["spectral_metrics", "LinearGrid", "linear_grid", "pareto_3d", "METRICS", "REFERENCE_CLASS"]
+__all__ = ["spectral_metrics", "LinearGrid", "linear_grid", "pareto_3d", "METRICS", "REFERENCE_CLASS",
+           "body_acc_variance", "travel_variance", "optimal_damping", "road_intensity"]
 
 METRICS = ("a_w", "dtl_ratio", "susp_rms_m")  # m/s^2, -, m: qc_mujoco.grading.ride.RideMetrics' names
 REFERENCE_CLASS = "C"
@@ -60,11 +72,6 @@ class LinearGrid:
         """(K, C) the largest ratio over speeds and metrics: <= 1 matches or beats the ICE."""
         return self.ratio.max(axis=(2, 3))
 
-    @property
-    def mean_ratio(self) -> np.ndarray:
-        """(K, C, 3) geometric mean over speeds of each ratio."""
-        return np.exp(np.log(self.ratio).mean(axis=2))
-
 
 def linear_grid(ev: QuarterCarParams, ice: QuarterCarParams, *, k_factors, c_factors, speeds) -> LinearGrid:
     """The grid k_susp = ev.k_susp x k_factors, c_susp = ev.c_susp x c_factors."""
@@ -80,3 +87,25 @@ def pareto_3d(points: np.ndarray) -> np.ndarray:
     """Indices of the rows of (N, M) ``points`` not dominated when minimising every column."""
     return np.array([i for i, p in enumerate(points)
                      if not np.any(np.all(points <= p, axis=1) & np.any(points < p, axis=1))], dtype=int)
+
+
+def body_acc_variance(*, m_s: float, m_u: float, k: float, c: float, k_t: float, w: float) -> float:
+    """[(m/s^2)^2]"""
+    return w / 2 * (c * k_t / m_s**2 + k**2 * (m_s + m_u) / (c * m_s**2))
+
+
+def travel_variance(*, m_s: float, m_u: float, c: float, w: float) -> float:
+    """[m^2]"""
+    return w / 2 * (m_s + m_u) / c
+
+
+def optimal_damping(*, m_s: float, m_u: float, k: float, k_t: float) -> float:
+    """The damping [N s/m] that minimises the body acceleration at spring k [N/m] (or an array of them)."""
+    return k * math.sqrt((m_s + m_u) / k_t)
+
+
+def road_intensity(gd_n0: float, n0: float, speed: float) -> float:
+    """W [m^2/s] of an ISO 8608 road, one-sided Gd(n) = gd_n0 (n / n0)^-2 [m^3], at ``speed``
+    [m/s]: its velocity PSD is flat, (2 pi n0)^2 gd_n0 v one-sided per Hz, and a white noise of
+    intensity W has the one-sided PSD 2 W."""
+    return 2 * math.pi**2 * gd_n0 * n0**2 * speed

@@ -1,7 +1,7 @@
 """``qc-mujoco study ev-retune``: the suspension that gives the in-wheel-motor EV back the ICE's
 ride comfort, road holding and working space: a dense k_susp x c_susp grid on the exact linear
 model (ev_linear) with its 3-D Pareto front and a seat scan at the best point, Gobbi and
-Mastinu's closed forms beside its optimum, and MuJoCo (one sweep each, ``extras = ["ride"]``) on
+Mastinu's closed forms (ev_linear) beside its optimum, and MuJoCo (one sweep each, ``extras = ["ride"]``) on
 the ICE, the EV preset and the best EV settings, measured in the engine and the reference."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 from linear_ref import EV, ICE
 from qc_mujoco.grading import ride
 from qc_mujoco.fileio.report import Report
-from qc_mujoco.analyses.studies import common, ev_linear, gobbi_mastinu
+from qc_mujoco.analyses.studies import common, ev_linear
 
 __all__ = ["Candidate", "load", "run", "candidates", "write_report"]
 
@@ -56,8 +56,8 @@ def candidates(grid: ev_linear.LinearGrid, n: int) -> list[Candidate]:
            Candidate("ev-preset", "ev", (), grid.preset)]
     for rank, flat in enumerate(np.argsort(grid.worst, axis=None)[:n], start=1):
         i, j = np.unravel_index(flat, grid.worst.shape)
-        params = (("k_susp", float(grid.k_susp[i])), ("c_susp", float(grid.c_susp[j])))
-        out.append(Candidate(f"ev-best-{rank}", "ev", params, grid.ratio[i, j]))
+        out.append(Candidate(f"ev-best-{rank}", "ev", (("k_susp", float(grid.k_susp[i])),
+                                                       ("c_susp", float(grid.c_susp[j]))), grid.ratio[i, j]))
     return out
 
 
@@ -149,7 +149,7 @@ def _grid_figures(rep, plt, grid, feasible) -> None:
     rep.figure("worst_ratio_grid", fig,
                caption="worst ratio to the ICE over a_w, DLC and working space and speeds",
                data={"k_susp": grid.k_susp, "c_susp": grid.c_susp, "worst": grid.worst})
-    pts = grid.mean_ratio.reshape(-1, 3)
+    pts = np.exp(np.log(grid.ratio).mean(axis=2)).reshape(-1, 3)  # each ratio's geometric mean over speeds
     front = ev_linear.pareto_3d(pts)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     sc = ax.scatter(pts[:, 0], pts[:, 1], c=pts[:, 2], s=8, cmap="plasma", alpha=0.6)
@@ -166,8 +166,7 @@ def _grid_figures(rep, plt, grid, feasible) -> None:
 
 def _gobbi_mastinu(rep, plt, grid) -> None:
     m_s, m_u = EV.m_seat + EV.m_body, EV.m_wheel
-    c_star = np.array([gobbi_mastinu.optimal_damping(m_s=m_s, m_u=m_u, k=k, k_t=EV.k_tyre)
-                       for k in grid.k_susp])
+    c_star = ev_linear.optimal_damping(m_s=m_s, m_u=m_u, k=grid.k_susp, k_t=EV.k_tyre)
     c_grid = grid.c_susp[np.argmin(grid.ev[:, :, :, 0].mean(axis=2), axis=1)]  # a_w-optimal per spring
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.loglog(grid.k_susp, c_grid, "o-", label="grid: c_susp minimising a_w (3 DOF, seat, Wk)")
@@ -208,16 +207,15 @@ def _verify(rep, out: Path, cands: list[Candidate]) -> None:
     rep.text("## Verified in MuJoCo\n\nWorst over the roads of each metric's ratio to the ICE on the same "
              "roads (seed-averaged), in MuJoCo and in the reference on the same road input; the linear "
              "grid's prediction beside (worst over its speeds).")
-    rows, verdict = [], []
+    rows = []
     for c in cands[1:]:
         r, lin = ratios[c.name], c.linear_ratio.max(axis=0)
         rows.append([c.name, ", ".join(f"{k}={v:.4g}" for k, v in c.params) or "preset",
                      *(f"{r[col][0]:.3f} / {r[col][1]:.3f} / {lin[k]:.3f}" for k, col in enumerate(RIDE[:3])),
                      "{:.3f} / {:.3f}".format(*r["ride_sws_peak"])])
-        ok = all(r[col][0] <= 1.0 for col in RIDE[:3])
-        verdict.append(f"{c.name}: {'matches or beats' if ok else 'does not beat'} the ICE on all three in "
-                       "MuJoCo")
     rep.table(["suspension", "settings", "a_w (MuJoCo / ref / linear)", "DLC", "RMS working space",
                "peak working space (MuJoCo / ref)"], rows)
-    rep.text("\n".join(f"- {v}" for v in verdict))
+    beats = {c.name: all(ratios[c.name][col][0] <= 1.0 for col in RIDE[:3]) for c in cands[1:]}
+    rep.text("\n".join(f"- {name}: {'matches or beats' if ok else 'does not beat'} the ICE on all three in "
+                       "MuJoCo" for name, ok in beats.items()))
     rep.data("mujoco_ratios", {n: {k: list(v) for k, v in r.items()} for n, r in ratios.items()})

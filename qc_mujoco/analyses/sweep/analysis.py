@@ -1,5 +1,4 @@
-"""Numbers from a sweep's table (no I/O, no pictures): columns as arrays, Pareto fronts,
-medians per axis value and per pair of axis values."""
+"""Numbers from a sweep's table: columns as arrays, Pareto fronts, medians per axis value (or pair)."""
 
 from __future__ import annotations
 
@@ -23,8 +22,7 @@ def column(table: pa.Table, name: str) -> np.ndarray:
 
 
 def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Indices, sorted by x, of the points no other is no worse than in both x and y and better
-    in one (both minimised; nan rows never count)."""
+    """Indices, sorted by x, of the points no other dominates (both minimised; nan rows never count)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.flatnonzero(np.isfinite(x) & np.isfinite(y))
     order = ok[np.lexsort((y[ok], x[ok]))]
@@ -35,9 +33,8 @@ def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Grouped:
-    """A metric per level of an axis: (L,) ``labels`` (the value, or a bin's range), numeric
-    ``centres`` (nan for text), ``median``, ``lo``, ``hi`` and ``count`` of the finite values;
-    (N,) ``level_of`` each row (-1: none)."""
+    """A metric per level of an axis: (L,) labels (value or bin range), centres (nan for text),
+    median, lo, hi, count of the finite values; (N,) level_of each row (-1: none)."""
 
     labels: tuple
     centres: np.ndarray

@@ -1,11 +1,7 @@
-"""Running sweeps. On the client (:func:`run_sweeps`): the runs not stored yet, as one batch on the
-one executor, each chunk's rows written as one part as it arrives (a restarted sweep runs exactly
-the runs not stored); a run's cache entry is keyed by its run_id, for any sweep or study (failures
-are not cached). On a worker (:func:`run_chunk`): a chunk's runs prepared one by one, simulated in
-one batch per (engine, precision) (engine.run_isolated), graded one by one; a run that raises
-becomes a failed record, the others unaffected, and no result depends on the chunking. A
-kinematic twin is exact where its map holds, else rolled out by the run's engine in the same
-batch (C's: by the grading)."""
+"""Running sweeps: the client (:func:`run_sweeps`) sends the runs not stored yet as one batch to the
+executor and writes each chunk's rows as one part; a worker (:func:`run_chunk`) simulates a chunk in
+one batch per (engine, precision), a run that raises a failed record (never cached), no result
+depending on the chunking."""
 
 from __future__ import annotations
 
@@ -52,8 +48,7 @@ class SweepOutcome:
 
 
 def check(spec: SweepSpec, out, *, create: bool = True, progress: bool = False) -> tuple[RunConfig, ...]:
-    """Every run of ``spec`` expanded and checked, and ``out`` checked (with ``create``, bound
-    to the spec): what a sweep does before any cluster starts. QcError on a problem."""
+    """Every run of ``spec`` and ``out`` checked (``create``: bound to the spec): before any cluster."""
     configs = expand(spec, progress=progress)
     store = ResultStore(out)
     (store.bind if create else store.check)(spec.source)
@@ -68,10 +63,9 @@ def run_sweep(spec: SweepSpec, out, *, configs=None, **options) -> SweepOutcome:
 def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: int | None = None, cache=False,
                chunk_size: int | None = None, retry_failed: bool = False, retries: int = DEFAULT_RETRIES,
                progress: bool = True, on_part=None) -> list[SweepOutcome]:
-    """Run (spec, out) pairs or (spec, out, configs) triples as one batch, so that the workers stay
-    busy across them. A folder is bound to its spec at its first part; an unreadable part is set
-    aside and its runs run again. ``client`` ... ``retries``: run_tasks'; ``retry_failed``: run
-    the failed runs again; ``on_part(path, runs done)`` after each part."""
+    """Run (spec, out[, configs]) sweeps as one batch (the workers stay busy across them); a folder is
+    bound to its spec at its first part, an unreadable part set aside and its runs run again.
+    ``client`` ... ``retries``: run_tasks'; ``on_part(path, runs done)`` after each part."""
     plans = []
     for spec, out, *given in sweeps:
         configs = check(spec, out, create=False) if not given or given[0] is None else given[0]
@@ -79,8 +73,8 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
         store.set_aside()
         retried = store.drop_failed() if retry_failed else 0
         stored = store.stored()
-        plans.append(_Plan(spec.source, store, configs, [c for c in configs if c.run_id not in stored],
-                           retried))
+        todo = [c for c in configs if c.run_id not in stored]
+        plans.append(_Plan(spec.source, store, configs, todo, retried))
     todo = [(plan, c) for plan in plans for c in plan.todo]
     tasks = [Task(RUN_CHUNK, (c,), f"run {c.index}", c.nstep * SECONDS_PER_STEP, ident=(c.run_id,))
              for _, c in todo]
@@ -92,9 +86,8 @@ def run_sweeps(sweeps, *, client=None, scheduler: str | None = None, workers: in
             plan, config = todo[i]
             rows.setdefault(id(plan), (plan, []))[1].append(record.to_row(config))
         for plan, part in rows.values():
-            if not plan.bound:  # the folder is written once there is a result for it (not if a cluster fails)
+            if plan.done == 0:  # the folder is written once there is a result for it (not if a cluster fails)
                 plan.store.bind(plan.source)
-                plan.bound = True
             path = plan.store.write_part(part)
             plan.done += len(part)
             plan.cached += len(part) if cached else 0
@@ -125,12 +118,10 @@ class _Plan:
     done: int = 0
     failed: int = 0
     cached: int = 0
-    bound: bool = False
 
 
 def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunRecord, ...]:
-    """Run, grade and record every run of ``configs`` (in the order given), MuJoCo C on
-    ``nthread`` threads (the executor's batch function: qc_mujoco.pipeline.executor)."""
+    """The records of ``configs``, in order, MuJoCo C on ``nthread`` threads (the executor's batch)."""
     records: dict[int, RunRecord] = {}
     ready: dict = {}  # (engine, precision) -> [(position, config, scenario, prepared, seconds preparing)]
     sha256 = functools.cache(file_sha256)  # road file -> sha256, once per chunk
@@ -168,8 +159,7 @@ def run_chunk(configs: tuple[RunConfig, ...], *, nthread: int = 1) -> tuple[RunR
 
 
 def _record(config, scenario, prepared, prep_s: float, eng, twin, name: str, precision: str) -> RunRecord:
-    """The row of one simulated run, graded (``twin``: its exact displacements, its twin's
-    EngineResult or exception, None: found by the grading), or failed where anything raised."""
+    """One run graded (``twin``: exact displacements, an EngineResult, an exception or None), or failed."""
     start = time.perf_counter()
     if isinstance(eng, Exception):
         return failed_record(config, eng, wall_time_s=prep_s)

@@ -1,10 +1,8 @@
-"""A spec's runs: the grid's combinations times the Latin hypercube's samples, each a
-:class:`RunConfig` checked before any work, its ``run_id`` a hash of its full configuration (a
-road file by its bytes' SHA-256: the same road anywhere is the same run)."""
+"""A spec's runs (the grid's combinations times the Latin hypercube's samples), each a :class:`RunConfig`
+checked before any work, its ``run_id`` a hash of its configuration (a road file by its SHA-256)."""
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import hashlib
 import itertools
@@ -48,11 +46,9 @@ class RunConfig:
 
 
 def resolve(config: RunConfig):
-    """(QuarterCarParams, Scenario) of ``config``, checked."""
+    """(QuarterCarParams, Scenario) of ``config`` (the wheel is checked by runner.prepare)."""
     params = runner.resolve_params(config.vehicle, dict(config.params))
-    scenario = scenarios.make(config.scenario, **dict(config.options))
-    scenarios.check_wheel(scenario, params.wheel_radius)
-    return params, scenario
+    return params, scenarios.make(config.scenario, **dict(config.options))
 
 
 def file_sha256(path: str) -> str:
@@ -61,8 +57,7 @@ def file_sha256(path: str) -> str:
 
 
 def expand(spec: SweepSpec, *, progress: bool = False) -> tuple[RunConfig, ...]:
-    """Every run of ``spec``, in order, each checked (a QcError naming the run's values; also
-    where two runs are the same); a progress bar for PROGRESS_MIN_RUNS runs or more."""
+    """Every run of ``spec``, in order, checked (QcError naming the run's values, or two runs alike)."""
     axes = [[(name, v) for v in values] for name, values in spec.grid]  # (name, value) pairs shared by the runs
     samples = [[]]  # [(name, value), ...] per sample of [random]
     if (r := spec.random) is not None:
@@ -71,15 +66,11 @@ def expand(spec: SweepSpec, *, progress: bool = False) -> tuple[RunConfig, ...]:
         unit = qmc.LatinHypercube(d=len(r.ranges), rng=np.random.default_rng(r.seed)).random(r.samples)
         points = qmc.scale(unit, *np.array([b for _, b in r.ranges]).T)
         samples = [[(name, float(p[j])) for j, (name, _) in enumerate(r.ranges)] for p in points]
-    checker = _Checker(spec)
-    configs, ids = [], {}
-    bar = None
-    if progress and spec.size >= PROGRESS_MIN_RUNS:
-        from tqdm import tqdm
+    from tqdm import tqdm  # shown for PROGRESS_MIN_RUNS runs or more; disabled, it does nothing
 
-        bar = tqdm(total=spec.size, unit="run", desc="checking the spec's runs", smoothing=0.1,
-                   dynamic_ncols=True, mininterval=0.5)
-    with bar if bar is not None else contextlib.nullcontext():
+    checker, configs, ids = _Checker(spec), [], {}
+    with tqdm(total=spec.size, unit="run", desc="checking the spec's runs", smoothing=0.1, dynamic_ncols=True,
+              mininterval=0.5, disable=not (progress and spec.size >= PROGRESS_MIN_RUNS)) as bar:
         for combo, sample in itertools.product(itertools.product(*axes), samples):
             values = [*combo, *sample, *spec.fixed]
             try:
@@ -91,10 +82,9 @@ def expand(spec: SweepSpec, *, progress: bool = False) -> tuple[RunConfig, ...]:
                               f"configuration ({_describe(values)})")
             ids[config.run_id] = config.index
             configs.append(config)
-            if bar is not None and len(configs) % _PROGRESS_EVERY == 0:
+            if len(configs) % _PROGRESS_EVERY == 0:
                 bar.update(_PROGRESS_EVERY)
-        if bar is not None:
-            bar.update(len(configs) - bar.n)
+        bar.update(len(configs) - bar.n)
     return tuple(configs)
 
 
@@ -107,10 +97,9 @@ def _json(value) -> str:
 
 
 class _Checker:
-    """Builds and checks the runs of one spec, each distinct road file, scenario, parameter set,
-    wheel check, engine setting and stiffness check once (functools.cache). The run_id hashes
-    ``json.dumps(canonical, sort_keys=True, default=str)`` of the run's configuration, assembled
-    from the cached JSON of its parts (the same text: json.dumps joins sorted items by ', ')."""
+    """Builds and checks one spec's runs, each distinct road, scenario, parameter set, wheel, engine
+    setting and stiffness check once. The run_id hashes ``json.dumps(canonical, sort_keys=True,
+    default=str)``, assembled from its parts' cached JSON (the same text: items joined by ', ')."""
 
     def __init__(self, spec: SweepSpec):
         self.spec = spec

@@ -1,6 +1,5 @@
-"""``qc-mujoco sweep report DIR``: DIR/report/ (report.md, a metric against each axis, a heatmap
-over the first two axes, the Pareto front of two metrics) and DIR/results.csv, from the stored
-table. Only the testbed's own files are replaced (checked before any work)."""
+"""``qc-mujoco sweep report DIR``: DIR/report/ (a metric against each axis, a heatmap over the first two,
+a Pareto front) and DIR/results.csv; only the testbed's own files are replaced."""
 
 from __future__ import annotations
 

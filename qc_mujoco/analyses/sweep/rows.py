@@ -1,5 +1,4 @@
-"""One sweep run as one table row (:class:`RunRecord`), read generically from the graded
-comparison: a field it gains becomes a column without a change here."""
+"""One sweep run as one table row (:class:`RunRecord`), read generically from the graded comparison."""
 
 from __future__ import annotations
 
@@ -38,8 +37,8 @@ class RunRecord:
     provenance: dict = field(default_factory=dict)  # runner.provenance: column -> text
 
     def to_row(self, config: RunConfig) -> dict:
-        """Column -> value; ``index`` is ``config``'s (a cached record may come from another sweep),
-        vectors are space-separated text, a road file's SHA-256 is prov_road_sha256."""
+        """Column -> value: ``config``'s index (a cached record may be another sweep's), vectors as
+        space-separated text, a road file's SHA-256 as prov_road_sha256."""
         row = {"run_id": self.run_id, "index": config.index,
                **{n: " ".join(f"{x:g}" for x in v) if isinstance(v, tuple) else v for n, v in config.axes},
                "status": self.status, "error": self.error, "verdict": self.verdict, **self.metrics,
@@ -52,10 +51,9 @@ class RunRecord:
 
 
 def metrics_from_comparison(comparison) -> dict:
-    """Flat metrics of a compare.Comparison: ``<channel>_<metric>`` per channel,
-    ``worst_displacement_nrmse``, and every other field by name: scalars as they are,
-    dataclasses and dicts field by field (``contact_lift_off``), sequences by their length
-    (``flights_engine_flights_count``), arrays left out."""
+    """A compare.Comparison flat: ``<channel>_<metric>``, ``worst_displacement_nrmse``, every other
+    field by name (dataclasses and dicts field by field: ``contact_lift_off``; sequences by length:
+    ``flights_engine_flights_count``; arrays left out)."""
     out: dict = {}
     for name, m in comparison.channels.items():
         for metric in CHANNEL_METRICS:
@@ -92,7 +90,7 @@ def _flatten(out: dict, key: str, value, *, depth: int) -> None:
 
 
 def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: dict | None = None) -> RunRecord:
-    """The record of a graded runner.RunResult: its metrics, duration_s, timestep_s, nstep, ``extra``."""
+    """The record of a graded runner.RunResult: metrics, duration_s, timestep_s, nstep, ``extra``."""
     metrics = metrics_from_comparison(result.comparison)
     metrics.update(duration_s=float(result.scenario.duration), timestep_s=float(result.timestep),
                    nstep=float(result.t.size - 1))
@@ -104,7 +102,6 @@ def record_from_result(config: RunConfig, result, *, wall_time_s: float, extra: 
 
 
 def failed_record(config: RunConfig, exc: BaseException, *, wall_time_s: float) -> RunRecord:
-    """The record of a run that raised ``exc``."""
     message = " ".join(str(exc).split()) or "(no message)"
     return RunRecord(run_id=config.run_id, index=config.index, status=STATUS_FAILED,
                      error=f"{type(exc).__name__}: {message}", wall_time_s=float(wall_time_s),

@@ -1,7 +1,5 @@
-"""Engine settings a sweep varies: engine, precision, integrator, timestep, tread contact (written
-into the compiled model by sim.tread.apply_contact, which finds the equilibrium again) and, for
-roads sampled on a grid, the engine's terrain geometry; the reference and the grading keep the
-scenario's own road."""
+"""Engine settings a sweep varies (engine, precision, integrator, timestep, tread contact, a sampled
+road's terrain geometry); the reference and the grading keep the scenario's own road."""
 
 from __future__ import annotations
 
@@ -45,8 +43,7 @@ class EngineSettings:
 
 
 def check(s: EngineSettings, scenario, params) -> None:
-    """QcError if ``s`` cannot apply to ``scenario`` with ``params`` (an engine that is not
-    installed or lacks the precision included)."""
+    """QcError if ``s`` cannot apply to ``scenario`` with ``params`` (or its engine is missing)."""
     engines.get(s.engine or engines.DEFAULT, s.precision)
     if s.contact_changed and scenario.kinematic:
         raise QcError(f"solref, solimp and tread_mass apply to terrain scenarios only, not {scenario.name!r} "
@@ -79,8 +76,8 @@ def check(s: EngineSettings, scenario, params) -> None:
 
 
 def canonical(s: EngineSettings, scenario) -> dict:
-    """The settings with the defaults filled in (for the run's hash); the engine and precision
-    only where they are not MuJoCo C's float64 (the runs of earlier sweeps keep their ids)."""
+    """The settings, defaults filled in, for the run's hash; engine and precision only where not
+    MuJoCo C's float64 (earlier sweeps' runs keep their ids)."""
     engine = s.engine or engines.DEFAULT
     precision = s.precision or engines.ENGINES[engine].precisions[0]
     other = {"engine": engine, "precision": precision}
@@ -113,7 +110,7 @@ def prepare(vehicle: str, scenario, params, s: EngineSettings) -> engine.EngineR
 
 
 def resample(profile: terrain.Profile, dx: float | None) -> terrain.Profile:
-    """``profile`` on a uniform grid of about ``dx`` [m] over its range (itself when dx is None)."""
+    """``profile`` on a uniform grid of about ``dx`` [m] (itself for None)."""
     if dx is None:
         return profile
     x0, x1 = profile.x_range

@@ -1,16 +1,8 @@
-"""A sweep's spec file (TOML; README: Sweeps), checked before any work. Every name is ``vehicle``,
-an option of the scenario (``scenarios.make``'s, ``duration``, ``tolerance``), a
-``QuarterCarParams`` field or an engine setting (ENGINE_SETTINGS). Beside [grid] and [fixed]::
-
-    [random]               # Latin hypercube samples, each combined with every grid point
-    samples = 8
-    seed = 0
-    [random.ranges]
-    k_susp = [2.0e4, 6.0e4]
-
-A road file is a value like any other, relative to the spec file's folder. A problem is a one-line
-QcError naming the key.
-"""
+"""A sweep's spec file (TOML; README: Sweeps), checked before any work: every name is ``vehicle``,
+a scenario option (``duration``, ``tolerance`` included), a ``QuarterCarParams`` field or an engine
+setting (ENGINE_SETTINGS); [random] is ``samples``, ``seed`` and ``[random.ranges]`` of name = [lo,
+hi], each Latin hypercube sample combined with every grid point. A road file is relative to the
+spec's folder. A problem is a one-line QcError naming the key."""
 
 from __future__ import annotations
 
@@ -53,8 +45,7 @@ _VECTOR = {"solref": (2,), "solimp": (3, 5)}  # allowed lengths
 
 @dataclass(frozen=True)
 class RandomSection:
-    """A Latin hypercube of ``samples`` points (``seed``: the same points) over ``ranges``,
-    ((name, (lo, hi)), ...) in the spec's order, SI units."""
+    """A Latin hypercube of ``samples`` points over ``ranges``, ((name, (lo, hi)), ...) [SI]."""
 
     samples: int
     seed: int
@@ -76,12 +67,12 @@ class SweepSpec:
     base: str = ""  # the folder relative file names are relative to ('' the working one)
 
     def path(self, name: str) -> str:
-        """The file ``name`` as the runs open it: absolute, relative to :attr:`base`."""
+        """The file ``name`` made absolute, relative to :attr:`base`."""
         return os.path.abspath(os.path.join(self.base, os.path.expanduser(name)))
 
     @property
     def axes(self) -> tuple[str, ...]:
-        """The names that vary between runs: the grid's, then the random ranges'."""
+        """The grid's names, then the random ranges'."""
         return tuple(n for n, _ in self.grid) + (tuple(n for n, _ in self.random.ranges) if self.random else ())
 
     @property

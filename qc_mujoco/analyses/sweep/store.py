@@ -1,8 +1,7 @@
-"""A sweep's folder: ``DIR/spec.toml`` and ``DIR/results/part-*.parquet``, one row per run, each
-part written atomically, all with the same columns (``pyarrow.dataset.dataset(DIR / "results")``
-reads them); an unreadable part is skipped with one line on stderr, then set aside by the next
-sweep, which runs its runs again. A ``kill -9``'s temporaries are removed (remove_stale_temporaries);
-``results.csv`` is replaced only where the folder's manifest lists its very bytes (write_owned)."""
+"""A sweep's folder: ``DIR/spec.toml`` and ``DIR/results/part-*.parquet`` (one row per run, parts
+written atomically, all with the same columns). An unreadable part is skipped with one line on
+stderr, then set aside by the next sweep, which runs its runs again. A ``kill -9``'s temporaries are
+removed; ``results.csv`` is replaced only where the manifest lists its very bytes (write_owned)."""
 
 from __future__ import annotations
 
@@ -28,7 +27,6 @@ __all__ = ["ResultStore", "MANIFEST", "check_name", "remove_stale_temporaries", 
 RESULTS = "results"
 SPEC = "spec.toml"
 UNREADABLE = ".unreadable"  # suffix of a part set aside: .part-<hash>.parquet.unreadable[-n]
-_BAD = (pa.ArrowException, OSError)  # what reading a damaged Parquet file raises
 MANIFEST = ".qc-mujoco-sweep.json"  # {"written_by": "qc-mujoco", "files": {name: [sha256, ...]}}
 NAME_MAX = 255  # bytes in one path component (Linux, macOS)
 # files.temp_name's temporaries: of the parts in DIR/results/; the spec, CSV and manifest in DIR/.
@@ -40,7 +38,7 @@ TEMPORARIES = {
 
 
 def check_name(path: str | os.PathLike, *, what: str) -> Path:
-    """``path`` as a Path; QcError "WHAT 'PATH': the name is too long" or why it cannot be looked up."""
+    """``path`` as a Path; QcError where the name is too long or cannot be looked up."""
     name = os.fspath(path)
     if any(len(os.fsencode(part)) > NAME_MAX for part in Path(name).parts):
         raise QcError(f"{what} {name!r}: the name is too long (at most {NAME_MAX} bytes per folder name)")
@@ -64,9 +62,8 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_temporaries(out: str | os.PathLike) -> list[Path]:
-    """Remove the regular files named as TEMPORARIES in ``out`` whose process is gone; their paths."""
-    removed = []
+def remove_stale_temporaries(out: str | os.PathLike) -> None:
+    """Remove the TEMPORARIES in ``out`` whose process is gone."""
     for sub, pattern in TEMPORARIES.items():
         folder = Path(out) / sub
         try:
@@ -81,8 +78,6 @@ def remove_stale_temporaries(out: str | os.PathLike) -> list[Path]:
             with contextlib.suppress(OSError):
                 if os.path.isfile(path) and not os.path.islink(path):
                     os.unlink(path)
-                    removed.append(path)
-    return removed
 
 
 def _sha256(path: str | os.PathLike) -> str:
@@ -108,8 +103,7 @@ def _write_manifest(out: Path, listed: dict) -> None:
 
 
 def check_owned(out: str | os.PathLike, name: str) -> Path:
-    """The path of ``name`` in ``out``; QcError unless nothing is there or a regular file whose
-    bytes the manifest lists."""
+    """``out / name``; QcError unless nothing is there or a regular file whose bytes the manifest lists."""
     path = Path(out) / name
     if not os.path.lexists(path):
         return path
@@ -126,9 +120,9 @@ def check_owned(out: str | os.PathLike, name: str) -> Path:
     return path
 
 
-def write_owned(out: str | os.PathLike, name: str, write) -> Path:
-    """Write ``name`` in ``out`` atomically (``write(tmp_path)``) after check_owned, its SHA-256 in
-    the manifest before the bytes replace the old ones: a kill leaves a file the next report may replace."""
+def write_owned(out: str | os.PathLike, name: str, write) -> None:
+    """Write ``out / name`` atomically by ``write(tmp_path)``, its SHA-256 listed before the bytes
+    replace the old ones (a kill leaves a file the next report may replace)."""
     path = check_owned(out, name)
     listed = _manifest(path.parent)
     old = listed.get(name, [])
@@ -140,7 +134,6 @@ def write_owned(out: str | os.PathLike, name: str, write) -> Path:
             raise QcError(f"cannot write {path}: {exc.strerror or exc}") from None
         _write_manifest(path.parent, {**listed, name: sorted({*old, new})})
     _write_manifest(path.parent, {**listed, name: [new]})
-    return path
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -158,8 +151,7 @@ def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
 
 
 class ResultStore:
-    """The results folder of one sweep (``out``), created by :meth:`bind`; ``what`` names it in
-    messages, ``warn`` takes each one-line warning (default: stderr)."""
+    """One sweep's folder, created by :meth:`bind`; ``what`` names it in messages, ``warn`` prints."""
 
     def __init__(self, out: str | os.PathLike, *, what: str = "--out", warn=None):
         self.out = check_name(out, what=what)
@@ -187,7 +179,7 @@ class ResultStore:
             raise QcError(f"{self.what} {self.out}: its {RESULTS} is not a folder; give a new folder")
 
     def bind(self, spec_source: str) -> None:
-        """:meth:`check`, then make ``out`` the folder of the spec and remove a killed run's temporaries."""
+        """:meth:`check`, then make ``out`` the spec's folder (a killed run's temporaries removed)."""
         self.check(spec_source)
         stored = self.out / SPEC
         try:
@@ -199,7 +191,6 @@ class ResultStore:
         remove_stale_temporaries(self.out)
 
     def spec_source(self) -> str:
-        """The text of the folder's spec.toml, else QcError."""
         path = self.out / SPEC
         if not path.is_file():
             raise QcError(f"{self.out}: no sweep here (no {SPEC}); run `qc-mujoco sweep SPEC --out {self.out}` first")
@@ -215,10 +206,9 @@ class ResultStore:
         found = sorted(p for p in self.results.glob("part-*.parquet") if not p.name.startswith("."))
         return [p for p in found if p not in self._bad and self._read(pq.read_metadata, p) is not None]
 
-    def set_aside(self) -> list[Path]:
-        """Move every unreadable part to a new hidden name beside it (UNREADABLE); the new names."""
+    def set_aside(self) -> None:
+        """Move every unreadable part to a new hidden name (UNREADABLE)."""
         self.parts()
-        moved = []
         for part in list(self._bad):
             for k in range(1, 1000):
                 target = part.with_name(f".{part.name}{UNREADABLE}" + (f"-{k}" if k > 1 else ""))
@@ -229,11 +219,9 @@ class ResultStore:
                 except OSError as exc:
                     raise QcError(f"cannot move the unreadable part {part} aside: {exc.strerror or exc}") from None
                 os.unlink(part)
-                moved.append(target)
                 break
             del self._bad[part]
         self._schema = None
-        return moved
 
     def write_part(self, rows: list[dict]) -> Path:
         """Write ``rows`` (column -> value) as one part named by a hash of its run_ids."""
@@ -245,7 +233,7 @@ class ResultStore:
         return path
 
     def _common_schema(self, new: pa.Schema) -> pa.Schema:
-        """The union of the parts' schemas and ``new``; parts lacking a column are rewritten."""
+        """The parts' and ``new``'s schemas united; parts lacking a column are rewritten."""
         if self._schema is None:
             schemas = [s for s in (self._read(pq.read_schema, p) for p in self.parts()) if s is not None]
             self._schema = pa.unify_schemas(schemas, promote_options="permissive") if schemas else new
@@ -262,7 +250,7 @@ class ResultStore:
         """reader(part), or None (the part marked unreadable, warned once) when it fails."""
         try:
             return reader(part)
-        except _BAD as exc:
+        except (pa.ArrowException, OSError) as exc:  # what reading a damaged Parquet file raises
             if part not in self._bad:
                 self._bad[part] = " ".join(str(exc).split()) or type(exc).__name__
                 self._warn(f"skipping {part}: not a readable Parquet file ({self._bad[part]}); "
@@ -270,7 +258,6 @@ class ResultStore:
             return None
 
     def _tables(self, columns=None):
-        """(part, table) of every readable part."""
         for part in self.parts():
             if (t := self._read(lambda p: pq.read_table(p, columns=columns), part)) is not None:
                 yield part, t

@@ -1,16 +1,13 @@
-"""The agreement map: the pothole over speed x depth x length, every cell run through the
-runner at the scenario's defaults (one after another, each reduced to its numbers, a
-:class:`CellRun`) and graded against the exact contact reference (the engine's and the linear
-model's NRMSE, flights); beside the grid, config.map_stops on every car with bump and rebound
-stops (the exact reference has them too), with the stops engaged and the travel past each
-clearance in the reference and the engine."""
+"""The agreement map: the pothole over speed x depth x length, every cell run through the runner
+at the scenario's defaults, reduced to a :class:`CellRun` and graded against the exact contact
+reference; beside the grid, config.map_stops on every car with bump and rebound stops (the exact
+reference has them too): the stops engaged and the travel past each clearance."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
-
-import math
 
 import numpy as np
 
@@ -18,8 +15,7 @@ from qc_mujoco.errors import DivergenceError
 from qc_mujoco.grading import compare
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
-from qc_mujoco.analyses.validation.config import Config, StopCase
-from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, steps
+from qc_mujoco.analyses.validation.config import COST_TERRAIN_STEP, Config, RunLog, StopCase, steps
 
 # AgreementMap's per-cell arrays, in order -> fill value of a diverged cell
 CELL_ARRAYS = {"nrmse": np.nan, "integration_nrmse": np.nan, "worst_channel": "", "verdict": "diverged",
@@ -33,12 +29,11 @@ STOPS = ("bump", "rebound")
 
 @dataclass(frozen=True)
 class CellRun:
-    """One terrain run against the exact contact reference (from RunResult.comparison).
-    nrmse, integration_nrmse, linear_model_nrmse: the largest displacement NRMSE of the engine,
-    of its integration share, of the linear model [-]; lift_off, reference_lift_off: a tyre rose
-    above compare.LIFT_OFF_GAP_M; linear_min_tyre_force_n [N] (negative: it pulls on the road);
-    reference_flights (any length), missed and spurious flights (of flights.MIN_FLIGHT_S or
-    more); lift-off/landing time errors: the largest over matched flights [s] (nan if none)."""
+    """One terrain run against the exact contact reference. nrmse, integration_nrmse,
+    linear_model_nrmse: the largest displacement NRMSE of the engine, of its integration share, of
+    the linear model [-]; lift_off: a tyre rose above compare.LIFT_OFF_GAP_M; linear_min_tyre_force_n
+    [N] (negative: it pulls); reference_flights (any length), missed and spurious ones (of
+    flights.MIN_FLIGHT_S or more); lift-off/landing time errors: the largest matched [s] (nan: none)."""
 
     nrmse: float
     integration_nrmse: float
@@ -61,9 +56,8 @@ class CellRun:
 
 
 def measure(res: runner.RunResult) -> CellRun:
-    """The CellRun of a terrain run (graded against the exact contact reference)."""
-    c = res.comparison
-    f, lin, names = c.flights, c.linear_model, compare.DISPLACEMENTS
+    c, names = res.comparison, compare.DISPLACEMENTS
+    f, lin = c.flights, c.linear_model
     return CellRun(
         nrmse=max(c.channels[n].nrmse for n in names),
         integration_nrmse=max(c.budget[n].integration for n in names) if c.budget else float("nan"),
@@ -93,8 +87,8 @@ class GradedJob:
 
 
 def run_graded(jobs: list, reduce: Callable, log: RunLog) -> list:
-    """``reduce(runner.run(job))`` for every GradedJob, one after another (None: diverged),
-    each logged; ``reduce`` keeps only numbers, so one whole run is held at a time."""
+    """``reduce(runner.run(job))`` (None: diverged) for every GradedJob in turn, each logged;
+    ``reduce`` keeps numbers only, so one whole run is held at a time."""
     out = []
     for job in jobs:
         try:
@@ -157,9 +151,8 @@ class Cell:
 
 @dataclass(frozen=True)
 class AgreementSummary:
-    """Counts of cells over the map and its extremes (None where no cell qualifies). linear_regime:
-    no lift-off on either side; worst_linear_model_cell carries the linear model's NRMSE;
-    max_integration_fraction: the largest integration share of a cell's NRMSE above the tolerance."""
+    """Counts of cells and the map's extremes (None: no cell qualifies). linear_regime: no lift-off on
+    either side; max_integration_fraction: the largest integration share of NRMSE above the tolerance."""
 
     cells: int
     engine_lift_off: int
@@ -206,8 +199,7 @@ def _max(values: np.ndarray) -> float | None:
 def agreement_summary(amap: AgreementMap) -> AgreementSummary:
     ran = np.isfinite(amap.nrmse)
     linear = ~amap.lift_off & ~amap.reference_lift_off & ran
-    finite = np.isfinite(amap.integration_nrmse)
-    above = finite & ran & (amap.nrmse > amap.tolerance)
+    above = np.isfinite(amap.integration_nrmse) & ran & (amap.nrmse > amap.tolerance)
     return AgreementSummary(
         cells=int(amap.nrmse.size), engine_lift_off=int(amap.lift_off.sum()),
         reference_predicts_lift_off=int(amap.reference_lift_off.sum()),
@@ -245,8 +237,7 @@ def map_jobs(config: Config) -> list:
 def agreement_map(config: Config, *, log: RunLog | None = None) -> AgreementMap:
     """Every pothole cell and stops cell, run in this process."""
     log = RunLog() if log is None else log
-    cells = run_graded(map_jobs(config), measure, log)
-    return assemble_map(config, cells, stop_cells(config, log=log))
+    return assemble_map(config, run_graded(map_jobs(config), measure, log), stop_cells(config, log=log))
 
 
 def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
@@ -271,9 +262,8 @@ def assemble_map(config: Config, cells: list, stops: tuple) -> AgreementMap:
 
 @dataclass(frozen=True)
 class StopCell:
-    """One car on one StopCase: run (None: diverged); reference_engagements: ((stop, count), ...),
-    how often the reference passed each clearance; *_max_travel_m: ((stop, m), ...), the largest
-    travel past each clearance (negative: never reached)."""
+    """One car on one StopCase: run (None: diverged); reference_engagements ((stop, count), ...);
+    *_max_travel_m ((stop, m), ...): the largest travel past each clearance (negative: not reached)."""
 
     vehicle: str
     case: StopCase

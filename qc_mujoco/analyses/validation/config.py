@@ -1,13 +1,17 @@
 """What ``qc-mujoco validate`` runs and the bounds it is graded against: :class:`Config`,
-:data:`QUICK` (``--quick``) and :data:`FULL` (the default); ``QUICK.replace(...)`` makes others."""
+:data:`QUICK` (``--quick``) and :data:`FULL` (the default); ``QUICK.replace(...)`` makes others.
+And what the parts share: the log of engine runs (for the no-warnings check), batches that survive
+a diverging run, and cost units (one ~ a cheap integrator's step on the kinematic road, ~1 us of
+a core), in which each part's ``*_work`` gives its progress."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
+from qc_mujoco.errors import DivergenceError
 from qc_mujoco.scenario import defaults
 from qc_mujoco.scenario.scenarios import OPTION_UNITS
-from qc_mujoco.sim import model
+from qc_mujoco.sim import engine, model
 
 INTEGRATORS = tuple(model.INTEGRATORS)
 
@@ -15,16 +19,12 @@ INTEGRATORS = tuple(model.INTEGRATORS)
 @dataclass(frozen=True)
 class ContactCase:
     """One contact-convergence case (``name``: its key in the report and JSON): a scenario of
-    scenarios.make with its options, run at ``timesteps`` [s], largest first."""
+    scenarios.make with its options at ``timesteps`` [s], largest first."""
 
     name: str
     scenario: str
     options: tuple  # ((option, value), ...): hashable, in the order given
     timesteps: tuple
-
-    @property
-    def options_dict(self) -> dict:
-        return dict(self.options)
 
     @property
     def label(self) -> str:
@@ -142,3 +142,47 @@ FULL = Config(
     map_stops=(STOPS_2_M_S, STOPS_5_M_S),
     fr_period_s=20.0, fr_periods=4,  # 0.05 Hz lines
 )
+
+
+# Measured costs relative to one unit: a terrain step through the runner (RK4, contact,
+# reference, kinematic twin) ~5 units; a linearisation (build + differences) ~3000.
+COST_TERRAIN_STEP = 5
+COST_LINEARISATION = 3000
+
+
+def steps(duration: float, timestep: float) -> int:
+    return int(round(duration / timestep))
+
+
+@dataclass
+class RunLog:
+    """Runs made, and label -> {MuJoCo warning (or 'diverged'): count} of those that warned."""
+
+    count: int = 0
+    warned: dict = field(default_factory=dict)
+
+    def add(self, label: str, warnings, diverged: bool = False) -> None:
+        """Count one run with its ``warnings`` ({name: count} or its items)."""
+        self.count += 1
+        if found := {**dict(warnings), **({"diverged": 1} if diverged else {})}:
+            self.warned[label] = found
+
+
+@dataclass(frozen=True)
+class Logged:
+    """What one task returns: its ``value`` and its share of the RunLog, merged in task order."""
+
+    value: object
+    runs: int = 0
+    warned: dict = field(default_factory=dict)
+
+
+def run_batch(runs: list, labels: list, log: RunLog) -> list:
+    """engine.run_isolated, each run logged under its label: None where one diverged; any
+    other error is raised (a bug)."""
+    results = [None if isinstance(res, DivergenceError) else res for res in engine.run_isolated(runs)]
+    for label, res in zip(labels, results):
+        if isinstance(res, Exception):
+            raise res
+        log.add(label, {} if res is None else res.warnings, diverged=res is None)
+    return results

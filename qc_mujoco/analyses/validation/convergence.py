@@ -1,9 +1,8 @@
-"""Convergence in the timestep against the exact references, and the fitted orders.
-Integrator convergence: kinematic scenarios with every integrator; both sides hold the road over
-each step (zero-order hold), so the difference is integration error alone. Contact convergence:
-MuJoCo over terrain (the tyre free to leave the road) against ``linear_ref.simulate_contact`` on
-the same enveloped road samples: the displacement NRMSE, the largest timestep meeting each
-level, and the flights graded by the runner's rule (flights.run_agreement), a batch per timestep."""
+"""Convergence in the timestep against the exact references, and the fitted orders. Integrator
+convergence: kinematic scenarios, every integrator, both sides holding the road over each step,
+so the difference is integration error alone. Contact convergence: MuJoCo over terrain against
+``linear_ref.simulate_contact`` on the same enveloped road samples: the displacement NRMSE, the
+largest timestep meeting each level, the flights by the runner's rule, a batch per timestep."""
 
 from __future__ import annotations
 
@@ -17,8 +16,8 @@ from qc_mujoco.grading import compare, flights
 from qc_mujoco.pipeline import runner
 from qc_mujoco.sim import engine, model
 from qc_mujoco.scenario import scenarios, terrain
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config, ContactCase
-from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
+from qc_mujoco.analyses.validation.config import (COST_TERRAIN_STEP, INTEGRATORS, Config, ContactCase, RunLog,
+                                                   run_batch, steps)
 
 # Round-off threshold of the order fit: relative errors at or below this are left out.
 # Measured: RK4's error falls as dt^4 down to 7e-13 (road step, 62.5 us) and flattens at
@@ -33,13 +32,11 @@ HEIGHTFIELD_COST = 3
 
 @dataclass(frozen=True)
 class OrderFit:
-    """Least-squares line log10(error) = order log10(dt [s]) + log10_constant over the
-    points with error > floor (``used``, (K,) bool); order nan below MIN_FIT_POINTS."""
+    """The least-squares slope of log10(error) on log10(dt [s]) over the points with error above
+    the floor (``used``, (K,) bool); nan below MIN_FIT_POINTS."""
 
     order: float
-    log10_constant: float
     used: np.ndarray
-    floor: float
 
 
 def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
@@ -49,9 +46,8 @@ def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
         raise ValueError(f"timesteps and errors must be 1-D of one length, got {dt.shape} and {err.shape}")
     used = np.isfinite(err) & (err > floor) & (dt > 0)
     if used.sum() < MIN_FIT_POINTS:
-        return OrderFit(float("nan"), float("nan"), used, floor)
-    order, constant = np.polyfit(np.log10(dt[used]), np.log10(err[used]), 1)
-    return OrderFit(float(order), float(constant), used, floor)
+        return OrderFit(float("nan"), used)
+    return OrderFit(float(np.polyfit(np.log10(dt[used]), np.log10(err[used]), 1)[0]), used)
 
 
 @dataclass(frozen=True)
@@ -99,9 +95,8 @@ def convergence_points(config: Config) -> list[tuple[str, str, float]]:
 
 
 def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
-    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], in one batch:
-    each one's largest |engine - reference| over the displacements, over its reference peak [-]
-    (nan: diverged)."""
+    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], one batch: each
+    one's largest |engine - reference| of a displacement over its reference peak [-] (nan: diverged)."""
     params = PRESETS[vehicle]
     sc = scenarios.make(name)
     t = sc.time_grid(dt)
@@ -140,8 +135,8 @@ def fit_convergence(config: Config, errors: list) -> Convergence:
 @dataclass(frozen=True)
 class ContactSeries:
     """One car on one case: timesteps (K,) [s] largest first; nrmse (K,) the largest displacement
-    NRMSE [-] (nan: diverged) and worst_channel (K,) its displacement; largest_timestep_for:
-    ((level, timestep [s] or None), ...); flights (K,): flights.FlightAgreement (None: diverged)."""
+    NRMSE [-] and worst_channel (K,) its displacement; largest_timestep_for ((level, timestep [s] or
+    None), ...); flights (K,) flights.FlightAgreement (nan / None: diverged)."""
 
     case: ContactCase
     vehicle: str
@@ -159,10 +154,6 @@ class ContactSeries:
     reference_flights = property(lambda self: self._count("reference_flights"))
     missed_flights = property(lambda self: self._count("missed_flights"))
 
-    @property
-    def key(self) -> str:
-        return f"{self.vehicle}/{self.case.name}"
-
 
 @dataclass(frozen=True)
 class ContactConvergence:
@@ -179,12 +170,9 @@ def largest_timestep_meeting(timesteps, errors, level: float) -> float | None:
     """The largest timestep [s] at which ``errors`` and the errors at every smaller timestep are
     at most ``level``; None if the smallest timestep misses it."""
     dts, errs = np.asarray(timesteps, dtype=float), np.asarray(errors, dtype=float)
-    best = None
-    for d, e in zip(dts[np.argsort(dts)], errs[np.argsort(dts)]):  # smallest first
-        if not (np.isfinite(e) and e <= level):
-            break
-        best = float(d)
-    return best
+    order = np.argsort(dts)  # smallest first: count the steps meeting the level up to the first miss
+    met = int(np.cumprod(errs[order] <= level).sum())  # nan misses
+    return float(dts[order][met - 1]) if met else None
 
 
 def _flights(sc: scenarios.Scenario, params, eng, exact) -> flights.FlightAgreement:
@@ -193,7 +181,7 @@ def _flights(sc: scenarios.Scenario, params, eng, exact) -> flights.FlightAgreem
 
 
 def _scenario(case: ContactCase) -> scenarios.Scenario:
-    return scenarios.make(case.scenario, **case.options_dict)
+    return scenarios.make(case.scenario, **dict(case.options))
 
 
 def contact_convergence(config: Config, *, log: RunLog | None = None) -> ContactConvergence:

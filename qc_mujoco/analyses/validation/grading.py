@@ -10,10 +10,9 @@ import numpy as np
 from qc_mujoco.fileio.jsonable import json_field
 from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
 from qc_mujoco.analyses.validation.agreement import AgreementMap, agreement_summary
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
+from qc_mujoco.analyses.validation.config import INTEGRATORS, Config, RunLog
 from qc_mujoco.analyses.validation.convergence import ContactConvergence, Convergence
 from qc_mujoco.analyses.validation.linear import MODE_NOISE, FrequencyCheck, ModeTable
-from qc_mujoco.analyses.validation.runs import RunLog
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS, Sanity
 
 
@@ -65,8 +64,7 @@ def grade_convergence(config: Config, conv: Convergence) -> list[Check]:
 def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
     """Per integrator mjd_transitionFD linearises: every mode's frequency error falls along
     config.mode_check_timesteps (or is below MODE_NOISE), within mode_tolerance at the last."""
-    out = []
-    checked = config.mode_check_timesteps
+    out, checked = [], config.mode_check_timesteps
     last = milliseconds(checked[-1], "g")
     for integ in INTEGRATORS:
         if integ in modes.excluded:
@@ -74,8 +72,7 @@ def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
         worst_last, problems = 0.0, []
         for vehicle in config.vehicles:
             rows = modes.rows_of(vehicle, integ)
-            missing = [dt for dt in checked if dt not in rows]
-            if missing:
+            if missing := [dt for dt in checked if dt not in rows]:
                 problems.append(f"{vehicle.upper()}: no linearisation at {missing}")
                 continue
             errs = np.array([np.abs(rows[dt].freq_rel_error) for dt in checked])  # (timesteps x modes)
@@ -83,9 +80,8 @@ def grade_modes(config: Config, modes: ModeTable) -> list[Check]:
             if errs[-1].max() > config.mode_tolerance:
                 problems.append(f"{vehicle.upper()} off by {percent(errs[-1].max(), '.3g')} at {last}")
             falling = np.all((errs[1:] < errs[:-1]) | (errs[1:] < MODE_NOISE), axis=0)
-            for label, ok in zip(rows[checked[0]].labels, falling):
-                if not ok:
-                    problems.append(f"{vehicle.upper()} {label} mode does not converge")
+            problems += [f"{vehicle.upper()} {label} mode does not converge"
+                         for label, ok in zip(rows[checked[0]].labels, falling) if not ok]
         steps = ", ".join(fmt(1e3 * dt, "g") for dt in checked)
         context = f" at {last}; " + ("; ".join(problems) if problems else f"errors fall along {steps} ms")
         out.append(Check(f"modes ({integ}) converge, within {percent(config.mode_tolerance, 'g')} at {last}",

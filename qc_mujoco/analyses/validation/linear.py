@@ -16,8 +16,8 @@ from qc_mujoco.sim import engine, model
 from qc_mujoco.sim.linearise import linearised_modes
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.runs import COST_LINEARISATION, RunLog, run_batch, steps
+from qc_mujoco.analyses.validation.config import (COST_LINEARISATION, INTEGRATORS, Config, RunLog, run_batch,
+                                                   steps)
 
 # Relative mode errors below this count as converged: the finite differences resolve the
 # eigenvalues to ~2e-7 at 0.01 ms (round-off 1e-16 / FD_EPS on entries of size dt lambda).

@@ -120,8 +120,7 @@ def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
     fig, axes = _subplots(4, len(names), figsize=(4.4 * len(names), 11.5), sharex=True,
                           gridspec_kw={"height_ratios": [3, 1.5, 2, 1.2]})
     f = freq.freqs_hz
-    for c, name in enumerate(names):
-        unit = BODE_OUTPUTS[name]
+    for c, (name, unit) in enumerate(BODE_OUTPUTS.items()):
         for k, vehicle in enumerate(freq.vehicles):
             tr = freq.transfer(vehicle, name)
             colour = VEHICLE_COLORS[vehicle]
@@ -161,13 +160,10 @@ def bode_figure(freq: FrequencyCheck, tolerance_db: float) -> MplFigure:
 
 def _cell_boundary(ax, mask: np.ndarray, **style) -> None:
     """Draw the edges between cells of mask (rows x cols, image coordinates) that differ."""
-    n_rows, n_cols = mask.shape
-    for i in range(n_rows):
-        for j in range(n_cols):
-            if j + 1 < n_cols and mask[i, j] != mask[i, j + 1]:
-                ax.plot([j + 0.5, j + 0.5], [i - 0.5, i + 0.5], **style)
-            if i + 1 < n_rows and mask[i, j] != mask[i + 1, j]:
-                ax.plot([j - 0.5, j + 0.5], [i + 0.5, i + 0.5], **style)
+    for i, j in np.argwhere(mask[:, 1:] != mask[:, :-1]):
+        ax.plot([j + 0.5, j + 0.5], [i - 0.5, i + 0.5], **style)
+    for i, j in np.argwhere(mask[1:] != mask[:-1]):
+        ax.plot([j - 0.5, j + 0.5], [i + 0.5, i + 0.5], **style)
 
 
 def _map_axes(ax, amap: AgreementMap) -> None:

@@ -11,8 +11,8 @@ from qc_mujoco.sim import engine, model
 from qc_mujoco.sim.statics import SETTLE_STEPS, static_tyre_deflection
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import defaults, scenarios, terrain
-from qc_mujoco.analyses.validation.config import INTEGRATORS, Config
-from qc_mujoco.analyses.validation.runs import COST_TERRAIN_STEP, RunLog, run_batch, steps
+from qc_mujoco.analyses.validation.config import (COST_TERRAIN_STEP, INTEGRATORS, Config, RunLog, run_batch,
+                                                   steps)
 
 STATIC_SECONDS = 1.0  # s on a flat road for the static-equilibrium check
 STATIC_TIMESTEP = 1e-3  # s
@@ -82,22 +82,20 @@ def determinism(config: Config, log: RunLog) -> tuple[bool, str]:
     vehicle = config.vehicles[-1]
     sc = scenarios.make("pothole")
     first, second = runner.run(vehicle, sc), runner.run(vehicle, sc)
-    log.add(f"determinism {vehicle} pothole (1)", first.engine.warnings)
-    log.add(f"determinism {vehicle} pothole (2)", second.engine.warnings)
+    for k, res in enumerate((first, second), start=1):
+        log.add(f"determinism {vehicle} pothole ({k})", res.engine.warnings)
     diffs = [f"engine {n}" for n in _same(first.engine, second.engine)]
     diffs += [f"reference {n}" for n in first.reference.keys()
               if not np.array_equal(first.reference[n], second.reference[n])]
-    threads = 2
     alone = runner.prepare(vehicle, sc)
     other = runner.prepare(vehicle, scenarios.make("pothole", speed=2.0 * sc.speed))
-    batch = engine.run_batch([alone, other, alone], nthread=threads)
+    batch = engine.run_batch([alone, other, alone], nthread=2)
     for j, res in enumerate(batch):
         log.add(f"determinism {vehicle} batch run {j}", res.warnings)
     diffs += [f"threaded batch {n}" for n in _same(first.engine, batch[0]) + _same(first.engine, batch[2])]
-    if diffs:
-        return False, "differ: " + ", ".join(diffs[:6])
-    return True, (f"{vehicle.upper()} pothole: two runner runs and two copies in a {threads}-thread batch, "
-                  f"all channels identical")
+    return (not diffs, "differ: " + ", ".join(diffs[:6]) if diffs else
+            f"{vehicle.upper()} pothole: two runner runs and two copies in a 2-thread batch, all channels "
+            "identical")
 
 
 def sanity(config: Config, *, log: RunLog | None = None) -> Sanity:

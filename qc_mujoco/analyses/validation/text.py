@@ -10,14 +10,13 @@ from qc_mujoco.sim.linearise import METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
 from qc_mujoco.fileio.report import Report
 from qc_mujoco.analyses.figures import Plot, add
-from qc_mujoco.analyses.validation import export
+from qc_mujoco.analyses.validation import matrix
 from qc_mujoco.analyses.validation.agreement import agreement_summary
 from qc_mujoco.analyses.validation.config import INTEGRATORS
 from qc_mujoco.grading.flights import MIN_FLIGHT_S
 from qc_mujoco.analyses.validation.convergence import ROUNDOFF_FLOOR
 from qc_mujoco.analyses.validation.linear import BODE_OUTPUTS, FrequencyCheck
 from qc_mujoco.analyses.validation.grading import cell_words, map_steps
-from qc_mujoco.analyses.validation.matrix import Validation
 from qc_mujoco.analyses.validation.sanity import STATIC_SECONDS
 
 # Integration "is the smaller part" of the map's error when its share of every cell above
@@ -38,20 +37,20 @@ def _bode_caption(freq: FrequencyCheck) -> str:
     return caption + "."
 
 
-def plots(result: Validation) -> dict:
+def plots(result: matrix.Validation) -> dict:
     """Every figure of the report (name -> Plot), with its data and caption."""
-    cfg, modes, amap = result.config, export.modes_dict(result.modes), export.agreement_dict(result.agreement)
+    cfg, modes, amap = result.config, matrix.modes_dict(result.modes), matrix.agreement_dict(result.agreement)
     excluded = ", ".join(f"{k} ({v})" for k, v in result.modes.excluded.items()) or "none"
-    out = [
+    return {p.name: p for p in [
         Plot("convergence", PLOTS + "convergence_figure", (result.convergence, cfg),
              f"Relative error against timestep; orders fitted over the filled points (error > "
-             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", export.convergence_dict(result.convergence)),
+             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", matrix.convergence_dict(result.convergence)),
         Plot("modes_frequency", PLOTS + "mode_error_figure", (result.modes, cfg, "frequency"),
              "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + ".", modes),
         Plot("modes_damping", PLOTS + "mode_error_figure", (result.modes, cfg, "damping"),
              "Relative error of each mode's damping ratio (same linearisations).", modes),
         Plot("frequency_response", PLOTS + "bode_figure", (result.frequency, cfg.bode_tolerance_db),
-             _bode_caption(result.frequency), export.bode_dict(result.frequency)),
+             _bode_caption(result.frequency), matrix.bode_dict(result.frequency)),
         Plot("agreement_nrmse", PLOTS + "agreement_nrmse_figure", (result.agreement,),
              "Largest displacement NRMSE per pothole cell against the exact contact reference: MuJoCo's and the "
              "linear model's rows, with the engine's and the exact reference's lift-off boundaries.", amap),
@@ -59,9 +58,8 @@ def plots(result: Validation) -> dict:
              "Lift-off in the engine against the exact contact reference.", amap),
         Plot("contact_convergence", PLOTS + "contact_convergence_figure", (result.contact,),
              "Displacement NRMSE against the exact contact reference over timestep; dotted: the levels whose "
-             "largest timestep the report gives.", export.contact_dict(result.contact)),
-    ]
-    return {p.name: p for p in out}
+             "largest timestep the report gives.", matrix.contact_dict(result.contact)),
+    ]}
 
 
 def _pct_of(cell, spec: str = ".3g") -> str:
@@ -82,7 +80,7 @@ def _stop_words(c) -> str:
             f"clearance {travel}; {c.run.missed_flights} flight(s) missed")
 
 
-def format_summary(result: Validation, out: Path) -> str:
+def format_summary(result: matrix.Validation, out: Path) -> str:
     """The terminal summary: the checks, then the headline numbers of each part."""
     cfg = result.config
     width = max(len(c.name) for c in result.checks)
@@ -94,9 +92,9 @@ def format_summary(result: Validation, out: Path) -> str:
         f"{o.integrator} {fmt(o.lowest, '.2f')}-{fmt(o.highest, '.2f')}" for o in result.convergence.orders)]
     steps = cfg.mode_check_timesteps
     n_modes = len(result.modes.rows[0].labels) if result.modes.rows else 0
-    lines.append("mode frequencies, MuJoCo's linearisation against the reference: largest |relative error| over "
-                 f"the {n_modes} modes")
-    lines.append(f"  {'car':<4}{'integrator':<13}" + "".join(f"{milliseconds(dt, 'g'):>11}" for dt in steps))
+    lines += ["mode frequencies, MuJoCo's linearisation against the reference: largest |relative error| over "
+              f"the {n_modes} modes",
+              f"  {'car':<4}{'integrator':<13}" + "".join(f"{milliseconds(dt, 'g'):>11}" for dt in steps)]
     for vehicle in cfg.vehicles:
         for integ in INTEGRATORS:
             by_dt = result.modes.rows_of(vehicle, integ)
@@ -130,13 +128,12 @@ def _ms(dt: float | None) -> str:
     return "none tested" if dt is None else milliseconds(dt, "g")
 
 
-def _contact_section(report: Report, result: Validation, figs: dict) -> None:
-    contact = result.contact
-    if not contact.series:
+def _contact_section(report: Report, result: matrix.Validation, figs: dict) -> None:
+    if not result.contact.series:
         return
-    cfg = result.config
+    cars = "/".join(v.upper() for v in result.config.contact_cars)
     report.text("## 5. Contact convergence\n\n"
-                f"Terrain runs, the tyre free to leave the road, for {'/'.join(v.upper() for v in cfg.contact_cars)} "
+                f"Terrain runs, the tyre free to leave the road, for {cars} "
                 f"at a ladder of timesteps, against the exact contact reference (linear_ref.simulate_contact: the "
                 f"same three masses on a massless unilateral tyre, each phase propagated exactly, every lift-off "
                 f"and landing located inside its sample interval) on the same enveloped road samples. Error: the "
@@ -144,7 +141,7 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
                 f"timestep for' a level: the largest timestep at which it and every smaller one tested meet the "
                 f"level. Missed flights: reference flights of {milliseconds(MIN_FLIGHT_S, 'g')} or more during which "
                 f"the engine's tyre never left the road, at each timestep (as the runner grades a run).")
-    for s in contact.series:
+    for s in result.contact.series:
         reach = ", ".join(f"{percent(level, 'g')}: {_ms(dt)}" for level, dt in s.largest_timestep_for)
         report.text(f"**{s.vehicle.upper()}, {s.case.name}** ({s.case.label}; {s.integrator}): fitted "
                     f"order {fmt(s.fit.order, '.2f')}; largest timestep for {reach}.")
@@ -155,7 +152,7 @@ def _contact_section(report: Report, result: Validation, figs: dict) -> None:
     add(report, figs["contact_convergence"])
 
 
-def _agreement_section(report: Report, result: Validation, figs: dict) -> None:
+def _agreement_section(report: Report, result: matrix.Validation, figs: dict) -> None:
     s, a = agreement_summary(result.agreement), result.agreement
     flights = (f"lift-off times within {milliseconds(s.max_lift_off_time_error_s, '.2g')} and landings within "
                f"{milliseconds(s.max_landing_time_error_s, '.2g')} of the reference's (bound "
@@ -200,11 +197,9 @@ def _integration_conclusion(s) -> str:
             f"of its NRMSE: there the integrator's error is not the smaller part.")
 
 
-def write_report(report: Report, result: Validation, data: dict) -> None:
-    """The report folder's Markdown, figures and data.json (``data``: export.to_dict)."""
-    cfg = result.config
-    m = export.methods(result)
-    figs = plots(result)
+def write_report(report: Report, result: matrix.Validation, data: dict) -> None:
+    """The report folder's Markdown, figures and data.json (``data``: matrix.to_dict)."""
+    cfg, m, figs = result.config, matrix.methods(result), plots(result)
     report.text(f"{'All checks pass.' if result.passed else 'FAILED: ' + '; '.join(result.failed)} "
                 f"{result.runs} MuJoCo runs in {quantity(result.wall_time_s, 's', '.0f')} (matrix '{cfg.name}'). "
                 f"MuJoCo {result.provenance.get('mujoco')}, qc_mujoco {result.provenance.get('qc_mujoco')}.")

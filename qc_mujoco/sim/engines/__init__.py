@@ -1,8 +1,6 @@
-"""Engines under test (issue 18): implementations of MuJoCo's physics that run the same compiled
-quarter car and return sim.engine's EngineResult on the same grid, graded by the same code
-against the same exact reference. What each changes in the model (on a copy of the compiled
-MjModel) is listed in models/ENGINES.md.
-"""
+"""Engines under test (issue 18): MuJoCo's physics run on the same compiled quarter car, returning
+sim.engine's EngineResult on the same grid, graded alike. What each changes in (a copy of) the
+model: models/ENGINES.md."""
 
 from __future__ import annotations
 
@@ -22,27 +20,22 @@ DEFAULT = "mujoco"
 
 
 class Engine(Protocol):
-    """``run_batch`` gives one EngineResult per EngineRun in order, divergence raised as
-    sim.engine does; ``precisions``: the first is the default; ``requires``: what to install;
-    ``version()`` and ``device()``: what a run's provenance names."""
+    """``run_batch``: an EngineResult per EngineRun in order; ``precisions``: the first the default."""
 
     name: str
     precisions: tuple
     requires: str
 
     def version(self) -> str: ...
-
     def device(self) -> str: ...
-
     def available(self) -> bool: ...
-
     def run_batch(self, runs: Sequence[EngineRun], *, precision: str,
                   nthread: int | None = None) -> list[EngineResult]: ...
 
 
 @dataclass(frozen=True)
 class MujocoC:
-    """MuJoCo C (``mujoco.rollout``: sim.engine.run_batch), the testbed's reference engine."""
+    """MuJoCo C (``mujoco.rollout``), the testbed's reference engine."""
 
     name: str = "mujoco"
     precisions: tuple = ("float64",)
@@ -59,7 +52,6 @@ class MujocoC:
 
     def run_batch(self, runs: Sequence[EngineRun], *, precision: str = "float64",
                   nthread: int | None = None) -> list[EngineResult]:
-        """sim.engine.run_batch on ``nthread`` threads (default one per CPU)."""
         arguments.name("precision for engine 'mujoco'", precision, self.precisions)
         return engine.run_batch(runs, nthread=nthread)
 
@@ -68,8 +60,7 @@ ENGINES: dict = {"mujoco": MujocoC(), "mjx": mjx.ENGINE, "warp": warp.ENGINE}
 
 
 def get(name: str, precision: str | None = None) -> Engine:
-    """The engine ``name``; one-line QcErrors: an unknown name (listing the engines), a missing
-    optional dependency (what to install), a ``precision`` it does not run (listing those it does)."""
+    """The engine ``name``; QcError if unknown, not installed or not at ``precision``."""
     impl = ENGINES[arguments.name("engine", name, ENGINES)]
     if precision is not None:
         arguments.name("precision", precision, PRECISIONS)
@@ -80,7 +71,7 @@ def get(name: str, precision: str | None = None) -> Engine:
 
 
 def resolve(name: str, precision: str | None = None) -> tuple[Engine, str]:
-    """:func:`get`, and the precision: ``precision``, or the engine's default."""
+    """:func:`get`, and ``precision`` or the engine's default."""
     impl = get(name, precision)
     return impl, impl.precisions[0] if precision is None else precision
 

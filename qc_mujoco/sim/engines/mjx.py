@@ -1,13 +1,8 @@
-"""MJX, MuJoCo's physics in JAX (``impl="jax"``), as an engine under test.
-
-It runs the runner's compiled MjModel (full precision), changed in a copy only where MJX lacks
-a feature (:func:`adapt`; models/ENGINES.md), on sim.engine's controls, and returns its
-EngineResult on the same grid: each step is ``mjx.forward`` at the step's start (sensors there),
-then the integrator; one extra forward at t_N. float64 under ``jax.enable_x64`` (an
-mjx.forward before the lax.scan, else the carry's dtypes change); float32 without it. MJX keeps
-no mjData.warning: each step counts what C's mj_checkPos/Vel/Acc count, under their names.
-Runs of one compiled model, control layout and step count go through one jax.vmap, compiled
-once per process (15-70 s on 2 CPU cores).
+"""MJX (``impl="jax"``) as an engine under test: the compiled MjModel, changed in a copy only where
+MJX lacks a feature (:func:`adapt`; models/ENGINES.md). Each step is ``mjx.forward`` (sensors),
+then the integrator; one extra forward at t_N. float64 under ``jax.enable_x64`` (an mjx.forward
+before the lax.scan, else the carry's dtypes change). Runs of one compiled model, control layout
+and step count go through one jax.vmap, compiled once per process (15-70 s on 2 CPU cores).
 """
 
 from __future__ import annotations
@@ -35,10 +30,7 @@ _FOUND_FORCE = 3  # sensor_intprm[:, 0]: data="found force" (bits 0 and 1 of mjt
 
 
 def _import():
-    """jax and mujoco.mjx (which prints to stdout when MuJoCo Warp is absent: swallowed, it
-    would corrupt ``--json``). Where this starts JAX, it asks for one CPU device per core, as
-    C's rollout has one thread per core (a batch is split across them: :func:`_shards`); where
-    JAX already runs, its devices are kept."""
+    """jax and mujoco.mjx (stdout swallowed: ``--json``); starting JAX, one CPU device per core."""
     with contextlib.redirect_stdout(io.StringIO()):
         import jax
         from mujoco import mjx
@@ -49,8 +41,7 @@ def _import():
 
 
 def _shards(jax, nbatch: int):
-    """The CPU devices a batch of ``nbatch`` worlds is split across (on one device a batch of
-    64 ran 3.7x C's batch per world-step, on 2 cores' 2 devices 1.8x), or None for one."""
+    """The CPU devices ``nbatch`` worlds are split across (64: 3.7x C on one, 1.8x on two), or None."""
     devices = jax.devices()
     if nbatch < 2 or len(devices) < 2 or devices[0].platform != "cpu":
         return None
@@ -58,14 +49,10 @@ def _shards(jax, nbatch: int):
 
 
 def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple, tuple]:
-    """A copy of ``model`` that MJX loads, the contact sensors the engine computes itself,
-    ((sensordata address, geom id), ...), and the frame accelerometers it computes itself,
-    ((sensordata address, ((joint, dof), ...)), ...). MJX refuses ``reduce="netforce"``
-    (``tyre_contact``): it becomes unreduced (same dimension and address) and its value is the
-    net force over the geom's contacts (:func:`_net_force`). Where every joint slides, a frame's
-    linear acceleration is -gravity plus its ancestors' qacc along their axes (C's framelinacc
-    exactly: no rotation, no centripetal term); if then no sensor is left to MJX, its sensor
-    stage (44% of a step on CPU: rne_postconstraint) is disabled in the copy."""
+    """A copy of ``model`` that MJX loads, the contact sensors computed here ((address, geom), ...)
+    and the accelerometers ((address, ((joint, dof), ...)), ...). MJX refuses ``reduce="netforce"``:
+    unreduced, its value is :func:`_net_force`. Where every joint slides, framelinacc is -gravity plus
+    the ancestors' qacc (C's exactly); with no sensor left, MJX's sensor stage (44% of a step) is off."""
     adapted = copy.deepcopy(model)
     replaced, accels, kept = [], [], 0
     slides = bool(np.all(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE))
@@ -95,7 +82,6 @@ _FRAMES = {int(mujoco.mjtObj.mjOBJ_BODY): lambda m, i: i, int(mujoco.mjtObj.mjOB
 
 
 def _ancestor_dofs(model: mujoco.MjModel, body: int) -> tuple:
-    """((joint, dof), ...) of ``body`` and the bodies above it."""
     dofs = []
     while body > 0:
         dofs += [(j, int(model.jnt_dofadr[j])) for j in range(model.body_jntadr[body],
@@ -114,7 +100,6 @@ class Mjx:
         return importlib.metadata.version("mujoco-mjx")
 
     def device(self) -> str:
-        """JAX's default device, e.g. 'cpu (cpu)' or 'gpu (NVIDIA H100 80GB HBM3)'."""
         d = _import()[0].devices()[0]
         return f"{d.platform} ({d.device_kind})"
 
@@ -123,7 +108,6 @@ class Mjx:
 
     def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float64",
                   nthread: int | None = None) -> list[engine.EngineResult]:
-        """Simulate ``runs`` in MJX at ``precision`` (``nthread``: unused); results in order."""
         arguments.name("precision for engine 'mjx'", precision, self.precisions)
         prepared = engine.prepare_all(runs)
         for p in prepared:
@@ -132,7 +116,6 @@ class Mjx:
 
 
 def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.EngineResult]:
-    """One vmapped scan over runs of one compiled model, control layout and step count."""
     jax, mjx = _import()
     model = group[0].run.built.model
     nq, nv = model.nq, model.nv
@@ -183,9 +166,8 @@ def _compiled(jax, args, layout):
 
 
 def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
-    """Traced, per run of qpos (nbatch x nq), qvel, time (nbatch,) and rows (nbatch x N+1 x
-    ncontrol): time, qpos, qvel, act after each step, qacc and the sensors at each step's start;
-    and the sensors at t_N."""
+    """Traced, of qpos (nbatch x nq), qvel, time (nbatch,), rows (nbatch x N+1 x ncontrol): time,
+    qpos, qvel, act after each step, qacc and sensors at each step's start; the sensors at t_N."""
     jax, mjx = _import()
     import jax.numpy as jp
 
@@ -229,8 +211,7 @@ def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
 
 
 def _net_force(jp, mjx, m, d, geom: int):
-    """(4,) [found, fx, fy, fz]: a netforce contact sensor on ``geom``: its active contacts, and
-    the net force [N, world frame] it exerts, summed from the constraint forces (efc_force)."""
+    """(4,) [found, fx, fy, fz] of a netforce contact sensor on ``geom`` [N, world frame]."""
     from mujoco.mjx._src import support
 
     c = d._impl.contact

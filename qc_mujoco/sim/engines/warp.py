@@ -1,10 +1,8 @@
-"""MuJoCo Warp (``mujoco_warp`` on NVIDIA Warp) as an engine under test: float32, on the first
-CUDA GPU, else the CPU. It runs the runner's compiled MjModel with the one flag it lacks cleared
-(:func:`adapt`; models/ENGINES.md), on sim.engine's controls: per step the controls copied in,
-then ``mjw.step`` (sensors at the step's start), states and sensors kept on the device; one
-extra forward at t_N. Runs of one compiled model, control layout and step count are the worlds
-of one batch. On CPU it is launch-bound (~63 s of kernel compilation once, cached in
-~/.cache/warp, then 54 ms per step whatever the batch): smoke runs only.
+"""MuJoCo Warp (``mujoco_warp``) as an engine under test: float32, on the first CUDA GPU, else the
+CPU; the compiled MjModel with one flag cleared (:func:`adapt`; models/ENGINES.md). Per step the
+controls copied in, then ``mjw.step`` (sensors at its start); one extra forward at t_N. Runs of
+one compiled model, control layout and step count are one batch's worlds. On CPU it is
+launch-bound (~63 s of kernel compilation once, then 54 ms per step whatever the batch).
 """
 
 from __future__ import annotations
@@ -32,8 +30,7 @@ def _import():
 
 
 def adapt(model: mujoco.MjModel) -> mujoco.MjModel:
-    """A copy of ``model`` with ``<flag autoreset="disable"/>`` cleared, which MuJoCo Warp
-    refuses (it has no auto-reset; a divergence is caught from the states)."""
+    """A copy of ``model`` without ``<flag autoreset="disable"/>``, which MuJoCo Warp refuses."""
     adapted = copy.deepcopy(model)
     adapted.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     return adapted
@@ -49,7 +46,6 @@ class Warp:
         return importlib.metadata.version("mujoco-warp")
 
     def device(self) -> str:
-        """The Warp device: 'cuda:0 (NVIDIA H100 80GB HBM3)' where a GPU is present, else 'cpu'."""
         d = _import()[0].get_device()
         return f"{d.alias} ({d.name})" if d.is_cuda else "cpu"
 
@@ -58,14 +54,11 @@ class Warp:
 
     def run_batch(self, runs: Sequence[engine.EngineRun], *, precision: str = "float32",
                   nthread: int | None = None) -> list[engine.EngineResult]:
-        """Simulate ``runs`` in MuJoCo Warp (``nthread``: unused); results in the order given."""
         arguments.name("precision for engine 'warp'", precision, self.precisions)
-        prepared = engine.prepare_all(runs)
-        return engine.run_grouped(prepared, _run_group)
+        return engine.run_grouped(engine.prepare_all(runs), _run_group)
 
 
 def _run_group(group: list[engine.Prepared]) -> list[engine.EngineResult]:
-    """The runs of one compiled model, control layout and step count as one batch's worlds."""
     wp, mjw = _import()
     adapted = adapt(group[0].run.built.model)
     nq, nv, nu, nstep = adapted.nq, adapted.nv, adapted.nu, group[0].control.shape[0] - 1
