@@ -3,13 +3,13 @@ params, statespace (with frequency responses and modes), simulate (discretisatio
 step metrics), switching and contact (the exact piecewise-linear reference across lift-off and
 stops), blas."""
 
-from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import (EV, FIELD_UNITS, GRAVITY, ICE, PRESETS, QuarterCarParams, coil_spring_rate,
-                               paper_eq4_damping, sprung_damping_from_table)
+from linear_ref.params import (EV, FIELD_UNITS, GRAVITY, ICE, PRESETS, ParameterError, QuarterCarParams,
+                               UnknownNameError, coil_spring_rate, paper_eq4_damping,
+                               sprung_damping_from_table)
 from linear_ref.statespace import (INPUT_NAMES, OUTPUT_NAMES, PAPER_INPUT_NAMES, PAPER_OUTPUT_NAMES,
                                    PAPER_STATE_NAMES, STATE_NAMES, FrequencyResponse, Modes, StateSpace,
-                                   frequency_response, modes, modes_from_eigenvalues, paper_state_space,
-                                   state_space, transfer_matrix)
+                                   final_values, frequency_response, modes, modes_from_eigenvalues,
+                                   paper_state_space, state_space, transfer_matrix)
 from linear_ref.simulate import (FORCE_NAMES, STEP_INPUTS, BatchResponse, Response, StepMetrics,
                                  discretise, forced_recurrence, simulate, simulate_batch, step_metrics,
                                  step_metrics_table, step_response)
@@ -23,5 +23,5 @@ __all__ = [
     "STEP_INPUTS", "BatchResponse", "Response", "simulate", "simulate_batch", "step_response",
     "ContactResponse", "Flight", "StopContact", "simulate_contact", "FrequencyResponse", "Modes",
     "frequency_response", "modes", "modes_from_eigenvalues", "transfer_matrix", "StepMetrics",
-    "step_metrics", "step_metrics_table",
+    "step_metrics", "step_metrics_table", "final_values",
 ]

@@ -36,10 +36,6 @@ class Flight:
     landing_s: float | None  # None if still airborne at the end
     max_gap_m: float  # max of wheel_disp - road - static tyre deflection (> 0 unless damping lifts)
 
-    @property
-    def duration_s(self) -> float | None:
-        return None if self.landing_s is None else self.landing_s - self.lift_off_s
-
 
 @dataclass(frozen=True)
 class StopContact:

@@ -1,4 +1,5 @@
-"""Quarter-car parameters: one frozen dataclass in SI units, the paper's presets, derived constants.
+"""Quarter-car parameters: one frozen dataclass in SI units, the paper's presets, derived constants,
+and the linear reference's exceptions (one base for bad input, one for unknown names).
 
 Kulkarni, Ranjha, Kapoor, "A quarter-car suspension model for dynamic evaluations of an in-wheel
 electric vehicle", Proc IMechE Part D, 2017 (DOI 10.1177/0954407017727165). Table 2 gives every
@@ -11,10 +12,8 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from linear_ref.errors import ParameterError, UnknownNameError
-
 __all__ = ["GRAVITY", "FIELD_UNITS", "QuarterCarParams", "ICE", "EV", "PRESETS", "coil_spring_rate",
-           "paper_eq4_damping", "sprung_damping_from_table"]
+           "paper_eq4_damping", "sprung_damping_from_table", "ParameterError", "UnknownNameError"]
 
 GRAVITY = 9.81  # [m/s^2] MuJoCo's default |gravity|, which the MJCF keeps, so both sides agree.
 
@@ -28,6 +27,21 @@ FIELD_UNITS = {
 }
 _NONNEGATIVE = frozenset({"c_seat", "c_susp", "c_tyre", "k_stop"})  # may be 0; the others > 0
 _MAY_BE_INFINITE = frozenset({"bump_clearance", "rebound_clearance"})  # inf: no stop on that side
+
+
+class ParameterError(ValueError):
+    """A non-physical or malformed parameter, time grid or input; the message says which."""
+
+
+class UnknownNameError(ParameterError, KeyError):
+    """An unknown state, input, output, force or field name; the message lists the valid ones."""
+
+    def __init__(self, kind: str, name, available):
+        self.kind, self.name, self.available = kind, name, tuple(available)
+        super().__init__(f"unknown {kind} {name!r}; available: {', '.join(self.available)}")
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return self.args[0]
 
 
 def is_real_number(value) -> bool:
@@ -83,10 +97,6 @@ class QuarterCarParams:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in dataclasses.fields(cls))
-
-    @classmethod
-    def units(cls) -> dict[str, str]:
-        return dict(FIELD_UNITS)
 
     def replace(self, **changes) -> "QuarterCarParams":
         """A copy with some fields changed (validated again); unknown names raise ParameterError."""

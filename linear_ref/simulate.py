@@ -14,8 +14,7 @@ import numpy as np
 import scipy.linalg
 
 from linear_ref.blas import one_blas_thread
-from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import QuarterCarParams, check_params, is_real_number
+from linear_ref.params import ParameterError, QuarterCarParams, UnknownNameError, check_params, is_real_number
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, state_space
 
 __all__ = ["HOLDS", "FORCE_NAMES", "STEP_INPUTS", "Response", "BatchResponse", "discretise",

@@ -8,7 +8,7 @@ wheel and road:
     m_body  zb'' =  k_seat (zs - zb) + c_seat (vs - vb) - k_susp (zb - zw) - c_susp (vb - vw) + F_body
     m_wheel zw'' =  k_susp (zb - zw) + c_susp (vb - vw) - k_tyre (zw - r) - c_tyre (vw - r') + F_wheel
 
-and what follows from them: transfer matrices, frequency responses and the vibration modes."""
+and what follows from them: transfer matrices, frequency responses, step final values and the modes."""
 
 from __future__ import annotations
 
@@ -17,13 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linear_ref.errors import ParameterError, UnknownNameError
-from linear_ref.params import QuarterCarParams, check_params
+from linear_ref.params import ParameterError, QuarterCarParams, UnknownNameError, check_params
 
 __all__ = ["STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "PAPER_STATE_NAMES", "PAPER_INPUT_NAMES",
            "PAPER_OUTPUT_NAMES", "StateSpace", "state_space", "paper_state_space", "DOF_NAMES",
            "FrequencyResponse", "Modes", "transfer_matrix", "frequency_response", "modes",
-           "modes_from_eigenvalues"]
+           "modes_from_eigenvalues", "final_values"]
 
 # Displacements [m] from static equilibrium and velocities [m/s], upward positive.
 STATE_NAMES = ("seat_disp", "body_disp", "wheel_disp", "seat_vel", "body_vel", "wheel_vel")
@@ -44,6 +43,9 @@ PAPER_OUTPUT_NAMES = OUTPUT_NAMES[3:]
 _KINDS = ("state", "input", "output")
 DOF_NAMES = ("seat", "body", "wheel")
 _REAL_TOL = 1e-9  # |Im(lambda)| <= this * |lambda| counts as a real eigenvalue
+# The DC solve leaves ~1e-14 of rounding where a gain is exactly 0 (velocities,
+# accelerations, the deflections of a road step); real gains here are >= 1e-6 per unit.
+_ZERO_GAIN = 1e-9
 
 
 @dataclass(frozen=True)
@@ -204,6 +206,15 @@ def frequency_response(params: QuarterCarParams, freqs_hz, *, input: str = "road
     if input == "road_disp":
         gains = gains + s[:, None] * h[:, :, INPUT_NAMES.index("road_vel")]
     return FrequencyResponse(freqs_hz=freqs, H=gains, input=input)
+
+
+def final_values(params: QuarterCarParams, *, input: str = "road_disp", amplitude: float = 1.0  # noqa: A002
+                 ) -> dict[str, float]:
+    """Output -> the value it settles to after a step of ``amplitude`` on ``input``: the DC gain
+    x amplitude, exactly 0.0 where the gain is zero (below _ZERO_GAIN)."""
+    dc = frequency_response(params, [0.0], input=input)
+    return {out: 0.0 if abs(g) < _ZERO_GAIN else float(g) * amplitude
+            for out, g in zip(dc.output_names, dc.H[0].real)}
 
 
 @dataclass(frozen=True)

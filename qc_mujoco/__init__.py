@@ -17,8 +17,7 @@ _PUBLIC = {
     "QcError": "qc_mujoco.errors", "Scenario": "qc_mujoco.scenario.base", "__version__": "qc_mujoco.version",
 }
 
-__all__ = ["EV", "ICE", "QcError", "QuarterCarParams", "RunResult", "Scenario", "find_settings", "make_scenario",
-           "run", "__version__"]
+__all__ = sorted(_PUBLIC)
 
 
 def __getattr__(name: str):

@@ -2,8 +2,8 @@
 is a bug). The linear reference's errors are subclassed, so that both ``except qc.QcError`` and
 ``except linear_ref.ParameterError`` catch them."""
 
-from linear_ref.errors import ParameterError as _Parameter
-from linear_ref.errors import UnknownNameError as _UnknownName
+from linear_ref.params import ParameterError as _Parameter
+from linear_ref.params import UnknownNameError as _UnknownName
 
 
 class QcError(Exception):

@@ -9,17 +9,13 @@ from pathlib import Path
 PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 
 
-def _version() -> str:
+try:
+    __version__ = importlib.metadata.version("qc-mujoco")
+except importlib.metadata.PackageNotFoundError:
+    import tomllib  # only without metadata
+
     try:
-        return importlib.metadata.version("qc-mujoco")
-    except importlib.metadata.PackageNotFoundError:
-        import tomllib  # only without metadata
-
-        try:
-            with open(PYPROJECT, "rb") as f:
-                return str(tomllib.load(f)["project"]["version"])
-        except (OSError, KeyError, TypeError, tomllib.TOMLDecodeError):
-            return "0+unknown"  # a PEP 440 local version, below every release
-
-
-__version__ = _version()
+        with open(PYPROJECT, "rb") as f:
+            __version__ = str(tomllib.load(f)["project"]["version"])
+    except (OSError, KeyError, TypeError, tomllib.TOMLDecodeError):
+        __version__ = "0+unknown"  # a PEP 440 local version, below every release

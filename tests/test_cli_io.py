@@ -10,7 +10,6 @@ import pytest
 
 from qc_mujoco.sim import engine
 from qc_mujoco.cli import join_negative_numbers, build_parser, main
-from qc_mujoco.cli import run as run_command
 
 # Every wall-clock figure --json prints (the lead moves them into one "timing" object).
 WALL_CLOCK_KEYS = ("timing", "engine_wall_time_s")
@@ -38,8 +37,6 @@ def test_exit_status_is_0_on_pass_and_1_on_fail(capsys):
 def test_exit_status_of_the_process_and_help(tmp_path):
     proc = qc("run", "--scenario", "road_step", "--tolerance", "1e-12", "--no-recording", cwd=tmp_path)
     assert proc.returncode == 1 and "verdict: FAIL" in proc.stdout and proc.stderr == ""
-    assert run_command.exit_status("pass") == 0
-    assert {run_command.exit_status(v) for v in ("fail", "nonlinear")} == {1}
     help_text = qc("run", "--help", cwd=tmp_path).stdout
     assert "exit status:" in help_text
     for line in ("0  the verdict is pass", "1  the verdict is anything else", "2  bad input"):

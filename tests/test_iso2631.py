@@ -106,8 +106,8 @@ def test_fft_sine_gain_is_exact(f):
 def test_iir_agrees_with_fft_on_broadband_signal():
     rng = np.random.default_rng(1)
     x = rng.standard_normal(int(30 * FS))  # 30 s of white noise up to 500 Hz
-    a_iir = iso2631.weighted_rms(x, FS)
-    a_fft = iso2631.weighted_rms(x, FS, method="fft")
+    a_iir = iso2631.comfort_metrics(x, FS).a_w
+    a_fft = iso2631.comfort_metrics(x, FS, method="fft").a_w
     # White noise weights every frequency equally; the IIR's gain error is below 1% up to
     # 50 Hz and 3.3% at 100 Hz, where |Wk|^2 is already 100x smaller than at 5 Hz: 0.5%.
     assert a_iir == pytest.approx(a_fft, rel=5e-3)
@@ -134,7 +134,7 @@ def test_weighted_rms_of_sine(f):
     amplitude = 2.0  # [m/s^2]
     _, x = _sine(f, LONG, amplitude)
     expected = amplitude / math.sqrt(2.0) * _wk_reference(f)
-    assert iso2631.weighted_rms(x, FS) == pytest.approx(expected, rel=5e-3)
+    assert iso2631.comfort_metrics(x, FS).a_w == pytest.approx(expected, rel=5e-3)
 
 
 @pytest.mark.parametrize("f", METRIC_FREQS)
@@ -143,7 +143,8 @@ def test_vdv_of_sine(f):
     _, x = _sine(f, LONG, amplitude)
     a_peak = amplitude * _wk_reference(f)
     # mean(sin^4) = 3/8, so integral a^4 dt = 3/8 A^4 T.
-    assert iso2631.vdv(x, FS) == pytest.approx((3.0 / 8.0 * a_peak**4 * LONG) ** 0.25, rel=5e-3)
+    expected = (3.0 / 8.0 * a_peak**4 * LONG) ** 0.25
+    assert iso2631.comfort_metrics(x, FS).vdv == pytest.approx(expected, rel=5e-3)
 
 
 def test_metrics_of_already_weighted_sine_are_exact():
@@ -152,13 +153,14 @@ def test_metrics_of_already_weighted_sine_are_exact():
     # Whole periods and 200 samples per period make the rectangle rule exact for sin^2 and
     # sin^4 (harmonics up to 4 f < fs/2): agreement to rounding.
     rms, dose = amplitude / math.sqrt(2.0), (3.0 / 8.0 * amplitude**4 * duration) ** 0.25
-    assert iso2631.weighted_rms(aw, FS, weighted=True) == pytest.approx(rms, rel=1e-12)
-    assert iso2631.vdv(aw, FS, weighted=True) == pytest.approx(dose, rel=1e-12)
-    assert iso2631.crest_factor(aw, FS, weighted=True) == pytest.approx(math.sqrt(2.0), rel=1e-12)
+    m = iso2631.comfort_metrics(aw, FS, weighted=True)
+    assert m.a_w == pytest.approx(rms, rel=1e-12)
+    assert m.vdv == pytest.approx(dose, rel=1e-12)
+    assert m.crest_factor == pytest.approx(math.sqrt(2.0), rel=1e-12)
 
 
 def test_crest_factor_of_zero_record_is_nan():
-    assert math.isnan(iso2631.crest_factor(np.zeros(100), FS, weighted=True))
+    assert math.isnan(iso2631.comfort_metrics(np.zeros(100), FS, weighted=True).crest_factor)
 
 
 @pytest.mark.parametrize(
@@ -184,9 +186,10 @@ def test_comfort_reaction_bands(a_w, phrases):
 def test_comfort_metrics_of_sine_and_of_shocks():
     _, x = _sine(5.0, 20.0, 1.0)
     m = iso2631.comfort_metrics(x, FS)
-    assert m.a_w == pytest.approx(iso2631.weighted_rms(x, FS), rel=1e-12)
-    assert m.vdv == pytest.approx(iso2631.vdv(x, FS), rel=1e-12)
-    assert m.crest_factor == pytest.approx(iso2631.crest_factor(x, FS), rel=1e-12)
+    aw = iso2631.wk_filter(x, FS)  # weighted once from rest, measured over the whole record
+    assert m.a_w == pytest.approx(math.sqrt(np.mean(aw**2)), rel=1e-12)
+    assert m.vdv == pytest.approx((np.sum(aw**4) / FS) ** 0.25, rel=1e-12)
+    assert m.crest_factor == pytest.approx(np.max(np.abs(aw)) / m.a_w, rel=1e-12)
     assert not m.vdv_needed and m.duration == pytest.approx(20.0)
     assert m.reaction == iso2631.comfort_reaction(m.a_w)
 
@@ -244,9 +247,9 @@ def test_bad_filter_arguments(kwargs, match):
 
 def test_bad_signals():
     with pytest.raises(ValueError, match=r"acc must be 1-D .* got shape \(2, 3\)"):
-        iso2631.weighted_rms(np.zeros((2, 3)), FS)
+        iso2631.comfort_metrics(np.zeros((2, 3)), FS)
     with pytest.raises(ValueError, match="acc must be finite"):
-        iso2631.vdv(np.array([0.0, np.nan, 1.0]), FS)
+        iso2631.comfort_metrics(np.array([0.0, np.nan, 1.0]), FS)
     with pytest.raises(ValueError, match="freqs_hz must be finite and >= 0"):
         iso2631.wk_magnitude([-1.0])
     with pytest.raises(ValueError, match="a_w must be finite and >= 0"):

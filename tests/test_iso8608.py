@@ -152,15 +152,6 @@ def test_classify_at_the_class_limits():
 # --- sampling the road --------------------------------------------------------------------
 
 
-def test_height_at():
-    road = _road()
-    np.testing.assert_allclose(road.height_at(road.x[100:110]), road.z[100:110])
-    midpoint = 0.5 * (road.x[200] + road.x[201])
-    assert road.height_at(midpoint) == pytest.approx(0.5 * (road.z[200] + road.z[201]))
-    with pytest.raises(ValueError, match=r"x must lie in \[0, 1000\] m"):
-        road.height_at(1000.5)
-
-
 def test_profile_is_read_only():
     road = _road()
     with pytest.raises(ValueError, match="read-only"):

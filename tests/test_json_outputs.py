@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from qc_mujoco.analyses import paper, validation
-from qc_mujoco.analyses.paper.report import report_data
+from qc_mujoco.analyses.paper.sections import report_data
 from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.fileio.report import Report
 

@@ -161,14 +161,14 @@ def test_flight_fields_and_still_airborne_at_the_end():
     full = simulate_contact(ICE, t, road=road)
     (flight,) = full.flights
     assert isinstance(flight, Flight)
-    assert flight.duration_s == pytest.approx(flight.landing_s - flight.lift_off_s, abs=0)
+    assert flight.lift_off_s < flight.landing_s
     with pytest.raises(dataclasses.FrozenInstanceError):
         flight.landing_s = None
     # Stop 10 ms after lift-off: still airborne.
     n = int(np.searchsorted(t, flight.lift_off_s + 0.01))
     cut = simulate_contact(ICE, t[:n], road=road[:n])
     (open_flight,) = cut.flights
-    assert open_flight.landing_s is None and open_flight.duration_s is None and not cut.in_contact[-1]
+    assert open_flight.landing_s is None and not cut.in_contact[-1]
     # The same motion up to there; the blocked recurrence rounds differently for another
     # length: 1e-15 m, 1e-15 s.
     assert open_flight.lift_off_s == pytest.approx(flight.lift_off_s, abs=1e-15)

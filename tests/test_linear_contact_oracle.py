@@ -240,5 +240,6 @@ def test_flight_shorter_than_one_step_is_found():
     assert ours.in_contact.all()  # on the road at every sample
     (flight,) = ours.flights
     assert 0 < flight.lift_off_s < flight.landing_s < t[1]
-    assert flight.duration_s == pytest.approx(3.9e-4, rel=0.05)  # the estimate in the comment
+    airborne = flight.landing_s - flight.lift_off_s
+    assert airborne == pytest.approx(3.9e-4, rel=0.05)  # the estimate in the comment
     assert flight.max_gap_m == pytest.approx(0.02**2 / (2 * 79.6) - 1e-6, rel=0.05)  # v^2 / 2a - 1 um

@@ -6,7 +6,7 @@ import scipy.linalg
 
 from linear_ref import (
     EV, ICE, INPUT_NAMES, OUTPUT_NAMES, PAPER_OUTPUT_NAMES, ParameterError, STATE_NAMES,
-    UnknownNameError, frequency_response, modes, modes_from_eigenvalues, paper_state_space,
+    UnknownNameError, final_values, frequency_response, modes, modes_from_eigenvalues, paper_state_space,
     state_space, transfer_matrix,
 )
 
@@ -245,3 +245,15 @@ def test_modes_from_eigenvalues_rejects_unpairable():
         modes_from_eigenvalues([-1 + 1j, -1 + 2j])
     with pytest.raises(ParameterError, match="spring_rates must be"):
         modes_from_eigenvalues([-1 + 1j, -1 - 1j], spring_rates=(1.0, 2.0))
+
+
+def test_final_values_are_the_dc_gains_with_exact_zeros():
+    road = final_values(ICE, amplitude=0.1)  # a 0.1 m road step: every mass rises 0.1 m, then rests
+    assert road["body_disp"] == pytest.approx(0.1, rel=1e-12) and road["susp_defl"] == 0.0
+    assert road["seat_vel"] == 0.0 and road["body_acc"] == 0.0  # exact zeros, not ~1e-14 of rounding
+    # A static force on the body sinks it through the suspension and the tyre, in series.
+    force = final_values(DAMPED_TYRE, input="body_force", amplitude=-1000.0)
+    assert force["body_disp"] == pytest.approx(-1000.0 * (1 / ICE.k_susp + 1 / ICE.k_tyre), rel=1e-9)
+    assert force["wheel_disp"] == pytest.approx(-1000.0 / ICE.k_tyre, rel=1e-9) and force["wheel_vel"] == 0.0
+    with pytest.raises(UnknownNameError, match="unknown input 'road'"):
+        final_values(ICE, input="road")

@@ -71,7 +71,7 @@ def test_fields_units_dict_and_floats():
     assert names == ("m_seat", "m_body", "m_wheel", "k_seat", "k_susp", "k_tyre",
                      "c_seat", "c_susp", "c_tyre", "wheel_radius",
                      "bump_clearance", "rebound_clearance", "k_stop")
-    assert tuple(FIELD_UNITS) == names and QuarterCarParams.units() == FIELD_UNITS
+    assert tuple(FIELD_UNITS) == names
     assert FIELD_UNITS["c_susp"] == "N s/m"
     params = QuarterCarParams(90, 110, 40, 176280, 44070, 125000, 8372, 2969)  # ints in
     assert all(type(value) is float for value in params.to_dict().values())

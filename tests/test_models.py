@@ -99,7 +99,7 @@ def test_static_tyre_deflection_has_no_contact_spring(vehicle):
     """Drop the car with unloaded springs onto the road (validate's measurement): the hub
     sinks by the weight over k_tyre, within the issue's 0.5%, so the contact adds (almost)
     no compliance; and the road carries the whole weight."""
-    from qc_mujoco.sim.statics import static_tyre_deflection
+    from qc_mujoco.sim.model import static_tyre_deflection
 
     p = PRESETS[vehicle]
     sink, expected, road = static_tyre_deflection(vehicle)

@@ -15,9 +15,9 @@ from qc_mujoco.fileio.formatting import MISSING, fmt, milliseconds, percent, qua
 PACKAGE = Path(__file__).resolve().parents[1] / "qc_mujoco"
 # The report writers that the issue found formatting their own numbers (issue 16, item 3),
 # and the paper's terminal text, claims and report sections.
-REPORTS = ["grading/findings.py", "fileio/summary.py", "recording/panel.py", "analyses/studies/settings_study.py",
+REPORTS = ["grading/findings.py", "fileio/summary.py", "recording/stream.py", "analyses/studies/settings_study.py",
            "analyses/validation/grading.py", "analyses/validation/text.py", "analyses/paper/text.py",
-           "analyses/paper/claims.py", "analyses/paper/sections.py", "analyses/paper/sections_roads.py"]
+           "analyses/paper/claims.py", "analyses/paper/sections.py"]
 
 
 @pytest.mark.parametrize("args, text", [

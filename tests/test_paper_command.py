@@ -226,7 +226,7 @@ def _without_wall(value):
 
 def test_a_second_analysis_comes_from_the_cache_and_matches_the_cluster_run(tmp_path):
     from qc_mujoco.fileio.jsonable import to_json
-    from qc_mujoco.analyses.paper.report import report_data
+    from qc_mujoco.analyses.paper.sections import report_data
 
     folder = tmp_path / "cache"
     here = paper.analyse(paper.QUICK, workers=1, cache=folder)  # in this process

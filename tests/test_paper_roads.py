@@ -141,7 +141,7 @@ def test_conclusion_flags():
 def test_the_agreement_sentence_follows_the_numbers():
     from types import SimpleNamespace
 
-    from qc_mujoco.analyses.paper.sections_roads import engine_agreement, linear_agreement
+    from qc_mujoco.analyses.paper.text import engine_agreement, linear_agreement
 
     # MuJoCo 2% above the reference on the linear road; the road where the linear model
     # does not hold does not count. (Those runs were 'nonlinear'; now graded: MuJoCo 100%

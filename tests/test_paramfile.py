@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from linear_ref import PRESETS, QuarterCarParams
+from linear_ref import FIELD_UNITS, PRESETS
 from qc_mujoco.fileio import paramfile
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
@@ -24,7 +24,7 @@ def test_params_command_round_trips_the_preset(vehicle, capsys, tmp_path):
     # Exact: repr of a float round-trips, and TOML reads the same digits back.
     assert loaded == PRESETS[vehicle].to_dict()
     assert PRESETS[vehicle].replace(**loaded) == PRESETS[vehicle]
-    for name, unit in QuarterCarParams.units().items():  # every field, its unit as a comment
+    for name, unit in FIELD_UNITS.items():  # every field, its unit as a comment
         assert any(line.startswith(f"{name} = ") and f"# [{unit}]" in line for line in text.splitlines()), name
     assert "bump_clearance = inf" in text  # TOML's own infinity
 

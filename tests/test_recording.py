@@ -19,7 +19,7 @@ from qc_mujoco.sim import model
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios, terrain
 from qc_mujoco.cli import replay
-import qc_mujoco.recording.layout as recording_layout
+import qc_mujoco.recording.stream as recording_stream
 from qc_mujoco.recording import entities, scene, stream
 from qc_mujoco.grading.compare import CHANNEL_UNITS
 from qc_mujoco.errors import QcError
@@ -184,7 +184,7 @@ def test_report_and_blueprint(result, saved):
     expected = {f"{n} [{u}]" for n, u in CHANNEL_UNITS.items()} | {f"error {n} [{u}]" for n, u in CHANNEL_UNITS.items()}
     expected |= {"road input, tread [m]", "tyre load [N]"}
     if getattr(result.reference, "flights", None) is not None:
-        expected.add(recording_layout.AIRBORNE_TITLE)
+        expected.add(recording_stream.AIRBORNE_TITLE)
     assert views == dict.fromkeys(expected, "TimeSeries")
     # Every plot shows the series it needs of its entity, named for the plot, the others hidden:
     # per plot one override with a name and a visibility for each series the entity has.

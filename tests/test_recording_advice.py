@@ -4,7 +4,7 @@ whose rungs carry their measured wall-clock costs, stays out of the report panel
 import dataclasses
 
 import qc_mujoco as qc
-from qc_mujoco.recording.panel import report_markdown
+from qc_mujoco.recording.stream import report_markdown
 
 
 def test_the_panel_leaves_the_measured_advice_out():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-import qc_mujoco.recording.layout as recording_layout
+import qc_mujoco.recording.stream as recording_stream
 from qc_mujoco.recording import entities, series
 from linear_ref.contact import ContactResponse, Flight
 from qc_mujoco import recording
@@ -91,7 +91,7 @@ def test_reference_flights_drawn_beside_the_engine(run, tmp_path):
     names = [n for c in reader.stream(store=store).to_chunks() for rb in [c.to_record_batch()]
              if "ViewBlueprint:display_name" in rb.schema.names for row in rb.column("ViewBlueprint:display_name").to_pylist()
              for n in row]
-    assert names.count(recording_layout.AIRBORNE_TITLE) == 1
+    assert names.count(recording_stream.AIRBORNE_TITLE) == 1
     label = _chunk(path, entities.REFERENCE_AIRBORNE)
     shown = [len(v) > 0 for v in label.column("Points3D:labels").to_pylist()]
     label_t = label.column(entities.TIME).cast("int64").to_numpy() * 1e-9

@@ -1,4 +1,4 @@
-"""`qc-mujoco run` writes its recording without importing pandas (recording.arrow): the
+"""`qc-mujoco run` writes its recording without importing pandas (recording.pandas_hidden): the
 recording is the one a process with pandas writes, and pandas imports as usual afterwards.
 
 Each command runs in a fresh interpreter (this one may hold pandas already).
@@ -9,7 +9,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from qc_mujoco.recording import arrow, pandas_hidden
+from qc_mujoco.recording import pandas_hidden
 from qc_mujoco.recording.viewer import viewer_executable
 
 RUN = ["run", "--scenario", "road_step", "--duration", "0.3", "--no-cache", "--no-advice"]
@@ -49,7 +49,8 @@ def test_pandas_imports_as_usual_once_the_block_is_left(tmp_path):
 def test_with_pandas_already_imported_nothing_changes():
     import pandas
 
+    finders = list(sys.meta_path)
     with pandas_hidden():
-        assert arrow._NoPandas not in sys.meta_path
+        assert sys.meta_path == finders  # no finder refusing pandas
         import pandas as again  # served from sys.modules
-    assert again is pandas and arrow._NoPandas not in sys.meta_path
+    assert again is pandas and sys.meta_path == finders

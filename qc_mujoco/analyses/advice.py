@@ -21,8 +21,7 @@ from qc_mujoco.fileio import files
 from qc_mujoco.fileio.formatting import nan_to_zero, percent, quantity
 from qc_mujoco.pipeline import cache as run_cache
 
-__all__ = ["INTEGRATORS", "Ladder", "Rung", "advise", "default_workers", "find_settings", "fitted_order",
-           "predicted_step"]
+__all__ = ["INTEGRATORS", "Ladder", "Rung", "advise", "find_settings", "fitted_order", "predicted_step"]
 
 INTEGRATORS = ("RK4", "Euler", "implicitfast", "implicit")  # the ladder's; discrete is implicit's older twin
 TARGET_FRACTION = 0.5  # a predicted step aims at half the tolerance: the fitted order is only asymptotic
@@ -205,7 +204,9 @@ class _Grader:
     def __init__(self, result, cache, workers):
         self.result, self.scenario = result, result.scenario
         self.store = run_cache.open_cache(cache)
-        self.workers = default_workers() if workers is None else max(1, int(workers))
+        # None: min(2, CPUs - 1), at least 1: on a loaded 2-core machine two at once took longer than
+        # one after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and doubled each cost.
+        self.workers = max(1, min(2, (os.cpu_count() or 1) - 1)) if workers is None else max(1, int(workers))
         self.rungs = [_rung(result, "the run")]
         self.orders, self.predicted = {}, {}
         self.target = TARGET_FRACTION * self.scenario.tolerance
@@ -286,12 +287,6 @@ class _Grader:
         return Ladder(vehicle=self.result.vehicle, scenario=s.name, options=dict(s.options), duration=s.duration,
                       tolerance=s.tolerance, target=self.target, full=full, rungs=tuple(self.rungs),
                       orders=dict(self.orders), predicted=dict(self.predicted))
-
-
-def default_workers() -> int:
-    """min(2, CPUs - 1), at least 1: on a loaded 2-core machine two at once took longer than one
-    after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and doubled each cost."""
-    return max(1, min(2, (os.cpu_count() or 1) - 1))
 
 
 def _rung(result, role: str) -> Rung:

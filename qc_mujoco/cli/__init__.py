@@ -55,11 +55,6 @@ def build_parser(only: str | None = None, *, stand_ins: bool = False) -> argpars
     return parser
 
 
-def _subcommand(argv: list[str]) -> str | None:
-    token = next((t for t in argv if not t.startswith("-")), None)
-    return token if token in SUBCOMMANDS else None
-
-
 def _is_number(token: str) -> bool:
     try:
         float(token)
@@ -180,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     """The exit status of ``argv`` (default ``sys.argv[1:]``): the subcommand's, 2 for bad input or
     unwritable output, 130 when interrupted (Ctrl-C, or SIGTERM where a command makes it one)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    command = _subcommand(argv)
+    token = next((t for t in argv if not t.startswith("-")), None)
+    command = token if token in SUBCOMMANDS else None
     watch = _SigintWatch()
     real_stdout, sys.stdout = sys.stdout, _GuardedStdout(sys.stdout)
     try:

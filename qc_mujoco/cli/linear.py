@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 import linear_ref
-from linear_ref import PRESETS, frequency_response, modes, step_metrics_table, step_response
+from linear_ref import PRESETS, final_values, modes, step_metrics_table, step_response
 from qc_mujoco.fileio.formatting import fmt
 from qc_mujoco.fileio.jsonable import to_json
 
@@ -35,10 +35,7 @@ def _analyse(params: linear_ref.QuarterCarParams) -> dict:
     """Modes and step metrics of one car, as plain JSON-ready values (nan kept as float)."""
     t = np.arange(round(DURATION / TIMESTEP) + 1) * TIMESTEP
     response = step_response(params, t, input="road_disp", amplitude=AMPLITUDE)
-    dc = frequency_response(params, [0.0], input="road_disp")  # analytic final values per m
-    # A DC gain is 1 (displacements) or exactly 0: the solve leaves ~1e-14 of rounding on zeros.
-    gains = {name: float(dc[name][0].real) for name in STEP_OUTPUTS}
-    finals = {name: AMPLITUDE * (0.0 if abs(g) < 1e-9 else g) for name, g in gains.items()}
+    finals = final_values(params, amplitude=AMPLITUDE)  # analytic: a DC gain is 1 (displacements) or 0
     metrics = step_metrics_table(response, list(STEP_OUTPUTS), band=BAND, final_values=finals)
     found = modes(params)
     return {

@@ -135,10 +135,6 @@ def parse_overrides(items: list[str]) -> dict:
     return out
 
 
-def exit_status(verdict: str) -> int:
-    return EXIT_PASS if verdict == "pass" else EXIT_FAIL
-
-
 def run(args) -> int:
     engines.get(args.engine, args.precision)  # an unknown engine or precision, a missing extra: first
     overrides = paramfile.load(args.params) if args.params is not None else {}
@@ -194,7 +190,7 @@ def run(args) -> int:
             print(f"\nsettings plot: {plot}")
         if recorded:
             print(f"\nrecording: {recorded}\n  open it with: qc-mujoco replay {recorded}")
-    return exit_status(result.verdict)
+    return EXIT_PASS if result.verdict == "pass" else EXIT_FAIL
 
 
 # A smaller timestep is suggested only once it has been seen to run: halving up to this many

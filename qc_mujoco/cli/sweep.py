@@ -59,7 +59,7 @@ def run(args) -> int:
     configs = driver.check(sweep_spec, args.out, create=False, progress=not args.no_progress)
     options = pipeline_options(args)
     cache.open_cache(options["cache"])  # a bad --cache is refused before the sweep folder is written
-    from qc_mujoco.recording.arrow import pandas_hidden  # the parts' arrays need no pandas (0.3-0.5 s)
+    from qc_mujoco.recording import pandas_hidden  # the parts' arrays need no pandas (0.3-0.5 s)
 
     with files.terminate_as_interrupt(), pandas_hidden():
         o = driver.run_sweep(sweep_spec, args.out, chunk_size=args.chunk_size, retry_failed=args.retry_failed,

@@ -1,12 +1,13 @@
 """MuJoCo quarter-car models [m, kg, s]: the shipped MJCF files (models/README.md), a run's model
 compiled from them with MjSpec on its road (boxes or a heightfield carrying exactly the profile
-the reference rolls over), its static equilibrium, the rest layout for drawings."""
+the reference rolls over), its static equilibrium (also with the tread contact changed: a sweep's
+solref, solimp, tread mass), the static tyre deflection of a drop, the rest layout for drawings."""
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
@@ -18,7 +19,7 @@ from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
 from qc_mujoco.sim.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.scenario.base import check_timestep
-from qc_mujoco.scenario.terrain import TERRAIN_THICKNESS, Profile, check_boxes, pothole, road_input
+from qc_mujoco.scenario.terrain import TERRAIN_THICKNESS, Profile, check_boxes, flat, pothole, road_input
 from qc_mujoco.scenario.terrain import corners as terrain_corners  # one box per straight run
 
 VEHICLES = ("ice", "ev")
@@ -35,6 +36,11 @@ ROAD_RGBA = (0.28, 0.28, 0.30, 1.0)  # the colour of the road geoms build adds
 # m: the road under the wheel at rest must be at z = 0 to this (round-off of the envelope
 # over a road moved to the origin, ~1e-15 m), far below the static sink (31-39 um).
 ROAD_LEVEL_TOL = 1e-9
+TESTBED = "testbed"  # a solref / solimp value: the testbed's own
+MAX_SOFT_SINK_FRACTION = 0.9  # a contact sinking more than this share of the wheel radius cannot carry the car
+SETTLE_STEPS = 8000  # 8 s at 1 ms: the drop settles
+SETTLE_TIMESTEP = 1e-3  # s
+SETTLE_DAMPING = 5000.0  # N s/m on each mass while settling; no effect on the statics
 
 
 def models_dir() -> Path:
@@ -245,6 +251,56 @@ def static_equilibrium(model: mujoco.MjModel, *, kinematic: bool, max_sink: floa
     sink = brentq(tread_acc, 0.0, upper, xtol=1e-15, rtol=1e-14)
     qpos[stack] -= sink
     return qpos
+
+
+def apply_contact(built: BuiltModel, *, solref=None, solimp=None, tread_mass=None) -> BuiltModel:
+    """A copy of ``built`` with the tread contact changed (None or TESTBED: unchanged) and its static
+    equilibrium found again, the search wider than MAX_SINK (MuJoCo's default contact sinks the EV's
+    tread about 0.2 m)."""
+    m = built.model.__copy__()
+    tread = m.geom("tread").id
+    if solref not in (None, TESTBED):
+        m.geom_solref[tread] = solref
+    if solimp not in (None, TESTBED):
+        m.geom_solimp[tread, :len(solimp)] = solimp
+    if tread_mass not in (None, TESTBED):
+        p = built.params
+        m.body_mass[m.body("tread").id] = tread_mass
+        m.body_mass[m.body("wheel").id] = p.m_wheel - tread_mass
+        rest = p.wheel_radius + (p.total_mass - tread_mass) * GRAVITY / p.k_tyre
+        m.tendon_lengthspring[m.tendon("tyre").id] = [rest, rest]
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+    upper = MAX_SOFT_SINK_FRACTION * built.params.wheel_radius
+    try:
+        qpos_eq = static_equilibrium(m, kinematic=False, max_sink=upper)
+    except QcError:
+        raise QcError(f"the tread contact cannot carry the car within {upper:g} m of sink: it is too soft") from None
+    return replace(built, model=m, qpos_eq=qpos_eq)
+
+
+def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[float, float, float]:
+    """(sink, weight / k_tyre) [m] of the car dropped onto a flat road, and the road's load [N]:
+    the contact adds no compliance of its own."""
+    p = PRESETS[vehicle]
+    spec = load_spec(vehicle)
+    apply_params(spec, p)
+    set_terrain(spec, flat(-5.0, 5.0))
+    set_integrator(spec, integrator, SETTLE_TIMESTEP)
+    for name, (a, b) in {"seat_spring": ("seat_bottom", "body_top"), "suspension": ("body_bottom", "wheel_hub"),
+                         "tyre": ("wheel_hub", "tread_patch")}.items():
+        free = spec.site(a).pos[2] - spec.site(b).pos[2]
+        spec.tendon(name).springlength = [free, free]
+    m = spec.compile()
+    for mass in MASSES:
+        m.dof_damping[m.jnt_dofadr[m.joint(f"{mass}_z").id]] = SETTLE_DAMPING
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=SETTLE_STEPS)
+    sink = -float(d.qpos[m.jnt_qposadr[m.joint("wheel_z").id]])
+    force, road = np.zeros(6), 0.0
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, force)
+        road += abs(force[0] * d.contact[i].frame[2])  # normal force, its vertical share
+    return sink, p.total_mass * GRAVITY / p.k_tyre, road
 
 
 @dataclass(frozen=True)

@@ -118,22 +118,6 @@ def wk_filter(acc, fs: float, *, method: str = "iir") -> np.ndarray:
     return scipy.fft.irfft(spectrum * weights, n=npad)[: acc.size]
 
 
-def weighted_rms(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
-    """a_w [m/s^2] of acc (N,) [m/s^2] at fs [Hz]; weighted=True: acc is wk_filter's output
-    already (so for crest_factor and vdv)."""
-    return comfort_metrics(acc, fs, weighted=weighted, method=method).a_w
-
-
-def crest_factor(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
-    """Peak |a_w(t)| over a_w (dimensionless); NaN for a record that is zero throughout."""
-    return comfort_metrics(acc, fs, weighted=weighted, method=method).crest_factor
-
-
-def vdv(acc, fs: float, *, weighted: bool = False, method: str = "iir") -> float:
-    """Vibration dose value (integral a_w(t)^4 dt)^(1/4) [m/s^1.75], rectangle rule."""
-    return comfort_metrics(acc, fs, weighted=weighted, method=method).vdv
-
-
 def comfort_reaction(a_w: float) -> tuple[str, ...]:
     """Annex C reactions whose [lower, upper) band holds a_w [m/s^2], mildest first: one or
     two, as the bands overlap (0.55 is "a little" and "fairly uncomfortable")."""

@@ -36,22 +36,6 @@ class RoadProfile:
     n_band: tuple[float, float]  # [cycle/m] lowest and highest sinusoid used
     rough_start: float = 0.0  # [m] full roughness from here (lead-in + taper): the PSD's samples
 
-    @property
-    def dx(self) -> float:
-        return float(self.x[1] - self.x[0])
-
-    @property
-    def length(self) -> float:
-        return float(self.x[-1])
-
-    def height_at(self, x) -> np.ndarray:
-        """Height [m] at x [m] (any shape), interpolated; ValueError outside [0, length]."""
-        x = np.asarray(x, dtype=float)
-        if not np.all(np.isfinite(x)) or np.any(x < 0.0) or np.any(x > self.length):
-            raise ValueError(f"x must lie in [0, {self.length:g}] m (the road's extent), "
-                             f"got values in [{np.nanmin(x):g}, {np.nanmax(x):g}]")
-        return np.interp(x, self.x, self.z)
-
 
 def _check_class(road_class) -> float:
     if road_class not in ROAD_CLASSES:
@@ -146,7 +130,7 @@ def estimate_psd(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[n
         raise ValueError(f"nperseg must be an integer in [2, {z.size}], got {nperseg!r}")
     import scipy.signal  # here, not at import: scipy.signal costs ~0.5-2 s to import
 
-    return scipy.signal.welch(z, fs=1.0 / profile.dx, nperseg=int(nperseg))
+    return scipy.signal.welch(z, fs=1.0 / float(profile.x[1] - profile.x[0]), nperseg=int(nperseg))
 
 
 def classify(profile: RoadProfile, *, nperseg: int | None = None) -> tuple[str, float]:

@@ -13,9 +13,9 @@ from qc_mujoco.analyses.paper.claims import (
 from qc_mujoco.analyses.paper.conclusion import conclusion_checks
 from qc_mujoco.analyses.paper.config import FULL, QUICK, PaperConfig
 from qc_mujoco.analyses.paper.constants import derived_constants
-from qc_mujoco.analyses.paper.report import report_data, write_report
 from qc_mujoco.analyses.paper.roads import (SWEEP_METRICS, RoadCase, RoadCaseSpec, engine_lift_off_time,
                                             reference_lift_off_time, run_road_case)
+from qc_mujoco.analyses.paper.sections import report_data, write_report
 from qc_mujoco.analyses.paper.text import format_summary
 
 __all__ = [

@@ -11,7 +11,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from linear_ref import QuarterCarParams, frequency_response, step_metrics
+from linear_ref import final_values, step_metrics
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.grading.compare import DISPLACEMENTS
@@ -27,9 +27,6 @@ MASS_ORDER = ("body", "wheel", "seat")  # of the step figures and data.json's st
 STEP_INPUTS = ("road", "body", "wheel", "seat")
 STEP_INPUT_LABELS = {"road": "road step", "body": "force step on the sprung mass",
                      "wheel": "force step on the unsprung mass", "seat": "force step on the seat"}
-# The DC solve leaves ~1e-14 of rounding where a gain is exactly 0 (velocities,
-# accelerations, the deflections of a road step); real gains here are >= 1e-6 per unit.
-ZERO_GAIN = 1e-9
 SERIES_CHANNELS = tuple(f"{m}_{q}" for m in ("seat", "body", "wheel") for q in ("disp", "vel"))
 BANDS = (0.01, 0.02, 0.05)  # settling bands searched: 2% and 5% the textbook ones, 1% a common tight one
 PRIMARY_BAND = 0.02
@@ -61,14 +58,6 @@ class StepRun:
     timestep: float = math.nan
 
 
-def final_values(params: QuarterCarParams, step_input: str, amplitude: float) -> dict:
-    """Channel -> DC gain x amplitude, the value it settles to after a step on ``step_input``."""
-    name = "road_disp" if step_input == "road" else f"{step_input}_force"
-    dc = frequency_response(params, [0.0], input=name)
-    return {out: 0.0 if abs(g) < ZERO_GAIN else float(g) * amplitude
-            for out, g in zip(dc.output_names, dc.H[0].real)}
-
-
 def step_runs(config: PaperConfig = FULL) -> dict:
     """(input, vehicle) -> StepRun for the road step and a force step on each mass."""
     out = {}
@@ -83,7 +72,8 @@ def step_runs(config: PaperConfig = FULL) -> dict:
             out[(step_input, vehicle)] = StepRun(
                 amplitude=amplitude, t=result.t, engine=dict(result.engine.channels),
                 reference=dict(result.reference), verdict=result.verdict,
-                finals=final_values(result.params, step_input, amplitude),
+                finals=final_values(result.params, input="road_disp" if road else f"{step_input}_force",
+                                    amplitude=amplitude),
                 max_nrmse=max(result.comparison.channels[n].nrmse for n in DISPLACEMENTS),
                 timestep=float(result.timestep))
     return out

@@ -102,7 +102,7 @@ def conclusion_checks(checks: BodeChecks, constants: DerivedConstants,
             linear_roads.append(key)
             ref_linear.append(ratios["reference"][-1])
         ev_reactions.append(EvReaction(key, both["ev"].engine.a_w, both["ev"].engine.reaction))
-    body_mode = {n: constants.mode(n, "body").freq_hz for n in VEHICLES}
+    body_mode = {n: next(m for m in constants.modes[n] if m.label == "body").freq_hz for n in VEHICLES}
     comfortable_roads = tuple(r.road for r in ev_reactions if r.a_w < NOT_UNCOMFORTABLE_BELOW)
     return Conclusion(
         bode_peak_db={n: v[n].peak_db for n in VEHICLES}, bode_peak_hz={n: v[n].peak_hz for n in VEHICLES},

@@ -63,9 +63,6 @@ class DerivedConstants:
     seat: SeatConstants
     modes: dict
 
-    def mode(self, vehicle: str, label: str) -> Mode:
-        return next(m for m in self.modes[vehicle] if m.label == label)
-
 
 def derived_constants() -> DerivedConstants:
     ice, found = PRESETS["ice"], {v: modes(PRESETS[v]) for v in VEHICLES}

@@ -1,9 +1,12 @@
-"""The sections of the paper's report.md on the paper itself (those on the ISO roads: sections_roads).
-Every number printed is computed or is the constant it describes; a judging sentence is chosen by them."""
+"""The paper's report folder (report.md, PNGs, data.json), written whole or not at all, and its sections:
+the paper itself, its conclusion (checked on the Bode plot and on the ISO 8608 roads), the road grid and
+the unsprung-mass sweep. Every number printed is computed or is the constant it describes; a judging
+sentence is chosen by them."""
 
 from __future__ import annotations
 
 import math
+import os
 
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.figures import Plot, add
@@ -13,13 +16,23 @@ from qc_mujoco.analyses.paper.bode import (
 )
 from qc_mujoco.analyses.paper.claims import (
     BANDS, CHANGE_ROUNDING_PCT, MASS_NAMES, MASS_ORDER, PAPER_TIME_STEP_S, PRIMARY_BAND, STEP_INPUT_LABELS,
-    STEP_INPUTS, TIME_RESOLUTION_S, change_of_ev, change_of_ice,
+    STEP_INPUTS, TIME_RESOLUTION_S, change_of_ev, change_of_ice, thinned,
 )
-from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity
-from qc_mujoco.analyses.paper.text import bode_claim_labels, summary_points
+from qc_mujoco.analyses.paper.conclusion import NOT_UNCOMFORTABLE_BELOW, SLIGHT_RATIO
+from qc_mujoco.analyses.paper.roads import METRICS
+from qc_mujoco.analyses.paper.text import (bode_claim_labels, engine_agreement, failures, holds,
+                                           linear_agreement, reference_labels, summary_points, verdict_counts)
+from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity, ratio, span
+from qc_mujoco.fileio.jsonable import to_json
 from qc_mujoco.fileio.report import VEHICLE_LABELS, Report
+from qc_mujoco.grading.compare import LIFT_OFF_GAP_M
+from qc_mujoco.pipeline.cache import open_cache
+from qc_mujoco.scenario.scenarios import ISO_ROAD_TAPER_M  # an iso_road is flat to x = 0, then fades in
+from qc_mujoco.standards.iso2631 import CREST_FACTOR_LIMIT
 
 PLOTS = "qc_mujoco.analyses.paper.plots:"  # the drawing functions' module (matplotlib)
+DATA_STEP_S = 0.005  # step-response series in data.json every 5 ms (the runs are at 1 ms)
+TITLE = "The paper's ICE-vs-EV analysis, reproduced and checked"
 PARAM_SYMBOLS = {"m_seat": ("Mds", "kg"), "m_body": ("Ms", "kg"), "m_wheel": ("Mu", "kg"),
                  "k_seat": ("Kds", "N/m"), "k_susp": ("Ks", "N/m"), "k_tyre": ("Kt", "N/m"),
                  "c_seat": ("Cds", "N s/m"), "c_susp": ("Cs", "N s/m"), "c_tyre": ("(none)", "N s/m"),
@@ -234,3 +247,152 @@ def bode(rep: Report, a: PaperAnalysis) -> None:
                 f"{quantity(c.difference.band_max_abs_db, 'dB', '.2f')}",
                 "; ".join(labels[k] for k, ok in c.holds.items() if not ok) or "none"]
                for name, c in a.bode_checks_all.items()])
+
+
+def conclusion(rep: Report, a: PaperAnalysis) -> None:
+    k = a.conclusion
+    ratios, not_unc = k.a_w_ratio_ev_over_ice, k.ev_roads_not_uncomfortable
+    peak, mode, band_of = k.bode_peak_hz, k.body_mode_hz, k.paper_band_of_body_mode
+    listed = ", ".join(f"{r.road_class} {quantity(r.speed, 'm/s', 'g')}" for r in not_unc)
+    rows = [
+        ["EV ride slightly harsher: Bode", "seat resonance peak ICE "
+         f"{quantity(k.bode_peak_db['ice'], 'dB', '.2f')}, EV {quantity(k.bode_peak_db['ev'], 'dB', '.2f')}: "
+         f"{quantity(k.bode_peak_diff_db, 'dB', '+.2f')} "
+         f"(slightly: 0 to {quantity(SLIGHT_DB, 'dB', 'g')})", yes(k.harsher_bode)],
+        [f"EV ride slightly harsher: ISO 2631-1 a_w on the ISO 8608 roads ({reference_labels(a.roads)}, "
+         "every road)", f"EV / ICE, reference {span(ratios.reference, '.4f')} on {len(ratios.reference)} "
+         f"roads (harsher: > 1; slightly: <= {fmt(SLIGHT_RATIO, '.2f')}; the linear model "
+         f"{span(ratios.linear, '.4f')})",
+         yes(k.harsher_iso2631_reference)],
+        ["... the same from MuJoCo, every road", f"EV / ICE, MuJoCo {span(ratios.engine, '.4f')} on "
+         f"{len(ratios.engine)} roads (both cars' runs pass against the reference on "
+         f"{len(k.passing_roads)})",
+         yes(k.harsher_iso2631)],
+        ["... the same from the reference, on the roads where the linear model holds for both cars",
+         f"EV / ICE, reference {span(k.a_w_ratio_ev_over_ice_reference_linear, '.4f')} on "
+         f"{len(k.linear_roads)} roads (all roads: {span(ratios.reference, '.4f')})",
+         yes(k.harsher_iso2631_reference_linear)],
+        ["within the comfortable range: the paper's bands",
+         f"seat resonance ICE {quantity(peak['ice'], 'Hz', '.2f')} ({k.paper_band_of_peak['ice']}), EV "
+         f"{quantity(peak['ev'], 'Hz', '.2f')} ({k.paper_band_of_peak['ev']}); body mode ICE "
+         f"{quantity(mode['ice'], 'Hz', '.2f')} ({band_of['ice']}), EV {quantity(mode['ev'], 'Hz', '.2f')} "
+         f"({band_of['ev']})", yes(k.comfortable_paper_bands)],
+        ["within the comfortable range: ISO 2631-1 Annex C (EV, MuJoCo)",
+         f"a_w below {quantity(NOT_UNCOMFORTABLE_BELOW, 'm/s^2', 'g')} (not uncomfortable) on "
+         f"{len(not_unc)} of {len(k.ev_reactions)} roads{f' ({listed})' if not_unc else ''}; EV a_w "
+         f"{span([r.a_w for r in k.ev_reactions])} m/s^2", yes(k.comfortable_iso2631)],
+    ]
+    rep.text("## The paper's conclusion\n\n\"The ride in the EV was slightly harsher than in the ICE; but "
+             "it was still within the recommended comfortable range\", checked three ways. The ISO 2631-1 "
+             f"checks are given from the runs' reference and from MuJoCo: {engine_agreement(a)}; the linear "
+             f"model (whose tyre can pull on the road) is a model under test: {linear_agreement(a)}.")
+    rep.table(["claim", "measured", "holds"], rows)
+
+
+def _road_rows(cases, columns) -> list:
+    rows = []
+    for c in cases:
+        row = [c.road_class, fmt(c.speed, 'g'), VEHICLE_LABELS[c.vehicle]]
+        for key, scale, spec, _ in columns:
+            e, r = scale * getattr(c.engine, key), scale * getattr(c.reference, key)
+            row += [fmt(r, spec), fmt(e, spec), ratio(e, r),
+                    fmt(math.nan if c.linear is None else scale * getattr(c.linear, key), spec)]
+        nrmse, state = c.linear_max_nrmse, holds(c.linear_valid)
+        linear = state if math.isnan(nrmse) else f"{fmt(100 * nrmse, '.2g')}%, {state}"
+        rows.append(row + [c.verdict, f"{fmt(100 * c.max_nrmse, '.2g')}%", linear])
+    return rows
+
+
+def roads(rep: Report, a: PaperAnalysis) -> None:
+    gap_mm, refs = quantity(LIFT_OFF_GAP_M, 'mm', 'g'), reference_labels(a.roads)
+    rep.text(
+        "## Beyond the paper: seeded ISO 8608 roads\n\n"
+        "Each car drives a seeded ISO 8608 road (MuJoCo: the tread on a heightfield; \"ref\": "
+        f"{refs}, on the same road's rolling-wheel input, against which each MuJoCo run is graded; "
+        "\"linear\": the linear model, whose tyre can pull on the road, on the same input). Metrics over "
+        "the record from the moment the wheel's footprint (its centre a radius ahead) is past the road's "
+        f"{quantity(ISO_ROAD_TAPER_M, 'm', 'g')} fade-in, on the full roughness: ISO 2631-1 Wk-weighted "
+        "RMS seat acceleration a_w, its crest factor (VDV where it exceeds "
+        f"{fmt(CREST_FACTOR_LIMIT, 'g')}), road holding as the RMS dynamic tyre load over the static load "
+        "and the time off the road in the same window (MuJoCo: out of contact in flights that rise more "
+        f"than {gap_mm}; the reference: its own flights, clipped to the window; the linear model: where its "
+        "tyre would have to pull, tyre force below minus the static load), and the suspension working "
+        "space. MuJoCo's and the reference's numbers and their ratio (MuJoCo / reference) are given with "
+        "the run's verdict against the reference, so that any disagreement shows; the linear model's "
+        "beside them, with its own worst displacement NRMSE against the reference and whether it holds. "
+        f"Verdicts: {verdict_counts(c.verdict for c in a.roads)}{failures(a.roads)}.")
+    cases = sorted(a.roads, key=lambda c: (c.road_class, c.speed, c.vehicle != "ice"))
+    comfort = [[c.road_class, fmt(c.speed, 'g'), VEHICLE_LABELS[c.vehicle], fmt(c.reference.a_w, '.3f'),
+                fmt(c.engine.a_w, '.3f'), ratio(c.engine.a_w, c.reference.a_w),
+                fmt(math.nan if c.linear is None else c.linear.a_w, ".3f"),
+                pair(c.reference.crest_factor, c.engine.crest_factor, ".2f"),
+                " / ".join(fmt(x.vdv, ".3g") if x.vdv_needed else "-" for x in (c.reference, c.engine)),
+                ", ".join(c.reference.reaction), c.verdict] for c in cases]
+    rep.text("### Ride comfort (ISO 2631-1)")
+    rep.table(["class", "speed [m/s]", "car", "a_w ref [m/s^2]", "a_w MuJoCo", "MuJoCo / ref", "a_w linear",
+               "crest factor ref / MuJoCo",
+               f"VDV ref / MuJoCo [m/s^1.75] (crest > {fmt(CREST_FACTOR_LIMIT, 'g')} only)",
+               "reaction (ref, Annex C)", "verdict"], comfort)
+    head = ["class", "speed [m/s]", "car"]
+    tail = ["verdict", "worst disp. NRMSE", "linear: worst disp. NRMSE"]
+    rep.text("### Road holding")
+    rep.table([*head, "RMS DTL / static ref [%]", "MuJoCo [%]", "MuJoCo / ref", "linear [%]",
+               "lift-off ref [s] (in window, its flights)",
+               f"lift-off MuJoCo [s] (in window, flights > {gap_mm})",
+               "MuJoCo / ref", "linear tyre pulls [s] (in window, tyre force < -static)", *tail],
+              _road_rows(cases, METRICS[1:3]))
+    rep.text("### Suspension working space")
+    rep.table([*head, "peak deflection ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]",
+               "RMS defl ref [mm]", "MuJoCo [mm]", "MuJoCo / ref", "linear [mm]", *tail],
+              _road_rows(cases, METRICS[3:]))
+    add(rep, Plot("iso_roads", PLOTS + "roads_figure", (a.roads,),
+                  caption="ISO 8608 roads: comfort, road holding and working space against speed per road "
+                          f"class; MuJoCo solid, {refs} dashed."))
+
+
+def sweep(rep: Report, a: PaperAnalysis) -> None:
+    s, cfg = a.sweep, a.config
+    rep.text(
+        "## Beyond the paper: the unsprung mass swept\n\n"
+        "The paper's question, how the unsprung mass changes ride and road holding, answered directly: "
+        f"m_wheel from {fmt(min(cfg.sweep_masses), 'g')} to {quantity(max(cfg.sweep_masses), 'kg', 'g')} "
+        f"on each car's body, ISO 8608 class {s.road_class} at {quantity(s.speed, 'm/s', 'g')} (same seed). "
+        f"MuJoCo at the marked masses, graded against {reference_labels(s.cases)}: "
+        f"{verdict_counts(c.verdict for c in s.cases)}{failures(s.new_cases)}; the reference alone on a "
+        f"finer grid; {sum(s.from_grid)} of the {len(s.cases)} cases are the road grid's own runs (a car's "
+        "own m_wheel on a road and speed of the grid), not run again. Lift-off in the window, as in the "
+        "road-holding table.")
+    rows = [[VEHICLE_LABELS[c.vehicle], fmt(c.m_wheel, 'g'),
+             *(pair(scale * getattr(c.reference, key), scale * getattr(c.engine, key), spec)
+               for key, scale, spec, _ in METRICS), c.verdict]
+            for c in sorted(s.cases, key=lambda c: (c.vehicle != "ice", c.m_wheel))]
+    rep.table(["body", "m_wheel [kg]", "a_w ref / MuJoCo [m/s^2]", "RMS DTL / static ref / MuJoCo [%]",
+               "lift-off ref / MuJoCo [s]", "peak deflection ref / MuJoCo [mm]",
+               "RMS defl ref / MuJoCo [mm]", "verdict"], rows)
+    add(rep, Plot("mass_sweep", PLOTS + "sweep_figure", (s,),
+                  caption="Unsprung-mass sweep: each metric against m_wheel, and comfort against road "
+                          "holding (the trade-off); stars: the cars' own m_wheel."))
+
+
+SECTIONS = (introduction, summary, constants, steps, claims, bode, conclusion, roads, sweep)
+
+
+def report_data(a: PaperAnalysis, *, plain: bool = True) -> dict:
+    """data.json: key -> plain JSON value (``plain``), else the analysis' objects it holds."""
+    series = {i: {v: thinned(a.steps[(i, v)], DATA_STEP_S) for v in VEHICLES} for i in ("road", *MASS_ORDER)}
+    data = {"constants": a.constants, **{f"step_road_{mass}": series["road"] for mass in MASS_ORDER},
+            **{f"step_force_{target}": series[target] for target in MASS_ORDER}, "claims": a.claims,
+            "bode": {"bode": a.bode, "mujoco_sines": a.sines}, "bode_checks": a.bode_checks_all,
+            "conclusion": a.conclusion, "iso_roads": a.roads, "mass_sweep": a.sweep, "config": a.config,
+            "wall_s": a.wall_s}
+    return to_json(data) if plain else data
+
+
+def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
+    """Write the report folder (``cache``: its figures', analyses.figures); the path of report.md."""
+    with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
+        for write in SECTIONS:
+            write(rep, a)
+        for key, value in report_data(a, plain=False).items():  # through to_json once, in rep.data
+            rep.data(key, value)
+    return os.path.join(os.fspath(out_dir), "report.md")

@@ -1,19 +1,24 @@
-"""The paper's results in words: the terminal summary and the report's headline findings."""
+"""The paper's results in words: the terminal summary, the report's headline findings and its sentences
+on how MuJoCo, the reference and the linear model agree."""
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import numpy as np
 
 from qc_mujoco.grading.compare import VERDICTS
+from qc_mujoco.grading.findings import REFERENCE_LABELS
 from qc_mujoco.sim.model import VEHICLES
 from qc_mujoco.analyses.paper.analysis import PaperAnalysis
 from qc_mujoco.analyses.paper.bode import (
     COMFORT_BAND_HZ, MAGNITUDE_LIMIT_DB, NAMED_RANGE_HZ, PHASE_CROSSOVER_DEG, band_text,
 )
 from qc_mujoco.analyses.paper.claims import PRIMARY_BAND
+from qc_mujoco.analyses.paper.conclusion import road_pairs
 from qc_mujoco.fileio.formatting import fmt, pair, percent, quantity, span
+from qc_mujoco.fileio.report import VEHICLE_LABELS
 
 
 def bode_claim_labels() -> dict:
@@ -36,6 +41,55 @@ def verdict_counts(verdicts) -> str:
     counts = Counter(verdicts)
     order = [v for v in VERDICTS if v in counts] + sorted(v for v in counts if v not in VERDICTS)
     return ", ".join(f"{counts[v]} {v}" for v in order)
+
+
+def reference_labels(cases) -> str:
+    models = sorted({c.reference_model for c in cases})
+    return " and ".join(REFERENCE_LABELS.get(m, m) for m in models) or "no reference"
+
+
+def _worst_a_w_error(cases, source: str) -> float:
+    """The largest |a_w of ``source`` / the reference's a_w - 1| [-] over cases (nan: none)."""
+    return max((abs(getattr(c, source).a_w / c.reference.a_w - 1.0) for c in cases
+                if getattr(c, source) is not None), default=math.nan)
+
+
+def _paired(a: PaperAnalysis, *, linear_only: bool = False) -> list:
+    """The road cases of roads with both cars (where the linear model holds for both, if asked)."""
+    return [c for _, both in road_pairs(a.roads) for c in both.values()
+            if not linear_only or all(x.linear_valid for x in both.values())]
+
+
+def engine_agreement(a: PaperAnalysis) -> str:
+    """How MuJoCo's a_w and the reference's compare on every road, with the runs' grades."""
+    cases = _paired(a)
+    if not cases:
+        return "no road has both cars"
+    n = len(cases) // len(VEHICLES)
+    return (f"against {reference_labels(cases)}, MuJoCo's a_w is within "
+            f"{fmt(_worst_a_w_error(cases, 'engine'), '.2%')} of it on "
+            f"{'the 1 road' if n == 1 else f'all {n} roads'} (its runs graded against it: "
+            f"{verdict_counts(c.verdict for c in cases)})")
+
+
+def linear_agreement(a: PaperAnalysis) -> str:
+    """MuJoCo's a_w and the linear model's against the reference's where the linear model holds."""
+    linear = _paired(a, linear_only=True)
+    if not linear:
+        return "the linear model holds on none of these roads"
+    n = len(linear) // len(VEHICLES)
+    text = (f"on the {n} road{'s' if n != 1 else ''} where it holds, MuJoCo's a_w is within "
+            f"{fmt(_worst_a_w_error(linear, 'engine'), '.2%')} of the reference's")
+    own = _worst_a_w_error(linear, "linear")
+    return text if math.isnan(own) else text + f" and the linear model's within {fmt(own, '.2%')}"
+
+
+def failures(cases) -> str:
+    """"; failing: <run>: <reason>; ..." for the cases that fail, or "" when none does."""
+    failed = [f"{VEHICLE_LABELS[c.vehicle]} class {c.road_class} at {quantity(c.speed, 'm/s', 'g')}, "
+              f"m_wheel {quantity(c.m_wheel, 'kg', 'g')}: {c.verdict_reason or c.verdict}"
+              for c in cases if c.verdict != "pass"]
+    return "; failing: " + "; ".join(failed) if failed else ""
 
 
 def format_summary(a: PaperAnalysis) -> str:

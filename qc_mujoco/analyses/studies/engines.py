@@ -24,8 +24,8 @@ from qc_mujoco.analyses.studies.common import pct
 from qc_mujoco.analyses.sweep.analysis import pareto_front
 from qc_mujoco.analyses.sweep.rows import metrics_from_comparison
 
-__all__ = ["Measured", "Setting", "load", "tasks", "grade", "throughput", "measure", "settings_of", "fronts",
-           "findings", "run", "write_report"]
+__all__ = ["Measured", "Setting", "load", "tasks", "grade", "throughput", "settings_of", "fronts", "findings",
+           "run", "write_report"]
 
 VEHICLE = "ev"
 # {quick: {case: (scenario, options)}}: cells of validate's map, one with a flight (5 m/s, 100 mm)
@@ -154,17 +154,6 @@ def throughput(chosen: list, batches: tuple) -> list[dict]:
     return rows
 
 
-def measure(*, quick: bool = False, engines: str | None = None, progress: bool = True, **options) -> Measured:
-    """The study's tasks (``options``: executor.run_tasks') and throughput batches; with
-    ``quick`` the throughput at each engine's default precision only (MJX compiles per batch)."""
-    chosen, skipped = load(quick, engines)
-    load_average = os.getloadavg()[0]
-    rows = executor.run_tasks(tasks(quick, chosen), progress=progress, label="study engines", **options)
-    speed = throughput([c for c in chosen if not quick or c[1] == registry.ENGINES[c[0]].precisions[0]],
-                       BATCHES[quick])
-    return Measured(tuple(rows.results), tuple(speed), skipped, quick, load_average)
-
-
 def settings_of(rows: list[dict]) -> list[Setting]:
     """The settings of the graded rows, cheapest first."""
     groups: dict = {}
@@ -245,12 +234,18 @@ def findings(found: list[Setting], speed: list[dict], skipped: dict) -> list[str
 
 def run(out: Path, *, quick: bool = False, engines: str | None = None, progress: bool = True,
         **options) -> Path:
-    """Run the study (``options``: executor.run_tasks') into ``out``, new or an empty folder (the run
-    cache makes a rerun cheap), and write its report; report.md's path."""
+    """Run the study's tasks (``options``: executor.run_tasks') and throughput batches (with ``quick``
+    at each engine's default precision only: MJX compiles per batch) into ``out``, new or an empty
+    folder (the run cache makes a rerun cheap), and write its report; report.md's path."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise QcError(f"--out {str(out)!r} exists and is not an empty folder: give a new one")
     check_out_dir(out / "report")
-    return write_report(out, measure(quick=quick, engines=engines, progress=progress, **options))
+    chosen, skipped = load(quick, engines)
+    load_average = os.getloadavg()[0]
+    rows = executor.run_tasks(tasks(quick, chosen), progress=progress, label="study engines", **options)
+    speed = throughput([c for c in chosen if not quick or c[1] == registry.ENGINES[c[0]].precisions[0]],
+                       BATCHES[quick])
+    return write_report(out, Measured(tuple(rows.results), tuple(speed), skipped, quick, load_average))
 
 
 def _ms(x: float) -> float:

@@ -18,7 +18,7 @@ from qc_mujoco.fileio.report import Report
 from qc_mujoco.analyses.studies import common
 from qc_mujoco.analyses.studies.common import pct
 from qc_mujoco.analyses.sweep import analysis, points, settings
-from qc_mujoco.sim.tread import TESTBED
+from qc_mujoco.sim.model import TESTBED
 
 __all__ = ["Setting", "load", "run", "settings_of", "cheapest", "write_report"]
 

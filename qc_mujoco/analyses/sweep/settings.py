@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco.sim import engine, engines, model
-from qc_mujoco.sim.tread import TESTBED, apply_contact
+from qc_mujoco.sim.model import TESTBED, apply_contact
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import terrain
 from qc_mujoco.scenario.scenarios import REPRESENTATIONS

@@ -16,7 +16,7 @@ from linear_ref import QuarterCarParams
 from qc_mujoco.fileio import files
 from qc_mujoco.grading import ride
 from qc_mujoco.sim import engines, model
-from qc_mujoco.sim.tread import TESTBED
+from qc_mujoco.sim.model import TESTBED
 from qc_mujoco.scenario import scenarios
 from qc_mujoco.errors import QcError
 

@@ -80,13 +80,6 @@ class Convergence:
     cases: tuple
     orders: tuple
 
-    def case(self, integrator: str, vehicle: str, scenario: str) -> ConvergenceCase:
-        key = (integrator, vehicle, scenario)
-        return next(c for c in self.cases if (c.integrator, c.vehicle, c.scenario) == key)
-
-    def order(self, integrator: str) -> IntegratorOrders:
-        return next(o for o in self.orders if o.integrator == integrator)
-
 
 def convergence_points(config: Config) -> list[tuple[str, str, float]]:
     """The (vehicle, scenario name, timestep [s]) of every convergence batch, in order."""

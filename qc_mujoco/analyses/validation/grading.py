@@ -51,7 +51,7 @@ def _cars(vehicles) -> str:
 def grade_convergence(config: Config, conv: Convergence) -> list[Check]:
     """RK4's lowest order at least config.rk4_min_order; Euler's within euler_order_range."""
     over = f" over {_cars(config.vehicles)} x {'/'.join(config.convergence_scenarios)}"
-    rk4, euler = conv.order("RK4"), conv.order("Euler")
+    rk4, euler = ({o.integrator: o for o in conv.orders}[i] for i in ("RK4", "Euler"))
     a, b = config.euler_order_range
     return [Check(f"RK4 order of convergence >= {fmt(config.rk4_min_order, 'g')}",
                   bool(rk4.lowest >= config.rk4_min_order), "fitted", (rk4.lowest, rk4.highest),

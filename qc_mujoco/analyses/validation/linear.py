@@ -178,13 +178,6 @@ class FrequencyCheck:
     def transfer(self, vehicle: str, output: str) -> Transfer:
         return next(tr for tr in self.transfers if (tr.vehicle, tr.output) == (vehicle, output))
 
-    @property
-    def vehicles_coincide_db(self) -> float:
-        """Largest difference between the cars' error_db curves at one output [dB] (0 with one car)."""
-        diffs = [np.abs(self.transfer(v, out).error_db - self.transfer(self.vehicles[0], out).error_db)
-                 for out in BODE_OUTPUTS for v in self.vehicles[1:]]
-        return max([0.0] + [float(np.nanmax(d)) for d in diffs if np.any(np.isfinite(d))])
-
 
 def frequency_response(config: Config, *, log: RunLog | None = None) -> FrequencyCheck:
     """One engine run per car on config's kinematic multisine road, against the analytic response."""

@@ -57,8 +57,8 @@ def convergence_figure(conv: Convergence, config: Config) -> MplFigure:
             ax = axes[r][c]
             for integ in INTEGRATORS:
                 colour, marker, style = INTEGRATOR_STYLES[integ]
-                case = conv.case(integ, vehicle, scenario)
-                err, fit = case.errors, case.fit
+                err, fit = next((c.errors, c.fit) for c in conv.cases
+                                if (c.integrator, c.vehicle, c.scenario) == (integ, vehicle, scenario))
                 ax.loglog(dt_ms, err, linestyle=style, color=colour, linewidth=1.3,
                           label=f"{integ}: order {fit.order:.2f}")
                 ax.loglog(dt_ms[fit.used], err[fit.used], marker, color=colour, markersize=6)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qc_mujoco.sim import engine, model
-from qc_mujoco.sim.statics import SETTLE_STEPS, static_tyre_deflection
+from qc_mujoco.sim.model import SETTLE_STEPS, static_tyre_deflection
 from qc_mujoco.pipeline import runner
 from qc_mujoco.scenario import defaults, scenarios, terrain
 from qc_mujoco.analyses.validation.config import (COST_TERRAIN_STEP, INTEGRATORS, Config, RunLog, run_batch,

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from qc_mujoco.sim.linearise import METHOD_FD, METHOD_STEPS
 from qc_mujoco.fileio.formatting import fmt, milliseconds, percent, quantity
 from qc_mujoco.fileio.report import Report
@@ -32,7 +34,9 @@ def _bode_caption(freq: FrequencyCheck) -> str:
                f"road's zero-order hold, sinc(f dt), and so is the phase lag growing to "
                f"{quantity(lag_deg, 'deg', '.2g')} at {quantity(freq.band_hz[1], 'Hz', 'g')} "
                f"(half a step)")
-    if len(freq.vehicles) > 1 and freq.vehicles_coincide_db < COINCIDE_DB:
+    diffs = [np.abs(freq.transfer(v, out).error_db - freq.transfer(freq.vehicles[0], out).error_db)
+             for out in BODE_OUTPUTS for v in freq.vehicles[1:]]  # each other car against the first
+    if diffs and all(np.nanmax(d) < COINCIDE_DB for d in diffs if np.any(np.isfinite(d))):
         caption += f"; {' and '.join(v.upper() for v in freq.vehicles)} coincide in the error and coherence rows"
     return caption + "."
 
