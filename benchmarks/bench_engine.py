@@ -8,7 +8,8 @@ on a scenario matrix (one rollout call over all cores against the plain loops in
 single RK4 run is physics-bound, its ratio is printed too); pothole step <= 3x the
 road_step step. (Issue 4, when recording is available: writing the .rrd
 adds <= 50% to the run's time, and a 10 s pothole run at 1 kHz gives a file <= 10 MB.)
-(Issue 17: the error budget's integration share costs <= 10% of a default pothole run.)
+(Issue 17: the error budget's integration share costs <= 10% of a default pothole run, and an
+ISO road run at its default setting costs <= 3x the 5 m/s pothole's default per simulated second.)
 """
 
 from __future__ import annotations
@@ -101,8 +102,28 @@ def budget_share() -> bool:
     return share <= 0.1 * t_run
 
 
+def iso_road_cost() -> bool:
+    """MuJoCo seconds per simulated second of the default ISO road against the 5 m/s pothole at
+    its default setting, through qc.run (no cache), alternately, best of REPEATS each."""
+    import qc_mujoco as qc
+
+    cases = {"iso_road": dict(scenario="iso_road"), "pothole 5 m/s": dict(scenario="pothole", speed=5.0)}
+    best, setting = dict.fromkeys(cases, np.inf), {}
+    for _ in range(REPEATS):
+        for name, kw in cases.items():
+            r = qc.run("ev", cache=False, advice=False, **kw)
+            best[name] = min(best[name], r.engine.wall_time_s / r.scenario.duration)
+            setting[name] = f"{r.integrator} {r.timestep * 1e6:.0f} us"
+    for name in cases:
+        print(f"  {name}: {setting[name]}, {best[name] * 1e3:.1f} ms of MuJoCo per simulated second")
+    ratio = best["iso_road"] / best["pothole 5 m/s"]
+    print(f"ISO road at its default against the 5 m/s pothole, per simulated second: {ratio:.2f}x (target <= 3x)")
+    return ratio <= 3.0
+
+
 def main() -> int:
     ok = budget_share()
+    ok &= iso_road_cost()
     sc_p, built_p, in_p, x0_p = setup("pothole")
     sc_s, built_s, in_s, x0_s = setup("road_step")
     nstep = in_p.t.size - 1

@@ -57,10 +57,17 @@ ISSUE_CELL = dict(family="pothole", vehicle="ev", speed=6.83, depth=0.063, lengt
 # The previous defaults, for the side by side: RK4 at 0.25 ms on features, 0.2 ms on roads.
 TODAY = "RK4 at the previous defaults (pothole/bump 0.25 ms, iso_road/road 0.2 ms)"
 PREVIOUS_STEP = {"pothole": 2.5e-4, "bump": 2.5e-4, "iso_road": 2e-4, "road": 2e-4}
+ISO_GRID = 0.02  # m: the grid an iso_road is defined on, and its heightfield's before the 10 cm default
+ISO_SPACING = qc.make_scenario("iso_road").options["spacing"]  # m: its heightfield's default grid
 
 
 def previous(vehicle, scenario, params) -> dict:
-    """One run at the previous default setting of ``scenario``'s family."""
+    """One run at the previous default setting of ``scenario``'s family (an ISO road on its
+    previous 2 cm grid)."""
+    if scenario.name == "iso_road":
+        o = scenario.options
+        scenario = qc.make_scenario("iso_road", speed=o["speed"], road_class=o["road_class"], seed=o["seed"],
+                                    duration=scenario.duration, spacing=ISO_GRID)
     return measure(vehicle, scenario, params, "RK4", PREVIOUS_STEP[scenario.name])
 
 
@@ -175,7 +182,7 @@ def spacing_file(cell: dict, folder: Path) -> str:
     path = folder / f"iso_{cell['road_class']}{cell['seed']}_{cell['speed']:g}_{cell['spacing']:g}.csv"
     if not path.exists():
         sc = qc.make_scenario("iso_road", speed=cell["speed"], road_class=cell["road_class"], seed=cell["seed"],
-                              duration=ISO_DURATION_S)
+                              duration=ISO_DURATION_S, spacing=ISO_GRID)
         x, z = sc.profile.x, sc.profile.z
         keep = x >= -1e-9
         x, z = x[keep], z[keep]
@@ -207,10 +214,10 @@ def scenario_of(cell: dict, folder: Path):
 
 def transit_time(cell: dict) -> float:
     """T [s]: the shortest feature's length over the speed (pothole, bump: its length; a
-    sampled road: its spacing, 2 cm for iso_road)."""
+    sampled road: its spacing, iso_road's default grid for iso_road)."""
     if cell["family"] in ("pothole", "bump"):
         return cell["length"] / cell["speed"]
-    return (0.02 if cell["family"] == "iso_road" else cell["spacing"]) / cell["speed"]
+    return (ISO_SPACING if cell["family"] == "iso_road" else cell["spacing"]) / cell["speed"]
 
 
 def feature_height(cell: dict, scenario=None) -> float:
@@ -468,20 +475,22 @@ def describe(rule: dict) -> str:
 
 def rule_families(cells):
     """Rule family of each map family: sampled roads share one."""
-    out = {"pothole": "pothole", "bump": "bump", "iso_road": "sampled", "road": "sampled"}
+    out = {"pothole": "pothole", "bump": "bump", "iso_road": "iso_road", "road": "sampled"}
     for c in cells:  # another spacing or representation of the ISO road: its own rule, not a default
         if c["family"].startswith("iso_") and c["family"] != "iso_road":
             out[c["family"]] = "coarse_grid" if c["representation"] == "heightfield" else c["family"]
     return out
 
 
-DEFAULT_RULES = ("pothole", "bump", "sampled")  # the rule families whose rules are the defaults'
+DEFAULT_RULES = ("pothole", "bump", "iso_road", "sampled")  # the rule families whose rules are the defaults'
 # The rules this script found on the full map (seed 17, 108 cells; mujoco 4.1.0, 2 shared
 # cores): what --quick runs on its cells (a rule fitted on its two cells would mean nothing).
 MEASURED_RULES = {
     "pothole": dict(integrator="Euler", k=105e-6, a=0.32, b=0.38, c=-0.01, dt_min=62.5e-6, dt_max=1e-3),
     "bump": dict(integrator="Euler", k=105e-6, a=0.4, b=0.0, c=0.5, dt_min=62.5e-6, dt_max=1e-3),
     "sampled": dict(integrator="Euler", k=105e-6, a=0.37, b=0.29, c=-0.34, dt_min=125e-6, dt_max=2e-3),
+    # iso_road on its 10 cm grid: fitted by benchmarks/iso_road_grid.py (26 map cells + 25 fresh)
+    "iso_road": dict(integrator="Euler", k=229e-6, a=0.1, b=0.5, c=-0.15, dt_min=62.5e-6, dt_max=2e-4),
 }
 
 
@@ -490,7 +499,7 @@ def representation_error(cell: dict, folder: Path) -> float:
     its representation) against the reference on the ISO road's own 2 cm grid, both on a
     1 ms grid (the engine's setting does not enter the reference), each from its start."""
     fine = qc.run(cell["vehicle"], "iso_road", speed=cell["speed"], road_class=cell["road_class"],
-                  seed=cell["seed"], duration=ISO_DURATION_S, integrator="Euler", timestep=1e-3, cache=False)
+                  seed=cell["seed"], duration=ISO_DURATION_S, spacing=ISO_GRID, integrator="Euler", timestep=1e-3, cache=False)
     sc, _ = scenario_of(cell, folder)
     coarse = qc.run(cell["vehicle"], sc, integrator="Euler", timestep=1e-3, cache=False)
     worst = 0.0
@@ -718,7 +727,7 @@ def main(argv=None) -> int:
         print(f"  the issue's pothole ({label(c)}): new {n['integrator']} {n['timestep'] * 1e6:g} us "
               f"{100 * n['nrmse']:.3g}% {n['verdict']} (<= 1%: {'yes' if n['nrmse'] <= TARGET else 'NO'}); "
               f"today {100 * o['nrmse']:.3g}% {o['verdict']}")
-    if "sampled" in rules and "pothole" in rules:
+    if "iso_road" in rules and "pothole" in rules:
         iso = dict(family="iso_road", vehicle="ev", road_class="C", seed=0, speed=20.0)
         pot = dict(family="pothole", vehicle="ev", speed=5.0, depth=0.1, length=0.6, ramp=0.0)
         got = {}

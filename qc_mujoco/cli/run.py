@@ -31,7 +31,7 @@ finally:
 EXIT_PASS, EXIT_FAIL, EXIT_ERROR = 0, 1, 2
 # The scenario options, as argparse names them (api.make_scenario's keywords).
 SCENARIO_OPTIONS = ("speed", "depth", "length", "height", "target", "force", "frequency", "duration", "ramp",
-                    "tolerance", "representation", "road_class", "seed", "road", "road_offset")
+                    "tolerance", "representation", "road_class", "seed", "spacing", "road", "road_offset")
 SETTINGS_DIR = "out/settings"  # the settings front's PNG where there is no recording to put it beside
 
 EPILOG = f"""\
@@ -70,6 +70,8 @@ def register(add_parser) -> None:
     p.add_argument("--force", type=float, metavar="N", help="force_step force, upward positive [default -1000]")
     p.add_argument("--road-class", metavar="A-H", help="iso_road: ISO 8608 class [default C]")
     p.add_argument("--seed", type=int, metavar="N", help="iso_road: seed of the random road [default 0]")
+    p.add_argument("--spacing", type=float, metavar="M",
+                   help="iso_road: the heightfield's grid, 0.02-0.17 [default 0.1]")
     p.add_argument("--road", metavar="FILE",
                    help="road: the road profile, CSV (distance [m], height [m]) or OpenCRG (.crg); heights "
                         "are taken relative to its start, where the car comes off a flat lead-in")

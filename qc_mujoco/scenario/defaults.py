@@ -22,13 +22,17 @@ from qc_mujoco.scenario.base import RADIUS_MAX, Scenario
 TERRAIN_INTEGRATOR = "Euler"
 KINEMATIC_INTEGRATOR = "RK4"
 H_REF, T_REF, V_REF = 0.01, 0.01, 10.0  # m, s, m/s: the rule's reference height, transit time, speed
-# family: (K [s], A, B, C, DT_MIN [s], DT_MAX [s]). Sampled roads: below 125 us nothing failed;
+# family: (K [s], A, B, C, DT_MIN [s], DT_MAX [s]). Road files: below 125 us nothing failed;
 # at 250 us classes D/E miss flights and class A exceeds 1%. Features capped at 0.25 ms: on
 # validate's map (168 cells) and stops cells, capped at 1 ms 6 cells and 2 stops cells fail on
 # landing times (up to 7.9 ms off, tolerance 4 ms), at 0.5 ms 2 and 2, at 0.25 ms none.
+# iso_road: fitted on its 10 cm grid over the map's 26 ISO cells, checked with 25 fresh ones (seeds
+# 2, 3): worst 0.75%, no flight missed (capped at 0.2 ms: at 0.25 ms a 10 m/s class E road missed
+# one); T's exponent carries it to other grids (10 fresh cells each at 2, 5, 17 cm: worst 0.35%).
 STEP_RULES = {
     "pothole": (105e-6, 0.32, 0.38, -0.01, 62.5e-6, 2.5e-4),
     "bump": (105e-6, 0.40, 0.00, 0.50, 62.5e-6, 2.5e-4),
+    "iso_road": (229e-6, 0.10, 0.50, -0.15, 62.5e-6, 2e-4),
     "sampled": (105e-6, 0.37, 0.29, -0.34, 125e-6, 1e-3),
 }
 
@@ -38,7 +42,7 @@ def with_default_setting(scenario: Scenario) -> Scenario:
     how far a wheel of RADIUS_MAX sinks; for a sampled road the std of its height."""
     if scenario.kind != "terrain":
         return dataclasses.replace(scenario, integrator=KINEMATIC_INTEGRATOR)
-    k, a, b, c, lo, hi = STEP_RULES[scenario.name if scenario.name in ("pothole", "bump") else "sampled"]
+    k, a, b, c, lo, hi = STEP_RULES.get(scenario.name, STEP_RULES["sampled"])
     o, v = scenario.options, scenario.speed
     if scenario.name == "pothole":
         half = o["length"] / 2

@@ -23,6 +23,11 @@ from qc_mujoco.scenario.base import (  # noqa: F401 - Inputs, MAX_STEPS: re-expo
 TARGETS = ("seat", "body", "wheel")
 SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, zeta ~0.3) has decayed e^-11
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
+# m: an iso_road is its seed's road on a 2 cm grid (17 points on ISO 8608's shortest wavelength,
+# 0.35 m), sampled for the heightfield at its spacing: 10 cm by default, which the 0.3 m wheel
+# bridges (the reference moves by 0.016-0.1% NRMSE against the 2 cm grid on 8 roads) at half the
+# cost of a step (benchmarks/defaults_map.py); at most 0.17 m, two points on 0.35 m.
+ISO_ROAD_GRID_M, ISO_ROAD_SPACING_M, ISO_ROAD_SPACING_MAX_M = 0.02, 0.1, 0.17
 REPRESENTATIONS = ("boxes", "heightfield")
 
 
@@ -66,7 +71,8 @@ def make(name: str, *, speed: float | None = None, depth: float | None = None, l
          height: float | None = None, target: str | None = None, force: float | None = None,
          frequency: float | None = None, duration: float | None = None, ramp: float | None = None,
          tolerance: float | None = None, representation: str | None = None, road_class: str | None = None,
-         seed: int | None = None, road: str | None = None, road_offset: float | None = None) -> Scenario:
+         seed: int | None = None, spacing: float | None = None, road: str | None = None,
+         road_offset: float | None = None) -> Scenario:
     """Scenario ``name`` with its defaults, every option checked (those that do not apply: None)."""
     given = {k: v for k, v in locals().items() if k not in ("name", "duration", "tolerance")}
     name = arguments.name("scenario", name, SCENARIOS)
@@ -144,26 +150,30 @@ def _feature(name, v, feature, opts, rep, duration, tolerance, profile) -> Scena
                                                   profile=profile(x_min=x_min, x_max=x_max), representation=rep))
 
 
-def _iso_road(*, speed, road_class, seed, duration, tolerance) -> Scenario:
+def _iso_road(*, speed, road_class, seed, spacing, duration, tolerance) -> Scenario:
+    """A seeded ISO 8608 random road on a heightfield of ``spacing`` [m], flat where the car starts."""
     from qc_mujoco.standards import iso8608
 
     v = number("speed", 20.0 if speed is None else speed, "m/s", lo=0, hi=60)
     cls = "C" if road_class is None else road_class.upper() if isinstance(road_class, str) else road_class
     arguments.name("road class", cls, iso8608.ROAD_CLASSES)  # 'c' is class C
     seed_ = 0 if seed is None else arguments.whole("seed", seed, lo=0)
+    dx = ISO_ROAD_SPACING_M if spacing is None else number("spacing", spacing, "m", lo=ISO_ROAD_GRID_M,
+                                                            hi=ISO_ROAD_SPACING_MAX_M, lo_open=False)
     dur = duration or 10.0
     lead_in = LEAD_S * v + 3.0  # m of flat road: the start position and a wheel radius fit on it
     length = lead_in + ISO_ROAD_TAPER_M + v * dur + 3.0
     if length > 5000:
         raise QcError(f"speed x duration = {v * dur:g} m of road; at most 5000 m")
-    # 2 cm grid: 17 points on the shortest ISO wavelength (0.35 m); a 0.3 m wheel bridges anything shorter.
     try:
-        road = iso8608.generate_road(cls, length, dx=0.02, seed=seed_, lead_in=lead_in,
+        road = iso8608.generate_road(cls, length, dx=ISO_ROAD_GRID_M, seed=seed_, lead_in=lead_in,
                                      taper=ISO_ROAD_TAPER_M)
     except ValueError as exc:
         raise QcError(f"cannot make the ISO 8608 road: {exc}") from None
-    prof = terrain.sampled(road.x - lead_in, road.z, name=f"ISO 8608 class {cls} road, seed {seed_}")
-    return defaults.with_default_setting(Scenario("iso_road", "terrain", dur, {"speed": v, "road_class": cls, "seed": seed_},
+    x = np.arange(int(road.x[-1] / dx + 1e-9) + 1) * dx  # the 2 cm polyline on the grid (10 cm: every 5th point)
+    prof = terrain.sampled(x - lead_in, np.interp(x, road.x, road.z), name=f"ISO 8608 class {cls} road, seed {seed_}")
+    opts = {"speed": v, "road_class": cls, "seed": seed_, "spacing": dx}
+    return defaults.with_default_setting(Scenario("iso_road", "terrain", dur, opts,
                                                   tolerance or TOLERANCE_TERRAIN, speed=v, profile=prof,
                                                   representation="heightfield"))
 
@@ -174,7 +184,7 @@ def option_flag(keyword: str) -> str:  # 'road_class' -> '--road-class'
 
 # make()'s numeric keyword -> its unit, for messages.
 OPTION_UNITS = {"speed": "m/s", "depth": "m", "length": "m", "height": "m", "force": "N", "frequency": "Hz",
-                "ramp": "m", "road_offset": "m"}
+                "ramp": "m", "road_offset": "m", "spacing": "m"}
 OPTIONS = tuple(inspect.signature(make).parameters)[1:]  # api.make_scenario and api.run refuse any other
 
 # The registry: scenario name -> its Builder, in the order scenarios are listed.
@@ -185,7 +195,7 @@ BUILDERS = {b.name: b for b in (
     Builder("force_step", ("target", "force"), _force_step),
     Builder("pothole", ("speed", "depth", "length", "ramp", "representation"), _pothole, _check_pothole_wheel),
     Builder("bump", ("speed", "height", "length", "representation"), _bump),
-    Builder("iso_road", ("speed", "road_class", "seed"), _iso_road),
+    Builder("iso_road", ("speed", "road_class", "seed", "spacing"), _iso_road),
     road_scenario.BUILDER,
 )}
 SCENARIOS = {name: b.options for name, b in BUILDERS.items()}  # name -> the options it takes
