@@ -489,8 +489,8 @@ MEASURED_RULES = {
     "pothole": dict(integrator="Euler", k=105e-6, a=0.32, b=0.38, c=-0.01, dt_min=62.5e-6, dt_max=1e-3),
     "bump": dict(integrator="Euler", k=105e-6, a=0.4, b=0.0, c=0.5, dt_min=62.5e-6, dt_max=1e-3),
     "sampled": dict(integrator="Euler", k=105e-6, a=0.37, b=0.29, c=-0.34, dt_min=125e-6, dt_max=2e-3),
-    # iso_road on its 10 cm grid: fitted by benchmarks/iso_road_grid.py (26 map cells + 25 fresh)
-    "iso_road": dict(integrator="Euler", k=229e-6, a=0.1, b=0.5, c=-0.15, dt_min=62.5e-6, dt_max=2e-4),
+    # iso_road on its 10 cm grid, capped by flight times at 100 us (benchmarks/iso_road_grid.py)
+    "iso_road": dict(integrator="Euler", k=229e-6, a=0.1, b=0.5, c=-0.15, dt_min=62.5e-6, dt_max=1e-4),
 }
 
 

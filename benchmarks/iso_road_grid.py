@@ -1,7 +1,7 @@
 """The ISO road's default, measured: its heightfield grid and its step rule (issue 17).
 
-    python benchmarks/iso_road_grid.py            # 26 map cells + 25 fresh ones, ~10 minutes
-    python benchmarks/iso_road_grid.py --quick    # 5 cells, about a minute
+    python benchmarks/iso_road_grid.py            # 26 map cells + 25 fresh ones, 10 s each, ~10 minutes
+    python benchmarks/iso_road_grid.py --quick    # 6 cells, about a minute
 
 An iso_road is its seed's road on a 2 cm grid; its heightfield samples that polyline every
 ``spacing`` (10 cm by default). For each cell (the ISO cells of defaults_map.py's map, seed 17,
@@ -12,7 +12,8 @@ prints:
   reference, flights missed, median MuJoCo cost per simulated second;
 - the shipped default (qc.run with no setting: 10 cm and the iso_road step rule of
   qc_mujoco/scenario/defaults.py) beside the previous default (the 2 cm grid, Euler 125 us),
-  both run now on every cell: worst NRMSE, flights missed, MuJoCo seconds over the cells;
+  both run now on every cell: worst NRMSE, flights missed, verdicts (flight times included),
+  MuJoCo seconds over the cells;
 - how far the 10 cm road is from the 2 cm road for the car (the exact references on the two);
 - the default ISO road's MuJoCo cost per simulated second against the 5 m/s pothole's (target
   at most 3x), best of 3 each, alternately.
@@ -33,9 +34,9 @@ import qc_mujoco as qc
 sys.path.insert(0, str(Path(__file__).parent))
 import defaults_map as dm  # noqa: E402 - the map's cells and its one-run measurement
 
-FRONT = (3.54e-4, 2.5e-4, 2.1e-4, 1.77e-4, 1.49e-4, 1.25e-4)  # s: Euler on the 10 cm grid
+FRONT = (2.5e-4, 1.77e-4, 1.25e-4, 1e-4)  # s: Euler on the 10 cm grid
 PREVIOUS = dict(spacing=0.02, integrator="Euler", timestep=1.25e-4)  # the default before the 10 cm grid
-DURATION_S = dm.ISO_DURATION_S
+DURATION_S = 10.0  # s: an iso_road's default; flight-time errors show on long rough roads (paper's class D)
 
 
 def cells(quick: bool) -> list[dict]:
@@ -76,9 +77,12 @@ def pothole_ratio() -> tuple[float, dict]:
 
 
 def main(argv=None) -> int:
+    global DURATION_S
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="5 cells")
+    ap.add_argument("--quick", action="store_true", help="6 cells")
+    ap.add_argument("--duration", type=float, default=DURATION_S, help="each run's [s] (default 10)")
     args = ap.parse_args(argv)
+    DURATION_S = args.duration
     folder = Path("out/iso_road_grid")
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -92,25 +96,27 @@ def main(argv=None) -> int:
         row = dict(cell=cell, front=front, new=new, old=old, reference_gap=reference_gap(cell))
         rows.append(row)
         print(f"[{cell['split']}] {dm.label(cell):48s} default {new['timestep'] * 1e6:.0f} us {100 * new['nrmse']:.3f}% "
-              f"missed {new['missed']}/{new['flights']} | previous {100 * old['nrmse']:.3f}% | 10 vs 2 cm "
+              f"missed {new['missed']}/{new['flights']} {new['verdict']} | previous {old['verdict']} {100 * old['nrmse']:.3f}% | 10 vs 2 cm "
               f"{100 * row['reference_gap']:.3f}%", flush=True)
     with (folder / ("rows_quick.jsonl" if args.quick else "rows.jsonl")).open("w") as fh:
         fh.writelines(json.dumps(r) + "\n" for r in rows)
 
     ok = [r for r in rows if all(x.get("status") == "ok" for x in r["front"] + [r["new"], r["old"]])]
-    print(f"\nthe front on the 10 cm grid, {len(ok)} cells (Euler; worst NRMSE, flights missed, median cost):")
+    print(f"\nthe front on the 10 cm grid, {len(ok)} cells (Euler; worst NRMSE, flights missed, verdicts, median cost):")
     for i, dt in enumerate(FRONT):
         worst = max(r["front"][i]["nrmse"] for r in ok)
         missed = sum(r["front"][i]["missed"] for r in ok)
         cost = float(np.median([r["front"][i]["cost"] for r in ok]))
-        print(f"  {dt * 1e6:5.0f} us  {100 * worst:7.3f}%  {missed:2d}  {cost:.4f} s/s"
-              f"{'   all pass' if worst <= dm.TARGET and missed == 0 else ''}")
+        failed = sum(r["front"][i]["verdict"] != "pass" for r in ok)
+        print(f"  {dt * 1e6:5.0f} us  {100 * worst:7.3f}%  {missed:2d} missed  {failed:2d} verdicts failed  {cost:.4f} s/s"
+              f"{'   all pass' if worst <= dm.TARGET and missed == 0 and failed == 0 else ''}")
     for key, what in (("new", "the default (10 cm, the rule)"), ("old", "the previous default (2 cm, Euler 125 us)")):
         worst = max(r[key]["nrmse"] for r in ok)
         missed = sum(r[key]["missed"] for r in ok)
         engine_s = sum(r[key]["engine_s"] for r in ok)
+        failed = sum(r[key]["verdict"] != "pass" for r in ok)
         print(f"{what}: worst {100 * worst:.3f}% (<= 1%: {'yes' if worst <= dm.TARGET else 'NO'}), "
-              f"flights missed {missed}, MuJoCo {engine_s:.2f} s over the cells")
+              f"flights missed {missed}, verdicts failed {failed}, MuJoCo {engine_s:.2f} s over the cells")
     ratio = sum(r["new"]["engine_s"] for r in ok) / sum(r["old"]["engine_s"] for r in ok)
     print(f"MuJoCo cost, the default against the previous one on the same cells: {ratio:.3f}x")
     print(f"the 10 cm road against the 2 cm road, exact references: worst "

@@ -40,9 +40,9 @@ def test_the_10_cm_road_is_the_2_cm_road_for_the_car(road_class, speed):
 
 def test_the_default_step_follows_the_grid():
     # The rule (scenario.defaults, iso_road) grows with the road sample's transit time T^0.5, capped
-    # at 0.2 ms (the map's one missed flight came at 0.25 ms on a 10 m/s class E road).
+    # at 0.1 ms (flight times on class D roads at 20-30 m/s missed their tolerance at 125-173 us).
     steps = [scenarios.make("iso_road", spacing=s).timestep for s in (0.02, 0.05, 0.1, 0.17)]
-    assert steps == sorted(steps) and steps[0] < 125e-6 and max(steps) <= 2e-4
+    assert steps == sorted(steps) and steps[0] < 1e-4 and max(steps) == 1e-4
     assert scenarios.make("iso_road").integrator == "Euler"
 
 

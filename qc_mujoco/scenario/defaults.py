@@ -26,13 +26,15 @@ H_REF, T_REF, V_REF = 0.01, 0.01, 10.0  # m, s, m/s: the rule's reference height
 # at 250 us classes D/E miss flights and class A exceeds 1%. Features capped at 0.25 ms: on
 # validate's map (168 cells) and stops cells, capped at 1 ms 6 cells and 2 stops cells fail on
 # landing times (up to 7.9 ms off, tolerance 4 ms), at 0.5 ms 2 and 2, at 0.25 ms none.
-# iso_road: fitted on its 10 cm grid over the map's 26 ISO cells, checked with 25 fresh ones (seeds
-# 2, 3): worst 0.75%, no flight missed (capped at 0.2 ms: at 0.25 ms a 10 m/s class E road missed
-# one); T's exponent carries it to other grids (10 fresh cells each at 2, 5, 17 cm: worst 0.35%).
+# iso_road (its 10 cm grid): the NRMSE rule, fitted on the map's 26 ISO cells and checked on 25 fresh
+# ones (145-200 us, worst 0.75%, no flight missed), is capped by flight times: on 10 s class D roads
+# at 20-30 m/s lift-off and landing times missed their tolerance at 125-173 us (by 0.96-1.75 ms
+# against 0.8-1.6 ms), at 100 us none (benchmarks/iso_road_grid.py; paper's 38 runs). Finer grids
+# follow T's exponent below the cap (2 cm: 97-100 us).
 STEP_RULES = {
     "pothole": (105e-6, 0.32, 0.38, -0.01, 62.5e-6, 2.5e-4),
     "bump": (105e-6, 0.40, 0.00, 0.50, 62.5e-6, 2.5e-4),
-    "iso_road": (229e-6, 0.10, 0.50, -0.15, 62.5e-6, 2e-4),
+    "iso_road": (229e-6, 0.10, 0.50, -0.15, 62.5e-6, 1e-4),
     "sampled": (105e-6, 0.37, 0.29, -0.34, 125e-6, 1e-3),
 }
 
