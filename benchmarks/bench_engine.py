@@ -102,14 +102,15 @@ def budget_share() -> bool:
     return share <= 0.1 * t_run
 
 
-def iso_road_cost() -> bool:
+def iso_road_cost(repeats: int = REPEATS) -> float:
     """MuJoCo seconds per simulated second of the default ISO road against the 5 m/s pothole at
-    its default setting, through qc.run (no cache), alternately, best of REPEATS each."""
+    its default setting, through qc.run (no cache), alternately, best of ``repeats`` each; printed,
+    and the ratio returned (also benchmarks/iso_road_grid.py's last line)."""
     import qc_mujoco as qc
 
     cases = {"iso_road": dict(scenario="iso_road"), "pothole 5 m/s": dict(scenario="pothole", speed=5.0)}
     best, setting = dict.fromkeys(cases, np.inf), {}
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         for name, kw in cases.items():
             r = qc.run("ev", cache=False, advice=False, **kw)
             best[name] = min(best[name], r.engine.wall_time_s / r.scenario.duration)
@@ -118,12 +119,12 @@ def iso_road_cost() -> bool:
         print(f"  {name}: {setting[name]}, {best[name] * 1e3:.1f} ms of MuJoCo per simulated second")
     ratio = best["iso_road"] / best["pothole 5 m/s"]
     print(f"ISO road at its default against the 5 m/s pothole, per simulated second: {ratio:.2f}x (target <= 3x)")
-    return ratio <= 3.0
+    return ratio
 
 
 def main() -> int:
     ok = budget_share()
-    ok &= iso_road_cost()
+    ok &= iso_road_cost() <= 3.0
     sc_p, built_p, in_p, x0_p = setup("pothole")
     sc_s, built_s, in_s, x0_s = setup("road_step")
     nstep = in_p.t.size - 1

@@ -32,6 +32,7 @@ import numpy as np
 import qc_mujoco as qc
 
 sys.path.insert(0, str(Path(__file__).parent))
+import bench_engine  # noqa: E402 - the ISO road's cost against the pothole's
 import defaults_map as dm  # noqa: E402 - the map's cells and its one-run measurement
 
 FRONT = (2.5e-4, 1.77e-4, 1.25e-4, 1e-4)  # s: Euler on the 10 cm grid
@@ -65,15 +66,6 @@ def reference_gap(cell: dict) -> float:
         a, b = (np.asarray(r.reference[name]) for r in runs)
         worst = max(worst, float(np.sqrt(np.mean((a - b) ** 2)) / np.ptp(b)))
     return worst
-
-
-def pothole_ratio() -> tuple[float, dict]:
-    best = {"iso_road": np.inf, "pothole": np.inf}
-    for _ in range(3):
-        for name, kw in (("iso_road", {}), ("pothole", dict(speed=5.0))):
-            r = qc.run("ev", name, cache=False, advice=False, **kw)
-            best[name] = min(best[name], r.engine.wall_time_s / r.scenario.duration)
-    return best["iso_road"] / best["pothole"], best
 
 
 def main(argv=None) -> int:
@@ -121,9 +113,7 @@ def main(argv=None) -> int:
     print(f"MuJoCo cost, the default against the previous one on the same cells: {ratio:.3f}x")
     print(f"the 10 cm road against the 2 cm road, exact references: worst "
           f"{100 * max(r['reference_gap'] for r in ok):.3f}% NRMSE")
-    ratio, best = pothole_ratio()
-    print(f"default ISO road {best['iso_road'] * 1e3:.1f} ms of MuJoCo per simulated second, the 5 m/s pothole "
-          f"{best['pothole'] * 1e3:.1f} ms: {ratio:.2f}x (target <= 3x)")
+    bench_engine.iso_road_cost(repeats=3)
     return 0
 
 

@@ -28,7 +28,7 @@ def test_the_default_grid_is_10_cm():
 def test_the_10_cm_road_is_the_2_cm_road_for_the_car(road_class, speed):
     # Both grids sample one seeded spectrum below 2.83 cycle/m (the 0.35 m wavelength: 3.5 points
     # at 10 cm, 17 at 2 cm), and the rolling wheel (0.31 m) bridges what lies between the samples.
-    # Measured on 8 roads: 0.016-0.1% NRMSE between the exact references on the two grids; the bound,
+    # Measured on 51 roads (iso_road_grid.py): at most 0.112% NRMSE between the exact references; the bound,
     # 0.5%, is a quarter of the 2% terrain tolerance, so the grid cannot decide a verdict alone.
     _, fine = _response(0.02, road_class=road_class, speed=speed)
     _, coarse = _response(0.1, road_class=road_class, speed=speed)

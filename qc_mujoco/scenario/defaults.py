@@ -30,7 +30,7 @@ H_REF, T_REF, V_REF = 0.01, 0.01, 10.0  # m, s, m/s: the rule's reference height
 # ones (145-200 us, worst 0.75%, no flight missed), is capped by flight times: on 10 s class D roads
 # at 20-30 m/s lift-off and landing times missed their tolerance at 125-173 us (by 0.96-1.75 ms
 # against 0.8-1.6 ms), at 100 us none (benchmarks/iso_road_grid.py; paper's 38 runs). Finer grids
-# follow T's exponent below the cap (2 cm: 97-100 us).
+# follow T's exponent below the cap (2 cm: 83-100 us).
 STEP_RULES = {
     "pothole": (105e-6, 0.32, 0.38, -0.01, 62.5e-6, 2.5e-4),
     "bump": (105e-6, 0.40, 0.00, 0.50, 62.5e-6, 2.5e-4),

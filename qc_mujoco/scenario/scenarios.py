@@ -25,8 +25,8 @@ SETTLE_S = 3.0  # s after a terrain feature is passed: the slowest mode (~2 Hz, 
 ISO_ROAD_TAPER_M = 5.0  # m over which an iso_road's roughness fades in after its flat lead-in
 # m: an iso_road is its seed's road on a 2 cm grid (17 points on ISO 8608's shortest wavelength,
 # 0.35 m), sampled for the heightfield at its spacing: 10 cm by default, which the 0.3 m wheel
-# bridges (the reference moves by 0.016-0.1% NRMSE against the 2 cm grid on 8 roads) at half the
-# cost of a step (benchmarks/defaults_map.py); at most 0.17 m, two points on 0.35 m.
+# bridges (the exact reference moves by at most 0.112% NRMSE against the 2 cm grid on 51 roads) at
+# about half the cost of a step (benchmarks/iso_road_grid.py); at most 0.17 m, two points on 0.35 m.
 ISO_ROAD_GRID_M, ISO_ROAD_SPACING_M, ISO_ROAD_SPACING_MAX_M = 0.02, 0.1, 0.17
 REPRESENTATIONS = ("boxes", "heightfield")
 
