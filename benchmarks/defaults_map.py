@@ -18,7 +18,8 @@ Each cell climbs a ladder per integrator (Euler, implicitfast, RK4; --integrator
 down to 31.25 us by halving, and stops once the setting passes comfortably (worst
 displacement NRMSE <= COMFORT and no flight missed), or when the next rung would cost more
 than COST_CAP_S of MuJoCo time or CELL_MARGIN times the cheapest pass found on the cell.
-Measured per rung: the worst displacement NRMSE (seat, body, wheel), flights missed,
+Measured per rung: the worst displacement NRMSE (seat, body, wheel), flights missed (every
+flight the verdict's rule gets wrong: missed, spurious, or its lift-off or landing late),
 MuJoCo cost (engine seconds per simulated second).
 
 A rule is   dt = clamp(largest ladder step <= T / N, dt_min, dt_max)   with T the
@@ -269,8 +270,11 @@ def measure(vehicle, scenario, params, integrator=None, timestep=None) -> dict:
     wall = time.perf_counter() - start
     c = r.comparison
     worst = max(float(c.channels[n].nrmse) for n in DISPLACEMENTS)
-    missed = len(c.flights.missed_flights) if c.flights is not None else 0
-    nref = len(c.flights.reference_flights) if c.flights is not None else 0
+    # "missed": flights the engine gets wrong by the verdict's own rule (grading.flights): missed,
+    # spurious, or a lift-off / landing later than its time tolerance (a late event counts once).
+    f = c.flights
+    missed = 0 if f is None else len(f.missed_flights) + len(f.spurious_flights) + len(f.late_events)
+    nref = len(f.reference_flights) if f is not None else 0
     return {"status": "ok", "integrator": r.integrator, "timestep": float(r.timestep), "nrmse": worst,
             "missed": missed, "flights": nref, "verdict": r.verdict,
             "engine_s": float(r.engine.wall_time_s), "duration": float(r.scenario.duration),
@@ -694,15 +698,16 @@ def main(argv=None) -> int:
         old = previous(c["vehicle"], sc, params)
         ver.append((c, new, old))
         if new.get("status") == "ok" and old.get("status") == "ok":
+            wrong = [f" {r['missed']} flight(s) wrong" if r["missed"] else "" for r in (new, old)]
             print(f"  [{c['split']}] {label(c)}: new {new['integrator']} {dt * 1e6:g} us {100 * new['nrmse']:.3g}% "
-                  f"{new['cost']:.3g} s/s | today {old['integrator']} {old['timestep'] * 1e6:g} us "
-                  f"{100 * old['nrmse']:.3g}% {old['cost']:.3g} s/s", flush=True)
+                  f"{new['cost']:.3g} s/s{wrong[0]} | today {old['integrator']} {old['timestep'] * 1e6:g} us "
+                  f"{100 * old['nrmse']:.3g}% {old['cost']:.3g} s/s{wrong[1]}", flush=True)
         else:
             print(f"  {label(c)}: new {new.get('status')} {new.get('why', '')} | today {old.get('status')}")
-    if not args.from_file:
-        with rows_path.open("a") as fh:
-            for c, new, old in ver:
-                fh.write(json.dumps(dict(cell=c["id"], phase="verify", new=new, old=old)) + "\n")
+    # Appended to the rows measured here; with --from, written beside (the input is not touched).
+    with (rows_path if not args.from_file else folder / "verify.jsonl").open("a" if not args.from_file else "w") as fh:
+        for c, new, old in ver:
+            fh.write(json.dumps(dict(cell=c["id"], phase="verify", new=new, old=old)) + "\n")
 
     ok = [(c, n, o) for c, n, o in ver if n.get("status") == "ok" and o.get("status") == "ok"]
     worst_new = max((n["nrmse"] for _, n, _ in ok), default=math.nan)
@@ -712,7 +717,7 @@ def main(argv=None) -> int:
     eng_old = sum(o["engine_s"] for _, _, o in ok)
     print("\ntargets:")
     print(f"  new defaults over the map ({len(ok)} cells): worst displacement NRMSE {100 * worst_new:.3g}% "
-          f"(<= 1%: {'yes' if worst_new <= TARGET else 'NO'}), flights missed {missed_new} "
+          f"(<= 1%: {'yes' if worst_new <= TARGET else 'NO'}), flights wrong (missed, spurious or late) {missed_new} "
           f"(0: {'yes' if missed_new == 0 else 'NO'}); today's worst {100 * worst_old:.3g}%")
     print(f"  MuJoCo cost over the map: new {eng_new:.2f} s, today {eng_old:.2f} s, ratio {eng_new / eng_old:.3f} "
           f"(<= 1/3: {'yes' if eng_new <= eng_old / 3 else 'NO'})")
