@@ -1,11 +1,11 @@
 """One BLAS thread while the reference multiplies its tiny matrices, whatever the import order.
 
-On 6x6 to 18x18 products OpenBLAS's threads cost more than they give (loaded 2 cores: the EV
-pothole's contact reference 44 ms with them, 10 ms without; benchmarks/bench_contact.py), and
+On 6x6 to 18x18 products OpenBLAS's threads cost more than they give (loaded 2 cores: the 5 m/s
+EV pothole's contact reference 33-36 ms with them, 6.5-9.2 ms without; bench_contact.py), and
 OPENBLAS_NUM_THREADS acts only before numpy's import, so threadpoolctl sets the limit at run
 time. Nested and concurrent calls share it (first in sets, last out restores, under a lock);
 threadpoolctl >= 3.8 obeys only its "controlling" thread, so each change releases control.
-Cost ~20 us per outermost call; results do not depend on it (tests/test_blas_limit.py)."""
+Cost 30-70 us per outermost call (loaded); results do not depend on it (tests/test_blas_limit.py)."""
 
 from __future__ import annotations
 

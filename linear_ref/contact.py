@@ -19,12 +19,15 @@ from linear_ref import switching
 from linear_ref.blas import one_blas_thread
 from linear_ref.params import QuarterCarParams, check_params
 from linear_ref.statespace import OUTPUT_NAMES
-from linear_ref.simulate import Response, _check_state, _check_time_grid, _input_samples, forced_recurrence
-from linear_ref.switching import CONST, NX, ROAD_VEL, Mode
+from linear_ref.simulate import (Response, _check_state, _check_time_grid, _input_samples, _powers,
+                                 forced_recurrence)
+from linear_ref.switching import CONST, NU, NX, ROAD_VEL, Mode
 
 __all__ = ["Flight", "StopContact", "ContactResponse", "simulate_contact"]
 
-_FIRST_CHUNK = 64  # steps propagated at once after a switch; doubled while none happens
+_FIRST_CHUNK = 256  # steps propagated at once after a switch (most flights are shorter), then x4
+_SLAB = 4096  # steps whose switching functions are evaluated at once (small temporaries)
+_AT_SAMPLE = np.arange(NU) != ROAD_VEL  # the inputs a step's end shares with the next sample
 _MAX_EVENTS_PER_STEP = 32  # more means chattering on a grazing contact (an internal error)
 
 
@@ -91,15 +94,14 @@ class _Episodes:
         else:
             self.stops.append(StopContact(stop=name, start_s=start, end_s=time, max_travel_m=peak))
 
-    def samples(self, md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray):
-        """Maxima over whole steps in md: states xs ((K+1) x 6), inputs (K x 12) at step ends."""
+    def samples(self, md: Mode, xs: np.ndarray, zin: np.ndarray):
+        """Maxima over whole steps in md: states xs ((K+1) x 6), inputs zin ((K+1) x 12) (_ends)."""
         for name in _tracked(md):
             row = self.rows[name]
-            both = np.stack([row, row @ md.m])
-            a, b = _values(both, xs[:-1], zin_start), _values(both, xs[1:], zin_end)
-            peak = max(a[:, 0].max(), b[:, 0].max())
-            for i in np.flatnonzero((a[:, 1] > 0) & (b[:, 1] < 0)):  # an interior maximum
-                z = np.concatenate([xs[i], zin_start[i]])
+            a, b = _ends(np.stack([row, row @ md.m]), xs, zin)
+            peak = max(a[0].max(), b[0].max())
+            for i in np.flatnonzero((a[1] > 0) & (b[1] < 0)):  # an interior maximum
+                z = np.concatenate([xs[i], zin[i]])
                 peak = max(peak, switching.segment_max(md, z, row, 0.0, self.dt))
             self.open[name][1] = max(self.open[name][1], float(peak))
 
@@ -129,48 +131,50 @@ class _Phase:
     was first entered (extended in doubling blocks) plus the free response phi^m (x - P[k]).
     P grows as free fall (~g t^2 / 2) in flight: the cancellation costs ~1e-13 m after 10 s."""
 
-    def __init__(self, md: Mode, drive: np.ndarray, k: int, x: np.ndarray):
-        self.md, self.drive, self.start = md, drive, k
+    def __init__(self, md: Mode, zin: np.ndarray, k: int, x: np.ndarray):
+        self.md, self.zin, self.start = md, zin, k  # zin (N x 12): z's inputs at the samples
         self.particular = np.asarray(x, dtype=float)[None]  # P at samples start, start + 1, ...
-        self.powers = np.eye(NX)[None]  # (L x 6 x 6): phi^0 .. phi^(L-1)
+        self.powers = _powers(md.phi.T, math.isqrt(len(zin)) + 2)  # (phi^T)^j for the free response
 
     def states(self, k: int, x: np.ndarray, steps: int) -> np.ndarray:
-        """States ((steps + 1) x 6) at samples k .. k + steps from x at k."""
+        """States ((steps + 1) x 6) at samples k .. k + steps from x at k (read only)."""
         have = self.start + len(self.particular) - 1
         if k + steps > have:  # extend P to k + steps at least, doubling its length within the horizon
-            last = min(len(self.drive), max(k + steps, self.start + 2 * len(self.particular)))
-            more = forced_recurrence(self.md.phi, self.md.gamma, self.drive[have:last], self.particular[-1])
+            last = min(len(self.zin) - 1, max(k + steps, self.start + 2 * len(self.particular)))
+            more = forced_recurrence(self.md.phi, self.md.gamma, self.zin[have:last], self.particular[-1])
             self.particular = np.concatenate([self.particular, more[1:]])
         off = k - self.start
         part = self.particular[off:off + steps + 1]
         d = x - part[0]
         if not d.any():
-            return part.copy()
-        while len(self.powers) < steps + 1:  # double: phi^(L + i) = phi^i phi^L
-            top = self.powers[-1] @ self.md.phi  # phi^L
-            self.powers = np.concatenate([self.powers, self.powers @ top])
-        free = (self.powers[:steps + 1].reshape(-1, NX) @ d).reshape(steps + 1, NX)
-        return part + free
+            return part
+        block = math.isqrt(steps + 1)  # d^T (phi^T)^(b L + i) from powers of phi^L and phi^1 .. phi^L
+        starts = d @ _powers(self.powers[block], -(-(steps + 1) // block))  # (nblocks x 6)
+        free = starts @ self.powers[:block].transpose(1, 0, 2).reshape(NX, block * NX)
+        return part + free.reshape(-1, NX)[:steps + 1]
 
 
-def _values(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray) -> np.ndarray:
-    """rows (r x 18) applied to z = (xs (K x 6), zin (K x 12)): (K x r), without forming z."""
-    return xs @ rows[:, :NX].T + zin @ rows[:, NX:].T
+def _ends(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray):
+    """rows (r x 18) applied to z at the start and the end of each step, (r x K) each, from xs
+    ((K+1) x 6) and zin ((K+1) x 12; road_vel at a step's end is still the step's slope)."""
+    at_sample = rows[:, :NX] @ xs.T + (rows[:, NX:NX + NU] * _AT_SAMPLE) @ zin[:, :NU].T
+    on_step = rows[:, NX + NU:] @ zin[:-1, NU:].T + rows[:, NX + ROAD_VEL, None] * zin[:-1, ROAD_VEL]
+    return at_sample[:, :-1] + on_step, at_sample[:, 1:] + on_step
 
 
-def _candidates(md: Mode, xs: np.ndarray, zin_start: np.ndarray, zin_end: np.ndarray,
-                dt: float) -> np.ndarray:
-    """Steps where an event of md may happen (states xs ((K+1) x 6), inputs (K x 12) at step
-    starts and ends): every row of the event < 0 at an end or possibly at an interior minimum,
-    bounded by the end tangents extended over twice the step (margin for varying curvature)."""
-    flags = np.zeros(len(zin_start), dtype=bool)
-    for ev in md.events:
-        rows = ev.slopes.reshape(-1, switching.NZ)  # g, g' of each row
-        ga, gb = _values(rows, xs[:-1], zin_start), _values(rows, xs[1:], zin_end)
-        g_a, d_a, g_b, d_b = ga[:, 0::2], ga[:, 1::2], gb[:, 0::2], gb[:, 1::2]
-        dip = (d_a < 0) & (d_b > 0) & ((g_a + 2 * d_a * dt < 0) | (g_b - 2 * d_b * dt < 0))
-        flags |= ((g_a < 0) | (g_b < 0) | dip).all(axis=1)
-    return np.flatnonzero(flags)
+def _candidates(md: Mode, xs: np.ndarray, zin: np.ndarray, dt: float):
+    """Steps where an event of md may happen (states xs ((K+1) x 6), zin ((K+1) x 12)), in order,
+    found slab by slab as asked for: every row of the event < 0 at an end or possibly at an interior
+    minimum, bounded by the end tangents extended over twice the step (margin for varying curvature)."""
+    for first in range(0, len(zin) - 1, _SLAB):
+        flags = np.zeros(min(_SLAB, len(zin) - 1 - first), dtype=bool)
+        for ev in md.events:
+            rows = ev.slopes.reshape(-1, switching.NZ)  # g, g' of each row
+            ga, gb = _ends(rows, xs[first:first + _SLAB + 1], zin[first:first + _SLAB + 1])
+            g_a, d_a, g_b, d_b = ga[0::2], ga[1::2], gb[0::2], gb[1::2]
+            dip = (d_a < 0) & (d_b > 0) & ((g_a + 2 * d_a * dt < 0) | (g_b - 2 * d_b * dt < 0))
+            flags |= ((g_a < 0) | (g_b < 0) | dip).all(axis=0)
+        yield from first + np.flatnonzero(flags)
 
 
 @one_blas_thread
@@ -184,17 +188,14 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     inputs = _input_samples(t, dt, road, forces, "foh")
     x0 = _check_state("initial_state", initial_state)
     n = t.size
-    u = np.hstack([inputs, np.ones((n, 1))])  # (N x 6) the inputs and the constant 1
-    udot = np.diff(u, axis=0) / dt
-    udot[:, ROAD_VEL] = udot[:, CONST] = 0.0  # road_vel is constant on each step (the slope)
-    drive = np.hstack([u[:-1], udot * dt])
-    u_end = u[1:].copy()
-    u_end[:, ROAD_VEL] = u[:-1, ROAD_VEL]  # at a step's end the slope is still that step's
-    z_in_start, z_in_end = np.hstack([u[:-1], udot]), np.hstack([u_end, udot])
+    zin = np.zeros((n, 2 * NU))  # z's inputs at each sample: u (inputs, 1) and u' of the step from it
+    zin[:, :CONST], zin[:, CONST] = inputs, 1.0
+    zin[:-1, NU:NU + CONST] = np.diff(inputs, axis=0) / dt
+    zin[:, NU + ROAD_VEL] = 0.0  # road_vel is constant on each step (the slope)
 
     states = np.empty((n, NX))
     states[0] = x0
-    z0 = np.concatenate([x0, z_in_start[0]])
+    z0 = np.concatenate([x0, zin[0]])
     md = _initial_mode(p, dt, z0)
     labels: list[tuple[int, Mode]] = [(0, md)]  # (first sample, mode), in order
     episodes = _Episodes(p, dt)
@@ -203,11 +204,12 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     k, x, chunk = 0, x0, n  # the whole horizon first: most runs have few switches
     while k < n - 1:
         end = min(n - 1, k + chunk)
-        xs = phases.setdefault((md.contact, md.stop), _Phase(md, drive, k, x)).states(k, x, end - k)
-        zin_start, zin_end = z_in_start[k:end], z_in_end[k:end]
+        if (md.contact, md.stop) not in phases:
+            phases[md.contact, md.stop] = _Phase(md, zin, k, x)
+        xs, zs = phases[md.contact, md.stop].states(k, x, end - k), zin[k:end + 1]
         hit = None
-        for i in _candidates(md, xs, zin_start, zin_end, dt):
-            z = np.concatenate([xs[i], zin_start[i]])
+        for i in _candidates(md, xs, zs, dt):
+            z = np.concatenate([xs[i], zs[i]])
             found = switching.first_event(md, z, 0.0, dt, from_event=False)
             if found is not None:
                 hit = (int(i), z, found)
@@ -215,9 +217,9 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
         whole = end - k if hit is None else hit[0]  # steps entirely in md
         states[k + 1:k + whole + 1] = xs[1:whole + 1]
         if whole:
-            episodes.samples(md, xs[:whole + 1], zin_start[:whole], zin_end[:whole])
+            episodes.samples(md, xs[:whole + 1], zs[:whole + 1])
         if hit is None:
-            k, x, chunk = end, xs[-1], 2 * chunk
+            k, x, chunk = end, xs[-1], 4 * chunk
             continue
         i, z, (s, event) = hit
         j = k + i
@@ -232,7 +234,8 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     outputs = np.empty((n, len(OUTPUT_NAMES)))
     for (first, m), (last, _) in zip(labels, labels[1:] + [(n, None)]):
         in_contact[first:last] = m.contact
-        outputs[first:last] = states[first:last] @ m.c.T + u[first:last] @ m.d.T
+        np.matmul(states[first:last], m.c.T, out=outputs[first:last])
+        outputs[first:last] += zin[first:last, :NU] @ m.d.T
     return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
                            flights=flights, stop_contacts=stops)
 

@@ -172,12 +172,24 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
     return expm[..., :n, :n], expm[..., :n, n:n + m], (expm[..., :n, n + m:] if hold == "foh" else None)
 
 
+def _powers(a, count: int) -> np.ndarray:
+    """a^0 .. a^(count - 1) (count x ... x n x n) of a (... x n x n), doubling: p[f:2f-1] = p[1:f] a^(f-1)."""
+    out = np.empty((count,) + a.shape)
+    out[0], out[1:2] = np.eye(a.shape[-1]), a
+    done = 2
+    while done < count:
+        take = min(done - 1, count - done)
+        np.matmul(out[1:take + 1], out[done - 1], out=out[done:done + take])
+        done += take
+    return out
+
+
 @one_blas_thread
 def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
-    """x (... x (K+1) x n), a view of time-major storage: x[0] = x0 (... x n), x[k+1] = phi x[k]
-    + gamma u[k]; phi (... x n x n), gamma (... x n x m), u (K x m) shared or (... x K x m).
-    Blocks of L ~ sqrt(K) steps: all blocks' zero-state responses at once, their starts by the
-    same recurrence with phi^L, then each filled in with phi^1 .. phi^L: ~2 sqrt(K) vectorised
+    """x (... x (K+1) x n): x[0] = x0 (... x n), x[k+1] = phi x[k] + gamma u[k]; phi (... x n x n),
+    gamma (... x n x m), u (K x m) shared or (... x K x m); a batch member by member.
+    Blocks of L ~ K^(1/3) steps: all blocks' zero-state responses at once, their starts by the
+    same recurrence with phi^L, then each filled in with phi^1 .. phi^L: ~3 K^(1/3) vectorised
     operations instead of K, equal to the plain loop to rounding (stable phi: bounded powers)."""
     phi, gamma = np.asarray(phi, dtype=float), np.asarray(gamma, dtype=float)
     u, x0 = np.asarray(u, dtype=float), np.asarray(x0, dtype=float)
@@ -187,52 +199,39 @@ def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
     # Row-vector form x[k+1] = x[k] phi^T + u[k] gamma^T; contiguous, so matmul uses BLAS.
     phi_t = np.ascontiguousarray(np.broadcast_to(np.swapaxes(phi, -1, -2), batch + (n, n)))
     gamma_t = np.ascontiguousarray(np.broadcast_to(np.swapaxes(gamma, -1, -2), batch + (m, n)))
-    if nsteps <= _DIRECT_STEPS:
+    if batch:  # member by member: the same products as one run, and no (K x batch x n) temporaries
         x = np.empty(batch + (nsteps + 1, n))
-        x[..., 0, :] = x0
-        for k in range(nsteps):
-            x[..., k + 1, :] = (x[..., k, None, :] @ phi_t + u[..., k, None, :] @ gamma_t)[..., 0, :]
+        u, x0 = np.broadcast_to(u, batch + (nsteps, m)), np.broadcast_to(x0, batch + (n,))
+        for i in np.ndindex(batch):
+            x[i] = forced_recurrence(phi_t[i].T, gamma_t[i].T, u[i], x0[i])
         return x
-    block = math.isqrt(nsteps)
-    nblocks = -(-nsteps // block)
-    # Time-major storage: x_tm[k] is x[k]. steps[..., b, i, :] is x[b L + i + 1], a view
-    # with the batch dimensions first, so that matmul sees (nblocks x n) matrices.
-    x_tm = np.empty((nblocks * block + 1,) + batch + (n,))
-    x_tm[0] = x0
-    blocks = x_tm[1:].reshape((nblocks, block) + batch + (n,))
-    steps = np.moveaxis(blocks, (0, 1), (-3, -2))
-    if batch:  # the forcing of step i of every block when needed: no (K x batch x n) array
-        u_blocks = np.zeros(u.shape[:-2] + (nblocks * block, m))
-        u_blocks[..., :nsteps, :] = u
-        u_blocks = u_blocks.reshape(u.shape[:-2] + (nblocks, block, m))
-    else:  # all steps in one matrix product
-        drive = np.zeros((nblocks * block, n))
-        np.matmul(u, gamma_t, out=drive[:nsteps])
-        drive = drive.reshape(nblocks, block, n)
-    # Zero-state response of every block: after i + 1 steps of block b.
-    for i in range(block):
-        forcing = u_blocks[..., i, :] @ gamma_t if batch else drive[:, i]
-        steps[..., i, :] = forcing if i == 0 else steps[..., i - 1, :] @ phi_t + forcing
-    # Powers (phi^T)^j, j = 0 .. L, by doubling: powers[f .. 2f-1] = powers[1 .. f] phi^(f-1).
-    powers = np.empty((block + 1,) + batch + (n, n))
-    powers[0], powers[1] = np.eye(n), phi_t
-    done = 2
-    while done <= block:
-        take = min(done - 1, block + 1 - done)
-        np.matmul(powers[1:take + 1], powers[done - 1], out=powers[done:done + take])
-        done += take
+    if nsteps <= _DIRECT_STEPS:
+        x = np.empty((nsteps + 1, n))
+        x[0] = x0
+        for k in range(nsteps):
+            x[k + 1] = x[k] @ phi_t + u[k] @ gamma_t
+        return x
+    block = max(2, round(nsteps ** (1 / 3)))  # 18,000 steps: 1.1 ms; sqrt(K), strided: 3.0 ms (loaded)
+    nblocks, full = -(-nsteps // block), nsteps // block
+    # The forcing of step i of every block at steps[i], contiguous (L x nblocks x n): all blocks'
+    # zero-state responses, x[b L + i + 1] from 0 at x[b L], step by step.
+    steps = np.zeros((block, nblocks, n))
+    np.matmul(u[:full * block].reshape(full, block, m).swapaxes(0, 1), gamma_t, out=steps[:, :full])
+    np.matmul(u[full * block:], gamma_t, out=steps[:nsteps - full * block, -1])
+    for i in range(1, block):
+        steps[i] += steps[i - 1] @ phi_t
     # Block start states x[b L]: the same recurrence with phi^L, driven by each block's end.
-    last = steps[..., block - 1, :]
-    starts = forced_recurrence(np.swapaxes(powers[block], -1, -2), np.eye(n), last, x0)
-    # Add the free response from each block's start: x[b L + i + 1] += starts[b] phi^(i+1).
-    if batch:  # one product per step: keeps the temporaries small
-        for i in range(block - 1):
-            steps[..., i, :] += starts[..., :nblocks, :] @ powers[i + 1]
-        last[...] = starts[..., 1:, :]
-    else:  # all steps in one product with the powers side by side, (n x L n)
-        side_by_side = powers[1:].transpose(1, 0, 2).reshape(n, block * n)
-        blocks += (starts[:nblocks] @ side_by_side).reshape(nblocks, block, n)
-    return np.moveaxis(x_tm[:nsteps + 1], 0, -2)
+    pow_t = _powers(phi_t, block + 1)  # (phi^T)^j, j = 0 .. L
+    starts = forced_recurrence(pow_t[block].T, np.eye(n), steps[-1], x0)
+    # Add the free response from each block's start, all steps in one product with the powers
+    # side by side (n x L n): x[b L + i + 1] = zero-state + starts[b] phi^(i+1).
+    x = np.empty((nblocks * block + 1, n))
+    x[0] = x0
+    blocks = x[1:].reshape(nblocks, block, n)  # blocks[b, i] is x[b L + i + 1]
+    side_by_side = pow_t[1:].transpose(1, 0, 2).reshape(n, block * n)
+    np.matmul(starts[:nblocks], side_by_side, out=blocks.reshape(nblocks, block * n))
+    blocks += steps.swapaxes(0, 1)
+    return x[:nsteps + 1]
 
 
 def _propagate(a, b, dt: float, inputs: np.ndarray, x0, hold: str) -> np.ndarray:

@@ -19,7 +19,6 @@ import scipy.linalg
 
 from linear_ref.params import QuarterCarParams
 from linear_ref.roots import brentq
-from linear_ref.simulate import discretise
 from linear_ref.statespace import INPUT_NAMES, OUTPUT_NAMES, state_space
 
 __all__ = ["Mode", "Event", "mode", "observable", "unsafe_start", "first_event", "segment_max", "advance"]
@@ -54,7 +53,7 @@ class Mode:
     stop: str
     c: np.ndarray  # (13 x 6) and d (13 x 6): the outputs; A, B are m's top blocks
     d: np.ndarray
-    phi: np.ndarray  # (6 x 6) and gamma (6 x 12): x[k+1] = phi x[k] + gamma (u[k], u[k+1] - u[k])
+    phi: np.ndarray  # (6 x 6) and gamma (6 x 12): x[k+1] = phi x[k] + gamma (u[k], u' on the step)
     gamma: np.ndarray
     m: np.ndarray  # (18 x 18) the augmented matrix
     substep: float  # [s], nsub of them per dt
@@ -126,9 +125,9 @@ def _matrices(p: QuarterCarParams, contact: bool, stop: str):
 def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     """The mode (contact, stop) of params discretised for step dt [s] (cached)."""
     a, b, c, d = _matrices(params, contact, stop)
-    phi, gamma0, gamma1 = discretise(a, b, dt, hold="foh")
     m = np.zeros((NZ, NZ))
     m[:NX, :NX], m[:NX, NX:NX + NU], m[NX:NX + NU, NX + NU:] = a, b, np.eye(NU)
+    step = scipy.linalg.expm(m * dt)  # its top rows: phi and gamma (the first-order hold's exact step)
     balanced = scipy.linalg.matrix_balance(m, permute=False)[0]
     nsub = max(1, math.ceil(np.linalg.norm(balanced, 1) * dt / _SUBSTEP_NORM))
     substep = dt / nsub
@@ -139,7 +138,7 @@ def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     events = tuple(Event(rows, to_contact, to_stop, np.einsum("kz,jzy->kjy", rows, powers),
                          np.stack([rows, rows @ m], axis=1))
                    for rows, to_contact, to_stop in _event_specs(params, contact, stop))
-    return Mode(contact, stop, c, d, phi, np.hstack([gamma0, gamma1]), m, substep, nsub,
+    return Mode(contact, stop, c, d, step[:NX, :NX], step[:NX, NX:], m, substep, nsub,
                 scipy.linalg.expm(m * substep), powers, events)
 
 
