@@ -19,6 +19,9 @@ The last column is new / old. --new defaults to this tree; without --old, only i
 (PYTHONDONTWRITEBYTECODE=1 makes every run compile qc_mujoco's and linear_ref's sources, about
 0.3 s); --cached-bytecode lets the measured interpreters cache it in a folder of their own
 (PYTHONPYCACHEPREFIX), filled by one untimed run of each row first, as for an installed package.
+--cpu adds each tree's user + system CPU seconds (best of the repeats): `run` overlaps Rerun's
+import and the settings ladder with its rollouts on threads, so its wall time falls below its CPU
+time only where a core is free (on a machine kept busy by other work the two are alike).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import resource
 import subprocess
 import sys
 import tempfile
@@ -44,17 +48,18 @@ FRESH = "run (fresh)"  # the row whose cache folder is new at every repeat
 
 
 def wall(tree: pathlib.Path, args: list[str], scratch: pathlib.Path, cache: str = "cache",
-         pycache: pathlib.Path | None = None) -> float:
-    """Seconds one fresh interpreter takes for ``args`` with ``tree`` first on its path, run
-    in ``scratch`` (recordings go to scratch/out/recordings, the cache to scratch/<cache>);
+         pycache: pathlib.Path | None = None) -> tuple[float, float]:
+    """Wall and CPU (user + system) seconds of one fresh interpreter for ``args`` with ``tree``
+    first on its path, run in ``scratch`` (recordings go to scratch/out/recordings, the cache to scratch/<cache>);
     ``pycache``: its bytecode cached there."""
     env = dict(os.environ, PYTHONPATH=str(tree), XDG_CACHE_HOME=str(scratch / cache))
     if pycache is not None:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         env["PYTHONPYCACHEPREFIX"] = str(pycache)
-    start = time.perf_counter()
+    before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     subprocess.run([sys.executable, *args], cwd=scratch, env=env, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    seconds, after = time.perf_counter() - start, resource.getrusage(resource.RUSAGE_CHILDREN)
+    return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> int:
@@ -64,9 +69,11 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--rows", nargs="+", choices=ROWS, default=list(ROWS), metavar="ROW", help="rows to measure")
     ap.add_argument("--cached-bytecode", action="store_true", help="let the interpreters cache their bytecode")
+    ap.add_argument("--cpu", action="store_true", help="also print each tree's CPU seconds (user + system)")
     args = ap.parse_args()
     trees = {"new": args.new.resolve()} if args.old is None else {"old": args.old.resolve(), "new": args.new.resolve()}
-    print(f"{'':16}" + "".join(f"{name:>10}" for name in trees) + ("  new/old" if len(trees) == 2 else ""))
+    print(f"{'':16}" + "".join(f"{name:>10}" for name in trees) + ("  new/old" if len(trees) == 2 else "")
+          + ("".join(f"{name + ' cpu':>10}" for name in trees) if args.cpu else ""))
     with tempfile.TemporaryDirectory() as tmp:
         scratch = {name: pathlib.Path(tmp) / name for name in trees}
         for folder in scratch.values():
@@ -74,16 +81,20 @@ def main() -> int:
         pycache = pathlib.Path(tmp) / "pycache" if args.cached_bytecode else None
         for row in args.rows:
             best = {name: float("inf") for name in trees}
+            cpu = dict(best)
             if pycache is not None:  # compiles what the row imports (every row's cache is warm after)
                 for name, tree in trees.items():
                     wall(tree, ROWS[row], scratch[name], "warm-up-cache", pycache)
             for k in range(args.repeats):
                 for name, tree in trees.items():
                     cache = f"fresh-cache-{k}" if row == FRESH else "cache"
-                    best[name] = min(best[name], wall(tree, ROWS[row], scratch[name], cache, pycache))
+                    seconds, used = wall(tree, ROWS[row], scratch[name], cache, pycache)
+                    best[name], cpu[name] = min(best[name], seconds), min(cpu[name], used)
             line = f"{row:16}" + "".join(f"{best[name]:9.2f}s" for name in trees)
             if len(trees) == 2:
                 line += f"  {best['new'] / best['old']:7.2f}"
+            if args.cpu:
+                line += "".join(f"{cpu[name]:9.2f}s" for name in trees)
             print(line, flush=True)
     return 0
 

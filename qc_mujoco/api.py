@@ -120,8 +120,7 @@ def find_settings(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pot
     integrator of advice.INTEGRATORS at twice, once and half its step, refined, ``workers`` at once."""
     if "advice" in run_arguments:
         raise QcError("find_settings grades the settings itself: it takes qc.run's arguments but advice")
-    if workers is not None:
-        workers = arguments.whole("workers", workers, lo=1)
+    workers = None if workers is None else arguments.whole("workers", workers, lo=1)
     result = run(vehicle, scenario, **run_arguments)
     return advice_of.find_settings(result, cache=run_arguments.get("cache"), workers=workers)
 

@@ -8,7 +8,6 @@ from pathlib import Path
 
 PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 
-
 try:
     __version__ = importlib.metadata.version("qc-mujoco")
 except importlib.metadata.PackageNotFoundError:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 # MuJoCo's bindings load an OpenGL backend (glfw: 0.1-0.3 s of a 2 s run, measured here) when
@@ -146,7 +148,6 @@ def run(args) -> int:
     with resources.memory_limit(args.max_memory):  # a road file is sized, and refused, before it is read
         scenario = api.make_scenario(args.scenario, **{k: getattr(args, k) for k in SCENARIO_OPTIONS})
     timestep = scenario.timestep if args.timestep is None else args.timestep
-    integrator = scenario.integrator if args.integrator is None else args.integrator
     # Everything that can be known before the run, cheapest first.
     if args.rrd == "":
         raise QcError("--rrd needs a file name ending in .rrd, got an empty string")
@@ -159,29 +160,34 @@ def run(args) -> int:
               else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR))
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
-    try:  # runner.prepare checks the wheel and tyre geometry before simulating
+    pool, stop = ThreadPoolExecutor(2, thread_name_prefix="qc-run"), threading.Event()  # joined below
+    rerun = None if args.no_recording else pool.submit(__import__, "qc_mujoco.recording.stream")  # beside the run
+    try:
         with files.terminate_as_interrupt():
-            result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=args.timestep,
-                             threads=runner.single_run_threads(), cache=cache, engine=args.engine,
-                             precision=args.precision)
-            if not args.no_advice:  # the rungs use the run's cache
-                ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
-                result = dataclasses.replace(result, settings_advice=ladder)
-    except DivergenceError as exc:
-        raise QcError(_checked_divergence_hint(exc, args, scenario, params, integrator, timestep)) from None
-
-    with files.terminate_as_interrupt():
-        recorded = plot = None
-        if not args.no_recording:
-            with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
-                if args.spawn:
-                    recording.spawn(result)
-                else:  # --rrd None: a new default name, never one that exists
-                    recorded = str(recording.save(result, args.rrd))
-        if args.find_settings:  # the front's PNG: <recording>.settings.png, or in SETTINGS_DIR
-            path = (Path(recorded).with_suffix(".settings.png") if recorded
-                    else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
-            plot = str(result.settings_advice.save_plot(path))
+            try:  # runner.prepare checks the wheel and tyre geometry before simulating
+                result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator,
+                                 timestep=args.timestep, threads=runner.single_run_threads(), cache=cache,
+                                 engine=args.engine, precision=args.precision)
+            except DivergenceError as exc:
+                raise QcError(_checked_divergence_hint(exc, args, scenario, params, timestep)) from None
+            ladder = None if args.no_advice else pool.submit(  # beside the recording; the rungs use the run's cache
+                advice.find_settings if args.find_settings else advice.advise, result, cache=cache, stop=stop)
+            recorded = plot = None
+            if rerun is not None:
+                rerun.result()  # the import's error, if any, raised here
+                with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
+                    if args.spawn:
+                        recording.spawn(result)
+                    else:  # --rrd None: a new default name, never one that exists
+                        recorded = str(recording.save(result, args.rrd))
+            result = dataclasses.replace(result, settings_advice=ladder.result()) if ladder else result
+            if args.find_settings:  # the front's PNG: <recording>.settings.png, or in SETTINGS_DIR
+                path = (Path(recorded).with_suffix(".settings.png") if recorded
+                        else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
+                plot = str(result.settings_advice.save_plot(path))
+    finally:
+        stop.set()  # after an error or Ctrl-C the ladder grades no more rungs; both threads are joined
+        pool.shutdown()
     if args.json:
         out = summary.to_dict(result)
         out.update({k: v for k, v in (("recording", recorded), ("settings_plot", plot)) if v})
@@ -201,7 +207,7 @@ DIVERGENCE_TRIES = 6
 DIVERGENCE_MAX_STEPS = 2_000_000
 
 
-def _checked_divergence_hint(exc, args, scenario, params, integrator, timestep) -> str:
+def _checked_divergence_hint(exc, args, scenario, params, timestep) -> str:
     """The divergence message with a timestep that was run and did not diverge (or says none was found)."""
     engine, precision = engines.resolve(args.engine, args.precision)
     message, dt = str(exc), timestep
@@ -210,7 +216,7 @@ def _checked_divergence_hint(exc, args, scenario, params, integrator, timestep) 
         if scenario.duration / dt > DIVERGENCE_MAX_STEPS:
             break
         try:
-            run = runner.prepare(args.vehicle, scenario, params=params, integrator=integrator, timestep=dt)
+            run = runner.prepare(args.vehicle, scenario, params=params, integrator=args.integrator, timestep=dt)
             engine.run_batch([run], precision=precision, nthread=1)
         except DivergenceError:
             continue

@@ -132,7 +132,6 @@ def report_markdown(result) -> str:
         result = dataclasses.replace(result, settings_advice=None)
     d = {k: v for k, v in summary.to_dict(result).items() if k not in WALL_CLOCK_KEYS}
     s = result.scenario
-    units = FIELD_UNITS
     lines = [
         f"# {d['vehicle']} · {d['scenario']} · verdict **{d['verdict']}**",
         "",
@@ -149,7 +148,7 @@ def report_markdown(result) -> str:
                 + ([("terrain", f"{s.profile.name} ({s.representation})")] if s.profile is not None else [])),
         "",
         "## Parameters",
-        *_table(["parameter", "value", "unit"], [(k, v, units.get(k, "")) for k, v in d["params"].items()]),
+        *_table(["parameter", "value", "unit"], [(k, v, FIELD_UNITS.get(k, "")) for k, v in d["params"].items()]),
     ]
     budget = {n: dict(share.__dict__) for n, share in result.comparison.budget.items()}  # {cause: NRMSE}
     if budget:

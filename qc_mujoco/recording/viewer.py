@@ -27,8 +27,7 @@ def no_display_reason(environ=None, platform: str | None = None) -> str | None:
 
 
 def check_viewer(environ=None, platform: str | None = None) -> None:
-    reason = no_display_reason(environ, platform)
-    if reason:
+    if reason := no_display_reason(environ, platform):
         raise QcError(f"cannot start a viewer: {reason}; save the run with --rrd PATH and open it with "
                       f"`rerun PATH` on a machine with a display")
 
