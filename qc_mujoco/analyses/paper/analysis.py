@@ -1,5 +1,5 @@
-"""The paper's analysis for one PaperConfig: the step, sine and ISO-road runs on the one executor
-(cached, resumable), then the sweep's reference lines; the analytic parts run here."""
+"""The paper's analysis for one PaperConfig: the step, sine and ISO-road runs and the sweep's reference
+lines, all on the one executor at once (cached, resumable); the analytic parts run here."""
 
 from __future__ import annotations
 
@@ -66,31 +66,29 @@ def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None
     roads = grid + [s for s, k in zip(sweep, reused) if k is None]
     labels = [f"road {s.vehicle} {s.road_class} {s.speed:g} m/s"
               + ("" if s.params is None else f" m_wheel {s.params.m_wheel:g} kg") for s in roads]
+    line_cost = LINE_COST * config.road_duration * len(config.sweep_reference_masses)
     tasks = ([Task(PAPER + "claims:step_runs", (canonical,), "step responses",
                    STEP_COST * config.step_duration),
               Task(PAPER + "bode:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
                    SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]
              + [Task(PAPER + "roads:run_road_case", (s,), text, ROAD_COST * s.duration)
-                for s, text in zip(roads, labels)])
-    options = {"scheduler": scheduler, "workers": workers, "cache": cache, "progress": progress}
-    first = run_tasks(tasks, label="paper", **options)
-    n = 2 + len(grid)
-    (steps, sines), grid_cases, ran = first.results[:2], list(first.results[2:n]), iter(first.results[n:])
+                for s, text in zip(roads, labels)]
+             + [Task(PAPER + "roads:reference_line", (canonical, v), f"reference line {v}", line_cost)
+                for v in config.sweep_vehicles])
+    first = run_tasks(tasks, label="paper", scheduler=scheduler, workers=workers, cache=cache, progress=progress)
+    n, m = 2 + len(grid), len(tasks) - len(config.sweep_vehicles)
+    (steps, sines), grid_cases, ran = first.results[:2], list(first.results[2:n]), iter(first.results[n:m])
     done = [next(ran) if k is None else grid_cases[k] for k in reused]
-    lead = {v: next(c for c in done if c.vehicle == v) for v in config.sweep_vehicles}
-    line_cost = LINE_COST * config.road_duration * len(config.sweep_reference_masses)
-    lines = run_tasks([Task(PAPER + "roads:reference_line", (canonical, v, c.timestep, c.start_s),
-                            f"reference line {v}", line_cost) for v, c in lead.items()],
-                      label="paper (reference lines)", **options)
     sweep_result = SweepResult(config.sweep_class, float(config.sweep_speed), done,
-                               dict(zip(lead, lines.results)), from_grid=tuple(k is not None for k in reused))
+                               dict(zip(config.sweep_vehicles, first.results[m:])),
+                               from_grid=tuple(k is not None for k in reused))
     t0 = time.perf_counter()
     constants, claims = derived_constants(), [check_claim(c, steps) for c in CLAIMS]
     t1 = time.perf_counter()
     bode_data = bode()
     checks_all = {name: bode_checks(bode_data, name) for name in BODE_OUTPUTS}
     wall = {"steps": first.seconds[0] + t1 - t0, "bode": first.seconds[1] + time.perf_counter() - t1,
-            "roads": sum(first.seconds[2:n]), "sweep": sum(first.seconds[n:]) + sum(lines.seconds)}
+            "roads": sum(first.seconds[2:n]), "sweep": sum(first.seconds[n:])}
     return PaperAnalysis(config=config, constants=constants, steps=steps, claims=claims, bode=bode_data,
                          bode_checks=checks_all[BODE_OUTPUT], bode_checks_all=checks_all, sines=sines,
                          roads=grid_cases, sweep=sweep_result,

@@ -164,16 +164,17 @@ def grid_index(spec: RoadCaseSpec, grid: Sequence) -> int | None:
     return next((k for k, g in enumerate(grid) if (g.vehicle, g.road_class, float(g.speed)) == same), None)
 
 
-def reference_line(config: PaperConfig, vehicle: str, timestep: float, start_s: float) -> SweepLine:
-    """The exact contact reference alone on ``vehicle``'s body, on the MuJoCo runs' time grid and road."""
+def reference_line(config: PaperConfig, vehicle: str) -> SweepLine:
+    """The exact contact reference alone on ``vehicle``'s body on the MuJoCo runs' grid (runner's), road and window."""
     scenario = scenarios.make("iso_road", road_class=config.sweep_class, speed=config.sweep_speed,
                               seed=config.seed, duration=config.road_duration)
-    t = scenario.time_grid(timestep)
-    road = scenario.inputs(t, PRESETS[vehicle].wheel_radius).road
+    t = scenario.time_grid(scenario.timestep)
+    inputs = scenario.inputs(t, PRESETS[vehicle].wheel_radius)
+    start_s = window_start(t, inputs.x, PRESETS[vehicle].wheel_radius)
     rows = []
     for m in config.sweep_reference_masses:
         p = PRESETS[vehicle].replace(m_wheel=float(m))
-        ref = linear_ref.simulate_contact(p, t, road=road)
+        ref = linear_ref.simulate_contact(p, t, road=inputs.road)
         off = reference_lift_off_time(ref.flights, start=start_s, end=float(t[-1]))
         rows.append(ride_metrics(t, ref, static_load=p.static_tyre_load, start=start_s, lift_off_s=off))
     return SweepLine(m_wheel=np.array(config.sweep_reference_masses, dtype=float),

@@ -95,6 +95,9 @@ class Config:
     fr_periods: int
     vehicles: tuple = model.VEHICLES
     convergence_scenarios: tuple = ("road_step", "chirp")
+    # (scenario, s), else its own. Measured (full): the road step errs as over 3 s to 1e-12 (RK4's to 1e-4; all
+    # errors and peaks by 0.2 s); the 5 s chirp within 5.5% of the 20 s one, orders within 0.007, at 1/4 the cost.
+    convergence_durations: tuple = (("road_step", 1.0), ("chirp", 5.0))
     mode_timesteps: tuple = (2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)
     mode_check_timesteps: tuple = (1e-3, 1e-4, 1e-5)
     fr_band_hz: tuple = (0.5, 20.0)

@@ -52,7 +52,7 @@ def fit_order(timesteps, errors, *, floor: float = ROUNDOFF_FLOOR) -> OrderFit:
 
 @dataclass(frozen=True)
 class ConvergenceCase:
-    """One integrator on one car and scenario: relative errors (K,) [-] (nan: diverged)."""
+    """One integrator on one car and scenario: relative errors (K,) [-] (nan: diverged or not run)."""
 
     integrator: str
     vehicle: str
@@ -81,31 +81,34 @@ class Convergence:
     orders: tuple
 
 
-def convergence_points(config: Config) -> list[tuple[str, str, float]]:
-    """The (vehicle, scenario name, timestep [s]) of every convergence batch, in order."""
-    return [(v, s, float(dt)) for v in config.vehicles for s in config.convergence_scenarios
-            for dt in config.convergence_timesteps]
+def convergence_points(config: Config) -> list[tuple[str, str, tuple, float | None]]:
+    """The (vehicle, scenario name, timesteps [s], its duration [s] or None) of every convergence task, in order."""
+    return [(v, s, tuple(map(float, config.convergence_timesteps)), dict(config.convergence_durations).get(s))
+            for v in config.vehicles for s in config.convergence_scenarios]
 
 
-def convergence_errors(vehicle: str, name: str, dt: float, *, log: RunLog) -> tuple:
-    """Every integrator on ``vehicle`` and kinematic scenario ``name`` at ``dt`` [s], one batch: each
-    one's largest |engine - reference| of a displacement over its reference peak [-] (nan: diverged)."""
+def convergence_errors(vehicle: str, name: str, timesteps, duration: float | None = None, *, log: RunLog) -> tuple:
+    """Every integrator on ``vehicle`` and kinematic scenario ``name`` (over ``duration`` [s], None: its own), a batch
+    per timestep [s] (one, or largest first): each one's largest |engine - reference| of a displacement over its
+    reference peak [-]; nan: diverged, or not run after an error at or below ROUNDOFF_FLOOR (round-off: unfitted)."""
     params = PRESETS[vehicle]
-    sc = scenarios.make(name)
-    t = sc.time_grid(dt)
-    inputs = sc.inputs(t, params.wheel_radius)
-    runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=i, timestep=dt), inputs)
-            for i in INTEGRATORS]
-    results = run_batch(runs, [f"convergence {vehicle} {name} {i} {dt:g} s" for i in INTEGRATORS], log)
-    exact = linear_ref.simulate(params, t, road=inputs.road, hold=sc.hold)
-    ref = {n: np.asarray(exact[n]) for n in compare.DISPLACEMENTS}
-    return tuple(float("nan") if res is None else max(
-        0.0, *(float(np.max(np.abs(res.channels[n] - r)) / np.max(np.abs(r))) for n, r in ref.items()))
-        for res in results)
+    sc = scenarios.make(name, duration=duration)
+    out = np.full((np.size(timesteps), len(INTEGRATORS)), np.nan)
+    for k, dt in enumerate(np.atleast_1d(timesteps).tolist()):
+        going = [j for j in range(len(INTEGRATORS)) if not np.any(out[:k, j] <= ROUNDOFF_FLOOR)]
+        inputs = sc.inputs(sc.time_grid(dt), params.wheel_radius)
+        runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=INTEGRATORS[j],
+                                             timestep=dt), inputs) for j in going]
+        results = run_batch(runs, [f"convergence {vehicle} {name} {INTEGRATORS[j]} {dt:g} s" for j in going], log)
+        ref = linear_ref.simulate(params, inputs.t, road=inputs.road, hold=sc.hold)
+        for j, res in zip(going, results):
+            out[k, j] = np.nan if res is None else max(0.0, *(float(
+                np.max(np.abs(res.channels[n] - ref[n])) / np.max(np.abs(ref[n]))) for n in compare.DISPLACEMENTS))
+    return tuple(map(tuple, out.tolist()))
 
 
-def point_work(name: str, dt: float) -> int:
-    return len(INTEGRATORS) * steps(scenarios.make(name).duration, dt)
+def point_work(name: str, timesteps: tuple, duration: float | None) -> int:
+    return len(INTEGRATORS) * sum(steps(scenarios.make(name, duration=duration).duration, dt) for dt in timesteps)
 
 
 def fit_convergence(config: Config, errors: list) -> Convergence:
@@ -120,7 +123,7 @@ def fit_convergence(config: Config, errors: list) -> Convergence:
     for k, i in enumerate(INTEGRATORS):
         fits = [c.fit.order for c in cases if c.integrator == i]
         lo, hi = (min(fits), max(fits)) if np.all(np.isfinite(fits)) else (float("nan"), float("nan"))
-        worst = np.nanmax(found[k].reshape(-1, dts.size), axis=0)
+        worst = np.fmax.reduce(found[k].reshape(-1, dts.size), axis=0)  # nan where no case ran
         orders.append(IntegratorOrders(i, float(lo), float(hi), worst))
     return Convergence(dts, cases, tuple(orders))
 

@@ -1,5 +1,5 @@
 """The matrix as tasks on the one executor (qc_mujoco.pipeline.executor: cached, resumable):
-one per convergence batch, per row of pothole cells and per other part, each returning a
+one per convergence ladder, per row of pothole cells and per other part, each returning a
 config.Logged so that the no-warnings check sees every run, cached or not; :func:`reduce`
 grades them into one :class:`Validation`; :func:`to_dict` gives it as JSON-ready data
 (``validate --json`` and data.json) under its published keys, through the one serialiser."""
@@ -69,8 +69,8 @@ def _task(part: str, args: tuple, label: str, units: int) -> Task:
 
 def tasks(config: Config) -> list[Task]:
     """The matrix's tasks, in report order; each one's args begin with its part's name."""
-    out = [_task("convergence", (v, s, dt), f"convergence {v} {s} {dt * 1e3:g} ms",
-                 point_work(s, dt)) for v, s, dt in convergence_points(config)]
+    out = [_task("convergence", (v, s, dts, d), f"convergence {v} {s}", point_work(s, dts, d))
+           for v, s, dts, d in convergence_points(config)]
     out.append(_task("modes", (config,), "modes", modes_work(config)))
     out.append(_task("frequency_response", (config,), "frequency response", frequency_work(config)))
     jobs, row = map_jobs(config), len(config.map_speeds)  # one task per row of speeds
@@ -144,8 +144,7 @@ class Methods:
 
 
 def methods(result: Validation) -> Methods:
-    found = np.concatenate([c.errors[np.isfinite(c.errors)] for c in result.convergence.cases])
-    smallest = float(found.min()) if found.size else float("nan")
+    smallest = float(np.fmin.reduce(np.concatenate([c.errors for c in result.convergence.cases])))  # nan: none ran
     return Methods(
         convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
                           "reference peak; kinematic road, zero-order hold on both sides",

@@ -48,7 +48,7 @@ def plots(result: matrix.Validation) -> dict:
     return {p.name: p for p in [
         Plot("convergence", PLOTS + "convergence_figure", (result.convergence, cfg),
              f"Relative error against timestep; orders fitted over the filled points (error > "
-             f"{fmt(ROUNDOFF_FLOOR, 'g')}).", matrix.convergence_dict(result.convergence)),
+             f"{fmt(ROUNDOFF_FLOOR, 'g')}; none finer after one below).", matrix.convergence_dict(result.convergence)),
         Plot("modes_frequency", PLOTS + "mode_error_figure", (result.modes, cfg, "frequency"),
              "Relative error of each mode's natural frequency; mjd_transitionFD excludes: " + excluded + ".", modes),
         Plot("modes_damping", PLOTS + "mode_error_figure", (result.modes, cfg, "damping"),
