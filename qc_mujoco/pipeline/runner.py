@@ -87,11 +87,11 @@ def prepare(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarPar
     check_stiffness(params, integrator=integrator, timestep=timestep, kinematic=scenario.kinematic,
                     duration=scenario.duration, tread_mass=model.TREAD_MASS if tread_mass is None else tread_mass)
     scenarios.check_wheel(scenario, params.wheel_radius)
-    scenarios.check_tyre(scenario, params, timestep=timestep)
+    inputs = scenario.inputs(scenario.time_grid(timestep), params.wheel_radius)  # once: check_tyre's too
+    scenarios.check_tyre(scenario, params, inputs)
     built = model.build(vehicle, params, terrain=scenario.profile, representation=scenario.representation,
                         kinematic=scenario.kinematic, integrator=integrator, timestep=timestep)
     x0 = model.CARRIAGE_START if scenario.kinematic else scenario.start_x(params.wheel_radius)
-    inputs = scenario.inputs(scenario.time_grid(timestep), params.wheel_radius)
     return sim_engine.EngineRun(built, inputs, x0=x0, speed=scenario.speed)
 
 

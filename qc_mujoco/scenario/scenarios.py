@@ -50,12 +50,13 @@ def _check_pothole_wheel(scenario: Scenario, radius: float) -> None:
                       f"got {depth:g}: a deeper edge is a wall the tread cannot climb")
 
 
-def check_tyre(scenario: Scenario, params, *, timestep: float | None = None) -> None:
-    """Refuse a tyre compressed beyond the wheel radius: its force turns round (``--force=-4e4``: 276%)."""
+def check_tyre(scenario: Scenario, params, inputs=None) -> None:
+    """Refuse a tyre compressed beyond the wheel radius on ``inputs`` (None: at the scenario's timestep):
+    its force turns round (``--force=-4e4``: 276%)."""
     import linear_ref
 
-    t = scenario.time_grid(scenario.timestep if timestep is None else timestep)
-    inputs = scenario.inputs(t, params.wheel_radius)
+    inputs = inputs or scenario.inputs(scenario.time_grid(scenario.timestep), params.wheel_radius)
+    t = inputs.t
     ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
     extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]
     k = int(np.argmax(extra))
