@@ -5,7 +5,7 @@ EV pothole's contact reference 33-36 ms with them, 6.5-9.2 ms without; bench_con
 OPENBLAS_NUM_THREADS acts only before numpy's import, so threadpoolctl sets the limit at run
 time. Nested and concurrent calls share it (first in sets, last out restores, under a lock);
 threadpoolctl >= 3.8 obeys only its "controlling" thread, so each change releases control.
-Cost 30-70 us per outermost call (loaded); results do not depend on it (tests/test_blas_limit.py)."""
+Cost 23-31 us per outermost call quiet, 30-70 us loaded; results do not depend on it (tests/test_blas_limit.py)."""
 
 from __future__ import annotations
 

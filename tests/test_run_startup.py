@@ -1,7 +1,6 @@
-"""`qc-mujoco run` overlaps Rerun's import and the settings ladder with its own work (issue 17):
-Rerun is imported only where a recording is written, an import error is raised where the
-import was, and every thread the command starts is joined before it returns, the ladder
-stopped after an error (``advice.advise(stop=...)``) rather than run to its end.
+"""`qc-mujoco run` imports Rerun on a thread beside its own work (issue 17): Rerun is imported
+only where a recording is written, an import error is raised where the import was, and the
+thread is joined before the command returns, also after an error or a signal.
 
 The import checks run in a fresh interpreter (this one has imported Rerun by now)."""
 
@@ -17,7 +16,6 @@ import pytest
 
 import qc_mujoco as qc
 from qc_mujoco import cli, recording
-from qc_mujoco.analyses import advice
 from qc_mujoco.errors import QcError
 
 ROOT = Path(qc.__file__).resolve().parents[1]  # the children import this tree, not an installed one
@@ -59,11 +57,7 @@ def test_rerun_import_error_is_raised_where_the_recording_is_written(tmp_path):
     assert f"{ROOT / 'qc_mujoco' / 'recording' / 'stream.py'}\", line" in proc.stderr  # the import's own traceback, kept
 
 
-def test_threads_are_joined_when_the_recording_fails(monkeypatch, tmp_path, capsys):
-    graded = []
-    grade_one = advice._Grader._grade_one
-    monkeypatch.setattr(advice._Grader, "_grade_one", lambda self, *a: graded.append(a) or grade_one(self, *a))
-
+def test_the_thread_is_joined_when_the_recording_fails(monkeypatch, tmp_path, capsys):
     def refuse(result, path=None):
         raise QcError("cannot write the recording (test)")
 
@@ -72,30 +66,7 @@ def test_threads_are_joined_when_the_recording_fails(monkeypatch, tmp_path, caps
     assert cli.main([*SHORT, "--rrd", "run.rrd", "--no-cache"]) == cli.EXIT_BAD_INPUT
     assert capsys.readouterr().err == "qc-mujoco run: error: cannot write the recording (test)\n"
     assert not [t for t in threading.enumerate() if t.name.startswith("qc-run")]  # joined
-    assert len(graded) <= 1  # at most the rung in progress when it failed (a pass tries up to 3)
-
-
-@pytest.fixture(scope="module")
-def failing_run():
-    return qc.run("ev", "pothole", speed=5.0, duration=1.0, timestep=0.001)  # too coarse: NRMSE 6%
-
-
-def test_stopped_ladder_grades_no_rung(failing_run):
-    assert failing_run.verdict == "fail"
-    stop = threading.Event()
-    stop.set()
-    ladder = advice.advise(failing_run, stop=stop)
-    assert len(ladder.rungs) > 1 and ladder.rungs[0].verdict == "fail"  # the run's own, graded before
-    assert {(r.verdict, r.note, r.cost == r.cost) for r in ladder.rungs[1:]} == {("refused", "stopped", False)}
-
-
-def test_unset_stop_changes_nothing(failing_run):
-    def graded(ladder):
-        return [(r.integrator, r.timestep, r.role, r.verdict, r.nrmse) for r in ladder.rungs]
-
-    ladder = advice.advise(failing_run, stop=threading.Event())
-    assert graded(ladder) == graded(advice.advise(failing_run))
-    assert any(r.passed for r in ladder.rungs)  # a passing setting was found, so rungs were run
+    assert list(tmp_path.iterdir()) == []
 
 
 INTERRUPTED_BESIDE_IMPORT = """\

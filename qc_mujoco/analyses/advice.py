@@ -149,10 +149,10 @@ def predicted_step(timestep: float, error: float, order: float, target: float) -
     return float(f"{math.floor(step / scale + 1e-9) * scale:.2g}")
 
 
-def advise(result, *, cache=None, workers: int = 1, stop=None) -> Ladder:
-    """The short ladder after ``result`` (a runner.RunResult), no rung graded once ``stop`` (an Event) is set;
-    ``workers`` 1: one after another as the run was, so that costs compare (two at once cost up to twice)."""
-    grader = _Grader(result, cache, workers, stop)
+def advise(result, *, cache=None, workers: int = 1) -> Ladder:
+    """The short ladder after ``result`` (a runner.RunResult); ``workers`` 1: one rung after another
+    as the run was, so that costs compare (two at once on a busy 2-core machine cost up to twice)."""
+    grader = _Grader(result, cache, workers)
     dt, own = result.timestep, result.integrator
     if result.verdict == "pass":
         cost = {(i, f * dt): STEP_COST[i] / (f * dt) for i in dict.fromkeys((own, *INTEGRATORS))
@@ -181,9 +181,9 @@ def advise(result, *, cache=None, workers: int = 1, stop=None) -> Ladder:
     return grader.ladder(full=False)
 
 
-def find_settings(result, *, cache=None, workers: int | None = None, stop=None) -> Ladder:
-    """The full ladder after ``result`` (a runner.RunResult); ``stop`` as :func:`advise`'s."""
-    grader = _Grader(result, cache, workers, stop)
+def find_settings(result, *, cache=None, workers: int | None = None) -> Ladder:
+    """The full ladder after ``result`` (a runner.RunResult)."""
+    grader = _Grader(result, cache, workers)
     dt = result.timestep
     grader.grade([(i, f * dt, role) for i in INTEGRATORS
                   for f, role in ((2.0, "twice the step"), (1.0, "the run's step"), (0.5, "half the step"))])
@@ -201,8 +201,8 @@ def find_settings(result, *, cache=None, workers: int | None = None, stop=None) 
 class _Grader:
     """The rungs of one ladder, graded as asked."""
 
-    def __init__(self, result, cache, workers, stop=None):
-        self.result, self.scenario, self.stop = result, result.scenario, stop
+    def __init__(self, result, cache, workers):
+        self.result, self.scenario = result, result.scenario
         self.store = run_cache.open_cache(cache)
         # None: min(2, CPUs - 1), at least 1: on a loaded 2-core machine two at once took longer than
         # one after another (the narrow pothole's 12 rungs: 4.8 s against 3.8 s) and doubled each cost.
@@ -268,8 +268,6 @@ class _Grader:
 
     def _grade_one(self, integrator: str, timestep: float, role: str) -> Rung:
         r = self.result
-        if self.stop is not None and self.stop.is_set():
-            return Rung(integrator, timestep, role, "refused", note="stopped")
         try:
             prepared = runner.prepare(r.vehicle, self.scenario, params=r.params, integrator=integrator,
                                       timestep=timestep)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -160,18 +159,20 @@ def run(args) -> int:
               else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR))
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
-    pool, stop = ThreadPoolExecutor(2, thread_name_prefix="qc-run"), threading.Event()  # joined below
-    rerun = None if args.no_recording else pool.submit(__import__, "qc_mujoco.recording.stream")  # beside the run
+    # Rerun's import (~0.5 s, pure Python) beside the MuJoCo rollouts, which release the GIL; joined below.
+    pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")
+    rerun = None if args.no_recording else pool.submit(__import__, "qc_mujoco.recording.stream")
     try:
         with files.terminate_as_interrupt():
             try:  # runner.prepare checks the wheel and tyre geometry before simulating
                 result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator,
                                  timestep=args.timestep, threads=runner.single_run_threads(), cache=cache,
                                  engine=args.engine, precision=args.precision)
+                if not args.no_advice:  # the rungs use the run's cache, one after another as the run was
+                    ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
+                    result = dataclasses.replace(result, settings_advice=ladder)
             except DivergenceError as exc:
                 raise QcError(_checked_divergence_hint(exc, args, scenario, params, timestep)) from None
-            ladder = None if args.no_advice else pool.submit(  # beside the recording; the rungs use the run's cache
-                advice.find_settings if args.find_settings else advice.advise, result, cache=cache, stop=stop)
             recorded = plot = None
             if rerun is not None:
                 rerun.result()  # the import's error, if any, raised here
@@ -180,14 +181,12 @@ def run(args) -> int:
                         recording.spawn(result)
                     else:  # --rrd None: a new default name, never one that exists
                         recorded = str(recording.save(result, args.rrd))
-            result = dataclasses.replace(result, settings_advice=ladder.result()) if ladder else result
             if args.find_settings:  # the front's PNG: <recording>.settings.png, or in SETTINGS_DIR
                 path = (Path(recorded).with_suffix(".settings.png") if recorded
                         else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
                 plot = str(result.settings_advice.save_plot(path))
     finally:
-        stop.set()  # after an error or Ctrl-C the ladder grades no more rungs; both threads are joined
-        pool.shutdown()
+        pool.shutdown()  # the import thread joined, whatever happened
     if args.json:
         out = summary.to_dict(result)
         out.update({k: v for k, v in (("recording", recorded), ("settings_plot", plot)) if v})

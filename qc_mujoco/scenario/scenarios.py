@@ -55,7 +55,7 @@ def check_tyre(scenario: Scenario, params, inputs=None) -> None:
     its force turns round (``--force=-4e4``: 276%)."""
     import linear_ref
 
-    inputs = inputs or scenario.inputs(scenario.time_grid(scenario.timestep), params.wheel_radius)
+    inputs = scenario.inputs(scenario.time_grid(scenario.timestep), params.wheel_radius) if inputs is None else inputs
     t = inputs.t
     ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
     extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]

@@ -20,9 +20,9 @@ from qc_mujoco.analyses.validation.config import (COST_TERRAIN_STEP, INTEGRATORS
                                                    run_batch, steps)
 
 # Round-off threshold of the order fit: relative errors at or below this are left out.
-# Measured: RK4's error falls as dt^4 down to 7e-13 (road step, 62.5 us) and flattens at
-# 2.5e-13 below 31 us, where the engine's and the reference's rounding meet; 1e-11 stays
-# 40x above that floor.
+# Measured (3 s road step): RK4's error falls as dt^4 down to 7e-13 at 62.5 us and flattens
+# at 2.5e-13 below 31 us, where the engine's and the reference's rounding meet; 1e-11 stays
+# 40x above that floor. On the 1 s road step RK4 is under it at 62.5 us (ICE), 125 us (EV).
 ROUNDOFF_FLOOR = 1e-11
 MIN_FIT_POINTS = 3  # fewer points above the floor than this: no order is fitted (nan)
 # A step over a heightfield costs about 3x a step over boxes (measured on the ISO road
@@ -95,7 +95,8 @@ def convergence_errors(vehicle: str, name: str, timesteps, duration: float | Non
     sc = scenarios.make(name, duration=duration)
     out = np.full((np.size(timesteps), len(INTEGRATORS)), np.nan)
     for k, dt in enumerate(np.atleast_1d(timesteps).tolist()):
-        going = [j for j in range(len(INTEGRATORS)) if not np.any(out[:k, j] <= ROUNDOFF_FLOOR)]
+        if not (going := [j for j in range(len(INTEGRATORS)) if not np.any(out[:k, j] <= ROUNDOFF_FLOOR)]):
+            break
         inputs = sc.inputs(sc.time_grid(dt), params.wheel_radius)
         runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=INTEGRATORS[j],
                                              timestep=dt), inputs) for j in going]

@@ -144,7 +144,7 @@ class Methods:
 
 
 def methods(result: Validation) -> Methods:
-    smallest = float(np.fmin.reduce(np.concatenate([c.errors for c in result.convergence.cases])))  # nan: none ran
+    smallest = float(np.fmin.reduce(np.concatenate([c.errors for c in result.convergence.cases]), initial=np.nan))
     return Methods(
         convergence_error="largest |engine - reference| over seat, body and wheel displacement, each over its "
                           "reference peak; kinematic road, zero-order hold on both sides",

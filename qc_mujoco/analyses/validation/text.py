@@ -213,7 +213,8 @@ def write_report(report: Report, result: matrix.Validation, data: dict) -> None:
     conv = result.convergence
     report.text("## 1. Integrator convergence\n\n"
                 f"Kinematic {' and '.join(cfg.convergence_scenarios)} (no contact: the error is integration error "
-                f"alone) with every integrator at {len(conv.timesteps)} timesteps. "
+                f"alone) with every integrator at {len(conv.timesteps)} timesteps ('-': not run, under the round-off "
+                f"floor at a coarser one, or diverged). "
                 f"Error: {m.convergence_error}. Order: {m.order_fit}.")
     header = ["integrator", "order (lowest)", "order (highest)"] + [f"{milliseconds(dt, 'g')}" for dt in conv.timesteps]
     report.table(header, [[o.integrator, o.lowest, o.highest] + [fmt(e, ".2e")
