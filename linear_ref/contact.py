@@ -142,7 +142,7 @@ class _Phase:
         if k + steps > have:  # extend P to k + steps at least, doubling its length within the horizon
             last = min(len(self.zin) - 1, max(k + steps, self.start + 2 * len(self.particular)))
             more = forced_recurrence(self.md.phi, self.md.gamma, self.zin[have:last], self.particular[-1])
-            self.particular = np.concatenate([self.particular, more[1:]])
+            self.particular = np.concatenate([self.particular, more[1:]]) if have > self.start else more
         off = k - self.start
         part = self.particular[off:off + steps + 1]
         d = x - part[0]
@@ -150,8 +150,8 @@ class _Phase:
             return part
         block = math.isqrt(steps + 1)  # d^T (phi^T)^(b L + i) from powers of phi^L and phi^1 .. phi^L
         starts = d @ _powers(self.powers[block], -(-(steps + 1) // block))  # (nblocks x 6)
-        free = starts @ self.powers[:block].transpose(1, 0, 2).reshape(NX, block * NX)
-        return part + free.reshape(-1, NX)[:steps + 1]
+        free = (starts @ self.powers[:block].transpose(1, 0, 2).reshape(NX, block * NX)).reshape(-1, NX)
+        return np.add(part, free[:steps + 1], out=free[:steps + 1])
 
 
 def _ends(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray):
@@ -188,10 +188,10 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     inputs = _input_samples(t, dt, road, forces, "foh")
     x0 = _check_state("initial_state", initial_state)
     n = t.size
-    zin = np.zeros((n, 2 * NU))  # z's inputs at each sample: u (inputs, 1) and u' of the step from it
+    zin = np.empty((n, 2 * NU))  # z's inputs at each sample: u (inputs, 1) and u' of the step from it
     zin[:, :CONST], zin[:, CONST] = inputs, 1.0
-    zin[:-1, NU:NU + CONST] = np.diff(inputs, axis=0) / dt
-    zin[:, NU + ROAD_VEL] = 0.0  # road_vel is constant on each step (the slope)
+    np.divide(np.diff(inputs, axis=0), dt, out=zin[:-1, NU:NU + CONST])
+    zin[:, NU + ROAD_VEL] = zin[:, NU + CONST] = zin[-1, NU:] = 0.0  # road_vel: the step's slope throughout
 
     states = np.empty((n, NX))
     states[0] = x0
@@ -235,7 +235,8 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     for (first, m), (last, _) in zip(labels, labels[1:] + [(n, None)]):
         in_contact[first:last] = m.contact
         np.matmul(states[first:last], m.c.T, out=outputs[first:last])
-        outputs[first:last] += zin[first:last, :NU] @ m.d.T
+        for a in range(first, last, _SLAB):  # u's part slab by slab: no (n x 13) temporary
+            outputs[a:min(a + _SLAB, last)] += zin[a:min(a + _SLAB, last), :NU] @ m.d.T
     return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
                            flights=flights, stop_contacts=stops)
 
