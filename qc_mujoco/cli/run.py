@@ -159,8 +159,7 @@ def run(args) -> int:
               else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR))
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
-    # Rerun's import (~0.5 s, pure Python) beside the MuJoCo rollouts, which release the GIL; joined below.
-    pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")
+    pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")  # Rerun's import beside the GIL-free rollouts
     rerun = None if args.no_recording else pool.submit(__import__, "qc_mujoco.recording.stream")
     try:
         with files.terminate_as_interrupt():

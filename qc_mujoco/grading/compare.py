@@ -171,6 +171,11 @@ def nrmse(a: np.ndarray, b: np.ndarray, span: float) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)) / span) if span > 0 else float("nan")
 
 
+def model_gap(linear, reference, span: float) -> float:
+    """The linear model's NRMSE against the exact reference; 0 below 1e-12: one model rounded two ways (4e-28)."""
+    return 0.0 if (gap := nrmse(linear, reference, span)) < 1e-12 else gap
+
+
 def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict,
                  linear: dict | None = None) -> dict:
     """displacement -> ErrorShare from dicts of (N,) channels: the terrain run, its kinematic
@@ -181,7 +186,7 @@ def error_budget(engine: dict, twin: dict, reference: dict, reference_twin: dict
         span = float(np.ptp(reference[name]))
         integration = twin[name] - reference_twin[name]
         rest = (engine[name] - reference[name]) - integration
-        lin = nrmse(linear[name], reference[name], span) if linear is not None else float("nan")
+        lin = model_gap(linear[name], reference[name], span) if linear is not None else float("nan")
         out[name] = ErrorShare(nrmse(integration, 0.0, span), nrmse(rest, 0.0, span), lin)
     return out
 
@@ -194,7 +199,7 @@ def linear_model_check(t: np.ndarray, linear: dict, reference: dict | None, *, s
     first = float(t[np.argmax(pulls)]) if pulls.any() else None
     if reference is None:
         return LinearModelCheck(not pulls.any(), {}, bool(pulls.any()), float(total.min()), first)
-    channels = {name: nrmse(linear[name], reference[name], float(np.ptp(reference[name])))
+    channels = {name: model_gap(linear[name], reference[name], float(np.ptp(reference[name])))
                 for name in CHANNEL_UNITS if name in linear and name in reference}
     valid = all(nan_to_zero(channels[n]) <= tolerance for n in DISPLACEMENTS)
     return LinearModelCheck(valid, channels, bool(pulls.any()), float(total.min()), first)

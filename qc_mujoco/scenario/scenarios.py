@@ -56,16 +56,15 @@ def check_tyre(scenario: Scenario, params, inputs=None) -> None:
     import linear_ref
 
     inputs = scenario.inputs(scenario.time_grid(scenario.timestep), params.wheel_radius) if inputs is None else inputs
-    t = inputs.t
-    ref = linear_ref.simulate(params, t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
+    ref = linear_ref.simulate(params, inputs.t, road=inputs.road, forces=inputs.forces or None, hold=scenario.hold)
     extra = -np.asarray(ref["tyre_defl"])  # tyre_defl = wheel - road: compression beyond the static one [m]
     k = int(np.argmax(extra))
     static = params.static_deflections["tyre"]
     if static + extra[k] >= params.wheel_radius:
         raise QcError(
-            f"the tyre would be compressed by {static + extra[k]:.3g} m at t = {t[k]:.3g} s (static {static:.3g} m "
-            f"+ {extra[k]:.3g} m), beyond the wheel radius {params.wheel_radius:g} m: the rim would be on the road "
-            f"and the tyre spring turned inside out; use a smaller force or road height")
+            f"the tyre would be compressed by {static + extra[k]:.3g} m at t = {inputs.t[k]:.3g} s "
+            f"(static {static:.3g} m + {extra[k]:.3g} m), beyond the wheel radius {params.wheel_radius:g} m: the rim "
+            f"would be on the road and the tyre spring turned inside out; use a smaller force or road height")
 
 
 def make(name: str, *, speed: float | None = None, depth: float | None = None, length: float | None = None,

@@ -298,7 +298,6 @@ def _road_rows(cases, columns) -> list:
             row += [fmt(r, spec), fmt(e, spec), ratio(e, r),
                     fmt(math.nan if c.linear is None else scale * getattr(c.linear, key), spec)]
         nrmse, state = c.linear_max_nrmse, holds(c.linear_valid)
-        nrmse = 0.0 if nrmse < 1e-12 else nrmse  # below: round-off between the references (no flight: one model)
         linear = state if math.isnan(nrmse) else f"{fmt(100 * nrmse, '.2g')}%, {state}"
         rows.append(row + [c.verdict, f"{fmt(100 * c.max_nrmse, '.2g')}%", linear])
     return rows
