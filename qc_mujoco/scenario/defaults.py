@@ -2,8 +2,8 @@
 
 By ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to 31.25 us
 on 99 terrain cells (ICE, EV; potholes, bumps, ISO 8608 A-E, a road file), each rule fitted on half
-its family's cells, checked on the rest (the bump's on all 24). Worst displacement NRMSE 0.81%,
-no flight missed, 0.33x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
+its family's cells, checked on the rest (the bump's on all 24, its flight cap below on 24 fresh). Worst
+NRMSE 0.62%, no flight wrong, 0.40x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
 the contact's, second order for every integrator; RK4 is no better there and 3.5x the cost.
 dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height the
 wheel follows [m], T the time to cross the feature (or a sampled road's spacing) [s], v the
@@ -37,6 +37,12 @@ STEP_RULES = {
     "iso_road": (229e-6, 0.10, 0.50, -0.15, 62.5e-6, 1e-4),
     "sampled": (105e-6, 0.37, 0.29, -0.34, 125e-6, 1e-3),
 }
+# A bump above the tyres' static deflection (20-24 mm; the lowest of 35 that flew: 33 mm) whose crest
+# asks 2 pi^2 h v^2 / L^2 >= LAUNCH_ACCEL of the wheel can throw it: flight times set its step (landings
+# 1.7-2.1 ms late, 0.9-1.2 allowed, at 135-250 us; on time at 44-125 us): dt <= K (T / 10 ms)^0.5
+# (v / 10 m/s)^-0.5, K through the worst of 21 (benchmarks/bump_flights.py; checked on 24 fresh).
+LAUNCH_HEIGHT, LAUNCH_ACCEL = 0.03, 30.0  # m, m/s^2
+FLIGHT_RULE = (26e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
 
 
 def with_default_setting(scenario: Scenario) -> Scenario:
@@ -52,6 +58,9 @@ def with_default_setting(scenario: Scenario) -> Scenario:
         h, t = min(o["depth"], sink), o["length"] / v
     elif scenario.name == "bump":
         h, t = o["height"], o["length"] / v
+        if h >= LAUNCH_HEIGHT and 2 * math.pi ** 2 * h / t ** 2 >= LAUNCH_ACCEL:
+            kf, bf, cf, floor = FLIGHT_RULE
+            hi = max(min(hi, kf * (t / T_REF) ** bf * (v / V_REF) ** -cf), floor)  # below lo: min(., hi) wins
     else:
         x, z = np.asarray(scenario.profile.x), np.asarray(scenario.profile.z)
         dx = np.diff(x)
