@@ -148,3 +148,14 @@ def test_sweep_with_an_engine_axis_writes_a_row_per_engine(mjx, tmp_path):
     assert set(rows) == {"mujoco", "mjx"}
     assert all(r["status"] == "ok" for r in rows.values()), [r["error"] for r in rows.values()]
     assert rows["mjx"]["body_disp_nrmse"] == pytest.approx(rows["mujoco"]["body_disp_nrmse"], rel=1e-4)
+
+
+def test_text_report_names_an_engine_other_than_mujoco_c():
+    from qc_mujoco.fileio.summary import format_run
+
+    result = qc.run("ev", "pothole", duration=0.2)
+    assert format_run(result).splitlines()[0].endswith("Euler at 0.00025 s")  # C: the header as ever
+    mjx = {**result.provenance, "engine": "mjx", "engine_version": "4.1.0", "precision": "float32",
+           "device": "cpu (cpu)"}
+    header = format_run(dataclasses.replace(result, provenance=mjx)).splitlines()[0]
+    assert header.endswith("Euler at 0.00025 s, in mjx 4.1.0 (float32, cpu (cpu))"), header

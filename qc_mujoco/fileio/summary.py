@@ -72,11 +72,12 @@ def format_ladder(ladder) -> str:
 
 def format_run(result: RunResult) -> str:
     """The plain-text report: header, per-channel table, contact, flights, findings, verdict."""
-    s, c = result.scenario, result.comparison
+    s, c, p = result.scenario, result.comparison, result.provenance
     opts = ", ".join(f"{k}={fmt(v, 'g')}" if isinstance(v, float) else f"{k}={v}" for k, v in s.options.items())
     lines = [
         f"qc-mujoco run: {result.vehicle.upper()} {s.name} ({opts}), {quantity(s.duration, 's', 'g')}, "
-        f"{result.integrator} at {quantity(result.timestep, 's', 'g')}",
+        f"{result.integrator} at {quantity(result.timestep, 's', 'g')}" + ("" if p.get("engine", "mujoco") == "mujoco"
+                                else f", in {p['engine']} {p['engine_version']} ({p['precision']}, {p['device']})"),
         "",
         f"{'channel':<12} {'unit':<6} {'peak engine':>12} {'peak ref':>12} {'max |err|':>11} {'RMS err':>11} "
         f"{'NRMSE':>9} {'dt peak [s]':>11}",
