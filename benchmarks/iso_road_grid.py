@@ -2,6 +2,7 @@
 
     python benchmarks/iso_road_grid.py            # 26 map cells + 25 fresh ones, 10 s each, ~10 minutes
     python benchmarks/iso_road_grid.py --quick    # 6 cells, about a minute
+    python benchmarks/iso_road_grid.py --defaults # every cell at its default only, ~2 minutes
 
 An iso_road is its seed's road on a 2 cm grid; its heightfield samples that polyline every
 ``spacing`` (10 cm by default). For each cell (the ISO cells of defaults_map.py's map, seed 17,
@@ -68,13 +69,36 @@ def reference_gap(cell: dict) -> float:
     return worst
 
 
+def defaults_only(cells_: list[dict]) -> int:
+    """Each cell at its default (the rule's step, the verdict's flight rule): right where its worst
+    displacement NRMSE is within dm.TARGET and no flight is missed, spurious or late."""
+    worst, wrong, engine_s = 0.0, [], 0.0
+    for cell in cells_:
+        sc = scenario(cell)
+        r = qc.run(cell["vehicle"], sc, params=dict(dm.STOPS) if cell["stops"] else None, cache=False)
+        nrmse = max(r.comparison.channels[name].nrmse for name in dm.DISPLACEMENTS)
+        right = nrmse <= dm.TARGET and r.comparison.flights.agree
+        worst, engine_s = max(worst, nrmse), engine_s + r.engine.wall_time_s
+        wrong += [] if right else [dm.label(cell)]
+        print(f"[{cell['split']}] {dm.label(cell):48s} default {sc.timestep * 1e6:.0f} us {100 * nrmse:.3f}% "
+              f"{r.comparison.flights.graded_flights} flight(s) {r.verdict} {'right' if right else 'WRONG'}", flush=True)
+    print(f"the defaults on {len(cells_)} cells: worst {100 * worst:.3f}% (<= 1%: {'yes' if worst <= dm.TARGET else 'NO'}), "
+          f"{len(wrong)} not right{': ' + '; '.join(wrong) if wrong else ''}; MuJoCo {engine_s:.2f} s over the cells")
+    bench_engine.iso_road_cost(repeats=3)
+    return 0 if not wrong and worst <= dm.TARGET else 1
+
+
 def main(argv=None) -> int:
     global DURATION_S
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="6 cells")
     ap.add_argument("--duration", type=float, default=DURATION_S, help="each run's [s] (default 10)")
+    ap.add_argument("--defaults", action="store_true",
+                    help="only the default setting on every cell, and the ISO road's cost against the pothole's")
     args = ap.parse_args(argv)
     DURATION_S = args.duration
+    if args.defaults:
+        return defaults_only(cells(args.quick))
     folder = Path("out/iso_road_grid")
     folder.mkdir(parents=True, exist_ok=True)
     rows = []

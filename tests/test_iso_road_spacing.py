@@ -7,7 +7,7 @@ import pytest
 from linear_ref import EV, simulate_contact
 from qc_mujoco.cli import main
 from qc_mujoco.errors import QcError
-from qc_mujoco.scenario import scenarios
+from qc_mujoco.scenario import defaults, scenarios
 
 DT = 2e-4  # [s] the references' grid: 4-10 samples per wheel-hop period and below each road sample's transit
 
@@ -39,10 +39,14 @@ def test_the_10_cm_road_is_the_2_cm_road_for_the_car(road_class, speed):
 
 
 def test_the_default_step_follows_the_grid():
-    # The rule (scenario.defaults, iso_road) grows with the road sample's transit time T^0.5, capped
-    # at 0.1 ms (flight times on class D roads at 20-30 m/s missed their tolerance at 125-173 us).
-    steps = [scenarios.make("iso_road", spacing=s).timestep for s in (0.02, 0.05, 0.1, 0.17)]
-    assert steps == sorted(steps) and steps[0] < 1e-4 and max(steps) == 1e-4
+    # The rule (scenario.defaults, iso_road) grows with the road sample's transit time T^0.5; on a
+    # road rougher than class C it is capped at 0.1 ms (flight times on class D roads at 20-30 m/s
+    # missed their tolerance at 125-173 us), on class A-C (no flight to time) at SMOOTH_DT_MAX.
+    for road_class, cap in (("C", defaults.SMOOTH_DT_MAX), ("D", 1e-4)):
+        steps = [scenarios.make("iso_road", road_class=road_class, spacing=s).timestep for s in (0.02, 0.05, 0.1, 0.17)]
+        assert steps == sorted(steps) and max(steps) <= cap, (road_class, steps)
+        assert (steps[0] < steps[-1]) if road_class == "C" else steps[-1] == cap
+    assert 1.5e-4 < scenarios.make("iso_road").timestep < defaults.SMOOTH_DT_MAX  # class C at 20 m/s
     assert scenarios.make("iso_road").integrator == "Euler"
 
 

@@ -42,6 +42,9 @@ STEP_RULES = {
 # 1.7-2.1 ms late, 0.9-1.2 allowed, at 135-250 us; on time at 44-125 us): dt <= K (T / 10 ms)^0.5
 # (v / 10 m/s)^-0.5, K through the worst of 21 (benchmarks/bump_flights.py; checked on 24 fresh).
 LAUNCH_HEIGHT, LAUNCH_ACCEL = 0.03, 30.0  # m, m/s^2
+# The iso_road cap is for flights: on 51 cells only classes D and E (h 23-63 mm) flew more than once
+# and missed flight times at 177-250 us; A-C (h 3-16 mm) keep the NRMSE rule, within SMOOTH_DT_MAX.
+ISO_FLIGHT_HEIGHT, SMOOTH_DT_MAX = 0.02, 2.5e-4  # m, s
 FLIGHT_RULE = (26e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
 
 
@@ -65,6 +68,7 @@ def with_default_setting(scenario: Scenario) -> Scenario:
         x, z = np.asarray(scenario.profile.x), np.asarray(scenario.profile.z)
         dx = np.diff(x)
         h, t = float(np.std(z[x >= scenario.feature_start])), float(np.median(dx[dx > 0])) / v
+        hi = SMOOTH_DT_MAX if scenario.name == "iso_road" and h < ISO_FLIGHT_HEIGHT else hi
     dt = k * (max(h, 1e-6) / H_REF) ** a * (t / T_REF) ** b * (scenario.speed / V_REF) ** -c
     dt = float(f"{min(max(dt, lo), hi):.3g}")
     return dataclasses.replace(scenario, integrator=TERRAIN_INTEGRATOR, timestep=dt)
