@@ -3,7 +3,7 @@
 By ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to 31.25 us
 on 99 terrain cells (ICE, EV; potholes, bumps, ISO 8608 A-E, a road file), each rule fitted on half
 its family's cells, checked on the rest (the bump's on all 24, its flight cap below on 24 fresh). Worst
-NRMSE 0.62%, no flight wrong, 0.40x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
+NRMSE 0.68%, no flight wrong, 0.37x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
 the contact's, second order for every integrator; RK4 is no better there and 3.5x the cost.
 dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height the
 wheel follows [m], T the time to cross the feature (or a sampled road's spacing) [s], v the
