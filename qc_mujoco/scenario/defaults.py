@@ -42,10 +42,10 @@ STEP_RULES = {
 # 1.7-2.1 ms late, 0.9-1.2 allowed, at 135-250 us; on time at 44-125 us): dt <= K (T / 10 ms)^0.5
 # (v / 10 m/s)^-0.5, K through the worst of 21 (benchmarks/bump_flights.py; checked on 24 fresh).
 LAUNCH_HEIGHT, LAUNCH_ACCEL = 0.03, 30.0  # m, m/s^2
+FLIGHT_RULE = (26e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
 # The iso_road cap is for flights: on 51 cells only classes D and E (h 23-63 mm) flew more than once
 # and missed flight times at 177-250 us; A-C (h 3-16 mm) keep the NRMSE rule, within SMOOTH_DT_MAX.
 ISO_FLIGHT_HEIGHT, SMOOTH_DT_MAX = 0.02, 2.5e-4  # m, s
-FLIGHT_RULE = (26e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
 
 
 def with_default_setting(scenario: Scenario) -> Scenario:
