@@ -6,7 +6,7 @@ import pytest
 from linear_ref import EV, ICE
 from qc_mujoco.sim import engine, model
 from qc_mujoco.pipeline import runner
-from qc_mujoco.scenario import scenarios
+from qc_mujoco.scenario import defaults, scenarios
 from qc_mujoco.grading.compare import DISPLACEMENTS
 from qc_mujoco.errors import DivergenceError, QcError
 
@@ -175,7 +175,8 @@ def test_rough_highway_road_agrees_at_the_scenario_timestep():
     sc = scenarios.make("iso_road", road_class="C", speed=20.0, duration=2.0)
     r = runner.run("ev", sc)
     assert (r.integrator, r.timestep) == ("Euler", sc.timestep)  # the scenario's default: its 10 cm grid's rule
-    assert 62.5e-6 <= r.timestep <= 1e-4 and np.allclose(np.diff(sc.profile.x), 0.1)
+    # Class C flies too little for the flight cap (0.1 ms, rougher roads): the NRMSE rule's step.
+    assert 1e-4 < r.timestep <= defaults.SMOOTH_DT_MAX and np.allclose(np.diff(sc.profile.x), 0.1)
     c = r.comparison
     assert not c.contact.lift_off and c.verdict == "pass"
     # Measured 0.2-0.5% on class C at 20 m/s: the 2% terrain tolerance with room.
