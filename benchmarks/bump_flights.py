@@ -21,9 +21,15 @@ import argparse
 import json
 import math
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
 import qc_mujoco as qc
+
+sys.path.insert(0, str(Path(__file__).parent))
+import defaults_map as dm  # noqa: E402 - the map's one-run measurement and its rule of a right setting
 
 LADDER = (2.5e-4, 1.25e-4, 8.84e-5, 6.25e-5, 4.42e-5, 3.125e-5)  # s: half octaves below 125 us
 MAP_CELLS = [  # defaults_map.py's cells 52, 55, 91, 93, 94: (vehicle, speed, height, length)
@@ -52,13 +58,11 @@ def draw(seed: int, n: int) -> list[tuple]:
 
 
 def grade(vehicle, scenario, timestep=None) -> dict:
-    r = qc.run(vehicle, scenario, integrator=None if timestep is None else "Euler", timestep=timestep)
-    fa = r.comparison.flights
-    nrmse = max(c.nrmse for name, c in r.comparison.channels.items() if name.endswith("_disp"))
-    right = nrmse <= 0.01 and not (fa.late_events or fa.missed_flights or fa.spurious_flights)
-    return dict(timestep=r.timestep, nrmse=nrmse, right=right, flights=fa.graded_flights,
-                late=[(what, err, bound) for what, _, err, bound in fa.late_events],
-                cost=r.engine.wall_time_s / scenario.duration)
+    """defaults_map's row of one run (the default, or Euler at ``timestep``), with right: its rule."""
+    row = dm.measure(vehicle, scenario, None, None if timestep is None else "Euler", timestep)
+    if row["status"] != "ok":
+        raise SystemExit(f"{vehicle} {scenario.options}: {row['why']}")
+    return dict(row, right=dm.passes(row))
 
 
 def main() -> int:

@@ -279,7 +279,8 @@ def measure(vehicle, scenario, params, integrator=None, timestep=None) -> dict:
             "missed": missed, "flights": nref, "verdict": r.verdict,
             "engine_s": float(r.engine.wall_time_s), "duration": float(r.scenario.duration),
             "cost": float(r.engine.wall_time_s) / float(r.scenario.duration), "wall_s": wall,
-            "stop_contacts": len(getattr(r.reference, "stop_contacts", ()) or ())}
+            "stop_contacts": len(getattr(r.reference, "stop_contacts", ()) or ()),
+            "late": [] if f is None else [[what, err, bound] for what, _, err, bound in f.late_events]}
 
 
 def passes(row: dict) -> bool:

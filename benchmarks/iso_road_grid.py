@@ -74,14 +74,15 @@ def defaults_only(cells_: list[dict]) -> int:
     displacement NRMSE is within dm.TARGET and no flight is missed, spurious or late."""
     worst, wrong, engine_s = 0.0, [], 0.0
     for cell in cells_:
-        sc = scenario(cell)
-        r = qc.run(cell["vehicle"], sc, params=dict(dm.STOPS) if cell["stops"] else None, cache=False)
-        nrmse = max(r.comparison.channels[name].nrmse for name in dm.DISPLACEMENTS)
-        right = nrmse <= dm.TARGET and r.comparison.flights.agree
-        worst, engine_s = max(worst, nrmse), engine_s + r.engine.wall_time_s
+        row = dm.measure(cell["vehicle"], scenario(cell), dict(dm.STOPS) if cell["stops"] else None)
+        right = dm.passes(row)
+        if row["status"] == "ok":
+            worst, engine_s = max(worst, row["nrmse"]), engine_s + row["engine_s"]
         wrong += [] if right else [dm.label(cell)]
-        print(f"[{cell['split']}] {dm.label(cell):48s} default {sc.timestep * 1e6:.0f} us {100 * nrmse:.3f}% "
-              f"{r.comparison.flights.graded_flights} flight(s) {r.verdict} {'right' if right else 'WRONG'}", flush=True)
+        print(f"[{cell['split']}] {dm.label(cell):48s} " + (
+            f"default {row['timestep'] * 1e6:.0f} us {100 * row['nrmse']:.3f}% {row['flights']} flight(s), "
+            f"{row['missed']} wrong, {row['verdict']}" if row["status"] == "ok" else row["why"])
+            + f" {'right' if right else 'WRONG'}", flush=True)
     print(f"the defaults on {len(cells_)} cells: worst {100 * worst:.3f}% (<= 1%: {'yes' if worst <= dm.TARGET else 'NO'}), "
           f"{len(wrong)} not right{': ' + '; '.join(wrong) if wrong else ''}; MuJoCo {engine_s:.2f} s over the cells")
     bench_engine.iso_road_cost(repeats=3)
