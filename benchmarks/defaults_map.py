@@ -56,7 +56,7 @@ ROAD_DURATION_S = 3.0
 STOPS = {"bump_clearance": 0.03, "rebound_clearance": 0.03, "k_stop": 2.0e5}  # m, m, N/m
 ISSUE_CELL = dict(family="pothole", vehicle="ev", speed=6.83, depth=0.063, length=0.079, ramp=0.0)
 # The previous defaults, for the side by side: RK4 at 0.25 ms on features, 0.2 ms on roads.
-TODAY = "RK4 at the previous defaults (pothole/bump 0.25 ms, iso_road/road 0.2 ms)"
+TODAY = "RK4 at the previous defaults (pothole/bump 0.25 ms, iso_road/road 0.2 ms; bump on a heightfield)"
 PREVIOUS_STEP = {"pothole": 2.5e-4, "bump": 2.5e-4, "iso_road": 2e-4, "road": 2e-4}
 ISO_GRID = 0.02  # m: the grid an iso_road is defined on, and its heightfield's before the 10 cm default
 ISO_SPACING = qc.make_scenario("iso_road").options["spacing"]  # m: its heightfield's default grid
@@ -64,7 +64,11 @@ ISO_SPACING = qc.make_scenario("iso_road").options["spacing"]  # m: its heightfi
 
 def previous(vehicle, scenario, params) -> dict:
     """One run at the previous default setting of ``scenario``'s family (an ISO road on its
-    previous 2 cm grid)."""
+    previous 2 cm grid, a bump on its previous heightfield)."""
+    if scenario.name == "bump":
+        o = scenario.options
+        scenario = qc.make_scenario("bump", speed=o["speed"], height=o["height"], length=o["length"],
+                                    representation="heightfield")
     if scenario.name == "iso_road":
         o = scenario.options
         scenario = qc.make_scenario("iso_road", speed=o["speed"], road_class=o["road_class"], seed=o["seed"],

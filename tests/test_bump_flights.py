@@ -1,7 +1,8 @@
 """A bump that throws the tyre off the road gets its default step from flight times (issue 17):
-at the NRMSE rule's 250 us the EV's landing after a 67 mm x 0.32 m bump at 7 m/s came 2.13 ms late
-(allowed 1.16 ms), while every step from 125 us down lands on time; the default must give the
-verdict a finer run gives (benchmarks/bump_flights.py measured the cap)."""
+at the NRMSE rule's 250 us the EV's landing after a 67 mm x 0.32 m bump at 7 m/s (on its default
+boxes) comes 2.63 ms late (allowed 1.16 ms), at 125 us 0.76 ms (0.66), while its default 51 us and
+31.25 us land on time; the default must give the verdict a finer run gives
+(benchmarks/bump_flights.py measured the cap)."""
 
 import math
 
@@ -28,6 +29,9 @@ def test_a_launching_bump_gets_the_flight_cap_and_a_low_one_does_not(monkeypatch
 
 def test_the_default_lands_on_time_as_a_finer_step_does():
     sc = qc.make_scenario("bump", **LAUNCHER)
+    assert sc.representation == "boxes"
+    uncapped = qc.run("ev", sc, integrator="Euler", timestep=2.5e-4)  # the NRMSE rule's step: lands late
+    assert [what for what, *_ in uncapped.comparison.flights.late_events] == ["landing"]
     default = qc.run("ev", sc)
     finer = qc.run("ev", sc, integrator="Euler", timestep=3.125e-5)
     for r in (default, finer):

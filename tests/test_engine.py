@@ -120,8 +120,8 @@ def test_contact_force_at_rest_is_the_weight(pothole_default):
 
 
 def test_bump_on_heightfield_equals_bump_on_boxes():
-    a = runner.run("ice", scenarios.make("bump", speed=2.0))  # heightfield by default
-    b = runner.run("ice", scenarios.make("bump", speed=2.0, representation="boxes"))
+    a = runner.run("ice", scenarios.make("bump", speed=2.0, representation="heightfield"))
+    b = runner.run("ice", scenarios.make("bump", speed=2.0))  # boxes by default
     for name in DISPLACEMENTS:
         # Same polyline, two geometries: they differ only by contact-solver details (multi-
         # contact on heightfield prisms), well below the 2% tolerance of the comparison.

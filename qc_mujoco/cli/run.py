@@ -79,7 +79,7 @@ def register(add_parser) -> None:
     p.add_argument("--road-offset", type=float, metavar="M",
                    help="road, OpenCRG only: long section this far left of the reference line [default 0]")
     p.add_argument("--terrain", dest="representation", metavar="KIND",
-                   help="terrain geometry: boxes or heightfield [pothole: boxes; bump, iso_road: heightfield; "
+                   help="terrain geometry: boxes or heightfield [pothole, bump: boxes; iso_road: heightfield; "
                         "road: heightfield on a uniform grid, else boxes]")
     p.add_argument("--integrator", metavar="NAME",
                    help=f"one of: {', '.join(model.INTEGRATORS)} [default: terrain Euler, kinematic and force RK4]")

@@ -3,8 +3,9 @@
 By ``benchmarks/defaults_map.py`` (mujoco 4.1.0): Euler, implicitfast and RK4 at 2 ms to 31.25 us
 on 99 terrain cells (ICE, EV; potholes, bumps, ISO 8608 A-E, a road file), each rule fitted on half
 its family's cells, checked on the rest (the bump's on all 24, its flight cap below on 24 fresh). Worst
-NRMSE 0.68%, no flight wrong, 0.37x the cost of RK4 at 0.25 ms / 0.2 ms. Euler: over a feature the error is
-the contact's, second order for every integrator; RK4 is no better there and 3.5x the cost.
+NRMSE 0.68%, no flight wrong, 0.17x the cost of RK4 at 0.25 ms / 0.2 ms (bumps then on a heightfield, now
+on boxes: the same polyline at 0.21x the cost, benchmarks/bump_terrain.py). Euler: over a feature the
+error is the contact's, second order for every integrator; RK4 is no better there and 3.5x the cost.
 dt = K (h / 1 cm)^A (T / 10 ms)^B (v / 10 m/s)^-C, clamped to [DT_MIN, DT_MAX]: h the height the
 wheel follows [m], T the time to cross the feature (or a sampled road's spacing) [s], v the
 speed. Kinematic and force scenarios keep RK4 at their own step (RK4's fourth order pays there).
@@ -40,9 +41,12 @@ STEP_RULES = {
 # A bump above the tyres' static deflection (20-24 mm; the lowest of 35 that flew: 33 mm) whose crest
 # asks 2 pi^2 h v^2 / L^2 >= LAUNCH_ACCEL of the wheel can throw it: flight times set its step (landings
 # 1.7-2.1 ms late, 0.9-1.2 allowed, at 135-250 us; on time at 44-125 us): dt <= K (T / 10 ms)^0.5
-# (v / 10 m/s)^-0.5, K through the worst of 21 (benchmarks/bump_flights.py; checked on 24 fresh).
+# (v / 10 m/s)^-0.5 (benchmarks/bump_flights.py). K = 26 us ran through the worst of 21 on the heightfield;
+# on boxes a landing at 68 us came 0.50 ms late against 0.45 (seed 8), K = 20 us none of 50 (seeds 7, 8).
+# Near the tolerance (4 steps + 0.1 mm over the gap rate) a landing's verdict flips with the step's phase
+# (that cell: late at 35, 50, 56 us, on time at 31, 40, 44, 52 us), so no K is right on every fresh cell.
 LAUNCH_HEIGHT, LAUNCH_ACCEL = 0.03, 30.0  # m, m/s^2
-FLIGHT_RULE = (26e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
+FLIGHT_RULE = (20e-6, 0.5, 0.5, 31.25e-6)  # K [s], B, C, DT_MIN [s]
 # The iso_road cap is for flights: on 51 cells only classes D and E (h 23-63 mm) flew more than once
 # and missed flight times at 177-250 us; A-C (h 3-16 mm) keep the NRMSE rule, within SMOOTH_DT_MAX.
 ISO_FLIGHT_HEIGHT, SMOOTH_DT_MAX = 0.02, 2.5e-4  # m, s

@@ -134,7 +134,7 @@ def _bump(*, speed, height, length, representation, duration, tolerance) -> Scen
     v = number("speed", 0.5 if speed is None else speed, "m/s", lo=0, hi=60)
     h = number("height", 0.08 if height is None else height, "m", lo=0, hi=0.5, floor=SIGNAL_FLOOR_M)
     length_ = number("length", 3.7 if length is None else length, "m", lo=0, hi=50)
-    rep = representation or "heightfield"
+    rep = representation or "boxes"  # the same polyline as a heightfield at 0.21x its cost (bump_terrain.py)
     return _feature("bump", v, length_, {"speed": v, "height": h, "length": length_}, rep, duration, tolerance,
                     functools.partial(terrain.bump, height=h, length=length_, uniform=(rep == "heightfield")))
 
