@@ -76,6 +76,22 @@ def test_bad_pothole_raises(kwargs, match):
         terrain.pothole(**kwargs)
 
 
+def test_a_long_bump_keeps_at_most_400_segments_within_its_chord_bound():
+    h, length = 0.08, 50.0
+    b = terrain.bump(height=h, length=length, x_min=-3, x_max=53)
+    inside = (b.x > 0) & (b.x < length)
+    assert inside.sum() + 1 == terrain.BUMP_SEGMENTS_MAX  # 400 segments, not 5000 of 1 cm
+    # The polyline against the cosine, densely: within the chord's closed form h pi^2 / (4 n^2)
+    # (the sag of a chord under curvature h/2 (2 pi / L)^2), here 1.5e-5 h = 1.2 um.
+    x = np.linspace(0.0, length, 200_001)
+    exact = 0.5 * h * (1 - np.cos(2 * np.pi * x / length))
+    sag = np.max(np.abs(np.interp(x, b.x, b.z) - exact))
+    bound = h * np.pi ** 2 / (4 * terrain.BUMP_SEGMENTS_MAX ** 2)
+    assert 0.9 * bound < sag <= bound * (1 + 1e-6)
+    short = terrain.bump(height=h, length=3.7, x_min=-3, x_max=7)  # 1 cm segments below the cap
+    assert np.allclose(np.diff(short.x[1:-1]), 0.01, rtol=0.01)
+
+
 def test_bad_bump_and_radius_raise():
     with pytest.raises(QcError, match="segment must be a finite number > 0 m"):
         terrain.bump(segment=0.0)

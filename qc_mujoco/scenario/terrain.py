@@ -67,16 +67,23 @@ def pothole(*, start: float = 0.0, depth: float = 0.1, length: float = 0.6, ramp
     return Profile(np.array(x), np.array(z), name=f"pothole depth {depth:g} m, length {length:g} m, ramp {ramp:g} m")
 
 
+# At most this many segments over a bump: the chord of a cosine hump departs from it by at most
+# h pi^2 / (4 n^2), 1.5e-5 of its height, while MuJoCo's boxes cost a step in proportion to their
+# number (a 50 m bump at 10 m/s: 110 us a step on 5000 boxes of 1 cm, 11 us on 400 of 12.5 cm).
+BUMP_SEGMENTS_MAX = 400
+
+
 def bump(*, start: float = 0.0, height: float = 0.08, length: float = 3.7, segment: float = 0.01,
          x_min: float = -10.0, x_max: float = 10.0, uniform: bool = False) -> Profile:
-    """A hump z = h/2 (1 - cos(2 pi (x - start) / length)); ``uniform``: one grid (a heightfield)."""
+    """A hump z = h/2 (1 - cos(2 pi (x - start) / length)) on segments of ``segment`` [m] (at most
+    BUMP_SEGMENTS_MAX of them); ``uniform``: one grid (a heightfield)."""
     height = number("height", height, "m", lo=0)
     length = number("length", length, "m", lo=0)
     segment = number("segment", segment, "m", lo=0)
     end = start + length
     _check_inside("bump", start, end, x_min, x_max)
     name = f"cosine bump height {height:g} m, length {length:g} m"
-    n = max(int(np.ceil(length / segment)), 4)
+    n = min(max(int(np.ceil(length / segment)), 4), BUMP_SEGMENTS_MAX)
     if uniform:
         step = length / n
         x = start + step * np.arange(np.floor((x_min - start) / step), np.ceil((x_max - start) / step) + 1)
