@@ -28,6 +28,7 @@ __all__ = ["Flight", "StopContact", "ContactResponse", "simulate_contact"]
 _FIRST_CHUNK = 256  # steps propagated at once after a switch (most flights are shorter), then x4
 _SLAB = 4096  # steps whose switching functions are evaluated at once (small temporaries)
 _AT_SAMPLE = np.arange(NU) != ROAD_VEL  # the inputs a step's end shares with the next sample
+_ROW = np.dtype((np.void, 8 * CONST))  # a sample's inputs as one item (_copy_rows)
 _MAX_EVENTS_PER_STEP = 32  # more means chattering on a grazing contact (an internal error)
 
 
@@ -98,7 +99,7 @@ class _Episodes:
         """Maxima over whole steps in md: states xs ((K+1) x 6), inputs zin ((K+1) x 12) (_ends)."""
         for name in _tracked(md):
             row = self.rows[name]
-            a, b = _ends(np.stack([row, row @ md.m]), xs, zin)
+            a, b = _ends(_row_parts(np.stack([row, row @ md.m])), xs, zin)
             peak = max(a[0].max(), b[0].max())
             for i in np.flatnonzero((a[1] > 0) & (b[1] < 0)):  # an interior maximum
                 z = np.concatenate([xs[i], zin[i]])
@@ -136,8 +137,10 @@ class _Phase:
         self.particular = np.asarray(x, dtype=float)[None]  # P at samples start, start + 1, ...
         self.powers = _powers(md.phi.T, math.isqrt(len(zin)) + 2)  # (phi^T)^j for the free response
 
-    def states(self, k: int, x: np.ndarray, steps: int) -> np.ndarray:
-        """States ((steps + 1) x 6) at samples k .. k + steps from x at k (read only)."""
+    def states(self, k: int, x: np.ndarray, steps: int, out: np.ndarray):
+        """States ((steps + 1) x 6) at samples k .. k + steps from x at k (read only), and
+        whether they were written to out (rows k ..; >= steps + isqrt(steps + 1) of them):
+        the free response goes there, not to a temporary copied afterwards."""
         have = self.start + len(self.particular) - 1
         if k + steps > have:  # extend P to k + steps at least, doubling its length within the horizon
             last = min(len(self.zin) - 1, max(k + steps, self.start + 2 * len(self.particular)))
@@ -147,33 +150,50 @@ class _Phase:
         part = self.particular[off:off + steps + 1]
         d = x - part[0]
         if not d.any():
-            return part
+            return part, False
         block = math.isqrt(steps + 1)  # d^T (phi^T)^(b L + i) from powers of phi^L and phi^1 .. phi^L
         starts = d @ _powers(self.powers[block], -(-(steps + 1) // block))  # (nblocks x 6)
-        free = (starts @ self.powers[:block].transpose(1, 0, 2).reshape(NX, block * NX)).reshape(-1, NX)
-        return np.add(part, free[:steps + 1], out=free[:steps + 1])
+        free = out[:len(starts) * block]
+        np.matmul(starts, self.powers[:block].transpose(1, 0, 2).reshape(NX, block * NX),
+                  out=free.reshape(len(starts), block * NX))
+        return np.add(part, free[:steps + 1], out=free[:steps + 1]), True
 
 
-def _ends(rows: np.ndarray, xs: np.ndarray, zin: np.ndarray):
-    """rows (r x 18) applied to z at the start and the end of each step, (r x K) each, from xs
-    ((K+1) x 6) and zin ((K+1) x 12; road_vel at a step's end is still the step's slope)."""
-    at_sample = rows[:, :NX] @ xs.T + (rows[:, NX:NX + NU] * _AT_SAMPLE) @ zin[:, :NU].T
-    on_step = rows[:, NX + NU:] @ zin[:-1, NU:].T + rows[:, NX + ROAD_VEL, None] * zin[:-1, ROAD_VEL]
+def _row_parts(rows: np.ndarray):
+    """rows (r x 18) split as _ends uses them (once per search, not per slab)."""
+    return rows[:, :NX], rows[:, NX:NX + NU] * _AT_SAMPLE, rows[:, NX + NU:], rows[:, NX + ROAD_VEL, None]
+
+
+def _ends(parts, xs: np.ndarray, zin: np.ndarray):
+    """rows (r x 18, as _row_parts) applied to z at the start and the end of each step, (r x K)
+    each, from xs ((K+1) x 6) and zin ((K+1) x 12; road_vel at a step's end is still the step's slope)."""
+    on_x, on_u, on_rate, on_slope = parts
+    at_sample = on_x @ xs.T + on_u @ zin[:, :NU].T
+    on_step = on_rate @ zin[:-1, NU:].T + on_slope * zin[:-1, ROAD_VEL]
     return at_sample[:, :-1] + on_step, at_sample[:, 1:] + on_step
 
 
 def _candidates(md: Mode, xs: np.ndarray, zin: np.ndarray, dt: float):
     """Steps where an event of md may happen (states xs ((K+1) x 6), zin ((K+1) x 12)), in order,
     found slab by slab as asked for: every row of the event < 0 at an end or possibly at an interior
-    minimum, bounded by the end tangents extended over twice the step (margin for varying curvature)."""
+    minimum, bounded by the end tangents extended over twice the step (margin for varying curvature).
+    The tangent test runs only where g' turns from < 0 to > 0 (a few steps in a period) and a
+    one-row event (most) stays 1-D: a 4096-step slab costs ~30 us of calls plus ~25 ns a step."""
+    events = [_row_parts(ev.slopes.reshape(-1, switching.NZ)) for ev in md.events]  # g, g' of each row
     for first in range(0, len(zin) - 1, _SLAB):
-        flags = np.zeros(min(_SLAB, len(zin) - 1 - first), dtype=bool)
-        for ev in md.events:
-            rows = ev.slopes.reshape(-1, switching.NZ)  # g, g' of each row
-            ga, gb = _ends(rows, xs[first:first + _SLAB + 1], zin[first:first + _SLAB + 1])
-            g_a, d_a, g_b, d_b = ga[0::2], ga[1::2], gb[0::2], gb[1::2]
-            dip = (d_a < 0) & (d_b > 0) & ((g_a + 2 * d_a * dt < 0) | (g_b - 2 * d_b * dt < 0))
-            flags |= ((g_a < 0) | (g_b < 0) | dip).all(axis=0)
+        flags = None
+        for parts in events:
+            ga, gb = _ends(parts, xs[first:first + _SLAB + 1], zin[first:first + _SLAB + 1])
+            if len(ga) == 2:
+                g_a, d_a, g_b, d_b = ga[0], ga[1], gb[0], gb[1]
+            else:
+                g_a, d_a, g_b, d_b = ga[0::2], ga[1::2], gb[0::2], gb[1::2]
+            below = (g_a < 0) | (g_b < 0)
+            turn = np.nonzero((d_a < 0) & (d_b > 0))
+            below[turn] |= (g_a[turn] + 2 * d_a[turn] * dt < 0) | (g_b[turn] - 2 * d_b[turn] * dt < 0)
+            if below.ndim > 1:
+                below = below.all(axis=0)
+            flags = below if flags is None else flags | below
         yield from first + np.flatnonzero(flags)
 
 
@@ -189,11 +209,15 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
     x0 = _check_state("initial_state", initial_state)
     n = t.size
     zin = np.empty((n, 2 * NU))  # z's inputs at each sample: u (inputs, 1) and u' of the step from it
-    zin[:, :CONST], zin[:, CONST] = inputs, 1.0
-    np.divide(np.diff(inputs, axis=0), dt, out=zin[:-1, NU:NU + CONST])
+    _copy_rows(zin[:, :CONST], inputs)
+    rate = np.diff(inputs, axis=0)
+    rate /= dt
+    _copy_rows(zin[:-1, NU:NU + CONST], rate)
+    zin[:, CONST] = 1.0
     zin[:, NU + ROAD_VEL] = zin[:, NU + CONST] = zin[-1, NU:] = 0.0  # road_vel: the step's slope throughout
 
-    states = np.empty((n, NX))
+    padded = np.empty((n + math.isqrt(n) + 1, NX))  # room for _Phase.states' last block
+    states = padded[:n]
     states[0] = x0
     z0 = np.concatenate([x0, zin[0]])
     md = _initial_mode(p, dt, z0)
@@ -206,7 +230,8 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
         end = min(n - 1, k + chunk)
         if (md.contact, md.stop) not in phases:
             phases[md.contact, md.stop] = _Phase(md, zin, k, x)
-        xs, zs = phases[md.contact, md.stop].states(k, x, end - k), zin[k:end + 1]
+        xs, in_place = phases[md.contact, md.stop].states(k, x, end - k, padded[k:])
+        zs = zin[k:end + 1]
         hit = None
         for i in _candidates(md, xs, zs, dt):
             z = np.concatenate([xs[i], zs[i]])
@@ -215,11 +240,14 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
                 hit = (int(i), z, found)
                 break
         whole = end - k if hit is None else hit[0]  # steps entirely in md
-        states[k + 1:k + whole + 1] = xs[1:whole + 1]
         if whole:
             episodes.samples(md, xs[:whole + 1], zs[:whole + 1])
+        if in_place:  # rows past k + whole are rewritten by the next phases
+            states[k] = x  # x itself, not x - P[k] + P[k]
+        else:
+            states[k + 1:k + whole + 1] = xs[1:whole + 1]
         if hit is None:
-            k, x, chunk = end, xs[-1], 4 * chunk
+            k, x, chunk = end, xs[-1].copy(), 4 * chunk
             continue
         i, z, (s, event) = hit
         j = k + i
@@ -239,6 +267,12 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
             outputs[a:min(a + _SLAB, last)] += zin[a:min(a + _SLAB, last), :NU] @ m.d.T
     return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
                            flights=flights, stop_contacts=stops)
+
+
+def _copy_rows(dst: np.ndarray, src: np.ndarray):
+    """dst[...] = src, (K x 5) floats with contiguous rows, each row copied as one 40-byte item:
+    numpy copies a strided (K x 5) block with an inner loop of 5 (~2x slower; half zin's build)."""
+    dst.view(_ROW)[:, 0] = src.view(_ROW)[:, 0]
 
 
 def _step_with_events(p, dt, episodes, labels, md, z, s, event, t_step, j):

@@ -6,6 +6,7 @@ leading dimensions of A, B, phi, gamma and x0 are batch dimensions); and step-re
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -173,7 +174,21 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
 
 
 def _powers(a, count: int) -> np.ndarray:
-    """a^0 .. a^(count - 1) (count x ... x n x n) of a (... x n x n), doubling: p[f:2f-1] = p[1:f] a^(f-1)."""
+    """a^0 .. a^(count - 1) (count x ... x n x n, read only) of a (... x n x n), doubling:
+    p[f:2f-1] = p[1:f] a^(f-1). Cached by a's bytes and count (_POWERS_CACHED): the contact
+    reference asks for the same powers of the same modes call after call (~0.2 ms of 5 ms)."""
+    a = np.ascontiguousarray(a, dtype=float)
+    if count * a.size > _POWERS_CACHED[1]:
+        return _powers_of(a, count)
+    return _cached_powers(a.tobytes(), a.shape, count)
+
+
+_POWERS_CACHED = (64, 20_000)  # at most 64 entries of at most 20,000 numbers (160 kB): <= 10 MB
+_cached_powers = functools.lru_cache(maxsize=_POWERS_CACHED[0])(
+    lambda data, shape, count: _powers_of(np.frombuffer(data).reshape(shape), count))
+
+
+def _powers_of(a: np.ndarray, count: int) -> np.ndarray:
     out = np.empty((count,) + a.shape)
     out[0], out[1:2] = np.eye(a.shape[-1]), a
     done = 2
@@ -181,16 +196,15 @@ def _powers(a, count: int) -> np.ndarray:
         take = min(done - 1, count - done)
         np.matmul(out[1:take + 1], out[done - 1], out=out[done:done + take])
         done += take
+    out.flags.writeable = False
     return out
 
 
 @one_blas_thread
 def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
     """x (... x (K+1) x n): x[0] = x0 (... x n), x[k+1] = phi x[k] + gamma u[k]; phi (... x n x n),
-    gamma (... x n x m), u (K x m) shared or (... x K x m); a batch member by member.
-    Blocks of L ~ K^(1/3) steps: all blocks' zero-state responses at once, their starts by the
-    same recurrence with phi^L, then each filled in with phi^1 .. phi^L: ~3 K^(1/3) vectorised
-    operations instead of K, equal to the plain loop to rounding (stable phi: bounded powers)."""
+    gamma (... x n x m), u (K x m) shared or (... x K x m); a batch member by member, each
+    by the blocked recurrence (_blocked)."""
     phi, gamma = np.asarray(phi, dtype=float), np.asarray(gamma, dtype=float)
     u, x0 = np.asarray(u, dtype=float), np.asarray(x0, dtype=float)
     n, m = gamma.shape[-2:]
@@ -205,32 +219,52 @@ def forced_recurrence(phi, gamma, u, x0) -> np.ndarray:
         for i in np.ndindex(batch):
             x[i] = forced_recurrence(phi_t[i].T, gamma_t[i].T, u[i], x0[i])
         return x
+    return _blocked(phi_t, gamma_t, u, x0)
+
+
+def _blocked(phi_t, gamma_t, u, x0) -> np.ndarray:
+    """forced_recurrence in row form, x[k+1] = x[k] phi_t + u[k] gamma_t, from contiguous
+    phi_t (n x n), gamma_t (m x n) or None (u (K x n) is the forcing itself), x0 (n,).
+    Blocks of L ~ K^(1/3) steps: all blocks' zero-state responses at once, their starts by the
+    same recurrence with phi^L (forced by each block's end: gamma None), then each filled in with
+    phi^1 .. phi^L: ~3 K^(1/3) vectorised operations instead of K, equal to the plain loop to
+    rounding (stable phi: bounded powers). No checks, no BLAS limit at the inner levels."""
+    nsteps, n = u.shape[0], phi_t.shape[0]
     if nsteps <= _DIRECT_STEPS:
         x = np.empty((nsteps + 1, n))
         x[0] = x0
         for k in range(nsteps):
-            x[k + 1] = x[k] @ phi_t + u[k] @ gamma_t
+            x[k + 1] = x[k] @ phi_t + (u[k] if gamma_t is None else u[k] @ gamma_t)
         return x
     block = max(2, round(nsteps ** (1 / 3)))  # 18,000 steps: 1.1 ms; sqrt(K), strided: 3.0 ms (loaded)
     nblocks, full = -(-nsteps // block), nsteps // block
     # The forcing of step i of every block at steps[i], contiguous (L x nblocks x n): all blocks'
     # zero-state responses, x[b L + i + 1] from 0 at x[b L], step by step.
-    steps = np.zeros((block, nblocks, n))
-    np.matmul(u[:full * block].reshape(full, block, m).swapaxes(0, 1), gamma_t, out=steps[:, :full])
-    np.matmul(u[full * block:], gamma_t, out=steps[:nsteps - full * block, -1])
+    steps = np.empty((block, nblocks, n))
+    rest = nsteps - full * block  # steps in the last, incomplete block (zero forcing after them)
+    if gamma_t is None:
+        steps[:, :full] = u[:full * block].reshape(full, block, n).swapaxes(0, 1)
+        steps[:rest, -1] = u[full * block:]
+    else:
+        np.matmul(u[:full * block].reshape(full, block, -1).swapaxes(0, 1), gamma_t, out=steps[:, :full])
+        np.matmul(u[full * block:], gamma_t, out=steps[:rest, -1])
+    steps[rest:, full:] = 0.0
     for i in range(1, block):
         steps[i] += steps[i - 1] @ phi_t
     # Block start states x[b L]: the same recurrence with phi^L, driven by each block's end.
     pow_t = _powers(phi_t, block + 1)  # (phi^T)^j, j = 0 .. L
-    starts = forced_recurrence(pow_t[block].T, np.eye(n), steps[-1], x0)
+    starts = _blocked(pow_t[block], None, steps[-1], x0)[:nblocks]  # x[b L], b < nblocks
     # Add the free response from each block's start, all steps in one product with the powers
-    # side by side (n x L n): x[b L + i + 1] = zero-state + starts[b] phi^(i+1).
+    # side by side (n x L n): x[b L + i + 1] = zero-state + starts[b] phi^(i+1). The zero-state
+    # part is copied in first, a state (n floats) as one item: adding the strided steps runs an
+    # inner loop of n, ~2x slower. One product: BLAS may take another path for a 1-row slab.
     x = np.empty((nblocks * block + 1, n))
     x[0] = x0
     blocks = x[1:].reshape(nblocks, block, n)  # blocks[b, i] is x[b L + i + 1]
-    side_by_side = pow_t[1:].transpose(1, 0, 2).reshape(n, block * n)
-    np.matmul(starts[:nblocks], side_by_side, out=blocks.reshape(nblocks, block * n))
-    blocks += steps.swapaxes(0, 1)
+    row = np.dtype((np.void, n * x.itemsize))
+    blocks.view(row)[..., 0] = steps.swapaxes(0, 1).view(row)[..., 0]
+    flat = blocks.reshape(nblocks, block * n)
+    flat += starts @ pow_t[1:].transpose(1, 0, 2).reshape(n, block * n)
     return x[:nsteps + 1]
 
 
