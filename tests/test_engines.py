@@ -101,6 +101,46 @@ def test_adapted_model_keeps_the_sensor_layout():
         assert {joint for joint, _ in dofs} == {model.joint(f"{mass}_z").id, model.joint("carriage_x").id}
 
 
+def test_the_line_search_loop_runs_the_same_iterates_and_is_put_back(mjx):
+    # The adapter traces MJX's line search with a lax.while_loop in place of its scan of conds
+    # (solver._while_loop_scan): the same body applied while the test holds, at most max_iter
+    # times, so the same value whether the test stops it first or the bound does.
+    import jax
+    from mujoco.mjx._src import solver
+
+    original = solver._while_loop_scan
+    cases = [(lambda v: v < 10.0, lambda v: v + 3.0, 0.0, 50), (lambda v: v < 10.0, lambda v: v + 3.0, 0.0, 2),
+             (lambda v: v > 1e-6, lambda v: 0.5 * v, 1.0, 50), (lambda v: v < 0.0, lambda v: v + 1.0, 5.0, 50)]
+    scanned = [float(jax.jit(lambda x, c=c, b=b, n=n: original(c, b, x, n))(x0)) for c, b, x0, n in cases]
+    with mjx_engine._linesearch_while_loop():
+        assert solver._while_loop_scan is not original
+        looped = [float(jax.jit(lambda x, c=c, b=b, n=n: solver._while_loop_scan(c, b, x, n))(x0))
+                  for c, b, x0, n in cases]
+    assert solver._while_loop_scan is original
+    assert looped == scanned == [12.0, 6.0, 0.5 ** 20, 5.0]
+
+
+def test_adapt_integrates_euler_explicitly_only_where_c_does():
+    # MJX's euler always refactors M + h diag(dof_damping) and solves for qacc again; C's mj_Euler
+    # uses the solver's qacc as it is where no dof is damped (no damping polynomial, no joint
+    # actuator either). The adapter sets mjDSBL_EULERDAMP there: with it C's own results do not
+    # change to the bit (the same path), and MJX skips a Cholesky and two solves a step.
+    run = runner.prepare("ev", scenarios.make("pothole", **POTHOLE))
+    model, off = run.built.model, mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+    assert run.built.integrator == "Euler"
+    assert mjx_engine.adapt(model)[0].opt.disableflags & off and not model.opt.disableflags & off
+    flagged = copy.deepcopy(model)
+    flagged.opt.disableflags |= off
+    c, c_flagged = engine.run_batch([run, engine.EngineRun(dataclasses.replace(run.built, model=flagged),
+                                                           run.inputs, x0=run.x0, speed=run.speed)], nthread=1)
+    assert _worst(c, c_flagged, list(c.channels)) == 0.0
+    damped, rk4 = copy.deepcopy(model), copy.deepcopy(model)
+    damped.dof_damping[0] = 1.0  # C integrates this damping implicitly: MJX must too
+    rk4.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4  # the flag is Euler's only
+    for other in (damped, rk4):
+        assert not mjx_engine.adapt(other)[0].opt.disableflags & off
+
+
 @pytest.fixture(scope="module")
 def default_rk4(mjx):
     """The default pothole in RK4 float64 (one compilation): the prepared run, C and MJX."""

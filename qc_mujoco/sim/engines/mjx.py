@@ -2,7 +2,8 @@
 MJX lacks a feature (:func:`adapt`; models/ENGINES.md). Each step is ``mjx.forward`` (sensors),
 then the integrator; one extra forward at t_N. float64 under ``jax.enable_x64`` (an mjx.forward
 before the lax.scan, else the carry's dtypes change). Runs of one compiled model, control layout
-and step count go through one jax.vmap, compiled once per process (15-70 s on 2 CPU cores).
+and step count go through one jax.vmap, compiled once per process (15-70 s on 2 CPU cores). MJX's
+line search is traced as a ``lax.while_loop`` (:func:`_linesearch_while_loop`): the same iterates.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import functools
 import importlib.metadata
 import io
 import os
+import threading
 import time
 from dataclasses import dataclass
 from typing import Sequence
@@ -52,7 +54,8 @@ def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple, tuple]:
     """A copy of ``model`` that MJX loads, the contact sensors computed here ((address, geom), ...)
     and the accelerometers ((address, ((joint, dof), ...)), ...). MJX refuses ``reduce="netforce"``:
     unreduced, its value is :func:`_net_force`. Where every joint slides, framelinacc is -gravity plus
-    the ancestors' qacc (C's exactly); with no sensor left, MJX's sensor stage (44% of a step) is off."""
+    the ancestors' qacc (C's exactly); with no sensor left, MJX's sensor stage (44% of a step) is off.
+    Euler: where C integrates explicitly (:func:`_c_euler_is_explicit`), so does MJX (mjDSBL_EULERDAMP)."""
     adapted = copy.deepcopy(model)
     replaced, accels, kept = [], [], 0
     slides = bool(np.all(model.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE))
@@ -73,7 +76,19 @@ def adapt(model: mujoco.MjModel) -> tuple[mujoco.MjModel, tuple, tuple]:
             kept += 1
     if not kept:
         adapted.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and _c_euler_is_explicit(model):
+        adapted.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     return adapted, tuple(replaced), tuple(accels) if not kept else ()
+
+
+def _c_euler_is_explicit(model: mujoco.MjModel) -> bool:
+    """Whether MuJoCo C's mj_Euler advances with the solver's qacc as it is: no dof damping, no
+    damping polynomial, no joint actuator (engine_forward.c, mj_EulerSkip). MJX's euler has no such
+    test: it always refactors M + h diag(dof_damping) (M itself here) and solves for qacc again,
+    the same qacc up to round-off at the cost of a Cholesky and two triangular solves a step."""
+    dampingpoly = getattr(model, "dof_dampingpoly", np.zeros(1))
+    actuated = getattr(model, "jnt_actuatorid", -np.ones(1))
+    return not (np.any(model.dof_damping > 0) or np.any(dampingpoly != 0) or np.any(actuated != -1))
 
 
 _FRAMES = {int(mujoco.mjtObj.mjOBJ_BODY): lambda m, i: i, int(mujoco.mjtObj.mjOBJ_XBODY): lambda m, i: i,
@@ -151,6 +166,44 @@ def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.Engi
                           engine.bad_values(qpos[j], qvel[j], qacc[j]), wall) for j, p in enumerate(group)]
 
 
+_TRACING = threading.Lock()  # the line search's loop is swapped while one function is traced
+
+
+@contextlib.contextmanager
+def _linesearch_while_loop():
+    """While tracing, MJX's line search (solver._linesearch) as a ``lax.while_loop`` bounded by
+    ls_iterations instead of its ``lax.scan`` of ls_iterations ``lax.cond`` (written so for
+    reverse-mode autodiff, not used here): the same iterates, the same stopping test, so the
+    same results to the bit; only the iterations after convergence are no longer run. Under
+    ``jax.vmap`` a ``lax.cond`` is a select that runs its body for every world, so the scan cost
+    all ls_iterations (50) line-search steps a solver iteration; the loop runs until the last
+    world's line search stops. Left as it is where MJX has no such function."""
+    jax = _import()[0]
+    from mujoco.mjx._src import solver
+
+    original = getattr(solver, "_while_loop_scan", None)
+
+    def while_loop(cond_fun, body_fun, init_val, max_iter):
+        def cond(carry):
+            val, i = carry
+            return (i < max_iter) & cond_fun(val)
+
+        def body(carry):
+            val, i = carry
+            return body_fun(val), i + 1
+
+        return jax.lax.while_loop(cond, body, (init_val, 0))[0]
+
+    with _TRACING:
+        if original is not None:
+            solver._while_loop_scan = while_loop
+        try:
+            yield
+        finally:
+            if original is not None:
+                solver._while_loop_scan = original
+
+
 _CACHE: dict = {}  # (pytree structure, shapes and dtypes, layout) -> compiled function
 _CACHE_SIZE = 8  # distinct layouts kept per process (a compile is 15-70 s; an entry some MB)
 
@@ -161,7 +214,9 @@ def _compiled(jax, args, layout):
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = jax.jit(functools.partial(_simulate, layout=layout)).lower(*args).compile()
+        with _linesearch_while_loop():
+            lowered = jax.jit(functools.partial(_simulate, layout=layout)).lower(*args)
+        _CACHE[key] = lowered.compile()
     return _CACHE[key]
 
 
