@@ -1,7 +1,10 @@
 """Report figures drawn once: each PNG kept in the run cache, so that a report written again from
 cached results copies its figures and never imports matplotlib. A figure's key is a SHA-256 of
 its drawing function ("module:qualname"), every value in its arguments, matplotlib's and the
-package's versions and the source hash of qc_mujoco and linear_ref (a change to plotting code draws again)."""
+package's versions and the source hash of qc_mujoco and linear_ref (a change to plotting code draws again).
+The figures a report still has to draw are drawn together when it finishes, one forked process per
+core: matplotlib draws with the GIL held, 1-3 s a figure, and validate's 7 and paper's 10 were drawn
+one after another (cold validate + paper 67.1 s against 76.2 s, benchmarks/bench_pipeline.py --full)."""
 
 from __future__ import annotations
 
@@ -9,6 +12,9 @@ import dataclasses
 import hashlib
 import importlib.metadata
 import io
+import multiprocessing
+import os
+import signal
 
 import numpy as np
 
@@ -74,14 +80,42 @@ def figure_key(function: str, args: tuple) -> str:
 
 def add(rep: Report, plot: Plot) -> None:
     """Put ``plot`` in ``rep``: its PNG from ``rep.cache`` (a RunCache or what open_cache takes)
-    where kept there, else drawn (and kept)."""
+    where kept there, else drawn (and kept) with the report's other new figures when it finishes."""
     store = rep.cache if isinstance(rep.cache, run_cache.RunCache) else run_cache.open_cache(rep.cache)
     key = None if store is None else figure_key(plot.function, plot.args)
     kept = None if store is None else store.load(key)
     if type(kept) is tuple and len(kept) == 1 and isinstance(kept[0], np.ndarray):
-        image = kept[0].tobytes()
-    else:
-        image = png(plot.function, tuple(plot.args))
-        if store is not None:
-            store.store(key, (np.frombuffer(image, dtype=np.uint8),))
-    rep.figure(plot.name, image, data=plot.data, caption=plot.caption)
+        rep.figure(plot.name, kept[0].tobytes(), data=plot.data, caption=plot.caption)
+        return
+    rep.figure_slot(plot.name, data=plot.data, caption=plot.caption)
+    rep.hook("figures", lambda: _Drawing(rep)).jobs.append((plot, store, key))
+
+
+class _Drawing:
+    """A report's figures still to draw: drawn when it finishes, in one forked process per core
+    where there are two or more (children ignore Ctrl-C; the pool is terminated on any error,
+    Ctrl-C or SIGTERM in this process), else here; then filled in and kept."""
+
+    def __init__(self, rep: Report):
+        self.rep, self.jobs = rep, []
+
+    def __call__(self) -> None:
+        calls = [(plot.function, tuple(plot.args)) for plot, _, _ in self.jobs]
+        for function, _ in calls:
+            resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
+        workers = min(len(calls), os.cpu_count() or 1)
+        if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+            with multiprocessing.get_context("fork").Pool(workers, initializer=_child) as pool:
+                images = pool.starmap(png, calls, chunksize=1)
+        else:
+            images = [png(*call) for call in calls]
+        for (plot, store, key), image in zip(self.jobs, images):
+            self.rep.fill(plot.name, image)
+            if store is not None:
+                store.store(key, (np.frombuffer(image, dtype=np.uint8),))
+
+
+def _child() -> None:
+    """A drawing process: Ctrl-C is the parent's to handle, SIGTERM (the pool's terminate) ends it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)

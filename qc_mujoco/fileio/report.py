@@ -46,6 +46,7 @@ class Report:
         self._sigterm = contextlib.ExitStack()  # SIGTERM cleans up as Ctrl-C while open; close() restores
         self._sigterm.enter_context(files.terminate_as_interrupt())
         self._lines, self._data, self._done = [f"# {title}", ""], {}, False
+        self._hooks: dict = {}  # name -> callable, called in order first by finish() (:meth:`hook`)
 
     def __enter__(self) -> "Report":
         return self
@@ -83,12 +84,29 @@ class Report:
                     fig.savefig(path, **SAVEFIG)
                 finally:
                     plt.close(fig)
+        return self.figure_slot(name, data=data, caption=caption)
+
+    def figure_slot(self, name: str, *, data=None, caption: str = "") -> Path:
+        """<name>.png in the report's text here, its bytes given later by :meth:`fill` (before
+        :meth:`finish`, e.g. from a :meth:`hook`): figures drawn together, after the text."""
         if data is not None:
             self.data(name, data)
         self._lines += [f"![{caption or name}]({name}.png)", ""]
         if caption:
             self._lines += [f"*{caption}*", ""]
         return self.out_dir / f"{name}.png"
+
+    def fill(self, name: str, png: bytes) -> None:
+        """The bytes of the figure placed by :meth:`figure_slot`."""
+        with self._writing():
+            (self._tmp / f"{name}.png").write_bytes(png)
+
+    def hook(self, name: str, factory):
+        """The callable registered as ``name`` (made by ``factory()`` the first time); finish()
+        calls each first, in the order registered."""
+        if name not in self._hooks:
+            self._hooks[name] = factory()
+        return self._hooks[name]
 
     @contextlib.contextmanager
     def _writing(self):
@@ -98,7 +116,10 @@ class Report:
             raise QcError(f"cannot write the report to {self.out_dir}: {os_reason(exc)}") from None
 
     def finish(self) -> Path:
-        """Write report.md, data.json and the manifest, and put the folder in place."""
+        """Run the hooks, write report.md, data.json and the manifest, and put the folder in place."""
+        for hook in list(self._hooks.values()):
+            hook()
+        self._hooks.clear()
         with self._writing():
             data = json.dumps(self._data, indent=1, allow_nan=False)
             for name, text in ((MARKER, "\n".join(self._lines)), ("data.json", data)):
