@@ -166,28 +166,26 @@ def wheel_centre_height(profile: Profile, xq, radius: float) -> np.ndarray:
             f"(less the wheel radius {radius} m)"
         )
     x, z = profile.x, profile.z
-    out = np.empty_like(xq)
-    # Vertices within one radius, padded by one each side to catch the segments crossing it.
+    # Vertices within one radius, padded by one each side to catch the segments crossing it:
+    # candidates from the w-th of them for every query at once (1-D work arrays that stay in cache).
     first = np.clip(np.searchsorted(x, xq - radius, side="left") - 1, 0, x.size - 2)
     last = np.clip(np.searchsorted(x, xq + radius, side="right"), 1, x.size - 1)
-    width = int((last - first).max()) + 1
-    chunk = max(1, 2_000_000 // width)  # bounds the (chunk x width) work arrays to ~16 MB each
-    for a in range(0, xq.size, chunk):
-        q = xq[a:a + chunk, None]
-        idx = np.minimum(first[a:a + chunk, None] + np.arange(width)[None, :], x.size - 1)  # (m, width)
-        dxv = q - x[idx]  # (a) circles about the vertices
-        cand = np.where(np.abs(dxv) <= radius, z[idx] + np.sqrt(np.clip(radius**2 - dxv**2, 0.0, None)),
-                        -np.inf)
+    sx_all, sz_all = np.diff(x), np.diff(z)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        seg_len = np.hypot(sx_all, sz_all)
+        nx_all, nz_all = -sz_all / seg_len, sx_all / seg_len  # upward unit normals of the segments
+    out = np.full(xq.shape, -np.inf)
+    for w in range(int((last - first).max()) + 1 if xq.size else 0):
+        idx = np.minimum(first + w, x.size - 1)
+        dxv = xq - x[idx]  # (a) circles about the vertices
+        np.maximum(out, np.where(np.abs(dxv) <= radius, z[idx] + np.sqrt(np.clip(radius**2 - dxv**2, 0.0, None)),
+                                 -np.inf), out=out)
         j0 = np.minimum(idx, x.size - 2)  # (b) offset segments idx -> idx + 1, non-vertical ones
-        x0, z0 = x[j0], z[j0]
-        sx, sz = x[j0 + 1] - x0, z[j0 + 1] - z0
-        seg_len = np.hypot(sx, sz)
+        x0, z0, sx, sz, nx, nz = x[j0], z[j0], sx_all[j0], sz_all[j0], nx_all[j0], nz_all[j0]
         with np.errstate(invalid="ignore", divide="ignore"):
-            nx, nz = -sz / seg_len, sx / seg_len  # upward unit normal
-            s = (q - x0 - radius * nx) / sx  # where on the segment the normal's foot lies
+            s = (xq - x0 - radius * nx) / sx  # where on the segment the normal's foot lies
             zc = z0 + s * sz + radius * nz
-        ok = (sx > 0) & (s >= 0.0) & (s <= 1.0)
-        out[a:a + chunk] = np.maximum(cand.max(axis=1), np.where(ok, zc, -np.inf).max(axis=1))
+        np.maximum(out, np.where((sx > 0) & (s >= 0.0) & (s <= 1.0), zc, -np.inf), out=out)
     return out
 
 
