@@ -93,6 +93,15 @@ def test_a_reports_new_figures_are_drawn_together_as_each_alone_would_be(tmp_pat
     assert DRAWN == []  # all three kept: read back, none drawn
 
 
+def test_one_worker_draws_a_reports_figures_in_this_process(tmp_path):
+    DRAWN.clear()
+    plots = [Plot(f"line{k}", PLOT, (Curve(np.arange(3.0 + k), f"w{k}"), "red")) for k in range(3)]
+    with Report(tmp_path / "r", "t", cache=False, workers=1) as rep:  # --workers 1, paper --quick
+        for plot in plots:
+            add(rep, plot)
+    assert DRAWN == [("w0", "red"), ("w1", "red"), ("w2", "red")]
+
+
 def test_a_figure_that_fails_leaves_no_report_and_raises(tmp_path):
     good = Plot("line", PLOT, (Curve(np.arange(3.0), "a"), "red"))
     bad = Plot("broken", f"{__name__}:broken_figure", (Curve(np.arange(3.0), "b"),))

@@ -93,7 +93,7 @@ def add(rep: Report, plot: Plot) -> None:
 
 class _Drawing:
     """A report's figures still to draw: drawn when it finishes, in one forked process per core
-    where there are two or more (children ignore Ctrl-C; the pool is terminated on any error,
+    (or rep.workers) where there are two or more (children ignore Ctrl-C; the pool is terminated on any error,
     Ctrl-C or SIGTERM in this process), else here; then filled in and kept."""
 
     def __init__(self, rep: Report):
@@ -103,7 +103,7 @@ class _Drawing:
         calls = [(plot.function, tuple(plot.args)) for plot, _, _ in self.jobs]
         for function, _ in calls:
             resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
-        workers = min(len(calls), os.cpu_count() or 1)
+        workers = min(len(calls), self.rep.workers or os.cpu_count() or 1)
         if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
             with multiprocessing.get_context("fork").Pool(workers, initializer=_child) as pool:
                 images = pool.starmap(png, calls, chunksize=1)

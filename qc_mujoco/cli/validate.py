@@ -61,7 +61,7 @@ def execute(config: validation.Config, out: Path, *, as_json: bool = False, prog
     resources.check_free_space(folder.parent, REPORT_BYTES, what="the report",
                                hint="free some space or give another --out")
     title = f"qc-mujoco validation ({config.name})"
-    with files.terminate_as_interrupt(), Report(out, title, cache=open_cache(cache)) as report:
+    with files.terminate_as_interrupt(), Report(out, title, cache=open_cache(cache), workers=workers) as report:
         result = validation.run_matrix(config, progress=progress, scheduler=scheduler, workers=workers, cache=cache)
         data = validation.to_dict(result)
         data["report"] = str(out / "report.md")

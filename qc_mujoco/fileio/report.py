@@ -34,10 +34,11 @@ class Report:
     should the work fail first (an exception, Ctrl-C, SIGTERM), ``out_dir`` is left as it was.
     ``out_dir`` (new, empty, or a report whose MANIFEST lists all it holds) is checked at the start
     and again before the swap: files added meanwhile are never lost (the new report is then kept
-    beside it). ``cache``: the run cache for its figures (analyses.figures)."""
+    beside it). ``cache``: the run cache for its figures, ``workers``: the processes that draw its
+    new ones (analyses.figures; None: one per core)."""
 
-    def __init__(self, out_dir: str | os.PathLike, title: str, *, cache=False):
-        self.out_dir, self.cache = check_out_dir(out_dir), cache
+    def __init__(self, out_dir: str | os.PathLike, title: str, *, cache=False, workers: int | None = None):
+        self.out_dir, self.cache, self.workers = check_out_dir(out_dir), cache, workers
         parent = self.out_dir.parent
         with self._writing():
             parent.mkdir(parents=True, exist_ok=True)

@@ -390,7 +390,7 @@ def report_data(a: PaperAnalysis, *, plain: bool = True) -> dict:
 
 def write_report(a: PaperAnalysis, out_dir: str | os.PathLike, *, cache=False) -> str:
     """Write the report folder (``cache``: its figures', analyses.figures); the path of report.md."""
-    with Report(out_dir, TITLE, cache=open_cache(cache)) as rep:
+    with Report(out_dir, TITLE, cache=open_cache(cache), workers=a.config.jobs) as rep:
         for write in SECTIONS:
             write(rep, a)
         for key, value in report_data(a, plain=False).items():  # through to_json once, in rep.data
