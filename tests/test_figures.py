@@ -102,6 +102,17 @@ def test_one_worker_draws_a_reports_figures_in_this_process(tmp_path):
     assert DRAWN == [("w0", "red"), ("w1", "red"), ("w2", "red")]
 
 
+def test_a_process_with_jax_loaded_draws_here_instead_of_forking(tmp_path, monkeypatch):
+    # JAX's threads make fork unsafe (it warns of deadlocks): the figures are drawn in this process.
+    monkeypatch.setitem(sys.modules, "jax", sys.modules.get("jax") or type(sys)("jax"))
+    DRAWN.clear()
+    plots = [Plot(f"line{k}", PLOT, (Curve(np.arange(3.0 + k), f"j{k}"), "red")) for k in range(2)]
+    with Report(tmp_path / "r", "t", cache=False, workers=2) as rep:
+        for plot in plots:
+            add(rep, plot)
+    assert DRAWN == [("j0", "red"), ("j1", "red")]
+
+
 def test_a_figure_that_fails_leaves_no_report_and_raises(tmp_path):
     good = Plot("line", PLOT, (Curve(np.arange(3.0), "a"), "red"))
     bad = Plot("broken", f"{__name__}:broken_figure", (Curve(np.arange(3.0), "b"),))

@@ -15,6 +15,7 @@ import io
 import multiprocessing
 import os
 import signal
+import sys
 
 import numpy as np
 
@@ -104,7 +105,7 @@ class _Drawing:
         for function, _ in calls:
             resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
         workers = min(len(calls), self.rep.workers or os.cpu_count() or 1)
-        if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+        if workers > 1 and _can_fork():
             with multiprocessing.get_context("fork").Pool(workers, initializer=_child) as pool:
                 images = pool.starmap(png, calls, chunksize=1)
         else:
@@ -113,6 +114,12 @@ class _Drawing:
             self.rep.fill(plot.name, image)
             if store is not None:
                 store.store(key, (np.frombuffer(image, dtype=np.uint8),))
+
+
+def _can_fork() -> bool:
+    """Whether this process may fork: the platform offers it and no runtime that forbids it is
+    loaded (JAX's threads: "os.fork() ... will likely lead to a deadlock"; then drawn here)."""
+    return "fork" in multiprocessing.get_all_start_methods() and "jax" not in sys.modules
 
 
 def _child() -> None:
