@@ -19,7 +19,7 @@ from linear_ref import switching
 from linear_ref.blas import one_blas_thread
 from linear_ref.params import QuarterCarParams, check_params
 from linear_ref.statespace import OUTPUT_NAMES
-from linear_ref.simulate import (Response, _check_state, _check_time_grid, _input_samples, _powers,
+from linear_ref.simulate import (Response, _check_state, _check_time_grid, _copy_rows, _input_samples, _powers,
                                  forced_recurrence)
 from linear_ref.switching import CONST, NU, NX, ROAD_VEL, Mode
 
@@ -28,7 +28,6 @@ __all__ = ["Flight", "StopContact", "ContactResponse", "simulate_contact"]
 _FIRST_CHUNK = 256  # steps propagated at once after a switch (most flights are shorter), then x4
 _SLAB = 4096  # steps whose switching functions are evaluated at once (small temporaries)
 _AT_SAMPLE = np.arange(NU) != ROAD_VEL  # the inputs a step's end shares with the next sample
-_ROW = np.dtype((np.void, 8 * CONST))  # a sample's inputs as one item (_copy_rows)
 _MAX_EVENTS_PER_STEP = 32  # more means chattering on a grazing contact (an internal error)
 
 
@@ -267,12 +266,6 @@ def simulate_contact(params: QuarterCarParams, t, *, road=None, forces=None,
             outputs[a:min(a + _SLAB, last)] += zin[a:min(a + _SLAB, last), :NU] @ m.d.T
     return ContactResponse(t=t, states=states, outputs=outputs, inputs=inputs, in_contact=in_contact,
                            flights=flights, stop_contacts=stops)
-
-
-def _copy_rows(dst: np.ndarray, src: np.ndarray):
-    """dst[...] = src, (K x 5) floats with contiguous rows, each row copied as one 40-byte item:
-    numpy copies a strided (K x 5) block with an inner loop of 5 (~2x slower; half zin's build)."""
-    dst.view(_ROW)[:, 0] = src.view(_ROW)[:, 0]
 
 
 def _step_with_events(p, dt, episodes, labels, md, z, s, event, t_step, j):

@@ -175,16 +175,16 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
 
 def _powers(a, count: int) -> np.ndarray:
     """a^0 .. a^(count - 1) (count x ... x n x n, read only) of a (... x n x n), doubling:
-    p[f:2f-1] = p[1:f] a^(f-1). Cached by a's bytes and count (_POWERS_CACHED): the contact
+    p[f:2f-1] = p[1:f] a^(f-1). Cached by a's bytes and count (_cached_powers): the contact
     reference asks for the same powers of the same modes call after call (~0.2 ms of 5 ms)."""
     a = np.ascontiguousarray(a, dtype=float)
-    if count * a.size > _POWERS_CACHED[1]:
+    if count * a.size > _POWERS_CACHE_NUMBERS:
         return _powers_of(a, count)
     return _cached_powers(a.tobytes(), a.shape, count)
 
 
-_POWERS_CACHED = (64, 20_000)  # at most 64 entries of at most 20,000 numbers (160 kB): <= 10 MB
-_cached_powers = functools.lru_cache(maxsize=_POWERS_CACHED[0])(
+_POWERS_CACHE_ENTRIES, _POWERS_CACHE_NUMBERS = 64, 20_000  # entries of <= 20,000 numbers (160 kB): <= 10 MB
+_cached_powers = functools.lru_cache(maxsize=_POWERS_CACHE_ENTRIES)(
     lambda data, shape, count: _powers_of(np.frombuffer(data).reshape(shape), count))
 
 
@@ -261,11 +261,18 @@ def _blocked(phi_t, gamma_t, u, x0) -> np.ndarray:
     x = np.empty((nblocks * block + 1, n))
     x[0] = x0
     blocks = x[1:].reshape(nblocks, block, n)  # blocks[b, i] is x[b L + i + 1]
-    row = np.dtype((np.void, n * x.itemsize))
-    blocks.view(row)[..., 0] = steps.swapaxes(0, 1).view(row)[..., 0]
+    _copy_rows(blocks, steps.swapaxes(0, 1))
     flat = blocks.reshape(nblocks, block * n)
     flat += starts @ pow_t[1:].transpose(1, 0, 2).reshape(n, block * n)
     return x[:nsteps + 1]
+
+
+def _copy_rows(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst[...] = src (float arrays alike in shape, each's last axis contiguous), a row of the last
+    axis copied as one item: numpy copies strided rows of a few floats with an inner loop of that
+    few, ~2x slower."""
+    row = np.dtype((np.void, src.shape[-1] * src.itemsize))
+    dst.view(row)[..., 0] = src.view(row)[..., 0]
 
 
 def _propagate(a, b, dt: float, inputs: np.ndarray, x0, hold: str) -> np.ndarray:

@@ -86,9 +86,8 @@ def _c_euler_is_explicit(model: mujoco.MjModel) -> bool:
     damping polynomial, no joint actuator (engine_forward.c, mj_EulerSkip). MJX's euler has no such
     test: it always refactors M + h diag(dof_damping) (M itself here) and solves for qacc again,
     the same qacc up to round-off at the cost of a Cholesky and two triangular solves a step."""
-    dampingpoly = getattr(model, "dof_dampingpoly", np.zeros(1))
-    actuated = getattr(model, "jnt_actuatorid", -np.ones(1))
-    return not (np.any(model.dof_damping > 0) or np.any(dampingpoly != 0) or np.any(actuated != -1))
+    return not (np.any(model.dof_damping > 0) or np.any(model.dof_dampingpoly != 0)
+                or np.any(model.jnt_actuatorid != -1))
 
 
 _FRAMES = {int(mujoco.mjtObj.mjOBJ_BODY): lambda m, i: i, int(mujoco.mjtObj.mjOBJ_XBODY): lambda m, i: i,
