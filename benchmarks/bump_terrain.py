@@ -33,8 +33,7 @@ def main() -> int:
     ap.add_argument("--cells", type=int, default=None, help="only the first N bumps")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        cells = dm.draw_cells(args.seed, n_pothole=44, n_bump=12, n_iso=16, n_road=4, n_spacing=4,
-                              road_file=str(Path(tmp) / "unused.csv"), n_bump2=12, n_iso2=10)
+        cells = dm.draw_cells(args.seed, road_file=str(Path(tmp) / "unused.csv"), **dm.MAP_SIZES)
     bumps = [c for c in cells if c["family"] == "bump"][:args.cells]
     totals = {"boxes": [0.0, 0, 0.0, 0], "heightfield": [0.0, 0, 0.0, 0]}  # engine s, steps, worst, wrong
     print(f"{'cell':46s} {'step':>7s} | {'boxes us/step':>13s} {'NRMSE':>7s} wrong | {'hfield us/step':>14s} "

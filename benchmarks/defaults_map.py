@@ -54,6 +54,7 @@ CELL_MARGIN = 4.0  # nor one predicted to cost more than this times the cell's c
 ISO_DURATION_S = 3.0  # s: ISO roads are stationary; 3 s of road grades as 10 s, at less cost
 ROAD_DURATION_S = 3.0
 STOPS = {"bump_clearance": 0.03, "rebound_clearance": 0.03, "k_stop": 2.0e5}  # m, m, N/m
+MAP_SIZES = dict(n_pothole=44, n_bump=12, n_iso=16, n_road=4, n_spacing=4, n_bump2=12, n_iso2=10)  # the full map's
 ISSUE_CELL = dict(family="pothole", vehicle="ev", speed=6.83, depth=0.063, length=0.079, ramp=0.0)
 # The previous defaults, for the side by side: RK4 at 0.25 ms on features, 0.2 ms on roads.
 TODAY = "RK4 at the previous defaults (pothole/bump 0.25 ms, iso_road/road 0.2 ms; bump on a heightfield)"
@@ -587,8 +588,7 @@ def main(argv=None) -> int:
         COST_CAP_S, ISO_DURATION_S, ROAD_DURATION_S = 1.5, 1.0, 1.0
         cells = quick_cells(road_file)
     else:
-        cells = draw_cells(args.seed, n_pothole=44, n_bump=12, n_iso=16, n_road=4, n_spacing=4, road_file=road_file,
-                           n_bump2=12, n_iso2=10)
+        cells = draw_cells(args.seed, road_file=road_file, **MAP_SIZES)
 
     rows_path = folder / ("rows_quick.jsonl" if args.quick else "rows.jsonl")
     if args.from_file:
