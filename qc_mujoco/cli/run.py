@@ -19,6 +19,7 @@ try:
     from linear_ref import QuarterCarParams
     from qc_mujoco.analyses import advice
     from qc_mujoco import api, recording
+    from qc_mujoco.recording import background
     from qc_mujoco.fileio import files, paramfile, resources, summary
     from qc_mujoco.sim import engines, model
     from qc_mujoco.scenario import scenarios
@@ -159,33 +160,40 @@ def run(args) -> int:
               else Path(args.rrd).parent if args.rrd else Path(recording.DEFAULT_OUT_DIR))
     resources.check(estimate, limit_gb=args.max_memory, recording_dir=folder)
     cache = cache_option(args)
-    pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")  # Rerun's import beside the GIL-free rollouts
-    rerun = None if args.no_recording else pool.submit(__import__, "qc_mujoco.recording.stream")
+    # The file: written by a forked process beside the run (recording.background); the viewer: Rerun's
+    # import on a thread beside the GIL-free rollouts.
+    recorder = None if args.no_recording or args.spawn else background.Recorder(args.rrd)
+    pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run") if args.spawn else None
+    rerun = pool.submit(__import__, "qc_mujoco.recording.stream") if pool is not None else None
     try:
         with files.terminate_as_interrupt():
             try:  # runner.prepare checks the wheel and tyre geometry before simulating
                 result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator,
                                  timestep=args.timestep, threads=runner.single_run_threads(), cache=cache,
                                  engine=args.engine, precision=args.precision)
+                if recorder is not None:  # the recording shows no settings advice: written while it is found
+                    recorder.send(result)
                 if not args.no_advice:  # the rungs use the run's cache, one after another as the run was
                     ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
                     result = dataclasses.replace(result, settings_advice=ladder)
             except DivergenceError as exc:
                 raise QcError(_checked_divergence_hint(exc, args, scenario, params, timestep)) from None
             recorded = plot = None
-            if rerun is not None:
+            if recorder is not None:  # --rrd None: a new default name, never one that exists
+                recorded = str(recorder.wait())
+            elif rerun is not None:
                 rerun.result()  # the import's error, if any, raised here
                 with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
-                    if args.spawn:
-                        recording.spawn(result)
-                    else:  # --rrd None: a new default name, never one that exists
-                        recorded = str(recording.save(result, args.rrd))
+                    recording.spawn(result)
             if args.find_settings:  # the front's PNG: <recording>.settings.png, or in SETTINGS_DIR
                 path = (Path(recorded).with_suffix(".settings.png") if recorded
                         else recording.default_path(result, SETTINGS_DIR).with_suffix(".png"))
                 plot = str(result.settings_advice.save_plot(path))
     finally:
-        pool.shutdown()  # the import thread joined, whatever happened
+        if recorder is not None:
+            recorder.close()  # the writing process ended, whatever happened
+        if pool is not None:
+            pool.shutdown()  # the import thread joined, whatever happened
     if args.json:
         out = summary.to_dict(result)
         out.update({k: v for k, v in (("recording", recorded), ("settings_plot", plot)) if v})

@@ -17,7 +17,7 @@ _PUBLIC = {
     **dict.fromkeys(("blueprint", "log_run", "recording_id", "report_markdown"), "stream"),
     "scene_rows": "scene", "series_columns": "series",
 }
-_MODULES = ("entities", "scene", "series", "stream", "viewer", "writer")
+_MODULES = ("background", "entities", "scene", "series", "stream", "viewer", "writer")
 __all__ = sorted([*_PUBLIC, "pandas_hidden"])
 
 

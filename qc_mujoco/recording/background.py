@@ -1,0 +1,147 @@
+"""A recording file written by a forked process beside the run. Rerun's import (0.4-0.6 s of CPU)
+and the writing then take the other core while this process simulates, grades and weighs the
+cheaper settings: on a thread they shared the GIL with this process's own imports and grading
+(the default ``qc-mujoco run`` took 1.5 s wall against 0.9 s with ``--no-recording``;
+benchmarks/bench_startup.py). The file is the same: the recording never shows the settings advice.
+
+The process is forked before the run, so it shares the imports made by then and none of the
+threads started after (MuJoCo's, JAX's). It ignores Ctrl-C (the command's to handle) and ends
+on SIGTERM, its temporary removed (files.atomic_file); :meth:`Recorder.close` sends it that on
+any failure. Where this process may not fork (no fork on the platform, or a runtime with threads
+of its own already loaded: FORK_UNSAFE), Rerun is imported on a thread and the file is written
+here, as before.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import traceback
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from qc_mujoco.errors import QcError
+from qc_mujoco.fileio import files
+
+__all__ = ["JOIN_TIMEOUT_S", "RecordingFailed", "Recorder", "can_fork"]
+
+JOIN_TIMEOUT_S = 5.0  # for the writing process to end once told to (SIGTERM, then SIGKILL)
+# Loaded runtimes whose threads a forked child would lack (their locks held for ever): JAX warns
+# "os.fork() ... will likely lead to a deadlock"; Rerun and Warp keep threads of their own. Where
+# Rerun is loaded already there is no import left to overlap.
+FORK_UNSAFE = ("jax", "rerun_bindings", "warp")
+
+
+class RecordingFailed(RuntimeError):
+    """A bug (or a Rerun that does not import) in the writing process: its traceback as the message."""
+
+
+def can_fork() -> bool:
+    """Whether this process may fork a writer: the platform offers it and no runtime that forbids it is loaded."""
+    return "fork" in multiprocessing.get_all_start_methods() and not any(m in sys.modules for m in FORK_UNSAFE)
+
+
+class Recorder:
+    """Writes one run to ``path`` (None: a new default name in recording.DEFAULT_OUT_DIR). Start it
+    before the run, :meth:`send` the graded result, :meth:`wait` for the file's path; :meth:`close` always."""
+
+    def __init__(self, path: str | os.PathLike | None):
+        self._path = path
+        self._result = self._sender = self._process = self._conn = self._pool = self._import = None
+        if can_fork():
+            context = multiprocessing.get_context("fork")
+            self._conn, child = context.Pipe()
+            self._process = context.Process(target=_serve, args=(child, path), name="qc-recording",
+                                            daemon=True)
+            self._process.start()
+            child.close()
+        else:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")  # Rerun's import beside the run
+            self._import = self._pool.submit(__import__, "qc_mujoco.recording.stream")
+
+    def send(self, result) -> None:
+        """Hand over the run; the writing process gets it on a thread (it may still be importing Rerun)."""
+        self._result = result
+        if self._process is not None:
+            self._sender = threading.Thread(target=self._send, args=(result,), name="qc-run-send", daemon=True)
+            self._sender.start()
+
+    def _send(self, result) -> None:
+        try:
+            self._conn.send(result)
+        except OSError:  # the process has ended: wait() says why
+            pass
+
+    def wait(self) -> Path:
+        """The recording's path once written; QcError (the writer's own message) if it could not be,
+        RecordingFailed with the writer's traceback for a bug."""
+        if self._process is None:
+            self._import.result()  # the import's error, if any, raised here
+            return _save(self._result, self._path)
+        self._sender.join()
+        try:
+            outcome, value = self._conn.recv()
+        except EOFError:
+            self._process.join(JOIN_TIMEOUT_S)
+            raise RecordingFailed(f"the recording's process ended without writing it (exit code "
+                                  f"{self._process.exitcode})") from None
+        self._process.join(JOIN_TIMEOUT_S)
+        if outcome == "refused":
+            raise QcError(value)
+        if outcome != "written":
+            raise RecordingFailed(value)
+        return Path(value)
+
+    def close(self) -> None:
+        """End the writing process (its temporary removed) if it still runs, and this side's thread."""
+        if self._process is None:
+            self._pool.shutdown()
+            return
+        self._conn.close()  # a process still waiting for the run reads the end and leaves
+        if self._process.is_alive():
+            self._process.terminate()  # SIGTERM: Terminated raised where it is, the temporary removed
+            self._process.join(JOIN_TIMEOUT_S)
+            if self._process.is_alive():
+                self._process.kill()
+                self._process.join()
+        if self._sender is not None:
+            self._sender.join()
+
+
+def _save(result, path) -> Path:
+    from qc_mujoco import recording  # recording.save: the package's, as a caller (or a test) sees it
+
+    with recording.pandas_hidden():  # Rerun's arrays need no pandas; its import is a third of a run
+        return recording.save(result, path)
+
+
+def _serve(conn, path) -> None:
+    """The writing process: import Rerun, receive the run, write it, answer ("written", path),
+    ("refused", why) or ("crashed", traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with files.terminate_as_interrupt():  # SIGTERM: Terminated, the temporary removed
+            conn.send(_write(conn, path))
+    except (files.Terminated, OSError, EOFError):
+        pass  # told to end, or the command has gone (its end of the pipe closed): nothing to say
+    finally:
+        conn.close()
+
+
+def _write(conn, path) -> tuple[str, str]:
+    from qc_mujoco import recording
+
+    try:
+        with recording.pandas_hidden():
+            import qc_mujoco.recording.stream  # noqa: F401  Rerun, while the run is simulated
+        result = conn.recv()  # EOFError: the command failed before the run was graded
+        return "written", str(_save(result, path))
+    except QcError as exc:
+        return "refused", str(exc)
+    except (files.Terminated, EOFError):
+        raise
+    except Exception:  # a bug, or a Rerun that does not import
+        return "crashed", f"the recording's process failed:\n{traceback.format_exc()}"
