@@ -249,3 +249,17 @@ def test_codec_refuses_types_it_cannot_rebuild():
     assert type(back[3][0]) is np.float32 and type(back[3][1]) is np.int64 and back[3] == [1.5, 7]
     assert back["a"].dtype == np.arange(3).dtype and list(back["a"]) == [0, 1, 2]
     assert zipfile.is_zipfile(io.BytesIO(codec.pack(*codec.encode(value), header={})))
+
+
+def test_an_entry_is_not_fsynced_other_files_are(run_and_key, tmp_path, monkeypatch):
+    """An entry's reader checks it (the torn ones of _bad_entries are misses), so the cache saves the
+    fsync; the same atomic write of anything else still makes it."""
+    result, key = run_and_key
+    store, synced = cache.open_cache(tmp_path / "c"), []  # its marker written (and fsynced)
+    monkeypatch.setattr(os, "fsync", synced.append)
+    assert store.store(key, result) and synced == [] and store.get(key) is not None
+    from qc_mujoco.fileio import files
+
+    with files.atomic_file(tmp_path / "other.bin", what="file") as out:
+        out.write(b"x")
+    assert len(synced) == 1

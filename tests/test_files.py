@@ -196,3 +196,20 @@ def test_atomic_path_for_writers_that_take_a_name(tmp_path):
     with pytest.raises(QcError, match="cannot write table .*: No such file"):
         with files.atomic_path(tmp_path / "table2.csv", what="table"):
             pass  # the writer wrote nothing: nothing to put in place
+
+
+@pytest.mark.parametrize("open_fd", [True, False], ids=["fd", "path"])
+def test_a_file_is_fsynced_unless_its_reader_can_do_without(open_fd, tmp_path, monkeypatch):
+    synced = []
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real(fd)))
+    for durable in (True, False):
+        path = tmp_path / f"{durable}.bin"
+        with files.atomic_file(path, what="file", open_fd=open_fd, durable=durable) as out:
+            if open_fd:
+                out.write(b"data")
+            else:
+                out.path.write_bytes(b"data")
+        assert path.read_bytes() == b"data"
+        assert len(synced) == 1  # the durable one only
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["False.bin", "True.bin"]

@@ -192,13 +192,14 @@ class _AtomicFile:
 
 @contextlib.contextmanager
 def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, alternatives=None,
-                open_fd: bool = True):
+                open_fd: bool = True, durable: bool = True):
     """Write ``path`` atomically through the yielded ``write(bytes)`` (``final``: the path
     written); ``exclusive``: never replace an existing file (the name is taken with a hard link;
     where it exists, ``alternatives(k)``, k = 2, 3, ..., names the next to try, else
     FileExistsError); ``open_fd`` False: the body creates the temporary ``.path`` itself. It is
-    fsynced and moved into place after the body; any failure removes it, an OSError is QcError
-    "cannot write WHAT PATH: why"."""
+    fsynced (``durable`` False: not, for a file whose reader checks it and can do without it: after
+    a power cut it may be empty) and moved into place after the body; any failure removes it, an
+    OSError is QcError "cannot write WHAT PATH: why"."""
     path = Path(path)
     out = _AtomicFile(path.with_name(temp_name(path.name)))
     with terminate_as_interrupt():
@@ -208,12 +209,14 @@ def atomic_file(path: str | os.PathLike, *, what: str, exclusive: bool = False, 
                     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
                     out._fd = os.open(out.path, flags, FILE_MODE)
                 yield out
-                fd = out._fd if open_fd else os.open(out.path, os.O_RDONLY)
+                fd = out._fd if open_fd else os.open(out.path, os.O_RDONLY) if durable else None
                 out._fd = None  # closed below
-                try:
-                    os.fsync(fd)
-                finally:
-                    os.close(fd)
+                if fd is not None:
+                    try:
+                        if durable:
+                            os.fsync(fd)
+                    finally:
+                        os.close(fd)
                 out.final = _link_new(out.path, path, alternatives) if exclusive else path
                 if not exclusive:
                     os.replace(out.path, path)

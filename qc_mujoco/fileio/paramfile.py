@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 import numbers
 import os
-import tomllib
 
 from linear_ref import FIELD_UNITS, QuarterCarParams
 from qc_mujoco.fileio import files
@@ -52,6 +51,8 @@ def loads(text: str | bytes, *, source: str = "<string>") -> dict[str, float]:
             text = text.decode("utf-8")
         except UnicodeDecodeError:
             raise QcError(f"parameter file {source!r} is not text (TOML is UTF-8)") from None
+    import tomllib  # here: 10-25 ms of every command's start-up, for a file few runs are given
+
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -150,7 +150,9 @@ class RunCache:
             return False
         data = codec.pack(structure, arrays, header=_header(key))
         try:
-            with files.atomic_file(path, what="cache entry") as out:
+            # Not fsynced (durable=False): an entry is checked when read (the zip's CRCs, its header and
+            # key), so one that a power cut empties or tears is a miss; fsync cost 13-19 ms a 3 MB entry here.
+            with files.atomic_file(path, what="cache entry", durable=False) as out:
                 out.write(data)
         except QcError:
             return False
