@@ -67,9 +67,10 @@ def test_a_spurious_engine_flight_fails_and_one_still_airborne_has_no_landing():
 
 
 def test_a_slowly_opening_gap_widens_that_events_tolerance():
-    # 0.2 ms steps: the step part of the tolerance is 4 x 0.2 = 0.8 ms. A lift-off 1.6 ms late
-    # is beyond it when the exact gap opens at 1 m/s (0.1 mm / 1 m/s adds 0.1 ms) and within
-    # it when it opens at 0.05 m/s (adds 2 ms): a slow lift-off has an ill-defined time.
+    # 0.2 ms steps: the step part of the tolerance is 1 ms (4 x 0.2 = 0.8 ms, raised to
+    # MIN_TIME_TOLERANCE_S). A lift-off 1.6 ms late is beyond it when the exact gap opens at
+    # 1 m/s (0.1 mm / 1 m/s adds 0.1 ms) and within it when it opens at 0.05 m/s (adds 2 ms):
+    # a slow lift-off has an ill-defined time.
     dt = 2e-4
     t = np.arange(0, 1.0 + dt / 2, dt)
     in_contact = ~((t >= 0.3016 - 1e-12) & (t < 0.4))
@@ -81,7 +82,7 @@ def test_a_slowly_opening_gap_widens_that_events_tolerance():
     ((what, at, err, tol),) = fast.late_events
     assert what == "lift-off" and at == 0.300
     assert err == pytest.approx(1.6e-3, abs=1e-9)
-    assert tol == pytest.approx(4 * dt + 1e-4 / 1.0, rel=1e-9)
+    assert tol == pytest.approx(flights.MIN_TIME_TOLERANCE_S + 1e-4 / 1.0, rel=1e-9)
 
 
 def test_a_reference_hop_below_the_lift_off_gap_need_not_be_seen():
@@ -119,7 +120,7 @@ class _Reference(dict):
 def test_a_run_is_graded_on_its_massless_gap_with_the_references_gap_rate():
     # The massless-tyre gap: negative (pressing) on the road, 3 mm off it from 0.3016 s; the
     # exact reference lifts off at 0.300 s as its gap opens at 0.05 m/s (wheel 0.05 m/s up
-    # on a flat road): 1.6 ms late is within 4 steps (0.8 ms) + 0.1 mm / 0.05 m/s (2 ms).
+    # on a flat road): 1.6 ms late is within 1 ms (4 steps, 0.8 ms, at least 1 ms) + 0.1 mm / 0.05 m/s (2 ms).
     dt = 2e-4
     t = np.arange(0, 1.0 + dt / 2, dt)
     off = (t >= 0.3016 - 1e-12) & (t < 0.4)
@@ -128,7 +129,22 @@ def test_a_run_is_graded_on_its_massless_gap_with_the_references_gap_rate():
     a = flights.run_agreement(t, gap, ref)
     assert a.agree and a.lift_off_time_error_s == pytest.approx(1.6e-3, abs=1e-9)
     assert a == flights.run_agreement(t, np.maximum(gap, 0.0), ref)  # clipped or not, the same
-    # The same record against a gap opening at 1 m/s: late by more than 0.8 + 0.1 ms.
+    # The same record against a gap opening at 1 m/s: late by more than 1 + 0.1 ms.
     fast = flights.run_agreement(t, gap, _Reference(ref.flights, wheel_vel=np.ones(t.size), road_vel=np.zeros(t.size)))
     ((what, _, _, tol),) = fast.late_events
-    assert what == "lift-off" and tol == pytest.approx(4 * dt + 1e-4, rel=1e-9)
+    assert what == "lift-off" and tol == pytest.approx(flights.MIN_TIME_TOLERANCE_S + 1e-4, rel=1e-9)
+
+
+@pytest.mark.parametrize("dt, tolerance", [(5e-5, 1e-3), (2.5e-4, 1e-3), (1e-3, 4e-3)],
+                         ids=["50us", "250us", "1ms"])
+def test_the_time_tolerance_is_four_steps_and_never_below_a_millisecond(dt, tolerance):
+    """A fine step is held to what the coarsest default step is (4 x 0.25 ms): the engine's own
+    landing lag does not shrink with the step, so a tolerance of steps alone failed fine steps."""
+    t = np.arange(0.0, 1.0, dt)
+    for late, on_time in ((math.floor(0.8 * tolerance / dt) * dt, True), (math.ceil(1.2 * tolerance / dt) * dt, False)):
+        in_contact = ~((t >= 0.3 + late - 1e-12) & (t < 0.4))
+        gap = np.where(in_contact, 0.0, 3e-3)
+        a = flights.agreement(t, in_contact, gap, (Flight(0.3, 0.4, 3e-3),))
+        assert a.time_tolerance_s == pytest.approx(tolerance)
+        assert a.agree is on_time, (dt, late)
+        assert a.lift_off_time_error_s == pytest.approx(late, abs=1e-9)  # lifting off on a sample

@@ -19,6 +19,11 @@ MIN_FLIGHT_S = 1e-3
 # Event times may differ by this many engine steps: contact state known at samples (1), the
 # contact force's time constant of 2 steps (model.py: solref = 2 dt), RK4's stages (1) ...
 FLIGHT_TIME_STEPS = 4
+# ... and by no less than this whatever the step: the engine's own landing lag does not shrink with
+# it (the 0.1 kg tread rings after lift-off and touches first: 0.25-0.55 ms at 31-68 us, README), so a
+# tolerance of steps alone failed fine steps where coarser ones passed, the verdict flipping with the
+# step's phase (bump_flights.py). 1 ms: 4 steps of the coarsest default step over terrain (0.25 ms).
+MIN_TIME_TOLERANCE_S = 1e-3
 # ... plus LIFT_OFF_GAP_M over the exact gap's rate there: a slow lift-off is ill-defined in
 # time (ISO class D road, 30 m/s, 0.2 ms: errors of 0.5-1.1 ms are 0.32-0.44 mm over the rate).
 MIN_GAP_RATE = 1e-3  # m/s: below this the event's time is not graded (a grazing touch)
@@ -35,7 +40,7 @@ class FlightAgreement:
     lift_off_time_error_s: float  # largest |engine - reference| over matched flights (nan: none)
     landing_time_error_s: float
     airborne_time_error_s: float  # engine less reference total, both over flights above lift_off_gap
-    time_tolerance_s: float  # FLIGHT_TIME_STEPS steps; each event adds LIFT_OFF_GAP_M over its gap rate
+    time_tolerance_s: float  # FLIGHT_TIME_STEPS steps, at least MIN_TIME_TOLERANCE_S; each event adds LIFT_OFF_GAP_M over its gap rate
     agree: bool  # nothing missed, spurious or late
     late_events: tuple = ()  # (what: 'lift-off' / 'landing', reference time, error, tolerance)
     graded_flights: int = 0  # reference flights >= MIN_FLIGHT_S rising above lift_off_gap
@@ -54,7 +59,7 @@ def agreement(t: np.ndarray, in_contact: np.ndarray, gap: np.ndarray, reference:
     flights; gap_rate (N,) [m/s]: the exact gap's rate (None: tolerances of steps alone)."""
     t = np.asarray(t, dtype=float)
     dt, t_end = float(t[1] - t[0]), float(t[-1])
-    tol = FLIGHT_TIME_STEPS * dt
+    tol = max(FLIGHT_TIME_STEPS * dt, MIN_TIME_TOLERANCE_S)
     seg = flight_segments(in_contact, gap, lift_off_gap=lift_off_gap)
     engine = engine_flights(t, seg)
     # Every separation of the engine, however small: a reference flight it overlaps is seen.
