@@ -123,3 +123,16 @@ def test_interrupt_during_the_background_import_ends_in_one_line(sig, how, tmp_p
     proc = _child(INTERRUPTED_BESIDE_IMPORT, sig, how, cwd=tmp_path, start_new_session=True)
     assert (proc.returncode, proc.stderr, proc.stdout) == (130, "qc-mujoco run: interrupted\n", "")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_where_no_process_can_be_started_the_file_is_written_here(monkeypatch, tmp_path, capsys):
+    def refused(self):
+        raise OSError(11, "Resource temporarily unavailable")  # EAGAIN: no process to be had
+
+    monkeypatch.setattr(background, "can_fork", lambda: True)
+    monkeypatch.setattr(multiprocessing.context.ForkProcess, "start", refused)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main([*SHORT, "--rrd", "run.rrd", "--no-cache"]) == 0
+    assert "recording: run.rrd" in capsys.readouterr().out and (tmp_path / "run.rrd").stat().st_size > 0
+    assert multiprocessing.active_children() == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]

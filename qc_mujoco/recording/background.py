@@ -54,11 +54,14 @@ class Recorder:
         if can_fork():
             context = multiprocessing.get_context("fork")
             self._conn, child = context.Pipe()
-            self._process = context.Process(target=_serve, args=(child, path), name="qc-recording",
-                                            daemon=True)
-            self._process.start()
+            process = context.Process(target=_serve, args=(child, path), name="qc-recording", daemon=True)
+            try:
+                process.start()
+                self._process = process
+            except OSError:  # no process to be had (EAGAIN, ENOMEM): written here
+                self._conn.close()
             child.close()
-        else:
+        if self._process is None:
             self._pool = ThreadPoolExecutor(1, thread_name_prefix="qc-run")  # Rerun's import beside the run
             self._import = self._pool.submit(__import__, "qc_mujoco.recording.stream")
 
