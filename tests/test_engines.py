@@ -76,6 +76,7 @@ def test_mujoco_engine_is_todays_engine():
 def mjx():
     pytest.importorskip("jax")
     pytest.importorskip("mujoco.mjx")
+    mjx_engine._import()  # JAX started as the engine starts it (one CPU device per core), not by a test's jit
     return engines.get("mjx")
 
 
@@ -139,6 +140,34 @@ def test_adapt_integrates_euler_explicitly_only_where_c_does():
     rk4.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4  # the flag is Euler's only
     for other in (damped, rk4):
         assert not mjx_engine.adapt(other)[0].opt.disableflags & off
+
+
+def test_a_batch_split_across_devices_equals_the_batch_on_one_device(mjx, monkeypatch):
+    # Worlds across the pothole's lift-off and landing (Euler float64), two a device (the last
+    # device's second a padding copy of the last run), each device's in its own vmap (shard_map),
+    # against all of them in one vmap on one device. A vmapped while loop keeps a converged world's
+    # carry as it is, so a world's results do not depend on its neighbours: the same to the bit.
+    jax = mjx_engine._import()[0]
+    ndevices = len(mjx_engine._shards(jax, 2) or ())
+    if ndevices < 2:
+        pytest.skip("JAX has one CPU device in this process (one core, or JAX started before the engine)")
+    run = runner.prepare("ev", scenarios.make("pothole", **POTHOLE))
+    runs = [engine.EngineRun(run.built, run.inputs, x0=run.x0, speed=2.0 + 0.05 * k) for k in range(2 * ndevices - 1)]
+    meshes, compiled = [], mjx_engine._compiled
+    monkeypatch.setattr(mjx_engine, "_compiled",
+                        lambda jax, args, layout, mesh=None: meshes.append(mesh) or compiled(jax, args, layout, mesh))
+    split = mjx.run_batch(runs, precision="float64")
+    monkeypatch.setattr(mjx_engine, "_shards", lambda jax, nbatch: None)
+    one = mjx.run_batch(runs, precision="float64")
+    assert meshes[0].devices.size == ndevices and meshes[1] is None
+    for s, o in zip(split, one):
+        for name in s.channels:
+            np.testing.assert_array_equal(s.channels[name], o.channels[name])
+        for name in ("carriage_x", "contact_force", "in_contact"):
+            np.testing.assert_array_equal(getattr(s, name), getattr(o, name))
+        assert s.warnings == o.warnings == {}
+    assert not one[0].in_contact.all() and _worst(one[0], one[-1]) > 1e-3  # across the hole, distinct worlds
+    assert max(_worst(c, x) for c, x in zip(engine.run_batch(runs), split)) < 1e-6
 
 
 @pytest.fixture(scope="module")

@@ -59,11 +59,16 @@ def test_no_cache_computes_everything_and_stores_nothing(tmp_path):
     assert not any(tmp_path.iterdir())
 
 
-def test_the_local_cluster_gives_what_this_process_gives(tmp_path):
+@pytest.mark.parametrize("fork", [True, False], ids=["local processes", "local cluster"])
+def test_local_workers_give_what_this_process_gives(tmp_path, monkeypatch, fork):
+    from qc_mujoco.pipeline import forked
+
     here = run_tasks(_tasks(), cache=False, progress=False, workers=1)
-    # Estimated costs above a cluster's start send the tasks to a 2-worker local cluster.
+    # Estimated costs above a cluster's start send the tasks to 2 workers: forked from this
+    # process, or (where it may not fork) a local Dask cluster's.
+    monkeypatch.setattr(forked, "can_fork", lambda: fork)
     there = run_tasks(_tasks(cost_s=CLUSTER_START_S), cache=tmp_path / "c", progress=False, workers=2)
-    assert (here.where, there.where) == ("process", "local cluster")
+    assert (here.where, there.where) == ("process", "local processes" if fork else "local cluster")
     assert _digest(there.results) == _digest(here.results)
 
 

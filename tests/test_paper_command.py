@@ -138,7 +138,8 @@ def test_workers_end_with_the_command(tmp_path, sig, code):
         workers = set()
         while len(workers) < 2:
             assert proc.poll() is None and time.monotonic() < deadline, "no worker processes started"
-            workers = {p for p in _children(proc.pid) if "spawn_main" in _cmdline(p)}
+            # Forked from the command (pipeline.forked), or a Dask cluster's spawned workers.
+            workers = {p for p in _children(proc.pid) if "resource_tracker" not in _cmdline(p)}
             time.sleep(0.05)
         time.sleep(1.0)  # let them start work
         family = _children(proc.pid)  # the workers and multiprocessing's resource tracker

@@ -15,12 +15,12 @@ import io
 import multiprocessing
 import os
 import signal
-import sys
 
 import numpy as np
 
 from qc_mujoco.fileio.report import SAVEFIG, Report
 from qc_mujoco.pipeline import cache as run_cache
+from qc_mujoco.pipeline import forked
 from qc_mujoco.pipeline.executor import resolve
 from qc_mujoco.version import __version__
 
@@ -105,7 +105,7 @@ class _Drawing:
         for function, _ in calls:
             resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
         workers = min(len(calls), self.rep.workers or os.cpu_count() or 1)
-        if workers > 1 and _can_fork():
+        if workers > 1 and forked.can_fork():  # else drawn here
             with multiprocessing.get_context("fork").Pool(workers, initializer=_child) as pool:
                 images = pool.starmap(png, calls, chunksize=1)
         else:
@@ -114,12 +114,6 @@ class _Drawing:
             self.rep.fill(plot.name, image)
             if store is not None:
                 store.store(key, (np.frombuffer(image, dtype=np.uint8),))
-
-
-def _can_fork() -> bool:
-    """Whether this process may fork: the platform offers it and no runtime that forbids it is
-    loaded (JAX's threads: "os.fork() ... will likely lead to a deadlock"; then drawn here)."""
-    return "fork" in multiprocessing.get_all_start_methods() and "jax" not in sys.modules
 
 
 def _child() -> None:

@@ -1,10 +1,12 @@
 """One executor for every analysis' tasks, cached and resumable: :func:`run_tasks` gives the
 results of :class:`Task` s (plain data) in order, a cached one read back, the rest on the Dask
-``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else here where a local cluster
-costs more (:func:`in_process`), else on a local cluster; each cached as it arrives. ``batch=True``
-(sweeps): the function takes items (``args == (item,)``) and ``nthread``, one result per item, in
-chunks (here one per thread: rollout releases the GIL). Task functions return their divergences
-as data; an exception from a task is a bug.
+``client`` or ``scheduler`` given (or DASK_SCHEDULER_ADDRESS), else here where parallel work costs
+more to start than it saves (:func:`in_process`), else on worker processes forked from this one
+(plain tasks: pipeline.forked, no cluster to start) or a local Dask cluster (batches, retries, or
+where this process may not fork); each cached as it arrives. ``batch=True`` (sweeps): the function
+takes items (``args == (item,)``) and ``nthread``, one result per item, in chunks (here one per
+thread: rollout releases the GIL). Task functions return their divergences as data; an exception
+from a task is a bug.
 """
 
 from __future__ import annotations
@@ -20,13 +22,15 @@ from dataclasses import dataclass
 from typing import Callable
 
 from qc_mujoco.pipeline import cache as run_cache
-from qc_mujoco.pipeline import cluster
+from qc_mujoco.pipeline import cluster, forked
 
 __all__ = ["CLUSTER_START_S", "Outcome", "Task", "call", "chunks", "in_process", "run_tasks"]
 
 # A local cluster's cost, measured 4 times on this 2-core machine (load average ~3.9): connect()
 # of 2 workers 2.0-2.8 s, their first import of the runner 1.4-1.9 s, closing 0.7-1.1 s; 4.2-5.2 s.
 CLUSTER_START_S = 4.5
+# Plain tasks go to forked workers instead (pipeline.forked, started in milliseconds), yet keep
+# this bar: what ran here before still runs here (the quick analyses, the tests' small matrices).
 # A batch here, one chunk per thread, holds the GIL while a run is prepared and graded, not
 # in its rollout: 22 + 34 ms of a 2 s pothole run's 278 ms (GIL_SHARE), so threads beyond
 # 1 / GIL_SHARE gain nothing. Below that it is IN_PROCESS_LOSS slower than as many cluster
@@ -64,7 +68,8 @@ class Task:
 @dataclass(frozen=True)
 class Outcome:
     """``results`` in task order, ``seconds`` each took (0 for a hit, a chunk's share in a batch),
-    ``where`` ('cache', 'process', 'local cluster' or an address), ``chunk_size`` (most per chunk)."""
+    ``where`` ('cache', 'process', 'local processes', 'local cluster' or an address), ``chunk_size``
+    (most per chunk)."""
 
     results: tuple
     seconds: tuple
@@ -122,7 +127,7 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
               progress: bool | Callable = True, label: str = "tasks", batch: bool = False,
               chunk_size: int | None = None, retries: int = 0, keep: Callable | None = None,
               on_done: Callable | None = None) -> Outcome:
-    """Run ``tasks`` (module docstring). ``workers``: the local cluster's size (None: one per CPU);
+    """Run ``tasks`` (module docstring). ``workers``: the local workers' count (None: one per CPU);
     ``progress``: a tqdm bar on a terminal, False none, or a callable told ``(task.label, cost_s)``;
     ``chunk_size`` default: <= MAX_CHUNK and MAX_CHUNK_COST_S, ~TASKS_PER_WORKER per worker, guided;
     ``keep(result)`` False: not cached; ``on_done(indices, results, cached)`` as they arrive."""
@@ -174,11 +179,17 @@ def run_tasks(tasks, *, scheduler: str | None = None, workers: int | None = None
             where = "process"
             _in_this_process(jobs, arrived, batch=batch, threads=n)
         else:
-            where = address or ("local cluster" if client is None else client.scheduler.address)
             if not batch:
                 jobs.sort(key=lambda job: -tasks[job[0][0]].cost_s)  # costliest first
-            _on_dask(jobs, keys, arrived, batch=batch, retries=retries, client=client, scheduler=scheduler,
-                     workers=workers)
+            if client is None and address is None and not batch and not retries and forked.can_fork():
+                where = "local processes"
+                for function in sorted({function for _, function, _ in jobs}):
+                    resolve(function)  # imported here once, before forking: the workers inherit it
+                forked.run(jobs, call, arrived, workers=n)
+            else:
+                where = address or ("local cluster" if client is None else client.scheduler.address)
+                _on_dask(jobs, keys, arrived, batch=batch, retries=retries, client=client, scheduler=scheduler,
+                         workers=workers)
     finally:
         close()
     return Outcome(tuple(results), tuple(seconds), len(hits), len(todo), where, size)

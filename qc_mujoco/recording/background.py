@@ -17,7 +17,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 import traceback
 from concurrent.futures import ThreadPoolExecutor
@@ -25,14 +24,14 @@ from pathlib import Path
 
 from qc_mujoco.errors import QcError
 from qc_mujoco.fileio import files
+from qc_mujoco.pipeline import forked
 
 __all__ = ["JOIN_TIMEOUT_S", "RecordingFailed", "Recorder", "can_fork"]
 
 JOIN_TIMEOUT_S = 5.0  # for the writing process to end once told to (SIGTERM, then SIGKILL)
-# Loaded runtimes whose threads a forked child would lack (their locks held for ever): JAX warns
-# "os.fork() ... will likely lead to a deadlock"; Rerun and Warp keep threads of their own. Where
-# Rerun is loaded already there is no import left to overlap.
-FORK_UNSAFE = ("jax", "rerun_bindings", "warp")
+# The executor's (pipeline.forked), and Rerun, which keeps threads of its own: where it is loaded
+# already there is no import left to overlap either.
+FORK_UNSAFE = (*forked.FORK_UNSAFE, "rerun_bindings")
 
 
 class RecordingFailed(RuntimeError):
@@ -41,7 +40,7 @@ class RecordingFailed(RuntimeError):
 
 def can_fork() -> bool:
     """Whether this process may fork a writer: the platform offers it and no runtime that forbids it is loaded."""
-    return "fork" in multiprocessing.get_all_start_methods() and not any(m in sys.modules for m in FORK_UNSAFE)
+    return forked.can_fork(FORK_UNSAFE)
 
 
 class Recorder:

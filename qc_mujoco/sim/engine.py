@@ -32,6 +32,7 @@ QFRC = mujoco.mjtState.mjSTATE_QFRC_APPLIED
 MOCAP = mujoco.mjtState.mjSTATE_MOCAP_POS
 
 CONTACT_EPS_N = 1e-6  # N: a contact force below this counts as no contact (solver round-off)
+NO_SENSORS = mujoco.mjtDisableBit.mjDSBL_SENSOR  # EngineRun.sensors False
 MAXVAL = 1e10  # mjMAXVAL: C's mj_checkPos/Vel/Acc warn on a value beyond it or not finite
 
 
@@ -40,7 +41,9 @@ class EngineResult:
     """What an engine computed on t (N,) [s], each (N,), SI, from static equilibrium: ``channels``
     by reference output name; carriage_x, the tread centre; tread_height, the tread's bottom above
     the flat road; contact_force, upward on the tread [N] (0 when kinematic); in_contact, a force
-    above CONTACT_EPS_N (all True when kinematic); warnings, name -> count."""
+    above CONTACT_EPS_N (all True when kinematic); warnings, name -> count. A run without sensors
+    (EngineRun.sensors False) has no ``*_acc`` channels and, over terrain, None for contact_force and
+    in_contact."""
 
     t: np.ndarray
     channels: dict
@@ -56,12 +59,18 @@ class EngineResult:
 
 @dataclass(frozen=True)
 class EngineRun:
-    """One engine run, checked: x0 [m] the tread centre's start, speed [m/s] the carriage's."""
+    """One engine run, checked: x0 [m] the tread centre's start, speed [m/s] the carriage's.
+    ``sensors`` False: MuJoCo C computes no sensor (mjDSBL_SENSOR: no accelerations, no contact
+    force), for a check that reads the states alone. The states are the same bit for bit (sensors
+    write nothing the step reads), the rollout 0.63x as long for Euler and 0.87x for RK4 (measured:
+    the 5 s chirp at 0.125 ms, 0.59 s against 0.37 s, 1.52 s against 1.32 s; the framelinacc sensors
+    run mj_rnePostConstraint every step). Other engines compute them anyway."""
 
     built: BuiltModel
     inputs: Inputs
     x0: float = CARRIAGE_START
     speed: float = 0.0
+    sensors: bool = True
 
     def __post_init__(self):
         if not isinstance(self.built, BuiltModel) or not isinstance(self.inputs, Inputs):
@@ -121,7 +130,7 @@ def run(built: BuiltModel, inputs: Inputs, *, x0: float = CARRIAGE_START, speed:
 def run_batch(runs: "Sequence[EngineRun]", *, nthread: int | None = None) -> list[EngineResult]:
     """One rollout per signature, step count and control layout; results in the order given."""
     prepared = prepare_all(runs)
-    groups = group(prepared, lambda p: (p.control.shape, p.spec, p.run.built.model.signature))
+    groups = group(prepared, lambda p: (p.control.shape, p.spec, p.run.built.model.signature, p.run.sensors))
     results = [None] * len(runs)
     threads = nthread or os.cpu_count() or 1
 
@@ -205,17 +214,27 @@ def _rollout(group: list[Prepared], nthread: int | None):
     models = [p.run.built.model for p in group]
     threads = min(len(group), nthread or os.cpu_count() or 1)
     datas = [mujoco.MjData(models[0]) for _ in range(threads)]
+    flags = [m.opt.disableflags for m in models]
     start = time.perf_counter()
-    states, sensors = rollout.rollout(
-        models if len(group) > 1 else models[0], datas if threads > 1 else datas[0],
-        np.stack([p.state0 for p in group]), np.stack([p.control[:-1] for p in group]),
-        control_spec=group[0].spec, nstep=group[0].control.shape[0] - 1)
+    try:
+        for m, p in zip(models, group):
+            if not p.run.sensors:  # for this rollout only: the model is the caller's
+                m.opt.disableflags |= NO_SENSORS
+        states, sensors = rollout.rollout(
+            models if len(group) > 1 else models[0], datas if threads > 1 else datas[0],
+            np.stack([p.state0 for p in group]), np.stack([p.control[:-1] for p in group]),
+            control_spec=group[0].spec, nstep=group[0].control.shape[0] - 1)
+    finally:
+        for m, flag in zip(models, flags):
+            m.opt.disableflags = flag
     wall = (time.perf_counter() - start) / len(group)
     warnings = sum((Counter(_warnings(d)) for d in datas), Counter())
     return states, sensors, dict(warnings), wall
 
 
 def _finish(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float):
+    if not p.run.sensors:
+        return result(p, states, None, warnings, wall)
     # Sensors at the last sample: one forward pass at the final state and sample N's inputs.
     model, data = p.run.built.model, mujoco.MjData(p.run.built.model)
     mujoco.mj_setState(model, data, states[-1], STATE)
@@ -236,8 +255,10 @@ def bad_values(qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> dict:
     return {name: n for name, n in counts.items() if n}
 
 
-def result(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict, wall: float) -> EngineResult:
-    """``p``'s EngineResult of ``states`` (N-1 x nstate), ``sensors`` (N x nsensordata); DivergenceError."""
+def result(p: Prepared, states: np.ndarray, sensors: np.ndarray | None, warnings: dict,
+           wall: float) -> EngineResult:
+    """``p``'s EngineResult of ``states`` (N-1 x nstate), ``sensors`` (N x nsensordata; None: not
+    computed); DivergenceError."""
     built, inputs = p.run.built, p.run.inputs
     finite = np.all(np.isfinite(states), axis=1)
     if warnings.get("mjWARN_BADQACC", 0) or not finite.all():
@@ -262,17 +283,19 @@ def result(p: Prepared, states: np.ndarray, sensors: np.ndarray, warnings: dict,
 
     ch = {f"{m}_disp": disp(m) for m in MASSES}
     ch.update({f"{m}_vel": vel(m) for m in MASSES})
-    # framelinacc includes MuJoCo's gravity offset: +g at rest.
-    ch.update({f"{m}_acc": sensor(f"{m}_acc")[:, 2] - GRAVITY for m in MASSES})
+    if sensors is not None:  # framelinacc includes MuJoCo's gravity offset: +g at rest.
+        ch.update({f"{m}_acc": sensor(f"{m}_acc")[:, 2] - GRAVITY for m in MASSES})
     if built.kinematic:
         tread, tread_vel, contact = inputs.road.copy(), np.zeros_like(inputs.road), np.zeros_like(inputs.road)
         height, in_contact = tread, np.ones(inputs.road.shape, dtype=bool)
     else:
         tread, tread_vel = disp("tread"), vel("tread")
         height = qpos[:, built.joint_qpos("tread_z")].copy()  # 0: touching the flat road unloaded
-        raw = sensor("tyre_contact")  # found, force (x, y, z) exerted by the tread on the terrain
-        contact = np.where(raw[:, 0] > 0, -raw[:, 3], 0.0)
-        in_contact = contact > CONTACT_EPS_N
+        contact = in_contact = None
+        if sensors is not None:
+            raw = sensor("tyre_contact")  # found, force (x, y, z) exerted by the tread on the terrain
+            contact = np.where(raw[:, 0] > 0, -raw[:, 3], 0.0)
+            in_contact = contact > CONTACT_EPS_N
     ch["seat_defl"] = ch["seat_disp"] - ch["body_disp"]
     ch["susp_defl"] = ch["body_disp"] - ch["wheel_disp"]
     ch["tyre_defl"] = ch["wheel_disp"] - tread

@@ -15,13 +15,19 @@ from qc_mujoco.analyses.paper.constants import DerivedConstants, derived_constan
 from qc_mujoco.analyses.paper.roads import SweepResult, grid_index, grid_specs, sweep_specs
 from qc_mujoco.pipeline.executor import Task, run_tasks
 
-# Estimated cost of each task on one core [s] per simulated second, measured on 2 cores
-# (paper --quick: six 5 s step runs 1.2 s; two 2 s ISO roads 4.1 s; three 2 s reference
-# lines with two 2 s sweep runs 3.7 s).
-STEP_COST = 0.04 * 6  # per second of step_duration, all six step runs
-SINE_COST_S = 0.15  # per Bode point and car
-ROAD_COST = 1.0  # per second of road_duration, one case
-LINE_COST = 0.05  # per second of road_duration and reference mass
+# Estimated cost of each task [s of one core] per simulated second: executor.in_process decides
+# from the total whether workers pay, and the workers start the costliest task first. Measured
+# (paper --quick on 2 cores, one-off set-up included): six 5 s step runs 1.2 s, two 2 s ISO roads
+# 4.1 s. Set up, a full 10 s road takes 0.4-1.9 s (class D's, at the flight cap's 0.1 ms step, the
+# costliest), its 20 Bode points 2.9 s, its six step runs 1.0-1.2 s, a reference line of 29 masses
+# 1.8-2.1 s (the full analysis on 2 workers at load ~3, halved): the step runs and Bode points are
+# scaled to the roads' 1.0 s per road second, which overstates a set-up road ~10x, so that they no
+# longer start last (the Bode points ran alone at the end, 1.7 s of one worker idle).
+STEP_COST = 0.4 * 6  # per second of step_duration, all six step runs
+SINE_COST_S = 1.45  # per Bode point and car
+ROAD_COST = {"A": 1.1, "B": 0.87, "C": 0.79}  # per second of road_duration, one case, by ISO 8608 class
+ROUGH_ROAD_COST = 1.5  # rougher classes, at the flight cap's step
+LINE_COST = 0.07  # per second of road_duration and reference mass
 PAPER = "qc_mujoco.analyses.paper."
 
 
@@ -71,8 +77,8 @@ def analyse(config: PaperConfig = FULL, *, progress=False, scheduler: str | None
                    STEP_COST * config.step_duration),
               Task(PAPER + "bode:sine_gains", (canonical,), "Bode points (MuJoCo sines)",
                    SINE_COST_S * len(config.sine_freqs_hz) * len(VEHICLES))]
-             + [Task(PAPER + "roads:run_road_case", (s,), text, ROAD_COST * s.duration)
-                for s, text in zip(roads, labels)]
+             + [Task(PAPER + "roads:run_road_case", (s,), text,
+                     ROAD_COST.get(s.road_class, ROUGH_ROAD_COST) * s.duration) for s, text in zip(roads, labels)]
              + [Task(PAPER + "roads:reference_line", (canonical, v), f"reference line {v}", line_cost)
                 for v in config.sweep_vehicles])
     first = run_tasks(tasks, label="paper", scheduler=scheduler, workers=workers, cache=cache, progress=progress)

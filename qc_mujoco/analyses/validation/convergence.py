@@ -6,7 +6,7 @@ largest timestep meeting each level, the flights by the runner's rule, a batch p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -98,8 +98,9 @@ def convergence_errors(vehicle: str, name: str, timesteps, duration: float | Non
         if not (going := [j for j in range(len(INTEGRATORS)) if not np.any(out[:k, j] <= ROUNDOFF_FLOOR)]):
             break
         inputs = sc.inputs(sc.time_grid(dt), params.wheel_radius)
+        # Displacements alone are graded: no sensors (the same states, the rollout 0.6-0.9x as long).
         runs = [engine.EngineRun(model.build(vehicle, params, kinematic=True, integrator=INTEGRATORS[j],
-                                             timestep=dt), inputs) for j in going]
+                                             timestep=dt), inputs, sensors=False) for j in going]
         results = run_batch(runs, [f"convergence {vehicle} {name} {INTEGRATORS[j]} {dt:g} s" for j in going], log)
         ref = linear_ref.simulate(params, inputs.t, road=inputs.road, hold=sc.hold)
         for j, res in zip(going, results):
@@ -188,7 +189,8 @@ def contact_convergence(config: Config, *, log: RunLog | None = None) -> Contact
     found: dict = {}  # (case name, vehicle, dt) -> (nrmse, worst channel, FlightAgreement)
     for dt in sorted({dt for case in config.contact_cases for dt in case.timesteps}, reverse=True):
         todo = [(case, sc, v) for case, sc in cases if dt in case.timesteps for v in config.contact_cars]
-        prepared = [runner.prepare(v, sc, timestep=dt) for _, sc, v in todo]
+        # The displacements and the gap (from the states) alone are graded: no sensors, as above.
+        prepared = [replace(runner.prepare(v, sc, timestep=dt), sensors=False) for _, sc, v in todo]
         results = run_batch(prepared, [f"contact {v} {case.name} {dt:g} s" for case, _, v in todo], log)
         for (case, sc, vehicle), run, eng in zip(todo, prepared, results):
             if eng is None:

@@ -31,6 +31,13 @@ from qc_mujoco.analyses.validation.sanity import Sanity, sanity, sanity_work
 # Seconds of one core per progress unit (config.py), for the executor's cost estimates:
 # measured, the quick matrix's 9.2e6 units took 52 s of one core.
 UNIT_S = 5.6e-6
+# Each part's seconds taken per second estimated, relative to the convergence ladders' (the full
+# matrix on 2 workers at load ~3, from Dask's task stream: the chirp ladders 14-18 s, contact
+# convergence 14 s estimated at 46, the frequency response 3.6 s at 1.1, a pothole row 1.2-4.6 s
+# at 3.9). The executor starts the costliest task first: estimated unscaled, the frequency response
+# and the road-step ladders started last and one worker waited alone for them (3.9 s).
+PART_COST = {"convergence": 1.0, "modes": 0.4, "frequency_response": 1.7, "agreement_map": 0.36, "stops": 0.66,
+             "contact_convergence": 0.16, "sanity": 0.34}
 PARTS = ("convergence", "modes", "frequency_response", "agreement_map", "stops", "contact_convergence", "sanity")
 
 
@@ -64,7 +71,7 @@ class Validation:
 
 
 def _task(part: str, args: tuple, label: str, units: int) -> Task:
-    return Task(f"{__name__}:part_task", (part, *args), label, units * UNIT_S)
+    return Task(f"{__name__}:part_task", (part, *args), label, units * UNIT_S * PART_COST[part])
 
 
 def tasks(config: Config) -> list[Task]:

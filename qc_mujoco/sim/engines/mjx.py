@@ -2,8 +2,9 @@
 MJX lacks a feature (:func:`adapt`; models/ENGINES.md). Each step is ``mjx.forward`` (sensors),
 then the integrator; one extra forward at t_N. float64 under ``jax.enable_x64`` (an mjx.forward
 before the lax.scan, else the carry's dtypes change). Runs of one compiled model, control layout
-and step count go through one jax.vmap, compiled once per process (15-70 s on 2 CPU cores). MJX's
-line search is traced as a ``lax.while_loop`` (:func:`_linesearch_while_loop`): the same iterates.
+and step count go through one jax.vmap, compiled once per process (15-70 s on 2 CPU cores), split
+across JAX's CPU devices by ``shard_map`` where there are several (:func:`_compiled`). MJX's line search
+is traced as a ``lax.while_loop`` (:func:`_linesearch_while_loop`): the same iterates.
 """
 
 from __future__ import annotations
@@ -38,12 +39,21 @@ def _import():
         from mujoco import mjx
     if jax.config.jax_num_cpu_devices < 0 and "host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
         with contextlib.suppress(RuntimeError):  # JAX's backends are running: too late
-            jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
+            jax.config.update("jax_num_cpu_devices", _cores())
     return jax, mjx
 
 
+def _cores() -> int:
+    """The cores this process may run on (its affinity, as a container's CPU set limits it), else all."""
+    with contextlib.suppress(AttributeError, OSError):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 def _shards(jax, nbatch: int):
-    """The CPU devices ``nbatch`` worlds are split across (64: 3.7x C on one, 1.8x on two), or None."""
+    """The CPU devices ``nbatch`` worlds are split across, or None (one world: one device). 64 worlds
+    on 2 cores, against C's batch in the same minutes: median 1.3-1.7x on one device, 1.0-1.2x on
+    two (:func:`_compiled`; 1.8-2.4x when jit partitioned the batch, slower than one device)."""
     devices = jax.devices()
     if nbatch < 2 or len(devices) < 2 or devices[0].platform != "cpu":
         return None
@@ -148,6 +158,7 @@ def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.Engi
         s0 = np.stack([p.state0 for p in worlds])
         batch = [jp.asarray(a, dtype) for a in (s0[:, 1:1 + nq], s0[:, 1 + nq:1 + nq + nv], s0[:, 0],
                                                  np.stack([p.control for p in worlds]))]
+        mesh = None
         if devices:
             from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
@@ -155,7 +166,7 @@ def _run_group(group: list[engine.Prepared], precision: str) -> list[engine.Engi
             m, d0 = jax.device_put((m, d0), NamedSharding(mesh, PartitionSpec()))
             batch = jax.device_put(batch, NamedSharding(mesh, PartitionSpec("world")))
         args = (m, d0, *batch)
-        compiled = _compiled(jax, args, layout)
+        compiled = _compiled(jax, args, layout, mesh)
         start = time.perf_counter()
         out, last = jax.block_until_ready(compiled(*args))
         wall = (time.perf_counter() - start) / len(group)
@@ -207,21 +218,37 @@ _CACHE: dict = {}  # (pytree structure, shapes and dtypes, layout) -> compiled f
 _CACHE_SIZE = 8  # distinct layouts kept per process (a compile is 15-70 s; an entry some MB)
 
 
-def _compiled(jax, args, layout):
+def _compiled(jax, args, layout, mesh=None):
+    """``_simulate`` compiled for ``args``; with a ``mesh``, one independent program per device on
+    its share of the worlds (``shard_map``). Partitioned by ``jit`` instead, every iteration of the
+    vmapped solver's and line search's while loops ended in an all-reduce of the stopping test
+    across devices: the devices waited on each other thousands of times a step (and on a loaded
+    machine on a descheduled thread); each shard now stops when its own worlds have converged.
+    The same results to the bit: a vmapped while loop keeps a converged world's carry as it is."""
     leaves, tree = jax.tree_util.tree_flatten(args)
-    key = (tree, tuple((x.shape, str(x.dtype)) for x in leaves), layout)
+    devices = None if mesh is None else tuple(d.id for d in mesh.devices.flat)
+    key = (tree, tuple((x.shape, str(x.dtype)) for x in leaves), layout, devices)
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
+        fn = functools.partial(_simulate, layout=layout)
+        if mesh is not None:
+            from jax.sharding import PartitionSpec as P
+
+            # check_vma off: MJX's scan carries mix the replicated model's values with the worlds'
+            # (a type error under the check); every output is per world, split as the inputs are.
+            fn = jax.shard_map(fn, mesh=mesh, in_specs=(P(), P()) + (P("world"),) * 4, out_specs=P("world"),
+                               check_vma=False)
         with _linesearch_while_loop():
-            lowered = jax.jit(functools.partial(_simulate, layout=layout)).lower(*args)
+            lowered = jax.jit(fn).lower(*args)
         _CACHE[key] = lowered.compile()
     return _CACHE[key]
 
 
 def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
     """Traced, of qpos (nbatch x nq), qvel, time (nbatch,), rows (nbatch x N+1 x ncontrol): time,
-    qpos, qvel, act after each step, qacc and sensors at each step's start; the sensors at t_N."""
+    qpos, qvel, act after each step, qacc and sensors at each step's start; the sensors at t_N.
+    Under shard_map ``nbatch`` is one device's share of the worlds."""
     jax, mjx = _import()
     import jax.numpy as jp
 
@@ -259,7 +286,8 @@ def _simulate(m, d0, qpos, qvel, time0, rows, *, layout):
         d, out = jax.lax.scan(step, d, inputs[:-1])
         return out, observed(mjx.forward(m, with_inputs(d, inputs[-1])))
 
-    if qpos.shape[0] == 1:  # one world unbatched: vmap's batched solver loop made it 5x slower on CPU
+    if qpos.shape[0] == 1:  # one world (or a shard of one) unbatched: vmap's batched solver loop was 5x slower
+        # on a CPU; round-off apart from the same world in a vmap (1.4e-14 m measured)
         return jax.tree_util.tree_map(lambda y: y[None], one(qpos[0], qvel[0], time0[0], rows[0]))
     return jax.vmap(one)(qpos, qvel, time0, rows)
 
