@@ -2,7 +2,7 @@
 its worker's traceback, a worker that dies named, Ctrl-C to the process group and SIGTERM to this
 process end every worker; none outlives the call."""
 
-import multiprocessing
+import json
 import os
 import signal
 import subprocess
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from qc_mujoco.pipeline import forked
-from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
+from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task
 
 pytestmark = pytest.mark.skipif(not forked.can_fork(), reason="this platform cannot fork")
 REPO = Path(__file__).resolve().parents[1]
@@ -32,23 +32,46 @@ def _tasks(*xs) -> list:
     return [Task(f"{__name__}:_value", (x,), str(x), CLUSTER_START_S) for x in xs]
 
 
+# Each case in a fresh interpreter: where this one has loaded JAX (the engine tests), it may not
+# fork and the executor rightly goes to Dask instead.
+CASE = """
+import json, multiprocessing, sys
+sys.path.insert(0, {tests!r})
+import test_forked as t
+from qc_mujoco.pipeline import forked
+from qc_mujoco.pipeline.executor import run_tasks
+assert forked.can_fork()
+try:
+    out = run_tasks(t._tasks(*json.loads(sys.argv[1])), cache=False, progress=False, workers=2)
+    answer = {{"where": out.where, "results": list(out.results)}}
+except Exception as exc:
+    answer = {{"error": type(exc).__name__, "message": str(exc), "cause": str(exc.__cause__)}}
+answer["children"] = len(multiprocessing.active_children())  # none outlives the call
+print(json.dumps(answer))
+"""
+
+
+def _case(*xs) -> dict:
+    done = subprocess.run([sys.executable, "-c", CASE.format(tests=str(Path(__file__).parent)), json.dumps(xs)],
+                          cwd=REPO, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
 def test_results_come_in_task_order_from_the_workers():
-    out = run_tasks(_tasks(1, 2, 3, 4, 5), cache=False, progress=False, workers=2)
-    assert out.where == "local processes" and out.results == (2, 4, 6, 8, 10)
-    assert not multiprocessing.active_children()
+    assert _case(1, 2, 3, 4, 5) == {"where": "local processes", "results": [2, 4, 6, 8, 10], "children": 0}
 
 
 def test_a_task_exception_is_raised_here_with_the_workers_traceback():
-    with pytest.raises(ValueError, match="case fail failed") as info:
-        run_tasks(_tasks(1, "fail", 2), cache=False, progress=False, workers=2)
-    assert "_value" in str(info.value.__cause__)  # the worker's traceback, as text
-    assert not multiprocessing.active_children()
+    out = _case(1, "fail", 2)
+    assert (out["error"], out["message"], out["children"]) == ("ValueError", "case fail failed", 0)
+    assert "_value" in out["cause"]  # the worker's traceback, as text
 
 
 def test_a_worker_that_dies_is_named_and_the_others_are_stopped():
-    with pytest.raises(forked.WorkerDied, match="exit code 3"):
-        run_tasks(_tasks(1, "die", 2), cache=False, progress=False, workers=2)
-    assert not multiprocessing.active_children()
+    out = _case(1, "die", 2)
+    assert out["error"] == "WorkerDied" and "exit code 3" in out["message"] and out["children"] == 0
 
 
 # Sleeps long enough to be interrupted; prints its workers' pids once they run.
