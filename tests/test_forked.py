@@ -69,6 +69,18 @@ def test_a_task_exception_is_raised_here_with_the_workers_traceback():
     assert "_value" in out["cause"]  # the worker's traceback, as text
 
 
+def test_ctrl_c_as_a_worker_is_forked_is_the_commands_not_the_workers():
+    # A hook run in each new worker before any of its code signals it: held until the worker has
+    # set its own handlers, which drop it (it used to raise there: "Exception ignored in: ...").
+    hook = "import os, signal\nos.register_at_fork(after_in_child=lambda: os.kill(os.getpid(), signal.SIGINT))\n"
+    done = subprocess.run([sys.executable, "-c", hook + CASE.format(tests=str(Path(__file__).parent)),
+                           json.dumps([1, 2, 3])], cwd=REPO, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert (done.returncode, done.stderr) == (0, ""), done.stderr
+    assert json.loads(done.stdout.splitlines()[-1]) == {"where": "local processes", "results": [2, 4, 6],
+                                                        "children": 0}
+
+
 def test_a_worker_that_dies_is_named_and_the_others_are_stopped():
     out = _case(1, "die", 2)
     assert out["error"] == "WorkerDied" and "exit code 3" in out["message"] and out["children"] == 0

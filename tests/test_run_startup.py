@@ -136,3 +136,23 @@ def test_where_no_process_can_be_started_the_file_is_written_here(monkeypatch, t
     assert "recording: run.rrd" in capsys.readouterr().out and (tmp_path / "run.rrd").stat().st_size > 0
     assert multiprocessing.active_children() == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+
+
+# Ctrl-C in the instant the writer is forked (a hook run in the new process, before any of its
+# code): held until the writer has set its own handlers, which drop it. It used to run the
+# command's handler there, inside an at-fork hook: "Exception ignored in: ..." on stderr.
+SIGINT_AT_FORK = """\
+import os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a shell's background job ignores it
+from qc_mujoco import cli
+import qc_mujoco.recording.background as b
+assert b.can_fork()
+os.register_at_fork(after_in_child=lambda: os.kill(os.getpid(), signal.SIGINT))
+sys.exit(cli.main(["run", "--scenario", "pothole", "--duration", "0.5", "--rrd", "run.rrd"]))
+"""
+
+
+def test_ctrl_c_as_the_writer_is_forked_is_not_the_writers(tmp_path):
+    proc = _child(SIGINT_AT_FORK, cwd=tmp_path)
+    assert (proc.returncode, proc.stderr) == (0, ""), proc.stderr
+    assert (tmp_path / "run.rrd").stat().st_size > 0 and "recording: run.rrd" in proc.stdout

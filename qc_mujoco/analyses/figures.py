@@ -14,7 +14,6 @@ import importlib.metadata
 import io
 import multiprocessing
 import os
-import signal
 
 import numpy as np
 
@@ -106,7 +105,9 @@ class _Drawing:
             resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
         workers = min(len(calls), self.rep.workers or os.cpu_count() or 1)
         if workers > 1 and forked.can_fork():  # else drawn here
-            with multiprocessing.get_context("fork").Pool(workers, initializer=_child) as pool:
+            with forked.signals_held():  # until each drawing process has set its own (_child)
+                pool = multiprocessing.get_context("fork").Pool(workers, initializer=_child)
+            with pool:
                 images = pool.starmap(png, calls, chunksize=1)
         else:
             images = [png(*call) for call in calls]
@@ -118,5 +119,4 @@ class _Drawing:
 
 def _child() -> None:
     """A drawing process: Ctrl-C is the parent's to handle, SIGTERM (the pool's terminate) ends it."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    forked.child_signals()

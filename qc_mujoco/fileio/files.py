@@ -18,8 +18,8 @@ from pathlib import Path
 from qc_mujoco.errors import QcError
 
 __all__ = ["FILE_MODE", "read_input", "input_size", "FOLDER_MODE", "Terminated", "atomic_file", "atomic_path",
-           "check_file_target", "folder_mode", "os_reason", "probe_folder", "temp_name",
-           "terminate_as_interrupt"]
+           "check_file_target", "folder_mode", "os_reason", "probe_folder", "raise_terminated",
+           "temp_name", "terminate_as_interrupt"]
 
 FILE_MODE = 0o666  # regular files, before the umask (as open() and shell redirection create them)
 FOLDER_MODE = 0o777  # folders, before the umask (as mkdir creates them)
@@ -36,7 +36,8 @@ def folder_mode() -> int:
     return FOLDER_MODE & ~mask
 
 
-def _raise_terminated(signum, frame):
+def raise_terminated(signum, frame):
+    """A SIGTERM handler: :class:`Terminated` where the signal arrives."""
     raise Terminated()
 
 
@@ -47,7 +48,7 @@ def terminate_as_interrupt():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
         yield
     finally:

@@ -14,6 +14,7 @@ STOP_TIMEOUT_S, before the error goes on: no child outlives the call.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import pickle
@@ -24,7 +25,7 @@ import traceback
 from multiprocessing.connection import wait
 from typing import Callable
 
-__all__ = ["FORK_UNSAFE", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "run"]
+__all__ = ["FORK_UNSAFE", "HELD", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "child_signals", "run", "signals_held"]
 
 STOP_TIMEOUT_S = 5.0  # s an interrupted worker gets to end after SIGTERM, then killed (as cluster.py's)
 PR_SET_PDEATHSIG = 1  # Linux's prctl option: a signal for this process when its parent ends
@@ -56,6 +57,36 @@ def can_fork(unsafe: tuple = FORK_UNSAFE) -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and not any(name in sys.modules for name in unsafe)
 
 
+# Ctrl-C's SIGINT (to the whole process group) and SIGTERM, held back while a child is forked: one
+# arriving before the child has set its own handlers ran this process's there, as a KeyboardInterrupt
+# inside an at-fork hook, printed "Exception ignored in: <function _after_fork_in_child ...>" (seen
+# once in CI). Held, it reaches this process once the fork is done, and the child once it is ready.
+HELD = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+@contextlib.contextmanager
+def signals_held():
+    """While in force, this thread does not take SIGINT or SIGTERM (a child forked then inherits that
+    until :func:`child_signals`); those that came meanwhile are taken after."""
+    if not hasattr(signal, "pthread_sigmask"):  # no POSIX signal masks: no fork either
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def child_signals(on_term=signal.SIG_DFL) -> None:
+    """In a child forked under :func:`signals_held`: Ctrl-C ignored (the parent's to handle; one that
+    came meanwhile is dropped), SIGTERM to ``on_term``, then both taken again."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, on_term)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD)
+
+
 def run(jobs: list, call: Callable, arrived: Callable, *, workers: int, batch: bool = False) -> None:
     """``arrived(indices, *call(function, args, batch))`` for each ``(indices, function, args)`` of
     ``jobs`` (costliest first) as it is done, on ``min(workers, len(jobs))`` forked workers."""
@@ -68,7 +99,8 @@ def run(jobs: list, call: Callable, arrived: Callable, *, workers: int, batch: b
             here, there = ctx.Pipe()
             proc = ctx.Process(target=_serve, args=(there, list(procs), os.getpid(), jobs, call, batch),
                                daemon=True)  # jobs inherited, not sent
-            proc.start()
+            with signals_held():
+                proc.start()
             there.close()  # EOF here once the worker ends
             procs[here] = proc
         todo = iter(range(len(jobs)))
@@ -125,8 +157,7 @@ def _stop(procs: list) -> None:
 
 def _serve(conn, others: list, parent: int, jobs: list, call: Callable, batch: bool) -> None:
     """A worker: the jobs whose index comes on ``conn``, each answered (index, values, took, error)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler raised KeyboardInterrupt here
+    child_signals()  # Ctrl-C is the parent's to handle; SIGTERM ends it (the parent's raised KeyboardInterrupt)
     _die_with(parent)
     for other in others:  # the earlier workers' ends, inherited: each worker holds its own only
         other.close()

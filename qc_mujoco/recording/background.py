@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import signal
 import threading
 import traceback
 from concurrent.futures import ThreadPoolExecutor
@@ -55,7 +54,8 @@ class Recorder:
             self._conn, child = context.Pipe()
             process = context.Process(target=_serve, args=(child, path), name="qc-recording", daemon=True)
             try:
-                process.start()
+                with forked.signals_held():  # until the writer has set its own (_serve)
+                    process.start()
                 self._process = process
             except OSError:  # no process to be had (EAGAIN, ENOMEM): written here
                 self._conn.close()
@@ -123,10 +123,10 @@ def _save(result, path) -> Path:
 def _serve(conn, path) -> None:
     """The writing process: import Rerun, receive the run, write it, answer ("written", path),
     ("refused", why) or ("crashed", traceback)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        with files.terminate_as_interrupt():  # SIGTERM: Terminated, the temporary removed
-            conn.send(_write(conn, path))
+        # Ctrl-C ignored; SIGTERM raises Terminated, the temporary removed (files.terminate_as_interrupt).
+        forked.child_signals(files.raise_terminated)
+        conn.send(_write(conn, path))
     except (files.Terminated, OSError, EOFError):
         pass  # told to end, or the command has gone (its end of the pipe closed): nothing to say
     finally:
