@@ -12,7 +12,6 @@ import dataclasses
 import hashlib
 import importlib.metadata
 import io
-import multiprocessing
 import os
 
 import numpy as np
@@ -20,7 +19,7 @@ import numpy as np
 from qc_mujoco.fileio.report import SAVEFIG, Report
 from qc_mujoco.pipeline import cache as run_cache
 from qc_mujoco.pipeline import forked
-from qc_mujoco.pipeline.executor import resolve
+from qc_mujoco.pipeline.executor import call, resolve
 from qc_mujoco.version import __version__
 
 __all__ = ["Plot", "add", "figure_key", "png"]
@@ -92,9 +91,9 @@ def add(rep: Report, plot: Plot) -> None:
 
 
 class _Drawing:
-    """A report's figures still to draw: drawn when it finishes, in one forked process per core
-    (or rep.workers) where there are two or more (children ignore Ctrl-C; the pool is terminated on any error,
-    Ctrl-C or SIGTERM in this process), else here; then filled in and kept."""
+    """A report's figures still to draw: drawn when it finishes, on one forked worker per core (or
+    rep.workers) where there are two or more (pipeline.forked: workers ignore Ctrl-C and are ended on
+    any error, Ctrl-C or SIGTERM in this process), else here; then filled in and kept."""
 
     def __init__(self, rep: Report):
         self.rep, self.jobs = rep, []
@@ -104,19 +103,17 @@ class _Drawing:
         for function, _ in calls:
             resolve(function)  # the plotting modules (and matplotlib) imported once, before forking
         workers = min(len(calls), self.rep.workers or os.cpu_count() or 1)
-        if workers > 1 and forked.can_fork():  # else drawn here
-            with forked.signals_held():  # until each drawing process has set its own (_child)
-                pool = multiprocessing.get_context("fork").Pool(workers, initializer=_child)
-            with pool:
-                images = pool.starmap(png, calls, chunksize=1)
+        if workers > 1 and forked.can_fork():  # the executor's forked workers, each drawing png(*call)
+            images: list = [None] * len(calls)
+
+            def arrived(indices, values, took):
+                images[indices[0]] = values[0]
+
+            forked.run([((k,), f"{__name__}:png", c) for k, c in enumerate(calls)], call, arrived, workers=workers)
         else:
-            images = [png(*call) for call in calls]
+            images = [png(*c) for c in calls]
         for (plot, store, key), image in zip(self.jobs, images):
             self.rep.fill(plot.name, image)
             if store is not None:
                 store.store(key, (np.frombuffer(image, dtype=np.uint8),))
 
-
-def _child() -> None:
-    """A drawing process: Ctrl-C is the parent's to handle, SIGTERM (the pool's terminate) ends it."""
-    forked.child_signals()

@@ -25,7 +25,7 @@ import traceback
 from multiprocessing.connection import wait
 from typing import Callable
 
-__all__ = ["FORK_UNSAFE", "HELD", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "child_signals", "run", "signals_held"]
+__all__ = ["FORK_UNSAFE", "HELD", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "child_signals", "run", "signals_held", "stop"]
 
 STOP_TIMEOUT_S = 5.0  # s an interrupted worker gets to end after SIGTERM, then killed (as cluster.py's)
 PR_SET_PDEATHSIG = 1  # Linux's prctl option: a signal for this process when its parent ends
@@ -125,7 +125,7 @@ def run(jobs: list, call: Callable, arrived: Callable, *, workers: int, batch: b
         for proc in procs.values():
             proc.join(STOP_TIMEOUT_S)
     finally:
-        _stop(list(procs.values()))
+        stop(list(procs.values()))
         for conn in procs:
             conn.close()
 
@@ -142,7 +142,7 @@ def _next(conn, todo, busy: dict) -> None:
         busy[conn] = k
 
 
-def _stop(procs: list) -> None:
+def stop(procs: list) -> None:
     """Every worker still running terminated (SIGTERM), then killed after STOP_TIMEOUT_S."""
     alive = [p for p in procs if p.is_alive()]
     for proc in alive:

@@ -25,9 +25,8 @@ from qc_mujoco.errors import QcError
 from qc_mujoco.fileio import files
 from qc_mujoco.pipeline import forked
 
-__all__ = ["JOIN_TIMEOUT_S", "RecordingFailed", "Recorder", "can_fork"]
+__all__ = ["RecordingFailed", "Recorder", "can_fork"]
 
-JOIN_TIMEOUT_S = 5.0  # for the writing process to end once told to (SIGTERM, then SIGKILL)
 # The executor's (pipeline.forked), and Rerun, which keeps threads of its own: where it is loaded
 # already there is no import left to overlap either.
 FORK_UNSAFE = (*forked.FORK_UNSAFE, "rerun_bindings")
@@ -87,10 +86,10 @@ class Recorder:
         try:
             outcome, value = self._conn.recv()
         except EOFError:
-            self._process.join(JOIN_TIMEOUT_S)
+            self._process.join(forked.STOP_TIMEOUT_S)
             raise RecordingFailed(f"the recording's process ended without writing it (exit code "
                                   f"{self._process.exitcode})") from None
-        self._process.join(JOIN_TIMEOUT_S)
+        self._process.join(forked.STOP_TIMEOUT_S)
         if outcome == "refused":
             raise QcError(value)
         if outcome != "written":
@@ -103,12 +102,7 @@ class Recorder:
             self._pool.shutdown()
             return
         self._conn.close()  # a process still waiting for the run reads the end and leaves
-        if self._process.is_alive():
-            self._process.terminate()  # SIGTERM: Terminated raised where it is, the temporary removed
-            self._process.join(JOIN_TIMEOUT_S)
-            if self._process.is_alive():
-                self._process.kill()
-                self._process.join()
+        forked.stop([self._process])  # SIGTERM: Terminated raised where it is, the temporary removed; then SIGKILL
         if self._sender is not None:
             self._sender.join()
 
