@@ -19,7 +19,7 @@ The last column is new / old. --new defaults to this tree; without --old, only i
 (PYTHONDONTWRITEBYTECODE=1 makes every run compile qc_mujoco's and linear_ref's sources, about
 0.3 s); --cached-bytecode lets the measured interpreters cache it in a folder of their own
 (PYTHONPYCACHEPREFIX), filled by one untimed run of each row first, as for an installed package.
---cpu adds each tree's user + system CPU seconds (best of the repeats): `run` overlaps Rerun's
+--median adds each tree's median wall time over the repeats. --cpu adds each tree's user + system CPU seconds (best of the repeats): `run` overlaps Rerun's
 import and the settings ladder with its rollouts on threads, so its wall time falls below its CPU
 time only where a core is free (on a machine kept busy by other work the two are alike).
 """
@@ -30,6 +30,7 @@ import argparse
 import os
 import pathlib
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -70,9 +71,11 @@ def main() -> int:
     ap.add_argument("--rows", nargs="+", choices=ROWS, default=list(ROWS), metavar="ROW", help="rows to measure")
     ap.add_argument("--cached-bytecode", action="store_true", help="let the interpreters cache their bytecode")
     ap.add_argument("--cpu", action="store_true", help="also print each tree's CPU seconds (user + system)")
+    ap.add_argument("--median", action="store_true", help="also print each tree's median wall time")
     args = ap.parse_args()
     trees = {"new": args.new.resolve()} if args.old is None else {"old": args.old.resolve(), "new": args.new.resolve()}
     print(f"{'':16}" + "".join(f"{name:>10}" for name in trees) + ("  new/old" if len(trees) == 2 else "")
+          + ("".join(f"{name + ' med':>10}" for name in trees) if args.median else "")
           + ("".join(f"{name + ' cpu':>10}" for name in trees) if args.cpu else ""))
     with tempfile.TemporaryDirectory() as tmp:
         scratch = {name: pathlib.Path(tmp) / name for name in trees}
@@ -80,8 +83,8 @@ def main() -> int:
             folder.mkdir()
         pycache = pathlib.Path(tmp) / "pycache" if args.cached_bytecode else None
         for row in args.rows:
-            best = {name: float("inf") for name in trees}
-            cpu = dict(best)
+            walls = {name: [] for name in trees}
+            cpu = {name: float("inf") for name in trees}
             if pycache is not None:  # compiles what the row imports (every row's cache is warm after)
                 for name, tree in trees.items():
                     wall(tree, ROWS[row], scratch[name], "warm-up-cache", pycache)
@@ -89,10 +92,14 @@ def main() -> int:
                 for name, tree in trees.items():
                     cache = f"fresh-cache-{k}" if row == FRESH else "cache"
                     seconds, used = wall(tree, ROWS[row], scratch[name], cache, pycache)
-                    best[name], cpu[name] = min(best[name], seconds), min(cpu[name], used)
+                    walls[name].append(seconds)
+                    cpu[name] = min(cpu[name], used)
+            best = {name: min(w) for name, w in walls.items()}
             line = f"{row:16}" + "".join(f"{best[name]:9.2f}s" for name in trees)
             if len(trees) == 2:
                 line += f"  {best['new'] / best['old']:7.2f}"
+            if args.median:
+                line += "".join(f"{statistics.median(walls[name]):9.2f}s" for name in trees)
             if args.cpu:
                 line += "".join(f"{cpu[name]:9.2f}s" for name in trees)
             print(line, flush=True)

@@ -1,3 +1,3 @@
-from qc_mujoco.cli import main
+from qc_mujoco.cli import entry
 
-raise SystemExit(main())
+raise SystemExit(entry())

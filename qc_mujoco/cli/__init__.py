@@ -6,8 +6,10 @@ imported: others pull in matplotlib and Dask, a second more), and what they shar
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import functools
+import gc
 import importlib
 import os
 import signal
@@ -201,6 +203,29 @@ def main(argv: list[str] | None = None) -> int:
         watch.restore()
 
 
+def entry() -> int:
+    """The console script's :func:`main`, ending the process sooner: with the objects left frozen
+    (gc.freeze), the interpreter's last collections pass over none of them. At the end of ``qc-mujoco
+    run`` those passes took 40 of the 55 ms that exiting took (benchmarks/bench_startup.py's run)."""
+    code = main()
+    gc.freeze()
+    return code
+
+
+@contextlib.contextmanager
+def collections_paused():
+    """The cyclic garbage collector off inside ``with``, as it was after: imports make tens of
+    thousands of objects and no garbage, and the collections they set off cost 5-15% of their time
+    (MuJoCo's, SciPy's and the command's own: 28 of 510 ms; Rerun's: 80 of 620 ms)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def _forget_unhandled_interrupt() -> None:
     """Exit with 130, not by SIGINT: CPython remembers a KeyboardInterrupt that ended code run
     through its PyRun API (as MuJoCo's bindings run while imported) and kills itself with SIGINT
@@ -236,7 +261,8 @@ def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None
 
 def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
     """Parse ``argv`` and run its subcommand (--help and usage errors: SystemExit, once flushed)."""
-    parser = build_parser(command, stand_ins=command is None)
+    with collections_paused():  # the subcommand's module and what it imports
+        parser = build_parser(command, stand_ins=command is None)
     argv = join_negative_numbers(parser, argv)
     try:
         args = parser.parse_args(argv)
@@ -246,7 +272,8 @@ def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    from qc_mujoco.sim import library  # after the subcommand's parser: imports MuJoCo
+    with collections_paused():
+        from qc_mujoco.sim import library  # after the subcommand's parser: imports MuJoCo
 
     library.quiet_warnings()
     if watch.seen:  # Ctrl-C during the imports, turned into a caught ImportError: stop before the work

@@ -14,6 +14,7 @@ here, as before.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import threading
@@ -117,6 +118,7 @@ def _save(result, path) -> Path:
 def _serve(conn, path) -> None:
     """The writing process: import Rerun, receive the run, write it, answer ("written", path),
     ("refused", why) or ("crashed", traceback)."""
+    gc.disable()  # for its short life (it ends by os._exit): Rerun's import ran 0.08 s faster without collections
     try:
         # Ctrl-C ignored; SIGTERM raises Terminated, the temporary removed (files.terminate_as_interrupt).
         forked.child_signals(files.raise_terminated)
