@@ -34,7 +34,9 @@ def _enter() -> None:
     global _depth, _limiter, _controller
     with _lock:
         if _depth == 0:
-            if _controller is None:  # numpy and scipy.linalg are loaded by then
+            if _controller is None:  # every BLAS the reference calls loaded first: numpy's and SciPy's
+                import scipy.linalg  # noqa: F401  (linear_ref imports SciPy only where a reference runs)
+
                 _controller = threadpoolctl.ThreadpoolController()
             _release_control()
             _limiter = _controller.limit(limits=1, user_api="blas")

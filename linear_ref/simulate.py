@@ -12,7 +12,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from linear_ref.blas import one_blas_thread
 from linear_ref.params import ParameterError, QuarterCarParams, UnknownNameError, check_params, is_real_number
@@ -169,6 +168,8 @@ def discretise(a, b, dt: float, *, hold: str = "foh"):
     aug[..., :n, :n], aug[..., :n, n:n + m] = a * dt, b * dt
     if hold == "foh":
         aug[..., n:n + m, n + m:] = np.eye(m)
+    import scipy.linalg  # here: unpickling a Response needs no SciPy (qc_mujoco's recording writer)
+
     expm = scipy.linalg.expm(aug)
     return expm[..., :n, :n], expm[..., :n, n:n + m], (expm[..., :n, n + m:] if hold == "foh" else None)
 

@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from linear_ref.params import QuarterCarParams
 from linear_ref.roots import brentq
@@ -124,6 +123,8 @@ def _matrices(p: QuarterCarParams, contact: bool, stop: str):
 @functools.lru_cache(maxsize=64)
 def mode(params: QuarterCarParams, dt: float, contact: bool, stop: str) -> Mode:
     """The mode (contact, stop) of params discretised for step dt [s] (cached)."""
+    import scipy.linalg  # here: importing linear_ref needs no SciPy (0.12 s; qc_mujoco's recording writer)
+
     a, b, c, d = _matrices(params, contact, stop)
     m = np.zeros((NZ, NZ))
     m[:NX, :NX], m[:NX, NX:NX + NU], m[NX:NX + NU, NX + NU:] = a, b, np.eye(NU)

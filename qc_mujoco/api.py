@@ -30,7 +30,7 @@ __all__ = ["RunResult", "find_settings", "make_scenario", "run"]
 
 # qc.run's own arguments (its scenario options are scenarios.OPTIONS).
 RUN_ARGUMENTS = ("vehicle", "scenario", "params", "integrator", "timestep", "duration", "tolerance", "threads",
-                 "cache", "advice", "engine", "precision")
+                 "cache", "advice", "engine", "precision", "on_result")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,7 +64,7 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
         params: QuarterCarParams | Mapping[str, float] | None = None, integrator: str | None = None,
         timestep: float | None = None, duration: float | None = None, tolerance: float | None = None,
         threads: int = 1, cache: bool | str | os.PathLike | None = None, advice: bool = False,
-        engine: str = engines.DEFAULT, precision: str | None = None, **scenario_options) -> RunResult:
+        engine: str = engines.DEFAULT, precision: str | None = None, on_result=None, **scenario_options) -> RunResult:
     """Run one scenario in an engine and in the exact reference, and compare them.
 
     Args:
@@ -78,6 +78,8 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
       advice: also grade a few other settings (``settings_advice``; costs several runs).
       engine: 'mujoco' (C), 'mjx' or 'warp' (the latter two are extras).
       precision: 'float64' or 'float32'; None: the engine's default (float32 for warp only).
+      on_result: called with the graded run (a runner.RunResult) before it is stored in the cache:
+        ``qc-mujoco run`` hands it to its recording's writer first (storing takes ~35 ms).
       **scenario_options: the scenario's own options (speed, depth, length, height, ...).
     """
     _check_keywords(scenario_options, tuple(o for o in scenarios.OPTIONS if o not in RUN_ARGUMENTS),
@@ -91,6 +93,8 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     run_cache.folder_of(cache)
     if type(advice) is not bool:
         raise QcError(f"advice must be True or False, got {arguments.describe(advice)}")
+    if on_result is not None and not callable(on_result):
+        raise QcError(f"on_result must be None or a function of the RunResult, got {arguments.describe(on_result)}")
     if isinstance(scenario, scenarios.Scenario):
         given = dict(scenario_options, duration=duration, tolerance=tolerance)
         extra = sorted(k for k, v in given.items() if v is not None)
@@ -108,6 +112,8 @@ def run(vehicle: str = "ev", scenario: str | scenarios.Scenario = "pothole", *,
     how = {"engine": engine, "precision": precision}
     key = None if store is None else run_cache.run_key(vehicle, sc, prepared, **how)
     result = (store and store.get(key)) or runner.execute(vehicle, sc, prepared, threads=threads, **how)
+    if on_result is not None:
+        on_result(result)
     if store is not None and not result.cached:
         store.put(key, result)
     fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(runner.RunResult)}

@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import tomllib
 from pathlib import Path
 
@@ -56,23 +57,27 @@ def test_a_cached_result_has_the_same_methods(tmp_path):
 
 
 def test_threads_change_the_time_not_the_result(monkeypatch):
-    # threads=2 rolls out the terrain run and its kinematic twin side by side (what the command
-    # line does); every MuJoCo rollout is deterministic, so each channel and the error budget
-    # are bit-identical to the one-thread run.
+    # threads=2 (what the command line asks) rolls the run out on a thread of its own while this one
+    # computes the references (runner.execute); every MuJoCo rollout is deterministic and the
+    # references depend on the inputs alone, so each channel, the reference and the error budget are
+    # bit-identical to the one-thread run's.
     asked = []
     batch = engine.run_batch
 
     def spy(runs, *, nthread=None):
-        asked.append(nthread)
+        asked.append((nthread, threading.current_thread() is threading.main_thread()))
         return batch(runs, nthread=nthread)
 
     monkeypatch.setattr(engine, "run_batch", spy)
     one = qc.run("ev", "pothole", speed=3.0, duration=1.0)
     two = qc.run("ev", "pothole", speed=3.0, duration=1.0, threads=2)
-    assert asked == [1, 2]
+    assert asked == [(1, True), (1, False)]
     for name, values in one.engine.channels.items():
         np.testing.assert_array_equal(two.engine.channels[name], values, err_msg=name)
+    for name in one.reference.output_names:
+        np.testing.assert_array_equal(two.reference[name], one.reference[name], err_msg=name)
     assert one.comparison.budget == two.comparison.budget and one.comparison.budget
+    assert one.comparison.verdict == two.comparison.verdict
 
 
 def test_params_as_overrides_or_dataclass():
@@ -165,3 +170,18 @@ def test_a_source_checkout_without_metadata_reads_pyproject():
         declared = tomllib.load(f)["project"]["version"]
     seen = _version_seen("raise importlib.metadata.PackageNotFoundError(name)")
     assert seen == [declared, declared, f"qc-mujoco {declared}"]
+
+
+def test_on_result_sees_the_graded_run_before_the_cache_stores_it(tmp_path):
+    from qc_mujoco.pipeline import cache as run_cache
+
+    seen = []
+
+    def hand_over(result):  # qc-mujoco run hands it to its recording's writer here
+        seen.append((result, run_cache.info(tmp_path).entries))
+
+    result = qc.run("ev", "pothole", duration=0.5, cache=tmp_path, on_result=hand_over)
+    assert len(seen) == 1 and seen[0][1] == 0  # not yet stored
+    assert run_cache.info(tmp_path).entries == 1 and seen[0][0].comparison == result.comparison
+    again = qc.run("ev", "pothole", duration=0.5, cache=tmp_path, on_result=hand_over)
+    assert again.cached and seen[1][0].cached  # a run read back is handed over too

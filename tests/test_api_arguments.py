@@ -74,7 +74,8 @@ RUN_CASES = [
     (dict(scenario="road", road="r.csv", road_offset="1"), r"road_offset " + NUMBER),
     (dict(sped=2.0), r"unknown option 'sped' \(did you mean 'speed'\?\); qc.run takes vehicle, scenario, params, "
                      r"integrator, timestep, duration, tolerance, threads, cache, advice, engine, "
-                     r"precision and the scenario options: speed, depth"),
+                     r"precision, on_result and the scenario options: speed, depth"),
+    (dict(on_result=True), r"^on_result must be None or a function of the RunResult, got True \(bool\)$"),
     (dict(engine="mjxx"), r"^unknown engine 'mjxx'; available: mujoco, mjx, warp$"),
     (dict(engine="mujoco", precision=32), r"^unknown precision 32; available: float64, float32$"),
     (dict(thread=2), r"unknown option 'thread' \(did you mean 'threads'\?\)"),
@@ -97,7 +98,7 @@ def test_every_bad_argument_of_run_is_a_qc_error(kwargs, match, no_simulation):
 # other than those are not its options).
 SCENARIO_CASES = [(kwargs, match) for kwargs, match in RUN_CASES
                   if not set(kwargs) & {"vehicle", "params", "integrator", "timestep", "threads", "sped",
-                                        "thread", "engine", "precision"}
+                                        "thread", "engine", "precision", "on_result"}
                   and not isinstance(kwargs.get("scenario", ""), (int, dict))]
 SCENARIO_CASES += [
     (dict(scenario=3), r"unknown scenario 3; available: road_step, "),

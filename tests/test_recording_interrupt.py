@@ -39,7 +39,7 @@ FORKED = textwrap.dedent("""\
     import qc_mujoco.recording.background as background
 
     saved = background._save
-    def save_then_signal(result, path):  # in the writing process
+    def save_then_signal(result, path, layout=None):  # in the writing process
         import qc_mujoco.recording.stream as stream
         logged = stream.log_series
         def log_then_signal(rec, result):
@@ -50,7 +50,7 @@ FORKED = textwrap.dedent("""\
                 os.kill(os.getppid(), signal.SIGTERM)
             time.sleep(60)
         stream.log_series = log_then_signal
-        return saved(result, path)
+        return saved(result, path, layout)
     background._save = save_then_signal
     assert background.can_fork()
     sys.exit(cli.main(["run", "--scenario", "pothole", "--duration", "1", "--rrd", sys.argv[2]]))

@@ -45,9 +45,9 @@ def test_rerun_is_imported_only_for_a_recording(argv, tmp_path):
 
 
 # The command as RERUN_AFTER runs it, where this process may not fork (a runtime named in
-# FORK_UNSAFE loaded: the standard library's json stands in for it).
+# FORK_UNSAFE loaded: qc_mujoco.cli, loaded before the writer is forked early, stands in for it).
 NO_FORK = RERUN_AFTER.replace("from qc_mujoco import cli\n", "from qc_mujoco import cli\n"
-                              "import qc_mujoco.recording.background as b\nb.FORK_UNSAFE = ('json',)\n")
+                              "import qc_mujoco.recording.background as b\nb.FORK_UNSAFE = ('qc_mujoco.cli',)\n")
 
 
 def test_a_recording_is_written_by_a_forked_process(tmp_path):
@@ -82,7 +82,7 @@ def test_rerun_import_error_is_raised_where_the_recording_is_written(code, tmp_p
 
 @pytest.mark.parametrize("fork", [True, False], ids=["forked", "thread"])
 def test_the_writer_is_ended_when_the_recording_fails(fork, monkeypatch, tmp_path, capsys):
-    def refuse(result, path=None):
+    def refuse(result, path=None, **options):
         raise QcError("cannot write the recording (test)")
 
     monkeypatch.setattr(recording, "save", refuse)  # the forked process inherits it
@@ -101,7 +101,7 @@ signal.signal(signal.SIGINT, signal.default_int_handler)  # a shell's background
 from qc_mujoco import api, cli
 import qc_mujoco.cli.run
 import qc_mujoco.recording.background as b
-b.FORK_UNSAFE = ("json",) if sys.argv[2] == "thread" else b.FORK_UNSAFE
+b.FORK_UNSAFE = ("qc_mujoco.cli",) if sys.argv[2] == "thread" else b.FORK_UNSAFE
 
 def signalled(*args, **kwargs):  # the run starts while Rerun is imported beside it
     if sys.argv[1] == "SIGINT":  # Ctrl-C: to the terminal's whole process group

@@ -31,6 +31,9 @@ SUBCOMMANDS = {
 }
 
 EXIT_BAD_INPUT = 2
+# ``run`` options after which no recording file is written: the writer is then not started early
+# (recording.background.start_early; an abbreviation such as --no-rec only wastes that start).
+RECORDING_OFF = frozenset({"--no-recording", "--spawn", "-h", "--help"})
 EXIT_INTERRUPTED = 130
 # OSErrors that are never a bug but the user's disk or names: reported in one line, exit 2.
 USER_OS_ERRORS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
@@ -260,7 +263,23 @@ def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None
 
 
 def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
-    """Parse ``argv`` and run its subcommand (--help and usage errors: SystemExit, once flushed)."""
+    """Parse ``argv`` and run its subcommand (--help and usage errors: SystemExit, once flushed);
+    for ``run``, the recording's writer forked first (recording.background.start_early)."""
+    if command == "run" and not RECORDING_OFF.intersection(argv):
+        from qc_mujoco.recording import background
+
+        background.start_early()  # its Rerun import beside this process's imports; ended below if not taken
+    try:
+        return _parse_and_run(argv, command, watch)
+    finally:
+        if command == "run":
+            from qc_mujoco.recording import background
+
+            background.stop_early()
+
+
+def _parse_and_run(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
+    """:func:`_dispatch`'s work: the parser, then the subcommand."""
     with collections_paused():  # the subcommand's module and what it imports
         parser = build_parser(command, stand_ins=command is None)
     argv = join_negative_numbers(parser, argv)

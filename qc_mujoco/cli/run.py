@@ -168,11 +168,12 @@ def run(args) -> int:
     try:
         with files.terminate_as_interrupt():
             try:  # runner.prepare checks the wheel and tyre geometry before simulating
+                # The recording shows no settings advice: written while it is found, from before the
+                # run is stored in the cache.
                 result = api.run(args.vehicle, scenario, params=params, integrator=args.integrator,
                                  timestep=args.timestep, threads=runner.single_run_threads(), cache=cache,
-                                 engine=args.engine, precision=args.precision)
-                if recorder is not None:  # the recording shows no settings advice: written while it is found
-                    recorder.send(result)
+                                 engine=args.engine, precision=args.precision,
+                                 on_result=None if recorder is None else recorder.send)
                 if not args.no_advice:  # the rungs use the run's cache, one after another as the run was
                     ladder = (advice.find_settings if args.find_settings else advice.advise)(result, cache=cache)
                     result = dataclasses.replace(result, settings_advice=ladder)

@@ -7,7 +7,7 @@ import math
 from qc_mujoco.grading.findings import advice_findings
 from qc_mujoco.fileio.jsonable import fields_json, to_json
 from qc_mujoco.fileio.formatting import fmt, milliseconds, nan_to_zero, percent, quantity
-from qc_mujoco.pipeline.runner import RunResult
+from qc_mujoco.pipeline.result import RunResult
 
 
 def to_dict(result: RunResult) -> dict:

@@ -1,5 +1,5 @@
 """One scenario, end to end: build the model, run the engine and the reference on the same input
-and time grid, compare. A :class:`RunResult` is plain data (fileio.summary, recording render it)."""
+and time grid, compare. Its :class:`RunResult` (pipeline.result) is plain data."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import importlib.metadata
 import os
 import platform
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,33 +24,7 @@ from qc_mujoco.errors import ParameterError, QcError, UnknownNameError
 from qc_mujoco.scenario.base import check_timestep
 from qc_mujoco.sim.stiffness import check_stiffness
 from qc_mujoco.version import __version__
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """One run. t, road, x: (N,) time [s], the reference's road, the tread centre [m] (nan when
-    kinematic); reference: a ContactResponse (the linear Response when kinematic); gap: (N,)
-    :func:`massless_gap`, 0 on the road; cached: read from the run cache (the computed run's times)."""
-
-    vehicle: str
-    scenario: scenarios.Scenario
-    params: QuarterCarParams
-    integrator: str
-    timestep: float
-    t: np.ndarray
-    road: np.ndarray
-    x: np.ndarray
-    engine: sim_engine.EngineResult
-    reference: linear_ref.Response
-    gap: np.ndarray
-    comparison: compare.Comparison
-    provenance: dict = field(default_factory=dict)
-    linear: linear_ref.Response | None = None
-    cached: bool = False
-
-    @property
-    def verdict(self) -> str:
-        return self.comparison.verdict
+from qc_mujoco.pipeline.result import RunResult  # noqa: F401 (re-exported)
 
 
 def resolve_params(vehicle: str, params=None) -> QuarterCarParams:
@@ -107,16 +82,28 @@ def run(vehicle: str, scenario: scenarios.Scenario, *, params: QuarterCarParams 
 
 def execute(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *, threads: int = 1,
             engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """:func:`run`'s second half; a twin that is not exact is rolled out by the same engine, same batch."""
+    """:func:`run`'s second half; a twin that is not exact is rolled out by the same engine."""
     threads = arguments.whole("threads", threads, lo=1)
     impl, precision = engines.resolve(engine, precision)
-    exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
-    rolled = not scenario.kinematic and exact is None
-    results = impl.run_batch([prepared, kinematic_twin.twin_run(prepared)] if rolled else [prepared],
-                             precision=precision, nthread=min(2, threads))
-    twin, source = (results[1].channels, engine) if rolled else (exact, "exact")
+    # Given 2 threads, MuJoCo C's rollout (GIL-free) runs on one beside the references (and SciPy's
+    # import, the first time) on this one. JAX and Warp keep to their own threads.
+    if threads >= 2 and isinstance(impl, engines.MujocoC):
+        with ThreadPoolExecutor(1, thread_name_prefix="qc-rollout") as pool:
+            rolling = pool.submit(impl.run_batch, [prepared], precision=precision, nthread=1)
+            exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
+            refs = references(scenario, prepared)
+            results = rolling.result()
+        if not scenario.kinematic and exact is None:  # the twin's step is not an exact map: rolled out too
+            results += impl.run_batch([kinematic_twin.twin_run(prepared)], precision=precision, nthread=1)
+    else:
+        exact = None if scenario.kinematic else kinematic_twin.exact_displacements(prepared)
+        rolled = not scenario.kinematic and exact is None
+        results = impl.run_batch([prepared, kinematic_twin.twin_run(prepared)] if rolled else [prepared],
+                                 precision=precision, nthread=min(2, threads))
+        refs = None
+    twin, source = (results[1].channels, engine) if len(results) > 1 else (exact, "exact")
     return run_prepared(vehicle, scenario, prepared, eng=results[0], twin=twin, twin_source=source,
-                        engine=engine, precision=precision)
+                        engine=engine, precision=precision, refs=refs)
 
 
 def single_run_threads() -> int:
@@ -124,16 +111,39 @@ def single_run_threads() -> int:
     return min(2, os.cpu_count() or 1)
 
 
+@dataclass(frozen=True)
+class References:
+    """What a run is graded against, computed from its inputs alone (so, beside its rollout): the
+    linear model's response; over terrain the exact contact reference and the linear response to
+    the mid-step road held over each step (the error budget's integration share), else None."""
+
+    linear: linear_ref.Response
+    contact: linear_ref.ContactResponse | None
+    zoh: linear_ref.Response | None
+
+
+def references(scenario: scenarios.Scenario, prepared: sim_engine.EngineRun) -> References:
+    inputs, params = prepared.inputs, prepared.built.params
+    forces = inputs.forces or None
+    linear = linear_ref.simulate(params, inputs.t, road=inputs.road, forces=forces, hold=scenario.hold)
+    if scenario.kinematic:
+        return References(linear, None, None)
+    return References(linear, linear_ref.simulate_contact(params, inputs.t, road=inputs.road, forces=forces),
+                      linear_ref.simulate(params, inputs.t, road=kinematic_twin.mid_step_road(prepared), hold="zoh"))
+
+
 def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engine.EngineRun, *,
                  eng: sim_engine.EngineResult, twin: dict | None = None, twin_source: str | None = None,
-                 engine: str = engines.DEFAULT, precision: str | None = None) -> RunResult:
-    """Grade ``eng`` of ``prepared``; ``twin`` (by ``twin_source``): its twin's displacements, or None."""
+                 engine: str = engines.DEFAULT, precision: str | None = None,
+                 refs: References | None = None) -> RunResult:
+    """Grade ``eng`` of ``prepared``; ``twin`` (by ``twin_source``): its twin's displacements, or None;
+    ``refs``: its :func:`references` (None: computed here)."""
     twin_source = twin_source or engine
     built, inputs = prepared.built, prepared.inputs
     params, integrator, timestep, t = built.params, built.integrator, built.timestep, inputs.t
-    forces = inputs.forces or None
     load = params.static_tyre_load
-    linear = linear_ref.simulate(params, t, road=inputs.road, forces=forces, hold=scenario.hold)
+    refs = references(scenario, prepared) if refs is None else refs
+    linear = refs.linear
 
     if scenario.kinematic:
         # MuJoCo's tyre spring is bilateral on the kinematic road: the linear model is exact.
@@ -141,8 +151,7 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engin
         contact = compare.contact_diagnostics(t, in_contact=None, contact_force=None, gap=None,
                                               reference_tyre_force=linear["tyre_force"], static_load=load)
     else:
-        # The exact reference on the same enveloped road: its massless tyre can leave it.
-        reference = linear_ref.simulate_contact(params, t, road=inputs.road, forces=forces)
+        reference = refs.contact  # the exact reference on the same enveloped road: its massless tyre can leave it
         # The engine's tyre is airborne where its massless-tyre equivalent is above the road.
         gap = massless_gap(params, eng, terrain.road_input(scenario.profile, eng.carriage_x, params.wheel_radius))
         on_road, gap = gap <= 0.0, np.maximum(gap, 0.0)
@@ -157,9 +166,8 @@ def run_prepared(vehicle: str, scenario: scenarios.Scenario, prepared: sim_engin
                 twin_run = kinematic_twin.twin_run(prepared)
                 twin, twin_source = sim_engine.run_batch([twin_run], nthread=1)[0].channels, "mujoco"
         # The error split by cause (compare.ErrorShare), from the kinematic twin.
-        ref_zoh = linear_ref.simulate(params, t, road=kinematic_twin.mid_step_road(prepared), hold="zoh")
         budget = compare.error_budget(eng.channels, twin, reference,
-                                      {n: np.asarray(ref_zoh[n]) for n in compare.DISPLACEMENTS}, linear)
+                                      {n: np.asarray(refs.zoh[n]) for n in compare.DISPLACEMENTS}, linear)
     linear_check = compare.linear_model_check(t, linear, None if scenario.kinematic else reference,
                                               static_load=load, tolerance=scenario.tolerance)
     comparison = compare.compare(

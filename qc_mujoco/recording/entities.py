@@ -3,7 +3,7 @@ drawing sizes (the modules beside this one use them, tests and users select by t
 
 from __future__ import annotations
 
-from qc_mujoco.sim.model import TERRAIN_WIDTH
+from qc_mujoco.sim.records import TERRAIN_WIDTH
 
 APPLICATION_ID = "qc-mujoco"
 

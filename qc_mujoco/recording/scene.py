@@ -8,8 +8,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from qc_mujoco.sim import model
-from qc_mujoco.sim.model import CARRIAGE_START, TERRAIN_WIDTH
+from qc_mujoco.sim.records import CARRIAGE_START, TERRAIN_WIDTH, Layout
 from qc_mujoco.recording.entities import (
     AIRBORNE, AIRBORNE_AT, AIRBORNE_COLOR, AIRBORNE_LABEL, AXLE_HALF_LENGTH, AXLE_RADIUS, BODY, BODY_COLOR, CAR,
     CARRIAGE, CARRIAGE_COLOR, CONTACT, CONTACT_Y, FORCE_ARROW_RADIUS, FORCE_COLOR, FORCE_SCALE, HUB, HUB_COLOR,
@@ -18,7 +17,7 @@ from qc_mujoco.recording.entities import (
     SPRING_WIDTH, SPRINGS, TERRAIN, TERRAIN_DEPTH, TERRAIN_EDGE, TYRE, TYRE_AIRBORNE_COLOR, TYRE_COLOR, WORLD)
 from qc_mujoco.recording.series import changes, indexes, on_road, reference_airborne, reference_flights
 
-__all__ = ["log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
+__all__ = ["layout_of", "log_scene", "nearest_on_profile", "scene_rows", "zigzag"]
 
 
 def scene_rows(result) -> np.ndarray:
@@ -43,10 +42,19 @@ def _vec3(x, y, z, n) -> np.ndarray:
     return out
 
 
-def log_scene(rec, result) -> None:
+def layout_of(result) -> Layout:
+    """The car's parts at rest in ``result``'s model (compiled: MuJoCo is imported here, not above,
+    so that a writer given the layout imports none)."""
+    from qc_mujoco.sim import model
+
+    return model.layout(result.vehicle, result.params)
+
+
+def log_scene(rec, result, lay: Layout | None = None) -> None:
+    """The scene of ``result``; ``lay``: its :func:`layout_of` (None: computed here)."""
     t = np.asarray(result.t, dtype=np.float64)
     eng, radius = result.engine, result.params.wheel_radius
-    lay = model.layout(result.vehicle, result.params)
+    lay = layout_of(result) if lay is None else lay
     rows = scene_rows(result)
     n = rows.size
     idx = indexes(t[rows], rows)

@@ -55,15 +55,16 @@ def new_stream(result) -> rr.RecordingStream:
                               batcher_config=rr.ChunkBatcherConfig.NEVER())
 
 
-def log_run(rec: rr.RecordingStream, result) -> None:
-    """Log the run; the blueprint last (a view made before the car exists starts its camera wrong)."""
+def log_run(rec: rr.RecordingStream, result, layout=None) -> None:
+    """Log the run; the blueprint last (a view made before the car exists starts its camera wrong).
+    ``layout``: the car's parts at rest (scene.layout_of; None: computed here, importing MuJoCo)."""
     rec.send_recording_name(f"{result.vehicle} {result.scenario.name}")
     rec.send_property("run", rr.AnyValues(vehicle=result.vehicle, scenario=result.scenario.name,
                                           integrator=result.integrator, timestep=result.timestep,
                                           verdict=result.comparison.verdict))
     rec.log(REPORT, rr.TextDocument(report_markdown(result), media_type=rr.MediaType.MARKDOWN),
             static=True, strict=True)
-    log_scene(rec, result)
+    log_scene(rec, result, layout)
     log_series(rec, result)
     rec.send_blueprint(blueprint(result), make_active=True, make_default=True)
 

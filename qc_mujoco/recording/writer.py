@@ -31,8 +31,10 @@ def check_destination(path: str | os.PathLike | None, *, out_dir: str | os.PathL
     return files.probe_folder(out_dir, what=f"recordings to {str(out_dir)!r}")
 
 
-def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.PathLike = DEFAULT_OUT_DIR) -> Path:
-    """Write the run to ``path`` (None: a new :func:`default_path`, -2, -3, ... if taken) atomically."""
+def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.PathLike = DEFAULT_OUT_DIR,
+         layout=None) -> Path:
+    """Write the run to ``path`` (None: a new :func:`default_path`, -2, -3, ... if taken) atomically;
+    ``layout``: the car's parts at rest (scene.layout_of; None: computed, importing MuJoCo)."""
     target = check_destination(path, out_dir=out_dir)  # the file; for None the folder, then a new name in it
     target = target if path is not None else default_path(result, out_dir)
     from qc_mujoco.recording.stream import log_run, new_stream  # Rerun: only once a file is written
@@ -43,7 +45,7 @@ def save(result, path: str | os.PathLike | None = None, *, out_dir: str | os.Pat
         with files.atomic_file(target, what="recording", exclusive=path is None,
                                alternatives=lambda k: target.with_name(f"{target.stem}-{k}{target.suffix}")
                                ) as out:
-            log_run(rec, result)
+            log_run(rec, result, layout)
             rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
             rec.disconnect()  # ends the stream with its footer
             # Read once: each read is a stream of its own (header, footer); parts make a bad file.

@@ -10,7 +10,7 @@ import os
 import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import mujoco
@@ -20,6 +20,7 @@ from mujoco import rollout
 from linear_ref import GRAVITY
 from qc_mujoco.errors import DivergenceError
 from qc_mujoco.sim.model import CARRIAGE_START, MASSES, BuiltModel
+from qc_mujoco.sim.records import EngineResult  # noqa: F401 (re-exported: defined without MuJoCo)
 from qc_mujoco.scenario.scenarios import Inputs
 
 __all__ = ["CONTACT_EPS_N", "CTRL", "MAXVAL", "MOCAP", "QFRC", "STATE", "EngineResult", "EngineRun",
@@ -34,27 +35,6 @@ MOCAP = mujoco.mjtState.mjSTATE_MOCAP_POS
 CONTACT_EPS_N = 1e-6  # N: a contact force below this counts as no contact (solver round-off)
 NO_SENSORS = mujoco.mjtDisableBit.mjDSBL_SENSOR  # EngineRun.sensors False
 MAXVAL = 1e10  # mjMAXVAL: C's mj_checkPos/Vel/Acc warn on a value beyond it or not finite
-
-
-@dataclass(frozen=True)
-class EngineResult:
-    """What an engine computed on t (N,) [s], each (N,), SI, from static equilibrium: ``channels``
-    by reference output name; carriage_x, the tread centre; tread_height, the tread's bottom above
-    the flat road; contact_force, upward on the tread [N] (0 when kinematic); in_contact, a force
-    above CONTACT_EPS_N (all True when kinematic); warnings, name -> count. A run without sensors
-    (EngineRun.sensors False) has no ``*_acc`` channels and, over terrain, None for contact_force and
-    in_contact."""
-
-    t: np.ndarray
-    channels: dict
-    carriage_x: np.ndarray
-    carriage_speed: np.ndarray
-    tread_disp: np.ndarray
-    tread_height: np.ndarray
-    contact_force: np.ndarray
-    in_contact: np.ndarray
-    warnings: dict = field(default_factory=dict)
-    wall_time_s: float = 0.0
 
 
 @dataclass(frozen=True)

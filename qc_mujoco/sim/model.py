@@ -17,6 +17,7 @@ from linear_ref import GRAVITY, PRESETS, QuarterCarParams
 from linear_ref.roots import brentq
 from qc_mujoco import arguments
 from qc_mujoco.errors import QcError
+from qc_mujoco.sim.records import CARRIAGE_START, TERRAIN_WIDTH, Layout  # noqa: F401 (re-exported)
 from qc_mujoco.sim.mjcf_params import MIN_WHEEL_MASS, TREAD_MASS, apply_params, read_params  # noqa: F401 (re-exported)
 from qc_mujoco.scenario.base import check_timestep
 from qc_mujoco.scenario.terrain import TERRAIN_THICKNESS, Profile, check_boxes, flat, pothole, road_input
@@ -27,11 +28,9 @@ INTEGRATORS = {name: getattr(mujoco.mjtIntegrator, f"mjINT_{name.upper()}")
                for name in ("Euler", "implicit", "implicitfast", "RK4", "discrete")}
 
 MASSES = ("seat", "body", "wheel")  # the three bodies on vertical slides, top to bottom
-CARRIAGE_START = -1.0  # m: tread centre 1 m before the default pothole's leading edge
 # The shipped scenes' road: the default pothole (0.1 m deep, 0.6 m open) at x = 0, from -6 to 6.6 m.
 DEFAULT_ROAD = pothole(x_min=-6.0, x_max=6.6)
 MAX_SINK = 0.01  # m: a static contact penetration beyond this is no longer a stiff tyre contact
-TERRAIN_WIDTH = 2.0  # m across y
 ROAD_RGBA = (0.28, 0.28, 0.30, 1.0)  # the colour of the road geoms build adds
 # m: the road under the wheel at rest must be at z = 0 to this (round-off of the envelope
 # over a road moved to the origin, ~1e-15 m), far below the static sink (31-39 um).
@@ -301,26 +300,6 @@ def static_tyre_deflection(vehicle: str, *, integrator: str = "RK4") -> tuple[fl
         mujoco.mj_contactForce(m, d, i, force)
         road += abs(force[0] * d.contact[i].frame[2])  # normal force, its vertical share
     return sink, p.total_mass * GRAVITY / p.k_tyre, road
-
-
-@dataclass(frozen=True)
-class Layout:
-    """The parts at rest, for drawings: heights above the road [m] in the carriage frame; half sizes."""
-
-    seat_z: float
-    seat_half: tuple
-    body_z: float
-    body_half: tuple
-    seat_bottom: float
-    body_top: float
-    body_bottom: float
-    spring_y: float
-    carriage_centre: tuple
-    carriage_half: tuple
-    hub_radius: float
-    hub_half_width: float
-    tyre_half_width: float
-    wheel_radius: float
 
 
 def layout(vehicle: str, params: QuarterCarParams | None = None) -> Layout:
