@@ -129,3 +129,31 @@ def test_an_interrupt_ends_every_worker(how):
     assert (proc.returncode, out.strip(), err) == (130, "interrupted", "")
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive, alive
+
+
+def _worker_state(x):  # module level: the workers resolve it by name
+    import gc
+
+    return [forked.in_worker(), gc.get_freeze_count() > 0]
+
+
+# What a task sees in a worker, and what this process has after: one MuJoCo thread per task there
+# (forked.in_worker), the parent's objects frozen there (forked.heap_frozen), none frozen here after.
+STATE = """
+import gc, json, sys
+sys.path.insert(0, {tests!r})
+from qc_mujoco.pipeline import forked
+from qc_mujoco.pipeline.executor import CLUSTER_START_S, Task, run_tasks
+tasks = [Task("test_forked:_worker_state", (k,), str(k), CLUSTER_START_S) for k in range(3)]
+out = run_tasks(tasks, cache=False, progress=False, workers=2)
+print(json.dumps({{"where": out.where, "results": list(out.results), "here": [forked.in_worker(),
+                  gc.get_freeze_count()]}}))
+"""
+
+
+def test_workers_know_they_are_workers_and_keep_the_parents_objects_frozen():
+    done = subprocess.run([sys.executable, "-c", STATE.format(tests=str(Path(__file__).parent))], cwd=REPO,
+                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.splitlines()[-1]) == {
+        "where": "local processes", "results": [[True, True]] * 3, "here": [False, 0]}

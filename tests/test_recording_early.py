@@ -79,3 +79,32 @@ sys.exit(status)""")
         assert "forked after MuJoCo's import: False" in lines and lines[-1] == "children: []", proc.stderr
         assert "error:" in lines[-2] and named in lines[-2], proc.stderr
         assert list(tmp_path.iterdir()) == []
+
+
+# Ctrl-C (to the whole process group, as a terminal sends it) while the command imports its
+# modules, the writer forked already: the command's one line, the writer ended (it ignores
+# Ctrl-C), nothing written.
+INTERRUPTED_IMPORTING = """\
+import multiprocessing, os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a shell's background job ignores it
+from qc_mujoco import cli
+import qc_mujoco.recording.background as b
+built = cli.build_parser
+def build_parser(*args, **kwargs):
+    assert b._early is not None  # the writer is running
+    os.killpg(0, signal.SIGINT)
+    return built(*args, **kwargs)
+cli.build_parser = build_parser
+status = cli.main(["run", "--rrd", "run.rrd"])
+print("children:", multiprocessing.active_children(), file=sys.stderr)
+sys.exit(status)
+"""
+
+
+def test_ctrl_c_during_the_commands_imports_ends_the_early_writer(tmp_path):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORTING], capture_output=True, text=True,
+                          cwd=tmp_path, env=env, timeout=120, start_new_session=True)  # a group of its own
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.splitlines() == ["qc-mujoco run: interrupted", "children: []"], proc.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -129,3 +129,16 @@ def test_validate_json_gives_each_check_its_numbers_beside_the_detail():
     assert not check.passed and check.detail == "1 of 2 runs warned, e.g. b: {'mjWARN_BADQACC': 2}"
     assert to_json(check) == {"name": "no MuJoCo warnings", "passed": False, "measures": "", "value": 1, "bound": 0,
                               "comparison": "==", "unit": "", "detail": check.detail}
+
+
+@pytest.mark.parametrize("in_worker, threads", [(False, None), (True, 1)])
+def test_a_batch_takes_one_thread_in_a_forked_worker(monkeypatch, in_worker, threads):
+    from qc_mujoco.analyses.validation import config
+    from qc_mujoco.pipeline import forked
+    from qc_mujoco.sim import engine
+
+    given = []
+    monkeypatch.setattr(forked, "_IN_WORKER", in_worker)
+    monkeypatch.setattr(engine, "run_isolated", lambda runs, *, nthread=None: given.append(nthread) or [])
+    config.run_batch([], [], config.RunLog())
+    assert given == [threads]

@@ -15,6 +15,7 @@ STOP_TIMEOUT_S, before the error goes on: no child outlives the call.
 from __future__ import annotations
 
 import contextlib
+import gc
 import multiprocessing
 import os
 import pickle
@@ -25,10 +26,21 @@ import traceback
 from multiprocessing.connection import wait
 from typing import Callable
 
-__all__ = ["FORK_UNSAFE", "HELD", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "child_signals", "run", "signals_held", "stop"]
+__all__ = ["FORK_UNSAFE", "HELD", "STOP_TIMEOUT_S", "WorkerDied", "can_fork", "child_signals", "heap_frozen",
+           "in_worker", "run", "signals_held", "stop"]
 
 STOP_TIMEOUT_S = 5.0  # s an interrupted worker gets to end after SIGTERM, then killed (as cluster.py's)
 PR_SET_PDEATHSIG = 1  # Linux's prctl option: a signal for this process when its parent ends
+
+
+_IN_WORKER = False  # set in each worker: see in_worker
+
+
+def in_worker() -> bool:
+    """Whether this process is one of :func:`run`'s workers, which run one task per core together:
+    a task's MuJoCo batch there takes one thread, not one per core (two workers each rolling 5
+    worlds on 2 threads, 4 threads on 2 cores, spent 4-10% more CPU on the chirp ladders)."""
+    return _IN_WORKER
 
 
 class WorkerDied(RuntimeError):
@@ -87,6 +99,21 @@ def child_signals(on_term=signal.SIG_DFL) -> None:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD)
 
 
+@contextlib.contextmanager
+def heap_frozen():
+    """While in force, the objects that exist now are left out of garbage collection (gc.freeze),
+    here and in the children forked meanwhile, who keep them so: a child's collections then pass
+    over its own objects only, not the parent's (imports, results: 0.1-0.3 million), whose reference
+    counts they would touch and so copy page by page (copy-on-write). Redrawing validate's 7
+    figures from a warm cache on 2 workers took 12.5 and 10.0 s of their CPU frozen, 13.5 and 11.1 s
+    not (alternately, load ~2); freezing and thawing ~120,000 objects here takes microseconds."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()  # here only: the children keep theirs frozen
+
+
 def run(jobs: list, call: Callable, arrived: Callable, *, workers: int, batch: bool = False) -> None:
     """``arrived(indices, *call(function, args, batch))`` for each ``(indices, function, args)`` of
     ``jobs`` (costliest first) as it is done, on ``min(workers, len(jobs))`` forked workers."""
@@ -95,14 +122,15 @@ def run(jobs: list, call: Callable, arrived: Callable, *, workers: int, batch: b
         stream.flush()
     procs: dict = {}  # connection -> process
     try:
-        for _ in range(max(1, min(workers, len(jobs)))):
-            here, there = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(there, list(procs), os.getpid(), jobs, call, batch),
-                               daemon=True)  # jobs inherited, not sent
-            with signals_held():
-                proc.start()
-            there.close()  # EOF here once the worker ends
-            procs[here] = proc
+        with heap_frozen():
+            for _ in range(max(1, min(workers, len(jobs)))):
+                here, there = ctx.Pipe()
+                proc = ctx.Process(target=_serve, args=(there, list(procs), os.getpid(), jobs, call, batch),
+                                   daemon=True)  # jobs inherited, not sent
+                with signals_held():
+                    proc.start()
+                there.close()  # EOF here once the worker ends
+                procs[here] = proc
         todo = iter(range(len(jobs)))
         busy: dict = {}  # connection -> job index
         for conn in procs:
@@ -157,8 +185,10 @@ def stop(procs: list) -> None:
 
 def _serve(conn, others: list, parent: int, jobs: list, call: Callable, batch: bool) -> None:
     """A worker: the jobs whose index comes on ``conn``, each answered (index, values, took, error)."""
+    global _IN_WORKER
     child_signals()  # Ctrl-C is the parent's to handle; SIGTERM ends it (the parent's raised KeyboardInterrupt)
     _die_with(parent)
+    _IN_WORKER = True
     for other in others:  # the earlier workers' ends, inherited: each worker holds its own only
         other.close()
     while True:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from qc_mujoco.errors import DivergenceError
+from qc_mujoco.pipeline import forked
 from qc_mujoco.scenario import defaults
 from qc_mujoco.scenario.scenarios import OPTION_UNITS
 from qc_mujoco.sim import engine, model
@@ -182,8 +183,11 @@ class Logged:
 
 def run_batch(runs: list, labels: list, log: RunLog) -> list:
     """engine.run_isolated, each run logged under its label: None where one diverged; any
-    other error is raised (a bug)."""
-    results = [None if isinstance(res, DivergenceError) else res for res in engine.run_isolated(runs)]
+    other error is raised (a bug). One thread in a forked worker (forked.in_worker), else one per core;
+    the results do not depend on it (sanity's determinism check)."""
+    threads = 1 if forked.in_worker() else None
+    results = [None if isinstance(res, DivergenceError) else res
+               for res in engine.run_isolated(runs, nthread=threads)]
     for label, res in zip(labels, results):
         if isinstance(res, Exception):
             raise res
