@@ -6,6 +6,7 @@ The import checks run in a fresh interpreter (this one has imported everything b
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -115,3 +116,26 @@ def test_the_run_command_loads_no_opengl_backend_and_leaves_mujoco_gl_as_it_was(
     assert loaded == "True" and after == (user_gl or "-")
     if user_gl is None:
         assert glfw == "False"
+
+
+# What the command's own process has of OpenBLAS once a run has loaded NumPy and SciPy: the pools'
+# threads as threadpoolctl counts them, and the variable, without and with the user's own setting.
+BLAS_AFTER_RUN = """\
+import json, os, sys
+import qc_mujoco.cli as cli
+def report():
+    import threadpoolctl
+    pools = sorted({p["num_threads"] for p in threadpoolctl.threadpool_info() if p["internal_api"] == "openblas"})
+    print(json.dumps({"pools": pools, "variable": os.environ.get("OPENBLAS_NUM_THREADS")}))
+cli.main = lambda: (__import__("numpy"), __import__("scipy.linalg"), report(), 0)[-1]
+sys.exit(cli.entry())
+"""
+
+
+@pytest.mark.parametrize("user", [None, "2"], ids=["unset", "users_own"])  # 2: not the 1 set otherwise
+def test_the_command_gives_openblas_one_thread_unless_the_user_set_it(user):
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if user is not None:
+        env["OPENBLAS_NUM_THREADS"] = user
+    out = subprocess.run([sys.executable, "-c", BLAS_AFTER_RUN], capture_output=True, text=True, check=True, env=env)
+    assert json.loads(out.stdout) == {"pools": [1 if user is None else int(user)], "variable": user or "1"}

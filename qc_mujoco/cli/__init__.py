@@ -207,9 +207,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def entry() -> int:
-    """The console script's :func:`main`, ending the process sooner: with the objects left frozen
+    """The console script's :func:`main`, in a process of its own. OpenBLAS gets one thread unless
+    OPENBLAS_NUM_THREADS says otherwise (set before NumPy loads, for this process and its children):
+    the package multiplies only tiny matrices (linear_ref.blas), and NumPy's and SciPy's pools, one
+    thread each beside this one on 2 cores, spun 0.2 s of CPU while they loaded, taken from the
+    recording's writer on the other core. And it ends sooner: with the objects left frozen
     (gc.freeze), the interpreter's last collections pass over none of them. At the end of ``qc-mujoco
     run`` those passes took 40 of the 55 ms that exiting took (benchmarks/bench_startup.py's run)."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     code = main()
     gc.freeze()
     return code
