@@ -19,7 +19,8 @@ The last column is new / old. --new defaults to this tree; without --old, only i
 (PYTHONDONTWRITEBYTECODE=1 makes every run compile qc_mujoco's and linear_ref's sources, about
 0.3 s); --cached-bytecode lets the measured interpreters cache it in a folder of their own
 (PYTHONPYCACHEPREFIX), filled by one untimed run of each row first, as for an installed package.
---median adds each tree's median wall time over the repeats. --cpu adds each tree's user + system CPU seconds (best of the repeats): `run` overlaps Rerun's
+--median adds each tree's median wall time over the repeats. The first line gives the machine's
+speed at the time (a fixed loop alone and two at once), by which rows measured at other times compare. --cpu adds each tree's user + system CPU seconds (best of the repeats): `run` overlaps Rerun's
 import and the settings ladder with its rollouts on threads, so its wall time falls below its CPU
 time only where a core is free (on a machine kept busy by other work the two are alike).
 """
@@ -63,6 +64,25 @@ def wall(tree: pathlib.Path, args: list[str], scratch: pathlib.Path, cache: str 
     return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+LOOP = "x = 0\nfor i in range(3_000_000):\n    x += i * i"  # a fixed pure-Python loop: the machine's speed
+
+
+def machine_speed() -> tuple[float, float]:
+    """Wall seconds of LOOP in a fresh interpreter alone, and the slower of two run at once: a shared
+    machine's speed changes by the hour (here 0.15 s alone and 0.28 s two at once, later 0.30 s
+    both), and with it every row below, old and new alike."""
+    args = [sys.executable, "-c", LOOP]
+
+    def timed(n: int) -> float:
+        start = time.perf_counter()
+        procs = [subprocess.Popen(args) for _ in range(n)]
+        for p in procs:
+            p.wait()
+        return time.perf_counter() - start
+
+    return min(timed(1) for _ in range(3)), min(timed(2) for _ in range(3))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--old", type=pathlib.Path, help="the tree to compare with (a checkout's root)")
@@ -74,6 +94,8 @@ def main() -> int:
     ap.add_argument("--median", action="store_true", help="also print each tree's median wall time")
     args = ap.parse_args()
     trees = {"new": args.new.resolve()} if args.old is None else {"old": args.old.resolve(), "new": args.new.resolve()}
+    alone, two = machine_speed()
+    print(f"machine now: a fixed loop {alone:.2f} s alone, {two:.2f} s two at once (interpreter start included)")
     print(f"{'':16}" + "".join(f"{name:>10}" for name in trees) + ("  new/old" if len(trees) == 2 else "")
           + ("".join(f"{name + ' med':>10}" for name in trees) if args.median else "")
           + ("".join(f"{name + ' cpu':>10}" for name in trees) if args.cpu else ""))
