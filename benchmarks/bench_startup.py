@@ -64,13 +64,13 @@ def wall(tree: pathlib.Path, args: list[str], scratch: pathlib.Path, cache: str 
     return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-LOOP = "x = 0\nfor i in range(3_000_000):\n    x += i * i"  # a fixed pure-Python loop: the machine's speed
+LOOP = "def f():\n    x = 0\n    for i in range(3_000_000):\n        x += i * i\nf()"  # a fixed loop: the machine's speed
 
 
 def machine_speed() -> tuple[float, float]:
     """Wall seconds of LOOP in a fresh interpreter alone, and the slower of two run at once: a shared
-    machine's speed changes by the hour (here 0.15 s alone and 0.28 s two at once, later 0.30 s
-    both), and with it every row below, old and new alike."""
+    machine's speed changes by the hour (here, without the interpreter's start, 0.15 s alone and 0.28 s
+    two at once at 03:53, 0.30 s both at 04:58), and with it every row below, old and new alike."""
     args = [sys.executable, "-c", LOOP]
 
     def timed(n: int) -> float:
