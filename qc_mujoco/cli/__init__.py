@@ -270,17 +270,16 @@ def _outcome(exc: BaseException, *, interrupted: bool) -> tuple[str, int] | None
 def _dispatch(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
     """Parse ``argv`` and run its subcommand (--help and usage errors: SystemExit, once flushed);
     for ``run``, the recording's writer forked first (recording.background.start_early)."""
-    if command == "run" and not RECORDING_OFF.intersection(argv):
-        from qc_mujoco.recording import background
+    if command != "run":
+        return _parse_and_run(argv, command, watch)
+    from qc_mujoco.recording import background
 
+    if not RECORDING_OFF.intersection(argv):
         background.start_early()  # its Rerun import beside this process's imports; ended below if not taken
     try:
         return _parse_and_run(argv, command, watch)
     finally:
-        if command == "run":
-            from qc_mujoco.recording import background
-
-            background.stop_early()
+        background.stop_early()
 
 
 def _parse_and_run(argv: list[str], command: str | None, watch: _SigintWatch) -> int:
